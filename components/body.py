@@ -1,0 +1,118 @@
+"""Body-entity components: parameters, pose, motion state and input."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ecs_loco.core.columns import Field, Packed, finite_in_range
+from ecs_loco.core.frames import body_rotation
+
+
+def _intent(label: str, value: Any) -> float:
+    return finite_in_range(-1.0, 1.0)(label, value)
+
+
+class Body(Packed):
+    """A creature's locomotion parameters (thesis defaults, REFERENCE.md §1).
+
+    Fields (all scalars; lengths in metres, speeds per second):
+
+    - ``step_size`` (1.0, > 0): planted tip-to-target distance that starts a step;
+    - ``step_height`` (0.5, >= 0): peak height of the step arc above the straight path;
+    - ``step_speed`` (4.0, 0.1-50): a step lasts ``limb weight / step_speed`` seconds;
+    - ``movement_speed`` (3.0 m/s, >= 0): body speed, divided by body weight;
+    - ``turn_speed`` (3.0, 0.1-10): turn and speed smoothing time is ``body weight / turn_speed``;
+    - ``turn_rate_deg`` (90.0 deg/s): yaw rate at full turn intent;
+    - ``sprint_multiplier`` (2.0, 1-10): multiplies body speed *and* step rate while sprinting;
+    - ``realignment_speed`` (25.0, 0.1-50): tilt and height easing rate, divided by body weight;
+    - ``realignment_threshold`` (0.1 m, >= 0): a limb pair whose height difference is
+      below this counts as level;
+    - ``arc_half_width_deg`` (30.0): half-width of a blocked arc around a limiting direction;
+    - ``ride_height`` (0.5 m): height of the body origin above the ground at rest;
+    - ``stretch_limit`` (0.98): fraction of a leg's reach a planted leg may be stretched to;
+      Movement slows the body rather than pass it, so planted feet never slide.
+
+    ``starting_pattern`` (bool, default True) applies the thesis's initial target
+    displacement (Appendix I/II) when the creature is set up.
+    """
+
+    __slots__ = ("starting_pattern",)
+
+    step_size = Field(default=1.0, check=finite_in_range(0.0, 1e3, lo_open=True))
+    step_height = Field(default=0.5, check=finite_in_range(0.0, 1e3))
+    step_speed = Field(default=4.0, check=finite_in_range(0.1, 50.0))
+    movement_speed = Field(default=3.0, check=finite_in_range(0.0, 1e3))
+    turn_speed = Field(default=3.0, check=finite_in_range(0.1, 10.0))
+    turn_rate_deg = Field(default=90.0, check=finite_in_range(0.0, 3600.0))
+    sprint_multiplier = Field(default=2.0, check=finite_in_range(1.0, 10.0))
+    realignment_speed = Field(default=25.0, check=finite_in_range(0.1, 50.0))
+    realignment_threshold = Field(default=0.1, check=finite_in_range(0.0, 1e3))
+    arc_half_width_deg = Field(default=30.0, check=finite_in_range(0.0, 180.0))
+    ride_height = Field(default=0.5, check=finite_in_range(0.0, 1e3))
+    stretch_limit = Field(default=0.98, check=finite_in_range(0.1, 1.0))
+
+    def __init__(self, *, starting_pattern: bool = True, **params: Any) -> None:
+        super().__init__(**params)
+        self.starting_pattern = bool(starting_pattern)
+
+
+class Transform(Packed):
+    """Pose of a body in the world.
+
+    ``position`` (3,) world metres: the body origin (pelvis). ``yaw`` (rad):
+    heading, the body faces (sin yaw, 0, cos yaw). ``pitch`` (rad, nose up
+    positive) and ``roll`` (rad, right side down positive) tilt it in its own
+    frame. ``rotation`` (3, 3) is body-to-world, ``R = Ry(yaw) @ Rx(-pitch) @
+    Rz(roll)``, columns the body's left (+X), up (+Y) and forward (+Z) axes;
+    the systems keep it in step with the angles every tick.
+    """
+
+    __slots__ = ()
+    position = Field(shape=(3,))
+    yaw = Field()
+    pitch = Field()
+    roll = Field()
+    rotation = Field(shape=(3, 3))
+
+    def __init__(self, position=(0.0, 0.0, 0.0), yaw: float = 0.0, pitch: float = 0.0, roll: float = 0.0) -> None:
+        super().__init__(position=position, yaw=yaw, pitch=pitch, roll=roll)
+        self.rotation = body_rotation(np.float64(self.yaw), np.float64(self.pitch), np.float64(self.roll))
+
+
+class Motion(Packed):
+    """Velocity state Movement integrates (world frame).
+
+    ``velocity`` (3,) m/s over the ground plane; ``yaw_rate`` rad/s;
+    ``speed_scale`` in [0, 1] is the last tick's slow-down so that no planted
+    leg is over-stretched (1 = unhindered); ``blocked`` is True when the last
+    input pointed into a blocked arc.
+    """
+
+    __slots__ = ()
+    velocity = Field(shape=(3,))
+    yaw_rate = Field()
+    speed_scale = Field(default=1.0)
+    blocked = Field(dtype=np.bool_, default=False)
+
+    def __init__(self) -> None:
+        super().__init__()
+
+
+class MovementIntent(Packed):
+    """What the player (or an AI) asks for, held until changed.
+
+    ``forward`` (+1 forward, -1 back), ``strafe`` (+1 to the creature's right),
+    ``turn`` (+1 turns to its own right), each in [-1, 1]; ``sprint`` bool.
+    Input is body-relative but does not spin the body: only ``turn`` turns it.
+    """
+
+    __slots__ = ()
+    forward = Field(check=_intent)
+    strafe = Field(check=_intent)
+    turn = Field(check=_intent)
+    sprint = Field(dtype=np.bool_, default=False)
+
+    def __init__(self, forward: float = 0.0, strafe: float = 0.0, turn: float = 0.0, sprint: bool = False) -> None:
+        super().__init__(forward=forward, strafe=strafe, turn=turn, sprint=sprint)

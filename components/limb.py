@@ -1,0 +1,165 @@
+"""Limb-entity components: the chain, where its tip is held, where it wants to go."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ecs_loco.core.columns import Field, Packed
+
+SIDES = ("left", "right")
+
+
+def _entity(label: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{label} must be an entity id (int), got {value!r}")
+    return int(value)
+
+
+class Limb(Packed):
+    """One leg: its joint chain in body frame and its links to other limbs.
+
+    Parameters
+    ----------
+    body:
+        Entity id of the body this limb hangs from.
+    rest_joints:
+        ``(J, 3)`` joint positions in body frame at rest, hip first and tip
+        last, ``J >= 3``; bone lengths come from it and every bone must be
+        longer than 1 mm. The two-bone solver drives joint 0 (root), the inner
+        joint nearest the chain's midpoint by length (mid, see
+        :func:`mid_index`) and joint ``J-1`` (tip); the others follow their
+        segment rigidly.
+    side:
+        ``"left"`` (+X in body frame) or ``"right"`` (-X).
+    opposite:
+        Entity id of the limb across the body, or None (then the limb cannot
+        be paired and the systems raise when they first see it).
+    neighbours:
+        Entity ids of same-side adjacent limbs that must be planted before this
+        one lifts (front and hind neighbour); may be empty.
+    hint:
+        ``(3,)`` body-frame point the middle joint bends toward (a knee pole).
+    name:
+        For people: shown in tables and errors.
+
+    ``hint`` is packed (may be changed at run time). Packed fields written by
+    the IK system every tick (world frame): ``root``, ``mid``, ``tip`` ``(3,)``.
+    """
+
+    __slots__ = ("body", "rest_joints", "side", "opposite", "neighbours", "name")
+
+    root = Field(shape=(3,))
+    mid = Field(shape=(3,))
+    tip = Field(shape=(3,))
+    hint = Field(shape=(3,))
+
+    def __init__(
+        self,
+        body: int,
+        rest_joints: Any,
+        side: str,
+        opposite: int | None = None,
+        neighbours: tuple[int, ...] = (),
+        hint: Any = None,
+        name: str = "",
+    ) -> None:
+        super().__init__()
+        self.body = _entity("Limb.body", body)
+        joints = np.array(rest_joints, dtype=np.float64)
+        if joints.ndim != 2 or joints.shape[1] != 3 or joints.shape[0] < 3:
+            raise ValueError(f"Limb.rest_joints must have shape (J, 3) with J >= 3, got {joints.shape}")
+        if not np.all(np.isfinite(joints)):
+            raise ValueError(f"Limb.rest_joints must be finite, got {joints.tolist()}")
+        bones = np.linalg.norm(np.diff(joints, axis=0), axis=1)
+        if np.any(bones <= 1e-3):
+            k = int(np.argmin(bones))
+            raise ValueError(
+                f"Limb.rest_joints bone {k} of limb {name!r} has length {bones[k]:.3g} m; bones must be > 1 mm"
+            )
+        joints.setflags(write=False)
+        self.rest_joints = joints
+        if side not in SIDES:
+            raise ValueError(f"Limb.side must be 'left' or 'right', got {side!r}")
+        self.side = side
+        self.opposite = None if opposite is None else _entity("Limb.opposite", opposite)
+        self.neighbours = tuple(_entity("Limb.neighbours", n) for n in neighbours)
+        if hint is None:
+            hint = _default_hint(joints)
+        self.hint = hint
+        self.name = str(name)
+        self.root = joints[0]
+        self.tip = joints[-1]
+        self.mid = joints[mid_index(joints)]
+
+    @property
+    def bone_count(self) -> int:
+        return len(self.rest_joints) - 1
+
+    @property
+    def chain_length(self) -> float:
+        """Sum of bone lengths (m): the thesis's maximum chain length."""
+        return float(np.linalg.norm(np.diff(self.rest_joints, axis=0), axis=1).sum())
+
+
+def mid_index(rest_joints: np.ndarray) -> int:
+    """Index of the joint the two-bone solver treats as the middle one.
+
+    The inner joint whose distance along the chain is nearest half the
+    chain's length (ties go to the joint nearer the hip).
+    """
+    bones = np.linalg.norm(np.diff(rest_joints, axis=0), axis=1)
+    along = np.cumsum(bones)[:-1]
+    return int(np.argmin(np.abs(along - bones.sum() / 2.0))) + 1
+
+
+def _default_hint(joints: np.ndarray) -> np.ndarray:
+    # Knees bend up and out, away from the body: the mid joint pushed further
+    # along the hip-to-mid direction and up.
+    m = joints[mid_index(joints)]
+    return m + (m - joints[0]) + np.array([0.0, np.linalg.norm(m - joints[0]), 0.0])
+
+
+class TipConstraint(Packed):
+    """Where the limb's tip is held this tick (world frame).
+
+    ``position`` (3,) is the IK goal: the planted foothold, or the point on
+    the step arc while stepping. ``planted`` True while the tip is locked to
+    the ground. During a step, ``lift_off`` and ``destination`` (3,) are the
+    arc's ends (the destination is fixed at lift-off), ``progress`` runs 0 to 1
+    over ``duration`` seconds.
+    """
+
+    __slots__ = ()
+    position = Field(shape=(3,))
+    planted = Field(dtype=np.bool_, default=True)
+    lift_off = Field(shape=(3,))
+    destination = Field(shape=(3,))
+    progress = Field()
+    duration = Field()
+
+    def __init__(self, position=(0.0, 0.0, 0.0)) -> None:
+        super().__init__(position=position)
+
+
+class Target(Packed):
+    """Where the limb's tip wants to be (world frame), anchored to the ground.
+
+    ``rest_offset`` (3,) body frame: the foot's rest position under the body
+    (only x and z are used; the target is cast onto the ground). ``displacement``
+    (3,) body frame: the gait-pattern shift added to it (thesis §3.3).
+    ``position`` (3,): the anchored target, written by Anchoring.
+    ``grounded``: the downward ray found walkable ground (else the target keeps
+    its last position). ``traversable``: written by Traversability.
+    """
+
+    __slots__ = ()
+    position = Field(shape=(3,))
+    rest_offset = Field(shape=(3,))
+    displacement = Field(shape=(3,))
+    grounded = Field(dtype=np.bool_, default=True)
+    traversable = Field(dtype=np.bool_, default=True)
+
+    def __init__(self, rest_offset=(0.0, 0.0, 0.0), displacement=(0.0, 0.0, 0.0)) -> None:
+        super().__init__(rest_offset=rest_offset, displacement=displacement)

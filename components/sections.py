@@ -1,0 +1,27 @@
+"""Follow: a body section that trails another along its path."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(slots=True, eq=False)
+class Follow:
+    """Makes this body trail ``leader`` (a body entity) at ``spacing`` metres.
+
+    Movement places a following section on the segment from its leader back
+    toward its own previous position, ``spacing`` behind, and turns it to face
+    the leader, so a chain of sections follows the head's path (a centipede)
+    instead of moving as one rigid block. Its own MovementIntent is ignored.
+    """
+
+    leader: int
+    spacing: float
+
+    def __post_init__(self) -> None:
+        if isinstance(self.leader, bool) or not isinstance(self.leader, (int, np.integer)):
+            raise TypeError(f"Follow.leader must be an entity id (int), got {self.leader!r}")
+        if not np.isfinite(self.spacing) or self.spacing <= 0:
+            raise ValueError(f"Follow.spacing must be a finite number > 0, got {self.spacing!r}")

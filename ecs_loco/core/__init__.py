@@ -1,0 +1,6 @@
+"""numpy-only kernels: IK, step arc, gait angles, arc limits, frames, terrain, support polygon, clips.
+
+Nothing here imports esper or pyglet. Every kernel broadcasts over leading
+batch dimensions (``(..., 3)`` for points) and is tested against a slow
+scalar twin.
+"""

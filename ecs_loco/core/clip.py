@@ -1,0 +1,88 @@
+"""Keyframe clips: joint positions over time, looping, with root motion.
+
+A clip stores, for ``T`` keyframes at ``times`` (seconds, from 0, strictly
+increasing), every limb's joints in the *root frame* (the creature's yaw-only
+body frame at that instant, origin at the root): ``joints`` ``(T, L, J, 3)``;
+the root's own path in the clip's start frame, ``root`` ``(T, 3)`` (y is the
+root's height above the ground); and, for creatures of several body
+sections, each section's position ``(T, S, 3)`` and yaw ``(T, S)`` in the
+root frame. A looping clip repeats every ``duration`` seconds and carries its
+root forward by the net root motion of one cycle (clips must not turn over a
+cycle). Sampling is linear between keyframes and batched over playback times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Clip:
+    name: str
+    times: np.ndarray
+    joints: np.ndarray
+    root: np.ndarray
+    section_pos: np.ndarray
+    section_yaw: np.ndarray
+    loop: bool = True
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, np.float64)
+        if t.ndim != 1 or len(t) < 2 or t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ValueError(f"Clip {self.name!r}: times must start at 0 and increase strictly, got {t[:5]}...")
+        n = len(t)
+        j = np.asarray(self.joints, np.float64)
+        if j.ndim != 4 or j.shape[0] != n or j.shape[-1] != 3:
+            raise ValueError(f"Clip {self.name!r}: joints must be (T={n}, L, J, 3), got {j.shape}")
+        r = np.asarray(self.root, np.float64)
+        if r.shape != (n, 3):
+            raise ValueError(f"Clip {self.name!r}: root must be ({n}, 3), got {r.shape}")
+        for name, arr in (("joints", j), ("root", r), ("times", t)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"Clip {self.name!r}: {name} must be finite")
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "joints", j)
+        object.__setattr__(self, "root", r)
+        object.__setattr__(self, "section_pos", np.asarray(self.section_pos, np.float64).reshape(n, -1, 3))
+        object.__setattr__(self, "section_yaw", np.asarray(self.section_yaw, np.float64).reshape(n, -1))
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def cycle_motion(self) -> np.ndarray:
+        """Root displacement over one cycle, ``(3,)`` with y = 0."""
+        d = self.root[-1] - self.root[0]
+        d[1] = 0.0
+        return d
+
+    def _locate(self, t):
+        t = np.asarray(t, np.float64)
+        if self.loop:
+            cycles = np.floor(t / self.duration)
+            phase = t - cycles * self.duration
+        else:
+            cycles = np.zeros_like(t)
+            phase = np.clip(t, 0.0, self.duration)
+        i = np.clip(np.searchsorted(self.times, phase, side="right") - 1, 0, len(self.times) - 2)
+        a = (phase - self.times[i]) / (self.times[i + 1] - self.times[i])
+        return i, np.clip(a, 0.0, 1.0), cycles
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Pose at playback times ``t`` ``(n,)``.
+
+        Returns ``joints`` ``(n, L, J, 3)`` root frame, ``root`` ``(n, 3)``
+        start frame (accumulating whole cycles), ``section_pos`` ``(n, S, 3)``
+        and ``section_yaw`` ``(n, S)`` root frame.
+        """
+        i, a, cycles = self._locate(t)
+        a4 = a[:, None, None, None]
+        joints = self.joints[i] * (1.0 - a4) + self.joints[i + 1] * a4
+        a1 = a[:, None]
+        root = self.root[i] * (1.0 - a1) + self.root[i + 1] * a1 + cycles[:, None] * self.cycle_motion
+        sp = self.section_pos[i] * (1.0 - a[:, None, None]) + self.section_pos[i + 1] * a[:, None, None]
+        sy = self.section_yaw[i] * (1.0 - a1) + self.section_yaw[i + 1] * a1
+        return joints, root, sp, sy

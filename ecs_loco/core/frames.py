@@ -1,0 +1,75 @@
+"""Frames and rotations.
+
+Conventions (the whole package follows them): right-handed, +Y up, metres,
+radians. Body frame: +Z forward, +Y up, +X the creature's left (so its right
+is -X, as in glTF). A heading ``yaw`` faces ``(sin yaw, 0, cos yaw)``; a
+positive turn to the creature's right *decreases* yaw. Pitch is nose-up
+positive, roll is right-side-down positive. Rotation matrices act on column
+vectors (``world = R @ body``) and are stored as ``(..., 3, 3)`` row-major
+numpy arrays. Every function broadcasts over leading batch dimensions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["body_rotation", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw"]
+
+
+def body_rotation(yaw, pitch, roll) -> np.ndarray:
+    """Body-to-world rotation ``Ry(yaw) @ Rx(-pitch) @ Rz(roll)``, shape ``(..., 3, 3)``.
+
+    ``yaw``, ``pitch``, ``roll`` broadcast against each other (radians).
+    """
+    yaw, pitch, roll = np.broadcast_arrays(
+        np.asarray(yaw, np.float64), np.asarray(pitch, np.float64), np.asarray(roll, np.float64)
+    )
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    # Rx(-pitch): nose up for positive pitch.
+    cp, sp = np.cos(pitch), -np.sin(pitch)
+    cr, sr = np.cos(roll), np.sin(roll)
+    out = np.empty(yaw.shape + (3, 3))
+    # Rx(a) @ Rz(b) = [[cb, -sb, 0], [ca sb, ca cb, -sa], [sa sb, sa cb, ca]]
+    m00, m01, m02 = cr, -sr, np.zeros_like(cr)
+    m10, m11, m12 = cp * sr, cp * cr, -sp
+    m20, m21, m22 = sp * sr, sp * cr, cp
+    # Ry(y) = [[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]
+    out[..., 0, 0] = cy * m00 + sy * m20
+    out[..., 0, 1] = cy * m01 + sy * m21
+    out[..., 0, 2] = cy * m02 + sy * m22
+    out[..., 1, 0] = m10
+    out[..., 1, 1] = m11
+    out[..., 1, 2] = m12
+    out[..., 2, 0] = -sy * m00 + cy * m20
+    out[..., 2, 1] = -sy * m01 + cy * m21
+    out[..., 2, 2] = -sy * m02 + cy * m22
+    return out
+
+
+def yaw_rotation(yaw) -> np.ndarray:
+    """Rotation about +Y by ``yaw``: ``(..., 3, 3)``."""
+    return body_rotation(yaw, 0.0, 0.0)
+
+
+def heading_vector(yaw) -> np.ndarray:
+    """Unit forward vector ``(sin yaw, 0, cos yaw)``: ``(..., 3)``."""
+    yaw = np.asarray(yaw, np.float64)
+    return np.stack([np.sin(yaw), np.zeros_like(yaw), np.cos(yaw)], axis=-1)
+
+
+def rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R @ v`` for ``R`` ``(..., 3, 3)`` and ``v`` ``(..., 3)``."""
+    return np.einsum("...ij,...j->...i", R, v)
+
+
+def to_body_yaw(yaw, v_world) -> np.ndarray:
+    """Express world vectors ``(..., 3)`` in the yaw-only body frame (inverse heading rotation)."""
+    yaw = np.asarray(yaw, np.float64)
+    c, s = np.cos(yaw), np.sin(yaw)
+    x, y, z = v_world[..., 0], v_world[..., 1], v_world[..., 2]
+    return np.stack([c * x - s * z, y, s * x + c * z], axis=-1)
+
+
+def wrap_angle(a) -> np.ndarray:
+    """Wrap radians into [-pi, pi)."""
+    return (np.asarray(a, np.float64) + np.pi) % (2.0 * np.pi) - np.pi

@@ -1,0 +1,59 @@
+"""Gait kernels: the starting pattern, body tilt from limb pairs, centre of mass.
+
+Batch contract: points ``(..., 3)`` in world frame unless a name says body
+frame; per-pair and per-limb scalars ``(...)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.core.frames import to_body_yaw
+
+
+def starting_displacement(n: int, step_size: float) -> np.ndarray:
+    """Forward offsets ``(n,)`` of thesis Appendix II for limbs in alternating order.
+
+    Limb ``i`` of ``n`` moves ``step/(2n) + step/(4n)·i`` along the body's
+    forward axis, with signs − + + − − + + − …, so limbs ``2k`` and ``2k+1``
+    (a left-right pair) always move opposite ways.
+    """
+    i = np.arange(n)
+    distance = step_size / (2.0 * n) + step_size / (4.0 * n) * i
+    # The thesis's disparity counter, bumped after every even index.
+    disparity = (i + 1) // 2
+    sign = np.where(disparity % 2 != 0, 1.0, -1.0)
+    return sign * distance
+
+
+def pair_tilt(a, b, yaw, axis: str, threshold) -> tuple[np.ndarray, np.ndarray]:
+    """Tilt angle of the line from tip ``b`` to tip ``a`` in the body's yaw frame.
+
+    ``axis="pitch"`` measures along body forward (+Z): positive when the
+    front tip is higher (nose up). ``axis="roll"`` measures along body left
+    (+X): positive when the left tip is higher (right side down). Pairs whose
+    height difference is below ``threshold`` count as level (angle 0).
+    Returns ``(angle, spread)``: radians, and the horizontal spread along the
+    axis in metres (near 0 means the pair says nothing about that axis).
+    """
+    d = to_body_yaw(yaw, np.asarray(a, np.float64) - np.asarray(b, np.float64))
+    along = d[..., 2] if axis == "pitch" else d[..., 0]
+    if axis not in ("pitch", "roll"):
+        raise ValueError(f"axis must be 'pitch' or 'roll', got {axis!r}")
+    dy = d[..., 1]
+    spread = np.abs(along)
+    angle = np.arctan2(dy * np.where(along < 0.0, -1.0, 1.0), spread)
+    angle = np.where(np.abs(dy) < threshold, 0.0, angle)
+    return angle, spread
+
+
+def weighted_mean_by_group(values, weights, group, n_groups: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-group weighted sums: returns ``(sum_w·v (G, D), sum_w (G,))`` for values ``(N, D)``."""
+    values = np.asarray(values, np.float64)
+    weights = np.asarray(weights, np.float64)
+    total_w = np.bincount(group, weights=weights, minlength=n_groups)
+    sums = np.stack(
+        [np.bincount(group, weights=weights * values[:, k], minlength=n_groups) for k in range(values.shape[1])],
+        axis=1,
+    )
+    return sums, total_w

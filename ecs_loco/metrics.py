@@ -1,0 +1,238 @@
+"""Realism you can measure (DESIGN.md §7), per creature, since it spawned.
+
+:class:`MetricsRecorder` looks at the world after every tick, batched over
+every limb and body, and accumulates per creature:
+
+- ``foot_skate_max_m``: largest movement of a drawn tip between two ticks in
+  which it stayed planted (0 means planted feet never slide);
+- ``penetration_max_m``: deepest joint below the walkable ground under it;
+- ``float_max_m``: highest planted tip above the ground under it;
+- ``stability_margin_min_m`` and ``stable_fraction``: signed distance of the
+  centre of mass (on the ground plane) inside the support polygon of the
+  planted tips, its minimum and the fraction of ticks where it is positive;
+- ``neighbour_violations``: ticks in which some limb and its opposite were
+  both in the air;
+- ``reach_error_max_m``: tip-to-goal distance after IK where the goal was reachable;
+- ``tilt_error_median_deg``: angle between the body's up axis and the normal
+  of the ground plane under its footprint, median over ticks;
+- ``progress_m``: ground distance the head covered; ``commanded_m``: distance
+  the intent asked for (speed after weight and sprint, times |intent|, times time).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
+from ecs_loco.core.support import support_margin
+from systems.resources import MIN_WEIGHT, LocomotionWorld
+
+METRIC_KEYS = (
+    "foot_skate_max_m",
+    "penetration_max_m",
+    "float_max_m",
+    "stability_margin_min_m",
+    "stable_fraction",
+    "neighbour_violations",
+    "reach_error_max_m",
+    "tilt_error_median_deg",
+    "progress_m",
+    "commanded_m",
+)
+
+#: Tilt error histogram: bins of this many degrees up to TILT_MAX_DEG (the last bin holds the rest).
+TILT_BIN_DEG = 0.05
+TILT_MAX_DEG = 90.0
+
+
+class _Acc:
+    """Accumulators of one creature."""
+
+    __slots__ = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "tilt", "progress", "commanded")
+
+    def __init__(self) -> None:
+        self.ticks = 0
+        self.skate = 0.0
+        self.pen = 0.0
+        self.float = 0.0
+        self.margin_min = np.inf
+        self.stable = 0
+        self.violations = 0
+        self.reach = 0.0
+        self.tilt = np.zeros(int(TILT_MAX_DEG / TILT_BIN_DEG) + 1, np.int64)
+        self.progress = 0.0
+        self.commanded = 0.0
+
+
+class MetricsRecorder:
+    """Accumulates the metrics of every registered creature, one batched pass per tick."""
+
+    def __init__(self, world: LocomotionWorld) -> None:
+        self.world = world
+        self._creatures: dict[int, tuple[tuple[int, ...], tuple[int, ...]]] = {}
+        self._acc: dict[int, _Acc] = {}
+        self._generation = -1
+        self._prev_tip: np.ndarray | None = None
+        self._prev_planted: np.ndarray | None = None
+        self._prev_head_xz: np.ndarray | None = None
+
+    def add(self, key: int, bodies: tuple[int, ...], limbs: tuple[int, ...]) -> None:
+        self._creatures[key] = (bodies, limbs)
+        self._acc[key] = _Acc()
+        self._generation = -1
+
+    def remove(self, key: int) -> None:
+        self._creatures.pop(key, None)
+        self._acc.pop(key, None)
+        self._generation = -1
+
+    def _index(self) -> None:
+        w = self.world
+        keys = [k for k, (bodies, _) in self._creatures.items() if all(b in w.body_row for b in bodies)]
+        self._keys = keys
+        C = len(keys)
+        nmax = max((len(self._creatures[k][1]) for k in keys), default=1)
+        self._limb_rows = np.full((C, max(nmax, 1)), -1, np.int64)
+        self._body_creature = np.full(w.B, -1, np.int64)
+        self._limb_creature = np.full(w.L, -1, np.int64)
+        self._head_rows = np.zeros(C, np.int64)
+        for c, k in enumerate(keys):
+            bodies, limbs = self._creatures[k]
+            rows = [w.limb_row[e] for e in limbs]
+            self._limb_rows[c, : len(rows)] = rows
+            self._limb_creature[rows] = c
+            for b in bodies:
+                self._body_creature[w.body_row[b]] = c
+            self._head_rows[c] = w.body_row[bodies[0]]
+        self._generation = w.generation
+        self._prev_tip = None
+        self._prev_planted = None
+        self._prev_head_xz = None
+
+    def record(self) -> None:
+        """Look at the world once, right after a tick."""
+        w = self.world
+        if self._generation != w.generation:
+            self._index()
+        C = len(self._keys)
+        if C == 0:
+            return
+        terrain = w.terrain
+        limb, tc = w.limb[Limb], w.limb[TipConstraint]
+        T, P, I = w.body[Transform], w.body[Body], w.body[MovementIntent]
+        lc, bc = self._limb_creature, self._body_creature
+        tip = limb.tip
+        planted = tc.planted
+        has_limb = lc >= 0
+        has_body = bc >= 0
+
+        def cmax(values, groups, mask):
+            out = np.zeros(C)
+            sel = mask & (groups >= 0)
+            np.maximum.at(out, groups[sel], values[sel])
+            return out
+
+        if self._prev_tip is not None:
+            still = planted & self._prev_planted
+            skate = np.where(still, np.linalg.norm(tip - self._prev_tip, axis=-1), 0.0)
+        else:
+            skate = np.zeros(w.L)
+        skate_c = cmax(skate, lc, has_limb)
+
+        joints = w.joints
+        flat = joints.reshape(-1, 3)
+        g, hit = terrain.ground_at(flat[:, 0], flat[:, 2])
+        below = np.where(hit, g - flat[:, 1], 0.0).reshape(joints.shape[:2]).max(axis=1)
+        pen_c = cmax(np.maximum(below, 0.0), lc, has_limb)
+        gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2])
+        above = np.where(planted & hit_t, tip[:, 1] - gt, 0.0)
+        float_c = cmax(np.maximum(above, 0.0), lc, has_limb)
+
+        goal = tc.position
+        d = np.linalg.norm(goal - limb.root, axis=-1)
+        reachable = (d <= w.reach) & (d >= w.min_reach)
+        reach_c = cmax(np.where(reachable, np.linalg.norm(tip - goal, axis=-1), 0.0), lc, has_limb)
+
+        opp_air = ~planted & ~planted[w.opposite]
+        viol_c = cmax(opp_air.astype(float), lc, has_limb) > 0
+
+        # Support polygon of each creature's planted tips around its centre of mass.
+        rows = self._limb_rows
+        valid = rows >= 0
+        r = np.maximum(rows, 0)
+        pts = tip[r][:, :, [0, 2]]
+        mask = valid & planted[r]
+        wb = w.body[Weight].value
+        wl = w.limb[Weight].value
+        body_total = wb + np.bincount(w.limb_body, weights=wl, minlength=w.B)
+        num = np.zeros((C, 3))
+        den = np.zeros(C)
+        np.add.at(num, bc[has_body], w.com[has_body] * body_total[has_body, None])
+        np.add.at(den, bc[has_body], body_total[has_body])
+        head_pos = T.position[self._head_rows]
+        com = np.where((den > 0)[:, None], num / np.maximum(den, 1e-12)[:, None], head_pos)
+        margin = support_margin(pts, mask, com[:, [0, 2]])
+
+        # Tilt against the ground plane under the footprint.
+        rr = w.footprint
+        x, z = T.position[:, 0], T.position[:, 2]
+        hx = (terrain.height_at(x + rr, z) - terrain.height_at(x - rr, z)) / (2 * rr)
+        hz = (terrain.height_at(x, z + rr) - terrain.height_at(x, z - rr)) / (2 * rr)
+        n = np.stack([-hx, np.ones_like(hx), -hz], axis=-1)
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+        up = T.rotation[:, :, 1]
+        tilt = np.degrees(np.arccos(np.clip((n * up).sum(-1), -1.0, 1.0)))
+        tilt_c = np.zeros(C)
+        cnt = np.zeros(C)
+        np.add.at(tilt_c, bc[has_body], tilt[has_body])
+        np.add.at(cnt, bc[has_body], 1.0)
+        tilt_c = tilt_c / np.maximum(cnt, 1.0)
+        bins = np.minimum((tilt_c / TILT_BIN_DEG).astype(np.int64), int(TILT_MAX_DEG / TILT_BIN_DEG))
+
+        h = self._head_rows
+        head_xz = T.position[h][:, [0, 2]]
+        moved = np.zeros(C) if self._prev_head_xz is None else np.linalg.norm(head_xz - self._prev_head_xz, axis=-1)
+        intent = np.minimum(np.hypot(I.forward[h], I.strafe[h]), 1.0)
+        speed = P.movement_speed[h] / np.maximum(wb[h], MIN_WEIGHT) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
+        commanded = speed * intent * w.dt
+
+        for c, k in enumerate(self._keys):
+            a = self._acc[k]
+            a.ticks += 1
+            a.skate = max(a.skate, skate_c[c])
+            a.pen = max(a.pen, pen_c[c])
+            a.float = max(a.float, float_c[c])
+            a.reach = max(a.reach, reach_c[c])
+            a.margin_min = min(a.margin_min, margin[c])
+            a.stable += int(margin[c] > 0)
+            a.violations += int(viol_c[c])
+            a.tilt[bins[c]] += 1
+            a.progress += moved[c]
+            a.commanded += commanded[c]
+
+        self._prev_tip = tip.copy()
+        self._prev_planted = planted.copy()
+        self._prev_head_xz = head_xz
+
+    def result(self, key: int) -> dict[str, float]:
+        """The metrics of one creature as a dict keyed by :data:`METRIC_KEYS`."""
+        a = self._acc[key]
+        if a.ticks:
+            cum = np.cumsum(a.tilt)
+            median_bin = int(np.searchsorted(cum, (a.ticks + 1) / 2.0))
+            tilt_med = (median_bin + 0.5) * TILT_BIN_DEG
+        else:
+            tilt_med = 0.0
+        return {
+            "foot_skate_max_m": float(a.skate),
+            "penetration_max_m": float(a.pen),
+            "float_max_m": float(a.float),
+            "stability_margin_min_m": float(a.margin_min) if a.ticks else 0.0,
+            "stable_fraction": a.stable / a.ticks if a.ticks else 1.0,
+            "neighbour_violations": int(a.violations),
+            "reach_error_max_m": float(a.reach),
+            "tilt_error_median_deg": float(tilt_med),
+            "progress_m": float(a.progress),
+            "commanded_m": float(a.commanded),
+            "ticks": int(a.ticks),
+        }

@@ -1,0 +1,201 @@
+"""Set-up: turn a :class:`CreatureSpec` into esper entities, placed and settled.
+
+:func:`spawn_creature` works in the *current* esper world, so it serves the
+headless :class:`~ecs_loco.Simulation` and a game's own world alike. It
+creates one body entity per section and one entity per limb, links
+opposites and same-side neighbours (for every creature: the thesis's
+automatic set-up silently lost these links), applies the starting pattern
+(thesis Appendix I/II, with its back-off loop replaced by an exact solve),
+puts the feet on the ground under their rest positions, and settles the body
+at its ride height and tilt. It uses small numpy arrays of this creature only
+and never repacks the world, so spawning many creatures stays linear.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import esper
+import numpy as np
+
+from components import (
+    AwarenessCircle,
+    Body,
+    Follow,
+    Limb,
+    Motion,
+    MovementIntent,
+    Target,
+    TipConstraint,
+    Transform,
+    Weight,
+)
+from components.limb import mid_index
+from ecs_loco.core.frames import body_rotation, yaw_rotation
+from ecs_loco.core.gait import pair_tilt, starting_displacement
+from ecs_loco.core.ik import solve_two_bone
+from ecs_loco.core.reach import max_fraction_within
+from ecs_loco.creatures import CreatureSpec
+
+#: Starting targets are backed off until the leg is stretched at most this much (of reach).
+START_STRETCH = 0.85
+#: Relative jitter of the starting pattern per creature, drawn from the world's seeded rng.
+PATTERN_JITTER = 0.2
+
+
+@dataclass(slots=True, eq=False)
+class SpawnedCreature:
+    """The entities of one creature: body sections (head first) and limbs in spec order."""
+
+    spec: CreatureSpec
+    bodies: tuple[int, ...]
+    limbs: tuple[int, ...]
+
+    @property
+    def head(self) -> int:
+        return self.bodies[0]
+
+
+def _finite(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def spawn_creature(
+    spec: CreatureSpec,
+    terrain,
+    x: float = 0.0,
+    z: float = 0.0,
+    heading_deg: float = 0.0,
+    rng: np.random.Generator | None = None,
+) -> SpawnedCreature:
+    """Create ``spec``'s entities in the current esper world, on ``terrain`` at (x, z).
+
+    Raises ValueError when a coordinate is not finite or the creature (any of
+    its sections) would stand outside the terrain; nothing is created then.
+    """
+    x, z, heading_deg = _finite("x", x), _finite("z", z), _finite("heading_deg", heading_deg)
+    spec = spec.validated()
+    yaw = math.radians(heading_deg)
+    fwd = np.array([math.sin(yaw), 0.0, math.cos(yaw)])
+    S = spec.sections
+    origins = np.array([[x, 0.0, z]]) - np.arange(S)[:, None] * spec.section_spacing * fwd
+    _, inside = terrain.ground_at(origins[:, 0], origins[:, 2])
+    if not np.all(inside):
+        xmin, xmax, zmin, zmax = terrain.bounds
+        raise ValueError(
+            f"spawn at x={x}, z={z} puts {spec.name!r} outside the terrain "
+            f"(x in [{xmin}, {xmax}], z in [{zmin}, {zmax}])"
+        )
+
+    params = dict(spec.params)
+    ride = float(params.get("ride_height", 0.5))
+    step_size = float(params.get("step_size", 1.0))
+    n = len(spec.limbs)
+    sec = np.array([l.section for l in spec.limbs])
+    rest = [np.asarray(l.rest_joints, np.float64) for l in spec.limbs]
+    hips = np.array([j[0] for j in rest])
+    feet = np.array([j[-1] for j in rest])
+    reach = np.array(
+        [np.linalg.norm(j[mid_index(j)] - j[0]) + np.linalg.norm(j[-1] - j[mid_index(j)]) for j in rest]
+    )
+
+    # Feet on the ground under their rest positions; targets displaced by the starting pattern.
+    R_yaw = yaw_rotation(yaw)
+    foot_w = origins[sec] + feet @ R_yaw.T
+    gy, ghit = terrain.ground_at(foot_w[:, 0], foot_w[:, 2])
+    foot_w[:, 1] = np.where(ghit, gy, terrain.height_at(foot_w[:, 0], foot_w[:, 2]))
+    body_y = np.empty(S)
+    for s in range(S):
+        body_y[s] = float(np.mean(foot_w[sec == s, 1])) + ride
+    origins[:, 1] = body_y
+
+    disp = np.zeros((n, 3))
+    if spec.starting_pattern:
+        jitter = 1.0 + PATTERN_JITTER * (rng.uniform(-1.0, 1.0) if rng is not None else 0.0)
+        disp[:, 2] = starting_displacement(n, step_size) * jitter
+        hip_w = origins[sec] + hips @ R_yaw.T
+        base = foot_w
+        moved = foot_w + disp @ R_yaw.T
+        t = max_fraction_within(base, moved, hip_w, START_STRETCH * reach)
+        disp *= t[:, None]
+
+    # Tilt from the feet as Gait would measure it, so the first tick starts settled.
+    pitch = np.zeros(S)
+    roll = np.zeros(S)
+    for s in range(S):
+        idx = np.flatnonzero(sec == s)
+        pitch[s], roll[s] = _settled_tilt(spec, idx, foot_w, yaw, float(params.get("realignment_threshold", 0.1)))
+
+    bodies: list[int] = []
+    for s in range(S):
+        comps = [
+            Body(starting_pattern=spec.starting_pattern, **params),
+            Transform(origins[s], yaw=yaw, pitch=pitch[s], roll=roll[s]),
+            Motion(),
+            MovementIntent(),
+            Weight(spec.body_weight),
+            AwarenessCircle(spec.awareness_radius),
+        ]
+        if s > 0:
+            comps.append(Follow(leader=bodies[s - 1], spacing=spec.section_spacing))
+        bodies.append(esper.create_entity(*comps))
+
+    limb_objs: list[Limb] = []
+    limb_ents: list[int] = []
+    for i, l in enumerate(spec.limbs):
+        b = bodies[l.section]
+        limb = Limb(b, rest[i], l.side, hint=l.hint, name=l.name)
+        R = body_rotation(yaw, pitch[l.section], roll[l.section])
+        o = origins[l.section]
+        jw = o + rest[i] @ R.T
+        m = mid_index(rest[i])
+        hint_w = o + R @ np.asarray(limb.hint)
+        mid, tip = solve_two_bone(jw[0], jw[m], jw[-1], foot_w[i], hint_w, check=False)
+        limb.root, limb.mid, limb.tip = jw[0], mid, foot_w[i]
+        target = Target(rest_offset=(feet[i][0], 0.0, feet[i][2]), displacement=disp[i])
+        target.position = foot_w[i] + R_yaw @ disp[i]
+        tc = TipConstraint(foot_w[i])
+        tc.destination = foot_w[i]
+        tc.lift_off = foot_w[i]
+        limb_objs.append(limb)
+        limb_ents.append(esper.create_entity(limb, tc, target, Weight(l.weight)))
+    for i in range(n):
+        limb_objs[i].opposite = limb_ents[i ^ 1]
+    for side in ("left", "right"):
+        order = sorted(
+            (i for i in range(n) if spec.limbs[i].side == side),
+            key=lambda i: (spec.limbs[i].section, -hips[i][2]),
+        )
+        for k, i in enumerate(order):
+            nb = []
+            if k > 0:
+                nb.append(limb_ents[order[k - 1]])
+            if k + 1 < len(order):
+                nb.append(limb_ents[order[k + 1]])
+            limb_objs[i].neighbours = tuple(nb)
+    return SpawnedCreature(spec, tuple(bodies), tuple(limb_ents))
+
+
+def _settled_tilt(spec: CreatureSpec, idx: np.ndarray, feet: np.ndarray, yaw: float, threshold: float):
+    """Pitch and roll of one section from its feet, as the Gait system measures them."""
+    left = [i for i in idx if spec.limbs[i].side == "left"]
+    right = [i for i in idx if spec.limbs[i].side == "right"]
+    roll_pairs = [(i, i ^ 1) for i in left if (i ^ 1) in set(idx)]
+    pitch_pairs = [(a, b) for side in (left, right) for a, b in zip(side, side[1:])]
+    out = []
+    for pairs, axis in ((pitch_pairs, "pitch"), (roll_pairs, "roll")):
+        if not pairs:
+            out.append(0.0)
+            continue
+        a = np.array([p[0] for p in pairs])
+        b = np.array([p[1] for p in pairs])
+        ang, spread = pair_tilt(feet[a], feet[b], yaw, axis, threshold)
+        w = (spread > 1e-3).astype(float)
+        out.append(float((ang * w).sum() / w.sum()) if w.sum() > 0 else 0.0)
+    return out[0], out[1]

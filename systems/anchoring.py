@@ -1,0 +1,52 @@
+"""Anchoring: keep each limb's target under the body, on walkable ground (thesis §3.1.1).
+
+A target sits at its rest offset plus its gait-pattern displacement, turned by
+the body's heading only (so tilting the body never drags targets about), led
+by up to half a step size in the direction of travel (in proportion to speed),
+and is cast straight down onto the walkable ground there. Where no ground is found
+(off the terrain's edge, a hole) the target keeps its last position and is
+marked not grounded, so the leg keeps its last foothold instead of reaching
+into nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import Body, Motion, MovementIntent, Target, Transform
+from systems.base import LocomotionSystem
+
+
+class Anchoring(LocomotionSystem):
+    reads = (
+        "Transform.position",
+        "Transform.yaw",
+        "Target.rest_offset",
+        "Target.displacement",
+        "Motion.velocity",
+        "Body.step_size",
+        "Body.movement_speed",
+    )
+    writes = ("Target.position", "Target.grounded")
+
+    def run(self, w) -> None:
+        if w.L == 0:
+            return
+        T, P = w.body[Transform], w.body[Body]
+        tg = w.limb[Target]
+        lb = w.limb_body
+        yaw = T.yaw[lb]
+        off = tg.rest_offset + tg.displacement
+        c, s = np.cos(yaw), np.sin(yaw)
+        # Lead the targets by half a step in the direction of travel, in
+        # proportion to speed, so a planted foot's range (from landing ahead
+        # to a step size behind) is centred on its rest position.
+        full = P.movement_speed / w.body_weight() * np.where(w.body[MovementIntent].sprint, P.sprint_multiplier, 1.0)
+        lead = w.body[Motion].velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
+        lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
+        x = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2] + lead[:, 0]
+        z = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2] + lead[:, 2]
+        y, hit = w.terrain.ground_at(x, z)
+        tg.grounded[:] = hit
+        new = np.stack([x, y, z], axis=-1)
+        tg.position[:] = np.where(hit[:, None], new, tg.position)

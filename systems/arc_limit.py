@@ -1,0 +1,50 @@
+"""ArcLimit: find the directions a body must not move in (thesis §3.6.3).
+
+Around each body, the awareness circle is probed at ``ARC_SAMPLES`` body-
+relative directions. A direction is blocked when the walkable ground there
+lies deeper below (or higher above) the ground under the body than the
+creature's longest leg chain, when there is no ground at all (off the
+terrain), or when the straight way there crosses an untraversable obstacle.
+The thesis only reacted to obstacles; drops are what the rule is for.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import AwarenessCircle, Body, Transform
+from components.weight import ARC_SAMPLES
+from ecs_loco.core.arclimit import sample_angles
+from systems.base import LocomotionSystem
+
+#: Obstacle probes run this fraction of the ride height above the ground.
+PROBE_HEIGHT = 0.25
+
+
+class ArcLimit(LocomotionSystem):
+    reads = ("Transform.position", "Transform.yaw", "AwarenessCircle.radius", "Body.ride_height")
+    writes = ("AwarenessCircle.blocked",)
+
+    def __init__(self, world) -> None:
+        super().__init__(world)
+        self._angles = sample_angles(ARC_SAMPLES)
+
+    def run(self, w) -> None:
+        if w.B == 0:
+            return
+        T = w.body[Transform]
+        circle = w.body[AwarenessCircle]
+        pos, yaw = T.position, T.yaw
+        ang = yaw[:, None] + self._angles[None, :]
+        r = circle.radius[:, None]
+        sx = pos[:, 0:1] + r * np.sin(ang)
+        sz = pos[:, 2:3] + r * np.cos(ang)
+        g0, hit0 = w.terrain.ground_at(pos[:, 0], pos[:, 2])
+        g, hit = w.terrain.ground_at(sx, sz)
+        limit = w.max_chain[:, None]
+        blocked = ~hit | (np.abs(g - g0[:, None]) > limit)
+        probe = PROBE_HEIGHT * w.body[Body].ride_height
+        a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)
+        b = np.stack([sx, g + probe[:, None], sz], axis=-1)
+        blocked |= w.terrain.segment_blocked(a, b)
+        circle.blocked[:] = blocked

@@ -1,0 +1,76 @@
+"""IK: bend every leg so its tip reaches its constraint (last in the tick).
+
+One batched call of :func:`ecs_loco.core.ik.solve_two_bone` over every limb
+in the world: each chain starts from its rest pose carried by the body's
+current transform (so nothing drifts from tick to tick), bends toward its
+knee hint, and reaches the TipConstraint position. Where the goal is within
+reach the tip is set to it exactly (so planted feet do not move by a single
+bit); where it is not, the leg points straight at it. Joints between root and
+mid, or mid and tip, ride rigidly on their segment in the leg's bend plane.
+Running last makes the drawn pose consistent: hips on the body, planted feet
+where they were planted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import Limb, TipConstraint, Transform
+from ecs_loco.core.ik import solve_two_bone
+from systems.base import LocomotionSystem
+
+
+class IK(LocomotionSystem):
+    reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position")
+    writes = ("Limb.root", "Limb.mid", "Limb.tip", "LocomotionWorld.joints")
+
+    def run(self, w) -> None:
+        if w.L == 0:
+            w.joints = np.zeros((0, 3, 3))
+            w.tick += 1
+            return
+        T = w.body[Transform]
+        limb = w.limb[Limb]
+        lb = w.limb_body
+        R = T.rotation[lb]
+        p = T.position[lb]
+
+        def world(v):
+            return p + np.einsum("lij,lj->li", R, v)
+
+        root, mid0, tip0, hint = world(w.rest_root), world(w.rest_mid), world(w.rest_tip), world(limb.hint)
+        goal = w.limb[TipConstraint].position
+        mid, tip = solve_two_bone(root, mid0, tip0, goal, hint, check=False)
+        d = np.linalg.norm(goal - root, axis=-1)
+        reachable = (d <= w.reach) & (d >= w.min_reach)
+        tip = np.where(reachable[:, None], goal, tip)
+        limb.root[:] = root
+        limb.mid[:] = mid
+        limb.tip[:] = tip
+        w.joints = self._chains(w, R, root, mid, tip)
+        w.tick += 1
+
+    @staticmethod
+    def _chains(w, R, root, mid, tip) -> np.ndarray:
+        """``(L, Jmax, 3)`` world joints: root, mid, tip and the inner joints that follow them."""
+        L = w.L
+        ar = np.arange(L)
+        joints = np.repeat(tip[:, None, :], w.rest_joints.shape[1], axis=1)
+        joints[:, 0] = root
+        joints[ar, w.mid_row] = mid
+        if len(w.inner_limb):
+            i = w.inner_limb
+            normal = np.cross(mid - root, tip - mid)
+            n_len = np.linalg.norm(normal, axis=-1, keepdims=True)
+            fallback = np.einsum("lij,lj->li", R, w.rest_normal)
+            normal = np.where(n_len > 1e-9, normal / np.maximum(n_len, 1e-12), fallback)
+            upper = w.inner_segment == 0
+            s0 = np.where(upper[:, None], root[i], mid[i])
+            s1 = np.where(upper[:, None], mid[i], tip[i])
+            u = s1 - s0
+            u /= np.maximum(np.linalg.norm(u, axis=-1, keepdims=True), 1e-12)
+            n = normal[i]
+            v = np.cross(n, u)
+            a, b, c = w.inner_local[:, 0:1], w.inner_local[:, 1:2], w.inner_local[:, 2:3]
+            joints[i, w.inner_joint] = s0 + a * u + b * v + c * n
+        return joints

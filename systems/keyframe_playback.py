@@ -1,0 +1,37 @@
+"""KeyframePlayback: the baseline creatures, a clip played back per entity.
+
+For each clip, one batched sample for all entities playing it: advance
+``time`` by ``dt·rate``, move the root along the clip's root motion from
+``origin`` in the entity's heading, put the root at the clip's height above
+the ground under it (a character controller keeps a keyframed creature on
+the ground; its feet do not adapt), and write world joint positions to
+``KeyframeAnimation.pose``. Runs after IK; it touches no procedural entity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import KeyframeAnimation, Transform
+from ecs_loco.core.frames import yaw_rotation
+from systems.base import LocomotionSystem
+
+
+class KeyframePlayback(LocomotionSystem):
+    reads = ("KeyframeAnimation.time", "KeyframeAnimation.rate", "KeyframeAnimation.origin", "Transform.yaw")
+    writes = ("KeyframeAnimation.time", "KeyframeAnimation.pose", "Transform.position")
+
+    def run(self, w) -> None:
+        if not w.clip_groups:
+            return
+        A, T = w.animated[KeyframeAnimation], w.animated[Transform]
+        A.time[:] += w.dt * A.rate
+        for g in w.clip_groups:
+            rows = g.rows
+            joints, root, _sp, _sy = g.clip.sample(A.time[rows])
+            R = yaw_rotation(T.yaw[rows])
+            pos = A.origin[rows] + np.einsum("nij,nj->ni", R, root * [1.0, 0.0, 1.0])
+            ground, _hit = w.terrain.ground_at(pos[:, 0], pos[:, 2])
+            pos[:, 1] = ground + root[:, 1]
+            T.position[rows] = pos
+            g.pose[:] = pos[:, None, None, :] + np.einsum("nij,nlkj->nlki", R, joints)

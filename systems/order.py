@@ -1,0 +1,85 @@
+"""The one place the order of a tick is written down.
+
+esper runs processors by descending priority. The seven locomotion systems
+take priorities 7000 down to 1000 in this order (DESIGN.md §4):
+
+==========  ================  ==================================================
+priority    system            why here
+==========  ================  ==================================================
+7000        ArcLimit          blocked arcs from the body's current place
+6000        Movement          input to motion, refusing blocked arcs and over-stretch
+5000        Anchoring         targets follow the moved body, cast onto the ground
+4000        Traversability    may each limb step to its new target?
+3000        Stepping          lift, swing along the arc, land on the destination
+2000        Gait              centre of mass, tilt and height from the new feet
+1000        IK                legs solved last: the drawn pose is consistent
+500         KeyframePlayback  the baseline creatures (independent of the above)
+==========  ================  ==================================================
+
+Insert your own processor between two of ours with
+``esper.add_processor(p, priority=priority_between(Movement, Anchoring))``;
+a game's processors at the default priority 0 run after the whole tick.
+"""
+
+from __future__ import annotations
+
+import esper
+
+from systems.anchoring import Anchoring
+from systems.arc_limit import ArcLimit
+from systems.base import LocomotionSystem
+from systems.gait import Gait
+from systems.ik import IK
+from systems.keyframe_playback import KeyframePlayback
+from systems.movement import Movement
+from systems.resources import LocomotionWorld
+from systems.stepping import Stepping
+from systems.traversability import Traversability
+
+SYSTEM_ORDER: tuple[type[LocomotionSystem], ...] = (
+    ArcLimit,
+    Movement,
+    Anchoring,
+    Traversability,
+    Stepping,
+    Gait,
+    IK,
+    KeyframePlayback,
+)
+
+PRIORITY: dict[type[LocomotionSystem], int] = {
+    **{cls: 1000 * (7 - i) for i, cls in enumerate(SYSTEM_ORDER[:7])},
+    KeyframePlayback: 500,
+}
+
+
+def priority_between(before: type[LocomotionSystem], after: type[LocomotionSystem]) -> int:
+    """A priority that runs a processor after ``before`` and before ``after``.
+
+    Raises ValueError unless ``before`` comes earlier in :data:`SYSTEM_ORDER` than ``after``.
+    """
+    for cls in (before, after):
+        if cls not in PRIORITY:
+            raise ValueError(f"{cls!r} is not one of the ecs-loco systems: {[c.__name__ for c in SYSTEM_ORDER]}")
+    if PRIORITY[before] <= PRIORITY[after]:
+        raise ValueError(f"{before.__name__} does not run before {after.__name__}")
+    return (PRIORITY[before] + PRIORITY[after]) // 2
+
+
+def build_systems(world: LocomotionWorld) -> list[LocomotionSystem]:
+    """One instance of every system, in tick order, bound to ``world``."""
+    return [cls(world) for cls in SYSTEM_ORDER]
+
+
+def install(world: LocomotionWorld) -> list[LocomotionSystem]:
+    """Add the systems to the *current* esper world at their priorities; returns them."""
+    systems = build_systems(world)
+    for s in systems:
+        esper.add_processor(s, priority=PRIORITY[type(s)])
+    return systems
+
+
+def uninstall() -> None:
+    """Remove ecs-loco's systems from the current esper world, leaving any others."""
+    for cls in SYSTEM_ORDER:
+        esper.remove_processor(cls)

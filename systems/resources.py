@@ -1,0 +1,355 @@
+"""The resource every locomotion system shares: terrain, clock, packed state.
+
+Components are the per-entity data; this is per-world data, kept apart from
+them. :meth:`LocomotionWorld.sync` looks at esper's cached queries and, only
+when the set of bodies or limbs changed, repacks their components into shared
+columns (one row per entity, ordered by body then entity id) and rebuilds the
+index arrays the systems use: each limb's body row, opposite row, neighbour
+rows, rest chain, tilt pairs. Between changes a tick touches no Python
+object per limb.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import esper
+import numpy as np
+
+from components import (
+    AwarenessCircle,
+    Body,
+    Follow,
+    KeyframeAnimation,
+    Limb,
+    Motion,
+    MovementIntent,
+    Target,
+    TipConstraint,
+    Transform,
+    Weight,
+)
+from components.limb import mid_index
+from ecs_loco.core.columns import Table, pack
+
+LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
+BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
+ANIMATED_COMPONENTS = (KeyframeAnimation, Transform)
+
+#: Weights below this divide speeds as if they were this (a weight of 0 would divide by zero).
+MIN_WEIGHT = 0.1
+
+
+class AssemblyError(ValueError):
+    """A body or limb entity is put together inconsistently; the message names the entity."""
+
+
+@dataclass(slots=True, eq=False)
+class ClipGroup:
+    """Keyframe entities sharing one clip: their rows in the animated tables."""
+
+    clip: object
+    rows: np.ndarray
+    pose: np.ndarray  # (n, L, J, 3) world joints, rows of the KeyframeAnimation.pose views
+
+
+class LocomotionWorld:
+    """Per-world state of ecs-loco, shared by its systems (a resource, not a component).
+
+    Parameters
+    ----------
+    terrain:
+        An :class:`ecs_loco.core.terrain.Terrain` (heightfield and obstacles).
+    dt:
+        Fixed tick length in seconds (> 0); every system advances by exactly this.
+    seed:
+        Seeds :attr:`rng`, the only randomness (the starting-pattern jitter at set-up).
+    """
+
+    def __init__(self, terrain, dt: float = 1.0 / 60.0, seed: int = 0) -> None:
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
+            raise TypeError(f"dt must be a number of seconds, got {dt!r}")
+        if not np.isfinite(dt) or dt <= 0:
+            raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise TypeError(f"seed must be an int, got {seed!r}")
+        self.terrain = terrain
+        self.dt = float(dt)
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(seed)
+        self.tick = 0
+        self.generation = 0
+        self._seen: tuple | None = None
+        self._seen_ids: tuple | None = None
+        self._empty()
+
+    # ------------------------------------------------------------------ packing
+
+    def _empty(self) -> None:
+        self.B = 0
+        self.L = 0
+        self.body_entities = np.zeros(0, np.int64)
+        self.limb_entities = np.zeros(0, np.int64)
+        self.body_row: dict[int, int] = {}
+        self.limb_row: dict[int, int] = {}
+        self.body = {c: Table(c._fields, 0) for c in BODY_COMPONENTS}
+        self.limb = {c: Table(c._fields, 0) for c in LIMB_COMPONENTS}
+        self.animated = {c: Table(c._fields, 0) for c in ANIMATED_COMPONENTS}
+        self.animated_entities = np.zeros(0, np.int64)
+        self.clip_groups: list[ClipGroup] = []
+        self._derive_limbs([])
+        self._derive_bodies([], {})
+        self.com = np.zeros((0, 3))
+        self.landed = np.zeros(0, bool)
+        self.lifted = np.zeros(0, bool)
+
+    def sync(self) -> bool:
+        """Repack if bodies, limbs or keyframe entities changed; True when it did.
+
+        Cheap when nothing changed (three cached esper queries compared by
+        identity). Raises :class:`AssemblyError` (a ValueError) naming the
+        entity when a limb names a body that is not a complete body entity, an
+        opposite or neighbour that is not a limb, or has no opposite; the world
+        state is left as it was.
+        """
+        limbs = esper.get_components(*LIMB_COMPONENTS)
+        bodies = esper.get_components(*BODY_COMPONENTS)
+        follows = esper.get_component(Follow)
+        animated = esper.get_components(*ANIMATED_COMPONENTS)
+        seen = (limbs, bodies, follows, animated)
+        if self._seen is not None and all(a is b for a, b in zip(seen, self._seen)):
+            return False
+        ids = tuple(_identity(q) for q in seen)
+        if ids != self._seen_ids:
+            self._repack(limbs, bodies, follows, animated)
+        changed = ids != self._seen_ids
+        self._seen, self._seen_ids = seen, ids
+        return changed
+
+    def _repack(self, limbs, bodies, follows, animated) -> None:
+        bodies = sorted(bodies, key=lambda ec: ec[0])
+        body_row = {e: i for i, (e, _) in enumerate(bodies)}
+        limb_ents = {e for e, _ in limbs}
+        for e, (limb, *_rest) in limbs:
+            if limb.body not in body_row:
+                raise AssemblyError(
+                    f"limb entity {e} ({limb.name or 'unnamed'}) names body {limb.body}, which is not a "
+                    f"body entity with {', '.join(c.__name__ for c in BODY_COMPONENTS)}"
+                )
+            if limb.opposite is None:
+                raise AssemblyError(f"limb entity {e} ({limb.name or 'unnamed'}) has no opposite limb: pair it")
+            if limb.opposite not in limb_ents:
+                raise AssemblyError(
+                    f"limb entity {e} ({limb.name or 'unnamed'}) names opposite {limb.opposite}, "
+                    f"which is not a limb entity"
+                )
+            for n in limb.neighbours:
+                if n not in limb_ents:
+                    raise AssemblyError(
+                        f"limb entity {e} ({limb.name or 'unnamed'}) names neighbour {n}, which is not a limb entity"
+                    )
+        for e, f in follows:
+            if e in body_row and f.leader not in body_row:
+                raise AssemblyError(f"body entity {e} follows {f.leader}, which is not a body entity")
+        limbs = sorted(limbs, key=lambda ec: (body_row[ec[1][0].body], ec[0]))
+        limb_row = {e: i for i, (e, _) in enumerate(limbs)}
+
+        self.B, self.L = len(bodies), len(limbs)
+        self.body_entities = np.array([e for e, _ in bodies], np.int64)
+        self.limb_entities = np.array([e for e, _ in limbs], np.int64)
+        self.body_row, self.limb_row = body_row, limb_row
+        self.body = {c: pack(c, [comps[k] for _, comps in bodies]) for k, c in enumerate(BODY_COMPONENTS)}
+        self.limb = {c: pack(c, [comps[k] for _, comps in limbs]) for k, c in enumerate(LIMB_COMPONENTS)}
+        self._derive_limbs(limbs)
+        self._derive_bodies(bodies, {e: f for e, f in follows if e in body_row})
+        self._pack_animated(animated)
+        pos = self.body[Transform].position
+        self.com = pos.copy()
+        self.landed = np.zeros(self.L, bool)
+        self.lifted = np.zeros(self.L, bool)
+        self.generation += 1
+
+    def _derive_limbs(self, limbs) -> None:
+        L = len(limbs)
+        row = self.limb_row
+        limb_objs = [comps[0] for _, comps in limbs]
+        self.limb_body = np.array([self.body_row[l.body] for l in limb_objs], np.int64).reshape(L)
+        self.opposite = np.array([row[l.opposite] for l in limb_objs], np.int64).reshape(L)
+        k = max((len(l.neighbours) for l in limb_objs), default=0)
+        nb = np.full((L, k), -1, np.int64)
+        for i, l in enumerate(limb_objs):
+            for j, n in enumerate(l.neighbours):
+                nb[i, j] = row[n]
+        self.neighbours = nb
+        # Limbs that must not be in the air together: opposite and neighbours, made symmetric
+        # so two limbs always agree which of them may lift.
+        links: list[set[int]] = [set() for _ in range(L)]
+        for i in range(L):
+            for j in [int(self.opposite[i]), *(int(n) for n in nb[i] if n >= 0)]:
+                if j != i:
+                    links[i].add(j)
+                    links[j].add(i)
+        kc = max((len(s) for s in links), default=0)
+        conflicts = np.full((L, kc), -1, np.int64)
+        for i, s in enumerate(links):
+            conflicts[i, : len(s)] = sorted(s)
+        self.conflicts = conflicts
+        self.is_left = np.array([l.side == "left" for l in limb_objs], bool).reshape(L)
+        counts = np.array([len(l.rest_joints) for l in limb_objs], np.int64).reshape(L)
+        self.joint_count = counts
+        jmax = int(counts.max()) if L else 3
+        rest = np.zeros((L, jmax, 3))
+        mids = np.zeros(L, np.int64)
+        for i, l in enumerate(limb_objs):
+            j = l.rest_joints
+            rest[i, : len(j)] = j
+            rest[i, len(j) :] = j[-1]
+            mids[i] = mid_index(j)
+        self.rest_joints = rest
+        self.mid_row = mids
+        ar = np.arange(L)
+        self.rest_root = rest[:, 0].copy()
+        self.rest_mid = rest[ar, mids].copy()
+        self.rest_tip = rest[ar, counts - 1].copy()
+        upper = np.linalg.norm(self.rest_mid - self.rest_root, axis=-1)
+        lower = np.linalg.norm(self.rest_tip - self.rest_mid, axis=-1)
+        self.reach = upper + lower
+        self.min_reach = np.abs(upper - lower)
+        bones = np.linalg.norm(np.diff(rest, axis=1), axis=-1)
+        self.chain_length = bones.sum(axis=1)
+        self._derive_intermediates(limb_objs)
+        self._derive_pairs(limb_objs)
+
+    def _derive_intermediates(self, limb_objs) -> None:
+        """Inner joints other than mid, as coordinates in their segment's frame."""
+        li, ji, seg, local = [], [], [], []
+        for i, l in enumerate(limb_objs):
+            j = l.rest_joints
+            m = self.mid_row[i]
+            n = _unit(np.cross(j[m] - j[0], j[-1] - j[m]), fallback=np.array([1.0, 0.0, 0.0]))
+            for q in range(1, len(j) - 1):
+                if q == m:
+                    continue
+                s0, s1 = (j[0], j[m]) if q < m else (j[m], j[-1])
+                u = _unit(s1 - s0, fallback=np.array([0.0, -1.0, 0.0]))
+                v = np.cross(n, u)
+                d = j[q] - s0
+                li.append(i)
+                ji.append(q)
+                seg.append(0 if q < m else 1)
+                local.append((d @ u, d @ v, d @ n))
+        self.inner_limb = np.array(li, np.int64)
+        self.inner_joint = np.array(ji, np.int64)
+        self.inner_segment = np.array(seg, np.int64)
+        self.inner_local = np.array(local, np.float64).reshape(-1, 3)
+        # Rest bend-plane normals in body frame, the fallback when a solved leg is straight.
+        if limb_objs:
+            self.rest_normal = _unit(
+                np.cross(self.rest_mid - self.rest_root, self.rest_tip - self.rest_mid),
+                fallback=np.array([1.0, 0.0, 0.0]),
+            )
+        else:
+            self.rest_normal = np.zeros((0, 3))
+
+    def _derive_pairs(self, limb_objs) -> None:
+        """Left-right pairs (limb, opposite) and front-hind pairs (same-side neighbours)."""
+        lr = [(i, int(self.opposite[i])) for i in range(len(limb_objs)) if self.is_left[i]]
+        fh = set()
+        for i in range(len(limb_objs)):
+            for n in self.neighbours[i]:
+                if n >= 0 and self.is_left[n] == self.is_left[i]:
+                    fh.add((min(i, int(n)), max(i, int(n))))
+        lr_arr = np.array(lr, np.int64).reshape(-1, 2)
+        fh_arr = np.array(sorted(fh), np.int64).reshape(-1, 2)
+        # A pair tilts every body it touches (a centipede's pairs span two sections).
+        def attribute(pairs):
+            out = []
+            for a, b in pairs:
+                ba, bb = int(self.limb_body[a]), int(self.limb_body[b])
+                out.append((a, b, ba))
+                if bb != ba:
+                    out.append((a, b, bb))
+            return np.array(out, np.int64).reshape(-1, 3)
+
+        self.roll_pairs = attribute(lr_arr)
+        self.pitch_pairs = attribute(fh_arr)
+
+    def _derive_bodies(self, bodies, follows: dict[int, Follow]) -> None:
+        B = len(bodies)
+        self.limb_count = np.bincount(self.limb_body, minlength=B) if B else np.zeros(0, np.int64)
+        self.body_limb_start = np.concatenate([[0], np.cumsum(self.limb_count)[:-1]]).astype(np.int64)
+        self.max_chain = np.zeros(B)
+        if self.L:
+            np.maximum.at(self.max_chain, self.limb_body, self.chain_length)
+        self.leader = np.full(B, -1, np.int64)
+        self.spacing = np.zeros(B)
+        for e, f in follows.items():
+            self.leader[self.body_row[e]] = self.body_row[f.leader]
+            self.spacing[self.body_row[e]] = f.spacing
+        depth = np.zeros(B, np.int64)
+        chain_root = np.arange(B)
+        for b in range(B):
+            seen = {b}
+            r = b
+            while self.leader[r] >= 0:
+                r = int(self.leader[r])
+                if r in seen:
+                    raise AssemblyError(f"body entity {int(self.body_entities[b])} is in a Follow cycle")
+                seen.add(r)
+                depth[b] += 1
+            chain_root[b] = r
+        self.chain_root = chain_root
+        self.follow_levels = [np.flatnonzero(depth == d) for d in range(1, int(depth.max(initial=0)) + 1)]
+        # Footprint radius: how far the rest feet spread, for the ground plane under a body.
+        spread = np.zeros(B)
+        if self.L:
+            r = np.linalg.norm(self.rest_tip[:, [0, 2]], axis=1)
+            np.maximum.at(spread, self.limb_body, r)
+        self.footprint = np.maximum(spread, 0.1)
+
+    def _pack_animated(self, animated) -> None:
+        animated = sorted(animated, key=lambda ec: ec[0])
+        self.animated_entities = np.array([e for e, _ in animated], np.int64)
+        self.animated = {c: pack(c, [comps[k] for _, comps in animated]) for k, c in enumerate(ANIMATED_COMPONENTS)}
+        groups: dict[int, list[int]] = {}
+        clips = {}
+        for i, (_, (anim, _t)) in enumerate(animated):
+            groups.setdefault(id(anim.clip), []).append(i)
+            clips[id(anim.clip)] = anim.clip
+        self.clip_groups = []
+        for key, rows in groups.items():
+            clip = clips[key]
+            pose = np.zeros((len(rows),) + clip.joints.shape[1:])
+            for n, r in enumerate(rows):
+                anim = animated[r][1][0]
+                pose[n] = anim.pose
+                anim.pose = pose[n]
+            self.clip_groups.append(ClipGroup(clip, np.array(rows, np.int64), pose))
+
+    # ------------------------------------------------------------------ helpers
+
+    def body_weight(self) -> np.ndarray:
+        """``(B,)`` body weights, floored at :data:`MIN_WEIGHT` for use as divisors."""
+        return np.maximum(self.body[Weight].value, MIN_WEIGHT)
+
+    def limb_weight(self) -> np.ndarray:
+        """``(L,)`` limb weights, floored at :data:`MIN_WEIGHT` for use as divisors."""
+        return np.maximum(self.limb[Weight].value, MIN_WEIGHT)
+
+    def hips(self, position=None, rotation=None) -> np.ndarray:
+        """``(L, 3)`` world hip positions for body poses (default: the current ones)."""
+        T = self.body[Transform]
+        position = T.position if position is None else position
+        rotation = T.rotation if rotation is None else rotation
+        lb = self.limb_body
+        return position[lb] + np.einsum("lij,lj->li", rotation[lb], self.rest_root)
+
+
+def _identity(query) -> tuple:
+    return tuple((e, *map(id, c)) if isinstance(c, tuple) else (e, id(c)) for e, c in query)
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    ok = n > 1e-12
+    return np.where(ok, v / np.where(ok, n, 1.0), fallback)

@@ -1,0 +1,109 @@
+"""Stepping: when a leg lifts, where it goes, and how (thesis §3.1 and §3.2).
+
+A planted limb starts a step when all of these hold:
+
+- its tip is farther than ``step_size`` from its target, or its hip has moved
+  so far that the planted leg is stretched past ``REACH_TRIGGER`` of its reach
+  (the thesis's reach clause was dead code);
+- its target is on walkable ground and traversable;
+- its opposite limb and its same-side neighbours are planted, and none of
+  them starts a step this same tick with a better claim (the one farther
+  from its target goes first; ties go to the lower row). The rule holds for
+  every creature, built in code or set up automatically.
+
+At lift-off the destination is fixed: the target plus the body's ground
+velocity times the step's duration (where the target will be when the foot
+lands), cast onto the ground. The tip then follows the arc
+``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
+destination when ``s`` reaches 1. A step lasts ``limb weight / step_speed``
+seconds, divided by ``sprint_multiplier`` while sprinting: sprinting makes
+steps faster, never slower. Steps advance by the fixed tick, so where a foot
+lands does not depend on the frame rate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import Body, Motion, MovementIntent, Target, TipConstraint
+from ecs_loco.core.arc import arc_point
+from systems.base import LocomotionSystem
+
+#: A planted leg stretched past this fraction of its reach steps even if its target is near.
+REACH_TRIGGER = 0.9
+
+
+class Stepping(LocomotionSystem):
+    reads = (
+        "Target.position",
+        "Target.grounded",
+        "Target.traversable",
+        "Body.step_size",
+        "Body.step_height",
+        "Body.step_speed",
+        "Body.sprint_multiplier",
+        "MovementIntent.sprint",
+        "Motion.velocity",
+        "Weight.value (limb)",
+        "Transform (hips)",
+    )
+    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed")
+
+    def run(self, w) -> None:
+        if w.L == 0:
+            return
+        tc, tg = w.limb[TipConstraint], w.limb[Target]
+        P = w.body[Body]
+        lb = w.limb_body
+        planted = tc.planted.copy()
+
+        dist = np.linalg.norm(tc.position - tg.position, axis=-1)
+        step_size = P.step_size[lb]
+        stretch = np.linalg.norm(w.hips() - tc.position, axis=-1) / w.reach
+        want = planted & tg.grounded & tg.traversable & ((dist > step_size) | (stretch > REACH_TRIGGER))
+
+        air = ~planted
+        nb = w.conflicts
+        busy = np.any((nb >= 0) & air[np.maximum(nb, 0)], axis=1)
+        cand = want & ~busy
+        start = cand & ~self._outranked(w, cand, np.maximum(dist / step_size, stretch / REACH_TRIGGER))
+
+        if np.any(start):
+            idx = np.flatnonzero(start)
+            b = lb[idx]
+            sprint = w.body[MovementIntent].sprint[b]
+            duration = w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
+            duration = np.maximum(duration, w.dt)
+            lead = w.body[Motion].velocity[b] * duration[:, None]
+            dest = tg.position[idx] + lead
+            y, hit = w.terrain.ground_at(dest[:, 0], dest[:, 2])
+            dest[:, 1] = y
+            dest = np.where(hit[:, None], dest, tg.position[idx])
+            tc.lift_off[idx] = tc.position[idx]
+            tc.destination[idx] = dest
+            tc.duration[idx] = duration
+            tc.progress[idx] = 0.0
+            tc.planted[idx] = False
+
+        moving = ~tc.planted
+        landed = np.zeros(w.L, bool)
+        if np.any(moving):
+            idx = np.flatnonzero(moving)
+            s = np.minimum(tc.progress[idx] + w.dt / tc.duration[idx], 1.0)
+            tc.progress[idx] = s
+            tc.position[idx] = arc_point(tc.lift_off[idx], tc.destination[idx], s, P.step_height[lb[idx]])
+            done = s >= 1.0
+            tc.planted[idx[done]] = True
+            landed[idx[done]] = True
+        w.lifted = start
+        w.landed = landed
+
+    @staticmethod
+    def _outranked(w, cand: np.ndarray, claim: np.ndarray) -> np.ndarray:
+        """Candidates that a conflicting candidate (opposite or neighbour) beats this tick."""
+        rows = np.arange(w.L)
+        nb = w.conflicts
+        valid = nb >= 0
+        o = np.maximum(nb, 0)
+        beats = (claim[o] > claim[:, None]) | ((claim[o] == claim[:, None]) & (o < rows[:, None]))
+        return np.any(valid & cand[o] & beats, axis=1)
