@@ -272,7 +272,7 @@ def _centipede() -> CreatureSpec:
         parts.append(BodyPart(f"segment{s}", (0.0, 0.0, 0.0), (0.32, 0.2, 0.62), section=s))
         for side in ("left", "right"):
             limbs.append(
-                _leg(f"{side[0].upper()}{s + 1}", side, (0.25, 0.0, 0.0), 0.0, 0.4, 0.25, 0.85, -ride, section=s)
+                _leg(f"{side[0].upper()}{s + 1}", side, (0.25, 0.0, 0.0), 0.0, 0.45, 0.35, 0.8, -ride, section=s)
             )
     parts.insert(1, BodyPart("head", (0.0, 0.02, 0.7), (0.26, 0.16, 0.25), section=0))
     return CreatureSpec(
@@ -280,7 +280,7 @@ def _centipede() -> CreatureSpec:
         tuple(limbs),
         tuple(parts),
         body_weight=1.0,
-        params={"ride_height": ride, "step_size": 0.5, "step_height": 0.25, "movement_speed": 2.0},
+        params={"ride_height": ride, "step_size": 0.6, "step_height": 0.25, "movement_speed": 1.5, "step_speed": 5.0},
         sections=n,
         section_spacing=1.25,
         awareness_radius=1.1,

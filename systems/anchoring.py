@@ -3,8 +3,9 @@
 A target sits at its rest offset plus its gait-pattern displacement, turned by
 the body's heading only (so tilting the body never drags targets about), led
 by up to half a step size in the direction of travel (in proportion to speed),
-and is cast straight down onto the walkable ground there. Where no ground is found
-(off the terrain's edge, a hole) the target keeps its last position and is
+and is cast straight down onto the walkable ground there. Where no foothold is found
+(off the terrain's edge, a face steeper than ``MAX_FOOTHOLD_SLOPE_DEG``, ground
+beyond the leg's reach below or above the hip) the target keeps its last position and is
 marked not grounded, so the leg keeps its last foothold instead of reaching
 into nothing.
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from components import Body, Motion, MovementIntent, Target, Transform
+from ecs_loco.core.footing import foothold
 from systems.base import LocomotionSystem
 
 
@@ -42,11 +44,16 @@ class Anchoring(LocomotionSystem):
         # proportion to speed, so a planted foot's range (from landing ahead
         # to a step size behind) is centred on its rest position.
         full = P.movement_speed / w.body_weight() * np.where(w.body[MovementIntent].sprint, P.sprint_multiplier, 1.0)
-        lead = w.body[Motion].velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
+        M = w.body[Motion]
+        velocity = M.velocity * M.speed_scale[:, None]
+        lead = velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
         lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
         x = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2] + lead[:, 0]
         z = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2] + lead[:, 2]
-        y, hit = w.terrain.ground_at(x, z)
+        y, hit = foothold(w.terrain, x, z)
+        # Ground farther below (or above) the hip than the leg reaches is no foothold.
+        hip_y = w.hips()[:, 1]
+        hit &= np.abs(hip_y - y) < w.reach
         tg.grounded[:] = hit
         new = np.stack([x, y, z], axis=-1)
         tg.position[:] = np.where(hit[:, None], new, tg.position)

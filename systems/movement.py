@@ -85,54 +85,78 @@ class Movement(LocomotionSystem):
 
         d = vel * dt
         dyaw = yaw_rate * dt
-        scale = self._reach_scale(w, d, dyaw, P.stretch_limit)
-        d *= scale[:, None]
-        dyaw *= scale
+        pos0, yaw0 = T.position.copy(), T.yaw.copy()
+        scale = self._reach_scale(w, pos0, yaw0, *self._moved(w, pos0, yaw0, d, dyaw))
+        pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
+        pos1, yaw1, held = self._guard(w, pos0, yaw0, pos1, yaw1)
+        scale = np.where(held, 0.0, scale)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
         M.velocity[:] = vel
         M.yaw_rate[:] = yaw_rate
         M.speed_scale[:] = scale
-        T.position[:, 0] += d[:, 0]
-        T.position[:, 2] += d[:, 2]
-        T.yaw[:] += dyaw
-        self._follow(w)
+        T.position[:] = pos1
+        T.yaw[:] = yaw1
 
-    def _reach_scale(self, w, d, dyaw, stretch_limit) -> np.ndarray:
-        """Per-body fraction of this tick's move that keeps every planted leg in reach."""
-        scale = np.ones(w.B)
-        if w.L == 0:
-            return scale
-        T = w.body[Transform]
-        tc = w.limb[TipConstraint]
-        root = w.chain_root
-        # Followers are dragged by their chain's head: move their hips with the head's translation.
-        d_chain = d[root]
-        yaw1 = T.yaw + np.where(w.leader < 0, dyaw, 0.0)
-        R1 = body_rotation(yaw1, T.pitch, T.roll)
-        h0 = w.hips()
-        h1 = w.hips(T.position + d_chain, R1)
-        lb = w.limb_body
-        t = max_fraction_within(h0, h1, tc.position, stretch_limit[lb] * w.reach)
-        t = np.where(tc.planted, t, 1.0)
-        np.minimum.at(scale, lb, t)
-        chain = np.ones(w.B)
-        np.minimum.at(chain, root, scale)
-        return chain[root]
-
-    def _follow(self, w) -> None:
-        T = w.body[Transform]
-        pos = T.position
+    @staticmethod
+    def _moved(w, pos0, yaw0, d, dyaw):
+        """Positions and yaws after moving leaders by ``d``, ``dyaw`` and pulling followers after them."""
+        pos = pos0.copy()
+        yaw = yaw0 + dyaw
+        pos[:, 0] += d[:, 0]
+        pos[:, 2] += d[:, 2]
         for rows in w.follow_levels:
             lead = pos[w.leader[rows]]
             back = pos[rows] - lead
             back[:, 1] = 0.0
             n = np.linalg.norm(back, axis=-1)
-            fwd_yaw = T.yaw[w.leader[rows]]
+            lead_yaw = yaw[w.leader[rows]]
             # A section exactly on its leader falls back along the leader's heading.
-            fallback = -np.stack([np.sin(fwd_yaw), np.zeros(len(rows)), np.cos(fwd_yaw)], -1)
+            fallback = -np.stack([np.sin(lead_yaw), np.zeros(len(rows)), np.cos(lead_yaw)], -1)
             u = np.where((n > 1e-9)[:, None], back / np.maximum(n, 1e-9)[:, None], fallback)
             target = lead + u * w.spacing[rows][:, None]
             pos[rows, 0] = target[:, 0]
             pos[rows, 2] = target[:, 2]
-            T.yaw[rows] = np.arctan2(-u[:, 0], -u[:, 2])
+            yaw[rows] = np.arctan2(-u[:, 0], -u[:, 2])
+        return pos, yaw
+
+    @staticmethod
+    def _hips(w, pos, yaw):
+        T = w.body[Transform]
+        return w.hips(pos, body_rotation(yaw, T.pitch, T.roll))
+
+    def _reach_scale(self, w, pos0, yaw0, pos1, yaw1) -> np.ndarray:
+        """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
+        scale = np.ones(w.B)
+        if w.L == 0:
+            return scale
+        tc = w.limb[TipConstraint]
+        limit = w.body[Body].stretch_limit[w.limb_body] * w.reach
+        t = max_fraction_within(self._hips(w, pos0, yaw0), self._hips(w, pos1, yaw1), tc.position, limit)
+        t = np.where(tc.planted, t, 1.0)
+        np.minimum.at(scale, w.limb_body, t)
+        chain = np.ones(w.B)
+        np.minimum.at(chain, w.chain_root, scale)
+        return chain[w.chain_root]
+
+    def _guard(self, w, pos0, yaw0, pos1, yaw1):
+        """Undo the move of any chain that would leave a planted foot out of the leg's reach.
+
+        Followers move non-linearly, so the linear reach estimate can be off
+        for them; this exact check keeps planted feet from ever sliding.
+        """
+        held = np.zeros(w.B, bool)
+        if w.L == 0:
+            return pos1, yaw1, held
+        tc = w.limb[TipConstraint]
+        d0 = np.linalg.norm(self._hips(w, pos0, yaw0) - tc.position, axis=-1)
+        d1 = np.linalg.norm(self._hips(w, pos1, yaw1) - tc.position, axis=-1)
+        bad = tc.planted & (d1 > w.reach) & (d1 > d0)
+        if not np.any(bad):
+            return pos1, yaw1, held
+        chain_bad = np.zeros(w.B, bool)
+        chain_bad[w.chain_root[w.limb_body[bad]]] = True
+        held = chain_bad[w.chain_root]
+        pos1 = np.where(held[:, None], pos0, pos1)
+        yaw1 = np.where(held, yaw0, yaw1)
+        return pos1, yaw1, held

@@ -13,7 +13,9 @@ A planted limb starts a step when all of these hold:
 
 At lift-off the destination is fixed: the target plus the body's ground
 velocity times the step's duration (where the target will be when the foot
-lands), cast onto the ground. The tip then follows the arc
+lands), pulled in toward where the hip will be so the leg lands at most
+``LANDING_STRETCH`` of its reach (a step that lands out of reach would have
+to be taken again at once), and cast onto the ground. The tip then follows the arc
 ``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
 destination when ``s`` reaches 1. A step lasts ``limb weight / step_speed``
 seconds, divided by ``sprint_multiplier`` while sprinting: sprinting makes
@@ -27,10 +29,14 @@ import numpy as np
 
 from components import Body, Motion, MovementIntent, Target, TipConstraint
 from ecs_loco.core.arc import arc_point
+from ecs_loco.core.footing import foothold
 from systems.base import LocomotionSystem
+from systems.traversability import TRIM
 
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
 REACH_TRIGGER = 0.9
+#: A step's destination is pulled in toward the (predicted) hip to land at most this stretched.
+LANDING_STRETCH = 0.8
 
 
 class Stepping(LocomotionSystem):
@@ -66,19 +72,30 @@ class Stepping(LocomotionSystem):
         nb = w.conflicts
         busy = np.any((nb >= 0) & air[np.maximum(nb, 0)], axis=1)
         cand = want & ~busy
-        start = cand & ~self._outranked(w, cand, np.maximum(dist / step_size, stretch / REACH_TRIGGER))
-
-        if np.any(start):
-            idx = np.flatnonzero(start)
+        idx = np.flatnonzero(cand)
+        if len(idx):
             b = lb[idx]
             sprint = w.body[MovementIntent].sprint[b]
             duration = w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
             duration = np.maximum(duration, w.dt)
-            lead = w.body[Motion].velocity[b] * duration[:, None]
-            dest = tg.position[idx] + lead
-            y, hit = w.terrain.ground_at(dest[:, 0], dest[:, 2])
+            M = w.body[Motion]
+            lead = M.velocity[b] * M.speed_scale[b][:, None] * duration[:, None]
+            hip = w.hips()[idx] + lead
+            dest = self._within_reach(w, idx, tg.position[idx] + lead, hip)
+            y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
             dest[:, 1] = y
-            dest = np.where(hit[:, None], dest, tg.position[idx])
+            # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
+            # untraversable obstacle, is no foothold: the limb stays planted.
+            com = w.com[lb[idx]]
+            ok = hit & (np.linalg.norm(dest - hip, axis=-1) <= w.reach[idx])
+            ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com))
+            cand[idx[~ok]] = False
+            keep = ok
+            idx, duration, dest = idx[keep], duration[keep], dest[keep]
+        start = cand & ~self._outranked(w, cand, np.maximum(dist / step_size, stretch / REACH_TRIGGER))
+        if np.any(start):
+            chosen = start[idx]
+            idx, duration, dest = idx[chosen], duration[chosen], dest[chosen]
             tc.lift_off[idx] = tc.position[idx]
             tc.destination[idx] = dest
             tc.duration[idx] = duration
@@ -97,6 +114,20 @@ class Stepping(LocomotionSystem):
             landed[idx[done]] = True
         w.lifted = start
         w.landed = landed
+
+    @staticmethod
+    def _within_reach(w, idx: np.ndarray, dest: np.ndarray, hip: np.ndarray) -> np.ndarray:
+        """Pull destinations toward the hip (on the ground plane) to land within LANDING_STRETCH of reach."""
+        r = LANDING_STRETCH * w.reach[idx]
+        d = dest - hip
+        dy = d[:, 1]
+        flat = np.hypot(d[:, 0], d[:, 2])
+        allowed = np.sqrt(np.maximum(r * r - dy * dy, 0.0))
+        k = np.where(flat > allowed, allowed / np.maximum(flat, 1e-12), 1.0)
+        out = dest.copy()
+        out[:, 0] = hip[:, 0] + d[:, 0] * k
+        out[:, 2] = hip[:, 2] + d[:, 2] * k
+        return out
 
     @staticmethod
     def _outranked(w, cand: np.ndarray, claim: np.ndarray) -> np.ndarray:

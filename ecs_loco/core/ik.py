@@ -265,8 +265,8 @@ def _solve(ws, A, B, C, T, H, hint_weight, position_weight):
     l2 = np.sqrt(l2s, out=S())
     d = np.sqrt(d2, out=S())
     reach = np.add(l1, l2, out=S())
-    shortest = np.subtract(l1, l2, out=S())
-    np.abs(shortest, out=shortest)
+    diff = np.subtract(l1, l2, out=S())
+    shortest = np.abs(diff, out=S())
     r = np.clip(d, shortest, reach, out=S())  # where the tip ends up from the root
 
     # Bend plane: unit AB (e1), unit bend axis (k) and f = k x e1 towards the tip.
@@ -288,21 +288,20 @@ def _solve(ws, A, B, C, T, H, hint_weight, position_weight):
         )
     f = _cross(ws, k, e1)
 
-    # Angle α at the root between AB and the solved AC: cosine by the law of
-    # cosines, sine from Heron's product (exactly 0 for a straight leg).
+    # Angle α at the root between AB and the solved AC, by the law of cosines
+    # with l1² - l2² written as (l1 - l2)(l1 + l2) (no cancellation when the
+    # bones are nearly equal), and the sine from Heron's product, whose factors
+    # are exactly 0 for a straight or a fully folded leg (r was clipped).
     den = np.multiply(l1, r, out=S())
     den *= 2.0
     cos_a = np.multiply(r, r, out=S())
-    cos_a += l1s
-    cos_a -= l2s
+    cos_a += np.multiply(diff, reach, out=ws.tmp)
     cos_a /= den
     np.clip(cos_a, -1.0, 1.0, out=cos_a)
-    sin_a = np.add(r, l2, out=S())
-    sin_a -= l1
-    factor = np.subtract(reach, r, out=S())
+    sin_a = np.subtract(r, diff, out=S())
+    factor = np.add(r, diff, out=diff)
     sin_a *= factor
-    np.add(r, l1, out=factor)
-    factor -= l2
+    np.subtract(reach, r, out=factor)
     sin_a *= factor
     np.add(r, reach, out=factor)
     sin_a *= factor

@@ -17,29 +17,39 @@ has no support at all and gets :data:`NO_SUPPORT`.
 How it is computed
 ------------------
 Everything is vectorised over the batch ``B``; the only Python loop runs over
-the ``N`` foot slots. For every ordered pair ``(i, j)`` of feet the directed
-line ``i -> j`` is a hull edge (hull on its left) when no foot lies to its
-right by more than a tolerance. Every true hull edge passes this test, and every
-pair that passes joins two feet, so the accepted segments lie inside the hull.
+the ``N`` foot slots (``O(B N^3)`` work in all). For a pair of feet ``(i, j)``
+the directed line ``i -> j`` is accepted as a hull edge (hull on its left) when
+no foot lies to its right by more than a tolerance; ``j -> i`` is the mirror
+test, so each unordered pair is examined once. Every true hull edge is
+accepted, and every accepted segment joins two feet and so lies in the hull.
 Hence
 
-* if the COM is strictly on the left of every accepted edge it is inside, and
-  the smallest of its distances to those edge lines is its distance to the
+* if the COM is strictly left of every accepted edge it is inside, and the
+  smallest of its distances to those edge lines is its distance to the
   boundary;
 * otherwise it is outside (or on the boundary, or the hull is flat), and the
   smallest distance to the accepted segments (and to the feet themselves,
   which covers single feet) is its distance to the hull.
 
-A flat hull accepts every edge in both directions, so the COM can never be
-strictly left of all of them and the second branch handles segments without a
-special case. Unplanted slots are replaced by a copy of a planted foot, which
-changes no hull, so padded slots may hold any value, NaN included.
+A flat hull accepts its edges in both directions, so the COM is never strictly
+left of all of them and the second branch handles segments without a special
+case. Unplanted slots are replaced by copies of a planted foot, which changes
+no hull, so padded slots may hold any value, NaN included; slots unplanted in
+the whole batch are dropped before any work is done.
 
-The tolerance is ``REL_EPS`` times the spread of the creature's feet (the
-larger side of their bounding box), so it follows the creature's size; feet
-closer together than it count as one, and points within it of a line count as
-on it. Coordinates are taken relative to the feet's centroid first, so large
-world coordinates do not cost precision.
+Robustness: coordinates are taken relative to the feet's centroid and scaled
+by a power of two (exactly) so the feet fit in ``[-1, 1)``; large world
+coordinates cost no precision and squares cannot overflow. The tolerance is
+:data:`REL_EPS` times the spread of the creature's feet (the larger side of
+their bounding box): feet closer together than that count as one, and a foot
+that near a line counts as on it, so duplicates and collinear feet are decided
+consistently; the margin is off by at most about that much. A COM more than
+``2**60`` feet-spreads away is measured to the nearest foot directly, which is
+the same to double precision.
+
+Performance: scratch arrays are kept per thread between calls (up to
+``_WORKSPACE_LIMIT`` bytes; 8.6 MB for ``B=1000, N=16``), because fresh arrays
+of that size cost page faults on every call.
 """
 
 from __future__ import annotations
@@ -83,8 +93,6 @@ def _validate(points: Any, planted: Any, com: Any) -> tuple[np.ndarray, np.ndarr
 
     if not np.isfinite(c).all():
         raise ValueError("com must be finite")
-    if not np.isfinite(pts[mask]).all():
-        raise ValueError("points must be finite where planted is True")
     return pts, mask, c
 
 
@@ -108,7 +116,7 @@ def support_margin(points: Any, planted: Any, com: Any) -> np.ndarray:
         ``(B,)`` float64 margin in metres: distance to the nearest edge of the
         support polygon when the COM is inside, minus the distance to the
         polygon when outside, :data:`NO_SUPPORT` when nothing is planted.
-        Always finite.
+        Always finite (for coordinates whose differences do not overflow).
 
     Raises
     ------
@@ -119,12 +127,31 @@ def support_margin(points: Any, planted: Any, com: Any) -> np.ndarray:
         If ``planted`` is not boolean.
     """
     pts, mask, c = _validate(points, planted, com)
-    batch, feet = mask.shape
+    batch = mask.shape[0]
     out = np.full(batch, NO_SUPPORT, dtype=np.float64)
-    if batch == 0 or feet == 0:
+    # Slots unplanted in every creature (padding) cost work and change nothing.
+    live = mask.any(axis=0)
+    if not live.all():
+        pts = pts[:, live]
+        mask = mask[:, live]
+    if batch == 0 or mask.shape[1] == 0:
         return out
-    margin = _kernel(pts, mask, c)
-    np.copyto(out, margin, where=mask.any(axis=1))
+
+    has_feet = mask.any(axis=1)
+    # Batch on the last axis keeps every inner numpy loop B long. Unplanted
+    # slots become copies of the first planted foot (of the COM for creatures
+    # with none): duplicates change no hull.
+    first = pts[np.arange(batch), mask.argmax(axis=1)]
+    fill_x = np.where(has_feet, first[:, 0], c[:, 0])
+    fill_z = np.where(has_feet, first[:, 1], c[:, 1])
+    cols = np.ascontiguousarray(pts.transpose(2, 1, 0))  # (2, N, B)
+    planted_t = np.ascontiguousarray(mask.T)
+    x = np.where(planted_t, cols[0], fill_x)  # (N, B), C order
+    z = np.where(planted_t, cols[1], fill_z)
+    if not (np.isfinite(x).all() and np.isfinite(z).all()):
+        raise ValueError("points must be finite where planted is True")
+
+    np.copyto(out, _margin(x, z, c[:, 0], c[:, 1]), where=has_feet)
     return out
 
 
@@ -136,12 +163,18 @@ def _pairs(feet: int) -> tuple[np.ndarray, np.ndarray]:
 
 _local = threading.local()
 
+_BIG = 2.0**900  # added to masked entries before a min; dwarfs any real value
+_FLOOR = 2.0**-500  # floor on pair lengths, so that their squares stay normal
+
+_WORKSPACE_LIMIT = 64 * 2**20  # bytes kept per thread between calls
+
 
 def _workspace(count: int, shape: tuple[int, int]) -> np.ndarray:
     """``count`` float64 scratch arrays of ``shape``, reused across calls.
 
-    Fresh large arrays are paid for in page faults on every call; keeping one
-    buffer per thread (up to ``_WORKSPACE_LIMIT`` bytes) avoids that.
+    Fresh arrays of this size are paid for in page faults on every call;
+    keeping one buffer per thread (up to ``_WORKSPACE_LIMIT`` bytes) avoids
+    that. Callers never return views of it.
     """
     size = count * shape[0] * shape[1]
     buf = getattr(_local, "buf", None)
@@ -152,48 +185,39 @@ def _workspace(count: int, shape: tuple[int, int]) -> np.ndarray:
     return buf[:size].reshape(count, *shape)
 
 
-_WORKSPACE_LIMIT = 64 * 2**20
+def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.ndarray:
+    """Margins from feet ``x, z`` of shape (N, B), all planted, and COM ``cx, cz`` (B,)."""
+    feet, batch = x.shape
 
-
-def _kernel(pts: np.ndarray, mask: np.ndarray, c: np.ndarray) -> np.ndarray:
-    batch, feet = mask.shape
-    cols = np.arange(batch)
-    has_feet = mask.any(axis=1)
-
-    # Batch on the last axis keeps every inner numpy loop B long.
-    # Unplanted slots become copies of the first planted foot (or of the COM
-    # for creatures with none): duplicates change no hull.
-    planted_t = mask.T
-    first = mask.argmax(axis=1)
-    cx, cz = c[:, 0], c[:, 1]
-    fill_x = np.where(has_feet, pts[cols, first, 0], cx)
-    fill_z = np.where(has_feet, pts[cols, first, 1], cz)
-    x = np.where(planted_t, pts[:, :, 0].T, fill_x)  # (N, B)
-    z = np.where(planted_t, pts[:, :, 1].T, fill_z)
-
-    # Relative to the feet's centroid, divided by the power of two that brings
-    # the feet into [-1, 1): exact scaling, and squares cannot overflow.
+    # Relative to the feet's centroid, times the power of two that brings the
+    # feet into [-1, 1): the scaling is exact and squares cannot overflow.
     ref_x = x.mean(axis=0)
     ref_z = z.mean(axis=0)
-    x -= ref_x
-    z -= ref_z
+    x = x - ref_x
+    z = z - ref_z
     cx = cx - ref_x
     cz = cz - ref_z
     reach = np.maximum(np.abs(x).max(axis=0), np.abs(z).max(axis=0))
+    com_reach = np.maximum(np.abs(cx), np.abs(cz))
     # Feet all on one spot: size the arithmetic by the COM instead.
-    reach = np.where(reach > 0.0, reach, np.maximum(np.abs(cx), np.abs(cz)))
-    power = np.frexp(np.where(reach > 0.0, reach, 1.0))[1]  # reach < 2**power
+    reach = np.where(reach > 0.0, reach, com_reach)
+    power = np.frexp(np.where(reach > 0.0, reach, 1.0))[1].clip(-1000, 1000)
+    shrink = np.ldexp(1.0, -power)
+    grow = np.ldexp(1.0, power)
     # A COM more than 2**60 feet-sizes away is, to double precision, as far
-    # from the hull as from its nearest foot; measure it directly and keep it
-    # out of the scaled arithmetic, where it could overflow.
-    far = np.maximum(np.abs(cx), np.abs(cz)) > np.ldexp(1.0, power + 60)
-    far_margin = -np.hypot(cx - x, cz - z).min(axis=0)
-    cx = np.where(far, 0.0, cx)
-    cz = np.where(far, 0.0, cz)
-    x = np.ldexp(x, -power)
-    z = np.ldexp(z, -power)
-    cx = np.ldexp(cx, -power)
-    cz = np.ldexp(cz, -power)
+    # from the hull as from its nearest foot: measure that directly and keep
+    # the COM out of the scaled arithmetic, where it could overflow.
+    with np.errstate(over="ignore"):
+        far = com_reach * shrink > 2.0**60
+    far_any = bool(far.any())
+    if far_any:
+        far_margin = -np.hypot(cx - x, cz - z).min(axis=0)
+        cx = np.where(far, 0.0, cx)
+        cz = np.where(far, 0.0, cz)
+    x *= shrink
+    z *= shrink
+    cx = cx * shrink
+    cz = cz * shrink
     spread = np.maximum(x.max(axis=0) - x.min(axis=0), z.max(axis=0) - z.min(axis=0))
     tol = REL_EPS * spread  # (B,)
 
@@ -207,51 +231,53 @@ def _kernel(pts: np.ndarray, mask: np.ndarray, c: np.ndarray) -> np.ndarray:
     dx -= xi
     dz -= zi
     # cross(d, p_k - p_i) = cross(d, p_k) - w with w = cross(d, p_i); the error
-    # stays proportional to |d| because every |p| <= 1.
+    # stays proportional to |d| because every |p| < 1.
     np.multiply(dx, zi, out=w)
-    np.multiply(dz, xi, out=tmp)
-    w -= tmp
+    w -= np.multiply(dz, xi, out=tmp)
     lo.fill(np.inf)
     hi.fill(-np.inf)
     for k in range(feet):
         np.multiply(dx, z[k], out=term)
         np.multiply(dz, x[k], out=tmp)
-        term -= tmp
+        np.subtract(term, tmp, out=term)
         np.minimum(lo, term, out=lo)
         np.maximum(hi, term, out=hi)
     lo -= w
     hi -= w
 
-    length = term
-    np.multiply(dx, dx, out=length)
-    np.multiply(dz, dz, out=tmp)
-    length += tmp
+    length = np.multiply(dx, dx, out=term)
+    length += np.multiply(dz, dz, out=tmp)
     np.sqrt(length, out=length)
     slack = np.multiply(length, tol, out=tmp)
-    usable = length > tol
-    # i -> j has the hull on its left: nothing right of it beyond the slack.
-    forward = np.add(lo, slack, out=lo) >= 0.0
-    forward &= usable
-    # j -> i likewise: nothing left of i -> j beyond the slack.
-    backward = np.subtract(hi, slack, out=hi) <= 0.0
-    backward &= usable
-    edge = forward | backward
-    np.copyto(length, 1.0, where=~usable)
+    short = length <= tol
+    # i -> j has the hull on its left unless some foot is right of it by more
+    # than the slack; j -> i likewise with "left".
+    not_forward = np.add(lo, slack, out=lo) < 0.0
+    not_forward |= short
+    not_backward = np.subtract(hi, slack, out=hi) > 0.0
+    not_backward |= short
+    not_edge = not_forward & not_backward
+    # Only masked pairs can be this short; the floor keeps their (ignored)
+    # quotients finite.
+    np.maximum(length, _FLOOR, out=length)
 
     # COM relative to foot i.
     ex = np.subtract(cx, xi, out=xi)
     ez = np.subtract(cz, zi, out=zi)
 
-    # Signed distance of the COM left of line i -> j.
+    # Signed distance of the COM left of line i -> j. Masking is done by
+    # adding _BIG to the excluded entries: several times faster than
+    # np.where or reductions with where=.
     left = np.multiply(dx, ez, out=w)
     left -= np.multiply(dz, ex, out=tmp)
     left /= length
-    # (masked reductions via ``where=`` are several times slower than this)
-    inner = np.minimum(
-        np.where(forward, left, np.inf).min(axis=0, initial=np.inf),
-        -np.where(backward, left, -np.inf).max(axis=0, initial=-np.inf),
-    )
-    inside = edge.any(axis=0) & (inner > 0.0)
+    masked = np.multiply(not_forward, _BIG, out=lo)
+    masked += left
+    inner = masked.min(axis=0, initial=_BIG)
+    masked = np.multiply(not_backward, _BIG, out=lo)
+    np.subtract(masked, left, out=masked)
+    inner = np.minimum(inner, masked.min(axis=0, initial=_BIG))
+    inside = (inner > 0.0) & ~not_edge.all(axis=0)
 
     # Squared distance to segment i-j.
     t = np.multiply(dx, ex, out=lo)
@@ -263,10 +289,13 @@ def _kernel(pts: np.ndarray, mask: np.ndarray, c: np.ndarray) -> np.ndarray:
     rx *= rx
     rz *= rz
     rx += rz
-    seg = np.sqrt(np.where(edge, rx, np.inf).min(axis=0, initial=np.inf))
+    rx += np.multiply(not_edge, _BIG, out=hi)
+    seg = np.sqrt(rx.min(axis=0, initial=_BIG))
     ex = cx - x
     ez = cz - z
     nearest_foot = np.sqrt((ex * ex + ez * ez).min(axis=0))
 
-    margin = np.ldexp(np.where(inside, inner, -np.minimum(seg, nearest_foot)), power)
-    return np.where(far, far_margin, margin)
+    margin = np.where(inside, inner, -np.minimum(seg, nearest_foot)) * grow
+    if far_any:
+        margin = np.where(far, far_margin, margin)
+    return margin

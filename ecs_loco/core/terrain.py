@@ -285,21 +285,25 @@ def _mask_pairs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _footprint_pairs(x: np.ndarray, z: np.ndarray, pack) -> tuple[np.ndarray, np.ndarray]:
     """Pairs whose obstacle's world bounding box covers ``(x, z)`` in plan view."""
-    m = x >= pack.lo[0]
-    m &= x <= pack.hi[0]
-    m &= z >= pack.lo[2]
-    m &= z <= pack.hi[2]
+    m = np.empty((pack.n, x.shape[0]), bool)
+    tmp = np.empty_like(m)
+    np.greater_equal(x, pack.lo[0], out=m)
+    m &= np.less_equal(x, pack.hi[0], out=tmp)
+    m &= np.greater_equal(z, pack.lo[2], out=tmp)
+    m &= np.less_equal(z, pack.hi[2], out=tmp)
     return _mask_pairs(m)
 
 
 def _segment_pairs(lo: np.ndarray, hi: np.ndarray, pack) -> tuple[np.ndarray, np.ndarray]:
     """Pairs whose segment bounding box (``lo``/``hi`` of shape (3, n)) meets the obstacle's."""
-    m = lo[0] <= pack.hi[0]
-    m &= hi[0] >= pack.lo[0]
-    m &= lo[2] <= pack.hi[2]
-    m &= hi[2] >= pack.lo[2]
-    m &= lo[1] <= pack.hi[1]
-    m &= hi[1] >= pack.lo[1]
+    m = np.empty((pack.n, lo.shape[1]), bool)
+    tmp = np.empty_like(m)
+    np.less_equal(lo[0], pack.hi[0], out=m)
+    m &= np.greater_equal(hi[0], pack.lo[0], out=tmp)
+    m &= np.less_equal(lo[2], pack.hi[2], out=tmp)
+    m &= np.greater_equal(hi[2], pack.lo[2], out=tmp)
+    m &= np.less_equal(lo[1], pack.hi[1], out=tmp)
+    m &= np.greater_equal(hi[1], pack.lo[1], out=tmp)
     return _mask_pairs(m)
 
 
@@ -667,6 +671,10 @@ class Terrain:
         return h11
 
     def _height_normal_flat(self, x: np.ndarray, z: np.ndarray, smooth: bool):
+        # The result is allocated before the temporaries so that freeing them
+        # leaves no large free block at the top of the heap (glibc would trim
+        # it and the next call would pay page faults to grow it back).
+        n = np.empty(x.shape + (3,))
         k, tx, tz = self._cells(x, z)
         h00, h01, h10, h11 = self._gather(self._hflat, k)
         d0 = h01 - h00  # x differences along both z edges
@@ -694,7 +702,7 @@ class Terrain:
             gz /= self._cell
             np.copyto(gx, 0.0, where=(x < self._x0) | (x > self._gx1))
             np.copyto(gz, 0.0, where=(z < self._z0) | (z > self._gz1))
-        return h, _normal_from_gradient(gx, gz)
+        return h, _normal_from_gradient(gx, gz, n)
 
     def _blend(self, table: np.ndarray, k: np.ndarray, tx: np.ndarray, tz: np.ndarray) -> np.ndarray:
         v00, v01, v10, v11 = self._gather(table, k)
@@ -908,14 +916,13 @@ class Terrain:
         return out.reshape(shape)
 
 
-def _normal_from_gradient(gx: np.ndarray, gz: np.ndarray) -> np.ndarray:
-    """Unit normals ``(-gx, 1, -gz) / |.|`` as an ``(n, 3)`` array (consumes its inputs)."""
+def _normal_from_gradient(gx: np.ndarray, gz: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Unit normals ``(-gx, 1, -gz) / |.|`` written into ``n`` ``(N, 3)`` (consumes gx, gz)."""
     inv = gx * gx
     inv += gz * gz
     inv += 1.0
     np.sqrt(inv, out=inv)
     np.divide(1.0, inv, out=inv)
-    n = np.empty(gx.shape + (3,))
     np.negative(gx, out=gx)
     np.multiply(gx, inv, out=n[:, 0])
     n[:, 1] = inv
