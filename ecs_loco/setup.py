@@ -14,6 +14,7 @@ and never repacks the world, so spawning many creatures stays linear.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import esper
@@ -31,7 +32,7 @@ from components import (
     Transform,
     Weight,
 )
-from components.limb import mid_index
+from components.limb import _default_hint, mid_index
 from ecs_loco.core.frames import body_rotation, yaw_rotation
 from ecs_loco.core.gait import pair_tilt, starting_displacement
 from ecs_loco.core.ik import solve_two_bone
@@ -80,7 +81,6 @@ def spawn_creature(
     its sections) would stand outside the terrain; nothing is created then.
     """
     x, z, heading_deg = _finite("x", x), _finite("z", z), _finite("heading_deg", heading_deg)
-    spec = spec.validated()
     yaw = math.radians(heading_deg)
     fwd = np.array([math.sin(yaw), 0.0, math.cos(yaw)])
     S = spec.sections
@@ -96,33 +96,23 @@ def spawn_creature(
     params = dict(spec.params)
     ride = float(params.get("ride_height", 0.5))
     step_size = float(params.get("step_size", 1.0))
-    n = len(spec.limbs)
-    sec = np.array([l.section for l in spec.limbs])
-    rest = [np.asarray(l.rest_joints, np.float64) for l in spec.limbs]
-    hips = np.array([j[0] for j in rest])
-    feet = np.array([j[-1] for j in rest])
-    reach = np.array(
-        [np.linalg.norm(j[mid_index(j)] - j[0]) + np.linalg.norm(j[-1] - j[mid_index(j)]) for j in rest]
-    )
+    prep = _prepare(spec)
+    n, sec, rest, hips, feet, reach = prep.n, prep.section, prep.rest, prep.hips, prep.feet, prep.reach
 
     # Feet on the ground under their rest positions; targets displaced by the starting pattern.
     R_yaw = yaw_rotation(yaw)
     foot_w = origins[sec] + feet @ R_yaw.T
     gy, ghit = terrain.ground_at(foot_w[:, 0], foot_w[:, 2])
     foot_w[:, 1] = np.where(ghit, gy, terrain.height_at(foot_w[:, 0], foot_w[:, 2]))
-    body_y = np.empty(S)
-    for s in range(S):
-        body_y[s] = float(np.mean(foot_w[sec == s, 1])) + ride
-    origins[:, 1] = body_y
+    origins[:, 1] = np.bincount(sec, weights=foot_w[:, 1], minlength=S) / np.bincount(sec, minlength=S) + ride
 
     disp = np.zeros((n, 3))
     if spec.starting_pattern:
         jitter = 1.0 + PATTERN_JITTER * (rng.uniform(-1.0, 1.0) if rng is not None else 0.0)
         disp[:, 2] = starting_displacement(n, step_size) * jitter
         hip_w = origins[sec] + hips @ R_yaw.T
-        base = foot_w
         moved = foot_w + disp @ R_yaw.T
-        t = max_fraction_within(base, moved, hip_w, START_STRETCH * reach)
+        t = max_fraction_within(foot_w, moved, hip_w, START_STRETCH * reach)
         disp *= t[:, None]
 
     # Tilt from the feet as Gait would measure it, so the first tick starts settled.
@@ -131,6 +121,13 @@ def spawn_creature(
     for s in range(S):
         idx = np.flatnonzero(sec == s)
         pitch[s], roll[s] = _settled_tilt(spec, idx, foot_w, yaw, float(params.get("realignment_threshold", 0.1)))
+
+    # The drawn pose of the first tick: every leg solved in one batched call.
+    R = body_rotation(yaw, pitch, roll)[sec]
+    o = origins[sec]
+    world = lambda v: o + np.einsum("lij,lj->li", R, v)  # noqa: E731
+    root_w = world(prep.root)
+    mid_w, _ = solve_two_bone(root_w, world(prep.mid), world(feet), foot_w, world(prep.hint), check=False)
 
     bodies: list[int] = []
     for s in range(S):
@@ -149,15 +146,8 @@ def spawn_creature(
     limb_objs: list[Limb] = []
     limb_ents: list[int] = []
     for i, l in enumerate(spec.limbs):
-        b = bodies[l.section]
-        limb = Limb(b, rest[i], l.side, hint=l.hint, name=l.name)
-        R = body_rotation(yaw, pitch[l.section], roll[l.section])
-        o = origins[l.section]
-        jw = o + rest[i] @ R.T
-        m = mid_index(rest[i])
-        hint_w = o + R @ np.asarray(limb.hint)
-        mid, tip = solve_two_bone(jw[0], jw[m], jw[-1], foot_w[i], hint_w, check=False)
-        limb.root, limb.mid, limb.tip = jw[0], mid, foot_w[i]
+        limb = Limb(bodies[l.section], rest[i], l.side, hint=prep.hint[i], name=l.name)
+        limb.root, limb.mid, limb.tip = root_w[i], mid_w[i], foot_w[i]
         target = Target(rest_offset=(feet[i][0], 0.0, feet[i][2]), displacement=disp[i])
         target.position = foot_w[i] + R_yaw @ disp[i]
         tc = TipConstraint(foot_w[i])
@@ -167,19 +157,67 @@ def spawn_creature(
         limb_ents.append(esper.create_entity(limb, tc, target, Weight(l.weight)))
     for i in range(n):
         limb_objs[i].opposite = limb_ents[i ^ 1]
+    for i in range(n):
+        limb_objs[i].neighbours = tuple(limb_ents[j] for j in prep.neighbours[i])
+    return SpawnedCreature(spec, tuple(bodies), tuple(limb_ents))
+
+
+@dataclass(slots=True, eq=False)
+class _Prepared:
+    """What spawning needs from a spec, computed once per spec object."""
+
+    n: int
+    section: np.ndarray
+    rest: list[np.ndarray]
+    hips: np.ndarray
+    feet: np.ndarray
+    root: np.ndarray
+    mid: np.ndarray
+    hint: np.ndarray
+    reach: np.ndarray
+    neighbours: list[tuple[int, ...]]
+
+
+_PREPARED: "weakref.WeakKeyDictionary[CreatureSpec, _Prepared]" = weakref.WeakKeyDictionary()
+
+
+def _prepare(spec: CreatureSpec) -> _Prepared:
+    prep = _PREPARED.get(spec)
+    if prep is not None:
+        return prep
+    rest = [np.asarray(l.rest_joints, np.float64) for l in spec.limbs]
+    mids = [mid_index(j) for j in rest]
+    hips = np.array([j[0] for j in rest])
+    feet = np.array([j[-1] for j in rest])
+    mid = np.array([j[m] for j, m in zip(rest, mids)])
+    hint = np.array(
+        [np.asarray(l.hint, np.float64) if l.hint is not None else _default_hint(j) for l, j in zip(spec.limbs, rest)]
+    )
+    reach = np.linalg.norm(mid - hips, axis=1) + np.linalg.norm(feet - mid, axis=1)
+    n = len(spec.limbs)
+    # Same-side neighbours: front to hind along the whole creature (across sections).
+    neighbours: list[list[int]] = [[] for _ in range(n)]
     for side in ("left", "right"):
         order = sorted(
-            (i for i in range(n) if spec.limbs[i].side == side),
-            key=lambda i: (spec.limbs[i].section, -hips[i][2]),
+            (i for i in range(n) if spec.limbs[i].side == side), key=lambda i: (spec.limbs[i].section, -hips[i][2])
         )
-        for k, i in enumerate(order):
-            nb = []
-            if k > 0:
-                nb.append(limb_ents[order[k - 1]])
-            if k + 1 < len(order):
-                nb.append(limb_ents[order[k + 1]])
-            limb_objs[i].neighbours = tuple(nb)
-    return SpawnedCreature(spec, tuple(bodies), tuple(limb_ents))
+        for a, b in zip(order, order[1:]):
+            neighbours[a].append(b)
+            neighbours[b].append(a)
+    prep = _Prepared(
+        n,
+        np.array([l.section for l in spec.limbs]),
+        rest,
+        hips,
+        feet,
+        hips,
+        mid,
+        hint,
+        reach,
+        [tuple(sorted(nb)) for nb in neighbours],
+    )
+    _PREPARED[spec] = prep
+    return prep
 
 
 def _settled_tilt(spec: CreatureSpec, idx: np.ndarray, feet: np.ndarray, yaw: float, threshold: float):

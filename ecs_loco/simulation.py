@@ -113,6 +113,7 @@ class Simulation:
         self._animated: dict[int, _Animated] = {}
         self._base_step: dict[int, float] = {}
         self._clip_cache: dict[tuple[str, str], Any] = {}
+        self._specs: dict[Any, Any] = {}
         self.record_metrics = bool(record_metrics)
         self._metrics = MetricsRecorder(self.world)
         with self._active():
@@ -167,11 +168,20 @@ class Simulation:
                 f"(despawned, animated, or from another Simulation)"
             ) from None
 
-    @staticmethod
-    def _spec(creature: str | CreatureSpec) -> CreatureSpec:
+    def _spec(self, creature: str | CreatureSpec) -> CreatureSpec:
+        """A validated spec; reference creatures are built once per Simulation."""
         if isinstance(creature, CreatureSpec):
-            return creature.validated()
-        return reference_creature(creature)
+            key = id(creature)
+            cached = self._specs.get(key)
+            if cached is None or cached[0] is not creature:
+                cached = (creature, creature.validated())
+                self._specs[key] = cached
+            return cached[1]
+        if isinstance(creature, str) and creature in self._specs:
+            return self._specs[creature]
+        spec = reference_creature(creature)
+        self._specs[creature] = spec
+        return spec
 
     # ------------------------------------------------------------------ creatures
 

@@ -31,7 +31,7 @@ from components import Body, Motion, MovementIntent, Target, TipConstraint
 from ecs_loco.core.arc import arc_point
 from ecs_loco.core.footing import foothold
 from systems.base import LocomotionSystem
-from systems.traversability import TRIM
+from systems.traversability import TRIM, inside_obstacle
 
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
 REACH_TRIGGER = 0.9
@@ -88,7 +88,7 @@ class Stepping(LocomotionSystem):
             # untraversable obstacle, is no foothold: the limb stays planted.
             com = w.com[lb[idx]]
             ok = hit & (np.linalg.norm(dest - hip, axis=-1) <= w.reach[idx])
-            ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com))
+            ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False
             keep = ok
             idx, duration, dest = idx[keep], duration[keep], dest[keep]

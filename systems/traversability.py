@@ -2,17 +2,22 @@
 
 The segment from the body's centre of mass toward the target, trimmed to 98 %
 of its length so an obstacle the target rests against does not count, must
-not cross an untraversable obstacle. The centre of mass is the one Gait
+not cross an untraversable obstacle, and the target itself must not lie
+inside one. The centre of mass is the one Gait
 computed last tick.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from components import Target
 from systems.base import LocomotionSystem
 
 #: Fraction of the centre-of-mass-to-target segment that is tested.
 TRIM = 0.98
+#: Height above a foothold at which it is tested for being inside an obstacle (m).
+FOOT_CLEARANCE = 0.01
 
 
 class Traversability(LocomotionSystem):
@@ -25,4 +30,16 @@ class Traversability(LocomotionSystem):
         tg = w.limb[Target]
         a = w.com[w.limb_body]
         b = a + TRIM * (tg.position - a)
-        tg.traversable[:] = ~w.terrain.segment_blocked(a, b)
+        tg.traversable[:] = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position)
+
+
+def inside_obstacle(terrain, points: np.ndarray) -> np.ndarray:
+    """True where a foothold ``(..., 3)`` lies inside an untraversable obstacle.
+
+    The trimmed segment lets a target stand just past a wall's face when the
+    segment is long (2 % of 2 m is 4 cm); a foot inside a wall is never fine.
+    The point is lifted by FOOT_CLEARANCE so ground level under a box's base counts.
+    """
+    p = np.array(points, dtype=np.float64, copy=True)
+    p[..., 1] += FOOT_CLEARANCE
+    return terrain.segment_blocked(p, p)

@@ -291,8 +291,10 @@ def test_full_hint_puts_the_knee_in_the_plane_of_root_target_and_hint():
     knee_off = knee - axis * (knee * axis).sum(1, keepdims=True)
     hint_off = (hint - root) - axis * ((hint - root) * axis).sum(1, keepdims=True)
     swung = (knee_off**2).sum(1) > 1e-3 * sum(bone_lengths(root, mid, tip)) ** 2
+    assert swung.sum() > 50  # the unreachable and folded thirds are straight
+    knee_off, hint_off = knee_off[swung], hint_off[swung]
     cos = (knee_off * hint_off).sum(1) / np.linalg.norm(knee_off, axis=1) / np.linalg.norm(hint_off, axis=1)
-    np.testing.assert_allclose(cos[swung], 1.0, rtol=0, atol=ATOL_EXACT)
+    np.testing.assert_allclose(cos, 1.0, rtol=0, atol=ATOL_EXACT)
 
 
 def test_hint_weight_scales_the_tangent_of_half_the_swing():
@@ -536,19 +538,31 @@ def test_bone_lengths_are_kept_and_nothing_is_nan_for_any_input(
     assert abs(got_l2 - l2) <= tol
 
 
-@settings(max_examples=200, deadline=None)
+# A 1/16 lattice: exact coincidences and collinear chains are common, but no
+# distance is a tiny non-zero number. (For, say, a target 1e-58 from the root
+# the kernel still gets the 90° knee of a thin triangle while the twin's
+# acos rounds the fold to 0, so the two are only compared on this lattice.)
+lattice = st.integers(-64, 64).map(lambda i: i / 16.0)
+lattice_point = st.tuples(lattice, lattice, lattice)
+lattice_weight = st.one_of(st.sampled_from([0.0, 0.25, 0.5, 1.0]), st.floats(min_value=0.05, max_value=1.0))
+
+
+@settings(max_examples=300, deadline=None)
 @given(
-    root=any_point,
-    mid=any_point,
-    tip=any_point,
-    target=any_point,
-    hint=st.one_of(st.none(), any_point),
-    hint_weight=weight,
-    position_weight=weight,
+    root=lattice_point,
+    mid=lattice_point,
+    tip=lattice_point,
+    target=lattice_point,
+    hint=st.one_of(st.none(), lattice_point),
+    hint_weight=lattice_weight,
+    position_weight=lattice_weight,
 )
-def test_kernel_matches_scalar_twin_for_any_input(root, mid, tip, target, hint, hint_weight, position_weight):
+def test_kernel_matches_scalar_twin_on_lattice_inputs_including_degenerate_ones(
+    root, mid, tip, target, hint, hint_weight, position_weight
+):
     got = solve_two_bone(root, mid, tip, target, hint, hint_weight, position_weight)
     want = solve_two_bone_scalar(root, mid, tip, target, hint, hint_weight, position_weight)
+    # The twin's acos loses half the digits next to a straight or folded leg.
     tol = 1e3 * ATOL_EXACT * scale_of(root, mid, tip, target)
     np.testing.assert_allclose(got[0], want[0], rtol=0, atol=tol)
     np.testing.assert_allclose(got[1], want[1], rtol=0, atol=tol)
@@ -556,7 +570,9 @@ def test_kernel_matches_scalar_twin_for_any_input(root, mid, tip, target, hint, 
 
 @settings(max_examples=100, deadline=None)
 @given(
-    limbs=st.lists(st.tuples(any_point, any_point, any_point, any_point, any_point, weight), min_size=1, max_size=12),
+    limbs=st.lists(
+        st.tuples(any_point, any_point, any_point, any_point, any_point, weight), min_size=1, max_size=12
+    ),
     batch_shape=st.sampled_from(["flat", "grid"]),
 )
 def test_a_batch_equals_its_limbs_solved_one_by_one(limbs, batch_shape):

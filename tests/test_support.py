@@ -270,7 +270,8 @@ def test_batched_equals_scalar_twin_on_random_creatures(seed, grid):
 
 
 def test_com_close_to_the_hull_matches_the_scalar_twin():
-    # COM placed just inside / outside an edge, where the sign flips.
+    # COM on, or 1e-7 m off, the chord between two planted feet: often a hull
+    # edge, where the sign of the margin flips.
     rng = np.random.default_rng(11)
     points, planted, com = random_batch(rng, 300, 8)
     planted[:, :3] = True

@@ -338,8 +338,9 @@ def test_hills_peak_height_equals_amplitude(amplitude):
 def test_hills_vary_on_the_wavelength_scale_and_default_grid_resolves_it():
     t = Terrain.hills(64.0, 1.0, 8.0, seed=5)
     assert t.cell_size <= 8.0 / 8 + ATOL_EXACT and t.heights.shape == (257, 257)
-    fine = Terrain.hills(64.0, 1.0, 2.0, seed=5)
-    assert fine.cell_size == pytest.approx(0.25, abs=ATOL_EXACT)  # wavelength / 8
+    fine = Terrain.hills(64.0, 1.0, 1.0, seed=5)
+    assert fine.cell_size == pytest.approx(0.125, abs=ATOL_EXACT)  # wavelength / 8 < size / 256
+    assert fine.heights.shape == (513, 513)
     capped = Terrain.hills(4000.0, 1.0, 1.0, seed=5)
     assert capped.heights.shape == (1025, 1025)
     # The surface is smooth on the cell scale but not flat over a wavelength.

@@ -190,9 +190,7 @@ def _cross(ws, u, v):
     return out
 
 
-# ---------------------------------------------------------------------------
-# Solver
-# ---------------------------------------------------------------------------
+# Allocating versions, for the rare degenerate subsets.
 
 def _cross_plain(u, v):
     return np.stack(
@@ -203,6 +201,10 @@ def _cross_plain(u, v):
 def _dot_plain(u, v):
     return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
+
+# ---------------------------------------------------------------------------
+# Solver
+# ---------------------------------------------------------------------------
 
 def _collinear_frame(ab, bc, at, ah, hint_on):
     """Unit bone direction ``e1`` and bend axis ``k`` (``k ⊥ e1``) for collinear chains.
@@ -489,7 +491,7 @@ def chain_reach(root, mid, tip) -> np.ndarray:
     a = _points("root", root)
     b = _points("mid", mid)
     c = _points("tip", tip)
-    _batch_shape([(name, x.shape[:-1], x.shape) for name, x in (("root", a), ("mid", b), ("tip", c))])
+    _batch_shape([(name, x.shape[:-1], x.shape) for name, x in zip(("root", "mid", "tip"), (a, b, c))])
     ab = b - a
     bc = c - b
     return np.sqrt((ab * ab).sum(-1)) + np.sqrt((bc * bc).sum(-1))

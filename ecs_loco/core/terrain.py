@@ -671,10 +671,6 @@ class Terrain:
         return h11
 
     def _height_normal_flat(self, x: np.ndarray, z: np.ndarray, smooth: bool):
-        # The result is allocated before the temporaries so that freeing them
-        # leaves no large free block at the top of the heap (glibc would trim
-        # it and the next call would pay page faults to grow it back).
-        n = np.empty(x.shape + (3,))
         k, tx, tz = self._cells(x, z)
         h00, h01, h10, h11 = self._gather(self._hflat, k)
         d0 = h01 - h00  # x differences along both z edges
@@ -702,7 +698,7 @@ class Terrain:
             gz /= self._cell
             np.copyto(gx, 0.0, where=(x < self._x0) | (x > self._gx1))
             np.copyto(gz, 0.0, where=(z < self._z0) | (z > self._gz1))
-        return h, _normal_from_gradient(gx, gz, n)
+        return h, _normal_from_gradient(gx, gz)
 
     def _blend(self, table: np.ndarray, k: np.ndarray, tx: np.ndarray, tz: np.ndarray) -> np.ndarray:
         v00, v01, v10, v11 = self._gather(table, k)
@@ -916,13 +912,14 @@ class Terrain:
         return out.reshape(shape)
 
 
-def _normal_from_gradient(gx: np.ndarray, gz: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Unit normals ``(-gx, 1, -gz) / |.|`` written into ``n`` ``(N, 3)`` (consumes gx, gz)."""
+def _normal_from_gradient(gx: np.ndarray, gz: np.ndarray) -> np.ndarray:
+    """Unit normals ``(-gx, 1, -gz) / |.|`` as an ``(n, 3)`` array (consumes its inputs)."""
     inv = gx * gx
     inv += gz * gz
     inv += 1.0
     np.sqrt(inv, out=inv)
     np.divide(1.0, inv, out=inv)
+    n = np.empty(gx.shape + (3,))
     np.negative(gx, out=gx)
     np.multiply(gx, inv, out=n[:, 0])
     n[:, 1] = inv

@@ -1,0 +1,75 @@
+"""``python -m ecs_loco``: the headless walk.
+
+Runs every reference creature through the standard scenarios (flat, hills,
+slope, turn, sprint, strafe, wall, cliff) and prints a table of the realism
+metrics per creature and scenario. ``--json PATH`` also writes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from ecs_loco.creatures import REFERENCE_CREATURES
+from ecs_loco.scenarios import SCENARIOS, run_scenario
+
+COLUMNS = [
+    ("creature", "creature", "{:<12}"),
+    ("scenario", "scenario", "{:<8}"),
+    ("progress_m", "progress m", "{:>10.2f}"),
+    ("commanded_m", "asked m", "{:>8.2f}"),
+    ("foot_skate_max_m", "skate m", "{:>8.4f}"),
+    ("penetration_max_m", "pen m", "{:>7.3f}"),
+    ("float_max_m", "float m", "{:>8.3f}"),
+    ("stability_margin_min_m", "margin min", "{:>10.3f}"),
+    ("stable_fraction", "stable", "{:>7.2f}"),
+    ("neighbour_violations", "nb viol", "{:>7d}"),
+    ("reach_error_max_m", "reach err", "{:>9.4f}"),
+    ("tilt_error_median_deg", "tilt° med", "{:>9.2f}"),
+]
+
+
+def walk(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m ecs_loco", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--creature", choices=list(REFERENCE_CREATURES), action="append", help="only these creatures")
+    parser.add_argument("--scenario", choices=list(SCENARIOS), action="append", help="only these scenarios")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    args = parser.parse_args(argv)
+    creatures = args.creature or list(REFERENCE_CREATURES)
+    scenarios = args.scenario or list(SCENARIOS)
+    print(" ".join(fmt.replace("d}", "}").replace(".2f", "").replace(".3f", "").replace(".4f", "").format(title)
+                   for _, title, fmt in COLUMNS))
+    rows = []
+    t0 = time.perf_counter()
+    for name in creatures:
+        for sc in scenarios:
+            sim, body = run_scenario(name, sc, seed=args.seed)
+            m = sim.metrics(body)
+            sim.close()
+            row = {"creature": name, "scenario": sc, **m}
+            rows.append(row)
+            print(" ".join(fmt.format(row[key]) for key, _, fmt in COLUMNS), flush=True)
+    print(f"{len(rows)} runs in {time.perf_counter() - t0:.1f} s wall time (fixed tick 1/60 s)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"results": rows}, f, indent=1)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "bench":
+        from ecs_loco.bench import main as bench_main
+
+        return bench_main(argv[1:])
+    if argv and argv[0] == "walk":
+        argv = argv[1:]
+    return walk(argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

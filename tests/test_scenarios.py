@@ -1,0 +1,109 @@
+"""Whole creatures in the standard scenarios, judged by the realism metrics (DESIGN.md §7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ecs_loco import REFERENCE_CREATURES
+from ecs_loco.scenarios import SCENARIOS, run_scenario
+
+CREATURES = list(REFERENCE_CREATURES)
+#: Planted feet move by nothing at all: the drawn tip is the anchor, bit for bit.
+SKATE_LIMIT_M = 0.0
+#: Joints may dip this far below the ground, relative to ride height (bilinear cells, arcs over bumps).
+PENETRATION_FRACTION = 0.02
+#: Where the way ahead is open the body covers at least this share of the commanded distance.
+MIN_PROGRESS_RATIO = {"flat": 0.85, "hills": 0.8, "slope": 0.8, "sprint": 0.6, "strafe": 0.75, "turn": 0.6}
+
+
+@pytest.fixture(scope="module")
+def results():
+    cache = {}
+
+    def get(creature, scenario):
+        key = (creature, scenario)
+        if key not in cache:
+            sim, body = run_scenario(creature, scenario)
+            cache[key] = (sim.metrics(body), sim.pose(body), sim)
+        return cache[key]
+
+    return get
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+@pytest.mark.parametrize("creature", CREATURES)
+def test_planted_feet_never_slide_and_no_limb_pair_is_airborne_together(results, creature, scenario):
+    m, _pose, _sim = results(creature, scenario)
+    assert m["foot_skate_max_m"] <= SKATE_LIMIT_M
+    assert m["neighbour_violations"] == 0
+    assert m["reach_error_max_m"] <= 1e-9
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+@pytest.mark.parametrize("creature", CREATURES)
+def test_feet_stand_on_the_ground_and_joints_stay_above_it(results, creature, scenario):
+    m, _pose, sim = results(creature, scenario)
+    ride = sim.spec(sim.creatures()[0]).ride_height
+    assert m["float_max_m"] <= 1e-9
+    assert m["penetration_max_m"] <= PENETRATION_FRACTION * ride
+
+
+@pytest.mark.parametrize("scenario", list(MIN_PROGRESS_RATIO))
+@pytest.mark.parametrize("creature", CREATURES)
+def test_the_body_covers_most_of_the_commanded_distance_where_the_way_is_open(results, creature, scenario):
+    m, _pose, _sim = results(creature, scenario)
+    assert m["commanded_m"] > 0
+    assert m["progress_m"] >= MIN_PROGRESS_RATIO[scenario] * m["commanded_m"]
+    assert m["progress_m"] <= m["commanded_m"] * 1.001
+
+
+@pytest.mark.parametrize("creature", CREATURES)
+def test_a_creature_stops_before_an_untraversable_wall_and_no_foot_lands_in_it(results, creature):
+    _m, pose, _sim = results(creature, "wall")
+    # The wall occupies |z| <= 0.2 in front of a creature that started at z = -8.
+    assert pose.body_position[2] < -0.5
+    assert np.all(pose.tips[:, 2] < -0.2)
+    assert all(np.all(j[:, 2] < -0.2) for j in pose.joints)
+
+
+@pytest.mark.parametrize("creature", CREATURES)
+def test_a_creature_stops_at_a_cliff_edge_with_every_foot_on_the_plateau(results, creature):
+    _m, pose, _sim = results(creature, "cliff")
+    assert pose.body_position[2] < 0.0
+    assert np.all(pose.tips[:, 2] < 0.0)
+    assert np.all(np.abs(pose.tips[:, 1]) < 1e-9)
+
+
+@pytest.mark.parametrize("creature", CREATURES)
+def test_the_body_stands_level_on_flat_ground_and_tilts_with_the_slope(results, creature):
+    m_flat, _, _ = results(creature, "flat")
+    m_slope, pose, _ = results(creature, "slope")
+    assert m_flat["tilt_error_median_deg"] < 1.5
+    assert m_slope["tilt_error_median_deg"] < 5.0
+    # Walking up a 20° slope (rising along +Z) the nose points up.
+    forward = pose.body_rotation[:, 2]
+    assert forward[1] > np.sin(np.radians(10.0))
+
+
+@pytest.mark.parametrize("creature", CREATURES)
+def test_hills_keep_the_body_near_the_ground_plane(results, creature):
+    m, _, _ = results(creature, "hills")
+    assert m["tilt_error_median_deg"] < 8.0
+
+
+@pytest.mark.parametrize("creature", CREATURES)
+def test_strafing_moves_the_creature_to_its_right_without_turning_it(results, creature):
+    _m, pose, sim = results(creature, "strafe")
+    # Heading 0 faces +Z, so the creature's right is -X.
+    assert pose.body_position[0] < -3.0
+    forward = pose.body_rotation[:, 2]
+    assert abs(np.degrees(np.arctan2(forward[0], forward[2]))) < 1.0
+
+
+@pytest.mark.parametrize("creature", CREATURES)
+def test_turn_right_bends_the_path_to_the_creatures_right(results, creature):
+    _m, pose, _ = results(creature, "turn")
+    forward = pose.body_rotation[:, 2]
+    heading = np.degrees(np.arctan2(forward[0], forward[2]))
+    assert heading < -30.0  # turning right decreases the heading
