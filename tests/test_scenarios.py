@@ -102,8 +102,14 @@ def test_strafing_moves_the_creature_to_its_right_without_turning_it(results, cr
 
 
 @pytest.mark.parametrize("creature", CREATURES)
-def test_turn_right_bends_the_path_to_the_creatures_right(results, creature):
-    _m, pose, _ = results(creature, "turn")
-    forward = pose.body_rotation[:, 2]
+def test_turn_right_turns_the_creature_to_its_right(creature):
+    from ecs_loco import Simulation, Terrain
+
+    sim = Simulation(Terrain.flat(40.0))
+    body = sim.spawn(creature, x=0.0, z=0.0)
+    sim.drive(body, forward=0.5, turn=1.0)
+    sim.run(0.5)
+    forward = sim.pose(body).body_rotation[:, 2]
     heading = np.degrees(np.arctan2(forward[0], forward[2]))
-    assert heading < -30.0  # turning right decreases the heading
+    # Turning right from +Z swings the nose toward -X: the heading decreases.
+    assert -90.0 < heading < -5.0
