@@ -16,12 +16,39 @@ headless :class:`Simulation`, metrics, clip baking, benchmarks) and
 :mod:`demo_game` (the pyglet demo).
 """
 
-from ecs_loco.core.clip import Clip
-from ecs_loco.core.terrain import Terrain
-from ecs_loco.creatures import REFERENCE_CREATURES, BodyPart, CreatureSpec, LimbSpec, reference_creature
-from ecs_loco.metrics import METRIC_KEYS
-from ecs_loco.setup import spawn_creature
-from ecs_loco.simulation import LimbInfo, Pose, Simulation
+from importlib import import_module as _import_module
+
+# The facade is loaded on first use: `components` imports `ecs_loco.core`, and
+# the facade imports `components`, so importing it eagerly here would be circular.
+_LAZY = {
+    "Clip": "ecs_loco.core.clip",
+    "Terrain": "ecs_loco.core.terrain",
+    "REFERENCE_CREATURES": "ecs_loco.creatures",
+    "BodyPart": "ecs_loco.creatures",
+    "CreatureSpec": "ecs_loco.creatures",
+    "LimbSpec": "ecs_loco.creatures",
+    "reference_creature": "ecs_loco.creatures",
+    "METRIC_KEYS": "ecs_loco.metrics",
+    "spawn_creature": "ecs_loco.setup",
+    "LimbInfo": "ecs_loco.simulation",
+    "Pose": "ecs_loco.simulation",
+    "Simulation": "ecs_loco.simulation",
+}
+
+
+def __getattr__(name: str):
+    try:
+        module = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'ecs_loco' has no attribute {name!r}") from None
+    value = getattr(_import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_LAZY))
+
 
 __version__ = "0.1.0"
 

@@ -14,7 +14,8 @@ every limb and body, and accumulates per creature:
   both in the air;
 - ``reach_error_max_m``: tip-to-goal distance after IK where the goal was reachable;
 - ``tilt_error_median_deg``: angle between the body's up axis and the normal
-  of the ground plane under its footprint, median over ticks;
+  of the ground plane under its feet (fitted to the ground below its tips),
+  median over ticks;
 - ``progress_m``: ground distance the head covered; ``commanded_m``: distance
   the intent asked for (speed after weight and sprint, times |intent|, times time).
 """
@@ -173,13 +174,9 @@ class MetricsRecorder:
         com = np.where((den > 0)[:, None], num / np.maximum(den, 1e-12)[:, None], head_pos)
         margin = support_margin(pts, mask, com[:, [0, 2]])
 
-        # Tilt against the ground plane under the footprint.
-        rr = w.footprint
-        x, z = T.position[:, 0], T.position[:, 2]
-        hx = (terrain.height_at(x + rr, z) - terrain.height_at(x - rr, z)) / (2 * rr)
-        hz = (terrain.height_at(x, z + rr) - terrain.height_at(x, z - rr)) / (2 * rr)
-        n = np.stack([-hx, np.ones_like(hx), -hz], axis=-1)
-        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+        # Tilt against the ground plane under the feet: a least-squares plane
+        # through the walkable ground below every tip of each body section.
+        n = self._ground_normals(w, tip)
         up = T.rotation[:, :, 1]
         tilt = np.degrees(np.arccos(np.clip((n * up).sum(-1), -1.0, 1.0)))
         tilt_c = np.zeros(C)
@@ -213,6 +210,44 @@ class MetricsRecorder:
         self._prev_tip = tip.copy()
         self._prev_planted = planted.copy()
         self._prev_head_xz = head_xz
+
+    @staticmethod
+    def _ground_normals(w, tip: np.ndarray) -> np.ndarray:
+        """``(B, 3)`` unit normal of the plane fitted to the ground under each body's tips.
+
+        Bodies whose tips do not span a plane (a centipede section's two feet)
+        use the heightfield's slope across their footprint instead.
+        """
+        T = w.body[Transform]
+        x, z = tip[:, 0], tip[:, 2]
+        g, hit = w.terrain.ground_at(x, z)
+        lb = w.limb_body
+        cx = T.position[lb, 0]
+        cz = T.position[lb, 2]
+        dx, dz = x - cx, z - cz
+        wt = hit.astype(float)
+        def s(v):
+            return np.bincount(lb, weights=v * wt, minlength=w.B)
+        # Normal equations of y = a*dx + b*dz + c per body.
+        A = np.empty((w.B, 3, 3))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = s(dx * dx), s(dx * dz), s(dx)
+        A[:, 1, 1], A[:, 1, 2], A[:, 2, 2] = s(dz * dz), s(dz), s(np.ones_like(dx))
+        A[:, 1, 0], A[:, 2, 0], A[:, 2, 1] = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
+        rhs = np.stack([s(dx * g), s(dz * g), s(g)], axis=-1)
+        det = np.linalg.det(A)
+        scale = np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-12)
+        good = np.abs(det) > 1e-6 * scale * np.maximum(A[:, 2, 2], 1.0)
+        coef = np.zeros((w.B, 3))
+        if np.any(good):
+            coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
+        rr = w.footprint
+        px, pz = T.position[:, 0], T.position[:, 2]
+        hx = (w.terrain.height_at(px + rr, pz) - w.terrain.height_at(px - rr, pz)) / (2 * rr)
+        hz = (w.terrain.height_at(px, pz + rr) - w.terrain.height_at(px, pz - rr)) / (2 * rr)
+        a = np.where(good, coef[:, 0], hx)
+        b = np.where(good, coef[:, 1], hz)
+        n = np.stack([-a, np.ones_like(a), -b], axis=-1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
     def result(self, key: int) -> dict[str, float]:
         """The metrics of one creature as a dict keyed by :data:`METRIC_KEYS`."""
