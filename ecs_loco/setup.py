@@ -104,7 +104,8 @@ def spawn_creature(
     foot_w = origins[sec] + feet @ R_yaw.T
     gy, ghit = terrain.ground_at(foot_w[:, 0], foot_w[:, 2])
     foot_w[:, 1] = np.where(ghit, gy, terrain.height_at(foot_w[:, 0], foot_w[:, 2]))
-    origins[:, 1] = np.bincount(sec, weights=foot_w[:, 1], minlength=S) / np.bincount(sec, minlength=S) + ride
+    # Ride height above the ground under each section, as Gait keeps it.
+    origins[:, 1] = terrain.ground_at(origins[:, 0], origins[:, 2])[0] + ride
 
     disp = np.zeros((n, 3))
     if spec.starting_pattern:

@@ -40,6 +40,7 @@ from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.setup import SpawnedCreature, spawn_creature
+from systems.keyframe_playback import pose_at
 from systems.order import install
 from systems.resources import LocomotionWorld
 
@@ -390,11 +391,12 @@ class Simulation:
         if not hit[0]:
             raise ValueError(f"spawn_animated at x={x}, z={z} is outside the terrain {self.terrain.bounds}")
         c = self.clip(spec, clip)
+        yaw = math.radians(heading_deg)
+        anim = KeyframeAnimation(c, origin=(x, float(g[0]), z))
+        pos, joints = pose_at(c, np.zeros(1), np.array([[x, float(g[0]), z]]), np.array([yaw]), self.terrain)
+        anim.pose = joints[0]
         with self._active():
-            e = esper.create_entity(
-                KeyframeAnimation(c, origin=(x, float(g[0]), z)),
-                Transform((x, float(g[0]) + float(c.root[0, 1]), z), yaw=math.radians(heading_deg)),
-            )
+            e = esper.create_entity(anim, Transform(pos[0], yaw=yaw))
         self._animated[e] = _Animated(spec, e, c)
         return e
 

@@ -53,24 +53,4 @@ class IK(LocomotionSystem):
     @staticmethod
     def _chains(w, R, root, mid, tip) -> np.ndarray:
         """``(L, Jmax, 3)`` world joints: root, mid, tip and the inner joints that follow them."""
-        L = w.L
-        ar = np.arange(L)
-        joints = np.repeat(tip[:, None, :], w.rest_joints.shape[1], axis=1)
-        joints[:, 0] = root
-        joints[ar, w.mid_row] = mid
-        if len(w.inner_limb):
-            i = w.inner_limb
-            normal = np.cross(mid - root, tip - mid)
-            n_len = np.linalg.norm(normal, axis=-1, keepdims=True)
-            fallback = np.einsum("lij,lj->li", R, w.rest_normal)
-            normal = np.where(n_len > 1e-9, normal / np.maximum(n_len, 1e-12), fallback)
-            upper = w.inner_segment == 0
-            s0 = np.where(upper[:, None], root[i], mid[i])
-            s1 = np.where(upper[:, None], mid[i], tip[i])
-            u = s1 - s0
-            u /= np.maximum(np.linalg.norm(u, axis=-1, keepdims=True), 1e-12)
-            n = normal[i]
-            v = np.cross(n, u)
-            a, b, c = w.inner_local[:, 0:1], w.inner_local[:, 1:2], w.inner_local[:, 2:3]
-            joints[i, w.inner_joint] = s0 + a * u + b * v + c * n
-        return joints
+        return w.place_joints(R, root, mid, tip)

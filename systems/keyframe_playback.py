@@ -28,10 +28,20 @@ class KeyframePlayback(LocomotionSystem):
         A.time[:] += w.dt * A.rate
         for g in w.clip_groups:
             rows = g.rows
-            joints, root, _sp, _sy = g.clip.sample(A.time[rows])
-            R = yaw_rotation(T.yaw[rows])
-            pos = A.origin[rows] + np.einsum("nij,nj->ni", R, root * [1.0, 0.0, 1.0])
-            ground, _hit = w.terrain.ground_at(pos[:, 0], pos[:, 2])
-            pos[:, 1] = ground + root[:, 1]
+            pos, joints = pose_at(g.clip, A.time[rows], A.origin[rows], T.yaw[rows], w.terrain)
             T.position[rows] = pos
-            g.pose[:] = pos[:, None, None, :] + np.einsum("nij,nlkj->nlki", R, joints)
+            g.pose[:] = joints
+
+
+def pose_at(clip, time, origin, yaw, terrain):
+    """Root positions ``(n, 3)`` and world joints ``(n, L, J, 3)`` of ``clip`` played from ``origin``.
+
+    ``time`` ``(n,)`` playback times, ``origin`` ``(n, 3)`` where each root path starts, ``yaw``
+    ``(n,)`` each entity's heading; the root is kept at the clip's height above the ground.
+    """
+    joints, root, _sp, _sy = clip.sample(time)
+    R = yaw_rotation(yaw)
+    pos = origin + np.einsum("nij,nj->ni", R, root * [1.0, 0.0, 1.0])
+    ground, _hit = terrain.ground_at(pos[:, 0], pos[:, 2])
+    pos[:, 1] = ground + root[:, 1]
+    return pos, pos[:, None, None, :] + np.einsum("nij,nlkj->nlki", R, joints)

@@ -30,6 +30,7 @@ from components import (
     Weight,
 )
 from components.limb import mid_index
+from ecs_loco.core.chain import place_joints
 from ecs_loco.core.columns import Table, pack
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
@@ -100,6 +101,7 @@ class LocomotionWorld:
         self._derive_limbs([])
         self._derive_bodies([], {})
         self.com = np.zeros((0, 3))
+        self.joints = np.zeros((0, 3, 3))
         self.landed = np.zeros(0, bool)
         self.lifted = np.zeros(0, bool)
 
@@ -165,6 +167,8 @@ class LocomotionWorld:
         self._pack_animated(animated)
         pos = self.body[Transform].position
         self.com = pos.copy()
+        limb = self.limb[Limb]
+        self.joints = self.place_joints(self.body[Transform].rotation[self.limb_body], limb.root, limb.mid, limb.tip)
         self.landed = np.zeros(self.L, bool)
         self.lifted = np.zeros(self.L, bool)
         self.generation += 1
@@ -335,6 +339,13 @@ class LocomotionWorld:
     def limb_weight(self) -> np.ndarray:
         """``(L,)`` limb weights, floored at :data:`MIN_WEIGHT` for use as divisors."""
         return np.maximum(self.limb[Weight].value, MIN_WEIGHT)
+
+    def place_joints(self, R, root, mid, tip) -> np.ndarray:
+        """``(L, Jmax, 3)`` world joints of every chain from its solved root, mid and tip."""
+        return place_joints(
+            root, mid, tip, self.mid_row, self.rest_joints.shape[1], self.inner_limb, self.inner_joint,
+            self.inner_segment, self.inner_local, np.einsum("lij,lj->li", R, self.rest_normal),
+        )
 
     def hips(self, position=None, rotation=None) -> np.ndarray:
         """``(L, 3)`` world hip positions for body poses (default: the current ones)."""
