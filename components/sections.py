@@ -23,5 +23,7 @@ class Follow:
     def __post_init__(self) -> None:
         if isinstance(self.leader, bool) or not isinstance(self.leader, (int, np.integer)):
             raise TypeError(f"Follow.leader must be an entity id (int), got {self.leader!r}")
+        if isinstance(self.spacing, (bool, np.bool_)) or not isinstance(self.spacing, (int, float, np.integer, np.floating)):
+            raise TypeError(f"Follow.spacing must be a number of metres, got {self.spacing!r}")
         if not np.isfinite(self.spacing) or self.spacing <= 0:
             raise ValueError(f"Follow.spacing must be a finite number > 0, got {self.spacing!r}")

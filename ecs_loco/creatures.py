@@ -248,7 +248,7 @@ def _alien_crab() -> CreatureSpec:
     limbs = []
     for k, (hz, ang) in enumerate([(0.3, 25.0), (-0.3, -25.0)], start=1):
         for side in ("left", "right"):
-            limbs.append(_leg(f"{side[0].upper()}{k}", side, (0.55, 0.0, hz), ang, 0.55, 0.45, 1.25, -ride))
+            limbs.append(_leg(f"{side[0].upper()}{k}", side, (0.55, 0.0, hz), ang, 0.6, 0.5, 1.4, -ride))
     parts = (
         BodyPart("carapace", (0.0, 0.05, 0.0), (0.7, 0.25, 0.5)),
         BodyPart("head", (0.0, 0.1, 0.5), (0.25, 0.15, 0.15)),

@@ -24,7 +24,7 @@ import numpy as np
 from components import Body, Limb, TipConstraint, Transform, Weight
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.gait import pair_tilt, weighted_mean_by_group
-from ecs_loco.core.reach import max_fraction_within
+from ecs_loco.core.reach import max_fraction_in_annulus
 from systems.base import LocomotionSystem
 
 #: A pair whose tips are closer than this along the tilt axis says nothing about it (m).
@@ -70,8 +70,8 @@ class Gait(LocomotionSystem):
             R1 = body_rotation(yaw, pitch1, roll1)
             p1 = pos.copy()
             p1[:, 1] = y1
-            t = max_fraction_within(w.hips(pos, R0), w.hips(p1, R1), tc.position, P.stretch_limit[lb] * w.reach)
-            t = np.where(tc.planted, t, 1.0)
+            r_min, r_max = w.reach_band(P.stretch_limit[lb])
+            t = max_fraction_in_annulus(w.hips(pos, R0), w.hips(p1, R1), w.anchors(), r_min, r_max)
             scale = np.ones(w.B)
             np.minimum.at(scale, lb, t)
         else:

@@ -8,8 +8,9 @@ sprinting; velocity and yaw rate ease toward the intent with smoothing time
 ``body weight / turn_speed``. Motion into a blocked arc is refused: the part
 of the velocity pointing into it is removed so the body slides along a wall or
 cliff edge instead of stopping dead. Finally the move is shortened so that no
-planted leg is stretched past ``stretch_limit`` of its reach: a creature never
-outruns its legs, and planted feet never slide.
+planted leg (nor a stepping leg's destination) is stretched past
+``stretch_limit`` of its reach or folded tighter than its solver allows: a
+creature never outruns its legs, and planted feet never slide.
 
 Following sections (``Follow``) are then pulled after their leader, level by
 level, each kept ``spacing`` behind on the line toward its old position.
@@ -22,7 +23,7 @@ import numpy as np
 from components import AwarenessCircle, Body, Motion, MovementIntent, TipConstraint, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import body_rotation
-from ecs_loco.core.reach import max_fraction_within
+from ecs_loco.core.reach import max_fraction_in_annulus
 from systems.base import LocomotionSystem
 
 
@@ -130,10 +131,8 @@ class Movement(LocomotionSystem):
         scale = np.ones(w.B)
         if w.L == 0:
             return scale
-        tc = w.limb[TipConstraint]
-        limit = w.body[Body].stretch_limit[w.limb_body] * w.reach
-        t = max_fraction_within(self._hips(w, pos0, yaw0), self._hips(w, pos1, yaw1), tc.position, limit)
-        t = np.where(tc.planted, t, 1.0)
+        r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
+        t = max_fraction_in_annulus(self._hips(w, pos0, yaw0), self._hips(w, pos1, yaw1), w.anchors(), r_min, r_max)
         np.minimum.at(scale, w.limb_body, t)
         chain = np.ones(w.B)
         np.minimum.at(chain, w.chain_root, scale)
@@ -148,10 +147,10 @@ class Movement(LocomotionSystem):
         held = np.zeros(w.B, bool)
         if w.L == 0:
             return pos1, yaw1, held
-        tc = w.limb[TipConstraint]
-        d0 = np.linalg.norm(self._hips(w, pos0, yaw0) - tc.position, axis=-1)
-        d1 = np.linalg.norm(self._hips(w, pos1, yaw1) - tc.position, axis=-1)
-        bad = tc.planted & (d1 > w.reach) & (d1 > d0)
+        anchor = w.anchors()
+        d0 = np.linalg.norm(self._hips(w, pos0, yaw0) - anchor, axis=-1)
+        d1 = np.linalg.norm(self._hips(w, pos1, yaw1) - anchor, axis=-1)
+        bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
         if not np.any(bad):
             return pos1, yaw1, held
         chain_bad = np.zeros(w.B, bool)

@@ -37,6 +37,9 @@ LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
 ANIMATED_COMPONENTS = (KeyframeAnimation, Transform)
 
+#: Fraction of a leg's span (reach − minimum reach) kept clear of full folding.
+FOLD_MARGIN = 0.05
+
 #: Weights below this divide speeds as if they were this (a weight of 0 would divide by zero).
 MIN_WEIGHT = 0.1
 
@@ -150,9 +153,19 @@ class LocomotionWorld:
                     raise AssemblyError(
                         f"limb entity {e} ({limb.name or 'unnamed'}) names neighbour {n}, which is not a limb entity"
                     )
-        for e, f in follows:
-            if e in body_row and f.leader not in body_row:
-                raise AssemblyError(f"body entity {e} follows {f.leader}, which is not a body entity")
+        leader_of = {e: f.leader for e, f in follows if e in body_row}
+        for e, leader in leader_of.items():
+            if leader not in body_row:
+                raise AssemblyError(f"body entity {e} follows {leader}, which is not a body entity")
+        for e in leader_of:
+            seen = [e]
+            r = e
+            while r in leader_of:
+                r = leader_of[r]
+                if r in seen:
+                    cycle = seen[seen.index(r):]
+                    raise AssemblyError(f"body entities {cycle} follow one another in a cycle")
+                seen.append(r)
         limbs = sorted(limbs, key=lambda ec: (body_row[ec[1][0].body], ec[0]))
         limb_row = {e: i for i, (e, _) in enumerate(limbs)}
 
@@ -293,13 +306,9 @@ class LocomotionWorld:
         depth = np.zeros(B, np.int64)
         chain_root = np.arange(B)
         for b in range(B):
-            seen = {b}
             r = b
-            while self.leader[r] >= 0:
+            while self.leader[r] >= 0:  # acyclic: checked before anything was repacked
                 r = int(self.leader[r])
-                if r in seen:
-                    raise AssemblyError(f"body entity {int(self.body_entities[b])} is in a Follow cycle")
-                seen.add(r)
                 depth[b] += 1
             chain_root[b] = r
         self.chain_root = chain_root
@@ -346,6 +355,21 @@ class LocomotionWorld:
             root, mid, tip, self.mid_row, self.rest_joints.shape[1], self.inner_limb, self.inner_joint,
             self.inner_segment, self.inner_local, np.einsum("lij,lj->li", R, self.rest_normal),
         )
+
+    def anchors(self) -> np.ndarray:
+        """``(L, 3)`` where each foot is held or about to be: the planted tip, or a step's destination.
+
+        Movement and Gait keep every anchor within reach, so a foot in the air
+        never lands out of reach because the body moved differently than
+        predicted at lift-off.
+        """
+        tc = self.limb[TipConstraint]
+        return np.where(tc.planted[:, None], tc.position, tc.destination)
+
+    def reach_band(self, stretch_limit) -> tuple[np.ndarray, np.ndarray]:
+        """``(r_min, r_max)`` per limb: how close and how far an anchor may be from its hip."""
+        span = self.reach - self.min_reach
+        return self.min_reach + FOLD_MARGIN * span, np.minimum(stretch_limit, 1.0) * self.reach
 
     def hips(self, position=None, rotation=None) -> np.ndarray:
         """``(L, 3)`` world hip positions for body poses (default: the current ones)."""

@@ -4,7 +4,7 @@ A planted limb starts a step when all of these hold:
 
 - its tip is farther than ``step_size`` from its target, or its hip has moved
   so far that the planted leg is stretched past ``REACH_TRIGGER`` of its reach
-  (the thesis's reach clause was dead code);
+  or folded nearly shut (the thesis's reach clause was dead code);
 - its target is on walkable ground and traversable;
 - its opposite limb and its same-side neighbours are planted, and none of
   them starts a step this same tick with a better claim (the one farther
@@ -35,6 +35,8 @@ from systems.traversability import TRIM, inside_obstacle
 
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
 REACH_TRIGGER = 0.9
+#: A planted leg folded to within this fraction of its span of its minimum reach steps.
+FOLD_TRIGGER = 0.15
 #: A step's destination is pulled in toward the (predicted) hip to land at most this stretched.
 LANDING_STRETCH = 0.8
 
@@ -65,8 +67,10 @@ class Stepping(LocomotionSystem):
 
         dist = np.linalg.norm(tc.position - tg.position, axis=-1)
         step_size = P.step_size[lb]
-        stretch = np.linalg.norm(w.hips() - tc.position, axis=-1) / w.reach
-        want = planted & tg.grounded & tg.traversable & ((dist > step_size) | (stretch > REACH_TRIGGER))
+        hip_dist = np.linalg.norm(w.hips() - tc.position, axis=-1)
+        stretch = hip_dist / w.reach
+        folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
+        want = planted & tg.grounded & tg.traversable & ((dist > step_size) | (stretch > REACH_TRIGGER) | folded)
 
         air = ~planted
         nb = w.conflicts
@@ -80,14 +84,22 @@ class Stepping(LocomotionSystem):
             duration = np.maximum(duration, w.dt)
             M = w.body[Motion]
             lead = M.velocity[b] * M.speed_scale[b][:, None] * duration[:, None]
-            hip = w.hips()[idx] + lead
-            dest = self._within_reach(w, idx, tg.position[idx] + lead, hip)
+            hip_now = w.hips()[idx]
+            hip = hip_now + lead
+            # Land within easy reach of where the hip will be, and within reach of where
+            # it is now, in case the body is held back during the step.
+            dest = self._within_reach(tg.position[idx] + lead, hip, LANDING_STRETCH * w.reach[idx])
+            dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
             y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
             dest[:, 1] = y
             # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
             # untraversable obstacle, is no foothold: the limb stays planted.
             com = w.com[lb[idx]]
-            ok = hit & (np.linalg.norm(dest - hip, axis=-1) <= w.reach[idx])
+            near = w.min_reach[idx] + FOLD_TRIGGER * (w.reach[idx] - w.min_reach[idx])
+            ok = hit
+            for h in (hip, hip_now):
+                landing = np.linalg.norm(dest - h, axis=-1)
+                ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
             ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False
             keep = ok
@@ -116,13 +128,11 @@ class Stepping(LocomotionSystem):
         w.landed = landed
 
     @staticmethod
-    def _within_reach(w, idx: np.ndarray, dest: np.ndarray, hip: np.ndarray) -> np.ndarray:
-        """Pull destinations toward the hip (on the ground plane) to land within LANDING_STRETCH of reach."""
-        r = LANDING_STRETCH * w.reach[idx]
+    def _within_reach(dest: np.ndarray, hip: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """Pull destinations toward the hip on the ground plane until within ``radius`` of it."""
         d = dest - hip
-        dy = d[:, 1]
         flat = np.hypot(d[:, 0], d[:, 2])
-        allowed = np.sqrt(np.maximum(r * r - dy * dy, 0.0))
+        allowed = np.sqrt(np.maximum(radius * radius - d[:, 1] ** 2, 0.0))
         k = np.where(flat > allowed, allowed / np.maximum(flat, 1e-12), 1.0)
         out = dest.copy()
         out[:, 0] = hip[:, 0] + d[:, 0] * k

@@ -8,8 +8,6 @@ import re
 import numpy as np
 import pytest
 
-# ecs_loco is imported before anything under components/ (see test_components.py for why).
-import ecs_loco  # noqa: F401
 from ecs_loco.core.columns import Field, Packed, Table, finite_in_range, pack
 
 #: Values that are stored and read back must match to float round-off.
@@ -173,8 +171,8 @@ def test_after_pack_writing_the_shared_column_is_seen_through_the_components():
 def test_after_pack_a_vector_view_aliases_the_shared_column_row():
     probes, table = packed_probes(3)
     for i, p in enumerate(probes):
-        assert np.shares_memory(p.offset, table.offset)
-        assert p.offset.base is table.offset or np.shares_memory(p.offset, table.offset[i])
+        for j in range(3):
+            assert np.shares_memory(p.offset, table.offset[j]) == (i == j)
     probes[1].offset[:] = 3.0
     np.testing.assert_allclose(table.offset[1], [3.0, 3.0, 3.0], atol=ATOL_EXACT)
     np.testing.assert_allclose(table.offset[0], [0.0, 0.0, 0.0], atol=ATOL_EXACT)
@@ -383,22 +381,12 @@ def test_repr_names_the_class_and_every_field_with_its_value():
 # ---------------------------------------------------------------- known bugs
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Field.coerce feeds unchecked float fields to np.asarray(dtype=float64), which parses numeric "
-    "strings and bytes: Probe().speed = '1.5' is stored as 1.5 instead of raising TypeError",
-)
 def test_an_unchecked_float_field_rejects_a_numeric_string_as_the_wrong_type():
     p = Probe()
     with pytest.raises(TypeError, match=r"Probe\.speed"):
         p.speed = "1.5"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Field.coerce's bool-vector branch raises 'must have shape (4,), got (2,)' without the value, "
-    "unlike the float branch which appends ({value!r})",
-)
 def test_a_bool_vector_of_the_wrong_shape_is_rejected_with_a_message_naming_the_value():
     p = Probe()
     value = [True, False]
@@ -407,23 +395,12 @@ def test_a_bool_vector_of_the_wrong_shape_is_rejected_with_a_message_naming_the_
     assert _message_names(exc, "Probe.mask", value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="an int64 Field truncates silently: np.asarray(1.5, dtype=int64) stores 1, so Probe().count = 1.5 "
-    "reads back 1 instead of raising",
-)
 def test_an_integer_field_rejects_a_fractional_value_rather_than_truncating_it():
     p = Probe()
     with pytest.raises((TypeError, ValueError), match=r"Probe\.count"):
         p.count = 1.5
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RecursionError,
-    reason="copy.deepcopy(component) recurses forever: deepcopy rebuilds Table with object.__new__ and probes "
-    "__setstate__; Table.__getattr__ then reads the unset 'columns' slot, which calls __getattr__ again",
-)
 def test_a_component_can_be_deep_copied_into_an_independent_one():
     p = Probe(speed=4.0, offset=(1.0, 2.0, 3.0))
     q = copy.deepcopy(p)

@@ -53,7 +53,9 @@ def hull_monotone_chain(feet):
 def _segment_distance(c, a, b):
     ax, az = b[0] - a[0], b[1] - a[1]
     cx, cz = c[0] - a[0], c[1] - a[1]
-    t = min(1.0, max(0.0, (cx * ax + cz * az) / (ax * ax + az * az)))
+    length2 = ax * ax + az * az
+    # A segment so short its squared length underflows is a point.
+    t = min(1.0, max(0.0, (cx * ax + cz * az) / length2)) if length2 > 0.0 else 0.0
     return math.hypot(cx - t * ax, cz - t * az)
 
 

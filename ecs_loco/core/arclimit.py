@@ -13,6 +13,9 @@ import numpy as np
 
 from ecs_loco.core.frames import wrap_angle
 
+#: Arcs closer than this (radians) count as touching, so round-off does not split them.
+MERGE_EPS = 1e-9
+
 
 def sample_angles(k: int) -> np.ndarray:
     """``(k,)`` body-frame sample angles ``2·pi·i/k``."""
@@ -40,45 +43,32 @@ def nearest_blocked_angle(blocked, angle) -> np.ndarray:
 
 
 def blocked_arcs(blocked, half_width: float) -> list[tuple[float, float]]:
-    """Merged blocked arcs of one mask ``(K,)`` as ``(start, end)`` radians.
+    """The union of the blocked arcs of one mask ``(K,)``, as ``(start, end)`` radians.
 
-    Each blocked sample contributes ``[a − w, a + w]``; overlapping arcs merge
-    and arcs are reported with ``start`` in [-pi, pi) and ``end > start``
-    (``end`` may exceed pi when an arc wraps). The whole circle is ``(-pi, pi)``.
+    Each blocked sample at angle ``a`` contributes ``[a − w, a + w]``. Arcs are
+    returned sorted, with ``start`` in [-pi, pi) and ``end > start``; an arc that
+    crosses the seam at ±pi has ``end > pi``. When the arcs cover the whole
+    circle the result is ``[(-pi, pi)]``.
     """
     blocked = np.asarray(blocked, bool)
     k = blocked.shape[-1]
     if not blocked.any():
         return []
-    step = 2.0 * np.pi / k
-    if blocked.all() or half_width * 2 >= 2 * np.pi:
+    w = float(half_width)
+    if w >= np.pi:
         return [(-np.pi, np.pi)]
-    # Start walking just after an unblocked sample so no run is split by the seam.
-    start = int(np.argmin(blocked))
-    arcs: list[tuple[float, float]] = []
-    run: list[int] = []
-    for j in range(1, k + 1):
-        i = (start + j) % k
-        if blocked[i]:
-            run.append(j)
-        elif run:
-            arcs.append((run[0], run[-1]))
-            run = []
-    if run:
-        arcs.append((run[0], run[-1]))
-    out: list[tuple[float, float]] = []
-    base = start * step
-    for a, b in arcs:
-        lo = base + a * step - half_width
-        hi = base + b * step + half_width
-        lo_w = float(wrap_angle(lo))
-        out.append((lo_w, lo_w + (hi - lo)))
-    # Runs closer than twice the half-width overlap; merge them.
-    out.sort()
-    merged: list[tuple[float, float]] = []
-    for lo, hi in out:
-        if merged and lo <= merged[-1][1]:
-            merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
+    centres = sample_angles(k)[blocked]
+    merged: list[list[float]] = []
+    for a in np.sort(wrap_angle(centres - w)):
+        b = a + 2 * w
+        if merged and a <= merged[-1][1] + MERGE_EPS:
+            merged[-1][1] = max(merged[-1][1], b)
         else:
-            merged.append((lo, hi))
-    return merged
+            merged.append([float(a), float(b)])
+    # The last arc may run past pi and swallow arcs that start just after -pi.
+    while len(merged) > 1 and merged[0][0] + 2 * np.pi <= merged[-1][1] + MERGE_EPS:
+        first = merged.pop(0)
+        merged[-1][1] = max(merged[-1][1], first[1] + 2 * np.pi)
+    if merged[-1][1] - merged[-1][0] >= 2 * np.pi - MERGE_EPS:
+        return [(-np.pi, np.pi)]
+    return [(a, b) for a, b in merged]

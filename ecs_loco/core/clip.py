@@ -45,8 +45,20 @@ class Clip:
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "joints", j)
         object.__setattr__(self, "root", r)
-        object.__setattr__(self, "section_pos", np.asarray(self.section_pos, np.float64).reshape(n, -1, 3))
-        object.__setattr__(self, "section_yaw", np.asarray(self.section_yaw, np.float64).reshape(n, -1))
+        sp = np.asarray(self.section_pos, np.float64)
+        sy = np.asarray(self.section_yaw, np.float64)
+        if sp.ndim != 3 or sp.shape[0] != n or sp.shape[2] != 3:
+            raise ValueError(f"Clip {self.name!r}: section_pos must be (T={n}, S, 3), got {sp.shape}")
+        if sy.shape != sp.shape[:2]:
+            raise ValueError(
+                f"Clip {self.name!r}: section_yaw must be (T={n}, S={sp.shape[1]}) to match section_pos "
+                f"{sp.shape}, got {sy.shape}"
+            )
+        for name, arr in (("section_pos", sp), ("section_yaw", sy)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"Clip {self.name!r}: {name} must be finite")
+        object.__setattr__(self, "section_pos", sp)
+        object.__setattr__(self, "section_yaw", sy)
 
     @property
     def duration(self) -> float:

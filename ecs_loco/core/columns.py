@@ -72,28 +72,32 @@ class Field:
         obj._table.columns[self.name][obj._row] = value
 
     def coerce(self, value: Any) -> Any:
-        """Validate ``value`` for this field; raise naming ``Owner.field``."""
+        """Validate ``value`` for this field; raise naming ``Owner.field`` and the value."""
         label = f"{self.owner}.{self.name}"
         if self.check is not None:
             value = self.check(label, value)
-        if self.dtype == np.bool_:
-            if self.shape:
-                arr = np.asarray(value)
-                if arr.shape != self.shape:
-                    raise ValueError(f"{label} must have shape {self.shape}, got {arr.shape}")
-                return arr.astype(bool)
-            if not isinstance(value, (bool, np.bool_, int, np.integer)):
-                raise TypeError(f"{label} must be a bool, got {value!r}")
-            return bool(value)
         try:
-            arr = np.asarray(value, dtype=self.dtype)
+            arr = np.asarray(value)
         except (TypeError, ValueError) as exc:
-            raise TypeError(f"{label} must be numeric, got {value!r}") from exc
+            raise TypeError(f"{label} must be {self._kind()}, got {value!r}") from exc
         if arr.shape != self.shape:
             raise ValueError(f"{label} must have shape {self.shape}, got {arr.shape} ({value!r})")
+        kind = arr.dtype.kind
+        if self.dtype == np.bool_:
+            if kind != "b":
+                raise TypeError(f"{label} must be {self._kind()}, got {value!r}")
+            return arr.astype(bool)
+        # Strings, bytes, bools and objects are not numbers, even when numpy could convert them.
+        if kind not in "iuf" or (kind == "f" and self.dtype.kind == "i"):
+            if not (kind == "f" and self.dtype.kind == "i" and np.all(np.mod(arr, 1) == 0)):
+                raise TypeError(f"{label} must be {self._kind()}, got {value!r}")
         if self.dtype.kind == "f" and not np.all(np.isfinite(arr)):
             raise ValueError(f"{label} must be finite, got {value!r}")
-        return arr
+        return arr.astype(self.dtype)
+
+    def _kind(self) -> str:
+        what = {"b": "bool", "i": "whole number", "f": "real number"}[self.dtype.kind]
+        return f"a {what}" if not self.shape else f"an array of {what}s of shape {self.shape}"
 
 
 class Table:
@@ -109,10 +113,20 @@ class Table:
         }
 
     def __getattr__(self, name: str) -> np.ndarray:
+        # Only column names resolve here; anything else (copy and pickle probe
+        # dunders before ``columns`` exists) is a plain missing attribute.
+        if name.startswith("__") or name in Table.__slots__:
+            raise AttributeError(name)
         try:
             return self.columns[name]
         except KeyError:
             raise AttributeError(name) from None
+
+    def __getstate__(self):
+        return {"fields": self.fields, "n": self.n, "columns": self.columns}
+
+    def __setstate__(self, state) -> None:
+        self.fields, self.n, self.columns = state["fields"], state["n"], state["columns"]
 
 
 class Packed:
@@ -194,18 +208,26 @@ def pack(cls: type[Packed], instances: Sequence[Packed]) -> Table:
     return table
 
 
-def finite_in_range(lo: float, hi: float, *, lo_open: bool = False) -> Callable[[str, Any], Any]:
-    """A ``Field.check`` that accepts a finite real number in [lo, hi] (or (lo, hi])."""
+class finite_in_range:
+    """A picklable ``Field.check`` accepting a finite real number in [lo, hi] (or (lo, hi])."""
 
-    def check(label: str, value: Any) -> float:
+    __slots__ = ("lo", "hi", "lo_open")
+
+    def __init__(self, lo: float, hi: float, *, lo_open: bool = False) -> None:
+        self.lo, self.hi, self.lo_open = float(lo), float(hi), bool(lo_open)
+
+    def __call__(self, label: str, value: Any) -> float:
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise TypeError(f"{label} must be a real number, got {value!r}")
         v = float(value)
-        bad = not np.isfinite(v) or v > hi or (v <= lo if lo_open else v < lo)
+        bad = not np.isfinite(v) or v > self.hi or (v <= self.lo if self.lo_open else v < self.lo)
         if bad:
-            left = "(" if lo_open else "["
-            raise ValueError(f"{label} must be finite and in {left}{lo}, {hi}], got {value!r}")
+            left = "(" if self.lo_open else "["
+            raise ValueError(f"{label} must be finite and in {left}{self.lo}, {self.hi}], got {value!r}")
         return v
 
-    return check
+    def __getstate__(self):
+        return (self.lo, self.hi, self.lo_open)
 
+    def __setstate__(self, state) -> None:
+        self.lo, self.hi, self.lo_open = state

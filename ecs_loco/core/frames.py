@@ -72,4 +72,6 @@ def to_body_yaw(yaw, v_world) -> np.ndarray:
 
 def wrap_angle(a) -> np.ndarray:
     """Wrap radians into [-pi, pi)."""
-    return (np.asarray(a, np.float64) + np.pi) % (2.0 * np.pi) - np.pi
+    w = (np.asarray(a, np.float64) + np.pi) % (2.0 * np.pi) - np.pi
+    # For a just below -pi, the modulo rounds up to 2·pi and the result to +pi.
+    return np.where(w >= np.pi, -np.pi, w)

@@ -32,7 +32,8 @@ def pair_tilt(a, b, yaw, axis: str, threshold) -> tuple[np.ndarray, np.ndarray]:
     ``axis="pitch"`` measures along body forward (+Z): positive when the
     front tip is higher (nose up). ``axis="roll"`` measures along body left
     (+X): positive when the left tip is higher (right side down). Pairs whose
-    height difference is below ``threshold`` count as level (angle 0).
+    height difference is below ``threshold``, or with no spread along the axis,
+    count as level (angle 0).
     Returns ``(angle, spread)``: radians, and the horizontal spread along the
     axis in metres (near 0 means the pair says nothing about that axis).
     """
@@ -43,7 +44,8 @@ def pair_tilt(a, b, yaw, axis: str, threshold) -> tuple[np.ndarray, np.ndarray]:
     dy = d[..., 1]
     spread = np.abs(along)
     angle = np.arctan2(dy * np.where(along < 0.0, -1.0, 1.0), spread)
-    angle = np.where(np.abs(dy) < threshold, 0.0, angle)
+    # Tips one above the other say nothing about this axis (and have no sign).
+    angle = np.where((np.abs(dy) < threshold) | (spread == 0.0), 0.0, angle)
     return angle, spread
 
 

@@ -1,4 +1,4 @@
-"""How far a body may move before a planted leg is over-stretched.
+"""How far a body may move before a planted leg is over-stretched (or folded too tight).
 
 A planted tip ``p`` must stay within ``radius`` of its hip while the hip moves
 from ``h0`` to ``h1``. :func:`max_fraction_within` returns the largest ``t``
@@ -29,3 +29,29 @@ def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
     t_inside = np.where(end_inside, 1.0, t_inside)
     t_outside = np.where(b < 0.0, 1.0, 0.0)
     return np.where(c <= 0.0, t_inside, t_outside)
+
+
+def max_fraction_outside(h0, h1, p, radius) -> np.ndarray:
+    """Largest ``t`` in [0, 1] such that the hip stays at least ``radius`` from ``p`` on the way.
+
+    A hip already closer may move only outward: ``t = 1`` if the move takes it
+    farther away, else 0. Same batch contract as :func:`max_fraction_within`.
+    """
+    e = np.asarray(h0, np.float64) - p
+    f = np.asarray(h1, np.float64) - h0
+    r2 = np.asarray(radius, np.float64) ** 2
+    a = (f * f).sum(-1)
+    b = 2.0 * (e * f).sum(-1)
+    c = (e * e).sum(-1) - r2
+    disc = b * b - 4.0 * a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_enter = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
+    enters = (a > 1e-18) & (disc > 0.0) & (t_enter >= 0.0) & (t_enter <= 1.0)
+    t_outside = np.where(enters, t_enter, 1.0)
+    t_inside = np.where(b > 0.0, 1.0, 0.0)
+    return np.where(c >= 0.0, t_outside, t_inside)
+
+
+def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
+    """Largest ``t`` keeping ``r_min <= |hip − p| <= r_max`` along the move (see both kernels above)."""
+    return np.minimum(max_fraction_within(h0, h1, p, r_max), max_fraction_outside(h0, h1, p, r_min))
