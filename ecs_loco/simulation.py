@@ -294,6 +294,19 @@ class Simulation:
         out["body_weight"] = wb
         return out
 
+    def add_system(self, system, priority: int) -> None:
+        """Add your own esper Processor to this simulation's world at ``priority``.
+
+        Use :func:`systems.priority_between` to place it between two of ours.
+        Raises TypeError for a non-Processor or a non-integer priority.
+        """
+        if not isinstance(system, esper.Processor):
+            raise TypeError(f"system must be an esper.Processor, got {type(system).__name__}")
+        if isinstance(priority, bool) or not isinstance(priority, (int, np.integer)):
+            raise TypeError(f"priority must be an int, got {priority!r}")
+        with self._active():
+            esper.add_processor(system, priority=int(priority))
+
     # ------------------------------------------------------------------ time
 
     def step(self, n: int = 1) -> None:
