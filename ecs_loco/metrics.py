@@ -46,23 +46,20 @@ TILT_BIN_DEG = 0.05
 TILT_MAX_DEG = 90.0
 
 
-class _Acc:
-    """Accumulators of one creature."""
+_FIELDS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded")
+_TILT_BINS = int(TILT_MAX_DEG / TILT_BIN_DEG) + 1
 
-    __slots__ = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "tilt", "progress", "commanded")
+
+class _Acc:
+    """Accumulators of one creature, kept across repacks."""
+
+    __slots__ = _FIELDS + ("tilt",)
 
     def __init__(self) -> None:
-        self.ticks = 0
-        self.skate = 0.0
-        self.pen = 0.0
-        self.float = 0.0
+        for f in _FIELDS:
+            setattr(self, f, 0.0)
         self.margin_min = np.inf
-        self.stable = 0
-        self.violations = 0
-        self.reach = 0.0
-        self.tilt = np.zeros(int(TILT_MAX_DEG / TILT_BIN_DEG) + 1, np.int64)
-        self.progress = 0.0
-        self.commanded = 0.0
+        self.tilt = np.zeros(_TILT_BINS, np.int64)
 
 
 class MetricsRecorder:
@@ -78,16 +75,30 @@ class MetricsRecorder:
         self._prev_head_xz: np.ndarray | None = None
 
     def add(self, key: int, bodies: tuple[int, ...], limbs: tuple[int, ...]) -> None:
+        self._flush()
         self._creatures[key] = (bodies, limbs)
         self._acc[key] = _Acc()
         self._generation = -1
 
     def remove(self, key: int) -> None:
+        self._flush()
         self._creatures.pop(key, None)
         self._acc.pop(key, None)
         self._generation = -1
 
+    def _flush(self) -> None:
+        """Write the working arrays of the indexed creatures back to their accumulators."""
+        keys = getattr(self, "_keys", [])
+        for c, k in enumerate(keys):
+            a = self._acc.get(k)
+            if a is None:
+                continue
+            for f in _FIELDS:
+                setattr(a, f, float(self._work[f][c]))
+            a.tilt = self._work_tilt[c].copy()
+
     def _index(self) -> None:
+        self._flush()
         w = self.world
         keys = [k for k, (bodies, _) in self._creatures.items() if all(b in w.body_row for b in bodies)]
         self._keys = keys
@@ -105,6 +116,8 @@ class MetricsRecorder:
             for b in bodies:
                 self._body_creature[w.body_row[b]] = c
             self._head_rows[c] = w.body_row[bodies[0]]
+        self._work = {f: np.array([getattr(self._acc[k], f) for k in keys], np.float64) for f in _FIELDS}
+        self._work_tilt = np.array([self._acc[k].tilt for k in keys], np.int64).reshape(C, _TILT_BINS)
         self._generation = w.generation
         self._prev_tip = None
         self._prev_planted = None
@@ -193,19 +206,18 @@ class MetricsRecorder:
         speed = P.movement_speed[h] / np.maximum(wb[h], MIN_WEIGHT) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
         commanded = speed * intent * w.dt
 
-        for c, k in enumerate(self._keys):
-            a = self._acc[k]
-            a.ticks += 1
-            a.skate = max(a.skate, skate_c[c])
-            a.pen = max(a.pen, pen_c[c])
-            a.float = max(a.float, float_c[c])
-            a.reach = max(a.reach, reach_c[c])
-            a.margin_min = min(a.margin_min, margin[c])
-            a.stable += int(margin[c] > 0)
-            a.violations += int(viol_c[c])
-            a.tilt[bins[c]] += 1
-            a.progress += moved[c]
-            a.commanded += commanded[c]
+        acc = self._work
+        acc["ticks"] += 1.0
+        np.maximum(acc["skate"], skate_c, out=acc["skate"])
+        np.maximum(acc["pen"], pen_c, out=acc["pen"])
+        np.maximum(acc["float"], float_c, out=acc["float"])
+        np.maximum(acc["reach"], reach_c, out=acc["reach"])
+        np.minimum(acc["margin_min"], margin, out=acc["margin_min"])
+        acc["stable"] += margin > 0
+        acc["violations"] += viol_c
+        acc["progress"] += moved
+        acc["commanded"] += commanded
+        self._work_tilt[np.arange(C), bins] += 1
 
         self._prev_tip = tip.copy()
         self._prev_planted = planted.copy()
@@ -251,6 +263,7 @@ class MetricsRecorder:
 
     def result(self, key: int) -> dict[str, float]:
         """The metrics of one creature as a dict keyed by :data:`METRIC_KEYS`."""
+        self._flush()
         a = self._acc[key]
         if a.ticks:
             cum = np.cumsum(a.tilt)
