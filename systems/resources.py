@@ -351,9 +351,10 @@ class LocomotionWorld:
 
     def place_joints(self, R, root, mid, tip) -> np.ndarray:
         """``(L, Jmax, 3)`` world joints of every chain from its solved root, mid and tip."""
+        fallback = np.einsum("lij,lj->li", R, self.rest_normal) if len(self.inner_limb) else None
         return place_joints(
             root, mid, tip, self.mid_row, self.rest_joints.shape[1], self.inner_limb, self.inner_joint,
-            self.inner_segment, self.inner_local, np.einsum("lij,lj->li", R, self.rest_normal),
+            self.inner_segment, self.inner_local, fallback,
         )
 
     def anchors(self) -> np.ndarray:
