@@ -12,28 +12,37 @@ from __future__ import annotations
 import numpy as np
 
 
+def _cross(a, b):
+    # np.cross moves axes and casts; on (N, 3) rows the plain products are several times faster.
+    return np.stack(
+        [a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]],
+        axis=-1,
+    )
+
+
 def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, inner_segment, inner_local, fallback_normal):
     """``(L, J, 3)`` joints: root at 0, mid at ``mid_row``, tip in every slot after the last joint.
 
     ``inner_*`` ``(K,)``/``(K, 3)`` describe the remaining joints; ``fallback_normal``
-    ``(L, 3)`` is the bend normal used where a solved leg is straight.
+    ``(L, 3)`` is the bend normal used where a solved leg is straight (may be
+    None when there are no inner joints).
     """
     L = len(root)
-    joints = np.repeat(tip[:, None, :], joint_slots, axis=1)
+    joints = np.empty((L, joint_slots, 3))
+    joints[:] = tip[:, None, :]
     joints[:, 0] = root
     joints[np.arange(L), mid_row] = mid
     if len(inner_limb):
         i = inner_limb
-        normal = np.cross(mid - root, tip - mid)
-        n_len = np.linalg.norm(normal, axis=-1, keepdims=True)
-        normal = np.where(n_len > 1e-9, normal / np.maximum(n_len, 1e-12), fallback_normal)
-        upper = inner_segment == 0
-        s0 = np.where(upper[:, None], root[i], mid[i])
-        s1 = np.where(upper[:, None], mid[i], tip[i])
-        u = s1 - s0
-        u /= np.maximum(np.linalg.norm(u, axis=-1, keepdims=True), 1e-12)
-        n = normal[i]
-        v = np.cross(n, u)
+        r, m, t = root[i], mid[i], tip[i]
+        normal = _cross(m - r, t - m)
+        n_len = np.sqrt((normal * normal).sum(-1))[:, None]
+        n = np.where(n_len > 1e-9, normal / np.maximum(n_len, 1e-12), fallback_normal[i])
+        upper = (inner_segment == 0)[:, None]
+        s0 = np.where(upper, r, m)
+        u = np.where(upper, m, t) - s0
+        u /= np.maximum(np.sqrt((u * u).sum(-1))[:, None], 1e-12)
+        v = _cross(n, u)
         a, b, c = inner_local[:, 0:1], inner_local[:, 1:2], inner_local[:, 2:3]
         joints[i, inner_joint] = s0 + a * u + b * v + c * n
     return joints
