@@ -2,9 +2,10 @@
 
 A planted limb starts a step when all of these hold:
 
-- its tip is farther than ``step_size`` from its target, or its hip has moved
-  so far that the planted leg is stretched past ``REACH_TRIGGER`` of its reach
-  or folded nearly shut (the thesis's reach clause was dead code);
+- its tip is farther than ``step_size`` from its target, or its target has
+  left the leg's reach, or its hip has moved so far that the planted leg is
+  stretched past ``REACH_TRIGGER`` of its reach or folded nearly shut (the
+  thesis's reach clause was dead code);
 - its target is on walkable ground and traversable;
 - its opposite limb and its same-side neighbours are planted, and none of
   them starts a step this same tick with a better claim (the one farther
@@ -67,10 +68,13 @@ class Stepping(LocomotionSystem):
 
         dist = np.linalg.norm(tc.position - tg.position, axis=-1)
         step_size = P.step_size[lb]
-        hip_dist = np.linalg.norm(w.hips() - tc.position, axis=-1)
+        hips = w.hips()
+        hip_dist = np.linalg.norm(hips - tc.position, axis=-1)
         stretch = hip_dist / w.reach
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
-        want = planted & tg.grounded & tg.traversable & ((dist > step_size) | (stretch > REACH_TRIGGER) | folded)
+        target_gone = np.linalg.norm(hips - tg.position, axis=-1) > w.reach
+        trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
+        want = planted & tg.grounded & tg.traversable & trigger
 
         air = ~planted
         nb = w.conflicts
@@ -84,7 +88,7 @@ class Stepping(LocomotionSystem):
             duration = np.maximum(duration, w.dt)
             M = w.body[Motion]
             lead = M.velocity[b] * M.speed_scale[b][:, None] * duration[:, None]
-            hip_now = w.hips()[idx]
+            hip_now = hips[idx]
             hip = hip_now + lead
             # Land within easy reach of where the hip will be, and within reach of where
             # it is now, in case the body is held back during the step.

@@ -8,7 +8,9 @@ import pytest
 
 from components import Body, Motion, Target, TipConstraint, Transform, Weight
 from conftest import ATOL_EXACT, ATOL_SOLVER
-from ecs_loco import Simulation, Terrain
+from dataclasses import replace
+
+from ecs_loco import Simulation, Terrain, reference_creature
 from ecs_loco.core.arc import arc_height
 from ecs_loco.core.frames import yaw_rotation
 from ecs_loco.core.gait import starting_displacement
@@ -124,6 +126,30 @@ def test_the_starting_pattern_displaces_targets_as_thesis_appendix_ii_says():
     assert 0.8 - 1e-9 <= ratio[0] <= 1.2 + 1e-9
     # Opposite limbs are displaced in opposite directions.
     assert np.all(disp[0::2] * disp[1::2] < 0)
+
+
+def test_the_starting_pattern_backs_off_until_every_target_is_within_reach():
+    from ecs_loco.setup import START_STRETCH
+
+    # A step size far larger than the legs: the Appendix II offsets would put targets out of reach.
+    spec = reference_creature("alien_crab")
+    big = replace(spec, params={**spec.params, "step_size": 8.0})
+    sim = Simulation(Terrain.flat(40.0), seed=0)
+    body = sim.spawn(big)
+    sim.step(1)
+    w = sim.world
+    disp = w.limb[Target].displacement[:, 2]
+    pattern = starting_displacement(4, 8.0)
+    assert np.all(np.sign(disp) == np.sign(pattern))
+    feet = w.limb[TipConstraint].position
+    moved = feet + np.stack([np.zeros(4), np.zeros(4), disp], axis=-1)  # heading 0: body z is world z
+    reach = np.linalg.norm(moved - w.hips(), axis=-1) / (START_STRETCH * w.reach)
+    assert np.all(reach <= 1.0 + 1e-9)
+    # Each limb either kept the (jittered) pattern or was backed off exactly to the limit.
+    ratio = disp / pattern
+    full = ratio >= ratio.max() - 1e-12
+    assert np.allclose(reach[~full], 1.0, atol=1e-9)
+    assert (~full).sum() >= 2
 
 
 # ------------------------------------------------------------------ stepping
