@@ -2,8 +2,9 @@
 
 A target sits at its rest offset plus its gait-pattern displacement, turned by
 the body's heading only (so tilting the body never drags targets about), led
-by up to half a step size in the direction of travel (in proportion to speed),
-and is cast straight down onto the walkable ground there. Where no foothold is found
+by up to half a step size in the direction of travel (in proportion to speed,
+and no farther than keeps it within ``LEAD_STRETCH`` of the leg's reach), and
+is cast straight down onto the walkable ground there. Where no foothold is found
 (off the terrain's edge, a face steeper than ``MAX_FOOTHOLD_SLOPE_DEG``, ground
 beyond the leg's reach below or above the hip) the target keeps its last position and is
 marked not grounded, so the leg keeps its last foothold instead of reaching
@@ -16,7 +17,12 @@ import numpy as np
 
 from components import Body, Motion, MovementIntent, Target, Transform
 from ecs_loco.core.footing import foothold
+from ecs_loco.core.reach import max_fraction_within
 from systems.base import LocomotionSystem
+
+
+#: The lead stops where a target would be farther than this fraction of the leg's reach from the hip.
+LEAD_STRETCH = 0.85
 
 
 class Anchoring(LocomotionSystem):
@@ -48,11 +54,17 @@ class Anchoring(LocomotionSystem):
         velocity = M.velocity * M.speed_scale[:, None]
         lead = velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
         lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
-        x = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2] + lead[:, 0]
-        z = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2] + lead[:, 2]
+        x0 = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2]
+        z0 = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2]
+        # No further than keeps the target in easy reach of the hip (long steps on short legs).
+        hips = w.hips()
+        base = np.stack([x0, tg.position[:, 1], z0], axis=-1)
+        k = max_fraction_within(base, base + lead, hips, LEAD_STRETCH * w.reach)
+        x = x0 + k * lead[:, 0]
+        z = z0 + k * lead[:, 2]
         y, hit = foothold(w.terrain, x, z)
         # Ground farther below (or above) the hip than the leg reaches is no foothold.
-        hip_y = w.hips()[:, 1]
+        hip_y = hips[:, 1]
         hit &= np.abs(hip_y - y) < w.reach
         tg.grounded[:] = hit
         new = np.stack([x, y, z], axis=-1)
