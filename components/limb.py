@@ -20,6 +20,8 @@ def _entity(label: str, value: Any) -> int:
 class Limb(Packed):
     """One leg: its joint chain in body frame and its links to other limbs.
 
+    ``mid_joint`` is the index of the solver's middle joint (see :func:`mid_index`).
+
     Parameters
     ----------
     body:
@@ -48,7 +50,7 @@ class Limb(Packed):
     the IK system every tick (world frame): ``root``, ``mid``, ``tip`` ``(3,)``.
     """
 
-    __slots__ = ("body", "rest_joints", "side", "opposite", "neighbours", "name")
+    __slots__ = ("body", "rest_joints", "side", "opposite", "neighbours", "name", "mid_joint")
 
     root = Field(shape=(3,))
     mid = Field(shape=(3,))
@@ -91,7 +93,8 @@ class Limb(Packed):
         self.name = str(name)
         self.root = joints[0]
         self.tip = joints[-1]
-        self.mid = joints[mid_index(joints)]
+        self.mid_joint = mid_index(joints)
+        self.mid = joints[self.mid_joint]
 
     @property
     def bone_count(self) -> int:

@@ -29,7 +29,6 @@ from components import (
     Transform,
     Weight,
 )
-from components.limb import mid_index
 from ecs_loco.core.chain import place_joints
 from ecs_loco.core.columns import Table, pack
 
@@ -215,13 +214,13 @@ class LocomotionWorld:
         counts = np.array([len(l.rest_joints) for l in limb_objs], np.int64).reshape(L)
         self.joint_count = counts
         jmax = int(counts.max()) if L else 3
-        rest = np.zeros((L, jmax, 3))
-        mids = np.zeros(L, np.int64)
-        for i, l in enumerate(limb_objs):
-            j = l.rest_joints
-            rest[i, : len(j)] = j
-            rest[i, len(j) :] = j[-1]
-            mids[i] = mid_index(j)
+        # Pad shorter chains with their tip; most limbs need no padding, so stack them as they are.
+        rest = np.array(
+            [j if len(j) == jmax else np.concatenate([j, np.repeat(j[-1:], jmax - len(j), 0)]) for j in
+             (l.rest_joints for l in limb_objs)],
+            dtype=np.float64,
+        ).reshape(L, jmax, 3)
+        mids = np.array([l.mid_joint for l in limb_objs], np.int64).reshape(L)
         self.rest_joints = rest
         self.mid_row = mids
         ar = np.arange(L)
@@ -234,39 +233,31 @@ class LocomotionWorld:
         self.min_reach = np.abs(upper - lower)
         bones = np.linalg.norm(np.diff(rest, axis=1), axis=-1)
         self.chain_length = bones.sum(axis=1)
-        self._derive_intermediates(limb_objs)
+        self._derive_intermediates()
         self._derive_pairs(limb_objs)
 
-    def _derive_intermediates(self, limb_objs) -> None:
-        """Inner joints other than mid, as coordinates in their segment's frame."""
-        li, ji, seg, local = [], [], [], []
-        for i, l in enumerate(limb_objs):
-            j = l.rest_joints
-            m = self.mid_row[i]
-            n = _unit(np.cross(j[m] - j[0], j[-1] - j[m]), fallback=np.array([1.0, 0.0, 0.0]))
-            for q in range(1, len(j) - 1):
-                if q == m:
-                    continue
-                s0, s1 = (j[0], j[m]) if q < m else (j[m], j[-1])
-                u = _unit(s1 - s0, fallback=np.array([0.0, -1.0, 0.0]))
-                v = np.cross(n, u)
-                d = j[q] - s0
-                li.append(i)
-                ji.append(q)
-                seg.append(0 if q < m else 1)
-                local.append((d @ u, d @ v, d @ n))
-        self.inner_limb = np.array(li, np.int64)
-        self.inner_joint = np.array(ji, np.int64)
-        self.inner_segment = np.array(seg, np.int64)
-        self.inner_local = np.array(local, np.float64).reshape(-1, 3)
-        # Rest bend-plane normals in body frame, the fallback when a solved leg is straight.
-        if limb_objs:
-            self.rest_normal = _unit(
-                np.cross(self.rest_mid - self.rest_root, self.rest_tip - self.rest_mid),
-                fallback=np.array([1.0, 0.0, 0.0]),
-            )
-        else:
-            self.rest_normal = np.zeros((0, 3))
+    def _derive_intermediates(self) -> None:
+        """Inner joints other than mid, as coordinates in their segment's frame (batched)."""
+        L, jmax = self.rest_joints.shape[:2]
+        rest, mids, counts = self.rest_joints, self.mid_row, self.joint_count
+        # Rest bend-plane normals in body frame, also the fallback when a solved leg is straight.
+        self.rest_normal = _unit(
+            np.cross(self.rest_mid - self.rest_root, self.rest_tip - self.rest_mid), fallback=np.array([1.0, 0.0, 0.0])
+        )
+        q = np.arange(jmax)[None, :]
+        inner = (q >= 1) & (q <= counts[:, None] - 2) & (q != mids[:, None])
+        li, qi = np.nonzero(inner)
+        seg = (qi > mids[li]).astype(np.int64)
+        s0 = np.where(seg[:, None] == 1, self.rest_mid[li], self.rest_root[li])
+        s1 = np.where(seg[:, None] == 1, self.rest_tip[li], self.rest_mid[li])
+        u = _unit(s1 - s0, fallback=np.array([0.0, -1.0, 0.0]))
+        n = self.rest_normal[li]
+        v = np.cross(n, u)
+        d = rest[li, qi] - s0
+        self.inner_limb = li.astype(np.int64)
+        self.inner_joint = qi.astype(np.int64)
+        self.inner_segment = seg
+        self.inner_local = np.stack([(d * u).sum(-1), (d * v).sum(-1), (d * n).sum(-1)], axis=-1).reshape(-1, 3)
 
     def _derive_pairs(self, limb_objs) -> None:
         """Left-right pairs (limb, opposite) and front-hind pairs (same-side neighbours)."""

@@ -179,29 +179,38 @@ class Packed:
 def pack(cls: type[Packed], instances: Sequence[Packed]) -> Table:
     """Move ``instances`` into one new table, in the given order, and rebind them.
 
-    Rows already packed together in one table are gathered with one fancy index
-    per column; instances from elsewhere (new ones) are copied row by row.
-    Cost is O(n) with a small constant; call it only when membership changes.
+    Rows already packed together in a shared table are gathered with one fancy
+    index per column; fresh components (each in its private one-row table) are
+    stacked with one ``np.array`` per column. Cost is O(n) with a small
+    constant; call it only when membership changes.
     """
     n = len(instances)
     table = Table(cls._fields, n)
     if n == 0:
         return table
-    # Group by source table so old packed rows move with one gather per column.
-    by_source: dict[int, tuple[Table, list[int], list[int]]] = {}
+    shared: dict[int, tuple[Table, list[int], list[int]]] = {}
+    fresh_dst: list[int] = []
+    fresh_src: list[Table] = []
     for i, inst in enumerate(instances):
         src = inst._table
-        entry = by_source.get(id(src))
+        if src.n == 1:
+            fresh_dst.append(i)
+            fresh_src.append(src)
+            continue
+        entry = shared.get(id(src))
         if entry is None:
-            entry = (src, [], [])
-            by_source[id(src)] = entry
+            entry = shared[id(src)] = (src, [], [])
         entry[1].append(i)
         entry[2].append(inst._row)
-    for src, dst_rows, src_rows in by_source.values():
+    for src, dst_rows, src_rows in shared.values():
         dst = np.asarray(dst_rows, dtype=np.intp)
         srcr = np.asarray(src_rows, dtype=np.intp)
         for name in cls._fields:
             table.columns[name][dst] = src.columns[name][srcr]
+    if fresh_dst:
+        dst = np.asarray(fresh_dst, dtype=np.intp)
+        for name in cls._fields:
+            table.columns[name][dst] = np.array([t.columns[name][0] for t in fresh_src])
     for i, inst in enumerate(instances):
         inst._table = table
         inst._row = i
