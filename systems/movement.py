@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Motion, MovementIntent, TipConstraint, Transform
+from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.reach import max_fraction_in_annulus
@@ -40,6 +40,7 @@ class Movement(LocomotionSystem):
         "AwarenessCircle.blocked",
         "TipConstraint.position",
         "TipConstraint.planted",
+        "TipConstraint.destination",
     )
     writes = ("Transform.position (x, z)", "Transform.yaw", "Motion.*")
 

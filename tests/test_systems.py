@@ -6,7 +6,7 @@ import esper
 import numpy as np
 import pytest
 
-from components import Body, Motion, Target, TipConstraint, Transform, Weight
+from components import Motion, Target, TipConstraint, Transform, Weight
 from conftest import ATOL_EXACT, ATOL_SOLVER
 from dataclasses import replace
 
@@ -102,7 +102,7 @@ def test_priority_between_refuses_systems_in_the_wrong_order():
 def test_targets_sit_at_their_rest_offsets_under_the_body_on_the_ground():
     terrain = Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=2)
     sim = Simulation(terrain)
-    body = sim.spawn("spider", x=1.0, z=2.0, heading_deg=40.0)
+    sim.spawn("spider", x=1.0, z=2.0, heading_deg=40.0)
     sim.step(1)
     w = sim.world
     T, tg = w.body[Transform], w.limb[Target]
@@ -135,7 +135,7 @@ def test_the_starting_pattern_backs_off_until_every_target_is_within_reach():
     spec = reference_creature("alien_crab")
     big = replace(spec, params={**spec.params, "step_size": 8.0})
     sim = Simulation(Terrain.flat(40.0), seed=0)
-    body = sim.spawn(big)
+    sim.spawn(big)
     sim.step(1)
     w = sim.world
     disp = w.limb[Target].displacement[:, 2]
@@ -380,7 +380,7 @@ def test_the_centre_of_mass_is_the_weighted_mean_of_body_and_limbs_and_follows_w
 def test_roll_comes_from_left_right_pairs_and_pitch_from_front_hind_pairs():
     for axis, expect in (("x", "roll"), ("z", "pitch")):
         sim = Simulation(Terrain.slope(40.0, 15.0, axis=axis))
-        body = sim.spawn("mech_spider")
+        sim.spawn("mech_spider")
         sim.run(2.0)
         T = sim.world.body[Transform]
         pitch, roll = np.degrees(T.pitch[0]), np.degrees(T.roll[0])
@@ -427,7 +427,7 @@ def test_legs_keep_their_bone_lengths_and_four_joint_legs_follow_their_chain():
 
 def test_an_unreachable_goal_leaves_the_leg_straight_toward_it_and_nothing_is_nan():
     sim = Simulation(Terrain.flat(40.0))
-    body = sim.spawn("alien_crab")
+    sim.spawn("alien_crab")
     sim.step(1)
     w = sim.world
     # Lift the body far above its planted feet: every leg must point straight down at its foot.
