@@ -218,7 +218,10 @@ def _spider() -> CreatureSpec:
         tuple(limbs),
         parts,
         body_weight=1.5,
-        params={"ride_height": ride, "step_size": 0.8, "step_height": 0.3, "movement_speed": 2.0},
+        # Its front-hind pairs are only 0.2-0.6 m apart: the thesis's 0.1 m dead band would read
+        # slopes under ~10° as level, so the threshold scales down with the spacing.
+        params={"ride_height": ride, "step_size": 0.8, "step_height": 0.3, "movement_speed": 2.0,
+                "realignment_threshold": 0.03},
         awareness_radius=1.4,
     )
 
@@ -280,7 +283,8 @@ def _centipede() -> CreatureSpec:
         tuple(limbs),
         tuple(parts),
         body_weight=1.0,
-        params={"ride_height": ride, "step_size": 0.6, "step_height": 0.25, "movement_speed": 1.5, "step_speed": 5.0},
+        params={"ride_height": ride, "step_size": 0.6, "step_height": 0.25, "movement_speed": 1.5, "step_speed": 5.0,
+                "realignment_threshold": 0.03},
         sections=n,
         section_spacing=1.25,
         awareness_radius=1.1,

@@ -5,10 +5,13 @@
   tick from the current weights (the original froze the total at start and
   counted only some joints).
 - Pitch comes only from front-hind pairs (same-side neighbours), roll only
-  from left-right pairs (a limb and its opposite), each pair's angle measured
+  from left-right pairs (a limb and its opposite), measured between the feet's
+  ground contacts (a stepping foot counts at its destination), each pair's angle measured
   in the body's yaw frame with its sign from body-frame coordinates, averaged
   with the pair's mean limb weight; a pair whose height difference is under
-  ``realignment_threshold`` counts as level. No 45° cap, no rounding.
+  ``realignment_threshold`` counts as level. Roll is measured with the pitch
+  taken out, so feet out of step on a slope do not read as roll. No 45° cap,
+  no rounding.
 - The tilt eases toward that target only while all of the body's limbs are
   planted (thesis §3.6.2), at rate ``realignment_speed / body weight``; the
   height eases toward ``ride_height`` above the ground under the centre of
@@ -53,7 +56,7 @@ class Gait(LocomotionSystem):
         w.com = self._centre_of_mass(w)
 
         pitch_t = self._tilt(w, w.pitch_pairs, "pitch")
-        roll_t = self._tilt(w, w.roll_pairs, "roll")
+        roll_t = self._tilt(w, w.roll_pairs, "roll", pitch_t)
         tc = w.limb[TipConstraint]
         lb = w.limb_body
         in_air = np.bincount(lb, weights=(~tc.planted).astype(float), minlength=w.B)
@@ -97,14 +100,18 @@ class Gait(LocomotionSystem):
         return np.where(ok[:, None], sums / np.where(ok, total, 1.0)[:, None], T.position)
 
     @staticmethod
-    def _tilt(w, pairs: np.ndarray, axis: str) -> np.ndarray:
+    def _tilt(w, pairs: np.ndarray, axis: str, pitch=None) -> np.ndarray:
         """Weighted mean pair angle per body; 0 for bodies with no informative pair."""
         if len(pairs) == 0:
             return np.zeros(w.B)
         a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
-        tips = w.limb[TipConstraint].position
+        # Ground contacts only: a foot in the air counts where it will land. (A centipede
+        # section's pairs reach into the next section, whose feet may be mid-step.)
+        tips = w.anchors()
         threshold = w.body[Body].realignment_threshold[body]
-        angle, spread = pair_tilt(tips[a], tips[b], w.body[Transform].yaw[body], axis, threshold)
+        angle, spread = pair_tilt(
+            tips[a], tips[b], w.body[Transform].yaw[body], axis, threshold, None if pitch is None else pitch[body]
+        )
         wl = w.limb[Weight].value
         weight = 0.5 * (wl[a] + wl[b]) * (spread > MIN_SPREAD)
         num = np.bincount(body, weights=angle * weight, minlength=w.B)

@@ -1065,3 +1065,15 @@ def test_a_box_buried_below_a_steep_face_does_not_make_it_a_foothold():
     y, ok = foothold(terrain, 0.0, 2.0)
     assert not bool(ok)
     assert float(y) == pytest.approx(2.0 * math.tan(math.radians(70.0)), abs=ATOL_METRES)
+
+
+def test_feet_out_of_step_on_a_slope_read_as_no_roll_once_the_pitch_is_taken_out():
+    slope = math.radians(20.0)
+    # Left foot half a metre ahead of the right one on a plane rising along +Z.
+    left = np.array([1.0, 0.5 * math.tan(slope), 0.5])
+    right = np.array([-1.0, 0.0, 0.0])
+    raw, _ = pair_tilt(left, right, 0.0, "roll", 0.0)
+    corrected, spread = pair_tilt(left, right, 0.0, "roll", 0.0, pitch=slope)
+    assert abs(float(raw)) > math.radians(5.0)
+    assert float(corrected) == pytest.approx(0.0, abs=ATOL_EXACT)
+    assert float(spread) == pytest.approx(2.0, abs=ATOL_EXACT)

@@ -79,8 +79,8 @@ def test_a_creature_stops_at_a_cliff_edge_with_every_foot_on_the_plateau(results
 def test_the_body_stands_level_on_flat_ground_and_tilts_with_the_slope(results, creature):
     m_flat, _, _ = results(creature, "flat")
     m_slope, pose, _ = results(creature, "slope")
-    assert m_flat["tilt_error_median_deg"] < 1.5
-    assert m_slope["tilt_error_median_deg"] < 5.0
+    assert m_flat["tilt_error_median_deg"] < 0.5
+    assert m_slope["tilt_error_median_deg"] < 1.0
     # Walking up a 20° slope (rising along +Z) the nose points up.
     forward = pose.body_rotation[:, 2]
     assert forward[1] > np.sin(np.radians(10.0))
@@ -89,7 +89,7 @@ def test_the_body_stands_level_on_flat_ground_and_tilts_with_the_slope(results, 
 @pytest.mark.parametrize("creature", CREATURES)
 def test_hills_keep_the_body_near_the_ground_plane(results, creature):
     m, _, _ = results(creature, "hills")
-    assert m["tilt_error_median_deg"] < 8.0
+    assert m["tilt_error_median_deg"] < 4.0
 
 
 @pytest.mark.parametrize("creature", CREATURES)

@@ -26,7 +26,7 @@ def starting_displacement(n: int, step_size: float) -> np.ndarray:
     return sign * distance
 
 
-def pair_tilt(a, b, yaw, axis: str, threshold) -> tuple[np.ndarray, np.ndarray]:
+def pair_tilt(a, b, yaw, axis: str, threshold, pitch=None) -> tuple[np.ndarray, np.ndarray]:
     """Tilt angle of the line from tip ``b`` to tip ``a`` in the body's yaw frame.
 
     ``axis="pitch"`` measures along body forward (+Z): positive when the
@@ -36,8 +36,16 @@ def pair_tilt(a, b, yaw, axis: str, threshold) -> tuple[np.ndarray, np.ndarray]:
     count as level (angle 0).
     Returns ``(angle, spread)``: radians, and the horizontal spread along the
     axis in metres (near 0 means the pair says nothing about that axis).
+
+    ``pitch`` (radians, nose up), when given, is taken out of the pair's vector
+    before a roll is measured: on a slope, left and right feet that are not
+    side by side differ in height because of the slope, not because of roll.
     """
     d = to_body_yaw(yaw, np.asarray(a, np.float64) - np.asarray(b, np.float64))
+    if pitch is not None:
+        c, s = np.cos(pitch), np.sin(pitch)
+        dy, dz = d[..., 1], d[..., 2]
+        d = np.stack([d[..., 0], c * dy - s * dz, s * dy + c * dz], axis=-1)
     along = d[..., 2] if axis == "pitch" else d[..., 0]
     if axis not in ("pitch", "roll"):
         raise ValueError(f"axis must be 'pitch' or 'roll', got {axis!r}")
