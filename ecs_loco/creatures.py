@@ -32,6 +32,7 @@ BODY_PARAMS = (
     "arc_half_width_deg",
     "ride_height",
     "stretch_limit",
+    "realign_mid_step",
 )
 
 

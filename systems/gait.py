@@ -13,7 +13,8 @@
   taken out, so feet out of step on a slope do not read as roll. No 45° cap,
   no rounding.
 - The tilt eases toward that target only while all of the body's limbs are
-  planted (thesis §3.6.2), at rate ``realignment_speed / body weight``; the
+  planted (thesis §3.6.2; ``Body.realign_mid_step`` lifts the rule), at rate
+  ``realignment_speed / body weight``; the
   height eases toward ``ride_height`` above the ground under the centre of
   mass at the same rate, every tick.
 - Neither change may stretch a planted leg past ``stretch_limit`` of its reach:
@@ -45,6 +46,7 @@ class Gait(LocomotionSystem):
         "Body.realignment_threshold",
         "Body.ride_height",
         "Body.stretch_limit",
+        "Body.realign_mid_step",
     )
     writes = ("Transform.position (y)", "Transform.pitch", "Transform.roll", "Transform.rotation", "LocomotionWorld.com")
 
@@ -61,7 +63,7 @@ class Gait(LocomotionSystem):
         lb = w.limb_body
         in_air = np.bincount(lb, weights=(~tc.planted).astype(float), minlength=w.B)
         alpha = 1.0 - np.exp(-w.dt * P.realignment_speed / w.body_weight())
-        settle = np.where(in_air == 0, alpha, 0.0)
+        settle = np.where((in_air == 0) | P.realign_mid_step, alpha, 0.0)
         pitch1 = T.pitch + (pitch_t - T.pitch) * settle
         roll1 = T.roll + (roll_t - T.roll) * settle
 

@@ -57,6 +57,7 @@ BODY_DEFAULTS = {
     "arc_half_width_deg": 30.0,
     "ride_height": 0.5,
     "stretch_limit": 0.98,
+    "realign_mid_step": False,
 }
 
 

@@ -412,6 +412,26 @@ def test_the_body_does_not_tilt_while_a_limb_is_in_the_air():
     assert tilted_ticks > 0
 
 
+def test_realign_mid_step_lets_the_body_tilt_between_steps_and_follows_hills_more_closely():
+    terrain = lambda: Terrain.hills(80.0, amplitude=1.5, wavelength=10.0, seed=4)  # noqa: E731
+    errors = {}
+    for mid_step in (False, True):
+        sim, body = walking("spider", terrain=terrain())
+        sim.set_params(body, realign_mid_step=mid_step)
+        sim.step(1)
+        w = sim.world
+        tilted_in_air = 0
+        for _ in range(300):
+            pitch0 = w.body[Transform].pitch[0]
+            sim.step(1)
+            if (~w.limb[TipConstraint].planted).any():
+                tilted_in_air += int(w.body[Transform].pitch[0] != pitch0)
+        errors[mid_step] = sim.metrics(body)["tilt_error_median_deg"]
+        assert (tilted_in_air > 0) == mid_step
+        assert sim.metrics(body)["foot_skate_max_m"] == 0.0
+    assert errors[True] < errors[False]
+
+
 # ------------------------------------------------------------------ IK
 
 
