@@ -168,6 +168,7 @@ class LocomotionWorld:
         limbs = sorted(limbs, key=lambda ec: (body_row[ec[1][0].body], ec[0]))
         limb_row = {e: i for i, (e, _) in enumerate(limbs)}
 
+        old_com = dict(zip(self.body_entities.tolist(), self.com))
         self.B, self.L = len(bodies), len(limbs)
         self.body_entities = np.array([e for e, _ in bodies], np.int64)
         self.limb_entities = np.array([e for e, _ in limbs], np.int64)
@@ -177,8 +178,10 @@ class LocomotionWorld:
         self._derive_limbs(limbs)
         self._derive_bodies(bodies, {e: f for e, f in follows if e in body_row})
         self._pack_animated(animated)
+        # Bodies that were here keep last tick's centre of mass (Traversability reads it
+        # before Gait updates it); new ones start at their origin.
         pos = self.body[Transform].position
-        self.com = pos.copy()
+        self.com = np.array([old_com.get(e, p) for e, p in zip(self.body_entities.tolist(), pos)]).reshape(-1, 3)
         limb = self.limb[Limb]
         self.joints = self.place_joints(self.body[Transform].rotation[self.limb_body], limb.root, limb.mid, limb.tip)
         self.landed = np.zeros(self.L, bool)
