@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from components import Limb, TipConstraint, Transform
+from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.ik import solve_two_bone
 from systems.base import LocomotionSystem
 
@@ -32,11 +33,9 @@ class IK(LocomotionSystem):
         T = w.body[Transform]
         limb = w.limb[Limb]
         lb = w.limb_body
-        R = T.rotation[lb]
-        p = T.position[lb]
 
         def world(v):
-            return p + np.einsum("lij,lj->li", R, v)
+            return transform_rows(T.rotation, T.position, lb, v)
 
         root, mid0, tip0, hint = world(w.rest_root), world(w.rest_mid), world(w.rest_tip), world(limb.hint)
         goal = w.limb[TipConstraint].position
@@ -47,10 +46,5 @@ class IK(LocomotionSystem):
         limb.root[:] = root
         limb.mid[:] = mid
         limb.tip[:] = tip
-        w.joints = self._chains(w, R, root, mid, tip)
+        w.joints = w.place_joints(T.rotation, root, mid, tip)
         w.tick += 1
-
-    @staticmethod
-    def _chains(w, R, root, mid, tip) -> np.ndarray:
-        """``(L, Jmax, 3)`` world joints: root, mid, tip and the inner joints that follow them."""
-        return w.place_joints(R, root, mid, tip)

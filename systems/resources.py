@@ -31,6 +31,7 @@ from components import (
 )
 from ecs_loco.core.chain import place_joints
 from ecs_loco.core.columns import Table, pack
+from ecs_loco.core.frames import transform_rows
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -183,7 +184,7 @@ class LocomotionWorld:
         pos = self.body[Transform].position
         self.com = np.array([old_com.get(e, p) for e, p in zip(self.body_entities.tolist(), pos)]).reshape(-1, 3)
         limb = self.limb[Limb]
-        self.joints = self.place_joints(self.body[Transform].rotation[self.limb_body], limb.root, limb.mid, limb.tip)
+        self.joints = self.place_joints(self.body[Transform].rotation, limb.root, limb.mid, limb.tip)
         self.landed = np.zeros(self.L, bool)
         self.lifted = np.zeros(self.L, bool)
         self.generation += 1
@@ -343,9 +344,15 @@ class LocomotionWorld:
         """``(L,)`` limb weights, floored at :data:`MIN_WEIGHT` for use as divisors."""
         return np.maximum(self.limb[Weight].value, MIN_WEIGHT)
 
-    def place_joints(self, R, root, mid, tip) -> np.ndarray:
-        """``(L, Jmax, 3)`` world joints of every chain from its solved root, mid and tip."""
-        fallback = np.einsum("lij,lj->li", R, self.rest_normal) if len(self.inner_limb) else None
+    def place_joints(self, body_rotation, root, mid, tip) -> np.ndarray:
+        """``(L, Jmax, 3)`` world joints of every chain from its solved root, mid and tip.
+
+        ``body_rotation`` ``(B, 3, 3)``: the bodies' rotations (for the rest bend
+        normal, the fallback where a solved leg is straight).
+        """
+        fallback = None
+        if len(self.inner_limb):
+            fallback = transform_rows(body_rotation, np.zeros((self.B, 3)), self.limb_body, self.rest_normal)
         return place_joints(
             root, mid, tip, self.mid_row, self.rest_joints.shape[1], self.inner_limb, self.inner_joint,
             self.inner_segment, self.inner_local, fallback,
@@ -371,8 +378,7 @@ class LocomotionWorld:
         T = self.body[Transform]
         position = T.position if position is None else position
         rotation = T.rotation if rotation is None else rotation
-        lb = self.limb_body
-        return position[lb] + np.einsum("lij,lj->li", rotation[lb], self.rest_root)
+        return transform_rows(rotation, position, self.limb_body, self.rest_root)
 
 
 def _identity(query) -> tuple:

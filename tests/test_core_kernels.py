@@ -1077,3 +1077,19 @@ def test_feet_out_of_step_on_a_slope_read_as_no_roll_once_the_pitch_is_taken_out
     assert abs(float(raw)) > math.radians(5.0)
     assert float(corrected) == pytest.approx(0.0, abs=ATOL_EXACT)
     assert float(spread) == pytest.approx(2.0, abs=ATOL_EXACT)
+
+
+def test_transform_rows_equals_gathering_each_rows_matrix():
+    from ecs_loco.core.frames import body_rotation, transform_rows
+
+    rng = np.random.default_rng(42)
+    B, N = 7, 40
+    R = body_rotation(rng.uniform(-3, 3, B), rng.uniform(-1, 1, B), rng.uniform(-1, 1, B))
+    p = rng.normal(size=(B, 3))
+    index = rng.integers(0, B, N)
+    v = rng.normal(size=(N, 3))
+    got = transform_rows(R, p, index, v)
+    for n in range(N):
+        b = index[n]
+        expected = [p[b][i] + sum(R[b][i][j] * v[n][j] for j in range(3)) for i in range(3)]
+        assert got[n] == pytest.approx(expected, abs=ATOL_EXACT)
