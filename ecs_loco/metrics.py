@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import dot, norm
+
 from components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
 from ecs_loco.core.support import support_margin
 from systems.resources import MIN_WEIGHT, LocomotionWorld
@@ -148,7 +150,7 @@ class MetricsRecorder:
 
         if self._prev_tip is not None:
             still = planted & self._prev_planted
-            skate = np.where(still, np.linalg.norm(tip - self._prev_tip, axis=-1), 0.0)
+            skate = np.where(still, norm(tip - self._prev_tip), 0.0)
         else:
             skate = np.zeros(w.L)
         skate_c = cmax(skate, lc, has_limb)
@@ -163,9 +165,9 @@ class MetricsRecorder:
         float_c = cmax(np.maximum(above, 0.0), lc, has_limb)
 
         goal = tc.position
-        d = np.linalg.norm(goal - limb.root, axis=-1)
+        d = norm(goal - limb.root)
         reachable = (d <= w.reach) & (d >= w.min_reach)
-        reach_c = cmax(np.where(reachable, np.linalg.norm(tip - goal, axis=-1), 0.0), lc, has_limb)
+        reach_c = cmax(np.where(reachable, norm(tip - goal), 0.0), lc, has_limb)
 
         opp_air = ~planted & ~planted[w.opposite]
         viol_c = cmax(opp_air.astype(float), lc, has_limb) > 0
@@ -191,7 +193,7 @@ class MetricsRecorder:
         # through the walkable ground below every tip of each body section.
         n = self._ground_normals(w, tip)
         up = T.rotation[:, :, 1]
-        tilt = np.degrees(np.arccos(np.clip((n * up).sum(-1), -1.0, 1.0)))
+        tilt = np.degrees(np.arccos(np.clip(dot(n, up), -1.0, 1.0)))
         tilt_c = np.zeros(C)
         cnt = np.zeros(C)
         np.add.at(tilt_c, bc[has_body], tilt[has_body])
@@ -201,7 +203,7 @@ class MetricsRecorder:
 
         h = self._head_rows
         head_xz = T.position[h][:, [0, 2]]
-        moved = np.zeros(C) if self._prev_head_xz is None else np.linalg.norm(head_xz - self._prev_head_xz, axis=-1)
+        moved = np.zeros(C) if self._prev_head_xz is None else norm(head_xz - self._prev_head_xz)
         intent = np.minimum(np.hypot(I.forward[h], I.strafe[h]), 1.0)
         speed = P.movement_speed[h] / np.maximum(wb[h], MIN_WEIGHT) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
         commanded = speed * intent * w.dt

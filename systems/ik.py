@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import norm
+
 from components import Limb, TipConstraint, Transform
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.ik import solve_two_bone
@@ -40,7 +42,7 @@ class IK(LocomotionSystem):
         root, mid0, tip0, hint = world(w.rest_root), world(w.rest_mid), world(w.rest_tip), world(limb.hint)
         goal = w.limb[TipConstraint].position
         mid, tip = solve_two_bone(root, mid0, tip0, goal, hint, check=False)
-        d = np.linalg.norm(goal - root, axis=-1)
+        d = norm(goal - root)
         reachable = (d <= w.reach) & (d >= w.min_reach)
         tip = np.where(reachable[:, None], goal, tip)
         limb.root[:] = root

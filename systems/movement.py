@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import dot, norm
+
 from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import body_rotation
@@ -54,23 +56,23 @@ class Movement(LocomotionSystem):
 
         # Desired velocity in the yaw-only body frame: +Z forward, -X right.
         local = np.stack([-I.strafe, np.zeros(w.B), I.forward], axis=-1)
-        mag = np.linalg.norm(local, axis=-1)
+        mag = norm(local)
         local = local / np.maximum(mag, 1.0)[:, None]
         speed = P.movement_speed / wb * np.where(I.sprint, P.sprint_multiplier, 1.0)
 
         # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
         half = np.radians(P.arc_half_width_deg)
         blocked = w.body[AwarenessCircle].blocked
-        moving = np.linalg.norm(local, axis=-1) > 1e-9
+        moving = norm(local) > 1e-9
         angle = np.arctan2(local[:, 0], local[:, 2])
         hit = moving & direction_blocked(blocked, angle, half)
         if np.any(hit):
             wall = nearest_blocked_angle(blocked, angle)
             n = np.stack([np.sin(wall), np.zeros(w.B), np.cos(wall)], axis=-1)
-            into = np.maximum((local * n).sum(-1), 0.0)
+            into = np.maximum(dot(local, n), 0.0)
             slid = local - into[:, None] * n
             slid_angle = np.arctan2(slid[:, 0], slid[:, 2])
-            slid_ok = (np.linalg.norm(slid, axis=-1) > 1e-6) & ~direction_blocked(blocked, slid_angle, half)
+            slid_ok = (norm(slid) > 1e-6) & ~direction_blocked(blocked, slid_angle, half)
             local = np.where(hit[:, None], np.where(slid_ok[:, None], slid, 0.0), local)
         M.blocked[:] = hit
 
@@ -111,7 +113,7 @@ class Movement(LocomotionSystem):
             lead = pos[w.leader[rows]]
             back = pos[rows] - lead
             back[:, 1] = 0.0
-            n = np.linalg.norm(back, axis=-1)
+            n = norm(back)
             lead_yaw = yaw[w.leader[rows]]
             # A section exactly on its leader falls back along the leader's heading.
             fallback = -np.stack([np.sin(lead_yaw), np.zeros(len(rows)), np.cos(lead_yaw)], -1)
@@ -149,8 +151,8 @@ class Movement(LocomotionSystem):
         if w.L == 0:
             return pos1, yaw1, held
         anchor = w.anchors()
-        d0 = np.linalg.norm(self._hips(w, pos0, yaw0) - anchor, axis=-1)
-        d1 = np.linalg.norm(self._hips(w, pos1, yaw1) - anchor, axis=-1)
+        d0 = norm(self._hips(w, pos0, yaw0) - anchor)
+        d1 = norm(self._hips(w, pos1, yaw1) - anchor)
         bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
         if not np.any(bad):
             return pos1, yaw1, held

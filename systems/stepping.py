@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import norm
+
 from components import Body, Motion, MovementIntent, Target, TipConstraint
 from ecs_loco.core.arc import arc_point
 from ecs_loco.core.footing import foothold
@@ -66,13 +68,13 @@ class Stepping(LocomotionSystem):
         lb = w.limb_body
         planted = tc.planted.copy()
 
-        dist = np.linalg.norm(tc.position - tg.position, axis=-1)
+        dist = norm(tc.position - tg.position)
         step_size = P.step_size[lb]
         hips = w.hips()
-        hip_dist = np.linalg.norm(hips - tc.position, axis=-1)
+        hip_dist = norm(hips - tc.position)
         stretch = hip_dist / w.reach
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
-        target_gone = np.linalg.norm(hips - tg.position, axis=-1) > w.reach
+        target_gone = norm(hips - tg.position) > w.reach
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
         want = planted & tg.grounded & tg.traversable & trigger
 
@@ -102,7 +104,7 @@ class Stepping(LocomotionSystem):
             near = w.min_reach[idx] + FOLD_TRIGGER * (w.reach[idx] - w.min_reach[idx])
             ok = hit
             for h in (hip, hip_now):
-                landing = np.linalg.norm(dest - h, axis=-1)
+                landing = norm(dest - h)
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
             ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False

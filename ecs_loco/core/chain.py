@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import dot
+
 
 def _cross(a, b):
     # np.cross moves axes and casts; on (N, 3) rows the plain products are several times faster.
@@ -36,12 +38,12 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
         i = inner_limb
         r, m, t = root[i], mid[i], tip[i]
         normal = _cross(m - r, t - m)
-        n_len = np.sqrt((normal * normal).sum(-1))[:, None]
+        n_len = np.sqrt(dot(normal, normal))[:, None]
         n = np.where(n_len > 1e-9, normal / np.maximum(n_len, 1e-12), fallback_normal[i])
         upper = (inner_segment == 0)[:, None]
         s0 = np.where(upper, r, m)
         u = np.where(upper, m, t) - s0
-        u /= np.maximum(np.sqrt((u * u).sum(-1))[:, None], 1e-12)
+        u /= np.maximum(np.sqrt(dot(u, u))[:, None], 1e-12)
         v = _cross(n, u)
         a, b, c = inner_local[:, 0:1], inner_local[:, 1:2], inner_local[:, 2:3]
         joints[i, inner_joint] = s0 + a * u + b * v + c * n

@@ -12,20 +12,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import dot
+
 
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
     e = np.asarray(h0, np.float64) - p
     f = np.asarray(h1, np.float64) - h0
-    a = (f * f).sum(-1)
-    b = 2.0 * (e * f).sum(-1)
-    c = (e * e).sum(-1) - np.asarray(radius, np.float64) ** 2
+    a = dot(f, f)
+    b = 2.0 * dot(e, f)
+    c = dot(e, e) - np.asarray(radius, np.float64) ** 2
     disc = np.maximum(b * b - 4.0 * a * c, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_exit = (-b + np.sqrt(disc)) / (2.0 * a)
     t_inside = np.where(a > 1e-18, np.clip(t_exit, 0.0, 1.0), 1.0)
     # End position already inside: the whole move is fine when the segment
     # never leaves the ball (convexity: both ends inside is enough).
-    end_inside = (((e + f) ** 2).sum(-1) - np.asarray(radius, np.float64) ** 2) <= 0.0
+    end_inside = (dot(e + f, e + f) - np.asarray(radius, np.float64) ** 2) <= 0.0
     t_inside = np.where(end_inside, 1.0, t_inside)
     t_outside = np.where(b < 0.0, 1.0, 0.0)
     return np.where(c <= 0.0, t_inside, t_outside)
@@ -40,9 +42,9 @@ def max_fraction_outside(h0, h1, p, radius) -> np.ndarray:
     e = np.asarray(h0, np.float64) - p
     f = np.asarray(h1, np.float64) - h0
     r2 = np.asarray(radius, np.float64) ** 2
-    a = (f * f).sum(-1)
-    b = 2.0 * (e * f).sum(-1)
-    c = (e * e).sum(-1) - r2
+    a = dot(f, f)
+    b = 2.0 * dot(e, f)
+    c = dot(e, e) - r2
     disc = b * b - 4.0 * a * c
     with np.errstate(divide="ignore", invalid="ignore"):
         t_enter = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
