@@ -350,9 +350,9 @@ class LocomotionWorld:
         ``body_rotation`` ``(B, 3, 3)``: the bodies' rotations (for the rest bend
         normal, the fallback where a solved leg is straight).
         """
-        fallback = None
-        if len(self.inner_limb):
-            fallback = transform_rows(body_rotation, np.zeros((self.B, 3)), self.limb_body, self.rest_normal)
+        def fallback(rows):
+            return transform_rows(body_rotation, np.zeros((self.B, 3)), self.limb_body[rows], self.rest_normal[rows])
+
         return place_joints(
             root, mid, tip, self.mid_row, self.rest_joints.shape[1], self.inner_limb, self.inner_joint,
             self.inner_segment, self.inner_local, fallback,
