@@ -515,3 +515,18 @@ def test_random_driving_and_parameter_changes_never_produce_nan_or_sliding_feet(
         m = sim.metrics(b)
         assert m["foot_skate_max_m"] == 0.0
         assert m["neighbour_violations"] == 0
+
+
+def test_straight_four_joint_legs_keep_their_inner_joints_in_the_rest_bend_plane():
+    sim = Simulation(Terrain.flat(40.0))
+    body = sim.spawn("spider")
+    sim.step(1)
+    w = sim.world
+    # Far above its feet every leg is pulled straight: the bend plane comes from the rest pose.
+    w.body[Transform].position[0, 1] += 10.0
+    with sim._active():
+        sim.systems[6].process()  # IK alone
+    rest = [np.linalg.norm(np.diff(l.rest_joints, axis=0), axis=1) for l in sim.spec(body).limbs]
+    for joints, bones in zip(sim.pose(body).joints, rest):
+        assert np.all(np.isfinite(joints))
+        assert np.allclose(np.linalg.norm(np.diff(joints, axis=0), axis=1), bones, atol=ATOL_SOLVER)
