@@ -530,3 +530,17 @@ def test_straight_four_joint_legs_keep_their_inner_joints_in_the_rest_bend_plane
     for joints, bones in zip(sim.pose(body).joints, rest):
         assert np.all(np.isfinite(joints))
         assert np.allclose(np.linalg.norm(np.diff(joints, axis=0), axis=1), bones, atol=ATOL_SOLVER)
+
+
+def test_after_every_tick_the_drawn_hips_sit_on_the_body_and_planted_tips_on_their_anchors():
+    sim, body = walking("centipede", terrain=Terrain.hills(80.0, amplitude=1.0, wavelength=12.0, seed=6), turn=0.4,
+                        forward=1.0)
+    w = sim.world
+    for _ in range(120):
+        sim.step(1)
+        T = w.body[Transform]
+        expected = T.position[w.limb_body] + np.einsum("lij,lj->li", T.rotation[w.limb_body], w.rest_root)
+        assert np.allclose(w.joints[:, 0], expected, atol=ATOL_EXACT)
+        tc = w.limb[TipConstraint]
+        tips = w.joints[np.arange(w.L), w.joint_count - 1]
+        assert np.array_equal(tips[tc.planted], tc.position[tc.planted])
