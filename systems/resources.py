@@ -203,17 +203,10 @@ class LocomotionWorld:
         self.neighbours = nb
         # Limbs that must not be in the air together: opposite and neighbours, made symmetric
         # so two limbs always agree which of them may lift.
-        links: list[set[int]] = [set() for _ in range(L)]
-        for i in range(L):
-            for j in [int(self.opposite[i]), *(int(n) for n in nb[i] if n >= 0)]:
-                if j != i:
-                    links[i].add(j)
-                    links[j].add(i)
-        kc = max((len(s) for s in links), default=0)
-        conflicts = np.full((L, kc), -1, np.int64)
-        for i, s in enumerate(links):
-            conflicts[i, : len(s)] = sorted(s)
-        self.conflicts = conflicts
+        rows = np.repeat(np.arange(L), k)
+        edges = np.concatenate([np.stack([np.arange(L), self.opposite], 1), np.stack([rows, nb.reshape(-1)], 1)])
+        edges = edges[(edges[:, 1] >= 0) & (edges[:, 0] != edges[:, 1])]
+        self.conflicts = _padded_adjacency(np.concatenate([edges, edges[:, ::-1]]), L)
         self.is_left = np.array([l.side == "left" for l in limb_objs], bool).reshape(L)
         counts = np.array([len(l.rest_joints) for l in limb_objs], np.int64).reshape(L)
         self.joint_count = counts
@@ -265,26 +258,27 @@ class LocomotionWorld:
 
     def _derive_pairs(self, limb_objs) -> None:
         """Left-right pairs (limb, opposite) and front-hind pairs (same-side neighbours)."""
-        lr = [(i, int(self.opposite[i])) for i in range(len(limb_objs)) if self.is_left[i]]
-        fh = set()
-        for i in range(len(limb_objs)):
-            for n in self.neighbours[i]:
-                if n >= 0 and self.is_left[n] == self.is_left[i]:
-                    fh.add((min(i, int(n)), max(i, int(n))))
-        lr_arr = np.array(lr, np.int64).reshape(-1, 2)
-        fh_arr = np.array(sorted(fh), np.int64).reshape(-1, 2)
+        L = len(limb_objs)
+        left = np.flatnonzero(self.is_left)
+        lr = np.stack([left, self.opposite[left]], 1).reshape(-1, 2)
+        k = self.neighbours.shape[1]
+        a = np.repeat(np.arange(L), k)
+        b = self.neighbours.reshape(-1)
+        keep = b >= 0
+        a, b = a[keep], b[keep]
+        same_side = self.is_left[a] == self.is_left[b]
+        fh = np.stack([np.minimum(a, b), np.maximum(a, b)], 1)[same_side]
+        fh = np.unique(fh, axis=0).reshape(-1, 2)
+
         # A pair tilts every body it touches (a centipede's pairs span two sections).
         def attribute(pairs):
-            out = []
-            for a, b in pairs:
-                ba, bb = int(self.limb_body[a]), int(self.limb_body[b])
-                out.append((a, b, ba))
-                if bb != ba:
-                    out.append((a, b, bb))
-            return np.array(out, np.int64).reshape(-1, 3)
+            ba, bb = self.limb_body[pairs[:, 0]], self.limb_body[pairs[:, 1]]
+            cross = ba != bb
+            out = np.concatenate([np.column_stack([pairs, ba]), np.column_stack([pairs[cross], bb[cross]])])
+            return out[np.lexsort((out[:, 2], out[:, 1], out[:, 0]))].astype(np.int64).reshape(-1, 3)
 
-        self.roll_pairs = attribute(lr_arr)
-        self.pitch_pairs = attribute(fh_arr)
+        self.roll_pairs = attribute(lr)
+        self.pitch_pairs = attribute(fh)
 
     def _derive_bodies(self, bodies, follows: dict[int, Follow]) -> None:
         B = len(bodies)
@@ -379,6 +373,19 @@ class LocomotionWorld:
         position = T.position if position is None else position
         rotation = T.rotation if rotation is None else rotation
         return transform_rows(rotation, position, self.limb_body, self.rest_root)
+
+
+def _padded_adjacency(edges: np.ndarray, n: int) -> np.ndarray:
+    """``(n, k)`` sorted neighbour rows of each node from directed ``edges`` ``(E, 2)``, padded with -1."""
+    if len(edges) == 0:
+        return np.full((n, 0), -1, np.int64)
+    edges = np.unique(edges, axis=0)  # sorted by source, then target
+    counts = np.bincount(edges[:, 0], minlength=n)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    slot = np.arange(len(edges)) - start[edges[:, 0]]
+    out = np.full((n, int(counts.max())), -1, np.int64)
+    out[edges[:, 0], slot] = edges[:, 1]
+    return out
 
 
 def _identity(query) -> tuple:
