@@ -171,23 +171,38 @@ def test_a_limb_lifts_only_when_its_tip_is_far_enough_and_its_opposite_and_neigh
     assert lifts > 20
 
 
-def test_every_lift_off_is_triggered_by_step_size_or_reach():
-    sim, body = walking()
+def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
+    from systems import Stepping, Traversability
+    from systems.stepping import FOLD_TRIGGER
+
+    sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.0, wavelength=10.0, seed=3), turn=0.3,
+                        forward=1.0)
     w = sim.world
+    seen = {}
+
+    class Probe(LocomotionSystem):
+        """Records exactly what Stepping is about to see."""
+
+        def run(self, w):
+            tc, tg = w.limb[TipConstraint], w.limb[Target]
+            hips = w.hips()
+            seen["dist"] = np.linalg.norm(tc.position - tg.position, axis=-1)
+            seen["hip_tip"] = np.linalg.norm(hips - tc.position, axis=-1)
+            seen["hip_target"] = np.linalg.norm(hips - tg.position, axis=-1)
+
+    sim.add_system(Probe(w), priority=priority_between(Traversability, Stepping))
     step_size = sim.params(body)["step_size"]
-    triggered = 0
-    for _ in range(300):
-        # Reproduce the trigger with the state Stepping will see: after this tick's Movement and Anchoring.
-        tc = w.limb[TipConstraint]
-        before_pos = tc.position.copy()
+    lifts = {"step size": 0, "reach or fold": 0}
+    for _ in range(400):
         sim.step(1)
         for i in np.flatnonzero(w.lifted):
-            triggered += 1
-            dist = np.linalg.norm(before_pos[i] - w.limb[Target].position[i])
-            stretch = np.linalg.norm(w.hips()[i] - before_pos[i]) / w.reach[i]
-            # Gait moved the hips after Stepping, so allow a little slack on the reach clause.
-            assert dist > step_size - 1e-9 or stretch > REACH_TRIGGER - 0.05
-    assert triggered > 20
+            by_distance = seen["dist"][i] > step_size
+            stretched = seen["hip_tip"][i] > REACH_TRIGGER * w.reach[i]
+            folded = seen["hip_tip"][i] < w.min_reach[i] + FOLD_TRIGGER * (w.reach[i] - w.min_reach[i])
+            gone = seen["hip_target"][i] > w.reach[i]
+            assert by_distance or stretched or folded or gone
+            lifts["step size" if by_distance else "reach or fold"] += 1
+    assert lifts["step size"] > 20
 
 
 def test_the_foot_lands_exactly_on_the_destination_recorded_at_lift_off():
