@@ -559,3 +559,51 @@ def test_after_every_tick_the_drawn_hips_sit_on_the_body_and_planted_tips_on_the
         tc = w.limb[TipConstraint]
         tips = w.joints[np.arange(w.L), w.joint_count - 1]
         assert np.array_equal(tips[tc.planted], tc.position[tc.planted])
+
+
+def test_tilt_eases_at_realignment_speed_over_body_weight():
+    import math
+
+    from components import Body as BodyParams
+
+    for weight in (1.0, 4.0):
+        sim = Simulation(Terrain.slope(40.0, 15.0))
+        body = sim.spawn("mech_spider")
+        sim.set_params(body, body_weight=weight)
+        sim.step(1)
+        w = sim.world
+        target = w.body[Transform].pitch[0]  # settled on the slope at spawn
+        w.body[Transform].pitch[0] = 0.0
+        sim.step(1)
+        speed = w.body[BodyParams].realignment_speed[0]
+        alpha = 1.0 - math.exp(-sim.dt * speed / weight)
+        assert w.body[Transform].pitch[0] == pytest.approx(target * alpha, rel=1e-6)
+
+
+def test_the_body_returns_to_ride_height_above_the_ground_under_its_centre_of_mass():
+    terrain = Terrain.flat(40.0, height=1.5)
+    sim = Simulation(terrain)
+    body = sim.spawn("alien_crab")
+    sim.step(1)
+    w = sim.world
+    w.body[Transform].position[0, 1] += 0.2
+    sim.run(1.0)
+    ride = sim.params(body)["ride_height"]
+    assert w.body[Transform].position[0, 1] == pytest.approx(1.5 + ride, abs=1e-6)
+
+
+def test_sprint_multiplies_the_speed_and_weight_slows_the_turn():
+    speeds = []
+    for sprint in (False, True):
+        sim, body = walking("alien_crab", forward=1.0, sprint=sprint)
+        sim.run(3.0)
+        speeds.append(np.linalg.norm(sim.world.body[Motion].velocity[0]))
+    assert speeds[1] == pytest.approx(speeds[0] * sim.params(body)["sprint_multiplier"], rel=0.02)
+    rates = []
+    for weight in (1.0, 4.0):
+        sim, body = walking("alien_crab", turn=1.0)
+        sim.set_params(body, body_weight=weight)
+        sim.run(0.25)
+        rates.append(abs(sim.world.body[Motion].yaw_rate[0]))
+    # Same target yaw rate, reached four times more slowly by the heavier body.
+    assert rates[1] < rates[0] * 0.5
