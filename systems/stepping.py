@@ -108,8 +108,7 @@ class Stepping(LocomotionSystem):
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
             ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False
-            keep = ok
-            idx, duration, dest = idx[keep], duration[keep], dest[keep]
+            idx, duration, dest = idx[ok], duration[ok], dest[ok]
         start = cand & ~self._outranked(w, cand, np.maximum(dist / step_size, stretch / REACH_TRIGGER))
         if np.any(start):
             chosen = start[idx]
