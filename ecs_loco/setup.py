@@ -33,6 +33,7 @@ from components import (
     Weight,
 )
 from components.limb import _default_hint, mid_index
+from ecs_loco.core.footing import foothold
 from ecs_loco.core.frames import body_rotation, yaw_rotation
 from ecs_loco.core.gait import pair_tilt, starting_displacement
 from ecs_loco.core.ik import solve_two_bone
@@ -117,11 +118,15 @@ def spawn_creature(
         disp *= t[:, None]
 
     # Tilt from the feet as Gait would measure it, so the first tick starts settled.
-    pitch = np.zeros(S)
-    roll = np.zeros(S)
-    for s in range(S):
-        idx = np.flatnonzero(sec == s)
-        pitch[s], roll[s] = _settled_tilt(spec, idx, foot_w, yaw, float(params.get("realignment_threshold", 0.1)))
+    threshold = float(params.get("realignment_threshold", 0.1))
+    pitch, roll = _settled_tilts(spec, sec, S, foot_w, yaw, threshold)
+    # On steep ground a rest foot's ground point can be out of the leg's reach: plant it
+    # at the farthest reachable foothold on the way in toward the hip instead.
+    hip_w = origins[sec] + np.einsum("lij,lj->li", body_rotation(yaw, pitch, roll)[sec], hips)
+    moved_feet = _reachable_feet(terrain, hip_w, foot_w, prep.min_reach, reach)
+    if not np.array_equal(moved_feet, foot_w):
+        foot_w = moved_feet
+        pitch, roll = _settled_tilts(spec, sec, S, foot_w, yaw, threshold)
 
     # The drawn pose of the first tick: every leg solved in one batched call.
     R = body_rotation(yaw, pitch, roll)[sec]
@@ -176,6 +181,7 @@ class _Prepared:
     mid: np.ndarray
     hint: np.ndarray
     reach: np.ndarray
+    min_reach: np.ndarray
     neighbours: list[tuple[int, ...]]
 
 
@@ -194,7 +200,8 @@ def _prepare(spec: CreatureSpec) -> _Prepared:
     hint = np.array(
         [np.asarray(l.hint, np.float64) if l.hint is not None else _default_hint(j) for l, j in zip(spec.limbs, rest)]
     )
-    reach = np.linalg.norm(mid - hips, axis=1) + np.linalg.norm(feet - mid, axis=1)
+    upper, lower = np.linalg.norm(mid - hips, axis=1), np.linalg.norm(feet - mid, axis=1)
+    reach, min_reach = upper + lower, np.abs(upper - lower)
     n = len(spec.limbs)
     # Same-side neighbours: front to hind along the whole creature (across sections).
     neighbours: list[list[int]] = [[] for _ in range(n)]
@@ -215,10 +222,50 @@ def _prepare(spec: CreatureSpec) -> _Prepared:
         mid,
         hint,
         reach,
+        min_reach,
         [tuple(sorted(nb)) for nb in neighbours],
     )
     _PREPARED[spec] = prep
     return prep
+
+
+def _settled_tilts(spec, sec, S, feet, yaw, threshold):
+    pitch = np.zeros(S)
+    roll = np.zeros(S)
+    for s in range(S):
+        idx = np.flatnonzero(sec == s)
+        pitch[s], roll[s] = _settled_tilt(spec, idx, feet, yaw, threshold)
+    return pitch, roll
+
+
+#: Points tried, from the rest foot in toward the hip, when a rest foot is out of reach.
+REACH_SAMPLES = 17
+#: Fraction of a leg's span (reach − minimum reach) a spawned foot keeps clear of full folding.
+SPAWN_FOLD_MARGIN = 0.15
+
+
+def _reachable_feet(terrain, hip_w, foot_w, min_reach, reach) -> np.ndarray:
+    """Feet ``(n, 3)`` moved, where needed, to the farthest reachable foothold toward the hip.
+
+    Candidates lie on the ground-plane segment from each rest foot to the
+    point under its hip. A candidate is good when it is a foothold and its
+    distance from the hip is within [min reach + margin, START_STRETCH · reach].
+    A foot with no good candidate stays where it was.
+    """
+    t = np.linspace(1.0, 0.0, REACH_SAMPLES)[None, :]
+    x = hip_w[:, 0:1] + (foot_w[:, 0:1] - hip_w[:, 0:1]) * t
+    z = hip_w[:, 2:3] + (foot_w[:, 2:3] - hip_w[:, 2:3]) * t
+    y, ok = foothold(terrain, x, z)
+    d = np.sqrt((x - hip_w[:, 0:1]) ** 2 + (y - hip_w[:, 1:2]) ** 2 + (z - hip_w[:, 2:3]) ** 2)
+    near = (min_reach + SPAWN_FOLD_MARGIN * (reach - min_reach))[:, None]
+    good = ok & (d <= START_STRETCH * reach[:, None]) & (d >= near)
+    first = np.argmax(good, axis=1)
+    any_good = good.any(axis=1)
+    # Feet already fine (the first candidate) stay bit for bit where they were.
+    keep = ~any_good | (first == 0)
+    rows = np.arange(len(foot_w))
+    moved = np.stack([x[rows, first], y[rows, first], z[rows, first]], axis=-1)
+    return np.where(keep[:, None], foot_w, moved)
 
 
 def _settled_tilt(spec: CreatureSpec, idx: np.ndarray, feet: np.ndarray, yaw: float, threshold: float):

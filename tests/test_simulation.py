@@ -252,3 +252,15 @@ def test_an_unknown_clip_is_refused():
     sim = Simulation(Terrain.flat(30.0))
     with pytest.raises(ValueError, match="unknown clip 'dance'"):
         sim.spawn_animated("spider", clip="dance")
+
+
+def test_on_ground_too_steep_for_a_rest_foot_the_spawn_plants_it_where_the_leg_reaches():
+    # Short steep hills (found by the fuzz test): some rest feet land far below their hips.
+    sim = Simulation(Terrain.hills(50.0, amplitude=2.0, wavelength=4.0, seed=163), seed=163)
+    body = sim.spawn("spider", x=-8.0, z=-12.0)
+    sim.step(1)
+    w = sim.world
+    d = np.linalg.norm(w.hips() - w.anchors(), axis=-1)
+    assert np.all(d <= w.reach)
+    sim.run(1.5)
+    assert sim.metrics(body)["foot_skate_max_m"] == 0.0
