@@ -124,7 +124,15 @@ def spawn_creature(
     # at the farthest reachable foothold on the way in toward the hip instead.
     hip_w = origins[sec] + np.einsum("lij,lj->li", body_rotation(yaw, pitch, roll)[sec], hips)
     moved_feet = _reachable_feet(terrain, hip_w, foot_w, prep.min_reach, reach)
-    if not np.array_equal(moved_feet, foot_w):
+    # A foot with no reachable foothold on that line (a hip on a ridge over a deep
+    # valley) brings its section down until the foot is in reach.
+    horizontal = np.hypot(*(hip_w - moved_feet)[:, [0, 2]].T)
+    highest_hip = moved_feet[:, 1] + np.sqrt(np.maximum((START_STRETCH * reach) ** 2 - horizontal**2, 0.0))
+    drop = np.maximum(hip_w[:, 1] - highest_hip, 0.0)
+    lower = np.zeros(S)
+    np.maximum.at(lower, sec, drop)
+    origins[:, 1] -= lower
+    if not np.array_equal(moved_feet, foot_w) or lower.any():
         foot_w = moved_feet
         pitch, roll = _settled_tilts(spec, sec, S, foot_w, yaw, threshold)
 

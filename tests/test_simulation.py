@@ -264,3 +264,16 @@ def test_on_ground_too_steep_for_a_rest_foot_the_spawn_plants_it_where_the_leg_r
     assert np.all(d <= w.reach)
     sim.run(1.5)
     assert sim.metrics(body)["foot_skate_max_m"] == 0.0
+
+
+def test_a_hip_on_a_ridge_over_a_deep_valley_brings_the_body_down_until_its_feet_reach():
+    # Found by the fuzz test: 3 m hills, 1.5 m amplitude; two rest feet lay 1.2 reaches from their hips.
+    sim = Simulation(Terrain.hills(50.0, amplitude=1.5, wavelength=3.0, seed=331), seed=331)
+    body = sim.spawn("spider", x=-8.0, z=-12.0)
+    sim.step(1)
+    w = sim.world
+    assert np.all(np.linalg.norm(w.hips() - w.anchors(), axis=-1) <= w.reach)
+    sim.run(1.0)
+    sim.drive(body, turn=1.0)
+    sim.run(0.5)
+    assert sim.metrics(body)["foot_skate_max_m"] == 0.0
