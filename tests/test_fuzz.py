@@ -36,7 +36,8 @@ def worlds(draw):
     return seed, terrain, creatures, plan
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Derandomized so CI runs the same worlds every time; raise max_examples locally to search wider.
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(worlds())
 def test_random_worlds_and_intents_never_break_a_tick(world):
     seed, terrain, creatures, plan = world
