@@ -39,7 +39,7 @@ from components import (
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
-from ecs_loco.setup import SpawnedCreature, spawn_creature
+from ecs_loco.setup import SpawnedCreature, _finite, spawn_creature
 from systems.keyframe_playback import pose_at
 from systems.order import install
 from systems.resources import LocomotionWorld
@@ -397,8 +397,6 @@ class Simulation:
         spec = self._spec(creature)
         if clip not in ("walk", "idle") and clip not in spec.clips:
             raise ValueError(f"unknown clip {clip!r} for {spec.name!r}; have: walk, idle, {', '.join(spec.clips)}")
-        from ecs_loco.setup import _finite
-
         x, z, heading_deg = _finite("x", x), _finite("z", z), _finite("heading_deg", heading_deg)
         g, hit = self.terrain.ground_at(np.array([x]), np.array([z]))
         if not hit[0]:

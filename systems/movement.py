@@ -90,9 +90,11 @@ class Movement(LocomotionSystem):
         d = vel * dt
         dyaw = yaw_rate * dt
         pos0, yaw0 = T.position.copy(), T.yaw.copy()
-        scale = self._reach_scale(w, pos0, yaw0, *self._moved(w, pos0, yaw0, d, dyaw))
+        # Hips before the move and every foot's anchor, shared by the estimate and the exact check.
+        hips0, anchors = self._hips(w, pos0, yaw0), w.anchors()
+        scale = self._reach_scale(w, hips0, anchors, *self._moved(w, pos0, yaw0, d, dyaw))
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
-        pos1, yaw1, held = self._guard(w, pos0, yaw0, pos1, yaw1)
+        pos1, yaw1, held = self._guard(w, hips0, anchors, pos0, yaw0, pos1, yaw1)
         scale = np.where(held, 0.0, scale)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
@@ -129,19 +131,19 @@ class Movement(LocomotionSystem):
         T = w.body[Transform]
         return w.hips(pos, body_rotation(yaw, T.pitch, T.roll))
 
-    def _reach_scale(self, w, pos0, yaw0, pos1, yaw1) -> np.ndarray:
+    def _reach_scale(self, w, hips0, anchors, pos1, yaw1) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
         scale = np.ones(w.B)
         if w.L == 0:
             return scale
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
-        t = max_fraction_in_annulus(self._hips(w, pos0, yaw0), self._hips(w, pos1, yaw1), w.anchors(), r_min, r_max)
+        t = max_fraction_in_annulus(hips0, self._hips(w, pos1, yaw1), anchors, r_min, r_max)
         np.minimum.at(scale, w.limb_body, t)
         chain = np.ones(w.B)
         np.minimum.at(chain, w.chain_root, scale)
         return chain[w.chain_root]
 
-    def _guard(self, w, pos0, yaw0, pos1, yaw1):
+    def _guard(self, w, hips0, anchors, pos0, yaw0, pos1, yaw1):
         """Undo the move of any chain that would leave a planted foot out of the leg's reach.
 
         Followers move non-linearly, so the linear reach estimate can be off
@@ -150,9 +152,8 @@ class Movement(LocomotionSystem):
         held = np.zeros(w.B, bool)
         if w.L == 0:
             return pos1, yaw1, held
-        anchor = w.anchors()
-        d0 = norm(self._hips(w, pos0, yaw0) - anchor)
-        d1 = norm(self._hips(w, pos1, yaw1) - anchor)
+        d0 = norm(hips0 - anchors)
+        d1 = norm(self._hips(w, pos1, yaw1) - anchors)
         bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
         if not np.any(bad):
             return pos1, yaw1, held

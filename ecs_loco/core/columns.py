@@ -88,9 +88,10 @@ class Field:
                 raise TypeError(f"{label} must be {self._kind()}, got {value!r}")
             return arr.astype(bool)
         # Strings, bytes, bools and objects are not numbers, even when numpy could convert them.
-        if kind not in "iuf" or (kind == "f" and self.dtype.kind == "i"):
-            if not (kind == "f" and self.dtype.kind == "i" and np.all(np.mod(arr, 1) == 0)):
-                raise TypeError(f"{label} must be {self._kind()}, got {value!r}")
+        # A whole-number field takes floats only when they are whole.
+        numeric = kind in "iu" or (kind == "f" and (self.dtype.kind == "f" or bool(np.all(np.mod(arr, 1) == 0))))
+        if not numeric:
+            raise TypeError(f"{label} must be {self._kind()}, got {value!r}")
         if self.dtype.kind == "f" and not np.all(np.isfinite(arr)):
             raise ValueError(f"{label} must be finite, got {value!r}")
         return arr.astype(self.dtype)

@@ -46,9 +46,9 @@ def pair_tilt(a, b, yaw, axis: str, threshold, pitch=None) -> tuple[np.ndarray, 
         c, s = np.cos(pitch), np.sin(pitch)
         dy, dz = d[..., 1], d[..., 2]
         d = np.stack([d[..., 0], c * dy - s * dz, s * dy + c * dz], axis=-1)
-    along = d[..., 2] if axis == "pitch" else d[..., 0]
     if axis not in ("pitch", "roll"):
         raise ValueError(f"axis must be 'pitch' or 'roll', got {axis!r}")
+    along = d[..., 2] if axis == "pitch" else d[..., 0]
     dy = d[..., 1]
     spread = np.abs(along)
     angle = np.arctan2(dy * np.where(along < 0.0, -1.0, 1.0), spread)
