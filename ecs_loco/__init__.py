@@ -29,6 +29,7 @@ _LAZY = {
     "LimbSpec": "ecs_loco.creatures",
     "reference_creature": "ecs_loco.creatures",
     "METRIC_KEYS": "ecs_loco.metrics",
+    "MetricsRecorder": "ecs_loco.metrics",
     "spawn_creature": "ecs_loco.setup",
     "LimbInfo": "ecs_loco.simulation",
     "Pose": "ecs_loco.simulation",
@@ -54,6 +55,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "METRIC_KEYS",
+    "MetricsRecorder",
     "REFERENCE_CREATURES",
     "BodyPart",
     "Clip",

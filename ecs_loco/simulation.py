@@ -131,6 +131,16 @@ class Simulation:
         finally:
             esper.switch_world(previous)
 
+    @contextmanager
+    def esper_world(self) -> Iterator[None]:
+        """Make this simulation's esper world current inside a ``with`` block.
+
+        For esper calls of your own on its entities: adding a game component,
+        ``esper.set_handler``, queries. The previous world is current again after.
+        """
+        with self._active():
+            yield
+
     def close(self) -> None:
         """Delete this simulation's esper world."""
         if self._name in esper.list_worlds() and esper.current_world != self._name:

@@ -72,7 +72,19 @@ def build_systems(world: LocomotionWorld) -> list[LocomotionSystem]:
 
 
 def install(world: LocomotionWorld) -> list[LocomotionSystem]:
-    """Add the systems to the *current* esper world at their priorities; returns them."""
+    """Add the systems to the *current* esper world at their priorities; returns them.
+
+    The game's own processors keep their priorities and their order among
+    themselves. Raises TypeError when ``world`` is not a LocomotionWorld, and
+    ValueError when ecs-loco's systems are already installed in this esper
+    world (two of each would run every tick); nothing is added then.
+    """
+    present = [cls.__name__ for cls in SYSTEM_ORDER if esper.get_processor(cls) is not None]
+    if present:
+        raise ValueError(
+            f"ecs-loco systems {present} are already installed in esper world {esper.current_world!r}; "
+            "call systems.uninstall() first"
+        )
     systems = build_systems(world)
     for s in systems:
         esper.add_processor(s, priority=PRIORITY[type(s)])
@@ -80,6 +92,9 @@ def install(world: LocomotionWorld) -> list[LocomotionSystem]:
 
 
 def uninstall() -> None:
-    """Remove ecs-loco's systems from the current esper world, leaving any others."""
+    """Remove ecs-loco's systems from the current esper world, leaving any others.
+
+    Safe to call when they are not installed (it then does nothing).
+    """
     for cls in SYSTEM_ORDER:
         esper.remove_processor(cls)

@@ -148,6 +148,22 @@ class LocomotionWorld:
                     f"limb entity {e} ({limb.name or 'unnamed'}) names opposite {limb.opposite}, "
                     f"which is not a limb entity"
                 )
+        limb_of = {e: comps[0] for e, comps in limbs}
+        for e, limb in limb_of.items():
+            other = limb_of[limb.opposite]
+            label = f"limb entity {e} ({limb.name or 'unnamed'})"
+            if other.body != limb.body:
+                raise AssemblyError(
+                    f"{label} on body {limb.body} names opposite {limb.opposite}, which hangs from body {other.body}"
+                )
+            if other.opposite != e:
+                raise AssemblyError(
+                    f"{label} names opposite {limb.opposite}, whose own opposite is {other.opposite}: "
+                    "opposites must name each other"
+                )
+            if other.side == limb.side:
+                raise AssemblyError(f"{label} and its opposite {limb.opposite} are both on the {limb.side} side")
+        for e, (limb, *_rest) in limbs:
             for n in limb.neighbours:
                 if n not in limb_ents:
                     raise AssemblyError(

@@ -375,12 +375,46 @@ def _break_neighbour_not_a_limb(terrain):
     return b, fix
 
 
+def _break_opposite_on_another_body(terrain):
+    body, other = make_body(), make_body()
+    a, b = make_pair(body)
+    c, d = make_pair(other)
+    limb_of(a).opposite, limb_of(c).opposite = c, a
+
+    def fix():
+        limb_of(a).opposite, limb_of(c).opposite = b, d
+
+    return a, fix
+
+
+def _break_opposite_not_mutual(terrain):
+    body = make_body()
+    a, b = make_pair(body)
+    c, d = make_pair(body)
+    limb_of(a).opposite = d  # d still names c
+
+    def fix():
+        limb_of(a).opposite = b
+
+    return a, fix
+
+
+def _break_opposite_same_side(terrain):
+    body = make_body()
+    a, b = make_pair(body)
+    limb_of(b).side = "left"
+
+    def fix():
+        limb_of(b).side = "right"
+
+    return a, fix
+
+
 def _break_follow_non_body(terrain):
     leader = make_body()
     body = make_body()
     make_pair(body)
-    limb = make_limb(leader, "left")
-    limb_of(limb).opposite = limb  # an assemblable limb: only the Follow is wrong
+    limb, _ = make_pair(leader)  # a well-paired limb: only the Follow is wrong
     esper.add_component(body, Follow(leader=limb, spacing=1.0))
 
     def fix():
@@ -405,6 +439,9 @@ BREAKS = {
     "limb with no opposite": _break_no_opposite,
     "opposite that is not a limb": _break_opposite_not_a_limb,
     "neighbour that is not a limb": _break_neighbour_not_a_limb,
+    "opposite on another body": _break_opposite_on_another_body,
+    "opposite that does not name it back": _break_opposite_not_mutual,
+    "opposite on the same side": _break_opposite_same_side,
     "follow naming a non-body": _break_follow_non_body,
     "follow cycle": _break_follow_cycle,
 }

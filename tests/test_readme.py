@@ -5,6 +5,7 @@ from __future__ import annotations
 import pathlib
 import re
 
+import esper
 import pytest
 
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
@@ -18,7 +19,15 @@ def test_the_readme_has_python_examples():
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_each_readme_example_runs(index):
     namespace: dict = {}
-    exec(compile(BLOCKS[index], f"README.md example {index}", "exec"), namespace)
+    previous, worlds = esper.current_world, set(esper.list_worlds())
+    try:
+        exec(compile(BLOCKS[index], f"README.md example {index}", "exec"), namespace)
+    finally:  # an example may switch to a world of its own, as a game would
+        esper.switch_world(previous)
+        for name in set(esper.list_worlds()) - worlds:
+            esper.delete_world(name)
+    if "walked" in namespace:  # the hand-built creature: 2.67 m asked for
+        assert namespace["walked"] > 2.2
     sim = namespace.get("sim")
     if sim is not None:
         for body in sim.creatures():
