@@ -1,0 +1,92 @@
+"""``python -m demo_game``: the playable demo, its headless modes and the benchmark.
+
+The display check comes before anything imports ``pyglet.window``: with no
+display and no ``--headless`` the program prints one line and exits with
+status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+NO_DISPLAY = "demo_game: no display found; run with --headless (e.g. --headless --frames 120 --screenshot shot.png)"
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m demo_game", description="ecs-loco demo game")
+    p.add_argument("--headless", action="store_true", help="render offscreen (no window)")
+    p.add_argument("--frames", type=int, default=None, help="render this many frames, then exit")
+    p.add_argument("--screenshot", metavar="PATH", help="save the last frame as a PNG")
+    p.add_argument("--crowd", type=int, default=0, metavar="N", help="N procedural spiders across the level")
+    p.add_argument("--stats", metavar="PATH", help="write frame timing statistics as JSON")
+    p.add_argument("--creature", default="spider", help="first creature: spider, mech_spider, alien_crab, centipede")
+    p.add_argument("--no-twins", action="store_true", help="start without keyframe twins")
+    p.add_argument("--width", type=int, default=1280)
+    p.add_argument("--height", type=int, default=720)
+    p.add_argument("--bench", action="store_true", help="the thesis's four-run comparison (headless)")
+    p.add_argument("--seconds", type=float, default=30.0, help="seconds per --bench run (default 30)")
+    p.add_argument("--out", default="bench_out", metavar="DIR", help="--bench output directory")
+    a = p.parse_args(argv)
+    if a.frames is not None and a.frames < 1:
+        p.error(f"--frames must be >= 1, got {a.frames}")
+    if a.crowd < 0:
+        p.error(f"--crowd must be >= 0, got {a.crowd}")
+    if a.seconds <= 0:
+        p.error(f"--seconds must be > 0, got {a.seconds}")
+    if a.width < 64 or a.height < 64:
+        p.error(f"--width/--height must be >= 64, got {a.width}x{a.height}")
+    return a
+
+
+def has_display() -> bool:
+    """Whether a window can be opened: on Linux and other X/Wayland systems, DISPLAY or WAYLAND_DISPLAY."""
+    if sys.platform.startswith(("win", "darwin")):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def main(argv=None) -> int:
+    a = parse_args(argv)
+    headless = a.headless or a.bench
+    if not headless and not has_display():
+        print(NO_DISPLAY, file=sys.stderr)
+        return 2
+    import pyglet
+
+    pyglet.options["headless"] = headless
+    pyglet.options["debug_gl"] = False
+    try:
+        import pyglet.window
+    except Exception as e:  # NoSuchDisplayException and friends
+        if type(e).__name__ == "NoSuchDisplayException":
+            print(NO_DISPLAY, file=sys.stderr)
+            return 2
+        raise
+    if a.bench:
+        from demo_game.bench import run_bench
+
+        run_bench(a.seconds, a.out, width=a.width, height=a.height)
+        return 0
+    from demo_game.app import App
+
+    app = App(a.width, a.height, creature=a.creature, crowd=a.crowd, twins=not a.no_twins and a.crowd == 0,
+              gallery=a.crowd == 0, visible=not headless)
+    try:
+        if headless or a.frames is not None:
+            app.run_frames(a.frames or 120, screenshot=a.screenshot)
+        else:
+            app.run()
+        if a.stats:
+            with open(a.stats, "w") as f:
+                json.dump(app.stats(), f, indent=2)
+            print(json.dumps(app.stats()))
+    finally:
+        app.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

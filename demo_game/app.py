@@ -1,0 +1,330 @@
+"""The window, the fixed-tick loop, input and the per-frame draw.
+
+Import only after ``pyglet.options['headless']`` is settled (see ``__main__``).
+
+The loop: each frame adds its real duration to an accumulator (the first
+frame's and any long frame's duration clamped to :data:`MAX_FRAME`), runs
+whole simulation ticks of ``sim.dt`` while the accumulator holds one (at
+most :data:`MAX_TICKS_PER_FRAME`, dropping the rest, so a slow machine
+slows the game down instead of spiralling), then draws. Behaviour therefore
+does not depend on the frame rate.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+import pyglet
+from pyglet import gl
+from pyglet.window import key, mouse
+
+from demo_game import debug, instances, render
+from demo_game.camera import OrbitCamera
+from demo_game.hud import Hud
+from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
+from demo_game.meshes import box, disc, sphere, tapered_cylinder, terrain_grid
+from demo_game.world import CREATURES, DemoWorld
+
+MAX_FRAME = 0.1
+MAX_TICKS_PER_FRAME = 4
+DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
+              key._0: "traversability"}
+CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
+ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), key.C: ("step_height", -1),
+               key.V: ("step_height", 1), key.B: ("body_weight", -1), key.N: ("body_weight", 1)}
+
+
+def static_rows(level: Level) -> instances.Batch:
+    """Instance rows of the level's obstacles and trees (built once)."""
+    obs = level.terrain.obstacles
+    ids = np.arange(len(obs))
+    is_box = (obs["kind"] == "box") & ~np.isin(ids, list(level.trunk_obstacles))
+    out = instances.Batch.empty()
+    b = obs[is_box]
+    out.box.append(instances.box_rows(b["center"], b["size"], b["yaw_deg"], WALL, grid=0.6))
+    s = obs[obs["kind"] == "sphere"]
+    rock = s["untraversable"]
+    out.sphere.append(instances.sphere_rows(s["center"][rock], s["radius"][rock], ROCK, grid=0.25))
+    out.sphere.append(instances.sphere_rows(s["center"][~rock], s["radius"][~rock], BUMP, grid=0.5))
+    if len(level.trunks):
+        a, t = level.trunks[:, 0], level.trunks[:, 1]
+        out.cylinder.append(instances.segment_rows(a, t, level.trunk_radius, 0.7 * level.trunk_radius, TRUNK))
+        R = np.broadcast_to(np.eye(3), (len(level.canopies), 3, 3))
+        out.sphere.append(instances.ellipsoid_rows(level.canopies, R, level.canopy_radii, LEAVES))
+        out.shadow.append(instances.shadow_rows(level.canopies * [1, 0, 1] + level.trunks[:, 0] * [0, 1, 0],
+                                                level.canopy_radii[:, 0] * 1.1, 0.45, level.terrain))
+    return out
+
+
+class App:
+    """The demo: a window (or headless pbuffer), a :class:`DemoWorld`, a camera and a :class:`render.Scene`.
+
+    :meth:`frame` runs one frame (update + draw) and is what both the
+    interactive loop and the headless modes call.
+    """
+
+    def __init__(self, width: int = 1280, height: int = 720, creature: str = "spider", crowd: int = 0,
+                 twins: bool = True, gallery: bool = True, level: Level | None = None, seed: int = 0,
+                 visible: bool = True) -> None:
+        try:
+            config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3,
+                               forward_compatible=True)
+            self.window = pyglet.window.Window(width, height, caption="ecs-loco demo", resizable=True,
+                                               vsync=False, config=config, visible=visible)
+        except pyglet.window.NoSuchConfigException:
+            self.window = pyglet.window.Window(width, height, caption="ecs-loco demo", resizable=True,
+                                               vsync=False, visible=visible)
+        self.keys = key.KeyStateHandler()
+        self.window.push_handlers(self)
+        self.window.push_handlers(self.keys)
+        self.level = level or build_level()
+        self.world = DemoWorld(self.level, creature=creature, crowd=crowd, twins=twins, gallery=gallery, seed=seed)
+        self.camera = OrbitCamera()
+        pos, yaw = self.world.player_pose()
+        self.camera.yaw = yaw
+        self.camera.snap(pos)
+        if crowd:
+            self.camera.distance, self.camera.pitch = 26.0, math.radians(35.0)
+        self.paused = False
+        self.debug_views: set[str] = set()
+        self.accumulator = 0.0
+        self.first_frame = True
+        self.timings: list[tuple[float, float, float, int]] = []  # frame, sim, render ms; ticks
+        self._last_frame_start: float | None = None
+        self._build_scene()
+        self.hud = Hud(*self.window.get_size())
+        self._hud_time = 0.0
+
+    # ------------------------------------------------------------------ set-up
+
+    def _build_scene(self) -> None:
+        lit = render.program(render.LIT_VS, render.LIT_FS)
+        grid = render.program(render.GRID_VS, render.GRID_FS)
+        t = self.level.terrain
+        kinds = {"sphere": sphere(12, 8), "joint": sphere(6, 4), "cylinder": tapered_cylinder(7), "box": box()}
+        # Creatures and debug spheres: one instanced draw per mesh kind, refilled every frame.
+        self.meshes = {k: render.InstancedMesh(m, lit) for k, m in kinds.items()}
+        # The level's obstacles and trees: uploaded once, drawn with the world grid.
+        static = static_rows(self.level)
+        self.static_meshes = {}
+        for k in ("sphere", "cylinder", "box"):
+            m = render.InstancedMesh(kinds[k], grid)
+            m.set_instances(instances.Batch.stack(getattr(static, k)))
+            self.static_meshes[k] = m
+        self.static_shadows = instances.Batch.stack(static.shadow)
+        self.shadows = render.BlobShadows(disc(10), render.program(render.SHADOW_VS, render.SHADOW_FS))
+        self.lines = render.LineBatch()
+        scene = render.Scene()
+        levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k) for k in (1, 2, 4)]
+        scene.add(render.TerrainDrawable(levels), "terrain")
+        for name, m in self.static_meshes.items():
+            scene.add(m, "level_" + name)
+        for name, m in self.meshes.items():
+            scene.add(m, name)
+        scene.add(render.Sky(), "sky")
+        scene.add(self.shadows, "shadows")
+        scene.add(self.lines, "debug_lines")
+        self.scene = scene
+
+    # ------------------------------------------------------------------ events
+
+    def on_key_press(self, symbol, modifiers):
+        if symbol == key.SPACE:
+            self.paused = not self.paused
+        elif symbol == key.PERIOD and self.paused:
+            self.world.tick()
+        elif symbol == key.H:
+            self.hud.toggle_help()
+        elif symbol == key.K:
+            self.world.set_twins(not self.world.twins_on)
+        elif symbol in DEBUG_KEYS:
+            self.debug_views ^= {DEBUG_KEYS[symbol]}
+        elif symbol in CREATURE_KEYS:
+            self.spawn_at_focus(CREATURES[CREATURE_KEYS[symbol]])
+        elif symbol in ADJUST_KEYS:
+            name, steps = ADJUST_KEYS[symbol]
+            self.world.adjust(name, steps)
+
+    def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
+        if buttons & (mouse.LEFT | mouse.RIGHT):
+            self.camera.orbit(dx, dy)
+
+    def on_mouse_scroll(self, x, y, scroll_x, scroll_y):
+        self.camera.zoom(scroll_y)
+
+    def on_resize(self, width, height):
+        self.hud.resize(width, height)
+
+    def on_draw(self):
+        self.render()
+
+    def spawn_at_focus(self, name: str) -> None:
+        """Replace the player's creature with ``name`` at the ground point the camera looks at."""
+        f = self.camera.focus
+        self.world.spawn_player(name, float(f[0]), float(f[2]), math.degrees(self.camera.yaw))
+
+    # ------------------------------------------------------------------ frame
+
+    def update(self, dt: float) -> tuple[float, int]:
+        """Advance by ``dt`` real seconds: input, whole ticks, camera. Returns (sim ms, ticks)."""
+        dt = min(max(float(dt), 0.0), MAX_FRAME)
+        if self.first_frame:  # the first frame includes start-up: don't replay it as game time
+            dt, self.first_frame = min(dt, self.world.sim.dt), False
+        k = self.keys
+        forward = float(k[key.W]) - float(k[key.S])
+        strafe = float(k[key.D]) - float(k[key.A])
+        turn = float(k[key.E]) - float(k[key.Q])
+        sprint = bool(k[key.LSHIFT] or k[key.RSHIFT])
+        self.world.drive(forward, strafe, turn, sprint)
+        ticks = 0
+        t0 = time.perf_counter()
+        if not self.paused:
+            self.accumulator += dt
+            step = self.world.sim.dt
+            while self.accumulator >= step and ticks < MAX_TICKS_PER_FRAME:
+                self.world.tick()
+                self.accumulator -= step
+                ticks += 1
+            if ticks == MAX_TICKS_PER_FRAME:
+                self.accumulator = min(self.accumulator, step)
+        sim_ms = (time.perf_counter() - t0) * 1e3
+        pos, yaw = self.world.player_pose()
+        self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
+        return sim_ms, ticks
+
+    def frame_uniforms(self) -> render.FrameUniforms:
+        w, h = self.window.get_framebuffer_size()
+        return render.FrameUniforms(view_proj=self.camera.view_proj(w / max(h, 1)), camera_pos=self.camera.eye,
+                                    viewport=(w, h))
+
+    def render(self, finish: bool = True) -> float:
+        """Draw the frame; returns render ms (instance building, upload, GL, and ``glFinish``)."""
+        t0 = time.perf_counter()
+        w = self.world.sim.world
+        plan = self.world.plan()
+        batch = plan.build(w)
+        batch.shadow.append(self.static_shadows)
+        pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
+        batch.joint.append(dbg_spheres)
+        for name, mesh in self.meshes.items():
+            mesh.set_instances(instances.Batch.stack(getattr(batch, name)))
+        self.shadows.set_instances(instances.Batch.stack(batch.shadow))
+        self.lines.set_lines(pts, cols)
+        self.window.switch_to()
+        gl.glClearColor(*render.SKY_HORIZON, 1.0)
+        self.window.clear()
+        self.scene.draw(self.frame_uniforms())
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        self.hud.draw()
+        gl.glDisable(gl.GL_BLEND)
+        if finish:
+            gl.glFinish()
+        return (time.perf_counter() - t0) * 1e3
+
+    def hud_text(self) -> list[str]:
+        recent = self.timings[-30:]
+        if recent:
+            fps = 1000.0 / max(statistics.fmean(r[0] for r in recent), 1e-6)
+            sim = statistics.fmean(r[1] for r in recent)
+            ren = statistics.fmean(r[2] for r in recent)
+        else:
+            fps = sim = ren = 0.0
+        p = self.world.sim.params(self.world.player)
+        n_proc, n_anim = self.world.counts()
+        twins = "on" if self.world.twins_on else "off"
+        lines = [
+            (f"FPS {fps:5.1f}    sim {sim:5.2f} ms    render {ren:5.2f} ms    "
+            f"{n_proc} procedural + {n_anim} keyframe creatures"),
+            f"{self.world.player_name} (procedural)    keyframe twins [K]: {twins}",
+            (f"step size {p['step_size']:.2f} m [Z/X]    step height {p['step_height']:.2f} m [C/V]    "
+            f"body weight {p['body_weight']:.2f} [B/N]    speed {p['movement_speed'] / max(p['body_weight'], 0.1):.2f} m/s"),
+        ]
+        status = []
+        if self.paused:
+            status.append("PAUSED (Space resumes, . steps one tick)")
+        if self.debug_views:
+            status.append("debug: " + ", ".join(sorted(self.debug_views)))
+        lines.append("    ".join(status))
+        return lines
+
+    def frame(self, dt: float, finish: bool = True) -> tuple[float, float, int]:
+        """One frame: update by ``dt`` seconds, refresh the HUD, draw. Returns (sim ms, render ms, ticks)."""
+        sim_ms, ticks = self.update(dt)
+        self._hud_time += dt
+        if self._hud_time > 0.25 or not self.timings:
+            self.hud.set_lines(self.hud_text())
+            self._hud_time = 0.0
+        render_ms = self.render(finish=finish)
+        return sim_ms, render_ms, ticks
+
+    def _tick_interactive(self, dt: float) -> None:
+        sim_ms, render_ms, ticks = self.frame(dt, finish=False)
+        self.window.flip()
+        self.timings.append((dt * 1e3, sim_ms, render_ms, ticks))
+        self.window.invalid = False
+
+    def run(self) -> None:
+        """The interactive loop (60 FPS target)."""
+        self.window.on_draw = lambda: None  # frame() draws; pyglet only flips
+        pyglet.clock.schedule_interval(self._tick_interactive, 1 / 60)
+        pyglet.app.run(None)
+
+    def run_frames(self, frames: int, screenshot: str | None = None, on_frame=None) -> list[tuple]:
+        """Headless: ``frames`` frames as fast as possible, real time between them; optional PNG at the end."""
+        last = time.perf_counter()
+        for i in range(frames):
+            start = time.perf_counter()
+            dt = start - last
+            last = start
+            self.window.dispatch_events()
+            sim_ms, render_ms, ticks = self.frame(dt if i else 1 / 60)
+            if screenshot and i == frames - 1:
+                self.save_screenshot(screenshot)
+            self.window.flip()
+            self.timings.append(((time.perf_counter() - start) * 1e3, sim_ms, render_ms, ticks))
+            if on_frame:
+                on_frame(i)
+        return self.timings
+
+    def pixels(self) -> np.ndarray:
+        """The current back buffer ``(H, W, 3)`` uint8, top row first (call after :meth:`render`)."""
+        w, h = self.window.get_framebuffer_size()
+        return render.read_pixels(w, h)
+
+    def save_screenshot(self, path: str) -> None:
+        from PIL import Image
+
+        Image.fromarray(self.pixels()).save(path)
+
+    def stats(self) -> dict:
+        """Summary of the recorded frames (frame ms is wall time per frame)."""
+        return summarise(self.timings, creatures=self.world.counts())
+
+    def close(self) -> None:
+        self.world.sim.close()
+        self.window.close()
+
+
+def summarise(timings, creatures=(0, 0)) -> dict:
+    frame = np.array([t[0] for t in timings]) if timings else np.zeros(1)
+    sim = np.array([t[1] for t in timings]) if timings else np.zeros(1)
+    ren = np.array([t[2] for t in timings]) if timings else np.zeros(1)
+    ticks = np.array([t[3] for t in timings]) if timings else np.zeros(1)
+    return {
+        "frames": len(timings),
+        "fps_mean": float(1000.0 / frame.mean()),
+        "fps_median": float(1000.0 / np.median(frame)),
+        "frame_ms_mean": float(frame.mean()),
+        "frame_ms_p90": float(np.percentile(frame, 90)),
+        "sim_ms_mean": float(sim.mean()),
+        "sim_ms_p90": float(np.percentile(sim, 90)),
+        "render_ms_mean": float(ren.mean()),
+        "render_ms_p90": float(np.percentile(ren, 90)),
+        "ticks_per_frame_mean": float(ticks.mean()),
+        "procedural_creatures": int(creatures[0]),
+        "keyframe_creatures": int(creatures[1]),
+    }

@@ -1,0 +1,157 @@
+"""Debug views as line and sphere batches (numpy, no GL).
+
+Each builder reads the locomotion world's packed columns for *every*
+procedural creature at once and returns ``(points (2K, 3), colours (2K, 4))``
+line pairs, or sphere instance rows. :data:`VIEWS` lists the views with their
+keys; :func:`build` assembles the enabled ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import AwarenessCircle, Body, Target, TipConstraint, Transform
+from components.weight import ARC_SAMPLES
+from demo_game.instances import sphere_rows
+
+BLUE = (0.2, 0.45, 1.0, 1.0)
+RED = (1.0, 0.15, 0.1, 1.0)
+GREEN = (0.2, 1.0, 0.35, 1.0)
+YELLOW = (1.0, 0.9, 0.1, 1.0)
+CYAN = (0.3, 0.95, 1.0, 1.0)
+WHITE = (1.0, 1.0, 1.0, 1.0)
+
+#: (name, key label, description) in the order of the keys 5, 6, 7, 8, 9, 0.
+VIEWS = (
+    ("targets", "5", "limb targets (blue spheres)"),
+    ("rays", "6", "downward target rays"),
+    ("awareness", "7", "awareness circle, blocked arcs red"),
+    ("com", "8", "centre of mass"),
+    ("support", "9", "support polygon of planted feet"),
+    ("traversability", "0", "traversability segments (red = blocked)"),
+)
+
+#: Line segments per awareness circle.
+CIRCLE_SEGMENTS = 64
+
+
+def _pairs(a: np.ndarray, b: np.ndarray, colour) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.empty((2 * len(a), 3))
+    pts[0::2], pts[1::2] = a, b
+    c = np.asarray(colour, float)
+    col = np.repeat(np.broadcast_to(c, (len(a), 4)), 2, axis=0) if c.ndim == 1 else np.repeat(c, 2, axis=0)
+    return pts, col
+
+
+def target_spheres(w) -> np.ndarray:
+    return sphere_rows(w.limb[Target].position, 0.07, BLUE, emissive=0.6)
+
+
+def rays(w):
+    """From above each target (the body's height plus a margin) straight down to it; red if no ground."""
+    tg = w.limb[Target]
+    top = tg.position.copy()
+    top[:, 1] = w.body[Transform].position[w.limb_body, 1] + 0.6
+    colour = np.where(tg.grounded[:, None], np.array(CYAN), np.array(RED))
+    return _pairs(top, tg.position, colour)
+
+
+def awareness(w):
+    """The awareness circle on the ground plane under each body; arcs within the half-width of a blocked
+    probe direction are red."""
+    B = w.B
+    T = w.body[Transform]
+    circle = w.body[AwarenessCircle]
+    k = np.arange(CIRCLE_SEGMENTS + 1)
+    rel = 2 * np.pi * k / CIRCLE_SEGMENTS  # body-relative, from +Z toward +X like the probes
+    ang = T.yaw[:, None] + rel[None, :]
+    r = circle.radius[:, None]
+    ground, _ = w.terrain.ground_at(T.position[:, 0], T.position[:, 2])
+    y = np.broadcast_to((ground + 0.05)[:, None], ang.shape)
+    p = np.stack([T.position[:, 0:1] + r * np.sin(ang), y, T.position[:, 2:3] + r * np.cos(ang)], axis=-1)
+    mid = 2 * np.pi * (k[:-1] + 0.5) / CIRCLE_SEGMENTS
+    probe = 2 * np.pi * np.arange(ARC_SAMPLES) / ARC_SAMPLES
+    d = np.abs((mid[:, None] - probe[None, :] + np.pi) % (2 * np.pi) - np.pi)  # (S, K)
+    hw = np.radians(w.body[Body].arc_half_width_deg)[:, None, None]
+    red = np.any((d[None] <= hw) & circle.blocked[:, None, :], axis=2)  # (B, S)
+    colour = np.where(red.reshape(-1, 1), np.array(RED), np.array(WHITE))
+    a = p[:, :-1].reshape(-1, 3)
+    b = p[:, 1:].reshape(-1, 3)
+    del B
+    return _pairs(a, b, colour)
+
+
+def com_spheres(w) -> np.ndarray:
+    return sphere_rows(w.com, 0.1, YELLOW, emissive=0.7)
+
+
+def com_lines(w):
+    ground, _ = w.terrain.ground_at(w.com[:, 0], w.com[:, 2])
+    g = w.com.copy()
+    g[:, 1] = ground
+    return _pairs(w.com, g, YELLOW)
+
+
+def hull_edges(feet: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Which directed pairs ``(i, j)`` of each creature's feet are convex-hull edges.
+
+    ``feet`` ``(C, N, 2)`` ground-plane points, ``valid`` ``(C, N)``. Returns
+    ``(C, N, N)`` bool: ``i -> j`` with every other valid foot on its left (or on
+    the line, within a small tolerance); collinear feet give both directions.
+    """
+    a = feet[:, :, None, :]
+    b = feet[:, None, :, :]
+    e = b - a  # (C, N, N, 2)
+    rel = feet[:, None, None, :, :] - a[:, :, :, None, :]  # (C, N, N, K, 2)
+    cross = e[..., None, 0] * rel[..., 1] - e[..., None, 1] * rel[..., 0]
+    scale = np.maximum(np.linalg.norm(e, axis=-1), 1e-9)[..., None]
+    right = (cross / scale < -1e-6) & valid[:, None, None, :]
+    n = feet.shape[1]
+    pair = valid[:, :, None] & valid[:, None, :] & ~np.eye(n, dtype=bool)[None]
+    return pair & ~np.any(right, axis=-1)
+
+
+def support(w, plan):
+    """Edges of the support polygon (convex hull of planted tips, ground plane) of each creature."""
+    slots = plan.foot_slots
+    if slots.size == 0:
+        return np.zeros((0, 3)), np.zeros((0, 4))
+    tips = w.joints[np.arange(w.L), plan.tip_index]
+    planted = w.limb[TipConstraint].planted
+    valid = (slots >= 0) & planted[np.maximum(slots, 0)]
+    pts = tips[np.maximum(slots, 0)]  # (C, N, 3)
+    edges = hull_edges(pts[..., [0, 2]], valid)
+    c, i, j = np.nonzero(edges)
+    lift = np.array([0.0, 0.04, 0.0])
+    return _pairs(pts[c, i] + lift, pts[c, j] + lift, GREEN)
+
+
+def traversability(w):
+    """Centre of mass to each target; red where Traversability marked the target blocked."""
+    tg = w.limb[Target]
+    colour = np.where(tg.traversable[:, None], np.array(GREEN), np.array(RED))
+    return _pairs(w.com[w.limb_body], tg.position, colour)
+
+
+def build(w, plan, enabled: set[str]):
+    """``(line points, line colours, sphere rows)`` for the enabled views (all procedural creatures)."""
+    lines, spheres = [], []
+    if w.L == 0 or not enabled:
+        return np.zeros((0, 3)), np.zeros((0, 4)), np.zeros((0, 24), np.float32)
+    if "targets" in enabled:
+        spheres.append(target_spheres(w))
+    if "rays" in enabled:
+        lines.append(rays(w))
+    if "awareness" in enabled:
+        lines.append(awareness(w))
+    if "com" in enabled:
+        spheres.append(com_spheres(w))
+        lines.append(com_lines(w))
+    if "support" in enabled:
+        lines.append(support(w, plan))
+    if "traversability" in enabled:
+        lines.append(traversability(w))
+    pts = np.concatenate([p for p, _ in lines]) if lines else np.zeros((0, 3))
+    col = np.concatenate([c for _, c in lines]) if lines else np.zeros((0, 4))
+    sph = np.concatenate(spheres) if spheres else np.zeros((0, 24), np.float32)
+    return pts, col, sph

@@ -1,0 +1,152 @@
+"""Unit meshes for instanced drawing (numpy only, no GL).
+
+Each builder returns a :class:`Mesh`: ``vertices`` ``(V, 6)`` float32 rows of
+position and normal, ``indices`` ``(I,)`` uint32 triangles, counter-clockwise
+seen from outside. Instances scale and place these by their model matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Mesh:
+    name: str
+    vertices: np.ndarray
+    indices: np.ndarray
+
+    @property
+    def triangles(self) -> int:
+        return len(self.indices) // 3
+
+
+def _mesh(name, pos, nrm, idx) -> Mesh:
+    v = np.concatenate([pos, nrm], axis=1).astype(np.float32)
+    return Mesh(name, np.ascontiguousarray(v), np.ascontiguousarray(np.asarray(idx, np.uint32).ravel()))
+
+
+def _grid_indices(rows: int, cols: int) -> np.ndarray:
+    """Two triangles per cell of a (rows+1) x (cols+1) vertex grid, row-major."""
+    r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    a = (r * (cols + 1) + c).ravel()
+    b, d = a + 1, a + cols + 1
+    e = d + 1
+    return np.stack([a, d, b, b, d, e], axis=1)
+
+
+def sphere(slices: int = 14, stacks: int = 9) -> Mesh:
+    """Unit sphere (radius 1) from latitude/longitude rings."""
+    th = np.linspace(0.0, np.pi, stacks + 1)[:, None]  # from +Y down
+    ph = np.linspace(0.0, 2 * np.pi, slices + 1)[None, :]
+    p = np.stack(np.broadcast_arrays(np.sin(th) * np.sin(ph), np.cos(th), np.sin(th) * np.cos(ph)), -1).reshape(-1, 3)
+    return _mesh(f"sphere{slices}", p, p, _grid_indices(stacks, slices))
+
+
+def tapered_cylinder(slices: int = 10) -> Mesh:
+    """Open cylinder of radius 1 from y=0 to y=1 along +Y.
+
+    The vertex shader narrows the top ring by the instance's taper ratio; the
+    joint spheres drawn at both ends close it, so it needs no caps.
+    """
+    ph = np.linspace(0.0, 2 * np.pi, slices + 1)[None, :]
+    y = np.array([[0.0], [1.0]])
+    x, yy, z = np.broadcast_arrays(np.sin(ph), y, np.cos(ph))
+    p = np.stack([x, yy, z], -1).reshape(-1, 3)
+    n = np.stack([x, np.zeros_like(x), z], -1).reshape(-1, 3)
+    return _mesh(f"cylinder{slices}", p, n, _grid_indices(1, slices)[:, [0, 2, 1, 3, 5, 4]])
+
+
+def box() -> Mesh:
+    """Unit cube from -0.5 to 0.5 on each axis, flat-shaded (24 vertices)."""
+    pos, nrm, idx = [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u = np.zeros(3)
+            u[(axis + 1) % 3] = 1.0
+            v = np.cross(n, u)
+            base = len(pos)
+            for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                pos.append(0.5 * (n + a * u + b * v))
+                nrm.append(n)
+            idx += [base, base + 1, base + 2, base, base + 2, base + 3]
+    return _mesh("box", np.array(pos), np.array(nrm), idx)
+
+
+def disc(slices: int = 16) -> Mesh:
+    """Unit disc in the XZ plane facing +Y; the normal's x holds the radial distance (0 centre, 1 rim)."""
+    ph = np.linspace(0.0, 2 * np.pi, slices + 1)[:-1]
+    p = np.concatenate([[[0.0, 0.0, 0.0]], np.stack([np.sin(ph), 0 * ph, np.cos(ph)], 1)])
+    n = np.zeros_like(p)
+    n[1:, 0] = 1.0  # radial coordinate, used for the soft falloff of blob shadows
+    k = np.arange(slices)
+    idx = np.stack([np.zeros(slices, int), 1 + k, 1 + (k + 1) % slices], 1)
+    return _mesh("disc", p, n, idx)
+
+
+def terrain_grid(heights: np.ndarray, cell: float, origin: tuple[float, float], step: int = 1,
+                 tile: int = 20, skirt: float = 0.0) -> tuple[Mesh, np.ndarray, np.ndarray]:
+    """The heightfield as a triangle grid with smooth normals (every ``step``-th sample), in tiles.
+
+    Returns ``(mesh, ranges, boxes)``: the indices are grouped by square tiles of
+    ``tile`` cells, ``ranges`` ``(T, 2)`` holds each tile's first index and index
+    count, ``boxes`` ``(T, 2, 3)`` its world bounding box (min, max), so a
+    renderer can skip tiles outside the view. ``skirt`` > 0 hangs a vertical
+    strip that deep from every tile's border, hiding the cracks where tiles of
+    different resolution meet.
+    """
+    h = np.asarray(heights, float)[::step, ::step]
+    c = cell * step
+    nz, nx = h.shape
+    x = origin[0] + c * np.arange(nx)
+    z = origin[1] + c * np.arange(nz)
+    X, Z = np.meshgrid(x, z)
+    gz, gx = np.gradient(h, c)
+    n = np.stack([-gx, np.ones_like(h), -gz], -1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    p = np.stack([X, h, Z], -1).reshape(-1, 3)
+    nrm = n.reshape(-1, 3)
+    cells = _grid_indices(nz - 1, nx - 1).reshape(nz - 1, nx - 1, 6)
+    vid = np.arange(nz * nx).reshape(nz, nx)
+    extra_p, extra_n = [], []
+    base = len(p)
+    parts, ranges, boxes = [], [], []
+    start = 0
+    for r0 in range(0, nz - 1, tile):
+        for c0 in range(0, nx - 1, tile):
+            idx = cells[r0:r0 + tile, c0:c0 + tile].reshape(-1)
+            if skirt > 0:
+                r1, c1 = min(r0 + tile, nz - 1), min(c0 + tile, nx - 1)
+                ring = np.concatenate([vid[r0, c0:c1], vid[r0:r1, c1], vid[r1, c1:c0:-1], vid[r1:r0:-1, c0],
+                                       vid[r0, c0:c0 + 1]])
+                low = base + np.arange(len(ring))
+                base += len(ring)
+                extra_p.append(p[ring] - [0.0, skirt, 0.0])
+                extra_n.append(nrm[ring])
+                a, b, al, bl = ring[:-1], ring[1:], low[:-1], low[1:]
+                quads = np.stack([a, al, b, b, al, bl, a, b, al, b, bl, al], axis=1)  # both windings
+                idx = np.concatenate([idx, quads.reshape(-1)])
+            parts.append(idx)
+            ranges.append((start, len(idx)))
+            start += len(idx)
+            pts = p[np.unique(idx[idx < nz * nx])]
+            boxes.append((pts.min(axis=0), pts.max(axis=0)))
+    if extra_p:
+        p = np.concatenate([p] + extra_p)
+        nrm = np.concatenate([nrm] + extra_n)
+    mesh = _mesh("terrain", p, nrm, np.concatenate(parts))
+    return mesh, np.array(ranges, np.int64), np.array(boxes, float)
+
+
+def visible_boxes(view_proj: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """``(T,)`` bool: which world boxes ``(T, 2, 3)`` may intersect the view frustum (conservative)."""
+    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(8, 3)
+    pts = np.where(corners[None, :, :] == 0, boxes[:, None, 0, :], boxes[:, None, 1, :])  # (T, 8, 3)
+    clip = np.concatenate([pts, np.ones(pts.shape[:2] + (1,))], axis=-1) @ view_proj.T
+    x, y, z, w = clip[..., 0], clip[..., 1], clip[..., 2], clip[..., 3]
+    outside = [(x < -w), (x > w), (y < -w), (y > w), (z < -w), (z > w)]
+    return ~np.any([o.all(axis=1) for o in outside], axis=0)

@@ -1,0 +1,227 @@
+"""Who lives in the level: the player's creature, keyframe twins, the gallery, a crowd (no GL).
+
+:class:`DemoWorld` owns the :class:`ecs_loco.Simulation` and everything that
+steers it between ticks:
+
+- the *player*: one procedural creature driven by the keys, switched with 1-4;
+- its keyframe *twin*: the same creature playing its baked clip beside it
+  (``walk`` while the player walks, ``idle`` otherwise), put back beside the
+  player when it has drifted away;
+- the *gallery*: each reference creature walking a lane over the hills, with
+  its keyframe twin in the next lane; both start over at the lane's end;
+- a *crowd* of procedural spiders wandering the level (``--crowd N``).
+
+Twins (the player's and the gallery's) toggle together.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from components import MovementIntent, Transform
+from demo_game.instances import CreaturePlan
+from demo_game.level import Level, crowd_spots
+from ecs_loco import Simulation
+from ecs_loco.creatures import REFERENCE_CREATURES
+
+CREATURES = tuple(REFERENCE_CREATURES)  # keys 1-4 in this order
+
+#: Run-time parameter steps: (name, step, lo, hi).
+ADJUST = {
+    "step_size_scale": (0.1, 0.3, 3.0),
+    "step_height": (0.05, 0.0, 1.5),
+    "body_weight": (0.25, 0.25, 10.0),
+}
+TWIN_DRIFT = 6.0
+GALLERY_GAP = 4.0
+
+
+class DemoWorld:
+    def __init__(self, level: Level, creature: str = "spider", crowd: int = 0, twins: bool = True,
+                 gallery: bool = True, seed: int = 0) -> None:
+        if creature not in CREATURES:
+            raise ValueError(f"creature must be one of {', '.join(CREATURES)}, got {creature!r}")
+        if isinstance(crowd, bool) or not isinstance(crowd, int) or crowd < 0:
+            raise ValueError(f"crowd must be a whole number >= 0, got {crowd!r}")
+        self.level = level
+        self.sim = Simulation(level.terrain, seed=seed, record_metrics=False)
+        self.twins_on = twins
+        self.player: int | None = None
+        self.player_name = creature
+        self.twin: int | None = None
+        self.twin_clip = ""
+        self.adjusted = {"step_size_scale": 1.0}
+        self.gallery: list[dict] = []
+        self.crowd: list[int] = []
+        self._plan: CreaturePlan | None = None
+        self._crowd_rows = np.zeros(0, np.int64)
+        self._crowd_phase = np.zeros(0)
+        self._crowd_gen = -1
+        x, z = level.spawn
+        if crowd:
+            spots = crowd_spots(level, crowd, seed=seed)
+            rng = np.random.default_rng(seed)
+            for (cx, cz), h in zip(spots, rng.uniform(0, 360, len(spots))):
+                b = self.sim.spawn("spider", x=float(cx), z=float(cz), heading_deg=float(h))
+                self.sim.drive(b, forward=1.0)
+                self.crowd.append(b)
+            self._crowd_phase = rng.uniform(0, 2 * math.pi, len(self.crowd))
+            self.player = self.crowd[0]
+            self.player_name = "spider"
+            self.crowd = self.crowd[1:]
+            self._crowd_phase = self._crowd_phase[1:]
+        else:
+            self.spawn_player(creature, x, z, level.spawn_heading_deg)
+        if gallery:
+            for name, (x0, lz, x1) in zip(CREATURES, level.lanes):
+                self.gallery.append({"name": name, "lane": (x0, lz, x1), "proc": None, "twin": None})
+                self._restart_gallery(self.gallery[-1], proc=True, twin=twins)
+
+    # ------------------------------------------------------------------ spawning
+
+    def spawn_player(self, name: str, x: float, z: float, heading_deg: float) -> None:
+        """Replace the player's creature with ``name`` at (x, z); falls back to the level's spawn
+        point when that place is not valid ground."""
+        if name not in CREATURES:
+            raise ValueError(f"creature must be one of {', '.join(CREATURES)}, got {name!r}")
+        if self.player is not None:
+            self.sim.despawn(self.player)
+            self.player = None
+        try:
+            self.player = self.sim.spawn(name, x=x, z=z, heading_deg=heading_deg)
+        except ValueError:
+            sx, sz = self.level.spawn
+            self.player = self.sim.spawn(name, x=sx, z=sz, heading_deg=heading_deg)
+        self.player_name = name
+        self.adjusted = {"step_size_scale": 1.0}
+        self._drop_twin()
+        if self.twins_on:
+            self._place_twin("idle")
+
+    def _twin_spot(self) -> tuple[float, float, float]:
+        pos, yaw = self.player_pose()
+        side = 2.2 * max(p.radii[0] for p in self.sim.spec(self.player).parts) + 2.0
+        left = np.array([math.cos(yaw), 0.0, -math.sin(yaw)])  # body +X in world
+        p = pos + side * left
+        return float(p[0]), float(p[2]), math.degrees(yaw)
+
+    def _place_twin(self, clip: str) -> None:
+        self._drop_twin()
+        x, z, h = self._twin_spot()
+        try:
+            self.twin = self.sim.spawn_animated(self.player_name, clip=clip, x=x, z=z, heading_deg=h)
+            self.twin_clip = clip
+        except ValueError:  # beside the player is off the level
+            self.twin = None
+
+    def _drop_twin(self) -> None:
+        if self.twin is not None:
+            self.sim.despawn(self.twin)
+            self.twin = None
+
+    def _restart_gallery(self, g: dict, proc: bool, twin: bool) -> None:
+        x0, lz, _x1 = g["lane"]
+        if proc:
+            if g["proc"] is not None:
+                self.sim.despawn(g["proc"])
+            g["proc"] = self.sim.spawn(g["name"], x=x0, z=lz, heading_deg=90.0)
+            self.sim.drive(g["proc"], forward=1.0)
+        if twin:
+            if g["twin"] is not None:
+                self.sim.despawn(g["twin"])
+            g["twin"] = self.sim.spawn_animated(g["name"], clip="walk", x=x0, z=lz + GALLERY_GAP, heading_deg=90.0)
+
+    def set_twins(self, on: bool) -> None:
+        """Show or hide every keyframe twin."""
+        self.twins_on = bool(on)
+        for g in self.gallery:
+            if g["twin"] is not None:
+                self.sim.despawn(g["twin"])
+                g["twin"] = None
+            if on:
+                self._restart_gallery(g, proc=False, twin=True)
+        self._drop_twin()
+        if on:
+            self._place_twin("idle")
+
+    # ------------------------------------------------------------------ control
+
+    def player_pose(self) -> tuple[np.ndarray, float]:
+        """Player body position (3,) and yaw (rad)."""
+        w = self.sim.world
+        self.sim._sync()
+        r = w.body_row[self.player]
+        T = w.body[Transform]
+        return T.position[r].copy(), float(T.yaw[r])
+
+    def drive(self, forward: float, strafe: float, turn: float, sprint: bool) -> None:
+        self.sim.drive(self.player, forward=forward, strafe=strafe, turn=turn, sprint=sprint)
+
+    def adjust(self, name: str, steps: int) -> float:
+        """Change a player parameter by ``steps`` increments (clamped); returns the new value."""
+        step, lo, hi = ADJUST[name]
+        if name == "step_size_scale":
+            current = self.adjusted["step_size_scale"]
+        else:
+            current = self.sim.params(self.player)[name]
+        value = float(min(hi, max(lo, round(current + steps * step, 4))))
+        self.sim.set_params(self.player, **{name: value})
+        if name == "step_size_scale":
+            self.adjusted[name] = value
+        return value
+
+    def tick(self) -> None:
+        """One fixed tick: steer the crowd, step the simulation, look after twins and the gallery."""
+        w = self.sim.world
+        if self.crowd:
+            self.sim._sync()
+            if self._crowd_gen != w.generation:
+                self._crowd_rows = np.array([w.body_row[b] for b in self.crowd], np.int64)
+                self._crowd_gen = w.generation
+            t = self.sim.time
+            w.body[MovementIntent].turn[self._crowd_rows] = 0.45 * np.sin(0.3 * t + self._crowd_phase)
+        self.sim.step(1)
+        if self.sim.tick % 15 == 0:
+            self._upkeep()
+
+    def _upkeep(self) -> None:
+        """A few times a second: restart gallery walkers at their lane's end, keep the twin beside the player."""
+        w = self.sim.world
+        self.sim._sync()
+        for g in self.gallery:
+            x1 = g["lane"][2]
+            if g["proc"] is not None and w.body[Transform].position[w.body_row[g["proc"]], 0] > x1:
+                self._restart_gallery(g, proc=True, twin=False)
+            if g["twin"] is not None:
+                self.sim._sync()
+                row = int(np.searchsorted(w.animated_entities, g["twin"]))
+                if w.animated[Transform].position[row, 0] > x1:
+                    self._restart_gallery(g, proc=False, twin=True)
+        if self.twins_on and self.player is not None:
+            moving = abs(float(w.body[MovementIntent].forward[w.body_row[self.player]])) > 0.1
+            want = "walk" if moving else "idle"
+            drift = np.inf
+            if self.twin is not None:
+                self.sim._sync()
+                row = int(np.searchsorted(w.animated_entities, self.twin))
+                x, z, _ = self._twin_spot()
+                p = w.animated[Transform].position[row]
+                drift = math.hypot(p[0] - x, p[2] - z)
+            if want != self.twin_clip or drift > TWIN_DRIFT:
+                self._place_twin(want)
+
+    # ------------------------------------------------------------------ drawing
+
+    def plan(self) -> CreaturePlan:
+        """The render plan, rebuilt when the world repacked."""
+        self.sim._sync()
+        w = self.sim.world
+        if self._plan is None or self._plan.generation != w.generation:
+            self._plan = CreaturePlan(w, self.sim.spec)
+        return self._plan
+
+    def counts(self) -> tuple[int, int]:
+        """(procedural creatures, keyframe creatures)."""
+        return len(self.sim.creatures()), len(self.sim.world.animated_entities)
