@@ -68,7 +68,7 @@ class App:
 
     def __init__(self, width: int = 1280, height: int = 720, creature: str = "spider", crowd: int = 0,
                  twins: bool = True, gallery: bool = True, level: Level | None = None, seed: int = 0,
-                 visible: bool = True) -> None:
+                 visible: bool = True, world: DemoWorld | None = None) -> None:
         try:
             config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3,
                                forward_compatible=True)
@@ -80,8 +80,11 @@ class App:
         self.keys = key.KeyStateHandler()
         self.window.push_handlers(self)
         self.window.push_handlers(self.keys)
-        self.level = level or build_level()
-        self.world = DemoWorld(self.level, creature=creature, crowd=crowd, twins=twins, gallery=gallery, seed=seed)
+        self.level = world.level if world is not None else (level or build_level())
+        self.world = world or DemoWorld(self.level, creature=creature, crowd=crowd, twins=twins, gallery=gallery,
+                                        seed=seed)
+        #: (forward, strafe, turn, sprint) that replaces the keys when set (benchmarks, demos).
+        self.autodrive: tuple | None = None
         self.camera = OrbitCamera()
         pos, yaw = self.world.player_pose()
         self.camera.yaw = yaw
@@ -93,7 +96,7 @@ class App:
         self.accumulator = 0.0
         self.first_frame = True
         self.timings: list[tuple[float, float, float, int]] = []  # frame, sim, render ms; ticks
-        self._last_frame_start: float | None = None
+        self._pump_events = True
         self._build_scene()
         self.hud = Hud(*self.window.get_size())
         self._hud_time = 0.0
@@ -178,6 +181,8 @@ class App:
         strafe = float(k[key.D]) - float(k[key.A])
         turn = float(k[key.E]) - float(k[key.Q])
         sprint = bool(k[key.LSHIFT] or k[key.RSHIFT])
+        if self.autodrive is not None:
+            forward, strafe, turn, sprint = self.autodrive
         self.world.drive(forward, strafe, turn, sprint)
         ticks = 0
         t0 = time.perf_counter()
@@ -233,15 +238,19 @@ class App:
             ren = statistics.fmean(r[2] for r in recent)
         else:
             fps = sim = ren = 0.0
-        p = self.world.sim.params(self.world.player)
+        p = self.world.player_params()
         n_proc, n_anim = self.world.counts()
         twins = "on" if self.world.twins_on else "off"
+        head = (f"FPS {fps:5.1f}    sim {sim:5.2f} ms    render {ren:5.2f} ms    "
+                f"{n_proc} procedural + {n_anim} keyframe creatures")
+        if p is None:
+            return [head, f"{self.world.player_name} (keyframe clip: {self.world.keyframe_clip})", "", ""]
+        speed = p["movement_speed"] / max(p["body_weight"], 0.1)
         lines = [
-            (f"FPS {fps:5.1f}    sim {sim:5.2f} ms    render {ren:5.2f} ms    "
-            f"{n_proc} procedural + {n_anim} keyframe creatures"),
+            head,
             f"{self.world.player_name} (procedural)    keyframe twins [K]: {twins}",
             (f"step size {p['step_size']:.2f} m [Z/X]    step height {p['step_height']:.2f} m [C/V]    "
-            f"body weight {p['body_weight']:.2f} [B/N]    speed {p['movement_speed'] / max(p['body_weight'], 0.1):.2f} m/s"),
+             f"body weight {p['body_weight']:.2f} [B/N]    speed {speed:.2f} m/s"),
         ]
         status = []
         if self.paused:
@@ -252,7 +261,12 @@ class App:
         return lines
 
     def frame(self, dt: float, finish: bool = True) -> tuple[float, float, int]:
-        """One frame: update by ``dt`` seconds, refresh the HUD, draw. Returns (sim ms, render ms, ticks)."""
+        """One frame: pump window events, update by ``dt`` seconds, refresh the HUD, draw.
+
+        Returns (sim ms, render ms, ticks).
+        """
+        if self._pump_events:
+            self.window.dispatch_events()
         sim_ms, ticks = self.update(dt)
         self._hud_time += dt
         if self._hud_time > 0.25 or not self.timings:
@@ -270,6 +284,7 @@ class App:
     def run(self) -> None:
         """The interactive loop (60 FPS target)."""
         self.window.on_draw = lambda: None  # frame() draws; pyglet only flips
+        self._pump_events = False  # pyglet's event loop delivers them
         pyglet.clock.schedule_interval(self._tick_interactive, 1 / 60)
         pyglet.app.run(None)
 
@@ -280,7 +295,6 @@ class App:
             start = time.perf_counter()
             dt = start - last
             last = start
-            self.window.dispatch_events()
             sim_ms, render_ms, ticks = self.frame(dt if i else 1 / 60)
             if screenshot and i == frames - 1:
                 self.save_screenshot(screenshot)

@@ -86,10 +86,15 @@ def com_spheres(w) -> np.ndarray:
 
 
 def com_lines(w):
+    """A plumb line through each centre of mass (from 0.8 m above it to the ground) and a cross
+    where it meets the ground: lines draw over the body, so it shows even inside it."""
     ground, _ = w.terrain.ground_at(w.com[:, 0], w.com[:, 2])
     g = w.com.copy()
-    g[:, 1] = ground
-    return _pairs(w.com, g, YELLOW)
+    g[:, 1] = ground + 0.03
+    top = w.com + (0.0, 0.8, 0.0)
+    a = [top, g - (0.3, 0, 0), g - (0, 0, 0.3)]
+    b = [g, g + (0.3, 0, 0), g + (0, 0, 0.3)]
+    return _pairs(np.concatenate(a), np.concatenate(b), YELLOW)
 
 
 def hull_edges(feet: np.ndarray, valid: np.ndarray) -> np.ndarray:

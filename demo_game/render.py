@@ -529,6 +529,8 @@ class Scene:
 
     def __init__(self) -> None:
         self._items: list[tuple[str, Drawable]] = []
+        #: Names of drawables to skip (e.g. to compare an image with and without the creatures).
+        self.hidden: set[str] = set()
 
     def add(self, drawable: Drawable, name: str | None = None, before: str | None = None) -> None:
         """Add ``drawable`` under ``name``, at the end or just before the drawable named ``before``."""
@@ -560,8 +562,9 @@ class Scene:
         gl.glEnable(gl.GL_CULL_FACE)
         gl.glCullFace(gl.GL_BACK)
         gl.glFrontFace(gl.GL_CCW)
-        for _, d in self._items:
-            d.draw(frame)
+        for name, d in self._items:
+            if name not in self.hidden:
+                d.draw(frame)
         gl.glDisable(gl.GL_CULL_FACE)
         gl.glDisable(gl.GL_DEPTH_TEST)
 

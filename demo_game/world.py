@@ -40,14 +40,19 @@ GALLERY_GAP = 4.0
 
 class DemoWorld:
     def __init__(self, level: Level, creature: str = "spider", crowd: int = 0, twins: bool = True,
-                 gallery: bool = True, seed: int = 0) -> None:
+                 gallery: bool = True, seed: int = 0, keyframe_clip: str | None = None,
+                 spawn: tuple[float, float, float] | None = None) -> None:
+        """``keyframe_clip`` ("walk"/"idle") makes the player itself a keyframe creature playing
+        that clip (for ``--bench``: it ignores driving and parameters); ``spawn`` (x, z,
+        heading_deg) overrides the level's spawn point."""
         if creature not in CREATURES:
             raise ValueError(f"creature must be one of {', '.join(CREATURES)}, got {creature!r}")
         if isinstance(crowd, bool) or not isinstance(crowd, int) or crowd < 0:
             raise ValueError(f"crowd must be a whole number >= 0, got {crowd!r}")
         self.level = level
         self.sim = Simulation(level.terrain, seed=seed, record_metrics=False)
-        self.twins_on = twins
+        self.twins_on = twins and keyframe_clip is None
+        self.keyframe_clip = keyframe_clip
         self.player: int | None = None
         self.player_name = creature
         self.twin: int | None = None
@@ -60,7 +65,12 @@ class DemoWorld:
         self._crowd_phase = np.zeros(0)
         self._crowd_gen = -1
         x, z = level.spawn
-        if crowd:
+        heading = level.spawn_heading_deg
+        if spawn is not None:
+            x, z, heading = spawn
+        if keyframe_clip is not None:
+            self.player = self.sim.spawn_animated(creature, clip=keyframe_clip, x=x, z=z, heading_deg=heading)
+        elif crowd:
             spots = crowd_spots(level, crowd, seed=seed)
             rng = np.random.default_rng(seed)
             for (cx, cz), h in zip(spots, rng.uniform(0, 360, len(spots))):
@@ -73,7 +83,7 @@ class DemoWorld:
             self.crowd = self.crowd[1:]
             self._crowd_phase = self._crowd_phase[1:]
         else:
-            self.spawn_player(creature, x, z, level.spawn_heading_deg)
+            self.spawn_player(creature, x, z, heading)
         if gallery:
             for name, (x0, lz, x1) in zip(CREATURES, level.lanes):
                 self.gallery.append({"name": name, "lane": (x0, lz, x1), "proc": None, "twin": None})
@@ -84,6 +94,8 @@ class DemoWorld:
     def spawn_player(self, name: str, x: float, z: float, heading_deg: float) -> None:
         """Replace the player's creature with ``name`` at (x, z); falls back to the level's spawn
         point when that place is not valid ground."""
+        if self.keyframe_clip is not None:
+            return
         if name not in CREATURES:
             raise ValueError(f"creature must be one of {', '.join(CREATURES)}, got {name!r}")
         if self.player is not None:
@@ -135,6 +147,8 @@ class DemoWorld:
 
     def set_twins(self, on: bool) -> None:
         """Show or hide every keyframe twin."""
+        if self.keyframe_clip is not None:
+            return
         self.twins_on = bool(on)
         for g in self.gallery:
             if g["twin"] is not None:
@@ -152,15 +166,26 @@ class DemoWorld:
         """Player body position (3,) and yaw (rad)."""
         w = self.sim.world
         self.sim._sync()
-        r = w.body_row[self.player]
-        T = w.body[Transform]
+        if self.keyframe_clip is not None:
+            r = int(np.searchsorted(w.animated_entities, self.player))
+            T = w.animated[Transform]
+        else:
+            r = w.body_row[self.player]
+            T = w.body[Transform]
         return T.position[r].copy(), float(T.yaw[r])
 
+    def player_params(self) -> dict[str, float] | None:
+        """The player's live parameters (None for a keyframe player)."""
+        return None if self.keyframe_clip is not None else self.sim.params(self.player)
+
     def drive(self, forward: float, strafe: float, turn: float, sprint: bool) -> None:
-        self.sim.drive(self.player, forward=forward, strafe=strafe, turn=turn, sprint=sprint)
+        if self.keyframe_clip is None:
+            self.sim.drive(self.player, forward=forward, strafe=strafe, turn=turn, sprint=sprint)
 
     def adjust(self, name: str, steps: int) -> float:
         """Change a player parameter by ``steps`` increments (clamped); returns the new value."""
+        if self.keyframe_clip is not None:
+            return float("nan")
         step, lo, hi = ADJUST[name]
         if name == "step_size_scale":
             current = self.adjusted["step_size_scale"]
@@ -199,7 +224,7 @@ class DemoWorld:
                 row = int(np.searchsorted(w.animated_entities, g["twin"]))
                 if w.animated[Transform].position[row, 0] > x1:
                     self._restart_gallery(g, proc=False, twin=True)
-        if self.twins_on and self.player is not None:
+        if self.twins_on and self.player is not None and self.keyframe_clip is None:
             moving = abs(float(w.body[MovementIntent].forward[w.body_row[self.player]])) > 0.1
             want = "walk" if moving else "idle"
             drift = np.inf
@@ -224,4 +249,5 @@ class DemoWorld:
 
     def counts(self) -> tuple[int, int]:
         """(procedural creatures, keyframe creatures)."""
+        self.sim._sync()
         return len(self.sim.creatures()), len(self.sim.world.animated_entities)

@@ -1,0 +1,240 @@
+"""The demo game for real: a headless window through Mesa's software OpenGL, pixels read back.
+
+One App is shared by the module (building it bakes a clip and compiles the
+shaders); tests that change its state put it back.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pyglet = pytest.importorskip("pyglet")
+pyglet.options["headless"] = True
+
+ROOT = Path(__file__).resolve().parents[1]
+DT = 1 / 60
+
+
+@pytest.fixture(scope="module")
+def app():
+    try:
+        import pyglet.window
+
+        from demo_game.app import App
+
+        a = App(1280, 720, creature="spider", twins=False, gallery=False, visible=False)
+    except (ImportError, OSError, pyglet.gl.ContextException, pyglet.window.NoSuchConfigException) as e:
+        pytest.skip(f"no headless OpenGL here: {type(e).__name__}: {e}")
+    a.run_frames(3)
+    yield a
+    a.close()
+
+
+def press(app, symbol, release=False):
+    """Send a key event the way the window system does: queued, then delivered by the event pump."""
+    app.window.dispatch_event("on_key_release" if release else "on_key_press", symbol, 0)
+    app.window.dispatch_events()
+
+
+def frames(app, n):
+    for _ in range(n):
+        app.frame(DT)
+
+
+def still_image(app):
+    """Render the current state again without advancing anything."""
+    app.render()
+    return app.pixels().astype(np.int32)
+
+
+def test_the_window_is_1280_by_720_and_shows_sky_and_ground(app):
+    img = still_image(app)
+    assert img.shape == (720, 1280, 3)
+    top = img[:20, 600:680].mean(axis=(0, 1))
+    bottom = img[-40:, 600:680].mean(axis=(0, 1))
+    assert top[2] > top[0]  # bluish sky
+    assert bottom[1] > bottom[0] and bottom[1] > bottom[2]  # green ground
+
+
+def test_the_creature_is_drawn_where_the_camera_points(app):
+    from demo_game.transforms import project
+
+    frames(app, 30)  # let the follow camera settle on the creature
+    pos, _ = app.world.player_pose()
+    w, h = app.window.get_framebuffer_size()
+    px, py = project(app.frame_uniforms().view_proj, pos[None], w, h)[0]
+    assert abs(px - w / 2) < 0.1 * w and abs(py - h / 2) < 0.15 * h
+    with_creature = still_image(app)
+    app.scene.hidden |= {"sphere", "joint", "cylinder", "shadows"}
+    try:
+        without = still_image(app)
+    finally:
+        app.scene.hidden.clear()
+    diff = np.abs(with_creature - without).sum(axis=2) > 30
+    ys, xs = np.nonzero(diff)
+    assert len(xs) > 2000  # a creature, not a speck
+    row = h - py  # image rows run top-down
+    assert abs(np.median(xs) - px) < 80 and abs(np.median(ys) - row) < 80
+
+
+def test_holding_w_walks_the_creature_forward(app):
+    from pyglet.window import key
+
+    start, yaw = app.world.player_pose()
+    press(app, key.W)
+    try:
+        assert app.keys[key.W]
+        frames(app, 90)
+    finally:
+        press(app, key.W, release=True)
+    end, _ = app.world.player_pose()
+    heading = np.array([math.sin(yaw), 0.0, math.cos(yaw)])
+    assert (end - start) @ heading > 0.5
+    frames(app, 5)
+    assert not app.keys[key.W]
+
+
+def test_space_pauses_and_period_steps_one_tick(app):
+    from pyglet.window import key
+
+    press(app, key.SPACE)
+    try:
+        tick = app.world.sim.tick
+        frames(app, 5)
+        assert app.world.sim.tick == tick
+        press(app, key.PERIOD)
+        assert app.world.sim.tick == tick + 1
+    finally:
+        press(app, key.SPACE)
+    assert not app.paused
+
+
+@pytest.mark.parametrize("symbol, view", [("_5", "targets"), ("_6", "rays"), ("_7", "awareness"), ("_8", "com"),
+                                          ("_9", "support"), ("_0", "traversability")])
+def test_each_debug_view_changes_the_image(app, symbol, view):
+    from pyglet.window import key
+
+    app.paused = True
+    try:
+        base = still_image(app)
+        press(app, getattr(key, symbol))
+        assert view in app.debug_views
+        shown = still_image(app)
+        press(app, getattr(key, symbol))
+        assert view not in app.debug_views
+        again = still_image(app)
+    finally:
+        app.paused = False
+    changed = (np.abs(shown - base).sum(axis=2) > 30).sum()
+    assert changed > 60, f"{view} changed only {changed} pixels"  # at least a line across the creature
+    assert (np.abs(again - base).sum(axis=2) > 30).sum() < 20  # and toggling it off restores the image
+
+
+def test_parameter_keys_change_the_live_creature_at_once(app):
+    from pyglet.window import key
+
+    before = app.world.player_params()
+    for symbol in (key.X, key.V, key.N):
+        press(app, symbol)
+    after = app.world.player_params()
+    assert after["step_size"] > before["step_size"]
+    assert after["step_height"] > before["step_height"]
+    assert after["body_weight"] > before["body_weight"]
+    for symbol in (key.Z, key.C, key.B):
+        press(app, symbol)
+    restored = app.world.player_params()
+    for k in ("step_size", "step_height", "body_weight"):
+        assert restored[k] == pytest.approx(before[k])
+
+
+def test_number_keys_swap_the_creature_at_the_camera_focus(app):
+    from pyglet.window import key
+
+    focus = app.camera.focus.copy()
+    press(app, key._2)
+    try:
+        assert app.world.player_name == "mech_spider"
+        assert app.world.sim.spec(app.world.player).name == "mech_spider"
+        pos, _ = app.world.player_pose()
+        assert math.hypot(pos[0] - focus[0], pos[2] - focus[2]) < 0.5
+        frames(app, 2)
+    finally:
+        press(app, key._1)
+    assert app.world.player_name == "spider"
+
+
+def test_k_brings_in_a_keyframe_twin_beside_the_player(app):
+    from pyglet.window import key
+
+    assert app.world.counts()[1] == 0
+    press(app, key.K)
+    try:
+        frames(app, 2)
+        assert app.world.counts()[1] == 1
+        twin = app.world.sim.animated_pose(app.world.twin)["position"]
+        pos, _ = app.world.player_pose()
+        assert 1.0 < math.hypot(*(twin - pos)[[0, 2]]) < 6.0
+    finally:
+        press(app, key.K)
+    assert app.world.counts()[1] == 0
+
+
+def test_hud_shows_timings_and_the_live_parameters(app):
+    frames(app, 20)
+    text = "\n".join(app.hud_text())
+    assert "FPS" in text and "sim" in text and "render" in text
+    assert "spider" in text and "step size" in text and "body weight" in text
+
+
+def _env_without_display():
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("DISPLAY", None)
+    env.pop("WAYLAND_DISPLAY", None)
+    env.pop("PYGLET_HEADLESS", None)
+    return env
+
+
+def test_without_a_display_it_says_to_use_headless_and_exits_2():
+    r = subprocess.run([sys.executable, "-m", "demo_game"], env=_env_without_display(), cwd=ROOT,
+                       check=False, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+    assert len(lines) == 1 and "--headless" in lines[0]
+
+
+def test_headless_cli_saves_a_1280x720_screenshot_and_stats(tmp_path):
+    from PIL import Image
+
+    shot, stats = tmp_path / "shot.png", tmp_path / "stats.json"
+    r = subprocess.run([sys.executable, "-m", "demo_game", "--headless", "--crowd", "3", "--frames", "4",
+                        "--screenshot", str(shot), "--stats", str(stats)], env=_env_without_display(), cwd=ROOT,
+                       check=False, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert Image.open(shot).size == (1280, 720)
+    s = json.loads(stats.read_text())
+    assert s["frames"] == 4 and s["procedural_creatures"] == 3
+    for k in ("fps_mean", "sim_ms_mean", "render_ms_mean"):
+        assert s[k] > 0
+
+
+def test_bench_for_one_second_writes_its_files(tmp_path):
+    out = tmp_path / "bench"
+    r = subprocess.run([sys.executable, "-m", "demo_game", "--bench", "--seconds", "1", "--out", str(out)],
+                       env=_env_without_display(), cwd=ROOT, check=False, capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr
+    for name in ("bench.json", "bench_frames.csv", "bench_fps.png", "bench_table.md"):
+        assert (out / name).stat().st_size > 0, name
+    data = json.loads((out / "bench.json").read_text())
+    assert set(data["runs"]) == {"idle keyframe", "idle procedural", "walking keyframe", "walking procedural"}
+    assert all(r_["summary"]["frames"] > 0 for r_ in data["runs"].values())
+    table = (out / "bench_table.md").read_text()
+    assert "323" in table and "procedural/keyframe" in table
+    assert "walking procedural" in r.stderr  # progress
