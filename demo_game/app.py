@@ -107,7 +107,8 @@ class App:
         lit = render.program(render.LIT_VS, render.LIT_FS)
         grid = render.program(render.GRID_VS, render.GRID_FS)
         t = self.level.terrain
-        kinds = {"sphere": sphere(12, 8), "joint": sphere(6, 4), "cylinder": tapered_cylinder(7), "box": box()}
+        kinds = {"sphere": sphere(12, 8), "joint": sphere(6, 4), "cylinder": tapered_cylinder(7),
+                 "cylinder_lo": tapered_cylinder(4), "box": box()}
         # Creatures and debug spheres: one instanced draw per mesh kind, refilled every frame.
         self.meshes = {k: render.InstancedMesh(m, lit) for k, m in kinds.items()}
         # The level's obstacles and trees: uploaded once, drawn with the world grid.
@@ -122,7 +123,8 @@ class App:
         self.lines = render.LineBatch()
         scene = render.Scene()
         levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k) for k in (1, 2, 4)]
-        scene.add(render.TerrainDrawable(levels), "terrain")
+        # (full detail up to 12 m, half to 30 m, a quarter beyond)
+        scene.add(render.TerrainDrawable(levels, near=(12.0, 30.0)), "terrain")
         for name, m in self.static_meshes.items():
             scene.add(m, "level_" + name)
         for name, m in self.meshes.items():
@@ -210,7 +212,8 @@ class App:
         t0 = time.perf_counter()
         w = self.world.sim.world
         plan = self.world.plan()
-        batch = plan.build(w)
+        eye = self.camera.eye
+        batch = plan.build(w, eye=eye)
         batch.shadow.append(self.static_shadows)
         pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
         batch.joint.append(dbg_spheres)

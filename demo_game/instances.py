@@ -145,15 +145,18 @@ class Batch:
     sphere: list
     joint: list
     cylinder: list
+    cylinder_lo: list
     box: list
     shadow: list
 
+    KINDS = ("sphere", "joint", "cylinder", "cylinder_lo", "box", "shadow")
+
     @classmethod
     def empty(cls) -> Batch:
-        return cls([], [], [], [], [])
+        return cls([], [], [], [], [], [])
 
     def add(self, other: Batch) -> None:
-        for k in ("sphere", "joint", "cylinder", "box", "shadow"):
+        for k in self.KINDS:
             getattr(self, k).extend(getattr(other, k))
 
     @staticmethod
@@ -266,8 +269,13 @@ class CreaturePlan:
 
     # ------------------------------------------------------------------ per frame
 
-    def build(self, w, shadows: bool = True) -> Batch:
-        """This frame's rows for every creature in ``w`` (procedural and keyframe)."""
+    def build(self, w, shadows: bool = True, eye: np.ndarray | None = None, lod_distance: float = 18.0) -> Batch:
+        """This frame's rows for every creature in ``w`` (procedural and keyframe).
+
+        With the camera position ``eye`` (3,), procedural legs farther than
+        ``lod_distance`` metres go to the coarse ``cylinder_lo`` kind without
+        joint spheres or foot shadows (they would be a pixel or two wide).
+        """
         out = Batch.empty()
         if w.B:
             T = w.body[Transform]
@@ -275,15 +283,25 @@ class CreaturePlan:
             centre = T.position[self.part_row] + np.einsum("nij,nj->ni", R, self.part_center)
             out.sphere.append(ellipsoid_rows(centre, R, self.part_radii, self.part_colour))
             j = w.joints
+            if eye is None:
+                near = np.ones(w.L, bool)
+            else:
+                d = T.position[w.limb_body] - eye
+                near = np.einsum("ij,ij->i", d, d) < lod_distance ** 2
+            seg_near = near[self.seg_limb]
             a = j[self.seg_limb, self.seg_j]
             b = j[self.seg_limb, self.seg_j + 1]
-            out.cylinder.append(segment_rows(a, b, self.seg_r0, self.seg_r1, self.seg_colour))
-            out.joint.append(sphere_rows(j[self.joint_limb, self.joint_j], self.joint_r, self.joint_colour))
+            rows_ = segment_rows(a, b, self.seg_r0, self.seg_r1, self.seg_colour)
+            out.cylinder.append(rows_[seg_near])
+            out.cylinder_lo.append(rows_[~seg_near])
+            jn = near[self.joint_limb]
+            out.joint.append(sphere_rows(j[self.joint_limb[jn], self.joint_j[jn]], self.joint_r[jn],
+                                         self.joint_colour[jn]))
             if shadows:
-                tips = j[np.arange(w.L), self.tip_index]
+                tips = j[np.arange(w.L), self.tip_index][near]
                 pts = np.concatenate([centre, tips])
-                rad = np.concatenate([np.max(self.part_radii[:, [0, 2]], axis=1) * 1.2, self.foot_radius])
-                planted = w.limb[TipConstraint].planted
+                rad = np.concatenate([np.max(self.part_radii[:, [0, 2]], axis=1) * 1.2, self.foot_radius[near]])
+                planted = w.limb[TipConstraint].planted[near]
                 foot_ground = np.where(planted, tips[:, 1], w.terrain.height_at(tips[:, 0], tips[:, 2]))
                 ground = np.concatenate([w.terrain.height_at(centre[:, 0], centre[:, 2]), foot_ground])
                 out.shadow.append(shadow_rows(pts, rad, 0.5, w.terrain, ground))

@@ -122,15 +122,24 @@ float fog(vec3 world) {
 }
 """
 
-#: Fragment-side world grid: a 1 m checker with darker lines (anti-aliased by derivatives).
+#: The world grid: a 1 m checker with darker cell borders. Cheap on purpose (llvmpipe shades
+#: on the CPU): no derivatives; instead the vertex shader fades the lines out with distance,
+#: where they would alias. ``grid_uv`` picks the plane to project on (vertex side).
 GRID_GLSL = """
-float grid(vec3 world, vec3 n) {
-    vec2 p = abs(n.y) > 0.6 ? world.xz : (abs(n.x) > abs(n.z) ? world.zy : world.xy);
-    vec2 w = fwidth(p);
+float grid(vec2 p, float line) {
     vec2 f = abs(fract(p) - 0.5);
-    vec2 line = smoothstep(vec2(0.5) - 1.5 * w - 0.02, vec2(0.48), f);
-    float checker = mod(floor(p.x) + floor(p.y), 2.0) < 0.5 ? 1.0 : 0.9;
-    return checker * (1.0 - 0.25 * max(line.x, line.y));
+    vec2 c = floor(p);
+    float checker = mod(c.x + c.y, 2.0) < 0.5 ? 1.0 : 0.9;
+    return checker * (max(f.x, f.y) > 0.47 ? 1.0 - line : 1.0);
+}
+"""
+
+GRID_UV_GLSL = """
+vec2 grid_uv(vec3 world, vec3 n) {
+    return abs(n.y) > 0.6 ? world.xz : (abs(n.x) > abs(n.z) ? world.zy : world.xy);
+}
+float grid_line(vec3 world) {
+    return 0.28 * (1.0 - smoothstep(12.0, 30.0, distance(world, u_camera_pos)));
 }
 """
 
@@ -178,17 +187,17 @@ GRID_VS = """#version 330 core
 """ + _INSTANCE_INPUTS + """
 out vec3 v_lit;
 out vec3 v_fogged;
-out vec3 v_world;
-out vec3 v_normal;
+out vec2 v_uv;
+out float v_line;
 out float v_grid;
-""" + LIGHTING_GLSL + """
+""" + LIGHTING_GLSL + GRID_UV_GLSL + """
 void main() {
 """ + _INSTANCE_PLACE + """
     float f = fog(w.xyz);
     v_lit = lit(i_colour.rgb, n, w.xyz, 0.1) * (1.0 - f);
     v_fogged = u_fog_colour * f;
-    v_world = w.xyz;
-    v_normal = n;
+    v_uv = grid_uv(w.xyz, n);
+    v_line = grid_line(w.xyz);
     v_grid = i_params.y;
 }
 """
@@ -196,13 +205,13 @@ void main() {
 GRID_FS = """#version 330 core
 in vec3 v_lit;
 in vec3 v_fogged;
-in vec3 v_world;
-in vec3 v_normal;
+in vec2 v_uv;
+in float v_line;
 in float v_grid;
 out vec4 frag;
 """ + GRID_GLSL + """
 void main() {
-    frag = vec4(v_lit * mix(1.0, grid(v_world, v_normal), v_grid) + v_fogged, 1.0);
+    frag = vec4(v_lit * mix(1.0, grid(v_uv, v_line), v_grid) + v_fogged, 1.0);
 }
 """
 
@@ -214,17 +223,17 @@ uniform vec3 u_grass;
 uniform vec3 u_cliff;
 out vec3 v_lit;
 out vec3 v_fogged;
-out vec3 v_world;
-out vec3 v_normal;
-""" + LIGHTING_GLSL + """
+out vec2 v_uv;
+out float v_line;
+""" + LIGHTING_GLSL + GRID_UV_GLSL + """
 void main() {
     float steep = 1.0 - smoothstep(0.55, 0.8, a_normal.y);
     vec3 albedo = mix(u_grass * (0.92 + 0.08 * clamp(a_pos.y * 0.5, -1.0, 1.0)), u_cliff, steep);
     float f = fog(a_pos);
     v_lit = lit(albedo, a_normal, a_pos, 0.0) * (1.0 - f);
     v_fogged = u_fog_colour * f;
-    v_world = a_pos;
-    v_normal = a_normal;
+    v_uv = a_pos.xz;  // cliffs show the ground grid stretched down their faces, which reads fine
+    v_line = grid_line(a_pos);
     gl_Position = u_view_proj * vec4(a_pos, 1.0);
 }
 """
@@ -232,12 +241,12 @@ void main() {
 TERRAIN_FS = """#version 330 core
 in vec3 v_lit;
 in vec3 v_fogged;
-in vec3 v_world;
-in vec3 v_normal;
+in vec2 v_uv;
+in float v_line;
 out vec4 frag;
 """ + GRID_GLSL + """
 void main() {
-    frag = vec4(v_lit * grid(v_world, v_normal) + v_fogged, 1.0);
+    frag = vec4(v_lit * grid(v_uv, v_line) + v_fogged, 1.0);
 }
 """
 
