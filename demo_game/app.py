@@ -29,7 +29,7 @@ from demo_game.meshes import box, disc, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
 
 MAX_FRAME = 0.1
-MAX_TICKS_PER_FRAME = 4
+MAX_TICKS_PER_FRAME = 3
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
               key._0: "traversability"}
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
@@ -107,10 +107,11 @@ class App:
         lit = render.program(render.LIT_VS, render.LIT_FS)
         grid = render.program(render.GRID_VS, render.GRID_FS)
         t = self.level.terrain
-        kinds = {"sphere": sphere(12, 8), "joint": sphere(6, 4), "cylinder": tapered_cylinder(7),
-                 "cylinder_lo": tapered_cylinder(4), "box": box()}
+        lit_lo = render.program(render.LIT_LO_VS, render.LIT_FS)
+        kinds = {"sphere": sphere(12, 8), "sphere_lo": sphere(8, 5), "joint": sphere(6, 4),
+                 "cylinder": tapered_cylinder(7), "cylinder_lo": tapered_cylinder(4), "box": box()}
         # Creatures and debug spheres: one instanced draw per mesh kind, refilled every frame.
-        self.meshes = {k: render.InstancedMesh(m, lit) for k, m in kinds.items()}
+        self.meshes = {k: render.InstancedMesh(m, lit_lo if k.endswith("_lo") else lit) for k, m in kinds.items()}
         # The level's obstacles and trees: uploaded once, drawn with the world grid.
         static = static_rows(self.level)
         self.static_meshes = {}

@@ -143,17 +143,18 @@ class Batch:
     """Instance rows of one frame, by mesh kind."""
 
     sphere: list
+    sphere_lo: list
     joint: list
     cylinder: list
     cylinder_lo: list
     box: list
     shadow: list
 
-    KINDS = ("sphere", "joint", "cylinder", "cylinder_lo", "box", "shadow")
+    KINDS = ("sphere", "sphere_lo", "joint", "cylinder", "cylinder_lo", "box", "shadow")
 
     @classmethod
     def empty(cls) -> Batch:
-        return cls([], [], [], [], [], [])
+        return cls([], [], [], [], [], [], [])
 
     def add(self, other: Batch) -> None:
         for k in self.KINDS:
@@ -272,22 +273,27 @@ class CreaturePlan:
     def build(self, w, shadows: bool = True, eye: np.ndarray | None = None, lod_distance: float = 18.0) -> Batch:
         """This frame's rows for every creature in ``w`` (procedural and keyframe).
 
-        With the camera position ``eye`` (3,), procedural legs farther than
-        ``lod_distance`` metres go to the coarse ``cylinder_lo`` kind without
-        joint spheres or foot shadows (they would be a pixel or two wide).
+        With the camera position ``eye`` (3,), procedural creatures farther than
+        ``lod_distance`` metres go to the coarse kinds (``sphere_lo``,
+        ``cylinder_lo``) without joint spheres or foot shadows (they would be a
+        pixel or two wide).
         """
         out = Batch.empty()
         if w.B:
             T = w.body[Transform]
+            if eye is None:
+                body_near = np.ones(w.B, bool)
+            else:
+                d = T.position - eye
+                body_near = np.einsum("ij,ij->i", d, d) < lod_distance ** 2
+            near = body_near[w.limb_body]
             R = T.rotation[self.part_row]
             centre = T.position[self.part_row] + np.einsum("nij,nj->ni", R, self.part_center)
-            out.sphere.append(ellipsoid_rows(centre, R, self.part_radii, self.part_colour))
+            bodies = ellipsoid_rows(centre, R, self.part_radii, self.part_colour)
+            pn = body_near[self.part_row]
+            out.sphere.append(bodies[pn])
+            out.sphere_lo.append(bodies[~pn])
             j = w.joints
-            if eye is None:
-                near = np.ones(w.L, bool)
-            else:
-                d = T.position[w.limb_body] - eye
-                near = np.einsum("ij,ij->i", d, d) < lod_distance ** 2
             seg_near = near[self.seg_limb]
             a = j[self.seg_limb, self.seg_j]
             b = j[self.seg_limb, self.seg_j + 1]

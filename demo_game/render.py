@@ -176,6 +176,9 @@ void main() {
 }
 """
 
+#: The same for far, coarse meshes: no highlight (the compiler drops its maths).
+LIT_LO_VS = LIT_VS.replace("lit(i_colour.rgb, n, w.xyz, 0.35)", "lit(i_colour.rgb, n, w.xyz, 0.0)")
+
 LIT_FS = """#version 330 core
 in vec4 v_colour;
 out vec4 frag;
