@@ -13,7 +13,7 @@ HELP = [
     ("Shift", "sprint"),
     ("mouse drag", "orbit the camera"),
     ("wheel", "zoom"),
-    ("1 2 3 4", "spider, mech spider, alien crab, centipede (spawned where the camera looks)"),
+    ("1 2 3 4", "spider, mech spider, alien crab, centipede (at the camera focus)"),
     ("K", "keyframe twins on/off (bluish tint)"),
     ("Z / X", "step size - / +"),
     ("C / V", "step height - / +"),
@@ -38,22 +38,31 @@ class Hud:
             pyglet.text.Label("", x=13, y=height - 23 - 20 * i, color=(0, 0, 0, 160), **self.font)
             for i in range(4)
         ]
+        self.top_back = pyglet.shapes.Rectangle(0, height - 88, 800, 88, color=(10, 14, 24, 90), batch=self.batch,
+                                                group=pyglet.graphics.Group(order=0))
         for s in self.shadow_lines:  # drawn first: a drop shadow keeps the text readable on the sky
             s.group = pyglet.graphics.Group(order=0)
         for lab in self.lines:
             lab.group = pyglet.graphics.Group(order=1)
-        help_text = "\n".join(f"{k:>10}   {d}" for k, d in HELP)
-        self.help = pyglet.text.Label(
-            help_text, x=12, y=12, anchor_y="bottom", multiline=True, width=640, color=(255, 255, 255, 240),
-            font_name=None, font_size=11, batch=self.batch, group=pyglet.graphics.Group(order=1),
-        )
+        back, front = pyglet.graphics.Group(order=0), pyglet.graphics.Group(order=1)
+        common = {"y": 22, "anchor_y": "bottom", "multiline": True, "font_name": None, "font_size": 11,
+                  "batch": self.batch, "group": front}
+        # Keys right-aligned in one column, what they do in the next: readable in any font.
+        self.help_keys = pyglet.text.Label("\n".join(k for k, _ in HELP), x=112, width=100, align="right",
+                                           anchor_x="right", color=(255, 225, 140, 255), **common)
+        self.help = pyglet.text.Label("\n".join(d for _, d in HELP), x=126, width=560,
+                                      color=(255, 255, 255, 245), **common)
+        self.help_back = pyglet.shapes.Rectangle(8, 12, 640, self.help.content_height + 20,
+                                                 color=(10, 14, 24, 170), batch=self.batch, group=back)
         self.hint = pyglet.text.Label("H: help", x=12, y=12, color=(255, 255, 255, 220), font_name=None,
                                       font_size=11, batch=self.batch, group=pyglet.graphics.Group(order=1))
         self.show_help = False
-        self.help.visible = False
+        self._show_help(False)
         self.resize(width, height)
 
     def resize(self, width: int, height: int) -> None:
+        if hasattr(self, "top_back"):
+            self.top_back.y = height - 88
         for i, (lab, sh) in enumerate(zip(self.lines, self.shadow_lines)):
             lab.y = height - 22 - 20 * i
             sh.y = lab.y - 1
@@ -65,10 +74,13 @@ class Hud:
                 lab.text = t
                 self.shadow_lines[i].text = t
 
+    def _show_help(self, on: bool) -> None:
+        self.help.visible = self.help_keys.visible = self.help_back.visible = on
+        self.hint.visible = not on
+
     def toggle_help(self) -> None:
         self.show_help = not self.show_help
-        self.help.visible = self.show_help
-        self.hint.visible = not self.show_help
+        self._show_help(self.show_help)
 
     def draw(self) -> None:
         self.batch.draw()
