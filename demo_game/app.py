@@ -286,11 +286,14 @@ class App:
         self.window.invalid = False
 
     def run(self) -> None:
-        """The interactive loop (60 FPS target)."""
-        self.window.on_draw = lambda: None  # frame() draws; pyglet only flips
+        """The interactive loop: a frame every 1/60 s (pyglet's clock), until the window closes."""
         self._pump_events = False  # pyglet's event loop delivers them
         pyglet.clock.schedule_interval(self._tick_interactive, 1 / 60)
-        pyglet.app.run(None)
+        try:
+            pyglet.app.run(None)  # no automatic redraw: _tick_interactive draws and flips
+        finally:
+            pyglet.clock.unschedule(self._tick_interactive)
+            self._pump_events = True
 
     def run_frames(self, frames: int, screenshot: str | None = None, on_frame=None) -> list[tuple]:
         """Headless: ``frames`` frames as fast as possible, real time between them; optional PNG at the end."""

@@ -2,7 +2,9 @@
 
 Four headless runs of the demo level with one spider and the camera following
 it, ``seconds`` each: idle and walking, keyframe-animated (the baked clip
-played back) and procedural. Frames run as fast as the machine allows; the
+played back) and procedural. The runs are interleaved in one-second slices
+(each keeps its own world and clock), so a load change on a shared machine
+hits all four alike. Frames run as fast as the machine allows; the
 simulation keeps its fixed 60 Hz ticks (the thesis's Unity build likewise ran
 locomotion in fixed 50 Hz steps). Writes to ``out``:
 
@@ -42,55 +44,52 @@ THESIS = {"idle": (323.0, 307.0), "walking": (309.0, 294.0)}
 START = (-18.0, -45.0, 90.0)
 
 
-def one_run(app_holder: dict, level, name: str, clip, forward: float, seconds: float, width: int,
-            height: int) -> dict:
-    world = DemoWorld(level, creature="spider", twins=False, gallery=False, keyframe_clip=clip, spawn=START)
-    app = app_holder.get("app")
-    if app is None:
-        app = App(width, height, visible=False, world=world)
-        app_holder["app"] = app
-    else:
-        app.world.sim.close()
-        app.world = world
-        pos, yaw = world.player_pose()
-        app.camera.snap(pos)
-        app.camera.yaw = yaw
-    app.autodrive = (forward, 0.0, 0.0, False)
-    app.timings = []
-    app.first_frame = True
-    app.accumulator = 0.0
+class _Run:
+    """One of the four configurations: its world, camera state and recorded frames."""
+
+    def __init__(self, level, name: str, clip, forward: float) -> None:
+        self.name = name
+        self.forward = forward
+        self.world = DemoWorld(level, creature="spider", twins=False, gallery=False, keyframe_clip=clip, spawn=START)
+        pos, yaw = self.world.player_pose()
+        self.camera = (pos, yaw)
+        self.elapsed = 0.0
+        self.t_s: list[float] = []
+        self.frames: list[tuple] = []
+        self.accumulator = 0.0
+
+
+def _slice(app: App, run: _Run, seconds: float, progress) -> None:
+    """Play ``run`` in ``app`` for ``seconds`` of wall time, appending its frames."""
+    app.world = run.world
+    app.autodrive = (run.forward, 0.0, 0.0, False)
+    app.timings = run.frames
+    app.accumulator = run.accumulator
+    app.first_frame = True  # the switch itself is not game time
     start = time.perf_counter()
-    last = start
-    next_report = start + 1.0
-    frame = 0
-    times = []
+    last = None
     while True:
         now = time.perf_counter()
         if now - start >= seconds:
             break
-        dt = now - last if frame else 1 / 60
+        dt = 1 / 60 if last is None else now - last
         last = now
         sim_ms, render_ms, ticks = app.frame(dt)
         app.window.flip()
         end = time.perf_counter()
-        app.timings.append(((end - now) * 1e3, sim_ms, render_ms, ticks))
-        times.append(now - start)
-        frame += 1
-        if end >= next_report:
-            recent = [t[0] for t in app.timings[-30:]]
-            print(f"  [{name}] {end - start:5.1f}/{seconds:g} s  {frame} frames  "
-                  f"fps {1000.0 / np.mean(recent):6.1f}", file=sys.stderr, flush=True)
-            next_report += 1.0
-    summary = summarise(app.timings, creatures=world.counts())
-    return {"name": name, "summary": summary, "t_s": times, "frames": [list(t) for t in app.timings]}
+        run.frames.append(((end - now) * 1e3, sim_ms, render_ms, ticks))
+        run.t_s.append(run.elapsed + (now - start))
+        progress()
+    run.elapsed += time.perf_counter() - start
+    run.accumulator = app.accumulator
 
 
 def table(results: dict) -> str:
     """Markdown table of the four runs' means beside the thesis's."""
     lines = [
         ("| state | keyframe FPS | procedural FPS | procedural/keyframe frame time | drop | "
-        "thesis FPS (animated / procedural) | thesis drop |"),
-        "|---|---|---|---|---|---|---|",
+         "extra sim ms per frame | thesis FPS (animated / procedural) | thesis drop |"),
+        "|---|---|---|---|---|---|---|---|",
     ]
     for state in ("idle", "walking"):
         k = results[f"{state} keyframe"]["summary"]
@@ -100,6 +99,7 @@ def table(results: dict) -> str:
         ta, tp = THESIS[state]
         lines.append(
             f"| {state} | {k['fps_mean']:.1f} | {p['fps_mean']:.1f} | {ratio:.3f} | {drop:.1f} % | "
+            f"{p['sim_ms_mean'] - k['sim_ms_mean']:.2f} | "
             f"{ta:.0f} / {tp:.0f} | {100 * (1 - tp / ta):.1f} % (ratio {ta / tp:.3f}) |"
         )
     lines.append("")
@@ -143,24 +143,52 @@ def plot(results: dict, path: str) -> None:
     plt.close(fig)
 
 
-def run_bench(seconds: float, out: str, width: int = 1280, height: int = 720) -> dict:
-    """Run the four runs and write the files (see the module docstring); returns the results."""
+def run_bench(seconds: float, out: str, width: int = 1280, height: int = 720, slice_s: float = 1.0) -> dict:
+    """Run the four runs and write the files (see the module docstring); returns the results.
+
+    The runs are interleaved in slices of ``slice_s`` seconds (each keeps its own
+    world and clock), so that a load change on a shared machine hits all four alike.
+    """
     if not seconds > 0:
         raise ValueError(f"seconds must be > 0, got {seconds!r}")
+    if not slice_s > 0:
+        raise ValueError(f"slice_s must be > 0, got {slice_s!r}")
     os.makedirs(out, exist_ok=True)
     level = build_level()
-    holder: dict = {}
-    results = {}
+    runs = [_Run(level, name, clip, forward) for name, _state, _kind, clip, forward in RUNS]
+    app = App(width, height, visible=False, world=runs[0].world)
+    clock = {"next": time.perf_counter() + 1.0, "start": time.perf_counter()}
+    total = seconds * len(runs)
+
+    def progress() -> None:
+        now = time.perf_counter()
+        if now >= clock["next"]:
+            clock["next"] += 1.0
+            done = sum(r.elapsed for r in runs)
+            fps = ", ".join(f"{r.name} {1000.0 / np.mean([f[0] for f in r.frames[-30:]]):.1f}"
+                            for r in runs if r.frames)
+            print(f"  bench {now - clock['start']:5.1f} s of ~{total:g} s ({done:5.1f} s recorded)  fps: {fps}",
+                  file=sys.stderr, flush=True)
+
     try:
-        for name, _state, _kind, clip, forward in RUNS:
-            print(f"bench: {name} ({seconds:g} s)", file=sys.stderr, flush=True)
-            results[name] = one_run(holder, level, name, clip, forward, seconds, width, height)
+        print(f"bench: {', '.join(r.name for r in runs)}; {seconds:g} s each, interleaved in "
+              f"{slice_s:g} s slices", file=sys.stderr, flush=True)
+        while any(r.elapsed < seconds for r in runs):
+            for r in runs:
+                if r.elapsed < seconds:
+                    pos, yaw = r.world.player_pose()
+                    app.camera.snap(pos)
+                    app.camera.yaw = yaw
+                    _slice(app, r, min(slice_s, seconds - r.elapsed), progress)
     finally:
-        if "app" in holder:
-            holder["app"].close()
+        app.close()
+        for r in runs:
+            r.world.sim.close()
+    results = {r.name: {"name": r.name, "summary": summarise(r.frames, creatures=r.world.counts()),
+                        "t_s": r.t_s, "frames": [list(f) for f in r.frames]} for r in runs}
     md = table(results)
-    meta = {"seconds": seconds, "resolution": [width, height], "python": platform.python_version(),
-            "machine": platform.machine(), "cpus": os.cpu_count()}
+    meta = {"seconds": seconds, "slice_s": slice_s, "resolution": [width, height],
+            "python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count()}
     with open(os.path.join(out, "bench.json"), "w") as f:
         json.dump({"meta": meta, "runs": results}, f)
     with open(os.path.join(out, "bench_frames.csv"), "w", newline="") as f:

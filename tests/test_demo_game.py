@@ -187,6 +187,15 @@ def test_k_brings_in_a_keyframe_twin_beside_the_player(app):
     assert app.world.counts()[1] == 0
 
 
+def test_the_interactive_loop_draws_frames_until_the_app_exits(app):
+    n = len(app.timings)
+    pyglet.clock.schedule_once(lambda dt: pyglet.app.exit(), 0.5)
+    app.run()
+    ran = app.timings[n:]
+    assert len(ran) >= 5
+    assert all(0 < t[0] < 1000 for t in ran)  # frame times are the clock's intervals, in ms
+
+
 def test_hud_shows_timings_and_the_live_parameters(app):
     frames(app, 20)
     text = "\n".join(app.hud_text())
