@@ -124,8 +124,8 @@ class App:
         self.lines = render.LineBatch()
         scene = render.Scene()
         levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k) for k in (1, 2, 4)]
-        # (full detail up to 12 m, half to 30 m, a quarter beyond)
-        scene.add(render.TerrainDrawable(levels, near=(12.0, 30.0)), "terrain")
+        # (full detail up to 10 m, half to 24 m, a quarter beyond)
+        scene.add(render.TerrainDrawable(levels, near=(10.0, 24.0)), "terrain")
         for name, m in self.static_meshes.items():
             scene.add(m, "level_" + name)
         for name, m in self.meshes.items():

@@ -49,7 +49,7 @@ class OrbitCamera:
     def orbit(self, dx_px: float, dy_px: float, rad_per_px: float = 0.006) -> None:
         """Mouse drag: right moves the camera to the right around the focus, up raises it."""
         self.yaw = (self.yaw - dx_px * rad_per_px) % (2 * math.pi)
-        self.pitch = min(PITCH_MAX, max(PITCH_MIN, self.pitch - dy_px * rad_per_px))
+        self.pitch = min(PITCH_MAX, max(PITCH_MIN, self.pitch + dy_px * rad_per_px))
         self.idle_orbit = 0.0
 
     def zoom(self, clicks: float) -> None:

@@ -116,7 +116,7 @@ def build_level(seed: int = 7, bump_count: int = 70) -> Level:
         terrain.add_box((x, g + 0.55, z), (length, 1.5, 0.5), yaw_deg=yaw, untraversable=True)
 
     # Rocks: untraversable boulders.
-    rocks = [(-3.0, -9.0, 1.0), (11.0, 13.0, 1.4), (20.0, -6.0, 1.1), (-14.0, -3.0, 1.3), (4.0, 10.0, 0.9),
+    rocks = [(-6.0, -13.0, 1.0), (11.0, 13.0, 1.4), (20.0, -6.0, 1.1), (-14.0, -3.0, 1.3), (4.0, 10.0, 0.9),
              (24.0, 16.0, 1.6), (-24.0, -42.0, 1.2), (40.0, -8.0, 1.5), (-2.0, 44.0, 1.2), (30.0, 40.0, 1.8)]
     for x, z, r in rocks:
         terrain.add_sphere((x, _ground(terrain, x, z) + 0.35 * r, z), r, untraversable=True)

@@ -298,30 +298,34 @@ void main() { frag = v_colour; }
 
 SKY_VS = """#version 330 core
 uniform mat4 u_inv_view_proj;
-out vec3 v_dir;
+uniform vec3 u_light_dir;
+uniform float u_ray_scale;  // 1 / length of the view ray through the screen centre
+out float v_up;
+out float v_sun;
 void main() {
     vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
-    // Near- and far-plane points have a constant w across the screen, so their
-    // difference interpolates linearly: the view ray needs no per-pixel matrix work.
+    // Near- and far-plane points have a constant w across the screen, so the view ray
+    // between them is affine in screen position: its height and its dot with the sun
+    // interpolate exactly, and the fragment shader only blends.
     vec4 a = u_inv_view_proj * vec4(p, -1.0, 1.0);
     vec4 b = u_inv_view_proj * vec4(p, 1.0, 1.0);
-    v_dir = b.xyz / b.w - a.xyz / a.w;
+    vec3 d = b.xyz / b.w - a.xyz / a.w;
+    v_up = d.y * u_ray_scale;
+    v_sun = dot(d, u_light_dir) * u_ray_scale;
     gl_Position = vec4(p, 1.0, 1.0);
 }
 """
 
 SKY_FS = """#version 330 core
-in vec3 v_dir;
+in float v_up;
+in float v_sun;
 out vec4 frag;
-uniform vec3 u_light_dir;
 uniform vec3 u_zenith;
 uniform vec3 u_horizon;
 void main() {
-    vec3 d = normalize(v_dir);
-    vec3 c = mix(u_horizon, u_zenith, sqrt(clamp(d.y, 0.0, 1.0)));
-    float sun = max(dot(d, u_light_dir), 0.0);
-    sun *= sun; sun *= sun; sun *= sun;  // ^8
-    frag = vec4(c + vec3(0.35, 0.3, 0.2) * sun * sun, 1.0);
+    float sun = clamp(v_sun, 0.0, 1.0);
+    float up = clamp(v_up * 2.5, 0.0, 1.0);
+    frag = vec4(mix(u_horizon, u_zenith, up * (2.0 - up)) + vec3(0.3, 0.25, 0.15) * sun * sun * sun, 1.0);
 }
 """
 
@@ -524,7 +528,10 @@ class Sky:
 
     def draw(self, frame: FrameUniforms) -> None:
         self.program.use()
-        self.program["u_inv_view_proj"] = gl_mat(np.linalg.inv(frame.view_proj))
+        inv = np.linalg.inv(frame.view_proj)
+        a, b = inv @ (0.0, 0.0, -1.0, 1.0), inv @ (0.0, 0.0, 1.0, 1.0)
+        self.program["u_inv_view_proj"] = gl_mat(inv)
+        self.program["u_ray_scale"] = float(1.0 / np.linalg.norm(b[:3] / b[3] - a[:3] / a[3]))
         self.program["u_light_dir"] = tuple(float(v) for v in frame.light_dir)
         self.program["u_zenith"] = SKY_ZENITH
         self.program["u_horizon"] = SKY_HORIZON

@@ -47,9 +47,12 @@ def test_bad_projection_arguments_are_named():
 
 def test_camera_orbit_keeps_its_distance_and_clamps_pitch():
     cam = OrbitCamera(focus=np.array([1.0, 0.0, 2.0]), distance=7.0)
-    cam.orbit(250.0, -4000.0)
+    cam.orbit(250.0, 4000.0)  # dragging up raises the camera, to its limit
     assert math.isclose(np.linalg.norm(cam.eye - cam.focus), 7.0, rel_tol=1e-12)
-    assert cam.pitch <= math.radians(85.0) + 1e-12
+    assert cam.pitch == pytest.approx(math.radians(85.0))
+    cam.orbit(0.0, -8000.0)
+    assert cam.pitch == pytest.approx(math.radians(5.0))
+    assert cam.eye[1] > cam.focus[1]
 
 
 def test_camera_follow_converges_the_same_at_any_frame_rate():
