@@ -17,6 +17,7 @@ Frames: *world* is right-handed, +Y up, metres; *body frame* has +Z forward,
 +Y up and the creature's right at -X.
 """
 
+from components.autopilot import Autopilot
 from components.body import Body, Motion, MovementIntent, Transform
 from components.keyframe import KeyframeAnimation
 from components.limb import Limb, Target, TipConstraint
@@ -24,6 +25,7 @@ from components.sections import Follow
 from components.weight import AwarenessCircle, Weight
 
 __all__ = [
+    "Autopilot",
     "AwarenessCircle",
     "Body",
     "Follow",

@@ -88,6 +88,34 @@ class MetricsRecorder:
         self._acc.pop(key, None)
         self._generation = -1
 
+    def update(self, key: int, bodies: tuple[int, ...], limbs: tuple[int, ...]) -> None:
+        """A creature's entities changed (a limb removed); its accumulators carry on."""
+        self._flush()
+        self._creatures[key] = (bodies, limbs)
+        self._generation = -1
+
+    def state(self) -> dict:
+        """Everything the recorder carries between ticks, as copies (for a snapshot)."""
+        self._flush()
+        current = self._generation == self.world.generation and self._prev_tip is not None
+        return {
+            "acc": {k: ({f: getattr(a, f) for f in _FIELDS}, a.tilt.copy()) for k, a in self._acc.items()},
+            "prev": (self._prev_tip.copy(), self._prev_planted.copy(), self._prev_head_xz.copy()) if current else None,
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Restore :meth:`state` onto the same creatures (added again, in the same order, after a repack)."""
+        self._keys = []  # nothing indexed yet: the next _flush must not overwrite what is set here
+        for k, (values, tilt) in state["acc"].items():
+            a = self._acc[k]
+            for f in _FIELDS:
+                setattr(a, f, values[f])
+            a.tilt = np.array(tilt, np.int64)
+        self._index()
+        if state["prev"] is not None:
+            tip, planted, head = state["prev"]
+            self._prev_tip, self._prev_planted, self._prev_head_xz = tip.copy(), planted.copy(), head.copy()
+
     def _flush(self) -> None:
         """Write the working arrays of the indexed creatures back to their accumulators."""
         keys = getattr(self, "_keys", [])

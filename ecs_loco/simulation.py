@@ -45,6 +45,20 @@ from systems.order import install
 from systems.resources import LocomotionWorld
 
 _world_ids = itertools.count()
+#: Creature ids are unique across every Simulation of the process (not esper entity ids,
+#: which every world numbers from 1), so an id from another Simulation is refused.
+_creature_ids = itertools.count(1)
+
+
+def _new_creature_id() -> int:
+    return next(_creature_ids)
+
+
+def _reserve_creature_ids(upto: int) -> None:
+    """Make every id handed out from now on larger than ``upto`` (after a restore)."""
+    global _creature_ids
+    nxt = next(_creature_ids)
+    _creature_ids = itertools.count(max(nxt, int(upto) + 1))
 
 #: Parameters ``set_params`` accepts besides the Body fields.
 EXTRA_PARAMS = ("step_size_scale", "body_weight", "limb_weight")
@@ -115,6 +129,9 @@ class Simulation:
         self._base_step: dict[int, float] = {}
         self._clip_cache: dict[tuple[str, str], Any] = {}
         self._specs: dict[Any, Any] = {}
+        self._gone: set[int] = set()
+        self._log: list | None = None
+        self._autopilot = None
         self.record_metrics = bool(record_metrics)
         self._metrics = MetricsRecorder(self.world)
         with self._active():
@@ -164,6 +181,8 @@ class Simulation:
         try:
             return self._creatures[int(body)]
         except KeyError:
+            if int(body) in self._gone:
+                raise ValueError(f"body {body!r} was despawned from this Simulation") from None
             raise ValueError(
                 f"body {body!r} is not a live procedural creature of this Simulation "
                 f"(despawned, animated, or from another Simulation)"
@@ -191,17 +210,19 @@ class Simulation:
 
         ``creature`` is a reference creature name (``"spider"``,
         ``"mech_spider"``, ``"alien_crab"``, ``"centipede"``) or a
-        :class:`CreatureSpec`. The id is the head body's entity. Raises
-        ValueError for an unknown name, a bad spec, non-finite coordinates or
+        :class:`CreatureSpec`. The id is unique across Simulations (not an
+        esper entity id; :meth:`entities` gives those). Raises ValueError for an unknown name, a bad spec, non-finite coordinates or
         a place outside the terrain.
         """
         spec = self._spec(creature)
         with self._active():
             made = spawn_creature(spec, self.terrain, x, z, heading_deg, rng=self.world.rng)
-        self._creatures[made.head] = made
-        self._base_step[made.head] = float(spec.params.get("step_size", 1.0))
-        self._metrics.add(made.head, made.bodies, made.limbs)
-        return made.head
+        cid = _new_creature_id()
+        self._creatures[cid] = made
+        self._base_step[cid] = float(spec.params.get("step_size", 1.0))
+        self._metrics.add(cid, made.bodies, made.limbs)
+        self._record("spawn", (creature, x, z, heading_deg), result=cid)
+        return cid
 
     def despawn(self, body: int) -> None:
         """Remove a creature (procedural or animated). ValueError if it is not live here."""
@@ -209,13 +230,19 @@ class Simulation:
             a = self._animated.pop(int(body))
             with self._active():
                 esper.delete_entity(a.entity, immediate=True)
+            self._gone.add(int(body))
+            self._record("despawn", (int(body),))
             return
         made = self._creature(body)
+        cid = int(body)
         with self._active():
             for e in made.limbs + made.bodies:
                 esper.delete_entity(e, immediate=True)
-        del self._creatures[made.head]
-        self._metrics.remove(made.head)
+        del self._creatures[cid]
+        self._base_step.pop(cid, None)
+        self._metrics.remove(cid)
+        self._gone.add(cid)
+        self._record("despawn", (cid,))
 
     def creatures(self) -> list[int]:
         """Ids of the live procedural creatures, in spawn order."""
@@ -246,6 +273,7 @@ class Simulation:
             values["turn"],
             bool(sprint),
         )
+        self._record("drive", (int(body),), dict(values, sprint=bool(sprint)))
 
     def set_params(self, body: int, **params: float) -> None:
         """Change a creature's parameters at run time (validated, all or nothing).
@@ -265,7 +293,7 @@ class Simulation:
             s = params["step_size_scale"]
             if isinstance(s, bool) or not isinstance(s, (int, float)) or not math.isfinite(s) or s <= 0:
                 raise ValueError(f"step_size_scale must be a finite number > 0, got {s!r}")
-            body_params["step_size"] = self._base_step[made.head] * float(s)
+            body_params["step_size"] = self._base_step[int(body)] * float(s)
         with self._active():
             comps = [(esper.component_for_entity(b, Body), esper.component_for_entity(b, Weight)) for b in made.bodies]
             limb_weights = [esper.component_for_entity(e, Weight) for e in made.limbs]
@@ -283,6 +311,7 @@ class Simulation:
         if "limb_weight" in params:
             for lw in limb_weights:
                 lw.value = params["limb_weight"]
+        self._record("set_params", (int(body),), dict(params))
 
     def params(self, body: int) -> dict[str, float]:
         """The creature's current parameters (head section) and weights."""
@@ -318,6 +347,7 @@ class Simulation:
                 esper.process()
                 if self.record_metrics:
                     self._metrics.record()
+        self._record("step", (int(n),))
 
     def run(self, seconds: float) -> None:
         """Advance ``round(seconds / dt)`` ticks. ValueError for negative or non-finite seconds."""
@@ -368,8 +398,8 @@ class Simulation:
 
     def metrics(self, body: int) -> dict[str, float]:
         """Realism metrics of a creature since it spawned (see :mod:`ecs_loco.metrics`)."""
-        made = self._creature(body)
-        return self._metrics.result(made.head)
+        self._creature(body)
+        return self._metrics.result(int(body))
 
     # ------------------------------------------------------------------ baseline
 
@@ -408,15 +438,192 @@ class Simulation:
         anim.pose = joints[0]
         with self._active():
             e = esper.create_entity(anim, Transform(pos[0], yaw=yaw))
-        self._animated[e] = _Animated(spec, e, c)
-        return e
+        cid = _new_creature_id()
+        self._animated[cid] = _Animated(spec, e, c)
+        self._record("spawn_animated", (creature, clip, x, z, heading_deg), result=cid)
+        return cid
 
     def animated_pose(self, entity: int) -> dict[str, np.ndarray]:
         """World joints ``(L, J, 3)`` and root ``position`` of a baseline creature."""
+        if isinstance(entity, bool) or not isinstance(entity, (int, np.integer)):
+            raise TypeError(f"entity must be an id returned by spawn_animated, got {entity!r}")
         if int(entity) not in self._animated:
             raise ValueError(f"entity {entity!r} is not a live animated creature of this Simulation")
+        e = self._animated[int(entity)].entity
         self._sync()
         with self._active():
-            anim = esper.component_for_entity(int(entity), KeyframeAnimation)
-            T = esper.component_for_entity(int(entity), Transform)
+            anim = esper.component_for_entity(e, KeyframeAnimation)
+            T = esper.component_for_entity(e, Transform)
         return {"joints": np.array(anim.pose), "position": np.array(T.position), "time": anim.time}
+
+    # ------------------------------------------------------------------ autopilot, faults, save and replay
+
+    def _record(self, name: str, args: tuple, kwargs: dict | None = None, result: Any = None) -> None:
+        """Log a call that changed the world, while :meth:`record_inputs` is on."""
+        if self._log is not None:
+            self._log.append((name, tuple(args), dict(kwargs or {}), result))
+
+    def entities(self, body: int) -> dict[str, tuple[int, ...]]:
+        """The esper entities of a creature in this simulation's world: ``bodies`` (head first) and ``limbs``."""
+        made = self._creature(body)
+        return {"bodies": made.bodies, "limbs": made.limbs}
+
+    def _ensure_autopilot(self) -> None:
+        if self._autopilot is None:
+            from systems.autopilot import AutopilotSystem
+            from systems.order import AUTOPILOT_PRIORITY
+
+            self._autopilot = AutopilotSystem(self.world)
+            with self._active():
+                esper.add_processor(self._autopilot, priority=AUTOPILOT_PRIORITY)
+
+    def autopilot(
+        self,
+        body: int,
+        waypoints,
+        radius: float = 0.5,
+        speed: float = 1.0,
+        sprint: bool = False,
+        give_up_seconds: float = 0.0,
+        loop: bool = False,
+    ) -> None:
+        """Walk a creature along ``waypoints`` (``(N, 2)`` world x, z) by writing its intent each tick.
+
+        See :class:`components.Autopilot` for the arguments. Replaces any path
+        the creature had; :meth:`drive` calls are overridden until the path is
+        done (then the intent is zero and yours again) or :meth:`clear_autopilot`.
+        ValueError/TypeError naming the argument for bad input; nothing changes then.
+        """
+        made = self._creature(body)
+        if not isinstance(sprint, (bool, np.bool_)):
+            raise TypeError(f"sprint must be a bool, got {sprint!r}")
+        if not isinstance(loop, (bool, np.bool_)):
+            raise TypeError(f"loop must be a bool, got {loop!r}")
+        from components.autopilot import Autopilot
+
+        comp = Autopilot(waypoints, radius=radius, speed=speed, sprint=sprint, give_up_seconds=give_up_seconds,
+                         loop=loop)
+        with self._active():
+            esper.add_component(made.head, comp)
+        self._ensure_autopilot()
+        args = {"waypoints": np.array(comp.waypoints), "radius": radius, "speed": speed, "sprint": sprint,
+                "give_up_seconds": give_up_seconds, "loop": loop}
+        self._record("autopilot", (int(body),), args)
+
+    def autopilot_state(self, body: int) -> dict[str, Any] | None:
+        """``index``, ``count``, ``done``, ``skipped`` of a creature's path, or None without one."""
+        from components.autopilot import Autopilot
+
+        made = self._creature(body)
+        with self._active():
+            ap = esper.try_component(made.head, Autopilot)
+        if ap is None:
+            return None
+        return {"index": ap.index, "count": len(ap.waypoints), "done": ap.done, "skipped": ap.skipped}
+
+    def clear_autopilot(self, body: int) -> None:
+        """Take a creature off its path and stop it (intent zero). No-op without a path."""
+        from components.autopilot import Autopilot
+
+        made = self._creature(body)
+        with self._active():
+            if esper.try_remove_component(made.head, Autopilot) is not None:
+                intent = esper.component_for_entity(made.head, MovementIntent)
+                intent.forward = intent.strafe = intent.turn = 0.0
+                intent.sprint = False
+        self._record("clear_autopilot", (int(body),))
+
+    def remove_limb(self, body: int, limb: int | str) -> None:
+        """Remove one limb of a creature at run time; it walks on with the rest.
+
+        ``limb`` is a name (``"L2"``) or an index into :meth:`limbs`. Limbs
+        whose opposite it was are paired with the nearest remaining limb on the
+        other side (the same side when none is left), and its front and hind
+        neighbours become neighbours of each other, so the rule that linked
+        limbs are never in the air together keeps holding. ValueError for an
+        unknown limb or when fewer than two limbs would remain.
+        """
+        made = self._creature(body)
+        with self._active():
+            objs = {e: esper.component_for_entity(e, Limb) for e in made.limbs}
+        names = [objs[e].name for e in made.limbs]
+        if isinstance(limb, str):
+            if limb not in names:
+                raise ValueError(f"limb {limb!r} is not a limb of this creature; it has {', '.join(names)}")
+            i = names.index(limb)
+        elif isinstance(limb, (int, np.integer)) and not isinstance(limb, bool):
+            if not 0 <= int(limb) < len(names):
+                raise ValueError(f"limb index {limb!r} out of range: the creature has {len(names)} limbs")
+            i = int(limb)
+        else:
+            raise TypeError(f"limb must be a limb name (str) or index (int), got {limb!r}")
+        if len(names) <= 2:
+            raise ValueError(f"limb {names[i]!r} cannot be removed: a creature keeps at least two limbs")
+        gone = made.limbs[i]
+        X = objs[gone]
+        rest = [e for e in made.limbs if e != gone]
+        for e in rest:
+            Y = objs[e]
+            if gone in Y.neighbours:
+                bridged = tuple(n for n in X.neighbours if n != e and n not in Y.neighbours)
+                Y.neighbours = tuple(n for n in Y.neighbours if n != gone) + bridged
+        for e in rest:
+            Y = objs[e]
+            if Y.opposite == gone:
+                others = [c for c in rest if c != e]
+                across = [c for c in others if objs[c].side != Y.side] or others
+                Y.opposite = min(across, key=lambda c: float(np.linalg.norm(objs[c].root - Y.root)))
+        with self._active():
+            esper.delete_entity(gone, immediate=True)
+        made.limbs = tuple(rest)
+        self._metrics.update(int(body), made.bodies, made.limbs)
+        self._record("remove_limb", (int(body), limb))
+
+    def snapshot(self) -> dict:
+        """The whole locomotion state as a dict of copies (a save game; see :mod:`ecs_loco.snapshot`).
+
+        ``ecs_loco.snapshot.dumps(snap)`` makes bytes of it. Restoring it with
+        :meth:`restore` or :meth:`from_snapshot` continues the run exactly as if
+        it had never been interrupted.
+        """
+        from ecs_loco.snapshot import capture
+
+        return capture(self)
+
+    def restore(self, snapshot: dict | bytes) -> None:
+        """Replace this simulation's state with a :meth:`snapshot` (dict or bytes). Stops any recording.
+
+        Creature ids are those of the snapshot. ValueError for something that is not a snapshot.
+        """
+        from ecs_loco.snapshot import restore
+
+        restore(self, snapshot)
+        self._log = None
+
+    @classmethod
+    def from_snapshot(cls, snapshot: dict | bytes) -> Simulation:
+        """A new Simulation continuing from a :meth:`snapshot` (dict or bytes)."""
+        from ecs_loco.snapshot import VERSION, loads
+
+        snap = loads(snapshot) if isinstance(snapshot, (bytes, bytearray)) else snapshot
+        if not isinstance(snap, dict) or snap.get("version") != VERSION:
+            raise ValueError(f"snapshot must come from Simulation.snapshot() (version {VERSION}), got {type(snap).__name__}")
+        sim = cls(snap["terrain"], dt=snap["dt"], seed=snap["seed"], record_metrics=snap["record_metrics"])
+        sim.restore(snap)
+        return sim
+
+    def record_inputs(self):
+        """Start logging every call that changes the world; returns the :class:`ecs_loco.replay.Recording`.
+
+        ``ecs_loco.replay.replay(recording)`` makes a new Simulation that ends
+        bit for bit where this one is when replayed to the same point.
+        """
+        from ecs_loco.replay import Recording
+
+        rec = Recording(self.snapshot())
+        self._log = rec.events
+        return rec
+
+    def stop_recording(self) -> None:
+        """Stop logging calls (the Recording keeps what it has)."""
+        self._log = None

@@ -6,6 +6,7 @@ take priorities 7000 down to 1000 in this order (DESIGN.md §4):
 ==========  ================  ==================================================
 priority    system            why here
 ==========  ================  ==================================================
+(7500)      AutopilotSystem   optional, not installed by default: waypoints to intent
 7000        ArcLimit          blocked arcs from the body's current place
 6000        Movement          input to motion, refusing blocked arcs and over-stretch
 5000        Anchoring         targets follow the moved body, cast onto the ground
@@ -15,6 +16,10 @@ priority    system            why here
 1000        IK                legs solved last: the drawn pose is consistent
 500         KeyframePlayback  the baseline creatures (independent of the above)
 ==========  ================  ==================================================
+
+``AutopilotSystem`` (:mod:`systems.autopilot`) is not one of the seven: add it
+at :data:`AUTOPILOT_PRIORITY` when some bodies carry an ``Autopilot``
+(``Simulation.autopilot`` does), so the intent it writes is this tick's input.
 
 Insert your own processor between two of ours with
 ``esper.add_processor(p, priority=priority_between(Movement, Anchoring))``;
@@ -51,6 +56,10 @@ PRIORITY: dict[type[LocomotionSystem], int] = {
     **{cls: 1000 * (7 - i) for i, cls in enumerate(SYSTEM_ORDER[:7])},
     KeyframePlayback: 500,
 }
+
+
+#: Priority of the optional AutopilotSystem: before ArcLimit, so its intent is this tick's input.
+AUTOPILOT_PRIORITY = 7500
 
 
 def priority_between(before: type[LocomotionSystem], after: type[LocomotionSystem]) -> int:
