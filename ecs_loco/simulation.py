@@ -182,7 +182,9 @@ class Simulation:
             return self._creatures[int(body)]
         except KeyError:
             if int(body) in self._gone:
-                raise ValueError(f"body {body!r} was despawned from this Simulation") from None
+                raise ValueError(
+                    f"body {body!r} is not a live procedural creature of this Simulation: it was despawned"
+                ) from None
             raise ValueError(
                 f"body {body!r} is not a live procedural creature of this Simulation "
                 f"(despawned, animated, or from another Simulation)"
