@@ -131,7 +131,9 @@ class TipConstraint(Packed):
     the step arc while stepping. ``planted`` True while the tip is locked to
     the ground. During a step, ``lift_off`` and ``destination`` (3,) are the
     arc's ends (the destination is fixed at lift-off), ``progress`` runs 0 to 1
-    over ``duration`` seconds.
+    over ``duration`` seconds. ``arc_height`` (m) is the step's lift at mid-step,
+    fixed at lift-off: the body's ``step_height``, raised where the ground
+    between the ends (a riser, a crest) would cut through the arc.
     """
 
     __slots__ = ()
@@ -141,6 +143,7 @@ class TipConstraint(Packed):
     destination = Field(shape=(3,))
     progress = Field()
     duration = Field()
+    arc_height = Field()
 
     def __init__(self, position=(0.0, 0.0, 0.0)) -> None:
         super().__init__(position=position)

@@ -60,8 +60,63 @@ def walk(argv: list[str] | None = None) -> int:
     return 0
 
 
+COURSE_COLUMNS = [
+    ("creature", "creature", "{:<12}"),
+    ("section", "section", "{:<9}"),
+    ("finished", "done", "{!s:<5}"),
+    ("seconds", "time s", "{:>7.1f}"),
+    ("progress_m", "walked m", "{:>8.2f}"),
+    ("foot_skate_max_m", "skate m", "{:>8.4f}"),
+    ("penetration_max_m", "pen m", "{:>7.3f}"),
+    ("float_max_m", "float m", "{:>8.3f}"),
+    ("stable_fraction", "stable", "{:>7.2f}"),
+    ("neighbour_violations", "nb viol", "{:>7d}"),
+    ("reach_error_max_m", "reach err", "{:>9.4f}"),
+    ("tilt_error_median_deg", "tilt° med", "{:>9.2f}"),
+]
+
+
+def course(argv: list[str] | None = None) -> int:
+    """``python -m ecs_loco course``: every reference creature autopiloted through the obstacle course."""
+    from ecs_loco.course import SECTIONS, run_section
+
+    parser = argparse.ArgumentParser(prog="python -m ecs_loco course", description=course.__doc__)
+    parser.add_argument("--creature", choices=list(REFERENCE_CREATURES), action="append", help="only these creatures")
+    parser.add_argument("--section", choices=list(SECTIONS), action="append", help="only these sections")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    args = parser.parse_args(argv)
+    creatures = args.creature or list(REFERENCE_CREATURES)
+    sections = args.section or list(SECTIONS)
+    header = []
+    for _, title, fmt in COURSE_COLUMNS:
+        width = "".join(ch for ch in fmt.split(":")[1] if ch.isdigit())
+        header.append(f"{title:<{width}}" if "<" in fmt else f"{title:>{width}}")
+    print(" ".join(header), flush=True)
+    rows = []
+    total = len(creatures) * len(sections)
+    t0 = time.perf_counter()
+    for name in creatures:
+        for sec in sections:
+            print(f"\r[{len(rows) + 1:>3}/{total}] {name} {sec} ... {time.perf_counter() - t0:5.1f} s",
+                  end="", file=sys.stderr, flush=True)
+            row = run_section(name, sec, seed=args.seed)
+            rows.append(row)
+            print("\r\033[K", end="", file=sys.stderr, flush=True)
+            print(" ".join(fmt.format(row[key]) for key, _, fmt in COURSE_COLUMNS), flush=True)
+    finished = sum(r["finished"] for r in rows)
+    print(f"{finished}/{len(rows)} sections finished in {time.perf_counter() - t0:.1f} s wall time (fixed tick 1/60 s)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"results": rows}, f, indent=1)
+        print(f"wrote {args.json}")
+    return 0 if finished == len(rows) else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "course":
+        return course(argv[1:])
     if argv and argv[0] == "bench":
         from ecs_loco.bench import main as bench_main
 

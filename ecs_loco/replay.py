@@ -2,7 +2,7 @@
 
 ``rec = sim.record_inputs()`` snapshots the simulation and from then on logs
 every call that changes it (spawn, despawn, drive, set_params, autopilot,
-remove_limb, spawn_animated, step), in order. :func:`replay` restores the
+remove_limb, teleport, push, spawn_animated, step), in order. :func:`replay` restores the
 snapshot into a fresh Simulation and makes the same calls again; since time
 only advances in fixed ticks and the only randomness is the world's seeded
 generator (part of the snapshot), the replayed world ends bit for bit where the
@@ -20,7 +20,7 @@ from typing import Any
 
 #: The Simulation calls a recording logs (every one that changes the world).
 RECORDED = ("spawn", "despawn", "drive", "set_params", "autopilot", "clear_autopilot", "remove_limb",
-            "spawn_animated", "step")
+            "teleport", "push", "spawn_animated", "step")
 
 
 @dataclass(eq=False)

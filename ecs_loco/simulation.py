@@ -581,6 +581,75 @@ class Simulation:
         self._metrics.update(int(body), made.bodies, made.limbs)
         self._record("remove_limb", (int(body), limb))
 
+    def teleport(self, body: int, x: float | None = None, z: float | None = None, height: float = 0.0) -> None:
+        """Move a whole creature (body sections and feet, rigidly) so its head is over (x, z), ``height`` m up.
+
+        ``x``/``z`` default to where it is; ``height`` >= 0 lifts it above where
+        it would stand: feet left in the air drop onto the ground and the body
+        settles at its ride height (a creature spawned high). ValueError naming
+        the argument for non-finite values or a place outside the terrain.
+        """
+        made = self._creature(body)
+        self._sync()
+        w = self.world
+        brows = np.array([w.body_row[b] for b in made.bodies])
+        lrows = np.array([w.limb_row[e] for e in made.limbs])
+        T = w.body[Transform]
+        head = T.position[brows[0]]
+        x = float(head[0]) if x is None else _finite("x", x)
+        z = float(head[2]) if z is None else _finite("z", z)
+        height = _finite("height", height)
+        if height < 0:
+            raise ValueError(f"height must be >= 0, got {height!r}")
+        d = np.array([x - head[0], 0.0, z - head[2]])
+        moved = T.position[brows] + d
+        _, inside = self.terrain.ground_at(moved[:, 0], moved[:, 2])
+        if not np.all(inside):
+            raise ValueError(f"teleport to x={x}, z={z} puts the creature outside the terrain {self.terrain.bounds}")
+        # The ground change under the head carries the whole creature, then the lift on top.
+        g0 = self.terrain.height_at(head[0], head[2])
+        g1 = self.terrain.height_at(x, z)
+        d[1] = float(g1 - g0) + height
+        self._shift(brows, lrows, d, feet=True)
+        self._record("teleport", (int(body),), {"x": x, "z": z, "height": height})
+
+    def push(self, body: int, dx: float, dz: float) -> tuple[float, float]:
+        """Shove a creature's body (all sections) by up to (dx, dz); its feet stay where they are.
+
+        Planted feet hold: the shove goes only as far as no planted leg is
+        stretched past its ``stretch_limit`` (or folded shut), so feet never
+        slide and never reach where there is no ground; the legs then catch up
+        as usual. Returns the (dx, dz) applied. ValueError for non-finite values.
+        """
+        made = self._creature(body)
+        dx, dz = _finite("dx", dx), _finite("dz", dz)
+        self._sync()
+        w = self.world
+        brows = np.array([w.body_row[b] for b in made.bodies])
+        lrows = np.array([w.limb_row[e] for e in made.limbs])
+        T, P = w.body[Transform], w.body[Body]
+        d = np.array([dx, 0.0, dz])
+        moved = T.position.copy()
+        moved[brows] += d
+        hips0, hips1 = w.hips()[lrows], w.hips(moved, T.rotation)[lrows]
+        r_min, r_max = w.reach_band(P.stretch_limit[w.limb_body[lrows]])
+        from ecs_loco.core.reach import max_fraction_in_annulus
+
+        t = float(np.min(max_fraction_in_annulus(hips0, hips1, w.anchors()[lrows], r_min[lrows], r_max[lrows])))
+        self._shift(brows, np.zeros(0, np.int64), d * t, feet=False)
+        self._record("push", (int(body), dx, dz))
+        return dx * t, dz * t
+
+    def _shift(self, brows: np.ndarray, lrows: np.ndarray, d: np.ndarray, feet: bool) -> None:
+        w = self.world
+        w.body[Transform].position[brows] += d
+        w.com[brows] += d
+        if feet and len(lrows):
+            tc, tg, limb = w.limb[TipConstraint], w.limb[Target], w.limb[Limb]
+            for col in (tc.position, tc.lift_off, tc.destination, tg.position, limb.root, limb.mid, limb.tip):
+                col[lrows] += d
+            w.joints[lrows] += d
+
     def snapshot(self) -> dict:
         """The whole locomotion state as a dict of copies (a save game; see :mod:`ecs_loco.snapshot`).
 

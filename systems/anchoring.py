@@ -21,6 +21,9 @@ from ecs_loco.core.reach import max_fraction_within
 from systems.base import LocomotionSystem
 
 
+#: Points tried, from a target with no foothold in toward the point under its hip.
+FALLBACK_SAMPLES = 8
+
 #: The lead stops where a target would be farther than this fraction of the leg's reach from the hip.
 LEAD_STRETCH = 0.85
 
@@ -66,6 +69,32 @@ class Anchoring(LocomotionSystem):
         # Ground farther below (or above) the hip than the leg reaches is no foothold.
         hip_y = hips[:, 1]
         hit &= np.abs(hip_y - y) < w.reach
+        if not np.all(hit):
+            x, y, z, hit = self._nearer_foothold(w, hips, x, y, z, hit)
         tg.grounded[:] = hit
         new = np.stack([x, y, z], axis=-1)
         tg.position[:] = np.where(hit[:, None], new, tg.position)
+
+    @staticmethod
+    def _nearer_foothold(w, hips, x, y, z, hit):
+        """Targets with no foothold move to the farthest foothold on the way in toward their hip.
+
+        A leg at a cliff edge or a hole then still has somewhere to step on the
+        near side (so a creature can walk along an edge instead of standing on
+        a leg it may not lift); where even that fails, the target stays put.
+        One batched query over the missing rows times FALLBACK_SAMPLES points.
+        """
+        rows = np.flatnonzero(~hit)
+        t = np.linspace(1.0, 0.0, FALLBACK_SAMPLES + 1)[1:][None, :]
+        hx, hz = hips[rows, 0:1], hips[rows, 2:3]
+        cx = hx + (x[rows, None] - hx) * t
+        cz = hz + (z[rows, None] - hz) * t
+        cy, ok = foothold(w.terrain, cx, cz)
+        ok &= np.abs(hips[rows, 1:2] - cy) < w.reach[rows, None]
+        first = np.argmax(ok, axis=1)
+        found = ok[np.arange(len(rows)), first]
+        r, k = rows[found], first[found]
+        x, y, z, hit = x.copy(), y.copy(), z.copy(), hit.copy()
+        x[r], y[r], z[r] = cx[found, k], cy[found, k], cz[found, k]
+        hit[r] = True
+        return x, y, z, hit

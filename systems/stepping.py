@@ -8,8 +8,8 @@ A planted limb starts a step when all of these hold:
   thesis's reach clause was dead code);
 - its target is on walkable ground and traversable;
 - its opposite limb and its same-side neighbours are planted, and none of
-  them starts a step this same tick with a better claim (the one farther
-  from its target goes first; ties go to the lower row). The rule holds for
+  them starts a step this same tick with a better claim (an over-stretched
+  leg first, then the one farther from its target; ties go to the lower row). The rule holds for
   every creature, built in code or set up automatically.
 
 At lift-off the destination is fixed: the target plus the body's ground
@@ -18,9 +18,10 @@ lands), pulled in toward where the hip will be so the leg lands at most
 ``LANDING_STRETCH`` of its reach (a step that lands out of reach would have
 to be taken again at once), and cast onto the ground. The tip then follows the arc
 ``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
-destination when ``s`` reaches 1. A step lasts ``limb weight / step_speed``
-seconds, divided by ``sprint_multiplier`` while sprinting: sprinting makes
-steps faster, never slower. Steps advance by the fixed tick, so where a foot
+destination when ``s`` reaches 1; ``h`` is the step height, raised at lift-off
+where the ground between the ends would cut through the arc (a riser, a crest).
+A step lasts ``limb weight / step_speed`` seconds, divided by
+``sprint_multiplier`` while sprinting: sprinting makes steps faster, never slower. Steps advance by the fixed tick, so where a foot
 lands does not depend on the frame rate.
 """
 
@@ -40,6 +41,14 @@ from systems.traversability import TRIM, inside_obstacle
 REACH_TRIGGER = 0.9
 #: A planted leg folded to within this fraction of its span of its minimum reach steps.
 FOLD_TRIGGER = 0.15
+#: A planted tip this far above the ground under it (fraction of the leg's reach) falls onto it.
+DROP_HEIGHT = 0.05
+#: Added to the claim of an over-stretched leg, so it steps before legs that only trail their targets.
+OVERSTRETCH_CLAIM = 1e3
+#: Progress values at which a new step's arc is checked against the ground.
+ARC_SAMPLES = 31
+#: Clearance of a raised arc over the ground, as a fraction of the leg's reach.
+ARC_CLEARANCE = 0.02
 #: A step's destination is pulled in toward the (predicted) hip to land at most this stretched.
 LANDING_STRETCH = 0.8
 
@@ -66,6 +75,7 @@ class Stepping(LocomotionSystem):
         tc, tg = w.limb[TipConstraint], w.limb[Target]
         P = w.body[Body]
         lb = w.limb_body
+        self._drop_unsupported(w, tc)
         planted = tc.planted.copy()
 
         dist = norm(tc.position - tg.position)
@@ -109,7 +119,7 @@ class Stepping(LocomotionSystem):
             ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False
             idx, duration, dest = idx[ok], duration[ok], dest[ok]
-        start = cand & ~self._outranked(w, cand, np.maximum(dist / step_size, stretch / REACH_TRIGGER))
+        start = cand & ~self._outranked(w, cand, self._claim(dist / step_size, stretch))
         if np.any(start):
             chosen = start[idx]
             idx, duration, dest = idx[chosen], duration[chosen], dest[chosen]
@@ -118,6 +128,7 @@ class Stepping(LocomotionSystem):
             tc.duration[idx] = duration
             tc.progress[idx] = 0.0
             tc.planted[idx] = False
+            tc.arc_height[idx] = self._clearing_height(w, tc.position[idx], dest, P.step_height[lb[idx]], idx)
 
         moving = ~tc.planted
         landed = np.zeros(w.L, bool)
@@ -125,12 +136,71 @@ class Stepping(LocomotionSystem):
             idx = np.flatnonzero(moving)
             s = np.minimum(tc.progress[idx] + w.dt / tc.duration[idx], 1.0)
             tc.progress[idx] = s
-            tc.position[idx] = arc_point(tc.lift_off[idx], tc.destination[idx], s, P.step_height[lb[idx]])
+            tc.position[idx] = arc_point(tc.lift_off[idx], tc.destination[idx], s, tc.arc_height[idx])
             done = s >= 1.0
             tc.planted[idx[done]] = True
             landed[idx[done]] = True
         w.lifted = start
         w.landed = landed
+
+    @staticmethod
+    def _drop_unsupported(w, tc) -> None:
+        """Planted tips held in the air (a creature spawned or put above the ground) drop onto it.
+
+        A planted tip more than DROP_HEIGHT of its leg's reach above the
+        walkable ground under it holds nothing up: it is let go and falls
+        straight down onto that ground over a step's duration, with no arc and
+        without waiting for its linked limbs (a fall is not a chosen step).
+        Once the feet are down, Gait brings the body to its ride height. A tip
+        with no ground under it at all (off the terrain's edge) keeps its foothold.
+        """
+        planted = tc.planted
+        if not np.any(planted):
+            return
+        g, hit = w.terrain.ground_at(tc.position[:, 0], tc.position[:, 2])
+        drop = planted & hit & (tc.position[:, 1] - np.where(hit, g, 0.0) > DROP_HEIGHT * w.reach)
+        if not np.any(drop):
+            return
+        idx = np.flatnonzero(drop)
+        P = w.body[Body]
+        b = w.limb_body[idx]
+        dest = tc.position[idx].copy()
+        dest[:, 1] = g[idx]
+        tc.lift_off[idx] = tc.position[idx]
+        tc.destination[idx] = dest
+        tc.duration[idx] = np.maximum(w.limb_weight()[idx] / P.step_speed[b], w.dt)
+        tc.progress[idx] = 0.0
+        tc.arc_height[idx] = 0.0
+        tc.planted[idx] = False
+
+    @staticmethod
+    def _claim(distance_ratio: np.ndarray, stretch: np.ndarray) -> np.ndarray:
+        """How urgently each limb wants to step; the higher claim of two linked limbs goes first.
+
+        An over-stretched leg (past REACH_TRIGGER) outranks any leg that only
+        trails its target: it is the one holding the body back, and a leg that
+        cannot get nearer its target (on a steep descent) would otherwise win
+        again every time it lands and starve it.
+        """
+        urgent = stretch > REACH_TRIGGER
+        return np.where(urgent, OVERSTRETCH_CLAIM + stretch, np.maximum(distance_ratio, stretch / REACH_TRIGGER))
+
+    @staticmethod
+    def _clearing_height(w, lift_off, dest, step_height, idx) -> np.ndarray:
+        """Arc heights ``(n,)`` at least ``step_height`` that keep the arc above the ground between its ends.
+
+        The arc is sampled at ARC_SAMPLES progress values; where the walkable
+        ground under a sample (a riser between two treads, a crest between
+        two slopes) is higher than the straight path plus the lift there, the
+        lift is raised to clear it by ARC_CLEARANCE of the leg's reach, up to twice the
+        leg's chain length. One batched ground query over every lifting limb.
+        """
+        s = (np.arange(1, ARC_SAMPLES + 1) / (ARC_SAMPLES + 1))[None, :]
+        line = lift_off[:, None, :] + (dest - lift_off)[:, None, :] * s[..., None]
+        g, hit = w.terrain.ground_at(line[..., 0], line[..., 2])
+        need = (g + ARC_CLEARANCE * w.reach[idx, None] - line[..., 1]) / (4.0 * s * (1.0 - s))
+        need = np.where(hit, need, 0.0).max(axis=1)
+        return np.maximum(step_height, np.minimum(need, 2.0 * w.chain_length[idx]))
 
     @staticmethod
     def _within_reach(dest: np.ndarray, hip: np.ndarray, radius: np.ndarray) -> np.ndarray:
