@@ -94,6 +94,13 @@ class MetricsRecorder:
         self._creatures[key] = (bodies, limbs)
         self._generation = -1
 
+    def moved(self, key: int, limb_rows, d) -> None:
+        """A creature was carried by ``d`` (3,) as a whole (a teleport): not skate, not progress."""
+        if self._prev_tip is None or self._generation != self.world.generation or key not in self._keys:
+            return
+        self._prev_tip[limb_rows] += d
+        self._prev_head_xz[self._keys.index(key)] += np.asarray(d)[[0, 2]]
+
     def state(self) -> dict:
         """Everything the recorder carries between ticks, as copies (for a snapshot)."""
         self._flush()

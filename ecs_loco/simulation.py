@@ -122,6 +122,8 @@ class Simulation:
     def __init__(self, terrain: Terrain, dt: float = 1.0 / 60.0, seed: int = 0, record_metrics: bool = True) -> None:
         if not isinstance(terrain, Terrain):
             raise TypeError(f"terrain must be an ecs_loco.Terrain, got {type(terrain).__name__}")
+        if not isinstance(record_metrics, (bool, np.bool_)):
+            raise TypeError(f"record_metrics must be a bool, got {record_metrics!r}")
         self.world = LocomotionWorld(terrain, dt=dt, seed=seed)
         self._name = f"ecs_loco.simulation.{next(_world_ids)}"
         self._creatures: dict[int, SpawnedCreature] = {}
@@ -611,6 +613,7 @@ class Simulation:
         g1 = self.terrain.height_at(x, z)
         d[1] = float(g1 - g0) + height
         self._shift(brows, lrows, d, feet=True)
+        self._metrics.moved(int(body), lrows, d)
         self._record("teleport", (int(body),), {"x": x, "z": z, "height": height})
 
     def push(self, body: int, dx: float, dz: float) -> tuple[float, float]:
@@ -632,7 +635,7 @@ class Simulation:
         moved = T.position.copy()
         moved[brows] += d
         hips0, hips1 = w.hips()[lrows], w.hips(moved, T.rotation)[lrows]
-        r_min, r_max = w.reach_band(P.stretch_limit[w.limb_body[lrows]])
+        r_min, r_max = w.reach_band(P.stretch_limit[w.limb_body])
         from ecs_loco.core.reach import max_fraction_in_annulus
 
         t = float(np.min(max_fraction_in_annulus(hips0, hips1, w.anchors()[lrows], r_min[lrows], r_max[lrows])))

@@ -57,3 +57,60 @@ def test_random_worlds_and_intents_never_break_a_tick(world):
         assert m["foot_skate_max_m"] == 0.0
         assert m["neighbour_violations"] == 0
         assert np.isfinite(m["stability_margin_min_m"])
+
+
+ACTIONS = ("drive", "params", "spawn", "despawn", "remove_limb", "autopilot", "teleport", "push")
+
+
+@st.composite
+def fault_plans(draw):
+    seed = draw(st.integers(0, 10_000))
+    terrain = Terrain.hills(40.0, amplitude=draw(st.floats(0.0, 1.5)), wavelength=draw(st.floats(4.0, 16.0)), seed=seed)
+    for _ in range(draw(st.integers(0, 3))):
+        terrain.add_sphere((draw(st.floats(-12, 12)), draw(st.floats(-0.5, 0.3)), draw(st.floats(-12, 12))),
+                           draw(st.floats(0.2, 1.0)))
+    steps = draw(st.lists(st.tuples(st.sampled_from(ACTIONS), st.integers(0, 1000), INTENT, INTENT, INTENT,
+                                    st.booleans(), st.floats(0.0, 10.0), st.floats(0.3, 2.0)), min_size=4, max_size=8))
+    return seed, terrain, steps
+
+
+# Creatures come and go, lose legs, get pushed, lifted, re-weighted and sent along paths between ticks.
+@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(fault_plans())
+def test_random_faults_and_changes_at_run_time_never_break_a_tick_or_slide_a_foot(plan):
+    seed, terrain, steps = plan
+    sim = Simulation(terrain, seed=seed)
+    names = list(REFERENCE_CREATURES)
+    live = [sim.spawn("spider", x=-6.0, z=-6.0), sim.spawn("centipede", x=6.0, z=-4.0, heading_deg=20.0)]
+    ticks = 0
+    for action, k, a, b, c, flag, weight, scale in steps:
+        body = live[k % len(live)] if live else None
+        if action == "spawn" or body is None:
+            live.append(sim.spawn(names[k % len(names)], x=-10.0 + (k % 5) * 5.0, z=8.0, heading_deg=float(k)))
+        elif action == "drive":
+            sim.drive(body, forward=a, strafe=b, turn=c, sprint=flag)
+        elif action == "params":
+            sim.set_params(body, body_weight=weight, limb_weight=10.0 - weight, step_size_scale=scale,
+                           step_height=0.2 * scale, realign_mid_step=flag)
+        elif action == "despawn" and len(live) > 1:
+            sim.despawn(live.pop(k % len(live)))
+        elif action == "remove_limb" and len(sim.limbs(body)) > 2:
+            sim.remove_limb(body, k % len(sim.limbs(body)))
+        elif action == "autopilot":
+            x, _, z = sim.pose(body).body_position
+            sim.autopilot(body, [(x + 5.0 * a, z + 5.0 * b), (x, z)], sprint=flag, give_up_seconds=1.0)
+        elif action == "teleport":
+            sim.teleport(body, height=2.0 * abs(a))
+        elif action == "push":
+            sim.push(body, a, b)
+        n = 20 + k % 25
+        sim.step(n)
+        ticks += n
+        w = sim.world
+        assert np.all(np.isfinite(w.joints)) and np.all(np.isfinite(w.com))
+        assert np.all(np.isfinite(w.body[Transform].position)) and np.all(np.isfinite(w.body[Transform].rotation))
+    assert ticks >= 80
+    for body in live:
+        m = sim.metrics(body)
+        assert m["foot_skate_max_m"] == 0.0, m
+        assert np.isfinite(m["stability_margin_min_m"])

@@ -1,0 +1,86 @@
+"""The obstacle course: every reference creature finishes every section, and walks it realistically."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ecs_loco import REFERENCE_CREATURES, Simulation, Terrain
+from ecs_loco.__main__ import main
+from ecs_loco.course import SECTIONS, Size, build_section, run_course, run_section
+from ecs_loco.creatures import reference_creature
+from ecs_loco.metrics import METRIC_KEYS
+
+#: Deepest joint below the ground and highest planted foot above it, as a fraction of the
+#: creature's leg reach (3 % is 4-8 cm for the reference creatures).
+DEPTH_BOUND = 0.03
+
+
+@pytest.mark.parametrize("creature", list(REFERENCE_CREATURES))
+def test_every_reference_creature_finishes_every_section_without_sliding_sinking_or_floating(creature):
+    rows = run_course([creature])
+    assert [r["section"] for r in rows] == list(SECTIONS)
+    bound = DEPTH_BOUND * Size.of(reference_creature(creature)).reach
+    for r in rows:
+        where = f"{creature} in {r['section']}: {r}"
+        assert r["finished"], where
+        assert r["foot_skate_max_m"] == 0.0, where
+        assert r["penetration_max_m"] <= bound, where
+        assert r["float_max_m"] <= bound, where
+        assert r["neighbour_violations"] == 0, where
+        assert r["progress_m"] > 0.8 * build_section(r["section"], reference_creature(creature)).path_m, where
+
+
+def test_the_sections_scale_with_the_creature():
+    small, big = reference_creature("centipede"), reference_creature("mech_spider")
+    for name in ("steps", "gap", "corridor"):
+        a, b = build_section(name, small), build_section(name, big)
+        assert b.path_m > a.path_m
+        assert b.extra != a.extra
+    s = Size.of(small)
+    steps = build_section("steps", small)
+    tops = sorted({round(float(o["center"][1] * 2), 9) for o in steps.terrain.obstacles})
+    rises = np.diff([0.0, *tops]) / s.reach
+    assert np.allclose(rises, [0.1, 0.2, 0.3])  # step-ups of 0.1, 0.2, 0.3 leg lengths (and back down)
+
+
+def test_the_cliff_creature_stops_at_the_edge_and_walks_along_it():
+    r = run_section("spider", "cliff")
+    size = Size.of(reference_creature("spider"))
+    assert r["finished"]
+    assert 0.0 < r["closest_to_edge_m"] < size.awareness + size.reach
+
+
+def test_a_course_with_an_unreachable_waypoint_is_not_finished():
+    sim = Simulation(Terrain.flat(30.0))
+    body = sim.spawn("spider")
+    # A waypoint inside a closed box: never reached; the autopilot gives it up.
+    sim.terrain.add_box((0.0, 1.0, 6.0), (3.0, 2.0, 3.0))
+    sim.autopilot(body, [(0.0, 6.0)], give_up_seconds=1.0)
+    sim.run(12.0)
+    state = sim.autopilot_state(body)
+    assert state["done"] and state["skipped"] == 1
+    assert sim.pose(body).body_position[2] < 4.5
+
+
+def test_the_course_command_prints_a_table_and_writes_json(tmp_path, capsys):
+    out = tmp_path / "course.json"
+    code = main(["course", "--creature", "spider", "--section", "flat", "--section", "gap", "--json", str(out)])
+    assert code == 0
+    printed = capsys.readouterr()
+    assert "spider" in printed.out and "gap" in printed.out and "2/2 sections finished" in printed.out
+    assert "[  1/2]" in printed.err  # the progress display goes to stderr
+    rows = json.loads(out.read_text())["results"]
+    assert [(r["creature"], r["section"], r["finished"]) for r in rows] == [("spider", "flat", True),
+                                                                            ("spider", "gap", True)]
+    for key in ("seconds", *METRIC_KEYS):
+        assert key in rows[0]
+
+
+def test_unknown_sections_and_creatures_are_refused_by_name():
+    with pytest.raises(ValueError, match="'moon'"):
+        build_section("moon", reference_creature("spider"))
+    with pytest.raises(ValueError, match="'dragon'"):
+        run_course(["dragon"])
