@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from contextlib import contextmanager
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any
 
 import esper
 import numpy as np
@@ -31,8 +32,8 @@ from components import (
     KeyframeAnimation,
     Limb,
     MovementIntent,
-    TipConstraint,
     Target,
+    TipConstraint,
     Transform,
     Weight,
 )
@@ -156,10 +157,9 @@ class Simulation:
             esper.delete_world(self._name)
 
     def __del__(self) -> None:
-        try:
+        # The interpreter may be shutting down (esper half torn down): nothing to clean then.
+        with suppress(AttributeError, KeyError, TypeError):
             self.close()
-        except Exception:
-            pass
 
     @property
     def terrain(self) -> Terrain:
@@ -359,7 +359,7 @@ class Simulation:
             raise TypeError(f"seconds must be a number, got {seconds!r}")
         if not math.isfinite(seconds) or seconds < 0:
             raise ValueError(f"seconds must be finite and >= 0, got {seconds!r}")
-        self.step(int(round(seconds / self.dt)))
+        self.step(round(seconds / self.dt))
 
     # ------------------------------------------------------------------ reading
 
