@@ -84,3 +84,63 @@ def test_unknown_sections_and_creatures_are_refused_by_name():
         build_section("moon", reference_creature("spider"))
     with pytest.raises(ValueError, match="'dragon'"):
         run_course(["dragon"])
+
+
+def test_the_autopilot_walks_a_crowd_along_their_paths_in_one_batched_system():
+    sim = Simulation(Terrain.flat(60.0))
+    ids = [sim.spawn("spider", x=-12.0 + 6.0 * k, z=-10.0) for k in range(5)]
+    goals = [(-12.0 + 6.0 * k + (-1) ** k * 4.0, 6.0) for k in range(5)]
+    for body, goal in zip(ids, goals):
+        sim.autopilot(body, [(goal[0], -2.0), goal], radius=0.5)
+    sim.run(20.0)
+    for body, goal in zip(ids, goals):
+        state = sim.autopilot_state(body)
+        assert state == {"index": 2, "count": 2, "done": True, "skipped": 0}
+        x, _, z = sim.pose(body).body_position
+        assert np.hypot(x - goal[0], z - goal[1]) < 0.8
+        assert sim.metrics(body)["foot_skate_max_m"] == 0.0
+    # Done: the intent is let go (zero), and the creature stays where it arrived.
+    here = sim.pose(ids[0]).body_position.copy()
+    sim.run(1.0)
+    assert np.linalg.norm(sim.pose(ids[0]).body_position - here) < 0.05
+
+
+def test_the_autopilot_runs_in_a_games_own_esper_world_and_loops():
+    import esper
+
+    from components import Autopilot, MovementIntent, Transform
+    from ecs_loco.setup import spawn_creature
+    from systems import install
+    from systems.autopilot import AutopilotSystem
+    from systems.order import AUTOPILOT_PRIORITY, PRIORITY
+    from systems.resources import LocomotionWorld
+
+    assert AUTOPILOT_PRIORITY > max(PRIORITY.values())  # before ArcLimit: this tick's input
+    previous = esper.current_world
+    esper.switch_world("autopilot-game")
+    try:
+        world = LocomotionWorld(Terrain.flat(40.0))
+        install(world)
+        esper.add_processor(AutopilotSystem(world), priority=AUTOPILOT_PRIORITY)
+        made = spawn_creature(reference_creature("alien_crab"), world.terrain, 0.0, 0.0)
+        square = [(0.0, 4.0), (4.0, 4.0), (4.0, 0.0), (0.0, 0.0)]
+        pilot = Autopilot(square, radius=0.6, loop=True)
+        esper.add_component(made.head, pilot)
+        laps = 0
+        last = 0
+        corner = np.zeros(2)
+        for _ in range(60 * 30):
+            esper.process()
+            if pilot.index < last:
+                laps += 1
+            last = pilot.index
+            corner = np.maximum(corner, world.body[Transform].position[0, [0, 2]])
+        assert laps >= 1 and not pilot.done
+        assert np.all(corner > 3.4)  # it went round the far corner (4, 4)
+        intent = esper.component_for_entity(made.head, MovementIntent)
+        assert np.hypot(intent.forward, intent.strafe) == pytest.approx(1.0)  # still under way
+        pilot.waypoints = [(10.0, 10.0)]  # a new path starts from its first point
+        assert pilot.index == 0 and not pilot.done
+    finally:
+        esper.switch_world(previous)
+        esper.delete_world("autopilot-game")
