@@ -1,5 +1,8 @@
 """``python -m ecs_loco``: the headless walk.
 
+``python -m ecs_loco course`` runs the obstacle course instead (see
+:mod:`ecs_loco.course`), ``python -m ecs_loco bench`` the benchmarks.
+
 Runs every reference creature through the standard scenarios (flat, hills,
 slope, turn, sprint, strafe, wall, cliff) and prints a table of the realism
 metrics per creature and scenario. ``--json PATH`` also writes them.
@@ -9,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 
@@ -90,7 +94,7 @@ def course(argv: list[str] | None = None) -> int:
     sections = args.section or list(SECTIONS)
     header = []
     for _, title, fmt in COURSE_COLUMNS:
-        width = "".join(ch for ch in fmt.split(":")[1] if ch.isdigit())
+        width = re.match(r"[<>]?(\d+)", fmt.split(":")[1]).group(1)
         header.append(f"{title:<{width}}" if "<" in fmt else f"{title:>{width}}")
     print(" ".join(header), flush=True)
     rows = []

@@ -652,6 +652,7 @@ class Simulation:
             for col in (tc.position, tc.lift_off, tc.destination, tg.position, limb.root, limb.mid, limb.tip):
                 col[lrows] += d
             w.joints[lrows] += d
+            w.support_dirty = True  # Stepping drops feet left in the air
 
     def snapshot(self) -> dict:
         """The whole locomotion state as a dict of copies (a save game; see :mod:`ecs_loco.snapshot`).

@@ -75,7 +75,12 @@ class Stepping(LocomotionSystem):
         tc, tg = w.limb[TipConstraint], w.limb[Target]
         P = w.body[Body]
         lb = w.limb_body
-        self._drop_unsupported(w, tc)
+        # Feet are only ever put in the air by set-up or a teleport (the ground is static and
+        # steps land on it), so the check runs after a repack or when asked for, not every tick.
+        if w.generation != getattr(self, "_support_checked", None) or getattr(w, "support_dirty", False):
+            self._drop_unsupported(w, tc)
+            self._support_checked = w.generation
+            w.support_dirty = False
         planted = tc.planted.copy()
 
         dist = norm(tc.position - tg.position)
