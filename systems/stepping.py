@@ -9,8 +9,8 @@ A planted limb starts a step when all of these hold:
 - its target is on walkable ground and traversable;
 - its opposite limb and its same-side neighbours are planted, and none of
   them starts a step this same tick with a better claim (an over-stretched
-  leg first, then the one farther from its target; ties go to the lower row). The rule holds for
-  every creature, built in code or set up automatically.
+  leg first, then the one farther from its target; ties go to the lower
+  row). The rule holds for every creature, built in code or set up automatically.
 
 At lift-off the destination is fixed: the target plus the body's ground
 velocity times the step's duration (where the target will be when the foot
@@ -21,8 +21,12 @@ to be taken again at once), and cast onto the ground. The tip then follows the a
 destination when ``s`` reaches 1; ``h`` is the step height, raised at lift-off
 where the ground between the ends would cut through the arc (a riser, a crest).
 A step lasts ``limb weight / step_speed`` seconds, divided by
-``sprint_multiplier`` while sprinting: sprinting makes steps faster, never slower. Steps advance by the fixed tick, so where a foot
-lands does not depend on the frame rate.
+``sprint_multiplier`` while sprinting: sprinting makes steps faster, never
+slower. Steps advance by the fixed tick, so where a foot lands does not
+depend on the frame rate.
+
+A planted tip left in the air (a creature teleported above the ground) is let
+go and falls straight onto the ground under it, whatever its links.
 """
 
 from __future__ import annotations
