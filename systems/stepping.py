@@ -199,16 +199,25 @@ class Stepping(LocomotionSystem):
         """Arc heights ``(n,)`` at least ``step_height`` that keep the arc above the ground between its ends.
 
         The arc is sampled at ARC_SAMPLES progress values; where the walkable
-        ground under a sample (a riser between two treads, a crest between
-        two slopes) is higher than the straight path plus the lift there, the
-        lift is raised to clear it by ARC_CLEARANCE of the leg's reach, up to twice the
-        leg's chain length. One batched ground query over every lifting limb.
+        ground near a sample (a riser between two treads, a crest between two
+        slopes) stands more than ARC_CLEARANCE of the leg's reach above the
+        straight path, the lift is raised to clear it by that much, up to twice
+        the leg's chain length. One batched ground query over every lifting limb.
         """
-        s = (np.arange(1, ARC_SAMPLES + 1) / (ARC_SAMPLES + 1))[None, :]
+        s = (np.arange(ARC_SAMPLES + 2) / (ARC_SAMPLES + 1))[None, :]
         line = lift_off[:, None, :] + (dest - lift_off)[:, None, :] * s[..., None]
         g, hit = w.terrain.ground_at(line[..., 0], line[..., 2])
-        need = (g + ARC_CLEARANCE * w.reach[idx, None] - line[..., 1]) / (4.0 * s * (1.0 - s))
-        need = np.where(hit, need, 0.0).max(axis=1)
+        g = np.where(hit, g, -np.inf)
+        # Path plus lift is concave in s, so between two samples it is lowest at one of
+        # them: each sample must clear the highest ground of the intervals either side
+        # (a riser between two samples counts for both).
+        ground = np.maximum(np.maximum(g[:, :-2], g[:, 1:-1]), g[:, 2:])
+        si = s[:, 1:-1]
+        clearance = ARC_CLEARANCE * w.reach[idx, None]
+        excess = ground - line[:, 1:-1, 1]
+        # Only ground well above the path is in the way: on an even slope the neighbouring
+        # sample is a little higher anyway, and the lift already clears that.
+        need = np.where(excess > clearance, (excess + clearance) / (4.0 * si * (1.0 - si)), 0.0).max(axis=1)
         return np.maximum(step_height, np.minimum(need, 2.0 * w.chain_length[idx]))
 
     @staticmethod

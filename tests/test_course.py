@@ -144,3 +144,32 @@ def test_the_autopilot_runs_in_a_games_own_esper_world_and_loops():
     finally:
         esper.switch_world(previous)
         esper.delete_world("autopilot-game")
+
+
+def test_a_step_over_a_riser_is_raised_to_clear_it_and_a_level_step_is_not():
+    from ecs_loco.core.arc import arc_point
+    from systems.stepping import Stepping
+
+    terrain = Terrain.flat(20.0)
+    terrain.add_box((0.0, 0.25, 1.0), (4.0, 0.5, 2.0), untraversable=False)  # a riser at z = 0, 0.5 m high
+    sim = Simulation(terrain)
+    sim.spawn("spider", x=0.0, z=-3.0)
+    sim.step(1)
+    w = sim.world
+    idx = np.array([0, 1])
+    lift = np.array([[0.0, 0.0, -0.05], [0.0, 0.0, -3.0]])  # at the riser's foot; far from it
+    dest = np.array([[0.0, 0.5, 0.6], [0.0, 0.0, -2.4]])
+    h = Stepping._clearing_height(w, lift, dest, np.array([0.3, 0.3]), idx)
+    assert h[1] == 0.3  # nothing in the way: the body's step height
+    assert h[0] > 0.3
+    s = np.linspace(0.0, 1.0, 201)
+    path = arc_point(np.repeat(lift[:1], len(s), 0), np.repeat(dest[:1], len(s), 0), s, np.full(len(s), h[0]))
+    g, _ = terrain.ground_at(path[:, 0], path[:, 2])
+    assert np.all(path[:, 1] >= g - 1e-9)
+
+
+def test_an_over_stretched_leg_steps_before_one_that_only_trails_its_target():
+    from systems.stepping import REACH_TRIGGER, Stepping
+
+    claim = Stepping._claim(np.array([1.3, 0.2, 0.5]), np.array([0.5, REACH_TRIGGER + 0.05, 0.6]))
+    assert claim[1] > claim[0] > claim[2]
