@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from contextlib import contextmanager
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any
 
 import esper
 import numpy as np
@@ -31,8 +32,8 @@ from components import (
     KeyframeAnimation,
     Limb,
     MovementIntent,
-    TipConstraint,
     Target,
+    TipConstraint,
     Transform,
     Weight,
 )
@@ -45,6 +46,20 @@ from systems.order import install
 from systems.resources import LocomotionWorld
 
 _world_ids = itertools.count()
+#: Creature ids are unique across every Simulation of the process (not esper entity ids,
+#: which every world numbers from 1), so an id from another Simulation is refused.
+_creature_ids = itertools.count(1)
+
+
+def _new_creature_id() -> int:
+    return next(_creature_ids)
+
+
+def _reserve_creature_ids(upto: int) -> None:
+    """Make every id handed out from now on larger than ``upto`` (after a restore)."""
+    global _creature_ids
+    nxt = next(_creature_ids)
+    _creature_ids = itertools.count(max(nxt, int(upto) + 1))
 
 #: Parameters ``set_params`` accepts besides the Body fields.
 EXTRA_PARAMS = ("step_size_scale", "body_weight", "limb_weight")
@@ -108,6 +123,8 @@ class Simulation:
     def __init__(self, terrain: Terrain, dt: float = 1.0 / 60.0, seed: int = 0, record_metrics: bool = True) -> None:
         if not isinstance(terrain, Terrain):
             raise TypeError(f"terrain must be an ecs_loco.Terrain, got {type(terrain).__name__}")
+        if not isinstance(record_metrics, (bool, np.bool_)):
+            raise TypeError(f"record_metrics must be a bool, got {record_metrics!r}")
         self.world = LocomotionWorld(terrain, dt=dt, seed=seed)
         self._name = f"ecs_loco.simulation.{next(_world_ids)}"
         self._creatures: dict[int, SpawnedCreature] = {}
@@ -115,6 +132,9 @@ class Simulation:
         self._base_step: dict[int, float] = {}
         self._clip_cache: dict[tuple[str, str], Any] = {}
         self._specs: dict[Any, Any] = {}
+        self._gone: set[int] = set()
+        self._log: list | None = None
+        self._autopilot = None
         self.record_metrics = bool(record_metrics)
         self._metrics = MetricsRecorder(self.world)
         with self._active():
@@ -147,10 +167,9 @@ class Simulation:
             esper.delete_world(self._name)
 
     def __del__(self) -> None:
-        try:
+        # The interpreter may be shutting down (esper half torn down): nothing to clean then.
+        with suppress(AttributeError, KeyError, TypeError):
             self.close()
-        except Exception:
-            pass
 
     @property
     def terrain(self) -> Terrain:
@@ -174,6 +193,10 @@ class Simulation:
         try:
             return self._creatures[int(body)]
         except KeyError:
+            if int(body) in self._gone:
+                raise ValueError(
+                    f"body {body!r} is not a live procedural creature of this Simulation: it was despawned"
+                ) from None
             raise ValueError(
                 f"body {body!r} is not a live procedural creature of this Simulation "
                 f"(despawned, animated, or from another Simulation)"
@@ -201,17 +224,19 @@ class Simulation:
 
         ``creature`` is a reference creature name (``"spider"``,
         ``"mech_spider"``, ``"alien_crab"``, ``"centipede"``) or a
-        :class:`CreatureSpec`. The id is the head body's entity. Raises
-        ValueError for an unknown name, a bad spec, non-finite coordinates or
+        :class:`CreatureSpec`. The id is unique across Simulations (not an
+        esper entity id; :meth:`entities` gives those). Raises ValueError for an unknown name, a bad spec, non-finite coordinates or
         a place outside the terrain.
         """
         spec = self._spec(creature)
         with self._active():
             made = spawn_creature(spec, self.terrain, x, z, heading_deg, rng=self.world.rng)
-        self._creatures[made.head] = made
-        self._base_step[made.head] = float(spec.params.get("step_size", 1.0))
-        self._metrics.add(made.head, made.bodies, made.limbs)
-        return made.head
+        cid = _new_creature_id()
+        self._creatures[cid] = made
+        self._base_step[cid] = float(spec.params.get("step_size", 1.0))
+        self._metrics.add(cid, made.bodies, made.limbs)
+        self._record("spawn", (creature, x, z, heading_deg), result=cid)
+        return cid
 
     def despawn(self, body: int) -> None:
         """Remove a creature (procedural or animated). ValueError if it is not live here."""
@@ -219,13 +244,19 @@ class Simulation:
             a = self._animated.pop(int(body))
             with self._active():
                 esper.delete_entity(a.entity, immediate=True)
+            self._gone.add(int(body))
+            self._record("despawn", (int(body),))
             return
         made = self._creature(body)
+        cid = int(body)
         with self._active():
             for e in made.limbs + made.bodies:
                 esper.delete_entity(e, immediate=True)
-        del self._creatures[made.head]
-        self._metrics.remove(made.head)
+        del self._creatures[cid]
+        self._base_step.pop(cid, None)
+        self._metrics.remove(cid)
+        self._gone.add(cid)
+        self._record("despawn", (cid,))
 
     def creatures(self) -> list[int]:
         """Ids of the live procedural creatures, in spawn order."""
@@ -256,6 +287,7 @@ class Simulation:
             values["turn"],
             bool(sprint),
         )
+        self._record("drive", (int(body),), dict(values, sprint=bool(sprint)))
 
     def set_params(self, body: int, **params: float) -> None:
         """Change a creature's parameters at run time (validated, all or nothing).
@@ -275,7 +307,7 @@ class Simulation:
             s = params["step_size_scale"]
             if isinstance(s, bool) or not isinstance(s, (int, float)) or not math.isfinite(s) or s <= 0:
                 raise ValueError(f"step_size_scale must be a finite number > 0, got {s!r}")
-            body_params["step_size"] = self._base_step[made.head] * float(s)
+            body_params["step_size"] = self._base_step[int(body)] * float(s)
         with self._active():
             comps = [(esper.component_for_entity(b, Body), esper.component_for_entity(b, Weight)) for b in made.bodies]
             limb_weights = [esper.component_for_entity(e, Weight) for e in made.limbs]
@@ -293,6 +325,7 @@ class Simulation:
         if "limb_weight" in params:
             for lw in limb_weights:
                 lw.value = params["limb_weight"]
+        self._record("set_params", (int(body),), dict(params))
 
     def params(self, body: int) -> dict[str, float]:
         """The creature's current parameters (head section) and weights."""
@@ -328,6 +361,7 @@ class Simulation:
                 esper.process()
                 if self.record_metrics:
                     self._metrics.record()
+        self._record("step", (int(n),))
 
     def run(self, seconds: float) -> None:
         """Advance ``round(seconds / dt)`` ticks. ValueError for negative or non-finite seconds."""
@@ -335,7 +369,7 @@ class Simulation:
             raise TypeError(f"seconds must be a number, got {seconds!r}")
         if not math.isfinite(seconds) or seconds < 0:
             raise ValueError(f"seconds must be finite and >= 0, got {seconds!r}")
-        self.step(int(round(seconds / self.dt)))
+        self.step(round(seconds / self.dt))
 
     # ------------------------------------------------------------------ reading
 
@@ -378,8 +412,8 @@ class Simulation:
 
     def metrics(self, body: int) -> dict[str, float]:
         """Realism metrics of a creature since it spawned (see :mod:`ecs_loco.metrics`)."""
-        made = self._creature(body)
-        return self._metrics.result(made.head)
+        self._creature(body)
+        return self._metrics.result(int(body))
 
     # ------------------------------------------------------------------ baseline
 
@@ -418,15 +452,263 @@ class Simulation:
         anim.pose = joints[0]
         with self._active():
             e = esper.create_entity(anim, Transform(pos[0], yaw=yaw))
-        self._animated[e] = _Animated(spec, e, c)
-        return e
+        cid = _new_creature_id()
+        self._animated[cid] = _Animated(spec, e, c)
+        self._record("spawn_animated", (creature, clip, x, z, heading_deg), result=cid)
+        return cid
 
     def animated_pose(self, entity: int) -> dict[str, np.ndarray]:
         """World joints ``(L, J, 3)`` and root ``position`` of a baseline creature."""
+        if isinstance(entity, bool) or not isinstance(entity, (int, np.integer)):
+            raise TypeError(f"entity must be an id returned by spawn_animated, got {entity!r}")
         if int(entity) not in self._animated:
             raise ValueError(f"entity {entity!r} is not a live animated creature of this Simulation")
+        e = self._animated[int(entity)].entity
         self._sync()
         with self._active():
-            anim = esper.component_for_entity(int(entity), KeyframeAnimation)
-            T = esper.component_for_entity(int(entity), Transform)
+            anim = esper.component_for_entity(e, KeyframeAnimation)
+            T = esper.component_for_entity(e, Transform)
         return {"joints": np.array(anim.pose), "position": np.array(T.position), "time": anim.time}
+
+    # ------------------------------------------------------------------ autopilot, faults, save and replay
+
+    def _record(self, name: str, args: tuple, kwargs: dict | None = None, result: Any = None) -> None:
+        """Log a call that changed the world, while :meth:`record_inputs` is on."""
+        if self._log is not None:
+            self._log.append((name, tuple(args), dict(kwargs or {}), result))
+
+    def entities(self, body: int) -> dict[str, tuple[int, ...]]:
+        """The esper entities of a creature in this simulation's world: ``bodies`` (head first) and ``limbs``."""
+        made = self._creature(body)
+        return {"bodies": made.bodies, "limbs": made.limbs}
+
+    def _ensure_autopilot(self) -> None:
+        if self._autopilot is None:
+            from systems.autopilot import AutopilotSystem
+            from systems.order import AUTOPILOT_PRIORITY
+
+            self._autopilot = AutopilotSystem(self.world)
+            with self._active():
+                esper.add_processor(self._autopilot, priority=AUTOPILOT_PRIORITY)
+
+    def autopilot(
+        self,
+        body: int,
+        waypoints,
+        radius: float = 0.5,
+        speed: float = 1.0,
+        sprint: bool = False,
+        give_up_seconds: float = 0.0,
+        loop: bool = False,
+    ) -> None:
+        """Walk a creature along ``waypoints`` (``(N, 2)`` world x, z) by writing its intent each tick.
+
+        See :class:`components.Autopilot` for the arguments. Replaces any path
+        the creature had; :meth:`drive` calls are overridden until the path is
+        done (then the intent is zero and yours again) or :meth:`clear_autopilot`.
+        ValueError/TypeError naming the argument for bad input; nothing changes then.
+        """
+        made = self._creature(body)
+        if not isinstance(sprint, (bool, np.bool_)):
+            raise TypeError(f"sprint must be a bool, got {sprint!r}")
+        if not isinstance(loop, (bool, np.bool_)):
+            raise TypeError(f"loop must be a bool, got {loop!r}")
+        from components.autopilot import Autopilot
+
+        comp = Autopilot(waypoints, radius=radius, speed=speed, sprint=sprint, give_up_seconds=give_up_seconds,
+                         loop=loop)
+        with self._active():
+            esper.add_component(made.head, comp)
+        self._ensure_autopilot()
+        args = {"waypoints": np.array(comp.waypoints), "radius": radius, "speed": speed, "sprint": sprint,
+                "give_up_seconds": give_up_seconds, "loop": loop}
+        self._record("autopilot", (int(body),), args)
+
+    def autopilot_state(self, body: int) -> dict[str, Any] | None:
+        """``index``, ``count``, ``done``, ``skipped`` of a creature's path, or None without one."""
+        from components.autopilot import Autopilot
+
+        made = self._creature(body)
+        with self._active():
+            ap = esper.try_component(made.head, Autopilot)
+        if ap is None:
+            return None
+        return {"index": ap.index, "count": len(ap.waypoints), "done": ap.done, "skipped": ap.skipped}
+
+    def clear_autopilot(self, body: int) -> None:
+        """Take a creature off its path and stop it (intent zero). No-op without a path."""
+        from components.autopilot import Autopilot
+
+        made = self._creature(body)
+        with self._active():
+            if esper.try_remove_component(made.head, Autopilot) is not None:
+                intent = esper.component_for_entity(made.head, MovementIntent)
+                intent.forward = intent.strafe = intent.turn = 0.0
+                intent.sprint = False
+        self._record("clear_autopilot", (int(body),))
+
+    def remove_limb(self, body: int, limb: int | str) -> None:
+        """Remove one limb of a creature at run time; it walks on with the rest.
+
+        ``limb`` is a name (``"L2"``) or an index into :meth:`limbs`. Limbs
+        whose opposite it was are paired with the nearest remaining limb on the
+        other side (the same side when none is left), and its front and hind
+        neighbours become neighbours of each other, so the rule that linked
+        limbs are never in the air together keeps holding. ValueError for an
+        unknown limb or when fewer than two limbs would remain.
+        """
+        made = self._creature(body)
+        with self._active():
+            objs = {e: esper.component_for_entity(e, Limb) for e in made.limbs}
+        names = [objs[e].name for e in made.limbs]
+        if isinstance(limb, str):
+            if limb not in names:
+                raise ValueError(f"limb {limb!r} is not a limb of this creature; it has {', '.join(names)}")
+            i = names.index(limb)
+        elif isinstance(limb, (int, np.integer)) and not isinstance(limb, bool):
+            if not 0 <= int(limb) < len(names):
+                raise ValueError(f"limb index {limb!r} out of range: the creature has {len(names)} limbs")
+            i = int(limb)
+        else:
+            raise TypeError(f"limb must be a limb name (str) or index (int), got {limb!r}")
+        if len(names) <= 2:
+            raise ValueError(f"limb {names[i]!r} cannot be removed: a creature keeps at least two limbs")
+        gone = made.limbs[i]
+        X = objs[gone]
+        rest = [e for e in made.limbs if e != gone]
+        for e in rest:
+            Y = objs[e]
+            if gone in Y.neighbours:
+                bridged = tuple(n for n in X.neighbours if n != e and n not in Y.neighbours)
+                Y.neighbours = tuple(n for n in Y.neighbours if n != gone) + bridged
+        for e in rest:
+            Y = objs[e]
+            if Y.opposite == gone:
+                others = [c for c in rest if c != e]
+                across = [c for c in others if objs[c].side != Y.side] or others
+                Y.opposite = min(across, key=lambda c: float(np.linalg.norm(objs[c].root - Y.root)))
+        with self._active():
+            esper.delete_entity(gone, immediate=True)
+        made.limbs = tuple(rest)
+        self._metrics.update(int(body), made.bodies, made.limbs)
+        self._record("remove_limb", (int(body), limb))
+
+    def teleport(self, body: int, x: float | None = None, z: float | None = None, height: float = 0.0) -> None:
+        """Move a whole creature (body sections and feet, rigidly) so its head is over (x, z), ``height`` m up.
+
+        ``x``/``z`` default to where it is; ``height`` >= 0 lifts it above where
+        it would stand: feet left in the air drop onto the ground and the body
+        settles at its ride height (a creature spawned high). ValueError naming
+        the argument for non-finite values or a place outside the terrain.
+        """
+        made = self._creature(body)
+        self._sync()
+        w = self.world
+        brows = np.array([w.body_row[b] for b in made.bodies])
+        lrows = np.array([w.limb_row[e] for e in made.limbs])
+        T = w.body[Transform]
+        head = T.position[brows[0]]
+        x = float(head[0]) if x is None else _finite("x", x)
+        z = float(head[2]) if z is None else _finite("z", z)
+        height = _finite("height", height)
+        if height < 0:
+            raise ValueError(f"height must be >= 0, got {height!r}")
+        d = np.array([x - head[0], 0.0, z - head[2]])
+        moved = T.position[brows] + d
+        _, inside = self.terrain.ground_at(moved[:, 0], moved[:, 2])
+        if not np.all(inside):
+            raise ValueError(f"teleport to x={x}, z={z} puts the creature outside the terrain {self.terrain.bounds}")
+        # The ground change under the head carries the whole creature, then the lift on top.
+        g0 = self.terrain.height_at(head[0], head[2])
+        g1 = self.terrain.height_at(x, z)
+        d[1] = float(g1 - g0) + height
+        self._shift(brows, lrows, d, feet=True)
+        self._metrics.moved(int(body), lrows, d)
+        self._record("teleport", (int(body),), {"x": x, "z": z, "height": height})
+
+    def push(self, body: int, dx: float, dz: float) -> tuple[float, float]:
+        """Shove a creature's body (all sections) by up to (dx, dz); its feet stay where they are.
+
+        Planted feet hold: the shove goes only as far as no planted leg is
+        stretched past its ``stretch_limit`` (or folded shut), so feet never
+        slide and never reach where there is no ground; the legs then catch up
+        as usual. Returns the (dx, dz) applied. ValueError for non-finite values.
+        """
+        made = self._creature(body)
+        dx, dz = _finite("dx", dx), _finite("dz", dz)
+        self._sync()
+        w = self.world
+        brows = np.array([w.body_row[b] for b in made.bodies])
+        lrows = np.array([w.limb_row[e] for e in made.limbs])
+        T, P = w.body[Transform], w.body[Body]
+        d = np.array([dx, 0.0, dz])
+        moved = T.position.copy()
+        moved[brows] += d
+        hips0, hips1 = w.hips()[lrows], w.hips(moved, T.rotation)[lrows]
+        r_min, r_max = w.reach_band(P.stretch_limit[w.limb_body])
+        from ecs_loco.core.reach import max_fraction_in_annulus
+
+        t = float(np.min(max_fraction_in_annulus(hips0, hips1, w.anchors()[lrows], r_min[lrows], r_max[lrows])))
+        self._shift(brows, np.zeros(0, np.int64), d * t, feet=False)
+        self._record("push", (int(body), dx, dz))
+        return dx * t, dz * t
+
+    def _shift(self, brows: np.ndarray, lrows: np.ndarray, d: np.ndarray, feet: bool) -> None:
+        w = self.world
+        w.body[Transform].position[brows] += d
+        w.com[brows] += d
+        if feet and len(lrows):
+            tc, tg, limb = w.limb[TipConstraint], w.limb[Target], w.limb[Limb]
+            for col in (tc.position, tc.lift_off, tc.destination, tg.position, limb.root, limb.mid, limb.tip):
+                col[lrows] += d
+            w.joints[lrows] += d
+            w.support_dirty = True  # Stepping drops feet left in the air
+
+    def snapshot(self) -> dict:
+        """The whole locomotion state as a dict of copies (a save game; see :mod:`ecs_loco.snapshot`).
+
+        ``ecs_loco.snapshot.dumps(snap)`` makes bytes of it. Restoring it with
+        :meth:`restore` or :meth:`from_snapshot` continues the run exactly as if
+        it had never been interrupted.
+        """
+        from ecs_loco.snapshot import capture
+
+        return capture(self)
+
+    def restore(self, snapshot: dict | bytes) -> None:
+        """Replace this simulation's state with a :meth:`snapshot` (dict or bytes). Stops any recording.
+
+        Creature ids are those of the snapshot. ValueError for something that is not a snapshot.
+        """
+        from ecs_loco.snapshot import restore
+
+        restore(self, snapshot)
+        self._log = None
+
+    @classmethod
+    def from_snapshot(cls, snapshot: dict | bytes) -> Simulation:
+        """A new Simulation continuing from a :meth:`snapshot` (dict or bytes)."""
+        from ecs_loco.snapshot import VERSION, loads
+
+        snap = loads(snapshot) if isinstance(snapshot, (bytes, bytearray)) else snapshot
+        if not isinstance(snap, dict) or snap.get("version") != VERSION:
+            raise ValueError(f"snapshot must come from Simulation.snapshot() (version {VERSION}), got {type(snap).__name__}")
+        sim = cls(snap["terrain"], dt=snap["dt"], seed=snap["seed"], record_metrics=snap["record_metrics"])
+        sim.restore(snap)
+        return sim
+
+    def record_inputs(self):
+        """Start logging every call that changes the world; returns the :class:`ecs_loco.replay.Recording`.
+
+        ``ecs_loco.replay.replay(recording)`` makes a new Simulation that ends
+        bit for bit where this one is when replayed to the same point.
+        """
+        from ecs_loco.replay import Recording
+
+        rec = Recording(self.snapshot())
+        self._log = rec.events
+        return rec
+
+    def stop_recording(self) -> None:
+        """Stop logging calls (the Recording keeps what it has)."""
+        self._log = None
