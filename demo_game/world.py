@@ -165,12 +165,12 @@ class DemoWorld:
     def player_pose(self) -> tuple[np.ndarray, float]:
         """Player body position (3,) and yaw (rad)."""
         w = self.sim.world
-        self.sim._sync()
+        self.sim.sync()
         if self.keyframe_clip is not None:
-            r = int(np.searchsorted(w.animated_entities, self.player))
+            r = int(self.sim.animated_rows([self.player])[0])
             T = w.animated[Transform]
         else:
-            r = w.body_row[self.player]
+            r = int(self.sim.body_rows([self.player])[0])
             T = w.body[Transform]
         return T.position[r].copy(), float(T.yaw[r])
 
@@ -201,9 +201,9 @@ class DemoWorld:
         """One fixed tick: steer the crowd, step the simulation, look after twins and the gallery."""
         w = self.sim.world
         if self.crowd:
-            self.sim._sync()
+            self.sim.sync()
             if self._crowd_gen != w.generation:
-                self._crowd_rows = np.array([w.body_row[b] for b in self.crowd], np.int64)
+                self._crowd_rows = self.sim.body_rows(self.crowd)
                 self._crowd_gen = w.generation
             t = self.sim.time
             w.body[MovementIntent].turn[self._crowd_rows] = 0.45 * np.sin(0.3 * t + self._crowd_phase)
@@ -214,23 +214,23 @@ class DemoWorld:
     def _upkeep(self) -> None:
         """A few times a second: restart gallery walkers at their lane's end, keep the twin beside the player."""
         w = self.sim.world
-        self.sim._sync()
+        self.sim.sync()
         for g in self.gallery:
             x1 = g["lane"][2]
-            if g["proc"] is not None and w.body[Transform].position[w.body_row[g["proc"]], 0] > x1:
+            if g["proc"] is not None and w.body[Transform].position[self.sim.body_rows([g["proc"]])[0], 0] > x1:
                 self._restart_gallery(g, proc=True, twin=False)
             if g["twin"] is not None:
-                self.sim._sync()
-                row = int(np.searchsorted(w.animated_entities, g["twin"]))
+                self.sim.sync()
+                row = int(self.sim.animated_rows([g["twin"]])[0])
                 if w.animated[Transform].position[row, 0] > x1:
                     self._restart_gallery(g, proc=False, twin=True)
         if self.twins_on and self.player is not None and self.keyframe_clip is None:
-            moving = abs(float(w.body[MovementIntent].forward[w.body_row[self.player]])) > 0.1
+            moving = abs(float(w.body[MovementIntent].forward[self.sim.body_rows([self.player])[0]])) > 0.1
             want = "walk" if moving else "idle"
             drift = np.inf
             if self.twin is not None:
-                self.sim._sync()
-                row = int(np.searchsorted(w.animated_entities, self.twin))
+                self.sim.sync()
+                row = int(self.sim.animated_rows([self.twin])[0])
                 x, z, _ = self._twin_spot()
                 p = w.animated[Transform].position[row]
                 drift = math.hypot(p[0] - x, p[2] - z)
@@ -241,13 +241,13 @@ class DemoWorld:
 
     def plan(self) -> CreaturePlan:
         """The render plan, rebuilt when the world repacked."""
-        self.sim._sync()
+        self.sim.sync()
         w = self.sim.world
         if self._plan is None or self._plan.generation != w.generation:
-            self._plan = CreaturePlan(w, self.sim.spec)
+            self._plan = CreaturePlan(w, lambda e: self.sim.spec(self.sim.creature_of(e)))
         return self._plan
 
     def counts(self) -> tuple[int, int]:
         """(procedural creatures, keyframe creatures)."""
-        self.sim._sync()
+        self.sim.sync()
         return len(self.sim.creatures()), len(self.sim.world.animated_entities)

@@ -136,6 +136,7 @@ class Simulation:
         self._log: list | None = None
         self._autopilot = None
         self.record_metrics = bool(record_metrics)
+        self._entity_owner: dict[int, int] = {}
         self._metrics = MetricsRecorder(self.world)
         with self._active():
             self.systems = install(self.world)
@@ -476,6 +477,72 @@ class Simulation:
         """Log a call that changed the world, while :meth:`record_inputs` is on."""
         if self._log is not None:
             self._log.append((name, tuple(args), dict(kwargs or {}), result))
+
+    # ------------------------------------------------------------------ for renderers: ids to packed rows
+
+    def sync(self) -> None:
+        """Repack now, so :attr:`world`'s columns include every spawn and despawn so far.
+
+        Each tick syncs by itself; call this before reading ``sim.world``
+        columns between a spawn and the next tick (a renderer's first frame).
+        """
+        self._sync()
+
+    def body_rows(self, ids) -> np.ndarray:
+        """Rows ``(n,)`` of the creatures' head sections in ``world.body`` tables (after a sync).
+
+        Raises TypeError/ValueError, as every call taking a creature id does,
+        for an id that is not a live procedural creature of this Simulation.
+        """
+        heads = [self._creature(b).head for b in ids]
+        self._sync()
+        return np.array([self.world.body_row[e] for e in heads], np.int64)
+
+    def animated_rows(self, ids) -> np.ndarray:
+        """Rows ``(n,)`` of keyframe creatures in ``world.animated`` tables (after a sync).
+
+        Raises TypeError for an id that is not an int, ValueError for one that is
+        not a live keyframe creature of this Simulation.
+        """
+        entities = []
+        for a in ids:
+            if isinstance(a, bool) or not isinstance(a, (int, np.integer)):
+                raise TypeError(f"ids must hold ids returned by spawn_animated, got {a!r}")
+            if int(a) not in self._animated:
+                raise ValueError(f"id {a!r} is not a live animated creature of this Simulation")
+            entities.append(self._animated[int(a)].entity)
+        self._sync()
+        rows = np.searchsorted(self.world.animated_entities, entities)
+        return np.asarray(rows, np.int64)
+
+    def creature_of(self, entity: int) -> int:
+        """The creature id owning an esper entity of this world (a body section, limb or keyframe entity).
+
+        Raises TypeError for a non-int, ValueError for an entity that belongs to no creature here.
+        """
+        if isinstance(entity, bool) or not isinstance(entity, (int, np.integer)):
+            raise TypeError(f"entity must be an esper entity id (int), got {entity!r}")
+        e = int(entity)
+        if not self._owns(self._entity_owner.get(e), e):
+            # esper never reuses an entity id within a world, so a rebuilt map stays right until
+            # a creature is despawned or the world restored; _owns catches both.
+            owner: dict[int, int] = {}
+            for cid, made in self._creatures.items():
+                for part in (*made.bodies, *made.limbs):
+                    owner[part] = cid
+            for cid, anim in self._animated.items():
+                owner[anim.entity] = cid
+            self._entity_owner = owner
+        cid = self._entity_owner.get(e)
+        if not self._owns(cid, e):
+            raise ValueError(f"entity {entity!r} belongs to no creature of this Simulation")
+        return cid
+
+    def _owns(self, cid: int | None, entity: int) -> bool:
+        if cid in self._creatures:
+            made = self._creatures[cid]
+            return entity in made.bodies or entity in made.limbs
+        return cid in self._animated and self._animated[cid].entity == entity
 
     def entities(self, body: int) -> dict[str, tuple[int, ...]]:
         """The esper entities of a creature in this simulation's world: ``bodies`` (head first) and ``limbs``."""

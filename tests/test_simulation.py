@@ -277,3 +277,31 @@ def test_a_hip_on_a_ridge_over_a_deep_valley_brings_the_body_down_until_its_feet
     sim.drive(body, turn=1.0)
     sim.run(0.5)
     assert sim.metrics(body)["foot_skate_max_m"] == 0.0
+
+
+def test_renderer_lookups_map_creature_ids_to_packed_rows_and_entities_back_to_ids():
+    from components import Transform
+
+    sim = Simulation(Terrain.flat(40))
+    spider = sim.spawn("spider", x=3.0, z=-2.0)
+    crab = sim.spawn("alien_crab", x=-4.0, z=5.0)
+    twin = sim.spawn_animated("spider", clip="walk", x=8.0, z=1.0)
+    sim.sync()
+    w = sim.world
+    rows = sim.body_rows([spider, crab])
+    np.testing.assert_allclose(w.body[Transform].position[rows][:, [0, 2]], [[3.0, -2.0], [-4.0, 5.0]])
+    (arow,) = sim.animated_rows([twin])
+    np.testing.assert_allclose(w.animated[Transform].position[arow][[0, 2]], [8.0, 1.0])
+    parts = sim.entities(crab)
+    assert {sim.creature_of(e) for e in (*parts["bodies"], *parts["limbs"])} == {crab}
+    assert sim.creature_of(int(w.animated_entities[arow])) == twin
+    sim.despawn(crab)
+    with pytest.raises(ValueError, match="belongs to no creature"):
+        sim.creature_of(parts["limbs"][0])
+    with pytest.raises(ValueError, match="despawned"):
+        sim.body_rows([crab])
+    with pytest.raises(ValueError, match="not a live animated creature"):
+        sim.animated_rows([spider])
+    with pytest.raises(TypeError):
+        sim.creature_of("limb")
+    sim.step()  # the world still runs after refused calls
