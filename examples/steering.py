@@ -70,7 +70,8 @@ def main(seconds: float = 14.0) -> dict:
     bodies = {name: sim.spawn(name, x=0.0 if name == "spider" else 3.0, z=0.0) for name in goals}
     with sim.esper_world():
         for name, body in bodies.items():
-            esper.add_component(body, SteerTo(goals[name]))
+            head = sim.entities(body)["bodies"][0]  # creature ids are the Simulation's; esper wants the entity
+            esper.add_component(head, SteerTo(goals[name]))
     sim.add_system(Steering(sim.world), priority=priority_between(ArcLimit, Movement))
     sim.run(seconds=seconds)
     out = {}

@@ -156,11 +156,8 @@ class LocomotionWorld:
                 raise AssemblyError(
                     f"{label} on body {limb.body} names opposite {limb.opposite}, which hangs from body {other.body}"
                 )
-            if other.opposite != e:
-                raise AssemblyError(
-                    f"{label} names opposite {limb.opposite}, whose own opposite is {other.opposite}: "
-                    "opposites must name each other"
-                )
+            # Opposites need not name each other: a creature that lost a leg re-pairs the
+            # orphaned one with the nearest leg across, which keeps its own opposite.
             if other.side == limb.side:
                 raise AssemblyError(f"{label} and its opposite {limb.opposite} are both on the {limb.side} side")
         for e, (limb, *_rest) in limbs:

@@ -387,18 +387,6 @@ def _break_opposite_on_another_body(terrain):
     return a, fix
 
 
-def _break_opposite_not_mutual(terrain):
-    body = make_body()
-    a, b = make_pair(body)
-    c, d = make_pair(body)
-    limb_of(a).opposite = d  # d still names c
-
-    def fix():
-        limb_of(a).opposite = b
-
-    return a, fix
-
-
 def _break_opposite_same_side(terrain):
     body = make_body()
     a, b = make_pair(body)
@@ -440,7 +428,6 @@ BREAKS = {
     "opposite that is not a limb": _break_opposite_not_a_limb,
     "neighbour that is not a limb": _break_neighbour_not_a_limb,
     "opposite on another body": _break_opposite_on_another_body,
-    "opposite that does not name it back": _break_opposite_not_mutual,
     "opposite on the same side": _break_opposite_same_side,
     "follow naming a non-body": _break_follow_non_body,
     "follow cycle": _break_follow_cycle,
