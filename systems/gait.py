@@ -26,7 +26,6 @@ from __future__ import annotations
 import numpy as np
 
 from components import Body, Limb, TipConstraint, Transform, Weight
-from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.gait import pair_tilt, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from systems.base import LocomotionSystem
@@ -57,8 +56,10 @@ class Gait(LocomotionSystem):
         pos, yaw = T.position, T.yaw
         w.com = self._centre_of_mass(w)
 
-        pitch_t = self._tilt(w, w.pitch_pairs, "pitch")
-        roll_t = self._tilt(w, w.roll_pairs, "roll", pitch_t)
+        # Ground contacts only: a foot in the air counts where it will land.
+        anchors = w.anchors() if w.L else np.zeros((0, 3))
+        pitch_t = self._tilt(w, anchors, w.pitch_pairs, "pitch")
+        roll_t = self._tilt(w, anchors, w.roll_pairs, "roll", pitch_t)
         tc = w.limb[TipConstraint]
         lb = w.limb_body
         in_air = np.bincount(lb, weights=(~tc.planted).astype(float), minlength=w.B)
@@ -70,21 +71,22 @@ class Gait(LocomotionSystem):
         ground, hit = w.terrain.ground_at(w.com[:, 0], w.com[:, 2])
         y1 = np.where(hit, pos[:, 1] + (ground + P.ride_height - pos[:, 1]) * alpha, pos[:, 1])
 
+        scale = np.ones(w.B)
+        p1 = pos.copy()
+        p1[:, 1] = y1
+        R1 = w.body_rotation(yaw, pitch1, roll1)
         if w.L:
-            R0 = body_rotation(yaw, T.pitch, T.roll)
-            R1 = body_rotation(yaw, pitch1, roll1)
-            p1 = pos.copy()
-            p1[:, 1] = y1
+            R0 = w.body_rotation(yaw, T.pitch, T.roll)
             r_min, r_max = w.reach_band(P.stretch_limit[lb])
-            t = max_fraction_in_annulus(w.hips(pos, R0), w.hips(p1, R1), w.anchors(), r_min, r_max)
-            scale = np.ones(w.B)
+            t = max_fraction_in_annulus(w.hips(pos, R0), w.hips(p1, R1), anchors, r_min, r_max)
             np.minimum.at(scale, lb, t)
-        else:
-            scale = np.ones(w.B)
-        T.pitch[:] += (pitch1 - T.pitch) * scale
-        T.roll[:] += (roll1 - T.roll) * scale
-        pos[:, 1] += (y1 - pos[:, 1]) * scale
-        T.rotation[:] = body_rotation(yaw, T.pitch, T.roll)
+        # A change not shortened lands exactly on its target values (and on the
+        # rotation and hips already computed for them).
+        whole = scale >= 1.0
+        T.pitch[:] = np.where(whole, pitch1, T.pitch + (pitch1 - T.pitch) * scale)
+        T.roll[:] = np.where(whole, roll1, T.roll + (roll1 - T.roll) * scale)
+        pos[:, 1] = np.where(whole, y1, pos[:, 1] + (y1 - pos[:, 1]) * scale)
+        T.rotation[:] = R1 if whole.all() else w.body_rotation(yaw, T.pitch, T.roll)
 
     @staticmethod
     def _centre_of_mass(w) -> np.ndarray:
@@ -102,17 +104,15 @@ class Gait(LocomotionSystem):
         return np.where(ok[:, None], sums / np.where(ok, total, 1.0)[:, None], T.position)
 
     @staticmethod
-    def _tilt(w, pairs: np.ndarray, axis: str, pitch=None) -> np.ndarray:
+    def _tilt(w, anchors: np.ndarray, pairs: np.ndarray, axis: str, pitch=None) -> np.ndarray:
         """Weighted mean pair angle per body; 0 for bodies with no informative pair."""
         if len(pairs) == 0:
             return np.zeros(w.B)
         a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
-        # Ground contacts only: a foot in the air counts where it will land. (A centipede
-        # section's pairs reach into the next section, whose feet may be mid-step.)
-        tips = w.anchors()
+        # (A centipede section's pairs reach into the next section, whose feet may be mid-step.)
         threshold = w.body[Body].realignment_threshold[body]
         angle, spread = pair_tilt(
-            tips[a], tips[b], w.body[Transform].yaw[body], axis, threshold, None if pitch is None else pitch[body]
+            anchors[a], anchors[b], w.body[Transform].yaw[body], axis, threshold, None if pitch is None else pitch[body]
         )
         wl = w.limb[Weight].value
         weight = 0.5 * (wl[a] + wl[b]) * (spread > MIN_SPREAD)

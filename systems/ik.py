@@ -39,7 +39,8 @@ class IK(LocomotionSystem):
         def world(v):
             return transform_rows(T.rotation, T.position, lb, v)
 
-        root, mid0, tip0, hint = world(w.rest_root), world(w.rest_mid), world(w.rest_tip), world(limb.hint)
+        # The hips Gait's final pose already placed (w.hips remembers them).
+        root, mid0, tip0, hint = w.hips(), world(w.rest_mid), world(w.rest_tip), world(limb.hint)
         goal = w.limb[TipConstraint].position
         mid, tip = solve_two_bone(root, mid0, tip0, goal, hint, check=False)
         d = norm(goal - root)

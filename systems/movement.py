@@ -24,7 +24,6 @@ from ecs_loco.core.vec import dot, norm
 
 from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
-from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.reach import max_fraction_in_annulus
 from systems.base import LocomotionSystem
 
@@ -44,7 +43,7 @@ class Movement(LocomotionSystem):
         "TipConstraint.planted",
         "TipConstraint.destination",
     )
-    writes = ("Transform.position (x, z)", "Transform.yaw", "Motion.*")
+    writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*")
 
     def run(self, w) -> None:
         if w.B == 0:
@@ -96,6 +95,9 @@ class Movement(LocomotionSystem):
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
         pos1, yaw1, held = self._guard(w, hips0, anchors, pos0, yaw0, pos1, yaw1)
         scale = np.where(held, 0.0, scale)
+        # The rotation that matches the new heading: Anchoring and Stepping place hips with it
+        # (w.hips remembers the ones the exact check computed when no body was held back).
+        T.rotation[:] = w.body_rotation(yaw1, T.pitch, T.roll)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
         M.velocity[:] = vel
@@ -129,7 +131,7 @@ class Movement(LocomotionSystem):
     @staticmethod
     def _hips(w, pos, yaw):
         T = w.body[Transform]
-        return w.hips(pos, body_rotation(yaw, T.pitch, T.roll))
+        return w.hips(pos, w.body_rotation(yaw, T.pitch, T.roll))
 
     def _reach_scale(self, w, hips0, anchors, pos1, yaw1) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""

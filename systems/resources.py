@@ -29,9 +29,9 @@ from components import (
     Transform,
     Weight,
 )
-from ecs_loco.core.chain import place_joints
+from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
-from ecs_loco.core.frames import transform_rows
+from ecs_loco.core.frames import body_rotation, transform_rows
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -39,6 +39,9 @@ ANIMATED_COMPONENTS = (KeyframeAnimation, Transform)
 
 #: Fraction of a leg's span (reach − minimum reach) kept clear of full folding.
 FOLD_MARGIN = 0.05
+
+#: How many body poses :meth:`LocomotionWorld.hips` and :meth:`LocomotionWorld.body_rotation` remember.
+MEMO_POSES = 3
 
 #: Weights below this divide speeds as if they were this (a weight of 0 would divide by zero).
 MIN_WEIGHT = 0.1
@@ -85,6 +88,8 @@ class LocomotionWorld:
         self.generation = 0
         self._seen: tuple | None = None
         self._seen_ids: tuple | None = None
+        self._hips_memo = _Memo(MEMO_POSES)
+        self._rotation_memo = _Memo(MEMO_POSES)
         self._empty()
 
     # ------------------------------------------------------------------ packing
@@ -255,6 +260,12 @@ class LocomotionWorld:
         self.inner_joint = qi.astype(np.int64)
         self.inner_segment = seg
         self.inner_local = np.stack([(d * u).sum(-1), (d * v).sum(-1), (d * n).sum(-1)], axis=-1).reshape(-1, 3)
+        # One layout on every limb (a crowd of one kind): joints are placed with slices.
+        uniform = L > 0 and bool(np.all(counts == jmax)) and bool(np.all(mids == mids[0]))
+        self._uniform_layout = None
+        if uniform:
+            Q = len(li) // L
+            self._uniform_layout = (int(mids[0]), qi[:Q].copy(), seg[:Q].copy(), self.inner_local.reshape(L, Q, 3))
 
     def _derive_pairs(self, limb_objs) -> None:
         """Left-right pairs (limb, opposite) and front-hind pairs (same-side neighbours)."""
@@ -347,6 +358,9 @@ class LocomotionWorld:
         def fallback(rows):
             return transform_rows(body_rotation, np.zeros((self.B, 3)), self.limb_body[rows], self.rest_normal[rows])
 
+        if self._uniform_layout is not None:
+            mid_slot, slots, segments, local = self._uniform_layout
+            return place_joints_uniform(root, mid, tip, mid_slot, self.rest_joints.shape[1], slots, segments, local, fallback)
         return place_joints(
             root, mid, tip, self.mid_row, self.rest_joints.shape[1], self.inner_limb, self.inner_joint,
             self.inner_segment, self.inner_local, fallback,
@@ -368,11 +382,62 @@ class LocomotionWorld:
         return self.min_reach + FOLD_MARGIN * span, np.minimum(stretch_limit, 1.0) * self.reach
 
     def hips(self, position=None, rotation=None) -> np.ndarray:
-        """``(L, 3)`` world hip positions for body poses (default: the current ones)."""
+        """``(L, 3)`` world hip positions for body poses (default: the current ones).
+
+        Read-only: the result may be shared. Several systems need the hips of
+        the same pose in one tick (Movement's result is what Anchoring,
+        Stepping and Gait start from, and Gait's what IK and next tick's
+        Movement start from), so the last few poses are remembered, keyed by
+        their exact values (comparing 12 numbers a body costs a tenth of the
+        transform).
+        """
         T = self.body[Transform]
-        position = T.position if position is None else position
-        rotation = T.rotation if rotation is None else rotation
-        return transform_rows(rotation, position, self.limb_body, self.rest_root)
+        position = T.position if position is None else np.asarray(position, np.float64)
+        rotation = T.rotation if rotation is None else np.asarray(rotation, np.float64)
+        key = (position, rotation)
+        found = self._hips_memo.get(self.generation, key)
+        if found is None:
+            found = self._hips_memo.put(self.generation, key, transform_rows(rotation, position, self.limb_body, self.rest_root))
+        return found
+
+    def body_rotation(self, yaw, pitch, roll) -> np.ndarray:
+        """:func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like :meth:`hips`.
+
+        Read-only. Movement needs the rotation Gait made last tick, and Gait
+        the one Movement made this tick.
+        """
+        key = tuple(np.asarray(a, np.float64) for a in (yaw, pitch, roll))
+        found = self._rotation_memo.get(self.generation, key)
+        if found is None:
+            found = self._rotation_memo.put(self.generation, key, body_rotation(*key))
+        return found
+
+
+class _Memo:
+    """The last few results of a function of arrays, keyed by the arrays' exact values.
+
+    Keys and results are copied in, and results handed out read-only, so no
+    caller can change what another one will be given.
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.entries: list[tuple] = []
+
+    def get(self, generation: int, key: tuple):
+        for k, (gen, arrays, value) in enumerate(self.entries):
+            if gen == generation and all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(arrays, key)):
+                if k:
+                    self.entries.insert(0, self.entries.pop(k))
+                return value
+        return None
+
+    def put(self, generation: int, key: tuple, value) -> np.ndarray:
+        value = np.array(value, np.float64)
+        value.flags.writeable = False
+        self.entries.insert(0, (generation, tuple(np.array(a, np.float64) for a in key), value))
+        del self.entries[self.size:]
+        return value
 
 
 def _padded_adjacency(edges: np.ndarray, n: int) -> np.ndarray:

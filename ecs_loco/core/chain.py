@@ -56,3 +56,65 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
         a, b, c = inner_local[:, 0:1], inner_local[:, 1:2], inner_local[:, 2:3]
         joints[i, inner_joint] = s0 + a * u + b * v + c * n
     return joints
+
+
+# Written for speed: a crowd of one creature kind has the same joint layout on
+# every limb, so each inner joint slot is a plain slice of the ``(L, J, 3)``
+# array instead of a fancy-indexed scatter, the bend normal is computed once per
+# limb (not once per inner joint), and the arithmetic runs on contiguous x, y, z
+# rows of ``(3, L)`` copies: numpy multiplies two contiguous ``(L,)`` rows about
+# twice as fast as two strided columns, and ten times as fast as it broadcasts
+# an ``(L, 1)`` factor over ``(L, 3)``. Same result, bit for bit, as
+# :func:`place_joints` on the same layout (tests/test_fast_kernels.py).
+
+
+def _rows_cross(a, b):
+    """Cross products of ``(3, N)`` row-stacked vectors."""
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _rows_unit(v):
+    """``v / max(|v|, 1e-12)`` for ``(3, N)`` rows (in place), and ``|v|``."""
+    length = v[0] * v[0]
+    length += v[1] * v[1]
+    length += v[2] * v[2]
+    np.sqrt(length, out=length)
+    v /= np.maximum(length, 1e-12)
+    return v, length
+
+
+def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inner_segment, inner_local, fallback_normal):
+    """:func:`place_joints` for limbs that all share one layout: ``(L, J, 3)`` joints.
+
+    Every limb has ``joint_slots`` joints (no padding), its mid joint in slot
+    ``mid_slot``, and its other inner joints in slots ``inner_slots`` ``(Q,)``
+    on segments ``inner_segment`` ``(Q,)`` (0: root→mid, 1: mid→tip), at
+    segment-frame coordinates ``inner_local`` ``(L, Q, 3)``. ``fallback_normal``
+    as in :func:`place_joints` (an ``(L, 3)`` array or a callable on limb rows).
+    """
+    root, mid, tip = (np.asarray(x, np.float64) for x in (root, mid, tip))
+    slots = [tip] * joint_slots
+    slots[0], slots[mid_slot] = root, mid
+    if len(inner_slots):
+        rT, mT, tT = (np.ascontiguousarray(x.T) for x in (root, mid, tip))
+        upper = mT - rT
+        lower = tT - mT
+        n, n_len = _rows_unit(_rows_cross(upper, lower))
+        straight = n_len <= 1e-9
+        if straight.any():
+            rows = np.flatnonzero(straight)
+            n[:, rows] = (fallback_normal(rows) if callable(fallback_normal) else fallback_normal[rows]).T
+        frames = {}
+        for q, seg, loc in zip(inner_slots.tolist(), inner_segment.tolist(), np.moveaxis(inner_local, 1, 0)):
+            if seg not in frames:
+                u, _ = _rows_unit(upper.copy() if seg == 0 else lower.copy())
+                frames[seg] = (rT if seg == 0 else mT, u, _rows_cross(n, u))
+            s0, u, v = frames[seg]
+            a, b, c = (np.ascontiguousarray(loc[:, k]) for k in range(3))
+            p = a * u
+            p += s0
+            p += b * v
+            p += c * n
+            slots[q] = p.T
+    # One pass over the output: the slots are interleaved row by row.
+    return np.stack(slots, axis=1)

@@ -1,9 +1,10 @@
 """Row-wise dot products and lengths of ``(..., 3)`` arrays.
 
-Written for speed: on this project's hot path (8,000 rows) ``(a * b).sum(-1)``
-and ``np.linalg.norm(a, axis=-1)`` each take ~150 µs, because numpy reduces
-a length-3 last axis slowly; ``einsum`` takes ~50 µs for the same result.
-A tick calls these a few dozen times.
+Written for speed: on this project's hot path (8,000 rows) numpy reduces a
+length-3 last axis slowly: ``(a * b).sum(-1)`` and ``np.linalg.norm(a, axis=-1)``
+take ~150 µs, ``einsum`` ~45 µs, while adding the three column products
+(strided views, no reduction) takes ~15 µs. A tick calls these a few dozen
+times. Other lengths of the last axis fall back to ``einsum``.
 """
 
 from __future__ import annotations
@@ -13,9 +14,17 @@ import numpy as np
 
 def dot(a, b) -> np.ndarray:
     """Row-wise dot product over the last axis: ``(..., n), (..., n) -> (...)``."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    if a.shape[-1:] == (3,) and b.shape[-1:] == (3,):
+        out = a[..., 0] * b[..., 0]
+        out += a[..., 1] * b[..., 1]  # the first product already has the broadcast shape
+        out += a[..., 2] * b[..., 2]
+        return out
     return np.einsum("...i,...i->...", a, b)
 
 
 def norm(a) -> np.ndarray:
     """Row-wise Euclidean length over the last axis: ``(..., n) -> (...)``."""
-    return np.sqrt(np.einsum("...i,...i->...", a, a))
+    d = dot(a, a)
+    return np.sqrt(d, out=d) if isinstance(d, np.ndarray) and d.ndim else np.sqrt(d)
