@@ -28,6 +28,7 @@ class ArcLimit(LocomotionSystem):
     def __init__(self, world) -> None:
         super().__init__(world)
         self._angles = sample_angles(ARC_SAMPLES)
+        self._sin, self._cos = np.sin(self._angles)[None, :], np.cos(self._angles)[None, :]
 
     def run(self, w) -> None:
         if w.B == 0:
@@ -35,14 +36,19 @@ class ArcLimit(LocomotionSystem):
         T = w.body[Transform]
         circle = w.body[AwarenessCircle]
         pos, yaw = T.position, T.yaw
-        ang = yaw[:, None] + self._angles[None, :]
-        r = circle.radius[:, None]
-        sx = pos[:, 0:1] + r * np.sin(ang)
-        sz = pos[:, 2:3] + r * np.cos(ang)
-        g0, hit0 = w.terrain.ground_at(pos[:, 0], pos[:, 2])
+        # sin and cos of yaw + sample angle by the angle-sum identities: B pairs of
+        # trigonometric calls instead of B·ARC_SAMPLES (the samples' own are constant).
+        r = circle.radius
+        rs, rc = r * np.sin(yaw), r * np.cos(yaw)
+        sx = pos[:, 0:1] + (rs[:, None] * self._cos + rc[:, None] * self._sin)
+        sz = pos[:, 2:3] + (rc[:, None] * self._cos - rs[:, None] * self._sin)
+        g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2])
         g, hit = w.terrain.ground_at(sx, sz)
         limit = w.max_chain[:, None]
         blocked = ~hit | (np.abs(g - g0[:, None]) > limit)
+        if not w.terrain.has_walls:
+            circle.blocked[:] = blocked
+            return
         probe = PROBE_HEIGHT * w.body[Body].ride_height
         a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)
         b = np.stack([sx, g + probe[:, None], sz], axis=-1)

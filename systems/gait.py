@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from components import Body, Limb, TipConstraint, Transform, Weight
-from ecs_loco.core.gait import pair_tilt, weighted_mean_by_group
+from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from systems.base import LocomotionSystem
 
@@ -58,8 +58,10 @@ class Gait(LocomotionSystem):
 
         # Ground contacts only: a foot in the air counts where it will land.
         anchors = w.anchors() if w.L else np.zeros((0, 3))
-        pitch_t = self._tilt(w, anchors, w.pitch_pairs, "pitch")
-        roll_t = self._tilt(w, anchors, w.roll_pairs, "roll", pitch_t)
+        # Sines of each body's angles once, gathered per pair (a spider has ten pairs).
+        yaw_cs = (np.cos(yaw), np.sin(yaw))
+        pitch_t = self._tilt(w, anchors, yaw_cs, w.pitch_pairs, "pitch")
+        roll_t = self._tilt(w, anchors, yaw_cs, w.roll_pairs, "roll", (np.cos(pitch_t), np.sin(pitch_t)))
         tc = w.limb[TipConstraint]
         lb = w.limb_body
         in_air = np.bincount(lb, weights=(~tc.planted).astype(float), minlength=w.B)
@@ -104,15 +106,19 @@ class Gait(LocomotionSystem):
         return np.where(ok[:, None], sums / np.where(ok, total, 1.0)[:, None], T.position)
 
     @staticmethod
-    def _tilt(w, anchors: np.ndarray, pairs: np.ndarray, axis: str, pitch=None) -> np.ndarray:
-        """Weighted mean pair angle per body; 0 for bodies with no informative pair."""
+    def _tilt(w, anchors: np.ndarray, yaw_cs, pairs: np.ndarray, axis: str, pitch_cs=None) -> np.ndarray:
+        """Weighted mean pair angle per body; 0 for bodies with no informative pair.
+
+        ``yaw_cs``, ``pitch_cs``: ``(cos, sin)`` of each body's yaw and (for roll) target pitch.
+        """
         if len(pairs) == 0:
             return np.zeros(w.B)
         a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
         # (A centipede section's pairs reach into the next section, whose feet may be mid-step.)
         threshold = w.body[Body].realignment_threshold[body]
-        angle, spread = pair_tilt(
-            anchors[a], anchors[b], w.body[Transform].yaw[body], axis, threshold, None if pitch is None else pitch[body]
+        angle, spread = pair_tilt_cs(
+            anchors[a], anchors[b], yaw_cs[0][body], yaw_cs[1][body], axis, threshold,
+            None if pitch_cs is None else (pitch_cs[0][body], pitch_cs[1][body]),
         )
         wl = w.limb[Weight].value
         weight = 0.5 * (wl[a] + wl[b]) * (spread > MIN_SPREAD)

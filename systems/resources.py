@@ -426,7 +426,7 @@ class _Memo:
 
     def get(self, generation: int, key: tuple):
         for k, (gen, arrays, value) in enumerate(self.entries):
-            if gen == generation and all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(arrays, key)):
+            if gen == generation and all(a is b or (a.shape == b.shape and (a == b).all()) for a, b in zip(arrays, key)):
                 if k:
                     self.entries.insert(0, self.entries.pop(k))
                 return value

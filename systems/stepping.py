@@ -78,11 +78,14 @@ class Stepping(LocomotionSystem):
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
         want = planted & tg.grounded & tg.traversable & trigger
 
+        # Only limbs that want to step are checked against their conflicts (a few a tick).
         air = ~planted
-        nb = w.conflicts
+        idx = np.flatnonzero(want)
+        nb = w.conflicts[idx]
         busy = np.any((nb >= 0) & air[np.maximum(nb, 0)], axis=1)
-        cand = want & ~busy
-        idx = np.flatnonzero(cand)
+        idx = idx[~busy]
+        cand = np.zeros(w.L, bool)
+        cand[idx] = True
         if len(idx):
             b = lb[idx]
             sprint = w.body[MovementIntent].sprint[b]
@@ -106,7 +109,8 @@ class Stepping(LocomotionSystem):
             for h in (hip, hip_now):
                 landing = norm(dest - h)
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
-            ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
+            if w.terrain.has_walls:
+                ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False
             idx, duration, dest = idx[ok], duration[ok], dest[ok]
         start = cand & ~self._outranked(w, cand, np.maximum(dist / step_size, stretch / REACH_TRIGGER))
@@ -146,10 +150,16 @@ class Stepping(LocomotionSystem):
 
     @staticmethod
     def _outranked(w, cand: np.ndarray, claim: np.ndarray) -> np.ndarray:
-        """Candidates that a conflicting candidate (opposite or neighbour) beats this tick."""
-        rows = np.arange(w.L)
-        nb = w.conflicts
+        """Candidates that a conflicting candidate (opposite or neighbour) beats this tick.
+
+        ``(L,)``; only candidate rows are examined (False elsewhere).
+        """
+        rows = np.flatnonzero(cand)
+        nb = w.conflicts[rows]
         valid = nb >= 0
         o = np.maximum(nb, 0)
-        beats = (claim[o] > claim[:, None]) | ((claim[o] == claim[:, None]) & (o < rows[:, None]))
-        return np.any(valid & cand[o] & beats, axis=1)
+        mine = claim[rows][:, None]
+        beats = (claim[o] > mine) | ((claim[o] == mine) & (o < rows[:, None]))
+        out = np.zeros(w.L, bool)
+        out[rows] = np.any(valid & cand[o] & beats, axis=1)
+        return out

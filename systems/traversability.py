@@ -28,6 +28,9 @@ class Traversability(LocomotionSystem):
         if w.L == 0:
             return
         tg = w.limb[Target]
+        if not w.terrain.has_walls:
+            tg.traversable[:] = True
+            return
         a = w.com[w.limb_body]
         b = a + TRIM * (tg.position - a)
         tg.traversable[:] = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position)

@@ -18,7 +18,7 @@ def foothold(terrain, x, z) -> tuple[np.ndarray, np.ndarray]:
     ``ok`` is False off the terrain and where the heightfield is steeper than
     :data:`MAX_FOOTHOLD_SLOPE_DEG` (walkable box tops and rock caps count as level).
     """
-    y, hit = terrain.ground_at(x, z)
-    on_field = np.abs(y - terrain.height_at(x, z)) < 1e-9
-    steep = terrain.normal_at(x, z)[..., 1] < _MIN_NORMAL_Y
+    y, hit, field, normal = terrain.ground_and_field(x, z)
+    on_field = np.abs(y - field) < 1e-9
+    steep = normal[..., 1] < _MIN_NORMAL_Y
     return y, hit & ~(on_field & steep)

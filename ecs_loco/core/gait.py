@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.frames import to_body_yaw
-
 
 def starting_displacement(n: int, step_size: float) -> np.ndarray:
     """Forward offsets ``(n,)`` of thesis Appendix II for limbs in alternating order.
@@ -41,15 +39,29 @@ def pair_tilt(a, b, yaw, axis: str, threshold, pitch=None) -> tuple[np.ndarray, 
     before a roll is measured: on a slope, left and right feet that are not
     side by side differ in height because of the slope, not because of roll.
     """
-    d = to_body_yaw(yaw, np.asarray(a, np.float64) - np.asarray(b, np.float64))
-    if pitch is not None:
-        c, s = np.cos(pitch), np.sin(pitch)
-        dy, dz = d[..., 1], d[..., 2]
-        d = np.stack([d[..., 0], c * dy - s * dz, s * dy + c * dz], axis=-1)
+    yaw = np.asarray(yaw, np.float64)
+    pitch_cs = None if pitch is None else (np.cos(pitch), np.sin(pitch))
+    return pair_tilt_cs(a, b, np.cos(yaw), np.sin(yaw), axis, threshold, pitch_cs)
+
+
+def pair_tilt_cs(a, b, cos_yaw, sin_yaw, axis: str, threshold, pitch_cs=None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pair_tilt` given the cosines and sines of ``yaw`` (and ``pitch_cs = (cos, sin)`` of ``pitch``).
+
+    Bit for bit the same result. For speed: a body's many pairs share its
+    angles, so the caller takes the sines once per body and gathers them.
+    """
     if axis not in ("pitch", "roll"):
         raise ValueError(f"axis must be 'pitch' or 'roll', got {axis!r}")
-    along = d[..., 2] if axis == "pitch" else d[..., 0]
-    dy = d[..., 1]
+    v = np.asarray(a, np.float64) - np.asarray(b, np.float64)
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    # The yaw-only body frame (to_body_yaw), written out on the columns.
+    dx = cos_yaw * x - sin_yaw * z
+    dy = y
+    dz = sin_yaw * x + cos_yaw * z
+    if pitch_cs is not None:
+        c, s = pitch_cs
+        dy, dz = c * dy - s * dz, s * dy + c * dz
+    along = dz if axis == "pitch" else dx
     spread = np.abs(along)
     angle = np.arctan2(dy * np.where(along < 0.0, -1.0, 1.0), spread)
     # Tips one above the other say nothing about this axis (and have no sign).

@@ -55,5 +55,34 @@ def max_fraction_outside(h0, h1, p, radius) -> np.ndarray:
 
 
 def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
-    """Largest ``t`` keeping ``r_min <= |hip − p| <= r_max`` along the move (see both kernels above)."""
-    return np.minimum(max_fraction_within(h0, h1, p, r_max), max_fraction_outside(h0, h1, p, r_min))
+    """Largest ``t`` keeping ``r_min <= |hip − p| <= r_max`` along the move (see both kernels above).
+
+    Equal, bit for bit, to ``minimum(max_fraction_within(h0, h1, p, r_max),
+    max_fraction_outside(h0, h1, p, r_min))``; written for speed (Movement and
+    Gait call it on every limb each tick): the two tests share the move's
+    vectors and dot products instead of computing them twice.
+    """
+    h0 = np.asarray(h0, np.float64)
+    e = h0 - p
+    f = np.asarray(h1, np.float64) - h0
+    a = dot(f, f)
+    b = 2.0 * dot(e, f)
+    ee = dot(e, e)
+    moves = a > 1e-18
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Within r_max.
+        r2 = np.asarray(r_max, np.float64) ** 2
+        c = ee - r2
+        disc = np.maximum(b * b - 4.0 * a * c, 0.0)
+        t_exit = (-b + np.sqrt(disc)) / (2.0 * a)
+        t_in = np.where(moves, np.clip(t_exit, 0.0, 1.0), 1.0)
+        g = e + f
+        t_in = np.where(dot(g, g) - r2 <= 0.0, 1.0, t_in)
+        within = np.where(c <= 0.0, t_in, np.where(b < 0.0, 1.0, 0.0))
+        # Outside r_min.
+        c = ee - np.asarray(r_min, np.float64) ** 2
+        disc = b * b - 4.0 * a * c
+        t_enter = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
+    enters = moves & (disc > 0.0) & (t_enter >= 0.0) & (t_enter <= 1.0)
+    outside = np.where(c >= 0.0, np.where(enters, t_enter, 1.0), np.where(b > 0.0, 1.0, 0.0))
+    return np.minimum(within, outside)

@@ -545,6 +545,11 @@ class Terrain:
         return self._bounds
 
     @property
+    def has_walls(self) -> bool:
+        """Whether any obstacle is untraversable (else :meth:`segment_blocked` is all False)."""
+        return bool(self._wall_boxes.n or self._wall_spheres.n)
+
+    @property
     def obstacles(self) -> np.ndarray:
         """Read-only structured array (``OBSTACLE_DTYPE``), one record per obstacle,
         indexed by the ids that ``add_box`` / ``add_sphere`` return. Fields:
@@ -812,6 +817,27 @@ class Terrain:
             top, _, _ = self._walkable_tops(xf, zf, None, False)
             np.maximum(h, top, out=h)
         return h.reshape(shape), self._inside_flat(xf, zf).reshape(shape)
+
+    def ground_and_field(self, x: Any, z: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(ground, hit, field_height, field_normal)`` at ``(x, z)`` from one cell lookup.
+
+        The same values as :meth:`ground_at`, :meth:`height_at` and
+        :meth:`normal_at` (not smooth) of the same points, which a foothold
+        test needs together; the bilinear cell and its corners are found once
+        instead of three times. ``field_normal`` has shape ``broadcast + (3,)``.
+        """
+        xf, zf, shape = self._xz(x, z)
+        h, n = self._height_normal_flat(xf, zf, False)
+        ground = h
+        if self._walk_boxes.n or self._walk_spheres.n:
+            top, _, _ = self._walkable_tops(xf, zf, None, False)
+            ground = np.maximum(h, top)
+        return (
+            ground.reshape(shape),
+            self._inside_flat(xf, zf).reshape(shape),
+            h.reshape(shape),
+            n.reshape(shape + (3,)),
+        )
 
     def raycast_down(
         self, points: Any, max_distance: Any = np.inf, smooth_normals: bool = False
