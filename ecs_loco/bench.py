@@ -1,17 +1,24 @@
 """``python -m ecs_loco.bench``: how long a tick takes, for crowds of spiders on hills.
 
 For each crowd size, spiders are spawned on a grid over rolling hills and
-driven forward with slowly varied turning; after a warm-up, every tick is
-timed, and every system separately (``time.perf_counter`` around each
-processor; esper's own ``timed_process`` rounds to whole milliseconds). It
-prints a table of medians and writes a JSON with the raw per-tick times and
-the realism metrics of the same runs (recorded in a separate, untimed pass
-so they do not inflate the timings).
+driven forward with slowly varied turning; after a warm-up, ``--repeats``
+blocks of ``--ticks`` ticks are timed, every tick and every system separately
+(``time.perf_counter`` around each processor; esper's own ``timed_process``
+rounds to whole milliseconds), with the process CPU time of each tick beside
+the wall time (the CPU time is what a busy shared machine perturbs least).
+The same sizes are timed for the keyframe baseline (``spawn_animated``
+spiders playing a baked walk) and, at small sizes, for a deliberately naive
+per-creature, per-leg implementation (``benchmarks/naive.py``). It measures
+the memory a spider takes and whether a long run allocates more and more, prints a table of
+medians, and writes a JSON with the raw per-tick times and a PNG plot of cost
+against crowd size, plus the realism metrics of a separate, untimed pass (so
+recording them does not inflate the timings). Progress goes to stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -19,6 +26,7 @@ import platform
 import statistics
 import sys
 import time
+import tracemalloc
 
 import esper
 import numpy as np
@@ -26,36 +34,98 @@ import numpy as np
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.simulation import Simulation
 
-DEFAULT_SIZES = (1, 10, 100, 500, 1000)
+DEFAULT_SIZES = (1, 10, 100, 250, 500, 1000, 2000, 4000)
+SYSTEMS = ("ArcLimit", "Movement", "Anchoring", "Traversability", "Stepping", "Gait", "IK")
+#: The thesis's one Unity spider: about 0.16 ms of frame time (3-5 % of FPS).
+THESIS_MS_PER_SPIDER = 0.16
+TARGET_MS_AT_1000 = 8.0
+SPACING = 4.0
+
+
+class Progress:
+    """One status line on stderr, rewritten in place, with the time since start."""
+
+    def __init__(self, enabled: bool = True) -> None:
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self.t0 = time.perf_counter()
+
+    def __call__(self, text: str) -> None:
+        if not self.enabled:
+            return
+        line = f"[{time.perf_counter() - self.t0:6.1f} s] {text}"
+        if self.tty:
+            print(f"\r\033[K{line}", end="", file=sys.stderr, flush=True)
+        else:  # a log file gets one line per stage
+            print(line, file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        if self.enabled and self.tty:
+            print("\r\033[K", end="", file=sys.stderr, flush=True)
+
+
+def placements(n: int, seed: int = 0) -> tuple[Terrain, list[tuple[float, float, float, float]]]:
+    """Hills big enough for ``n`` creatures on a grid, and ``(x, z, heading_deg, turn)`` for each."""
+    side = max(1, math.ceil(math.sqrt(n)))
+    terrain = Terrain.hills(side * SPACING + 40.0, amplitude=1.0, wavelength=14.0, seed=seed)
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        i, j = divmod(k, side)
+        out.append(((j - (side - 1) / 2) * SPACING, (i - (side - 1) / 2) * SPACING,
+                    float(rng.uniform(0, 360)), float(rng.uniform(-0.3, 0.3))))
+    return terrain, out
 
 
 def crowd(n: int, seed: int = 0, record_metrics: bool = False, creature: str = "spider") -> tuple[Simulation, list[int]]:
     """A Simulation with ``n`` creatures on a grid over hills, each walking forward and turning gently."""
-    spacing = 4.0
-    side = max(1, math.ceil(math.sqrt(n)))
-    size = side * spacing + 40.0
-    terrain = Terrain.hills(size, amplitude=1.0, wavelength=14.0, seed=seed)
+    terrain, places = placements(n, seed)
     sim = Simulation(terrain, seed=seed, record_metrics=record_metrics)
-    rng = np.random.default_rng(seed)
     ids = []
-    for k in range(n):
-        i, j = divmod(k, side)
-        x = (j - (side - 1) / 2) * spacing
-        z = (i - (side - 1) / 2) * spacing
-        b = sim.spawn(creature, x=x, z=z, heading_deg=float(rng.uniform(0, 360)))
-        sim.drive(b, forward=1.0, turn=float(rng.uniform(-0.3, 0.3)))
+    for x, z, heading, turn in places:
+        b = sim.spawn(creature, x=x, z=z, heading_deg=heading)
+        sim.drive(b, forward=1.0, turn=turn)
         ids.append(b)
+    return sim, ids
+
+
+_BAKED: dict[str, object] = {}
+
+
+def animated_crowd(n: int, seed: int = 0, creature: str = "spider") -> tuple[Simulation, list[int]]:
+    """The keyframe baseline: ``n`` creatures playing the baked walk at the same places.
+
+    The walk is baked once per process (baking is the same for every crowd).
+    """
+    from dataclasses import replace
+
+    from ecs_loco.bake import bake_clip
+    from ecs_loco.creatures import reference_creature
+
+    spec = reference_creature(creature)
+    if creature not in _BAKED:
+        _BAKED[creature] = bake_clip(spec.validated(), "walk")
+    spec = replace(spec, clips={**spec.clips, "walk": _BAKED[creature]})
+    terrain, places = placements(n, seed)
+    sim = Simulation(terrain, seed=seed, record_metrics=False)
+    ids = [sim.spawn_animated(spec, "walk", x=x, z=z, heading_deg=h) for x, z, h, _ in places]
     return sim, ids
 
 
 def time_ticks(sim: Simulation, ticks: int) -> tuple[list[float], dict[str, list[float]]]:
     """Time ``ticks`` ticks: total ms per tick and ms per system per tick."""
+    totals, _cpu, per_system = _time_ticks(sim, ticks)
+    return totals, per_system
+
+
+def _time_ticks(sim: Simulation, ticks: int):
     per_system: dict[str, list[float]] = {type(s).__name__: [] for s in sim.systems}
-    totals = []
-    clock = time.perf_counter
+    totals, cpu = [], []
+    clock, cpu_clock = time.perf_counter, time.process_time
     with sim._active():
         procs = list(esper._processors)
         for _ in range(ticks):
+            c0 = cpu_clock()
             t0 = clock()
             esper.clear_dead_entities()
             for p in procs:
@@ -63,31 +133,195 @@ def time_ticks(sim: Simulation, ticks: int) -> tuple[list[float], dict[str, list
                 p.process()
                 per_system[type(p).__name__].append((clock() - a) * 1e3)
             totals.append((clock() - t0) * 1e3)
-    return totals, per_system
+            cpu.append((cpu_clock() - c0) * 1e3)
+    return totals, cpu, per_system
 
 
-def bench_size(n: int, ticks: int, warmup: int, seed: int = 0) -> dict:
-    t0 = time.perf_counter()
-    sim, ids = crowd(n, seed)
-    spawn_s = time.perf_counter() - t0
+def _timed_blocks(sim, ticks: int, warmup: int, repeats: int, progress, label: str) -> dict:
     t0 = time.perf_counter()
     sim.step(1)  # the first tick packs the world
     first_tick_ms = (time.perf_counter() - t0) * 1e3
+    progress(f"{label}: warm-up ({warmup} ticks)")
     sim.step(warmup)
-    totals, per_system = time_ticks(sim, ticks)
-    sim.close()
+    totals, cpu, blocks = [], [], []
+    per_system: dict[str, list[float]] = {}
+    gc_was = gc.isenabled()
+    # ``ticks`` timed ticks in all, split into ``repeats`` blocks (a block's median shows the spread).
+    repeats = max(1, min(repeats, ticks))
+    sizes = [len(b) for b in np.array_split(np.arange(ticks), repeats)]
+    for r, block in enumerate(sizes):
+        progress(f"{label}: timing block {r + 1}/{repeats} ({block} ticks)")
+        gc.collect()
+        gc.disable()  # a collection inside a timed tick measures the collector, not the tick
+        try:
+            t, c, ps = _time_ticks(sim, block)
+        finally:
+            if gc_was:
+                gc.enable()
+        totals += t
+        cpu += c
+        blocks.append(statistics.median(t))
+        for k, v in ps.items():
+            per_system.setdefault(k, []).extend(v)
     return {
-        "spiders": n,
-        "limbs": 8 * n,
-        "ticks": ticks,
-        "spawn_s": spawn_s,
         "first_tick_ms": first_tick_ms,
         "tick_ms_median": statistics.median(totals),
         "tick_ms_p90": float(np.percentile(totals, 90)),
-        "us_per_spider": statistics.median(totals) * 1e3 / n,
+        "block_medians_ms": blocks,
+        "cpu_ms_median": statistics.median(cpu),
         "systems_ms_median": {k: statistics.median(v) for k, v in per_system.items()},
         "tick_ms": totals,
+        "cpu_ms": cpu,
     }
+
+
+def bench_size(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1, progress=None) -> dict:
+    """Procedural crowd of ``n`` spiders: spawn time, first tick, timed ticks."""
+    progress = progress or Progress(False)
+    progress(f"{n} spiders: spawning")
+    t0 = time.perf_counter()
+    sim, _ids = crowd(n, seed)
+    spawn_s = time.perf_counter() - t0
+    try:
+        r = _timed_blocks(sim, ticks, warmup, repeats, progress, f"{n} spiders")
+        limbs = sim.world.L
+    finally:
+        sim.close()
+    r.update({
+        "spiders": n,
+        "limbs": limbs,
+        "ticks": ticks,
+        "spawn_s": spawn_s,
+        "us_per_spider": r["tick_ms_median"] * 1e3 / n,
+        "cpu_us_per_spider": r["cpu_ms_median"] * 1e3 / n,
+    })
+    return r
+
+
+def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1, progress=None) -> dict:
+    """The keyframe baseline at ``n`` spiders (all eight systems installed; only playback has work)."""
+    progress = progress or Progress(False)
+    progress(f"{n} keyframe spiders: spawning")
+    sim, _ids = animated_crowd(n, seed)
+    try:
+        r = _timed_blocks(sim, ticks, warmup, repeats, progress, f"{n} keyframe spiders")
+    finally:
+        sim.close()
+    r.update({"spiders": n, "ticks": ticks, "us_per_spider": r["tick_ms_median"] * 1e3 / n})
+    del r["tick_ms"], r["cpu_ms"]
+    return r
+
+
+def bench_naive(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
+    """The naive per-leg reference (benchmarks/naive.py) at ``n`` spiders."""
+    from benchmarks.naive import NaiveCrowd
+    from ecs_loco.creatures import reference_creature
+
+    progress = progress or Progress(False)
+    progress(f"{n} naive spiders")
+    terrain, places = placements(n, seed)
+    c = NaiveCrowd(reference_creature("spider").validated(), terrain, [(x, z, h) for x, z, h, _ in places])
+    for k, (_x, _z, _h, turn) in enumerate(places):
+        c.drive(k, forward=1.0, turn=turn)
+    c.step(3)
+    wall, cpu = [], []
+    for _ in range(ticks):
+        c0, t0 = time.process_time(), time.perf_counter()
+        c.step(1)
+        wall.append((time.perf_counter() - t0) * 1e3)
+        cpu.append((time.process_time() - c0) * 1e3)
+    med = statistics.median(wall)
+    return {"spiders": n, "ticks": ticks, "tick_ms_median": med, "cpu_ms_median": statistics.median(cpu),
+            "us_per_spider": med * 1e3 / n}
+
+
+def _world_bytes(world) -> int:
+    """Bytes of every numpy array the LocomotionWorld holds (columns, index arrays, caches)."""
+    seen, total = set(), 0
+
+    def add(a):
+        nonlocal total
+        if isinstance(a, np.ndarray) and id(a) not in seen:
+            seen.add(id(a))
+            total += a.nbytes
+
+    for v in vars(world).values():
+        add(v)
+        if isinstance(v, dict):
+            for t in v.values():
+                for col in getattr(t, "columns", {}).values():
+                    add(col)
+    return total
+
+
+def bench_memory(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
+    """Bytes per spider (traced allocations and packed arrays), and allocation growth over ``ticks`` ticks.
+
+    Python-heap growth is measured with tracemalloc between the end of the
+    warm-up and the end of the run, and the resident set size (RSS, from
+    /proc) is sampled every 500 ticks; a steady run ends where it started.
+    """
+    progress = progress or Progress(False)
+    progress(f"memory: {n} spiders")
+    terrain, places = placements(n, seed)
+    sim = Simulation(terrain, seed=seed, record_metrics=False)
+    sim.step(1)  # the systems' one-off set-up is not the spiders'
+    gc.collect()
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    for x, z, heading, turn in places:
+        sim.drive(sim.spawn("spider", x=x, z=z, heading_deg=heading), forward=1.0, turn=turn)
+    sim.step(1)
+    gc.collect()
+    spawned = tracemalloc.get_traced_memory()[0] - base
+    world = _world_bytes(sim.world)
+    warm = 200
+    sim.step(warm)
+    gc.collect()
+    traced0 = tracemalloc.get_traced_memory()[0]
+    tracemalloc.stop()  # tracing slows every allocation; the long run samples RSS instead
+    rss = [(warm, _rss_bytes())]
+    done = warm
+    while done < ticks:
+        k = min(500, ticks - done)
+        sim.step(k)
+        done += k
+        rss.append((done, _rss_bytes()))
+        progress(f"memory: {n} spiders, tick {done}/{ticks}")
+    # Traced again for the last ticks: blocks freed after tracing restarts were not traced,
+    # so the first 100 ticks only settle the books; the next 400 show any growth.
+    tracemalloc.start()
+    sim.step(100)
+    gc.collect()
+    before = tracemalloc.get_traced_memory()[0]
+    sim.step(400)
+    gc.collect()
+    traced_tail = tracemalloc.get_traced_memory()[0] - before
+    tracemalloc.stop()
+    sim.close()
+    r0 = rss[0][1]
+    mid = rss[len(rss) // 2][1]
+    return {
+        "spiders": n,
+        "ticks": ticks,
+        "bytes_per_spider_traced": spawned / n,  # everything a spawned, packed spider allocates
+        "bytes_per_spider_arrays": world / n,
+        "traced_after_warmup_bytes": traced0 - base,
+        "traced_growth_over_400_ticks_bytes": traced_tail,
+        "rss_bytes": rss,
+        "rss_growth_second_half_bytes": rss[-1][1] - mid,
+        "rss_growth_bytes": rss[-1][1] - r0,
+    }
+
+
+def _rss_bytes() -> int:
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except OSError:  # not Linux: peak RSS is the best we have
+        import resource
+
+        return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
 
 
 def metrics_pass(n: int, seconds: float, seed: int = 0) -> dict:
@@ -109,54 +343,157 @@ def metrics_pass(n: int, seconds: float, seed: int = 0) -> dict:
     return {"spiders": n, "seconds": seconds, "worst": worst}
 
 
+def plot(out: dict, path: str) -> None:
+    """Median tick (and per-spider cost) against crowd size, log-log, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.2), dpi=90)
+    series = [("procedural (7 systems)", out["results"], "o-", "tick_ms_median"),
+              ("procedural, CPU time", out["results"], ".:", "cpu_ms_median"),
+              ("keyframe baseline", out.get("keyframe") or [], "s--", "tick_ms_median"),
+              ("naive per-leg (benchmarks/naive.py)", out.get("naive") or [], "^-.", "tick_ms_median")]
+    for label, rows, style, key in series:
+        if rows:
+            n = [r["spiders"] for r in rows]
+            ax.plot(n, [r[key] for r in rows], style, label=label)
+            ax2.plot(n, [r[key] * 1e3 / r["spiders"] for r in rows], style, label=label)
+    sizes = [r["spiders"] for r in out["results"]]
+    lo, hi = min(sizes + [1]), max(sizes + [1000])
+    ax.plot([1000], [TARGET_MS_AT_1000], "r*", markersize=12, label="target: 8 ms at 1,000")
+    ax2.axhline(THESIS_MS_PER_SPIDER * 1e3, color="grey", lw=1, ls="--")
+    ax2.text(lo, THESIS_MS_PER_SPIDER * 1e3 * 1.1, "thesis: 0.16 ms for one Unity spider", fontsize=8, color="grey")
+    for a in (ax, ax2):
+        a.set_xscale("log")
+        a.set_yscale("log")
+        a.set_xlim(lo * 0.8, hi * 1.25)
+        a.grid(True, which="both", alpha=0.3)
+        a.set_xlabel("spiders (8 legs each)")
+    ax.set_ylabel("median ms per tick")
+    ax2.set_ylabel("µs per spider per tick")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title("cost of a tick, spiders walking over hills", fontsize=9)
+    ax2.set_title("cost per spider", fontsize=9)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ecs_loco.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES))
-    parser.add_argument("--ticks", type=int, default=120, help="timed ticks per size")
+    parser.add_argument("--ticks", type=int, default=300, help="timed ticks per size")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="blocks the timed ticks are split into (medians over all ticks, and per block)")
     parser.add_argument("--warmup", type=int, default=30)
     parser.add_argument("--metrics-spiders", type=int, default=20, help="crowd size of the untimed metrics pass (0: skip)")
+    parser.add_argument("--keyframe-sizes", type=int, nargs="*", default=None,
+                        help="sizes for the keyframe baseline (default: the --sizes up to 1,000; none to skip)")
+    parser.add_argument("--naive-sizes", type=int, nargs="*", default=None,
+                        help="sizes for the naive per-leg reference (slow: ~2 ms a spider a tick; "
+                             "default: the --sizes up to 100; none to skip)")
+    parser.add_argument("--naive-ticks", type=int, default=20)
+    parser.add_argument("--memory-spiders", type=int, default=None,
+                        help="crowd of the memory run (default: the largest --sizes up to 100; 0: skip)")
+    parser.add_argument("--memory-ticks", type=int, default=10000)
     parser.add_argument("--out", default="bench_results/bench.json", help="JSON output path")
+    parser.add_argument("--plot", default=None, help="PNG path (default: the JSON path with .png)")
+    parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     args = parser.parse_args(argv)
-    for n in args.sizes:
-        if n < 1:
-            parser.error(f"--sizes must be >= 1, got {n}")
+    for name in ("sizes", "keyframe_sizes", "naive_sizes"):
+        for n in getattr(args, name) or []:
+            if n < 1:
+                parser.error(f"--{name.replace('_', '-')} must be >= 1, got {n}")
+    for name in ("ticks", "repeats"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    kf_sizes = [n for n in args.sizes if n <= 1000] if args.keyframe_sizes is None else args.keyframe_sizes
+    naive_sizes = [n for n in args.sizes if n <= 100] if args.naive_sizes is None else args.naive_sizes
+    if naive_sizes:
+        try:
+            import benchmarks.naive  # noqa: F401  (a checkout's reference point, not installed)
+        except ImportError:
+            print("naive reference skipped: run from the repository root (benchmarks/ is not installed)")
+            naive_sizes = []
+    if args.memory_spiders is None:
+        args.memory_spiders = min(100, max(args.sizes))
+    progress = Progress(not args.quiet)
 
     results = []
-    print(f"{'spiders':>8} {'tick ms':>9} {'p90 ms':>8} {'µs/spider':>10} {'spawn s':>8}  per-system median ms")
+    print(f"{'spiders':>8} {'tick ms':>9} {'p90 ms':>8} {'cpu ms':>8} {'µs/spider':>10} {'spawn s':>8}  per-system median ms")
     for n in args.sizes:
-        print(f"  ... {n} spiders", end="\r", file=sys.stderr, flush=True)
-        r = bench_size(n, args.ticks, args.warmup)
+        r = bench_size(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress)
         results.append(r)
+        progress.done()
         sysms = " ".join(f"{k}={v:.2f}" for k, v in r["systems_ms_median"].items())
-        print(
-            f"{n:>8} {r['tick_ms_median']:>9.2f} {r['tick_ms_p90']:>8.2f} {r['us_per_spider']:>10.1f} "
-            f"{r['spawn_s']:>8.2f}  {sysms}",
-            flush=True,
-        )
-    by_n = {r["spiders"]: r["tick_ms_median"] for r in results}
+        print(f"{n:>8} {r['tick_ms_median']:>9.2f} {r['tick_ms_p90']:>8.2f} {r['cpu_ms_median']:>8.2f} "
+              f"{r['us_per_spider']:>10.1f} {r['spawn_s']:>8.2f}  {sysms}", flush=True)
+    keyframe = []
+    for n in kf_sizes:
+        keyframe.append(bench_keyframe(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
+        progress.done()
+        print(f"keyframe {n:>6} {keyframe[-1]['tick_ms_median']:>9.2f} ms  cpu {keyframe[-1]['cpu_ms_median']:.2f} ms",
+              flush=True)
+    naive = []
+    for n in naive_sizes:
+        naive.append(bench_naive(n, args.naive_ticks, progress=progress))
+        progress.done()
+        print(f"naive    {n:>6} {naive[-1]['tick_ms_median']:>9.2f} ms  cpu {naive[-1]['cpu_ms_median']:.2f} ms", flush=True)
+
     ratios = {}
-    for a, b in ((500, 1000), (1000, 2000)):
+    by_n = {r["spiders"]: r for r in results}
+    for a, b in ((500, 1000), (1000, 2000), (2000, 4000)):
         if a in by_n and b in by_n:
-            ratios[f"{b}/{a}"] = by_n[b] / by_n[a]
-            print(f"cost ratio {b}/{a} spiders: {ratios[f'{b}/{a}']:.2f}")
+            ratios[f"{b}/{a}"] = by_n[b]["tick_ms_median"] / by_n[a]["tick_ms_median"]
+            ratios[f"{b}/{a} cpu"] = by_n[b]["cpu_ms_median"] / by_n[a]["cpu_ms_median"]
+    kf_by_n = {r["spiders"]: r for r in keyframe}
+    for n in sorted(set(by_n) & set(kf_by_n)):
+        ratios[f"procedural/keyframe at {n}"] = by_n[n]["tick_ms_median"] / kf_by_n[n]["tick_ms_median"]
+    naive_by_n = {r["spiders"]: r for r in naive}
+    for n in sorted(set(by_n) & set(naive_by_n)):
+        ratios[f"naive/procedural at {n}"] = naive_by_n[n]["tick_ms_median"] / by_n[n]["tick_ms_median"]
+    for k, v in ratios.items():
+        print(f"ratio {k}: {v:.2f}")
+
+    memory = None
+    if args.memory_spiders > 0:
+        memory = bench_memory(args.memory_spiders, args.memory_ticks, progress=progress)
+        progress.done()
+        print(f"memory: {memory['bytes_per_spider_arrays']:.0f} B a spider in packed arrays, "
+              f"{memory['bytes_per_spider_traced']:.0f} B traced (components, entities, arrays); "
+              f"over {memory['ticks']} ticks RSS grew {memory['rss_growth_bytes'] / 1e6:.2f} MB "
+              f"({memory['rss_growth_second_half_bytes'] / 1e6:.2f} MB in the second half), "
+              f"traced heap {memory['traced_growth_over_400_ticks_bytes'] / 1e3:.1f} kB over the last 400 ticks")
     metrics = None
     if args.metrics_spiders > 0:
-        print(f"  ... metrics pass, {args.metrics_spiders} spiders", end="\r", file=sys.stderr, flush=True)
+        progress(f"metrics pass, {args.metrics_spiders} spiders")
         metrics = metrics_pass(args.metrics_spiders, 10.0)
+        progress.done()
         print("metrics (worst over the crowd, 10 s on hills): "
               + ", ".join(f"{k}={v:.4g}" for k, v in metrics["worst"].items()))
     out = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count()},
+        "command": "python -m ecs_loco.bench " + " ".join(sys.argv[1:] if argv is None else argv),
+        "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+                    "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None},
         "numpy": np.__version__,
         "esper": esper.__version__,
+        "thesis_ms_per_spider": THESIS_MS_PER_SPIDER,
         "results": results,
+        "keyframe": keyframe,
+        "naive": naive,
         "ratios": ratios,
+        "memory": memory,
         "metrics": metrics,
     }
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
-    print(f"wrote {args.out}")
+    png = args.plot or os.path.splitext(args.out)[0] + ".png"
+    plot(out, png)
+    print(f"wrote {args.out} and {png} ({time.perf_counter() - progress.t0:.0f} s)")
     return 0
 
 

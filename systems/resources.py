@@ -434,7 +434,7 @@ class _Memo:
 
     def put(self, generation: int, key: tuple, value) -> np.ndarray:
         value = np.array(value, np.float64)
-        value.flags.writeable = False
+        value.setflags(write=False)  # (assigning flags.writeable leaks a little each time in numpy 2.4)
         self.entries.insert(0, (generation, tuple(np.array(a, np.float64) for a in key), value))
         del self.entries[self.size:]
         return value

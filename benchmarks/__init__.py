@@ -1,0 +1,1 @@
+"""Benchmark reference points (not used by the library)."""

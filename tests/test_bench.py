@@ -1,0 +1,75 @@
+"""The benchmark suite: what it writes, and that its reference implementations walk."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+from benchmarks.naive import NaiveCrowd
+from ecs_loco.bench import bench_memory, placements
+from ecs_loco.creatures import reference_creature
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _bench(*args, cwd):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.run([sys.executable, "-m", "ecs_loco.bench", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_the_suite_writes_procedural_keyframe_naive_and_memory_results_and_a_png_plot(tmp_path):
+    out = tmp_path / "b.json"
+    r = _bench("--sizes", "1", "2", "--ticks", "8", "--repeats", "2", "--warmup", "1", "--naive-sizes", "1",
+               "--naive-ticks", "2", "--memory-spiders", "2", "--memory-ticks", "700", "--metrics-spiders", "0",
+               "--out", str(out), cwd=ROOT if (ROOT / "benchmarks").is_dir() else tmp_path)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert [row["spiders"] for row in data["results"]] == [1, 2]
+    for row in data["results"]:
+        assert len(row["tick_ms"]) == len(row["cpu_ms"]) == 8  # two blocks of four
+        assert len(row["block_medians_ms"]) == 2
+        assert row["limbs"] == 8 * row["spiders"]
+        assert row["cpu_ms_median"] > 0
+    assert [row["spiders"] for row in data["keyframe"]] == [1, 2]
+    assert data["keyframe"][0]["systems_ms_median"]["KeyframePlayback"] > 0
+    assert [row["spiders"] for row in data["naive"]] == [1]
+    assert {"procedural/keyframe at 1", "naive/procedural at 1"} <= set(data["ratios"])
+    assert data["memory"]["bytes_per_spider_arrays"] > 0
+    png = out.with_suffix(".png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "timing block" in r.stderr  # the progress display
+
+
+def test_the_suite_refuses_zero_repeats(tmp_path):
+    r = _bench("--sizes", "1", "--repeats", "0", cwd=tmp_path)
+    assert r.returncode != 0
+    assert "--repeats must be >= 1" in r.stderr
+
+
+def test_a_long_run_does_not_allocate_more_and_more():
+    m = bench_memory(3, 1500)
+    # Nothing is kept per tick: 400 ticks leave the traced heap where it was (a few stray
+    # small objects at most), and the resident size does not creep up in the second half.
+    assert m["traced_growth_over_400_ticks_bytes"] < 4096
+    assert m["rss_growth_second_half_bytes"] < 1 << 20
+
+
+def test_the_naive_reference_crowd_walks_forward_and_moves_its_feet():
+    spec = reference_creature("spider").validated()
+    terrain, places = placements(2)
+    crowd = NaiveCrowd(spec, terrain, [(x, z, h) for x, z, h, _ in places])
+    for k in range(2):
+        crowd.drive(k, forward=1.0)
+    start = np.array([c.position for c in crowd.creatures])
+    feet0 = crowd.feet()
+    crowd.step(60)
+    moved = np.linalg.norm((np.array([c.position for c in crowd.creatures]) - start)[:, [0, 2]], axis=1)
+    assert np.all(moved > 1.0)
+    assert np.all(np.isfinite(crowd.feet()))
+    assert np.all(np.linalg.norm(crowd.feet() - feet0, axis=-1).max(axis=1) > 0.5)
