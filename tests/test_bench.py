@@ -19,7 +19,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 def _bench(*args, cwd):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    return subprocess.run([sys.executable, "-m", "ecs_loco.bench", *args], cwd=cwd, env=env,
+    return subprocess.run([sys.executable, "-m", "ecs_loco.bench", *args], check=False, cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=300)
 
 

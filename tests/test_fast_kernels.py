@@ -1,0 +1,303 @@
+"""Kernels written for speed agree with their scalar twins and with the plain versions they replace.
+
+Seeded random inputs; where a fast kernel promises the same bits as a plain one,
+the comparison is exact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from components import Transform
+from ecs_loco.core.chain import place_joints, place_joints_uniform
+from ecs_loco.core.frames import body_rotation, transform_rows
+from ecs_loco.core.gait import pair_tilt, pair_tilt_cs
+from ecs_loco.core.reach import (
+    max_fraction_in_annulus,
+    max_fraction_outside,
+    max_fraction_within,
+)
+from ecs_loco.core.terrain import Terrain
+from ecs_loco.core.vec import dot, norm
+from ecs_loco.simulation import Simulation
+from systems.stepping import Stepping
+
+
+def test_dot_and_norm_match_their_scalar_twins_and_broadcast():
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(6, 4, 3))
+    b = rng.normal(size=(4, 3))
+    got_dot, got_norm = dot(a, b), norm(a)
+    assert got_dot.shape == got_norm.shape == (6, 4)
+    for i, j in np.ndindex(6, 4):
+        assert got_dot[i, j] == pytest.approx(sum(a[i, j, k] * b[j, k] for k in range(3)), abs=1e-12)
+        assert got_norm[i, j] == pytest.approx(math.sqrt(sum(a[i, j, k] ** 2 for k in range(3))), abs=1e-12)
+    # Other lengths of the last axis, and plain lists, still work.
+    assert dot([1.0, 2.0], [3.0, 4.0]) == 11.0
+    assert norm([3.0, 4.0, 12.0]) == 13.0
+
+
+def _outside_scalar(h0, h1, p, r):
+    e = [h0[k] - p[k] for k in range(3)]
+    f = [h1[k] - h0[k] for k in range(3)]
+    a = sum(x * x for x in f)
+    b = 2.0 * sum(e[k] * f[k] for k in range(3))
+    c = sum(x * x for x in e) - r * r
+    if c < 0.0:
+        return 1.0 if b > 0.0 else 0.0
+    disc = b * b - 4.0 * a * c
+    if a <= 1e-18 or disc <= 0.0:
+        return 1.0
+    t = (-b - math.sqrt(disc)) / (2.0 * a)
+    return t if 0.0 <= t <= 1.0 else 1.0
+
+
+def _within_scalar(h0, h1, p, r):
+    e = [h0[k] - p[k] for k in range(3)]
+    f = [h1[k] - h0[k] for k in range(3)]
+    a = sum(x * x for x in f)
+    b = 2.0 * sum(e[k] * f[k] for k in range(3))
+    c = sum(x * x for x in e) - r * r
+    if c > 0.0:
+        return 1.0 if b < 0.0 else 0.0
+    if sum((e[k] + f[k]) ** 2 for k in range(3)) - r * r <= 0.0 or a <= 1e-18:
+        return 1.0
+    t = (-b + math.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
+    return min(1.0, max(0.0, t))
+
+
+def test_the_fused_annulus_kernel_is_bit_for_bit_the_minimum_of_the_two_kernels():
+    rng = np.random.default_rng(2)
+    n = 4000
+    h0 = rng.normal(size=(n, 3))
+    step = rng.choice([0.0, 1e-10, 0.1, 1.0], size=(n, 1))
+    h1 = h0 + rng.normal(size=(n, 3)) * step
+    p = rng.normal(size=(n, 3))
+    r_min = rng.uniform(0.0, 1.0, n)
+    r_max = r_min + rng.uniform(0.0, 2.0, n)
+    got = max_fraction_in_annulus(h0, h1, p, r_min, r_max)
+    want = np.minimum(max_fraction_within(h0, h1, p, r_max), max_fraction_outside(h0, h1, p, r_min))
+    assert np.array_equal(got, want)
+    assert 0 < np.count_nonzero(got < 1.0) < n  # both outcomes were exercised
+
+
+def test_the_fused_annulus_kernel_matches_its_scalar_twin():
+    rng = np.random.default_rng(3)
+    n = 500
+    p = rng.normal(size=(n, 3))
+    h0 = p + rng.uniform(-1.5, 1.5, (n, 3))
+    h1 = h0 + rng.uniform(-1.0, 1.0, (n, 3))
+    r_min = rng.uniform(0.2, 0.8, n)
+    r_max = r_min + rng.uniform(0.2, 1.2, n)
+    got = max_fraction_in_annulus(h0, h1, p, r_min, r_max)
+    for i in range(n):
+        a, b, q = h0[i].tolist(), h1[i].tolist(), p[i].tolist()
+        want = min(_within_scalar(a, b, q, r_max[i]), _outside_scalar(a, b, q, r_min[i]))
+        assert got[i] == pytest.approx(want, abs=1e-9)
+
+
+def _random_layout(rng, L, J, mid):
+    """Random chains of one layout: root, mid, tip, inner slots and their segment-frame coordinates."""
+    root = rng.normal(size=(L, 3))
+    mid_p = root + rng.normal(size=(L, 3))
+    tip = mid_p + rng.normal(size=(L, 3))
+    tip[:3] = root[:3] + 2.0 * (mid_p[:3] - root[:3])  # three straight legs take the fallback normal
+    slots = np.array([q for q in range(1, J - 1) if q != mid], np.int64)
+    segments = (slots > mid).astype(np.int64)
+    local = rng.normal(size=(L, len(slots), 3))
+    return root, mid_p, tip, slots, segments, local
+
+
+@pytest.mark.parametrize(("J", "mid"), [(3, 1), (4, 1), (4, 2), (6, 2)])
+def test_uniform_joint_placement_is_bit_for_bit_the_general_one(J, mid):
+    rng = np.random.default_rng(4 + J + mid)
+    L = 50
+    root, mid_p, tip, slots, segments, local = _random_layout(rng, L, J, mid)
+    fallback = rng.normal(size=(L, 3))
+    got = place_joints_uniform(root, mid_p, tip, mid, J, slots, segments, local, fallback)
+    Q = len(slots)
+    want = place_joints(root, mid_p, tip, np.full(L, mid), J, np.repeat(np.arange(L), Q), np.tile(slots, L),
+                        np.tile(segments, L), local.reshape(-1, 3), fallback)
+    assert np.array_equal(got, want)
+    called = []
+    got2 = place_joints_uniform(root, mid_p, tip, mid, J, slots, segments, local,
+                                lambda rows: called.append(rows) or fallback[rows])
+    assert np.array_equal(got2, got)
+    if Q:
+        assert called[0].tolist() == [0, 1, 2]
+
+
+def _place_scalar(r, m, t, mid, J, slots, segments, local, fb):
+    def sub(a, b):
+        return [a[k] - b[k] for k in range(3)]
+
+    def cross(a, b):
+        return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+    def unit(v):
+        n = math.sqrt(sum(x * x for x in v))
+        return [x / max(n, 1e-12) for x in v], n
+
+    n, n_len = unit(cross(sub(m, r), sub(t, m)))
+    if n_len <= 1e-9:
+        n = list(fb)
+    out = [list(t) for _ in range(J)]
+    out[0], out[mid] = list(r), list(m)
+    for q, seg, (a, b, c) in zip(slots, segments, local):
+        s0, s1 = (r, m) if seg == 0 else (m, t)
+        u, _ = unit(sub(s1, s0))
+        v = cross(n, u)
+        out[q] = [s0[k] + a * u[k] + b * v[k] + c * n[k] for k in range(3)]
+    return out
+
+
+def test_uniform_joint_placement_matches_its_scalar_twin():
+    rng = np.random.default_rng(5)
+    L, J, mid = 40, 5, 2
+    root, mid_p, tip, slots, segments, local = _random_layout(rng, L, J, mid)
+    fallback = rng.normal(size=(L, 3))
+    got = place_joints_uniform(root, mid_p, tip, mid, J, slots, segments, local, fallback)
+    for i in range(L):
+        want = _place_scalar(root[i].tolist(), mid_p[i].tolist(), tip[i].tolist(), mid, J, slots.tolist(),
+                             segments.tolist(), local[i].tolist(), fallback[i].tolist())
+        np.testing.assert_allclose(got[i], want, atol=1e-12)
+
+
+@pytest.mark.parametrize("axis", ["pitch", "roll"])
+def test_pair_tilt_from_given_sines_is_bit_for_bit_pair_tilt(axis):
+    rng = np.random.default_rng(6)
+    n = 300
+    a, b = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    b[:10, [0, 2]] = a[:10, [0, 2]]  # no spread: level
+    yaw, pitch = rng.uniform(-4, 4, n), rng.uniform(-1, 1, n)
+    threshold = rng.uniform(0.0, 0.5, n)
+    for p in (None, pitch):
+        want = pair_tilt(a, b, yaw, axis, threshold, p)
+        pcs = None if p is None else (np.cos(p), np.sin(p))
+        got = pair_tilt_cs(a, b, np.cos(yaw), np.sin(yaw), axis, threshold, pcs)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+    with pytest.raises(ValueError, match="axis"):
+        pair_tilt_cs(a, b, np.cos(yaw), np.sin(yaw), "yaw", threshold)
+
+
+def test_one_cell_lookup_gives_the_ground_height_and_normal_of_the_separate_queries():
+    rng = np.random.default_rng(7)
+    t = Terrain.from_heights(rng.uniform(-1.0, 1.0, (17, 23)), cell_size=0.5)
+    t.add_box([0.5, 0.2, 0.3], [1.0, 1.0, 1.5], yaw_deg=20.0, untraversable=False)
+    t.add_sphere([-1.0, 0.0, -1.0], 0.8)
+    x = rng.uniform(-7.0, 7.0, (40, 5))
+    z = rng.uniform(-6.0, 6.0, (40, 5))
+    ground, hit, field, normal = t.ground_and_field(x, z)
+    g2, h2 = t.ground_at(x, z)
+    assert np.array_equal(ground, g2) and np.array_equal(hit, h2)
+    assert np.array_equal(field, t.height_at(x, z))
+    assert np.array_equal(normal, t.normal_at(x, z))
+    assert np.any(ground > field) and not hit.all()  # obstacles and the edge were both sampled
+
+
+def test_a_terrain_knows_whether_anything_can_block_a_segment():
+    t = Terrain.flat(10.0)
+    assert not t.has_walls
+    t.add_box([0, 0, 0], [1, 1, 1], untraversable=False)
+    assert not t.has_walls
+    t.add_sphere([2, 0, 2], 0.5, untraversable=True)
+    assert t.has_walls
+
+
+def test_remembered_hips_and_rotations_follow_every_change_of_the_pose():
+    sim = Simulation(Terrain.hills(40.0, amplitude=1.0, wavelength=10.0, seed=1), record_metrics=False)
+    for k in range(3):
+        sim.drive(sim.spawn("spider", x=4.0 * k - 4.0, heading_deg=40.0 * k), forward=1.0, turn=0.2)
+    sim.step(5)
+    w = sim.world
+    T = w.body[Transform]
+    with sim._active():
+        first = w.hips()
+        assert np.array_equal(first, transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
+        assert w.hips() is first  # the same pose: remembered
+        with pytest.raises(ValueError):
+            first[0, 0] = 1.0  # shared results are read-only
+        T.position[1, 0] += 0.25  # a change in place is seen
+        moved = w.hips()
+        assert np.array_equal(moved, transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
+        assert not np.array_equal(moved, first)
+        R = w.body_rotation(T.yaw, T.pitch + 0.1, T.roll)
+        assert np.array_equal(R, body_rotation(T.yaw, T.pitch + 0.1, T.roll))
+        T.yaw[0] += 0.5
+        assert np.array_equal(w.body_rotation(T.yaw, T.pitch + 0.1, T.roll), body_rotation(T.yaw, T.pitch + 0.1, T.roll))
+    # A repack (a fourth spider) forgets everything: the rows mean other limbs now.
+    sim.spawn("spider", x=8.0)
+    with sim._active():
+        assert w.sync()
+        T = w.body[Transform]
+        assert np.array_equal(w.hips(), transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
+        assert w.hips().shape == (32, 3)
+    sim.close()
+
+
+def test_only_candidates_are_outranked_as_the_dense_rule_says():
+    sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    for k in range(4):
+        sim.spawn("spider", x=4.0 * k - 6.0)
+    sim.step(1)
+    w = sim.world
+    rng = np.random.default_rng(8)
+    nb = w.conflicts
+    rows = np.arange(w.L)
+    for _ in range(20):
+        cand = rng.random(w.L) < 0.4
+        claim = rng.choice([0.5, 1.0, 1.5], w.L)  # ties too
+        o = np.maximum(nb, 0)
+        beats = (claim[o] > claim[:, None]) | ((claim[o] == claim[:, None]) & (o < rows[:, None]))
+        dense = np.any((nb >= 0) & cand[o] & beats, axis=1)
+        assert np.array_equal(Stepping._outranked(w, cand, claim), dense & cand)
+    sim.close()
+
+
+def _arc_blocked_reference(w, angles):
+    """ArcLimit as first written: a sine and cosine per sample."""
+    from components import AwarenessCircle, Body
+    from systems.arc_limit import PROBE_HEIGHT
+
+    T = w.body[Transform]
+    pos, yaw = T.position, T.yaw
+    ang = yaw[:, None] + angles[None, :]
+    r = w.body[AwarenessCircle].radius[:, None]
+    sx = pos[:, 0:1] + r * np.sin(ang)
+    sz = pos[:, 2:3] + r * np.cos(ang)
+    g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2])
+    g, hit = w.terrain.ground_at(sx, sz)
+    blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[:, None])
+    probe = PROBE_HEIGHT * w.body[Body].ride_height
+    a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)
+    b = np.stack([sx, g + probe[:, None], sz], axis=-1)
+    return blocked | w.terrain.segment_blocked(a, b)
+
+
+@pytest.mark.parametrize("walls", [False, True])
+def test_arc_limit_probes_by_angle_sums_block_what_a_sine_per_sample_blocks(walls):
+    from components import AwarenessCircle
+    from systems.arc_limit import ArcLimit
+
+    heights = np.zeros((41, 41))
+    heights[:, 25:] = -3.0  # a cliff deeper than a spider's legs
+    t = Terrain.from_heights(heights, cell_size=0.5)
+    if walls:
+        t.add_box([8.0, 0.5, 10.0], [1.0, 1.0, 4.0], untraversable=True)
+    sim = Simulation(t, record_metrics=False)
+    rng = np.random.default_rng(9)
+    for _ in range(12):
+        sim.spawn("spider", x=float(rng.uniform(7, 11.5)), z=float(rng.uniform(4, 16)),
+                  heading_deg=float(rng.uniform(0, 360)))
+    sim.step(2)
+    w = sim.world
+    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
+    with sim._active():
+        system.run(w)
+    got = w.body[AwarenessCircle].blocked.copy()
+    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
+    assert got.any() and not got.all()
+    sim.close()
