@@ -43,9 +43,9 @@ class Anchoring(LocomotionSystem):
         T, P = w.body[Transform], w.body[Body]
         tg = w.limb[Target]
         lb = w.limb_body
-        yaw = T.yaw[lb]
         off = tg.rest_offset + tg.displacement
-        c, s = np.cos(yaw), np.sin(yaw)
+        # Sines per body, then per limb (a spider's eight limbs share them).
+        c, s = np.cos(T.yaw)[lb], np.sin(T.yaw)[lb]
         # Lead the targets by half a step in the direction of travel, in
         # proportion to speed, so a planted foot's range (from landing ahead
         # to a step size behind) is centred on its rest position.

@@ -24,6 +24,7 @@ from ecs_loco.core.vec import dot, norm
 
 from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
+from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from systems.base import LocomotionSystem
 
@@ -64,7 +65,8 @@ class Movement(LocomotionSystem):
         blocked = w.body[AwarenessCircle].blocked
         moving = norm(local) > 1e-9
         angle = np.arctan2(local[:, 0], local[:, 2])
-        hit = moving & direction_blocked(blocked, angle, half)
+        # (Open ground, nothing blocked anywhere: the common case needs no angle tests.)
+        hit = moving & direction_blocked(blocked, angle, half) if blocked.any() else np.zeros(w.B, bool)
         if np.any(hit):
             wall = nearest_blocked_angle(blocked, angle)
             n = np.stack([np.sin(wall), np.zeros(w.B), np.cos(wall)], axis=-1)
@@ -91,13 +93,19 @@ class Movement(LocomotionSystem):
         pos0, yaw0 = T.position.copy(), T.yaw.copy()
         # Hips before the move and every foot's anchor, shared by the estimate and the exact check.
         hips0, anchors = self._hips(w, pos0, yaw0), w.anchors()
-        scale = self._reach_scale(w, hips0, anchors, *self._moved(w, pos0, yaw0, d, dyaw))
+        est_pos, est_yaw = self._moved(w, pos0, yaw0, d, dyaw)
+        est_hips = self._hips(w, est_pos, est_yaw) if w.L else None
+        scale = self._reach_scale(w, hips0, est_hips, anchors)
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
-        pos1, yaw1, held = self._guard(w, hips0, anchors, pos0, yaw0, pos1, yaw1)
+        hips1 = self._hips_after(w, est_hips, scale, pos1, yaw1)
+        pos1, yaw1, held = self._guard(w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1)
         scale = np.where(held, 0.0, scale)
         # The rotation that matches the new heading: Anchoring and Stepping place hips with it
-        # (w.hips remembers the ones the exact check computed when no body was held back).
-        T.rotation[:] = w.body_rotation(yaw1, T.pitch, T.roll)
+        # (w.hips remembers the hips of the final pose).
+        R1 = w.body_rotation(yaw1, T.pitch, T.roll)
+        T.rotation[:] = R1
+        if w.L and np.any(held):
+            w.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1))
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
         M.velocity[:] = vel
@@ -133,29 +141,46 @@ class Movement(LocomotionSystem):
         T = w.body[Transform]
         return w.hips(pos, w.body_rotation(yaw, T.pitch, T.roll))
 
-    def _reach_scale(self, w, hips0, anchors, pos1, yaw1) -> np.ndarray:
+    def _reach_scale(self, w, hips0, hips1, anchors) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
         scale = np.ones(w.B)
         if w.L == 0:
             return scale
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
-        t = max_fraction_in_annulus(hips0, self._hips(w, pos1, yaw1), anchors, r_min, r_max)
+        t = max_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max)
         np.minimum.at(scale, w.limb_body, t)
         chain = np.ones(w.B)
         np.minimum.at(chain, w.chain_root, scale)
         return chain[w.chain_root]
 
-    def _guard(self, w, hips0, anchors, pos0, yaw0, pos1, yaw1):
+    def _hips_after(self, w, est_hips, scale, pos1, yaw1):
+        """Hips of the shortened move: the estimate's wherever a chain moves in full.
+
+        A chain with scale 1 moved by exactly the estimated ``d`` and ``dyaw``
+        (times 1.0), so its bodies' poses and hips are the estimate's, bit for
+        bit; only the shortened chains' hips are transformed again.
+        """
+        if w.L == 0:
+            return None
+        R1 = w.body_rotation(yaw1, w.body[Transform].pitch, w.body[Transform].roll)
+        rows = np.flatnonzero((scale < 1.0)[w.limb_body])
+        hips = np.array(est_hips)
+        if len(rows):
+            hips[rows] = transform_rows(R1, pos1, w.limb_body[rows], w.rest_root[rows])
+        return w.remember_hips(pos1, R1, hips)
+
+    def _guard(self, w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1):
         """Undo the move of any chain that would leave a planted foot out of the leg's reach.
 
         Followers move non-linearly, so the linear reach estimate can be off
         for them; this exact check keeps planted feet from ever sliding.
+        ``hips1`` are the hips at ``pos1``, ``yaw1``.
         """
         held = np.zeros(w.B, bool)
         if w.L == 0:
             return pos1, yaw1, held
         d0 = norm(hips0 - anchors)
-        d1 = norm(self._hips(w, pos1, yaw1) - anchors)
+        d1 = norm(hips1 - anchors)
         bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
         if not np.any(bad):
             return pos1, yaw1, held

@@ -400,6 +400,15 @@ class LocomotionWorld:
             found = self._hips_memo.put(self.generation, key, transform_rows(rotation, position, self.limb_body, self.rest_root))
         return found
 
+    def remember_hips(self, position, rotation, hips) -> np.ndarray:
+        """Remember ``hips`` ``(L, 3)`` as :meth:`hips` of the poses ``position``, ``rotation``; returns them read-only.
+
+        For a system that assembled them from hips it already had (Movement
+        transforms only the bodies whose move it shortened). They must be what
+        :meth:`hips` would compute, bit for bit.
+        """
+        return self._hips_memo.put(self.generation, (np.asarray(position, np.float64), np.asarray(rotation, np.float64)), hips)
+
     def body_rotation(self, yaw, pitch, roll) -> np.ndarray:
         """:func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like :meth:`hips`.
 
