@@ -20,7 +20,6 @@ from ecs_loco.core.footing import foothold
 from ecs_loco.core.reach import max_fraction_within
 from systems.base import LocomotionSystem
 
-
 #: The lead stops where a target would be farther than this fraction of the leg's reach from the hip.
 LEAD_STRETCH = 0.85
 

@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.vec import norm
-
 from components import Limb, TipConstraint, Transform
-from ecs_loco.core.frames import transform_rows
+from ecs_loco.core.frames import transform_rows_many
 from ecs_loco.core.ik import solve_two_bone
+from ecs_loco.core.vec import norm
 from systems.base import LocomotionSystem
 
 
@@ -36,11 +35,9 @@ class IK(LocomotionSystem):
         limb = w.limb[Limb]
         lb = w.limb_body
 
-        def world(v):
-            return transform_rows(T.rotation, T.position, lb, v)
-
         # The hips Gait's final pose already placed (w.hips remembers them).
-        root, mid0, tip0, hint = w.hips(), world(w.rest_mid), world(w.rest_tip), world(limb.hint)
+        root = w.hips()
+        mid0, tip0, hint = transform_rows_many(T.rotation, T.position, lb, (w.rest_mid, w.rest_tip, limb.hint))
         goal = w.limb[TipConstraint].position
         mid, tip = solve_two_bone(root, mid0, tip0, goal, hint, check=False)
         d = norm(goal - root)

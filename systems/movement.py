@@ -20,12 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.vec import dot, norm
-
 from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
+from ecs_loco.core.vec import dot, norm
 from systems.base import LocomotionSystem
 
 

@@ -28,11 +28,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.vec import norm
-
 from components import Body, Motion, MovementIntent, Target, TipConstraint
 from ecs_loco.core.arc import arc_point
 from ecs_loco.core.footing import foothold
+from ecs_loco.core.vec import norm
 from systems.base import LocomotionSystem
 from systems.traversability import TRIM, inside_obstacle
 

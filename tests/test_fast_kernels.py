@@ -301,3 +301,21 @@ def test_arc_limit_probes_by_angle_sums_block_what_a_sine_per_sample_blocks(wall
     assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
     assert got.any() and not got.all()
     sim.close()
+
+
+def test_transforming_several_point_sets_at_once_is_bit_for_bit_one_at_a_time():
+    from ecs_loco.core.frames import transform_rows_many
+
+    rng = np.random.default_rng(10)
+    R = body_rotation(rng.uniform(-3, 3, 20), rng.uniform(-1, 1, 20), rng.uniform(-1, 1, 20))
+    p = rng.normal(size=(20, 3))
+    index = np.sort(rng.integers(0, 20, 90))
+    vs = [rng.normal(size=(90, 3)) for _ in range(3)]
+    got = transform_rows_many(R, p, index, vs)
+    assert len(got) == 3
+    for g, v in zip(got, vs):
+        assert np.array_equal(g, transform_rows(R, p, index, v))
+        for i in range(90):  # and the scalar twin: p + R @ v per row
+            b = index[i]
+            want = [p[b][r] + sum(R[b][r][c] * v[i][c] for c in range(3)) for r in range(3)]
+            np.testing.assert_allclose(g[i], want, atol=1e-12)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["body_rotation", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows"]
+__all__ = ["body_rotation", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows", "transform_rows_many"]
 
 
 def body_rotation(yaw, pitch, roll) -> np.ndarray:
@@ -73,6 +73,24 @@ def transform_rows(R: np.ndarray, p: np.ndarray, index: np.ndarray, v: np.ndarra
     for j in range(3):
         out += np.take(R[:, :, j], index, axis=0) * v[:, j : j + 1]
     return out
+
+
+def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> list[np.ndarray]:
+    """:func:`transform_rows` of several ``(N, 3)`` point sets ``vs`` on the same rows, bit for bit.
+
+    Written for speed: the gathers of the rotations' columns and of the
+    positions are done once for all the sets (they are a third of the cost of
+    one :func:`transform_rows`).
+    """
+    cols = [np.take(R[:, :, j], index, axis=0) for j in range(3)]
+    pg = np.take(p, index, axis=0)
+    outs = []
+    for v in vs:
+        out = pg.copy()
+        for j in range(3):
+            out += cols[j] * v[:, j : j + 1]
+        outs.append(out)
+    return outs
 
 
 def to_body_yaw(yaw, v_world) -> np.ndarray:
