@@ -35,22 +35,37 @@ class ArcLimit(LocomotionSystem):
             return
         T = w.body[Transform]
         circle = w.body[AwarenessCircle]
-        pos, yaw = T.position, T.yaw
+        pos = T.position
+        if w.terrain.has_walls:
+            circle.blocked[:] = self._probe(w, np.arange(w.B))
+            return
+        # With nothing to block a probe, only a drop deeper than the legs (or the terrain's
+        # edge) blocks a direction. Where the terrain cannot vary that much around a body
+        # (a coarse min/max grid says so) nothing is blocked, and no direction is sampled.
+        pad = circle.radius + 1e-6  # the samples' own round-off stays inside
+        bound = w.terrain.ground_range_bound(pos[:, 0] - pad, pos[:, 0] + pad, pos[:, 2] - pad, pos[:, 2] + pad)
+        rows = np.flatnonzero(~(bound <= w.max_chain))
+        blocked = np.zeros(circle.blocked.shape, bool)
+        if len(rows):
+            blocked[rows] = self._probe(w, rows)
+        circle.blocked[:] = blocked
+
+    def _probe(self, w, rows: np.ndarray) -> np.ndarray:
+        """``(len(rows), ARC_SAMPLES)`` blocked samples of the bodies ``rows``."""
+        T = w.body[Transform]
+        pos, yaw = T.position[rows], T.yaw[rows]
         # sin and cos of yaw + sample angle by the angle-sum identities: B pairs of
         # trigonometric calls instead of B·ARC_SAMPLES (the samples' own are constant).
-        r = circle.radius
+        r = w.body[AwarenessCircle].radius[rows]
         rs, rc = r * np.sin(yaw), r * np.cos(yaw)
         sx = pos[:, 0:1] + (rs[:, None] * self._cos + rc[:, None] * self._sin)
         sz = pos[:, 2:3] + (rc[:, None] * self._cos - rs[:, None] * self._sin)
         g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2])
         g, hit = w.terrain.ground_at(sx, sz)
-        limit = w.max_chain[:, None]
-        blocked = ~hit | (np.abs(g - g0[:, None]) > limit)
+        blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[rows][:, None])
         if not w.terrain.has_walls:
-            circle.blocked[:] = blocked
-            return
-        probe = PROBE_HEIGHT * w.body[Body].ride_height
+            return blocked
+        probe = PROBE_HEIGHT * w.body[Body].ride_height[rows]
         a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)
         b = np.stack([sx, g + probe[:, None], sz], axis=-1)
-        blocked |= w.terrain.segment_blocked(a, b)
-        circle.blocked[:] = blocked
+        return blocked | w.terrain.segment_blocked(a, b)

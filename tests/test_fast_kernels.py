@@ -319,3 +319,64 @@ def test_transforming_several_point_sets_at_once_is_bit_for_bit_one_at_a_time():
             b = index[i]
             want = [p[b][r] + sum(R[b][r][c] * v[i][c] for c in range(3)) for r in range(3)]
             np.testing.assert_allclose(g[i], want, atol=1e-12)
+
+
+def _range_scalar(t, x0, x1, z0, z1, n=9):
+    """Highest minus lowest ground on an n x n grid of points of a rectangle, plus its corners' cells."""
+    hs = [float(t.ground_at(np.array([x]), np.array([z]))[0][0])
+          for x in np.linspace(x0, x1, n) for z in np.linspace(z0, z1, n)]
+    return max(hs) - min(hs)
+
+
+def test_the_ground_range_bound_is_never_below_the_ground_s_actual_range():
+    rng = np.random.default_rng(11)
+    t = Terrain.from_heights(rng.uniform(-1.0, 1.0, (70, 90)), cell_size=0.25)
+    x0 = rng.uniform(-1.0, 22.0, 300)
+    z0 = rng.uniform(-1.0, 17.0, 300)
+    w = rng.uniform(0.0, 4.0, 300)
+    bound = t.ground_range_bound(x0, x0 + w, z0, z0 + w)
+    finite = np.isfinite(bound)
+    assert 0 < finite.sum() < len(bound)  # both outcomes: inside and near or over the edge
+    for i in np.flatnonzero(finite):
+        assert bound[i] >= _range_scalar(t, x0[i], x0[i] + w[i], z0[i], z0[i] + w[i]) - 1e-12
+    # Outside the footprint, or over walkable obstacles, nothing is promised.
+    assert np.isinf(t.ground_range_bound(-2.0, 1.0, 3.0, 4.0))
+    t.add_box([5.0, 0.0, 5.0], [1.0, 1.0, 1.0], untraversable=False)
+    assert np.all(np.isinf(t.ground_range_bound(x0, x0 + w, z0, z0 + w)))
+
+
+def test_the_ground_range_bound_is_tight_on_flat_ground_and_matches_a_plain_tile_scan():
+    t = Terrain.flat(30.0)
+    assert t.ground_range_bound(-1.5, 1.5, -1.5, 1.5) == 0.0
+    rng = np.random.default_rng(12)
+    h = rng.uniform(-2.0, 2.0, (50, 40))
+    t = Terrain.from_heights(h, cell_size=0.5)
+    T = t._tile_cells()
+    # The tile that holds cell (k, j) spans samples [tile*T, tile*T + T] along each axis.
+    lo, hi = t._tiles()
+    for k, j in [(0, 0), (17, 5), (48, 38), (8, 8), (31, 15), (7, 9)]:
+        tk, tj = k // T, j // T
+        block = h[tk * T : tk * T + T + 1, tj * T : tj * T + T + 1]
+        assert lo[tk, tj] == block.min() and hi[tk, tj] == block.max()
+
+
+def test_arc_limit_skips_only_bodies_that_nothing_could_block_in_a_crowd_around_a_pit():
+    from components import AwarenessCircle
+    from systems.arc_limit import ArcLimit
+
+    rng = np.random.default_rng(13)
+    heights = rng.uniform(0.0, 0.3, (81, 81))
+    heights[30:50, 30:50] -= 3.0  # a pit deeper than a spider's legs, in rolling ground
+    sim = Simulation(Terrain.from_heights(heights, cell_size=0.5), record_metrics=False)
+    for _ in range(60):
+        sim.spawn("spider", x=float(rng.uniform(3, 37)), z=float(rng.uniform(3, 37)),
+                  heading_deg=float(rng.uniform(0, 360)))
+    sim.step(2)
+    w = sim.world
+    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
+    with sim._active():
+        system.run(w)
+    got = w.body[AwarenessCircle].blocked.copy()
+    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
+    assert got.any(axis=1).sum() > 0 and (~got.any(axis=1)).sum() > 0
+    sim.close()

@@ -374,6 +374,10 @@ def _sphere_segment_hits(a: np.ndarray, b: np.ndarray, S: _Spheres, k: np.ndarra
 # ---------------------------------------------------------------------------
 
 
+#: Smallest side (m) of the tiles of the coarse min/max grid behind :meth:`Terrain.ground_range_bound`
+#: (a whole number of cells): rectangles up to this wide get a finite bound.
+RANGE_TILE_M = 4.0
+
 class Terrain:
     """A bilinear heightfield with optional box and sphere obstacles.
 
@@ -399,6 +403,7 @@ class Terrain:
         self._gz1 = oz + (self._nz - 1) * cell
         self._bounds = (ox, self._gx1, oz, self._gz1)
         self._vertex_gradient: tuple[np.ndarray, np.ndarray] | None = None
+        self._tile_range: tuple[np.ndarray, np.ndarray] | None = None
         obs = np.zeros(0, OBSTACLE_DTYPE)
         obs.flags.writeable = False
         self._obs = obs
@@ -838,6 +843,66 @@ class Terrain:
             h.reshape(shape),
             n.reshape(shape + (3,)),
         )
+
+    def ground_range_bound(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> np.ndarray:
+        """An upper bound on (highest − lowest) ground inside each rectangle, or ``inf``.
+
+        Finite only where the rectangle lies inside the footprint, spans at
+        most two tiles (:data:`RANGE_TILE_M` or a little more) along each axis, and
+        no walkable obstacle exists (its top could be higher); there every
+        :meth:`ground_at` of a point in the rectangle differs from any other
+        by at most the bound (a bilinear patch stays within its corners'
+        heights). Lets a caller skip sampling where nothing can be steep
+        enough to matter. Arguments broadcast; the result has their shape.
+        """
+        xa, xb, za, zb = np.broadcast_arrays(*(_as_float(n, v) for n, v in
+                                               (("xmin", xmin), ("xmax", xmax), ("zmin", zmin), ("zmax", zmax))))
+        if self._walk_boxes.n or self._walk_spheres.n:
+            return np.full(xa.shape, np.inf)
+        lo, hi = self._tiles()
+        T = self._tile_cells()
+        bx0, bx1, bz0, bz1 = self._bounds
+        inside = (xa >= max(bx0, self._x0)) & (xb <= min(bx1, self._gx1)) & (za >= max(bz0, self._z0)) & (zb <= min(bz1, self._gz1))
+        with np.errstate(invalid="ignore"):
+            # Cells as _cells finds them (same monotone arithmetic), then their tiles.
+            tj0, tj1 = (np.clip(((np.clip(v, self._x0, self._gx1) - self._x0) / self._cell).astype(np.intp), 0, self._nx - 2) // T
+                        for v in (xa, xb))
+            tk0, tk1 = (np.clip(((np.clip(v, self._z0, self._gz1) - self._z0) / self._cell).astype(np.intp), 0, self._nz - 2) // T
+                        for v in (za, zb))
+        ok = inside & (tj1 - tj0 <= 1) & (tk1 - tk0 <= 1)
+        nt_z, nt_x = hi.shape
+        tj1 = np.minimum(tj0 + 1, nt_x - 1)  # two tiles each way (one more only widens the bound)
+        tk1 = np.minimum(tk0 + 1, nt_z - 1)
+        top = np.maximum(np.maximum(hi[tk0, tj0], hi[tk0, tj1]), np.maximum(hi[tk1, tj0], hi[tk1, tj1]))
+        bottom = np.minimum(np.minimum(lo[tk0, tj0], lo[tk0, tj1]), np.minimum(lo[tk1, tj0], lo[tk1, tj1]))
+        return np.where(ok, top - bottom, np.inf)
+
+    def _tile_cells(self) -> int:
+        return max(1, math.ceil(RANGE_TILE_M / self._cell))
+
+    def _tiles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lowest and highest sample of each tile of T x T cells (``T = _tile_cells()``), ``(tz, tx)``.
+
+        Tile ``t`` along an axis covers samples ``t·T`` to ``t·T + T`` inclusive,
+        so a cell ``j`` (samples ``j``, ``j + 1``) lies in tile ``j // T``.
+        """
+        if self._tile_range is None:
+            T = self._tile_cells()
+
+            def reduce(a, axis, fn):
+                n = a.shape[axis]
+                t = -(-(n - 1) // T)
+                widths = [(0, t * T + 1 - n) if ax == axis else (0, 0) for ax in range(2)]
+                a = np.pad(a, widths, mode="edge")  # repeating the last sample changes no extreme
+                body = np.take(a, np.arange(t * T), axis=axis)
+                shape = list(body.shape)
+                shape[axis : axis + 1] = [t, T]
+                return fn(fn.reduce(body.reshape(shape), axis=axis + 1), np.take(a, np.arange(1, t + 1) * T, axis=axis))
+
+            h = self._h
+            self._tile_range = (reduce(reduce(h, 1, np.minimum), 0, np.minimum),
+                                reduce(reduce(h, 1, np.maximum), 0, np.maximum))
+        return self._tile_range
 
     def raycast_down(
         self, points: Any, max_distance: Any = np.inf, smooth_normals: bool = False
