@@ -168,6 +168,9 @@ def _timed_blocks(sim, ticks: int, warmup: int, repeats: int, progress, label: s
         "tick_ms_median": statistics.median(totals),
         "tick_ms_p90": float(np.percentile(totals, 90)),
         "block_medians_ms": blocks,
+        # On a shared machine a burst of other work inflates whole blocks; the best block is
+        # the least disturbed estimate (reported beside the median, never instead of it).
+        "tick_ms_best_block": min(blocks),
         "cpu_ms_median": statistics.median(cpu),
         "systems_ms_median": {k: statistics.median(v) for k, v in per_system.items()},
         "tick_ms": totals,
@@ -386,7 +389,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ecs_loco.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES))
     parser.add_argument("--ticks", type=int, default=300, help="timed ticks per size")
-    parser.add_argument("--repeats", type=int, default=3,
+    parser.add_argument("--repeats", type=int, default=5,
                         help="blocks the timed ticks are split into (medians over all ticks, and per block)")
     parser.add_argument("--warmup", type=int, default=30)
     parser.add_argument("--metrics-spiders", type=int, default=20, help="crowd size of the untimed metrics pass (0: skip)")
@@ -423,20 +426,22 @@ def main(argv: list[str] | None = None) -> int:
     progress = Progress(not args.quiet)
 
     results = []
-    print(f"{'spiders':>8} {'tick ms':>9} {'p90 ms':>8} {'cpu ms':>8} {'µs/spider':>10} {'spawn s':>8}  per-system median ms")
+    print(f"{'spiders':>8} {'tick ms':>9} {'best blk':>8} {'p90 ms':>8} {'cpu ms':>8} {'µs/spider':>10} {'spawn s':>8}"
+          "  per-system median ms")
     for n in args.sizes:
         r = bench_size(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress)
         results.append(r)
         progress.done()
         sysms = " ".join(f"{k}={v:.2f}" for k, v in r["systems_ms_median"].items())
-        print(f"{n:>8} {r['tick_ms_median']:>9.2f} {r['tick_ms_p90']:>8.2f} {r['cpu_ms_median']:>8.2f} "
+        print(f"{n:>8} {r['tick_ms_median']:>9.2f} {r['tick_ms_best_block']:>8.2f} {r['tick_ms_p90']:>8.2f} "
+              f"{r['cpu_ms_median']:>8.2f} "
               f"{r['us_per_spider']:>10.1f} {r['spawn_s']:>8.2f}  {sysms}", flush=True)
     keyframe = []
     for n in kf_sizes:
         keyframe.append(bench_keyframe(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
         progress.done()
-        print(f"keyframe {n:>6} {keyframe[-1]['tick_ms_median']:>9.2f} ms  cpu {keyframe[-1]['cpu_ms_median']:.2f} ms",
-              flush=True)
+        print(f"keyframe {n:>6} {keyframe[-1]['tick_ms_median']:>9.2f} ms  best block "
+              f"{keyframe[-1]['tick_ms_best_block']:.2f} ms  cpu {keyframe[-1]['cpu_ms_median']:.2f} ms", flush=True)
     naive = []
     for n in naive_sizes:
         naive.append(bench_naive(n, args.naive_ticks, progress=progress))
@@ -449,9 +454,12 @@ def main(argv: list[str] | None = None) -> int:
         if a in by_n and b in by_n:
             ratios[f"{b}/{a}"] = by_n[b]["tick_ms_median"] / by_n[a]["tick_ms_median"]
             ratios[f"{b}/{a} cpu"] = by_n[b]["cpu_ms_median"] / by_n[a]["cpu_ms_median"]
+            ratios[f"{b}/{a} best block"] = by_n[b]["tick_ms_best_block"] / by_n[a]["tick_ms_best_block"]
     kf_by_n = {r["spiders"]: r for r in keyframe}
     for n in sorted(set(by_n) & set(kf_by_n)):
         ratios[f"procedural/keyframe at {n}"] = by_n[n]["tick_ms_median"] / kf_by_n[n]["tick_ms_median"]
+        ratios[f"procedural/keyframe at {n} best block"] = (by_n[n]["tick_ms_best_block"]
+                                                              / kf_by_n[n]["tick_ms_best_block"])
     naive_by_n = {r["spiders"]: r for r in naive}
     for n in sorted(set(by_n) & set(naive_by_n)):
         ratios[f"naive/procedural at {n}"] = naive_by_n[n]["tick_ms_median"] / by_n[n]["tick_ms_median"]
