@@ -20,7 +20,6 @@ from ecs_loco.core.footing import foothold
 from ecs_loco.core.reach import max_fraction_within
 from systems.base import LocomotionSystem
 
-
 #: Points tried, from a target with no foothold in toward the point under its hip.
 FALLBACK_SAMPLES = 8
 
@@ -46,9 +45,9 @@ class Anchoring(LocomotionSystem):
         T, P = w.body[Transform], w.body[Body]
         tg = w.limb[Target]
         lb = w.limb_body
-        yaw = T.yaw[lb]
         off = tg.rest_offset + tg.displacement
-        c, s = np.cos(yaw), np.sin(yaw)
+        # Sines per body, then per limb (a spider's eight limbs share them).
+        c, s = np.cos(T.yaw)[lb], np.sin(T.yaw)[lb]
         # Lead the targets by half a step in the direction of travel, in
         # proportion to speed, so a planted foot's range (from landing ahead
         # to a step size behind) is centred on its rest position.
