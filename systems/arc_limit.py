@@ -36,15 +36,17 @@ class ArcLimit(LocomotionSystem):
         T = w.body[Transform]
         circle = w.body[AwarenessCircle]
         pos = T.position
-        if w.terrain.has_walls:
-            circle.blocked[:] = self._probe(w, np.arange(w.B))
-            return
-        # With nothing to block a probe, only a drop deeper than the legs (or the terrain's
-        # edge) blocks a direction. Where the terrain cannot vary that much around a body
-        # (a coarse min/max grid says so) nothing is blocked, and no direction is sampled.
+        # A direction is blocked by a drop deeper than the legs (or the terrain's edge), or by
+        # an untraversable obstacle on the way. Where the ground cannot vary that much around
+        # a body (a coarse min/max grid and the walkable obstacles' tops say so) and no wall's
+        # box meets its circle, nothing is blocked, and no direction is sampled.
         pad = circle.radius + 1e-6  # the samples' own round-off stays inside
-        bound = w.terrain.ground_range_bound(pos[:, 0] - pad, pos[:, 0] + pad, pos[:, 2] - pad, pos[:, 2] + pad)
-        rows = np.flatnonzero(~(bound <= w.max_chain))
+        rect = (pos[:, 0] - pad, pos[:, 0] + pad, pos[:, 2] - pad, pos[:, 2] + pad)
+        bound = w.terrain.ground_range_bound(*rect)
+        needs = ~(bound <= w.max_chain)
+        if w.terrain.has_walls:
+            needs |= w.terrain.obstacles_meeting(*rect)[1]
+        rows = np.flatnonzero(needs)
         blocked = np.zeros(circle.blocked.shape, bool)
         if len(rows):
             blocked[rows] = self._probe(w, rows)

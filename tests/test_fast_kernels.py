@@ -339,10 +339,16 @@ def test_the_ground_range_bound_is_never_below_the_ground_s_actual_range():
     assert 0 < finite.sum() < len(bound)  # both outcomes: inside and near or over the edge
     for i in np.flatnonzero(finite):
         assert bound[i] >= _range_scalar(t, x0[i], x0[i] + w[i], z0[i], z0[i] + w[i]) - 1e-12
-    # Outside the footprint, or over walkable obstacles, nothing is promised.
+    # Outside the footprint nothing is promised.
     assert np.isinf(t.ground_range_bound(-2.0, 1.0, 3.0, 4.0))
-    t.add_box([5.0, 0.0, 5.0], [1.0, 1.0, 1.0], untraversable=False)
-    assert np.all(np.isinf(t.ground_range_bound(x0, x0 + w, z0, z0 + w)))
+    # Walkable obstacles raise the ground up to their tops: the bound still holds, and grows.
+    t.add_box([5.0, 0.0, 5.0], [1.0, 3.0, 1.0], untraversable=False)
+    t.add_sphere([12.0, 0.5, 9.0], 1.5)
+    with_obstacles = t.ground_range_bound(x0, x0 + w, z0, z0 + w)
+    assert np.array_equal(np.isfinite(with_obstacles), finite) and np.all(with_obstacles[finite] >= bound[finite])
+    assert np.any(with_obstacles[finite] > bound[finite])
+    for i in np.flatnonzero(finite):
+        assert with_obstacles[i] >= _range_scalar(t, x0[i], x0[i] + w[i], z0[i], z0[i] + w[i]) - 1e-12
 
 
 def test_the_ground_range_bound_is_tight_on_flat_ground_and_matches_a_plain_tile_scan():
@@ -371,6 +377,118 @@ def test_arc_limit_skips_only_bodies_that_nothing_could_block_in_a_crowd_around_
     for _ in range(60):
         sim.spawn("spider", x=float(rng.uniform(3, 37)), z=float(rng.uniform(3, 37)),
                   heading_deg=float(rng.uniform(0, 360)))
+    sim.step(2)
+    w = sim.world
+    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
+    with sim._active():
+        system.run(w)
+    got = w.body[AwarenessCircle].blocked.copy()
+    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
+    assert got.any(axis=1).sum() > 0 and (~got.any(axis=1)).sum() > 0
+    sim.close()
+
+
+def _many_obstacles(seed: int) -> Terrain:
+    rng = np.random.default_rng(seed)
+    t = Terrain.hills(60.0, amplitude=0.5, wavelength=9.0, seed=seed)
+    for _ in range(70):
+        c = [float(rng.uniform(-28, 28)), float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-28, 28))]
+        t.add_sphere(c, float(rng.uniform(0.2, 1.5)), untraversable=bool(rng.random() < 0.5))
+        size = rng.uniform(0.2, 6.0, 3)
+        t.add_box(c[::-1], size.tolist(), yaw_deg=float(rng.uniform(0, 360)), untraversable=bool(rng.random() < 0.5))
+    return t
+
+
+def _without_grids(t: Terrain) -> Terrain:
+    plain = Terrain.from_heights(t.heights, t.cell_size, t.origin)
+    plain._obs = t._obs
+    plain._rebuild()
+    for pack in (plain._walk_boxes, plain._wall_boxes, plain._walk_spheres, plain._wall_spheres):
+        pack.grid = None
+    return plain
+
+
+def test_the_obstacle_grid_gives_exactly_the_all_pairs_candidates_in_the_same_order():
+    from ecs_loco.core import terrain as tm
+
+    t = _many_obstacles(21)
+    rng = np.random.default_rng(22)
+    n = 3000
+    x, z = rng.uniform(-35, 35, n), rng.uniform(-35, 35, n)
+    x[:5] = np.nan
+    a = np.stack([x, rng.uniform(-1, 2, n), z])
+    # Segment lengths from nothing to longer than several grid cells.
+    b = a + rng.normal(0, 1, (3, n)) * rng.choice([0.0, 0.5, 3.0, 12.0], n)
+    b[0, 5:8] = np.inf  # unbounded segments
+    b[2, 8] = -np.inf
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    packs = [t._walk_boxes, t._wall_boxes, t._walk_spheres, t._wall_spheres]
+    assert all(p.grid is not None for p in packs)
+    for pack in packs:
+        for got, want in ((pack.grid.point_pairs(x, z), tm._footprint_pairs_all(x, z, pack)),
+                          (tm._segment_pairs(lo, hi, pack), tm._segment_pairs_all(lo, hi, pack))):
+            assert len(want[0]) > 0
+            assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+def test_terrain_queries_are_bit_for_bit_the_same_with_and_without_obstacle_grids():
+    t = _many_obstacles(23)
+    plain = _without_grids(t)
+    rng = np.random.default_rng(24)
+    x, z = rng.uniform(-31, 31, 5000), rng.uniform(-31, 31, 5000)
+    for got, want in zip(t.ground_at(x, z), plain.ground_at(x, z)):
+        assert np.array_equal(got, want)
+    a = np.stack([x, rng.uniform(-1, 2, 5000), z], axis=-1)
+    b = a + rng.normal(0, 2.0, a.shape)
+    blocked = t.segment_blocked(a, b)
+    assert np.array_equal(blocked, plain.segment_blocked(a, b)) and 0 < blocked.sum() < len(blocked)
+
+
+def test_obstacles_meeting_a_rectangle_match_a_scan_of_every_obstacle():
+    t = _many_obstacles(25)
+    rng = np.random.default_rng(26)
+    x0, z0, w = rng.uniform(-32, 30, 400), rng.uniform(-32, 30, 400), rng.uniform(0, 3, 400)
+    top, wall = t.obstacles_meeting(x0, x0 + w, z0, z0 + w)
+    obs = t.obstacles
+    for i in range(400):
+        meets = []
+        for o in obs:
+            if o["kind"] == "sphere":
+                ext = np.array([o["radius"], o["radius"]])
+            else:
+                c, s_ = abs(np.cos(np.radians(o["yaw_deg"]))), abs(np.sin(np.radians(o["yaw_deg"])))
+                hx, hz = o["size"][0] / 2, o["size"][2] / 2
+                ext = np.array([c * hx + s_ * hz, s_ * hx + c * hz])
+            cx, cz = o["center"][0], o["center"][2]
+            hit = (x0[i] <= cx + ext[0] + 1e-12) and (x0[i] + w[i] >= cx - ext[0] - 1e-12) and \
+                  (z0[i] <= cz + ext[1] + 1e-12) and (z0[i] + w[i] >= cz - ext[1] - 1e-12)
+            meets.append(hit)
+        meets = np.array(meets)
+        walk = meets & ~obs["untraversable"]
+        tops = obs["center"][:, 1] + np.where(obs["kind"] == "sphere", obs["radius"], obs["size"][:, 1] / 2)
+        assert wall[i] == bool((meets & obs["untraversable"]).any())
+        assert top[i] == pytest.approx(tops[walk].max() if walk.any() else -np.inf)
+
+
+def test_arc_limit_skips_only_bodies_that_nothing_could_block_among_rocks_and_walls():
+    from components import AwarenessCircle
+    from systems.arc_limit import ArcLimit
+
+    rng = np.random.default_rng(27)
+    heights = rng.uniform(0.0, 0.3, (81, 81))
+    heights[30:50, 30:50] -= 3.0  # a pit deeper than a spider's legs
+    t = Terrain.from_heights(heights, cell_size=0.5)
+    for _ in range(30):
+        t.add_sphere([float(rng.uniform(2, 38)), 0.0, float(rng.uniform(2, 38))], float(rng.uniform(0.2, 0.6)))
+    t.add_box([8.0, 0.5, 30.0], [1.0, 1.5, 6.0], untraversable=True)
+    t.add_sphere([30.0, 0.5, 8.0], 0.8, untraversable=True)
+    sim = Simulation(t, record_metrics=False)
+    for _ in range(60):
+        try:
+            sim.spawn("spider", x=float(rng.uniform(3, 37)), z=float(rng.uniform(3, 37)),
+                      heading_deg=float(rng.uniform(0, 360)))
+        except ValueError:
+            pass
     sim.step(2)
     w = sim.world
     system = next(s for s in sim.systems if isinstance(s, ArcLimit))

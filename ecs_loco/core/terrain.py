@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from ecs_loco.core.obstacle_grid import GRID_MIN_OBSTACLES, ObstacleGrid
+
 __all__ = [
     "Terrain",
     "OBSTACLE_DTYPE",
@@ -244,7 +246,7 @@ class _Boxes:
     against a query row of shape ``(n,)`` into an ``(M, n)`` mask.
     """
 
-    __slots__ = ("n", "ids", "cx", "cy", "cz", "hx", "hy", "hz", "cos", "sin", "top", "lo", "hi")
+    __slots__ = ("n", "ids", "cx", "cy", "cz", "hx", "hy", "hz", "cos", "sin", "top", "lo", "hi", "grid")
 
     def __init__(self, records: np.ndarray, ids: np.ndarray) -> None:
         self.n = len(records)
@@ -260,10 +262,11 @@ class _Boxes:
         ext = np.stack([ac * self.hx + as_ * self.hz, self.hy, as_ * self.hx + ac * self.hz])
         self.lo = (c.T - ext)[:, :, None]
         self.hi = (c.T + ext)[:, :, None]
+        self.grid = ObstacleGrid(self.lo, self.hi) if self.n >= GRID_MIN_OBSTACLES else None
 
 
 class _Spheres:
-    __slots__ = ("n", "ids", "cx", "cy", "cz", "r", "r2", "lo", "hi")
+    __slots__ = ("n", "ids", "cx", "cy", "cz", "r", "r2", "lo", "hi", "grid")
 
     def __init__(self, records: np.ndarray, ids: np.ndarray) -> None:
         self.n = len(records)
@@ -274,6 +277,7 @@ class _Spheres:
         self.r2 = self.r * self.r
         self.lo = (c.T - self.r)[:, :, None]
         self.hi = (c.T + self.r)[:, :, None]
+        self.grid = ObstacleGrid(self.lo, self.hi) if self.n >= GRID_MIN_OBSTACLES else None
 
 
 def _mask_pairs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -285,6 +289,13 @@ def _mask_pairs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _footprint_pairs(x: np.ndarray, z: np.ndarray, pack) -> tuple[np.ndarray, np.ndarray]:
     """Pairs whose obstacle's world bounding box covers ``(x, z)`` in plan view."""
+    if pack.grid is not None:
+        return pack.grid.point_pairs(x, z)
+    return _footprint_pairs_all(x, z, pack)
+
+
+def _footprint_pairs_all(x: np.ndarray, z: np.ndarray, pack) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_footprint_pairs` by the all-pairs ``(M, n)`` mask."""
     m = np.empty((pack.n, x.shape[0]), bool)
     tmp = np.empty_like(m)
     np.greater_equal(x, pack.lo[0], out=m)
@@ -296,6 +307,13 @@ def _footprint_pairs(x: np.ndarray, z: np.ndarray, pack) -> tuple[np.ndarray, np
 
 def _segment_pairs(lo: np.ndarray, hi: np.ndarray, pack) -> tuple[np.ndarray, np.ndarray]:
     """Pairs whose segment bounding box (``lo``/``hi`` of shape (3, n)) meets the obstacle's."""
+    if pack.grid is not None:
+        return pack.grid.segment_pairs(lo, hi, lambda rows: _segment_pairs_all(lo[:, rows], hi[:, rows], pack))
+    return _segment_pairs_all(lo, hi, pack)
+
+
+def _segment_pairs_all(lo: np.ndarray, hi: np.ndarray, pack) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_segment_pairs` by the all-pairs ``(M, n)`` mask."""
     m = np.empty((pack.n, lo.shape[1]), bool)
     tmp = np.empty_like(m)
     np.less_equal(lo[0], pack.hi[0], out=m)
@@ -847,18 +865,15 @@ class Terrain:
     def ground_range_bound(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> np.ndarray:
         """An upper bound on (highest − lowest) ground inside each rectangle, or ``inf``.
 
-        Finite only where the rectangle lies inside the footprint, spans at
-        most two tiles (:data:`RANGE_TILE_M` or a little more) along each axis, and
-        no walkable obstacle exists (its top could be higher); there every
+        Finite only where the rectangle lies inside the footprint and spans at
+        most two tiles (:data:`RANGE_TILE_M` or a little more) along each axis; there every
         :meth:`ground_at` of a point in the rectangle differs from any other
         by at most the bound (a bilinear patch stays within its corners'
-        heights). Lets a caller skip sampling where nothing can be steep
-        enough to matter. Arguments broadcast; the result has their shape.
+        heights, and a walkable obstacle's surface lies below its top). Lets a
+        caller skip sampling where nothing can be steep enough to matter. Arguments broadcast; the result has their shape.
         """
         xa, xb, za, zb = np.broadcast_arrays(*(_as_float(n, v) for n, v in
                                                (("xmin", xmin), ("xmax", xmax), ("zmin", zmin), ("zmax", zmax))))
-        if self._walk_boxes.n or self._walk_spheres.n:
-            return np.full(xa.shape, np.inf)
         lo, hi = self._tiles()
         T = self._tile_cells()
         bx0, bx1, bz0, bz1 = self._bounds
@@ -874,8 +889,37 @@ class Terrain:
         tj1 = np.minimum(tj0 + 1, nt_x - 1)  # two tiles each way (one more only widens the bound)
         tk1 = np.minimum(tk0 + 1, nt_z - 1)
         top = np.maximum(np.maximum(hi[tk0, tj0], hi[tk0, tj1]), np.maximum(hi[tk1, tj0], hi[tk1, tj1]))
+        # A walkable obstacle only raises the ground, and never above its own top.
+        top = np.maximum(top, self.obstacles_meeting(xa, xb, za, zb)[0])
         bottom = np.minimum(np.minimum(lo[tk0, tj0], lo[tk0, tj1]), np.minimum(lo[tk1, tj0], lo[tk1, tj1]))
         return np.where(ok, top - bottom, np.inf)
+
+    def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:
+        """For plan-view rectangles: ``(walkable_top, wall)``.
+
+        ``walkable_top``: the highest top of the walkable obstacles whose
+        plan-view bounding box meets the rectangle (``-inf`` where none does);
+        ``wall``: whether any untraversable obstacle's box meets it (if not, no
+        segment inside the rectangle can be blocked). Arguments broadcast.
+        """
+        xa, xb, za, zb = np.broadcast_arrays(*(_as_float(n, v) for n, v in
+                                               (("xmin", xmin), ("xmax", xmax), ("zmin", zmin), ("zmax", zmax))))
+        shape = xa.shape
+        xa, xb, za, zb = (np.ascontiguousarray(v, np.float64).reshape(-1) for v in (xa, xb, za, zb))
+        top = np.full(xa.shape, -np.inf)
+        wall = np.zeros(xa.shape, bool)
+        for pack, walkable in ((self._walk_boxes, True), (self._walk_spheres, True),
+                               (self._wall_boxes, False), (self._wall_spheres, False)):
+            if not pack.n:
+                continue
+            for sl in _chunks(xa.shape[0], pack.n):
+                m = (xa[sl] <= pack.hi[0]) & (xb[sl] >= pack.lo[0]) & (za[sl] <= pack.hi[2]) & (zb[sl] >= pack.lo[2])
+                if walkable:
+                    tops = np.where(m, pack.hi[1], -np.inf).max(axis=0)
+                    np.maximum(top[sl], tops, out=top[sl])
+                else:
+                    wall[sl] |= m.any(axis=0)
+        return top.reshape(shape), wall.reshape(shape)
 
     def _tile_cells(self) -> int:
         return max(1, math.ceil(RANGE_TILE_M / self._cell))
