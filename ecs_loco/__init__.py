@@ -30,6 +30,8 @@ _LAZY = {
     "reference_creature": "ecs_loco.creatures",
     "METRIC_KEYS": "ecs_loco.metrics",
     "spawn_creature": "ecs_loco.setup",
+    "load_gltf": "ecs_loco.gltf",
+    "export_gltf": "ecs_loco.gltf",
     "LimbInfo": "ecs_loco.simulation",
     "Pose": "ecs_loco.simulation",
     "Simulation": "ecs_loco.simulation",
@@ -63,6 +65,8 @@ __all__ = [
     "Pose",
     "Simulation",
     "Terrain",
+    "export_gltf",
+    "load_gltf",
     "reference_creature",
     "spawn_creature",
 ]

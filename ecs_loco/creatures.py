@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["LimbSpec", "BodyPart", "CreatureSpec", "REFERENCE_CREATURES", "reference_creature", "BODY_PARAMS"]
+__all__ = ["BODY_PARAMS", "REFERENCE_CREATURES", "BodyPart", "CreatureSpec", "LimbSpec", "reference_creature"]
 
 #: Parameters a spec (and ``Simulation.set_params``) may set on a Body.
 BODY_PARAMS = (
@@ -83,12 +83,14 @@ class CreatureSpec:
     awareness_radius: float = 1.5
     starting_pattern: bool = True
     clips: dict[str, Any] = field(default_factory=dict)
+    #: Skeleton, skin and mesh for drawing (an :class:`ecs_loco.gltf.rig.Rig`), or None.
+    rig: Any = None
 
     @property
     def ride_height(self) -> float:
         return float(self.params.get("ride_height", 0.5))
 
-    def validated(self) -> "CreatureSpec":
+    def validated(self) -> CreatureSpec:
         """Check the spec; return it with limbs in thesis order.
 
         Raises ValueError naming the creature and the problem: no limbs, bad
@@ -137,12 +139,12 @@ def _pair_limbs(spec: CreatureSpec) -> list[LimbSpec]:
         left = [l for l in spec.limbs if l.section == section and l.side == "left"]
         right = [l for l in spec.limbs if l.section == section and l.side == "right"]
         if len(left) != len(right):
-            names = lambda ls: ", ".join(l.name for l in ls) or "none"  # noqa: E731
+            names = lambda ls: ", ".join(l.name for l in ls) or "none"
             raise ValueError(
                 f"creature {spec.name!r}: limbs cannot be paired left/right in section {section}: "
                 f"{len(left)} left ({names(left)}) and {len(right)} right ({names(right)})"
             )
-        key = lambda l: -float(np.asarray(l.rest_joints)[0, 2])  # noqa: E731
+        key = lambda l: -float(np.asarray(l.rest_joints)[0, 2])
         left.sort(key=key)
         right.sort(key=key)
         for a, b in zip(left, right):
