@@ -366,8 +366,13 @@ def _clips(model, spec, rig, scale, origin, lower) -> dict:
         end = max(float(ch.times.max()) for ch in channels)
         if not end > 0:
             continue
-        n = max(2, math.ceil(end * CLIP_RATE) + 1)
-        times = np.linspace(0.0, end, n)
+        keys = np.unique(np.concatenate([[0.0], *[ch.times for ch in channels]]))
+        # Keep the file's own keys when they are dense (say, our own exports); resample sparse ones.
+        if len(keys) >= end * CLIP_RATE:
+            times = keys
+        else:
+            times = np.linspace(0.0, end, max(2, math.ceil(end * CLIP_RATE) + 1))
+        n = len(times)
         W = world_matrices(model, sample_locals(model, channels, times))[:, node_of]
         W[..., :3, 3] = W[..., :3, 3] * scale - origin
         if not np.all(np.isfinite(W)):

@@ -187,8 +187,10 @@ def solved_joint_matrices(rig: Rig, limb_names, body_rotation, body_position, li
         d_rest_w = np.einsum("cij,kj->cki", R, d_rest)
         turn = align_rotations(d_rest_w, d_now)
         rot = turn @ np.einsum("cij,kjl->ckil", R, plan.bind_rot)
-        out[:, plan.leg_joint, :3, :3] = rot
-        out[:, plan.leg_joint, :3, 3] = J[:, li, plan.leg_slot]
+        legs = out[:, plan.leg_joint]
+        legs[..., :3, :3] = rot
+        legs[..., :3, 3] = J[:, li, plan.leg_slot]
+        out[:, plan.leg_joint] = legs
     for level in plan.levels:
         out[:, level] = out[:, rig.parents[level]] @ rig.local_bind[level][None]
     return out

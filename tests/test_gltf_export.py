@@ -1,0 +1,88 @@
+"""glTF export: any creature becomes a rigged .glb whose legs and clips read back the same."""
+
+from __future__ import annotations
+
+import numpy as np
+import pygltflib
+import pytest
+
+import ecs_loco
+from ecs_loco.bake import bake_clip
+from tests import rigs
+from tests.test_gltf_import import _found, _model
+
+
+def _same_limbs(loaded, original):
+    assert [(l.name, l.side, len(l.rest_joints)) for l in loaded.limbs] == [
+        (l.name, l.side, len(l.rest_joints)) for l in original.limbs
+    ]
+    # The reader puts its own body origin midway between the hips: the layout matches up to one shift.
+    shift = np.concatenate([a.rest_joints - b.rest_joints for a, b in zip(loaded.limbs, original.limbs)])
+    np.testing.assert_allclose(shift, np.broadcast_to(shift[0], shift.shape), atol=1e-5)
+    for a, b in zip(loaded.limbs, original.limbs):
+        np.testing.assert_allclose(a.bone_lengths, b.bone_lengths, rtol=1e-5)
+    return shift[0]
+
+
+@pytest.mark.parametrize("name", ["spider", "mech_spider", "alien_crab"])
+def test_a_reference_creature_exports_and_reads_back_with_the_same_limbs_and_walk(tmp_path, name):
+    path = ecs_loco.export_gltf(name, tmp_path / f"{name}.glb", clips=("walk",))
+    original = ecs_loco.reference_creature(name)
+    loaded = ecs_loco.load_gltf(path)
+    shift = _same_limbs(loaded, original)
+    assert loaded.params["ride_height"] == pytest.approx(original.ride_height, abs=1e-5)
+    # The baked walk survives the file: the same joint paths, relative to the body, every keyframe.
+    walk = bake_clip(original, "walk")
+    back = loaded.clips["walk"]
+    assert len(back.times) == len(walk.times)
+    np.testing.assert_allclose(back.joints - walk.joints, np.broadcast_to(shift, walk.joints.shape), atol=1e-4)
+    np.testing.assert_allclose(back.cycle_motion, walk.cycle_motion, atol=1e-4)
+
+
+def test_the_exported_file_is_plain_gltf_with_skin_mesh_and_both_default_clips(tmp_path):
+    path = ecs_loco.export_gltf("spider", tmp_path / "spider.glb")
+    g = pygltflib.GLTF2().load(str(path))
+    assert [a.name for a in g.animations] == ["walk", "idle"]
+    assert len(g.skins) == 1 and len(g.skins[0].joints) == 1 + 8 * 4
+    prim = g.meshes[0].primitives[0]
+    assert prim.attributes.JOINTS_0 is not None and prim.attributes.NORMAL is not None
+    assert g.accessors[prim.attributes.POSITION].min is not None
+    # Model space: ground at y = 0, body above it, facing +Z.
+    assert g.accessors[prim.attributes.POSITION].min[1] > -0.05
+
+
+def test_a_centipede_exports_its_fourteen_legs_on_one_body(tmp_path):
+    path = ecs_loco.export_gltf("centipede", tmp_path / "centipede.glb", clips=("idle",))
+    loaded = ecs_loco.load_gltf(path)
+    original = ecs_loco.reference_creature("centipede")
+    # Sections are rigid joints in the file: they read back as one body carrying every leg.
+    assert loaded.sections == 1
+    assert [(l.name, l.side) for l in loaded.limbs] == [(l.name, l.side) for l in original.limbs]
+
+
+def test_a_loaded_rig_exports_with_its_own_skeleton_and_reads_back_the_same(tmp_path):
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=5)))
+    back = ecs_loco.load_gltf(ecs_loco.export_gltf(spec, tmp_path / "quad_out.glb", clips=("idle",)))
+    assert _found(back) == _found(spec)
+    _same_limbs(back, spec)
+    assert back.rig.names == spec.rig.names
+
+
+def test_the_fox_exports_textured_with_a_procedural_walk_and_reads_back(tmp_path):
+    fox = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
+    back = ecs_loco.load_gltf(ecs_loco.export_gltf(fox, tmp_path / "fox.glb", clips=("walk", "Walk")))
+    assert _found(back) == _found(fox)
+    _same_limbs(back, fox)
+    assert set(back.clips) == {"walk", "Walk"}
+    assert back.rig.meshes[0].image.shape == fox.rig.meshes[0].image.shape
+
+
+def test_export_refuses_unknown_creatures_clips_and_folders(tmp_path):
+    with pytest.raises(ValueError, match="unknown creature 'dragon'"):
+        ecs_loco.export_gltf("dragon", tmp_path / "x.glb")
+    with pytest.raises(ValueError, match="unknown clip 'dance'"):
+        ecs_loco.export_gltf("spider", tmp_path / "x.glb", clips=("dance",))
+    with pytest.raises(ValueError, match="does not exist"):
+        ecs_loco.export_gltf("spider", tmp_path / "no" / "x.glb")
+    with pytest.raises(TypeError, match="creature must be"):
+        ecs_loco.export_gltf(3, tmp_path / "x.glb")
