@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import pathlib
+from typing import ClassVar
 
 import numpy as np
 
@@ -159,7 +160,7 @@ def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
     return p
 
 
-def _animation(w: "_Writer", spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: Clip):
+def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: Clip):
     """One glTF animation of ``clip``: translation and rotation of every joint at every keyframe."""
     import pygltflib
 
@@ -210,7 +211,7 @@ def _animation(w: "_Writer", spec: CreatureSpec, rig: Rig, up: np.ndarray, clip:
 class _Writer:
     """One binary buffer and its views and accessors."""
 
-    _TYPES = {np.dtype(np.float32): 5126, np.dtype(np.uint16): 5123, np.dtype(np.uint32): 5125}
+    _TYPES: ClassVar[dict] = {np.dtype(np.float32): 5126, np.dtype(np.uint16): 5123, np.dtype(np.uint32): 5125}
 
     def __init__(self) -> None:
         self.blob = bytearray()

@@ -15,7 +15,7 @@ from ecs_loco.creatures import CreatureSpec
 from ecs_loco.gltf.reader import MeshPart, vertex_normals
 from ecs_loco.gltf.rig import Rig
 
-__all__ = ["generated_rig", "ellipsoid", "tapered_tube", "section_joint_name", "limb_joint_name"]
+__all__ = ["ellipsoid", "generated_rig", "limb_joint_name", "section_joint_name", "tapered_tube"]
 
 BODY_COLOR = np.array([0.42, 0.36, 0.30, 1.0])
 LEG_COLOR = np.array([0.70, 0.62, 0.50, 1.0])
