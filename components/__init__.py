@@ -18,6 +18,7 @@ Frames: *world* is right-handed, +Y up, metres; *body frame* has +Z forward,
 """
 
 from components.body import Body, Motion, MovementIntent, Transform
+from components.collider import Colliders
 from components.keyframe import KeyframeAnimation
 from components.limb import Limb, Target, TipConstraint
 from components.sections import Follow
@@ -26,6 +27,7 @@ from components.weight import AwarenessCircle, Weight
 __all__ = [
     "AwarenessCircle",
     "Body",
+    "Colliders",
     "Follow",
     "KeyframeAnimation",
     "Limb",

@@ -294,6 +294,11 @@ class Simulation:
         out["body_weight"] = wb
         return out
 
+    def add_component(self, entity: int, component) -> None:
+        """Attach your own component (say a :class:`components.Colliders`) to an entity of this world."""
+        with self._active():
+            esper.add_component(int(entity), component)
+
     def add_system(self, system, priority: int) -> None:
         """Add your own esper Processor to this simulation's world at ``priority``.
 
