@@ -155,9 +155,13 @@ def leg(prefix: str, parent: str, hip, outward, bones: int, height: float, lengt
     prev = parent
     for k in range(bones + 1):
         t = k / bones
-        # Up to a knee over the first third, then down: a spider-like arch; longer legs curve smoothly.
-        y = hip[1] + 0.35 * height * math.sin(math.pi * min(t * 1.5, 1.0)) * (1 - t) - hip[1] * t ** 1.5
-        p = hip + d * length * t + np.array([0.0, y - hip[1], 0.0])
+        # Up to a knee over the first third, then down to the ground: a spider-like arch.
+        knee = hip[1] + 0.4 * height
+        if t <= 1 / 3:
+            y = hip[1] + (knee - hip[1]) * math.sin(1.5 * math.pi * t)
+        else:
+            y = knee * (1.0 - ((t - 1 / 3) / (2 / 3)) ** 1.3)
+        p = hip + d * length * (0.6 * t + 0.4 * t * t) + np.array([0.0, y - hip[1], 0.0])
         if k == bones:
             p[1] = 0.0 if not toes else 0.04 * height
         name = f"{prefix}{k}"

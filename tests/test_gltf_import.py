@@ -264,3 +264,30 @@ def test_the_biped_robot_is_refused_with_the_legs_it_found():
     with pytest.raises(ValueError, match=r"RobotExpressive\.glb: found 2 leg chains \(UpperLegL, UpperLegR\): "
                        r"ecs-loco needs at least two left/right pairs"):
         ecs_loco.load_gltf(_model("robot_expressive/RobotExpressive.glb"))
+
+
+_WALKERS = {
+    "spider": (lambda: rigs.spider(), {}, 1.0),
+    "hexapod": (lambda: rigs.spider(3, 3), {}, 1.0),
+    "hip_offsets": (lambda: rigs.spider(4, 4, hip_offsets=True), {"unweighted": _spider_controls()}, 1.0),
+    "six_bone_quadruped": (lambda: rigs.quadruped(bones=6), {}, 1.0),
+    "toes_in_cm": (
+        lambda: rigs.quadruped(bones=4, toes=3, controls=True, size=100.0),
+        {"unweighted": ["Root"] + [f"IK_{w}{s}" for w in ("Front", "Hind") for s in "LR"]},
+        0.01,
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_WALKERS))
+def test_every_test_rig_spawns_and_walks_over_hills_without_skating(tmp_path, name):
+    build, kw, scale = _WALKERS[name]
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / f"{name}.glb", build(), **kw), scale=scale)
+    sim = Simulation(Terrain.hills(40.0, amplitude=0.2, wavelength=6.0, seed=3))
+    c = sim.spawn(spec)
+    sim.drive(c, forward=1.0, turn=0.2)
+    sim.run(3.0)
+    m = sim.metrics(c)
+    assert m["foot_skate_max_m"] == 0.0
+    assert m["progress_m"] > 0.3
+    assert all(np.isfinite(v) for v in m.values())

@@ -366,23 +366,6 @@ def _depth(parent: np.ndarray, i: int) -> int:
     return d
 
 
-def world_matrices_of(parent: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """World matrices ``(N, 4, 4)`` of a node hierarchy from its local matrices."""
-    out = np.empty_like(local)
-    done = np.zeros(len(parent), bool)
-
-    def visit(i: int) -> np.ndarray:
-        if not done[i]:
-            p = parent[i]
-            out[i] = local[i] if p < 0 else visit(int(p)) @ local[i]
-            done[i] = True
-        return out[i]
-
-    for i in range(len(parent)):
-        visit(i)
-    return out
-
-
 def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Smooth normals ``(V, 3)``: area-weighted face normals summed at shared positions."""
     a, b, c = (positions[triangles[:, k]] for k in range(3))
@@ -440,23 +423,18 @@ def _sample_channel(ch: Channel, times: np.ndarray) -> np.ndarray:
 
 
 def world_matrices(model: GltfModel, locals_: np.ndarray) -> np.ndarray:
-    """World matrices ``(..., N, 4, 4)`` from node local matrices ``(..., N, 4, 4)``, parents first."""
+    """World matrices ``(..., N, 4, 4)`` from node local matrices ``(..., N, 4, 4)``."""
+    return world_matrices_of(model.parent, locals_)
+
+
+def world_matrices_of(parent: np.ndarray, locals_: np.ndarray) -> np.ndarray:
+    """World matrices ``(..., N, 4, 4)`` of a node hierarchy: one batched product per depth."""
+    depth = np.array([_depth(parent, i) for i in range(len(parent))], np.int64)
     out = np.empty_like(locals_)
-    done = np.zeros(len(model.names), bool)
-    order = []
-    depth = np.zeros(len(model.names), np.int64)
-    for i in range(len(model.names)):
-        d, p = 0, model.parent[i]
-        while p >= 0:
-            d, p = d + 1, model.parent[p]
-        depth[i] = d
-    order = np.argsort(depth, kind="stable")
-    for d in range(depth.max() + 1 if len(depth) else 0):
-        level = order[depth[order] == d]
-        roots = level[model.parent[level] < 0]
-        kids = level[model.parent[level] >= 0]
-        out[..., roots, :, :] = locals_[..., roots, :, :]
-        if len(kids):
-            out[..., kids, :, :] = out[..., model.parent[kids], :, :] @ locals_[..., kids, :, :]
-        done[level] = True
+    for d in range(int(depth.max(initial=-1)) + 1):
+        level = np.flatnonzero(depth == d)
+        if d == 0:
+            out[..., level, :, :] = locals_[..., level, :, :]
+        else:
+            out[..., level, :, :] = out[..., parent[level], :, :] @ locals_[..., level, :, :]
     return out

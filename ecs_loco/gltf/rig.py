@@ -105,44 +105,39 @@ def align_rotations(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class _PosePlan:
-    """Index arrays for posing one rig with limbs in a given order (computed once)."""
+    """Index arrays for posing one rig with its limbs in a given order (computed once per order).
+
+    Per leg joint (flattened over limbs): its limb, its slot in the limb's
+    joints, and the two slots whose segment it turns with (its own bone, or
+    the one before for a chain's last joint). ``levels``: joints hanging
+    below a leg joint that are not leg joints themselves, by depth, so each
+    level follows its parent in one batched product.
+    """
 
     def __init__(self, rig: Rig, limb_names: tuple[str, ...]) -> None:
         N = rig.joint_count
-        self.N = N
-        leg_limb, leg_slot, leg_next, leg_joint = [], [], [], []
+        leg_limb, leg_slot, seg_a, seg_b, leg_joint = [], [], [], [], []
         is_leg = np.zeros(N, bool)
         for li, name in enumerate(limb_names):
             idx = rig.limb_joints[name]
             for k, q in enumerate(idx):
                 if q < 0:
-                    continue
+                    continue  # a virtual tip: no bone of the skeleton there
                 is_leg[q] = True
                 leg_limb.append(li)
                 leg_slot.append(k)
-                # The last joint of a chain has no segment of its own: it turns with the one before.
-                leg_next.append(k + 1 if k + 1 < len(idx) else k - 1)
+                a = k if k + 1 < len(idx) else k - 1
+                seg_a.append(a)
+                seg_b.append(a + 1)
                 leg_joint.append(q)
         self.leg_limb = np.array(leg_limb, np.int64)
         self.leg_slot = np.array(leg_slot, np.int64)
-        self.leg_next = np.array(leg_next, np.int64)
+        self.seg_a = np.array(seg_a, np.int64)
+        self.seg_b = np.array(seg_b, np.int64)
         self.leg_joint = np.array(leg_joint, np.int64)
-        pos = rig.bind[:, :3, 3]
-        # Bind direction of each leg joint's segment (body frame), from the limb's rest layout.
-        self.leg_reverse = self.leg_next < self.leg_slot
-        starts, ends = [], []
-        for li, k, nk in zip(leg_limb, leg_slot, leg_next):
-            idx = rig.limb_joints[limb_names[li]]
-            a, b = (nk, k) if nk < k else (k, nk)
-            starts.append((li, a))
-            ends.append((li, b))
-        self.seg_a = np.array([s[1] for s in starts], np.int64)
-        self.seg_b = np.array([e[1] for e in ends], np.int64)
-        self.rest = {name: np.asarray(rig.limb_joints[name]) for name in limb_names}
-        self.bind_rot = rig.bind[self.leg_joint, :3, :3] if len(leg_joint) else np.zeros((0, 3, 3))
-        # Descendants of leg joints that are not leg joints follow their parent; the rest follow the body.
-        follows_parent = np.zeros(N, bool)
+        self.bind_rot = rig.bind[self.leg_joint, :3, :3]
         depth = np.zeros(N, np.int64)
+        follows_parent = np.zeros(N, bool)
         for j in range(N):
             p, d, under_leg = rig.parents[j], 0, False
             while p >= 0:
@@ -150,12 +145,8 @@ class _PosePlan:
                 p, d = rig.parents[p], d + 1
             depth[j] = d
             follows_parent[j] = under_leg and not is_leg[j]
-        self.depth = depth
-        self.follows_parent = follows_parent
-        self.levels = [np.flatnonzero(follows_parent & (depth == d)) for d in range(int(depth.max()) + 1)]
-        self.levels = [lv for lv in self.levels if len(lv)]
-        self.is_leg = is_leg
-        self._bind_pos = pos
+        levels = [np.flatnonzero(follows_parent & (depth == d)) for d in range(int(depth.max(initial=0)) + 1)]
+        self.levels = [lv for lv in levels if len(lv)]
 
 
 def solved_joint_matrices(rig: Rig, limb_names, body_rotation, body_position, limb_joints, rest_joints) -> np.ndarray:
