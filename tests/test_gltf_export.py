@@ -86,3 +86,23 @@ def test_export_refuses_unknown_creatures_clips_and_folders(tmp_path):
         ecs_loco.export_gltf("spider", tmp_path / "no" / "x.glb")
     with pytest.raises(TypeError, match="creature must be"):
         ecs_loco.export_gltf(3, tmp_path / "x.glb")
+
+
+def test_a_recorded_run_over_hills_exports_and_reads_back_with_its_climb(tmp_path):
+    from ecs_loco import Simulation, Terrain
+    from ecs_loco.gltf.export import record_clip
+
+    sim = Simulation(Terrain.hills(40.0, amplitude=0.6, wavelength=8.0, seed=2))
+    crab = sim.spawn("alien_crab", x=0.0, z=-5.0)
+    sim.drive(crab, forward=1.0)
+    sim.run(1.0)
+    run = record_clip(sim, crab, 2.0)
+    assert not run.loop and run.duration == pytest.approx(2.0)
+    assert np.ptp(run.root[:, 1]) > 0.05  # the body rose and fell with the hills
+    back = ecs_loco.load_gltf(ecs_loco.export_gltf("alien_crab", tmp_path / "run.glb", clips=(run,)))
+    clip = back.clips["run"]
+    shift = _same_limbs(back, ecs_loco.reference_creature("alien_crab"))
+    np.testing.assert_allclose(clip.joints - run.joints, np.broadcast_to(shift, run.joints.shape), atol=1e-4)
+    np.testing.assert_allclose(clip.root[:, 1] - clip.root[0, 1], run.root[:, 1] - run.root[0, 1], atol=1e-4)
+    with pytest.raises(ValueError, match="seconds must be a number > 0"):
+        record_clip(sim, crab, 0)

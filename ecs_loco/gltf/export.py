@@ -22,7 +22,7 @@ from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.gltf.mesh import generated_rig
 from ecs_loco.gltf.rig import Rig, solved_joint_matrices
 
-__all__ = ["export_gltf", "matrix_to_quat"]
+__all__ = ["export_gltf", "matrix_to_quat", "record_clip"]
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
@@ -67,7 +67,7 @@ def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
     (loaded from a file or not: a loaded one keeps its own mesh, skeleton
     and texture). ``clips``: names to bake from the procedural system on
     flat ground (``"walk"``, ``"idle"``), names of the spec's own clips, or
-    :class:`Clip` objects (say, a recorded run over terrain) whose limbs
+    :class:`Clip` objects (say, a run over terrain from :func:`record_clip`) whose limbs
     match the spec's. Raises ValueError for an unknown clip or a path whose
     folder does not exist.
     """
@@ -158,6 +158,40 @@ def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
     g.set_binary_blob(bytes(w.blob))
     g.save_binary(str(p))
     return p
+
+
+def record_clip(sim, body: int, seconds: float, name: str = "run") -> Clip:
+    """Record a procedural creature's drawn pose for ``seconds`` into a one-shot clip (say, a run over terrain).
+
+    The clip's frame is the creature's heading at the start, held fixed (so
+    a turn shows in the joints and the root path): root x, z its path, root y
+    its height above the ground level where it started, so the exported file
+    climbs the hills it walked. The simulation is stepped; keep driving it as
+    you like beforehand. The body's own tilt is not recorded (glTF export
+    keeps the body level; the legs carry the terrain).
+    """
+    from ecs_loco.core.frames import to_body_yaw
+
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not seconds > 0:
+        raise ValueError(f"seconds must be a number > 0, got {seconds!r}")
+    start = sim.pose(body)
+    yaw0 = float(np.arctan2(start.body_rotation[0, 2], start.body_rotation[2, 2]))
+    origin0 = start.body_position.copy()
+    ground0 = float(sim.terrain.height_at(np.array([origin0[0]]), np.array([origin0[2]]))[0])
+    n = max(2, round(seconds / sim.dt) + 1)
+    joints, root = [], []
+    for k in range(n):
+        p = start if k == 0 else sim.pose(body)
+        jmax = max(len(j) for j in p.joints)
+        J = np.stack([np.concatenate([j, np.repeat(j[-1:], jmax - len(j), 0)]) for j in p.joints])
+        joints.append(to_body_yaw(yaw0, J - p.body_position))
+        r = to_body_yaw(yaw0, p.body_position - origin0)
+        r[1] = p.body_position[1] - ground0
+        root.append(r)
+        if k + 1 < n:
+            sim.step(1)
+    times = np.arange(n) * sim.dt
+    return Clip(name, times, np.stack(joints), np.stack(root), np.zeros((n, 1, 3)), np.zeros((n, 1)), loop=False)
 
 
 def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: Clip):
