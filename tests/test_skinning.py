@@ -39,6 +39,9 @@ def _render(window, model, poses, eye, target, path=None):
     gl.glViewport(0, 0, W, H)
     gl.glClearColor(*BACKGROUND, 1.0)
     gl.glEnable(gl.GL_DEPTH_TEST)
+    # As the demo's scene draws: back faces culled, so a mesh wound the wrong way would vanish.
+    gl.glEnable(gl.GL_CULL_FACE)
+    gl.glFrontFace(gl.GL_CCW)
     gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
     model.draw(SkinFrame(view_projection(eye, target, 40.0, W / H)), poses)
     buf = (gl.GLubyte * (W * H * 4))()

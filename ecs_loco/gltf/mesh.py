@@ -42,7 +42,7 @@ def ellipsoid(center, radii, rings: int = 8, segments: int = 12) -> tuple[np.nda
         for s in range(segments):
             a, b = r * segments + s, r * segments + (s + 1) % segments
             c, d = a + segments, b + segments
-            tris += [(a, c, b), (b, c, d)]
+            tris += [(a, b, c), (b, d, c)]  # counter-clockwise seen from outside (glTF front faces)
     return verts, np.array(tris, np.int64)
 
 
