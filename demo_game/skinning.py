@@ -28,7 +28,16 @@ from pyglet.graphics.shader import Shader, ShaderProgram
 
 from ecs_loco.gltf.rig import Rig, clip_joint_matrices, solved_joint_matrices
 
-__all__ = ["MAX_BONES", "SkinFrame", "SkinnedModel", "clip_matrices", "procedural_matrices", "view_projection"]
+__all__ = [
+    "MAX_BONES",
+    "ModelShowcase",
+    "SkinFrame",
+    "SkinnedModel",
+    "clip_matrices",
+    "procedural_matrices",
+    "view_projection",
+    "walk_clip_name",
+]
 
 #: Largest skeleton one draw call skins (uniform storage: 16 floats per bone).
 MAX_BONES = 256
@@ -236,3 +245,103 @@ def view_projection(eye, target, fov_deg: float = 45.0, aspect: float = 16 / 9, 
     proj[2, 2], proj[2, 3] = (far + near) / (near - far), 2.0 * far * near / (near - far)
     proj[3, 2] = -1.0
     return proj @ view
+
+
+def walk_clip_name(spec) -> str:
+    """The spec's own walking clip: "Walk" if present, else one whose name has "walk", else the first; else "walk" (baked)."""
+    if "Walk" in spec.clips:
+        return "Walk"
+    walking = [n for n in spec.clips if "walk" in n.lower()]
+    if walking:
+        return walking[0]
+    return next(iter(spec.clips), "walk")
+
+
+#: Time constant (s) of the procedural copy's measured ground speed in :class:`ModelShowcase`.
+SPEED_SMOOTHING_S = 0.5
+
+
+class ModelShowcase:
+    """A rigged model in a game: one copy walking procedurally, one playing the file's own walk beside it.
+
+    The thesis's comparison, for an imported model. Both live in a private
+    :class:`~ecs_loco.Simulation` on ``terrain`` (so a game's own creature
+    renderer never sees them) that :meth:`tick` steps once per game tick;
+    both walk straight ahead from (x, z) along ``heading_deg`` at the clip's
+    clip's own speed (as far as its feet allow; the clip's playback rate
+    follows the procedural copy's measured pace so they stay level), the
+    keyframe one ``gap`` metres to the procedural one's left, and both start
+    over after ``lap`` metres. :meth:`draw` draws both skinned
+    (a scene drawable).
+    """
+
+    def __init__(self, terrain, spec, x: float, z: float, heading_deg: float = 0.0, gap: float | None = None,
+                 lap: float = 12.0, dt: float = 1.0 / 60.0) -> None:
+        from ecs_loco import Simulation
+
+        if getattr(spec, "rig", None) is None:
+            raise ValueError(f"spec {spec.name!r} has no rig to draw (load it with ecs_loco.load_gltf)")
+        self.spec = spec
+        self.sim = Simulation(terrain, dt=dt, record_metrics=False)
+        self.clip = walk_clip_name(spec)
+        self.model = SkinnedModel(spec.rig)
+        self.start = (float(x), float(z), float(heading_deg))
+        width = max(2.0 * max(p.radii[0] for p in spec.parts), 0.5) if spec.parts else 1.0
+        self.gap = float(gap) if gap is not None else 1.5 * width + 0.3
+        self.lap = float(lap)
+        self.proc = self.anim = None
+        self.restart()
+
+    def restart(self) -> None:
+        """Both copies back at the start."""
+        x, z, h = self.start
+        for e in (self.proc, self.anim):
+            if e is not None:
+                self.sim.despawn(e)
+        yaw = np.radians(h)
+        left = np.array([np.cos(yaw), -np.sin(yaw)]) * self.gap  # the body's +X in world x, z
+        self.proc = self.sim.spawn(self.spec, x=x, z=z, heading_deg=h)
+        self.anim = self.sim.spawn_animated(self.spec, self.clip, x=x + left[0], z=z + left[1], heading_deg=h)
+        c = self.sim.clip(self.spec, self.clip)
+        self._clip_speed = float(np.linalg.norm(c.cycle_motion) / max(c.duration, 1e-9))
+        if self._clip_speed > 0:
+            # Ask the procedural copy for the clip's own pace.
+            weight = self.sim.params(self.proc)["body_weight"]
+            self.sim.set_params(self.proc, movement_speed=min(self._clip_speed * weight, 1e3))
+        self._speed = 0.0
+        self.sim.drive(self.proc, forward=1.0)
+
+    def tick(self, n: int = 1) -> None:
+        """Advance ``n`` ticks; the clip's playback rate follows the procedural copy's pace."""
+        from components import KeyframeAnimation
+
+        for _ in range(int(n)):
+            before = self.sim.pose(self.proc).body_position
+            self.sim.step(1)
+            p = self.sim.pose(self.proc).body_position
+            # The procedural walk only goes as fast as its feet allow (stability, reach): the clip
+            # is played at the same ground speed, so the two stay side by side.
+            v = float(np.hypot(*(p - before)[[0, 2]])) / self.sim.dt
+            a = self.sim.dt / (self.sim.dt + SPEED_SMOOTHING_S)
+            self._speed += a * (v - self._speed)
+            if self._clip_speed > 0:
+                w = self.sim.world
+                row = int(np.searchsorted(w.animated_entities, self.anim))
+                w.animated[KeyframeAnimation].rate[row] = float(np.clip(self._speed / self._clip_speed, 0.0, 2.0))
+            if np.hypot(p[0] - self.start[0], p[2] - self.start[1]) > self.lap:
+                self.restart()
+
+    def poses(self) -> np.ndarray:
+        """``(2, N, 4, 4)`` world joint matrices: the procedural copy, then the clip copy."""
+        self.sim.pose(self.proc)  # brings the packed columns up to date after a respawn
+        w = self.sim.world
+        return np.concatenate(
+            [procedural_matrices(w, self.spec, [self.proc]), clip_matrices(w, self.spec, [self.anim], self.clip)]
+        )
+
+    def draw(self, frame) -> None:
+        self.model.draw(frame, self.poses())
+
+    def close(self) -> None:
+        self.model.delete()
+        self.sim.close()

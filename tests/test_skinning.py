@@ -136,3 +136,26 @@ def test_a_rig_too_big_for_the_bone_uniforms_is_refused(window, tmp_path):
     rig = Rig(m.joint_names(), m.joint_parents(), m.bind, np.linalg.inv(m.bind), m.bind, 0, {}, m.meshes)
     with pytest.raises(ValueError, match=f"rig has {MAX_BONES + 2} joints"):
         SkinnedModel(rig)
+
+
+def test_the_model_showcase_walks_a_procedural_and_a_clip_fox_side_by_side(window, tmp_path):
+    from demo_game.skinning import ModelShowcase
+
+    spec = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
+    show = ModelShowcase(Terrain.hills(40.0, amplitude=0.3, wavelength=8.0, seed=1), spec, 0.0, -4.0, 0.0, lap=6.0)
+    assert show.clip == "Walk"
+    show.tick(90)
+    poses = show.poses()
+    assert poses.shape == (2, spec.rig.joint_count, 4, 4) and np.all(np.isfinite(poses))
+    proc, anim = poses[:, spec.rig.body_joint, :3, 3]
+    # Side by side (the clip fox on the procedural one's left, +X), and at the clip's own pace.
+    assert anim[0] - proc[0] == pytest.approx(show.gap, abs=0.15)
+    assert abs(anim[2] - proc[2]) < 0.35
+    centre = (proc + anim) / 2
+    img = _render(window, show.model, poses, centre + [0.0, 0.6, 2.8], centre, tmp_path / "showcase.png")
+    mask = _fox_mask(img)
+    assert mask[:, : W // 2].mean() > 0.03 and mask[:, W // 2 :].mean() > 0.03
+    # Past the lap length both start over.
+    show.tick(400)
+    assert np.hypot(*(show.sim.pose(show.proc).body_position - [0.0, 0.0, -4.0])[[0, 2]]) <= 6.0 + 0.1
+    show.close()
