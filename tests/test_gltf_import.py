@@ -192,6 +192,26 @@ def test_legs_that_cannot_be_paired_are_refused(tmp_path):
         ecs_loco.load_gltf(rigs.write_rig(tmp_path / "seven.glb", joints))
 
 
+def test_legs_that_are_not_mirror_images_are_refused(tmp_path):
+    # Right legs shifted a body length back: as many left as right, but no left leg has a mirror twin.
+    joints = [
+        (n, p, (x, y, z - 1.5) if n.startswith("LegR") else (x, y, z)) for n, p, (x, y, z) in rigs.spider(legs_per_side=2)
+    ]
+    with pytest.raises(ValueError, match=r"shifted\.glb: .*cannot be paired left/right: .*not mirror images"):
+        ecs_loco.load_gltf(rigs.write_rig(tmp_path / "shifted.glb", joints))
+
+
+def test_a_gltf_1_file_and_a_corrupt_glb_are_refused(tmp_path):
+    old = tmp_path / "old.gltf"
+    old.write_text('{"asset": {"version": "1.0"}}')
+    with pytest.raises(ValueError, match=r"old\.gltf: glTF version 1\.0 is not supported"):
+        ecs_loco.load_gltf(old)
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(b"glTF" + b"\x02\x00\x00\x00" + b"\xff" * 40)
+    with pytest.raises(ValueError, match=r"bad\.glb: not a readable glTF file"):
+        ecs_loco.load_gltf(bad)
+
+
 def test_a_degenerate_bone_is_refused_naming_it(tmp_path):
     joints = rigs.spider(bones=4)
     k = next(i for i, j in enumerate(joints) if j[0] == "LegL1_2")
