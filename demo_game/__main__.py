@@ -29,6 +29,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--bench", action="store_true", help="the thesis's four-run comparison (headless)")
     p.add_argument("--seconds", type=float, default=30.0, help="seconds per --bench run (default 30)")
     p.add_argument("--out", default="bench_out", metavar="DIR", help="--bench output directory")
+    p.add_argument("--model", metavar="PATH", help="a rigged glTF creature (.glb/.gltf) shown with M")
+    p.add_argument("--scale", type=float, default=1.0, help="--model units to metres (0.01 for centimetres)")
     a = p.parse_args(argv)
     if a.frames is not None and a.frames < 1:
         p.error(f"--frames must be >= 1, got {a.frames}")
@@ -72,8 +74,17 @@ def main(argv=None) -> int:
         return 0
     from demo_game.app import App
 
+    model = None
+    if a.model:
+        from ecs_loco import load_gltf
+
+        try:
+            model = load_gltf(a.model, scale=a.scale)
+        except ValueError as e:
+            print(f"demo_game: --model: {e}", file=sys.stderr)
+            return 2
     app = App(a.width, a.height, creature=a.creature, crowd=a.crowd, twins=not a.no_twins and a.crowd == 0,
-              gallery=a.crowd == 0, visible=not headless)
+              gallery=a.crowd == 0, visible=not headless, model=model)
     try:
         if headless or a.frames is not None:
             app.run_frames(a.frames or 120, screenshot=a.screenshot)

@@ -68,7 +68,7 @@ class App:
 
     def __init__(self, width: int = 1280, height: int = 720, creature: str = "spider", crowd: int = 0,
                  twins: bool = True, gallery: bool = True, level: Level | None = None, seed: int = 0,
-                 visible: bool = True, world: DemoWorld | None = None) -> None:
+                 visible: bool = True, world: DemoWorld | None = None, model=None) -> None:
         try:
             config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3,
                                forward_compatible=True)
@@ -100,6 +100,11 @@ class App:
         self._build_scene()
         self.hud = Hud(*self.window.get_size())
         self._hud_time = 0.0
+        #: A loaded glTF creature (``--model``): walking procedurally beside its own clip, M toggles.
+        self.model_spec = model
+        self.showcase = None
+        if model is not None:
+            self.toggle_model()
 
     # ------------------------------------------------------------------ set-up
 
@@ -146,6 +151,8 @@ class App:
             self.hud.toggle_help()
         elif symbol == key.K:
             self.world.set_twins(not self.world.twins_on)
+        elif symbol == key.M:
+            self.toggle_model()
         elif symbol in DEBUG_KEYS:
             self.debug_views ^= {DEBUG_KEYS[symbol]}
         elif symbol in CREATURE_KEYS:
@@ -171,6 +178,32 @@ class App:
         """Replace the player's creature with ``name`` at the ground point the camera looks at."""
         f = self.camera.focus
         self.world.spawn_player(name, float(f[0]), float(f[2]), math.degrees(self.camera.yaw))
+
+    def toggle_model(self) -> None:
+        """Show the ``--model`` creature pair beside the camera's focus, or hide it."""
+        if self.model_spec is None:
+            return
+        from demo_game.skinning import ModelShowcase
+
+        if self.showcase is not None and "model" not in self.scene.hidden:
+            self.scene.hidden.add("model")
+            return
+        f, yaw = self.camera.focus, self.camera.yaw
+        # On the player's right (its twin walks on its left), a little ahead.
+        right, ahead = (-math.cos(yaw), math.sin(yaw)), (math.sin(yaw), math.cos(yaw))
+        x, z = f[0] + 2.2 * right[0] + 1.0 * ahead[0], f[2] + 2.2 * right[1] + 1.0 * ahead[1]
+        start = (float(x), float(z), math.degrees(yaw))
+        if self.showcase is None:
+            try:
+                self.showcase = ModelShowcase(self.level.terrain, self.model_spec, *start)
+            except ValueError:  # beside the focus is off the level
+                sx, sz = self.level.spawn
+                self.showcase = ModelShowcase(self.level.terrain, self.model_spec, sx, sz, start[2])
+            self.scene.add(self.showcase, "model", before="sky")
+        else:
+            self.showcase.start = start
+            self.showcase.restart()
+        self.scene.hidden.discard("model")
 
     # ------------------------------------------------------------------ frame
 
@@ -198,6 +231,8 @@ class App:
                 ticks += 1
             if ticks == MAX_TICKS_PER_FRAME:
                 self.accumulator = min(self.accumulator, step)
+            if self.showcase is not None and ticks and "model" not in self.scene.hidden:
+                self.showcase.tick(ticks)
         sim_ms = (time.perf_counter() - t0) * 1e3
         pos, yaw = self.world.player_pose()
         self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
@@ -326,6 +361,8 @@ class App:
         return summarise(self.timings, creatures=self.world.counts())
 
     def close(self) -> None:
+        if self.showcase is not None:
+            self.showcase.close()
         self.world.sim.close()
         self.window.close()
 

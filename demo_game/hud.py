@@ -15,6 +15,7 @@ HELP = [
     ("wheel", "zoom"),
     ("1 2 3 4", "spider, mech spider, alien crab, centipede (at the camera focus)"),
     ("K", "keyframe twins on/off (bluish tint)"),
+    ("M", "--model creature: procedural beside its own clip, on/off"),
     ("Z / X", "step size - / +"),
     ("C / V", "step height - / +"),
     ("B / N", "body weight - / +"),

@@ -159,3 +159,39 @@ def test_the_model_showcase_walks_a_procedural_and_a_clip_fox_side_by_side(windo
     show.tick(400)
     assert np.hypot(*(show.sim.pose(show.proc).body_position - [0.0, 0.0, -4.0])[[0, 2]]) <= 6.0 + 0.1
     show.close()
+
+
+def test_the_demo_shows_a_model_given_on_the_command_line_and_m_toggles_it():
+    from pyglet.window import key
+
+    from demo_game.app import App
+
+    spec = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
+    app = App(480, 270, creature="spider", twins=False, gallery=False, visible=False, model=spec)
+    try:
+        assert "model" in app.scene.names and "model" not in app.scene.hidden
+        app.run_frames(20)
+        shown = app.pixels()
+        app.window.dispatch_event("on_key_press", key.M, 0)  # queued, then delivered by the event pump
+        app.window.dispatch_events()
+        assert "model" in app.scene.hidden
+        app.run_frames(1)
+        hidden = app.pixels()
+        # The foxes were drawn: hiding them changes part of the picture, and not the whole of it.
+        changed = np.abs(shown.astype(int) - hidden.astype(int)).sum(axis=2) > 30
+        assert 0.001 < changed.mean() < 0.5
+        app.window.dispatch_event("on_key_press", key.M, 0)
+        app.window.dispatch_events()
+        assert "model" not in app.scene.hidden
+        assert np.all(np.isfinite(app.showcase.poses()))
+    finally:
+        app.close()
+
+
+def test_a_bad_model_file_on_the_command_line_exits_with_its_message(tmp_path, capsys):
+    from demo_game.__main__ import main
+
+    bad = tmp_path / "nothing.glb"
+    bad.write_text("not a model")
+    assert main(["--headless", "--frames", "1", "--model", str(bad)]) == 2
+    assert "nothing.glb: not a glTF file" in capsys.readouterr().err
