@@ -19,6 +19,7 @@ Frames: *world* is right-handed, +Y up, metres; *body frame* has +Z forward,
 
 from components.autopilot import Autopilot
 from components.body import Body, Motion, MovementIntent, Transform
+from components.collider import Colliders
 from components.keyframe import KeyframeAnimation
 from components.limb import Limb, Target, TipConstraint
 from components.sections import Follow
@@ -28,6 +29,7 @@ __all__ = [
     "Autopilot",
     "AwarenessCircle",
     "Body",
+    "Colliders",
     "Follow",
     "KeyframeAnimation",
     "Limb",

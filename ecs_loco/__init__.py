@@ -31,6 +31,8 @@ _LAZY = {
     "METRIC_KEYS": "ecs_loco.metrics",
     "MetricsRecorder": "ecs_loco.metrics",
     "spawn_creature": "ecs_loco.setup",
+    "load_gltf": "ecs_loco.gltf",
+    "export_gltf": "ecs_loco.gltf",
     "LimbInfo": "ecs_loco.simulation",
     "Pose": "ecs_loco.simulation",
     "Simulation": "ecs_loco.simulation",
@@ -65,6 +67,8 @@ __all__ = [
     "Pose",
     "Simulation",
     "Terrain",
+    "export_gltf",
+    "load_gltf",
     "reference_creature",
     "spawn_creature",
 ]
