@@ -195,18 +195,18 @@ class SkinnedModel:
         self.parts = []
 
 
-def procedural_matrices(world, spec, bodies) -> np.ndarray:
+def procedural_matrices(sim, spec, bodies) -> np.ndarray:
     """World joint matrices ``(C, N, 4, 4)`` of procedural creatures of one ``spec``, from the packed world.
 
-    ``world`` the :class:`systems.resources.LocomotionWorld` (``sim.world``,
-    after at least one tick), ``bodies`` the creatures' head body ids. One
+    ``sim`` the :class:`ecs_loco.Simulation` (after at least one tick),
+    ``bodies`` the creatures' ids from ``sim.spawn``. One
     batched solve for all of them: the legs' bones follow their solved
     joints, the rest of the skeleton rides on the body.
     """
     from components import Transform
 
-    bodies = list(bodies)
-    brow = np.array([world.body_row[int(b)] for b in bodies], np.int64)
+    world = sim.world
+    brow = sim.body_rows(list(bodies))
     rows = np.stack([np.flatnonzero(world.limb_body == b) for b in brow])
     T = world.body[Transform]
     names = tuple(l.name for l in spec.limbs)
@@ -219,11 +219,12 @@ def procedural_matrices(world, spec, bodies) -> np.ndarray:
     return solved_joint_matrices(spec.rig, names, T.rotation[brow], T.position[brow], world.joints[rows], rest)
 
 
-def clip_matrices(world, spec, entities, clip: str) -> np.ndarray:
-    """World joint matrices ``(C, N, 4, 4)`` of keyframe entities playing the model's own ``clip``."""
+def clip_matrices(sim, spec, ids, clip: str) -> np.ndarray:
+    """World joint matrices ``(C, N, 4, 4)`` of keyframe creatures (ids from ``sim.spawn_animated``) playing ``clip``."""
     from components import KeyframeAnimation, Transform
 
-    rows = np.array([int(np.flatnonzero(world.animated_entities == int(e))[0]) for e in entities], np.int64)
+    world = sim.world
+    rows = sim.animated_rows(list(ids))
     A, T = world.animated[KeyframeAnimation], world.animated[Transform]
     return clip_joint_matrices(spec.rig, clip, A.time[rows], T.position[rows], T.yaw[rows])
 
@@ -326,7 +327,7 @@ class ModelShowcase:
             self._speed += a * (v - self._speed)
             if self._clip_speed > 0:
                 w = self.sim.world
-                row = int(np.searchsorted(w.animated_entities, self.anim))
+                row = int(self.sim.animated_rows([self.anim])[0])
                 w.animated[KeyframeAnimation].rate[row] = float(np.clip(self._speed / self._clip_speed, 0.0, 2.0))
             if np.hypot(p[0] - self.start[0], p[2] - self.start[1]) > self.lap:
                 self.restart()
@@ -336,7 +337,7 @@ class ModelShowcase:
         self.sim.pose(self.proc)  # brings the packed columns up to date after a respawn
         w = self.sim.world
         return np.concatenate(
-            [procedural_matrices(w, self.spec, [self.proc]), clip_matrices(w, self.spec, [self.anim], self.clip)]
+            [procedural_matrices(self.sim, self.spec, [self.proc]), clip_matrices(self.sim, self.spec, [self.anim], self.clip)]
         )
 
     def draw(self, frame) -> None:

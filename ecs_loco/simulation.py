@@ -338,10 +338,20 @@ class Simulation:
         out["body_weight"] = wb
         return out
 
-    def add_component(self, entity: int, component) -> None:
-        """Attach your own component (say a :class:`components.Colliders`) to an entity of this world."""
+    def add_component(self, creature: int, component) -> None:
+        """Attach your own component (say a :class:`components.Colliders`) to a creature.
+
+        ``creature`` is an id from :meth:`spawn` (the component goes on its head
+        body entity) or :meth:`spawn_animated` (on its keyframe entity); for other
+        entities of this world use :meth:`esper_world` and esper directly.
+        Raises TypeError/ValueError for an id that is no live creature here.
+        """
+        if isinstance(creature, (int, np.integer)) and not isinstance(creature, bool) and int(creature) in self._animated:
+            entity = self._animated[int(creature)].entity
+        else:
+            entity = self._creature(creature).head
         with self._active():
-            esper.add_component(int(entity), component)
+            esper.add_component(entity, component)
 
     def add_system(self, system, priority: int) -> None:
         """Add your own esper Processor to this simulation's world at ``priority``.

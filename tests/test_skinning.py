@@ -68,7 +68,7 @@ def test_the_walking_fox_is_drawn_skinned_and_textured_where_the_camera_looks(wi
     sim.drive(fox, forward=1.0)
     sim.run(1.5)
     model = SkinnedModel(spec.rig)
-    poses = procedural_matrices(sim.world, spec, [fox])
+    poses = procedural_matrices(sim, spec, [fox])
     assert poses.shape == (1, spec.rig.joint_count, 4, 4) and np.all(np.isfinite(poses))
     body = sim.pose(fox).body_position
     shot = tmp_path / "fox_procedural.png"
@@ -94,7 +94,7 @@ def test_the_fox_playing_its_own_walk_clip_is_drawn_beside_the_procedural_one(wi
     sim.run(1.0)
     model = SkinnedModel(spec.rig)
     poses = np.concatenate(
-        [procedural_matrices(sim.world, spec, [fox]), clip_matrices(sim.world, spec, [clip_fox], "Walk")]
+        [procedural_matrices(sim, spec, [fox]), clip_matrices(sim, spec, [clip_fox], "Walk")]
     )
     centre = (sim.pose(fox).body_position + sim.animated_pose(clip_fox)["position"]) / 2
     img = _render(window, model, poses, centre + [0.0, 0.5, 3.0], centre, tmp_path / "two_foxes.png")
