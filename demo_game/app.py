@@ -59,6 +59,23 @@ def static_rows(level: Level) -> instances.Batch:
     return out
 
 
+def new_window(*args, **kwargs) -> pyglet.window.Window:
+    """``pyglet.window.Window(*args, **kwargs)``, safe to call after an event loop has run.
+
+    pyglet 2.1's event loop sets ``Window._enable_event_queue = False`` and never
+    restores it; a headless window created after that dispatches its first
+    resize from inside its constructor, before its uniform buffer exists, and
+    fails (AttributeError 'ubo'). Events are queued while the window is built.
+    """
+    cls = pyglet.window.Window
+    previous = cls._enable_event_queue
+    cls._enable_event_queue = True
+    try:
+        return cls(*args, **kwargs)
+    finally:
+        cls._enable_event_queue = previous
+
+
 class App:
     """The demo: a window (or headless pbuffer), a :class:`DemoWorld`, a camera and a :class:`render.Scene`.
 
@@ -69,14 +86,13 @@ class App:
     def __init__(self, width: int = 1280, height: int = 720, creature: str = "spider", crowd: int = 0,
                  twins: bool = True, gallery: bool = True, level: Level | None = None, seed: int = 0,
                  visible: bool = True, world: DemoWorld | None = None, model=None) -> None:
+        config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3, forward_compatible=True)
         try:
-            config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3,
-                               forward_compatible=True)
-            self.window = pyglet.window.Window(width, height, caption="ecs-loco demo", resizable=True,
-                                               vsync=False, config=config, visible=visible)
+            self.window = new_window(width, height, caption="ecs-loco demo", resizable=True, vsync=False,
+                                     config=config, visible=visible)
         except pyglet.window.NoSuchConfigException:
-            self.window = pyglet.window.Window(width, height, caption="ecs-loco demo", resizable=True,
-                                               vsync=False, visible=visible)
+            self.window = new_window(width, height, caption="ecs-loco demo", resizable=True, vsync=False,
+                                     visible=visible)
         self.keys = key.KeyStateHandler()
         self.window.push_handlers(self)
         self.window.push_handlers(self.keys)

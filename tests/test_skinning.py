@@ -20,11 +20,14 @@ W, H = 320, 240
 @pytest.fixture(scope="module")
 def window():
     import pyglet.window
+    from pyglet.gl import ContextException
     from pyglet.window import NoSuchDisplayException
 
+    from demo_game.app import new_window
+
     try:
-        win = pyglet.window.Window(width=W, height=H, visible=False)
-    except (NoSuchDisplayException, Exception) as e:  # noqa: BLE001 - no EGL here means no GL test
+        win = new_window(width=W, height=H, visible=False)
+    except (NoSuchDisplayException, ContextException) as e:  # no EGL here means no GL test
         pytest.skip(f"no headless OpenGL context: {e}")
     yield win
     win.close()
