@@ -19,7 +19,6 @@ W, H = 320, 240
 
 @pytest.fixture(scope="module")
 def window():
-    import pyglet.window
     from pyglet.gl import ContextException
     from pyglet.window import NoSuchDisplayException
 
