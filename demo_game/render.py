@@ -46,6 +46,21 @@ SKY_HORIZON = (0.78, 0.85, 0.92)
 SUN_COLOUR = (1.0, 0.95, 0.85)
 
 
+def stream_upload(buffer, data: np.ndarray, capacity: int) -> int:
+    """Copy ``data`` into a stream-draw array buffer of ``capacity`` bytes; returns its capacity after.
+
+    The storage doubles when data outgrows it, so a growing crowd reallocates
+    only a few times.
+    """
+    gl.glBindBuffer(gl.GL_ARRAY_BUFFER, buffer)
+    if data.nbytes > capacity:
+        capacity = max(data.nbytes, 2 * capacity)
+        gl.glBufferData(gl.GL_ARRAY_BUFFER, capacity, None, gl.GL_STREAM_DRAW)
+    gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data)
+    gl.glBindBuffer(gl.GL_ARRAY_BUFFER, 0)
+    return capacity
+
+
 @dataclass
 class FrameUniforms:
     """The uniforms every drawable shares in one frame (set by :meth:`apply`).
@@ -386,12 +401,7 @@ class InstancedMesh:
         self.count = len(rows)
         if not self.count:
             return
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._ibo)
-        if rows.nbytes > self._capacity:
-            self._capacity = max(rows.nbytes, 2 * self._capacity)
-            gl.glBufferData(gl.GL_ARRAY_BUFFER, self._capacity, None, gl.GL_STREAM_DRAW)
-        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, rows.nbytes, rows.ctypes.data)
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, 0)
+        self._capacity = stream_upload(self._ibo, rows, self._capacity)
 
     def draw(self, frame: FrameUniforms) -> None:
         if not self.count:
@@ -498,12 +508,7 @@ class LineBatch:
         self.count = len(data)
         if not self.count:
             return
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
-        if data.nbytes > self._capacity:
-            self._capacity = max(data.nbytes, 2 * self._capacity)
-            gl.glBufferData(gl.GL_ARRAY_BUFFER, self._capacity, None, gl.GL_STREAM_DRAW)
-        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data)
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, 0)
+        self._capacity = stream_upload(self._vbo, data, self._capacity)
 
     def draw(self, frame: FrameUniforms) -> None:
         if not self.count:

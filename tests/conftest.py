@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
 import pathlib
 
+import esper
 import pytest
 
 #: Results that must match bit for bit or to float round-off.
@@ -19,3 +21,22 @@ def flat():
     from ecs_loco import Terrain
 
     return Terrain.flat(60.0)
+
+
+_esper_worlds = itertools.count()
+
+
+@pytest.fixture
+def ecs():
+    """A fresh, uniquely named esper world, current for the test, as a game would switch to its own.
+
+    The previous world is current again after, and the test's world is deleted.
+    """
+    previous = esper.current_world
+    name = f"test_world_{next(_esper_worlds)}"
+    esper.switch_world(name)
+    try:
+        yield name
+    finally:
+        esper.switch_world(previous)
+        esper.delete_world(name)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import esper
 import numpy as np
 import pytest
@@ -24,21 +22,6 @@ from ecs_loco import MetricsRecorder, Terrain
 from ecs_loco.assembly import link_limbs, plant_feet, rest_chain
 from systems import SYSTEM_ORDER, AssemblyError, LocomotionWorld, install, uninstall
 from systems.order import PRIORITY
-
-_ids = itertools.count()
-
-
-@pytest.fixture
-def ecs():
-    """A fresh esper world, current for the test, as a game would switch to its own."""
-    previous = esper.current_world
-    name = f"test_assembly_{next(_ids)}"
-    esper.switch_world(name)
-    try:
-        yield name
-    finally:
-        esper.switch_world(previous)
-        esper.delete_world(name)
 
 
 def make_body(position=(0.0, 0.0, 0.0), yaw=0.0, ride_height=0.3) -> int:

@@ -366,10 +366,23 @@ def test_the_ground_range_bound_is_tight_on_flat_ground_and_matches_a_plain_tile
         assert lo[tk, tj] == block.min() and hi[tk, tj] == block.max()
 
 
-def test_arc_limit_skips_only_bodies_that_nothing_could_block_in_a_crowd_around_a_pit():
+def _assert_arc_limit_is_the_reference_and_skips_some(sim) -> None:
+    """ArcLimit's blocked arcs equal per-sample probing, and some bodies have none while others do."""
     from components import AwarenessCircle
     from systems.arc_limit import ArcLimit
 
+    sim.step(2)
+    w = sim.world
+    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
+    with sim.esper_world():
+        system.run(w)
+    got = w.body[AwarenessCircle].blocked.copy()
+    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
+    assert got.any(axis=1).sum() > 0 and (~got.any(axis=1)).sum() > 0
+    sim.close()
+
+
+def test_arc_limit_skips_only_bodies_that_nothing_could_block_in_a_crowd_around_a_pit():
     rng = np.random.default_rng(13)
     heights = rng.uniform(0.0, 0.3, (81, 81))
     heights[30:50, 30:50] -= 3.0  # a pit deeper than a spider's legs, in rolling ground
@@ -377,15 +390,7 @@ def test_arc_limit_skips_only_bodies_that_nothing_could_block_in_a_crowd_around_
     for _ in range(60):
         sim.spawn("spider", x=float(rng.uniform(3, 37)), z=float(rng.uniform(3, 37)),
                   heading_deg=float(rng.uniform(0, 360)))
-    sim.step(2)
-    w = sim.world
-    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
-    with sim._active():
-        system.run(w)
-    got = w.body[AwarenessCircle].blocked.copy()
-    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
-    assert got.any(axis=1).sum() > 0 and (~got.any(axis=1)).sum() > 0
-    sim.close()
+    _assert_arc_limit_is_the_reference_and_skips_some(sim)
 
 
 def _many_obstacles(seed: int) -> Terrain:
@@ -471,9 +476,6 @@ def test_obstacles_meeting_a_rectangle_match_a_scan_of_every_obstacle():
 
 
 def test_arc_limit_skips_only_bodies_that_nothing_could_block_among_rocks_and_walls():
-    from components import AwarenessCircle
-    from systems.arc_limit import ArcLimit
-
     rng = np.random.default_rng(27)
     heights = rng.uniform(0.0, 0.3, (81, 81))
     heights[30:50, 30:50] -= 3.0  # a pit deeper than a spider's legs
@@ -489,12 +491,4 @@ def test_arc_limit_skips_only_bodies_that_nothing_could_block_among_rocks_and_wa
                       heading_deg=float(rng.uniform(0, 360)))
         except ValueError:
             pass
-    sim.step(2)
-    w = sim.world
-    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
-    with sim._active():
-        system.run(w)
-    got = w.body[AwarenessCircle].blocked.copy()
-    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
-    assert got.any(axis=1).sum() > 0 and (~got.any(axis=1)).sum() > 0
-    sim.close()
+    _assert_arc_limit_is_the_reference_and_skips_some(sim)

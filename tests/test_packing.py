@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import re
 
 import esper
@@ -22,12 +21,16 @@ from components import (
     Weight,
 )
 from ecs_loco import Terrain, reference_creature, spawn_creature
-from systems.resources import BODY_COMPONENTS, LIMB_COMPONENTS, AssemblyError, LocomotionWorld
+from systems.resources import (
+    BODY_COMPONENTS,
+    LIMB_COMPONENTS,
+    AssemblyError,
+    LocomotionWorld,
+)
 
 #: Values moved by a repack are copied, not recomputed: they match bit for bit.
 ATOL_EXACT = 1e-12
 
-_world_ids = itertools.count()
 
 LEFT_LEG = [[0.2, 0.0, 0.0], [0.6, 0.3, 0.0], [1.0, -0.5, 0.0]]
 RIGHT_LEG = [[-x, y, z] for x, y, z in LEFT_LEG]
@@ -38,19 +41,6 @@ class Marker:
 
     def __init__(self, value: float) -> None:
         self.value = value
-
-
-@pytest.fixture
-def ecs():
-    """A fresh, uniquely named esper world, current for the test; the previous one is restored after."""
-    previous = esper.current_world
-    name = f"test_packing_{next(_world_ids)}_{id(object())}"
-    esper.switch_world(name)
-    try:
-        yield name
-    finally:
-        esper.switch_world(previous)
-        esper.delete_world(name)
 
 
 @pytest.fixture
