@@ -305,11 +305,8 @@ void main() {
 }
 """
 
-LINE_FS = """#version 330 core
-in vec4 v_colour;
-out vec4 frag;
-void main() { frag = v_colour; }
-"""
+#: Lines are coloured per vertex, like lit meshes: the same pass-through fragment shader.
+LINE_FS = LIT_FS
 
 SKY_VS = """#version 330 core
 uniform mat4 u_inv_view_proj;

@@ -19,19 +19,29 @@ import time
 from ecs_loco.creatures import REFERENCE_CREATURES
 from ecs_loco.scenarios import SCENARIOS, run_scenario
 
+#: Table columns of the realism metrics (key, title, format), shared by the walk and the course tables.
+METRIC_COLUMNS = {
+    "progress_m": ("progress m", "{:>10.2f}"),
+    "commanded_m": ("asked m", "{:>8.2f}"),
+    "foot_skate_max_m": ("skate m", "{:>8.4f}"),
+    "penetration_max_m": ("pen m", "{:>7.3f}"),
+    "float_max_m": ("float m", "{:>8.3f}"),
+    "stability_margin_min_m": ("margin min", "{:>10.3f}"),
+    "stable_fraction": ("stable", "{:>7.2f}"),
+    "neighbour_violations": ("nb viol", "{:>7d}"),
+    "reach_error_max_m": ("reach err", "{:>9.4f}"),
+    "tilt_error_median_deg": ("tilt° med", "{:>9.2f}"),
+}
+
+
+def _metric_columns(*keys: str) -> list[tuple[str, str, str]]:
+    return [(k, *METRIC_COLUMNS[k]) for k in keys]
+
+
 COLUMNS = [
     ("creature", "creature", "{:<12}"),
     ("scenario", "scenario", "{:<8}"),
-    ("progress_m", "progress m", "{:>10.2f}"),
-    ("commanded_m", "asked m", "{:>8.2f}"),
-    ("foot_skate_max_m", "skate m", "{:>8.4f}"),
-    ("penetration_max_m", "pen m", "{:>7.3f}"),
-    ("float_max_m", "float m", "{:>8.3f}"),
-    ("stability_margin_min_m", "margin min", "{:>10.3f}"),
-    ("stable_fraction", "stable", "{:>7.2f}"),
-    ("neighbour_violations", "nb viol", "{:>7d}"),
-    ("reach_error_max_m", "reach err", "{:>9.4f}"),
-    ("tilt_error_median_deg", "tilt° med", "{:>9.2f}"),
+    *_metric_columns(*METRIC_COLUMNS),
 ]
 
 
@@ -70,13 +80,8 @@ COURSE_COLUMNS = [
     ("finished", "done", "{!s:<5}"),
     ("seconds", "time s", "{:>7.1f}"),
     ("progress_m", "walked m", "{:>8.2f}"),
-    ("foot_skate_max_m", "skate m", "{:>8.4f}"),
-    ("penetration_max_m", "pen m", "{:>7.3f}"),
-    ("float_max_m", "float m", "{:>8.3f}"),
-    ("stable_fraction", "stable", "{:>7.2f}"),
-    ("neighbour_violations", "nb viol", "{:>7d}"),
-    ("reach_error_max_m", "reach err", "{:>9.4f}"),
-    ("tilt_error_median_deg", "tilt° med", "{:>9.2f}"),
+    *_metric_columns("foot_skate_max_m", "penetration_max_m", "float_max_m", "stable_fraction",
+                     "neighbour_violations", "reach_error_max_m", "tilt_error_median_deg"),
 ]
 
 
