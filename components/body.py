@@ -38,6 +38,20 @@ class Body(Packed):
       Off by default, as the thesis rules (§3.6.2); on hills, turning it on
       halves the median tilt error (measured: spider 2.4° to 0.9°).
 
+    Beyond the thesis (issue 7), each on by default and switchable at run time
+    (``Simulation.set_params``), so the thesis's behaviour stays one switch away:
+
+    - ``stable_lift`` (bool, True): a limb lifts only while the feet left planted
+      keep the centre of mass inside their support polygon by a margin; waiting
+      limbs queue, and the body is shifted over its support between steps;
+    - ``speed_gait`` (bool, True): duty factor and step timing follow speed;
+    - ``adaptive_steps`` (bool, True): footholds are chosen by score, swings adapt
+      to step-ups and drops, and the body slows where no good foothold lies ahead;
+    - ``multi_joint_ik`` (bool, True): limbs of five or more joints (or that ask
+      for it) are solved by the batched FABRIK solver instead of two-bone plus
+      rigid inner joints;
+    - ``joint_limits`` (bool, True): every solver respects the limbs' joint limits.
+
     ``starting_pattern`` (bool, default True) applies the thesis's initial target
     displacement (Appendix I/II) when the creature is set up.
     """
@@ -57,6 +71,11 @@ class Body(Packed):
     ride_height = Field(default=0.5, check=finite_in_range(0.0, 1e3))
     stretch_limit = Field(default=0.98, check=finite_in_range(0.1, 1.0))
     realign_mid_step = Field(dtype=np.bool_, default=False)
+    stable_lift = Field(dtype=np.bool_, default=True)
+    speed_gait = Field(dtype=np.bool_, default=True)
+    adaptive_steps = Field(dtype=np.bool_, default=True)
+    multi_joint_ik = Field(dtype=np.bool_, default=True)
+    joint_limits = Field(dtype=np.bool_, default=True)
 
     def __init__(self, *, starting_pattern: bool = True, **params: Any) -> None:
         super().__init__(**params)

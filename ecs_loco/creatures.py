@@ -33,6 +33,11 @@ BODY_PARAMS = (
     "ride_height",
     "stretch_limit",
     "realign_mid_step",
+    "stable_lift",
+    "speed_gait",
+    "adaptive_steps",
+    "multi_joint_ik",
+    "joint_limits",
 )
 
 

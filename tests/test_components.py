@@ -58,6 +58,12 @@ BODY_DEFAULTS = {
     "ride_height": 0.5,
     "stretch_limit": 0.98,
     "realign_mid_step": False,
+    # Beyond the thesis (issue 7): on by default, each one switch away from the thesis's rule.
+    "stable_lift": True,
+    "speed_gait": True,
+    "adaptive_steps": True,
+    "multi_joint_ik": True,
+    "joint_limits": True,
 }
 
 
