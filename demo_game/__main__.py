@@ -24,6 +24,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--stats", metavar="PATH", help="write frame timing statistics as JSON")
     p.add_argument("--creature", default="spider", help="first creature: spider, mech_spider, alien_crab, centipede")
     p.add_argument("--no-twins", action="store_true", help="start without keyframe twins")
+    p.add_argument("--thesis", action="store_true",
+                   help="start with the issue-7 switches (F1-F5) off: the thesis's behaviour, corrected")
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=720)
     p.add_argument("--bench", action="store_true", help="the thesis's four-run comparison (headless)")
@@ -72,6 +74,7 @@ def main(argv=None) -> int:
 
         run_bench(a.seconds, a.out, width=a.width, height=a.height)
         return 0
+    from demo_game import features as ft
     from demo_game.app import App
 
     model = None
@@ -84,7 +87,8 @@ def main(argv=None) -> int:
             print(f"demo_game: --model: {e}", file=sys.stderr)
             return 2
     app = App(a.width, a.height, creature=a.creature, crowd=a.crowd, twins=not a.no_twins and a.crowd == 0,
-              gallery=a.crowd == 0, visible=not headless, model=model)
+              gallery=a.crowd == 0, visible=not headless, model=model,
+              features=ft.thesis_state() if a.thesis else None)
     try:
         if headless or a.frames is not None:
             app.run_frames(a.frames or 120, screenshot=a.screenshot)

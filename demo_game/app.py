@@ -22,6 +22,7 @@ from pyglet import gl
 from pyglet.window import key, mouse
 
 from demo_game import debug, instances, render
+from demo_game import features as ft
 from demo_game.camera import OrbitCamera
 from demo_game.hud import Hud
 from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
@@ -33,6 +34,8 @@ MAX_TICKS_PER_FRAME = 3
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
               key._0: "traversability"}
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
+#: F1..F5: the issue-7 Body switches (demo_game.features), on every procedural creature.
+FEATURE_KEYS = {getattr(key, f.key): f.switch for f in ft.FEATURES}
 ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), key.C: ("step_height", -1),
                key.V: ("step_height", 1), key.B: ("body_weight", -1), key.N: ("body_weight", 1)}
 
@@ -85,7 +88,8 @@ class App:
 
     def __init__(self, width: int = 1280, height: int = 720, creature: str = "spider", crowd: int = 0,
                  twins: bool = True, gallery: bool = True, level: Level | None = None, seed: int = 0,
-                 visible: bool = True, world: DemoWorld | None = None, model=None) -> None:
+                 visible: bool = True, world: DemoWorld | None = None, model=None,
+                 features: dict[str, bool] | None = None) -> None:
         config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3, forward_compatible=True)
         try:
             self.window = new_window(width, height, caption="ecs-loco demo", resizable=True, vsync=False,
@@ -98,7 +102,7 @@ class App:
         self.window.push_handlers(self.keys)
         self.level = world.level if world is not None else (level or build_level())
         self.world = world or DemoWorld(self.level, creature=creature, crowd=crowd, twins=twins, gallery=gallery,
-                                        seed=seed)
+                                        seed=seed, features=features)
         #: (forward, strafe, turn, sprint) that replaces the keys when set (benchmarks, demos).
         self.autodrive: tuple | None = None
         self.camera = OrbitCamera()
@@ -143,6 +147,7 @@ class App:
         self.static_shadows = instances.Batch.stack(static.shadow)
         self.shadows = render.BlobShadows(disc(10), render.program(render.SHADOW_VS, render.SHADOW_FS))
         self.lines = render.LineBatch()
+        self.dust = render.TranslucentMesh(kinds["joint"], lit)
         scene = render.Scene()
         levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k) for k in (1, 2, 4)]
         # (full detail up to 10 m, half to 24 m, a quarter beyond)
@@ -153,6 +158,7 @@ class App:
             scene.add(m, name)
         scene.add(render.Sky(), "sky")
         scene.add(self.shadows, "shadows")
+        scene.add(self.dust, "dust")
         scene.add(self.lines, "debug_lines")
         self.scene = scene
 
@@ -165,6 +171,14 @@ class App:
             self.world.tick()
         elif symbol == key.H:
             self.hud.toggle_help()
+        elif symbol == key.I:
+            self.hud.toggle_features()
+        elif symbol == key.G:
+            self.world.set_dust(not self.world.dust_on)
+        elif symbol in FEATURE_KEYS:
+            self.world.toggle_feature(FEATURE_KEYS[symbol])
+            if self.showcase is not None:
+                self.showcase.set_features(self.world.features)
         elif symbol == key.K:
             self.world.set_twins(not self.world.twins_on)
         elif symbol == key.M:
@@ -219,6 +233,7 @@ class App:
         else:
             self.showcase.start = start
             self.showcase.restart()
+        self.showcase.set_features(self.world.features)
         self.scene.hidden.discard("model")
 
     # ------------------------------------------------------------------ frame
@@ -273,6 +288,7 @@ class App:
             mesh.set_instances(instances.Batch.stack(getattr(batch, name)))
         self.shadows.set_instances(instances.Batch.stack(batch.shadow))
         self.lines.set_lines(pts, cols)
+        self.dust.set_instances(self.world.dust.rows(eye) if self.world.dust_on else np.zeros((0, instances.ROW)))
         self.window.switch_to()
         gl.glClearColor(*render.SKY_HORIZON, 1.0)
         self.window.clear()
@@ -299,7 +315,7 @@ class App:
         head = (f"FPS {fps:5.1f}    sim {sim:5.2f} ms    render {ren:5.2f} ms    "
                 f"{n_proc} procedural + {n_anim} keyframe creatures")
         if p is None:
-            return [head, f"{self.world.player_name} (keyframe clip: {self.world.keyframe_clip})", "", ""]
+            return [head, f"{self.world.player_name} (keyframe clip: {self.world.keyframe_clip})", "", "", ""]
         speed = p["movement_speed"] / max(p["body_weight"], 0.1)
         lines = [
             head,
@@ -312,8 +328,14 @@ class App:
             status.append("PAUSED (Space resumes, . steps one tick)")
         if self.debug_views:
             status.append("debug: " + ", ".join(sorted(self.debug_views)))
+        lines.append(self.feature_line())
         lines.append("    ".join(status))
         return lines
+
+    def feature_line(self) -> str:
+        """The issue-7 switches and the demo's dust, compactly (the HUD's fourth line)."""
+        dust = "on" if self.world.dust_on else "off"
+        return f"{ft.status_line(self.world.features)}    G dust {dust}    I explains"
 
     def frame(self, dt: float, finish: bool = True) -> tuple[float, float, int]:
         """One frame: pump window events, update by ``dt`` seconds, refresh the HUD, draw.

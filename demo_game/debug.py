@@ -4,15 +4,23 @@ Each builder reads the locomotion world's packed columns for *every*
 procedural creature at once and returns ``(points (2K, 3), colours (2K, 4))``
 line pairs, or sphere instance rows. :data:`VIEWS` lists the views with their
 keys; :func:`build` assembles the enabled ones.
+
+Two views show issue-7 data when the world has it, and fall back otherwise:
+the support view colours each polygon by the creature's stability margin
+(``LocomotionWorld.support_margin`` ``(B,)``, else computed here with
+:func:`ecs_loco.core.support.support_margin`), and the targets view colours
+each target by its foothold score (``Target.score`` ``(L,)`` in [0, 1]) when
+that field exists.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Target, TipConstraint, Transform
+from components import AwarenessCircle, Body, Target, TipConstraint, Transform, Weight
 from components.weight import ARC_SAMPLES
 from demo_game.instances import sphere_rows
+from ecs_loco.core.support import support_margin
 
 BLUE = (0.2, 0.45, 1.0, 1.0)
 RED = (1.0, 0.15, 0.1, 1.0)
@@ -20,14 +28,17 @@ GREEN = (0.2, 1.0, 0.35, 1.0)
 YELLOW = (1.0, 0.9, 0.1, 1.0)
 CYAN = (0.3, 0.95, 1.0, 1.0)
 WHITE = (1.0, 1.0, 1.0, 1.0)
+AMBER = (1.0, 0.65, 0.1, 1.0)
+#: A support polygon whose centre of mass is inside by less than this (m) is drawn amber, not green.
+THIN_MARGIN = 0.03
 
 #: (name, key label, description) in the order of the keys 5, 6, 7, 8, 9, 0.
 VIEWS = (
-    ("targets", "5", "limb targets (blue spheres)"),
+    ("targets", "5", "limb targets (blue; by foothold score red-green when scored)"),
     ("rays", "6", "downward target rays"),
     ("awareness", "7", "awareness circle, blocked arcs red"),
     ("com", "8", "centre of mass"),
-    ("support", "9", "support polygon of planted feet"),
+    ("support", "9", "support polygon of planted feet (green: COM inside, red: outside)"),
     ("traversability", "0", "traversability segments (red = blocked)"),
 )
 
@@ -43,8 +54,18 @@ def _pairs(a: np.ndarray, b: np.ndarray, colour) -> tuple[np.ndarray, np.ndarray
     return pts, col
 
 
+def score_colours(score: np.ndarray) -> np.ndarray:
+    """``(n, 4)`` RGBA from foothold scores ``(n,)`` in [0, 1]: red (0) through yellow to green (1)."""
+    s = np.clip(np.nan_to_num(np.asarray(score, float), nan=0.0), 0.0, 1.0)[:, None]
+    red, yellow, green = np.array(RED), np.array(YELLOW), np.array(GREEN)
+    return np.where(s < 0.5, red + (yellow - red) * (2 * s), yellow + (green - yellow) * (2 * s - 1))
+
+
 def target_spheres(w) -> np.ndarray:
-    return sphere_rows(w.limb[Target].position, 0.07, BLUE, emissive=0.6)
+    """A sphere on each limb target: blue, or by ``Target.score`` when the world scores footholds."""
+    tg = w.limb[Target]
+    colour = score_colours(tg.score) if "score" in Target._fields else BLUE
+    return sphere_rows(tg.position, 0.07, colour, emissive=0.6)
 
 
 def rays(w):
@@ -116,8 +137,40 @@ def hull_edges(feet: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return pair & ~np.any(right, axis=-1)
 
 
+def creature_com(w, plan) -> np.ndarray:
+    """``(C, 3)`` centre of mass of each creature of ``plan`` (its sections' COMs weighted by their
+    body plus limb weights), world frame."""
+    C = len(plan.creature_head)
+    wl = w.limb[Weight].value
+    total = w.body[Weight].value + np.bincount(w.limb_body, weights=wl, minlength=w.B)
+    c, ok = plan.body_creature, plan.body_creature >= 0
+    num = np.zeros((C, 3))
+    den = np.zeros(C)
+    np.add.at(num, c[ok], w.com[ok] * total[ok, None])
+    np.add.at(den, c[ok], total[ok])
+    head = w.com[plan.creature_head]
+    return np.where((den > 0)[:, None], num / np.maximum(den, 1e-12)[:, None], head)
+
+
+def support_margins(w, plan, feet: np.ndarray, valid: np.ndarray, com: np.ndarray) -> np.ndarray:
+    """``(C,)`` signed stability margin (m) of each creature: the world's own ``support_margin``
+    of its head body when the world computes one, else the margin of ``com`` ``(C, 3)`` in the
+    hull of ``feet`` ``(C, N, 3)`` where ``valid`` ``(C, N)``."""
+    m = getattr(w, "support_margin", None)
+    if m is not None and len(m) == w.B and w.B:
+        return np.asarray(m, float)[plan.creature_head]
+    return support_margin(feet[..., [0, 2]], valid, com[:, [0, 2]])
+
+
+def margin_colours(margin: np.ndarray) -> np.ndarray:
+    """``(C, 4)``: red outside (margin < 0), amber inside by less than :data:`THIN_MARGIN`, else green."""
+    m = np.asarray(margin, float)[:, None]
+    return np.where(m < 0, np.array(RED), np.where(m < THIN_MARGIN, np.array(AMBER), np.array(GREEN)))
+
+
 def support(w, plan):
-    """Edges of the support polygon (convex hull of planted tips, ground plane) of each creature."""
+    """Edges of the support polygon (convex hull of planted tips, ground plane) of each creature,
+    coloured by its stability margin, and a cross on the ground under its centre of mass."""
     slots = plan.foot_slots
     if slots.size == 0:
         return np.zeros((0, 3)), np.zeros((0, 4))
@@ -125,10 +178,18 @@ def support(w, plan):
     planted = w.limb[TipConstraint].planted
     valid = (slots >= 0) & planted[np.maximum(slots, 0)]
     pts = tips[np.maximum(slots, 0)]  # (C, N, 3)
+    com = creature_com(w, plan)
+    colour = margin_colours(support_margins(w, plan, pts, valid, com))
     edges = hull_edges(pts[..., [0, 2]], valid)
     c, i, j = np.nonzero(edges)
     lift = np.array([0.0, 0.04, 0.0])
-    return _pairs(pts[c, i] + lift, pts[c, j] + lift, GREEN)
+    hull = _pairs(pts[c, i] + lift, pts[c, j] + lift, colour[c])
+    ground, _ = w.terrain.ground_at(com[:, 0], com[:, 2])
+    g = com.copy()
+    g[:, 1] = ground + 0.04
+    dx, dz = np.array([0.15, 0.0, 0.0]), np.array([0.0, 0.0, 0.15])
+    cross = _pairs(np.concatenate([g - dx, g - dz]), np.concatenate([g + dx, g + dz]), np.concatenate([colour, colour]))
+    return np.concatenate([hull[0], cross[0]]), np.concatenate([hull[1], cross[1]])
 
 
 def traversability(w):

@@ -245,6 +245,12 @@ class CreaturePlan:
         self.foot_slots = np.full((len(heads), n), -1, np.int64)
         if L:
             self.foot_slots[self.limb_creature[order], slot] = order
+        #: Body row of each creature's head ``(C,)``, and each body row's creature ``(B,)`` (-1: none with limbs).
+        self.creature_head = heads.astype(np.int64)
+        k = np.searchsorted(heads, w.chain_root) if B else np.zeros(0, np.int64)
+        hit = k < len(heads)
+        hit[hit] = heads[k[hit]] == w.chain_root[hit]
+        self.body_creature = np.where(hit, k, -1).astype(np.int64)
 
         # Keyframe groups: one entry per clip group, repeated over its entities.
         self.groups = []

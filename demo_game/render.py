@@ -431,6 +431,23 @@ class BlobShadows(InstancedMesh):
         gl.glDisable(gl.GL_BLEND)
 
 
+class TranslucentMesh(InstancedMesh):
+    """Lit instances blended by their colour's alpha (dust puffs): depth-tested, no depth writes.
+
+    Add it after the opaque drawables and the sky, so what lies behind a puff is already drawn.
+    """
+
+    def draw(self, frame: FrameUniforms) -> None:
+        if not self.count:
+            return
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        gl.glDepthMask(gl.GL_FALSE)
+        super().draw(frame)
+        gl.glDepthMask(gl.GL_TRUE)
+        gl.glDisable(gl.GL_BLEND)
+
+
 class TerrainDrawable:
     """The heightfield, shaded with slope colouring and the world grid.
 

@@ -291,6 +291,8 @@ class ModelShowcase:
         self.gap = float(gap) if gap is not None else 1.5 * width + 0.3
         self.lap = float(lap)
         self.proc = self.anim = None
+        #: Issue-7 Body switches (``demo_game.features``) given to the procedural copy at every restart.
+        self.features: dict[str, bool] = {}
         self.restart()
 
     def restart(self) -> None:
@@ -302,6 +304,8 @@ class ModelShowcase:
         yaw = np.radians(h)
         left = np.array([np.cos(yaw), -np.sin(yaw)]) * self.gap  # the body's +X in world x, z
         self.proc = self.sim.spawn(self.spec, x=x, z=z, heading_deg=h)
+        if self.features:
+            self.sim.set_params(self.proc, **self.features)
         self.anim = self.sim.spawn_animated(self.spec, self.clip, x=x + left[0], z=z + left[1], heading_deg=h)
         c = self.sim.clip(self.spec, self.clip)
         self._clip_speed = float(np.linalg.norm(c.cycle_motion) / max(c.duration, 1e-9))
@@ -311,6 +315,12 @@ class ModelShowcase:
             self.sim.set_params(self.proc, movement_speed=min(self._clip_speed * weight, 1e3))
         self._speed = 0.0
         self.sim.drive(self.proc, forward=1.0)
+
+    def set_features(self, features: dict[str, bool]) -> None:
+        """Set the issue-7 Body switches of the procedural copy, now and after every restart."""
+        self.features = dict(features)
+        if self.features:
+            self.sim.set_params(self.proc, **self.features)
 
     def tick(self, n: int = 1) -> None:
         """Advance ``n`` ticks; the clip's playback rate follows the procedural copy's pace."""
@@ -335,7 +345,6 @@ class ModelShowcase:
     def poses(self) -> np.ndarray:
         """``(2, N, 4, 4)`` world joint matrices: the procedural copy, then the clip copy."""
         self.sim.pose(self.proc)  # brings the packed columns up to date after a respawn
-        w = self.sim.world
         return np.concatenate(
             [procedural_matrices(self.sim, self.spec, [self.proc]), clip_matrices(self.sim, self.spec, [self.anim], self.clip)]
         )

@@ -11,7 +11,9 @@ steers it between ticks:
   its keyframe twin in the next lane; both start over at the lane's end;
 - a *crowd* of procedural spiders wandering the level (``--crowd N``).
 
-Twins (the player's and the gallery's) toggle together.
+Twins (the player's and the gallery's) toggle together. The issue-7 switches
+(:mod:`demo_game.features`) hold for every procedural creature: a creature
+spawned later (a new player, a gallery walker starting over) gets them too.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ import math
 import numpy as np
 
 from components import MovementIntent, Transform
+from demo_game import features as ft
+from demo_game.dust import FootstepDust
 from demo_game.instances import CreaturePlan
 from demo_game.level import Level, crowd_spots
 from ecs_loco import Simulation
@@ -41,14 +45,25 @@ GALLERY_GAP = 4.0
 class DemoWorld:
     def __init__(self, level: Level, creature: str = "spider", crowd: int = 0, twins: bool = True,
                  gallery: bool = True, seed: int = 0, keyframe_clip: str | None = None,
-                 spawn: tuple[float, float, float] | None = None) -> None:
+                 spawn: tuple[float, float, float] | None = None, features: dict[str, bool] | None = None) -> None:
         """``keyframe_clip`` ("walk"/"idle") makes the player itself a keyframe creature playing
         that clip (for ``--bench``: it ignores driving and parameters); ``spawn`` (x, z,
-        heading_deg) overrides the level's spawn point."""
+        heading_deg) overrides the level's spawn point; ``features`` maps switch names of
+        :data:`demo_game.features.SWITCHES` to bool (missing ones stay on)."""
         if creature not in CREATURES:
             raise ValueError(f"creature must be one of {', '.join(CREATURES)}, got {creature!r}")
         if isinstance(crowd, bool) or not isinstance(crowd, int) or crowd < 0:
             raise ValueError(f"crowd must be a whole number >= 0, got {crowd!r}")
+        self.features = ft.default_state()
+        for k, v in (features or {}).items():
+            if k not in self.features:
+                raise ValueError(f"features: unknown switch {k!r}; known: {', '.join(ft.SWITCHES)}")
+            if not isinstance(v, (bool, np.bool_)):
+                raise TypeError(f"features[{k!r}] must be a bool, got {v!r}")
+            self.features[k] = bool(v)
+        #: Footstep dust puffs, captured after every tick while ``dust_on``.
+        self.dust = FootstepDust()
+        self.dust_on = True
         self.level = level
         self.sim = Simulation(level.terrain, seed=seed, record_metrics=False)
         self.twins_on = twins and keyframe_clip is None
@@ -76,6 +91,7 @@ class DemoWorld:
             for (cx, cz), h in zip(spots, rng.uniform(0, 360, len(spots))):
                 b = self.sim.spawn("spider", x=float(cx), z=float(cz), heading_deg=float(h))
                 self.sim.drive(b, forward=1.0)
+                self._apply_features(b)
                 self.crowd.append(b)
             self._crowd_phase = rng.uniform(0, 2 * math.pi, len(self.crowd))
             self.player = self.crowd[0]
@@ -106,6 +122,7 @@ class DemoWorld:
         except ValueError:
             sx, sz = self.level.spawn
             self.player = self.sim.spawn(name, x=sx, z=sz, heading_deg=heading_deg)
+        self._apply_features(self.player)
         self.player_name = name
         self.adjusted = {"step_size_scale": 1.0}
         self._drop_twin()
@@ -140,6 +157,7 @@ class DemoWorld:
                 self.sim.despawn(g["proc"])
             g["proc"] = self.sim.spawn(g["name"], x=x0, z=lz, heading_deg=90.0)
             self.sim.drive(g["proc"], forward=1.0)
+            self._apply_features(g["proc"])
         if twin:
             if g["twin"] is not None:
                 self.sim.despawn(g["twin"])
@@ -159,6 +177,39 @@ class DemoWorld:
         self._drop_twin()
         if on:
             self._place_twin("idle")
+
+    # ------------------------------------------------------------------ feature switches
+
+    def _apply_features(self, creature: int) -> None:
+        if not all(self.features.values()):  # a fresh creature has every switch on already
+            self.sim.set_params(creature, **self.features)
+
+    def set_feature(self, switch: str, on: bool) -> None:
+        """Set one issue-7 Body switch (``stable_lift``, ...) on every procedural creature.
+
+        One ``Simulation.set_params`` per creature: about 5 ms for a crowd of
+        100, once per key press, and it keeps the switch validated and recorded.
+        """
+        if switch not in self.features:
+            raise ValueError(f"switch must be one of {', '.join(ft.SWITCHES)}, got {switch!r}")
+        self.features[switch] = bool(on)
+        if self.keyframe_clip is not None:
+            return
+        for c in self.sim.creatures():
+            self.sim.set_params(c, **{switch: bool(on)})
+
+    def toggle_feature(self, switch: str) -> bool:
+        """Flip one switch on every procedural creature; returns its new state."""
+        if switch not in self.features:
+            raise ValueError(f"switch must be one of {', '.join(ft.SWITCHES)}, got {switch!r}")
+        self.set_feature(switch, not self.features[switch])
+        return self.features[switch]
+
+    def set_dust(self, on: bool) -> None:
+        """Footstep dust puffs on or off (off clears the live ones)."""
+        self.dust_on = bool(on)
+        if not self.dust_on:
+            self.dust.clear()
 
     # ------------------------------------------------------------------ control
 
@@ -208,6 +259,9 @@ class DemoWorld:
             t = self.sim.time
             w.body[MovementIntent].turn[self._crowd_rows] = 0.45 * np.sin(0.3 * t + self._crowd_phase)
         self.sim.step(1)
+        if self.dust_on:
+            self.dust.advance(self.sim.dt)
+            self.dust.capture(w)
         if self.sim.tick % 15 == 0:
             self._upkeep()
 
