@@ -396,7 +396,10 @@ class App:
 
     def stats(self) -> dict:
         """Summary of the recorded frames (frame ms is wall time per frame)."""
-        return summarise(self.timings, creatures=self.world.counts())
+        out = summarise(self.timings, creatures=self.world.counts())
+        out["features"] = dict(self.world.features)
+        out["dust"] = self.world.dust_on
+        return out
 
     def close(self) -> None:
         if self.showcase is not None:

@@ -40,7 +40,7 @@ class FootstepDust:
         self.position = np.zeros((capacity, 3))
         self.age = np.full(capacity, np.inf)
         self._next = 0
-        #: Puffs added so far (a counter for tests and the HUD).
+        #: Puffs started so far (landings seen), including any overwritten at once.
         self.total = 0
 
     @property
@@ -54,6 +54,7 @@ class FootstepDust:
         n = len(p)
         if n == 0:
             return
+        self.total += n
         cap = len(self.age)
         if n > cap:
             p, n = p[-cap:], cap
@@ -61,7 +62,6 @@ class FootstepDust:
         self.position[slots] = p
         self.age[slots] = 0.0
         self._next = int((self._next + n) % cap)
-        self.total += n
 
     def capture(self, w) -> int:
         """Puffs for the limbs that landed in the tick just run; returns how many."""

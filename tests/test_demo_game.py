@@ -247,3 +247,128 @@ def test_bench_for_one_second_writes_its_files(tmp_path):
     table = (out / "bench_table.md").read_text()
     assert "323" in table and "procedural/keyframe" in table
     assert "walking procedural" in r.stderr  # progress
+
+
+# ---------------------------------------------------------------------- issue 7 in the demo
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+def test_each_f_key_flips_its_body_switch_on_the_creature_and_the_hud_says_so(app, n):
+    from pyglet.window import key
+
+    from demo_game import features as ft
+
+    f = ft.FEATURES[n - 1]
+    sim = app.world.sim
+    assert sim.params(app.world.player)[f.switch]
+    press(app, getattr(key, f"F{n}"))
+    try:
+        assert not sim.params(app.world.player)[f.switch]
+        assert f"{f.key} {f.label} off" in app.hud_text()[3]
+        assert all(sim.params(app.world.player)[s] for s in ft.SWITCHES if s != f.switch)
+    finally:
+        press(app, getattr(key, f"F{n}"))
+    assert sim.params(app.world.player)[f.switch]
+    assert f"{f.key} {f.label} ON" in app.hud_text()[3]
+
+
+def test_i_shows_the_feature_explanations_over_the_scene_and_hides_them_again(app):
+    from pyglet.window import key
+
+    app.paused = True
+    try:
+        base = still_image(app)
+        press(app, key.I)
+        assert app.hud.show_features
+        shown = still_image(app)
+        press(app, key.I)
+        again = still_image(app)
+    finally:
+        app.paused = False
+    changed = np.abs(shown - base).sum(axis=2) > 30
+    assert changed.sum() > 20000  # a panel of some twenty lines of text
+    _ys, xs = np.nonzero(changed)
+    assert np.median(xs) > 640  # on the right, clear of the status lines and the help
+    assert (np.abs(again - base).sum(axis=2) > 30).sum() < 20
+
+
+def test_dust_puffs_appear_where_feet_land_and_g_turns_them_off(app):
+    from pyglet.window import key
+
+    from demo_game.transforms import project
+
+    assert app.world.dust_on
+    app.autodrive = (1.0, 0.0, 0.0, False)
+    try:
+        for _ in range(240):
+            app.frame(DT)
+            live = app.world.dust.live
+            if len(live) and app.world.dust.age[live].min() < 0.1:
+                break
+    finally:
+        app.autodrive = None
+    app.paused = True
+    try:
+        live = app.world.dust.live
+        assert len(live), "no foot landed in 240 frames of walking"
+        with_dust = still_image(app)
+        app.scene.hidden.add("dust")
+        without = still_image(app)
+        app.scene.hidden.discard("dust")
+        w, h = app.window.get_framebuffer_size()
+        px = project(app.frame_uniforms().view_proj, app.world.dust.position[live], w, h)
+        changed = np.abs(with_dust - without).sum(axis=2) > 20
+        ys, xs = np.nonzero(changed)
+        assert len(xs) > 30
+        # Every changed pixel lies near some puff's landing point.
+        d = np.hypot(xs[:, None] - px[None, :, 0], ys[:, None] - (h - px[None, :, 1]))
+        assert np.all(d.min(axis=1) < 80)
+        press(app, key.G)
+        assert not app.world.dust_on and len(app.world.dust.live) == 0
+        assert (np.abs(still_image(app) - without).sum(axis=2) > 20).sum() == 0
+    finally:
+        app.paused = False
+        if not app.world.dust_on:
+            press(app, key.G)
+    assert app.world.dust_on
+
+
+def test_the_support_polygon_is_drawn_green_inside_and_red_outside(app):
+    w = app.world.sim.world
+    had, saved = hasattr(w, "support_margin"), getattr(w, "support_margin", None)
+    app.paused = True
+    base = still_image(app)
+    app.debug_views.add("support")
+    counts = {}
+    try:
+        for value in (0.2, -0.1):
+            w.support_margin = np.full(w.B, value)  # what gait7's systems write every tick
+            img = still_image(app)
+            drawn = np.abs(img - base).sum(axis=2) > 30  # the polygon's lines and the COM cross
+            r, g, b = img[..., 0], img[..., 1], img[..., 2]
+            counts[value] = ((drawn & (g > r + 60) & (g > b)).sum(), (drawn & (r > g + 60) & (r > b + 60)).sum())
+    finally:
+        app.debug_views.discard("support")
+        app.paused = False
+        if had:
+            w.support_margin = saved
+        else:
+            del w.support_margin
+    green_in, red_in = counts[0.2]
+    green_out, red_out = counts[-0.1]
+    assert green_in > 40 and red_out > 40
+    assert red_out > 5 * red_in and green_in > 5 * green_out
+
+
+def test_thesis_flag_starts_with_every_switch_off(tmp_path):
+    stats = tmp_path / "stats.json"
+    r = subprocess.run([sys.executable, "-m", "demo_game", "--headless", "--thesis", "--no-twins", "--frames", "2",
+                        "--stats", str(stats)], env=_env_without_display(), cwd=ROOT,
+                       check=False, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(stats.read_text())
+    assert s["features"] == {k: False for k in
+                             ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits")}
+    from demo_game.__main__ import parse_args
+
+    assert parse_args(["--thesis"]).thesis and not parse_args([]).thesis

@@ -136,3 +136,209 @@ def test_hull_edges_of_a_square_with_a_centre_foot():
     assert not e[0, 4].any() and not e[0, :, 4].any()
     valid = np.array([[True, True, False, True, True]])
     assert debug.hull_edges(feet, valid).sum() == 3
+
+
+# ---------------------------------------------------------------------- issue 7: switches, dust, margins
+
+
+def test_every_switch_is_a_boolean_body_field_with_its_own_f_key_and_an_explanation():
+    from components import Body
+    from demo_game import features as ft
+
+    assert ft.SWITCHES == ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits")
+    assert [f.key for f in ft.FEATURES] == ["F1", "F2", "F3", "F4", "F5"]
+    panel = "\n".join(ft.panel_text())
+    for f in ft.FEATURES:
+        assert Body._fields[f.switch].dtype == np.bool_
+        assert len(f.lines) >= 2 and all(len(s.strip()) > 20 for s in f.lines), f.switch
+        assert any("Look" in s for s in f.lines), f"{f.switch} says what to look at"
+        assert f.title in panel and all(s in panel for s in f.lines)
+
+
+def test_the_switch_line_names_each_switch_and_its_state():
+    from demo_game import features as ft
+
+    state = ft.default_state()
+    state["speed_gait"] = False
+    line = ft.status_line(state)
+    assert "F1 lift ON" in line and "F2 gait off" in line and line.count("ON") == 4
+
+
+@pytest.fixture
+def busy_world(level):
+    """A player, two crowd spiders and the four gallery walkers in one simulation."""
+    from demo_game.world import DemoWorld
+
+    w = DemoWorld(level, crowd=3, gallery=True, twins=False)
+    yield w
+    w.sim.close()
+
+
+def test_toggling_a_feature_flips_that_body_switch_on_every_creature_and_no_other(busy_world):
+    from demo_game import features as ft
+
+    sim = busy_world.sim
+    ids = sim.creatures()
+    assert len(ids) == 7
+    for switch in ft.SWITCHES:
+        assert busy_world.toggle_feature(switch) is False
+        for c in ids:
+            p = sim.params(c)
+            assert not p[switch], (switch, c)
+            assert all(p[s] for s in ft.SWITCHES if s != switch)
+        assert busy_world.toggle_feature(switch) is True
+        assert all(sim.params(c)[switch] for c in ids)
+
+
+def test_the_thesis_state_holds_for_creatures_spawned_later(level):
+    from demo_game import features as ft
+    from demo_game.world import DemoWorld
+
+    w = DemoWorld(level, gallery=True, twins=False, features=ft.thesis_state())
+    try:
+        g = w.gallery[0]
+        w._restart_gallery(g, proc=True, twin=False)  # a walker starting its lane over
+        w.spawn_player("mech_spider", *level.spawn, 0.0)  # keys 1-4
+        for c in w.sim.creatures():
+            assert not any(w.sim.params(c)[s] for s in ft.SWITCHES), c
+        w.tick()
+    finally:
+        w.sim.close()
+
+
+def test_bad_feature_names_and_values_are_refused_by_name(level):
+    from demo_game.world import DemoWorld
+
+    with pytest.raises(ValueError, match="stable_lif"):
+        DemoWorld(level, gallery=False, features={"stable_lif": False})
+    with pytest.raises(TypeError, match="speed_gait"):
+        DemoWorld(level, gallery=False, features={"speed_gait": 0})
+
+
+def _walk_until_landings(world, max_ticks=240):
+    world.sim.drive(world.player, forward=1.0)
+    for _ in range(max_ticks):
+        world.tick()
+        if world.sim.world.landed.any():
+            return
+    raise AssertionError(f"no foot landed in {max_ticks} ticks")
+
+
+def test_a_dust_puff_starts_at_every_foot_that_lands(level):
+    from demo_game.world import DemoWorld
+
+    world = DemoWorld(level, gallery=False, twins=False)
+    try:
+        _walk_until_landings(world)
+        w = world.sim.world
+        idx = np.flatnonzero(w.landed)
+        tips = w.joints[idx, w.joint_count[idx] - 1]
+        newest = world.dust.live[world.dust.age[world.dust.live] == 0.0]
+        assert len(newest) == len(idx)
+        assert np.allclose(np.sort(world.dust.position[newest], axis=0), np.sort(tips, axis=0))
+        assert len(world.dust.rows()) == len(world.dust.live) > 0
+        world.set_dust(False)
+        assert len(world.dust.live) == 0
+        before = world.dust.total
+        for _ in range(60):
+            world.tick()
+        assert world.dust.total == before  # off means no capture at all
+    finally:
+        world.sim.close()
+
+
+def test_a_puff_widens_fades_and_is_gone_after_its_lifetime():
+    from demo_game import dust
+
+    d = dust.FootstepDust(capacity=8)
+    d.add(np.array([[1.0, 2.0, 3.0]]))
+    young = d.rows()
+    d.advance(0.5 * dust.LIFETIME)
+    old = d.rows()
+    assert old[0, 0] > young[0, 0]  # the x scale of the model matrix: its radius
+    assert old[0, 19] < young[0, 19] and young[0, 19] == pytest.approx(dust.ALPHA)
+    d.advance(0.5 * dust.LIFETIME)
+    assert len(d.rows()) == 0
+    d.add(np.zeros((20, 3)))  # more than the ring holds: the newest 8 are kept
+    assert len(d.live) == 8 and d.total == 21
+    with pytest.raises(ValueError, match="capacity"):
+        dust.FootstepDust(capacity=0)
+
+
+def test_far_puffs_are_left_out_of_the_rows():
+    from demo_game.dust import FootstepDust
+
+    d = FootstepDust()
+    d.add(np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]]))
+    assert len(d.rows(eye=np.zeros(3), max_distance=40.0)) == 1
+
+
+def test_margin_colours_follow_the_margin_sign():
+    m = np.array([-1e9, -0.2, -1e-6, 0.0, 0.01, 0.2])
+    c = debug.margin_colours(m)
+    assert np.all(c[:3] == debug.RED)
+    assert np.all(c[3:5] == debug.AMBER)
+    assert np.all(c[5] == debug.GREEN)
+
+
+def test_score_colours_run_from_red_through_yellow_to_green():
+    c = debug.score_colours(np.array([0.0, 0.5, 1.0, np.nan, 7.0]))
+    assert np.allclose(c[0], debug.RED) and np.allclose(c[1], debug.YELLOW) and np.allclose(c[2], debug.GREEN)
+    assert np.allclose(c[3], debug.RED) and np.allclose(c[4], debug.GREEN)  # bad scores clamp, never NaN
+
+
+def _support_world(level):
+    from demo_game.world import DemoWorld
+
+    world = DemoWorld(level, crowd=4, gallery=False, twins=False)
+    for _ in range(30):
+        world.tick()
+    return world
+
+
+def _hull_colours(w, plan):
+    pts, col = debug.support(w, plan)
+    n_cross = 4 * len(plan.creature_head)  # two segments a creature, two end points each
+    return pts[:-n_cross], col[:-n_cross], col[-n_cross:]
+
+
+def test_the_support_polygon_takes_the_colour_of_the_worlds_own_margin(level):
+    world = _support_world(level)
+    try:
+        w, plan = world.sim.world, world.plan()
+        had = hasattr(w, "support_margin")
+        saved = getattr(w, "support_margin", None)
+        try:
+            for value, colour in ((-0.1, debug.RED), (0.2, debug.GREEN)):
+                w.support_margin = np.full(w.B, value)  # what gait7's systems write every tick
+                _, hull, cross = _hull_colours(w, plan)
+                assert len(hull) > 0 and np.all(hull == colour) and np.all(cross == colour)
+        finally:
+            if had:
+                w.support_margin = saved
+            else:
+                del w.support_margin
+    finally:
+        world.sim.close()
+
+
+def test_without_a_world_margin_the_support_view_computes_one_per_creature(level):
+    from components import TipConstraint
+    from ecs_loco.core.support import support_margin
+
+    world = _support_world(level)
+    try:
+        w, plan = world.sim.world, world.plan()
+        if hasattr(w, "support_margin"):
+            pytest.skip("the locomotion world computes support_margin itself (gait7 merged)")
+        slots = plan.foot_slots
+        valid = (slots >= 0) & w.limb[TipConstraint].planted[np.maximum(slots, 0)]
+        feet = w.joints[np.arange(w.L), plan.tip_index][np.maximum(slots, 0)]
+        com = debug.creature_com(w, plan)
+        assert np.allclose(com, w.com[plan.creature_head])  # one-section spiders: the body's own COM
+        m = support_margin(feet[..., [0, 2]], valid, com[:, [0, 2]])
+        assert np.allclose(debug.support_margins(w, plan, feet, valid, com), m)
+        _, _, cross = _hull_colours(w, plan)
+        assert np.all(cross[0::4] == debug.margin_colours(m))
+    finally:
+        world.sim.close()
