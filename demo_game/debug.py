@@ -34,7 +34,7 @@ THIN_MARGIN = 0.03
 
 #: (name, key label, description) in the order of the keys 5, 6, 7, 8, 9, 0.
 VIEWS = (
-    ("targets", "5", "limb targets (blue; by foothold score red-green when scored)"),
+    ("targets", "5", "limb targets (blue, or red to green by foothold score)"),
     ("rays", "6", "downward target rays"),
     ("awareness", "7", "awareness circle, blocked arcs red"),
     ("com", "8", "centre of mass"),
