@@ -26,6 +26,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--no-twins", action="store_true", help="start without keyframe twins")
     p.add_argument("--thesis", action="store_true",
                    help="start with the issue-7 switches (F1-F5) off: the thesis's behaviour, corrected")
+    p.add_argument("--no-dust", action="store_true", help="start with the footstep dust puffs off (G toggles)")
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=720)
     p.add_argument("--bench", action="store_true", help="the thesis's four-run comparison (headless)")
@@ -89,6 +90,8 @@ def main(argv=None) -> int:
     app = App(a.width, a.height, creature=a.creature, crowd=a.crowd, twins=not a.no_twins and a.crowd == 0,
               gallery=a.crowd == 0, visible=not headless, model=model,
               features=ft.thesis_state() if a.thesis else None)
+    if a.no_dust:
+        app.world.set_dust(False)
     try:
         if headless or a.frames is not None:
             app.run_frames(a.frames or 120, screenshot=a.screenshot)

@@ -10,7 +10,9 @@ the support view colours each polygon by the creature's stability margin
 (``LocomotionWorld.support_margin`` ``(B,)``, else computed here with
 :func:`ecs_loco.core.support.support_margin`), and the targets view colours
 each target by its foothold score (``Target.score`` ``(L,)`` in [0, 1]) when
-that field exists.
+that field exists. The support view also marks, with a short amber tick, the
+feet whose step is held back by the stability gate (``TipConstraint.waiting``
+``(L,)`` seconds > 0) when that field exists.
 """
 
 from __future__ import annotations
@@ -54,6 +56,12 @@ def _pairs(a: np.ndarray, b: np.ndarray, colour) -> tuple[np.ndarray, np.ndarray
     return pts, col
 
 
+def column(tables, component, name: str):
+    """The packed column ``name`` of ``component`` in ``tables`` (``w.body`` / ``w.limb``), or None
+    when the component has no such field (a feature that has not landed in this build)."""
+    return getattr(tables[component], name) if name in component._fields else None
+
+
 def score_colours(score: np.ndarray) -> np.ndarray:
     """``(n, 4)`` RGBA from foothold scores ``(n,)`` in [0, 1]: red (0) through yellow to green (1)."""
     s = np.clip(np.nan_to_num(np.asarray(score, float), nan=0.0), 0.0, 1.0)[:, None]
@@ -63,9 +71,9 @@ def score_colours(score: np.ndarray) -> np.ndarray:
 
 def target_spheres(w) -> np.ndarray:
     """A sphere on each limb target: blue, or by ``Target.score`` when the world scores footholds."""
-    tg = w.limb[Target]
-    colour = score_colours(tg.score) if "score" in Target._fields else BLUE
-    return sphere_rows(tg.position, 0.07, colour, emissive=0.6)
+    score = column(w.limb, Target, "score")
+    colour = BLUE if score is None else score_colours(score)
+    return sphere_rows(w.limb[Target].position, 0.07, colour, emissive=0.6)
 
 
 def rays(w):
@@ -168,6 +176,13 @@ def margin_colours(margin: np.ndarray) -> np.ndarray:
     return np.where(m < 0, np.array(RED), np.where(m < THIN_MARGIN, np.array(AMBER), np.array(GREEN)))
 
 
+def waiting_marks(tips: np.ndarray, waiting: np.ndarray, height: float = 0.3):
+    """Amber ticks straight up from the tips ``(L, 3)`` whose ``waiting`` ``(L,)`` seconds are > 0:
+    the feet that want to step but are held until lifting them is safe."""
+    held = np.asarray(waiting, float) > 0
+    return _pairs(tips[held], tips[held] + (0.0, height, 0.0), AMBER)
+
+
 def support(w, plan):
     """Edges of the support polygon (convex hull of planted tips, ground plane) of each creature,
     coloured by its stability margin, and a cross on the ground under its centre of mass."""
@@ -189,7 +204,11 @@ def support(w, plan):
     g[:, 1] = ground + 0.04
     dx, dz = np.array([0.15, 0.0, 0.0]), np.array([0.0, 0.0, 0.15])
     cross = _pairs(np.concatenate([g - dx, g - dz]), np.concatenate([g + dx, g + dz]), np.concatenate([colour, colour]))
-    return np.concatenate([hull[0], cross[0]]), np.concatenate([hull[1], cross[1]])
+    parts = [hull, cross]
+    waiting = column(w.limb, TipConstraint, "waiting")
+    if waiting is not None:
+        parts.append(waiting_marks(tips, waiting))
+    return np.concatenate([p for p, _ in parts]), np.concatenate([c for _, c in parts])
 
 
 def traversability(w):

@@ -25,7 +25,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature("stable_lift", "F1", "lift", "stable lift-off",
             ("A leg lifts only if the feet left planted keep the centre of mass inside their",
              "support polygon by a margin; waiting legs queue, longest-waiting first.",
-             "Look: support view (9) stays green; off, it flashes red as legs lift together.")),
+             "Look: support view (9) stays green, amber ticks mark held legs; off, it turns red.")),
     Feature("speed_gait", "F2", "gait", "speed-aware gait",
             ("Duty factor and step timing follow the speed: a slow walk keeps most feet down,",
              "a sprint (Shift) turns into a trot-like or tripod-like rhythm without legs syncing.",

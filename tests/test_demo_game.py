@@ -346,7 +346,7 @@ def test_the_support_polygon_is_drawn_green_inside_and_red_outside(app):
             img = still_image(app)
             drawn = np.abs(img - base).sum(axis=2) > 30  # the polygon's lines and the COM cross
             r, g, b = img[..., 0], img[..., 1], img[..., 2]
-            counts[value] = ((drawn & (g > r + 60) & (g > b)).sum(), (drawn & (r > g + 60) & (r > b + 60)).sum())
+            counts[value] = ((drawn & (g > r + 60) & (g > b)).sum(), (drawn & (r > g + 120) & (r > b + 120)).sum())
     finally:
         app.debug_views.discard("support")
         app.paused = False

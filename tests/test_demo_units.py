@@ -297,9 +297,15 @@ def _support_world(level):
 
 
 def _hull_colours(w, plan):
+    """(hull points, hull colours, COM cross colours) of the support view: hull edges, then the
+    crosses, then (when the build has TipConstraint.waiting) the held-leg ticks."""
+    from components import TipConstraint
+
     pts, col = debug.support(w, plan)
-    n_cross = 4 * len(plan.creature_head)  # two segments a creature, two end points each
-    return pts[:-n_cross], col[:-n_cross], col[-n_cross:]
+    waiting = debug.column(w.limb, TipConstraint, "waiting")
+    end = len(pts) - (0 if waiting is None else 2 * int((waiting > 0).sum()))
+    start = end - 4 * len(plan.creature_head)  # two segments a creature, two end points each
+    return pts[:start], col[:start], col[start:end]
 
 
 def test_the_support_polygon_takes_the_colour_of_the_worlds_own_margin(level):
@@ -340,5 +346,32 @@ def test_without_a_world_margin_the_support_view_computes_one_per_creature(level
         assert np.allclose(debug.support_margins(w, plan, feet, valid, com), m)
         _, _, cross = _hull_colours(w, plan)
         assert np.all(cross[0::4] == debug.margin_colours(m))
+    finally:
+        world.sim.close()
+
+
+def test_held_legs_get_an_amber_tick_straight_up_from_their_foot():
+    tips = np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 2.0], [3.0, 0.0, 1.0]])
+    pts, col = debug.waiting_marks(tips, np.array([0.0, 0.4, 0.0]))
+    assert np.allclose(pts, [[1.0, 0.5, 2.0], [1.0, 0.8, 2.0]])
+    assert np.all(col == debug.AMBER)
+    assert len(debug.waiting_marks(tips, np.zeros(3))[0]) == 0
+
+
+def test_an_issue_7_column_is_read_only_when_the_component_has_that_field(level):
+    from components import Target, TipConstraint
+    from demo_game.world import DemoWorld
+
+    world = DemoWorld(level, gallery=False, twins=False)
+    try:
+        world.tick()
+        w = world.sim.world
+        assert np.array_equal(debug.column(w.limb, Target, "position"), w.limb[Target].position)
+        assert debug.column(w.limb, TipConstraint, "no_such_field") is None
+        for name, component in (("score", Target), ("waiting", TipConstraint)):
+            col = debug.column(w.limb, component, name)
+            assert (col is None) == (name not in component._fields)
+            if col is not None:
+                assert col.shape == (w.L,)
     finally:
         world.sim.close()
