@@ -103,6 +103,9 @@ class App:
         self.level = world.level if world is not None else (level or build_level())
         self.world = world or DemoWorld(self.level, creature=creature, crowd=crowd, twins=twins, gallery=gallery,
                                         seed=seed, features=features)
+        if world is not None:
+            for k, v in (features or {}).items():
+                self.world.set_feature(k, v)
         #: (forward, strafe, turn, sprint) that replaces the keys when set (benchmarks, demos).
         self.autodrive: tuple | None = None
         self.camera = OrbitCamera()

@@ -73,7 +73,7 @@ def status_line(state: dict[str, bool]) -> str:
 
 def panel_text() -> list[str]:
     """The explanation panel, one string per line (headings end with a colon)."""
-    out = ["What to look at (I hides this panel)"]
+    out = ["What to look at (I hides this panel; --thesis starts with F1-F5 off)"]
     for f in FEATURES:
         out.append(f"{f.key}  {f.title}:")
         out.extend("      " + s for s in f.lines)
