@@ -6,6 +6,8 @@
 Runs every reference creature through the standard scenarios (flat, hills,
 slope, turn, sprint, strafe, wall, cliff) and prints a table of the realism
 metrics per creature and scenario. ``--json PATH`` also writes them.
+``--thesis`` (both commands) switches off every behaviour that goes beyond the
+thesis (:data:`ecs_loco.creatures.FEATURE_SWITCHES`): the before-and-after comparison.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import re
 import sys
 import time
 
-from ecs_loco.creatures import REFERENCE_CREATURES
+from ecs_loco.creatures import REFERENCE_CREATURES, THESIS_RULES
 from ecs_loco.scenarios import SCENARIOS, run_scenario
 
 #: Table columns of the realism metrics (key, title, format), shared by the walk and the course tables.
@@ -51,7 +53,11 @@ def walk(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenario", choices=list(SCENARIOS), action="append", help="only these scenarios")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    parser.add_argument("--thesis", action="store_true",
+                        help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
+                             "multi-joint IK, joint limits)")
     args = parser.parse_args(argv)
+    params = THESIS_RULES if args.thesis else None
     creatures = args.creature or list(REFERENCE_CREATURES)
     scenarios = args.scenario or list(SCENARIOS)
     print(" ".join(fmt.replace("d}", "}").replace(".2f", "").replace(".3f", "").replace(".4f", "").format(title)
@@ -60,7 +66,7 @@ def walk(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for name in creatures:
         for sc in scenarios:
-            sim, body = run_scenario(name, sc, seed=args.seed)
+            sim, body = run_scenario(name, sc, seed=args.seed, params=params)
             m = sim.metrics(body)
             sim.close()
             row = {"creature": name, "scenario": sc, **m}
@@ -80,7 +86,7 @@ COURSE_COLUMNS = [
     ("finished", "done", "{!s:<5}"),
     ("seconds", "time s", "{:>7.1f}"),
     ("progress_m", "walked m", "{:>8.2f}"),
-    *_metric_columns("foot_skate_max_m", "penetration_max_m", "float_max_m", "stable_fraction",
+    *_metric_columns("foot_skate_max_m", "penetration_max_m", "float_max_m", "stability_margin_min_m", "stable_fraction",
                      "neighbour_violations", "reach_error_max_m", "tilt_error_median_deg"),
 ]
 
@@ -94,7 +100,11 @@ def course(argv: list[str] | None = None) -> int:
     parser.add_argument("--section", choices=list(SECTIONS), action="append", help="only these sections")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    parser.add_argument("--thesis", action="store_true",
+                        help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
+                             "multi-joint IK, joint limits)")
     args = parser.parse_args(argv)
+    params = THESIS_RULES if args.thesis else None
     creatures = args.creature or list(REFERENCE_CREATURES)
     sections = args.section or list(SECTIONS)
     header = []
@@ -109,7 +119,7 @@ def course(argv: list[str] | None = None) -> int:
         for sec in sections:
             print(f"\r[{len(rows) + 1:>3}/{total}] {name} {sec} ... {time.perf_counter() - t0:5.1f} s",
                   end="", file=sys.stderr, flush=True)
-            row = run_section(name, sec, seed=args.seed)
+            row = run_section(name, sec, seed=args.seed, params=params)
             rows.append(row)
             print("\r\033[K", end="", file=sys.stderr, flush=True)
             print(" ".join(fmt.format(row[key]) for key, _, fmt in COURSE_COLUMNS), flush=True)

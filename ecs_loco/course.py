@@ -198,14 +198,22 @@ def build_section(name: str, spec: CreatureSpec, seed: int = 0) -> Section:
                    path_m=(stand - z_start) + along, extra={"stand_z": stand})
 
 
-def run_section(creature: str | CreatureSpec, name: str, seed: int = 0, dt: float = 1.0 / 60.0) -> dict:
-    """Autopilot ``creature`` through section ``name``; the result row (see :data:`RESULT_KEYS`)."""
+def run_section(
+    creature: str | CreatureSpec, name: str, seed: int = 0, dt: float = 1.0 / 60.0, params: dict | None = None
+) -> dict:
+    """Autopilot ``creature`` through section ``name``; the result row (see :data:`RESULT_KEYS`).
+
+    ``params``: keywords for ``Simulation.set_params`` applied right after spawning
+    (e.g. :data:`ecs_loco.creatures.THESIS_RULES`).
+    """
     spec = reference_creature(creature) if isinstance(creature, str) else creature.validated()
     sec = build_section(name, spec, seed)
     sim = Simulation(sec.terrain, dt=dt, seed=seed)
     try:
         x, z, heading = sec.start
         body = sim.spawn(spec, x=x, z=z, heading_deg=heading)
+        if params:
+            sim.set_params(body, **params)
         sim.autopilot(body, sec.waypoints, radius=sec.radius, give_up_seconds=sec.give_up_s)
         p = sim.params(body)
         speed = p["movement_speed"] / max(p["body_weight"], 0.1)
@@ -252,7 +260,11 @@ RESULT_KEYS = ("creature", "section", "finished", "seconds", *METRIC_KEYS)
 
 
 def run_course(
-    creatures=None, sections=None, seed: int = 0, progress: Callable[[int, int, str, str], None] | None = None
+    creatures=None,
+    sections=None,
+    seed: int = 0,
+    progress: Callable[[int, int, str, str], None] | None = None,
+    params: dict | None = None,
 ) -> list[dict]:
     """Every creature through every section, in order; ``progress(done, total, creature, section)`` before each."""
     creatures = list(creatures or REFERENCE_CREATURES)
@@ -269,5 +281,5 @@ def run_course(
         for s in sections:
             if progress is not None:
                 progress(len(rows), total, c if isinstance(c, str) else c.name, s)
-            rows.append(run_section(c, s, seed=seed))
+            rows.append(run_section(c, s, seed=seed, params=params))
     return rows

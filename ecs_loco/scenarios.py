@@ -6,8 +6,8 @@ scenario tests and the benchmarks, so the numbers they report are of the same ru
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -67,12 +67,18 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
-def run_scenario(creature, scenario: str | Scenario, seed: int = 0, dt: float = 1.0 / 60.0):
-    """Run one scenario; returns ``(simulation, creature id)`` after it finished."""
+def run_scenario(creature, scenario: str | Scenario, seed: int = 0, dt: float = 1.0 / 60.0, params=None):
+    """Run one scenario; returns ``(simulation, creature id)`` after it finished.
+
+    ``params``: keywords for ``Simulation.set_params`` applied right after spawning
+    (e.g. :data:`ecs_loco.creatures.THESIS_RULES`).
+    """
     sc = SCENARIOS[scenario] if isinstance(scenario, str) else scenario
     sim = Simulation(sc.terrain(), dt=dt, seed=seed)
     x, z, heading = sc.start
     body = sim.spawn(creature, x=x, z=z, heading_deg=heading)
+    if params:
+        sim.set_params(body, **params)
     sim.drive(body, **sc.drive)
     sim.run(sc.seconds)
     return sim, body

@@ -634,10 +634,12 @@ class Simulation:
 
         ``limb`` is a name (``"L2"``) or an index into :meth:`limbs`. Limbs
         whose opposite it was are paired with the nearest remaining limb on the
-        other side (the same side when none is left), and its front and hind
-        neighbours become neighbours of each other, so the rule that linked
-        limbs are never in the air together keeps holding. ValueError for an
-        unknown limb or when fewer than two limbs would remain.
+        other side, on the same body section when there is one, else on another
+        section of the creature; its front and hind neighbours become neighbours
+        of each other, so the rule that linked limbs are never in the air
+        together keeps holding. ValueError for an unknown limb, when fewer than
+        two limbs would remain, or when a limb would be left with no limb on the
+        other side to pair with; nothing changes then.
         """
         made = self._creature(body)
         with self._active():
@@ -658,17 +660,26 @@ class Simulation:
         gone = made.limbs[i]
         X = objs[gone]
         rest = [e for e in made.limbs if e != gone]
+        # Pick every new opposite before changing anything, so a refusal leaves the creature as it was.
+        repaired = {}
+        for e in rest:
+            Y = objs[e]
+            if Y.opposite == gone:
+                across = [c for c in rest if c != e and objs[c].side != Y.side]
+                if not across:
+                    raise ValueError(
+                        f"limb {names[i]!r} cannot be removed: limb {Y.name!r} would have no limb on the "
+                        f"other side to pair with"
+                    )
+                same_section = [c for c in across if objs[c].body == Y.body] or across
+                repaired[e] = min(same_section, key=lambda c: float(np.linalg.norm(objs[c].root - Y.root)))
         for e in rest:
             Y = objs[e]
             if gone in Y.neighbours:
                 bridged = tuple(n for n in X.neighbours if n != e and n not in Y.neighbours)
                 Y.neighbours = tuple(n for n in Y.neighbours if n != gone) + bridged
-        for e in rest:
-            Y = objs[e]
-            if Y.opposite == gone:
-                others = [c for c in rest if c != e]
-                across = [c for c in others if objs[c].side != Y.side] or others
-                Y.opposite = min(across, key=lambda c: float(np.linalg.norm(objs[c].root - Y.root)))
+        for e, opposite in repaired.items():
+            objs[e].opposite = opposite
         with self._active():
             esper.delete_entity(gone, immediate=True)
         made.limbs = tuple(rest)

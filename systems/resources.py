@@ -153,24 +153,6 @@ class LocomotionWorld:
                     f"limb entity {e} ({limb.name or 'unnamed'}) names opposite {limb.opposite}, "
                     f"which is not a limb entity"
                 )
-        limb_of = {e: comps[0] for e, comps in limbs}
-        for e, limb in limb_of.items():
-            other = limb_of[limb.opposite]
-            label = f"limb entity {e} ({limb.name or 'unnamed'})"
-            if other.body != limb.body:
-                raise AssemblyError(
-                    f"{label} on body {limb.body} names opposite {limb.opposite}, which hangs from body {other.body}"
-                )
-            # Opposites need not name each other: a creature that lost a leg re-pairs the
-            # orphaned one with the nearest leg across, which keeps its own opposite.
-            if other.side == limb.side:
-                raise AssemblyError(f"{label} and its opposite {limb.opposite} are both on the {limb.side} side")
-        for e, (limb, *_rest) in limbs:
-            for n in limb.neighbours:
-                if n not in limb_ents:
-                    raise AssemblyError(
-                        f"limb entity {e} ({limb.name or 'unnamed'}) names neighbour {n}, which is not a limb entity"
-                    )
         leader_of = {e: f.leader for e, f in follows if e in body_row}
         for e, leader in leader_of.items():
             if leader not in body_row:
@@ -184,6 +166,34 @@ class LocomotionWorld:
                     cycle = seen[seen.index(r):]
                     raise AssemblyError(f"body entities {cycle} follow one another in a cycle")
                 seen.append(r)
+
+        def creature(b):
+            # The head of the follow chain a body belongs to (one creature, however many sections).
+            while b in leader_of:
+                b = leader_of[b]
+            return b
+
+        limb_of = {e: comps[0] for e, comps in limbs}
+        for e, limb in limb_of.items():
+            other = limb_of[limb.opposite]
+            label = f"limb entity {e} ({limb.name or 'unnamed'})"
+            # Across another section of the same creature is allowed: a centipede section
+            # that lost a leg pairs the other one with the nearest leg across on a neighbour.
+            if other.body != limb.body and creature(other.body) != creature(limb.body):
+                raise AssemblyError(
+                    f"{label} on body {limb.body} names opposite {limb.opposite}, which hangs from body "
+                    f"{other.body} of another creature"
+                )
+            # Opposites need not name each other: a creature that lost a leg re-pairs the
+            # orphaned one with the nearest leg across, which keeps its own opposite.
+            if other.side == limb.side:
+                raise AssemblyError(f"{label} and its opposite {limb.opposite} are both on the {limb.side} side")
+        for e, (limb, *_rest) in limbs:
+            for n in limb.neighbours:
+                if n not in limb_ents:
+                    raise AssemblyError(
+                        f"limb entity {e} ({limb.name or 'unnamed'}) names neighbour {n}, which is not a limb entity"
+                    )
         limbs = sorted(limbs, key=lambda ec: (body_row[ec[1][0].body], ec[0]))
         limb_row = {e: i for i, (e, _) in enumerate(limbs)}
 

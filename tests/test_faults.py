@@ -174,3 +174,32 @@ def test_a_creature_pushed_over_a_pit_keeps_its_feet_on_the_rim():
     assert np.all(pose.tips[pose.planted, 1] > -1e-9)  # planted only on the rim, never down the hole
     assert np.all(np.abs(pose.targets[:, 1]) < 1e-9)
     assert sim.metrics(body)["foot_skate_max_m"] == 0.0
+
+
+def test_a_centipede_section_that_loses_a_leg_pairs_the_other_with_a_leg_across_on_a_neighbouring_section():
+    sim = Simulation(Terrain.flat(40.0))
+    centipede = sim.spawn("centipede")
+    sim.drive(centipede, forward=1.0)
+    sim.run(0.5)
+    sim.remove_limb(centipede, "L3")
+    sim.run(2.0)
+    limbs = sim.limbs(centipede)
+    info = {l.name: l for l in limbs}
+    assert "L3" not in info and finite(sim)
+    # R3's section has no left leg now: its partner is the nearest left leg on a neighbouring section.
+    assert limbs[info["R3"].opposite].name in ("L2", "L4")
+    m = sim.metrics(centipede)
+    assert m["foot_skate_max_m"] == 0.0 and m["neighbour_violations"] == 0
+
+
+def test_removing_the_last_leg_on_one_side_is_refused_and_changes_nothing():
+    sim = Simulation(Terrain.flat(40.0))
+    crab = sim.spawn("alien_crab")
+    sim.remove_limb(crab, "L1")
+    before = [(l.name, l.side) for l in sim.limbs(crab)]
+    with pytest.raises(ValueError, match="no limb on the other side"):
+        sim.remove_limb(crab, "L2")
+    assert [(l.name, l.side) for l in sim.limbs(crab)] == before
+    sim.drive(crab, forward=1.0)
+    sim.run(1.0)
+    assert finite(sim) and sim.metrics(crab)["foot_skate_max_m"] == 0.0

@@ -95,7 +95,13 @@ def test_random_faults_and_changes_at_run_time_never_break_a_tick_or_slide_a_foo
         elif action == "despawn" and len(live) > 1:
             sim.despawn(live.pop(k % len(live)))
         elif action == "remove_limb" and len(sim.limbs(body)) > 2:
-            sim.remove_limb(body, k % len(sim.limbs(body)))
+            before = [(l.name, l.opposite) for l in sim.limbs(body)]
+            try:
+                sim.remove_limb(body, k % len(sim.limbs(body)))
+            except ValueError as e:
+                # Refused only when it would leave a leg with nobody across; then nothing changed.
+                assert "no limb on the other side" in str(e)
+                assert [(l.name, l.opposite) for l in sim.limbs(body)] == before
         elif action == "autopilot":
             x, _, z = sim.pose(body).body_position
             sim.autopilot(body, [(x + 5.0 * a, z + 5.0 * b), (x, z)], sprint=flag, give_up_seconds=1.0)
