@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from ecs_loco.creatures import THESIS_RULES
+
 
 class Feature(NamedTuple):
     switch: str  # the Body field (and ``Simulation.set_params`` keyword)
@@ -56,8 +58,8 @@ BY_SWITCH: dict[str, Feature] = {f.switch: f for f in FEATURES}
 
 
 def thesis_state() -> dict[str, bool]:
-    """Every switch off: the thesis's behaviour (as corrected on main before issue 7)."""
-    return dict.fromkeys(SWITCHES, False)
+    """Every switch off: the thesis's behaviour, corrected (``ecs_loco.creatures.THESIS_RULES``)."""
+    return dict(THESIS_RULES)
 
 
 def default_state() -> dict[str, bool]:

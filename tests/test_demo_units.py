@@ -144,8 +144,11 @@ def test_hull_edges_of_a_square_with_a_centre_foot():
 def test_every_switch_is_a_boolean_body_field_with_its_own_f_key_and_an_explanation():
     from components import Body
     from demo_game import features as ft
+    from ecs_loco.creatures import FEATURE_SWITCHES
 
-    assert ft.SWITCHES == ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits")
+    assert ft.SWITCHES == FEATURE_SWITCHES == ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik",
+                                               "joint_limits")
+    assert ft.thesis_state() == dict.fromkeys(FEATURE_SWITCHES, False)
     assert [f.key for f in ft.FEATURES] == ["F1", "F2", "F3", "F4", "F5"]
     panel = "\n".join(ft.panel_text())
     for f in ft.FEATURES:
