@@ -8,7 +8,7 @@ A walking creature is one *body* entity and one entity per *limb*:
   body section that trails another (a centipede's segments);
 - limb entity: :class:`Limb` (chain and links), :class:`TipConstraint`
   (where the tip is held), :class:`Target` (where it wants to be),
-  :class:`Weight`;
+  :class:`Weight`; optionally :class:`JointLimits`;
 - keyframe baseline entity: :class:`KeyframeAnimation` and :class:`Transform`.
 
 Numeric fields are packed (see :mod:`ecs_loco.core.columns`): reading a vector
@@ -20,6 +20,7 @@ Frames: *world* is right-handed, +Y up, metres; *body frame* has +Z forward,
 from components.autopilot import Autopilot
 from components.body import Body, Motion, MovementIntent, Transform
 from components.collider import Colliders
+from components.joint_limits import JointLimits
 from components.keyframe import KeyframeAnimation
 from components.limb import Limb, Target, TipConstraint
 from components.sections import Follow
@@ -31,6 +32,7 @@ __all__ = [
     "Body",
     "Colliders",
     "Follow",
+    "JointLimits",
     "KeyframeAnimation",
     "Limb",
     "Motion",

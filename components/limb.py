@@ -9,6 +9,12 @@ import numpy as np
 from ecs_loco.core.columns import Field, Packed
 
 SIDES = ("left", "right")
+#: IK solvers a limb may ask for (see :class:`Limb`).
+SOLVERS = ("auto", "two_bone", "fabrik")
+#: ``solver="auto"`` limbs with at least this many joints are solved by FABRIK. Four-joint
+#: chains (the reference spider) stay two-bone: exact, and FABRIK would cost more than the
+#: issue-6 tick budget allows for a crowd of them (see systems/ik.py).
+AUTO_FABRIK_JOINTS = 5
 
 
 def _entity(label: str, value: Any) -> int:
@@ -45,12 +51,17 @@ class Limb(Packed):
         ``(3,)`` body-frame point the middle joint bends toward (a knee pole).
     name:
         For people: shown in tables and errors.
+    solver:
+        ``"auto"`` (default), ``"two_bone"`` or ``"fabrik"``: which IK solver
+        drives the chain while its body's ``multi_joint_ik`` is on (off: always
+        two-bone). ``"auto"`` picks FABRIK for chains of
+        :data:`AUTO_FABRIK_JOINTS` or more joints. Fixed at creation.
 
     ``hint`` is packed (may be changed at run time). Packed fields written by
     the IK system every tick (world frame): ``root``, ``mid``, ``tip`` ``(3,)``.
     """
 
-    __slots__ = ("body", "rest_joints", "side", "opposite", "neighbours", "name", "mid_joint")
+    __slots__ = ("body", "mid_joint", "name", "neighbours", "opposite", "rest_joints", "side", "solver")
 
     root = Field(shape=(3,))
     mid = Field(shape=(3,))
@@ -66,8 +77,12 @@ class Limb(Packed):
         neighbours: tuple[int, ...] = (),
         hint: Any = None,
         name: str = "",
+        solver: str = "auto",
     ) -> None:
         super().__init__()
+        if solver not in SOLVERS:
+            raise ValueError(f"Limb.solver must be one of {', '.join(map(repr, SOLVERS))}, got {solver!r}")
+        self.solver = solver
         self.body = _entity("Limb.body", body)
         joints = np.array(rest_joints, dtype=np.float64)
         if joints.ndim != 2 or joints.shape[1] != 3 or joints.shape[0] < 3:
@@ -95,6 +110,11 @@ class Limb(Packed):
         self.tip = joints[-1]
         self.mid_joint = mid_index(joints)
         self.mid = joints[self.mid_joint]
+
+    @property
+    def uses_fabrik(self) -> bool:
+        """Whether this limb is solved by FABRIK while its body's ``multi_joint_ik`` is on."""
+        return self.solver == "fabrik" or (self.solver == "auto" and len(self.rest_joints) >= AUTO_FABRIK_JOINTS)
 
     @property
     def bone_count(self) -> int:

@@ -43,7 +43,15 @@ BODY_PARAMS = (
 
 @dataclass(frozen=True, eq=False)
 class LimbSpec:
-    """One leg. ``rest_joints`` ``(J, 3)`` body frame, hip first, foot last."""
+    """One leg. ``rest_joints`` ``(J, 3)`` body frame, hip first, foot last.
+
+    ``solver``: ``"auto"``, ``"two_bone"`` or ``"fabrik"`` (see
+    :class:`components.Limb`). ``limits``: the limb's joint limits, a
+    :class:`components.JointLimits`, ``None`` for none, or ``"default"``:
+    :meth:`components.JointLimits.defaults_for` its rest chain (every inner
+    joint opens to straight and folds to 12°, the first bone within 110° of
+    its rest direction; walking never comes near them).
+    """
 
     name: str
     side: str
@@ -51,6 +59,16 @@ class LimbSpec:
     hint: np.ndarray | None = None
     weight: float = 1.0
     section: int = 0
+    solver: str = "auto"
+    limits: Any = "default"
+
+    def joint_limits(self):
+        """The :class:`components.JointLimits` this limb gets when spawned, or None."""
+        from components.joint_limits import JointLimits
+
+        if isinstance(self.limits, str) and self.limits == "default":
+            return JointLimits.defaults_for(self.rest_joints)
+        return self.limits
 
     @property
     def bone_lengths(self) -> np.ndarray:
@@ -130,10 +148,26 @@ class CreatureSpec:
                 raise ValueError(f"{where}: limb {limb.name!r} section {limb.section} out of range")
             if not (0.0 <= limb.weight <= 10.0):
                 raise ValueError(f"{where}: limb {limb.name!r} weight must be in [0, 10], got {limb.weight}")
+            if limb.solver not in ("auto", "two_bone", "fabrik"):
+                raise ValueError(
+                    f"{where}: limb {limb.name!r} solver must be 'auto', 'two_bone' or 'fabrik', got {limb.solver!r}"
+                )
+            _check_limits(where, limb, j.shape[0])
         return replace(self, limbs=tuple(_pair_limbs(self)))
 
     def opposite_index(self, i: int) -> int:
         return i ^ 1
+
+
+def _check_limits(where: str, limb: LimbSpec, joints: int) -> None:
+    from components.joint_limits import JointLimits
+
+    lim = limb.limits
+    if lim is None or (isinstance(lim, str) and lim == "default"):
+        return
+    if not isinstance(lim, JointLimits):
+        raise TypeError(f"{where}: limb {limb.name!r} limits must be a JointLimits, None or 'default', got {lim!r}")
+    lim.check_joints(joints, label=f"{where}: limb {limb.name!r} limits")
 
 
 def _pair_limbs(spec: CreatureSpec) -> list[LimbSpec]:

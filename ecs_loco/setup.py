@@ -160,7 +160,7 @@ def spawn_creature(
     limb_objs: list[Limb] = []
     limb_ents: list[int] = []
     for i, l in enumerate(spec.limbs):
-        limb = Limb(bodies[l.section], rest[i], l.side, hint=prep.hint[i], name=l.name)
+        limb = Limb(bodies[l.section], rest[i], l.side, hint=prep.hint[i], name=l.name, solver=l.solver)
         limb.root, limb.mid, limb.tip = root_w[i], mid_w[i], foot_w[i]
         target = Target(rest_offset=(feet[i][0], 0.0, feet[i][2]), displacement=disp[i])
         target.position = foot_w[i] + R_yaw @ disp[i]
@@ -168,7 +168,11 @@ def spawn_creature(
         tc.destination = foot_w[i]
         tc.lift_off = foot_w[i]
         limb_objs.append(limb)
-        limb_ents.append(esper.create_entity(limb, tc, target, Weight(l.weight)))
+        comps = [limb, tc, target, Weight(l.weight)]
+        limits = prep.limits[i]
+        if limits is not None:
+            comps.append(limits)
+        limb_ents.append(esper.create_entity(*comps))
     for i in range(n):
         limb_objs[i].opposite = limb_ents[i ^ 1]
     for i in range(n):
@@ -191,6 +195,7 @@ class _Prepared:
     reach: np.ndarray
     min_reach: np.ndarray
     neighbours: list[tuple[int, ...]]
+    limits: list  # JointLimits or None per limb (read-only, shared by every spawn of the spec)
 
 
 _PREPARED: "weakref.WeakKeyDictionary[CreatureSpec, _Prepared]" = weakref.WeakKeyDictionary()
@@ -232,6 +237,7 @@ def _prepare(spec: CreatureSpec) -> _Prepared:
         reach,
         min_reach,
         [tuple(sorted(nb)) for nb in neighbours],
+        [l.joint_limits() for l in spec.limbs],
     )
     _PREPARED[spec] = prep
     return prep

@@ -31,6 +31,7 @@ from components import (
     AwarenessCircle,
     Body,
     Follow,
+    JointLimits,
     KeyframeAnimation,
     Limb,
     Motion,
@@ -47,7 +48,7 @@ VERSION = 1
 
 #: The component types a snapshot holds.
 KNOWN = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle, Limb, TipConstraint, Target, Follow,
-         Autopilot, KeyframeAnimation)
+         Autopilot, KeyframeAnimation, JointLimits)
 _BY_NAME = {c.__name__: c for c in KNOWN}
 
 
@@ -71,6 +72,8 @@ def _component_record(c) -> tuple[str, dict, dict]:
         return cls.__name__, cols, extra
     if isinstance(c, Follow):
         return "Follow", {}, {"leader": c.leader, "spacing": c.spacing}
+    if isinstance(c, JointLimits):  # immutable: shared
+        return "JointLimits", {}, {"limits": c}
     raise TypeError(f"cannot snapshot a {cls.__name__}")
 
 
@@ -87,6 +90,8 @@ def _rebuild(record, remap) -> Any:
     cls = _BY_NAME[name]
     if cls is Follow:
         return Follow(leader=remap[extra["leader"]], spacing=extra["spacing"])
+    if cls is JointLimits:
+        return extra["limits"]
     obj = cls.__new__(cls)
     table = Table(cls._fields, 1)
     for k, v in cols.items():

@@ -9,6 +9,25 @@ bit); where it is not, the leg points straight at it. Joints between root and
 mid, or mid and tip, ride rigidly on their segment in the leg's bend plane.
 Running last makes the drawn pose consistent: hips on the body, planted feet
 where they were planted.
+
+Beyond the thesis (issue 7), per body switches:
+
+- ``Body.multi_joint_ik``: limbs that ask for FABRIK (``Limb.solver``; by
+  default chains of five or more joints) are solved by the batched
+  :func:`ecs_loco.core.fabrik.solve_fabrik` instead, one call per joint count,
+  from the same body-carried rest pose, every joint drawn where it solved.
+  Four-joint chains stay two-bone by default: for a crowd of 1,000 reference
+  spiders FABRIK would cost several milliseconds a tick, far over the
+  ~0.3 ms allowance, for a leg the two-bone solve already reaches exactly.
+- ``Body.joint_limits``: limbs with a :class:`components.JointLimits` keep
+  them. Two-bone limbs aim at the goal moved into the distance band the
+  mid joint's hinge range allows, then their first segment is kept in the
+  root cone (see :func:`ecs_loco.core.limits.cone_two_bone`); FABRIK limbs
+  enforce hinges and cone on every pass.
+
+``LocomotionWorld.reach``/``min_reach`` follow the solver each limb uses and
+its limits (:meth:`LocomotionWorld.refresh_ik`), so stepping, movement and the
+metrics judge reach by what the solver can really do.
 """
 
 from __future__ import annotations
@@ -16,21 +35,35 @@ from __future__ import annotations
 import numpy as np
 
 from components import Limb, TipConstraint, Transform
+from ecs_loco.core.fabrik import solve_fabrik
 from ecs_loco.core.frames import transform_rows_many
 from ecs_loco.core.ik import solve_two_bone
-from ecs_loco.core.vec import norm
+from ecs_loco.core.limits import clamp_distance, cone_two_bone
+from ecs_loco.core.vec import dot, norm
 from systems.base import LocomotionSystem
+
+#: FABRIK tolerance (m) before its exact last step, and iteration cap.
+FABRIK_TOLERANCE = 1e-5
+FABRIK_MAX_ITERATIONS = 40
 
 
 class IK(LocomotionSystem):
     reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position")
     writes = ("Limb.root", "Limb.mid", "Limb.tip", "LocomotionWorld.joints")
 
+    #: Iterations the last FABRIK solve of each joint count used (for benchmarks and tests).
+    last_fabrik_iterations: dict[int, int]
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.last_fabrik_iterations = {}
+
     def run(self, w) -> None:
         if w.L == 0:
             w.joints = np.zeros((0, 3, 3))
             w.tick += 1
             return
+        w.refresh_ik()
         T = w.body[Transform]
         limb = w.limb[Limb]
         lb = w.limb_body
@@ -39,12 +72,63 @@ class IK(LocomotionSystem):
         root = w.hips()
         mid0, tip0, hint = transform_rows_many(T.rotation, T.position, lb, (w.rest_mid, w.rest_tip, limb.hint))
         goal = w.limb[TipConstraint].position
-        mid, tip = solve_two_bone(root, mid0, tip0, goal, hint, check=False)
         d = norm(goal - root)
+        aim = goal
+        rows = w.two_bone_limited_rows
+        if rows.size:
+            # The hinge range as a distance band: aim at the nearest point inside it.
+            dd = d[rows]
+            out = (dd < w.two_bone_dmin[rows]) | (dd > w.two_bone_dmax[rows])
+            if out.any():
+                r = rows[out]
+                aim = goal.copy()
+                aim[r] = clamp_distance(root[r], goal[r], w.two_bone_dmin[r], w.two_bone_dmax[r])
+        mid, tip = solve_two_bone(root, mid0, tip0, aim, hint, check=False)
         reachable = (d <= w.reach) & (d >= w.min_reach)
         tip = np.where(reachable[:, None], goal, tip)
+        rows = w.two_bone_cone_rows
+        if rows.size:
+            up0 = mid0[rows] - root[rows]
+            up = mid[rows] - root[rows]
+            # cos of the angle to the rest direction, compared without a square root.
+            c = dot(up, up0)
+            lim = np.cos(w.cone[rows]) * np.sqrt(dot(up, up) * dot(up0, up0))
+            out = c < lim
+            if out.any():
+                r = rows[out]
+                axis = up0[out] / norm(up0[out])[:, None]
+                mid[r], tip[r] = cone_two_bone(root[r], mid[r], tip[r], axis, w.cone[r])
+        joints = w.place_joints(T.rotation, root, mid, tip)
+        for J, rows in w.fabrik_groups:
+            self._solve_fabrik(w, T, J, rows, root, goal, hint, reachable, joints, mid, tip)
         limb.root[:] = root
         limb.mid[:] = mid
         limb.tip[:] = tip
-        w.joints = w.place_joints(T.rotation, root, mid, tip)
+        w.joints = joints
         w.tick += 1
+
+    def _solve_fabrik(self, w, T, J, rows, root, goal, hint, reachable, joints, mid, tip) -> None:
+        b = w.limb_body[rows]
+        R = T.rotation[b]
+        start = np.einsum("lij,lkj->lki", R, w.rest_joints[rows, :J]) + T.position[b][:, None, :]
+        start[:, 0] = root[rows]
+        kwargs = {}
+        on = w.limits_on[rows]
+        if on.any():
+            kwargs["hinge_min"] = np.where(on[:, None], w.hinge_min[rows, : J - 2], 0.0)
+            kwargs["hinge_max"] = np.where(on[:, None], w.hinge_max[rows, : J - 2], np.pi)
+            rest_dir = np.einsum("lij,lj->li", R, w.rest_joints[rows, 1] - w.rest_root[rows])
+            kwargs["cone_axis"] = rest_dir / norm(rest_dir)[:, None]
+            kwargs["cone"] = np.where(on, w.cone[rows], np.pi)
+        res = solve_fabrik(
+            start, goal[rows], hint[rows], tolerance=FABRIK_TOLERANCE, max_iterations=FABRIK_MAX_ITERATIONS, **kwargs
+        )
+        self.last_fabrik_iterations[J] = res.iterations
+        sol = res.joints
+        # Hit to rounding: pin the tip on the goal so planted feet do not move by a bit.
+        exact = reachable[rows] & (res.error <= 1e-9)
+        sol[exact, -1] = goal[rows][exact]
+        joints[rows, :J] = sol
+        joints[rows, J:] = sol[:, -1:, :]
+        mid[rows] = sol[np.arange(len(rows)), w.mid_row[rows]]
+        tip[rows] = sol[:, -1]

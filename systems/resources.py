@@ -20,6 +20,7 @@ from components import (
     AwarenessCircle,
     Body,
     Follow,
+    JointLimits,
     KeyframeAnimation,
     Limb,
     Motion,
@@ -32,6 +33,7 @@ from components import (
 from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
 from ecs_loco.core.frames import body_rotation, transform_rows
+from ecs_loco.core.limits import hinge_reach, interior_angle
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -126,7 +128,8 @@ class LocomotionWorld:
         bodies = esper.get_components(*BODY_COMPONENTS)
         follows = esper.get_component(Follow)
         animated = esper.get_components(*ANIMATED_COMPONENTS)
-        seen = (limbs, bodies, follows, animated)
+        limits = esper.get_component(JointLimits)
+        seen = (limbs, bodies, follows, animated, limits)
         if self._seen is not None and all(a is b for a, b in zip(seen, self._seen)):
             return False
         ids = tuple(_identity(q) for q in seen)
@@ -165,6 +168,7 @@ class LocomotionWorld:
             # orphaned one with the nearest leg across, which keeps its own opposite.
             if other.side == limb.side:
                 raise AssemblyError(f"{label} and its opposite {limb.opposite} are both on the {limb.side} side")
+        _check_joint_limits(limbs)
         for e, (limb, *_rest) in limbs:
             for n in limb.neighbours:
                 if n not in limb_ents:
@@ -250,6 +254,7 @@ class LocomotionWorld:
         self.chain_length = bones.sum(axis=1)
         self._derive_intermediates()
         self._derive_pairs(limb_objs)
+        self._derive_ik(limbs)
 
     def _derive_intermediates(self) -> None:
         """Inner joints other than mid, as coordinates in their segment's frame (batched)."""
@@ -351,6 +356,98 @@ class LocomotionWorld:
                 pose[n] = anim.pose
                 anim.pose = pose[n]
             self.clip_groups.append(ClipGroup(clip, np.array(rows, np.int64), pose))
+
+    # ------------------------------------------------------------------ IK solvers and limits
+
+    def _derive_ik(self, limbs) -> None:
+        """Which solver each limb may use, its joint limits, and the reach of each choice.
+
+        The two-bone values (``reach``/``min_reach`` as computed above) stay the
+        reach of two-bone limbs without limits; :meth:`refresh_ik` picks, per
+        limb and per the bodies' switches, what ``reach``/``min_reach`` hold.
+        """
+        L = self.L if limbs else 0
+        jmax = self.rest_joints.shape[1]
+        self.reach_two_bone = self.reach.copy()
+        self.min_reach_two_bone = self.min_reach.copy()
+        self.fabrik_eligible = np.array([c[0].uses_fabrik for _, c in limbs], bool).reshape(L)
+        found = [esper.try_component(e, JointLimits) for e, _ in limbs]
+        self.has_limits = np.array([f is not None for f in found], bool).reshape(L)
+        lo = np.zeros((L, max(jmax - 2, 0)))
+        hi = np.full((L, max(jmax - 2, 0)), np.pi)
+        cone = np.full(L, np.pi)
+        for i, f in enumerate(found):
+            if f is not None:
+                q = len(f.hinge_min_deg)
+                lo[i, :q] = np.radians(f.hinge_min_deg)
+                hi[i, :q] = np.radians(f.hinge_max_deg)
+                cone[i] = np.radians(f.cone_deg)
+        self.hinge_min, self.hinge_max, self.cone = lo, hi, cone
+        ar = np.arange(L)
+        # Two-bone: the mid joint's range moved onto the root-mid-tip triangle (riders are rigid).
+        rest = self.rest_joints
+        mids = self.mid_row
+        tri = interior_angle(self.rest_root, self.rest_mid, self.rest_tip)
+        real = interior_angle(rest[ar, mids - 1], self.rest_mid, rest[ar, np.minimum(mids + 1, jmax - 1)])
+        k = np.clip(mids - 1, 0, max(jmax - 3, 0))
+        t_lo = np.clip(lo[ar, k] - (real - tri), 0.0, np.pi) if L and jmax > 2 else np.zeros(L)
+        t_hi = np.clip(hi[ar, k] - (real - tri), 0.0, np.pi) if L and jmax > 2 else np.full(L, np.pi)
+        upper = np.linalg.norm(self.rest_mid - self.rest_root, axis=-1)
+        lower = np.linalg.norm(self.rest_tip - self.rest_mid, axis=-1)
+        d_lo, d_hi = hinge_reach(upper, lower, t_lo, t_hi)
+        self.two_bone_dmin = np.maximum(d_lo, self.min_reach_two_bone)
+        self.two_bone_dmax = np.minimum(d_hi, self.reach_two_bone)
+        # FABRIK: straight out (or as open as the hinges allow) and folded in.
+        self.fabrik_reach = self.chain_length.copy()
+        self.fabrik_min_reach = self.min_reach_two_bone.copy()
+        self.fabrik_reach_limited = self.chain_length.copy()
+        self.fabrik_min_reach_limited = self.min_reach_two_bone.copy()
+        lim = np.flatnonzero(self.has_limits & self.fabrik_eligible)
+        for r in lim:
+            J = int(self.joint_count[r])
+            d_open, d_fold = _planar_chain_reach(rest[r, :J], lo[r, : J - 2], hi[r, : J - 2])
+            self.fabrik_reach_limited[r] = d_open
+            self.fabrik_min_reach_limited[r] = min(max(self.min_reach_two_bone[r], d_fold), d_open)
+        self._ik_key = None
+        self.refresh_ik()
+
+    def refresh_ik(self) -> None:
+        """Apply the bodies' ``multi_joint_ik``/``joint_limits`` switches to the limbs.
+
+        Sets :attr:`use_fabrik`, :attr:`limits_on` ``(L,)`` bool, the FABRIK
+        groups :attr:`fabrik_groups` (``[(J, rows)]``), and ``reach``/``min_reach``
+        to what each limb's solver can reach root to tip under its limits: the
+        two-bone reach for two-bone limbs (narrowed by a hinge range), the chain's
+        for FABRIK limbs. Cheap when no switch changed (the IK system calls it
+        every tick; a change shows in the other systems from the next tick).
+        """
+        P = self.body[Body]
+        key = (P.multi_joint_ik.tobytes(), P.joint_limits.tobytes(), self.generation)
+        if key == self._ik_key:
+            return
+        self._ik_key = key
+        lb = self.limb_body
+        mj = P.multi_joint_ik[lb] if self.L else np.zeros(0, bool)
+        jl = P.joint_limits[lb] if self.L else np.zeros(0, bool)
+        fab = self.fabrik_eligible & mj
+        lim = self.has_limits & jl
+        self.use_fabrik = fab
+        self.limits_on = lim
+        tb_lim = lim & ~fab
+        self.two_bone_limited_rows = np.flatnonzero(tb_lim)
+        self.two_bone_cone_rows = np.flatnonzero(tb_lim & (self.cone < np.pi))
+        self.reach = np.where(
+            fab,
+            np.where(lim, self.fabrik_reach_limited, self.fabrik_reach),
+            np.where(lim, self.two_bone_dmax, self.reach_two_bone),
+        )
+        self.min_reach = np.where(
+            fab,
+            np.where(lim, self.fabrik_min_reach_limited, self.fabrik_min_reach),
+            np.where(lim, self.two_bone_dmin, self.min_reach_two_bone),
+        )
+        rows = np.flatnonzero(fab)
+        self.fabrik_groups = [(int(J), rows[self.joint_count[rows] == J]) for J in np.unique(self.joint_count[rows])]
 
     # ------------------------------------------------------------------ helpers
 
@@ -483,3 +580,39 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     ok = n > 1e-12
     return np.where(ok, v / np.where(ok, n, 1.0), fallback)
+
+
+def _check_joint_limits(limbs) -> None:
+    """AssemblyError naming the limb when its JointLimits do not match its joint count."""
+    for e, (limb, *_rest) in limbs:
+        f = esper.try_component(e, JointLimits)
+        if f is not None:
+            try:
+                f.check_joints(len(limb.rest_joints), label=f"limb entity {e} ({limb.name or 'unnamed'}) JointLimits")
+            except ValueError as err:
+                raise AssemblyError(str(err)) from None
+
+
+def _planar_chain_reach(rest: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[float, float]:
+    """Root-to-tip distance of a rest chain ``(J, 3)`` with every joint as open, then as folded, as allowed.
+
+    Bends keep the side the rest pose bends them (as FABRIK does); ``lo``/``hi``
+    ``(J-2,)`` interior angles in radians. Both poses are ones the solver can
+    take, so every distance between them is reachable.
+    """
+    bones = np.diff(rest, axis=0)
+    lengths = np.linalg.norm(bones, axis=1)
+    x = rest[-1] - rest[0]
+    x = x / max(np.linalg.norm(x), 1e-12)
+    n = np.cross(bones[0], bones[-1])
+    y = np.cross(n, x) if np.linalg.norm(n) > 1e-9 else bones[0] - (bones[0] @ x) * x
+    y = y / max(np.linalg.norm(y), 1e-12)
+    phi = np.arctan2(bones @ y, bones @ x)
+    side = np.sign(np.remainder(np.diff(phi) + np.pi, 2 * np.pi) - np.pi)
+    side = np.where(side == 0, 1.0, side)
+
+    def reach(bend):
+        ang = np.concatenate([[0.0], np.cumsum(side * bend)])
+        return float(np.hypot((lengths * np.cos(ang)).sum(), (lengths * np.sin(ang)).sum()))
+
+    return reach(np.pi - hi), reach(np.pi - lo)
