@@ -49,7 +49,7 @@ class LimbSpec:
     :class:`components.Limb`). ``limits``: the limb's joint limits, a
     :class:`components.JointLimits`, ``None`` for none, or ``"default"``:
     :meth:`components.JointLimits.defaults_for` its rest chain (every inner
-    joint opens to straight and folds to 12°, the first bone within 110° of
+    joint opens to straight and folds to 12°, the first bone within 150° of
     its rest direction; walking never comes near them).
     """
 

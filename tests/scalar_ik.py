@@ -194,3 +194,80 @@ def solve_two_bone_scalar(root, mid, tip, target, hint=None, hint_weight=1.0, po
             ab = quat_rotate(quat_axis_angle(n, theta_w), ab)
 
     return add(a, ab), add(a, ac)
+
+
+# ---------------------------------------------------------------------------
+# Joint-limit twins (ecs_loco/core/limits.py), one point at a time, by the
+# geometric definition rather than the kernels' closed forms.
+# ---------------------------------------------------------------------------
+
+def interior_angle_scalar(a, b, c):
+    u, v = sub(a, b), sub(c, b)
+    lu, lv = length(u), length(v)
+    if lu == 0.0 or lv == 0.0:
+        return math.pi
+    return math.acos(max(-1.0, min(1.0, dot(u, v) / (lu * lv))))
+
+
+def hinge_reach_scalar(l1, l2, min_angle, max_angle):
+    def side(t):
+        return math.sqrt(max(l1 * l1 + l2 * l2 - 2.0 * l1 * l2 * math.cos(t), 0.0))
+
+    return side(min_angle), side(max_angle)
+
+
+def clamp_distance_scalar(root, target, d_min, d_max):
+    v = sub(target, root)
+    d = length(v)
+    if d <= 1e-12:
+        return tuple(target)
+    r = min(max(d, d_min), d_max)
+    return add(root, scale(v, r / d))
+
+
+def rotate_axis_angle(v, axis, angle):
+    return quat_rotate(quat_axis_angle(unit(axis), angle), v)
+
+
+def clamp_to_cone_scalar(direction, axis, max_angle):
+    n = length(direction)
+    ang = math.acos(max(-1.0, min(1.0, dot(direction, axis) / n)))
+    if ang <= max_angle:
+        return tuple(direction)
+    turn = cross(direction, axis)
+    return rotate_axis_angle(direction, turn, ang - max_angle)
+
+
+def cone_two_bone_scalar(root, mid, tip, axis, max_angle, steps=3600):
+    """Brute force: try swings of the knee about root→tip, then the least rigid turn."""
+    ab = sub(mid, root)
+
+    def angle(v):
+        return math.acos(max(-1.0, min(1.0, dot(v, axis) / length(v))))
+
+    if angle(ab) <= max_angle + 1e-12:
+        return tuple(mid), tuple(tip)
+    t = sub(tip, root)
+    best = None
+    # Swing angles nearest zero first: the smallest swing that fits wins.
+    for k in range(steps + 1):
+        for s in (1.0, -1.0):
+            phi = s * math.pi * k / steps
+            v = rotate_axis_angle(ab, t, phi)
+            if angle(v) <= max_angle + 1e-9:
+                return add(root, v), tuple(tip)
+            if best is None or angle(v) < best[0]:
+                best = (angle(v), v)
+    v = best[1]
+    turn = cross(v, axis)
+    extra = angle(v) - max_angle
+    return add(root, rotate_axis_angle(v, turn, extra)), add(root, rotate_axis_angle(t, turn, extra))
+
+
+def clamp_signed_scalar(angle, lo, hi):
+    a = math.atan2(math.sin(angle), math.cos(angle))
+    if lo <= a <= hi:
+        return a
+    to_lo = (lo - a) % (2.0 * math.pi)
+    to_hi = (a - hi) % (2.0 * math.pi)
+    return lo if to_lo <= to_hi else hi

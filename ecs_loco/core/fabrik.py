@@ -14,9 +14,10 @@ from A→T toward H. Both passes keep points that start in a plane, aiming at a
 target in it, in that plane; so the whole solve is planar and runs on 2-D
 coordinates ``(x along A→T, y toward H)``, which keeps every knee on the side
 the rest pose bends it (toward the hint) and makes hinge limits signed planar
-angles. A last analytic step places the final two bones on the target
-exactly (law of cosines, keeping their side) wherever that fits the limits,
-so a reachable target is hit to rounding rather than to the tolerance.
+angles. A last analytic step puts the tip on the target
+exactly (law of cosines on two rigid halves of the chain, split where it is
+most bent, keeping the knee's side) wherever that fits the limits, so a
+reachable target is hit to rounding rather than to the tolerance.
 
 Limits (optional, per row): interior angles at inner joints in
 ``[hinge_min, hinge_max]`` (radians; π = straight) on the side the rest pose
@@ -48,6 +49,8 @@ DEFAULT_TOLERANCE = 1e-4
 DEFAULT_MAX_ITERATIONS = 40
 
 _TINY = 1e-12
+#: Rest bend (radians) above which a joint keeps the side it bends to at rest.
+_SIDED_BEND = math.radians(15.0)
 #: Slack (radians) when checking that the exact final step respects the limits.
 _LIMIT_SLACK = 1e-9
 
@@ -180,7 +183,8 @@ def solve_fabrik(
     ex, ey = _plane(A, T, H, (P[:, 1] - A, P[:, -1] - A))
     phi0 = np.arctan2(_dot(bones, ry[:, None]), _dot(bones, rx[:, None]))  # (n, J-1)
     rest_bend = _wrap(phi0[:, 1:] - phi0[:, :-1])
-    side = np.sign(rest_bend)
+    # A joint nearly straight at rest has no side worth keeping: it may bend either way.
+    side = np.where(np.abs(rest_bend) > _SIDED_BEND, np.sign(rest_bend), 0.0)
 
     v = T - A
     d = np.sqrt(_dot(v, v))
@@ -248,7 +252,7 @@ def solve_fabrik(
         forward(x, y, rows)
         X[rows], Y[rows] = x, y
 
-    _exact_last_two(X, Y, d, lengths, reachable, limited, side, bend_lo, bend_hi, psi, beta)
+    _exact_finish(X, Y, d, reachable, limited, side, bend_lo, bend_hi, psi, beta)
     err = np.hypot(X[:, -1] - d, Y[:, -1])
     out = A[:, None, :] + X[..., None] * ex[:, None, :] + Y[..., None] * ey[:, None, :]
     return FabrikResult(out.reshape(batch + (J, 3)), err.reshape(batch), used)
@@ -317,35 +321,54 @@ def _bend_ok(ang, prev, side, lo, hi):
     return (b >= lo - _LIMIT_SLACK) & (b <= hi + _LIMIT_SLACK)
 
 
-def _exact_last_two(X, Y, d, lengths, reachable, limited, side, bend_lo, bend_hi, psi, beta):
-    """Put the last two bones on the target exactly where they fit (in place)."""
-    J = X.shape[1]
-    px, py = X[:, J - 3], Y[:, J - 3]
-    la, lb = lengths[:, J - 3], lengths[:, J - 2]
-    Dx, Dy = d - px, -py
-    D = np.hypot(Dx, Dy)
-    ok = reachable & (D > _TINY) & (D <= la + lb) & (D >= np.abs(la - lb))
+def _exact_finish(X, Y, d, reachable, limited, side, bend_lo, bend_hi, psi, beta):
+    """Put the tip on the target exactly, in place, by one two-bone step over rigid halves.
+
+    The chain is split at the inner joint ``m`` with the most slack: joints
+    ``0..m`` turn rigidly about the root and joints ``m..J-1`` rigidly about
+    joint ``m`` (law of cosines on the two chords, the knee kept on its side).
+    Only the bend at ``m`` and the first bone's angle change, so bone lengths
+    and all other bends stay exactly; rows where that breaks a limit, or no
+    split fits, keep their pose.
+    """
+    n, J = X.shape
+    ar = np.arange(n)
+    tipx, tipy = X[:, -1:], Y[:, -1:]
+    a = np.hypot(X[:, 1:-1], Y[:, 1:-1])  # (n, J-2) chord root→m
+    b = np.hypot(tipx - X[:, 1:-1], tipy - Y[:, 1:-1])  # chord m→tip
+    dd = d[:, None]
+    slack = np.minimum(a + b - dd, dd - np.abs(a - b))
+    k = np.argmax(slack, axis=1)
+    m = k + 1
+    best = slack[ar, k]
+    ok = reachable & (best > 0.0) & (d > _TINY) & (np.hypot(tipx[:, 0] - d, tipy[:, 0]) > 0.0)
     if not ok.any():
         return
-    Dn = np.where(ok, D, 1.0)
-    cos_b = np.clip((la * la + Dn * Dn - lb * lb) / (2.0 * la * Dn), -1.0, 1.0)
-    sin_b = np.sqrt(1.0 - cos_b * cos_b)
-    ux, uy = Dx / Dn, Dy / Dn
-    # Keep the knee on the side it is on now.
-    cross = ux * (Y[:, J - 2] - py) - uy * (X[:, J - 2] - px)
-    s = np.where(cross < 0.0, -1.0, 1.0)
-    qx = px + la * (cos_b * ux - s * sin_b * uy)
-    qy = py + la * (cos_b * uy + s * sin_b * ux)
+    a, b = a[ar, k], b[ar, k]
+    px, py = X[ar, m], Y[ar, m]
+    a_s = np.where(ok, a, 1.0)
+    d_s = np.where(ok, d, 1.0)
+    cos_g = np.clip((a * a + d * d - b * b) / (2.0 * a_s * d_s), -1.0, 1.0)
+    sin_g = np.sqrt(1.0 - cos_g * cos_g)
+    s = np.where(py < 0.0, -1.0, 1.0)  # the knee's side of the root→target line
+    qx, qy = a * cos_g, s * a * sin_g
+    turn_u = np.arctan2(qy, qx) - np.arctan2(py, px)
+    turn_l = np.arctan2(-qy, d - qx) - np.arctan2(tipy[:, 0] - py, tipx[:, 0] - px)
     if limited:
-        a1 = np.arctan2(qy - py, qx - px)
-        a2 = np.arctan2(-qy, d - qx)
-        if J - 3 == 0:
-            ok &= np.abs(_wrap(a1 - psi)) <= beta + _LIMIT_SLACK
-        else:
-            a0 = np.arctan2(py - Y[:, J - 4], px - X[:, J - 4])
-            ok &= _bend_ok(a1, a0, side[:, J - 4], bend_lo[:, J - 4], bend_hi[:, J - 4])
-        ok &= _bend_ok(a2, a1, side[:, J - 3], bend_lo[:, J - 3], bend_hi[:, J - 3])
-    X[:, J - 2] = np.where(ok, qx, X[:, J - 2])
-    Y[:, J - 2] = np.where(ok, qy, Y[:, J - 2])
-    X[:, J - 1] = np.where(ok, d, X[:, J - 1])
-    Y[:, J - 1] = np.where(ok, 0.0, Y[:, J - 1])
+        a0 = np.arctan2(Y[:, 1], X[:, 1])
+        ok &= np.abs(_wrap(a0 + turn_u - psi)) <= beta + _LIMIT_SLACK
+        before = np.arctan2(Y[ar, m] - Y[ar, m - 1], X[ar, m] - X[ar, m - 1]) + turn_u
+        after = np.arctan2(Y[ar, m + 1] - Y[ar, m], X[ar, m + 1] - X[ar, m]) + turn_l
+        ok &= _bend_ok(after, before, side[ar, k], bend_lo[ar, k], bend_hi[ar, k])
+    cu, su = np.cos(turn_u)[:, None], np.sin(turn_u)[:, None]
+    cl, sl = np.cos(turn_l)[:, None], np.sin(turn_l)[:, None]
+    ux, uy = X * cu - Y * su, X * su + Y * cu
+    rx, ry = X - px[:, None], Y - py[:, None]
+    lx, ly = qx[:, None] + rx * cl - ry * sl, qy[:, None] + rx * sl + ry * cl
+    upper = np.arange(J)[None, :] <= m[:, None]
+    take = ok[:, None]
+    X[:] = np.where(take, np.where(upper, ux, lx), X)
+    Y[:] = np.where(take, np.where(upper, uy, ly), Y)
+    # The tip lands on (d, 0) up to rounding; make it exact (a bone changes by that rounding).
+    X[:, -1] = np.where(ok, d, X[:, -1])
+    Y[:, -1] = np.where(ok, 0.0, Y[:, -1])

@@ -33,7 +33,7 @@ __all__ = [
 #: Default smallest interior angle of an inner joint (a joint folds no tighter than this).
 DEFAULT_FOLD_DEG = 12.0
 #: Default root cone: the first bone stays within this of its rest direction.
-DEFAULT_CONE_DEG = 110.0
+DEFAULT_CONE_DEG = 150.0
 
 _TINY = 1e-12
 

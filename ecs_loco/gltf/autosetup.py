@@ -175,7 +175,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
 
     limb_specs = []
     for c, r, side in zip(chains, rests, sides):
-        limb_specs.append(LimbSpec(sk.names[c[0]], side, r, hint=_bend_hint(r), weight=1.0))
+        limb_specs.append(LimbSpec(sk.names[c[0]], side, r, hint=_bend_hint(r), weight=1.0, solver=_solver_for(r)))
     # Thesis order: front to hind, left before right in each pair.
     order = sorted(range(len(limb_specs)), key=lambda i: (-limb_specs[i].rest_joints[0, 2], limb_specs[i].side != "left"))
     limb_specs = [limb_specs[i] for i in order]
@@ -209,6 +209,20 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
     except ValueError as e:
         raise ValueError(f"{where}: {e}") from None
     return replace(spec, clips=_clips(model, spec, rig, scale, origin, lower))
+
+
+#: A chain of 4+ joints whose bones are all at least this fraction of its longest is a
+#: many-segment leg (a fox's hind leg) and gets FABRIK; a short last bone is a paw riding
+#: on a two-bone leg, which two-bone solves exactly.
+FABRIK_BONE_RATIO = 0.5
+
+
+def _solver_for(rest: np.ndarray) -> str:
+    """``"fabrik"`` for a leg of three or more comparable bones, else ``"auto"`` (see :class:`components.Limb`)."""
+    bones = np.linalg.norm(np.diff(rest, axis=0), axis=1)
+    if len(bones) >= 3 and bones.min() >= FABRIK_BONE_RATIO * bones.max():
+        return "fabrik"
+    return "auto"
 
 
 def _two_bone_reach(rest: np.ndarray) -> float:
