@@ -162,13 +162,13 @@ def test_clamp_signed_matches_its_scalar_twin(seed):
 @pytest.mark.parametrize(
     ("kwargs", "words"),
     [
-        (dict(hinge_min_deg=[-5.0], hinge_max_deg=[90.0]), ("hinge_min_deg", "-5.0")),
-        (dict(hinge_min_deg=[10.0], hinge_max_deg=[190.0]), ("hinge_max_deg", "190.0")),
-        (dict(hinge_min_deg=[100.0], hinge_max_deg=[90.0]), ("hinge_min_deg[0]", "100.0", "90.0")),
-        (dict(hinge_min_deg=[float("nan")], hinge_max_deg=[90.0]), ("hinge_min_deg", "nan")),
-        (dict(hinge_min_deg=[10.0, 20.0], hinge_max_deg=[90.0]), ("hinge_min_deg", "2", "1")),
-        (dict(hinge_min_deg=[10.0], hinge_max_deg=[90.0], cone_deg=0.0), ("cone_deg", "0.0")),
-        (dict(hinge_min_deg=[10.0], hinge_max_deg=[90.0], cone_deg=200.0), ("cone_deg", "200.0")),
+        ({"hinge_min_deg": [-5.0], "hinge_max_deg": [90.0]}, ("hinge_min_deg", "-5.0")),
+        ({"hinge_min_deg": [10.0], "hinge_max_deg": [190.0]}, ("hinge_max_deg", "190.0")),
+        ({"hinge_min_deg": [100.0], "hinge_max_deg": [90.0]}, ("hinge_min_deg[0]", "100.0", "90.0")),
+        ({"hinge_min_deg": [float("nan")], "hinge_max_deg": [90.0]}, ("hinge_min_deg", "nan")),
+        ({"hinge_min_deg": [10.0, 20.0], "hinge_max_deg": [90.0]}, ("hinge_min_deg", "2", "1")),
+        ({"hinge_min_deg": [10.0], "hinge_max_deg": [90.0], "cone_deg": 0.0}, ("cone_deg", "0.0")),
+        ({"hinge_min_deg": [10.0], "hinge_max_deg": [90.0], "cone_deg": 200.0}, ("cone_deg", "200.0")),
     ],
 )
 def test_bad_limits_are_refused_naming_the_field_and_the_value(kwargs, words):

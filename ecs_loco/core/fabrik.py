@@ -182,6 +182,9 @@ def solve_fabrik(
     rx, ry = _plane(A, P[:, -1], H, (P[:, 1] - A, P[:, 1] - A))
     ex, ey = _plane(A, T, H, (P[:, 1] - A, P[:, -1] - A))
     phi0 = np.arctan2(_dot(bones, ry[:, None]), _dot(bones, rx[:, None]))  # (n, J-1)
+    # A start pose bowed away from the hint is mirrored: the hint sets the overall bend.
+    bow = (lengths[:, :-1] * np.sin(phi0[:, :-1])).cumsum(axis=1).sum(axis=1)
+    phi0 = np.where((bow < 0.0)[:, None], -phi0, phi0)
     rest_bend = _wrap(phi0[:, 1:] - phi0[:, :-1])
     # A joint nearly straight at rest has no side worth keeping: it may bend either way.
     side = np.where(np.abs(rest_bend) > _SIDED_BEND, np.sign(rest_bend), 0.0)
