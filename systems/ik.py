@@ -74,29 +74,23 @@ class IK(LocomotionSystem):
         goal = w.limb[TipConstraint].position
         d = norm(goal - root)
         aim = goal
-        rows = w.two_bone_limited_rows
-        if rows.size:
+        if w.any_hinge_band:
             # The hinge range as a distance band: aim at the nearest point inside it.
-            dd = d[rows]
-            out = (dd < w.two_bone_dmin[rows]) | (dd > w.two_bone_dmax[rows])
+            lo, hi = w.hinge_band
+            out = (d < lo) | (d > hi)
             if out.any():
-                r = rows[out]
+                r = np.flatnonzero(out)
                 aim = goal.copy()
-                aim[r] = clamp_distance(root[r], goal[r], w.two_bone_dmin[r], w.two_bone_dmax[r])
+                aim[r] = clamp_distance(root[r], goal[r], lo[r], hi[r])
         mid, tip = solve_two_bone(root, mid0, tip0, aim, hint, check=False)
         reachable = (d <= w.reach) & (d >= w.min_reach)
         tip = np.where(reachable[:, None], goal, tip)
-        rows = w.two_bone_cone_rows
-        if rows.size:
-            up0 = mid0[rows] - root[rows]
-            up = mid[rows] - root[rows]
-            # cos of the angle to the rest direction, compared without a square root.
-            c = dot(up, up0)
-            lim = np.cos(w.cone[rows]) * np.sqrt(dot(up, up) * dot(up0, up0))
-            out = c < lim
+        if w.any_cone:
+            out = dot(mid - root, mid0 - root) < w.cone_dot_min
             if out.any():
-                r = rows[out]
-                axis = up0[out] / norm(up0[out])[:, None]
+                r = np.flatnonzero(out)
+                up0 = mid0[r] - root[r]
+                axis = up0 / norm(up0)[:, None]
                 mid[r], tip[r] = cone_two_bone(root[r], mid[r], tip[r], axis, w.cone[r])
         joints = w.place_joints(T.rotation, root, mid, tip)
         for J, rows in w.fabrik_groups:

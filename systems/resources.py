@@ -434,8 +434,19 @@ class LocomotionWorld:
         self.use_fabrik = fab
         self.limits_on = lim
         tb_lim = lim & ~fab
-        self.two_bone_limited_rows = np.flatnonzero(tb_lim)
-        self.two_bone_cone_rows = np.flatnonzero(tb_lim & (self.cone < np.pi))
+        # Per-limb bounds the IK system compares against every tick, open (±inf) where unused,
+        # so the common case costs two comparisons over all limbs and no gather.
+        self.hinge_band = (
+            np.where(tb_lim, self.two_bone_dmin, -np.inf),
+            np.where(tb_lim, self.two_bone_dmax, np.inf),
+        )
+        self.any_hinge_band = bool(tb_lim.any())
+        # cos(cone) * l1²: a first segment (length l1, like its rest direction) is out of its
+        # cone when its dot product with the rest direction falls below this.
+        cone_on = tb_lim & (self.cone < np.pi)
+        upper2 = np.sum((self.rest_mid - self.rest_root) ** 2, axis=-1)
+        self.cone_dot_min = np.where(cone_on, np.cos(self.cone) * upper2, -np.inf)
+        self.any_cone = bool(cone_on.any())
         self.reach = np.where(
             fab,
             np.where(lim, self.fabrik_reach_limited, self.fabrik_reach),
