@@ -192,9 +192,9 @@ def solve_fabrik(
     v = T - A
     d = np.sqrt(_dot(v, v))
     reachable = d < total
-    # Straight at the target out of reach; else the pre-bent start pose, opened up
-    # (every bone angle scaled toward the chord) until its tip is as far out as the
-    # target: FABRIK is slow to straighten a bent chain, and quick from there.
+    # Straight at the target out of reach; else the pre-bent start pose, opened up or
+    # closed (every bone angle scaled) until its tip is about as far out as the target:
+    # FABRIK is slow to straighten or fold a chain, and quick from there.
     phi = np.where(reachable[:, None], _opened(phi0, lengths, d), 0.0)
     X = np.zeros((n, J))
     Y = np.zeros((n, J))
@@ -212,48 +212,69 @@ def solve_fabrik(
     ratio = np.where(m > _TINY, ccos / np.where(m > _TINY, m, 1.0), np.where(ccos <= 0.0, -2.0, 2.0))
     beta = np.arccos(np.clip(ratio, -1.0, 1.0))
 
-    def forward(x, y, rows):
-        x[:, 0] = 0.0
-        y[:, 0] = 0.0
+    # The passes run on joint-major (J, m) copies: each joint's coordinates are one
+    # contiguous row, several times faster to combine than strided columns.
+    lT, sideT, loT, hiT = (np.ascontiguousarray(a.T) for a in (lengths, side, bend_lo, bend_hi))
+
+    def forward(x, y, sel):
+        lk = lT[:, sel]
+        if limited:
+            ps, bt, sd, lo_, hi_ = psi[sel], beta[sel], sideT[:, sel], loT[:, sel], hiT[:, sel]
+        x[0] = 0.0
+        y[0] = 0.0
         prev = None
         for k in range(J - 1):
-            dx = x[:, k + 1] - x[:, k]
-            dy = y[:, k + 1] - y[:, k]
+            dx = x[k + 1] - x[k]
+            dy = y[k + 1] - y[k]
             if limited:
                 ang = np.arctan2(dy, dx)
                 if k == 0:
-                    ang = psi[rows] + clamp_signed(ang - psi[rows], -beta[rows], beta[rows])
+                    ang = ps + clamp_signed(ang - ps, -bt, bt)
                 else:
-                    ang = _limit_bend(ang, prev, side[rows, k - 1], bend_lo[rows, k - 1], bend_hi[rows, k - 1])
+                    ang = _limit_bend(ang, prev, sd[k - 1], lo_[k - 1], hi_[k - 1])
                 prev = ang
                 ux, uy = np.cos(ang), np.sin(ang)
             else:
                 ux, uy = _unit2(dx, dy, 1.0, 0.0)
-            x[:, k + 1] = x[:, k] + lengths[rows, k] * ux
-            y[:, k + 1] = y[:, k] + lengths[rows, k] * uy
+            np.multiply(lk[k], ux, out=x[k + 1])
+            x[k + 1] += x[k]
+            np.multiply(lk[k], uy, out=y[k + 1])
+            y[k + 1] += y[k]
 
-    def backward(x, y, rows):
-        x[:, J - 1] = d[rows]
-        y[:, J - 1] = 0.0
+    def backward(x, y, sel):
+        lk = lT[:, sel]
+        x[J - 1] = d[sel]
+        y[J - 1] = 0.0
         for k in range(J - 2, -1, -1):
-            ux, uy = _unit2(x[:, k] - x[:, k + 1], y[:, k] - y[:, k + 1], -1.0, 0.0)
-            x[:, k] = x[:, k + 1] + lengths[rows, k] * ux
-            y[:, k] = y[:, k + 1] + lengths[rows, k] * uy
+            ux, uy = _unit2(x[k] - x[k + 1], y[k] - y[k + 1], -1.0, 0.0)
+            np.multiply(lk[k], ux, out=x[k])
+            x[k] += x[k + 1]
+            np.multiply(lk[k], uy, out=y[k])
+            y[k] += y[k + 1]
 
+    XT = np.ascontiguousarray(X.T)
+    YT = np.ascontiguousarray(Y.T)
+    everything = slice(None)
     if limited:
         # The start pose (straight, for unreachable targets) made to respect the limits.
-        forward(X, Y, np.arange(n))
+        forward(XT, YT, everything)
     used = 0
     for it in range(max_iterations):
-        err = np.hypot(X[:, -1] - d, Y[:, -1])
-        rows = np.flatnonzero((err > tolerance) & reachable)
-        if rows.size == 0:
+        err = np.hypot(XT[-1] - d, YT[-1])
+        active = (err > tolerance) & reachable
+        if not active.any():
             break
         used = it + 1
-        x, y = X[rows], Y[rows]
+        if active.all():
+            backward(XT, YT, everything)
+            forward(XT, YT, everything)
+            continue
+        rows = np.flatnonzero(active)
+        x, y = XT[:, rows], YT[:, rows]
         backward(x, y, rows)
         forward(x, y, rows)
-        X[rows], Y[rows] = x, y
+        XT[:, rows], YT[:, rows] = x, y
+    X, Y = np.ascontiguousarray(XT.T), np.ascontiguousarray(YT.T)
 
     _exact_finish(X, Y, d, reachable, limited, side, bend_lo, bend_hi, psi, beta)
     err = np.hypot(X[:, -1] - d, Y[:, -1])
@@ -262,7 +283,9 @@ def solve_fabrik(
 
 
 #: Bisection steps for the opening factor of the start pose (2^-n of its range).
-_OPEN_STEPS = 14
+_OPEN_STEPS = 12
+#: How much further than the start pose the start may be bent for a near target.
+_CLOSE_MAX = 2.0
 
 
 def _chord(phi, lengths):
@@ -272,24 +295,21 @@ def _chord(phi, lengths):
 
 
 def _opened(phi0, lengths, d):
-    """Bone angles ``s * phi0`` turned so the chord lies on +x, with ``s`` in [0, 1] putting the tip at ``d``.
+    """Bone angles ``s * phi0`` turned so the chord lies on +x, ``s`` putting the tip about ``d`` out.
 
-    Targets nearer than the start pose's tip keep it (``s = 1``).
+    ``s`` in [0, :data:`_CLOSE_MAX`] by bisection (0 = straight, 1 = the start
+    pose, more = bent further the same way), never past a half turn at a joint.
     """
-    dist, _ = _chord(phi0, lengths)
-    lo = np.zeros(len(d))
-    hi = np.ones(len(d))
-    rows = np.flatnonzero(d > dist)
-    if rows.size:
-        p, ln, want = phi0[rows], lengths[rows], d[rows]
-        a, b = lo[rows], hi[rows]
-        for _ in range(_OPEN_STEPS):
-            mid = 0.5 * (a + b)
-            far = _chord(p * mid[:, None], ln)[0] > want
-            a = np.where(far, mid, a)
-            b = np.where(far, b, mid)
-        hi[rows] = 0.5 * (a + b)
-    phi = phi0 * hi[:, None]
+    bends = np.abs(np.diff(phi0, axis=1))
+    widest = np.max(np.concatenate([np.abs(phi0[:, :1]), bends], axis=1), axis=1)
+    a = np.zeros(len(d))
+    b = np.minimum(_CLOSE_MAX, (math.pi - 0.05) / np.maximum(widest, 1e-9))
+    for _ in range(_OPEN_STEPS):
+        mid = 0.5 * (a + b)
+        far = _chord(phi0 * mid[:, None], lengths)[0] > d
+        a = np.where(far, mid, a)
+        b = np.where(far, b, mid)
+    phi = phi0 * (0.5 * (a + b))[:, None]
     return phi - _chord(phi, lengths)[1][:, None]
 
 
