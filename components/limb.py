@@ -57,6 +57,9 @@ class Limb(Packed):
         two-bone). ``"auto"`` picks FABRIK for chains of
         :data:`AUTO_FABRIK_JOINTS` or more joints. Fixed at creation.
 
+    Joint limits are a separate, optional limb-entity component,
+    :class:`components.JointLimits`.
+
     ``hint`` is packed (may be changed at run time). Packed fields written by
     the IK system every tick (world frame): ``root``, ``mid``, ``tip`` ``(3,)``.
     """

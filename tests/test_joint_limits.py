@@ -342,3 +342,22 @@ def test_default_limits_do_not_bind_while_the_reference_spider_walks_hills():
     assert m["reach_error_max_m"] < 1e-9
     assert m["foot_skate_max_m"] == 0.0
     assert sim.world.limits_on.all()
+
+
+def test_a_snapshot_keeps_the_limits_and_a_restored_walk_matches_the_original():
+    from ecs_loco.snapshot import dumps
+
+    spec = _crab_with(lambda l: JointLimits([60.0], [150.0], cone_deg=100.0))
+    sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=10.0, seed=5))
+    cid = sim.spawn(spec, x=0.0, z=-10.0)
+    sim.drive(cid, forward=1.0)
+    sim.run(1.0)
+    snap = dumps(sim.snapshot())
+    sim.run(1.0)
+    other = Simulation(Terrain.flat(10.0))
+    other.restore(snap)
+    other.drive(cid, forward=1.0)
+    other.run(1.0)
+    assert other.world.has_limits.all()
+    np.testing.assert_array_equal(other.world.min_reach, sim.world.min_reach)
+    np.testing.assert_array_equal(other.world.joints, sim.world.joints)
