@@ -26,10 +26,10 @@ class JointLimits:
         direction (body frame, carried by the body). 180 = no cone.
 
     The two-bone solver (limbs it drives: chains of 3 or 4 joints by default)
-    applies the hinge range of its mid joint to the root-mid-tip triangle,
-    offset by the rest difference between that triangle's angle and the real
-    joint's (inner joints ride rigidly, so the offset is constant), and the cone
-    to the root→mid segment. Read when the limb set is repacked (adding,
+    applies the hinge range of its mid joint to the root-mid-tip triangle (its
+    one bend; exact for 3-joint legs, within the riders' constant offset for
+    longer ones, whose other joints ride rigidly at their rest angle) and the
+    cone to the root→mid segment. Read when the limb set is repacked (adding,
     removing or replacing the component repacks); the arrays are read-only.
     Raises ValueError naming the field and the value for bad limits.
     """

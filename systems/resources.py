@@ -33,7 +33,7 @@ from components import (
 from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
 from ecs_loco.core.frames import body_rotation, transform_rows
-from ecs_loco.core.limits import hinge_reach, interior_angle
+from ecs_loco.core.limits import hinge_reach
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -394,14 +394,12 @@ class LocomotionWorld:
                 cone[i] = np.radians(f.cone_deg)
         self.hinge_min, self.hinge_max, self.cone = lo, hi, cone
         ar = np.arange(L)
-        # Two-bone: the mid joint's range moved onto the root-mid-tip triangle (riders are rigid).
-        rest = self.rest_joints
-        mids = self.mid_row
-        tri = interior_angle(self.rest_root, self.rest_mid, self.rest_tip)
-        real = interior_angle(rest[ar, mids - 1], self.rest_mid, rest[ar, np.minimum(mids + 1, jmax - 1)])
-        k = np.clip(mids - 1, 0, max(jmax - 3, 0))
-        t_lo = np.clip(lo[ar, k] - (real - tri), 0.0, np.pi) if L and jmax > 2 else np.zeros(L)
-        t_hi = np.clip(hi[ar, k] - (real - tri), 0.0, np.pi) if L and jmax > 2 else np.full(L, np.pi)
+        # Two-bone: the mid joint's range applies to the root-mid-tip triangle, the one bend
+        # that solver has (on a chain with riders the real joint's angle differs from it by
+        # a constant; holding the triangle keeps "straight" reachable, as the solver can).
+        k = np.clip(self.mid_row - 1, 0, max(jmax - 3, 0))
+        t_lo = lo[ar, k] if L and jmax > 2 else np.zeros(L)
+        t_hi = hi[ar, k] if L and jmax > 2 else np.full(L, np.pi)
         upper = np.linalg.norm(self.rest_mid - self.rest_root, axis=-1)
         lower = np.linalg.norm(self.rest_tip - self.rest_mid, axis=-1)
         d_lo, d_hi = hinge_reach(upper, lower, t_lo, t_hi)
@@ -415,7 +413,7 @@ class LocomotionWorld:
         lim = np.flatnonzero(self.has_limits & self.fabrik_eligible)
         for r in lim:
             J = int(self.joint_count[r])
-            d_open, d_fold = _planar_chain_reach(rest[r, :J], lo[r, : J - 2], hi[r, : J - 2])
+            d_open, d_fold = _planar_chain_reach(self.rest_joints[r, :J], lo[r, : J - 2], hi[r, : J - 2])
             self.fabrik_reach_limited[r] = d_open
             self.fabrik_min_reach_limited[r] = min(max(self.min_reach_two_bone[r], d_fold), d_open)
         self._ik_key = None

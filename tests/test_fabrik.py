@@ -257,10 +257,8 @@ def test_the_long_legged_spider_on_two_bone_when_multi_joint_ik_is_off():
     sim, cid, _ = _walk_hills(long_legged_spider(6), seconds=2.0, multi_joint_ik=False)
     w = sim.world
     assert not w.use_fabrik.any() and w.fabrik_groups == []
-    # The two-bone span, shortened where the mid joint's hinge (its riders are rigid) forbids
-    # opening the triangle fully.
-    np.testing.assert_array_equal(w.reach, w.two_bone_dmax)
-    assert np.all(w.reach <= w.reach_two_bone)
+    # The two-bone span: default limits let the leg open to straight.
+    np.testing.assert_array_equal(w.reach, w.reach_two_bone)
     m = sim.metrics(cid)
     assert m["foot_skate_max_m"] == 0.0 and m["reach_error_max_m"] < 1e-9
 
@@ -274,7 +272,7 @@ def test_switching_multi_joint_ik_at_run_time_changes_the_solver_and_the_reach_n
     sim.set_params(cid, multi_joint_ik=False)
     sim.step(1)
     assert not w.use_fabrik.any()
-    np.testing.assert_array_equal(w.reach, w.two_bone_dmax)
+    np.testing.assert_array_equal(w.reach, w.reach_two_bone)
     sim.set_params(cid, multi_joint_ik=True)
     sim.step(2)
     assert w.use_fabrik.all()

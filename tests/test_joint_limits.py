@@ -361,3 +361,16 @@ def test_a_snapshot_keeps_the_limits_and_a_restored_walk_matches_the_original():
     assert other.world.has_limits.all()
     np.testing.assert_array_equal(other.world.min_reach, sim.world.min_reach)
     np.testing.assert_array_equal(other.world.joints, sim.world.joints)
+
+
+def test_default_limits_keep_the_two_bone_reach_and_fold_the_knee_no_tighter_than_twelve_degrees():
+    for name in ("spider", "mech_spider", "alien_crab", "centipede"):
+        sim = Simulation(Terrain.flat(60.0))
+        sim.spawn(name)
+        sim.step(1)
+        w = sim.world
+        np.testing.assert_array_equal(w.reach, w.reach_two_bone)
+        upper = np.linalg.norm(w.rest_mid - w.rest_root, axis=1)
+        lower = np.linalg.norm(w.rest_tip - w.rest_mid, axis=1)
+        folded = np.sqrt(upper**2 + lower**2 - 2 * upper * lower * np.cos(np.radians(12.0)))
+        np.testing.assert_allclose(w.min_reach, np.maximum(folded, w.min_reach_two_bone), atol=1e-12)
