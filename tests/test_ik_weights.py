@@ -52,6 +52,8 @@ def test_position_weight_zero_leaves_the_chain_where_it_is(root, mid, tip, targe
 def test_position_weight_aims_at_the_point_that_far_from_the_tip_to_the_target(root, mid, tip, target, hint, pw, hw):
     assume(chain_ok(root, mid, tip))
     aim = tip + pw * (target - tip)
+    # A point on the root gives no direction to aim along; rounding in the lerp then decides.
+    assume(np.linalg.norm(aim - root) > 1e-6 and np.linalg.norm(target - root) > 1e-6)
     got = solve_two_bone(root, mid, tip, target, hint, hint_weight=hw, position_weight=pw)
     want = solve_two_bone(root, mid, tip, aim, hint, hint_weight=hw)
     np.testing.assert_allclose(got[0], want[0], atol=1e-7)
