@@ -111,7 +111,9 @@ class Motion(Packed):
     ``velocity`` (3,) m/s over the ground plane; ``yaw_rate`` rad/s;
     ``speed_scale`` in [0, 1] is the last tick's slow-down so that no planted
     leg is over-stretched (1 = unhindered); ``blocked`` is True when the last
-    input pointed into a blocked arc.
+    input pointed into a blocked arc; ``foothold_scale`` in [0, 1] is the
+    slow-down for poor footholds ahead (adaptive steps; 1 = none), eased over
+    time so the body slows smoothly in front of an edge or a field of holes.
     """
 
     __slots__ = ()
@@ -119,6 +121,7 @@ class Motion(Packed):
     yaw_rate = Field()
     speed_scale = Field(default=1.0)
     blocked = Field(dtype=np.bool_, default=False)
+    foothold_scale = Field(default=1.0)
 
     def __init__(self) -> None:
         super().__init__()

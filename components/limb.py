@@ -158,6 +158,11 @@ class Target(Packed):
     ``position`` (3,): the anchored target, written by Anchoring.
     ``grounded``: the downward ray found walkable ground (else the target keeps
     its last position). ``traversable``: written by Traversability.
+    ``score`` in [0, 1]: how good a foothold the target is (1 = ideal; slope,
+    nearby edges and holes, reach from the hip: ``core.foothold_score``),
+    written by Anchoring; 0 where it is not grounded. ``edge`` in [0, 1]: the
+    edge-and-hole term of that score, which Anchoring refreshes for a few
+    limbs a tick in turn (it costs a ring of ground queries).
     """
 
     __slots__ = ()
@@ -166,6 +171,8 @@ class Target(Packed):
     displacement = Field(shape=(3,))
     grounded = Field(dtype=np.bool_, default=True)
     traversable = Field(dtype=np.bool_, default=True)
+    score = Field(default=1.0)
+    edge = Field(default=1.0)
 
     def __init__(self, rest_offset=(0.0, 0.0, 0.0), displacement=(0.0, 0.0, 0.0)) -> None:
         super().__init__(rest_offset=rest_offset, displacement=displacement)

@@ -9,6 +9,18 @@ is cast straight down onto the walkable ground there. Where no foothold is found
 beyond the leg's reach below or above the hip) the target keeps its last position and is
 marked not grounded, so the leg keeps its last foothold instead of reaching
 into nothing.
+
+While the body turns, the lead includes the turn: the target is also turned
+about the body's origin (the pivot Movement turns it about) by an angle that
+puts it half a step of arc ahead at the full turn rate, in proportion to the
+yaw rate, so a foot's range while turning in place is centred on its rest
+position too. Walking and turning at once, the two leads add up, capped at
+half a step.
+
+Each target's foothold score (``Target.score``, ``core.foothold_score``) is
+written too: the slope and reach terms every tick from the query that
+anchors it, the edge-and-hole term (a ring of ground queries) refreshed for
+one limb in EDGE_EVERY each tick, in turn.
 """
 
 from __future__ import annotations
@@ -16,7 +28,13 @@ from __future__ import annotations
 import numpy as np
 
 from components import Body, Motion, MovementIntent, Target, Transform
-from ecs_loco.core.footing import foothold
+from ecs_loco.core.foothold_score import (
+    edge_term,
+    reach_term,
+    score_footholds,
+    slope_term,
+)
+from ecs_loco.core.footing import foothold, foothold_with_normal, turned
 from ecs_loco.core.reach import max_fraction_within
 from systems.base import LocomotionSystem
 
@@ -25,6 +43,9 @@ FALLBACK_SAMPLES = 8
 
 #: The lead stops where a target would be farther than this fraction of the leg's reach from the hip.
 LEAD_STRETCH = 0.85
+
+#: The edge term of one limb in this many is refreshed each tick.
+EDGE_EVERY = 6
 
 
 class Anchoring(LocomotionSystem):
@@ -37,7 +58,7 @@ class Anchoring(LocomotionSystem):
         "Body.step_size",
         "Body.movement_speed",
     )
-    writes = ("Target.position", "Target.grounded")
+    writes = ("Target.position", "Target.grounded", "Target.score", "Target.edge")
 
     def run(self, w) -> None:
         if w.L == 0:
@@ -58,21 +79,55 @@ class Anchoring(LocomotionSystem):
         lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
         x0 = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2]
         z0 = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2]
-        # No further than keeps the target in easy reach of the hip (long steps on short legs).
         hips = w.hips()
         base = np.stack([x0, tg.position[:, 1], z0], axis=-1)
+        if np.any(M.yaw_rate != 0.0):
+            lead = self._turn_lead(w, base, lead)
+        # No further than keeps the target in easy reach of the hip (long steps on short legs).
         k = max_fraction_within(base, base + lead, hips, LEAD_STRETCH * w.reach)
         x = x0 + k * lead[:, 0]
         z = z0 + k * lead[:, 2]
-        y, hit = foothold(w.terrain, x, z)
+        y, hit, normal_y = foothold_with_normal(w.terrain, x, z)
         # Ground farther below (or above) the hip than the leg reaches is no foothold.
         hip_y = hips[:, 1]
         hit &= np.abs(hip_y - y) < w.reach
-        if not np.all(hit):
+        fallback = ~hit
+        if np.any(fallback):
             x, y, z, hit = self._nearer_foothold(w, hips, x, y, z, hit)
         tg.grounded[:] = hit
         new = np.stack([x, y, z], axis=-1)
         tg.position[:] = np.where(hit[:, None], new, tg.position)
+        self._score(w, tg, hips, normal_y, fallback)
+
+    @staticmethod
+    def _turn_lead(w, base, lead):
+        """Leads ``(L, 3)`` with the turn added: targets turned ahead about the body origin (see the module doc)."""
+        T, P, M = w.body[Transform], w.body[Body], w.body[Motion]
+        lb = w.limb_body
+        full = np.radians(P.turn_rate_deg)
+        rate = np.where(full > 1e-9, M.yaw_rate * M.speed_scale / np.maximum(full, 1e-9), 0.0)
+        half = 0.5 * P.step_size[lb]
+        pivot = T.position[lb]
+        radius = np.hypot(base[:, 0] - pivot[:, 0], base[:, 2] - pivot[:, 2])
+        # Half a step of arc at the full rate; a target near the pivot turns at most a radian.
+        angle = np.clip(rate, -1.0, 1.0)[lb] * half / np.maximum(radius, half)
+        total = lead + (turned(base, pivot, angle) - base)
+        total[:, 1] = 0.0
+        size = np.hypot(total[:, 0], total[:, 2])
+        return total * np.minimum(1.0, half / np.maximum(size, 1e-12))[:, None]
+
+    @staticmethod
+    def _score(w, tg, hips, normal_y, fallback) -> None:
+        """Write ``Target.score`` (and refresh ``Target.edge`` for this tick's share of limbs)."""
+        rows = np.arange(w.tick % EDGE_EVERY, w.L, EDGE_EVERY)
+        p = tg.position
+        tg.edge[rows] = edge_term(w.terrain, p[rows, 0], p[rows, 2], p[rows, 1], w.reach[rows])
+        score = slope_term(normal_y) * reach_term(p, hips, w.reach) * tg.edge
+        if np.any(fallback):
+            # Targets moved in toward the hip (or kept) were not where the normal was read: score them afresh.
+            r = np.flatnonzero(fallback)
+            score[r], _, _ = score_footholds(w.terrain, p[r, 0], p[r, 2], hips[r], w.reach[r])
+        tg.score[:] = np.where(tg.grounded, score, 0.0)
 
     @staticmethod
     def _nearer_foothold(w, hips, x, y, z, hit):

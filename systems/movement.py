@@ -12,6 +12,14 @@ planted leg (nor a stepping leg's destination) is stretched past
 ``stretch_limit`` of its reach or folded tighter than its solver allows: a
 creature never outruns its legs, and planted feet never slide.
 
+Where a shortened move would also shorten the turn, the full turn is tried
+with the shortened travel first and kept if every leg stays in reach, so a
+held turn stays smooth while the legs catch up (the turn is what the player
+sees stutter). With adaptive steps, the speed is also scaled by
+``Motion.foothold_scale``: eased toward a value set by the worst foothold score
+(``Target.score``) of the targets ahead of the body, so the body slows smoothly
+in front of an edge or a field of holes instead of marching its legs into it.
+
 Following sections (``Follow``) are then pulled after their leader, level by
 level, each kept ``spacing`` behind on the line toward its old position.
 """
@@ -20,12 +28,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
+from components import AwarenessCircle, Body, Motion, MovementIntent, Target, Transform
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import dot, norm
 from systems.base import LocomotionSystem
+
+#: Adaptive steps: a worst score ahead at or above this does not slow the body.
+SLOW_SCORE_HIGH = 0.45
+#: Adaptive steps: at or below this worst score ahead the body walks at MIN_FOOTHOLD_SCALE.
+SLOW_SCORE_LOW = 0.1
+#: Adaptive steps: the slowest the body is made to walk for poor footholds (it still feels its way on).
+MIN_FOOTHOLD_SCALE = 0.3
+#: Adaptive steps: time constant (s) over which the foothold slow-down eases.
+FOOTHOLD_EASE_S = 0.25
 
 
 class Movement(LocomotionSystem):
@@ -79,6 +96,7 @@ class Movement(LocomotionSystem):
         cy, sy = np.cos(T.yaw), np.sin(T.yaw)
         desired = np.stack([cy * local[:, 0] + sy * local[:, 2], np.zeros(w.B), -sy * local[:, 0] + cy * local[:, 2]], -1)
         desired *= speed[:, None]
+        desired *= self._foothold_scale(w)[:, None]
         alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
         vel = M.velocity + (desired - M.velocity) * alpha[:, None]
         # Never coast into a blocked arc.
@@ -97,8 +115,14 @@ class Movement(LocomotionSystem):
         scale = self._reach_scale(w, hips0, est_hips, anchors)
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
         hips1 = self._hips_after(w, est_hips, scale, pos1, yaw1)
+        yaw1, hips1, _ = self._keep_turn(w, scale < 1.0, pos1, yaw0 + dyaw, yaw1, hips1, hips0, anchors)
         pos1, yaw1, held = self._guard(w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1)
         scale = np.where(held, 0.0, scale)
+        if w.L and np.any(held):
+            # A held body still turns if its legs allow it.
+            stay = np.where(held[w.limb_body][:, None], hips0, hips1)
+            yaw1, hips1, turned = self._keep_turn(w, held, pos1, yaw0 + dyaw, yaw1, stay, hips0, anchors)
+            held &= ~turned
         # The rotation that matches the new heading: Anchoring and Stepping place hips with it
         # (w.hips remembers the hips of the final pose).
         R1 = w.body_rotation(yaw1, T.pitch, T.roll)
@@ -112,6 +136,62 @@ class Movement(LocomotionSystem):
         M.speed_scale[:] = scale
         T.position[:] = pos1
         T.yaw[:] = yaw1
+
+    @staticmethod
+    def _foothold_scale(w) -> np.ndarray:
+        """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
+        M, P = w.body[Motion], w.body[Body]
+        adapt = P.adaptive_steps
+        if w.L == 0 or not np.any(adapt):
+            M.foothold_scale[:] = 1.0
+            return M.foothold_scale
+        lb = w.limb_body
+        rel = w.limb[Target].position - w.body[Transform].position[lb]
+        v = M.velocity[lb]
+        ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
+        worst = np.ones(w.B)
+        np.minimum.at(worst, lb[ahead], w.limb[Target].score[ahead])
+        want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * np.clip(
+            (worst - SLOW_SCORE_LOW) / (SLOW_SCORE_HIGH - SLOW_SCORE_LOW), 0.0, 1.0)
+        want = np.where(adapt, want, 1.0)
+        M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / FOOTHOLD_EASE_S))
+        return M.foothold_scale
+
+    def _keep_turn(self, w, slowed, pos, yaw_full, yaw1, hips1, hips0, anchors):
+        """Slowed or held leaders keep their full turn where every leg still reaches: a held turn stays smooth.
+
+        Only single-body leaders that turn are retried (``slowed`` ``(B,)``),
+        at ``pos`` with ``yaw_full``, with the exact hips of that pose.
+        Returns ``(yaw1, hips1, kept)``; ``hips1`` is remembered as the
+        hips of the returned pose.
+        """
+        kept = np.zeros(w.B, bool)
+        if w.L == 0:
+            return yaw1, hips1, kept
+        single = np.bincount(w.chain_root, minlength=w.B) == 1
+        retry = slowed & (yaw_full != yaw1) & single & (w.leader < 0)
+        if not np.any(retry):
+            return yaw1, hips1, kept
+        yaw_try = np.where(retry, yaw_full, yaw1)
+        T = w.body[Transform]
+        R = w.body_rotation(yaw_try, T.pitch, T.roll)
+        rows = np.flatnonzero(retry[w.limb_body])
+        h = transform_rows(R, pos, w.limb_body[rows], w.rest_root[rows])
+        r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
+        r_min, r_max = r_min[rows], r_max[rows]
+        d0 = norm(hips0[rows] - anchors[rows])
+        d1 = norm(h - anchors[rows])
+        bad = ((d1 > r_max) & (d1 > d0)) | ((d1 < r_min) & (d1 < d0))
+        fail = np.zeros(w.B, bool)
+        fail[w.limb_body[rows[bad]]] = True
+        kept = retry & ~fail
+        if not np.any(kept):
+            return yaw1, hips1, kept
+        yaw1 = np.where(kept, yaw_try, yaw1)
+        hips = np.array(hips1)
+        sel = kept[w.limb_body[rows]]
+        hips[rows[sel]] = h[sel]
+        return yaw1, w.remember_hips(pos, w.body_rotation(yaw1, T.pitch, T.roll), hips), kept
 
     @staticmethod
     def _moved(w, pos0, yaw0, d, dyaw):

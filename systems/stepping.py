@@ -33,9 +33,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Body, Motion, MovementIntent, Target, TipConstraint
+from components import Body, Motion, MovementIntent, Target, TipConstraint, Transform
 from ecs_loco.core.arc import arc_point
-from ecs_loco.core.footing import foothold
+from ecs_loco.core.foothold_score import score_footholds
+from ecs_loco.core.footing import foothold, swept, swing_over_walls, turned
 from ecs_loco.core.vec import norm
 from systems.base import LocomotionSystem
 from systems.traversability import TRIM, inside_obstacle
@@ -54,6 +55,22 @@ ARC_SAMPLES = 31
 ARC_CLEARANCE = 0.02
 #: A step's destination is pulled in toward the (predicted) hip to land at most this stretched.
 LANDING_STRETCH = 0.8
+#: Adaptive steps: a step lasts this much longer per leg reach of height between its ends.
+RISE_DURATION = 1.5
+#: Adaptive steps: clearance of a raised arc over the ground (a riser, the lip of a drop), fraction of reach.
+SWING_CLEARANCE = 0.06
+#: Adaptive steps: the clearance is tapered over this much progress at each end of the swing.
+SWING_TAPER = 0.2
+#: Adaptive steps: ground this fraction of ARC_CLEARANCE above the straight path already counts as in the way.
+SWING_FLOOR = 0.25
+#: Adaptive steps: a predicted destination scoring below this looks for a better foothold nearby.
+GOOD_FOOTHOLD = 0.5
+#: Adaptive steps: rings of candidate footholds around the predicted one, in step sizes.
+CANDIDATE_RINGS = (0.25, 0.5)
+#: Adaptive steps: candidates on each ring.
+CANDIDATES_PER_RING = 6
+#: Adaptive steps: a candidate's score is lowered by this per step size it lies from the predicted destination.
+CANDIDATE_DISTANCE_COST = 0.3
 
 
 class Stepping(LocomotionSystem):
@@ -106,19 +123,29 @@ class Stepping(LocomotionSystem):
         cand[idx] = True
         if len(idx):
             b = lb[idx]
-            sprint = w.body[MovementIntent].sprint[b]
-            duration = w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
-            duration = np.maximum(duration, w.dt)
+            duration = self._step_duration(w, idx, b)
+            adapt = P.adaptive_steps[b]
+            if np.any(adapt):
+                # A step up or down takes longer in proportion to the height it travels.
+                rise = np.abs(tg.position[idx, 1] - tc.position[idx, 1]) / w.reach[idx]
+                duration = np.where(adapt, duration * (1.0 + RISE_DURATION * rise), duration)
             M = w.body[Motion]
-            lead = M.velocity[b] * M.speed_scale[b][:, None] * duration[:, None]
+            scale = M.speed_scale[b]
+            # Where the target and the hip will be when the foot lands: the body turns
+            # about its origin by the yaw rate over the step while it travels.
+            turn = M.yaw_rate[b] * scale * duration
+            travel = swept(M.velocity[b] * scale[:, None], turn, duration)
+            pivot = w.body[Transform].position[b]
             hip_now = hips[idx]
-            hip = hip_now + lead
+            hip = turned(hip_now, pivot, turn) + travel
             # Land within easy reach of where the hip will be, and within reach of where
             # it is now, in case the body is held back during the step.
-            dest = self._within_reach(tg.position[idx] + lead, hip, LANDING_STRETCH * w.reach[idx])
+            dest = self._within_reach(turned(tg.position[idx], pivot, turn) + travel, hip, LANDING_STRETCH * w.reach[idx])
             dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
             y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
             dest[:, 1] = y
+            if np.any(adapt):
+                dest, hit = self._best_foothold(w, idx, b, adapt, dest, hit, hip, hip_now)
             # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
             # untraversable obstacle, is no foothold: the limb stays planted.
             com = w.com[lb[idx]]
@@ -129,6 +156,11 @@ class Stepping(LocomotionSystem):
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
             if w.terrain.has_walls:
                 ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
+                if np.any(adapt):
+                    # A swing that would pass through a trunk or wall at any lift it may take is no step.
+                    _, clear = swing_over_walls(w.terrain, tc.position[idx], dest, P.step_height[b],
+                                                2.0 * w.chain_length[idx])
+                    ok &= clear | ~adapt
             cand[idx[~ok]] = False
             idx, duration, dest = idx[ok], duration[ok], dest[ok]
         start = cand & ~self._outranked(w, cand, self._claim(dist / step_size, stretch))
@@ -154,6 +186,14 @@ class Stepping(LocomotionSystem):
             landed[idx[done]] = True
         w.lifted = start
         w.landed = landed
+
+    @staticmethod
+    def _step_duration(w, idx, b) -> np.ndarray:
+        """Seconds ``(n,)`` a step of limbs ``idx`` (bodies ``b``) lasts: limb weight over step speed, faster sprinting."""
+        P = w.body[Body]
+        sprint = w.body[MovementIntent].sprint[b]
+        duration = w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
+        return np.maximum(duration, w.dt)
 
     @staticmethod
     def _drop_unsupported(w, tc) -> None:
@@ -203,9 +243,13 @@ class Stepping(LocomotionSystem):
 
         The arc is sampled at ARC_SAMPLES progress values; where the walkable
         ground near a sample (a riser between two treads, a crest between two
-        slopes) stands more than ARC_CLEARANCE of the leg's reach above the
-        straight path, the lift is raised to clear it by that much, up to twice
-        the leg's chain length. One batched ground query over every lifting limb.
+        slopes, a rock) stands more than ARC_CLEARANCE of the leg's reach above the
+        straight path, the lift is raised to clear it by that much (by
+        SWING_CLEARANCE with adaptive steps, so a foot stepping down off a ledge
+        does not skim its lip), up to twice the leg's chain length. With
+        adaptive steps the swing is also lifted over untraversable obstacles
+        in its way where it can be (``footing.swing_over_walls``). One batched
+        ground query over every lifting limb.
         """
         s = (np.arange(ARC_SAMPLES + 2) / (ARC_SAMPLES + 1))[None, :]
         line = lift_off[:, None, :] + (dest - lift_off)[:, None, :] * s[..., None]
@@ -216,12 +260,66 @@ class Stepping(LocomotionSystem):
         # (a riser between two samples counts for both).
         ground = np.maximum(np.maximum(g[:, :-2], g[:, 1:-1]), g[:, 2:])
         si = s[:, 1:-1]
-        clearance = ARC_CLEARANCE * w.reach[idx, None]
+        reach = w.reach[idx, None]
+        clearance = ARC_CLEARANCE * reach
+        adapt = w.body[Body].adaptive_steps[w.limb_body[idx]][:, None]
         excess = ground - line[:, 1:-1, 1]
         # Only ground well above the path is in the way: on an even slope the neighbouring
-        # sample is a little higher anyway, and the lift already clears that.
-        need = np.where(excess > clearance, (excess + clearance) / (4.0 * si * (1.0 - si)), 0.0).max(axis=1)
-        return np.maximum(step_height, np.minimum(need, 2.0 * w.chain_length[idx]))
+        # sample is a little higher anyway, and the lift already clears that. Adaptive
+        # steps clear any ground above the path (the lip of a drop right by the foot) by
+        # SWING_CLEARANCE, tapered toward the ends, where the foot leaves or meets the ground.
+        taper = np.minimum(1.0, np.minimum(si, 1.0 - si) / SWING_TAPER)
+        lift = np.where(adapt, SWING_CLEARANCE * reach * taper, clearance)
+        floor = np.where(adapt, SWING_FLOOR * clearance, clearance)
+        need = np.where(excess > floor, (excess + lift) / (4.0 * si * (1.0 - si)), 0.0).max(axis=1)
+        top = 2.0 * w.chain_length[idx]
+        h = np.maximum(step_height, np.minimum(need, top))
+        if w.terrain.has_walls and np.any(adapt):
+            rows = np.flatnonzero(adapt[:, 0])
+            raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows])
+            h[rows] = raised
+        return h
+
+    def _best_foothold(self, w, idx, b, adapt, dest, hit, hip, hip_now):
+        """Adaptive steps: destinations ``(n, 3)`` moved to the best-scoring foothold near the predicted ones.
+
+        The predicted destination is scored (``foothold_score``); only where it
+        scores below GOOD_FOOTHOLD (a hole, an edge, a steep face, a long
+        reach) are CANDIDATE_RINGS x CANDIDATES_PER_RING candidates around it,
+        each pulled within reach like the prediction, scored in one batch, and
+        the best kept if it beats the prediction after a cost for its distance
+        from it. Returns the destinations and whether each has a foothold.
+        """
+        P = w.body[Body]
+        reach = w.reach[idx]
+        score, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], hip, reach)
+        look = adapt & (score < GOOD_FOOTHOLD)
+        if not np.any(look):
+            return dest, hit
+        r = np.flatnonzero(look)
+        angle = 2.0 * np.pi * np.arange(CANDIDATES_PER_RING) / CANDIDATES_PER_RING
+        ring = np.concatenate([k * np.stack([np.cos(angle + k), np.sin(angle + k)], -1) for k in CANDIDATE_RINGS])
+        step = P.step_size[b[r]]
+        n, m = len(r), len(ring)
+        cand = np.repeat(dest[r, None, :], m, axis=1)
+        cand[..., 0] += step[:, None] * ring[:, 0]
+        cand[..., 2] += step[:, None] * ring[:, 1]
+        flat = cand.reshape(-1, 3)
+        hip_r, now_r = np.repeat(hip[r], m, axis=0), np.repeat(hip_now[r], m, axis=0)
+        reach_r = np.repeat(reach[r], m)
+        flat = self._within_reach(flat, hip_r, LANDING_STRETCH * reach_r)
+        flat = self._within_reach(flat, now_r, np.repeat(P.stretch_limit[b[r]], m) * reach_r)
+        sc, cy, cok = score_footholds(w.terrain, flat[:, 0], flat[:, 2], hip_r, reach_r)
+        moved = np.hypot(flat[:, 0] - np.repeat(dest[r, 0], m), flat[:, 2] - np.repeat(dest[r, 2], m))
+        value = (sc - CANDIDATE_DISTANCE_COST * moved / np.repeat(step, m)).reshape(n, m)
+        best = np.argmax(value, axis=1)
+        pick = np.arange(n) * m + best
+        better = (value[np.arange(n), best] > score[r]) & cok[pick]
+        rows = r[better]
+        dest, hit = dest.copy(), hit.copy()
+        dest[rows, 0], dest[rows, 1], dest[rows, 2] = flat[pick[better], 0], cy[pick[better]], flat[pick[better], 2]
+        hit[rows] = True
+        return dest, hit
 
     @staticmethod
     def _within_reach(dest: np.ndarray, hip: np.ndarray, radius: np.ndarray) -> np.ndarray:

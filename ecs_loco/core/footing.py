@@ -22,3 +22,92 @@ def foothold(terrain, x, z) -> tuple[np.ndarray, np.ndarray]:
     on_field = np.abs(y - field) < 1e-9
     steep = normal[..., 1] < _MIN_NORMAL_Y
     return y, hit & ~(on_field & steep)
+
+
+def foothold_with_normal(terrain, x, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(height, ok, normal_y)``: :func:`foothold` plus the up component of the ground's normal there.
+
+    ``normal_y`` is the heightfield normal's Y where the foot stands on the
+    field and 1 on a walkable box top or rock cap (counted as level), so a
+    caller can score the slope without a second ground query.
+    """
+    y, hit, field, normal = terrain.ground_and_field(x, z)
+    on_field = np.abs(y - field) < 1e-9
+    ny = np.where(on_field, normal[..., 1], 1.0)
+    return y, hit & ~(on_field & (normal[..., 1] < _MIN_NORMAL_Y)), ny
+
+
+def turned(points, pivot, angle) -> np.ndarray:
+    """Points ``(..., 3)`` turned about the vertical axis through ``pivot`` ``(..., 3)`` by ``angle`` ``(...)`` rad.
+
+    The body's convention (``frames.body_rotation``): a positive angle turns
+    +Z toward +X, the way a positive yaw faces the body. Heights are kept.
+    """
+    p = np.asarray(points, np.float64)
+    q = np.asarray(pivot, np.float64)
+    c, s = np.cos(angle), np.sin(angle)
+    dx, dz = p[..., 0] - q[..., 0], p[..., 2] - q[..., 2]
+    out = np.array(p)
+    # Written as a change of the point, so no turn leaves it exactly where it was.
+    out[..., 0] += (c - 1.0) * dx + s * dz
+    out[..., 2] += (c - 1.0) * dz - s * dx
+    return out
+
+
+def swept(velocity, angle, duration) -> np.ndarray:
+    """Ground-plane travel ``(..., 3)`` of a body moving at ``velocity`` ``(..., 3)`` while it turns by ``angle``.
+
+    The body's velocity turns with its heading, so over ``duration`` ``(...)``
+    it runs along a circular arc: the chord is the velocity times the
+    duration, turned by half the angle and shortened by ``sin(a/2)/(a/2)``.
+    With no turn it is ``velocity * duration`` exactly.
+    """
+    v = np.asarray(velocity, np.float64)
+    half = 0.5 * np.asarray(angle, np.float64)
+    k = np.sinc(half / np.pi) * np.asarray(duration, np.float64)
+    c, s = np.cos(half), np.sin(half)
+    out = np.zeros(np.broadcast_shapes(v.shape, np.shape(half) + (3,)))
+    out[..., 0] = k * (c * v[..., 0] + s * v[..., 2])
+    out[..., 2] = k * (-s * v[..., 0] + c * v[..., 2])
+    return out
+
+
+#: Straight pieces a swing is split into when it is checked against untraversable obstacles.
+SWING_PIECES = 8
+#: Lifts tried for a swing blocked at its own: this fraction of the way from it to the highest allowed.
+SWING_RAISES = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
+
+
+def swing_over_walls(terrain, lift_off, dest, height, max_height) -> tuple[np.ndarray, np.ndarray]:
+    """``(height, clear)`` ``(n,)``: the lowest tried arc lift at which each swing misses every untraversable obstacle.
+
+    A swing ``lift_off -> dest`` ``(n, 3)`` follows the step arc
+    (``arc.arc_point``) with lift ``height`` ``(n,)``; it is split into
+    SWING_PIECES straight pieces and tested with ``segment_blocked`` at the
+    lifts SWING_RAISES of the way from ``height`` to ``max_height`` ``(n,)``.
+    ``clear`` is False where even the highest is blocked (a trunk too tall to
+    step over), and ``height`` is then the input. Only swings whose plan-view
+    box meets an untraversable obstacle are sampled.
+    """
+    lift_off = np.asarray(lift_off, np.float64)
+    dest = np.asarray(dest, np.float64)
+    h0 = np.asarray(height, np.float64)
+    out, clear = np.array(h0), np.ones(len(h0), bool)
+    lo, hi = np.minimum(lift_off, dest), np.maximum(lift_off, dest)
+    _, wall = terrain.obstacles_meeting(lo[:, 0], hi[:, 0], lo[:, 2], hi[:, 2])
+    rows = np.flatnonzero(wall)
+    if not len(rows):
+        return out, clear
+    a, b = lift_off[rows], dest[rows]
+    lifts = h0[rows, None] + (np.maximum(max_height[rows], h0[rows]) - h0[rows])[:, None] * np.asarray(SWING_RAISES)
+    s = np.linspace(0.0, 1.0, SWING_PIECES + 1)
+    pts = a[:, None, None, :] + (b - a)[:, None, None, :] * s[None, None, :, None]
+    pts = np.repeat(pts, len(SWING_RAISES), axis=1)
+    pts[..., 1] += 4.0 * lifts[:, :, None] * (s * (1.0 - s))[None, None, :]
+    blocked = terrain.segment_blocked(pts[:, :, :-1], pts[:, :, 1:]).any(axis=2)
+    free = ~blocked
+    first = np.argmax(free, axis=1)
+    ok = free[np.arange(len(rows)), first]
+    out[rows] = np.where(ok, lifts[np.arange(len(rows)), first], h0[rows])
+    clear[rows] = ok
+    return out, clear

@@ -1,0 +1,80 @@
+"""How good a place is for a foot: a score in [0, 1] (1 = ideal), numpy only.
+
+A candidate foothold ``(x, z)`` for a leg whose hip is at ``hip`` scores the
+product of three terms, each in [0, 1]:
+
+- **slope**: 1 on ground up to :data:`SLOPE_GOOD_DEG` steep, falling linearly
+  in the normal's up component to 0 at ``footing.MAX_FOOTHOLD_SLOPE_DEG``
+  (walkable box tops and rock caps count as level);
+- **edge**: the walkable ground on a ring of :data:`EDGE_SAMPLES` points
+  :data:`EDGE_RADIUS` of the leg's reach around the point is compared with
+  the point's own height; the largest difference (a riser, the lip of a drop
+  or a hole, a rock's rim) scores 1 below :data:`EDGE_JUMP_LOW` of the reach
+  and 0 from :data:`EDGE_JUMP_HIGH`; a ring point off the terrain counts as a
+  bottomless hole;
+- **reach**: 1 while the point is within :data:`REACH_GOOD` of the leg's reach
+  from the hip, falling linearly to 0 at the full reach.
+
+A point with no foothold at all (off the terrain, a face too steep to stand
+on) scores 0. Batch contract: ``x``, ``z``, ``reach`` ``(...)``, ``hips``
+``(..., 3)``; results ``(...)``. The terrain is queried once for the points
+(with normals) and once for their rings (heights only).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.core.footing import _MIN_NORMAL_Y, foothold_with_normal
+
+#: Ground up to this steep (degrees) is as good as level.
+SLOPE_GOOD_DEG = 20.0
+#: Points on the ring that looks for edges and holes around a candidate.
+EDGE_SAMPLES = 6
+#: Radius of that ring, as a fraction of the leg's reach.
+EDGE_RADIUS = 0.12
+#: A height difference on the ring below this fraction of the reach is no edge.
+EDGE_JUMP_LOW = 0.08
+#: A height difference from this fraction of the reach is a full edge (score 0).
+EDGE_JUMP_HIGH = 0.35
+#: Footholds within this fraction of the leg's reach from the hip are easy to reach.
+REACH_GOOD = 0.75
+
+_GOOD_NORMAL_Y = float(np.cos(np.radians(SLOPE_GOOD_DEG)))
+_RING = 2.0 * np.pi * np.arange(EDGE_SAMPLES) / EDGE_SAMPLES
+_RING_X, _RING_Z = np.cos(_RING), np.sin(_RING)
+
+
+def slope_term(normal_y) -> np.ndarray:
+    """Slope term ``(...)`` from the ground normal's up component ``normal_y`` ``(...)``."""
+    t = (np.asarray(normal_y, np.float64) - _MIN_NORMAL_Y) / (_GOOD_NORMAL_Y - _MIN_NORMAL_Y)
+    return np.clip(t, 0.0, 1.0)
+
+
+def reach_term(points, hips, reach) -> np.ndarray:
+    """Reach term ``(...)`` of footholds ``points`` ``(..., 3)`` for hips ``(..., 3)`` of legs reaching ``reach``."""
+    d = np.asarray(points, np.float64) - hips
+    r = np.sqrt(np.einsum("...i,...i->...", d, d)) / np.asarray(reach, np.float64)
+    return np.clip((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
+
+
+def edge_term(terrain, x, z, y, reach) -> np.ndarray:
+    """Edge-and-hole term ``(...)`` of points ``(x, y, z)`` (``y`` their ground height) for legs of ``reach``."""
+    x, z, y, reach = np.broadcast_arrays(*(np.asarray(v, np.float64) for v in (x, z, y, reach)))
+    r = (EDGE_RADIUS * reach)[..., None]
+    g, hit = terrain.ground_at(x[..., None] + r * _RING_X, z[..., None] + r * _RING_Z)
+    jump = np.where(hit, np.abs(g - y[..., None]), np.inf).max(axis=-1) / reach
+    return np.clip((EDGE_JUMP_HIGH - jump) / (EDGE_JUMP_HIGH - EDGE_JUMP_LOW), 0.0, 1.0)
+
+
+def score_footholds(terrain, x, z, hips, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(score, height, ok)`` of candidate footholds at ``(x, z)`` for legs with hips ``hips`` and ``reach``.
+
+    ``height`` and ``ok`` are :func:`footing.foothold`'s; ``score`` is the
+    product of the slope, edge and reach terms, 0 where ``ok`` is False.
+    """
+    x, z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(z, np.float64))
+    y, ok, ny = foothold_with_normal(terrain, x, z)
+    p = np.stack([x, y, z], axis=-1)
+    score = slope_term(ny) * reach_term(p, hips, reach) * edge_term(terrain, x, z, y, reach)
+    return np.where(ok, score, 0.0), y, ok
