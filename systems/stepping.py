@@ -71,6 +71,8 @@ CANDIDATE_RINGS = (0.25, 0.5)
 CANDIDATES_PER_RING = 6
 #: Adaptive steps: a candidate's score is lowered by this per step size it lies from the predicted destination.
 CANDIDATE_DISTANCE_COST = 0.3
+#: Adaptive steps: a candidate at most this fraction of the predicted destination's distance from the body centre is refused.
+CANDIDATE_MIN_SPREAD = 0.8
 
 
 class Stepping(LocomotionSystem):
@@ -140,12 +142,13 @@ class Stepping(LocomotionSystem):
             hip = turned(hip_now, pivot, turn) + travel
             # Land within easy reach of where the hip will be, and within reach of where
             # it is now, in case the body is held back during the step.
-            dest = self._within_reach(turned(tg.position[idx], pivot, turn) + travel, hip, LANDING_STRETCH * w.reach[idx])
+            predicted = turned(tg.position[idx], pivot, turn) + travel
+            dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
             dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
             y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
             dest[:, 1] = y
             if np.any(adapt):
-                dest, hit = self._best_foothold(w, idx, b, adapt, dest, hit, hip, hip_now)
+                dest, hit = self._best_foothold(w, idx, b, adapt, predicted, dest, hit, hip, hip_now)
             # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
             # untraversable obstacle, is no foothold: the limb stays planted.
             com = w.com[lb[idx]]
@@ -280,15 +283,19 @@ class Stepping(LocomotionSystem):
             h[rows] = raised
         return h
 
-    def _best_foothold(self, w, idx, b, adapt, dest, hit, hip, hip_now):
+    def _best_foothold(self, w, idx, b, adapt, predicted, dest, hit, hip, hip_now):
         """Adaptive steps: destinations ``(n, 3)`` moved to the best-scoring foothold near the predicted ones.
 
-        The predicted destination is scored (``foothold_score``); only where it
-        scores below GOOD_FOOTHOLD (a hole, an edge, a steep face, a long
-        reach) are CANDIDATE_RINGS x CANDIDATES_PER_RING candidates around it,
-        each pulled within reach like the prediction, scored in one batch, and
-        the best kept if it beats the prediction after a cost for its distance
-        from it. Returns the destinations and whether each has a foothold.
+        The destination (``predicted`` where the target will be, pulled within
+        reach: ``dest``) is scored (``foothold_score``); only where it scores
+        below GOOD_FOOTHOLD (a hole, an edge, a steep face, a long or folded
+        reach) are CANDIDATE_RINGS x CANDIDATES_PER_RING candidates around the
+        prediction, each pulled within reach the same way, scored in one
+        batch; the best by score less a cost for its distance from the
+        prediction replaces the destination if it scores better. Candidates
+        nearer the body centre than CANDIDATE_MIN_SPREAD of the prediction are
+        refused (a leg folded under the body). Returns the destinations and
+        whether each has a foothold (none where even the best scores 0).
         """
         P = w.body[Body]
         reach = w.reach[idx]
@@ -301,7 +308,7 @@ class Stepping(LocomotionSystem):
         ring = np.concatenate([k * np.stack([np.cos(angle + k), np.sin(angle + k)], -1) for k in CANDIDATE_RINGS])
         step = P.step_size[b[r]]
         n, m = len(r), len(ring)
-        cand = np.repeat(dest[r, None, :], m, axis=1)
+        cand = np.repeat(predicted[r, None, :], m, axis=1)
         cand[..., 0] += step[:, None] * ring[:, 0]
         cand[..., 2] += step[:, None] * ring[:, 1]
         flat = cand.reshape(-1, 3)
@@ -310,15 +317,25 @@ class Stepping(LocomotionSystem):
         flat = self._within_reach(flat, hip_r, LANDING_STRETCH * reach_r)
         flat = self._within_reach(flat, now_r, np.repeat(P.stretch_limit[b[r]], m) * reach_r)
         sc, cy, cok = score_footholds(w.terrain, flat[:, 0], flat[:, 2], hip_r, reach_r)
-        moved = np.hypot(flat[:, 0] - np.repeat(dest[r, 0], m), flat[:, 2] - np.repeat(dest[r, 2], m))
+        moved = np.hypot(flat[:, 0] - np.repeat(predicted[r, 0], m), flat[:, 2] - np.repeat(predicted[r, 2], m))
+        # A foot pulled in under the body would fold its leg under it (knee into the ground): not a candidate.
+        centre = w.body[Transform].position[b[r]]
+        out0 = np.hypot(predicted[r, 0] - centre[:, 0], predicted[r, 2] - centre[:, 2])
+        centre = np.repeat(centre, m, axis=0)
+        inward = np.hypot(flat[:, 0] - centre[:, 0], flat[:, 2] - centre[:, 2]) < CANDIDATE_MIN_SPREAD * np.repeat(out0, m)
+        sc = np.where(inward, 0.0, sc)
         value = (sc - CANDIDATE_DISTANCE_COST * moved / np.repeat(step, m)).reshape(n, m)
         best = np.argmax(value, axis=1)
         pick = np.arange(n) * m + best
-        better = (value[np.arange(n), best] > score[r]) & cok[pick]
+        # The best by value replaces the prediction if it is a better foothold by score.
+        better = (sc[pick] > score[r]) & cok[pick]
         rows = r[better]
         dest, hit = dest.copy(), hit.copy()
         dest[rows, 0], dest[rows, 1], dest[rows, 2] = flat[pick[better], 0], cy[pick[better]], flat[pick[better], 2]
         hit[rows] = True
+        # Nothing near scores above nothing (the prediction in a hole, every candidate a hole or
+        # its rim): no foothold, the foot stays where it is for now.
+        hit[r[~better & (score[r] <= 0.0)]] = False
         return dest, hit
 
     @staticmethod

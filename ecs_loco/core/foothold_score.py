@@ -11,9 +11,13 @@ product of three terms, each in [0, 1]:
   the point's own height; the largest difference (a riser, the lip of a drop
   or a hole, a rock's rim) scores 1 below :data:`EDGE_JUMP_LOW` of the reach
   and 0 from :data:`EDGE_JUMP_HIGH`; a ring point off the terrain counts as a
-  bottomless hole;
+  bottomless hole. The term is multiplied by the same ramp applied to how far
+  the point lies below the mean ground of a wider ring (:data:`HOLE_RADIUS`),
+  which tells the bottom of a hole narrower than a foot's step;
 - **reach**: 1 while the point is within :data:`REACH_GOOD` of the leg's reach
-  from the hip, falling linearly to 0 at the full reach.
+  from the hip, falling linearly to 0 at the full reach; and falling to 0 as
+  the point comes nearer the hip than :data:`REACH_CLOSE` of the reach (from
+  :data:`REACH_CLOSE_GOOD`): a foot pulled in under the hip folds its leg.
 
 A point with no foothold at all (off the terrain, a face too steep to stand
 on) scores 0. Batch contract: ``x``, ``z``, ``reach`` ``(...)``, ``hips``
@@ -33,12 +37,18 @@ SLOPE_GOOD_DEG = 20.0
 EDGE_SAMPLES = 6
 #: Radius of that ring, as a fraction of the leg's reach.
 EDGE_RADIUS = 0.12
+#: Radius of the ring that tells a hole (the point well below the ground around it), fraction of reach.
+HOLE_RADIUS = 0.25
 #: A height difference on the ring below this fraction of the reach is no edge.
 EDGE_JUMP_LOW = 0.08
 #: A height difference from this fraction of the reach is a full edge (score 0).
 EDGE_JUMP_HIGH = 0.35
 #: Footholds within this fraction of the leg's reach from the hip are easy to reach.
 REACH_GOOD = 0.75
+#: Footholds nearer the hip than this fraction of the reach fold the leg (score 0)...
+REACH_CLOSE = 0.3
+#: ...and from this fraction they are fine again.
+REACH_CLOSE_GOOD = 0.45
 
 _GOOD_NORMAL_Y = float(np.cos(np.radians(SLOPE_GOOD_DEG)))
 _RING = 2.0 * np.pi * np.arange(EDGE_SAMPLES) / EDGE_SAMPLES
@@ -55,16 +65,20 @@ def reach_term(points, hips, reach) -> np.ndarray:
     """Reach term ``(...)`` of footholds ``points`` ``(..., 3)`` for hips ``(..., 3)`` of legs reaching ``reach``."""
     d = np.asarray(points, np.float64) - hips
     r = np.sqrt(np.einsum("...i,...i->...", d, d)) / np.asarray(reach, np.float64)
-    return np.clip((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
+    far = np.clip((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
+    return far * np.clip((r - REACH_CLOSE) / (REACH_CLOSE_GOOD - REACH_CLOSE), 0.0, 1.0)
 
 
 def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     """Edge-and-hole term ``(...)`` of points ``(x, y, z)`` (``y`` their ground height) for legs of ``reach``."""
     x, z, y, reach = np.broadcast_arrays(*(np.asarray(v, np.float64) for v in (x, z, y, reach)))
-    r = (EDGE_RADIUS * reach)[..., None]
-    g, hit = terrain.ground_at(x[..., None] + r * _RING_X, z[..., None] + r * _RING_Z)
-    jump = np.where(hit, np.abs(g - y[..., None]), np.inf).max(axis=-1) / reach
-    return np.clip((EDGE_JUMP_HIGH - jump) / (EDGE_JUMP_HIGH - EDGE_JUMP_LOW), 0.0, 1.0)
+    r = np.stack([EDGE_RADIUS * reach, HOLE_RADIUS * reach], -1)[..., None]
+    g, hit = terrain.ground_at(x[..., None, None] + r * _RING_X, z[..., None, None] + r * _RING_Z)
+    # A ring point off the terrain is a bottomless hole beside the foot.
+    rim = np.where(hit[..., 0, :], np.abs(g[..., 0, :] - y[..., None]), np.inf).max(axis=-1) / reach
+    pit = (np.where(hit[..., 1, :], g[..., 1, :], np.inf).mean(axis=-1) - y) / reach
+    span = EDGE_JUMP_HIGH - EDGE_JUMP_LOW
+    return np.clip((EDGE_JUMP_HIGH - rim) / span, 0.0, 1.0) * np.clip((EDGE_JUMP_HIGH - pit) / span, 0.0, 1.0)
 
 
 def score_footholds(terrain, x, z, hips, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
