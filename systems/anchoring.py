@@ -11,11 +11,14 @@ marked not grounded, so the leg keeps its last foothold instead of reaching
 into nothing.
 
 While the body turns, the lead includes the turn: the target is also turned
-about the body's origin (the pivot Movement turns it about) by an angle that
-puts it half a step of arc ahead at the full turn rate, in proportion to the
-yaw rate, so a foot's range while turning in place is centred on its rest
-position too. Walking and turning at once, the two leads add up, capped at
-half a step.
+about the body's origin (the pivot Movement turns it about) ahead by
+``TURN_LEAD`` of a step of arc times the turn's share of the target's motion
+(:func:`turn_share`: 1 turning in place at any real rate). Stepping lands a turning foot ``1 - TURN_SWING`` of a step of arc behind
+its target (:func:`turn_setback`), so a swing covers only ``TURN_SWING`` of a
+step along the turn and a foot's range while turning in place is centred on
+its rest position: the closely set legs of a spider, whose neighbours step in
+anti-phase, then never reach into each other's room. Walking and turning at
+once, the two leads add up, capped at ``TURN_LEAD`` of a step.
 
 Each target's foothold score (``Target.score``, ``core.foothold_score``) is
 written too: the slope and reach terms every tick from the query that
@@ -43,6 +46,13 @@ FALLBACK_SAMPLES = 8
 
 #: The lead stops where a target would be farther than this fraction of the leg's reach from the hip.
 LEAD_STRETCH = 0.85
+
+#: While turning at the full rate, a swing covers this fraction of a step of arc about the pivot...
+TURN_SWING = 0.5
+#: ...and the target leads the rest position by this fraction of a step of arc (centres the range).
+TURN_LEAD = 1.0 - 0.5 * TURN_SWING
+#: The turn's lead and set-back reach their full size from this fraction of the full turn rate.
+TURN_SATURATION = 0.2
 
 #: The edge term of one limb in this many is refreshed each tick.
 EDGE_EVERY = 6
@@ -102,19 +112,17 @@ class Anchoring(LocomotionSystem):
     @staticmethod
     def _turn_lead(w, base, lead):
         """Leads ``(L, 3)`` with the turn added: targets turned ahead about the body origin (see the module doc)."""
-        T, P, M = w.body[Transform], w.body[Body], w.body[Motion]
+        T, P = w.body[Transform], w.body[Body]
         lb = w.limb_body
-        full = np.radians(P.turn_rate_deg)
-        rate = np.where(full > 1e-9, M.yaw_rate * M.speed_scale / np.maximum(full, 1e-9), 0.0)
-        half = 0.5 * P.step_size[lb]
+        arc = TURN_LEAD * P.step_size[lb]
         pivot = T.position[lb]
         radius = np.hypot(base[:, 0] - pivot[:, 0], base[:, 2] - pivot[:, 2])
-        # Half a step of arc at the full rate; a target near the pivot turns at most a radian.
-        angle = np.clip(rate, -1.0, 1.0)[lb] * half / np.maximum(radius, half)
+        # TURN_LEAD of a step of arc for a pure turn; a target near the pivot turns at most a radian.
+        angle = turn_share(w, lb, base) * arc / np.maximum(radius, arc)
         total = lead + (turned(base, pivot, angle) - base)
         total[:, 1] = 0.0
         size = np.hypot(total[:, 0], total[:, 2])
-        return total * np.minimum(1.0, half / np.maximum(size, 1e-12))[:, None]
+        return total * np.minimum(1.0, arc / np.maximum(size, 1e-12))[:, None]
 
     @staticmethod
     def _score(w, tg, hips, normal_y, fallback) -> None:
@@ -152,3 +160,36 @@ class Anchoring(LocomotionSystem):
         x[r], y[r], z[r] = cx[found, k], cy[found, k], cz[found, k]
         hit[r] = True
         return x, y, z, hit
+
+
+def turn_share(w, bodies, points) -> np.ndarray:
+    """``(n,)`` signed share of the turn in the motion of points ``(n, 3)`` carried by ``bodies`` ``(n,)``.
+
+    The point's speed about the pivot over its speed about the pivot plus the
+    body's ground speed (1 turning in place, 0 walking straight), times the
+    yaw rate's fraction of TURN_SATURATION of the full turn rate (capped at
+    1), signed as the yaw rate: the turn's lead and set-back then hold their
+    full size at any real turning rate and vanish on a straight walk or a
+    creature barely turning. Rates are after Movement's slow-down.
+    """
+    P, M, T = w.body[Body], w.body[Motion], w.body[Transform]
+    omega = M.yaw_rate[bodies] * M.speed_scale[bodies]
+    v = np.hypot(M.velocity[bodies, 0], M.velocity[bodies, 2]) * M.speed_scale[bodies]
+    r = np.hypot(points[:, 0] - T.position[bodies, 0], points[:, 2] - T.position[bodies, 2])
+    tangential = np.abs(omega) * r
+    share = tangential / np.maximum(tangential + v, 1e-12)
+    sat = TURN_SATURATION * np.radians(P.turn_rate_deg[bodies])
+    strength = np.where(sat > 1e-12, np.minimum(np.abs(omega) / np.maximum(sat, 1e-12), 1.0), 0.0)
+    return np.sign(omega) * share * strength
+
+
+def turn_setback(w, bodies, points, pivots) -> np.ndarray:
+    """Angles ``(n,)`` (rad) that turn landing points ``(n, 3)`` back about ``pivots`` ``(n, 3)``, against the turn.
+
+    ``1 - TURN_SWING`` of a step of arc times :func:`turn_share`; 0 where the
+    body does not turn. A point nearer the pivot than that arc turns back at
+    most a radian.
+    """
+    arc = (1.0 - TURN_SWING) * w.body[Body].step_size[bodies]
+    radius = np.hypot(points[:, 0] - pivots[:, 0], points[:, 2] - pivots[:, 2])
+    return -turn_share(w, bodies, points) * arc / np.maximum(radius, arc)

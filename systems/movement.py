@@ -28,12 +28,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Motion, MovementIntent, Target, Transform
+from components import (
+    AwarenessCircle,
+    Body,
+    Motion,
+    MovementIntent,
+    Target,
+    Transform,
+)
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import dot, norm
 from systems.base import LocomotionSystem
+
+#: A swing along a turn may cover at most this fraction of the angle between neighbouring feet.
+TURN_SPACING_FRACTION = 0.4
+#: Only legs whose feet stand closer than this to a neighbour's (degrees about the pivot) cap the turn.
+TURN_CROWDED_DEG = 45.0
 
 #: Adaptive steps: a worst score ahead at or above this does not slow the body.
 SLOW_SCORE_HIGH = 0.45
@@ -101,7 +113,10 @@ class Movement(LocomotionSystem):
         vel = M.velocity + (desired - M.velocity) * alpha[:, None]
         # Never coast into a blocked arc.
         vel = np.where(hit[:, None], desired, vel)
-        yaw_rate = M.yaw_rate + (-I.turn * np.radians(P.turn_rate_deg) - M.yaw_rate) * alpha
+        full_rate = np.radians(P.turn_rate_deg)
+        if np.any(I.turn != 0.0):
+            full_rate = np.minimum(full_rate, self._turn_cap(w))
+        yaw_rate = M.yaw_rate + (-I.turn * full_rate - M.yaw_rate) * alpha
         vel[~leader] = 0.0
         yaw_rate[~leader] = 0.0
 
@@ -136,6 +151,38 @@ class Movement(LocomotionSystem):
         M.speed_scale[:] = scale
         T.position[:] = pos1
         T.yaw[:] = yaw1
+
+    def _turn_cap(self, w) -> np.ndarray:
+        """``(B,)`` the fastest yaw rate (rad/s) each body's legs can keep up with without crossing (inf: no limit).
+
+        A turn asks every leg to step, and a leg steps at most once in two step
+        durations (its neighbours, which may not be in the air with it, take
+        the other). Over that time the body turns the arc a swing must cover;
+        where that arc is wider than TURN_SPACING_FRACTION of the angle between
+        a leg's foot and its nearest same-body neighbour's (about the pivot, at
+        rest), neighbouring feet, which step in anti-phase, would reach past
+        each other. So the rate is capped at that arc over two step durations,
+        for the tightest leg of the body, counting only legs closer than
+        TURN_CROWDED_DEG to a neighbour (wider-set legs were measured not to
+        cross at the full rate). A spider's eight legs, about 30° apart, cap
+        it near 23°/s; the four-legged creatures are not capped.
+        """
+        if w.L == 0:
+            return np.full(w.B, np.inf)
+        if getattr(self, "_spacing_generation", None) != w.generation:
+            angle = np.arctan2(w.rest_tip[:, 0], w.rest_tip[:, 2])
+            nb = w.neighbours
+            same = (nb >= 0) & (w.limb_body[np.maximum(nb, 0)] == w.limb_body[:, None])
+            gap = np.abs(np.angle(np.exp(1j * (angle[:, None] - angle[np.maximum(nb, 0)]))))
+            self._spacing = np.where(same, gap, np.inf).min(axis=1, initial=np.inf)
+            self._spacing_generation = w.generation
+        P = w.body[Body]
+        duration = w.limb_weight() / P.step_speed[w.limb_body]
+        rate = np.where(self._spacing < np.radians(TURN_CROWDED_DEG),
+                        TURN_SPACING_FRACTION * self._spacing / (2.0 * duration), np.inf)
+        cap = np.full(w.B, np.inf)
+        np.minimum.at(cap, w.limb_body, rate)
+        return cap
 
     @staticmethod
     def _foothold_scale(w) -> np.ndarray:

@@ -38,6 +38,7 @@ from ecs_loco.core.arc import arc_point
 from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold, swept, swing_over_walls, turned
 from ecs_loco.core.vec import norm
+from systems.anchoring import turn_setback
 from systems.base import LocomotionSystem
 from systems.traversability import TRIM, inside_obstacle
 
@@ -143,6 +144,9 @@ class Stepping(LocomotionSystem):
             # Land within easy reach of where the hip will be, and within reach of where
             # it is now, in case the body is held back during the step.
             predicted = turned(tg.position[idx], pivot, turn) + travel
+            if np.any(turn != 0.0):
+                # A turning foot lands short of its target along the turn (shorter swings, see Anchoring).
+                predicted = turned(predicted, pivot + travel, turn_setback(w, b, predicted, pivot + travel))
             dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
             dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
             y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])

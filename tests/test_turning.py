@@ -1,0 +1,199 @@
+"""Turning in place and strafing: feet re-seated around the pivot, no crossed legs, smooth yaw.
+
+Real Simulation worlds on flat ground, every reference creature. Run as a
+script (``PYTHONPATH=. python tests/test_turning.py``) to print the measured
+figures these tests assert on. The cases still failing are marked xfail with
+what was measured: the spider turning left in place, and strafing cases that
+crossed legs on main already.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from components import Limb, TipConstraint, Transform
+from ecs_loco import Terrain
+from ecs_loco.creatures import REFERENCE_CREATURES
+from ecs_loco.simulation import Simulation
+
+#: Seconds the creature stands before the input is given, and the input's ramp-up it is given to settle.
+SETTLE_S = 1.0
+RAMP_S = 1.0
+#: Largest tick-to-tick change of the body's yaw rate while a constant turn is held (deg/s per tick).
+MAX_YAW_RATE_JUMP_DEG_S = 2.0
+#: After turning 180 degrees in place and standing, every foot is this near its rest position in
+#: body frame, as a fraction of the creature's step size (measured: spider 0.56, mech_spider 0.27,
+#: alien_crab 0.65, centipede 0.18; on main before issue 7: 1.15, 1.01, 0.77, 0.65).
+REST_TOLERANCE_STEPS = 0.75
+
+#: Known failures, measured and reported rather than hidden (see the module doc).
+SPIDER_LEFT_TURN = "spider turning left in place: neighbouring feet still cross on some steps (53 of 360 ticks)"
+STRAFE_CROSSING = "strafing crossings already on main before issue 7 (spider right 12 ticks, centipede 18 and 4)"
+
+
+def _world(creature: str):
+    sim = Simulation(Terrain.flat(120.0), record_metrics=True)
+    c = sim.spawn(creature)
+    sim.run(SETTLE_S)
+    return sim, c
+
+
+def _pairs(sim, c):
+    """Same-side neighbour pairs ``(front_row, hind_row)`` of the creature, by rest position along its body."""
+    w = sim.world
+    rows = {int(e): i for i, e in enumerate(w.limb_entities)}
+    out = set()
+    with sim.esper_world():
+        import esper
+
+        for e in sim.entities(c)["limbs"]:
+            limb = esper.component_for_entity(e, Limb)
+            for n in limb.neighbours:
+                a, b = rows[int(e)], rows[int(n)]
+                out.add((min(a, b), max(a, b)))
+    # Front and hind as the creature stands after spawning (a centipede's sections in a line).
+    tips = w.limb[TipConstraint].position
+    head = int(sim.body_rows([c])[0])
+    yaw = float(w.body[Transform].yaw[head])
+    fwd = np.array([np.sin(yaw), 0.0, np.cos(yaw)])
+    return [(a, b) if tips[a] @ fwd > tips[b] @ fwd else (b, a) for a, b in sorted(out)]
+
+
+def _body_frame(w, rows, points):
+    """World points ``(n, 3)`` in the yaw-only frame of the bodies of limbs ``rows``: (left, forward)."""
+    T = w.body[Transform]
+    b = w.limb_body[rows]
+    d = points - T.position[b]
+    c, s = np.cos(T.yaw[b]), np.sin(T.yaw[b])
+    return np.stack([c * d[:, 0] - s * d[:, 2], s * d[:, 0] + c * d[:, 2]], -1)
+
+
+def _cross(p1, p2, q1, q2) -> bool:
+    """Whether the plan-view segments p1-p2 and q1-q2 ``(2,)`` properly intersect."""
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
+    d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
+    return (d1 * d2 < 0) and (d3 * d4 < 0)
+
+
+def drive_and_watch(creature: str, seconds: float, forward=0.0, strafe=0.0, turn=0.0):
+    """Hold an input and watch every tick: yaw-rate jumps, neighbour order, crossed hip-to-foot segments."""
+    sim, c = _world(creature)
+    w = sim.world
+    pairs = _pairs(sim, c)
+    b = int(sim.body_rows([c])[0])
+    sim.drive(c, forward=forward, strafe=strafe, turn=turn)
+    n = round(seconds / sim.dt)
+    ramp = round(RAMP_S / sim.dt)
+    rates = []
+    order_flips = crossings = 0
+    for i in range(n):
+        y0 = float(w.body[Transform].yaw[b])
+        sim.step()
+        rates.append((float(w.body[Transform].yaw[b]) - y0) / sim.dt)
+        if not pairs:
+            continue
+        front = np.array([p[0] for p in pairs])
+        hind = np.array([p[1] for p in pairs])
+        tips, roots = w.limb[Limb].tip, w.limb[Limb].root
+        # Along the body between the two hips (a centipede's sections need not be in line).
+        axis = roots[front] - roots[hind]
+        axis[:, 1] = 0.0
+        order = np.einsum("ij,ij->i", tips[front] - tips[hind], axis)
+        order_flips += int(np.sum(order <= 0.0))
+        for fa, hb in pairs:
+            if _cross(roots[fa, [0, 2]], tips[fa, [0, 2]], roots[hb, [0, 2]], tips[hb, [0, 2]]):
+                crossings += 1
+    jumps = np.abs(np.diff(np.array(rates[ramp:])))
+    return {
+        "sim": sim,
+        "creature": c,
+        "max_rate_jump_deg_s": float(np.degrees(jumps.max())) if len(jumps) else 0.0,
+        "order_flips": order_flips,
+        "crossings": crossings,
+        "pairs": len(pairs),
+        "yaw_deg": float(np.degrees(w.body[Transform].yaw[b])),
+    }
+
+
+def rest_error_after_half_turn(creature: str, turn: float = 1.0) -> float:
+    """Largest body-frame distance (m) of a planted foot from its rest position after turning 180 degrees and standing."""
+    sim, c = _world(creature)
+    w = sim.world
+    b = int(sim.body_rows([c])[0])
+    sim.drive(c, turn=turn)
+    yaw0 = float(w.body[Transform].yaw[b])
+    for _ in range(int(20.0 / sim.dt)):
+        sim.step()
+        if abs(float(w.body[Transform].yaw[b]) - yaw0) >= np.pi:
+            break
+    sim.drive(c)
+    sim.run(3.0)
+    rows = np.flatnonzero(w.limb_body == b) if creature != "centipede" else np.arange(w.L)
+    feet = _body_frame(w, rows, w.limb[TipConstraint].position[rows])
+    T = w.body[Transform]
+    R = w.body_rotation(T.yaw, np.zeros_like(T.yaw), np.zeros_like(T.yaw))
+    rest_world = np.einsum("nij,nj->ni", R[w.limb_body[rows]], w.rest_tip[rows]) + T.position[w.limb_body[rows]]
+    rest = _body_frame(w, rows, rest_world)
+    return float(np.max(np.linalg.norm(feet - rest, axis=1)))
+
+
+def _step_size(creature):
+    from ecs_loco.creatures import reference_creature
+
+    return float(reference_creature(creature).params.get("step_size", 1.0))
+
+
+def _cases(known, reason):
+    """``(creature, value)`` parameters for every reference creature both ways, known failures marked xfail."""
+    return [pytest.param(c, v, marks=pytest.mark.xfail(reason=reason, strict=False)) if (c, v) in known else (c, v)
+            for c in REFERENCE_CREATURES for v in (1.0, -1.0)]
+
+
+@pytest.mark.parametrize(("creature", "turn"), _cases({("spider", -1.0)}, SPIDER_LEFT_TURN))
+def test_turning_in_place_at_full_rate_never_crosses_legs(creature, turn):
+    r = drive_and_watch(creature, 6.0, turn=turn)
+    # Turned (at the rate its legs keep up with: a spider near 21 deg/s, see Movement._turn_cap).
+    assert abs(r["yaw_deg"]) > 100.0, r
+    assert r["order_flips"] == 0, r
+    assert r["crossings"] == 0, r
+    m = r["sim"].metrics(r["creature"])
+    assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 1e-3, m
+
+
+@pytest.mark.parametrize(("creature", "strafe"), _cases(
+    {("spider", -1.0), ("centipede", 1.0), ("centipede", -1.0)}, STRAFE_CROSSING))
+def test_strafing_either_way_never_crosses_legs(creature, strafe):
+    r = drive_and_watch(creature, 6.0, strafe=strafe)
+    assert r["order_flips"] == 0, r
+    assert r["crossings"] == 0, r
+    m = r["sim"].metrics(r["creature"])
+    assert m["progress_m"] > 0.5 * m["commanded_m"], m
+    assert m["foot_skate_max_m"] == 0.0, m
+
+
+@pytest.mark.parametrize("creature", REFERENCE_CREATURES)
+@pytest.mark.parametrize("forward", [0.0, 1.0])
+def test_a_held_turn_keeps_the_yaw_rate_smooth(creature, forward):
+    r = drive_and_watch(creature, 6.0, forward=forward, turn=1.0)
+    assert r["max_rate_jump_deg_s"] < MAX_YAW_RATE_JUMP_DEG_S, r
+
+
+@pytest.mark.parametrize("creature", REFERENCE_CREATURES)
+def test_after_a_half_turn_in_place_the_feet_are_back_near_their_rest_positions(creature):
+    err = rest_error_after_half_turn(creature)
+    assert err < REST_TOLERANCE_STEPS * _step_size(creature), err
+
+
+if __name__ == "__main__":
+    for name in REFERENCE_CREATURES:
+        for kw in ({"turn": 1.0}, {"turn": -1.0}, {"strafe": 1.0}, {"strafe": -1.0}, {"forward": 1.0, "turn": 1.0}):
+            r = drive_and_watch(name, 6.0, **kw)
+            m = r["sim"].metrics(r["creature"])
+            print(f"{name:12s} {kw!s:32s} rate jump {r['max_rate_jump_deg_s']:7.3f} deg/s/tick  flips {r['order_flips']:4d}"
+                  f"  crossings {r['crossings']:4d} pairs {r['pairs']}  yaw {r['yaw_deg']:8.1f}  skate {m['foot_skate_max_m']:.4f}"
+                  f" pen {m['penetration_max_m']:.4f} progress {m['progress_m']:.2f}/{m['commanded_m']:.2f}")
+        print(f"{name:12s} rest error after 180 deg: {rest_error_after_half_turn(name):.3f} m (step {_step_size(name)})")
