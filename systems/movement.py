@@ -48,9 +48,9 @@ TURN_SPACING_FRACTION = 0.4
 TURN_CROWDED_DEG = 45.0
 
 #: Adaptive steps: a worst score ahead at or above this does not slow the body.
-SLOW_SCORE_HIGH = 0.45
+SLOW_SCORE_HIGH = 0.3
 #: Adaptive steps: at or below this worst score ahead the body walks at MIN_FOOTHOLD_SCALE.
-SLOW_SCORE_LOW = 0.1
+SLOW_SCORE_LOW = 0.05
 #: Adaptive steps: the slowest the body is made to walk for poor footholds (it still feels its way on).
 MIN_FOOTHOLD_SCALE = 0.3
 #: Adaptive steps: time constant (s) over which the foothold slow-down eases.

@@ -56,8 +56,10 @@ ARC_SAMPLES = 31
 ARC_CLEARANCE = 0.02
 #: A step's destination is pulled in toward the (predicted) hip to land at most this stretched.
 LANDING_STRETCH = 0.8
-#: Adaptive steps: a step lasts this much longer per leg reach of height between its ends.
+#: Adaptive steps: a step lasts this much longer per leg reach of height between its ends past RISE_FREE...
 RISE_DURATION = 1.5
+#: ...a height (fraction of the reach) that a step on an even slope travels anyway.
+RISE_FREE = 0.15
 #: Adaptive steps: clearance of a raised arc over the ground (a riser, the lip of a drop), fraction of reach.
 SWING_CLEARANCE = 0.06
 #: Adaptive steps: the clearance is tapered over this much progress at each end of the swing.
@@ -128,10 +130,6 @@ class Stepping(LocomotionSystem):
             b = lb[idx]
             duration = self._step_duration(w, idx, b)
             adapt = P.adaptive_steps[b]
-            if np.any(adapt):
-                # A step up or down takes longer in proportion to the height it travels.
-                rise = np.abs(tg.position[idx, 1] - tc.position[idx, 1]) / w.reach[idx]
-                duration = np.where(adapt, duration * (1.0 + RISE_DURATION * rise), duration)
             M = w.body[Motion]
             scale = M.speed_scale[b]
             # Where the target and the hip will be when the foot lands: the body turns
@@ -153,6 +151,11 @@ class Stepping(LocomotionSystem):
             dest[:, 1] = y
             if np.any(adapt):
                 dest, hit = self._best_foothold(w, idx, b, adapt, predicted, dest, hit, hip, hip_now)
+                # A step up or down takes longer in proportion to the height it travels past
+                # RISE_FREE (an even slope's steps keep their pace). The landing was predicted
+                # for the plain duration: Movement keeps the hip within reach of it meanwhile.
+                rise = np.abs(dest[:, 1] - tc.position[idx, 1]) / w.reach[idx]
+                duration = np.where(adapt, duration * (1.0 + RISE_DURATION * np.maximum(rise - RISE_FREE, 0.0)), duration)
             # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
             # untraversable obstacle, is no foothold: the limb stays planted.
             com = w.com[lb[idx]]

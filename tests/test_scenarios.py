@@ -108,7 +108,8 @@ def test_turn_right_turns_the_creature_to_its_right(creature):
     sim = Simulation(Terrain.flat(40.0))
     body = sim.spawn(creature, x=0.0, z=0.0)
     sim.drive(body, forward=0.5, turn=1.0)
-    sim.run(0.5)
+    # One second: a spider's turn is capped near 23 deg/s so its close-set legs never cross.
+    sim.run(1.0)
     forward = sim.pose(body).body_rotation[:, 2]
     heading = np.degrees(np.arctan2(forward[0], forward[2]))
     # Turning right from +Z swings the nose toward -X: the heading decreases.
