@@ -55,7 +55,7 @@ TURN_LEAD = 1.0 - 0.5 * TURN_SWING
 TURN_SATURATION = 0.2
 
 #: The edge term of one limb in this many is refreshed each tick.
-EDGE_EVERY = 6
+EDGE_EVERY = 12
 
 
 class Anchoring(LocomotionSystem):

@@ -12,7 +12,10 @@ planted leg (nor a stepping leg's destination) is stretched past
 ``stretch_limit`` of its reach or folded tighter than its solver allows: a
 creature never outruns its legs, and planted feet never slide.
 
-Where a shortened move would also shorten the turn, the full turn is tried
+The yaw rate is capped for creatures whose legs stand close together (a
+spider's eight, about 30° apart): a turn asks every leg to step, and past the
+rate the legs can step at, neighbouring feet reach past each other
+(``_turn_cap``). Where a shortened move would also shorten the turn, the full turn is tried
 with the shortened travel first and kept if every leg stays in reach, so a
 held turn stays smooth while the legs catch up (the turn is what the player
 sees stutter). With adaptive steps, the speed is also scaled by
