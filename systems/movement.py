@@ -195,12 +195,15 @@ class Movement(LocomotionSystem):
         if w.L == 0 or not np.any(adapt):
             M.foothold_scale[:] = 1.0
             return M.foothold_scale
+        score = w.limb[Target].score
+        if score.min() >= SLOW_SCORE_HIGH and M.foothold_scale.min() == 1.0:
+            return M.foothold_scale  # every foothold fine and nobody slowed: the common case
         lb = w.limb_body
         rel = w.limb[Target].position - w.body[Transform].position[lb]
         v = M.velocity[lb]
         ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
         worst = np.ones(w.B)
-        np.minimum.at(worst, lb[ahead], w.limb[Target].score[ahead])
+        np.minimum.at(worst, lb[ahead], score[ahead])
         want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * np.clip(
             (worst - SLOW_SCORE_LOW) / (SLOW_SCORE_HIGH - SLOW_SCORE_LOW), 0.0, 1.0)
         want = np.where(adapt, want, 1.0)
