@@ -130,32 +130,17 @@ class Stepping(LocomotionSystem):
             b = lb[idx]
             duration = self._step_duration(w, idx, b)
             adapt = P.adaptive_steps[b]
-            M = w.body[Motion]
-            scale = M.speed_scale[b]
-            # Where the target and the hip will be when the foot lands: the body turns
-            # about its origin by the yaw rate over the step while it travels.
-            turn = M.yaw_rate[b] * scale * duration
-            travel = swept(M.velocity[b] * scale[:, None], turn, duration)
-            pivot = w.body[Transform].position[b]
-            hip_now = hips[idx]
-            hip = turned(hip_now, pivot, turn) + travel
-            # Land within easy reach of where the hip will be, and within reach of where
-            # it is now, in case the body is held back during the step.
-            predicted = turned(tg.position[idx], pivot, turn) + travel
-            if np.any(turn != 0.0):
-                # A turning foot lands short of its target along the turn (shorter swings, see Anchoring).
-                predicted = turned(predicted, pivot + travel, turn_setback(w, b, predicted, pivot + travel))
-            dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
-            dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
-            y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
-            dest[:, 1] = y
+            hip, hip_now, predicted, dest, hit = self._landing(w, idx, b, duration, hips)
             if np.any(adapt):
-                dest, hit = self._best_foothold(w, idx, b, adapt, predicted, dest, hit, hip, hip_now)
                 # A step up or down takes longer in proportion to the height it travels past
-                # RISE_FREE (an even slope's steps keep their pace). The landing was predicted
-                # for the plain duration: Movement keeps the hip within reach of it meanwhile.
+                # RISE_FREE (an even slope's steps keep their pace); the landing is then
+                # predicted again for the longer step.
                 rise = np.abs(dest[:, 1] - tc.position[idx, 1]) / w.reach[idx]
-                duration = np.where(adapt, duration * (1.0 + RISE_DURATION * np.maximum(rise - RISE_FREE, 0.0)), duration)
+                longer = adapt & (rise > RISE_FREE)
+                if np.any(longer):
+                    duration = np.where(longer, duration * (1.0 + RISE_DURATION * (rise - RISE_FREE)), duration)
+                    hip, hip_now, predicted, dest, hit = self._landing(w, idx, b, duration, hips)
+                dest, hit = self._best_foothold(w, idx, b, adapt, predicted, dest, hit, hip, hip_now)
             # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
             # untraversable obstacle, is no foothold: the limb stays planted.
             com = w.com[lb[idx]]
@@ -289,6 +274,34 @@ class Stepping(LocomotionSystem):
             raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows])
             h[rows] = raised
         return h
+
+    def _landing(self, w, idx, b, duration, hips):
+        """Where limbs ``idx`` (bodies ``b``) lifting now for ``duration`` ``(n,)`` s will land.
+
+        Returns ``(hip, hip_now, predicted, dest, hit)``: the hips then and
+        now, where the target will be (the body turns about its origin by its
+        yaw rate over the step while it travels, and a turning foot lands short
+        along the turn: see Anchoring), the destination pulled within reach of
+        both hips and cast onto the ground, and whether it has a foothold.
+        """
+        P, M = w.body[Body], w.body[Motion]
+        tg = w.limb[Target]
+        scale = M.speed_scale[b]
+        turn = M.yaw_rate[b] * scale * duration
+        travel = swept(M.velocity[b] * scale[:, None], turn, duration)
+        pivot = w.body[Transform].position[b]
+        hip_now = hips[idx]
+        hip = turned(hip_now, pivot, turn) + travel
+        predicted = turned(tg.position[idx], pivot, turn) + travel
+        if np.any(turn != 0.0):
+            predicted = turned(predicted, pivot + travel, turn_setback(w, b, predicted, pivot + travel))
+        # Land within easy reach of where the hip will be, and within reach of where
+        # it is now, in case the body is held back during the step.
+        dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
+        dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
+        y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
+        dest[:, 1] = y
+        return hip, hip_now, predicted, dest, hit
 
     def _best_foothold(self, w, idx, b, adapt, predicted, dest, hit, hip, hip_now):
         """Adaptive steps: destinations ``(n, 3)`` moved to the best-scoring foothold near the predicted ones.
