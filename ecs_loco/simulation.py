@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import esper
 import numpy as np
@@ -88,6 +88,22 @@ class Pose:
         return getattr(self, key)
 
 
+class Footstep(NamedTuple):
+    """One foot that touched down: what :meth:`Simulation.on_footstep` callbacks receive.
+
+    ``creature`` is the creature id (from :meth:`Simulation.spawn`), ``limb``
+    the limb's name, ``position`` the world point it landed on (metres),
+    ``speed`` the body's ground speed (m/s) and ``tick`` the tick it landed in
+    (:attr:`Simulation.tick` right after that step).
+    """
+
+    creature: int
+    limb: str
+    position: tuple[float, float, float]
+    speed: float
+    tick: int
+
+
 @dataclass(frozen=True)
 class LimbInfo:
     name: str
@@ -138,6 +154,15 @@ class Simulation:
         self.record_metrics = bool(record_metrics)
         self._entity_owner: dict[int, int] = {}
         self._metrics = MetricsRecorder(self.world)
+        self._footstep_callbacks: list[Callable[[list[Footstep]], Any]] = []
+        self._limb_names: dict[int, str] = {}
+
+        # A plain function, held here (esper keeps weak references, and its remove_handler
+        # cannot find a bound method again).
+        def footstep_handler(batch) -> None:
+            self._dispatch_footsteps(batch)
+
+        self._footstep_handler = footstep_handler
         with self._active():
             self.systems = install(self.world)
 
@@ -365,6 +390,43 @@ class Simulation:
             raise TypeError(f"priority must be an int, got {priority!r}")
         with self._active():
             esper.add_processor(system, priority=int(priority))
+
+    def on_footstep(self, callback: Callable[[list[Footstep]], Any]) -> None:
+        """Call ``callback(footsteps)`` once per tick with landings, a list of :class:`Footstep`.
+
+        Fed by the ``"footstep"`` event of :class:`systems.footsteps.Footsteps`;
+        ticks without a landing call nothing. The simulation holds the callback
+        (strongly) until :meth:`off_footstep`; adding it twice calls it twice.
+        TypeError when ``callback`` is not callable.
+        """
+        if not callable(callback):
+            raise TypeError(f"callback must be callable, got {callback!r}")
+        if not self._footstep_callbacks:
+            with self._active():
+                esper.set_handler("footstep", self._footstep_handler)
+        self._footstep_callbacks.append(callback)
+
+    def off_footstep(self, callback: Callable[[list[Footstep]], Any]) -> None:
+        """Stop calling ``callback`` (once per :meth:`on_footstep` that added it).
+
+        ValueError when it was not added.
+        """
+        if callback not in self._footstep_callbacks:
+            raise ValueError(f"callback {callback!r} was not added with on_footstep")
+        self._footstep_callbacks.remove(callback)
+        if not self._footstep_callbacks:
+            with self._active():
+                esper.remove_handler("footstep", self._footstep_handler)
+
+    def _dispatch_footsteps(self, batch) -> None:
+        names = self._limb_names
+        steps = []
+        for e, p, v in zip(batch.limbs.tolist(), batch.positions.tolist(), batch.speeds.tolist()):
+            if e not in names:
+                names[e] = esper.component_for_entity(e, Limb).name
+            steps.append(Footstep(self.creature_of(e), names[e], (p[0], p[1], p[2]), v, batch.tick))
+        for cb in list(self._footstep_callbacks):
+            cb(steps)
 
     # ------------------------------------------------------------------ time
 

@@ -1,10 +1,11 @@
-"""A custom system between two of ecs-loco's: footstep events for dust puffs and sounds.
+"""Footstep events for dust puffs and sounds, from ecs-loco's own Footsteps system.
 
-Demonstrates: a `LocomotionSystem` subclass added to the game's own esper world with
-`esper.add_processor(..., priority=priority_between(Stepping, Gait))`, the point of
-the tick where this tick's touch-downs are known (`LocomotionWorld.landed`) and the landed tips sit exactly on
-their footholds; reading whole columns with no per-limb loop; and handing the result to the game through
-esper's event system (`esper.dispatch_event` / `esper.set_handler`), once per tick with all feet batched.
+Demonstrates: listening to the ``"footstep"`` event that `systems.Footsteps` (installed by
+`install`, after IK, so the drawn pose is final) dispatches once per tick with every foot that
+touched down, batched in one `FootstepBatch` (limb and body entity ids, world positions, the
+body's ground speed, the tick), through esper's event system (`esper.set_handler`), with no
+per-limb loop on the library's side. `Simulation.on_footstep` gives the same as `Footstep`
+tuples with creature ids and limb names.
 
 Run: python examples/footsteps.py   (prints one JSON line)
 """
@@ -14,28 +15,9 @@ import json
 import esper
 import numpy as np
 
-from components import MovementIntent, TipConstraint
+from components import MovementIntent
 from ecs_loco import Terrain, reference_creature, spawn_creature
-from systems import (
-    Gait,
-    LocomotionSystem,
-    LocomotionWorld,
-    Stepping,
-    install,
-    priority_between,
-)
-
-
-class Footsteps(LocomotionSystem):
-    """Dispatches ``"footstep"`` with the limb entities and world positions of every foot that landed this tick."""
-
-    reads = ("LocomotionWorld.landed", "TipConstraint.position")
-    writes = ()
-
-    def run(self, w) -> None:
-        if w.landed.any():
-            rows = np.flatnonzero(w.landed)
-            esper.dispatch_event("footstep", w.limb_entities[rows], w.limb[TipConstraint].position[rows].copy())
+from systems import FootstepBatch, LocomotionWorld, install
 
 
 class DustPuffs:
@@ -43,9 +25,12 @@ class DustPuffs:
 
     def __init__(self) -> None:
         self.puffs: list[tuple[int, np.ndarray]] = []
+        self.loudness: list[float] = []
 
-    def on_footstep(self, entities: np.ndarray, positions: np.ndarray) -> None:
-        self.puffs.extend(zip(entities.tolist(), positions))
+    def on_footstep(self, batch: FootstepBatch) -> None:
+        self.puffs.extend(zip(batch.limbs.tolist(), batch.positions))
+        # A faster body stamps harder: a sound engine would scale its volume by this.
+        self.loudness.extend(np.minimum(batch.speeds / 3.0, 1.0).tolist())
 
 
 def main(seconds: float = 4.0) -> dict:
@@ -54,7 +39,6 @@ def main(seconds: float = 4.0) -> dict:
         terrain = Terrain.hills(40, amplitude=0.6, wavelength=10, seed=4)
         loco = LocomotionWorld(terrain)
         install(loco)
-        esper.add_processor(Footsteps(loco), priority=priority_between(Stepping, Gait))
         spider = spawn_creature(reference_creature("spider"), terrain, rng=loco.rng)
         esper.component_for_entity(spider.head, MovementIntent).forward = 1.0
         dust = DustPuffs()

@@ -8,6 +8,7 @@ system, :mod:`systems.base` for the contract, and
 from systems.anchoring import Anchoring
 from systems.arc_limit import ArcLimit
 from systems.base import LocomotionSystem
+from systems.footsteps import FootstepBatch, Footsteps
 from systems.gait import Gait
 from systems.ik import IK
 from systems.keyframe_playback import KeyframePlayback
@@ -24,6 +25,8 @@ __all__ = [
     "Anchoring",
     "ArcLimit",
     "AssemblyError",
+    "FootstepBatch",
+    "Footsteps",
     "Gait",
     "KeyframePlayback",
     "LocomotionSystem",

@@ -1,7 +1,8 @@
 """The one place the order of a tick is written down.
 
 esper runs processors by descending priority. The seven locomotion systems
-take priorities 7000 down to 1000 in this order (DESIGN.md §4):
+take priorities 7000 down to 1000 in this order (DESIGN.md §4); two library
+systems follow them at fixed priorities:
 
 ==========  ================  ==================================================
 priority    system            why here
@@ -14,6 +15,7 @@ priority    system            why here
 3000        Stepping          lift, swing along the arc, land on the destination
 2000        Gait              centre of mass, tilt and height from the new feet
 1000        IK                legs solved last: the drawn pose is consistent
+900         Footsteps         one "footstep" event with this tick's landings (final pose)
 500         KeyframePlayback  the baseline creatures (independent of the above)
 ==========  ================  ==================================================
 
@@ -33,6 +35,7 @@ import esper
 from systems.anchoring import Anchoring
 from systems.arc_limit import ArcLimit
 from systems.base import LocomotionSystem
+from systems.footsteps import Footsteps
 from systems.gait import Gait
 from systems.ik import IK
 from systems.keyframe_playback import KeyframePlayback
@@ -49,11 +52,13 @@ SYSTEM_ORDER: tuple[type[LocomotionSystem], ...] = (
     Stepping,
     Gait,
     IK,
+    Footsteps,
     KeyframePlayback,
 )
 
 PRIORITY: dict[type[LocomotionSystem], int] = {
     **{cls: 1000 * (7 - i) for i, cls in enumerate(SYSTEM_ORDER[:7])},
+    Footsteps: 900,
     KeyframePlayback: 500,
 }
 

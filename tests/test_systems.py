@@ -468,7 +468,7 @@ def test_an_unreachable_goal_leaves_the_leg_straight_toward_it_and_nothing_is_na
     # Lift the body far above its planted feet: every leg must point straight down at its foot.
     w.body[Transform].position[0, 1] += 10.0
     with sim._active():
-        sim.systems[-2].process()  # IK alone
+        sim.systems[6].process()  # IK alone
     from components import Limb
 
     limb = w.limb[Limb]
