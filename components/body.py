@@ -44,6 +44,9 @@ class Body(Packed):
     - ``stable_lift`` (bool, True): a limb lifts only while the feet left planted
       keep the centre of mass inside their support polygon by a margin; waiting
       limbs queue, and the body is shifted over its support between steps;
+    - ``stability_margin`` (0.05, 0-0.5): that margin, as a fraction of the body's
+      footprint (the largest distance of a rest foot from the body origin on the
+      ground plane), so creatures of every size keep the same proportion;
     - ``speed_gait`` (bool, True): duty factor and step timing follow speed;
     - ``adaptive_steps`` (bool, True): footholds are chosen by score, swings adapt
       to step-ups and drops, and the body slows where no good foothold lies ahead;
@@ -72,6 +75,7 @@ class Body(Packed):
     stretch_limit = Field(default=0.98, check=finite_in_range(0.1, 1.0))
     realign_mid_step = Field(dtype=np.bool_, default=False)
     stable_lift = Field(dtype=np.bool_, default=True)
+    stability_margin = Field(default=0.05, check=finite_in_range(0.0, 0.5))
     speed_gait = Field(dtype=np.bool_, default=True)
     adaptive_steps = Field(dtype=np.bool_, default=True)
     multi_joint_ik = Field(dtype=np.bool_, default=True)

@@ -134,6 +134,11 @@ class TipConstraint(Packed):
     over ``duration`` seconds. ``arc_height`` (m) is the step's lift at mid-step,
     fixed at lift-off: the body's ``step_height``, raised where the ground
     between the ends (a riser, a crest) would cut through the arc.
+    ``waiting`` (s): how long the limb has wanted to step but was held (by a
+    linked limb in the air, a better claim, or the stability gate); 0 when it
+    is not waiting. It raises the limb's place in the lift-off queue.
+    ``held``: the limb is the front of its queue and the stability gate refused
+    it last tick; it keeps its turn while the body is slowed and swayed for it.
     """
 
     __slots__ = ()
@@ -144,6 +149,8 @@ class TipConstraint(Packed):
     progress = Field()
     duration = Field()
     arc_height = Field()
+    waiting = Field()
+    held = Field(dtype=np.bool_, default=False)
 
     def __init__(self, position=(0.0, 0.0, 0.0)) -> None:
         super().__init__(position=position)

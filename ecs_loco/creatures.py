@@ -34,6 +34,7 @@ BODY_PARAMS = (
     "stretch_limit",
     "realign_mid_step",
     "stable_lift",
+    "stability_margin",
     "speed_gait",
     "adaptive_steps",
     "multi_joint_ik",

@@ -19,19 +19,121 @@
   mass at the same rate, every tick.
 - Neither change may stretch a planted leg past ``stretch_limit`` of its reach:
   where it would, the change is shortened for that body.
+
+Beyond the thesis (issue 7, ``Body.stable_lift``):
+
+- Body realignment between steps (thesis §5.2): when the front of a body's
+  lift-off queue is refused by the stability gate (Stepping writes the goal),
+  the body is shifted on the ground plane so its centre of mass eases toward
+  the centroid of the feet that will stay planted, less half the distance it
+  travels over the coming swing; at rate ``realignment_speed / body weight``,
+  at most the body's walking speed, and shortened with the tilt and height
+  change so no planted leg is over-stretched. Only bodies that are a support
+  group by themselves are shifted (not the sections of a chain).
+- ``LocomotionWorld.support_margin`` ``(B,)`` metres: the signed stability
+  margin of each body's support group after this tick's steps (see
+  :func:`support_groups`), written every tick.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from components import Body, Limb, TipConstraint, Transform, Weight
+from components import Body, Limb, Motion, TipConstraint, Transform, Weight
 from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
+from ecs_loco.core.schedule import gate_strength, required_margin
+from ecs_loco.core.support import support_margin_ordered
 from systems.base import LocomotionSystem
 
 #: A pair whose tips are closer than this along the tilt axis says nothing about it (m).
 MIN_SPREAD = 1e-3
+
+
+@dataclass(slots=True, eq=False)
+class SupportGroups:
+    """The bodies whose planted feet hold each other up, rebuilt when the world repacks.
+
+    A creature of one body is one group. A chain of sections (a centipede:
+    ``Follow``) is ONE group: its sections are joined, so every planted foot of
+    the chain supports the chain's centre of mass (each section with its own
+    two feet would only ever stand on a line). ``body_group`` ``(B,)`` group of
+    each body; ``root`` ``(G,)`` the chain root's body row; ``slots`` ``(G, N)``
+    limb rows, -1 padded, counter-clockwise round the body (by rest angle) in
+    single-body groups; ``ordered`` ``(G,)`` whether they are; ``single``
+    ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint.
+    """
+
+    generation: int
+    body_group: np.ndarray
+    root: np.ndarray
+    slots: np.ndarray
+    ordered: np.ndarray
+    single: np.ndarray
+    footprint: np.ndarray
+
+    @property
+    def G(self) -> int:
+        return len(self.root)
+
+
+def support_groups(w) -> SupportGroups:
+    """The world's :class:`SupportGroups`, cached until the next repack."""
+    found = getattr(w, "_support_groups", None)
+    if found is not None and found.generation == w.generation:
+        return found
+    roots, body_group = np.unique(w.chain_root, return_inverse=True)
+    body_group = body_group.reshape(w.B)
+    G = len(roots)
+    sizes = np.bincount(body_group, minlength=G)
+    lg = body_group[w.limb_body]
+    counts = np.bincount(lg, minlength=G)
+    N = int(counts.max(initial=0))
+    # Limbs of a group by rest angle round their body (the body first, for chains).
+    angle = np.arctan2(w.rest_tip[:, 2], w.rest_tip[:, 0]) if w.L else np.zeros(0)
+    order = np.lexsort((angle, w.limb_body, lg))
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    slot = np.arange(w.L) - start[lg[order]]
+    slots = np.full((G, N), -1, np.int64)
+    slots[lg[order], slot] = order
+    found = SupportGroups(
+        generation=w.generation,
+        body_group=body_group,
+        root=roots.astype(np.int64),
+        slots=slots,
+        ordered=sizes == 1,
+        single=sizes == 1,
+        footprint=w.footprint[roots] if G else np.zeros(0),
+    )
+    w._support_groups = found
+    return found
+
+
+def group_com(w, groups: SupportGroups) -> np.ndarray:
+    """``(G, 3)`` centre of mass of each group: its bodies' ``w.com`` weighted by body plus limb weight."""
+    if groups.G == w.B:  # every body its own group
+        return w.com[groups.root]
+    total = w.body[Weight].value + np.bincount(w.limb_body, weights=w.limb[Weight].value, minlength=w.B)
+    total = np.maximum(total, 1e-12)
+    num = np.zeros((groups.G, 3))
+    np.add.at(num, groups.body_group, w.com * total[:, None])
+    den = np.bincount(groups.body_group, weights=total, minlength=groups.G)
+    return num / den[:, None]
+
+
+def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com_xz: np.ndarray) -> np.ndarray:
+    """Signed margins ``(n,)`` of centres of mass ``com_xz`` ``(n, 2)`` over the planted feet of groups ``g`` ``(n,)``.
+
+    ``planted`` ``(L,)`` bool says which feet count (or ``(n, N)`` per row and slot).
+    """
+    slots = groups.slots[g]
+    valid = slots >= 0
+    s = np.maximum(slots, 0)
+    mask = valid & (planted[s] if planted.ndim == 1 else planted)
+    pts = w.limb[TipConstraint].position[s][..., [0, 2]]
+    return support_margin_ordered(pts, mask, com_xz, groups.ordered[g])
 
 
 class Gait(LocomotionSystem):
@@ -47,10 +149,23 @@ class Gait(LocomotionSystem):
         "Body.stretch_limit",
         "Body.realign_mid_step",
     )
-    writes = ("Transform.position (y)", "Transform.pitch", "Transform.roll", "Transform.rotation", "LocomotionWorld.com")
+    writes = (
+        "Transform.position (y; x, z when shifted over its support)",
+        "Transform.pitch",
+        "Transform.roll",
+        "Transform.rotation",
+        "LocomotionWorld.com",
+        "LocomotionWorld.support_margin",
+    )
+
+    def __init__(self, world) -> None:
+        super().__init__(world)
+        if not hasattr(world, "support_margin"):
+            world.support_margin = np.zeros(world.B)
 
     def run(self, w) -> None:
         if w.B == 0:
+            w.support_margin = np.zeros(0)
             return
         T, P = w.body[Transform], w.body[Body]
         pos, yaw = T.position, T.yaw
@@ -76,6 +191,10 @@ class Gait(LocomotionSystem):
         scale = np.ones(w.B)
         p1 = pos.copy()
         p1[:, 1] = y1
+        shift = self._shift(w, alpha)
+        if shift is not None:
+            p1[:, 0] += shift[:, 0]
+            p1[:, 2] += shift[:, 1]
         R1 = w.body_rotation(yaw, pitch1, roll1)
         if w.L:
             R0 = w.body_rotation(yaw, T.pitch, T.roll)
@@ -89,6 +208,80 @@ class Gait(LocomotionSystem):
         T.roll[:] = np.where(whole, roll1, T.roll + (roll1 - T.roll) * scale)
         pos[:, 1] = np.where(whole, y1, pos[:, 1] + (y1 - pos[:, 1]) * scale)
         T.rotation[:] = R1 if whole.all() else w.body_rotation(yaw, T.pitch, T.roll)
+        if shift is not None:
+            moved = np.where(whole[:, None], shift, shift * scale[:, None])
+            pos[:, 0] = np.where(whole, p1[:, 0], pos[:, 0] + moved[:, 0])
+            pos[:, 2] = np.where(whole, p1[:, 2], pos[:, 2] + moved[:, 1])
+            # The body part of the centre of mass moved with it (the legs follow in IK).
+            share = w.body[Weight].value / np.maximum(
+                w.body[Weight].value + np.bincount(lb, weights=w.limb[Weight].value, minlength=w.B), 1e-12
+            )
+            w.com[:, 0] += moved[:, 0] * share
+            w.com[:, 2] += moved[:, 1] * share
+        self._write_support_margin(w)
+
+    @staticmethod
+    def _shift(w, alpha: np.ndarray) -> np.ndarray | None:
+        """``(B, 2)`` ground-plane shift of bodies swayed over their coming support, or None.
+
+        Stepping leaves ``w.shift_goal`` ``(B, 2)``: where the centre of mass
+        should be for the next limb of the queue to lift (NaN for bodies with
+        nothing to do). The shift eases toward it, at most the body's walking
+        speed, and is shortened where it would take the centre of mass below
+        half the required margin of the feet planted now (unless it raises
+        that margin): the margin is concave along the shift, so interpolating
+        between its ends is safe.
+        """
+        goal = getattr(w, "shift_goal", None)
+        w.shift_goal = None  # this tick's request only
+        if goal is None or goal.shape != (w.B, 2):
+            return None
+        active = np.isfinite(goal[:, 0])
+        if not np.any(active):
+            return None
+        P, M = w.body[Body], w.body[Motion]
+        rows = np.flatnonzero(active)
+        delta = goal[rows] - w.com[rows][:, [0, 2]]
+        # Never back against this tick's motion: holding the body back is Movement's
+        # business (it stops a body whose queue front the gate refused, and then the
+        # shift may go back), and a shift that undid every move would stall the legs.
+        v = M.velocity[rows][:, [0, 2]] * M.speed_scale[rows][:, None]
+        vv = np.maximum((v * v).sum(1), 1e-12)
+        back = np.minimum((delta * v).sum(1), 0.0) / vv
+        delta = delta - back[:, None] * v
+        step = delta * alpha[rows, None]
+        n = np.hypot(step[:, 0], step[:, 1])
+        cap = P.movement_speed[rows] / w.body_weight()[rows] * w.dt
+        step *= np.minimum(1.0, cap / np.maximum(n, 1e-12))[:, None]
+        groups = support_groups(w)
+        g = groups.body_group[rows]
+        root = groups.root[g]
+        speed = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
+        strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
+                                 P.speed_gait[root])
+        need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint[g])
+        com = group_com(w, groups)[g][:, [0, 2]]
+        planted = w.limb[TipConstraint].planted
+        both = group_margin(w, groups, np.concatenate([g, g]), planted, np.concatenate([com, com + step]))
+        m0, m1 = both[: len(rows)], both[len(rows):]
+        part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
+        t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
+        out = np.zeros((w.B, 2))
+        out[rows] = step * t[:, None]
+        return out
+
+    @staticmethod
+    def _write_support_margin(w) -> None:
+        """``w.support_margin`` ``(B,)``: each body's group margin over the feet planted now."""
+        if w.L == 0:
+            w.support_margin = np.full(w.B, -1e9)
+            w.support_margin_generation = w.generation
+            return
+        groups = support_groups(w)
+        g = np.arange(groups.G)
+        m = group_margin(w, groups, g, w.limb[TipConstraint].planted, group_com(w, groups)[:, [0, 2]])
+        w.support_margin = m[groups.body_group]
+        w.support_margin_generation = w.generation
 
     @staticmethod
     def _centre_of_mass(w) -> np.ndarray:

@@ -20,7 +20,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Motion, MovementIntent, Transform
+from components import (
+    AwarenessCircle,
+    Body,
+    Motion,
+    MovementIntent,
+    TipConstraint,
+    Transform,
+)
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
@@ -95,6 +102,7 @@ class Movement(LocomotionSystem):
         est_pos, est_yaw = self._moved(w, pos0, yaw0, d, dyaw)
         est_hips = self._hips(w, est_pos, est_yaw) if w.L else None
         scale = self._reach_scale(w, hips0, est_hips, anchors)
+        scale = np.minimum(scale, self._stability_scale(w, d))
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
         hips1 = self._hips_after(w, est_hips, scale, pos1, yaw1)
         pos1, yaw1, held = self._guard(w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1)
@@ -151,6 +159,67 @@ class Movement(LocomotionSystem):
         chain = np.ones(w.B)
         np.minimum.at(chain, w.chain_root, scale)
         return chain[w.chain_root]
+
+    def _stability_scale(self, w, d) -> np.ndarray:
+        """Per-body fraction ``(B,)`` of this tick's move ``d`` ``(B, 3)`` that keeps the COM over the planted feet.
+
+        Only for ``stable_lift`` bodies with a foot of their support group in
+        the air (the polygon grows again when it lands; a body on all its feet
+        is the stability gate's business), and only as strictly as the gate
+        is at this speed. The margin after the move must stay at least half the
+        gate's required margin; a body whose queue front the gate refused last
+        tick (``TipConstraint.held``) stands still while Gait sways it over the
+        feet that will carry that step. The margin is 1-Lipschitz in the centre of mass,
+        so a group whose last margin (Gait's ``w.support_margin``) exceeds the
+        threshold by the length of the move is not measured; for the rest, the
+        margin of the moved COM is measured, and being concave along the move
+        (the polygon is convex), the linear interpolation between before and
+        after gives a safe fraction. A body already below the threshold may
+        only move where the margin grows. Uniform over a chain (one group).
+        """
+        from ecs_loco.core.schedule import gate_strength, required_margin
+        from systems.gait import group_com, group_margin, support_groups
+
+        out = np.ones(w.B)
+        if w.L == 0:
+            return out
+        P, M = w.body[Body], w.body[Motion]
+        tc = w.limb[TipConstraint]
+        groups = support_groups(w)
+        root = groups.root
+        # Gait's margin of last tick is of this same state (feet, centre of mass) unless the
+        # world was repacked or restored since; then every candidate is measured.
+        m = getattr(w, "support_margin", None)
+        fresh = m is not None and m.shape == (w.B,) and getattr(w, "support_margin_generation", -1) == w.generation
+        m0 = m[root] if fresh else np.full(groups.G, -np.inf)
+        # A limb at the front of its queue that the gate refused last tick counts as lifted.
+        planted = tc.planted & ~tc.held
+        lg = groups.body_group[w.limb_body]
+        in_air = np.bincount(lg, weights=~planted, minlength=groups.G) > 0
+        waits = np.bincount(lg, weights=tc.held, minlength=groups.G) > 0
+        m0 = np.where(waits, -np.inf, m0)
+        speed = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
+        strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
+                                 P.speed_gait[root])
+        need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
+        step = np.hypot(d[root, 0], d[root, 2])
+        check = P.stable_lift[root] & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
+        if not np.any(check):
+            return out
+        g = np.flatnonzero(check)
+        com = group_com(w, groups)[g][:, [0, 2]]
+        both = group_margin(w, groups, np.concatenate([g, g]), planted,
+                            np.concatenate([com, com + d[root[g]][:, [0, 2]]]))
+        m1 = both[len(g):]
+        m0 = both[: len(g)]
+        need = need[g]
+        part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
+        t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
+        # A body whose queue front waits for support stands still while Gait sways it over.
+        t = np.where(waits[g], 0.0, t)
+        scale = np.ones(groups.G)
+        scale[g] = t
+        return scale[groups.body_group]
 
     def _hips_after(self, w, est_hips, scale, pos1, yaw1):
         """Hips of the shortened move: the estimate's wherever a chain moves in full.

@@ -33,11 +33,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Body, Motion, MovementIntent, Target, TipConstraint
+from components import Body, Motion, MovementIntent, Target, TipConstraint, Weight
 from ecs_loco.core.arc import arc_point
 from ecs_loco.core.footing import foothold
+from ecs_loco.core.schedule import (
+    gate_strength,
+    queue_claim,
+    queue_held,
+    required_margin,
+)
+from ecs_loco.core.support import support_margin_ordered
 from ecs_loco.core.vec import norm
 from systems.base import LocomotionSystem
+from systems.gait import group_com, group_margin, support_groups
 from systems.traversability import TRIM, inside_obstacle
 
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
@@ -54,6 +62,12 @@ ARC_SAMPLES = 31
 ARC_CLEARANCE = 0.02
 #: A step's destination is pulled in toward the (predicted) hip to land at most this stretched.
 LANDING_STRETCH = 0.8
+#: A limb the stability gate has held this many nominal step durations lifts anyway (no deadlock).
+STARVE_STEPS = 4.0
+#: When the next lift would leave at most this many feet planted, the body is swayed over them beforehand.
+SWAY_FEET = 3
+#: In such a group (a quadruped's crawl) a leg may step once this fraction of ``step_size`` from its target.
+EARLY_STEP = 0.5
 
 
 class Stepping(LocomotionSystem):
@@ -70,7 +84,7 @@ class Stepping(LocomotionSystem):
         "Weight.value (limb)",
         "Transform (hips)",
     )
-    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed")
+    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed", "LocomotionWorld.shift_goal")
 
     def run(self, w) -> None:
         if w.L == 0:
@@ -94,6 +108,12 @@ class Stepping(LocomotionSystem):
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
         target_gone = norm(hips - tg.position) > w.reach
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
+        early = self._early_trigger(w, dist, step_size)
+        if early is not None:
+            trigger |= early
+        # The front of a queue the gate refused keeps its turn until it lifts (the body
+        # is being held and swayed for it; its target may creep back meanwhile).
+        trigger |= tc.held
         want = planted & tg.grounded & tg.traversable & trigger
 
         # Only limbs that want to step are checked against their conflicts (a few a tick).
@@ -106,8 +126,7 @@ class Stepping(LocomotionSystem):
         cand[idx] = True
         if len(idx):
             b = lb[idx]
-            sprint = w.body[MovementIntent].sprint[b]
-            duration = w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
+            duration = self._step_duration(w, idx, b)
             duration = np.maximum(duration, w.dt)
             M = w.body[Motion]
             lead = M.velocity[b] * M.speed_scale[b][:, None] * duration[:, None]
@@ -131,7 +150,16 @@ class Stepping(LocomotionSystem):
                 ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
             cand[idx[~ok]] = False
             idx, duration, dest = idx[ok], duration[ok], dest[ok]
-        start = cand & ~self._outranked(w, cand, self._claim(dist / step_size, stretch))
+        queued = P.stable_lift[lb]
+        nominal = w.limb_weight() / P.step_speed[lb]
+        claim = queue_claim(self._claim(dist / step_size, stretch), tc.waiting, nominal, queued)
+        start = cand & ~self._outranked(w, cand, claim)
+        w.shift_goal = None
+        tc.held[:] = False
+        if np.any(start & queued):
+            start = self._stability_gate(w, start, planted, claim, idx, duration, dest, nominal)
+        # Seconds each limb has wanted to step and been held (the queue's seniority).
+        tc.waiting[:] = np.where(want & ~start, tc.waiting + w.dt, 0.0)
         if np.any(start):
             chosen = start[idx]
             idx, duration, dest = idx[chosen], duration[chosen], dest[chosen]
@@ -154,6 +182,185 @@ class Stepping(LocomotionSystem):
             landed[idx[done]] = True
         w.lifted = start
         w.landed = landed
+        if np.any(queued):
+            self._sway(w, claim, nominal)
+
+    @staticmethod
+    def _step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last.
+
+        ``limb weight / step_speed``, divided by ``sprint_multiplier`` while
+        sprinting (the thesis's rule, and the rule whenever ``Body.speed_gait``
+        is off).
+        """
+        P = w.body[Body]
+        sprint = w.body[MovementIntent].sprint[b]
+        return w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
+
+    @staticmethod
+    def _stability_gate(w, start, planted, claim, idx, duration, dest, nominal) -> np.ndarray:
+        """``start`` ``(L,)`` less the lifts the feet left planted could not support, and those queued behind them.
+
+        For each limb about to lift in a ``stable_lift`` body, the feet of its
+        support group (see :func:`systems.gait.support_groups`) that stay
+        planted, without it and without every other limb lifting this tick or
+        already in the air, must keep the group's centre of mass inside their
+        polygon by :func:`ecs_loco.core.schedule.required_margin` both now and
+        where the body will have carried it when the step lands (COM plus ground
+        velocity times the step's duration; between the two it stays inside, the
+        polygon being convex). Only these few candidate rows are measured.
+        Leaving more feet down only grows the polygon, so every lift let through
+        stays safe whichever of the others are refused. A refused limb holds back
+        the lower claims of its group (a queue, not a free-for-all), and the
+        front of each group's refused queue asks Gait to shift the body over the
+        feet that will carry it (``w.shift_goal``). A limb held for
+        ``STARVE_STEPS`` nominal step durations lifts regardless: a body that
+        cannot be shifted far enough must still walk.
+        """
+        P, M = w.body[Body], w.body[Motion]
+        lb = w.limb_body
+        tc = w.limb[TipConstraint]
+        rows = np.flatnonzero(start & P.stable_lift[lb])
+        b = lb[rows]
+        groups = support_groups(w)
+        vel = M.velocity[b][:, [0, 2]] * M.speed_scale[b][:, None]
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        strength = gate_strength(
+            speed, P.movement_speed[b] / w.body_weight()[b], P.sprint_multiplier[b], P.speed_gait[b]
+        )
+        g = groups.body_group[b]
+        gated = (strength > 0.0) & (tc.waiting[rows] < STARVE_STEPS * nominal[rows])
+        if not np.any(gated):
+            return start
+        # In claim order within each group: each lift is measured with the lifts
+        # already let through this tick (and every foot in the air) taken away.
+        order = np.lexsort((-claim[rows], g))
+        rows, b, g, gated, vel, strength = rows[order], b[order], g[order], gated[order], vel[order], strength[order]
+        first = np.concatenate([[True], g[1:] != g[:-1]])
+        start_at = np.maximum.accumulate(np.where(first, np.arange(len(g)), 0))
+        rank = np.arange(len(g)) - start_at
+        lifting = ~planted.copy()
+        lifting[rows[~gated]] = True  # starved (or running) lifts go whatever the gate says
+        com_all = group_com(w, groups)[:, [0, 2]]
+        at = np.searchsorted(idx, rows)
+        travel = vel * duration[at][:, None]
+        # The swinging leg carries its share of the mass forward too: its parts' mean
+        # moves by about half its tip's step.
+        wl, wb = w.limb[Weight].value, w.body[Weight].value
+        total = np.bincount(groups.body_group, weights=wb, minlength=groups.G) + np.bincount(
+            groups.body_group[lb], weights=wl, minlength=groups.G)
+        swing = (dest[at] - tc.position[rows])[:, [0, 2]] * (0.5 * wl[rows] / np.maximum(total[g], 1e-12))[:, None]
+        need = required_margin(strength, P.stability_margin[b], groups.footprint[g])
+        blocked = np.zeros(len(rows), bool)
+        stopped = np.zeros(groups.G, bool)
+        for k in range(int(rank.max()) + 1):
+            sel = np.flatnonzero((rank == k) & gated & ~stopped[g])
+            if len(sel) == 0:
+                continue
+            r, gg = rows[sel], g[sel]
+            slots = groups.slots[gg]
+            s = np.maximum(slots, 0)
+            stays = (slots >= 0) & ~lifting[s] & (s != r[:, None])
+            com = com_all[gg]
+            both = group_margin(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
+                                np.concatenate([com, com + travel[sel] + swing[sel]]))
+            refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
+            lifting[r[~refused]] = True
+            blocked[sel[refused]] = True
+            # The first refusal of a group is its queue front: where its centre of mass should go.
+            front = refused & groups.single[gg] & ~stopped[gg]
+            stopped[gg[refused]] = True
+            if np.any(front):
+                f = np.flatnonzero(front)
+                pts = w.limb[TipConstraint].position[s[f]][..., [0, 2]]
+                keep = stays[f]
+                centroid = (pts * keep[..., None]).sum(1) / np.maximum(keep.sum(1), 1)[:, None]
+                if w.shift_goal is None:
+                    w.shift_goal = np.full((w.B, 2), np.nan)
+                w.shift_goal[groups.root[gg[f]]] = centroid - 0.5 * travel[sel[f]]
+                tc.held[r[f]] = True
+        held = queue_held(g, claim[rows], blocked, groups.G)
+        out = start.copy()
+        out[rows[blocked | held]] = False
+        return out
+
+    @staticmethod
+    def _early_trigger(w, dist, step_size) -> np.ndarray | None:
+        """``(L,)`` limbs of small ``stable_lift`` groups past ``EARLY_STEP`` of their step, or None.
+
+        A crawl moves one leg at a time and only while the other three hold
+        the body, so each leg must take its turn when the gate allows it,
+        before it trails so far that the body is held back by it with its
+        centre of mass on the wrong side of the diagonal (then no sway can
+        help: the trailing leg is already at its stretch limit). The gate still
+        decides: an early leg lifts only where the feet left planted hold.
+        """
+        P = w.body[Body]
+        groups = support_groups(w)
+        limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
+        small = (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3) & P.stable_lift[groups.root]
+        if not np.any(small):
+            return None
+        return small[groups.body_group[w.limb_body]] & (dist > EARLY_STEP * step_size)
+
+    @staticmethod
+    def _sway(w, claim, nominal) -> None:
+        """Sway bodies ahead of time over the feet that will carry the next step (a crawl gait).
+
+        For ``stable_lift`` groups of at most ``SWAY_FEET + 1`` limbs (a
+        quadruped: its next step leaves a triangle), the next limb of the queue
+        is the planted one with the highest claim; the feet that will carry it
+        are all the others where they are held or will land (a foot in the air
+        counts at its destination). Where their polygon would not hold the
+        centre of mass by the required margin now and over a nominal step, the
+        goal is its centroid less half the travel. Gait eases toward it without
+        leaving the support of the feet planted now. A goal the gate set this
+        tick is kept.
+        """
+        P, M = w.body[Body], w.body[Motion]
+        groups = support_groups(w)
+        root = groups.root
+        tc = w.limb[TipConstraint]
+        planted = tc.planted
+        limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
+        goal = w.shift_goal
+        free = np.ones(groups.G, bool) if goal is None else ~np.isfinite(goal[root, 0])
+        cand = P.stable_lift[root] & groups.single & free & (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3)
+        if not np.any(cand):
+            return
+        vel = M.velocity[root][:, [0, 2]] * M.speed_scale[root][:, None]
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
+                                 P.speed_gait[root])
+        cand &= strength > 0.0
+        g = np.flatnonzero(cand)
+        slots = groups.slots[g]
+        s = np.maximum(slots, 0)
+        valid = slots >= 0
+        c = np.where(valid & planted[s], claim[s], -np.inf)
+        ok = np.isfinite(c).any(axis=1)
+        g, slots, s, valid, c = g[ok], slots[ok], s[ok], valid[ok], c[ok]
+        if len(g) == 0:
+            return
+        n = np.arange(len(g))
+        nxt = np.argmax(c, axis=1)
+        stays = valid.copy()
+        stays[n, nxt] = False
+        travel = vel[g] * nominal[s[n, nxt]][:, None]
+        com = group_com(w, groups)[g][:, [0, 2]]
+        pts = w.anchors()[s][..., [0, 2]]
+        both = support_margin_ordered(np.concatenate([pts, pts]), np.concatenate([stays, stays]),
+                                      np.concatenate([com, com + travel]), np.concatenate([groups.ordered[g]] * 2))
+        low = np.minimum(both[: len(g)], both[len(g):])
+        need = required_margin(strength[g], P.stability_margin[root[g]], groups.footprint[g])
+        short = low < need
+        if not np.any(short):
+            return
+        centroid = (pts * stays[..., None]).sum(1) / np.maximum(stays.sum(1), 1)[:, None]
+        if goal is None:
+            goal = np.full((w.B, 2), np.nan)
+        goal[root[g[short]]] = (centroid - 0.5 * travel)[short]
+        w.shift_goal = goal
 
     @staticmethod
     def _drop_unsupported(w, tc) -> None:

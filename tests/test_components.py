@@ -60,6 +60,7 @@ BODY_DEFAULTS = {
     "realign_mid_step": False,
     # Beyond the thesis (issue 7): on by default, each one switch away from the thesis's rule.
     "stable_lift": True,
+    "stability_margin": 0.05,
     "speed_gait": True,
     "adaptive_steps": True,
     "multi_joint_ik": True,

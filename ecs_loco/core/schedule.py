@@ -1,0 +1,67 @@
+"""The limb-scheduling queue and the speed rule of the stability gate (numpy only, batched).
+
+Limbs that want to step queue for lift-off. Their claim, highest first, is
+today's claim (an over-stretched leg far on top, then distance to target over
+``step_size``) plus the seconds each has waited, counted in nominal step
+durations: a limb held back for one step's time ranks with one a whole
+``step_size`` farther from its target, so no request waits for ever.
+
+The stability gate asks the feet that stay planted to keep the centre of mass
+inside their polygon by a margin. How strictly, follows the body's speed when
+``Body.speed_gait`` is on: at walking speed or below (``movement_speed / body
+weight``) the gate is static and full; it gives way linearly until sprint speed
+(walking speed times ``sprint_multiplier``), where support is dynamic (a
+running body is held up by its momentum, not by its polygon) and the gate is off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["gate_strength", "queue_claim", "queue_held", "required_margin"]
+
+
+def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
+    """Claims ``(n,)`` with waiting time added where ``queued``.
+
+    ``claim`` ``(n,)`` today's claims, ``waiting`` ``(n,)`` seconds held,
+    ``nominal_duration`` ``(n,)`` seconds (> 0) of one step, ``queued`` ``(n,)``
+    bool: the rows whose body runs the queue (others keep their claim exactly).
+    """
+    return np.where(queued, claim + waiting / nominal_duration, claim)
+
+
+def gate_strength(speed: np.ndarray, walk_speed: np.ndarray, sprint_multiplier: np.ndarray, follows_speed: np.ndarray) -> np.ndarray:
+    """``(B,)`` in [0, 1]: 1 = static stability required, 0 = dynamic support (gate off).
+
+    ``speed`` ``(B,)`` ground speed m/s; ``walk_speed`` ``(B,)`` m/s;
+    ``sprint_multiplier`` ``(B,)`` >= 1; ``follows_speed`` ``(B,)`` bool
+    (``Body.speed_gait``): where False the gate is always full.
+    """
+    span = walk_speed * (sprint_multiplier - 1.0)
+    over = np.where(span > 0.0, (speed - walk_speed) / np.where(span > 0.0, span, 1.0), 0.0)
+    return np.where(follows_speed, 1.0 - np.clip(over, 0.0, 1.0), 1.0)
+
+
+def required_margin(strength: np.ndarray, margin_fraction: np.ndarray, footprint: np.ndarray) -> np.ndarray:
+    """Margin ``(n,)`` metres the feet left planted must keep round the centre of mass.
+
+    ``margin_fraction × footprint`` for a full gate, falling linearly with the
+    gate's ``strength`` to minus that when it is all but off (a fast body may
+    lift with its centre of mass a little outside the polygon).
+    """
+    return margin_fraction * footprint * (2.0 * strength - 1.0)
+
+
+def queue_held(group: np.ndarray, claim: np.ndarray, blocked: np.ndarray, groups: int) -> np.ndarray:
+    """Rows ``(n,)`` that must wait because a blocked row of their group ranks above them.
+
+    ``group`` ``(n,)`` support-group index of each candidate row, ``claim``
+    ``(n,)``, ``blocked`` ``(n,)`` bool: candidates the gate refused. The front
+    of a group's queue that cannot lift holds back the limbs behind it, so the
+    body shifts over for it rather than other legs taking its turn.
+    """
+    top = np.full(groups, -np.inf)
+    if np.any(blocked):
+        np.maximum.at(top, group[blocked], claim[blocked])
+    return ~blocked & (claim < top[group])
