@@ -66,6 +66,8 @@ LANDING_STRETCH = 0.8
 STARVE_STEPS = 4.0
 #: When the next lift would leave at most this many feet planted, the body is swayed over them beforehand.
 SWAY_FEET = 3
+#: A sway aims this many times the required margin clear, so easing toward it gets there.
+SWAY_SLACK = 1.25
 #: In such a group (a quadruped's crawl) a leg may step once this fraction of ``step_size`` from its target.
 EARLY_STEP = 0.5
 
@@ -273,11 +275,11 @@ class Stepping(LocomotionSystem):
             if np.any(front):
                 f = np.flatnonzero(front)
                 pts = w.limb[TipConstraint].position[s[f]][..., [0, 2]]
-                keep = stays[f]
-                centroid = (pts * keep[..., None]).sum(1) / np.maximum(keep.sum(1), 1)[:, None]
                 if w.shift_goal is None:
                     w.shift_goal = np.full((w.B, 2), np.nan)
-                w.shift_goal[groups.root[gg[f]]] = centroid - 0.5 * travel[sel[f]]
+                w.shift_goal[groups.root[gg[f]]] = Stepping._sway_goal(
+                    pts, stays[f], groups.ordered[gg[f]], com[f], travel[sel[f]] + swing[sel[f]], need[sel[f]]
+                )
                 tc.held[r[f]] = True
         held = queue_held(g, claim[rows], blocked, groups.G)
         out = start.copy()
@@ -356,11 +358,32 @@ class Stepping(LocomotionSystem):
         short = low < need
         if not np.any(short):
             return
-        centroid = (pts * stays[..., None]).sum(1) / np.maximum(stays.sum(1), 1)[:, None]
+        k = np.flatnonzero(short)
         if goal is None:
             goal = np.full((w.B, 2), np.nan)
-        goal[root[g[short]]] = (centroid - 0.5 * travel)[short]
+        goal[root[g[k]]] = Stepping._sway_goal(pts[k], stays[k], groups.ordered[g[k]], com[k], travel[k], need[k])
         w.shift_goal = goal
+
+    @staticmethod
+    def _sway_goal(pts, keep, ordered, com, travel, need) -> np.ndarray:
+        """Where ``(n, 2)`` to move the centre of mass so the feet ``keep`` hold it over a step, moving it least.
+
+        The path of the centre of mass over the step, ``com`` to ``com +
+        travel``, is slid toward the centroid of the feet kept just far enough
+        that its middle clears ``need`` plus half the path's length (then the
+        whole path clears ``need``, the margin being 1-Lipschitz). The margin is
+        concave along the slide, so the fraction from the two ends is safe; a
+        shorter sway stretches the legs less than going all the way.
+        """
+        centroid = (pts * keep[..., None]).sum(1) / np.maximum(keep.sum(1), 1)[:, None]
+        mid = com + 0.5 * travel
+        both = support_margin_ordered(np.concatenate([pts, pts]), np.concatenate([keep, keep]),
+                                      np.concatenate([mid, centroid]), np.concatenate([ordered, ordered]))
+        m_mid, m_c = both[: len(com)], both[len(com):]
+        want = SWAY_SLACK * need + 0.5 * np.hypot(travel[:, 0], travel[:, 1])
+        f = np.clip((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)
+        f = np.where(m_c > m_mid, f, 1.0)
+        return com + f[:, None] * (centroid - mid)
 
     @staticmethod
     def _drop_unsupported(w, tc) -> None:
