@@ -41,7 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from components import Body, Limb, Motion, TipConstraint, Transform, Weight
+from components import (
+    Body,
+    Limb,
+    Motion,
+    MovementIntent,
+    TipConstraint,
+    Transform,
+    Weight,
+)
 from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
@@ -50,6 +58,15 @@ from systems.base import LocomotionSystem
 
 #: A pair whose tips are closer than this along the tilt axis says nothing about it (m).
 MIN_SPREAD = 1e-3
+#: A sway over the coming support moves the body at most this many times its walking speed.
+SWAY_SPEED = 2.0
+#: The stability gate holds bodies whose support group has at least this many limbs (lifting
+#: one still leaves four feet, so the gate rarely has to wait and never stalls the walk).
+STATIC_MIN_LIMBS = 5
+#: Quadruped crawl (EXPERIMENTAL, off): gate, sway and hold also for groups of four limbs. On
+#: hills it keeps the margin positive on every tick for mech_spider and alien_crab, but they
+#: then sway nearly in place (about 1 m forward in 10 s instead of 14 m), so it is not used.
+CRAWL = False
 
 
 @dataclass(slots=True, eq=False)
@@ -63,7 +80,9 @@ class SupportGroups:
     each body; ``root`` ``(G,)`` the chain root's body row; ``slots`` ``(G, N)``
     limb rows, -1 padded, counter-clockwise round the body (by rest angle) in
     single-body groups; ``ordered`` ``(G,)`` whether they are; ``single``
-    ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint.
+    ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint;
+    ``static`` ``(G,)`` groups the stability gate holds to static balance (at
+    least ``STATIC_MIN_LIMBS`` limbs; see ``CRAWL`` for four-legged ones).
     """
 
     generation: int
@@ -73,6 +92,7 @@ class SupportGroups:
     ordered: np.ndarray
     single: np.ndarray
     footprint: np.ndarray
+    static: np.ndarray
 
     @property
     def G(self) -> int:
@@ -106,9 +126,22 @@ def support_groups(w) -> SupportGroups:
         ordered=sizes == 1,
         single=sizes == 1,
         footprint=w.footprint[roots] if G else np.zeros(0),
+        static=(counts >= STATIC_MIN_LIMBS) | (CRAWL & (counts >= 4)),
     )
     w._support_groups = found
     return found
+
+
+def asked_speed(w, rows: np.ndarray) -> np.ndarray:
+    """Ground speed ``(n,)`` m/s the intent of bodies ``rows`` asks for (what the stability gate follows).
+
+    ``movement_speed / body weight``, times ``sprint_multiplier`` while
+    sprinting, times the intent's length (at most 1). The intent, not the
+    velocity: a body held back to keep its balance still means to run.
+    """
+    P, I = w.body[Body], w.body[MovementIntent]
+    sprint = np.where(I.sprint[rows], P.sprint_multiplier[rows], 1.0)
+    return P.movement_speed[rows] / w.body_weight()[rows] * sprint * np.minimum(np.hypot(I.forward[rows], I.strafe[rows]), 1.0)
 
 
 def group_com(w, groups: SupportGroups) -> np.ndarray:
@@ -251,12 +284,12 @@ class Gait(LocomotionSystem):
         delta = delta - back[:, None] * v
         step = delta * alpha[rows, None]
         n = np.hypot(step[:, 0], step[:, 1])
-        cap = P.movement_speed[rows] / w.body_weight()[rows] * w.dt
+        cap = SWAY_SPEED * P.movement_speed[rows] / w.body_weight()[rows] * w.dt
         step *= np.minimum(1.0, cap / np.maximum(n, 1e-12))[:, None]
         groups = support_groups(w)
         g = groups.body_group[rows]
         root = groups.root[g]
-        speed = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
+        speed = asked_speed(w, root)
         strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
                                  P.speed_gait[root])
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint[g])

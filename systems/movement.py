@@ -177,13 +177,14 @@ class Movement(LocomotionSystem):
         after gives a safe fraction. A body already below the threshold may
         only move where the margin grows. Uniform over a chain (one group).
         """
+        from ecs_loco.core import schedule
         from ecs_loco.core.schedule import gate_strength, required_margin
-        from systems.gait import group_com, group_margin, support_groups
+        from systems.gait import asked_speed, group_com, group_margin, support_groups
 
         out = np.ones(w.B)
         if w.L == 0:
             return out
-        P, M = w.body[Body], w.body[Motion]
+        P = w.body[Body]
         tc = w.limb[TipConstraint]
         groups = support_groups(w)
         root = groups.root
@@ -198,12 +199,12 @@ class Movement(LocomotionSystem):
         in_air = np.bincount(lg, weights=~planted, minlength=groups.G) > 0
         waits = np.bincount(lg, weights=tc.held, minlength=groups.G) > 0
         m0 = np.where(waits, -np.inf, m0)
-        speed = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
+        speed = asked_speed(w, root)
         strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
                                  P.speed_gait[root])
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
         step = np.hypot(d[root, 0], d[root, 2])
-        check = P.stable_lift[root] & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
+        check = P.stable_lift[root] & groups.static & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
         if not np.any(check):
             return out
         g = np.flatnonzero(check)
@@ -216,7 +217,7 @@ class Movement(LocomotionSystem):
         part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
         # A body whose queue front waits for support stands still while Gait sways it over.
-        t = np.where(waits[g], 0.0, t)
+        t = np.where(waits[g], np.minimum(t, schedule.HOLD_SCALE), t)
         scale = np.ones(groups.G)
         scale[g] = t
         return scale[groups.body_group]

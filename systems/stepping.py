@@ -45,7 +45,7 @@ from ecs_loco.core.schedule import (
 from ecs_loco.core.support import support_margin_ordered
 from ecs_loco.core.vec import norm
 from systems.base import LocomotionSystem
-from systems.gait import group_com, group_margin, support_groups
+from systems.gait import asked_speed, group_com, group_margin, support_groups
 from systems.traversability import TRIM, inside_obstacle
 
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
@@ -67,7 +67,7 @@ STARVE_STEPS = 4.0
 #: When the next lift would leave at most this many feet planted, the body is swayed over them beforehand.
 SWAY_FEET = 3
 #: A sway aims this many times the required margin clear, so easing toward it gets there.
-SWAY_SLACK = 1.25
+SWAY_SLACK = 1.6
 #: In such a group (a quadruped's crawl) a leg may step once this fraction of ``step_size`` from its target.
 EARLY_STEP = 0.5
 
@@ -191,13 +191,36 @@ class Stepping(LocomotionSystem):
     def _step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last.
 
-        ``limb weight / step_speed``, divided by ``sprint_multiplier`` while
-        sprinting (the thesis's rule, and the rule whenever ``Body.speed_gait``
-        is off).
+        Without ``Body.speed_gait`` (the thesis's rule): ``limb weight /
+        step_speed``, divided by ``sprint_multiplier`` while sprinting. With it,
+        the step follows the body's ground speed ``v`` (``Motion.velocity``)
+        continuously instead of the sprint flag: divided by ``sqrt(v / v_walk)``
+        clipped to ``[1, sprint_multiplier]``, ``v_walk = movement_speed / body
+        weight``. Up to walking speed steps keep their duration and the duty
+        factor is high (a slow wave gait: the stance lasts as long as the body
+        takes to cover a step); above it the step rate grows more slowly than
+        the speed, so strides lengthen, the stance shortens relative to the
+        swing and the duty factor falls toward 0.5 at a sprint (a trot for a
+        quadruped, alternating tripods/tetrapods for six or eight legs), while
+        the stability gate gives way to dynamic support
+        (:func:`ecs_loco.core.schedule.gate_strength`). Opposite and neighbour
+        links still never let all of a body's legs be in the air at once.
         """
         P = w.body[Body]
         sprint = w.body[MovementIntent].sprint[b]
-        return w.limb_weight()[idx] / P.step_speed[b] / np.where(sprint, P.sprint_multiplier[b], 1.0)
+        base = w.limb_weight()[idx] / P.step_speed[b]
+        today = base / np.where(sprint, P.sprint_multiplier[b], 1.0)
+        follows = P.speed_gait[b]
+        if not np.any(follows):
+            return today
+        M = w.body[Motion]
+        speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
+        walk = P.movement_speed[b] / w.body_weight()[b]
+        ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
+        # Step rate grows as the square root of speed above walking speed: strides lengthen
+        # and the duty factor falls toward a trot or tripod as the body speeds up.
+        rate = np.clip(np.sqrt(ratio), 1.0, P.sprint_multiplier[b])
+        return np.where(follows, base / rate, today)
 
     @staticmethod
     def _stability_gate(w, start, planted, claim, idx, duration, dest, nominal) -> np.ndarray:
@@ -222,11 +245,11 @@ class Stepping(LocomotionSystem):
         P, M = w.body[Body], w.body[Motion]
         lb = w.limb_body
         tc = w.limb[TipConstraint]
-        rows = np.flatnonzero(start & P.stable_lift[lb])
-        b = lb[rows]
         groups = support_groups(w)
+        rows = np.flatnonzero(start & P.stable_lift[lb] & groups.static[groups.body_group[lb]])
+        b = lb[rows]
         vel = M.velocity[b][:, [0, 2]] * M.speed_scale[b][:, None]
-        speed = np.hypot(vel[:, 0], vel[:, 1])
+        speed = asked_speed(w, b)
         strength = gate_strength(
             speed, P.movement_speed[b] / w.body_weight()[b], P.sprint_multiplier[b], P.speed_gait[b]
         )
@@ -300,7 +323,7 @@ class Stepping(LocomotionSystem):
         P = w.body[Body]
         groups = support_groups(w)
         limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
-        small = (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3) & P.stable_lift[groups.root]
+        small = (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3) & P.stable_lift[groups.root] & groups.static
         if not np.any(small):
             return None
         return small[groups.body_group[w.limb_body]] & (dist > EARLY_STEP * step_size)
@@ -327,11 +350,11 @@ class Stepping(LocomotionSystem):
         limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
         goal = w.shift_goal
         free = np.ones(groups.G, bool) if goal is None else ~np.isfinite(goal[root, 0])
-        cand = P.stable_lift[root] & groups.single & free & (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3)
+        cand = P.stable_lift[root] & groups.static & groups.single & free & (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3)
         if not np.any(cand):
             return
         vel = M.velocity[root][:, [0, 2]] * M.speed_scale[root][:, None]
-        speed = np.hypot(vel[:, 0], vel[:, 1])
+        speed = asked_speed(w, root)
         strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
                                  P.speed_gait[root])
         cand &= strength > 0.0
