@@ -1,0 +1,159 @@
+"""Stability-gated lift-off, the lift-off queue and LocomotionWorld.support_margin (issue 7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from components import Body, TipConstraint, Transform
+from ecs_loco import Simulation, Terrain
+from ecs_loco.core.support import support_margin, support_margin_ordered
+from ecs_loco.scenarios import SCENARIOS
+from systems.gait import group_com, support_groups
+
+
+def _hills_run(creature: str, **params):
+    sc = SCENARIOS["hills"]
+    sim = Simulation(sc.terrain(), seed=0)
+    body = sim.spawn(creature, x=sc.start[0], z=sc.start[1], heading_deg=sc.start[2])
+    if params:
+        sim.set_params(body, **params)
+    sim.drive(body, **sc.drive)
+    sim.run(sc.seconds)
+    return sim, body
+
+
+@pytest.mark.parametrize("creature", ["spider", "centipede"])
+def test_the_stability_margin_stays_positive_on_at_least_99_percent_of_hill_ticks(creature):
+    sim, body = _hills_run(creature)
+    m = sim.metrics(body)
+    assert m["stable_fraction"] >= 0.99
+    assert m["progress_m"] >= 0.8 * m["commanded_m"]
+    assert m["foot_skate_max_m"] == 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="the quadruped crawl (systems.gait.CRAWL) is off: with it the margin "
+                   "stays positive but the body sways nearly in place; measured 0.71 / 0.48 without it")
+@pytest.mark.parametrize("creature", ["mech_spider", "alien_crab"])
+def test_four_legged_creatures_keep_the_margin_positive_on_99_percent_of_hill_ticks(creature):
+    sim, body = _hills_run(creature)
+    assert sim.metrics(body)["stable_fraction"] >= 0.99
+
+
+#: Measured on main before issue 7 (commit f2d6b2e), same run: hills, 4 s, seed 0.
+BEFORE = {
+    "mech_spider": ([0.0, 1.3253246648420134, -3.1570666958610043], -10.688105883557984, 0.7125),
+    "spider": ([0.0, 1.1043353295840173, 1.0189375940127317], 13.383160581780851, 1.0),
+}
+
+
+@pytest.mark.parametrize("creature", list(BEFORE))
+def test_switching_stable_lift_and_speed_gait_off_gives_the_behaviour_from_before_bit_for_bit(creature):
+    sim = Simulation(Terrain.hills(80.0, amplitude=1.5, wavelength=14.0, seed=3), seed=0)
+    body = sim.spawn(creature, x=0.0, z=-8.0)
+    sim.set_params(body, stable_lift=False, speed_gait=False)
+    sim.drive(body, forward=1.0, sprint=(creature == "spider"))
+    sim.run(4.0)
+    w = sim.world
+    position, tips, stable = BEFORE[creature]
+    assert w.body[Transform].position[0].tolist() == position
+    assert float(w.limb[TipConstraint].position.sum()) == tips
+    assert sim.metrics(body)["stable_fraction"] == stable
+
+
+def test_support_margin_is_written_every_tick_for_every_body_and_matches_the_exact_kernel():
+    sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=1), record_metrics=False)
+    ids = [sim.spawn(c, x=x) for c, x in (("spider", -6.0), ("mech_spider", 0.0), ("centipede", 6.0))]
+    for i in ids:
+        sim.drive(i, forward=1.0)
+    w = sim.world
+    for _ in range(40):
+        sim.step(3)
+        assert w.support_margin.shape == (w.B,)
+        assert np.all(np.isfinite(w.support_margin))
+        groups = support_groups(w)
+        tc = w.limb[TipConstraint]
+        slots = groups.slots
+        pts = tc.position[np.maximum(slots, 0)][..., [0, 2]]
+        mask = (slots >= 0) & tc.planted[np.maximum(slots, 0)]
+        exact = support_margin(pts, mask, group_com(w, groups)[:, [0, 2]])
+        np.testing.assert_allclose(w.support_margin, exact[groups.body_group], atol=1e-9)
+    # A centipede's sections share one support polygon: the whole chain's feet.
+    rows = sim.body_rows([ids[2]])
+    chain = w.chain_root[rows[0]]
+    assert len(set(w.support_margin[w.chain_root == chain].tolist())) == 1
+
+
+def test_support_margin_is_empty_in_a_world_without_bodies():
+    sim = Simulation(Terrain.flat(20.0))
+    sim.step(2)
+    assert sim.world.support_margin.shape == (0,)
+
+
+def test_the_ordered_kernel_agrees_with_the_exact_one_on_any_feet():
+    rng = np.random.default_rng(7)
+    for feet, noise in ((8, 0.05), (8, 0.4), (4, 0.1), (6, 1.0), (3, 0.0)):
+        angle = np.linspace(0.0, 2.0 * np.pi, feet, endpoint=False)[None] + rng.normal(0.0, noise, (500, feet))
+        radius = 1.0 + rng.normal(0.0, noise, (500, feet))
+        pts = np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1) * 3.0 + 100.0
+        planted = rng.random((500, feet)) > 0.25
+        com = rng.normal(0.0, 2.0, (500, 2)) + 100.0
+        np.testing.assert_allclose(support_margin_ordered(pts, planted, com), support_margin(pts, planted, com), atol=1e-9)
+        # Not in order (shuffled slots): the kernel notices and falls back.
+        shuffled = pts[:, rng.permutation(feet)]
+        np.testing.assert_allclose(
+            support_margin_ordered(shuffled, planted, com), support_margin(shuffled, planted, com), atol=1e-9
+        )
+
+
+def test_a_limb_held_back_counts_its_waiting_time_and_it_resets_when_it_lifts():
+    sim = Simulation(Terrain.flat(60.0), record_metrics=False)
+    body = sim.spawn("spider")
+    sim.drive(body, forward=1.0, sprint=True)
+    sim.step(1)
+    w = sim.world
+    tc = w.limb[TipConstraint]
+    seen_waiting = False
+    for _ in range(240):
+        before = tc.waiting.copy()
+        sim.step(1)
+        tc = w.limb[TipConstraint]
+        # Only limbs that lifted this tick or stopped wanting go back to 0; the rest count up by dt.
+        grew = np.isclose(tc.waiting, before + w.dt)
+        assert np.all(grew | (tc.waiting == 0.0))
+        assert np.all(tc.waiting[w.lifted] == 0.0)
+        seen_waiting |= bool(np.any(tc.waiting > 0.0))
+    assert seen_waiting, "a sprinting spider's legs queue behind their neighbours"
+
+
+def test_a_spider_with_stable_lift_never_lifts_a_leg_the_other_feet_could_not_spare():
+    # Six legs left (two removed): lifting a leg can now take the centre of mass out.
+    sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=2))
+    body = sim.spawn("spider", z=-10.0)
+    names = [limb.name for limb in sim.limbs(body)]
+    sim.remove_limb(body, names[0])
+    sim.remove_limb(body, names[3])
+    sim.drive(body, forward=1.0)
+    sim.run(8.0)
+    on = sim.metrics(body)
+    sim2 = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=2))
+    body2 = sim2.spawn("spider", z=-10.0)
+    sim2.remove_limb(body2, names[0])
+    sim2.remove_limb(body2, names[3])
+    sim2.set_params(body2, stable_lift=False)
+    sim2.drive(body2, forward=1.0)
+    sim2.run(8.0)
+    off = sim2.metrics(body2)
+    assert on["stable_fraction"] >= off["stable_fraction"]
+    assert on["stable_fraction"] >= 0.99
+    assert on["progress_m"] >= 0.5 * on["commanded_m"]
+
+
+def test_stability_margin_is_a_body_parameter_with_a_checked_range():
+    assert Body().stability_margin == pytest.approx(0.05)
+    with pytest.raises(ValueError, match="stability_margin"):
+        Body(stability_margin=0.9)
+    sim = Simulation(Terrain.flat(20.0))
+    body = sim.spawn("spider")
+    sim.set_params(body, stability_margin=0.1)
+    assert sim.params(body)["stability_margin"] == pytest.approx(0.1)
