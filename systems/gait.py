@@ -53,7 +53,7 @@ from components import (
 from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
-from ecs_loco.core.support import support_margin_ordered
+from ecs_loco.core.support import support_margin
 from systems.base import LocomotionSystem
 
 #: A pair whose tips are closer than this along the tilt axis says nothing about it (m).
@@ -78,8 +78,7 @@ class SupportGroups:
     the chain supports the chain's centre of mass (each section with its own
     two feet would only ever stand on a line). ``body_group`` ``(B,)`` group of
     each body; ``root`` ``(G,)`` the chain root's body row; ``slots`` ``(G, N)``
-    limb rows, -1 padded, counter-clockwise round the body (by rest angle) in
-    single-body groups; ``ordered`` ``(G,)`` whether they are; ``single``
+    limb rows, -1 padded (by rest angle round the body in single-body groups); ``single``
     ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint;
     ``static`` ``(G,)`` groups the stability gate holds to static balance (at
     least ``STATIC_MIN_LIMBS`` limbs; see ``CRAWL`` for four-legged ones).
@@ -89,7 +88,6 @@ class SupportGroups:
     body_group: np.ndarray
     root: np.ndarray
     slots: np.ndarray
-    ordered: np.ndarray
     single: np.ndarray
     footprint: np.ndarray
     static: np.ndarray
@@ -123,7 +121,6 @@ def support_groups(w) -> SupportGroups:
         body_group=body_group,
         root=roots.astype(np.int64),
         slots=slots,
-        ordered=sizes == 1,
         single=sizes == 1,
         footprint=w.footprint[roots] if G else np.zeros(0),
         static=(counts >= STATIC_MIN_LIMBS) | (CRAWL & (counts >= 4)),
@@ -166,7 +163,7 @@ def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, c
     s = np.maximum(slots, 0)
     mask = valid & (planted[s] if planted.ndim == 1 else planted)
     pts = w.limb[TipConstraint].position[s][..., [0, 2]]
-    return support_margin_ordered(pts, mask, com_xz, groups.ordered[g])
+    return support_margin(pts, mask, com_xz)
 
 
 class Gait(LocomotionSystem):

@@ -42,7 +42,7 @@ from ecs_loco.core.schedule import (
     queue_held,
     required_margin,
 )
-from ecs_loco.core.support import support_margin_ordered
+from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import norm
 from systems.base import LocomotionSystem
 from systems.gait import asked_speed, group_com, group_margin, support_groups
@@ -301,7 +301,7 @@ class Stepping(LocomotionSystem):
                 if w.shift_goal is None:
                     w.shift_goal = np.full((w.B, 2), np.nan)
                 w.shift_goal[groups.root[gg[f]]] = Stepping._sway_goal(
-                    pts, stays[f], groups.ordered[gg[f]], com[f], travel[sel[f]] + swing[sel[f]], need[sel[f]]
+                    pts, stays[f], com[f], travel[sel[f]] + swing[sel[f]], need[sel[f]]
                 )
                 tc.held[r[f]] = True
         held = queue_held(g, claim[rows], blocked, groups.G)
@@ -374,8 +374,8 @@ class Stepping(LocomotionSystem):
         travel = vel[g] * nominal[s[n, nxt]][:, None]
         com = group_com(w, groups)[g][:, [0, 2]]
         pts = w.anchors()[s][..., [0, 2]]
-        both = support_margin_ordered(np.concatenate([pts, pts]), np.concatenate([stays, stays]),
-                                      np.concatenate([com, com + travel]), np.concatenate([groups.ordered[g]] * 2))
+        both = support_margin(np.concatenate([pts, pts]), np.concatenate([stays, stays]),
+                              np.concatenate([com, com + travel]))
         low = np.minimum(both[: len(g)], both[len(g):])
         need = required_margin(strength[g], P.stability_margin[root[g]], groups.footprint[g])
         short = low < need
@@ -384,11 +384,11 @@ class Stepping(LocomotionSystem):
         k = np.flatnonzero(short)
         if goal is None:
             goal = np.full((w.B, 2), np.nan)
-        goal[root[g[k]]] = Stepping._sway_goal(pts[k], stays[k], groups.ordered[g[k]], com[k], travel[k], need[k])
+        goal[root[g[k]]] = Stepping._sway_goal(pts[k], stays[k], com[k], travel[k], need[k])
         w.shift_goal = goal
 
     @staticmethod
-    def _sway_goal(pts, keep, ordered, com, travel, need) -> np.ndarray:
+    def _sway_goal(pts, keep, com, travel, need) -> np.ndarray:
         """Where ``(n, 2)`` to move the centre of mass so the feet ``keep`` hold it over a step, moving it least.
 
         The path of the centre of mass over the step, ``com`` to ``com +
@@ -400,8 +400,8 @@ class Stepping(LocomotionSystem):
         """
         centroid = (pts * keep[..., None]).sum(1) / np.maximum(keep.sum(1), 1)[:, None]
         mid = com + 0.5 * travel
-        both = support_margin_ordered(np.concatenate([pts, pts]), np.concatenate([keep, keep]),
-                                      np.concatenate([mid, centroid]), np.concatenate([ordered, ordered]))
+        both = support_margin(np.concatenate([pts, pts]), np.concatenate([keep, keep]),
+                              np.concatenate([mid, centroid]))
         m_mid, m_c = both[: len(com)], both[len(com):]
         want = SWAY_SLACK * need + 0.5 * np.hypot(travel[:, 0], travel[:, 1])
         f = np.clip((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)

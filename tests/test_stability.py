@@ -7,7 +7,7 @@ import pytest
 
 from components import Body, TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
-from ecs_loco.core.support import support_margin, support_margin_ordered
+from ecs_loco.core.support import support_margin
 from ecs_loco.scenarios import SCENARIOS
 from systems.gait import group_com, support_groups
 
@@ -88,22 +88,6 @@ def test_support_margin_is_empty_in_a_world_without_bodies():
     sim = Simulation(Terrain.flat(20.0))
     sim.step(2)
     assert sim.world.support_margin.shape == (0,)
-
-
-def test_the_ordered_kernel_agrees_with_the_exact_one_on_any_feet():
-    rng = np.random.default_rng(7)
-    for feet, noise in ((8, 0.05), (8, 0.4), (4, 0.1), (6, 1.0), (3, 0.0)):
-        angle = np.linspace(0.0, 2.0 * np.pi, feet, endpoint=False)[None] + rng.normal(0.0, noise, (500, feet))
-        radius = 1.0 + rng.normal(0.0, noise, (500, feet))
-        pts = np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1) * 3.0 + 100.0
-        planted = rng.random((500, feet)) > 0.25
-        com = rng.normal(0.0, 2.0, (500, 2)) + 100.0
-        np.testing.assert_allclose(support_margin_ordered(pts, planted, com), support_margin(pts, planted, com), atol=1e-9)
-        # Not in order (shuffled slots): the kernel notices and falls back.
-        shuffled = pts[:, rng.permutation(feet)]
-        np.testing.assert_allclose(
-            support_margin_ordered(shuffled, planted, com), support_margin(shuffled, planted, com), atol=1e-9
-        )
 
 
 def test_a_limb_held_back_counts_its_waiting_time_and_it_resets_when_it_lifts():

@@ -60,7 +60,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["NO_SUPPORT", "REL_EPS", "support_margin", "support_margin_ordered"]
+__all__ = ["NO_SUPPORT", "REL_EPS", "support_margin"]
 
 #: Margin of a creature with no planted foot, in metres. A large finite
 #: negative number rather than ``-inf`` so that sums, means and comparisons
@@ -299,82 +299,3 @@ def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.
     if far_any:
         margin = np.where(far, far_margin, margin)
     return margin
-
-
-def support_margin_ordered(points: Any, planted: Any, com: Any, ordered: Any = True) -> np.ndarray:
-    """:func:`support_margin` of feet listed in counter-clockwise order around the body; the same result, faster.
-
-    Parameters are those of :func:`support_margin`, plus ``ordered`` ``(B,)``
-    bool (or one bool): True where a row's ``N`` slots go counter-clockwise
-    round the body in the ground plane ``(x, z)`` (by increasing
-    ``atan2(z, x)`` of the rest feet, say). A creature's legs keep that order
-    while it walks, so the polygon of its planted feet taken in slot order is
-    usually already their convex hull. For such a row the kernel only checks
-    that (every planted foot on the inner side of every edge of that polygon,
-    to the tolerance of :func:`support_margin`) and measures the centre of mass
-    against those edges: ``O(N^2)`` work instead of ``O(N^3)``. Rows that are
-    not ordered, have fewer than three planted feet, or whose polygon in slot
-    order is not convex (a foot tucked in) fall back to :func:`support_margin`,
-    so the result is the exact margin either way (up to the tolerance).
-
-    Returns ``(B,)`` float64 metres, as :func:`support_margin`.
-    """
-    pts, mask, c = _validate(points, planted, com)
-    batch = mask.shape[0]
-    order_ok = np.broadcast_to(np.asarray(ordered, dtype=bool), (batch,))
-    count = mask.sum(axis=1)
-    fast = order_ok & (count >= 3)
-    out = np.empty(batch)
-    if np.any(fast):
-        rows = np.flatnonzero(fast)
-        margin, convex = _ordered_margin(pts[rows], mask[rows], c[rows])
-        out[rows] = margin
-        fast[rows[~convex]] = False
-    slow = ~fast
-    if np.any(slow):
-        rows = np.flatnonzero(slow)
-        out[rows] = support_margin(pts[rows], mask[rows], c[rows])
-    return out
-
-
-def _ordered_margin(pts: np.ndarray, mask: np.ndarray, com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Margins ``(n,)`` of rows with at least three planted feet in CCW slot order, and whether each row was convex.
-
-    The polygon of the planted feet in slot order is their convex hull exactly
-    when it turns left (or goes straight) at every foot and turns once round
-    in all: ``O(N)`` tests instead of comparing every foot with every edge.
-    """
-    n, feet = mask.shape
-    # Next planted slot after each slot, cyclically: a reversed running minimum over the doubled row.
-    k = np.arange(2 * feet)
-    nxt = np.where(np.concatenate([mask, mask], axis=1), k, 4 * feet)
-    nxt = np.minimum.accumulate(nxt[:, ::-1], axis=1)[:, ::-1]
-    after = nxt[:, 1:feet + 1] % feet  # (n, N)
-    ar = np.arange(n)[:, None]
-    # Relative to the COM, so the margin is the distance of the origin to the edges;
-    # an unplanted slot takes the place of the next planted foot (a zero edge, ignored).
-    src = np.where(mask, np.arange(feet), after)
-    p = pts[ar, src] - com[:, None, :]
-    if not np.isfinite(p).all():
-        raise ValueError("points must be finite where planted is True")
-    e = p[ar, after] - p  # (n, N, 2) edge from each planted foot to the next
-    ex, ez = e[..., 0], e[..., 1]
-    length = np.hypot(ex, ez)
-    spread = np.maximum(np.ptp(p[..., 0], axis=1), np.ptp(p[..., 1], axis=1))
-    tol = REL_EPS * spread
-    short = mask & (length <= tol[:, None])
-    # Turning angle at the end of each edge, between it and the next planted foot's edge.
-    fx, fz = ex[ar, after], ez[ar, after]
-    turn = np.arctan2(ex * fz - ez * fx, ex * fx + ez * fz)
-    turn = np.where(mask, turn, 0.0)
-    convex = ~short.any(axis=1) & (turn >= -1e-9).all(axis=1) & (np.abs(turn.sum(axis=1) - 2.0 * np.pi) < 1e-6)
-    safe = np.where(mask & ~short, length, 1.0)
-    px, pz = p[..., 0], p[..., 1]
-    # Signed distance of the COM (the origin) left of each edge line.
-    left = (ez * px - ex * pz) / safe
-    inner = np.where(mask, left, np.inf).min(axis=1)
-    # Outside: the distance to the nearest edge segment.
-    t = np.clip(-(px * ex + pz * ez) / (safe * safe), 0.0, 1.0)
-    seg = np.where(mask, np.hypot(px + t * ex, pz + t * ez), np.inf).min(axis=1)
-    margin = np.where(inner > 0.0, inner, -seg)
-    return margin, convex
