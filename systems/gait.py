@@ -60,9 +60,11 @@ from systems.base import LocomotionSystem
 MIN_SPREAD = 1e-3
 #: A sway over the coming support moves the body at most this many times its walking speed.
 SWAY_SPEED = 2.0
-#: The stability gate holds bodies whose support group has at least this many limbs (lifting
-#: one still leaves four feet, so the gate rarely has to wait and never stalls the walk).
-STATIC_MIN_LIMBS = 5
+#: The stability gate holds bodies whose support group has at least this many limbs: eight
+#: legs (or a chain) leave enough feet down that it rarely waits. With six (a hexapod on
+#: gentle hills: stable ticks 0.921 -> 0.996) it costs 15 % of the distance, so six-legged
+#: bodies are not gated by default; lower this to gate them.
+STATIC_MIN_LIMBS = 7
 #: Quadruped crawl (EXPERIMENTAL, off): gate, sway and hold also for groups of four limbs. On
 #: hills it keeps the margin positive on every tick for mech_spider and alien_crab, but they
 #: then sway nearly in place (about 1 m forward in 10 s instead of 14 m), so it is not used.

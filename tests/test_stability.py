@@ -9,6 +9,7 @@ from components import Body, TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
 from ecs_loco.scenarios import SCENARIOS
+from systems import gait
 from systems.gait import group_com, support_groups
 
 
@@ -110,8 +111,10 @@ def test_a_limb_held_back_counts_its_waiting_time_and_it_resets_when_it_lifts():
     assert seen_waiting, "a sprinting spider's legs queue behind their neighbours"
 
 
-def test_a_spider_with_stable_lift_never_lifts_a_leg_the_other_feet_could_not_spare():
+def test_a_spider_with_stable_lift_never_lifts_a_leg_the_other_feet_could_not_spare(monkeypatch):
     # Six legs left (two removed): lifting a leg can now take the centre of mass out.
+    # (Six-legged bodies are gated only when asked: see systems.gait.STATIC_MIN_LIMBS.)
+    monkeypatch.setattr(gait, "STATIC_MIN_LIMBS", 5)
     sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=2))
     body = sim.spawn("spider", z=-10.0)
     names = [limb.name for limb in sim.limbs(body)]
