@@ -70,6 +70,8 @@ SWAY_FEET = 3
 SWAY_SLACK = 1.6
 #: In such a group (a quadruped's crawl) a leg may step once this fraction of ``step_size`` from its target.
 EARLY_STEP = 0.5
+#: Above walking speed the step rate grows as speed to this power (1: the thesis's sprint rate).
+RATE_EXPONENT = 0.5
 
 
 class Stepping(LocomotionSystem):
@@ -194,9 +196,10 @@ class Stepping(LocomotionSystem):
         Without ``Body.speed_gait`` (the thesis's rule): ``limb weight /
         step_speed``, divided by ``sprint_multiplier`` while sprinting. With it,
         the step follows the body's ground speed ``v`` (``Motion.velocity``)
-        continuously instead of the sprint flag: divided by ``sqrt(v / v_walk)``
-        clipped to ``[1, sprint_multiplier]``, ``v_walk = movement_speed / body
-        weight``. Up to walking speed steps keep their duration and the duty
+        continuously instead of the sprint flag: divided by ``(v / v_walk) **
+        RATE_EXPONENT`` (a square root; 1 for the sections of a chain, which are
+        dragged after their leader) clipped to ``[1, sprint_multiplier]``,
+        ``v_walk = movement_speed / body weight``. Up to walking speed steps keep their duration and the duty
         factor is high (a slow wave gait: the stance lasts as long as the body
         takes to cover a step); above it the step rate grows more slowly than
         the speed, so strides lengthen, the stance shortens relative to the
@@ -219,7 +222,11 @@ class Stepping(LocomotionSystem):
         ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
         # Step rate grows as the square root of speed above walking speed: strides lengthen
         # and the duty factor falls toward a trot or tripod as the body speeds up.
-        rate = np.clip(np.sqrt(ratio), 1.0, P.sprint_multiplier[b])
+        # A chain's sections are dragged after their leader and cannot take longer strides
+        # without falling behind it: they keep the step rate in proportion to speed.
+        groups = support_groups(w)
+        power = np.where(groups.single[groups.body_group[b]], RATE_EXPONENT, 1.0)
+        rate = np.clip(ratio**power, 1.0, P.sprint_multiplier[b])
         return np.where(follows, base / rate, today)
 
     @staticmethod
