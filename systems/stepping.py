@@ -27,6 +27,20 @@ depend on the frame rate.
 
 A planted tip left in the air (a creature teleported above the ground) is let
 go and falls straight onto the ground under it, whatever its links.
+
+Beyond the thesis (issue 7):
+
+- The lift-off queue (``Body.stable_lift``): a limb's claim adds the seconds it
+  has waited (``TipConstraint.waiting``) in nominal step durations, under the
+  over-stretched-first rule. The stability gate (:meth:`Stepping._stability_gate`)
+  measures only the limbs about to lift: in claim order, the feet of the
+  body's support group that stay planted must hold the centre of mass by the
+  required margin now and at the end of the step; a refused limb holds back the
+  lower claims of its group, becomes the group's queue front
+  (``TipConstraint.held``: Movement holds the body, Gait sways it over the
+  coming support) and lifts regardless after ``STARVE_STEPS`` nominal steps.
+  Gated are support groups of at least ``systems.gait.STATIC_MIN_LIMBS`` limbs.
+- Speed gait (``Body.speed_gait``): :meth:`Stepping._step_duration`.
 """
 
 from __future__ import annotations
@@ -114,10 +128,9 @@ class Stepping(LocomotionSystem):
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
         early = self._early_trigger(w, dist, step_size)
         if early is not None:
-            trigger |= early
-        # The front of a queue the gate refused keeps its turn until it lifts (the body
-        # is being held and swayed for it; its target may creep back meanwhile).
-        trigger |= tc.held
+            # In a crawl the front of a queue the gate refused keeps its turn until it
+            # lifts (the body is held and swayed for it; its target may creep back).
+            trigger |= early | (tc.held & (dist > 0.5 * EARLY_STEP * step_size))
         want = planted & tg.grounded & tg.traversable & trigger
 
         # Only limbs that want to step are checked against their conflicts (a few a tick).
