@@ -245,7 +245,7 @@ def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
 
 def test_step_duration_is_limb_weight_over_step_speed_and_sprint_makes_it_shorter():
     sim, body = walking()
-    sim.set_params(body, step_speed=4.0, limb_weight=1.0)
+    sim.set_params(body, step_speed=4.0, limb_weight=1.0, speed_gait=False)  # the thesis rule (speed gait: test_speed_gait.py)
     sim.step(120)
     w = sim.world
     durations = []
