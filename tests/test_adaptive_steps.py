@@ -12,7 +12,7 @@ from components import TipConstraint, Transform
 from ecs_loco import Terrain
 from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.course import build_section
-from ecs_loco.creatures import reference_creature
+from ecs_loco.creatures import THESIS_RULES, reference_creature
 from ecs_loco.simulation import Simulation
 from systems.stepping import (
     ARC_CLEARANCE,
@@ -31,11 +31,11 @@ BEFORE_ISSUE_7 = {
 }
 
 
-def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0):
+def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0, params=None):
     """Walk ``creature`` forward; returns (sim, id, steps) with every step's lift-off recorded."""
     sim = Simulation(terrain)
     c = sim.spawn(creature, x=x, z=z)
-    sim.set_params(c, adaptive_steps=adaptive)
+    sim.set_params(c, **(params or {"adaptive_steps": adaptive}))
     sim.drive(c, forward=forward)
     w = sim.world
     steps = []
@@ -51,9 +51,9 @@ def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0):
 
 
 @pytest.mark.parametrize("creature", ["spider", "centipede"])
-def test_with_adaptive_steps_off_a_walk_is_what_it_was_before_issue_7(creature):
+def test_with_every_issue_7_switch_off_a_walk_is_what_it_was_before_issue_7(creature):
     sec = build_section("steps", reference_creature(creature))
-    sim, _, _, _ = walk(sec.terrain, creature, 5.0, x=sec.start[0], z=sec.start[1], adaptive=False)
+    sim, _, _, _ = walk(sec.terrain, creature, 5.0, x=sec.start[0], z=sec.start[1], params=THESIS_RULES)
     w = sim.world
     got = (float(w.limb[TipConstraint].position.sum()), float(w.body[Transform].position.sum()))
     assert got == BEFORE_ISSUE_7[creature]
