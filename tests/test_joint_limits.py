@@ -21,6 +21,7 @@ from ecs_loco.core.limits import (
     validate_limits,
 )
 from ecs_loco.creatures import reference_creature
+from systems.ik import IK
 
 try:
     from scalar_ik import (
@@ -260,7 +261,7 @@ def _pull_feet(sim, toward_hip):
     hips = w.hips()
     tc.position[:] = hips + (tc.position - hips) * toward_hip
     with sim._active():
-        sim.systems[-2].process()
+        next(s for s in sim.systems if isinstance(s, IK)).process()
 
 
 def test_a_tight_knee_range_keeps_the_two_bone_knee_inside_it():
@@ -302,7 +303,7 @@ def test_the_root_cone_keeps_the_first_bone_near_its_rest_direction():
 
     w.body[Transform].position[0, 1] += 3.0  # feet far below: legs would point straight down
     with sim._active():
-        sim.systems[-2].process()
+        next(s for s in sim.systems if isinstance(s, IK)).process()
     limb = w.limb[Limb]
     R = w.body[Transform].rotation[0]
     rest_dir = (w.rest_mid - w.rest_root) @ R.T

@@ -8,6 +8,7 @@ import pytest
 from components import Body, TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
+from ecs_loco.creatures import THESIS_RULES
 from ecs_loco.scenarios import SCENARIOS
 from systems import gait
 from systems.gait import group_com, support_groups
@@ -49,10 +50,10 @@ BEFORE = {
 
 
 @pytest.mark.parametrize("creature", list(BEFORE))
-def test_switching_stable_lift_and_speed_gait_off_gives_the_behaviour_from_before_bit_for_bit(creature):
+def test_switching_the_issue_7_behaviours_off_gives_the_behaviour_from_before_bit_for_bit(creature):
     sim = Simulation(Terrain.hills(80.0, amplitude=1.5, wavelength=14.0, seed=3), seed=0)
     body = sim.spawn(creature, x=0.0, z=-8.0)
-    sim.set_params(body, stable_lift=False, speed_gait=False)
+    sim.set_params(body, **THESIS_RULES)
     sim.drive(body, forward=1.0, sprint=(creature == "spider"))
     sim.run(4.0)
     w = sim.world
