@@ -12,9 +12,11 @@ A planted limb starts a step when all of these hold:
   leg first, then the one farther from its target; ties go to the lower
   row). The rule holds for every creature, built in code or set up automatically.
 
-At lift-off the destination is fixed: the target plus the body's ground
-velocity times the step's duration (where the target will be when the foot
-lands), pulled in toward where the hip will be so the leg lands at most
+At lift-off the destination is fixed: where the target will be when the foot
+lands (the body turned about its origin by its yaw rate over the step's
+duration while it travels at its ground velocity; a turning foot lands a little
+short along the turn, see :meth:`Stepping._landing`), pulled in toward where
+the hip will be so the leg lands at most
 ``LANDING_STRETCH`` of its reach (a step that lands out of reach would have
 to be taken again at once), and cast onto the ground. The tip then follows the arc
 ``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
@@ -22,7 +24,8 @@ destination when ``s`` reaches 1; ``h`` is the step height, raised at lift-off
 where the ground between the ends would cut through the arc (a riser, a crest).
 A step lasts ``limb weight / step_speed`` seconds, divided by
 ``sprint_multiplier`` while sprinting: sprinting makes steps faster, never
-slower. Steps advance by the fixed tick, so where a foot lands does not
+slower (with ``Body.speed_gait`` the rate follows speed instead:
+:meth:`Stepping._step_duration`). Steps advance by the fixed tick, so where a foot lands does not
 depend on the frame rate.
 
 A planted tip left in the air (a creature teleported above the ground) is let
