@@ -27,7 +27,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature("stable_lift", "F1", "lift", "stable lift-off",
             ("A leg lifts only if the feet left planted keep the centre of mass inside their",
              "support polygon by a margin; waiting legs queue, longest-waiting first.",
-             "Look: support view (9) stays green, amber ticks mark held legs; off, it turns red.")),
+             "Look: support view (9), amber ticks mark held legs (gated: 7+ legs, not yet 4).")),
     Feature("speed_gait", "F2", "gait", "speed-aware gait",
             ("Duty factor and step timing follow the speed: a slow walk keeps most feet down,",
              "a sprint (Shift) turns into a trot-like or tripod-like rhythm without legs syncing.",
@@ -43,12 +43,12 @@ FEATURES: tuple[Feature, ...] = (
     Feature("joint_limits", "F5", "limits", "joint limits",
             ("Every solver keeps each joint within its hinge range or cone, so knees never",
              "fold backwards and hips never swing through the body.",
-             "Look: walk over the bumpy field or up the 25 degree slope; off, knees can invert.")),
+             "Look: knees within range; the defaults are generous, ordinary walking never nears them.")),
 )
 
 #: Behaviours without a switch, and the demo's own visual aids (title, lines).
 NOTES: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("turning in place", ("Q / E without W: the feet are re-seated around the pivot, legs never cross.",)),
+    ("turning in place", ("Q / E without W: the feet are re-seated around the pivot, without stutter.",)),
     ("footstep dust (G)", ("A puff where each foot lands: the footstep events a game can listen to.",)),
 )
 
