@@ -338,8 +338,9 @@ def test_without_a_world_margin_the_support_view_computes_one_per_creature(level
     world = _support_world(level)
     try:
         w, plan = world.sim.world, world.plan()
-        if hasattr(w, "support_margin"):
-            pytest.skip("the locomotion world computes support_margin itself (gait7 merged)")
+        # Gait writes the margin every tick; a world without it (a game's own Gait) takes the fallback.
+        world_margin = np.array(w.support_margin)
+        del w.support_margin
         slots = plan.foot_slots
         valid = (slots >= 0) & w.limb[TipConstraint].planted[np.maximum(slots, 0)]
         feet = w.joints[np.arange(w.L), plan.tip_index][np.maximum(slots, 0)]
@@ -347,6 +348,8 @@ def test_without_a_world_margin_the_support_view_computes_one_per_creature(level
         assert np.allclose(com, w.com[plan.creature_head])  # one-section spiders: the body's own COM
         m = support_margin(feet[..., [0, 2]], valid, com[:, [0, 2]])
         assert np.allclose(debug.support_margins(w, plan, feet, valid, com), m)
+        # The fallback measures what Gait measures: the planted drawn tips are the anchors, bit for bit.
+        assert np.allclose(m, world_margin[plan.creature_head])
         _, _, cross = _hull_colours(w, plan)
         assert np.all(cross[0::4] == debug.margin_colours(m))
     finally:
