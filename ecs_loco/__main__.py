@@ -47,21 +47,34 @@ COLUMNS = [
 ]
 
 
-def walk(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ecs_loco", description=__doc__.split("\n\n")[0])
+def _parse(prog: str, description: str, which: str, names, argv) -> argparse.Namespace:
+    """The options the walk and the course share, plus ``which`` (``--scenario`` / ``--section``) from ``names``."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
     parser.add_argument("--creature", choices=list(REFERENCE_CREATURES), action="append", help="only these creatures")
-    parser.add_argument("--scenario", choices=list(SCENARIOS), action="append", help="only these scenarios")
+    parser.add_argument(which, choices=list(names), action="append", help=f"only these {which[2:]}s")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
     parser.add_argument("--thesis", action="store_true",
                         help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
                              "multi-joint IK, joint limits)")
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
+
+
+def _header(columns) -> str:
+    """Column titles padded and aligned like the values their formats print."""
+    out = []
+    for _, title, fmt in columns:
+        width = re.match(r"[<>]?(\d+)", fmt.split(":")[1]).group(1)
+        out.append(f"{title:<{width}}" if "<" in fmt else f"{title:>{width}}")
+    return " ".join(out)
+
+
+def walk(argv: list[str] | None = None) -> int:
+    args = _parse("python -m ecs_loco", __doc__.split("\n\n")[0], "--scenario", SCENARIOS, argv)
     params = THESIS_RULES if args.thesis else None
     creatures = args.creature or list(REFERENCE_CREATURES)
     scenarios = args.scenario or list(SCENARIOS)
-    print(" ".join(fmt.replace("d}", "}").replace(".2f", "").replace(".3f", "").replace(".4f", "").format(title)
-                   for _, title, fmt in COLUMNS))
+    print(_header(COLUMNS), flush=True)
     rows = []
     t0 = time.perf_counter()
     for name in creatures:
@@ -95,23 +108,11 @@ def course(argv: list[str] | None = None) -> int:
     """``python -m ecs_loco course``: every reference creature autopiloted through the obstacle course."""
     from ecs_loco.course import SECTIONS, run_section
 
-    parser = argparse.ArgumentParser(prog="python -m ecs_loco course", description=course.__doc__)
-    parser.add_argument("--creature", choices=list(REFERENCE_CREATURES), action="append", help="only these creatures")
-    parser.add_argument("--section", choices=list(SECTIONS), action="append", help="only these sections")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
-    parser.add_argument("--thesis", action="store_true",
-                        help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
-                             "multi-joint IK, joint limits)")
-    args = parser.parse_args(argv)
+    args = _parse("python -m ecs_loco course", course.__doc__, "--section", SECTIONS, argv)
     params = THESIS_RULES if args.thesis else None
     creatures = args.creature or list(REFERENCE_CREATURES)
     sections = args.section or list(SECTIONS)
-    header = []
-    for _, title, fmt in COURSE_COLUMNS:
-        width = re.match(r"[<>]?(\d+)", fmt.split(":")[1]).group(1)
-        header.append(f"{title:<{width}}" if "<" in fmt else f"{title:>{width}}")
-    print(" ".join(header), flush=True)
+    print(_header(COURSE_COLUMNS), flush=True)
     rows = []
     total = len(creatures) * len(sections)
     t0 = time.perf_counter()
