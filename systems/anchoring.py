@@ -28,6 +28,8 @@ one limb in EDGE_EVERY each tick, in turn.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from components import Body, Motion, MovementIntent, Target, Transform
@@ -47,12 +49,12 @@ FALLBACK_SAMPLES = 8
 #: The lead stops where a target would be farther than this fraction of the leg's reach from the hip.
 LEAD_STRETCH = 0.85
 
-#: While turning at the full rate, a swing covers this fraction of a step of arc about the pivot...
-TURN_SWING = 0.5
-#: ...and the target leads the rest position by this fraction of a step of arc (centres the range).
-TURN_LEAD = 1.0 - 0.5 * TURN_SWING
-#: The turn's lead and set-back reach their full size from this fraction of the full turn rate.
-TURN_SATURATION = 0.2
+#: Walking and turning at once, the lead is at most this fraction of a step (of arc, for the turn's part).
+TURN_LEAD = 0.75
+#: A turning foot lands at most this fraction of the angle to its nearest neighbour ahead of its rest...
+TURN_LAND_SPACING = 0.3
+#: ...and at most this fraction of a step of arc ahead (legs with no neighbour on their body).
+TURN_LAND_ARC = 0.25
 
 #: The edge term of one limb in this many is refreshed each tick.
 EDGE_EVERY = 12
@@ -92,7 +94,15 @@ class Anchoring(LocomotionSystem):
         hips = w.hips()
         base = np.stack([x0, tg.position[:, 1], z0], axis=-1)
         if np.any(M.yaw_rate != 0.0):
-            lead = self._turn_lead(w, base, lead)
+            # Turning in place, the gait pattern's fore-aft stagger would push neighbouring
+            # feet together on one side of the body: it fades with the turn's share.
+            share = turn_share(w)
+            fade = np.abs(share)
+            d = tg.displacement
+            base[:, 0] -= fade * (c * d[:, 0] + s * d[:, 2])
+            base[:, 2] -= fade * (-s * d[:, 0] + c * d[:, 2])
+            x0, z0 = base[:, 0], base[:, 2]
+            lead = self._turn_lead(w, base, lead, share)
         # No further than keeps the target in easy reach of the hip (long steps on short legs).
         k = max_fraction_within(base, base + lead, hips, LEAD_STRETCH * w.reach)
         x = x0 + k * lead[:, 0]
@@ -110,16 +120,17 @@ class Anchoring(LocomotionSystem):
         self._score(w, tg, hips, normal_y, fallback)
 
     @staticmethod
-    def _turn_lead(w, base, lead):
-        """Leads ``(L, 3)`` with the turn added: targets turned ahead about the body origin (see the module doc)."""
+    def _turn_lead(w, base, lead, share):
+        """Leads ``(L, 3)`` with the turn added: targets turned ahead about the body origin (see the module doc).
+
+        ``share`` ``(L,)`` is :func:`turn_share`; the turn's part of the lead is
+        ``share`` times :func:`landing_lead` of angle about the pivot.
+        """
         T, P = w.body[Transform], w.body[Body]
         lb = w.limb_body
         arc = TURN_LEAD * P.step_size[lb]
         pivot = T.position[lb]
-        radius = np.hypot(base[:, 0] - pivot[:, 0], base[:, 2] - pivot[:, 2])
-        # TURN_LEAD of a step of arc for a pure turn; a target near the pivot turns at most a radian.
-        angle = turn_share(w, lb, base) * arc / np.maximum(radius, arc)
-        total = lead + (turned(base, pivot, angle) - base)
+        total = lead + (turned(base, pivot, share * landing_lead(w)) - base)
         total[:, 1] = 0.0
         size = np.hypot(total[:, 0], total[:, 2])
         return total * np.minimum(1.0, arc / np.maximum(size, 1e-12))[:, None]
@@ -162,34 +173,75 @@ class Anchoring(LocomotionSystem):
         return x, y, z, hit
 
 
-def turn_share(w, bodies, points) -> np.ndarray:
-    """``(n,)`` signed share of the turn in the motion of points ``(n, 3)`` carried by ``bodies`` ``(n,)``.
+class TurnGeometry(NamedTuple):
+    """Per-limb rest layout about each body's pivot, for turning (see :func:`turn_geometry`).
 
-    The point's speed about the pivot over its speed about the pivot plus the
-    body's ground speed (1 turning in place, 0 walking straight), times the
-    yaw rate's fraction of TURN_SATURATION of the full turn rate (capped at
-    1), signed as the yaw rate: the turn's lead and set-back then hold their
-    full size at any real turning rate and vanish on a straight walk or a
-    creature barely turning. Rates are after Movement's slow-down.
+    ``radius`` ``(L,)`` m: the rest tip's distance from the body origin on the
+    ground plane; ``spacing`` ``(L,)`` rad: the angle about the body origin from
+    the rest tip to the nearest same-body neighbour's (inf without one);
+    ``duration`` ``(L,)`` s: the nominal step duration (limb weight /
+    step_speed); ``body_spacing`` ``(B,)``: the tightest ``spacing`` of each body.
     """
-    P, M, T = w.body[Body], w.body[Motion], w.body[Transform]
-    omega = M.yaw_rate[bodies] * M.speed_scale[bodies]
-    v = np.hypot(M.velocity[bodies, 0], M.velocity[bodies, 2]) * M.speed_scale[bodies]
-    r = np.hypot(points[:, 0] - T.position[bodies, 0], points[:, 2] - T.position[bodies, 2])
-    tangential = np.abs(omega) * r
-    share = tangential / np.maximum(tangential + v, 1e-12)
-    sat = TURN_SATURATION * np.radians(P.turn_rate_deg[bodies])
-    strength = np.where(sat > 1e-12, np.minimum(np.abs(omega) / np.maximum(sat, 1e-12), 1.0), 0.0)
-    return np.sign(omega) * share * strength
+
+    radius: np.ndarray
+    spacing: np.ndarray
+    duration: np.ndarray
+    body_spacing: np.ndarray
 
 
-def turn_setback(w, bodies, points, pivots) -> np.ndarray:
-    """Angles ``(n,)`` (rad) that turn landing points ``(n, 3)`` back about ``pivots`` ``(n, 3)``, against the turn.
+def turn_geometry(w) -> TurnGeometry:
+    """The :class:`TurnGeometry` of the world's limbs, cached until it is repacked (or the parameters change)."""
+    P = w.body[Body]
+    key = (w.generation, P.step_speed.tobytes(), w.limb_weight().tobytes())
+    cached = getattr(w, "_turn_geometry", None)
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    rest = w.rest_tip
+    angle = np.arctan2(rest[:, 0], rest[:, 2])
+    nb = w.neighbours
+    o = np.maximum(nb, 0)
+    same = (nb >= 0) & (w.limb_body[o] == w.limb_body[:, None])
+    gap = np.abs(np.angle(np.exp(1j * (angle[:, None] - angle[o]))))
+    spacing = np.where(same, gap, np.inf).min(axis=1, initial=np.inf)
+    body_spacing = np.full(w.B, np.inf)
+    np.minimum.at(body_spacing, w.limb_body, spacing)
+    geo = TurnGeometry(np.hypot(rest[:, 0], rest[:, 2]), spacing, w.limb_weight() / P.step_speed[w.limb_body],
+                       body_spacing)
+    w._turn_geometry = (key, geo)
+    return geo
 
-    ``1 - TURN_SWING`` of a step of arc times :func:`turn_share`; 0 where the
-    body does not turn. A point nearer the pivot than that arc turns back at
-    most a radian.
+
+def landing_lead(w) -> np.ndarray:
+    """``(L,)`` angle (rad, unsigned) about the pivot by which a foot turning in place lands ahead of its rest.
+
+    Half the turn over a nominal step (a foot's stance while turning lasts
+    about a step: its neighbours, which may not be in the air with it, take
+    theirs meanwhile, so its range is centred on its rest), and at most
+    TURN_LAND_SPACING of the angle to its nearest neighbour. Legs with no
+    neighbour on their body (a centipede's sections) land TURN_LAND_ARC of a
+    step of arc ahead at most.
     """
-    arc = (1.0 - TURN_SWING) * w.body[Body].step_size[bodies]
-    radius = np.hypot(points[:, 0] - pivots[:, 0], points[:, 2] - pivots[:, 2])
-    return -turn_share(w, bodies, points) * arc / np.maximum(radius, arc)
+    M, P = w.body[Motion], w.body[Body]
+    geo = turn_geometry(w)
+    lb = w.limb_body
+    omega = np.abs(M.yaw_rate * M.speed_scale)[lb]
+    arc = TURN_LAND_ARC * P.step_size[lb] / np.maximum(geo.radius, P.step_size[lb])
+    return np.minimum(0.5 * omega * geo.duration, np.minimum(TURN_LAND_SPACING * geo.spacing, arc))
+
+
+def turn_share(w, radius=None) -> np.ndarray:
+    """``(L,)`` signed share of the turn in the motion of every limb's rest foot.
+
+    The foot's speed about the pivot (at ``radius`` ``(L,)``, by default its
+    rest radius) over that speed plus the body's ground speed: 1 turning in
+    place at any rate, 0 walking straight; signed as the yaw rate. Rates are
+    after Movement's slow-down; the per-body terms are formed once per body.
+    """
+    M = w.body[Motion]
+    lb = w.limb_body
+    omega = M.yaw_rate * M.speed_scale
+    v = np.hypot(M.velocity[:, 0], M.velocity[:, 2]) * M.speed_scale
+    r = turn_geometry(w).radius if radius is None else radius
+    tangential = np.abs(omega)[lb] * r
+    share = tangential / np.maximum(tangential + v[lb], 1e-12)
+    return np.sign(omega)[lb] * share

@@ -12,10 +12,10 @@ planted leg (nor a stepping leg's destination) is stretched past
 ``stretch_limit`` of its reach or folded tighter than its solver allows: a
 creature never outruns its legs, and planted feet never slide.
 
-The yaw rate is capped for creatures whose legs stand close together (a
-spider's eight, about 30° apart): a turn asks every leg to step, and past the
-rate the legs can step at, neighbouring feet reach past each other
-(``_turn_cap``). Where a shortened move would also shorten the turn, the full turn is tried
+The yaw rate is capped where the legs stand too close together for the rate
+the legs can step at: a turn asks every leg to step, and past it neighbouring
+feet would reach past each other (``_turn_cap``; a spider's eight legs, about
+30° apart, allow about 90°/s, its full rate). Where a shortened move would also shorten the turn, the full turn is tried
 with the shortened travel first and kept if every leg stays in reach, so a
 held turn stays smooth while the legs catch up (the turn is what the player
 sees stutter). With adaptive steps, the speed is also scaled by
@@ -44,12 +44,12 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import dot, norm
+from systems.anchoring import turn_geometry
 from systems.base import LocomotionSystem
 
-#: A swing along a turn may cover at most this fraction of the angle between neighbouring feet.
-TURN_SPACING_FRACTION = 0.4
-#: Only legs whose feet stand closer than this to a neighbour's (degrees about the pivot) cap the turn.
-TURN_CROWDED_DEG = 45.0
+#: Turning in place, the turn over one nominal step may be at most this fraction of the angle between
+#: neighbouring feet (measured on the spider: clean to 100 deg/s, 0.88 of its spacing; crossing from 110).
+TURN_SPACING_FRACTION = 0.8
 
 #: Adaptive steps: a worst score ahead at or above this does not slow the body.
 SLOW_SCORE_HIGH = 0.3
@@ -157,34 +157,25 @@ class Movement(LocomotionSystem):
         T.position[:] = pos1
         T.yaw[:] = yaw1
 
-    def _turn_cap(self, w) -> np.ndarray:
+    @staticmethod
+    def _turn_cap(w) -> np.ndarray:
         """``(B,)`` the fastest yaw rate (rad/s) each body's legs can keep up with without crossing (inf: no limit).
 
-        A turn asks every leg to step, and a leg steps at most once in two step
-        durations (its neighbours, which may not be in the air with it, take
-        the other). Over that time the body turns the arc a swing must cover;
-        where that arc is wider than TURN_SPACING_FRACTION of the angle between
-        a leg's foot and its nearest same-body neighbour's (about the pivot, at
-        rest), neighbouring feet, which step in anti-phase, would reach past
-        each other. So the rate is capped at that arc over two step durations,
-        for the tightest leg of the body, counting only legs closer than
-        TURN_CROWDED_DEG to a neighbour (wider-set legs were measured not to
-        cross at the full rate). A spider's eight legs, about 30° apart, cap
-        it near 23°/s; the four-legged creatures are not capped.
+        Turning in place, a foot's stance lasts about one step (its
+        neighbours, which may not be in the air with it, take theirs
+        meanwhile: ``Stepping._turn_trigger``), so its range about the pivot
+        is the turn over a nominal step. Where that is wider than
+        TURN_SPACING_FRACTION of the angle from the foot's rest to its nearest
+        same-body neighbour's, neighbouring feet, which step in anti-phase,
+        would reach past each other. The rate is capped there, for the
+        tightest leg of the body: a spider's legs, 28 to 33 degrees apart with
+        quarter-second steps, allow about 90 deg/s; the four-legged creatures
+        and a centipede's sections (no neighbour on the same body) are not capped.
         """
         if w.L == 0:
             return np.full(w.B, np.inf)
-        if getattr(self, "_spacing_generation", None) != w.generation:
-            angle = np.arctan2(w.rest_tip[:, 0], w.rest_tip[:, 2])
-            nb = w.neighbours
-            same = (nb >= 0) & (w.limb_body[np.maximum(nb, 0)] == w.limb_body[:, None])
-            gap = np.abs(np.angle(np.exp(1j * (angle[:, None] - angle[np.maximum(nb, 0)]))))
-            self._spacing = np.where(same, gap, np.inf).min(axis=1, initial=np.inf)
-            self._spacing_generation = w.generation
-        P = w.body[Body]
-        duration = w.limb_weight() / P.step_speed[w.limb_body]
-        rate = np.where(self._spacing < np.radians(TURN_CROWDED_DEG),
-                        TURN_SPACING_FRACTION * self._spacing / (2.0 * duration), np.inf)
+        geo = turn_geometry(w)
+        rate = TURN_SPACING_FRACTION * geo.spacing / geo.duration
         cap = np.full(w.B, np.inf)
         np.minimum.at(cap, w.limb_body, rate)
         return cap

@@ -70,7 +70,7 @@ from ecs_loco.core.schedule import (
 )
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import norm
-from systems.anchoring import turn_setback
+from systems.anchoring import landing_lead, turn_geometry, turn_share
 from systems.base import LocomotionSystem
 from systems.gait import asked_speed, group_com, group_margin, support_groups
 from systems.traversability import TRIM, inside_obstacle
@@ -117,6 +117,11 @@ SWAY_FEET = 3
 SWAY_SLACK = 1.6
 #: In such a group (a quadruped's crawl) a leg may step once this fraction of ``step_size`` from its target.
 EARLY_STEP = 0.5
+#: A turning foot steps once it lags its target's angle about the pivot by the target's lead plus
+#: this fraction of the angle to its nearest neighbour (see Stepping._turn_trigger)...
+TURN_TRIGGER_SPACING = 0.1
+#: ...where the turn is at least this share of the foot's motion.
+TURN_TRIGGER_SHARE = 0.5
 #: Above walking speed the step rate grows as speed to this power (1: the thesis's sprint rate).
 RATE_EXPONENT = 0.5
 
@@ -159,6 +164,9 @@ class Stepping(LocomotionSystem):
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
         target_gone = norm(hips - tg.position) > w.reach
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
+        turning = self._turn_trigger(w, tc, tg)
+        if turning is not None:
+            trigger = (trigger | turning[0]) & ~turning[1]
         early = self._early_trigger(w, dist, step_size)
         if early is not None:
             # In a crawl the front of a queue the gate refused keeps its turn until it
@@ -240,6 +248,39 @@ class Stepping(LocomotionSystem):
         w.landed = landed
         if np.any(queued):
             self._sway(w, claim, nominal)
+
+    @staticmethod
+    def _turn_trigger(w, tc, tg) -> np.ndarray | None:
+        """``(L,)`` planted feet of turning bodies that lag their rest angle too far: they step now, or None.
+
+        Turning in place, a planted foot falls behind about the pivot at the
+        yaw rate; were it left until it trails its target by a step size,
+        it would reach into its neighbour's room (a spider's legs stand about
+        30 degrees apart). So a foot whose angle about the body origin lags its
+        target's by more than the target's lead (:func:`systems.anchoring.landing_lead`)
+        plus TURN_TRIGGER_SPACING of the angle to its nearest neighbour steps,
+        where the turn is at least TURN_TRIGGER_SHARE of the foot's motion
+        (walking, the distance trigger does it). Its neighbours, which may not
+        be in the air with it, hold it down while they step: the legs fall into
+        alternating sets, each foot's range centred on its rest.
+        """
+        M = w.body[Motion]
+        if not np.any(M.yaw_rate != 0.0):
+            return None
+        share = turn_share(w)
+        geo = turn_geometry(w)
+        pivot = w.body[Transform].position[w.limb_body]
+        foot = np.arctan2(tc.position[:, 0] - pivot[:, 0], tc.position[:, 2] - pivot[:, 2])
+        target = np.arctan2(tg.position[:, 0] - pivot[:, 0], tg.position[:, 2] - pivot[:, 2])
+        lag = np.sign(share) * np.angle(np.exp(1j * (target - foot)))
+        limit = np.abs(share) * landing_lead(w) + TURN_TRIGGER_SPACING * geo.spacing
+        due = (np.abs(share) >= TURN_TRIGGER_SHARE) & (lag > limit) & tc.planted
+        # A due foot that lags farther than a linked one goes first, even while it waits for its
+        # other links to land: otherwise its neighbours take turns past it and it trails on.
+        nb = w.conflicts
+        o = np.maximum(nb, 0)
+        behind = (nb >= 0) & due[o] & (lag[o] > lag[:, None])
+        return due, np.any(behind, axis=1) & due
 
     @staticmethod
     def _step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -570,8 +611,6 @@ class Stepping(LocomotionSystem):
         hip_now = hips[idx]
         hip = turned(hip_now, pivot, turn) + travel
         predicted = turned(tg.position[idx], pivot, turn) + travel
-        if np.any(turn != 0.0):
-            predicted = turned(predicted, pivot + travel, turn_setback(w, b, predicted, pivot + travel))
         # Land within easy reach of where the hip will be, and within reach of where
         # it is now, in case the body is held back during the step.
         dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
