@@ -56,6 +56,9 @@ TURN_LAND_SPACING = 0.3
 #: ...and at most this fraction of a step of arc ahead (legs with no neighbour on their body).
 TURN_LAND_ARC = 0.25
 
+#: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead.
+SIDEWAYS_EPS = 1e-6
+
 #: The edge term of one limb in this many is refreshed each tick.
 EDGE_EVERY = 12
 
@@ -93,16 +96,17 @@ class Anchoring(LocomotionSystem):
         z0 = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2]
         hips = w.hips()
         base = np.stack([x0, tg.position[:, 1], z0], axis=-1)
-        if np.any(M.yaw_rate != 0.0):
-            # Turning in place, the gait pattern's fore-aft stagger would push neighbouring
-            # feet together on one side of the body: it fades with the turn's share.
-            share = turn_share(w)
-            fade = np.abs(share)
+        turning = np.any(M.yaw_rate != 0.0)
+        fade = stagger_fade(w)
+        if fade is not None:
+            # The gait pattern's fore-aft stagger phases the steps of a walk ahead; turning or
+            # strafing it only pushes neighbouring feet together on one side of the body.
             d = tg.displacement
             base[:, 0] -= fade * (c * d[:, 0] + s * d[:, 2])
             base[:, 2] -= fade * (-s * d[:, 0] + c * d[:, 2])
             x0, z0 = base[:, 0], base[:, 2]
-            lead = self._turn_lead(w, base, lead, share)
+        if turning:
+            lead = self._turn_lead(w, base, lead, turn_share(w))
         # No further than keeps the target in easy reach of the hip (long steps on short legs).
         k = max_fraction_within(base, base + lead, hips, LEAD_STRETCH * w.reach)
         x = x0 + k * lead[:, 0]
@@ -227,6 +231,31 @@ def landing_lead(w) -> np.ndarray:
     omega = np.abs(M.yaw_rate * M.speed_scale)[lb]
     arc = TURN_LAND_ARC * P.step_size[lb] / np.maximum(geo.radius, P.step_size[lb])
     return np.minimum(0.5 * omega * geo.duration, np.minimum(TURN_LAND_SPACING * geo.spacing, arc))
+
+
+def stagger_fade(w) -> np.ndarray | None:
+    """``(L,)`` fraction of each limb's gait-pattern displacement to take away, or None where none is.
+
+    One less the share of the foot's motion that is straight ahead of its
+    body: the ground speed ahead over the ground speed plus the foot's speed
+    about the pivot (at its rest radius). Only bodies that turn or move
+    sideways at all are touched (0 elsewhere, so a walk straight ahead is
+    unchanged to the bit); turning in place or strafing the stagger is gone.
+    """
+    M, T = w.body[Motion], w.body[Transform]
+    v = M.velocity
+    ahead = np.sin(T.yaw) * v[:, 0] + np.cos(T.yaw) * v[:, 2]
+    side = np.cos(T.yaw) * v[:, 0] - np.sin(T.yaw) * v[:, 2]
+    speed = np.hypot(v[:, 0], v[:, 2])
+    touched = (M.yaw_rate != 0.0) | (np.abs(side) > SIDEWAYS_EPS * speed + 1e-12)
+    if not np.any(touched):
+        return None
+    lb = w.limb_body
+    omega = np.abs(M.yaw_rate * M.speed_scale)
+    tangential = omega[lb] * turn_geometry(w).radius
+    scale = M.speed_scale[lb]
+    keep = np.abs(ahead)[lb] * scale / np.maximum(speed[lb] * scale + tangential, 1e-12)
+    return np.where(touched[lb], 1.0 - np.minimum(keep, 1.0), 0.0)
 
 
 def turn_share(w, radius=None) -> np.ndarray:

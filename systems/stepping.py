@@ -164,9 +164,7 @@ class Stepping(LocomotionSystem):
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
         target_gone = norm(hips - tg.position) > w.reach
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
-        turning = self._turn_trigger(w, tc, tg)
-        if turning is not None:
-            trigger = (trigger | turning[0]) & ~turning[1]
+        trigger = self._turn_trigger(w, tc, tg, trigger)
         early = self._early_trigger(w, dist, step_size)
         if early is not None:
             # In a crawl the front of a queue the gate refused keeps its turn until it
@@ -250,37 +248,43 @@ class Stepping(LocomotionSystem):
             self._sway(w, claim, nominal)
 
     @staticmethod
-    def _turn_trigger(w, tc, tg) -> np.ndarray | None:
-        """``(L,)`` planted feet of turning bodies that lag their rest angle too far: they step now, or None.
+    def _turn_trigger(w, tc, tg, trigger) -> np.ndarray:
+        """``trigger`` ``(L,)`` with the feet of turning bodies that lag too far, less those that must wait for a farther one.
 
         Turning in place, a planted foot falls behind about the pivot at the
-        yaw rate; were it left until it trails its target by a step size,
-        it would reach into its neighbour's room (a spider's legs stand about
-        30 degrees apart). So a foot whose angle about the body origin lags its
-        target's by more than the target's lead (:func:`systems.anchoring.landing_lead`)
-        plus TURN_TRIGGER_SPACING of the angle to its nearest neighbour steps,
-        where the turn is at least TURN_TRIGGER_SHARE of the foot's motion
-        (walking, the distance trigger does it). Its neighbours, which may not
-        be in the air with it, hold it down while they step: the legs fall into
-        alternating sets, each foot's range centred on its rest.
+        yaw rate; were it left until it trails its target by a step size, it
+        would reach into its neighbour's room (a spider's legs stand about 30
+        degrees apart). So where the turn is at least TURN_TRIGGER_SHARE of a
+        foot's motion (:func:`systems.anchoring.turn_share`), the foot is due
+        once its angle about the body origin lags its target's by more than
+        the target's lead (:func:`systems.anchoring.landing_lead`) plus
+        TURN_TRIGGER_SPACING of the angle to its nearest neighbour.
+
+        A due foot that lags less than a due linked one (opposite or
+        neighbour) kept down by a foot in the air waits for it: otherwise
+        neighbours take turns past a foot that trails on until it reaches
+        under them. The farthest behind never waits, so the queue cannot lock,
+        and the legs fall into alternating sets, each foot's range about its
+        rest the turn over about one step. Bodies that do not turn are left as
+        they were.
         """
-        M = w.body[Motion]
+        M, T = w.body[Motion], w.body[Transform]
         if not np.any(M.yaw_rate != 0.0):
-            return None
+            return trigger
+        lb = w.limb_body
         share = turn_share(w)
-        geo = turn_geometry(w)
-        pivot = w.body[Transform].position[w.limb_body]
+        pivot = T.position[lb]
         foot = np.arctan2(tc.position[:, 0] - pivot[:, 0], tc.position[:, 2] - pivot[:, 2])
         target = np.arctan2(tg.position[:, 0] - pivot[:, 0], tg.position[:, 2] - pivot[:, 2])
-        lag = np.sign(share) * np.angle(np.exp(1j * (target - foot)))
-        limit = np.abs(share) * landing_lead(w) + TURN_TRIGGER_SPACING * geo.spacing
+        lag = np.sign(share) * (np.mod(target - foot + np.pi, 2.0 * np.pi) - np.pi)
+        limit = np.abs(share) * landing_lead(w) + TURN_TRIGGER_SPACING * turn_geometry(w).spacing
         due = (np.abs(share) >= TURN_TRIGGER_SHARE) & (lag > limit) & tc.planted
-        # A due foot that lags farther than a linked one goes first, even while it waits for its
-        # other links to land: otherwise its neighbours take turns past it and it trails on.
         nb = w.conflicts
+        valid = nb >= 0
         o = np.maximum(nb, 0)
-        behind = (nb >= 0) & due[o] & (lag[o] > lag[:, None])
-        return due, np.any(behind, axis=1) & due
+        waits = due & np.any(valid & ~tc.planted[o], axis=1)
+        behind = valid & waits[o] & (lag[o] > lag[:, None])
+        return (trigger | due) & ~(due & np.any(behind, axis=1))
 
     @staticmethod
     def _step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
