@@ -2,9 +2,13 @@
 
 Real Simulation worlds on flat ground, every reference creature. Run as a
 script (``PYTHONPATH=. python tests/test_turning.py``) to print the measured
-figures these tests assert on. The cases still failing are marked xfail with
-what was measured: the spider turning left in place, and strafing cases that
-crossed legs on main already.
+figures these tests assert on. Measured on the last change (session 12): no
+crossed legs or order flips turning in place either way or strafing either way
+for any reference creature (before it, the spider crossed legs on 38 ticks
+turning left in place at 21 deg/s and 2 strafing, the centipede 14 and 53
+strafing), with the spider turning at its full 90 deg/s. Not asserted: the
+spider walking ahead while turning at the full rate still crosses legs on 112 of
+360 ticks (204 before, at 21 deg/s).
 """
 
 from __future__ import annotations
@@ -23,18 +27,20 @@ RAMP_S = 1.0
 #: Largest tick-to-tick change of the body's yaw rate while a constant turn is held (deg/s per tick).
 MAX_YAW_RATE_JUMP_DEG_S = 2.0
 #: After turning 180 degrees in place and standing, every foot is this near its rest position in
-#: body frame, as a fraction of the creature's step size (measured: spider 0.56, mech_spider 0.27,
-#: alien_crab 0.65, centipede 0.18; on main before issue 7: 1.15, 1.01, 0.77, 0.65).
-REST_TOLERANCE_STEPS = 0.75
+#: body frame, as a fraction of the creature's step size (measured: spider 0.04, mech_spider 0.08,
+#: alien_crab 0.15, centipede 0.14; in session 11: 0.56, 0.27, 0.65, 0.18; before issue 7: 1.15,
+#: 1.01, 0.77, 0.65).
+REST_TOLERANCE_STEPS = 0.25
+#: Turning in place, the spider keeps at least this fraction of its full turn rate (90 deg/s) once the
+#: turn has ramped up (measured: all of it; the legs' cap, Movement._turn_cap, is 90.6 deg/s).
+SPIDER_RATE_FRACTION = 0.95
 
-#: Known failures, measured and reported rather than hidden (see the module doc).
-SPIDER_LEFT_TURN = "spider turning left in place: neighbouring feet still cross on some steps (53 of 360 ticks)"
-STRAFE_CROSSING = "strafing crossings already on main before issue 7 (spider right 12 ticks, centipede 18 and 4)"
 
-
-def _world(creature: str):
+def _world(creature: str, **params):
     sim = Simulation(Terrain.flat(120.0), record_metrics=True)
     c = sim.spawn(creature)
+    if params:
+        sim.set_params(c, **params)
     sim.run(SETTLE_S)
     return sim, c
 
@@ -79,9 +85,13 @@ def _cross(p1, p2, q1, q2) -> bool:
     return (d1 * d2 < 0) and (d3 * d4 < 0)
 
 
-def drive_and_watch(creature: str, seconds: float, forward=0.0, strafe=0.0, turn=0.0):
-    """Hold an input and watch every tick: yaw-rate jumps, neighbour order, crossed hip-to-foot segments."""
-    sim, c = _world(creature)
+def drive_and_watch(creature: str, seconds: float, forward=0.0, strafe=0.0, turn=0.0, params=None):
+    """Hold an input and watch every tick: yaw-rate jumps, neighbour order, crossed hip-to-foot segments.
+
+    ``params`` (a dict) are set on the creature before it settles. Returns the
+    counts and the per-tick yaw rates (rad/s) under ``"rates"``.
+    """
+    sim, c = _world(creature, **(params or {}))
     w = sim.world
     pairs = _pairs(sim, c)
     b = int(sim.body_rows([c])[0])
@@ -116,6 +126,7 @@ def drive_and_watch(creature: str, seconds: float, forward=0.0, strafe=0.0, turn
         "crossings": crossings,
         "pairs": len(pairs),
         "yaw_deg": float(np.degrees(w.body[Transform].yaw[b])),
+        "rates": np.array(rates),
     }
 
 
@@ -147,25 +158,23 @@ def _step_size(creature):
     return float(reference_creature(creature).params.get("step_size", 1.0))
 
 
-def _cases(known, reason):
-    """``(creature, value)`` parameters for every reference creature both ways, known failures marked xfail."""
-    return [pytest.param(c, v, marks=pytest.mark.xfail(reason=reason, strict=False)) if (c, v) in known else (c, v)
-            for c in REFERENCE_CREATURES for v in (1.0, -1.0)]
+def _cases():
+    """``(creature, value)`` parameters for every reference creature both ways."""
+    return [(c, v) for c in REFERENCE_CREATURES for v in (1.0, -1.0)]
 
 
-@pytest.mark.parametrize(("creature", "turn"), _cases({("spider", -1.0)}, SPIDER_LEFT_TURN))
+@pytest.mark.parametrize(("creature", "turn"), _cases())
 def test_turning_in_place_at_full_rate_never_crosses_legs(creature, turn):
     r = drive_and_watch(creature, 6.0, turn=turn)
-    # Turned (at the rate its legs keep up with: a spider near 21 deg/s, see Movement._turn_cap).
-    assert abs(r["yaw_deg"]) > 100.0, r
+    # Turned at (nearly) the full 90 deg/s: 6 s with a 1 s ramp.
+    assert abs(r["yaw_deg"]) > 400.0, r
     assert r["order_flips"] == 0, r
     assert r["crossings"] == 0, r
     m = r["sim"].metrics(r["creature"])
     assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 1e-3, m
 
 
-@pytest.mark.parametrize(("creature", "strafe"), _cases(
-    {("spider", -1.0), ("centipede", 1.0), ("centipede", -1.0)}, STRAFE_CROSSING))
+@pytest.mark.parametrize(("creature", "strafe"), _cases())
 def test_strafing_either_way_never_crosses_legs(creature, strafe):
     r = drive_and_watch(creature, 6.0, strafe=strafe)
     assert r["order_flips"] == 0, r
@@ -173,6 +182,50 @@ def test_strafing_either_way_never_crosses_legs(creature, strafe):
     m = r["sim"].metrics(r["creature"])
     assert m["progress_m"] > 0.5 * m["commanded_m"], m
     assert m["foot_skate_max_m"] == 0.0, m
+
+
+@pytest.mark.parametrize("turn", [1.0, -1.0])
+def test_the_spider_turns_in_place_at_its_full_rate_without_crossing_legs(turn):
+    r = drive_and_watch("spider", 6.0, turn=turn)
+    full = r["sim"].params(r["creature"])["turn_rate_deg"]
+    # Once the turn has ramped up (the yaw rate eases in over about two seconds).
+    held = np.degrees(np.abs(r["rates"][round(3.0 / r["sim"].dt):]))
+    assert held.min() >= SPIDER_RATE_FRACTION * full, held.min()
+    assert r["crossings"] == 0 and r["order_flips"] == 0, r
+
+
+@pytest.mark.parametrize("turn", [1.0, -1.0])
+def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_crosses_legs(turn):
+    from systems.anchoring import turn_geometry
+    from systems.movement import TURN_SPACING_FRACTION
+
+    r = drive_and_watch("spider", 6.0, turn=turn, params={"turn_rate_deg": 200.0})
+    geo = turn_geometry(r["sim"].world)
+    cap = np.degrees(TURN_SPACING_FRACTION * np.min(geo.spacing / geo.duration))
+    held = np.degrees(np.abs(r["rates"][round(3.0 / r["sim"].dt):]))
+    assert 80.0 < cap < 200.0, cap
+    # Held at the cap (not at the 200 deg/s asked, nor stuttering below it).
+    assert np.all(held <= cap + 1e-9) and held.min() >= 0.95 * cap, (held.min(), held.max(), cap)
+    assert r["crossings"] == 0 and r["order_flips"] == 0, r
+    m = r["sim"].metrics(r["creature"])
+    assert m["foot_skate_max_m"] == 0.0 and m["float_max_m"] == 0.0 and m["reach_error_max_m"] == 0.0, m
+
+
+@pytest.mark.parametrize("strafe", [1.0, -1.0])
+def test_a_strafing_centipede_moves_sideways_as_a_whole(strafe):
+    sim, c = _world("centipede")
+    w = sim.world
+    rows = sim.body_rows([c])
+    sim.drive(c, strafe=strafe)
+    sim.run(6.0)
+    T = w.body[Transform]
+    head = int(rows[0])
+    # Every section kept the head's heading and stayed in line behind it (it did not swing round).
+    assert np.all(np.abs(np.degrees(T.yaw[w.chain_root == w.chain_root[head]])) < 1.0), np.degrees(T.yaw)
+    sections = np.flatnonzero(w.chain_root == w.chain_root[head])
+    assert np.all(np.abs(T.position[sections, 0] - T.position[head, 0]) < 0.05), T.position[sections]
+    m = sim.metrics(c)
+    assert m["progress_m"] > 0.5 * m["commanded_m"], m
 
 
 @pytest.mark.parametrize("creature", REFERENCE_CREATURES)
