@@ -11,14 +11,19 @@ marked not grounded, so the leg keeps its last foothold instead of reaching
 into nothing.
 
 While the body turns, the lead includes the turn: the target is also turned
-about the body's origin (the pivot Movement turns it about) ahead by
-``TURN_LEAD`` of a step of arc times the turn's share of the target's motion
-(:func:`turn_share`: 1 turning in place at any real rate). Stepping lands a turning foot ``1 - TURN_SWING`` of a step of arc behind
-its target (:func:`turn_setback`), so a swing covers only ``TURN_SWING`` of a
-step along the turn and a foot's range while turning in place is centred on
-its rest position: the closely set legs of a spider, whose neighbours step in
-anti-phase, then never reach into each other's room. Walking and turning at
-once, the two leads add up, capped at ``TURN_LEAD`` of a step.
+about the body's origin (the pivot Movement turns it about) ahead by an angle,
+:func:`landing_lead` times the turn's share of the target's motion
+(:func:`turn_share`: 1 turning in place at any rate). That angle is half the
+turn over a nominal step, at most ``TURN_LAND_SPACING`` of the angle to the
+foot's nearest neighbour: a turning foot's stance lasts about one step (see
+``Stepping._turn_trigger``), so its range about the pivot is centred on its
+rest and as narrow as the rate allows, and the closely set legs of a spider,
+whose neighbours step in anti-phase, never reach into each other's room.
+Walking and turning at once, the two leads add up, capped at ``TURN_LEAD`` of
+a step. The gait pattern's fore-aft stagger, which phases a walk's steps, fades
+with the share of a foot's motion that is not straight ahead
+(:func:`stagger_fade`): turning or strafing it would only push one side's
+neighbouring feet together.
 
 Each target's foothold score (``Target.score``, ``core.foothold_score``) is
 written too: the slope and reach terms every tick from the query that

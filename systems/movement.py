@@ -24,7 +24,9 @@ sees stutter). With adaptive steps, the speed is also scaled by
 in front of an edge or a field of holes instead of marching its legs into it.
 
 Following sections (``Follow``) are then pulled after their leader, level by
-level, each kept ``spacing`` behind on the line toward its old position.
+level, each kept ``spacing`` behind on the line toward its old position; a
+chain asked to strafe first carries each section across with its head, so it
+moves sideways as a whole instead of swinging round behind it.
 """
 
 from __future__ import annotations

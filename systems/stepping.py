@@ -12,10 +12,14 @@ A planted limb starts a step when all of these hold:
   leg first, then the one farther from its target; ties go to the lower
   row). The rule holds for every creature, built in code or set up automatically.
 
+While the body turns, a foot also steps once it lags its target too far
+about the pivot, and waits for a linked foot that lags farther
+(:meth:`Stepping._turn_trigger`).
+
 At lift-off the destination is fixed: where the target will be when the foot
 lands (the body turned about its origin by its yaw rate over the step's
-duration while it travels at its ground velocity; a turning foot lands a little
-short along the turn, see :meth:`Stepping._landing`), pulled in toward where
+duration while it travels at its ground velocity; a turning foot's target
+leads its rest by half the turn over a step, see ``systems.anchoring``), pulled in toward where
 the hip will be so the leg lands at most
 ``LANDING_STRETCH`` of its reach (a step that lands out of reach would have
 to be taken again at once), and cast onto the ground. The tip then follows the arc
@@ -271,20 +275,31 @@ class Stepping(LocomotionSystem):
         M, T = w.body[Motion], w.body[Transform]
         if not np.any(M.yaw_rate != 0.0):
             return trigger
-        lb = w.limb_body
         share = turn_share(w)
-        pivot = T.position[lb]
-        foot = np.arctan2(tc.position[:, 0] - pivot[:, 0], tc.position[:, 2] - pivot[:, 2])
-        target = np.arctan2(tg.position[:, 0] - pivot[:, 0], tg.position[:, 2] - pivot[:, 2])
-        lag = np.sign(share) * (np.mod(target - foot + np.pi, 2.0 * np.pi) - np.pi)
-        limit = np.abs(share) * landing_lead(w) + TURN_TRIGGER_SPACING * turn_geometry(w).spacing
-        due = (np.abs(share) >= TURN_TRIGGER_SHARE) & (lag > limit) & tc.planted
-        nb = w.conflicts
+        # Only the planted feet of bodies turning more than walking are measured (none in a crowd
+        # walking and turning gently): the rest keep ``lag`` -inf and are never due.
+        rows = np.flatnonzero((np.abs(share) >= TURN_TRIGGER_SHARE) & tc.planted)
+        if len(rows) == 0:
+            return trigger
+        pivot = T.position[w.limb_body[rows]]
+        p, q = tc.position[rows], tg.position[rows]
+        foot = np.arctan2(p[:, 0] - pivot[:, 0], p[:, 2] - pivot[:, 2])
+        target = np.arctan2(q[:, 0] - pivot[:, 0], q[:, 2] - pivot[:, 2])
+        lag = np.full(w.L, -np.inf)
+        lag[rows] = np.sign(share[rows]) * (np.mod(target - foot + np.pi, 2.0 * np.pi) - np.pi)
+        limit = np.abs(share[rows]) * landing_lead(w)[rows] + TURN_TRIGGER_SPACING * turn_geometry(w).spacing[rows]
+        due = np.zeros(w.L, bool)
+        due[rows] = lag[rows] > limit
+        out = trigger | due
+        late = np.flatnonzero(due)
+        nb = w.conflicts[late]
         valid = nb >= 0
         o = np.maximum(nb, 0)
-        waits = due & np.any(valid & ~tc.planted[o], axis=1)
-        behind = valid & waits[o] & (lag[o] > lag[:, None])
-        return (trigger | due) & ~(due & np.any(behind, axis=1))
+        waits = np.zeros(w.L, bool)
+        waits[late] = np.any(valid & ~tc.planted[o], axis=1)
+        behind = valid & waits[o] & (lag[o] > lag[late, None])
+        out[late[np.any(behind, axis=1)]] = False
+        return out
 
     @staticmethod
     def _step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -602,8 +617,7 @@ class Stepping(LocomotionSystem):
 
         Returns ``(hip, hip_now, predicted, dest, hit)``: the hips then and
         now, where the target will be (the body turns about its origin by its
-        yaw rate over the step while it travels, and a turning foot lands short
-        along the turn: see Anchoring), the destination pulled within reach of
+        yaw rate over the step while it travels), the destination pulled within reach of
         both hips and cast onto the ground, and whether it has a foothold.
         """
         P, M = w.body[Body], w.body[Motion]
