@@ -44,7 +44,7 @@ from ecs_loco.core.foothold_score import (
     score_footholds,
     slope_term,
 )
-from ecs_loco.core.footing import foothold, foothold_with_normal, turned
+from ecs_loco.core.footing import foothold, foothold_with_normal
 from ecs_loco.core.reach import max_fraction_within
 from systems.base import LocomotionSystem
 
@@ -137,12 +137,17 @@ class Anchoring(LocomotionSystem):
         """
         T, P = w.body[Transform], w.body[Body]
         lb = w.limb_body
-        arc = TURN_LEAD * P.step_size[lb]
-        pivot = T.position[lb]
-        total = lead + (turned(base, pivot, share * landing_lead(w)) - base)
-        total[:, 1] = 0.0
-        size = np.hypot(total[:, 0], total[:, 2])
-        return total * np.minimum(1.0, arc / np.maximum(size, 1e-12))[:, None]
+        angle = share * landing_lead(w)
+        c, s = np.cos(angle), np.sin(angle)
+        # The turn's part as a change of the target (``footing.turned`` less the point), plus the walk's.
+        dx, dz = base[:, 0] - T.position[:, 0][lb], base[:, 2] - T.position[:, 2][lb]
+        tx = lead[:, 0] + (c - 1.0) * dx + s * dz
+        tz = lead[:, 2] + (c - 1.0) * dz - s * dx
+        k = np.minimum(1.0, TURN_LEAD * P.step_size[lb] / np.maximum(np.hypot(tx, tz), 1e-12))
+        out = np.zeros_like(lead)
+        out[:, 0] = tx * k
+        out[:, 2] = tz * k
+        return out
 
     @staticmethod
     def _score(w, tg, hips, normal_y, fallback) -> None:
@@ -189,19 +194,21 @@ class TurnGeometry(NamedTuple):
     ground plane; ``spacing`` ``(L,)`` rad: the angle about the body origin from
     the rest tip to the nearest same-body neighbour's (inf without one);
     ``duration`` ``(L,)`` s: the nominal step duration (limb weight /
-    step_speed); ``body_spacing`` ``(B,)``: the tightest ``spacing`` of each body.
+    step_speed); ``body_spacing`` ``(B,)``: the tightest ``spacing`` of each
+    body; ``max_lead`` ``(L,)`` rad: the most :func:`landing_lead` gives.
     """
 
     radius: np.ndarray
     spacing: np.ndarray
     duration: np.ndarray
     body_spacing: np.ndarray
+    max_lead: np.ndarray
 
 
 def turn_geometry(w) -> TurnGeometry:
     """The :class:`TurnGeometry` of the world's limbs, cached until it is repacked (or the parameters change)."""
     P = w.body[Body]
-    key = (w.generation, P.step_speed.tobytes(), w.limb_weight().tobytes())
+    key = (w.generation, P.step_speed.tobytes(), P.step_size.tobytes(), w.limb_weight().tobytes())
     cached = getattr(w, "_turn_geometry", None)
     if cached is not None and cached[0] == key:
         return cached[1]
@@ -214,8 +221,10 @@ def turn_geometry(w) -> TurnGeometry:
     spacing = np.where(same, gap, np.inf).min(axis=1, initial=np.inf)
     body_spacing = np.full(w.B, np.inf)
     np.minimum.at(body_spacing, w.limb_body, spacing)
-    geo = TurnGeometry(np.hypot(rest[:, 0], rest[:, 2]), spacing, w.limb_weight() / P.step_speed[w.limb_body],
-                       body_spacing)
+    radius = np.hypot(rest[:, 0], rest[:, 2])
+    step = P.step_size[w.limb_body]
+    max_lead = np.minimum(TURN_LAND_SPACING * spacing, TURN_LAND_ARC * step / np.maximum(radius, step))
+    geo = TurnGeometry(radius, spacing, w.limb_weight() / P.step_speed[w.limb_body], body_spacing, max_lead)
     w._turn_geometry = (key, geo)
     return geo
 
@@ -226,16 +235,14 @@ def landing_lead(w) -> np.ndarray:
     Half the turn over a nominal step (a foot's stance while turning lasts
     about a step: its neighbours, which may not be in the air with it, take
     theirs meanwhile, so its range is centred on its rest), and at most
-    TURN_LAND_SPACING of the angle to its nearest neighbour. Legs with no
-    neighbour on their body (a centipede's sections) land TURN_LAND_ARC of a
-    step of arc ahead at most.
+    TURN_LAND_SPACING of the angle to its nearest neighbour and TURN_LAND_ARC
+    of a step of arc (which alone bounds legs with no neighbour on their body,
+    a centipede's).
     """
-    M, P = w.body[Motion], w.body[Body]
+    M = w.body[Motion]
     geo = turn_geometry(w)
-    lb = w.limb_body
-    omega = np.abs(M.yaw_rate * M.speed_scale)[lb]
-    arc = TURN_LAND_ARC * P.step_size[lb] / np.maximum(geo.radius, P.step_size[lb])
-    return np.minimum(0.5 * omega * geo.duration, np.minimum(TURN_LAND_SPACING * geo.spacing, arc))
+    omega = np.abs(M.yaw_rate * M.speed_scale)[w.limb_body]
+    return np.minimum(0.5 * omega * geo.duration, geo.max_lead)
 
 
 def stagger_fade(w) -> np.ndarray | None:
