@@ -320,9 +320,6 @@ class Stepping(LocomotionSystem):
         # already let through this tick (and every foot in the air) taken away.
         order = np.lexsort((-claim[rows], g))
         rows, b, g, gated, vel, strength = rows[order], b[order], g[order], gated[order], vel[order], strength[order]
-        first = np.concatenate([[True], g[1:] != g[:-1]])
-        start_at = np.maximum.accumulate(np.where(first, np.arange(len(g)), 0))
-        rank = np.arange(len(g)) - start_at
         lifting = ~planted.copy()
         lifting[rows[~gated]] = True  # starved (or running) lifts go whatever the gate says
         com_all = group_com(w, groups)[:, [0, 2]]
@@ -335,34 +332,40 @@ class Stepping(LocomotionSystem):
             groups.body_group[lb], weights=wl, minlength=groups.G)
         swing = (dest[at] - tc.position[rows])[:, [0, 2]] * (0.5 * wl[rows] / np.maximum(total[g], 1e-12))[:, None]
         need = required_margin(strength, P.stability_margin[b], groups.footprint[g])
+        # One margin call for every rank at once. Each candidate is measured
+        # with the gated candidates ranked above it in its group taken away as
+        # if they all lift: that is exactly what it meets when it is reached,
+        # because the first refusal of a group holds back every lower claim
+        # (``queue_held``), so a candidate is only decided while all above it lifted.
+        sel = np.flatnonzero(gated)
+        r, gg = rows[sel], g[sel]
+        slots = groups.slots[gg]
+        s = np.maximum(slots, 0)
+        mine = s == r[:, None]
+        above = np.cumsum(mine, axis=0) - mine  # gated candidates before this row, counted per slot
+        first_sel = np.concatenate([[True], gg[1:] != gg[:-1]])
+        start_sel = np.maximum.accumulate(np.where(first_sel, np.arange(len(gg)), 0))
+        above -= np.cumsum(mine, axis=0)[start_sel] - mine[start_sel]
+        stays = (slots >= 0) & ~lifting[s] & ~mine & (above == 0)
+        com = com_all[gg]
+        both = group_margin(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
+                            np.concatenate([com, com + travel[sel] + swing[sel]]))
+        refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
+        # Only a group's first refusal is decided by the gate: it is the queue front.
+        seen = np.cumsum(refused) - refused
+        front_only = refused & (seen == seen[start_sel])
         blocked = np.zeros(len(rows), bool)
-        stopped = np.zeros(groups.G, bool)
-        for k in range(int(rank.max()) + 1):
-            sel = np.flatnonzero((rank == k) & gated & ~stopped[g])
-            if len(sel) == 0:
-                continue
-            r, gg = rows[sel], g[sel]
-            slots = groups.slots[gg]
-            s = np.maximum(slots, 0)
-            stays = (slots >= 0) & ~lifting[s] & (s != r[:, None])
-            com = com_all[gg]
-            both = group_margin(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
-                                np.concatenate([com, com + travel[sel] + swing[sel]]))
-            refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
-            lifting[r[~refused]] = True
-            blocked[sel[refused]] = True
-            # The first refusal of a group is its queue front: where its centre of mass should go.
-            front = refused & groups.single[gg] & ~stopped[gg]
-            stopped[gg[refused]] = True
-            if np.any(front):
-                f = np.flatnonzero(front)
-                pts = w.limb[TipConstraint].position[s[f]][..., [0, 2]]
-                if w.shift_goal is None:
-                    w.shift_goal = np.full((w.B, 2), np.nan)
-                w.shift_goal[groups.root[gg[f]]] = Stepping._sway_goal(
-                    pts, stays[f], com[f], travel[sel[f]] + swing[sel[f]], need[sel[f]]
-                )
-                tc.held[r[f]] = True
+        blocked[sel[front_only]] = True
+        front = front_only & groups.single[gg]
+        if np.any(front):
+            f = np.flatnonzero(front)
+            pts = w.limb[TipConstraint].position[s[f]][..., [0, 2]]
+            if w.shift_goal is None:
+                w.shift_goal = np.full((w.B, 2), np.nan)
+            w.shift_goal[groups.root[gg[f]]] = Stepping._sway_goal(
+                pts, stays[f], com[f], travel[sel[f]] + swing[sel[f]], need[sel[f]]
+            )
+            tc.held[r[f]] = True
         held = queue_held(g, claim[rows], blocked, groups.G)
         out = start.copy()
         out[rows[blocked | held]] = False
