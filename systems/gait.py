@@ -32,7 +32,8 @@ Beyond the thesis (issue 7, ``Body.stable_lift``):
   group by themselves are shifted (not the sections of a chain).
 - ``LocomotionWorld.support_margin`` ``(B,)`` metres: the signed stability
   margin of each body's support group after this tick's steps (see
-  :func:`support_groups`), written every tick.
+  :func:`support_groups`), measured by :func:`measure_support_margin` when
+  first read after this tick (Gait marks it stale every tick).
 """
 
 from __future__ import annotations
@@ -168,6 +169,83 @@ def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, c
     return support_margin(pts, mask, com_xz)
 
 
+def measure_support_margin(w) -> np.ndarray:
+    """``(B,)`` each body's group margin (m) over the feet planted now, round ``w.com``; -1e9 with no limbs."""
+    if w.L == 0:
+        return np.full(w.B, -1e9)
+    groups = support_groups(w)
+    g = np.arange(groups.G)
+    m = group_margin(w, groups, g, w.limb[TipConstraint].planted, group_com(w, groups)[:, [0, 2]])
+    return m[groups.body_group]
+
+
+class MarginBound:
+    """Lower bounds ``(G,)`` on each support group's margin, from its last two measurements.
+
+    The margin is 1-Lipschitz in the centre of mass and never falls when a
+    foot is planted, so while every foot planted at the measurement stays
+    planted where it was, a margin ``m`` measured with the centre of mass at
+    ``a`` bounds it from below by ``m - |COM - a|``. Two points are kept per
+    group (where the centre of mass was, and where a move or a step was to
+    take it), the better bound counting. Groups never measured, or whose
+    feet then planted have lifted or moved since, get ``-inf``. Kept on the
+    world (``w._margin_bound``) until a repack. Movement stores what it
+    measures, and the stability gate the margins it let each group's last
+    lift through with.
+    """
+
+    __slots__ = ("com", "generation", "margin", "mask", "points")
+
+    def __init__(self, generation: int, groups: SupportGroups) -> None:
+        G, N = groups.slots.shape
+        self.generation = generation
+        self.margin = np.full((G, 2), -np.inf)
+        self.com = np.zeros((G, 2, 2))
+        self.mask = np.zeros((G, N), bool)
+        self.points = np.zeros((G, N, 2))
+
+    @classmethod
+    def of(cls, w, groups: SupportGroups) -> MarginBound:
+        """The world's bounds, started afresh after a repack."""
+        found = getattr(w, "_margin_bound", None)
+        if found is None or found.generation != w.generation or found.margin.shape[0] != groups.G:
+            found = w._margin_bound = cls(w.generation, groups)
+        return found
+
+    def lower(self, w, groups: SupportGroups, com: np.ndarray) -> np.ndarray:
+        """``(G,)`` lower bounds on the margins of centres of mass ``com`` ``(G, 2)`` over the feet planted now."""
+        known = np.isfinite(self.margin[:, 0])
+        if not known.any():
+            return np.full(groups.G, -np.inf)
+        slots = groups.slots
+        s = np.maximum(slots, 0)
+        tc = w.limb[TipConstraint]
+        mask = (slots >= 0) & tc.planted[s]
+        pts = tc.position[s][..., [0, 2]]
+        kept = self.mask & mask
+        intact = ~(self.mask & ~mask).any(axis=1) & ~(kept & (pts != self.points).any(axis=2)).any(axis=1)
+        away = com[:, None, :] - self.com
+        bound = (self.margin - np.hypot(away[..., 0], away[..., 1])).max(axis=1)
+        return np.where(known & intact, bound, -np.inf)
+
+    def remember(self, w, groups: SupportGroups, g: np.ndarray, a: np.ndarray, m_a: np.ndarray, b: np.ndarray,
+                 m_b: np.ndarray, stays: np.ndarray | None = None) -> None:
+        """Store margins ``m_a``, ``m_b`` ``(n,)`` measured at ``a``, ``b`` ``(n, 2)`` for groups ``g`` ``(n,)``.
+
+        Over the feet planted now, or over the slots ``stays`` ``(n, N)``
+        (the feet that stay planted after this tick's lifts).
+        """
+        if len(g) == 0:
+            return
+        slots = groups.slots[g]
+        s = np.maximum(slots, 0)
+        tc = w.limb[TipConstraint]
+        self.margin[g] = np.stack([m_a, m_b], axis=1)
+        self.com[g] = np.stack([a, b], axis=1)
+        self.mask[g] = ((slots >= 0) & tc.planted[s]) if stays is None else stays
+        self.points[g] = tc.position[s][..., [0, 2]]
+
+
 class Gait(LocomotionSystem):
     reads = (
         "Transform.*",
@@ -187,17 +265,12 @@ class Gait(LocomotionSystem):
         "Transform.roll",
         "Transform.rotation",
         "LocomotionWorld.com",
-        "LocomotionWorld.support_margin",
+        "LocomotionWorld.support_margin (marked stale: measured when read)",
     )
 
-    def __init__(self, world) -> None:
-        super().__init__(world)
-        if not hasattr(world, "support_margin"):
-            world.support_margin = np.zeros(world.B)
-
     def run(self, w) -> None:
+        w.support_margin_stale()
         if w.B == 0:
-            w.support_margin = np.zeros(0)
             return
         T, P = w.body[Transform], w.body[Body]
         pos, yaw = T.position, T.yaw
@@ -250,7 +323,7 @@ class Gait(LocomotionSystem):
             )
             w.com[:, 0] += moved[:, 0] * share
             w.com[:, 2] += moved[:, 1] * share
-        self._write_support_margin(w)
+        w.support_margin_stale()
 
     @staticmethod
     def _shift(w, alpha: np.ndarray) -> np.ndarray | None:
@@ -301,19 +374,6 @@ class Gait(LocomotionSystem):
         out = np.zeros((w.B, 2))
         out[rows] = step * t[:, None]
         return out
-
-    @staticmethod
-    def _write_support_margin(w) -> None:
-        """``w.support_margin`` ``(B,)``: each body's group margin over the feet planted now."""
-        if w.L == 0:
-            w.support_margin = np.full(w.B, -1e9)
-            w.support_margin_generation = w.generation
-            return
-        groups = support_groups(w)
-        g = np.arange(groups.G)
-        m = group_margin(w, groups, g, w.limb[TipConstraint].planted, group_com(w, groups)[:, [0, 2]])
-        w.support_margin = m[groups.body_group]
-        w.support_margin_generation = w.generation
 
     @staticmethod
     def _centre_of_mass(w) -> np.ndarray:

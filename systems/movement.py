@@ -297,8 +297,11 @@ class Movement(LocomotionSystem):
         gate's required margin; a body whose queue front the gate refused last
         tick (``TipConstraint.held``) stands still while Gait sways it over the
         feet that will carry that step. The margin is 1-Lipschitz in the centre of mass,
-        so a group whose last margin (Gait's ``w.support_margin``) exceeds the
-        threshold by the length of the move is not measured; for the rest, the
+        and planting a foot never lowers it, so a group whose last measured
+        margin, less how far its centre of mass has moved since, exceeds the
+        threshold by the length of the move is not measured, as long as none
+        of the feet planted then has lifted or moved (:class:`MarginBound`);
+        for the rest, the
         margin of the moved COM is measured, and being concave along the move
         (the polygon is convex), the linear interpolation between before and
         after gives a safe fraction. A body already below the threshold may
@@ -306,7 +309,13 @@ class Movement(LocomotionSystem):
         """
         from ecs_loco.core import schedule
         from ecs_loco.core.schedule import gate_strength, required_margin
-        from systems.gait import asked_speed, group_com, group_margin, support_groups
+        from systems.gait import (
+            MarginBound,
+            asked_speed,
+            group_com,
+            group_margin,
+            support_groups,
+        )
 
         out = np.ones(w.B)
         if w.L == 0:
@@ -315,13 +324,11 @@ class Movement(LocomotionSystem):
         tc = w.limb[TipConstraint]
         groups = support_groups(w)
         root = groups.root
-        # Gait's margin of last tick is of this same state (feet, centre of mass) unless the
-        # world was repacked or restored since; then every candidate is measured.
-        m = getattr(w, "support_margin", None)
-        fresh = m is not None and m.shape == (w.B,) and getattr(w, "support_margin_generation", -1) == w.generation
-        m0 = m[root] if fresh else np.full(groups.G, -np.inf)
         # A limb at the front of its queue that the gate refused last tick counts as lifted.
         planted = tc.planted & ~tc.held
+        bound = MarginBound.of(w, groups)
+        com_all = group_com(w, groups)[:, [0, 2]]
+        m0 = bound.lower(w, groups, com_all)
         lg = groups.body_group[w.limb_body]
         in_air = np.bincount(lg, weights=~planted, minlength=groups.G) > 0
         waits = np.bincount(lg, weights=tc.held, minlength=groups.G) > 0
@@ -335,11 +342,13 @@ class Movement(LocomotionSystem):
         if not np.any(check):
             return out
         g = np.flatnonzero(check)
-        com = group_com(w, groups)[g][:, [0, 2]]
+        com = com_all[g]
         both = group_margin(w, groups, np.concatenate([g, g]), planted,
                             np.concatenate([com, com + d[root[g]][:, [0, 2]]]))
         m1 = both[len(g):]
         m0 = both[: len(g)]
+        plain = ~waits[g]
+        bound.remember(w, groups, g[plain], com[plain], m0[plain], com[plain] + d[root[g[plain]]][:, [0, 2]], m1[plain])
         need = need[g]
         part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))

@@ -92,7 +92,44 @@ class LocomotionWorld:
         self._seen_ids: tuple | None = None
         self._hips_memo = _Memo(MEMO_POSES)
         self._rotation_memo = _Memo(MEMO_POSES)
+        self._support_margin: np.ndarray | None = None
+        self._support_margin_absent = False
         self._empty()
+
+    # ------------------------------------------------------------- stability
+
+    @property
+    def support_margin(self) -> np.ndarray:
+        """``(B,)`` metres: each body's stability margin over the feet of its support group planted now.
+
+        Measured on the first read after the Gait system's tick (see
+        :func:`systems.gait.measure_support_margin`), then kept until Gait's
+        next tick: nothing is paid in a tick where nobody reads it. A value
+        assigned here stands until then; after ``del`` the attribute is
+        absent (reading it raises ``AttributeError``) until Gait's next tick.
+        """
+        if self._support_margin_absent:
+            raise AttributeError("support_margin")
+        if self._support_margin is None or self._support_margin.shape != (self.B,):
+            from systems.gait import measure_support_margin
+
+            self._support_margin = measure_support_margin(self)
+        return self._support_margin
+
+    @support_margin.setter
+    def support_margin(self, value) -> None:
+        self._support_margin = np.asarray(value, dtype=np.float64)
+        self._support_margin_absent = False
+
+    @support_margin.deleter
+    def support_margin(self) -> None:
+        self._support_margin = None
+        self._support_margin_absent = True
+
+    def support_margin_stale(self) -> None:
+        """Forget the measured :attr:`support_margin` (the feet or the centre of mass moved)."""
+        self._support_margin = None
+        self._support_margin_absent = False
 
     # ------------------------------------------------------------------ packing
 

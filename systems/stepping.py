@@ -72,7 +72,13 @@ from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import norm
 from systems.anchoring import turn_setback
 from systems.base import LocomotionSystem
-from systems.gait import asked_speed, group_com, group_margin, support_groups
+from systems.gait import (
+    MarginBound,
+    asked_speed,
+    group_com,
+    group_margin,
+    support_groups,
+)
 from systems.traversability import TRIM, inside_obstacle
 
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
@@ -356,6 +362,16 @@ class Stepping(LocomotionSystem):
         front_only = refused & (seen == seen[start_sel])
         blocked = np.zeros(len(rows), bool)
         blocked[sel[front_only]] = True
+        # The last lift let through in each group leaves the feet its margins were measured
+        # over: Movement may move the body on that bound instead of measuring it again.
+        through = ~refused & (seen == seen[start_sel])
+        last = through & np.concatenate([gg[1:] != gg[:-1], [True]])
+        last &= ~np.isin(gg, gg[refused])  # a refused group waits: Movement measures it
+        if np.any(last):
+            k = np.flatnonzero(last)
+            MarginBound.of(w, groups).remember(
+                w, groups, gg[k], com[k], both[k], com[k] + travel[sel[k]] + swing[sel[k]],
+                both[len(r) + k], stays[k])
         front = front_only & groups.single[gg]
         if np.any(front):
             f = np.flatnonzero(front)
