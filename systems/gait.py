@@ -194,22 +194,24 @@ class MarginBound:
     lift through with.
     """
 
-    __slots__ = ("com", "generation", "margin", "mask", "points")
+    __slots__ = ("com", "generation", "limb_group", "margin", "planted", "points")
 
-    def __init__(self, generation: int, groups: SupportGroups) -> None:
-        G, N = groups.slots.shape
+    def __init__(self, generation: int, w, groups: SupportGroups) -> None:
         self.generation = generation
-        self.margin = np.full((G, 2), -np.inf)
-        self.com = np.zeros((G, 2, 2))
-        self.mask = np.zeros((G, N), bool)
-        self.points = np.zeros((G, N, 2))
+        self.margin = np.full((groups.G, 2), -np.inf)
+        self.com = np.zeros((groups.G, 2, 2))
+        # Per limb (the check is then a few passes over (L,) columns): was it planted in
+        # its group's last measurement, and where.
+        self.limb_group = groups.body_group[w.limb_body]
+        self.planted = np.zeros(w.L, bool)
+        self.points = np.zeros((w.L, 2))
 
     @classmethod
     def of(cls, w, groups: SupportGroups) -> MarginBound:
         """The world's bounds, started afresh after a repack."""
         found = getattr(w, "_margin_bound", None)
         if found is None or found.generation != w.generation or found.margin.shape[0] != groups.G:
-            found = w._margin_bound = cls(w.generation, groups)
+            found = w._margin_bound = cls(w.generation, w, groups)
         return found
 
     def lower(self, w, groups: SupportGroups, com: np.ndarray) -> np.ndarray:
@@ -217,13 +219,10 @@ class MarginBound:
         known = np.isfinite(self.margin[:, 0])
         if not known.any():
             return np.full(groups.G, -np.inf)
-        slots = groups.slots
-        s = np.maximum(slots, 0)
         tc = w.limb[TipConstraint]
-        mask = (slots >= 0) & tc.planted[s]
-        pts = tc.position[s][..., [0, 2]]
-        kept = self.mask & mask
-        intact = ~(self.mask & ~mask).any(axis=1) & ~(kept & (pts != self.points).any(axis=2)).any(axis=1)
+        p = tc.position
+        gone = self.planted & ~(tc.planted & (p[:, 0] == self.points[:, 0]) & (p[:, 2] == self.points[:, 1]))
+        intact = np.bincount(self.limb_group, weights=gone, minlength=groups.G) == 0
         away = com[:, None, :] - self.com
         bound = (self.margin - np.hypot(away[..., 0], away[..., 1])).max(axis=1)
         return np.where(known & intact, bound, -np.inf)
@@ -238,12 +237,12 @@ class MarginBound:
         if len(g) == 0:
             return
         slots = groups.slots[g]
-        s = np.maximum(slots, 0)
         tc = w.limb[TipConstraint]
+        limbs = slots[slots >= 0]
         self.margin[g] = np.stack([m_a, m_b], axis=1)
         self.com[g] = np.stack([a, b], axis=1)
-        self.mask[g] = ((slots >= 0) & tc.planted[s]) if stays is None else stays
-        self.points[g] = tc.position[s][..., [0, 2]]
+        self.planted[limbs] = tc.planted[limbs] if stays is None else stays[slots >= 0]
+        self.points[limbs] = tc.position[limbs][:, [0, 2]]
 
 
 class Gait(LocomotionSystem):
