@@ -250,7 +250,8 @@ def stagger_fade(w) -> np.ndarray | None:
 
     One less the share of the foot's motion that is straight ahead of its
     body: the ground speed ahead over the ground speed plus the foot's speed
-    about the pivot (at its rest radius). Only bodies that turn or move
+    about the pivot (at its rest radius), as Movement asks them (before its
+    slow-down, so a body held back for a tick keeps its stagger). Only bodies that turn or move
     sideways at all are touched (0 elsewhere, so a walk straight ahead is
     unchanged to the bit); turning in place or strafing the stagger is gone.
     """
@@ -263,10 +264,9 @@ def stagger_fade(w) -> np.ndarray | None:
     if not np.any(touched):
         return None
     lb = w.limb_body
-    omega = np.abs(M.yaw_rate * M.speed_scale)
-    tangential = omega[lb] * turn_geometry(w).radius
-    scale = M.speed_scale[lb]
-    keep = np.abs(ahead)[lb] * scale / np.maximum(speed[lb] * scale + tangential, 1e-12)
+    # Of the motion asked for (a body held back for a tick keeps its stagger).
+    tangential = np.abs(M.yaw_rate)[lb] * turn_geometry(w).radius
+    keep = np.abs(ahead)[lb] / np.maximum(speed[lb] + tangential, 1e-12)
     return np.where(touched[lb], 1.0 - np.minimum(keep, 1.0), 0.0)
 
 
