@@ -195,7 +195,8 @@ class TurnGeometry(NamedTuple):
     the rest tip to the nearest same-body neighbour's (inf without one);
     ``duration`` ``(L,)`` s: the nominal step duration (limb weight /
     step_speed); ``body_spacing`` ``(B,)``: the tightest ``spacing`` of each
-    body; ``max_lead`` ``(L,)`` rad: the most :func:`landing_lead` gives.
+    body; ``max_lead`` ``(L,)`` rad: the most :func:`landing_lead` gives;
+    ``body_radius`` ``(B,)`` m: each body's largest ``radius``.
     """
 
     radius: np.ndarray
@@ -203,6 +204,7 @@ class TurnGeometry(NamedTuple):
     duration: np.ndarray
     body_spacing: np.ndarray
     max_lead: np.ndarray
+    body_radius: np.ndarray
 
 
 def turn_geometry(w) -> TurnGeometry:
@@ -224,7 +226,10 @@ def turn_geometry(w) -> TurnGeometry:
     radius = np.hypot(rest[:, 0], rest[:, 2])
     step = P.step_size[w.limb_body]
     max_lead = np.minimum(TURN_LAND_SPACING * spacing, TURN_LAND_ARC * step / np.maximum(radius, step))
-    geo = TurnGeometry(radius, spacing, w.limb_weight() / P.step_speed[w.limb_body], body_spacing, max_lead)
+    body_radius = np.zeros(w.B)
+    np.maximum.at(body_radius, w.limb_body, radius)
+    geo = TurnGeometry(radius, spacing, w.limb_weight() / P.step_speed[w.limb_body], body_spacing, max_lead,
+                       body_radius)
     w._turn_geometry = (key, geo)
     return geo
 

@@ -177,10 +177,12 @@ class Movement(LocomotionSystem):
         if w.L == 0:
             return np.full(w.B, np.inf)
         geo = turn_geometry(w)
-        rate = TURN_SPACING_FRACTION * geo.spacing / geo.duration
-        cap = np.full(w.B, np.inf)
-        np.minimum.at(cap, w.limb_body, rate)
-        return cap
+        cached = getattr(w, "_turn_cap", None)
+        if cached is None or cached[0] is not geo:
+            cap = np.full(w.B, np.inf)
+            np.minimum.at(cap, w.limb_body, TURN_SPACING_FRACTION * geo.spacing / geo.duration)
+            w._turn_cap = cached = (geo, cap)
+        return cached[1]
 
     @staticmethod
     def _foothold_scale(w) -> np.ndarray:

@@ -281,6 +281,12 @@ class Stepping(LocomotionSystem):
         M, T = w.body[Motion], w.body[Transform]
         if not np.any(M.yaw_rate != 0.0):
             return trigger
+        # The outermost rest foot has the largest share: a body whose turn is not at least
+        # half of it is not measured (a crowd walking and turning gently).
+        geo = turn_geometry(w)
+        tangential = np.abs(M.yaw_rate) * geo.body_radius
+        if not np.any(tangential >= np.hypot(M.velocity[:, 0], M.velocity[:, 2])):
+            return trigger
         share = turn_share(w)
         # Only the planted feet of bodies turning more than walking are measured (none in a crowd
         # walking and turning gently): the rest keep ``lag`` -inf and are never due.
@@ -293,7 +299,7 @@ class Stepping(LocomotionSystem):
         target = np.arctan2(q[:, 0] - pivot[:, 0], q[:, 2] - pivot[:, 2])
         lag = np.full(w.L, -np.inf)
         lag[rows] = np.sign(share[rows]) * (np.mod(target - foot + np.pi, 2.0 * np.pi) - np.pi)
-        limit = np.abs(share[rows]) * landing_lead(w)[rows] + TURN_TRIGGER_SPACING * turn_geometry(w).spacing[rows]
+        limit = np.abs(share[rows]) * landing_lead(w)[rows] + TURN_TRIGGER_SPACING * geo.spacing[rows]
         due = np.zeros(w.L, bool)
         due[rows] = lag[rows] > limit
         out = trigger | due
