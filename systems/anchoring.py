@@ -61,6 +61,8 @@ TURN_LAND_SPACING = 0.3
 #: ...and at most this fraction of a step of arc ahead (legs with no neighbour on their body).
 TURN_LAND_ARC = 0.25
 
+#: The gait stagger is kept whole while at least this share of a foot's motion is straight ahead.
+STAGGER_AHEAD = 0.5
 #: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead.
 SIDEWAYS_EPS = 1e-6
 
@@ -253,12 +255,13 @@ def landing_lead(w) -> np.ndarray:
 def stagger_fade(w) -> np.ndarray | None:
     """``(L,)`` fraction of each limb's gait-pattern displacement to take away, or None where none is.
 
-    One less the share of the foot's motion that is straight ahead of its
-    body: the ground speed ahead over the ground speed plus the foot's speed
-    about the pivot (at its rest radius), as Movement asks them (before its
-    slow-down, so a body held back for a tick keeps its stagger). Only bodies that turn or move
-    sideways at all are touched (0 elsewhere, so a walk straight ahead is
-    unchanged to the bit); turning in place or strafing the stagger is gone.
+    From the share of the foot's motion that is straight ahead of its body
+    (the ground speed ahead over the ground speed plus the foot's speed about
+    the pivot at its rest radius, as Movement asks them: before its slow-down,
+    so a body held back for a tick keeps its stagger): 0 while that share is at
+    least STAGGER_AHEAD, rising linearly to 1 where it is 0 (turning in place
+    or strafing). Only bodies that turn or move sideways at all are touched
+    (0 elsewhere, so a walk straight ahead is unchanged to the bit).
     """
     M, T = w.body[Motion], w.body[Transform]
     v = M.velocity
@@ -272,7 +275,10 @@ def stagger_fade(w) -> np.ndarray | None:
     # Of the motion asked for (a body held back for a tick keeps its stagger).
     tangential = np.abs(M.yaw_rate)[lb] * turn_geometry(w).radius
     keep = np.abs(ahead)[lb] / np.maximum(speed[lb] + tangential, 1e-12)
-    return np.where(touched[lb], 1.0 - np.minimum(keep, 1.0), 0.0)
+    # Whole while at least STAGGER_AHEAD of the motion is ahead (a walk turning gently keeps its
+    # wave), fading to none turning in place or strafing.
+    fade = np.where(touched[lb], np.clip((STAGGER_AHEAD - keep) / STAGGER_AHEAD, 0.0, 1.0), 0.0)
+    return fade if np.any(fade > 0.0) else None
 
 
 def turn_share(w, radius=None) -> np.ndarray:
