@@ -24,9 +24,7 @@ sees stutter). With adaptive steps, the speed is also scaled by
 in front of an edge or a field of holes instead of marching its legs into it.
 
 Following sections (``Follow``) are then pulled after their leader, level by
-level, each kept ``spacing`` behind on the line toward its old position; a
-chain asked to strafe first carries each section across with its head, so it
-moves sideways as a whole instead of swinging round behind it.
+level, each kept ``spacing`` behind on the line toward its old position.
 """
 
 from __future__ import annotations
@@ -46,7 +44,7 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import dot, norm
-from systems.anchoring import SIDEWAYS_EPS, turn_geometry
+from systems.anchoring import turn_geometry
 from systems.base import LocomotionSystem
 
 #: Turning in place, the turn over one nominal step may be at most this fraction of the angle between
@@ -250,15 +248,9 @@ class Movement(LocomotionSystem):
         yaw = yaw0 + dyaw
         pos[:, 0] += d[:, 0]
         pos[:, 2] += d[:, 2]
-        side = Movement._sideways(w, yaw0, d) if w.follow_levels else None
         for rows in w.follow_levels:
             lead = pos[w.leader[rows]]
             back = pos[rows] - lead
-            if side is not None:
-                # A strafing chain moves sideways as a whole: each section is carried across with
-                # its leader before it is pulled after it (else the chain swings round behind
-                # the head, its sections' legs reaching over the head's).
-                back += side[w.chain_root[rows]]
             back[:, 1] = 0.0
             n = norm(back)
             lead_yaw = yaw[w.leader[rows]]
@@ -270,24 +262,6 @@ class Movement(LocomotionSystem):
             pos[rows, 2] = target[:, 2]
             yaw[rows] = np.arctan2(-u[:, 0], -u[:, 2])
         return pos, yaw
-
-    @staticmethod
-    def _sideways(w, yaw, d):
-        """``(B, 3)`` the part of each strafing body's move ``d`` ``(B, 3)`` across its heading ``yaw`` ``(B,)``, or None.
-
-        Only bodies asked to strafe count (a turning walk's velocity lags its
-        heading a little: that is no strafe), and moves across by at most
-        SIDEWAYS_EPS of their length (rounding) count as none.
-        """
-        strafing = w.body[MovementIntent].strafe != 0.0
-        if not np.any(strafing):
-            return None
-        right = np.stack([np.cos(yaw), np.zeros(len(yaw)), -np.sin(yaw)], -1)
-        across = d[:, 0] * right[:, 0] + d[:, 2] * right[:, 2]
-        moves = strafing & (np.abs(across) > SIDEWAYS_EPS * np.hypot(d[:, 0], d[:, 2]) + 1e-15)
-        if not np.any(moves):
-            return None
-        return np.where(moves, across, 0.0)[:, None] * right
 
     @staticmethod
     def _hips(w, pos, yaw):
