@@ -13,7 +13,14 @@ from systems.gait import Gait
 from systems.ik import IK
 from systems.keyframe_playback import KeyframePlayback
 from systems.movement import Movement
-from systems.order import PRIORITY, SYSTEM_ORDER, build_systems, install, priority_between, uninstall
+from systems.order import (
+    PRIORITY,
+    SYSTEM_ORDER,
+    build_systems,
+    install,
+    priority_between,
+    uninstall,
+)
 from systems.resources import AssemblyError, LocomotionWorld
 from systems.stepping import Stepping
 from systems.traversability import Traversability

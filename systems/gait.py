@@ -55,6 +55,7 @@ from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
 from ecs_loco.core.support import support_margin
+from ecs_loco.core.vec import clamp
 from systems.base import LocomotionSystem
 
 #: A pair whose tips are closer than this along the tilt axis says nothing about it (m).
@@ -368,7 +369,7 @@ class Gait(LocomotionSystem):
         planted = w.limb[TipConstraint].planted
         both = group_margin(w, groups, np.concatenate([g, g]), planted, np.concatenate([com, com + step]))
         m0, m1 = both[: len(rows)], both[len(rows):]
-        part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
+        part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
         out = np.zeros((w.B, 2))
         out[rows] = step * t[:, None]

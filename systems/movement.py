@@ -43,7 +43,7 @@ from components import (
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
-from ecs_loco.core.vec import dot, norm
+from ecs_loco.core.vec import clamp, dot, norm
 from systems.base import LocomotionSystem
 
 #: A swing along a turn may cover at most this fraction of the angle between neighbouring feet.
@@ -206,7 +206,7 @@ class Movement(LocomotionSystem):
         ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
         worst = np.ones(w.B)
         np.minimum.at(worst, lb[ahead], score[ahead])
-        want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * np.clip(
+        want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * clamp(
             (worst - SLOW_SCORE_LOW) / (SLOW_SCORE_HIGH - SLOW_SCORE_LOW), 0.0, 1.0)
         want = np.where(adapt, want, 1.0)
         M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / FOOTHOLD_EASE_S))
@@ -350,7 +350,7 @@ class Movement(LocomotionSystem):
         plain = ~waits[g]
         bound.remember(w, groups, g[plain], com[plain], m0[plain], com[plain] + d[root[g[plain]]][:, [0, 2]], m1[plain])
         need = need[g]
-        part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
+        part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
         # A body whose queue front waits for support stands still while Gait sways it over.
         t = np.where(waits[g], np.minimum(t, schedule.HOLD_SCALE), t)

@@ -69,7 +69,7 @@ from ecs_loco.core.schedule import (
     required_margin,
 )
 from ecs_loco.core.support import support_margin
-from ecs_loco.core.vec import norm
+from ecs_loco.core.vec import clamp, norm
 from systems.anchoring import turn_setback
 from systems.base import LocomotionSystem
 from systems.gait import (
@@ -284,7 +284,7 @@ class Stepping(LocomotionSystem):
         # without falling behind it: they keep the step rate in proportion to speed.
         groups = support_groups(w)
         power = np.where(groups.single[groups.body_group[b]], RATE_EXPONENT, 1.0)
-        rate = np.clip(ratio**power, 1.0, P.sprint_multiplier[b])
+        rate = clamp(ratio**power, 1.0, P.sprint_multiplier[b])
         return np.maximum(np.where(follows, base / rate, today), w.dt)
 
     @staticmethod
@@ -482,7 +482,7 @@ class Stepping(LocomotionSystem):
                               np.concatenate([mid, centroid]))
         m_mid, m_c = both[: len(com)], both[len(com):]
         want = SWAY_SLACK * need + 0.5 * np.hypot(travel[:, 0], travel[:, 1])
-        f = np.clip((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)
+        f = clamp((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)
         f = np.where(m_c > m_mid, f, 1.0)
         return com + f[:, None] * (centroid - mid)
 

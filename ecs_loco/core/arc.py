@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import clamp
+
 UP = np.array([0.0, 1.0, 0.0])
 
 
 def arc_height(s, h) -> np.ndarray:
     """Lift above the straight path, ``4·h·s·(1−s)``; ``s`` clipped to [0, 1]."""
-    s = np.clip(s, 0.0, 1.0)
+    s = clamp(s, 0.0, 1.0)
     return 4.0 * np.asarray(h, np.float64) * s * (1.0 - s)
 
 
@@ -28,6 +30,6 @@ def arc_point(lift_off, destination, s, h, up=UP) -> np.ndarray:
     lift_off = np.asarray(lift_off, np.float64)
     destination = np.asarray(destination, np.float64)
     s = np.asarray(s, np.float64)
-    sc = np.clip(s, 0.0, 1.0)[..., None]
+    sc = clamp(s, 0.0, 1.0)[..., None]
     p = lift_off + (destination - lift_off) * sc + np.asarray(up, np.float64) * arc_height(s, h)[..., None]
     return np.where((s >= 1.0)[..., None], destination, p)

@@ -102,9 +102,14 @@ class Field:
 
 
 class Table:
-    """Columns of one component type: ``columns[name]`` is ``(n, *shape)``."""
+    """Columns of one component type: ``columns[name]`` is ``(n, *shape)``, also ``table.name``.
 
-    __slots__ = ("columns", "n", "fields")
+    The column arrays are made once and only written into, so each is also
+    an instance attribute: systems read dozens of columns a tick, and a plain
+    attribute costs a fraction of a ``__getattr__`` call.
+    """
+
+    _OWN = ("columns", "n", "fields")
 
     def __init__(self, fields: dict[str, Field], n: int) -> None:
         self.fields = fields
@@ -112,11 +117,15 @@ class Table:
         self.columns = {
             name: np.full((n, *f.shape), f.default, dtype=f.dtype) for name, f in fields.items()
         }
+        self._expose()
+
+    def _expose(self) -> None:
+        self.__dict__.update({k: v for k, v in self.columns.items() if k not in Table._OWN})
 
     def __getattr__(self, name: str) -> np.ndarray:
         # Only column names resolve here; anything else (copy and pickle probe
         # dunders before ``columns`` exists) is a plain missing attribute.
-        if name.startswith("__") or name in Table.__slots__:
+        if name.startswith("__") or name in Table._OWN:
             raise AttributeError(name)
         try:
             return self.columns[name]
@@ -128,6 +137,7 @@ class Table:
 
     def __setstate__(self, state) -> None:
         self.fields, self.n, self.columns = state["fields"], state["n"], state["columns"]
+        self._expose()
 
 
 class Packed:

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.limits import clamp_signed
+from ecs_loco.core.vec import clamp
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_TOLERANCE", "FabrikResult", "solve_fabrik"]
 
@@ -210,7 +211,7 @@ def solve_fabrik(
     psi = np.arctan2(ay, ax)
     ccos = np.cos(cang)
     ratio = np.where(m > _TINY, ccos / np.where(m > _TINY, m, 1.0), np.where(ccos <= 0.0, -2.0, 2.0))
-    beta = np.arccos(np.clip(ratio, -1.0, 1.0))
+    beta = np.arccos(clamp(ratio, -1.0, 1.0))
 
     # The passes run on joint-major (J, m) copies: each joint's coordinates are one
     # contiguous row, several times faster to combine than strided columns.
@@ -371,7 +372,7 @@ def _exact_finish(X, Y, d, reachable, limited, side, bend_lo, bend_hi, psi, beta
     px, py = X[ar, m], Y[ar, m]
     a_s = np.where(ok, a, 1.0)
     d_s = np.where(ok, d, 1.0)
-    cos_g = np.clip((a * a + d * d - b * b) / (2.0 * a_s * d_s), -1.0, 1.0)
+    cos_g = clamp((a * a + d * d - b * b) / (2.0 * a_s * d_s), -1.0, 1.0)
     sin_g = np.sqrt(1.0 - cos_g * cos_g)
     s = np.where(py < 0.0, -1.0, 1.0)  # the knee's side of the root→target line
     qx, qy = a * cos_g, s * a * sin_g

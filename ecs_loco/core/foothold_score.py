@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.footing import _MIN_NORMAL_Y, foothold_with_normal
+from ecs_loco.core.vec import clamp
 
 #: Ground up to this steep (degrees) is as good as level.
 SLOPE_GOOD_DEG = 20.0
@@ -58,15 +59,15 @@ _RING_X, _RING_Z = np.cos(_RING), np.sin(_RING)
 def slope_term(normal_y) -> np.ndarray:
     """Slope term ``(...)`` from the ground normal's up component ``normal_y`` ``(...)``."""
     t = (np.asarray(normal_y, np.float64) - _MIN_NORMAL_Y) / (_GOOD_NORMAL_Y - _MIN_NORMAL_Y)
-    return np.clip(t, 0.0, 1.0)
+    return clamp(t, 0.0, 1.0)
 
 
 def reach_term(points, hips, reach) -> np.ndarray:
     """Reach term ``(...)`` of footholds ``points`` ``(..., 3)`` for hips ``(..., 3)`` of legs reaching ``reach``."""
     d = np.asarray(points, np.float64) - hips
     r = np.sqrt(np.einsum("...i,...i->...", d, d)) / np.asarray(reach, np.float64)
-    far = np.clip((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
-    return far * np.clip((r - REACH_CLOSE) / (REACH_CLOSE_GOOD - REACH_CLOSE), 0.0, 1.0)
+    far = clamp((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
+    return far * clamp((r - REACH_CLOSE) / (REACH_CLOSE_GOOD - REACH_CLOSE), 0.0, 1.0)
 
 
 def edge_term(terrain, x, z, y, reach) -> np.ndarray:
@@ -78,7 +79,7 @@ def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     rim = np.where(hit[..., 0, :], np.abs(g[..., 0, :] - y[..., None]), np.inf).max(axis=-1) / reach
     pit = (np.where(hit[..., 1, :], g[..., 1, :], np.inf).mean(axis=-1) - y) / reach
     span = EDGE_JUMP_HIGH - EDGE_JUMP_LOW
-    return np.clip((EDGE_JUMP_HIGH - rim) / span, 0.0, 1.0) * np.clip((EDGE_JUMP_HIGH - pit) / span, 0.0, 1.0)
+    return clamp((EDGE_JUMP_HIGH - rim) / span, 0.0, 1.0) * clamp((EDGE_JUMP_HIGH - pit) / span, 0.0, 1.0)
 
 
 def score_footholds(terrain, x, z, hips, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

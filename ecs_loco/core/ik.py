@@ -52,6 +52,8 @@ from math import prod
 
 import numpy as np
 
+from ecs_loco.core.vec import clamp
+
 __all__ = ["solve_two_bone", "chain_reach"]
 
 #: sin² of the angle below which two directions count as parallel.
@@ -269,7 +271,7 @@ def _solve(ws, A, B, C, T, H, hint_weight, position_weight):
     reach = np.add(l1, l2, out=S())
     diff = np.subtract(l1, l2, out=S())
     shortest = np.abs(diff, out=S())
-    r = np.clip(d, shortest, reach, out=S())  # where the tip ends up from the root
+    r = clamp(d, shortest, reach, out=S())  # where the tip ends up from the root
 
     # Bend plane: unit AB (e1), unit bend axis (k) and f = k x e1 towards the tip.
     k = _cross(ws, ab, bc)
@@ -299,7 +301,7 @@ def _solve(ws, A, B, C, T, H, hint_weight, position_weight):
     cos_a = np.multiply(r, r, out=S())
     cos_a += np.multiply(diff, reach, out=ws.tmp)
     cos_a /= den
-    np.clip(cos_a, -1.0, 1.0, out=cos_a)
+    clamp(cos_a, -1.0, 1.0, out=cos_a)
     sin_a = np.subtract(r, diff, out=S())
     factor = np.add(r, diff, out=diff)
     sin_a *= factor

@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from ecs_loco.core.vec import clamp
+
 __all__ = [
     "DEFAULT_CONE_DEG",
     "DEFAULT_FOLD_DEG",
@@ -86,7 +88,7 @@ def clamp_distance(root, target, d_min, d_max) -> np.ndarray:
     root = np.asarray(root, np.float64)
     v = np.asarray(target, np.float64) - root
     d = np.sqrt(_dot(v, v))
-    r = np.clip(d, d_min, d_max)
+    r = clamp(d, d_min, d_max)
     scale = np.where(d > _TINY, r / np.where(d > _TINY, d, 1.0), 1.0)
     return root + v * scale[..., None]
 
@@ -157,7 +159,7 @@ def cone_two_bone(root, mid, tip, axis, max_angle) -> tuple[np.ndarray, np.ndarr
     den = sin_al * pm
     need = (cm - cos_al * at) / np.where(den > _TINY, den, 1.0)
     feasible = (den > _TINY) & (need <= 1.0)
-    phi_edge = np.arccos(np.clip(need, -1.0, 1.0))
+    phi_edge = np.arccos(clamp(need, -1.0, 1.0))
     phi = np.where(feasible, np.sign(phi0) * np.minimum(np.abs(phi0), phi_edge), 0.0)
     u_new = p * np.cos(phi)[..., None] + q * np.sin(phi)[..., None]
     ab_new = (t * cos_al[..., None] + u_new * sin_al[..., None]) * l1[..., None]
@@ -167,7 +169,7 @@ def cone_two_bone(root, mid, tip, axis, max_angle) -> tuple[np.ndarray, np.ndarr
     rigid = ~feasible
     if np.any(rigid & out_of_cone):
         e2, _ = _unit(ab_new, e)
-        c2 = np.clip(_dot(e2, a), -1.0, 1.0)
+        c2 = clamp(_dot(e2, a), -1.0, 1.0)
         axis_r, an = _unit(np.cross(e2, a))
         ang = np.arccos(c2) - max_angle
         turn = rigid & out_of_cone & (an > _TINY) & (ang > 0)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.vec import dot
+from ecs_loco.core.vec import clamp, dot
 
 
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
@@ -24,7 +24,7 @@ def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
     disc = np.maximum(b * b - 4.0 * a * c, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_exit = (-b + np.sqrt(disc)) / (2.0 * a)
-    t_inside = np.where(a > 1e-18, np.clip(t_exit, 0.0, 1.0), 1.0)
+    t_inside = np.where(a > 1e-18, clamp(t_exit, 0.0, 1.0), 1.0)
     # End position already inside: the whole move is fine when the segment
     # never leaves the ball (convexity: both ends inside is enough).
     end_inside = (dot(e + f, e + f) - np.asarray(radius, np.float64) ** 2) <= 0.0
@@ -75,7 +75,7 @@ def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
         c = ee - r2
         disc = np.maximum(b * b - 4.0 * a * c, 0.0)
         t_exit = (-b + np.sqrt(disc)) / (2.0 * a)
-        t_in = np.where(moves, np.clip(t_exit, 0.0, 1.0), 1.0)
+        t_in = np.where(moves, clamp(t_exit, 0.0, 1.0), 1.0)
         g = e + f
         t_in = np.where(dot(g, g) - r2 <= 0.0, 1.0, t_in)
         within = np.where(c <= 0.0, t_in, np.where(b < 0.0, 1.0, 0.0))

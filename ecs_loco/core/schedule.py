@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.vec import clamp
+
 __all__ = ["HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
 
 #: Share of its speed a body keeps while the front of its lift-off queue waits for the
@@ -44,7 +46,7 @@ def gate_strength(speed: np.ndarray, walk_speed: np.ndarray, sprint_multiplier: 
     """
     span = walk_speed * (sprint_multiplier - 1.0)
     over = np.where(span > 0.0, (speed - walk_speed) / np.where(span > 0.0, span, 1.0), 0.0)
-    return np.where(follows_speed, 1.0 - np.clip(over, 0.0, 1.0), 1.0)
+    return np.where(follows_speed, 1.0 - clamp(over, 0.0, 1.0), 1.0)
 
 
 def required_margin(strength: np.ndarray, margin_fraction: np.ndarray, footprint: np.ndarray) -> np.ndarray:

@@ -60,6 +60,8 @@ from typing import Any
 
 import numpy as np
 
+from ecs_loco.core.vec import clamp
+
 __all__ = ["NO_SUPPORT", "REL_EPS", "support_margin"]
 
 #: Margin of a creature with no planted foot, in metres. A large finite
@@ -283,7 +285,7 @@ def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.
     t = np.multiply(dx, ex, out=lo)
     t += np.multiply(dz, ez, out=tmp)
     t /= np.multiply(length, length, out=tmp)
-    np.clip(t, 0.0, 1.0, out=t)
+    clamp(t, 0.0, 1.0, out=t)
     rx = np.subtract(ex, np.multiply(t, dx, out=tmp), out=tmp)
     rz = np.subtract(ez, np.multiply(t, dz, out=hi), out=hi)
     rx *= rx

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from ecs_loco.core.obstacle_grid import GRID_MIN_OBSTACLES, ObstacleGrid
+from ecs_loco.core.vec import clamp
 
 __all__ = [
     "Terrain",
@@ -382,7 +383,7 @@ def _sphere_segment_hits(a: np.ndarray, b: np.ndarray, S: _Spheres, k: np.ndarra
     dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     dd = dx * dx + dy * dy + dz * dz
     t = -(ax * dx + ay * dy + az * dz) / np.where(dd > 0.0, dd, 1.0)
-    np.clip(t, 0.0, 1.0, out=t)
+    clamp(t, 0.0, 1.0, out=t)
     ox, oy, oz = ax + t * dx, ay + t * dy, az + t * dz
     return ox * ox + oy * oy + oz * oz <= S.r2[k]
 
@@ -657,17 +658,17 @@ class Terrain:
         Coordinates are clamped to the grid first, so anything outside reads
         the border cells with a fraction of 0 or 1.
         """
-        u = np.clip(x, self._x0, self._gx1)
+        u = clamp(x, self._x0, self._gx1)
         u -= self._x0
         u /= self._cell
-        v = np.clip(z, self._z0, self._gz1)
+        v = clamp(z, self._z0, self._gz1)
         v -= self._z0
         v /= self._cell
         with np.errstate(invalid="ignore"):  # NaN -> arbitrary int, clamped below; results stay NaN
             j = u.astype(np.intp)
             k = v.astype(np.intp)
-        np.clip(j, 0, self._nx - 2, out=j)
-        np.clip(k, 0, self._nz - 2, out=k)
+        clamp(j, 0, self._nx - 2, out=j)
+        clamp(k, 0, self._nz - 2, out=k)
         u -= j
         v -= k
         k *= self._nx
@@ -880,9 +881,9 @@ class Terrain:
         inside = (xa >= max(bx0, self._x0)) & (xb <= min(bx1, self._gx1)) & (za >= max(bz0, self._z0)) & (zb <= min(bz1, self._gz1))
         with np.errstate(invalid="ignore"):
             # Cells as _cells finds them (same monotone arithmetic), then their tiles.
-            tj0, tj1 = (np.clip(((np.clip(v, self._x0, self._gx1) - self._x0) / self._cell).astype(np.intp), 0, self._nx - 2) // T
+            tj0, tj1 = (clamp(((clamp(v, self._x0, self._gx1) - self._x0) / self._cell).astype(np.intp), 0, self._nx - 2) // T
                         for v in (xa, xb))
-            tk0, tk1 = (np.clip(((np.clip(v, self._z0, self._gz1) - self._z0) / self._cell).astype(np.intp), 0, self._nz - 2) // T
+            tk0, tk1 = (clamp(((clamp(v, self._z0, self._gz1) - self._z0) / self._cell).astype(np.intp), 0, self._nz - 2) // T
                         for v in (za, zb))
         ok = inside & (tj1 - tj0 <= 1) & (tk1 - tk0 <= 1)
         nt_z, nt_x = hi.shape

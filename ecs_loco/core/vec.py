@@ -1,4 +1,4 @@
-"""Row-wise dot products and lengths of ``(..., 3)`` arrays.
+"""Row-wise dot products and lengths of ``(..., 3)`` arrays, and a cheap clamp.
 
 Written for speed: on this project's hot path (8,000 rows) numpy reduces a
 length-3 last axis slowly: ``(a * b).sum(-1)`` and ``np.linalg.norm(a, axis=-1)``
@@ -28,3 +28,13 @@ def norm(a) -> np.ndarray:
     """Row-wise Euclidean length over the last axis: ``(..., n) -> (...)``."""
     d = dot(a, a)
     return np.sqrt(d, out=d) if isinstance(d, np.ndarray) and d.ndim else np.sqrt(d)
+
+
+def clamp(x, lo, hi, out=None) -> np.ndarray:
+    """``np.clip(x, lo, hi)`` (``lo <= hi``) as two ufunc calls: ``np.clip``'s Python wrapper costs
+    a few microseconds a call, several times the work on this project's arrays, and a tick clamps
+    dozens of times."""
+    if out is None:
+        return np.minimum(np.maximum(x, lo), hi)
+    np.maximum(x, lo, out=out)
+    return np.minimum(out, hi, out=out)
