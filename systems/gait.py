@@ -224,8 +224,10 @@ class MarginBound:
         p = tc.position
         gone = self.planted & ~(tc.planted & (p[:, 0] == self.points[:, 0]) & (p[:, 2] == self.points[:, 1]))
         intact = np.bincount(self.limb_group, weights=gone, minlength=groups.G) == 0
-        away = com[:, None, :] - self.com
-        bound = (self.margin - np.hypot(away[..., 0], away[..., 1])).max(axis=1)
+        # Two columns, not a reduction: numpy reduces a length-2 axis slowly.
+        m, c = self.margin, self.com
+        bound = np.maximum(m[:, 0] - np.hypot(com[:, 0] - c[:, 0, 0], com[:, 1] - c[:, 0, 1]),
+                           m[:, 1] - np.hypot(com[:, 0] - c[:, 1, 0], com[:, 1] - c[:, 1, 1]))
         return np.where(known & intact, bound, -np.inf)
 
     def remember(self, w, groups: SupportGroups, g: np.ndarray, a: np.ndarray, m_a: np.ndarray, b: np.ndarray,

@@ -84,6 +84,27 @@ def test_the_fused_annulus_kernel_is_bit_for_bit_the_minimum_of_the_two_kernels(
     assert 0 < np.count_nonzero(got < 1.0) < n  # both outcomes were exercised
 
 
+def test_the_annulus_shortcut_for_legs_well_inside_their_band_changes_no_bit():
+    # The hot case: most hips move a little with the foot well inside the band (the
+    # kernel answers those without the quadratics); some rows sit on the edges.
+    rng = np.random.default_rng(4)
+    n = 8000
+    p = rng.normal(size=(n, 3))
+    r_min = rng.uniform(0.1, 0.3, n)
+    r_max = r_min + rng.uniform(0.5, 1.0, n)
+    direction = rng.normal(size=(n, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    edge = rng.random(n)
+    radius = np.where(edge < 0.1, r_max * rng.uniform(0.99, 1.01, n),
+                      np.where(edge < 0.2, r_min * rng.uniform(0.99, 1.01, n), 0.5 * (r_min + r_max)))
+    h0 = p + direction * radius[:, None]
+    h1 = h0 + rng.normal(size=(n, 3)) * 0.02
+    got = max_fraction_in_annulus(h0, h1, p, r_min, r_max)
+    want = np.minimum(max_fraction_within(h0, h1, p, r_max), max_fraction_outside(h0, h1, p, r_min))
+    assert np.array_equal(got, want)
+    assert 0.5 < np.mean(got == 1.0) < 1.0  # the shortcut ran, and the quadratics too
+
+
 def test_the_fused_annulus_kernel_matches_its_scalar_twin():
     rng = np.random.default_rng(3)
     n = 500

@@ -66,21 +66,41 @@ def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
     e = h0 - p
     f = np.asarray(h1, np.float64) - h0
     a = dot(f, f)
-    b = 2.0 * dot(e, f)
     ee = dot(e, e)
+    g = e + f
+    r_max2 = np.asarray(r_max, np.float64) ** 2
+    r_min = np.asarray(r_min, np.float64)
+    # Most legs end well inside the band: both ends within r_max (a ball is convex) and
+    # the start farther than r_min by more than the move's length. Those get 1 without
+    # the quadratics, which run on the rest only. The slack keeps the shortcut off
+    # where rounding could make the quadratic disagree.
+    easy = (ee <= r_max2) & (dot(g, g) <= r_max2)
+    easy &= np.sqrt(ee) - np.sqrt(a) > r_min * (1.0 + 1e-9) + 1e-12
+    if easy.all():
+        return np.ones(easy.shape)
+    if easy.mean() > 0.5 and e.ndim == 2:
+        out = np.ones(easy.shape)
+        hard = np.flatnonzero(~easy)
+        out[hard] = _annulus_full(e[hard], f[hard], a[hard], ee[hard], g[hard],
+                                  np.broadcast_to(r_max2, easy.shape)[hard], np.broadcast_to(r_min, easy.shape)[hard])
+        return out
+    return _annulus_full(e, f, a, ee, g, r_max2, r_min)
+
+
+def _annulus_full(e, f, a, ee, g, r2, r_min) -> np.ndarray:
+    """:func:`max_fraction_in_annulus` from the move's vectors and dot products (``r2 = r_max**2``)."""
+    b = 2.0 * dot(e, f)
     moves = a > 1e-18
     with np.errstate(divide="ignore", invalid="ignore"):
         # Within r_max.
-        r2 = np.asarray(r_max, np.float64) ** 2
         c = ee - r2
         disc = np.maximum(b * b - 4.0 * a * c, 0.0)
         t_exit = (-b + np.sqrt(disc)) / (2.0 * a)
         t_in = np.where(moves, clamp(t_exit, 0.0, 1.0), 1.0)
-        g = e + f
         t_in = np.where(dot(g, g) - r2 <= 0.0, 1.0, t_in)
         within = np.where(c <= 0.0, t_in, np.where(b < 0.0, 1.0, 0.0))
         # Outside r_min.
-        c = ee - np.asarray(r_min, np.float64) ** 2
+        c = ee - r_min**2
         disc = b * b - 4.0 * a * c
         t_enter = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
     enters = moves & (disc > 0.0) & (t_enter >= 0.0) & (t_enter <= 1.0)
