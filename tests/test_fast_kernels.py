@@ -105,6 +105,22 @@ def test_the_annulus_shortcut_for_legs_well_inside_their_band_changes_no_bit():
     assert 0.5 < np.mean(got == 1.0) < 1.0  # the shortcut ran, and the quadratics too
 
 
+def test_the_within_shortcut_for_moves_that_stay_inside_changes_no_bit_against_the_scalar_twin():
+    rng = np.random.default_rng(5)
+    n = 3000
+    p = rng.normal(size=(n, 3))
+    radius = rng.uniform(0.5, 1.5, n)
+    direction = rng.normal(size=(n, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    h0 = p + direction * (radius * np.where(rng.random(n) < 0.8, 0.6, rng.uniform(0.95, 1.05, n)))[:, None]
+    h1 = h0 + rng.normal(size=(n, 3)) * 0.05
+    got = max_fraction_within(h0, h1, p, radius)
+    for i in range(n):
+        want = _within_scalar(h0[i].tolist(), h1[i].tolist(), p[i].tolist(), radius[i])
+        assert got[i] == pytest.approx(want, abs=1e-9)
+    assert 0.5 < np.mean(got == 1.0) < 1.0
+
+
 def test_the_fused_annulus_kernel_matches_its_scalar_twin():
     rng = np.random.default_rng(3)
     n = 500

@@ -16,8 +16,24 @@ from ecs_loco.core.vec import clamp, dot
 
 
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
+    """Largest ``t`` in [0, 1] keeping the hip within ``radius`` of ``p`` (see the module doc)."""
     e = np.asarray(h0, np.float64) - p
     f = np.asarray(h1, np.float64) - h0
+    r2 = np.asarray(radius, np.float64) ** 2
+    # Both ends inside (the common case) is 1 without the quadratic (a ball is convex).
+    g = e + f
+    easy = (dot(e, e) - r2 <= 0.0) & (dot(g, g) - r2 <= 0.0)
+    if easy.all():
+        return np.ones(easy.shape)
+    if easy.mean() > 0.5 and e.ndim == 2:
+        out = np.ones(easy.shape)
+        hard = np.flatnonzero(~easy)
+        out[hard] = _within_full(e[hard], f[hard], np.broadcast_to(radius, easy.shape)[hard])
+        return out
+    return _within_full(e, f, radius)
+
+
+def _within_full(e, f, radius) -> np.ndarray:
     a = dot(f, f)
     b = 2.0 * dot(e, f)
     c = dot(e, e) - np.asarray(radius, np.float64) ** 2
