@@ -54,7 +54,7 @@ from components import (
 from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
-from ecs_loco.core.support import support_margin
+from ecs_loco.core.support import margin_floor_in_order, support_margin
 from ecs_loco.core.vec import clamp
 from systems.base import LocomotionSystem
 
@@ -168,6 +168,27 @@ def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, c
     mask = valid & (planted[s] if planted.ndim == 1 else planted)
     pts = w.limb[TipConstraint].position[s][..., [0, 2]]
     return support_margin(pts, mask, com_xz)
+
+
+def group_margin_floor(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com_xz: np.ndarray,
+                       need: np.ndarray) -> np.ndarray:
+    """:func:`group_margin` where it falls short of ``need`` ``(n,)``, a lower bound that reaches it elsewhere.
+
+    For callers that only compare the margin with ``need``: the cheap
+    :func:`ecs_loco.core.support.margin_floor_in_order` settles the rows it
+    can (a group's slots run counter-clockwise round the body), and the exact
+    kernel runs on the rest. ``result >= need`` exactly where the margin is.
+    """
+    slots = groups.slots[g]
+    valid = slots >= 0
+    s = np.maximum(slots, 0)
+    mask = valid & (planted[s] if planted.ndim == 1 else planted)
+    pts = w.limb[TipConstraint].position[s][..., [0, 2]]
+    out = margin_floor_in_order(pts, mask, com_xz)
+    short = np.flatnonzero(out < need)
+    if short.size:
+        out[short] = support_margin(pts[short], mask[short], com_xz[short])
+    return out
 
 
 def measure_support_margin(w) -> np.ndarray:
@@ -369,8 +390,12 @@ class Gait(LocomotionSystem):
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint[g])
         com = group_com(w, groups)[g][:, [0, 2]]
         planted = w.limb[TipConstraint].planted
-        both = group_margin(w, groups, np.concatenate([g, g]), planted, np.concatenate([com, com + step]))
-        m0, m1 = both[: len(rows)], both[len(rows):]
+        # The exact margins matter only where the shifted one falls short of the need.
+        m1 = group_margin_floor(w, groups, g, planted, com + step, need)
+        m0 = m1.copy()  # (unused where the shift keeps the need)
+        short = np.flatnonzero(m1 < need)
+        if short.size:
+            m0[short] = group_margin(w, groups, g[short], planted, com[short])
         part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
         out = np.zeros((w.B, 2))

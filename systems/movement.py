@@ -314,6 +314,7 @@ class Movement(LocomotionSystem):
             asked_speed,
             group_com,
             group_margin,
+            group_margin_floor,
             support_groups,
         )
 
@@ -343,12 +344,20 @@ class Movement(LocomotionSystem):
             return out
         g = np.flatnonzero(check)
         com = com_all[g]
-        both = group_margin(w, groups, np.concatenate([g, g]), planted,
-                            np.concatenate([com, com + d[root[g]][:, [0, 2]]]))
-        m1 = both[len(g):]
-        m0 = both[: len(g)]
+        moved = com + d[root[g]][:, [0, 2]]
+        # Exact margins matter only where the moved one falls short of the need.
+        m1 = group_margin_floor(w, groups, g, planted, moved, need[g])
+        m0 = m1.copy()  # (unused where the move keeps the need)
+        short = np.flatnonzero(m1 < need[g])
+        if short.size:
+            m0[short] = group_margin(w, groups, g[short], planted, com[short])
+        # Each bound is a margin (or a floor of it) where it was measured: the COM now
+        # where it was measured, else the moved one twice.
         plain = ~waits[g]
-        bound.remember(w, groups, g[plain], com[plain], m0[plain], com[plain] + d[root[g[plain]]][:, [0, 2]], m1[plain])
+        measured = np.zeros(len(g), bool)
+        measured[short] = True
+        a = np.where(measured[:, None], com, moved)
+        bound.remember(w, groups, g[plain], a[plain], m0[plain], moved[plain], m1[plain])
         need = need[g]
         part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))

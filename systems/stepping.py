@@ -68,7 +68,7 @@ from ecs_loco.core.schedule import (
     queue_held,
     required_margin,
 )
-from ecs_loco.core.support import margin_floor_in_order, support_margin
+from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import clamp, norm
 from systems.anchoring import turn_setback
 from systems.base import LocomotionSystem
@@ -76,6 +76,7 @@ from systems.gait import (
     MarginBound,
     asked_speed,
     group_com,
+    group_margin_floor,
     support_groups,
 )
 from systems.traversability import TRIM, inside_obstacle
@@ -353,15 +354,10 @@ class Stepping(LocomotionSystem):
         above -= np.cumsum(mine, axis=0)[start_sel] - mine[start_sel]
         stays = (slots >= 0) & ~lifting[s] & ~mine & (above == 0)
         com = com_all[gg]
-        # Only whether each margin reaches the need matters here: the cheap floor settles
-        # most rows (see margin_floor_in_order); the exact margin runs on the rest.
-        pts = tc.position[s][..., [0, 2]]
-        both_pts, both_stays = np.concatenate([pts, pts]), np.concatenate([stays, stays])
-        both_com = np.concatenate([com, com + travel[sel] + swing[sel]])
-        both = margin_floor_in_order(both_pts, both_stays, both_com)
-        unsure = np.flatnonzero(both < np.concatenate([need[sel], need[sel]]))
-        if unsure.size:
-            both[unsure] = support_margin(both_pts[unsure], both_stays[unsure], both_com[unsure])
+        # Only whether each margin reaches the need matters here (a floor settles most rows).
+        both = group_margin_floor(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
+                                  np.concatenate([com, com + travel[sel] + swing[sel]]),
+                                  np.concatenate([need[sel], need[sel]]))
         refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
         # Only a group's first refusal is decided by the gate: it is the queue front.
         seen = np.cumsum(refused) - refused
