@@ -76,7 +76,8 @@ class Movement(LocomotionSystem):
         "TipConstraint.planted",
         "TipConstraint.destination",
     )
-    writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*")
+    writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*",
+              "LocomotionWorld margin bounds (systems.gait.MarginBound: what it measures)")
 
     def run(self, w) -> None:
         if w.B == 0:

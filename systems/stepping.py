@@ -141,7 +141,8 @@ class Stepping(LocomotionSystem):
         "Weight.value (limb)",
         "Transform (hips)",
     )
-    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed", "LocomotionWorld.shift_goal")
+    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed", "LocomotionWorld.shift_goal",
+              "LocomotionWorld margin bounds (systems.gait.MarginBound: the margins of the lifts let through)")
 
     def run(self, w) -> None:
         if w.L == 0:
