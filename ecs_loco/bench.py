@@ -292,14 +292,21 @@ def bench_memory(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
         rss.append((done, _rss_bytes()))
         progress(f"memory: {n} spiders, tick {done}/{ticks}")
     # Traced again for the last ticks: blocks freed after tracing restarts were not traced,
-    # so the first 100 ticks only settle the books; the next 400 show any growth.
+    # so the first 100 ticks only settle the books. Then three 400-tick windows: numpy keeps
+    # freed small buffers for reuse, and code paths first taken late (a crowd's first refused
+    # lift, say) fill that cache once, so growth that is real shows in every window, a cache
+    # filling only in the first ones. The last window is the figure.
     tracemalloc.start()
     sim.step(100)
     gc.collect()
+    windows = []
     before = tracemalloc.get_traced_memory()[0]
-    sim.step(400)
-    gc.collect()
-    traced_tail = tracemalloc.get_traced_memory()[0] - before
+    for _ in range(3):
+        sim.step(400)
+        gc.collect()
+        now = tracemalloc.get_traced_memory()[0]
+        windows.append(now - before)
+        before = now
     tracemalloc.stop()
     sim.close()
     r0 = rss[0][1]
@@ -310,7 +317,8 @@ def bench_memory(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
         "bytes_per_spider_traced": spawned / n,  # everything a spawned, packed spider allocates
         "bytes_per_spider_arrays": world / n,
         "traced_after_warmup_bytes": traced0 - base,
-        "traced_growth_over_400_ticks_bytes": traced_tail,
+        "traced_growth_over_400_ticks_bytes": windows[-1],
+        "traced_growth_windows_bytes": windows,
         "rss_bytes": rss,
         "rss_growth_second_half_bytes": rss[-1][1] - mid,
         "rss_growth_bytes": rss[-1][1] - r0,

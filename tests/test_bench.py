@@ -54,9 +54,13 @@ def test_the_suite_refuses_zero_repeats(tmp_path):
 
 def test_a_long_run_does_not_allocate_more_and_more():
     m = bench_memory(3, 1500)
-    # Nothing is kept per tick: 400 ticks leave the traced heap where it was (a few stray
-    # small objects at most), and the resident size does not creep up in the second half.
-    assert m["traced_growth_over_400_ticks_bytes"] < 4096
+    # Nothing is kept per tick: the last of three 400-tick windows leaves the traced heap where
+    # it was (a few stray small objects at most), no window grows more than the one before
+    # (numpy's small-buffer cache fills once), and the resident size does not creep up in the
+    # second half.
+    windows = m["traced_growth_windows_bytes"]
+    assert m["traced_growth_over_400_ticks_bytes"] == windows[-1] < 4096
+    assert all(later <= earlier + 512 for earlier, later in zip(windows, windows[1:]))
     assert m["rss_growth_second_half_bytes"] < 1 << 20
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from ecs_loco.core.ik import solve_two_bone
+from ecs_loco.core.ik import _SIN2_PARALLEL, solve_two_bone
 
 coord = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
 point = st.tuples(coord, coord, coord).map(np.array)
@@ -24,6 +24,13 @@ def chain_ok(root, mid, tip):
     return l1 > 0.05 and l2 > 0.05
 
 
+def not_straight(root, mid, tip):
+    """Bent by more than the solver's parallel threshold (with room for rounding)."""
+    a, b = mid - root, tip - mid
+    sin2 = np.dot(np.cross(a, b), np.cross(a, b)) / (np.dot(a, a) * np.dot(b, b))
+    return sin2 > 100.0 * _SIN2_PARALLEL
+
+
 def swing_angle(root, tip, knee_a, knee_b):
     """Angle (radians) between two knees seen along root→tip."""
     n = (tip - root) / np.linalg.norm(tip - root)
@@ -35,9 +42,13 @@ def swing_angle(root, tip, knee_a, knee_b):
 @settings(max_examples=150, deadline=None)
 @given(root=point, mid=point, tip=point, target=point, hint=point, hw=weight)
 def test_position_weight_zero_leaves_the_chain_where_it_is(root, mid, tip, target, hint, hw):
-    # Known corner, left out: a chain folded shut with its tip on its root (nothing to aim
-    # along, no bend plane) has its knee turned onto the fallback bend axis.
+    # Known corners, left out: a chain folded shut with its tip on its root (nothing to aim
+    # along, no bend plane) has its knee turned onto the fallback bend axis; and a chain bent
+    # by less than the solver's parallel threshold (sin² below _SIN2_PARALLEL, 1e-5 rad) counts
+    # as straight, so its knee is put on the root-tip line (hypothesis found one bent 8e-9 rad,
+    # knee moved 8e-9 m).
     assume(chain_ok(root, mid, tip) and np.linalg.norm(tip - root) > 1e-6)
+    assume(not_straight(root, mid, tip))
     new_mid, new_tip = solve_two_bone(root, mid, tip, target, None, position_weight=0.0)
     np.testing.assert_allclose(new_tip, tip, atol=EXACT)
     np.testing.assert_allclose(new_mid, mid, atol=EXACT)
