@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.footing import _MIN_NORMAL_Y, foothold_with_normal
-from ecs_loco.core.vec import clamp
+from ecs_loco.core.vec import clamp, norm
 
 #: Ground up to this steep (degrees) is as good as level.
 SLOPE_GOOD_DEG = 20.0
@@ -65,7 +65,7 @@ def slope_term(normal_y) -> np.ndarray:
 def reach_term(points, hips, reach) -> np.ndarray:
     """Reach term ``(...)`` of footholds ``points`` ``(..., 3)`` for hips ``(..., 3)`` of legs reaching ``reach``."""
     d = np.asarray(points, np.float64) - hips
-    r = np.sqrt(np.einsum("...i,...i->...", d, d)) / np.asarray(reach, np.float64)
+    r = norm(d) / np.asarray(reach, np.float64)
     far = clamp((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
     return far * clamp((r - REACH_CLOSE) / (REACH_CLOSE_GOOD - REACH_CLOSE), 0.0, 1.0)
 
