@@ -43,7 +43,7 @@ from components import (
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
-from ecs_loco.core.vec import dot, norm
+from ecs_loco.core.vec import clamp, dot, norm
 from systems.anchoring import turn_geometry
 from systems.base import LocomotionSystem
 
@@ -76,7 +76,8 @@ class Movement(LocomotionSystem):
         "TipConstraint.planted",
         "TipConstraint.destination",
     )
-    writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*")
+    writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*",
+              "LocomotionWorld margin bounds (systems.gait.MarginBound: what it measures)")
 
     def run(self, w) -> None:
         if w.B == 0:
@@ -199,7 +200,7 @@ class Movement(LocomotionSystem):
         ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
         worst = np.ones(w.B)
         np.minimum.at(worst, lb[ahead], score[ahead])
-        want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * np.clip(
+        want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * clamp(
             (worst - SLOW_SCORE_LOW) / (SLOW_SCORE_HIGH - SLOW_SCORE_LOW), 0.0, 1.0)
         want = np.where(adapt, want, 1.0)
         M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / FOOTHOLD_EASE_S))
@@ -307,6 +308,7 @@ class Movement(LocomotionSystem):
             asked_speed,
             group_com,
             group_margin,
+            group_margin_floor,
             support_groups,
         )
 
@@ -336,14 +338,22 @@ class Movement(LocomotionSystem):
             return out
         g = np.flatnonzero(check)
         com = com_all[g]
-        both = group_margin(w, groups, np.concatenate([g, g]), planted,
-                            np.concatenate([com, com + d[root[g]][:, [0, 2]]]))
-        m1 = both[len(g):]
-        m0 = both[: len(g)]
+        moved = com + d[root[g]][:, [0, 2]]
+        # Exact margins matter only where the moved one falls short of the need.
+        m1 = group_margin_floor(w, groups, g, planted, moved, need[g])
+        m0 = m1.copy()  # (unused where the move keeps the need)
+        short = np.flatnonzero(m1 < need[g])
+        if short.size:
+            m0[short] = group_margin(w, groups, g[short], planted, com[short])
+        # Each bound is a margin (or a floor of it) where it was measured: the COM now
+        # where it was measured, else the moved one twice.
         plain = ~waits[g]
-        bound.remember(w, groups, g[plain], com[plain], m0[plain], com[plain] + d[root[g[plain]]][:, [0, 2]], m1[plain])
+        measured = np.zeros(len(g), bool)
+        measured[short] = True
+        a = np.where(measured[:, None], com, moved)
+        bound.remember(w, groups, g[plain], a[plain], m0[plain], moved[plain], m1[plain])
         need = need[g]
-        part = np.clip((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
+        part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
         t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
         # A body whose queue front waits for support stands still while Gait sways it over.
         t = np.where(waits[g], np.minimum(t, schedule.HOLD_SCALE), t)

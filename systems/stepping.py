@@ -73,14 +73,14 @@ from ecs_loco.core.schedule import (
     required_margin,
 )
 from ecs_loco.core.support import support_margin
-from ecs_loco.core.vec import norm
+from ecs_loco.core.vec import clamp, norm
 from systems.anchoring import landing_lead, turn_geometry, turn_share
 from systems.base import LocomotionSystem
 from systems.gait import (
     MarginBound,
     asked_speed,
     group_com,
-    group_margin,
+    group_margin_floor,
     support_groups,
 )
 from systems.traversability import TRIM, inside_obstacle
@@ -150,7 +150,8 @@ class Stepping(LocomotionSystem):
         "Weight.value (limb)",
         "Transform (hips)",
     )
-    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed", "LocomotionWorld.shift_goal")
+    writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed", "LocomotionWorld.shift_goal",
+              "LocomotionWorld margin bounds (systems.gait.MarginBound: the margins of the lifts let through)")
 
     def run(self, w) -> None:
         if w.L == 0:
@@ -350,7 +351,7 @@ class Stepping(LocomotionSystem):
         # without falling behind it: they keep the step rate in proportion to speed.
         groups = support_groups(w)
         power = np.where(groups.single[groups.body_group[b]], RATE_EXPONENT, 1.0)
-        rate = np.clip(ratio**power, 1.0, P.sprint_multiplier[b])
+        rate = clamp(ratio**power, 1.0, P.sprint_multiplier[b])
         return np.maximum(np.where(follows, base / rate, today), w.dt)
 
     @staticmethod
@@ -420,8 +421,10 @@ class Stepping(LocomotionSystem):
         above -= np.cumsum(mine, axis=0)[start_sel] - mine[start_sel]
         stays = (slots >= 0) & ~lifting[s] & ~mine & (above == 0)
         com = com_all[gg]
-        both = group_margin(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
-                            np.concatenate([com, com + travel[sel] + swing[sel]]))
+        # Only whether each margin reaches the need matters here (a floor settles most rows).
+        both = group_margin_floor(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
+                                  np.concatenate([com, com + travel[sel] + swing[sel]]),
+                                  np.concatenate([need[sel], need[sel]]))
         refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
         # Only a group's first refusal is decided by the gate: it is the queue front.
         seen = np.cumsum(refused) - refused
@@ -548,7 +551,7 @@ class Stepping(LocomotionSystem):
                               np.concatenate([mid, centroid]))
         m_mid, m_c = both[: len(com)], both[len(com):]
         want = SWAY_SLACK * need + 0.5 * np.hypot(travel[:, 0], travel[:, 1])
-        f = np.clip((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)
+        f = clamp((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)
         f = np.where(m_c > m_mid, f, 1.0)
         return com + f[:, None] * (centroid - mid)
 
