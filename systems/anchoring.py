@@ -21,7 +21,7 @@ rest and as narrow as the rate allows, and the closely set legs of a spider,
 whose neighbours step in anti-phase, never reach into each other's room.
 Walking and turning at once, the two leads add up, capped at ``TURN_LEAD`` of
 a step. The gait pattern's fore-aft stagger, which phases a walk's steps, fades
-with the share of a foot's motion that is not straight ahead
+out once less than half of a foot's motion is straight ahead
 (:func:`stagger_fade`): turning or strafing it would only push one side's
 neighbouring feet together.
 
@@ -58,7 +58,7 @@ LEAD_STRETCH = 0.85
 TURN_LEAD = 0.75
 #: A turning foot lands at most this fraction of the angle to its nearest neighbour ahead of its rest...
 TURN_LAND_SPACING = 0.3
-#: ...and at most this fraction of a step of arc ahead (legs with no neighbour on their body).
+#: ...and at most this fraction of a step of arc ahead (the only bound for legs with no neighbour on their body).
 TURN_LAND_ARC = 0.25
 
 #: The gait stagger is kept whole while at least this share of a foot's motion is straight ahead.
