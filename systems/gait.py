@@ -54,7 +54,7 @@ from components import (
 from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
-from ecs_loco.core.support import margin_floor_in_order, support_margin
+from ecs_loco.core.support import margin_floor, support_margin
 from ecs_loco.core.vec import clamp
 from systems.base import LocomotionSystem
 
@@ -170,21 +170,29 @@ def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, c
     return support_margin(pts, mask, com_xz)
 
 
+#: Below this many rows :func:`group_margin_floor` runs the exact kernel alone: both
+#: kernels cost mostly their fixed numpy-call overhead there, and the floor is then a
+#: second call rather than a saving.
+FLOOR_MIN_ROWS = 64
+
+
 def group_margin_floor(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com_xz: np.ndarray,
                        need: np.ndarray) -> np.ndarray:
     """:func:`group_margin` where it falls short of ``need`` ``(n,)``, a lower bound that reaches it elsewhere.
 
     For callers that only compare the margin with ``need``: the cheap
-    :func:`ecs_loco.core.support.margin_floor_in_order` settles the rows it
-    can (a group's slots run counter-clockwise round the body), and the exact
-    kernel runs on the rest. ``result >= need`` exactly where the margin is.
+    :func:`ecs_loco.core.support.margin_floor` settles the rows it can,
+    and the exact kernel runs on the rest (on every row when there are fewer
+    than ``FLOOR_MIN_ROWS``). ``result >= need`` exactly where the margin is.
     """
     slots = groups.slots[g]
     valid = slots >= 0
     s = np.maximum(slots, 0)
     mask = valid & (planted[s] if planted.ndim == 1 else planted)
     pts = w.limb[TipConstraint].position[s][..., [0, 2]]
-    out = margin_floor_in_order(pts, mask, com_xz)
+    if len(g) < FLOOR_MIN_ROWS:
+        return support_margin(pts, mask, com_xz)
+    out = margin_floor(pts, mask, com_xz)
     short = np.flatnonzero(out < need)
     if short.size:
         out[short] = support_margin(pts[short], mask[short], com_xz[short])

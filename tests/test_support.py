@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ecs_loco.core.support import NO_SUPPORT, margin_floor_in_order, support_margin
+from ecs_loco.core.support import NO_SUPPORT, margin_floor, support_margin
 
 ATOL = 1e-9  # metres; inputs in these tests stay within a few tens of metres
 RTOL_SCALED = 1e-12  # relative, for creatures far from metre size
@@ -452,12 +452,12 @@ def test_non_finite_com_or_planted_foot_raises_value_error():
 
 
 # --------------------------------------------------------------------------
-# margin_floor_in_order: the cheap lower bound the stability gate screens with
+# margin_floor: the cheap lower bound the stability gate screens with
 # --------------------------------------------------------------------------
 
 
 def _ring(rng, batch, feet, wobble):
-    """Feet in counter-clockwise slot order round their body (a walking creature's), some lifted."""
+    """Feet round their body (a walking creature's), some lifted."""
     angle = np.sort(rng.uniform(0.0, 2.0 * np.pi, (batch, feet)), axis=1)
     radius = rng.uniform(1.0 - wobble, 1.0 + wobble, (batch, feet))
     pts = np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1) + rng.normal(size=(batch, 1, 2)) * 20.0
@@ -470,7 +470,7 @@ def _ring(rng, batch, feet, wobble):
 def test_the_margin_floor_is_never_above_the_margin(seed):
     rng = np.random.default_rng(seed)
     for pts, planted, com in (_ring(rng, 3000, 8, 0.3), random_batch(rng, 3000, 8), _ring(rng, 500, 14, 0.5)):
-        floor = margin_floor_in_order(pts, planted, com)
+        floor = margin_floor(pts, planted, com)
         exact = support_margin(pts, planted, com)
         assert np.all(floor <= exact + 1e-12)
 
@@ -478,28 +478,29 @@ def test_the_margin_floor_is_never_above_the_margin(seed):
 def test_the_margin_floor_is_the_margin_when_the_feet_in_order_are_the_hulls_corners():
     rng = np.random.default_rng(7)
     pts, planted, com = _ring(rng, 2000, 8, 0.0)  # on a circle: every planted foot is a corner
-    floor = margin_floor_in_order(pts, planted, com)
+    floor = margin_floor(pts, planted, com)
     exact = support_margin(pts, planted, com)
     inside = exact > 0.0
     assert inside.mean() > 0.5  # the case is really exercised
     np.testing.assert_allclose(floor[inside], exact[inside], atol=1e-12)
 
 
-def test_the_margin_floor_gives_up_out_of_order_outside_or_on_fewer_than_three_feet():
+def test_the_margin_floor_ignores_the_feet_order_and_gives_up_outside_or_on_fewer_than_three_feet():
     square = np.array([[[1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0]]])
     all_down = np.ones((1, 4), bool)
-    assert margin_floor_in_order(square, all_down, [[0.0, 0.0]])[0] == pytest.approx(1.0)
-    assert margin_floor_in_order(square[:, ::-1], all_down, [[0.0, 0.0]])[0] == -np.inf  # clockwise
-    assert margin_floor_in_order(square[:, [0, 2, 1, 3]], all_down, [[0.0, 0.0]])[0] == -np.inf  # crossed
-    assert margin_floor_in_order(square, all_down, [[3.0, 0.0]])[0] == -np.inf  # COM outside
+    assert margin_floor(square, all_down, [[0.0, 0.0]])[0] == pytest.approx(1.0)
+    assert margin_floor(square[:, ::-1], all_down, [[0.0, 0.0]])[0] == pytest.approx(1.0)
+    assert margin_floor(square[:, [0, 2, 1, 3]], all_down, [[0.0, 0.0]])[0] == pytest.approx(1.0)
+    assert margin_floor(square, all_down, [[3.0, 0.0]])[0] == -np.inf  # COM outside
+    assert margin_floor(square, all_down, [[1.0, 0.0]])[0] == -np.inf  # COM on an edge
     two = np.array([[True, False, True, False]])
-    assert margin_floor_in_order(square, two, [[0.0, 0.0]])[0] == -np.inf
+    assert margin_floor(square, two, [[0.0, 0.0]])[0] == -np.inf
 
 
 def test_the_margin_floor_rejects_what_support_margin_rejects():
     with pytest.raises(ValueError, match="points"):
-        margin_floor_in_order(np.zeros((2, 4, 3)), np.ones((2, 4), bool), np.zeros((2, 2)))
+        margin_floor(np.zeros((2, 4, 3)), np.ones((2, 4), bool), np.zeros((2, 2)))
     with pytest.raises(TypeError, match="planted"):
-        margin_floor_in_order(np.zeros((2, 4, 2)), np.ones((2, 4)), np.zeros((2, 2)))
+        margin_floor(np.zeros((2, 4, 2)), np.ones((2, 4)), np.zeros((2, 2)))
     with pytest.raises(ValueError, match="com"):
-        margin_floor_in_order(np.zeros((2, 4, 2)), np.ones((2, 4), bool), np.full((2, 2), np.nan))
+        margin_floor(np.zeros((2, 4, 2)), np.ones((2, 4), bool), np.full((2, 2), np.nan))

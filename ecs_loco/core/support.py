@@ -62,7 +62,7 @@ import numpy as np
 
 from ecs_loco.core.vec import clamp
 
-__all__ = ["NO_SUPPORT", "REL_EPS", "margin_floor_in_order", "support_margin"]
+__all__ = ["NO_SUPPORT", "REL_EPS", "margin_floor", "support_margin"]
 
 #: Margin of a creature with no planted foot, in metres. A large finite
 #: negative number rather than ``-inf`` so that sums, means and comparisons
@@ -303,24 +303,22 @@ def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.
     return margin
 
 
-def margin_floor_in_order(points: Any, planted: Any, com: Any) -> np.ndarray:
-    """A cheap lower bound ``(B,)`` on :func:`support_margin`, for feet in counter-clockwise slot order.
+def margin_floor(points: Any, planted: Any, com: Any) -> np.ndarray:
+    """A cheap lower bound ``(B,)`` on :func:`support_margin`.
 
-    Same arguments as :func:`support_margin`. The planted feet, taken in slot
-    order (a foot in the air skipped), are joined into a closed polygon; when
-    it winds exactly once counter-clockwise round the centre of mass with the
-    centre of mass strictly left of every edge, the smallest distance from the
-    centre of mass to an edge's line is returned: every ray from the centre of
-    mass meets the polygon no nearer than that, at a point of the hull, so the
-    disc of that radius lies in the support polygon. Elsewhere (fewer than
-    three feet, feet out of order, the centre of mass outside) the bound is
-    ``-inf``. Never above the margin; equal to it when the planted feet in
-    slot order are the hull's corners.
+    Same arguments as :func:`support_margin`. The planted feet, sorted by
+    their angle round the centre of mass, are joined into a closed polygon.
+    When the centre of mass is strictly left of every edge (each step round
+    it turns by less than half a turn), the smallest distance from the centre
+    of mass to an edge's line is returned: every ray from the centre of mass
+    meets the polygon no nearer than that, at a point of the hull, so the disc
+    of that radius lies in the support polygon. Elsewhere (fewer than three
+    feet, the centre of mass on or outside the hull) the bound is ``-inf``.
+    Never above the margin; equal to it when every planted foot is a corner of
+    the hull (a foot tucked inside makes the bound smaller).
 
     For a caller that only needs to know whether the margin reaches some
     value: where the bound does, :func:`support_margin` need not run.
-    Counter-clockwise means by increasing ``atan2(z, x)`` round the body, as
-    :func:`systems.gait.support_groups` orders a creature's limbs.
 
     Raises as :func:`support_margin` does for wrong shapes, dtypes and a
     non-finite ``com``.
@@ -330,28 +328,23 @@ def margin_floor_in_order(points: Any, planted: Any, com: Any) -> np.ndarray:
     out = np.full(batch, -np.inf)
     if batch == 0 or feet < 3:
         return out
-    # Feet relative to the centre of mass, batch last (every pass runs along rows).
-    x = np.where(mask, pts[..., 0] - c[:, :1], 0.0).T.copy()
-    z = np.where(mask, pts[..., 1] - c[:, 1:], 0.0).T.copy()
-    on = mask.T
-    # The next planted slot after each planted one, round the end to the first.
-    nxt = np.empty((feet, batch), np.int64)
-    follow = np.full(batch, -1)
-    for i in range(feet - 1, -1, -1):
-        nxt[i] = follow
-        follow = np.where(on[i], i, follow)
-    nxt = np.where(nxt >= 0, nxt, follow)
-    at = nxt * batch + np.arange(batch)
-    xn, zn = x.ravel()[at], z.ravel()[at]
+    count = mask.sum(axis=1)
+    with np.errstate(invalid="ignore"):
+        x = np.where(mask, pts[..., 0] - c[:, :1], 0.0)
+        z = np.where(mask, pts[..., 1] - c[:, 1:], 0.0)
+        # Planted feet by angle round the COM, the rest after them (angles are at most pi).
+        order = np.argsort(np.where(mask, np.arctan2(z, x), 4.0), axis=1, kind="stable")
+    x = np.take_along_axis(x, order, axis=1)
+    z = np.take_along_axis(z, order, axis=1)
+    on = np.arange(feet) < count[:, None]
+    nxt = (np.arange(feet) + 1) % np.maximum(count, 1)[:, None]
+    xn = np.take_along_axis(x, nxt, axis=1)
+    zn = np.take_along_axis(z, nxt, axis=1)
     cross = x * zn - z * xn  # twice the triangle (COM, foot, next foot): > 0 turning left
-    turn = np.arctan2(cross, x * xn + z * zn)
     ex, ez = xn - x, zn - z
     with np.errstate(divide="ignore", invalid="ignore"):
-        dist = cross / np.sqrt(ex * ex + ez * ez)
-    left = ~on | (cross > 0.0)
-    dist = np.where(on, dist, np.inf)
-    once = np.abs(np.where(on, turn, 0.0).sum(axis=0) - 2.0 * np.pi) < 1e-9
-    ok = left.all(axis=0) & once & (on.sum(axis=0) >= 3) & np.isfinite(dist).any(axis=0)
-    ok &= np.isfinite(np.where(on, x, 0.0)).all(axis=0) & np.isfinite(np.where(on, z, 0.0)).all(axis=0)
-    out[ok] = dist.min(axis=0)[ok]
+        dist = np.where(on, cross / np.sqrt(ex * ex + ez * ez), np.inf)
+    finite = np.isfinite(np.where(on, x, 0.0)).all(axis=1) & np.isfinite(np.where(on, z, 0.0)).all(axis=1)
+    ok = (count >= 3) & ~(on & ~(cross > 0.0)).any(axis=1) & finite
+    out[ok] = dist.min(axis=1)[ok]
     return out
