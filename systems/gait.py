@@ -65,10 +65,10 @@ SWAY_SPEED = 2.0
 #: gentle hills: stable ticks 0.921 -> 0.996) it costs 15 % of the distance, so six-legged
 #: bodies are not gated by default; lower this to gate them.
 STATIC_MIN_LIMBS = 7
-#: Quadruped crawl (EXPERIMENTAL, off): gate, sway and hold also for groups of four limbs. On
-#: hills it keeps the margin positive on every tick for mech_spider and alien_crab, but they
-#: then sway nearly in place (about 1 m forward in 10 s instead of 14 m), so it is not used.
-CRAWL = False
+#: Quadruped crawl (issue 7): single bodies of exactly four limbs are gated too, and walk a
+#: statically stable crawl (systems.crawl, Stepping._early_trigger/_sway). Off, four-legged
+#: bodies step as before (not gated: mech_spider 79 %, alien_crab 48 % stable ticks on hills).
+CRAWL = True
 
 
 @dataclass(slots=True, eq=False)
@@ -125,7 +125,7 @@ def support_groups(w) -> SupportGroups:
         slots=slots,
         single=sizes == 1,
         footprint=w.footprint[roots] if G else np.zeros(0),
-        static=(counts >= STATIC_MIN_LIMBS) | (CRAWL & (counts >= 4)),
+        static=(counts >= STATIC_MIN_LIMBS) | (CRAWL & (counts == 4) & (sizes == 1)),
     )
     w._support_groups = found
     return found
@@ -280,6 +280,9 @@ class Gait(LocomotionSystem):
         v = M.velocity[rows][:, [0, 2]] * M.speed_scale[rows][:, None]
         vv = np.maximum((v * v).sum(1), 1e-12)
         back = np.minimum((delta * v).sum(1), 0.0) / vv
+        # A crawl leans back over its hind feet before a fore leg lifts while it walks on
+        # (Movement slows it; its feet land ahead at its pace, so the legs do not stall).
+        back = np.where(_crawling_rows(w, rows), 0.0, back)
         delta = delta - back[:, None] * v
         step = delta * alpha[rows, None]
         n = np.hypot(step[:, 0], step[:, 1])
@@ -350,3 +353,14 @@ class Gait(LocomotionSystem):
         num = np.bincount(body, weights=angle * weight, minlength=w.B)
         den = np.bincount(body, weights=weight, minlength=w.B)
         return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+
+
+def _crawling_rows(w, rows: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: bodies ``rows`` that crawl this tick (see :mod:`systems.crawl`)."""
+    from systems.crawl import crawling
+
+    found = crawling(w)
+    out = np.zeros(w.B, bool)
+    if found is not None:
+        out[found[1]] = True
+    return out[rows]

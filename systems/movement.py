@@ -45,6 +45,7 @@ from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import dot, norm
 from systems.base import LocomotionSystem
+from systems.crawl import crawl_scale
 
 #: A swing along a turn may cover at most this fraction of the angle between neighbouring feet.
 TURN_SPACING_FRACTION = 0.4
@@ -133,6 +134,8 @@ class Movement(LocomotionSystem):
         est_hips = self._hips(w, est_pos, est_yaw) if w.L else None
         scale = self._reach_scale(w, hips0, est_hips, anchors)
         scale = np.minimum(scale, self._stability_scale(w, d))
+        # A crawling quadruped walks slower than its intent (systems.crawl).
+        scale = crawl_scale(w, scale)
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
         hips1 = self._hips_after(w, est_hips, scale, pos1, yaw1)
         yaw1, hips1, _ = self._keep_turn(w, scale < 1.0, pos1, yaw0 + dyaw, yaw1, hips1, hips0, anchors)

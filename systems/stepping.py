@@ -42,11 +42,22 @@ Beyond the thesis (issue 7):
   lower claims of its group, becomes the group's queue front
   (``TipConstraint.held``: Movement holds the body, Gait sways it over the
   coming support) and lifts regardless after ``STARVE_STEPS`` nominal steps.
-  Gated are support groups of at least ``systems.gait.STATIC_MIN_LIMBS`` limbs.
+  Gated are support groups of at least ``systems.gait.STATIC_MIN_LIMBS`` limbs,
+  and single four-limbed bodies (``systems.gait.CRAWL``), which crawl.
+- The crawl (four-legged ``stable_lift`` bodies at walking speed; it gives way
+  with the gate's strength): one leg in the air at a time in the order left
+  hind, left fore, right hind, right fore (:mod:`ecs_loco.core.crawl`;
+  :meth:`Stepping._early_trigger`), so at least three feet always carry the
+  body; the body sways toward the next step's support triangle during the
+  preceding swing (:meth:`Stepping._sway`); Movement slows the body to
+  ``CRAWL_SCALE`` of its intent (:mod:`systems.crawl`); its legs land with the
+  lead of that pace, hind legs farther ahead (:meth:`Stepping._crawl_landing`).
 - Speed gait (``Body.speed_gait``): :meth:`Stepping._step_duration`.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,6 +71,7 @@ from components import (
     Weight,
 )
 from ecs_loco.core.arc import arc_point
+from ecs_loco.core.crawl import lean_goal, next_in_sequence
 from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold, swept, swing_over_walls, turned
 from ecs_loco.core.schedule import (
@@ -72,6 +84,7 @@ from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import norm
 from systems.anchoring import turn_setback
 from systems.base import LocomotionSystem
+from systems.crawl import crawl_pace, crawling, gated_share
 from systems.gait import asked_speed, group_com, group_margin, support_groups
 from systems.traversability import TRIM, inside_obstacle
 
@@ -111,14 +124,38 @@ CANDIDATE_DISTANCE_COST = 0.3
 CANDIDATE_MIN_SPREAD = 0.8
 #: A limb the stability gate has held this many nominal step durations lifts anyway (no deadlock).
 STARVE_STEPS = 4.0
-#: When the next lift would leave at most this many feet planted, the body is swayed over them beforehand.
-SWAY_FEET = 3
 #: A sway aims this many times the required margin clear, so easing toward it gets there.
 SWAY_SLACK = 1.6
-#: In such a group (a quadruped's crawl) a leg may step once this fraction of ``step_size`` from its target.
-EARLY_STEP = 0.5
+#: In a crawl the leg whose turn it is wants to step once this fraction of ``step_size`` from its target.
+CRAWL_STEP = 0.5
+#: In a crawl a hind leg lands this fraction of ``step_size`` farther ahead than its target's lead.
+CRAWL_HIND_LEAD = 0.5
+#: A standing crawling leg's progress counts on (in step durations since it landed) up to this.
+CRAWL_PROGRESS_CAP = 1e3
 #: Above walking speed the step rate grows as speed to this power (1: the thesis's sprint rate).
 RATE_EXPONENT = 0.5
+
+
+@dataclass(slots=True, eq=False)
+class CrawlTurn:
+    """This tick's turns in the crawling bodies (``n`` of them), from :meth:`Stepping._early_trigger`.
+
+    ``group``, ``root`` ``(n,)`` support group and body row; ``seq`` ``(n, 4)``
+    limb rows in crawl order; ``next`` ``(n,)`` the limb row whose turn it
+    is; ``down`` ``(n,)`` all four feet planted; ``strength`` ``(n,)`` the
+    gate's strength; ``allowed`` ``(L,)`` limbs that may start a step (every
+    limb outside a crawl, and the next leg of a body with four feet down);
+    ``early`` ``(L,)`` next legs far enough from their targets to want to go.
+    """
+
+    group: np.ndarray
+    root: np.ndarray
+    seq: np.ndarray
+    next: np.ndarray
+    down: np.ndarray
+    strength: np.ndarray
+    allowed: np.ndarray
+    early: np.ndarray
 
 
 class Stepping(LocomotionSystem):
@@ -159,12 +196,11 @@ class Stepping(LocomotionSystem):
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
         target_gone = norm(hips - tg.position) > w.reach
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
-        early = self._early_trigger(w, dist, step_size)
-        if early is not None:
-            # In a crawl the front of a queue the gate refused keeps its turn until it
-            # lifts (the body is held and swayed for it; its target may creep back).
-            trigger |= early | (tc.held & (dist > 0.5 * EARLY_STEP * step_size))
+        crawl = self._early_trigger(w, dist, step_size, trigger)
         want = planted & tg.grounded & tg.traversable & trigger
+        if crawl is not None:
+            # A crawling body lifts only the leg whose turn it is, and only with all four feet down.
+            want = (want | (planted & tg.grounded & tg.traversable & crawl.early)) & crawl.allowed
 
         # Only limbs that want to step are checked against their conflicts (a few a tick).
         air = ~planted
@@ -179,6 +215,8 @@ class Stepping(LocomotionSystem):
             duration = self._step_duration(w, idx, b)
             adapt = P.adaptive_steps[b]
             hip, hip_now, predicted, dest, hit = self._landing(w, idx, b, duration, hips)
+            if crawl is not None:
+                predicted, dest, hit = self._crawl_landing(w, crawl, idx, b, duration, hip_now, predicted, dest, hit)
             if np.any(adapt):
                 # A step up or down takes longer in proportion to the height it travels past
                 # RISE_FREE (an even slope's steps keep their pace); the landing is then
@@ -188,6 +226,9 @@ class Stepping(LocomotionSystem):
                 if np.any(longer):
                     duration = np.where(longer, duration * (1.0 + RISE_DURATION * (rise - RISE_FREE)), duration)
                     hip, hip_now, predicted, dest, hit = self._landing(w, idx, b, duration, hips)
+                    if crawl is not None:
+                        predicted, dest, hit = self._crawl_landing(w, crawl, idx, b, duration, hip_now, predicted,
+                                                                   dest, hit)
                 dest, hit = self._best_foothold(w, idx, b, adapt, predicted, dest, hit, hip, hip_now)
             # A destination the leg could not reach (a drop, a ledge), or that lies beyond an
             # untraversable obstacle, is no foothold: the limb stays planted.
@@ -236,10 +277,17 @@ class Stepping(LocomotionSystem):
             done = s >= 1.0
             tc.planted[idx[done]] = True
             landed[idx[done]] = True
+        if crawl is not None:
+            # A crawling leg's progress keeps counting while it stands: whose turn comes next
+            # is read from it (the leg that landed last has the least).
+            feet = crawl.seq.ravel()
+            stand = feet[tc.planted[feet] & ~landed[feet]]
+            tc.progress[stand] = np.minimum(tc.progress[stand] + w.dt / np.maximum(tc.duration[stand], w.dt),
+                                            CRAWL_PROGRESS_CAP)
         w.lifted = start
         w.landed = landed
-        if np.any(queued):
-            self._sway(w, claim, nominal)
+        if crawl is not None:
+            self._sway(w, crawl, nominal)
 
     @staticmethod
     def _step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -307,7 +355,7 @@ class Stepping(LocomotionSystem):
         groups = support_groups(w)
         rows = np.flatnonzero(start & P.stable_lift[lb] & groups.static[groups.body_group[lb]])
         b = lb[rows]
-        vel = M.velocity[b][:, [0, 2]] * M.speed_scale[b][:, None]
+        vel = M.velocity[b][:, [0, 2]] * gated_share(w, b)[:, None]
         speed = asked_speed(w, b)
         strength = gate_strength(
             speed, P.movement_speed[b] / w.body_weight()[b], P.sprint_multiplier[b], P.speed_gait[b]
@@ -369,81 +417,151 @@ class Stepping(LocomotionSystem):
         return out
 
     @staticmethod
-    def _early_trigger(w, dist, step_size) -> np.ndarray | None:
-        """``(L,)`` limbs of small ``stable_lift`` groups past ``EARLY_STEP`` of their step, or None.
+    def _early_trigger(w, dist, step_size, trigger) -> CrawlTurn | None:
+        """Whose turn it is in each crawling body this tick (see :mod:`ecs_loco.core.crawl`), or None.
 
-        A crawl moves one leg at a time and only while the other three hold
-        the body, so each leg must take its turn when the gate allows it,
-        before it trails so far that the body is held back by it with its
-        centre of mass on the wrong side of the diagonal (then no sway can
-        help: the trailing leg is already at its stretch limit). The gate still
-        decides: an early leg lifts only where the feet left planted hold.
+        Only ``stable_lift`` bodies walking slowly enough for the gate
+        (``gate_strength > 0``) crawl. Of such a body only the leg whose turn
+        it is may lift (``allowed``), and only while its other three feet are
+        down: one leg in the air at a time, so the duty factor is at least
+        0.75. That leg wants to step once it is ``CRAWL_STEP`` of
+        ``step_size`` from its target (``early``), well before the usual
+        trigger: its turn comes round in a fixed order, and the sooner it
+        goes once the centre of mass is over the other three feet, the less
+        the body waits. The gate still decides whether it may lift.
         """
-        P = w.body[Body]
-        groups = support_groups(w)
-        limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
-        small = (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3) & P.stable_lift[groups.root] & groups.static
-        if not np.any(small):
+        found = crawling(w)
+        if found is None:
             return None
-        return small[groups.body_group[w.limb_body]] & (dist > EARLY_STEP * step_size)
+        g, root, seq, strength = found
+        tc = w.limb[TipConstraint]
+        planted = tc.planted[seq]
+        n = np.arange(len(g))
+        nxt = seq[n, next_in_sequence(planted, tc.progress[seq])]
+        down = planted.all(axis=1)
+        allowed = np.ones(w.L, bool)
+        allowed[seq] = False
+        allowed[nxt[down]] = True
+        # The next leg also goes when any leg of its body needs a step (one stretched or
+        # far behind holds the whole body back until its turn comes).
+        early = np.zeros(w.L, bool)
+        early[nxt] = (dist[nxt] > CRAWL_STEP * step_size[nxt]) | trigger[seq].any(axis=1)
+        return CrawlTurn(g, root, seq, nxt, down, strength, allowed, early)
 
     @staticmethod
-    def _sway(w, claim, nominal) -> None:
-        """Sway bodies ahead of time over the feet that will carry the next step (a crawl gait).
+    def _crawl_landing(w, crawl: CrawlTurn, idx, b, duration, hip_now, predicted, dest, hit):
+        """``(predicted, dest, hit)`` of crawling legs moved to where the crawl's own pace puts them.
 
-        For ``stable_lift`` groups of at most ``SWAY_FEET + 1`` limbs (a
-        quadruped: its next step leaves a triangle), the next limb of the queue
-        is the planted one with the highest claim; the feet that will carry it
-        are all the others where they are held or will land (a foot in the air
-        counts at its destination). Where their polygon would not hold the
-        centre of mass by the required margin now and over a nominal step, the
-        goal is its centroid less half the travel. Gait eases toward it without
-        leaving the support of the feet planted now. A goal the gate set this
-        tick is kept.
+        A crawling body is often held back for a moment (a fore leg waits for
+        the centre of mass to come back over its support), and a step lifting
+        then would be aimed as for a body standing still: no lead, landing
+        beside the hip, so the next fore leg's support would never hold. A
+        crawling leg lands as far ahead as at the crawl's speed
+        (``CRAWL_SCALE`` of the intent's, see :func:`systems.crawl.crawl_scale`):
+        the target's lead and the travel over the step that the held-back
+        speed left out are added. A hind leg lands ``CRAWL_HIND_LEAD`` of
+        ``step_size`` farther ahead still: the fore leg after it lifts over the
+        diagonal the new hind foot makes, with the centre of mass behind it,
+        and the hind leg has room to trail before its next turn. Then within
+        reach of the hip now and of the hip at that pace, cast onto the
+        ground. Other rows are returned as they are.
+        """
+        mine = np.zeros(w.B, bool)
+        mine[crawl.root] = True
+        rows = np.flatnonzero(mine[b])
+        if len(rows) == 0:
+            return predicted, dest, hit
+        P, M = w.body[Body], w.body[Motion]
+        bb = b[rows]
+        pace = np.zeros(w.B)
+        pace[crawl.root] = crawl_pace(crawl.strength)
+        full = P.movement_speed[bb] / w.body_weight()[bb]
+        missing = M.velocity[bb] * np.maximum(pace[bb] - M.speed_scale[bb], 0.0)[:, None]
+        missing[:, 1] = 0.0
+        ahead = duration[rows] + 0.5 * P.step_size[bb] / np.maximum(full, 1e-9)
+        shift = missing * ahead[:, None]
+        i = idx[rows]
+        # Hind legs land farther ahead still: the fore leg after them needs the centre of
+        # mass behind the diagonal the new hind foot makes.
+        hind = np.zeros(w.L, bool)
+        hind[crawl.seq[:, [0, 2]].ravel()] = True  # CRAWL_ORDER: left hind, left fore, right hind, right fore
+        v = M.velocity[bb]
+        vn = np.hypot(v[:, 0], v[:, 2])
+        extra = np.where(hind[i] & (vn > 1e-9), CRAWL_HIND_LEAD * P.step_size[bb] / np.maximum(vn, 1e-9), 0.0)
+        shift[:, 0] += v[:, 0] * extra
+        shift[:, 2] += v[:, 2] * extra
+        moved = Stepping._within_reach(dest[rows] + shift, hip_now[rows] + missing * duration[rows, None],
+                                       LANDING_STRETCH * w.reach[i])
+        moved = Stepping._within_reach(moved, hip_now[rows], P.stretch_limit[bb] * w.reach[i])
+        y, ok = foothold(w.terrain, moved[:, 0], moved[:, 2])
+        moved[:, 1] = y
+        take = ok & hit[rows]
+        dest, predicted = dest.copy(), predicted.copy()
+        dest[rows[take]] = moved[take]
+        predicted[rows[take]] += shift[take]
+        return predicted, dest, hit
+
+    @staticmethod
+    def _sway(w, crawl: CrawlTurn, nominal) -> None:
+        """Sway crawling bodies ahead of time over the three feet that will carry the next step.
+
+        The next leg is the one whose turn it is (``crawl.next``), even while
+        the leg before it is still in the air: the body starts moving over
+        the coming support during the preceding swing, so the next lift finds
+        the centre of mass already inside. Its three supporting feet count
+        where they are held or will land; the path the centre of mass will
+        take over that step starts where the body will be when the leg in
+        the air lands (ground velocity times the rest of its swing) and lasts
+        a nominal step. Where their triangle would not hold that path by the
+        required margin, the goal is the least sway that makes it
+        (:func:`ecs_loco.core.crawl.lean_goal` for the path's middle, ``SWAY_SLACK``
+        times the margin plus half the path clear). Keeping the support it
+        stands on comes first: while a leg is in the air and the three planted
+        feet hold the centre of mass by less than the margin, the goal is the
+        least sway back inside them. Gait eases toward the goal without leaving
+        the support of the feet planted now. Replaces a goal the gate set for
+        the same leg this tick. A body asked to stand still is not swayed
+        unless a leg of it must step (or is in the air).
         """
         P, M = w.body[Body], w.body[Motion]
-        groups = support_groups(w)
-        root = groups.root
         tc = w.limb[TipConstraint]
-        planted = tc.planted
-        limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
-        goal = w.shift_goal
-        free = np.ones(groups.G, bool) if goal is None else ~np.isfinite(goal[root, 0])
-        cand = P.stable_lift[root] & groups.static & groups.single & free & (limbs - 1 <= SWAY_FEET) & (limbs - 1 >= 3)
-        if not np.any(cand):
+        # A body asked to stand still sways only for a leg that must step anyway.
+        busy = (asked_speed(w, crawl.root) > 0.0) | crawl.early[crawl.next] | ~crawl.down
+        if not np.any(busy):
             return
+        root, seq, nxt, g, strength = crawl.root, crawl.seq, crawl.next, crawl.group, crawl.strength
+        if not np.all(busy):
+            root, seq, nxt, g, strength = root[busy], seq[busy], nxt[busy], g[busy], strength[busy]
+        n = len(root)
         vel = M.velocity[root][:, [0, 2]] * M.speed_scale[root][:, None]
-        speed = asked_speed(w, root)
-        strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
-                                 P.speed_gait[root])
-        cand &= strength > 0.0
-        g = np.flatnonzero(cand)
-        slots = groups.slots[g]
-        s = np.maximum(slots, 0)
-        valid = slots >= 0
-        c = np.where(valid & planted[s], claim[s], -np.inf)
-        ok = np.isfinite(c).any(axis=1)
-        g, slots, s, valid, c = g[ok], slots[ok], s[ok], valid[ok], c[ok]
-        if len(g) == 0:
-            return
-        n = np.arange(len(g))
-        nxt = np.argmax(c, axis=1)
-        stays = valid.copy()
-        stays[n, nxt] = False
-        travel = vel[g] * nominal[s[n, nxt]][:, None]
-        com = group_com(w, groups)[g][:, [0, 2]]
-        pts = w.anchors()[s][..., [0, 2]]
-        both = support_margin(np.concatenate([pts, pts]), np.concatenate([stays, stays]),
-                              np.concatenate([com, com + travel]))
-        low = np.minimum(both[: len(g)], both[len(g):])
-        need = required_margin(strength[g], P.stability_margin[root[g]], groups.footprint[g])
-        short = low < need
+        planted = tc.planted[seq]
+        rest = np.where(~planted, (1.0 - tc.progress[seq]) * tc.duration[seq], 0.0).max(axis=1)
+        ahead = vel * rest[:, None]
+        travel = vel * nominal[nxt][:, None]
+        com = w.com[root][:, [0, 2]]
+        pts = w.anchors()[seq][..., [0, 2]]
+        stays = seq != nxt[:, None]
+        start = com + ahead
+        # One batch: the next step's support over its path, and the feet planted now over
+        # the rest of the swing in the air.
+        m = support_margin(np.concatenate([pts, pts, pts, pts]), np.concatenate([stays, stays, planted, planted]),
+                           np.concatenate([start, start + travel, com, start]))
+        need = required_margin(strength, P.stability_margin[root], support_groups(w).footprint[g])
+        # Three feet down, one in the air: its support must hold to the end of the swing.
+        keep = (planted.sum(axis=1) == 3) & (np.minimum(m[2 * n:3 * n], m[3 * n:]) < need)
+        short = keep | (np.minimum(m[:n], m[n:2 * n]) < need)
         if not np.any(short):
             return
         k = np.flatnonzero(short)
+        feet = np.where(keep[k, None], planted[k], stays[k])
+        path = np.where(keep[k, None], ahead[k], travel[k])
+        mid = com[k] + 0.5 * path + np.where(keep[k, None], 0.0, ahead[k])
+        tri = pts[k][feet].reshape(len(k), 3, 2)
+        clear = SWAY_SLACK * need[k] + 0.5 * np.hypot(path[:, 0], path[:, 1])
+        goal = w.shift_goal
         if goal is None:
             goal = np.full((w.B, 2), np.nan)
-        goal[root[g[k]]] = Stepping._sway_goal(pts[k], stays[k], com[k], travel[k], need[k])
+        goal[root[k]] = com[k] + lean_goal(tri, mid, clear) - mid
         w.shift_goal = goal
 
     @staticmethod

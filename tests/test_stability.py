@@ -34,12 +34,13 @@ def test_the_stability_margin_stays_positive_on_at_least_99_percent_of_hill_tick
     assert m["foot_skate_max_m"] == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="the quadruped crawl (systems.gait.CRAWL) is off: with it the margin "
-                   "stays positive but the body sways nearly in place; measured 0.71 / 0.48 without it")
 @pytest.mark.parametrize("creature", ["mech_spider", "alien_crab"])
 def test_four_legged_creatures_keep_the_margin_positive_on_99_percent_of_hill_ticks(creature):
+    # The crawl (systems.gait.CRAWL): measured 0.995 and 1.0; 0.79 and 0.48 without it.
     sim, body = _hills_run(creature)
-    assert sim.metrics(body)["stable_fraction"] >= 0.99
+    m = sim.metrics(body)
+    assert m["stable_fraction"] >= 0.99
+    assert m["foot_skate_max_m"] == 0.0
 
 
 #: Measured on main before issue 7 (commit f2d6b2e), same run: hills, 4 s, seed 0.

@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
+__all__ = ["CRAWL_SCALE", "HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
 
 #: Share of its speed a body keeps while the front of its lift-off queue waits for the
 #: body to sway over the feet that will carry that step (0: it stands still).
 HOLD_SCALE = 0.0
-
+#: Share of its intent's speed a crawling four-legged body walks at, at walking speed
+#: (``systems.crawl.crawl_scale``; the share grows back to 1 as the gate gives way).
+CRAWL_SCALE = 0.8
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
     """Claims ``(n,)`` with waiting time added where ``queued``.

@@ -1,0 +1,104 @@
+"""The quadruped crawl's world-facing helpers (issue 7; kernels in :mod:`ecs_loco.core.crawl`).
+
+Not a processor: Stepping decides whose turn it is and sways the body
+(``Stepping._early_trigger``, ``Stepping._sway``), Movement slows a crawling
+body (:func:`crawl_scale`). Both read the same cached list of crawling groups.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from components import Body, Motion
+from ecs_loco.core import schedule
+from ecs_loco.core.crawl import crawl_sequence
+from ecs_loco.core.schedule import gate_strength
+from systems.gait import asked_speed, support_groups
+
+__all__ = ["crawl_pace", "crawl_scale", "crawlers", "crawling", "gated_share"]
+
+
+def crawlers(w):
+    """``(g, root, seq)`` of the world's crawling groups, or None; cached until the next repack.
+
+    Crawling groups are single bodies of exactly four limbs that the gate
+    holds to static balance (``systems.gait.CRAWL``); ``g`` ``(n,)`` group
+    indices, ``root`` ``(n,)`` body rows, ``seq`` ``(n, 4)`` limb rows in
+    :data:`ecs_loco.core.crawl.CRAWL_ORDER`.
+    """
+    found = getattr(w, "_crawlers", None)
+    if found is not None and found[0] == w.generation:
+        return found[1]
+    groups = support_groups(w)
+    limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
+    g = np.flatnonzero(groups.static & groups.single & (limbs == 4))
+    value = None
+    if len(g):
+        slots = groups.slots[g][:, :4]
+        order = crawl_sequence(w.rest_tip[slots][..., [0, 2]])
+        value = (g, groups.root[g], np.take_along_axis(slots, order, axis=1))
+    w._crawlers = (w.generation, value)
+    return value
+
+
+def crawling(w):
+    """``(g, root, seq, strength)`` of the groups crawling this tick, or None.
+
+    A crawling group's body has ``stable_lift`` on and walks slowly enough for
+    the stability gate (``gate_strength > 0``, from the speed its intent asks).
+    """
+    found = crawlers(w)
+    if found is None:
+        return None
+    g, root, seq = found
+    P = w.body[Body]
+    strength = gate_strength(asked_speed(w, root), P.movement_speed[root] / w.body_weight()[root],
+                             P.sprint_multiplier[root], P.speed_gait[root])
+    on = P.stable_lift[root] & (strength > 0.0)
+    if not np.any(on):
+        return None
+    if np.all(on):
+        return g, root, seq, strength
+    return g[on], root[on], seq[on], strength[on]
+
+
+def crawl_scale(w, scale: np.ndarray) -> np.ndarray:
+    """``scale`` ``(B,)`` (Movement's share of the move) capped at ``CRAWL_SCALE`` for crawling bodies.
+
+    One leg in the air at a time, a quadruped cannot keep up with its
+    intent's walking speed and also wait for its sways: it walks at
+    ``CRAWL_SCALE`` of it, eased back to the full speed as the gate gives way
+    (``gate_strength`` 1 gives the cap, 0 none). Movement's margin rule may
+    slow it further while a leg is in the air or waits for support.
+    """
+    found = crawling(w)
+    if found is None:
+        return scale
+    _, root, _, strength = found
+    out = scale.copy()
+    out[root] = np.minimum(out[root], crawl_pace(strength))
+    return out
+
+
+def crawl_pace(strength: np.ndarray) -> np.ndarray:
+    """``(n,)`` share of the intent's speed a crawl walks at, for gate strengths ``strength`` ``(n,)``."""
+    return 1.0 - strength * (1.0 - schedule.CRAWL_SCALE)
+
+
+def gated_share(w, b: np.ndarray) -> np.ndarray:
+    """``(n,)`` share of bodies ``b``'s motion the stability gate counts over a step (``Motion.speed_scale``).
+
+    0 for a crawling body: Movement slows it during the swing so the feet
+    left down keep holding it (``Movement._stability_scale``), so its lift
+    needs only the margin it has now; a lift that also had to hold the
+    whole step's travel would wait for ever at any pace (a fore leg's support
+    is the diagonal the body walks toward).
+    """
+    share = w.body[Motion].speed_scale[b]
+    found = crawling(w) if crawlers(w) is not None else None
+    if found is None:
+        return share
+    mine = np.zeros(w.B, bool)
+    mine[found[1]] = True
+    return np.where(mine[b], 0.0, share)
+
