@@ -21,8 +21,8 @@ __all__ = ["crawl_pace", "crawl_scale", "crawlers", "crawling", "gated_share"]
 def crawlers(w):
     """``(g, root, seq)`` of the world's crawling groups, or None; cached until the next repack.
 
-    Crawling groups are single bodies of exactly four limbs that the gate
-    holds to static balance (``systems.gait.CRAWL``); ``g`` ``(n,)`` group
+    Crawling groups are single bodies of exactly four limbs
+    (``SupportGroups.quad``, with ``systems.gait.CRAWL``); ``g`` ``(n,)`` group
     indices, ``root`` ``(n,)`` body rows, ``seq`` ``(n, 4)`` limb rows in
     :data:`ecs_loco.core.crawl.CRAWL_ORDER`.
     """
@@ -31,7 +31,7 @@ def crawlers(w):
         return found[1]
     groups = support_groups(w)
     limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
-    g = np.flatnonzero(groups.static & groups.single & (limbs == 4))
+    g = np.flatnonzero(groups.quad & (limbs == 4))
     value = None
     if len(g):
         slots = groups.slots[g][:, :4]
@@ -44,8 +44,9 @@ def crawlers(w):
 def crawling(w):
     """``(g, root, seq, strength)`` of the groups crawling this tick, or None.
 
-    A crawling group's body has ``stable_lift`` on and walks slowly enough for
-    the stability gate (``gate_strength > 0``, from the speed its intent asks).
+    A crawling group's body has ``stable_lift`` on, walks slowly enough for
+    the stability gate (``gate_strength > 0``, from the speed its intent asks)
+    and is not asked to turn (``SupportGroups.static``).
     """
     found = crawlers(w)
     if found is None:
@@ -54,7 +55,7 @@ def crawling(w):
     P = w.body[Body]
     strength = gate_strength(asked_speed(w, root), P.movement_speed[root] / w.body_weight()[root],
                              P.sprint_multiplier[root], P.speed_gait[root])
-    on = P.stable_lift[root] & (strength > 0.0)
+    on = P.stable_lift[root] & (strength > 0.0) & support_groups(w).static[g]
     if not np.any(on):
         return None
     if np.all(on):

@@ -82,8 +82,13 @@ class SupportGroups:
     each body; ``root`` ``(G,)`` the chain root's body row; ``slots`` ``(G, N)``
     limb rows, -1 padded (by rest angle round the body in single-body groups); ``single``
     ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint;
-    ``static`` ``(G,)`` groups the stability gate holds to static balance (at
-    least ``STATIC_MIN_LIMBS`` limbs; see ``CRAWL`` for four-legged ones).
+    ``static`` ``(G,)`` groups the stability gate holds to static balance this
+    tick: at least ``STATIC_MIN_LIMBS`` limbs (``many``), or a crawling
+    quadruped (``quad``: a single body of four limbs, with ``CRAWL``) that is
+    not asked to turn (a crawl's stops would make a turn stutter; a turning
+    quadruped steps as without the gate). Refreshed from the intents once a
+    tick (``tick``), so it is read from the state alone, like everything a
+    snapshot restores.
     """
 
     generation: int
@@ -93,6 +98,10 @@ class SupportGroups:
     single: np.ndarray
     footprint: np.ndarray
     static: np.ndarray
+    many: np.ndarray
+    quad: np.ndarray
+    has_quad: bool
+    tick: int
 
     @property
     def G(self) -> int:
@@ -102,8 +111,17 @@ class SupportGroups:
 def support_groups(w) -> SupportGroups:
     """The world's :class:`SupportGroups`, cached until the next repack."""
     found = getattr(w, "_support_groups", None)
-    if found is not None and found.generation == w.generation:
-        return found
+    if found is None or found.generation != w.generation:
+        found = _build_support_groups(w)
+        w._support_groups = found
+    if found.has_quad and found.tick != w.tick:
+        turning = w.body[MovementIntent].turn[found.root] != 0.0
+        found.static = found.many | (found.quad & ~turning)
+        found.tick = w.tick
+    return found
+
+
+def _build_support_groups(w) -> SupportGroups:
     roots, body_group = np.unique(w.chain_root, return_inverse=True)
     body_group = body_group.reshape(w.B)
     G = len(roots)
@@ -118,17 +136,21 @@ def support_groups(w) -> SupportGroups:
     slot = np.arange(w.L) - start[lg[order]]
     slots = np.full((G, N), -1, np.int64)
     slots[lg[order], slot] = order
-    found = SupportGroups(
+    many = counts >= STATIC_MIN_LIMBS
+    quad = CRAWL & (counts == 4) & (sizes == 1)
+    return SupportGroups(
         generation=w.generation,
         body_group=body_group,
         root=roots.astype(np.int64),
         slots=slots,
         single=sizes == 1,
         footprint=w.footprint[roots] if G else np.zeros(0),
-        static=(counts >= STATIC_MIN_LIMBS) | (CRAWL & (counts == 4) & (sizes == 1)),
+        static=many.copy(),
+        many=many,
+        quad=quad,
+        has_quad=bool(np.any(quad)),
+        tick=-1,
     )
-    w._support_groups = found
-    return found
 
 
 def asked_speed(w, rows: np.ndarray) -> np.ndarray:
