@@ -69,6 +69,9 @@ STATIC_MIN_LIMBS = 7
 #: statically stable crawl (systems.crawl, Stepping._early_trigger/_sway). Off, four-legged
 #: bodies step as before (not gated: mech_spider 79 %, alien_crab 48 % stable ticks on hills).
 CRAWL = True
+#: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
+#: stops would make the turn stutter (a steering correction, as an autopilot's, is fine).
+CRAWL_MAX_TURN = 0.5
 
 
 @dataclass(slots=True, eq=False)
@@ -85,8 +88,8 @@ class SupportGroups:
     ``static`` ``(G,)`` groups the stability gate holds to static balance this
     tick: at least ``STATIC_MIN_LIMBS`` limbs (``many``), or a crawling
     quadruped (``quad``: a single body of four limbs, with ``CRAWL``) that is
-    not asked to turn (a crawl's stops would make a turn stutter; a turning
-    quadruped steps as without the gate). Refreshed from the intents once a
+    not asked to turn harder than ``CRAWL_MAX_TURN`` (a crawl's stops would
+    make a turn stutter; a turning quadruped steps as without the gate). Refreshed from the intents once a
     tick (``tick``), so it is read from the state alone, like everything a
     snapshot restores.
     """
@@ -115,7 +118,7 @@ def support_groups(w) -> SupportGroups:
         found = _build_support_groups(w)
         w._support_groups = found
     if found.has_quad and found.tick != w.tick:
-        turning = w.body[MovementIntent].turn[found.root] != 0.0
+        turning = np.abs(w.body[MovementIntent].turn[found.root]) > CRAWL_MAX_TURN
         found.static = found.many | (found.quad & ~turning)
         found.tick = w.tick
     return found

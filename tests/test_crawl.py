@@ -142,6 +142,6 @@ def test_only_four_legged_stable_lift_bodies_crawl_and_a_spider_world_has_no_cra
     assert crawlers(sim.world) is None
     crab = sim.spawn("alien_crab", z=10.0)
     sim.step(1)
-    g, root, seq = crawlers(sim.world)
+    _, root, seq = crawlers(sim.world)
     assert root.tolist() == sim.body_rows([crab]).tolist()
     assert seq.shape == (1, 4)
