@@ -66,9 +66,12 @@ SWAY_SPEED = 2.0
 #: bodies are not gated by default; lower this to gate them.
 STATIC_MIN_LIMBS = 7
 #: Quadruped crawl (issue 7): single bodies of exactly four limbs are gated too, and walk a
-#: statically stable crawl (systems.crawl, Stepping._early_trigger/_sway). Off, four-legged
-#: bodies step as before (not gated: mech_spider 79 %, alien_crab 48 % stable ticks on hills).
-CRAWL = True
+#: statically stable crawl (systems.crawl, Stepping._early_trigger/_sway, read when the world
+#: repacks). On hills, 10 s: stable ticks mech_spider 99.3 %, alien_crab 100 % (79 % and 48 %
+#: off), net distance 9.8 m and 9.5 m (13.9 m and 14.0 m off). Off by default for now: a crawl
+#: walks at about 0.6-0.8 of the commanded distance, under the 0.75-0.85 that
+#: tests/test_scenarios.py asks of every creature, and strafes 2.5-2.8 m where 3 m is asked.
+CRAWL = False
 #: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
 #: stops would make the turn stutter (a steering correction, as an autopilot's, is fine).
 CRAWL_MAX_TURN = 0.5
@@ -307,12 +310,22 @@ class Gait(LocomotionSystem):
         back = np.minimum((delta * v).sum(1), 0.0) / vv
         # A crawl leans back over its hind feet before a fore leg lifts while it walks on
         # (Movement slows it; its feet land ahead at its pace, so the legs do not stall).
-        back = np.where(_crawling_rows(w, rows), 0.0, back)
+        crawls = _crawling_rows(w, rows)
+        back = np.where(crawls, 0.0, back)
         delta = delta - back[:, None] * v
         step = delta * alpha[rows, None]
         n = np.hypot(step[:, 0], step[:, 1])
         cap = SWAY_SPEED * P.movement_speed[rows] / w.body_weight()[rows] * w.dt
         step *= np.minimum(1.0, cap / np.maximum(n, 1e-12))[:, None]
+        if np.any(crawls):
+            # A crawl slows its body below the intent's speed and its sway may use the rest, but
+            # the body never goes faster along its way than asked (this tick's move plus the shift).
+            full = M.velocity[rows][:, [0, 2]]
+            fv = np.maximum((full * full).sum(1), 1e-12)
+            room = np.maximum(fv * w.dt - (v * full).sum(1) * w.dt, 0.0)  # along the intent, scaled by |full|
+            ahead = (step * full).sum(1)
+            cut = np.where(crawls & (ahead > room), (ahead - room) / fv, 0.0)
+            step = step - cut[:, None] * full
         groups = support_groups(w)
         g = groups.body_group[rows]
         root = groups.root[g]

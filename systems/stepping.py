@@ -437,7 +437,7 @@ class Stepping(LocomotionSystem):
         tc = w.limb[TipConstraint]
         planted = tc.planted[seq]
         n = np.arange(len(g))
-        nxt = seq[n, next_in_sequence(planted, tc.progress[seq])]
+        nxt = seq[n, next_in_sequence(planted, tc.progress[seq], dist[seq])]
         down = planted.all(axis=1)
         allowed = np.ones(w.L, bool)
         allowed[seq] = False

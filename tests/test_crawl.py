@@ -16,6 +16,12 @@ from systems.crawl import crawlers
 QUADRUPEDS = ["mech_spider", "alien_crab"]
 
 
+@pytest.fixture(autouse=True)
+def crawl_on(monkeypatch):
+    """The crawl is behind ``systems.gait.CRAWL`` (off by default); these tests switch it on."""
+    monkeypatch.setattr(gait, "CRAWL", True)
+
+
 def _hills(creature: str, seconds: float | None = None, **params):
     sc = SCENARIOS["hills"]
     sim = Simulation(sc.terrain(), seed=0)
@@ -109,7 +115,7 @@ def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creatur
 def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_without_the_crawl(
     creature, monkeypatch
 ):
-    # Measured over 10 s: mech_spider 12.6 m, alien_crab 10.0 m; without the crawl 13.9 m and 14.0 m.
+    # Measured over 10 s: mech_spider 9.8 m, alien_crab 9.5 m; without the crawl 13.9 m and 14.0 m.
     sim, _, sc, seconds = _hills(creature)
     sim.run(seconds)
     crawl = _distance(sim, sc)
@@ -145,3 +151,12 @@ def test_only_four_legged_stable_lift_bodies_crawl_and_a_spider_world_has_no_cra
     _, root, seq = crawlers(sim.world)
     assert root.tolist() == sim.body_rows([crab]).tolist()
     assert seq.shape == (1, 4)
+
+
+def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_has_no_crawlers(monkeypatch):
+    monkeypatch.setattr(gait, "CRAWL", False)
+    sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    sim.spawn("mech_spider")
+    sim.step(1)
+    assert crawlers(sim.world) is None
+    assert not gait.support_groups(sim.world).static.any()

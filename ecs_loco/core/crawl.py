@@ -51,23 +51,30 @@ def crawl_sequence(rest_xz: np.ndarray) -> np.ndarray:
     return np.stack([lh, lf, rh, rf], axis=1)
 
 
-def next_in_sequence(planted: np.ndarray, progress: np.ndarray) -> np.ndarray:
+def next_in_sequence(planted: np.ndarray, progress: np.ndarray, lag: np.ndarray | None = None) -> np.ndarray:
     """``(n,)`` int in 0..3: the sequence position whose turn it is, for ``n`` crawling bodies.
 
     ``planted`` and ``progress`` are ``(n, 4)`` in sequence order; progress
     runs 0 to 1 over a swing and, for a standing leg, counts on in step
     durations since it landed. The leg that moved last is the one in the air
     (the later lifted if two are: less progress), else the standing leg with
-    the least progress; the next is its successor in the order.
+    the least progress; the next is its successor in the order. A body whose
+    legs have not stepped yet (all keys equal) starts with the leg of the
+    largest ``lag`` ``(n, 4)`` (metres behind its target), if given.
     """
     air = ~np.asarray(planted, dtype=bool)
     # Legs in the air rank before every planted one (keys below -1), latest lifted first.
     progress = np.asarray(progress, dtype=np.float64)
     key = np.where(air, progress - 2.0, progress)
     # Ties (a body that has not stepped yet) count the last in the order as the last moved,
-    # so the first turn is the left hind leg's.
+    # so the first turn is the left hind leg's; with ``lag`` given, the leg farthest behind
+    # its target goes first instead.
     last = 3 - np.argmin(key[:, ::-1], axis=1)
-    return (last + 1) % 4
+    out = (last + 1) % 4
+    if lag is not None:
+        fresh = np.all(key == key[:, :1], axis=1)
+        out = np.where(fresh, np.argmax(np.asarray(lag, dtype=np.float64), axis=1), out)
+    return out
 
 
 def lean_goal(tri: np.ndarray, point: np.ndarray, clear: np.ndarray) -> np.ndarray:
