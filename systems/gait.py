@@ -67,10 +67,16 @@ SWAY_SPEED = 2.0
 #: gentle hills: stable ticks 0.921 -> 0.996) it costs 15 % of the distance, so six-legged
 #: bodies are not gated by default; lower this to gate them.
 STATIC_MIN_LIMBS = 7
-#: Quadruped crawl (EXPERIMENTAL, off): gate, sway and hold also for groups of four limbs. On
-#: hills it keeps the margin positive on every tick for mech_spider and alien_crab, but they
-#: then sway nearly in place (about 1 m forward in 10 s instead of 14 m), so it is not used.
+#: Quadruped crawl (issue 7): single bodies of exactly four limbs are gated too, and walk a
+#: statically stable crawl (systems.crawl, Stepping._early_trigger/_sway, read when the world
+#: repacks). On hills, 10 s: stable ticks mech_spider 99.3 %, alien_crab 100 % (79 % and 48 %
+#: off), net distance 9.8 m and 9.5 m (13.9 m and 14.0 m off). Off by default for now: a crawl
+#: walks at about 0.6-0.8 of the commanded distance, under the 0.75-0.85 that
+#: tests/test_scenarios.py asks of every creature, and strafes 2.5-2.8 m where 3 m is asked.
 CRAWL = False
+#: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
+#: stops would make the turn stutter (a steering correction, as an autopilot's, is fine).
+CRAWL_MAX_TURN = 0.5
 
 
 @dataclass(slots=True, eq=False)
@@ -84,8 +90,13 @@ class SupportGroups:
     each body; ``root`` ``(G,)`` the chain root's body row; ``slots`` ``(G, N)``
     limb rows, -1 padded (by rest angle round the body in single-body groups); ``single``
     ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint;
-    ``static`` ``(G,)`` groups the stability gate holds to static balance (at
-    least ``STATIC_MIN_LIMBS`` limbs; see ``CRAWL`` for four-legged ones).
+    ``static`` ``(G,)`` groups the stability gate holds to static balance this
+    tick: at least ``STATIC_MIN_LIMBS`` limbs (``many``), or a crawling
+    quadruped (``quad``: a single body of four limbs, with ``CRAWL``) that is
+    not asked to turn harder than ``CRAWL_MAX_TURN`` (a crawl's stops would
+    make a turn stutter; a turning quadruped steps as without the gate). Refreshed from the intents once a
+    tick (``tick``), so it is read from the state alone, like everything a
+    snapshot restores.
     """
 
     generation: int
@@ -95,6 +106,10 @@ class SupportGroups:
     single: np.ndarray
     footprint: np.ndarray
     static: np.ndarray
+    many: np.ndarray
+    quad: np.ndarray
+    has_quad: bool
+    tick: int
 
     @property
     def G(self) -> int:
@@ -104,8 +119,17 @@ class SupportGroups:
 def support_groups(w) -> SupportGroups:
     """The world's :class:`SupportGroups`, cached until the next repack."""
     found = getattr(w, "_support_groups", None)
-    if found is not None and found.generation == w.generation:
-        return found
+    if found is None or found.generation != w.generation:
+        found = _build_support_groups(w)
+        w._support_groups = found
+    if found.has_quad and found.tick != w.tick:
+        turning = np.abs(w.body[MovementIntent].turn[found.root]) > CRAWL_MAX_TURN
+        found.static = found.many | (found.quad & ~turning)
+        found.tick = w.tick
+    return found
+
+
+def _build_support_groups(w) -> SupportGroups:
     roots, body_group = np.unique(w.chain_root, return_inverse=True)
     body_group = body_group.reshape(w.B)
     G = len(roots)
@@ -120,17 +144,21 @@ def support_groups(w) -> SupportGroups:
     slot = np.arange(w.L) - start[lg[order]]
     slots = np.full((G, N), -1, np.int64)
     slots[lg[order], slot] = order
-    found = SupportGroups(
+    many = counts >= STATIC_MIN_LIMBS
+    quad = CRAWL & (counts == 4) & (sizes == 1)
+    return SupportGroups(
         generation=w.generation,
         body_group=body_group,
         root=roots.astype(np.int64),
         slots=slots,
         single=sizes == 1,
         footprint=w.footprint[roots] if G else np.zeros(0),
-        static=(counts >= STATIC_MIN_LIMBS) | (CRAWL & (counts >= 4)),
+        static=many.copy(),
+        many=many,
+        quad=quad,
+        has_quad=bool(np.any(quad)),
+        tick=-1,
     )
-    w._support_groups = found
-    return found
 
 
 def asked_speed(w, rows: np.ndarray) -> np.ndarray:
@@ -384,11 +412,24 @@ class Gait(LocomotionSystem):
         v = M.velocity[rows][:, [0, 2]] * M.speed_scale[rows][:, None]
         vv = np.maximum((v * v).sum(1), 1e-12)
         back = np.minimum((delta * v).sum(1), 0.0) / vv
+        # A crawl leans back over its hind feet before a fore leg lifts while it walks on
+        # (Movement slows it; its feet land ahead at its pace, so the legs do not stall).
+        crawls = _crawling_rows(w, rows)
+        back = np.where(crawls, 0.0, back)
         delta = delta - back[:, None] * v
         step = delta * alpha[rows, None]
         n = np.hypot(step[:, 0], step[:, 1])
         cap = SWAY_SPEED * P.movement_speed[rows] / w.body_weight()[rows] * w.dt
         step *= np.minimum(1.0, cap / np.maximum(n, 1e-12))[:, None]
+        if np.any(crawls):
+            # A crawl slows its body below the intent's speed and its sway may use the rest, but
+            # the body never goes faster along its way than asked (this tick's move plus the shift).
+            full = M.velocity[rows][:, [0, 2]]
+            fv = np.maximum((full * full).sum(1), 1e-12)
+            room = np.maximum(fv * w.dt - (v * full).sum(1) * w.dt, 0.0)  # along the intent, scaled by |full|
+            ahead = (step * full).sum(1)
+            cut = np.where(crawls & (ahead > room), (ahead - room) / fv, 0.0)
+            step = step - cut[:, None] * full
         groups = support_groups(w)
         g = groups.body_group[rows]
         root = groups.root[g]
@@ -445,3 +486,14 @@ class Gait(LocomotionSystem):
         num = np.bincount(body, weights=angle * weight, minlength=w.B)
         den = np.bincount(body, weights=weight, minlength=w.B)
         return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+
+
+def _crawling_rows(w, rows: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: bodies ``rows`` that crawl this tick (see :mod:`systems.crawl`)."""
+    from systems.crawl import crawling
+
+    found = crawling(w)
+    out = np.zeros(w.B, bool)
+    if found is not None:
+        out[found[1]] = True
+    return out[rows]
