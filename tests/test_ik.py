@@ -587,3 +587,13 @@ def test_a_batch_equals_its_limbs_solved_one_by_one(limbs, batch_shape):
         one = solve_two_bone(root[index], mid[index], tip[index], target[index], hint[index], hw[index])
         np.testing.assert_allclose(new_mid[index], one[0], rtol=0, atol=ATOL_EXACT)
         np.testing.assert_allclose(new_tip[index], one[1], rtol=0, atol=ATOL_EXACT)
+
+
+def test_an_upper_bone_vanishingly_short_beside_the_lower_gives_no_nan():
+    # Found by hypothesis: l1 = 2.5e-148 m beside l2 = 1 m leaves both terms of the root angle
+    # to rounding (both came out 0, and the knee NaN); the angle is then taken as 0.
+    root, mid, tip = np.zeros(3), np.array([0.0, 0.0, 2.5003726631828444e-148]), np.array([0.0, 0.0, 1.0])
+    new_mid, new_tip = solve_two_bone(root, mid, tip, np.zeros(3), None, 0.0, 1.0)
+    assert np.all(np.isfinite(new_mid)) and np.all(np.isfinite(new_tip))
+    assert np.linalg.norm(new_mid - root) == pytest.approx(2.5003726631828444e-148, rel=1e-12)
+    assert np.linalg.norm(new_tip - new_mid) == pytest.approx(1.0, abs=1e-12)

@@ -313,6 +313,11 @@ def _solve(ws, A, B, C, T, H, hint_weight, position_weight):
     np.sqrt(sin_a, out=sin_a)
     sin_a /= den
     no_angle = ~(den > _FLOOR_L12)
+    # An upper bone vanishingly short beside the lower one (l1/l2 below ~1e-16) leaves both
+    # terms to rounding, near 0 together; the angle at the root is then anything: take 0.
+    lost = np.multiply(cos_a, cos_a, out=ws.tmp)
+    lost += np.multiply(sin_a, sin_a, out=S())
+    no_angle |= lost < 0.5
     if no_angle.any():
         cos_a[no_angle] = 1.0
         sin_a[no_angle] = 0.0
