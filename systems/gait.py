@@ -227,6 +227,30 @@ def group_margin_floor(w, groups: SupportGroups, g: np.ndarray, planted: np.ndar
     return out
 
 
+def move_fraction(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com: np.ndarray,
+                  moved: np.ndarray, need: np.ndarray):
+    """Fraction ``(n,)`` of each move ``com -> moved`` ``(n, 2)`` of groups ``g`` that keeps the margin at ``need``.
+
+    The margin is concave along the move (the polygon is convex), so
+    interpolating between its ends is safe: 1 where the moved margin keeps the
+    need, else the share of the way to where it falls to it, and a body already
+    below the need may only move where the margin grows. Returns ``(t, m0, m1,
+    exact0)``: ``m1`` the moved margins (a floor of them where they keep the
+    need, :func:`group_margin_floor`), ``m0`` the margins now where ``exact0``
+    ``(n,)`` (where the moved one falls short; elsewhere a copy of ``m1``, not a
+    margin). ``planted`` as in :func:`group_margin`.
+    """
+    m1 = group_margin_floor(w, groups, g, planted, moved, need)
+    exact0 = m1 < need
+    m0 = m1.copy()
+    short = np.flatnonzero(exact0)
+    if short.size:
+        m0[short] = group_margin(w, groups, g[short], planted, com[short])
+    part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
+    t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
+    return t, m0, m1, exact0
+
+
 def measure_support_margin(w) -> np.ndarray:
     """``(B,)`` each body's group margin (m) over the feet planted now, round ``w.com``; -1e9 with no limbs."""
     if w.L == 0:
@@ -439,14 +463,7 @@ class Gait(LocomotionSystem):
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint[g])
         com = group_com(w, groups)[g][:, [0, 2]]
         planted = w.limb[TipConstraint].planted
-        # The exact margins matter only where the shifted one falls short of the need.
-        m1 = group_margin_floor(w, groups, g, planted, com + step, need)
-        m0 = m1.copy()  # (unused where the shift keeps the need)
-        short = np.flatnonzero(m1 < need)
-        if short.size:
-            m0[short] = group_margin(w, groups, g[short], planted, com[short])
-        part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
-        t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
+        t, _m0, _m1, _exact = move_fraction(w, groups, g, planted, com, com + step, need)
         out = np.zeros((w.B, 2))
         out[rows] = step * t[:, None]
         return out

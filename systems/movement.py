@@ -310,8 +310,7 @@ class Movement(LocomotionSystem):
             MarginBound,
             asked_speed,
             group_com,
-            group_margin,
-            group_margin_floor,
+            move_fraction,
             support_groups,
         )
 
@@ -342,22 +341,12 @@ class Movement(LocomotionSystem):
         g = np.flatnonzero(check)
         com = com_all[g]
         moved = com + d[root[g]][:, [0, 2]]
-        # Exact margins matter only where the moved one falls short of the need.
-        m1 = group_margin_floor(w, groups, g, planted, moved, need[g])
-        m0 = m1.copy()  # (unused where the move keeps the need)
-        short = np.flatnonzero(m1 < need[g])
-        if short.size:
-            m0[short] = group_margin(w, groups, g[short], planted, com[short])
+        t, m0, m1, measured = move_fraction(w, groups, g, planted, com, moved, need[g])
         # Each bound is a margin (or a floor of it) where it was measured: the COM now
         # where it was measured, else the moved one twice.
         plain = ~waits[g]
-        measured = np.zeros(len(g), bool)
-        measured[short] = True
         a = np.where(measured[:, None], com, moved)
         bound.remember(w, groups, g[plain], a[plain], m0[plain], moved[plain], m1[plain])
-        need = need[g]
-        part = clamp((m0 - need) / np.where(m0 > m1, m0 - m1, 1.0), 0.0, 1.0)
-        t = np.where(m1 >= need, 1.0, np.where(m0 > need, part, (m1 >= m0).astype(float)))
         # A body whose queue front waits for support stands still while Gait sways it over.
         t = np.where(waits[g], np.minimum(t, schedule.HOLD_SCALE), t)
         scale = np.ones(groups.G)
