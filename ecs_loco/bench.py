@@ -292,19 +292,20 @@ def bench_memory(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
         rss.append((done, _rss_bytes()))
         progress(f"memory: {n} spiders, tick {done}/{ticks}")
     # Traced again for the last ticks: blocks freed after tracing restarts were not traced,
-    # so the first 100 ticks only settle the books. Then three 400-tick windows: numpy keeps
-    # freed small buffers for reuse, and code paths first taken late (a crowd's first refused
-    # lift, say) fill that cache once, so growth that is real shows in every window, a cache
-    # filling only in the first ones. The last window is the figure.
+    # so the first 100 ticks only settle the books. Then three 400-tick windows of Python
+    # objects, numpy's array data left out: numpy keeps freed small buffers for reuse (up to
+    # seven of each size) and a crowd's arrays change size every tick, so that cache keeps
+    # filling for thousands of ticks. Data kept for good would show in the RSS instead, and
+    # an array kept shows here by its object. The last window is the figure.
     tracemalloc.start()
     sim.step(100)
     gc.collect()
     windows = []
-    before = tracemalloc.get_traced_memory()[0]
+    before = _python_heap()
     for _ in range(3):
         sim.step(400)
         gc.collect()
-        now = tracemalloc.get_traced_memory()[0]
+        now = _python_heap()
         windows.append(now - before)
         before = now
     tracemalloc.stop()
@@ -323,6 +324,12 @@ def bench_memory(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
         "rss_growth_second_half_bytes": rss[-1][1] - mid,
         "rss_growth_bytes": rss[-1][1] - r0,
     }
+
+
+def _python_heap() -> int:
+    """Traced bytes outside numpy's array-data domain (tracing must be on)."""
+    snap = tracemalloc.take_snapshot().filter_traces([tracemalloc.DomainFilter(False, np.lib.tracemalloc_domain)])
+    return sum(t.size for t in snap.traces)
 
 
 def _rss_bytes() -> int:

@@ -463,10 +463,13 @@ class Stepping(LocomotionSystem):
         slots = groups.slots[gg]
         s = np.maximum(slots, 0)
         mine = s == r[:, None]
-        above = np.cumsum(mine, axis=0) - mine  # gated candidates before this row, counted per slot
+        # (Cast first: numpy 2.4's cumsum of booleans keeps a small object for good every few
+        # calls, so a gate a tick grew the heap by kilobytes a minute.)
+        count = np.cumsum(mine.astype(np.int64), axis=0)
+        above = count - mine  # gated candidates before this row, counted per slot
         first_sel = np.concatenate([[True], gg[1:] != gg[:-1]])
         start_sel = np.maximum.accumulate(np.where(first_sel, np.arange(len(gg)), 0))
-        above -= np.cumsum(mine, axis=0)[start_sel] - mine[start_sel]
+        above -= count[start_sel] - mine[start_sel]
         stays = (slots >= 0) & ~lifting[s] & ~mine & (above == 0)
         com = com_all[gg]
         # Only whether each margin reaches the need matters here (a floor settles most rows).
@@ -475,7 +478,7 @@ class Stepping(LocomotionSystem):
                                   np.concatenate([need[sel], need[sel]]))
         refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
         # Only a group's first refusal is decided by the gate: it is the queue front.
-        seen = np.cumsum(refused) - refused
+        seen = np.cumsum(refused.astype(np.int64)) - refused
         front_only = refused & (seen == seen[start_sel])
         blocked = np.zeros(len(rows), bool)
         blocked[sel[front_only]] = True
