@@ -11,7 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import dot
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import chain as _compiled
 
 
 def _cross(a, b):
@@ -93,6 +97,23 @@ def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inn
     as in :func:`place_joints` (an ``(L, 3)`` array or a callable on limb rows).
     """
     root, mid, tip = (np.asarray(x, np.float64) for x in (root, mid, tip))
+    if jit.ENABLED and root.ndim == 2 and root.shape == mid.shape == tip.shape:
+        out = np.empty((len(root), joint_slots, 3))
+        straight = np.empty(len(root), dtype=bool)
+        _compiled.place_joints_uniform_into(
+            root, mid, tip, mid_slot, np.asarray(inner_slots, np.intp), np.asarray(inner_segment, np.intp),
+            np.asarray(inner_local, np.float64), out, straight,
+        )
+        if straight.any():
+            # A straight leg's normal comes from its body: the numpy path, on those legs only.
+            rows = np.flatnonzero(straight)
+            fb = fallback_normal(rows) if callable(fallback_normal) else np.asarray(fallback_normal)[rows]
+            with jit.use(False):
+                out[rows] = place_joints_uniform(
+                    root[rows], mid[rows], tip[rows], mid_slot, joint_slots, inner_slots, inner_segment,
+                    np.asarray(inner_local)[rows], fb,
+                )
+        return out
     slots = [tip] * joint_slots
     slots[0], slots[mid_slot] = root, mid
     if len(inner_slots):

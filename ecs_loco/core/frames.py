@@ -13,6 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import frames as _compiled
+
 __all__ = ["body_rotation", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows", "transform_rows_many"]
 
 
@@ -21,9 +26,10 @@ def body_rotation(yaw, pitch, roll) -> np.ndarray:
 
     ``yaw``, ``pitch``, ``roll`` broadcast against each other (radians).
     """
-    yaw, pitch, roll = np.broadcast_arrays(
-        np.asarray(yaw, np.float64), np.asarray(pitch, np.float64), np.asarray(roll, np.float64)
-    )
+    yaw, pitch, roll = (np.asarray(a, np.float64) for a in (yaw, pitch, roll))
+    if jit.ENABLED and yaw.ndim == 1 and yaw.shape == pitch.shape == roll.shape:
+        return _compiled.body_rotation(yaw, pitch, roll)
+    yaw, pitch, roll = np.broadcast_arrays(yaw, pitch, roll)
     cy, sy = np.cos(yaw), np.sin(yaw)
     # Rx(-pitch): nose up for positive pitch.
     cp, sp = np.cos(pitch), -np.sin(pitch)
@@ -69,10 +75,26 @@ def transform_rows(R: np.ndarray, p: np.ndarray, index: np.ndarray, v: np.ndarra
     poses. Written as three column gathers instead of gathering ``(N, 3, 3)``
     matrices for an einsum: 2.5x faster at N = 8,000 (0.2 ms against 0.5 ms).
     """
+    if jit.ENABLED and _compiled_rows_fit(R, p, index, v):
+        out = np.empty((index.shape[0], 3))
+        _compiled.transform_rows_into(R, p, index, v, out)
+        return out
     out = np.take(p, index, axis=0)
     for j in range(3):
         out += np.take(R[:, :, j], index, axis=0) * v[:, j : j + 1]
     return out
+
+
+def _compiled_rows_fit(R, p, index, v) -> bool:
+    """The arguments are the arrays the compiled transform takes (else numpy's path runs and raises)."""
+    return (
+        isinstance(R, np.ndarray) and isinstance(p, np.ndarray) and isinstance(index, np.ndarray)
+        and isinstance(v, np.ndarray)
+        and R.dtype == np.float64 and p.dtype == np.float64 and v.dtype == np.float64
+        and index.dtype.kind == "i"
+        and R.ndim == 3 and R.shape[1:] == (3, 3) and p.shape == (R.shape[0], 3)
+        and index.ndim == 1 and v.shape == (index.shape[0], 3)
+    )
 
 
 def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> list[np.ndarray]:
@@ -82,6 +104,11 @@ def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> 
     positions are done once for all the sets (they are a third of the cost of
     one :func:`transform_rows`).
     """
+    if jit.ENABLED and all(_compiled_rows_fit(R, p, index, v) for v in vs):
+        outs = [np.empty((index.shape[0], 3)) for _ in vs]
+        for v, out in zip(vs, outs):
+            _compiled.transform_rows_into(R, p, index, v, out)
+        return outs
     cols = [np.take(R[:, :, j], index, axis=0) for j in range(3)]
     pg = np.take(p, index, axis=0)
     outs = []

@@ -52,7 +52,11 @@ from math import prod
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import ik as _compiled
 
 __all__ = ["solve_two_bone", "chain_reach"]
 
@@ -467,6 +471,8 @@ def solve_two_bone(
             _check_finite(name, a)
 
     n = prod(batch)
+    if jit.ENABLED and len(batch) == 1 and all(a.shape == batch + (3,) for _, a in named):
+        return _solve_compiled(root, mid, tip, target, hint, hw, pw, batch)
     ws = _scratch(n)
     bufs = [_load(ws, a, batch) for _, a in named[:4]]
     hw = _flat(hw, batch, n)
@@ -479,6 +485,20 @@ def solve_two_bone(
     out_tip = np.empty(batch + (3,))
     np.copyto(out_mid.reshape(n, 3).T, new_mid)
     np.copyto(out_tip.reshape(n, 3).T, new_tip)
+    return out_mid, out_tip
+
+
+def _solve_compiled(root, mid, tip, target, hint, hw, pw, batch):
+    """The compiled twin (:mod:`ecs_loco.core.jit.ik`) on ``(n, 3)`` rows, same results bit for bit."""
+    hw_rows = np.ascontiguousarray(np.broadcast_to(hw, batch))
+    use_hint = hint is not None and bool(np.any(hw_rows > 0.0))
+    apply_pw = not (pw.ndim == 0 and float(pw) == 1.0)
+    pw_rows = np.ascontiguousarray(np.broadcast_to(pw, batch))
+    out_mid = np.empty(batch + (3,))
+    out_tip = np.empty(batch + (3,))
+    _compiled.solve_two_bone_into(
+        root, mid, tip, target, hint if use_hint else root, hw_rows, pw_rows, apply_pw, use_hint, out_mid, out_tip
+    )
     return out_mid, out_tip
 
 

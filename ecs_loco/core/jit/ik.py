@@ -1,0 +1,185 @@
+"""Compiled twin of :func:`ecs_loco.core.ik.solve_two_bone`'s kernel, one row at a time.
+
+Every line below mirrors one step of ``ecs_loco.core.ik._solve`` (and of
+``_collinear_frame`` for the rare collinear chains) with the same operations
+in the same order, so the two agree bit for bit; read that module for the
+geometry. ``_max``/``_min`` return their second argument on ties, as numpy's
+``maximum``/``minimum`` do for signed zeros.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ecs_loco.core.jit._numba import kernel
+
+# The numpy module's thresholds (kept equal by tests/test_jit.py).
+_SIN2_PARALLEL = 1e-10
+_FLOOR2 = 1e-200
+_FLOOR_L12 = 1e-150
+_ANTIPARALLEL2 = 1e-12
+_HINT_MIN_ARM2 = 1e-3
+_HALF_TURN2 = 1e-30
+
+
+@kernel
+def _max(x, y):
+    return x if x > y else y
+
+
+@kernel
+def _min(x, y):
+    return x if x < y else y
+
+
+@kernel
+def _dot(a0, a1, a2, b0, b1, b2):
+    return (a0 * b0 + a1 * b1) + a2 * b2
+
+
+@kernel
+def _collinear_frame(ab0, ab1, ab2, bc0, bc1, bc2, at0, at1, at2, ah0, ah1, ah2, hint_on):
+    l1s = _dot(ab0, ab1, ab2, ab0, ab1, ab2)
+    l2s = _dot(bc0, bc1, bc2, bc0, bc1, bc2)
+    if l1s > _FLOOR2:
+        e0, e1, e2 = ab0, ab1, ab2
+    elif l2s > _FLOOR2:
+        e0, e1, e2 = bc0, bc1, bc2
+    else:
+        e0, e1, e2 = 0.0, 1.0, 0.0
+    s = math.sqrt(_dot(e0, e1, e2, e0, e1, e2))
+    e0, e1, e2 = e0 / s, e1 / s, e2 / s
+    if l2s > _FLOOR2:
+        f0, f1, f2, ref_s = bc0, bc1, bc2, l2s
+    else:
+        f0, f1, f2, ref_s = e0, e1, e2, 1.0
+    done = False
+    x0 = x1 = x2 = 0.0
+    for lever in range(2):
+        if lever == 0:
+            if not hint_on:
+                continue
+            v0, v1, v2 = ah0, ah1, ah2
+        else:
+            v0, v1, v2 = at0, at1, at2
+        c0 = v1 * f2 - v2 * f1
+        c1 = v2 * f0 - v0 * f2
+        c2 = v0 * f1 - v1 * f0
+        if _dot(c0, c1, c2, c0, c1, c2) > (_SIN2_PARALLEL * _dot(v0, v1, v2, v0, v1, v2)) * ref_s + _FLOOR2:
+            x0, x1, x2 = c0, c1, c2
+            done = True
+            break
+    if not done:
+        s = math.sqrt(ref_s)
+        r0, r1, r2 = f0 / s, f1 / s, f2 / s
+        y0, y1, y2 = -r0 * r1, -r1 * r1 + 1.0, -r2 * r1
+        if _dot(y0, y1, y2, y0, y1, y2) > _SIN2_PARALLEL:
+            x0, x1, x2 = y0, y1, y2
+        else:
+            x0, x1, x2 = -r0 * r0 + 1.0, -r1 * r0, -r2 * r0
+    p = _dot(x0, x1, x2, e0, e1, e2)
+    x0, x1, x2 = x0 - e0 * p, x1 - e1 * p, x2 - e2 * p
+    s = math.sqrt(_dot(x0, x1, x2, x0, x1, x2))
+    return e0, e1, e2, x0 / s, x1 / s, x2 / s
+
+
+@kernel
+def solve_two_bone_into(A, B, C, T, H, hint_weight, position_weight, apply_position_weight, use_hint, out_mid, out_tip):
+    """Rows ``(n, 3)``; weights ``(n,)``; ``H`` is read only with ``use_hint``. Writes ``out_mid``, ``out_tip``."""
+    for i in range(A.shape[0]):
+        a0, a1, a2 = A[i, 0], A[i, 1], A[i, 2]
+        c0, c1, c2 = C[i, 0], C[i, 1], C[i, 2]
+        t0, t1, t2 = T[i, 0], T[i, 1], T[i, 2]
+        if apply_position_weight:
+            pw = position_weight[i]
+            t0, t1, t2 = (t0 - c0) * pw + c0, (t1 - c1) * pw + c1, (t2 - c2) * pw + c2
+        bc0, bc1, bc2 = c0 - B[i, 0], c1 - B[i, 1], c2 - B[i, 2]
+        ab0, ab1, ab2 = B[i, 0] - a0, B[i, 1] - a1, B[i, 2] - a2
+        at0, at1, at2 = t0 - a0, t1 - a1, t2 - a2
+        hw = hint_weight[i]
+        ah0 = ah1 = ah2 = 0.0
+        if use_hint:
+            ah0, ah1, ah2 = H[i, 0] - a0, H[i, 1] - a1, H[i, 2] - a2
+
+        l1s = _dot(ab0, ab1, ab2, ab0, ab1, ab2)
+        l2s = _dot(bc0, bc1, bc2, bc0, bc1, bc2)
+        d2 = _dot(at0, at1, at2, at0, at1, at2)
+        l1 = math.sqrt(l1s)
+        l2 = math.sqrt(l2s)
+        d = math.sqrt(d2)
+        reach = l1 + l2
+        diff = l1 - l2
+        r = _min(_max(d, abs(diff)), reach)
+
+        k0 = ab1 * bc2 - ab2 * bc1
+        k1 = ab2 * bc0 - ab0 * bc2
+        k2 = ab0 * bc1 - ab1 * bc0
+        n2 = _dot(k0, k1, k2, k0, k1, k2)
+        collinear = n2 <= (l1s * l2s) * _SIN2_PARALLEL + _FLOOR2
+        e0, e1, e2 = ab0 / l1, ab1 / l1, ab2 / l1
+        n = math.sqrt(n2)
+        k0, k1, k2 = k0 / n, k1 / n, k2 / n
+        if collinear:
+            e0, e1, e2, k0, k1, k2 = _collinear_frame(
+                ab0, ab1, ab2, bc0, bc1, bc2, at0, at1, at2, ah0, ah1, ah2, use_hint and hw > 0.0
+            )
+        f0 = k1 * e2 - k2 * e1
+        f1 = k2 * e0 - k0 * e2
+        f2 = k0 * e1 - k1 * e0
+
+        den = (l1 * r) * 2.0
+        cos_a = _min(_max((r * r + diff * reach) / den, -1.0), 1.0)
+        sin_a = (((r - diff) * (r + diff)) * (reach - r)) * (r + reach)
+        sin_a = math.sqrt(_max(sin_a, 0.0)) / den
+        if not (den > _FLOOR_L12) or cos_a * cos_a + sin_a * sin_a < 0.5:
+            cos_a = 1.0
+            sin_a = 0.0
+
+        h0, h1, h2 = e0 * cos_a + f0 * sin_a, e1 * cos_a + f1 * sin_a, e2 * cos_a + f2 * sin_a
+        if d2 > _FLOOR2:
+            u0, u1, u2 = at0 / d, at1 / d, at2 / d
+        else:
+            u0, u1, u2 = h0, h1, h2
+        s0, s1, s2 = h0 + u0, h1 + u1, h2 + u2
+        ss = _dot(s0, s1, s2, s0, s1, s2)
+        if ss < _ANTIPARALLEL2:
+            s0, s1, s2 = u0 - h0, u1 - h1, u2 - h2
+            ss = _dot(s0, s1, s2, s0, s1, s2)
+        coef = (_dot(u0, u1, u2, k0, k1, k2) * 2.0) / ss
+        k0, k1, k2 = k0 - s0 * coef, k1 - s1 * coef, k2 - s2 * coef
+        w0 = u1 * k2 - u2 * k1
+        w1 = u2 * k0 - u0 * k2
+        w2 = u0 * k1 - u1 * k0
+
+        if use_hint:
+            v0 = u1 * w2 - u2 * w1
+            v1 = u2 * w0 - u0 * w2
+            v2 = u0 * w1 - u1 * w0
+            p = _dot(ah0, ah1, ah2, w0, w1, w2)
+            q = _dot(ah0, ah1, ah2, v0, v1, v2)
+            h2q = p * p + q * q
+            on = (
+                (sin_a * sin_a) * l1s > (reach * reach) * _HINT_MIN_ARM2
+                and h2q > _dot(ah0, ah1, ah2, ah0, ah1, ah2) * _SIN2_PARALLEL + _FLOOR2
+                and hw > 0.0
+            )
+            if on:
+                inv_h = 1.0 / math.sqrt(h2q)
+                ch = _max(p * inv_h + 1.0, 0.0)
+                sh = (q * inv_h) * hw
+                norm2 = ch * ch + sh * sh
+                if norm2 < _HALF_TURN2:
+                    sh = 1.0
+                    norm2 = 1.0
+                cos_w = (ch * ch - sh * sh) / norm2
+                sin_w = ((ch * sh) * 2.0) / norm2
+                w0, w1, w2 = w0 * cos_w + v0 * sin_w, w1 * cos_w + v1 * sin_w, w2 * cos_w + v2 * sin_w
+
+        along = l1 * cos_a
+        side = l1 * sin_a
+        out_mid[i, 0] = (u0 * along + w0 * side) + a0
+        out_mid[i, 1] = (u1 * along + w1 * side) + a1
+        out_mid[i, 2] = (u2 * along + w2 * side) + a2
+        out_tip[i, 0] = u0 * r + a0
+        out_tip[i, 1] = u1 * r + a1
+        out_tip[i, 2] = u2 * r + a2

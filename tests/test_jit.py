@@ -1,0 +1,156 @@
+"""The optional compiled kernels (numba) against their numpy twins: equal bit for bit.
+
+Skipped where numba is not installed; the numpy kernels are tested on their own everywhere else.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from components import TipConstraint, Transform  # noqa: E402
+from ecs_loco.bench import crowd  # noqa: E402
+from ecs_loco.core import chain, frames, ik, jit  # noqa: E402
+from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
+
+
+def _both(fn, *args, **kwargs):
+    with jit.use(False):
+        want = fn(*args, **kwargs)
+    with jit.use(True):
+        got = fn(*args, **kwargs)
+    return want, got
+
+
+def _same(want, got):
+    if isinstance(want, (tuple, list)):
+        return len(want) == len(got) and all(_same(a, b) for a, b in zip(want, got))
+    return want.shape == got.shape and np.array_equal(want, got)
+
+
+def _chains(rng, n):
+    """Random two-bone chains with every degenerate corner the solver guards, each in a tenth of the rows."""
+    A = rng.normal(size=(n, 3))
+    B = A + rng.normal(size=(n, 3))
+    C = B + rng.normal(size=(n, 3))
+    T = A + 1.5 * rng.normal(size=(n, 3))
+    H = A + rng.normal(size=(n, 3))
+    k = n // 10
+    C[:k] = B[:k] + (B[:k] - A[:k]) * rng.uniform(-2, 2, (k, 1))  # straight or folded flat
+    B[k : 2 * k] = A[k : 2 * k]  # no upper bone
+    T[2 * k : 3 * k] = A[2 * k : 3 * k]  # target on the root
+    H[3 * k : 4 * k] = A[3 * k : 4 * k] + 0.5 * (T[3 * k : 4 * k] - A[3 * k : 4 * k])  # hint on the aim line
+    C[4 * k : 5 * k] = B[4 * k : 5 * k]  # no lower bone
+    T[5 * k : 6 * k] = A[5 * k : 6 * k] + 10.0 * (T[5 * k : 6 * k] - A[5 * k : 6 * k])  # out of reach
+    B[6 * k : 7 * k] = A[6 * k : 7 * k] + 1e-150 * rng.normal(size=(k, 3))  # vanishing upper bone
+    return A, B, C, T, H
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["no hint", "hint", "hint weights per row", "hint and position weights per row", "hint weight zero", "position weight"],
+)
+def test_the_compiled_two_bone_solve_equals_the_numpy_one_bit_for_bit(case):
+    rng = np.random.default_rng(11)
+    n = 5000
+    A, B, C, T, H = _chains(rng, n)
+    hw = rng.uniform(0, 1, n)
+    hw[::7] = 0.0
+    pw = rng.uniform(0, 1, n)
+    pw[::3] = 1.0
+    kwargs = {
+        "no hint": {},
+        "hint": {"hint": H},
+        "hint weights per row": {"hint": H, "hint_weight": hw},
+        "hint and position weights per row": {"hint": H, "hint_weight": hw, "position_weight": pw},
+        "hint weight zero": {"hint": H, "hint_weight": 0.0},
+        "position weight": {"position_weight": 0.5},
+    }[case]
+    want, got = _both(ik.solve_two_bone, A, B, C, T, **kwargs)
+    assert _same(want, got)
+    assert np.isfinite(got[0]).all() and np.isfinite(got[1]).all()
+
+
+def test_the_compiled_two_bone_solve_keeps_the_numpy_thresholds():
+    for name in ("_SIN2_PARALLEL", "_FLOOR2", "_FLOOR_L12", "_ANTIPARALLEL2", "_HINT_MIN_ARM2", "_HALF_TURN2"):
+        assert getattr(jit_ik, name) == getattr(ik, name), name
+
+
+def test_batches_the_compiled_solve_does_not_take_still_go_through_numpy_and_agree():
+    rng = np.random.default_rng(12)
+    A, B, C, T, H = _chains(rng, 60)
+    # A (2, 30) batch and a broadcast root are numpy's path whatever the switch says.
+    want, got = _both(ik.solve_two_bone, A[:1], B.reshape(2, 30, 3), C.reshape(2, 30, 3), T.reshape(2, 30, 3))
+    assert _same(want, got)
+
+
+def test_the_compiled_body_rotation_equals_the_numpy_one_bit_for_bit():
+    rng = np.random.default_rng(13)
+    yaw, pitch, roll = rng.uniform(-7, 7, (3, 4000))
+    yaw[:5] = [0.0, -0.0, np.pi, -np.pi, 1e-300]
+    assert _same(*_both(frames.body_rotation, yaw, pitch, roll))
+
+
+def test_the_compiled_row_transforms_equal_the_numpy_ones_bit_for_bit():
+    rng = np.random.default_rng(14)
+    R = frames.body_rotation(*rng.uniform(-3, 3, (3, 300)))
+    p = rng.normal(size=(300, 3))
+    index = rng.integers(0, 300, 2400)
+    vs = [rng.normal(size=(2400, 3)) for _ in range(3)]
+    assert _same(*_both(frames.transform_rows, R, p, index, vs[0]))
+    assert _same(*_both(frames.transform_rows_many, R, p, index, vs))
+
+
+def test_the_compiled_row_transform_refuses_an_index_past_the_bodies():
+    R = np.tile(np.eye(3), (2, 1, 1))
+    with jit.use(True), pytest.raises(IndexError):
+        frames.transform_rows(R, np.zeros((2, 3)), np.array([0, 2]), np.zeros((2, 3)))
+
+
+@pytest.mark.parametrize(("J", "mid"), [(3, 1), (4, 1), (4, 2), (6, 2)])
+def test_the_compiled_joint_placement_equals_the_numpy_one_bit_for_bit(J, mid):
+    rng = np.random.default_rng(15 + J)
+    L = 400
+    root = rng.normal(size=(L, 3))
+    mid_p = root + rng.normal(size=(L, 3))
+    tip = mid_p + rng.normal(size=(L, 3))
+    tip[:5] = root[:5] + 2.0 * (mid_p[:5] - root[:5])  # straight: the fallback normal
+    slots = np.array([q for q in range(1, J - 1) if q != mid], np.int64)
+    segments = (slots > mid).astype(np.int64)
+    local = rng.normal(size=(L, len(slots), 3))
+    fallback = rng.normal(size=(L, 3))
+    args = (root, mid_p, tip, mid, J, slots, segments, local)
+    assert _same(*_both(chain.place_joints_uniform, *args, fallback))
+    assert _same(*_both(chain.place_joints_uniform, *args, lambda rows: fallback[rows]))
+
+
+def _walk(creature, n, ticks):
+    sim, _ = crowd(n, 0, creature=creature)
+    states = []
+    for _ in range(ticks // 30):
+        sim.step(30)
+        w = sim.world
+        states.append([np.array(a) for a in (
+            w.joints, w.body[Transform].position, w.body[Transform].rotation,
+            w.limb[TipConstraint].position, w.limb[TipConstraint].planted,
+        )])
+    sim.close()
+    return states
+
+
+@pytest.mark.parametrize(("creature", "n"), [("spider", 12), ("mech_spider", 3), ("alien_crab", 3), ("centipede", 2)])
+def test_a_crowd_walks_the_same_bits_on_either_kernels(creature, n):
+    want, got = _both(_walk, creature, n, 180)
+    assert _same(want, got)
+
+
+def test_the_switch_takes_only_a_bool_and_restores_itself():
+    before = jit.ENABLED
+    with pytest.raises(TypeError, match="flag must be a bool, got 1"):
+        jit.set_enabled(1)
+    with jit.use(not before):
+        assert jit.ENABLED is (not before)
+        assert jit.backend() == ("numba" if not before else "numpy")
+    assert jit.ENABLED is before
