@@ -12,8 +12,10 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import chain, frames, ik, jit  # noqa: E402
+from ecs_loco.core import chain, frames, ik, jit, support  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
+from ecs_loco.core.jit import support as jit_support  # noqa: E402
+from ecs_loco.core.terrain import Terrain  # noqa: E402
 
 
 def _both(fn, *args, **kwargs):
@@ -124,6 +126,51 @@ def test_the_compiled_joint_placement_equals_the_numpy_one_bit_for_bit(J, mid):
     args = (root, mid_p, tip, mid, J, slots, segments, local)
     assert _same(*_both(chain.place_joints_uniform, *args, fallback))
     assert _same(*_both(chain.place_joints_uniform, *args, lambda rows: fallback[rows]))
+
+
+def _feet(rng, B, N):
+    """Random feet with duplicates, collinear sets, nothing planted, a COM on a foot and NaN in unplanted slots."""
+    pts = rng.normal(size=(B, N, 2))
+    planted = rng.random((B, N)) < 0.75
+    com = 0.5 * rng.normal(size=(B, 2))
+    pts[:20, -1] = pts[:20, 0]
+    pts[20:40, :, 1] = 2.0 * pts[20:40, :, 0]
+    planted[40:45] = False
+    com[45:50] = pts[45:50, 0]
+    pts[50:55, 0] = np.nan
+    planted[50:55, 0] = False
+    return pts, planted, com
+
+
+@pytest.mark.parametrize(("B", "N"), [(300, 8), (200, 4), (100, 3), (60, 2), (60, 1), (60, 16)])
+def test_the_compiled_support_margin_and_its_floor_equal_the_numpy_ones_bit_for_bit(B, N):
+    pts, planted, com = _feet(np.random.default_rng(20 + N), B, N)
+    assert _same(*_both(support.support_margin, pts, planted, com))
+    assert _same(*_both(support.margin_floor, pts, planted, com))
+
+
+def test_a_centre_of_mass_far_off_is_measured_by_the_numpy_path_on_either_switch():
+    pts, planted, com = _feet(np.random.default_rng(30), 60, 6)
+    com[7] = (1e30, -1e30)
+    want, got = _both(support.support_margin, pts, planted, com)
+    assert _same(want, got)
+    assert got[7] < -1e29
+
+
+def test_the_compiled_support_kernels_keep_the_numpy_constants():
+    assert (jit_support.REL_EPS, jit_support._BIG, jit_support._FLOOR) == (support.REL_EPS, support._BIG, support._FLOOR)
+
+
+@pytest.mark.parametrize("terrain", ["hills", "fine hills"])
+def test_the_compiled_heightfield_lookups_equal_the_numpy_ones_bit_for_bit(terrain):
+    T = Terrain.hills(40, 0.5, 6.0, seed=1) if terrain == "hills" else Terrain.hills(10, 1.0, 2.0, seed=3)
+    rng = np.random.default_rng(31)
+    x, z = rng.uniform(-30, 30, (2, 4000))  # beyond the grid too: clamped reads
+    x[:3] = np.nan
+    z[5] = np.inf
+    x[6] = -np.inf
+    want, got = _both(lambda: (T.height_at(x, z), *T.ground_and_field(x, z), T.ground_at(x, z)[0]))
+    assert all(np.array_equal(a, b, equal_nan=True) for a, b in zip(want, got))
 
 
 def _walk(creature, n, ticks):

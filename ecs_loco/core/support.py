@@ -60,7 +60,11 @@ from typing import Any
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import support as _compiled
 
 __all__ = ["NO_SUPPORT", "REL_EPS", "margin_floor", "support_margin"]
 
@@ -190,6 +194,10 @@ def _workspace(count: int, shape: tuple[int, int]) -> np.ndarray:
 def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.ndarray:
     """Margins from feet ``x, z`` of shape (N, B), all planted, and COM ``cx, cz`` (B,)."""
     feet, batch = x.shape
+    if jit.ENABLED:
+        out = np.empty(batch)
+        if _compiled.margin_into(x, z, cx, cz, out):
+            return out
 
     # Relative to the feet's centroid, times the power of two that brings the
     # feet into [-1, 1): the scaling is exact and squares cannot overflow.
@@ -327,6 +335,9 @@ def margin_floor(points: Any, planted: Any, com: Any) -> np.ndarray:
     batch, feet = mask.shape
     out = np.full(batch, -np.inf)
     if batch == 0 or feet < 3:
+        return out
+    if jit.ENABLED:
+        _compiled.margin_floor_into(pts, mask, c, out)
         return out
     count = mask.sum(axis=1)
     with np.errstate(invalid="ignore"):

@@ -43,8 +43,12 @@ from typing import Any
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.obstacle_grid import GRID_MIN_OBSTACLES, ObstacleGrid
 from ecs_loco.core.vec import clamp
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import terrain as _compiled
 
 __all__ = [
     "Terrain",
@@ -686,6 +690,11 @@ class Terrain:
         )
 
     def _height_flat(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        if jit.ENABLED:
+            out = np.empty(x.shape)
+            _compiled.height_into(self._hflat, self._nx, self._nz, self._x0, self._z0, self._gx1, self._gz1,
+                                  self._cell, x, z, out)
+            return out
         k, tx, tz = self._cells(x, z)
         h00, h01, h10, h11 = self._gather(self._hflat, k)
         h01 -= h00
@@ -700,6 +709,12 @@ class Terrain:
         return h11
 
     def _height_normal_flat(self, x: np.ndarray, z: np.ndarray, smooth: bool):
+        if jit.ENABLED and not smooth:
+            h = np.empty(x.shape)
+            n = np.empty(x.shape + (3,))
+            _compiled.height_normal_into(self._hflat, self._nx, self._nz, self._x0, self._z0, self._gx1, self._gz1,
+                                         self._cell, x, z, h, n)
+            return h, n
         k, tx, tz = self._cells(x, z)
         h00, h01, h10, h11 = self._gather(self._hflat, k)
         d0 = h01 - h00  # x differences along both z edges

@@ -1,0 +1,176 @@
+"""Compiled twins of :mod:`ecs_loco.core.support`'s kernels, one creature at a time.
+
+Same operations in the same order as the numpy kernels (read those for the
+geometry), so the margins agree bit for bit. ``_max``/``_min`` return their
+second argument on ties, as numpy's ``maximum``/``minimum`` do.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ecs_loco.core.jit._numba import kernel
+
+# The numpy module's constants (kept equal by tests/test_jit.py).
+REL_EPS = 1e-11
+_BIG = 2.0**900
+_FLOOR = 2.0**-500
+
+
+@kernel
+def _max(x, y):
+    return x if x > y else y
+
+
+@kernel
+def _min(x, y):
+    return x if x < y else y
+
+
+@kernel
+def margin_into(x, z, cx, cz, out):
+    """``_margin`` of feet ``x, z`` ``(N, B)`` (all slots filled) and COMs ``cx, cz`` ``(B,)`` into ``out`` ``(B,)``.
+
+    Returns False, leaving ``out`` partly written, when some COM is more than
+    ``2**60`` feet-spreads away: the caller then runs the numpy kernel, which
+    measures those directly.
+    """
+    feet, batch = x.shape
+    xs = np.empty(feet)
+    zs = np.empty(feet)
+    for b in range(batch):
+        ref_x = 0.0
+        ref_z = 0.0
+        for k in range(feet):
+            ref_x = ref_x + x[k, b] if k else x[k, b]
+            ref_z = ref_z + z[k, b] if k else z[k, b]
+        ref_x = ref_x / feet
+        ref_z = ref_z / feet
+        ax = 0.0
+        az = 0.0
+        for k in range(feet):
+            xs[k] = x[k, b] - ref_x
+            zs[k] = z[k, b] - ref_z
+            ax = _max(ax, abs(xs[k])) if k else abs(xs[k])
+            az = _max(az, abs(zs[k])) if k else abs(zs[k])
+        px = cx[b] - ref_x
+        pz = cz[b] - ref_z
+        reach = _max(ax, az)
+        com_reach = _max(abs(px), abs(pz))
+        if not reach > 0.0:
+            reach = com_reach
+        power = math.frexp(reach if reach > 0.0 else 1.0)[1]
+        power = min(max(power, -1000), 1000)
+        shrink = math.ldexp(1.0, -power)
+        grow = math.ldexp(1.0, power)
+        if com_reach * shrink > 2.0**60:
+            return False
+        xmin = xmax = zmin = zmax = 0.0
+        for k in range(feet):
+            xs[k] = xs[k] * shrink
+            zs[k] = zs[k] * shrink
+            if k == 0:
+                xmin = xmax = xs[0]
+                zmin = zmax = zs[0]
+            else:
+                xmin = _min(xmin, xs[k])
+                xmax = _max(xmax, xs[k])
+                zmin = _min(zmin, zs[k])
+                zmax = _max(zmax, zs[k])
+        px = px * shrink
+        pz = pz * shrink
+        tol = REL_EPS * _max(xmax - xmin, zmax - zmin)
+
+        inner = _BIG
+        inner_back = _BIG
+        seg2 = _BIG
+        all_not_edge = True
+        for i in range(feet):
+            xi, zi = xs[i], zs[i]
+            for j in range(i + 1, feet):
+                dx = xs[j] - xi
+                dz = zs[j] - zi
+                w = dx * zi - dz * xi
+                lo = np.inf
+                hi = -np.inf
+                for k in range(feet):
+                    term = dx * zs[k] - dz * xs[k]
+                    lo = _min(lo, term)
+                    hi = _max(hi, term)
+                lo = lo - w
+                hi = hi - w
+                length = math.sqrt(dx * dx + dz * dz)
+                slack = length * tol
+                short = length <= tol
+                not_forward = lo + slack < 0.0 or short
+                not_backward = hi - slack > 0.0 or short
+                not_edge = not_forward and not_backward
+                all_not_edge = all_not_edge and not_edge
+                length = _max(length, _FLOOR)
+                ex = px - xi
+                ez = pz - zi
+                left = (dx * ez - dz * ex) / length
+                inner = _min(inner, (_BIG if not_forward else 0.0) + left)
+                inner_back = _min(inner_back, (_BIG if not_backward else 0.0) - left)
+                t = (dx * ex + dz * ez) / (length * length)
+                t = _min(_max(t, 0.0), 1.0)
+                rx = ex - t * dx
+                rz = ez - t * dz
+                seg2 = _min(seg2, (rx * rx + rz * rz) + (_BIG if not_edge else 0.0))
+        inner = _min(inner, inner_back)
+        inside = inner > 0.0 and not all_not_edge
+        near2 = 0.0
+        for k in range(feet):
+            ex = px - xs[k]
+            ez = pz - zs[k]
+            d2 = ex * ex + ez * ez
+            near2 = _min(near2, d2) if k else d2
+        if inside:
+            out[b] = inner * grow
+        else:
+            out[b] = -_min(math.sqrt(seg2), math.sqrt(near2)) * grow
+    return True
+
+
+@kernel
+def margin_floor_into(pts, mask, com, out):
+    """``margin_floor`` of ``pts`` ``(B, N, 2)``, ``mask`` ``(B, N)``, ``com`` ``(B, 2)`` into ``out`` ``(B,)``."""
+    batch, feet = mask.shape
+    xs = np.empty(feet)
+    zs = np.empty(feet)
+    ang = np.empty(feet)
+    for b in range(batch):
+        out[b] = -np.inf
+        n = 0
+        finite = True
+        for k in range(feet):
+            if mask[b, k]:
+                x = pts[b, k, 0] - com[b, 0]
+                z = pts[b, k, 1] - com[b, 1]
+                if not (math.isfinite(x) and math.isfinite(z)):
+                    finite = False
+                a = math.atan2(z, x)
+                # Stable insertion by angle round the COM (numpy: argsort kind="stable").
+                m = n
+                while m > 0 and ang[m - 1] > a:
+                    ang[m], xs[m], zs[m] = ang[m - 1], xs[m - 1], zs[m - 1]
+                    m -= 1
+                ang[m], xs[m], zs[m] = a, x, z
+                n += 1
+        if n < 3 or not finite:
+            continue
+        best = np.inf
+        ok = True
+        for k in range(n):
+            x, z = xs[k], zs[k]
+            xn, zn = xs[(k + 1) % n], zs[(k + 1) % n]
+            cross = x * zn - z * xn
+            if not cross > 0.0:
+                ok = False
+                break
+            ex, ez = xn - x, zn - z
+            best = _min(best, cross / math.sqrt(ex * ex + ez * ez))
+        if ok:
+            out[b] = best

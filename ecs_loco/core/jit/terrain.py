@@ -1,0 +1,66 @@
+"""Compiled twins of the heightfield lookups in :class:`ecs_loco.core.terrain.Terrain` (same bits).
+
+One query at a time: clamp into the grid, find the cell, blend its four
+corners, exactly as ``Terrain._cells``, ``_height_flat`` and
+``_height_normal_flat`` (not smooth) do with whole arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ecs_loco.core.jit._numba import kernel
+
+
+@kernel
+def _cell(x, x0, x1, cell, n):
+    """Cell index along one axis and the fraction in it (``Terrain._cells``)."""
+    if x != x:
+        u = x  # numpy's clamp keeps NaN
+    else:
+        u = x if x > x0 else x0
+        u = u if u < x1 else x1
+    u = (u - x0) / cell
+    j = int(u) if u == u else 0  # NaN stays NaN through the fraction
+    j = j if j > 0 else 0
+    j = j if j < n - 2 else n - 2
+    return j, u - j
+
+
+@kernel
+def height_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out):
+    """Bilinear heights of the queries ``x, z`` ``(n,)`` into ``out`` ``(n,)``."""
+    for i in range(x.shape[0]):
+        j, tx = _cell(x[i], x0, x1, cell, nx)
+        k, tz = _cell(z[i], z0, z1, cell, nz)
+        c = k * nx + j
+        h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+        lo = (h01 - h00) * tx + h00
+        hi = (h11 - h10) * tx + h10
+        out[i] = (hi - lo) * tz + lo
+
+
+@kernel
+def height_normal_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out_h, out_n):
+    """Bilinear heights ``(n,)`` and the patch's exact unit normals ``(n, 3)``."""
+    for i in range(x.shape[0]):
+        j, tx = _cell(x[i], x0, x1, cell, nx)
+        k, tz = _cell(z[i], z0, z1, cell, nz)
+        c = k * nx + j
+        h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+        d0 = h01 - h00
+        d1 = h11 - h10
+        lo = d0 * tx + h00
+        hi = d1 * tx + h10
+        hi = hi - lo
+        out_h[i] = hi * tz + lo
+        gx = ((d1 - d0) * tz + d0) / cell
+        gz = hi / cell
+        if x[i] < x0 or x[i] > x1:
+            gx = 0.0
+        if z[i] < z0 or z[i] > z1:
+            gz = 0.0
+        inv = 1.0 / math.sqrt((gx * gx + gz * gz) + 1.0)
+        out_n[i, 0] = -gx * inv
+        out_n[i, 1] = inv
+        out_n[i, 2] = -gz * inv
