@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import chain, frames, ik, jit, support  # noqa: E402
+from ecs_loco.core import chain, frames, ik, jit, reach, support  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -171,6 +171,25 @@ def test_the_compiled_heightfield_lookups_equal_the_numpy_ones_bit_for_bit(terra
     x[6] = -np.inf
     want, got = _both(lambda: (T.height_at(x, z), *T.ground_and_field(x, z), T.ground_at(x, z)[0]))
     assert all(np.array_equal(a, b, equal_nan=True) for a, b in zip(want, got))
+
+
+def _moves(rng, n):
+    """Hip moves from still (and almost still) to long, against anchors and reach bands of every kind."""
+    p = rng.normal(size=(n, 3))
+    h0 = p + 0.5 * rng.normal(size=(n, 3))
+    h1 = h0 + rng.normal(size=(n, 3)) * rng.choice([0.0, 1e-10, 0.05, 0.5], (n, 1))
+    r_min = rng.uniform(0.0, 0.4, n)
+    return h0, h1, p, r_min, r_min + rng.uniform(0.0, 0.8, n)
+
+
+def test_the_compiled_reach_fractions_equal_the_numpy_ones_bit_for_bit():
+    h0, h1, p, r_min, r_max = _moves(np.random.default_rng(40), 8000)
+    assert _same(*_both(reach.max_fraction_in_annulus, h0, h1, p, r_min, r_max))
+    assert _same(*_both(reach.max_fraction_in_annulus, h0, h1, p, 0.1, 0.7))
+    assert _same(*_both(reach.max_fraction_within, h0, h1, p, r_max))
+    assert _same(*_both(reach.max_fraction_within, h0, h1, p, 0.6))
+    t = reach.max_fraction_in_annulus(h0, h1, p, r_min, r_max)
+    assert 0.2 < np.mean(t < 1.0) < 0.8  # both branches ran
 
 
 def _walk(creature, n, ticks):

@@ -12,11 +12,33 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import reach as _compiled
+
+
+def _rows(*points):
+    """The points as float64 arrays if they are all the same ``(n, 3)`` shape (the compiled kernels' input), else None."""
+    arrs = [np.asarray(q, np.float64) for q in points]
+    shape = arrs[0].shape
+    if len(shape) != 2 or shape[1] != 3 or any(q.shape != shape for q in arrs):
+        return None
+    return arrs
+
+
+def _radii(r, n):
+    r = np.asarray(r, np.float64)
+    return np.broadcast_to(r, (n,)) if r.shape in ((), (n,)) else None
 
 
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
     """Largest ``t`` in [0, 1] keeping the hip within ``radius`` of ``p`` (see the module doc)."""
+    if jit.ENABLED and (rows := _rows(h0, h1, p)) is not None and (r := _radii(radius, len(rows[0]))) is not None:
+        out = np.empty(len(r))
+        _compiled.within_into(*rows, r, out)
+        return out
     e = np.asarray(h0, np.float64) - p
     f = np.asarray(h1, np.float64) - h0
     r2 = np.asarray(radius, np.float64) ** 2
@@ -78,6 +100,13 @@ def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
     Gait call it on every limb each tick): the two tests share the move's
     vectors and dot products instead of computing them twice.
     """
+    if jit.ENABLED and (rows := _rows(h0, h1, p)) is not None:
+        n = len(rows[0])
+        lo, hi = _radii(r_min, n), _radii(r_max, n)
+        if lo is not None and hi is not None:
+            out = np.empty(n)
+            _compiled.annulus_into(*rows, lo, hi, out)
+            return out
     h0 = np.asarray(h0, np.float64)
     e = h0 - p
     f = np.asarray(h1, np.float64) - h0
