@@ -51,7 +51,7 @@ from components import (
     Transform,
     Weight,
 )
-from ecs_loco.core.gait import pair_tilt_cs, weighted_mean_by_group
+from ecs_loco.core.gait import tilt_by_body, weighted_mean_by_group
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
 from ecs_loco.core.support import margin_floor, support_margin
@@ -491,18 +491,9 @@ class Gait(LocomotionSystem):
         """
         if len(pairs) == 0:
             return np.zeros(w.B)
-        a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
         # (A centipede section's pairs reach into the next section, whose feet may be mid-step.)
-        threshold = w.body[Body].realignment_threshold[body]
-        angle, spread = pair_tilt_cs(
-            anchors[a], anchors[b], yaw_cs[0][body], yaw_cs[1][body], axis, threshold,
-            None if pitch_cs is None else (pitch_cs[0][body], pitch_cs[1][body]),
-        )
-        wl = w.limb[Weight].value
-        weight = 0.5 * (wl[a] + wl[b]) * (spread > MIN_SPREAD)
-        num = np.bincount(body, weights=angle * weight, minlength=w.B)
-        den = np.bincount(body, weights=weight, minlength=w.B)
-        return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+        return tilt_by_body(anchors, pairs, yaw_cs[0], yaw_cs[1], axis, w.body[Body].realignment_threshold,
+                            w.limb[Weight].value, MIN_SPREAD, pitch_cs)
 
 
 def _crawling_rows(w, rows: np.ndarray) -> np.ndarray:

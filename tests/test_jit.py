@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import chain, frames, ik, jit, reach, support  # noqa: E402
+from ecs_loco.core import chain, frames, gait, ik, jit, reach, support  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -92,6 +92,7 @@ def test_the_compiled_body_rotation_equals_the_numpy_one_bit_for_bit():
     rng = np.random.default_rng(13)
     yaw, pitch, roll = rng.uniform(-7, 7, (3, 4000))
     yaw[:5] = [0.0, -0.0, np.pi, -np.pi, 1e-300]
+    pitch[5:10] = 1e5 * rng.normal(size=5)
     assert _same(*_both(frames.body_rotation, yaw, pitch, roll))
 
 
@@ -190,6 +191,23 @@ def test_the_compiled_reach_fractions_equal_the_numpy_ones_bit_for_bit():
     assert _same(*_both(reach.max_fraction_within, h0, h1, p, 0.6))
     t = reach.max_fraction_in_annulus(h0, h1, p, r_min, r_max)
     assert 0.2 < np.mean(t < 1.0) < 0.8  # both branches ran
+
+
+@pytest.mark.parametrize("axis", ["pitch", "roll"])
+@pytest.mark.parametrize("with_pitch", [False, True])
+def test_the_compiled_body_tilt_equals_the_numpy_one_bit_for_bit(axis, with_pitch):
+    rng = np.random.default_rng(50)
+    L, B, P = 800, 100, 1600
+    anchors = rng.normal(size=(L, 3))
+    anchors[:40, 1] = anchors[40:80, 1]  # level pairs
+    pairs = np.stack([rng.integers(0, L, P), rng.integers(0, L, P), np.sort(rng.integers(0, B, P))], axis=1)
+    pairs[:10, 1] = pairs[:10, 0]  # no spread
+    yaw = rng.uniform(-3, 3, B)
+    pitch_cs = (np.cos(0.1 * yaw), np.sin(0.1 * yaw)) if with_pitch else None
+    args = (anchors, pairs, np.cos(yaw), np.sin(yaw), axis, rng.uniform(0, 0.1, B), rng.uniform(0.5, 2, L), 1e-3, pitch_cs)
+    want, got = _both(gait.tilt_by_body, *args)
+    assert _same(want, got)
+    assert np.count_nonzero(got) > B // 2
 
 
 def _walk(creature, n, ticks):

@@ -28,7 +28,7 @@ def body_rotation(yaw, pitch, roll) -> np.ndarray:
     """
     yaw, pitch, roll = (np.asarray(a, np.float64) for a in (yaw, pitch, roll))
     if jit.ENABLED and yaw.ndim == 1 and yaw.shape == pitch.shape == roll.shape:
-        return _compiled.body_rotation(yaw, pitch, roll)
+        return _compiled.body_rotation(np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
     yaw, pitch, roll = np.broadcast_arrays(yaw, pitch, roll)
     cy, sy = np.cos(yaw), np.sin(yaw)
     # Rx(-pitch): nose up for positive pitch.

@@ -8,6 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import gait as _compiled
+
 
 def starting_displacement(n: int, step_size: float) -> np.ndarray:
     """Forward offsets ``(n,)`` of thesis Appendix II for limbs in alternating order.
@@ -67,6 +72,37 @@ def pair_tilt_cs(a, b, cos_yaw, sin_yaw, axis: str, threshold, pitch_cs=None) ->
     # Tips one above the other say nothing about this axis (and have no sign).
     angle = np.where((np.abs(dy) < threshold) | (spread == 0.0), 0.0, angle)
     return angle, spread
+
+
+def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_weight, min_spread: float,
+                 pitch_cs=None) -> np.ndarray:
+    """``(B,)`` each body's tilt: the mean :func:`pair_tilt_cs` angle of its limb pairs, weighted by the pair's limb weights.
+
+    ``anchors`` ``(L, 3)`` world tips; ``pairs`` ``(P, 3)`` int rows ``(limb a, limb b, body)``;
+    ``cos_yaw``, ``sin_yaw``, ``threshold`` ``(B,)`` per body (and ``pitch_cs`` a ``(cos, sin)`` pair of
+    ``(B,)`` for roll); ``limb_weight`` ``(L,)``. Pairs spread less than ``min_spread`` along the axis
+    count for nothing; a body with no pair that counts gets 0.
+    """
+    if axis not in ("pitch", "roll"):
+        raise ValueError(f"axis must be 'pitch' or 'roll', got {axis!r}")
+    n_bodies = len(cos_yaw)
+    a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
+    if jit.ENABLED:
+        zeros = np.zeros(n_bodies)
+        cp, sp = (zeros, zeros) if pitch_cs is None else pitch_cs
+        rise, spread, dy_abs = _compiled.pair_parts(
+            np.asarray(anchors, np.float64), a, b, body, cos_yaw, sin_yaw, axis == "pitch", pitch_cs is not None, cp, sp
+        )
+        return _compiled.weighted_tilt(np.arctan2(rise, spread), spread, dy_abs, a, b, body, threshold, limb_weight,
+                                       float(min_spread), n_bodies)
+    angle, spread = pair_tilt_cs(
+        anchors[a], anchors[b], cos_yaw[body], sin_yaw[body], axis, threshold[body],
+        None if pitch_cs is None else (pitch_cs[0][body], pitch_cs[1][body]),
+    )
+    weight = 0.5 * (limb_weight[a] + limb_weight[b]) * (spread > min_spread)
+    num = np.bincount(body, weights=angle * weight, minlength=n_bodies)
+    den = np.bincount(body, weights=weight, minlength=n_bodies)
+    return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
 def weighted_mean_by_group(values, weights, group, n_groups: int) -> tuple[np.ndarray, np.ndarray]:

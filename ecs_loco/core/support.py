@@ -337,7 +337,9 @@ def margin_floor(points: Any, planted: Any, com: Any) -> np.ndarray:
     if batch == 0 or feet < 3:
         return out
     if jit.ENABLED:
-        _compiled.margin_floor_into(pts, mask, c, out)
+        with np.errstate(invalid="ignore"):
+            angle = np.arctan2(pts[..., 1] - c[:, 1:], pts[..., 0] - c[:, :1])
+        _compiled.margin_floor_into(pts, mask, c, angle, out)
         return out
     count = mask.sum(axis=1)
     with np.errstate(invalid="ignore"):

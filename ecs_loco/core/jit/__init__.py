@@ -6,7 +6,11 @@ where numba is not installed. With numba installed (``pip install
 each is a plain loop over rows that performs the same floating-point
 operations in the same order as its numpy twin, so results are equal bit for
 bit (``tests/test_jit.py`` checks every kernel against its twin on seeded
-random inputs, and whole walks against each other).
+random inputs, and whole walks against each other). Compiled code uses only
+``+ - * /``, ``sqrt`` (correctly rounded everywhere) and exact bit operations:
+sines, cosines and arctangents are left to numpy, because its vectorised
+versions and libm's, which compiled code would call, differ in the last bit
+for some inputs.
 
 Why: a tick of 1,000 spiders is some hundreds of numpy calls over 8,000-row
 arrays, and each call writes its temporaries to memory; a compiled loop keeps

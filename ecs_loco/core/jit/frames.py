@@ -2,35 +2,34 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ecs_loco.core.jit._numba import kernel
 
 
 @kernel
-def body_rotation(yaw, pitch, roll):
-    """``(B, 3, 3)`` for contiguous ``(B,)`` float64 angles; see :func:`ecs_loco.core.frames.body_rotation`."""
-    n = yaw.shape[0]
+def body_rotation(cy, sy, cp, sp, cr, sr):
+    """``(B, 3, 3)`` from the cosines and sines of ``(B,)`` yaw, -pitch and roll.
+
+    The sines and cosines come from numpy: its vectorised transcendental
+    functions may differ from libm's (which compiled code calls) in the last bit.
+    """
+    n = cy.shape[0]
     out = np.empty((n, 3, 3))
     for i in range(n):
-        cy, sy = math.cos(yaw[i]), math.sin(yaw[i])
-        cp, sp = math.cos(pitch[i]), -math.sin(pitch[i])
-        cr, sr = math.cos(roll[i]), math.sin(roll[i])
         zero = 0.0  # np.zeros_like: +0.0
-        m00, m01, m02 = cr, -sr, zero
-        m10, m11, m12 = cp * sr, cp * cr, -sp
-        m20, m21, m22 = sp * sr, sp * cr, cp
-        out[i, 0, 0] = cy * m00 + sy * m20
-        out[i, 0, 1] = cy * m01 + sy * m21
-        out[i, 0, 2] = cy * m02 + sy * m22
+        m00, m01, m02 = cr[i], -sr[i], zero
+        m10, m11, m12 = cp[i] * sr[i], cp[i] * cr[i], -sp[i]
+        m20, m21, m22 = sp[i] * sr[i], sp[i] * cr[i], cp[i]
+        out[i, 0, 0] = cy[i] * m00 + sy[i] * m20
+        out[i, 0, 1] = cy[i] * m01 + sy[i] * m21
+        out[i, 0, 2] = cy[i] * m02 + sy[i] * m22
         out[i, 1, 0] = m10
         out[i, 1, 1] = m11
         out[i, 1, 2] = m12
-        out[i, 2, 0] = -sy * m00 + cy * m20
-        out[i, 2, 1] = -sy * m01 + cy * m21
-        out[i, 2, 2] = -sy * m02 + cy * m22
+        out[i, 2, 0] = -sy[i] * m00 + cy[i] * m20
+        out[i, 2, 1] = -sy[i] * m01 + cy[i] * m21
+        out[i, 2, 2] = -sy[i] * m02 + cy[i] * m22
     return out
 
 

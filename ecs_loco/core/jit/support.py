@@ -135,8 +135,12 @@ def margin_into(x, z, cx, cz, out):
 
 
 @kernel
-def margin_floor_into(pts, mask, com, out):
-    """``margin_floor`` of ``pts`` ``(B, N, 2)``, ``mask`` ``(B, N)``, ``com`` ``(B, 2)`` into ``out`` ``(B,)``."""
+def margin_floor_into(pts, mask, com, angle, out):
+    """``margin_floor`` of ``pts`` ``(B, N, 2)``, ``mask`` ``(B, N)``, ``com`` ``(B, 2)`` into ``out`` ``(B,)``.
+
+    ``angle`` ``(B, N)``: numpy's arctan2 of each foot about the COM (libm's
+    differs from it in the last bit for some inputs, and the order is sorted on it).
+    """
     batch, feet = mask.shape
     xs = np.empty(feet)
     zs = np.empty(feet)
@@ -151,7 +155,7 @@ def margin_floor_into(pts, mask, com, out):
                 z = pts[b, k, 1] - com[b, 1]
                 if not (math.isfinite(x) and math.isfinite(z)):
                     finite = False
-                a = math.atan2(z, x)
+                a = angle[b, k]
                 # Stable insertion by angle round the COM (numpy: argsort kind="stable").
                 m = n
                 while m > 0 and ang[m - 1] > a:
