@@ -13,6 +13,12 @@ the memory a spider takes and whether a long run allocates more and more, prints
 medians, and writes a JSON with the raw per-tick times and a PNG plot of cost
 against crowd size, plus the realism metrics of a separate, untimed pass (so
 recording them does not inflate the timings). Progress goes to stderr.
+
+Kernels: with numba installed (``pip install 'ecs-loco[fast]'``) the tick runs
+the compiled twins of its hottest kernels (:mod:`ecs_loco.core.jit`, equal bit
+for bit); ``--kernels numpy`` times the pure-numpy path instead, and
+``--numpy-sizes`` also times the numpy path at those sizes in the same run, for
+the comparison.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ import tracemalloc
 import esper
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.simulation import Simulation
 
@@ -420,6 +427,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="bench_results/bench.json", help="JSON output path")
     parser.add_argument("--plot", default=None, help="PNG path (default: the JSON path with .png)")
     parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    parser.add_argument("--kernels", choices=("auto", "numpy", "numba"), default="auto",
+                        help="which kernels the timed runs use (auto: numba's compiled twins when installed)")
+    parser.add_argument("--numpy-sizes", type=int, nargs="*", default=None,
+                        help="sizes also timed on the pure-numpy kernels, for comparison (default: 1000 if it is "
+                             "in --sizes and the compiled kernels run; none to skip)")
     args = parser.parse_args(argv)
     for name in ("sizes", "keyframe_sizes", "naive_sizes"):
         for n in getattr(args, name) or []:
@@ -428,6 +440,15 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("ticks", "repeats"):
         if getattr(args, name) < 1:
             parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if args.kernels == "numba" and not jit.AVAILABLE:
+        parser.error("--kernels numba needs numba: pip install 'ecs-loco[fast]'")
+    if args.kernels != "auto":
+        jit.set_enabled(args.kernels == "numba")
+    if args.numpy_sizes is None:
+        args.numpy_sizes = [1000] if 1000 in args.sizes and jit.ENABLED else []
+    for n in args.numpy_sizes:
+        if n < 1:
+            parser.error(f"--numpy-sizes must be >= 1, got {n}")
     kf_sizes = [n for n in args.sizes if n <= 1000] if args.keyframe_sizes is None else args.keyframe_sizes
     naive_sizes = [n for n in args.sizes if n <= 100] if args.naive_sizes is None else args.naive_sizes
     if naive_sizes:
@@ -440,6 +461,7 @@ def main(argv: list[str] | None = None) -> int:
         args.memory_spiders = min(100, max(args.sizes))
     progress = Progress(not args.quiet)
 
+    print(f"kernels: {jit.backend()}" + ("" if jit.AVAILABLE else " (numba not installed)"))
     results = []
     print(f"{'spiders':>8} {'tick ms':>9} {'best blk':>8} {'p90 ms':>8} {'cpu ms':>8} {'µs/spider':>10} {'spawn s':>8}"
           "  per-system median ms")
@@ -451,6 +473,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{n:>8} {r['tick_ms_median']:>9.2f} {r['tick_ms_best_block']:>8.2f} {r['tick_ms_p90']:>8.2f} "
               f"{r['cpu_ms_median']:>8.2f} "
               f"{r['us_per_spider']:>10.1f} {r['spawn_s']:>8.2f}  {sysms}", flush=True)
+    numpy_path = []
+    for n in args.numpy_sizes if jit.ENABLED else []:
+        with jit.use(False):
+            numpy_path.append(bench_size(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
+        progress.done()
+        r = numpy_path[-1]
+        print(f"numpy    {n:>6} {r['tick_ms_median']:>9.2f} ms  best block {r['tick_ms_best_block']:.2f} ms  "
+              f"cpu {r['cpu_ms_median']:.2f} ms (the pure-numpy kernels)", flush=True)
     keyframe = []
     for n in kf_sizes:
         keyframe.append(bench_keyframe(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
@@ -475,6 +505,9 @@ def main(argv: list[str] | None = None) -> int:
         ratios[f"procedural/keyframe at {n}"] = by_n[n]["tick_ms_median"] / kf_by_n[n]["tick_ms_median"]
         ratios[f"procedural/keyframe at {n} best block"] = (by_n[n]["tick_ms_best_block"]
                                                               / kf_by_n[n]["tick_ms_best_block"])
+    for r in numpy_path:
+        if r["spiders"] in by_n:
+            ratios[f"numpy kernels/compiled at {r['spiders']}"] = r["tick_ms_median"] / by_n[r["spiders"]]["tick_ms_median"]
     naive_by_n = {r["spiders"]: r for r in naive}
     for n in sorted(set(by_n) & set(naive_by_n)):
         ratios[f"naive/procedural at {n}"] = naive_by_n[n]["tick_ms_median"] / by_n[n]["tick_ms_median"]
@@ -503,9 +536,12 @@ def main(argv: list[str] | None = None) -> int:
                     "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None},
         "numpy": np.__version__,
         "esper": esper.__version__,
+        "kernels": jit.backend(),
+        "numba": _numba_version(),
         "thesis_ms_per_spider": THESIS_MS_PER_SPIDER,
         "results": results,
         "keyframe": keyframe,
+        "numpy_kernels": numpy_path,
         "naive": naive,
         "ratios": ratios,
         "memory": memory,
@@ -518,6 +554,14 @@ def main(argv: list[str] | None = None) -> int:
     plot(out, png)
     print(f"wrote {args.out} and {png} ({time.perf_counter() - progress.t0:.0f} s)")
     return 0
+
+
+def _numba_version() -> str | None:
+    if not jit.AVAILABLE:
+        return None
+    import numba
+
+    return numba.__version__
 
 
 if __name__ == "__main__":
