@@ -40,9 +40,8 @@ import numpy as np
 from components import Body, Motion, MovementIntent, Target, Transform
 from ecs_loco.core.foothold_score import (
     edge_term,
-    reach_term,
+    foothold_product,
     score_footholds,
-    slope_term,
 )
 from ecs_loco.core.footing import foothold, foothold_with_normal
 from ecs_loco.core.reach import max_fraction_within
@@ -157,7 +156,7 @@ class Anchoring(LocomotionSystem):
         rows = np.arange(w.tick % EDGE_EVERY, w.L, EDGE_EVERY)
         p = tg.position
         tg.edge[rows] = edge_term(w.terrain, p[rows, 0], p[rows, 2], p[rows, 1], w.reach[rows])
-        score = slope_term(normal_y) * reach_term(p, hips, w.reach) * tg.edge
+        score = foothold_product(normal_y, p, hips, w.reach, tg.edge)
         if np.any(fallback):
             # Targets moved in toward the hip (or kept) were not where the normal was read: score them afresh.
             r = np.flatnonzero(fallback)

@@ -51,7 +51,7 @@ from components import (
     Transform,
     Weight,
 )
-from ecs_loco.core.gait import tilt_by_body, weighted_mean_by_group
+from ecs_loco.core.gait import centre_of_mass, tilt_by_body
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
 from ecs_loco.core.support import margin_floor, support_margin
@@ -470,18 +470,9 @@ class Gait(LocomotionSystem):
 
     @staticmethod
     def _centre_of_mass(w) -> np.ndarray:
-        T = w.body[Transform]
-        wb = w.body[Weight].value
-        if w.L:
-            limb = w.limb[Limb]
-            parts = (limb.root + limb.mid + limb.tip) / 3.0
-            sums, total = weighted_mean_by_group(parts, w.limb[Weight].value, w.limb_body, w.B)
-        else:
-            sums, total = np.zeros((w.B, 3)), np.zeros(w.B)
-        sums = sums + wb[:, None] * T.position
-        total = total + wb
-        ok = total > 0
-        return np.where(ok[:, None], sums / np.where(ok, total, 1.0)[:, None], T.position)
+        limb = w.limb[Limb]
+        return centre_of_mass(limb.root, limb.mid, limb.tip, w.limb[Weight].value, w.limb_body, w.body[Weight].value,
+                              w.body[Transform].position)
 
     @staticmethod
     def _tilt(w, anchors: np.ndarray, yaw_cs, pairs: np.ndarray, axis: str, pitch_cs=None) -> np.ndarray:

@@ -563,7 +563,8 @@ class LocomotionWorld:
         key = (position, rotation)
         found = self._hips_memo.get(self.generation, key)
         if found is None:
-            found = self._hips_memo.put(self.generation, key, transform_rows(rotation, position, self.limb_body, self.rest_root))
+            found = self._hips_memo.put(self.generation, key, transform_rows(rotation, position, self.limb_body, self.rest_root),
+                                        fresh=True)
         return found
 
     def remember_hips(self, position, rotation, hips) -> np.ndarray:
@@ -584,7 +585,7 @@ class LocomotionWorld:
         key = tuple(np.asarray(a, np.float64) for a in (yaw, pitch, roll))
         found = self._rotation_memo.get(self.generation, key)
         if found is None:
-            found = self._rotation_memo.put(self.generation, key, body_rotation(*key))
+            found = self._rotation_memo.put(self.generation, key, body_rotation(*key), fresh=True)
         return found
 
 
@@ -607,8 +608,9 @@ class _Memo:
                 return value
         return None
 
-    def put(self, generation: int, key: tuple, value) -> np.ndarray:
-        value = np.array(value, np.float64)
+    def put(self, generation: int, key: tuple, value, fresh: bool = False) -> np.ndarray:
+        """Remember ``value`` for ``key``; ``fresh``: the caller made it and keeps no reference (no copy)."""
+        value = value if fresh and value.dtype == np.float64 else np.array(value, np.float64)
         value.setflags(write=False)  # (assigning flags.writeable leaks a little each time in numpy 2.4)
         self.entries.insert(0, (generation, tuple(np.array(a, np.float64) for a in key), value))
         del self.entries[self.size:]

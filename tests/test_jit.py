@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import chain, frames, gait, ik, jit, reach, support  # noqa: E402
+from ecs_loco.core import chain, foothold_score, frames, gait, ik, jit, reach, support  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -208,6 +208,38 @@ def test_the_compiled_body_tilt_equals_the_numpy_one_bit_for_bit(axis, with_pitc
     want, got = _both(gait.tilt_by_body, *args)
     assert _same(want, got)
     assert np.count_nonzero(got) > B // 2
+
+
+def test_the_compiled_centre_of_mass_equals_the_numpy_one_bit_for_bit():
+    rng = np.random.default_rng(60)
+    L, B = 900, 120
+    root, mid, tip = rng.normal(size=(3, L, 3))
+    limb_weight = rng.uniform(0.0, 2.0, L)
+    body_weight = rng.uniform(0.0, 5.0, B)
+    body_weight[:3] = 0.0
+    limb_body = np.sort(rng.integers(3, B, L))  # bodies 0-2: no limbs, no weight
+    pos = rng.normal(size=(B, 3))
+    want, got = _both(gait.centre_of_mass, root, mid, tip, limb_weight, limb_body, body_weight, pos)
+    assert _same(want, got)
+    assert np.array_equal(got[:3], pos[:3])
+
+
+@pytest.mark.parametrize("ground", ["hills", "steps and rocks"])
+def test_the_compiled_foothold_terms_equal_the_numpy_ones_bit_for_bit(ground):
+    T = Terrain.hills(20, 0.6, 4.0, seed=2)
+    if ground == "steps and rocks":
+        T.add_box((1.0, 0.3, 1.0), (1.0, 0.6, 1.0), untraversable=False)
+        T.add_sphere((-2.0, 0.0, 0.5), 0.6)
+    rng = np.random.default_rng(61)
+    n = 1500
+    x, z = rng.uniform(-11, 11, (2, n))  # some rings run off the terrain
+    y = T.ground_at(x, z)[0]
+    reach = rng.uniform(0.3, 1.2, n)
+    assert _same(*_both(foothold_score.edge_term, T, x, z, y, reach))
+    hips = np.stack([x, y + 0.5, z], -1) + rng.normal(size=(n, 3)) * 0.4
+    points = np.stack([x, y, z], -1)
+    args = (rng.uniform(0.3, 1.0, n), points, hips, reach, rng.uniform(0, 1, n))
+    assert _same(*_both(foothold_score.foothold_product, *args))
 
 
 def _walk(creature, n, ticks):

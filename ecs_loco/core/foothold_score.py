@@ -29,8 +29,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.footing import _MIN_NORMAL_Y, foothold_with_normal
 from ecs_loco.core.vec import clamp, norm
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import foothold as _compiled
 
 #: Ground up to this steep (degrees) is as good as level.
 SLOPE_GOOD_DEG = 20.0
@@ -54,6 +58,7 @@ REACH_CLOSE_GOOD = 0.45
 _GOOD_NORMAL_Y = float(np.cos(np.radians(SLOPE_GOOD_DEG)))
 _RING = 2.0 * np.pi * np.arange(EDGE_SAMPLES) / EDGE_SAMPLES
 _RING_X, _RING_Z = np.cos(_RING), np.sin(_RING)
+_RADII = np.array([EDGE_RADIUS, HOLE_RADIUS])
 
 
 def slope_term(normal_y) -> np.ndarray:
@@ -73,6 +78,10 @@ def reach_term(points, hips, reach) -> np.ndarray:
 def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     """Edge-and-hole term ``(...)`` of points ``(x, y, z)`` (``y`` their ground height) for legs of ``reach``."""
     x, z, y, reach = np.broadcast_arrays(*(np.asarray(v, np.float64) for v in (x, z, y, reach)))
+    if jit.ENABLED and x.ndim == 1:
+        rx, rz = _compiled.rings(x, z, reach, _RADII, _RING_X, _RING_Z)
+        g, hit = terrain.ground_at(rx, rz)
+        return _compiled.edge_from_rings(g, hit, y, reach, EDGE_JUMP_HIGH, EDGE_JUMP_HIGH - EDGE_JUMP_LOW)
     r = np.stack([EDGE_RADIUS * reach, HOLE_RADIUS * reach], -1)[..., None]
     g, hit = terrain.ground_at(x[..., None, None] + r * _RING_X, z[..., None, None] + r * _RING_Z)
     # A ring point off the terrain is a bottomless hole beside the foot.
@@ -80,6 +89,17 @@ def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     pit = (np.where(hit[..., 1, :], g[..., 1, :], np.inf).mean(axis=-1) - y) / reach
     span = EDGE_JUMP_HIGH - EDGE_JUMP_LOW
     return clamp((EDGE_JUMP_HIGH - rim) / span, 0.0, 1.0) * clamp((EDGE_JUMP_HIGH - pit) / span, 0.0, 1.0)
+
+
+def foothold_product(normal_y, points, hips, reach, edge) -> np.ndarray:
+    """``slope_term(normal_y) * reach_term(points, hips, reach) * edge``, all ``(n,)`` (points and hips ``(n, 3)``)."""
+    if jit.ENABLED:
+        return _compiled.score(
+            np.asarray(normal_y, np.float64), np.asarray(points, np.float64), np.asarray(hips, np.float64),
+            np.asarray(reach, np.float64), np.asarray(edge, np.float64), _MIN_NORMAL_Y, _GOOD_NORMAL_Y - _MIN_NORMAL_Y,
+            1.0 - REACH_GOOD, REACH_CLOSE, REACH_CLOSE_GOOD - REACH_CLOSE,
+        )
+    return slope_term(normal_y) * reach_term(points, hips, reach) * edge
 
 
 def score_footholds(terrain, x, z, hips, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -105,6 +105,27 @@ def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_we
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
+def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_position) -> np.ndarray:
+    """``(B, 3)`` each body's centre of mass: its limbs' weights at the mean of their root, mid and tip, and its
+    own weight at its position; the position where the weights sum to 0.
+
+    ``root``, ``mid``, ``tip`` ``(L, 3)``, ``limb_weight`` ``(L,)``, ``limb_body`` ``(L,)`` int,
+    ``body_weight`` ``(B,)``, ``body_position`` ``(B, 3)``.
+    """
+    if jit.ENABLED:
+        return _compiled.centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_position)
+    n_bodies = len(body_weight)
+    if len(limb_body):
+        parts = (root + mid + tip) / 3.0
+        sums, total = weighted_mean_by_group(parts, limb_weight, limb_body, n_bodies)
+    else:
+        sums, total = np.zeros((n_bodies, 3)), np.zeros(n_bodies)
+    sums = sums + body_weight[:, None] * body_position
+    total = total + body_weight
+    ok = total > 0
+    return np.where(ok[:, None], sums / np.where(ok, total, 1.0)[:, None], body_position)
+
+
 def weighted_mean_by_group(values, weights, group, n_groups: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-group weighted sums: returns ``(sum_w·v (G, D), sum_w (G,))`` for values ``(N, D)``."""
     values = np.asarray(values, np.float64)

@@ -55,3 +55,24 @@ def weighted_tilt(angle, spread, dy_abs, a, b, body, threshold, limb_weight, min
     for g in range(n_bodies):
         out[g] = num[g] / den[g] if den[g] > 0 else 0.0
     return out
+
+
+@kernel
+def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_position):
+    """``ecs_loco.core.gait.centre_of_mass``: sums in limb order, as ``np.bincount`` adds them."""
+    n_bodies = body_weight.shape[0]
+    sums = np.zeros((n_bodies, 3))
+    total = np.zeros(n_bodies)
+    for i in range(limb_body.shape[0]):
+        g = limb_body[i]
+        w = limb_weight[i]
+        total[g] += w
+        for k in range(3):
+            sums[g, k] += w * (((root[i, k] + mid[i, k]) + tip[i, k]) / 3.0)
+    out = np.empty((n_bodies, 3))
+    for g in range(n_bodies):
+        t = total[g] + body_weight[g]
+        for k in range(3):
+            s = sums[g, k] + body_weight[g] * body_position[g, k]
+            out[g, k] = s / t if t > 0 else body_position[g, k]
+    return out

@@ -1,0 +1,65 @@
+"""Compiled twins of :mod:`ecs_loco.core.foothold_score`'s terms (same operations and order, same bits)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ecs_loco.core.jit._numba import kernel
+
+
+@kernel
+def _clamp01(t):
+    t = t if t > 0.0 else 0.0
+    return t if t < 1.0 else 1.0
+
+
+@kernel
+def rings(x, z, reach, radii, ring_x, ring_z):
+    """``(n, R, S)`` ring points ``x + (radius·reach)·ring``, radii ``(R,)`` as fractions of ``reach``."""
+    n, R, S = x.shape[0], radii.shape[0], ring_x.shape[0]
+    px = np.empty((n, R, S))
+    pz = np.empty((n, R, S))
+    for i in range(n):
+        for q in range(R):
+            r = radii[q] * reach[i]
+            for k in range(S):
+                px[i, q, k] = x[i] + r * ring_x[k]
+                pz[i, q, k] = z[i] + r * ring_z[k]
+    return px, pz
+
+
+@kernel
+def edge_from_rings(g, hit, y, reach, high, span):
+    """``edge_term`` from the ground ``g`` and ``hit`` ``(n, 2, S)`` on the edge ring (0) and the hole ring (1)."""
+    n, S = g.shape[0], g.shape[2]
+    out = np.empty(n)
+    for i in range(n):
+        rim = -np.inf
+        total = 0.0
+        for k in range(S):
+            v = abs(g[i, 0, k] - y[i]) if hit[i, 0, k] else np.inf
+            rim = v if v > rim else rim
+            h = g[i, 1, k] if hit[i, 1, k] else np.inf
+            total = total + h if k else h
+        rim = rim / reach[i]
+        pit = (total / S - y[i]) / reach[i]
+        out[i] = _clamp01((high - rim) / span) * _clamp01((high - pit) / span)
+    return out
+
+
+@kernel
+def score(normal_y, points, hips, reach, edge, min_normal_y, normal_span, reach_good_span, close, close_span):
+    """``slope_term(normal_y) * reach_term(points, hips, reach) * edge`` row by row."""
+    n = normal_y.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        slope = _clamp01((normal_y[i] - min_normal_y) / normal_span)
+        d0 = points[i, 0] - hips[i, 0]
+        d1 = points[i, 1] - hips[i, 1]
+        d2 = points[i, 2] - hips[i, 2]
+        r = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2) / reach[i]
+        far = _clamp01((1.0 - r) / reach_good_span)
+        out[i] = (slope * (far * _clamp01((r - close) / close_span))) * edge[i]
+    return out
