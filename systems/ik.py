@@ -39,7 +39,7 @@ from ecs_loco.core.fabrik import solve_fabrik
 from ecs_loco.core.frames import transform_rows_many
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.limits import clamp_distance, cone_two_bone
-from ecs_loco.core.vec import dot, norm
+from ecs_loco.core.vec import distance, dot, norm
 from systems.base import LocomotionSystem
 
 #: FABRIK tolerance (m) before its exact last step, and iteration cap.
@@ -72,7 +72,7 @@ class IK(LocomotionSystem):
         root = w.hips()
         mid0, tip0, hint = transform_rows_many(T.rotation, T.position, lb, (w.rest_mid, w.rest_tip, limb.hint))
         goal = w.limb[TipConstraint].position
-        d = norm(goal - root)
+        d = distance(goal, root)
         aim = goal
         if w.any_hinge_band:
             # The hinge range as a distance band: aim at the nearest point inside it.

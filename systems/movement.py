@@ -43,7 +43,7 @@ from components import (
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
-from ecs_loco.core.vec import clamp, dot, norm
+from ecs_loco.core.vec import clamp, distance, dot, norm
 from systems.anchoring import turn_geometry
 from systems.base import LocomotionSystem
 from systems.crawl import crawl_scale
@@ -231,8 +231,8 @@ class Movement(LocomotionSystem):
         h = transform_rows(R, pos, w.limb_body[rows], w.rest_root[rows])
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
         r_min, r_max = r_min[rows], r_max[rows]
-        d0 = norm(hips0[rows] - anchors[rows])
-        d1 = norm(h - anchors[rows])
+        d0 = distance(hips0[rows], anchors[rows])
+        d1 = distance(h, anchors[rows])
         bad = ((d1 > r_max) & (d1 > d0)) | ((d1 < r_min) & (d1 < d0))
         fail = np.zeros(w.B, bool)
         fail[w.limb_body[rows[bad]]] = True
@@ -379,8 +379,8 @@ class Movement(LocomotionSystem):
         held = np.zeros(w.B, bool)
         if w.L == 0:
             return pos1, yaw1, held
-        d0 = norm(hips0 - anchors)
-        d1 = norm(hips1 - anchors)
+        d0 = distance(hips0, anchors)
+        d1 = distance(hips1, anchors)
         bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
         if not np.any(bad):
             return pos1, yaw1, held

@@ -85,7 +85,7 @@ from ecs_loco.core.schedule import (
     required_margin,
 )
 from ecs_loco.core.support import support_margin
-from ecs_loco.core.vec import clamp, norm
+from ecs_loco.core.vec import clamp, distance
 from systems.anchoring import landing_lead, turn_geometry, turn_share
 from systems.base import LocomotionSystem
 from systems.crawl import crawl_pace, crawling, gated_share
@@ -204,13 +204,13 @@ class Stepping(LocomotionSystem):
             w.support_dirty = False
         planted = tc.planted.copy()
 
-        dist = norm(tc.position - tg.position)
+        dist = distance(tc.position, tg.position)
         step_size = P.step_size[lb]
         hips = w.hips()
-        hip_dist = norm(hips - tc.position)
+        hip_dist = distance(hips, tc.position)
         stretch = hip_dist / w.reach
         folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
-        target_gone = norm(hips - tg.position) > w.reach
+        target_gone = distance(hips, tg.position) > w.reach
         trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
         trigger = self._turn_trigger(w, tc, tg, trigger)
         crawl = self._early_trigger(w, dist, step_size, trigger)
@@ -253,7 +253,7 @@ class Stepping(LocomotionSystem):
             near = w.min_reach[idx] + FOLD_TRIGGER * (w.reach[idx] - w.min_reach[idx])
             ok = hit
             for h in (hip, hip_now):
-                landing = norm(dest - h)
+                landing = distance(dest, h)
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
             if w.terrain.has_walls:
                 ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)

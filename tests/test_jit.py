@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import chain, foothold_score, frames, gait, ik, jit, reach, support  # noqa: E402
+from ecs_loco.core import chain, foothold_score, frames, gait, ik, jit, reach, support, vec  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -240,6 +240,14 @@ def test_the_compiled_foothold_terms_equal_the_numpy_ones_bit_for_bit(ground):
     points = np.stack([x, y, z], -1)
     args = (rng.uniform(0.3, 1.0, n), points, hips, reach, rng.uniform(0, 1, n))
     assert _same(*_both(foothold_score.foothold_product, *args))
+
+
+def test_the_compiled_distance_equals_the_numpy_norm_of_the_difference_bit_for_bit():
+    rng = np.random.default_rng(62)
+    a, b = rng.normal(size=(2, 5000, 3)) * rng.uniform(1e-8, 1e8, (5000, 1))
+    want, got = _both(vec.distance, a, b)
+    assert _same(want, got)
+    assert np.array_equal(got, vec.norm(a - b))
 
 
 def _walk(creature, n, ticks):

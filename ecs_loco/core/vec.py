@@ -11,6 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import vec as _compiled
+
 
 def dot(a, b) -> np.ndarray:
     """Row-wise dot product over the last axis: ``(..., n), (..., n) -> (...)``."""
@@ -28,6 +33,15 @@ def norm(a) -> np.ndarray:
     """Row-wise Euclidean length over the last axis: ``(..., n) -> (...)``."""
     d = dot(a, a)
     return np.sqrt(d, out=d) if isinstance(d, np.ndarray) and d.ndim else np.sqrt(d)
+
+
+def distance(a, b) -> np.ndarray:
+    """``norm(a - b)``: row-wise distances ``(...)`` between points ``(..., 3)`` (broadcasting), bit for bit."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    if jit.ENABLED and a.ndim == 2 and a.shape[1] == 3 and a.shape == b.shape:
+        return _compiled.distance(a, b)
+    return norm(a - b)
 
 
 def clamp(x, lo, hi, out=None) -> np.ndarray:
