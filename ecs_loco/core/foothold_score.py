@@ -77,7 +77,10 @@ def reach_term(points, hips, reach) -> np.ndarray:
 
 def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     """Edge-and-hole term ``(...)`` of points ``(x, y, z)`` (``y`` their ground height) for legs of ``reach``."""
-    x, z, y, reach = np.broadcast_arrays(*(np.asarray(v, np.float64) for v in (x, z, y, reach)))
+    args = [np.asarray(v, np.float64) for v in (x, z, y, reach)]
+    shape = np.broadcast_shapes(*(a.shape for a in args))
+    # (broadcast_to, not broadcast_arrays: those views warn when handed to compiled code)
+    x, z, y, reach = (a if a.shape == shape else np.broadcast_to(a, shape) for a in args)
     if jit.ENABLED and x.ndim == 1:
         rx, rz = _compiled.rings(x, z, reach, _RADII, _RING_X, _RING_Z)
         g, hit = terrain.ground_at(rx, rz)
