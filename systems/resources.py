@@ -34,6 +34,7 @@ from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
 from ecs_loco.core.frames import body_rotation, transform_rows
 from ecs_loco.core.limits import hinge_reach
+from ecs_loco.core.vec import equal
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -602,7 +603,7 @@ class _Memo:
 
     def get(self, generation: int, key: tuple):
         for k, (gen, arrays, value) in enumerate(self.entries):
-            if gen == generation and all(a is b or (a.shape == b.shape and (a == b).all()) for a, b in zip(arrays, key)):
+            if gen == generation and all(a is b or equal(a, b) for a, b in zip(arrays, key)):
                 if k:
                     self.entries.insert(0, self.entries.pop(k))
                 return value

@@ -250,6 +250,23 @@ def test_the_compiled_distance_equals_the_numpy_norm_of_the_difference_bit_for_b
     assert np.array_equal(got, vec.norm(a - b))
 
 
+def test_the_compiled_equality_is_numpys_for_values_shapes_nan_and_signed_zero():
+    rng = np.random.default_rng(63)
+    a = rng.normal(size=(300, 3, 3))
+    cases = [(a, a.copy()), (a, a.reshape(900, 3).copy()), (a, np.where(a > 2.5, a + 1e-16 * a, a))]
+    nan = a.copy()
+    nan[4, 1, 2] = np.nan
+    zero = a.copy()
+    zero[0, 0, 0] = 0.0
+    signed = zero.copy()
+    signed[0, 0, 0] = -0.0
+    cases += [(nan, nan.copy()), (zero, signed)]
+    for x, y in cases:
+        want, got = _both(vec.equal, x, y)
+        assert want is got
+    assert [vec.equal(x, y) for x, y in cases] == [True, False, False, False, True]
+
+
 def _walk(creature, n, ticks):
     sim, _ = crowd(n, 0, creature=creature)
     states = []

@@ -44,6 +44,15 @@ def distance(a, b) -> np.ndarray:
     return norm(a - b)
 
 
+def equal(a: np.ndarray, b: np.ndarray) -> bool:
+    """``a.shape == b.shape and (a == b).all()`` for float64 arrays (stops at the first difference when compiled)."""
+    if a.shape != b.shape:
+        return False
+    if jit.ENABLED and a.dtype == np.float64 and b.dtype == np.float64:
+        return bool(_compiled.equal(a.reshape(-1), b.reshape(-1)))
+    return bool((a == b).all())
+
+
 def clamp(x, lo, hi, out=None) -> np.ndarray:
     """``np.clip(x, lo, hi)`` (``lo <= hi``) as two ufunc calls: ``np.clip``'s Python wrapper costs
     a few microseconds a call, several times the work on this project's arrays, and a tick clamps

@@ -20,3 +20,12 @@ def distance(a, b):
         d2 = a[i, 2] - b[i, 2]
         out[i] = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
     return out
+
+
+@kernel
+def equal(a, b):
+    """Whether two flat float64 arrays of one length hold equal values (``==``: NaN differs, -0.0 equals 0.0)."""
+    for i in range(a.shape[0]):
+        if not a[i] == b[i]:
+            return False
+    return True
