@@ -59,6 +59,10 @@ def main(argv=None) -> int:
     if not headless and not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2
+    from ecs_loco.core import jit
+
+    if jit.ENABLED and not jit.compiled_before():
+        print("demo_game: compiling the tick's kernels once (numba; about 20 s, then cached)", file=sys.stderr)
     import pyglet
 
     pyglet.options["headless"] = headless

@@ -35,7 +35,7 @@ import importlib.util
 import os
 from collections.abc import Iterator
 
-__all__ = ["AVAILABLE", "ENABLED", "set_enabled", "use", "backend"]
+__all__ = ["AVAILABLE", "ENABLED", "set_enabled", "use", "backend", "compiled_before"]
 
 #: numba can be imported here.
 AVAILABLE: bool = importlib.util.find_spec("numba") is not None
@@ -72,3 +72,12 @@ def use(flag: bool) -> Iterator[None]:
 def backend() -> str:
     """``"numba"`` or ``"numpy"``: which kernels run now (for benchmark reports)."""
     return "numba" if ENABLED else "numpy"
+
+
+def compiled_before() -> bool:
+    """Whether numba's on-disk cache holds kernels of this package (else the first ticks compile them)."""
+    from pathlib import Path
+
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    where = Path(root) if root else Path(__file__).parent / "__pycache__"
+    return where.is_dir() and any(where.rglob("*.nbi"))
