@@ -74,7 +74,7 @@ from components import (
     Transform,
     Weight,
 )
-from ecs_loco.core.arc import arc_point
+from ecs_loco.core.arc import arc_point, clearing_lift, path_samples
 from ecs_loco.core.crawl import lean_goal, next_in_sequence
 from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold, swept, swing_over_walls, turned
@@ -732,31 +732,15 @@ class Stepping(LocomotionSystem):
         in its way where it can be (``footing.swing_over_walls``). One batched
         ground query over every lifting limb.
         """
-        s = (np.arange(ARC_SAMPLES + 2) / (ARC_SAMPLES + 1))[None, :]
-        line = lift_off[:, None, :] + (dest - lift_off)[:, None, :] * s[..., None]
-        g, hit = w.terrain.ground_at(line[..., 0], line[..., 2])
-        g = np.where(hit, g, -np.inf)
-        # Path plus lift is concave in s, so between two samples it is lowest at one of
-        # them: each sample must clear the highest ground of the intervals either side
-        # (a riser between two samples counts for both).
-        ground = np.maximum(np.maximum(g[:, :-2], g[:, 1:-1]), g[:, 2:])
-        si = s[:, 1:-1]
-        reach = w.reach[idx, None]
-        clearance = ARC_CLEARANCE * reach
-        adapt = w.body[Body].adaptive_steps[w.limb_body[idx]][:, None]
-        excess = ground - line[:, 1:-1, 1]
-        # Only ground well above the path is in the way: on an even slope the neighbouring
-        # sample is a little higher anyway, and the lift already clears that. Adaptive
-        # steps clear any ground above the path (the lip of a drop right by the foot) by
-        # SWING_CLEARANCE, tapered toward the ends, where the foot leaves or meets the ground.
-        taper = np.minimum(1.0, np.minimum(si, 1.0 - si) / SWING_TAPER)
-        lift = np.where(adapt, SWING_CLEARANCE * reach * taper, clearance)
-        floor = np.where(adapt, SWING_FLOOR * clearance, clearance)
-        need = np.where(excess > floor, (excess + lift) / (4.0 * si * (1.0 - si)), 0.0).max(axis=1)
+        s = np.arange(ARC_SAMPLES + 2) / (ARC_SAMPLES + 1)
+        x, y, z = path_samples(lift_off, dest, s)
+        g, hit = w.terrain.ground_at(x, z)
+        adapt = w.body[Body].adaptive_steps[w.limb_body[idx]]
         top = 2.0 * w.chain_length[idx]
-        h = np.maximum(step_height, np.minimum(need, top))
+        h = clearing_lift(g, hit, y, s, w.reach[idx], adapt, step_height, top, ARC_CLEARANCE, SWING_CLEARANCE,
+                          SWING_FLOOR, SWING_TAPER)
         if w.terrain.has_walls and np.any(adapt):
-            rows = np.flatnonzero(adapt[:, 0])
+            rows = np.flatnonzero(adapt)
             raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows])
             h[rows] = raised
         return h

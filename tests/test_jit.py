@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import chain, foothold_score, frames, gait, ik, jit, reach, support, vec  # noqa: E402
+from ecs_loco.core import arc, chain, foothold_score, frames, gait, ik, jit, reach, support, vec  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -265,6 +265,25 @@ def test_the_compiled_equality_is_numpys_for_values_shapes_nan_and_signed_zero()
         want, got = _both(vec.equal, x, y)
         assert want is got
     assert [vec.equal(x, y) for x, y in cases] == [True, False, False, False, True]
+
+
+def test_the_compiled_arc_kernels_equal_the_numpy_ones_bit_for_bit():
+    rng = np.random.default_rng(64)
+    n, S = 700, 33
+    lift_off, dest = rng.normal(size=(2, n, 3))
+    progress = rng.uniform(-0.2, 1.2, n)  # before, during and after the step
+    h = rng.uniform(0.0, 0.3, n)
+    assert _same(*_both(arc.arc_point, lift_off, dest, progress, h))
+    s = np.arange(S) / (S - 1)
+    assert _same(*_both(arc.path_samples, lift_off, dest, s))
+    ground = rng.normal(size=(n, S)) * 0.2
+    hit = rng.random((n, S)) < 0.9
+    path_y = rng.normal(size=(n, S)) * 0.1
+    args = (ground, hit, path_y, s, rng.uniform(0.3, 1.0, n), rng.random(n) < 0.5, rng.uniform(0.05, 0.2, n),
+            rng.uniform(0.4, 2.0, n), 0.02, 0.06, 0.25, 0.2)
+    want, got = _both(arc.clearing_lift, *args)
+    assert _same(want, got)
+    assert np.mean(got > args[6]) > 0.3  # the ground raised many arcs
 
 
 def _walk(creature, n, ticks):

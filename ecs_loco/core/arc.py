@@ -10,7 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import arc as _compiled
 
 UP = np.array([0.0, 1.0, 0.0])
 
@@ -30,6 +34,51 @@ def arc_point(lift_off, destination, s, h, up=UP) -> np.ndarray:
     lift_off = np.asarray(lift_off, np.float64)
     destination = np.asarray(destination, np.float64)
     s = np.asarray(s, np.float64)
+    up = np.asarray(up, np.float64)
+    h = np.asarray(h, np.float64)
+    if (jit.ENABLED and s.ndim == 1 and lift_off.shape == destination.shape == s.shape + (3,) and h.shape == s.shape
+            and up.shape == (3,)):
+        return _compiled.arc_point(lift_off, destination, s, h, up)
     sc = clamp(s, 0.0, 1.0)[..., None]
-    p = lift_off + (destination - lift_off) * sc + np.asarray(up, np.float64) * arc_height(s, h)[..., None]
+    p = lift_off + (destination - lift_off) * sc + up * arc_height(s, h)[..., None]
     return np.where((s >= 1.0)[..., None], destination, p)
+
+
+def path_samples(lift_off, destination, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(x, y, z)``, each ``(n, S)``: the straight paths from ``lift_off`` to ``destination`` ``(n, 3)`` at progress ``s`` ``(S,)``."""
+    lift_off = np.asarray(lift_off, np.float64)
+    destination = np.asarray(destination, np.float64)
+    s = np.asarray(s, np.float64)
+    if jit.ENABLED:
+        return _compiled.path_samples(lift_off, destination, s)
+    line = lift_off[:, None, :] + (destination - lift_off)[:, None, :] * s[None, :, None]
+    return line[..., 0], line[..., 1], line[..., 2]
+
+
+def clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_clearance, swing_clearance,
+                  swing_floor, swing_taper) -> np.ndarray:
+    """``(n,)`` arc heights: at least ``step_height``, at most ``top``, that lift the arc over the ground on its path.
+
+    ``ground``, ``hit``, ``path_y`` ``(n, S)``: the walkable ground at the path's samples at progress ``s``
+    ``(S,)`` (0 and 1 at the ends), whether there is any, and the path's own height there. A sample must clear
+    the highest ground of the intervals either side of it (the path plus the lift is concave in progress, so
+    between two samples it is lowest at one of them) where that ground stands above the path by more than
+    ``arc_clearance`` of the leg's ``reach`` ``(n,)``; it is then cleared by that much, or, for ``adapt`` ``(n,)``
+    legs, where it stands above by more than ``swing_floor`` of that, by ``swing_clearance`` of the reach
+    tapered over the first and last ``swing_taper`` of the step. ``step_height``, ``top`` ``(n,)``.
+    """
+    if jit.ENABLED:
+        return _compiled.clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_clearance,
+                                       swing_clearance, swing_floor, swing_taper)
+    g = np.where(hit, ground, -np.inf)
+    highest = np.maximum(np.maximum(g[:, :-2], g[:, 1:-1]), g[:, 2:])
+    si = s[None, 1:-1]
+    reach = reach[:, None]
+    clearance = arc_clearance * reach
+    adapt = adapt[:, None]
+    excess = highest - path_y[:, 1:-1]
+    taper = np.minimum(1.0, np.minimum(si, 1.0 - si) / swing_taper)
+    lift = np.where(adapt, swing_clearance * reach * taper, clearance)
+    floor = np.where(adapt, swing_floor * clearance, clearance)
+    need = np.where(excess > floor, (excess + lift) / (4.0 * si * (1.0 - si)), 0.0).max(axis=1)
+    return np.maximum(step_height, np.minimum(need, top))
