@@ -32,7 +32,7 @@ from components import (
 )
 from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
-from ecs_loco.core.frames import body_rotation, transform_rows
+from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
 from ecs_loco.core.limits import hinge_reach
 from ecs_loco.core.vec import equal
 
@@ -93,6 +93,7 @@ class LocomotionWorld:
         self._seen_ids: tuple | None = None
         self._hips_memo = _Memo(MEMO_POSES)
         self._rotation_memo = _Memo(MEMO_POSES)
+        self._trig_memo = _Memo(2 * MEMO_POSES)  # (cos, sin) of angle arrays: most rotations share pitch and roll
         self._support_margin: np.ndarray | None = None
         self._support_margin_absent = False
         self._empty()
@@ -586,7 +587,20 @@ class LocomotionWorld:
         key = tuple(np.asarray(a, np.float64) for a in (yaw, pitch, roll))
         found = self._rotation_memo.get(self.generation, key)
         if found is None:
-            found = self._rotation_memo.put(self.generation, key, body_rotation(*key), fresh=True)
+            if key[0].ndim == 1 and key[0].shape == key[1].shape == key[2].shape:
+                (cy, sy), (cp, sp), (cr, sr) = (self._trig(a) for a in key)
+                R = rotation_from_trig(cy, sy, cp, -sp, cr, sr)
+            else:
+                R = body_rotation(*key)
+            found = self._rotation_memo.put(self.generation, key, R, fresh=True)
+        return found
+
+
+    def _trig(self, angle: np.ndarray) -> np.ndarray:
+        """``(2, n)`` cosines and sines of ``angle`` ``(n,)``, remembered like :meth:`hips`."""
+        found = self._trig_memo.get(self.generation, (angle,))
+        if found is None:
+            found = self._trig_memo.put(self.generation, (angle,), np.stack([np.cos(angle), np.sin(angle)]), fresh=True)
         return found
 
 

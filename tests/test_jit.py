@@ -94,6 +94,9 @@ def test_the_compiled_body_rotation_equals_the_numpy_one_bit_for_bit():
     yaw[:5] = [0.0, -0.0, np.pi, -np.pi, 1e-300]
     pitch[5:10] = 1e5 * rng.normal(size=5)
     assert _same(*_both(frames.body_rotation, yaw, pitch, roll))
+    trig = (np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
+    assert _same(*_both(frames.rotation_from_trig, *trig))
+    assert _same(frames.rotation_from_trig(*trig), frames.body_rotation(yaw, pitch, roll))
 
 
 def test_the_compiled_row_transforms_equal_the_numpy_ones_bit_for_bit():

@@ -18,7 +18,7 @@ from ecs_loco.core import jit
 if jit.AVAILABLE:
     from ecs_loco.core.jit import frames as _compiled
 
-__all__ = ["body_rotation", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows", "transform_rows_many"]
+__all__ = ["body_rotation", "rotation_from_trig", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows", "transform_rows_many"]
 
 
 def body_rotation(yaw, pitch, roll) -> np.ndarray:
@@ -27,14 +27,21 @@ def body_rotation(yaw, pitch, roll) -> np.ndarray:
     ``yaw``, ``pitch``, ``roll`` broadcast against each other (radians).
     """
     yaw, pitch, roll = (np.asarray(a, np.float64) for a in (yaw, pitch, roll))
-    if jit.ENABLED and yaw.ndim == 1 and yaw.shape == pitch.shape == roll.shape:
-        return _compiled.body_rotation(np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
-    yaw, pitch, roll = np.broadcast_arrays(yaw, pitch, roll)
-    cy, sy = np.cos(yaw), np.sin(yaw)
+    if not (yaw.shape == pitch.shape == roll.shape):
+        yaw, pitch, roll = np.broadcast_arrays(yaw, pitch, roll)
     # Rx(-pitch): nose up for positive pitch.
-    cp, sp = np.cos(pitch), -np.sin(pitch)
-    cr, sr = np.cos(roll), np.sin(roll)
-    out = np.empty(yaw.shape + (3, 3))
+    return rotation_from_trig(np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
+
+
+def rotation_from_trig(cy, sy, cp, sp, cr, sr) -> np.ndarray:
+    """:func:`body_rotation` from the cosines and sines of yaw, of minus the pitch and of roll, ``(...)`` each.
+
+    For callers that reuse an angle's sines across several rotations (a tick
+    builds a few per body, most sharing pitch and roll).
+    """
+    if jit.ENABLED and cy.ndim == 1 and cy.shape == sy.shape == cp.shape == sp.shape == cr.shape == sr.shape:
+        return _compiled.body_rotation(cy, sy, cp, sp, cr, sr)
+    out = np.empty(cy.shape + (3, 3))
     # Rx(a) @ Rz(b) = [[cb, -sb, 0], [ca sb, ca cb, -sa], [sa sb, sa cb, ca]]
     m00, m01, m02 = cr, -sr, np.zeros_like(cr)
     m10, m11, m12 = cp * sr, cp * cr, -sp
