@@ -30,7 +30,9 @@ def _rows(*points):
 
 def _radii(r, n):
     r = np.asarray(r, np.float64)
-    return np.broadcast_to(r, (n,)) if r.shape in ((), (n,)) else None
+    if r.shape == (n,):
+        return r
+    return np.full(n, float(r)) if r.shape == () else None
 
 
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
