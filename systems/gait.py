@@ -54,7 +54,7 @@ from components import (
 from ecs_loco.core.gait import centre_of_mass, tilt_by_body
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
-from ecs_loco.core.support import margin_floor, support_margin
+from ecs_loco.core.support import groups_intact, margin_floor, support_margin
 from ecs_loco.core.vec import clamp
 from systems.base import LocomotionSystem
 
@@ -303,8 +303,8 @@ class MarginBound:
             return np.full(groups.G, -np.inf)
         tc = w.limb[TipConstraint]
         p = tc.position
-        gone = self.planted & ~(tc.planted & (p[:, 0] == self.points[:, 0]) & (p[:, 2] == self.points[:, 1]))
-        intact = np.bincount(self.limb_group, weights=gone, minlength=groups.G) == 0
+        intact = groups_intact(self.planted, tc.planted, p[:, 0], p[:, 2], self.points[:, 0], self.points[:, 1],
+                               self.limb_group, groups.G)
         # Two columns, not a reduction: numpy reduces a length-2 axis slowly.
         m, c = self.margin, self.com
         bound = np.maximum(m[:, 0] - np.hypot(com[:, 0] - c[:, 0, 0], com[:, 1] - c[:, 0, 1]),

@@ -161,6 +161,20 @@ def test_a_centre_of_mass_far_off_is_measured_by_the_numpy_path_on_either_switch
     assert got[7] < -1e29
 
 
+def test_the_compiled_intact_groups_equal_the_numpy_ones():
+    rng = np.random.default_rng(65)
+    L, G = 3000, 400
+    was = rng.random(L) < 0.7
+    now = was & (rng.random(L) < 0.97)
+    x, z = rng.normal(size=(2, L))
+    was_x, was_z = x.copy(), z.copy()
+    was_x[rng.random(L) < 0.01] += 1e-3
+    group = np.sort(rng.integers(0, G, L))
+    want, got = _both(support.groups_intact, was, now, x, z, was_x, was_z, group, G)
+    assert _same(want, got)
+    assert 0 < got.sum() < G
+
+
 def test_the_compiled_support_kernels_keep_the_numpy_constants():
     assert (jit_support.REL_EPS, jit_support._BIG, jit_support._FLOOR) == (support.REL_EPS, support._BIG, support._FLOOR)
 

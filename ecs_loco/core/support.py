@@ -66,7 +66,7 @@ from ecs_loco.core.vec import clamp
 if jit.AVAILABLE:
     from ecs_loco.core.jit import support as _compiled
 
-__all__ = ["NO_SUPPORT", "REL_EPS", "margin_floor", "support_margin"]
+__all__ = ["NO_SUPPORT", "REL_EPS", "groups_intact", "margin_floor", "support_margin"]
 
 #: Margin of a creature with no planted foot, in metres. A large finite
 #: negative number rather than ``-inf`` so that sums, means and comparisons
@@ -361,3 +361,16 @@ def margin_floor(points: Any, planted: Any, com: Any) -> np.ndarray:
     ok = (count >= 3) & ~(on & ~(cross > 0.0)).any(axis=1) & finite
     out[ok] = dist.min(axis=1)[ok]
     return out
+
+
+def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups: int) -> np.ndarray:
+    """``(G,)`` bool: no limb of the group that was planted (``was_planted`` ``(L,)``, at ``was_x, was_z``)
+    has lifted (``planted`` ``(L,)``) or moved (now at ``x, z``) since; ``limb_group`` ``(L,)`` int.
+
+    A support margin measured over those feet then still bounds the group's margin from below
+    (:class:`systems.gait.MarginBound`).
+    """
+    if jit.ENABLED:
+        return _compiled.groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups)
+    gone = was_planted & ~(planted & (x == was_x) & (z == was_z))
+    return np.bincount(limb_group, weights=gone, minlength=n_groups) == 0
