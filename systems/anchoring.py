@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from components import Body, Motion, MovementIntent, Target, Transform
+from ecs_loco.core import turning
 from ecs_loco.core.foothold_score import (
     edge_term,
     foothold_product,
@@ -137,18 +138,7 @@ class Anchoring(LocomotionSystem):
         ``share`` times :func:`landing_lead` of angle about the pivot.
         """
         T, P = w.body[Transform], w.body[Body]
-        lb = w.limb_body
-        angle = share * landing_lead(w)
-        c, s = np.cos(angle), np.sin(angle)
-        # The turn's part as a change of the target (``footing.turned`` less the point), plus the walk's.
-        dx, dz = base[:, 0] - T.position[:, 0][lb], base[:, 2] - T.position[:, 2][lb]
-        tx = lead[:, 0] + (c - 1.0) * dx + s * dz
-        tz = lead[:, 2] + (c - 1.0) * dz - s * dx
-        k = np.minimum(1.0, TURN_LEAD * P.step_size[lb] / np.maximum(np.hypot(tx, tz), 1e-12))
-        out = np.zeros_like(lead)
-        out[:, 0] = tx * k
-        out[:, 2] = tz * k
-        return out
+        return turning.turn_lead(base, T.position, w.limb_body, lead, share * landing_lead(w), P.step_size, TURN_LEAD)
 
     @staticmethod
     def _score(w, tg, hips, normal_y, fallback) -> None:
@@ -270,14 +260,12 @@ def stagger_fade(w) -> np.ndarray | None:
     touched = (M.yaw_rate != 0.0) | (np.abs(side) > SIDEWAYS_EPS * speed + 1e-12)
     if not np.any(touched):
         return None
-    lb = w.limb_body
-    # Of the motion asked for (a body held back for a tick keeps its stagger).
-    tangential = np.abs(M.yaw_rate)[lb] * turn_geometry(w).radius
-    keep = np.abs(ahead)[lb] / np.maximum(speed[lb] + tangential, 1e-12)
-    # Whole while at least STAGGER_AHEAD of the motion is ahead (a walk turning gently keeps its
-    # wave), fading to none turning in place or strafing.
-    fade = np.where(touched[lb], np.clip((STAGGER_AHEAD - keep) / STAGGER_AHEAD, 0.0, 1.0), 0.0)
-    return fade if np.any(fade > 0.0) else None
+    # Of the motion asked for (a body held back for a tick keeps its stagger). Whole while at least
+    # STAGGER_AHEAD of the motion is ahead (a walk turning gently keeps its wave), fading to none
+    # turning in place or strafing.
+    fade, some = turning.stagger_fade(M.yaw_rate, ahead, speed, touched, w.limb_body, turn_geometry(w).radius,
+                                      STAGGER_AHEAD)
+    return fade if some else None
 
 
 def turn_share(w, radius=None) -> np.ndarray:
@@ -293,6 +281,4 @@ def turn_share(w, radius=None) -> np.ndarray:
     omega = M.yaw_rate * M.speed_scale
     v = np.hypot(M.velocity[:, 0], M.velocity[:, 2]) * M.speed_scale
     r = turn_geometry(w).radius if radius is None else radius
-    tangential = np.abs(omega)[lb] * r
-    share = tangential / np.maximum(tangential + v[lb], 1e-12)
-    return np.sign(omega)[lb] * share
+    return turning.turn_share(omega, v, lb, np.asarray(r, np.float64))

@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import arc, chain, foothold_score, frames, gait, ik, jit, reach, support, vec  # noqa: E402
+from ecs_loco.core import arc, chain, foothold_score, frames, gait, ik, jit, reach, support, turning, vec  # noqa: E402
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -301,6 +301,28 @@ def test_the_compiled_arc_kernels_equal_the_numpy_ones_bit_for_bit():
     want, got = _both(arc.clearing_lift, *args)
     assert _same(want, got)
     assert np.mean(got > args[6]) > 0.3  # the ground raised many arcs
+
+
+def test_the_compiled_turning_terms_equal_the_numpy_ones_bit_for_bit():
+    rng = np.random.default_rng(66)
+    B, L = 200, 1600
+    lb = np.sort(rng.integers(0, B, L))
+    omega = rng.normal(size=B)
+    omega[:20] = 0.0
+    omega[20:25] = -0.0
+    speed = np.abs(rng.normal(size=B))
+    speed[:10] = 0.0
+    radius = rng.uniform(0.0, 1.0, L)
+    assert _same(*_both(turning.turn_share, omega, speed, lb, radius))
+    ahead = rng.normal(size=B)
+    touched = rng.random(B) < 0.7
+    want, got = _both(turning.stagger_fade, omega, ahead, speed, touched, lb, radius, 0.5)
+    assert _same(want[0], got[0]) and want[1] is got[1] is True
+    base, lead = rng.normal(size=(2, L, 3))
+    position = rng.normal(size=(B, 3))
+    angle = rng.uniform(-0.5, 0.5, L)
+    angle[:30] = 0.0
+    assert _same(*_both(turning.turn_lead, base, position, lb, lead, angle, rng.uniform(0.1, 0.5, B), 0.75))
 
 
 def _walk(creature, n, ticks):

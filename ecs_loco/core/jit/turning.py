@@ -1,0 +1,75 @@
+"""Compiled twins of :mod:`ecs_loco.core.turning` (same operations and order, same bits).
+
+The turn lead comes in two halves around numpy's ``hypot`` (numpy's and libm's differ in the last bit
+for some inputs)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.core.jit._numba import kernel
+
+
+@kernel
+def turn_lead_parts(base, position, limb_body, lead, c, s):
+    """The lead's ground-plane components ``tx, tz`` ``(n,)`` with the turn about each body's origin added."""
+    n = base.shape[0]
+    tx = np.empty(n)
+    tz = np.empty(n)
+    for i in range(n):
+        b = limb_body[i]
+        dx = base[i, 0] - position[b, 0]
+        dz = base[i, 2] - position[b, 2]
+        tx[i] = (lead[i, 0] + (c[i] - 1.0) * dx) + s[i] * dz
+        tz[i] = (lead[i, 2] + (c[i] - 1.0) * dz) - s[i] * dx
+    return tx, tz
+
+
+@kernel
+def capped_lead(tx, tz, length, step, limb_body, cap):
+    """``(n, 3)`` leads ``(tx, 0, tz)`` shortened to at most ``cap`` times the body's step (``length = hypot(tx, tz)``)."""
+    n = tx.shape[0]
+    out = np.zeros((n, 3))
+    for i in range(n):
+        d = length[i] if length[i] > 1e-12 else 1e-12
+        k = (cap * step[limb_body[i]]) / d
+        k = 1.0 if 1.0 < k else k
+        out[i, 0] = tx[i] * k
+        out[i, 2] = tz[i] * k
+    return out
+
+
+@kernel
+def turn_share(omega, ground_speed, limb_body, radius):
+    n = limb_body.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        w = omega[limb_body[i]]
+        tangential = abs(w) * radius[i]
+        d = tangential + ground_speed[limb_body[i]]
+        d = d if d > 1e-12 else 1e-12
+        sign = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else (0.0 if w == 0.0 else w))
+        out[i] = sign * (tangential / d)
+    return out
+
+
+@kernel
+def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead):
+    n = limb_body.shape[0]
+    out = np.empty(n)
+    any_fade = False
+    for i in range(n):
+        b = limb_body[i]
+        if not touched[b]:
+            out[i] = 0.0
+            continue
+        tangential = abs(yaw_rate[b]) * radius[i]
+        d = speed[b] + tangential
+        d = d if d > 1e-12 else 1e-12
+        keep = abs(ahead[b]) / d
+        f = (full_ahead - keep) / full_ahead
+        f = f if f > 0.0 else 0.0
+        f = f if f < 1.0 else 1.0
+        out[i] = f
+        any_fade = any_fade or f > 0.0
+    return out, any_fade
