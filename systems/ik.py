@@ -38,8 +38,13 @@ from components import Limb, TipConstraint, Transform
 from ecs_loco.core.fabrik import solve_fabrik
 from ecs_loco.core.frames import transform_rows_many
 from ecs_loco.core.ik import solve_two_bone
-from ecs_loco.core.limits import clamp_distance, cone_two_bone
-from ecs_loco.core.vec import distance, dot, norm
+from ecs_loco.core.limits import (
+    clamp_distance,
+    cone_two_bone,
+    outside_band,
+    outside_cone,
+)
+from ecs_loco.core.vec import distance, norm
 from systems.base import LocomotionSystem
 
 #: FABRIK tolerance (m) before its exact last step, and iteration cap.
@@ -77,7 +82,7 @@ class IK(LocomotionSystem):
         if w.any_hinge_band:
             # The hinge range as a distance band: aim at the nearest point inside it.
             lo, hi = w.hinge_band
-            out = (d < lo) | (d > hi)
+            out = outside_band(d, lo, hi)
             if out.any():
                 r = np.flatnonzero(out)
                 aim = goal.copy()
@@ -86,7 +91,7 @@ class IK(LocomotionSystem):
         reachable = (d <= w.reach) & (d >= w.min_reach)
         tip = np.where(reachable[:, None], goal, tip)
         if w.any_cone:
-            out = dot(mid - root, mid0 - root) < w.cone_dot_min
+            out = outside_cone(root, mid, mid0, w.cone_dot_min)
             if out.any():
                 r = np.flatnonzero(out)
                 up0 = mid0[r] - root[r]

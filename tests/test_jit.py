@@ -12,7 +12,7 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import arc, chain, foothold_score, frames, gait, ik, jit, reach, support, turning, vec  # noqa: E402
+from ecs_loco.core import arc, chain, foothold_score, frames, gait, ik, jit, limits, reach, support, turning, vec  # noqa: E402,E501
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -323,6 +323,20 @@ def test_the_compiled_turning_terms_equal_the_numpy_ones_bit_for_bit():
     angle = rng.uniform(-0.5, 0.5, L)
     angle[:30] = 0.0
     assert _same(*_both(turning.turn_lead, base, position, lb, lead, angle, rng.uniform(0.1, 0.5, B), 0.75))
+
+
+def test_the_compiled_limit_tests_equal_the_numpy_ones():
+    rng = np.random.default_rng(67)
+    n = 3000
+    d, lo = rng.uniform(0, 1, (2, n))
+    hi = lo + rng.uniform(0, 0.5, n)
+    d[:5] = lo[:5]  # on the band's edges: inside
+    d[5:10] = hi[5:10]
+    want, got = _both(limits.outside_band, d, lo, hi)
+    assert _same(want, got) and 0 < got.sum() < n and not got[:10].any()
+    root, mid, rest_mid = rng.normal(size=(3, n, 3))
+    want, got = _both(limits.outside_cone, root, mid, rest_mid, rng.uniform(-1, 1, n))
+    assert _same(want, got) and 0 < got.sum() < n
 
 
 def _walk(creature, n, ticks):

@@ -17,7 +17,11 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.vec import clamp
+from ecs_loco.core import jit
+from ecs_loco.core.vec import clamp, dot
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import limits as _compiled
 
 __all__ = [
     "DEFAULT_CONE_DEG",
@@ -78,6 +82,24 @@ def hinge_reach(l1, l2, min_angle, max_angle) -> tuple[np.ndarray, np.ndarray]:
         return np.sqrt((l1 - l2) ** 2 + 4.0 * l1 * l2 * s * s)
 
     return dist(min_angle), dist(max_angle)
+
+
+def outside_band(d, lo, hi) -> np.ndarray:
+    """``(n,)`` bool: distances ``d`` below ``lo`` or above ``hi`` (all ``(n,)``)."""
+    if jit.ENABLED:
+        return _compiled.outside_band(d, lo, hi)
+    return (d < lo) | (d > hi)
+
+
+def outside_cone(root, mid, rest_mid, cos_min) -> np.ndarray:
+    """``(n,)`` bool: first segments ``mid - root`` whose dot product with ``rest_mid - root`` is below ``cos_min``.
+
+    Points ``(n, 3)``; ``cos_min`` ``(n,)`` (the cone test of two-bone limbs, on unnormalised segments as IK
+    keeps its threshold).
+    """
+    if jit.ENABLED:
+        return _compiled.outside_cone(root, mid, rest_mid, cos_min)
+    return dot(mid - root, rest_mid - root) < cos_min
 
 
 def clamp_distance(root, target, d_min, d_max) -> np.ndarray:
