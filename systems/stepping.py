@@ -85,6 +85,7 @@ from ecs_loco.core.schedule import (
     required_margin,
 )
 from ecs_loco.core.support import support_margin
+from ecs_loco.core.trigger import step_trigger
 from ecs_loco.core.vec import clamp, distance
 from systems.anchoring import landing_lead, turn_geometry, turn_share
 from systems.base import LocomotionSystem
@@ -204,14 +205,10 @@ class Stepping(LocomotionSystem):
             w.support_dirty = False
         planted = tc.planted.copy()
 
-        dist = distance(tc.position, tg.position)
         step_size = P.step_size[lb]
         hips = w.hips()
-        hip_dist = distance(hips, tc.position)
-        stretch = hip_dist / w.reach
-        folded = hip_dist < w.min_reach + FOLD_TRIGGER * (w.reach - w.min_reach)
-        target_gone = distance(hips, tg.position) > w.reach
-        trigger = (dist > step_size) | (stretch > REACH_TRIGGER) | folded | target_gone
+        dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
+                                              FOLD_TRIGGER, REACH_TRIGGER)
         trigger = self._turn_trigger(w, tc, tg, trigger)
         crawl = self._early_trigger(w, dist, step_size, trigger)
         want = planted & tg.grounded & tg.traversable & trigger

@@ -12,7 +12,21 @@ pytest.importorskip("numba")
 
 from components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import arc, chain, foothold_score, frames, gait, ik, jit, limits, reach, support, turning, vec  # noqa: E402,E501
+from ecs_loco.core import (  # noqa: E402
+    arc,
+    chain,
+    foothold_score,
+    frames,
+    gait,
+    ik,
+    jit,
+    limits,
+    reach,
+    support,
+    trigger,
+    turning,
+    vec,
+)
 from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
 from ecs_loco.core.jit import support as jit_support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -337,6 +351,19 @@ def test_the_compiled_limit_tests_equal_the_numpy_ones():
     root, mid, rest_mid = rng.normal(size=(3, n, 3))
     want, got = _both(limits.outside_cone, root, mid, rest_mid, rng.uniform(-1, 1, n))
     assert _same(want, got) and 0 < got.sum() < n
+
+
+def test_the_compiled_step_trigger_equals_the_numpy_one_bit_for_bit():
+    rng = np.random.default_rng(68)
+    L = 4000
+    hips = rng.normal(size=(L, 3))
+    tip = hips + rng.normal(size=(L, 3)) * 0.5
+    target = tip + rng.normal(size=(L, 3)) * 0.2
+    reach = rng.uniform(0.5, 1.0, L)
+    min_reach = reach * rng.uniform(0.0, 0.4, L)
+    want, got = _both(trigger.step_trigger, tip, target, hips, reach, min_reach, rng.uniform(0.1, 0.4, L), 0.15, 0.9)
+    assert _same(want, got)
+    assert 0.1 < got[2].mean() < 0.9
 
 
 def _walk(creature, n, ticks):

@@ -1,0 +1,32 @@
+"""When a planted foot wants to step (thesis §3.1, with the reach checks Stepping adds).
+
+Batch contract: per-limb points ``(L, 3)`` and values ``(L,)``. Has a compiled
+twin (:mod:`ecs_loco.core.jit.trigger`) with the same bits.
+"""
+
+from __future__ import annotations
+
+
+from ecs_loco.core import jit
+from ecs_loco.core.vec import distance
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import trigger as _compiled
+
+
+def step_trigger(tip, target, hips, reach, min_reach, step_size, fold, stretch_limit):
+    """``(dist, stretch, trigger)``, each ``(L,)``: the tip's distance from its target, its hip distance over
+    its reach, and whether it wants to step.
+
+    A foot wants to step when its target is more than ``step_size`` away, when its leg is stretched past
+    ``stretch_limit`` of its ``reach``, when the leg is folded to within ``fold`` of its span above
+    ``min_reach``, or when the target is out of the hip's reach.
+    """
+    if jit.ENABLED:
+        return _compiled.step_trigger(tip, target, hips, reach, min_reach, step_size, fold, stretch_limit)
+    dist = distance(tip, target)
+    hip_dist = distance(hips, tip)
+    stretch = hip_dist / reach
+    folded = hip_dist < min_reach + fold * (reach - min_reach)
+    target_gone = distance(hips, target) > reach
+    return dist, stretch, (dist > step_size) | (stretch > stretch_limit) | folded | target_gone
