@@ -152,7 +152,7 @@ class Movement(LocomotionSystem):
         R1 = w.body_rotation(yaw1, T.pitch, T.roll)
         T.rotation[:] = R1
         if w.L and np.any(held):
-            w.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1))
+            w.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1), fresh=True)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
         M.velocity[:] = vel
@@ -243,7 +243,7 @@ class Movement(LocomotionSystem):
         hips = np.array(hips1)
         sel = kept[w.limb_body[rows]]
         hips[rows[sel]] = h[sel]
-        return yaw1, w.remember_hips(pos, w.body_rotation(yaw1, T.pitch, T.roll), hips), kept
+        return yaw1, w.remember_hips(pos, w.body_rotation(yaw1, T.pitch, T.roll), hips, fresh=True), kept
 
     @staticmethod
     def _moved(w, pos0, yaw0, d, dyaw):
@@ -367,7 +367,7 @@ class Movement(LocomotionSystem):
         hips = np.array(est_hips)
         if len(rows):
             hips[rows] = transform_rows(R1, pos1, w.limb_body[rows], w.rest_root[rows])
-        return w.remember_hips(pos1, R1, hips)
+        return w.remember_hips(pos1, R1, hips, fresh=True)
 
     def _guard(self, w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1):
         """Undo the move of any chain that would leave a planted foot out of the leg's reach.

@@ -569,14 +569,16 @@ class LocomotionWorld:
                                         fresh=True)
         return found
 
-    def remember_hips(self, position, rotation, hips) -> np.ndarray:
+    def remember_hips(self, position, rotation, hips, fresh: bool = False) -> np.ndarray:
         """Remember ``hips`` ``(L, 3)`` as :meth:`hips` of the poses ``position``, ``rotation``; returns them read-only.
 
         For a system that assembled them from hips it already had (Movement
         transforms only the bodies whose move it shortened). They must be what
-        :meth:`hips` would compute, bit for bit.
+        :meth:`hips` would compute, bit for bit. ``fresh``: the caller made ``hips`` for this and keeps no
+        writable reference (it is then remembered, read-only, without a copy).
         """
-        return self._hips_memo.put(self.generation, (np.asarray(position, np.float64), np.asarray(rotation, np.float64)), hips)
+        return self._hips_memo.put(self.generation, (np.asarray(position, np.float64), np.asarray(rotation, np.float64)), hips,
+                                   fresh=fresh)
 
     def body_rotation(self, yaw, pitch, roll) -> np.ndarray:
         """:func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like :meth:`hips`.
