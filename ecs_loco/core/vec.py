@@ -48,8 +48,12 @@ def equal(a: np.ndarray, b: np.ndarray) -> bool:
     """``a.shape == b.shape and (a == b).all()`` for float64 arrays (stops at the first difference when compiled)."""
     if a.shape != b.shape:
         return False
+    a, b = a.reshape(-1), b.reshape(-1)
+    # Arrays that differ mostly differ at once (a memo's keys are whole poses): one element decides.
+    if a.size and not a[0] == b[0]:
+        return False
     if jit.ENABLED and a.dtype == np.float64 and b.dtype == np.float64:
-        return bool(_compiled.equal(a.reshape(-1), b.reshape(-1)))
+        return bool(_compiled.equal(a, b))
     return bool((a == b).all())
 
 
