@@ -44,7 +44,7 @@ from ecs_loco.core.limits import (
     outside_band,
     outside_cone,
 )
-from ecs_loco.core.vec import distance, norm
+from ecs_loco.core.vec import distance, norm, where_rows
 from systems.base import LocomotionSystem
 
 #: FABRIK tolerance (m) before its exact last step, and iteration cap.
@@ -89,7 +89,7 @@ class IK(LocomotionSystem):
                 aim[r] = clamp_distance(root[r], goal[r], lo[r], hi[r])
         mid, tip = solve_two_bone(root, mid0, tip0, aim, hint, check=False)
         reachable = (d <= w.reach) & (d >= w.min_reach)
-        tip = np.where(reachable[:, None], goal, tip)
+        tip = where_rows(reachable, goal, tip)
         if w.any_cone:
             out = outside_cone(root, mid, mid0, w.cone_dot_min)
             if out.any():

@@ -34,7 +34,7 @@ from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
 from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
 from ecs_loco.core.limits import hinge_reach
-from ecs_loco.core.vec import equal
+from ecs_loco.core.vec import equal, where_rows
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -542,7 +542,7 @@ class LocomotionWorld:
         predicted at lift-off.
         """
         tc = self.limb[TipConstraint]
-        return np.where(tc.planted[:, None], tc.position, tc.destination)
+        return where_rows(tc.planted, tc.position, tc.destination)
 
     def reach_band(self, stretch_limit) -> tuple[np.ndarray, np.ndarray]:
         """``(r_min, r_max)`` per limb: how close and how far an anchor may be from its hip."""

@@ -281,6 +281,14 @@ def test_the_compiled_distance_equals_the_numpy_norm_of_the_difference_bit_for_b
     assert np.array_equal(got, vec.norm(a - b))
 
 
+def test_the_compiled_row_select_equals_numpys_where():
+    rng = np.random.default_rng(69)
+    a, b = rng.normal(size=(2, 3000, 3))
+    mask = rng.random(3000) < 0.5
+    want, got = _both(vec.where_rows, mask, a, b)
+    assert _same(want, got) and _same(got, np.where(mask[:, None], a, b))
+
+
 def test_the_compiled_equality_is_numpys_for_values_shapes_nan_and_signed_zero():
     rng = np.random.default_rng(63)
     a = rng.normal(size=(300, 3, 3))

@@ -44,6 +44,14 @@ def distance(a, b) -> np.ndarray:
     return norm(a - b)
 
 
+def where_rows(mask, a, b) -> np.ndarray:
+    """``np.where(mask[:, None], a, b)`` for ``mask`` ``(n,)`` bool and rows ``a``, ``b`` ``(n, 3)``."""
+    if (jit.ENABLED and a.shape == b.shape and a.ndim == 2 and a.shape[1] == 3 and mask.shape == a.shape[:1]
+            and a.dtype == b.dtype == np.float64):
+        return _compiled.where_rows(mask, a, b)
+    return np.where(mask[:, None], a, b)
+
+
 def equal(a: np.ndarray, b: np.ndarray) -> bool:
     """``a.shape == b.shape and (a == b).all()`` for float64 arrays (stops at the first difference when compiled)."""
     if a.shape != b.shape:

@@ -29,3 +29,16 @@ def equal(a, b):
         if not a[i] == b[i]:
             return False
     return True
+
+
+@kernel
+def where_rows(mask, a, b):
+    """``(n, 3)``: row ``i`` of ``a`` where ``mask[i]``, else of ``b``."""
+    n = mask.shape[0]
+    out = np.empty((n, 3))
+    for i in range(n):
+        src = a if mask[i] else b
+        out[i, 0] = src[i, 0]
+        out[i, 1] = src[i, 1]
+        out[i, 2] = src[i, 2]
+    return out
