@@ -44,8 +44,12 @@ from ecs_loco.core.foothold_score import (
     foothold_product,
     score_footholds,
 )
-from ecs_loco.core.footing import foothold, foothold_with_normal
-from ecs_loco.core.reach import max_fraction_within
+from ecs_loco.core.footing import (
+    foothold,
+    foothold_with_normal,
+    led_targets,
+    rest_targets,
+)
 from systems.base import LocomotionSystem
 
 #: Points tried, from a target with no foothold in toward the point under its hip.
@@ -88,9 +92,7 @@ class Anchoring(LocomotionSystem):
         T, P = w.body[Transform], w.body[Body]
         tg = w.limb[Target]
         lb = w.limb_body
-        off = tg.rest_offset + tg.displacement
-        # Sines per body, then per limb (a spider's eight limbs share them).
-        c, s = np.cos(T.yaw)[lb], np.sin(T.yaw)[lb]
+        cy, sy = np.cos(T.yaw), np.sin(T.yaw)
         # Lead the targets by half a step in the direction of travel, in
         # proportion to speed, so a planted foot's range (from landing ahead
         # to a step size behind) is centred on its rest position.
@@ -99,25 +101,21 @@ class Anchoring(LocomotionSystem):
         velocity = M.velocity * M.speed_scale[:, None]
         lead = velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
         lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
-        x0 = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2]
-        z0 = T.position[lb, 2] - s * off[:, 0] + c * off[:, 2]
         hips = w.hips()
-        base = np.stack([x0, tg.position[:, 1], z0], axis=-1)
-        turning = np.any(M.yaw_rate != 0.0)
+        base = rest_targets(T.position, cy, sy, lb, tg.rest_offset, tg.displacement, tg.position[:, 1])
+        turns = np.any(M.yaw_rate != 0.0)
         fade = stagger_fade(w)
         if fade is not None:
             # The gait pattern's fore-aft stagger phases the steps of a walk ahead; turning or
             # strafing it only pushes neighbouring feet together on one side of the body.
             d = tg.displacement
+            c, s = cy[lb], sy[lb]
             base[:, 0] -= fade * (c * d[:, 0] + s * d[:, 2])
             base[:, 2] -= fade * (-s * d[:, 0] + c * d[:, 2])
-            x0, z0 = base[:, 0], base[:, 2]
-        if turning:
+        if turns:
             lead = self._turn_lead(w, base, lead, turn_share(w))
         # No further than keeps the target in easy reach of the hip (long steps on short legs).
-        k = max_fraction_within(base, base + lead, hips, LEAD_STRETCH * w.reach)
-        x = x0 + k * lead[:, 0]
-        z = z0 + k * lead[:, 2]
+        x, z = led_targets(base, lead, hips, LEAD_STRETCH * w.reach)
         y, hit, normal_y = foothold_with_normal(w.terrain, x, z)
         # Ground farther below (or above) the hip than the leg reaches is no foothold.
         hip_y = hips[:, 1]

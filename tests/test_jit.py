@@ -16,6 +16,7 @@ from ecs_loco.core import (  # noqa: E402
     arc,
     chain,
     foothold_score,
+    footing,
     frames,
     gait,
     ik,
@@ -372,6 +373,22 @@ def test_the_compiled_step_trigger_equals_the_numpy_one_bit_for_bit():
     want, got = _both(trigger.step_trigger, tip, target, hips, reach, min_reach, rng.uniform(0.1, 0.4, L), 0.15, 0.9)
     assert _same(want, got)
     assert 0.1 < got[2].mean() < 0.9
+
+
+def test_the_compiled_target_placement_equals_the_numpy_one_bit_for_bit():
+    rng = np.random.default_rng(70)
+    B, L = 150, 1200
+    lb = np.sort(rng.integers(0, B, L))
+    yaw = rng.uniform(-3, 3, B)
+    args = (rng.normal(size=(B, 3)), np.cos(yaw), np.sin(yaw), lb, rng.normal(size=(L, 3)), 0.1 * rng.normal(size=(L, 3)),
+            rng.normal(size=L))
+    want, got = _both(footing.rest_targets, *args)
+    assert _same(want, got)
+    hips = got + 0.6 * rng.normal(size=(L, 3))
+    lead = 0.3 * rng.normal(size=(L, 3))
+    lead[:50] = 0.0
+    want, got = _both(footing.led_targets, want, lead, hips, rng.uniform(0.4, 1.0, L))
+    assert _same(want, got)
 
 
 def _walk(creature, n, ticks):
