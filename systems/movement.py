@@ -125,6 +125,12 @@ class Movement(LocomotionSystem):
         yaw_rate = M.yaw_rate + (-I.turn * full_rate - M.yaw_rate) * alpha
         vel[~leader] = 0.0
         yaw_rate[~leader] = 0.0
+        if not np.all(leader):
+            # A strafing chain's sections are carried sideways with its root (``_sideways``):
+            # their feet lead and land as for that ground velocity.
+            carried = self._sideways(w, T.yaw, vel)
+            if carried is not None:
+                vel[~leader] = carried[~leader]
 
         d = vel * dt
         dyaw = yaw_rate * dt
@@ -250,11 +256,19 @@ class Movement(LocomotionSystem):
         """Positions and yaws after moving leaders by ``d``, ``dyaw`` and pulling followers after them."""
         pos = pos0.copy()
         yaw = yaw0 + dyaw
+        carry = None
+        if w.follow_levels:
+            # Followers are placed after their leader below (a strafing chain's carry their velocity).
+            d = np.where((w.leader < 0)[:, None], d, 0.0)
+            carry = Movement._sideways(w, yaw0, d)
         pos[:, 0] += d[:, 0]
         pos[:, 2] += d[:, 2]
         for rows in w.follow_levels:
             lead = pos[w.leader[rows]]
             back = pos[rows] - lead
+            if carry is not None:
+                back[:, 0] += carry[rows, 0]
+                back[:, 2] += carry[rows, 2]
             back[:, 1] = 0.0
             n = norm(back)
             lead_yaw = yaw[w.leader[rows]]
@@ -266,6 +280,32 @@ class Movement(LocomotionSystem):
             pos[rows, 2] = target[:, 2]
             yaw[rows] = np.arctan2(-u[:, 0], -u[:, 2])
         return pos, yaw
+
+    @staticmethod
+    def _sideways(w, yaw0, d):
+        """``(B, 3)`` the sideways part of each strafing chain root's move ``d``, for every body of its chain; or None.
+
+        A strafing chain is carried sideways as a whole (its sections walk
+        sideways beside the head, as the head does) instead of swinging round
+        behind the head's path until the first section stands beside it and
+        its legs reach over the head's. Only the part of the root's move
+        across its heading (``yaw0``) is carried, and only while the root is
+        asked to strafe; along its heading the sections still follow its path.
+        None where no chain strafes (a walk ahead is unchanged to the bit).
+        """
+        root = w.chain_root
+        strafing = w.body[MovementIntent].strafe[root] != 0.0
+        if not np.any(strafing):
+            return None
+        y = yaw0[root]
+        # The root's right-hand axis on the ground plane (heading yaw faces (sin, cos)).
+        rx, rz = np.cos(y), -np.sin(y)
+        side = d[root, 0] * rx + d[root, 2] * rz
+        side = np.where(strafing, side, 0.0)
+        out = np.zeros((w.B, 3))
+        out[:, 0] = side * rx
+        out[:, 2] = side * rz
+        return out
 
     @staticmethod
     def _hips(w, pos, yaw):

@@ -86,7 +86,13 @@ from ecs_loco.core.schedule import (
 )
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import clamp, norm
-from systems.anchoring import landing_lead, turn_geometry, turn_share
+from systems.anchoring import (
+    aimed_scale,
+    landing_lead,
+    strafing_chains,
+    turn_geometry,
+    turn_share,
+)
 from systems.base import LocomotionSystem
 from systems.crawl import crawl_pace, crawling, gated_share
 from systems.gait import (
@@ -98,6 +104,10 @@ from systems.gait import (
 )
 from systems.traversability import TRIM, inside_obstacle
 
+#: A strafing chain's destination is kept this much more of the leg's span than FOLD_TRIGGER from folding under the hip.
+FOLD_CLEARANCE = 0.05
+#: A strafing chain's foot lands at most this stretched from the hip it has at lift-off (below REACH_TRIGGER).
+STRAFE_LANDING_STRETCH = 0.88
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
 REACH_TRIGGER = 0.9
 #: A planted leg folded to within this fraction of its span of its minimum reach steps.
@@ -771,7 +781,7 @@ class Stepping(LocomotionSystem):
         """
         P, M = w.body[Body], w.body[Motion]
         tg = w.limb[Target]
-        scale = M.speed_scale[b]
+        scale = aimed_scale(w)[b]
         turn = M.yaw_rate[b] * scale * duration
         travel = swept(M.velocity[b] * scale[:, None], turn, duration)
         pivot = w.body[Transform].position[b]
@@ -782,6 +792,17 @@ class Stepping(LocomotionSystem):
         # it is now, in case the body is held back during the step.
         dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
         dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
+        chains = strafing_chains(w)
+        if chains is not None and np.any(chains[b]):
+            # A strafing chain's trailing foot is aimed for the pace asked and lands near
+            # under the hip it has now: kept clear of folding there (else the step is refused).
+            r = np.flatnonzero(chains[b])
+            i = idx[r]
+            near = w.min_reach[i] + (FOLD_TRIGGER + FOLD_CLEARANCE) * (w.reach[i] - w.min_reach[i])
+            dest[r] = self._beyond_reach(dest[r], hip_now[r], near)
+            # Its leading foot, aimed past the reach of the hip it has now, is pulled in short of
+            # re-triggering there (a chain held back during the swing would have it step again at once).
+            dest[r] = self._within_reach(dest[r], hip_now[r], STRAFE_LANDING_STRETCH * w.reach[i])
         y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
         dest[:, 1] = y
         return hip, hip_now, predicted, dest, hit
@@ -848,6 +869,22 @@ class Stepping(LocomotionSystem):
         flat = np.hypot(d[:, 0], d[:, 2])
         allowed = np.sqrt(np.maximum(radius * radius - d[:, 1] ** 2, 0.0))
         k = np.where(flat > allowed, allowed / np.maximum(flat, 1e-12), 1.0)
+        out = dest.copy()
+        out[:, 0] = hip[:, 0] + d[:, 0] * k
+        out[:, 2] = hip[:, 2] + d[:, 2] * k
+        return out
+
+    @staticmethod
+    def _beyond_reach(dest: np.ndarray, hip: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """Push destinations ``(n, 3)`` away from the hip on the ground plane until at least ``radius`` ``(n,)`` from it.
+
+        Straight out along the hip-to-destination direction on the ground
+        plane (a destination right under the hip is left where it is).
+        """
+        d = dest - hip
+        flat = np.hypot(d[:, 0], d[:, 2])
+        need = np.sqrt(np.maximum(radius * radius - d[:, 1] ** 2, 0.0))
+        k = np.where((flat < need) & (flat > 1e-9), need / np.maximum(flat, 1e-9), 1.0)
         out = dest.copy()
         out[:, 0] = hip[:, 0] + d[:, 0] * k
         out[:, 2] = hip[:, 2] + d[:, 2] * k

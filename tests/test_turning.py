@@ -37,11 +37,6 @@ REST_TOLERANCE_STEPS = 0.25
 #: turn has ramped up (measured: all of it; the legs' cap, Movement._turn_cap, is 90.6 deg/s).
 SPIDER_RATE_FRACTION = 0.95
 
-#: Known failure, measured and reported rather than hidden (see the module doc).
-CENTIPEDE_STRAFE = ("centipede strafing: its sections swing round behind the head and the first section's legs "
-                    "reach over the head's (right 53 of 360 ticks, left 10)")
-
-
 def _world(creature: str, **params):
     sim = Simulation(Terrain.flat(120.0), record_metrics=True)
     c = sim.spawn(creature)
@@ -181,7 +176,7 @@ def test_turning_in_place_at_full_rate_never_crosses_legs(creature, turn):
     assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 1e-3, m
 
 
-@pytest.mark.parametrize(("creature", "strafe"), _cases({"centipede"}, CENTIPEDE_STRAFE))
+@pytest.mark.parametrize(("creature", "strafe"), _cases())
 def test_strafing_either_way_never_crosses_legs(creature, strafe):
     r = drive_and_watch(creature, 6.0, strafe=strafe)
     assert r["order_flips"] == 0, r
