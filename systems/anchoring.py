@@ -96,7 +96,7 @@ class Anchoring(LocomotionSystem):
         # to a step size behind) is centred on its rest position.
         full = P.movement_speed / w.body_weight() * np.where(w.body[MovementIntent].sprint, P.sprint_multiplier, 1.0)
         M = w.body[Motion]
-        velocity = M.velocity * aimed_scale(w)[:, None]
+        velocity = M.velocity * M.speed_scale[:, None]
         lead = velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
         lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
         x0 = T.position[lb, 0] + c * off[:, 0] + s * off[:, 2]
@@ -256,29 +256,14 @@ def strafing_chains(w) -> np.ndarray | None:
     """``(B,)`` bodies of a chain of several sections whose root is asked to strafe, or None where there are none.
 
     Such a chain is carried sideways as a whole (``Movement._sideways``), and
-    its steps are aimed for the pace it is asked to go rather than this tick's
-    slow-down (:func:`aimed_scale`).
+    its steps land where ``Stepping._landing`` keeps them clear of folding
+    under the hip and short of stretching past the reach trigger.
     """
     if len(w.follow_levels) == 0:
         return None
     root = w.chain_root
     out = (w.body[MovementIntent].strafe[root] != 0.0) & (np.bincount(root, minlength=w.B)[root] > 1)
     return out if np.any(out) else None
-
-
-def aimed_scale(w) -> np.ndarray:
-    """``(B,)`` the share of its velocity a body's steps are aimed for: ``Motion.speed_scale``, but 1 for a strafing chain.
-
-    A chain strafing is held back for a tick whenever one of its fourteen-odd
-    planted legs is stretched to its limit, which is exactly when that leg
-    lifts; aimed for a body standing still it lands beside its rest, the
-    chain moves on at speed while it swings, and it lands stretched to the
-    limit again (the chain then walks at a third of its pace). Aimed for the
-    pace asked, it lands ahead as a walking foot does.
-    """
-    scale = w.body[Motion].speed_scale
-    chains = strafing_chains(w)
-    return scale if chains is None else np.where(chains, 1.0, scale)
 
 
 def stagger_fade(w) -> np.ndarray | None:

@@ -87,7 +87,6 @@ from ecs_loco.core.schedule import (
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import clamp, norm
 from systems.anchoring import (
-    aimed_scale,
     landing_lead,
     strafing_chains,
     turn_geometry,
@@ -781,7 +780,7 @@ class Stepping(LocomotionSystem):
         """
         P, M = w.body[Body], w.body[Motion]
         tg = w.limb[Target]
-        scale = aimed_scale(w)[b]
+        scale = M.speed_scale[b]
         turn = M.yaw_rate[b] * scale * duration
         travel = swept(M.velocity[b] * scale[:, None], turn, duration)
         pivot = w.body[Transform].position[b]

@@ -6,11 +6,13 @@ figures these tests assert on. Measured in session 12: no crossed legs or
 order flips turning in place either way for any reference creature, the spider
 at its full 90 deg/s (before: 38 crossed ticks turning left at 21 deg/s), nor
 strafing either way for the spider, mech spider and alien crab (before: the
-spider 2). Still failing, marked xfail with the figures: the centipede
-strafing, whose sections swing round behind the head until the first
-section's legs reach over the head's (right 53 crossed ticks, left 10; before,
-14 and 53). Not asserted: the spider walking ahead while turning at the full
-rate crosses legs on 124 of 360 ticks (204 before, at 21 deg/s).
+spider 2). Measured in session 13: the centipede strafing, no crossed legs
+either way (before: right 53 crossed ticks of 360, left 10; its sections
+swung round behind the head until the first section's legs reached over the
+head's; now a strafing chain is carried sideways with its head), covering
+0.92 of the commanded distance (before 0.76-0.83). Not asserted: the spider
+walking ahead while turning at the full rate crosses legs on 124 of 360 ticks
+(204 before, at 21 deg/s).
 """
 
 from __future__ import annotations
