@@ -66,6 +66,9 @@ STAGGER_AHEAD = 0.5
 #: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead.
 SIDEWAYS_EPS = 1e-6
 
+#: A chain whose root moves across its heading by at least this share of its ground speed mostly strafes.
+STRAFE_SHARE = 0.5
+
 #: The edge term of one limb in this many is refreshed each tick.
 EDGE_EVERY = 12
 
@@ -253,16 +256,25 @@ def landing_lead(w) -> np.ndarray:
 
 
 def strafing_chains(w) -> np.ndarray | None:
-    """``(B,)`` bodies of a chain of several sections whose root is asked to strafe, or None where there are none.
+    """``(B,)`` bodies of a chain of several sections that mostly strafes, or None where there are none.
 
-    Such a chain is carried sideways as a whole (``Movement._sideways``), and
-    its steps land where ``Stepping._landing`` keeps them clear of folding
-    under the hip and short of stretching past the reach trigger.
+    Mostly: its root is asked to strafe, and at least STRAFE_SHARE of the
+    root's ground velocity is across its heading (an autopilot's small
+    steering corrections do not count). Such a chain's steps land where
+    ``Stepping._landing`` keeps them clear of folding under the hip and short
+    of stretching past the reach trigger (``Movement._sideways`` carries any
+    strafing chain sideways, in proportion to its sideways motion).
     """
     if len(w.follow_levels) == 0:
         return None
     root = w.chain_root
-    out = (w.body[MovementIntent].strafe[root] != 0.0) & (np.bincount(root, minlength=w.B)[root] > 1)
+    strafe = w.body[MovementIntent].strafe[root] != 0.0
+    if not np.any(strafe):
+        return None
+    v, yaw = w.body[Motion].velocity[root], w.body[Transform].yaw[root]
+    side = np.abs(np.cos(yaw) * v[:, 0] - np.sin(yaw) * v[:, 2])
+    out = strafe & (side >= STRAFE_SHARE * np.hypot(v[:, 0], v[:, 2])) & (side > 0.0)
+    out &= np.bincount(root, minlength=w.B)[root] > 1
     return out if np.any(out) else None
 
 
