@@ -10,9 +10,10 @@ spider 2). Measured in session 13: the centipede strafing, no crossed legs
 either way (before: right 53 crossed ticks of 360, left 10; its sections
 swung round behind the head until the first section's legs reached over the
 head's; now a strafing chain is carried sideways with its head), covering
-0.92 of the commanded distance (before 0.76-0.83). Not asserted: the spider
-walking ahead while turning at the full rate crosses legs on 124 of 360 ticks
-(204 before, at 21 deg/s).
+0.92 of the commanded distance (before 0.76-0.83). The spider walking ahead
+while turning at the full rate crosses legs on 124 (right) and 149 (left) of
+360 ticks (204 before, at 21 deg/s): asserted only to be no more than walking
+straight ahead does (210, the gait's own; see the test).
 """
 
 from __future__ import annotations
@@ -213,6 +214,18 @@ def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_cr
     assert r["crossings"] == 0 and r["order_flips"] == 0, r
     m = r["sim"].metrics(r["creature"])
     assert m["foot_skate_max_m"] == 0.0 and m["float_max_m"] == 0.0 and m["reach_error_max_m"] == 0.0, m
+
+
+def test_the_spider_walking_while_turning_at_its_full_rate_crosses_legs_no_more_often_than_walking_straight():
+    # Measured in session 13: 124 (turning right) and 149 (left) crossed ticks of 360 against 210
+    # walking straight ahead. Those of a straight walk are the gait's: the stride (0.8 m) is longer
+    # than the spacing of neighbouring feet (0.65-0.74 m), and with the fore-aft stagger faded out
+    # they fall to 58. Turning must not add to them.
+    straight = drive_and_watch("spider", 6.0, forward=1.0)["crossings"]
+    for turn in (1.0, -1.0):
+        r = drive_and_watch("spider", 6.0, forward=1.0, turn=turn)
+        assert abs(r["yaw_deg"]) > 400.0, r
+        assert r["crossings"] <= straight, (r["crossings"], straight)
 
 
 @pytest.mark.parametrize("creature", REFERENCE_CREATURES)
