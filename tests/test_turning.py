@@ -189,6 +189,20 @@ def test_strafing_either_way_never_crosses_legs(creature, strafe):
     assert m["foot_skate_max_m"] == 0.0, m
 
 
+@pytest.mark.parametrize("creature", [c for c in REFERENCE_CREATURES if c != "spider"])
+@pytest.mark.parametrize(("forward", "strafe"), [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)])
+def test_walking_diagonally_never_crosses_legs(creature, forward, strafe):
+    # Measured in session 13: none for the mech spider, crab and centipede (the centipede before:
+    # 11 crossed ticks and 16 order flips back and right, 50 flips back and left). The spider is
+    # left out: walking at all it crosses on 70-133 ticks, from its gait (see the test below).
+    r = drive_and_watch(creature, 6.0, forward=forward, strafe=strafe)
+    assert r["order_flips"] == 0, r
+    assert r["crossings"] == 0, r
+    m = r["sim"].metrics(r["creature"])
+    assert m["progress_m"] > 0.5 * m["commanded_m"], m
+    assert m["foot_skate_max_m"] == 0.0, m
+
+
 @pytest.mark.parametrize("turn", [1.0, -1.0])
 def test_the_spider_turns_in_place_at_its_full_rate_without_crossing_legs(turn):
     r = drive_and_watch("spider", 6.0, turn=turn)
