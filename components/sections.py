@@ -14,7 +14,10 @@ class Follow:
     Movement places a following section on the segment from its leader back
     toward its own previous position, ``spacing`` behind, and turns it to face
     the leader, so a chain of sections follows the head's path (a centipede)
-    instead of moving as one rigid block. Its own MovementIntent is ignored.
+    instead of moving as one rigid block. While the chain's head is asked to
+    strafe, the sideways part of its move is given to every section first, so
+    the chain walks sideways beside the head instead of swinging round behind
+    it. Its own MovementIntent is ignored.
     """
 
     leader: int

@@ -24,7 +24,12 @@ sees stutter). With adaptive steps, the speed is also scaled by
 in front of an edge or a field of holes instead of marching its legs into it.
 
 Following sections (``Follow``) are then pulled after their leader, level by
-level, each kept ``spacing`` behind on the line toward its old position.
+level, each kept ``spacing`` behind on the line toward its old position. A
+chain whose root is asked to strafe is first carried sideways by the part of
+the root's move across its heading (``_sideways``), so its sections walk
+sideways beside the head instead of swinging round behind it; their
+``Motion.velocity`` is then that sideways velocity (0 otherwise), which their
+feet lead and land for.
 """
 
 from __future__ import annotations

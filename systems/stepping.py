@@ -26,6 +26,12 @@ to be taken again at once), and cast onto the ground. The tip then follows the a
 ``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
 destination when ``s`` reaches 1; ``h`` is the step height, raised at lift-off
 where the ground between the ends would cut through the arc (a riser, a crest).
+The legs of a chain that mostly strafes (``systems.anchoring.strafing_chains``)
+land at least ``FOLD_CLEARANCE`` of the leg's span past folding under the hip
+they have at lift-off and at most ``STRAFE_LANDING_STRETCH`` of their reach from
+it: a trailing foot aimed near under the hip would otherwise be refused and
+left to stretch, and a leading foot aimed at the stretch limit would step again
+at once whenever the chain is held back during its swing.
 A step lasts ``limb weight / step_speed`` seconds, divided by
 ``sprint_multiplier`` while sprinting: sprinting makes steps faster, never
 slower (with ``Body.speed_gait`` the rate follows speed instead:
