@@ -26,7 +26,8 @@ in front of an edge or a field of holes instead of marching its legs into it.
 Following sections (``Follow``) are then pulled after their leader, level by
 level, each kept ``spacing`` behind on the line toward its old position. A
 chain whose root is asked to strafe is first carried sideways by the part of
-the root's move across its heading (``_sideways``), so its sections walk
+the root's move across its heading (``_sideways``; in full where the move is
+mostly sideways, fading out where it is mostly ahead), so its sections walk
 sideways beside the head instead of swinging round behind it; their
 ``Motion.velocity`` is then that sideways velocity (0 otherwise), which their
 feet lead and land for.
@@ -49,13 +50,17 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, dot, norm
-from systems.anchoring import turn_geometry
+from systems.anchoring import STRAFE_SHARE, turn_geometry
 from systems.base import LocomotionSystem
 from systems.crawl import crawl_scale
 
 #: Turning in place, the turn over one nominal step may be at most this fraction of the angle between
 #: neighbouring feet (measured on the spider: clean to 100 deg/s, 0.88 of its spacing; crossing from 110).
 TURN_SPACING_FRACTION = 0.8
+
+#: A strafing chain is carried sideways in full once this share of its root's move is sideways
+#: (systems.anchoring.STRAFE_SHARE), not at all at or below CARRY_FROM, linearly between.
+CARRY_FROM = 0.25
 
 #: Adaptive steps: a worst score ahead at or above this does not slow the body.
 SLOW_SCORE_HIGH = 0.3
@@ -295,8 +300,11 @@ class Movement(LocomotionSystem):
         behind the head's path until the first section stands beside it and
         its legs reach over the head's. Only the part of the root's move
         across its heading (``yaw0``) is carried, and only while the root is
-        asked to strafe; along its heading the sections still follow its path.
-        None where no chain strafes (a walk ahead is unchanged to the bit).
+        asked to strafe: in full once at least STRAFE_SHARE of the move is
+        sideways, not at all at or below CARRY_FROM (a walk steered by the
+        autopilot's small strafe keeps following the head's path); along its
+        heading the sections still follow its path. None where no chain
+        strafes (a walk ahead is unchanged to the bit).
         """
         root = w.chain_root
         strafing = w.body[MovementIntent].strafe[root] != 0.0
@@ -306,7 +314,11 @@ class Movement(LocomotionSystem):
         # The root's right-hand axis on the ground plane (heading yaw faces (sin, cos)).
         rx, rz = np.cos(y), -np.sin(y)
         side = d[root, 0] * rx + d[root, 2] * rz
-        side = np.where(strafing, side, 0.0)
+        # In full once the move is mostly sideways, fading out below: a walk with an
+        # autopilot's small steering strafe keeps following the head's path.
+        share = np.abs(side) / np.maximum(np.hypot(d[root, 0], d[root, 2]), 1e-300)
+        full = np.clip((share - CARRY_FROM) / (STRAFE_SHARE - CARRY_FROM), 0.0, 1.0)
+        side = np.where(strafing, side * full, 0.0)
         out = np.zeros((w.B, 3))
         out[:, 0] = side * rx
         out[:, 2] = side * rz
