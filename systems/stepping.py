@@ -26,6 +26,12 @@ to be taken again at once), and cast onto the ground. The tip then follows the a
 ``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
 destination when ``s`` reaches 1; ``h`` is the step height, raised at lift-off
 where the ground between the ends would cut through the arc (a riser, a crest).
+The legs of a chain that mostly strafes (``systems.anchoring.strafing_chains``)
+land at least ``FOLD_CLEARANCE`` of the leg's span past folding under the hip
+they have at lift-off and at most ``STRAFE_LANDING_STRETCH`` of their reach from
+it: a trailing foot aimed near under the hip would otherwise be refused and
+left to stretch, and a leading foot aimed at the stretch limit would step again
+at once whenever the chain is held back during its swing.
 A step lasts ``limb weight / step_speed`` seconds, divided by
 ``sprint_multiplier`` while sprinting: sprinting makes steps faster, never
 slower (with ``Body.speed_gait`` the rate follows speed instead:
@@ -87,7 +93,12 @@ from ecs_loco.core.schedule import (
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.trigger import step_trigger
 from ecs_loco.core.vec import clamp, distance
-from systems.anchoring import landing_lead, turn_geometry, turn_share
+from systems.anchoring import (
+    landing_lead,
+    strafing_chains,
+    turn_geometry,
+    turn_share,
+)
 from systems.base import LocomotionSystem
 from systems.crawl import crawl_pace, crawling, gated_share
 from systems.gait import (
@@ -99,6 +110,10 @@ from systems.gait import (
 )
 from systems.traversability import TRIM, inside_obstacle
 
+#: A strafing chain's destination is kept this much more of the leg's span than FOLD_TRIGGER from folding under the hip.
+FOLD_CLEARANCE = 0.05
+#: A strafing chain's foot lands at most this stretched from the hip it has at lift-off (below REACH_TRIGGER).
+STRAFE_LANDING_STRETCH = 0.88
 #: A planted leg stretched past this fraction of its reach steps even if its target is near.
 REACH_TRIGGER = 0.9
 #: A planted leg folded to within this fraction of its span of its minimum reach steps.
@@ -763,6 +778,17 @@ class Stepping(LocomotionSystem):
         # it is now, in case the body is held back during the step.
         dest = self._within_reach(predicted, hip, LANDING_STRETCH * w.reach[idx])
         dest = self._within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
+        chains = strafing_chains(w)
+        if chains is not None and np.any(chains[b]):
+            # A strafing chain's trailing foot is aimed for the pace asked and lands near
+            # under the hip it has now: kept clear of folding there (else the step is refused).
+            r = np.flatnonzero(chains[b])
+            i = idx[r]
+            near = w.min_reach[i] + (FOLD_TRIGGER + FOLD_CLEARANCE) * (w.reach[i] - w.min_reach[i])
+            dest[r] = self._beyond_reach(dest[r], hip_now[r], near)
+            # Its leading foot, aimed past the reach of the hip it has now, is pulled in short of
+            # re-triggering there (a chain held back during the swing would have it step again at once).
+            dest[r] = self._within_reach(dest[r], hip_now[r], STRAFE_LANDING_STRETCH * w.reach[i])
         y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2])
         dest[:, 1] = y
         return hip, hip_now, predicted, dest, hit
@@ -829,6 +855,22 @@ class Stepping(LocomotionSystem):
         flat = np.hypot(d[:, 0], d[:, 2])
         allowed = np.sqrt(np.maximum(radius * radius - d[:, 1] ** 2, 0.0))
         k = np.where(flat > allowed, allowed / np.maximum(flat, 1e-12), 1.0)
+        out = dest.copy()
+        out[:, 0] = hip[:, 0] + d[:, 0] * k
+        out[:, 2] = hip[:, 2] + d[:, 2] * k
+        return out
+
+    @staticmethod
+    def _beyond_reach(dest: np.ndarray, hip: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """Push destinations ``(n, 3)`` away from the hip on the ground plane until at least ``radius`` ``(n,)`` from it.
+
+        Straight out along the hip-to-destination direction on the ground
+        plane (a destination right under the hip is left where it is).
+        """
+        d = dest - hip
+        flat = np.hypot(d[:, 0], d[:, 2])
+        need = np.sqrt(np.maximum(radius * radius - d[:, 1] ** 2, 0.0))
+        k = np.where((flat < need) & (flat > 1e-9), need / np.maximum(flat, 1e-9), 1.0)
         out = dest.copy()
         out[:, 0] = hip[:, 0] + d[:, 0] * k
         out[:, 2] = hip[:, 2] + d[:, 2] * k

@@ -6,11 +6,14 @@ figures these tests assert on. Measured in session 12: no crossed legs or
 order flips turning in place either way for any reference creature, the spider
 at its full 90 deg/s (before: 38 crossed ticks turning left at 21 deg/s), nor
 strafing either way for the spider, mech spider and alien crab (before: the
-spider 2). Still failing, marked xfail with the figures: the centipede
-strafing, whose sections swing round behind the head until the first
-section's legs reach over the head's (right 53 crossed ticks, left 10; before,
-14 and 53). Not asserted: the spider walking ahead while turning at the full
-rate crosses legs on 124 of 360 ticks (204 before, at 21 deg/s).
+spider 2). Measured in session 13: the centipede strafing, no crossed legs
+either way (before: right 53 crossed ticks of 360, left 10; its sections
+swung round behind the head until the first section's legs reached over the
+head's; now a strafing chain is carried sideways with its head), covering
+0.92 of the commanded distance (before 0.76-0.83). The spider walking ahead
+while turning at the full rate crosses legs on 124 (right) and 149 (left) of
+360 ticks (204 before, at 21 deg/s): asserted only to be no more than walking
+straight ahead does (210, the gait's own; see the test).
 """
 
 from __future__ import annotations
@@ -36,11 +39,6 @@ REST_TOLERANCE_STEPS = 0.25
 #: Turning in place, the spider keeps at least this fraction of its full turn rate (90 deg/s) once the
 #: turn has ramped up (measured: all of it; the legs' cap, Movement._turn_cap, is 90.6 deg/s).
 SPIDER_RATE_FRACTION = 0.95
-
-#: Known failure, measured and reported rather than hidden (see the module doc).
-CENTIPEDE_STRAFE = ("centipede strafing: its sections swing round behind the head and the first section's legs "
-                    "reach over the head's (right 53 of 360 ticks, left 10)")
-
 
 def _world(creature: str, **params):
     sim = Simulation(Terrain.flat(120.0), record_metrics=True)
@@ -181,9 +179,23 @@ def test_turning_in_place_at_full_rate_never_crosses_legs(creature, turn):
     assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 1e-3, m
 
 
-@pytest.mark.parametrize(("creature", "strafe"), _cases({"centipede"}, CENTIPEDE_STRAFE))
+@pytest.mark.parametrize(("creature", "strafe"), _cases())
 def test_strafing_either_way_never_crosses_legs(creature, strafe):
     r = drive_and_watch(creature, 6.0, strafe=strafe)
+    assert r["order_flips"] == 0, r
+    assert r["crossings"] == 0, r
+    m = r["sim"].metrics(r["creature"])
+    assert m["progress_m"] > 0.5 * m["commanded_m"], m
+    assert m["foot_skate_max_m"] == 0.0, m
+
+
+@pytest.mark.parametrize("creature", [c for c in REFERENCE_CREATURES if c != "spider"])
+@pytest.mark.parametrize(("forward", "strafe"), [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)])
+def test_walking_diagonally_never_crosses_legs(creature, forward, strafe):
+    # Measured in session 13: none for the mech spider, crab and centipede (the centipede before:
+    # 11 crossed ticks and 16 order flips back and right, 50 flips back and left). The spider is
+    # left out: walking at all it crosses on 70-133 ticks, from its gait (see the test below).
+    r = drive_and_watch(creature, 6.0, forward=forward, strafe=strafe)
     assert r["order_flips"] == 0, r
     assert r["crossings"] == 0, r
     m = r["sim"].metrics(r["creature"])
@@ -216,6 +228,18 @@ def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_cr
     assert r["crossings"] == 0 and r["order_flips"] == 0, r
     m = r["sim"].metrics(r["creature"])
     assert m["foot_skate_max_m"] == 0.0 and m["float_max_m"] == 0.0 and m["reach_error_max_m"] == 0.0, m
+
+
+def test_the_spider_walking_while_turning_at_its_full_rate_crosses_legs_no_more_often_than_walking_straight():
+    # Measured in session 13: 124 (turning right) and 149 (left) crossed ticks of 360 against 210
+    # walking straight ahead. Those of a straight walk are the gait's: the stride (0.8 m) is longer
+    # than the spacing of neighbouring feet (0.65-0.74 m), and with the fore-aft stagger faded out
+    # they fall to 58. Turning must not add to them.
+    straight = drive_and_watch("spider", 6.0, forward=1.0)["crossings"]
+    for turn in (1.0, -1.0):
+        r = drive_and_watch("spider", 6.0, forward=1.0, turn=turn)
+        assert abs(r["yaw_deg"]) > 400.0, r
+        assert r["crossings"] <= straight, (r["crossings"], straight)
 
 
 @pytest.mark.parametrize("creature", REFERENCE_CREATURES)

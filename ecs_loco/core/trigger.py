@@ -6,7 +6,6 @@ twin (:mod:`ecs_loco.core.jit.trigger`) with the same bits.
 
 from __future__ import annotations
 
-
 from ecs_loco.core import jit
 from ecs_loco.core.vec import distance
 
