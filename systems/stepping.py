@@ -87,8 +87,10 @@ from ecs_loco.core.footing import foothold, swept, swing_over_walls, turned
 from ecs_loco.core.schedule import (
     gate_strength,
     queue_claim,
+    queue_fronts,
     queue_held,
     required_margin,
+    stays_after_claims,
 )
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.trigger import step_trigger
@@ -474,15 +476,7 @@ class Stepping(LocomotionSystem):
         r, gg = rows[sel], g[sel]
         slots = groups.slots[gg]
         s = np.maximum(slots, 0)
-        mine = s == r[:, None]
-        # (Cast first: numpy 2.4's cumsum of booleans keeps a small object for good every few
-        # calls, so a gate a tick grew the heap by kilobytes a minute.)
-        count = np.cumsum(mine.astype(np.int64), axis=0)
-        above = count - mine  # gated candidates before this row, counted per slot
-        first_sel = np.concatenate([[True], gg[1:] != gg[:-1]])
-        start_sel = np.maximum.accumulate(np.where(first_sel, np.arange(len(gg)), 0))
-        above -= count[start_sel] - mine[start_sel]
-        stays = (slots >= 0) & ~lifting[s] & ~mine & (above == 0)
+        stays, start_sel = stays_after_claims(slots, r, gg, lifting)
         com = com_all[gg]
         # Only whether each margin reaches the need matters here (a floor settles most rows).
         both = group_margin_floor(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
@@ -490,13 +484,11 @@ class Stepping(LocomotionSystem):
                                   np.concatenate([need[sel], need[sel]]))
         refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
         # Only a group's first refusal is decided by the gate: it is the queue front.
-        seen = np.cumsum(refused.astype(np.int64)) - refused
-        front_only = refused & (seen == seen[start_sel])
+        front_only, through = queue_fronts(refused, start_sel)
         blocked = np.zeros(len(rows), bool)
         blocked[sel[front_only]] = True
         # The last lift let through in each group leaves the feet its margins were measured
         # over: Movement may move the body on that bound instead of measuring it again.
-        through = ~refused & (seen == seen[start_sel])
         last = through & np.concatenate([gg[1:] != gg[:-1], [True]])
         last &= ~np.isin(gg, gg[refused])  # a refused group waits: Movement measures it
         if np.any(last):

@@ -13,6 +13,7 @@ import pytest
 
 from benchmarks.naive import NaiveCrowd
 from ecs_loco.bench import bench_memory, placements
+from ecs_loco.core import jit
 from ecs_loco.creatures import reference_creature
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -62,13 +63,17 @@ def test_a_long_run_does_not_grow_its_resident_size(long_run):
     assert long_run["rss_growth_second_half_bytes"] < 1 << 20
 
 
-@pytest.mark.xfail(strict=False, reason="unexplained: about 4 kB of 59-byte Python objects per 400 ticks, allocated "
-                   "in the stability gate's cumsum calls (measured 4103 and 4221 B in the last window, falling from "
-                   "9 kB); not yet known to be bounded")
 def test_a_long_run_keeps_no_python_objects_per_tick(long_run):
     # The last of three 400-tick windows leaves the traced Python heap where it was (a few stray
     # small objects at most; numpy's reusable data buffers are left out).
     assert long_run["traced_growth_over_400_ticks_bytes"] == long_run["traced_growth_windows_bytes"][-1] < 4096
+
+
+def test_a_long_run_on_the_numpy_kernels_keeps_no_python_objects_per_tick_either():
+    # (The stability gate's np.cumsum kept a small object for good every few calls: 3.5 kB per 400 ticks.)
+    with jit.use(False):
+        run = bench_memory(3, 1500)
+    assert run["traced_growth_windows_bytes"][-1] < 4096
 
 
 def test_the_naive_reference_crowd_walks_forward_and_moves_its_feet():

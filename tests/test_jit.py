@@ -23,6 +23,7 @@ from ecs_loco.core import (  # noqa: E402
     jit,
     limits,
     reach,
+    schedule,
     support,
     trigger,
     turning,
@@ -389,6 +390,23 @@ def test_the_compiled_target_placement_equals_the_numpy_one_bit_for_bit():
     lead[:50] = 0.0
     want, got = _both(footing.led_targets, want, lead, hips, rng.uniform(0.4, 1.0, L))
     assert _same(want, got)
+
+
+def test_the_compiled_gate_bookkeeping_equals_the_numpy_one():
+    rng = np.random.default_rng(71)
+    n, N, L = 400, 8, 900
+    group = np.sort(rng.integers(0, 60, n))
+    slots = rng.integers(-1, L, (n, N))
+    rows = np.where(rng.random(n) < 0.8, slots[np.arange(n), rng.integers(0, N, n)], rng.integers(0, L, n))
+    rows = np.maximum(rows, 0)
+    lifting = rng.random(L) < 0.2
+    want, got = _both(schedule.stays_after_claims, slots, rows, group, lifting)
+    assert _same(want, got)
+    assert 0 < got[0].sum() < got[0].size
+    refused = rng.random(n) < 0.3
+    want, got = _both(schedule.queue_fronts, refused, got[1])
+    assert _same(want, got)
+    assert got[0].any() and got[1].any()
 
 
 def _walk(creature, n, ticks):

@@ -18,7 +18,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
+
+if jit.AVAILABLE:
+    from ecs_loco.core.jit import schedule as _compiled
 
 __all__ = ["CRAWL_SCALE", "HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
 
@@ -73,3 +77,35 @@ def queue_held(group: np.ndarray, claim: np.ndarray, blocked: np.ndarray, groups
     if np.any(blocked):
         np.maximum.at(top, group[blocked], claim[blocked])
     return ~blocked & (claim < top[group])
+
+
+def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndarray]:
+    """For lift candidates ``rows`` ``(n,)`` in claim order within their ``group`` ``(n,)`` (sorted by group):
+    ``(stays, start)``.
+
+    ``slots`` ``(n, N)``: the limbs of each candidate's support group (-1 padding); ``lifting`` ``(L,)``: limbs in
+    the air or lifting regardless. ``stays[i, k]``: slot ``k`` stays planted when candidate ``i`` is measured, with
+    every candidate ranked above it in its group lifting too. ``start[i]``: the first candidate of ``i``'s group.
+    """
+    if jit.ENABLED:
+        return _compiled.stays_after_claims(slots, rows, group, lifting)
+    s = np.maximum(slots, 0)
+    mine = s == rows[:, None]
+    # np.add.accumulate, not np.cumsum: numpy 2.4's cumsum keeps a small Python object for good
+    # on some calls (measured: 3.5 kB per 400 ticks of the gate, never released).
+    count = np.add.accumulate(mine.astype(np.int64), axis=0)
+    above = count - mine  # candidates before this row, counted per slot
+    first = np.concatenate([[True], group[1:] != group[:-1]])
+    start = np.maximum.accumulate(np.where(first, np.arange(len(group)), 0))
+    above -= count[start] - mine[start]
+    return (slots >= 0) & ~lifting[s] & ~mine & (above == 0), start
+
+
+def queue_fronts(refused, start) -> tuple[np.ndarray, np.ndarray]:
+    """``(front, through)`` ``(n,)``: candidates refused (``refused``), or let through, with no refusal before them
+    in their group (whose first candidate is ``start`` ``(n,)``, as :func:`stays_after_claims` gives it)."""
+    if jit.ENABLED:
+        return _compiled.queue_fronts(refused, start)
+    seen = np.add.accumulate(refused.astype(np.int64)) - refused
+    clear = seen == seen[start]
+    return refused & clear, ~refused & clear
