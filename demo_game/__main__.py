@@ -25,7 +25,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--creature", default="spider", help="first creature: spider, mech_spider, alien_crab, centipede")
     p.add_argument("--no-twins", action="store_true", help="start without keyframe twins")
     p.add_argument("--thesis", action="store_true",
-                   help="start with the issue-7 switches (F1-F5) off: the thesis's behaviour, corrected")
+                   help="start with the issue-7 switches (F1-F6) off: the thesis's behaviour, corrected")
     p.add_argument("--no-dust", action="store_true", help="start with the footstep dust puffs off (G toggles)")
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=720)

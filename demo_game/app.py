@@ -34,7 +34,7 @@ MAX_TICKS_PER_FRAME = 3
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
               key._0: "traversability"}
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
-#: F1..F5: the issue-7 Body switches (demo_game.features), on every procedural creature.
+#: F1..F6: the issue-7 Body switches (demo_game.features), on every procedural creature.
 FEATURE_KEYS = {getattr(key, f.key): f.switch for f in ft.FEATURES}
 ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), key.C: ("step_height", -1),
                key.V: ("step_height", 1), key.B: ("body_weight", -1), key.N: ("body_weight", 1)}

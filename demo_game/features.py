@@ -44,6 +44,10 @@ FEATURES: tuple[Feature, ...] = (
             ("Every solver keeps each joint within its hinge range or cone, so knees never",
              "fold backwards and hips never swing through the body.",
              "Look: knees within range; the defaults are generous, ordinary walking never nears them.")),
+    Feature("crawl", "F6", "crawl", "quadruped crawl",
+            ("Four-legged creatures walk one leg at a time (left hind, left fore, right hind,",
+             "right fore), swaying over the three feet that stay down before each lift.",
+             "Look: a mech or crab walking, support view (9); off, two of its legs often swing at once.")),
 )
 
 #: Behaviours without a switch, and the demo's own visual aids (title, lines).
@@ -63,8 +67,10 @@ def thesis_state() -> dict[str, bool]:
 
 
 def default_state() -> dict[str, bool]:
-    """Every switch on (the library's defaults)."""
-    return dict.fromkeys(SWITCHES, True)
+    """The library's defaults (``components.Body``): every switch on but the opt-in crawl."""
+    from components import Body
+
+    return {s: bool(Body._fields[s].default) for s in SWITCHES}
 
 
 def status_line(state: dict[str, bool]) -> str:
@@ -75,7 +81,7 @@ def status_line(state: dict[str, bool]) -> str:
 
 def panel_text() -> list[str]:
     """The explanation panel, one string per line (headings end with a colon)."""
-    out = ["What to look at (I hides this panel; --thesis starts with F1-F5 off)"]
+    out = ["What to look at (I hides this panel; --thesis starts with F1-F6 off)"]
     for f in FEATURES:
         out.append(f"{f.key}  {f.title}:")
         out.extend("      " + s for s in f.lines)

@@ -66,7 +66,7 @@ class Hud:
                                       color=(255, 255, 255, 245), **common)
         self.help_back = pyglet.shapes.Rectangle(8, 12, 640, self.help.content_height + 20,
                                                  color=(10, 14, 24, 170), batch=self.batch, group=back)
-        self.hint = pyglet.text.Label("H: help    I: what the F1-F5 switches do", x=12, y=12, color=(255, 255, 255, 220), font_name=None,
+        self.hint = pyglet.text.Label("H: help    I: what the F1-F6 switches do", x=12, y=12, color=(255, 255, 255, 220), font_name=None,
                                       font_size=11, batch=self.batch, group=pyglet.graphics.Group(order=1))
         self.show_help = False
         self._show_help(False)

@@ -181,7 +181,7 @@ class DemoWorld:
     # ------------------------------------------------------------------ feature switches
 
     def _apply_features(self, creature: int) -> None:
-        if not all(self.features.values()):  # a fresh creature has every switch on already
+        if self.features != ft.default_state():  # a fresh creature has the defaults already
             self.sim.set_params(creature, **self.features)
 
     def set_feature(self, switch: str, on: bool) -> None:

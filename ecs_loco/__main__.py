@@ -54,6 +54,8 @@ def _parse(prog: str, description: str, which: str, names, argv) -> argparse.Nam
     parser.add_argument(which, choices=list(names), action="append", help=f"only these {which[2:]}s")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    parser.add_argument("--crawl", action="store_true",
+                        help="switch the quadruped crawl on (Body.crawl, opt-in for now)")
     parser.add_argument("--thesis", action="store_true",
                         help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
                              "multi-joint IK, joint limits)")
@@ -71,7 +73,7 @@ def _header(columns) -> str:
 
 def walk(argv: list[str] | None = None) -> int:
     args = _parse("python -m ecs_loco", __doc__.split("\n\n")[0], "--scenario", SCENARIOS, argv)
-    params = THESIS_RULES if args.thesis else None
+    params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": True} if args.crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
     scenarios = args.scenario or list(SCENARIOS)
     print(_header(COLUMNS), flush=True)
@@ -109,7 +111,7 @@ def course(argv: list[str] | None = None) -> int:
     from ecs_loco.course import SECTIONS, run_section
 
     args = _parse("python -m ecs_loco course", course.__doc__, "--section", SECTIONS, argv)
-    params = THESIS_RULES if args.thesis else None
+    params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": True} if args.crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
     sections = args.section or list(SECTIONS)
     print(_header(COURSE_COLUMNS), flush=True)

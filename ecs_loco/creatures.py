@@ -39,11 +39,12 @@ BODY_PARAMS = (
     "adaptive_steps",
     "multi_joint_ik",
     "joint_limits",
+    "crawl",
 )
 
 #: The Body switches of the behaviours that go beyond the thesis (issue 7), all on by default.
 #: Setting every one to False gives the thesis's rules (with its defects corrected).
-FEATURE_SWITCHES = ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits")
+FEATURE_SWITCHES = ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits", "crawl")
 
 #: ``Simulation.set_params`` keywords that switch a creature to the thesis's rules.
 THESIS_RULES = {name: False for name in FEATURE_SWITCHES}

@@ -9,58 +9,93 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Body, Motion
+from components import Body, Motion, MovementIntent
 from ecs_loco.core import schedule
 from ecs_loco.core.crawl import crawl_sequence
 from ecs_loco.core.schedule import gate_strength
 from systems.gait import asked_speed, support_groups
 
-__all__ = ["crawl_pace", "crawl_scale", "crawlers", "crawling", "gated_share"]
+__all__ = ["crawl_pace", "crawl_scale", "crawlers", "crawling", "gated_share", "travel_sequence"]
 
 
 def crawlers(w):
-    """``(g, root, seq)`` of the world's crawling groups, or None; cached until the next repack.
+    """``(g, root, seq)`` of the world's four-legged groups, or None; cached until the next repack.
 
-    Crawling groups are single bodies of exactly four limbs
-    (``SupportGroups.quad``, with ``systems.gait.CRAWL``); ``g`` ``(n,)`` group
-    indices, ``root`` ``(n,)`` body rows, ``seq`` ``(n, 4)`` limb rows in
-    :data:`ecs_loco.core.crawl.CRAWL_ORDER`.
+    Crawlers are single bodies of exactly four limbs (``SupportGroups.quad``),
+    whatever their ``Body.crawl`` switch (:func:`crawling` reads it); ``g``
+    ``(n,)`` group indices, ``root`` ``(n,)`` body rows, ``seq`` ``(n, 4)``
+    limb rows in :data:`ecs_loco.core.crawl.CRAWL_ORDER` for walking forward.
     """
     found = getattr(w, "_crawlers", None)
     if found is not None and found[0] == w.generation:
         return found[1]
     groups = support_groups(w)
-    limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
-    g = np.flatnonzero(groups.quad & (limbs == 4))
     value = None
-    if len(g):
-        slots = groups.slots[g][:, :4]
-        order = crawl_sequence(w.rest_tip[slots][..., [0, 2]])
-        value = (g, groups.root[g], np.take_along_axis(slots, order, axis=1))
+    if groups.has_quad:
+        limbs = np.bincount(groups.body_group[w.limb_body], minlength=groups.G)
+        g = np.flatnonzero(groups.quad & (limbs == 4))
+        if len(g):
+            slots = groups.slots[g][:, :4]
+            order = crawl_sequence(w.rest_tip[slots][..., [0, 2]])
+            value = (g, groups.root[g], np.take_along_axis(slots, order, axis=1))
     w._crawlers = (w.generation, value)
     return value
+
+
+def travel_sequence(w, root: np.ndarray, seq: np.ndarray) -> np.ndarray:
+    """``(n, 4)`` limb rows of bodies ``root`` ``(n,)`` in crawl order for the way their intent points.
+
+    ``seq`` ``(n, 4)`` is the order for walking forward. The crawl's order is
+    read with the intent's direction on the ground plane as "forward"
+    (strafing right, the right legs lead and take the fore legs' turns), so
+    a sideways or backward crawl keeps the same statically stable sequence.
+    Bodies asked to walk forward (or to stand) keep ``seq``.
+    """
+    I = w.body[MovementIntent]
+    fwd, side = I.forward[root], I.strafe[root]
+    other = (side != 0.0) | (fwd < 0.0)
+    if not np.any(other):
+        return seq
+    k = np.flatnonzero(other)
+    # Body frame: +X left, +Z forward; strafe +1 is to the right (-X).
+    d = np.stack([-side[k], fwd[k]], axis=1)
+    d /= np.hypot(d[:, 0], d[:, 1])[:, None]
+    rest = w.rest_tip[seq[k]][..., [0, 2]]
+    # Rest feet in a frame whose +Z is the direction of travel and +X its left.
+    rx = rest[..., 0] * d[:, 1, None] - rest[..., 1] * d[:, 0, None]
+    rz = rest[..., 0] * d[:, 0, None] + rest[..., 1] * d[:, 1, None]
+    out = seq.copy()
+    out[k] = np.take_along_axis(seq[k], crawl_sequence(np.stack([rx, rz], axis=-1)), axis=1)
+    return out
 
 
 def crawling(w):
     """``(g, root, seq, strength)`` of the groups crawling this tick, or None.
 
-    A crawling group's body has ``stable_lift`` on, walks slowly enough for
-    the stability gate (``gate_strength > 0``, from the speed its intent asks)
-    and is not asked to turn (``SupportGroups.static``).
+    A crawling group's body has ``crawl`` and ``stable_lift`` on, walks slowly
+    enough for the stability gate (``gate_strength > 0``, from the speed its
+    intent asks) and is not asked to turn (``SupportGroups.static``); ``seq``
+    is in crawl order for the way it is asked to go (:func:`travel_sequence`).
+    Cached for the tick (Movement, Gait and Stepping all ask).
     """
     found = crawlers(w)
     if found is None:
         return None
+    cached = getattr(w, "_crawling", None)
+    if cached is not None and cached[0] == (w.generation, w.tick):
+        return cached[1]
     g, root, seq = found
     P = w.body[Body]
     strength = gate_strength(asked_speed(w, root), P.movement_speed[root] / w.body_weight()[root],
                              P.sprint_multiplier[root], P.speed_gait[root])
     on = P.stable_lift[root] & (strength > 0.0) & support_groups(w).static[g]
-    if not np.any(on):
-        return None
+    value = None
     if np.all(on):
-        return g, root, seq, strength
-    return g[on], root[on], seq[on], strength[on]
+        value = g, root, travel_sequence(w, root, seq), strength
+    elif np.any(on):
+        value = g[on], root[on], travel_sequence(w, root[on], seq[on]), strength[on]
+    w._crawling = ((w.generation, w.tick), value)
+    return value
 
 
 def crawl_scale(w, scale: np.ndarray) -> np.ndarray:

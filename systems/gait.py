@@ -67,15 +67,13 @@ SWAY_SPEED = 2.0
 #: gentle hills: stable ticks 0.921 -> 0.996) it costs 15 % of the distance, so six-legged
 #: bodies are not gated by default; lower this to gate them.
 STATIC_MIN_LIMBS = 7
-#: Quadruped crawl (issue 7): single bodies of exactly four limbs are gated too, and walk a
-#: statically stable crawl (systems.crawl, Stepping._early_trigger/_sway, read when the world
-#: repacks). On hills, 10 s: stable ticks mech_spider 99.3 %, alien_crab 100 % (79 % and 48 %
-#: off), net distance 9.8 m and 9.5 m (13.9 m and 14.0 m off). Off by default for now: a crawl
-#: walks at about 0.6-0.8 of the commanded distance, under the 0.75-0.85 that
-#: tests/test_scenarios.py asks of every creature, and strafes 2.5-2.8 m where 3 m is asked.
-CRAWL = False
+#: Quadruped crawl (issue 7, ``Body.crawl``): single bodies of exactly four limbs whose
+#: ``crawl`` switch is on are gated too, and walk a statically stable crawl (systems.crawl,
+#: Stepping._early_trigger/_sway).
 #: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
-#: stops would make the turn stutter (a steering correction, as an autopilot's, is fine).
+#: stops would make the turn stutter (a steering correction, as an autopilot's, is fine). Nor does
+#: one asked to strafe more than to walk forward or back: sideways its sway runs along the body's
+#: short axis (the crab's sway then doubled its path: 10.3 m walked for 5.0 m strafed).
 CRAWL_MAX_TURN = 0.5
 
 
@@ -91,8 +89,8 @@ class SupportGroups:
     limb rows, -1 padded (by rest angle round the body in single-body groups); ``single``
     ``(G,)`` one-body groups; ``footprint`` ``(G,)`` metres, the root's footprint;
     ``static`` ``(G,)`` groups the stability gate holds to static balance this
-    tick: at least ``STATIC_MIN_LIMBS`` limbs (``many``), or a crawling
-    quadruped (``quad``: a single body of four limbs, with ``CRAWL``) that is
+    tick: at least ``STATIC_MIN_LIMBS`` limbs (``many``), or a quadruped
+    (``quad``: a single body of four limbs) whose ``Body.crawl`` is on and that is
     not asked to turn harder than ``CRAWL_MAX_TURN`` (a crawl's stops would
     make a turn stutter; a turning quadruped steps as without the gate). Refreshed from the intents once a
     tick (``tick``), so it is read from the state alone, like everything a
@@ -123,8 +121,11 @@ def support_groups(w) -> SupportGroups:
         found = _build_support_groups(w)
         w._support_groups = found
     if found.has_quad and found.tick != w.tick:
-        turning = np.abs(w.body[MovementIntent].turn[found.root]) > CRAWL_MAX_TURN
-        found.static = found.many | (found.quad & ~turning)
+        I = w.body[MovementIntent]
+        turning = np.abs(I.turn[found.root]) > CRAWL_MAX_TURN
+        # Sideways the crawl would sway along the body's short axis (a crab's: twice its path).
+        turning |= np.abs(I.strafe[found.root]) > np.abs(I.forward[found.root])
+        found.static = found.many | (found.quad & w.body[Body].crawl[found.root] & ~turning)
         found.tick = w.tick
     return found
 
@@ -145,7 +146,7 @@ def _build_support_groups(w) -> SupportGroups:
     slots = np.full((G, N), -1, np.int64)
     slots[lg[order], slot] = order
     many = counts >= STATIC_MIN_LIMBS
-    quad = CRAWL & (counts == 4) & (sizes == 1)
+    quad = (counts == 4) & (sizes == 1)
     return SupportGroups(
         generation=w.generation,
         body_group=body_group,
@@ -447,13 +448,15 @@ class Gait(LocomotionSystem):
         step *= np.minimum(1.0, cap / np.maximum(n, 1e-12))[:, None]
         if np.any(crawls):
             # A crawl slows its body below the intent's speed and its sway may use the rest, but
-            # the body never goes faster along its way than asked (this tick's move plus the shift).
-            full = M.velocity[rows][:, [0, 2]]
-            fv = np.maximum((full * full).sum(1), 1e-12)
-            room = np.maximum(fv * w.dt - (v * full).sum(1) * w.dt, 0.0)  # along the intent, scaled by |full|
-            ahead = (step * full).sum(1)
-            cut = np.where(crawls & (ahead > room), (ahead - room) / fv, 0.0)
-            step = step - cut[:, None] * full
+            # the body never goes faster over the ground than asked (this tick's move plus the
+            # shift): the shift is shortened to the root t of |move + t shift| = |asked move|.
+            a = v * w.dt
+            asked = np.hypot(M.velocity[rows][:, 0], M.velocity[rows][:, 2]) * w.dt
+            bb = np.maximum((step * step).sum(1), 1e-24)
+            ab = (a * step).sum(1)
+            disc = np.maximum(ab * ab - bb * ((a * a).sum(1) - asked * asked), 0.0)
+            t = clamp((np.sqrt(disc) - ab) / bb, 0.0, 1.0)
+            step = np.where(crawls[:, None], step * t[:, None], step)
         groups = support_groups(w)
         g = groups.body_group[rows]
         root = groups.root[g]

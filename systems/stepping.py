@@ -142,9 +142,13 @@ TURN_TRIGGER_SPACING = 0.1
 #: ...where the turn is at least this share of the foot's motion.
 TURN_TRIGGER_SHARE = 0.5
 #: In a crawl the leg whose turn it is wants to step once this fraction of ``step_size`` from its target.
-CRAWL_STEP = 0.5
+CRAWL_STEP = 0.3
 #: In a crawl a hind leg lands this fraction of ``step_size`` farther ahead than its target's lead.
-CRAWL_HIND_LEAD = 0.5
+CRAWL_HIND_LEAD = 0.3
+#: A crawling leg's swing lasts this share of the step duration it would have outside the crawl.
+CRAWL_SWING = 0.5
+#: A crawling leg planted this close to its stretch limit (share of it) lifts without waiting for the gate.
+CRAWL_STUCK = 0.99
 #: A standing crawling leg's progress counts on (in step durations since it landed) up to this.
 CRAWL_PROGRESS_CAP = 1e3
 #: Above walking speed the step rate grows as speed to this power (1: the thesis's sprint rate).
@@ -230,6 +234,8 @@ class Stepping(LocomotionSystem):
         if len(idx):
             b = lb[idx]
             duration = self._step_duration(w, idx, b)
+            if crawl is not None:
+                duration = self._crawl_duration(w, crawl, b, duration)
             adapt = P.adaptive_steps[b]
             hip, hip_now, predicted, dest, hit = self._landing(w, idx, b, duration, hips)
             if crawl is not None:
@@ -271,7 +277,15 @@ class Stepping(LocomotionSystem):
         w.shift_goal = None
         tc.held[:] = False
         if np.any(start & queued):
-            start = self._stability_gate(w, start, planted, claim, idx, duration, dest, nominal)
+            stuck = None
+            if crawl is not None:
+                # A crawling leg held at the end of its reach stops its body (Movement may not
+                # stretch it further), so no sway can bring the centre of mass over its support:
+                # waiting would only burn the starve time, it lifts now.
+                stuck = np.zeros(w.L, bool)
+                feet = crawl.seq.ravel()
+                stuck[feet] = hip_dist[feet] >= CRAWL_STUCK * P.stretch_limit[lb[feet]] * w.reach[feet]
+            start = self._stability_gate(w, start, planted, claim, idx, duration, dest, nominal, stuck)
         # Seconds each limb has wanted to step and been held (the queue's seniority).
         tc.waiting[:] = np.where(want & ~start, tc.waiting + w.dt, 0.0)
         if np.any(start):
@@ -403,7 +417,7 @@ class Stepping(LocomotionSystem):
         return np.maximum(np.where(follows, base / rate, today), w.dt)
 
     @staticmethod
-    def _stability_gate(w, start, planted, claim, idx, duration, dest, nominal) -> np.ndarray:
+    def _stability_gate(w, start, planted, claim, idx, duration, dest, nominal, stuck=None) -> np.ndarray:
         """``start`` ``(L,)`` less the lifts the feet left planted could not support, and those queued behind them.
 
         For each limb about to lift in a ``stable_lift`` body, the feet of its
@@ -420,7 +434,8 @@ class Stepping(LocomotionSystem):
         front of each group's refused queue asks Gait to shift the body over the
         feet that will carry it (``w.shift_goal``). A limb held for
         ``STARVE_STEPS`` nominal step durations lifts regardless: a body that
-        cannot be shifted far enough must still walk.
+        cannot be shifted far enough must still walk; so does a limb marked
+        ``stuck`` ``(L,)`` (a crawling leg at the end of its reach).
         """
         P, M = w.body[Body], w.body[Motion]
         lb = w.limb_body
@@ -435,6 +450,8 @@ class Stepping(LocomotionSystem):
         )
         g = groups.body_group[b]
         gated = (strength > 0.0) & (tc.waiting[rows] < STARVE_STEPS * nominal[rows])
+        if stuck is not None:
+            gated &= ~stuck[rows]
         if not np.any(gated):
             return start
         # In claim order within each group: each lift is measured with the lifts
@@ -538,6 +555,13 @@ class Stepping(LocomotionSystem):
         early = np.zeros(w.L, bool)
         early[nxt] = (dist[nxt] > CRAWL_STEP * step_size[nxt]) | trigger[seq].any(axis=1)
         return CrawlTurn(g, root, seq, nxt, down, strength, allowed, early)
+
+    @staticmethod
+    def _crawl_duration(w, crawl: CrawlTurn, b, duration) -> np.ndarray:
+        """``duration`` ``(n,)`` with the steps of crawling bodies (of ``b`` ``(n,)``) shortened to ``CRAWL_SWING``."""
+        mine = np.zeros(w.B, bool)
+        mine[crawl.root] = True
+        return np.where(mine[b], np.maximum(CRAWL_SWING * duration, w.dt), duration)
 
     @staticmethod
     def _crawl_landing(w, crawl: CrawlTurn, idx, b, duration, hip_now, predicted, dest, hit):

@@ -11,18 +11,13 @@ from ecs_loco.core.crawl import CRAWL_ORDER, crawl_sequence, lean_goal, next_in_
 from ecs_loco.core.support import support_margin
 from ecs_loco.scenarios import SCENARIOS
 from systems import gait
-from systems.crawl import crawlers
+from systems.crawl import crawlers, crawling
 
 QUADRUPEDS = ["mech_spider", "alien_crab"]
 
 
-@pytest.fixture(autouse=True)
-def crawl_on(monkeypatch):
-    """The crawl is behind ``systems.gait.CRAWL`` (off by default); these tests switch it on."""
-    monkeypatch.setattr(gait, "CRAWL", True)
-
-
 def _hills(creature: str, seconds: float | None = None, **params):
+    params = {"crawl": True, **params}
     sc = SCENARIOS["hills"]
     sim = Simulation(sc.terrain(), seed=0)
     body = sim.spawn(creature, x=sc.start[0], z=sc.start[1], heading_deg=sc.start[2])
@@ -112,15 +107,12 @@ def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creatur
 
 
 @pytest.mark.parametrize("creature", QUADRUPEDS)
-def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_without_the_crawl(
-    creature, monkeypatch
-):
-    # Measured over 10 s: mech_spider 9.8 m, alien_crab 9.5 m; without the crawl 13.9 m and 14.0 m.
+def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_without_the_crawl(creature):
+    # Measured over 10 s: MEASURED_DISTANCES.
     sim, _, sc, seconds = _hills(creature)
     sim.run(seconds)
     crawl = _distance(sim, sc)
-    monkeypatch.setattr(gait, "CRAWL", False)
-    sim, _, sc, seconds = _hills(creature)
+    sim, _, sc, seconds = _hills(creature, crawl=False)
     sim.run(seconds)
     free = _distance(sim, sc)
     assert free > 12.0
@@ -130,6 +122,7 @@ def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_wi
 def test_the_crawl_gives_way_at_a_sprint_where_more_than_one_leg_may_be_in_the_air():
     sim = Simulation(Terrain.flat(200.0), record_metrics=False)
     body = sim.spawn("mech_spider", z=-60.0)
+    sim.set_params(body, crawl=True)
     sim.drive(body, forward=1.0, sprint=True)
     sim.run(1.5)
     w = sim.world
@@ -147,16 +140,47 @@ def test_only_four_legged_stable_lift_bodies_crawl_and_a_spider_world_has_no_cra
     sim.step(1)
     assert crawlers(sim.world) is None
     crab = sim.spawn("alien_crab", z=10.0)
+    sim.set_params(crab, crawl=True)
     sim.step(1)
     _, root, seq = crawlers(sim.world)
     assert root.tolist() == sim.body_rows([crab]).tolist()
     assert seq.shape == (1, 4)
 
 
-def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_has_no_crawlers(monkeypatch):
-    monkeypatch.setattr(gait, "CRAWL", False)
+def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl():
     sim = Simulation(Terrain.flat(40.0), record_metrics=False)
-    sim.spawn("mech_spider")
+    body = sim.spawn("mech_spider")
+    sim.drive(body, forward=1.0)
     sim.step(1)
-    assert crawlers(sim.world) is None
+    assert crawling(sim.world) is None  # opt-in: off by default
+    sim.set_params(body, crawl=True)
+    sim.step(1)
+    assert crawling(sim.world) is not None and gait.support_groups(sim.world).static.all()
+    sim.set_params(body, crawl=False)
+    assert not sim.params(body)["crawl"]
+    sim.step(1)
+    assert crawling(sim.world) is None
     assert not gait.support_groups(sim.world).static.any()
+
+
+def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_back_crawls_in_its_own_order():
+    sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    body = sim.spawn("alien_crab")
+    sim.set_params(body, crawl=True)
+    names = [limb.name for limb in sim.limbs(body)]
+    for drive in ({"strafe": 1.0}, {"forward": 0.5, "strafe": -0.8}, {"forward": 1.0, "turn": 0.8}):
+        sim.drive(body, **drive)
+        sim.step(1)
+        assert crawling(sim.world) is None, drive
+    sim.drive(body, forward=0.6, strafe=0.5)
+    sim.step(1)
+    assert crawling(sim.world) is not None
+    # Walking backward the hind legs lead: the order turns round with the direction of travel.
+    sim.drive(body, forward=-1.0)
+    sim.step(1)
+    _, _, seq, _ = crawling(sim.world)
+    assert [names[i] for i in seq[0]] == ["R1", "R2", "L1", "L2"]
+    sim.drive(body, forward=1.0)
+    sim.step(1)
+    _, _, seq, _ = crawling(sim.world)
+    assert [names[i] for i in seq[0]] == ["L2", "L1", "R2", "R1"]

@@ -368,7 +368,7 @@ def test_thesis_flag_starts_with_every_switch_off(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads(stats.read_text())
     assert s["features"] == {k: False for k in
-                             ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits")}
+                             ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits", "crawl")}
     from demo_game.__main__ import parse_args
 
     assert parse_args(["--thesis"]).thesis and not parse_args([]).thesis
@@ -378,6 +378,6 @@ def test_the_help_lists_the_switch_panel_and_dust_keys(app):
     from demo_game.hud import HELP
 
     keys = dict(HELP)
-    assert "F1-F5" in keys and "I" in keys and "G" in keys
-    assert all(f in keys["F1-F5"] for f in ("lift", "gait", "steps", "fabrik", "limits"))
-    assert "F1-F5" in app.hud.help_keys.text and "dust" in app.hud.help.text
+    assert "F1-F6" in keys and "I" in keys and "G" in keys
+    assert all(f in keys["F1-F6"] for f in ("lift", "gait", "steps", "fabrik", "limits", "crawl"))
+    assert "F1-F6" in app.hud.help_keys.text and "dust" in app.hud.help.text

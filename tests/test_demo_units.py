@@ -147,9 +147,9 @@ def test_every_switch_is_a_boolean_body_field_with_its_own_f_key_and_an_explanat
     from ecs_loco.creatures import FEATURE_SWITCHES
 
     assert ft.SWITCHES == FEATURE_SWITCHES == ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik",
-                                               "joint_limits")
+                                               "joint_limits", "crawl")
     assert ft.thesis_state() == dict.fromkeys(FEATURE_SWITCHES, False)
-    assert [f.key for f in ft.FEATURES] == ["F1", "F2", "F3", "F4", "F5"]
+    assert [f.key for f in ft.FEATURES] == ["F1", "F2", "F3", "F4", "F5", "F6"]
     panel = "\n".join(ft.panel_text())
     for f in ft.FEATURES:
         assert Body._fields[f.switch].dtype == np.bool_

@@ -27,7 +27,7 @@ __all__ = ["CRAWL_SCALE", "HOLD_SCALE", "gate_strength", "queue_claim", "queue_h
 HOLD_SCALE = 0.0
 #: Share of its intent's speed a crawling four-legged body walks at, at walking speed
 #: (``systems.crawl.crawl_scale``; the share grows back to 1 as the gate gives way).
-CRAWL_SCALE = 0.8
+CRAWL_SCALE = 1.0
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
     """Claims ``(n,)`` with waiting time added where ``queued``.
