@@ -38,7 +38,7 @@ class Body(Packed):
       Off by default, as the thesis rules (§3.6.2); on hills, turning it on
       halves the median tilt error (measured: spider 2.4° to 0.9°).
 
-    Beyond the thesis (issue 7), each on by default but ``crawl``, and switchable at run time
+    Beyond the thesis (issue 7), each on by default and switchable at run time
     (``Simulation.set_params``), so the thesis's behaviour stays one switch away:
 
     - ``stable_lift`` (bool, True): a limb lifts only while the feet left planted
@@ -54,8 +54,8 @@ class Body(Packed):
       for it) are solved by the batched FABRIK solver instead of two-bone plus
       rigid inner joints;
     - ``joint_limits`` (bool, True): every solver respects the limbs' joint limits;
-    - ``crawl`` (bool, False: opt-in for now, see README): a single body of exactly four limbs (with ``stable_lift``,
-      at walking speed, not turning hard) walks a statically stable crawl, one
+    - ``crawl`` (bool, True): a single body of exactly four limbs (with ``stable_lift``,
+      at walking speed, not turning hard, not mostly strafing) walks a statically stable crawl, one
       leg in the air at a time in the order left hind, left fore, right hind,
       right fore relative to its direction of travel (:mod:`systems.crawl`); no
       effect on other bodies.
@@ -85,7 +85,7 @@ class Body(Packed):
     adaptive_steps = Field(dtype=np.bool_, default=True)
     multi_joint_ik = Field(dtype=np.bool_, default=True)
     joint_limits = Field(dtype=np.bool_, default=True)
-    crawl = Field(dtype=np.bool_, default=False)
+    crawl = Field(dtype=np.bool_, default=True)
 
     def __init__(self, *, starting_pattern: bool = True, **params: Any) -> None:
         super().__init__(**params)

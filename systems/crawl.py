@@ -1,21 +1,26 @@
 """The quadruped crawl's world-facing helpers (issue 7; kernels in :mod:`ecs_loco.core.crawl`).
 
 Not a processor: Stepping decides whose turn it is and sways the body
-(``Stepping._early_trigger``, ``Stepping._sway``), Movement slows a crawling
-body (:func:`crawl_scale`). Both read the same cached list of crawling groups.
+(``Stepping._early_trigger``, ``Stepping._sway``), Movement paces a crawling
+body (:func:`crawl_scale`, :func:`crawl_walk_on`). All read the same list of
+crawling groups, cached for the tick. ``Body.crawl`` switches it per body.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from components import Body, Motion, MovementIntent
+from components import Body, Motion, MovementIntent, TipConstraint
 from ecs_loco.core import schedule
 from ecs_loco.core.crawl import crawl_sequence
 from ecs_loco.core.schedule import gate_strength
 from systems.gait import asked_speed, support_groups
 
-__all__ = ["crawl_pace", "crawl_scale", "crawlers", "crawling", "gated_share", "travel_sequence"]
+#: A crawling body walks on while its waiting leg is planted at less than this share of its stretch
+#: limit (hills, 10 s: mech_spider stable 97.7 % walking on whatever the stretch, 99.5 % at 0.7).
+CRAWL_WALK_ON = 0.7
+
+__all__ = ["crawl_pace", "crawl_scale", "crawl_walk_on", "crawlers", "crawling", "gated_share", "travel_sequence"]
 
 
 def crawlers(w):
@@ -98,14 +103,40 @@ def crawling(w):
     return value
 
 
+def crawl_walk_on(w, groups) -> np.ndarray:
+    """``(G,)`` bool: crawling groups whose waiting leg has room to trail on (Movement lets them walk).
+
+    A crawl's next leg may wait for the centre of mass to cross the diagonal
+    of its support; the body walks on meanwhile (at ``CRAWL_HOLD_SCALE``, and
+    only where the move brings it over) while that leg is planted at less
+    than ``CRAWL_WALK_ON`` of its stretch limit, so the crossing does not
+    stretch it to the end of its reach; past that the body stands while Gait
+    sways it (as a held body outside a crawl).
+    """
+    out = np.zeros(groups.G, bool)
+    found = crawling(w)
+    if found is None:
+        return out
+    tc = w.limb[TipConstraint]
+    rows = found[2].ravel()
+    rows = rows[tc.held[rows]]
+    if len(rows) == 0:
+        return out
+    P = w.body[Body]
+    hips = w.hips()[rows]
+    limit = P.stretch_limit[w.limb_body[rows]] * w.reach[rows]
+    room = np.hypot(*(hips - tc.position[rows])[:, [0, 2]].T) < CRAWL_WALK_ON * limit
+    out[groups.body_group[w.limb_body[rows[room]]]] = True
+    return out
+
+
 def crawl_scale(w, scale: np.ndarray) -> np.ndarray:
     """``scale`` ``(B,)`` (Movement's share of the move) capped at ``CRAWL_SCALE`` for crawling bodies.
 
-    One leg in the air at a time, a quadruped cannot keep up with its
-    intent's walking speed and also wait for its sways: it walks at
-    ``CRAWL_SCALE`` of it, eased back to the full speed as the gate gives way
-    (``gate_strength`` 1 gives the cap, 0 none). Movement's margin rule may
-    slow it further while a leg is in the air or waits for support.
+    A crawling body walks at ``CRAWL_SCALE`` of its intent's speed (1.0 now:
+    its short swings keep the pace), eased back to the full speed as the gate
+    gives way (``gate_strength`` 1 gives the cap, 0 none). Movement's margin
+    rule may slow it further while a leg is in the air or waits for support.
     """
     found = crawling(w)
     if found is None:

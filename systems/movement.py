@@ -46,7 +46,7 @@ from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, dot, norm
 from systems.anchoring import turn_geometry
 from systems.base import LocomotionSystem
-from systems.crawl import crawl_scale
+from systems.crawl import crawl_scale, crawl_walk_on
 
 #: Turning in place, the turn over one nominal step may be at most this fraction of the angle between
 #: neighbouring feet (measured on the spider: clean to 100 deg/s, 0.88 of its spacing; crossing from 110).
@@ -293,7 +293,9 @@ class Movement(LocomotionSystem):
         is at this speed. The margin after the move must stay at least half the
         gate's required margin; a body whose queue front the gate refused last
         tick (``TipConstraint.held``) stands still while Gait sways it over the
-        feet that will carry that step. The margin is 1-Lipschitz in the centre of mass,
+        feet that will carry that step (a crawling one whose waiting leg has
+        room walks on at ``CRAWL_HOLD_SCALE`` where the move brings it over,
+        :func:`systems.crawl.crawl_walk_on`). The margin is 1-Lipschitz in the centre of mass,
         and planting a foot never lowers it, so a group whose last measured
         margin, less how far its centre of mass has moved since, exceeds the
         threshold by the length of the move is not measured, as long as none
@@ -347,8 +349,11 @@ class Movement(LocomotionSystem):
         plain = ~waits[g]
         a = np.where(measured[:, None], com, moved)
         bound.remember(w, groups, g[plain], a[plain], m0[plain], moved[plain], m1[plain])
-        # A body whose queue front waits for support stands still while Gait sways it over.
-        t = np.where(waits[g], np.minimum(t, schedule.HOLD_SCALE), t)
+        # A body whose queue front waits for support stands still while Gait sways it over;
+        # a crawling one walks on where its move brings the centre of mass over that support
+        # (``t`` above: the move only as far as the margin without the waiting leg grows or holds).
+        walk_on = crawl_walk_on(w, groups)[g]
+        t = np.where(waits[g], np.minimum(t, np.where(walk_on, schedule.CRAWL_HOLD_SCALE, schedule.HOLD_SCALE)), t)
         scale = np.ones(groups.G)
         scale[g] = t
         return scale[groups.body_group]

@@ -47,15 +47,21 @@ Beyond the thesis (issue 7):
   (``TipConstraint.held``: Movement holds the body, Gait sways it over the
   coming support) and lifts regardless after ``STARVE_STEPS`` nominal steps.
   Gated are support groups of at least ``systems.gait.STATIC_MIN_LIMBS`` limbs,
-  and single four-limbed bodies (``systems.gait.CRAWL``), which crawl.
-- The crawl (four-legged ``stable_lift`` bodies at walking speed; it gives way
-  with the gate's strength): one leg in the air at a time in the order left
-  hind, left fore, right hind, right fore (:mod:`ecs_loco.core.crawl`;
+  and single four-limbed bodies with ``Body.crawl`` (on by default), which crawl.
+- The crawl (four-legged ``stable_lift`` and ``crawl`` bodies at walking speed,
+  not turning hard nor mostly strafing; it gives way with the gate's strength):
+  one leg in the air at a time in the order left hind, left fore, right hind,
+  right fore, read with the direction of travel as forward
+  (:mod:`ecs_loco.core.crawl`, :func:`systems.crawl.travel_sequence`;
   :meth:`Stepping._early_trigger`), so at least three feet always carry the
-  body; the body sways toward the next step's support triangle during the
-  preceding swing (:meth:`Stepping._sway`); Movement slows the body to
-  ``CRAWL_SCALE`` of its intent (:mod:`systems.crawl`); its legs land with the
-  lead of that pace, hind legs farther ahead (:meth:`Stepping._crawl_landing`).
+  body; its swings last ``CRAWL_SWING`` of a step so the crawl keeps its
+  intent's pace at a duty factor of 0.75 or more; the body sways toward the
+  next step's support triangle during the preceding swing
+  (:meth:`Stepping._sway`) and, while the next leg waits for the centre of
+  mass to cross the diagonal of its support, walks on toward it
+  (``systems.crawl.crawl_walk_on``); its legs land with the lead of its pace,
+  hind legs farther ahead (:meth:`Stepping._crawl_landing`); a waiting leg at
+  the end of its reach lifts without waiting longer (``CRAWL_STUCK``).
 - Speed gait (``Body.speed_gait``): :meth:`Stepping._step_duration`.
 """
 
@@ -145,9 +151,13 @@ TURN_TRIGGER_SHARE = 0.5
 CRAWL_STEP = 0.3
 #: In a crawl a hind leg lands this fraction of ``step_size`` farther ahead than its target's lead.
 CRAWL_HIND_LEAD = 0.3
-#: A crawling leg's swing lasts this share of the step duration it would have outside the crawl.
+#: A crawling leg's swing lasts this share of the step duration it would have outside the crawl:
+#: one leg at a time, a crawl must swing faster to keep its intent's pace (at 1.0 the quadrupeds
+#: made 0.53-0.80 of the commanded distance; at 0.5, 0.86-0.91).
 CRAWL_SWING = 0.5
-#: A crawling leg planted this close to its stretch limit (share of it) lifts without waiting for the gate.
+#: A crawling leg planted this close to its stretch limit (share of it) lifts without waiting for the gate:
+#: its body cannot move on to bring the centre of mass over its support, so waiting only burns the
+#: starve time (the crab on the 20° slope lost a second a cycle: 0.53 of the commanded distance).
 CRAWL_STUCK = 0.99
 #: A standing crawling leg's progress counts on (in step durations since it landed) up to this.
 CRAWL_PROGRESS_CAP = 1e3

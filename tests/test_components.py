@@ -65,7 +65,7 @@ BODY_DEFAULTS = {
     "adaptive_steps": True,
     "multi_joint_ik": True,
     "joint_limits": True,
-    "crawl": False,
+    "crawl": True,
 }
 
 

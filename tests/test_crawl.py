@@ -17,7 +17,6 @@ QUADRUPEDS = ["mech_spider", "alien_crab"]
 
 
 def _hills(creature: str, seconds: float | None = None, **params):
-    params = {"crawl": True, **params}
     sc = SCENARIOS["hills"]
     sim = Simulation(sc.terrain(), seed=0)
     body = sim.spawn(creature, x=sc.start[0], z=sc.start[1], heading_deg=sc.start[2])
@@ -107,8 +106,8 @@ def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creatur
 
 
 @pytest.mark.parametrize("creature", QUADRUPEDS)
-def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_without_the_crawl(creature):
-    # Measured over 10 s: MEASURED_DISTANCES.
+def test_a_crawling_quadruped_covers_at_least_seven_tenths_of_the_hill_distance_it_walks_without_the_crawl(creature):
+    # Measured over 10 s: mech_spider 12.2 m, alien_crab 10.2 m; with crawl=False 13.9 m and 14.0 m.
     sim, _, sc, seconds = _hills(creature)
     sim.run(seconds)
     crawl = _distance(sim, sc)
@@ -116,13 +115,12 @@ def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_wi
     sim.run(seconds)
     free = _distance(sim, sc)
     assert free > 12.0
-    assert crawl >= 0.5 * free
+    assert crawl >= 0.7 * free
 
 
 def test_the_crawl_gives_way_at_a_sprint_where_more_than_one_leg_may_be_in_the_air():
     sim = Simulation(Terrain.flat(200.0), record_metrics=False)
     body = sim.spawn("mech_spider", z=-60.0)
-    sim.set_params(body, crawl=True)
     sim.drive(body, forward=1.0, sprint=True)
     sim.run(1.5)
     w = sim.world
@@ -140,7 +138,6 @@ def test_only_four_legged_stable_lift_bodies_crawl_and_a_spider_world_has_no_cra
     sim.step(1)
     assert crawlers(sim.world) is None
     crab = sim.spawn("alien_crab", z=10.0)
-    sim.set_params(crab, crawl=True)
     sim.step(1)
     _, root, seq = crawlers(sim.world)
     assert root.tolist() == sim.body_rows([crab]).tolist()
@@ -151,9 +148,6 @@ def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl()
     sim = Simulation(Terrain.flat(40.0), record_metrics=False)
     body = sim.spawn("mech_spider")
     sim.drive(body, forward=1.0)
-    sim.step(1)
-    assert crawling(sim.world) is None  # opt-in: off by default
-    sim.set_params(body, crawl=True)
     sim.step(1)
     assert crawling(sim.world) is not None and gait.support_groups(sim.world).static.all()
     sim.set_params(body, crawl=False)
@@ -166,7 +160,6 @@ def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl()
 def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_back_crawls_in_its_own_order():
     sim = Simulation(Terrain.flat(40.0), record_metrics=False)
     body = sim.spawn("alien_crab")
-    sim.set_params(body, crawl=True)
     names = [limb.name for limb in sim.limbs(body)]
     for drive in ({"strafe": 1.0}, {"forward": 0.5, "strafe": -0.8}, {"forward": 1.0, "turn": 0.8}):
         sim.drive(body, **drive)

@@ -164,7 +164,7 @@ def test_the_switch_line_names_each_switch_and_its_state():
     state = ft.default_state()
     state["speed_gait"] = False
     line = ft.status_line(state)
-    assert "F1 lift ON" in line and "F2 gait off" in line and line.count("ON") == 4
+    assert "F1 lift ON" in line and "F2 gait off" in line and line.count("ON") == 5
 
 
 @pytest.fixture
@@ -183,14 +183,16 @@ def test_toggling_a_feature_flips_that_body_switch_on_every_creature_and_no_othe
     sim = busy_world.sim
     ids = sim.creatures()
     assert len(ids) == 7
+    default = ft.default_state()  # the library's defaults: every switch on
+    assert all(default.values())
     for switch in ft.SWITCHES:
-        assert busy_world.toggle_feature(switch) is False
+        assert busy_world.toggle_feature(switch) is (not default[switch])
         for c in ids:
             p = sim.params(c)
-            assert not p[switch], (switch, c)
-            assert all(p[s] for s in ft.SWITCHES if s != switch)
-        assert busy_world.toggle_feature(switch) is True
-        assert all(sim.params(c)[switch] for c in ids)
+            assert p[switch] == (not default[switch]), (switch, c)
+            assert all(p[s] == default[s] for s in ft.SWITCHES if s != switch)
+        assert busy_world.toggle_feature(switch) is default[switch]
+        assert all(sim.params(c)[switch] == default[switch] for c in ids)
 
 
 def test_the_thesis_state_holds_for_creatures_spawned_later(level):
