@@ -27,7 +27,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature("stable_lift", "F1", "lift", "stable lift-off",
             ("A leg lifts only if the feet left planted keep the centre of mass inside their",
              "support polygon by a margin; waiting legs queue, longest-waiting first.",
-             "Look: support view (9), amber ticks mark held legs (gated: 7+ legs, not yet 4).")),
+             "Look: support view (9), amber ticks mark held legs (gated: 7+ legs, or 4 with F6).")),
     Feature("speed_gait", "F2", "gait", "speed-aware gait",
             ("Duty factor and step timing follow the speed: a slow walk keeps most feet down,",
              "a sprint (Shift) turns into a trot-like or tripod-like rhythm without legs syncing.",
@@ -47,7 +47,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature("crawl", "F6", "crawl", "quadruped crawl",
             ("Four-legged creatures walk one leg at a time (left hind, left fore, right hind,",
              "right fore), swaying over the three feet that stay down before each lift.",
-             "Look: a mech or crab walking, support view (9); off, two of its legs often swing at once.")),
+             "Look: a mech or crab walking in the support view (9); off, two legs swing at once.")),
 )
 
 #: Behaviours without a switch, and the demo's own visual aids (title, lines).

@@ -54,11 +54,11 @@ def _parse(prog: str, description: str, which: str, names, argv) -> argparse.Nam
     parser.add_argument(which, choices=list(names), action="append", help=f"only these {which[2:]}s")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
-    parser.add_argument("--crawl", action="store_true",
-                        help="switch the quadruped crawl on (Body.crawl, opt-in for now)")
+    parser.add_argument("--no-crawl", action="store_true",
+                        help="switch the quadruped crawl off (Body.crawl): the four-legged gait from before it")
     parser.add_argument("--thesis", action="store_true",
                         help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
-                             "multi-joint IK, joint limits)")
+                             "multi-joint IK, joint limits, crawl)")
     return parser.parse_args(argv)
 
 
@@ -73,7 +73,7 @@ def _header(columns) -> str:
 
 def walk(argv: list[str] | None = None) -> int:
     args = _parse("python -m ecs_loco", __doc__.split("\n\n")[0], "--scenario", SCENARIOS, argv)
-    params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": True} if args.crawl else {})} or None
+    params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": False} if args.no_crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
     scenarios = args.scenario or list(SCENARIOS)
     print(_header(COLUMNS), flush=True)
@@ -111,7 +111,7 @@ def course(argv: list[str] | None = None) -> int:
     from ecs_loco.course import SECTIONS, run_section
 
     args = _parse("python -m ecs_loco course", course.__doc__, "--section", SECTIONS, argv)
-    params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": True} if args.crawl else {})} or None
+    params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": False} if args.no_crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
     sections = args.section or list(SECTIONS)
     print(_header(COURSE_COLUMNS), flush=True)

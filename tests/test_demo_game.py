@@ -252,7 +252,7 @@ def test_bench_for_one_second_writes_its_files(tmp_path):
 # ---------------------------------------------------------------------- issue 7 in the demo
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
 def test_each_f_key_flips_its_body_switch_on_the_creature_and_the_hud_says_so(app, n):
     from pyglet.window import key
 
