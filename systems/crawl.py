@@ -3,7 +3,7 @@
 Not a processor: Stepping decides whose turn it is and sways the body
 (``Stepping._early_trigger``, ``Stepping._sway``), Movement paces a crawling
 body (:func:`crawl_scale`, :func:`crawl_walk_on`). All read the same list of
-crawling groups, cached for the tick. ``Body.crawl`` switches it per body.
+crawling groups. ``Body.crawl`` switches it per body.
 """
 
 from __future__ import annotations
@@ -81,26 +81,22 @@ def crawling(w):
     enough for the stability gate (``gate_strength > 0``, from the speed its
     intent asks) and is not asked to turn (``SupportGroups.static``); ``seq``
     is in crawl order for the way it is asked to go (:func:`travel_sequence`).
-    Cached for the tick (Movement, Gait and Stepping all ask).
     """
     found = crawlers(w)
     if found is None:
         return None
-    cached = getattr(w, "_crawling", None)
-    if cached is not None and cached[0] == (w.generation, w.tick):
-        return cached[1]
+    # Not cached for the tick: a caller between ticks must not leave a stale answer for the
+    # next tick when the intents change (a few numpy calls over the quadrupeds only).
     g, root, seq = found
     P = w.body[Body]
     strength = gate_strength(asked_speed(w, root), P.movement_speed[root] / w.body_weight()[root],
                              P.sprint_multiplier[root], P.speed_gait[root])
     on = P.stable_lift[root] & (strength > 0.0) & support_groups(w).static[g]
-    value = None
     if np.all(on):
-        value = g, root, travel_sequence(w, root, seq), strength
-    elif np.any(on):
-        value = g[on], root[on], travel_sequence(w, root[on], seq[on]), strength[on]
-    w._crawling = ((w.generation, w.tick), value)
-    return value
+        return g, root, travel_sequence(w, root, seq), strength
+    if np.any(on):
+        return g[on], root[on], travel_sequence(w, root[on], seq[on]), strength[on]
+    return None
 
 
 def crawl_walk_on(w, groups) -> np.ndarray:

@@ -92,9 +92,9 @@ class SupportGroups:
     tick: at least ``STATIC_MIN_LIMBS`` limbs (``many``), or a quadruped
     (``quad``: a single body of four limbs) whose ``Body.crawl`` is on and that is
     not asked to turn harder than ``CRAWL_MAX_TURN`` (a crawl's stops would
-    make a turn stutter; a turning quadruped steps as without the gate). Refreshed from the intents once a
-    tick (``tick``), so it is read from the state alone, like everything a
-    snapshot restores.
+    make a turn stutter; a turning quadruped steps as without the gate). Read
+    from the intents whenever asked (``tick``: when last), so it follows from
+    the state alone, like everything a snapshot restores.
     """
 
     generation: int
@@ -120,7 +120,9 @@ def support_groups(w) -> SupportGroups:
     if found is None or found.generation != w.generation:
         found = _build_support_groups(w)
         w._support_groups = found
-    if found.has_quad and found.tick != w.tick:
+    if found.has_quad:
+        # Read from the intents at every call, not once a tick: a caller between ticks
+        # must not leave the next tick a stale answer when the intents change.
         I = w.body[MovementIntent]
         turning = np.abs(I.turn[found.root]) > CRAWL_MAX_TURN
         # Sideways the crawl would sway along the body's short axis (a crab's: twice its path).

@@ -177,3 +177,19 @@ def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_bac
     sim.step(1)
     _, _, seq, _ = crawling(sim.world)
     assert [names[i] for i in seq[0]] == ["L2", "L1", "R2", "R1"]
+
+
+def test_asking_whether_a_body_crawls_between_ticks_does_not_change_the_walk():
+    def walk(ask: bool):
+        sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+        body = sim.spawn("alien_crab")
+        for drive in ({"forward": 1.0}, {"forward": 1.0, "turn": 1.0}, {"strafe": 1.0}, {"forward": -1.0}) * 3:
+            sim.drive(body, **drive)
+            for _ in range(20):
+                sim.step(1)
+                if ask:
+                    crawling(sim.world)
+                    gait.support_groups(sim.world)
+        return sim.world.limb[TipConstraint].position.copy()
+
+    np.testing.assert_array_equal(walk(True), walk(False))
