@@ -16,6 +16,7 @@ from ecs_loco.creatures import THESIS_RULES, reference_creature
 from ecs_loco.simulation import Simulation
 from systems.stepping import (
     ARC_CLEARANCE,
+    CRAWL_SWING,
     RISE_DURATION,
     RISE_FREE,
     SWING_CLEARANCE,
@@ -76,6 +77,8 @@ def test_steps_up_and_down_take_longer_and_never_cut_into_the_ground(creature):
     dur = np.array([s[3] for s in steps])
     rows = np.array([s[0] for s in steps])
     base = w.limb_weight()[rows] / sim.params(c)["step_speed"]
+    if len(spec.limbs) == 4 and sim.params(c)["crawl"]:
+        base = base * CRAWL_SWING  # a crawl (walking straight on, it never stops crawling) swings faster
     factor = dur / base
     # The factor comes from the predicted landing before the foothold search, which now and then
     # moves a landing up or down a riser after the duration was set (1 step in 16 for the spider).
