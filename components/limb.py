@@ -155,8 +155,8 @@ class TipConstraint(Packed):
     the ground. During a step, ``lift_off`` and ``destination`` (3,) are the
     arc's ends (the destination is fixed at lift-off), ``progress`` runs 0 to 1
     over ``duration`` seconds; a planted leg of a crawling quadruped
-    (``Body.crawl``) keeps counting it on while it stands (step durations
-    since it landed), which is how the crawl knows whose turn is next, so a
+    (``Body.crawl``) keeps counting it on while it stands (1 plus the
+    seconds since it landed), which is how the crawl knows whose turn is next, so a
     snapshot restores the crawl's order. ``arc_height`` (m) is the step's lift at mid-step,
     fixed at lift-off: the body's ``step_height``, raised where the ground
     between the ends (a riser, a crest) would cut through the arc.

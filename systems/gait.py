@@ -70,10 +70,12 @@ STATIC_MIN_LIMBS = 7
 #: Quadruped crawl (issue 7, ``Body.crawl``): single bodies of exactly four limbs whose
 #: ``crawl`` switch is on are gated too, and walk a statically stable crawl (systems.crawl,
 #: Stepping._early_trigger/_sway).
-#: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
-#: stops would make the turn stutter (a steering correction, as an autopilot's, is fine). Nor does
+#: A quadruped asked to turn harder than this (|MovementIntent.turn|), or still turning faster than
+#: this share of its turn rate, does not crawl: the crawl's stops would make the turn stutter (a
+#: steering correction, as an autopilot's, is fine). Nor does
 #: one asked to strafe more than to walk forward or back: sideways its sway runs along the body's
-#: short axis (the crab's sway then doubled its path: 10.3 m walked for 5.0 m strafed).
+#: short axis (the crab's sway then doubled its path: 10.3 m walked for 5.0 m strafed). Nor does
+#: one asked to stand: crawling, its feet settled only within 0.3 of a step of their rest.
 CRAWL_MAX_TURN = 0.5
 
 
@@ -124,9 +126,13 @@ def support_groups(w) -> SupportGroups:
         # Read from the intents at every call, not once a tick: a caller between ticks
         # must not leave the next tick a stale answer when the intents change.
         I = w.body[MovementIntent]
-        turning = np.abs(I.turn[found.root]) > CRAWL_MAX_TURN
-        # Sideways the crawl would sway along the body's short axis (a crab's: twice its path).
-        turning |= np.abs(I.strafe[found.root]) > np.abs(I.forward[found.root])
+        root = found.root
+        # Asked to turn hard, or still turning hard (the yaw rate eases out after the intent).
+        turning = (np.abs(I.turn[root]) > CRAWL_MAX_TURN) | (
+            np.abs(w.body[Motion].yaw_rate[root]) > CRAWL_MAX_TURN * np.radians(w.body[Body].turn_rate_deg[root]))
+        # Sideways the crawl would sway along the body's short axis (a crab's: twice its path);
+        # and it is a walk: a quadruped asked to stand settles its feet as without it.
+        turning |= (np.abs(I.strafe[root]) > np.abs(I.forward[root])) | (asked_speed(w, root) <= 0.0)
         found.static = found.many | (found.quad & w.body[Body].crawl[found.root] & ~turning)
         found.tick = w.tick
     return found
@@ -449,16 +455,16 @@ class Gait(LocomotionSystem):
         cap = SWAY_SPEED * P.movement_speed[rows] / w.body_weight()[rows] * w.dt
         step *= np.minimum(1.0, cap / np.maximum(n, 1e-12))[:, None]
         if np.any(crawls):
-            # A crawl slows its body below the intent's speed and its sway may use the rest, but
-            # the body never goes faster over the ground than asked (this tick's move plus the
-            # shift): the shift is shortened to the root t of |move + t shift| = |asked move|.
+            # A walking crawl never goes faster over the ground than its intent asks (this tick's
+            # move plus the sway): the sway is shortened to the root t of |move + t sway| = the
+            # asked speed times dt. A body asked to stand sways as fast as SWAY_SPEED allows.
             a = v * w.dt
-            asked = np.hypot(M.velocity[rows][:, 0], M.velocity[rows][:, 2]) * w.dt
+            asked = asked_speed(w, rows) * w.dt
             bb = np.maximum((step * step).sum(1), 1e-24)
             ab = (a * step).sum(1)
             disc = np.maximum(ab * ab - bb * ((a * a).sum(1) - asked * asked), 0.0)
             t = clamp((np.sqrt(disc) - ab) / bb, 0.0, 1.0)
-            step = np.where(crawls[:, None], step * t[:, None], step)
+            step = np.where((crawls & (asked > 0.0))[:, None], step * t[:, None], step)
         groups = support_groups(w)
         g = groups.body_group[rows]
         root = groups.root[g]

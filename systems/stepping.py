@@ -159,7 +159,7 @@ CRAWL_SWING = 0.5
 #: its body cannot move on to bring the centre of mass over its support, so waiting only burns the
 #: starve time (the crab on the 20° slope lost a second a cycle: 0.53 of the commanded distance).
 CRAWL_STUCK = 0.99
-#: A standing crawling leg's progress counts on (in step durations since it landed) up to this.
+#: A standing crawling leg's progress counts on (1 plus the seconds since it landed) up to this.
 CRAWL_PROGRESS_CAP = 1e3
 #: Above walking speed the step rate grows as speed to this power (1: the thesis's sprint rate).
 RATE_EXPONENT = 0.5
@@ -323,8 +323,10 @@ class Stepping(LocomotionSystem):
             # is read from it (the leg that landed last has the least).
             feet = crawl.seq.ravel()
             stand = feet[tc.planted[feet] & ~landed[feet]]
-            tc.progress[stand] = np.minimum(tc.progress[stand] + w.dt / np.maximum(tc.duration[stand], w.dt),
-                                            CRAWL_PROGRESS_CAP)
+            # In seconds, the same for every leg: counted in each leg's own step duration, legs
+            # of unequal durations overtook each other and the turn flipped between two legs
+            # every tick (a crab resuming its crawl after a turn then never lifted a leg again).
+            tc.progress[stand] = np.minimum(np.maximum(tc.progress[stand], 1.0) + w.dt, CRAWL_PROGRESS_CAP)
         w.lifted = start
         w.landed = landed
         if crawl is not None:
@@ -556,6 +558,11 @@ class Stepping(LocomotionSystem):
         planted = tc.planted[seq]
         n = np.arange(len(g))
         nxt = seq[n, next_in_sequence(planted, tc.progress[seq], dist[seq])]
+        # A leg the gate held last tick keeps its turn: a body whose legs have not stepped in
+        # the crawl yet picks its first by lag, and two legs lagging alike would take the turn
+        # from each other every tick, neither waiting long enough to starve.
+        held = tc.held[seq]
+        nxt = np.where(held.any(axis=1), seq[n, np.argmax(held, axis=1)], nxt)
         down = planted.all(axis=1)
         allowed = np.ones(w.L, bool)
         allowed[seq] = False
@@ -568,10 +575,14 @@ class Stepping(LocomotionSystem):
 
     @staticmethod
     def _crawl_duration(w, crawl: CrawlTurn, b, duration) -> np.ndarray:
-        """``duration`` ``(n,)`` with the steps of crawling bodies (of ``b`` ``(n,)``) shortened to ``CRAWL_SWING``."""
+        """``duration`` ``(n,)`` with the steps of crawling bodies (of ``b`` ``(n,)``) shortened to ``CRAWL_SWING``.
+
+        At least two ticks: a step that lifted and landed in one tick (weightless limbs) would
+        look like a planted foot jumping.
+        """
         mine = np.zeros(w.B, bool)
         mine[crawl.root] = True
-        return np.where(mine[b], np.maximum(CRAWL_SWING * duration, w.dt), duration)
+        return np.where(mine[b], np.maximum(CRAWL_SWING * duration, 2.0 * w.dt), duration)
 
     @staticmethod
     def _crawl_landing(w, crawl: CrawlTurn, idx, b, duration, hip_now, predicted, dest, hit):

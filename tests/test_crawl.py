@@ -107,7 +107,7 @@ def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creatur
 
 @pytest.mark.parametrize("creature", QUADRUPEDS)
 def test_a_crawling_quadruped_covers_at_least_seven_tenths_of_the_hill_distance_it_walks_without_the_crawl(creature):
-    # Measured over 10 s: mech_spider 12.2 m, alien_crab 10.2 m; with crawl=False 13.9 m and 14.0 m.
+    # Measured over 10 s: mech_spider 12.4 m, alien_crab 10.5 m; with crawl=False 13.9 m and 14.0 m.
     sim, _, sc, seconds = _hills(creature)
     sim.run(seconds)
     crawl = _distance(sim, sc)

@@ -36,7 +36,7 @@ def test_the_stability_margin_stays_positive_on_at_least_99_percent_of_hill_tick
 
 @pytest.mark.parametrize("creature", ["mech_spider", "alien_crab"])
 def test_four_legged_creatures_keep_the_margin_positive_on_99_percent_of_hill_ticks(creature):
-    # With the crawl (Body.crawl, on by default): measured 0.995 and 1.0; 0.79 and 0.48 with crawl=False.
+    # With the crawl (Body.crawl, on by default): measured 1.0 and 1.0; 0.79 and 0.48 with crawl=False.
     sim, body = _hills_run(creature)
     m = sim.metrics(body)
     assert m["stable_fraction"] >= 0.99

@@ -31,8 +31,8 @@ HOLD_SCALE = 0.0
 CRAWL_SCALE = 1.0
 #: Share of its speed a crawling body keeps while its next leg waits for the centre of mass to
 #: come over that leg's support (``systems.crawl.crawl_walk_on``; Movement lets it walk on only
-#: where that brings it over). Standing still instead (HOLD_SCALE) left the crab 0.846 of the
-#: commanded distance on flat ground, under the 0.85 asked; walking on at 0.5 gives 0.864.
+#: where that brings it over). Standing still instead (HOLD_SCALE) cost the crab progress on flat
+#: ground while tuning (0.846 of the commanded distance against 0.864).
 CRAWL_HOLD_SCALE = 0.5
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
