@@ -17,8 +17,9 @@ from ecs_loco.core.schedule import gate_strength
 from systems.gait import asked_speed, support_groups
 
 #: A crawling body walks on while its waiting leg is planted at less than this share of its stretch
-#: limit (walking on whatever the stretch cost the mech spider stable ticks on hills while tuning).
-CRAWL_WALK_ON = 0.7
+#: limit (walking on whatever the stretch cost the mech spider stable ticks on hills while tuning;
+#: at 0.7 the crab once stood stuck turning at the course's cliff edge).
+CRAWL_WALK_ON = 0.75
 
 __all__ = ["crawl_pace", "crawl_scale", "crawl_walk_on", "crawlers", "crawling", "gated_share", "travel_sequence"]
 

@@ -70,9 +70,8 @@ STATIC_MIN_LIMBS = 7
 #: Quadruped crawl (issue 7, ``Body.crawl``): single bodies of exactly four limbs whose
 #: ``crawl`` switch is on are gated too, and walk a statically stable crawl (systems.crawl,
 #: Stepping._early_trigger/_sway).
-#: A quadruped asked to turn harder than this (|MovementIntent.turn|), or still turning faster than
-#: this share of its turn rate, does not crawl: the crawl's stops would make the turn stutter (a
-#: steering correction, as an autopilot's, is fine). Nor does
+#: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
+#: stops would make the turn stutter (a steering correction, as an autopilot's, is fine). Nor does
 #: one asked to strafe more than to walk forward or back: sideways its sway runs along the body's
 #: short axis (the crab's sway then doubled its path: 10.3 m walked for 5.0 m strafed). Nor does
 #: one asked to stand: crawling, its feet settled only within 0.3 of a step of their rest.
@@ -127,9 +126,7 @@ def support_groups(w) -> SupportGroups:
         # must not leave the next tick a stale answer when the intents change.
         I = w.body[MovementIntent]
         root = found.root
-        # Asked to turn hard, or still turning hard (the yaw rate eases out after the intent).
-        turning = (np.abs(I.turn[root]) > CRAWL_MAX_TURN) | (
-            np.abs(w.body[Motion].yaw_rate[root]) > CRAWL_MAX_TURN * np.radians(w.body[Body].turn_rate_deg[root]))
+        turning = np.abs(I.turn[root]) > CRAWL_MAX_TURN
         # Sideways the crawl would sway along the body's short axis (a crab's: twice its path);
         # and it is a walk: a quadruped asked to stand settles its feet as without it.
         turning |= (np.abs(I.strafe[root]) > np.abs(I.forward[root])) | (asked_speed(w, root) <= 0.0)
