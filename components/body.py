@@ -53,7 +53,12 @@ class Body(Packed):
     - ``multi_joint_ik`` (bool, True): limbs of five or more joints (or that ask
       for it) are solved by the batched FABRIK solver instead of two-bone plus
       rigid inner joints;
-    - ``joint_limits`` (bool, True): every solver respects the limbs' joint limits.
+    - ``joint_limits`` (bool, True): every solver respects the limbs' joint limits;
+    - ``crawl`` (bool, True): a single body of exactly four limbs (with ``stable_lift``,
+      at walking speed, not turning hard, not mostly strafing) walks a statically stable crawl, one
+      leg in the air at a time in the order left hind, left fore, right hind,
+      right fore relative to its direction of travel (:mod:`systems.crawl`); no
+      effect on other bodies.
 
     ``starting_pattern`` (bool, default True) applies the thesis's initial target
     displacement (Appendix I/II) when the creature is set up.
@@ -80,6 +85,7 @@ class Body(Packed):
     adaptive_steps = Field(dtype=np.bool_, default=True)
     multi_joint_ik = Field(dtype=np.bool_, default=True)
     joint_limits = Field(dtype=np.bool_, default=True)
+    crawl = Field(dtype=np.bool_, default=True)
 
     def __init__(self, *, starting_pattern: bool = True, **params: Any) -> None:
         super().__init__(**params)

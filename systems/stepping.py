@@ -53,15 +53,21 @@ Beyond the thesis (issue 7):
   (``TipConstraint.held``: Movement holds the body, Gait sways it over the
   coming support) and lifts regardless after ``STARVE_STEPS`` nominal steps.
   Gated are support groups of at least ``systems.gait.STATIC_MIN_LIMBS`` limbs,
-  and single four-limbed bodies (``systems.gait.CRAWL``), which crawl.
-- The crawl (four-legged ``stable_lift`` bodies at walking speed; it gives way
-  with the gate's strength): one leg in the air at a time in the order left
-  hind, left fore, right hind, right fore (:mod:`ecs_loco.core.crawl`;
+  and single four-limbed bodies with ``Body.crawl`` (on by default), which crawl.
+- The crawl (four-legged ``stable_lift`` and ``crawl`` bodies at walking speed,
+  not turning hard nor mostly strafing; it gives way with the gate's strength):
+  one leg in the air at a time in the order left hind, left fore, right hind,
+  right fore, read with the direction of travel as forward
+  (:mod:`ecs_loco.core.crawl`, :func:`systems.crawl.travel_sequence`;
   :meth:`Stepping._early_trigger`), so at least three feet always carry the
-  body; the body sways toward the next step's support triangle during the
-  preceding swing (:meth:`Stepping._sway`); Movement slows the body to
-  ``CRAWL_SCALE`` of its intent (:mod:`systems.crawl`); its legs land with the
-  lead of that pace, hind legs farther ahead (:meth:`Stepping._crawl_landing`).
+  body; its swings last ``CRAWL_SWING`` of a step so the crawl keeps its
+  intent's pace at a duty factor of 0.75 or more; the body sways toward the
+  next step's support triangle during the preceding swing
+  (:meth:`Stepping._sway`) and, while the next leg waits for the centre of
+  mass to cross the diagonal of its support, walks on toward it
+  (``systems.crawl.crawl_walk_on``); its legs land with the lead of its pace,
+  hind legs farther ahead (:meth:`Stepping._crawl_landing`); a waiting leg at
+  the end of its reach lifts without waiting longer (``CRAWL_STUCK``).
 - Speed gait (``Body.speed_gait``): :meth:`Stepping._step_duration`.
 """
 
@@ -160,10 +166,18 @@ TURN_TRIGGER_SPACING = 0.1
 #: ...where the turn is at least this share of the foot's motion.
 TURN_TRIGGER_SHARE = 0.5
 #: In a crawl the leg whose turn it is wants to step once this fraction of ``step_size`` from its target.
-CRAWL_STEP = 0.5
+CRAWL_STEP = 0.3
 #: In a crawl a hind leg lands this fraction of ``step_size`` farther ahead than its target's lead.
-CRAWL_HIND_LEAD = 0.5
-#: A standing crawling leg's progress counts on (in step durations since it landed) up to this.
+CRAWL_HIND_LEAD = 0.3
+#: A crawling leg's swing lasts this share of the step duration it would have outside the crawl:
+#: one leg at a time, a crawl must swing faster to keep its intent's pace (at 1.0 the quadrupeds
+#: made 0.53-0.80 of the commanded distance; at 0.5, 0.86-0.91).
+CRAWL_SWING = 0.5
+#: A crawling leg planted this close to its stretch limit (share of it) lifts without waiting for the gate:
+#: its body cannot move on to bring the centre of mass over its support, so waiting only burns the
+#: starve time (the crab on the 20° slope lost a second a cycle: 0.53 of the commanded distance).
+CRAWL_STUCK = 0.99
+#: A standing crawling leg's progress counts on (1 plus the seconds since it landed) up to this.
 CRAWL_PROGRESS_CAP = 1e3
 #: Above walking speed the step rate grows as speed to this power (1: the thesis's sprint rate).
 RATE_EXPONENT = 0.5
@@ -244,6 +258,8 @@ class Stepping(LocomotionSystem):
         if len(idx):
             b = lb[idx]
             duration = self._step_duration(w, idx, b)
+            if crawl is not None:
+                duration = self._crawl_duration(w, crawl, b, duration)
             adapt = P.adaptive_steps[b]
             hip, hip_now, predicted, dest, hit = self._landing(w, idx, b, duration, hips)
             if crawl is not None:
@@ -285,7 +301,15 @@ class Stepping(LocomotionSystem):
         w.shift_goal = None
         tc.held[:] = False
         if np.any(start & queued):
-            start = self._stability_gate(w, start, planted, claim, idx, duration, dest, nominal)
+            stuck = None
+            if crawl is not None:
+                # A crawling leg held at the end of its reach stops its body (Movement may not
+                # stretch it further), so no sway can bring the centre of mass over its support:
+                # waiting would only burn the starve time, it lifts now.
+                stuck = np.zeros(w.L, bool)
+                feet = crawl.seq.ravel()
+                stuck[feet] = hip_dist[feet] >= CRAWL_STUCK * P.stretch_limit[lb[feet]] * w.reach[feet]
+            start = self._stability_gate(w, start, planted, claim, idx, duration, dest, nominal, stuck)
         # Seconds each limb has wanted to step and been held (the queue's seniority).
         tc.waiting[:] = np.where(want & ~start, tc.waiting + w.dt, 0.0)
         if np.any(start):
@@ -313,8 +337,10 @@ class Stepping(LocomotionSystem):
             # is read from it (the leg that landed last has the least).
             feet = crawl.seq.ravel()
             stand = feet[tc.planted[feet] & ~landed[feet]]
-            tc.progress[stand] = np.minimum(tc.progress[stand] + w.dt / np.maximum(tc.duration[stand], w.dt),
-                                            CRAWL_PROGRESS_CAP)
+            # In seconds, the same for every leg: counted in each leg's own step duration, legs
+            # of unequal durations overtook each other and the turn flipped between two legs
+            # every tick (a crab resuming its crawl after a turn then never lifted a leg again).
+            tc.progress[stand] = np.minimum(np.maximum(tc.progress[stand], 1.0) + w.dt, CRAWL_PROGRESS_CAP)
         w.lifted = start
         w.landed = landed
         if crawl is not None:
@@ -417,7 +443,7 @@ class Stepping(LocomotionSystem):
         return np.maximum(np.where(follows, base / rate, today), w.dt)
 
     @staticmethod
-    def _stability_gate(w, start, planted, claim, idx, duration, dest, nominal) -> np.ndarray:
+    def _stability_gate(w, start, planted, claim, idx, duration, dest, nominal, stuck=None) -> np.ndarray:
         """``start`` ``(L,)`` less the lifts the feet left planted could not support, and those queued behind them.
 
         For each limb about to lift in a ``stable_lift`` body, the feet of its
@@ -434,7 +460,8 @@ class Stepping(LocomotionSystem):
         front of each group's refused queue asks Gait to shift the body over the
         feet that will carry it (``w.shift_goal``). A limb held for
         ``STARVE_STEPS`` nominal step durations lifts regardless: a body that
-        cannot be shifted far enough must still walk.
+        cannot be shifted far enough must still walk; so does a limb marked
+        ``stuck`` ``(L,)`` (a crawling leg at the end of its reach).
         """
         P, M = w.body[Body], w.body[Motion]
         lb = w.limb_body
@@ -449,6 +476,8 @@ class Stepping(LocomotionSystem):
         )
         g = groups.body_group[b]
         gated = (strength > 0.0) & (tc.waiting[rows] < STARVE_STEPS * nominal[rows])
+        if stuck is not None:
+            gated &= ~stuck[rows]
         if not np.any(gated):
             return start
         # In claim order within each group: each lift is measured with the lifts
@@ -533,6 +562,11 @@ class Stepping(LocomotionSystem):
         planted = tc.planted[seq]
         n = np.arange(len(g))
         nxt = seq[n, next_in_sequence(planted, tc.progress[seq], dist[seq])]
+        # A leg the gate held last tick keeps its turn: a body whose legs have not stepped in
+        # the crawl yet picks its first by lag, and two legs lagging alike would take the turn
+        # from each other every tick, neither waiting long enough to starve.
+        held = tc.held[seq]
+        nxt = np.where(held.any(axis=1), seq[n, np.argmax(held, axis=1)], nxt)
         down = planted.all(axis=1)
         allowed = np.ones(w.L, bool)
         allowed[seq] = False
@@ -542,6 +576,17 @@ class Stepping(LocomotionSystem):
         early = np.zeros(w.L, bool)
         early[nxt] = (dist[nxt] > CRAWL_STEP * step_size[nxt]) | trigger[seq].any(axis=1)
         return CrawlTurn(g, root, seq, nxt, down, strength, allowed, early)
+
+    @staticmethod
+    def _crawl_duration(w, crawl: CrawlTurn, b, duration) -> np.ndarray:
+        """``duration`` ``(n,)`` with the steps of crawling bodies (of ``b`` ``(n,)``) shortened to ``CRAWL_SWING``.
+
+        At least two ticks: a step that lifted and landed in one tick (weightless limbs) would
+        look like a planted foot jumping.
+        """
+        mine = np.zeros(w.B, bool)
+        mine[crawl.root] = True
+        return np.where(mine[b], np.maximum(CRAWL_SWING * duration, 2.0 * w.dt), duration)
 
     @staticmethod
     def _crawl_landing(w, crawl: CrawlTurn, idx, b, duration, hip_now, predicted, dest, hit):

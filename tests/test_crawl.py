@@ -11,15 +11,9 @@ from ecs_loco.core.crawl import CRAWL_ORDER, crawl_sequence, lean_goal, next_in_
 from ecs_loco.core.support import support_margin
 from ecs_loco.scenarios import SCENARIOS
 from systems import gait
-from systems.crawl import crawlers
+from systems.crawl import crawlers, crawling
 
 QUADRUPEDS = ["mech_spider", "alien_crab"]
-
-
-@pytest.fixture(autouse=True)
-def crawl_on(monkeypatch):
-    """The crawl is behind ``systems.gait.CRAWL`` (off by default); these tests switch it on."""
-    monkeypatch.setattr(gait, "CRAWL", True)
 
 
 def _hills(creature: str, seconds: float | None = None, **params):
@@ -112,19 +106,16 @@ def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creatur
 
 
 @pytest.mark.parametrize("creature", QUADRUPEDS)
-def test_a_crawling_quadruped_covers_at_least_half_the_hill_distance_it_walks_without_the_crawl(
-    creature, monkeypatch
-):
-    # Measured over 10 s: mech_spider 9.8 m, alien_crab 9.5 m; without the crawl 13.9 m and 14.0 m.
+def test_a_crawling_quadruped_covers_at_least_seven_tenths_of_the_hill_distance_it_walks_without_the_crawl(creature):
+    # Measured over 10 s: mech_spider 12.4 m, alien_crab 10.5 m; with crawl=False 13.9 m and 14.0 m.
     sim, _, sc, seconds = _hills(creature)
     sim.run(seconds)
     crawl = _distance(sim, sc)
-    monkeypatch.setattr(gait, "CRAWL", False)
-    sim, _, sc, seconds = _hills(creature)
+    sim, _, sc, seconds = _hills(creature, crawl=False)
     sim.run(seconds)
     free = _distance(sim, sc)
     assert free > 12.0
-    assert crawl >= 0.5 * free
+    assert crawl >= 0.7 * free
 
 
 def test_the_crawl_gives_way_at_a_sprint_where_more_than_one_leg_may_be_in_the_air():
@@ -153,10 +144,52 @@ def test_only_four_legged_stable_lift_bodies_crawl_and_a_spider_world_has_no_cra
     assert seq.shape == (1, 4)
 
 
-def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_has_no_crawlers(monkeypatch):
-    monkeypatch.setattr(gait, "CRAWL", False)
+def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl():
     sim = Simulation(Terrain.flat(40.0), record_metrics=False)
-    sim.spawn("mech_spider")
+    body = sim.spawn("mech_spider")
+    sim.drive(body, forward=1.0)
     sim.step(1)
-    assert crawlers(sim.world) is None
+    assert crawling(sim.world) is not None and gait.support_groups(sim.world).static.all()
+    sim.set_params(body, crawl=False)
+    assert not sim.params(body)["crawl"]
+    sim.step(1)
+    assert crawling(sim.world) is None
     assert not gait.support_groups(sim.world).static.any()
+
+
+def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_back_crawls_in_its_own_order():
+    sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    body = sim.spawn("alien_crab")
+    names = [limb.name for limb in sim.limbs(body)]
+    for drive in ({"strafe": 1.0}, {"forward": 0.5, "strafe": -0.8}, {"forward": 1.0, "turn": 0.8}):
+        sim.drive(body, **drive)
+        sim.step(1)
+        assert crawling(sim.world) is None, drive
+    sim.drive(body, forward=0.6, strafe=0.5)
+    sim.step(1)
+    assert crawling(sim.world) is not None
+    # Walking backward the hind legs lead: the order turns round with the direction of travel.
+    sim.drive(body, forward=-1.0)
+    sim.step(1)
+    _, _, seq, _ = crawling(sim.world)
+    assert [names[i] for i in seq[0]] == ["R1", "R2", "L1", "L2"]
+    sim.drive(body, forward=1.0)
+    sim.step(1)
+    _, _, seq, _ = crawling(sim.world)
+    assert [names[i] for i in seq[0]] == ["L2", "L1", "R2", "R1"]
+
+
+def test_asking_whether_a_body_crawls_between_ticks_does_not_change_the_walk():
+    def walk(ask: bool):
+        sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+        body = sim.spawn("alien_crab")
+        for drive in ({"forward": 1.0}, {"forward": 1.0, "turn": 1.0}, {"strafe": 1.0}, {"forward": -1.0}) * 3:
+            sim.drive(body, **drive)
+            for _ in range(20):
+                sim.step(1)
+                if ask:
+                    crawling(sim.world)
+                    gait.support_groups(sim.world)
+        return sim.world.limb[TipConstraint].position.copy()
+
+    np.testing.assert_array_equal(walk(True), walk(False))
