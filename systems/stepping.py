@@ -308,7 +308,8 @@ class Stepping(LocomotionSystem):
                 # waiting would only burn the starve time, it lifts now.
                 stuck = np.zeros(w.L, bool)
                 feet = crawl.seq.ravel()
-                stuck[feet] = hip_dist[feet] >= CRAWL_STUCK * P.stretch_limit[lb[feet]] * w.reach[feet]
+                hip_dist = distance(hips[feet], tc.position[feet])
+                stuck[feet] = hip_dist >= CRAWL_STUCK * P.stretch_limit[lb[feet]] * w.reach[feet]
             start = self._stability_gate(w, start, planted, claim, idx, duration, dest, nominal, stuck)
         # Seconds each limb has wanted to step and been held (the queue's seniority).
         tc.waiting[:] = np.where(want & ~start, tc.waiting + w.dt, 0.0)
