@@ -72,8 +72,9 @@ STATIC_MIN_LIMBS = 7
 #: Stepping._early_trigger/_sway).
 #: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
 #: stops would make the turn stutter (a steering correction, as an autopilot's, is fine). Nor does
-#: one asked to strafe more than to walk forward or back: sideways its sway runs along the body's
-#: short axis (the crab's sway then doubled its path: 10.3 m walked for 5.0 m strafed). Nor does
+#: one asked to strafe as much as or more than to walk forward or back: sideways its sway runs along
+#: the body's short axis (the crab's sway then doubled its path: 10.3 m walked for 5.0 m strafed),
+#: and walking diagonally the mech spider's crawl crossed legs (4 ticks of 360 back and right). Nor does
 #: one asked to stand: crawling, its feet settled only within 0.3 of a step of their rest.
 CRAWL_MAX_TURN = 0.5
 
@@ -129,7 +130,7 @@ def support_groups(w) -> SupportGroups:
         turning = np.abs(I.turn[root]) > CRAWL_MAX_TURN
         # Sideways the crawl would sway along the body's short axis (a crab's: twice its path);
         # and it is a walk: a quadruped asked to stand settles its feet as without it.
-        turning |= (np.abs(I.strafe[root]) > np.abs(I.forward[root])) | (asked_speed(w, root) <= 0.0)
+        turning |= (np.abs(I.strafe[root]) >= np.abs(I.forward[root])) | (asked_speed(w, root) <= 0.0)
         found.static = found.many | (found.quad & w.body[Body].crawl[found.root] & ~turning)
         found.tick = w.tick
     return found
