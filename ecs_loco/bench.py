@@ -376,8 +376,10 @@ def plot(out: dict, path: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.2), dpi=90)
-    series = [("procedural (7 systems)", out["results"], "o-", "tick_ms_median"),
+    kernels = out.get("kernels", "numpy")
+    series = [(f"procedural (7 systems, {kernels} kernels)", out["results"], "o-", "tick_ms_median"),
               ("procedural, CPU time", out["results"], ".:", "cpu_ms_median"),
+              ("procedural, numpy kernels", out.get("numpy_kernels") or [], "D", "tick_ms_median"),
               ("keyframe baseline", out.get("keyframe") or [], "s--", "tick_ms_median"),
               ("naive per-leg (benchmarks/naive.py)", out.get("naive") or [], "^-.", "tick_ms_median")]
     for label, rows, style, key in series:
