@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.jit.reach import within_fraction
 
 
 @kernel
@@ -30,35 +29,12 @@ def led_targets(base, lead, hips, radius):
     x = np.empty(n)
     z = np.empty(n)
     for i in range(n):
-        # max_fraction_within(base, base + lead, hips, radius), as ecs_loco.core.jit.reach.within_into
-        e0, e1, e2 = base[i, 0] - hips[i, 0], base[i, 1] - hips[i, 1], base[i, 2] - hips[i, 2]
-        f0 = (base[i, 0] + lead[i, 0]) - base[i, 0]
-        f1 = (base[i, 1] + lead[i, 1]) - base[i, 1]
-        f2 = (base[i, 2] + lead[i, 2]) - base[i, 2]
-        r2 = radius[i] * radius[i]
-        g0, g1, g2 = e0 + f0, e1 + f1, e2 + f2
-        ee = (e0 * e0 + e1 * e1) + e2 * e2
-        gg = (g0 * g0 + g1 * g1) + g2 * g2
-        if ee - r2 <= 0.0 and gg - r2 <= 0.0:
-            k = 1.0
-        else:
-            a = (f0 * f0 + f1 * f1) + f2 * f2
-            b = 2.0 * ((e0 * f0 + e1 * f1) + e2 * f2)
-            c = ee - r2
-            disc = b * b - (4.0 * a) * c
-            disc = disc if disc > 0.0 else 0.0
-            t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
-            if a > 1e-18:
-                t = t_exit if t_exit > 0.0 else 0.0
-                t_inside = t if t < 1.0 else 1.0
-            else:
-                t_inside = 1.0
-            if gg - r2 <= 0.0:
-                t_inside = 1.0
-            if c <= 0.0:
-                k = t_inside
-            else:
-                k = 1.0 if b < 0.0 else 0.0
+        # max_fraction_within(base, base + lead, hips, radius): the move is (base + lead) - base.
+        k = within_fraction(
+            base[i, 0] - hips[i, 0], base[i, 1] - hips[i, 1], base[i, 2] - hips[i, 2],
+            (base[i, 0] + lead[i, 0]) - base[i, 0], (base[i, 1] + lead[i, 1]) - base[i, 1],
+            (base[i, 2] + lead[i, 2]) - base[i, 2], radius[i] * radius[i],
+        )
         x[i] = base[i, 0] + k * lead[i, 0]
         z[i] = base[i, 2] + k * lead[i, 2]
     return x, z

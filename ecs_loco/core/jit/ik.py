@@ -13,7 +13,10 @@ import math
 
 import numpy as np
 
+from ecs_loco.core.jit._numba import dot3 as _dot
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.jit._numba import maximum as _max
+from ecs_loco.core.jit._numba import minimum as _min
 
 # The numpy module's thresholds (kept equal by tests/test_jit.py).
 _SIN2_PARALLEL = 1e-10
@@ -22,21 +25,6 @@ _FLOOR_L12 = 1e-150
 _ANTIPARALLEL2 = 1e-12
 _HINT_MIN_ARM2 = 1e-3
 _HALF_TURN2 = 1e-30
-
-
-@kernel
-def _max(x, y):
-    return x if x > y else y
-
-
-@kernel
-def _min(x, y):
-    return x if x < y else y
-
-
-@kernel
-def _dot(a0, a1, a2, b0, b1, b2):
-    return (a0 * b0 + a1 * b1) + a2 * b2
 
 
 @kernel

@@ -9,22 +9,10 @@ from __future__ import annotations
 
 import math
 
+from ecs_loco.core.jit._numba import dot3 as _dot
 from ecs_loco.core.jit._numba import kernel
-
-
-@kernel
-def _max(x, y):
-    return x if x > y else y
-
-
-@kernel
-def _min(x, y):
-    return x if x < y else y
-
-
-@kernel
-def _dot(a0, a1, a2, b0, b1, b2):
-    return (a0 * b0 + a1 * b1) + a2 * b2
+from ecs_loco.core.jit._numba import maximum as _max
+from ecs_loco.core.jit._numba import minimum as _min
 
 
 @kernel
@@ -66,27 +54,31 @@ def annulus_into(h0, h1, p, r_min, r_max, out):
 
 
 @kernel
+def within_fraction(e0, e1, e2, f0, f1, f2, r2):
+    """``max_fraction_within`` of one hip ``e`` from its foot moving by ``f``, squared radius ``r2``."""
+    g0, g1, g2 = e0 + f0, e1 + f1, e2 + f2
+    ee = _dot(e0, e1, e2, e0, e1, e2)
+    gg = _dot(g0, g1, g2, g0, g1, g2)
+    if ee - r2 <= 0.0 and gg - r2 <= 0.0:
+        return 1.0
+    a = _dot(f0, f1, f2, f0, f1, f2)
+    b = 2.0 * _dot(e0, e1, e2, f0, f1, f2)
+    c = ee - r2
+    disc = _max(b * b - (4.0 * a) * c, 0.0)
+    t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
+    t_inside = _min(_max(t_exit, 0.0), 1.0) if a > 1e-18 else 1.0
+    if gg - r2 <= 0.0:
+        t_inside = 1.0
+    if c <= 0.0:
+        return t_inside
+    return 1.0 if b < 0.0 else 0.0
+
+
+@kernel
 def within_into(h0, h1, p, radius, out):
     """``max_fraction_within`` of ``(n, 3)`` rows and ``(n,)`` radii into ``out`` ``(n,)``."""
     for i in range(out.shape[0]):
-        e0, e1, e2 = h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2]
-        f0, f1, f2 = h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2]
-        r2 = radius[i] * radius[i]
-        g0, g1, g2 = e0 + f0, e1 + f1, e2 + f2
-        ee = _dot(e0, e1, e2, e0, e1, e2)
-        gg = _dot(g0, g1, g2, g0, g1, g2)
-        if ee - r2 <= 0.0 and gg - r2 <= 0.0:
-            out[i] = 1.0
-            continue
-        a = _dot(f0, f1, f2, f0, f1, f2)
-        b = 2.0 * _dot(e0, e1, e2, f0, f1, f2)
-        c = ee - r2
-        disc = _max(b * b - (4.0 * a) * c, 0.0)
-        t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
-        t_inside = _min(_max(t_exit, 0.0), 1.0) if a > 1e-18 else 1.0
-        if gg - r2 <= 0.0:
-            t_inside = 1.0
-        if c <= 0.0:
-            out[i] = t_inside
-        else:
-            out[i] = 1.0 if b < 0.0 else 0.0
+        out[i] = within_fraction(
+            h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2],
+            h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2], radius[i] * radius[i],
+        )

@@ -12,21 +12,13 @@ import math
 import numpy as np
 
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.jit._numba import maximum as _max
+from ecs_loco.core.jit._numba import minimum as _min
 
 # The numpy module's constants (kept equal by tests/test_jit.py).
 REL_EPS = 1e-11
 _BIG = 2.0**900
 _FLOOR = 2.0**-500
-
-
-@kernel
-def _max(x, y):
-    return x if x > y else y
-
-
-@kernel
-def _min(x, y):
-    return x if x < y else y
 
 
 @kernel
