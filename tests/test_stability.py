@@ -9,20 +9,13 @@ from components import Body, TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
 from ecs_loco.creatures import THESIS_RULES
-from ecs_loco.scenarios import SCENARIOS
+from ecs_loco.scenarios import run_scenario
 from systems import gait
 from systems.gait import group_com, support_groups
 
 
 def _hills_run(creature: str, **params):
-    sc = SCENARIOS["hills"]
-    sim = Simulation(sc.terrain(), seed=0)
-    body = sim.spawn(creature, x=sc.start[0], z=sc.start[1], heading_deg=sc.start[2])
-    if params:
-        sim.set_params(body, **params)
-    sim.drive(body, **sc.drive)
-    sim.run(sc.seconds)
-    return sim, body
+    return run_scenario(creature, "hills", params=params)
 
 
 @pytest.mark.parametrize("creature", ["spider", "centipede"])
