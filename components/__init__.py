@@ -17,14 +17,14 @@ Frames: *world* is right-handed, +Y up, metres; *body frame* has +Z forward,
 +Y up and the creature's right at -X.
 """
 
-from components.autopilot import Autopilot
-from components.body import Body, Motion, MovementIntent, Transform
-from components.collider import Colliders
-from components.joint_limits import JointLimits
-from components.keyframe import KeyframeAnimation
-from components.limb import Limb, Target, TipConstraint
-from components.sections import Follow
-from components.weight import AwarenessCircle, Weight
+from ecs_loco.components.autopilot import Autopilot
+from ecs_loco.components.body import Body, Motion, MovementIntent, Transform
+from ecs_loco.components.collider import Colliders
+from ecs_loco.components.joint_limits import JointLimits
+from ecs_loco.components.keyframe import KeyframeAnimation
+from ecs_loco.components.limb import Limb, Target, TipConstraint
+from ecs_loco.components.sections import Follow
+from ecs_loco.components.weight import AwarenessCircle, Weight
 
 __all__ = [
     "Autopilot",

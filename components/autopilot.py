@@ -12,7 +12,7 @@ from ecs_loco.core.columns import Field, Packed, finite_in_range
 class Autopilot(Packed):
     """Drive this body along ``waypoints`` through its MovementIntent (the player's input).
 
-    Put it on a creature's head body; the optional :class:`systems.autopilot.AutopilotSystem`
+    Put it on a creature's head body; the optional :class:`ecs_loco.systems.autopilot.AutopilotSystem`
     writes the intent every tick, so the creature walks with the same rules
     as under a player's hand (blocked arcs, reach limits, weights).
 

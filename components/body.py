@@ -57,7 +57,7 @@ class Body(Packed):
     - ``crawl`` (bool, True): a single body of exactly four limbs (with ``stable_lift``,
       at walking speed, not turning hard, not mostly strafing) walks a statically stable crawl, one
       leg in the air at a time in the order left hind, left fore, right hind,
-      right fore relative to its direction of travel (:mod:`systems.crawl`); no
+      right fore relative to its direction of travel (:mod:`ecs_loco.systems.crawl`); no
       effect on other bodies.
 
     ``starting_pattern`` (bool, default True) applies the thesis's initial target

@@ -4,7 +4,7 @@ The thesis's three options: ``"none"``, ``"box"`` (one oriented box around
 the body) and ``"capsules"`` (one capsule per limb segment, radius = segment
 length / 8). Put a :class:`Colliders` on a body entity (a procedural
 creature's section) or on a keyframe entity; the
-:class:`systems.colliders.ColliderUpdate` system rewrites the world-frame
+:class:`ecs_loco.systems.colliders.ColliderUpdate` system rewrites the world-frame
 fields after every tick, batched over all colliders.
 """
 

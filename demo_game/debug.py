@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Target, TipConstraint, Transform, Weight
-from components.weight import ARC_SAMPLES
+from ecs_loco.components import AwarenessCircle, Body, Target, TipConstraint, Transform, Weight
+from ecs_loco.components.weight import ARC_SAMPLES
 from demo_game.instances import sphere_rows
 from ecs_loco.core.support import support_margin
 

@@ -68,7 +68,7 @@ def thesis_state() -> dict[str, bool]:
 
 def default_state() -> dict[str, bool]:
     """The library's defaults (``components.Body``): every switch on."""
-    from components import Body
+    from ecs_loco.components import Body
 
     return {s: bool(Body._fields[s].default) for s in SWITCHES}
 

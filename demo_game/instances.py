@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from components import KeyframeAnimation, TipConstraint, Transform
+from ecs_loco.components import KeyframeAnimation, TipConstraint, Transform
 from demo_game.transforms import orthonormal_frames
 from ecs_loco.core.frames import yaw_rotation
 
@@ -178,7 +178,7 @@ def _leg_radii(rest_joints: np.ndarray, counts: np.ndarray, hip_radius: np.ndarr
 
 
 class CreaturePlan:
-    """Index arrays from a :class:`~systems.resources.LocomotionWorld`'s rows to drawn parts.
+    """Index arrays from a :class:`~ecs_loco.systems.resources.LocomotionWorld`'s rows to drawn parts.
 
     ``spec_of(head_entity)`` returns the :class:`~ecs_loco.creatures.CreatureSpec`
     of a procedural head or a keyframe entity (``Simulation.spec``).

@@ -203,7 +203,7 @@ def procedural_matrices(sim, spec, bodies) -> np.ndarray:
     batched solve for all of them: the legs' bones follow their solved
     joints, the rest of the skeleton rides on the body.
     """
-    from components import Transform
+    from ecs_loco.components import Transform
 
     world = sim.world
     brow = sim.body_rows(list(bodies))
@@ -221,7 +221,7 @@ def procedural_matrices(sim, spec, bodies) -> np.ndarray:
 
 def clip_matrices(sim, spec, ids, clip: str) -> np.ndarray:
     """World joint matrices ``(C, N, 4, 4)`` of keyframe creatures (ids from ``sim.spawn_animated``) playing ``clip``."""
-    from components import KeyframeAnimation, Transform
+    from ecs_loco.components import KeyframeAnimation, Transform
 
     world = sim.world
     rows = sim.animated_rows(list(ids))
@@ -324,7 +324,7 @@ class ModelShowcase:
 
     def tick(self, n: int = 1) -> None:
         """Advance ``n`` ticks; the clip's playback rate follows the procedural copy's pace."""
-        from components import KeyframeAnimation
+        from ecs_loco.components import KeyframeAnimation
 
         for _ in range(int(n)):
             before = self.sim.pose(self.proc).body_position

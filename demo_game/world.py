@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from components import MovementIntent, Transform
+from ecs_loco.components import MovementIntent, Transform
 from demo_game import features as ft
 from demo_game.dust import FootstepDust
 from demo_game.instances import CreaturePlan

@@ -28,7 +28,7 @@ from typing import Any
 import esper
 import numpy as np
 
-from components import Body, Limb, Target, TipConstraint, Transform
+from ecs_loco.components import Body, Limb, Target, TipConstraint, Transform
 
 
 def _vector3(name: str, value: Any) -> np.ndarray:

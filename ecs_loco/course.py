@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from components.limb import mid_index
+from ecs_loco.components.limb import mid_index
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import REFERENCE_CREATURES, CreatureSpec, reference_creature
 from ecs_loco.metrics import METRIC_KEYS

@@ -73,7 +73,7 @@ class LimbSpec:
 
     def joint_limits(self):
         """The :class:`components.JointLimits` this limb gets when spawned, or None."""
-        from components.joint_limits import JointLimits
+        from ecs_loco.components.joint_limits import JointLimits
 
         if isinstance(self.limits, str) and self.limits == "default":
             return JointLimits.defaults_for(self.rest_joints)
@@ -169,7 +169,7 @@ class CreatureSpec:
 
 
 def _check_limits(where: str, limb: LimbSpec, joints: int) -> None:
-    from components.joint_limits import JointLimits
+    from ecs_loco.components.joint_limits import JointLimits
 
     lim = limb.limits
     if lim is None or (isinstance(lim, str) and lim == "default"):

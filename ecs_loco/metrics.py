@@ -24,10 +24,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
+from ecs_loco.components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
-from systems.resources import MIN_WEIGHT, LocomotionWorld
+from ecs_loco.systems.resources import MIN_WEIGHT, LocomotionWorld
 
 METRIC_KEYS = (
     "foot_skate_max_m",

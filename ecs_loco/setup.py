@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import esper
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Follow,
@@ -32,7 +32,7 @@ from components import (
     Transform,
     Weight,
 )
-from components.limb import _default_hint, mid_index
+from ecs_loco.components.limb import _default_hint, mid_index
 from ecs_loco.core.footing import foothold
 from ecs_loco.core.frames import body_rotation, yaw_rotation
 from ecs_loco.core.gait import pair_tilt, starting_displacement

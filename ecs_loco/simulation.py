@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 import esper
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     Body,
     KeyframeAnimation,
     Limb,
@@ -41,9 +41,9 @@ from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.setup import SpawnedCreature, _finite, spawn_creature
-from systems.keyframe_playback import pose_at
-from systems.order import install
-from systems.resources import LocomotionWorld
+from ecs_loco.systems.keyframe_playback import pose_at
+from ecs_loco.systems.order import install
+from ecs_loco.systems.resources import LocomotionWorld
 
 _world_ids = itertools.count()
 #: Creature ids are unique across every Simulation of the process (not esper entity ids,
@@ -381,7 +381,7 @@ class Simulation:
     def add_system(self, system, priority: int) -> None:
         """Add your own esper Processor to this simulation's world at ``priority``.
 
-        Use :func:`systems.priority_between` to place it between two of ours.
+        Use :func:`ecs_loco.systems.priority_between` to place it between two of ours.
         Raises TypeError for a non-Processor or a non-integer priority.
         """
         if not isinstance(system, esper.Processor):
@@ -394,7 +394,7 @@ class Simulation:
     def on_footstep(self, callback: Callable[[list[Footstep]], Any]) -> None:
         """Call ``callback(footsteps)`` once per tick with landings, a list of :class:`Footstep`.
 
-        Fed by the ``"footstep"`` event of :class:`systems.footsteps.Footsteps`;
+        Fed by the ``"footstep"`` event of :class:`ecs_loco.systems.footsteps.Footsteps`;
         ticks without a landing call nothing. The simulation holds the callback
         (strongly) until :meth:`off_footstep`; adding it twice calls it twice.
         TypeError when ``callback`` is not callable.
@@ -628,8 +628,8 @@ class Simulation:
 
     def _ensure_autopilot(self) -> None:
         if self._autopilot is None:
-            from systems.autopilot import AutopilotSystem
-            from systems.order import AUTOPILOT_PRIORITY
+            from ecs_loco.systems.autopilot import AutopilotSystem
+            from ecs_loco.systems.order import AUTOPILOT_PRIORITY
 
             self._autopilot = AutopilotSystem(self.world)
             with self._active():
@@ -657,7 +657,7 @@ class Simulation:
             raise TypeError(f"sprint must be a bool, got {sprint!r}")
         if not isinstance(loop, (bool, np.bool_)):
             raise TypeError(f"loop must be a bool, got {loop!r}")
-        from components.autopilot import Autopilot
+        from ecs_loco.components.autopilot import Autopilot
 
         comp = Autopilot(waypoints, radius=radius, speed=speed, sprint=sprint, give_up_seconds=give_up_seconds,
                          loop=loop)
@@ -670,7 +670,7 @@ class Simulation:
 
     def autopilot_state(self, body: int) -> dict[str, Any] | None:
         """``index``, ``count``, ``done``, ``skipped`` of a creature's path, or None without one."""
-        from components.autopilot import Autopilot
+        from ecs_loco.components.autopilot import Autopilot
 
         made = self._creature(body)
         with self._active():
@@ -681,7 +681,7 @@ class Simulation:
 
     def clear_autopilot(self, body: int) -> None:
         """Take a creature off its path and stop it (intent zero). No-op without a path."""
-        from components.autopilot import Autopilot
+        from ecs_loco.components.autopilot import Autopilot
 
         made = self._creature(body)
         with self._active():

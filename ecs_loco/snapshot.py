@@ -26,7 +26,7 @@ from typing import Any
 import esper
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     Autopilot,
     AwarenessCircle,
     Body,

@@ -15,9 +15,9 @@ import json
 import esper
 import numpy as np
 
-from components import MovementIntent
+from ecs_loco.components import MovementIntent
 from ecs_loco import Terrain, reference_creature, spawn_creature
-from systems import FootstepBatch, LocomotionWorld, install
+from ecs_loco.systems import FootstepBatch, LocomotionWorld, install
 
 
 class DustPuffs:

@@ -12,7 +12,7 @@ import json
 import esper
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Limb,
@@ -25,7 +25,7 @@ from components import (
 )
 from ecs_loco import MetricsRecorder, Terrain
 from ecs_loco.assembly import link_limbs, plant_feet, rest_chain
-from systems import LocomotionWorld, install, uninstall
+from ecs_loco.systems import LocomotionWorld, install, uninstall
 
 
 def build_hexapod(terrain: Terrain) -> tuple[int, list[int]]:

@@ -1,9 +1,9 @@
 """ecs-loco's systems in a game's own esper world, run by the game's own pyglet clock.
 
-Demonstrates: `systems.install()` adding the locomotion systems to the current esper world beside the game's own
+Demonstrates: `ecs_loco.systems.install()` adding the locomotion systems to the current esper world beside the game's own
 processors without changing their priorities or order; a fixed-step accumulator driven by
 `pyglet.clock.schedule_interval`, so the simulation advances in whole 1/60 s ticks whatever the frame rate
-(the first, long frame clamped); and `systems.uninstall()` leaving the game's processors in place.
+(the first, long frame clamped); and `ecs_loco.systems.uninstall()` leaving the game's processors in place.
 It runs pyglet's real event loop headless (no window) for a couple of seconds of wall-clock time.
 
 Run: python examples/own_clock.py   (prints one JSON line)
@@ -20,9 +20,9 @@ import esper
 import pyglet.app
 import pyglet.clock
 
-from components import MovementIntent, Transform
+from ecs_loco.components import MovementIntent, Transform
 from ecs_loco import Terrain, reference_creature, spawn_creature
-from systems import SYSTEM_ORDER, LocomotionWorld, install, uninstall
+from ecs_loco.systems import SYSTEM_ORDER, LocomotionWorld, install, uninstall
 
 #: Longest frame time fed to the accumulator: a stall (or pyglet's long first frame) must not
 #: turn into a burst of catch-up ticks.

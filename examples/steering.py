@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import esper
 import numpy as np
 
-from components import MovementIntent, Transform
+from ecs_loco.components import MovementIntent, Transform
 from ecs_loco import Simulation, Terrain
-from systems import ArcLimit, LocomotionSystem, Movement, priority_between
+from ecs_loco.systems import ArcLimit, LocomotionSystem, Movement, priority_between
 
 
 @dataclass(slots=True)

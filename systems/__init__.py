@@ -1,19 +1,19 @@
 """ecs-loco's esper processors, one per file, and the module that orders them.
 
-See :mod:`systems.order` for the tick order and how to insert your own
-system, :mod:`systems.base` for the contract, and
-:class:`systems.resources.LocomotionWorld` for the shared resource.
+See :mod:`ecs_loco.systems.order` for the tick order and how to insert your own
+system, :mod:`ecs_loco.systems.base` for the contract, and
+:class:`ecs_loco.systems.resources.LocomotionWorld` for the shared resource.
 """
 
-from systems.anchoring import Anchoring
-from systems.arc_limit import ArcLimit
-from systems.base import LocomotionSystem
-from systems.footsteps import FootstepBatch, Footsteps
-from systems.gait import Gait
-from systems.ik import IK
-from systems.keyframe_playback import KeyframePlayback
-from systems.movement import Movement
-from systems.order import (
+from ecs_loco.systems.anchoring import Anchoring
+from ecs_loco.systems.arc_limit import ArcLimit
+from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.footsteps import FootstepBatch, Footsteps
+from ecs_loco.systems.gait import Gait
+from ecs_loco.systems.ik import IK
+from ecs_loco.systems.keyframe_playback import KeyframePlayback
+from ecs_loco.systems.movement import Movement
+from ecs_loco.systems.order import (
     PRIORITY,
     SYSTEM_ORDER,
     build_systems,
@@ -21,9 +21,9 @@ from systems.order import (
     priority_between,
     uninstall,
 )
-from systems.resources import AssemblyError, LocomotionWorld
-from systems.stepping import Stepping
-from systems.traversability import Traversability
+from ecs_loco.systems.resources import AssemblyError, LocomotionWorld
+from ecs_loco.systems.stepping import Stepping
+from ecs_loco.systems.traversability import Traversability
 
 __all__ = [
     "IK",

@@ -37,7 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from components import Body, Motion, MovementIntent, Target, Transform
+from ecs_loco.components import Body, Motion, MovementIntent, Target, Transform
 from ecs_loco.core import turning
 from ecs_loco.core.foothold_score import (
     edge_term,
@@ -50,7 +50,7 @@ from ecs_loco.core.footing import (
     led_targets,
     rest_targets,
 )
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 #: Points tried, from a target with no foothold in toward the point under its hip.
 FALLBACK_SAMPLES = 8

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import AwarenessCircle, Body, Transform
-from components.weight import ARC_SAMPLES
+from ecs_loco.components import AwarenessCircle, Body, Transform
+from ecs_loco.components.weight import ARC_SAMPLES
 from ecs_loco.core.arclimit import sample_angles
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 #: Obstacle probes run this fraction of the ride height above the ground.
 PROBE_HEIGHT = 0.25

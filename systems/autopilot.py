@@ -18,10 +18,10 @@ from __future__ import annotations
 import esper
 import numpy as np
 
-from components import MovementIntent, Transform
-from components.autopilot import Autopilot
+from ecs_loco.components import MovementIntent, Transform
+from ecs_loco.components.autopilot import Autopilot
 from ecs_loco.core.columns import pack
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 #: Heading error (degrees) at and beyond which the autopilot turns at full rate.
 FULL_TURN_DEG = 45.0

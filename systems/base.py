@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 import esper
 
-from systems.resources import LocomotionWorld
+from ecs_loco.systems.resources import LocomotionWorld
 
 
 class LocomotionSystem(esper.Processor):

@@ -14,10 +14,10 @@ from __future__ import annotations
 import esper
 import numpy as np
 
-from components import Transform
-from components.collider import CAPSULE_RADIUS, Colliders
+from ecs_loco.components import Transform
+from ecs_loco.components.collider import CAPSULE_RADIUS, Colliders
 from ecs_loco.core.frames import yaw_rotation
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 __all__ = ["COLLIDER_PRIORITY", "ColliderUpdate"]
 

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Body, Motion, MovementIntent, TipConstraint
+from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
 from ecs_loco.core import schedule
 from ecs_loco.core.crawl import crawl_sequence
 from ecs_loco.core.schedule import gate_strength
-from systems.gait import asked_speed, support_groups
+from ecs_loco.systems.gait import asked_speed, support_groups
 
 #: A crawling body walks on while its waiting leg is planted at less than this share of its stretch
 #: limit (walking on whatever the stretch cost the mech spider stable ticks on hills while tuning;

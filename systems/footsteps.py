@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import esper
 import numpy as np
 
-from components import Motion, TipConstraint
-from systems.base import LocomotionSystem
+from ecs_loco.components import Motion, TipConstraint
+from ecs_loco.systems.base import LocomotionSystem
 
 #: The esper event name the system dispatches.
 EVENT = "footstep"

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     Body,
     Limb,
     Motion,
@@ -56,7 +56,7 @@ from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import gate_strength, required_margin
 from ecs_loco.core.support import groups_intact, margin_floor, support_margin
 from ecs_loco.core.vec import clamp
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 #: A pair whose tips are closer than this along the tilt axis says nothing about it (m).
 MIN_SPREAD = 1e-3
@@ -68,7 +68,7 @@ SWAY_SPEED = 2.0
 #: bodies are not gated by default; lower this to gate them.
 STATIC_MIN_LIMBS = 7
 #: Quadruped crawl (issue 7, ``Body.crawl``): single bodies of exactly four limbs whose
-#: ``crawl`` switch is on are gated too, and walk a statically stable crawl (systems.crawl,
+#: ``crawl`` switch is on are gated too, and walk a statically stable crawl (ecs_loco.systems.crawl,
 #: Stepping._early_trigger/_sway).
 #: A quadruped asked to turn harder than this (|MovementIntent.turn|) does not crawl: the crawl's
 #: stops would make the turn stutter (a steering correction, as an autopilot's, is fine). Nor does
@@ -497,8 +497,8 @@ class Gait(LocomotionSystem):
 
 
 def _crawling_rows(w, rows: np.ndarray) -> np.ndarray:
-    """``(n,)`` bool: bodies ``rows`` that crawl this tick (see :mod:`systems.crawl`)."""
-    from systems.crawl import crawling
+    """``(n,)`` bool: bodies ``rows`` that crawl this tick (see :mod:`ecs_loco.systems.crawl`)."""
+    from ecs_loco.systems.crawl import crawling
 
     found = crawling(w)
     out = np.zeros(w.B, bool)

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Limb, TipConstraint, Transform
+from ecs_loco.components import Limb, TipConstraint, Transform
 from ecs_loco.core.fabrik import solve_fabrik
 from ecs_loco.core.frames import transform_rows_many
 from ecs_loco.core.ik import solve_two_bone
@@ -45,7 +45,7 @@ from ecs_loco.core.limits import (
     outside_cone,
 )
 from ecs_loco.core.vec import distance, norm, where_rows
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 #: FABRIK tolerance (m) before its exact last step, and iteration cap.
 FABRIK_TOLERANCE = 1e-5

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import KeyframeAnimation, Transform
+from ecs_loco.components import KeyframeAnimation, Transform
 from ecs_loco.core.frames import yaw_rotation
-from systems.base import LocomotionSystem
+from ecs_loco.systems.base import LocomotionSystem
 
 
 class KeyframePlayback(LocomotionSystem):

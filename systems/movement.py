@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Motion,
@@ -50,16 +50,16 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, distance, dot, norm
-from systems.anchoring import STRAFE_SHARE, turn_geometry
-from systems.base import LocomotionSystem
-from systems.crawl import crawl_scale, crawl_walk_on
+from ecs_loco.systems.anchoring import STRAFE_SHARE, turn_geometry
+from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.crawl import crawl_scale, crawl_walk_on
 
 #: Turning in place, the turn over one nominal step may be at most this fraction of the angle between
 #: neighbouring feet (measured on the spider: clean to 100 deg/s, 0.88 of its spacing; crossing from 110).
 TURN_SPACING_FRACTION = 0.8
 
 #: A strafing chain is carried sideways in full once this share of its root's move is sideways
-#: (systems.anchoring.STRAFE_SHARE), not at all at or below CARRY_FROM, linearly between.
+#: (ecs_loco.systems.anchoring.STRAFE_SHARE), not at all at or below CARRY_FROM, linearly between.
 CARRY_FROM = 0.25
 
 #: Adaptive steps: a worst score ahead at or above this does not slow the body.
@@ -88,7 +88,7 @@ class Movement(LocomotionSystem):
         "TipConstraint.destination",
     )
     writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*",
-              "LocomotionWorld margin bounds (systems.gait.MarginBound: what it measures)")
+              "LocomotionWorld margin bounds (ecs_loco.systems.gait.MarginBound: what it measures)")
 
     def run(self, w) -> None:
         if w.B == 0:
@@ -151,7 +151,7 @@ class Movement(LocomotionSystem):
         est_hips = self._hips(w, est_pos, est_yaw) if w.L else None
         scale = self._reach_scale(w, hips0, est_hips, anchors)
         scale = np.minimum(scale, self._stability_scale(w, d))
-        # A crawling quadruped walks slower than its intent (systems.crawl).
+        # A crawling quadruped walks slower than its intent (ecs_loco.systems.crawl).
         scale = crawl_scale(w, scale)
         pos1, yaw1 = self._moved(w, pos0, yaw0, d * scale[:, None], dyaw * scale)
         hips1 = self._hips_after(w, est_hips, scale, pos1, yaw1)
@@ -352,7 +352,7 @@ class Movement(LocomotionSystem):
         tick (``TipConstraint.held``) stands still while Gait sways it over the
         feet that will carry that step (a crawling one whose waiting leg has
         room walks on at ``CRAWL_HOLD_SCALE`` where the move brings it over,
-        :func:`systems.crawl.crawl_walk_on`). The margin is 1-Lipschitz in the centre of mass,
+        :func:`ecs_loco.systems.crawl.crawl_walk_on`). The margin is 1-Lipschitz in the centre of mass,
         and planting a foot never lowers it, so a group whose last measured
         margin, less how far its centre of mass has moved since, exceeds the
         threshold by the length of the move is not measured, as long as none
@@ -365,7 +365,7 @@ class Movement(LocomotionSystem):
         """
         from ecs_loco.core import schedule
         from ecs_loco.core.schedule import gate_strength, required_margin
-        from systems.gait import (
+        from ecs_loco.systems.gait import (
             MarginBound,
             asked_speed,
             group_com,

@@ -19,7 +19,7 @@ priority    system            why here
 500         KeyframePlayback  the baseline creatures (independent of the above)
 ==========  ================  ==================================================
 
-``AutopilotSystem`` (:mod:`systems.autopilot`) is not one of the seven: add it
+``AutopilotSystem`` (:mod:`ecs_loco.systems.autopilot`) is not one of the seven: add it
 at :data:`AUTOPILOT_PRIORITY` when some bodies carry an ``Autopilot``
 (``Simulation.autopilot`` does), so the intent it writes is this tick's input.
 
@@ -32,17 +32,17 @@ from __future__ import annotations
 
 import esper
 
-from systems.anchoring import Anchoring
-from systems.arc_limit import ArcLimit
-from systems.base import LocomotionSystem
-from systems.footsteps import Footsteps
-from systems.gait import Gait
-from systems.ik import IK
-from systems.keyframe_playback import KeyframePlayback
-from systems.movement import Movement
-from systems.resources import LocomotionWorld
-from systems.stepping import Stepping
-from systems.traversability import Traversability
+from ecs_loco.systems.anchoring import Anchoring
+from ecs_loco.systems.arc_limit import ArcLimit
+from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.footsteps import Footsteps
+from ecs_loco.systems.gait import Gait
+from ecs_loco.systems.ik import IK
+from ecs_loco.systems.keyframe_playback import KeyframePlayback
+from ecs_loco.systems.movement import Movement
+from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.stepping import Stepping
+from ecs_loco.systems.traversability import Traversability
 
 SYSTEM_ORDER: tuple[type[LocomotionSystem], ...] = (
     ArcLimit,
@@ -97,7 +97,7 @@ def install(world: LocomotionWorld) -> list[LocomotionSystem]:
     if present:
         raise ValueError(
             f"ecs-loco systems {present} are already installed in esper world {esper.current_world!r}; "
-            "call systems.uninstall() first"
+            "call ecs_loco.systems.uninstall() first"
         )
     systems = build_systems(world)
     for s in systems:

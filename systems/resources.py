@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import esper
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Follow,
@@ -35,6 +35,7 @@ from ecs_loco.core.columns import Table, pack
 from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
 from ecs_loco.core.limits import hinge_reach
 from ecs_loco.core.vec import equal, where_rows
+from ecs_loco.systems.tuning import Tuning
 
 LIMB_COMPONENTS = (Limb, TipConstraint, Target, Weight)
 BODY_COMPONENTS = (Body, Transform, Motion, MovementIntent, Weight, AwarenessCircle)
@@ -74,16 +75,25 @@ class LocomotionWorld:
         Fixed tick length in seconds (> 0); every system advances by exactly this.
     seed:
         Seeds :attr:`rng`, the only randomness (the starting-pattern jitter at set-up).
+    tuning:
+        The :class:`ecs_loco.systems.tuning.Tuning` the systems read (default: ``Tuning()``);
+        :attr:`tuning` may be replaced between ticks.
     """
 
-    def __init__(self, terrain, dt: float = 1.0 / 60.0, seed: int = 0) -> None:
+    def __init__(self, terrain, dt: float = 1.0 / 60.0, seed: int = 0, tuning: Tuning | None = None) -> None:
         if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
             raise TypeError(f"dt must be a number of seconds, got {dt!r}")
         if not np.isfinite(dt) or dt <= 0:
             raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
             raise TypeError(f"seed must be an int, got {seed!r}")
+        if tuning is None:
+            tuning = Tuning()
+        if not isinstance(tuning, Tuning):
+            raise TypeError(f"tuning must be a Tuning, got {tuning!r}")
         self.terrain = terrain
+        #: The tuning records every system reads (:class:`ecs_loco.systems.tuning.Tuning`).
+        self.tuning = tuning
         self.dt = float(dt)
         self.seed = int(seed)
         self.rng = np.random.default_rng(seed)
@@ -105,7 +115,7 @@ class LocomotionWorld:
         """``(B,)`` metres: each body's stability margin over the feet of its support group planted now.
 
         Measured on the first read after the Gait system's tick (see
-        :func:`systems.gait.measure_support_margin`), then kept until Gait's
+        :func:`ecs_loco.systems.gait.measure_support_margin`), then kept until Gait's
         next tick: nothing is paid in a tick where nobody reads it. A value
         assigned here stands until then; after ``del`` the attribute is
         absent (reading it raises ``AttributeError``) until Gait's next tick.
@@ -113,7 +123,7 @@ class LocomotionWorld:
         if self._support_margin_absent:
             raise AttributeError("support_margin")
         if self._support_margin is None or self._support_margin.shape != (self.B,):
-            from systems.gait import measure_support_margin
+            from ecs_loco.systems.gait import measure_support_margin
 
             self._support_margin = measure_support_margin(self)
         return self._support_margin

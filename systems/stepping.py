@@ -19,14 +19,14 @@ about the pivot, and waits for a linked foot that lags farther
 At lift-off the destination is fixed: where the target will be when the foot
 lands (the body turned about its origin by its yaw rate over the step's
 duration while it travels at its ground velocity; a turning foot's target
-leads its rest by half the turn over a step, see ``systems.anchoring``), pulled in toward where
+leads its rest by half the turn over a step, see ``ecs_loco.systems.anchoring``), pulled in toward where
 the hip will be so the leg lands at most
 ``LANDING_STRETCH`` of its reach (a step that lands out of reach would have
 to be taken again at once), and cast onto the ground. The tip then follows the arc
 ``lerp(lift_off, destination, s) + up·4h·s(1−s)`` and lands exactly on the
 destination when ``s`` reaches 1; ``h`` is the step height, raised at lift-off
 where the ground between the ends would cut through the arc (a riser, a crest).
-The legs of a chain that mostly strafes (``systems.anchoring.strafing_chains``)
+The legs of a chain that mostly strafes (``ecs_loco.systems.anchoring.strafing_chains``)
 land at least ``FOLD_CLEARANCE`` of the leg's span past folding under the hip
 they have at lift-off and at most ``STRAFE_LANDING_STRETCH`` of their reach from
 it: a trailing foot aimed near under the hip would otherwise be refused and
@@ -52,20 +52,20 @@ Beyond the thesis (issue 7):
   lower claims of its group, becomes the group's queue front
   (``TipConstraint.held``: Movement holds the body, Gait sways it over the
   coming support) and lifts regardless after ``STARVE_STEPS`` nominal steps.
-  Gated are support groups of at least ``systems.gait.STATIC_MIN_LIMBS`` limbs,
+  Gated are support groups of at least ``ecs_loco.systems.gait.STATIC_MIN_LIMBS`` limbs,
   and single four-limbed bodies with ``Body.crawl`` (on by default), which crawl.
 - The crawl (four-legged ``stable_lift`` and ``crawl`` bodies at walking speed,
   not turning hard nor mostly strafing; it gives way with the gate's strength):
   one leg in the air at a time in the order left hind, left fore, right hind,
   right fore, read with the direction of travel as forward
-  (:mod:`ecs_loco.core.crawl`, :func:`systems.crawl.travel_sequence`;
+  (:mod:`ecs_loco.core.crawl`, :func:`ecs_loco.systems.crawl.travel_sequence`;
   :meth:`Stepping._early_trigger`), so at least three feet always carry the
   body; its swings last ``CRAWL_SWING`` of a step so the crawl keeps its
   intent's pace at a duty factor of 0.75 or more; the body sways toward the
   next step's support triangle during the preceding swing
   (:meth:`Stepping._sway`) and, while the next leg waits for the centre of
   mass to cross the diagonal of its support, walks on toward it
-  (``systems.crawl.crawl_walk_on``); its legs land with the lead of its pace,
+  (``ecs_loco.systems.crawl.crawl_walk_on``); its legs land with the lead of its pace,
   hind legs farther ahead (:meth:`Stepping._crawl_landing`); a waiting leg at
   the end of its reach lifts without waiting longer (``CRAWL_STUCK``).
 - Speed gait (``Body.speed_gait``): :meth:`Stepping._step_duration`.
@@ -77,7 +77,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from components import (
+from ecs_loco.components import (
     Body,
     Motion,
     MovementIntent,
@@ -101,22 +101,22 @@ from ecs_loco.core.schedule import (
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.trigger import step_trigger
 from ecs_loco.core.vec import clamp, distance
-from systems.anchoring import (
+from ecs_loco.systems.anchoring import (
     landing_lead,
     strafing_chains,
     turn_geometry,
     turn_share,
 )
-from systems.base import LocomotionSystem
-from systems.crawl import crawl_pace, crawling, gated_share
-from systems.gait import (
+from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.crawl import crawl_pace, crawling, gated_share
+from ecs_loco.systems.gait import (
     MarginBound,
     asked_speed,
     group_com,
     group_margin_floor,
     support_groups,
 )
-from systems.traversability import TRIM, inside_obstacle
+from ecs_loco.systems.traversability import inside_obstacle
 
 #: A strafing chain's destination is kept this much more of the leg's span than FOLD_TRIGGER from folding under the hip.
 FOLD_CLEARANCE = 0.05
@@ -220,7 +220,7 @@ class Stepping(LocomotionSystem):
         "Transform (hips)",
     )
     writes = ("TipConstraint.*", "LocomotionWorld.lifted", "LocomotionWorld.landed", "LocomotionWorld.shift_goal",
-              "LocomotionWorld margin bounds (systems.gait.MarginBound: the margins of the lifts let through)")
+              "LocomotionWorld margin bounds (ecs_loco.systems.gait.MarginBound: the margins of the lifts let through)")
 
     def run(self, w) -> None:
         if w.L == 0:
@@ -286,7 +286,10 @@ class Stepping(LocomotionSystem):
                 landing = distance(dest, h)
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
             if w.terrain.has_walls:
-                ok &= ~w.terrain.segment_blocked(com, com + TRIM * (dest - com)) & ~inside_obstacle(w.terrain, dest)
+                trav = w.tuning.traversability
+                ok &= ~w.terrain.segment_blocked(com, com + trav.trim * (dest - com)) & ~inside_obstacle(
+                    w.terrain, dest, trav.foot_clearance
+                )
                 if np.any(adapt):
                     # A swing that would pass through a trunk or wall at any lift it may take is no step.
                     _, clear = swing_over_walls(w.terrain, tc.position[idx], dest, P.step_height[b],
@@ -355,9 +358,9 @@ class Stepping(LocomotionSystem):
         yaw rate; were it left until it trails its target by a step size, it
         would reach into its neighbour's room (a spider's legs stand about 30
         degrees apart). So where the turn is at least TURN_TRIGGER_SHARE of a
-        foot's motion (:func:`systems.anchoring.turn_share`), the foot is due
+        foot's motion (:func:`ecs_loco.systems.anchoring.turn_share`), the foot is due
         once its angle about the body origin lags its target's by more than
-        the target's lead (:func:`systems.anchoring.landing_lead`) plus
+        the target's lead (:func:`ecs_loco.systems.anchoring.landing_lead`) plus
         TURN_TRIGGER_SPACING of the angle to its nearest neighbour.
 
         A due foot that lags less than a due linked one (opposite or
@@ -448,7 +451,7 @@ class Stepping(LocomotionSystem):
         """``start`` ``(L,)`` less the lifts the feet left planted could not support, and those queued behind them.
 
         For each limb about to lift in a ``stable_lift`` body, the feet of its
-        support group (see :func:`systems.gait.support_groups`) that stay
+        support group (see :func:`ecs_loco.systems.gait.support_groups`) that stay
         planted, without it and without every other limb lifting this tick or
         already in the air, must keep the group's centre of mass inside their
         polygon by :func:`ecs_loco.core.schedule.required_margin` both now and
@@ -598,7 +601,7 @@ class Stepping(LocomotionSystem):
         then would be aimed as for a body standing still: no lead, landing
         beside the hip, so the next fore leg's support would never hold. A
         crawling leg lands as far ahead as at the crawl's speed
-        (``CRAWL_SCALE`` of the intent's, see :func:`systems.crawl.crawl_scale`):
+        (``CRAWL_SCALE`` of the intent's, see :func:`ecs_loco.systems.crawl.crawl_scale`):
         the target's lead and the travel over the step that the held-back
         speed left out are added. A hind leg lands ``CRAWL_HIND_LEAD`` of
         ``step_size`` farther ahead still: the fore leg after it lifts over the

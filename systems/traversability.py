@@ -11,17 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from components import Target
-from systems.base import LocomotionSystem
-
-#: Fraction of the centre-of-mass-to-target segment that is tested.
-TRIM = 0.98
-#: Height above a foothold at which it is tested for being inside an obstacle (m).
-FOOT_CLEARANCE = 0.01
+from ecs_loco.components import Target
+from ecs_loco.systems.base import LocomotionSystem
 
 
 class Traversability(LocomotionSystem):
-    reads = ("Target.position", "centre of mass (LocomotionWorld.com)")
+    reads = ("Target.position", "centre of mass (LocomotionWorld.com)", "LocomotionWorld.tuning.traversability")
     writes = ("Target.traversable",)
 
     def run(self, w) -> None:
@@ -32,17 +27,18 @@ class Traversability(LocomotionSystem):
             tg.traversable[:] = True
             return
         a = w.com[w.limb_body]
-        b = a + TRIM * (tg.position - a)
-        tg.traversable[:] = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position)
+        knobs = w.tuning.traversability
+        b = a + knobs.trim * (tg.position - a)
+        tg.traversable[:] = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position, knobs.foot_clearance)
 
 
-def inside_obstacle(terrain, points: np.ndarray) -> np.ndarray:
+def inside_obstacle(terrain, points: np.ndarray, clearance: float) -> np.ndarray:
     """True where a foothold ``(..., 3)`` lies inside an untraversable obstacle.
 
     The trimmed segment lets a target stand just past a wall's face when the
     segment is long (2 % of 2 m is 4 cm); a foot inside a wall is never fine.
-    The point is lifted by FOOT_CLEARANCE so ground level under a box's base counts.
+    The point is lifted by ``clearance`` (m) so ground level under a box's base counts.
     """
     p = np.array(points, dtype=np.float64, copy=True)
-    p[..., 1] += FOOT_CLEARANCE
+    p[..., 1] += clearance
     return terrain.segment_blocked(p, p)

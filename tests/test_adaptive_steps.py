@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components import TipConstraint, Transform
+from ecs_loco.components import TipConstraint, Transform
 from ecs_loco import Terrain
 from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.course import build_section
 from ecs_loco.creatures import THESIS_RULES, reference_creature
 from ecs_loco.simulation import Simulation
-from systems.stepping import (
+from ecs_loco.systems.stepping import (
     ARC_CLEARANCE,
     CRAWL_SWING,
     RISE_DURATION,
@@ -22,7 +22,8 @@ from systems.stepping import (
     SWING_CLEARANCE,
     SWING_TAPER,
 )
-from systems.traversability import inside_obstacle
+from ecs_loco.systems.traversability import inside_obstacle
+from ecs_loco.systems.tuning import TraversabilityTuning
 
 #: Straight walk up the course's steps section for 5 s with adaptive steps off: sums of every
 #: tip position and of the body positions, recorded on main before issue 7 (bit for bit).
@@ -154,6 +155,6 @@ def test_feet_never_swing_through_a_tree_trunk():
     sim, c, _, tips = walk(t, "spider", 8.0)
     for pos, planted in tips:
         air = ~planted
-        assert not np.any(inside_obstacle(t, pos[air]))
+        assert not np.any(inside_obstacle(t, pos[air], TraversabilityTuning().foot_clearance))
     m = sim.metrics(c)
     assert m["foot_skate_max_m"] == 0.0, m

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from conftest import ATOL_EXACT
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Limb,
@@ -20,8 +20,8 @@ from components import (
 )
 from ecs_loco import MetricsRecorder, Terrain
 from ecs_loco.assembly import link_limbs, plant_feet, rest_chain
-from systems import SYSTEM_ORDER, AssemblyError, LocomotionWorld, install, uninstall
-from systems.order import PRIORITY
+from ecs_loco.systems import SYSTEM_ORDER, AssemblyError, LocomotionWorld, install, uninstall
+from ecs_loco.systems.order import PRIORITY
 
 
 def make_body(position=(0.0, 0.0, 0.0), yaw=0.0, ride_height=0.3) -> int:

@@ -12,7 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Follow,
@@ -25,8 +25,8 @@ from components import (
     Transform,
     Weight,
 )
-from components.limb import mid_index
-from components.weight import ARC_SAMPLES
+from ecs_loco.components.limb import mid_index
+from ecs_loco.components.weight import ARC_SAMPLES
 from ecs_loco.core.frames import body_rotation
 
 #: Stored defaults and exactly computed values match to float round-off.
@@ -443,7 +443,7 @@ def test_a_follow_spacing_that_is_not_a_number_raises_type_error_naming_the_fiel
 # ---------------------------------------------------------------- imports
 
 
-@pytest.mark.parametrize("module", ["components", "systems"])
+@pytest.mark.parametrize("module", ["ecs_loco.components", "ecs_loco.systems"])
 def test_the_components_and_systems_packages_can_be_imported_first_in_a_fresh_interpreter(module):
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.run(

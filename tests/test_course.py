@@ -108,12 +108,12 @@ def test_the_autopilot_walks_a_crowd_along_their_paths_in_one_batched_system():
 def test_the_autopilot_runs_in_a_games_own_esper_world_and_loops():
     import esper
 
-    from components import Autopilot, MovementIntent, Transform
+    from ecs_loco.components import Autopilot, MovementIntent, Transform
     from ecs_loco.setup import spawn_creature
-    from systems import install
-    from systems.autopilot import AutopilotSystem
-    from systems.order import AUTOPILOT_PRIORITY, PRIORITY
-    from systems.resources import LocomotionWorld
+    from ecs_loco.systems import install
+    from ecs_loco.systems.autopilot import AutopilotSystem
+    from ecs_loco.systems.order import AUTOPILOT_PRIORITY, PRIORITY
+    from ecs_loco.systems.resources import LocomotionWorld
 
     assert AUTOPILOT_PRIORITY > max(PRIORITY.values())  # before ArcLimit: this tick's input
     previous = esper.current_world
@@ -148,7 +148,7 @@ def test_the_autopilot_runs_in_a_games_own_esper_world_and_loops():
 
 def test_a_step_over_a_riser_is_raised_to_clear_it_and_a_level_step_is_not():
     from ecs_loco.core.arc import arc_point
-    from systems.stepping import Stepping
+    from ecs_loco.systems.stepping import Stepping
 
     terrain = Terrain.flat(20.0)
     terrain.add_box((0.0, 0.25, 1.0), (4.0, 0.5, 2.0), untraversable=False)  # a riser at z = 0, 0.5 m high
@@ -169,7 +169,7 @@ def test_a_step_over_a_riser_is_raised_to_clear_it_and_a_level_step_is_not():
 
 
 def test_an_over_stretched_leg_steps_before_one_that_only_trails_its_target():
-    from systems.stepping import REACH_TRIGGER, Stepping
+    from ecs_loco.systems.stepping import REACH_TRIGGER, Stepping
 
     claim = Stepping._claim(np.array([1.3, 0.2, 0.5]), np.array([0.5, REACH_TRIGGER + 0.05, 0.6]))
     assert claim[1] > claim[0] > claim[2]

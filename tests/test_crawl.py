@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components import TipConstraint, Transform
+from ecs_loco.components import TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.crawl import CRAWL_ORDER, crawl_sequence, lean_goal, next_in_sequence
 from ecs_loco.core.support import support_margin
 from ecs_loco.scenarios import SCENARIOS
-from systems import gait
-from systems.crawl import crawlers, crawling
+from ecs_loco.systems import gait
+from ecs_loco.systems.crawl import crawlers, crawling
 
 QUADRUPEDS = ["mech_spider", "alien_crab"]
 

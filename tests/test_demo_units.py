@@ -142,7 +142,7 @@ def test_hull_edges_of_a_square_with_a_centre_foot():
 
 
 def test_every_switch_is_a_boolean_body_field_with_its_own_f_key_and_an_explanation():
-    from components import Body
+    from ecs_loco.components import Body
     from demo_game import features as ft
     from ecs_loco.creatures import FEATURE_SWITCHES
 
@@ -304,7 +304,7 @@ def _support_world(level):
 def _hull_colours(w, plan):
     """(hull points, hull colours, COM cross colours) of the support view: hull edges, then the
     crosses, then (when the build has TipConstraint.waiting) the held-leg ticks."""
-    from components import TipConstraint
+    from ecs_loco.components import TipConstraint
 
     pts, col = debug.support(w, plan)
     waiting = debug.column(w.limb, TipConstraint, "waiting")
@@ -334,7 +334,7 @@ def test_the_support_polygon_takes_the_colour_of_the_worlds_own_margin(level):
 
 
 def test_without_a_world_margin_the_support_view_computes_one_per_creature(level):
-    from components import TipConstraint
+    from ecs_loco.components import TipConstraint
     from ecs_loco.core.support import support_margin
 
     world = _support_world(level)
@@ -367,7 +367,7 @@ def test_held_legs_get_an_amber_tick_straight_up_from_their_foot():
 
 
 def test_an_issue_7_column_is_read_only_when_the_component_has_that_field(level):
-    from components import Target, TipConstraint
+    from ecs_loco.components import Target, TipConstraint
     from demo_game.world import DemoWorld
 
     world = DemoWorld(level, gallery=False, twins=False)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from components import Limb, TipConstraint
+from ecs_loco.components import Limb, TipConstraint
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.fabrik import solve_fabrik
 from ecs_loco.core.limits import interior_angle

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from components import Transform
+from ecs_loco.components import Transform
 from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.frames import body_rotation, transform_rows
 from ecs_loco.core.gait import pair_tilt, pair_tilt_cs
@@ -23,7 +23,7 @@ from ecs_loco.core.reach import (
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.simulation import Simulation
-from systems.stepping import Stepping
+from ecs_loco.systems.stepping import Stepping
 
 
 def test_dot_and_norm_match_their_scalar_twins_and_broadcast():
@@ -296,8 +296,8 @@ def test_only_candidates_are_outranked_as_the_dense_rule_says():
 
 def _arc_blocked_reference(w, angles):
     """ArcLimit as first written: a sine and cosine per sample."""
-    from components import AwarenessCircle, Body
-    from systems.arc_limit import PROBE_HEIGHT
+    from ecs_loco.components import AwarenessCircle, Body
+    from ecs_loco.systems.arc_limit import PROBE_HEIGHT
 
     T = w.body[Transform]
     pos, yaw = T.position, T.yaw
@@ -316,8 +316,8 @@ def _arc_blocked_reference(w, angles):
 
 @pytest.mark.parametrize("walls", [False, True])
 def test_arc_limit_probes_by_angle_sums_block_what_a_sine_per_sample_blocks(walls):
-    from components import AwarenessCircle
-    from systems.arc_limit import ArcLimit
+    from ecs_loco.components import AwarenessCircle
+    from ecs_loco.systems.arc_limit import ArcLimit
 
     heights = np.zeros((41, 41))
     heights[:, 25:] = -3.0  # a cliff deeper than a spider's legs
@@ -405,8 +405,8 @@ def test_the_ground_range_bound_is_tight_on_flat_ground_and_matches_a_plain_tile
 
 def _assert_arc_limit_is_the_reference_and_skips_some(sim) -> None:
     """ArcLimit's blocked arcs equal per-sample probing, and some bodies have none while others do."""
-    from components import AwarenessCircle
-    from systems.arc_limit import ArcLimit
+    from ecs_loco.components import AwarenessCircle
+    from ecs_loco.systems.arc_limit import ArcLimit
 
     sim.step(2)
     w = sim.world

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components import TipConstraint, Transform
+from ecs_loco.components import TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
 
 

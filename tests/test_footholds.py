@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from components import Motion, Target, TipConstraint, Transform
+from ecs_loco.components import Motion, Target, TipConstraint, Transform
 from ecs_loco import Terrain
 from ecs_loco.core import foothold_score as fs
 from ecs_loco.core.footing import MAX_FOOTHOLD_SLOPE_DEG
@@ -157,7 +157,7 @@ def test_target_scores_are_in_range_and_match_the_kernel_for_refreshed_rows():
     # edge term of their target, and their score is its product with the slope and reach terms.
     # (Gait moves the hips after Anchoring scored, so the reach term is recomputed here once the
     # standing body has settled.)
-    from systems.anchoring import EDGE_EVERY
+    from ecs_loco.systems.anchoring import EDGE_EVERY
 
     sim.drive(c)
     sim.run(3.0)

@@ -6,9 +6,9 @@ import esper
 import numpy as np
 import pytest
 
-from components import MovementIntent, TipConstraint
+from ecs_loco.components import MovementIntent, TipConstraint
 from ecs_loco import Simulation, Terrain, reference_creature, spawn_creature
-from systems import (
+from ecs_loco.systems import (
     IK,
     PRIORITY,
     SYSTEM_ORDER,

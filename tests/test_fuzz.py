@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from components import Transform
+from ecs_loco.components import Transform
 from ecs_loco import REFERENCE_CREATURES, Simulation, Terrain
 
 INTENT = st.floats(-1.0, 1.0, allow_nan=False)

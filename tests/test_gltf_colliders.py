@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import ecs_loco
-from components import Colliders
+from ecs_loco.components import Colliders
 from ecs_loco import Simulation, Terrain
-from systems.colliders import COLLIDER_PRIORITY, ColliderUpdate
+from ecs_loco.systems.colliders import COLLIDER_PRIORITY, ColliderUpdate
 from tests import rigs
 
 

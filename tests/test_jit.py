@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("numba")
 
-from components import TipConstraint, Transform  # noqa: E402
+from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.core import (  # noqa: E402
     arc,

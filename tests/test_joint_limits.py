@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from components import JointLimits, Limb, TipConstraint
+from ecs_loco.components import JointLimits, Limb, TipConstraint
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.limits import (
     clamp_distance,
@@ -21,7 +21,7 @@ from ecs_loco.core.limits import (
     validate_limits,
 )
 from ecs_loco.creatures import reference_creature
-from systems.ik import IK
+from ecs_loco.systems.ik import IK
 
 try:
     from scalar_ik import (
@@ -195,7 +195,7 @@ def test_limits_with_the_wrong_joint_count_are_refused_naming_the_limb():
 def test_limits_on_an_assembled_limb_with_the_wrong_joint_count_are_refused_by_entity():
     import esper
 
-    from systems.resources import AssemblyError
+    from ecs_loco.systems.resources import AssemblyError
 
     sim = Simulation(Terrain.flat(30.0))
     cid = sim.spawn("alien_crab")
@@ -299,7 +299,7 @@ def test_the_root_cone_keeps_the_first_bone_near_its_rest_direction():
     sim.spawn(_crab_with(lambda l: JointLimits([5.0], [180.0], cone_deg=cone)))
     sim.step(1)
     w = sim.world
-    from components import Transform
+    from ecs_loco.components import Transform
 
     w.body[Transform].position[0, 1] += 3.0  # feet far below: legs would point straight down
     with sim._active():

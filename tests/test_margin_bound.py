@@ -1,4 +1,4 @@
-"""The margin bound Movement moves bodies on (systems.gait.MarginBound) and the lazily measured
+"""The margin bound Movement moves bodies on (ecs_loco.systems.gait.MarginBound) and the lazily measured
 LocomotionWorld.support_margin (issue 6: neither is measured for every body every tick any more)."""
 
 from __future__ import annotations
@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components import TipConstraint
+from ecs_loco.components import TipConstraint
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
-from systems.gait import MarginBound, group_com, support_groups
+from ecs_loco.systems.gait import MarginBound, group_com, support_groups
 
 
 def _exact(w):

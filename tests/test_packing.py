@@ -8,7 +8,7 @@ import esper
 import numpy as np
 import pytest
 
-from components import (
+from ecs_loco.components import (
     AwarenessCircle,
     Body,
     Follow,
@@ -21,7 +21,7 @@ from components import (
     Weight,
 )
 from ecs_loco import Terrain, reference_creature, spawn_creature
-from systems.resources import (
+from ecs_loco.systems.resources import (
     BODY_COMPONENTS,
     LIMB_COMPONENTS,
     AssemblyError,

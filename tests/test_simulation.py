@@ -280,7 +280,7 @@ def test_a_hip_on_a_ridge_over_a_deep_valley_brings_the_body_down_until_its_feet
 
 
 def test_renderer_lookups_map_creature_ids_to_packed_rows_and_entities_back_to_ids():
-    from components import Transform
+    from ecs_loco.components import Transform
 
     sim = Simulation(Terrain.flat(40))
     spider = sim.spawn("spider", x=3.0, z=-2.0)

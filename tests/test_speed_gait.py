@@ -7,9 +7,9 @@ import itertools
 import numpy as np
 import pytest
 
-from components import Body, Motion, MovementIntent, TipConstraint
+from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
 from ecs_loco import Simulation, Terrain
-from systems.stepping import Stepping
+from ecs_loco.systems.stepping import Stepping
 
 #: (forward intent, sprint) from a slow walk to a sprint.
 SPEEDS = ((0.25, False), (0.5, False), (1.0, False), (1.0, True))

@@ -6,7 +6,7 @@ import esper
 import numpy as np
 import pytest
 
-from components import Motion, Target, TipConstraint, Transform, Weight
+from ecs_loco.components import Motion, Target, TipConstraint, Transform, Weight
 from conftest import ATOL_EXACT, ATOL_SOLVER
 from dataclasses import replace
 
@@ -14,8 +14,8 @@ from ecs_loco import Simulation, Terrain, reference_creature
 from ecs_loco.core.arc import arc_height
 from ecs_loco.core.frames import yaw_rotation
 from ecs_loco.core.gait import starting_displacement
-from systems import SYSTEM_ORDER, Anchoring, LocomotionSystem, Movement, priority_between
-from systems.stepping import REACH_TRIGGER
+from ecs_loco.systems import SYSTEM_ORDER, Anchoring, LocomotionSystem, Movement, priority_between
+from ecs_loco.systems.stepping import REACH_TRIGGER
 
 
 def walking(creature="spider", terrain=None, seed=0, **drive):
@@ -172,8 +172,8 @@ def test_a_limb_lifts_only_when_its_tip_is_far_enough_and_its_opposite_and_neigh
 
 
 def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
-    from systems import Stepping, Traversability
-    from systems.stepping import FOLD_TRIGGER
+    from ecs_loco.systems import Stepping, Traversability
+    from ecs_loco.systems.stepping import FOLD_TRIGGER
 
     sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.0, wavelength=10.0, seed=3), turn=0.3,
                         forward=1.0)
@@ -350,7 +350,7 @@ def test_blocked_arcs_are_body_relative_and_wrap_around():
     body = sim.spawn("spider", x=0.0, z=0.0, heading_deg=180.0)
     sim.step(1)
     circle_blocked = sim.world.body[Motion]
-    from components import AwarenessCircle
+    from ecs_loco.components import AwarenessCircle
 
     mask = sim.world.body[AwarenessCircle].blocked[0]
     assert mask[0]  # straight ahead in body frame
@@ -368,7 +368,7 @@ def test_the_centre_of_mass_is_the_weighted_mean_of_body_and_limbs_and_follows_w
     sim, body = walking()
     sim.step(10)
     w = sim.world
-    from components import Limb
+    from ecs_loco.components import Limb
 
     def expected():
         wb = w.body[Weight].value[0]
@@ -383,7 +383,7 @@ def test_the_centre_of_mass_is_the_weighted_mean_of_body_and_limbs_and_follows_w
         sim.set_params(body, body_weight=weights[0], limb_weight=weights[1])
         with sim._active():
             sim.world.sync()
-            from systems.gait import Gait
+            from ecs_loco.systems.gait import Gait
 
             com = Gait._centre_of_mass(sim.world)
         assert com[0] == pytest.approx(expected(), abs=ATOL_EXACT)
@@ -469,7 +469,7 @@ def test_an_unreachable_goal_leaves_the_leg_straight_toward_it_and_nothing_is_na
     w.body[Transform].position[0, 1] += 10.0
     with sim._active():
         sim.systems[6].process()  # IK alone
-    from components import Limb
+    from ecs_loco.components import Limb
 
     limb = w.limb[Limb]
     goal = w.limb[TipConstraint].position
@@ -564,7 +564,7 @@ def test_after_every_tick_the_drawn_hips_sit_on_the_body_and_planted_tips_on_the
 def test_tilt_eases_at_realignment_speed_over_body_weight():
     import math
 
-    from components import Body as BodyParams
+    from ecs_loco.components import Body as BodyParams
 
     for weight in (1.0, 4.0):
         sim = Simulation(Terrain.slope(40.0, 15.0))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components import Limb, TipConstraint, Transform
+from ecs_loco.components import Limb, TipConstraint, Transform
 from ecs_loco import Terrain
 from ecs_loco.creatures import REFERENCE_CREATURES
 from ecs_loco.simulation import Simulation
@@ -215,8 +215,8 @@ def test_the_spider_turns_in_place_at_its_full_rate_without_crossing_legs(turn):
 
 @pytest.mark.parametrize("turn", [1.0, -1.0])
 def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_crosses_legs(turn):
-    from systems.anchoring import turn_geometry
-    from systems.movement import TURN_SPACING_FRACTION
+    from ecs_loco.systems.anchoring import turn_geometry
+    from ecs_loco.systems.movement import TURN_SPACING_FRACTION
 
     r = drive_and_watch("spider", 6.0, turn=turn, params={"turn_rate_deg": 200.0})
     geo = turn_geometry(r["sim"].world)

@@ -368,7 +368,7 @@ def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups
     has lifted (``planted`` ``(L,)``) or moved (now at ``x, z``) since; ``limb_group`` ``(L,)`` int.
 
     A support margin measured over those feet then still bounds the group's margin from below
-    (:class:`systems.gait.MarginBound`).
+    (:class:`ecs_loco.systems.gait.MarginBound`).
     """
     if jit.ENABLED:
         return _compiled.groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups)

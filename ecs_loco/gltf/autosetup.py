@@ -18,7 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from components.limb import mid_index
+from ecs_loco.components.limb import mid_index
 from ecs_loco.creatures import BodyPart, CreatureSpec, LimbSpec
 from ecs_loco.gltf.reader import GltfModel, MeshPart, sample_locals, world_matrices
 from ecs_loco.gltf.rig import Rig, RigAnimation

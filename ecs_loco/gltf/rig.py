@@ -191,7 +191,7 @@ def clip_joint_matrices(rig: Rig, clip_name: str, time, root_position, yaw) -> n
     """World joint matrices ``(C, N, 4, 4)`` of creatures playing the file's own clip.
 
     ``time`` ``(C,)`` playback times, ``root_position`` ``(C, 3)`` and ``yaw``
-    ``(C,)`` the clip roots as :class:`systems.keyframe_playback.KeyframePlayback` places them.
+    ``(C,)`` the clip roots as :class:`ecs_loco.systems.keyframe_playback.KeyframePlayback` places them.
     """
     anim = rig.animations[clip_name]
     mats = anim.sample(np.atleast_1d(time))

@@ -8,7 +8,7 @@ rounds to whole milliseconds), with the process CPU time of each tick beside
 the wall time (the CPU time is what a busy shared machine perturbs least).
 The same sizes are timed for the keyframe baseline (``spawn_animated``
 spiders playing a baked walk) and, at small sizes, for a deliberately naive
-per-creature, per-leg implementation (``benchmarks/naive.py``). It measures
+per-creature, per-leg implementation (``ecs_loco/bench/naive.py``). It measures
 the memory a spider takes and whether a long run allocates more and more, prints a table of
 medians, and writes a JSON with the raw per-tick times and a PNG plot of cost
 against crowd size, plus the realism metrics of a separate, untimed pass (so
@@ -37,6 +37,7 @@ import tracemalloc
 import esper
 import numpy as np
 
+from ecs_loco.bench.naive import NaiveCrowd
 from ecs_loco.core import jit
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.simulation import Simulation
@@ -223,8 +224,7 @@ def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int 
 
 
 def bench_naive(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
-    """The naive per-leg reference (benchmarks/naive.py) at ``n`` spiders."""
-    from benchmarks.naive import NaiveCrowd
+    """The naive per-leg reference (ecs_loco/bench/naive.py) at ``n`` spiders."""
     from ecs_loco.creatures import reference_creature
 
     progress = progress or Progress(False)
@@ -381,7 +381,7 @@ def plot(out: dict, path: str) -> None:
               ("procedural, CPU time", out["results"], ".:", "cpu_ms_median"),
               ("procedural, numpy kernels", out.get("numpy_kernels") or [], "D", "tick_ms_median"),
               ("keyframe baseline", out.get("keyframe") or [], "s--", "tick_ms_median"),
-              ("naive per-leg (benchmarks/naive.py)", out.get("naive") or [], "^-.", "tick_ms_median")]
+              ("naive per-leg (ecs_loco/bench/naive.py)", out.get("naive") or [], "^-.", "tick_ms_median")]
     for label, rows, style, key in series:
         if rows:
             n = [r["spiders"] for r in rows]
@@ -453,12 +453,6 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--numpy-sizes must be >= 1, got {n}")
     kf_sizes = [n for n in args.sizes if n <= 1000] if args.keyframe_sizes is None else args.keyframe_sizes
     naive_sizes = [n for n in args.sizes if n <= 100] if args.naive_sizes is None else args.naive_sizes
-    if naive_sizes:
-        try:
-            import benchmarks.naive  # noqa: F401  (a checkout's reference point, not installed)
-        except ImportError:
-            print("naive reference skipped: run from the repository root (benchmarks/ is not installed)")
-            naive_sizes = []
     if args.memory_spiders is None:
         args.memory_spiders = min(100, max(args.sizes))
     progress = Progress(not args.quiet)
@@ -564,7 +558,3 @@ def _numba_version() -> str | None:
     import numba
 
     return numba.__version__
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

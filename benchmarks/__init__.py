@@ -1,1 +1,0 @@
-"""Benchmark reference points (not used by the library)."""
