@@ -22,6 +22,7 @@ from importlib import import_module as _import_module
 # the facade imports `components`, so importing it eagerly here would be circular.
 _LAZY = {
     "Clip": "ecs_loco.core.clip",
+    "Ground": "ecs_loco.core.ground",
     "Terrain": "ecs_loco.core.terrain",
     "REFERENCE_CREATURES": "ecs_loco.creatures",
     "BodyPart": "ecs_loco.creatures",
@@ -62,6 +63,7 @@ __all__ = [
     "BodyPart",
     "Clip",
     "CreatureSpec",
+    "Ground",
     "LimbInfo",
     "LimbSpec",
     "Pose",

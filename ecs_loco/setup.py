@@ -88,7 +88,7 @@ def spawn_creature(
     origins = np.array([[x, 0.0, z]]) - np.arange(S)[:, None] * spec.section_spacing * fwd
     _, inside = terrain.ground_at(origins[:, 0], origins[:, 2])
     if not np.all(inside):
-        xmin, xmax, zmin, zmax = terrain.bounds
+        xmin, xmax, zmin, zmax = terrain.footprint()
         raise ValueError(
             f"spawn at x={x}, z={z} puts {spec.name!r} outside the terrain "
             f"(x in [{xmin}, {xmax}], z in [{zmin}, {zmax}])"

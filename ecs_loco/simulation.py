@@ -37,7 +37,7 @@ from ecs_loco.components import (
     Transform,
     Weight,
 )
-from ecs_loco.core.terrain import Terrain
+from ecs_loco.core.ground import Ground, require_ground
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.setup import SpawnedCreature, _finite, spawn_creature
@@ -125,7 +125,7 @@ class Simulation:
     Parameters
     ----------
     terrain:
-        A :class:`Terrain`.
+        The ground: a :class:`~ecs_loco.Terrain`, or any object implementing :class:`~ecs_loco.Ground`.
     dt:
         Fixed tick in seconds, > 0 (default 1/60).
     seed:
@@ -133,12 +133,12 @@ class Simulation:
     record_metrics:
         Accumulate :meth:`metrics` every tick (default True; benchmarks turn it off).
 
-    Raises TypeError for a terrain that is not a Terrain, ValueError for a bad dt.
+    Raises TypeError for a terrain that does not implement Ground (naming the missing
+    methods), ValueError for a bad dt.
     """
 
-    def __init__(self, terrain: Terrain, dt: float = 1.0 / 60.0, seed: int = 0, record_metrics: bool = True) -> None:
-        if not isinstance(terrain, Terrain):
-            raise TypeError(f"terrain must be an ecs_loco.Terrain, got {type(terrain).__name__}")
+    def __init__(self, terrain: Ground, dt: float = 1.0 / 60.0, seed: int = 0, record_metrics: bool = True) -> None:
+        require_ground("terrain", terrain)
         if not isinstance(record_metrics, (bool, np.bool_)):
             raise TypeError(f"record_metrics must be a bool, got {record_metrics!r}")
         self.world = LocomotionWorld(terrain, dt=dt, seed=seed)
@@ -198,7 +198,7 @@ class Simulation:
             self.close()
 
     @property
-    def terrain(self) -> Terrain:
+    def terrain(self) -> Ground:
         return self.world.terrain
 
     @property
@@ -522,7 +522,7 @@ class Simulation:
         x, z, heading_deg = _finite("x", x), _finite("z", z), _finite("heading_deg", heading_deg)
         g, hit = self.terrain.ground_at(np.array([x]), np.array([z]))
         if not hit[0]:
-            raise ValueError(f"spawn_animated at x={x}, z={z} is outside the terrain {self.terrain.bounds}")
+            raise ValueError(f"spawn_animated at x={x}, z={z} is outside the terrain {self.terrain.footprint()}")
         c = self.clip(spec, clip)
         yaw = math.radians(heading_deg)
         anim = KeyframeAnimation(c, origin=(x, float(g[0]), z))
@@ -772,7 +772,7 @@ class Simulation:
         moved = T.position[brows] + d
         _, inside = self.terrain.ground_at(moved[:, 0], moved[:, 2])
         if not np.all(inside):
-            raise ValueError(f"teleport to x={x}, z={z} puts the creature outside the terrain {self.terrain.bounds}")
+            raise ValueError(f"teleport to x={x}, z={z} puts the creature outside the terrain {self.terrain.footprint()}")
         # The ground change under the head carries the whole creature, then the lift on top.
         g0 = self.terrain.height_at(head[0], head[2])
         g1 = self.terrain.height_at(x, z)

@@ -44,7 +44,7 @@ class ArcLimit(LocomotionSystem):
         rect = (pos[:, 0] - pad, pos[:, 0] + pad, pos[:, 2] - pad, pos[:, 2] + pad)
         bound = w.terrain.ground_range_bound(*rect)
         needs = ~(bound <= w.max_chain)
-        if w.terrain.has_walls:
+        if w.terrain.can_block():
             needs |= w.terrain.obstacles_meeting(*rect)[1]
         rows = np.flatnonzero(needs)
         blocked = np.zeros(circle.blocked.shape, bool)
@@ -65,7 +65,7 @@ class ArcLimit(LocomotionSystem):
         g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2])
         g, hit = w.terrain.ground_at(sx, sz)
         blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[rows][:, None])
-        if not w.terrain.has_walls:
+        if not w.terrain.can_block():
             return blocked
         probe = PROBE_HEIGHT * w.body[Body].ride_height[rows]
         a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)

@@ -33,6 +33,7 @@ from ecs_loco.components import (
 from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
 from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
+from ecs_loco.core.ground import Ground, require_ground
 from ecs_loco.core.limits import hinge_reach
 from ecs_loco.core.vec import equal, where_rows
 from ecs_loco.systems.tuning import Tuning
@@ -70,7 +71,8 @@ class LocomotionWorld:
     Parameters
     ----------
     terrain:
-        An :class:`ecs_loco.core.terrain.Terrain` (heightfield and obstacles).
+        The ground, any :class:`ecs_loco.core.ground.Ground` (TypeError otherwise); the systems
+        ask it only the protocol's questions.
     dt:
         Fixed tick length in seconds (> 0); every system advances by exactly this.
     seed:
@@ -80,7 +82,8 @@ class LocomotionWorld:
         :attr:`tuning` may be replaced between ticks.
     """
 
-    def __init__(self, terrain, dt: float = 1.0 / 60.0, seed: int = 0, tuning: Tuning | None = None) -> None:
+    def __init__(self, terrain: Ground, dt: float = 1.0 / 60.0, seed: int = 0, tuning: Tuning | None = None) -> None:
+        require_ground("terrain", terrain)
         if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
             raise TypeError(f"dt must be a number of seconds, got {dt!r}")
         if not np.isfinite(dt) or dt <= 0:

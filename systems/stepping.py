@@ -285,7 +285,7 @@ class Stepping(LocomotionSystem):
             for h in (hip, hip_now):
                 landing = distance(dest, h)
                 ok &= (landing <= P.stretch_limit[b] * w.reach[idx]) & (landing >= near)
-            if w.terrain.has_walls:
+            if w.terrain.can_block():
                 trav = w.tuning.traversability
                 ok &= ~w.terrain.segment_blocked(com, com + trav.trim * (dest - com)) & ~inside_obstacle(
                     w.terrain, dest, trav.foot_clearance
@@ -792,7 +792,7 @@ class Stepping(LocomotionSystem):
         top = 2.0 * w.chain_length[idx]
         h = clearing_lift(g, hit, y, s, w.reach[idx], adapt, step_height, top, ARC_CLEARANCE, SWING_CLEARANCE,
                           SWING_FLOOR, SWING_TAPER)
-        if w.terrain.has_walls and np.any(adapt):
+        if w.terrain.can_block() and np.any(adapt):
             rows = np.flatnonzero(adapt)
             raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows])
             h[rows] = raised

@@ -23,7 +23,7 @@ class Traversability(LocomotionSystem):
         if w.L == 0:
             return
         tg = w.limb[Target]
-        if not w.terrain.has_walls:
+        if not w.terrain.can_block():
             tg.traversable[:] = True
             return
         a = w.com[w.limb_body]

@@ -20,6 +20,7 @@ from ecs_loco.core.reach import (
     max_fraction_outside,
     max_fraction_within,
 )
+from ecs_loco.core.obstacles import Obstacles
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.simulation import Simulation
@@ -237,11 +238,11 @@ def test_one_cell_lookup_gives_the_ground_height_and_normal_of_the_separate_quer
 
 def test_a_terrain_knows_whether_anything_can_block_a_segment():
     t = Terrain.flat(10.0)
-    assert not t.has_walls
+    assert not t.can_block()
     t.add_box([0, 0, 0], [1, 1, 1], untraversable=False)
-    assert not t.has_walls
+    assert not t.can_block()
     t.add_sphere([2, 0, 2], 0.5, untraversable=True)
-    assert t.has_walls
+    assert t.can_block()
 
 
 def test_remembered_hips_and_rotations_follow_every_change_of_the_pose():
@@ -394,9 +395,9 @@ def test_the_ground_range_bound_is_tight_on_flat_ground_and_matches_a_plain_tile
     rng = np.random.default_rng(12)
     h = rng.uniform(-2.0, 2.0, (50, 40))
     t = Terrain.from_heights(h, cell_size=0.5)
-    T = t._tile_cells()
+    T = t._field.tile_cells()
     # The tile that holds cell (k, j) spans samples [tile*T, tile*T + T] along each axis.
-    lo, hi = t._tiles()
+    lo, hi = t._field.tiles()
     for k, j in [(0, 0), (17, 5), (48, 38), (8, 8), (31, 15), (7, 9)]:
         tk, tj = k // T, j // T
         block = h[tk * T : tk * T + T + 1, tj * T : tj * T + T + 1]
@@ -443,15 +444,14 @@ def _many_obstacles(seed: int) -> Terrain:
 
 def _without_grids(t: Terrain) -> Terrain:
     plain = Terrain.from_heights(t.heights, t.cell_size, t.origin)
-    plain._obs = t._obs
-    plain._rebuild()
-    for pack in (plain._walk_boxes, plain._wall_boxes, plain._walk_spheres, plain._wall_spheres):
+    plain._obstacles = Obstacles(t.obstacles.copy())
+    for pack in plain._obstacles.packs():
         pack.grid = None
     return plain
 
 
 def test_the_obstacle_grid_gives_exactly_the_all_pairs_candidates_in_the_same_order():
-    from ecs_loco.core import terrain as tm
+    from ecs_loco.core import obstacles as tm
 
     t = _many_obstacles(21)
     rng = np.random.default_rng(22)
@@ -464,7 +464,7 @@ def test_the_obstacle_grid_gives_exactly_the_all_pairs_candidates_in_the_same_or
     b[0, 5:8] = np.inf  # unbounded segments
     b[2, 8] = -np.inf
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    packs = [t._walk_boxes, t._wall_boxes, t._walk_spheres, t._wall_spheres]
+    packs = list(t._obstacles.packs())
     assert all(p.grid is not None for p in packs)
     for pack in packs:
         for got, want in ((pack.grid.point_pairs(x, z), tm._footprint_pairs_all(x, z, pack)),

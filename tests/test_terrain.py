@@ -61,7 +61,7 @@ def twin_normal(t: Terrain, x: float, z: float) -> tuple[float, float, float]:
 
 
 def twin_inside(t: Terrain, x: float, z: float) -> bool:
-    xmin, xmax, zmin, zmax = t.bounds
+    xmin, xmax, zmin, zmax = t.footprint()
     return xmin <= x <= xmax and zmin <= z <= zmax
 
 
@@ -196,7 +196,7 @@ def test_from_heights_puts_sample_i_j_at_x_from_j_and_z_from_i():
         for j in range(6):
             x, z = origin[0] + j * cell, origin[1] + i * cell
             assert t.height_at(x, z) == pytest.approx(heights[i, j], abs=ATOL_EXACT)
-    assert t.bounds == (1.25, 1.25 + 5 * cell, -2.0, -2.0 + 3 * cell)
+    assert t.footprint() == (1.25, 1.25 + 5 * cell, -2.0, -2.0 + 3 * cell)
     assert (t.size_x, t.size_z) == (5 * cell, 3 * cell)
     assert t.origin == origin and t.cell_size == cell
     np.testing.assert_array_equal(t.heights, heights)
@@ -220,8 +220,8 @@ def test_bilinear_interpolation_is_exact_on_a_plane():
     plane = lambda x, z: 0.3 + 0.25 * x - 0.6 * z  # noqa: E731
     t = Terrain.from_heights(plane(xs + origin[0], zs + origin[1]), cell, origin)
     rng = np.random.default_rng(1)
-    x = rng.uniform(t.bounds[0], t.bounds[1], 500)
-    z = rng.uniform(t.bounds[2], t.bounds[3], 500)
+    x = rng.uniform(t.footprint()[0], t.footprint()[1], 500)
+    z = rng.uniform(t.footprint()[2], t.footprint()[3], 500)
     np.testing.assert_allclose(t.height_at(x, z), plane(x, z), rtol=0, atol=ATOL_EXACT)
     expected_normal = np.array([-0.25, 1.0, 0.6]) / math.sqrt(0.25**2 + 1 + 0.6**2)
     np.testing.assert_allclose(t.normal_at(x, z), np.broadcast_to(expected_normal, (500, 3)), atol=ATOL_UNIT)
@@ -284,7 +284,7 @@ def test_smooth_normals_are_exact_on_planes_and_continuous_across_cell_edges():
 
 def test_flat_is_level_centred_and_defaults_to_256_cells_per_side():
     t = Terrain.flat(12.0, height=1.5)
-    assert t.bounds == (-6.0, 6.0, -6.0, 6.0)
+    assert t.footprint() == (-6.0, 6.0, -6.0, 6.0)
     assert t.heights.shape == (257, 257)
     assert t.cell_size == pytest.approx(12.0 / 256, abs=ATOL_EXACT)
     assert np.all(t.height_at([-6, 0, 3.3, 6], [6, 0, -2.2, -6]) == 1.5)
@@ -296,7 +296,7 @@ def test_explicit_cell_size_is_rounded_down_to_fit_the_size_exactly():
     assert t.heights.shape == (5, 5) and t.cell_size == pytest.approx(2.5, abs=ATOL_EXACT)
     t = Terrain.flat(10.0, cell_size=0.1)  # 100 cells despite 10 / 0.1 rounding
     assert t.heights.shape == (101, 101)
-    assert t.bounds == (-5.0, 5.0, -5.0, 5.0)
+    assert t.footprint() == (-5.0, 5.0, -5.0, 5.0)
 
 
 @pytest.mark.parametrize("angle", [-40.0, -5.0, 0.0, 12.5, 30.0, 60.0])
@@ -765,7 +765,7 @@ def test_no_nan_for_any_finite_input_even_far_outside(raw):
         assert np.all(np.isfinite(arr))
     np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=ATOL_UNIT)
     np.testing.assert_allclose(np.linalg.norm(rn, axis=-1), 1.0, atol=ATOL_UNIT)
-    xmin, xmax, zmin, zmax = t.bounds
+    xmin, xmax, zmin, zmax = t.footprint()
     assert np.all((h >= t.heights.min()) & (h <= t.heights.max()))
     far = (p[:, 0] < xmin) | (p[:, 0] > xmax) | (p[:, 2] < zmin) | (p[:, 2] > zmax)
     assert not hit[far].any()
