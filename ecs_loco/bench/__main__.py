@@ -4,4 +4,5 @@ import sys
 
 from ecs_loco.bench import main
 
-sys.exit(main())
+if __name__ == "__main__":  # importing the module (as a docs generator does) must not run the bench
+    sys.exit(main())

@@ -1,0 +1,418 @@
+"""Regenerate every table of figures in the docs from the commands that measure them.
+
+Usage (from the repository root, with the package installed editable)::
+
+    python docs/generate.py                       # measure everything, then write the tables
+    python docs/generate.py --bench-sizes 1 10 100
+    python docs/generate.py --render-only         # rewrite the tables from docs/data/*.json
+    python docs/generate.py --check               # fail if a page differs from what --render-only writes
+    python docs/generate.py --bench-json PATH     # use a bench JSON you already have
+
+Measuring runs, each as its own process, exactly the commands a reader can run:
+
+- ``python -m ecs_loco --json docs/data/walk.json`` (the realism table of the headless walk),
+- ``python -m ecs_loco --thesis --json docs/data/walk_thesis.json`` (the same walk under the thesis's rules),
+- ``python -m ecs_loco course --json docs/data/course.json`` (the obstacle course),
+- ``python -m ecs_loco.bench --sizes ... --out docs/data/bench.json --plot docs/bench.png`` (speed).
+
+Rendering writes markdown tables between marker comments in the pages::
+
+    <!-- generated: NAME -->
+    ...replaced...
+    <!-- /generated -->
+
+where NAME is one of :data:`RENDERERS`. Tables that describe the code rather than a measurement (the
+tuning records, the tick order) are rendered from the installed package itself. Nothing in a marked
+block is ever typed by hand: edit this script or the code, then run it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import os
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+from collections.abc import Callable
+
+DOCS = pathlib.Path(__file__).resolve().parent
+ROOT = DOCS.parent
+DATA = DOCS / "data"
+MARKER = re.compile(r"(<!-- generated: (?P<name>[a-z0-9_-]+) -->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
+
+
+# ----------------------------------------------------------------------------------------------- measuring
+
+def _run(cmd: list[str], allowed: tuple[int, ...] = (0,)) -> None:
+    shown = ["python", *cmd[1:]] if cmd[0] == sys.executable else cmd
+    print("$ " + " ".join(shown), flush=True)
+    rc = subprocess.call(cmd, cwd=ROOT)
+    if rc not in allowed:
+        raise SystemExit(f"{' '.join(shown)} exited with {rc}")
+
+
+def _rel(path: pathlib.Path) -> str:
+    return str(path.relative_to(ROOT))
+
+
+def _stamp(path: pathlib.Path, command: str) -> None:
+    """Record in the JSON the command that wrote it and when, for the pages to quote."""
+    data = json.loads(path.read_text())
+    data.setdefault("command", command)
+    data["generated"] = datetime.date.today().isoformat()
+    path.write_text(json.dumps(data, indent=1) + "\n")
+
+
+def measure_walk(thesis: bool = False) -> None:
+    name = "walk_thesis.json" if thesis else "walk.json"
+    out = DATA / name
+    args = ["--thesis"] if thesis else []
+    _run([sys.executable, "-m", "ecs_loco", *args, "--json", _rel(out)])
+    _stamp(out, " ".join(["python -m ecs_loco", *args]))
+
+
+def measure_course() -> None:
+    out = DATA / "course.json"
+    # The course exits 1 when a section is not finished; the table then shows which.
+    _run([sys.executable, "-m", "ecs_loco", "course", "--json", _rel(out)], allowed=(0, 1))
+    _stamp(out, "python -m ecs_loco course")
+
+
+def measure_bench(sizes: list[int], extra: list[str]) -> None:
+    out = DATA / "bench.json"
+    _run([sys.executable, "-m", "ecs_loco.bench", "--quiet", "--sizes", *map(str, sizes), *extra,
+          "--out", _rel(out), "--plot", _rel(DOCS / "bench.png")])
+    _stamp(out, "")
+    _trim_bench(out)
+
+
+def _trim_bench(path: pathlib.Path) -> None:
+    """Drop the raw per-tick series (the medians the pages quote stay) so the committed JSON stays small."""
+    data = json.loads(path.read_text())
+    for group in ("results", "keyframe", "numpy_kernels", "naive"):
+        for row in data.get(group) or []:
+            for key in [k for k, v in row.items() if isinstance(v, list) and len(v) > 20]:
+                del row[key]
+            for key, value in list(row.items()):
+                if isinstance(value, dict):
+                    for k in [k for k, v in value.items() if isinstance(v, list) and len(v) > 20]:
+                        del value[k]
+    path.write_text(json.dumps(data, indent=1) + "\n")
+
+
+# ----------------------------------------------------------------------------------------------- rendering
+
+def _load(name: str) -> dict:
+    path = DATA / name
+    if not path.exists():
+        raise SystemExit(f"{path} is missing: run `python docs/generate.py` to measure it")
+    return json.loads(path.read_text())
+
+
+def _table(header: list[str], rows: list[list[str]], align: str | None = None) -> str:
+    align = align or "l" * len(header)
+    rule = ["---:" if a == "r" else "---" for a in align]
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join(rule) + " |"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def _source(data: dict, note: str = "") -> str:
+    return f"\n*Written by `{data['command']}`{note} on {data.get('generated', 'an unrecorded date')}.*\n"
+
+
+def _walk_rows(data: dict) -> list[list[str]]:
+    rows = []
+    for r in data["results"]:
+        rows.append([
+            r["creature"], r["scenario"],
+            f"{r['progress_m']:.2f} / {r['commanded_m']:.2f}",
+            f"{r['foot_skate_max_m']:.3g}", f"{r['penetration_max_m']:.3f}", f"{r['float_max_m']:.3f}",
+            f"{r['stability_margin_min_m']:.3f}", _pct(r["stable_fraction"]), str(r["neighbour_violations"]),
+            f"{r['reach_error_max_m']:.3g}", f"{r['tilt_error_median_deg']:.2f}",
+        ])
+    return rows
+
+
+WALK_HEADER = ["creature", "scenario", "progress / asked (m)", "skate (m)", "penetration (m)", "float (m)",
+               "margin min (m)", "stable ticks", "neighbour violations", "reach error (m)", "tilt error median (°)"]
+
+
+def render_walk() -> str:
+    data = _load("walk.json")
+    return _table(WALK_HEADER, _walk_rows(data), "ll" + "r" * 9) + _source(data)
+
+
+def render_walk_thesis() -> str:
+    data = _load("walk_thesis.json")
+    return _table(WALK_HEADER, _walk_rows(data), "ll" + "r" * 9) + _source(data)
+
+
+def render_walk_summary() -> str:
+    """The worst value of each metric over the whole walk, per creature: the claims the pages make."""
+    data = _load("walk.json")
+    by: dict[str, list[dict]] = {}
+    for r in data["results"]:
+        by.setdefault(r["creature"], []).append(r)
+    rows = []
+    for name, rs in by.items():
+        rows.append([
+            name,
+            f"{max(r['foot_skate_max_m'] for r in rs):.3g}",
+            f"{max(r['penetration_max_m'] for r in rs):.3f}",
+            f"{max(r['float_max_m'] for r in rs):.3f}",
+            str(sum(r["neighbour_violations"] for r in rs)),
+            f"{_pct(min(r['stable_fraction'] for r in rs))} – {_pct(max(r['stable_fraction'] for r in rs))}",
+            f"{max(r['tilt_error_median_deg'] for r in rs):.2f}",
+        ])
+    header = ["creature", "skate max (m)", "penetration max (m)", "float max (m)", "neighbour violations",
+              "stable ticks (range over scenarios)", "tilt error median, worst scenario (°)"]
+    return _table(header, rows, "lrrrrlr") + _source(data, ", summarised")
+
+
+def render_course() -> str:
+    data = _load("course.json")
+    sections: list[str] = []
+    by: dict[str, dict[str, dict]] = {}
+    for r in data["results"]:
+        if r["section"] not in sections:
+            sections.append(r["section"])
+        by.setdefault(r["creature"], {})[r["section"]] = r
+    rows = []
+    for name, secs in by.items():
+        cells = [f"{secs[s]['seconds']:.1f}" + ("" if secs[s]["finished"] else " ✗") if s in secs else "–"
+                 for s in sections]
+        rs = list(secs.values())
+        stable = sorted(r["stable_fraction"] for r in rs)
+        rows.append([name, *cells,
+                     f"{_pct(stable[0])} – {_pct(stable[-1])}",
+                     f"{max(r['penetration_max_m'] for r in rs):.3f}",
+                     f"{max(r['foot_skate_max_m'] for r in rs):.3g}",
+                     str(sum(r["neighbour_violations"] for r in rs)),
+                     f"{max(r['tilt_error_median_deg'] for r in rs):.1f}"])
+    header = ["creature", *sections, "stable ticks", "pen max (m)", "skate max (m)", "nb viol", "tilt° med max"]
+    finished = sum(r["finished"] for r in data["results"])
+    note = f", {finished} of {len(data['results'])} sections finished"
+    return (_table(header, rows, "l" + "r" * len(sections) + "lrrrr")
+            + "\nSeconds to finish each section (✗: not finished).\n" + _source(data, note))
+
+
+def _bench_by_n(rows: list[dict] | None) -> dict[int, dict]:
+    return {r["spiders"]: r for r in rows or []}
+
+
+def render_bench() -> str:
+    data = _load("bench.json")
+    kf, naive, npk = (_bench_by_n(data.get(k)) for k in ("keyframe", "naive", "numpy_kernels"))
+    rows = []
+    for r in data["results"]:
+        n = r["spiders"]
+        rows.append([
+            f"{n:,}", f"{r['tick_ms_median']:.2f}", f"{r['tick_ms_best_block']:.2f}", f"{r['cpu_ms_median']:.2f}",
+            f"{r['us_per_spider']:.1f}",
+            f"{kf[n]['tick_ms_median']:.2f}" if n in kf else "–",
+            f"{naive[n]['tick_ms_median']:.1f}" if n in naive else "–",
+            f"{npk[n]['tick_ms_median']:.2f}" if n in npk else "–",
+        ])
+    header = ["spiders", "median tick (ms)", "best block (ms)", "CPU (ms)", "µs per spider",
+              "keyframe baseline (ms)", "naive per-leg (ms)", "numpy kernels (ms)"]
+    out = _table(header, rows, "r" * len(header))
+    systems = [(n, r["systems_ms_median"]) for n, r in ((r["spiders"], r) for r in data["results"])]
+    if systems:
+        names = list(systems[0][1])
+        out += "\nPer system, median ms a tick:\n\n" + _table(
+            ["spiders", *names], [[f"{n:,}", *(f"{s[k]:.2f}" for k in names)] for n, s in systems],
+            "r" * (len(names) + 1))
+    if data.get("ratios"):
+        out += "\n" + _table(["ratio", "value"], [[k, f"{v:.2f}"] for k, v in data["ratios"].items()], "lr")
+    mem = data.get("memory")
+    if mem:
+        out += "\n" + _table(["memory", "value"], [
+            ["packed arrays, per spider", f"{mem['bytes_per_spider_arrays'] / 1e3:.1f} kB"],
+            ["traced (components, entities, arrays), per spider", f"{mem['bytes_per_spider_traced'] / 1e3:.1f} kB"],
+            [f"RSS growth over {mem['ticks']:,} ticks ({mem.get('spiders', '?')} spiders)",
+             f"{mem['rss_growth_bytes'] / 1e6:.2f} MB"],
+            ["RSS growth, second half", f"{mem['rss_growth_second_half_bytes'] / 1e6:.2f} MB"],
+            ["traced heap growth over the last 400 ticks", f"{mem['traced_growth_over_400_ticks_bytes']:.0f} B"],
+        ], "lr")
+    m = data.get("metrics")
+    if m and m.get("worst"):
+        out += ("\nRealism of an untimed crowd pass (worst over the crowd): "
+                + ", ".join(f"`{k}` {v:.4g}" for k, v in m["worst"].items()) + ".\n")
+    machine = data.get("machine", {})
+    note = (f" (kernels: {data.get('kernels')}; {machine.get('cpus')} CPUs, load average "
+            f"{', '.join(f'{x:.1f}' for x in machine.get('load_average') or [])})")
+    return out + _source(data, note)
+
+
+def render_tuning() -> str:
+    """One table per record of ``ecs_loco.systems.tuning.Tuning``, from each record's ``describe()``."""
+    from ecs_loco.systems.tuning import Tuning
+
+    out = []
+    for f in dataclasses.fields(Tuning):
+        record = type(f.default_factory())
+        meta = {g.name: g.metadata for g in dataclasses.fields(record)}
+        rows = []
+        for name, default, doc in record.describe():
+            m = meta[name]
+            lo, hi = m.get("lo"), m.get("hi")
+            left = "(" if m.get("lo_open") else "["
+            rng = f"{left}{'−∞' if lo is None else lo}, {'∞' if hi is None else hi}]" if not isinstance(default, bool) else "bool"
+            rows.append([f"`{name}`", f"`{default!r}`", rng, doc])
+        summary = (record.__doc__ or "").strip().splitlines()[0]
+        summary = re.sub(r":(?:class|mod|func|meth|data|attr):`~?([^`]+)`", r"`\1`", summary).replace("``", "`")
+        out.append(f"### `{f.name}`: `{record.__module__}.{record.__name__}`\n\n{summary}\n\n"
+                   + _table(["field", "default", "range", "what it does"], rows, "lrll"))
+    return "\n".join(out) + "\n*Written by `python docs/generate.py` from `ecs_loco.systems.tuning.Tuning`.*\n"
+
+
+def render_tick_order() -> str:
+    """The tick order from ``ecs_loco.systems.order``, with the optional library systems, and each one's ``reads``/``writes``."""
+    from ecs_loco.systems import order
+    from ecs_loco.systems.autopilot import AutopilotSystem
+    from ecs_loco.systems.colliders import COLLIDER_PRIORITY, ColliderUpdate
+
+    systems = [(cls, prio, "") for cls, prio in order.PRIORITY.items()]
+    systems += [(AutopilotSystem, order.AUTOPILOT_PRIORITY, " (optional)"),
+                (ColliderUpdate, COLLIDER_PRIORITY, " (optional)")]
+    rows = []
+    for cls, prio, note in sorted(systems, key=lambda s: -s[1]):
+        reads = ", ".join(f"`{x}`" for x in getattr(cls, "reads", ())) or "–"
+        writes = ", ".join(f"`{x}`" for x in getattr(cls, "writes", ())) or "–"
+        rows.append([str(prio), f"`{cls.__name__}`{note}", f"`{cls.__module__}`", reads, writes])
+    return (_table(["priority", "system", "module", "reads", "writes"], rows, "rllll")
+            + "\n*Written by `python docs/generate.py` from `ecs_loco.systems.order` and each system's "
+              "`reads`/`writes`.*\n")
+
+
+def render_demo_keys() -> str:
+    """The demo's key table, from the help panel it draws (``demo_game.hud.HELP``)."""
+    from demo_game.hud import HELP
+
+    rows = [[f"`{k}`", d.replace("|", "\\|")] for k, d in HELP]
+    return _table(["key", "action"], rows) + "\n*Written by `python docs/generate.py` from `demo_game.hud.HELP`.*\n"
+
+
+def render_demo_switches() -> str:
+    """The F-keys and the ``Body`` switch each toggles, from ``demo_game.features.FEATURES``."""
+    from demo_game.features import FEATURES
+
+    rows = [[f"`{f.key}`", f"`{f.switch}`", f.title, " ".join(f.lines)] for f in FEATURES]
+    return (_table(["key", "`Body` switch", "behaviour", "what it does, what to look at"], rows)
+            + "\n*Written by `python docs/generate.py` from `demo_game.features.FEATURES`.*\n")
+
+
+def render_creatures() -> str:
+    """The reference creatures, from their specs (``ecs_loco.creatures.REFERENCE_CREATURES``)."""
+    from ecs_loco.creatures import REFERENCE_CREATURES, reference_creature
+
+    keys = ("step_size", "step_height", "movement_speed", "ride_height")
+    rows = []
+    for name in REFERENCE_CREATURES:
+        spec = reference_creature(name)
+        joints = sorted({len(limb.rest_joints) for limb in spec.limbs})
+        rows.append([f"`{name}`", str(spec.sections), str(len(spec.limbs)), ", ".join(map(str, joints)),
+                     f"{spec.body_weight:g}", *(f"{spec.params[k]:g}" if k in spec.params else "default" for k in keys)])
+    header = ["creature", "sections", "legs", "joints a leg", "body weight", *(f"`{k}`" for k in keys)]
+    return (_table(header, rows, "lrrrrrrrr")
+            + "\n*Written by `python docs/generate.py` from `ecs_loco.creatures.reference_creature`.*\n")
+
+
+def _help(*module_args: str) -> str:
+    env = {**os.environ, "COLUMNS": "110"}
+    text = subprocess.run([sys.executable, "-m", *module_args, "--help"], cwd=ROOT, env=env, check=True,
+                          capture_output=True, text=True).stdout
+    return "```text\n" + text.rstrip() + "\n```\n"
+
+
+RENDERERS: dict[str, Callable[[], str]] = {
+    "walk": render_walk,
+    "walk-thesis": render_walk_thesis,
+    "walk-summary": render_walk_summary,
+    "course": render_course,
+    "bench": render_bench,
+    "tuning": render_tuning,
+    "tick-order": render_tick_order,
+    "creatures": render_creatures,
+    "demo-keys": render_demo_keys,
+    "demo-switches": render_demo_switches,
+    "help-demo": lambda: _help("demo_game"),
+    "help-walk": lambda: _help("ecs_loco"),
+    "help-course": lambda: _help("ecs_loco", "course"),
+    "help-bench": lambda: _help("ecs_loco.bench"),
+}
+
+
+def render(check: bool = False) -> int:
+    """Rewrite every marked block in docs/*.md; with ``check``, only report the pages that would change."""
+    stale = []
+    seen = set()
+    for page in sorted(DOCS.rglob("*.md")):
+        text = page.read_text()
+
+        def fill(m: re.Match) -> str:
+            name = m.group("name")
+            if name not in RENDERERS:
+                raise SystemExit(f"{page.relative_to(DOCS)}: unknown generated block {name!r}; known: {sorted(RENDERERS)}")
+            seen.add(name)
+            return m.group(1) + "\n" + RENDERERS[name]() + "\n" + m.group(4)
+
+        new = MARKER.sub(fill, text)
+        if new != text:
+            stale.append(page.relative_to(DOCS))
+            if not check:
+                page.write_text(new)
+    for page in stale:
+        print(f"{'stale' if check else 'wrote'}: docs/{page}")
+    unused = sorted(set(RENDERERS) - seen)
+    if unused:
+        print(f"note: no page shows {', '.join(unused)}")
+    if check and stale:
+        print("the docs' generated tables are out of date: run `python docs/generate.py --render-only`")
+        return 1
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python docs/generate.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--render-only", action="store_true", help="measure nothing; rewrite tables from docs/data")
+    parser.add_argument("--check", action="store_true", help="measure nothing; exit 1 if a page is out of date")
+    parser.add_argument("--skip", nargs="*", default=[], choices=("walk", "walk-thesis", "course", "bench"),
+                        help="measurements to leave as they are in docs/data")
+    parser.add_argument("--bench-json", metavar="PATH", help="an existing `python -m ecs_loco.bench` JSON to use")
+    parser.add_argument("--bench-sizes", type=int, nargs="+", default=[1, 10, 100],
+                        help="crowd sizes for the bench (the full default of the bench is slow)")
+    parser.add_argument("--bench-args", nargs=argparse.REMAINDER, default=[],
+                        help="further arguments for `python -m ecs_loco.bench` (last on the line)")
+    args = parser.parse_args(argv)
+    if args.bench_json and not pathlib.Path(args.bench_json).is_file():
+        parser.error(f"--bench-json: no such file {args.bench_json!r}")
+    if not (args.render_only or args.check):
+        DATA.mkdir(exist_ok=True)
+        if "walk" not in args.skip:
+            measure_walk()
+        if "walk-thesis" not in args.skip:
+            measure_walk(thesis=True)
+        if "course" not in args.skip:
+            measure_course()
+        if args.bench_json:
+            shutil.copyfile(args.bench_json, DATA / "bench.json")
+            _stamp(DATA / "bench.json", "")
+            _trim_bench(DATA / "bench.json")
+        elif "bench" not in args.skip:
+            measure_bench(args.bench_sizes, args.bench_args)
+    return render(check=args.check)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
