@@ -126,6 +126,11 @@ def _pct(x: float) -> str:
     return f"{100 * x:.0f} %"
 
 
+def _range(values: list[float]) -> str:
+    lo, hi = _pct(min(values)), _pct(max(values))
+    return lo if lo == hi else f"{lo} – {hi}"
+
+
 def _source(data: dict, note: str = "") -> str:
     return f"\n*Written by `{data['command']}`{note} on {data.get('generated', 'an unrecorded date')}.*\n"
 
@@ -171,7 +176,7 @@ def render_walk_summary() -> str:
             f"{max(r['penetration_max_m'] for r in rs):.3f}",
             f"{max(r['float_max_m'] for r in rs):.3f}",
             str(sum(r["neighbour_violations"] for r in rs)),
-            f"{_pct(min(r['stable_fraction'] for r in rs))} – {_pct(max(r['stable_fraction'] for r in rs))}",
+            _range([r["stable_fraction"] for r in rs]),
             f"{max(r['tilt_error_median_deg'] for r in rs):.2f}",
         ])
     header = ["creature", "skate max (m)", "penetration max (m)", "float max (m)", "neighbour violations",
@@ -192,9 +197,8 @@ def render_course() -> str:
         cells = [f"{secs[s]['seconds']:.1f}" + ("" if secs[s]["finished"] else " ✗") if s in secs else "–"
                  for s in sections]
         rs = list(secs.values())
-        stable = sorted(r["stable_fraction"] for r in rs)
         rows.append([name, *cells,
-                     f"{_pct(stable[0])} – {_pct(stable[-1])}",
+                     _range([r["stable_fraction"] for r in rs]),
                      f"{max(r['penetration_max_m'] for r in rs):.3f}",
                      f"{max(r['foot_skate_max_m'] for r in rs):.3g}",
                      str(sum(r["neighbour_violations"] for r in rs)),
