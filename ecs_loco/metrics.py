@@ -27,7 +27,7 @@ import numpy as np
 from ecs_loco.components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
-from ecs_loco.systems.resources import MIN_WEIGHT, LocomotionWorld
+from ecs_loco.systems.resources import LocomotionWorld
 
 METRIC_KEYS = (
     "foot_skate_max_m",
@@ -239,7 +239,7 @@ class MetricsRecorder:
         head_xz = T.position[h][:, [0, 2]]
         moved = np.zeros(C) if self._prev_head_xz is None else norm(head_xz - self._prev_head_xz)
         intent = np.minimum(np.hypot(I.forward[h], I.strafe[h]), 1.0)
-        speed = P.movement_speed[h] / np.maximum(wb[h], MIN_WEIGHT) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
+        speed = P.movement_speed[h] / np.maximum(wb[h], w.tuning.world.min_weight) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
         commanded = speed * intent * w.dt
 
         acc = self._work

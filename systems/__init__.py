@@ -21,7 +21,8 @@ from ecs_loco.systems.order import (
     priority_between,
     uninstall,
 )
-from ecs_loco.systems.resources import AssemblyError, LocomotionWorld
+from ecs_loco.systems.packing import AssemblyError
+from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.stepping import Stepping
 from ecs_loco.systems.traversability import Traversability
 

@@ -4,7 +4,8 @@ Around each body, the awareness circle is probed at ``ARC_SAMPLES`` body-
 relative directions. A direction is blocked when the walkable ground there
 lies deeper below (or higher above) the ground under the body than the
 creature's longest leg chain, when there is no ground at all (off the
-terrain), or when the straight way there crosses an untraversable obstacle.
+terrain), or when the straight way there, ``ArcLimitTuning.probe_height`` of
+the ride height above the ground, crosses an untraversable obstacle.
 The thesis only reacted to obstacles; drops are what the rule is for.
 """
 
@@ -16,9 +17,6 @@ from ecs_loco.components import AwarenessCircle, Body, Transform
 from ecs_loco.components.weight import ARC_SAMPLES
 from ecs_loco.core.arclimit import sample_angles
 from ecs_loco.systems.base import LocomotionSystem
-
-#: Obstacle probes run this fraction of the ride height above the ground.
-PROBE_HEIGHT = 0.25
 
 
 class ArcLimit(LocomotionSystem):
@@ -67,7 +65,7 @@ class ArcLimit(LocomotionSystem):
         blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[rows][:, None])
         if not w.terrain.has_walls:
             return blocked
-        probe = PROBE_HEIGHT * w.body[Body].ride_height[rows]
+        probe = w.tuning.arc_limit.probe_height * w.body[Body].ride_height[rows]
         a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)
         b = np.stack([sx, g + probe[:, None], sz], axis=-1)
         return blocked | w.terrain.segment_blocked(a, b)

@@ -9,8 +9,9 @@ Steering, batched over every autopiloted body: the intent points straight at
 the current waypoint in the body's yaw frame (forward and strafe, so a
 many-legged creature walks the straight line between waypoints without
 swinging wide), and ``turn`` turns the body to face it, at full rate when it is
-``FULL_TURN_DEG`` or more off. A waypoint is reached within its ``radius``;
-one the body has come no closer to for ``give_up_seconds`` is skipped.
+``AutopilotTuning.full_turn_deg`` or more off. A waypoint is reached within its
+``radius``; one the body has come no closer to (by ``progress_eps``) for
+``give_up_seconds`` is skipped.
 """
 
 from __future__ import annotations
@@ -22,11 +23,6 @@ from ecs_loco.components import MovementIntent, Transform
 from ecs_loco.components.autopilot import Autopilot
 from ecs_loco.core.columns import pack
 from ecs_loco.systems.base import LocomotionSystem
-
-#: Heading error (degrees) at and beyond which the autopilot turns at full rate.
-FULL_TURN_DEG = 45.0
-#: Coming closer than this (m) to the waypoint counts as progress for ``give_up_seconds``.
-PROGRESS_EPS = 0.01
 
 
 class AutopilotSystem(LocomotionSystem):
@@ -74,7 +70,8 @@ class AutopilotSystem(LocomotionSystem):
             return self.points[self.start + np.minimum(ap["index"], self.counts - 1)]
 
         dist = np.hypot(*(current() - pos).T)
-        closer = dist < ap["best"] - PROGRESS_EPS
+        knobs = w.tuning.autopilot
+        closer = dist < ap["best"] - knobs.progress_eps
         ap["best"][:] = np.where(closer, dist, ap["best"])
         ap["stalled"][:] = np.where(closer, 0.0, ap["stalled"] + w.dt)
         arrived = active & (dist <= ap["radius"])
@@ -111,5 +108,5 @@ class AutopilotSystem(LocomotionSystem):
         r = rows[go]
         I.forward[r] = speed * lz / length
         I.strafe[r] = -speed * lx / length
-        I.turn[r] = np.clip(-error / np.radians(FULL_TURN_DEG), -1.0, 1.0)
+        I.turn[r] = np.clip(-error / np.radians(knobs.full_turn_deg), -1.0, 1.0)
         I.sprint[r] = ap["sprint"][go]

@@ -47,10 +47,6 @@ from ecs_loco.core.limits import (
 from ecs_loco.core.vec import distance, norm, where_rows
 from ecs_loco.systems.base import LocomotionSystem
 
-#: FABRIK tolerance (m) before its exact last step, and iteration cap.
-FABRIK_TOLERANCE = 1e-5
-FABRIK_MAX_ITERATIONS = 40
-
 
 class IK(LocomotionSystem):
     reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position")
@@ -119,8 +115,10 @@ class IK(LocomotionSystem):
             rest_dir = np.einsum("lij,lj->li", R, w.rest_joints[rows, 1] - w.rest_root[rows])
             kwargs["cone_axis"] = rest_dir / norm(rest_dir)[:, None]
             kwargs["cone"] = np.where(on, w.cone[rows], np.pi)
+        knobs = w.tuning.ik
         res = solve_fabrik(
-            start, goal[rows], hint[rows], tolerance=FABRIK_TOLERANCE, max_iterations=FABRIK_MAX_ITERATIONS, **kwargs
+            start, goal[rows], hint[rows], tolerance=knobs.fabrik_tolerance, max_iterations=knobs.fabrik_max_iterations,
+            **kwargs,
         )
         self.last_fabrik_iterations[J] = res.iterations
         sol = res.joints

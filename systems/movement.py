@@ -14,8 +14,8 @@ creature never outruns its legs, and planted feet never slide.
 
 The yaw rate is capped where the legs stand too close together for the rate
 the legs can step at: a turn asks every leg to step, and past it neighbouring
-feet would reach past each other (``_turn_cap``; a spider's eight legs, about
-30° apart, allow about 90°/s, its full rate). Where a shortened move would also shorten the turn, the full turn is tried
+feet would reach past each other (:func:`ecs_loco.systems.turning.turn_cap`; a
+spider's eight legs, about 30° apart, allow about 90°/s, its full rate). Where a shortened move would also shorten the turn, the full turn is tried
 with the shortened travel first and kept if every leg stays in reach, so a
 held turn stays smooth while the legs catch up (the turn is what the player
 sees stutter). With adaptive steps, the speed is also scaled by
@@ -50,26 +50,13 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, distance, dot, norm
-from ecs_loco.systems.anchoring import STRAFE_SHARE, turn_geometry
+from ecs_loco.core import schedule
+from ecs_loco.core.schedule import gate_strength, required_margin
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, crawl_walk_on
-
-#: Turning in place, the turn over one nominal step may be at most this fraction of the angle between
-#: neighbouring feet (measured on the spider: clean to 100 deg/s, 0.88 of its spacing; crossing from 110).
-TURN_SPACING_FRACTION = 0.8
-
-#: A strafing chain is carried sideways in full once this share of its root's move is sideways
-#: (ecs_loco.systems.anchoring.STRAFE_SHARE), not at all at or below CARRY_FROM, linearly between.
-CARRY_FROM = 0.25
-
-#: Adaptive steps: a worst score ahead at or above this does not slow the body.
-SLOW_SCORE_HIGH = 0.3
-#: Adaptive steps: at or below this worst score ahead the body walks at MIN_FOOTHOLD_SCALE.
-SLOW_SCORE_LOW = 0.05
-#: Adaptive steps: the slowest the body is made to walk for poor footholds (it still feels its way on).
-MIN_FOOTHOLD_SCALE = 0.3
-#: Adaptive steps: time constant (s) over which the foothold slow-down eases.
-FOOTHOLD_EASE_S = 0.25
+from ecs_loco.systems.gait import MarginBound, group_com, move_fraction, support_groups  # H4a: systems.support
+from ecs_loco.systems.intent import asked_speed
+from ecs_loco.systems.turning import turn_cap
 
 
 class Movement(LocomotionSystem):
@@ -131,7 +118,7 @@ class Movement(LocomotionSystem):
         vel = np.where(hit[:, None], desired, vel)
         full_rate = np.radians(P.turn_rate_deg)
         if np.any(I.turn != 0.0):
-            full_rate = np.minimum(full_rate, self._turn_cap(w))
+            full_rate = np.minimum(full_rate, turn_cap(w))
         yaw_rate = M.yaw_rate + (-I.turn * full_rate - M.yaw_rate) * alpha
         vel[~leader] = 0.0
         yaw_rate[~leader] = 0.0
@@ -178,31 +165,6 @@ class Movement(LocomotionSystem):
         T.yaw[:] = yaw1
 
     @staticmethod
-    def _turn_cap(w) -> np.ndarray:
-        """``(B,)`` the fastest yaw rate (rad/s) each body's legs can keep up with without crossing (inf: no limit).
-
-        Turning in place, a foot's stance lasts about one step (its
-        neighbours, which may not be in the air with it, take theirs
-        meanwhile: ``Stepping._turn_trigger``), so its range about the pivot
-        is the turn over a nominal step. Where that is wider than
-        TURN_SPACING_FRACTION of the angle from the foot's rest to its nearest
-        same-body neighbour's, neighbouring feet, which step in anti-phase,
-        would reach past each other. The rate is capped there, for the
-        tightest leg of the body: a spider's legs, 28 to 33 degrees apart with
-        quarter-second steps, allow about 90 deg/s; the four-legged creatures
-        and a centipede's sections (no neighbour on the same body) are not capped.
-        """
-        if w.L == 0:
-            return np.full(w.B, np.inf)
-        geo = turn_geometry(w)
-        cached = getattr(w, "_turn_cap", None)
-        if cached is None or cached[0] is not geo:
-            cap = np.full(w.B, np.inf)
-            np.minimum.at(cap, w.limb_body, TURN_SPACING_FRACTION * geo.spacing / geo.duration)
-            w._turn_cap = cached = (geo, cap)
-        return cached[1]
-
-    @staticmethod
     def _foothold_scale(w) -> np.ndarray:
         """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
         M, P = w.body[Motion], w.body[Body]
@@ -210,8 +172,10 @@ class Movement(LocomotionSystem):
         if w.L == 0 or not np.any(adapt):
             M.foothold_scale[:] = 1.0
             return M.foothold_scale
+        knobs = w.tuning.movement
+        high, low, least = knobs.slow_score_high, knobs.slow_score_low, knobs.min_foothold_scale
         score = w.limb[Target].score
-        if score.min() >= SLOW_SCORE_HIGH and M.foothold_scale.min() == 1.0:
+        if score.min() >= high and M.foothold_scale.min() == 1.0:
             return M.foothold_scale  # every foothold fine and nobody slowed: the common case
         lb = w.limb_body
         rel = w.limb[Target].position - w.body[Transform].position[lb]
@@ -219,10 +183,9 @@ class Movement(LocomotionSystem):
         ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
         worst = np.ones(w.B)
         np.minimum.at(worst, lb[ahead], score[ahead])
-        want = MIN_FOOTHOLD_SCALE + (1.0 - MIN_FOOTHOLD_SCALE) * clamp(
-            (worst - SLOW_SCORE_LOW) / (SLOW_SCORE_HIGH - SLOW_SCORE_LOW), 0.0, 1.0)
+        want = least + (1.0 - least) * clamp((worst - low) / (high - low), 0.0, 1.0)
         want = np.where(adapt, want, 1.0)
-        M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / FOOTHOLD_EASE_S))
+        M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / knobs.foothold_ease_s))
         return M.foothold_scale
 
     def _keep_turn(self, w, slowed, pos, yaw_full, yaw1, hips1, hips0, anchors):
@@ -300,8 +263,8 @@ class Movement(LocomotionSystem):
         behind the head's path until the first section stands beside it and
         its legs reach over the head's. Only the part of the root's move
         across its heading (``yaw0``) is carried, and only while the root is
-        asked to strafe: in full once at least STRAFE_SHARE of the move is
-        sideways, not at all at or below CARRY_FROM (a walk steered by the
+        asked to strafe: in full once at least ``w.tuning.strafing.chain_share``
+        of the move is sideways, not at all at or below ``carry_from`` (a walk steered by the
         autopilot's small strafe keeps following the head's path); along its
         heading the sections still follow its path. None where no chain
         strafes (a walk ahead is unchanged to the bit).
@@ -317,7 +280,8 @@ class Movement(LocomotionSystem):
         # In full once the move is mostly sideways, fading out below: a walk with an
         # autopilot's small steering strafe keeps following the head's path.
         share = np.abs(side) / np.maximum(np.hypot(d[root, 0], d[root, 2]), 1e-300)
-        full = np.clip((share - CARRY_FROM) / (STRAFE_SHARE - CARRY_FROM), 0.0, 1.0)
+        knobs = w.tuning.strafing
+        full = np.clip((share - knobs.carry_from) / (knobs.chain_share - knobs.carry_from), 0.0, 1.0)
         side = np.where(strafing, side * full, 0.0)
         out = np.zeros((w.B, 3))
         out[:, 0] = side * rx
@@ -363,16 +327,6 @@ class Movement(LocomotionSystem):
         after gives a safe fraction. A body already below the threshold may
         only move where the margin grows. Uniform over a chain (one group).
         """
-        from ecs_loco.core import schedule
-        from ecs_loco.core.schedule import gate_strength, required_margin
-        from ecs_loco.systems.gait import (
-            MarginBound,
-            asked_speed,
-            group_com,
-            move_fraction,
-            support_groups,
-        )
-
         out = np.ones(w.B)
         if w.L == 0:
             return out

@@ -13,9 +13,23 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from ecs_loco.core import foothold_score, footing
 from ecs_loco.core.tuning import TuningRecord, knob
 
-__all__ = ["Tuning", "TraversabilityTuning"]
+__all__ = [
+    "AnchoringTuning",
+    "ArcLimitTuning",
+    "AutopilotTuning",
+    "FootholdScoreTuning",
+    "FootingTuning",
+    "IKTuning",
+    "MovementTuning",
+    "StrafingTuning",
+    "TraversabilityTuning",
+    "Tuning",
+    "TurningTuning",
+    "WorldTuning",
+]
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -30,6 +44,215 @@ class TraversabilityTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class WorldTuning(TuningRecord):
+    """The shared helpers of :class:`ecs_loco.systems.resources.LocomotionWorld` (reach band, weights)."""
+
+    section = "world"
+    fold_margin: float = knob(
+        0.05, 0.0, 1.0, doc="fraction of a leg's span (reach - minimum reach) an anchor is kept clear of full folding"
+    )
+    min_weight: float = knob(
+        0.1, 0.0, None, lo_open=True, doc="weights below this divide speeds as if they were this (kg-like units)"
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class AnchoringTuning(TuningRecord):
+    """How :class:`ecs_loco.systems.anchoring.Anchoring` places and scores the targets."""
+
+    section = "anchoring"
+    fallback_samples: int = knob(
+        8, 1, 1024, doc="points tried from a target with no foothold in toward the point under its hip"
+    )
+    lead_stretch: float = knob(
+        0.85, 0.0, 1.0, lo_open=True,
+        doc="the lead stops where a target would be farther than this fraction of the leg's reach from the hip",
+    )
+    turn_lead: float = knob(
+        0.75, 0.0, None, doc="walking and turning at once, the lead is at most this fraction of a step"
+    )
+    stagger_ahead: float = knob(
+        0.5, 0.0, 1.0, lo_open=True,
+        doc="the gait stagger is kept whole while at least this share of a foot's motion is straight ahead",
+    )
+    edge_every: int = knob(
+        12, 1, None, doc="the edge-and-hole term of one limb in this many is refreshed each tick"
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class TurningTuning(TuningRecord):
+    """The turn geometry (:mod:`ecs_loco.systems.turning`): how far a turning foot lands ahead, how fast a body turns."""
+
+    section = "turning"
+    land_spacing: float = knob(
+        0.3, 0.0, None,
+        doc="a turning foot lands at most this fraction of the angle to its nearest neighbour ahead of its rest",
+    )
+    land_arc: float = knob(
+        0.25, 0.0, None, doc="and at most this fraction of a step of arc ahead (the bound for legs with no neighbour)"
+    )
+    cap_spacing: float = knob(
+        0.8, 0.0, None, lo_open=True,
+        doc="turning in place, the turn over one nominal step is at most this fraction of the angle between "
+        "neighbouring feet (Movement caps the yaw rate there)",
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class StrafingTuning(TuningRecord):
+    """When a chain of sections strafes (:func:`ecs_loco.systems.intent.strafing_chains`, Movement's carry)."""
+
+    section = "strafing"
+    chain_share: float = knob(
+        0.5, 0.0, 1.0, lo_open=True,
+        doc="a chain whose root moves across its heading by at least this share of its ground speed mostly strafes "
+        "(and is carried sideways in full)",
+    )
+    carry_from: float = knob(
+        0.25, 0.0, 1.0, doc="a strafing chain is not carried sideways at or below this share of sideways motion"
+    )
+
+    def __post_init__(self) -> None:
+        TuningRecord.__post_init__(self)
+        if not self.carry_from < self.chain_share:
+            raise ValueError(
+                f"StrafingTuning.carry_from must be below chain_share ({self.chain_share!r}), got {self.carry_from!r}"
+            )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class MovementTuning(TuningRecord):
+    """How :class:`ecs_loco.systems.movement.Movement` slows a body for poor footholds ahead (adaptive steps)."""
+
+    section = "movement"
+    slow_score_high: float = knob(0.3, 0.0, 1.0, doc="a worst foothold score ahead at or above this does not slow the body")
+    slow_score_low: float = knob(
+        0.05, 0.0, 1.0, doc="at or below this worst score ahead the body walks at min_foothold_scale"
+    )
+    min_foothold_scale: float = knob(
+        0.3, 0.0, 1.0, doc="the slowest share of its speed a body is made to walk for poor footholds"
+    )
+    foothold_ease_s: float = knob(
+        0.25, 0.0, None, lo_open=True, doc="time constant (s) over which the foothold slow-down eases"
+    )
+
+    def __post_init__(self) -> None:
+        TuningRecord.__post_init__(self)
+        if not self.slow_score_low < self.slow_score_high:
+            raise ValueError(
+                f"MovementTuning.slow_score_low must be below slow_score_high ({self.slow_score_high!r}), "
+                f"got {self.slow_score_low!r}"
+            )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class ArcLimitTuning(TuningRecord):
+    """How :class:`ecs_loco.systems.arc_limit.ArcLimit` probes for obstacles."""
+
+    section = "arc_limit"
+    probe_height: float = knob(
+        0.25, 0.0, None, doc="obstacle probes run this fraction of the ride height above the ground"
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class IKTuning(TuningRecord):
+    """How :class:`ecs_loco.systems.ik.IK` runs FABRIK."""
+
+    section = "ik"
+    fabrik_tolerance: float = knob(
+        1e-5, 0.0, 1.0, lo_open=True, doc="FABRIK's tolerance (m) before its exact last step"
+    )
+    fabrik_max_iterations: int = knob(40, 1, 10_000, doc="FABRIK's iteration cap")
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class AutopilotTuning(TuningRecord):
+    """How :class:`ecs_loco.systems.autopilot.AutopilotSystem` steers."""
+
+    section = "autopilot"
+    full_turn_deg: float = knob(
+        45.0, 0.0, 180.0, lo_open=True, doc="heading error (degrees) at and beyond which the autopilot turns at full rate"
+    )
+    progress_eps: float = knob(
+        0.01, 0.0, None, doc="coming closer than this (m) to the waypoint counts as progress for give_up_seconds"
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class FootingTuning(TuningRecord):
+    """Where a foot may stand, and how a swing is checked against walls (:mod:`ecs_loco.core.footing`)."""
+
+    section = "footing"
+    max_slope_deg: float = knob(
+        footing.MAX_FOOTHOLD_SLOPE_DEG, 0.0, 90.0, lo_open=True,
+        doc="ground steeper than this (degrees from level) is a face, not a foothold",
+    )
+    swing_pieces: int = knob(
+        footing.SWING_PIECES, 1, 256, doc="straight pieces a swing is split into when checked against walls"
+    )
+    swing_raises: tuple[float, ...] = knob(
+        footing.SWING_RAISES, 0.0, 1.0,
+        doc="lifts tried for a blocked swing: these fractions of the way from its own to the highest allowed",
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class FootholdScoreTuning(TuningRecord):
+    """The foothold score's terms (:mod:`ecs_loco.core.foothold_score`)."""
+
+    section = "foothold_score"
+    slope_good_deg: float = knob(
+        foothold_score.SLOPE_GOOD_DEG, 0.0, 90.0, doc="ground up to this steep (degrees) is as good as level"
+    )
+    edge_samples: int = knob(
+        foothold_score.EDGE_SAMPLES, 1, 64, doc="points on the ring that looks for edges and holes around a candidate"
+    )
+    edge_radius: float = knob(
+        foothold_score.EDGE_RADIUS, 0.0, None, lo_open=True, doc="radius of that ring, fraction of the leg's reach"
+    )
+    hole_radius: float = knob(
+        foothold_score.HOLE_RADIUS, 0.0, None, lo_open=True,
+        doc="radius of the ring that tells a hole (the point well below the ground around it), fraction of reach",
+    )
+    edge_jump_low: float = knob(
+        foothold_score.EDGE_JUMP_LOW, 0.0, None, doc="a height difference on the ring below this fraction of reach is no edge"
+    )
+    edge_jump_high: float = knob(
+        foothold_score.EDGE_JUMP_HIGH, 0.0, None,
+        doc="a height difference from this fraction of the reach is a full edge (score 0)",
+    )
+    reach_good: float = knob(
+        foothold_score.REACH_GOOD, 0.0, 1.0, doc="footholds within this fraction of the reach from the hip are easy"
+    )
+    reach_close: float = knob(
+        foothold_score.REACH_CLOSE, 0.0, 1.0, doc="footholds nearer the hip than this fraction of the reach fold the leg"
+    )
+    reach_close_good: float = knob(
+        foothold_score.REACH_CLOSE_GOOD, 0.0, 1.0, doc="and from this fraction they are fine again"
+    )
+
+    def __post_init__(self) -> None:
+        TuningRecord.__post_init__(self)
+        name = type(self).__name__
+        for lo, hi in (("edge_jump_low", "edge_jump_high"), ("reach_close", "reach_close_good")):
+            if not getattr(self, lo) < getattr(self, hi):
+                raise ValueError(f"{name}.{lo} must be below {hi} ({getattr(self, hi)!r}), got {getattr(self, lo)!r}")
+        if not self.reach_good < 1.0:
+            raise ValueError(f"{name}.reach_good must be below 1, got {self.reach_good!r}")
+        if not self.slope_good_deg < 90.0:
+            raise ValueError(f"{name}.slope_good_deg must be below 90, got {self.slope_good_deg!r}")
+
+    def terms(self, max_slope_deg: float) -> foothold_score.ScoreTerms:
+        """The kernels' :class:`ecs_loco.core.foothold_score.ScoreTerms` of these values and ``max_slope_deg``."""
+        return foothold_score.score_terms(
+            self.slope_good_deg, self.edge_samples, self.edge_radius, self.hole_radius, self.edge_jump_low,
+            self.edge_jump_high, self.reach_good, self.reach_close, self.reach_close_good, max_slope_deg,
+        )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class Tuning:
     """One record per system; ``Tuning()`` is the defaults.
 
@@ -39,6 +262,16 @@ class Tuning:
     """
 
     traversability: TraversabilityTuning = dataclasses.field(default_factory=TraversabilityTuning)
+    world: WorldTuning = dataclasses.field(default_factory=WorldTuning)
+    anchoring: AnchoringTuning = dataclasses.field(default_factory=AnchoringTuning)
+    turning: TurningTuning = dataclasses.field(default_factory=TurningTuning)
+    strafing: StrafingTuning = dataclasses.field(default_factory=StrafingTuning)
+    movement: MovementTuning = dataclasses.field(default_factory=MovementTuning)
+    arc_limit: ArcLimitTuning = dataclasses.field(default_factory=ArcLimitTuning)
+    ik: IKTuning = dataclasses.field(default_factory=IKTuning)
+    autopilot: AutopilotTuning = dataclasses.field(default_factory=AutopilotTuning)
+    footing: FootingTuning = dataclasses.field(default_factory=FootingTuning)
+    foothold_score: FootholdScoreTuning = dataclasses.field(default_factory=FootholdScoreTuning)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -297,7 +297,6 @@ def test_only_candidates_are_outranked_as_the_dense_rule_says():
 def _arc_blocked_reference(w, angles):
     """ArcLimit as first written: a sine and cosine per sample."""
     from ecs_loco.components import AwarenessCircle, Body
-    from ecs_loco.systems.arc_limit import PROBE_HEIGHT
 
     T = w.body[Transform]
     pos, yaw = T.position, T.yaw
@@ -308,7 +307,7 @@ def _arc_blocked_reference(w, angles):
     g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2])
     g, hit = w.terrain.ground_at(sx, sz)
     blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[:, None])
-    probe = PROBE_HEIGHT * w.body[Body].ride_height
+    probe = w.tuning.arc_limit.probe_height * w.body[Body].ride_height
     a = np.stack(np.broadcast_arrays(pos[:, 0:1], (g0 + probe)[:, None], pos[:, 2:3]), axis=-1)
     b = np.stack([sx, g + probe[:, None], sz], axis=-1)
     return blocked | w.terrain.segment_blocked(a, b)

@@ -157,11 +157,10 @@ def test_target_scores_are_in_range_and_match_the_kernel_for_refreshed_rows():
     # edge term of their target, and their score is its product with the slope and reach terms.
     # (Gait moves the hips after Anchoring scored, so the reach term is recomputed here once the
     # standing body has settled.)
-    from ecs_loco.systems.anchoring import EDGE_EVERY
-
     sim.drive(c)
     sim.run(3.0)
-    rows = np.arange((w.tick - 1) % EDGE_EVERY, w.L, EDGE_EVERY)
+    every = w.tuning.anchoring.edge_every
+    rows = np.arange((w.tick - 1) % every, w.L, every)
     p = tg.position[rows]
     np.testing.assert_array_equal(tg.edge[rows], fs.edge_term(t, p[:, 0], p[:, 2], p[:, 1], w.reach[rows]))
     want, _, _ = fs.score_footholds(t, p[:, 0], p[:, 2], w.hips()[rows], w.reach[rows])

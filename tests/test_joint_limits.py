@@ -195,7 +195,7 @@ def test_limits_with_the_wrong_joint_count_are_refused_naming_the_limb():
 def test_limits_on_an_assembled_limb_with_the_wrong_joint_count_are_refused_by_entity():
     import esper
 
-    from ecs_loco.systems.resources import AssemblyError
+    from ecs_loco.systems.packing import AssemblyError
 
     sim = Simulation(Terrain.flat(30.0))
     cid = sim.spawn("alien_crab")

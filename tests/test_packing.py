@@ -21,12 +21,8 @@ from ecs_loco.components import (
     Weight,
 )
 from ecs_loco import Terrain, reference_creature, spawn_creature
-from ecs_loco.systems.resources import (
-    BODY_COMPONENTS,
-    LIMB_COMPONENTS,
-    AssemblyError,
-    LocomotionWorld,
-)
+from ecs_loco.systems.packing import BODY_COMPONENTS, LIMB_COMPONENTS, AssemblyError
+from ecs_loco.systems.resources import LocomotionWorld
 
 #: Values moved by a repack are copied, not recomputed: they match bit for bit.
 ATOL_EXACT = 1e-12

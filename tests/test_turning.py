@@ -215,12 +215,11 @@ def test_the_spider_turns_in_place_at_its_full_rate_without_crossing_legs(turn):
 
 @pytest.mark.parametrize("turn", [1.0, -1.0])
 def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_crosses_legs(turn):
-    from ecs_loco.systems.anchoring import turn_geometry
-    from ecs_loco.systems.movement import TURN_SPACING_FRACTION
+    from ecs_loco.systems.turning import turn_geometry
 
     r = drive_and_watch("spider", 6.0, turn=turn, params={"turn_rate_deg": 200.0})
     geo = turn_geometry(r["sim"].world)
-    cap = np.degrees(TURN_SPACING_FRACTION * np.min(geo.spacing / geo.duration))
+    cap = np.degrees(r["sim"].world.tuning.turning.cap_spacing * np.min(geo.spacing / geo.duration))
     held = np.degrees(np.abs(r["rates"][round(3.0 / r["sim"].dt):]))
     assert 80.0 < cap < 200.0, cap
     # Held at the cap (not at the 200 deg/s asked, nor stuttering below it).

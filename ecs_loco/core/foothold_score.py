@@ -27,15 +27,19 @@ on) scores 0. Batch contract: ``x``, ``z``, ``reach`` ``(...)``, ``hips``
 
 from __future__ import annotations
 
+import functools
+from typing import NamedTuple
+
 import numpy as np
 
 from ecs_loco.core import jit
-from ecs_loco.core.footing import _MIN_NORMAL_Y, foothold_with_normal
+from ecs_loco.core.footing import MAX_FOOTHOLD_SLOPE_DEG, foothold_with_normal, min_normal_y
 from ecs_loco.core.vec import clamp, norm
 
 if jit.AVAILABLE:
     from ecs_loco.core.jit import foothold as _compiled
 
+#: The default terms (each a ``FootholdScoreTuning`` field in ``ecs_loco.systems.tuning``).
 #: Ground up to this steep (degrees) is as good as level.
 SLOPE_GOOD_DEG = 20.0
 #: Points on the ring that looks for edges and holes around a candidate.
@@ -55,64 +59,106 @@ REACH_CLOSE = 0.3
 #: ...and from this fraction they are fine again.
 REACH_CLOSE_GOOD = 0.45
 
-_GOOD_NORMAL_Y = float(np.cos(np.radians(SLOPE_GOOD_DEG)))
-_RING = 2.0 * np.pi * np.arange(EDGE_SAMPLES) / EDGE_SAMPLES
-_RING_X, _RING_Z = np.cos(_RING), np.sin(_RING)
-_RADII = np.array([EDGE_RADIUS, HOLE_RADIUS])
+
+class ScoreTerms(NamedTuple):
+    """The score's parameters in the form the kernels use (:func:`score_terms` makes them).
+
+    ``max_slope_deg``: the steepest foothold (:mod:`ecs_loco.core.footing`);
+    ``min_normal_y``/``good_normal_y``: normal up components of the steepest
+    foothold and of the steepest ground as good as level; ``ring_x``/``ring_z``
+    ``(k,)`` the unit ring; ``radii`` ``(2,)`` the edge and hole rings' radii
+    (fractions of reach); ``jump_low``/``jump_high``, ``reach_good``,
+    ``reach_close``/``reach_close_good`` as the module constants.
+    """
+
+    max_slope_deg: float
+    min_normal_y: float
+    good_normal_y: float
+    ring_x: np.ndarray
+    ring_z: np.ndarray
+    radii: np.ndarray
+    jump_low: float
+    jump_high: float
+    reach_good: float
+    reach_close: float
+    reach_close_good: float
 
 
-def slope_term(normal_y) -> np.ndarray:
+@functools.lru_cache(maxsize=8)
+def score_terms(slope_good_deg: float = SLOPE_GOOD_DEG, edge_samples: int = EDGE_SAMPLES,
+                edge_radius: float = EDGE_RADIUS, hole_radius: float = HOLE_RADIUS,
+                edge_jump_low: float = EDGE_JUMP_LOW, edge_jump_high: float = EDGE_JUMP_HIGH,
+                reach_good: float = REACH_GOOD, reach_close: float = REACH_CLOSE,
+                reach_close_good: float = REACH_CLOSE_GOOD,
+                max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG) -> ScoreTerms:
+    """The :class:`ScoreTerms` of these values (remembered: the systems ask every tick)."""
+    ring = 2.0 * np.pi * np.arange(edge_samples) / edge_samples
+    ring_x, ring_z, radii = np.cos(ring), np.sin(ring), np.array([edge_radius, hole_radius])
+    for a in (ring_x, ring_z, radii):
+        a.setflags(write=False)
+    return ScoreTerms(max_slope_deg, min_normal_y(max_slope_deg), float(np.cos(np.radians(slope_good_deg))), ring_x, ring_z, radii,
+                      edge_jump_low, edge_jump_high, reach_good, reach_close, reach_close_good)
+
+
+#: The terms of the module constants (the kernels' default).
+DEFAULT_TERMS = score_terms()
+
+
+def slope_term(normal_y, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """Slope term ``(...)`` from the ground normal's up component ``normal_y`` ``(...)``."""
-    t = (np.asarray(normal_y, np.float64) - _MIN_NORMAL_Y) / (_GOOD_NORMAL_Y - _MIN_NORMAL_Y)
+    lo = terms.min_normal_y
+    t = (np.asarray(normal_y, np.float64) - lo) / (terms.good_normal_y - lo)
     return clamp(t, 0.0, 1.0)
 
 
-def reach_term(points, hips, reach) -> np.ndarray:
+def reach_term(points, hips, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """Reach term ``(...)`` of footholds ``points`` ``(..., 3)`` for hips ``(..., 3)`` of legs reaching ``reach``."""
     d = np.asarray(points, np.float64) - hips
     r = norm(d) / np.asarray(reach, np.float64)
-    far = clamp((1.0 - r) / (1.0 - REACH_GOOD), 0.0, 1.0)
-    return far * clamp((r - REACH_CLOSE) / (REACH_CLOSE_GOOD - REACH_CLOSE), 0.0, 1.0)
+    far = clamp((1.0 - r) / (1.0 - terms.reach_good), 0.0, 1.0)
+    return far * clamp((r - terms.reach_close) / (terms.reach_close_good - terms.reach_close), 0.0, 1.0)
 
 
-def edge_term(terrain, x, z, y, reach) -> np.ndarray:
+def edge_term(terrain, x, z, y, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """Edge-and-hole term ``(...)`` of points ``(x, y, z)`` (``y`` their ground height) for legs of ``reach``."""
     args = [np.asarray(v, np.float64) for v in (x, z, y, reach)]
     shape = np.broadcast_shapes(*(a.shape for a in args))
     # (broadcast_to, not broadcast_arrays: those views warn when handed to compiled code)
     x, z, y, reach = (a if a.shape == shape else np.broadcast_to(a, shape) for a in args)
+    high, span = terms.jump_high, terms.jump_high - terms.jump_low
     if jit.ENABLED and x.ndim == 1:
-        rx, rz = _compiled.rings(x, z, reach, _RADII, _RING_X, _RING_Z)
+        rx, rz = _compiled.rings(x, z, reach, terms.radii, terms.ring_x, terms.ring_z)
         g, hit = terrain.ground_at(rx, rz)
-        return _compiled.edge_from_rings(g, hit, y, reach, EDGE_JUMP_HIGH, EDGE_JUMP_HIGH - EDGE_JUMP_LOW)
-    r = np.stack([EDGE_RADIUS * reach, HOLE_RADIUS * reach], -1)[..., None]
-    g, hit = terrain.ground_at(x[..., None, None] + r * _RING_X, z[..., None, None] + r * _RING_Z)
+        return _compiled.edge_from_rings(g, hit, y, reach, high, span)
+    r = np.stack([terms.radii[0] * reach, terms.radii[1] * reach], -1)[..., None]
+    g, hit = terrain.ground_at(x[..., None, None] + r * terms.ring_x, z[..., None, None] + r * terms.ring_z)
     # A ring point off the terrain is a bottomless hole beside the foot.
     rim = np.where(hit[..., 0, :], np.abs(g[..., 0, :] - y[..., None]), np.inf).max(axis=-1) / reach
     pit = (np.where(hit[..., 1, :], g[..., 1, :], np.inf).mean(axis=-1) - y) / reach
-    span = EDGE_JUMP_HIGH - EDGE_JUMP_LOW
-    return clamp((EDGE_JUMP_HIGH - rim) / span, 0.0, 1.0) * clamp((EDGE_JUMP_HIGH - pit) / span, 0.0, 1.0)
+    return clamp((high - rim) / span, 0.0, 1.0) * clamp((high - pit) / span, 0.0, 1.0)
 
 
-def foothold_product(normal_y, points, hips, reach, edge) -> np.ndarray:
+def foothold_product(normal_y, points, hips, reach, edge, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """``slope_term(normal_y) * reach_term(points, hips, reach) * edge``, all ``(n,)`` (points and hips ``(n, 3)``)."""
     if jit.ENABLED:
+        lo = terms.min_normal_y
         return _compiled.score(
             np.asarray(normal_y, np.float64), np.asarray(points, np.float64), np.asarray(hips, np.float64),
-            np.asarray(reach, np.float64), np.asarray(edge, np.float64), _MIN_NORMAL_Y, _GOOD_NORMAL_Y - _MIN_NORMAL_Y,
-            1.0 - REACH_GOOD, REACH_CLOSE, REACH_CLOSE_GOOD - REACH_CLOSE,
+            np.asarray(reach, np.float64), np.asarray(edge, np.float64), lo, terms.good_normal_y - lo,
+            1.0 - terms.reach_good, terms.reach_close, terms.reach_close_good - terms.reach_close,
         )
-    return slope_term(normal_y) * reach_term(points, hips, reach) * edge
+    return slope_term(normal_y, terms=terms) * reach_term(points, hips, reach, terms=terms) * edge
 
 
-def score_footholds(terrain, x, z, hips, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def score_footholds(terrain, x, z, hips, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(score, height, ok)`` of candidate footholds at ``(x, z)`` for legs with hips ``hips`` and ``reach``.
 
     ``height`` and ``ok`` are :func:`footing.foothold`'s; ``score`` is the
     product of the slope, edge and reach terms, 0 where ``ok`` is False.
     """
     x, z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(z, np.float64))
-    y, ok, ny = foothold_with_normal(terrain, x, z)
+    y, ok, ny = foothold_with_normal(terrain, x, z, max_slope_deg=terms.max_slope_deg)
     p = np.stack([x, y, z], axis=-1)
-    score = slope_term(ny) * reach_term(p, hips, reach) * edge_term(terrain, x, z, y, reach)
+    score = slope_term(ny, terms=terms) * reach_term(p, hips, reach, terms=terms) * edge_term(terrain, x, z, y, reach,
+                                                                                            terms=terms)
     return np.where(ok, score, 0.0), y, ok

@@ -5,6 +5,8 @@ Batch contract: ``x``, ``z`` broadcast; results have their shape.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ecs_loco.core import jit
@@ -13,24 +15,31 @@ from ecs_loco.core.reach import max_fraction_within
 if jit.AVAILABLE:
     from ecs_loco.core.jit import footing as _compiled
 
-#: Ground steeper than this is a face, not a foothold (degrees from level).
+#: Ground steeper than this is a face, not a foothold (degrees from level; the default of
+#: ``max_slope_deg``, the ``FootingTuning`` field in ``ecs_loco.systems.tuning``).
 MAX_FOOTHOLD_SLOPE_DEG = 55.0
-_MIN_NORMAL_Y = float(np.cos(np.radians(MAX_FOOTHOLD_SLOPE_DEG)))
 
 
-def foothold(terrain, x, z) -> tuple[np.ndarray, np.ndarray]:
+@functools.lru_cache(maxsize=8)
+def min_normal_y(max_slope_deg: float) -> float:
+    """The up component of the normal of ground ``max_slope_deg`` degrees steep (remembered)."""
+    return float(np.cos(np.radians(max_slope_deg)))
+
+
+def foothold(terrain, x, z, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG) -> tuple[np.ndarray, np.ndarray]:
     """``(height, ok)``: walkable ground height at (x, z) and whether a foot may stand there.
 
     ``ok`` is False off the terrain and where the heightfield is steeper than
-    :data:`MAX_FOOTHOLD_SLOPE_DEG` (walkable box tops and rock caps count as level).
+    ``max_slope_deg`` (walkable box tops and rock caps count as level).
     """
     y, hit, field, normal = terrain.ground_and_field(x, z)
     on_field = np.abs(y - field) < 1e-9
-    steep = normal[..., 1] < _MIN_NORMAL_Y
+    steep = normal[..., 1] < min_normal_y(max_slope_deg)
     return y, hit & ~(on_field & steep)
 
 
-def foothold_with_normal(terrain, x, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def foothold_with_normal(terrain, x, z, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(height, ok, normal_y)``: :func:`foothold` plus the up component of the ground's normal there.
 
     ``normal_y`` is the heightfield normal's Y where the foot stands on the
@@ -40,7 +49,7 @@ def foothold_with_normal(terrain, x, z) -> tuple[np.ndarray, np.ndarray, np.ndar
     y, hit, field, normal = terrain.ground_and_field(x, z)
     on_field = np.abs(y - field) < 1e-9
     ny = np.where(on_field, normal[..., 1], 1.0)
-    return y, hit & ~(on_field & (normal[..., 1] < _MIN_NORMAL_Y)), ny
+    return y, hit & ~(on_field & (normal[..., 1] < min_normal_y(max_slope_deg))), ny
 
 
 def turned(points, pivot, angle) -> np.ndarray:
@@ -100,19 +109,22 @@ def swept(velocity, angle, duration) -> np.ndarray:
     return out
 
 
-#: Straight pieces a swing is split into when it is checked against untraversable obstacles.
+#: Straight pieces a swing is split into when it is checked against untraversable obstacles
+#: (the default of ``FootingTuning.swing_pieces``).
 SWING_PIECES = 8
-#: Lifts tried for a swing blocked at its own: this fraction of the way from it to the highest allowed.
+#: Lifts tried for a swing blocked at its own: this fraction of the way from it to the highest allowed
+#: (the default of ``FootingTuning.swing_raises``).
 SWING_RAISES = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
 
 
-def swing_over_walls(terrain, lift_off, dest, height, max_height) -> tuple[np.ndarray, np.ndarray]:
+def swing_over_walls(terrain, lift_off, dest, height, max_height, *, pieces: int = SWING_PIECES,
+                     raises: tuple[float, ...] = SWING_RAISES) -> tuple[np.ndarray, np.ndarray]:
     """``(height, clear)`` ``(n,)``: the lowest tried arc lift at which each swing misses every untraversable obstacle.
 
     A swing ``lift_off -> dest`` ``(n, 3)`` follows the step arc
     (``arc.arc_point``) with lift ``height`` ``(n,)``; it is split into
-    SWING_PIECES straight pieces and tested with ``segment_blocked`` at the
-    lifts SWING_RAISES of the way from ``height`` to ``max_height`` ``(n,)``.
+    ``pieces`` straight pieces and tested with ``segment_blocked`` at the
+    lifts ``raises`` of the way from ``height`` to ``max_height`` ``(n,)``.
     ``clear`` is False where even the highest is blocked (a trunk too tall to
     step over), and ``height`` is then the input. Only swings whose plan-view
     box meets an untraversable obstacle are sampled.
@@ -127,10 +139,10 @@ def swing_over_walls(terrain, lift_off, dest, height, max_height) -> tuple[np.nd
     if not len(rows):
         return out, clear
     a, b = lift_off[rows], dest[rows]
-    lifts = h0[rows, None] + (np.maximum(max_height[rows], h0[rows]) - h0[rows])[:, None] * np.asarray(SWING_RAISES)
-    s = np.linspace(0.0, 1.0, SWING_PIECES + 1)
+    lifts = h0[rows, None] + (np.maximum(max_height[rows], h0[rows]) - h0[rows])[:, None] * np.asarray(raises)
+    s = np.linspace(0.0, 1.0, pieces + 1)
     pts = a[:, None, None, :] + (b - a)[:, None, None, :] * s[None, None, :, None]
-    pts = np.repeat(pts, len(SWING_RAISES), axis=1)
+    pts = np.repeat(pts, len(raises), axis=1)
     pts[..., 1] += 4.0 * lifts[:, :, None] * (s * (1.0 - s))[None, None, :]
     blocked = terrain.segment_blocked(pts[:, :, :-1], pts[:, :, 1:]).any(axis=2)
     free = ~blocked

@@ -251,15 +251,17 @@ def validate_limits(hinge_min_deg, hinge_max_deg, cone_deg, joints: int | None =
     return lo, hi, cone
 
 
-def default_limits(rest_joints) -> tuple[np.ndarray, np.ndarray, float]:
+def default_limits(rest_joints, *, fold_deg: float = DEFAULT_FOLD_DEG,
+                   cone_deg: float = DEFAULT_CONE_DEG) -> tuple[np.ndarray, np.ndarray, float]:
     """Generous limits for a rest chain ``(J, 3)``: ``(hinge_min_deg, hinge_max_deg, cone_deg)``.
 
-    Each inner joint may open to straight and fold to :data:`DEFAULT_FOLD_DEG`
-    (or tighter, if its rest pose is already tighter); the first bone stays
-    within :data:`DEFAULT_CONE_DEG` of its rest direction. Walking never needs
-    more: these catch only poses a real joint cannot take.
+    Each inner joint may open to straight and fold to ``fold_deg`` (or
+    tighter, if its rest pose is already tighter: half its rest angle, floored
+    to a degree); the first bone stays within ``cone_deg`` of its rest
+    direction. Walking never needs more: these catch only poses a real joint
+    cannot take.
     """
     j = np.asarray(rest_joints, np.float64)
     rest = np.degrees(interior_angle(j[:-2], j[1:-1], j[2:]))
-    lo = np.minimum(DEFAULT_FOLD_DEG, np.floor(rest * 0.5))
-    return lo, np.full(len(rest), 180.0), DEFAULT_CONE_DEG
+    lo = np.minimum(fold_deg, np.floor(rest * 0.5))
+    return lo, np.full(len(rest), 180.0), cone_deg
