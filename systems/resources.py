@@ -23,10 +23,10 @@ import numpy as np
 from ecs_loco.components import Follow, JointLimits, Limb, TipConstraint, Transform, Weight
 from ecs_loco.core.chain import place_joints, place_joints_uniform
 from ecs_loco.core.columns import Table, pack
-from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
+from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.vec import where_rows
 from ecs_loco.systems.limb_solvers import refresh_ik
-from ecs_loco.systems.memo import Memo
+from ecs_loco.systems.poses import PoseMemo
 from ecs_loco.systems.packing import (
     ANIMATED_COMPONENTS,
     BODY_COMPONENTS,
@@ -42,10 +42,6 @@ from ecs_loco.systems.packing import (
 from ecs_loco.systems.tuning import Tuning
 
 __all__ = ["ANIMATED_COMPONENTS", "BODY_COMPONENTS", "LIMB_COMPONENTS", "AssemblyError", "LocomotionWorld"]
-
-#: How many body poses :meth:`LocomotionWorld.hips` and :meth:`LocomotionWorld.body_rotation` remember
-#: (a memo size: Movement's and Gait's poses of one tick and the last one; no behaviour depends on it).
-MEMO_POSES = 3
 
 
 class LocomotionWorld:
@@ -225,9 +221,7 @@ class LocomotionWorld:
     # ------------------------------------------------------------ private
     _seen: tuple | None  # the esper queries seen by the last sync, and their identities
     _seen_ids: tuple | None
-    _hips_memo: Memo
-    _rotation_memo: Memo
-    _trig_memo: Memo
+    _poses: PoseMemo  # hips and rotations of the last few poses
     _support_margin: np.ndarray | None  # see support_margin
     _support_margin_absent: bool
     # H4a: the names gait.py and crawl.py use until they move to support_groups/margin_bound/crawlers.
@@ -270,9 +264,7 @@ class LocomotionWorld:
         self.generation = 0
         self._seen = None
         self._seen_ids = None
-        self._hips_memo = Memo(MEMO_POSES)
-        self._rotation_memo = Memo(MEMO_POSES)
-        self._trig_memo = Memo(2 * MEMO_POSES)  # (cos, sin) of angle arrays: most rotations share pitch and roll
+        self._poses = PoseMemo()
         self._support_margin = None
         self._support_margin_absent = False
         self.shift_goal = None
@@ -446,24 +438,15 @@ class LocomotionWorld:
         return self.min_reach + self.tuning.world.fold_margin * span, np.minimum(stretch_limit, 1.0) * self.reach
 
     def hips(self, position=None, rotation=None) -> np.ndarray:
-        """``(L, 3)`` world hip positions for body poses (default: the current ones).
+        """``(L, 3)`` world hip positions for body poses ``(B, 3)``, ``(B, 3, 3)`` (default: the current ones).
 
-        Read-only: the result may be shared. Several systems need the hips of
-        the same pose in one tick (Movement's result is what Anchoring,
-        Stepping and Gait start from, and Gait's what IK and next tick's
-        Movement start from), so the last few poses are remembered, keyed by
-        their exact values (comparing 12 numbers a body costs a tenth of the
-        transform).
+        Read-only: the result may be shared (the last few poses are
+        remembered, :mod:`ecs_loco.systems.poses`).
         """
         T = self.body[Transform]
         position = T.position if position is None else np.asarray(position, np.float64)
         rotation = T.rotation if rotation is None else np.asarray(rotation, np.float64)
-        key = (position, rotation)
-        found = self._hips_memo.get(self.generation, key)
-        if found is None:
-            found = self._hips_memo.put(self.generation, key, transform_rows(rotation, position, self.limb_body, self.rest_root),
-                                        fresh=True)
-        return found
+        return self._poses.hips(self.generation, position, rotation, self.limb_body, self.rest_root)
 
     def remember_hips(self, position, rotation, hips, fresh: bool = False) -> np.ndarray:
         """Remember ``hips`` ``(L, 3)`` as :meth:`hips` of the poses ``position``, ``rotation``; returns them read-only.
@@ -473,8 +456,7 @@ class LocomotionWorld:
         :meth:`hips` would compute, bit for bit. ``fresh``: the caller made ``hips`` for this and keeps no
         writable reference (it is then remembered, read-only, without a copy).
         """
-        return self._hips_memo.put(self.generation, (np.asarray(position, np.float64), np.asarray(rotation, np.float64)), hips,
-                                   fresh=fresh)
+        return self._poses.remember_hips(self.generation, position, rotation, hips, fresh)
 
     def body_rotation(self, yaw, pitch, roll) -> np.ndarray:
         """:func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like :meth:`hips`.
@@ -482,23 +464,7 @@ class LocomotionWorld:
         Read-only. Movement needs the rotation Gait made last tick, and Gait
         the one Movement made this tick.
         """
-        key = tuple(np.asarray(a, np.float64) for a in (yaw, pitch, roll))
-        found = self._rotation_memo.get(self.generation, key)
-        if found is None:
-            if key[0].ndim == 1 and key[0].shape == key[1].shape == key[2].shape:
-                (cy, sy), (cp, sp), (cr, sr) = (self._trig(a) for a in key)
-                R = rotation_from_trig(cy, sy, cp, -sp, cr, sr)
-            else:
-                R = body_rotation(*key)
-            found = self._rotation_memo.put(self.generation, key, R, fresh=True)
-        return found
-
-    def _trig(self, angle: np.ndarray) -> np.ndarray:
-        """``(2, n)`` cosines and sines of ``angle`` ``(n,)``, remembered like :meth:`hips`."""
-        found = self._trig_memo.get(self.generation, (angle,))
-        if found is None:
-            found = self._trig_memo.put(self.generation, (angle,), np.stack([np.cos(angle), np.sin(angle)]), fresh=True)
-        return found
+        return self._poses.rotation(self.generation, yaw, pitch, roll)
 
 
 def _declared(cls: type) -> frozenset[str]:
