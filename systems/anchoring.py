@@ -61,13 +61,28 @@ class Anchoring(LocomotionSystem):
     reads = (
         "Transform.position",
         "Transform.yaw",
+        "Transform.rotation (hips)",
         "Target.rest_offset",
         "Target.displacement",
         "Motion.velocity",
+        "Motion.speed_scale",
+        "Motion.yaw_rate",
+        "MovementIntent.sprint",
         "Body.step_size",
+        "Body.step_speed (turn geometry)",
         "Body.movement_speed",
+        "Body.sprint_multiplier",
+        "Weight.value (bodies and limbs)",
+        "LocomotionWorld.reach",
+        "LocomotionWorld.tick (whose edge term is refreshed)",
+        "LocomotionWorld.tuning.anchoring",
+        "LocomotionWorld.tuning.footing",
+        "LocomotionWorld.tuning.foothold_score",
+        "LocomotionWorld.tuning.turning",
+        "LocomotionWorld.tuning.world",
     )
-    writes = ("Target.position", "Target.grounded", "Target.score", "Target.edge")
+    writes = ("Target.position", "Target.grounded", "Target.score", "Target.edge",
+              "LocomotionWorld.turn_geometry (cache)")
 
     def run(self, w) -> None:
         if w.L == 0:

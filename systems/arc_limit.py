@@ -20,7 +20,8 @@ from ecs_loco.systems.base import LocomotionSystem
 
 
 class ArcLimit(LocomotionSystem):
-    reads = ("Transform.position", "Transform.yaw", "AwarenessCircle.radius", "Body.ride_height")
+    reads = ("Transform.position", "Transform.yaw", "AwarenessCircle.radius", "Body.ride_height",
+             "LocomotionWorld.tuning.arc_limit")
     writes = ("AwarenessCircle.blocked",)
 
     def __init__(self, world) -> None:

@@ -26,7 +26,7 @@ from ecs_loco.systems.base import LocomotionSystem
 
 
 class AutopilotSystem(LocomotionSystem):
-    reads = ("Autopilot.*", "Transform.position", "Transform.yaw")
+    reads = ("Autopilot.*", "Transform.position", "Transform.yaw", "LocomotionWorld.tuning.autopilot")
     writes = ("MovementIntent.*", "Autopilot.index/done/skipped/best/stalled")
 
     def __init__(self, world) -> None:

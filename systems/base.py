@@ -5,8 +5,14 @@ Each ``process()`` call advances exactly one fixed tick of ``world.dt``
 (arguments passed to ``esper.process`` are ignored, so a game's variable frame
 time never leaks into the simulation). It first calls ``world.sync()`` (a
 cheap identity check that repacks only when entities changed), then runs on
-whole columns. ``reads`` and ``writes`` name the component fields it touches,
-so a custom system knows what is up to date at its point in the tick.
+whole columns. ``reads`` and ``writes`` name everything it touches, so a
+custom system knows what is up to date at its point in the tick: each entry is
+``Component.field`` (``Component.a/b`` for several, ``Component.*`` for all) or
+``LocomotionWorld.field`` (``LocomotionWorld.tuning.section`` for a tuning
+record), optionally followed by a note in parentheses. The world's fields fixed
+between repacks (``LocomotionWorld.STRUCTURAL``: configuration and the packed
+index arrays) are read freely and not listed. ``tests/test_declared_state.py``
+checks every system's lists against what it touches.
 """
 
 from __future__ import annotations
@@ -21,7 +27,9 @@ from ecs_loco.systems.resources import LocomotionWorld
 class LocomotionSystem(esper.Processor):
     """Base of the seven locomotion systems (and a template for yours)."""
 
+    #: What the system reads (see the module docstring for the form of an entry).
     reads: ClassVar[tuple[str, ...]] = ()
+    #: What the system writes (in place or by assignment).
     writes: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, world: LocomotionWorld) -> None:

@@ -26,7 +26,8 @@ COLLIDER_PRIORITY = 250
 
 
 class ColliderUpdate(LocomotionSystem):
-    reads = ("Transform.position", "Transform.rotation", "Transform.yaw", "Limb.joints", "KeyframeAnimation.pose")
+    reads = ("Transform.position", "Transform.rotation", "Transform.yaw", "LocomotionWorld.joints",
+             "KeyframeAnimation.pose")
     writes = ("Colliders.box_position", "Colliders.box_rotation", "Colliders.capsule_a", "Colliders.capsule_b")
 
     def __init__(self, world) -> None:

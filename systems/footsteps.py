@@ -50,7 +50,8 @@ class FootstepBatch:
 class Footsteps(LocomotionSystem):
     """Dispatches a :class:`FootstepBatch` of this tick's landings (see the module docstring)."""
 
-    reads = ("LocomotionWorld.landed", "TipConstraint.position", "Motion.velocity", "Motion.speed_scale")
+    reads = ("LocomotionWorld.landed", "LocomotionWorld.tick", "TipConstraint.position", "Motion.velocity",
+             "Motion.speed_scale")
     writes = ()
 
     def run(self, w) -> None:

@@ -49,8 +49,18 @@ from ecs_loco.systems.base import LocomotionSystem
 
 
 class IK(LocomotionSystem):
-    reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position")
-    writes = ("Limb.root", "Limb.mid", "Limb.tip", "LocomotionWorld.joints")
+    reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position",
+             "Body.multi_joint_ik", "Body.joint_limits", "LocomotionWorld.tuning.ik")
+    writes = (
+        "Limb.root",
+        "Limb.mid",
+        "Limb.tip",
+        "LocomotionWorld.joints",
+        "LocomotionWorld.tick (advanced: the tick is over)",
+        # What each limb's solver reaches, re-derived when a body's switches change (refresh_ik):
+        "LocomotionWorld.reach/min_reach/use_fabrik/limits_on/fabrik_groups",
+        "LocomotionWorld.hinge_band/any_hinge_band/cone_dot_min/any_cone/ik_key",
+    )
 
     #: Iterations the last FABRIK solve of each joint count used (for benchmarks and tests).
     last_fabrik_iterations: dict[int, int]

@@ -68,14 +68,40 @@ class Movement(LocomotionSystem):
         "Body.turn_rate_deg",
         "Body.arc_half_width_deg",
         "Body.stretch_limit",
-        "Weight.value (body)",
+        "Body.step_size (turn geometry)",
+        "Body.step_speed (turn geometry)",
+        "Body.adaptive_steps",
+        "Body.stable_lift/stability_margin/speed_gait/crawl (stability and crawl pace)",
+        "Weight.value (bodies and limbs)",
         "AwarenessCircle.blocked",
+        "Target.score (adaptive steps)",
+        "Target.position (adaptive steps)",
         "TipConstraint.position",
         "TipConstraint.planted",
         "TipConstraint.destination",
+        "TipConstraint.held",
+        "Transform.pitch",
+        "Transform.roll",
+        "LocomotionWorld.com (last tick's, for the support margin)",
+        "LocomotionWorld.reach",
+        "LocomotionWorld.min_reach",
+        "LocomotionWorld.tick (support groups)",
+        "LocomotionWorld.tuning.movement",
+        "LocomotionWorld.tuning.strafing",
+        "LocomotionWorld.tuning.turning",
+        "LocomotionWorld.tuning.world",
     )
-    writes = ("Transform.position (x, z)", "Transform.yaw", "Transform.rotation", "Motion.*",
-              "LocomotionWorld margin bounds (ecs_loco.systems.gait.MarginBound: what it measures)")
+    writes = (
+        "Transform.position (x, z)",
+        "Transform.yaw",
+        "Transform.rotation",
+        "Motion.*",
+        "LocomotionWorld.margin_bound (what it measures)",
+        "LocomotionWorld.support_groups (cache)",
+        "LocomotionWorld.crawlers (cache)",
+        "LocomotionWorld.turn_geometry (cache)",
+        "LocomotionWorld.turn_cap (cache)",
+    )
 
     def run(self, w) -> None:
         if w.B == 0:

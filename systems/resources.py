@@ -232,6 +232,20 @@ class LocomotionWorld:
     #: Every declared field (the annotations above, and properties), filled in after the class.
     FIELDS: ClassVar[frozenset[str]] = frozenset()
 
+    #: Fields fixed between repacks (configuration and the packed index arrays): written by the
+    #: constructor, :meth:`sync` (and a snapshot's restore) only, so a system reads them without
+    #: naming them in its ``reads``. Every other field a system touches is in its ``reads``/``writes``.
+    STRUCTURAL: ClassVar[frozenset[str]] = frozenset({
+        "terrain", "dt", "seed", "rng", "generation", "B", "L", "body_entities", "limb_entities", "body_row",
+        "limb_row", "body", "limb", "animated", "animated_entities", "clip_groups", "limb_body", "opposite",
+        "neighbours", "conflicts", "is_left", "joint_count", "mid_row", "rest_joints", "rest_root", "rest_mid",
+        "rest_tip", "rest_normal", "chain_length", "inner_limb", "inner_joint", "inner_segment", "inner_local",
+        "uniform_layout", "roll_pairs", "pitch_pairs", "limb_count", "body_limb_start", "max_chain", "leader",
+        "spacing", "chain_root", "follow_levels", "footprint", "reach_two_bone", "min_reach_two_bone",
+        "fabrik_eligible", "has_limits", "hinge_min", "hinge_max", "cone", "two_bone_dmin", "two_bone_dmax",
+        "fabrik_reach", "fabrik_min_reach", "fabrik_reach_limited", "fabrik_min_reach_limited",
+    })
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         cls.FIELDS = _declared(cls)

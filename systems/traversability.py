@@ -16,7 +16,7 @@ from ecs_loco.systems.base import LocomotionSystem
 
 
 class Traversability(LocomotionSystem):
-    reads = ("Target.position", "centre of mass (LocomotionWorld.com)", "LocomotionWorld.tuning.traversability")
+    reads = ("Target.position", "LocomotionWorld.com (last tick's)", "LocomotionWorld.tuning.traversability")
     writes = ("Target.traversable",)
 
     def run(self, w) -> None:
