@@ -37,7 +37,7 @@ MAX_YAW_RATE_JUMP_DEG_S = 2.0
 #: 1.01, 0.77, 0.65).
 REST_TOLERANCE_STEPS = 0.25
 #: Turning in place, the spider keeps at least this fraction of its full turn rate (90 deg/s) once the
-#: turn has ramped up (measured: all of it; the legs' cap, Movement._turn_cap, is 90.6 deg/s).
+#: turn has ramped up (measured: all of it; the legs' cap, ecs_loco.systems.turning.turn_cap, is 90.6 deg/s).
 SPIDER_RATE_FRACTION = 0.95
 
 def _world(creature: str, **params):
