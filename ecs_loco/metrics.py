@@ -239,7 +239,8 @@ class MetricsRecorder:
         head_xz = T.position[h][:, [0, 2]]
         moved = np.zeros(C) if self._prev_head_xz is None else norm(head_xz - self._prev_head_xz)
         intent = np.minimum(np.hypot(I.forward[h], I.strafe[h]), 1.0)
-        speed = P.movement_speed[h] / np.maximum(wb[h], w.tuning.world.min_weight) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
+        least = w.tuning.world.min_weight
+        speed = P.movement_speed[h] / np.maximum(wb[h], least) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
         commanded = speed * intent * w.dt
 
         acc = self._work

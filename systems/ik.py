@@ -10,7 +10,7 @@ mid, or mid and tip, ride rigidly on their segment in the leg's bend plane.
 Running last makes the drawn pose consistent: hips on the body, planted feet
 where they were planted.
 
-Beyond the thesis (issue 7), per body switches:
+Beyond the thesis, per body switches:
 
 - ``Body.multi_joint_ik``: limbs that ask for FABRIK (``Limb.solver``; by
   default chains of five or more joints) are solved by the batched

@@ -8,10 +8,14 @@ velocity: a body held back to keep its balance still means to run.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Transform
-from ecs_loco.systems.resources import LocomotionWorld
+
+if TYPE_CHECKING:  # annotations only: this module is imported below resources (by the support margin)
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = ["asked_speed", "strafing_chains"]
 

@@ -15,8 +15,9 @@ creature never outruns its legs, and planted feet never slide.
 The yaw rate is capped where the legs stand too close together for the rate
 the legs can step at: a turn asks every leg to step, and past it neighbouring
 feet would reach past each other (:func:`ecs_loco.systems.turning.turn_cap`; a
-spider's eight legs, about 30° apart, allow about 90°/s, its full rate). Where a shortened move would also shorten the turn, the full turn is tried
-with the shortened travel first and kept if every leg stays in reach, so a
+spider's eight legs, about 30° apart, allow about 90°/s, its full rate). Where
+a shortened move would also shorten the turn, the full turn is tried with the
+shortened travel first and kept if every leg stays in reach, so a
 held turn stays smooth while the legs catch up (the turn is what the player
 sees stutter). With adaptive steps, the speed is also scaled by
 ``Motion.foothold_scale``: eased toward a value set by the worst foothold score

@@ -65,7 +65,8 @@ class PoseMemo:
         key = (position, rotation)
         found = self._hips.get(generation, key)
         if found is None:
-            found = self._hips.put(generation, key, transform_rows(rotation, position, limb_body, rest_root), fresh=True)
+            hips = transform_rows(rotation, position, limb_body, rest_root)
+            found = self._hips.put(generation, key, hips, fresh=True)
         return found
 
     def remember_hips(self, generation: int, position, rotation, hips: np.ndarray, fresh: bool = False) -> np.ndarray:

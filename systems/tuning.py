@@ -82,7 +82,7 @@ class AnchoringTuning(TuningRecord):
 
 @dataclasses.dataclass(frozen=True, slots=True)
 class TurningTuning(TuningRecord):
-    """The turn geometry (:mod:`ecs_loco.systems.turning`): how far a turning foot lands ahead, how fast a body turns."""
+    """The turn geometry (:mod:`ecs_loco.systems.turning`): where a turning foot lands, how fast a body may turn."""
 
     section = "turning"
     land_spacing: float = knob(
@@ -126,7 +126,9 @@ class MovementTuning(TuningRecord):
     """How :class:`ecs_loco.systems.movement.Movement` slows a body for poor footholds ahead (adaptive steps)."""
 
     section = "movement"
-    slow_score_high: float = knob(0.3, 0.0, 1.0, doc="a worst foothold score ahead at or above this does not slow the body")
+    slow_score_high: float = knob(
+        0.3, 0.0, 1.0, doc="a worst foothold score ahead at or above this does not slow the body"
+    )
     slow_score_low: float = knob(
         0.05, 0.0, 1.0, doc="at or below this worst score ahead the body walks at min_foothold_scale"
     )
@@ -173,7 +175,8 @@ class AutopilotTuning(TuningRecord):
 
     section = "autopilot"
     full_turn_deg: float = knob(
-        45.0, 0.0, 180.0, lo_open=True, doc="heading error (degrees) at and beyond which the autopilot turns at full rate"
+        45.0, 0.0, 180.0, lo_open=True,
+        doc="heading error (degrees) at and beyond which the autopilot turns at full rate",
     )
     progress_eps: float = knob(
         0.01, 0.0, None, doc="coming closer than this (m) to the waypoint counts as progress for give_up_seconds"
@@ -217,7 +220,8 @@ class FootholdScoreTuning(TuningRecord):
         doc="radius of the ring that tells a hole (the point well below the ground around it), fraction of reach",
     )
     edge_jump_low: float = knob(
-        foothold_score.EDGE_JUMP_LOW, 0.0, None, doc="a height difference on the ring below this fraction of reach is no edge"
+        foothold_score.EDGE_JUMP_LOW, 0.0, None,
+        doc="a height difference on the ring below this fraction of reach is no edge",
     )
     edge_jump_high: float = knob(
         foothold_score.EDGE_JUMP_HIGH, 0.0, None,
@@ -227,7 +231,8 @@ class FootholdScoreTuning(TuningRecord):
         foothold_score.REACH_GOOD, 0.0, 1.0, doc="footholds within this fraction of the reach from the hip are easy"
     )
     reach_close: float = knob(
-        foothold_score.REACH_CLOSE, 0.0, 1.0, doc="footholds nearer the hip than this fraction of the reach fold the leg"
+        foothold_score.REACH_CLOSE, 0.0, 1.0,
+        doc="footholds nearer the hip than this fraction of the reach fold the leg",
     )
     reach_close_good: float = knob(
         foothold_score.REACH_CLOSE_GOOD, 0.0, 1.0, doc="and from this fraction they are fine again"

@@ -14,13 +14,15 @@ reach past each other. Numbers: ``w.tuning.turning``
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from ecs_loco.components import Body, Motion
 from ecs_loco.core import turning
-from ecs_loco.systems.resources import LocomotionWorld
+
+if TYPE_CHECKING:  # annotations only: this module is imported below resources (by the support margin)
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = ["TurnGeometry", "landing_lead", "turn_cap", "turn_geometry", "turn_share"]
 
@@ -46,7 +48,7 @@ class TurnGeometry(NamedTuple):
 
 
 def turn_geometry(w: LocomotionWorld) -> TurnGeometry:
-    """The :class:`TurnGeometry` of the world's limbs, kept in ``w.turn_geometry`` until a repack or a parameter changes.
+    """The :class:`TurnGeometry` of the world's limbs, kept in ``w.turn_geometry`` until its inputs change.
 
     Depends on ``Body.step_speed``, ``Body.step_size``, the limb weights and
     ``w.tuning.turning`` (``land_spacing``, ``land_arc``).

@@ -180,10 +180,10 @@ def _state(w: LocomotionWorld) -> dict[str, np.ndarray]:
 
 
 def _changed(before: dict, after: dict) -> set[str]:
-    return {
-        k.split("/")[0] for k, v in after.items()
-        if k not in before or v.shape != before[k].shape or not np.array_equal(v, before[k], equal_nan=v.dtype.kind == "f")
-    }
+    def same(a, b):
+        return a.shape == b.shape and np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+
+    return {k.split("/")[0] for k, v in after.items() if k not in before or not same(v, before[k])}
 
 
 def _wrap(system) -> None:
@@ -225,7 +225,8 @@ def _run_world(terrain: Terrain, seed: int) -> None:
     sim = Simulation(terrain, dt=1.0 / 60.0, seed=seed)
     crab = reference_creature("alien_crab")
     fabrik_crab = replace(crab, name="fabrik_crab", limbs=tuple(replace(limb, solver="fabrik") for limb in crab.limbs))
-    bodies = [sim.spawn(c, x=-8.0 + 4.0 * i, z=-6.0, heading_deg=10.0 * i) for i, c in enumerate((*CREATURES, fabrik_crab))]
+    specs = (*CREATURES, fabrik_crab)
+    bodies = [sim.spawn(c, x=-8.0 + 4.0 * i, z=-6.0, heading_deg=10.0 * i) for i, c in enumerate(specs)]
     sim.spawn_animated("spider", x=8.0, z=8.0)
     sim.autopilot(bodies[0], [(0.0, 6.0), (-4.0, -4.0)], give_up_seconds=2.0)
     sim.step()  # the first tick packs the world; record from the next one
@@ -248,7 +249,7 @@ def _run_world(terrain: Terrain, seed: int) -> None:
             sim.push(bodies[2], 0.05, 0.0)
         for _ in range(TICKS_PER_PHASE):
             sim.step()
-            sim.world.support_margin  # a reader between ticks: Gait's margin is measured on demand
+            _ = sim.world.support_margin  # a reader between ticks: Gait's margin is measured on demand
     sim.close()
 
 

@@ -96,8 +96,9 @@ def score_terms(slope_good_deg: float = SLOPE_GOOD_DEG, edge_samples: int = EDGE
     ring_x, ring_z, radii = np.cos(ring), np.sin(ring), np.array([edge_radius, hole_radius])
     for a in (ring_x, ring_z, radii):
         a.setflags(write=False)
-    return ScoreTerms(max_slope_deg, min_normal_y(max_slope_deg), float(np.cos(np.radians(slope_good_deg))), ring_x, ring_z, radii,
-                      edge_jump_low, edge_jump_high, reach_good, reach_close, reach_close_good)
+    good = float(np.cos(np.radians(slope_good_deg)))
+    return ScoreTerms(max_slope_deg, min_normal_y(max_slope_deg), good, ring_x, ring_z, radii, edge_jump_low,
+                      edge_jump_high, reach_good, reach_close, reach_close_good)
 
 
 #: The terms of the module constants (the kernels' default).
@@ -150,7 +151,8 @@ def foothold_product(normal_y, points, hips, reach, edge, *, terms: ScoreTerms =
     return slope_term(normal_y, terms=terms) * reach_term(points, hips, reach, terms=terms) * edge
 
 
-def score_footholds(terrain, x, z, hips, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def score_footholds(terrain, x, z, hips, reach, *,
+                    terms: ScoreTerms = DEFAULT_TERMS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(score, height, ok)`` of candidate footholds at ``(x, z)`` for legs with hips ``hips`` and ``reach``.
 
     ``height`` and ``ok`` are :func:`footing.foothold`'s; ``score`` is the
