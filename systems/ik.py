@@ -10,7 +10,7 @@ mid, or mid and tip, ride rigidly on their segment in the leg's bend plane.
 Running last makes the drawn pose consistent: hips on the body, planted feet
 where they were planted.
 
-Beyond the thesis (issue 7), per body switches:
+Beyond the thesis, per body switches:
 
 - ``Body.multi_joint_ik``: limbs that ask for FABRIK (``Limb.solver``; by
   default chains of five or more joints) are solved by the batched
@@ -47,14 +47,20 @@ from ecs_loco.core.limits import (
 from ecs_loco.core.vec import distance, norm, where_rows
 from ecs_loco.systems.base import LocomotionSystem
 
-#: FABRIK tolerance (m) before its exact last step, and iteration cap.
-FABRIK_TOLERANCE = 1e-5
-FABRIK_MAX_ITERATIONS = 40
-
 
 class IK(LocomotionSystem):
-    reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position")
-    writes = ("Limb.root", "Limb.mid", "Limb.tip", "LocomotionWorld.joints")
+    reads = ("Transform.position", "Transform.rotation", "Limb.hint", "TipConstraint.position",
+             "Body.multi_joint_ik", "Body.joint_limits", "LocomotionWorld.tuning.ik")
+    writes = (
+        "Limb.root",
+        "Limb.mid",
+        "Limb.tip",
+        "LocomotionWorld.joints",
+        "LocomotionWorld.tick (advanced: the tick is over)",
+        # What each limb's solver reaches, re-derived when a body's switches change (refresh_ik):
+        "LocomotionWorld.reach/min_reach/use_fabrik/limits_on/fabrik_groups",
+        "LocomotionWorld.hinge_band/any_hinge_band/cone_dot_min/any_cone/ik_key",
+    )
 
     #: Iterations the last FABRIK solve of each joint count used (for benchmarks and tests).
     last_fabrik_iterations: dict[int, int]
@@ -119,8 +125,10 @@ class IK(LocomotionSystem):
             rest_dir = np.einsum("lij,lj->li", R, w.rest_joints[rows, 1] - w.rest_root[rows])
             kwargs["cone_axis"] = rest_dir / norm(rest_dir)[:, None]
             kwargs["cone"] = np.where(on, w.cone[rows], np.pi)
+        knobs = w.tuning.ik
         res = solve_fabrik(
-            start, goal[rows], hint[rows], tolerance=FABRIK_TOLERANCE, max_iterations=FABRIK_MAX_ITERATIONS, **kwargs
+            start, goal[rows], hint[rows], tolerance=knobs.fabrik_tolerance, max_iterations=knobs.fabrik_max_iterations,
+            **kwargs,
         )
         self.last_fabrik_iterations[J] = res.iterations
         sol = res.joints

@@ -37,7 +37,7 @@ MAX_YAW_RATE_JUMP_DEG_S = 2.0
 #: 1.01, 0.77, 0.65).
 REST_TOLERANCE_STEPS = 0.25
 #: Turning in place, the spider keeps at least this fraction of its full turn rate (90 deg/s) once the
-#: turn has ramped up (measured: all of it; the legs' cap, Movement._turn_cap, is 90.6 deg/s).
+#: turn has ramped up (measured: all of it; the legs' cap, ecs_loco.systems.turning.turn_cap, is 90.6 deg/s).
 SPIDER_RATE_FRACTION = 0.95
 
 def _world(creature: str, **params):
@@ -215,12 +215,11 @@ def test_the_spider_turns_in_place_at_its_full_rate_without_crossing_legs(turn):
 
 @pytest.mark.parametrize("turn", [1.0, -1.0])
 def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_crosses_legs(turn):
-    from ecs_loco.systems.anchoring import turn_geometry
-    from ecs_loco.systems.movement import TURN_SPACING_FRACTION
+    from ecs_loco.systems.turning import turn_geometry
 
     r = drive_and_watch("spider", 6.0, turn=turn, params={"turn_rate_deg": 200.0})
     geo = turn_geometry(r["sim"].world)
-    cap = np.degrees(TURN_SPACING_FRACTION * np.min(geo.spacing / geo.duration))
+    cap = np.degrees(r["sim"].world.tuning.turning.cap_spacing * np.min(geo.spacing / geo.duration))
     held = np.degrees(np.abs(r["rates"][round(3.0 / r["sim"].dt):]))
     assert 80.0 < cap < 200.0, cap
     # Held at the cap (not at the 200 deg/s asked, nor stuttering below it).
