@@ -14,16 +14,15 @@ from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.course import build_section
 from ecs_loco.creatures import THESIS_RULES, reference_creature
 from ecs_loco.simulation import Simulation
-from ecs_loco.systems.stepping import (
-    ARC_CLEARANCE,
-    CRAWL_SWING,
-    RISE_DURATION,
-    RISE_FREE,
-    SWING_CLEARANCE,
-    SWING_TAPER,
-)
 from ecs_loco.systems.traversability import inside_obstacle
-from ecs_loco.systems.tuning import TraversabilityTuning
+from ecs_loco.systems.tuning import AdaptiveStepTuning, CrawlTuning, StepTuning, TraversabilityTuning
+
+ARC_CLEARANCE = StepTuning().arc_clearance
+CRAWL_SWING = CrawlTuning().swing_share
+RISE_DURATION = AdaptiveStepTuning().rise_duration
+RISE_FREE = AdaptiveStepTuning().rise_free
+SWING_CLEARANCE = AdaptiveStepTuning().swing_clearance
+SWING_TAPER = AdaptiveStepTuning().swing_taper
 
 #: Straight walk up the course's steps section for 5 s with adaptive steps off: sums of every
 #: tip position and of the body positions, recorded on main before issue 7 (bit for bit).

@@ -148,7 +148,7 @@ def test_the_autopilot_runs_in_a_games_own_esper_world_and_loops():
 
 def test_a_step_over_a_riser_is_raised_to_clear_it_and_a_level_step_is_not():
     from ecs_loco.core.arc import arc_point
-    from ecs_loco.systems.stepping import Stepping
+    from ecs_loco.systems.stepping.swing import clearing_height
 
     terrain = Terrain.flat(20.0)
     terrain.add_box((0.0, 0.25, 1.0), (4.0, 0.5, 2.0), untraversable=False)  # a riser at z = 0, 0.5 m high
@@ -159,7 +159,7 @@ def test_a_step_over_a_riser_is_raised_to_clear_it_and_a_level_step_is_not():
     idx = np.array([0, 1])
     lift = np.array([[0.0, 0.0, -0.05], [0.0, 0.0, -3.0]])  # at the riser's foot; far from it
     dest = np.array([[0.0, 0.5, 0.6], [0.0, 0.0, -2.4]])
-    h = Stepping._clearing_height(w, lift, dest, np.array([0.3, 0.3]), idx)
+    h = clearing_height(w, lift, dest, np.array([0.3, 0.3]), idx)
     assert h[1] == 0.3  # nothing in the way: the body's step height
     assert h[0] > 0.3
     s = np.linspace(0.0, 1.0, 201)
@@ -169,7 +169,9 @@ def test_a_step_over_a_riser_is_raised_to_clear_it_and_a_level_step_is_not():
 
 
 def test_an_over_stretched_leg_steps_before_one_that_only_trails_its_target():
-    from ecs_loco.systems.stepping import REACH_TRIGGER, Stepping
+    from ecs_loco.systems.stepping.trigger import claim as step_claim
+    from ecs_loco.systems.tuning import StepTuning
 
-    claim = Stepping._claim(np.array([1.3, 0.2, 0.5]), np.array([0.5, REACH_TRIGGER + 0.05, 0.6]))
+    trigger = StepTuning().reach_trigger
+    claim = step_claim(np.array([1.3, 0.2, 0.5]), np.array([0.5, trigger + 0.05, 0.6]), trigger)
     assert claim[1] > claim[0] > claim[2]

@@ -10,7 +10,7 @@ from ecs_loco import Simulation, Terrain
 from ecs_loco.core.crawl import CRAWL_ORDER, crawl_sequence, lean_goal, next_in_sequence
 from ecs_loco.core.support import support_margin
 from ecs_loco.scenarios import SCENARIOS
-from ecs_loco.systems import gait
+from ecs_loco.systems import support
 from ecs_loco.systems.crawl import crawlers, crawling
 
 QUADRUPEDS = ["mech_spider", "alien_crab"]
@@ -149,12 +149,12 @@ def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl()
     body = sim.spawn("mech_spider")
     sim.drive(body, forward=1.0)
     sim.step(1)
-    assert crawling(sim.world) is not None and gait.support_groups(sim.world).static.all()
+    assert crawling(sim.world) is not None and support.support_groups(sim.world).static.all()
     sim.set_params(body, crawl=False)
     assert not sim.params(body)["crawl"]
     sim.step(1)
     assert crawling(sim.world) is None
-    assert not gait.support_groups(sim.world).static.any()
+    assert not support.support_groups(sim.world).static.any()
 
 
 def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_back_crawls_in_its_own_order():
@@ -189,7 +189,7 @@ def test_asking_whether_a_body_crawls_between_ticks_does_not_change_the_walk():
                 sim.step(1)
                 if ask:
                     crawling(sim.world)
-                    gait.support_groups(sim.world)
+                    support.support_groups(sim.world)
         return sim.world.limb[TipConstraint].position.copy()
 
     np.testing.assert_array_equal(walk(True), walk(False))

@@ -23,7 +23,7 @@ from ecs_loco.core.reach import (
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.simulation import Simulation
-from ecs_loco.systems.stepping import Stepping
+from ecs_loco.systems.stepping.trigger import outranked
 
 
 def test_dot_and_norm_match_their_scalar_twins_and_broadcast():
@@ -290,7 +290,7 @@ def test_only_candidates_are_outranked_as_the_dense_rule_says():
         o = np.maximum(nb, 0)
         beats = (claim[o] > claim[:, None]) | ((claim[o] == claim[:, None]) & (o < rows[:, None]))
         dense = np.any((nb >= 0) & cand[o] & beats, axis=1)
-        assert np.array_equal(Stepping._outranked(w, cand, claim), dense & cand)
+        assert np.array_equal(outranked(w, cand, claim), dense & cand)
     sim.close()
 
 

@@ -1,4 +1,4 @@
-"""The margin bound Movement moves bodies on (ecs_loco.systems.gait.MarginBound) and the lazily measured
+"""The margin bound Movement moves bodies on (ecs_loco.systems.support.MarginBound) and the lazily measured
 LocomotionWorld.support_margin (issue 6: neither is measured for every body every tick any more)."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import pytest
 from ecs_loco.components import TipConstraint
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
-from ecs_loco.systems.gait import MarginBound, group_com, support_groups
+from ecs_loco.systems.support import MarginBound, group_com, support_groups
 
 
 def _exact(w):

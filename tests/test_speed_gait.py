@@ -9,7 +9,7 @@ import pytest
 
 from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
 from ecs_loco import Simulation, Terrain
-from ecs_loco.systems.stepping import Stepping
+from ecs_loco.systems.stepping.swing import step_duration
 
 #: (forward intent, sprint) from a slow walk to a sprint.
 SPEEDS = ((0.25, False), (0.5, False), (1.0, False), (1.0, True))
@@ -68,9 +68,9 @@ def test_step_duration_is_the_thesis_rule_when_speed_gait_is_off():
     P = w.body[Body]
     base = w.limb_weight() / P.step_speed[b]
     w.body[Motion].velocity[:] = [0.0, 0.0, 5.0]
-    np.testing.assert_array_equal(Stepping._step_duration(w, idx, b), base)
+    np.testing.assert_array_equal(step_duration(w, idx, b), base)
     w.body[MovementIntent].sprint[:] = True
-    np.testing.assert_array_equal(Stepping._step_duration(w, idx, b), base / P.sprint_multiplier[b])
+    np.testing.assert_array_equal(step_duration(w, idx, b), base / P.sprint_multiplier[b])
 
 
 def test_step_duration_shortens_continuously_with_speed_above_walking_speed():
@@ -83,7 +83,7 @@ def test_step_duration_shortens_continuously_with_speed_above_walking_speed():
     durations = []
     for v in np.linspace(0.0, 3.0 * walk, 31):
         w.body[Motion].velocity[:] = [0.0, 0.0, v]
-        durations.append(Stepping._step_duration(w, idx, b)[0])
+        durations.append(step_duration(w, idx, b)[0])
     durations = np.array(durations)
     assert np.all(np.diff(durations) <= 0.0)
     # Up to walking speed: the thesis's duration; at sprint speed sqrt(multiplier) faster, never faster.

@@ -10,8 +10,7 @@ from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
 from ecs_loco.creatures import THESIS_RULES
 from ecs_loco.scenarios import run_scenario
-from ecs_loco.systems import gait
-from ecs_loco.systems.gait import group_com, support_groups
+from ecs_loco.systems.support import group_com, support_groups
 
 
 def _hills_run(creature: str, **params):
@@ -106,11 +105,11 @@ def test_a_limb_held_back_counts_its_waiting_time_and_it_resets_when_it_lifts():
     assert seen_waiting, "a sprinting spider's legs queue behind their neighbours"
 
 
-def test_a_spider_with_stable_lift_never_lifts_a_leg_the_other_feet_could_not_spare(monkeypatch):
+def test_a_spider_with_stable_lift_never_lifts_a_leg_the_other_feet_could_not_spare():
     # Six legs left (two removed): lifting a leg can now take the centre of mass out.
-    # (Six-legged bodies are gated only when asked: see ecs_loco.systems.gait.STATIC_MIN_LIMBS.)
-    monkeypatch.setattr(gait, "STATIC_MIN_LIMBS", 5)
+    # (Six-legged bodies are gated only when asked: GateTuning.static_min_limbs.)
     sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=2))
+    sim.world.tuning = sim.world.tuning.replace(gate={"static_min_limbs": 5})
     body = sim.spawn("spider", z=-10.0)
     names = [limb.name for limb in sim.limbs(body)]
     sim.remove_limb(body, names[0])

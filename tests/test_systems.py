@@ -15,7 +15,7 @@ from ecs_loco.core.arc import arc_height
 from ecs_loco.core.frames import yaw_rotation
 from ecs_loco.core.gait import starting_displacement
 from ecs_loco.systems import SYSTEM_ORDER, Anchoring, LocomotionSystem, Movement, priority_between
-from ecs_loco.systems.stepping import REACH_TRIGGER
+from ecs_loco.systems.tuning import StepTuning
 
 
 def walking(creature="spider", terrain=None, seed=0, **drive):
@@ -173,7 +173,6 @@ def test_a_limb_lifts_only_when_its_tip_is_far_enough_and_its_opposite_and_neigh
 
 def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
     from ecs_loco.systems import Stepping, Traversability
-    from ecs_loco.systems.stepping import FOLD_TRIGGER
 
     sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.0, wavelength=10.0, seed=3), turn=0.3,
                         forward=1.0)
@@ -197,8 +196,8 @@ def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
         sim.step(1)
         for i in np.flatnonzero(w.lifted):
             by_distance = seen["dist"][i] > step_size
-            stretched = seen["hip_tip"][i] > REACH_TRIGGER * w.reach[i]
-            folded = seen["hip_tip"][i] < w.min_reach[i] + FOLD_TRIGGER * (w.reach[i] - w.min_reach[i])
+            stretched = seen["hip_tip"][i] > StepTuning().reach_trigger * w.reach[i]
+            folded = seen["hip_tip"][i] < w.min_reach[i] + StepTuning().fold_trigger * (w.reach[i] - w.min_reach[i])
             gone = seen["hip_target"][i] > w.reach[i]
             assert by_distance or stretched or folded or gone
             lifts["step size" if by_distance else "reach or fold"] += 1

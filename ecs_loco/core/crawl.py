@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CRAWL_ORDER", "crawl_sequence", "lean_goal", "next_in_sequence"]
+__all__ = ["CRAWL_ORDER", "crawl_admitted", "crawl_sequence", "lean_goal", "next_in_sequence"]
 
-#: The order legs take their turns in; positions in the sequence arrays below.
+#: The order legs take their turns in (positions in the sequence arrays below); it names the order
+#: :func:`crawl_sequence` builds, it does not set it.
 CRAWL_ORDER = ("left hind", "left fore", "right hind", "right fore")
 
 
@@ -49,6 +50,23 @@ def crawl_sequence(rest_xz: np.ndarray) -> np.ndarray:
     lh, lf = hind_fore(left)
     rh, rf = hind_fore(right)
     return np.stack([lh, lf, rh, rf], axis=1)
+
+
+def crawl_admitted(turn: np.ndarray, strafe: np.ndarray, forward: np.ndarray, asked_speed: np.ndarray,
+                   max_turn: float) -> np.ndarray:
+    """``(n,)`` bool: quadrupeds whose intent admits the crawl.
+
+    ``turn``, ``strafe``, ``forward`` ``(n,)``: the intent's axes; ``asked_speed``
+    ``(n,)`` m/s the ground speed it asks. A body asked to turn harder than
+    ``max_turn`` does not crawl (the crawl's stops would make the turn stutter;
+    a steering correction is gentler), nor one asked to strafe as much as or
+    more than to walk (sideways its sway would run along the body's short
+    axis), nor one asked to stand (a crawl is a walk: standing, the feet settle
+    as without it).
+    """
+    turning = np.abs(turn) > max_turn
+    turning |= (np.abs(strafe) >= np.abs(forward)) | (asked_speed <= 0.0)
+    return ~turning
 
 
 def next_in_sequence(planted: np.ndarray, progress: np.ndarray, lag: np.ndarray | None = None) -> np.ndarray:

@@ -24,20 +24,8 @@ from ecs_loco.core.vec import clamp
 if jit.AVAILABLE:
     from ecs_loco.core.jit import schedule as _compiled
 
-__all__ = ["CRAWL_SCALE", "HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
+__all__ = ["gate_strength", "queue_claim", "queue_held", "required_margin"]
 
-#: Share of its speed a body keeps while the front of its lift-off queue waits for the
-#: body to sway over the feet that will carry that step (0: it stands still).
-HOLD_SCALE = 0.0
-#: Share of its intent's speed a crawling four-legged body walks at, at walking speed
-#: (``ecs_loco.systems.crawl.crawl_scale``; the share grows back to 1 as the gate gives way). 1: the
-#: crawl's short swings keep the pace (0.8 with full-length swings fell short of the scenarios).
-CRAWL_SCALE = 1.0
-#: Share of its speed a crawling body keeps while its next leg waits for the centre of mass to
-#: come over that leg's support (``ecs_loco.systems.crawl.crawl_walk_on``; Movement lets it walk on only
-#: where that brings it over). Standing still instead (HOLD_SCALE) cost the crab progress on flat
-#: ground while tuning (0.846 of the commanded distance against 0.864).
-CRAWL_HOLD_SCALE = 0.5
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
     """Claims ``(n,)`` with waiting time added where ``queued``.

@@ -1,0 +1,160 @@
+"""Stepping: when a leg lifts, where it goes, and how (thesis §3.1 and §3.2).
+
+One processor, :class:`Stepping`, in four parts, each around one kernel:
+
+- :mod:`~ecs_loco.systems.stepping.trigger`: when a planted leg wants to
+  lift (:func:`ecs_loco.core.trigger.step_trigger`, and the turn trigger),
+  and which of two linked legs goes first. A limb lifts only while its
+  opposite limb and its same-side neighbours are planted, and none of them
+  starts a step this same tick with a better claim (an over-stretched leg
+  first, then the one farther from its target; ties go to the lower row).
+  Its target must be on walkable ground and traversable.
+- :mod:`~ecs_loco.systems.stepping.landing`: where it lands, fixed at
+  lift-off (the predicted target, pulled within reach, on a foothold; with
+  adaptive steps the best foothold nearby).
+- :mod:`~ecs_loco.systems.stepping.gate`: the lift-off queue and the
+  stability gate (``Body.stable_lift``), which hold a lift back until the feet
+  left down carry the body.
+- :mod:`~ecs_loco.systems.stepping.swing`: how long the step lasts and the
+  arc it travels, and the fall of a foot left in the air.
+
+The quadruped crawl (``Body.crawl``) adds its rules at each of these points:
+:mod:`ecs_loco.systems.crawl`. The numbers are
+:class:`ecs_loco.systems.tuning.StepTuning`,
+:class:`~ecs_loco.systems.tuning.AdaptiveStepTuning`,
+:class:`~ecs_loco.systems.tuning.GateTuning` and
+:class:`~ecs_loco.systems.tuning.CrawlTuning`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.components import Body, Target, TipConstraint
+from ecs_loco.core.trigger import step_trigger
+from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.crawl import count_standing, crawl_duration, crawl_sway, crawl_turns, crawl_want
+from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.stepping.gate import lift_queue
+from ecs_loco.systems.stepping.landing import landings
+from ecs_loco.systems.stepping.swing import advance, drop_unsupported, lift, step_duration
+from ecs_loco.systems.stepping.trigger import free_of_links, turn_trigger
+
+__all__ = ["Stepping"]
+
+
+class Stepping(LocomotionSystem):
+    """Lifts, aims and swings every limb's tip (``TipConstraint``) once a tick."""
+
+    reads = (
+        "Target.position",
+        "Target.grounded",
+        "Target.traversable",
+        "TipConstraint.position",
+        "TipConstraint.planted",
+        "TipConstraint.progress",
+        "TipConstraint.duration",
+        "TipConstraint.lift_off",
+        "TipConstraint.destination",
+        "TipConstraint.arc_height",
+        "TipConstraint.waiting",
+        "TipConstraint.held",
+        "Body.step_size",
+        "Body.step_height",
+        "Body.step_speed",
+        "Body.sprint_multiplier",
+        "Body.speed_gait",
+        "Body.movement_speed",
+        "Body.stretch_limit",
+        "Body.adaptive_steps",
+        "Body.stable_lift",
+        "Body.stability_margin",
+        "Body.crawl",
+        "MovementIntent.sprint",
+        "MovementIntent.forward",
+        "MovementIntent.strafe",
+        "MovementIntent.turn",
+        "Motion.velocity",
+        "Motion.speed_scale",
+        "Motion.yaw_rate",
+        "Transform.position",
+        "Transform.rotation",
+        "Transform.yaw",
+        "Weight.value",
+        "LocomotionWorld.tuning",
+        "LocomotionWorld.com",
+        "LocomotionWorld.shift_goal",
+        "LocomotionWorld.support_dirty",
+        "LocomotionWorld.support_groups",
+        "LocomotionWorld.margin_bound",
+        "LocomotionWorld.crawlers",
+    )
+    writes = (
+        "TipConstraint.position",
+        "TipConstraint.planted",
+        "TipConstraint.progress",
+        "TipConstraint.duration",
+        "TipConstraint.lift_off",
+        "TipConstraint.destination",
+        "TipConstraint.arc_height",
+        "TipConstraint.waiting",
+        "TipConstraint.held",
+        "LocomotionWorld.lifted",
+        "LocomotionWorld.landed",
+        "LocomotionWorld.shift_goal",
+        "LocomotionWorld.support_dirty",
+        "LocomotionWorld.support_groups",
+        "LocomotionWorld.margin_bound",
+        "LocomotionWorld.crawlers",
+    )
+
+    def __init__(self, world: LocomotionWorld) -> None:
+        super().__init__(world)
+        #: The world generation whose feet were last checked for standing in the air.
+        self._support_checked: int | None = None
+
+    def run(self, w: LocomotionWorld) -> None:
+        if w.L == 0:
+            return
+        tc, tg = w.limb[TipConstraint], w.limb[Target]
+        P = w.body[Body]
+        lb = w.limb_body
+        tuning = w.tuning.stepping
+        # Feet are only ever put in the air by set-up or a teleport (the ground is static and
+        # steps land on it), so the check runs after a repack or when asked for, not every tick.
+        if w.generation != self._support_checked or w.support_dirty:
+            drop_unsupported(w)
+            self._support_checked = w.generation
+            w.support_dirty = False
+        planted = tc.planted.copy()
+
+        step_size = P.step_size[lb]
+        hips = w.hips()
+        dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
+                                              tuning.fold_trigger, tuning.reach_trigger)
+        trigger = turn_trigger(w, trigger)
+        crawl = crawl_turns(w, dist, step_size, trigger)
+        ready = planted & tg.grounded & tg.traversable
+        want = crawl_want(crawl, ready & trigger, ready)
+
+        idx = free_of_links(w, want, planted)
+        cand = np.zeros(w.L, bool)
+        cand[idx] = True
+        duration, dest = np.zeros(0), np.zeros((0, 3))
+        if len(idx):
+            b = lb[idx]
+            duration = crawl_duration(w, crawl, b, step_duration(w, idx, b))
+            duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
+            cand[idx[~ok]] = False
+            idx, duration, dest = idx[ok], duration[ok], dest[ok]
+        nominal = w.limb_weight() / P.step_speed[lb]
+        start = lift_queue(w, crawl, cand, want, planted, dist, stretch, step_size, nominal, idx, duration, dest,
+                           hips)
+        if np.any(start):
+            chosen = start[idx]
+            lift(w, idx[chosen], duration[chosen], dest[chosen])
+        landed = advance(w)
+        count_standing(w, crawl, landed)
+        w.lifted = start
+        w.landed = landed
+        crawl_sway(w, crawl, nominal)

@@ -1,0 +1,184 @@
+"""The lift-off queue and the stability gate (``Body.stable_lift``).
+
+Limbs that want to step queue for lift-off: a limb's claim
+(:func:`ecs_loco.systems.stepping.trigger.claim`) adds the seconds it has waited
+(``TipConstraint.waiting``) in nominal step durations
+(:func:`ecs_loco.core.schedule.queue_claim`), under the over-stretched-first
+rule. The stability gate (:func:`stability_gate`) measures only the limbs
+about to lift: in claim order, the feet of the body's support group that stay
+planted must hold the centre of mass by the required margin now and at the end
+of the step; a refused limb holds back the lower claims of its group, becomes
+the group's queue front (``TipConstraint.held``: Movement holds the body, Gait
+sways it over the coming support) and lifts regardless after
+``GateTuning.starve_steps`` nominal steps. Gated are support groups of at least
+``GateTuning.static_min_limbs`` limbs, and the crawling quadrupeds
+(:mod:`ecs_loco.systems.crawl`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.components import Body, Motion, TipConstraint, Weight
+from ecs_loco.core.schedule import queue_claim, queue_fronts, queue_held, required_margin, stays_after_claims
+from ecs_loco.core.support import support_margin
+from ecs_loco.core.vec import clamp
+from ecs_loco.systems.crawl import CrawlTurn, crawl_stuck, gated_share
+from ecs_loco.systems.stepping.trigger import claim, outranked
+from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, group_margin_floor, support_groups
+
+__all__ = ["lift_queue", "stability_gate", "sway_goal"]
+
+
+def lift_queue(w, crawl: CrawlTurn | None, cand: np.ndarray, want: np.ndarray, planted: np.ndarray,
+               dist: np.ndarray, stretch: np.ndarray, step_size: np.ndarray, nominal: np.ndarray, idx: np.ndarray,
+               duration: np.ndarray, dest: np.ndarray, hips: np.ndarray) -> np.ndarray:
+    """``(L,)`` bool: the limbs that lift this tick, of the candidates ``cand`` ``(L,)``.
+
+    ``want`` ``(L,)`` the limbs that want to step, ``planted`` ``(L,)`` the
+    feet down at the start of the tick, ``dist``, ``stretch``, ``step_size``,
+    ``nominal`` ``(L,)`` each tip's distance from its target, its stretch,
+    its body's step size and its nominal step duration (s); ``idx`` ``(n,)``
+    the candidate rows, ``duration`` ``(n,)`` and ``dest`` ``(n, 3)`` their
+    steps; ``hips`` ``(L, 3)``. A candidate beaten by a linked one's claim
+    waits; a queued one passes the gate. Clears ``w.shift_goal`` and
+    ``TipConstraint.held`` and sets them again for the queue fronts the gate
+    refuses; counts on ``TipConstraint.waiting`` for every limb held back.
+    """
+    P = w.body[Body]
+    tc = w.limb[TipConstraint]
+    queued = P.stable_lift[w.limb_body]
+    claims = queue_claim(claim(dist / step_size, stretch, w.tuning.stepping.reach_trigger), tc.waiting, nominal,
+                         queued)
+    start = cand & ~outranked(w, cand, claims)
+    w.shift_goal = None
+    tc.held[:] = False
+    if np.any(start & queued):
+        stuck = crawl_stuck(w, crawl, hips)
+        start = stability_gate(w, start, planted, claims, idx, duration, dest, nominal, stuck)
+    # Seconds each limb has wanted to step and been held (the queue's seniority).
+    tc.waiting[:] = np.where(want & ~start, tc.waiting + w.dt, 0.0)
+    return start
+
+
+def stability_gate(w, start: np.ndarray, planted: np.ndarray, claims: np.ndarray, idx: np.ndarray,
+                   duration: np.ndarray, dest: np.ndarray, nominal: np.ndarray,
+                   stuck: np.ndarray | None = None) -> np.ndarray:
+    """``start`` ``(L,)`` less the lifts the feet left planted could not support, and those queued behind them.
+
+    For each limb about to lift in a ``stable_lift`` body, the feet of its
+    support group (see :func:`ecs_loco.systems.support.support_groups`) that stay
+    planted, without it and without every other limb lifting this tick or
+    already in the air, must keep the group's centre of mass inside their
+    polygon by :func:`ecs_loco.core.schedule.required_margin` both now and
+    where the body will have carried it when the step lands (COM plus ground
+    velocity times the step's duration; between the two it stays inside, the
+    polygon being convex). Only these few candidate rows are measured.
+    Leaving more feet down only grows the polygon, so every lift let through
+    stays safe whichever of the others are refused. A refused limb holds back
+    the lower claims of its group (a queue, not a free-for-all), and the
+    front of each group's refused queue asks Gait to shift the body over the
+    feet that will carry it (``w.shift_goal``). A limb held for
+    ``GateTuning.starve_steps`` nominal step durations lifts regardless: a body that
+    cannot be shifted far enough must still walk; so does a limb marked
+    ``stuck`` ``(L,)`` (a crawling leg at the end of its reach). ``claims``,
+    ``nominal`` ``(L,)``; ``idx``, ``duration``, ``dest`` as in :func:`lift_queue`.
+    """
+    P, M = w.body[Body], w.body[Motion]
+    lb = w.limb_body
+    tc = w.limb[TipConstraint]
+    groups = support_groups(w)
+    rows = np.flatnonzero(start & P.stable_lift[lb] & groups.static[groups.body_group[lb]])
+    b = lb[rows]
+    vel = M.velocity[b][:, [0, 2]] * gated_share(w, b)[:, None]
+    strength = body_gate_strength(w, b)
+    g = groups.body_group[b]
+    gated = (strength > 0.0) & (tc.waiting[rows] < w.tuning.gate.starve_steps * nominal[rows])
+    if stuck is not None:
+        gated &= ~stuck[rows]
+    if not np.any(gated):
+        return start
+    # In claim order within each group: each lift is measured with the lifts
+    # already let through this tick (and every foot in the air) taken away.
+    order = np.lexsort((-claims[rows], g))
+    rows, b, g, gated, vel, strength = rows[order], b[order], g[order], gated[order], vel[order], strength[order]
+    lifting = ~planted.copy()
+    lifting[rows[~gated]] = True  # starved (or running) lifts go whatever the gate says
+    com_all = group_com(w, groups)[:, [0, 2]]
+    at = np.searchsorted(idx, rows)
+    travel = vel * duration[at][:, None]
+    # The swinging leg carries its share of the mass forward too: its parts' mean
+    # moves by about half its tip's step.
+    wl, wb = w.limb[Weight].value, w.body[Weight].value
+    total = np.bincount(groups.body_group, weights=wb, minlength=groups.G) + np.bincount(
+        groups.body_group[lb], weights=wl, minlength=groups.G)
+    swing = (dest[at] - tc.position[rows])[:, [0, 2]] * (0.5 * wl[rows] / np.maximum(total[g], 1e-12))[:, None]
+    need = required_margin(strength, P.stability_margin[b], groups.footprint[g])
+    # One margin call for every rank at once. Each candidate is measured
+    # with the gated candidates ranked above it in its group taken away as
+    # if they all lift: that is exactly what it meets when it is reached,
+    # because the first refusal of a group holds back every lower claim
+    # (``queue_held``), so a candidate is only decided while all above it lifted.
+    sel = np.flatnonzero(gated)
+    r, gg = rows[sel], g[sel]
+    slots = groups.slots[gg]
+    s = np.maximum(slots, 0)
+    stays, start_sel = stays_after_claims(slots, r, gg, lifting)
+    com = com_all[gg]
+    # Only whether each margin reaches the need matters here (a floor settles most rows).
+    both = group_margin_floor(w, groups, np.concatenate([gg, gg]), np.concatenate([stays, stays]),
+                              np.concatenate([com, com + travel[sel] + swing[sel]]),
+                              np.concatenate([need[sel], need[sel]]))
+    refused = np.minimum(both[: len(r)], both[len(r):]) < need[sel]
+    # Only a group's first refusal is decided by the gate: it is the queue front.
+    front_only, through = queue_fronts(refused, start_sel)
+    blocked = np.zeros(len(rows), bool)
+    blocked[sel[front_only]] = True
+    # The last lift let through in each group leaves the feet its margins were measured
+    # over: Movement may move the body on that bound instead of measuring it again.
+    last = through & np.concatenate([gg[1:] != gg[:-1], [True]])
+    last &= ~np.isin(gg, gg[refused])  # a refused group waits: Movement measures it
+    if np.any(last):
+        k = np.flatnonzero(last)
+        MarginBound.of(w, groups).remember(
+            w, groups, gg[k], com[k], both[k], com[k] + travel[sel[k]] + swing[sel[k]],
+            both[len(r) + k], stays[k])
+    front = front_only & groups.single[gg]
+    if np.any(front):
+        f = np.flatnonzero(front)
+        pts = tc.position[s[f]][..., [0, 2]]
+        if w.shift_goal is None:
+            w.shift_goal = np.full((w.B, 2), np.nan)
+        w.shift_goal[groups.root[gg[f]]] = sway_goal(
+            pts, stays[f], com[f], travel[sel[f]] + swing[sel[f]], need[sel[f]], w.tuning.gate.sway_slack
+        )
+        tc.held[r[f]] = True
+    held = queue_held(g, claims[rows], blocked, groups.G)
+    out = start.copy()
+    out[rows[blocked | held]] = False
+    return out
+
+
+def sway_goal(pts: np.ndarray, keep: np.ndarray, com: np.ndarray, travel: np.ndarray, need: np.ndarray,
+              slack: float) -> np.ndarray:
+    """Where ``(n, 2)`` to move the centre of mass so the feet ``keep`` hold it over a step, moving it least.
+
+    ``pts`` ``(n, N, 2)`` ground-plane tips, ``keep`` ``(n, N)`` the feet that
+    stay planted, ``com`` and ``travel`` ``(n, 2)`` the centre of mass and its
+    path over the step, ``need`` ``(n,)`` the required margin (m). The path,
+    ``com`` to ``com + travel``, is slid toward the centroid of the feet kept
+    just far enough that its middle clears ``slack`` times ``need`` plus half
+    the path's length (then the whole path clears ``need``, the margin being
+    1-Lipschitz). The margin is concave along the slide, so the fraction from
+    the two ends is safe; a shorter sway stretches the legs less than going
+    all the way.
+    """
+    centroid = (pts * keep[..., None]).sum(1) / np.maximum(keep.sum(1), 1)[:, None]
+    mid = com + 0.5 * travel
+    both = support_margin(np.concatenate([pts, pts]), np.concatenate([keep, keep]),
+                          np.concatenate([mid, centroid]))
+    m_mid, m_c = both[: len(com)], both[len(com):]
+    want = slack * need + 0.5 * np.hypot(travel[:, 0], travel[:, 1])
+    f = clamp((want - m_mid) / np.where(m_c > m_mid, m_c - m_mid, 1.0), 0.0, 1.0)
+    f = np.where(m_c > m_mid, f, 1.0)
+    return com + f[:, None] * (centroid - mid)

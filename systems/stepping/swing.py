@@ -1,0 +1,153 @@
+"""How a step travels: its duration, its arc over the ground, and the fall of a foot left in the air.
+
+The tip follows the arc ``lerp(lift_off, destination, s) + up·4h·s(1−s)``
+(:func:`ecs_loco.core.arc.arc_point`) and lands exactly on the destination
+when ``s`` reaches 1 (:func:`advance`); ``h`` is the step height, raised at
+lift-off where the ground between the ends would cut through the arc, a riser
+or a crest (:func:`clearing_height`). A step lasts ``limb weight /
+step_speed`` seconds, divided by ``sprint_multiplier`` while sprinting
+(:func:`step_duration`; with ``Body.speed_gait`` the rate follows speed
+instead). Steps advance by the fixed tick, so where a foot lands does not
+depend on the frame rate. A planted tip left in the air (a creature teleported
+above the ground) is let go and falls straight onto the ground under it,
+whatever its links (:func:`drop_unsupported`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
+from ecs_loco.core.arc import arc_point, clearing_lift, path_samples
+from ecs_loco.core.footing import swing_over_walls
+from ecs_loco.core.vec import clamp
+from ecs_loco.systems.support import support_groups
+
+__all__ = ["advance", "clearing_height", "drop_unsupported", "lift", "step_duration"]
+
+
+def step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last, at least one tick.
+
+    Without ``Body.speed_gait`` (the thesis's rule): ``limb weight /
+    step_speed``, divided by ``sprint_multiplier`` while sprinting. With it,
+    the step follows the body's ground speed ``v`` (``Motion.velocity``)
+    continuously instead of the sprint flag: divided by ``(v / v_walk) **
+    StepTuning.rate_exponent`` (1 for the sections of a chain, which are
+    dragged after their leader and cannot take longer strides without falling
+    behind it) clipped to ``[1, sprint_multiplier]``, ``v_walk =
+    movement_speed / body weight``. Up to walking speed steps keep their
+    duration and the duty factor is high (a slow wave gait: the stance lasts
+    as long as the body takes to cover a step); above it the step rate grows
+    more slowly than the speed, so strides lengthen, the stance shortens
+    relative to the swing and the duty factor falls toward 0.5 at a sprint (a
+    trot for a quadruped, alternating tripods/tetrapods for six or eight
+    legs), while the stability gate gives way to dynamic support
+    (:func:`ecs_loco.core.schedule.gate_strength`). Opposite and neighbour
+    links still never let all of a body's legs be in the air at once.
+    """
+    P = w.body[Body]
+    sprint = w.body[MovementIntent].sprint[b]
+    base = w.limb_weight()[idx] / P.step_speed[b]
+    today = base / np.where(sprint, P.sprint_multiplier[b], 1.0)
+    follows = P.speed_gait[b]
+    if not np.any(follows):
+        return np.maximum(today, w.dt)
+    M = w.body[Motion]
+    speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
+    walk = P.movement_speed[b] / w.body_weight()[b]
+    ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
+    groups = support_groups(w)
+    power = np.where(groups.single[groups.body_group[b]], w.tuning.stepping.rate_exponent, 1.0)
+    rate = clamp(ratio**power, 1.0, P.sprint_multiplier[b])
+    return np.maximum(np.where(follows, base / rate, today), w.dt)
+
+
+def clearing_height(w, lift_off: np.ndarray, dest: np.ndarray, step_height: np.ndarray,
+                    idx: np.ndarray) -> np.ndarray:
+    """Arc heights ``(n,)`` at least ``step_height`` that keep the arc above the ground between its ends.
+
+    ``lift_off``, ``dest`` ``(n, 3)`` the ends of the steps of limbs ``idx``
+    ``(n,)``. The arc is sampled at ``StepTuning.arc_samples`` progress values;
+    where the walkable ground near a sample (a riser between two treads, a
+    crest between two slopes, a rock) stands more than ``arc_clearance`` of
+    the leg's reach above the straight path, the lift is raised to clear it by
+    that much (by ``AdaptiveStepTuning.swing_clearance`` with adaptive steps,
+    so a foot stepping down off a ledge does not skim its lip), up to twice
+    the leg's chain length. With adaptive steps the swing is also lifted over
+    untraversable obstacles in its way where it can be
+    (:func:`ecs_loco.core.footing.swing_over_walls`). One batched ground query
+    over every lifting limb.
+    """
+    tuning, adaptive = w.tuning.stepping, w.tuning.adaptive_steps
+    samples = tuning.arc_samples
+    s = np.arange(samples + 2) / (samples + 1)
+    x, y, z = path_samples(lift_off, dest, s)
+    g, hit = w.terrain.ground_at(x, z)
+    adapt = w.body[Body].adaptive_steps[w.limb_body[idx]]
+    top = 2.0 * w.chain_length[idx]
+    h = clearing_lift(g, hit, y, s, w.reach[idx], adapt, step_height, top, tuning.arc_clearance,
+                      adaptive.swing_clearance, adaptive.swing_floor, adaptive.swing_taper)
+    if w.terrain.has_walls and np.any(adapt):
+        rows = np.flatnonzero(adapt)
+        raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows])
+        h[rows] = raised
+    return h
+
+
+def lift(w, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray) -> None:
+    """Start the steps of limbs ``idx`` ``(n,)``: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``, from where they stand."""
+    tc = w.limb[TipConstraint]
+    tc.lift_off[idx] = tc.position[idx]
+    tc.destination[idx] = dest
+    tc.duration[idx] = duration
+    tc.progress[idx] = 0.0
+    tc.planted[idx] = False
+    tc.arc_height[idx] = clearing_height(w, tc.position[idx], dest, w.body[Body].step_height[w.limb_body[idx]], idx)
+
+
+def advance(w) -> np.ndarray:
+    """Move every tip in the air one tick along its arc; ``(L,)`` bool: the tips that landed this tick."""
+    tc = w.limb[TipConstraint]
+    moving = ~tc.planted
+    landed = np.zeros(w.L, bool)
+    if np.any(moving):
+        idx = np.flatnonzero(moving)
+        s = np.minimum(tc.progress[idx] + w.dt / tc.duration[idx], 1.0)
+        tc.progress[idx] = s
+        tc.position[idx] = arc_point(tc.lift_off[idx], tc.destination[idx], s, tc.arc_height[idx])
+        done = s >= 1.0
+        tc.planted[idx[done]] = True
+        landed[idx[done]] = True
+    return landed
+
+
+def drop_unsupported(w) -> None:
+    """Planted tips held in the air (a creature spawned or put above the ground) drop onto it.
+
+    A planted tip more than ``StepTuning.drop_height`` of its leg's reach above
+    the walkable ground under it holds nothing up: it is let go and falls
+    straight down onto that ground over a step's duration, with no arc and
+    without waiting for its linked limbs (a fall is not a chosen step).
+    Once the feet are down, Gait brings the body to its ride height. A tip
+    with no ground under it at all (off the terrain's edge) keeps its foothold.
+    """
+    tc = w.limb[TipConstraint]
+    planted = tc.planted
+    if not np.any(planted):
+        return
+    g, hit = w.terrain.ground_at(tc.position[:, 0], tc.position[:, 2])
+    drop = planted & hit & (tc.position[:, 1] - np.where(hit, g, 0.0) > w.tuning.stepping.drop_height * w.reach)
+    if not np.any(drop):
+        return
+    idx = np.flatnonzero(drop)
+    P = w.body[Body]
+    b = w.limb_body[idx]
+    dest = tc.position[idx].copy()
+    dest[:, 1] = g[idx]
+    tc.lift_off[idx] = tc.position[idx]
+    tc.destination[idx] = dest
+    tc.duration[idx] = np.maximum(w.limb_weight()[idx] / P.step_speed[b], w.dt)
+    tc.progress[idx] = 0.0
+    tc.arc_height[idx] = 0.0
+    tc.planted[idx] = False
