@@ -49,25 +49,9 @@ from ecs_loco.core.vec import clamp, distance
 from ecs_loco.systems.support import SupportGroups, asked_speed, body_gate_strength, support_groups
 
 __all__ = [
-    "CRAWL_PROGRESS_CAP",
-    "CrawlTurn",
-    "count_standing",
-    "crawl_duration",
-    "crawl_landing",
-    "crawl_pace",
-    "crawl_scale",
-    "crawl_stuck",
-    "crawl_sway",
-    "crawl_turns",
-    "crawl_walk_on",
-    "crawl_want",
-    "crawlers",
-    "crawling",
-    "crawling_rows",
-    "gated_share",
-    "hold_share",
-    "sway_within_pace",
-    "travel_sequence",
+    "CRAWL_PROGRESS_CAP", "CrawlTurn", "count_standing", "crawl_duration", "crawl_landing", "crawl_pace",
+    "crawl_scale", "crawl_stuck", "crawl_sway", "crawl_turns", "crawl_walk_on", "crawl_want", "crawlers",
+    "crawling", "crawling_rows", "gated_share", "hold_share", "sway_within_pace", "travel_sequence",
 ]
 
 #: Seconds a standing crawling leg's progress counts on to at most: only its order among the

@@ -143,7 +143,8 @@ def asked_speed(w, rows: np.ndarray) -> np.ndarray:
     """
     P, I = w.body[Body], w.body[MovementIntent]
     sprint = np.where(I.sprint[rows], P.sprint_multiplier[rows], 1.0)
-    return P.movement_speed[rows] / w.body_weight()[rows] * sprint * np.minimum(np.hypot(I.forward[rows], I.strafe[rows]), 1.0)
+    return (P.movement_speed[rows] / w.body_weight()[rows] * sprint
+            * np.minimum(np.hypot(I.forward[rows], I.strafe[rows]), 1.0))
 
 
 def body_gate_strength(w, rows: np.ndarray) -> np.ndarray:

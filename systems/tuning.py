@@ -47,13 +47,15 @@ class StepTuning(TuningRecord):
 
     section = "stepping"
     reach_trigger: float = knob(
-        0.9, 0.0, 1.0, lo_open=True, doc="a planted leg stretched past this fraction of its reach steps even if its target is near"
+        0.9, 0.0, 1.0, lo_open=True,
+        doc="a planted leg stretched past this fraction of its reach steps even if its target is near",
     )
     fold_trigger: float = knob(
         0.15, 0.0, 1.0, doc="a planted leg folded to within this fraction of its span of its minimum reach steps"
     )
     drop_height: float = knob(
-        0.05, 0.0, None, doc="a planted tip this far above the ground under it (fraction of reach) is let go and falls onto it"
+        0.05, 0.0, None,
+        doc="a planted tip this far above the ground under it (fraction of reach) is let go and falls onto it",
     )
     turn_trigger_share: float = knob(
         0.5, 0.0, 1.0, doc="the turn trigger measures feet whose motion is at least this share turn about the pivot"
@@ -64,7 +66,8 @@ class StepTuning(TuningRecord):
         "of the angle to its nearest neighbour",
     )
     landing_stretch: float = knob(
-        0.8, 0.0, 1.0, lo_open=True, doc="a destination is pulled in toward the predicted hip to land at most this stretched"
+        0.8, 0.0, 1.0, lo_open=True,
+        doc="a destination is pulled in toward the predicted hip to land at most this stretched",
     )
     strafe_landing_stretch: float = knob(
         0.88, 0.0, 1.0, lo_open=True,
@@ -72,7 +75,8 @@ class StepTuning(TuningRecord):
     )
     fold_clearance: float = knob(
         0.05, 0.0, 1.0,
-        doc="a strafing chain's destination is kept this fraction of span more than fold_trigger from folding under the hip",
+        doc="a strafing chain's destination is kept this fraction of span more than fold_trigger from folding "
+        "under the hip",
     )
     rate_exponent: float = knob(
         0.5, 0.0, None, doc="with Body.speed_gait, above walking speed the step rate grows as speed to this power"
@@ -98,7 +102,8 @@ class AdaptiveStepTuning(TuningRecord):
         0.06, 0.0, None, doc="clearance of a raised arc over a riser or the lip of a drop (fraction of reach)"
     )
     swing_taper: float = knob(
-        0.2, 0.0, 0.5, lo_open=True, doc="the swing clearance is tapered over this much progress at each end of the step"
+        0.2, 0.0, 0.5, lo_open=True,
+        doc="the swing clearance is tapered over this much progress at each end of the step",
     )
     swing_floor: float = knob(
         0.25, 0.0, None,
@@ -112,7 +117,8 @@ class AdaptiveStepTuning(TuningRecord):
     )
     candidates_per_ring: int = knob(6, 1, None, doc="candidate footholds on each ring")
     candidate_distance_cost: float = knob(
-        0.3, 0.0, None, doc="a candidate's score is lowered by this per step size it lies from the predicted destination"
+        0.3, 0.0, None,
+        doc="a candidate's score is lowered by this per step size it lies from the predicted destination",
     )
     candidate_min_spread: float = knob(
         0.8, 0.0, None,

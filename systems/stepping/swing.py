@@ -96,7 +96,7 @@ def clearing_height(w, lift_off: np.ndarray, dest: np.ndarray, step_height: np.n
 
 
 def lift(w, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray) -> None:
-    """Start the steps of limbs ``idx`` ``(n,)``: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``, from where they stand."""
+    """Start the steps of limbs ``idx`` ``(n,)`` from where they stand: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``."""
     tc = w.limb[TipConstraint]
     tc.lift_off[idx] = tc.position[idx]
     tc.destination[idx] = dest

@@ -71,7 +71,7 @@ def outranked(w, cand: np.ndarray, claims: np.ndarray) -> np.ndarray:
 
 
 def turn_trigger(w, trigger: np.ndarray) -> np.ndarray:
-    """``trigger`` ``(L,)`` with the feet of turning bodies that lag too far, less those that must wait for a farther one.
+    """``trigger`` ``(L,)`` plus the feet of turning bodies that lag too far, less those that wait for a farther one.
 
     Turning in place, a planted foot falls behind about the pivot at the
     yaw rate; were it left until it trails its target by a step size, it
