@@ -27,7 +27,9 @@ Beyond the thesis (``Body.stable_lift``):
   the body is shifted on the ground plane so its centre of mass eases toward
   the centroid of the feet that will stay planted, less half the distance it
   travels over the coming swing; at rate ``realignment_speed / body weight``,
-  at most the body's walking speed, and shortened with the tilt and height
+  at most ``GaitTuning.sway_speed`` times the body's walking speed (a walking
+  crawl no faster over the ground than its intent asks:
+  :func:`ecs_loco.systems.crawl.sway_within_pace`), and shortened with the tilt and height
   change so no planted leg is over-stretched. Only bodies that are a support
   group by themselves are shifted (not the sections of a chain).
 - ``LocomotionWorld.support_margin`` ``(B,)`` metres: the signed stability
