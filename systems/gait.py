@@ -56,10 +56,6 @@ from ecs_loco.systems.support import body_gate_strength, group_com, move_fractio
 
 __all__ = ["Gait"]
 
-# Stand-in re-exports for movement.py as it is on the base commit (it imports these from here);
-# drop once Movement imports them from ecs_loco.systems.support.
-from ecs_loco.systems.support import MarginBound, asked_speed  # noqa: E402,F401
-
 
 class Gait(LocomotionSystem):
     """Centre of mass, body tilt, body height, and the sway over the coming support, once a tick."""

@@ -106,13 +106,6 @@ class LocomotionWorld:
         self._trig_memo = _Memo(2 * MEMO_POSES)  # (cos, sin) of angle arrays: most rotations share pitch and roll
         self._support_margin: np.ndarray | None = None
         self._support_margin_absent = False
-        # Stand-in declarations for the state the stepping, crawl and support modules share
-        # (the world's declared fields are H4b's; drop these lines for theirs on merge).
-        self.shift_goal: np.ndarray | None = None
-        self.support_dirty = False
-        self.support_groups = None
-        self.margin_bound = None
-        self.crawlers = None
         self._empty()
 
     # ------------------------------------------------------------- stability
@@ -130,7 +123,7 @@ class LocomotionWorld:
         if self._support_margin_absent:
             raise AttributeError("support_margin")
         if self._support_margin is None or self._support_margin.shape != (self.B,):
-            from ecs_loco.systems.support import measure_support_margin
+            from ecs_loco.systems.gait import measure_support_margin
 
             self._support_margin = measure_support_margin(self)
         return self._support_margin

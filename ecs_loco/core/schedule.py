@@ -26,11 +26,6 @@ if jit.AVAILABLE:
 
 __all__ = ["gate_strength", "queue_claim", "queue_held", "required_margin"]
 
-# Stand-ins for movement.py as it is on the base commit (the values are GateTuning.hold_scale and
-# CrawlTuning.hold_pace); drop once Movement calls ecs_loco.systems.crawl.hold_share.
-HOLD_SCALE = 0.0
-CRAWL_HOLD_SCALE = 0.5
-
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
     """Claims ``(n,)`` with waiting time added where ``queued``.
