@@ -49,7 +49,6 @@ from ecs_loco.core.footing import (
     rest_targets,
 )
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.intent import strafing_chains  # noqa: F401  (H4a: Stepping imports it from systems.intent)
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
 
 #: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead

@@ -51,11 +51,10 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, distance, dot, norm
-from ecs_loco.core import schedule
-from ecs_loco.core.schedule import gate_strength, required_margin
+from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.crawl import crawl_scale, crawl_walk_on
-from ecs_loco.systems.gait import MarginBound, group_com, move_fraction, support_groups  # H4a: systems.support
+from ecs_loco.systems.crawl import crawl_scale, hold_share
+from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.turning import turn_cap
 
@@ -86,8 +85,9 @@ class Movement(LocomotionSystem):
         "LocomotionWorld.com (last tick's, for the support margin)",
         "LocomotionWorld.reach",
         "LocomotionWorld.min_reach",
-        "LocomotionWorld.tick (support groups)",
         "LocomotionWorld.tuning.movement",
+        "LocomotionWorld.tuning.crawl",
+        "LocomotionWorld.tuning.gate",
         "LocomotionWorld.tuning.strafing",
         "LocomotionWorld.tuning.turning",
         "LocomotionWorld.tuning.world",
@@ -370,9 +370,7 @@ class Movement(LocomotionSystem):
         in_air = np.bincount(lg, weights=~planted, minlength=groups.G) > 0
         waits = np.bincount(lg, weights=tc.held, minlength=groups.G) > 0
         m0 = np.where(waits, -np.inf, m0)
-        speed = asked_speed(w, root)
-        strength = gate_strength(speed, P.movement_speed[root] / w.body_weight()[root], P.sprint_multiplier[root],
-                                 P.speed_gait[root])
+        strength = body_gate_strength(w, root)
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
         step = np.hypot(d[root, 0], d[root, 2])
         check = P.stable_lift[root] & groups.static & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
@@ -390,8 +388,7 @@ class Movement(LocomotionSystem):
         # A body whose queue front waits for support stands still while Gait sways it over;
         # a crawling one walks on where its move brings the centre of mass over that support
         # (``t`` above: the move only as far as the margin without the waiting leg grows or holds).
-        walk_on = crawl_walk_on(w, groups)[g]
-        t = np.where(waits[g], np.minimum(t, np.where(walk_on, schedule.CRAWL_HOLD_SCALE, schedule.HOLD_SCALE)), t)
+        t = np.where(waits[g], np.minimum(t, hold_share(w, groups)[g]), t)
         scale = np.ones(groups.G)
         scale[g] = t
         return scale[groups.body_group]

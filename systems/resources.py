@@ -40,6 +40,7 @@ from ecs_loco.systems.packing import (
     identity,
     pack_animated,
 )
+from ecs_loco.systems.support import measure_support_margin
 from ecs_loco.systems.tuning import Tuning
 
 __all__ = ["ANIMATED_COMPONENTS", "BODY_COMPONENTS", "LIMB_COMPONENTS", "AssemblyError", "LocomotionWorld"]
@@ -209,9 +210,9 @@ class LocomotionWorld:
     support_dirty: bool
 
     # ------------------------------------------------------------ caches (rebuilt when stale)
-    #: Gait's :class:`~ecs_loco.systems.gait.SupportGroups` (``support_groups(w)``), per generation.
+    #: The :class:`~ecs_loco.systems.support.SupportGroups` (``support_groups(w)``), per generation.
     support_groups: Any
-    #: The support groups' :class:`~ecs_loco.systems.gait.MarginBound` (Movement and Stepping), per generation.
+    #: The support groups' :class:`~ecs_loco.systems.support.MarginBound` (Movement and Stepping), per generation.
     margin_bound: Any
     #: ``(generation, (g, root, seq) or None)``: the four-legged groups (``ecs_loco.systems.crawl.crawlers``).
     crawlers: tuple | None
@@ -226,10 +227,6 @@ class LocomotionWorld:
     _poses: PoseMemo  # hips and rotations of the last few poses
     _support_margin: np.ndarray | None  # see support_margin
     _support_margin_absent: bool
-    # H4a: the names gait.py and crawl.py use until they move to support_groups/margin_bound/crawlers.
-    _support_groups: Any
-    _margin_bound: Any
-    _crawlers: Any
 
     #: Every declared field (the annotations above, and properties), filled in after the class.
     FIELDS: ClassVar[frozenset[str]] = frozenset()
@@ -311,8 +308,6 @@ class LocomotionWorld:
         if self._support_margin_absent:
             raise AttributeError("support_margin")
         if self._support_margin is None or self._support_margin.shape != (self.B,):
-            from ecs_loco.systems.gait import measure_support_margin  # H4a: systems.support
-
             self._support_margin = measure_support_margin(self)
         return self._support_margin
 

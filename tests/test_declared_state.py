@@ -129,9 +129,6 @@ class _Sections:
         return getattr(self._tuning, name)
 
 
-#: H4a: the cache names gait.py and crawl.py use until they move to the declared ones (then drop this).
-_TRANSITIONAL = {"_support_groups": "support_groups", "_margin_bound": "margin_bound", "_crawlers": "crawlers"}
-
 
 class RecordingWorld(LocomotionWorld):
     """A LocomotionWorld that logs the fields the current system reads and assigns."""
@@ -139,9 +136,6 @@ class RecordingWorld(LocomotionWorld):
     def __getattribute__(self, name: str):
         value = object.__getattribute__(self, name)
         if LOG.current is None:
-            return value
-        if name in _TRANSITIONAL:
-            LOG.read(f"LocomotionWorld.{_TRANSITIONAL[name]}")
             return value
         if name not in _PUBLIC:
             return value
@@ -155,8 +149,8 @@ class RecordingWorld(LocomotionWorld):
 
     def __setattr__(self, name: str, value) -> None:
         super().__setattr__(name, value)
-        if name in _PUBLIC or name in _TRANSITIONAL:
-            LOG.wrote(f"LocomotionWorld.{_TRANSITIONAL.get(name, name)}")
+        if name in _PUBLIC:
+            LOG.wrote(f"LocomotionWorld.{name}")
 
     def support_margin_stale(self) -> None:
         super().support_margin_stale()
@@ -299,7 +293,7 @@ def test_a_system_touches_only_what_its_reads_and_writes_declare(cls, touched):
     undeclared_writes = sorted(n for n in got_writes if not _covered(n, writes))
     undeclared_reads = sorted(n for n in got_reads if not _covered(n, reads | writes))
     assert undeclared_writes == [], f"{cls.__name__} writes fields its `writes` does not name"
-    assert undeclared_reads == [], f"{cls.__name__} reads fields its `reads`/`writes` do not name"
+    assert undeclared_reads == [], f"{cls.__name__} reads fields its `reads`/`writes` do not name: {undeclared_reads}"
 
 
 @pytest.mark.parametrize("cls", SYSTEMS, ids=lambda c: c.__name__)
