@@ -1,8 +1,13 @@
 """``python -m demo_game``: the playable demo, its headless modes and the benchmark.
 
-The display check comes before anything imports ``pyglet.window``: with no
-display and no ``--headless`` the program prints one line and exits with
-status 2.
+Everything that can be refused is refused before the GL set-up: the
+arguments (a creature that does not exist, an output path whose folder is
+missing or not writable), a missing ``demo`` (or, for ``--bench``, ``plot``)
+extra, and a missing display. With no display and no ``--headless`` the
+program prints one line and exits with status 2.
+
+``PYGLET_HEADLESS=1`` in the environment (pyglet's own switch) means the same
+as ``--headless``.
 """
 
 from __future__ import annotations
@@ -12,26 +17,35 @@ import json
 import os
 import sys
 
+from ecs_loco.cli import output_dir, output_file
+from ecs_loco.creatures import REFERENCE_CREATURES
+from ecs_loco.extras import missing_message
+
 NO_DISPLAY = "demo_game: no display found; run with --headless (e.g. --headless --frames 120 --screenshot shot.png)"
+
+#: The values of ``PYGLET_HEADLESS`` that pyglet itself reads as true.
+PYGLET_TRUE = ("true", "TRUE", "True", "1")
 
 
 def parse_args(argv=None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m demo_game", description="ecs-loco demo game")
+    p = argparse.ArgumentParser(prog="python -m demo_game", description="ecs-loco demo game",
+                                epilog="PYGLET_HEADLESS=1 in the environment means the same as --headless.")
     p.add_argument("--headless", action="store_true", help="render offscreen (no window)")
     p.add_argument("--frames", type=int, default=None, help="render this many frames, then exit")
-    p.add_argument("--screenshot", metavar="PATH", help="save the last frame as a PNG")
+    p.add_argument("--screenshot", metavar="PATH", type=output_file, help="save the last frame as a PNG")
     p.add_argument("--crowd", type=int, default=0, metavar="N", help="N procedural spiders across the level")
-    p.add_argument("--stats", metavar="PATH", help="write frame timing statistics as JSON")
-    p.add_argument("--creature", default="spider", help="first creature: spider, mech_spider, alien_crab, centipede")
+    p.add_argument("--stats", metavar="PATH", type=output_file, help="write frame timing statistics as JSON")
+    p.add_argument("--creature", default="spider", choices=list(REFERENCE_CREATURES),
+                   help="the first creature (default: spider)")
     p.add_argument("--no-twins", action="store_true", help="start without keyframe twins")
     p.add_argument("--thesis", action="store_true",
-                   help="start with the issue-7 switches (F1-F6) off: the thesis's behaviour, corrected")
+                   help="start with the feature switches (F1-F6) off: the thesis's behaviour, corrected")
     p.add_argument("--no-dust", action="store_true", help="start with the footstep dust puffs off (G toggles)")
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=720)
     p.add_argument("--bench", action="store_true", help="the thesis's four-run comparison (headless)")
     p.add_argument("--seconds", type=float, default=30.0, help="seconds per --bench run (default 30)")
-    p.add_argument("--out", default="bench_out", metavar="DIR", help="--bench output directory")
+    p.add_argument("--out", default="bench_out", metavar="DIR", type=output_dir, help="--bench output directory")
     p.add_argument("--model", metavar="PATH", help="a rigged glTF creature (.glb/.gltf) shown with M")
     p.add_argument("--scale", type=float, default=1.0, help="--model units to metres (0.01 for centimetres)")
     a = p.parse_args(argv)
@@ -53,9 +67,19 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def env_headless() -> bool:
+    """Whether the user asked pyglet for headless rendering through its own ``PYGLET_HEADLESS`` variable."""
+    return os.environ.get("PYGLET_HEADLESS", "") in PYGLET_TRUE
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
-    headless = a.headless or a.bench
+    for extra, purpose in (("demo", "python -m demo_game"), *((("plot", "--bench"),) if a.bench else ())):
+        message = missing_message(extra, purpose)
+        if message is not None:
+            print(f"demo_game: {message}", file=sys.stderr)
+            return 2
+    headless = a.headless or a.bench or env_headless()
     if not headless and not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2

@@ -28,6 +28,7 @@ from demo_game.hud import Hud
 from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
 from demo_game.meshes import box, disc, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
+from ecs_loco.extras import require
 
 MAX_FRAME = 0.1
 MAX_TICKS_PER_FRAME = 3
@@ -62,21 +63,19 @@ def static_rows(level: Level) -> instances.Batch:
     return out
 
 
-def new_window(*args, **kwargs) -> pyglet.window.Window:
-    """``pyglet.window.Window(*args, **kwargs)``, safe to call after an event loop has run.
+def new_window(width: int, height: int, visible: bool = True, **kwargs) -> pyglet.window.Window:
+    """A resizable ``width`` x ``height`` window with an OpenGL 3.3 core context (the driver's default context
+    when it offers no such config); ``kwargs`` go to ``pyglet.window.Window``.
 
-    pyglet 2.1's event loop sets ``Window._enable_event_queue = False`` and never
-    restores it; a headless window created after that dispatches its first
-    resize from inside its constructor, before its uniform buffer exists, and
-    fails (AttributeError 'ubo'). Events are queued while the window is built.
+    The demo never runs ``pyglet.app.run`` (see :meth:`App.run`), so a window
+    can be built at any time, after any number of interactive runs.
     """
-    cls = pyglet.window.Window
-    previous = cls._enable_event_queue
-    cls._enable_event_queue = True
+    config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3, forward_compatible=True)
+    kwargs = {"caption": "ecs-loco demo", "resizable": True, "vsync": False, **kwargs}
     try:
-        return cls(*args, **kwargs)
-    finally:
-        cls._enable_event_queue = previous
+        return pyglet.window.Window(width, height, visible=visible, config=config, **kwargs)
+    except pyglet.window.NoSuchConfigException:
+        return pyglet.window.Window(width, height, visible=visible, **kwargs)
 
 
 class App:
@@ -90,13 +89,7 @@ class App:
                  twins: bool = True, gallery: bool = True, level: Level | None = None, seed: int = 0,
                  visible: bool = True, world: DemoWorld | None = None, model=None,
                  features: dict[str, bool] | None = None) -> None:
-        config = gl.Config(double_buffer=True, depth_size=24, major_version=3, minor_version=3, forward_compatible=True)
-        try:
-            self.window = new_window(width, height, caption="ecs-loco demo", resizable=True, vsync=False,
-                                     config=config, visible=visible)
-        except pyglet.window.NoSuchConfigException:
-            self.window = new_window(width, height, caption="ecs-loco demo", resizable=True, vsync=False,
-                                     visible=visible)
+        self.window = new_window(width, height, visible=visible)
         self.keys = key.KeyStateHandler()
         self.window.push_handlers(self)
         self.window.push_handlers(self.keys)
@@ -119,7 +112,6 @@ class App:
         self.accumulator = 0.0
         self.first_frame = True
         self.timings: list[tuple[float, float, float, int]] = []  # frame, sim, render ms; ticks
-        self._pump_events = True
         self._build_scene()
         self.hud = Hud(*self.window.get_size())
         self._hud_time = 0.0
@@ -345,8 +337,7 @@ class App:
 
         Returns (sim ms, render ms, ticks).
         """
-        if self._pump_events:
-            self.window.dispatch_events()
+        self.window.dispatch_events()
         sim_ms, ticks = self.update(dt)
         self._hud_time += dt
         if self._hud_time > 0.25 or not self.timings:
@@ -362,14 +353,27 @@ class App:
         self.window.invalid = False
 
     def run(self) -> None:
-        """The interactive loop: a frame every 1/60 s (pyglet's clock), until the window closes."""
-        self._pump_events = False  # pyglet's event loop delivers them
+        """The interactive loop: a frame every 1/60 s on pyglet's clock, until the window is closed or
+        ``pyglet.app.exit()`` is called.
+
+        The loop is the demo's own (pyglet's documented manual dispatch: tick
+        the clock, let :meth:`frame` pump the window's events) rather than
+        ``pyglet.app.run``, whose exit leaves windows built afterwards
+        dispatching their first resize before their GL state exists.
+        """
+        clock = pyglet.clock.get_default()
+        loop = pyglet.app.event_loop
+        loop.has_exit = False
+        self.window.has_exit = False
         pyglet.clock.schedule_interval(self._tick_interactive, 1 / 60)
         try:
-            pyglet.app.run(None)  # no automatic redraw: _tick_interactive draws and flips
+            while not (loop.has_exit or self.window.has_exit):
+                clock.tick()
+                wait = clock.get_sleep_time(True)
+                if wait:
+                    time.sleep(wait)
         finally:
             pyglet.clock.unschedule(self._tick_interactive)
-            self._pump_events = True
 
     def run_frames(self, frames: int, screenshot: str | None = None, on_frame=None) -> list[tuple]:
         """Headless: ``frames`` frames as fast as possible, real time between them; optional PNG at the end."""
@@ -393,6 +397,7 @@ class App:
         return render.read_pixels(w, h)
 
     def save_screenshot(self, path: str) -> None:
+        require("demo", "saving a screenshot")
         from PIL import Image
 
         Image.fromarray(self.pixels()).save(path)

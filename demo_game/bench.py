@@ -30,6 +30,7 @@ import numpy as np
 from demo_game.app import App, summarise
 from demo_game.level import build_level
 from demo_game.world import DemoWorld
+from ecs_loco.extras import require
 
 #: (run name, state, kind, keyframe clip or None, drive forward)
 RUNS = (
@@ -113,6 +114,7 @@ def table(results: dict) -> str:
 
 
 def plot(results: dict, path: str) -> None:
+    require("plot", "the demo benchmark's plot")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -1,7 +1,8 @@
 """``python -m ecs_loco``: the headless walk.
 
 ``python -m ecs_loco course`` runs the obstacle course instead (see
-:mod:`ecs_loco.course`), ``python -m ecs_loco bench`` the benchmarks.
+:mod:`ecs_loco.course`), ``python -m ecs_loco bench`` the benchmarks
+(:data:`SUBCOMMANDS` lists them; ``--help`` shows them).
 
 Runs every reference creature through the standard scenarios (flat, hills,
 slope, turn, sprint, strafe, wall, cliff) and prints a table of the realism
@@ -18,8 +19,18 @@ import re
 import sys
 import time
 
+from ecs_loco.bench import main as bench_main
+from ecs_loco.cli import output_file, plain
+from ecs_loco.course import SECTIONS, run_section
 from ecs_loco.creatures import REFERENCE_CREATURES, THESIS_RULES
 from ecs_loco.scenarios import SCENARIOS, run_scenario
+
+#: The sub-commands, as ``--help`` lists them (``walk`` is also what runs with none given).
+SUBCOMMANDS = {
+    "walk": "(the default) every reference creature through the standard scenarios, a table of realism metrics",
+    "course": "every reference creature autopiloted through the obstacle course, a table per section",
+    "bench": "how long a tick takes for crowds of spiders on hills (python -m ecs_loco bench --help)",
+}
 
 #: Table columns of the realism metrics (key, title, format), shared by the walk and the course tables.
 METRIC_COLUMNS = {
@@ -47,13 +58,20 @@ COLUMNS = [
 ]
 
 
-def _parse(prog: str, description: str, which: str, names, argv) -> argparse.Namespace:
+def _subcommand_list() -> str:
+    width = max(map(len, SUBCOMMANDS))
+    return "sub-commands:\n" + "\n".join(f"  {name:<{width}}  {text}" for name, text in SUBCOMMANDS.items())
+
+
+def _parse(prog: str, description: str, which: str, names, argv, usage: str | None = None,
+           epilog: str | None = None) -> argparse.Namespace:
     """The options the walk and the course share, plus ``which`` (``--scenario`` / ``--section``) from ``names``."""
-    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser = argparse.ArgumentParser(prog=prog, usage=usage, description=plain(description), epilog=epilog,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--creature", choices=list(REFERENCE_CREATURES), action="append", help="only these creatures")
     parser.add_argument(which, choices=list(names), action="append", help=f"only these {which[2:]}s")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    parser.add_argument("--json", metavar="PATH", type=output_file, help="also write the results as JSON")
     parser.add_argument("--no-crawl", action="store_true",
                         help="switch the quadruped crawl off (Body.crawl): the four-legged gait from before it")
     parser.add_argument("--thesis", action="store_true",
@@ -72,7 +90,8 @@ def _header(columns) -> str:
 
 
 def walk(argv: list[str] | None = None) -> int:
-    args = _parse("python -m ecs_loco", __doc__.split("\n\n")[0], "--scenario", SCENARIOS, argv)
+    args = _parse("python -m ecs_loco", __doc__.split("\n\n")[0], "--scenario", SCENARIOS, argv,
+                  usage="python -m ecs_loco [walk | course | bench] [options]", epilog=_subcommand_list())
     params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": False} if args.no_crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
     scenarios = args.scenario or list(SCENARIOS)
@@ -108,8 +127,6 @@ COURSE_COLUMNS = [
 
 def course(argv: list[str] | None = None) -> int:
     """``python -m ecs_loco course``: every reference creature autopiloted through the obstacle course."""
-    from ecs_loco.course import SECTIONS, run_section
-
     args = _parse("python -m ecs_loco course", course.__doc__, "--section", SECTIONS, argv)
     params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": False} if args.no_crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
@@ -140,8 +157,6 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] == "course":
         return course(argv[1:])
     if argv and argv[0] == "bench":
-        from ecs_loco.bench import main as bench_main
-
         return bench_main(argv[1:])
     if argv and argv[0] == "walk":
         argv = argv[1:]

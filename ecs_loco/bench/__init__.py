@@ -38,8 +38,10 @@ import esper
 import numpy as np
 
 from ecs_loco.bench.naive import NaiveCrowd
+from ecs_loco.cli import plain
 from ecs_loco.core import jit
 from ecs_loco.core.terrain import Terrain
+from ecs_loco.extras import install_hint, missing_message, require
 from ecs_loco.simulation import Simulation
 
 DEFAULT_SIZES = (1, 10, 100, 250, 500, 1000, 2000, 4000)
@@ -370,6 +372,7 @@ def metrics_pass(n: int, seconds: float, seed: int = 0) -> dict:
 
 def plot(out: dict, path: str) -> None:
     """Median tick (and per-spider cost) against crowd size, log-log, as a PNG."""
+    require("plot", "the benchmark's plot")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -410,7 +413,7 @@ def plot(out: dict, path: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ecs_loco.bench", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m ecs_loco.bench", description=plain(__doc__.split("\n\n")[0]))
     parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES))
     parser.add_argument("--ticks", type=int, default=300, help="timed ticks per size")
     parser.add_argument("--repeats", type=int, default=5,
@@ -435,6 +438,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="sizes also timed on the pure-numpy kernels, for comparison (default: 1000 if it is "
                              "in --sizes and the compiled kernels run; none to skip)")
     args = parser.parse_args(argv)
+    no_plot = missing_message("plot", "the benchmark's plot")
+    if no_plot is not None:
+        parser.error(no_plot)
     for name in ("sizes", "keyframe_sizes", "naive_sizes"):
         for n in getattr(args, name) or []:
             if n < 1:
@@ -443,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) < 1:
             parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
     if args.kernels == "numba" and not jit.AVAILABLE:
-        parser.error("--kernels numba needs numba: pip install 'ecs-loco[fast]'")
+        parser.error(f"--kernels numba needs numba: {install_hint('fast')}")
     if args.kernels != "auto":
         jit.set_enabled(args.kernels == "numba")
     if args.numpy_sizes is None:

@@ -19,6 +19,7 @@ import numpy as np
 
 from ecs_loco.core.clip import Clip
 from ecs_loco.creatures import CreatureSpec, reference_creature
+from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
 from ecs_loco.gltf.rig import Rig, solved_joint_matrices
 
@@ -127,6 +128,7 @@ def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
         pbr = pygltflib.PbrMetallicRoughness(baseColorFactor=[float(c) for c in part.base_color], metallicFactor=0.0,
                                              roughnessFactor=0.9)
         if part.image is not None:
+            require("demo", "writing a glTF texture")
             from PIL import Image
 
             buf = io.BytesIO()

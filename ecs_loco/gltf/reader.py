@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ecs_loco.extras import require
+
 __all__ = ["Channel", "GltfModel", "MeshPart", "quat_matrix", "read_model", "trs_matrix"]
 
 _COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
@@ -184,6 +186,7 @@ class _Decoder:
         return out[:, 0] if width == 1 else out
 
     def image(self, i: int) -> np.ndarray | None:
+        require("demo", "decoding a glTF texture")
         from PIL import Image
 
         im = self.g.images[i]
