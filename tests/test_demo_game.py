@@ -196,6 +196,24 @@ def test_the_interactive_loop_draws_frames_until_the_app_exits(app):
     assert all(0 < t[0] < 1000 for t in ran)  # frame times are the clock's intervals, in ms
 
 
+def test_a_window_built_after_the_interactive_loop_sets_up_and_draws(app):
+    from demo_game.app import new_window
+    from pyglet import gl
+
+    pyglet.clock.schedule_once(lambda dt: pyglet.app.exit(), 0.2)
+    app.run()
+    win = new_window(96, 64, visible=False)
+    try:
+        win.switch_to()
+        gl.glClearColor(0.25, 0.5, 0.75, 1.0)
+        win.clear()
+        assert win.get_size() == (96, 64)
+        assert win.projection is not None
+    finally:
+        win.close()
+        app.window.switch_to()
+
+
 def test_hud_shows_timings_and_the_live_parameters(app):
     frames(app, 20)
     text = "\n".join(app.hud_text())
@@ -217,6 +235,17 @@ def test_without_a_display_it_says_to_use_headless_and_exits_2():
     assert r.returncode == 2
     lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
     assert len(lines) == 1 and "--headless" in lines[0]
+
+
+def test_pyglet_headless_in_the_environment_runs_the_demo_without_a_display(tmp_path):
+    from PIL import Image
+
+    shot = tmp_path / "shot.png"
+    env = dict(_env_without_display(), PYGLET_HEADLESS="1")
+    r = subprocess.run([sys.executable, "-m", "demo_game", "--frames", "2", "--screenshot", str(shot)], env=env,
+                       cwd=ROOT, check=False, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert Image.open(shot).size == (1280, 720)
 
 
 def test_headless_cli_saves_a_1280x720_screenshot_and_stats(tmp_path):

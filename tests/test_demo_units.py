@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
 
+from demo_game import __main__ as demo_main
 from demo_game import debug, instances, meshes
 from demo_game.camera import OrbitCamera
 from demo_game.level import build_level, crowd_spots
@@ -383,3 +385,56 @@ def test_an_issue_7_column_is_read_only_when_the_component_has_that_field(level)
                 assert col.shape == (w.L,)
     finally:
         world.sim.close()
+
+
+# ---------------------------------------------------------------------- the command line, before any GL
+
+
+def test_an_unknown_creature_is_a_usage_error_naming_the_choices(capsys):
+    with pytest.raises(SystemExit) as e:
+        demo_main.parse_args(["--creature", "dragon"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'dragon'" in err and "centipede" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("flag", ["--screenshot", "--stats"])
+def test_an_output_file_in_a_missing_folder_or_on_a_directory_is_refused_at_parse_time(tmp_path, capsys, flag):
+    for bad, says in ((tmp_path / "missing" / "out", "does not exist"), (tmp_path, "is a directory")):
+        with pytest.raises(SystemExit) as e:
+            demo_main.parse_args(["--headless", flag, str(bad)])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert f"argument {flag}" in err and says in err
+
+
+def test_the_bench_folder_must_be_creatable(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(SystemExit):
+        demo_main.parse_args(["--bench", "--out", str(tmp_path / "file" / "bench")])
+    assert "argument --out" in capsys.readouterr().err
+    assert demo_main.parse_args(["--bench", "--out", str(tmp_path / "a" / "b")]).out == str(tmp_path / "a" / "b")
+
+
+def test_without_pyglet_the_demo_names_the_demo_extra_and_exits_2(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "pyglet", None)
+    assert demo_main.main(["--headless", "--frames", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "'demo' extra (pyglet not installed)" in err and "pip install 'ecs-loco[demo]'" in err
+
+
+def test_the_bench_without_matplotlib_names_the_plot_extra_and_exits_2(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    assert demo_main.main(["--bench", "--seconds", "1", "--out", str(tmp_path / "bench")]) == 2
+    assert "--bench needs the 'plot' extra" in capsys.readouterr().err
+    assert not (tmp_path / "bench").exists()
+
+
+@pytest.mark.parametrize(("value", "headless"), [("1", True), ("True", True), ("true", True), ("0", False),
+                                                  ("", False), (None, False)])
+def test_pyglet_headless_in_the_environment_reads_as_pyglet_reads_it(monkeypatch, value, headless):
+    if value is None:
+        monkeypatch.delenv("PYGLET_HEADLESS", raising=False)
+    else:
+        monkeypatch.setenv("PYGLET_HEADLESS", value)
+    assert demo_main.env_headless() is headless
