@@ -14,7 +14,7 @@ Run it with ``python -m demo_game`` (``--help`` lists the flags). Layout:
 ``transforms``  4x4 matrix helpers (pure maths)
 ``debug``       debug-view line and sphere builders (numpy)
 ``hud``         on-screen text: status lines, help (H), feature panel (I)
-``features``    the issue-7 switches (F1-F6): keys, HUD labels, explanations
+``features``    the feature switches (F1-F6): keys, HUD labels, explanations
 ``dust``        footstep dust puffs (a ring of short-lived instances)
 ``bench``       ``--bench``: the thesis's four-run comparison
 ==============  ==============================================================

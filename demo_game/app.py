@@ -35,7 +35,7 @@ MAX_TICKS_PER_FRAME = 3
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
               key._0: "traversability"}
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
-#: F1..F6: the issue-7 Body switches (demo_game.features), on every procedural creature.
+#: F1..F6: the feature switches (Body fields, see demo_game.features), on every procedural creature.
 FEATURE_KEYS = {getattr(key, f.key): f.switch for f in ft.FEATURES}
 ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), key.C: ("step_height", -1),
                key.V: ("step_height", 1), key.B: ("body_weight", -1), key.N: ("body_weight", 1)}
@@ -328,7 +328,7 @@ class App:
         return lines
 
     def feature_line(self) -> str:
-        """The issue-7 switches and the demo's dust, compactly (the HUD's fourth line)."""
+        """The feature switches and the demo's dust, compactly (the HUD's fourth line)."""
         dust = "on" if self.world.dust_on else "off"
         return f"{ft.status_line(self.world.features)}    G dust {dust}    I explains"
 

@@ -5,7 +5,7 @@ procedural creature at once and returns ``(points (2K, 3), colours (2K, 4))``
 line pairs, or sphere instance rows. :data:`VIEWS` lists the views with their
 keys; :func:`build` assembles the enabled ones.
 
-Two views show issue-7 data when the world has it, and fall back otherwise:
+Two views show feature data when the world has it, and fall back otherwise:
 the support view colours each polygon by the creature's stability margin
 (``LocomotionWorld.support_margin`` ``(B,)``, else computed here with
 :func:`ecs_loco.core.support.support_margin`), and the targets view colours

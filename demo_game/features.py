@@ -1,4 +1,4 @@
-"""The beyond-the-thesis features of issue 7 as the demo shows them: switches, keys, explanations (no GL).
+"""The beyond-the-thesis features as the demo shows them: switches, keys, explanations (no GL).
 
 Each :class:`Feature` names a :class:`components.Body` switch, the key that
 toggles it on every procedural creature of the demo, a short HUD label and

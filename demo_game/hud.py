@@ -1,4 +1,4 @@
-"""On-screen text: frame timings, the creature and its live parameters, the issue-7 switches,
+"""On-screen text: frame timings, the creature and its live parameters, the feature switches,
 the help panel (H) and the feature explanation panel (I; its text is :mod:`demo_game.features`)."""
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ class Hud:
         self.features.visible = self.features_back.visible = on
 
     def toggle_features(self) -> None:
-        """The I panel: what each issue-7 switch does and what to look at."""
+        """The I panel: what each feature switch does and what to look at."""
         self.show_features = not self.show_features
         self._show_features(self.show_features)
 

@@ -317,7 +317,7 @@ class ModelShowcase:
         self.sim.drive(self.proc, forward=1.0)
 
     def set_features(self, features: dict[str, bool]) -> None:
-        """Set the issue-7 Body switches of the procedural copy, now and after every restart."""
+        """Set the feature switches (Body fields) of the procedural copy, now and after every restart."""
         self.features = dict(features)
         if self.features:
             self.sim.set_params(self.proc, **self.features)

@@ -11,7 +11,7 @@ steers it between ticks:
   its keyframe twin in the next lane; both start over at the lane's end;
 - a *crowd* of procedural spiders wandering the level (``--crowd N``).
 
-Twins (the player's and the gallery's) toggle together. The issue-7 switches
+Twins (the player's and the gallery's) toggle together. The feature switches
 (:mod:`demo_game.features`) hold for every procedural creature: a creature
 spawned later (a new player, a gallery walker starting over) gets them too.
 """
@@ -185,7 +185,7 @@ class DemoWorld:
             self.sim.set_params(creature, **self.features)
 
     def set_feature(self, switch: str, on: bool) -> None:
-        """Set one issue-7 Body switch (``stable_lift``, ...) on every procedural creature.
+        """Set one feature switch (a Body field: ``stable_lift``, ...) on every procedural creature.
 
         One ``Simulation.set_params`` per creature: about 5 ms for a crowd of
         100, once per key press, and it keeps the switch validated and recorded.
