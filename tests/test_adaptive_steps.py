@@ -52,6 +52,7 @@ def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0, p
     return sim, c, steps, tips
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["spider", "centipede"])
 def test_with_every_issue_7_switch_off_a_walk_is_what_it_was_before_issue_7(creature):
     sec = build_section("steps", reference_creature(creature))
@@ -61,6 +62,7 @@ def test_with_every_issue_7_switch_off_a_walk_is_what_it_was_before_issue_7(crea
     assert got == BEFORE_ISSUE_7[creature]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["spider", "alien_crab"])
 def test_steps_up_and_down_take_longer_and_never_cut_into_the_ground(creature):
     spec = reference_creature(creature)
@@ -112,6 +114,7 @@ def lip_clearances(adaptive: bool):
     return np.array(got), np.array(promised), sim.metrics(c)
 
 
+@pytest.mark.slow
 def test_a_foot_stepping_off_a_ledge_clears_its_lip():
     got, promised, m = lip_clearances(True)
     assert len(got) >= 4
@@ -120,6 +123,7 @@ def test_a_foot_stepping_off_a_ledge_clears_its_lip():
     assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 0.01, m
 
 
+@pytest.mark.slow
 def test_a_walkable_boulder_between_lift_off_and_landing_is_stepped_over():
     t = Terrain.flat(60.0)
     for x in (-1.2, -0.6, 0.0, 0.6, 1.2):
@@ -148,6 +152,7 @@ def test_a_swing_is_lifted_over_a_low_wall_and_refused_through_a_trunk():
     assert h[0] > 0.2 and h[1] == 0.1
 
 
+@pytest.mark.slow
 def test_feet_never_swing_through_a_tree_trunk():
     t = Terrain.flat(60.0)
     for x in (-0.9, 0.9):

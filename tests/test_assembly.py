@@ -166,6 +166,7 @@ def test_plant_feet_refuses_what_is_not_a_body_and_a_body_with_no_limbs(ecs):
 # ---------------------------------------------------------------- a whole hand-built creature
 
 
+@pytest.mark.slow
 def test_a_hand_built_hexapod_walks_with_planted_feet_that_never_slide(ecs):
     terrain = Terrain.hills(40, amplitude=0.3, wavelength=10, seed=1)
     loco = LocomotionWorld(terrain)

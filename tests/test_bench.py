@@ -25,6 +25,7 @@ def _bench(*args, cwd):
                           capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_the_suite_writes_procedural_keyframe_naive_and_memory_results_and_a_png_plot(tmp_path):
     out = tmp_path / "b.json"
     r = _bench("--sizes", "1", "2", "--ticks", "8", "--repeats", "2", "--warmup", "1", "--naive-sizes", "1",
@@ -48,6 +49,7 @@ def test_the_suite_writes_procedural_keyframe_naive_and_memory_results_and_a_png
     assert "timing block" in r.stderr  # the progress display
 
 
+@pytest.mark.slow
 def test_the_suite_refuses_zero_repeats(tmp_path):
     r = _bench("--sizes", "1", "--repeats", "0", cwd=tmp_path)
     assert r.returncode != 0
@@ -59,16 +61,19 @@ def long_run():
     return bench_memory(3, 1500)
 
 
+@pytest.mark.slow
 def test_a_long_run_does_not_grow_its_resident_size(long_run):
     assert long_run["rss_growth_second_half_bytes"] < 1 << 20
 
 
+@pytest.mark.slow
 def test_a_long_run_keeps_no_python_objects_per_tick(long_run):
     # The last of three 400-tick windows leaves the traced Python heap where it was (a few stray
     # small objects at most; numpy's reusable data buffers are left out).
     assert long_run["traced_growth_over_400_ticks_bytes"] == long_run["traced_growth_windows_bytes"][-1] < 4096
 
 
+@pytest.mark.slow
 def test_a_long_run_on_the_numpy_kernels_keeps_no_python_objects_per_tick_either():
     # (The stability gate's np.cumsum kept a small object for good every few calls: 3.5 kB per 400 ticks.)
     with jit.use(False):

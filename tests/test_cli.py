@@ -27,6 +27,7 @@ def run(*args, cwd):
     return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_the_headless_walk_prints_a_row_per_run_and_writes_json(tmp_path):
     out = tmp_path / "walk.json"
     r = run("-m", "ecs_loco", "--creature", "alien_crab", "--scenario", "flat", "--scenario", "wall",
@@ -39,6 +40,7 @@ def test_the_headless_walk_prints_a_row_per_run_and_writes_json(tmp_path):
     assert all(row["foot_skate_max_m"] == 0.0 for row in data["results"])
 
 
+@pytest.mark.slow
 def test_the_benchmark_writes_timings_per_size_and_system(tmp_path):
     out = tmp_path / "bench.json"
     r = run("-m", "ecs_loco.bench", "--sizes", "1", "3", "--ticks", "5", "--warmup", "1",
@@ -72,6 +74,7 @@ def test_help_lists_the_sub_commands():
         assert re.search(rf"^\s+{name}\s", listed, re.M), name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [("ecs_loco",), ("ecs_loco", "course"), ("ecs_loco", "bench"),
                                      ("ecs_loco.bench",), ("demo_game",)])
 def test_help_text_shows_no_rest_markup(command):
@@ -81,6 +84,7 @@ def test_help_text_shows_no_rest_markup(command):
     assert not REST_MARKUP.search(r.stdout), REST_MARKUP.search(r.stdout).group(0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [("ecs_loco",), ("ecs_loco", "course")])
 def test_a_json_path_in_a_missing_folder_is_refused_before_any_run(tmp_path, command):
     r = run("-m", *command, "--json", str(tmp_path / "missing" / "out.json"), cwd=tmp_path)

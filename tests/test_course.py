@@ -18,6 +18,7 @@ from ecs_loco.metrics import METRIC_KEYS
 DEPTH_BOUND = 0.03
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", list(REFERENCE_CREATURES))
 def test_every_reference_creature_finishes_every_section_without_sliding_sinking_or_floating(creature):
     rows = run_course([creature])
@@ -46,6 +47,7 @@ def test_the_sections_scale_with_the_creature():
     assert np.allclose(rises, [0.1, 0.2, 0.3])  # step-ups of 0.1, 0.2, 0.3 leg lengths (and back down)
 
 
+@pytest.mark.slow
 def test_the_cliff_creature_stops_at_the_edge_and_walks_along_it():
     r = run_section("spider", "cliff")
     size = Size.of(reference_creature("spider"))
@@ -53,6 +55,7 @@ def test_the_cliff_creature_stops_at_the_edge_and_walks_along_it():
     assert 0.0 < r["closest_to_edge_m"] < size.awareness + size.reach
 
 
+@pytest.mark.slow
 def test_a_course_with_an_unreachable_waypoint_is_not_finished():
     sim = Simulation(Terrain.flat(30.0))
     body = sim.spawn("spider")
@@ -65,6 +68,7 @@ def test_a_course_with_an_unreachable_waypoint_is_not_finished():
     assert sim.pose(body).body_position[2] < 4.5
 
 
+@pytest.mark.slow
 def test_the_course_command_prints_a_table_and_writes_json(tmp_path, capsys):
     out = tmp_path / "course.json"
     code = main(["course", "--creature", "spider", "--section", "flat", "--section", "gap", "--json", str(out)])
@@ -86,6 +90,7 @@ def test_unknown_sections_and_creatures_are_refused_by_name():
         run_course(["dragon"])
 
 
+@pytest.mark.slow
 def test_the_autopilot_walks_a_crowd_along_their_paths_in_one_batched_system():
     sim = Simulation(Terrain.flat(60.0))
     ids = [sim.spawn("spider", x=-12.0 + 6.0 * k, z=-10.0) for k in range(5)]
@@ -105,6 +110,7 @@ def test_the_autopilot_walks_a_crowd_along_their_paths_in_one_batched_system():
     assert np.linalg.norm(sim.pose(ids[0]).body_position - here) < 0.05
 
 
+@pytest.mark.slow
 def test_the_autopilot_runs_in_a_games_own_esper_world_and_loops():
     import esper
 

@@ -82,6 +82,7 @@ def test_the_lean_goal_is_the_nearest_point_the_triangle_holds_by_the_clearance(
         assert not np.any(holds & nearer)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", QUADRUPEDS)
 def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creature):
     sim, body, _, seconds = _hills(creature)
@@ -105,6 +106,7 @@ def test_a_crawling_quadruped_lifts_one_leg_at_a_time_in_the_crawl_order(creatur
     assert lifts == [order[(start + k) % 4] for k in range(len(lifts))]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", QUADRUPEDS)
 def test_a_crawling_quadruped_covers_at_least_seven_tenths_of_the_hill_distance_it_walks_without_the_crawl(creature):
     # Measured over 10 s: mech_spider 12.4 m, alien_crab 10.5 m; with crawl=False 13.9 m and 14.0 m.
@@ -179,6 +181,7 @@ def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_bac
     assert [names[i] for i in seq[0]] == ["L2", "L1", "R2", "R1"]
 
 
+@pytest.mark.slow
 def test_asking_whether_a_body_crawls_between_ticks_does_not_change_the_walk():
     def walk(ask: bool):
         sim = Simulation(Terrain.flat(40.0), record_metrics=False)

@@ -55,6 +55,7 @@ def still_image(app):
     return app.pixels().astype(np.int32)
 
 
+@pytest.mark.slow
 def test_the_window_is_1280_by_720_and_shows_sky_and_ground(app):
     img = still_image(app)
     assert img.shape == (720, 1280, 3)
@@ -64,6 +65,7 @@ def test_the_window_is_1280_by_720_and_shows_sky_and_ground(app):
     assert bottom[1] > bottom[0] and bottom[1] > bottom[2]  # green ground
 
 
+@pytest.mark.slow
 def test_the_creature_is_drawn_where_the_camera_points(app):
     from demo_game.transforms import project
 
@@ -85,6 +87,7 @@ def test_the_creature_is_drawn_where_the_camera_points(app):
     assert abs(np.median(xs) - px) < 80 and abs(np.median(ys) - row) < 80
 
 
+@pytest.mark.slow
 def test_holding_w_walks_the_creature_forward(app):
     from pyglet.window import key
 
@@ -214,6 +217,7 @@ def test_a_window_built_after_the_interactive_loop_sets_up_and_draws(app):
         app.window.switch_to()
 
 
+@pytest.mark.slow
 def test_hud_shows_timings_and_the_live_parameters(app):
     frames(app, 20)
     text = "\n".join(app.hud_text())
@@ -237,6 +241,7 @@ def test_without_a_display_it_says_to_use_headless_and_exits_2():
     assert len(lines) == 1 and "--headless" in lines[0]
 
 
+@pytest.mark.slow
 def test_pyglet_headless_in_the_environment_runs_the_demo_without_a_display(tmp_path):
     from PIL import Image
 
@@ -248,6 +253,7 @@ def test_pyglet_headless_in_the_environment_runs_the_demo_without_a_display(tmp_
     assert Image.open(shot).size == (1280, 720)
 
 
+@pytest.mark.slow
 def test_headless_cli_saves_a_1280x720_screenshot_and_stats(tmp_path):
     from PIL import Image
 
@@ -263,6 +269,7 @@ def test_headless_cli_saves_a_1280x720_screenshot_and_stats(tmp_path):
         assert s[k] > 0
 
 
+@pytest.mark.slow
 def test_bench_for_one_second_writes_its_files(tmp_path):
     out = tmp_path / "bench"
     r = subprocess.run([sys.executable, "-m", "demo_game", "--bench", "--seconds", "1", "--out", str(out)],
@@ -321,6 +328,7 @@ def test_i_shows_the_feature_explanations_over_the_scene_and_hides_them_again(ap
     assert (np.abs(again - base).sum(axis=2) > 30).sum() < 20
 
 
+@pytest.mark.slow
 def test_dust_puffs_appear_where_feet_land_and_g_turns_them_off(app):
     from pyglet.window import key
 
@@ -389,6 +397,7 @@ def test_the_support_polygon_is_drawn_green_inside_and_red_outside(app):
     assert red_out > 5 * red_in and green_in > 5 * green_out
 
 
+@pytest.mark.slow
 def test_thesis_flag_starts_with_every_switch_off(tmp_path):
     stats = tmp_path / "stats.json"
     r = subprocess.run([sys.executable, "-m", "demo_game", "--headless", "--thesis", "--no-twins", "--frames", "2",

@@ -64,6 +64,7 @@ def second_half(sim: Simulation, ids: list[int]) -> None:
     sim.run(0.25)
 
 
+@pytest.mark.slow
 def test_the_same_seed_and_inputs_give_bit_identical_states_across_spawns_and_despawns():
     runs = []
     for _ in range(2):
@@ -77,6 +78,7 @@ def test_the_same_seed_and_inputs_give_bit_identical_states_across_spawns_and_de
     assert not np.array_equal(runs[0]["limb.TipConstraint.position"], state(other)["limb.TipConstraint.position"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("as_bytes", [False, True])
 def test_a_restored_snapshot_continues_exactly_as_if_never_interrupted(as_bytes):
     sim = Simulation(terrain(), seed=3)
@@ -93,6 +95,7 @@ def test_a_restored_snapshot_continues_exactly_as_if_never_interrupted(as_bytes)
     assert_same(uninterrupted, state(restored))
 
 
+@pytest.mark.slow
 def test_restoring_into_the_same_simulation_rewinds_it():
     sim = Simulation(terrain(), seed=3)
     ids = first_half(sim)
@@ -105,6 +108,7 @@ def test_restoring_into_the_same_simulation_rewinds_it():
     assert_same(once, state(sim))
 
 
+@pytest.mark.slow
 def test_a_snapshot_is_a_copy_the_run_does_not_change():
     sim = Simulation(terrain(), seed=3)
     ids = first_half(sim)
@@ -114,6 +118,7 @@ def test_a_snapshot_is_a_copy_the_run_does_not_change():
     assert dumps(snap) == frozen
 
 
+@pytest.mark.slow
 def test_a_recorded_run_replays_to_the_same_bits():
     sim = Simulation(terrain(), seed=11)
     ids = first_half(sim)
@@ -131,6 +136,7 @@ def test_a_recorded_run_replays_to_the_same_bits():
     assert len(spawned) == 1 and played.ids[spawned[0]] in played.sim.creatures()
 
 
+@pytest.mark.slow
 def test_a_recording_from_the_first_tick_replays_a_whole_game():
     sim = Simulation(Terrain.flat(40.0), seed=2)
     rec = sim.record_inputs()

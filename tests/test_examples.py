@@ -74,6 +74,7 @@ CHECKS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCRIPTS)
 def test_the_example_runs_and_its_result_holds(name):
     CHECKS[name](run_example(name))

@@ -230,6 +230,7 @@ def _walk_hills(spec, seconds=6.0, **params):
     return sim, cid, np.array(joints)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("limits", [True, False])
 def test_a_spider_with_six_bone_legs_walks_hills_on_fabrik_within_a_millimetre(limits):
     spec = long_legged_spider(6)
@@ -285,6 +286,7 @@ def test_the_reference_spider_stays_on_two_bone_by_default():
     assert not sim.world.use_fabrik.any()
 
 
+@pytest.mark.slow
 def test_a_limb_can_ask_for_fabrik_or_two_bone_explicitly():
     spec = reference_creature("alien_crab")
     spec = replace(spec, limbs=tuple(replace(l, solver="fabrik") for l in spec.limbs))

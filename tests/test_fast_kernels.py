@@ -365,6 +365,7 @@ def _range_scalar(t, x0, x1, z0, z1, n=9):
     return max(hs) - min(hs)
 
 
+@pytest.mark.slow
 def test_the_ground_range_bound_is_never_below_the_ground_s_actual_range():
     rng = np.random.default_rng(11)
     t = Terrain.from_heights(rng.uniform(-1.0, 1.0, (70, 90)), cell_size=0.25)
@@ -486,6 +487,7 @@ def test_terrain_queries_are_bit_for_bit_the_same_with_and_without_obstacle_grid
     assert np.array_equal(blocked, plain.segment_blocked(a, b)) and 0 < blocked.sum() < len(blocked)
 
 
+@pytest.mark.slow
 def test_obstacles_meeting_a_rectangle_match_a_scan_of_every_obstacle():
     t = _many_obstacles(25)
     rng = np.random.default_rng(26)

@@ -24,6 +24,7 @@ def trace(sim: Simulation, body: int, seconds: float, every: int = 6) -> np.ndar
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_spawning_and_despawning_others_mid_run_leaves_a_creature_bit_for_bit_unaffected():
     def run(crowd: bool) -> np.ndarray:
         sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=2), seed=4)
@@ -46,6 +47,7 @@ def test_spawning_and_despawning_others_mid_run_leaves_a_creature_bit_for_bit_un
     assert np.array_equal(run(False), run(True))
 
 
+@pytest.mark.slow
 def test_a_creature_that_loses_a_leg_mid_step_walks_on_with_its_pairing_updated():
     sim = Simulation(Terrain.flat(60.0), seed=1)
     spider = sim.spawn("spider", x=0.0, z=-10.0)
@@ -76,6 +78,7 @@ def test_a_creature_that_loses_a_leg_mid_step_walks_on_with_its_pairing_updated(
     assert len(sim.pose(spider).tips) == 7
 
 
+@pytest.mark.slow
 def test_a_crab_can_lose_legs_down_to_two():
     sim = Simulation(Terrain.flat(40.0))
     crab = sim.spawn("alien_crab")
@@ -116,6 +119,7 @@ def test_weights_and_step_parameters_changed_mid_step_break_nothing():
         assert m["foot_skate_max_m"] == 0.0 and m["neighbour_violations"] == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["spider", "centipede"])
 def test_a_creature_put_high_above_the_ground_settles_onto_it(creature):
     sim = Simulation(Terrain.hills(40.0, amplitude=0.5, wavelength=10.0, seed=1))
@@ -156,6 +160,7 @@ def test_a_creature_pushed_off_the_terrain_edge_keeps_its_last_footholds():
     assert np.any(stayed & pose.planted)
 
 
+@pytest.mark.slow
 def test_a_creature_pushed_over_a_pit_keeps_its_feet_on_the_rim():
     cell = 0.1
     n = 201

@@ -78,6 +78,7 @@ def test_the_batched_score_matches_its_scalar_twin():
     assert np.any(got == 0.0) and np.any(got == 1.0) and np.any((got > 0.0) & (got < 1.0))
 
 
+@pytest.mark.slow
 def test_level_ground_in_easy_reach_is_ideal_and_a_hole_or_its_rim_is_not():
     t = holes()
     hip = np.array([0.0, 0.8, 0.0])
@@ -116,6 +117,7 @@ def approach(adaptive: bool, seconds: float = 12.0):
     return sim, c, t, np.array(landings), np.array(speed), np.array(scale), np.array(zs)
 
 
+@pytest.mark.slow
 def test_in_a_field_of_holes_every_chosen_foothold_is_on_solid_ground():
     sim, c, t, landings, _, _, zs = approach(True)
     assert zs[-1] > 4.0, "the spider did not get into the field"
@@ -133,6 +135,7 @@ def test_in_a_field_of_holes_every_chosen_foothold_is_on_solid_ground():
     assert m["penetration_max_m"] < off_sim.metrics(off_c)["penetration_max_m"]
 
 
+@pytest.mark.slow
 def test_the_body_slows_smoothly_in_front_of_a_field_of_holes():
     _, _, _, _, speed, scale, zs = approach(True)
     free = speed[(zs > -1.0) & (zs < 0.5)]
@@ -144,6 +147,7 @@ def test_the_body_slows_smoothly_in_front_of_a_field_of_holes():
     assert np.all(off[5] == 1.0)  # adaptive steps off: no slow-down
 
 
+@pytest.mark.slow
 def test_target_scores_are_in_range_and_match_the_kernel_for_refreshed_rows():
     t = holes()
     sim = Simulation(t)
@@ -168,6 +172,7 @@ def test_target_scores_are_in_range_and_match_the_kernel_for_refreshed_rows():
     np.testing.assert_allclose(tg.score[rows], np.where(tg.grounded[rows], want, 0.0), atol=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["mech_spider", "centipede"])
 def test_other_creatures_keep_out_of_the_holes_too(creature):
     t = holes()

@@ -48,6 +48,7 @@ def test_footsteps_is_installed_after_ik_and_before_keyframe_playback(ecs):
     assert esper.get_processor(Footsteps).priority == 900
 
 
+@pytest.mark.slow
 def test_every_landing_produces_exactly_one_event_on_the_ground_and_planted_feet_none(ecs):
     loco, terrain, made = _walking_world()
     listener = Listener()
@@ -118,6 +119,7 @@ def test_a_removed_handler_stops_receiving(ecs):
     assert len(kept.batches) > kept_before
 
 
+@pytest.mark.slow
 def test_simulation_on_footstep_gives_creature_ids_limb_names_and_stops_after_off_footstep():
     sim = Simulation(Terrain.flat(60.0), record_metrics=False)
     a = sim.spawn("mech_spider", x=-3.0)

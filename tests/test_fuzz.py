@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ecs_loco.components import Transform
 from ecs_loco import REFERENCE_CREATURES, Simulation, Terrain
+
+pytestmark = pytest.mark.slow
 
 INTENT = st.floats(-1.0, 1.0, allow_nan=False)
 

@@ -44,6 +44,7 @@ def test_capsules_sit_on_every_limb_segment_of_a_walking_creature():
     assert len(box.capsule_a) == 0
 
 
+@pytest.mark.slow
 def test_colliders_follow_a_keyframe_creature_and_a_loaded_model(tmp_path):
     sim = _sim()
     spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=4)))

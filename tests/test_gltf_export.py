@@ -24,6 +24,7 @@ def _same_limbs(loaded, original):
     return shift[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["spider", "mech_spider", "alien_crab"])
 def test_a_reference_creature_exports_and_reads_back_with_the_same_limbs_and_walk(tmp_path, name):
     path = ecs_loco.export_gltf(name, tmp_path / f"{name}.glb", clips=("walk",))
@@ -39,6 +40,7 @@ def test_a_reference_creature_exports_and_reads_back_with_the_same_limbs_and_wal
     np.testing.assert_allclose(back.cycle_motion, walk.cycle_motion, atol=1e-4)
 
 
+@pytest.mark.slow
 def test_the_exported_file_is_plain_gltf_with_skin_mesh_and_both_default_clips(tmp_path):
     path = ecs_loco.export_gltf("spider", tmp_path / "spider.glb")
     g = pygltflib.GLTF2().load(str(path))
@@ -60,6 +62,7 @@ def test_a_centipede_exports_its_fourteen_legs_on_one_body(tmp_path):
     assert [(l.name, l.side) for l in loaded.limbs] == [(l.name, l.side) for l in original.limbs]
 
 
+@pytest.mark.slow
 def test_a_loaded_rig_exports_with_its_own_skeleton_and_reads_back_the_same(tmp_path):
     spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=5)))
     back = ecs_loco.load_gltf(ecs_loco.export_gltf(spec, tmp_path / "quad_out.glb", clips=("idle",)))
@@ -68,6 +71,7 @@ def test_a_loaded_rig_exports_with_its_own_skeleton_and_reads_back_the_same(tmp_
     assert back.rig.names == spec.rig.names
 
 
+@pytest.mark.slow
 def test_the_fox_exports_textured_with_a_procedural_walk_and_reads_back(tmp_path):
     fox = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
     back = ecs_loco.load_gltf(ecs_loco.export_gltf(fox, tmp_path / "fox.glb", clips=("walk", "Walk")))

@@ -130,6 +130,7 @@ def test_overrides_pick_the_body_and_the_limbs(tmp_path):
         ecs_loco.load_gltf(path, body="Torso")
 
 
+@pytest.mark.slow
 def test_a_loaded_spider_walks_and_its_file_clip_plays(tmp_path):
     joints = rigs.spider()
     times = np.linspace(0.0, 1.0, 5)
@@ -255,6 +256,7 @@ def test_the_fox_is_found_as_a_quadruped_with_arm_named_front_legs():
     assert len(mesh.positions) == len(mesh.normals) == len(mesh.uvs) == len(mesh.joints)
 
 
+@pytest.mark.slow
 def test_the_fox_walks_a_few_seconds_without_nan_or_skating():
     spec = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
     sim = Simulation(Terrain.flat(40.0))
@@ -299,6 +301,7 @@ _WALKERS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(_WALKERS))
 def test_every_test_rig_spawns_and_walks_over_hills_without_skating(tmp_path, name):
     build, kw, scale = _WALKERS[name]

@@ -97,6 +97,7 @@ def test_scalar_twin_reproduces_the_unity_reference_vector_too(case):
     np.testing.assert_allclose(new_tip, want_tip, rtol=0, atol=ATOL_SOLVER)
 
 
+@pytest.mark.slow
 def test_all_unity_cases_solve_together_as_one_batch():
     cases = list(UNITY_CASES.values())
     hint_rows = [kw.get("hint", (0.0, 0.0, 0.0)) for kw, _, _ in cases]
@@ -159,6 +160,7 @@ def weights(rng, n):
     return w
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_batched_solve_matches_scalar_twin_without_hint(seed):
     rng = np.random.default_rng(seed)
@@ -227,6 +229,7 @@ def test_degenerate_chain_matches_scalar_twin_and_keeps_bones(case):
     assert got_l2 == pytest.approx(want_l2, abs=ATOL_EXACT)
 
 
+@pytest.mark.slow
 def test_degenerate_chains_solved_in_one_batch_match_one_by_one():
     rows = list(DEGENERATE.values())
     hints = [h if h is not None else (0, 0, 0) for *_, h in rows]
@@ -492,6 +495,7 @@ def scale_of(*points):
     return 1.0 + max(float(np.max(np.abs(p))) for p in points)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(
     root=point,
@@ -516,6 +520,7 @@ def test_reachable_target_is_hit(root, mid, tip, direction, fraction, hint, hint
     assert abs(got_l1 - l1) <= tol and abs(got_l2 - l2) <= tol
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @given(
     root=any_point,
@@ -547,6 +552,7 @@ lattice_point = st.tuples(lattice, lattice, lattice)
 lattice_weight = st.one_of(st.sampled_from([0.0, 0.25, 0.5, 1.0]), st.floats(min_value=0.05, max_value=1.0))
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(
     root=lattice_point,
@@ -568,6 +574,7 @@ def test_kernel_matches_scalar_twin_on_lattice_inputs_including_degenerate_ones(
     np.testing.assert_allclose(got[1], want[1], rtol=0, atol=tol)
 
 
+@pytest.mark.slow
 @settings(max_examples=100, deadline=None)
 @given(
     limbs=st.lists(

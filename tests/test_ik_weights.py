@@ -7,6 +7,7 @@ unreachable and straight chains, with and without hint) are in tests/test_ik.py.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -39,6 +40,7 @@ def swing_angle(root, tip, knee_a, knee_b):
     return float(np.arctan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b)))
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(root=point, mid=point, tip=point, target=point, hint=point, hw=weight)
 def test_position_weight_zero_leaves_the_chain_where_it_is(root, mid, tip, target, hint, hw):
@@ -58,6 +60,7 @@ def test_position_weight_zero_leaves_the_chain_where_it_is(root, mid, tip, targe
     assert abs(np.linalg.norm(h_mid - root) - np.linalg.norm(mid - root)) < EXACT
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(root=point, mid=point, tip=point, target=point, hint=point, pw=weight, hw=weight)
 def test_position_weight_aims_at_the_point_that_far_from_the_tip_to_the_target(root, mid, tip, target, hint, pw, hw):
@@ -85,6 +88,7 @@ def test_hint_weight_zero_is_exactly_no_hint(root, mid, tip, target, hint, pw):
     np.testing.assert_array_equal(with_zero[1], without[1])
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(root=point, mid=point, tip=point, target=point, hint=point, weights=st.lists(weight, min_size=2, max_size=6))
 def test_the_hint_swing_shrinks_steadily_as_the_hint_weight_falls(root, mid, tip, target, hint, weights):

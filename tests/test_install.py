@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 TOP_LEVEL = {"ecs_loco", "demo_game"}
 
@@ -136,7 +138,6 @@ def _source_copy(dest: Path) -> Path:
     return dest
 
 
-@pytest.mark.slow
 def test_the_built_wheel_holds_only_ecs_loco_and_demo_game(tmp_path):
     src = _source_copy(tmp_path / "src")
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "dist"), str(src)],

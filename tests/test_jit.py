@@ -257,6 +257,7 @@ def test_the_compiled_centre_of_mass_equals_the_numpy_one_bit_for_bit():
     assert np.array_equal(got[:3], pos[:3])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ground", ["hills", "steps and rocks"])
 def test_the_compiled_foothold_terms_equal_the_numpy_ones_bit_for_bit(ground):
     T = Terrain.hills(20, 0.6, 4.0, seed=2)
@@ -376,6 +377,7 @@ def test_the_compiled_step_trigger_equals_the_numpy_one_bit_for_bit():
     assert 0.1 < got[2].mean() < 0.9
 
 
+@pytest.mark.slow
 def test_the_compiled_target_placement_equals_the_numpy_one_bit_for_bit():
     rng = np.random.default_rng(70)
     B, L = 150, 1200
@@ -423,6 +425,7 @@ def _walk(creature, n, ticks):
     return states
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("creature", "n"), [("spider", 12), ("mech_spider", 3), ("alien_crab", 3), ("centipede", 2)])
 def test_a_crowd_walks_the_same_bits_on_either_kernels(creature, n):
     want, got = _both(_walk, creature, n, 180)

@@ -99,6 +99,7 @@ def test_clamp_to_cone_matches_its_scalar_twin(seed):
     np.testing.assert_allclose(np.linalg.norm(got, axis=1), np.linalg.norm(d, axis=1), atol=ATOL)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(3))
 def test_cone_two_bone_matches_a_brute_force_twin(seed):
     rng = np.random.default_rng(seed)
@@ -323,6 +324,7 @@ def _walk(spec, **params):
     return sim
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["spider", "alien_crab"])
 def test_switching_limits_off_walks_exactly_as_a_creature_without_limits(name):
     spec = reference_creature(name)
@@ -334,6 +336,7 @@ def test_switching_limits_off_walks_exactly_as_a_creature_without_limits(name):
     np.testing.assert_array_equal(off.world.min_reach, ref.world.min_reach)
 
 
+@pytest.mark.slow
 def test_default_limits_do_not_bind_while_the_reference_spider_walks_hills():
     sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=10.0, seed=5), record_metrics=True)
     cid = sim.spawn("spider", x=0.0, z=-10.0)
@@ -345,6 +348,7 @@ def test_default_limits_do_not_bind_while_the_reference_spider_walks_hills():
     assert sim.world.limits_on.all()
 
 
+@pytest.mark.slow
 def test_a_snapshot_keeps_the_limits_and_a_restored_walk_matches_the_original():
     from ecs_loco.snapshot import dumps
 

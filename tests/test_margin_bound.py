@@ -30,6 +30,7 @@ def _walkers():
     return sim
 
 
+@pytest.mark.slow
 def test_the_margin_bound_never_exceeds_the_exact_margin_while_creatures_walk():
     sim = _walkers()
     w = sim.world
@@ -46,6 +47,7 @@ def test_the_margin_bound_never_exceeds_the_exact_margin_while_creatures_walk():
     assert finite > 0.5 * 240 * support_groups(w).G
 
 
+@pytest.mark.slow
 def test_a_lifted_or_moved_planted_foot_voids_its_groups_bound():
     sim = _walkers()
     sim.step(120)

@@ -8,6 +8,8 @@ import pytest
 from ecs_loco import REFERENCE_CREATURES
 from ecs_loco.scenarios import SCENARIOS, run_scenario
 
+pytestmark = pytest.mark.slow
+
 CREATURES = list(REFERENCE_CREATURES)
 #: Planted feet move by nothing at all: the drawn tip is the anchor, bit for bit.
 SKATE_LIMIT_M = 0.0

@@ -39,6 +39,7 @@ def test_limbs_lists_names_sides_opposites_and_bone_counts():
     assert {l.bone_count for l in info} == {3}
 
 
+@pytest.mark.slow
 def test_the_centipedes_sections_follow_one_another_along_the_path_not_as_a_rigid_block():
     sim = Simulation(Terrain.flat(60.0))
     body = sim.spawn("centipede", x=0.0, z=0.0)
@@ -119,6 +120,7 @@ def test_a_simulation_keeps_its_own_esper_world_and_restores_the_callers():
         esper.delete_world("the-game")
 
 
+@pytest.mark.slow
 def test_spawn_accepts_a_spec_object_and_pairs_its_limbs_by_mirror_position():
     def leg(name, side, x, z):
         s = 1.0 if side == "left" else -1.0
@@ -139,6 +141,7 @@ def test_spawn_accepts_a_spec_object_and_pairs_its_limbs_by_mirror_position():
     assert sim.metrics(body)["foot_skate_max_m"] == 0.0
 
 
+@pytest.mark.slow
 def test_the_keyframe_baseline_walks_its_baked_clip_but_does_not_adapt_to_hills():
     terrain = Terrain.hills(60.0, amplitude=1.5, wavelength=10.0, seed=2)
     sim = Simulation(terrain)
@@ -279,6 +282,7 @@ def test_a_hip_on_a_ridge_over_a_deep_valley_brings_the_body_down_until_its_feet
     assert sim.metrics(body)["foot_skate_max_m"] == 0.0
 
 
+@pytest.mark.slow
 def test_renderer_lookups_map_creature_ids_to_packed_rows_and_entities_back_to_ids():
     from ecs_loco.components import Transform
 

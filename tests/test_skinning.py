@@ -61,6 +61,7 @@ def _fox_mask(img):
     return np.abs(img.astype(float) - bg).sum(axis=2) > 30
 
 
+@pytest.mark.slow
 def test_the_walking_fox_is_drawn_skinned_and_textured_where_the_camera_looks(window, tmp_path):
     from demo_game.skinning import SkinnedModel, procedural_matrices
 
@@ -85,6 +86,7 @@ def test_the_walking_fox_is_drawn_skinned_and_textured_where_the_camera_looks(wi
     model.delete()
 
 
+@pytest.mark.slow
 def test_the_fox_playing_its_own_walk_clip_is_drawn_beside_the_procedural_one(window, tmp_path):
     from demo_game.skinning import SkinnedModel, clip_matrices, procedural_matrices
 
@@ -140,6 +142,7 @@ def test_a_rig_too_big_for_the_bone_uniforms_is_refused(window, tmp_path):
         SkinnedModel(rig)
 
 
+@pytest.mark.slow
 def test_the_model_showcase_walks_a_procedural_and_a_clip_fox_side_by_side(window, tmp_path):
     from demo_game.skinning import ModelShowcase
 
@@ -163,6 +166,7 @@ def test_the_model_showcase_walks_a_procedural_and_a_clip_fox_side_by_side(windo
     show.close()
 
 
+@pytest.mark.slow
 def test_the_demo_shows_a_model_given_on_the_command_line_and_m_toggles_it():
     from pyglet.window import key
 

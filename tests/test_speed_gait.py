@@ -34,6 +34,7 @@ def _duty(creature: str, forward: float, sprint: bool, **params):
     return planted / ticks, most_up, w.L
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["spider", "mech_spider"])
 def test_the_measured_duty_factor_falls_monotonically_from_a_slow_walk_to_a_sprint(creature):
     duties = []
@@ -47,6 +48,7 @@ def test_the_measured_duty_factor_falls_monotonically_from_a_slow_walk_to_a_spri
     assert duties[-1] < 0.8
 
 
+@pytest.mark.slow
 def test_speed_gait_lowers_the_sprint_duty_factor_below_the_thesis_rule():
     with_gait, _, _ = _duty("spider", 1.0, True)
     without, _, _ = _duty("spider", 1.0, True, speed_gait=False)

@@ -18,6 +18,7 @@ def _hills_run(creature: str, **params):
     return run_scenario(creature, "hills", params=params)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["spider", "centipede"])
 def test_the_stability_margin_stays_positive_on_at_least_99_percent_of_hill_ticks(creature):
     sim, body = _hills_run(creature)
@@ -27,6 +28,7 @@ def test_the_stability_margin_stays_positive_on_at_least_99_percent_of_hill_tick
     assert m["foot_skate_max_m"] == 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", ["mech_spider", "alien_crab"])
 def test_four_legged_creatures_keep_the_margin_positive_on_99_percent_of_hill_ticks(creature):
     # With the crawl (Body.crawl, on by default): measured 1.0 and 1.0; 0.79 and 0.48 with crawl=False.
@@ -43,6 +45,7 @@ BEFORE = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("creature", list(BEFORE))
 def test_switching_the_issue_7_behaviours_off_gives_the_behaviour_from_before_bit_for_bit(creature):
     sim = Simulation(Terrain.hills(80.0, amplitude=1.5, wavelength=14.0, seed=3), seed=0)
@@ -57,6 +60,7 @@ def test_switching_the_issue_7_behaviours_off_gives_the_behaviour_from_before_bi
     assert sim.metrics(body)["stable_fraction"] == stable
 
 
+@pytest.mark.slow
 def test_support_margin_is_written_every_tick_for_every_body_and_matches_the_exact_kernel():
     sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=12.0, seed=1), record_metrics=False)
     ids = [sim.spawn(c, x=x) for c, x in (("spider", -6.0), ("mech_spider", 0.0), ("centipede", 6.0))]
@@ -86,6 +90,7 @@ def test_support_margin_is_empty_in_a_world_without_bodies():
     assert sim.world.support_margin.shape == (0,)
 
 
+@pytest.mark.slow
 def test_a_limb_held_back_counts_its_waiting_time_and_it_resets_when_it_lifts():
     sim = Simulation(Terrain.flat(60.0), record_metrics=False)
     body = sim.spawn("spider")
@@ -106,6 +111,7 @@ def test_a_limb_held_back_counts_its_waiting_time_and_it_resets_when_it_lifts():
     assert seen_waiting, "a sprinting spider's legs queue behind their neighbours"
 
 
+@pytest.mark.slow
 def test_a_spider_with_stable_lift_never_lifts_a_leg_the_other_feet_could_not_spare(monkeypatch):
     # Six legs left (two removed): lifting a leg can now take the centre of mass out.
     # (Six-legged bodies are gated only when asked: see ecs_loco.systems.gait.STATIC_MIN_LIMBS.)

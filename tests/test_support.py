@@ -339,6 +339,7 @@ def creatures(draw):
     return points, planted, com
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(creatures())
 def test_property_matches_scalar_twin_and_is_finite(data):
@@ -358,6 +359,7 @@ def test_property_translation_changes_nothing(data, tx, tz):
     np.testing.assert_allclose(moved, base, rtol=0.0, atol=ATOL)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(creatures(), st.randoms(use_true_random=False))
 def test_property_permuting_feet_changes_nothing(data, random):
@@ -402,6 +404,7 @@ def test_property_margin_is_bounded_by_distances_to_feet(data):
         assert got[b] <= dist[extreme].min() + ATOL
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(creatures(), st.data())
 def test_property_planting_another_foot_never_lowers_the_margin(data, draw):

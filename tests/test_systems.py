@@ -155,6 +155,7 @@ def test_the_starting_pattern_backs_off_until_every_target_is_within_reach():
 # ------------------------------------------------------------------ stepping
 
 
+@pytest.mark.slow
 def test_a_limb_lifts_only_when_its_tip_is_far_enough_and_its_opposite_and_neighbours_are_planted():
     sim, body = walking()
     w = sim.world
@@ -171,6 +172,7 @@ def test_a_limb_lifts_only_when_its_tip_is_far_enough_and_its_opposite_and_neigh
     assert lifts > 20
 
 
+@pytest.mark.slow
 def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
     from ecs_loco.systems import Stepping, Traversability
     from ecs_loco.systems.stepping import FOLD_TRIGGER
@@ -205,6 +207,7 @@ def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
     assert lifts["step size"] > 20
 
 
+@pytest.mark.slow
 def test_the_foot_lands_exactly_on_the_destination_recorded_at_lift_off():
     sim, _ = walking()
     log = tick_log(sim, 300)
@@ -224,6 +227,7 @@ def test_the_foot_lands_exactly_on_the_destination_recorded_at_lift_off():
     assert landings > 20
 
 
+@pytest.mark.slow
 def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
     sim, body = walking()
     w = sim.world
@@ -243,6 +247,7 @@ def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
     assert checked > 50
 
 
+@pytest.mark.slow
 def test_step_duration_is_limb_weight_over_step_speed_and_sprint_makes_it_shorter():
     sim, body = walking()
     sim.set_params(body, step_speed=4.0, limb_weight=1.0, speed_gait=False)  # the thesis rule (speed gait: test_speed_gait.py)
@@ -286,6 +291,7 @@ def test_a_target_beyond_an_untraversable_obstacle_is_not_stepped_to():
     assert not lifted[li]
 
 
+@pytest.mark.slow
 def test_a_foot_may_step_over_a_kerb_the_centre_of_mass_segment_clears():
     terrain = Terrain.flat(40.0)
     # Too low for the awareness ring's probe and for the segment from the centre of mass.
@@ -305,6 +311,7 @@ def test_a_foot_may_step_over_a_kerb_the_centre_of_mass_segment_clears():
 # ------------------------------------------------------------------ movement and arc limits
 
 
+@pytest.mark.slow
 def test_strafing_and_walking_backwards_never_turn_the_body():
     for drive in ({"strafe": 1.0}, {"strafe": -1.0}, {"forward": -1.0}, {"forward": 1.0, "strafe": 1.0}):
         sim, body = walking(**drive)
@@ -313,6 +320,7 @@ def test_strafing_and_walking_backwards_never_turn_the_body():
         assert np.degrees(abs(np.arctan2(R[0, 2], R[2, 2]))) < 0.5, drive
 
 
+@pytest.mark.slow
 def test_body_weight_divides_the_movement_speed():
     speeds = []
     for weight in (1.0, 2.0):
@@ -325,6 +333,7 @@ def test_body_weight_divides_the_movement_speed():
     assert speeds[1] == pytest.approx(base / 2.0, rel=0.05)
 
 
+@pytest.mark.slow
 def test_a_body_refuses_to_walk_over_a_drop_deeper_than_its_legs_reach_and_can_walk_away():
     cell = 0.25
     z = -20.0 + np.arange(161) * cell
@@ -341,6 +350,7 @@ def test_a_body_refuses_to_walk_over_a_drop_deeper_than_its_legs_reach_and_can_w
     assert sim.pose(body).body_position[2] < stopped - 1.0
 
 
+@pytest.mark.slow
 def test_blocked_arcs_are_body_relative_and_wrap_around():
     # The creature faces -Z (heading 180°) toward a wall: forward must be blocked,
     # though in the world the wall lies at angle ±180° (the wrap-around seam).
@@ -392,6 +402,7 @@ def test_the_centre_of_mass_is_the_weighted_mean_of_body_and_limbs_and_follows_w
         assert not np.allclose(sim.world.com[0], (1.0, 1.0, 1.0))
 
 
+@pytest.mark.slow
 def test_roll_comes_from_left_right_pairs_and_pitch_from_front_hind_pairs():
     for axis, expect in (("x", "roll"), ("z", "pitch")):
         sim = Simulation(Terrain.slope(40.0, 15.0, axis=axis))
@@ -408,6 +419,7 @@ def test_roll_comes_from_left_right_pairs_and_pitch_from_front_hind_pairs():
             assert abs(roll) < 0.5
 
 
+@pytest.mark.slow
 def test_the_body_does_not_tilt_while_a_limb_is_in_the_air():
     sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.5, wavelength=10.0, seed=4))
     w = sim.world
@@ -427,6 +439,7 @@ def test_the_body_does_not_tilt_while_a_limb_is_in_the_air():
     assert tilted_ticks > 0
 
 
+@pytest.mark.slow
 def test_realign_mid_step_lets_the_body_tilt_between_steps_and_follows_hills_more_closely():
     terrain = lambda: Terrain.hills(80.0, amplitude=1.5, wavelength=10.0, seed=4)  # noqa: E731
     errors = {}
@@ -450,6 +463,7 @@ def test_realign_mid_step_lets_the_body_tilt_between_steps_and_follows_hills_mor
 # ------------------------------------------------------------------ IK
 
 
+@pytest.mark.slow
 def test_legs_keep_their_bone_lengths_and_four_joint_legs_follow_their_chain():
     sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.0, wavelength=12.0, seed=1))
     rest = [np.linalg.norm(np.diff(l.rest_joints, axis=0), axis=1) for l in sim.spec(body).limbs]
@@ -483,6 +497,7 @@ def test_an_unreachable_goal_leaves_the_leg_straight_toward_it_and_nothing_is_na
 # ------------------------------------------------------------------ determinism and robustness
 
 
+@pytest.mark.slow
 def test_the_same_seed_and_inputs_give_bit_identical_states():
     def run(seed):
         sim = Simulation(Terrain.hills(60.0, amplitude=1.0, wavelength=10.0, seed=5), seed=seed)
@@ -505,6 +520,7 @@ def test_the_same_seed_and_inputs_give_bit_identical_states():
     assert not all(np.array_equal(x, y) for x, y in zip(first, other))
 
 
+@pytest.mark.slow
 def test_random_driving_and_parameter_changes_never_produce_nan_or_sliding_feet():
     rng = np.random.default_rng(11)
     terrain = Terrain.hills(50.0, amplitude=1.2, wavelength=8.0, seed=9)
@@ -592,6 +608,7 @@ def test_the_body_returns_to_ride_height_above_the_ground_under_its_centre_of_ma
     assert w.body[Transform].position[0, 1] == pytest.approx(1.5 + ride, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_sprint_multiplies_the_speed_and_weight_slows_the_turn():
     speeds = []
     for sprint in (False, True):

@@ -645,6 +645,7 @@ def test_batched_heightfield_queries_equal_the_scalar_twin():
     np.testing.assert_array_equal(t.contains(x, z), [twin_inside(t, a, b) for a, b in zip(x, z)])
 
 
+@pytest.mark.slow
 def test_batched_ground_and_raycast_equal_the_scalar_twin():
     t = cluttered_terrain()
     rng = np.random.default_rng(12)
@@ -747,6 +748,7 @@ _ANY_FINITE = st.floats(allow_nan=False, allow_infinity=False)
 _HYPO_TERRAIN = cluttered_terrain(21)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(_ANY_FINITE, _ANY_FINITE, _ANY_FINITE), min_size=1, max_size=8))
 def test_no_nan_for_any_finite_input_even_far_outside(raw):

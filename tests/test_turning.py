@@ -26,6 +26,8 @@ from ecs_loco import Terrain
 from ecs_loco.creatures import REFERENCE_CREATURES
 from ecs_loco.simulation import Simulation
 
+pytestmark = pytest.mark.slow
+
 #: Seconds the creature stands before the input is given, and the input's ramp-up it is given to settle.
 SETTLE_S = 1.0
 RAMP_S = 1.0
