@@ -36,8 +36,8 @@ def output_file(path: str) -> str:
 
 
 def output_dir(path: str) -> str:
-    """An ``argparse`` type for a folder the command will create or fill: it, or its nearest existing parent, is a
-    writable directory.
+    """An ``argparse`` type for a folder the command will create or fill: its nearest existing part is a writable
+    folder.
 
     Returns ``path`` unchanged; raises ``argparse.ArgumentTypeError`` when
     ``path`` is empty, names an existing file, or the nearest existing folder
@@ -56,5 +56,6 @@ def output_dir(path: str) -> str:
 
 
 def plain(text: str) -> str:
-    """``text`` with reST markup taken out for a terminal: ````x```` and ``:role:`x``` become ``x``."""
+    """``text`` for a terminal: reST inline literals (double backticks) and roles (``:mod:``, ``:class:``, ...)
+    reduced to the text they mark."""
     return _LITERAL.sub(r"\1", _ROLE.sub(r"\1", text))
