@@ -53,6 +53,7 @@ def test_the_readme_quick_start_is_the_two_commands():
     assert "--headless" in quick and 'python -m pytest -m "not slow"' in quick
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_each_readme_example_runs(index):
     namespace = _exec(BLOCKS[index], f"README.md example {index}")
