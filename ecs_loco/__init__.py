@@ -10,48 +10,24 @@ acting on column vectors; quaternions, where used, are (x, y, z, w) like glTF.
 Kernels in :mod:`ecs_loco.core` take arrays with a leading batch dimension
 (``(..., 3)``) and import neither esper nor pyglet.
 
-The parts: :mod:`components` (esper data), :mod:`systems` (esper processors
-and their order), this package (terrain, creature specs, set-up, the
-headless :class:`Simulation`, metrics, clip baking, benchmarks) and
-:mod:`demo_game` (the pyglet demo).
+The parts: :mod:`ecs_loco.components` (esper data), :mod:`ecs_loco.systems`
+(esper processors and their order), this package (terrain, creature specs,
+set-up, the headless :class:`Simulation`, its :class:`Tuning`, save games,
+metrics, clip baking, benchmarks) and :mod:`demo_game` (the pyglet demo).
 """
 
-from importlib import import_module as _import_module
-
-# The facade is loaded on first use: `components` imports `ecs_loco.core`, and
-# the facade imports `components`, so importing it eagerly here would be circular.
-_LAZY = {
-    "Clip": "ecs_loco.core.clip",
-    "Terrain": "ecs_loco.core.terrain",
-    "REFERENCE_CREATURES": "ecs_loco.creatures",
-    "BodyPart": "ecs_loco.creatures",
-    "CreatureSpec": "ecs_loco.creatures",
-    "LimbSpec": "ecs_loco.creatures",
-    "reference_creature": "ecs_loco.creatures",
-    "METRIC_KEYS": "ecs_loco.metrics",
-    "MetricsRecorder": "ecs_loco.metrics",
-    "spawn_creature": "ecs_loco.setup",
-    "load_gltf": "ecs_loco.gltf",
-    "export_gltf": "ecs_loco.gltf",
-    "LimbInfo": "ecs_loco.simulation",
-    "Pose": "ecs_loco.simulation",
-    "Simulation": "ecs_loco.simulation",
-}
-
-
-def __getattr__(name: str):
-    try:
-        module = _LAZY[name]
-    except KeyError:
-        raise AttributeError(f"module 'ecs_loco' has no attribute {name!r}") from None
-    value = getattr(_import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(list(globals()) + list(_LAZY))
-
+# Eager, in layer order: each import below pulls in only layers beneath it
+# (ecs_loco.core, ecs_loco.components, ecs_loco.systems), none of which imports
+# this facade, so importing any submodule first (``import ecs_loco.core.ik``)
+# runs this file to completion without a cycle.
+from ecs_loco.core.clip import Clip
+from ecs_loco.core.terrain import Terrain
+from ecs_loco.creatures import REFERENCE_CREATURES, BodyPart, CreatureSpec, LimbSpec, reference_creature
+from ecs_loco.gltf import export_gltf, load_gltf
+from ecs_loco.metrics import METRIC_KEYS, MetricsRecorder
+from ecs_loco.setup import spawn_creature
+from ecs_loco.simulation import LimbInfo, Pose, Simulation
+from ecs_loco.systems.tuning import Tuning
 
 __version__ = "0.1.0"
 
@@ -67,6 +43,7 @@ __all__ = [
     "Pose",
     "Simulation",
     "Terrain",
+    "Tuning",
     "export_gltf",
     "load_gltf",
     "reference_creature",

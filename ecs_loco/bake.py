@@ -1,7 +1,8 @@
 """Bake a creature's procedural walk (or stance) into a looping keyframe clip.
 
-The creature walks forward on flat ground in a private Simulation; after a
-warm-up its pose is recorded in the root frame (the head's yaw frame) every
+The creature walks forward on flat ground in a private esper world with the
+locomotion systems installed (what a :class:`~ecs_loco.Simulation` runs); after
+a warm-up its pose is recorded in the root frame (the head's yaw frame) every
 tick. The loop length is the lag at which the pose best repeats itself; the
 small residual at the seam is spread linearly over the cycle so the clip
 loops without a pop. The result is what an animator's prepackaged walk would
@@ -10,38 +11,66 @@ be: right on flat ground, blind to terrain.
 
 from __future__ import annotations
 
+import itertools
+
+import esper
 import numpy as np
 
+from ecs_loco.components import MovementIntent, Transform
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.frames import to_body_yaw
+from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import CreatureSpec
+from ecs_loco.setup import SpawnedCreature, spawn_creature
+from ecs_loco.systems.order import install
+from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.tuning import Tuning
 
+__all__ = ["MIN_LOOP_S", "RECORD_S", "WARMUP_S", "bake_clip"]
+
+#: Seconds walked (or stood, for ``"idle"``: 0.5 s) before recording starts.
 WARMUP_S = 3.0
+#: Seconds of walk recorded (the idle records 1 s); the loop is found inside it.
 RECORD_S = 6.0
+#: Shortest loop (s) the walk's cycle may be.
 MIN_LOOP_S = 0.3
 
+_worlds = itertools.count()
 
-def bake_clip(spec: CreatureSpec, clip: str = "walk", dt: float = 1.0 / 60.0) -> Clip:
-    """Record ``clip`` (``"walk"`` or ``"idle"``) for ``spec``. ValueError for other names."""
-    from ecs_loco.core.terrain import Terrain
-    from ecs_loco.simulation import Simulation
 
+def bake_clip(spec: CreatureSpec, clip: str = "walk", dt: float = 1.0 / 60.0, tuning: Tuning | None = None) -> Clip:
+    """Record ``clip`` (``"walk"`` or ``"idle"``) for ``spec`` at tick ``dt`` (s) with ``tuning`` (default ``Tuning()``).
+
+    Raises TypeError for a spec that is not a CreatureSpec, ValueError for other
+    clip names and for a spec that does not validate.
+    """
     if clip not in ("walk", "idle"):
         raise ValueError(f"can bake 'walk' or 'idle', got {clip!r}")
+    if not isinstance(spec, CreatureSpec):
+        raise TypeError(f"spec must be a CreatureSpec, got {type(spec).__name__}")
+    spec = spec.validated()
     span = 4.0 * (WARMUP_S + RECORD_S) * float(spec.params.get("movement_speed", 3.0)) + 40.0
-    sim = Simulation(Terrain.flat(span), dt=dt, seed=0, record_metrics=False)
+    name = f"ecs_loco.bake.{next(_worlds)}"
+    previous = esper.current_world
+    esper.switch_world(name)
     try:
-        body = sim.spawn(spec, x=0.0, z=-span / 2 + 10.0 if clip == "walk" else 0.0)
+        world = LocomotionWorld(Terrain.flat(span), dt=dt, seed=0, tuning=tuning)
+        install(world)
+        made = spawn_creature(spec, world.terrain, 0.0, -span / 2 + 10.0 if clip == "walk" else 0.0, 0.0,
+                              rng=world.rng)
         if clip == "walk":
-            sim.drive(body, forward=1.0)
-        sim.run(WARMUP_S if clip == "walk" else 0.5)
+            esper.component_for_entity(made.head, MovementIntent).forward = 1.0
+        for _ in range(round((WARMUP_S if clip == "walk" else 0.5) / world.dt)):
+            esper.process()
         frames = []
         n = int(round((RECORD_S if clip == "walk" else 1.0) / dt))
         for _ in range(n + 1):
-            frames.append(_frame(sim, body))
-            sim.step(1)
+            world.sync()
+            frames.append(_frame(world, made))
+            esper.process()
     finally:
-        sim.close()
+        esper.switch_world(previous)
+        esper.delete_world(name)
     joints = np.stack([f[0] for f in frames])
     root = np.stack([f[1] for f in frames])
     sec_pos = np.stack([f[2] for f in frames])
@@ -61,16 +90,22 @@ def bake_clip(spec: CreatureSpec, clip: str = "walk", dt: float = 1.0 / 60.0) ->
     return Clip(clip, times, joints, root, sec_pos, sec_yaw, loop=True)
 
 
-def _frame(sim, body):
-    p = sim.pose(body)
-    yaw = float(np.arctan2(p.body_rotation[0, 2], p.body_rotation[2, 2]))
-    origin = p.body_position
-    jmax = max(len(j) for j in p.joints)
-    joints = np.stack([np.concatenate([j, np.repeat(j[-1:], jmax - len(j), 0)]) for j in p.joints])
+def _frame(w: LocomotionWorld, made: SpawnedCreature):
+    """The creature's pose in its head's yaw frame: joints ``(L, J, 3)``, root, sections and their yaw."""
+    rows = np.array([w.limb_row[e] for e in made.limbs])
+    brows = np.array([w.body_row[b] for b in made.bodies])
+    T = w.body[Transform]
+    origin = T.position[brows[0]].copy()
+    rotation = T.rotation[brows[0]]
+    yaw = float(np.arctan2(rotation[0, 2], rotation[2, 2]))
+    chains = [w.joints[r, : w.joint_count[r]] for r in rows]
+    jmax = max(len(j) for j in chains)
+    joints = np.stack([np.concatenate([j, np.repeat(j[-1:], jmax - len(j), 0)]) for j in chains])
     local = to_body_yaw(yaw, joints - origin)
-    sec = to_body_yaw(yaw, p.sections - origin)
-    sec_yaw = np.arctan2(p.section_rotations[:, 0, 2], p.section_rotations[:, 2, 2]) - yaw
-    ground = sim.terrain.height_at(np.array([origin[0]]), np.array([origin[2]]))[0]
+    sec = to_body_yaw(yaw, T.position[brows] - origin)
+    sec_rot = T.rotation[brows]
+    sec_yaw = np.arctan2(sec_rot[:, 0, 2], sec_rot[:, 2, 2]) - yaw
+    ground = w.terrain.height_at(np.array([origin[0]]), np.array([origin[2]]))[0]
     root = np.array([origin[0], origin[1] - ground, origin[2]])
     return local, root, sec, sec_yaw
 

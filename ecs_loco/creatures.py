@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from ecs_loco.components import JointLimits
+
 __all__ = ["BODY_PARAMS", "REFERENCE_CREATURES", "BodyPart", "CreatureSpec", "LimbSpec", "reference_creature"]
 
 #: Parameters a spec (and ``Simulation.set_params``) may set on a Body.
@@ -73,8 +75,6 @@ class LimbSpec:
 
     def joint_limits(self):
         """The :class:`components.JointLimits` this limb gets when spawned, or None."""
-        from ecs_loco.components.joint_limits import JointLimits
-
         if isinstance(self.limits, str) and self.limits == "default":
             return JointLimits.defaults_for(self.rest_joints)
         return self.limits
@@ -169,8 +169,6 @@ class CreatureSpec:
 
 
 def _check_limits(where: str, limb: LimbSpec, joints: int) -> None:
-    from ecs_loco.components.joint_limits import JointLimits
-
     lim = limb.limits
     if lim is None or (isinstance(lim, str) and lim == "default"):
         return

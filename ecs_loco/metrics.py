@@ -47,20 +47,22 @@ TILT_BIN_DEG = 0.05
 TILT_MAX_DEG = 90.0
 
 
-_FIELDS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded")
-_TILT_BINS = int(TILT_MAX_DEG / TILT_BIN_DEG) + 1
+#: The running sums and extremes each creature carries between ticks (what a snapshot saves).
+ACCUMULATORS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded")
+#: Bins of the tilt error histogram.
+TILT_BINS = int(TILT_MAX_DEG / TILT_BIN_DEG) + 1
 
 
 class _Acc:
     """Accumulators of one creature, kept across repacks."""
 
-    __slots__ = _FIELDS + ("tilt",)
+    __slots__ = ACCUMULATORS + ("tilt",)
 
     def __init__(self) -> None:
-        for f in _FIELDS:
+        for f in ACCUMULATORS:
             setattr(self, f, 0.0)
         self.margin_min = np.inf
-        self.tilt = np.zeros(_TILT_BINS, np.int64)
+        self.tilt = np.zeros(TILT_BINS, np.int64)
 
 
 class MetricsRecorder:
@@ -105,7 +107,7 @@ class MetricsRecorder:
         self._flush()
         current = self._generation == self.world.generation and self._prev_tip is not None
         return {
-            "acc": {k: ({f: getattr(a, f) for f in _FIELDS}, a.tilt.copy()) for k, a in self._acc.items()},
+            "acc": {k: ({f: getattr(a, f) for f in ACCUMULATORS}, a.tilt.copy()) for k, a in self._acc.items()},
             "prev": (self._prev_tip.copy(), self._prev_planted.copy(), self._prev_head_xz.copy()) if current else None,
         }
 
@@ -114,7 +116,7 @@ class MetricsRecorder:
         self._keys = []  # nothing indexed yet: the next _flush must not overwrite what is set here
         for k, (values, tilt) in state["acc"].items():
             a = self._acc[k]
-            for f in _FIELDS:
+            for f in ACCUMULATORS:
                 setattr(a, f, values[f])
             a.tilt = np.array(tilt, np.int64)
         self._index()
@@ -129,7 +131,7 @@ class MetricsRecorder:
             a = self._acc.get(k)
             if a is None:
                 continue
-            for f in _FIELDS:
+            for f in ACCUMULATORS:
                 setattr(a, f, float(self._work[f][c]))
             a.tilt = self._work_tilt[c].copy()
 
@@ -152,8 +154,8 @@ class MetricsRecorder:
             for b in bodies:
                 self._body_creature[w.body_row[b]] = c
             self._head_rows[c] = w.body_row[bodies[0]]
-        self._work = {f: np.array([getattr(self._acc[k], f) for k in keys], np.float64) for f in _FIELDS}
-        self._work_tilt = np.array([self._acc[k].tilt for k in keys], np.int64).reshape(C, _TILT_BINS)
+        self._work = {f: np.array([getattr(self._acc[k], f) for k in keys], np.float64) for f in ACCUMULATORS}
+        self._work_tilt = np.array([self._acc[k].tilt for k in keys], np.int64).reshape(C, TILT_BINS)
         self._generation = w.generation
         self._prev_tip = None
         self._prev_planted = None

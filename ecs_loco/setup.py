@@ -33,6 +33,7 @@ from ecs_loco.components import (
     Weight,
 )
 from ecs_loco.components.limb import _default_hint, mid_index
+from ecs_loco.core.clip import Clip
 from ecs_loco.core.footing import foothold
 from ecs_loco.core.frames import body_rotation, yaw_rotation
 from ecs_loco.core.gait import pair_tilt, starting_displacement
@@ -57,6 +58,15 @@ class SpawnedCreature:
     @property
     def head(self) -> int:
         return self.bodies[0]
+
+
+@dataclass(slots=True, eq=False)
+class AnimatedCreature:
+    """The entity of one keyframe-animated creature and the clip it plays."""
+
+    spec: CreatureSpec
+    entity: int
+    clip: Clip
 
 
 def _finite(name: str, value) -> float:

@@ -27,7 +27,10 @@ from typing import Any, NamedTuple
 import esper
 import numpy as np
 
+from ecs_loco import snapshot as saves
+from ecs_loco.bake import bake_clip
 from ecs_loco.components import (
+    Autopilot,
     Body,
     KeyframeAnimation,
     Limb,
@@ -37,13 +40,17 @@ from ecs_loco.components import (
     Transform,
     Weight,
 )
+from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
-from ecs_loco.setup import SpawnedCreature, _finite, spawn_creature
+from ecs_loco.recording import Recording
+from ecs_loco.setup import AnimatedCreature, SpawnedCreature, _finite, spawn_creature
+from ecs_loco.systems.autopilot import AutopilotSystem
 from ecs_loco.systems.keyframe_playback import pose_at
-from ecs_loco.systems.order import install
+from ecs_loco.systems.order import AUTOPILOT_PRIORITY, install
 from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.tuning import Tuning
 
 _world_ids = itertools.count()
 #: Creature ids are unique across every Simulation of the process (not esper entity ids,
@@ -112,13 +119,6 @@ class LimbInfo:
     bone_count: int
 
 
-@dataclass(slots=True, eq=False)
-class _Animated:
-    spec: CreatureSpec
-    entity: int
-    clip: Any
-
-
 class Simulation:
     """A headless world of procedural (and keyframe baseline) creatures.
 
@@ -132,21 +132,32 @@ class Simulation:
         Seeds the world's only randomness (starting-pattern jitter).
     record_metrics:
         Accumulate :meth:`metrics` every tick (default True; benchmarks turn it off).
+    tuning:
+        The :class:`~ecs_loco.Tuning` every system reads (default ``Tuning()``,
+        today's defaults); change it later with :meth:`set_tuning`.
 
-    Raises TypeError for a terrain that is not a Terrain, ValueError for a bad dt.
+    Raises TypeError for a terrain that is not a Terrain or a tuning that is
+    not a Tuning, ValueError for a bad dt.
     """
 
-    def __init__(self, terrain: Terrain, dt: float = 1.0 / 60.0, seed: int = 0, record_metrics: bool = True) -> None:
+    def __init__(
+        self,
+        terrain: Terrain,
+        dt: float = 1.0 / 60.0,
+        seed: int = 0,
+        record_metrics: bool = True,
+        tuning: Tuning | None = None,
+    ) -> None:
         if not isinstance(terrain, Terrain):
             raise TypeError(f"terrain must be an ecs_loco.Terrain, got {type(terrain).__name__}")
         if not isinstance(record_metrics, (bool, np.bool_)):
             raise TypeError(f"record_metrics must be a bool, got {record_metrics!r}")
-        self.world = LocomotionWorld(terrain, dt=dt, seed=seed)
+        self.world = LocomotionWorld(terrain, dt=dt, seed=seed, tuning=tuning)
         self._name = f"ecs_loco.simulation.{next(_world_ids)}"
         self._creatures: dict[int, SpawnedCreature] = {}
-        self._animated: dict[int, _Animated] = {}
+        self._animated: dict[int, AnimatedCreature] = {}
         self._base_step: dict[int, float] = {}
-        self._clip_cache: dict[tuple[str, str], Any] = {}
+        self._clip_cache: dict[tuple[str, str, Tuning], Any] = {}
         self._specs: dict[Any, Any] = {}
         self._gone: set[int] = set()
         self._log: list | None = None
@@ -212,6 +223,24 @@ class Simulation:
     @property
     def time(self) -> float:
         return self.world.tick * self.world.dt
+
+    @property
+    def tuning(self) -> Tuning:
+        """The :class:`~ecs_loco.Tuning` the systems run with (immutable; change it with :meth:`set_tuning`)."""
+        return self.world.tuning
+
+    def set_tuning(self, **sections: Any) -> None:
+        """Change tuning sections, from the next tick on (validated, all or nothing).
+
+        Each keyword names a section of :class:`~ecs_loco.Tuning` and gives a
+        whole record of that section's type or a dict of the fields to change,
+        e.g. ``sim.set_tuning(traversability={"trim": 0.9})``. Raises TypeError
+        naming an unknown section or field or a value of the wrong type,
+        ValueError naming a value out of range; then nothing changes.
+        """
+        self.world.tuning = self.world.tuning.replace(**sections)
+        logged = {k: (dict(v) if isinstance(v, dict) else v.to_dict()) for k, v in sections.items()}
+        self._record("set_tuning", (), logged)
 
     def _creature(self, body: int) -> SpawnedCreature:
         if isinstance(body, bool) or not isinstance(body, (int, np.integer)):
@@ -500,11 +529,9 @@ class Simulation:
         spec = self._spec(creature)
         if clip in spec.clips:
             return spec.clips[clip]
-        key = (spec.name, clip)
+        key = (spec.name, clip, self.tuning)
         if key not in self._clip_cache:
-            from ecs_loco.bake import bake_clip
-
-            self._clip_cache[key] = bake_clip(spec, clip, dt=self.dt)
+            self._clip_cache[key] = bake_clip(spec, clip, dt=self.dt, tuning=self.tuning)
         return self._clip_cache[key]
 
     def spawn_animated(
@@ -531,7 +558,7 @@ class Simulation:
         with self._active():
             e = esper.create_entity(anim, Transform(pos[0], yaw=yaw))
         cid = _new_creature_id()
-        self._animated[cid] = _Animated(spec, e, c)
+        self._animated[cid] = AnimatedCreature(spec, e, c)
         self._record("spawn_animated", (creature, clip, x, z, heading_deg), result=cid)
         return cid
 
@@ -628,9 +655,6 @@ class Simulation:
 
     def _ensure_autopilot(self) -> None:
         if self._autopilot is None:
-            from ecs_loco.systems.autopilot import AutopilotSystem
-            from ecs_loco.systems.order import AUTOPILOT_PRIORITY
-
             self._autopilot = AutopilotSystem(self.world)
             with self._active():
                 esper.add_processor(self._autopilot, priority=AUTOPILOT_PRIORITY)
@@ -657,8 +681,6 @@ class Simulation:
             raise TypeError(f"sprint must be a bool, got {sprint!r}")
         if not isinstance(loop, (bool, np.bool_)):
             raise TypeError(f"loop must be a bool, got {loop!r}")
-        from ecs_loco.components.autopilot import Autopilot
-
         comp = Autopilot(waypoints, radius=radius, speed=speed, sprint=sprint, give_up_seconds=give_up_seconds,
                          loop=loop)
         with self._active():
@@ -670,8 +692,6 @@ class Simulation:
 
     def autopilot_state(self, body: int) -> dict[str, Any] | None:
         """``index``, ``count``, ``done``, ``skipped`` of a creature's path, or None without one."""
-        from ecs_loco.components.autopilot import Autopilot
-
         made = self._creature(body)
         with self._active():
             ap = esper.try_component(made.head, Autopilot)
@@ -681,8 +701,6 @@ class Simulation:
 
     def clear_autopilot(self, body: int) -> None:
         """Take a creature off its path and stop it (intent zero). No-op without a path."""
-        from ecs_loco.components.autopilot import Autopilot
-
         made = self._creature(body)
         with self._active():
             if esper.try_remove_component(made.head, Autopilot) is not None:
@@ -801,8 +819,6 @@ class Simulation:
         moved[brows] += d
         hips0, hips1 = w.hips()[lrows], w.hips(moved, T.rotation)[lrows]
         r_min, r_max = w.reach_band(P.stretch_limit[w.limb_body])
-        from ecs_loco.core.reach import max_fraction_in_annulus
-
         t = float(np.min(max_fraction_in_annulus(hips0, hips1, w.anchors()[lrows], r_min[lrows], r_max[lrows])))
         self._shift(brows, np.zeros(0, np.int64), d * t, feet=False)
         self._record("push", (int(body), dx, dz))
@@ -819,47 +835,50 @@ class Simulation:
             w.joints[lrows] += d
             w.support_dirty = True  # Stepping drops feet left in the air
 
-    def snapshot(self) -> dict:
-        """The whole locomotion state as a dict of copies (a save game; see :mod:`ecs_loco.snapshot`).
+    def snapshot(self) -> dict[str, Any]:
+        """The whole locomotion state as a dict of copies in plain data (a save game; see :mod:`ecs_loco.snapshot`).
 
-        ``ecs_loco.snapshot.dumps(snap)`` makes bytes of it. Restoring it with
-        :meth:`restore` or :meth:`from_snapshot` continues the run exactly as if
-        it had never been interrupted.
+        ``ecs_loco.snapshot.dumps(snap)`` makes archive bytes of it. Restoring it
+        with :meth:`restore` or :meth:`from_snapshot` continues the run exactly
+        as if it had never been interrupted.
         """
-        from ecs_loco.snapshot import capture
+        return saves.capture(self)
 
-        return capture(self)
-
-    def restore(self, snapshot: dict | bytes) -> None:
+    def restore(self, snapshot: dict[str, Any] | bytes) -> None:
         """Replace this simulation's state with a :meth:`snapshot` (dict or bytes). Stops any recording.
 
-        Creature ids are those of the snapshot. ValueError for something that is not a snapshot.
+        Creature ids are those of the snapshot; the tuning is the snapshot's.
+        ValueError for something that is not a valid snapshot; then nothing changes.
         """
-        from ecs_loco.snapshot import restore
-
-        restore(self, snapshot)
+        saves.restore(self, snapshot)
         self._log = None
+        ids = list(self._creatures) + list(self._animated) + list(self._gone)
+        _reserve_creature_ids(max(ids, default=0))
 
     @classmethod
-    def from_snapshot(cls, snapshot: dict | bytes) -> Simulation:
-        """A new Simulation continuing from a :meth:`snapshot` (dict or bytes)."""
-        from ecs_loco.snapshot import VERSION, loads
+    def from_snapshot(cls, snapshot: dict[str, Any] | bytes, terrain: Terrain | None = None) -> Simulation:
+        """A new Simulation continuing from a :meth:`snapshot` (dict or bytes).
 
-        snap = loads(snapshot) if isinstance(snapshot, (bytes, bytearray)) else snapshot
-        if not isinstance(snap, dict) or snap.get("version") != VERSION:
-            raise ValueError(f"snapshot must come from Simulation.snapshot() (version {VERSION}), got {type(snap).__name__}")
-        sim = cls(snap["terrain"], dt=snap["dt"], seed=snap["seed"], record_metrics=snap["record_metrics"])
-        sim.restore(snap)
+        ``terrain`` is the ground to use when the snapshot saved none (its
+        simulation's ground was not a :class:`Terrain`); a saved terrain wins.
+        ValueError for something that is not a valid snapshot, or for a
+        snapshot without terrain and no ``terrain`` given.
+        """
+        saved = saves.read(snapshot)
+        ground = saved.terrain if saved.terrain is not None else terrain
+        if ground is None:
+            raise ValueError("snapshot saved no terrain (its ground was not a Terrain): pass terrain=")
+        d = saved.data
+        sim = cls(ground, dt=d["dt"], seed=d["seed"], record_metrics=d["record_metrics"], tuning=saved.tuning)
+        sim.restore(saved)
         return sim
 
-    def record_inputs(self):
+    def record_inputs(self) -> Recording:
         """Start logging every call that changes the world; returns the :class:`ecs_loco.replay.Recording`.
 
         ``ecs_loco.replay.replay(recording)`` makes a new Simulation that ends
         bit for bit where this one is when replayed to the same point.
         """
-        from ecs_loco.replay import Recording
-
         rec = Recording(self.snapshot())
         self._log = rec.events
         return rec

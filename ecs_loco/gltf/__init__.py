@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import math
 
+from ecs_loco.gltf.autosetup import build_spec
+from ecs_loco.gltf.export import export_gltf as _export
+from ecs_loco.gltf.reader import read_model
+
 __all__ = ["export_gltf", "load_gltf"]
 
 
@@ -27,9 +31,6 @@ def load_gltf(path, scale: float = 1.0, body: str | None = None, limbs=None):
     Raises ValueError naming the file and the problem: missing, not glTF,
     no skin, fewer than four legs, legs that cannot be paired, degenerate bones.
     """
-    from ecs_loco.gltf.autosetup import build_spec
-    from ecs_loco.gltf.reader import read_model
-
     if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale <= 0:
         raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
     if body is not None and not isinstance(body, str):
@@ -42,6 +43,4 @@ def export_gltf(creature, path, clips=("walk", "idle")):
 
     See :func:`ecs_loco.gltf.export.export_gltf`.
     """
-    from ecs_loco.gltf.export import export_gltf as _export
-
     return _export(creature, path, clips)

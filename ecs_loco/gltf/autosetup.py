@@ -19,6 +19,7 @@ from dataclasses import replace
 import numpy as np
 
 from ecs_loco.components.limb import mid_index
+from ecs_loco.core.clip import Clip
 from ecs_loco.creatures import BodyPart, CreatureSpec, LimbSpec
 from ecs_loco.gltf.reader import GltfModel, MeshPart, sample_locals, world_matrices
 from ecs_loco.gltf.rig import Rig, RigAnimation
@@ -370,8 +371,6 @@ def _body_parts(sk, rig, leg_set, origin, height) -> tuple[BodyPart, ...]:
 
 def _clips(model, spec, rig, scale, origin, lower) -> dict:
     """The file's animations as keyframe clips (joint positions) and rig matrices (for skinning)."""
-    from ecs_loco.core.clip import Clip
-
     clips = {}
     node_of = model.joints
     ride = spec.ride_height + lower  # the model's own ground is this far below the bind origin

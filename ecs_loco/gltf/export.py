@@ -17,7 +17,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from ecs_loco.bake import bake_clip
 from ecs_loco.core.clip import Clip
+from ecs_loco.core.frames import to_body_yaw
 from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.gltf.mesh import generated_rig
 from ecs_loco.gltf.rig import Rig, solved_joint_matrices
@@ -73,7 +75,6 @@ def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
     """
     import pygltflib
 
-    from ecs_loco.bake import bake_clip
 
     spec = _spec_of(creature)
     p = pathlib.Path(path)
@@ -170,8 +171,6 @@ def record_clip(sim, body: int, seconds: float, name: str = "run") -> Clip:
     you like beforehand. The body's own tilt is not recorded (glTF export
     keeps the body level; the legs carry the terrain).
     """
-    from ecs_loco.core.frames import to_body_yaw
-
     if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not seconds > 0:
         raise ValueError(f"seconds must be a number > 0, got {seconds!r}")
     start = sim.pose(body)
