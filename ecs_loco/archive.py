@@ -98,7 +98,7 @@ def unpack(data: bytes, fmt: str, version: int, *, max_bytes: int = MAX_BYTES) -
     if not isinstance(data, (bytes, bytearray, memoryview)):
         raise TypeError(f"data must be bytes, got {type(data).__name__}")
     data = bytes(data)
-    what = f"an ecs-loco {fmt} archive"
+    what = f"an {fmt} archive"
     if data[:1] == b"\x80":
         raise ValueError(f"not {what}: the bytes look like a pickle, which is never loaded")
     try:

@@ -29,7 +29,7 @@ RECORDED = ("spawn", "despawn", "drive", "set_params", "set_tuning", "autopilot"
             "teleport", "push", "spawn_animated", "step")
 
 #: The ``format`` of a recording archive's manifest.
-FORMAT = "ecs_loco.recording"
+FORMAT = "ecs-loco recording"
 #: Bumped when the layout of a recording archive changes; :func:`loads` refuses newer ones.
 VERSION = 1
 

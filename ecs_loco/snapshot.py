@@ -80,7 +80,7 @@ from ecs_loco.systems.tuning import Tuning
 __all__ = ["FORMAT", "KNOWN", "VERSION", "Saved", "capture", "dumps", "loads", "read", "restore"]
 
 #: The ``format`` of a snapshot dict and of its archive's manifest.
-FORMAT = "ecs_loco.snapshot"
+FORMAT = "ecs-loco snapshot"
 #: Bumped when the layout of a snapshot changes; :func:`loads` refuses newer ones.
 VERSION = 2
 

@@ -1,0 +1,386 @@
+"""Save games are data: archives that load bit for bit, refuse anything else by ValueError, and never run code."""
+
+from __future__ import annotations
+
+import io
+import json
+import pickle
+import zipfile
+
+import numpy as np
+import pytest
+
+import ecs_loco
+from ecs_loco import Simulation, Terrain, Tuning
+from ecs_loco import archive, replay as replays
+from ecs_loco.core.columns import Packed
+from ecs_loco.snapshot import EXTRAS, FORMAT, KNOWN, VERSION, dumps, loads
+
+
+def same(a, b, where="snapshot") -> None:
+    """Deep equality of plain data: same types, same keys, arrays equal in dtype, shape and bits."""
+    assert type(a) is type(b), f"{where}: {type(a).__name__} != {type(b).__name__}"
+    if isinstance(a, dict):
+        assert list(a) == list(b), f"{where}: keys {list(a)} != {list(b)}"
+        for k in a:
+            same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), f"{where}: lengths {len(a)} != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b)):
+            same(x, y, f"{where}[{i}]")
+    elif isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, f"{where}: {a.dtype}{a.shape} != {b.dtype}{b.shape}"
+        assert a.tobytes() == b.tobytes(), where
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def small_sim() -> tuple[Simulation, int]:
+    sim = Simulation(Terrain.flat(12.0), seed=4)
+    spider = sim.spawn("spider", x=0.0, z=-2.0)
+    sim.drive(spider, forward=1.0)
+    sim.step(20)
+    return sim, spider
+
+
+def busy_sim() -> Simulation:
+    """Every kind of saved state: sections that follow, a path, joint limits, a keyframe creature, obstacles."""
+    terrain = Terrain.hills(40.0, amplitude=0.8, wavelength=9.0, seed=2)
+    terrain.add_box((4.0, 0.5, 6.0), (2.0, 1.0, 0.5), yaw_deg=20.0)
+    terrain.add_sphere((-3.0, 0.0, 5.0), 0.6, untraversable=True)
+    sim = Simulation(terrain, seed=9)
+    c = sim.spawn("centipede", x=-4.0, z=-6.0)
+    sim.autopilot(c, [(-4.0, 8.0), (4.0, 8.0)], radius=0.7)
+    s = sim.spawn("spider", x=4.0, z=-6.0, heading_deg=-20.0)
+    sim.drive(s, forward=0.8, turn=0.2)
+    sim.spawn_animated("spider", clip="idle", x=0.0, z=-12.0)
+    gone = sim.spawn("alien_crab", x=8.0, z=0.0)
+    sim.step(30)
+    sim.despawn(gone)
+    sim.step(5)
+    return sim
+
+
+def state(sim: Simulation) -> bytes:
+    """Every packed column, the drawn joints and the metrics: what a walk's next ticks depend on."""
+    w = sim.world
+    parts = [w.joints.tobytes(), w.com.tobytes(), str(w.tick).encode()]
+    for tables in (w.body, w.limb):
+        for table in tables.values():
+            parts += [col.tobytes() for col in table.columns.values()]
+    parts += [repr(sorted(sim.metrics(c).items())).encode() for c in sim.creatures()]
+    return b"".join(parts)
+
+
+@pytest.fixture(scope="module")
+def small():
+    sim, spider = small_sim()
+    return sim, spider, dumps(sim.snapshot())
+
+
+# ---------------------------------------------------------------- round trips
+
+
+def test_a_snapshot_dict_goes_to_bytes_and_back_equal_in_every_value_and_type():
+    sim = busy_sim()
+    snap = sim.snapshot()
+    same(snap, loads(dumps(snap)))
+    assert dumps(snap) == dumps(loads(dumps(snap)))
+
+
+def test_a_busy_world_restored_from_bytes_walks_on_bit_for_bit():
+    sim = busy_sim()
+    data = dumps(sim.snapshot())
+    again = Simulation.from_snapshot(data)
+    animated = list(again._animated)
+    for _ in range(40):
+        sim.step()
+        again.step()
+    assert state(again) == state(sim)
+    np.testing.assert_array_equal(again.animated_pose(animated[0])["joints"], sim.animated_pose(animated[0])["joints"])
+
+
+def test_the_archive_is_an_npz_numpy_opens_without_pickle_and_names_no_module(small):
+    _, _, data = small
+    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+        manifest = json.loads(bytes(npz["manifest.json"]))
+        assert manifest["format"] == FORMAT and manifest["version"] == VERSION
+        some = sorted(k for k in npz.files if k != "manifest.json")[0]
+        spec = manifest["arrays"][some]
+        assert npz[some].dtype.str == spec["dtype"] and list(npz[some].shape) == spec["shape"]
+    text = zipfile.ZipFile(io.BytesIO(data)).read("manifest.json").decode()
+    assert "ecs_loco" not in text and "__" not in text
+
+
+def test_every_per_entity_attribute_of_a_saved_component_is_saved():
+    derived = {"mid_joint"}  # recomputed from rest_joints
+    for cls in KNOWN:
+        if not issubclass(cls, Packed):
+            continue
+        slots = {n.lstrip("_") for k in cls.__mro__ for n in getattr(k, "__slots__", ()) if n not in ("_table", "_row")}
+        assert slots - derived == set(EXTRAS.get(cls, ())), cls.__name__
+
+
+def test_a_creature_loaded_from_gltf_keeps_its_rig_and_clips_through_a_save(tmp_path):
+    path = ecs_loco.export_gltf("spider", tmp_path / "spider.glb", clips=("idle",))
+    spec = ecs_loco.load_gltf(path)
+    sim = Simulation(Terrain.flat(20.0))
+    cid = sim.spawn(spec)
+    sim.step(3)
+    back = Simulation.from_snapshot(dumps(sim.snapshot()))
+    rig, rig2 = sim.spec(cid).rig, back.spec(cid).rig
+    assert rig2.names == rig.names
+    np.testing.assert_array_equal(rig2.bind, rig.bind)
+    np.testing.assert_array_equal(rig2.meshes[0].positions, rig.meshes[0].positions)
+    assert rig2.meshes[0].positions.dtype == rig.meshes[0].positions.dtype
+    assert set(back.spec(cid).clips) == set(sim.spec(cid).clips)
+
+
+# ---------------------------------------------------------------- refusals
+
+
+class _Plant:
+    """Unpickling this writes a file: what a crafted save would do if it were ever unpickled."""
+
+    def __init__(self, target: str) -> None:
+        self.target = target
+
+    def __reduce__(self):
+        return (open, (self.target, "w"))
+
+
+def test_a_crafted_pickle_is_refused_and_its_code_never_runs(tmp_path, small):
+    sim, _, _ = small
+    target = tmp_path / "pwned"
+    crafted = pickle.dumps({"version": VERSION, "payload": _Plant(str(target))})
+    before = dumps(sim.snapshot())
+    for load in (loads, sim.restore, Simulation.from_snapshot, replays.loads, replays.replay):
+        with pytest.raises(ValueError, match="pickle"):
+            load(crafted)
+    assert not target.exists()
+    assert dumps(sim.snapshot()) == before
+
+
+def test_a_pickle_inside_an_npy_member_is_refused_and_never_loaded(tmp_path, small):
+    _, _, data = small
+    target = tmp_path / "pwned"
+    zin = zipfile.ZipFile(io.BytesIO(data))
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w") as zout:
+        for info in zin.infolist():
+            body = zin.read(info.filename)
+            if info.filename == "a0.npy":
+                npy = io.BytesIO()
+                np.lib.format.write_array(npy, np.array([_Plant(str(target))], dtype=object), allow_pickle=True)
+                body = npy.getvalue()
+            zout.writestr(info.filename, body)
+    with pytest.raises(ValueError, match="dtype"):
+        loads(out.getvalue())
+    assert not target.exists()
+
+
+def test_every_truncation_is_refused_with_a_value_error_and_the_simulation_is_untouched(small):
+    sim, spider, data = small
+    before = dumps(sim.snapshot())
+    for cut in sorted({*range(0, 64), *np.linspace(64, len(data) - 1, 120).astype(int).tolist()}):
+        with pytest.raises(ValueError):
+            sim.restore(data[:cut])
+    assert dumps(sim.snapshot()) == before
+    sim.step(1)
+    assert sim.creatures() == [spider]
+
+
+def test_flipped_bytes_raise_nothing_but_value_error_and_never_load_altered_values(small):
+    _, _, data = small
+    original = loads(data)
+    rng = np.random.default_rng(15)
+    refused = 0
+    for _ in range(300):
+        bad = bytearray(data)
+        for i in rng.integers(0, len(bad), size=int(rng.integers(1, 4))):
+            bad[i] ^= int(rng.integers(1, 256))
+        try:
+            got = loads(bytes(bad))
+        except ValueError:
+            refused += 1
+        else:
+            # Only header fields zip does not read (times, attributes, local copies of sizes) were hit.
+            same(got, original)
+    assert refused > 200
+
+
+def test_a_newer_version_is_refused_naming_both_versions(small):
+    sim, _, _ = small
+    snap = sim.snapshot()
+    newer = archive.pack(dict(snap, version=VERSION + 1), FORMAT, VERSION + 1)
+    with pytest.raises(ValueError, match=f"version {VERSION + 1}.*up to version {VERSION}"):
+        loads(newer)
+    with pytest.raises(ValueError, match="version"):
+        sim.restore(dict(snap, version=VERSION + 1))
+
+
+@pytest.mark.parametrize("kind", ["plain npz", "other format", "extra member", "bad manifest", "empty zip"])
+def test_a_foreign_archive_is_refused(small, kind):
+    sim, _, data = small
+    buf = io.BytesIO()
+    if kind == "plain npz":
+        np.savez(buf, positions=np.zeros((3, 3)))
+    elif kind == "other format":
+        buf.write(archive.pack(sim.snapshot(), "somebody else's save", 1))
+    elif kind == "empty zip":
+        zipfile.ZipFile(buf, "w").close()
+    else:
+        zin = zipfile.ZipFile(io.BytesIO(data))
+        with zipfile.ZipFile(buf, "w") as zout:
+            for info in zin.infolist():
+                body = zin.read(info.filename)
+                if kind == "bad manifest" and info.filename == "manifest.json":
+                    body = b'{"format": "ecs-loco snapshot", "version": 2, "arrays": {}, "data": []}'
+                zout.writestr(info.filename, body)
+            if kind == "extra member":
+                zout.writestr("../../evil.py", b"import os")
+    before = dumps(sim.snapshot())
+    with pytest.raises(ValueError, match="not an ecs-loco snapshot"):
+        sim.restore(buf.getvalue())
+    assert dumps(sim.snapshot()) == before
+
+
+def _tampered(snap: dict, change) -> dict:
+    snap = loads(dumps(snap))  # a deep copy
+    change(snap)
+    return snap
+
+
+TAMPERINGS = {
+    "column dtype": (lambda s: s["components"]["Transform"]["columns"].update(
+        position=s["components"]["Transform"]["columns"]["position"].astype(np.float32)), "float64"),
+    "column shape": (lambda s: s["components"]["Limb"]["columns"].update(
+        tip=s["components"]["Limb"]["columns"]["tip"][:, :2]), "shape"),
+    "missing column": (lambda s: s["components"]["Body"]["columns"].pop("step_size"), "step_size"),
+    "nan in a column": (lambda s: s["components"]["TipConstraint"]["columns"]["position"].__setitem__((0, 1), np.nan),
+                        "finite"),
+    "inf in a column": (lambda s: s["components"]["Motion"]["columns"]["velocity"].__setitem__((0, 0), np.inf),
+                        "finite"),
+    "nan in the centre of mass": (lambda s: s["com"]["values"].__setitem__((0, 0), np.nan), "finite"),
+    "bad dt": (lambda s: s.update(dt=-1.0), "dt"),
+    "unknown table": (lambda s: s["components"].update(Colliders={}), "Colliders"),
+    "dangling limb link": (lambda s: s["components"]["Limb"]["opposite"].__setitem__(0, 999), "999"),
+    "opposites on one side": (lambda s: s["components"]["Limb"]["side"].__setitem__(
+        1, s["components"]["Limb"]["side"][0]), "side"),
+    "limb opposite a body": (lambda s: s["components"]["Limb"]["opposite"].__setitem__(
+        0, s["creatures"][0]["bodies"][0]), "lacks"),
+    "zero-length bone": (lambda s: s["components"]["Limb"]["rest_joints"].__setitem__(0, np.zeros((3, 3))), "bone"),
+    "unknown tuning section": (lambda s: s["tuning"].update(nonsense={}), "nonsense"),
+    "tuning out of range": (lambda s: s["tuning"]["traversability"].update(trim=5.0), "trim"),
+    "rng of another kind": (lambda s: s["rng"].update(bit_generator="MT19937"), "rng"),
+    "creature without its limbs": (lambda s: s["creatures"][0].update(limbs=[]), "limbs"),
+    "metrics of a stranger": (lambda s: s["metrics"].update(creatures=[12345]), "creature"),
+    "spec that does not validate": (lambda s: s["specs"][0].update(sections=0), "sections"),
+    "terrain with nan": (lambda s: s["terrain"]["heights"].__setitem__((0, 0), np.nan), "finite"),
+    "a tuple for a list": (lambda s: s.update(gone=(1, 2)), "gone"),
+}
+
+
+@pytest.mark.parametrize("label", list(TAMPERINGS))
+def test_a_save_with_wrong_values_is_refused_by_name_and_changes_nothing(small, label):
+    sim, spider, _ = small
+    change, words = TAMPERINGS[label]
+    bad = _tampered(sim.snapshot(), change)
+    before = dumps(sim.snapshot())
+    entities = sim.entities(spider)
+    with pytest.raises(ValueError, match=words):
+        sim.restore(bad)
+    with pytest.raises(ValueError, match=words):
+        Simulation.from_snapshot(bad)
+    assert dumps(sim.snapshot()) == before and sim.entities(spider) == entities
+
+
+def test_an_unmeasured_autopilot_best_may_be_infinite():
+    sim = Simulation(Terrain.flat(20.0))
+    cid = sim.spawn("spider")
+    sim.autopilot(cid, [(0.0, 5.0)])
+    snap = sim.snapshot()
+    assert np.isinf(snap["components"]["Autopilot"]["columns"]["best"]).all()
+    Simulation.from_snapshot(dumps(snap)).step(2)
+
+
+# ---------------------------------------------------------------- tuning
+
+
+def test_a_simulation_runs_with_the_tuning_it_is_given_and_saves_it():
+    tuned = Tuning().replace(traversability={"trim": 0.9})
+    sim = Simulation(Terrain.flat(20.0), tuning=tuned)
+    assert sim.tuning is tuned and sim.world.tuning is tuned
+    back = Simulation.from_snapshot(dumps(sim.snapshot()))
+    assert back.tuning == tuned
+
+
+def test_set_tuning_takes_a_record_or_a_dict_and_refuses_bad_values_changing_nothing():
+    sim = Simulation(Terrain.flat(20.0))
+    sim.set_tuning(traversability={"foot_clearance": 0.02})
+    assert sim.tuning.traversability.foot_clearance == 0.02
+    record = sim.tuning.traversability.replace(trim=0.5)
+    assert sim.set_tuning(traversability=record) is None
+    assert sim.tuning.traversability == record
+    before = sim.tuning
+    for bad, error in (({"trim": 2.0}, ValueError), ({"trim": "x"}, TypeError), ({"nope": 1.0}, TypeError), (3, TypeError)):
+        with pytest.raises(error):
+            sim.set_tuning(traversability=bad)
+    with pytest.raises(TypeError, match="nonsense"):
+        sim.set_tuning(nonsense={})
+    assert sim.tuning is before
+
+
+def test_a_tuning_changed_mid_walk_changes_the_walk_and_restores_with_the_snapshot():
+    def walk(trim):
+        terrain = Terrain.flat(20.0)
+        for x, z in ((0.6, 0.0), (-0.7, 1.5), (0.5, 3.0), (-0.4, 4.5)):
+            terrain.add_sphere((x, 0.0, z), 0.4, untraversable=True)
+        sim = Simulation(terrain, seed=4)
+        sim.drive(sim.spawn("spider", x=0.0, z=-2.5), forward=1.0)
+        sim.step(1)
+        if trim is not None:
+            sim.set_tuning(traversability={"trim": trim})
+        snap = sim.snapshot()
+        sim.step(180)
+        return sim, snap
+
+    default, _ = walk(None)
+    tuned, snap = walk(0.3)
+    again = Simulation.from_snapshot(snap)
+    again.step(180)
+    assert state(again) == state(tuned)
+    assert again.tuning.traversability.trim == 0.3
+    assert state(tuned) != state(default)
+
+
+# ---------------------------------------------------------------- recordings
+
+
+def test_a_recording_goes_to_bytes_and_replays_to_the_same_bits():
+    sim, spider = small_sim()
+    rec = sim.record_inputs()
+    spec = ecs_loco.reference_creature("alien_crab")
+    crab = sim.spawn(spec, x=3.0, z=2.0)
+    sim.autopilot(crab, [(3.0, 5.0)])
+    sim.set_tuning(traversability={"trim": 0.9})
+    sim.set_params(spider, step_size_scale=0.9)
+    sim.step(30)
+    data = replays.dumps(rec)
+    back = replays.loads(data)
+    assert [e[0] for e in back.events] == [e[0] for e in rec.events]
+    same(back.start, rec.start)
+    played = replays.replay(data)
+    assert state(played.sim) == state(sim)
+    assert played.sim.spec(played.ids[crab]).name == "alien_crab"
+
+
+def test_a_recording_with_a_call_it_does_not_know_is_refused(small):
+    sim, _, _ = small
+    rec = sim.record_inputs()
+    sim.step(1)
+    sim.stop_recording()
+    tree = {"start": rec.start, "specs": [], "clips": [],
+            "events": [{"call": "__import__", "args": ["os"], "kwargs": {}, "result": None}]}
+    with pytest.raises(ValueError, match="__import__"):
+        replays.loads(archive.pack(tree, "ecs-loco recording", 1))
