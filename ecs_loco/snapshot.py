@@ -133,7 +133,8 @@ def _table(cls: type, rows: list[tuple[int, Any]], clips: _Clips) -> dict[str, A
             out["leader"] = np.array([c.leader for c in comps], np.int64)
             out["spacing"] = np.array([c.spacing for c in comps], np.float64)
         else:
-            out.update({k: [np.array(getattr(c, k)) for c in comps] for k in ("hinge_min_deg", "hinge_max_deg")})
+            for k in ("hinge_min_deg", "hinge_max_deg"):
+                out[k] = _ragged([np.asarray(getattr(c, k), np.float64) for c in comps], (0,))
             out["cone_deg"] = np.array([c.cone_deg for c in comps], np.float64)
         return out
     out["columns"] = {
@@ -149,13 +150,32 @@ def _table(cls: type, rows: list[tuple[int, Any]], clips: _Clips) -> dict[str, A
         out["name"] = [str(c.name) for c in comps]
         out["side"] = [str(c.side) for c in comps]
         out["solver"] = [str(c.solver) for c in comps]
-        out["rest_joints"] = [np.array(c.rest_joints) for c in comps]
+        out["rest_joints"] = _ragged([np.asarray(c.rest_joints, np.float64) for c in comps], (0, 3))
     elif cls is Autopilot:
-        out["waypoints"] = [np.array(c.waypoints) for c in comps]
+        out["waypoints"] = _ragged([np.asarray(c.waypoints, np.float64) for c in comps], (0, 2))
     elif cls is KeyframeAnimation:
         out["clip"] = [clips(c.clip) for c in comps]
-        out["pose"] = [np.array(c.pose) for c in comps]
+        out["pose"] = _ragged([np.asarray(c.pose, np.float64) for c in comps], (0, 0, 3))
     return out
+
+
+def _ragged(parts: list[np.ndarray], empty: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Arrays of one rank but varying shapes as one flat ``values`` array and each one's ``shapes``."""
+    shapes = np.array([p.shape for p in parts], np.int64).reshape(len(parts), len(empty))
+    values = np.concatenate([p.reshape(-1) for p in parts]) if parts else np.zeros(0)
+    return {"shapes": shapes, "values": np.asarray(values, np.float64)}
+
+
+def _unragged(r: Reader, key: str, n: int, fixed: tuple[int | None, ...]) -> list[np.ndarray]:
+    """The arrays :func:`_ragged` flattened, each checked against ``fixed`` (None: any size) and finite."""
+    g = r.sub(key, ("shapes", "values"))
+    shapes = g.array("shapes", "iu", (n, len(fixed))).astype(np.int64)
+    if np.any(shapes < 0) or any(f is not None and np.any(shapes[:, k] != f) for k, f in enumerate(fixed)):
+        raise ValueError(f"{g.at('shapes')} must be non-negative with the fixed sizes {fixed}")
+    sizes = np.prod(shapes, axis=1)
+    values = g.array("values", "f", (int(sizes.sum()),))
+    ends = np.cumsum(sizes)
+    return [values[e - k: e].reshape(tuple(sh)) for e, k, sh in zip(ends.tolist(), sizes.tolist(), shapes.tolist())]
 
 
 def capture(sim: Any) -> dict[str, Any]:
@@ -299,7 +319,8 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     if isinstance(snapshot, (bytes, bytearray, memoryview)):
         snapshot = _unpacked(snapshot)
     _check_label(snapshot)
-    r = Reader(snapshot, "snapshot", _TOP)
+    # A snapshot with its terrain left out (or None) keeps the ground of the simulation it is restored into.
+    r = Reader(snapshot, "snapshot", _TOP if "terrain" in snapshot else tuple(k for k in _TOP if k != "terrain"))
     r.number("dt", 0.0, None, lo_open=True)
     r.integer("seed")
     r.integer("tick", 0)
@@ -394,7 +415,7 @@ def _read_unpacked(cls: type, t: Reader, n: int) -> dict[str, Any]:
         if np.any(spacing <= 0):
             raise ValueError(f"{t.at('spacing')} must be > 0")
         return {"leader": t.array("leader", "iu", (n,)).astype(np.int64), "spacing": spacing}
-    lo, hi = t.items("hinge_min_deg", n), t.items("hinge_max_deg", n)
+    lo, hi = _unragged(t, "hinge_min_deg", n, (None,)), _unragged(t, "hinge_max_deg", n, (None,))
     cone = t.array("cone_deg", "f", (n,))
     limits = [limits_from_data({"hinge_min_deg": lo[i], "hinge_max_deg": hi[i], "cone_deg": float(cone[i])},
                                f"{t.where}[{i}]") for i in range(n)]
@@ -405,7 +426,7 @@ def _read_extras(cls: type, t: Reader, n: int, n_clips: int) -> dict[str, Any]:
     if cls is Body:
         return {"starting_pattern": t.array("starting_pattern", "b", (n,))}
     if cls is Autopilot:
-        out = [array(a, f"{t.at('waypoints')}[{i}]", "f", (None, 2)) for i, a in enumerate(t.items("waypoints", n))]
+        out = _unragged(t, "waypoints", n, (None, 2))
         for i, a in enumerate(out):
             if len(a) < 1:
                 raise ValueError(f"{t.at('waypoints')}[{i}] must hold at least one waypoint")
@@ -413,7 +434,7 @@ def _read_extras(cls: type, t: Reader, n: int, n_clips: int) -> dict[str, Any]:
         return {"waypoints": out}
     if cls is KeyframeAnimation:
         clip = [whole(c, f"{t.at('clip')}[{i}]", 0, n_clips - 1) for i, c in enumerate(t.items("clip", n))]
-        pose = [array(a, f"{t.at('pose')}[{i}]", "f", (None, None, 3)) for i, a in enumerate(t.items("pose", n))]
+        pose = _unragged(t, "pose", n, (None, None, 3))
         return {"clip": clip, "pose": pose}
     if cls is not Limb:
         return {}
@@ -430,9 +451,8 @@ def _read_extras(cls: type, t: Reader, n: int, n_clips: int) -> dict[str, Any]:
         if not isinstance(nb, list):
             raise ValueError(f"{t.at('neighbours')}[{i}] must be a list of entity ids, got {type(nb).__name__}")
         out["neighbours"].append(tuple(whole(x, f"{t.at('neighbours')}[{i}]", 1) for x in nb))
-    for i, rj in enumerate(t.items("rest_joints", n)):
+    for i, j in enumerate(_unragged(t, "rest_joints", n, (None, 3))):
         where = f"{t.at('rest_joints')}[{i}]"
-        j = array(rj, where, "f", (None, 3))
         if len(j) < 3 or np.any(np.linalg.norm(np.diff(j, axis=0), axis=1) <= 1e-3):
             raise ValueError(f"{where} must be a chain of at least 3 joints with bones longer than 1 mm")
         j.setflags(write=False)
@@ -541,7 +561,7 @@ def _read_metrics(m: Reader, creature_ids: list[int], limb_count: int) -> dict[s
 
 
 def _build(saved: Saved, remap: dict[int, int]) -> dict[int, list[Any]]:
-    """Fresh components of every saved entity (by old id), links renumbered through ``remap``."""
+    """The components of every saved entity (by old id), links renumbered through ``remap``."""
     rows: dict[str, dict[int, int]] = {k: {int(e): i for i, e in enumerate(t["entities"])}
                                        for k, t in saved.tables.items()}
     out: dict[int, list[Any]] = {}
@@ -584,24 +604,28 @@ def _set_extras(obj: Packed, cls: type, t: dict[str, Any], i: int, saved: Saved,
         obj.pose = np.array(t["pose"][i])
 
 
-def _create(saved: Saved) -> dict[int, int]:
-    """The saved entities made again in the current esper world; returns old id -> new id."""
-    remap = {old: esper.create_entity() for old, _ in saved.order}
-    built = _build(saved, remap)
+def _create(saved: Saved, remap: dict[int, int], built: dict[int, list[Any]]) -> None:
+    """Add the saved entities to the current, empty esper world, which numbers them as ``remap`` says."""
     for old, _ in saved.order:
+        e = esper.create_entity()
+        if e != remap[old]:
+            raise RuntimeError(f"esper numbered a new entity {e}, not {remap[old]}: the world was not empty")
         for c in built[old]:
-            esper.add_component(remap[old], c)
-    return remap
+            esper.add_component(e, c)
 
 
-def _trial(sim: Any, saved: Saved) -> None:
-    """Assemble the saved entities in a scratch world: the world's own checks refuse a bad save there."""
+def _trial(sim: Any, saved: Saved, remap: dict[int, int], built: dict[int, list[Any]]) -> None:
+    """Assemble the saved entities in a scratch world: the world's own checks refuse a bad save there.
+
+    The components are packed there and move on to the simulation's world
+    unchanged (a sync only reads them and copies their rows).
+    """
     name = f"{sim._name}.restore-check"
     previous = esper.current_world
     esper.switch_world(name)
     try:
         scratch = LocomotionWorld(saved.terrain or sim.world.terrain, dt=saved.data["dt"], seed=0)
-        _create(saved)
+        _create(saved, remap, built)
         scratch.sync()
     except (TypeError, KeyError) as exc:
         raise ValueError(f"snapshot entities do not assemble: {exc}") from None
@@ -617,12 +641,16 @@ def restore(sim: Any, snapshot: dict[str, Any] | bytes | Saved) -> None:
     valid snapshot (see the module docstring).
     """
     saved = read(snapshot)
-    _trial(sim, saved)
+    # A fresh or cleared esper world numbers entities from 1: in their old order they get 1, 2, ...,
+    # so rows pack in the same order as before.
+    remap = {old: k + 1 for k, (old, _) in enumerate(saved.order)}
+    built = _build(saved, remap)
+    _trial(sim, saved, remap, built)
     d = saved.data
     w = sim.world
     with sim._active():
         esper.clear_database()
-        remap = _create(saved)
+        _create(saved, remap, built)
         if saved.terrain is not None:
             w.terrain = saved.terrain
         w.dt = float(d["dt"])

@@ -269,7 +269,10 @@ TAMPERINGS = {
         1, s["components"]["Limb"]["side"][0]), "side"),
     "limb opposite a body": (lambda s: s["components"]["Limb"]["opposite"].__setitem__(
         0, s["creatures"][0]["bodies"][0]), "lacks"),
-    "zero-length bone": (lambda s: s["components"]["Limb"]["rest_joints"].__setitem__(0, np.zeros((3, 3))), "bone"),
+    "zero-length bone": (lambda s: s["components"]["Limb"]["rest_joints"]["values"].__setitem__(slice(0, 9), 0.0),
+                         "bone"),
+    "ragged sizes that do not add up": (lambda s: s["components"]["Limb"]["rest_joints"]["shapes"].__setitem__(
+        (0, 0), 99), "shape"),
     "unknown tuning section": (lambda s: s["tuning"].update(nonsense={}), "nonsense"),
     "tuning out of range": (lambda s: s["tuning"]["traversability"].update(trim=5.0), "trim"),
     "rng of another kind": (lambda s: s["rng"].update(bit_generator="MT19937"), "rng"),

@@ -123,21 +123,14 @@ class Table:
         self.__dict__.update({k: v for k, v in self.columns.items() if k not in Table._OWN})
 
     def __getattr__(self, name: str) -> np.ndarray:
-        # Only column names resolve here; anything else (copy and pickle probe
-        # dunders before ``columns`` exists) is a plain missing attribute.
+        # Only column names resolve here; anything else (dunders that copy and
+        # introspection probe for, before ``columns`` exists) is a plain missing attribute.
         if name.startswith("__") or name in Table._OWN:
             raise AttributeError(name)
         try:
             return self.columns[name]
         except KeyError:
             raise AttributeError(name) from None
-
-    def __getstate__(self):
-        return {"fields": self.fields, "n": self.n, "columns": self.columns}
-
-    def __setstate__(self, state) -> None:
-        self.fields, self.n, self.columns = state["fields"], state["n"], state["columns"]
-        self._expose()
 
 
 class Packed:
@@ -229,7 +222,7 @@ def pack(cls: type[Packed], instances: Sequence[Packed]) -> Table:
 
 
 class finite_in_range:
-    """A picklable ``Field.check`` accepting a finite real number in [lo, hi] (or (lo, hi])."""
+    """A ``Field.check`` accepting a finite real number in [lo, hi] (or (lo, hi])."""
 
     __slots__ = ("lo", "hi", "lo_open")
 
@@ -245,9 +238,3 @@ class finite_in_range:
             left = "(" if self.lo_open else "["
             raise ValueError(f"{label} must be finite and in {left}{self.lo}, {self.hi}], got {value!r}")
         return v
-
-    def __getstate__(self):
-        return (self.lo, self.hi, self.lo_open)
-
-    def __setstate__(self, state) -> None:
-        self.lo, self.hi, self.lo_open = state
