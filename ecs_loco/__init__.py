@@ -16,13 +16,19 @@ set-up, the headless :class:`Simulation`, its :class:`Tuning`, save games,
 metrics, clip baking, benchmarks) and :mod:`demo_game` (the pyglet demo).
 """
 
-# Eager, in layer order: each import below pulls in only layers beneath it
+# Eager: each import below pulls in only the layers beneath the facade
 # (ecs_loco.core, ecs_loco.components, ecs_loco.systems), none of which imports
 # this facade, so importing any submodule first (``import ecs_loco.core.ik``)
 # runs this file to completion without a cycle.
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.terrain import Terrain
-from ecs_loco.creatures import REFERENCE_CREATURES, BodyPart, CreatureSpec, LimbSpec, reference_creature
+from ecs_loco.creatures import (
+    REFERENCE_CREATURES,
+    BodyPart,
+    CreatureSpec,
+    LimbSpec,
+    reference_creature,
+)
 from ecs_loco.gltf import export_gltf, load_gltf
 from ecs_loco.metrics import METRIC_KEYS, MetricsRecorder
 from ecs_loco.setup import spawn_creature

@@ -17,7 +17,16 @@ from typing import Any
 import numpy as np
 
 from ecs_loco.archive import pack, unpack
-from ecs_loco.codecs import Reader, array, clip_data, clip_from_data, plain, spec_data, spec_from_data, text
+from ecs_loco.codecs import (
+    Reader,
+    array,
+    clip_data,
+    clip_from_data,
+    plain,
+    spec_data,
+    spec_from_data,
+    text,
+)
 from ecs_loco.core.clip import Clip
 from ecs_loco.creatures import CreatureSpec
 from ecs_loco.snapshot import read as read_snapshot

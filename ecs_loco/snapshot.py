@@ -39,10 +39,8 @@ import numpy as np
 from ecs_loco.archive import pack, unpack
 from ecs_loco.codecs import (
     Reader,
-    array,
     clip_data,
     clip_from_data,
-    limits_data,
     limits_from_data,
     plain,
     spec_data,
@@ -74,7 +72,12 @@ from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import CreatureSpec
 from ecs_loco.metrics import ACCUMULATORS, TILT_BINS, MetricsRecorder
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature
-from ecs_loco.systems.resources import ANIMATED_COMPONENTS, BODY_COMPONENTS, LIMB_COMPONENTS, LocomotionWorld
+from ecs_loco.systems.resources import (
+    ANIMATED_COMPONENTS,
+    BODY_COMPONENTS,
+    LIMB_COMPONENTS,
+    LocomotionWorld,
+)
 from ecs_loco.systems.tuning import Tuning
 
 __all__ = ["FORMAT", "KNOWN", "VERSION", "Saved", "capture", "dumps", "loads", "read", "restore"]

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import ecs_loco
-from ecs_loco import Simulation, Terrain, Tuning
-from ecs_loco import archive, replay as replays
+from ecs_loco import Simulation, Terrain, Tuning, archive
+from ecs_loco import replay as replays
 from ecs_loco.core.columns import Packed
 from ecs_loco.snapshot import EXTRAS, FORMAT, KNOWN, VERSION, dumps, loads
 
@@ -182,7 +182,7 @@ def test_a_pickle_inside_an_npy_member_is_refused_and_never_loaded(tmp_path, sma
 def test_every_truncation_is_refused_with_a_value_error_and_the_simulation_is_untouched(small):
     sim, spider, data = small
     before = dumps(sim.snapshot())
-    for cut in sorted({*range(0, 64), *np.linspace(64, len(data) - 1, 120).astype(int).tolist()}):
+    for cut in sorted({*range(64), *np.linspace(64, len(data) - 1, 120).astype(int).tolist()}):
         with pytest.raises(ValueError):
             sim.restore(data[:cut])
     assert dumps(sim.snapshot()) == before

@@ -305,3 +305,47 @@ def test_renderer_lookups_map_creature_ids_to_packed_rows_and_entities_back_to_i
     with pytest.raises(TypeError):
         sim.creature_of("limb")
     sim.step()  # the world still runs after refused calls
+
+
+# ---------------------------------------------------------------- the facade's imports
+
+FACADE = ("__init__", "archive", "assembly", "bake", "codecs", "course", "creatures", "metrics", "recording",
+          "replay", "scenarios", "setup", "simulation", "snapshot")
+
+
+def test_every_name_of_the_package_is_a_real_attribute_as_soon_as_it_is_imported():
+    import ecs_loco
+
+    assert not hasattr(ecs_loco, "__getattr__")
+    missing = [n for n in ecs_loco.__all__ if n not in vars(ecs_loco)]
+    assert not missing
+    assert isinstance(ecs_loco.Tuning(), ecs_loco.Tuning)
+
+
+def test_the_facade_imports_ecs_loco_only_at_the_top_of_its_modules():
+    import ast
+    import pathlib
+
+    import ecs_loco
+
+    root = pathlib.Path(ecs_loco.__file__).parent
+    found = []
+    for f in [root / f"{name}.py" for name in FACADE] + sorted((root / "gltf").glob("*.py")):
+        tree = ast.parse(f.read_text())
+        top = set(map(id, tree.body))
+        for node in ast.walk(tree):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            if id(node) not in top and any(n == "ecs_loco" or n.startswith("ecs_loco.") for n in names):
+                found.append(f"{f.name}:{node.lineno}")
+    assert not found
+
+
+@pytest.mark.parametrize("module", ["ecs_loco.core.ik", "ecs_loco.snapshot", "ecs_loco.replay", "ecs_loco.bake"])
+def test_a_module_of_the_package_can_be_imported_first_in_a_fresh_interpreter(module):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
