@@ -627,7 +627,8 @@ def _trial(sim: Any, saved: Saved, remap: dict[int, int], built: dict[int, list[
     previous = esper.current_world
     esper.switch_world(name)
     try:
-        scratch = LocomotionWorld(saved.terrain or sim.world.terrain, dt=saved.data["dt"], seed=0)
+        ground = saved.terrain if saved.terrain is not None else sim.world.terrain
+        scratch = LocomotionWorld(ground, dt=saved.data["dt"], seed=0)
         _create(saved, remap, built)
         scratch.sync()
     except (TypeError, KeyError) as exc:

@@ -387,3 +387,35 @@ def test_a_recording_with_a_call_it_does_not_know_is_refused(small):
             "events": [{"call": "__import__", "args": ["os"], "kwargs": {}, "result": None}]}
     with pytest.raises(ValueError, match="__import__"):
         replays.loads(archive.pack(tree, "ecs-loco recording", 1))
+
+
+def _leaves(v, path=()):
+    if isinstance(v, dict):
+        for k, x in v.items():
+            yield from _leaves(x, (*path, k))
+    elif isinstance(v, list):
+        for i, x in enumerate(v[:2]):
+            yield from _leaves(x, (*path, i))
+    if path:
+        yield path
+
+
+def test_any_value_of_a_snapshot_replaced_by_junk_is_refused_by_value_error_or_restores_into_a_world_that_ticks(small):
+    sim, _, data = small
+    paths = list(_leaves(loads(data)))
+    junk = [None, "x", -1, 10**40, 1.5, True, [], {}, np.zeros(0), np.zeros((2, 2)), np.full(3, np.nan), [1, 2]]
+    rng = np.random.default_rng(3)
+    other = Simulation(Terrain.flat(12.0))
+    for _ in range(100):
+        snap = loads(data)
+        path = paths[int(rng.integers(len(paths)))]
+        target = snap
+        for k in path[:-1]:
+            target = target[k]
+        target[path[-1]] = junk[int(rng.integers(len(junk)))]
+        try:
+            other.restore(snap)
+        except ValueError:
+            continue
+        other.step(1)
+        assert np.all(np.isfinite(other.world.joints)), path
