@@ -136,12 +136,16 @@ def test_an_object_missing_a_member_is_refused_with_a_message_naming_the_member(
 
 
 def _scanned_sources() -> list[Path]:
-    """The systems, the components and the facade: every module that uses a ground without owning one."""
+    """The systems, the components and the facade: every module that uses a ground without owning one.
+
+    The save codec (``codecs.py``) owns Terrain's saved form, so it reads a Terrain's data.
+    """
     own = {"terrain.py", "heightfield.py", "heightfield_shapes.py", "obstacles.py", "obstacle_grid.py",
            "ground.py", "ground_args.py"}
     files = [*(ROOT / "systems").rglob("*.py"), *(ROOT / "components").rglob("*.py")]
     files += [p for p in (ROOT / "ecs_loco").rglob("*.py")
-              if not (p.parent.name == "core" and p.name in own) and p.relative_to(ROOT).as_posix() != "ecs_loco/core/jit/terrain.py"]
+              if not (p.parent.name == "core" and p.name in own)
+              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/jit/terrain.py", "ecs_loco/codecs.py")]
     return sorted(files)
 
 

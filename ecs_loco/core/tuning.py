@@ -21,6 +21,10 @@ import numpy as np
 
 __all__ = ["TuningRecord", "knob"]
 
+#: Integer fields stay within this magnitude whatever their range says, so they index and
+#: count with numpy's 64-bit integers without overflow.
+_INT_LIMIT = 2**31 - 1
+
 
 def knob(default: Any, lo: float | None = None, hi: float | None = None, *, doc: str, lo_open: bool = False) -> Any:
     """A tuning field: ``default``, its closed range ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``), ``doc``.
@@ -48,6 +52,8 @@ def _check(label: str, value: Any, default: Any, meta: dict) -> Any:
         if isinstance(value, (float, np.floating)) and not float(value).is_integer():
             raise TypeError(f"{label} must be an int, got {value!r}")
         v: Any = int(value)
+        if not -_INT_LIMIT <= v <= _INT_LIMIT:
+            raise ValueError(f"{label} must be an int within ±{_INT_LIMIT}, got {value!r}")
     else:
         v = float(value)
         if not np.isfinite(v):
