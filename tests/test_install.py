@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -150,3 +151,13 @@ def test_the_built_wheel_holds_only_ecs_loco_and_demo_game(tmp_path):
     for required in ("ecs_loco/components/__init__.py", "ecs_loco/systems/__init__.py", "ecs_loco/bench/naive.py",
                      "ecs_loco/py.typed", "demo_game/__main__.py"):
         assert required in names, required
+
+
+def test_every_module_of_the_package_sits_in_a_layer_of_the_import_contract():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    layers = next(c for c in config["contracts"] if c["type"] == "layers")["layers"]
+    named = {name.strip() for layer in layers for name in layer.replace("|", ":").split(":")}
+    modules = {f"ecs_loco.{p.stem}" for p in (ROOT / "ecs_loco").glob("*.py") if p.stem != "__init__"}
+    modules |= {f"ecs_loco.{p.parent.name}" for p in (ROOT / "ecs_loco").glob("*/__init__.py")}
+    modules |= {"ecs_loco.components", "ecs_loco.systems"}
+    assert sorted(modules - named) == []
