@@ -15,7 +15,7 @@ def _intent(label: str, value: Any) -> float:
 
 
 class Body(Packed):
-    """A creature's locomotion parameters (thesis defaults, REFERENCE.md §1).
+    """A creature's locomotion parameters (defaults of the thesis's Unity tool).
 
     Fields (all scalars; lengths in metres, speeds per second):
 
@@ -38,7 +38,7 @@ class Body(Packed):
       Off by default, as the thesis rules (§3.6.2); on hills, turning it on
       halves the median tilt error (measured: spider 2.4° to 0.9°).
 
-    Beyond the thesis (issue 7), each on by default and switchable at run time
+    Beyond the thesis, each on by default and switchable at run time
     (``Simulation.set_params``), so the thesis's behaviour stays one switch away:
 
     - ``stable_lift`` (bool, True): a limb lifts only while the feet left planted

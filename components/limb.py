@@ -12,8 +12,8 @@ SIDES = ("left", "right")
 #: IK solvers a limb may ask for (see :class:`Limb`).
 SOLVERS = ("auto", "two_bone", "fabrik")
 #: ``solver="auto"`` limbs with at least this many joints are solved by FABRIK. Four-joint
-#: chains (the reference spider) stay two-bone: exact, and FABRIK would cost more than the
-#: issue-6 tick budget allows for a crowd of them (see systems/ik.py).
+#: chains (the reference spider) stay two-bone: exact, and cheaper than FABRIK for a crowd of
+#: them (see systems/ik.py).
 AUTO_FABRIK_JOINTS = 5
 
 

@@ -291,7 +291,7 @@ class ModelShowcase:
         self.gap = float(gap) if gap is not None else 1.5 * width + 0.3
         self.lap = float(lap)
         self.proc = self.anim = None
-        #: Issue-7 Body switches (``demo_game.features``) given to the procedural copy at every restart.
+        #: The beyond-the-thesis Body switches (``demo_game.features``) given to the procedural copy at every restart.
         self.features: dict[str, bool] = {}
         self.restart()
 

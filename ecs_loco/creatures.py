@@ -44,7 +44,7 @@ BODY_PARAMS = (
     "crawl",
 )
 
-#: The Body switches of the behaviours that go beyond the thesis (issue 7), all on by default.
+#: The Body switches of the behaviours that go beyond the thesis, all on by default.
 #: Setting every one to False gives the thesis's rules (with its defects corrected).
 FEATURE_SWITCHES = ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits", "crawl")
 

@@ -1,4 +1,4 @@
-"""Realism you can measure (DESIGN.md §7), per creature, since it spawned.
+"""Realism you can measure, per creature, since it spawned.
 
 :class:`MetricsRecorder` looks at the world after every tick, batched over
 every limb and body, and accumulates per creature:

@@ -1,7 +1,7 @@
 """The one place the order of a tick is written down.
 
 esper runs processors by descending priority. The seven locomotion systems
-take priorities 7000 down to 1000 in this order (DESIGN.md §4); two library
+take priorities 7000 down to 1000 in this order; two library
 systems follow them at fixed priorities:
 
 ==========  ================  ==================================================

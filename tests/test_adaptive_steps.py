@@ -25,7 +25,7 @@ SWING_CLEARANCE = AdaptiveStepTuning().swing_clearance
 SWING_TAPER = AdaptiveStepTuning().swing_taper
 
 #: Straight walk up the course's steps section for 5 s with adaptive steps off: sums of every
-#: tip position and of the body positions, recorded on main before issue 7 (bit for bit).
+#: tip position and of the body positions, recorded without adaptive steps in the code at all (bit for bit).
 BEFORE_ISSUE_7 = {
     "spider": (9.476147319257585, 1.7336088318503589),
     "centipede": (-15.225427942497504, -3.012766134312083),

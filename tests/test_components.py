@@ -58,7 +58,7 @@ BODY_DEFAULTS = {
     "ride_height": 0.5,
     "stretch_limit": 0.98,
     "realign_mid_step": False,
-    # Beyond the thesis (issue 7): on by default, each one switch away from the thesis's rule.
+    # Beyond the thesis: on by default, each one switch away from the thesis's rule.
     "stable_lift": True,
     "stability_margin": 0.05,
     "speed_gait": True,

@@ -1,4 +1,4 @@
-"""The quadruped crawl (issue 7): one leg at a time in a fixed order, swayed over, slowed, still walking."""
+"""The quadruped crawl: one leg at a time in a fixed order, swayed over, slowed, still walking."""
 
 from __future__ import annotations
 

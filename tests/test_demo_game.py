@@ -285,7 +285,7 @@ def test_bench_for_one_second_writes_its_files(tmp_path):
     assert "walking procedural" in r.stderr  # progress
 
 
-# ---------------------------------------------------------------------- issue 7 in the demo
+# ---------------------------------------------------------------------- the beyond-the-thesis switches in the demo
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])

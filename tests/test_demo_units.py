@@ -140,7 +140,7 @@ def test_hull_edges_of_a_square_with_a_centre_foot():
     assert debug.hull_edges(feet, valid).sum() == 3
 
 
-# ---------------------------------------------------------------------- issue 7: switches, dust, margins
+# ---------------------------------------------------------------------- switches, dust, margins
 
 
 def test_every_switch_is_a_boolean_body_field_with_its_own_f_key_and_an_explanation():

@@ -16,13 +16,13 @@ try:
 except ImportError:  # tests/ collected as a package
     from tests.scalar_ik import solve_two_bone_scalar
 
-#: REFERENCE.md section 2 vectors are given to 6 decimals.
+#: The reference vectors below are given to 6 decimals.
 ATOL_SOLVER = 1e-6
 #: Pure floating-point agreement (lengths, landing, twin vs kernel).
 ATOL_EXACT = 1e-9
 
 # ---------------------------------------------------------------------------
-# Unity Animation Rigging reference vectors (REFERENCE.md section 2)
+# Reference vectors of Unity Animation Rigging's two-bone solver
 # ---------------------------------------------------------------------------
 
 ROOT = (0.0, 1.0, 0.0)

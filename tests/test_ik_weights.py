@@ -1,4 +1,4 @@
-"""Property tests for the two-bone solver's hint and position weights (REFERENCE.md section 2).
+"""Property tests for the two-bone solver's hint and position weights (as Unity Animation Rigging defines them).
 
 The reference vectors themselves (hint weight 1 and 0.5, position weight 0.5,
 unreachable and straight chains, with and without hint) are in tests/test_ik.py.

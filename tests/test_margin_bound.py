@@ -1,5 +1,5 @@
 """The margin bound Movement moves bodies on (ecs_loco.systems.support.MarginBound) and the lazily measured
-LocomotionWorld.support_margin (issue 6: neither is measured for every body every tick any more)."""
+LocomotionWorld.support_margin (neither is measured for every body every tick)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Whole creatures in the standard scenarios, judged by the realism metrics (DESIGN.md §7)."""
+"""Whole creatures in the standard scenarios, judged by the realism metrics (ecs_loco.metrics)."""
 
 from __future__ import annotations
 

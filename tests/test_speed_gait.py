@@ -1,4 +1,4 @@
-"""Gait follows speed (issue 7): duty factor and step timing change with the body's speed."""
+"""Gait follows speed: duty factor and step timing change with the body's speed."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Stability-gated lift-off, the lift-off queue and LocomotionWorld.support_margin (issue 7)."""
+"""Stability-gated lift-off, the lift-off queue and LocomotionWorld.support_margin ."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_four_legged_creatures_keep_the_margin_positive_on_99_percent_of_hill_ti
     assert m["foot_skate_max_m"] == 0.0
 
 
-#: Measured on main before issue 7 (commit f2d6b2e), same run: hills, 4 s, seed 0.
+#: Measured with the stability gate and the other beyond-the-thesis behaviours absent: hills, 4 s, seed 0.
 BEFORE = {
     "mech_spider": ([0.0, 1.3253246648420134, -3.1570666958610043], -10.688105883557984, 0.7125),
     "spider": ([0.0, 1.1043353295840173, 1.0189375940127317], 13.383160581780851, 1.0),

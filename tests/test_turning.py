@@ -2,11 +2,11 @@
 
 Real Simulation worlds on flat ground, every reference creature. Run as a
 script (``PYTHONPATH=. python tests/test_turning.py``) to print the measured
-figures these tests assert on. Measured in session 12: no crossed legs or
+figures these tests assert on. Measured: no crossed legs or
 order flips turning in place either way for any reference creature, the spider
 at its full 90 deg/s (before: 38 crossed ticks turning left at 21 deg/s), nor
 strafing either way for the spider, mech spider and alien crab (before: the
-spider 2). Measured in session 13: the centipede strafing, no crossed legs
+spider 2). Measured: the centipede strafing, no crossed legs
 either way (before: right 53 crossed ticks of 360, left 10; its sections
 swung round behind the head until the first section's legs reached over the
 head's; now a strafing chain is carried sideways with its head), covering
@@ -35,8 +35,7 @@ RAMP_S = 1.0
 MAX_YAW_RATE_JUMP_DEG_S = 2.0
 #: After turning 180 degrees in place and standing, every foot is this near its rest position in
 #: body frame, as a fraction of the creature's step size (measured: spider 0.04, mech_spider 0.08,
-#: alien_crab 0.15, centipede 0.14; in session 11: 0.56, 0.27, 0.65, 0.18; before issue 7: 1.15,
-#: 1.01, 0.77, 0.65).
+#: alien_crab 0.15, centipede 0.14).
 REST_TOLERANCE_STEPS = 0.25
 #: Turning in place, the spider keeps at least this fraction of its full turn rate (90 deg/s) once the
 #: turn has ramped up (measured: all of it; the legs' cap, ecs_loco.systems.turning.turn_cap, is 90.6 deg/s).
@@ -194,7 +193,7 @@ def test_strafing_either_way_never_crosses_legs(creature, strafe):
 @pytest.mark.parametrize("creature", [c for c in REFERENCE_CREATURES if c != "spider"])
 @pytest.mark.parametrize(("forward", "strafe"), [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)])
 def test_walking_diagonally_never_crosses_legs(creature, forward, strafe):
-    # Measured in session 13: none for the mech spider, crab and centipede (the centipede before:
+    # Measured: none for the mech spider, crab and centipede (the centipede before:
     # 11 crossed ticks and 16 order flips back and right, 50 flips back and left). The spider is
     # left out: walking at all it crosses on 70-133 ticks, from its gait (see the test below).
     r = drive_and_watch(creature, 6.0, forward=forward, strafe=strafe)
@@ -232,7 +231,7 @@ def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_cr
 
 
 def test_the_spider_walking_while_turning_at_its_full_rate_crosses_legs_no_more_often_than_walking_straight():
-    # Measured in session 13: 124 (turning right) and 149 (left) crossed ticks of 360 against 210
+    # Measured: 124 (turning right) and 149 (left) crossed ticks of 360 against 210
     # walking straight ahead. Those of a straight walk are the gait's: the stride (0.8 m) is longer
     # than the spacing of neighbouring feet (0.65-0.74 m), and with the fore-aft stagger faded out
     # they fall to 58. Turning must not add to them.
