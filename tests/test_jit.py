@@ -1,51 +1,145 @@
-"""The optional compiled kernels (numba) against their numpy twins: equal bit for bit.
+"""The optional compiled kernels (numba) against their numpy references: equal bit for bit.
 
-Skipped where numba is not installed; the numpy kernels are tested on their own everywhere else.
+Every twin in the registry (:data:`ecs_loco.core.jit.TWINS`) runs on the inputs
+its generator below makes (seeded random rows and the degenerate corners the
+reference guards) and must return the reference's bytes. A twin registered
+without a generator fails the suite. Skipped where numba is not installed; the
+numpy kernels are tested on their own everywhere else.
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("numba")
 
-from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.core import (  # noqa: E402
-    arc,
-    chain,
-    foothold_score,
-    footing,
-    frames,
-    gait,
-    ik,
-    jit,
-    limits,
-    reach,
-    schedule,
-    support,
-    trigger,
-    turning,
-    vec,
-)
-from ecs_loco.core.jit import ik as jit_ik  # noqa: E402
-from ecs_loco.core.jit import support as jit_support  # noqa: E402
+from ecs_loco.components import TipConstraint, Transform  # noqa: E402
+from ecs_loco.core import frames, ik, jit, support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
+
+Case = tuple[tuple, dict]
+#: Registry name -> a function of a seeded generator giving ``{case name: (args, kwargs)}``.
+INPUTS: dict[str, Callable[[np.random.Generator], dict[str, Case]]] = {}
+
+
+def inputs(name: str):
+    def register(make):
+        INPUTS[name] = make
+        return make
+    return register
+
+
+def _copy(x):
+    """Fresh copies of the arrays in ``x`` (kernels may write into an ``out`` argument)."""
+    if isinstance(x, np.ndarray):
+        return x.copy()
+    if isinstance(x, (tuple, list)):
+        return type(x)(_copy(y) for y in x)
+    if isinstance(x, dict):
+        return {k: _copy(v) for k, v in x.items()}
+    return x
+
+
+def _bytes(a: np.ndarray) -> bytes:
+    """The array's bytes with every NaN made one NaN (NaN's sign and payload carry no value)."""
+    if a.dtype.kind in "fc":
+        a = np.where(np.isnan(a), np.nan, a)
+    return a.tobytes()
+
+
+def _same(want, got) -> bool:
+    """Equal type, shape, dtype and bytes: -0.0 differs from 0.0 (the fingerprint hashes bytes), NaN equals NaN."""
+    if isinstance(want, (tuple, list)):
+        return isinstance(got, type(want)) and len(want) == len(got) and all(_same(a, b) for a, b in zip(want, got))
+    if isinstance(want, np.ndarray):
+        return (isinstance(got, np.ndarray) and want.shape == got.shape and want.dtype == got.dtype
+                and _bytes(want) == _bytes(got))
+    if isinstance(want, float):
+        return type(got) is float and _bytes(np.array(want)) == _bytes(np.array(got))
+    return type(want) is type(got) and want == got
 
 
 def _both(fn, *args, **kwargs):
     with jit.use(False):
-        want = fn(*args, **kwargs)
+        want = fn(*_copy(args), **_copy(kwargs))
     with jit.use(True):
-        got = fn(*args, **kwargs)
+        got = fn(*_copy(args), **_copy(kwargs))
     return want, got
 
 
-def _same(want, got):
-    if isinstance(want, (tuple, list)):
-        return len(want) == len(got) and all(_same(a, b) for a, b in zip(want, got))
-    return want.shape == got.shape and np.array_equal(want, got)
+# ---------------------------------------------------------------------------
+# Input generators, one per registered twin
+# ---------------------------------------------------------------------------
+
+@inputs("ecs_loco.core.vec.distance")
+def _distance(rng):
+    a, b = rng.normal(size=(2, 5000, 3)) * rng.uniform(1e-8, 1e8, (5000, 1))
+    a[:3] = b[:3]  # zero length
+    a[3] = -0.0
+    b[3] = 0.0
+    return {"rows": ((a, b), {}), "one point against rows": ((a, b[0]), {}), "lists": ((a[:4].tolist(), b[:4]), {})}
+
+
+@inputs("ecs_loco.core.vec.where_rows")
+def _where_rows(rng):
+    a, b = rng.normal(size=(2, 3000, 3))
+    a[:5] = -0.0
+    b[5:10] = np.nan
+    mask = rng.random(3000) < 0.5
+    return {"rows": ((mask, a, b), {}), "float32 rows": ((mask, a.astype(np.float32), b.astype(np.float32)), {})}
+
+
+@inputs("ecs_loco.core.vec.all_equal")
+def _all_equal(rng):
+    a = rng.normal(size=900)
+    late = a.copy()
+    late[-1] += 1e-16 * late[-1] + 1e-300
+    nan = a.copy()
+    nan[400] = np.nan
+    zero, signed = a.copy(), a.copy()
+    zero[7], signed[7] = 0.0, -0.0
+    return {"equal": ((a, a.copy()), {}), "last differs": ((a, late), {}), "NaN": ((nan, nan.copy()), {}),
+            "signed zero": ((zero, signed), {}), "empty": ((a[:0], a[:0].copy()), {}),
+            "integers": ((np.arange(9), np.arange(9)), {})}
+
+
+def _angles(rng, n):
+    yaw, pitch, roll = rng.uniform(-7, 7, (3, n))
+    yaw[:5] = [0.0, -0.0, np.pi, -np.pi, 1e-300]
+    pitch[5:10] = 1e5 * rng.normal(size=5)
+    return yaw, pitch, roll
+
+
+@inputs("ecs_loco.core.frames.rotation_from_trig")
+def _rotation_from_trig(rng):
+    yaw, pitch, roll = _angles(rng, 4000)
+    trig = (np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
+    return {"bodies": (trig, {}), "a grid of bodies": (tuple(t.reshape(40, 100) for t in trig), {})}
+
+
+def _transform_args(rng):
+    R = frames.body_rotation(*_angles(rng, 300))
+    p = rng.normal(size=(300, 3))
+    index = rng.integers(0, 300, 2400)
+    return R, p, index, [rng.normal(size=(2400, 3)) for _ in range(3)]
+
+
+@inputs("ecs_loco.core.frames.transform_rows")
+def _transform_rows(rng):
+    R, p, index, vs = _transform_args(rng)
+    return {"limbs": ((R, p, index, vs[0]), {}), "float32 points": ((R, p, index, vs[0].astype(np.float32)), {})}
+
+
+@inputs("ecs_loco.core.frames.transform_rows_many")
+def _transform_rows_many(rng):
+    R, p, index, vs = _transform_args(rng)
+    return {"three sets": ((R, p, index, vs), {}), "none": ((R, p, index, []), {})}
 
 
 def _chains(rng, n):
@@ -66,86 +160,147 @@ def _chains(rng, n):
     return A, B, C, T, H
 
 
-@pytest.mark.parametrize(
-    "case",
-    ["no hint", "hint", "hint weights per row", "hint and position weights per row", "hint weight zero", "position weight"],
-)
-def test_the_compiled_two_bone_solve_equals_the_numpy_one_bit_for_bit(case):
-    rng = np.random.default_rng(11)
+@inputs("ecs_loco.core.ik_solve.solve_rows")
+def _solve_rows(rng):
     n = 5000
     A, B, C, T, H = _chains(rng, n)
     hw = rng.uniform(0, 1, n)
     hw[::7] = 0.0
     pw = rng.uniform(0, 1, n)
     pw[::3] = 1.0
-    kwargs = {
-        "no hint": {},
-        "hint": {"hint": H},
-        "hint weights per row": {"hint": H, "hint_weight": hw},
-        "hint and position weights per row": {"hint": H, "hint_weight": hw, "position_weight": pw},
-        "hint weight zero": {"hint": H, "hint_weight": 0.0},
-        "position weight": {"position_weight": 0.5},
-    }[case]
-    want, got = _both(ik.solve_two_bone, A, B, C, T, **kwargs)
-    assert _same(want, got)
-    assert np.isfinite(got[0]).all() and np.isfinite(got[1]).all()
+    one, zero, half = np.array(1.0), np.array(0.0), np.array(0.5)
+    grid = tuple(x.reshape(2, n // 2, 3) for x in (A, B, C, T))
+    return {
+        "no hint": (((n,), A, B, C, T, None, one, one), {}),
+        "hint": (((n,), A, B, C, T, H, one, one), {}),
+        "hint weights per row": (((n,), A, B, C, T, H, hw, one), {}),
+        "hint and position weights per row": (((n,), A, B, C, T, H, hw, pw), {}),
+        "hint weight zero": (((n,), A, B, C, T, H, zero, one), {}),
+        "position weight": (((n,), A, B, C, T, None, one, half), {}),
+        "a grid of chains": (((2, n // 2), *grid, None, one, one), {}),
+        "one root for all": (((n,), A[0], B, C, T, None, one, one), {}),
+    }
 
 
-def test_the_compiled_two_bone_solve_keeps_the_numpy_thresholds():
-    for name in ("_SIN2_PARALLEL", "_FLOOR2", "_FLOOR_L12", "_ANTIPARALLEL2", "_HINT_MIN_ARM2", "_HALF_TURN2"):
-        assert getattr(jit_ik, name) == getattr(ik, name), name
-
-
-def test_batches_the_compiled_solve_does_not_take_still_go_through_numpy_and_agree():
-    rng = np.random.default_rng(12)
-    A, B, C, T, H = _chains(rng, 60)
-    # A (2, 30) batch and a broadcast root are numpy's path whatever the switch says.
-    want, got = _both(ik.solve_two_bone, A[:1], B.reshape(2, 30, 3), C.reshape(2, 30, 3), T.reshape(2, 30, 3))
-    assert _same(want, got)
-
-
-def test_the_compiled_body_rotation_equals_the_numpy_one_bit_for_bit():
-    rng = np.random.default_rng(13)
-    yaw, pitch, roll = rng.uniform(-7, 7, (3, 4000))
-    yaw[:5] = [0.0, -0.0, np.pi, -np.pi, 1e-300]
-    pitch[5:10] = 1e5 * rng.normal(size=5)
-    assert _same(*_both(frames.body_rotation, yaw, pitch, roll))
-    trig = (np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
-    assert _same(*_both(frames.rotation_from_trig, *trig))
-    assert _same(frames.rotation_from_trig(*trig), frames.body_rotation(yaw, pitch, roll))
-
-
-def test_the_compiled_row_transforms_equal_the_numpy_ones_bit_for_bit():
-    rng = np.random.default_rng(14)
-    R = frames.body_rotation(*rng.uniform(-3, 3, (3, 300)))
-    p = rng.normal(size=(300, 3))
-    index = rng.integers(0, 300, 2400)
-    vs = [rng.normal(size=(2400, 3)) for _ in range(3)]
-    assert _same(*_both(frames.transform_rows, R, p, index, vs[0]))
-    assert _same(*_both(frames.transform_rows_many, R, p, index, vs))
-
-
-def test_the_compiled_row_transform_refuses_an_index_past_the_bodies():
-    R = np.tile(np.eye(3), (2, 1, 1))
-    with jit.use(True), pytest.raises(IndexError):
-        frames.transform_rows(R, np.zeros((2, 3)), np.array([0, 2]), np.zeros((2, 3)))
-
-
-@pytest.mark.parametrize(("J", "mid"), [(3, 1), (4, 1), (4, 2), (6, 2)])
-def test_the_compiled_joint_placement_equals_the_numpy_one_bit_for_bit(J, mid):
-    rng = np.random.default_rng(15 + J)
+@inputs("ecs_loco.core.chain.place_joints_uniform")
+def _place_joints_uniform(rng):
+    cases = {}
     L = 400
-    root = rng.normal(size=(L, 3))
-    mid_p = root + rng.normal(size=(L, 3))
-    tip = mid_p + rng.normal(size=(L, 3))
-    tip[:5] = root[:5] + 2.0 * (mid_p[:5] - root[:5])  # straight: the fallback normal
-    slots = np.array([q for q in range(1, J - 1) if q != mid], np.int64)
-    segments = (slots > mid).astype(np.int64)
-    local = rng.normal(size=(L, len(slots), 3))
-    fallback = rng.normal(size=(L, 3))
-    args = (root, mid_p, tip, mid, J, slots, segments, local)
-    assert _same(*_both(chain.place_joints_uniform, *args, fallback))
-    assert _same(*_both(chain.place_joints_uniform, *args, lambda rows: fallback[rows]))
+    for J, mid in [(3, 1), (4, 1), (4, 2), (6, 2)]:
+        root = rng.normal(size=(L, 3))
+        mid_p = root + rng.normal(size=(L, 3))
+        tip = mid_p + rng.normal(size=(L, 3))
+        tip[:5] = root[:5] + 2.0 * (mid_p[:5] - root[:5])  # straight: the fallback normal
+        slots = np.array([q for q in range(1, J - 1) if q != mid], np.int64)
+        segments = (slots > mid).astype(np.int64)
+        local = rng.normal(size=(L, len(slots), 3))
+        fallback = rng.normal(size=(L, 3))
+        args = (root, mid_p, tip, mid, J, slots, segments, local)
+        cases[f"{J} joints, mid {mid}"] = ((*args, fallback), {})
+        cases[f"{J} joints, mid {mid}, fallback on demand"] = ((*args, lambda rows, f=fallback: f[rows]), {})
+    return cases
+
+
+@inputs("ecs_loco.core.limits.outside_band")
+def _outside_band(rng):
+    n = 3000
+    d, lo = rng.uniform(0, 1, (2, n))
+    hi = lo + rng.uniform(0, 0.5, n)
+    d[:5] = lo[:5]  # on the band's edges: inside
+    d[5:10] = hi[5:10]
+    return {"distances": ((d, lo, hi), {})}
+
+
+@inputs("ecs_loco.core.limits.outside_cone")
+def _outside_cone(rng):
+    n = 3000
+    root, mid, rest_mid = rng.normal(size=(3, n, 3))
+    mid[:5] = root[:5]  # no first segment
+    return {"segments": ((root, mid, rest_mid, rng.uniform(-1, 1, n)), {})}
+
+
+def _moves(rng, n):
+    """Hip moves from still (and almost still) to long, against anchors and reach bands of every kind."""
+    p = rng.normal(size=(n, 3))
+    h0 = p + 0.5 * rng.normal(size=(n, 3))
+    h1 = h0 + rng.normal(size=(n, 3)) * rng.choice([0.0, 1e-10, 0.05, 0.5], (n, 1))
+    r_min = rng.uniform(0.0, 0.4, n)
+    return h0, h1, p, r_min, r_min + rng.uniform(0.0, 0.8, n)
+
+
+@inputs("ecs_loco.core.reach.max_fraction_within")
+def _max_fraction_within(rng):
+    h0, h1, p, _, r_max = _moves(rng, 8000)
+    return {"radii per row": ((h0, h1, p, r_max), {}), "one radius": ((h0, h1, p, 0.6), {}),
+            "a grid of hips": ((h0.reshape(2, 4000, 3), h1.reshape(2, 4000, 3), p.reshape(2, 4000, 3), 0.6), {})}
+
+
+@inputs("ecs_loco.core.reach.max_fraction_in_annulus")
+def _max_fraction_in_annulus(rng):
+    h0, h1, p, r_min, r_max = _moves(rng, 8000)
+    return {"bands per row": ((h0, h1, p, r_min, r_max), {}), "one band": ((h0, h1, p, 0.1, 0.7), {}),
+            "one anchor": ((h0, h1, p[0], 0.1, 0.7), {})}
+
+
+@inputs("ecs_loco.core.trigger.step_trigger")
+def _step_trigger(rng):
+    L = 4000
+    hips = rng.normal(size=(L, 3))
+    tip = hips + rng.normal(size=(L, 3)) * 0.5
+    target = tip + rng.normal(size=(L, 3)) * 0.2
+    target[:5] = tip[:5]
+    reach = rng.uniform(0.5, 1.0, L)
+    min_reach = reach * rng.uniform(0.0, 0.4, L)
+    return {"legs": ((tip, target, hips, reach, min_reach, rng.uniform(0.1, 0.4, L), 0.15, 0.9), {})}
+
+
+@inputs("ecs_loco.core.arc.arc_point")
+def _arc_point(rng):
+    n = 700
+    lift_off, dest = rng.normal(size=(2, n, 3))
+    progress = rng.uniform(-0.2, 1.2, n)  # before, during and after the step
+    progress[:3] = [0.0, 1.0, np.nan]
+    h = rng.uniform(0.0, 0.3, n)
+    tilted = np.array([0.1, 0.99, 0.0])
+    return {"steps": ((lift_off, dest, progress, h), {}), "tilted up": ((lift_off, dest, progress, h, tilted), {}),
+            "one height": ((lift_off, dest, progress, 0.2), {})}
+
+
+@inputs("ecs_loco.core.arc.path_samples")
+def _path_samples(rng):
+    lift_off, dest = rng.normal(size=(2, 700, 3))
+    return {"33 samples": ((lift_off, dest, np.arange(33) / 32), {})}
+
+
+@inputs("ecs_loco.core.arc.clearing_lift")
+def _clearing_lift(rng):
+    n, S = 700, 33
+    s = np.arange(S) / (S - 1)
+    ground = rng.normal(size=(n, S)) * 0.2
+    hit = rng.random((n, S)) < 0.9
+    path_y = rng.normal(size=(n, S)) * 0.1
+    return {"paths": ((ground, hit, path_y, s, rng.uniform(0.3, 1.0, n), rng.random(n) < 0.5,
+                       rng.uniform(0.05, 0.2, n), rng.uniform(0.4, 2.0, n), 0.02, 0.06, 0.25, 0.2), {})}
+
+
+def _queue(rng):
+    n, N, L = 400, 8, 900
+    group = np.sort(rng.integers(0, 60, n))
+    slots = rng.integers(-1, L, (n, N))
+    rows = np.where(rng.random(n) < 0.8, slots[np.arange(n), rng.integers(0, N, n)], rng.integers(0, L, n))
+    return slots, np.maximum(rows, 0), group, rng.random(L) < 0.2
+
+
+@inputs("ecs_loco.core.schedule.stays_after_claims")
+def _stays_after_claims(rng):
+    return {"candidates": (_queue(rng), {})}
+
+
+@inputs("ecs_loco.core.schedule.queue_fronts")
+def _queue_fronts(rng):
+    n = 400
+    start = np.maximum.accumulate(np.where(rng.random(n) < 0.15, np.arange(n), 0))
+    return {"groups": ((rng.random(n) < 0.3, start), {}), "none refused": ((np.zeros(n, bool), start), {})}
 
 
 def _feet(rng, B, N):
@@ -162,11 +317,282 @@ def _feet(rng, B, N):
     return pts, planted, com
 
 
-@pytest.mark.parametrize(("B", "N"), [(300, 8), (200, 4), (100, 3), (60, 2), (60, 1), (60, 16)])
-def test_the_compiled_support_margin_and_its_floor_equal_the_numpy_ones_bit_for_bit(B, N):
-    pts, planted, com = _feet(np.random.default_rng(20 + N), B, N)
-    assert _same(*_both(support.support_margin, pts, planted, com))
-    assert _same(*_both(support.margin_floor, pts, planted, com))
+@inputs("ecs_loco.core.support._margin")
+def _margin(rng):
+    cases = {}
+    for B, N in [(300, 8), (200, 4), (100, 3), (60, 2), (60, 1), (60, 16)]:
+        pts, _, com = _feet(rng, B, N)
+        x, z = np.ascontiguousarray(pts[..., 0].T), np.ascontiguousarray(pts[..., 1].T)
+        x[-1, :20], z[-1, :20] = x[0, :20], z[0, :20]  # duplicates
+        cases[f"{N} feet"] = ((x, z, com[:, 0].copy(), com[:, 1].copy()), {})
+        if N == 8:
+            cx = com[:, 0].copy()
+            cx[7] = 1e30
+            cases["a centre of mass far off"] = ((x, z, cx, com[:, 1].copy()), {})
+    return cases
+
+
+@inputs("ecs_loco.core.support._floor")
+def _floor(rng):
+    cases = {}
+    for B, N in [(300, 8), (200, 4), (100, 3), (60, 16)]:
+        pts, planted, com = _feet(rng, B, N)
+        cases[f"{N} feet"] = ((pts, planted, com, np.full(B, -np.inf)), {})
+    return cases
+
+
+@inputs("ecs_loco.core.support.groups_intact")
+def _groups_intact(rng):
+    L, G = 3000, 400
+    was = rng.random(L) < 0.7
+    now = was & (rng.random(L) < 0.97)
+    x, z = rng.normal(size=(2, L))
+    was_x, was_z = x.copy(), z.copy()
+    was_x[rng.random(L) < 0.01] += 1e-3
+    group = np.sort(rng.integers(0, G, L))
+    return {"groups": ((was, now, x, z, was_x, was_z, group, G), {})}
+
+
+@inputs("ecs_loco.core.gait.tilt_by_body")
+def _tilt_by_body(rng):
+    L, B, P = 800, 100, 1600
+    anchors = rng.normal(size=(L, 3))
+    anchors[:40, 1] = anchors[40:80, 1]  # level pairs
+    pairs = np.stack([rng.integers(0, L, P), rng.integers(0, L, P), np.sort(rng.integers(0, B, P))], axis=1)
+    pairs[:10, 1] = pairs[:10, 0]  # no spread
+    yaw = rng.uniform(-3, 3, B)
+    threshold, weight = rng.uniform(0, 0.1, B), rng.uniform(0.5, 2, L)
+    cases = {}
+    for axis in ("pitch", "roll"):
+        for pitch_cs in (None, (np.cos(0.1 * yaw), np.sin(0.1 * yaw))):
+            name = f"{axis}{'' if pitch_cs is None else ' on a slope'}"
+            cases[name] = ((anchors, pairs, np.cos(yaw), np.sin(yaw), axis, threshold, weight, 1e-3, pitch_cs), {})
+    return cases
+
+
+@inputs("ecs_loco.core.gait.centre_of_mass")
+def _centre_of_mass(rng):
+    L, B = 900, 120
+    root, mid, tip = rng.normal(size=(3, L, 3))
+    limb_weight = rng.uniform(0.0, 2.0, L)
+    body_weight = rng.uniform(0.0, 5.0, B)
+    body_weight[:3] = 0.0
+    limb_body = np.sort(rng.integers(3, B, L))  # bodies 0-2: no limbs, no weight
+    pos = rng.normal(size=(B, 3))
+    return {"bodies": ((root, mid, tip, limb_weight, limb_body, body_weight, pos), {})}
+
+
+@inputs("ecs_loco.core.footing.rest_targets")
+def _rest_targets(rng):
+    B, L = 150, 1200
+    lb = np.sort(rng.integers(0, B, L))
+    yaw = rng.uniform(-3, 3, B)
+    return {"limbs": ((rng.normal(size=(B, 3)), np.cos(yaw), np.sin(yaw), lb, rng.normal(size=(L, 3)),
+                       0.1 * rng.normal(size=(L, 3)), rng.normal(size=L)), {})}
+
+
+@inputs("ecs_loco.core.footing.led_targets")
+def _led_targets(rng):
+    L = 1200
+    base = rng.normal(size=(L, 3))
+    hips = base + 0.6 * rng.normal(size=(L, 3))
+    lead = 0.3 * rng.normal(size=(L, 3))
+    lead[:50] = 0.0
+    return {"limbs": ((base, lead, hips, rng.uniform(0.4, 1.0, L)), {})}
+
+
+def _turning(rng):
+    B, L = 200, 1600
+    lb = np.sort(rng.integers(0, B, L))
+    omega = rng.normal(size=B)
+    omega[:20] = 0.0
+    omega[20:25] = -0.0
+    speed = np.abs(rng.normal(size=B))
+    speed[:10] = 0.0
+    return B, L, lb, omega, speed, rng.uniform(0.0, 1.0, L)
+
+
+@inputs("ecs_loco.core.turning.turn_share")
+def _turn_share(rng):
+    _, _, lb, omega, speed, radius = _turning(rng)
+    return {"limbs": ((omega, speed, lb, radius), {})}
+
+
+@inputs("ecs_loco.core.turning.stagger_fade")
+def _stagger_fade(rng):
+    B, _, lb, omega, speed, radius = _turning(rng)
+    return {"limbs": ((omega, rng.normal(size=B), speed, rng.random(B) < 0.7, lb, radius, 0.5), {}),
+            "none touched": ((omega, rng.normal(size=B), speed, np.zeros(B, bool), lb, radius, 0.5), {})}
+
+
+@inputs("ecs_loco.core.turning.turn_lead")
+def _turn_lead(rng):
+    B, L, lb, _, _, _ = _turning(rng)
+    base, lead = rng.normal(size=(2, L, 3))
+    lead[:10] = 0.0
+    angle = rng.uniform(-0.5, 0.5, L)
+    angle[:30] = 0.0
+    return {"limbs": ((base, rng.normal(size=(B, 3)), lb, lead, angle, rng.uniform(0.1, 0.5, B), 0.75), {})}
+
+
+def _grounds():
+    hills = Terrain.hills(20, 0.6, 4.0, seed=2)
+    rocky = Terrain.hills(20, 0.6, 4.0, seed=2)
+    rocky.add_box((1.0, 0.3, 1.0), (1.0, 0.6, 1.0), untraversable=False)
+    rocky.add_sphere((-2.0, 0.0, 0.5), 0.6)
+    return {"hills": hills, "steps and rocks": rocky}
+
+
+@inputs("ecs_loco.core.foothold_score._edge_on_rings")
+def _edge_on_rings(rng):
+    cases = {}
+    n = 1500
+    for name, T in _grounds().items():
+        x, z = rng.uniform(-11, 11, (2, n))  # some rings run off the terrain
+        y = T.ground_at(x, z)[0]
+        reach = rng.uniform(0.3, 1.2, n)
+        cases[name] = ((T, x, z, y, reach), {})
+        cases[f"{name}, a grid of points"] = ((T, *(a.reshape(30, 50) for a in (x, z, y, reach))), {})
+    return cases
+
+
+@inputs("ecs_loco.core.foothold_score.foothold_product")
+def _foothold_product(rng):
+    n = 1500
+    points = rng.normal(size=(n, 3))
+    hips = points + rng.normal(size=(n, 3)) * 0.4
+    hips[:5] = points[:5]
+    return {"candidates": ((rng.uniform(0.3, 1.0, n), points, hips, rng.uniform(0.3, 1.2, n), rng.uniform(0, 1, n)),
+                           {})}
+
+
+def _heightfield_queries(rng):
+    cases = {}
+    for name, T in {"hills": Terrain.hills(40, 0.5, 6.0, seed=1), "fine hills": Terrain.hills(10, 1.0, 2.0, seed=3)}.items():
+        x, z = rng.uniform(-30, 30, (2, 4000))  # beyond the grid too: clamped reads
+        x[:3] = np.nan
+        z[5] = np.inf
+        x[6] = -np.inf
+        cases[name] = (T, x, z)
+    return cases
+
+
+@inputs("ecs_loco.core.terrain.Terrain._height_flat")
+def _height_flat(rng):
+    return {name: (q, {}) for name, q in _heightfield_queries(rng).items()}
+
+
+@inputs("ecs_loco.core.terrain.Terrain._height_normal_flat")
+def _height_normal_flat(rng):
+    cases = {}
+    for name, q in _heightfield_queries(rng).items():
+        cases[name] = ((*q, False), {})
+        cases[f"{name}, smooth"] = ((*q, True), {})
+    return cases
+
+
+# ---------------------------------------------------------------------------
+# The registry's twins against their references
+# ---------------------------------------------------------------------------
+
+def _cases():
+    for name in jit.TWINS:
+        make = INPUTS.get(name)
+        for case in make(np.random.default_rng(1)) if make else ():
+            yield pytest.param(name, case, id=f"{name.removeprefix('ecs_loco.core.')}[{case}]")
+
+
+@pytest.mark.parametrize(("name", "case"), list(_cases()))
+def test_every_twin_equals_its_reference_bit_for_bit(name, case):
+    twin = jit.TWINS[name]
+    args, kwargs = INPUTS[name](np.random.default_rng(1))[case]
+    # The dispatching kernel on either switch: the twin where it applies, else the reference.
+    want, got = _both(twin.kernel, *args, **kwargs)
+    assert _same(want, got)
+    if twin.applies is None or twin.applies(*args, **kwargs):
+        with jit.use(True):
+            assert _same(want, twin.compiled(*_copy(args), **_copy(kwargs)))
+
+
+def test_every_registered_twin_has_an_input_generator():
+    missing = [name for name in jit.TWINS if name not in INPUTS]
+    assert not missing, f"twins registered without an input generator in tests/test_jit.py: {missing}"
+
+
+def test_every_twin_runs_on_some_of_its_inputs():
+    idle = []
+    for name, twin in jit.TWINS.items():
+        cases = INPUTS.get(name, lambda rng: {})(np.random.default_rng(1)).values()
+        if not any(twin.applies is None or twin.applies(*a, **k) for a, k in cases):
+            idle.append(name)
+    assert not idle, f"no input of these twins' generators is one the twin takes: {idle}"
+
+
+def test_every_twin_is_wired_and_on():
+    assert jit.TWINS
+    assert all(t.compiled is not None and t.enabled for t in jit.TWINS.values()), list(jit.TWINS.values())
+
+
+def test_no_kernel_module_reads_the_switch_itself():
+    core = Path(jit.__file__).parent.parent
+    # terrain.py still dispatches its heightfield lookups itself (their twins are in jit/terrain.py).
+    readers = [p.name for p in core.glob("*.py") if p.name != "terrain.py" and "jit.ENABLED" in p.read_text()]
+    assert not readers
+
+
+# ---------------------------------------------------------------------------
+# The registry and the switches
+# ---------------------------------------------------------------------------
+
+def test_a_twin_switched_off_alone_leaves_its_reference_running_and_the_others_compiled(monkeypatch):
+    ran = []
+    distance = jit.TWINS["ecs_loco.core.vec.distance"]
+    equal = jit.TWINS["ecs_loco.core.vec.all_equal"]
+    monkeypatch.setattr(distance, "compiled", lambda a, b: ran.append("compiled") or np.zeros(len(a)))
+    a = np.ones((4, 3))
+    with jit.use(True):
+        with jit.without("ecs_loco.core.vec.distance"):
+            assert not distance.enabled and equal.enabled
+            distance.kernel(a, a)
+        assert distance.enabled
+        distance.kernel(a, a)
+    assert ran == ["compiled"]
+
+
+def test_a_twin_switch_takes_a_registered_name_and_a_bool():
+    with pytest.raises(KeyError, match="no twinned kernel named 'nothing'"):
+        jit.set_twin_enabled("nothing", False)
+    with pytest.raises(TypeError, match="flag must be a bool, got 0"):
+        jit.set_twin_enabled("ecs_loco.core.vec.distance", 0)
+
+
+def test_a_kernel_is_twinned_once_and_wired_once():
+    with pytest.raises(ValueError, match="already twinned"):
+        jit.twinned(jit.TWINS["ecs_loco.core.vec.distance"].reference)
+    with pytest.raises(ValueError, match="already has a compiled twin"):
+        jit.wire(jit.TWINS["ecs_loco.core.vec.distance"].kernel, lambda a, b: None)
+    with pytest.raises(TypeError, match="decorated with jit.twinned"):
+        jit.wire(math.sqrt, math.sqrt)
+
+
+def test_the_dispatching_kernel_keeps_the_reference_s_name_and_docstring():
+    twin = jit.TWINS["ecs_loco.core.trigger.step_trigger"]
+    assert twin.kernel.__name__ == "step_trigger" and twin.kernel.__doc__ == twin.reference.__doc__
+    assert jit.reference_of(twin.kernel) is twin.reference
+
+
+def test_batches_the_compiled_solve_does_not_take_still_go_through_numpy_and_agree():
+    rng = np.random.default_rng(12)
+    A, B, C, T, H = _chains(rng, 60)
+    # A (2, 30) batch and a broadcast root are numpy's path whatever the switch says.
+    want, got = _both(ik.solve_two_bone, A[:1], B.reshape(2, 30, 3), C.reshape(2, 30, 3), T.reshape(2, 30, 3))
+    assert _same(want, got)
+
+
+def test_the_compiled_row_transform_refuses_an_index_past_the_bodies():
+    R = np.tile(np.eye(3), (2, 1, 1))
+    with jit.use(True), pytest.raises(IndexError):
+        frames.transform_rows(R, np.zeros((2, 3)), np.array([0, 2]), np.zeros((2, 3)))
 
 
 def test_a_centre_of_mass_far_off_is_measured_by_the_numpy_path_on_either_switch():
@@ -177,236 +603,11 @@ def test_a_centre_of_mass_far_off_is_measured_by_the_numpy_path_on_either_switch
     assert got[7] < -1e29
 
 
-def test_the_compiled_intact_groups_equal_the_numpy_ones():
-    rng = np.random.default_rng(65)
-    L, G = 3000, 400
-    was = rng.random(L) < 0.7
-    now = was & (rng.random(L) < 0.97)
-    x, z = rng.normal(size=(2, L))
-    was_x, was_z = x.copy(), z.copy()
-    was_x[rng.random(L) < 0.01] += 1e-3
-    group = np.sort(rng.integers(0, G, L))
-    want, got = _both(support.groups_intact, was, now, x, z, was_x, was_z, group, G)
-    assert _same(want, got)
-    assert 0 < got.sum() < G
-
-
-def test_the_compiled_support_kernels_keep_the_numpy_constants():
-    assert (jit_support.REL_EPS, jit_support._BIG, jit_support._FLOOR) == (support.REL_EPS, support._BIG, support._FLOOR)
-
-
 @pytest.mark.parametrize("terrain", ["hills", "fine hills"])
 def test_the_compiled_heightfield_lookups_equal_the_numpy_ones_bit_for_bit(terrain):
-    T = Terrain.hills(40, 0.5, 6.0, seed=1) if terrain == "hills" else Terrain.hills(10, 1.0, 2.0, seed=3)
-    rng = np.random.default_rng(31)
-    x, z = rng.uniform(-30, 30, (2, 4000))  # beyond the grid too: clamped reads
-    x[:3] = np.nan
-    z[5] = np.inf
-    x[6] = -np.inf
+    T, x, z = _heightfield_queries(np.random.default_rng(31))[terrain]
     want, got = _both(lambda: (T.height_at(x, z), *T.ground_and_field(x, z), T.ground_at(x, z)[0]))
-    assert all(np.array_equal(a, b, equal_nan=True) for a, b in zip(want, got))
-
-
-def _moves(rng, n):
-    """Hip moves from still (and almost still) to long, against anchors and reach bands of every kind."""
-    p = rng.normal(size=(n, 3))
-    h0 = p + 0.5 * rng.normal(size=(n, 3))
-    h1 = h0 + rng.normal(size=(n, 3)) * rng.choice([0.0, 1e-10, 0.05, 0.5], (n, 1))
-    r_min = rng.uniform(0.0, 0.4, n)
-    return h0, h1, p, r_min, r_min + rng.uniform(0.0, 0.8, n)
-
-
-def test_the_compiled_reach_fractions_equal_the_numpy_ones_bit_for_bit():
-    h0, h1, p, r_min, r_max = _moves(np.random.default_rng(40), 8000)
-    assert _same(*_both(reach.max_fraction_in_annulus, h0, h1, p, r_min, r_max))
-    assert _same(*_both(reach.max_fraction_in_annulus, h0, h1, p, 0.1, 0.7))
-    assert _same(*_both(reach.max_fraction_within, h0, h1, p, r_max))
-    assert _same(*_both(reach.max_fraction_within, h0, h1, p, 0.6))
-    t = reach.max_fraction_in_annulus(h0, h1, p, r_min, r_max)
-    assert 0.2 < np.mean(t < 1.0) < 0.8  # both branches ran
-
-
-@pytest.mark.parametrize("axis", ["pitch", "roll"])
-@pytest.mark.parametrize("with_pitch", [False, True])
-def test_the_compiled_body_tilt_equals_the_numpy_one_bit_for_bit(axis, with_pitch):
-    rng = np.random.default_rng(50)
-    L, B, P = 800, 100, 1600
-    anchors = rng.normal(size=(L, 3))
-    anchors[:40, 1] = anchors[40:80, 1]  # level pairs
-    pairs = np.stack([rng.integers(0, L, P), rng.integers(0, L, P), np.sort(rng.integers(0, B, P))], axis=1)
-    pairs[:10, 1] = pairs[:10, 0]  # no spread
-    yaw = rng.uniform(-3, 3, B)
-    pitch_cs = (np.cos(0.1 * yaw), np.sin(0.1 * yaw)) if with_pitch else None
-    args = (anchors, pairs, np.cos(yaw), np.sin(yaw), axis, rng.uniform(0, 0.1, B), rng.uniform(0.5, 2, L), 1e-3, pitch_cs)
-    want, got = _both(gait.tilt_by_body, *args)
-    assert _same(want, got)
-    assert np.count_nonzero(got) > B // 2
-
-
-def test_the_compiled_centre_of_mass_equals_the_numpy_one_bit_for_bit():
-    rng = np.random.default_rng(60)
-    L, B = 900, 120
-    root, mid, tip = rng.normal(size=(3, L, 3))
-    limb_weight = rng.uniform(0.0, 2.0, L)
-    body_weight = rng.uniform(0.0, 5.0, B)
-    body_weight[:3] = 0.0
-    limb_body = np.sort(rng.integers(3, B, L))  # bodies 0-2: no limbs, no weight
-    pos = rng.normal(size=(B, 3))
-    want, got = _both(gait.centre_of_mass, root, mid, tip, limb_weight, limb_body, body_weight, pos)
-    assert _same(want, got)
-    assert np.array_equal(got[:3], pos[:3])
-
-
-@pytest.mark.parametrize("ground", ["hills", "steps and rocks"])
-def test_the_compiled_foothold_terms_equal_the_numpy_ones_bit_for_bit(ground):
-    T = Terrain.hills(20, 0.6, 4.0, seed=2)
-    if ground == "steps and rocks":
-        T.add_box((1.0, 0.3, 1.0), (1.0, 0.6, 1.0), untraversable=False)
-        T.add_sphere((-2.0, 0.0, 0.5), 0.6)
-    rng = np.random.default_rng(61)
-    n = 1500
-    x, z = rng.uniform(-11, 11, (2, n))  # some rings run off the terrain
-    y = T.ground_at(x, z)[0]
-    reach = rng.uniform(0.3, 1.2, n)
-    assert _same(*_both(foothold_score.edge_term, T, x, z, y, reach))
-    hips = np.stack([x, y + 0.5, z], -1) + rng.normal(size=(n, 3)) * 0.4
-    points = np.stack([x, y, z], -1)
-    args = (rng.uniform(0.3, 1.0, n), points, hips, reach, rng.uniform(0, 1, n))
-    assert _same(*_both(foothold_score.foothold_product, *args))
-
-
-def test_the_compiled_distance_equals_the_numpy_norm_of_the_difference_bit_for_bit():
-    rng = np.random.default_rng(62)
-    a, b = rng.normal(size=(2, 5000, 3)) * rng.uniform(1e-8, 1e8, (5000, 1))
-    want, got = _both(vec.distance, a, b)
-    assert _same(want, got)
-    assert np.array_equal(got, vec.norm(a - b))
-
-
-def test_the_compiled_row_select_equals_numpys_where():
-    rng = np.random.default_rng(69)
-    a, b = rng.normal(size=(2, 3000, 3))
-    mask = rng.random(3000) < 0.5
-    want, got = _both(vec.where_rows, mask, a, b)
-    assert _same(want, got) and _same(got, np.where(mask[:, None], a, b))
-
-
-def test_the_compiled_equality_is_numpys_for_values_shapes_nan_and_signed_zero():
-    rng = np.random.default_rng(63)
-    a = rng.normal(size=(300, 3, 3))
-    cases = [(a, a.copy()), (a, a.reshape(900, 3).copy()), (a, np.where(a > 2.5, a + 1e-16 * a, a))]
-    nan = a.copy()
-    nan[4, 1, 2] = np.nan
-    zero = a.copy()
-    zero[0, 0, 0] = 0.0
-    signed = zero.copy()
-    signed[0, 0, 0] = -0.0
-    cases += [(nan, nan.copy()), (zero, signed)]
-    for x, y in cases:
-        want, got = _both(vec.equal, x, y)
-        assert want is got
-    assert [vec.equal(x, y) for x, y in cases] == [True, False, False, False, True]
-
-
-def test_the_compiled_arc_kernels_equal_the_numpy_ones_bit_for_bit():
-    rng = np.random.default_rng(64)
-    n, S = 700, 33
-    lift_off, dest = rng.normal(size=(2, n, 3))
-    progress = rng.uniform(-0.2, 1.2, n)  # before, during and after the step
-    h = rng.uniform(0.0, 0.3, n)
-    assert _same(*_both(arc.arc_point, lift_off, dest, progress, h))
-    s = np.arange(S) / (S - 1)
-    assert _same(*_both(arc.path_samples, lift_off, dest, s))
-    ground = rng.normal(size=(n, S)) * 0.2
-    hit = rng.random((n, S)) < 0.9
-    path_y = rng.normal(size=(n, S)) * 0.1
-    args = (ground, hit, path_y, s, rng.uniform(0.3, 1.0, n), rng.random(n) < 0.5, rng.uniform(0.05, 0.2, n),
-            rng.uniform(0.4, 2.0, n), 0.02, 0.06, 0.25, 0.2)
-    want, got = _both(arc.clearing_lift, *args)
-    assert _same(want, got)
-    assert np.mean(got > args[6]) > 0.3  # the ground raised many arcs
-
-
-def test_the_compiled_turning_terms_equal_the_numpy_ones_bit_for_bit():
-    rng = np.random.default_rng(66)
-    B, L = 200, 1600
-    lb = np.sort(rng.integers(0, B, L))
-    omega = rng.normal(size=B)
-    omega[:20] = 0.0
-    omega[20:25] = -0.0
-    speed = np.abs(rng.normal(size=B))
-    speed[:10] = 0.0
-    radius = rng.uniform(0.0, 1.0, L)
-    assert _same(*_both(turning.turn_share, omega, speed, lb, radius))
-    ahead = rng.normal(size=B)
-    touched = rng.random(B) < 0.7
-    want, got = _both(turning.stagger_fade, omega, ahead, speed, touched, lb, radius, 0.5)
-    assert _same(want[0], got[0]) and want[1] is got[1] is True
-    base, lead = rng.normal(size=(2, L, 3))
-    position = rng.normal(size=(B, 3))
-    angle = rng.uniform(-0.5, 0.5, L)
-    angle[:30] = 0.0
-    assert _same(*_both(turning.turn_lead, base, position, lb, lead, angle, rng.uniform(0.1, 0.5, B), 0.75))
-
-
-def test_the_compiled_limit_tests_equal_the_numpy_ones():
-    rng = np.random.default_rng(67)
-    n = 3000
-    d, lo = rng.uniform(0, 1, (2, n))
-    hi = lo + rng.uniform(0, 0.5, n)
-    d[:5] = lo[:5]  # on the band's edges: inside
-    d[5:10] = hi[5:10]
-    want, got = _both(limits.outside_band, d, lo, hi)
-    assert _same(want, got) and 0 < got.sum() < n and not got[:10].any()
-    root, mid, rest_mid = rng.normal(size=(3, n, 3))
-    want, got = _both(limits.outside_cone, root, mid, rest_mid, rng.uniform(-1, 1, n))
-    assert _same(want, got) and 0 < got.sum() < n
-
-
-def test_the_compiled_step_trigger_equals_the_numpy_one_bit_for_bit():
-    rng = np.random.default_rng(68)
-    L = 4000
-    hips = rng.normal(size=(L, 3))
-    tip = hips + rng.normal(size=(L, 3)) * 0.5
-    target = tip + rng.normal(size=(L, 3)) * 0.2
-    reach = rng.uniform(0.5, 1.0, L)
-    min_reach = reach * rng.uniform(0.0, 0.4, L)
-    want, got = _both(trigger.step_trigger, tip, target, hips, reach, min_reach, rng.uniform(0.1, 0.4, L), 0.15, 0.9)
-    assert _same(want, got)
-    assert 0.1 < got[2].mean() < 0.9
-
-
-def test_the_compiled_target_placement_equals_the_numpy_one_bit_for_bit():
-    rng = np.random.default_rng(70)
-    B, L = 150, 1200
-    lb = np.sort(rng.integers(0, B, L))
-    yaw = rng.uniform(-3, 3, B)
-    args = (rng.normal(size=(B, 3)), np.cos(yaw), np.sin(yaw), lb, rng.normal(size=(L, 3)), 0.1 * rng.normal(size=(L, 3)),
-            rng.normal(size=L))
-    want, got = _both(footing.rest_targets, *args)
-    assert _same(want, got)
-    hips = got + 0.6 * rng.normal(size=(L, 3))
-    lead = 0.3 * rng.normal(size=(L, 3))
-    lead[:50] = 0.0
-    want, got = _both(footing.led_targets, want, lead, hips, rng.uniform(0.4, 1.0, L))
-    assert _same(want, got)
-
-
-def test_the_compiled_gate_bookkeeping_equals_the_numpy_one():
-    rng = np.random.default_rng(71)
-    n, N, L = 400, 8, 900
-    group = np.sort(rng.integers(0, 60, n))
-    slots = rng.integers(-1, L, (n, N))
-    rows = np.where(rng.random(n) < 0.8, slots[np.arange(n), rng.integers(0, N, n)], rng.integers(0, L, n))
-    rows = np.maximum(rows, 0)
-    lifting = rng.random(L) < 0.2
-    want, got = _both(schedule.stays_after_claims, slots, rows, group, lifting)
-    assert _same(want, got)
-    assert 0 < got[0].sum() < got[0].size
-    refused = rng.random(n) < 0.3
-    want, got = _both(schedule.queue_fronts, refused, got[1])
-    assert _same(want, got)
-    assert got[0].any() and got[1].any()
+    assert all(_same(a, b) for a, b in zip(want, got))
 
 
 def _walk(creature, n, ticks):

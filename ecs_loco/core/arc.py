@@ -13,9 +13,6 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import arc as _compiled
-
 UP = np.array([0.0, 1.0, 0.0])
 
 
@@ -25,6 +22,7 @@ def arc_height(s, h) -> np.ndarray:
     return 4.0 * np.asarray(h, np.float64) * s * (1.0 - s)
 
 
+@jit.twinned
 def arc_point(lift_off, destination, s, h, up=UP) -> np.ndarray:
     """Tip position at progress ``s`` of a step from ``lift_off`` to ``destination``.
 
@@ -36,25 +34,22 @@ def arc_point(lift_off, destination, s, h, up=UP) -> np.ndarray:
     s = np.asarray(s, np.float64)
     up = np.asarray(up, np.float64)
     h = np.asarray(h, np.float64)
-    if (jit.ENABLED and s.ndim == 1 and lift_off.shape == destination.shape == s.shape + (3,) and h.shape == s.shape
-            and up.shape == (3,)):
-        return _compiled.arc_point(lift_off, destination, s, h, up)
     sc = clamp(s, 0.0, 1.0)[..., None]
     p = lift_off + (destination - lift_off) * sc + up * arc_height(s, h)[..., None]
     return np.where((s >= 1.0)[..., None], destination, p)
 
 
+@jit.twinned
 def path_samples(lift_off, destination, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(x, y, z)``, each ``(n, S)``: the straight paths from ``lift_off`` to ``destination`` ``(n, 3)`` at progress ``s`` ``(S,)``."""
     lift_off = np.asarray(lift_off, np.float64)
     destination = np.asarray(destination, np.float64)
     s = np.asarray(s, np.float64)
-    if jit.ENABLED:
-        return _compiled.path_samples(lift_off, destination, s)
     line = lift_off[:, None, :] + (destination - lift_off)[:, None, :] * s[None, :, None]
     return line[..., 0], line[..., 1], line[..., 2]
 
 
+@jit.twinned
 def clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_clearance, swing_clearance,
                   swing_floor, swing_taper) -> np.ndarray:
     """``(n,)`` arc heights: at least ``step_height``, at most ``top``, that lift the arc over the ground on its path.
@@ -67,9 +62,6 @@ def clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_cl
     legs, where it stands above by more than ``swing_floor`` of that, by ``swing_clearance`` of the reach
     tapered over the first and last ``swing_taper`` of the step. ``step_height``, ``top`` ``(n,)``.
     """
-    if jit.ENABLED:
-        return _compiled.clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_clearance,
-                                       swing_clearance, swing_floor, swing_taper)
     g = np.where(hit, ground, -np.inf)
     highest = np.maximum(np.maximum(g[:, :-2], g[:, 1:-1]), g[:, 2:])
     si = s[None, 1:-1]

@@ -14,8 +14,10 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import dot
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import chain as _compiled
+#: A bend normal shorter than this (the leg's three key joints in line) is taken from the fallback.
+STRAIGHT = 1e-9
+#: Floor on lengths divided by, so a vanishing segment gives no NaN.
+LENGTH_FLOOR = 1e-12
 
 
 def _cross(a, b):
@@ -45,8 +47,8 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
         r, m, t = np.take(root, i, axis=0), np.take(mid, i, axis=0), np.take(tip, i, axis=0)
         n = _cross(m - r, t - m)
         n_len = np.sqrt(dot(n, n))
-        straight = n_len <= 1e-9
-        n /= np.maximum(n_len, 1e-12)[:, None]
+        straight = n_len <= STRAIGHT
+        n /= np.maximum(n_len, LENGTH_FLOOR)[:, None]
         if straight.any():
             rows = np.flatnonzero(straight)
             fb = fallback_normal(i[rows]) if callable(fallback_normal) else fallback_normal[i[rows]]
@@ -55,7 +57,7 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
         upper = (inner_segment == 0)[:, None]
         s0 = np.where(upper, r, m)
         u = np.where(upper, m, t) - s0
-        u /= np.maximum(np.sqrt(dot(u, u)), 1e-12)[:, None]
+        u /= np.maximum(np.sqrt(dot(u, u)), LENGTH_FLOOR)[:, None]
         v = _cross(n, u)
         a, b, c = inner_local[:, 0:1], inner_local[:, 1:2], inner_local[:, 2:3]
         joints[i, inner_joint] = s0 + a * u + b * v + c * n
@@ -78,15 +80,16 @@ def _rows_cross(a, b):
 
 
 def _rows_unit(v):
-    """``v / max(|v|, 1e-12)`` for ``(3, N)`` rows (in place), and ``|v|``."""
+    """``v / max(|v|, LENGTH_FLOOR)`` for ``(3, N)`` rows (in place), and ``|v|``."""
     length = v[0] * v[0]
     length += v[1] * v[1]
     length += v[2] * v[2]
     np.sqrt(length, out=length)
-    v /= np.maximum(length, 1e-12)
+    v /= np.maximum(length, LENGTH_FLOOR)
     return v, length
 
 
+@jit.twinned
 def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inner_segment, inner_local, fallback_normal):
     """:func:`place_joints` for limbs that all share one layout: ``(L, J, 3)`` joints.
 
@@ -97,23 +100,6 @@ def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inn
     as in :func:`place_joints` (an ``(L, 3)`` array or a callable on limb rows).
     """
     root, mid, tip = (np.asarray(x, np.float64) for x in (root, mid, tip))
-    if jit.ENABLED and root.ndim == 2 and root.shape == mid.shape == tip.shape:
-        out = np.empty((len(root), joint_slots, 3))
-        straight = np.empty(len(root), dtype=bool)
-        _compiled.place_joints_uniform_into(
-            root, mid, tip, mid_slot, np.asarray(inner_slots, np.intp), np.asarray(inner_segment, np.intp),
-            np.asarray(inner_local, np.float64), out, straight,
-        )
-        if straight.any():
-            # A straight leg's normal comes from its body: the numpy path, on those legs only.
-            rows = np.flatnonzero(straight)
-            fb = fallback_normal(rows) if callable(fallback_normal) else np.asarray(fallback_normal)[rows]
-            with jit.use(False):
-                out[rows] = place_joints_uniform(
-                    root[rows], mid[rows], tip[rows], mid_slot, joint_slots, inner_slots, inner_segment,
-                    np.asarray(inner_local)[rows], fb,
-                )
-        return out
     slots = [tip] * joint_slots
     slots[0], slots[mid_slot] = root, mid
     if len(inner_slots):
@@ -121,7 +107,7 @@ def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inn
         upper = mT - rT
         lower = tT - mT
         n, n_len = _rows_unit(_rows_cross(upper, lower))
-        straight = n_len <= 1e-9
+        straight = n_len <= STRAIGHT
         if straight.any():
             rows = np.flatnonzero(straight)
             n[:, rows] = (fallback_normal(rows) if callable(fallback_normal) else fallback_normal[rows]).T

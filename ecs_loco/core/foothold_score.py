@@ -33,9 +33,6 @@ from ecs_loco.core import jit
 from ecs_loco.core.footing import _MIN_NORMAL_Y, foothold_with_normal
 from ecs_loco.core.vec import clamp, norm
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import foothold as _compiled
-
 #: Ground up to this steep (degrees) is as good as level.
 SLOPE_GOOD_DEG = 20.0
 #: Points on the ring that looks for edges and holes around a candidate.
@@ -81,10 +78,12 @@ def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     shape = np.broadcast_shapes(*(a.shape for a in args))
     # (broadcast_to, not broadcast_arrays: those views warn when handed to compiled code)
     x, z, y, reach = (a if a.shape == shape else np.broadcast_to(a, shape) for a in args)
-    if jit.ENABLED and x.ndim == 1:
-        rx, rz = _compiled.rings(x, z, reach, _RADII, _RING_X, _RING_Z)
-        g, hit = terrain.ground_at(rx, rz)
-        return _compiled.edge_from_rings(g, hit, y, reach, EDGE_JUMP_HIGH, EDGE_JUMP_HIGH - EDGE_JUMP_LOW)
+    return _edge_on_rings(terrain, x, z, y, reach)
+
+
+@jit.twinned
+def _edge_on_rings(terrain, x, z, y, reach) -> np.ndarray:
+    """:func:`edge_term` of float64 arrays of one shape."""
     r = np.stack([EDGE_RADIUS * reach, HOLE_RADIUS * reach], -1)[..., None]
     g, hit = terrain.ground_at(x[..., None, None] + r * _RING_X, z[..., None, None] + r * _RING_Z)
     # A ring point off the terrain is a bottomless hole beside the foot.
@@ -94,14 +93,9 @@ def edge_term(terrain, x, z, y, reach) -> np.ndarray:
     return clamp((EDGE_JUMP_HIGH - rim) / span, 0.0, 1.0) * clamp((EDGE_JUMP_HIGH - pit) / span, 0.0, 1.0)
 
 
+@jit.twinned
 def foothold_product(normal_y, points, hips, reach, edge) -> np.ndarray:
     """``slope_term(normal_y) * reach_term(points, hips, reach) * edge``, all ``(n,)`` (points and hips ``(n, 3)``)."""
-    if jit.ENABLED:
-        return _compiled.score(
-            np.asarray(normal_y, np.float64), np.asarray(points, np.float64), np.asarray(hips, np.float64),
-            np.asarray(reach, np.float64), np.asarray(edge, np.float64), _MIN_NORMAL_Y, _GOOD_NORMAL_Y - _MIN_NORMAL_Y,
-            1.0 - REACH_GOOD, REACH_CLOSE, REACH_CLOSE_GOOD - REACH_CLOSE,
-        )
     return slope_term(normal_y) * reach_term(points, hips, reach) * edge
 
 

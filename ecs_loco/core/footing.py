@@ -10,9 +10,6 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.reach import max_fraction_within
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import footing as _compiled
-
 #: Ground steeper than this is a face, not a foothold (degrees from level).
 MAX_FOOTHOLD_SLOPE_DEG = 55.0
 _MIN_NORMAL_Y = float(np.cos(np.radians(MAX_FOOTHOLD_SLOPE_DEG)))
@@ -60,12 +57,11 @@ def turned(points, pivot, angle) -> np.ndarray:
     return out
 
 
+@jit.twinned
 def rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacement, height) -> np.ndarray:
     """``(L, 3)`` each limb's target before its lead: its body's ``position`` ``(B, 3)`` plus its ``rest_offset``
     and gait ``displacement`` ``(L, 3)`` (body frame) turned by the body's yaw (``cos_yaw``, ``sin_yaw`` ``(B,)``),
     on the ground plane, at ``height`` ``(L,)``."""
-    if jit.ENABLED:
-        return _compiled.rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacement, height)
     c, s = cos_yaw[limb_body], sin_yaw[limb_body]
     off = rest_offset + displacement
     x0 = position[limb_body, 0] + c * off[:, 0] + s * off[:, 2]
@@ -73,11 +69,10 @@ def rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacemen
     return np.stack([x0, height, z0], axis=-1)
 
 
+@jit.twinned
 def led_targets(base, lead, hips, radius) -> tuple[np.ndarray, np.ndarray]:
     """``(x, z)`` ``(L,)``: targets ``base`` ``(L, 3)`` moved along ``lead`` ``(L, 3)`` as far as keeps them within
     ``radius`` ``(L,)`` of the ``hips`` (:func:`ecs_loco.core.reach.max_fraction_within`)."""
-    if jit.ENABLED:
-        return _compiled.led_targets(base, lead, hips, radius)
     k = max_fraction_within(base, base + lead, hips, radius)
     return base[:, 0] + k * lead[:, 0], base[:, 2] + k * lead[:, 2]
 

@@ -15,9 +15,6 @@ import numpy as np
 
 from ecs_loco.core import jit
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import frames as _compiled
-
 __all__ = ["body_rotation", "rotation_from_trig", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows", "transform_rows_many"]
 
 
@@ -33,14 +30,13 @@ def body_rotation(yaw, pitch, roll) -> np.ndarray:
     return rotation_from_trig(np.cos(yaw), np.sin(yaw), np.cos(pitch), -np.sin(pitch), np.cos(roll), np.sin(roll))
 
 
+@jit.twinned
 def rotation_from_trig(cy, sy, cp, sp, cr, sr) -> np.ndarray:
     """:func:`body_rotation` from the cosines and sines of yaw, of minus the pitch and of roll, ``(...)`` each.
 
     For callers that reuse an angle's sines across several rotations (a tick
     builds a few per body, most sharing pitch and roll).
     """
-    if jit.ENABLED and cy.ndim == 1 and cy.shape == sy.shape == cp.shape == sp.shape == cr.shape == sr.shape:
-        return _compiled.body_rotation(cy, sy, cp, sp, cr, sr)
     out = np.empty(cy.shape + (3, 3))
     # Rx(a) @ Rz(b) = [[cb, -sb, 0], [ca sb, ca cb, -sa], [sa sb, sa cb, ca]]
     m00, m01, m02 = cr, -sr, np.zeros_like(cr)
@@ -75,6 +71,7 @@ def rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("...ij,...j->...i", R, v)
 
 
+@jit.twinned
 def transform_rows(R: np.ndarray, p: np.ndarray, index: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``p[index] + R[index] @ v`` row by row: ``R`` ``(B, 3, 3)``, ``p`` ``(B, 3)``, ``index`` ``(N,)``, ``v`` ``(N, 3)``.
 
@@ -82,28 +79,13 @@ def transform_rows(R: np.ndarray, p: np.ndarray, index: np.ndarray, v: np.ndarra
     poses. Written as three column gathers instead of gathering ``(N, 3, 3)``
     matrices for an einsum: 2.5x faster at N = 8,000 (0.2 ms against 0.5 ms).
     """
-    if jit.ENABLED and _compiled_rows_fit(R, p, index, v):
-        out = np.empty((index.shape[0], 3))
-        _compiled.transform_rows_into(R, p, index, v, out)
-        return out
     out = np.take(p, index, axis=0)
     for j in range(3):
         out += np.take(R[:, :, j], index, axis=0) * v[:, j : j + 1]
     return out
 
 
-def _compiled_rows_fit(R, p, index, v) -> bool:
-    """The arguments are the arrays the compiled transform takes (else numpy's path runs and raises)."""
-    return (
-        isinstance(R, np.ndarray) and isinstance(p, np.ndarray) and isinstance(index, np.ndarray)
-        and isinstance(v, np.ndarray)
-        and R.dtype == np.float64 and p.dtype == np.float64 and v.dtype == np.float64
-        and index.dtype.kind == "i"
-        and R.ndim == 3 and R.shape[1:] == (3, 3) and p.shape == (R.shape[0], 3)
-        and index.ndim == 1 and v.shape == (index.shape[0], 3)
-    )
-
-
+@jit.twinned
 def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> list[np.ndarray]:
     """:func:`transform_rows` of several ``(N, 3)`` point sets ``vs`` on the same rows, bit for bit.
 
@@ -111,11 +93,6 @@ def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> 
     positions are done once for all the sets (they are a third of the cost of
     one :func:`transform_rows`).
     """
-    if jit.ENABLED and all(_compiled_rows_fit(R, p, index, v) for v in vs):
-        outs = [np.empty((index.shape[0], 3)) for _ in vs]
-        for v, out in zip(vs, outs):
-            _compiled.transform_rows_into(R, p, index, v, out)
-        return outs
     cols = [np.take(R[:, :, j], index, axis=0) for j in range(3)]
     pg = np.take(p, index, axis=0)
     outs = []

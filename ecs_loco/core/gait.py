@@ -10,9 +10,6 @@ import numpy as np
 
 from ecs_loco.core import jit
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import gait as _compiled
-
 
 def starting_displacement(n: int, step_size: float) -> np.ndarray:
     """Forward offsets ``(n,)`` of thesis Appendix II for limbs in alternating order.
@@ -74,6 +71,7 @@ def pair_tilt_cs(a, b, cos_yaw, sin_yaw, axis: str, threshold, pitch_cs=None) ->
     return angle, spread
 
 
+@jit.twinned
 def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_weight, min_spread: float,
                  pitch_cs=None) -> np.ndarray:
     """``(B,)`` each body's tilt: the mean :func:`pair_tilt_cs` angle of its limb pairs, weighted by the pair's limb weights.
@@ -87,14 +85,6 @@ def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_we
         raise ValueError(f"axis must be 'pitch' or 'roll', got {axis!r}")
     n_bodies = len(cos_yaw)
     a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
-    if jit.ENABLED:
-        zeros = np.zeros(n_bodies)
-        cp, sp = (zeros, zeros) if pitch_cs is None else pitch_cs
-        rise, spread, dy_abs = _compiled.pair_parts(
-            np.asarray(anchors, np.float64), a, b, body, cos_yaw, sin_yaw, axis == "pitch", pitch_cs is not None, cp, sp
-        )
-        return _compiled.weighted_tilt(np.arctan2(rise, spread), spread, dy_abs, a, b, body, threshold, limb_weight,
-                                       float(min_spread), n_bodies)
     angle, spread = pair_tilt_cs(
         anchors[a], anchors[b], cos_yaw[body], sin_yaw[body], axis, threshold[body],
         None if pitch_cs is None else (pitch_cs[0][body], pitch_cs[1][body]),
@@ -105,6 +95,7 @@ def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_we
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
+@jit.twinned
 def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_position) -> np.ndarray:
     """``(B, 3)`` each body's centre of mass: its limbs' weights at the mean of their root, mid and tip, and its
     own weight at its position; the position where the weights sum to 0.
@@ -112,8 +103,6 @@ def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_pos
     ``root``, ``mid``, ``tip`` ``(L, 3)``, ``limb_weight`` ``(L,)``, ``limb_body`` ``(L,)`` int,
     ``body_weight`` ``(B,)``, ``body_position`` ``(B, 3)``.
     """
-    if jit.ENABLED:
-        return _compiled.centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_position)
     n_bodies = len(body_weight)
     if len(limb_body):
         parts = (root + mid + tip) / 3.0

@@ -20,9 +20,6 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import limits as _compiled
-
 __all__ = [
     "DEFAULT_CONE_DEG",
     "DEFAULT_FOLD_DEG",
@@ -84,21 +81,19 @@ def hinge_reach(l1, l2, min_angle, max_angle) -> tuple[np.ndarray, np.ndarray]:
     return dist(min_angle), dist(max_angle)
 
 
+@jit.twinned
 def outside_band(d, lo, hi) -> np.ndarray:
     """``(n,)`` bool: distances ``d`` below ``lo`` or above ``hi`` (all ``(n,)``)."""
-    if jit.ENABLED:
-        return _compiled.outside_band(d, lo, hi)
     return (d < lo) | (d > hi)
 
 
+@jit.twinned
 def outside_cone(root, mid, rest_mid, cos_min) -> np.ndarray:
     """``(n,)`` bool: first segments ``mid - root`` whose dot product with ``rest_mid - root`` is below ``cos_min``.
 
     Points ``(n, 3)``; ``cos_min`` ``(n,)`` (the cone test of two-bone limbs, on unnormalised segments as IK
     keeps its threshold).
     """
-    if jit.ENABLED:
-        return _compiled.outside_cone(root, mid, rest_mid, cos_min)
     return dot(mid - root, rest_mid - root) < cos_min
 
 

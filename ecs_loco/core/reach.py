@@ -15,32 +15,16 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import reach as _compiled
+#: A move whose squared length is at most this is no move (the quadratics would divide by it).
+STILL2 = 1e-18
+#: Relative and absolute slack that keeps the annulus shortcut off where rounding could decide.
+SHORTCUT_SLACK = 1e-9
+SHORTCUT_MARGIN = 1e-12
 
 
-def _rows(*points):
-    """The points as float64 arrays if they are all the same ``(n, 3)`` shape (the compiled kernels' input), else None."""
-    arrs = [np.asarray(q, np.float64) for q in points]
-    shape = arrs[0].shape
-    if len(shape) != 2 or shape[1] != 3 or any(q.shape != shape for q in arrs):
-        return None
-    return arrs
-
-
-def _radii(r, n):
-    r = np.asarray(r, np.float64)
-    if r.shape == (n,):
-        return r
-    return np.full(n, float(r)) if r.shape == () else None
-
-
+@jit.twinned
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
     """Largest ``t`` in [0, 1] keeping the hip within ``radius`` of ``p`` (see the module doc)."""
-    if jit.ENABLED and (rows := _rows(h0, h1, p)) is not None and (r := _radii(radius, len(rows[0]))) is not None:
-        out = np.empty(len(r))
-        _compiled.within_into(*rows, r, out)
-        return out
     e = np.asarray(h0, np.float64) - p
     f = np.asarray(h1, np.float64) - h0
     r2 = np.asarray(radius, np.float64) ** 2
@@ -64,7 +48,7 @@ def _within_full(e, f, radius) -> np.ndarray:
     disc = np.maximum(b * b - 4.0 * a * c, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_exit = (-b + np.sqrt(disc)) / (2.0 * a)
-    t_inside = np.where(a > 1e-18, clamp(t_exit, 0.0, 1.0), 1.0)
+    t_inside = np.where(a > STILL2, clamp(t_exit, 0.0, 1.0), 1.0)
     # End position already inside: the whole move is fine when the segment
     # never leaves the ball (convexity: both ends inside is enough).
     end_inside = (dot(e + f, e + f) - np.asarray(radius, np.float64) ** 2) <= 0.0
@@ -88,12 +72,13 @@ def max_fraction_outside(h0, h1, p, radius) -> np.ndarray:
     disc = b * b - 4.0 * a * c
     with np.errstate(divide="ignore", invalid="ignore"):
         t_enter = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
-    enters = (a > 1e-18) & (disc > 0.0) & (t_enter >= 0.0) & (t_enter <= 1.0)
+    enters = (a > STILL2) & (disc > 0.0) & (t_enter >= 0.0) & (t_enter <= 1.0)
     t_outside = np.where(enters, t_enter, 1.0)
     t_inside = np.where(b > 0.0, 1.0, 0.0)
     return np.where(c >= 0.0, t_outside, t_inside)
 
 
+@jit.twinned
 def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
     """Largest ``t`` keeping ``r_min <= |hip − p| <= r_max`` along the move (see both kernels above).
 
@@ -102,13 +87,6 @@ def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
     Gait call it on every limb each tick): the two tests share the move's
     vectors and dot products instead of computing them twice.
     """
-    if jit.ENABLED and (rows := _rows(h0, h1, p)) is not None:
-        n = len(rows[0])
-        lo, hi = _radii(r_min, n), _radii(r_max, n)
-        if lo is not None and hi is not None:
-            out = np.empty(n)
-            _compiled.annulus_into(*rows, lo, hi, out)
-            return out
     h0 = np.asarray(h0, np.float64)
     e = h0 - p
     f = np.asarray(h1, np.float64) - h0
@@ -122,7 +100,7 @@ def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
     # the quadratics, which run on the rest only. The slack keeps the shortcut off
     # where rounding could make the quadratic disagree.
     easy = (ee <= r_max2) & (dot(g, g) <= r_max2)
-    easy &= np.sqrt(ee) - np.sqrt(a) > r_min * (1.0 + 1e-9) + 1e-12
+    easy &= np.sqrt(ee) - np.sqrt(a) > r_min * (1.0 + SHORTCUT_SLACK) + SHORTCUT_MARGIN
     if easy.all():
         return np.ones(easy.shape)
     if easy.mean() > 0.5 and e.ndim == 2:
@@ -137,7 +115,7 @@ def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
 def _annulus_full(e, f, a, ee, g, r2, r_min) -> np.ndarray:
     """:func:`max_fraction_in_annulus` from the move's vectors and dot products (``r2 = r_max**2``)."""
     b = 2.0 * dot(e, f)
-    moves = a > 1e-18
+    moves = a > STILL2
     with np.errstate(divide="ignore", invalid="ignore"):
         # Within r_max.
         c = ee - r2

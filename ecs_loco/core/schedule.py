@@ -21,9 +21,6 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import schedule as _compiled
-
 __all__ = ["CRAWL_SCALE", "HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
 
 #: Share of its speed a body keeps while the front of its lift-off queue waits for the
@@ -85,6 +82,7 @@ def queue_held(group: np.ndarray, claim: np.ndarray, blocked: np.ndarray, groups
     return ~blocked & (claim < top[group])
 
 
+@jit.twinned
 def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndarray]:
     """For lift candidates ``rows`` ``(n,)`` in claim order within their ``group`` ``(n,)`` (sorted by group):
     ``(stays, start)``.
@@ -93,8 +91,6 @@ def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndar
     the air or lifting regardless. ``stays[i, k]``: slot ``k`` stays planted when candidate ``i`` is measured, with
     every candidate ranked above it in its group lifting too. ``start[i]``: the first candidate of ``i``'s group.
     """
-    if jit.ENABLED:
-        return _compiled.stays_after_claims(slots, rows, group, lifting)
     s = np.maximum(slots, 0)
     mine = s == rows[:, None]
     # np.add.accumulate, not np.cumsum: numpy 2.4's cumsum keeps a small Python object for good
@@ -107,11 +103,10 @@ def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndar
     return (slots >= 0) & ~lifting[s] & ~mine & (above == 0), start
 
 
+@jit.twinned
 def queue_fronts(refused, start) -> tuple[np.ndarray, np.ndarray]:
     """``(front, through)`` ``(n,)``: candidates refused (``refused``), or let through, with no refusal before them
     in their group (whose first candidate is ``start`` ``(n,)``, as :func:`stays_after_claims` gives it)."""
-    if jit.ENABLED:
-        return _compiled.queue_fronts(refused, start)
     seen = np.add.accumulate(refused.astype(np.int64)) - refused
     clear = seen == seen[start]
     return refused & clear, ~refused & clear

@@ -63,9 +63,6 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import support as _compiled
-
 __all__ = ["NO_SUPPORT", "REL_EPS", "groups_intact", "margin_floor", "support_margin"]
 
 #: Margin of a creature with no planted foot, in metres. A large finite
@@ -171,6 +168,8 @@ _local = threading.local()
 
 _BIG = 2.0**900  # added to masked entries before a min; dwarfs any real value
 _FLOOR = 2.0**-500  # floor on pair lengths, so that their squares stay normal
+#: A centre of mass more than this many feet-spreads away is measured to its nearest foot directly.
+_FAR = 2.0**60
 
 _WORKSPACE_LIMIT = 64 * 2**20  # bytes kept per thread between calls
 
@@ -191,14 +190,10 @@ def _workspace(count: int, shape: tuple[int, int]) -> np.ndarray:
     return buf[:size].reshape(count, *shape)
 
 
+@jit.twinned
 def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.ndarray:
     """Margins from feet ``x, z`` of shape (N, B), all planted, and COM ``cx, cz`` (B,)."""
     feet, batch = x.shape
-    if jit.ENABLED:
-        out = np.empty(batch)
-        if _compiled.margin_into(x, z, cx, cz, out):
-            return out
-
     # Relative to the feet's centroid, times the power of two that brings the
     # feet into [-1, 1): the scaling is exact and squares cannot overflow.
     ref_x = x.mean(axis=0)
@@ -218,7 +213,7 @@ def _margin(x: np.ndarray, z: np.ndarray, cx: np.ndarray, cz: np.ndarray) -> np.
     # from the hull as from its nearest foot: measure that directly and keep
     # the COM out of the scaled arithmetic, where it could overflow.
     with np.errstate(over="ignore"):
-        far = com_reach * shrink > 2.0**60
+        far = com_reach * shrink > _FAR
     far_any = bool(far.any())
     if far_any:
         far_margin = -np.hypot(cx - x, cz - z).min(axis=0)
@@ -336,11 +331,14 @@ def margin_floor(points: Any, planted: Any, com: Any) -> np.ndarray:
     out = np.full(batch, -np.inf)
     if batch == 0 or feet < 3:
         return out
-    if jit.ENABLED:
-        with np.errstate(invalid="ignore"):
-            angle = np.arctan2(pts[..., 1] - c[:, 1:], pts[..., 0] - c[:, :1])
-        _compiled.margin_floor_into(pts, mask, c, angle, out)
-        return out
+    return _floor(pts, mask, c, out)
+
+
+@jit.twinned
+def _floor(pts: np.ndarray, mask: np.ndarray, c: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """:func:`margin_floor` of validated ``pts`` ``(B, N, 2)``, ``mask`` ``(B, N)``, ``c`` ``(B, 2)`` with
+    ``N >= 3``, written into ``out`` ``(B,)`` (filled with ``-inf``) and returned."""
+    feet = mask.shape[1]
     count = mask.sum(axis=1)
     with np.errstate(invalid="ignore"):
         x = np.where(mask, pts[..., 0] - c[:, :1], 0.0)
@@ -363,6 +361,7 @@ def margin_floor(points: Any, planted: Any, com: Any) -> np.ndarray:
     return out
 
 
+@jit.twinned
 def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups: int) -> np.ndarray:
     """``(G,)`` bool: no limb of the group that was planted (``was_planted`` ``(L,)``, at ``was_x, was_z``)
     has lifted (``planted`` ``(L,)``) or moved (now at ``x, z``) since; ``limb_group`` ``(L,)`` int.
@@ -370,7 +369,5 @@ def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups
     A support margin measured over those feet then still bounds the group's margin from below
     (:class:`ecs_loco.systems.gait.MarginBound`).
     """
-    if jit.ENABLED:
-        return _compiled.groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups)
     gone = was_planted & ~(planted & (x == was_x) & (z == was_z))
     return np.bincount(limb_group, weights=gone, minlength=n_groups) == 0

@@ -1,7 +1,6 @@
 """When a planted foot wants to step (thesis §3.1, with the reach checks Stepping adds).
 
-Batch contract: per-limb points ``(L, 3)`` and values ``(L,)``. Has a compiled
-twin (:mod:`ecs_loco.core.jit.trigger`) with the same bits.
+Batch contract: per-limb points ``(L, 3)`` and values ``(L,)``.
 """
 
 from __future__ import annotations
@@ -9,10 +8,8 @@ from __future__ import annotations
 from ecs_loco.core import jit
 from ecs_loco.core.vec import distance
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import trigger as _compiled
 
-
+@jit.twinned
 def step_trigger(tip, target, hips, reach, min_reach, step_size, fold, stretch_limit):
     """``(dist, stretch, trigger)``, each ``(L,)``: the tip's distance from its target, its hip distance over
     its reach, and whether it wants to step.
@@ -21,8 +18,6 @@ def step_trigger(tip, target, hips, reach, min_reach, step_size, fold, stretch_l
     ``stretch_limit`` of its ``reach``, when the leg is folded to within ``fold`` of its span above
     ``min_reach``, or when the target is out of the hip's reach.
     """
-    if jit.ENABLED:
-        return _compiled.step_trigger(tip, target, hips, reach, min_reach, step_size, fold, stretch_limit)
     dist = distance(tip, target)
     hip_dist = distance(hips, tip)
     stretch = hip_dist / reach

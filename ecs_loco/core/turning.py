@@ -1,8 +1,7 @@
 """Per-limb turning terms of Anchoring: the turn's share of a foot's motion, the stagger fade, the turn lead.
 
 Batch contract: per-body values ``(B,)``, per-limb values ``(L,)`` and points
-``(L, 3)``; ``limb_body`` ``(L,)`` int maps limbs to bodies. Each function has
-a compiled twin (:mod:`ecs_loco.core.jit.turning`) with the same bits.
+``(L, 3)``; ``limb_body`` ``(L,)`` int maps limbs to bodies.
 """
 
 from __future__ import annotations
@@ -11,20 +10,20 @@ import numpy as np
 
 from ecs_loco.core import jit
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import turning as _compiled
+#: Floor on the speeds and lengths divided by, so a still body or a zero lead gives no NaN.
+SPEED_FLOOR = 1e-12
 
 
+@jit.twinned
 def turn_share(omega, ground_speed, limb_body, radius) -> np.ndarray:
     """``(L,)`` signed share of the turn in each foot's motion: its speed about the pivot, ``|omega|·radius``, over
     that plus the body's ``ground_speed``; signed as the yaw rate ``omega`` ``(B,)``."""
-    if jit.ENABLED:
-        return _compiled.turn_share(omega, ground_speed, limb_body, radius)
     tangential = np.abs(omega)[limb_body] * radius
-    share = tangential / np.maximum(tangential + ground_speed[limb_body], 1e-12)
+    share = tangential / np.maximum(tangential + ground_speed[limb_body], SPEED_FLOOR)
     return np.sign(omega)[limb_body] * share
 
 
+@jit.twinned
 def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead) -> tuple[np.ndarray, bool]:
     """``(L,)`` share of the gait pattern's stagger to take away, and whether any is.
 
@@ -32,14 +31,13 @@ def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead)
     pivot, ``|yaw_rate|·radius``) keeps the whole stagger from ``full_ahead`` up, none at 0; only ``touched``
     ``(B,)`` bodies fade.
     """
-    if jit.ENABLED:
-        return _compiled.stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead)
     tangential = np.abs(yaw_rate)[limb_body] * radius
-    keep = np.abs(ahead)[limb_body] / np.maximum(speed[limb_body] + tangential, 1e-12)
+    keep = np.abs(ahead)[limb_body] / np.maximum(speed[limb_body] + tangential, SPEED_FLOOR)
     fade = np.where(touched[limb_body], np.clip((full_ahead - keep) / full_ahead, 0.0, 1.0), 0.0)
     return fade, bool(np.any(fade > 0.0))
 
 
+@jit.twinned
 def turn_lead(base, position, limb_body, lead, angle, step, cap) -> np.ndarray:
     """``(L, 3)`` leads of targets ``base`` ``(L, 3)`` with their turn ``angle`` ``(L,)`` about their bodies' origins
     added to the walk's ``lead`` ``(L, 3)``, on the ground plane (y 0), each at most ``cap`` times its body's
@@ -48,13 +46,10 @@ def turn_lead(base, position, limb_body, lead, angle, step, cap) -> np.ndarray:
     The turn's part is :func:`ecs_loco.core.footing.turned` of the target less the target (a rotation about +Y by ``angle``).
     """
     c, s = np.cos(angle), np.sin(angle)
-    if jit.ENABLED:
-        tx, tz = _compiled.turn_lead_parts(base, position, limb_body, lead, c, s)
-        return _compiled.capped_lead(tx, tz, np.hypot(tx, tz), step, limb_body, float(cap))
     dx, dz = base[:, 0] - position[:, 0][limb_body], base[:, 2] - position[:, 2][limb_body]
     tx = lead[:, 0] + (c - 1.0) * dx + s * dz
     tz = lead[:, 2] + (c - 1.0) * dz - s * dx
-    k = np.minimum(1.0, cap * step[limb_body] / np.maximum(np.hypot(tx, tz), 1e-12))
+    k = np.minimum(1.0, cap * step[limb_body] / np.maximum(np.hypot(tx, tz), SPEED_FLOOR))
     out = np.zeros_like(lead)
     out[:, 0] = tx * k
     out[:, 2] = tz * k

@@ -13,9 +13,6 @@ import numpy as np
 
 from ecs_loco.core import jit
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import vec as _compiled
-
 
 def dot(a, b) -> np.ndarray:
     """Row-wise dot product over the last axis: ``(..., n), (..., n) -> (...)``."""
@@ -35,20 +32,15 @@ def norm(a) -> np.ndarray:
     return np.sqrt(d, out=d) if isinstance(d, np.ndarray) and d.ndim else np.sqrt(d)
 
 
+@jit.twinned
 def distance(a, b) -> np.ndarray:
     """``norm(a - b)``: row-wise distances ``(...)`` between points ``(..., 3)`` (broadcasting), bit for bit."""
-    a = np.asarray(a, np.float64)
-    b = np.asarray(b, np.float64)
-    if jit.ENABLED and a.ndim == 2 and a.shape[1] == 3 and a.shape == b.shape:
-        return _compiled.distance(a, b)
-    return norm(a - b)
+    return norm(np.asarray(a, np.float64) - np.asarray(b, np.float64))
 
 
+@jit.twinned
 def where_rows(mask, a, b) -> np.ndarray:
     """``np.where(mask[:, None], a, b)`` for ``mask`` ``(n,)`` bool and rows ``a``, ``b`` ``(n, 3)``."""
-    if (jit.ENABLED and a.shape == b.shape and a.ndim == 2 and a.shape[1] == 3 and mask.shape == a.shape[:1]
-            and a.dtype == b.dtype == np.float64):
-        return _compiled.where_rows(mask, a, b)
     return np.where(mask[:, None], a, b)
 
 
@@ -60,8 +52,12 @@ def equal(a: np.ndarray, b: np.ndarray) -> bool:
     # Arrays that differ mostly differ at once (a memo's keys are whole poses): one element decides.
     if a.size and not a[0] == b[0]:
         return False
-    if jit.ENABLED and a.dtype == np.float64 and b.dtype == np.float64:
-        return bool(_compiled.equal(a, b))
+    return all_equal(a, b)
+
+
+@jit.twinned
+def all_equal(a: np.ndarray, b: np.ndarray) -> bool:
+    """``bool((a == b).all())`` for flat arrays of one length (the compiled twin stops at the first difference)."""
     return bool((a == b).all())
 
 

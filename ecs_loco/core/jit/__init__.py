@@ -1,27 +1,40 @@
-"""Optional compiled twins of the tick's hottest kernels (numba).
+"""Optional compiled twins of the tick's hottest kernels (numba), and the registry that wires them.
 
 The numpy kernels in :mod:`ecs_loco.core` are the reference and always run
 where numba is not installed. With numba installed (``pip install
-'ecs-loco[fast]'``) the kernels listed in this package run compiled instead:
-each is a plain loop over rows that performs the same floating-point
-operations in the same order as its numpy twin, so results are equal bit for
-bit (``tests/test_jit.py`` checks every kernel against its twin on seeded
-random inputs, and whole walks against each other). Compiled code uses only
-``+ - * /``, ``sqrt`` (correctly rounded everywhere) and exact bit operations:
-sines, cosines and arctangents are left to numpy, because its vectorised
-versions and libm's, which compiled code would call, differ in the last bit
-for some inputs.
+'ecs-loco[fast]'``) the kernels listed in :mod:`ecs_loco.core.jit.twins` run
+compiled instead: each is a plain loop over rows that performs the same
+floating-point operations in the same order as its numpy reference, so results
+are equal bit for bit (``tests/test_jit.py`` runs every registered twin against
+its reference on seeded random and degenerate inputs, and whole walks against
+each other). Compiled code uses only ``+ - * /``, ``sqrt`` (correctly rounded
+everywhere) and exact bit operations: sines, cosines and arctangents are left
+to numpy, because its vectorised versions and libm's, which compiled code would
+call, differ in the last bit for some inputs.
 
 Why: a tick of 1,000 spiders is some hundreds of numpy calls over 8,000-row
 arrays, and each call writes its temporaries to memory; a compiled loop keeps
 a row's temporaries in registers and walks the data once.
+
+How a twin is wired, in two steps that never import each other in a circle:
+
+- the numpy kernel is decorated with :func:`twinned`, which registers it under
+  its qualified name (``ecs_loco.core.arc.arc_point``) and returns the
+  dispatching function that callers import;
+- :mod:`ecs_loco.core.jit.twins`, imported by :mod:`ecs_loco.core` when numba
+  is installed, calls :func:`wire` once per kernel with its compiled twin and
+  the condition on the arguments under which the twin applies (other
+  arguments go to the reference). The twin modules may import the kernel
+  modules for their thresholds; the kernel modules never import a twin.
 
 The switch, read at each call:
 
 - :data:`ENABLED` is True when numba imports and the environment variable
   ``ECS_LOCO_JIT`` is not ``0``;
 - :func:`set_enabled` changes it at run time (tests and the benchmark compare
-  both paths in one process); :func:`use` does so for a ``with`` block.
+  both paths in one process); :func:`use` does so for a ``with`` block;
+- :func:`set_twin_enabled` and :func:`without` switch single twins off (the
+  twin benchmark, ``python -m ecs_loco.bench.twins``, times each one's saving).
 
 Kernels are compiled on first use and cached on disk beside their source
 (numba's ``cache=True``), so only the first run on a machine pays the
@@ -31,16 +44,135 @@ compilation (a few seconds).
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib.util
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any, ParamSpec, TypeVar
 
-__all__ = ["AVAILABLE", "ENABLED", "set_enabled", "use", "backend", "compiled_before"]
+__all__ = [
+    "AVAILABLE",
+    "ENABLED",
+    "TWINS",
+    "Twin",
+    "backend",
+    "compiled_before",
+    "reference_of",
+    "set_enabled",
+    "set_twin_enabled",
+    "twinned",
+    "use",
+    "without",
+    "wire",
+]
+
+P = ParamSpec("P")
+R = TypeVar("R")
 
 #: numba can be imported here.
 AVAILABLE: bool = importlib.util.find_spec("numba") is not None
-#: The compiled kernels run (read at each call by the dispatching numpy kernels).
+#: The compiled kernels run (read at each call by the dispatching kernels).
 ENABLED: bool = AVAILABLE and os.environ.get("ECS_LOCO_JIT", "1") != "0"
+
+
+class Twin:
+    """A numpy reference kernel and, once wired, its compiled twin.
+
+    Attributes:
+        name: the reference's qualified name (``module.function``), the registry key.
+        kernel: the dispatching function callers import (it has the reference's name and signature).
+        reference: the numpy kernel (always correct, for any arguments it documents).
+        compiled: the twin, a function with the reference's signature, or None before :func:`wire`.
+        applies: None (the twin takes every call) or a predicate with the reference's signature that
+            is True for the arguments the twin takes.
+        enabled: False while the twin is switched off alone (:func:`set_twin_enabled`).
+        on: wired and enabled: the twin runs whenever :data:`ENABLED` is True and ``applies`` holds.
+    """
+
+    __slots__ = ("name", "kernel", "reference", "compiled", "applies", "enabled", "on")
+
+    def __init__(self, name: str, reference: Callable[..., Any]) -> None:
+        self.name = name
+        self.kernel: Callable[..., Any] = reference
+        self.reference = reference
+        self.compiled: Callable[..., Any] | None = None
+        self.applies: Callable[..., bool] | None = None
+        self.enabled = True
+        self.on = False
+
+    def _refresh(self) -> None:
+        self.on = self.compiled is not None and self.enabled
+
+    def __repr__(self) -> str:
+        state = "unwired" if self.compiled is None else ("on" if self.enabled else "off")
+        return f"Twin({self.name!r}, {state})"
+
+
+#: Every twinned kernel by qualified name, in registration order.
+TWINS: dict[str, Twin] = {}
+_BY_KERNEL: dict[Callable[..., Any], Twin] = {}
+
+
+def twinned(reference: Callable[P, R]) -> Callable[P, R]:
+    """Decorator: register a numpy kernel as the reference of a compiled twin; returns the dispatching kernel.
+
+    The returned function has the reference's signature and docstring. Each call runs the wired twin
+    when :data:`ENABLED` is True, the twin is on and its condition holds, else the reference.
+
+    Raises:
+        ValueError: a kernel of the same qualified name is already registered.
+    """
+    name = f"{reference.__module__}.{reference.__qualname__}"
+    if name in TWINS:
+        raise ValueError(f"a kernel named {name!r} is already twinned")
+    entry = TWINS[name] = Twin(name, reference)
+
+    def kernel(*args: P.args, **kwargs: P.kwargs) -> R:
+        if ENABLED and entry.on:
+            applies = entry.applies
+            if applies is None or applies(*args, **kwargs):
+                return entry.compiled(*args, **kwargs)
+        return reference(*args, **kwargs)
+
+    functools.update_wrapper(kernel, reference)
+    entry.kernel = kernel
+    _BY_KERNEL[kernel] = entry
+    return kernel
+
+
+def _entry(kernel: Callable[..., Any]) -> Twin:
+    try:
+        return _BY_KERNEL[kernel]
+    except (KeyError, TypeError):
+        raise TypeError(f"kernel must be a function decorated with jit.twinned, got {kernel!r}") from None
+
+
+def wire(kernel: Callable[..., Any], compiled: Callable[..., Any], applies: Callable[..., bool] | None = None) -> None:
+    """Give the twinned ``kernel`` its compiled twin, taken where ``applies(*args)`` (always if None).
+
+    Raises:
+        TypeError: ``kernel`` is not a :func:`twinned` kernel, or ``compiled``/``applies`` not callable.
+        ValueError: the kernel already has a twin.
+    """
+    entry = _entry(kernel)
+    if not callable(compiled):
+        raise TypeError(f"compiled twin of {entry.name} must be callable, got {compiled!r}")
+    if applies is not None and not callable(applies):
+        raise TypeError(f"applies of {entry.name} must be callable or None, got {applies!r}")
+    if entry.compiled is not None:
+        raise ValueError(f"{entry.name} already has a compiled twin")
+    entry.compiled, entry.applies = compiled, applies
+    entry._refresh()
+
+
+def reference_of(kernel: Callable[..., Any]) -> Callable[..., Any]:
+    """The numpy reference behind a :func:`twinned` kernel (for a twin that hands rows back to it).
+
+    Raises:
+        TypeError: ``kernel`` is not a :func:`twinned` kernel.
+    """
+    return _entry(kernel).reference
 
 
 def set_enabled(flag: bool) -> bool:
@@ -69,6 +201,38 @@ def use(flag: bool) -> Iterator[None]:
         set_enabled(previous)
 
 
+def set_twin_enabled(name: str, flag: bool) -> bool:
+    """Switch the twin of the kernel registered as ``name`` on or off alone; returns the previous setting.
+
+    While it is off its reference runs even with :data:`ENABLED` True (the other twins are unaffected).
+
+    Raises:
+        TypeError: ``flag`` is not a bool.
+        KeyError: no kernel is registered under ``name``.
+    """
+    if not isinstance(flag, bool):
+        raise TypeError(f"flag must be a bool, got {flag!r}")
+    if name not in TWINS:
+        raise KeyError(f"no twinned kernel named {name!r}; registered: {', '.join(TWINS)}")
+    entry = TWINS[name]
+    previous, entry.enabled = entry.enabled, flag
+    entry._refresh()
+    return previous
+
+
+@contextlib.contextmanager
+def without(*names: str) -> Iterator[None]:
+    """``with without(name, ...):`` runs the block with those twins off (their references run), then restores."""
+    previous = {}
+    try:
+        for name in names:
+            previous[name] = set_twin_enabled(name, False)
+        yield
+    finally:
+        for name, flag in previous.items():
+            set_twin_enabled(name, flag)
+
+
 def backend() -> str:
     """``"numba"`` or ``"numpy"``: which kernels run now (for benchmark reports)."""
     return "numba" if ENABLED else "numpy"
@@ -76,8 +240,6 @@ def backend() -> str:
 
 def compiled_before() -> bool:
     """Whether numba's on-disk cache holds kernels of this package (else the first ticks compile them)."""
-    from pathlib import Path
-
     root = os.environ.get("NUMBA_CACHE_DIR")
     where = Path(root) if root else Path(__file__).parent / "__pycache__"
     return where.is_dir() and any(where.rglob("*.nbi"))

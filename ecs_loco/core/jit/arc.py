@@ -4,11 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core.arc import UP
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.jit.vec import F64, rows3
+
+
+def arc_point(lift_off, destination, s, h, up=UP):
+    """``arc_point`` of ``(n, 3)`` ends, ``(n,)`` progress and heights, ``up`` ``(3,)``."""
+    return _arc_point(lift_off, destination, s, h, up)
+
+
+def arc_point_applies(lift_off, destination, s, h, up=UP) -> bool:
+    return (rows3(lift_off, destination) and type(s) is np.ndarray and s.dtype == F64
+            and s.shape == lift_off.shape[:1] and type(h) is np.ndarray and h.dtype == F64 and h.shape == s.shape
+            and type(up) is np.ndarray and up.dtype == F64 and up.shape == (3,))
 
 
 @kernel
-def arc_point(lift_off, destination, s, h, up):
+def _arc_point(lift_off, destination, s, h, up):
     """``arc_point`` of ``(n, 3)`` ends, ``(n,)`` progress and heights, ``up`` ``(3,)``."""
     n = s.shape[0]
     out = np.empty((n, 3))
@@ -27,9 +40,13 @@ def arc_point(lift_off, destination, s, h, up):
     return out
 
 
-@kernel
 def path_samples(lift_off, destination, s):
     """``(n, S)`` x, y, z of the straight paths ``lift_off + (destination - lift_off)·s`` at progress ``s`` ``(S,)``."""
+    return _path_samples(np.asarray(lift_off, np.float64), np.asarray(destination, np.float64), np.asarray(s, np.float64))
+
+
+@kernel
+def _path_samples(lift_off, destination, s):
     n, S = lift_off.shape[0], s.shape[0]
     out = np.empty((3, n, S))
     for i in range(n):

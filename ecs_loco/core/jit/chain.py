@@ -4,11 +4,40 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from ecs_loco.core import chain, jit
+from ecs_loco.core.chain import LENGTH_FLOOR, STRAIGHT
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.jit.vec import rows3
+
+
+def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inner_segment, inner_local,
+                         fallback_normal):
+    """``chain.place_joints_uniform`` of ``(L, 3)`` rows; straight legs go to the reference (their normal is
+    the body's)."""
+    out = np.empty((len(root), joint_slots, 3))
+    straight = np.empty(len(root), dtype=bool)
+    _place_joints_uniform_into(
+        root, mid, tip, mid_slot, np.asarray(inner_slots, np.intp), np.asarray(inner_segment, np.intp),
+        np.asarray(inner_local, np.float64), out, straight,
+    )
+    if straight.any():
+        rows = np.flatnonzero(straight)
+        fb = fallback_normal(rows) if callable(fallback_normal) else np.asarray(fallback_normal)[rows]
+        out[rows] = jit.reference_of(chain.place_joints_uniform)(
+            root[rows], mid[rows], tip[rows], mid_slot, joint_slots, inner_slots, inner_segment,
+            np.asarray(inner_local)[rows], fb,
+        )
+    return out
+
+
+def place_joints_uniform_applies(root, mid, tip, *layout) -> bool:
+    return rows3(root, mid, tip)
 
 
 @kernel
-def place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segment, inner_local, out, straight):
+def _place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segment, inner_local, out, straight):
     """Fill ``out`` ``(L, J, 3)``; flag in ``straight`` ``(L,)`` the legs whose bend normal needs the fallback.
 
     Flagged rows are left for the caller (their normal comes from the bodies).
@@ -32,10 +61,10 @@ def place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segme
         n1 = u2 * w0 - u0 * w2
         n2 = u0 * w1 - u1 * w0
         n_len = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-        straight[i] = n_len <= 1e-9
+        straight[i] = n_len <= STRAIGHT
         if straight[i]:
             continue
-        s = max(n_len, 1e-12)
+        s = max(n_len, LENGTH_FLOOR)
         n0, n1, n2 = n0 / s, n1 / s, n2 / s
         for q in range(Q):
             if inner_segment[q] == 0:
@@ -44,7 +73,7 @@ def place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segme
             else:
                 a0, a1, a2 = m0, m1, m2
                 e0, e1, e2 = w0, w1, w2
-            s = max(math.sqrt(e0 * e0 + e1 * e1 + e2 * e2), 1e-12)
+            s = max(math.sqrt(e0 * e0 + e1 * e1 + e2 * e2), LENGTH_FLOOR)
             e0, e1, e2 = e0 / s, e1 / s, e2 / s
             v0 = n1 * e2 - n2 * e1
             v1 = n2 * e0 - n0 * e2

@@ -6,7 +6,39 @@ import math
 
 import numpy as np
 
+from ecs_loco.core.foothold_score import (
+    _GOOD_NORMAL_Y,
+    _MIN_NORMAL_Y,
+    _RADII,
+    _RING_X,
+    _RING_Z,
+    EDGE_JUMP_HIGH,
+    EDGE_JUMP_LOW,
+    REACH_CLOSE,
+    REACH_CLOSE_GOOD,
+    REACH_GOOD,
+)
 from ecs_loco.core.jit._numba import kernel
+
+
+def edge_on_rings(terrain, x, z, y, reach):
+    """``foothold_score._edge_on_rings`` of ``(n,)`` points: the rings compiled, the ground from the terrain."""
+    rx, rz = rings(x, z, reach, _RADII, _RING_X, _RING_Z)
+    g, hit = terrain.ground_at(rx, rz)
+    return edge_from_rings(g, hit, y, reach, EDGE_JUMP_HIGH, EDGE_JUMP_HIGH - EDGE_JUMP_LOW)
+
+
+def edge_on_rings_applies(terrain, x, z, y, reach) -> bool:
+    return x.ndim == 1
+
+
+def foothold_product(normal_y, points, hips, reach, edge):
+    """``foothold_score.foothold_product`` row by row."""
+    return score(
+        np.asarray(normal_y, np.float64), np.asarray(points, np.float64), np.asarray(hips, np.float64),
+        np.asarray(reach, np.float64), np.asarray(edge, np.float64), _MIN_NORMAL_Y, _GOOD_NORMAL_Y - _MIN_NORMAL_Y,
+        1.0 - REACH_GOOD, REACH_CLOSE, REACH_CLOSE_GOOD - REACH_CLOSE,
+    )
 
 
 @kernel

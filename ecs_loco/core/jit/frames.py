@@ -5,10 +5,22 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.jit.vec import F64
+
+
+def rotation_from_trig_applies(cy, sy, cp, sp, cr, sr) -> bool:
+    """Six float64 ``(B,)`` arrays of one shape."""
+    if type(cy) is not np.ndarray or cy.ndim != 1:
+        return False
+    shape = cy.shape
+    for a in (cy, sy, cp, sp, cr, sr):
+        if type(a) is not np.ndarray or a.dtype != F64 or a.shape != shape:
+            return False
+    return True
 
 
 @kernel
-def body_rotation(cy, sy, cp, sp, cr, sr):
+def rotation_from_trig(cy, sy, cp, sp, cr, sr):
     """``(B, 3, 3)`` from the cosines and sines of ``(B,)`` yaw, -pitch and roll.
 
     The sines and cosines come from numpy: its vectorised transcendental
@@ -31,6 +43,43 @@ def body_rotation(cy, sy, cp, sp, cr, sr):
         out[i, 2, 1] = -sy[i] * m01 + cy[i] * m21
         out[i, 2, 2] = -sy[i] * m02 + cy[i] * m22
     return out
+
+
+def _rows_fit(R, p, index, v) -> bool:
+    """The arrays the compiled transform takes (else numpy's path runs, and raises on bad input)."""
+    return (
+        type(R) is np.ndarray and type(p) is np.ndarray and type(index) is np.ndarray and type(v) is np.ndarray
+        and R.dtype == F64 and p.dtype == F64 and v.dtype == F64 and index.dtype.kind == "i"
+        and R.ndim == 3 and R.shape[1:] == (3, 3) and p.shape == (R.shape[0], 3)
+        and index.ndim == 1 and v.shape == (index.shape[0], 3)
+    )
+
+
+def transform_rows(R, p, index, v):
+    """``frames.transform_rows``: ``p[index] + R[index] @ v`` row by row."""
+    out = np.empty((index.shape[0], 3))
+    transform_rows_into(R, p, index, v, out)
+    return out
+
+
+transform_rows_applies = _rows_fit
+
+
+def transform_rows_many(R, p, index, vs):
+    """``frames.transform_rows_many``: :func:`transform_rows` of each point set in ``vs``."""
+    outs = []
+    for v in vs:
+        out = np.empty((index.shape[0], 3))
+        transform_rows_into(R, p, index, v, out)
+        outs.append(out)
+    return outs
+
+
+def transform_rows_many_applies(R, p, index, vs) -> bool:
+    for v in vs:
+        if not _rows_fit(R, p, index, v):
+            return False
+    return True
 
 
 @kernel

@@ -12,6 +12,24 @@ import numpy as np
 from ecs_loco.core.jit._numba import kernel
 
 
+def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis, threshold, limb_weight, min_spread, pitch_cs=None):
+    """``gait.tilt_by_body``: the pairs' rises and spreads compiled, their angles from numpy, the means compiled."""
+    n_bodies = len(cos_yaw)
+    a, b, body = pairs[:, 0], pairs[:, 1], pairs[:, 2]
+    zeros = np.zeros(n_bodies)
+    cp, sp = (zeros, zeros) if pitch_cs is None else pitch_cs
+    rise, spread, dy_abs = pair_parts(
+        np.asarray(anchors, np.float64), a, b, body, cos_yaw, sin_yaw, axis == "pitch", pitch_cs is not None, cp, sp
+    )
+    return weighted_tilt(np.arctan2(rise, spread), spread, dy_abs, a, b, body, threshold, limb_weight,
+                         float(min_spread), n_bodies)
+
+
+def tilt_by_body_applies(anchors, pairs, cos_yaw, sin_yaw, axis, *rest, **kwargs) -> bool:
+    """A known axis (the reference raises on any other)."""
+    return axis == "pitch" or axis == "roll"
+
+
 @kernel
 def pair_parts(anchors, a, b, body, cos_yaw, sin_yaw, is_pitch, use_pitch, cos_p, sin_p):
     """Per pair ``(P,)``: the signed rise, the spread along the axis, the rise's size (``pair_tilt_cs``)."""

@@ -1,6 +1,6 @@
-"""Compiled twin of :func:`ecs_loco.core.ik.solve_two_bone`'s kernel, one row at a time.
+"""Compiled twin of :func:`ecs_loco.core.ik_solve.solve_rows`, the two-bone kernel, one row at a time.
 
-Every line below mirrors one step of ``ecs_loco.core.ik._solve`` (and of
+Every line below mirrors one step of ``ecs_loco.core.ik_solve._solve`` (and of
 ``_collinear_frame`` for the rare collinear chains) with the same operations
 in the same order, so the two agree bit for bit; read that module for the
 geometry. ``_max``/``_min`` return their second argument on ties, as numpy's
@@ -17,14 +17,30 @@ from ecs_loco.core.jit._numba import dot3 as _dot
 from ecs_loco.core.jit._numba import kernel
 from ecs_loco.core.jit._numba import maximum as _max
 from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.ik_solve import _ANTIPARALLEL2, _FLOOR2, _FLOOR_L12, _HALF_TURN2, _HINT_MIN_ARM2, _SIN2_PARALLEL
 
-# The numpy module's thresholds (kept equal by tests/test_jit.py).
-_SIN2_PARALLEL = 1e-10
-_FLOOR2 = 1e-200
-_FLOOR_L12 = 1e-150
-_ANTIPARALLEL2 = 1e-12
-_HINT_MIN_ARM2 = 1e-3
-_HALF_TURN2 = 1e-30
+
+def solve_rows(batch, root, mid, tip, target, hint, hint_weight, position_weight):
+    """``ik_solve.solve_rows`` of ``(n, 3)`` rows."""
+    hw_rows = np.ascontiguousarray(np.broadcast_to(hint_weight, batch))
+    use_hint = hint is not None and bool(np.any(hw_rows > 0.0))
+    apply_pw = not (position_weight.ndim == 0 and float(position_weight) == 1.0)
+    pw_rows = np.ascontiguousarray(np.broadcast_to(position_weight, batch))
+    out_mid = np.empty(batch + (3,))
+    out_tip = np.empty(batch + (3,))
+    solve_two_bone_into(
+        root, mid, tip, target, hint if use_hint else root, hw_rows, pw_rows, apply_pw, use_hint, out_mid, out_tip
+    )
+    return out_mid, out_tip
+
+
+def solve_rows_applies(batch, root, mid, tip, target, hint, hint_weight, position_weight) -> bool:
+    """One batch dimension, every point argument of the full ``(n, 3)`` shape."""
+    if len(batch) != 1:
+        return False
+    shape = batch + (3,)
+    return (root.shape == shape and mid.shape == shape and tip.shape == shape and target.shape == shape
+            and (hint is None or hint.shape == shape))
 
 
 @kernel

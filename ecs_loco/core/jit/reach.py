@@ -9,10 +9,48 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ecs_loco.core.jit._numba import dot3 as _dot
 from ecs_loco.core.jit._numba import kernel
 from ecs_loco.core.jit._numba import maximum as _max
 from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.jit.vec import F64, rows3
+from ecs_loco.core.reach import SHORTCUT_MARGIN, SHORTCUT_SLACK, STILL2
+
+
+def _radius_fits(r, n) -> bool:
+    """A float64 ``(n,)`` array of radii, or one radius for every row."""
+    if type(r) is np.ndarray:
+        return r.dtype == F64 and (r.shape == (n,) or r.shape == ())
+    return isinstance(r, (float, int, np.floating, np.integer)) and not isinstance(r, bool)
+
+
+def _radii(r, n):
+    return r if type(r) is np.ndarray and r.shape == (n,) else np.full(n, float(r))
+
+
+def max_fraction_within(h0, h1, p, radius):
+    """``reach.max_fraction_within`` of ``(n, 3)`` rows."""
+    out = np.empty(h0.shape[0])
+    within_into(h0, h1, p, _radii(radius, len(out)), out)
+    return out
+
+
+def max_fraction_within_applies(h0, h1, p, radius) -> bool:
+    return rows3(h0, h1, p) and _radius_fits(radius, h0.shape[0])
+
+
+def max_fraction_in_annulus(h0, h1, p, r_min, r_max):
+    """``reach.max_fraction_in_annulus`` of ``(n, 3)`` rows."""
+    n = h0.shape[0]
+    out = np.empty(n)
+    annulus_into(h0, h1, p, _radii(r_min, n), _radii(r_max, n), out)
+    return out
+
+
+def max_fraction_in_annulus_applies(h0, h1, p, r_min, r_max) -> bool:
+    return rows3(h0, h1, p) and _radius_fits(r_min, h0.shape[0]) and _radius_fits(r_max, h0.shape[0])
 
 
 @kernel
@@ -27,11 +65,11 @@ def annulus_into(h0, h1, p, r_min, r_max, out):
         gg = _dot(g0, g1, g2, g0, g1, g2)
         r2 = r_max[i] * r_max[i]
         rmin = r_min[i]
-        if ee <= r2 and gg <= r2 and math.sqrt(ee) - math.sqrt(a) > rmin * (1.0 + 1e-9) + 1e-12:
+        if ee <= r2 and gg <= r2 and math.sqrt(ee) - math.sqrt(a) > rmin * (1.0 + SHORTCUT_SLACK) + SHORTCUT_MARGIN:
             out[i] = 1.0
             continue
         b = 2.0 * _dot(e0, e1, e2, f0, f1, f2)
-        moves = a > 1e-18
+        moves = a > STILL2
         c = ee - r2
         disc = _max(b * b - (4.0 * a) * c, 0.0)
         t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
@@ -66,7 +104,7 @@ def within_fraction(e0, e1, e2, f0, f1, f2, r2):
     c = ee - r2
     disc = _max(b * b - (4.0 * a) * c, 0.0)
     t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
-    t_inside = _min(_max(t_exit, 0.0), 1.0) if a > 1e-18 else 1.0
+    t_inside = _min(_max(t_exit, 0.0), 1.0) if a > STILL2 else 1.0
     if gg - r2 <= 0.0:
         t_inside = 1.0
     if c <= 0.0:

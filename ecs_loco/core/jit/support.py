@@ -11,14 +11,27 @@ import math
 
 import numpy as np
 
+from ecs_loco.core import jit, support
 from ecs_loco.core.jit._numba import kernel
 from ecs_loco.core.jit._numba import maximum as _max
 from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.support import _BIG, _FAR, _FLOOR, REL_EPS
 
-# The numpy module's constants (kept equal by tests/test_jit.py).
-REL_EPS = 1e-11
-_BIG = 2.0**900
-_FLOOR = 2.0**-500
+
+def margin(x, z, cx, cz):
+    """``support._margin``; the reference measures a batch with a centre of mass very far off."""
+    out = np.empty(x.shape[1])
+    if margin_into(x, z, cx, cz, out):
+        return out
+    return jit.reference_of(support._margin)(x, z, cx, cz)
+
+
+def floor(pts, mask, com, out):
+    """``support._floor``, with numpy's arctan2 of each foot about the centre of mass."""
+    with np.errstate(invalid="ignore"):
+        angle = np.arctan2(pts[..., 1] - com[:, 1:], pts[..., 0] - com[:, :1])
+    margin_floor_into(pts, mask, com, angle, out)
+    return out
 
 
 @kernel
@@ -57,7 +70,7 @@ def margin_into(x, z, cx, cz, out):
         power = min(max(power, -1000), 1000)
         shrink = math.ldexp(1.0, -power)
         grow = math.ldexp(1.0, power)
-        if com_reach * shrink > 2.0**60:
+        if com_reach * shrink > _FAR:
             return False
         xmin = xmax = zmin = zmax = 0.0
         for k in range(feet):

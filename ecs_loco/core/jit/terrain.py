@@ -3,13 +3,41 @@
 One query at a time: clamp into the grid, find the cell, blend its four
 corners, exactly as ``Terrain._cells``, ``_height_flat`` and
 ``_height_normal_flat`` (not smooth) do with whole arrays.
+
+:func:`height_flat` and :func:`height_normal_flat` (with
+:func:`height_normal_flat_applies`) are the twins of those two methods, with
+their signatures (the terrain first), for :func:`ecs_loco.core.jit.wire`.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ecs_loco.core.jit._numba import kernel
+
+
+def height_flat(terrain, x, z):
+    """``Terrain._height_flat``: bilinear heights ``(n,)`` of the queries ``x, z`` ``(n,)``."""
+    out = np.empty(x.shape)
+    height_into(terrain._hflat, terrain._nx, terrain._nz, terrain._x0, terrain._z0, terrain._gx1, terrain._gz1,
+                terrain._cell, x, z, out)
+    return out
+
+
+def height_normal_flat(terrain, x, z, smooth):
+    """``Terrain._height_normal_flat`` with the patch's own normals: heights ``(n,)`` and unit normals ``(n, 3)``."""
+    h = np.empty(x.shape)
+    n = np.empty(x.shape + (3,))
+    height_normal_into(terrain._hflat, terrain._nx, terrain._nz, terrain._x0, terrain._z0, terrain._gx1,
+                       terrain._gz1, terrain._cell, x, z, h, n)
+    return h, n
+
+
+def height_normal_flat_applies(terrain, x, z, smooth) -> bool:
+    """The patch's exact normals (smoothed ones blend vertex gradients: numpy only)."""
+    return not smooth
 
 
 @kernel

@@ -8,6 +8,14 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.turning import SPEED_FLOOR
+
+
+def turn_lead(base, position, limb_body, lead, angle, step, cap):
+    """``turning.turn_lead``: the turn's sines from numpy, the rest compiled."""
+    c, s = np.cos(angle), np.sin(angle)
+    tx, tz = turn_lead_parts(base, position, limb_body, lead, c, s)
+    return capped_lead(tx, tz, np.hypot(tx, tz), step, limb_body, float(cap))
 
 
 @kernel
@@ -31,7 +39,7 @@ def capped_lead(tx, tz, length, step, limb_body, cap):
     n = tx.shape[0]
     out = np.zeros((n, 3))
     for i in range(n):
-        d = length[i] if length[i] > 1e-12 else 1e-12
+        d = length[i] if length[i] > SPEED_FLOOR else SPEED_FLOOR
         k = (cap * step[limb_body[i]]) / d
         k = 1.0 if 1.0 < k else k
         out[i, 0] = tx[i] * k
@@ -47,7 +55,7 @@ def turn_share(omega, ground_speed, limb_body, radius):
         w = omega[limb_body[i]]
         tangential = abs(w) * radius[i]
         d = tangential + ground_speed[limb_body[i]]
-        d = d if d > 1e-12 else 1e-12
+        d = d if d > SPEED_FLOOR else SPEED_FLOOR
         sign = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else (0.0 if w == 0.0 else w))
         out[i] = sign * (tangential / d)
     return out
@@ -65,7 +73,7 @@ def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead)
             continue
         tangential = abs(yaw_rate[b]) * radius[i]
         d = speed[b] + tangential
-        d = d if d > 1e-12 else 1e-12
+        d = d if d > SPEED_FLOOR else SPEED_FLOOR
         keep = abs(ahead[b]) / d
         f = (full_ahead - keep) / full_ahead
         f = f if f > 0.0 else 0.0

@@ -1,4 +1,4 @@
-"""Compiled twin of :func:`ecs_loco.core.vec.distance` (same operations and order, same bits)."""
+"""Compiled twins of :mod:`ecs_loco.core.vec` (same operations and order, same bits)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,19 @@ import math
 import numpy as np
 
 from ecs_loco.core.jit._numba import kernel
+
+
+F64 = np.dtype(np.float64)
+
+
+def rows3(a, b, c=None) -> bool:
+    """``a``, ``b`` (and ``c``) are float64 ``(n, 3)`` arrays of one shape, the rows the compiled kernels loop over."""
+    if type(a) is not np.ndarray or type(b) is not np.ndarray:
+        return False
+    shape = a.shape
+    if len(shape) != 2 or shape[1] != 3 or b.shape != shape or a.dtype != F64 or b.dtype != F64:
+        return False
+    return c is None or (type(c) is np.ndarray and c.shape == shape and c.dtype == F64)
 
 
 @kernel
@@ -23,12 +36,20 @@ def distance(a, b):
 
 
 @kernel
-def equal(a, b):
-    """Whether two flat float64 arrays of one length hold equal values (``==``: NaN differs, -0.0 equals 0.0)."""
+def _all_equal(a, b):
     for i in range(a.shape[0]):
         if not a[i] == b[i]:
             return False
     return True
+
+
+def all_equal(a, b) -> bool:
+    """Whether two flat float64 arrays of one length hold equal values (``==``: NaN differs, -0.0 equals 0.0)."""
+    return bool(_all_equal(a, b))
+
+
+def all_equal_applies(a, b) -> bool:
+    return a.dtype == F64 and b.dtype == F64
 
 
 @kernel
@@ -42,3 +63,7 @@ def where_rows(mask, a, b):
         out[i, 1] = src[i, 1]
         out[i, 2] = src[i, 2]
     return out
+
+
+def where_rows_applies(mask, a, b) -> bool:
+    return rows3(a, b) and type(mask) is np.ndarray and mask.shape == a.shape[:1]

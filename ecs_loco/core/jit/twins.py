@@ -1,0 +1,85 @@
+"""The table of compiled twins: each numpy kernel, its twin, and the arguments the twin takes.
+
+Imported by :mod:`ecs_loco.core` when numba is installed, after the kernel
+modules (it imports them), so the dispatching kernels they export route to
+the twins from then on. A row reads ``wire(reference, twin, applies)``: the
+twin runs for the arguments ``applies`` accepts (all of them without it), the
+reference for the rest. ``tests/test_jit.py`` runs every row against its
+reference bit for bit; ``python -m ecs_loco.bench.twins`` times each row's saving.
+"""
+
+from __future__ import annotations
+
+from ecs_loco.core import (
+    arc,
+    chain,
+    foothold_score,
+    footing,
+    frames,
+    gait,
+    ik_solve,
+    limits,
+    reach,
+    schedule,
+    support,
+    trigger,
+    turning,
+    vec,
+)
+from ecs_loco.core.jit import arc as arc_twins
+from ecs_loco.core.jit import chain as chain_twins
+from ecs_loco.core.jit import foothold as foothold_twins
+from ecs_loco.core.jit import footing as footing_twins
+from ecs_loco.core.jit import frames as frames_twins
+from ecs_loco.core.jit import gait as gait_twins
+from ecs_loco.core.jit import ik as ik_twins
+from ecs_loco.core.jit import limits as limits_twins
+from ecs_loco.core.jit import reach as reach_twins
+from ecs_loco.core.jit import schedule as schedule_twins
+from ecs_loco.core.jit import support as support_twins
+from ecs_loco.core.jit import trigger as trigger_twins
+from ecs_loco.core.jit import turning as turning_twins
+from ecs_loco.core.jit import vec as vec_twins
+from ecs_loco.core.jit import wire
+
+__all__: list[str] = []
+
+# Rows and points.
+wire(vec.distance, vec_twins.distance, vec_twins.rows3)
+wire(vec.where_rows, vec_twins.where_rows, vec_twins.where_rows_applies)
+wire(vec.all_equal, vec_twins.all_equal, vec_twins.all_equal_applies)
+wire(frames.rotation_from_trig, frames_twins.rotation_from_trig, frames_twins.rotation_from_trig_applies)
+wire(frames.transform_rows, frames_twins.transform_rows, frames_twins.transform_rows_applies)
+wire(frames.transform_rows_many, frames_twins.transform_rows_many, frames_twins.transform_rows_many_applies)
+
+# Legs: the two-bone solve, joint placement, joint limits, reach.
+wire(ik_solve.solve_rows, ik_twins.solve_rows, ik_twins.solve_rows_applies)
+wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.place_joints_uniform_applies)
+wire(limits.outside_band, limits_twins.outside_band)
+wire(limits.outside_cone, limits_twins.outside_cone)
+wire(reach.max_fraction_within, reach_twins.max_fraction_within, reach_twins.max_fraction_within_applies)
+wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
+
+# Stepping: the trigger, the arc, the gate's queue.
+wire(trigger.step_trigger, trigger_twins.step_trigger)
+wire(arc.arc_point, arc_twins.arc_point, arc_twins.arc_point_applies)
+wire(arc.path_samples, arc_twins.path_samples)
+wire(arc.clearing_lift, arc_twins.clearing_lift)
+wire(schedule.stays_after_claims, schedule_twins.stays_after_claims)
+wire(schedule.queue_fronts, schedule_twins.queue_fronts)
+
+# Balance: support margins, body tilt, centre of mass.
+wire(support._margin, support_twins.margin)
+wire(support._floor, support_twins.floor)
+wire(support.groups_intact, support_twins.groups_intact)
+wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies)
+wire(gait.centre_of_mass, gait_twins.centre_of_mass)
+
+# Anchoring: targets, turning terms, foothold scores.
+wire(footing.rest_targets, footing_twins.rest_targets)
+wire(footing.led_targets, footing_twins.led_targets)
+wire(turning.turn_share, turning_twins.turn_share)
+wire(turning.stagger_fade, turning_twins.stagger_fade)
+wire(turning.turn_lead, turning_twins.turn_lead)
+wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
+wire(foothold_score.foothold_product, foothold_twins.foothold_product)
