@@ -329,6 +329,9 @@ def _margin(rng):
             cx = com[:, 0].copy()
             cx[7] = 1e30
             cases["a centre of mass far off"] = ((x, z, cx, com[:, 1].copy()), {})
+        if N >= 8:
+            # One creature: numpy sums its feet pairwise, a crowd's row after row.
+            cases[f"one creature, {N} feet"] = ((x[:, :1].copy(), z[:, :1].copy(), com[:1, 0], com[:1, 1]), {})
     return cases
 
 
@@ -601,6 +604,16 @@ def test_a_centre_of_mass_far_off_is_measured_by_the_numpy_path_on_either_switch
     want, got = _both(support.support_margin, pts, planted, com)
     assert _same(want, got)
     assert got[7] < -1e29
+
+
+def test_one_creature_s_margin_equals_the_numpy_one_however_numpy_sums_its_feet():
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(8, 17))
+        pts = rng.normal(size=(1, n, 2)) + 10.0 * rng.normal(size=(1, 1, 2))
+        com = pts.mean(axis=1) + 0.3 * rng.normal(size=(1, 2))
+        want, got = _both(support.support_margin, pts, np.ones((1, n), bool), com)
+        assert _same(want, got), (pts, com)
 
 
 @pytest.mark.parametrize("terrain", ["hills", "fine hills"])

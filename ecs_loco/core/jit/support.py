@@ -19,9 +19,13 @@ from ecs_loco.core.support import _BIG, _FAR, _FLOOR, REL_EPS
 
 
 def margin(x, z, cx, cz):
-    """``support._margin``; the reference measures a batch with a centre of mass very far off."""
+    """``support._margin``; the reference measures a batch with a centre of mass very far off.
+
+    The feet's centroids come from numpy's ``mean``: it sums one creature's feet pairwise (an ``(N, 1)``
+    array reduces as a contiguous run) but a crowd's row after row, and the margin depends on its last bit.
+    """
     out = np.empty(x.shape[1])
-    if margin_into(x, z, cx, cz, out):
+    if margin_into(x, z, cx, cz, x.mean(axis=0), z.mean(axis=0), out):
         return out
     return jit.reference_of(support._margin)(x, z, cx, cz)
 
@@ -35,8 +39,9 @@ def floor(pts, mask, com, out):
 
 
 @kernel
-def margin_into(x, z, cx, cz, out):
-    """``_margin`` of feet ``x, z`` ``(N, B)`` (all slots filled) and COMs ``cx, cz`` ``(B,)`` into ``out`` ``(B,)``.
+def margin_into(x, z, cx, cz, mean_x, mean_z, out):
+    """``_margin`` of feet ``x, z`` ``(N, B)`` (all slots filled), their centroids ``mean_x, mean_z`` ``(B,)`` and
+    COMs ``cx, cz`` ``(B,)`` into ``out`` ``(B,)``.
 
     Returns False, leaving ``out`` partly written, when some COM is more than
     ``2**60`` feet-spreads away: the caller then runs the numpy kernel, which
@@ -46,13 +51,8 @@ def margin_into(x, z, cx, cz, out):
     xs = np.empty(feet)
     zs = np.empty(feet)
     for b in range(batch):
-        ref_x = 0.0
-        ref_z = 0.0
-        for k in range(feet):
-            ref_x = ref_x + x[k, b] if k else x[k, b]
-            ref_z = ref_z + z[k, b] if k else z[k, b]
-        ref_x = ref_x / feet
-        ref_z = ref_z / feet
+        ref_x = mean_x[b]
+        ref_z = mean_z[b]
         ax = 0.0
         az = 0.0
         for k in range(feet):
