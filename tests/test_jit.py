@@ -19,6 +19,7 @@ import pytest
 pytest.importorskip("numba")
 
 from ecs_loco.bench import crowd  # noqa: E402
+from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.core import frames, ik, jit, support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
@@ -201,24 +202,6 @@ def _place_joints_uniform(rng):
     return cases
 
 
-@inputs("ecs_loco.core.limits.outside_band")
-def _outside_band(rng):
-    n = 3000
-    d, lo = rng.uniform(0, 1, (2, n))
-    hi = lo + rng.uniform(0, 0.5, n)
-    d[:5] = lo[:5]  # on the band's edges: inside
-    d[5:10] = hi[5:10]
-    return {"distances": ((d, lo, hi), {})}
-
-
-@inputs("ecs_loco.core.limits.outside_cone")
-def _outside_cone(rng):
-    n = 3000
-    root, mid, rest_mid = rng.normal(size=(3, n, 3))
-    mid[:5] = root[:5]  # no first segment
-    return {"segments": ((root, mid, rest_mid, rng.uniform(-1, 1, n)), {})}
-
-
 def _moves(rng, n):
     """Hip moves from still (and almost still) to long, against anchors and reach bands of every kind."""
     p = rng.normal(size=(n, 3))
@@ -226,13 +209,6 @@ def _moves(rng, n):
     h1 = h0 + rng.normal(size=(n, 3)) * rng.choice([0.0, 1e-10, 0.05, 0.5], (n, 1))
     r_min = rng.uniform(0.0, 0.4, n)
     return h0, h1, p, r_min, r_min + rng.uniform(0.0, 0.8, n)
-
-
-@inputs("ecs_loco.core.reach.max_fraction_within")
-def _max_fraction_within(rng):
-    h0, h1, p, _, r_max = _moves(rng, 8000)
-    return {"radii per row": ((h0, h1, p, r_max), {}), "one radius": ((h0, h1, p, 0.6), {}),
-            "a grid of hips": ((h0.reshape(2, 4000, 3), h1.reshape(2, 4000, 3), p.reshape(2, 4000, 3), 0.6), {})}
 
 
 @inputs("ecs_loco.core.reach.max_fraction_in_annulus")
@@ -270,37 +246,6 @@ def _arc_point(rng):
 def _path_samples(rng):
     lift_off, dest = rng.normal(size=(2, 700, 3))
     return {"33 samples": ((lift_off, dest, np.arange(33) / 32), {})}
-
-
-@inputs("ecs_loco.core.arc.clearing_lift")
-def _clearing_lift(rng):
-    n, S = 700, 33
-    s = np.arange(S) / (S - 1)
-    ground = rng.normal(size=(n, S)) * 0.2
-    hit = rng.random((n, S)) < 0.9
-    path_y = rng.normal(size=(n, S)) * 0.1
-    return {"paths": ((ground, hit, path_y, s, rng.uniform(0.3, 1.0, n), rng.random(n) < 0.5,
-                       rng.uniform(0.05, 0.2, n), rng.uniform(0.4, 2.0, n), 0.02, 0.06, 0.25, 0.2), {})}
-
-
-def _queue(rng):
-    n, N, L = 400, 8, 900
-    group = np.sort(rng.integers(0, 60, n))
-    slots = rng.integers(-1, L, (n, N))
-    rows = np.where(rng.random(n) < 0.8, slots[np.arange(n), rng.integers(0, N, n)], rng.integers(0, L, n))
-    return slots, np.maximum(rows, 0), group, rng.random(L) < 0.2
-
-
-@inputs("ecs_loco.core.schedule.stays_after_claims")
-def _stays_after_claims(rng):
-    return {"candidates": (_queue(rng), {})}
-
-
-@inputs("ecs_loco.core.schedule.queue_fronts")
-def _queue_fronts(rng):
-    n = 400
-    start = np.maximum.accumulate(np.where(rng.random(n) < 0.15, np.arange(n), 0))
-    return {"groups": ((rng.random(n) < 0.3, start), {}), "none refused": ((np.zeros(n, bool), start), {})}
 
 
 def _feet(rng, B, N):
@@ -342,18 +287,6 @@ def _floor(rng):
         pts, planted, com = _feet(rng, B, N)
         cases[f"{N} feet"] = ((pts, planted, com, np.full(B, -np.inf)), {})
     return cases
-
-
-@inputs("ecs_loco.core.support.groups_intact")
-def _groups_intact(rng):
-    L, G = 3000, 400
-    was = rng.random(L) < 0.7
-    now = was & (rng.random(L) < 0.97)
-    x, z = rng.normal(size=(2, L))
-    was_x, was_z = x.copy(), z.copy()
-    was_x[rng.random(L) < 0.01] += 1e-3
-    group = np.sort(rng.integers(0, G, L))
-    return {"groups": ((was, now, x, z, was_x, was_z, group, G), {})}
 
 
 @inputs("ecs_loco.core.gait.tilt_by_body")
@@ -413,12 +346,6 @@ def _turning(rng):
     speed = np.abs(rng.normal(size=B))
     speed[:10] = 0.0
     return B, L, lb, omega, speed, rng.uniform(0.0, 1.0, L)
-
-
-@inputs("ecs_loco.core.turning.turn_share")
-def _turn_share(rng):
-    _, _, lb, omega, speed, radius = _turning(rng)
-    return {"limbs": ((omega, speed, lb, radius), {})}
 
 
 @inputs("ecs_loco.core.turning.stagger_fade")
@@ -582,6 +509,18 @@ def test_the_dispatching_kernel_keeps_the_reference_s_name_and_docstring():
     twin = jit.TWINS["ecs_loco.core.trigger.step_trigger"]
     assert twin.kernel.__name__ == "step_trigger" and twin.kernel.__doc__ == twin.reference.__doc__
     assert jit.reference_of(twin.kernel) is twin.reference
+
+
+def test_the_twin_benchmark_prints_each_twin_s_saving_and_a_verdict(capsys):
+    assert bench_twins.main(["--sizes", "1", "--record", "3", "--repeats", "1", "--warmup", "1", "--ab", "1",
+                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.vec.distance"]) == 0
+    out = capsys.readouterr().out
+    assert "| 1: calls | 1: saving | 1: ticks | verdict |" in out
+    row = next(line for line in out.splitlines() if line.startswith("| vec.distance | "))
+    assert float(row.split(" | ")[1]) > 0  # distances measured in every tick
+    assert "| all twins | " in out
+    with pytest.raises(SystemExit):
+        bench_twins.main(["--twins", "nothing"])
 
 
 def test_batches_the_compiled_solve_does_not_take_still_go_through_numpy_and_agree():

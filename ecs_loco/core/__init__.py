@@ -2,11 +2,12 @@
 
 Nothing here imports esper or pyglet. Every kernel broadcasts over leading
 batch dimensions (``(..., 3)`` for points) and is tested against a slow
-scalar twin.
+scalar twin. With numba installed, the hottest kernels also have compiled
+twins, equal bit for bit (:mod:`ecs_loco.core.jit`).
 """
 
 from ecs_loco.core import jit
 
 if jit.AVAILABLE:
-    # After every kernel module has its dispatching kernels: the table wires their compiled twins.
+    # The table imports the kernel modules and wires their twins; no kernel module imports it.
     from ecs_loco.core.jit import twins  # noqa: F401

@@ -49,7 +49,6 @@ def path_samples(lift_off, destination, s) -> tuple[np.ndarray, np.ndarray, np.n
     return line[..., 0], line[..., 1], line[..., 2]
 
 
-@jit.twinned
 def clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_clearance, swing_clearance,
                   swing_floor, swing_taper) -> np.ndarray:
     """``(n,)`` arc heights: at least ``step_height``, at most ``top``, that lift the arc over the ground on its path.

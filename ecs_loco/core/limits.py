@@ -17,7 +17,6 @@ import math
 
 import numpy as np
 
-from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
 
 __all__ = [
@@ -81,13 +80,11 @@ def hinge_reach(l1, l2, min_angle, max_angle) -> tuple[np.ndarray, np.ndarray]:
     return dist(min_angle), dist(max_angle)
 
 
-@jit.twinned
 def outside_band(d, lo, hi) -> np.ndarray:
     """``(n,)`` bool: distances ``d`` below ``lo`` or above ``hi`` (all ``(n,)``)."""
     return (d < lo) | (d > hi)
 
 
-@jit.twinned
 def outside_cone(root, mid, rest_mid, cos_min) -> np.ndarray:
     """``(n,)`` bool: first segments ``mid - root`` whose dot product with ``rest_mid - root`` is below ``cos_min``.
 

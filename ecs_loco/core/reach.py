@@ -22,7 +22,6 @@ SHORTCUT_SLACK = 1e-9
 SHORTCUT_MARGIN = 1e-12
 
 
-@jit.twinned
 def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
     """Largest ``t`` in [0, 1] keeping the hip within ``radius`` of ``p`` (see the module doc)."""
     e = np.asarray(h0, np.float64) - p

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
 __all__ = ["CRAWL_SCALE", "HOLD_SCALE", "gate_strength", "queue_claim", "queue_held", "required_margin"]
@@ -82,7 +81,6 @@ def queue_held(group: np.ndarray, claim: np.ndarray, blocked: np.ndarray, groups
     return ~blocked & (claim < top[group])
 
 
-@jit.twinned
 def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndarray]:
     """For lift candidates ``rows`` ``(n,)`` in claim order within their ``group`` ``(n,)`` (sorted by group):
     ``(stays, start)``.
@@ -103,7 +101,6 @@ def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndar
     return (slots >= 0) & ~lifting[s] & ~mine & (above == 0), start
 
 
-@jit.twinned
 def queue_fronts(refused, start) -> tuple[np.ndarray, np.ndarray]:
     """``(front, through)`` ``(n,)``: candidates refused (``refused``), or let through, with no refusal before them
     in their group (whose first candidate is ``start`` ``(n,)``, as :func:`stays_after_claims` gives it)."""

@@ -14,7 +14,6 @@ from ecs_loco.core import jit
 SPEED_FLOOR = 1e-12
 
 
-@jit.twinned
 def turn_share(omega, ground_speed, limb_body, radius) -> np.ndarray:
     """``(L,)`` signed share of the turn in each foot's motion: its speed about the pivot, ``|omega|·radius``, over
     that plus the body's ``ground_speed``; signed as the yaw rate ``omega`` ``(B,)``."""

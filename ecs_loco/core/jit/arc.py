@@ -54,32 +54,3 @@ def _path_samples(lift_off, destination, s):
             for k in range(3):
                 out[k, i, j] = lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * s[j]
     return out[0], out[1], out[2]
-
-
-@kernel
-def clearing_lift(g, hit, path_y, s, reach, adapt, step_height, top, arc_clearance, swing_clearance, swing_floor,
-                  swing_taper):
-    """``ecs_loco.core.arc.clearing_lift`` row by row."""
-    n, S = g.shape[0], g.shape[1]
-    out = np.empty(n)
-    for i in range(n):
-        clearance = arc_clearance * reach[i]
-        need = -np.inf
-        for j in range(1, S - 1):
-            a = g[i, j - 1] if hit[i, j - 1] else -np.inf
-            b = g[i, j] if hit[i, j] else -np.inf
-            c = g[i, j + 1] if hit[i, j + 1] else -np.inf
-            ab = a if a > b else b
-            ground = ab if ab > c else c
-            si = s[j]
-            excess = ground - path_y[i, j]
-            near_end = si if si < 1.0 - si else 1.0 - si
-            taper = near_end / swing_taper
-            taper = 1.0 if 1.0 < taper else taper
-            lift = (swing_clearance * reach[i]) * taper if adapt[i] else clearance
-            floor = swing_floor * clearance if adapt[i] else clearance
-            v = (excess + lift) / ((4.0 * si) * (1.0 - si)) if excess > floor else 0.0
-            need = v if v > need else need
-        lim = need if need < top[i] else top[i]
-        out[i] = step_height[i] if step_height[i] > lim else lim
-    return out

@@ -1,8 +1,9 @@
-"""Compiled twins of :mod:`ecs_loco.core.reach`'s tick kernels, one leg at a time (same bits).
+"""Compiled twin of :func:`ecs_loco.core.reach.max_fraction_in_annulus`, one leg at a time (same bits).
 
 Each row runs the shortcut test, then if needed the two quadratics, with the
-operations of ``max_fraction_in_annulus``/``_annulus_full`` and
-``max_fraction_within``/``_within_full`` in their order.
+operations of ``max_fraction_in_annulus``/``_annulus_full`` in their order;
+:func:`within_fraction` is ``max_fraction_within``/``_within_full`` for one
+hip, for the led targets' twin (:mod:`ecs_loco.core.jit.footing`).
 """
 
 from __future__ import annotations
@@ -28,17 +29,6 @@ def _radius_fits(r, n) -> bool:
 
 def _radii(r, n):
     return r if type(r) is np.ndarray and r.shape == (n,) else np.full(n, float(r))
-
-
-def max_fraction_within(h0, h1, p, radius):
-    """``reach.max_fraction_within`` of ``(n, 3)`` rows."""
-    out = np.empty(h0.shape[0])
-    within_into(h0, h1, p, _radii(radius, len(out)), out)
-    return out
-
-
-def max_fraction_within_applies(h0, h1, p, radius) -> bool:
-    return rows3(h0, h1, p) and _radius_fits(radius, h0.shape[0])
 
 
 def max_fraction_in_annulus(h0, h1, p, r_min, r_max):
@@ -110,13 +100,3 @@ def within_fraction(e0, e1, e2, f0, f1, f2, r2):
     if c <= 0.0:
         return t_inside
     return 1.0 if b < 0.0 else 0.0
-
-
-@kernel
-def within_into(h0, h1, p, radius, out):
-    """``max_fraction_within`` of ``(n, 3)`` rows and ``(n,)`` radii into ``out`` ``(n,)``."""
-    for i in range(out.shape[0]):
-        out[i] = within_fraction(
-            h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2],
-            h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2], radius[i] * radius[i],
-        )

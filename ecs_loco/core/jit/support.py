@@ -183,13 +183,3 @@ def margin_floor_into(pts, mask, com, angle, out):
             best = _min(best, cross / math.sqrt(ex * ex + ez * ez))
         if ok:
             out[b] = best
-
-
-@kernel
-def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups):
-    """``(G,)``: no foot planted at a group's last measurement has lifted or moved since (``MarginBound.lower``)."""
-    out = np.ones(n_groups, dtype=np.bool_)
-    for i in range(limb_group.shape[0]):
-        if was_planted[i] and not (planted[i] and x[i] == was_x[i] and z[i] == was_z[i]):
-            out[limb_group[i]] = False
-    return out

@@ -48,20 +48,6 @@ def capped_lead(tx, tz, length, step, limb_body, cap):
 
 
 @kernel
-def turn_share(omega, ground_speed, limb_body, radius):
-    n = limb_body.shape[0]
-    out = np.empty(n)
-    for i in range(n):
-        w = omega[limb_body[i]]
-        tangential = abs(w) * radius[i]
-        d = tangential + ground_speed[limb_body[i]]
-        d = d if d > SPEED_FLOOR else SPEED_FLOOR
-        sign = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else (0.0 if w == 0.0 else w))
-        out[i] = sign * (tangential / d)
-    return out
-
-
-@kernel
 def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead):
     n = limb_body.shape[0]
     out = np.empty(n)

@@ -18,9 +18,7 @@ from ecs_loco.core import (
     frames,
     gait,
     ik_solve,
-    limits,
     reach,
-    schedule,
     support,
     trigger,
     turning,
@@ -33,9 +31,7 @@ from ecs_loco.core.jit import footing as footing_twins
 from ecs_loco.core.jit import frames as frames_twins
 from ecs_loco.core.jit import gait as gait_twins
 from ecs_loco.core.jit import ik as ik_twins
-from ecs_loco.core.jit import limits as limits_twins
 from ecs_loco.core.jit import reach as reach_twins
-from ecs_loco.core.jit import schedule as schedule_twins
 from ecs_loco.core.jit import support as support_twins
 from ecs_loco.core.jit import trigger as trigger_twins
 from ecs_loco.core.jit import turning as turning_twins
@@ -52,33 +48,25 @@ wire(frames.rotation_from_trig, frames_twins.rotation_from_trig, frames_twins.ro
 wire(frames.transform_rows, frames_twins.transform_rows, frames_twins.transform_rows_applies)
 wire(frames.transform_rows_many, frames_twins.transform_rows_many, frames_twins.transform_rows_many_applies)
 
-# Legs: the two-bone solve, joint placement, joint limits, reach.
+# Legs: the two-bone solve, joint placement, reach.
 wire(ik_solve.solve_rows, ik_twins.solve_rows, ik_twins.solve_rows_applies)
 wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.place_joints_uniform_applies)
-wire(limits.outside_band, limits_twins.outside_band)
-wire(limits.outside_cone, limits_twins.outside_cone)
-wire(reach.max_fraction_within, reach_twins.max_fraction_within, reach_twins.max_fraction_within_applies)
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
 
-# Stepping: the trigger, the arc, the gate's queue.
+# Stepping: the trigger, the arc.
 wire(trigger.step_trigger, trigger_twins.step_trigger)
 wire(arc.arc_point, arc_twins.arc_point, arc_twins.arc_point_applies)
 wire(arc.path_samples, arc_twins.path_samples)
-wire(arc.clearing_lift, arc_twins.clearing_lift)
-wire(schedule.stays_after_claims, schedule_twins.stays_after_claims)
-wire(schedule.queue_fronts, schedule_twins.queue_fronts)
 
 # Balance: support margins, body tilt, centre of mass.
 wire(support._margin, support_twins.margin)
 wire(support._floor, support_twins.floor)
-wire(support.groups_intact, support_twins.groups_intact)
 wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies)
 wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
 wire(footing.led_targets, footing_twins.led_targets)
-wire(turning.turn_share, turning_twins.turn_share)
 wire(turning.stagger_fade, turning_twins.stagger_fade)
 wire(turning.turn_lead, turning_twins.turn_lead)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
