@@ -36,9 +36,6 @@ from ecs_loco.core import jit
 from ecs_loco.core.footing import MAX_FOOTHOLD_SLOPE_DEG, foothold_with_normal, min_normal_y
 from ecs_loco.core.vec import clamp, norm
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import foothold as _compiled
-
 #: The default terms (each a ``FootholdScoreTuning`` field in ``ecs_loco.systems.tuning``).
 #: Ground up to this steep (degrees) is as good as level.
 SLOPE_GOOD_DEG = 20.0
@@ -126,11 +123,13 @@ def edge_term(terrain, x, z, y, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> 
     shape = np.broadcast_shapes(*(a.shape for a in args))
     # (broadcast_to, not broadcast_arrays: those views warn when handed to compiled code)
     x, z, y, reach = (a if a.shape == shape else np.broadcast_to(a, shape) for a in args)
+    return _edge_on_rings(terrain, x, z, y, reach, terms)
+
+
+@jit.twinned
+def _edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms) -> np.ndarray:
+    """:func:`edge_term` of float64 arrays of one shape."""
     high, span = terms.jump_high, terms.jump_high - terms.jump_low
-    if jit.ENABLED and x.ndim == 1:
-        rx, rz = _compiled.rings(x, z, reach, terms.radii, terms.ring_x, terms.ring_z)
-        g, hit = terrain.ground_at(rx, rz)
-        return _compiled.edge_from_rings(g, hit, y, reach, high, span)
     r = np.stack([terms.radii[0] * reach, terms.radii[1] * reach], -1)[..., None]
     g, hit = terrain.ground_at(x[..., None, None] + r * terms.ring_x, z[..., None, None] + r * terms.ring_z)
     # A ring point off the terrain is a bottomless hole beside the foot.
@@ -139,15 +138,9 @@ def edge_term(terrain, x, z, y, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> 
     return clamp((high - rim) / span, 0.0, 1.0) * clamp((high - pit) / span, 0.0, 1.0)
 
 
+@jit.twinned
 def foothold_product(normal_y, points, hips, reach, edge, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """``slope_term(normal_y) * reach_term(points, hips, reach) * edge``, all ``(n,)`` (points and hips ``(n, 3)``)."""
-    if jit.ENABLED:
-        lo = terms.min_normal_y
-        return _compiled.score(
-            np.asarray(normal_y, np.float64), np.asarray(points, np.float64), np.asarray(hips, np.float64),
-            np.asarray(reach, np.float64), np.asarray(edge, np.float64), lo, terms.good_normal_y - lo,
-            1.0 - terms.reach_good, terms.reach_close, terms.reach_close_good - terms.reach_close,
-        )
     return slope_term(normal_y, terms=terms) * reach_term(points, hips, reach, terms=terms) * edge
 
 

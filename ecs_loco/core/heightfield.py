@@ -20,9 +20,6 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import terrain as _compiled
-
 __all__ = ["Heightfield", "RANGE_TILE_M", "heights_array", "normal_from_gradient"]
 
 #: Smallest side (m) of the tiles of the coarse min/max grid behind
@@ -134,11 +131,20 @@ class Heightfield:
 
     def height(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Bilinear heights ``(n,)`` at the clamped queries."""
-        if jit.ENABLED:
-            out = np.empty(x.shape)
-            _compiled.height_into(self.table, self.nx, self.nz, self.x0, self.z0, self.x1, self.z1,
-                                  self.cell, x, z, out)
-            return out
+        return _height(self, x, z)
+
+    def height_normal(self, x: np.ndarray, z: np.ndarray, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Heights ``(n,)`` and unit upward normals ``(n, 3)`` at the queries.
+
+        Not ``smooth``: the exact normal of the bilinear patch, with the
+        outward slope component zeroed across a clamped edge. ``smooth``:
+        central-difference vertex normals blended bilinearly (continuous
+        everywhere, still exact on planes).
+        """
+        return _height_normal(self, x, z, smooth)
+
+    def height_reference(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """:meth:`height` in numpy (the reference of its compiled twin)."""
         k, tx, tz = self.cells(x, z)
         h00, h01, h10, h11 = self.gather(self.table, k)
         h01 -= h00
@@ -152,20 +158,8 @@ class Heightfield:
         h11 += h01
         return h11
 
-    def height_normal(self, x: np.ndarray, z: np.ndarray, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Heights ``(n,)`` and unit upward normals ``(n, 3)`` at the queries.
-
-        Not ``smooth``: the exact normal of the bilinear patch, with the
-        outward slope component zeroed across a clamped edge. ``smooth``:
-        central-difference vertex normals blended bilinearly (continuous
-        everywhere, still exact on planes).
-        """
-        if jit.ENABLED and not smooth:
-            h = np.empty(x.shape)
-            n = np.empty(x.shape + (3,))
-            _compiled.height_normal_into(self.table, self.nx, self.nz, self.x0, self.z0, self.x1, self.z1,
-                                         self.cell, x, z, h, n)
-            return h, n
+    def height_normal_reference(self, x: np.ndarray, z: np.ndarray, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`height_normal` in numpy (the reference of its compiled twin)."""
         k, tx, tz = self.cells(x, z)
         h00, h01, h10, h11 = self.gather(self.table, k)
         d0 = h01 - h00  # x differences along both z edges
@@ -273,3 +267,16 @@ class Heightfield:
         top = np.maximum(np.maximum(hi[tk0, tj0], hi[tk0, tj1]), np.maximum(hi[tk1, tj0], hi[tk1, tj1]))
         bottom = np.minimum(np.minimum(lo[tk0, tj0], lo[tk0, tj1]), np.minimum(lo[tk1, tj0], lo[tk1, tj1]))
         return ok, top, bottom
+
+
+@jit.twinned
+def _height(field: Heightfield, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """:meth:`Heightfield.height` (the registry's entry point for its twin)."""
+    return field.height_reference(x, z)
+
+
+@jit.twinned
+def _height_normal(field: Heightfield, x: np.ndarray, z: np.ndarray, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Heightfield.height_normal` (the registry's entry point for its twin)."""
+    return field.height_normal_reference(x, z, smooth)
+

@@ -17,11 +17,7 @@ import math
 
 import numpy as np
 
-from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
-
-if jit.AVAILABLE:
-    from ecs_loco.core.jit import limits as _compiled
 
 __all__ = [
     "DEFAULT_CONE_DEG",
@@ -86,8 +82,6 @@ def hinge_reach(l1, l2, min_angle, max_angle) -> tuple[np.ndarray, np.ndarray]:
 
 def outside_band(d, lo, hi) -> np.ndarray:
     """``(n,)`` bool: distances ``d`` below ``lo`` or above ``hi`` (all ``(n,)``)."""
-    if jit.ENABLED:
-        return _compiled.outside_band(d, lo, hi)
     return (d < lo) | (d > hi)
 
 
@@ -97,8 +91,6 @@ def outside_cone(root, mid, rest_mid, cos_min) -> np.ndarray:
     Points ``(n, 3)``; ``cos_min`` ``(n,)`` (the cone test of two-bone limbs, on unnormalised segments as IK
     keeps its threshold).
     """
-    if jit.ENABLED:
-        return _compiled.outside_cone(root, mid, rest_mid, cos_min)
     return dot(mid - root, rest_mid - root) < cos_min
 
 

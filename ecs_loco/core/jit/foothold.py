@@ -6,7 +6,29 @@ import math
 
 import numpy as np
 
+from ecs_loco.core.foothold_score import DEFAULT_TERMS, ScoreTerms
 from ecs_loco.core.jit._numba import kernel
+
+
+def edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms):
+    """``foothold_score._edge_on_rings`` of ``(n,)`` points: the rings compiled, the ground from the terrain."""
+    rx, rz = rings(x, z, reach, terms.radii, terms.ring_x, terms.ring_z)
+    g, hit = terrain.ground_at(rx, rz)
+    return edge_from_rings(g, hit, y, reach, terms.jump_high, terms.jump_high - terms.jump_low)
+
+
+def edge_on_rings_applies(terrain, x, z, y, reach, terms: ScoreTerms) -> bool:
+    return x.ndim == 1
+
+
+def foothold_product(normal_y, points, hips, reach, edge, *, terms: ScoreTerms = DEFAULT_TERMS):
+    """``foothold_score.foothold_product`` row by row."""
+    lo = terms.min_normal_y
+    return score(
+        np.asarray(normal_y, np.float64), np.asarray(points, np.float64), np.asarray(hips, np.float64),
+        np.asarray(reach, np.float64), np.asarray(edge, np.float64), lo, terms.good_normal_y - lo,
+        1.0 - terms.reach_good, terms.reach_close, terms.reach_close_good - terms.reach_close,
+    )
 
 
 @kernel

@@ -1,18 +1,46 @@
-"""Compiled twins of :mod:`ecs_loco.core.reach`'s tick kernels, one leg at a time (same bits).
+"""Compiled twin of :func:`ecs_loco.core.reach.max_fraction_in_annulus`, one leg at a time (same bits).
 
 Each row runs the shortcut test, then if needed the two quadratics, with the
-operations of ``max_fraction_in_annulus``/``_annulus_full`` and
-``max_fraction_within``/``_within_full`` in their order.
+operations of ``max_fraction_in_annulus``/``_annulus_full`` in their order;
+:func:`within_fraction` is ``max_fraction_within``/``_within_full`` for one
+hip, for the led targets' twin (:mod:`ecs_loco.core.jit.footing`).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ecs_loco.core.jit._numba import dot3 as _dot
 from ecs_loco.core.jit._numba import kernel
 from ecs_loco.core.jit._numba import maximum as _max
 from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.jit.vec import F64, rows3
+from ecs_loco.core.reach import SHORTCUT_MARGIN, SHORTCUT_SLACK, STILL2
+
+
+def _radius_fits(r, n) -> bool:
+    """A float64 ``(n,)`` array of radii, or one radius for every row."""
+    if type(r) is np.ndarray:
+        return r.dtype == F64 and (r.shape == (n,) or r.shape == ())
+    return isinstance(r, (float, int, np.floating, np.integer)) and not isinstance(r, bool)
+
+
+def _radii(r, n):
+    return r if type(r) is np.ndarray and r.shape == (n,) else np.full(n, float(r))
+
+
+def max_fraction_in_annulus(h0, h1, p, r_min, r_max):
+    """``reach.max_fraction_in_annulus`` of ``(n, 3)`` rows."""
+    n = h0.shape[0]
+    out = np.empty(n)
+    annulus_into(h0, h1, p, _radii(r_min, n), _radii(r_max, n), out)
+    return out
+
+
+def max_fraction_in_annulus_applies(h0, h1, p, r_min, r_max) -> bool:
+    return rows3(h0, h1, p) and _radius_fits(r_min, h0.shape[0]) and _radius_fits(r_max, h0.shape[0])
 
 
 @kernel
@@ -27,11 +55,11 @@ def annulus_into(h0, h1, p, r_min, r_max, out):
         gg = _dot(g0, g1, g2, g0, g1, g2)
         r2 = r_max[i] * r_max[i]
         rmin = r_min[i]
-        if ee <= r2 and gg <= r2 and math.sqrt(ee) - math.sqrt(a) > rmin * (1.0 + 1e-9) + 1e-12:
+        if ee <= r2 and gg <= r2 and math.sqrt(ee) - math.sqrt(a) > rmin * (1.0 + SHORTCUT_SLACK) + SHORTCUT_MARGIN:
             out[i] = 1.0
             continue
         b = 2.0 * _dot(e0, e1, e2, f0, f1, f2)
-        moves = a > 1e-18
+        moves = a > STILL2
         c = ee - r2
         disc = _max(b * b - (4.0 * a) * c, 0.0)
         t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
@@ -66,19 +94,9 @@ def within_fraction(e0, e1, e2, f0, f1, f2, r2):
     c = ee - r2
     disc = _max(b * b - (4.0 * a) * c, 0.0)
     t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
-    t_inside = _min(_max(t_exit, 0.0), 1.0) if a > 1e-18 else 1.0
+    t_inside = _min(_max(t_exit, 0.0), 1.0) if a > STILL2 else 1.0
     if gg - r2 <= 0.0:
         t_inside = 1.0
     if c <= 0.0:
         return t_inside
     return 1.0 if b < 0.0 else 0.0
-
-
-@kernel
-def within_into(h0, h1, p, radius, out):
-    """``max_fraction_within`` of ``(n, 3)`` rows and ``(n,)`` radii into ``out`` ``(n,)``."""
-    for i in range(out.shape[0]):
-        out[i] = within_fraction(
-            h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2],
-            h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2], radius[i] * radius[i],
-        )

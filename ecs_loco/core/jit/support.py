@@ -11,19 +11,37 @@ import math
 
 import numpy as np
 
+from ecs_loco.core import jit, support
 from ecs_loco.core.jit._numba import kernel
 from ecs_loco.core.jit._numba import maximum as _max
 from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.support import _BIG, _FAR, _FLOOR, REL_EPS
 
-# The numpy module's constants (kept equal by tests/test_jit.py).
-REL_EPS = 1e-11
-_BIG = 2.0**900
-_FLOOR = 2.0**-500
+
+def margin(x, z, cx, cz):
+    """``support._margin``; the reference measures a batch with a centre of mass very far off.
+
+    The feet's centroids come from numpy's ``mean``: it sums one creature's feet pairwise (an ``(N, 1)``
+    array reduces as a contiguous run) but a crowd's row after row, and the margin depends on its last bit.
+    """
+    out = np.empty(x.shape[1])
+    if margin_into(x, z, cx, cz, x.mean(axis=0), z.mean(axis=0), out):
+        return out
+    return jit.reference_of(support._margin)(x, z, cx, cz)
+
+
+def floor(pts, mask, com, out):
+    """``support._floor``, with numpy's arctan2 of each foot about the centre of mass."""
+    with np.errstate(invalid="ignore"):
+        angle = np.arctan2(pts[..., 1] - com[:, 1:], pts[..., 0] - com[:, :1])
+    margin_floor_into(pts, mask, com, angle, out)
+    return out
 
 
 @kernel
-def margin_into(x, z, cx, cz, out):
-    """``_margin`` of feet ``x, z`` ``(N, B)`` (all slots filled) and COMs ``cx, cz`` ``(B,)`` into ``out`` ``(B,)``.
+def margin_into(x, z, cx, cz, mean_x, mean_z, out):
+    """``_margin`` of feet ``x, z`` ``(N, B)`` (all slots filled), their centroids ``mean_x, mean_z`` ``(B,)`` and
+    COMs ``cx, cz`` ``(B,)`` into ``out`` ``(B,)``.
 
     Returns False, leaving ``out`` partly written, when some COM is more than
     ``2**60`` feet-spreads away: the caller then runs the numpy kernel, which
@@ -33,13 +51,8 @@ def margin_into(x, z, cx, cz, out):
     xs = np.empty(feet)
     zs = np.empty(feet)
     for b in range(batch):
-        ref_x = 0.0
-        ref_z = 0.0
-        for k in range(feet):
-            ref_x = ref_x + x[k, b] if k else x[k, b]
-            ref_z = ref_z + z[k, b] if k else z[k, b]
-        ref_x = ref_x / feet
-        ref_z = ref_z / feet
+        ref_x = mean_x[b]
+        ref_z = mean_z[b]
         ax = 0.0
         az = 0.0
         for k in range(feet):
@@ -57,7 +70,7 @@ def margin_into(x, z, cx, cz, out):
         power = min(max(power, -1000), 1000)
         shrink = math.ldexp(1.0, -power)
         grow = math.ldexp(1.0, power)
-        if com_reach * shrink > 2.0**60:
+        if com_reach * shrink > _FAR:
             return False
         xmin = xmax = zmin = zmax = 0.0
         for k in range(feet):
@@ -170,13 +183,3 @@ def margin_floor_into(pts, mask, com, angle, out):
             best = _min(best, cross / math.sqrt(ex * ex + ez * ez))
         if ok:
             out[b] = best
-
-
-@kernel
-def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups):
-    """``(G,)``: no foot planted at a group's last measurement has lifted or moved since (``MarginBound.lower``)."""
-    out = np.ones(n_groups, dtype=np.bool_)
-    for i in range(limb_group.shape[0]):
-        if was_planted[i] and not (planted[i] and x[i] == was_x[i] and z[i] == was_z[i]):
-            out[limb_group[i]] = False
-    return out

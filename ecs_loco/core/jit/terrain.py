@@ -1,15 +1,41 @@
-"""Compiled twins of the heightfield lookups in :class:`ecs_loco.core.terrain.Terrain` (same bits).
+"""Compiled twins of the heightfield lookups of :class:`ecs_loco.core.heightfield.Heightfield` (same bits).
 
 One query at a time: clamp into the grid, find the cell, blend its four
-corners, exactly as ``Terrain._cells``, ``_height_flat`` and
-``_height_normal_flat`` (not smooth) do with whole arrays.
+corners, exactly as ``Heightfield.cells``, ``Heightfield.height`` and
+``Heightfield.height_normal`` (not smooth) do with whole arrays.
+
+:func:`height` and :func:`height_normal` (with :func:`height_normal_applies`)
+are the twins of those two methods, with their signatures (the heightfield
+first), for :func:`ecs_loco.core.jit.wire`.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ecs_loco.core.jit._numba import kernel
+
+
+def height(field, x, z):
+    """``Heightfield.height``: bilinear heights ``(n,)`` of the queries ``x, z`` ``(n,)``."""
+    out = np.empty(x.shape)
+    height_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, x, z, out)
+    return out
+
+
+def height_normal(field, x, z, smooth):
+    """``Heightfield.height_normal`` with the patch's own normals: heights ``(n,)`` and unit normals ``(n, 3)``."""
+    h = np.empty(x.shape)
+    n = np.empty(x.shape + (3,))
+    height_normal_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, x, z, h, n)
+    return h, n
+
+
+def height_normal_applies(field, x, z, smooth) -> bool:
+    """The patch's exact normals (smoothed ones blend vertex gradients: numpy only)."""
+    return not smooth
 
 
 @kernel
