@@ -145,7 +145,7 @@ def _scanned_sources() -> list[Path]:
     files = [*(ROOT / "systems").rglob("*.py"), *(ROOT / "components").rglob("*.py")]
     files += [p for p in (ROOT / "ecs_loco").rglob("*.py")
               if not (p.parent.name == "core" and p.name in own)
-              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/jit/terrain.py", "ecs_loco/codecs.py")]
+              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/compiled/terrain.py", "ecs_loco/codecs.py")]
     return sorted(files)
 
 

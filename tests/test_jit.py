@@ -469,8 +469,7 @@ def test_every_twin_is_wired_and_on():
 
 def test_no_kernel_module_reads_the_switch_itself():
     core = Path(jit.__file__).parent.parent
-    # terrain.py still dispatches its heightfield lookups itself (their twins are in jit/terrain.py).
-    readers = [p.name for p in core.glob("*.py") if p.name != "terrain.py" and "jit.ENABLED" in p.read_text()]
+    readers = [p.name for p in core.glob("*.py") if "jit.ENABLED" in p.read_text()]
     assert not readers
 
 

@@ -10,4 +10,4 @@ from ecs_loco.core import jit
 
 if jit.AVAILABLE:
     # The table imports the kernel modules and wires their twins; no kernel module imports it.
-    from ecs_loco.core.jit import twins  # noqa: F401
+    from ecs_loco.core.compiled import twins  # noqa: F401

@@ -3,7 +3,7 @@
 Read :mod:`ecs_loco.core.ik` for the geometry (the steps solved and where they
 differ from Unity's). :func:`solve_rows` is the kernel the public function
 calls once its arguments are checked; it has a compiled twin
-(:mod:`ecs_loco.core.jit.ik`), which takes these thresholds from here.
+(:mod:`ecs_loco.core.compiled.ik`), which takes these thresholds from here.
 
 Speed: temporaries live in per-thread scratch buffers reused across calls of
 the same batch size, because touching freshly allocated pages costs several

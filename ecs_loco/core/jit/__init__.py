@@ -2,7 +2,7 @@
 
 The numpy kernels in :mod:`ecs_loco.core` are the reference and always run
 where numba is not installed. With numba installed (``pip install
-'ecs-loco[fast]'``) the kernels listed in :mod:`ecs_loco.core.jit.twins` run
+'ecs-loco[fast]'``) the kernels listed in :mod:`ecs_loco.core.compiled.twins` run
 compiled instead: each is a plain loop over rows that performs the same
 floating-point operations in the same order as its numpy reference, so results
 are equal bit for bit (``tests/test_jit.py`` runs every registered twin against
@@ -21,7 +21,7 @@ How a twin is wired, in two steps that never import each other in a circle:
 - the numpy kernel is decorated with :func:`twinned`, which registers it under
   its qualified name (``ecs_loco.core.arc.arc_point``) and returns the
   dispatching function that callers import;
-- :mod:`ecs_loco.core.jit.twins`, imported by :mod:`ecs_loco.core` when numba
+- :mod:`ecs_loco.core.compiled.twins`, imported by :mod:`ecs_loco.core` when numba
   is installed, calls :func:`wire` once per kernel with its compiled twin and
   the condition on the arguments under which the twin applies (other
   arguments go to the reference). The twin modules may import the kernel
@@ -241,5 +241,5 @@ def backend() -> str:
 def compiled_before() -> bool:
     """Whether numba's on-disk cache holds kernels of this package (else the first ticks compile them)."""
     root = os.environ.get("NUMBA_CACHE_DIR")
-    where = Path(root) if root else Path(__file__).parent / "__pycache__"
+    where = Path(root) if root else Path(__file__).parent.parent / "compiled" / "__pycache__"
     return where.is_dir() and any(where.rglob("*.nbi"))

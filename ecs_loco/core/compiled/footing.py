@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit.reach import within_fraction
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled.reach import within_fraction
 
 
 @kernel

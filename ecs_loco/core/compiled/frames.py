@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit.vec import F64
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled.vec import F64
 
 
 def rotation_from_trig_applies(cy, sy, cp, sp, cr, sr) -> bool:

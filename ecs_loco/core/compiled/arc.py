@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.arc import UP
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit.vec import F64, rows3
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled.vec import F64, rows3
 
 
 def arc_point(lift_off, destination, s, h, up=UP):

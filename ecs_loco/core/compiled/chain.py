@@ -8,8 +8,8 @@ import numpy as np
 
 from ecs_loco.core import chain, jit
 from ecs_loco.core.chain import LENGTH_FLOOR, STRAIGHT
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit.vec import rows3
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled.vec import rows3
 
 
 def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inner_segment, inner_local,

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.turning import SPEED_FLOOR
 
 

@@ -9,7 +9,7 @@ import numba
 # No fastmath: it would reorder and fuse operations and break bit equality.
 # The thresholds a kernel imports from its reference's module are frozen into it at
 # compile time, and the on-disk cache is keyed on the twin module's own source only:
-# after changing such a threshold, delete ecs_loco/core/jit/__pycache__.
+# after changing such a threshold, delete ecs_loco/core/compiled/__pycache__.
 kernel = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 
 

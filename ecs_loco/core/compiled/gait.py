@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.compiled._numba import kernel
 
 
 def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis, threshold, limb_weight, min_spread, pitch_cs=None):

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.compiled._numba import kernel
 
 
 @kernel

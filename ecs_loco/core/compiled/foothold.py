@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.foothold_score import DEFAULT_TERMS, ScoreTerms
-from ecs_loco.core.jit._numba import kernel
+from ecs_loco.core.compiled._numba import kernel
 
 
 def edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms):

@@ -12,9 +12,9 @@ import math
 import numpy as np
 
 from ecs_loco.core import jit, support
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit._numba import maximum as _max
-from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import maximum as _max
+from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.support import _BIG, _FAR, _FLOOR, REL_EPS
 
 

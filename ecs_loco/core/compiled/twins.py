@@ -25,19 +25,19 @@ from ecs_loco.core import (
     turning,
     vec,
 )
-from ecs_loco.core.jit import arc as arc_twins
-from ecs_loco.core.jit import chain as chain_twins
-from ecs_loco.core.jit import foothold as foothold_twins
-from ecs_loco.core.jit import footing as footing_twins
-from ecs_loco.core.jit import frames as frames_twins
-from ecs_loco.core.jit import gait as gait_twins
-from ecs_loco.core.jit import ik as ik_twins
-from ecs_loco.core.jit import reach as reach_twins
-from ecs_loco.core.jit import support as support_twins
-from ecs_loco.core.jit import terrain as terrain_twins
-from ecs_loco.core.jit import trigger as trigger_twins
-from ecs_loco.core.jit import turning as turning_twins
-from ecs_loco.core.jit import vec as vec_twins
+from ecs_loco.core.compiled import arc as arc_twins
+from ecs_loco.core.compiled import chain as chain_twins
+from ecs_loco.core.compiled import foothold as foothold_twins
+from ecs_loco.core.compiled import footing as footing_twins
+from ecs_loco.core.compiled import frames as frames_twins
+from ecs_loco.core.compiled import gait as gait_twins
+from ecs_loco.core.compiled import ik as ik_twins
+from ecs_loco.core.compiled import reach as reach_twins
+from ecs_loco.core.compiled import support as support_twins
+from ecs_loco.core.compiled import terrain as terrain_twins
+from ecs_loco.core.compiled import trigger as trigger_twins
+from ecs_loco.core.compiled import turning as turning_twins
+from ecs_loco.core.compiled import vec as vec_twins
 from ecs_loco.core.jit import wire
 
 __all__: list[str] = []

@@ -3,7 +3,7 @@
 Each row runs the shortcut test, then if needed the two quadratics, with the
 operations of ``max_fraction_in_annulus``/``_annulus_full`` in their order;
 :func:`within_fraction` is ``max_fraction_within``/``_within_full`` for one
-hip, for the led targets' twin (:mod:`ecs_loco.core.jit.footing`).
+hip, for the led targets' twin (:mod:`ecs_loco.core.compiled.footing`).
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import dot3 as _dot
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit._numba import maximum as _max
-from ecs_loco.core.jit._numba import minimum as _min
-from ecs_loco.core.jit.vec import F64, rows3
+from ecs_loco.core.compiled._numba import dot3 as _dot
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import maximum as _max
+from ecs_loco.core.compiled._numba import minimum as _min
+from ecs_loco.core.compiled.vec import F64, rows3
 from ecs_loco.core.reach import SHORTCUT_MARGIN, SHORTCUT_SLACK, STILL2
 
 

@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.jit._numba import dot3 as _dot
-from ecs_loco.core.jit._numba import kernel
-from ecs_loco.core.jit._numba import maximum as _max
-from ecs_loco.core.jit._numba import minimum as _min
+from ecs_loco.core.compiled._numba import dot3 as _dot
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import maximum as _max
+from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.ik_solve import _ANTIPARALLEL2, _FLOOR2, _FLOOR_L12, _HALF_TURN2, _HINT_MIN_ARM2, _SIN2_PARALLEL
 
 
