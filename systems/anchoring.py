@@ -33,6 +33,8 @@ one limb in ``edge_every`` each tick, in turn. Numbers: ``w.tuning.anchoring``
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Target, Transform
@@ -50,6 +52,9 @@ from ecs_loco.core.footing import (
 )
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 #: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead
 #: (a round-off guard, not a behaviour knob).
@@ -83,7 +88,7 @@ class Anchoring(LocomotionSystem):
     writes = ("Target.position", "Target.grounded", "Target.score", "Target.edge",
               "LocomotionWorld.turn_geometry (cache)")
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
             return
         T, P = w.body[Transform], w.body[Body]
@@ -179,7 +184,7 @@ class Anchoring(LocomotionSystem):
         return x, y, z, hit
 
 
-def stagger_fade(w) -> np.ndarray | None:
+def stagger_fade(w: LocomotionWorld) -> np.ndarray | None:
     """``(L,)`` fraction of each limb's gait-pattern displacement to take away, or None where none is.
 
     From the share of the foot's motion that is straight ahead of its body

@@ -11,12 +11,17 @@ The thesis only reacted to obstacles; drops are what the rule is for.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import AwarenessCircle, Body, Transform
 from ecs_loco.components.weight import ARC_SAMPLES
 from ecs_loco.core.arclimit import sample_angles
 from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 
 class ArcLimit(LocomotionSystem):
@@ -29,7 +34,7 @@ class ArcLimit(LocomotionSystem):
         self._angles = sample_angles(ARC_SAMPLES)
         self._sin, self._cos = np.sin(self._angles)[None, :], np.cos(self._angles)[None, :]
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         if w.B == 0:
             return
         T = w.body[Transform]

@@ -16,6 +16,8 @@ swinging wide), and ``turn`` turns the body to face it, at full rate when it is
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import esper
 import numpy as np
 
@@ -23,6 +25,9 @@ from ecs_loco.components import MovementIntent, Transform
 from ecs_loco.components.autopilot import Autopilot
 from ecs_loco.core.columns import pack
 from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 
 class AutopilotSystem(LocomotionSystem):
@@ -55,7 +60,7 @@ class AutopilotSystem(LocomotionSystem):
         self.points = np.concatenate([a.waypoints for _, a in items]) if items else np.zeros((0, 2))
         self._seen, self._key = query, stamp
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         self._gather(w)
         n = len(self.rows)
         if n == 0:

@@ -11,6 +11,8 @@ solved joints and the keyframe poses (one gather per clip group).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import esper
 import numpy as np
 
@@ -18,6 +20,9 @@ from ecs_loco.components import Transform
 from ecs_loco.components.collider import CAPSULE_RADIUS, Colliders
 from ecs_loco.core.frames import yaw_rotation
 from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = ["COLLIDER_PRIORITY", "ColliderUpdate"]
 
@@ -35,7 +40,7 @@ class ColliderUpdate(LocomotionSystem):
         self._key = None
         self._modes = ()
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         comps = esper.get_component(Colliders)
         # A repack replaces these containers; esper replaces the query list when entities change.
         key = (comps, w.body_row, w.limb_row, w.clip_groups)

@@ -36,6 +36,7 @@ waits for the centre of mass to cross the diagonal of its support, on at
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,6 +49,9 @@ from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import clamp, distance
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.support import SupportGroups, body_gate_strength, support_groups
+
+if TYPE_CHECKING:  # annotations only: this module is imported below resources (by the support margin)
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = [
     "CRAWL_PROGRESS_CAP", "CrawlTurn", "count_standing", "crawl_duration", "crawl_landing", "crawl_pace",
@@ -87,7 +91,7 @@ class CrawlTurn:
 # ------------------------------------------------------------------ who crawls
 
 
-def crawlers(w) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def crawlers(w: LocomotionWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """``(g, root, seq)`` of the world's four-legged groups, or None; cached (``w.crawlers``) until a repack.
 
     Crawlers are single bodies of exactly four limbs (``SupportGroups.quad``),
@@ -111,7 +115,7 @@ def crawlers(w) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     return value
 
 
-def travel_sequence(w, root: np.ndarray, seq: np.ndarray) -> np.ndarray:
+def travel_sequence(w: LocomotionWorld, root: np.ndarray, seq: np.ndarray) -> np.ndarray:
     """``(n, 4)`` limb rows of bodies ``root`` ``(n,)`` in crawl order for the way their intent points.
 
     ``seq`` ``(n, 4)`` is the order for walking forward. The crawl's order is
@@ -138,7 +142,7 @@ def travel_sequence(w, root: np.ndarray, seq: np.ndarray) -> np.ndarray:
     return out
 
 
-def crawling(w) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+def crawling(w: LocomotionWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """``(g, root, seq, strength)`` of the groups crawling this tick, or None.
 
     A crawling group's body has ``crawl`` and ``stable_lift`` on, walks slowly
@@ -163,7 +167,7 @@ def crawling(w) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     return None
 
 
-def crawling_rows(w, rows: np.ndarray) -> np.ndarray:
+def crawling_rows(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
     """``(n,)`` bool: bodies ``rows`` that crawl this tick."""
     found = crawling(w)
     out = np.zeros(w.B, bool)
@@ -175,7 +179,7 @@ def crawling_rows(w, rows: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------ Stepping
 
 
-def crawl_turns(w, dist: np.ndarray, step_size: np.ndarray, trigger: np.ndarray) -> CrawlTurn | None:
+def crawl_turns(w: LocomotionWorld, dist: np.ndarray, step_size: np.ndarray, trigger: np.ndarray) -> CrawlTurn | None:
     """Whose turn it is in each crawling body this tick (see :mod:`ecs_loco.core.crawl`), or None.
 
     ``dist``, ``step_size`` ``(L,)`` each tip's distance from its target and
@@ -227,7 +231,7 @@ def _mine(w, crawl: CrawlTurn) -> np.ndarray:
     return mine
 
 
-def crawl_duration(w, crawl: CrawlTurn | None, b: np.ndarray, duration: np.ndarray) -> np.ndarray:
+def crawl_duration(w: LocomotionWorld, crawl: CrawlTurn | None, b: np.ndarray, duration: np.ndarray) -> np.ndarray:
     """``duration`` ``(n,)`` s with the steps of crawling bodies (of ``b`` ``(n,)``) shortened to ``swing_share``.
 
     At least two ticks: a step that lifted and landed in one tick (weightless limbs) would
@@ -238,8 +242,9 @@ def crawl_duration(w, crawl: CrawlTurn | None, b: np.ndarray, duration: np.ndarr
     return np.where(_mine(w, crawl)[b], np.maximum(w.tuning.crawl.swing_share * duration, 2.0 * w.dt), duration)
 
 
-def crawl_landing(w, crawl: CrawlTurn | None, idx: np.ndarray, b: np.ndarray, duration: np.ndarray,
-                  hip_now: np.ndarray, predicted: np.ndarray, dest: np.ndarray, hit: np.ndarray):
+def crawl_landing(w: LocomotionWorld, crawl: CrawlTurn | None, idx: np.ndarray, b: np.ndarray, duration: np.ndarray,
+                  hip_now: np.ndarray, predicted: np.ndarray, dest: np.ndarray,
+                  hit: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(predicted, dest, hit)`` of crawling legs moved to where the crawl's own pace puts them.
 
     ``idx``, ``b`` ``(n,)`` the lifting limbs and their bodies, ``duration``
@@ -293,7 +298,7 @@ def crawl_landing(w, crawl: CrawlTurn | None, idx: np.ndarray, b: np.ndarray, du
     return predicted, dest, hit
 
 
-def crawl_stuck(w, crawl: CrawlTurn | None, hips: np.ndarray) -> np.ndarray | None:
+def crawl_stuck(w: LocomotionWorld, crawl: CrawlTurn | None, hips: np.ndarray) -> np.ndarray | None:
     """``(L,)`` bool: crawling legs planted at ``stuck_stretch`` of their stretch limit, or None without a crawl.
 
     Such a leg stops its body (Movement may not stretch it further), so no
@@ -311,7 +316,7 @@ def crawl_stuck(w, crawl: CrawlTurn | None, hips: np.ndarray) -> np.ndarray | No
     return stuck
 
 
-def count_standing(w, crawl: CrawlTurn | None, landed: np.ndarray) -> None:
+def count_standing(w: LocomotionWorld, crawl: CrawlTurn | None, landed: np.ndarray) -> None:
     """Count on the progress of crawling legs standing since before this tick (``landed`` ``(L,)``).
 
     Whose turn comes next is read from it (the leg that landed last has the
@@ -328,7 +333,7 @@ def count_standing(w, crawl: CrawlTurn | None, landed: np.ndarray) -> None:
     tc.progress[stand] = np.minimum(np.maximum(tc.progress[stand], 1.0) + w.dt, CRAWL_PROGRESS_CAP)
 
 
-def crawl_sway(w, crawl: CrawlTurn | None, nominal: np.ndarray) -> None:
+def crawl_sway(w: LocomotionWorld, crawl: CrawlTurn | None, nominal: np.ndarray) -> None:
     """Sway crawling bodies ahead of time over the three feet that will carry the next step (``w.shift_goal``).
 
     ``nominal`` ``(L,)`` s each limb's nominal step duration. The next leg is
@@ -393,7 +398,7 @@ def crawl_sway(w, crawl: CrawlTurn | None, nominal: np.ndarray) -> None:
     w.shift_goal = goal
 
 
-def gated_share(w, b: np.ndarray) -> np.ndarray:
+def gated_share(w: LocomotionWorld, b: np.ndarray) -> np.ndarray:
     """``(n,)`` share of bodies ``b``'s motion the stability gate counts over a step (``Motion.speed_scale``).
 
     0 for a crawling body: Movement slows it during the swing so the feet
@@ -413,7 +418,8 @@ def gated_share(w, b: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------ Gait
 
 
-def sway_within_pace(w, rows: np.ndarray, crawls: np.ndarray, v: np.ndarray, step: np.ndarray) -> np.ndarray:
+def sway_within_pace(w: LocomotionWorld, rows: np.ndarray, crawls: np.ndarray, v: np.ndarray,
+                     step: np.ndarray) -> np.ndarray:
     """Sways ``step`` ``(n, 2)`` (m this tick) of bodies ``rows`` shortened so a walking crawl keeps its pace.
 
     ``crawls`` ``(n,)`` the rows that crawl (:func:`crawling_rows`), ``v``
@@ -445,7 +451,7 @@ def crawl_pace(strength: np.ndarray, pace: float) -> np.ndarray:
     return 1.0 - strength * (1.0 - pace)
 
 
-def crawl_scale(w, scale: np.ndarray) -> np.ndarray:
+def crawl_scale(w: LocomotionWorld, scale: np.ndarray) -> np.ndarray:
     """``scale`` ``(B,)`` (Movement's share of the move) capped at :func:`crawl_pace` for crawling bodies.
 
     Movement's margin rule may slow a crawling body further while a leg is in
@@ -460,7 +466,7 @@ def crawl_scale(w, scale: np.ndarray) -> np.ndarray:
     return out
 
 
-def crawl_walk_on(w, groups: SupportGroups) -> np.ndarray:
+def crawl_walk_on(w: LocomotionWorld, groups: SupportGroups) -> np.ndarray:
     """``(G,)`` bool: crawling groups whose waiting leg has room to trail on (Movement lets them walk).
 
     A crawl's next leg may wait for the centre of mass to cross the diagonal
@@ -487,7 +493,7 @@ def crawl_walk_on(w, groups: SupportGroups) -> np.ndarray:
     return out
 
 
-def hold_share(w, groups: SupportGroups) -> np.ndarray:
+def hold_share(w: LocomotionWorld, groups: SupportGroups) -> np.ndarray:
     """``(G,)`` share of its speed a group keeps while the front of its lift-off queue waits for support.
 
     ``CrawlTuning.hold_pace`` for a crawling group whose waiting leg has room

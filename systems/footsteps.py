@@ -13,12 +13,16 @@ reference: keep the handler alive) or, through the facade,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import esper
 import numpy as np
 
 from ecs_loco.components import Motion, TipConstraint
 from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 #: The esper event name the system dispatches.
 EVENT = "footstep"
@@ -54,7 +58,7 @@ class Footsteps(LocomotionSystem):
              "Motion.speed_scale")
     writes = ()
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         landed = w.landed
         if w.L == 0 or len(landed) != w.L or not landed.any():
             return

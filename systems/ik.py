@@ -32,6 +32,8 @@ metrics judge reach by what the solver can really do.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Limb, TipConstraint, Transform
@@ -46,6 +48,9 @@ from ecs_loco.core.limits import (
 )
 from ecs_loco.core.vec import distance, norm, where_rows
 from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 
 class IK(LocomotionSystem):
@@ -69,7 +74,7 @@ class IK(LocomotionSystem):
         super().__init__(*args, **kwargs)
         self.last_fabrik_iterations = {}
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
             w.joints = np.zeros((0, 3, 3))
             w.tick += 1

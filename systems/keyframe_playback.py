@@ -10,18 +10,25 @@ the ground; its feet do not adapt), and write world joint positions to
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import KeyframeAnimation, Transform
 from ecs_loco.core.frames import yaw_rotation
 from ecs_loco.systems.base import LocomotionSystem
 
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.core.clip import Clip
+    from ecs_loco.core.ground import Ground
+    from ecs_loco.systems.resources import LocomotionWorld
+
 
 class KeyframePlayback(LocomotionSystem):
     reads = ("KeyframeAnimation.time", "KeyframeAnimation.rate", "KeyframeAnimation.origin", "Transform.yaw")
     writes = ("KeyframeAnimation.time", "KeyframeAnimation.pose", "Transform.position")
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         if not w.clip_groups:
             return
         A, T = w.animated[KeyframeAnimation], w.animated[Transform]
@@ -33,7 +40,9 @@ class KeyframePlayback(LocomotionSystem):
             g.pose[:] = joints
 
 
-def pose_at(clip, time, origin, yaw, terrain):
+def pose_at(
+    clip: Clip, time: np.ndarray, origin: np.ndarray, yaw: np.ndarray, terrain: Ground
+) -> tuple[np.ndarray, np.ndarray]:
     """Root positions ``(n, 3)`` and world joints ``(n, L, J, 3)`` of ``clip`` played from ``origin``.
 
     ``time`` ``(n,)`` playback times, ``origin`` ``(n, 3)`` where each root path starts, ``yaw``

@@ -36,6 +36,8 @@ feet lead and land for.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import (
@@ -57,6 +59,9 @@ from ecs_loco.systems.crawl import crawl_scale, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.turning import turn_cap
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 
 class Movement(LocomotionSystem):
@@ -104,7 +109,7 @@ class Movement(LocomotionSystem):
         "LocomotionWorld.turn_cap (cache)",
     )
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         if w.B == 0:
             return
         dt = w.dt

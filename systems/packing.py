@@ -316,7 +316,7 @@ def padded_adjacency(edges: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def identity(query) -> tuple:
+def identity(query: list[tuple[int, object]]) -> tuple[tuple[int, ...], ...]:
     return tuple((e, *map(id, c)) if isinstance(c, tuple) else (e, id(c)) for e, c in query)
 
 

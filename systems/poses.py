@@ -69,12 +69,13 @@ class PoseMemo:
             found = self._hips.put(generation, key, hips, fresh=True)
         return found
 
-    def remember_hips(self, generation: int, position, rotation, hips: np.ndarray, fresh: bool = False) -> np.ndarray:
+    def remember_hips(self, generation: int, position: np.ndarray, rotation: np.ndarray, hips: np.ndarray,
+                      fresh: bool = False) -> np.ndarray:
         """Remember ``hips`` as those of the pose; returns them read-only (``fresh``: kept without a copy)."""
         return self._hips.put(generation, (np.asarray(position, np.float64), np.asarray(rotation, np.float64)), hips,
                               fresh=fresh)
 
-    def rotation(self, generation: int, yaw, pitch, roll) -> np.ndarray:
+    def rotation(self, generation: int, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
         """Read-only :func:`ecs_loco.core.frames.body_rotation` of the angles."""
         key = tuple(np.asarray(a, np.float64) for a in (yaw, pitch, roll))
         found = self._rotation.get(generation, key)

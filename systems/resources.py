@@ -312,7 +312,7 @@ class LocomotionWorld:
         return self._support_margin
 
     @support_margin.setter
-    def support_margin(self, value) -> None:
+    def support_margin(self, value: np.ndarray) -> None:
         self._support_margin = np.asarray(value, dtype=np.float64)
         self._support_margin_absent = False
 
@@ -413,7 +413,9 @@ class LocomotionWorld:
         """``(L,)`` limb weights, floored at ``tuning.world.min_weight`` for use as divisors."""
         return np.maximum(self.limb[Weight].value, self.tuning.world.min_weight)
 
-    def place_joints(self, body_rotation, root, mid, tip) -> np.ndarray:
+    def place_joints(
+        self, body_rotation: np.ndarray, root: np.ndarray, mid: np.ndarray, tip: np.ndarray
+    ) -> np.ndarray:
         """``(L, Jmax, 3)`` world joints of every chain from its solved root, mid and tip.
 
         ``body_rotation`` ``(B, 3, 3)``: the bodies' rotations (for the rest bend
@@ -440,7 +442,7 @@ class LocomotionWorld:
         tc = self.limb[TipConstraint]
         return where_rows(tc.planted, tc.position, tc.destination)
 
-    def reach_band(self, stretch_limit) -> tuple[np.ndarray, np.ndarray]:
+    def reach_band(self, stretch_limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(r_min, r_max)`` ``(L,)`` m per limb: how close and how far an anchor may be from its hip.
 
         ``r_min`` keeps ``tuning.world.fold_margin`` of the leg's span clear of
@@ -449,7 +451,7 @@ class LocomotionWorld:
         span = self.reach - self.min_reach
         return self.min_reach + self.tuning.world.fold_margin * span, np.minimum(stretch_limit, 1.0) * self.reach
 
-    def hips(self, position=None, rotation=None) -> np.ndarray:
+    def hips(self, position: np.ndarray | None = None, rotation: np.ndarray | None = None) -> np.ndarray:
         """``(L, 3)`` world hip positions for body poses ``(B, 3)``, ``(B, 3, 3)`` (default: the current ones).
 
         Read-only: the result may be shared (the last few poses are
@@ -460,7 +462,9 @@ class LocomotionWorld:
         rotation = T.rotation if rotation is None else np.asarray(rotation, np.float64)
         return self._poses.hips(self.generation, position, rotation, self.limb_body, self.rest_root)
 
-    def remember_hips(self, position, rotation, hips, fresh: bool = False) -> np.ndarray:
+    def remember_hips(
+        self, position: np.ndarray, rotation: np.ndarray, hips: np.ndarray, fresh: bool = False
+    ) -> np.ndarray:
         """Remember ``hips`` ``(L, 3)`` as :meth:`hips` of the poses ``position``, ``rotation``; returns them read-only.
 
         For a system that assembled them from hips it already had (Movement
@@ -470,7 +474,7 @@ class LocomotionWorld:
         """
         return self._poses.remember_hips(self.generation, position, rotation, hips, fresh)
 
-    def body_rotation(self, yaw, pitch, roll) -> np.ndarray:
+    def body_rotation(self, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
         """:func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like :meth:`hips`.
 
         Read-only. Movement needs the rotation Gait made last tick, and Gait

@@ -16,6 +16,7 @@ The world keeps two caches here, both rebuilt after a repack:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,9 @@ from ecs_loco.core.schedule import gate_strength
 from ecs_loco.core.support import groups_intact, margin_floor, support_margin
 from ecs_loco.core.vec import clamp
 from ecs_loco.systems.intent import asked_speed
+
+if TYPE_CHECKING:  # annotations only: resources imports this module (for the support margin)
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = [
     "FLOOR_MIN_ROWS",
@@ -84,7 +88,7 @@ class SupportGroups:
         return len(self.root)
 
 
-def support_groups(w) -> SupportGroups:
+def support_groups(w: LocomotionWorld) -> SupportGroups:
     """The world's :class:`SupportGroups` (``w.support_groups``), rebuilt after a repack or a tuning change."""
     found = w.support_groups
     min_limbs = w.tuning.gate.static_min_limbs
@@ -134,7 +138,7 @@ def _build_support_groups(w, min_limbs: int) -> SupportGroups:
     )
 
 
-def body_gate_strength(w, rows: np.ndarray) -> np.ndarray:
+def body_gate_strength(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
     """``(n,)`` in [0, 1]: the stability gate's strength for bodies ``rows`` at the speed their intent asks.
 
     :func:`ecs_loco.core.schedule.gate_strength` of :func:`asked_speed`, with
@@ -145,7 +149,7 @@ def body_gate_strength(w, rows: np.ndarray) -> np.ndarray:
                          P.sprint_multiplier[rows], P.speed_gait[rows])
 
 
-def group_com(w, groups: SupportGroups) -> np.ndarray:
+def group_com(w: LocomotionWorld, groups: SupportGroups) -> np.ndarray:
     """``(G, 3)`` centre of mass of each group: its bodies' ``w.com`` weighted by body plus limb weight."""
     if groups.G == w.B:  # every body its own group
         return w.com[groups.root]
@@ -166,7 +170,8 @@ def _feet(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray) -> tuple
     return w.limb[TipConstraint].position[s][..., [0, 2]], mask
 
 
-def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com_xz: np.ndarray) -> np.ndarray:
+def group_margin(w: LocomotionWorld, groups: SupportGroups, g: np.ndarray, planted: np.ndarray,
+                 com_xz: np.ndarray) -> np.ndarray:
     """Signed margins ``(n,)`` of centres of mass ``com_xz`` ``(n, 2)`` over the planted feet of groups ``g`` ``(n,)``.
 
     ``planted`` ``(L,)`` bool says which feet count (or ``(n, N)`` per row and slot).
@@ -175,8 +180,8 @@ def group_margin(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, c
     return support_margin(pts, mask, com_xz)
 
 
-def group_margin_floor(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com_xz: np.ndarray,
-                       need: np.ndarray) -> np.ndarray:
+def group_margin_floor(w: LocomotionWorld, groups: SupportGroups, g: np.ndarray, planted: np.ndarray,
+                       com_xz: np.ndarray, need: np.ndarray) -> np.ndarray:
     """:func:`group_margin` where it falls short of ``need`` ``(n,)``, a lower bound that reaches it elsewhere.
 
     For callers that only compare the margin with ``need``: the cheap
@@ -194,7 +199,7 @@ def group_margin_floor(w, groups: SupportGroups, g: np.ndarray, planted: np.ndar
     return out
 
 
-def move_fraction(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com: np.ndarray,
+def move_fraction(w: LocomotionWorld, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, com: np.ndarray,
                   moved: np.ndarray, need: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Fraction ``(n,)`` of each move ``com -> moved`` ``(n, 2)`` of groups ``g`` that keeps the margin at ``need``.
 
@@ -218,7 +223,7 @@ def move_fraction(w, groups: SupportGroups, g: np.ndarray, planted: np.ndarray, 
     return t, m0, m1, exact0
 
 
-def measure_support_margin(w) -> np.ndarray:
+def measure_support_margin(w: LocomotionWorld) -> np.ndarray:
     """``(B,)`` each body's group margin (m) over the feet planted now, round ``w.com``; -1e9 with no limbs."""
     if w.L == 0:
         return np.full(w.B, -1e9)
@@ -256,14 +261,14 @@ class MarginBound:
         self.points = np.zeros((w.L, 2))
 
     @classmethod
-    def of(cls, w, groups: SupportGroups) -> MarginBound:
+    def of(cls, w: LocomotionWorld, groups: SupportGroups) -> MarginBound:
         """The world's bounds (``w.margin_bound``), started afresh after a repack."""
         found = w.margin_bound
         if found is None or found.generation != w.generation or found.margin.shape[0] != groups.G:
             found = w.margin_bound = cls(w.generation, w, groups)
         return found
 
-    def lower(self, w, groups: SupportGroups, com: np.ndarray) -> np.ndarray:
+    def lower(self, w: LocomotionWorld, groups: SupportGroups, com: np.ndarray) -> np.ndarray:
         """``(G,)`` lower bounds on the margins of centres of mass ``com`` ``(G, 2)`` over the feet planted now."""
         known = np.isfinite(self.margin[:, 0])
         if not known.any():
@@ -278,8 +283,8 @@ class MarginBound:
                            m[:, 1] - np.hypot(com[:, 0] - c[:, 1, 0], com[:, 1] - c[:, 1, 1]))
         return np.where(known & intact, bound, -np.inf)
 
-    def remember(self, w, groups: SupportGroups, g: np.ndarray, a: np.ndarray, m_a: np.ndarray, b: np.ndarray,
-                 m_b: np.ndarray, stays: np.ndarray | None = None) -> None:
+    def remember(self, w: LocomotionWorld, groups: SupportGroups, g: np.ndarray, a: np.ndarray, m_a: np.ndarray,
+                 b: np.ndarray, m_b: np.ndarray, stays: np.ndarray | None = None) -> None:
         """Store margins ``m_a``, ``m_b`` ``(n,)`` measured at ``a``, ``b`` ``(n, 2)`` for groups ``g`` ``(n,)``.
 
         Over the feet planted now, or over the slots ``stays`` ``(n, N)``

@@ -9,17 +9,23 @@ computed last tick.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Target
 from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.core.ground import Ground
+    from ecs_loco.systems.resources import LocomotionWorld
 
 
 class Traversability(LocomotionSystem):
     reads = ("Target.position", "LocomotionWorld.com (last tick's)", "LocomotionWorld.tuning.traversability")
     writes = ("Target.traversable",)
 
-    def run(self, w) -> None:
+    def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
             return
         tg = w.limb[Target]
@@ -32,7 +38,7 @@ class Traversability(LocomotionSystem):
         tg.traversable[:] = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position, knobs.foot_clearance)
 
 
-def inside_obstacle(terrain, points: np.ndarray, clearance: float) -> np.ndarray:
+def inside_obstacle(terrain: Ground, points: np.ndarray, clearance: float) -> np.ndarray:
     """True where a foothold ``(..., 3)`` lies inside an untraversable obstacle.
 
     The trimmed segment lets a target stand just past a wall's face when the

@@ -17,6 +17,8 @@ sways it over the coming support) and lifts regardless after
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Body, Motion, TipConstraint, Weight
@@ -27,10 +29,13 @@ from ecs_loco.systems.crawl import CrawlTurn, crawl_stuck, gated_share
 from ecs_loco.systems.stepping.trigger import claim, outranked
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, group_margin_floor, support_groups
 
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
 __all__ = ["lift_queue", "stability_gate", "sway_goal"]
 
 
-def lift_queue(w, crawl: CrawlTurn | None, cand: np.ndarray, want: np.ndarray, planted: np.ndarray,
+def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, want: np.ndarray, planted: np.ndarray,
                dist: np.ndarray, stretch: np.ndarray, step_size: np.ndarray, nominal: np.ndarray, idx: np.ndarray,
                duration: np.ndarray, dest: np.ndarray, hips: np.ndarray) -> np.ndarray:
     """``(L,)`` bool: the limbs that lift this tick, of the candidates ``cand`` ``(L,)``.
@@ -61,7 +66,7 @@ def lift_queue(w, crawl: CrawlTurn | None, cand: np.ndarray, want: np.ndarray, p
     return start
 
 
-def stability_gate(w, start: np.ndarray, planted: np.ndarray, claims: np.ndarray, idx: np.ndarray,
+def stability_gate(w: LocomotionWorld, start: np.ndarray, planted: np.ndarray, claims: np.ndarray, idx: np.ndarray,
                    duration: np.ndarray, dest: np.ndarray, nominal: np.ndarray,
                    stuck: np.ndarray | None = None) -> np.ndarray:
     """``start`` ``(L,)`` less the lifts the feet left planted could not support, and those queued behind them.

@@ -26,6 +26,8 @@ swing would pass through one, is no step (:func:`can_land`).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Body, Motion, Target, TipConstraint, Transform
@@ -37,10 +39,13 @@ from ecs_loco.systems.intent import strafing_chains
 from ecs_loco.systems.crawl import CrawlTurn, crawl_landing
 from ecs_loco.systems.traversability import inside_obstacle
 
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
 __all__ = ["best_foothold", "can_land", "landing", "landings"]
 
 
-def landings(w, crawl: CrawlTurn | None, idx: np.ndarray, b: np.ndarray, duration: np.ndarray,
+def landings(w: LocomotionWorld, crawl: CrawlTurn | None, idx: np.ndarray, b: np.ndarray, duration: np.ndarray,
              hips: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(duration, dest, ok)`` of the steps limbs ``idx`` (bodies ``b``) would start now.
 
@@ -67,7 +72,7 @@ def landings(w, crawl: CrawlTurn | None, idx: np.ndarray, b: np.ndarray, duratio
     return duration, dest, can_land(w, idx, b, adapt, dest, hit, hip, hip_now)
 
 
-def can_land(w, idx: np.ndarray, b: np.ndarray, adapt: np.ndarray, dest: np.ndarray, hit: np.ndarray,
+def can_land(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, adapt: np.ndarray, dest: np.ndarray, hit: np.ndarray,
              hip: np.ndarray, hip_now: np.ndarray) -> np.ndarray:
     """``(n,)`` bool: destinations ``dest`` ``(n, 3)`` of limbs ``idx`` that are footholds the leg may step to.
 
@@ -101,7 +106,9 @@ def can_land(w, idx: np.ndarray, b: np.ndarray, adapt: np.ndarray, dest: np.ndar
     return ok
 
 
-def landing(w, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, hips: np.ndarray):
+def landing(
+    w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, hips: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Where limbs ``idx`` (bodies ``b``) lifting now for ``duration`` ``(n,)`` s will land.
 
     Returns ``(hip, hip_now, predicted, dest, hit)``: the hips ``(n, 3)``
@@ -140,8 +147,9 @@ def landing(w, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, hips: np.nd
     return hip, hip_now, predicted, dest, hit
 
 
-def best_foothold(w, idx: np.ndarray, b: np.ndarray, adapt: np.ndarray, predicted: np.ndarray, dest: np.ndarray,
-                  hit: np.ndarray, hip: np.ndarray, hip_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def best_foothold(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, adapt: np.ndarray, predicted: np.ndarray,
+                  dest: np.ndarray, hit: np.ndarray, hip: np.ndarray,
+                  hip_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Adaptive steps: destinations ``(n, 3)`` moved to the best-scoring foothold near the predicted ones.
 
     The destination (``predicted`` where the target will be, pulled within

@@ -15,6 +15,8 @@ whatever its links (:func:`drop_unsupported`).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
@@ -23,10 +25,13 @@ from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.core.vec import clamp
 from ecs_loco.systems.support import support_groups
 
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
 __all__ = ["advance", "clearing_height", "drop_unsupported", "lift", "step_duration"]
 
 
-def step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last, at least one tick.
 
     Without ``Body.speed_gait`` (the thesis's rule): ``limb weight /
@@ -63,7 +68,7 @@ def step_duration(w, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.maximum(np.where(follows, base / rate, today), w.dt)
 
 
-def clearing_height(w, lift_off: np.ndarray, dest: np.ndarray, step_height: np.ndarray,
+def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, step_height: np.ndarray,
                     idx: np.ndarray) -> np.ndarray:
     """Arc heights ``(n,)`` at least ``step_height`` that keep the arc above the ground between its ends.
 
@@ -97,7 +102,7 @@ def clearing_height(w, lift_off: np.ndarray, dest: np.ndarray, step_height: np.n
     return h
 
 
-def lift(w, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray) -> None:
+def lift(w: LocomotionWorld, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray) -> None:
     """Start the steps of limbs ``idx`` ``(n,)`` from where they stand: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``."""
     tc = w.limb[TipConstraint]
     tc.lift_off[idx] = tc.position[idx]
@@ -108,7 +113,7 @@ def lift(w, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray) -> None:
     tc.arc_height[idx] = clearing_height(w, tc.position[idx], dest, w.body[Body].step_height[w.limb_body[idx]], idx)
 
 
-def advance(w) -> np.ndarray:
+def advance(w: LocomotionWorld) -> np.ndarray:
     """Move every tip in the air one tick along its arc; ``(L,)`` bool: the tips that landed this tick."""
     tc = w.limb[TipConstraint]
     moving = ~tc.planted
@@ -124,7 +129,7 @@ def advance(w) -> np.ndarray:
     return landed
 
 
-def drop_unsupported(w) -> None:
+def drop_unsupported(w: LocomotionWorld) -> None:
     """Planted tips held in the air (a creature spawned or put above the ground) drop onto it.
 
     A planted tip more than ``StepTuning.drop_height`` of its leg's reach above

@@ -14,10 +14,15 @@ limbs wanting to go the same tick the one with the better claim goes
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Motion, Target, TipConstraint, Transform
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = ["OVERSTRETCH_CLAIM", "claim", "free_of_links", "outranked", "turn_trigger"]
 
@@ -40,7 +45,7 @@ def claim(distance_ratio: np.ndarray, stretch: np.ndarray, reach_trigger: float)
     return np.where(urgent, OVERSTRETCH_CLAIM + stretch, np.maximum(distance_ratio, stretch / reach_trigger))
 
 
-def free_of_links(w, want: np.ndarray, planted: np.ndarray) -> np.ndarray:
+def free_of_links(w: LocomotionWorld, want: np.ndarray, planted: np.ndarray) -> np.ndarray:
     """Rows ``(k,)`` of the limbs in ``want`` ``(L,)`` none of whose linked limbs is in the air.
 
     ``planted`` ``(L,)`` the feet down at the start of the tick. Only limbs that
@@ -53,7 +58,7 @@ def free_of_links(w, want: np.ndarray, planted: np.ndarray) -> np.ndarray:
     return idx[~busy]
 
 
-def outranked(w, cand: np.ndarray, claims: np.ndarray) -> np.ndarray:
+def outranked(w: LocomotionWorld, cand: np.ndarray, claims: np.ndarray) -> np.ndarray:
     """Candidates ``(L,)`` that a conflicting candidate (opposite or neighbour) beats this tick.
 
     ``cand`` ``(L,)`` bool, ``claims`` ``(L,)``; a tie goes to the lower row.
@@ -70,7 +75,7 @@ def outranked(w, cand: np.ndarray, claims: np.ndarray) -> np.ndarray:
     return out
 
 
-def turn_trigger(w, trigger: np.ndarray) -> np.ndarray:
+def turn_trigger(w: LocomotionWorld, trigger: np.ndarray) -> np.ndarray:
     """``trigger`` ``(L,)`` plus the feet of turning bodies that lag too far, less those that wait for a farther one.
 
     Turning in place, a planted foot falls behind about the pivot at the
