@@ -11,8 +11,12 @@ fields after every tick, batched over all colliders.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ecs_loco.creatures import CreatureSpec
 
 __all__ = ["COLLIDER_MODES", "Colliders"]
 
@@ -56,7 +60,7 @@ class Colliders:
             raise ValueError(f"Colliders.box_half must be > 0, got {self.box_half.tolist()}")
 
     @classmethod
-    def for_spec(cls, spec, mode: str = "box", section: int = 0) -> Colliders:
+    def for_spec(cls, spec: CreatureSpec, mode: str = "box", section: int = 0) -> Colliders:
         """Colliders sized from a spec: the box bounds the body parts of ``section`` (or its hips)."""
         parts = [p for p in spec.parts if p.section == section]
         if parts:

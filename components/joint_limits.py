@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core.limits import default_limits, validate_limits
 
@@ -45,7 +46,7 @@ class JointLimits:
         self.hinge_min_deg, self.hinge_max_deg, self.cone_deg = lo, hi, cone
 
     @classmethod
-    def defaults_for(cls, rest_joints) -> JointLimits:
+    def defaults_for(cls, rest_joints: npt.ArrayLike) -> JointLimits:
         """Generous limits for a rest chain ``(J, 3)`` (see :func:`ecs_loco.core.limits.default_limits`)."""
         lo, hi, cone = default_limits(rest_joints)
         return cls(lo, hi, cone)

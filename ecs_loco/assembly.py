@@ -29,6 +29,7 @@ import esper
 import numpy as np
 
 from ecs_loco.components import Body, Limb, Target, TipConstraint, Transform
+from ecs_loco.core.ground import Ground
 
 
 def _vector3(name: str, value: Any) -> np.ndarray:
@@ -139,7 +140,7 @@ def link_limbs(limbs: Iterable[int]) -> None:
         comps[e].neighbours = near
 
 
-def plant_feet(body: int, terrain, *, settle: bool = True) -> None:
+def plant_feet(body: int, terrain: Ground, *, settle: bool = True) -> None:
     """Put the feet of ``body``'s limbs on the ground under their rest pose.
 
     For every limb entity whose ``Limb.body`` is ``body``: the rest tip

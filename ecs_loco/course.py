@@ -34,7 +34,7 @@ autopilot gives that waypoint up once the creature came no closer for
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -260,8 +260,8 @@ RESULT_KEYS = ("creature", "section", "finished", "seconds", *METRIC_KEYS)
 
 
 def run_course(
-    creatures=None,
-    sections=None,
+    creatures: Iterable[str | CreatureSpec] | None = None,
+    sections: Iterable[str] | None = None,
     seed: int = 0,
     progress: Callable[[int, int, str, str], None] | None = None,
     params: dict | None = None,

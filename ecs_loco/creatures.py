@@ -73,7 +73,7 @@ class LimbSpec:
     solver: str = "auto"
     limits: Any = "default"
 
-    def joint_limits(self):
+    def joint_limits(self) -> JointLimits | None:
         """The :class:`components.JointLimits` this limb gets when spawned, or None."""
         if isinstance(self.limits, str) and self.limits == "default":
             return JointLimits.defaults_for(self.rest_joints)

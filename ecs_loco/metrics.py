@@ -23,6 +23,7 @@ every limb and body, and accumulates per creature:
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
 from ecs_loco.core.support import support_margin
@@ -95,7 +96,7 @@ class MetricsRecorder:
         self._creatures[key] = (bodies, limbs)
         self._generation = -1
 
-    def moved(self, key: int, limb_rows, d) -> None:
+    def moved(self, key: int, limb_rows: np.ndarray, d: npt.ArrayLike) -> None:
         """A creature was carried by ``d`` (3,) as a whole (a teleport): not skate, not progress."""
         if self._prev_tip is None or self._generation != self.world.generation or key not in self._keys:
             return

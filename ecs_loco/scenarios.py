@@ -8,10 +8,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ecs_loco.core.terrain import Terrain
+from ecs_loco.creatures import CreatureSpec
 from ecs_loco.simulation import Simulation
 
 
@@ -67,7 +69,8 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
-def run_scenario(creature, scenario: str | Scenario, seed: int = 0, dt: float = 1.0 / 60.0, params=None):
+def run_scenario(creature: str | CreatureSpec, scenario: str | Scenario, seed: int = 0, dt: float = 1.0 / 60.0,
+                 params: dict[str, Any] | None = None) -> tuple[Simulation, int]:
     """Run one scenario; returns ``(simulation, creature id)`` after it finished.
 
     ``params``: keywords for ``Simulation.set_params`` applied right after spawning

@@ -37,6 +37,7 @@ from ecs_loco.core.clip import Clip
 from ecs_loco.core.footing import foothold
 from ecs_loco.core.frames import body_rotation, yaw_rotation
 from ecs_loco.core.gait import pair_tilt, starting_displacement
+from ecs_loco.core.ground import Ground
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.reach import max_fraction_within
 from ecs_loco.creatures import CreatureSpec
@@ -80,7 +81,7 @@ def _finite(name: str, value) -> float:
 
 def spawn_creature(
     spec: CreatureSpec,
-    terrain,
+    terrain: Ground,
     x: float = 0.0,
     z: float = 0.0,
     heading_deg: float = 0.0,

@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import esper
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco import snapshot as saves
 from ecs_loco.bake import bake_clip
@@ -40,6 +41,7 @@ from ecs_loco.components import (
     Transform,
     Weight,
 )
+from ecs_loco.core.clip import Clip
 from ecs_loco.core.ground import Ground, require_ground
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.terrain import Terrain
@@ -392,7 +394,7 @@ class Simulation:
         out["body_weight"] = wb
         return out
 
-    def add_component(self, creature: int, component) -> None:
+    def add_component(self, creature: int, component: object) -> None:
         """Attach your own component (say a :class:`components.Colliders`) to a creature.
 
         ``creature`` is an id from :meth:`spawn` (the component goes on its head
@@ -407,7 +409,7 @@ class Simulation:
         with self._active():
             esper.add_component(entity, component)
 
-    def add_system(self, system, priority: int) -> None:
+    def add_system(self, system: esper.Processor, priority: int) -> None:
         """Add your own esper Processor to this simulation's world at ``priority``.
 
         Use :func:`ecs_loco.systems.priority_between` to place it between two of ours.
@@ -524,7 +526,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ baseline
 
-    def clip(self, creature: str | CreatureSpec, clip: str = "walk"):
+    def clip(self, creature: str | CreatureSpec, clip: str = "walk") -> Clip:
         """The keyframe clip for a creature: from its spec, or baked from the procedural walk."""
         spec = self._spec(creature)
         if clip in spec.clips:
@@ -592,7 +594,7 @@ class Simulation:
         """
         self._sync()
 
-    def body_rows(self, ids) -> np.ndarray:
+    def body_rows(self, ids: Iterable[int]) -> np.ndarray:
         """Rows ``(n,)`` of the creatures' head sections in ``world.body`` tables (after a sync).
 
         Raises TypeError/ValueError, as every call taking a creature id does,
@@ -602,7 +604,7 @@ class Simulation:
         self._sync()
         return np.array([self.world.body_row[e] for e in heads], np.int64)
 
-    def animated_rows(self, ids) -> np.ndarray:
+    def animated_rows(self, ids: Iterable[int]) -> np.ndarray:
         """Rows ``(n,)`` of keyframe creatures in ``world.animated`` tables (after a sync).
 
         Raises TypeError for an id that is not an int, ValueError for one that is
@@ -662,7 +664,7 @@ class Simulation:
     def autopilot(
         self,
         body: int,
-        waypoints,
+        waypoints: npt.ArrayLike,
         radius: float = 0.5,
         speed: float = 1.0,
         sprint: bool = False,

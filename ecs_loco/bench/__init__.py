@@ -33,6 +33,7 @@ import statistics
 import sys
 import time
 import tracemalloc
+from typing import TYPE_CHECKING
 
 import esper
 import numpy as np
@@ -43,6 +44,9 @@ from ecs_loco.core import jit
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.extras import install_hint, missing_message, require
 from ecs_loco.simulation import Simulation
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 DEFAULT_SIZES = (1, 10, 100, 250, 500, 1000, 2000, 4000)
 SYSTEMS = ("ArcLimit", "Movement", "Anchoring", "Traversability", "Stepping", "Gait", "IK")
@@ -188,7 +192,8 @@ def _timed_blocks(sim, ticks: int, warmup: int, repeats: int, progress, label: s
     }
 
 
-def bench_size(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1, progress=None) -> dict:
+def bench_size(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
+               progress: Callable[[str], None] | None = None) -> dict:
     """Procedural crowd of ``n`` spiders: spawn time, first tick, timed ticks."""
     progress = progress or Progress(False)
     progress(f"{n} spiders: spawning")
@@ -211,7 +216,8 @@ def bench_size(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
     return r
 
 
-def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1, progress=None) -> dict:
+def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
+                   progress: Callable[[str], None] | None = None) -> dict:
     """The keyframe baseline at ``n`` spiders (all eight systems installed; only playback has work)."""
     progress = progress or Progress(False)
     progress(f"{n} keyframe spiders: spawning")
@@ -225,7 +231,7 @@ def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int 
     return r
 
 
-def bench_naive(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
+def bench_naive(n: int, ticks: int, seed: int = 0, progress: Callable[[str], None] | None = None) -> dict:
     """The naive per-leg reference (ecs_loco/bench/naive.py) at ``n`` spiders."""
     from ecs_loco.creatures import reference_creature
 
@@ -266,7 +272,7 @@ def _world_bytes(world) -> int:
     return total
 
 
-def bench_memory(n: int, ticks: int, seed: int = 0, progress=None) -> dict:
+def bench_memory(n: int, ticks: int, seed: int = 0, progress: Callable[[str], None] | None = None) -> dict:
     """Bytes per spider (traced allocations and packed arrays), and allocation growth over ``ticks`` ticks.
 
     Python-heap growth is measured with tracemalloc between the end of the

@@ -9,6 +9,7 @@ Batch contract: points ``(..., 3)``, ``s`` and ``h`` ``(...)``.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
@@ -16,14 +17,15 @@ from ecs_loco.core.vec import clamp
 UP = np.array([0.0, 1.0, 0.0])
 
 
-def arc_height(s, h) -> np.ndarray:
+def arc_height(s: npt.ArrayLike, h: npt.ArrayLike) -> np.ndarray:
     """Lift above the straight path, ``4·h·s·(1−s)``; ``s`` clipped to [0, 1]."""
     s = clamp(s, 0.0, 1.0)
     return 4.0 * np.asarray(h, np.float64) * s * (1.0 - s)
 
 
 @jit.twinned
-def arc_point(lift_off, destination, s, h, up=UP) -> np.ndarray:
+def arc_point(lift_off: npt.ArrayLike, destination: npt.ArrayLike, s: npt.ArrayLike, h: npt.ArrayLike,
+              up: npt.ArrayLike = UP) -> np.ndarray:
     """Tip position at progress ``s`` of a step from ``lift_off`` to ``destination``.
 
     Where ``s >= 1`` the result is ``destination`` bit for bit, so feet land
@@ -40,7 +42,7 @@ def arc_point(lift_off, destination, s, h, up=UP) -> np.ndarray:
 
 
 @jit.twinned
-def path_samples(lift_off, destination, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def path_samples(lift_off: npt.ArrayLike, destination: npt.ArrayLike, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(x, y, z)``, each ``(n, S)``: the straight paths from ``lift_off`` to ``destination`` ``(n, 3)`` at progress ``s`` ``(S,)``."""
     lift_off = np.asarray(lift_off, np.float64)
     destination = np.asarray(destination, np.float64)
@@ -49,8 +51,9 @@ def path_samples(lift_off, destination, s) -> tuple[np.ndarray, np.ndarray, np.n
     return line[..., 0], line[..., 1], line[..., 2]
 
 
-def clearing_lift(ground, hit, path_y, s, reach, adapt, step_height, top, arc_clearance, swing_clearance,
-                  swing_floor, swing_taper) -> np.ndarray:
+def clearing_lift(ground: np.ndarray, hit: np.ndarray, path_y: np.ndarray, s: np.ndarray, reach: np.ndarray,
+                  adapt: np.ndarray, step_height: npt.ArrayLike, top: npt.ArrayLike, arc_clearance: float,
+                  swing_clearance: float, swing_floor: float, swing_taper: float) -> np.ndarray:
     """``(n,)`` arc heights: at least ``step_height``, at most ``top``, that lift the arc over the ground on its path.
 
     ``ground``, ``hit``, ``path_y`` ``(n, S)``: the walkable ground at the path's samples at progress ``s``

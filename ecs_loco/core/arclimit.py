@@ -10,6 +10,7 @@ Batch contract: masks ``(..., K)``, angles ``(...)``.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core.frames import wrap_angle
 
@@ -22,7 +23,7 @@ def sample_angles(k: int) -> np.ndarray:
     return 2.0 * np.pi * np.arange(k) / k
 
 
-def direction_blocked(blocked, angle, half_width) -> np.ndarray:
+def direction_blocked(blocked: npt.ArrayLike, angle: npt.ArrayLike, half_width: npt.ArrayLike) -> np.ndarray:
     """True where ``angle`` ``(...)`` falls inside a blocked arc of ``blocked`` ``(..., K)``."""
     blocked = np.asarray(blocked, bool)
     k = blocked.shape[-1]
@@ -30,7 +31,7 @@ def direction_blocked(blocked, angle, half_width) -> np.ndarray:
     return np.any(blocked & (diff <= np.asarray(half_width, np.float64)[..., None]), axis=-1)
 
 
-def nearest_blocked_angle(blocked, angle) -> np.ndarray:
+def nearest_blocked_angle(blocked: npt.ArrayLike, angle: npt.ArrayLike) -> np.ndarray:
     """Angle of the blocked sample nearest ``angle`` (``angle`` itself where none is blocked)."""
     blocked = np.asarray(blocked, bool)
     k = blocked.shape[-1]
@@ -42,7 +43,7 @@ def nearest_blocked_angle(blocked, angle) -> np.ndarray:
     return np.where(found, sample_angles(k)[idx], angle)
 
 
-def blocked_arcs(blocked, half_width: float) -> list[tuple[float, float]]:
+def blocked_arcs(blocked: npt.ArrayLike, half_width: float) -> list[tuple[float, float]]:
     """The union of the blocked arcs of one mask ``(K,)``, as ``(start, end)`` radians.
 
     Each blocked sample at angle ``a`` contributes ``[a − w, a + w]``. Arcs are

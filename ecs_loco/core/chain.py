@@ -9,10 +9,16 @@ rows that index limbs.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 from ecs_loco.core.vec import dot
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 #: A bend normal shorter than this (the leg's three key joints in line) is taken from the fallback.
 STRAIGHT = 1e-9
@@ -28,7 +34,9 @@ def _cross(a, b):
     )
 
 
-def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, inner_segment, inner_local, fallback_normal):
+def place_joints(root: np.ndarray, mid: np.ndarray, tip: np.ndarray, mid_row: np.ndarray, joint_slots: int,
+                 inner_limb: np.ndarray, inner_joint: np.ndarray, inner_segment: np.ndarray, inner_local: np.ndarray,
+                 fallback_normal: np.ndarray | Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
     """``(L, J, 3)`` joints: root at 0, mid at ``mid_row``, tip in every slot after the last joint.
 
     ``inner_*`` ``(K,)``/``(K, 3)`` describe the remaining joints.
@@ -90,7 +98,9 @@ def _rows_unit(v):
 
 
 @jit.twinned
-def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inner_segment, inner_local, fallback_normal):
+def place_joints_uniform(root: npt.ArrayLike, mid: npt.ArrayLike, tip: npt.ArrayLike, mid_slot: int, joint_slots: int,
+                         inner_slots: np.ndarray, inner_segment: np.ndarray, inner_local: np.ndarray,
+                         fallback_normal: np.ndarray | Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
     """:func:`place_joints` for limbs that all share one layout: ``(L, J, 3)`` joints.
 
     Every limb has ``joint_slots`` joints (no padding), its mid joint in slot

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,7 +84,7 @@ class Clip:
         a = (phase - self.times[i]) / (self.times[i + 1] - self.times[i])
         return i, np.clip(a, 0.0, 1.0), cycles
 
-    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Pose at playback times ``t`` ``(n,)``.
 
         Returns ``joints`` ``(n, L, J, 3)`` root frame, ``root`` ``(n, 3)``

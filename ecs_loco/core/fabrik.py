@@ -38,6 +38,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core.limits import clamp_signed
 from ecs_loco.core.vec import clamp
@@ -107,16 +108,16 @@ def _wrap(a):
 
 
 def solve_fabrik(
-    joints,
-    target,
-    hint,
+    joints: npt.ArrayLike,
+    target: npt.ArrayLike,
+    hint: npt.ArrayLike,
     *,
     tolerance: float = DEFAULT_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
-    hinge_min=None,
-    hinge_max=None,
-    cone_axis=None,
-    cone=None,
+    hinge_min: npt.ArrayLike | None = None,
+    hinge_max: npt.ArrayLike | None = None,
+    cone_axis: npt.ArrayLike | None = None,
+    cone: npt.ArrayLike | None = None,
 ) -> FabrikResult:
     """Solve chains so each tip reaches its target, keeping the start pose's bend.
 

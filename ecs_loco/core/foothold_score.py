@@ -28,13 +28,17 @@ on) scores 0. Batch contract: ``x``, ``z``, ``reach`` ``(...)``, ``hips``
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 from ecs_loco.core.footing import MAX_FOOTHOLD_SLOPE_DEG, foothold_with_normal, min_normal_y
 from ecs_loco.core.vec import clamp, norm
+
+if TYPE_CHECKING:
+    from ecs_loco.core.ground import Ground
 
 #: The default terms (each a ``FootholdScoreTuning`` field in ``ecs_loco.systems.tuning``).
 #: Ground up to this steep (degrees) is as good as level.
@@ -102,14 +106,14 @@ def score_terms(slope_good_deg: float = SLOPE_GOOD_DEG, edge_samples: int = EDGE
 DEFAULT_TERMS = score_terms()
 
 
-def slope_term(normal_y, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
+def slope_term(normal_y: npt.ArrayLike, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """Slope term ``(...)`` from the ground normal's up component ``normal_y`` ``(...)``."""
     lo = terms.min_normal_y
     t = (np.asarray(normal_y, np.float64) - lo) / (terms.good_normal_y - lo)
     return clamp(t, 0.0, 1.0)
 
 
-def reach_term(points, hips, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
+def reach_term(points: npt.ArrayLike, hips: npt.ArrayLike, reach: npt.ArrayLike, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """Reach term ``(...)`` of footholds ``points`` ``(..., 3)`` for hips ``(..., 3)`` of legs reaching ``reach``."""
     d = np.asarray(points, np.float64) - hips
     r = norm(d) / np.asarray(reach, np.float64)
@@ -117,7 +121,7 @@ def reach_term(points, hips, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.
     return far * clamp((r - terms.reach_close) / (terms.reach_close_good - terms.reach_close), 0.0, 1.0)
 
 
-def edge_term(terrain, x, z, y, reach, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
+def edge_term(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, y: npt.ArrayLike, reach: npt.ArrayLike, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """Edge-and-hole term ``(...)`` of points ``(x, y, z)`` (``y`` their ground height) for legs of ``reach``."""
     args = [np.asarray(v, np.float64) for v in (x, z, y, reach)]
     shape = np.broadcast_shapes(*(a.shape for a in args))
@@ -139,12 +143,13 @@ def _edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms) -> np.ndarray:
 
 
 @jit.twinned
-def foothold_product(normal_y, points, hips, reach, edge, *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
+def foothold_product(normal_y: np.ndarray, points: np.ndarray, hips: np.ndarray, reach: np.ndarray, edge: np.ndarray,
+                     *, terms: ScoreTerms = DEFAULT_TERMS) -> np.ndarray:
     """``slope_term(normal_y) * reach_term(points, hips, reach) * edge``, all ``(n,)`` (points and hips ``(n, 3)``)."""
     return slope_term(normal_y, terms=terms) * reach_term(points, hips, reach, terms=terms) * edge
 
 
-def score_footholds(terrain, x, z, hips, reach, *,
+def score_footholds(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, hips: npt.ArrayLike, reach: npt.ArrayLike, *,
                     terms: ScoreTerms = DEFAULT_TERMS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(score, height, ok)`` of candidate footholds at ``(x, z)`` for legs with hips ``hips`` and ``reach``.
 

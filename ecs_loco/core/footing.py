@@ -6,11 +6,17 @@ Batch contract: ``x``, ``z`` broadcast; results have their shape.
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 from ecs_loco.core.reach import max_fraction_within
+
+if TYPE_CHECKING:
+    from ecs_loco.core.ground import Ground
+    from ecs_loco.core.terrain import Terrain
 
 #: Ground steeper than this is a face, not a foothold (degrees from level; the default of
 #: ``max_slope_deg``, the ``FootingTuning`` field in ``ecs_loco.systems.tuning``).
@@ -23,7 +29,7 @@ def min_normal_y(max_slope_deg: float) -> float:
     return float(np.cos(np.radians(max_slope_deg)))
 
 
-def foothold(terrain, x, z, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG) -> tuple[np.ndarray, np.ndarray]:
+def foothold(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG) -> tuple[np.ndarray, np.ndarray]:
     """``(height, ok)``: walkable ground height at (x, z) and whether a foot may stand there.
 
     ``ok`` is False off the terrain and where the heightfield is steeper than
@@ -35,7 +41,7 @@ def foothold(terrain, x, z, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG) ->
     return y, hit & ~(on_field & steep)
 
 
-def foothold_with_normal(terrain, x, z, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG
+def foothold_with_normal(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(height, ok, normal_y)``: :func:`foothold` plus the up component of the ground's normal there.
 
@@ -49,7 +55,7 @@ def foothold_with_normal(terrain, x, z, *, max_slope_deg: float = MAX_FOOTHOLD_S
     return y, hit & ~(on_field & (normal[..., 1] < min_normal_y(max_slope_deg))), ny
 
 
-def turned(points, pivot, angle) -> np.ndarray:
+def turned(points: npt.ArrayLike, pivot: npt.ArrayLike, angle: npt.ArrayLike) -> np.ndarray:
     """Points ``(..., 3)`` turned about the vertical axis through ``pivot`` ``(..., 3)`` by ``angle`` ``(...)`` rad.
 
     The body's convention (``frames.body_rotation``): a positive angle turns
@@ -67,7 +73,8 @@ def turned(points, pivot, angle) -> np.ndarray:
 
 
 @jit.twinned
-def rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacement, height) -> np.ndarray:
+def rest_targets(position: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray, limb_body: np.ndarray,
+                 rest_offset: np.ndarray, displacement: np.ndarray, height: np.ndarray) -> np.ndarray:
     """``(L, 3)`` each limb's target before its lead: its body's ``position`` ``(B, 3)`` plus its ``rest_offset``
     and gait ``displacement`` ``(L, 3)`` (body frame) turned by the body's yaw (``cos_yaw``, ``sin_yaw`` ``(B,)``),
     on the ground plane, at ``height`` ``(L,)``."""
@@ -79,14 +86,14 @@ def rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacemen
 
 
 @jit.twinned
-def led_targets(base, lead, hips, radius) -> tuple[np.ndarray, np.ndarray]:
+def led_targets(base: np.ndarray, lead: np.ndarray, hips: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(x, z)`` ``(L,)``: targets ``base`` ``(L, 3)`` moved along ``lead`` ``(L, 3)`` as far as keeps them within
     ``radius`` ``(L,)`` of the ``hips`` (:func:`ecs_loco.core.reach.max_fraction_within`)."""
     k = max_fraction_within(base, base + lead, hips, radius)
     return base[:, 0] + k * lead[:, 0], base[:, 2] + k * lead[:, 2]
 
 
-def swept(velocity, angle, duration) -> np.ndarray:
+def swept(velocity: npt.ArrayLike, angle: npt.ArrayLike, duration: npt.ArrayLike) -> np.ndarray:
     """Ground-plane travel ``(..., 3)`` of a body moving at ``velocity`` ``(..., 3)`` while it turns by ``angle``.
 
     The body's velocity turns with its heading, so over ``duration`` ``(...)``
@@ -112,7 +119,8 @@ SWING_PIECES = 8
 SWING_RAISES = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
 
 
-def swing_over_walls(terrain, lift_off, dest, height, max_height, *, pieces: int = SWING_PIECES,
+def swing_over_walls(terrain: Terrain, lift_off: npt.ArrayLike, dest: npt.ArrayLike, height: npt.ArrayLike,
+                     max_height: np.ndarray, *, pieces: int = SWING_PIECES,
                      raises: tuple[float, ...] = SWING_RAISES) -> tuple[np.ndarray, np.ndarray]:
     """``(height, clear)`` ``(n,)``: the lowest tried arc lift at which each swing misses every untraversable obstacle.
 

@@ -11,14 +11,20 @@ numpy arrays. Every function broadcasts over leading batch dimensions.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
 
 __all__ = ["body_rotation", "rotation_from_trig", "yaw_rotation", "wrap_angle", "heading_vector", "rotate", "to_body_yaw", "transform_rows", "transform_rows_many"]
 
 
-def body_rotation(yaw, pitch, roll) -> np.ndarray:
+def body_rotation(yaw: npt.ArrayLike, pitch: npt.ArrayLike, roll: npt.ArrayLike) -> np.ndarray:
     """Body-to-world rotation ``Ry(yaw) @ Rx(-pitch) @ Rz(roll)``, shape ``(..., 3, 3)``.
 
     ``yaw``, ``pitch``, ``roll`` broadcast against each other (radians).
@@ -31,7 +37,8 @@ def body_rotation(yaw, pitch, roll) -> np.ndarray:
 
 
 @jit.twinned
-def rotation_from_trig(cy, sy, cp, sp, cr, sr) -> np.ndarray:
+def rotation_from_trig(cy: np.ndarray, sy: np.ndarray, cp: np.ndarray, sp: np.ndarray, cr: np.ndarray,
+                       sr: np.ndarray) -> np.ndarray:
     """:func:`body_rotation` from the cosines and sines of yaw, of minus the pitch and of roll, ``(...)`` each.
 
     For callers that reuse an angle's sines across several rotations (a tick
@@ -55,12 +62,12 @@ def rotation_from_trig(cy, sy, cp, sp, cr, sr) -> np.ndarray:
     return out
 
 
-def yaw_rotation(yaw) -> np.ndarray:
+def yaw_rotation(yaw: npt.ArrayLike) -> np.ndarray:
     """Rotation about +Y by ``yaw``: ``(..., 3, 3)``."""
     return body_rotation(yaw, 0.0, 0.0)
 
 
-def heading_vector(yaw) -> np.ndarray:
+def heading_vector(yaw: npt.ArrayLike) -> np.ndarray:
     """Unit forward vector ``(sin yaw, 0, cos yaw)``: ``(..., 3)``."""
     yaw = np.asarray(yaw, np.float64)
     return np.stack([np.sin(yaw), np.zeros_like(yaw), np.cos(yaw)], axis=-1)
@@ -86,7 +93,7 @@ def transform_rows(R: np.ndarray, p: np.ndarray, index: np.ndarray, v: np.ndarra
 
 
 @jit.twinned
-def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> list[np.ndarray]:
+def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs: Iterable[np.ndarray]) -> list[np.ndarray]:
     """:func:`transform_rows` of several ``(N, 3)`` point sets ``vs`` on the same rows, bit for bit.
 
     Written for speed: the gathers of the rotations' columns and of the
@@ -104,7 +111,7 @@ def transform_rows_many(R: np.ndarray, p: np.ndarray, index: np.ndarray, vs) -> 
     return outs
 
 
-def to_body_yaw(yaw, v_world) -> np.ndarray:
+def to_body_yaw(yaw: npt.ArrayLike, v_world: np.ndarray) -> np.ndarray:
     """Express world vectors ``(..., 3)`` in the yaw-only body frame (inverse heading rotation)."""
     yaw = np.asarray(yaw, np.float64)
     c, s = np.cos(yaw), np.sin(yaw)
@@ -112,7 +119,7 @@ def to_body_yaw(yaw, v_world) -> np.ndarray:
     return np.stack([c * x - s * z, y, s * x + c * z], axis=-1)
 
 
-def wrap_angle(a) -> np.ndarray:
+def wrap_angle(a: npt.ArrayLike) -> np.ndarray:
     """Wrap radians into [-pi, pi)."""
     w = (np.asarray(a, np.float64) + np.pi) % (2.0 * np.pi) - np.pi
     # For a just below -pi, the modulo rounds up to 2·pi and the result to +pi.

@@ -7,6 +7,7 @@ frame; per-pair and per-limb scalars ``(...)``.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 
@@ -26,7 +27,8 @@ def starting_displacement(n: int, step_size: float) -> np.ndarray:
     return sign * distance
 
 
-def pair_tilt(a, b, yaw, axis: str, threshold, pitch=None) -> tuple[np.ndarray, np.ndarray]:
+def pair_tilt(a: npt.ArrayLike, b: npt.ArrayLike, yaw: npt.ArrayLike, axis: str, threshold: npt.ArrayLike,
+              pitch: npt.ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Tilt angle of the line from tip ``b`` to tip ``a`` in the body's yaw frame.
 
     ``axis="pitch"`` measures along body forward (+Z): positive when the
@@ -46,7 +48,8 @@ def pair_tilt(a, b, yaw, axis: str, threshold, pitch=None) -> tuple[np.ndarray, 
     return pair_tilt_cs(a, b, np.cos(yaw), np.sin(yaw), axis, threshold, pitch_cs)
 
 
-def pair_tilt_cs(a, b, cos_yaw, sin_yaw, axis: str, threshold, pitch_cs=None) -> tuple[np.ndarray, np.ndarray]:
+def pair_tilt_cs(a: npt.ArrayLike, b: npt.ArrayLike, cos_yaw: npt.ArrayLike, sin_yaw: npt.ArrayLike, axis: str,
+                 threshold: npt.ArrayLike, pitch_cs: tuple[npt.ArrayLike, npt.ArrayLike] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`pair_tilt` given the cosines and sines of ``yaw`` (and ``pitch_cs = (cos, sin)`` of ``pitch``).
 
     Bit for bit the same result. For speed: a body's many pairs share its
@@ -72,8 +75,9 @@ def pair_tilt_cs(a, b, cos_yaw, sin_yaw, axis: str, threshold, pitch_cs=None) ->
 
 
 @jit.twinned
-def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_weight, min_spread: float,
-                 pitch_cs=None) -> np.ndarray:
+def tilt_by_body(anchors: np.ndarray, pairs: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray, axis: str,
+                 threshold: np.ndarray, limb_weight: np.ndarray, min_spread: float,
+                 pitch_cs: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """``(B,)`` each body's tilt: the mean :func:`pair_tilt_cs` angle of its limb pairs, weighted by the pair's limb weights.
 
     ``anchors`` ``(L, 3)`` world tips; ``pairs`` ``(P, 3)`` int rows ``(limb a, limb b, body)``;
@@ -96,7 +100,8 @@ def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis: str, threshold, limb_we
 
 
 @jit.twinned
-def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_position) -> np.ndarray:
+def centre_of_mass(root: np.ndarray, mid: np.ndarray, tip: np.ndarray, limb_weight: np.ndarray, limb_body: np.ndarray,
+                   body_weight: np.ndarray, body_position: np.ndarray) -> np.ndarray:
     """``(B, 3)`` each body's centre of mass: its limbs' weights at the mean of their root, mid and tip, and its
     own weight at its position; the position where the weights sum to 0.
 
@@ -115,7 +120,8 @@ def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_pos
     return np.where(ok[:, None], sums / np.where(ok, total, 1.0)[:, None], body_position)
 
 
-def weighted_mean_by_group(values, weights, group, n_groups: int) -> tuple[np.ndarray, np.ndarray]:
+def weighted_mean_by_group(values: npt.ArrayLike, weights: npt.ArrayLike, group: np.ndarray,
+                           n_groups: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-group weighted sums: returns ``(sum_w·v (G, D), sum_w (G,))`` for values ``(N, D)``."""
     values = np.asarray(values, np.float64)
     weights = np.asarray(weights, np.float64)

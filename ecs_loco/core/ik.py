@@ -47,6 +47,7 @@ This module checks the arguments; the kernel itself is
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 # _SIN2_PARALLEL is imported for the tests that compare with the solver's parallel threshold.
 from ecs_loco.core.ik_solve import _SIN2_PARALLEL, solve_rows  # noqa: F401
@@ -99,13 +100,13 @@ def _check_finite(name, arr):
 # ---------------------------------------------------------------------------
 
 def solve_two_bone(
-    root,
-    mid,
-    tip,
-    target,
-    hint=None,
-    hint_weight=1.0,
-    position_weight=1.0,
+    root: npt.ArrayLike,
+    mid: npt.ArrayLike,
+    tip: npt.ArrayLike,
+    target: npt.ArrayLike,
+    hint: npt.ArrayLike | None = None,
+    hint_weight: npt.ArrayLike = 1.0,
+    position_weight: npt.ArrayLike = 1.0,
     *,
     check: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -159,7 +160,7 @@ def solve_two_bone(
     return solve_rows(batch, root, mid, tip, target, hint, hw, pw)
 
 
-def chain_reach(root, mid, tip) -> np.ndarray:
+def chain_reach(root: npt.ArrayLike, mid: npt.ArrayLike, tip: npt.ArrayLike) -> np.ndarray:
     """Full reach ``|AB| + |BC|`` of each chain.
 
     Args:

@@ -324,7 +324,8 @@ def _solve(ws, A, B, C, T, H, hint_weight, position_weight):
 
 
 @jit.twinned
-def solve_rows(batch, root, mid, tip, target, hint, hint_weight, position_weight) -> tuple[np.ndarray, np.ndarray]:
+def solve_rows(batch: tuple[int, ...], root: np.ndarray, mid: np.ndarray, tip: np.ndarray, target: np.ndarray,
+               hint: np.ndarray | None, hint_weight: np.ndarray, position_weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(new_mid, new_tip)`` ``batch + (3,)`` of chains whose arguments :func:`ecs_loco.core.ik.solve_two_bone`
     has checked: points float64 broadcasting to ``batch + (3,)``, ``hint`` such an array or None, weights float64
     arrays broadcasting to ``batch``."""

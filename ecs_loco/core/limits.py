@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core.vec import clamp, dot
 
@@ -53,7 +54,7 @@ def _unit(v, fallback=None):
     return out, n
 
 
-def interior_angle(a, b, c) -> np.ndarray:
+def interior_angle(a: npt.ArrayLike, b: npt.ArrayLike, c: npt.ArrayLike) -> np.ndarray:
     """Interior angle (radians, in [0, π]) at ``b`` between ``b→a`` and ``b→c``; π where a bone has no length."""
     u = np.asarray(a, np.float64) - b
     v = np.asarray(c, np.float64) - b
@@ -64,7 +65,8 @@ def interior_angle(a, b, c) -> np.ndarray:
     return np.where((s == 0) & (cth == 0), math.pi, out)
 
 
-def hinge_reach(l1, l2, min_angle, max_angle) -> tuple[np.ndarray, np.ndarray]:
+def hinge_reach(l1: npt.ArrayLike, l2: npt.ArrayLike, min_angle: npt.ArrayLike,
+                max_angle: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """``(d_min, d_max)``: root-to-tip distances of a two-bone chain whose interior angle lies in the range.
 
     ``l1``, ``l2`` bone lengths, ``min_angle <= max_angle`` in [0, π], all ``(...)``.
@@ -80,12 +82,12 @@ def hinge_reach(l1, l2, min_angle, max_angle) -> tuple[np.ndarray, np.ndarray]:
     return dist(min_angle), dist(max_angle)
 
 
-def outside_band(d, lo, hi) -> np.ndarray:
+def outside_band(d: np.ndarray, lo: npt.ArrayLike, hi: npt.ArrayLike) -> np.ndarray:
     """``(n,)`` bool: distances ``d`` below ``lo`` or above ``hi`` (all ``(n,)``)."""
     return (d < lo) | (d > hi)
 
 
-def outside_cone(root, mid, rest_mid, cos_min) -> np.ndarray:
+def outside_cone(root: np.ndarray, mid: np.ndarray, rest_mid: np.ndarray, cos_min: npt.ArrayLike) -> np.ndarray:
     """``(n,)`` bool: first segments ``mid - root`` whose dot product with ``rest_mid - root`` is below ``cos_min``.
 
     Points ``(n, 3)``; ``cos_min`` ``(n,)`` (the cone test of two-bone limbs, on unnormalised segments as IK
@@ -94,7 +96,8 @@ def outside_cone(root, mid, rest_mid, cos_min) -> np.ndarray:
     return dot(mid - root, rest_mid - root) < cos_min
 
 
-def clamp_distance(root, target, d_min, d_max) -> np.ndarray:
+def clamp_distance(root: npt.ArrayLike, target: npt.ArrayLike, d_min: npt.ArrayLike,
+                   d_max: npt.ArrayLike) -> np.ndarray:
     """``target`` moved along the ray from ``root`` so its distance lies in ``[d_min, d_max]`` ``(..., 3)``.
 
     A target on the root stays where it is (no direction to move it along).
@@ -107,7 +110,7 @@ def clamp_distance(root, target, d_min, d_max) -> np.ndarray:
     return root + v * scale[..., None]
 
 
-def clamp_to_cone(direction, axis, max_angle) -> np.ndarray:
+def clamp_to_cone(direction: npt.ArrayLike, axis: npt.ArrayLike, max_angle: npt.ArrayLike) -> np.ndarray:
     """``direction`` turned toward the unit ``axis`` until within ``max_angle`` of it; length kept ``(..., 3)``.
 
     Turns in the plane of the two; a direction exactly opposite the axis has no
@@ -134,7 +137,8 @@ def _rotate(v, axis, cos_t, sin_t):
     return v * cos_t[..., None] + np.cross(axis, v) * sin_t[..., None] + axis * k * (1.0 - cos_t)[..., None]
 
 
-def cone_two_bone(root, mid, tip, axis, max_angle) -> tuple[np.ndarray, np.ndarray]:
+def cone_two_bone(root: npt.ArrayLike, mid: npt.ArrayLike, tip: npt.ArrayLike, axis: npt.ArrayLike,
+                  max_angle: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Keep a solved two-bone chain's first bone within ``max_angle`` of the unit ``axis``.
 
     Args ``(..., 3)`` world points and rest direction, ``max_angle (...)``
@@ -194,7 +198,7 @@ def cone_two_bone(root, mid, tip, axis, max_angle) -> tuple[np.ndarray, np.ndarr
     return np.where(keep, B, B_new), np.where(keep, C, C_new)
 
 
-def clamp_signed(angle, lo, hi) -> np.ndarray:
+def clamp_signed(angle: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayLike) -> np.ndarray:
     """Planar angles wrapped to (-π, π] and clamped into ``[lo, hi]`` (radians, ``lo <= hi``), ``(...)``.
 
     An angle outside the interval goes to the nearer end measured round the circle.
@@ -209,7 +213,8 @@ def clamp_signed(angle, lo, hi) -> np.ndarray:
     return np.where(inside, a, np.where(to_lo <= to_hi, lo, hi))
 
 
-def validate_limits(hinge_min_deg, hinge_max_deg, cone_deg, joints: int | None = None, label: str = "JointLimits"):
+def validate_limits(hinge_min_deg: npt.ArrayLike, hinge_max_deg: npt.ArrayLike, cone_deg: float, joints: int | None = None,
+                    label: str = "JointLimits") -> tuple[np.ndarray, np.ndarray, float]:
     """Check limit values (degrees); return them as float64 arrays ``(Q,)``, ``(Q,)`` and a float.
 
     Raises ValueError naming the field and the bad value: a hinge bound outside
@@ -243,7 +248,7 @@ def validate_limits(hinge_min_deg, hinge_max_deg, cone_deg, joints: int | None =
     return lo, hi, cone
 
 
-def default_limits(rest_joints, *, fold_deg: float = DEFAULT_FOLD_DEG,
+def default_limits(rest_joints: npt.ArrayLike, *, fold_deg: float = DEFAULT_FOLD_DEG,
                    cone_deg: float = DEFAULT_CONE_DEG) -> tuple[np.ndarray, np.ndarray, float]:
     """Generous limits for a rest chain ``(J, 3)``: ``(hinge_min_deg, hinge_max_deg, cone_deg)``.
 

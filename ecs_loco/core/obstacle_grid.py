@@ -18,7 +18,12 @@ shape ``(n,)``; query segment boxes are ``lo``/``hi`` of shape ``(3, n)``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 #: Obstacle packs smaller than this use the all-pairs mask (cheaper than bucketing).
 GRID_MIN_OBSTACLES = 24
@@ -90,7 +95,8 @@ class ObstacleGrid:
         ok = (xq >= lo[0, k, 0]) & (xq <= hi[0, k, 0]) & (zq >= lo[2, k, 0]) & (zq <= hi[2, k, 0])
         return self._obstacle_major(k[ok], q[ok], n)
 
-    def segment_pairs(self, slo: np.ndarray, shi: np.ndarray, brute) -> tuple[np.ndarray, np.ndarray]:
+    def segment_pairs(self, slo: np.ndarray, shi: np.ndarray,
+                      brute: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
         """``(obstacle, segment)`` pairs whose 3-D boxes meet; ``slo``/``shi`` are ``(3, n)``.
 
         Segment boxes spanning more than two cells along an axis (rare: longer

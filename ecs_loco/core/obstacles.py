@@ -258,7 +258,8 @@ class Obstacles:
     def any_walls(self) -> bool:
         return bool(self.wall_boxes.n or self.wall_spheres.n)
 
-    def walkable_tops(self, x: np.ndarray, z: np.ndarray, ceiling: np.ndarray | None, want_index: bool):
+    def walkable_tops(self, x: np.ndarray, z: np.ndarray, ceiling: np.ndarray | None, want_index: bool
+                      ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """Highest walkable obstacle surface over each ``(x, z)`` (flat ``(n,)`` arrays).
 
         Only surfaces at or below ``ceiling`` count when it is given. Returns

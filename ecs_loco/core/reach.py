@@ -11,6 +11,7 @@ Batch contract: points ``(..., 3)``, ``radius`` ``(...)``; result ``(...)``.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
@@ -22,7 +23,7 @@ SHORTCUT_SLACK = 1e-9
 SHORTCUT_MARGIN = 1e-12
 
 
-def max_fraction_within(h0, h1, p, radius) -> np.ndarray:
+def max_fraction_within(h0: npt.ArrayLike, h1: npt.ArrayLike, p: npt.ArrayLike, radius: npt.ArrayLike) -> np.ndarray:
     """Largest ``t`` in [0, 1] keeping the hip within ``radius`` of ``p`` (see the module doc)."""
     e = np.asarray(h0, np.float64) - p
     f = np.asarray(h1, np.float64) - h0
@@ -56,7 +57,7 @@ def _within_full(e, f, radius) -> np.ndarray:
     return np.where(c <= 0.0, t_inside, t_outside)
 
 
-def max_fraction_outside(h0, h1, p, radius) -> np.ndarray:
+def max_fraction_outside(h0: npt.ArrayLike, h1: npt.ArrayLike, p: npt.ArrayLike, radius: npt.ArrayLike) -> np.ndarray:
     """Largest ``t`` in [0, 1] such that the hip stays at least ``radius`` from ``p`` on the way.
 
     A hip already closer may move only outward: ``t = 1`` if the move takes it
@@ -78,7 +79,8 @@ def max_fraction_outside(h0, h1, p, radius) -> np.ndarray:
 
 
 @jit.twinned
-def max_fraction_in_annulus(h0, h1, p, r_min, r_max) -> np.ndarray:
+def max_fraction_in_annulus(h0: npt.ArrayLike, h1: npt.ArrayLike, p: npt.ArrayLike, r_min: npt.ArrayLike,
+                            r_max: npt.ArrayLike) -> np.ndarray:
     """Largest ``t`` keeping ``r_min <= |hip − p| <= r_max`` along the move (see both kernels above).
 
     Equal, bit for bit, to ``minimum(max_fraction_within(h0, h1, p, r_max),

@@ -69,7 +69,7 @@ def queue_held(group: np.ndarray, claim: np.ndarray, blocked: np.ndarray, groups
     return ~blocked & (claim < top[group])
 
 
-def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndarray]:
+def stays_after_claims(slots: np.ndarray, rows: np.ndarray, group: np.ndarray, lifting: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For lift candidates ``rows`` ``(n,)`` in claim order within their ``group`` ``(n,)`` (sorted by group):
     ``(stays, start)``.
 
@@ -89,7 +89,7 @@ def stays_after_claims(slots, rows, group, lifting) -> tuple[np.ndarray, np.ndar
     return (slots >= 0) & ~lifting[s] & ~mine & (above == 0), start
 
 
-def queue_fronts(refused, start) -> tuple[np.ndarray, np.ndarray]:
+def queue_fronts(refused: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(front, through)`` ``(n,)``: candidates refused (``refused``), or let through, with no refusal before them
     in their group (whose first candidate is ``start`` ``(n,)``, as :func:`stays_after_claims` gives it)."""
     seen = np.add.accumulate(refused.astype(np.int64)) - refused

@@ -361,7 +361,8 @@ def _floor(pts: np.ndarray, mask: np.ndarray, c: np.ndarray, out: np.ndarray) ->
     return out
 
 
-def groups_intact(was_planted, planted, x, z, was_x, was_z, limb_group, n_groups: int) -> np.ndarray:
+def groups_intact(was_planted: np.ndarray, planted: np.ndarray, x: np.ndarray, z: np.ndarray, was_x: np.ndarray,
+                  was_z: np.ndarray, limb_group: np.ndarray, n_groups: int) -> np.ndarray:
     """``(G,)`` bool: no limb of the group that was planted (``was_planted`` ``(L,)``, at ``was_x, was_z``)
     has lifted (``planted`` ``(L,)``) or moved (now at ``x, z``) since; ``limb_group`` ``(L,)`` int.
 

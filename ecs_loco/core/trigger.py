@@ -5,12 +5,18 @@ Batch contract: per-limb points ``(L, 3)`` and values ``(L,)``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ecs_loco.core import jit
 from ecs_loco.core.vec import distance
 
+if TYPE_CHECKING:
+    import numpy as np
+
 
 @jit.twinned
-def step_trigger(tip, target, hips, reach, min_reach, step_size, fold, stretch_limit):
+def step_trigger(tip: np.ndarray, target: np.ndarray, hips: np.ndarray, reach: np.ndarray, min_reach: np.ndarray,
+                 step_size: np.ndarray, fold: float, stretch_limit: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(dist, stretch, trigger)``, each ``(L,)``: the tip's distance from its target, its hip distance over
     its reach, and whether it wants to step.
 

@@ -14,7 +14,7 @@ from ecs_loco.core import jit
 SPEED_FLOOR = 1e-12
 
 
-def turn_share(omega, ground_speed, limb_body, radius) -> np.ndarray:
+def turn_share(omega: np.ndarray, ground_speed: np.ndarray, limb_body: np.ndarray, radius: np.ndarray) -> np.ndarray:
     """``(L,)`` signed share of the turn in each foot's motion: its speed about the pivot, ``|omega|·radius``, over
     that plus the body's ``ground_speed``; signed as the yaw rate ``omega`` ``(B,)``."""
     tangential = np.abs(omega)[limb_body] * radius
@@ -23,7 +23,8 @@ def turn_share(omega, ground_speed, limb_body, radius) -> np.ndarray:
 
 
 @jit.twinned
-def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead) -> tuple[np.ndarray, bool]:
+def stagger_fade(yaw_rate: np.ndarray, ahead: np.ndarray, speed: np.ndarray, touched: np.ndarray, limb_body: np.ndarray,
+                 radius: np.ndarray, full_ahead: float) -> tuple[np.ndarray, bool]:
     """``(L,)`` share of the gait pattern's stagger to take away, and whether any is.
 
     The share of a foot's motion that is straight ahead (``|ahead|`` over ``speed`` plus its speed about the
@@ -37,7 +38,8 @@ def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead)
 
 
 @jit.twinned
-def turn_lead(base, position, limb_body, lead, angle, step, cap) -> np.ndarray:
+def turn_lead(base: np.ndarray, position: np.ndarray, limb_body: np.ndarray, lead: np.ndarray, angle: np.ndarray,
+              step: np.ndarray, cap: float) -> np.ndarray:
     """``(L, 3)`` leads of targets ``base`` ``(L, 3)`` with their turn ``angle`` ``(L,)`` about their bodies' origins
     added to the walk's ``lead`` ``(L, 3)``, on the ground plane (y 0), each at most ``cap`` times its body's
     ``step`` ``(B,)`` long; ``position`` ``(B, 3)``, ``limb_body`` ``(L,)`` int.

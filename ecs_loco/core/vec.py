@@ -10,11 +10,12 @@ times. Other lengths of the last axis fall back to ``einsum``.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.core import jit
 
 
-def dot(a, b) -> np.ndarray:
+def dot(a: npt.ArrayLike, b: npt.ArrayLike) -> np.ndarray:
     """Row-wise dot product over the last axis: ``(..., n), (..., n) -> (...)``."""
     a = np.asarray(a, np.float64)
     b = np.asarray(b, np.float64)
@@ -26,20 +27,20 @@ def dot(a, b) -> np.ndarray:
     return np.einsum("...i,...i->...", a, b)
 
 
-def norm(a) -> np.ndarray:
+def norm(a: npt.ArrayLike) -> np.ndarray:
     """Row-wise Euclidean length over the last axis: ``(..., n) -> (...)``."""
     d = dot(a, a)
     return np.sqrt(d, out=d) if isinstance(d, np.ndarray) and d.ndim else np.sqrt(d)
 
 
 @jit.twinned
-def distance(a, b) -> np.ndarray:
+def distance(a: npt.ArrayLike, b: npt.ArrayLike) -> np.ndarray:
     """``norm(a - b)``: row-wise distances ``(...)`` between points ``(..., 3)`` (broadcasting), bit for bit."""
     return norm(np.asarray(a, np.float64) - np.asarray(b, np.float64))
 
 
 @jit.twinned
-def where_rows(mask, a, b) -> np.ndarray:
+def where_rows(mask: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.where(mask[:, None], a, b)`` for ``mask`` ``(n,)`` bool and rows ``a``, ``b`` ``(n, 3)``."""
     return np.where(mask[:, None], a, b)
 
@@ -61,7 +62,7 @@ def all_equal(a: np.ndarray, b: np.ndarray) -> bool:
     return bool((a == b).all())
 
 
-def clamp(x, lo, hi, out=None) -> np.ndarray:
+def clamp(x: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayLike, out: np.ndarray | None = None) -> np.ndarray:
     """``np.clip(x, lo, hi)`` (``lo <= hi``) as two ufunc calls: ``np.clip``'s Python wrapper costs
     a few microseconds a call, several times the work on this project's arrays, and a tick clamps
     dozens of times."""

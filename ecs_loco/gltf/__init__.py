@@ -10,15 +10,24 @@ renderer needs and poses it from a solved pose or a clip.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
+from ecs_loco.core.clip import Clip
+from ecs_loco.creatures import CreatureSpec
 from ecs_loco.gltf.autosetup import build_spec
 from ecs_loco.gltf.export import export_gltf as _export
 from ecs_loco.gltf.reader import read_model
 
+if TYPE_CHECKING:
+    import os
+    import pathlib
+    from collections.abc import Iterable, Sequence
+
 __all__ = ["export_gltf", "load_gltf"]
 
 
-def load_gltf(path, scale: float = 1.0, body: str | None = None, limbs=None):
+def load_gltf(path: str | os.PathLike[str], scale: float = 1.0, body: str | None = None,
+              limbs: Sequence[str] | None = None) -> CreatureSpec:
     """A :class:`~ecs_loco.CreatureSpec` from a rigged glTF 2.0 file (.gltf or .glb).
 
     ``scale`` converts the file's units to metres (0.01 for a model in
@@ -38,7 +47,8 @@ def load_gltf(path, scale: float = 1.0, body: str | None = None, limbs=None):
     return build_spec(read_model(path), float(scale), body, limbs)
 
 
-def export_gltf(creature, path, clips=("walk", "idle")):
+def export_gltf(creature: str | CreatureSpec, path: str | os.PathLike[str],
+                clips: str | Clip | Iterable[str | Clip] = ("walk", "idle")) -> pathlib.Path:
     """Write ``creature`` (a reference creature name or a CreatureSpec) as a rigged .glb at ``path``.
 
     See :func:`ecs_loco.gltf.export.export_gltf`.

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import pathlib
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from ecs_loco.core.clip import Clip
 from ecs_loco.creatures import BodyPart, CreatureSpec, LimbSpec
 from ecs_loco.gltf.reader import GltfModel, MeshPart, sample_locals, world_matrices
 from ecs_loco.gltf.rig import Rig, RigAnimation
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 #: A leaf whose height above the ground is under this fraction of the creature's height is a foot.
 FOOT_BAND = 0.2
@@ -97,7 +101,8 @@ class _Skeleton:
         raise ValueError(f"{where}: {what} {name!r} is not a joint of the skin{hint}")
 
 
-def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, limbs=None) -> CreatureSpec:
+def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None,
+               limbs: Sequence[str] | None = None) -> CreatureSpec:
     """The creature in ``model`` as a validated spec with ``spec.rig`` and ``spec.clips``. See :func:`load_gltf`."""
     where = model.path
     sk = _Skeleton(model, scale)

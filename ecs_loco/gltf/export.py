@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import io
 import pathlib
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -24,6 +24,11 @@ from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
 from ecs_loco.gltf.rig import Rig, solved_joint_matrices
+from ecs_loco.simulation import Simulation
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Iterable
 
 __all__ = ["export_gltf", "matrix_to_quat", "record_clip"]
 
@@ -63,7 +68,8 @@ def _spec_of(creature) -> CreatureSpec:
     raise TypeError(f"creature must be a reference creature name or a CreatureSpec, got {creature!r}")
 
 
-def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
+def export_gltf(creature: str | CreatureSpec, path: str | os.PathLike[str],
+                clips: str | Clip | Iterable[str | Clip] = ("walk", "idle")) -> pathlib.Path:
     """Write ``creature`` as a rigged binary glTF at ``path``; returns the path.
 
     ``creature``: a reference creature name or a :class:`CreatureSpec`
@@ -163,7 +169,7 @@ def export_gltf(creature, path, clips=("walk", "idle")) -> pathlib.Path:
     return p
 
 
-def record_clip(sim, body: int, seconds: float, name: str = "run") -> Clip:
+def record_clip(sim: Simulation, body: int, seconds: float, name: str = "run") -> Clip:
     """Record a procedural creature's drawn pose for ``seconds`` into a one-shot clip (say, a run over terrain).
 
     The clip's frame is the creature's heading at the start, held fixed (so

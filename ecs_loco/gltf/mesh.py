@@ -10,6 +10,7 @@ automatic set-up finds the same legs when the file is read back.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.creatures import CreatureSpec
 from ecs_loco.gltf.reader import MeshPart, vertex_normals
@@ -30,7 +31,7 @@ def limb_joint_name(limb: str, k: int) -> str:
     return limb if k == 0 else f"{limb}.{k}"
 
 
-def ellipsoid(center, radii, rings: int = 8, segments: int = 12) -> tuple[np.ndarray, np.ndarray]:
+def ellipsoid(center: npt.ArrayLike, radii: npt.ArrayLike, rings: int = 8, segments: int = 12) -> tuple[np.ndarray, np.ndarray]:
     """Vertices ``(V, 3)`` and triangles ``(F, 3)`` of an ellipsoid (UV sphere)."""
     th = np.linspace(0.0, np.pi, rings + 1)
     ph = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
@@ -46,7 +47,7 @@ def ellipsoid(center, radii, rings: int = 8, segments: int = 12) -> tuple[np.nda
     return verts, np.array(tris, np.int64)
 
 
-def tapered_tube(a, b, r0: float, r1: float, segments: int = 8) -> tuple[np.ndarray, np.ndarray]:
+def tapered_tube(a: npt.ArrayLike, b: npt.ArrayLike, r0: float, r1: float, segments: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """A closed tube from ``a`` (radius ``r0``) to ``b`` (radius ``r1``): vertices and triangles."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     u = b - a

@@ -12,10 +12,14 @@ import base64
 import io
 import pathlib
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ecs_loco.extras import require
+
+if TYPE_CHECKING:
+    import os
 
 __all__ = ["Channel", "GltfModel", "MeshPart", "quat_matrix", "read_model", "trs_matrix"]
 
@@ -212,7 +216,7 @@ def _node_trs(node):
     return t, r, s
 
 
-def read_model(path) -> GltfModel:
+def read_model(path: str | os.PathLike[str]) -> GltfModel:
     """Decode the glTF file at ``path``. ValueError naming the file for a missing, non-glTF or broken file."""
     import pygltflib
 

@@ -9,10 +9,15 @@ transform and nothing else. Posing is batched over creatures: ``(C, ...)``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from ecs_loco.gltf.reader import MeshPart
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 __all__ = ["Rig", "RigAnimation", "align_rotations", "clip_joint_matrices", "solved_joint_matrices"]
 
@@ -149,7 +154,8 @@ class _PosePlan:
         self.levels = [lv for lv in levels if len(lv)]
 
 
-def solved_joint_matrices(rig: Rig, limb_names, body_rotation, body_position, limb_joints, rest_joints) -> np.ndarray:
+def solved_joint_matrices(rig: Rig, limb_names: Sequence[str], body_rotation: npt.ArrayLike, body_position: npt.ArrayLike,
+                          limb_joints: npt.ArrayLike, rest_joints: npt.ArrayLike) -> np.ndarray:
     """World joint matrices ``(C, N, 4, 4)`` of ``C`` creatures from their solved pose.
 
     ``body_rotation`` ``(C, 3, 3)`` and ``body_position`` ``(C, 3)`` the body
@@ -187,7 +193,8 @@ def solved_joint_matrices(rig: Rig, limb_names, body_rotation, body_position, li
     return out
 
 
-def clip_joint_matrices(rig: Rig, clip_name: str, time, root_position, yaw) -> np.ndarray:
+def clip_joint_matrices(rig: Rig, clip_name: str, time: npt.ArrayLike, root_position: npt.ArrayLike,
+                        yaw: npt.ArrayLike) -> np.ndarray:
     """World joint matrices ``(C, N, 4, 4)`` of creatures playing the file's own clip.
 
     ``time`` ``(C,)`` playback times, ``root_position`` ``(C, 3)`` and ``yaw``
