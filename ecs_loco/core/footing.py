@@ -16,7 +16,6 @@ from ecs_loco.core.reach import max_fraction_within
 
 if TYPE_CHECKING:
     from ecs_loco.core.ground import Ground
-    from ecs_loco.core.terrain import Terrain
 
 #: Ground steeper than this is a face, not a foothold (degrees from level; the default of
 #: ``max_slope_deg``, the ``FootingTuning`` field in ``ecs_loco.systems.tuning``).
@@ -119,7 +118,7 @@ SWING_PIECES = 8
 SWING_RAISES = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
 
 
-def swing_over_walls(terrain: Terrain, lift_off: npt.ArrayLike, dest: npt.ArrayLike, height: npt.ArrayLike,
+def swing_over_walls(terrain: Ground, lift_off: npt.ArrayLike, dest: npt.ArrayLike, height: npt.ArrayLike,
                      max_height: np.ndarray, *, pieces: int = SWING_PIECES,
                      raises: tuple[float, ...] = SWING_RAISES) -> tuple[np.ndarray, np.ndarray]:
     """``(height, clear)`` ``(n,)``: the lowest tried arc lift at which each swing misses every untraversable obstacle.
