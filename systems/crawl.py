@@ -53,11 +53,9 @@ from ecs_loco.systems.support import SupportGroups, body_gate_strength, support_
 if TYPE_CHECKING:  # annotations only: this module is imported below resources (by the support margin)
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = [
-    "CRAWL_PROGRESS_CAP", "CrawlTurn", "count_standing", "crawl_duration", "crawl_landing", "crawl_pace",
-    "crawl_scale", "crawl_stuck", "crawl_sway", "crawl_turns", "crawl_walk_on", "crawl_want", "crawlers",
-    "crawling", "crawling_rows", "gated_share", "hold_share", "sway_within_pace", "travel_sequence",
-]
+__all__ = ["CRAWL_PROGRESS_CAP", "CrawlTurn", "count_standing", "crawl_duration", "crawl_landing", "crawl_pace",
+    "crawl_scale", "crawl_stuck", "crawl_sway", "crawl_turns", "crawl_walk_on", "crawl_want", "crawlers", "crawling",
+    "crawling_rows", "gated_share", "hold_share", "sway_within_pace", "travel_sequence"]
 
 #: Seconds a standing crawling leg's progress counts on to at most: only its order among the
 #: four legs is read, and the cap keeps the column finite on a body that stands for ever.
