@@ -337,6 +337,10 @@ def test_the_facade_imports_ecs_loco_only_at_the_top_of_its_modules():
     for f in [root / f"{name}.py" for name in FACADE] + sorted((root / "gltf").glob("*.py")):
         tree = ast.parse(f.read_text())
         top = set(map(id, tree.body))
+        # Imports under a top-level `if TYPE_CHECKING:` name types for annotations only (no run-time edge).
+        for node in tree.body:
+            if isinstance(node, ast.If) and isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING":
+                top |= set(map(id, node.body))
         for node in ast.walk(tree):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
             if isinstance(node, ast.ImportFrom):

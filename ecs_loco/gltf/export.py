@@ -24,9 +24,9 @@ from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
 from ecs_loco.gltf.rig import Rig, solved_joint_matrices
-from ecs_loco.simulation import Simulation
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # annotations only: the facade's simulation imports this package
+    from ecs_loco.simulation import Simulation
     import os
     from collections.abc import Iterable
 
