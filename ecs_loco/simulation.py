@@ -47,7 +47,9 @@ from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
+from ecs_loco.gltf.rig import RigAnimation
 from ecs_loco.recording import Recording
+from ecs_loco.rig_pose import LIVING_PRIORITY, LivingBodies
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature, _finite, spawn_creature
 from ecs_loco.systems.autopilot import AutopilotSystem
 from ecs_loco.systems.keyframe_playback import pose_at
@@ -576,6 +578,85 @@ class Simulation:
             anim = esper.component_for_entity(e, KeyframeAnimation)
             T = esper.component_for_entity(e, Transform)
         return {"joints": np.array(anim.pose), "position": np.array(T.position), "time": anim.time}
+
+    # ------------------------------------------------------------------ imported rigs: the whole skeleton
+
+    def _living_bodies(self) -> LivingBodies:
+        """The processor that poses imported rigs, installed on first use (see :mod:`ecs_loco.rig_pose`)."""
+        living = self.__dict__.get("_living")
+        if living is None:
+            living = self._living = LivingBodies(self)
+            with self._active():
+                esper.add_processor(living, priority=LIVING_PRIORITY)
+        return living
+
+    def bone_matrices(self, creature: int) -> np.ndarray:
+        """World matrices ``(J, 4, 4)`` of every joint of an imported creature's rig, after the last tick.
+
+        ``creature``: an id from :meth:`spawn` of a spec from :func:`ecs_loco.load_gltf`
+        (or from :meth:`spawn_animated` playing one of the file's own clips).
+        Rows follow ``spec.rig.names`` (the file's joints, all skins merged);
+        each is a joint's frame in the world (metres, +Y up, right-handed;
+        column vectors, translation in the last column): the file's own joint
+        axes and orientation, scaled to metres and placed where the creature is.
+        Legs are their IK solution; the rest of the body is alive (bent along
+        the path, looking, trailing and bobbing; :mod:`ecs_loco.rig_pose`,
+        ``Tuning.living``), with any clip layered by :meth:`layer_clip`.
+        Raises TypeError/ValueError for an id that is no live creature here,
+        ValueError for a creature without a rig (the reference creatures).
+        """
+        return self._living_bodies().bone_matrices(self, creature)
+
+    def skinning_matrices(self, creature: int) -> np.ndarray:
+        """The ``(J, 4, 4)`` matrices a linear-blend skinning shader wants: ``bone_matrices @ rig.inverse_bind``.
+
+        They take a vertex of ``spec.rig.meshes`` (the rig's bind pose, body
+        frame, metres) to the world: ``world = sum_i w_i M[j_i] @ (v, 1)``
+        over the vertex's four joints ``j_i`` and weights ``w_i``. Upload them
+        transposed for a column-major API (OpenGL). Raises as :meth:`bone_matrices`.
+        """
+        return self.bone_matrices(creature) @ self.spec(creature).rig.inverse_bind
+
+    def look_at(self, creature: int, point: npt.ArrayLike | None) -> None:
+        """Make an imported creature's head look at a world ``point`` (x, y, z), or where it heads (None).
+
+        The head eases toward it within ``Tuning.living``'s yaw and pitch limits.
+        Drawing only: the creature walks as before. ValueError for a
+        non-finite point or a creature without a rig.
+        """
+        self._living_bodies().look_at(self, creature, point)
+
+    def layer_clip(self, creature: int, clip: str | Clip | RigAnimation | None, bones: Iterable[str] | None = None,
+                   weight: float = 1.0) -> None:
+        """Play one of the file's clips on an imported creature's bones that are not procedural legs.
+
+        ``clip``: a name in ``spec.clips`` (the Fox's ``"Survey"``), that
+        :class:`~ecs_loco.core.clip.Clip`, a :class:`~ecs_loco.gltf.rig.RigAnimation`
+        of the rig, or None to remove the layer. It loops from this tick.
+        ``bones``: joint names it drives (default: every joint below the body
+        bone that is not a leg; legs are handed over with :meth:`set_ik_weight`).
+        ``weight`` in [0, 1] blends those bones' rotations from the living pose
+        (0) to the clip's (1); bone lengths are the rig's. One layer per creature;
+        a new call replaces it. Drawing only. TypeError/ValueError naming a bad
+        argument (an unknown clip or bone, a leg or body bone in ``bones``).
+        """
+        self._living_bodies().layer_clip(self, creature, clip, None if bones is None else list(bones), weight)
+
+    def set_ik_weight(self, creature: int, limb: int | str, weight: float, seconds: float = 0.0) -> None:
+        """Blend an imported creature's drawn leg between its layered clip (0) and its IK pose (1, the default).
+
+        ``limb``: a name or an index into :meth:`limbs`; the weight moves
+        there linearly over ``seconds`` (0: at once), so a game hands a leg to
+        an attack clip and takes it back smoothly. It blends each leg bone's
+        rotation relative to its parent (lengths kept); without a layered clip
+        the leg stays procedural. Drawing only: the leg keeps stepping underneath.
+        ValueError/TypeError naming a bad argument.
+        """
+        self._living_bodies().set_ik_weight(self, creature, limb, weight, seconds)
+
+    def ik_weights(self, creature: int) -> np.ndarray:
+        """The imported creature's current per-limb IK weights ``(L,)`` in :meth:`limbs` order."""
+        return self._living_bodies().ik_weights(self, creature)
 
     # ------------------------------------------------------------------ autopilot, faults, save and replay
 

@@ -27,6 +27,7 @@ __all__ = [
     "GaitTuning",
     "GateTuning",
     "IKTuning",
+    "LivingTuning",
     "MovementTuning",
     "StepTuning",
     "StrafingTuning",
@@ -422,6 +423,35 @@ class GaitTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class LivingTuning(TuningRecord):
+    """How the bones of an imported rig that are not legs move (:mod:`ecs_loco.rig_pose`; drawn pose only)."""
+
+    section = "living"
+    enabled: bool = knob(True, doc="dress imported rigs' heads, necks, tails and body chains (off: they ride rigidly on the body)")
+    path_bend: float = knob(
+        1.0, 0.0, 2.0, doc="share of the path's curvature the chains ahead of and behind the torso bend to (1: along the path)"
+    )
+    max_bend_deg: float = knob(12.0, 0.0, 90.0, doc="largest bend (degrees) of one joint along the path")
+    bend_speed_floor: float = knob(
+        0.5, 0.0, None, lo_open=True,
+        doc="below this speed (ride heights per second) curvature is taken at this speed: turning on the spot bends too",
+    )
+    head_lead_s: float = knob(0.4, 0.0, 2.0, doc="the head turns ahead of the body by the yaw the body turns in this many seconds")
+    travel_look: float = knob(0.7, 0.0, 1.0, doc="share of the angle between facing and direction of travel the head turns to")
+    look_speed_floor: float = knob(
+        0.2, 0.0, None, doc="slower than this (ride heights per second), the direction of travel does not turn the head"
+    )
+    max_look_yaw_deg: float = knob(60.0, 0.0, 120.0, doc="largest yaw (degrees) of the head from the body's facing")
+    max_look_pitch_deg: float = knob(35.0, 0.0, 80.0, doc="largest pitch (degrees) of the head from the body's facing")
+    look_time_s: float = knob(0.25, 0.0, 5.0, doc="time constant (s) of the head easing toward where it looks")
+    follow_frequency_hz: float = knob(2.0, 0.0, 30.0, lo_open=True, doc="natural frequency (Hz) of tails, antennae and other trailing bones")
+    follow_damping: float = knob(0.5, 0.0, 10.0, doc="damping ratio of the trailing bones' springs (1: critical, no swing)")
+    max_lag_deg: float = knob(45.0, 0.0, 180.0, doc="largest angle (degrees) a trailing bone lags behind its rigid pose")
+    bob_height: float = knob(0.03, 0.0, 0.5, doc="how far (ride heights) the torso dips while legs swing (all legs in mid-swing)")
+    bob_time_s: float = knob(0.06, 0.0, 2.0, doc="time constant (s) of the torso's bob following the legs' swings")
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class Tuning:
     """One record per system; ``Tuning()`` is the defaults.
 
@@ -446,6 +476,7 @@ class Tuning:
     gate: GateTuning = dataclasses.field(default_factory=GateTuning)
     crawl: CrawlTuning = dataclasses.field(default_factory=CrawlTuning)
     gait: GaitTuning = dataclasses.field(default_factory=GaitTuning)
+    living: LivingTuning = dataclasses.field(default_factory=LivingTuning)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

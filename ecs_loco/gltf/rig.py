@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from ecs_loco.core.secondary import align_rotations
 from ecs_loco.gltf.reader import MeshPart
 
 if TYPE_CHECKING:
@@ -81,32 +82,6 @@ class Rig:
         if key not in self._plan:
             self._plan[key] = _PosePlan(self, key)
         return self._plan[key]
-
-
-def align_rotations(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Shortest-arc rotations ``(..., 3, 3)`` turning directions ``a`` onto ``b`` ``(..., 3)``.
-
-    Opposite directions turn half a turn about an axis perpendicular to ``a``.
-    """
-    a = a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-12)
-    b = b / np.maximum(np.linalg.norm(b, axis=-1, keepdims=True), 1e-12)
-    v = np.cross(a, b)
-    c = (a * b).sum(-1)
-    # Rodrigues with the axis unnormalised: R = I + [v]x + [v]x^2 / (1 + c).
-    K = np.zeros(a.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
-    eye = np.broadcast_to(np.eye(3), K.shape)
-    R = eye + K + (K @ K) / np.maximum(1.0 + c, 1e-9)[..., None, None]
-    flip = c < -1.0 + 1e-9
-    if np.any(flip):
-        # Any axis perpendicular to a: cross with the least-aligned basis vector.
-        af = a[flip]
-        basis = np.eye(3)[np.argmin(np.abs(af), axis=-1)]
-        ax = np.cross(af, basis)
-        ax /= np.linalg.norm(ax, axis=-1, keepdims=True)
-        R[flip] = 2.0 * ax[..., :, None] * ax[..., None, :] - np.eye(3)
-    return R
 
 
 class _PosePlan:
