@@ -288,19 +288,18 @@ def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: _Group, s
     new_tips, new_vels, new_targets = tip_state.copy(), vel_state.copy(), old_targets.copy()
     freq, zeta = tuning.follow_frequency_hz, tuning.follow_damping
     max_lag = math.radians(tuning.max_lag_deg)
+    # Every living joint's turn about itself (world frame): along the path, then, on the head line, the look.
+    turn = np.broadcast_to(np.eye(3), (C, rig.joint_count, 3, 3)).copy()
+    living = np.flatnonzero(plan.living)
+    turn[:, living] = axis_rotations(up[:, None, :], bend[:, living])
+    if len(plan.head):
+        turn[:, plan.head] = turn[:, plan.head] @ head_turn
     for level in plan.levels:
         parent = out[:, rig.parents[level]]
         base = parent @ rig.local_bind[level][None]
         live = plan.living[level]
         if live.any():
-            k = level[live]
-            turn = axis_rotations(up[:, None, :], bend[:, k])
-            rot = base[:, live, :3, :3]
-            hs = plan.head_slot[k]
-            in_head = hs >= 0
-            if in_head.any():
-                rot[:, in_head] = head_turn[:, hs[in_head]] @ rot[:, in_head]
-            base[:, live, :3, :3] = turn @ rot
+            base[:, live, :3, :3] = turn[:, level[live]] @ base[:, live, :3, :3]
         if layer_local is not None:
             w = layer_w[:, level]
             if np.any(w > 0):
@@ -420,6 +419,7 @@ class LivingBodies(esper.Processor):
         self.states: dict[int, LivingState] = {}
         self.poses: dict[int, tuple[int, np.ndarray]] = {}
         self._plans: dict[tuple[int, tuple[str, ...]], BodyPlan] = {}
+        self._limb_names: dict[int, tuple[tuple[int, ...], tuple[str, ...]]] = {}
 
     # ------------------------------------------------------------------ the tick
 
@@ -433,6 +433,8 @@ class LivingBodies(esper.Processor):
             del self.states[gone]
         for gone in set(self.poses) - set(live):
             del self.poses[gone]
+        for gone in set(self._limb_names) - set(live):
+            del self._limb_names[gone]
         dt = sim.world.dt
         for s in self.states.values():
             if s.ik_goal is not None:
@@ -447,11 +449,20 @@ class LivingBodies(esper.Processor):
             self._plans[key] = BodyPlan(rig, names)
         return self._plans[key]
 
+    def _names(self, sim: Simulation, creature: int) -> tuple[str, ...]:
+        """The creature's limb names in order (cached until its limbs change)."""
+        limbs = sim.entities(creature)["limbs"]
+        got = self._limb_names.get(creature)
+        if got is None or got[0] != limbs:
+            got = (limbs, tuple(l.name for l in sim.limbs(creature)))
+            self._limb_names[creature] = got
+        return got[1]
+
     def state(self, sim: Simulation, creature: int) -> LivingState:
         """The creature's state, made settled the first time (or when its id now names another creature)."""
         head = sim.entities(creature)["bodies"][0]
         rig = sim.spec(creature).rig
-        names = tuple(l.name for l in sim.limbs(creature))
+        names = self._names(sim, creature)
         plan = self._plan(rig, names)
         s = self.states.get(creature)
         if s is None or s.entity != head or len(s.tips) != len(plan.follow):
@@ -466,7 +477,7 @@ class LivingBodies(esper.Processor):
         w = sim.world
         groups: dict[tuple[int, tuple[str, ...]], list[int]] = {}
         for c in creatures:
-            names = tuple(l.name for l in sim.limbs(c))
+            names = self._names(sim, c)
             groups.setdefault((id(sim.spec(c).rig), names), []).append(c)
         T, M, B = w.body[Transform], w.body[Motion], w.body[Body]
         TC = w.limb[TipConstraint]
@@ -528,7 +539,7 @@ class LivingBodies(esper.Processor):
             return
         name, anim = _animation(rig, clip)
         weight = _unit("weight", weight)
-        plan = self._plan(rig, tuple(l.name for l in sim.limbs(creature)))
+        plan = self._plan(rig, self._names(sim, creature))
         if bones is None:
             mask = plan.layerable.copy()
         else:

@@ -100,10 +100,13 @@ def lag_tip(anchor: npt.ArrayLike, tip: npt.ArrayLike, velocity: npt.ArrayLike, 
     limit = np.broadcast_to(np.asarray(max_angle, np.float64)[..., None], angle.shape)
     perp = d_dir - cos_a * t_dir
     pn = np.linalg.norm(perp, axis=-1, keepdims=True)
-    # Exactly opposite (no plane to turn in): pick any perpendicular of t.
-    fallback = np.cross(t_dir, np.eye(3)[np.argmin(np.abs(t_dir), axis=-1)])
-    fallback /= np.maximum(np.linalg.norm(fallback, axis=-1, keepdims=True), _TINY)
-    perp = np.where(pn > 1e-9, perp / np.maximum(pn, _TINY), fallback)
+    flat = pn <= 1e-9
+    perp = perp / np.maximum(pn, _TINY)
+    if np.any(flat):
+        # Exactly opposite (no plane to turn in): pick any perpendicular of t.
+        fallback = np.cross(t_dir, np.eye(3)[np.argmin(np.abs(t_dir), axis=-1)])
+        fallback /= np.maximum(np.linalg.norm(fallback, axis=-1, keepdims=True), _TINY)
+        perp = np.where(flat, fallback, perp)
     clamped = np.minimum(angle, limit)
     d_dir = np.where(angle > limit, np.cos(clamped) * t_dir + np.sin(clamped) * perp, d_dir)
     v = np.where(bad, 0.0, v)
