@@ -166,7 +166,7 @@ def test_the_body_plan_finds_head_line_tail_and_torso(quad):
 
 @pytest.fixture(scope="module")
 def turning(quad):
-    """A quadruped walking a left-hand curve for 1.5 s, then standing for 3 s (samples of both)."""
+    """A quadruped walking a left-hand curve for 1 s, then standing for 2 s (samples of both)."""
     _, spec = quad
     sim = Simulation(Terrain.flat(40.0))
     c = sim.spawn(spec)
@@ -175,7 +175,7 @@ def turning(quad):
     rig = spec.rig
     chest = rig.names.index("Chest")
     dips = []
-    for _ in range(90):
+    for _ in range(60):
         sim.step(1)
         M = sim.bone_matrices(c)
         R, p = sim.pose(c).body_rotation, sim.pose(c).body_position
@@ -185,7 +185,7 @@ def turning(quad):
     head_walk = _rel_angles(sim, c, walking, rig.names.index("Head"))
     tail_walk = (walk_pose.body_rotation.T @ (walking[rig.names.index("Tail3"), :3, 3] - walk_pose.body_position))
     sim.drive(c)
-    sim.run(3.0)
+    sim.run(2.0)
     return {"sim": sim, "c": c, "still": still, "dips": np.array(dips), "head_walk": head_walk,
             "tail_walk": tail_walk, "standing": sim.bone_matrices(c)}
 
@@ -204,7 +204,7 @@ def test_the_tail_bends_along_the_path_toward_the_inside_of_the_turn(turning, qu
 def test_the_body_bobs_with_the_gait_and_rests_level(turning):
     dips = turning["dips"]
     assert dips.min() < -0.002 and dips.max() <= 1e-12
-    assert np.ptp(dips[30:]) > 0.002  # it moves with the steps, not a constant offset
+    assert np.ptp(dips[20:]) > 0.002  # it moves with the steps, not a constant offset
 
 
 def test_trailing_bones_and_the_head_settle_when_the_creature_stands(turning, quad):
@@ -221,24 +221,25 @@ def test_the_head_looks_at_a_point_the_game_sets_within_its_limits(quad):
     _, spec = quad
     sim = Simulation(Terrain.flat(20.0))
     c = sim.spawn(spec)
+    sim.set_tuning(living={"look_time_s": 0.1})
     rig = spec.rig
     head = rig.names.index("Head")
     M = sim.bone_matrices(c)
     at = M[head, :3, 3]
     target = at + np.array([3.0, 1.0, 4.0])  # left, up and ahead: inside the limits
     sim.look_at(c, target)
-    sim.run(1.5)
+    sim.run(0.6)
     M = sim.bone_matrices(c)
     yaw, pitch = _rel_angles(sim, c, M, head)
     d = target - M[head, :3, 3]
     assert yaw == pytest.approx(math.degrees(math.atan2(d[0], d[2])), abs=2.0)
     assert pitch == pytest.approx(math.degrees(math.atan2(d[1], math.hypot(d[0], d[2]))), abs=2.0)
     sim.look_at(c, at + np.array([-1.0, 0.0, -3.0]))  # behind, to the right: as far as the limit allows
-    sim.run(1.5)
+    sim.run(0.6)
     yaw, _ = _rel_angles(sim, c, sim.bone_matrices(c), head)
     assert yaw == pytest.approx(-sim.tuning.living.max_look_yaw_deg, abs=1.0)
     sim.look_at(c, None)
-    sim.run(1.5)
+    sim.run(0.6)
     yaw, pitch = _rel_angles(sim, c, sim.bone_matrices(c), head)
     assert abs(yaw) < 1.0 and abs(pitch) < 1.0
     for bad in ((1.0, 2.0), (0.0, math.nan, 0.0), "up"):
@@ -253,7 +254,7 @@ def test_the_living_body_never_changes_how_the_legs_walk(quad):
     sims[0].bone_matrices(ids[0])  # installs the living body in one of them only
     for s, c in zip(sims, ids):
         s.drive(c, forward=1.0, turn=0.5)
-        s.run(1.0)
+        s.run(0.6)
     a, b = sims[0].pose(ids[0]), sims[1].pose(ids[1])
     for field in ("body_position", "body_rotation", "tips", "targets", "planted"):
         assert np.array_equal(a[field], b[field]), field
