@@ -185,9 +185,14 @@ def turning(quad):
     head_walk = _rel_angles(sim, c, walking, rig.names.index("Head"))
     tail_walk = (walk_pose.body_rotation.T @ (walking[rig.names.index("Tail3"), :3, 3] - walk_pose.body_position))
     sim.drive(c)
-    sim.run(2.0)
+    tail = rig.names.index("Tail3")
+    swing = []
+    for _ in range(30):
+        sim.step(1)
+        swing.append(_rel_angles(sim, c, sim.bone_matrices(c), tail))
+    sim.run(1.5)
     return {"sim": sim, "c": c, "still": still, "dips": np.array(dips), "head_walk": head_walk,
-            "tail_walk": tail_walk, "standing": sim.bone_matrices(c)}
+            "tail_walk": tail_walk, "swing": np.array(swing), "standing": sim.bone_matrices(c)}
 
 
 def test_the_head_leads_into_a_turn(turning):
@@ -205,6 +210,13 @@ def test_the_body_bobs_with_the_gait_and_rests_level(turning):
     dips = turning["dips"]
     assert dips.min() < -0.002 and dips.max() <= 1e-12
     assert np.ptp(dips[20:]) > 0.002  # it moves with the steps, not a constant offset
+
+
+def test_the_tail_swings_on_after_the_body_stops_turning(turning):
+    yaw = turning["swing"][:, 0]
+    # Half a second after the stop it is still moving, by more than a degree a tick at its fastest.
+    assert np.abs(np.diff(yaw)).max() > 1.0
+    assert np.abs(yaw).max() > 5.0
 
 
 def test_trailing_bones_and_the_head_settle_when_the_creature_stands(turning, quad):
@@ -404,3 +416,28 @@ def test_layering_refuses_what_it_cannot_play(quad):
         sim.set_ik_weight(c, 0, 0.0, seconds=-1.0)
     with pytest.raises(TypeError, match="clip"):
         sim.layer_clip(c, 3)
+
+
+@pytest.mark.slow
+def test_trailing_bones_lag_behind_a_stiff_tail_and_catch_up(quad):
+    _, spec = quad
+    tail = spec.rig.names.index("Tail3")
+    angles = []
+    for frequency in (30.0, 2.0):
+        sim = Simulation(Terrain.flat(20.0))
+        sim.set_tuning(living={"follow_frequency_hz": frequency, "follow_damping": 1.0})
+        c = sim.spawn(spec)
+        sim.bone_matrices(c)
+        sim.drive(c, turn=1.0)
+        sim.run(0.5)
+        sim.drive(c)
+        run = []
+        for _ in range(20):
+            sim.step(1)
+            run.append(_rel_angles(sim, c, sim.bone_matrices(c), tail)[0])
+        sim.run(2.5)
+        run.append(_rel_angles(sim, c, sim.bone_matrices(c), tail)[0])
+        angles.append(np.array(run))
+    stiff, soft = angles
+    assert np.abs(soft[:20] - stiff[:20]).max() > 3.0
+    assert abs(soft[-1]) < 1.0 and abs(stiff[-1]) < 1.0
