@@ -249,7 +249,7 @@ def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: _Group, s
     bob_goal = -tuning.bob_height * g.ride * (g.swing.mean(axis=1) if g.swing.shape[1] else 0.0)
     bob = np.array([s.bob for s in states])
     bob = np.where(fresh, bob_goal, ease(bob, bob_goal, tuning.bob_time_s, step))
-    out[:, plan.rigid, :3, 3] += (bob[:, None] * up)[:, None, :]
+    out[..., :3, 3][:, plan.rigid] += (bob[:, None] * up)[:, None, :]
 
     # Curvature of the path (rad/m), and the bend of each living joint along it.
     v_body = np.einsum("cji,cj->ci", R, g.velocity)
@@ -261,7 +261,7 @@ def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: _Group, s
     # Where the head looks: a target the game set, else ahead into the turn and toward the direction of travel.
     look = np.array([s.look for s in states])
     if len(plan.head):
-        head_at = out[:, plan.head_joint, :3, 3]
+        head_at = out[:, plan.head_joint][:, :3, 3]
         moving = speed > tuning.look_speed_floor * g.ride
         travel = np.where(moving, np.arctan2(v_body[:, 0], np.abs(v_body[:, 2])), 0.0) * tuning.travel_look
         goal = np.stack([travel + g.yaw_rate * tuning.head_lead_s, np.zeros(C)], -1)
@@ -310,7 +310,7 @@ def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: _Group, s
         if lagging.any():
             slots = fs[lagging]
             R_t = base[:, lagging, :3, :3]
-            anchor = base[:, lagging, :3, 3]
+            anchor = base[..., :3, 3][:, lagging]
             rigid_dir = np.einsum("cfij,fj->cfi", R_t, plan.bone[level[lagging]])
             target = anchor + rigid_dir
             x = np.where(fresh[:, None, None], target, tip_state[:, slots])

@@ -444,9 +444,9 @@ class LivingTuning(TuningRecord):
     max_look_yaw_deg: float = knob(60.0, 0.0, 120.0, doc="largest yaw (degrees) of the head from the body's facing")
     max_look_pitch_deg: float = knob(35.0, 0.0, 80.0, doc="largest pitch (degrees) of the head from the body's facing")
     look_time_s: float = knob(0.25, 0.0, 5.0, doc="time constant (s) of the head easing toward where it looks")
-    follow_frequency_hz: float = knob(2.0, 0.0, 30.0, lo_open=True, doc="natural frequency (Hz) of tails, antennae and other trailing bones")
-    follow_damping: float = knob(0.5, 0.0, 10.0, doc="damping ratio of the trailing bones' springs (1: critical, no swing)")
-    max_lag_deg: float = knob(45.0, 0.0, 180.0, doc="largest angle (degrees) a trailing bone lags behind its rigid pose")
+    follow_frequency_hz: float = knob(2.5, 0.0, 30.0, lo_open=True, doc="natural frequency (Hz) of tails, antennae and other trailing bones")
+    follow_damping: float = knob(0.8, 0.0, 10.0, doc="damping ratio of the trailing bones' springs (1: critical, no swing)")
+    max_lag_deg: float = knob(35.0, 0.0, 180.0, doc="largest angle (degrees) a trailing bone lags behind its rigid pose")
     bob_height: float = knob(0.03, 0.0, 0.5, doc="how far (ride heights) the torso dips while legs swing (all legs in mid-swing)")
     bob_time_s: float = knob(0.06, 0.0, 2.0, doc="time constant (s) of the torso's bob following the legs' swings")
 

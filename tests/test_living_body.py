@@ -441,3 +441,20 @@ def test_trailing_bones_lag_behind_a_stiff_tail_and_catch_up(quad):
     stiff, soft = angles
     assert np.abs(soft[:20] - stiff[:20]).max() > 3.0
     assert abs(soft[-1]) < 1.0 and abs(stiff[-1]) < 1.0
+
+
+def test_creatures_of_one_rig_are_posed_together_as_each_would_be_alone(quad):
+    _, spec = quad
+    both, alone = Simulation(Terrain.flat(30.0)), Simulation(Terrain.flat(30.0))
+    a, b = both.spawn(spec, x=-3.0), both.spawn(spec, x=3.0, heading_deg=90.0)
+    solo = alone.spawn(spec, x=-3.0)
+    for sim, ids in ((both, (a, b)), (alone, (solo,))):
+        sim.bone_matrices(ids[0])
+        sim.drive(ids[0], forward=1.0, turn=0.5)
+        if len(ids) > 1:
+            sim.drive(ids[1], forward=0.5, turn=-1.0)
+            sim.look_at(ids[1], (0.0, 1.0, 5.0))
+        sim.run(0.5)
+    assert np.array_equal(both.pose(a).tips, alone.pose(solo).tips)
+    np.testing.assert_allclose(both.bone_matrices(a), alone.bone_matrices(solo), atol=ATOL_EXACT)
+    assert not np.allclose(both.bone_matrices(b)[:, :3, :3], alone.bone_matrices(solo)[:, :3, :3])
