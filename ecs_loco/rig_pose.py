@@ -367,9 +367,11 @@ def _clip_local(rig: Rig, animation: RigAnimation, t: float) -> np.ndarray:
     """The clip's joint-to-parent matrices ``(N, 4, 4)`` at time ``t``, translations kept at the bind's (bone lengths)."""
     mats = animation.sample(np.array([t]))[0]
     parents = rig.parents
-    local = mats.copy()
-    has = parents >= 0
-    local[has] = np.linalg.inv(mats[parents[has]]) @ mats[has]
+    local = rig.local_bind.copy()
+    # A joint keyed to zero scale (a file hiding a part) has no frame to be relative to: it keeps its bind.
+    ok = (parents >= 0) & (np.abs(np.linalg.det(mats[np.maximum(parents, 0), :3, :3])) > 1e-12)
+    ok &= np.all(np.isfinite(mats), axis=(1, 2))
+    local[ok] = np.linalg.inv(mats[parents[ok]]) @ mats[ok]
     local[:, :3, 3] = rig.local_bind[:, :3, 3]
     return local
 

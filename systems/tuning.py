@@ -447,7 +447,7 @@ class LivingTuning(TuningRecord):
     follow_frequency_hz: float = knob(2.5, 0.0, 30.0, lo_open=True, doc="natural frequency (Hz) of tails, antennae and other trailing bones")
     follow_damping: float = knob(0.8, 0.0, 10.0, doc="damping ratio of the trailing bones' springs (1: critical, no swing)")
     max_lag_deg: float = knob(35.0, 0.0, 180.0, doc="largest angle (degrees) a trailing bone lags behind its rigid pose")
-    bob_height: float = knob(0.03, 0.0, 0.5, doc="how far (ride heights) the torso dips while legs swing (all legs in mid-swing)")
+    bob_height: float = knob(0.06, 0.0, 0.5, doc="how far (ride heights) the torso dips while legs swing (all legs in mid-swing)")
     bob_time_s: float = knob(0.06, 0.0, 2.0, doc="time constant (s) of the torso's bob following the legs' swings")
 
 
