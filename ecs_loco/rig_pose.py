@@ -562,7 +562,9 @@ class LivingBodies(esper.Processor):
                         f"layerable joints: {', '.join(rig.names[k] for k in np.flatnonzero(plan.layerable))}"
                     )
                 mask[j] = True
-        s.layer = Layer(name, anim, mask, weight, sim.world.tick)
+        # The same clip again (a game fading its weight) keeps playing where it is.
+        same = s.layer is not None and s.layer.animation is anim
+        s.layer = Layer(name, anim, mask, weight, s.layer.start_tick if same else sim.world.tick)
         self.invalidate(creature)
 
     def set_ik_weight(self, sim: Simulation, creature: int, limb: int | str, weight: float, seconds: float = 0.0) -> None:

@@ -632,7 +632,8 @@ class Simulation:
 
         ``clip``: a name in ``spec.clips`` (the Fox's ``"Survey"``), that
         :class:`~ecs_loco.core.clip.Clip`, a :class:`~ecs_loco.gltf.rig.RigAnimation`
-        of the rig, or None to remove the layer. It loops from this tick.
+        of the rig, or None to remove the layer. It loops from this tick; calling
+        again with the same clip (to fade its weight) keeps its playback time.
         ``bones``: joint names it drives (default: every joint below the body
         bone that is not a leg; legs are handed over with :meth:`set_ik_weight`).
         ``weight`` in [0, 1] blends those bones' rotations from the living pose

@@ -331,6 +331,12 @@ def test_a_layered_clip_at_full_weight_poses_its_bones_exactly_and_at_zero_not_a
             want = np.linalg.inv(clip[rig.parents[j]]) @ clip[j]
             np.testing.assert_allclose(_local(M, rig.parents, j)[:3, :3], want[:3, :3], atol=1e-9)
             np.testing.assert_allclose(_local(M, rig.parents, j)[:3, 3], rig.local_bind[j, :3, 3], atol=1e-9)
+    sim.step(3)
+    sim.layer_clip(c, anim, weight=1.0)  # the same clip again keeps its time: 18 ticks in, not 0
+    later = anim.sample(np.array([18 * sim.dt]))[0]
+    head = rig.names.index("Head")
+    np.testing.assert_allclose(_local(sim.bone_matrices(c), rig.parents, head)[:3, :3],
+                               (np.linalg.inv(later[rig.parents[head]]) @ later[head])[:3, :3], atol=1e-9)
     sim.layer_clip(c, anim, weight=0.0)
     zero = sim.bone_matrices(c)
     sim.layer_clip(c, None)
@@ -383,7 +389,7 @@ def test_the_fox_surveys_with_its_head_while_its_legs_walk():
     sim = Simulation(Terrain.flat(20.0))
     fox = sim.spawn(spec)
     sim.drive(fox, forward=1.0)
-    sim.layer_clip(fox, "Survey")
+    sim.layer_clip(fox, spec.clips["Survey"])  # the spec's Clip object names the same animation
     sim.step(40)
     M = sim.bone_matrices(fox)
     clip = rig.animations["Survey"].sample(np.array([40 * sim.dt]))[0]
