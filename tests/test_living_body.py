@@ -464,3 +464,33 @@ def test_creatures_of_one_rig_are_posed_together_as_each_would_be_alone(quad):
     assert np.array_equal(both.pose(a).tips, alone.pose(solo).tips)
     np.testing.assert_allclose(both.bone_matrices(a), alone.bone_matrices(solo), atol=ATOL_EXACT)
     assert not np.allclose(both.bone_matrices(b)[:, :3, :3], alone.bone_matrices(solo)[:, :3, :3])
+
+
+def _convention_rigs(tmp):
+    yield "spider", ecs_loco.load_gltf(rigs.write_rig(tmp / "spider.glb", rigs.spider(), animation={
+        "Abdomen2": ([0.0, 0.5, 1.0], [[0.0, 0.55, -0.9], [0.2, 0.6, -0.85], [0.0, 0.55, -0.9]])}))
+    offsets = ["Root"] + [f"HipOffset{s}{k}" for s in "LR" for k in range(4)]
+    yield "offsets", ecs_loco.load_gltf(rigs.write_rig(tmp / "off.glb", rigs.spider(4, 4, hip_offsets=True), unweighted=offsets))
+    controls = ["Root"] + [f"IK_{w}{s}" for w in ("Front", "Hind") for s in "LR"]
+    joints = rigs.quadruped(bones=4, toes=3, controls=True, size=100.0)
+    yield "centimetres", ecs_loco.load_gltf(rigs.write_rig(tmp / "cm.glb", joints, unweighted=controls), scale=0.01)
+    yield "hexapod", ecs_loco.load_gltf(rigs.write_rig(tmp / "hex.glb", rigs.spider(3, 3)))
+
+
+def test_every_convention_rig_walks_with_a_living_body_and_layers_its_own_clip(tmp_path):
+    for name, spec in _convention_rigs(tmp_path):
+        sim = Simulation(Terrain.hills(30.0, amplitude=0.2, wavelength=6.0, seed=4))
+        c = sim.spawn(spec)
+        rest = sim.bone_matrices(c)
+        assert rest.shape == (spec.rig.joint_count, 4, 4), name
+        sim.drive(c, forward=1.0, turn=0.7)
+        if spec.rig.animations:
+            sim.layer_clip(c, next(iter(spec.rig.animations)), weight=0.5)
+            sim.set_ik_weight(c, 0, 0.3, seconds=0.1)
+        sim.look_at(c, (2.0, 1.0, 4.0))
+        sim.run(0.3)
+        M = sim.bone_matrices(c)
+        assert np.all(np.isfinite(M)) and np.all(np.isfinite(sim.skinning_matrices(c))), name
+        # Every joint is a rigid frame: rotation without scale, as the file's bind frames are.
+        R = M[:, :3, :3] @ np.linalg.inv(spec.rig.bind[:, :3, :3])
+        np.testing.assert_allclose(R @ np.swapaxes(R, -1, -2), np.broadcast_to(np.eye(3), R.shape), atol=1e-6, err_msg=name)
