@@ -64,7 +64,7 @@ if TYPE_CHECKING:
 
     from ecs_loco.simulation import Simulation
 
-__all__ = ["LIVING_PRIORITY", "BodyPlan", "LivingBodies", "pose_group"]
+__all__ = ["LIVING_PRIORITY", "BodyPlan", "Layer", "LivingBodies", "LivingState", "PoseInputs", "pose_group"]
 
 #: Runs after IK (the pose it dresses is final) and before Footsteps.
 LIVING_PRIORITY = priority_between(IK, Footsteps)
@@ -209,8 +209,15 @@ class LivingState:
 
 
 @dataclass(slots=True)
-class _Group:
-    """Everything one batched posing call needs for ``C`` creatures of one rig and limb order."""
+class PoseInputs:
+    """What :func:`pose_group` reads of ``C`` creatures of one rig and limb order (world frame, metres, seconds).
+
+    ``rotation`` ``(C, 3, 3)`` and ``position`` ``(C, 3)`` body transforms;
+    ``joints`` ``(C, L, Jmax, 3)`` solved limb joints; ``rest`` ``(L, Jmax, 3)``
+    body-frame rest joints; ``velocity`` ``(C, 3)`` ground velocity;
+    ``yaw_rate`` ``(C,)`` rad/s; ``ride`` ``(C,)`` ride heights; ``swing``
+    ``(C, L)`` per limb, 0 planted, ``sin(pi s)`` at step progress ``s``.
+    """
 
     rotation: np.ndarray
     position: np.ndarray
@@ -222,15 +229,13 @@ class _Group:
     swing: np.ndarray
 
 
-def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: _Group, states: list[LivingState],
+def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: PoseInputs, states: list[LivingState],
                tuning: LivingTuning, dt: float, tick: int, advance: bool) -> np.ndarray:
     """World joint matrices ``(C, N, 4, 4)`` of ``C`` creatures of one rig; advances their states by ``dt``.
 
-    ``g`` holds the creatures' body rotations ``(C, 3, 3)`` and positions
-    ``(C, 3)``, solved limb joints ``(C, L, Jmax, 3)``, rest joints
-    ``(L, Jmax, 3)``, ground velocity ``(C, 3)``, yaw rate ``(C,)``, ride
-    height ``(C,)`` and per-limb swing ``(C, L)`` (0 planted, ``sin(pi s)``
-    at step progress ``s``). ``dt`` is the tick (s) and ``tick`` the
+    ``g`` holds what is read of the creatures (:class:`PoseInputs`),
+    ``states`` their :class:`LivingState` in the same order (updated in
+    place when ``advance``). ``dt`` is the tick (s) and ``tick`` the
     simulation's tick count (layered clips play from the tick they were
     layered at); ``advance`` False poses without moving the states.
     """
@@ -491,7 +496,7 @@ class LivingBodies(esper.Processor):
             lrows = np.array([[w.limb_row[e] for e in sim.entities(c)["limbs"]] for c in ids], np.int64).reshape(len(ids), -1)
             progress = np.clip(TC.progress[lrows], 0.0, 1.0)
             swing = np.where(TC.planted[lrows], 0.0, np.sin(np.pi * progress))
-            g = _Group(T.rotation[brows], T.position[brows], w.joints[lrows], w.rest_joints[lrows[0]],
+            g = PoseInputs(T.rotation[brows], T.position[brows], w.joints[lrows], w.rest_joints[lrows[0]],
                        M.velocity[brows], M.yaw_rate[brows], B.ride_height[brows], swing)
             mats = pose_group(rig, plan, names, g, states, w.tuning.living, w.dt, w.tick, advance)
             if not np.all(np.isfinite(mats)):

@@ -46,8 +46,8 @@ from ecs_loco.core.ground import Ground, require_ground
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
-from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.gltf.rig import RigAnimation
+from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.recording import Recording
 from ecs_loco.rig_pose import LIVING_PRIORITY, LivingBodies
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature, _finite, spawn_creature
@@ -620,7 +620,8 @@ class Simulation:
     def look_at(self, creature: int, point: npt.ArrayLike | None) -> None:
         """Make an imported creature's head look at a world ``point`` (x, y, z), or where it heads (None).
 
-        The head eases toward it within ``Tuning.living``'s yaw and pitch limits.
+        The head eases toward it within ``Tuning.living``'s yaw and pitch limits
+        (a rig with no head reaching past its front hips has nothing to turn).
         Drawing only: the creature walks as before. ValueError for a
         non-finite point or a creature without a rig.
         """
