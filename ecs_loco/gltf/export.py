@@ -34,22 +34,39 @@ __all__ = ["export_gltf", "matrix_to_quat", "record_clip"]
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (x, y, z, w) of rotation matrices ``(..., 3, 3)``."""
+    """Unit quaternions ``(..., 4)`` (x, y, z, w) of rotation matrices ``(..., 3, 3)``, w >= 0.
+
+    Batch contract: any leading shape, one quaternion per matrix. Each is
+    built from the largest of w, x, y, z (the largest diagonal term of the
+    quaternion's outer product, read off the trace and the diagonal), so the
+    division is by a number of at least 1/2 and rotations of 180 degrees about
+    any axis come out exact. Raises ValueError for an array whose last two
+    axes are not 3 x 3.
+    """
     R = np.asarray(R, np.float64)
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    q = np.stack(
+    if R.ndim < 2 or R.shape[-2:] != (3, 3):
+        raise ValueError(f"R must be rotation matrices of shape (..., 3, 3), got shape {R.shape}")
+    m00, m01, m02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
+    m10, m11, m12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
+    m20, m21, m22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
+    # 4 x^2, 4 y^2, 4 z^2, 4 w^2 from the diagonal; the largest picks the candidate row to trust.
+    squares = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22, 1 + m00 + m11 + m22], -1)
+    best = np.argmax(squares, axis=-1)
+    sx, sy, sz = m21 - m12, m02 - m20, m10 - m01
+    pxy, pxz, pyz = m01 + m10, m02 + m20, m12 + m21
+    # Row k holds 4 q_k times each component (x, y, z, w): the k-th column of 4 q q^T.
+    rows = np.stack(
         [
-            np.sqrt(np.maximum(0.0, 1 + m00 - m11 - m22)) / 2,
-            np.sqrt(np.maximum(0.0, 1 - m00 + m11 - m22)) / 2,
-            np.sqrt(np.maximum(0.0, 1 - m00 - m11 + m22)) / 2,
-            np.sqrt(np.maximum(0.0, 1 + m00 + m11 + m22)) / 2,
+            np.stack([squares[..., 0], pxy, pxz, sx], -1),
+            np.stack([pxy, squares[..., 1], pyz, sy], -1),
+            np.stack([pxz, pyz, squares[..., 2], sz], -1),
+            np.stack([sx, sy, sz, squares[..., 3]], -1),
         ],
-        -1,
+        -2,
     )
-    q[..., 0] = np.copysign(q[..., 0], R[..., 2, 1] - R[..., 1, 2])
-    q[..., 1] = np.copysign(q[..., 1], R[..., 0, 2] - R[..., 2, 0])
-    q[..., 2] = np.copysign(q[..., 2], R[..., 1, 0] - R[..., 0, 1])
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = np.take_along_axis(rows, best[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., 3:] < 0, -q, q)
 
 
 def _decompose(M: np.ndarray):

@@ -1,9 +1,11 @@
 """Read a glTF 2.0 file (.gltf with embedded or sibling buffers, or .glb) into numpy arrays.
 
-pygltflib parses the JSON and the GLB container; everything after that
-(buffers, accessors, the node hierarchy, skins, animations, images) is
-decoded here into plain arrays in the file's own units and axes (glTF: +Y
-up, +Z the model's front, right-handed). Nothing here knows about legs.
+The container and the JSON document are read and checked by
+:mod:`ecs_loco.gltf.validate` (a malformed file is refused before anything
+is allocated); everything after that (buffers, accessors, the node
+hierarchy, skins, animations, images) is decoded here into plain arrays in
+the file's own units and axes (glTF: +Y up, +Z the model's front,
+right-handed). Nothing here knows about legs.
 """
 
 from __future__ import annotations
@@ -11,20 +13,33 @@ from __future__ import annotations
 import base64
 import io
 import pathlib
+import re
+import urllib.parse
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ecs_loco.extras import require
+from ecs_loco.gltf.validate import (
+    COMPONENTS,
+    MAX_TEXTURE_PIXELS,
+    WIDTHS,
+    check_document,
+    check_finite,
+    check_indices,
+    check_times,
+    value_or,
+    node_parents,
+    read_container,
+)
 
 if TYPE_CHECKING:
     import os
 
-__all__ = ["Channel", "GltfModel", "MeshPart", "quat_matrix", "read_model", "trs_matrix"]
+__all__ = ["Channel", "GltfModel", "MeshPart", "node_depths", "quat_matrix", "read_model", "trs_matrix"]
 
-_COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
-_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
 
 
 @dataclass(slots=True, eq=False)
@@ -87,14 +102,15 @@ class GltfModel:
 
     def joint_parents(self) -> np.ndarray:
         """``(J,)`` index of each joint's nearest ancestor that is also a joint, or -1."""
-        index = {int(n): j for j, n in enumerate(self.joints)}
-        out = np.full(len(self.joints), -1, np.int64)
-        for j, n in enumerate(self.joints):
-            p = self.parent[n]
-            while p >= 0 and int(p) not in index:
-                p = self.parent[p]
-            out[j] = index[int(p)] if p >= 0 else -1
-        return out
+        joint_of = np.full(len(self.parent), -1, np.int64)
+        joint_of[self.joints] = np.arange(len(self.joints))
+        # Nearest joint at or above each node, filled roots first so each node looks one step up.
+        above = np.full(len(self.parent), -1, np.int64)
+        for i in np.argsort(node_depths(self.parent), kind="stable"):
+            p = self.parent[i]
+            if p >= 0:
+                above[i] = joint_of[p] if joint_of[p] >= 0 else above[p]
+        return above[self.joints]
 
 
 def quat_matrix(q: np.ndarray) -> np.ndarray:
@@ -124,155 +140,178 @@ def trs_matrix(t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 class _Decoder:
-    """Buffers, accessors and images of one file, decoded on demand."""
+    """Buffers, accessors and images of one checked document, decoded on demand."""
 
-    def __init__(self, gltf, path: pathlib.Path) -> None:
-        self.g = gltf
+    def __init__(self, doc: dict, blob: bytes | None, path: pathlib.Path) -> None:
+        self.doc = doc
+        self.blob = blob
         self.path = path
+        self.where = str(path)
         self._buffers: dict[int, bytes] = {}
 
     def _uri_bytes(self, uri: str, what: str) -> bytes:
         if uri.startswith("data:"):
+            head, sep, payload = uri.partition(",")
+            if not sep or not head.endswith(";base64"):
+                raise ValueError(f"{self.path}: {what}.uri is a data URI that is not base64")
             try:
-                return base64.b64decode(uri.split(",", 1)[1])
-            except Exception as e:  # noqa: BLE001 - any decoding failure is the file's fault
-                raise ValueError(f"{self.path}: {what} has a data URI that is not base64 ({e})") from None
-        target = self.path.parent / uri
+                return base64.b64decode(payload, validate=True)
+            except ValueError as e:
+                raise ValueError(f"{self.path}: {what}.uri has a data URI that is not base64 ({e})") from None
+        name = urllib.parse.unquote(uri)
+        if _SCHEME.match(name) or pathlib.PurePath(name).is_absolute():
+            raise ValueError(f"{self.path}: {what}.uri {uri!r} is not a relative file name: only files in the "
+                             "model's folder and data: URIs are read")
+        folder = self.path.parent.resolve()
+        target = (folder / name).resolve()
+        if folder not in target.parents:
+            raise ValueError(f"{self.path}: {what}.uri {uri!r} points outside the model's folder")
         if not target.is_file():
-            raise ValueError(f"{self.path}: {what} refers to {uri!r}, which is not a file next to it")
+            raise ValueError(f"{self.path}: {what}.uri refers to {uri!r}, which is not a file next to it")
         return target.read_bytes()
 
     def buffer(self, i: int) -> bytes:
         if i not in self._buffers:
-            b = self.g.buffers[i]
-            if b.uri is None:
-                data = self.g.binary_blob()
-                if data is None:
-                    raise ValueError(f"{self.path}: buffer {i} has no uri and the file has no binary chunk")
-            else:
-                data = self._uri_bytes(b.uri, f"buffer {i}")
+            b = self.doc["buffers"][i]
+            # The document check made sure a buffer without a uri is the .glb's binary chunk.
+            data = self.blob if b.get("uri") is None else self._uri_bytes(b["uri"], f"buffers[{i}]")
+            if len(data) < b["byteLength"]:
+                raise ValueError(f"{self.path}: buffers[{i}].byteLength: {b['byteLength']} bytes, "
+                                 f"but its data holds {len(data)}")
             self._buffers[i] = bytes(data)
         return self._buffers[i]
 
     def view(self, i: int) -> tuple[bytes, int, int, int | None]:
-        v = self.g.bufferViews[i]
-        return self.buffer(v.buffer), v.byteOffset or 0, v.byteLength, v.byteStride
+        v = self.doc["bufferViews"][i]
+        return self.buffer(v["buffer"]), value_or(v, "byteOffset", 0), v["byteLength"], v.get("byteStride")
 
     def accessor(self, i: int) -> np.ndarray:
-        """``(count, width)`` (or ``(count,)`` for scalars) as float64 or the integer type."""
-        a = self.g.accessors[i]
-        dtype = np.dtype(_COMPONENT[a.componentType]).newbyteorder("<")
-        width = _WIDTH[a.type]
-        if a.bufferView is None:
-            out = np.zeros((a.count, width), dtype)
+        """``(count, width)`` (or ``(count,)`` for scalars) as float64 or the integer type.
+
+        The document check has put every element inside its view; sparse
+        indices outside the accessor raise ValueError.
+        """
+        a = self.doc["accessors"][i]
+        dtype = np.dtype(COMPONENTS[a["componentType"]]).newbyteorder("<")
+        width = WIDTHS[a["type"]]
+        count = a["count"]
+        if a.get("bufferView") is None:
+            out = np.zeros((count, width), dtype)
         else:
-            data, offset, _length, stride = self.view(a.bufferView)
-            offset += a.byteOffset or 0
+            data, offset, _length, stride = self.view(a["bufferView"])
+            offset += value_or(a, "byteOffset", 0)
             item = dtype.itemsize * width
             stride = stride or item
-            need = offset + stride * (a.count - 1) + item if a.count else offset
-            if need > len(data):
-                raise ValueError(f"{self.path}: accessor {i} runs past the end of its buffer")
+            need = offset + stride * (count - 1) + item
             raw = np.frombuffer(data, np.uint8, count=need - offset, offset=offset)
-            rows = np.lib.stride_tricks.as_strided(raw, (a.count, item), (stride, 1))
-            out = np.ascontiguousarray(rows).view(dtype).reshape(a.count, width)
-        if a.sparse is not None and a.sparse.count:
-            s = a.sparse
-            idx_dtype = np.dtype(_COMPONENT[s.indices.componentType]).newbyteorder("<")
-            d, o, _l, _s = self.view(s.indices.bufferView)
-            idx = np.frombuffer(d, idx_dtype, count=s.count, offset=o + (s.indices.byteOffset or 0))
-            d, o, _l, _s = self.view(s.values.bufferView)
-            vals = np.frombuffer(d, dtype, count=s.count * width, offset=o + (s.values.byteOffset or 0))
+            rows = np.lib.stride_tricks.as_strided(raw, (count, item), (stride, 1))
+            out = np.ascontiguousarray(rows).view(dtype).reshape(count, width)
+        sparse = a.get("sparse")
+        if sparse is not None:
+            k = sparse["count"]
+            ind, val = sparse["indices"], sparse["values"]
+            idx_dtype = np.dtype(COMPONENTS[ind["componentType"]]).newbyteorder("<")
+            d, o, _l, _s = self.view(ind["bufferView"])
+            idx = np.frombuffer(d, idx_dtype, count=k, offset=o + value_or(ind, "byteOffset", 0)).astype(np.int64)
+            check_indices(idx, count, self.where, f"accessors[{i}].sparse.indices", "elements")
+            d, o, _l, _s = self.view(val["bufferView"])
+            vals = np.frombuffer(d, dtype, count=k * width, offset=o + value_or(val, "byteOffset", 0))
             out = out.copy()
-            out[idx.astype(np.int64)] = vals.reshape(s.count, width)
-        if a.normalized and dtype.kind in "iu":
+            out[idx] = vals.reshape(k, width)
+        if a.get("normalized") and dtype.kind in "iu":
             out = np.maximum(out.astype(np.float64) / np.iinfo(dtype).max, -1.0)
         return out[:, 0] if width == 1 else out
+
+    def floats(self, i: int, path: str) -> np.ndarray:
+        """Accessor ``i`` as float64, refused at ``path`` unless every value is finite and of sane magnitude."""
+        return check_finite(self.accessor(i).astype(np.float64), self.where, path)
 
     def image(self, i: int) -> np.ndarray | None:
         require("demo", "decoding a glTF texture")
         from PIL import Image
 
-        im = self.g.images[i]
-        if im.bufferView is not None:
-            data, offset, length, _ = self.view(im.bufferView)
+        im = self.doc["images"][i]
+        if im.get("bufferView") is not None:
+            data, offset, length, _ = self.view(im["bufferView"])
             raw = data[offset : offset + length]
-        elif im.uri:
-            raw = self._uri_bytes(im.uri, f"image {i}")
+        elif im.get("uri"):
+            raw = self._uri_bytes(im["uri"], f"images[{i}]")
         else:
             return None
         try:
-            return np.asarray(Image.open(io.BytesIO(raw)).convert("RGBA"))
-        except Exception as e:  # noqa: BLE001 - an unreadable texture only costs the texture
-            raise ValueError(f"{self.path}: image {i} cannot be decoded ({e})") from None
+            with Image.open(io.BytesIO(raw)) as picture:
+                w, h = picture.size
+                if w * h > MAX_TEXTURE_PIXELS:
+                    raise ValueError(f"{w} x {h} pixels, more than {MAX_TEXTURE_PIXELS}")
+                return np.asarray(picture.convert("RGBA"))
+        except Exception as e:  # noqa: BLE001 - whatever the image library objects to is the file's fault
+            raise ValueError(f"{self.path}: images[{i}] cannot be decoded ({e})") from None
 
 
-def _node_trs(node):
-    if node.matrix is not None:
+def _node_trs(node: dict):
+    if node.get("matrix") is not None:
         return None
-    t = np.array(node.translation if node.translation is not None else [0.0, 0.0, 0.0], np.float64)
-    r = np.array(node.rotation if node.rotation is not None else [0.0, 0.0, 0.0, 1.0], np.float64)
-    s = np.array(node.scale if node.scale is not None else [1.0, 1.0, 1.0], np.float64)
+    t = np.array(value_or(node, "translation", [0.0, 0.0, 0.0]), np.float64)
+    r = np.array(value_or(node, "rotation", [0.0, 0.0, 0.0, 1.0]), np.float64)
+    s = np.array(value_or(node, "scale", [1.0, 1.0, 1.0]), np.float64)
     return t, r, s
 
 
 def read_model(path: str | os.PathLike[str]) -> GltfModel:
-    """Decode the glTF file at ``path``. ValueError naming the file for a missing, non-glTF or broken file."""
-    import pygltflib
+    """Decode the glTF file at ``path``.
 
+    Raises ValueError naming the file for a missing or non-glTF file, and
+    naming the file and the field path for anything malformed inside it
+    (see :mod:`ecs_loco.gltf.validate`); nothing is allocated before the
+    sizes it asks for are checked against the data it has.
+    """
     p = pathlib.Path(path)
     if not p.is_file():
         raise ValueError(f"{p}: no such file")
-    head = p.read_bytes()[:64]
-    is_glb = head[:4] == b"glTF"
-    if not is_glb and not head.lstrip()[:1] == b"{":
+    data = p.read_bytes()
+    if data[:4] != b"glTF" and data[:64].lstrip()[:1] != b"{":
         raise ValueError(f"{p}: not a glTF file (neither a .glb binary nor glTF JSON)")
-    try:
-        g = pygltflib.GLTF2().load_binary(str(p)) if is_glb else pygltflib.GLTF2().load_json(str(p))
-    except Exception as e:  # noqa: BLE001 - the parser's own errors are deep and unhelpful
-        raise ValueError(f"{p}: not a readable glTF file ({type(e).__name__}: {e})") from None
-    if g is None:
-        raise ValueError(f"{p}: not a readable glTF file")
-    version = str(getattr(g.asset, "version", "") or "")
-    if not version.startswith("2"):
-        raise ValueError(f"{p}: glTF version {version or '?'} is not supported (need 2.0)")
-    dec = _Decoder(g, p)
+    where = str(p)
+    doc, blob = read_container(data, where)
+    check_document(doc, where, None if blob is None else len(blob))
+    dec = _Decoder(doc, blob, p)
 
-    n = len(g.nodes)
-    names = [nd.name or f"node{i}" for i, nd in enumerate(g.nodes)]
-    parent = np.full(n, -1, np.int64)
-    for i, nd in enumerate(g.nodes):
-        for c in nd.children or []:
-            parent[c] = i
-    trs = [_node_trs(nd) for nd in g.nodes]
+    nodes = value_or(doc, "nodes", [])
+    n = len(nodes)
+    names = [value_or(nd, "name", "") or f"node{i}" for i, nd in enumerate(nodes)]
+    parent = node_parents(nodes, where)
+    trs = [_node_trs(nd) for nd in nodes]
     local = np.empty((n, 4, 4))
-    for i, nd in enumerate(g.nodes):
+    for i, nd in enumerate(nodes):
         if trs[i] is None:
-            local[i] = np.array(nd.matrix, np.float64).reshape(4, 4).T  # glTF stores column-major
+            local[i] = np.array(nd["matrix"], np.float64).reshape(4, 4).T  # glTF stores column-major
         else:
             local[i] = trs_matrix(*trs[i])
 
-    if not g.skins:
+    skins = value_or(doc, "skins", [])
+    if not skins:
         raise ValueError(f"{p}: has no skin (no rigged mesh): ecs-loco needs a skeleton bound to a mesh")
     joint_nodes: list[int] = []
+    joint_index: dict[int, int] = {}
     binds: list[np.ndarray] = []
     skin_maps: list[np.ndarray] = []
-    for s, skin in enumerate(g.skins):
-        ibm = (
-            dec.accessor(skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
-            if skin.inverseBindMatrices is not None
-            else np.tile(np.eye(4), (len(skin.joints), 1, 1))
-        )
-        if len(ibm) != len(skin.joints):
-            raise ValueError(f"{p}: skin {s} has {len(skin.joints)} joints but {len(ibm)} inverse bind matrices")
+    for s, skin in enumerate(skins):
+        joints_of = skin["joints"]
+        if skin.get("inverseBindMatrices") is not None:
+            ibm = dec.floats(skin["inverseBindMatrices"], f"skins[{s}].inverseBindMatrices")
+            ibm = ibm.reshape(-1, 4, 4).transpose(0, 2, 1)
+        else:
+            ibm = np.tile(np.eye(4), (len(joints_of), 1, 1))
         mapping = []
-        for jn, m in zip(skin.joints, ibm):
-            if jn not in joint_nodes:
+        for k, (jn, m) in enumerate(zip(joints_of, ibm)):
+            if jn not in joint_index:
                 if abs(np.linalg.det(m[:3, :3])) < 1e-12:
-                    raise ValueError(f"{p}: joint {names[jn]!r} has a singular inverse bind matrix")
+                    raise ValueError(f"{p}: skins[{s}].inverseBindMatrices: matrix {k} (joint {names[jn]!r}) "
+                                     "is singular")
+                joint_index[jn] = len(joint_nodes)
                 joint_nodes.append(jn)
                 binds.append(np.linalg.inv(m))
-            mapping.append(joint_nodes.index(jn))
+            mapping.append(joint_index[jn])
         skin_maps.append(np.array(mapping, np.int64))
     joints = np.array(joint_nodes, np.int64)
     binds_arr = np.array(binds)
@@ -280,63 +319,71 @@ def read_model(path: str | os.PathLike[str]) -> GltfModel:
     # transformed (a rotated or 100x scaled root), mesh space is not the scene's. The skeleton's
     # top joint rarely moves between bind and rest, so its rest world times its inverse bind
     # gives the mesh-to-scene transform, applied to the bind pose and the vertices alike.
+    depth = node_depths(parent)
     world_rest = world_matrices_of(parent, local)
-    top = min(range(len(joints)), key=lambda j: _depth(parent, int(joints[j])))
+    top = int(np.argmin(depth[joints]))
     mesh_to_scene = world_rest[joints[top]] @ np.linalg.inv(binds_arr[top])
     if not np.all(np.isfinite(mesh_to_scene)) or abs(np.linalg.det(mesh_to_scene[:3, :3])) < 1e-12:
         mesh_to_scene = np.eye(4)
     binds_arr = mesh_to_scene @ binds_arr
+    if not np.all(np.isfinite(binds_arr)):
+        raise ValueError(f"{p}: skins: the bind pose is not finite (inverse bind matrices too large or degenerate)")
     influence = np.zeros(len(joints))
-    node_joint = {int(jn): j for j, jn in enumerate(joints)}
 
     meshes: list[MeshPart] = []
     images: dict[int, np.ndarray | None] = {}
-    for i, nd in enumerate(g.nodes):
-        if nd.mesh is None:
+    for i, nd in enumerate(nodes):
+        if nd.get("mesh") is None:
             continue
-        if nd.skin is None:
+        if nd.get("skin") is None:
             # A rigid mesh under a bone moves with that bone: the bone carries weight.
             a = parent[i]
-            while a >= 0 and int(a) not in node_joint:
+            while a >= 0 and int(a) not in joint_index:
                 a = parent[a]
             if a >= 0:
-                influence[node_joint[int(a)]] += 1.0
+                influence[joint_index[int(a)]] += 1.0
             continue
-        remap = skin_maps[nd.skin]
-        for prim in g.meshes[nd.mesh].primitives:
-            at = prim.attributes
-            if at.POSITION is None or at.JOINTS_0 is None or at.WEIGHTS_0 is None:
+        remap = skin_maps[nd["skin"]]
+        for k, prim in enumerate(doc["meshes"][nd["mesh"]]["primitives"]):
+            at = prim["attributes"]
+            if at.get("POSITION") is None or at.get("JOINTS_0") is None or at.get("WEIGHTS_0") is None:
                 continue
-            pos = dec.accessor(at.POSITION).astype(np.float64) @ mesh_to_scene[:3, :3].T + mesh_to_scene[:3, 3]
-            jt = dec.accessor(at.JOINTS_0).astype(np.int64)
-            wt = dec.accessor(at.WEIGHTS_0).astype(np.float64)
-            if jt.max(initial=0) >= len(remap):
-                raise ValueError(f"{p}: mesh {nd.mesh} refers to joint {jt.max()} of a {len(remap)}-joint skin")
+            if value_or(prim, "mode", 4) != 4:
+                continue  # only triangle lists are drawn
+            here = f"meshes[{nd['mesh']}].primitives[{k}]"
+            pos = dec.floats(at["POSITION"], f"{here}.attributes.POSITION")
+            pos = pos @ mesh_to_scene[:3, :3].T + mesh_to_scene[:3, 3]
+            jt = dec.accessor(at["JOINTS_0"]).astype(np.int64)
+            check_indices(jt, len(remap), where, f"{here}.attributes.JOINTS_0", f"joints in skins[{nd['skin']}]")
+            wt = dec.floats(at["WEIGHTS_0"], f"{here}.attributes.WEIGHTS_0")
+            if wt.min(initial=0.0) < 0:
+                raise ValueError(f"{p}: {here}.attributes.WEIGHTS_0: holds a negative weight {wt.min():g}")
             jt = remap[jt]
             np.add.at(influence, jt.ravel(), wt.ravel())
             total = wt.sum(axis=1, keepdims=True)
             wt = np.where(total > 0, wt / np.maximum(total, 1e-12), [[1.0, 0.0, 0.0, 0.0]])
-            idx = (
-                dec.accessor(prim.indices).astype(np.int64)
-                if prim.indices is not None
-                else np.arange(len(pos), dtype=np.int64)
-            )
-            if prim.mode not in (None, 4):
-                continue  # only triangle lists are drawn
-            uv = dec.accessor(at.TEXCOORD_0).astype(np.float64) if at.TEXCOORD_0 is not None else np.zeros((len(pos), 2))
+            if prim.get("indices") is not None:
+                idx = dec.accessor(prim["indices"]).astype(np.int64)
+                check_indices(idx, len(pos), where, f"{here}.indices", "vertices")
+            else:
+                idx = np.arange(len(pos), dtype=np.int64)
+            if len(idx) % 3:
+                raise ValueError(f"{p}: {here}.indices: {len(idx)} indices do not make whole triangles")
+            uv = (dec.floats(at["TEXCOORD_0"], f"{here}.attributes.TEXCOORD_0") if at.get("TEXCOORD_0") is not None
+                  else np.zeros((len(pos), 2)))
             nrm = (
-                _unit_rows(dec.accessor(at.NORMAL).astype(np.float64) @ np.linalg.inv(mesh_to_scene[:3, :3]))
-                if at.NORMAL is not None
+                _unit_rows(dec.floats(at["NORMAL"], f"{here}.attributes.NORMAL") @ np.linalg.inv(mesh_to_scene[:3, :3]))
+                if at.get("NORMAL") is not None
                 else vertex_normals(pos, idx.reshape(-1, 3))
             )
             image, color = None, np.ones(4)
-            if prim.material is not None:
-                pbr = g.materials[prim.material].pbrMetallicRoughness
+            if prim.get("material") is not None:
+                pbr = doc["materials"][prim["material"]].get("pbrMetallicRoughness")
                 if pbr is not None:
-                    if pbr.baseColorFactor is not None:
-                        color = np.array(pbr.baseColorFactor, np.float64)
-                    if pbr.baseColorTexture is not None:
-                        src = g.textures[pbr.baseColorTexture.index].source
+                    if pbr.get("baseColorFactor") is not None:
+                        color = np.array(pbr["baseColorFactor"], np.float64)
+                    if pbr.get("baseColorTexture") is not None:
+                        src = doc["textures"][pbr["baseColorTexture"]["index"]].get("source")
                         if src is not None:
                             if src not in images:
                                 images[src] = dec.image(src)
@@ -344,19 +391,24 @@ def read_model(path: str | os.PathLike[str]) -> GltfModel:
             meshes.append(MeshPart(pos, nrm, uv, jt, wt, idx, image, color))
 
     animations: dict[str, list[Channel]] = {}
-    for k, anim in enumerate(g.animations or []):
+    for k, anim in enumerate(value_or(doc, "animations", [])):
         chans = []
-        for ch in anim.channels:
-            if ch.target.node is None or ch.target.path not in ("translation", "rotation", "scale"):
+        for c, ch in enumerate(anim["channels"]):
+            target = ch["target"]
+            if target.get("node") is None or target.get("path") not in ("translation", "rotation", "scale"):
                 continue
-            smp = anim.samplers[ch.sampler]
-            times = dec.accessor(smp.input).astype(np.float64).reshape(-1)
-            values = dec.accessor(smp.output).astype(np.float64)
-            interp = smp.interpolation or "LINEAR"
+            smp = anim["samplers"][ch["sampler"]]
+            here = f"animations[{k}].samplers[{ch['sampler']}]"
+            times = check_times(dec.floats(smp["input"], f"{here}.input").reshape(-1), where, f"{here}.input")
+            values = dec.floats(smp["output"], f"{here}.output")
+            interp = value_or(smp, "interpolation", "LINEAR")
             if interp == "CUBICSPLINE":
                 values = values.reshape(len(times), 3, -1)[:, 1]  # keep the keyed values, drop tangents
-            chans.append(Channel(ch.target.node, ch.target.path, times, values.reshape(len(times), -1), interp))
-        name = anim.name or f"animation{k}"
+            values = values.reshape(len(times), -1)
+            if target["path"] == "rotation" and np.any(np.linalg.norm(values, axis=1) < 1e-6):
+                raise ValueError(f"{p}: {here}.output: a rotation key has length 0")
+            chans.append(Channel(target["node"], target["path"], times, values, interp))
+        name = value_or(anim, "name", "") or f"animation{k}"
         if chans:
             animations[name] = chans
     return GltfModel(str(p), names, parent, local, trs, joints, binds_arr, influence, meshes, animations)
@@ -366,11 +418,24 @@ def _unit_rows(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
 
 
-def _depth(parent: np.ndarray, i: int) -> int:
+def node_depths(parent: np.ndarray) -> np.ndarray:
+    """``(N,)`` depth of each node of a forest given by ``parent`` ``(N,)`` (-1 for roots, which are at 0).
+
+    Linear in N: each node's depth is its parent's plus one, visited roots first.
+    """
+    n = len(parent)
+    children: list[list[int]] = [[] for _ in range(n)]
+    for i, p in enumerate(parent):
+        if p >= 0:
+            children[p].append(i)
+    depth = np.zeros(n, np.int64)
+    frontier = [i for i in range(n) if parent[i] < 0]
     d = 0
-    while parent[i] >= 0:
-        i, d = int(parent[i]), d + 1
-    return d
+    while frontier:
+        depth[frontier] = d
+        frontier = [c for q in frontier for c in children[q]]
+        d += 1
+    return depth
 
 
 def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -436,7 +501,7 @@ def world_matrices(model: GltfModel, locals_: np.ndarray) -> np.ndarray:
 
 def world_matrices_of(parent: np.ndarray, locals_: np.ndarray) -> np.ndarray:
     """World matrices ``(..., N, 4, 4)`` of a node hierarchy: one batched product per depth."""
-    depth = np.array([_depth(parent, i) for i in range(len(parent))], np.int64)
+    depth = node_depths(parent)
     out = np.empty_like(locals_)
     for d in range(int(depth.max(initial=-1)) + 1):
         level = np.flatnonzero(depth == d)
