@@ -18,7 +18,7 @@ import numpy as np
 
 from ecs_loco.components import MovementIntent, Transform
 from ecs_loco.core.clip import Clip
-from ecs_loco.core.frames import to_body_yaw
+from ecs_loco.core.frames import to_body_yaw, yaw_rotation
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import CreatureSpec
 from ecs_loco.setup import SpawnedCreature, spawn_creature
@@ -75,11 +75,14 @@ def bake_clip(spec: CreatureSpec, clip: str = "walk", dt: float = 1.0 / 60.0, tu
     root = np.stack([f[1] for f in frames])
     sec_pos = np.stack([f[2] for f in frames])
     sec_yaw = np.stack([f[3] for f in frames])
+    sec_rot = np.stack([f[4] for f in frames])
     root -= root[0] * [1.0, 0.0, 1.0]
 
     if clip == "walk":
         k = _loop_length(joints, dt)
         joints, root, sec_pos, sec_yaw = joints[: k + 1], root[: k + 1], sec_pos[: k + 1], sec_yaw[: k + 1]
+        sec_rot = sec_rot[: k + 1].copy()
+        sec_rot[-1] = sec_rot[0]  # the loop closes on the first frame's body attitude
         # Spread the seam residual over the cycle so frame k equals frame 0 exactly.
         ramp = np.linspace(0.0, 1.0, k + 1)
         joints = joints + (joints[0] - joints[-1])[None] * ramp[:, None, None, None]
@@ -87,11 +90,11 @@ def bake_clip(spec: CreatureSpec, clip: str = "walk", dt: float = 1.0 / 60.0, tu
         sec_yaw = sec_yaw + (sec_yaw[0] - sec_yaw[-1])[None] * ramp[:, None]
         root[:, 1] += (root[0, 1] - root[-1, 1]) * ramp
     times = np.arange(len(joints)) * dt
-    return Clip(clip, times, joints, root, sec_pos, sec_yaw, loop=True)
+    return Clip(clip, times, joints, root, sec_pos, sec_yaw, loop=True, section_rotation=sec_rot)
 
 
 def _frame(w: LocomotionWorld, made: SpawnedCreature):
-    """The creature's pose in its head's yaw frame: joints ``(L, J, 3)``, root, sections and their yaw."""
+    """The creature's pose in its head's yaw frame: joints ``(L, J, 3)``, root, sections, their yaw and rotation."""
     rows = np.array([w.limb_row[e] for e in made.limbs])
     brows = np.array([w.body_row[b] for b in made.bodies])
     T = w.body[Transform]
@@ -107,7 +110,7 @@ def _frame(w: LocomotionWorld, made: SpawnedCreature):
     sec_yaw = np.arctan2(sec_rot[:, 0, 2], sec_rot[:, 2, 2]) - yaw
     ground = w.terrain.height_at(np.array([origin[0]]), np.array([origin[2]]))[0]
     root = np.array([origin[0], origin[1] - ground, origin[2]])
-    return local, root, sec, sec_yaw
+    return local, root, sec, sec_yaw, yaw_rotation(yaw).T @ sec_rot
 
 
 def _loop_length(joints: np.ndarray, dt: float) -> int:

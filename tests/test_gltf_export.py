@@ -157,3 +157,99 @@ def test_matrix_to_quat_round_trips_random_rotations_in_any_batch_shape():
     np.testing.assert_allclose(matrix_to_quat(np.eye(3)), [0.0, 0.0, 0.0, 1.0])
     with pytest.raises(ValueError, match=r"R must be rotation matrices of shape \(\.\.\., 3, 3\), got shape \(4, 4\)"):
         matrix_to_quat(np.eye(4))
+
+
+# ---------------------------------------------------------------- tilt, sections, and the Khronos validator
+
+
+@pytest.fixture(scope="module")
+def centipede_run():
+    """A centipede recorded turning over steep hills: its sections lean and yaw apart."""
+    from ecs_loco import Simulation, Terrain
+    from ecs_loco.gltf.export import record_clip
+
+    sim = Simulation(Terrain.hills(40.0, amplitude=0.8, wavelength=6.0, seed=2))
+    c = sim.spawn("centipede", x=0.0, z=-5.0)
+    sim.drive(c, forward=1.0, turn=0.3)
+    sim.run(0.5)
+    return record_clip(sim, c, 0.5)
+
+
+def test_a_recorded_run_exports_every_sections_tilt_and_position(tmp_path, centipede_run):
+    from ecs_loco.gltf.reader import read_model, sample_locals, world_matrices
+
+    run = centipede_run
+    S = ecs_loco.reference_creature("centipede").sections
+    assert run.section_rotation.shape == (len(run.times), S, 3, 3)
+    tilt = np.degrees(np.arccos(np.clip(run.section_rotation[..., 1, 1], -1.0, 1.0)))
+    assert tilt.max() > 3.0  # the hills lean the body: a level export would be wrong here
+    model = read_model(ecs_loco.export_gltf("centipede", tmp_path / "run.glb", clips=(run,)))
+    W = world_matrices(model, sample_locals(model, model.animations["run"], run.times))
+    # Section joints come first in the file, head to tail; model space is the clip's frame, ground at y = 0.
+    for s in range(S):
+        np.testing.assert_allclose(W[:, s, :3, :3], run.section_rotation[:, s], atol=1e-5)
+        np.testing.assert_allclose(W[:, s, :3, 3], run.root + run.section_pos[:, s], atol=1e-5)
+
+
+def _validator():
+    """(node, NODE_PATH) that can require the Khronos glTF validator, or skip."""
+    import os
+    import shutil
+    import subprocess
+
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("node is not installed (the Khronos glTF validator runs on node)")
+    paths = [p for p in os.environ.get("NODE_PATH", "").split(os.pathsep) if p]
+    npm = shutil.which("npm")
+    if npm is not None:
+        root = subprocess.run([npm, "root", "-g"], capture_output=True, text=True, check=False).stdout.strip()
+        paths.append(root)
+    env_path = os.pathsep.join(paths)
+    probe = subprocess.run([node, "-e", "require.resolve('gltf-validator')"], env={**os.environ, "NODE_PATH": env_path},
+                           capture_output=True, check=False)
+    if probe.returncode != 0:
+        pytest.skip("npm package gltf-validator not found (npm install --prefix DIR gltf-validator; NODE_PATH=DIR/node_modules)")
+    return node, env_path
+
+
+_VALIDATE_JS = """
+const fs = require('fs');
+const validator = require('gltf-validator');
+(async () => {
+  const out = [];
+  for (const f of process.argv.slice(1)) {
+    const r = await validator.validateBytes(new Uint8Array(fs.readFileSync(f)));
+    out.push({file: f, errors: r.issues.numErrors,
+              messages: r.issues.messages.filter(m => m.severity === 0).slice(0, 10)});
+  }
+  console.log(JSON.stringify(out));
+})().catch(e => { console.error(String(e)); process.exit(2); });
+"""
+
+
+@pytest.mark.slow  # bakes two idles and re-exports the Fox: ~10 s
+def test_exported_files_pass_the_khronos_gltf_validator_with_no_errors(tmp_path, centipede_run):
+    import json
+    import os
+    import subprocess
+
+    node, node_path = _validator()
+    files = [
+        ecs_loco.export_gltf("centipede", tmp_path / "centipede_run.glb", clips=(centipede_run,)),
+        ecs_loco.export_gltf("spider", tmp_path / "spider_idle.glb", clips=("idle",)),
+    ]
+    quad = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=4)))
+    files.append(ecs_loco.export_gltf(quad, tmp_path / "quad_out.glb", clips=("idle",)))
+    try:
+        fox = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
+        files.append(ecs_loco.export_gltf(fox, tmp_path / "fox_out.glb", clips=("Walk",)))
+    except pytest.skip.Exception:
+        pass  # without the shared models, the files built here are checked
+    done = subprocess.run([node, "-e", _VALIDATE_JS, *map(str, files)], capture_output=True, text=True, check=False,
+                          env={**os.environ, "NODE_PATH": node_path}, timeout=120)
+    assert done.returncode == 0, done.stderr
+    reports = json.loads(done.stdout)
+    assert [r["file"] for r in reports] == [str(f) for f in files]
+    for r in reports:
+        assert r["errors"] == 0, r

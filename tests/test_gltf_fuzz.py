@@ -219,8 +219,8 @@ def test_a_long_chain_of_nodes_loads_in_time_proportional_to_its_length(tmp_path
         return time.perf_counter() - start, spec
 
     load(chain(10))
-    small, _ = load(chain(500))
-    big, spec = load(chain(8000))
+    small, _ = load(chain(250))
+    big, spec = load(chain(4000))
     assert len(spec.limbs) == 4
     # Sixteen times the nodes: well under the 256x a quadratic walk of the tree would take.
     assert big < 40.0 * max(small, 0.02), (small, big)

@@ -6,7 +6,9 @@ body frame at that instant, origin at the root): ``joints`` ``(T, L, J, 3)``;
 the root's own path in the clip's start frame, ``root`` ``(T, 3)`` (y is the
 root's height above the ground); and, for creatures of several body
 sections, each section's position ``(T, S, 3)`` and yaw ``(T, S)`` in the
-root frame. A looping clip repeats every ``duration`` seconds and carries its
+root frame; optionally each section's full rotation ``(T, S, 3, 3)`` in the
+root frame (its tilt as well as its yaw), kept for export and not sampled.
+A looping clip repeats every ``duration`` seconds and carries its
 root forward by the net root motion of one cycle (clips must not turn over a
 cycle). Sampling is linear between keyframes and batched over playback times.
 """
@@ -28,6 +30,7 @@ class Clip:
     section_pos: np.ndarray
     section_yaw: np.ndarray
     loop: bool = True
+    section_rotation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.times, np.float64)
@@ -60,6 +63,16 @@ class Clip:
                 raise ValueError(f"Clip {self.name!r}: {name} must be finite")
         object.__setattr__(self, "section_pos", sp)
         object.__setattr__(self, "section_yaw", sy)
+        if self.section_rotation is not None:
+            sr = np.asarray(self.section_rotation, np.float64)
+            if sr.shape != sp.shape[:2] + (3, 3):
+                raise ValueError(
+                    f"Clip {self.name!r}: section_rotation must be (T={n}, S={sp.shape[1]}, 3, 3) to match "
+                    f"section_pos {sp.shape}, got {sr.shape}"
+                )
+            if not np.all(np.isfinite(sr)):
+                raise ValueError(f"Clip {self.name!r}: section_rotation must be finite")
+            object.__setattr__(self, "section_rotation", sr)
 
     @property
     def duration(self) -> float:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ecs_loco.bake import bake_clip
 from ecs_loco.core.clip import Clip
-from ecs_loco.core.frames import to_body_yaw
+from ecs_loco.core.frames import to_body_yaw, yaw_rotation
 from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
@@ -192,18 +192,21 @@ def record_clip(sim: Simulation, body: int, seconds: float, name: str = "run") -
     The clip's frame is the creature's heading at the start, held fixed (so
     a turn shows in the joints and the root path): root x, z its path, root y
     its height above the ground level where it started, so the exported file
-    climbs the hills it walked. The simulation is stepped; keep driving it as
-    you like beforehand. The body's own tilt is not recorded (glTF export
-    keeps the body level; the legs carry the terrain).
+    climbs the hills it walked. Every body section's position and full
+    rotation (its tilt on a slope as well as its yaw) are recorded in that
+    frame, so the exported body leans as the simulation drew it. The
+    simulation is stepped; keep driving it as you like beforehand. Raises
+    ValueError for ``seconds`` that is not a number > 0.
     """
     if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not seconds > 0:
         raise ValueError(f"seconds must be a number > 0, got {seconds!r}")
     start = sim.pose(body)
     yaw0 = float(np.arctan2(start.body_rotation[0, 2], start.body_rotation[2, 2]))
+    frame = yaw_rotation(yaw0)
     origin0 = start.body_position.copy()
     ground0 = float(sim.terrain.height_at(np.array([origin0[0]]), np.array([origin0[2]]))[0])
     n = max(2, round(seconds / sim.dt) + 1)
-    joints, root = [], []
+    joints, root, sec_pos, sec_rot = [], [], [], []
     for k in range(n):
         p = start if k == 0 else sim.pose(body)
         jmax = max(len(j) for j in p.joints)
@@ -212,10 +215,14 @@ def record_clip(sim: Simulation, body: int, seconds: float, name: str = "run") -
         r = to_body_yaw(yaw0, p.body_position - origin0)
         r[1] = p.body_position[1] - ground0
         root.append(r)
+        sec_pos.append(to_body_yaw(yaw0, p.sections - p.body_position))
+        sec_rot.append(frame.T @ p.section_rotations)
         if k + 1 < n:
             sim.step(1)
     times = np.arange(n) * sim.dt
-    return Clip(name, times, np.stack(joints), np.stack(root), np.zeros((n, 1, 3)), np.zeros((n, 1)), loop=False)
+    rot = np.stack(sec_rot)
+    return Clip(name, times, np.stack(joints), np.stack(root), np.stack(sec_pos),
+                np.arctan2(rot[..., 0, 2], rot[..., 2, 2]), loop=False, section_rotation=rot)
 
 
 def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: Clip):
@@ -235,13 +242,15 @@ def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: C
     body_pos = root.copy()  # x, z along the path; y the body's height above the ground (ground at 0)
     # Clip joints are in the root (yaw) frame; the clip does not turn, so model space is that frame moved.
     world_joints = clip.joints + body_pos[:, None, None, :]
-    R = np.tile(np.eye(3), (T, 1, 1))
+    # Each section's rotation in model space: the full one when the clip kept it (tilt included), else its yaw.
+    S = clip.section_pos.shape[1]
+    rotation = clip.section_rotation if clip.section_rotation is not None else yaw_rotation(clip.section_yaw)
+    R = rotation[:, 0]
     W = solved_joint_matrices(rig, names, R, body_pos, world_joints, rest)
-    if spec.sections > 1 and clip.section_pos.shape[1] == spec.sections:
+    if spec.sections > 1 and S == spec.sections:
         for s in range(1, spec.sections):
-            c, sn = np.cos(clip.section_yaw[:, s]), np.sin(clip.section_yaw[:, s])
             M = np.tile(np.eye(4), (T, 1, 1))
-            M[:, 0, 0], M[:, 0, 2], M[:, 2, 0], M[:, 2, 2] = c, sn, -sn, c
+            M[:, :3, :3] = rotation[:, s]
             M[:, :3, 3] = body_pos + clip.section_pos[:, s]
             sec_bind = up @ rig.bind[s]
             offset = np.eye(4)

@@ -289,9 +289,9 @@ def _element_size(a: dict) -> int:
 
 def _check_accessor(where: str, doc: dict, a: dict, path: str, n: dict) -> None:
     ct = a.get("componentType")
-    if ct not in COMPONENTS or isinstance(ct, bool):
+    if not _is_int(ct) or ct not in COMPONENTS:
         raise _fail(where, f"{path}.componentType", f"{_short(ct)} is not one of {sorted(COMPONENTS)}")
-    if a.get("type") not in WIDTHS:
+    if not isinstance(a.get("type"), str) or a["type"] not in WIDTHS:
         raise _fail(where, f"{path}.type", f"{_short(a.get('type'))} is not one of {', '.join(WIDTHS)}")
     count = _int(where, a, "count", path, lo=1, required=True)
     if not isinstance(a.get("normalized", False), bool):
@@ -312,7 +312,7 @@ def _check_accessor(where: str, doc: dict, a: dict, path: str, n: dict) -> None:
         k = _int(where, sparse, "count", sp, lo=1, hi=count, required=True)
         ind = _dict(where, sparse.get("indices"), f"{sp}.indices")
         ict = ind.get("componentType")
-        if ict not in _UINTS or isinstance(ict, bool):
+        if not _is_int(ict) or ict not in _UINTS:
             raise _fail(where, f"{sp}.indices.componentType", f"{_short(ict)} is not one of {list(_UINTS)}")
         iv = _ref(where, ind, "bufferView", f"{sp}.indices", "bufferViews", n["bufferViews"], required=True)
         io = _int(where, ind, "byteOffset", f"{sp}.indices", default=0)
@@ -339,7 +339,7 @@ def _check_use(where, doc, index, path, types, components, count=None, normalize
     ``normalized_ok`` when normalized), and ``count`` elements when given."""
     a = doc["accessors"][index]
     ct, norm = a["componentType"], a.get("normalized", False)
-    if a["type"] not in types or not (ct in components and not (norm and ct == _FLOAT) or (norm and ct in normalized_ok)):
+    if a["type"] not in types or not ((ct in components and not norm) or (norm and ct in normalized_ok)):
         kind = f"{'normalized ' if norm else ''}{np.dtype(COMPONENTS[ct]).name} {a['type']}"
         raise _fail(where, path, f"accessor {index} is {kind}; this needs {' or '.join(types)} of "
                                  f"{' or '.join(np.dtype(COMPONENTS[c]).name for c in components)}")
