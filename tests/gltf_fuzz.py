@@ -54,7 +54,7 @@ class Outcome:
     detail: str
     result: str  # "loaded", "refused", "timeout", "nan", or an exception type name
     message: str
-    seconds: float
+    seconds: float  # to load or refuse the file
 
 
 # ---------------------------------------------------------------- bases
@@ -373,12 +373,20 @@ def _alarm(signum, frame):
     raise _Timeout
 
 
-def load_and_walk(path: pathlib.Path, scale: float, ticks: int = 8) -> None:
-    """Load ``path``; when it loads, spawn it, walk a few ticks and play its clips. AssertionError on NaN."""
+def load_and_walk(path: pathlib.Path, scale: float, ticks: int = 8, timer: list | None = None) -> None:
+    """Load ``path``; when it loads, spawn it, walk a few ticks and play its clips. AssertionError on NaN.
+
+    ``timer`` (a list) gets the seconds the load took appended, whether it loaded or was refused.
+    """
     from ecs_loco import Simulation, Terrain, load_gltf
     from ecs_loco.components import Transform
 
-    spec = load_gltf(path, scale=scale)
+    start = time.perf_counter()
+    try:
+        spec = load_gltf(path, scale=scale)
+    finally:
+        if timer is not None:
+            timer.append(time.perf_counter() - start)
     for clip in spec.clips.values():
         assert np.all(np.isfinite(clip.joints)) and np.all(np.isfinite(clip.root)), f"clip {clip.name} is not finite"
     sim = Simulation(Terrain.flat(30.0))
@@ -401,8 +409,9 @@ def run_case(base: Base, seed: int, folder: pathlib.Path, timeout: float = 0.0) 
         signal.signal(signal.SIGALRM, _alarm)
         signal.setitimer(signal.ITIMER_REAL, timeout)
     start = time.perf_counter()
+    timer: list[float] = []
     try:
-        load_and_walk(path, base.scale)
+        load_and_walk(path, base.scale, timer=timer)
     except ValueError as e:
         result, message = "refused", str(e)
     except AssertionError as e:
@@ -414,7 +423,8 @@ def run_case(base: Base, seed: int, folder: pathlib.Path, timeout: float = 0.0) 
     finally:
         if timeout > 0:
             signal.setitimer(signal.ITIMER_REAL, 0)
-    seconds = time.perf_counter() - start
+    # The load's own time (the walk after it is the simulation's); the whole case when the load never ended.
+    seconds = timer[0] if timer else time.perf_counter() - start
     path.unlink()
     return Outcome(base.name, seed, kind, detail, result, message, seconds)
 

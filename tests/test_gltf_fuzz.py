@@ -224,3 +224,22 @@ def test_a_long_chain_of_nodes_loads_in_time_proportional_to_its_length(tmp_path
     assert len(spec.limbs) == 4
     # Sixteen times the nodes: well under the 256x a quadratic walk of the tree would take.
     assert big < 40.0 * max(small, 0.02), (small, big)
+
+
+def test_an_animation_that_would_resample_into_too_many_matrices_is_refused_before_it_is_sampled(tmp_path):
+    from ecs_loco.gltf import autosetup, validate
+
+    # The guard counts what set-up will allocate: it must know set-up's rate.
+    assert validate.RESAMPLE_RATE == autosetup.CLIP_RATE
+
+    def far_apart_keys_over_many_nodes(doc, blob):
+        acc = doc["accessors"][doc["animations"][0]["samplers"][0]["input"]]
+        view = doc["bufferViews"][acc["bufferView"]]
+        out = bytearray(blob)
+        out[view["byteOffset"] : view["byteOffset"] + 20] = np.array([0, 1, 2, 3, 590], np.float32).tobytes()
+        doc["nodes"] += [{"name": f"Prop{k}"} for k in range(2000)]
+        return bytes(out)
+
+    seconds = _refused(_spider(tmp_path, far_apart_keys_over_many_nodes),
+                       r"animations\[0\]: 590 s with 5 distinct key times over 2024 nodes would resample into")
+    assert seconds < 2.0

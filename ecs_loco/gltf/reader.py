@@ -28,6 +28,7 @@ from ecs_loco.gltf.validate import (
     check_document,
     check_finite,
     check_indices,
+    check_resampling,
     check_times,
     value_or,
     node_parents,
@@ -408,6 +409,7 @@ def read_model(path: str | os.PathLike[str]) -> GltfModel:
             if target["path"] == "rotation" and np.any(np.linalg.norm(values, axis=1) < 1e-6):
                 raise ValueError(f"{p}: {here}.output: a rotation key has length 0")
             chans.append(Channel(target["node"], target["path"], times, values, interp))
+        check_resampling([c.times for c in chans], n, where, f"animations[{k}]")
         name = value_or(anim, "name", "") or f"animation{k}"
         if chans:
             animations[name] = chans

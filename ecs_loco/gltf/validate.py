@@ -25,12 +25,15 @@ __all__ = [
     "COMPONENTS",
     "MAX_ANIMATION_SECONDS",
     "MAX_MAGNITUDE",
+    "MAX_SAMPLED_MATRICES",
     "MAX_TEXTURE_PIXELS",
     "MAX_ZERO_FILLED_BYTES",
+    "RESAMPLE_RATE",
     "WIDTHS",
     "check_document",
     "check_finite",
     "check_indices",
+    "check_resampling",
     "check_times",
     "value_or",
     "node_parents",
@@ -53,6 +56,11 @@ MAX_MAGNITUDE = 1e7
 #: Animations are resampled into clips at a fixed rate, so their length sets the memory a clip takes;
 #: longer ones are refused rather than allocated.
 MAX_ANIMATION_SECONDS = 600.0
+#: The rate (keys per second) set-up resamples sparse animations at (``ecs_loco.gltf.autosetup.CLIP_RATE``).
+RESAMPLE_RATE = 60.0
+#: Resampling an animation makes one matrix per node per sample; a file whose animation would make more
+#: than this many (256 MB of them) is refused, since a few keys far apart over many nodes cost that much.
+MAX_SAMPLED_MATRICES = 2_000_000
 #: Textures with more pixels than this (a 4096 x 4096 image) are refused before decoding.
 MAX_TEXTURE_PIXELS = 4096 * 4096
 
@@ -271,9 +279,11 @@ def check_document(doc: dict, where: str, blob_length: int | None) -> None:
             raise _fail(where, f"{path}.joints", "is empty")
         for k, j in enumerate(joints):
             _index(where, j, f"{path}.joints[{k}]", "nodes", n["nodes"])
-        if len(set(joints)) != len(joints):
-            dup = next(j for j in joints if joints.count(j) > 1)
-            raise _fail(where, f"{path}.joints", f"lists node {dup} more than once")
+        seen: set[int] = set()
+        for k, j in enumerate(joints):
+            if j in seen:
+                raise _fail(where, f"{path}.joints[{k}]", f"lists node {j} a second time")
+            seen.add(j)
         _ref(where, s, "skeleton", path, "nodes", n["nodes"])
         ibm = _ref(where, s, "inverseBindMatrices", path, "accessors", n["accessors"])
         if ibm is not None:
@@ -420,9 +430,10 @@ def node_parents(nodes: list[dict], where: str) -> np.ndarray:
         frontier = nxt
     if not seen.all():
         # A node that never reaches a root sits under a cycle: walk up until a node repeats.
-        a, on_path = int(np.flatnonzero(~seen)[0]), []
-        while a not in on_path:
+        a, on_path, visited = int(np.flatnonzero(~seen)[0]), [], set()
+        while a not in visited:
             on_path.append(a)
+            visited.add(a)
             a = int(parent[a])
         cycle = on_path[on_path.index(a):][::-1]
         shown = " -> ".join(str(c) for c in cycle[:8]) + (" -> ..." if len(cycle) > 8 else f" -> {cycle[0]}")
@@ -493,6 +504,19 @@ def check_times(times: np.ndarray, where: str, path: str) -> np.ndarray:
         k = int(back[0])
         raise _fail(where, path, f"key times go backwards at key {k + 1} ({times[k]:g} s, then {times[k + 1]:g} s)")
     return times
+
+
+def check_resampling(times: list[np.ndarray], nodes: int, where: str, path: str) -> None:
+    """ValueError at ``path`` when resampling an animation keyed at ``times`` (one ``(K,)`` array per channel)
+    over ``nodes`` nodes would make more than :data:`MAX_SAMPLED_MATRICES` matrices."""
+    if not times:
+        return
+    end = max(float(t.max(initial=0.0)) for t in times)
+    keys = len(np.unique(np.concatenate(times)))
+    samples = max(keys, math.ceil(end * RESAMPLE_RATE) + 1)
+    if samples * nodes > MAX_SAMPLED_MATRICES:
+        raise _fail(where, path, f"{end:g} s with {keys} distinct key times over {nodes} nodes would resample into "
+                                 f"{samples * nodes} matrices (at most {MAX_SAMPLED_MATRICES})")
 
 
 def value_or(obj: dict, key: str, default: Any = None) -> Any:
