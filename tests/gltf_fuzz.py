@@ -163,7 +163,7 @@ def mutate(data: bytes, rng: np.random.Generator) -> tuple[str, str, bytes]:
     """(kind, detail, mutated bytes) of one random mutation of a well-formed file."""
     doc, blob, glb = split(data)
     kinds = ["flip_bytes", "truncate", "broken_json", "accessor", "buffer_view", "buffer", "node_tree",
-             "node_value", "skin", "mesh", "animation", "data", "huge_count", "any_value", "drop_key"]
+             "node_value", "skin", "mesh", "animation", "data", "huge_count", "any_value", "drop_key", "plausible"]
     kind = _pick(rng, kinds)
     doc = copy.deepcopy(doc)
     detail = None
@@ -336,6 +336,10 @@ def mutate(data: bytes, rng: np.random.Generator) -> tuple[str, str, bytes]:
                 accs[a]["sparse"] = {"count": _pick(rng, HUGE), "indices": {"bufferView": 0, "componentType": 5125},
                                      "values": {"bufferView": 0}}
             detail = f"accessors[{a}] count {accs[a]['count']}{'' if 'bufferView' in accs[a] else ' without a view'}"
+    elif kind == "plausible":
+        detail = _plausible(rng, doc, blob)
+        if isinstance(detail, tuple):
+            detail, blob = detail
     elif kind in ("any_value", "drop_key"):
         paths = []
 
@@ -360,6 +364,49 @@ def mutate(data: bytes, rng: np.random.Generator) -> tuple[str, str, bytes]:
     if detail is None:
         return "flip_bytes", "fallback 1 bit", bytes([data[0] ^ 1]) + data[1:]
     return kind, detail, pack(doc, blob, glb)
+
+
+def _plausible(rng, doc, blob):
+    """A change that keeps the file valid but odd: what a careless artist, not a broken writer, produces."""
+    nodes = _items(doc, "nodes")
+    if not nodes:
+        return None
+    i = int(rng.integers(len(nodes)))
+    nd = nodes[i]
+    how = _pick(rng, ("stretch", "zero_scale", "tiny_scale", "turn", "collapse", "weights_zero", "times_squeezed",
+                      "ibm_scaled", "mirror"))
+    if how == "stretch" and nd.get("matrix") is None:
+        f = float(rng.uniform(-3.0, 3.0))
+        nd["translation"] = [f * v for v in nd.get("translation", [0.0, 0.0, 0.0])]
+    elif how in ("zero_scale", "tiny_scale", "mirror") and nd.get("matrix") is None:
+        nd["scale"] = {"zero_scale": [0.0, 0.0, 0.0], "tiny_scale": [1e-6] * 3, "mirror": [-1.0, 1.0, 1.0]}[how]
+    elif how == "turn" and nd.get("matrix") is None:
+        q = rng.normal(size=4)
+        nd["rotation"] = (q / np.linalg.norm(q)).tolist()
+    elif how == "collapse" and nd.get("matrix") is None:
+        nd["translation"] = [0.0, 0.0, 0.0]
+    elif how in ("weights_zero", "times_squeezed", "ibm_scaled") and blob is not None:
+        if how == "weights_zero":
+            prim = _items(doc, "meshes") and doc["meshes"][0]["primitives"][0]
+            a = prim["attributes"].get("WEIGHTS_0") if prim else None
+            values = np.zeros(4096, np.float32)
+        elif how == "times_squeezed":
+            anims = _items(doc, "animations")
+            a = anims[0]["samplers"][0]["input"] if anims else None
+            values = np.linspace(0.0, 1e-6, 4096, dtype=np.float32)
+        else:
+            skins = _items(doc, "skins")
+            a = skins[0].get("inverseBindMatrices") if skins else None
+            m = np.eye(4, dtype=np.float32) * float(rng.choice([1e-4, 1e3]))
+            m[3, 3] = 1.0
+            values = np.tile(m.reshape(-1), 256)
+        if a is None:
+            return None
+        out = _overwrite(rng, doc, blob, a, values)
+        return (f"{how} (accessors[{a}])", out) if out is not None else None
+    else:
+        return None
+    return f"nodes[{i}] {how}"
 
 
 # ---------------------------------------------------------------- running

@@ -245,7 +245,7 @@ def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: C
     # Each section's rotation in model space: the full one when the clip kept it (tilt included), else its yaw.
     S = clip.section_pos.shape[1]
     rotation = clip.section_rotation if clip.section_rotation is not None else yaw_rotation(clip.section_yaw)
-    R = rotation[:, 0]
+    R = rotation[:, 0] if S else np.tile(np.eye(3), (T, 1, 1))
     W = solved_joint_matrices(rig, names, R, body_pos, world_joints, rest)
     if spec.sections > 1 and S == spec.sections:
         for s in range(1, spec.sections):
