@@ -184,7 +184,12 @@ def mutate(data: bytes, rng: np.random.Generator) -> tuple[str, str, bytes]:
         text = json.dumps(doc)
         cut = int(rng.integers(1, len(text)))
         how = _pick(rng, ("cut", "drop", "insert"))
-        text = text[:cut] if how == "cut" else text[:cut] + text[cut + 1 :] if how == "drop" else text[:cut] + "}[,\"" [int(rng.integers(4))] + text[cut:]
+        if how == "cut":
+            text = text[:cut]
+        elif how == "drop":
+            text = text[:cut] + text[cut + 1 :]
+        else:
+            text = text[:cut] + '}[,"'[int(rng.integers(4))] + text[cut:]
         return kind, f"{how} at {cut}", pack(text, blob, glb)
     if kind == "accessor":
         detail = _set_field(rng, doc, "accessors", ("count", "byteOffset", "componentType", "type", "bufferView",

@@ -1,4 +1,4 @@
-"""Refuse malformed glTF before it is decoded: the container, the JSON document, and every index and size the reader follows.
+"""Refuse malformed glTF before it is decoded: the container, the JSON, every index and size the reader follows.
 
 A file from elsewhere may be cut short, hand-edited or written by a broken
 exporter. Everything here runs on the plain JSON document (and the lengths of
@@ -66,7 +66,6 @@ MAX_TEXTURE_PIXELS = 4096 * 4096
 
 _FLOAT = 5126
 _UINTS = (5121, 5123, 5125)
-_GLB_MAGIC = 0x46546C67
 _JSON_CHUNK = 0x4E4F534A
 _BIN_CHUNK = 0x004E4942
 _PATHS = ("translation", "rotation", "scale", "weights", "pointer")
@@ -91,12 +90,14 @@ def read_container(data: bytes, where: str) -> tuple[dict, bytes | None]:
     blob = None
     if data[:4] == b"glTF":
         if len(data) < 20:
-            raise _fail(where, "", f"not a readable glTF file: the .glb header needs 20 bytes, the file has {len(data)}")
-        magic, version, length = struct.unpack_from("<III", data, 0)
+            raise _fail(where, "", f"not a readable glTF file: the .glb header needs 20 bytes, the file has "
+                                   f"{len(data)}")
+        _, version, length = struct.unpack_from("<III", data, 0)
         if version != 2:
             raise _fail(where, "", f"not a readable glTF file: .glb container version {version} (need 2)")
         if length != len(data):
-            raise _fail(where, "", f"not a readable glTF file: the .glb header says {length} bytes, the file has {len(data)}")
+            raise _fail(where, "", f"not a readable glTF file: the .glb header says {length} bytes, the file has "
+                                   f"{len(data)}")
         chunks = []
         at = 12
         while at < len(data):
@@ -120,9 +121,12 @@ def read_container(data: bytes, where: str) -> tuple[dict, bytes | None]:
     except UnicodeDecodeError as e:
         raise _fail(where, "", f"not a readable glTF file: the JSON is not UTF-8 (byte {e.start})") from None
     except json.JSONDecodeError as e:
-        raise _fail(where, "", f"not a readable glTF file: broken JSON at line {e.lineno} column {e.colno} ({e.msg})") from None
-    except (ValueError, RecursionError) as e:
-        raise _fail(where, "", f"not a readable glTF file: {e if isinstance(e, ValueError) else 'JSON nested too deep'}") from None
+        raise _fail(where, "", f"not a readable glTF file: broken JSON at line {e.lineno} column {e.colno} "
+                               f"({e.msg})") from None
+    except ValueError as e:  # a NaN or Infinity literal, or an integer of thousands of digits
+        raise _fail(where, "", f"not a readable glTF file: {e}") from None
+    except RecursionError:
+        raise _fail(where, "", "not a readable glTF file: JSON nested too deep") from None
     if not isinstance(doc, dict):
         raise _fail(where, "", f"not a readable glTF file: the JSON is a {type(doc).__name__}, not an object")
     return doc, blob
@@ -239,7 +243,8 @@ def check_document(doc: dict, where: str, blob_length: int | None) -> None:
         _int(where, v, "byteStride", path, lo=4, hi=252)
         size = tables["buffers"][b]["byteLength"]
         if offset + length > size:
-            raise _fail(where, path, f"bytes {offset}..{offset + length} run past the end of buffers[{b}] ({size} bytes)")
+            raise _fail(where, path, f"bytes {offset}..{offset + length} run past the end of buffers[{b}] "
+                                     f"({size} bytes)")
 
     for i, a in enumerate(tables["accessors"]):
         _check_accessor(where, doc, a, f"accessors[{i}]", n)
@@ -337,7 +342,8 @@ def _fits(where, doc, view, offset, count, item, path, what, packed=False) -> No
     v = doc["bufferViews"][view]
     stride = item if packed or v.get("byteStride") is None else v["byteStride"]
     if stride < item:
-        raise _fail(where, f"bufferViews[{view}].byteStride", f"{stride} is shorter than the {item}-byte elements of {path}")
+        raise _fail(where, f"bufferViews[{view}].byteStride",
+                    f"{stride} is shorter than the {item}-byte elements of {path}")
     need = offset + stride * (count - 1) + item
     if need > v["byteLength"]:
         raise _fail(where, path, f"{what} from byte {offset} need {need} bytes of bufferViews[{view}], "
@@ -469,7 +475,8 @@ def _check_animation(where: str, doc: dict, anim: dict, path: str, n: dict) -> N
             _check_use(where, doc, smp["output"], f"{path}.samplers[{s}].output", ("VEC4",), (_FLOAT,),
                        count=per * keys, normalized_ok=(5120, 5121, 5122, 5123))
         else:
-            _check_use(where, doc, smp["output"], f"{path}.samplers[{s}].output", ("VEC3",), (_FLOAT,), count=per * keys)
+            _check_use(where, doc, smp["output"], f"{path}.samplers[{s}].output", ("VEC3",), (_FLOAT,),
+                       count=per * keys)
 
 
 # ---------------------------------------------------------------- decoded values
