@@ -243,3 +243,17 @@ def test_an_animation_that_would_resample_into_too_many_matrices_is_refused_befo
     seconds = _refused(_spider(tmp_path, far_apart_keys_over_many_nodes),
                        r"animations\[0\]: 590 s with 5 distinct key times over 2024 nodes would resample into")
     assert seconds < 2.0
+
+
+def test_optional_fields_written_as_null_read_as_absent(tmp_path):
+    def nulls(doc, blob):
+        for nd in doc["nodes"]:
+            nd.setdefault("children", None)
+            nd["rotation"] = None
+        for a in doc["accessors"]:
+            a["byteOffset"] = None
+        doc["animations"][0]["samplers"][0]["interpolation"] = None
+        doc["samplers"] = None
+
+    spec = ecs_loco.load_gltf(_spider(tmp_path, nulls))
+    assert len(spec.limbs) == 4 and set(spec.clips) == {"Wiggle"}

@@ -168,6 +168,8 @@ def _ref(where: str, obj: dict, key: str, path: str, table: str, n: int, require
 
 
 def _list(where: str, v, path: str, of_dicts: bool = False) -> list:
+    if v is None:
+        raise _fail(where, path, "is missing")
     if not isinstance(v, list):
         raise _fail(where, path, f"{_short(v)} is not a list")
     if of_dicts:
@@ -178,6 +180,8 @@ def _list(where: str, v, path: str, of_dicts: bool = False) -> list:
 
 
 def _dict(where: str, v, path: str) -> dict:
+    if v is None:
+        raise _fail(where, path, "is missing")
     if not isinstance(v, dict):
         raise _fail(where, path, f"{_short(v)} is not an object")
     return v
@@ -221,7 +225,7 @@ def check_document(doc: dict, where: str, blob_length: int | None) -> None:
     tables = {}
     for key in ("accessors", "animations", "buffers", "bufferViews", "images", "materials", "meshes", "nodes",
                 "samplers", "scenes", "skins", "textures"):
-        tables[key] = _list(where, doc.get(key, []), key, of_dicts=True)
+        tables[key] = _list(where, value_or(doc, key, []), key, of_dicts=True)
     n = {k: len(v) for k, v in tables.items()}
 
     for i, b in enumerate(tables["buffers"]):
@@ -274,7 +278,7 @@ def check_document(doc: dict, where: str, blob_length: int | None) -> None:
 
     _check_nodes(where, tables["nodes"], n)
     for i, s in enumerate(tables["scenes"]):
-        for k, node in enumerate(_list(where, s.get("nodes", []), f"scenes[{i}].nodes")):
+        for k, node in enumerate(_list(where, value_or(s, "nodes", []), f"scenes[{i}].nodes")):
             _index(where, node, f"scenes[{i}].nodes[{k}]", "nodes", n["nodes"])
 
     for i, s in enumerate(tables["skins"]):
@@ -404,7 +408,7 @@ def _check_nodes(where: str, nodes: list[dict], n: dict) -> None:
         mesh = _ref(where, nd, "mesh", path, "meshes", n["meshes"])
         if _ref(where, nd, "skin", path, "skins", n["skins"]) is not None and mesh is None:
             raise _fail(where, f"{path}.skin", "is set on a node without a mesh")
-        kids = _list(where, nd.get("children", []), f"{path}.children")
+        kids = _list(where, value_or(nd, "children", []), f"{path}.children")
         for k, c in enumerate(kids):
             _index(where, c, f"{path}.children[{k}]", "nodes", n["nodes"])
     node_parents(nodes, where)
@@ -455,7 +459,7 @@ def _check_animation(where: str, doc: dict, anim: dict, path: str, n: dict) -> N
         i = _ref(where, s, "input", sp, "accessors", n["accessors"], required=True)
         _check_use(where, doc, i, f"{sp}.input", ("SCALAR",), (_FLOAT,))
         _ref(where, s, "output", sp, "accessors", n["accessors"], required=True)
-        interp = s.get("interpolation", "LINEAR")
+        interp = value_or(s, "interpolation", "LINEAR")
         if interp not in _INTERPOLATIONS:
             raise _fail(where, f"{sp}.interpolation", f"{_short(interp)} is not one of {', '.join(_INTERPOLATIONS)}")
     for k, ch in enumerate(channels):
