@@ -225,7 +225,9 @@ class _Decoder:
 
     def floats(self, i: int, path: str) -> np.ndarray:
         """Accessor ``i`` as float64, refused at ``path`` unless every value is finite and of sane magnitude."""
-        return check_finite(self.accessor(i).astype(np.float64), self.where, path)
+        with np.errstate(invalid="ignore"):  # a signalling NaN in the file is refused just below, not warned about
+            values = self.accessor(i).astype(np.float64)
+        return check_finite(values, self.where, path)
 
     def image(self, i: int) -> np.ndarray | None:
         require("demo", "decoding a glTF texture")
