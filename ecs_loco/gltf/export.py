@@ -19,7 +19,7 @@ import numpy as np
 
 from ecs_loco.bake import bake_clip
 from ecs_loco.core.clip import Clip
-from ecs_loco.core.frames import to_body_yaw
+from ecs_loco.core.frames import to_body_yaw, yaw_rotation
 from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
@@ -34,22 +34,39 @@ __all__ = ["export_gltf", "matrix_to_quat", "record_clip"]
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (x, y, z, w) of rotation matrices ``(..., 3, 3)``."""
+    """Unit quaternions ``(..., 4)`` (x, y, z, w) of rotation matrices ``(..., 3, 3)``, w >= 0.
+
+    Batch contract: any leading shape, one quaternion per matrix. Each is
+    built from the largest of w, x, y, z (the largest diagonal term of the
+    quaternion's outer product, read off the trace and the diagonal), so the
+    division is by a number of at least 1/2 and rotations of 180 degrees about
+    any axis come out exact. Raises ValueError for an array whose last two
+    axes are not 3 x 3.
+    """
     R = np.asarray(R, np.float64)
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    q = np.stack(
+    if R.ndim < 2 or R.shape[-2:] != (3, 3):
+        raise ValueError(f"R must be rotation matrices of shape (..., 3, 3), got shape {R.shape}")
+    m00, m01, m02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
+    m10, m11, m12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
+    m20, m21, m22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
+    # 4 x^2, 4 y^2, 4 z^2, 4 w^2 from the diagonal; the largest picks the candidate row to trust.
+    squares = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22, 1 + m00 + m11 + m22], -1)
+    best = np.argmax(squares, axis=-1)
+    sx, sy, sz = m21 - m12, m02 - m20, m10 - m01
+    pxy, pxz, pyz = m01 + m10, m02 + m20, m12 + m21
+    # Row k holds 4 q_k times each component (x, y, z, w): the k-th column of 4 q q^T.
+    rows = np.stack(
         [
-            np.sqrt(np.maximum(0.0, 1 + m00 - m11 - m22)) / 2,
-            np.sqrt(np.maximum(0.0, 1 - m00 + m11 - m22)) / 2,
-            np.sqrt(np.maximum(0.0, 1 - m00 - m11 + m22)) / 2,
-            np.sqrt(np.maximum(0.0, 1 + m00 + m11 + m22)) / 2,
+            np.stack([squares[..., 0], pxy, pxz, sx], -1),
+            np.stack([pxy, squares[..., 1], pyz, sy], -1),
+            np.stack([pxz, pyz, squares[..., 2], sz], -1),
+            np.stack([sx, sy, sz, squares[..., 3]], -1),
         ],
-        -1,
+        -2,
     )
-    q[..., 0] = np.copysign(q[..., 0], R[..., 2, 1] - R[..., 1, 2])
-    q[..., 1] = np.copysign(q[..., 1], R[..., 0, 2] - R[..., 2, 0])
-    q[..., 2] = np.copysign(q[..., 2], R[..., 1, 0] - R[..., 0, 1])
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = np.take_along_axis(rows, best[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., 3:] < 0, -q, q)
 
 
 def _decompose(M: np.ndarray):
@@ -175,18 +192,21 @@ def record_clip(sim: Simulation, body: int, seconds: float, name: str = "run") -
     The clip's frame is the creature's heading at the start, held fixed (so
     a turn shows in the joints and the root path): root x, z its path, root y
     its height above the ground level where it started, so the exported file
-    climbs the hills it walked. The simulation is stepped; keep driving it as
-    you like beforehand. The body's own tilt is not recorded (glTF export
-    keeps the body level; the legs carry the terrain).
+    climbs the hills it walked. Every body section's position and full
+    rotation (its tilt on a slope as well as its yaw) are recorded in that
+    frame, so the exported body leans as the simulation drew it. The
+    simulation is stepped; keep driving it as you like beforehand. Raises
+    ValueError for ``seconds`` that is not a number > 0.
     """
     if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not seconds > 0:
         raise ValueError(f"seconds must be a number > 0, got {seconds!r}")
     start = sim.pose(body)
     yaw0 = float(np.arctan2(start.body_rotation[0, 2], start.body_rotation[2, 2]))
+    frame = yaw_rotation(yaw0)
     origin0 = start.body_position.copy()
     ground0 = float(sim.terrain.height_at(np.array([origin0[0]]), np.array([origin0[2]]))[0])
     n = max(2, round(seconds / sim.dt) + 1)
-    joints, root = [], []
+    joints, root, sec_pos, sec_rot = [], [], [], []
     for k in range(n):
         p = start if k == 0 else sim.pose(body)
         jmax = max(len(j) for j in p.joints)
@@ -195,10 +215,14 @@ def record_clip(sim: Simulation, body: int, seconds: float, name: str = "run") -
         r = to_body_yaw(yaw0, p.body_position - origin0)
         r[1] = p.body_position[1] - ground0
         root.append(r)
+        sec_pos.append(to_body_yaw(yaw0, p.sections - p.body_position))
+        sec_rot.append(frame.T @ p.section_rotations)
         if k + 1 < n:
             sim.step(1)
     times = np.arange(n) * sim.dt
-    return Clip(name, times, np.stack(joints), np.stack(root), np.zeros((n, 1, 3)), np.zeros((n, 1)), loop=False)
+    rot = np.stack(sec_rot)
+    return Clip(name, times, np.stack(joints), np.stack(root), np.stack(sec_pos),
+                np.arctan2(rot[..., 0, 2], rot[..., 2, 2]), loop=False, section_rotation=rot)
 
 
 def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: Clip):
@@ -218,13 +242,15 @@ def _animation(w: _Writer, spec: CreatureSpec, rig: Rig, up: np.ndarray, clip: C
     body_pos = root.copy()  # x, z along the path; y the body's height above the ground (ground at 0)
     # Clip joints are in the root (yaw) frame; the clip does not turn, so model space is that frame moved.
     world_joints = clip.joints + body_pos[:, None, None, :]
-    R = np.tile(np.eye(3), (T, 1, 1))
+    # Each section's rotation in model space: the full one when the clip kept it (tilt included), else its yaw.
+    S = clip.section_pos.shape[1]
+    rotation = clip.section_rotation if clip.section_rotation is not None else yaw_rotation(clip.section_yaw)
+    R = rotation[:, 0] if S else np.tile(np.eye(3), (T, 1, 1))
     W = solved_joint_matrices(rig, names, R, body_pos, world_joints, rest)
-    if spec.sections > 1 and clip.section_pos.shape[1] == spec.sections:
+    if spec.sections > 1 and S == spec.sections:
         for s in range(1, spec.sections):
-            c, sn = np.cos(clip.section_yaw[:, s]), np.sin(clip.section_yaw[:, s])
             M = np.tile(np.eye(4), (T, 1, 1))
-            M[:, 0, 0], M[:, 0, 2], M[:, 2, 0], M[:, 2, 2] = c, sn, -sn, c
+            M[:, :3, :3] = rotation[:, s]
             M[:, :3, 3] = body_pos + clip.section_pos[:, s]
             sec_bind = up @ rig.bind[s]
             offset = np.eye(4)
