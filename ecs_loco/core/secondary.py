@@ -164,8 +164,11 @@ def matrix_quaternions(R: npt.ArrayLike) -> np.ndarray:
 
     Built from the largest of the four squared components, so half turns
     (where the off-diagonal differences vanish) come out as exactly as any.
+    Raises ValueError for an array whose last two axes are not 3 x 3.
     """
     R = np.asarray(R, np.float64)
+    if R.ndim < 2 or R.shape[-2:] != (3, 3):
+        raise ValueError(f"R must be rotation matrices of shape (..., 3, 3), got shape {R.shape}")
     m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
     four = np.stack([1.0 + m00 - m11 - m22, 1.0 - m00 + m11 - m22, 1.0 - m00 - m11 + m22, 1.0 + m00 + m11 + m22], -1)
     big = np.argmax(four, axis=-1)

@@ -20,6 +20,7 @@ import numpy as np
 from ecs_loco.bake import bake_clip
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.frames import to_body_yaw, yaw_rotation
+from ecs_loco.core.secondary import matrix_quaternions
 from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
@@ -43,30 +44,7 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     any axis come out exact. Raises ValueError for an array whose last two
     axes are not 3 x 3.
     """
-    R = np.asarray(R, np.float64)
-    if R.ndim < 2 or R.shape[-2:] != (3, 3):
-        raise ValueError(f"R must be rotation matrices of shape (..., 3, 3), got shape {R.shape}")
-    m00, m01, m02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
-    m10, m11, m12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
-    m20, m21, m22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
-    # 4 x^2, 4 y^2, 4 z^2, 4 w^2 from the diagonal; the largest picks the candidate row to trust.
-    squares = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22, 1 + m00 + m11 + m22], -1)
-    best = np.argmax(squares, axis=-1)
-    sx, sy, sz = m21 - m12, m02 - m20, m10 - m01
-    pxy, pxz, pyz = m01 + m10, m02 + m20, m12 + m21
-    # Row k holds 4 q_k times each component (x, y, z, w): the k-th column of 4 q q^T.
-    rows = np.stack(
-        [
-            np.stack([squares[..., 0], pxy, pxz, sx], -1),
-            np.stack([pxy, squares[..., 1], pyz, sy], -1),
-            np.stack([pxz, pyz, squares[..., 2], sz], -1),
-            np.stack([sx, sy, sz, squares[..., 3]], -1),
-        ],
-        -2,
-    )
-    q = np.take_along_axis(rows, best[..., None, None], axis=-2)[..., 0, :]
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., 3:] < 0, -q, q)
+    return matrix_quaternions(R)
 
 
 def _decompose(M: np.ndarray):
