@@ -9,7 +9,7 @@ transform and nothing else. Posing is batched over creatures: ``(C, ...)``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -57,7 +57,11 @@ class Rig:
     joint index per entry of its ``rest_joints`` (-1 where the limb has a
     virtual tip on the ground below a joint that has no bone there);
     ``meshes`` skinned parts (positions in body frame); ``animations`` the
-    file's clips as joint matrices; ``source`` the file it came from.
+    file's clips as joint matrices; ``source`` the file it came from;
+    ``limb_bind`` each limb's bind-pose chain ``(J, 3)`` (body frame, like its
+    ``rest_joints``, which differ where set-up re-posed a spread bind pose to
+    stand): the skin's bone directions; ``setup`` what automatic set-up
+    decided (:class:`ecs_loco.gltf.report.SetupReport`, None for an export).
     """
 
     names: list[str]
@@ -70,6 +74,8 @@ class Rig:
     meshes: list[MeshPart]
     animations: dict[str, RigAnimation] = field(default_factory=dict)
     source: str = ""
+    limb_bind: dict[str, np.ndarray] = field(default_factory=dict)
+    setup: Any = None
     _plan: dict = field(default_factory=dict)
 
     @property
@@ -177,7 +183,13 @@ def solved_joint_matrices(rig: Rig, limb_names: Sequence[str], body_rotation: np
     out = body[:, None] @ rig.bind[None]
     if len(plan.leg_joint):
         J = np.asarray(limb_joints, np.float64)
-        rest = np.asarray(rest_joints, np.float64)
+        rest = np.array(rest_joints, np.float64)
+        for k, name in enumerate(limb_names):
+            # The skin's bones point along the bind pose, which a re-posed rest pose no longer follows.
+            chain = rig.limb_bind.get(name)
+            if chain is not None and len(chain) <= rest.shape[1]:
+                rest[k, : len(chain)] = chain
+                rest[k, len(chain):] = chain[-1]
         li = plan.leg_limb
         d_now = J[:, li, plan.seg_b] - J[:, li, plan.seg_a]
         d_rest = rest[li, plan.seg_b] - rest[li, plan.seg_a]

@@ -1,0 +1,129 @@
+"""How an imported creature stands and steps: rest legs, ride height and walking parameters from its rig.
+
+A bind pose is not always a standing pose. Where the legs reach down to the
+ground the rest legs keep the bind pose and only the body drops until no leg
+is stretched past ``rest_stretch`` of its reach. Where they are spread flat or
+raised (as spiders are usually modelled), every leg is re-posed: its tip is
+put on the ground ``stance_reach`` of its length out from the hip, with the
+body ``stance_ride`` of the legs' length up, the knees arching up.
+
+The walking parameters then follow from the legs (:func:`walking_params`):
+step size and height from the shortest leg's reach, ride height from the
+stance, speed in proportion to the ride height, step speed so a step lasts
+about the same share of a stride whatever the size.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ecs_loco.components.limb import mid_index
+from ecs_loco.core.fabrik import solve_fabrik
+from ecs_loco.core.tuning import TuningRecord, knob
+
+__all__ = ["SETUP_TUNING", "SetupTuning", "settle", "walking_params"]
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class SetupTuning(TuningRecord):
+    """The numbers automatic set-up derives an imported creature's stance and gait from."""
+
+    section = "setup"
+    rest_stretch: float = knob(
+        0.9, 0.1, 1.0, doc="a standing bind pose's body is lowered until no leg is stretched past this share of its two-bone reach"
+    )
+    spread_drop: float = knob(
+        0.2, 0.0, 1.0,
+        doc="legs whose tips lie less than this share of their length below their hips (median) are re-posed to stand",
+    )
+    stance_ride: float = knob(0.3, 0.05, 0.9, doc="a re-posed creature's ride height, as a share of its median leg length")
+    stance_reach: float = knob(0.7, 0.1, 0.95, doc="a re-posed leg's hip-to-tip distance, as a share of its length")
+    step_reach: float = knob(0.45, 0.05, 1.0, doc="step size as a share of the shortest leg's two-bone reach")
+    step_lift: float = knob(0.15, 0.0, 1.0, doc="step height as a share of the mean two-bone reach")
+    speed_per_ride: float = knob(2.5, 0.1, 20.0, doc="walking speed (m/s) per metre of ride height")
+    step_time_per_ride: float = knob(
+        0.385, 0.01, 10.0, doc="a step lasts this many seconds per metre of ride height (step speed = 1 / it)"
+    )
+    step_speed_min: float = knob(2.0, 0.1, 50.0, doc="slowest step speed set-up gives (steps per second, weight 1)")
+    step_speed_max: float = knob(12.0, 0.1, 50.0, doc="fastest step speed set-up gives")
+    realign_per_ride: float = knob(0.1, 0.0, 1.0, doc="realignment threshold as a share of the ride height")
+
+
+#: The tuning :func:`ecs_loco.gltf.load_gltf` uses.
+SETUP_TUNING = SetupTuning()
+
+
+def two_bone_reach(rest: np.ndarray) -> float:
+    """Hip to mid joint plus mid joint to tip of a rest chain ``(J, 3)``: the reach a two-bone solve sees."""
+    m = mid_index(rest)
+    return float(np.linalg.norm(rest[m] - rest[0]) + np.linalg.norm(rest[-1] - rest[m]))
+
+
+def settle(rests: list[np.ndarray], ground: float, tuning: SetupTuning = SETUP_TUNING
+           ) -> tuple[list[np.ndarray], float, str, bool]:
+    """``(rest legs, ride height, why, re-posed)`` from bind-pose legs ``rests`` ``(J_i, 3)`` body frame.
+
+    ``ground``: the bind pose's ground height in body frame (its lowest foot).
+    """
+    lengths = np.array([float(np.linalg.norm(np.diff(r, axis=0), axis=1).sum()) for r in rests])
+    drops = np.array([float(r[0, 1] - r[-1, 1]) for r in rests])
+    if float(np.median(drops / lengths)) < tuning.spread_drop:
+        ride = tuning.stance_ride * float(np.median(lengths))
+        legs = [_stand(r, length, ride, tuning.stance_reach) for r, length in zip(rests, lengths)]
+        why = (f"bind pose legs spread or raised (tips {float(np.median(drops)):+.3g} m below the hips): re-posed "
+               f"standing at {tuning.stance_ride:g} of the median leg length {float(np.median(lengths)):.3g} m")
+        return legs, ride, why, True
+    ride = -ground
+    reach = np.array([two_bone_reach(r) for r in rests])
+    hip_height = np.array([r[0, 1] - ground for r in rests])
+    horizontal = np.array([np.hypot(*(r[0] - r[-1])[[0, 2]]) for r in rests])
+    allowed = np.sqrt(np.maximum((tuning.rest_stretch * reach) ** 2 - horizontal**2, 0.0))
+    lower = float(max(np.max(hip_height - allowed), 0.0))
+    ride -= lower
+    why = f"hips {-ground:.3g} m above the bind pose's feet"
+    if lower > 0:
+        why += f", lowered {lower:.3g} m so no leg is stretched past {tuning.rest_stretch:g} of its reach"
+    return rests, ride, why, False
+
+
+def _stand(rest: np.ndarray, length: float, ride: float, reach: float) -> np.ndarray:
+    """``rest`` re-posed: tip on the ground ``ride`` below the hip, ``reach`` of ``length`` from it, knees up."""
+    hip = rest[0]
+    out = rest[-1] - hip
+    out[1] = 0.0
+    if np.linalg.norm(out) < 1e-6 * length:
+        out = np.array([np.sign(hip[0]) or 1.0, 0.0, 0.0])
+    out /= np.linalg.norm(out)
+    dist = reach * length
+    flat = float(np.sqrt(max(dist**2 - ride**2, 0.0)))
+    target = hip + out * flat - np.array([0.0, ride, 0.0])
+    n = len(rest)
+    bones = np.linalg.norm(np.diff(rest, axis=0), axis=1)
+    # Start from an arch over the straight line to the target, the knees up, bone lengths kept.
+    s = np.concatenate([[0.0], np.cumsum(bones)]) / bones.sum()
+    start = hip + (target - hip) * s[:, None] + np.array([0.0, 1.0, 0.0]) * (0.5 * length * np.sin(np.pi * s))[:, None]
+    start = hip + np.vstack([[0.0, 0.0, 0.0], np.cumsum(_unit(np.diff(start, axis=0)) * bones[:, None], axis=0)])
+    if n < 3:
+        return start
+    hint = hip + out * 0.5 * flat + np.array([0.0, length, 0.0])
+    return solve_fabrik(start, target, hint).joints
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+
+
+def walking_params(rests: list[np.ndarray], ride: float, tuning: SetupTuning = SETUP_TUNING) -> dict[str, float]:
+    """Body parameters for legs ``rests`` (rest chains, body frame) at ride height ``ride`` (m)."""
+    reach = np.array([two_bone_reach(r) for r in rests])
+    step_time = tuning.step_time_per_ride * max(ride, 1e-6)
+    return {
+        "ride_height": round(float(ride), 6),
+        "step_size": round(tuning.step_reach * float(reach.min()), 6),
+        "step_speed": round(float(np.clip(1.0 / step_time, tuning.step_speed_min, tuning.step_speed_max)), 6),
+        "step_height": round(tuning.step_lift * float(np.mean(reach)), 6),
+        "movement_speed": round(tuning.speed_per_ride * float(ride), 6),
+        "realignment_threshold": round(tuning.realign_per_ride * float(ride), 6),
+    }
