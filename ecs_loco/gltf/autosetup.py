@@ -136,7 +136,8 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
     for c, r, side in zip(legs, rests, sides):
         limb_specs.append(LimbSpec(c.name, side, r, hint=_bend_hint(r), weight=1.0, solver=_solver_for(r)))
     # Thesis order: front to hind, left before right in each pair.
-    order = sorted(range(len(limb_specs)), key=lambda i: (-limb_specs[i].rest_joints[0, 2], limb_specs[i].side != "left"))
+    order = sorted(range(len(limb_specs)),
+                   key=lambda i: (-round(float(limb_specs[i].rest_joints[0, 2]), 6), limb_specs[i].side != "left"))
     limb_specs = [limb_specs[i] for i in order]
     maps = [maps[i] for i in order]
     limb_bind = {limb_specs[k].name: bind_chains[i] for k, i in enumerate(order)}

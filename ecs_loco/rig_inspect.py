@@ -1,0 +1,116 @@
+"""``python -m ecs_loco inspect MODEL``: what automatic set-up makes of a rigged glTF file, and why.
+
+Prints the body bone, the facing and the evidence for it, every leg with its
+side and bones, the chains set-up looked at and why each is or is not a leg,
+the control bones it left out, the ride height and parameters, and the clips;
+``--out PNG`` also draws the rig (body frame, seen from above and from the
+side) with each leg in its own colour (needs the ``plot`` extra, matplotlib).
+A file set-up cannot decide on prints the refusal, which lists the chains it
+saw and the ``limbs=``/``body=`` override that would decide it, and exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ecs_loco.cli import output_file, plain
+from ecs_loco.extras import require
+from ecs_loco.gltf import load_gltf
+
+if TYPE_CHECKING:
+    from ecs_loco.creatures import CreatureSpec
+
+__all__ = ["main", "plot_rig"]
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return v
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the sub-command on ``argv`` (without ``inspect``); 0 when set-up succeeds, 1 when it refuses."""
+    parser = argparse.ArgumentParser(prog="python -m ecs_loco inspect", description=plain(__doc__.split("\n\n")[0]),
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("model", help="a rigged .glb or .gltf file")
+    parser.add_argument("--scale", type=_positive, default=1.0, help="file units to metres (0.01 for centimetres)")
+    parser.add_argument("--forward", help="the rig's front in file axes (+z, -x, ...), overriding set-up's choice")
+    parser.add_argument("--body", help="the body bone, overriding set-up's choice")
+    parser.add_argument("--limbs", help="comma-separated first bones of the legs, overriding set-up's choice")
+    parser.add_argument("--out", metavar="PNG", type=output_file, help="also draw the rig with its legs coloured")
+    args = parser.parse_args(argv)
+    limbs = [s.strip() for s in args.limbs.split(",") if s.strip()] if args.limbs else None
+    try:
+        spec = load_gltf(args.model, scale=args.scale, body=args.body, limbs=limbs, forward=args.forward)
+    except (ValueError, TypeError) as e:
+        print(f"set-up refused: {e}", file=sys.stderr)
+        return 1
+    print(spec.rig.setup.text())
+    if args.out:
+        plot_rig(spec, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def plot_rig(spec: CreatureSpec, path: str | pathlib.Path) -> pathlib.Path:
+    """Draw an imported ``spec``'s rig to ``path`` (PNG): top and side views, body frame, legs coloured.
+
+    Joints and bones of the body are grey, each leg has its own colour and its
+    rest pose as set-up settled it (dashed where it differs from the bind
+    pose), the ground is the line ``ride_height`` below the body origin.
+    Raises ValueError for a spec without a rig; needs the ``plot`` extra.
+    """
+    require("plot", "drawing a rig")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rig = spec.rig
+    if rig is None:
+        raise ValueError(f"spec {spec.name!r} has no rig to draw (not an imported model)")
+    pos = rig.bind[:, :3, 3]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    colours = plt.get_cmap("tab10")
+    leg_joint = {q for m in rig.limb_joints.values() for q in m if q >= 0}
+    for ax, (a, b, xl, yl) in zip(axes, [(0, 2, "x (left) m", "z (forward) m"), (2, 1, "z (forward) m", "y (up) m")]):
+        for m in rig.meshes:
+            ax.scatter(m.positions[:, a], m.positions[:, b], s=1, c="0.85", zorder=0)
+        for j, p in enumerate(rig.parents):
+            if p >= 0 and j not in leg_joint:
+                ax.plot(pos[[p, j], a], pos[[p, j], b], c="0.45", lw=1.5, zorder=1)
+        ax.scatter(pos[:, a], pos[:, b], s=6, c="0.3", zorder=2)
+        for k, limb in enumerate(spec.limbs):
+            c = colours(k % 10)
+            bind = rig.limb_bind.get(limb.name)
+            rest = limb.rest_joints
+            if bind is not None and not np.allclose(bind, rest):
+                ax.plot(bind[:, a], bind[:, b], c=c, lw=1, ls="--", zorder=3)
+            ax.plot(rest[:, a], rest[:, b], c=c, lw=2.5, marker="o", ms=3, zorder=4,
+                    label=f"{limb.name} ({limb.side})" if a == 0 else None)
+        if b == 1:
+            ax.axhline(-spec.ride_height, c="tab:brown", lw=1)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    axes[0].invert_xaxis()  # seen from above with the front up, the creature's left is on the page's left
+    axes[0].set_title("from above (front up)")
+    axes[1].set_title("from the left side (front right)")
+    axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    fig.suptitle(f"{pathlib.Path(rig.source).name}: {len(spec.limbs)} legs, ride height {spec.ride_height:.3f} m")
+    fig.tight_layout()
+    out = pathlib.Path(path)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+    return out
