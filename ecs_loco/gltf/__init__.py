@@ -16,6 +16,7 @@ from ecs_loco.core.clip import Clip
 from ecs_loco.creatures import CreatureSpec
 from ecs_loco.gltf.autosetup import build_spec
 from ecs_loco.gltf.export import export_gltf as _export
+from ecs_loco.gltf.facing import parse_axis
 from ecs_loco.gltf.reader import read_model
 
 if TYPE_CHECKING:
@@ -49,6 +50,8 @@ def load_gltf(path: str | os.PathLike[str], scale: float = 1.0, body: str | None
         raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
     if body is not None and not isinstance(body, str):
         raise TypeError(f"body must be a bone name (str), got {body!r}")
+    if forward is not None:
+        parse_axis(forward)  # refuse a bad axis before reading the file
     return build_spec(read_model(path), float(scale), body, limbs, forward)
 
 

@@ -128,7 +128,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
             idx.append(-1)
         bind_chains.append(p - origin)
         maps.append(np.array(idx, np.int64))
-    rests, ride, ride_reason, reposed = settle(bind_chains, ground - origin[1], tuning)
+    rests, ride, hip_height, ride_reason, reposed = settle(bind_chains, ground - origin[1], tuning)
     if reposed:
         notes.append("the legs were re-posed to stand; the skin keeps the bind pose's bone directions")
 
@@ -142,7 +142,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
     maps = [maps[i] for i in order]
     limb_bind = {limb_specs[k].name: bind_chains[i] for k, i in enumerate(order)}
 
-    params = walking_params(rests, ride, tuning)
+    params = walking_params(rests, ride, hip_height, tuning)
     leg_set = {q for m in maps for q in m if q >= 0}
     rig = _make_rig(model, bsk, scale, R, origin, body_joint, {l.name: m for l, m in zip(limb_specs, maps)}, limb_bind)
     parts = _body_parts(bsk, rig, leg_set, origin, height)

@@ -46,8 +46,9 @@ def side_from_name(name: str) -> str | None:
 
     Reads ``.L``/``.R``, ``_l``/``_r``, ``L_``/``R_``, ``Left``/``Right`` in
     any case and position, Mixamo's ``mixamorig:LeftUpLeg``, ``LeftLeg``.
-    A lone letter counts only at either end of the name (``leg_l_01`` too),
-    so ``leg_r3`` and ``Lower`` say nothing.
+    A lone letter counts only as a word of its own at either end of the name,
+    or followed by nothing but numbers (``leg_l_01``, ``leg_r3``), so ``Lower``
+    and ``Ring`` say nothing; a name with both sides says nothing either.
     """
     words = name_words(name)
     if not words:

@@ -9,8 +9,8 @@ body ``stance_ride`` of the legs' length up, the knees arching up.
 
 The walking parameters then follow from the legs (:func:`walking_params`):
 step size and height from the shortest leg's reach, ride height from the
-stance, speed in proportion to the ride height, step speed so a step lasts
-about the same share of a stride whatever the size.
+stance, speed and step time in proportion to the hip height (so creatures of
+one shape walk alike at every size).
 """
 
 from __future__ import annotations
@@ -42,9 +42,11 @@ class SetupTuning(TuningRecord):
     stance_reach: float = knob(0.7, 0.1, 0.95, doc="a re-posed leg's hip-to-tip distance, as a share of its length")
     step_reach: float = knob(0.45, 0.05, 1.0, doc="step size as a share of the shortest leg's two-bone reach")
     step_lift: float = knob(0.15, 0.0, 1.0, doc="step height as a share of the mean two-bone reach")
-    speed_per_ride: float = knob(2.5, 0.1, 20.0, doc="walking speed (m/s) per metre of ride height")
-    step_time_per_ride: float = knob(
-        0.385, 0.01, 10.0, doc="a step lasts this many seconds per metre of ride height (step speed = 1 / it)"
+    speed_per_height: float = knob(
+        2.25, 0.1, 20.0, doc="walking speed (m/s) per metre of hip height (the bind pose's, or the re-posed ride height)"
+    )
+    step_time_per_height: float = knob(
+        0.35, 0.01, 10.0, doc="a step lasts this many seconds per metre of hip height (step speed = 1 / it)"
     )
     step_speed_min: float = knob(2.0, 0.1, 50.0, doc="slowest step speed set-up gives (steps per second, weight 1)")
     step_speed_max: float = knob(12.0, 0.1, 50.0, doc="fastest step speed set-up gives")
@@ -62,8 +64,8 @@ def two_bone_reach(rest: np.ndarray) -> float:
 
 
 def settle(rests: list[np.ndarray], ground: float, tuning: SetupTuning = SETUP_TUNING
-           ) -> tuple[list[np.ndarray], float, str, bool]:
-    """``(rest legs, ride height, why, re-posed)`` from bind-pose legs ``rests`` ``(J_i, 3)`` body frame.
+           ) -> tuple[list[np.ndarray], float, float, str, bool]:
+    """``(rest legs, ride height, hip height, why, re-posed)`` from bind-pose legs ``rests`` ``(J_i, 3)`` body frame.
 
     ``ground``: the bind pose's ground height in body frame (its lowest foot).
     """
@@ -74,7 +76,7 @@ def settle(rests: list[np.ndarray], ground: float, tuning: SetupTuning = SETUP_T
         legs = [_stand(r, length, ride, tuning.stance_reach) for r, length in zip(rests, lengths)]
         why = (f"bind pose legs spread or raised (tips {float(np.median(drops)):+.3g} m below the hips): re-posed "
                f"standing at {tuning.stance_ride:g} of the median leg length {float(np.median(lengths)):.3g} m")
-        return legs, ride, why, True
+        return legs, ride, ride, why, True
     ride = -ground
     reach = np.array([two_bone_reach(r) for r in rests])
     hip_height = np.array([r[0, 1] - ground for r in rests])
@@ -85,7 +87,7 @@ def settle(rests: list[np.ndarray], ground: float, tuning: SetupTuning = SETUP_T
     why = f"hips {-ground:.3g} m above the bind pose's feet"
     if lower > 0:
         why += f", lowered {lower:.3g} m so no leg is stretched past {tuning.rest_stretch:g} of its reach"
-    return rests, ride, why, False
+    return rests, ride, -ground, why, False
 
 
 def _stand(rest: np.ndarray, length: float, ride: float, reach: float) -> np.ndarray:
@@ -115,15 +117,21 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
 
 
-def walking_params(rests: list[np.ndarray], ride: float, tuning: SetupTuning = SETUP_TUNING) -> dict[str, float]:
-    """Body parameters for legs ``rests`` (rest chains, body frame) at ride height ``ride`` (m)."""
+def walking_params(rests: list[np.ndarray], ride: float, hip_height: float, tuning: SetupTuning = SETUP_TUNING
+                   ) -> dict[str, float]:
+    """Body parameters for legs ``rests`` (rest chains, body frame) at ride height ``ride`` (m).
+
+    ``hip_height``: how high the hips stand with the legs at full height (m),
+    which sets the walking speed and the step time (a taller animal walks and
+    steps in proportion, whatever crouch the IK needs).
+    """
     reach = np.array([two_bone_reach(r) for r in rests])
-    step_time = tuning.step_time_per_ride * max(ride, 1e-6)
+    step_time = tuning.step_time_per_height * max(hip_height, 1e-6)
     return {
         "ride_height": round(float(ride), 6),
         "step_size": round(tuning.step_reach * float(reach.min()), 6),
         "step_speed": round(float(np.clip(1.0 / step_time, tuning.step_speed_min, tuning.step_speed_max)), 6),
         "step_height": round(tuning.step_lift * float(np.mean(reach)), 6),
-        "movement_speed": round(tuning.speed_per_ride * float(ride), 6),
+        "movement_speed": round(tuning.speed_per_height * float(hip_height), 6),
         "realignment_threshold": round(tuning.realign_per_ride * float(ride), 6),
     }
