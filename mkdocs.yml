@@ -25,6 +25,7 @@ nav:
   - Concepts: concepts.md
   - Writing your own system: own-system.md
   - Creatures and glTF: creatures.md
+  - Rigs set-up has been tried on: rigs.md
   - Beyond the thesis: behaviours.md
   - The demo game: demo.md
   - Realism, measured: realism.md

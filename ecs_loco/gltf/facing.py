@@ -24,12 +24,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ecs_loco.gltf.legs import Candidate, MirrorPlane
 from ecs_loco.gltf.reader import sample_locals, world_matrices
 from ecs_loco.gltf.skeleton import Skeleton, name_words
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 __all__ = ["AXES", "Facing", "decide_facing", "parse_axis"]
 
@@ -79,7 +83,7 @@ def _axis_name(v: np.ndarray) -> str:
     return f"({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f})"
 
 
-def parse_axis(forward) -> np.ndarray:
+def parse_axis(forward: str | Sequence[float]) -> np.ndarray:
     """A level unit vector from ``"+x"``, ``"-x"``, ``"+z"``, ``"-z"`` or a 3-sequence; ValueError otherwise."""
     if isinstance(forward, str):
         key = forward.strip().lower()
@@ -99,7 +103,8 @@ def parse_axis(forward) -> np.ndarray:
     return v / n
 
 
-def decide_facing(sk: Skeleton, legs: list[Candidate], plane: MirrorPlane, forward=None) -> Facing:
+def decide_facing(sk: Skeleton, legs: list[Candidate], plane: MirrorPlane,
+                  forward: str | Sequence[float] | None = None) -> Facing:
     """The rig's :class:`Facing` from the evidence in the module docstring (``forward`` overrides it)."""
     up = np.array([0.0, 1.0, 0.0])
     if forward is not None:

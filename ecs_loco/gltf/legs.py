@@ -18,10 +18,14 @@ for the facing, never to pick legs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ecs_loco.gltf.skeleton import Skeleton, name_words
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 __all__ = ["Candidate", "MirrorPlane", "candidate_chains", "describe", "manual_chains", "mirror_plane",
            "select_legs", "side_from_name"]
@@ -156,7 +160,7 @@ def _is_paw(sk: Skeleton, j: int, ground: float, height: float) -> bool:
     return bool(near_ground and close)
 
 
-def manual_chains(sk: Skeleton, limbs, where: str) -> list[Candidate]:
+def manual_chains(sk: Skeleton, limbs: Sequence[str], where: str) -> list[Candidate]:
     """The chains from the bones ``limbs`` names down (the lowest-reaching branch at each fork)."""
     if isinstance(limbs, str) or not all(isinstance(n, str) for n in limbs):
         raise TypeError(f"limbs must be a list of bone names, got {limbs!r}")
