@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
 def plot_rig(spec: CreatureSpec, path: str | pathlib.Path) -> pathlib.Path:
     """Draw an imported ``spec``'s rig to ``path`` (PNG): top and side views, body frame, legs coloured.
 
-    Joints and bones of the body are grey, each leg has its own colour and its
+    Joints and bones of the body are grey (control bones left out), each leg has its own colour and its
     rest pose as set-up settled it (dashed where it differs from the bind
     pose), the ground is the line ``ride_height`` below the body origin.
     Raises ValueError for a spec without a rig; needs the ``plot`` extra.
@@ -81,17 +81,21 @@ def plot_rig(spec: CreatureSpec, path: str | pathlib.Path) -> pathlib.Path:
         raise ValueError(f"spec {spec.name!r} has no rig to draw (not an imported model)")
     pos = rig.bind[:, :3, 3]
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
-    colours = plt.get_cmap("tab10")
+    # tab10 without its grey, which the body's bones use.
+    palette = [plt.get_cmap("tab10")(k) for k in (0, 1, 2, 3, 4, 5, 6, 8, 9)]
     leg_joint = {q for m in rig.limb_joints.values() for q in m if q >= 0}
+    helpers = set(rig.setup.helper_bones) if rig.setup is not None else set()
+    shown = [j for j, name in enumerate(rig.names) if name not in helpers]
     for ax, (a, b, xl, yl) in zip(axes, [(0, 2, "x (left) m", "z (forward) m"), (2, 1, "z (forward) m", "y (up) m")]):
         for m in rig.meshes:
             ax.scatter(m.positions[:, a], m.positions[:, b], s=1, c="0.85", zorder=0)
-        for j, p in enumerate(rig.parents):
-            if p >= 0 and j not in leg_joint:
+        for j in shown:
+            p = rig.parents[j]
+            if p >= 0 and j not in leg_joint and rig.names[p] not in helpers:
                 ax.plot(pos[[p, j], a], pos[[p, j], b], c="0.45", lw=1.5, zorder=1)
-        ax.scatter(pos[:, a], pos[:, b], s=6, c="0.3", zorder=2)
+        ax.scatter(pos[shown, a], pos[shown, b], s=6, c="0.3", zorder=2)
         for k, limb in enumerate(spec.limbs):
-            c = colours(k % 10)
+            c = palette[k % len(palette)]
             bind = rig.limb_bind.get(limb.name)
             rest = limb.rest_joints
             if bind is not None and not np.allclose(bind, rest):

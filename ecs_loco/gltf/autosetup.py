@@ -171,7 +171,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
         candidates=describe(sk, chains),
         helpers=[f"{sk.names[j]} ({why})" for j, why in sorted(sk.helper_reason.items())],
         ride_height=float(params["ride_height"]), ride_reason=ride_reason, params=dict(params),
-        clips=sorted(clips), notes=notes,
+        clips=sorted(clips), notes=notes, helper_bones=[sk.names[j] for j in sorted(sk.helper_reason)],
     )
     return replace(spec, clips=clips)
 
@@ -183,7 +183,7 @@ def _undecided(sk: Skeleton, chains: list[Candidate], legs: list[Candidate], whe
            f"ecs-loco needs at least two left/right pairs")
     if chains:
         msg += "\nchains seen:\n" + describe(sk, chains)
-    guess = [c for c in chains if c.bones >= 2 and abs(c.offset) > 0]
+    guess = [c for c in chains if c.bones >= 2 and not c.on_plane]
     if len(guess) >= 4:
         body = sk.common_ancestor([c.joints[0] for c in guess])
         names = ", ".join(repr(c.name) for c in guess)

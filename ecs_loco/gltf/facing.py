@@ -172,7 +172,7 @@ def _clip_votes(sk: Skeleton, legs: list[Candidate], axis: np.ndarray, size: flo
     ends = [c.joints[-1] for c in legs]
     tops = [j for j in range(len(sk.names)) if sk.parent[j] < 0]
     for name, channels in model.animations.items():
-        end = max(float(ch.times.max()) for ch in channels)
+        end = max((float(ch.times.max()) for ch in channels if len(ch.times)), default=0.0)
         if not end > 0 or not np.isfinite(end):
             continue
         times = np.linspace(0.0, end, max(3, int(end * CLIP_RATE) + 1))

@@ -41,7 +41,7 @@ def file_clips(model: GltfModel, spec: CreatureSpec, rig: Rig, scale: float, R: 
     node_of = model.joints
     body = rig.body_joint
     for name, channels in model.animations.items():
-        end = max(float(ch.times.max()) for ch in channels)
+        end = max((float(ch.times.max()) for ch in channels if len(ch.times)), default=0.0)
         if not end > 0 or not math.isfinite(end):
             continue
         keys = np.unique(np.concatenate([[0.0], *[ch.times for ch in channels]]))

@@ -34,10 +34,12 @@ __all__ = ["Candidate", "MirrorPlane", "candidate_chains", "describe", "manual_c
 FOOT_BAND = 0.2
 #: A leg is at least this fraction as long as the longest chain off the mirror plane.
 LEG_MIN_LENGTH = 0.45
-#: A chain whose root lies within this fraction of the rig's span of the mirror plane is on it.
+#: A chain that keeps within this fraction of the rig's span of the mirror plane lies on it.
 PLANE_BAND = 0.03
 #: A plane between two chains (not across a file axis) must mirror the rig within this share of its span.
 MIRROR_FIT = 0.04
+#: Planes between chain pairs tried at most (the closest pairs first).
+MIRROR_TRIES = 48
 #: A joint is a paw (its leaves toes) when they lie within this fraction of the height of it, near the ground.
 PAW_REACH = 0.2
 
@@ -83,6 +85,7 @@ class Candidate:
     named_side: str | None = None
     offset: float = 0.0
     length: float = 0.0
+    on_plane: bool = False
     leg: bool = False
     verdict: str = ""
 
@@ -213,15 +216,19 @@ def mirror_plane(sk: Skeleton, chains: list[Candidate]) -> MirrorPlane:
     span = max(float(np.ptp(pts, axis=0).max()), 1e-9)
     centre = pts.mean(axis=0)
     tries = [(np.array([1.0, 0.0, 0.0]), float(centre[0])), (np.array([0.0, 0.0, 1.0]), float(centre[2]))]
-    roots = np.array([c.points[0] for c in chains]) if chains else np.zeros((0, 3))
-    for i in range(len(roots)):
-        for k in range(i + 1, len(roots)):
-            d = roots[i] - roots[k]
+    pairs = []
+    for i, a in enumerate(chains):
+        for b in chains[i + 1 :]:
+            d = a.points[0] - b.points[0]
             d[1] = 0.0
-            if abs(roots[i, 1] - roots[k, 1]) > 0.05 * span or np.linalg.norm(d) < 1e-3 * span:
+            # Mirror twins share a joint count, a length and a height.
+            if (a.bones != b.bones or abs(a.points[0, 1] - b.points[0, 1]) > 0.05 * span
+                    or abs(a.length - b.length) > 0.1 * max(a.length, b.length) or np.linalg.norm(d) < 1e-3 * span):
                 continue
             n = d / np.linalg.norm(d)
-            tries.append((n, float(n @ (roots[i] + roots[k]) / 2)))
+            pairs.append((float(np.linalg.norm(d)), n, float(n @ (a.points[0] + b.points[0]) / 2)))
+    # The closest twins first (legs of one segment), as many as are worth trying on a large rig.
+    tries += [(n, off) for _, n, off in sorted(pairs, key=lambda p: p[0])[:MIRROR_TRIES]]
     best = None
     seen: list[tuple[np.ndarray, float]] = []
     for k, (n, off) in enumerate(tries):
@@ -248,10 +255,12 @@ def select_legs(sk: Skeleton, chains: list[Candidate], plane: MirrorPlane) -> li
     off_plane = []
     for c in chains:
         c.offset = float(plane.signed(c.points[0]))
+        reach = float(np.abs(plane.signed(c.points)).max())
         if c.bones < 2:
-            c.verdict = f"{c.bones} bone: too short for a leg"
-        elif abs(c.offset) < PLANE_BAND * span:
-            c.verdict = "starts on the body's mirror plane (a tail, neck or head)"
+            c.verdict = f"{c.bones} bone{'s' if c.bones != 1 else ''}: too short for a leg"
+        elif reach < PLANE_BAND * span:
+            c.on_plane = True
+            c.verdict = "lies on the body's mirror plane (a tail, neck or head)"
         else:
             off_plane.append(c)
     if not off_plane:

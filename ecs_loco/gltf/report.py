@@ -27,7 +27,8 @@ class SetupReport:
     """Set-up's decisions on one file: body bone, facing, legs, control bones, stance and parameters.
 
     ``candidates``: one line per chain set-up looked at, with its verdict;
-    ``notes``: anything set-up chose that a user may want to override.
+    ``notes``: anything set-up chose that a user may want to override;
+    ``helpers`` the control bones left out with the reason, ``helper_bones`` their names.
     """
 
     source: str
@@ -44,6 +45,7 @@ class SetupReport:
     params: dict[str, float]
     clips: list[str]
     notes: list[str] = field(default_factory=list)
+    helper_bones: list[str] = field(default_factory=list)
 
     def text(self) -> str:
         """The report as the lines ``python -m ecs_loco inspect`` prints."""
