@@ -22,6 +22,7 @@ ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))
 
 from ecs_loco.gltf import load_gltf  # noqa: E402
+from ecs_loco.gltf.stance import SetupTuning  # noqa: E402
 from ecs_loco.rig_inspect import plot_rig  # noqa: E402
 from tests import artist_rigs as art  # noqa: E402
 from tests import rigs  # noqa: E402
@@ -78,9 +79,17 @@ def _rigs(folder: pathlib.Path) -> list[tuple[str, str, pathlib.Path, float]]:
     return out
 
 
+def _tuning_table() -> str:
+    rows = ["## The numbers set-up derives stance and gait from", "",
+            "`ecs_loco.gltf.stance.SetupTuning` (pass another to `ecs_loco.gltf.autosetup.build_spec(..., tuning=)`):", "",
+            "| field | default | what it does |", "|---|---|---|"]
+    rows += [f"| `{name}` | {default:g} | {doc} |" for name, default, doc in SetupTuning.describe()]
+    return "\n".join(rows) + "\n"
+
+
 def render(pictures: pathlib.Path | None) -> str:
     """The page; with ``pictures`` a folder, also draw each rig there."""
-    parts = [INTRO]
+    parts = [INTRO, _tuning_table()]
     with tempfile.TemporaryDirectory() as tmp:
         for title, what, path, scale in _rigs(pathlib.Path(tmp)):
             spec = load_gltf(path, scale=scale)

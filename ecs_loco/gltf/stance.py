@@ -1,8 +1,9 @@
 """How an imported creature stands and steps: rest legs, ride height and walking parameters from its rig.
 
 A bind pose is not always a standing pose. Where the legs reach down to the
-ground the rest legs keep the bind pose and only the body drops until no leg
-is stretched past ``rest_stretch`` of its reach. Where they are spread flat or
+ground the rest legs keep the bind pose and only the body drops until no
+upright leg is stretched past ``upright_stretch`` of its reach (a sprawled
+leg past ``sprawl_stretch``), so the knees are bent enough to swing. Where they are spread flat or
 raised (as spiders are usually modelled), every leg is re-posed: its tip is
 put on the ground ``stance_reach`` of its length out from the hip, with the
 body ``stance_ride`` of the legs' length up, the knees arching up.
@@ -31,22 +32,30 @@ class SetupTuning(TuningRecord):
     """The numbers automatic set-up derives an imported creature's stance and gait from."""
 
     section = "setup"
-    rest_stretch: float = knob(
-        0.9, 0.1, 1.0, doc="a standing bind pose's body is lowered until no leg is stretched past this share of its two-bone reach"
+    upright_stretch: float = knob(
+        0.72, 0.1, 1.0,
+        doc="a standing bind pose's body is lowered until no upright leg is stretched past this share of its two-bone reach",
     )
+    sprawl_stretch: float = knob(
+        0.9, 0.1, 1.0, doc="the same for a sprawled leg (one whose foot lies out to the side, as a spider's does)"
+    )
+    upright_share: float = knob(
+        0.5, 0.0, 1.0, doc="a leg whose foot lies less than this share of its reach out from its hip is upright"
+    )
+    min_ride_share: float = knob(0.5, 0.0, 1.0, doc="the body is never lowered below this share of its bind-pose hip height")
     spread_drop: float = knob(
         0.2, 0.0, 1.0,
         doc="legs whose tips lie less than this share of their length below their hips (median) are re-posed to stand",
     )
     stance_ride: float = knob(0.3, 0.05, 0.9, doc="a re-posed creature's ride height, as a share of its median leg length")
     stance_reach: float = knob(0.7, 0.1, 0.95, doc="a re-posed leg's hip-to-tip distance, as a share of its length")
-    step_reach: float = knob(0.45, 0.05, 1.0, doc="step size as a share of the shortest leg's two-bone reach")
+    step_reach: float = knob(0.8, 0.05, 1.5, doc="step size as a share of the shortest leg's two-bone reach")
     step_lift: float = knob(0.15, 0.0, 1.0, doc="step height as a share of the mean two-bone reach")
     speed_per_height: float = knob(
         2.25, 0.1, 20.0, doc="walking speed (m/s) per metre of hip height (the bind pose's, or the re-posed ride height)"
     )
     step_time_per_height: float = knob(
-        0.35, 0.01, 10.0, doc="a step lasts this many seconds per metre of hip height (step speed = 1 / it)"
+        0.2, 0.01, 10.0, doc="a step lasts this many seconds per metre of hip height (step speed = 1 / it)"
     )
     step_speed_min: float = knob(2.0, 0.1, 50.0, doc="slowest step speed set-up gives (steps per second, weight 1)")
     step_speed_max: float = knob(12.0, 0.1, 50.0, doc="fastest step speed set-up gives")
@@ -81,12 +90,17 @@ def settle(rests: list[np.ndarray], ground: float, tuning: SetupTuning = SETUP_T
     reach = np.array([two_bone_reach(r) for r in rests])
     hip_height = np.array([r[0, 1] - ground for r in rests])
     horizontal = np.array([np.hypot(*(r[0] - r[-1])[[0, 2]]) for r in rests])
-    allowed = np.sqrt(np.maximum((tuning.rest_stretch * reach) ** 2 - horizontal**2, 0.0))
-    lower = float(max(np.max(hip_height - allowed), 0.0))
+    # An upright leg (a mammal's) needs a bent knee to swing under its hip; a sprawled one already has it.
+    upright = horizontal < tuning.upright_share * reach
+    stretch = np.where(upright, tuning.upright_stretch, tuning.sprawl_stretch)
+    allowed = np.sqrt(np.maximum((stretch * reach) ** 2 - horizontal**2, 0.0))
+    lower = float(np.clip(np.max(hip_height - allowed), 0.0, (1.0 - tuning.min_ride_share) * ride))
     ride -= lower
     why = f"hips {-ground:.3g} m above the bind pose's feet"
     if lower > 0:
-        why += f", lowered {lower:.3g} m so no leg is stretched past {tuning.rest_stretch:g} of its reach"
+        kind = "upright" if upright.all() else "sprawled" if not upright.any() else "upright and sprawled"
+        why += (f", lowered {lower:.3g} m so no leg ({kind}) is stretched past "
+                f"{tuning.upright_stretch:g} (upright) / {tuning.sprawl_stretch:g} (sprawled) of its reach")
     return rests, ride, -ground, why, False
 
 
