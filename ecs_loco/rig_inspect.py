@@ -40,7 +40,7 @@ def _positive(text: str) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the sub-command on ``argv`` (without ``inspect``); 0 when set-up succeeds, 1 when it refuses."""
-    parser = argparse.ArgumentParser(prog="python -m ecs_loco inspect", description=plain(__doc__.split("\n\n")[0]),
+    parser = argparse.ArgumentParser(prog="python -m ecs_loco inspect", description=plain(__doc__),
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("model", help="a rigged .glb or .gltf file")
     parser.add_argument("--scale", type=_positive, default=1.0, help="file units to metres (0.01 for centimetres)")
