@@ -317,8 +317,12 @@ def hexapod_spider(pose: str = "standing"):
     return bones
 
 
-def quadruped_mixamo(prefix: str = "mixamorig:"):
-    """A dog-like rig named the Mixamo way (``mixamorig:LeftUpLeg``): ``Left``/``Right`` words, no dots."""
+def quadruped_mixamo(prefix: str = "mixamorig:", twist: bool = False):
+    """A dog-like rig named the Mixamo way (``mixamorig:LeftUpLeg``): ``Left``/``Right`` words, no dots.
+
+    ``twist``: every upper leg bone carries a weighted twist bone along it (as game rigs do), and every
+    lower leg an unnamed one.
+    """
     h = 0.5
     bones = [
         Bone(f"{prefix}Hips", None, (0.0, h, -0.3), (0.0, h + 0.02, 0.0), radius=0.1),
@@ -333,4 +337,11 @@ def quadruped_mixamo(prefix: str = "mixamorig:"):
             pts = [np.array([s * 0.12, h * (1 - t), z + zig * 0.05 * math.sin(math.pi * t)]) for t in (0.0, 0.45, 0.85, 1.0)]
             parts = ("UpLeg", "Leg", "Foot") if where == "UpLeg" else ("Arm", "ForeArm", "Hand")
             bones += _chain([f"{prefix}{side}{p}" for p in parts], f"{prefix}{parent}", pts)
+            if twist:
+                mid = (pts[0] + pts[1]) / 2
+                bones.append(Bone(f"{prefix}{side}{parts[0]}Twist", f"{prefix}{side}{parts[0]}", tuple(mid),
+                                  tuple(mid + (pts[1] - pts[0]) * 0.2)))
+                mid = pts[1] + (pts[2] - pts[1]) * 0.4
+                bones.append(Bone(f"{prefix}{side}{parts[1]}Sub", f"{prefix}{side}{parts[1]}", tuple(mid),
+                                  tuple(mid + (pts[2] - pts[1]) * 0.2)))
     return bones

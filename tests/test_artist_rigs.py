@@ -132,8 +132,9 @@ def test_two_skins_in_centimetres_set_up_like_one_skin_in_metres(tmp_path, loade
         np.testing.assert_allclose(a.rest_joints, b.rest_joints, atol=1e-4)
 
 
-def test_a_mixamo_named_quadruped_gets_arms_as_fore_legs(tmp_path):
-    spec = ecs_loco.load_gltf(art.write_armature(tmp_path / "mixamo.glb", art.quadruped_mixamo()))
+@pytest.mark.parametrize("twist", [False, True])
+def test_a_mixamo_named_quadruped_gets_arms_as_fore_legs(tmp_path, twist):
+    spec = ecs_loco.load_gltf(art.write_armature(tmp_path / "mixamo.glb", art.quadruped_mixamo(twist=twist)))
     assert _legs(spec) == [("mixamorig:LeftArm", "left", 3), ("mixamorig:RightArm", "right", 3),
                            ("mixamorig:LeftUpLeg", "left", 3), ("mixamorig:RightUpLeg", "right", 3)]
     assert spec.rig.setup.forward == "+z"

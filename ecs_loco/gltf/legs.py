@@ -134,20 +134,44 @@ def _candidate(sk: Skeleton, chain: list[int]) -> Candidate:
     return Candidate(list(chain), pts, sk.names[chain[0]], side_from_name(sk.names[chain[0]]), length=length)
 
 
+#: Name words of the leaf bones riggers hang along a limb bone (twist and roll correctives).
+STUB_WORDS = frozenset({"twist", "roll", "corrective", "bend", "muscle", "jiggle", "fix"})
+#: A leaf lying within this share of a bone's length of that bone rides along it (a twist bone).
+STUB_OFFSET = 0.08
+
+
+def _stub(sk: Skeleton, a: int, c: int, along: int) -> bool:
+    """Is child ``c`` of ``a`` a leaf riding along the bone from ``a`` to ``along`` (a twist bone)?"""
+    if sk.heavy_below[c] or c == along:
+        return False
+    if set(name_words(sk.names[c])) & STUB_WORDS:
+        return True
+    seg = sk.pos[along] - sk.pos[a]
+    length = float(np.linalg.norm(seg))
+    if length <= 1e-9:
+        return False
+    t = float(np.clip((sk.pos[c] - sk.pos[a]) @ seg / length**2, 0.0, 1.0))
+    return float(np.linalg.norm(sk.pos[a] + t * seg - sk.pos[c])) < STUB_OFFSET * length
+
+
 def _walk_up(sk: Skeleton, leaf: int, ground: float, height: float):
-    """(foot, usable chain root first, whether it reached a branching joint) walking up from ``leaf``."""
+    """(foot, usable chain root first, whether it reached a branching joint) walking up from ``leaf``.
+
+    Twist bones hanging along a bone of the chain do not make a branch.
+    """
     foot, chain = leaf, [leaf]
+    came = leaf
     a = int(sk.parent[leaf])
     while a >= 0:
-        if len(sk.branches(a)) > 1:
+        if len([c for c in sk.branches(a) if not _stub(sk, a, c, came)]) > 1:
             if _is_paw(sk, a, ground, height):
                 foot, chain = a, [a]  # toes: the paw they share is the foot
-                a = int(sk.parent[a])
+                came, a = a, int(sk.parent[a])
                 continue
             break
         if sk.use[a]:
             chain.append(a)
-        a = int(sk.parent[a])
+        came, a = a, int(sk.parent[a])
     return foot, chain[::-1], a >= 0
 
 
