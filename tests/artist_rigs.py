@@ -265,10 +265,11 @@ def _spider_body(h: float):
 LEG_SEGMENTS5 = ("coxa", "femur", "patella", "tibia", "tarsus")
 
 
-def blender_spider(pose: str = "standing", swap_names: bool = False, size: float = 1.0):
+def blender_spider(pose: str = "standing", swap_names: bool = False, size: float = 1.0, leaf_bones: bool = False):
     """Eight legs of five bones named ``leg1_coxa.L`` ... with IK targets and poles under the root bone.
 
-    ``swap_names``: every ``.L`` leg lies on the rig's right (names as seen from its front).
+    ``swap_names``: every ``.L`` leg lies on the rig's right (names as seen from its front);
+    ``leaf_bones``: a weightless ``..._end`` bone at the tail of every leaf bone (Blender's export option).
     Returns ``(bones, walk)``; ``walk`` is :func:`write_armature`'s argument for a tetrapod walk.
     """
     h = 0.45
@@ -283,6 +284,9 @@ def blender_spider(pose: str = "standing", swap_names: bool = False, size: float
             names = [f"leg{k + 1}_{seg}.{named}" for seg in LEG_SEGMENTS5]
             bones += _chain(names, "Thorax", pts)
             tip, knee = pts[-1], pts[2]
+            if leaf_bones:
+                bones.append(Bone(f"{names[-1]}_end", names[-1], tuple(tip), tuple(tip + (pts[-1] - pts[-2]) * 0.2),
+                                  deform=False))
             bones.append(Bone(f"IK_leg{k + 1}.{named}", "root", tuple(tip), tuple(tip + [0, 0, 0.1]), deform=False))
             pole = knee + np.array([s * 0.3, 0.3, 0.0])
             bones.append(Bone(f"pole_leg{k + 1}.{named}", "root", tuple(pole), tuple(pole + [0, 0, 0.1]), deform=False))

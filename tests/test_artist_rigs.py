@@ -19,7 +19,7 @@ from tests.test_gltf_import import _model
 
 
 def _spider(tmp_path, name="spider", pose="standing", facing="+z", walk=True, **kw):
-    bones, clip = art.blender_spider(pose, swap_names=kw.pop("swap_names", False))
+    bones, clip = art.blender_spider(pose, swap_names=kw.pop("swap_names", False), leaf_bones=kw.pop("leaf_bones", False))
     return art.write_armature(tmp_path / f"{name}.glb", bones, walk=clip if walk else None, facing=facing, **kw)
 
 
@@ -61,6 +61,14 @@ def test_a_blender_spider_with_ik_bones_and_pincers_gets_eight_five_bone_legs(lo
     assert "IK_leg1.L" in helpers and "pole_leg4.R" in helpers and "root" in helpers
     assert set(spec.clips) == {"Walk"}
     assert any("clip 'Walk' walks in place" in r for r in report.facing_reasons)
+
+
+def test_leaf_end_bones_mark_the_feet(loaded):
+    spec, ref = loaded(leaf_bones=True), loaded()
+    assert _legs(spec) == _legs(ref)
+    for a, b in zip(ref.limbs, spec.limbs):
+        np.testing.assert_allclose(a.rest_joints, b.rest_joints, atol=1e-3)
+    assert any("leg1_tarsus.L_end" in h for h in spec.rig.setup.helpers)
 
 
 def test_a_hexapod_with_six_bone_legs_under_a_bare_root_facing_minus_x_is_turned_to_face_forward(tmp_path):

@@ -27,6 +27,8 @@ HELPER_WORDS = frozenset({"ik", "ikt", "pole", "target", "tgt", "ctrl", "control
                           "handle", "locator", "goal", "hint", "helper", "null", "nub", "end"})
 #: Words that name a helper only on a joint that carries no weight (a weighted root is a real bone).
 WEIGHTLESS_WORDS = frozenset({"root", "offset", "armature", "origin", "master", "world", "motion", "rig", "scene"})
+#: Name words of the weightless nub bones exporters add at the tail of a leaf bone.
+NUB_WORDS = frozenset({"end", "nub", "tip", "top", "leaf"})
 #: A joint carries weight when its influence exceeds this share of the heaviest joint's.
 WEIGHT_SHARE = 1e-4
 #: A rig follows the +Y-bone convention when this share of its one-child bones point along their local +Y.
@@ -88,16 +90,34 @@ class Skeleton:
             for j in np.unique(main):
                 self.points[j] = np.vstack([self.points[j], m.positions[main == j] * scale])
         self.along_y = self._bones_along_y()
-        self.tail = self.pos.copy()
-        for j in range(n):
-            if self.along_y and not self.children[j] and len(self.points[j]):
-                reach = float(((self.points[j] - self.pos[j]) @ self.rot[j][:, 1]).max())
-                if reach > 0:
-                    self.tail[j] = self.pos[j] + self.rot[j][:, 1] * reach
         self._order = self._post_order()
         self.heavy_below = np.zeros(n, bool)
         for j in self._order:
             self.heavy_below[j] = any(self.use[c] or self.heavy_below[c] for c in self.children[j])
+        self.tail = self.pos.copy()
+        for j in range(n):
+            if self.use[j] and not self.heavy_below[j]:
+                self.tail[j] = self._leaf_tail(j)
+
+    def _leaf_tail(self, j: int) -> np.ndarray:
+        """Where leaf bone ``j`` ends: an end nub under it, or (+Y bones) the far end of its vertices along +Y."""
+        y = self.rot[j][:, 1]
+        nubs = []
+        for c in self.children[j]:
+            d = self.pos[c] - self.pos[j]
+            length = float(np.linalg.norm(d))
+            if self.children[c] or length <= 1e-9:
+                continue
+            named = bool(set(name_words(self.names[c])) & NUB_WORDS)
+            if named or (self.along_y and float(d @ y) / length > ALONG_Y_COS):
+                nubs.append((length, c))
+        if nubs:
+            return self.pos[max(nubs)[1]].copy()
+        if self.along_y and len(self.points[j]):
+            reach = float(((self.points[j] - self.pos[j]) @ y).max())
+            if reach > 0:
+                return self.pos[j] + y * reach
+        return self.pos[j].copy()
 
     def _bones_along_y(self) -> bool:
         hits = total = 0
