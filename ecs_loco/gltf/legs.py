@@ -150,8 +150,10 @@ def _stub(sk: Skeleton, a: int, c: int, along: int) -> bool:
     length = float(np.linalg.norm(seg))
     if length <= 1e-9:
         return False
-    t = float(np.clip((sk.pos[c] - sk.pos[a]) @ seg / length**2, 0.0, 1.0))
-    return float(np.linalg.norm(sk.pos[a] + t * seg - sk.pos[c])) < STUB_OFFSET * length
+    t = float((sk.pos[c] - sk.pos[a]) @ seg / length**2)
+    # Inside the bone, not at either end (where a tail or a toe would start).
+    inside = STUB_OFFSET < t < 1.0 - STUB_OFFSET
+    return inside and float(np.linalg.norm(sk.pos[a] + t * seg - sk.pos[c])) < STUB_OFFSET * length
 
 
 def _walk_up(sk: Skeleton, leaf: int, ground: float, height: float):
