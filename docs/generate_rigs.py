@@ -22,7 +22,7 @@ ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))
 
 from ecs_loco.gltf import load_gltf  # noqa: E402
-from ecs_loco.gltf.stance import SetupTuning  # noqa: E402
+from ecs_loco.gltf.tuning import SetupTuning  # noqa: E402
 from ecs_loco.rig_inspect import plot_rig  # noqa: E402
 from tests import artist_rigs as art  # noqa: E402
 from tests import rigs  # noqa: E402
@@ -80,8 +80,8 @@ def _rigs(folder: pathlib.Path) -> list[tuple[str, str, pathlib.Path, float]]:
 
 
 def _tuning_table() -> str:
-    rows = ["## The numbers set-up derives stance and gait from", "",
-            "`ecs_loco.gltf.stance.SetupTuning` (pass another to `ecs_loco.gltf.autosetup.build_spec(..., tuning=)`):", "",
+    rows = ["## The numbers set-up works with", "",
+            "`ecs_loco.gltf.tuning.SetupTuning` (pass another to `ecs_loco.gltf.autosetup.build_spec(..., tuning=)`):", "",
             "| field | default | what it does |", "|---|---|---|"]
     rows += [f"| `{name}` | {default:g} | {doc} |" for name, default, doc in SetupTuning.describe()]
     return "\n".join(rows) + "\n"

@@ -35,31 +35,24 @@ from ecs_loco.gltf.reader import GltfModel, MeshPart
 from ecs_loco.gltf.report import LegReport, SetupReport
 from ecs_loco.gltf.rig import Rig
 from ecs_loco.gltf.skeleton import Skeleton
-from ecs_loco.gltf.stance import SETUP_TUNING, SetupTuning, settle, walking_params
+from ecs_loco.gltf.stance import settle, walking_params
+from ecs_loco.gltf.tuning import SETUP_TUNING, SetupTuning
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
 __all__ = ["build_spec"]
 
-#: A foot joint higher than this fraction of the creature's height gets a virtual tip on the ground.
-TIP_CLEARANCE = 0.02
-#: Body weight relative to a limb's: "a little heavier".
-BODY_WEIGHT = 1.25
-#: A chain of 4+ joints whose bones are all at least this fraction of its longest is a
-#: many-segment leg (a fox's hind leg) and gets FABRIK; a short last bone is a paw riding
-#: on a two-bone leg, which two-bone solves exactly.
-FABRIK_BONE_RATIO = 0.5
 
 
 def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, limbs: Sequence[str] | None = None,
                forward: str | Sequence[float] | None = None, tuning: SetupTuning = SETUP_TUNING) -> CreatureSpec:
     """The creature in ``model`` as a validated spec with ``spec.rig`` and ``spec.clips``. See :func:`load_gltf`.
 
-    ``tuning``: the :class:`~ecs_loco.gltf.stance.SetupTuning` the stance and parameters come from.
+    ``tuning``: the :class:`~ecs_loco.gltf.tuning.SetupTuning` set-up works with.
     """
     where = model.path
-    sk = Skeleton(model, scale)
+    sk = Skeleton(model, scale, tuning)
     if not sk.use.any():
         raise ValueError(f"{where}: no joint of the skin carries any weight")
     heights = sk.pos[sk.use, 1]
@@ -122,7 +115,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
     height = float(bsk.pos[bsk.use, 1].max()) - ground
     for c, p in zip(legs, points):
         idx = list(c.joints) + [-1] * (len(p) - len(c.joints))
-        if p[-1, 1] - ground > TIP_CLEARANCE * height and len(p) == len(c.joints):
+        if p[-1, 1] - ground > tuning.tip_clearance * height and len(p) == len(c.joints):
             # A paw joint above the ground: the foot the solver plants is on the ground below it.
             p = np.vstack([p, [p[-1, 0], ground, p[-1, 2]]])
             idx.append(-1)
@@ -134,7 +127,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
 
     limb_specs = []
     for c, r, side in zip(legs, rests, sides):
-        limb_specs.append(LimbSpec(c.name, side, r, hint=_bend_hint(r), weight=1.0, solver=_solver_for(r)))
+        limb_specs.append(LimbSpec(c.name, side, r, hint=_bend_hint(r), weight=1.0, solver=_solver_for(r, tuning.fabrik_bone_ratio)))
     # Thesis order: front to hind, left before right in each pair.
     order = sorted(range(len(limb_specs)),
                    key=lambda i: (-round(float(limb_specs[i].rest_joints[0, 2]), 6), limb_specs[i].side != "left"))
@@ -151,7 +144,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
         pathlib.Path(where).stem,
         tuple(limb_specs),
         parts,
-        body_weight=BODY_WEIGHT,
+        body_weight=tuning.body_weight,
         params=params,
         awareness_radius=round(1.2 * float(np.hypot(feet[:, 0], feet[:, 2]).max()), 6),
         rig=rig,
@@ -160,7 +153,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
         spec = spec.validated()
     except ValueError as e:
         raise ValueError(f"{where}: {e}") from None
-    clips = file_clips(model, spec, rig, scale, R, origin, origin[1] - ground, limb_bind)
+    clips = file_clips(model, spec, rig, scale, R, origin, origin[1] - ground, limb_bind, tuning.clip_rate)
     by_name = {c.name: c for c in legs}
     rig.setup = SetupReport(
         source=str(where), scale=scale, body=sk.names[body_joint], body_reason=body_reason,
@@ -206,10 +199,13 @@ def _side_notes(legs: list[Candidate], sides: list[str]) -> list[str]:
     return [f"side names of {', '.join(wrong)} contradict the geometry: sides are taken from the geometry"]
 
 
-def _solver_for(rest: np.ndarray) -> str:
-    """``"fabrik"`` for a leg of three or more comparable bones, else ``"auto"`` (see :class:`components.Limb`)."""
+def _solver_for(rest: np.ndarray, ratio: float) -> str:
+    """``"fabrik"`` for a leg of three or more bones all at least ``ratio`` of its longest, else ``"auto"``.
+
+    A short last bone is a paw riding on a two-bone leg, which two-bone solves exactly (see :class:`components.Limb`).
+    """
     bones = np.linalg.norm(np.diff(rest, axis=0), axis=1)
-    if len(bones) >= 3 and bones.min() >= FABRIK_BONE_RATIO * bones.max():
+    if len(bones) >= 3 and bones.min() >= ratio * bones.max():
         return "fabrik"
     return "auto"
 

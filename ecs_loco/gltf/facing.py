@@ -6,7 +6,7 @@ sign: it lies in the plane, level. Each kind of evidence then votes for a
 sign, weighted by how much it can be trusted:
 
 - a walk clip: the body moving along the axis, or, for a clip that walks in
-  place, planted feet sliding back along it (:data:`FacingTuning` weights);
+  place, planted feet sliding back along it (weights ``SetupTuning.vote_*``);
 - bones named as a head (head, jaw, fang, pincer, antenna, ...) lie ahead of
   the body, a tail or abdomen behind;
 - legs named by position (front/fore, back/hind/rear; arm and hand for a
@@ -47,12 +47,6 @@ FRONT_WORDS = frozenset({"front", "fore", "anterior", "fwd", "forward", "arm", "
                          "wrist", "elbow", "clavicle"})
 BACK_WORDS = frozenset({"back", "hind", "rear", "posterior", "thigh", "upleg", "hip", "shin", "calf"})
 
-#: Votes per kind of evidence (a clip is the strongest, side names the weakest).
-WEIGHTS = {"clip": 3.0, "head": 2.0, "tail": 1.0, "position": 2.0, "sides": 1.0, "default": 0.25}
-#: A clip moves its body (or slides its planted feet) at least this share of the rig's size to count.
-CLIP_MOTION = 0.02
-#: Clip sampling rate for the facing, per second.
-CLIP_RATE = 30.0
 
 
 @dataclass
@@ -125,7 +119,7 @@ def decide_facing(sk: Skeleton, legs: list[Candidate], plane: MirrorPlane,
             lead = float((sk.pos[js].mean(axis=0) - body) @ axis)
             if abs(lead) > 0.05 * size:
                 names = ", ".join(sk.names[j] for j in js[:3])
-                votes.append((sign * np.sign(lead) * WEIGHTS[kind],
+                votes.append((sign * np.sign(lead) * getattr(sk.tuning, f"vote_{kind}"),
                               f"bones named as a {kind} ({names}) lie toward {_axis_name(axis * np.sign(lead))} "
                               f"of the body"))
     front = [c for c in legs if set(name_words(sk.names[c.joints[0]])) & FRONT_WORDS]
@@ -138,7 +132,7 @@ def decide_facing(sk: Skeleton, legs: list[Candidate], plane: MirrorPlane,
     if front and back and len(front) + len(back) <= len(legs):
         d = float(np.mean([c.points[0] @ axis for c in front]) - np.mean([c.points[0] @ axis for c in back]))
         if abs(d) > 0.02 * size:
-            votes.append((np.sign(d) * WEIGHTS["position"],
+            votes.append((np.sign(d) * sk.tuning.vote_position,
                           f"legs named front ({front[0].name}) lie along {_axis_name(axis * np.sign(d))} of those "
                           f"named back ({back[0].name})"))
     named = [(c, 1.0 if c.named_side == "left" else -1.0) for c in legs if c.named_side]
@@ -147,14 +141,14 @@ def decide_facing(sk: Skeleton, legs: list[Candidate], plane: MirrorPlane,
         score = float(np.mean([s * np.sign(plane.signed(c.points[0])) for c, s in named]))
         lean = score * float(np.dot(np.cross(plane.normal, up), axis))
         if abs(lean) > 0.5:
-            votes.append((np.sign(lean) * WEIGHTS["sides"],
+            votes.append((np.sign(lean) * sk.tuning.vote_sides,
                           f"side names ({named[0][0].name}, ...) put the left legs where forward "
                           f"{_axis_name(axis * np.sign(lean))} has them"))
     if not votes:
         lean = 1.0 if float(axis @ np.array([0.0, 0.0, 1.0])) >= 0 else -1.0
         if abs(axis[2]) < 1e-6:
             lean = 1.0 if axis[0] > 0 else -1.0
-        votes.append((lean * WEIGHTS["default"], "no evidence of a front: glTF's convention (+Z, else +X)"))
+        votes.append((lean * sk.tuning.vote_default, "no evidence of a front: glTF's convention (+Z, else +X)"))
     total = sum(v for v, _ in votes)
     sign = 1.0 if total >= 0 else -1.0
     f = axis * sign
@@ -175,14 +169,14 @@ def _clip_votes(sk: Skeleton, legs: list[Candidate], axis: np.ndarray, size: flo
         end = max((float(ch.times.max()) for ch in channels if len(ch.times)), default=0.0)
         if not end > 0 or not np.isfinite(end):
             continue
-        times = np.linspace(0.0, end, max(3, int(end * CLIP_RATE) + 1))
+        times = np.linspace(0.0, end, max(3, int(end * sk.tuning.facing_clip_rate) + 1))
         W = world_matrices(model, sample_locals(model, channels, times))[:, model.joints]
         if not np.all(np.isfinite(W)):
             continue
         P = W[..., :3, 3] * scale
         moved = float((P[-1, tops] - P[0, tops]).mean(axis=0) @ axis)
-        if abs(moved) > CLIP_MOTION * size:
-            out.append((np.sign(moved) * WEIGHTS["clip"],
+        if abs(moved) > sk.tuning.clip_motion * size:
+            out.append((np.sign(moved) * sk.tuning.vote_clip,
                         f"clip {name!r} moves the body along {_axis_name(axis * np.sign(moved))}"))
             continue
         if not ends:
@@ -194,8 +188,8 @@ def _clip_votes(sk: Skeleton, legs: list[Candidate], axis: np.ndarray, size: flo
         if low.sum() < 3 or np.ptp(y) < 1e-6:
             continue
         slide = float(np.mean(v[low]))
-        if abs(slide) * end > CLIP_MOTION * size:
-            out.append((-np.sign(slide) * WEIGHTS["clip"],
+        if abs(slide) * end > sk.tuning.clip_motion * size:
+            out.append((-np.sign(slide) * sk.tuning.vote_clip,
                         f"clip {name!r} walks in place, its planted feet sliding along "
                         f"{_axis_name(axis * np.sign(slide))}"))
     return out

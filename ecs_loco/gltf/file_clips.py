@@ -14,11 +14,7 @@ from ecs_loco.gltf.rig import Rig, RigAnimation
 if TYPE_CHECKING:
     from ecs_loco.creatures import CreatureSpec
 
-__all__ = ["CLIP_RATE", "file_clips", "to_body_frame"]
-
-#: Keyframes per second when a file's animation is resampled into a clip.
-CLIP_RATE = 60.0
-
+__all__ = ["file_clips", "to_body_frame"]
 
 def to_body_frame(M: np.ndarray, R: np.ndarray, scale: float, origin: np.ndarray) -> np.ndarray:
     """Matrices ``(..., 4, 4)`` in file units and axes turned by ``R`` ``(3, 3)``, scaled to metres, moved by
@@ -30,12 +26,13 @@ def to_body_frame(M: np.ndarray, R: np.ndarray, scale: float, origin: np.ndarray
 
 
 def file_clips(model: GltfModel, spec: CreatureSpec, rig: Rig, scale: float, R: np.ndarray, origin: np.ndarray,
-               bind_ride: float, limb_bind: dict[str, np.ndarray]) -> dict[str, Clip]:
+               bind_ride: float, limb_bind: dict[str, np.ndarray], clip_rate: float = 60.0) -> dict[str, Clip]:
     """Every animation of ``model`` as a :class:`Clip` by name; ``rig.animations`` gets their matrices.
 
     ``bind_ride``: how far the file's own ground lies below the body origin;
     ``limb_bind``: each limb's bind-pose chain (body frame), where its virtual
-    tip rides on the joint above it.
+    tip rides on the joint above it; ``clip_rate`` keys per second a sparse
+    animation is resampled to (a dense one keeps its own keys).
     """
     clips = {}
     node_of = model.joints
@@ -46,10 +43,10 @@ def file_clips(model: GltfModel, spec: CreatureSpec, rig: Rig, scale: float, R: 
             continue
         keys = np.unique(np.concatenate([[0.0], *[ch.times for ch in channels]]))
         # Keep the file's own keys when they are dense (say, our own exports); resample sparse ones.
-        if len(keys) >= end * CLIP_RATE:
+        if len(keys) >= end * clip_rate:
             times = keys
         else:
-            times = np.linspace(0.0, end, max(2, math.ceil(end * CLIP_RATE) + 1))
+            times = np.linspace(0.0, end, max(2, math.ceil(end * clip_rate) + 1))
         n = len(times)
         W = to_body_frame(world_matrices(model, sample_locals(model, channels, times))[:, node_of], R, scale, origin)
         if not np.all(np.isfinite(W)):

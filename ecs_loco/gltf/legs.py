@@ -30,18 +30,6 @@ if TYPE_CHECKING:
 __all__ = ["Candidate", "MirrorPlane", "candidate_chains", "describe", "manual_chains", "mirror_plane",
            "select_legs", "side_from_name"]
 
-#: A tip this fraction of the rig's height above the lowest leg tip still counts as a foot.
-FOOT_BAND = 0.2
-#: A leg is at least this fraction as long as the longest chain off the mirror plane.
-LEG_MIN_LENGTH = 0.45
-#: A chain that keeps within this fraction of the rig's span of the mirror plane lies on it.
-PLANE_BAND = 0.03
-#: A plane between two chains (not across a file axis) must mirror the rig within this share of its span.
-MIRROR_FIT = 0.04
-#: Planes between chain pairs tried at most (the closest pairs first).
-MIRROR_TRIES = 48
-#: A joint is a paw (its leaves toes) when they lie within this fraction of the height of it, near the ground.
-PAW_REACH = 0.2
 
 _LEFT = {"l", "left", "lft", "links", "gauche", "izq", "izquierda"}
 _RIGHT = {"r", "right", "rgt", "rt", "rechts", "droite", "der", "derecha"}
@@ -110,16 +98,16 @@ def candidate_chains(sk: Skeleton) -> list[Candidate]:
         if not attached or not chain or tuple(chain) in seen:
             continue  # toes of one paw walk up to the same chain
         seen.add(tuple(chain))
-        if len(chain) < 3 and sk.pos[foot, 1] - ground <= FOOT_BAND * height and len(chain) <= 2:
+        if len(chain) < 3 and sk.pos[foot, 1] - ground <= sk.tuning.foot_band * height:
             lone.append((foot, chain))
         else:
             chains.append(chain)
     out = []
     for chain in chains:
         end = sk.pos[chain[-1]]
-        below = [(f, c) for f, c in lone if np.hypot(*(sk.pos[f] - end)[[0, 2]]) <= FOOT_BAND * height
-                 and sk.pos[f, 1] < end[1] - FOOT_BAND * height and f not in chain]
-        if below and end[1] - ground > FOOT_BAND * height:
+        below = [(f, c) for f, c in lone if np.hypot(*(sk.pos[f] - end)[[0, 2]]) <= sk.tuning.foot_band * height
+                 and sk.pos[f, 1] < end[1] - sk.tuning.foot_band * height and f not in chain]
+        if below and end[1] - ground > sk.tuning.foot_band * height:
             f, c = min(below, key=lambda fc: np.hypot(*(sk.pos[fc[0]] - end)[[0, 2]]))
             lone.remove((f, c))
             chain = chain + [f]
@@ -136,8 +124,6 @@ def _candidate(sk: Skeleton, chain: list[int]) -> Candidate:
 
 #: Name words of the leaf bones riggers hang along a limb bone (twist and roll correctives).
 STUB_WORDS = frozenset({"twist", "roll", "corrective", "bend", "muscle", "jiggle", "fix"})
-#: A leaf lying within this share of a bone's length of that bone rides along it (a twist bone).
-STUB_OFFSET = 0.08
 
 
 def _stub(sk: Skeleton, a: int, c: int, along: int) -> bool:
@@ -152,8 +138,8 @@ def _stub(sk: Skeleton, a: int, c: int, along: int) -> bool:
         return False
     t = float((sk.pos[c] - sk.pos[a]) @ seg / length**2)
     # Inside the bone, not at either end (where a tail or a toe would start).
-    inside = STUB_OFFSET < t < 1.0 - STUB_OFFSET
-    return inside and float(np.linalg.norm(sk.pos[a] + t * seg - sk.pos[c])) < STUB_OFFSET * length
+    inside = sk.tuning.stub_offset < t < 1.0 - sk.tuning.stub_offset
+    return inside and float(np.linalg.norm(sk.pos[a] + t * seg - sk.pos[c])) < sk.tuning.stub_offset * length
 
 
 def _walk_up(sk: Skeleton, leaf: int, ground: float, height: float):
@@ -179,13 +165,13 @@ def _walk_up(sk: Skeleton, leaf: int, ground: float, height: float):
 
 def _is_paw(sk: Skeleton, j: int, ground: float, height: float) -> bool:
     """Every leaf under ``j`` is near the ground and close to it: ``j`` is a paw and the leaves toes."""
-    if not sk.use[j] or sk.pos[j, 1] - ground > 1.5 * FOOT_BAND * height:
+    if not sk.use[j] or sk.pos[j, 1] - ground > 1.5 * sk.tuning.foot_band * height:
         return False
     leaves = sk.leaves_under(j)
     if not leaves:
         return False
-    near_ground = np.all(sk.pos[leaves, 1] - ground <= FOOT_BAND * height)
-    close = np.all(np.linalg.norm(sk.pos[leaves] - sk.pos[j], axis=1) <= PAW_REACH * height)
+    near_ground = np.all(sk.pos[leaves, 1] - ground <= sk.tuning.foot_band * height)
+    close = np.all(np.linalg.norm(sk.pos[leaves] - sk.pos[j], axis=1) <= sk.tuning.paw_reach * height)
     return bool(near_ground and close)
 
 
@@ -234,7 +220,7 @@ def mirror_plane(sk: Skeleton, chains: list[Candidate]) -> MirrorPlane:
 
     Tried: the planes across the file's X and Z axes through the joints'
     centre, and the planes between every two chain roots at one height; one of
-    those is taken only if it mirrors the rig within ``MIRROR_FIT`` (a rig that
+    those is taken only if it mirrors the rig within ``SetupTuning.mirror_fit`` (a rig that
     is not symmetric keeps a file axis, and its legs are then refused as not
     mirror images).
     """
@@ -254,7 +240,7 @@ def mirror_plane(sk: Skeleton, chains: list[Candidate]) -> MirrorPlane:
             n = d / np.linalg.norm(d)
             pairs.append((float(np.linalg.norm(d)), n, float(n @ (a.points[0] + b.points[0]) / 2)))
     # The closest twins first (legs of one segment), as many as are worth trying on a large rig.
-    tries += [(n, off) for _, n, off in sorted(pairs, key=lambda p: p[0])[:MIRROR_TRIES]]
+    tries += [(n, off) for _, n, off in sorted(pairs, key=lambda p: p[0])[: sk.tuning.mirror_tries]]
     best = None
     seen: list[tuple[np.ndarray, float]] = []
     for k, (n, off) in enumerate(tries):
@@ -266,7 +252,7 @@ def mirror_plane(sk: Skeleton, chains: list[Candidate]) -> MirrorPlane:
         mirrored = pts - 2.0 * (pts @ n - off)[:, None] * n
         gap = np.linalg.norm(mirrored[:, None, :] - pts[None, :, :], axis=2).min(axis=1)
         err = float(gap.mean()) / span
-        if k >= 2 and err > MIRROR_FIT:
+        if k >= 2 and err > sk.tuning.mirror_fit:
             continue
         if best is None or err < best.error - 1e-9:
             best = MirrorPlane(n, off, err)
@@ -284,7 +270,7 @@ def select_legs(sk: Skeleton, chains: list[Candidate], plane: MirrorPlane) -> li
         reach = float(np.abs(plane.signed(c.points)).max())
         if c.bones < 2:
             c.verdict = f"{c.bones} bone{'s' if c.bones != 1 else ''}: too short for a leg"
-        elif reach < PLANE_BAND * span:
+        elif reach < sk.tuning.plane_band * span:
             c.on_plane = True
             c.verdict = "lies on the body's mirror plane (a tail, neck or head)"
         else:
@@ -294,14 +280,14 @@ def select_legs(sk: Skeleton, chains: list[Candidate], plane: MirrorPlane) -> li
     longest = max(c.length for c in off_plane)
     long = []
     for c in off_plane:
-        if c.length < LEG_MIN_LENGTH * longest:
+        if c.length < sk.tuning.leg_min_length * longest:
             c.verdict = f"short ({c.length:.3g} m, the longest chain is {longest:.3g} m): a fang, claw or ear"
         else:
             long.append(c)
     lowest = min(float(c.tip[1]) for c in long)
     for c in long:
         above = float(c.tip[1]) - lowest
-        if above > FOOT_BAND * height:
+        if above > sk.tuning.foot_band * height:
             c.verdict = f"ends {above:.3g} m above the lowest foot: an arm, antenna or tail"
         else:
             c.leg = True

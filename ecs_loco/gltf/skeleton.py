@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.gltf.reader import GltfModel
+from ecs_loco.gltf.tuning import SETUP_TUNING, SetupTuning
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -29,12 +30,6 @@ HELPER_WORDS = frozenset({"ik", "ikt", "pole", "target", "tgt", "ctrl", "control
 WEIGHTLESS_WORDS = frozenset({"root", "offset", "armature", "origin", "master", "world", "motion", "rig", "scene"})
 #: Name words of the weightless nub bones exporters add at the tail of a leaf bone.
 NUB_WORDS = frozenset({"end", "nub", "tip", "top", "leaf"})
-#: A joint carries weight when its influence exceeds this share of the heaviest joint's.
-WEIGHT_SHARE = 1e-4
-#: A rig follows the +Y-bone convention when this share of its one-child bones point along their local +Y.
-ALONG_Y_SHARE = 0.8
-#: Cosine above which a bone's local +Y counts as pointing at its child.
-ALONG_Y_COS = 0.98
 
 
 def name_words(name: str) -> list[str]:
@@ -53,11 +48,12 @@ class Skeleton:
     not a helper; ``points`` the skinned vertices each joint moves most
     ``(V_j, 3)``; ``tail`` ``(J, 3)`` where each bone ends (its child, or for a
     leaf of a +Y-bone rig the far end of its vertices along +Y; else the
-    joint itself).
+    joint itself); ``tuning`` the :class:`~ecs_loco.gltf.tuning.SetupTuning` set-up runs with.
     """
 
-    def __init__(self, model: GltfModel, scale: float) -> None:
+    def __init__(self, model: GltfModel, scale: float, tuning: SetupTuning = SETUP_TUNING) -> None:
         self.model = model
+        self.tuning = tuning
         self.scale = scale
         self.names = model.joint_names()
         self.parent = model.joint_parents()
@@ -70,7 +66,7 @@ class Skeleton:
             if p >= 0:
                 self.children[p].append(j)
         w = model.influence
-        self.weighted = w > WEIGHT_SHARE * max(float(w.max(initial=0.0)), 1e-12)
+        self.weighted = w > tuning.weight_share * max(float(w.max(initial=0.0)), 1e-12)
         self.helper = np.zeros(n, bool)
         self.helper_reason: dict[int, str] = {}
         for j, name in enumerate(self.names):
@@ -109,7 +105,7 @@ class Skeleton:
             if self.children[c] or length <= 1e-9:
                 continue
             named = bool(set(name_words(self.names[c])) & NUB_WORDS)
-            if named or (self.along_y and float(d @ y) / length > ALONG_Y_COS):
+            if named or (self.along_y and float(d @ y) / length > self.tuning.along_y_cos):
                 nubs.append((length, c))
         if nubs:
             return self.pos[max(nubs)[1]].copy()
@@ -129,8 +125,8 @@ class Skeleton:
             if length <= 1e-9:
                 continue
             total += 1
-            hits += float(d @ self.rot[j][:, 1]) / length > ALONG_Y_COS
-        return total > 0 and hits >= ALONG_Y_SHARE * total
+            hits += float(d @ self.rot[j][:, 1]) / length > self.tuning.along_y_cos
+        return total > 0 and hits >= self.tuning.along_y_share * total
 
     def _post_order(self) -> list[int]:
         out, stack = [], [(j, False) for j in range(len(self.names)) if self.parent[j] < 0]

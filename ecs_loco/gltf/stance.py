@@ -16,54 +16,13 @@ one shape walk alike at every size).
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from ecs_loco.components.limb import mid_index
 from ecs_loco.core.fabrik import solve_fabrik
-from ecs_loco.core.tuning import TuningRecord, knob
+from ecs_loco.gltf.tuning import SETUP_TUNING, SetupTuning
 
 __all__ = ["SETUP_TUNING", "SetupTuning", "settle", "walking_params"]
-
-
-@dataclasses.dataclass(frozen=True, slots=True)
-class SetupTuning(TuningRecord):
-    """The numbers automatic set-up derives an imported creature's stance and gait from."""
-
-    section = "setup"
-    upright_stretch: float = knob(
-        0.72, 0.1, 1.0,
-        doc="a standing bind pose's body is lowered until no upright leg is stretched past this share of its two-bone reach",
-    )
-    sprawl_stretch: float = knob(
-        0.9, 0.1, 1.0, doc="the same for a sprawled leg (one whose foot lies out to the side, as a spider's does)"
-    )
-    upright_share: float = knob(
-        0.5, 0.0, 1.0, doc="a leg whose foot lies less than this share of its reach out from its hip is upright"
-    )
-    min_ride_share: float = knob(0.5, 0.0, 1.0, doc="the body is never lowered below this share of its bind-pose hip height")
-    spread_drop: float = knob(
-        0.2, 0.0, 1.0,
-        doc="legs whose tips lie less than this share of their length below their hips (median) are re-posed to stand",
-    )
-    stance_ride: float = knob(0.3, 0.05, 0.9, doc="a re-posed creature's ride height, as a share of its median leg length")
-    stance_reach: float = knob(0.7, 0.1, 0.95, doc="a re-posed leg's hip-to-tip distance, as a share of its length")
-    step_reach: float = knob(0.8, 0.05, 1.5, doc="step size as a share of the shortest leg's two-bone reach")
-    step_lift: float = knob(0.15, 0.0, 1.0, doc="step height as a share of the mean two-bone reach")
-    speed_per_height: float = knob(
-        2.25, 0.1, 20.0, doc="walking speed (m/s) per metre of hip height (the bind pose's, or the re-posed ride height)"
-    )
-    step_time_per_height: float = knob(
-        0.2, 0.01, 10.0, doc="a step lasts this many seconds per metre of hip height (step speed = 1 / it)"
-    )
-    step_speed_min: float = knob(2.0, 0.1, 50.0, doc="slowest step speed set-up gives (steps per second, weight 1)")
-    step_speed_max: float = knob(12.0, 0.1, 50.0, doc="fastest step speed set-up gives")
-    realign_per_ride: float = knob(0.1, 0.0, 1.0, doc="realignment threshold as a share of the ride height")
-
-
-#: The tuning :func:`ecs_loco.gltf.load_gltf` uses.
-SETUP_TUNING = SetupTuning()
 
 
 def two_bone_reach(rest: np.ndarray) -> float:
