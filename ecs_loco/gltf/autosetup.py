@@ -127,7 +127,8 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
 
     limb_specs = []
     for c, r, side in zip(legs, rests, sides):
-        limb_specs.append(LimbSpec(c.name, side, r, hint=_bend_hint(r), weight=1.0, solver=_solver_for(r, tuning.fabrik_bone_ratio)))
+        solver = _solver_for(r, tuning.fabrik_bone_ratio)
+        limb_specs.append(LimbSpec(c.name, side, r, hint=_bend_hint(r), weight=1.0, solver=solver))
     # Thesis order: front to hind, left before right in each pair.
     order = sorted(range(len(limb_specs)),
                    key=lambda i: (-round(float(limb_specs[i].rest_joints[0, 2]), 6), limb_specs[i].side != "left"))

@@ -61,7 +61,8 @@ class SetupReport:
         out.append("chains seen:")
         out.append(self.candidates or "  (none)")
         if self.helpers:
-            shown = ", ".join(self.helpers[:12]) + (f", ... ({len(self.helpers)} in all)" if len(self.helpers) > 12 else "")
+            more = f", ... ({len(self.helpers)} in all)" if len(self.helpers) > 12 else ""
+            shown = ", ".join(self.helpers[:12]) + more
             out.append(f"control bones left out: {shown}")
         out.append(f"ride height: {self.ride_height:.3f} m ({self.ride_reason})")
         out.append("parameters: " + ", ".join(f"{k} {v:g}" for k, v in self.params.items()))

@@ -16,23 +16,29 @@ class SetupTuning(TuningRecord):
     section = "setup"
     # -- the skeleton
     weight_share: float = knob(
-        1e-4, 0.0, 1.0, doc="a joint carries skin weight when its influence exceeds this share of the heaviest joint's"
+        0.0001, 0.0, 1.0,
+        doc="a joint carries skin weight when its influence exceeds this share of the heaviest joint's",
     )
     along_y_share: float = knob(
         0.8, 0.0, 1.0, doc="a rig's bones point along their local +Y when this share of its one-child bones do"
     )
-    along_y_cos: float = knob(0.98, 0.0, 1.0, doc="cosine above which a bone's local +Y counts as pointing at its child")
+    along_y_cos: float = knob(
+        0.98, 0.0, 1.0, doc="cosine above which a bone's local +Y counts as pointing at its child"
+    )
     # -- which chains are legs
     foot_band: float = knob(
         0.2, 0.0, 1.0, doc="a leg's tip lies within this share of the rig's height of the lowest leg tip"
     )
-    leg_min_length: float = knob(0.45, 0.0, 1.0, doc="a leg is at least this share as long as the longest chain off the mirror plane")
+    leg_min_length: float = knob(
+        0.45, 0.0, 1.0, doc="a leg is at least this share as long as the longest chain off the mirror plane"
+    )
     plane_band: float = knob(
         0.03, 0.0, 1.0, doc="a chain that keeps within this share of the rig's span of the mirror plane lies on it"
     )
     mirror_fit: float = knob(
         0.04, 0.0, 1.0,
-        doc="a mirror plane between two chains (not across a file axis) must map the rig onto itself within this share of its span",
+        doc="a mirror plane between two chains (not across a file axis) must map the rig onto itself within this "
+        "share of its span",
     )
     mirror_tries: int = knob(48, 0, 10000, doc="planes between chain pairs tried at most (the closest pairs first)")
     paw_reach: float = knob(
@@ -57,14 +63,15 @@ class SetupTuning(TuningRecord):
     clip_motion: float = knob(
         0.02, 0.0, 1.0, doc="a clip moves its body or slides its feet at least this share of the rig's size to vote"
     )
-    facing_clip_rate: float = knob(30.0, 1.0, 1000.0, lo_open=False, doc="samples per second of a clip read for the front")
+    facing_clip_rate: float = knob(30.0, 1.0, 1000.0, doc="samples per second of a clip read for the front")
     # -- the creature
     body_weight: float = knob(1.25, 0.0, 10.0, doc="an imported creature's body weight (each limb weighs 1)")
     clip_rate: float = knob(60.0, 1.0, 1000.0, doc="keys per second a file's sparse animation is resampled to")
     # -- stance and gait
     upright_stretch: float = knob(
         0.72, 0.1, 1.0,
-        doc="a standing bind pose's body is lowered until no upright leg is stretched past this share of its two-bone reach",
+        doc="a standing bind pose's body is lowered until no upright leg is stretched past this share of its two-"
+        "bone reach",
     )
     sprawl_stretch: float = knob(
         0.9, 0.1, 1.0, doc="the same for a sprawled leg (one whose foot lies out to the side, as a spider's does)"
@@ -72,17 +79,23 @@ class SetupTuning(TuningRecord):
     upright_share: float = knob(
         0.5, 0.0, 1.0, doc="a leg whose foot lies less than this share of its reach out from its hip is upright"
     )
-    min_ride_share: float = knob(0.5, 0.0, 1.0, doc="the body is never lowered below this share of its bind-pose hip height")
+    min_ride_share: float = knob(
+        0.5, 0.0, 1.0, doc="the body is never lowered below this share of its bind-pose hip height"
+    )
     spread_drop: float = knob(
         0.2, 0.0, 1.0,
-        doc="legs whose tips lie less than this share of their length below their hips (median) are re-posed to stand",
+        doc="legs whose tips lie less than this share of their length below their hips (median) are re-posed to "
+        "stand",
     )
-    stance_ride: float = knob(0.3, 0.05, 0.9, doc="a re-posed creature's ride height, as a share of its median leg length")
+    stance_ride: float = knob(
+        0.3, 0.05, 0.9, doc="a re-posed creature's ride height, as a share of its median leg length"
+    )
     stance_reach: float = knob(0.7, 0.1, 0.95, doc="a re-posed leg's hip-to-tip distance, as a share of its length")
     step_reach: float = knob(0.8, 0.05, 1.5, doc="step size as a share of the shortest leg's two-bone reach")
     step_lift: float = knob(0.15, 0.0, 1.0, doc="step height as a share of the mean two-bone reach")
     speed_per_height: float = knob(
-        2.25, 0.1, 20.0, doc="walking speed (m/s) per metre of hip height (the bind pose's, or the re-posed ride height)"
+        2.25, 0.1, 20.0,
+        doc="walking speed (m/s) per metre of hip height (the bind pose's, or the re-posed ride height)",
     )
     step_time_per_height: float = knob(
         0.2, 0.01, 10.0, doc="a step lasts this many seconds per metre of hip height (step speed = 1 / it)"
@@ -94,4 +107,3 @@ class SetupTuning(TuningRecord):
 
 #: The tuning :func:`ecs_loco.gltf.load_gltf` uses.
 SETUP_TUNING = SetupTuning()
-
