@@ -26,6 +26,7 @@ nav:
   - Writing your own system: own-system.md
   - Creatures and glTF: creatures.md
   - Imported rigs, alive: living.md
+  - Rigs set-up has been tried on: rigs.md
   - Beyond the thesis: behaviours.md
   - The demo game: demo.md
   - Realism, measured: realism.md
