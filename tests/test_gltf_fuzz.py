@@ -227,10 +227,11 @@ def test_a_long_chain_of_nodes_loads_in_time_proportional_to_its_length(tmp_path
 
 
 def test_an_animation_that_would_resample_into_too_many_matrices_is_refused_before_it_is_sampled(tmp_path):
-    from ecs_loco.gltf import autosetup, validate
+    from ecs_loco.gltf import validate
+    from ecs_loco.gltf.tuning import SetupTuning
 
-    # The guard counts what set-up will allocate: it must know set-up's rate.
-    assert validate.RESAMPLE_RATE == autosetup.CLIP_RATE
+    # The reader's guard counts what set-up will allocate at its default rate.
+    assert validate.RESAMPLE_RATE == SetupTuning().clip_rate
 
     def far_apart_keys_over_many_nodes(doc, blob):
         acc = doc["accessors"][doc["animations"][0]["samplers"][0]["input"]]

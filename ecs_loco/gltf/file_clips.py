@@ -10,6 +10,7 @@ import numpy as np
 from ecs_loco.core.clip import Clip
 from ecs_loco.gltf.reader import GltfModel, sample_locals, world_matrices
 from ecs_loco.gltf.rig import Rig, RigAnimation
+from ecs_loco.gltf.validate import RESAMPLE_RATE, check_resampling
 
 if TYPE_CHECKING:
     from ecs_loco.creatures import CreatureSpec
@@ -26,13 +27,15 @@ def to_body_frame(M: np.ndarray, R: np.ndarray, scale: float, origin: np.ndarray
 
 
 def file_clips(model: GltfModel, spec: CreatureSpec, rig: Rig, scale: float, R: np.ndarray, origin: np.ndarray,
-               bind_ride: float, limb_bind: dict[str, np.ndarray], clip_rate: float = 60.0) -> dict[str, Clip]:
+               bind_ride: float, limb_bind: dict[str, np.ndarray], clip_rate: float = RESAMPLE_RATE) -> dict[str, Clip]:
     """Every animation of ``model`` as a :class:`Clip` by name; ``rig.animations`` gets their matrices.
 
     ``bind_ride``: how far the file's own ground lies below the body origin;
     ``limb_bind``: each limb's bind-pose chain (body frame), where its virtual
     tip rides on the joint above it; ``clip_rate`` keys per second a sparse
-    animation is resampled to (a dense one keeps its own keys).
+    animation is resampled to (a dense one keeps its own keys). Raises
+    ValueError naming the animation when resampling it at that rate would make
+    more matrices than :data:`ecs_loco.gltf.validate.MAX_SAMPLED_MATRICES`.
     """
     clips = {}
     node_of = model.joints
@@ -41,6 +44,8 @@ def file_clips(model: GltfModel, spec: CreatureSpec, rig: Rig, scale: float, R: 
         end = max((float(ch.times.max()) for ch in channels if len(ch.times)), default=0.0)
         if not end > 0 or not math.isfinite(end):
             continue
+        check_resampling([ch.times for ch in channels], len(model.parent), model.path, f"animations[{name!r}]",
+                         clip_rate)
         keys = np.unique(np.concatenate([[0.0], *[ch.times for ch in channels]]))
         # Keep the file's own keys when they are dense (say, our own exports); resample sparse ones.
         if len(keys) >= end * clip_rate:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from ecs_loco.core.tuning import TuningRecord, knob
+from ecs_loco.gltf.validate import RESAMPLE_RATE
 
 __all__ = ["SETUP_TUNING", "SetupTuning"]
 
@@ -66,7 +67,7 @@ class SetupTuning(TuningRecord):
     facing_clip_rate: float = knob(30.0, 1.0, 1000.0, doc="samples per second of a clip read for the front")
     # -- the creature
     body_weight: float = knob(1.25, 0.0, 10.0, doc="an imported creature's body weight (each limb weighs 1)")
-    clip_rate: float = knob(60.0, 1.0, 1000.0, doc="keys per second a file's sparse animation is resampled to")
+    clip_rate: float = knob(RESAMPLE_RATE, 1.0, 1000.0, doc="keys per second a file's sparse animation is resampled to")
     # -- stance and gait
     upright_stretch: float = knob(
         0.72, 0.1, 1.0,

@@ -56,7 +56,8 @@ MAX_MAGNITUDE = 1e7
 #: Animations are resampled into clips at a fixed rate, so their length sets the memory a clip takes;
 #: longer ones are refused rather than allocated.
 MAX_ANIMATION_SECONDS = 600.0
-#: The rate (keys per second) set-up resamples sparse animations at (``ecs_loco.gltf.autosetup.CLIP_RATE``).
+#: The rate (keys per second) set-up resamples sparse animations at by default
+#: (:class:`ecs_loco.gltf.tuning.SetupTuning` ``clip_rate``); the reader's guard assumes it, set-up checks its own.
 RESAMPLE_RATE = 60.0
 #: Resampling an animation makes one matrix per node per sample; a file whose animation would make more
 #: than this many (256 MB of them) is refused, since a few keys far apart over many nodes cost that much.
@@ -517,14 +518,14 @@ def check_times(times: np.ndarray, where: str, path: str) -> np.ndarray:
     return times
 
 
-def check_resampling(times: list[np.ndarray], nodes: int, where: str, path: str) -> None:
+def check_resampling(times: list[np.ndarray], nodes: int, where: str, path: str, rate: float = RESAMPLE_RATE) -> None:
     """ValueError at ``path`` when resampling an animation keyed at ``times`` (one ``(K,)`` array per channel)
-    over ``nodes`` nodes would make more than :data:`MAX_SAMPLED_MATRICES` matrices."""
+    over ``nodes`` nodes at ``rate`` keys per second would make more than :data:`MAX_SAMPLED_MATRICES` matrices."""
     if not times:
         return
     end = max(float(t.max(initial=0.0)) for t in times)
     keys = len(np.unique(np.concatenate(times)))
-    samples = max(keys, math.ceil(end * RESAMPLE_RATE) + 1)
+    samples = max(keys, math.ceil(end * rate) + 1)
     if samples * nodes > MAX_SAMPLED_MATRICES:
         raise _fail(where, path, f"{end:g} s with {keys} distinct key times over {nodes} nodes would resample into "
                                  f"{samples * nodes} matrices (at most {MAX_SAMPLED_MATRICES})")
