@@ -166,17 +166,28 @@ def test_the_body_plan_finds_head_line_tail_and_torso(quad):
 
 @pytest.fixture(scope="module")
 def turning(quad):
-    """A quadruped walking a left-hand curve for 1 s, then standing for 2 s (samples of both)."""
+    """A quadruped walking a left-hand curve for 1 s, then told to stop and left standing for 2 s (samples of both).
+
+    A twin walks the same (the living body never changes the walk) with ``max_lag_deg`` 0, so its trailing bones
+    sit exactly on the spring's target: the rigid pose bent along the path. ``swing`` and ``target`` are Tail3's
+    yaw (degrees, body frame) in the creature and in the twin at every tick after the stop.
+    """
     _, spec = quad
     sim = Simulation(Terrain.flat(40.0))
     c = sim.spawn(spec)
+    twin = Simulation(Terrain.flat(40.0))
+    tc = twin.spawn(spec)
+    twin.set_tuning(living={"max_lag_deg": 0.0})
+    twin.bone_matrices(tc)
     still = sim.bone_matrices(c)
     sim.drive(c, forward=1.0, turn=-0.6)  # a negative turn is to the creature's left
+    twin.drive(tc, forward=1.0, turn=-0.6)
     rig = spec.rig
     chest = rig.names.index("Chest")
     dips = []
     for _ in range(60):
         sim.step(1)
+        twin.step(1)
         M = sim.bone_matrices(c)
         R, p = sim.pose(c).body_rotation, sim.pose(c).body_position
         dips.append((R.T @ (M[chest, :3, 3] - p))[1] - rig.bind[chest, 1, 3])
@@ -184,15 +195,19 @@ def turning(quad):
     walk_pose = sim.pose(c)
     head_walk = _rel_angles(sim, c, walking, rig.names.index("Head"))
     tail_walk = (walk_pose.body_rotation.T @ (walking[rig.names.index("Tail3"), :3, 3] - walk_pose.body_position))
-    sim.drive(c)
     tail = rig.names.index("Tail3")
-    swing = []
-    for _ in range(30):
+    swing = [_rel_angles(sim, c, walking, tail)[0]]
+    target = [_rel_angles(twin, tc, twin.bone_matrices(tc), tail)[0]]
+    sim.drive(c)
+    twin.drive(tc)
+    for _ in range(120):
         sim.step(1)
-        swing.append(_rel_angles(sim, c, sim.bone_matrices(c), tail))
-    sim.run(1.5)
+        twin.step(1)
+        swing.append(_rel_angles(sim, c, sim.bone_matrices(c), tail)[0])
+        target.append(_rel_angles(twin, tc, twin.bone_matrices(tc), tail)[0])
     return {"sim": sim, "c": c, "still": still, "dips": np.array(dips), "head_walk": head_walk,
-            "tail_walk": tail_walk, "swing": np.array(swing), "standing": sim.bone_matrices(c)}
+            "tail_walk": tail_walk, "swing": np.array(swing), "target": np.array(target), "dt": sim.world.dt,
+            "standing": sim.bone_matrices(c)}
 
 
 def test_the_head_leads_into_a_turn(turning):
@@ -213,10 +228,23 @@ def test_the_body_bobs_with_the_gait_and_rests_level(turning):
 
 
 def test_the_tail_swings_on_after_the_body_stops_turning(turning):
-    yaw = turning["swing"][:, 0]
-    # Half a second after the stop it is still moving, by more than a degree a tick at its fastest.
-    assert np.abs(np.diff(yaw)).max() > 1.0
-    assert np.abs(yaw).max() > 5.0
+    # Told to stop, the body does not stop turning at once: it slows along the same arc (yaw rate and speed fall
+    # together over a few tenths of a second), so the bend along the path holds until it is nearly still. What
+    # the spring adds is the tail's own inertia: it keeps swinging the way the body was turning (positive yaw),
+    # past its target, later than the stop, then follows the target back to the rest line and settles.
+    swing, target, dt = turning["swing"], turning["target"], turning["dt"]
+    lead = swing - target
+    assert target[0] < -15.0  # bent toward the inside of the turn when told to stop
+    assert abs(lead[0]) < 1.0  # turning steadily, the tail sits close to its target
+    peak = int(np.argmax(lead))
+    assert lead[peak] > 2.0  # it swings on past its target ...
+    assert peak * dt > 0.15  # ... and most a measurable time after the stop: it lags the body
+    assert np.abs(np.diff(swing[: round(0.5 / dt)])).max() > 0.1  # still moving, in degrees a tick
+    at = round(1.5 / dt)
+    # It comes back: 1.5 s after the stop it is within a fifth of its bend at the stop and tracks its target
+    # within a degree; 2 s after, within a degree of rest and still settling.
+    assert abs(swing[at]) < 0.2 * abs(swing[0]) and abs(lead[at]) < 1.0
+    assert abs(swing[-1]) < 1.0 and abs(lead[-1]) < 0.3
 
 
 def test_trailing_bones_and_the_head_settle_when_the_creature_stands(turning, quad):
