@@ -42,7 +42,7 @@ def settle(rests: list[np.ndarray], ground: float, tuning: SetupTuning = SETUP_T
     if float(np.median(drops / lengths)) < tuning.spread_drop:
         ride = tuning.stance_ride * float(np.median(lengths))
         legs = [_stand(r, length, ride, tuning.stance_reach) for r, length in zip(rests, lengths)]
-        why = (f"bind pose legs spread or raised (tips {float(np.median(drops)):+.3g} m below the hips): re-posed "
+        why = (f"bind pose legs spread or raised (tips {float(np.median(drops)):+.3f} m below the hips): re-posed "
                f"standing at {tuning.stance_ride:g} of the median leg length {float(np.median(lengths)):.3g} m")
         return legs, ride, ride, why, True
     ride = -ground
