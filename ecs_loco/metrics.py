@@ -16,8 +16,10 @@ every limb and body, and accumulates per creature:
 - ``tilt_error_median_deg``: angle between the body's up axis and the normal
   of the ground plane under its feet (fitted to the ground below its tips),
   median over ticks;
-- ``progress_m``: ground distance the head covered; ``commanded_m``: distance
-  the intent asked for (speed after weight and sprint, times |intent|, times time).
+- ``progress_m``: ground distance the head covered along its path smoothed
+  over about a stride, so the sway of a step is not progress (see
+  :data:`PATH_STAGES`); ``commanded_m``: distance the intent asked for (speed
+  after weight and sprint, times |intent|, times time).
 """
 
 from __future__ import annotations
@@ -48,8 +50,23 @@ TILT_BIN_DEG = 0.05
 TILT_MAX_DEG = 90.0
 
 
-#: The running sums and extremes each creature carries between ticks (what a snapshot saves).
-ACCUMULATORS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded")
+#: The head's ground path is smoothed by this many first-order low-pass stages in a row, each with a time
+#: constant of ``1 / PATH_STAGES`` of the stride period: together they lag about one stride, take a sway at
+#: the stride's frequency down to a twelfth (at twice it, to an eightieth) and shorten a turn little (a
+#: circle walked in eight strides keeps 90 % of its length). ``progress_m`` is the length of the smoothed
+#: path plus the straight distance from its end to where the head is now.
+PATH_STAGES = 3
+#: Longest stride period the smoothing assumes (s). The stride period is measured as the time so far
+#: times the head's limb count over their lift-offs so far; a creature standing still makes it grow.
+PATH_STRIDE_MAX_S = 4.0
+
+#: The running sums and extremes each creature carries between ticks (what a snapshot saves):
+#: ``lifts`` counts lift-offs; ``path_x<k>``, ``path_z<k>`` are the ground position after smoothing stage k;
+#: ``head_x``, ``head_z`` where the head stood after the last tick.
+ACCUMULATORS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded",
+                "lifts", *(f"path_{a}{k}" for k in range(1, PATH_STAGES + 1) for a in "xz"), "head_x", "head_z")
+#: The accumulators that are ground positions, and the axis (x 0, z 2) of each (a teleport carries them).
+_PATH_AXIS = {f: 0 if f.startswith(("path_x", "head_x")) else 2 for f in ACCUMULATORS if f.startswith(("path_", "head_"))}
 #: Bins of the tilt error histogram.
 TILT_BINS = int(TILT_MAX_DEG / TILT_BIN_DEG) + 1
 
@@ -76,7 +93,6 @@ class MetricsRecorder:
         self._generation = -1
         self._prev_tip: np.ndarray | None = None
         self._prev_planted: np.ndarray | None = None
-        self._prev_head_xz: np.ndarray | None = None
 
     def add(self, key: int, bodies: tuple[int, ...], limbs: tuple[int, ...]) -> None:
         self._flush()
@@ -98,10 +114,20 @@ class MetricsRecorder:
 
     def moved(self, key: int, limb_rows: np.ndarray, d: npt.ArrayLike) -> None:
         """A creature was carried by ``d`` (3,) as a whole (a teleport): not skate, not progress."""
-        if self._prev_tip is None or self._generation != self.world.generation or key not in self._keys:
+        d = np.asarray(d, np.float64)
+        keys = getattr(self, "_keys", [])
+        # The smoothed path is carried with it, wherever its running values live now.
+        if key in keys:
+            c = keys.index(key)
+            for f, axis in _PATH_AXIS.items():
+                self._work[f][c] += d[axis]
+        elif key in self._acc:
+            a = self._acc[key]
+            for f, axis in _PATH_AXIS.items():
+                setattr(a, f, getattr(a, f) + d[axis])
+        if self._prev_tip is None or self._generation != self.world.generation or key not in keys:
             return
         self._prev_tip[limb_rows] += d
-        self._prev_head_xz[self._keys.index(key)] += np.asarray(d)[[0, 2]]
 
     def state(self) -> dict:
         """Everything the recorder carries between ticks, as copies (for a snapshot)."""
@@ -109,7 +135,7 @@ class MetricsRecorder:
         current = self._generation == self.world.generation and self._prev_tip is not None
         return {
             "acc": {k: ({f: getattr(a, f) for f in ACCUMULATORS}, a.tilt.copy()) for k, a in self._acc.items()},
-            "prev": (self._prev_tip.copy(), self._prev_planted.copy(), self._prev_head_xz.copy()) if current else None,
+            "prev": (self._prev_tip.copy(), self._prev_planted.copy()) if current else None,
         }
 
     def set_state(self, state: dict) -> None:
@@ -122,8 +148,8 @@ class MetricsRecorder:
             a.tilt = np.array(tilt, np.int64)
         self._index()
         if state["prev"] is not None:
-            tip, planted, head = state["prev"]
-            self._prev_tip, self._prev_planted, self._prev_head_xz = tip.copy(), planted.copy(), head.copy()
+            tip, planted = state["prev"]
+            self._prev_tip, self._prev_planted = tip.copy(), planted.copy()
 
     def _flush(self) -> None:
         """Write the working arrays of the indexed creatures back to their accumulators."""
@@ -147,6 +173,10 @@ class MetricsRecorder:
         self._body_creature = np.full(w.B, -1, np.int64)
         self._limb_creature = np.full(w.L, -1, np.int64)
         self._head_rows = np.zeros(C, np.int64)
+        # The stride is timed by the head's own legs (it is the head's path that is measured), by all the
+        # creature's legs where the head has none.
+        self._stride_limb = np.zeros(w.L, bool)
+        self._stride_limbs = np.ones(C)
         for c, k in enumerate(keys):
             bodies, limbs = self._creatures[k]
             rows = [w.limb_row[e] for e in limbs]
@@ -155,12 +185,14 @@ class MetricsRecorder:
             for b in bodies:
                 self._body_creature[w.body_row[b]] = c
             self._head_rows[c] = w.body_row[bodies[0]]
+            own = [r for r in rows if w.limb_body[r] == self._head_rows[c]] or rows
+            self._stride_limb[own] = True
+            self._stride_limbs[c] = max(len(own), 1)
         self._work = {f: np.array([getattr(self._acc[k], f) for k in keys], np.float64) for f in ACCUMULATORS}
         self._work_tilt = np.array([self._acc[k].tilt for k in keys], np.int64).reshape(C, TILT_BINS)
         self._generation = w.generation
         self._prev_tip = None
         self._prev_planted = None
-        self._prev_head_xz = None
 
     def record(self) -> None:
         """Look at the world once, right after a tick."""
@@ -240,7 +272,11 @@ class MetricsRecorder:
 
         h = self._head_rows
         head_xz = T.position[h][:, [0, 2]]
-        moved = np.zeros(C) if self._prev_head_xz is None else norm(head_xz - self._prev_head_xz)
+        if self._prev_planted is not None:
+            timed = has_limb & self._stride_limb
+            lifts_c = np.bincount(lc[timed], weights=(self._prev_planted & ~planted)[timed], minlength=C)
+        else:
+            lifts_c = np.zeros(C)
         intent = np.minimum(np.hypot(I.forward[h], I.strafe[h]), 1.0)
         least = w.tuning.world.min_weight
         speed = P.movement_speed[h] / np.maximum(wb[h], least) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
@@ -255,13 +291,36 @@ class MetricsRecorder:
         np.minimum(acc["margin_min"], margin, out=acc["margin_min"])
         acc["stable"] += margin > 0
         acc["violations"] += viol_c
-        acc["progress"] += moved
         acc["commanded"] += commanded
+        acc["lifts"] += lifts_c
+        self._smooth_path(head_xz, w.dt)
         self._work_tilt[np.arange(C), bins] += 1
 
         self._prev_tip = tip.copy()
         self._prev_planted = planted.copy()
-        self._prev_head_xz = head_xz
+
+    def _smooth_path(self, head_xz: np.ndarray, dt: float) -> None:
+        """Carry the head's ground position ``(C, 2)`` through the smoothing stages; add the smoothed step to progress.
+
+        Runs after ``ticks`` counted this tick. The stride period is the time so far times the head's limb
+        count over their lift-offs so far (all of it before the first lift-off), at most :data:`PATH_STRIDE_MAX_S`.
+        """
+        acc = self._work
+        first = acc["ticks"] == 1.0
+        elapsed = acc["ticks"] * dt
+        stride = np.clip(elapsed * self._stride_limbs / np.maximum(acc["lifts"], 1.0), dt, PATH_STRIDE_MAX_S)
+        a = -np.expm1(-dt * PATH_STAGES / stride)
+        src_x, src_z = head_xz[:, 0], head_xz[:, 1]
+        for k in range(1, PATH_STAGES + 1):
+            fx, fz = acc[f"path_x{k}"], acc[f"path_z{k}"]
+            # A creature's first tick seeds every stage at where it stands.
+            fx[first], fz[first] = src_x[first], src_z[first]
+            nx, nz = fx + (src_x - fx) * a, fz + (src_z - fz) * a
+            if k == PATH_STAGES:
+                acc["progress"] += np.hypot(nx - fx, nz - fz)
+            fx[:], fz[:] = nx, nz
+            src_x, src_z = nx, nz
+        acc["head_x"][:], acc["head_z"][:] = head_xz[:, 0], head_xz[:, 1]
 
     @staticmethod
     def _ground_normals(w, tip: np.ndarray) -> np.ndarray:
@@ -320,7 +379,9 @@ class MetricsRecorder:
             "neighbour_violations": int(a.violations),
             "reach_error_max_m": float(a.reach),
             "tilt_error_median_deg": float(tilt_med),
-            "progress_m": float(a.progress),
+            # The smoothed path lags about a stride: the straight rest of the way to the head counts too.
+            "progress_m": float(a.progress + np.hypot(a.head_x - getattr(a, f"path_x{PATH_STAGES}"),
+                                                      a.head_z - getattr(a, f"path_z{PATH_STAGES}"))),
             "commanded_m": float(a.commanded),
             "ticks": int(a.ticks),
         }

@@ -243,8 +243,7 @@ def capture(sim: Any) -> dict[str, Any]:
             "values": np.array([[plain(v[f]) for f in ACCUMULATORS] for v, _ in metrics["acc"].values()],
                                np.float64).reshape(-1, len(ACCUMULATORS)),
             "tilt": np.array([t for _, t in metrics["acc"].values()], np.int64).reshape(-1, TILT_BINS),
-            "prev": None if prev is None else {"tip": np.array(prev[0], np.float64), "planted": np.array(prev[1], bool),
-                                               "head_xz": np.array(prev[2], np.float64)},
+            "prev": None if prev is None else {"tip": np.array(prev[0], np.float64), "planted": np.array(prev[1], bool)},
         },
         "record_metrics": bool(sim.record_metrics),
         "autopilot": sim._autopilot is not None,
@@ -554,9 +553,8 @@ def _read_metrics(m: Reader, creature_ids: list[int], limb_count: int) -> dict[s
         raise ValueError(f"{m.at('tilt')} holds negative counts")
     prev = None
     if m.optional("prev"):
-        p = m.sub("prev", ("tip", "planted", "head_xz"))
-        prev = {"tip": p.array("tip", "f", (limb_count, 3)), "planted": p.array("planted", "b", (limb_count,)),
-                "head_xz": p.array("head_xz", "f", (c, 2))}
+        p = m.sub("prev", ("tip", "planted"))
+        prev = {"tip": p.array("tip", "f", (limb_count, 3)), "planted": p.array("planted", "b", (limb_count,))}
     return {"creatures": keys, "fields": list(ACCUMULATORS), "values": values, "tilt": tilt, "prev": prev}
 
 
@@ -695,7 +693,7 @@ def restore(sim: Any, snapshot: dict[str, Any] | bytes | Saved) -> None:
     sim._metrics.set_state({
         "acc": {k: (dict(zip(ACCUMULATORS, m["values"][i].tolist())), m["tilt"][i].copy())
                 for i, k in enumerate(m["creatures"])},
-        "prev": None if prev is None else (prev["tip"].copy(), prev["planted"].copy(), prev["head_xz"].copy()),
+        "prev": None if prev is None else (prev["tip"].copy(), prev["planted"].copy()),
     })
     if d["autopilot"]:
         sim._ensure_autopilot()

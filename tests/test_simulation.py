@@ -65,6 +65,34 @@ def test_metrics_have_every_documented_key_and_count_ticks():
     assert m["commanded_m"] == pytest.approx(sim.params(body)["movement_speed"] / 2.0 * 1.0, rel=1e-9)
 
 
+def test_progress_is_the_ground_the_body_covered_not_the_sway_of_its_steps():
+    sim = Simulation(Terrain.flat(60.0))
+    body = sim.spawn("alien_crab")
+    sim.drive(body, forward=1.0)
+    start = sim.pose(body).body_position[[0, 2]].copy()
+    swayed = 0.0
+    last = start
+    for _ in range(4 * 60):
+        sim.step(1)
+        here = sim.pose(body).body_position[[0, 2]].copy()
+        swayed += float(np.linalg.norm(here - last))
+        last = here
+    straight = float(np.linalg.norm(last - start))
+    m = sim.metrics(body)
+    # The crawl sways its body over the feet that stay down: tick by tick that adds a fifth or more.
+    assert swayed > 1.15 * straight
+    assert m["progress_m"] == pytest.approx(straight, rel=0.02)
+
+
+def test_a_teleport_is_not_progress():
+    sim = Simulation(Terrain.flat(60.0))
+    body = sim.spawn("spider")
+    sim.run(0.5)
+    sim.teleport(body, x=10.0, z=-10.0)
+    sim.run(0.5)
+    assert sim.metrics(body)["progress_m"] < 0.01
+
+
 def test_set_params_changes_step_size_and_weights_and_refuses_bad_values_without_changing_anything():
     sim = Simulation(Terrain.flat(40.0))
     body = sim.spawn("spider")
