@@ -34,9 +34,11 @@ class Body(Packed):
     - ``stretch_limit`` (0.98): fraction of a leg's reach a planted leg may be stretched to;
       Movement slows the body rather than pass it, so planted feet never slide.
 
-    - ``realign_mid_step`` (bool, False): tilt the body while a limb is in the air too.
-      Off by default, as the thesis rules (§3.6.2); on hills, turning it on
-      halves the median tilt error (measured: spider 2.4° to 0.9°).
+    - ``realign_mid_step`` (bool, True): the body rides its feet: every tick its
+      height and tilt ease toward the plane fitted through its feet, planted and
+      swinging, weighted by how planted they are (:mod:`ecs_loco.systems.gait`).
+      Off, the thesis's rule (§3.6.2): the tilt follows the limb pairs only while
+      every foot is planted, and the height the ground under the centre of mass.
 
     Beyond the thesis, each on by default and switchable at run time
     (``Simulation.set_params``), so the thesis's behaviour stays one switch away:
@@ -78,7 +80,7 @@ class Body(Packed):
     arc_half_width_deg = Field(default=30.0, check=finite_in_range(0.0, 180.0))
     ride_height = Field(default=0.5, check=finite_in_range(0.0, 1e3))
     stretch_limit = Field(default=0.98, check=finite_in_range(0.1, 1.0))
-    realign_mid_step = Field(dtype=np.bool_, default=False)
+    realign_mid_step = Field(dtype=np.bool_, default=True)
     stable_lift = Field(dtype=np.bool_, default=True)
     stability_margin = Field(default=0.05, check=finite_in_range(0.0, 0.5))
     speed_gait = Field(dtype=np.bool_, default=True)

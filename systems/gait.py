@@ -4,19 +4,35 @@
   and each limb at the mean of its solved root, mid and tip, recomputed every
   tick from the current weights (the original froze the total at start and
   counted only some joints).
-- Pitch comes only from front-hind pairs (same-side neighbours), roll only
-  from left-right pairs (a limb and its opposite), measured between the feet's
-  ground contacts (a stepping foot counts at its destination), each pair's angle measured
-  in the body's yaw frame with its sign from body-frame coordinates, averaged
-  with the pair's mean limb weight; a pair whose height difference is under
-  ``realignment_threshold`` counts as level. Roll is measured with the pitch
-  taken out, so feet out of step on a slope do not read as roll. No 45° cap,
-  no rounding.
-- The tilt eases toward that target only while all of the body's limbs are
-  planted (thesis §3.6.2; ``Body.realign_mid_step`` lifts the rule), at rate
-  ``realignment_speed / body weight``; the
-  height eases toward ``ride_height`` above the ground under the centre of
-  mass at the same rate, every tick.
+- The body rides its feet (``Body.realign_mid_step``, on by default): every
+  tick its height and tilt ease toward the plane fitted through its feet
+  (:func:`ecs_loco.core.gait.fit_plane`), each foot weighted by its limb's
+  weight times how planted it is (:func:`ecs_loco.core.gait.contact_weight`:
+  1 planted, ``GaitTuning.air_share`` at mid-swing, with no jump at lift-off
+  or touch-down) at the point it bears on
+  (:func:`ecs_loco.core.gait.contact_point`: a foot in the air counts on its
+  way from lift-off to destination). A centipede section's plane takes in
+  the feet of the sections its limb pairs reach into. Pitch and roll put the
+  body's up axis on the plane's normal
+  (:func:`ecs_loco.core.gait.plane_tilt`); the height eases toward
+  ``ride_height`` above the plane under the centre of mass, but never closer
+  to the ground under it than ``GaitTuning.min_clearance`` of the ride height
+  (a crest between the feet, a riser the body passes first). Feet that do not
+  span a plane (spread less than ``GaitTuning.plane_min_spread`` of the
+  footprint across their narrowest direction) fall back to the pairs below,
+  and the height to the ground under the centre of mass.
+- The thesis's rule (``realign_mid_step=False``, thesis §3.6.1-3.6.2): pitch
+  comes only from front-hind pairs (same-side neighbours), roll only from
+  left-right pairs (a limb and its opposite), measured between the feet's
+  ground contacts (a stepping foot counts at its destination), each pair's
+  angle measured in the body's yaw frame with its sign from body-frame
+  coordinates, averaged with the pair's mean limb weight; a pair whose height
+  difference is under ``realignment_threshold`` counts as level. Roll is
+  measured with the pitch taken out, so feet out of step on a slope do not
+  read as roll. No 45° cap, no rounding. The tilt eases toward that target
+  only while all of the body's limbs are planted; the height eases toward
+  ``ride_height`` above the ground under the centre of mass every tick.
+- Either way the ease runs at rate ``realignment_speed / body weight``.
 - Neither change may stretch a planted leg past ``stretch_limit`` of its reach:
   where it would, the change is shortened for that body.
 
@@ -46,7 +62,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform, Weight
-from ecs_loco.core.gait import centre_of_mass, tilt_by_body
+from ecs_loco.core.gait import centre_of_mass, contact_point, contact_weight, fit_plane, plane_tilt, tilt_by_body
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
@@ -69,6 +85,8 @@ class Gait(LocomotionSystem):
         "TipConstraint.position",
         "TipConstraint.planted",
         "TipConstraint.destination",
+        "TipConstraint.lift_off",
+        "TipConstraint.progress",
         "Limb.root",
         "Limb.mid",
         "Limb.tip",
@@ -112,6 +130,10 @@ class Gait(LocomotionSystem):
         "LocomotionWorld.crawlers",
     )
 
+    def __init__(self, world: LocomotionWorld) -> None:
+        super().__init__(world)
+        self._members: tuple[int, np.ndarray, np.ndarray] | None = None
+
     def run(self, w: LocomotionWorld) -> None:
         w.support_margin_stale()
         if w.B == 0:
@@ -124,18 +146,39 @@ class Gait(LocomotionSystem):
         anchors = w.anchors() if w.L else np.zeros((0, 3))
         # Sines of each body's angles once, gathered per pair (a spider has ten pairs).
         yaw_cs = (np.cos(yaw), np.sin(yaw))
-        pitch_t = self._tilt(w, anchors, yaw_cs, w.pitch_pairs, "pitch")
-        roll_t = self._tilt(w, anchors, yaw_cs, w.roll_pairs, "roll", (np.cos(pitch_t), np.sin(pitch_t)))
+        rides = P.realign_mid_step.copy()
+        if rides.any() and w.L:
+            plane, on_plane = self._feet_plane(w)
+            on_plane &= rides
+        else:
+            plane, on_plane = np.zeros((w.B, 3)), np.zeros(w.B, bool)
+        if on_plane.all():
+            pitch_t, roll_t = plane_tilt(plane[:, 0], plane[:, 1], *yaw_cs)
+        else:
+            pitch_t = self._tilt(w, anchors, yaw_cs, w.pitch_pairs, "pitch")
+            roll_t = self._tilt(w, anchors, yaw_cs, w.roll_pairs, "roll", (np.cos(pitch_t), np.sin(pitch_t)))
+            if on_plane.any():
+                pitch_p, roll_p = plane_tilt(plane[:, 0], plane[:, 1], *yaw_cs)
+                pitch_t = np.where(on_plane, pitch_p, pitch_t)
+                roll_t = np.where(on_plane, roll_p, roll_t)
         tc = w.limb[TipConstraint]
         lb = w.limb_body
         in_air = np.bincount(lb, weights=(~tc.planted).astype(float), minlength=w.B)
         alpha = 1.0 - np.exp(-w.dt * P.realignment_speed / w.body_weight())
-        settle = np.where((in_air == 0) | P.realign_mid_step, alpha, 0.0)
+        settle = np.where((in_air == 0) | rides, alpha, 0.0)
         pitch1 = T.pitch + (pitch_t - T.pitch) * settle
         roll1 = T.roll + (roll_t - T.roll) * settle
 
+        # Ride height above the plane under the centre of mass (or above the ground there); riding its feet,
+        # the body and each of its hips stay min_clearance of the ride height above the ground under them
+        # (a crest between the feet, a riser ahead of the feet).
         ground, hit = w.terrain.ground_at(w.com[:, 0], w.com[:, 2])
-        y1 = np.where(hit, pos[:, 1] + (ground + P.ride_height - pos[:, 1]) * alpha, pos[:, 1])
+        goal = ground + P.ride_height
+        if on_plane.any():
+            level = plane[:, 2] + plane[:, 0] * (w.com[:, 0] - pos[:, 0]) + plane[:, 1] * (w.com[:, 2] - pos[:, 2])
+            goal = np.where(on_plane, np.maximum(level + P.ride_height, self._floor(w, ground, hit)), goal)
+            hit = hit | on_plane
+        y1 = np.where(hit, pos[:, 1] + (goal - pos[:, 1]) * alpha, pos[:, 1])
 
         scale = np.ones(w.B)
         p1 = pos.copy()
@@ -218,6 +261,50 @@ class Gait(LocomotionSystem):
         out = np.zeros((w.B, 2))
         out[rows] = step * t[:, None]
         return out
+
+    @staticmethod
+    def _floor(w, ground: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """``(B,)`` lowest height of each body's origin that keeps it and its hips clear of the ground.
+
+        ``ground``, ``hit`` ``(B,)``: the walkable ground under the centres of mass. Clear means
+        ``GaitTuning.min_clearance`` of the ride height above the ground under each, a hip counting as if
+        it were the origin (its offset from the origin kept); -inf where nothing is under them.
+        """
+        P = w.body[Body]
+        pos = w.body[Transform].position
+        clear = w.tuning.gait.min_clearance * P.ride_height
+        floor = np.where(hit, ground + clear, -np.inf)
+        if w.L:
+            lb = w.limb_body
+            hips = w.hips()
+            g, on = w.terrain.ground_at(hips[:, 0], hips[:, 2])
+            need = np.where(on, g + clear[lb] + (pos[lb, 1] - hips[:, 1]), -np.inf)
+            np.maximum.at(floor, lb, need)
+        return floor
+
+    def _feet_plane(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """``(coef (B, 3), ok (B,))``: each body's plane through its feet (see :func:`ecs_loco.core.gait.fit_plane`).
+
+        The plane's height ``coef[:, 2]`` is measured above the body's position.
+        """
+        body, limb = self._plane_members(w)
+        tc = w.limb[TipConstraint]
+        g = w.tuning.gait
+        point = contact_point(tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress)
+        weight = w.limb_weight() * contact_weight(tc.planted, tc.progress, g.air_share)
+        return fit_plane(point[limb], weight[limb], body, w.body[Transform].position,
+                         g.plane_min_spread * w.footprint)
+
+    def _plane_members(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """``(body, limb)`` rows ``(M,)``: every body's own limbs and those its limb pairs reach (once each)."""
+        if self._members is None or self._members[0] != w.generation:
+            rows = [np.column_stack([w.limb_body, np.arange(w.L)])]
+            for pairs in (w.pitch_pairs, w.roll_pairs):
+                if len(pairs):
+                    rows += [pairs[:, [2, 0]], pairs[:, [2, 1]]]
+            members = np.unique(np.concatenate(rows).astype(np.int64), axis=0)
+            self._members = (w.generation, members[:, 0].copy(), members[:, 1].copy())
+        return self._members[1], self._members[2]
 
     @staticmethod
     def _centre_of_mass(w) -> np.ndarray:

@@ -418,6 +418,20 @@ class GaitTuning(TuningRecord):
     sway_speed: float = knob(
         2.0, 0.0, None, doc="a sway over the coming support moves the body at most this many times its walking speed"
     )
+    air_share: float = knob(
+        0.25, 0.0, 1.0,
+        doc="how much a foot at mid-swing counts in the plane through the feet the body rides (a planted foot: 1)",
+    )
+    min_clearance: float = knob(
+        0.8, 0.0, 1.0,
+        doc="a body riding its feet keeps at least this fraction of its ride height above the ground under its "
+            "centre of mass",
+    )
+    plane_min_spread: float = knob(
+        0.1, 0.0, None,
+        doc="the feet must spread this fraction of the body's footprint across their narrowest direction for "
+            "their plane to tilt it (else the limb pairs' tilt)",
+    )
 
 
 

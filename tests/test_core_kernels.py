@@ -21,7 +21,8 @@ from ecs_loco.core.arc import UP, arc_height, arc_point
 from ecs_loco.core.arclimit import blocked_arcs, direction_blocked, nearest_blocked_angle, sample_angles
 from ecs_loco.core.footing import MAX_FOOTHOLD_SLOPE_DEG, foothold
 from ecs_loco.core.frames import body_rotation, heading_vector, rotate, to_body_yaw, wrap_angle, yaw_rotation
-from ecs_loco.core.gait import pair_tilt, starting_displacement, weighted_mean_by_group
+from ecs_loco.core.gait import (contact_point, contact_weight, fit_plane, pair_tilt, plane_tilt, starting_displacement,
+                               weighted_mean_by_group)
 from ecs_loco.core.reach import max_fraction_within
 from ecs_loco.core.terrain import Terrain
 
@@ -636,6 +637,93 @@ def test_turning_both_tips_and_the_heading_together_leaves_the_tilt_unchanged(a,
 def test_pair_tilt_rejects_an_unknown_axis():
     with pytest.raises(ValueError, match="axis"):
         pair_tilt(np.zeros(3), np.ones(3), 0.0, "yaw", 0.0)
+
+
+def fit_plane_scalar(points, weights, groups, centre, min_spread):
+    """One group at a time: the weighted normal equations about the centre, solved by Cramer's rule."""
+    out, ok = [], []
+    for g, (cx, _cy, cz) in enumerate(centre):
+        rows = [(p[0] - cx, p[2] - cz, p[1], w) for p, w, k in zip(points, weights, groups) if k == g]
+        sw = sum(w for *_, w in rows)
+        if sw <= 0.0:
+            out.append([0.0, 0.0, 0.0])
+            ok.append(False)
+            continue
+        mean = [sum(r[i] * r[3] for r in rows) / sw for i in range(3)]
+        cov = [[sum((r[i] - mean[i]) * (r[j] - mean[j]) * r[3] for r in rows) / sw for j in range(3)] for i in range(3)]
+        sxx, szz, sxz, sxy, szy = cov[0][0], cov[1][1], cov[0][1], cov[0][2], cov[1][2]
+        det = sxx * szz - sxz * sxz
+        half = 0.5 * (sxx + szz)
+        narrow = half - math.sqrt(max(half * half - det, 0.0))
+        if det <= 0.0 or narrow < min_spread[g] ** 2:
+            out.append([0.0, 0.0, 0.0])
+            ok.append(False)
+            continue
+        a = (sxy * szz - szy * sxz) / det
+        b = (szy * sxx - sxy * sxz) / det
+        out.append([a, b, mean[2] - a * mean[0] - b * mean[1]])
+        ok.append(True)
+    return out, ok
+
+
+@pytest.mark.parametrize("n,g", [(30, 5), (64, 9)])
+def test_fit_plane_matches_its_scalar_twin_on_seeded_groups_some_degenerate(n, g):
+    rng = np.random.default_rng(43)
+    points = _random_points(rng, (n,), 3.0)
+    weights = rng.uniform(0.0, 2.0, n)
+    groups = rng.integers(0, g - 2, n)
+    # Group g-2: three points on a line (no plane); g-1: empty.
+    line = np.array([[0.0, 0.1, 0.0], [1.0, 0.3, 1.0], [2.0, 0.2, 2.0]])
+    points = np.concatenate([points, line])
+    weights = np.concatenate([weights, np.ones(3)])
+    groups = np.concatenate([groups, np.full(3, g - 2)])
+    centre = _random_points(rng, (g,), 1.0)
+    spread = rng.uniform(0.0, 0.5, g)
+    coef, ok = fit_plane(points, weights, groups, centre, spread)
+    assert coef.shape == (g, 3) and ok.shape == (g,)
+    want, want_ok = fit_plane_scalar(points.tolist(), weights.tolist(), groups.tolist(), centre.tolist(), spread.tolist())
+    assert ok.tolist() == want_ok
+    assert not ok[-1] and not ok[-2] and ok.sum() >= 3
+    np.testing.assert_allclose(coef, want, rtol=0, atol=1e-9)
+
+
+def test_feet_on_a_plane_are_fitted_exactly_and_their_weights_do_not_matter():
+    rng = np.random.default_rng(44)
+    xz = rng.uniform(-2.0, 2.0, (8, 2))
+    y = 0.7 + 0.3 * (xz[:, 0] - 1.0) - 0.2 * (xz[:, 1] + 0.5)
+    points = np.column_stack([xz[:, 0], y, xz[:, 1]])
+    for weights in (np.ones(8), rng.uniform(0.1, 5.0, 8)):
+        coef, ok = fit_plane(points, weights, np.zeros(8, np.int64), np.array([[1.0, 9.0, -0.5]]), 0.1)
+        assert ok[0]
+        np.testing.assert_allclose(coef[0], [0.3, -0.2, 0.7], rtol=0, atol=1e-12)
+
+
+@given(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), angles)
+def test_plane_tilt_puts_the_body_up_axis_on_the_plane_normal(a, b, yaw):
+    pitch, roll = plane_tilt(a, b, math.cos(yaw), math.sin(yaw))
+    up = body_rotation(yaw, pitch, roll)[:, 1]
+    normal = np.array([-a, 1.0, -b]) / math.sqrt(1.0 + a * a + b * b)
+    np.testing.assert_allclose(up, normal, rtol=0, atol=1e-12)
+
+
+def test_plane_tilt_pitches_nose_up_on_a_rise_ahead_and_rolls_right_side_down_on_a_rise_to_the_left():
+    # Facing +Z (yaw 0) the left is +X.
+    pitch, roll = plane_tilt(0.0, 0.5, 1.0, 0.0)
+    assert float(pitch) == pytest.approx(math.atan(0.5)) and float(roll) == 0.0
+    pitch, roll = plane_tilt(0.5, 0.0, 1.0, 0.0)
+    assert float(pitch) == 0.0 and float(roll) == pytest.approx(math.atan(0.5))
+
+
+def test_a_foot_counts_fully_when_planted_and_least_at_mid_swing_without_a_jump_at_either_end():
+    s = np.array([0.0, 0.25, 0.5, 1.0, 1.5])
+    w = contact_weight(np.zeros(5, bool), s, 0.25)
+    np.testing.assert_allclose(w, [1.0, 1.0 - 0.75 * math.sin(math.pi / 4), 0.25, 1.0, 1.0], rtol=0, atol=1e-15)
+    assert np.all(contact_weight(np.ones(5, bool), s, 0.25) == 1.0)
+    lift, dest = np.array([[0.0, 0.0, 0.0]] * 5), np.array([[1.0, 0.5, 2.0]] * 5)
+    here = np.full((5, 3), 9.0)
+    p = contact_point(np.array([False, False, False, False, True]), here, lift, dest, s)
+    np.testing.assert_allclose(p, [[0, 0, 0], [0.25, 0.125, 0.5], [0.5, 0.25, 1.0], [1.0, 0.5, 2.0], [9, 9, 9]],
+                               rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("n,d,g", [(12, 3, 4), (40, 2, 7)])

@@ -16,6 +16,9 @@ from ecs_loco.metrics import METRIC_KEYS
 #: Deepest joint below the ground and highest planted foot above it, as a fraction of the
 #: creature's leg reach (3 % is 4-8 cm for the reference creatures).
 DEPTH_BOUND = 0.03
+#: Median tilt error (degrees) the body may keep against the ground under its feet, by section: it rides
+#: the plane of its feet.
+TILT_BOUND_DEG = {"hills": 3.0, "steps": 6.0, "slope30": 6.0}
 
 
 @pytest.mark.slow
@@ -31,6 +34,7 @@ def test_every_reference_creature_finishes_every_section_without_sliding_sinking
         assert r["penetration_max_m"] <= bound, where
         assert r["float_max_m"] <= bound, where
         assert r["neighbour_violations"] == 0, where
+        assert r["tilt_error_median_deg"] <= TILT_BOUND_DEG.get(r["section"], 90.0), where
         assert r["progress_m"] > 0.8 * build_section(r["section"], reference_creature(creature)).path_m, where
 
 

@@ -239,6 +239,7 @@ def _run_world(terrain: Terrain, seed: int) -> None:
             P = w.body[Body]
             P.multi_joint_ik[:] = ~P.multi_joint_ik
             P.joint_limits[:] = ~P.joint_limits
+            P.realign_mid_step[::2] = False  # the thesis's tilt rule on every other body
         if k == 5:
             sim.push(bodies[2], 0.05, 0.0)
         for _ in range(TICKS_PER_PHASE):

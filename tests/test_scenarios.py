@@ -97,7 +97,7 @@ def test_the_body_stands_level_on_flat_ground_and_tilts_with_the_slope(results, 
 @pytest.mark.parametrize("creature", CREATURES)
 def test_hills_keep_the_body_near_the_ground_plane(results, creature):
     m, _, _ = results(creature, "hills")
-    assert m["tilt_error_median_deg"] < 4.0
+    assert m["tilt_error_median_deg"] <= 3.0
 
 
 @pytest.mark.parametrize("creature", CREATURES)

@@ -420,7 +420,9 @@ def test_roll_comes_from_left_right_pairs_and_pitch_from_front_hind_pairs():
 
 @pytest.mark.slow
 def test_the_body_does_not_tilt_while_a_limb_is_in_the_air():
+    # The thesis's rule (realign_mid_step off).
     sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.5, wavelength=10.0, seed=4))
+    sim.set_params(body, realign_mid_step=False)
     w = sim.world
     sim.step(1)
     in_air_ticks = tilted_ticks = 0
@@ -457,6 +459,31 @@ def test_realign_mid_step_lets_the_body_tilt_between_steps_and_follows_hills_mor
         assert (tilted_in_air > 0) == mid_step
         assert sim.metrics(body)["foot_skate_max_m"] == 0.0
     assert errors[True] < errors[False]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("creature", ["spider", "alien_crab"])
+def test_the_body_rides_the_plane_of_its_feet_and_a_lift_off_never_jerks_it(creature):
+    sim, body = walking(creature, terrain=Terrain.hills(80.0, amplitude=1.5, wavelength=10.0, seed=4))
+    w = sim.world
+    sim.run(1.0)
+    angles, lifts, tilted_in_air = [], [], 0
+    planted = w.limb[TipConstraint].planted.copy()
+    for _ in range(240):
+        pitch0 = w.body[Transform].pitch[0]
+        sim.step(1)
+        now = w.limb[TipConstraint].planted.copy()
+        lifts.append(bool((planted & ~now).any()))
+        tilted_in_air += int((~now).any() and w.body[Transform].pitch[0] != pitch0)
+        planted = now
+        angles.append((w.body[Transform].pitch[0], w.body[Transform].roll[0]))
+    # Second differences (the change of the tilt's rate) on the ticks a foot lifted: smooth, under 0.5° a tick².
+    jerk = np.degrees(np.abs(np.diff(np.array(angles), 2, axis=0)))[np.array(lifts)[1:-1]]
+    assert len(jerk) > 10 and jerk.max() < 0.5
+    assert tilted_in_air > 100
+    m = sim.metrics(body)
+    assert m["tilt_error_median_deg"] < 1.0
+    assert m["foot_skate_max_m"] == 0.0 and m["float_max_m"] <= 1e-9
 
 
 # ------------------------------------------------------------------ IK

@@ -1,4 +1,4 @@
-"""Gait kernels: the starting pattern, body tilt from limb pairs, centre of mass.
+"""Gait kernels: the starting pattern, body tilt from limb pairs, the plane through the feet, centre of mass.
 
 Batch contract: points ``(..., 3)`` in world frame unless a name says body
 frame; per-pair and per-limb scalars ``(...)``.
@@ -97,6 +97,86 @@ def tilt_by_body(anchors: np.ndarray, pairs: np.ndarray, cos_yaw: np.ndarray, si
     num = np.bincount(body, weights=angle * weight, minlength=n_bodies)
     den = np.bincount(body, weights=weight, minlength=n_bodies)
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+
+
+def contact_weight(planted: npt.ArrayLike, progress: npt.ArrayLike, air_share: float) -> np.ndarray:
+    """``(...)`` how planted each foot is: 1 planted; in the air ``1 - (1 - air_share)·sin(π·s)``.
+
+    ``s`` is the swing's ``progress`` clipped to [0, 1], so the weight leaves 1 at lift-off and comes back to
+    it at touch-down without a jump, lowest (``air_share``, in [0, 1]) at mid-swing.
+    """
+    s = np.clip(np.asarray(progress, np.float64), 0.0, 1.0)
+    return np.where(planted, 1.0, 1.0 - (1.0 - air_share) * np.sin(np.pi * s))
+
+
+def contact_point(planted: np.ndarray, position: np.ndarray, lift_off: np.ndarray, destination: np.ndarray,
+                  progress: np.ndarray) -> np.ndarray:
+    """``(..., 3)`` where each foot bears on the ground: its planted position, or in the air the point
+    ``progress`` (clipped to [0, 1]) of the way from its lift-off to its destination (world frame).
+
+    Continuous through a step: the lift-off point at ``progress`` 0, the destination at 1.
+    """
+    s = np.clip(np.asarray(progress, np.float64), 0.0, 1.0)[..., None]
+    along = lift_off + (destination - lift_off) * s
+    return np.where(np.asarray(planted)[..., None], position, along)
+
+
+def fit_plane(points: np.ndarray, weight: np.ndarray, group: np.ndarray, centre: np.ndarray,
+              min_spread: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least-squares planes ``y = c + a·(x - cx) + b·(z - cz)``, one per group of points.
+
+    Batch contract: ``N`` points in ``G`` groups give ``G`` planes. ``points`` ``(N, 3)`` world frame,
+    ``weight`` ``(N,)`` (>= 0), ``group`` ``(N,)`` int in ``[0, G)``, ``centre`` ``(G, 3)`` world frame
+    (only x and z are used: the plane's height ``c`` is measured above it). Returns ``(coef, ok)``:
+    ``coef`` ``(G, 3)`` holding ``(a, b, c)`` (slopes, metres per metre, along +X and +Z, and the height
+    in metres), and ``ok`` ``(G,)`` bool: the group's points span a plane, spread at least ``min_spread``
+    metres (a float or ``(G,)``; a weighted standard deviation) across their narrowest horizontal
+    direction. Where not ok, ``coef`` is zero.
+    """
+    points = np.asarray(points, np.float64)
+    weight = np.asarray(weight, np.float64)
+    n_groups = len(centre)
+    dx = points[:, 0] - centre[group, 0]
+    dz = points[:, 2] - centre[group, 2]
+    y = points[:, 1]
+
+    def total(v):
+        return np.bincount(group, weights=weight * v, minlength=n_groups)
+
+    sw = total(np.ones_like(dx))
+    safe = np.where(sw > 0, sw, 1.0)
+    # Moments about the weighted mean: the slopes are a 2x2 solve, the height follows.
+    mx, mz, my = total(dx) / safe, total(dz) / safe, total(y) / safe
+    sxx = total(dx * dx) / safe - mx * mx
+    szz = total(dz * dz) / safe - mz * mz
+    sxz = total(dx * dz) / safe - mx * mz
+    sxy = total(dx * y) / safe - mx * my
+    szy = total(dz * y) / safe - mz * my
+    det = sxx * szz - sxz * sxz
+    # The smaller eigenvalue of the horizontal covariance: the spread across the narrowest direction, squared.
+    half = 0.5 * (sxx + szz)
+    narrow = half - np.sqrt(np.maximum(half * half - det, 0.0))
+    ok = (sw > 0) & (narrow >= min_spread * min_spread) & (det > 0)
+    d = np.where(ok, det, 1.0)
+    a = np.where(ok, (sxy * szz - szy * sxz) / d, 0.0)
+    b = np.where(ok, (szy * sxx - sxy * sxz) / d, 0.0)
+    c = np.where(ok, my - a * mx - b * mz, 0.0)
+    return np.stack([a, b, c], axis=-1), ok
+
+
+def plane_tilt(slope_x: npt.ArrayLike, slope_z: npt.ArrayLike, cos_yaw: npt.ArrayLike,
+               sin_yaw: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """``(pitch, roll)`` radians ``(...)`` that put a body's up axis on the normal of the plane ``y = a·x + b·z``.
+
+    ``slope_x``, ``slope_z`` are ``a`` and ``b``; ``cos_yaw``, ``sin_yaw`` the body's heading. Pitch is nose up
+    positive (the plane rising ahead), roll right side down positive (the plane rising to the left),
+    as :func:`ecs_loco.core.frames.body_rotation` composes them: yaw, then pitch, then roll.
+    """
+    a = np.asarray(slope_x, np.float64)
+    b = np.asarray(slope_z, np.float64)
+    ahead = a * sin_yaw + b * cos_yaw
+    left = a * cos_yaw - b * sin_yaw
+    return np.arctan(ahead), np.arctan2(left, np.sqrt(1.0 + ahead * ahead))
 
 
 @jit.twinned
