@@ -9,6 +9,7 @@ priority    system            why here
 ==========  ================  ==================================================
 (7500)      AutopilotSystem   optional, not installed by default: waypoints to intent
 7000        ArcLimit          blocked arcs from the body's current place
+(6500)      Separation        optional, not installed by default: crowds bend their intent apart
 6000        Movement          input to motion, refusing blocked arcs and over-stretch
 5000        Anchoring         targets follow the moved body, cast onto the ground
 4000        Traversability    may each limb step to its new target?
@@ -22,6 +23,10 @@ priority    system            why here
 ``AutopilotSystem`` (:mod:`ecs_loco.systems.autopilot`) is not one of the seven: add it
 at :data:`AUTOPILOT_PRIORITY` when some bodies carry an ``Autopilot``
 (``Simulation.autopilot`` does), so the intent it writes is this tick's input.
+
+``Separation`` (:mod:`ecs_loco.systems.separation`) is not one of the seven either: add it
+at :data:`SEPARATION_PRIORITY` (``priority_between(ArcLimit, Movement)``) to keep a crowd's
+bodies apart; it bends the intent the autopilot or a player wrote before Movement reads it.
 
 Insert your own processor between two of ours with
 ``esper.add_processor(p, priority=priority_between(Movement, Anchoring))``;
@@ -78,6 +83,10 @@ def priority_between(before: type[LocomotionSystem], after: type[LocomotionSyste
     if PRIORITY[before] <= PRIORITY[after]:
         raise ValueError(f"{before.__name__} does not run before {after.__name__}")
     return (PRIORITY[before] + PRIORITY[after]) // 2
+
+
+#: Priority of the optional Separation system: after this tick's intent is written, before Movement reads it.
+SEPARATION_PRIORITY = priority_between(ArcLimit, Movement)
 
 
 def build_systems(world: LocomotionWorld) -> list[LocomotionSystem]:
