@@ -3,15 +3,20 @@
 Import only after ``pyglet.options['headless']`` is settled (see ``__main__``).
 
 The loop: each frame adds its real duration to an accumulator (the first
-frame's and any long frame's duration clamped to :data:`MAX_FRAME`), runs
-whole simulation ticks of ``sim.dt`` while the accumulator holds one (at
-most :data:`MAX_TICKS_PER_FRAME`, dropping the rest, so a slow machine
-slows the game down instead of spiralling), then draws. Behaviour therefore
-does not depend on the frame rate.
+frame's duration dropped, any long frame's clamped to :data:`MAX_FRAME`),
+runs whole simulation ticks of ``sim.dt`` while the accumulator holds one,
+then draws the creatures blended between the last two ticks by the fraction
+of a tick the accumulator still holds (:meth:`DemoWorld.pose_at`), so motion
+is smooth at any frame rate and behaviour does not depend on it. The game
+keeps real time whenever the ticks fit: up to :data:`MAX_TICKS_PER_FRAME` a
+frame and :data:`TICK_BUDGET` seconds of ticking; beyond that it drops the
+rest of the backlog instead of spiralling, and the HUD says the game runs in
+slow motion, and by how much (:meth:`App.pace`).
 """
 
 from __future__ import annotations
 
+import collections
 import math
 import statistics
 import time
@@ -30,8 +35,20 @@ from demo_game.meshes import box, disc, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
 from ecs_loco.extras import require
 
+#: A frame longer than this (s) counts as this long: a stall (a window drag, a debugger) is not replayed.
 MAX_FRAME = 0.1
-MAX_TICKS_PER_FRAME = 3
+#: Most ticks one frame runs: enough to keep real time down to 1 / MAX_FRAME frames a second at 60 Hz.
+MAX_TICKS_PER_FRAME = 6
+#: Seconds of ticking after which a frame stops starting ticks: when ticks cost more than they simulate,
+#: catching up would only slow the frames further, so the game goes into (reported) slow motion instead.
+TICK_BUDGET = 0.06
+#: The HUD reports slow motion when the game advanced less than this fraction of real time over the
+#: last :data:`PACE_WINDOW` seconds.
+SLOW_MOTION_BELOW = 0.97
+PACE_WINDOW = 1.0
+#: Frames ``--stats`` leaves out at the start (first tick, shader and kernel compiles, caches filling),
+#: at most a fifth of the frames run.
+WARMUP_FRAMES = 30
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
               key._0: "traversability"}
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
@@ -111,6 +128,8 @@ class App:
         self.debug_views: set[str] = set()
         self.accumulator = 0.0
         self.first_frame = True
+        #: (real seconds, game seconds) of the recent frames, for the HUD's slow-motion line.
+        self.recent_pace: collections.deque = collections.deque(maxlen=600)
         self.timings: list[tuple[float, float, float, int]] = []  # frame, sim, render ms; ticks
         self._build_scene()
         self.hud = Hud(*self.window.get_size())
@@ -235,9 +254,11 @@ class App:
 
     def update(self, dt: float) -> tuple[float, int]:
         """Advance by ``dt`` real seconds: input, whole ticks, camera. Returns (sim ms, ticks)."""
-        dt = min(max(float(dt), 0.0), MAX_FRAME)
+        real = max(float(dt), 0.0)
+        dt = min(real, MAX_FRAME)
         if self.first_frame:  # the first frame includes start-up: don't replay it as game time
             dt, self.first_frame = min(dt, self.world.sim.dt), False
+            real = dt
         k = self.keys
         forward = float(k[key.W]) - float(k[key.S])
         strafe = float(k[key.D]) - float(k[key.A])
@@ -248,21 +269,40 @@ class App:
         self.world.drive(forward, strafe, turn, sprint)
         ticks = 0
         t0 = time.perf_counter()
+        step = self.world.sim.dt
         if not self.paused:
             self.accumulator += dt
-            step = self.world.sim.dt
-            while self.accumulator >= step and ticks < MAX_TICKS_PER_FRAME:
+            while (self.accumulator >= step and ticks < MAX_TICKS_PER_FRAME
+                   and time.perf_counter() - t0 < TICK_BUDGET):
                 self.world.tick()
                 self.accumulator -= step
                 ticks += 1
-            if ticks == MAX_TICKS_PER_FRAME:
-                self.accumulator = min(self.accumulator, step)
+            # What could not be run this frame is dropped (slow motion), keeping at most one tick's worth.
+            self.accumulator = min(self.accumulator, step)
             if self.showcase is not None and ticks and "model" not in self.scene.hidden:
                 self.showcase.tick(ticks)
+            self.recent_pace.append((real, ticks * step))
         sim_ms = (time.perf_counter() - t0) * 1e3
-        pos, yaw = self.world.player_pose()
+        pos = self.world.drawn_player_position(self.blend_fraction())
+        yaw = self.world.player_pose()[1]
         self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
         return sim_ms, ticks
+
+    def blend_fraction(self) -> float:
+        """How far the drawn pose is from the last tick but one toward the last (1 while paused)."""
+        if self.paused:
+            return 1.0
+        return min(max(self.accumulator / self.world.sim.dt, 0.0), 1.0)
+
+    def pace(self, window: float = PACE_WINDOW) -> float:
+        """Game seconds per real second over the last ``window`` real seconds of running frames (1.0 if none)."""
+        real = game = 0.0
+        for r, g in reversed(self.recent_pace):
+            real += r
+            game += g
+            if real >= window:
+                break
+        return game / real if real > 0 else 1.0
 
     def frame_uniforms(self) -> render.FrameUniforms:
         w, h = self.window.get_framebuffer_size()
@@ -273,9 +313,10 @@ class App:
         """Draw the frame; returns render ms (instance building, upload, GL, and ``glFinish``)."""
         t0 = time.perf_counter()
         w = self.world.sim.world
+        pose = self.world.pose_at(self.blend_fraction())
         plan = self.world.plan()
         eye = self.camera.eye
-        batch = plan.build(w, eye=eye)
+        batch = plan.build(w, eye=eye, pose=pose)
         batch.shadow.append(self.static_shadows)
         pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
         batch.joint.append(dbg_spheres)
@@ -309,23 +350,26 @@ class App:
         twins = "on" if self.world.twins_on else "off"
         head = (f"FPS {fps:5.1f}    sim {sim:5.2f} ms    render {ren:5.2f} ms    "
                 f"{n_proc} procedural + {n_anim} keyframe creatures")
-        if p is None:
-            return [head, f"{self.world.player_name} (keyframe clip: {self.world.keyframe_clip})", "", "", ""]
-        speed = p["movement_speed"] / max(p["body_weight"], 0.1)
-        lines = [
-            head,
-            f"{self.world.player_name} (procedural)    keyframe twins [K]: {twins}",
-            (f"step size {p['step_size']:.2f} m [Z/X]    step height {p['step_height']:.2f} m [C/V]    "
-             f"body weight {p['body_weight']:.2f} [B/N]    speed {speed:.2f} m/s"),
-        ]
         status = []
+        pace = self.pace()
+        if not self.paused and pace < SLOW_MOTION_BELOW:
+            status.append(f"SLOW MOTION \u00d7{pace:.2f}: the ticks do not fit in real time on this machine")
         if self.paused:
             status.append("PAUSED (Space resumes, . steps one tick)")
         if self.debug_views:
             status.append("debug: " + ", ".join(sorted(self.debug_views)))
-        lines.append(self.feature_line())
-        lines.append("    ".join(status))
-        return lines
+        if p is None:
+            return [head, f"{self.world.player_name} (keyframe clip: {self.world.keyframe_clip})", "", "",
+                    "    ".join(status)]
+        speed = p["movement_speed"] / max(p["body_weight"], 0.1)
+        return [
+            head,
+            f"{self.world.player_name} (procedural)    keyframe twins [K]: {twins}",
+            (f"step size {p['step_size']:.2f} m [Z/X]    step height {p['step_height']:.2f} m [C/V]    "
+             f"body weight {p['body_weight']:.2f} [B/N]    speed {speed:.2f} m/s"),
+            self.feature_line(),
+            "    ".join(status),
+        ]
 
     def feature_line(self) -> str:
         """The feature switches and the demo's dust, compactly (the HUD's fourth line)."""
@@ -404,7 +448,7 @@ class App:
 
     def stats(self) -> dict:
         """Summary of the recorded frames (frame ms is wall time per frame)."""
-        out = summarise(self.timings, creatures=self.world.counts())
+        out = summarise(self.timings, creatures=self.world.counts(), tick_s=self.world.sim.dt)
         out["features"] = dict(self.world.features)
         out["dust"] = self.world.dust_on
         return out
@@ -416,22 +460,44 @@ class App:
         self.window.close()
 
 
-def summarise(timings, creatures=(0, 0)) -> dict:
-    frame = np.array([t[0] for t in timings]) if timings else np.zeros(1)
-    sim = np.array([t[1] for t in timings]) if timings else np.zeros(1)
-    ren = np.array([t[2] for t in timings]) if timings else np.zeros(1)
-    ticks = np.array([t[3] for t in timings]) if timings else np.zeros(1)
+def summarise(timings, creatures=(0, 0), tick_s: float = 1 / 60, warmup: int | None = None) -> dict:
+    """Statistics of recorded frames ``(frame ms, sim ms, render ms, ticks)``, over the measured ones.
+
+    The first ``warmup`` frames are left out (default: :data:`WARMUP_FRAMES`,
+    at most a fifth of them and at least the first, which holds the first
+    tick and the compiles). ``frames`` counts every frame recorded;
+    ``sim_seconds`` is the game time the measured frames advanced (ticks of
+    ``tick_s``), ``wall_seconds`` the real time they took, and
+    ``sim_wall_ratio`` their quotient (1: real time kept). ``sim_ms_*`` is
+    the ticks' cost per frame, ``tick_ms_mean`` per tick, ``render_ms_*`` the
+    drawing's per frame.
+    """
+    n = len(timings)
+    if warmup is None:
+        warmup = min(WARMUP_FRAMES, max(1, n // 5)) if n > 1 else 0
+    measured = timings[warmup:]
+    frame = np.array([t[0] for t in measured]) if measured else np.zeros(1)
+    sim = np.array([t[1] for t in measured]) if measured else np.zeros(1)
+    ren = np.array([t[2] for t in measured]) if measured else np.zeros(1)
+    ticks = np.array([t[3] for t in measured]) if measured else np.zeros(1)
+    sim_seconds = float(ticks.sum() * tick_s)
+    wall_seconds = float(frame.sum() / 1000.0)
     return {
-        "frames": len(timings),
+        "frames": n,
+        "warmup_frames": warmup,
         "fps_mean": float(1000.0 / frame.mean()),
         "fps_median": float(1000.0 / np.median(frame)),
         "frame_ms_mean": float(frame.mean()),
         "frame_ms_p90": float(np.percentile(frame, 90)),
         "sim_ms_mean": float(sim.mean()),
         "sim_ms_p90": float(np.percentile(sim, 90)),
+        "tick_ms_mean": float(sim.sum() / max(ticks.sum(), 1)),
         "render_ms_mean": float(ren.mean()),
         "render_ms_p90": float(np.percentile(ren, 90)),
         "ticks_per_frame_mean": float(ticks.mean()),
+        "sim_seconds": sim_seconds,
+        "wall_seconds": wall_seconds,
+        "sim_wall_ratio": sim_seconds / wall_seconds if wall_seconds > 0 else 0.0,
         "procedural_creatures": int(creatures[0]),
         "keyframe_creatures": int(creatures[1]),
     }

@@ -186,7 +186,8 @@ def run_bench(seconds: float, out: str, width: int = 1280, height: int = 720, sl
         app.close()
         for r in runs:
             r.world.sim.close()
-    results = {r.name: {"name": r.name, "summary": summarise(r.frames, creatures=r.world.counts()),
+    results = {r.name: {"name": r.name,
+                        "summary": summarise(r.frames, creatures=r.world.counts(), tick_s=r.world.sim.dt, warmup=0),
                         "t_s": r.t_s, "frames": [list(f) for f in r.frames]} for r in runs}
     md = table(results)
     meta = {"seconds": seconds, "slice_s": slice_s, "resolution": [width, height],

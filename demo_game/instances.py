@@ -5,7 +5,9 @@ matrix column-major (16), colour RGBA (4), params (taper, grid, emissive, 0).
 Every builder takes whole batches, ``(N, 3)`` positions and so on; nothing
 here loops over limbs. :class:`CreaturePlan` holds the index arrays that map
 the locomotion world's rows (bodies, limbs, joints, keyframe groups) to
-drawn parts; it is rebuilt only when the world repacks.
+drawn parts; it is rebuilt only when the world repacks. A :class:`Pose` is what
+the rows are built from (a copy taken after a tick); :func:`blend_poses` gives
+the pose between two ticks that a frame draws.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ import numpy as np
 
 from ecs_loco.components import KeyframeAnimation, TipConstraint, Transform
 from demo_game.transforms import orthonormal_frames
-from ecs_loco.core.frames import yaw_rotation
+from ecs_loco.core import blend
+from ecs_loco.core.frames import wrap_angle, yaw_rotation
 
 ROW = 24
 
@@ -182,6 +185,14 @@ class CreaturePlan:
 
     ``spec_of(head_entity)`` returns the :class:`~ecs_loco.creatures.CreatureSpec`
     of a procedural head or a keyframe entity (``Simulation.spec``).
+
+    Every creature, procedural or keyframe, is drawn from two flat tables of
+    a :class:`Pose`: *frames* (a procedural body row, then every section of
+    every keyframe creature: a position and an orientation each) and *chains*
+    (a procedural limb row, then every limb of every keyframe creature:
+    ``J`` world joints each, short chains padded with their tip). Parts ride
+    on frames, leg segments and joint spheres on chains, so a frame's rows
+    come from one pass over all creatures, whatever their kinds.
     """
 
     def __init__(self, world, spec_of) -> None:
@@ -198,41 +209,81 @@ class CreaturePlan:
         head_entity = w.body_entities[w.chain_root] if B else np.zeros(0, np.int64)
         specs = {int(e): spec_of(int(e)) for e in set(head_entity.tolist())}
         self.body_spec = [specs[int(e)] for e in head_entity]
+        self.bodies, self.limbs = B, L
+        J = w.joints.shape[1] if L else 1
+        group_specs = [spec_of(int(w.animated_entities[g.rows[0]])) for g in w.clip_groups]
+        J = max([J] + [g.clip.joints.shape[2] for g in w.clip_groups])
+        self.joints_per_chain = J
 
-        # Body parts of procedural creatures.
-        pr, pc, prad, pcol = [], [], [], []
+        parts = []  # (frame, centre, radii, colour)
+        segs = []  # (chain, j, r0, r1, colour)
+        spheres = []  # (chain, j, radius, colour)
+        tips = []  # (chain, j, foot radius)
+        chain_frame = []
+
+        # Procedural creatures: body rows are frames 0..B-1, limb rows chains 0..L-1.
         for b in range(B):
             spec = self.body_spec[b]
-            colour = style(spec.name)[0]
-            for part in spec.parts:
-                if part.section == depth[b]:
-                    pr.append(b)
-                    pc.append(part.center)
-                    prad.append(part.radii)
-                    pcol.append(colour)
-        self.part_row = np.array(pr, np.int64)
-        self.part_center = np.array(pc, float).reshape(-1, 3)
-        self.part_radii = np.array(prad, float).reshape(-1, 3)
-        self.part_colour = _rgba(np.array(pcol, np.float32).reshape(-1, 3), len(pr))
+            colour = np.r_[style(spec.name)[0], 1.0]
+            parts += [(b, p.center, p.radii, colour) for p in spec.parts if p.section == depth[b]]
+        if L:
+            limb_style = [style(self.body_spec[b].name) for b in w.limb_body]
+            hip_r = np.array([s[3] for s in limb_style], float)
+            radii = _leg_radii(w.rest_joints, w.joint_count, hip_r)
+            for l in range(L):
+                n = int(w.joint_count[l])
+                leg, joint = np.r_[limb_style[l][1], 1.0], np.r_[limb_style[l][2], 1.0]
+                segs += [(l, k, radii[l, k], radii[l, k + 1], leg) for k in range(n - 1)]
+                spheres += [(l, k, radii[l, k] * 1.25, joint) for k in range(1, n)]
+                tips.append((l, max(n - 1, 0), hip_r[l] * 2.5))
+            chain_frame += list(w.limb_body)
 
-        # Legs: segments between consecutive joints and a sphere at every joint but the hip.
-        limb_style = [style(self.body_spec[b].name) for b in w.limb_body] if L else []
-        hip_r = np.array([s[3] for s in limb_style], float)
-        radii = _leg_radii(w.rest_joints, w.joint_count, hip_r) if L else np.zeros((0, 3))
-        J = w.rest_joints.shape[1] if L else 3
-        seg = np.arange(J - 1)[None, :] < (w.joint_count[:, None] - 1) if L else np.zeros((0, 2), bool)
-        self.seg_limb, self.seg_j = np.nonzero(seg)
-        self.seg_r0 = radii[self.seg_limb, self.seg_j]
-        self.seg_r1 = radii[self.seg_limb, self.seg_j + 1]
-        leg_col = np.array([s[1] for s in limb_style], np.float32).reshape(-1, 3)
-        joint_col = np.array([s[2] for s in limb_style], np.float32).reshape(-1, 3)
-        self.seg_colour = _rgba(leg_col[self.seg_limb], len(self.seg_limb))
-        jm = (np.arange(J)[None, :] >= 1) & (np.arange(J)[None, :] < w.joint_count[:, None]) if L else seg
-        self.joint_limb, self.joint_j = np.nonzero(jm)
-        self.joint_r = radii[self.joint_limb, self.joint_j] * 1.25
-        self.joint_colour = _rgba(joint_col[self.joint_limb], len(self.joint_limb))
-        self.tip_index = np.maximum(w.joint_count - 1, 0)
-        self.foot_radius = hip_r * 2.5
+        # Keyframe creatures: each group's entities in row order, their sections and limbs after those.
+        self.groups = []
+        frame0, chain0 = B, L
+        for g, spec in zip(w.clip_groups, group_specs):
+            body_c, leg_c, joint_c, hip = style(spec.name)
+            body_c, leg_c, joint_c = (tint(np.r_[c, 1.0]) for c in (body_c, leg_c, joint_c))
+            n = len(g.rows)
+            Lc, Jc = g.clip.joints.shape[1:3]
+            rest = np.array([np.concatenate([l.rest_joints, np.repeat(l.rest_joints[-1:], Jc - len(l.rest_joints), 0)])
+                             for l in spec.limbs])
+            cnt = np.array([len(l.rest_joints) for l in spec.limbs])
+            rad = _leg_radii(rest, cnt, np.full(Lc, hip))
+            S = self._sections(g)
+            for i in range(n):
+                f, c = frame0 + i * S, chain0 + i * Lc
+                parts += [(f + p.section, p.center, p.radii, body_c) for p in spec.parts]
+                for k in range(Lc):
+                    segs += [(c + k, j, rad[k, j], rad[k, j + 1], leg_c) for j in range(cnt[k] - 1)]
+                    spheres += [(c + k, j, rad[k, j] * 1.25, joint_c) for j in range(1, cnt[k])]
+                    tips.append((c + k, cnt[k] - 1, hip * 2.5))
+                    chain_frame.append(f)
+            self.groups.append({"src": g, "clip": g.clip, "rows": g.rows, "sections": S, "limbs": Lc,
+                                "frames": (frame0, frame0 + n * S), "chains": (chain0, chain0 + n * Lc)})
+            frame0 += n * S
+            chain0 += n * Lc
+        self.frames, self.chains = frame0, chain0
+
+        def col(items, k, shape=()):
+            return np.array([it[k] for it in items], float).reshape((-1, *shape))
+
+        self.part_frame = col(parts, 0).astype(np.int64).ravel()
+        self.part_center, self.part_radii = col(parts, 1, (3,)), col(parts, 2, (3,))
+        self.part_colour = col(parts, 3, (4,)).astype(np.float32)
+        self.part_shadow_radius = np.max(self.part_radii[:, [0, 2]], axis=1) * 1.2
+        self.seg_chain, self.seg_j = col(segs, 0).astype(np.int64).ravel(), col(segs, 1).astype(np.int64).ravel()
+        self.seg_r0, self.seg_r1 = col(segs, 2).ravel(), col(segs, 3).ravel()
+        self.seg_colour = col(segs, 4, (4,)).astype(np.float32)
+        self.joint_chain = col(spheres, 0).astype(np.int64).ravel()
+        self.joint_j = col(spheres, 1).astype(np.int64).ravel()
+        self.joint_r = col(spheres, 2).ravel()
+        self.joint_colour = col(spheres, 3, (4,)).astype(np.float32)
+        self.tip_chain, self.tip_j = col(tips, 0).astype(np.int64).ravel(), col(tips, 1).astype(np.int64).ravel()
+        self.foot_radius = col(tips, 2).ravel()
+        self.chain_frame = np.array(chain_frame, np.int64)
+        # Procedural limbs only, as the debug views read them.
+        self.tip_index = np.maximum(w.joint_count - 1, 0) if L else np.zeros(0, np.int64)
 
         # Support polygons: planted feet grouped by creature (chain head), padded.
         creature = w.chain_root[w.limb_body] if L else np.zeros(0, np.int64)
@@ -252,101 +303,138 @@ class CreaturePlan:
         hit[hit] = heads[k[hit]] == w.chain_root[hit]
         self.body_creature = np.where(hit, k, -1).astype(np.int64)
 
-        # Keyframe groups: one entry per clip group, repeated over its entities.
-        self.groups = []
-        for g in w.clip_groups:
-            spec = spec_of(int(w.animated_entities[g.rows[0]]))
-            body_c, leg_c, joint_c, hip = style(spec.name)
-            Lc, Jc = g.clip.joints.shape[1:3]
-            rest = np.array([np.concatenate([l.rest_joints, np.repeat(l.rest_joints[-1:], Jc - len(l.rest_joints), 0)])
-                             for l in spec.limbs])
-            cnt = np.array([len(l.rest_joints) for l in spec.limbs])
-            rad = _leg_radii(rest, cnt, np.full(Lc, hip))
-            sl, sj = np.nonzero(np.arange(Jc - 1)[None, :] < (cnt[:, None] - 1))
-            jl, jj = np.nonzero((np.arange(Jc)[None, :] >= 1) & (np.arange(Jc)[None, :] < cnt[:, None]))
-            self.groups.append({
-                "src": g, "clip": g.clip, "rows": g.rows, "spec": spec,
-                "part_section": np.array([p.section for p in spec.parts], np.int64),
-                "part_center": np.array([p.center for p in spec.parts], float).reshape(-1, 3),
-                "part_radii": np.array([p.radii for p in spec.parts], float).reshape(-1, 3),
-                "body": tint(np.r_[body_c, 1.0]), "leg": tint(np.r_[leg_c, 1.0]), "joint": tint(np.r_[joint_c, 1.0]),
-                "seg": (sl, sj, rad[sl, sj], rad[sl, sj + 1]), "joints": (jl, jj, rad[jl, jj] * 1.25),
-                "tips": cnt - 1, "foot_radius": hip * 2.5,
-            })
+    @staticmethod
+    def _sections(g) -> int:
+        _j, _root, sp, _sy = g.clip.sample(np.zeros(1))
+        return sp.shape[1]
 
-    # ------------------------------------------------------------------ per frame
+    # ------------------------------------------------------------------ per tick and per frame
 
-    def build(self, w, shadows: bool = True, eye: np.ndarray | None = None, lod_distance: float = 18.0) -> Batch:
-        """This frame's rows for every creature in ``w`` (procedural and keyframe).
+    def snapshot(self, w) -> Pose:
+        """What the drawing reads from ``w`` after a tick (copies): frames and chains (see the class)."""
+        J = self.joints_per_chain
+        positions, yaws, chains = [], [], []
+        rotation = np.zeros((0, 3, 3))
+        planted = np.zeros(self.chains, bool)
+        if w.B:
+            T = w.body[Transform]
+            positions.append(T.position)
+            rotation = T.rotation.copy()
+        if w.L:
+            chains.append(_pad_chains(w.joints, J))
+            planted[: w.L] = w.limb[TipConstraint].planted
+        if self.groups:
+            A, T = w.animated[KeyframeAnimation], w.animated[Transform]
+            for g in self.groups:
+                rows_ = g["rows"]
+                _j, _root, sp, sy = g["clip"].sample(A.time[rows_])
+                yaw = T.yaw[rows_]
+                positions.append((T.position[rows_][:, None, :] + np.einsum("nij,nsj->nsi", yaw_rotation(yaw), sp))
+                                 .reshape(-1, 3))
+                yaws.append((yaw[:, None] + sy).ravel())
+                pose = np.asarray(g["src"].pose, np.float64)
+                chains.append(_pad_chains(pose.reshape(-1, *pose.shape[2:]), J))
+        return Pose(self.generation, np.concatenate(positions) if positions else np.zeros((0, 3)), rotation,
+                    np.concatenate(yaws) if yaws else np.zeros(0),
+                    np.concatenate(chains) if chains else np.zeros((0, J, 3)), planted)
 
-        With the camera position ``eye`` (3,), procedural creatures farther than
+    def build(self, w, shadows: bool = True, eye: np.ndarray | None = None, lod_distance: float = 18.0,
+              pose: Pose | None = None) -> Batch:
+        """This frame's rows for every creature in ``w`` (procedural and keyframe), drawn at ``pose``
+        (a :meth:`snapshot` of ``w``'s generation, or a blend of two; default: ``w`` as it is now).
+
+        With the camera position ``eye`` (3,), creatures farther than
         ``lod_distance`` metres go to the coarse kinds (``sphere_lo``,
         ``cylinder_lo``) without joint spheres or foot shadows (they would be a
         pixel or two wide).
         """
+        pose = self.snapshot(w) if pose is None else pose
         out = Batch.empty()
-        if w.B:
-            T = w.body[Transform]
-            if eye is None:
-                body_near = np.ones(w.B, bool)
-            else:
-                d = T.position - eye
-                body_near = np.einsum("ij,ij->i", d, d) < lod_distance ** 2
-            near = body_near[w.limb_body]
-            R = T.rotation[self.part_row]
-            centre = T.position[self.part_row] + np.einsum("nij,nj->ni", R, self.part_center)
-            bodies = ellipsoid_rows(centre, R, self.part_radii, self.part_colour)
-            pn = body_near[self.part_row]
-            out.sphere.append(bodies[pn])
-            out.sphere_lo.append(bodies[~pn])
-            j = w.joints
-            seg_near = near[self.seg_limb]
-            a = j[self.seg_limb, self.seg_j]
-            b = j[self.seg_limb, self.seg_j + 1]
-            rows_ = segment_rows(a, b, self.seg_r0, self.seg_r1, self.seg_colour)
-            out.cylinder.append(rows_[seg_near])
-            out.cylinder_lo.append(rows_[~seg_near])
-            jn = near[self.joint_limb]
-            out.joint.append(sphere_rows(j[self.joint_limb[jn], self.joint_j[jn]], self.joint_r[jn],
-                                         self.joint_colour[jn]))
-            if shadows:
-                tips = j[np.arange(w.L), self.tip_index][near]
-                pts = np.concatenate([centre, tips])
-                rad = np.concatenate([np.max(self.part_radii[:, [0, 2]], axis=1) * 1.2, self.foot_radius[near]])
-                planted = w.limb[TipConstraint].planted[near]
-                foot_ground = np.where(planted, tips[:, 1], w.terrain.height_at(tips[:, 0], tips[:, 2]))
-                ground = np.concatenate([w.terrain.height_at(centre[:, 0], centre[:, 2]), foot_ground])
-                out.shadow.append(shadow_rows(pts, rad, 0.5, w.terrain, ground))
-        if self.groups:
-            A, T = w.animated[KeyframeAnimation], w.animated[Transform]
-            for g in self.groups:
-                out.add(self._build_group(g, A, T, w.terrain, shadows))
+        if not self.frames:
+            return out
+        position, j = pose.frame_position, pose.chains
+        rotation = pose.body_rotation
+        if len(pose.section_yaw):
+            rotation = np.concatenate([rotation, yaw_rotation(pose.section_yaw)])
+        if eye is None:
+            frame_near = np.ones(self.frames, bool)
+        else:
+            d = position - eye
+            frame_near = np.einsum("ij,ij->i", d, d) < lod_distance ** 2
+        R = rotation[self.part_frame]
+        centre = position[self.part_frame] + np.einsum("nij,nj->ni", R, self.part_center)
+        bodies = ellipsoid_rows(centre, R, self.part_radii, self.part_colour)
+        pn = frame_near[self.part_frame]
+        out.sphere.append(bodies[pn])
+        out.sphere_lo.append(bodies[~pn])
+        if not self.chains:
+            return out
+        near = frame_near[self.chain_frame]
+        seg_near = near[self.seg_chain]
+        rows_ = segment_rows(j[self.seg_chain, self.seg_j], j[self.seg_chain, self.seg_j + 1], self.seg_r0, self.seg_r1,
+                             self.seg_colour)
+        out.cylinder.append(rows_[seg_near])
+        out.cylinder_lo.append(rows_[~seg_near])
+        jn = near[self.joint_chain]
+        out.joint.append(sphere_rows(j[self.joint_chain[jn], self.joint_j[jn]], self.joint_r[jn], self.joint_colour[jn]))
+        if shadows:
+            tn = near[self.tip_chain]
+            tips = j[self.tip_chain[tn], self.tip_j[tn]]
+            pts = np.concatenate([centre, tips])
+            rad = np.concatenate([self.part_shadow_radius, self.foot_radius[tn]])
+            planted = pose.planted[self.tip_chain[tn]]
+            xz = pts[:, [0, 2]]
+            ground = w.terrain.height_at(xz[:, 0], xz[:, 1])
+            ground[len(centre):] = np.where(planted, tips[:, 1], ground[len(centre):])
+            out.shadow.append(shadow_rows(pts, rad, 0.5, w.terrain, ground))
         return out
 
-    def _build_group(self, g, A, T, terrain, shadows: bool) -> Batch:
-        rows_ = g["rows"]
-        n = len(rows_)
-        _j, _root, sp, sy = g["clip"].sample(A.time[rows_])
-        yaw = T.yaw[rows_]
-        pos = T.position[rows_]
-        Ry = yaw_rotation(yaw)
-        sec_pos = pos[:, None, :] + np.einsum("nij,nsj->nsi", Ry, sp)
-        sec_R = yaw_rotation(yaw[:, None] + sy)  # (n, S, 3, 3)
-        ps = g["part_section"]
-        R = sec_R[:, ps].reshape(-1, 3, 3)
-        centre = sec_pos[:, ps].reshape(-1, 3) + np.einsum("nij,nj->ni", R, np.tile(g["part_center"], (n, 1)))
-        out = Batch.empty()
-        out.sphere.append(ellipsoid_rows(centre, R, np.tile(g["part_radii"], (n, 1)), g["body"]))
-        joints = g["src"].pose  # (n, L, J, 3) world joints, written by KeyframePlayback
-        sl, sj, r0, r1 = g["seg"]
-        a = joints[:, sl, sj].reshape(-1, 3)
-        b = joints[:, sl, sj + 1].reshape(-1, 3)
-        out.cylinder.append(segment_rows(a, b, np.tile(r0, n), np.tile(r1, n), g["leg"]))
-        jl, jj, jr = g["joints"]
-        out.joint.append(sphere_rows(joints[:, jl, jj].reshape(-1, 3), np.tile(jr, n), g["joint"]))
-        if shadows:
-            tips = joints[:, np.arange(joints.shape[1]), g["tips"]].reshape(-1, 3)
-            rad = np.concatenate([np.tile(np.max(g["part_radii"][:, [0, 2]], axis=1) * 1.2, n),
-                                  np.full(len(tips), g["foot_radius"])])
-            out.shadow.append(shadow_rows(np.concatenate([centre, tips]), rad, 0.5, terrain))
-        return out
+
+def _pad_chains(joints: np.ndarray, J: int) -> np.ndarray:
+    """``(C, J, 3)`` copies of chains ``(C, j, 3)``, padded to ``J`` joints with their last."""
+    joints = np.asarray(joints, np.float64)
+    if joints.shape[1] == J:
+        return joints.copy()
+    return np.concatenate([joints, np.repeat(joints[:, -1:], J - joints.shape[1], axis=1)], axis=1)
+
+
+@dataclass
+class Pose:
+    """What the creatures look like at one moment: the arrays :meth:`CreaturePlan.build` draws from.
+
+    ``generation`` is the world's packing generation the rows belong to;
+    ``frame_position`` ``(F, 3)`` world (procedural body rows, then keyframe
+    sections), ``body_rotation`` ``(B, 3, 3)`` body to world for the body
+    rows, ``section_yaw`` ``(F - B,)`` radians for the keyframe sections,
+    ``chains`` ``(C, J, 3)`` world joints (procedural limb rows, then keyframe
+    limbs), ``planted`` ``(C,)`` (keyframe limbs: False).
+    """
+
+    generation: int
+    frame_position: np.ndarray
+    body_rotation: np.ndarray
+    section_yaw: np.ndarray
+    chains: np.ndarray
+    planted: np.ndarray
+
+    def matches(self, other: Pose) -> bool:
+        """Whether the two poses have the same rows (same generation, same shapes), so they can be blended."""
+        return (self.generation == other.generation and self.chains.shape == other.chains.shape
+                and self.frame_position.shape == other.frame_position.shape
+                and self.body_rotation.shape == other.body_rotation.shape)
+
+
+def blend_poses(before: Pose, after: Pose, t: float) -> Pose:
+    """The pose a fraction ``t`` in [0, 1] of a tick from ``before`` to ``after``, moving by rotations
+    (:mod:`ecs_loco.core.blend`): frames lerped, bodies slerped, keyframe sections turned about +Y the
+    short way, legs turned joint by joint so they keep their lengths. ``after`` itself when the two do
+    not match (the world repacked between them) or ``t`` is 1; feet count as planted as ``after`` says.
+    """
+    if not 0.0 <= t <= 1.0:
+        raise ValueError(f"t must lie within [0, 1], got {t!r}")
+    if t == 1.0 or not before.matches(after):
+        return after
+    return Pose(after.generation, blend.lerp(before.frame_position, after.frame_position, t),
+                blend.slerp_rotations(before.body_rotation, after.body_rotation, t),
+                before.section_yaw + t * wrap_angle(after.section_yaw - before.section_yaw),
+                blend.blend_chains(before.chains, after.chains, t), after.planted)

@@ -25,7 +25,7 @@ import numpy as np
 from ecs_loco.components import MovementIntent, Transform
 from demo_game import features as ft
 from demo_game.dust import FootstepDust
-from demo_game.instances import CreaturePlan
+from demo_game.instances import CreaturePlan, Pose, blend_poses
 from demo_game.level import Level, crowd_spots
 from ecs_loco import Simulation
 from ecs_loco.creatures import REFERENCE_CREATURES
@@ -79,6 +79,9 @@ class DemoWorld:
         self._crowd_rows = np.zeros(0, np.int64)
         self._crowd_phase = np.zeros(0)
         self._crowd_gen = -1
+        #: The drawn state after the last tick but one and after the last tick (see :meth:`pose_at`).
+        self._poses: list[Pose] = []
+        self._blended: tuple | None = None
         x, z = level.spawn
         heading = level.spawn_heading_deg
         if spawn is not None:
@@ -264,6 +267,7 @@ class DemoWorld:
             self.dust.capture(w)
         if self.sim.tick % 15 == 0:
             self._upkeep()
+        self._poses = [*self._poses[-1:], self.plan().snapshot(w)]
 
     def _upkeep(self) -> None:
         """A few times a second: restart gallery walkers at their lane's end, keep the twin beside the player."""
@@ -300,6 +304,32 @@ class DemoWorld:
         if self._plan is None or self._plan.generation != w.generation:
             self._plan = CreaturePlan(w, lambda e: self.sim.spec(self.sim.creature_of(e)))
         return self._plan
+
+    def pose_at(self, t: float) -> Pose:
+        """The creatures' pose a fraction ``t`` in [0, 1] of a tick after the last tick but one (1: the last tick).
+
+        Blended by rotations (:func:`demo_game.instances.blend_poses`). When the
+        world repacked since (a creature spawned, a twin placed), or before two
+        ticks have run, it is the world as it is now. Remembered for the last ``t``.
+        """
+        plan = self.plan()
+        w = self.sim.world
+        key = (self.sim.tick, w.generation, float(t), id(self._poses[-1]) if self._poses else None)
+        if self._blended is not None and self._blended[0] == key:
+            return self._blended[1]
+        if len(self._poses) == 2 and self._poses[-1].generation == w.generation:
+            pose = blend_poses(self._poses[0], self._poses[1], float(t))
+        else:
+            pose = plan.snapshot(w)
+        self._blended = (key, pose)
+        return pose
+
+    def drawn_player_position(self, t: float) -> np.ndarray:
+        """The player's body position ``(3,)`` as :meth:`pose_at` draws it (the live one for a keyframe player)."""
+        if self.keyframe_clip is not None or self.player is None:
+            return self.player_pose()[0]
+        pose = self.pose_at(t)
+        return pose.frame_position[int(self.sim.body_rows([self.player])[0])].copy()
 
     def counts(self) -> tuple[int, int]:
         """(procedural creatures, keyframe creatures)."""

@@ -265,8 +265,9 @@ def test_headless_cli_saves_a_1280x720_screenshot_and_stats(tmp_path):
     assert Image.open(shot).size == (1280, 720)
     s = json.loads(stats.read_text())
     assert s["frames"] == 4 and s["procedural_creatures"] == 3
-    for k in ("fps_mean", "sim_ms_mean", "render_ms_mean"):
+    for k in ("fps_mean", "sim_ms_mean", "render_ms_mean", "sim_seconds", "wall_seconds"):
         assert s[k] > 0
+    assert s["warmup_frames"] == 1
 
 
 @pytest.mark.slow
@@ -419,3 +420,47 @@ def test_the_help_lists_the_switch_panel_and_dust_keys(app):
     assert "F1-F6" in keys and "I" in keys and "G" in keys
     assert all(f in keys["F1-F6"] for f in ("lift", "gait", "steps", "fabrik", "limits", "crawl"))
     assert "F1-F6" in app.hud.help_keys.text and "dust" in app.hud.help.text
+
+
+# ---------------------------------------------------------------------- pacing: real time, or saying it is not
+
+
+def test_when_the_ticks_cannot_keep_up_the_hud_says_slow_motion_and_by_how_much(app):
+    from demo_game.app import MAX_FRAME
+
+    app.recent_pace.clear()
+    try:
+        for _ in range(6):
+            app.frame(2 * MAX_FRAME)  # a frame twice as long as the loop ever catches up on
+        pace = app.pace()
+        assert pace <= 0.5 + 1e-9
+        assert f"SLOW MOTION \u00d7{pace:.2f}" in app.hud_text()[4]
+    finally:
+        app.recent_pace.clear()
+    frames(app, 70)  # real time again: one tick a 1/60 s frame
+    assert app.pace() == pytest.approx(1.0)
+    assert "SLOW MOTION" not in app.hud_text()[4]
+
+
+def test_frames_are_drawn_between_ticks_by_the_fraction_the_accumulator_holds(app):
+    app.accumulator = 0.25 * app.world.sim.dt
+    assert app.blend_fraction() == pytest.approx(0.25)
+    app.paused = True
+    try:
+        assert app.blend_fraction() == 1.0  # paused (and stepping with "."): the last tick itself
+    finally:
+        app.paused = False
+
+
+def test_stats_leave_out_the_warm_up_and_give_game_and_real_seconds():
+    from demo_game.app import WARMUP_FRAMES, summarise
+
+    timings = [(5000.0, 4000.0, 900.0, 1)] + [(20.0, 8.0, 10.0, 1)] * 200  # a compile in the first frame
+    s = summarise(timings, tick_s=1 / 60)
+    assert s["frames"] == 201 and s["warmup_frames"] == WARMUP_FRAMES
+    assert s["fps_mean"] == pytest.approx(50.0)
+    assert s["wall_seconds"] == pytest.approx((201 - WARMUP_FRAMES) * 0.020)
+    assert s["sim_seconds"] == pytest.approx((201 - WARMUP_FRAMES) / 60)
+    assert s["sim_wall_ratio"] == pytest.approx(1000 / 60 / 20)
+    assert s["tick_ms_mean"] == pytest.approx(8.0)
+    assert summarise(timings[:4])["warmup_frames"] == 1

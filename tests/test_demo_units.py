@@ -438,3 +438,90 @@ def test_pyglet_headless_in_the_environment_reads_as_pyglet_reads_it(monkeypatch
     else:
         monkeypatch.setenv("PYGLET_HEADLESS", value)
     assert demo_main.env_headless() is headless
+
+
+# ---------------------------------------------------------------------- drawing between ticks
+
+
+@pytest.fixture(scope="module")
+def walking_world(level):
+    """The default scene (player, twin, gallery with twins), walking, after a few ticks."""
+    from demo_game.world import DemoWorld
+
+    w = DemoWorld(level)
+    w.drive(1.0, 0.0, 0.3, False)
+    for _ in range(40):
+        w.tick()
+    yield w
+    w.sim.close()
+
+
+def _segment_lengths(pose, plan):
+    j = pose.chains
+    return np.linalg.norm(j[plan.seg_chain, plan.seg_j + 1] - j[plan.seg_chain, plan.seg_j], axis=-1)
+
+
+def test_a_pose_between_ticks_keeps_every_drawn_bone_length_and_lies_between_the_ticks(walking_world):
+    w = walking_world
+    plan = w.plan()
+    before, after = w._poses
+    assert before.matches(after) and len(plan.seg_chain) > 100  # procedural and keyframe legs
+    l0, l1 = _segment_lengths(before, plan), _segment_lengths(after, plan)
+    for t in (0.25, 0.5, 0.75):
+        mid = w.pose_at(t)
+        # A bone's drawn length is its length at the two ticks (blended where a clip's keys or a reach
+        # clamp changed it a little): never the shortening of a straight-line blend.
+        assert np.abs(_segment_lengths(mid, plan) - ((1 - t) * l0 + t * l1)).max() < 1e-12
+        # Bodies move along the straight line between the ticks, and turn part of the way.
+        want = before.frame_position + t * (after.frame_position - before.frame_position)
+        assert np.abs(mid.frame_position - want).max() < 1e-12
+        assert np.abs(mid.body_rotation @ np.swapaxes(mid.body_rotation, 1, 2) - np.eye(3)).max() < 1e-12
+    moved = np.linalg.norm(after.chains - before.chains, axis=-1).max()
+    assert moved > 1e-3  # the legs did move in that tick
+    assert np.abs(w.pose_at(1.0).chains - after.chains).max() == 0.0
+    assert np.abs(w.pose_at(0.0).chains - before.chains).max() < 1e-12
+
+
+def test_a_linear_blend_of_the_same_ticks_would_shorten_bones_that_turn(walking_world):
+    w = walking_world
+    plan = w.plan()
+    before, after = w._poses
+    lerped = type(before)(after.generation, after.frame_position, after.body_rotation, after.section_yaw,
+                          0.5 * (before.chains + after.chains), after.planted)
+    kept = 0.5 * (_segment_lengths(before, plan) + _segment_lengths(after, plan))
+    assert np.abs(_segment_lengths(w.pose_at(0.5), plan) - kept).max() < 1e-12
+    shortened = kept - _segment_lengths(lerped, plan)
+    assert shortened.max() > 1e-6  # what the rotation blend avoids
+    assert shortened.min() > -1e-12
+
+
+def test_after_a_respawn_the_drawn_pose_is_the_world_as_it_is_not_a_blend_across_it(level):
+    from demo_game.world import DemoWorld
+
+    w = DemoWorld(level, twins=False, gallery=False)
+    try:
+        for _ in range(3):
+            w.tick()
+        w.spawn_player("mech_spider", 0.0, 0.0, 0.0)  # repacks the world
+        pose = w.pose_at(0.5)
+        assert pose.generation == w.sim.world.generation
+        x, _y, z = w.drawn_player_position(0.5)
+        assert math.hypot(x, z) < 0.5
+    finally:
+        w.sim.close()
+
+
+def test_the_rows_drawn_at_the_last_tick_are_those_of_the_world_itself(walking_world):
+    w = walking_world
+    plan = w.plan()
+    eye = np.array([0.0, 5.0, 0.0])
+    a = plan.build(w.sim.world, eye=eye)
+    b = plan.build(w.sim.world, eye=eye, pose=w.pose_at(1.0))
+    for kind in instances.Batch.KINDS:
+        assert np.array_equal(instances.Batch.stack(getattr(a, kind)), instances.Batch.stack(getattr(b, kind))), kind
+
+
+def test_blending_refuses_a_fraction_outside_the_tick(walking_world):
+    before, after = walking_world._poses
+    with pytest.raises(ValueError, match="t must lie within"):
+        instances.blend_poses(before, after, 1.2)

@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from ecs_loco.core.vec import dot, norm
+
 __all__ = ["blend_chains", "lerp", "matrix_quaternion", "quaternion_matrix", "slerp_quaternions", "slerp_rotations",
            "turn_toward"]
 
@@ -65,15 +67,16 @@ def matrix_quaternion(R: npt.ArrayLike) -> np.ndarray:
     s = 2.0 * np.sqrt(np.maximum(np.take_along_axis(big, k[..., None], -1)[..., 0], 1e-300))
     a = (R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1])
     b = (R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1])
-    cands = [
-        (0.25 * s, a[0] / s, a[1] / s, a[2] / s),
-        (a[0] / s, 0.25 * s, b[0] / s, b[1] / s),
-        (a[1] / s, b[0] / s, 0.25 * s, b[2] / s),
-        (a[2] / s, b[1] / s, b[2] / s, 0.25 * s),
-    ]
-    q = np.stack([np.select([k == i for i in range(4)], [c[j] for c in cands]) for j in range(4)], axis=-1)
+    quarter = 0.25 * s
+    cands = np.stack([
+        np.stack([quarter, a[0] / s, a[1] / s, a[2] / s], axis=-1),
+        np.stack([a[0] / s, quarter, b[0] / s, b[1] / s], axis=-1),
+        np.stack([a[1] / s, b[0] / s, quarter, b[2] / s], axis=-1),
+        np.stack([a[2] / s, b[1] / s, b[2] / s, quarter], axis=-1),
+    ], axis=-2)  # (..., extraction, component)
+    q = np.take_along_axis(cands, k[..., None, None], -2)[..., 0, :]
     q *= np.where(q[..., :1] < 0.0, -1.0, 1.0)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
 
 
 def quaternion_matrix(q: npt.ArrayLike) -> np.ndarray:
@@ -81,7 +84,7 @@ def quaternion_matrix(q: npt.ArrayLike) -> np.ndarray:
     q = np.asarray(q, np.float64)
     if q.shape[-1:] != (4,):
         raise ValueError(f"q must be (..., 4), got {q.shape}")
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     out = np.empty(q.shape[:-1] + (3, 3))
     out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
@@ -110,7 +113,7 @@ def slerp_quaternions(q0: npt.ArrayLike, q1: npt.ArrayLike, t: npt.ArrayLike) ->
     w0 = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / sin_theta)
     w1 = np.where(small, t, np.sin(t * theta) / sin_theta)
     q = w0 * q0 + w1 * q1
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
 
 
 def slerp_rotations(R0: npt.ArrayLike, R1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
@@ -126,7 +129,7 @@ def slerp_rotations(R0: npt.ArrayLike, R1: npt.ArrayLike, t: npt.ArrayLike) -> n
 def _perpendicular(u: np.ndarray) -> np.ndarray:
     helper = np.where(np.abs(u[..., 1:2]) < 0.9, np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]))
     p = np.cross(u, helper)
-    return p / np.linalg.norm(p, axis=-1, keepdims=True)
+    return p / norm(p)[..., None]
 
 
 def turn_toward(u0: npt.ArrayLike, u1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
@@ -137,17 +140,19 @@ def turn_toward(u0: npt.ArrayLike, u1: npt.ArrayLike, t: npt.ArrayLike) -> np.nd
     u0, u1 = np.asarray(u0, np.float64), np.asarray(u1, np.float64)
     _same_shape("turn_toward", u0, u1, (3,))
     t = _fraction(t)[..., None]
-    c = np.sum(u0 * u1, axis=-1, keepdims=True)
+    c = dot(u0, u1)[..., None]
     side = u1 - c * u0  # u1's part perpendicular to u0
-    s = np.linalg.norm(side, axis=-1, keepdims=True)
+    s = norm(side)[..., None]
     theta = np.arctan2(s, c)
     small = theta < SMALL_ANGLE
+    w = side / np.where(s > 0.0, s, 1.0)
     flat = (s < SMALL_ANGLE) & ~small  # (nearly) opposite: the plane is not defined by the two
-    w = np.where(flat, _perpendicular(u0), side / np.where(s > 0.0, s, 1.0))
+    if flat.any():
+        w = np.where(flat, _perpendicular(u0), w)
     turned = np.cos(t * theta) * u0 + np.sin(t * theta) * w
-    near = u0 + t * (u1 - u0)
-    out = np.where(small, near, turned)
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    if small.any():
+        turned = np.where(small, u0 + t * (u1 - u0), turned)
+    return turned / norm(turned)[..., None]
 
 
 def blend_chains(j0: npt.ArrayLike, j1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
@@ -166,12 +171,14 @@ def blend_chains(j0: npt.ArrayLike, j1: npt.ArrayLike, t: npt.ArrayLike) -> np.n
     _same_shape("blend_chains", j0, j1, (j0.shape[-2], 3))
     t = _fraction(t)
     d0, d1 = np.diff(j0, axis=-2), np.diff(j1, axis=-2)
-    l0, l1 = np.linalg.norm(d0, axis=-1, keepdims=True), np.linalg.norm(d1, axis=-1, keepdims=True)
-    up = np.array([0.0, 1.0, 0.0])
-    u0 = np.where(l0 > TINY_LENGTH, d0 / np.where(l0 > TINY_LENGTH, l0, 1.0), np.nan)
-    u1 = np.where(l1 > TINY_LENGTH, d1 / np.where(l1 > TINY_LENGTH, l1, 1.0), np.nan)
-    u0 = np.where(np.isnan(u0), np.where(np.isnan(u1), up, u1), u0)
-    u1 = np.where(np.isnan(u1), u0, u1)
+    l0, l1 = norm(d0)[..., None], norm(d1)[..., None]
+    ok0, ok1 = l0 > TINY_LENGTH, l1 > TINY_LENGTH
+    u0 = d0 / np.where(ok0, l0, 1.0)
+    u1 = d1 / np.where(ok1, l1, 1.0)
+    if not (ok0.all() and ok1.all()):
+        up = np.array([0.0, 1.0, 0.0])
+        u0 = np.where(ok0, u0, np.where(ok1, u1, up))
+        u1 = np.where(ok1, u1, u0)
     ts = t[..., None]  # one fraction for every segment of a chain
     seg = turn_toward(u0, u1, np.broadcast_to(ts, u0.shape[:-1])) * (l0 + ts[..., None] * (l1 - l0))
     root = j0[..., :1, :] + t[..., None, None] * (j1[..., :1, :] - j0[..., :1, :])
