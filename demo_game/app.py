@@ -128,6 +128,8 @@ class App:
         self.debug_views: set[str] = set()
         self.accumulator = 0.0
         self.first_frame = True
+        #: Headless frames overlap the drawing of one frame with the ticks of the next (see :meth:`render`).
+        self.pipelined = True
         #: (real seconds, game seconds) of the recent frames, for the HUD's slow-motion line.
         self.recent_pace: collections.deque = collections.deque(maxlen=600)
         self.timings: list[tuple[float, float, float, int]] = []  # frame, sim, render ms; ticks
@@ -151,13 +153,13 @@ class App:
                  "cylinder": tapered_cylinder(7), "cylinder_lo": tapered_cylinder(4), "box": box()}
         # Creatures and debug spheres: one instanced draw per mesh kind, refilled every frame.
         self.meshes = {k: render.InstancedMesh(m, lit_lo if k.endswith("_lo") else lit) for k, m in kinds.items()}
-        # The level's obstacles and trees: uploaded once, drawn with the world grid.
+        # The level's obstacles and trees: uploaded once, drawn with the world grid where they may be in view.
         static = static_rows(self.level)
-        self.static_meshes = {}
-        for k in ("sphere", "cylinder", "box"):
-            m = render.InstancedMesh(kinds[k], grid)
-            m.set_instances(instances.Batch.stack(getattr(static, k)))
-            self.static_meshes[k] = m
+        self.static_meshes = {
+            k: render.CulledInstances(instances.Batch.stack(getattr(static, k)), kinds[k], grid,
+                                      coarse=kinds["sphere_lo"] if k == "sphere" else None)
+            for k in ("sphere", "cylinder", "box")
+        }
         self.static_shadows = instances.Batch.stack(static.shadow)
         self.shadows = render.BlobShadows(disc(10), render.program(render.SHADOW_VS, render.SHADOW_FS))
         self.lines = render.LineBatch()
@@ -310,13 +312,21 @@ class App:
                                     viewport=(w, h))
 
     def render(self, finish: bool = True) -> float:
-        """Draw the frame; returns render ms (instance building, upload, GL, and ``glFinish``)."""
+        """Draw the frame; returns render ms (instance building, upload, GL calls, and with ``finish`` the
+        wait for the drawing to complete).
+
+        Without ``finish`` the frame is only flushed: a software rasteriser
+        (Mesa's llvmpipe) then draws it on its own threads while the next
+        frame's ticks run, and a frame waits only when it reuses what the
+        last one still draws from.
+        """
         t0 = time.perf_counter()
         w = self.world.sim.world
         pose = self.world.pose_at(self.blend_fraction())
         plan = self.world.plan()
         eye = self.camera.eye
-        batch = plan.build(w, eye=eye, pose=pose)
+        frame = self.frame_uniforms()
+        batch = plan.build(w, eye=eye, pose=pose, view_proj=frame.view_proj)
         batch.shadow.append(self.static_shadows)
         pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
         batch.joint.append(dbg_spheres)
@@ -328,13 +338,15 @@ class App:
         self.window.switch_to()
         gl.glClearColor(*render.SKY_HORIZON, 1.0)
         self.window.clear()
-        self.scene.draw(self.frame_uniforms())
+        self.scene.draw(frame)
         gl.glEnable(gl.GL_BLEND)
         gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
         self.hud.draw()
         gl.glDisable(gl.GL_BLEND)
         if finish:
             gl.glFinish()
+        else:
+            gl.glFlush()
         return (time.perf_counter() - t0) * 1e3
 
     def hud_text(self) -> list[str]:
@@ -426,7 +438,7 @@ class App:
             start = time.perf_counter()
             dt = start - last
             last = start
-            sim_ms, render_ms, ticks = self.frame(dt if i else 1 / 60)
+            sim_ms, render_ms, ticks = self.frame(dt if i else 1 / 60, finish=not self.pipelined)
             if screenshot and i == frames - 1:
                 self.save_screenshot(screenshot)
             self.window.flip()

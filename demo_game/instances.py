@@ -18,11 +18,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.components import KeyframeAnimation, TipConstraint, Transform
+from demo_game.meshes import visible_spheres
 from demo_game.transforms import orthonormal_frames
 from ecs_loco.core import blend
 from ecs_loco.core.frames import wrap_angle, yaw_rotation
 
 ROW = 24
+#: A chain's joints lie within its rest length of its root; the slack covers a reach clamp's stretch.
+CHAIN_REACH_SLACK = 1.1
+#: How far below a body its blob shadow may fall (m), for leaving out off-screen shadows.
+SHADOW_DROP = 2.5
 
 #: Per creature: body colour, leg colour, joint colour, leg radius at the hip (m).
 STYLES = {
@@ -220,6 +225,7 @@ class CreaturePlan:
         spheres = []  # (chain, j, radius, colour)
         tips = []  # (chain, j, foot radius)
         chain_frame = []
+        lengths = []  # of each chain at rest (m)
 
         # Procedural creatures: body rows are frames 0..B-1, limb rows chains 0..L-1.
         for b in range(B):
@@ -237,6 +243,8 @@ class CreaturePlan:
                 spheres += [(l, k, radii[l, k] * 1.25, joint) for k in range(1, n)]
                 tips.append((l, max(n - 1, 0), hip_r[l] * 2.5))
             chain_frame += list(w.limb_body)
+            valid = np.arange(J - 1)[None, :] < (w.joint_count[:, None] - 1)
+            lengths += list((np.linalg.norm(np.diff(w.rest_joints, axis=1), axis=-1) * valid).sum(axis=1))
 
         # Keyframe creatures: each group's entities in row order, their sections and limbs after those.
         self.groups = []
@@ -259,6 +267,7 @@ class CreaturePlan:
                     spheres += [(c + k, j, rad[k, j] * 1.25, joint_c) for j in range(1, cnt[k])]
                     tips.append((c + k, cnt[k] - 1, hip * 2.5))
                     chain_frame.append(f)
+                    lengths.append(float(np.linalg.norm(np.diff(rest[k, : cnt[k]], axis=0), axis=-1).sum()))
             self.groups.append({"src": g, "clip": g.clip, "rows": g.rows, "sections": S, "limbs": Lc,
                                 "frames": (frame0, frame0 + n * S), "chains": (chain0, chain0 + n * Lc)})
             frame0 += n * S
@@ -282,6 +291,9 @@ class CreaturePlan:
         self.tip_chain, self.tip_j = col(tips, 0).astype(np.int64).ravel(), col(tips, 1).astype(np.int64).ravel()
         self.foot_radius = col(tips, 2).ravel()
         self.chain_frame = np.array(chain_frame, np.int64)
+        #: Radius around a chain's root that holds the whole chain, with room for the leg's thickness (m).
+        self.chain_reach = np.array(lengths, float) * CHAIN_REACH_SLACK + 0.1
+        self.part_bound = self.part_radii.max(axis=1) if len(parts) else np.zeros(0)
         # Procedural limbs only, as the debug views read them.
         self.tip_index = np.maximum(w.joint_count - 1, 0) if L else np.zeros(0, np.int64)
 
@@ -339,14 +351,15 @@ class CreaturePlan:
                     np.concatenate(chains) if chains else np.zeros((0, J, 3)), planted)
 
     def build(self, w, shadows: bool = True, eye: np.ndarray | None = None, lod_distance: float = 18.0,
-              pose: Pose | None = None) -> Batch:
+              pose: Pose | None = None, view_proj: np.ndarray | None = None) -> Batch:
         """This frame's rows for every creature in ``w`` (procedural and keyframe), drawn at ``pose``
         (a :meth:`snapshot` of ``w``'s generation, or a blend of two; default: ``w`` as it is now).
 
         With the camera position ``eye`` (3,), creatures farther than
         ``lod_distance`` metres go to the coarse kinds (``sphere_lo``,
         ``cylinder_lo``) without joint spheres or foot shadows (they would be a
-        pixel or two wide).
+        pixel or two wide). With ``view_proj`` (4, 4), parts and legs wholly
+        outside the view frustum are left out (so are their shadows).
         """
         pose = self.snapshot(w) if pose is None else pose
         out = Batch.empty()
@@ -363,29 +376,39 @@ class CreaturePlan:
             frame_near = np.einsum("ij,ij->i", d, d) < lod_distance ** 2
         R = rotation[self.part_frame]
         centre = position[self.part_frame] + np.einsum("nij,nj->ni", R, self.part_center)
-        bodies = ellipsoid_rows(centre, R, self.part_radii, self.part_colour)
+        if view_proj is None:
+            part_in = shadow_in = np.ones(len(centre), bool)
+        else:
+            part_in = visible_spheres(view_proj, centre, self.part_bound)
+            shadow_in = visible_spheres(view_proj, centre, self.part_bound + SHADOW_DROP)
         pn = frame_near[self.part_frame]
-        out.sphere.append(bodies[pn])
-        out.sphere_lo.append(bodies[~pn])
+        fine, coarse = part_in & pn, part_in & ~pn
+        out.sphere.append(ellipsoid_rows(centre[fine], R[fine], self.part_radii[fine], self.part_colour[fine]))
+        out.sphere_lo.append(ellipsoid_rows(centre[coarse], R[coarse], self.part_radii[coarse],
+                                            self.part_colour[coarse]))
         if not self.chains:
             return out
         near = frame_near[self.chain_frame]
-        seg_near = near[self.seg_chain]
-        rows_ = segment_rows(j[self.seg_chain, self.seg_j], j[self.seg_chain, self.seg_j + 1], self.seg_r0, self.seg_r1,
-                             self.seg_colour)
+        chain_in = np.ones(self.chains, bool) if view_proj is None else visible_spheres(view_proj, j[:, 0],
+                                                                                        self.chain_reach)
+        sc = self.seg_chain[chain_in[self.seg_chain]]
+        sj = self.seg_j[chain_in[self.seg_chain]]
+        keep = chain_in[self.seg_chain]
+        rows_ = segment_rows(j[sc, sj], j[sc, sj + 1], self.seg_r0[keep], self.seg_r1[keep], self.seg_colour[keep])
+        seg_near = near[sc]
         out.cylinder.append(rows_[seg_near])
         out.cylinder_lo.append(rows_[~seg_near])
-        jn = near[self.joint_chain]
+        jn = near[self.joint_chain] & chain_in[self.joint_chain]
         out.joint.append(sphere_rows(j[self.joint_chain[jn], self.joint_j[jn]], self.joint_r[jn], self.joint_colour[jn]))
         if shadows:
-            tn = near[self.tip_chain]
+            tn = near[self.tip_chain] & chain_in[self.tip_chain]
             tips = j[self.tip_chain[tn], self.tip_j[tn]]
-            pts = np.concatenate([centre, tips])
-            rad = np.concatenate([self.part_shadow_radius, self.foot_radius[tn]])
+            bodies = centre[shadow_in]
+            pts = np.concatenate([bodies, tips])
+            rad = np.concatenate([self.part_shadow_radius[shadow_in], self.foot_radius[tn]])
             planted = pose.planted[self.tip_chain[tn]]
-            xz = pts[:, [0, 2]]
-            ground = w.terrain.height_at(xz[:, 0], xz[:, 1])
-            ground[len(centre):] = np.where(planted, tips[:, 1], ground[len(centre):])
+            ground = w.terrain.height_at(pts[:, 0], pts[:, 2])
+            ground[len(bodies):] = np.where(planted, tips[:, 1], ground[len(bodies):])
             out.shadow.append(shadow_rows(pts, rad, 0.5, w.terrain, ground))
         return out
 

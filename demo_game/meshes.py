@@ -150,3 +150,50 @@ def visible_boxes(view_proj: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     x, y, z, w = clip[..., 0], clip[..., 1], clip[..., 2], clip[..., 3]
     outside = [(x < -w), (x > w), (y < -w), (y > w), (z < -w), (z > w)]
     return ~np.any([o.all(axis=1) for o in outside], axis=0)
+
+
+def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
+    """``(6, 4)`` planes ``(n, d)`` of the view frustum of ``view_proj`` (4, 4), unit ``n`` pointing inside."""
+    m = np.asarray(view_proj, float)
+    planes = np.stack([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
+    return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+
+
+def visible_spheres(view_proj: np.ndarray, centres: np.ndarray, radii) -> np.ndarray:
+    """``(N,)`` bool: which world spheres (centres ``(N, 3)``, radii scalar or ``(N,)``) may be in view (conservative)."""
+    p = frustum_planes(view_proj)
+    d = np.asarray(centres, float) @ p[:, :3].T + p[:, 3]  # (N, 6) signed distances
+    return np.all(d > -np.asarray(radii, float).reshape(-1, 1), axis=1)
+
+
+def bounding_sphere(mesh: Mesh) -> tuple[np.ndarray, float]:
+    """Centre ``(3,)`` and radius of a sphere holding every vertex of ``mesh`` (its box's centre, unit frame)."""
+    v = mesh.vertices[:, :3].astype(float)
+    centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+    return centre, float(np.linalg.norm(v - centre, axis=1).max())
+
+
+def instance_bounds(rows: np.ndarray, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """World bounding spheres (centres ``(N, 3)``, radii ``(N,)``) of ``mesh`` drawn by instance rows ``(N, 24)``.
+
+    Conservative for any model matrix with orthogonal columns: the mesh's own
+    bounding sphere scaled by the longest column.
+    """
+    m = np.asarray(rows, float)[:, :16].reshape(-1, 4, 4)  # m[:, c] is column c
+    centre, radius = bounding_sphere(mesh)
+    world = np.einsum("nci,c->ni", m[:, :3, :3], centre) + m[:, 3, :3]
+    scale = np.linalg.norm(m[:, :3, :3], axis=2).max(axis=1)
+    return world, radius * scale
+
+
+def level_of_detail(view_proj: np.ndarray, eye: np.ndarray, centres: np.ndarray, radii: np.ndarray,
+                    coarse_below: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which instances to draw fine and which coarse: ``(N,)`` bool each, both False where out of view.
+
+    An instance whose bounding sphere subtends less than ``coarse_below``
+    radians (radius over distance from ``eye``) is drawn coarse.
+    """
+    vis = visible_spheres(view_proj, centres, radii)
+    dist = np.linalg.norm(np.asarray(centres, float) - np.asarray(eye, float), axis=1)
+    coarse = radii < coarse_below * dist
+    return vis & ~coarse, vis & coarse

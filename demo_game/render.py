@@ -35,7 +35,7 @@ from pyglet import gl
 from pyglet.graphics.shader import Shader, ShaderProgram
 
 from demo_game import level as lv
-from demo_game.meshes import Mesh, visible_boxes
+from demo_game.meshes import Mesh, instance_bounds, level_of_detail, visible_boxes
 from demo_game.transforms import gl_mat
 
 INSTANCE_FLOATS = 24
@@ -50,12 +50,13 @@ def stream_upload(buffer, data: np.ndarray, capacity: int) -> int:
     """Copy ``data`` into a stream-draw array buffer of ``capacity`` bytes; returns its capacity after.
 
     The storage doubles when data outgrows it, so a growing crowd reallocates
-    only a few times.
+    only a few times. Each upload first orphans the old storage (``glBufferData``
+    with no data): the driver may still be drawing the last frame from it, and
+    a fresh block lets this frame's rows go in without waiting for that.
     """
     gl.glBindBuffer(gl.GL_ARRAY_BUFFER, buffer)
-    if data.nbytes > capacity:
-        capacity = max(data.nbytes, 2 * capacity)
-        gl.glBufferData(gl.GL_ARRAY_BUFFER, capacity, None, gl.GL_STREAM_DRAW)
+    capacity = max(data.nbytes, 2 * capacity) if data.nbytes > capacity else capacity
+    gl.glBufferData(gl.GL_ARRAY_BUFFER, capacity, None, gl.GL_STREAM_DRAW)
     gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data)
     gl.glBindBuffer(gl.GL_ARRAY_BUFFER, 0)
     return capacity
@@ -412,6 +413,45 @@ class InstancedMesh:
         gl.glBindVertexArray(0)
         gl.glEnable(gl.GL_CULL_FACE)
         self.program.stop()
+
+
+class CulledInstances:
+    """Instances that do not move (the level's rocks, trees, walls), drawn only where they may be in view.
+
+    ``rows`` ``(N, INSTANCE_FLOATS)`` are kept; each frame the instances whose
+    bounding spheres lie outside the view frustum are left out, and, given a
+    ``coarse`` mesh, those subtending less than ``coarse_below`` radians are
+    drawn from it (a few pixels wide, the two look the same). The subsets are
+    uploaded again only when they change.
+    """
+
+    def __init__(self, rows: np.ndarray, mesh: Mesh, prog: ShaderProgram, coarse: Mesh | None = None,
+                 coarse_below: float = 0.015) -> None:
+        self.rows = np.ascontiguousarray(rows, np.float32).reshape(-1, INSTANCE_FLOATS)
+        self.centres, self.radii = instance_bounds(self.rows, mesh)
+        self.fine = InstancedMesh(mesh, prog)
+        self.coarse = InstancedMesh(coarse, prog) if coarse is not None else None
+        self.coarse_below = float(coarse_below) if coarse is not None else 0.0
+        self._selection = None
+
+    @property
+    def count(self) -> int:
+        """Instances drawn in the last frame (fine and coarse)."""
+        return self.fine.count + (self.coarse.count if self.coarse is not None else 0)
+
+    def draw(self, frame: FrameUniforms) -> None:
+        if not len(self.rows):
+            return
+        fine, coarse = level_of_detail(frame.view_proj, frame.camera_pos, self.centres, self.radii, self.coarse_below)
+        key = (fine.tobytes(), coarse.tobytes())
+        if key != self._selection:
+            self._selection = key
+            self.fine.set_instances(self.rows[fine])
+            if self.coarse is not None:
+                self.coarse.set_instances(self.rows[coarse])
+        self.fine.draw(frame)
+        if self.coarse is not None:
+            self.coarse.draw(frame)
 
 
 class BlobShadows(InstancedMesh):

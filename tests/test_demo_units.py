@@ -525,3 +525,24 @@ def test_blending_refuses_a_fraction_outside_the_tick(walking_world):
     before, after = walking_world._poses
     with pytest.raises(ValueError, match="t must lie within"):
         instances.blend_poses(before, after, 1.2)
+
+
+def test_frustum_tests_keep_what_is_in_view_and_drop_what_is_behind_or_beside():
+    vp = perspective(60.0, 16 / 9, 0.1, 100.0) @ look_at((0, 0, 5), (0, 0, 0))
+    centres = np.array([[0.0, 0, 0], [0.0, 0, 10.0], [40.0, 0, 0], [3.0, 0, -1.0]])
+    assert meshes.visible_spheres(vp, centres, 0.5).tolist() == [True, False, False, True]
+    assert meshes.visible_spheres(vp, centres, 40.0).all()  # big enough to reach into view from anywhere
+    fine, coarse = meshes.level_of_detail(vp, np.array([0.0, 0, 5]), centres, np.full(4, 0.5), coarse_below=0.1)
+    assert fine.tolist() == [True, False, False, False] and coarse.tolist() == [False, False, False, True]
+
+
+def test_instance_bounds_hold_every_vertex_of_the_instanced_mesh():
+    rng = np.random.default_rng(4)
+    a, b = rng.normal(size=(20, 3)), rng.normal(size=(20, 3))
+    rows = instances.segment_rows(a, b, rng.uniform(0.05, 0.3, 20), 0.05, (1.0, 0.0, 0.0))
+    mesh = meshes.tapered_cylinder(7)
+    centre, radius = meshes.instance_bounds(rows, mesh)
+    m = rows[:, :16].reshape(-1, 4, 4).astype(float)
+    v = np.concatenate([mesh.vertices[:, :3], np.ones((len(mesh.vertices), 1))], axis=1)
+    world = np.einsum("nci,vc->nvi", m, v)[..., :3]
+    assert np.all(np.linalg.norm(world - centre[:, None], axis=-1) <= radius[:, None] + 1e-6)
