@@ -399,7 +399,8 @@ class CreaturePlan:
         out.cylinder.append(rows_[seg_near])
         out.cylinder_lo.append(rows_[~seg_near])
         jn = near[self.joint_chain] & chain_in[self.joint_chain]
-        out.joint.append(sphere_rows(j[self.joint_chain[jn], self.joint_j[jn]], self.joint_r[jn], self.joint_colour[jn]))
+        out.joint.append(sphere_rows(j[self.joint_chain[jn], self.joint_j[jn]], self.joint_r[jn],
+                                     self.joint_colour[jn]))
         if shadows:
             tn = near[self.tip_chain] & chain_in[self.tip_chain]
             tips = j[self.tip_chain[tn], self.tip_j[tn]]

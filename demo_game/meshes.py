@@ -160,7 +160,10 @@ def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
 
 
 def visible_spheres(view_proj: np.ndarray, centres: np.ndarray, radii) -> np.ndarray:
-    """``(N,)`` bool: which world spheres (centres ``(N, 3)``, radii scalar or ``(N,)``) may be in view (conservative)."""
+    """``(N,)`` bool: which world spheres (centres ``(N, 3)``, radii scalar or ``(N,)``) may be in view.
+
+    Conservative: a sphere outside the frustum but across a corner may be kept.
+    """
     p = frustum_planes(view_proj)
     d = np.asarray(centres, float) @ p[:, :3].T + p[:, 3]  # (N, 6) signed distances
     return np.all(d > -np.asarray(radii, float).reshape(-1, 1), axis=1)

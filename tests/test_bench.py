@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench.naive import NaiveCrowd
-from ecs_loco.bench import bench_memory, placements
+from ecs_loco.bench import bench_memory, missing_sizes, placements
 from ecs_loco.core import jit
 from ecs_loco.creatures import reference_creature
 
@@ -94,3 +94,25 @@ def test_the_naive_reference_crowd_walks_forward_and_moves_its_feet():
     assert np.all(moved > 1.0)
     assert np.all(np.isfinite(crowd.feet()))
     assert np.all(np.linalg.norm(crowd.feet() - feet0, axis=-1).max(axis=1) > 0.5)
+
+
+@pytest.mark.slow
+def test_the_smoke_run_times_every_stage_at_small_sizes_and_says_which_stage_it_is_at(tmp_path):
+    out = tmp_path / "smoke.json"
+    r = _bench("--smoke", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert [row["spiders"] for row in data["results"]] == [1, 10]
+    assert [row["spiders"] for row in data["keyframe"]] == [1, 10]
+    assert [row["spiders"] for row in data["naive"]] == [1]
+    assert all(len(row["tick_ms"]) == 6 for row in data["results"])
+    assert data["memory"] is None and data["metrics"] is None
+    assert "stage 1/" in r.stderr and "timing block" in r.stderr
+    assert missing_sizes(data, {"results": [1, 10], "keyframe": [1, 10], "naive": [1]}) == []
+
+
+def test_a_size_missing_from_the_output_is_named_by_its_section():
+    out = {"results": [{"spiders": 1}, {"spiders": 10}], "keyframe": [{"spiders": 1}], "naive": []}
+    wanted = {"results": [1, 10, 100], "keyframe": [1, 10], "naive": [1], "numpy_kernels": []}
+    assert missing_sizes(out, wanted) == ["results 100", "keyframe 10", "naive 1"]
+    assert missing_sizes(out, {"results": [1, 10]}) == []

@@ -54,20 +54,42 @@ SYSTEMS = ("ArcLimit", "Movement", "Anchoring", "Traversability", "Stepping", "G
 THESIS_MS_PER_SPIDER = 0.16
 TARGET_MS_AT_1000 = 8.0
 SPACING = 4.0
+#: ``--smoke``: a short run for CI, every timed stage at small sizes and a few ticks; the memory run and the
+#: metrics pass (long by nature, and covered by the tests) are left out. Each option still overrides.
+SMOKE = {"sizes": [1, 10], "ticks": 6, "repeats": 2, "warmup": 2, "keyframe_sizes": [1, 10], "naive_sizes": [1],
+         "naive_ticks": 2, "memory_spiders": 0, "memory_ticks": 600, "metrics_spiders": 0, "numpy_sizes": [1]}
+
+
+def missing_sizes(out: dict, sizes: dict[str, list[int]]) -> list[str]:
+    """What the bench's output ``out`` lacks: ``"<section> <n>"`` for each size asked for in ``sizes``
+    (section name to sizes: ``results``, ``keyframe``, ``naive``, ``numpy_kernels``) that has no row."""
+    gaps = []
+    for section, wanted in sizes.items():
+        have = {r.get("spiders") for r in out.get(section) or []}
+        gaps += [f"{section} {n}" for n in wanted if n not in have]
+    return gaps
 
 
 class Progress:
-    """One status line on stderr, rewritten in place, with the time since start."""
+    """One status line on stderr, rewritten in place, with the time since start and, given ``stages``,
+    which stage of how many is running (:meth:`next_stage` moves on)."""
 
-    def __init__(self, enabled: bool = True) -> None:
+    def __init__(self, enabled: bool = True, stages: int = 0) -> None:
         self.enabled = enabled
         self.tty = sys.stderr.isatty()
         self.t0 = time.perf_counter()
+        self.stages = int(stages)
+        self.stage = 0
+
+    def next_stage(self) -> None:
+        """Count the next stage as started (a crowd size, a baseline size, the memory run, ...)."""
+        self.stage += 1
 
     def __call__(self, text: str) -> None:
         if not self.enabled:
             return
-        line = f"[{time.perf_counter() - self.t0:6.1f} s] {text}"
+        where = f" stage {self.stage}/{self.stages}" if self.stages else ""
+        line = f"[{time.perf_counter() - self.t0:6.1f} s{where}] {text}"
         if self.tty:
             print(f"\r\033[K{line}", end="", file=sys.stderr, flush=True)
         else:  # a log file gets one line per stage
@@ -420,21 +442,27 @@ def plot(out: dict, path: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ecs_loco.bench", description=plain(__doc__.split("\n\n")[0]))
-    parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES))
-    parser.add_argument("--ticks", type=int, default=300, help="timed ticks per size")
-    parser.add_argument("--repeats", type=int, default=5,
-                        help="blocks the timed ticks are split into (medians over all ticks, and per block)")
-    parser.add_argument("--warmup", type=int, default=30)
-    parser.add_argument("--metrics-spiders", type=int, default=20, help="crowd size of the untimed metrics pass (0: skip)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="a short check for CI: every timed stage at small sizes and a few ticks, no memory run "
+                             "or metrics pass (other options still override); exits 1 if a size asked for is "
+                             "missing from the output")
+    parser.add_argument("--sizes", type=int, nargs="+", default=None,
+                        help=f"crowd sizes (default: {' '.join(map(str, DEFAULT_SIZES))})")
+    parser.add_argument("--ticks", type=int, default=None, help="timed ticks per size (default 300)")
+    parser.add_argument("--repeats", type=int, default=None,
+                        help="blocks the timed ticks are split into (medians over all ticks, and per block; default 5)")
+    parser.add_argument("--warmup", type=int, default=None, help="untimed ticks before the timed ones (default 30)")
+    parser.add_argument("--metrics-spiders", type=int, default=None,
+                        help="crowd size of the untimed metrics pass (default 20; 0: skip)")
     parser.add_argument("--keyframe-sizes", type=int, nargs="*", default=None,
                         help="sizes for the keyframe baseline (default: the --sizes up to 1,000; none to skip)")
     parser.add_argument("--naive-sizes", type=int, nargs="*", default=None,
                         help="sizes for the naive per-leg reference (slow: ~2 ms a spider a tick; "
                              "default: the --sizes up to 100; none to skip)")
-    parser.add_argument("--naive-ticks", type=int, default=20)
+    parser.add_argument("--naive-ticks", type=int, default=None, help="ticks of the naive reference (default 20)")
     parser.add_argument("--memory-spiders", type=int, default=None,
                         help="crowd of the memory run (default: the largest --sizes up to 100; 0: skip)")
-    parser.add_argument("--memory-ticks", type=int, default=10000)
+    parser.add_argument("--memory-ticks", type=int, default=None, help="ticks of the memory run (default 10000)")
     parser.add_argument("--out", default="bench_results/bench.json", help="JSON output path")
     parser.add_argument("--plot", default=None, help="PNG path (default: the JSON path with .png)")
     parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
@@ -444,6 +472,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="sizes also timed on the pure-numpy kernels, for comparison (default: 1000 if it is "
                              "in --sizes and the compiled kernels run; none to skip)")
     args = parser.parse_args(argv)
+    full = {"sizes": list(DEFAULT_SIZES), "ticks": 300, "repeats": 5, "warmup": 30, "metrics_spiders": 20,
+            "naive_ticks": 20, "memory_ticks": 10000}
+    for name, value in (SMOKE if args.smoke else full).items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
     no_plot = missing_message("plot", "the benchmark's plot")
     if no_plot is not None:
         parser.error(no_plot)
@@ -467,13 +500,17 @@ def main(argv: list[str] | None = None) -> int:
     naive_sizes = [n for n in args.sizes if n <= 100] if args.naive_sizes is None else args.naive_sizes
     if args.memory_spiders is None:
         args.memory_spiders = min(100, max(args.sizes))
-    progress = Progress(not args.quiet)
+    numpy_sizes = list(args.numpy_sizes) if jit.ENABLED else []
+    stages = (len(args.sizes) + len(numpy_sizes) + len(kf_sizes) + len(naive_sizes) + (args.memory_spiders > 0)
+              + (args.metrics_spiders > 0))
+    progress = Progress(not args.quiet, stages=stages)
 
     print(f"kernels: {jit.backend()}" + ("" if jit.AVAILABLE else " (numba not installed)"))
     results = []
     print(f"{'spiders':>8} {'tick ms':>9} {'best blk':>8} {'p90 ms':>8} {'cpu ms':>8} {'µs/spider':>10} {'spawn s':>8}"
           "  per-system median ms")
     for n in args.sizes:
+        progress.next_stage()
         r = bench_size(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress)
         results.append(r)
         progress.done()
@@ -482,7 +519,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['cpu_ms_median']:>8.2f} "
               f"{r['us_per_spider']:>10.1f} {r['spawn_s']:>8.2f}  {sysms}", flush=True)
     numpy_path = []
-    for n in args.numpy_sizes if jit.ENABLED else []:
+    for n in numpy_sizes:
+        progress.next_stage()
         with jit.use(False):
             numpy_path.append(bench_size(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
         progress.done()
@@ -491,12 +529,14 @@ def main(argv: list[str] | None = None) -> int:
               f"cpu {r['cpu_ms_median']:.2f} ms (the pure-numpy kernels)", flush=True)
     keyframe = []
     for n in kf_sizes:
+        progress.next_stage()
         keyframe.append(bench_keyframe(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
         progress.done()
         print(f"keyframe {n:>6} {keyframe[-1]['tick_ms_median']:>9.2f} ms  best block "
               f"{keyframe[-1]['tick_ms_best_block']:.2f} ms  cpu {keyframe[-1]['cpu_ms_median']:.2f} ms", flush=True)
     naive = []
     for n in naive_sizes:
+        progress.next_stage()
         naive.append(bench_naive(n, args.naive_ticks, progress=progress))
         progress.done()
         print(f"naive    {n:>6} {naive[-1]['tick_ms_median']:>9.2f} ms  cpu {naive[-1]['cpu_ms_median']:.2f} ms", flush=True)
@@ -524,6 +564,7 @@ def main(argv: list[str] | None = None) -> int:
 
     memory = None
     if args.memory_spiders > 0:
+        progress.next_stage()
         memory = bench_memory(args.memory_spiders, args.memory_ticks, progress=progress)
         progress.done()
         print(f"memory: {memory['bytes_per_spider_arrays']:.0f} B a spider in packed arrays, "
@@ -533,6 +574,7 @@ def main(argv: list[str] | None = None) -> int:
               f"traced heap {memory['traced_growth_over_400_ticks_bytes'] / 1e3:.1f} kB over the last 400 ticks")
     metrics = None
     if args.metrics_spiders > 0:
+        progress.next_stage()
         progress(f"metrics pass, {args.metrics_spiders} spiders")
         metrics = metrics_pass(args.metrics_spiders, 10.0)
         progress.done()
@@ -561,6 +603,11 @@ def main(argv: list[str] | None = None) -> int:
     png = args.plot or os.path.splitext(args.out)[0] + ".png"
     plot(out, png)
     print(f"wrote {args.out} and {png} ({time.perf_counter() - progress.t0:.0f} s)")
+    gaps = missing_sizes(out, {"results": args.sizes, "keyframe": kf_sizes, "naive": naive_sizes,
+                               "numpy_kernels": numpy_sizes})
+    if gaps:
+        print(f"bench: sizes missing from the output: {', '.join(gaps)}", file=sys.stderr)
+        return 1
     return 0
 
 
