@@ -39,9 +39,10 @@ from ecs_loco.extras import require
 MAX_FRAME = 0.1
 #: Most ticks one frame runs: enough to keep real time down to 1 / MAX_FRAME frames a second at 60 Hz.
 MAX_TICKS_PER_FRAME = 6
-#: Seconds of ticking after which a frame stops starting ticks: when ticks cost more than they simulate,
-#: catching up would only slow the frames further, so the game goes into (reported) slow motion instead.
-TICK_BUDGET = 0.06
+#: Seconds of ticking after which a frame stops starting ticks (the longest frame it replays): when ticks
+#: cost more than they simulate, catching up would only slow the frames further, so the game goes into
+#: (reported) slow motion instead.
+TICK_BUDGET = MAX_FRAME
 #: The HUD reports slow motion when the game advanced less than this fraction of real time over the
 #: last :data:`PACE_WINDOW` seconds.
 SLOW_MOTION_BELOW = 0.97
