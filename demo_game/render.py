@@ -241,7 +241,7 @@ uniform mat4 u_view_proj;
 uniform vec3 u_grass;
 uniform vec3 u_cliff;
 out vec3 v_lit;
-out vec3 v_fogged;
+out float v_fog;  // the fog colour is a uniform: one float to interpolate, not three
 out vec2 v_uv;
 out float v_line;
 """ + LIGHTING_GLSL + GRID_UV_GLSL + """
@@ -250,7 +250,7 @@ void main() {
     vec3 albedo = mix(u_grass * (0.92 + 0.08 * clamp(a_pos.y * 0.5, -1.0, 1.0)), u_cliff, steep);
     float f = fog(a_pos);
     v_lit = lit(albedo, a_normal, a_pos, 0.0) * (1.0 - f);
-    v_fogged = u_fog_colour * f;
+    v_fog = f;
     v_uv = a_pos.xz;  // cliffs show the ground grid stretched down their faces, which reads fine
     v_line = grid_line(a_pos);
     gl_Position = u_view_proj * vec4(a_pos, 1.0);
@@ -259,13 +259,14 @@ void main() {
 
 TERRAIN_FS = """#version 330 core
 in vec3 v_lit;
-in vec3 v_fogged;
+in float v_fog;
+uniform vec3 u_fog_colour;
 in vec2 v_uv;
 in float v_line;
 out vec4 frag;
 """ + GRID_GLSL + """
 void main() {
-    frag = vec4(v_lit * grid(v_uv, v_line) + v_fogged, 1.0);
+    frag = vec4(v_lit * grid(v_uv, v_line) + u_fog_colour * v_fog, 1.0);
 }
 """
 
