@@ -18,7 +18,7 @@ import numpy as np
 
 from ecs_loco.components import JointLimits
 
-__all__ = ["BODY_PARAMS", "REFERENCE_CREATURES", "BodyPart", "CreatureSpec", "LimbSpec", "reference_creature"]
+__all__ = ["BODY_PARAMS", "REFERENCE_CREATURES", "BodyPart", "CreatureSpec", "LimbSpec", "limb_index", "reference_creature"]
 
 #: Parameters a spec (and ``Simulation.set_params``) may set on a Body.
 BODY_PARAMS = (
@@ -359,3 +359,20 @@ def reference_creature(name: str) -> CreatureSpec:
             f"unknown creature {name!r}; reference creatures: {', '.join(REFERENCE_CREATURES)}"
         ) from None
     return build().validated()
+
+
+def limb_index(names: list[str], limb: int | str) -> int:
+    """The index in ``names`` (a creature's limb names, in its limb order) of ``limb``, a name or an index.
+
+    ValueError for a name not in ``names`` or an index out of range; TypeError
+    for anything else (a bool included).
+    """
+    if isinstance(limb, str):
+        if limb not in names:
+            raise ValueError(f"limb {limb!r} is not a limb of this creature; it has {', '.join(names)}")
+        return names.index(limb)
+    if isinstance(limb, (int, np.integer)) and not isinstance(limb, bool):
+        if not 0 <= int(limb) < len(names):
+            raise ValueError(f"limb index {limb!r} out of range: the creature has {len(names)} limbs")
+        return int(limb)
+    raise TypeError(f"limb must be a limb name (str) or index (int), got {limb!r}")

@@ -53,6 +53,7 @@ from ecs_loco.components.body import Motion
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.secondary import align_rotations, axis_rotations, blend_rotations, ease, lag_tip
+from ecs_loco.creatures import limb_index
 from ecs_loco.gltf.rig import Rig, RigAnimation, clip_joint_matrices, solved_joint_matrices
 from ecs_loco.systems.footsteps import Footsteps
 from ecs_loco.systems.ik import IK
@@ -575,16 +576,7 @@ class LivingBodies(esper.Processor):
     def set_ik_weight(self, sim: Simulation, creature: int, limb: int | str, weight: float, seconds: float = 0.0) -> None:
         _rig_of(sim, creature)
         names = [l.name for l in sim.limbs(creature)]
-        if isinstance(limb, str):
-            if limb not in names:
-                raise ValueError(f"limb {limb!r} is not a limb of this creature; it has {', '.join(names)}")
-            i = names.index(limb)
-        elif isinstance(limb, (int, np.integer)) and not isinstance(limb, bool):
-            if not 0 <= int(limb) < len(names):
-                raise ValueError(f"limb index {limb!r} out of range: the creature has {len(names)} limbs")
-            i = int(limb)
-        else:
-            raise TypeError(f"limb must be a limb name (str) or index (int), got {limb!r}")
+        i = limb_index(names, limb)
         weight = _unit("weight", weight)
         if isinstance(seconds, bool) or not isinstance(seconds, (int, float, np.integer, np.floating)):
             raise TypeError(f"seconds must be a number >= 0, got {seconds!r}")

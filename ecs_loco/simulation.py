@@ -45,7 +45,7 @@ from ecs_loco.core.clip import Clip
 from ecs_loco.core.ground import Ground, require_ground
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.terrain import Terrain
-from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
+from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, limb_index, reference_creature
 from ecs_loco.gltf.rig import RigAnimation
 from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.recording import Recording
@@ -810,16 +810,7 @@ class Simulation:
         with self._active():
             objs = {e: esper.component_for_entity(e, Limb) for e in made.limbs}
         names = [objs[e].name for e in made.limbs]
-        if isinstance(limb, str):
-            if limb not in names:
-                raise ValueError(f"limb {limb!r} is not a limb of this creature; it has {', '.join(names)}")
-            i = names.index(limb)
-        elif isinstance(limb, (int, np.integer)) and not isinstance(limb, bool):
-            if not 0 <= int(limb) < len(names):
-                raise ValueError(f"limb index {limb!r} out of range: the creature has {len(names)} limbs")
-            i = int(limb)
-        else:
-            raise TypeError(f"limb must be a limb name (str) or index (int), got {limb!r}")
+        i = limb_index(names, limb)
         if len(names) <= 2:
             raise ValueError(f"limb {names[i]!r} cannot be removed: a creature keeps at least two limbs")
         gone = made.limbs[i]
