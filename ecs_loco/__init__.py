@@ -31,6 +31,7 @@ from ecs_loco.creatures import (
     reference_creature,
 )
 from ecs_loco.gltf import export_gltf, load_gltf
+from ecs_loco.levels import MeshGround
 from ecs_loco.metrics import METRIC_KEYS, MetricsRecorder
 from ecs_loco.setup import spawn_creature
 from ecs_loco.simulation import LimbInfo, Pose, Simulation
@@ -48,6 +49,7 @@ __all__ = [
     "Ground",
     "LimbInfo",
     "LimbSpec",
+    "MeshGround",
     "Pose",
     "Simulation",
     "Terrain",

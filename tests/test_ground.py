@@ -32,17 +32,17 @@ class OwnGround:
     def footprint(self):
         return self._inner.footprint()
 
-    def height_at(self, x, z):
-        return self._inner.height_at(x, z)
+    def height_at(self, x, z, *, below=None):
+        return self._inner.height_at(x, z, below=below)
 
-    def normal_at(self, x, z):
-        return self._inner.normal_at(x, z)
+    def normal_at(self, x, z, *, below=None):
+        return self._inner.normal_at(x, z, below=below)
 
-    def ground_at(self, x, z):
-        return self._inner.ground_at(x, z)
+    def ground_at(self, x, z, *, below=None):
+        return self._inner.ground_at(x, z, below=below)
 
-    def ground_and_field(self, x, z):
-        return self._inner.ground_and_field(x, z)
+    def ground_and_field(self, x, z, *, below=None):
+        return self._inner.ground_and_field(x, z, below=below)
 
     def ground_range_bound(self, xmin, xmax, zmin, zmax):
         return self._inner.ground_range_bound(xmin, xmax, zmin, zmax)
@@ -138,14 +138,16 @@ def test_an_object_missing_a_member_is_refused_with_a_message_naming_the_member(
 def _scanned_sources() -> list[Path]:
     """The systems, the components and the facade: every module that uses a ground without owning one.
 
-    The save codec (``codecs.py``) owns Terrain's saved form, so it reads a Terrain's data.
+    The save codec (``codecs.py``) owns Terrain's saved form, so it reads a Terrain's data; so does the mesh
+    ground's conversion of a Terrain into triangles (``core/mesh/ground.py``).
     """
     own = {"terrain.py", "heightfield.py", "heightfield_shapes.py", "obstacles.py", "obstacle_grid.py",
            "ground.py", "ground_args.py"}
     files = [*(ROOT / "systems").rglob("*.py"), *(ROOT / "components").rglob("*.py")]
     files += [p for p in (ROOT / "ecs_loco").rglob("*.py")
               if not (p.parent.name == "core" and p.name in own)
-              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/compiled/terrain.py", "ecs_loco/codecs.py")]
+              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/compiled/terrain.py", "ecs_loco/codecs.py",
+                                                       "ecs_loco/core/mesh/ground.py")]
     return sorted(files)
 
 

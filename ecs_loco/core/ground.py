@@ -35,6 +35,17 @@ surface is judged by its slope, a foothold on a raised walkable top counts as
 level. A ground with no such distinction returns the ground itself as its
 base surface. Untraversable parts (walls, trunks) are not ground; they only
 block segments.
+
+Casting from the body: the plan-view queries (:meth:`Ground.height_at`,
+:meth:`Ground.normal_at`, :meth:`Ground.ground_at`,
+:meth:`Ground.ground_and_field`) take a keyword ``below`` (m, broadcasting
+with ``x`` and ``z``, default None). With it, a ground that has surfaces
+over one another (a bridge, a cave) answers with the surfaces at or under
+that height only, as a cast down from there would find them; callers pass
+the height of the body asking (plus a margin), so a bridge overhead never
+captures a foot. A ground with one surface over each point (a heightfield
+with obstacles on it, :class:`Terrain`) may ignore it and answer as seen from
+the sky; ``below=None`` is always the view from the sky.
 """
 
 from __future__ import annotations
@@ -59,8 +70,8 @@ class Ground(Protocol):
         """
         ...
 
-    def height_at(self, x: ArrayLike, z: ArrayLike) -> np.ndarray:
-        """Height (m) of the base surface at ``(x, z)``, finite for every finite input.
+    def height_at(self, x: ArrayLike, z: ArrayLike, *, below: ArrayLike | None = None) -> np.ndarray:
+        """Height (m) of the base surface at ``(x, z)`` (at or under ``below``), finite for every finite input.
 
         Where there is no base surface (beyond the footprint, over a hole) the
         answer continues the nearest one (:class:`Terrain` clamps to its edge,
@@ -69,14 +80,15 @@ class Ground(Protocol):
         """
         ...
 
-    def normal_at(self, x: ArrayLike, z: ArrayLike) -> np.ndarray:
+    def normal_at(self, x: ArrayLike, z: ArrayLike, *, below: ArrayLike | None = None) -> np.ndarray:
         """Unit upward normal (``y > 0``) of the surface :meth:`height_at` describes, shape ``broadcast + (3,)``."""
         ...
 
-    def ground_at(self, x: ArrayLike, z: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    def ground_at(self, x: ArrayLike, z: ArrayLike, *, below: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(height, hit)``: the walkable ground under ``(x, z)`` and whether there is any.
 
-        ``height`` (m) is the highest walkable surface over the point. ``hit``
+        ``height`` (m) is the highest walkable surface over the point (at or
+        under ``below`` when given: see the module docstring). ``hit``
         (bool) is False where there is no ground (outside the footprint, over
         a hole); ``height`` is then still finite for finite input (a stand-in,
         such as :meth:`height_at`'s) but is no ground: callers never stand on it.
@@ -84,10 +96,10 @@ class Ground(Protocol):
         ...
 
     def ground_and_field(
-        self, x: ArrayLike, z: ArrayLike
+        self, x: ArrayLike, z: ArrayLike, *, below: ArrayLike | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(ground, hit, field_height, field_normal)``: :meth:`ground_at`, :meth:`height_at` and
-        :meth:`normal_at` of the same points in one call, each equal to the separate answer.
+        :meth:`normal_at` of the same points (and ``below``) in one call, each equal to the separate answer.
 
         A foothold test needs all three: where ``|ground - field_height| <
         1e-9`` the foot stands on the base surface and ``field_normal`` says

@@ -75,6 +75,7 @@ class Terrain:
         # constructors set the bounds to exactly +-size/2.
         self._bounds = (ox, self._field.x1, oz, self._field.z1)
         self._obstacles = Obstacles()
+        self._material: str | None = None
 
     @classmethod
     def from_heights(cls, heights: Any, cell_size: Any, origin: Any = (0.0, 0.0)) -> "Terrain":
@@ -168,6 +169,21 @@ class Terrain:
         """Depth of the footprint along z (m)."""
         return self._bounds[3] - self._bounds[2]
 
+    @property
+    def material(self) -> str | None:
+        """The surface's material name (None by default), for whoever plays footstep sounds or leaves prints.
+
+        One name for the whole terrain, obstacles included; it changes no
+        query. Set it to a str or None (ValueError otherwise).
+        """
+        return self._material
+
+    @material.setter
+    def material(self, value: str | None) -> None:
+        if value is not None and not isinstance(value, str):
+            raise ValueError(f"material must be a str or None, got {value!r}")
+        self._material = value
+
     def footprint(self) -> tuple[float, float, float, float]:
         """``(xmin, xmax, zmin, zmax)`` of the footprint: :meth:`ground_at` hits exactly inside it."""
         return self._bounds
@@ -244,8 +260,8 @@ class Terrain:
         xf, zf, shape = plan_view(x, z)
         return self._inside_flat(xf, zf).reshape(shape)
 
-    def height_at(self, x: Any, z: Any) -> np.ndarray:
-        """Bilinear heightfield height at ``(x, z)`` (broadcast shape).
+    def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        """Bilinear heightfield height at ``(x, z)`` (broadcast shape); ``below`` is ignored (one surface per point).
 
         Outside the footprint the query is clamped to the nearest edge point,
         so the border heights continue as a plateau; the result is finite for
@@ -254,8 +270,8 @@ class Terrain:
         xf, zf, shape = plan_view(x, z)
         return self._field.height(xf, zf).reshape(shape)
 
-    def normal_at(self, x: Any, z: Any, smooth: bool = False) -> np.ndarray:
-        """Unit upward normal of the heightfield, shape ``broadcast + (3,)``.
+    def normal_at(self, x: Any, z: Any, smooth: bool = False, *, below: Any = None) -> np.ndarray:
+        """Unit upward normal of the heightfield, shape ``broadcast + (3,)``; ``below`` is ignored.
 
         By default it is the exact normal of the bilinear surface that
         :meth:`height_at` describes: exact on planes, continuous inside a cell
@@ -271,8 +287,8 @@ class Terrain:
 
     # ----------------------------------------------------------------- ground
 
-    def ground_at(self, x: Any, z: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Walkable ground under ``(x, z)``: ``(height, hit)``.
+    def ground_at(self, x: Any, z: Any, *, below: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Walkable ground under ``(x, z)``: ``(height, hit)``; ``below`` is ignored (the view from the sky).
 
         ``height`` is the highest of the heightfield and every walkable box top
         or sphere cap covering ``(x, z)``. ``hit`` is ``False`` outside the
@@ -286,8 +302,8 @@ class Terrain:
             np.maximum(h, top, out=h)
         return h.reshape(shape), self._inside_flat(xf, zf).reshape(shape)
 
-    def ground_and_field(self, x: Any, z: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(ground, hit, field_height, field_normal)`` at ``(x, z)`` from one cell lookup.
+    def ground_and_field(self, x: Any, z: Any, *, below: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(ground, hit, field_height, field_normal)`` at ``(x, z)`` from one cell lookup (``below`` ignored).
 
         The same values as :meth:`ground_at`, :meth:`height_at` and
         :meth:`normal_at` (not smooth) of the same points, which a foothold

@@ -1,0 +1,348 @@
+"""A ground made of triangle meshes: :class:`TriangleGround` implements :class:`ecs_loco.core.ground.Ground`.
+
+:class:`ecs_loco.MeshGround` is this class plus loading a level from a glTF
+file (which lives above the kernels, with the package's glTF reader).
+
+Conventions are the package's (+Y up, metres). A mesh is walkable (its
+upward faces are ground) or untraversable (a wall: never ground, and it
+blocks segments). A walkable mesh is part of the *base surface* unless it is
+added ``raised=True`` (a rock or a platform standing on the base, which a
+foothold test counts as level, as :class:`ecs_loco.Terrain` counts its
+walkable obstacles). ``climbable`` and ``material`` are carried for the
+callers (climbing creatures, footstep sounds); ray hits report the mesh id and
+its material.
+
+Ground queries cast straight down. With ``below`` given they start just
+above that height (:data:`BELOW_TOLERANCE`), so a surface over the caller (a
+bridge over a creature, a cave's ceiling) is never its ground; without it
+they start above everything and find the highest walkable face. Only faces
+whose normal points up (counter-clockwise seen from above) are ground.
+Between ticks meshes may be added, moved (:meth:`TriangleGround.set_transform`,
+rigid) or removed; each mesh keeps its tree and casts carry their rays into
+its frame.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ecs_loco.core.ground_args import as_float, plan_view, rectangles, segment_ends
+from ecs_loco.core.mesh import queries
+from ecs_loco.core.mesh._compile import require
+from ecs_loco.core.mesh.queries import RayHits
+from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, WALKABLE, WALL, MeshRecord, Packed, make_record, pack, rigid_matrix
+from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh
+
+__all__ = ["TriangleGround", "RayHits", "BELOW_TOLERANCE"]
+
+#: A query given ``below`` starts this far (m) above it, so a foot resting
+#: exactly on a face (give or take rounding) finds that face.
+BELOW_TOLERANCE = 1e-6
+
+#: Sky casts start this far (m) above the highest mesh.
+_SKY_MARGIN = 1.0
+
+
+def _flag(name: str, value: Any) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} must be a bool, got {value!r}")
+
+
+def _material(value: Any) -> str | None:
+    if value is None or isinstance(value, str):
+        return value
+    raise ValueError(f"material must be a str or None, got {value!r}")
+
+
+class TriangleGround:
+    """Ground made of triangle meshes (see the module docstring); an :class:`ecs_loco.Ground`.
+
+    ``vertices`` ``(N, 3)`` float metres and ``faces`` ``(M, 3)`` int (counter-
+    clockwise seen from the walkable side) are mesh 0. Bad meshes raise
+    ``ValueError`` naming the mesh and the face; degenerate faces are skipped
+    with a warning (:func:`ecs_loco.core.mesh.scene.checked_mesh`). Needs
+    numba: without the ``fast`` extra, building one raises ImportError
+    saying so.
+    """
+
+    def __init__(self, vertices: Any, faces: Any, *, climbable: bool = True, untraversable: bool = False,
+                 material: str | None = None) -> None:
+        require()
+        self._meshes: dict[int, MeshRecord] = {}
+        self._next = 0
+        self._packed: Packed | None = None
+        self.add_mesh(vertices, faces, climbable=climbable, untraversable=untraversable, material=material)
+
+    @classmethod
+    def empty(cls) -> "TriangleGround":
+        """A ground with no mesh yet (add them with :meth:`add_mesh`; until then nothing is ground)."""
+        require()
+        ground = cls.__new__(cls)
+        ground._meshes = {}
+        ground._next = 0
+        ground._packed = None
+        return ground
+
+    # ----------------------------------------------------------------- build
+
+    @classmethod
+    def from_terrain(cls, terrain: Any) -> "TriangleGround":
+        """The same level as triangles: the heightfield (mesh 0) and each box and sphere (one mesh each).
+
+        ``terrain`` is an :class:`ecs_loco.Terrain`. Two triangles per
+        heightfield cell (exact at the samples and along cell edges; inside a
+        cell of a curved field they differ from the bilinear surface by a
+        fraction of the cell's height change); walkable obstacles become
+        raised meshes, untraversable ones walls. Nothing is climbable. Every
+        mesh carries the terrain's material.
+        """
+        material = getattr(terrain, "material", None)
+        v, f = grid_mesh(np.asarray(terrain.heights), terrain.cell_size, *terrain.origin)
+        ground = cls(v, f, climbable=False, material=material)
+        for rec in terrain.obstacles:
+            if rec["kind"] == "box":
+                v, f = box_mesh(rec["center"], rec["size"], float(rec["yaw_deg"]))
+            else:
+                v, f = sphere_mesh(rec["center"], float(rec["radius"]))
+            unt = bool(rec["untraversable"])
+            ground.add_mesh(v, f, climbable=False, untraversable=unt, material=material, raised=not unt)
+        return ground
+
+    def add_mesh(self, vertices: Any, faces: Any, *, climbable: bool = True, untraversable: bool = False,
+                 material: str | None = None, raised: bool = False, name: str | None = None) -> int:
+        """Add a mesh (in world coordinates, at the identity transform) and return its id.
+
+        Ids count up from 0 and are never reused. ``raised``: a walkable mesh
+        standing on the base surface (see the module docstring). ``name``
+        (default ``"mesh <id>"``) is what error messages call it. ValueError
+        for a bad mesh or argument (the ground is then unchanged).
+        """
+        mesh_id = self._next
+        label = f"mesh {mesh_id}" if name is None else f"mesh {mesh_id} ({name})"
+        rec = make_record(label, vertices, faces, climbable=_flag("climbable", climbable),
+                          untraversable=_flag("untraversable", untraversable), raised=_flag("raised", raised),
+                          material=_material(material))
+        self._meshes[mesh_id] = rec
+        self._next += 1
+        self._packed = None
+        return mesh_id
+
+    def _record(self, mesh_id: Any) -> MeshRecord:
+        if isinstance(mesh_id, (bool, np.bool_)) or not isinstance(mesh_id, (int, np.integer)) or int(mesh_id) not in self._meshes:
+            raise ValueError(f"mesh_id must be the id of a mesh of this ground ({sorted(self._meshes)}), got {mesh_id!r}")
+        return self._meshes[int(mesh_id)]
+
+    def set_transform(self, mesh_id: int, matrix: Any) -> None:
+        """Place mesh ``mesh_id`` by the absolute rigid transform ``matrix`` (4x4, column vectors,
+        ``p' = M @ [p, 1]``, translation in ``M[:3, 3]``) of the mesh as it was given.
+
+        Valid between ticks. ValueError for an unknown id or a matrix that is
+        not rigid (scale, shear, mirror, non-finite).
+        """
+        rec = self._record(mesh_id)
+        rec.matrix = rigid_matrix("matrix", matrix)
+        self._packed = None
+
+    def transform(self, mesh_id: int) -> np.ndarray:
+        """A copy of mesh ``mesh_id``'s world transform (4x4)."""
+        return self._record(mesh_id).matrix.copy()
+
+    def remove_mesh(self, mesh_id: int) -> None:
+        """Remove mesh ``mesh_id`` (its id is not reused). ValueError for an unknown id."""
+        self._record(mesh_id)
+        del self._meshes[int(mesh_id)]
+        self._packed = None
+
+    # ------------------------------------------------------------ attributes
+
+    @property
+    def mesh_ids(self) -> tuple[int, ...]:
+        """The ids of the meshes, ascending."""
+        return tuple(sorted(self._meshes))
+
+    def material_of(self, mesh_id: int) -> str | None:
+        """The material name of mesh ``mesh_id`` (None if it has none)."""
+        return self._record(mesh_id).material
+
+    def climbable(self, mesh_id: int) -> bool:
+        """Whether mesh ``mesh_id`` is climbable."""
+        return self._record(mesh_id).climbable
+
+    def mesh_faces(self, mesh_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(vertices (N, 3), faces (M, 3))`` of mesh ``mesh_id`` in world coordinates (degenerate faces left out)."""
+        rec = self._record(mesh_id)
+        return rec.vertices @ rec.matrix[:3, :3].T + rec.matrix[:3, 3], rec.faces.copy()
+
+    @property
+    def triangle_count(self) -> int:
+        """Triangles over all meshes."""
+        return sum(len(r.faces) for r in self._meshes.values())
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({len(self._meshes)} meshes, {self.triangle_count} triangles)"
+
+    def _pack(self) -> Packed:
+        if self._packed is None:
+            self._packed = pack(self._meshes)
+        return self._packed
+
+    def _materials(self) -> dict[int, str | None]:
+        return {k: r.material for k, r in self._meshes.items()}
+
+    # ------------------------------------------------------------------ casts
+
+    def raycast(self, origins: Any, directions: Any, max_distance: Any = np.inf, *,
+                both_sides: bool = False, walls: bool = True) -> RayHits:
+        """Nearest face hit by each ray ``origins + t directions`` (``(..., 3)``, broadcasting), ``0 <= t <= max_distance``.
+
+        Directions need not be unit length (distances are in metres along
+        them; a zero direction never hits). Only faces facing the ray count
+        unless ``both_sides``; untraversable meshes count unless ``walls`` is
+        False. See :class:`RayHits`; ValueError for bad arguments.
+        """
+        include = WALKABLE | (WALL if walls else 0)
+        return queries.cast(self._pack(), self._materials(), origins, directions, max_distance, 0.0, include,
+                            bool(both_sides))
+
+    def spherecast(self, origins: Any, directions: Any, radius: Any, max_distance: Any = np.inf, *,
+                   both_sides: bool = False, walls: bool = True) -> RayHits:
+        """First face touched by a sphere of ``radius`` (m, > 0) moving from each origin along its direction.
+
+        As :meth:`raycast`; ``distance`` is how far the centre travelled,
+        ``point`` the surface point touched, ``normal`` the unit direction from
+        that point to the centre. A sphere already touching a face hits at 0.
+        """
+        r = float(as_float("radius", radius))
+        if not r > 0.0 or not np.isfinite(r):
+            raise ValueError(f"radius must be a finite number > 0, got {radius!r}")
+        include = WALKABLE | (WALL if walls else 0)
+        return queries.cast(self._pack(), self._materials(), origins, directions, max_distance, r, include,
+                            bool(both_sides))
+
+    # ----------------------------------------------------------------- ground
+
+    def footprint(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, zmin, zmax)``: the plan-view bounds of the walkable meshes (zeros if none)."""
+        P = self._pack()
+        walk = (P.flags & WALKABLE) != 0
+        if not walk.any():
+            return (0.0, 0.0, 0.0, 0.0)
+        lo, hi = P.wlo[walk].min(axis=0), P.whi[walk].max(axis=0)
+        return (float(lo[0]), float(hi[0]), float(lo[2]), float(hi[2]))
+
+    def _top(self, P: Packed) -> float:
+        return float(P.whi[:, 1].max()) + _SKY_MARGIN if len(P.ids) else _SKY_MARGIN
+
+    def _starts(self, P: Packed, below: Any, shape: tuple[int, ...]) -> np.ndarray:
+        if below is None:
+            return np.full(int(np.prod(shape)), self._top(P))
+        b = as_float("below", below)
+        try:
+            b = np.broadcast_to(b, shape)
+        except ValueError:
+            raise ValueError(f"below must broadcast with the query's shape {shape}, got shape {b.shape}") from None
+        return np.minimum(b.reshape(-1) + BELOW_TOLERANCE, self._top(P))
+
+    def _base_include(self, P: Packed) -> int:
+        return WALK_BASE if P.any(WALK_BASE) else WALKABLE
+
+    def _field(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Base surface height and normal at flat points, clamped into the footprint, with the stand-in on a miss."""
+        xmin, xmax, zmin, zmax = self.footprint()
+        cx = np.clip(xf, xmin, xmax)
+        cz = np.clip(zf, zmin, zmax)
+        hit, y, n = queries.down_cast(P, cx, cz, start, self._base_include(P))
+        if not hit.all():
+            standin = float(P.wlo[:, 1].min()) if len(P.ids) else 0.0
+            y = np.where(hit | np.isnan(xf) | np.isnan(zf), y, standin)
+        return y, n
+
+    def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        """Height (m) of the base surface straight under ``(x, z)`` (under ``below`` when given).
+
+        Outside the footprint the query is clamped to its edge; over a hole
+        (and if nothing is under ``below``) it is the lowest point of the
+        meshes, so it is finite for every finite input.
+        """
+        xf, zf, shape = plan_view(x, z)
+        P = self._pack()
+        return self._field(P, xf, zf, self._starts(P, below, shape))[0].reshape(shape)
+
+    def normal_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        """Unit upward normal ``shape + (3,)`` of the base surface face :meth:`height_at` finds (+Y where none)."""
+        xf, zf, shape = plan_view(x, z)
+        P = self._pack()
+        return self._field(P, xf, zf, self._starts(P, below, shape))[1].reshape(shape + (3,))
+
+    def ground_at(self, x: Any, z: Any, *, below: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(height, hit)``: the highest walkable face under ``(x, z)`` (at or under ``below`` when given).
+
+        ``below`` broadcasts with ``x`` and ``z``. Where nothing is hit,
+        ``height`` is :meth:`height_at`'s stand-in (finite, no ground).
+        """
+        xf, zf, shape = plan_view(x, z)
+        P = self._pack()
+        start = self._starts(P, below, shape)
+        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE)
+        if not hit.all():
+            miss = ~hit
+            y[miss] = self._field(P, xf[miss], zf[miss], start[miss])[0]
+        return y.reshape(shape), hit.reshape(shape)
+
+    def ground_and_field(self, x: Any, z: Any, *, below: Any = None
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`ground_at`, :meth:`height_at` and :meth:`normal_at` of the same points (and ``below``) in one call."""
+        xf, zf, shape = plan_view(x, z)
+        P = self._pack()
+        start = self._starts(P, below, shape)
+        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE)
+        field, normal = self._field(P, xf, zf, start)
+        y = np.where(hit, y, field)
+        return y.reshape(shape), hit.reshape(shape), field.reshape(shape), normal.reshape(shape + (3,))
+
+    def ground_range_bound(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> np.ndarray:
+        """``inf`` for every rectangle (always a correct bound: the caller samples the ground itself)."""
+        xa, _, _, _ = rectangles(xmin, xmax, zmin, zmax)
+        return np.full(xa.shape, np.inf)
+
+    def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(walkable_top, wall)`` of plan-view rectangles: the highest raised face whose plan-view bounds meet
+        each (``-inf`` for none) and whether any wall face's bounds meet it (conservative for tilted meshes)."""
+        xa, xb, za, zb = rectangles(xmin, xmax, zmin, zmax)
+        shape = xa.shape
+        flat = [np.ascontiguousarray(v, np.float64).reshape(-1) for v in (xa, xb, za, zb)]
+        P = self._pack()
+        top, _ = queries.rect_tops(P, *flat, WALK_RAISED)
+        _, wall = queries.rect_tops(P, *flat, WALL)
+        return top.reshape(shape), wall.reshape(shape)
+
+    def can_block(self) -> bool:
+        """Whether any mesh is untraversable."""
+        return self._pack().any(WALL)
+
+    def segment_blocked(self, a: Any, b: Any) -> np.ndarray:
+        """Whether each segment ``a -> b`` (``(..., 3)``) touches a face of an untraversable mesh or lies inside one.
+
+        Faces count from both sides and grazing counts. "Inside" is decided
+        by the parity of face crossings, so it means inside a closed mesh.
+        """
+        pa, pb = segment_ends(a, b)
+        shape = pa.shape[:-1]
+        P = self._pack()
+        n = int(np.prod(shape))
+        if n == 0 or not P.any(WALL):
+            return np.zeros(shape, bool)
+        o = np.ascontiguousarray(pa.reshape(-1, 3))
+        d = pb.reshape(-1, 3) - o
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = np.where(length[:, None] > 0.0, d / length[:, None], (0.0, 1.0, 0.0))
+        t, inst, _, _, _ = queries.run(P, o, np.ascontiguousarray(unit), length, 0.0, WALL, False, any_hit=True)
+        blocked = inst >= 0
+        rest = np.flatnonzero(~blocked)
+        if rest.size:
+            blocked[rest] = queries.crossings(P, o[rest], WALL)
+        return blocked.reshape(shape)

@@ -1,0 +1,140 @@
+"""Batched ray and sphere casts over a :class:`ecs_loco.core.mesh.scene.Packed` mesh set, in numpy shapes.
+
+Batch contract: origins and directions are ``(..., 3)`` arrays whose leading
+shapes broadcast (world frame, metres; directions need not be unit length,
+a zero direction never hits); reach and radius broadcast with the batch.
+Results have the broadcast batch shape (``(...)`` and ``(..., 3)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecs_loco.core.ground_args import as_float, as_points
+from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
+from ecs_loco.core.mesh.scene import Packed
+
+__all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "run", "PARITY_DIRECTION"]
+
+#: The direction of the containment test's rays: skewed off every axis so that
+#: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
+PARITY_DIRECTION = np.array([0.3271, 0.8793, 0.3461]) / np.linalg.norm([0.3271, 0.8793, 0.3461])
+
+_DOWN = np.array([0.0, -1.0, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class RayHits:
+    """The answers of a batch of casts, each of the batch shape ``S``.
+
+    ``hit`` ``S`` bool; ``distance`` ``S`` metres travelled along the unit
+    direction (``inf`` on a miss; for a sphere, the distance its centre
+    travelled); ``point`` ``S + (3,)`` world contact point (the surface point
+    touched; the origin on a miss); ``normal`` ``S + (3,)`` unit world normal
+    of the surface there, turned to face the cast (``(0, 1, 0)`` on a miss);
+    ``mesh`` ``S`` int mesh id (-1 on a miss); ``face`` ``S`` int row of the
+    face in the faces the mesh was given (-1 on a miss); ``material`` ``S``
+    object array of the mesh's material name (None on a miss or for a mesh
+    without one).
+    """
+
+    hit: np.ndarray
+    distance: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    mesh: np.ndarray
+    face: np.ndarray
+    material: np.ndarray
+
+
+def _rays(origins: object, directions: object, reach: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+    o = as_points("origins", origins)
+    d = as_points("directions", directions)
+    r = as_float("max_distance", reach)
+    if np.isnan(r).any() or (r < 0.0).any():
+        raise ValueError(f"max_distance must be >= 0 (inf allowed), got {reach!r}")
+    try:
+        shape = np.broadcast_shapes(o.shape[:-1], d.shape[:-1], r.shape)
+    except ValueError:
+        raise ValueError(f"origins, directions and max_distance must broadcast together, got shapes "
+                         f"{o.shape}, {d.shape} and {r.shape}") from None
+    o = np.ascontiguousarray(np.broadcast_to(o, shape + (3,)).reshape(-1, 3))
+    d = np.broadcast_to(d, shape + (3,)).reshape(-1, 3)
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.ascontiguousarray(d / length[:, None])
+    r = np.array(np.broadcast_to(r, shape).reshape(-1), dtype=np.float64)
+    r[~(length > 0.0)] = -1.0  # a zero direction reaches nothing
+    return o, unit, r, shape
+
+
+def run(packed: Packed, o: np.ndarray, d: np.ndarray, reach: np.ndarray, radius: float, include: int,
+        cull: bool, any_hit: bool = False) -> tuple[np.ndarray, ...]:
+    """The raw kernel answers ``(t, instance, packed triangle, point, normal)`` of flat ``(n, 3)`` rays."""
+    n = o.shape[0]
+    t = np.empty(n)
+    inst = np.empty(n, np.int64)
+    tri = np.empty(n, np.int64)
+    point = np.array(o)
+    normal = np.zeros((n, 3))
+    normal[:, 1] = 1.0
+    if n and packed.any(include):
+        cast_batch(o, d, reach, float(radius), include, cull, any_hit, *packed.instances(), *packed.nodes(),
+                   packed.v0, packed.e1, packed.e2, packed.normal, t, inst, tri, point, normal)
+    else:
+        t[:] = np.inf
+        inst[:] = -1
+        tri[:] = -1
+    return t, inst, tri, point, normal
+
+
+def cast(packed: Packed, materials: dict[int, str | None], origins: object, directions: object,
+         max_distance: object, radius: float, include: int, both_sides: bool) -> RayHits:
+    """Nearest hit of each ray (``radius`` 0) or sphere (``radius`` > 0) within ``max_distance`` (see :class:`RayHits`)."""
+    o, d, reach, shape = _rays(origins, directions, max_distance)
+    t, inst, tri, point, normal = run(packed, o, d, reach, radius, include, not both_sides)
+    hit = inst >= 0
+    mesh = np.where(hit, packed.ids[np.maximum(inst, 0)] if packed.ids.size else -1, -1)
+    face = np.where(hit, packed.face[np.maximum(tri, 0)] if packed.face.size else -1, -1)
+    material = np.empty(mesh.shape, object)
+    for m in np.unique(mesh[hit]):
+        material[mesh == m] = materials.get(int(m))
+    return RayHits(hit.reshape(shape), t.reshape(shape), point.reshape(shape + (3,)), normal.reshape(shape + (3,)),
+                   mesh.reshape(shape), face.reshape(shape), material.reshape(shape))
+
+
+def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray,
+              include: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Straight down from ``(x, start, z)`` (flat ``(n,)``) onto upward faces of ``include``:
+    ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss)."""
+    o = np.empty((x.shape[0], 3))
+    o[:, 0], o[:, 1], o[:, 2] = x, start, z
+    d = np.ascontiguousarray(np.broadcast_to(_DOWN, o.shape))
+    reach = np.full(x.shape[0], np.inf)
+    t, inst, _, point, normal = run(packed, o, d, reach, 0.0, include, True)
+    hit = inst >= 0
+    y = np.where(hit, point[:, 1], np.nan)
+    return hit, y, normal
+
+
+def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
+    """Whether each point ``(n, 3)`` lies inside a closed mesh of ``include`` (odd face crossings)."""
+    out = np.zeros(points.shape[0], np.int64)
+    if points.shape[0] and packed.any(include):
+        crossings_batch(np.ascontiguousarray(points), PARITY_DIRECTION, include, *packed.instances(),
+                        *packed.nodes(), packed.v0, packed.e1, packed.e2, out)
+    return (out & 1) == 1
+
+
+def rect_tops(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray,
+              include: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(top, any)`` ``(n,)`` of flat plan-view rectangles over the meshes of ``include`` (see ``rect_batch``)."""
+    n = xa.shape[0]
+    top = np.full(n, -np.inf)
+    meets = np.zeros(n, bool)
+    if n and packed.any(include):
+        rect_batch(*(np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)), include, *packed.instances(),
+                   *packed.nodes(), packed.v0, packed.e1, packed.e2, top, meets)
+    return top, meets
