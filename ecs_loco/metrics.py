@@ -194,10 +194,12 @@ class MetricsRecorder:
 
         joints = w.joints
         flat = joints.reshape(-1, 3)
-        g, hit = terrain.ground_at(flat[:, 0], flat[:, 2])
+        # The surface under each body (cast from its own height): a bridge overhead is not ground it sinks into.
+        body_y = T.position[w.limb_body, 1]
+        g, hit = terrain.ground_at(flat[:, 0], flat[:, 2], below=np.repeat(body_y, joints.shape[1]))
         below = np.where(hit, g - flat[:, 1], 0.0).reshape(joints.shape[:2]).max(axis=1)
         pen_c = cmax(np.maximum(below, 0.0), lc, has_limb)
-        gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2])
+        gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2], below=body_y)
         above = np.where(planted & hit_t, tip[:, 1] - gt, 0.0)
         float_c = cmax(np.maximum(above, 0.0), lc, has_limb)
 
@@ -272,8 +274,8 @@ class MetricsRecorder:
         """
         T = w.body[Transform]
         x, z = tip[:, 0], tip[:, 2]
-        g, hit = w.terrain.ground_at(x, z)
         lb = w.limb_body
+        g, hit = w.terrain.ground_at(x, z, below=T.position[lb, 1])
         cx = T.position[lb, 0]
         cz = T.position[lb, 2]
         dx, dz = x - cx, z - cz
@@ -294,8 +296,9 @@ class MetricsRecorder:
             coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
         rr = w.footprint
         px, pz = T.position[:, 0], T.position[:, 2]
-        hx = (w.terrain.height_at(px + rr, pz) - w.terrain.height_at(px - rr, pz)) / (2 * rr)
-        hz = (w.terrain.height_at(px, pz + rr) - w.terrain.height_at(px, pz - rr)) / (2 * rr)
+        py = T.position[:, 1]
+        hx = (w.terrain.height_at(px + rr, pz, below=py) - w.terrain.height_at(px - rr, pz, below=py)) / (2 * rr)
+        hz = (w.terrain.height_at(px, pz + rr, below=py) - w.terrain.height_at(px, pz - rr, below=py)) / (2 * rr)
         a = np.where(good, coef[:, 0], hx)
         b = np.where(good, coef[:, 1], hz)
         n = np.stack([-a, np.ones_like(a), -b], axis=-1)

@@ -86,23 +86,31 @@ def spawn_creature(
     z: float = 0.0,
     heading_deg: float = 0.0,
     rng: np.random.Generator | None = None,
+    y: float | None = None,
 ) -> SpawnedCreature:
     """Create ``spec``'s entities in the current esper world, on ``terrain`` at (x, z).
 
-    Raises ValueError when a coordinate is not finite or the creature (any of
-    its sections) would stand outside the terrain; nothing is created then.
+    Without ``y`` the creature stands on the highest walkable surface under
+    (x, z); with ``y`` (m) on the surface nearest below that height (under a
+    bridge, in a cave), its feet on the ground under its body's height. Raises ValueError when a coordinate is not finite or the creature
+    (any of its sections) would stand outside the terrain or over no ground
+    below ``y``; nothing is created then.
     """
     x, z, heading_deg = _finite("x", x), _finite("z", z), _finite("heading_deg", heading_deg)
+    if y is not None:
+        y = _finite("y", y)
     yaw = math.radians(heading_deg)
     fwd = np.array([math.sin(yaw), 0.0, math.cos(yaw)])
     S = spec.sections
     origins = np.array([[x, 0.0, z]]) - np.arange(S)[:, None] * spec.section_spacing * fwd
-    _, inside = terrain.ground_at(origins[:, 0], origins[:, 2])
+    start = None if y is None else np.full(S, y)
+    _, inside = terrain.ground_at(origins[:, 0], origins[:, 2], below=start)
     if not np.all(inside):
         xmin, xmax, zmin, zmax = terrain.footprint()
+        under = "" if y is None else f" or over no ground below y={y}"
         raise ValueError(
             f"spawn at x={x}, z={z} puts {spec.name!r} outside the terrain "
-            f"(x in [{xmin}, {xmax}], z in [{zmin}, {zmax}])"
+            f"(x in [{xmin}, {xmax}], z in [{zmin}, {zmax}]){under}"
         )
 
     params = dict(spec.params)
@@ -114,10 +122,11 @@ def spawn_creature(
     # Feet on the ground under their rest positions; targets displaced by the starting pattern.
     R_yaw = yaw_rotation(yaw)
     foot_w = origins[sec] + feet @ R_yaw.T
-    gy, ghit = terrain.ground_at(foot_w[:, 0], foot_w[:, 2])
-    foot_w[:, 1] = np.where(ghit, gy, terrain.height_at(foot_w[:, 0], foot_w[:, 2]))
     # Ride height above the ground under each section, as Gait keeps it.
-    origins[:, 1] = terrain.ground_at(origins[:, 0], origins[:, 2])[0] + ride
+    origins[:, 1] = terrain.ground_at(origins[:, 0], origins[:, 2], below=start)[0] + ride
+    feet_from = None if y is None else origins[sec, 1]  # feet on ground under the body's height
+    gy, ghit = terrain.ground_at(foot_w[:, 0], foot_w[:, 2], below=feet_from)
+    foot_w[:, 1] = np.where(ghit, gy, terrain.height_at(foot_w[:, 0], foot_w[:, 2], below=feet_from))
 
     disp = np.zeros((n, 3))
     if spec.starting_pattern:
@@ -134,7 +143,7 @@ def spawn_creature(
     # On steep ground a rest foot's ground point can be out of the leg's reach: plant it
     # at the farthest reachable foothold on the way in toward the hip instead.
     hip_w = origins[sec] + np.einsum("lij,lj->li", body_rotation(yaw, pitch, roll)[sec], hips)
-    moved_feet = _reachable_feet(terrain, hip_w, foot_w, prep.min_reach, reach)
+    moved_feet = _reachable_feet(terrain, hip_w, foot_w, prep.min_reach, reach, feet_from)
     # A foot with no reachable foothold on that line (a hip on a ridge over a deep
     # valley) brings its section down until the foot is in reach.
     horizontal = np.hypot(*(hip_w - moved_feet)[:, [0, 2]].T)
@@ -269,7 +278,7 @@ REACH_SAMPLES = 17
 SPAWN_FOLD_MARGIN = 0.15
 
 
-def _reachable_feet(terrain, hip_w, foot_w, min_reach, reach) -> np.ndarray:
+def _reachable_feet(terrain, hip_w, foot_w, min_reach, reach, below) -> np.ndarray:
     """Feet ``(n, 3)`` moved, where needed, to the farthest reachable foothold toward the hip.
 
     Candidates lie on the ground-plane segment from each rest foot to the
@@ -280,7 +289,7 @@ def _reachable_feet(terrain, hip_w, foot_w, min_reach, reach) -> np.ndarray:
     t = np.linspace(1.0, 0.0, REACH_SAMPLES)[None, :]
     x = hip_w[:, 0:1] + (foot_w[:, 0:1] - hip_w[:, 0:1]) * t
     z = hip_w[:, 2:3] + (foot_w[:, 2:3] - hip_w[:, 2:3]) * t
-    y, ok = foothold(terrain, x, z)
+    y, ok = foothold(terrain, x, z, below=None if below is None else below[:, None])
     d = np.sqrt((x - hip_w[:, 0:1]) ** 2 + (y - hip_w[:, 1:2]) ** 2 + (z - hip_w[:, 2:3]) ** 2)
     near = (min_reach + SPAWN_FOLD_MARGIN * (reach - min_reach))[:, None]
     good = ok & (d <= START_STRETCH * reach[:, None]) & (d >= near)

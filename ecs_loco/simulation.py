@@ -276,8 +276,13 @@ class Simulation:
 
     # ------------------------------------------------------------------ creatures
 
-    def spawn(self, creature: str | CreatureSpec, x: float = 0.0, z: float = 0.0, heading_deg: float = 0.0) -> int:
+    def spawn(self, creature: str | CreatureSpec, x: float = 0.0, z: float = 0.0, heading_deg: float = 0.0,
+              y: float | None = None) -> int:
         """Add a procedural creature standing on the ground at (x, z); returns its id.
+
+        Without ``y`` it stands on the highest walkable surface under (x, z);
+        with ``y`` (m) on the surface nearest below that height (under a
+        bridge, in a cave: see :func:`ecs_loco.setup.spawn_creature`).
 
         ``creature`` is a reference creature name (``"spider"``,
         ``"mech_spider"``, ``"alien_crab"``, ``"centipede"``) or a
@@ -287,12 +292,13 @@ class Simulation:
         """
         spec = self._spec(creature)
         with self._active():
-            made = spawn_creature(spec, self.terrain, x, z, heading_deg, rng=self.world.rng)
+            made = spawn_creature(spec, self.terrain, x, z, heading_deg, rng=self.world.rng, y=y)
         cid = _new_creature_id()
         self._creatures[cid] = made
         self._base_step[cid] = float(spec.params.get("step_size", 1.0))
         self._metrics.add(cid, made.bodies, made.limbs)
-        self._record("spawn", (creature, x, z, heading_deg), result=cid)
+        self._record("spawn", (creature, x, z, heading_deg) if y is None else (creature, x, z, heading_deg, y),
+                     result=cid)
         return cid
 
     def despawn(self, body: int) -> None:

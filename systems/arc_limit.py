@@ -66,8 +66,9 @@ class ArcLimit(LocomotionSystem):
         rs, rc = r * np.sin(yaw), r * np.cos(yaw)
         sx = pos[:, 0:1] + (rs[:, None] * self._cos + rc[:, None] * self._sin)
         sz = pos[:, 2:3] + (rc[:, None] * self._cos - rs[:, None] * self._sin)
-        g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2])
-        g, hit = w.terrain.ground_at(sx, sz)
+        # Cast from the body down, not from the sky (a bridge overhead is neither ground nor a riser).
+        g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2], below=pos[:, 1])
+        g, hit = w.terrain.ground_at(sx, sz, below=pos[:, 1:2])
         blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[rows][:, None])
         if not w.terrain.can_block():
             return blocked

@@ -135,7 +135,8 @@ def _edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms) -> np.ndarray:
     """:func:`edge_term` of float64 arrays of one shape."""
     high, span = terms.jump_high, terms.jump_high - terms.jump_low
     r = np.stack([terms.radii[0] * reach, terms.radii[1] * reach], -1)[..., None]
-    g, hit = terrain.ground_at(x[..., None, None] + r * terms.ring_x, z[..., None, None] + r * terms.ring_z)
+    g, hit = terrain.ground_at(x[..., None, None] + r * terms.ring_x, z[..., None, None] + r * terms.ring_z,
+                               below=(y + reach)[..., None, None])
     # A ring point off the terrain is a bottomless hole beside the foot.
     rim = np.where(hit[..., 0, :], np.abs(g[..., 0, :] - y[..., None]), np.inf).max(axis=-1) / reach
     pit = (np.where(hit[..., 1, :], g[..., 1, :], np.inf).mean(axis=-1) - y) / reach
@@ -157,7 +158,8 @@ def score_footholds(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, hips: n
     product of the slope, edge and reach terms, 0 where ``ok`` is False.
     """
     x, z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(z, np.float64))
-    y, ok, ny = foothold_with_normal(terrain, x, z, max_slope_deg=terms.max_slope_deg)
+    hips = np.asarray(hips, np.float64)
+    y, ok, ny = foothold_with_normal(terrain, x, z, max_slope_deg=terms.max_slope_deg, below=hips[..., 1])
     p = np.stack([x, y, z], axis=-1)
     score = slope_term(ny, terms=terms) * reach_term(p, hips, reach, terms=terms) * edge_term(terrain, x, z, y, reach,
                                                                                             terms=terms)

@@ -28,27 +28,30 @@ def min_normal_y(max_slope_deg: float) -> float:
     return float(np.cos(np.radians(max_slope_deg)))
 
 
-def foothold(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG) -> tuple[np.ndarray, np.ndarray]:
+def foothold(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG,
+             below: npt.ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(height, ok)``: walkable ground height at (x, z) and whether a foot may stand there.
 
     ``ok`` is False off the terrain and where the heightfield is steeper than
     ``max_slope_deg`` (walkable box tops and rock caps count as level).
+    ``below`` (m, broadcasting) is the ground query's hint (:class:`Ground`):
+    the ground at or under that height.
     """
-    y, hit, field, normal = terrain.ground_and_field(x, z)
+    y, hit, field, normal = terrain.ground_and_field(x, z, below=below)
     on_field = np.abs(y - field) < 1e-9
     steep = normal[..., 1] < min_normal_y(max_slope_deg)
     return y, hit & ~(on_field & steep)
 
 
-def foothold_with_normal(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG
-                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def foothold_with_normal(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, *, max_slope_deg: float = MAX_FOOTHOLD_SLOPE_DEG,
+                         below: npt.ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(height, ok, normal_y)``: :func:`foothold` plus the up component of the ground's normal there.
 
     ``normal_y`` is the heightfield normal's Y where the foot stands on the
     field and 1 on a walkable box top or rock cap (counted as level), so a
-    caller can score the slope without a second ground query.
+    caller can score the slope without a second ground query. ``below`` as in :func:`foothold`.
     """
-    y, hit, field, normal = terrain.ground_and_field(x, z)
+    y, hit, field, normal = terrain.ground_and_field(x, z, below=below)
     on_field = np.abs(y - field) < 1e-9
     ny = np.where(on_field, normal[..., 1], 1.0)
     return y, hit & ~(on_field & (normal[..., 1] < min_normal_y(max_slope_deg))), ny

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
+from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint, Transform
 from ecs_loco.core.arc import arc_point, clearing_lift, path_samples
 from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.core.vec import clamp
@@ -88,9 +88,11 @@ def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, 
     samples = tuning.arc_samples
     s = np.arange(samples + 2) / (samples + 1)
     x, y, z = path_samples(lift_off, dest, s)
-    g, hit = w.terrain.ground_at(x, z)
-    adapt = w.body[Body].adaptive_steps[w.limb_body[idx]]
     top = 2.0 * w.chain_length[idx]
+    # Ground the arc could meet: under the body's height, not a bridge above it.
+    body_y = w.body[Transform].position[w.limb_body[idx], 1]
+    g, hit = w.terrain.ground_at(x, z, below=np.maximum(body_y[:, None], y))
+    adapt = w.body[Body].adaptive_steps[w.limb_body[idx]]
     h = clearing_lift(g, hit, y, s, w.reach[idx], adapt, step_height, top, tuning.arc_clearance,
                       adaptive.swing_clearance, adaptive.swing_floor, adaptive.swing_taper)
     if w.terrain.can_block() and np.any(adapt):
@@ -143,7 +145,8 @@ def drop_unsupported(w: LocomotionWorld) -> None:
     planted = tc.planted
     if not np.any(planted):
         return
-    g, hit = w.terrain.ground_at(tc.position[:, 0], tc.position[:, 2])
+    from_y = np.maximum(tc.position[:, 1], w.body[Transform].position[w.limb_body, 1])
+    g, hit = w.terrain.ground_at(tc.position[:, 0], tc.position[:, 2], below=from_y)
     drop = planted & hit & (tc.position[:, 1] - np.where(hit, g, 0.0) > w.tuning.stepping.drop_height * w.reach)
     if not np.any(drop):
         return

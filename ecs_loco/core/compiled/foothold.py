@@ -13,7 +13,7 @@ from ecs_loco.core.compiled._numba import kernel
 def edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms):
     """``foothold_score._edge_on_rings`` of ``(n,)`` points: the rings compiled, the ground from the terrain."""
     rx, rz = rings(x, z, reach, terms.radii, terms.ring_x, terms.ring_z)
-    g, hit = terrain.ground_at(rx, rz)
+    g, hit = terrain.ground_at(rx, rz, below=(y + reach)[:, None, None])
     return edge_from_rings(g, hit, y, reach, terms.jump_high, terms.jump_high - terms.jump_low)
 
 

@@ -236,15 +236,20 @@ class TriangleGround:
     def _top(self, P: Packed) -> float:
         return float(P.whi[:, 1].max()) + _SKY_MARGIN if len(P.ids) else _SKY_MARGIN
 
-    def _starts(self, P: Packed, below: Any, shape: tuple[int, ...]) -> np.ndarray:
+    def _queries(self, x: Any, z: Any, below: Any) -> tuple[Packed, np.ndarray, np.ndarray, np.ndarray, tuple]:
+        """The packed meshes, flat ``x``, ``z``, cast start heights, and the broadcast shape of ``x``, ``z``, ``below``."""
+        P = self._pack()
+        top = self._top(P)
         if below is None:
-            return np.full(int(np.prod(shape)), self._top(P))
-        b = as_float("below", below)
+            xf, zf, shape = plan_view(x, z)
+            return P, xf, zf, np.full(xf.shape[0], top), shape
+        xa, za, b = as_float("x", x), as_float("z", z), as_float("below", below)
         try:
-            b = np.broadcast_to(b, shape)
+            xa, za, b = np.broadcast_arrays(xa, za, b)
         except ValueError:
-            raise ValueError(f"below must broadcast with the query's shape {shape}, got shape {b.shape}") from None
-        return np.minimum(b.reshape(-1) + BELOW_TOLERANCE, self._top(P))
+            raise ValueError(f"x, z and below must broadcast together, got shapes {xa.shape}, {za.shape} "
+                             f"and {b.shape}") from None
+        return P, xa.reshape(-1), za.reshape(-1), np.minimum(b.reshape(-1) + BELOW_TOLERANCE, top), xa.shape
 
     def _base_include(self, P: Packed) -> int:
         return WALK_BASE if P.any(WALK_BASE) else WALKABLE
@@ -267,15 +272,13 @@ class TriangleGround:
         (and if nothing is under ``below``) it is the lowest point of the
         meshes, so it is finite for every finite input.
         """
-        xf, zf, shape = plan_view(x, z)
-        P = self._pack()
-        return self._field(P, xf, zf, self._starts(P, below, shape))[0].reshape(shape)
+        P, xf, zf, start, shape = self._queries(x, z, below)
+        return self._field(P, xf, zf, start)[0].reshape(shape)
 
     def normal_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
         """Unit upward normal ``shape + (3,)`` of the base surface face :meth:`height_at` finds (+Y where none)."""
-        xf, zf, shape = plan_view(x, z)
-        P = self._pack()
-        return self._field(P, xf, zf, self._starts(P, below, shape))[1].reshape(shape + (3,))
+        P, xf, zf, start, shape = self._queries(x, z, below)
+        return self._field(P, xf, zf, start)[1].reshape(shape + (3,))
 
     def ground_at(self, x: Any, z: Any, *, below: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """``(height, hit)``: the highest walkable face under ``(x, z)`` (at or under ``below`` when given).
@@ -283,9 +286,7 @@ class TriangleGround:
         ``below`` broadcasts with ``x`` and ``z``. Where nothing is hit,
         ``height`` is :meth:`height_at`'s stand-in (finite, no ground).
         """
-        xf, zf, shape = plan_view(x, z)
-        P = self._pack()
-        start = self._starts(P, below, shape)
+        P, xf, zf, start, shape = self._queries(x, z, below)
         hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE)
         if not hit.all():
             miss = ~hit
@@ -295,9 +296,7 @@ class TriangleGround:
     def ground_and_field(self, x: Any, z: Any, *, below: Any = None
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`ground_at`, :meth:`height_at` and :meth:`normal_at` of the same points (and ``below``) in one call."""
-        xf, zf, shape = plan_view(x, z)
-        P = self._pack()
-        start = self._starts(P, below, shape)
+        P, xf, zf, start, shape = self._queries(x, z, below)
         hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE)
         field, normal = self._field(P, xf, zf, start)
         y = np.where(hit, y, field)
