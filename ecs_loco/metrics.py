@@ -96,12 +96,16 @@ class MetricsRecorder:
         self._creatures[key] = (bodies, limbs)
         self._generation = -1
 
-    def moved(self, key: int, limb_rows: np.ndarray, d: npt.ArrayLike) -> None:
-        """A creature was carried by ``d`` (3,) as a whole (a teleport): not skate, not progress."""
+    def moved(self, key: int, limb_rows: np.ndarray, d: npt.ArrayLike, head: npt.ArrayLike | None = None) -> None:
+        """A creature was carried (a teleport, a moving platform): not skate, not progress.
+
+        ``d`` is the carry of its feet, ``(3,)`` for all or one row per limb
+        ``(len(limb_rows), 3)``; ``head`` ``(3,)`` its head's (default ``d``).
+        """
         if self._prev_tip is None or self._generation != self.world.generation or key not in self._keys:
             return
         self._prev_tip[limb_rows] += d
-        self._prev_head_xz[self._keys.index(key)] += np.asarray(d)[[0, 2]]
+        self._prev_head_xz[self._keys.index(key)] += np.asarray(d if head is None else head)[[0, 2]]
 
     def state(self) -> dict:
         """Everything the recorder carries between ticks, as copies (for a snapshot)."""

@@ -48,6 +48,7 @@ from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, reference_creature
 from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.recording import Recording
+from ecs_loco.riding import Riding
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature, _finite, spawn_creature
 from ecs_loco.systems.autopilot import AutopilotSystem
 from ecs_loco.systems.keyframe_playback import pose_at
@@ -157,6 +158,7 @@ class Simulation:
         self.world = LocomotionWorld(terrain, dt=dt, seed=seed, tuning=tuning)
         self._name = f"ecs_loco.simulation.{next(_world_ids)}"
         self._creatures: dict[int, SpawnedCreature] = {}
+        self._riding = Riding()
         self._animated: dict[int, AnimatedCreature] = {}
         self._base_step: dict[int, float] = {}
         self._clip_cache: dict[tuple[str, str, Tuning], Any] = {}
@@ -473,7 +475,9 @@ class Simulation:
             raise ValueError(f"n must be a whole number of ticks >= 0, got {n!r}")
         with self._active():
             for _ in range(int(n)):
+                self._riding.carry(self.world, self.terrain, self._creatures, self._metrics)
                 esper.process()
+                self._riding.remember(self.world, self.terrain)
                 if self.record_metrics:
                     self._metrics.record()
         self._record("step", (int(n),))
@@ -859,6 +863,7 @@ class Simulation:
         ValueError for something that is not a valid snapshot; then nothing changes.
         """
         saves.restore(self, snapshot)
+        self._riding.forget()
         self._log = None
         ids = list(self._creatures) + list(self._animated) + list(self._gone)
         _reserve_creature_ids(max(ids, default=0))

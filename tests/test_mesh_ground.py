@@ -353,3 +353,32 @@ def test_a_mesh_moved_between_ticks_moves_its_casts():
     assert g.ground_at(1.0, 0.0)[0] == pytest.approx(0.5)
     assert g.ground_at(0.0, 0.0)[0] == pytest.approx(0.0)
     assert np.array_equal(g.transform(pad), _turn(45.0, 0.0, (1.0, 0.3, 0.0)))
+
+
+def test_a_spider_on_a_moving_platform_rides_it_and_keeps_walking():
+    v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
+    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])
+    pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([4.0, 0.2, 4.0]), 0.0), raised=True)
+    sim = Simulation(g, seed=0)
+    s = sim.spawn("spider", x=0.0, z=0.0)
+    sim.run(0.25)
+    sim.drive(s, forward=0.3)
+    start = sim.pose(s).body_position.copy()
+    worst = 0.0
+    for i in range(1, 91):
+        shift = np.array([0.01 * i, 0.002 * i, 0.0])  # gliding +x and rising
+        m = np.eye(4)
+        m[:3, 3] = shift
+        before = sim.pose(s)
+        g.set_transform(pad, m)
+        sim.step()
+        after = sim.pose(s)
+        held = before.planted & after.planted
+        # A foot held planted keeps its place on the platform: it moved exactly as the platform did this tick.
+        worst = max(worst, float(np.abs(after.tips[held] - before.tips[held] - np.array([0.01, 0.002, 0.0])).max()))
+    end = sim.pose(s).body_position
+    assert worst < 1e-9
+    assert end[0] - start[0] == pytest.approx(0.9, abs=0.05)  # carried along with the platform
+    assert end[2] - start[2] > 0.2  # and walked forward on it
+    m = sim.metrics(s)
+    assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 1e-6

@@ -46,6 +46,15 @@ the height of the body asking (plus a margin), so a bridge overhead never
 captures a foot. A ground with one surface over each point (a heightfield
 with obstacles on it, :class:`Terrain`) may ignore it and answer as seen from
 the sky; ``below=None`` is always the view from the sky.
+
+Moving surfaces (optional members, not part of :data:`GROUND_MEMBERS`): a
+ground whose surfaces move between ticks may also define
+``surface_under(points (n, 3)) -> (surface (n,) int, local (n, 3))``, the
+surface each point rests on (-1 for none) and the point in that surface's
+frame, and ``surface_points(surface, local) -> (n, 3)``, where those points
+are now (NaN for a surface gone). The simulation then carries planted feet
+with their surface (:mod:`ecs_loco.riding`); a ground without them never
+moves.
 """
 
 from __future__ import annotations

@@ -35,11 +35,14 @@ from ecs_loco.core.mesh.queries import RayHits
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, WALKABLE, WALL, MeshRecord, Packed, make_record, pack, rigid_matrix
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh
 
-__all__ = ["TriangleGround", "RayHits", "BELOW_TOLERANCE"]
+__all__ = ["TriangleGround", "RayHits", "BELOW_TOLERANCE", "REST_DISTANCE"]
 
 #: A query given ``below`` starts this far (m) above it, so a foot resting
 #: exactly on a face (give or take rounding) finds that face.
 BELOW_TOLERANCE = 1e-6
+
+#: A point rests on a face at most this far (m) under it (:meth:`TriangleGround.surface_under`).
+REST_DISTANCE = 1e-3
 
 #: Sky casts start this far (m) above the highest mesh.
 _SKY_MARGIN = 1.0
@@ -221,6 +224,45 @@ class TriangleGround:
         include = WALKABLE | (WALL if walls else 0)
         return queries.cast(self._pack(), self._materials(), origins, directions, max_distance, r, include,
                             bool(both_sides))
+
+    # ------------------------------------------------------- moving surfaces
+
+    def surface_under(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(mesh, local)``: the walkable mesh each point ``(n, 3)`` rests on, and the point in that mesh's frame.
+
+        A point rests on a mesh when an upward face of it lies at most
+        :data:`REST_DISTANCE` under the point. ``mesh`` ``(n,)`` int is -1
+        where none does (``local`` is then the point itself). With
+        :meth:`surface_points` this lets planted feet ride a mesh that moves.
+        """
+        p = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3))
+        P = self._pack()
+        start = p + (0.0, BELOW_TOLERANCE, 0.0)
+        down = np.ascontiguousarray(np.broadcast_to((0.0, -1.0, 0.0), p.shape))
+        _, inst, _, _, _ = queries.run(P, start, down, np.full(len(p), REST_DISTANCE + BELOW_TOLERANCE), 0.0,
+                                       WALKABLE, True)
+        mesh = np.where(inst >= 0, P.ids[np.maximum(inst, 0)] if len(P.ids) else -1, -1)
+        local = p.copy()
+        for k in np.unique(inst[inst >= 0]):
+            rows = inst == k
+            local[rows] = (p[rows] - P.trans[k]) @ P.rot[k]  # R^T (p - t), row-wise
+        return mesh, local
+
+    def surface_points(self, mesh: Any, local: Any) -> np.ndarray:
+        """World positions ``(n, 3)`` now of points ``local`` ``(n, 3)`` fixed in meshes ``mesh`` ``(n,)``.
+
+        NaN rows where ``mesh`` is -1 or a mesh since removed.
+        """
+        ids = np.asarray(mesh, np.int64).reshape(-1)
+        loc = np.asarray(local, np.float64).reshape(-1, 3)
+        out = np.full(loc.shape, np.nan)
+        for k in np.unique(ids):
+            rec = self._meshes.get(int(k))
+            if rec is None:
+                continue
+            rows = ids == k
+            out[rows] = loc[rows] @ rec.matrix[:3, :3].T + rec.matrix[:3, 3]
+        return out
 
     # ----------------------------------------------------------------- ground
 

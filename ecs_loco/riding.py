@@ -1,0 +1,95 @@
+"""Riding moving surfaces: planted feet on a mesh that moved between ticks move with it, and so does the body.
+
+A ground whose surfaces move (:class:`ecs_loco.MeshGround`: a platform, a
+door) says which surface a point rests on and where a point fixed on a
+surface is now: the optional members ``surface_under(points) -> (surface,
+local)`` and ``surface_points(surface, local) -> points`` (see
+:mod:`ecs_loco.core.ground`). After each tick :class:`Riding` remembers, for
+every planted foot, the surface under it and the foot in that surface's
+frame; before the next tick, a planted foot whose surface has moved is put
+where its point on the surface is now (it stays still in the surface's frame:
+no skate there), and each body is carried by the mean carry of its planted
+feet (the share of them riding), so the legs keep their stance and the
+creature keeps walking where it is driven. A ground without the members is
+never carried (a :class:`ecs_loco.Terrain` does not move).
+
+The body's heading is not turned with a turning surface; a creature on a
+turntable walks on, its feet carried round, and re-aims its steps.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ecs_loco.components import TipConstraint, Transform
+
+if TYPE_CHECKING:
+    from ecs_loco.metrics import MetricsRecorder
+    from ecs_loco.setup import SpawnedCreature
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["Riding"]
+
+
+class Riding:
+    """What each planted foot stood on after the last tick (see the module docstring)."""
+
+    __slots__ = ("_rows", "_mesh", "_local", "_tips")
+
+    def __init__(self) -> None:
+        self._rows: np.ndarray | None = None
+        self._mesh = self._local = self._tips = np.zeros(0)
+
+    def forget(self) -> None:
+        """Drop what was remembered (the creatures or the ground changed wholesale)."""
+        self._rows = None
+
+    def remember(self, w: LocomotionWorld, ground: Any) -> None:
+        """After a tick of world ``w`` on ``ground``: the surface under each planted foot and the foot in its frame."""
+        under = getattr(ground, "surface_under", None)
+        if under is None or not w.L:
+            self._rows = None
+            return
+        tc = w.limb[TipConstraint]
+        rows = np.flatnonzero(tc.planted)
+        mesh, local = under(tc.position[rows])
+        riding = mesh >= 0
+        self._rows, self._mesh, self._local = rows[riding], mesh[riding], local[riding]
+        self._tips = tc.position[self._rows].copy()
+
+    def carry(self, w: LocomotionWorld, ground: Any, creatures: dict[int, SpawnedCreature],
+              metrics: MetricsRecorder) -> None:
+        """Before a tick: planted feet whose surface moved go with it; bodies follow their feet.
+
+        ``creatures`` (id to entities) and ``metrics`` are the simulation's:
+        the carry is told to the metrics so that it counts as neither skate
+        nor progress.
+        """
+        points = getattr(ground, "surface_points", None)
+        if self._rows is None or points is None or not len(self._rows) or self._rows.max() >= w.L:
+            return
+        tc = w.limb[TipConstraint]
+        rows = self._rows
+        now = points(self._mesh, self._local)
+        d = now - self._tips
+        still = tc.planted[rows] & np.all(tc.position[rows] == self._tips, axis=1) & np.isfinite(d).all(axis=1)
+        moved = still & np.any(d != 0.0, axis=1)
+        if not moved.any():
+            return
+        rows, d = rows[moved], d[moved]
+        tc.position[rows] += d
+        planted = np.bincount(w.limb_body, weights=tc.planted.astype(float), minlength=w.B)
+        b = w.limb_body[rows]
+        carry = np.zeros((w.B, 3))
+        np.add.at(carry, b, d)
+        carry /= np.maximum(planted, 1.0)[:, None]
+        w.body[Transform].position[:] += carry
+        w.com += carry
+        w.support_dirty = True
+        limb_d = np.zeros((w.L, 3))
+        limb_d[rows] = d
+        for cid, made in creatures.items():
+            lrows = np.array([w.limb_row[e] for e in made.limbs], np.int64)
+            metrics.moved(cid, lrows, limb_d[lrows], carry[w.body_row[made.bodies[0]]])
