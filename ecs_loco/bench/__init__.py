@@ -19,6 +19,11 @@ the compiled twins of its hottest kernels (:mod:`ecs_loco.core.jit`, equal bit
 for bit); ``--kernels numpy`` times the pure-numpy path instead, and
 ``--numpy-sizes`` also times the numpy path at those sizes in the same run, for
 the comparison.
+
+Meshes: ``--mesh-sizes`` times the same crowds on the triangle copy of their
+hills (:meth:`ecs_loco.MeshGround.from_terrain`, about 130,000 triangles at
+1,000 spiders) beside the heightfield, and the time of 8,000 straight-down
+ground casts (the feet of 1,000 spiders) on each.
 """
 
 from __future__ import annotations
@@ -41,8 +46,10 @@ import numpy as np
 from ecs_loco.bench.naive import NaiveCrowd
 from ecs_loco.cli import plain
 from ecs_loco.core import jit
+from ecs_loco.core.mesh._compile import AVAILABLE as MESHES_AVAILABLE
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.extras import install_hint, missing_message, require
+from ecs_loco.levels import MeshGround
 from ecs_loco.simulation import Simulation
 
 if TYPE_CHECKING:
@@ -91,10 +98,14 @@ def placements(n: int, seed: int = 0) -> tuple[Terrain, list[tuple[float, float,
     return terrain, out
 
 
-def crowd(n: int, seed: int = 0, record_metrics: bool = False, creature: str = "spider") -> tuple[Simulation, list[int]]:
-    """A Simulation with ``n`` creatures on a grid over hills, each walking forward and turning gently."""
+def crowd(n: int, seed: int = 0, record_metrics: bool = False, creature: str = "spider",
+          mesh: bool = False) -> tuple[Simulation, list[int]]:
+    """A Simulation with ``n`` creatures on a grid over hills, each walking forward and turning gently.
+
+    ``mesh``: on the hills' triangle copy (:meth:`ecs_loco.MeshGround.from_terrain`) instead.
+    """
     terrain, places = placements(n, seed)
-    sim = Simulation(terrain, seed=seed, record_metrics=record_metrics)
+    sim = Simulation(MeshGround.from_terrain(terrain) if mesh else terrain, seed=seed, record_metrics=record_metrics)
     ids = []
     for x, z, heading, turn in places:
         b = sim.spawn(creature, x=x, z=z, heading_deg=heading)
@@ -214,6 +225,49 @@ def bench_size(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
         "cpu_us_per_spider": r["cpu_ms_median"] * 1e3 / n,
     })
     return r
+
+
+def ground_casts(n: int = 8000, repeats: int = 20, seed: int = 0) -> dict:
+    """Best-of-``repeats`` ms of ``n`` straight-down ground casts (the feet of ``n / 8`` spiders) on the
+    hills of :func:`placements` and on their triangle copy, cast from 0.5 m over the ground."""
+    terrain, places = placements(max(1, n // 8), seed)
+    ground = MeshGround.from_terrain(terrain)
+    rng = np.random.default_rng(seed)
+    centre = np.array([(x, z) for x, z, _, _ in places])[:, None, :]
+    feet = (centre + rng.uniform(-0.6, 0.6, (len(places), 8, 2))).reshape(-1, 2)[:n]
+    x, z = np.ascontiguousarray(feet[:, 0]), np.ascontiguousarray(feet[:, 1])
+    start = terrain.ground_at(x, z)[0] + 0.5
+    out = {"casts": len(x), "triangles": ground.triangle_count}
+    for name, call in (("heightfield_ms", lambda: terrain.ground_at(x, z, below=start)),
+                       ("mesh_ms", lambda: ground.ground_at(x, z, below=start))):
+        call()
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            call()
+            best = min(best, time.perf_counter() - t0)
+        out[name] = best * 1e3
+    return out
+
+
+def bench_mesh(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
+               progress: Callable[[str], None] | None = None) -> dict:
+    """``n`` spiders on the hills' triangle copy and, in the same run, on the heightfield itself."""
+    progress = progress or Progress(False)
+    out: dict = {"spiders": n}
+    for key, mesh in (("heightfield", False), ("mesh", True)):
+        progress(f"{n} spiders on the {key}: spawning")
+        sim, _ids = crowd(n, seed, mesh=mesh)
+        try:
+            if mesh:
+                out["triangles"] = sim.terrain.triangle_count
+            r = _timed_blocks(sim, ticks, warmup, repeats, progress, f"{n} spiders on the {key}")
+        finally:
+            sim.close()
+        out[key] = {k: v for k, v in r.items() if k not in ("tick_ms", "cpu_ms")}
+    out["ratio"] = out["mesh"]["tick_ms_median"] / out["heightfield"]["tick_ms_median"]
+    out["ratio_cpu"] = out["mesh"]["cpu_ms_median"] / out["heightfield"]["cpu_ms_median"]
+    return out
 
 
 def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
@@ -438,6 +492,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="bench_results/bench.json", help="JSON output path")
     parser.add_argument("--plot", default=None, help="PNG path (default: the JSON path with .png)")
     parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    parser.add_argument("--mesh-sizes", type=int, nargs="*", default=[],
+                        help="also time these crowds on the hills' triangle copy (a MeshGround) beside the "
+                             "heightfield, and 8,000 ground casts on each")
     parser.add_argument("--kernels", choices=("auto", "numpy", "numba"), default="auto",
                         help="which kernels the timed runs use (auto: numba's compiled twins when installed)")
     parser.add_argument("--numpy-sizes", type=int, nargs="*", default=None,
@@ -447,7 +504,9 @@ def main(argv: list[str] | None = None) -> int:
     no_plot = missing_message("plot", "the benchmark's plot")
     if no_plot is not None:
         parser.error(no_plot)
-    for name in ("sizes", "keyframe_sizes", "naive_sizes"):
+    if args.mesh_sizes and not MESHES_AVAILABLE:
+        parser.error(f"--mesh-sizes needs numba: {install_hint('fast')}")
+    for name in ("sizes", "keyframe_sizes", "naive_sizes", "mesh_sizes"):
         for n in getattr(args, name) or []:
             if n < 1:
                 parser.error(f"--{name.replace('_', '-')} must be >= 1, got {n}")
@@ -501,6 +560,19 @@ def main(argv: list[str] | None = None) -> int:
         progress.done()
         print(f"naive    {n:>6} {naive[-1]['tick_ms_median']:>9.2f} ms  cpu {naive[-1]['cpu_ms_median']:.2f} ms", flush=True)
 
+    meshes, casts = [], None
+    if args.mesh_sizes:
+        casts = ground_casts()
+        print(f"ground casts: {casts['casts']} in {casts['mesh_ms']:.2f} ms on {casts['triangles']} triangles, "
+              f"{casts['heightfield_ms']:.2f} ms on the heightfield", flush=True)
+    for n in args.mesh_sizes:
+        meshes.append(bench_mesh(n, args.ticks, args.warmup, repeats=args.repeats, progress=progress))
+        progress.done()
+        r = meshes[-1]
+        print(f"mesh     {n:>6} {r['mesh']['tick_ms_median']:>9.2f} ms on {r['triangles']} triangles, "
+              f"{r['heightfield']['tick_ms_median']:.2f} ms on the heightfield: {r['ratio']:.2f}x "
+              f"(cpu {r['ratio_cpu']:.2f}x)", flush=True)
+
     ratios = {}
     by_n = {r["spiders"]: r for r in results}
     for a, b in ((500, 1000), (1000, 2000), (2000, 4000)):
@@ -551,6 +623,8 @@ def main(argv: list[str] | None = None) -> int:
         "keyframe": keyframe,
         "numpy_kernels": numpy_path,
         "naive": naive,
+        "mesh": meshes,
+        "ground_casts": casts,
         "ratios": ratios,
         "memory": memory,
         "metrics": metrics,

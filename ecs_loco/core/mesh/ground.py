@@ -329,7 +329,7 @@ class TriangleGround:
         ``height`` is :meth:`height_at`'s stand-in (finite, no ground).
         """
         P, xf, zf, start, shape = self._queries(x, z, below)
-        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE)
+        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
         if not hit.all():
             miss = ~hit
             y[miss] = self._field(P, xf[miss], zf[miss], start[miss])[0]
@@ -339,7 +339,7 @@ class TriangleGround:
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`ground_at`, :meth:`height_at` and :meth:`normal_at` of the same points (and ``below``) in one call."""
         P, xf, zf, start, shape = self._queries(x, z, below)
-        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE)
+        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
         field, normal = self._field(P, xf, zf, start)
         y = np.where(hit, y, field)
         return y.reshape(shape), hit.reshape(shape), field.reshape(shape), normal.reshape(shape + (3,))

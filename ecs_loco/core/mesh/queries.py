@@ -14,6 +14,7 @@ import numpy as np
 
 from ecs_loco.core.ground_args import as_float, as_points
 from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
+from ecs_loco.core.mesh.plan_grid import down_batch
 from ecs_loco.core.mesh.scene import Packed
 
 __all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "run", "PARITY_DIRECTION"]
@@ -106,13 +107,33 @@ def cast(packed: Packed, materials: dict[int, str | None], origins: object, dire
 
 
 def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray,
-              include: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              include: int, normals: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Straight down from ``(x, start, z)`` (flat ``(n,)``) onto upward faces of ``include``:
-    ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss)."""
-    o = np.empty((x.shape[0], 3))
+    ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss; None unless ``normals``).
+
+    Through the plan grids when every included mesh is turned about +Y only,
+    else through the trees."""
+    n = x.shape[0]
+    if n and packed.any(include) and packed.level_only(include):
+        y = np.empty(n)
+        inst = np.empty(n, np.int64)
+        tri = np.empty(n, np.int64)
+        xc, zc, sc = (np.ascontiguousarray(v, np.float64) for v in (x, z, start))
+        down_batch(xc, zc, sc, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
+                   packed.tri0, *packed.grids(), y, inst, tri)
+        hit = inst >= 0
+        if not normals:
+            return hit, np.where(hit, y, np.nan), None
+        normal = np.zeros((n, 3))
+        normal[:, 1] = 1.0
+        if hit.any():
+            k, j = inst[hit], tri[hit]
+            normal[hit] = np.einsum("nij,nj->ni", packed.rot[k], packed.normal[j])
+        return hit, np.where(hit, y, np.nan), normal
+    o = np.empty((n, 3))
     o[:, 0], o[:, 1], o[:, 2] = x, start, z
     d = np.ascontiguousarray(np.broadcast_to(_DOWN, o.shape))
-    reach = np.full(x.shape[0], np.inf)
+    reach = np.full(n, np.inf)
     t, inst, _, point, normal = run(packed, o, d, reach, 0.0, include, True)
     hit = inst >= 0
     y = np.where(hit, point[:, 1], np.nan)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ecs_loco.core.mesh.bvh import Tree, build_tree
+from ecs_loco.core.mesh.plan_grid import PlanGrid, build_plan_grid
 
 __all__ = [
     "WALK_BASE",
@@ -59,6 +60,7 @@ class MeshRecord:
     faces: np.ndarray
     tree: Tree
     rows: np.ndarray
+    grid: PlanGrid
     climbable: bool
     untraversable: bool
     raised: bool
@@ -184,6 +186,25 @@ class Packed:
     e2: np.ndarray
     normal: np.ndarray
     face: np.ndarray
+    level: np.ndarray
+    gx0: np.ndarray
+    gz0: np.ndarray
+    gcell: np.ndarray
+    gnx: np.ndarray
+    gnz: np.ndarray
+    gstart0: np.ndarray
+    gstarts: np.ndarray
+    gitems: np.ndarray
+    gdata: np.ndarray
+
+    def grids(self) -> tuple[np.ndarray, ...]:
+        """The plan grids' arrays as :func:`ecs_loco.core.mesh.plan_grid.down_batch` reads them."""
+        return self.gx0, self.gz0, self.gcell, self.gnx, self.gnz, self.gstart0, self.gstarts, self.gitems, self.gdata
+
+    def level_only(self, include: int) -> bool:
+        """Whether every included mesh is turned about +Y only (its plan grid then answers down casts)."""
+        sel = (self.flags & include) != 0
+        return bool(np.all(self.level[sel]))
 
     def instances(self) -> tuple[np.ndarray, ...]:
         return self.flags, self.rot, self.trans, self.wlo, self.whi, self.node0, self.tri0
@@ -224,11 +245,34 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
         normal=cat("normal", 3),
         face=(np.ascontiguousarray(np.concatenate([r.rows[r.tree.face] for r in recs])) if recs
               else np.zeros(0, np.int64)),
+        level=np.array([abs(r.matrix[1, 1] - 1.0) <= 1e-12 for r in recs], bool),
+        **_grids([r.grid for r in recs]),
     )
+
+
+def _grids(grids: list[PlanGrid]) -> dict[str, np.ndarray]:
+    cells = np.array([len(g.starts) for g in grids], np.int64)
+    items = np.array([len(g.items) for g in grids], np.int64)
+    start0 = np.concatenate([[0], np.cumsum(cells)[:-1]]).astype(np.int64) if grids else np.zeros(0, np.int64)
+    item0 = np.concatenate([[0], np.cumsum(items)[:-1]]).astype(np.int64) if grids else np.zeros(0, np.int64)
+    return {
+        "gx0": np.array([g.x0 for g in grids], np.float64),
+        "gz0": np.array([g.z0 for g in grids], np.float64),
+        "gcell": np.array([g.cell for g in grids], np.float64),
+        "gnx": np.array([g.nx for g in grids], np.int64),
+        "gnz": np.array([g.nz for g in grids], np.int64),
+        "gstart0": start0,
+        "gstarts": (np.ascontiguousarray(np.concatenate([g.starts + o for g, o in zip(grids, item0)]))
+                    if grids else np.zeros(1, np.int64)),
+        "gitems": np.ascontiguousarray(np.concatenate([g.items for g in grids])) if grids else np.zeros(0, np.int64),
+        "gdata": np.ascontiguousarray(np.concatenate([g.data for g in grids])) if grids else np.zeros((0, 10)),
+    }
 
 
 def make_record(name: str, vertices: object, faces: object, *, climbable: bool, untraversable: bool,
                 raised: bool, material: str | None) -> MeshRecord:
     """A checked mesh (see :func:`checked_mesh`) with its tree, placed at the identity."""
     v, f, rows = checked_mesh(name, vertices, faces)
-    return MeshRecord(name, v, f, build_tree(v, f), rows, climbable, untraversable, raised, material)
+    tree = build_tree(v, f)
+    grid = build_plan_grid(tree.v0, tree.e1, tree.e2, tree.normal)
+    return MeshRecord(name, v, f, tree, rows, grid, climbable, untraversable, raised, material)

@@ -1,0 +1,131 @@
+"""A plan-view grid over a mesh's upward faces: the fast path of the ground's straight-down casts.
+
+Most ground queries cast straight down (every foot, every ring sample of a
+foothold score). Down a heightfield-like mesh the tree still visits a dozen
+nodes per ray; a uniform grid in the mesh's own (x, z) finds the few faces over
+a point in one lookup. The grid holds only faces whose normal points up (the
+only faces a downward cast with back faces culled can hit) and is built in the
+mesh's frame, so it serves while the mesh is turned about +Y only; a mesh
+tilted any other way is cast through its tree. The answer is the same face as
+the tree's (the highest upward face at or under the start), its height equal
+up to rounding in the last bits.
+
+Layout (CSR, per mesh): cell ``(i, j)`` (row ``i`` along z) covers
+``x0 + j·cell .. x0 + (j+1)·cell`` and likewise in z, its upper sides open
+(a face whose bounds end exactly on a cell's lower side is not listed there:
+on a heightfield each face then sits in one cell), except the last row and
+column, which also take the grid's far sides. ``starts`` ``(nz·nx + 1,)`` and
+``items`` list, per cell, the tree-order indices of the faces whose
+plan-view bounds meet it, and ``data`` ``(len(items), 10)`` each listed
+face's plan-view corner and edges, heights and inverse plan determinant
+(``v0x, v0z, e1x, e1z, e2x, e2z, v0y, e1y, e2y, 1/det``), stored in cell
+order so a lookup reads one short run of memory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecs_loco.core.mesh._compile import kernel as _kernel
+
+__all__ = ["CELL_FACES", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch"]
+
+#: The cell side is chosen so that a cell holds about this many upward faces on an even mesh.
+CELL_FACES = 2.0
+
+#: Most cells of one mesh's grid (a coarser cell beyond it).
+MAX_CELLS = 1 << 22
+
+
+@dataclass(frozen=True, eq=False)
+class PlanGrid:
+    """One mesh's grid (see the module docstring): origin, cell side, counts and the CSR lists."""
+
+    x0: float
+    z0: float
+    cell: float
+    nx: int
+    nz: int
+    starts: np.ndarray
+    items: np.ndarray
+    data: np.ndarray
+
+
+def build_plan_grid(v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.ndarray) -> PlanGrid:
+    """The grid of the upward faces among tree-order triangles ``v0``, ``e1``, ``e2``, ``normal`` ``(M, 3)``."""
+    up = np.flatnonzero(normal[:, 1] > 0.0)
+    xs = np.stack([v0[up, 0], v0[up, 0] + e1[up, 0], v0[up, 0] + e2[up, 0]], axis=1)
+    zs = np.stack([v0[up, 2], v0[up, 2] + e1[up, 2], v0[up, 2] + e2[up, 2]], axis=1)
+    if not up.size:
+        return PlanGrid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros((0, 10)))
+    lx, hx, lz, hz = xs.min(axis=1), xs.max(axis=1), zs.min(axis=1), zs.max(axis=1)
+    x0, z0 = float(lx.min()), float(lz.min())
+    wide, deep = max(float(hx.max()) - x0, 1e-9), max(float(hz.max()) - z0, 1e-9)
+    area = float(np.sum((hx - lx) * (hz - lz))) / 2.0 + 1e-18
+    cell = max(np.sqrt(CELL_FACES * area / up.size), np.sqrt(wide * deep / MAX_CELLS), 1e-9)
+    nx, nz = max(1, int(np.ceil(wide / cell))), max(1, int(np.ceil(deep / cell)))
+    cx0 = np.clip(((lx - x0) // cell).astype(np.int64), 0, nx - 1)
+    cx1 = np.clip(np.ceil((hx - x0) / cell - 1e-9).astype(np.int64) - 1, cx0, nx - 1)
+    cz0 = np.clip(((lz - z0) // cell).astype(np.int64), 0, nz - 1)
+    cz1 = np.clip(np.ceil((hz - z0) / cell - 1e-9).astype(np.int64) - 1, cz0, nz - 1)
+    w, d = cx1 - cx0 + 1, cz1 - cz0 + 1
+    per = w * d
+    local = np.arange(per.sum()) - np.repeat(np.cumsum(per) - per, per)
+    cells = (np.repeat(cz0, per) + local // np.repeat(w, per)) * nx + np.repeat(cx0, per) + local % np.repeat(w, per)
+    faces = np.repeat(up, per)
+    order = np.lexsort((faces, cells))
+    counts = np.bincount(cells, minlength=nx * nz)
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    items = np.ascontiguousarray(faces[order]).astype(np.int64)
+    a, b = e1[items], e2[items]
+    det = a[:, 0] * b[:, 2] - a[:, 2] * b[:, 0]
+    data = np.stack([v0[items, 0], v0[items, 2], a[:, 0], a[:, 2], b[:, 0], b[:, 2], v0[items, 1], a[:, 1], b[:, 1],
+                     1.0 / det], axis=1)
+    return PlanGrid(x0, z0, float(cell), nx, nz, starts, items, np.ascontiguousarray(data))
+
+
+@_kernel
+def down_batch(x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int, flags: np.ndarray, rot: np.ndarray,
+               trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray, tri0: np.ndarray, gx0: np.ndarray,
+               gz0: np.ndarray, gcell: np.ndarray, gnx: np.ndarray, gnz: np.ndarray, gstart0: np.ndarray,
+               gstarts: np.ndarray, gitems: np.ndarray, gdata: np.ndarray,
+               out_y: np.ndarray, out_inst: np.ndarray, out_tri: np.ndarray) -> None:
+    """Highest upward face at or under ``(x, start, z)`` ``(n,)`` over the included meshes, all turned about +Y only.
+
+    Writes ``out_y`` (-inf on a miss), ``out_inst`` and ``out_tri`` (the
+    instance and the packed triangle, -1 on a miss).
+    """
+    for i in range(x.shape[0]):
+        out_y[i] = -np.inf
+        out_inst[i] = -1
+        out_tri[i] = -1
+        for k in range(flags.shape[0]):
+            if (flags[k] & include) == 0:
+                continue
+            if not (wlo[k, 0] <= x[i] <= whi[k, 0] and wlo[k, 2] <= z[i] <= whi[k, 2]) or wlo[k, 1] > start[i]:
+                continue
+            dx, dz = x[i] - trans[k, 0], z[i] - trans[k, 2]
+            px = dx * rot[k, 0, 0] + dz * rot[k, 2, 0]
+            pz = dx * rot[k, 0, 2] + dz * rot[k, 2, 2]
+            py = start[i] - trans[k, 1]
+            cj = (px - gx0[k]) // gcell[k]
+            ci = (pz - gz0[k]) // gcell[k]
+            if not (0.0 <= cj <= gnx[k] and 0.0 <= ci <= gnz[k]):
+                continue
+            jj = min(int(cj), gnx[k] - 1)  # the far sides belong to the last column and row
+            ii = min(int(ci), gnz[k] - 1)
+            c = gstart0[k] + ii * gnx[k] + jj
+            for q in range(gstarts[c], gstarts[c + 1]):
+                f = gdata[q]
+                wx, wz = px - f[0], pz - f[1]
+                u = (wx * f[5] - wz * f[4]) * f[9]
+                v = (f[2] * wz - f[3] * wx) * f[9]
+                if u < 0.0 or v < 0.0 or u + v > 1.0:
+                    continue
+                y = f[6] + u * f[7] + v * f[8]
+                if y <= py and y + trans[k, 1] > out_y[i]:
+                    out_y[i] = y + trans[k, 1]
+                    out_inst[i] = k
+                    out_tri[i] = tri0[k] + gitems[q]
