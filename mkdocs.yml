@@ -29,6 +29,7 @@ nav:
   - The demo game: demo.md
   - Realism, measured: realism.md
   - Speed: speed.md
+  - Meshes as ground: ground.md
   - Tuning: tuning.md
   - API reference:
       - api/index.md

@@ -382,3 +382,19 @@ def test_a_spider_on_a_moving_platform_rides_it_and_keeps_walking():
     assert end[2] - start[2] > 0.2  # and walked forward on it
     m = sim.metrics(s)
     assert m["foot_skate_max_m"] == 0.0 and m["penetration_max_m"] < 1e-6
+
+
+def test_the_range_bound_of_a_heightfield_copy_is_finite_and_holds():
+    t = _level()
+    g = MeshGround.from_terrain(t)
+    rng = np.random.default_rng(3)
+    x, z, w = rng.uniform(-19.0, 17.0, 200), rng.uniform(-19.0, 17.0, 200), rng.uniform(0.1, 2.0, 200)
+    bound = g.ground_range_bound(x, x + w, z, z + w)
+    assert np.isfinite(bound).all()
+    for i in range(0, 200, 4):
+        sx, sz = rng.uniform(x[i], x[i] + w[i], 100), rng.uniform(z[i], z[i] + w[i], 100)
+        y, hit = g.ground_at(sx, sz)
+        assert hit.all() and y.max() - y.min() <= bound[i] + 1e-12
+    assert np.isinf(g.ground_range_bound(15.0, 25.0, 0.0, 1.0))  # beyond the footprint
+    g.set_transform(0, _turn(10.0, 0.0, (0.0, 0.0, 0.0)))
+    assert np.isinf(g.ground_range_bound(0.0, 1.0, 0.0, 1.0))  # a turned mesh gives no bound

@@ -345,9 +345,18 @@ class TriangleGround:
         return y.reshape(shape), hit.reshape(shape), field.reshape(shape), normal.reshape(shape + (3,))
 
     def ground_range_bound(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> np.ndarray:
-        """``inf`` for every rectangle (always a correct bound: the caller samples the ground itself)."""
-        xa, _, _, _ = rectangles(xmin, xmax, zmin, zmax)
-        return np.full(xa.shape, np.inf)
+        """An upper bound on highest minus lowest :meth:`ground_at` (from the sky) inside each rectangle, or inf.
+
+        Finite only inside a base mesh that covers its plan bounds in one
+        layer (a heightfield's triangles: no face points down and the upward
+        faces' plan areas add up to the bounds'), not turned: the highest
+        walkable face meeting the rectangle minus that mesh's lowest face
+        meeting it. ``inf`` elsewhere (always a correct answer).
+        """
+        xa, xb, za, zb = rectangles(xmin, xmax, zmin, zmax)
+        shape = xa.shape
+        flat = [np.ascontiguousarray(v, np.float64).reshape(-1) for v in (xa, xb, za, zb)]
+        return queries.range_bound(self._pack(), *flat, WALKABLE).reshape(shape)
 
     def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(walkable_top, wall)`` of plan-view rectangles: the highest raised face whose plan-view bounds meet

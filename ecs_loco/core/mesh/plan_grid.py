@@ -30,7 +30,7 @@ import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
 
-__all__ = ["CELL_FACES", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch"]
+__all__ = ["CELL_FACES", "COVER_TOLERANCE", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch"]
 
 #: The cell side is chosen so that a cell holds about this many upward faces on an even mesh.
 CELL_FACES = 2.0
@@ -51,6 +51,12 @@ class PlanGrid:
     starts: np.ndarray
     items: np.ndarray
     data: np.ndarray
+    covering: bool = False
+
+
+#: How closely (relative) the upward faces' plan areas must add up to their plan
+#: bounding box for a mesh to count as covering it once (a heightfield's mesh).
+COVER_TOLERANCE = 1e-9
 
 
 def build_plan_grid(v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.ndarray) -> PlanGrid:
@@ -83,7 +89,12 @@ def build_plan_grid(v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.n
     det = a[:, 0] * b[:, 2] - a[:, 2] * b[:, 0]
     data = np.stack([v0[items, 0], v0[items, 2], a[:, 0], a[:, 2], b[:, 0], b[:, 2], v0[items, 1], a[:, 1], b[:, 1],
                      1.0 / det], axis=1)
-    return PlanGrid(x0, z0, float(cell), nx, nz, starts, items, np.ascontiguousarray(data))
+    # One layer over its whole plan bounds (every point under exactly one face, as a heightfield's
+    # triangles are): no face points down and the faces' plan areas add up to the bounds' area.
+    ua, ub = e1[up], e2[up]
+    plan_area = 0.5 * float(np.abs(ua[:, 0] * ub[:, 2] - ua[:, 2] * ub[:, 0]).sum())
+    covering = bool(np.all(normal[:, 1] >= 0.0)) and abs(plan_area - wide * deep) <= COVER_TOLERANCE * wide * deep
+    return PlanGrid(x0, z0, float(cell), nx, nz, starts, items, np.ascontiguousarray(data), covering)
 
 
 @_kernel

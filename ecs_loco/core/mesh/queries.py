@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.ground_args import as_float, as_points
-from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
+from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch, rect_low_batch
 from ecs_loco.core.mesh.plan_grid import down_batch
 from ecs_loco.core.mesh.scene import Packed
 
-__all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "run", "PARITY_DIRECTION"]
+__all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
 
 #: The direction of the containment test's rays: skewed off every axis so that
 #: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
@@ -159,3 +159,31 @@ def rect_tops(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb
         rect_batch(*(np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)), include, *packed.instances(),
                    *packed.nodes(), packed.v0, packed.e1, packed.e2, top, meets)
     return top, meets
+
+
+def range_bound(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray,
+                include: int) -> np.ndarray:
+    """Upper bound ``(n,)`` on highest minus lowest walkable face over flat plan-view rectangles, else inf.
+
+    Finite only for a rectangle inside the plan bounds of a base mesh that
+    covers them in one layer, unturned (``Packed.cover``): there every point
+    has ground at or above that mesh's lowest face meeting the rectangle,
+    and no ground above the highest walkable face meeting it.
+    """
+    n = xa.shape[0]
+    out = np.full(n, np.inf)
+    cover = np.flatnonzero(packed.cover)
+    if not n or not cover.size:
+        return out
+    cols = [np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)]
+    top, _ = rect_tops(packed, *cols, include)
+    low = np.empty(n)
+    for k in cover:
+        inside = ((cols[0] >= packed.wlo[k, 0]) & (cols[1] <= packed.whi[k, 0])
+                  & (cols[2] >= packed.wlo[k, 2]) & (cols[3] <= packed.whi[k, 2]))
+        if not inside.any():
+            continue
+        rect_low_batch(*cols, int(k), packed.rot, packed.trans, packed.node0, packed.tri0, *packed.nodes(),
+                       packed.v0, packed.e1, packed.e2, low)
+        np.minimum(out, np.where(inside, top - low, np.inf), out=out)
+    return out

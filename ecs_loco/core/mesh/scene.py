@@ -187,6 +187,7 @@ class Packed:
     normal: np.ndarray
     face: np.ndarray
     level: np.ndarray
+    cover: np.ndarray
     gx0: np.ndarray
     gz0: np.ndarray
     gcell: np.ndarray
@@ -246,6 +247,8 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
         face=(np.ascontiguousarray(np.concatenate([r.rows[r.tree.face] for r in recs])) if recs
               else np.zeros(0, np.int64)),
         level=np.array([abs(r.matrix[1, 1] - 1.0) <= 1e-12 for r in recs], bool),
+        cover=np.array([r.grid.covering and r.flags == WALK_BASE and np.array_equal(r.matrix[:3, :3], np.eye(3))
+                        for r in recs], bool),
         **_grids([r.grid for r in recs]),
     )
 
