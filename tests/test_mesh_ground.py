@@ -358,7 +358,7 @@ def test_a_mesh_moved_between_ticks_moves_its_casts():
 def test_a_spider_on_a_moving_platform_rides_it_and_keeps_walking():
     v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
     g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])
-    pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([4.0, 0.2, 4.0]), 0.0), raised=True)
+    pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([4.0, 0.2, 4.0]), 0.0), raised=True, moving=True)
     sim = Simulation(g, seed=0)
     s = sim.spawn("spider", x=0.0, z=0.0)
     sim.run(0.25)

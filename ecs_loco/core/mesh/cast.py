@@ -23,7 +23,7 @@ import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
 
-__all__ = ["cast_batch", "crossings_batch", "rect_batch", "rect_low_batch"]
+__all__ = ["cast_batch", "crossings_batch", "rect_batch"]
 
 #: Depth of the traversal stack (a median-split tree of 2**40 triangles is shallower).
 _STACK = 64
@@ -423,40 +423,3 @@ def rect_batch(xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, i
                 stack[sp + 1] = node0[k] + left[nd] + 1
                 sp += 2
 
-
-@_kernel
-def rect_low_batch(xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, k: int, rot: np.ndarray,
-                   trans: np.ndarray, node0: np.ndarray, tri0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                   left: np.ndarray, start: np.ndarray, count: np.ndarray, v0: np.ndarray, e1: np.ndarray,
-                   e2: np.ndarray, out_low: np.ndarray) -> None:
-    """Per plan-view rectangle ``(n,)``: the lowest world y of instance ``k``'s triangles whose plan-view
-    bounds meet it (``out_low``, inf for none). Instance ``k`` must be only translated (no rotation)."""
-    stack = np.empty(_STACK, np.int64)
-    for i in range(xa.shape[0]):
-        out_low[i] = np.inf
-        lx0, lx1 = xa[i] - trans[k, 0], xb[i] - trans[k, 0]
-        lz0, lz1 = za[i] - trans[k, 2], zb[i] - trans[k, 2]
-        stack[0] = node0[k]
-        sp = 1
-        while sp > 0:
-            sp -= 1
-            nd = stack[sp]
-            if lx0 > hi[nd, 0] or lx1 < lo[nd, 0] or lz0 > hi[nd, 2] or lz1 < lo[nd, 2]:
-                continue
-            if lo[nd, 1] + trans[k, 1] >= out_low[i]:
-                continue
-            if left[nd] < 0:
-                for j in range(start[nd], start[nd] + count[nd]):
-                    tj = tri0[k] + j
-                    ax, az = v0[tj, 0], v0[tj, 2]
-                    bx, bz = ax + e1[tj, 0], az + e1[tj, 2]
-                    cx, cz = ax + e2[tj, 0], az + e2[tj, 2]
-                    if lx0 > max(ax, bx, cx) or lx1 < min(ax, bx, cx) or lz0 > max(az, bz, cz) or lz1 < min(az, bz, cz):
-                        continue
-                    low = min(v0[tj, 1], v0[tj, 1] + e1[tj, 1], v0[tj, 1] + e2[tj, 1]) + trans[k, 1]
-                    if low < out_low[i]:
-                        out_low[i] = low
-                continue
-            stack[sp] = node0[k] + left[nd]
-            stack[sp + 1] = node0[k] + left[nd] + 1
-            sp += 2

@@ -32,7 +32,18 @@ from ecs_loco.core.ground_args import as_float, plan_view, rectangles, segment_e
 from ecs_loco.core.mesh import queries
 from ecs_loco.core.mesh._compile import require
 from ecs_loco.core.mesh.queries import RayHits
-from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, WALKABLE, WALL, MeshRecord, Packed, make_record, pack, rigid_matrix
+from ecs_loco.core.mesh.scene import (
+    MOVING,
+    WALK_BASE,
+    WALK_RAISED,
+    WALKABLE,
+    WALL,
+    MeshRecord,
+    Packed,
+    make_record,
+    pack,
+    rigid_matrix,
+)
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh
 
 __all__ = ["TriangleGround", "RayHits", "BELOW_TOLERANCE", "REST_DISTANCE"]
@@ -115,11 +126,16 @@ class TriangleGround:
         return ground
 
     def add_mesh(self, vertices: Any, faces: Any, *, climbable: bool = True, untraversable: bool = False,
-                 material: str | None = None, raised: bool = False, name: str | None = None) -> int:
+                 material: str | None = None, raised: bool = False, moving: bool = False,
+                 name: str | None = None) -> int:
         """Add a mesh (in world coordinates, at the identity transform) and return its id.
 
         Ids count up from 0 and are never reused. ``raised``: a walkable mesh
-        standing on the base surface (see the module docstring). ``name``
+        standing on the base surface (see the module docstring). ``moving``:
+        a mesh :meth:`set_transform` will move (a platform, a door): planted
+        feet on it ride it from the first move on. A mesh not added moving
+        becomes moving at its first :meth:`set_transform`, so feet ride it
+        from its second move (feet on static meshes cost nothing). ``name``
         (default ``"mesh <id>"``) is what error messages call it. ValueError
         for a bad mesh or argument (the ground is then unchanged).
         """
@@ -127,7 +143,7 @@ class TriangleGround:
         label = f"mesh {mesh_id}" if name is None else f"mesh {mesh_id} ({name})"
         rec = make_record(label, vertices, faces, climbable=_flag("climbable", climbable),
                           untraversable=_flag("untraversable", untraversable), raised=_flag("raised", raised),
-                          material=_material(material))
+                          material=_material(material), moving=_flag("moving", moving))
         self._meshes[mesh_id] = rec
         self._next += 1
         self._packed = None
@@ -147,6 +163,7 @@ class TriangleGround:
         """
         rec = self._record(mesh_id)
         rec.matrix = rigid_matrix("matrix", matrix)
+        rec.moving = True
         self._packed = None
 
     def transform(self, mesh_id: int) -> np.ndarray:
@@ -230,17 +247,19 @@ class TriangleGround:
     def surface_under(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(mesh, local)``: the walkable mesh each point ``(n, 3)`` rests on, and the point in that mesh's frame.
 
-        A point rests on a mesh when an upward face of it lies at most
-        :data:`REST_DISTANCE` under the point. ``mesh`` ``(n,)`` int is -1
-        where none does (``local`` is then the point itself). With
+        Only moving meshes count (see :meth:`add_mesh`). A point rests on a
+        mesh when an upward face of it lies at most :data:`REST_DISTANCE`
+        under the point. ``mesh`` ``(n,)`` int is -1 where none does
+        (``local`` is then the point itself). With
         :meth:`surface_points` this lets planted feet ride a mesh that moves.
         """
         p = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3))
         P = self._pack()
-        start = p + (0.0, BELOW_TOLERANCE, 0.0)
-        down = np.ascontiguousarray(np.broadcast_to((0.0, -1.0, 0.0), p.shape))
-        _, inst, _, _, _ = queries.run(P, start, down, np.full(len(p), REST_DISTANCE + BELOW_TOLERANCE), 0.0,
-                                       WALKABLE, True)
+        if not P.any(MOVING):
+            return np.full(len(p), -1, np.int64), p.copy()
+        start = p[:, 1] + BELOW_TOLERANCE
+        hit, y, _, inst = queries.down_cast(P, p[:, 0], p[:, 2], start, MOVING, normals=False, instances=True)
+        inst = np.where(hit & (start - y <= REST_DISTANCE + BELOW_TOLERANCE), inst, -1)
         mesh = np.where(inst >= 0, P.ids[np.maximum(inst, 0)] if len(P.ids) else -1, -1)
         local = p.copy()
         for k in np.unique(inst[inst >= 0]):

@@ -30,7 +30,7 @@ import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
 
-__all__ = ["CELL_FACES", "COVER_TOLERANCE", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch"]
+__all__ = ["CELL_FACES", "COVER_TOLERANCE", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch", "grid_range"]
 
 #: The cell side is chosen so that a cell holds about this many upward faces on an even mesh.
 CELL_FACES = 2.0
@@ -52,6 +52,8 @@ class PlanGrid:
     items: np.ndarray
     data: np.ndarray
     covering: bool = False
+    cell_low: np.ndarray | None = None
+    cell_high: np.ndarray | None = None
 
 
 #: How closely (relative) the upward faces' plan areas must add up to their plan
@@ -94,7 +96,16 @@ def build_plan_grid(v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.n
     ua, ub = e1[up], e2[up]
     plan_area = 0.5 * float(np.abs(ua[:, 0] * ub[:, 2] - ua[:, 2] * ub[:, 0]).sum())
     covering = bool(np.all(normal[:, 1] >= 0.0)) and abs(plan_area - wide * deep) <= COVER_TOLERANCE * wide * deep
-    return PlanGrid(x0, z0, float(cell), nx, nz, starts, items, np.ascontiguousarray(data), covering)
+    # Per cell, the lowest and highest corner of the faces listed in it (+-inf for an empty cell).
+    face_lo = np.minimum(np.minimum(data[:, 6], data[:, 6] + data[:, 7]), data[:, 6] + data[:, 8])
+    face_hi = np.maximum(np.maximum(data[:, 6], data[:, 6] + data[:, 7]), data[:, 6] + data[:, 8])
+    filled = counts > 0
+    cell_low = np.full(nx * nz, np.inf)
+    cell_high = np.full(nx * nz, -np.inf)
+    cell_low[filled] = np.minimum.reduceat(face_lo, starts[:-1][filled])
+    cell_high[filled] = np.maximum.reduceat(face_hi, starts[:-1][filled])
+    return PlanGrid(x0, z0, float(cell), nx, nz, starts, items, np.ascontiguousarray(data), covering,
+                    cell_low, cell_high)
 
 
 @_kernel
@@ -140,3 +151,25 @@ def down_batch(x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int, fl
                     out_y[i] = y + trans[k, 1]
                     out_inst[i] = k
                     out_tri[i] = tri0[k] + gitems[q]
+
+
+@_kernel
+def grid_range(xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, x0: float, z0: float, cell: float,
+               nx: int, nz: int, tx: float, ty: float, tz: float, cell_low: np.ndarray, cell_high: np.ndarray,
+               out_low: np.ndarray, out_high: np.ndarray) -> None:
+    """Lowest and highest face corner ``(n,)`` over the cells a plan-view rectangle meets, in one mesh's grid
+    (mesh translated by ``(tx, ty, tz)``, not turned); ``+inf``/``-inf`` where it meets none."""
+    for i in range(xa.shape[0]):
+        lo, hi = np.inf, -np.inf
+        j0 = max(int((xa[i] - tx - x0) // cell), 0)
+        j1 = min(int((xb[i] - tx - x0) // cell), nx - 1)
+        i0 = max(int((za[i] - tz - z0) // cell), 0)
+        i1 = min(int((zb[i] - tz - z0) // cell), nz - 1)
+        for r in range(i0, i1 + 1):
+            for c in range(j0, j1 + 1):
+                if cell_low[r * nx + c] < lo:
+                    lo = cell_low[r * nx + c]
+                if cell_high[r * nx + c] > hi:
+                    hi = cell_high[r * nx + c]
+        out_low[i] = lo + ty
+        out_high[i] = hi + ty

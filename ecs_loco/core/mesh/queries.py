@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.ground_args import as_float, as_points
-from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch, rect_low_batch
-from ecs_loco.core.mesh.plan_grid import down_batch
-from ecs_loco.core.mesh.scene import Packed
+from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
+from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
+from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
 __all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
 
@@ -106,10 +106,11 @@ def cast(packed: Packed, materials: dict[int, str | None], origins: object, dire
                    mesh.reshape(shape), face.reshape(shape), material.reshape(shape))
 
 
-def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray,
-              include: int, normals: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int,
+              normals: bool = True, instances: bool = False) -> tuple:
     """Straight down from ``(x, start, z)`` (flat ``(n,)``) onto upward faces of ``include``:
-    ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss; None unless ``normals``).
+    ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss; None unless ``normals``),
+    and with ``instances`` the instance hit ``(n,)`` (-1 on a miss) as a fourth item.
 
     Through the plan grids when every included mesh is turned about +Y only,
     else through the trees."""
@@ -122,14 +123,15 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray,
         down_batch(xc, zc, sc, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
                    packed.tri0, *packed.grids(), y, inst, tri)
         hit = inst >= 0
-        if not normals:
-            return hit, np.where(hit, y, np.nan), None
-        normal = np.zeros((n, 3))
-        normal[:, 1] = 1.0
-        if hit.any():
-            k, j = inst[hit], tri[hit]
-            normal[hit] = np.einsum("nij,nj->ni", packed.rot[k], packed.normal[j])
-        return hit, np.where(hit, y, np.nan), normal
+        normal = None
+        if normals:
+            normal = np.zeros((n, 3))
+            normal[:, 1] = 1.0
+            if hit.any():
+                k, j = inst[hit], tri[hit]
+                normal[hit] = np.einsum("nij,nj->ni", packed.rot[k], packed.normal[j])
+        out = (hit, np.where(hit, y, np.nan), normal)
+        return out + (inst,) if instances else out
     o = np.empty((n, 3))
     o[:, 0], o[:, 1], o[:, 2] = x, start, z
     d = np.ascontiguousarray(np.broadcast_to(_DOWN, o.shape))
@@ -137,7 +139,7 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray,
     t, inst, _, point, normal = run(packed, o, d, reach, 0.0, include, True)
     hit = inst >= 0
     y = np.where(hit, point[:, 1], np.nan)
-    return hit, y, normal
+    return (hit, y, normal, inst) if instances else (hit, y, normal)
 
 
 def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
@@ -167,8 +169,9 @@ def range_bound(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, 
 
     Finite only for a rectangle inside the plan bounds of a base mesh that
     covers them in one layer, unturned (``Packed.cover``): there every point
-    has ground at or above that mesh's lowest face meeting the rectangle,
-    and no ground above the highest walkable face meeting it.
+    has ground at or above that mesh's lowest face in the grid cells the
+    rectangle meets, and no ground above the highest of those faces and of
+    the other walkable faces meeting it.
     """
     n = xa.shape[0]
     out = np.full(n, np.inf)
@@ -176,14 +179,17 @@ def range_bound(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, 
     if not n or not cover.size:
         return out
     cols = [np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)]
-    top, _ = rect_tops(packed, *cols, include)
-    low = np.empty(n)
+    bases = int(np.count_nonzero(packed.flags & WALK_BASE))
+    others = (include & WALK_RAISED) | (include & WALK_BASE if bases > 1 else 0)
+    top = rect_tops(packed, *cols, others)[0] if others and packed.any(others) else np.full(n, -np.inf)
+    low, high = np.empty(n), np.empty(n)
     for k in cover:
         inside = ((cols[0] >= packed.wlo[k, 0]) & (cols[1] <= packed.whi[k, 0])
                   & (cols[2] >= packed.wlo[k, 2]) & (cols[3] <= packed.whi[k, 2]))
         if not inside.any():
             continue
-        rect_low_batch(*cols, int(k), packed.rot, packed.trans, packed.node0, packed.tri0, *packed.nodes(),
-                       packed.v0, packed.e1, packed.e2, low)
-        np.minimum(out, np.where(inside, top - low, np.inf), out=out)
+        g = packed.plan_grids[k]
+        tx, ty, tz = (float(v) for v in packed.trans[k])
+        grid_range(*cols, g.x0, g.z0, g.cell, g.nx, g.nz, tx, ty, tz, g.cell_low, g.cell_high, low, high)
+        np.minimum(out, np.where(inside, np.maximum(top, high) - low, np.inf), out=out)
     return out

@@ -28,6 +28,7 @@ __all__ = [
     "WALK_RAISED",
     "WALL",
     "WALKABLE",
+    "MOVING",
     "DEGENERATE_RATIO",
     "MeshRecord",
     "Packed",
@@ -37,11 +38,12 @@ __all__ = [
     "make_record",
 ]
 
-#: Flag bits of a placed mesh: walkable base surface, walkable raised part, untraversable.
+#: Flag bits of a placed mesh: walkable base surface, walkable raised part, untraversable; and moving.
 WALK_BASE = 1
 WALK_RAISED = 2
 WALL = 4
 WALKABLE = WALK_BASE | WALK_RAISED
+MOVING = 8
 
 #: A triangle is degenerate when twice its area is at most this fraction of the
 #: squared length of its longest edge (zero area, or a sliver no cast can hit reliably).
@@ -66,12 +68,12 @@ class MeshRecord:
     raised: bool
     material: str | None
     matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
+    moving: bool = False
 
     @property
     def flags(self) -> int:
-        if self.untraversable:
-            return WALL
-        return WALK_RAISED if self.raised else WALK_BASE
+        kind = WALL if self.untraversable else WALK_RAISED if self.raised else WALK_BASE
+        return kind | (MOVING if self.moving else 0)
 
     def world_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(lo, hi)`` ``(3,)``: world bounds of the mesh's local bounding box under its transform."""
@@ -197,6 +199,7 @@ class Packed:
     gstarts: np.ndarray
     gitems: np.ndarray
     gdata: np.ndarray
+    plan_grids: tuple[PlanGrid, ...]
 
     def grids(self) -> tuple[np.ndarray, ...]:
         """The plan grids' arrays as :func:`ecs_loco.core.mesh.plan_grid.down_batch` reads them."""
@@ -247,9 +250,10 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
         face=(np.ascontiguousarray(np.concatenate([r.rows[r.tree.face] for r in recs])) if recs
               else np.zeros(0, np.int64)),
         level=np.array([abs(r.matrix[1, 1] - 1.0) <= 1e-12 for r in recs], bool),
-        cover=np.array([r.grid.covering and r.flags == WALK_BASE and np.array_equal(r.matrix[:3, :3], np.eye(3))
+        cover=np.array([r.grid.covering and r.flags & ~MOVING == WALK_BASE and np.array_equal(r.matrix[:3, :3], np.eye(3))
                         for r in recs], bool),
         **_grids([r.grid for r in recs]),
+        plan_grids=tuple(r.grid for r in recs),
     )
 
 
@@ -273,9 +277,9 @@ def _grids(grids: list[PlanGrid]) -> dict[str, np.ndarray]:
 
 
 def make_record(name: str, vertices: object, faces: object, *, climbable: bool, untraversable: bool,
-                raised: bool, material: str | None) -> MeshRecord:
+                raised: bool, material: str | None, moving: bool = False) -> MeshRecord:
     """A checked mesh (see :func:`checked_mesh`) with its tree, placed at the identity."""
     v, f, rows = checked_mesh(name, vertices, faces)
     tree = build_tree(v, f)
     grid = build_plan_grid(tree.v0, tree.e1, tree.e2, tree.normal)
-    return MeshRecord(name, v, f, tree, rows, grid, climbable, untraversable, raised, material)
+    return MeshRecord(name, v, f, tree, rows, grid, climbable, untraversable, raised, material, moving=moving)
