@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench.naive import NaiveCrowd
-from ecs_loco.bench import bench_memory, placements
+from ecs_loco.bench import bench_memory, bench_mesh, ground_casts, placements
 from ecs_loco.core import jit
 from ecs_loco.creatures import reference_creature
 
@@ -94,3 +94,11 @@ def test_the_naive_reference_crowd_walks_forward_and_moves_its_feet():
     assert np.all(moved > 1.0)
     assert np.all(np.isfinite(crowd.feet()))
     assert np.all(np.linalg.norm(crowd.feet() - feet0, axis=-1).max(axis=1) > 0.5)
+
+
+def test_the_mesh_option_times_a_crowd_on_the_triangle_copy_beside_the_heightfield():
+    r = bench_mesh(1, ticks=2, warmup=1)
+    assert r["triangles"] > 100_000 and r["ratio"] > 0.0
+    assert {"tick_ms_median", "cpu_ms_median"} <= set(r["mesh"]) and {"tick_ms_median"} <= set(r["heightfield"])
+    casts = ground_casts(n=400, repeats=2)
+    assert casts["casts"] == 400 and casts["mesh_ms"] > 0.0 and casts["heightfield_ms"] > 0.0
