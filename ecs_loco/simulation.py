@@ -104,8 +104,10 @@ class Footstep(NamedTuple):
 
     ``creature`` is the creature id (from :meth:`Simulation.spawn`), ``limb``
     the limb's name, ``position`` the world point it landed on (metres),
-    ``speed`` the body's ground speed (m/s) and ``tick`` the tick it landed in
-    (:attr:`Simulation.tick` right after that step).
+    ``speed`` the body's ground speed (m/s), ``tick`` the tick it landed in
+    (:attr:`Simulation.tick` right after that step) and ``material`` the
+    material name of the surface it landed on (None where the ground names
+    none: see :attr:`ecs_loco.Terrain.material`, :class:`ecs_loco.MeshGround`).
     """
 
     creature: int
@@ -113,6 +115,7 @@ class Footstep(NamedTuple):
     position: tuple[float, float, float]
     speed: float
     tick: int
+    material: str | None = None
 
 
 @dataclass(frozen=True)
@@ -460,10 +463,11 @@ class Simulation:
     def _dispatch_footsteps(self, batch) -> None:
         names = self._limb_names
         steps = []
-        for e, p, v in zip(batch.limbs.tolist(), batch.positions.tolist(), batch.speeds.tolist()):
+        for e, p, v, m in zip(batch.limbs.tolist(), batch.positions.tolist(), batch.speeds.tolist(),
+                              batch.materials.tolist()):
             if e not in names:
                 names[e] = esper.component_for_entity(e, Limb).name
-            steps.append(Footstep(self.creature_of(e), names[e], (p[0], p[1], p[2]), v, batch.tick))
+            steps.append(Footstep(self.creature_of(e), names[e], (p[0], p[1], p[2]), v, batch.tick, m))
         for cb in list(self._footstep_callbacks):
             cb(steps)
 

@@ -8,6 +8,9 @@ holding all of them; on a tick without landings it dispatches nothing. A game
 listens with ``esper.set_handler("footstep", handler)`` (esper keeps a weak
 reference: keep the handler alive) or, through the facade,
 ``Simulation.on_footstep``. Planted feet and feet in the air produce nothing.
+Each landing carries the material name of the surface under it when the
+ground names one (the ground's optional ``material_at``, see
+:mod:`ecs_loco.core.ground`), so a game can play the right sound.
 """
 
 from __future__ import annotations
@@ -37,8 +40,10 @@ class FootstepBatch:
     metres, the tip on its foothold; ``speeds`` ``(n,)`` the body's ground speed
     in m/s (``Motion.velocity`` on the ground plane times this tick's
     ``speed_scale``: how fast it really moved); ``tick`` the world tick the
-    landings belong to (``Simulation.tick`` right after that step). The arrays
-    are copies and read-only: keep them as long as you like.
+    landings belong to (``Simulation.tick`` right after that step);
+    ``materials`` ``(n,)`` object array, the material name of the surface
+    under each foot (None where the ground names none). The arrays are copies
+    and read-only: keep them as long as you like.
     """
 
     limbs: np.ndarray
@@ -46,6 +51,7 @@ class FootstepBatch:
     positions: np.ndarray
     speeds: np.ndarray
     tick: int
+    materials: np.ndarray
 
     def __len__(self) -> int:
         return len(self.limbs)
@@ -66,12 +72,16 @@ class Footsteps(LocomotionSystem):
         b = w.limb_body[rows]
         M = w.body[Motion]
         speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2]) * M.speed_scale[b]
+        tips = w.limb[TipConstraint].position[rows]
+        names = getattr(w.terrain, "material_at", None)  # optional: a ground may name no materials
+        materials = np.full(len(rows), None, object) if names is None else np.asarray(names(tips), object)
         batch = FootstepBatch(
             limbs=_frozen(w.limb_entities[rows]),
             bodies=_frozen(w.body_entities[b]),
-            positions=_frozen(w.limb[TipConstraint].position[rows]),
+            positions=_frozen(tips),
             speeds=_frozen(speed),
             tick=int(w.tick),
+            materials=_frozen(materials),
         )
         esper.dispatch_event(EVENT, batch)
 

@@ -398,3 +398,24 @@ def test_the_range_bound_of_a_heightfield_copy_is_finite_and_holds():
     assert np.isinf(g.ground_range_bound(15.0, 25.0, 0.0, 1.0))  # beyond the footprint
     g.set_transform(0, _turn(10.0, 0.0, (0.0, 0.0, 0.0)))
     assert np.isinf(g.ground_range_bound(0.0, 1.0, 0.0, 1.0))  # a turned mesh gives no bound
+
+
+def test_footsteps_carry_the_material_of_the_surface_landed_on():
+    sim = Simulation(_floor_and_bridge(), seed=1)
+    heard = []
+    sim.on_footstep(heard.extend)
+    deck = sim.spawn("spider", x=0.0, z=-3.0, y=3.0)
+    floor = sim.spawn("spider", x=5.0, z=0.0)
+    for body in (deck, floor):
+        sim.drive(body, forward=1.0)
+    sim.run(1.5)
+    by = {body: {s.material for s in heard if s.creature == body} for body in (deck, floor)}
+    assert by == {deck: {"wood"}, floor: {"grass"}}
+    t = Terrain.flat(20.0)
+    t.material = "sand"
+    sim = Simulation(t, seed=1)
+    heard.clear()
+    sim.on_footstep(heard.extend)
+    sim.drive(sim.spawn("spider"), forward=1.0)
+    sim.run(1.0)
+    assert heard and {s.material for s in heard} == {"sand"}

@@ -255,12 +255,11 @@ def bench_mesh(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
     """``n`` spiders on the hills' triangle copy and, in the same run, on the heightfield itself."""
     progress = progress or Progress(False)
     out: dict = {"spiders": n}
+    out["triangles"] = MeshGround.from_terrain(placements(n, seed)[0]).triangle_count
     for key, mesh in (("heightfield", False), ("mesh", True)):
         progress(f"{n} spiders on the {key}: spawning")
         sim, _ids = crowd(n, seed, mesh=mesh)
         try:
-            if mesh:
-                out["triangles"] = sim.terrain.triangle_count
             r = _timed_blocks(sim, ticks, warmup, repeats, progress, f"{n} spiders on the {key}")
         finally:
             sim.close()

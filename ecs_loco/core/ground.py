@@ -55,6 +55,10 @@ frame, and ``surface_points(surface, local) -> (n, 3)``, where those points
 are now (NaN for a surface gone). The simulation then carries planted feet
 with their surface (:mod:`ecs_loco.riding`); a ground without them never
 moves.
+
+Materials (optional member): ``material_at(points (..., 3)) -> (...)``
+object array of the material name of the surface under each point (None
+for none); footstep events carry it. A ground without it names no materials.
 """
 
 from __future__ import annotations

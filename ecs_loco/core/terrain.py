@@ -184,6 +184,11 @@ class Terrain:
             raise ValueError(f"material must be a str or None, got {value!r}")
         self._material = value
 
+    def material_at(self, points: Any) -> np.ndarray:
+        """:attr:`material` for each point ``(..., 3)``: an object array of the batch shape (one name for all)."""
+        p = as_points("points", points)
+        return np.full(p.shape[:-1], self._material, object)
+
     def footprint(self) -> tuple[float, float, float, float]:
         """``(xmin, xmax, zmin, zmax)`` of the footprint: :meth:`ground_at` hits exactly inside it."""
         return self._bounds

@@ -267,6 +267,22 @@ class TriangleGround:
             local[rows] = (p[rows] - P.trans[k]) @ P.rot[k]  # R^T (p - t), row-wise
         return mesh, local
 
+    def material_at(self, points: Any) -> np.ndarray:
+        """The material of the walkable face each point ``(..., 3)`` rests on (at most :data:`REST_DISTANCE`
+        under it), or of the highest walkable face under it; None where there is none or it names none.
+        An object array of the batch shape."""
+        p = as_float("points", points)
+        if p.ndim == 0 or p.shape[-1] != 3:
+            raise ValueError(f"points must have shape (..., 3), got shape {p.shape}")
+        flat = np.ascontiguousarray(p.reshape(-1, 3))
+        P = self._pack()
+        hit, _, _, inst = queries.down_cast(P, flat[:, 0], flat[:, 2], flat[:, 1] + REST_DISTANCE, WALKABLE,
+                                            normals=False, instances=True)
+        out = np.full(len(flat), None, object)
+        for k in np.unique(inst[hit]):
+            out[inst == k] = self._meshes[int(P.ids[k])].material
+        return out.reshape(p.shape[:-1])
+
     def surface_points(self, mesh: Any, local: Any) -> np.ndarray:
         """World positions ``(n, 3)`` now of points ``local`` ``(n, 3)`` fixed in meshes ``mesh`` ``(n,)``.
 
