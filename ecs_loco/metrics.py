@@ -198,8 +198,9 @@ class MetricsRecorder:
 
         joints = w.joints
         flat = joints.reshape(-1, 3)
-        # The surface under each body (cast from its own height): a bridge overhead is not ground it sinks into.
-        body_y = T.position[w.limb_body, 1]
+        # The surface under each leg, cast from a leg's reach over its body (as the feet find their ground):
+        # a bridge overhead is not ground it sinks into.
+        body_y = T.position[w.limb_body, 1] + w.reach
         g, hit = terrain.ground_at(flat[:, 0], flat[:, 2], below=np.repeat(body_y, joints.shape[1]))
         below = np.where(hit, g - flat[:, 1], 0.0).reshape(joints.shape[:2]).max(axis=1)
         pen_c = cmax(np.maximum(below, 0.0), lc, has_limb)
@@ -279,7 +280,7 @@ class MetricsRecorder:
         T = w.body[Transform]
         x, z = tip[:, 0], tip[:, 2]
         lb = w.limb_body
-        g, hit = w.terrain.ground_at(x, z, below=T.position[lb, 1])
+        g, hit = w.terrain.ground_at(x, z, below=T.position[lb, 1] + w.reach)
         cx = T.position[lb, 0]
         cz = T.position[lb, 2]
         dx, dz = x - cx, z - cz
@@ -300,7 +301,7 @@ class MetricsRecorder:
             coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
         rr = w.footprint
         px, pz = T.position[:, 0], T.position[:, 2]
-        py = T.position[:, 1]
+        py = T.position[:, 1] + rr  # from over a slope of up to 45 degrees across the footprint
         hx = (w.terrain.height_at(px + rr, pz, below=py) - w.terrain.height_at(px - rr, pz, below=py)) / (2 * rr)
         hz = (w.terrain.height_at(px, pz + rr, below=py) - w.terrain.height_at(px, pz - rr, below=py)) / (2 * rr)
         a = np.where(good, coef[:, 0], hx)

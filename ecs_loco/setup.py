@@ -92,7 +92,7 @@ def spawn_creature(
 
     Without ``y`` the creature stands on the highest walkable surface under
     (x, z); with ``y`` (m) on the surface nearest below that height (under a
-    bridge, in a cave), its feet on the ground under its body's height. Raises ValueError when a coordinate is not finite or the creature
+    bridge, in a cave), its feet on the ground under a leg's reach over its body. Raises ValueError when a coordinate is not finite or the creature
     (any of its sections) would stand outside the terrain or over no ground
     below ``y``; nothing is created then.
     """
@@ -124,7 +124,7 @@ def spawn_creature(
     foot_w = origins[sec] + feet @ R_yaw.T
     # Ride height above the ground under each section, as Gait keeps it.
     origins[:, 1] = terrain.ground_at(origins[:, 0], origins[:, 2], below=start)[0] + ride
-    feet_from = None if y is None else origins[sec, 1]  # feet on ground under the body's height
+    feet_from = None if y is None else origins[sec, 1] + reach  # no foot stands above its leg's reach
     gy, ghit = terrain.ground_at(foot_w[:, 0], foot_w[:, 2], below=feet_from)
     foot_w[:, 1] = np.where(ghit, gy, terrain.height_at(foot_w[:, 0], foot_w[:, 2], below=feet_from))
 

@@ -120,8 +120,9 @@ class Anchoring(LocomotionSystem):
             lead = self._turn_lead(w, base, lead, turn_share(w))
         # No further than keeps the target in easy reach of the hip (long steps on short legs).
         x, z = led_targets(base, lead, hips, knobs.lead_stretch * w.reach)
-        # Cast from the hip's height, not from the sky: a bridge or a ceiling overhead is no foothold.
-        y, hit, normal_y = foothold_with_normal(w.terrain, x, z, max_slope_deg=max_slope, below=hips[:, 1])
+        # Cast from a leg's reach over the hip (no foot stands higher), not from the sky: a bridge or a
+        # ceiling overhead is no foothold.
+        y, hit, normal_y = foothold_with_normal(w.terrain, x, z, max_slope_deg=max_slope, below=hips[:, 1] + w.reach)
         # Ground farther below (or above) the hip than the leg reaches is no foothold.
         hip_y = hips[:, 1]
         hit &= np.abs(hip_y - y) < w.reach
@@ -175,7 +176,7 @@ class Anchoring(LocomotionSystem):
         cx = hx + (x[rows, None] - hx) * t
         cz = hz + (z[rows, None] - hz) * t
         cy, ok = foothold(w.terrain, cx, cz, max_slope_deg=w.tuning.footing.max_slope_deg,
-                          below=hips[rows, 1:2])
+                          below=(hips[rows, 1] + w.reach[rows])[:, None])
         ok &= np.abs(hips[rows, 1:2] - cy) < w.reach[rows, None]
         first = np.argmax(ok, axis=1)
         found = ok[np.arange(len(rows)), first]

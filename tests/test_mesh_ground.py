@@ -196,16 +196,16 @@ def test_every_reference_creature_walks_every_scenario_on_its_triangle_copy_as_o
 def _floor_and_bridge() -> MeshGround:
     v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
     ground = MeshGround(v, [[0, 2, 1], [0, 3, 2]], material="grass")
-    bv, bf = box_mesh(np.array([0.0, 1.3, 0.0]), np.array([2.0, 0.2, 12.0]), 0.0)
+    bv, bf = box_mesh(np.array([0.0, 3.1, 0.0]), np.array([2.0, 0.2, 12.0]), 0.0)  # deck 3.0 to 3.2 m
     ground.add_mesh(bv, bf, material="wood", raised=True)
     return ground
 
 
 def test_ground_under_a_bridge_is_the_floor_when_cast_from_below_it():
     g = _floor_and_bridge()
-    assert g.ground_at(0.0, 0.0)[0] == pytest.approx(1.4)
+    assert g.ground_at(0.0, 0.0)[0] == pytest.approx(3.2)
     assert g.ground_at(0.0, 0.0, below=0.8)[0] == pytest.approx(0.0)
-    assert g.ground_at(0.0, 0.0, below=[2.0, 1.4, 1.39])[0] == pytest.approx([1.4, 1.4, 0.0])
+    assert g.ground_at(0.0, 0.0, below=[4.0, 3.2, 3.19])[0] == pytest.approx([3.2, 3.2, 0.0])
     assert not g.ground_at(0.0, 0.0, below=-0.5)[1]
     hit = g.raycast((0.0, 5.0, 0.0), (0.0, -1.0, 0.0))
     assert hit.material == "wood" and hit.mesh == 1
@@ -213,22 +213,22 @@ def test_ground_under_a_bridge_is_the_floor_when_cast_from_below_it():
 
 def test_a_spider_spawned_on_a_bridge_walks_along_it():
     sim = Simulation(_floor_and_bridge(), seed=1)
-    s = sim.spawn("spider", x=0.0, z=-4.0, y=3.0)
-    assert sim.pose(s).body_position[1] > 1.4
+    s = sim.spawn("spider", x=0.0, z=-4.0, y=5.0)
+    assert sim.pose(s).body_position[1] > 3.2
     sim.drive(s, forward=1.0)
     sim.run(3.0)
     p = sim.pose(s)
     assert p.body_position[2] > -3.0  # it went along the deck
-    assert np.allclose(p.tips[p.planted, 1], 1.4, atol=1e-6)  # planted on the deck, not the floor
+    assert np.allclose(p.tips[p.planted, 1], 3.2, atol=1e-6)  # planted on the deck, not the floor
     m = sim.metrics(s)
     assert m["penetration_max_m"] < 1e-6 and m["float_max_m"] < 1e-6
 
 
 def test_a_spider_spawned_under_a_bridge_stands_on_the_floor():
     sim = Simulation(_floor_and_bridge(), seed=1)
-    s = sim.spawn("spider", x=0.0, z=0.0, y=1.0)
+    s = sim.spawn("spider", x=0.0, z=0.0, y=1.5)
     p = sim.pose(s)
-    assert p.body_position[1] < 1.2 and np.allclose(p.tips[:, 1], 0.0)
+    assert p.body_position[1] < 3.0 and np.allclose(p.tips[:, 1], 0.0)
     with pytest.raises(ValueError, match="below y=-1"):
         sim.spawn("spider", x=0.0, z=0.0, y=-1.0)
 
@@ -244,7 +244,7 @@ def test_a_spider_walks_under_a_bridge():
         sim.step()
         top = max(top, float(sim.pose(s).body_position[1]))
     assert sim.pose(s).body_position[0] > 2.0
-    assert top < 1.0
+    assert top < 1.5
 
 
 def test_bad_meshes_are_refused_with_the_mesh_and_the_face_named():
@@ -401,21 +401,27 @@ def test_the_range_bound_of_a_heightfield_copy_is_finite_and_holds():
 
 
 def test_footsteps_carry_the_material_of_the_surface_landed_on():
-    sim = Simulation(_floor_and_bridge(), seed=1)
     heard = []
-    sim.on_footstep(heard.extend)
-    deck = sim.spawn("spider", x=0.0, z=-3.0, y=3.0)
+
+    def hear(steps):
+        heard.extend(steps)
+
+    sim = Simulation(_floor_and_bridge(), seed=1)
+    sim.on_footstep(hear)
+    deck = sim.spawn("spider", x=0.0, z=-3.0, y=5.0)
     floor = sim.spawn("spider", x=5.0, z=0.0)
     for body in (deck, floor):
         sim.drive(body, forward=1.0)
     sim.run(1.5)
     by = {body: {s.material for s in heard if s.creature == body} for body in (deck, floor)}
     assert by == {deck: {"wood"}, floor: {"grass"}}
+    sim.close()
     t = Terrain.flat(20.0)
     t.material = "sand"
     sim = Simulation(t, seed=1)
     heard.clear()
-    sim.on_footstep(heard.extend)
+    sim.on_footstep(hear)
     sim.drive(sim.spawn("spider"), forward=1.0)
     sim.run(1.0)
     assert heard and {s.material for s in heard} == {"sand"}
+    sim.close()

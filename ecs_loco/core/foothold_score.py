@@ -159,7 +159,7 @@ def score_footholds(terrain: Ground, x: npt.ArrayLike, z: npt.ArrayLike, hips: n
     """
     x, z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(z, np.float64))
     hips = np.asarray(hips, np.float64)
-    y, ok, ny = foothold_with_normal(terrain, x, z, max_slope_deg=terms.max_slope_deg, below=hips[..., 1])
+    y, ok, ny = foothold_with_normal(terrain, x, z, max_slope_deg=terms.max_slope_deg, below=hips[..., 1] + reach)
     p = np.stack([x, y, z], axis=-1)
     score = slope_term(ny, terms=terms) * reach_term(p, hips, reach, terms=terms) * edge_term(terrain, x, z, y, reach,
                                                                                             terms=terms)

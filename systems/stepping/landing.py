@@ -143,7 +143,7 @@ def landing(
         # re-triggering there (a chain held back during the swing would have it step again at once).
         dest[r] = within_reach(dest[r], hip_now[r], tuning.strafe_landing_stretch * w.reach[i])
     y, hit = foothold(w.terrain, dest[:, 0], dest[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
-                      below=np.maximum(hip[:, 1], hip_now[:, 1]))
+                      below=np.maximum(hip[:, 1], hip_now[:, 1]) + w.reach[idx])
     dest[:, 1] = y
     return hip, hip_now, predicted, dest, hit
 
