@@ -31,6 +31,7 @@ nav:
   - The demo game: demo.md
   - Realism, measured: realism.md
   - Speed: speed.md
+  - Meshes as ground: ground.md
   - Tuning: tuning.md
   - API reference:
       - api/index.md

@@ -112,19 +112,27 @@ class MetricsRecorder:
         self._creatures[key] = (bodies, limbs)
         self._generation = -1
 
-    def moved(self, key: int, limb_rows: np.ndarray, d: npt.ArrayLike) -> None:
-        """A creature was carried by ``d`` (3,) as a whole (a teleport): not skate, not progress."""
+    def moved(self, key: int, limb_rows: np.ndarray, d: npt.ArrayLike, head: npt.ArrayLike | None = None) -> None:
+        """A creature was carried (a teleport, a moving platform): not skate, not progress.
+
+        ``d`` is the carry of its feet, ``(3,)`` for all or one row per limb
+        ``(len(limb_rows), 3)``; ``head`` ``(3,)`` its head's (default ``d``,
+        which must then be ``(3,)``).
+        """
         d = np.asarray(d, np.float64)
+        h = d if head is None else np.asarray(head, np.float64)
+        if h.shape != (3,):
+            raise ValueError(f"head must be the head's carry (3,) when d is per limb, got head={head!r}")
         keys = getattr(self, "_keys", [])
         # The smoothed path is carried with it, wherever its running values live now.
         if key in keys:
             c = keys.index(key)
             for f, axis in _PATH_AXIS.items():
-                self._work[f][c] += d[axis]
+                self._work[f][c] += h[axis]
         elif key in self._acc:
             a = self._acc[key]
             for f, axis in _PATH_AXIS.items():
-                setattr(a, f, getattr(a, f) + d[axis])
+                setattr(a, f, getattr(a, f) + h[axis])
         if self._prev_tip is None or self._generation != self.world.generation or key not in keys:
             return
         self._prev_tip[limb_rows] += d
@@ -226,10 +234,13 @@ class MetricsRecorder:
 
         joints = w.joints
         flat = joints.reshape(-1, 3)
-        g, hit = terrain.ground_at(flat[:, 0], flat[:, 2])
+        # The surface under each leg, cast from a leg's reach over its body (as the feet find their ground):
+        # a bridge overhead is not ground it sinks into.
+        body_y = T.position[w.limb_body, 1] + w.reach
+        g, hit = terrain.ground_at(flat[:, 0], flat[:, 2], below=np.repeat(body_y, joints.shape[1]))
         below = np.where(hit, g - flat[:, 1], 0.0).reshape(joints.shape[:2]).max(axis=1)
         pen_c = cmax(np.maximum(below, 0.0), lc, has_limb)
-        gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2])
+        gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2], below=body_y)
         above = np.where(planted & hit_t, tip[:, 1] - gt, 0.0)
         float_c = cmax(np.maximum(above, 0.0), lc, has_limb)
 
@@ -331,8 +342,8 @@ class MetricsRecorder:
         """
         T = w.body[Transform]
         x, z = tip[:, 0], tip[:, 2]
-        g, hit = w.terrain.ground_at(x, z)
         lb = w.limb_body
+        g, hit = w.terrain.ground_at(x, z, below=T.position[lb, 1] + w.reach)
         cx = T.position[lb, 0]
         cz = T.position[lb, 2]
         dx, dz = x - cx, z - cz
@@ -353,8 +364,9 @@ class MetricsRecorder:
             coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
         rr = w.footprint
         px, pz = T.position[:, 0], T.position[:, 2]
-        hx = (w.terrain.height_at(px + rr, pz) - w.terrain.height_at(px - rr, pz)) / (2 * rr)
-        hz = (w.terrain.height_at(px, pz + rr) - w.terrain.height_at(px, pz - rr)) / (2 * rr)
+        py = T.position[:, 1] + rr  # from over a slope of up to 45 degrees across the footprint
+        hx = (w.terrain.height_at(px + rr, pz, below=py) - w.terrain.height_at(px - rr, pz, below=py)) / (2 * rr)
+        hz = (w.terrain.height_at(px, pz + rr, below=py) - w.terrain.height_at(px, pz - rr, below=py)) / (2 * rr)
         a = np.where(good, coef[:, 0], hx)
         b = np.where(good, coef[:, 1], hz)
         n = np.stack([-a, np.ones_like(a), -b], axis=-1)

@@ -49,6 +49,7 @@ from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, limb_index, reference_
 from ecs_loco.gltf.rig import RigAnimation
 from ecs_loco.metrics import MetricsRecorder
 from ecs_loco.recording import Recording
+from ecs_loco.riding import Riding
 from ecs_loco.rig_pose import LIVING_PRIORITY, LivingBodies
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature, _finite, spawn_creature
 from ecs_loco.systems.autopilot import AutopilotSystem
@@ -105,8 +106,10 @@ class Footstep(NamedTuple):
 
     ``creature`` is the creature id (from :meth:`Simulation.spawn`), ``limb``
     the limb's name, ``position`` the world point it landed on (metres),
-    ``speed`` the body's ground speed (m/s) and ``tick`` the tick it landed in
-    (:attr:`Simulation.tick` right after that step).
+    ``speed`` the body's ground speed (m/s), ``tick`` the tick it landed in
+    (:attr:`Simulation.tick` right after that step) and ``material`` the
+    material name of the surface it landed on (None where the ground names
+    none: see :attr:`ecs_loco.Terrain.material`, :class:`ecs_loco.MeshGround`).
     """
 
     creature: int
@@ -114,6 +117,7 @@ class Footstep(NamedTuple):
     position: tuple[float, float, float]
     speed: float
     tick: int
+    material: str | None = None
 
 
 @dataclass(frozen=True)
@@ -159,6 +163,7 @@ class Simulation:
         self.world = LocomotionWorld(terrain, dt=dt, seed=seed, tuning=tuning)
         self._name = f"ecs_loco.simulation.{next(_world_ids)}"
         self._creatures: dict[int, SpawnedCreature] = {}
+        self._riding = Riding()
         self._animated: dict[int, AnimatedCreature] = {}
         self._base_step: dict[int, float] = {}
         self._clip_cache: dict[tuple[str, str, Tuning], Any] = {}
@@ -278,8 +283,13 @@ class Simulation:
 
     # ------------------------------------------------------------------ creatures
 
-    def spawn(self, creature: str | CreatureSpec, x: float = 0.0, z: float = 0.0, heading_deg: float = 0.0) -> int:
+    def spawn(self, creature: str | CreatureSpec, x: float = 0.0, z: float = 0.0, heading_deg: float = 0.0,
+              y: float | None = None) -> int:
         """Add a procedural creature standing on the ground at (x, z); returns its id.
+
+        Without ``y`` it stands on the highest walkable surface under (x, z);
+        with ``y`` (m) on the surface nearest below that height (under a
+        bridge, in a cave: see :func:`ecs_loco.setup.spawn_creature`).
 
         ``creature`` is a reference creature name (``"spider"``,
         ``"mech_spider"``, ``"alien_crab"``, ``"centipede"``) or a
@@ -289,12 +299,13 @@ class Simulation:
         """
         spec = self._spec(creature)
         with self._active():
-            made = spawn_creature(spec, self.terrain, x, z, heading_deg, rng=self.world.rng)
+            made = spawn_creature(spec, self.terrain, x, z, heading_deg, rng=self.world.rng, y=y)
         cid = _new_creature_id()
         self._creatures[cid] = made
         self._base_step[cid] = float(spec.params.get("step_size", 1.0))
         self._metrics.add(cid, made.bodies, made.limbs)
-        self._record("spawn", (creature, x, z, heading_deg), result=cid)
+        self._record("spawn", (creature, x, z, heading_deg) if y is None else (creature, x, z, heading_deg, y),
+                     result=cid)
         return cid
 
     def despawn(self, body: int) -> None:
@@ -454,10 +465,11 @@ class Simulation:
     def _dispatch_footsteps(self, batch) -> None:
         names = self._limb_names
         steps = []
-        for e, p, v in zip(batch.limbs.tolist(), batch.positions.tolist(), batch.speeds.tolist()):
+        for e, p, v, m in zip(batch.limbs.tolist(), batch.positions.tolist(), batch.speeds.tolist(),
+                              batch.materials.tolist()):
             if e not in names:
                 names[e] = esper.component_for_entity(e, Limb).name
-            steps.append(Footstep(self.creature_of(e), names[e], (p[0], p[1], p[2]), v, batch.tick))
+            steps.append(Footstep(self.creature_of(e), names[e], (p[0], p[1], p[2]), v, batch.tick, m))
         for cb in list(self._footstep_callbacks):
             cb(steps)
 
@@ -469,7 +481,9 @@ class Simulation:
             raise ValueError(f"n must be a whole number of ticks >= 0, got {n!r}")
         with self._active():
             for _ in range(int(n)):
+                self._riding.carry(self.world, self.terrain, self._creatures, self._metrics)
                 esper.process()
+                self._riding.remember(self.world, self.terrain)
                 if self.record_metrics:
                     self._metrics.record()
         self._record("step", (int(n),))
@@ -927,6 +941,7 @@ class Simulation:
         ValueError for something that is not a valid snapshot; then nothing changes.
         """
         saves.restore(self, snapshot)
+        self._riding.forget()
         self._log = None
         ids = list(self._creatures) + list(self._animated) + list(self._gone)
         _reserve_creature_ids(max(ids, default=0))

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench.naive import NaiveCrowd
-from ecs_loco.bench import bench_memory, missing_sizes, placements
+from ecs_loco.bench import bench_memory, bench_mesh, ground_casts, missing_sizes, placements
 from ecs_loco.core import jit
 from ecs_loco.creatures import reference_creature
 
@@ -116,3 +116,11 @@ def test_a_size_missing_from_the_output_is_named_by_its_section():
     wanted = {"results": [1, 10, 100], "keyframe": [1, 10], "naive": [1], "numpy_kernels": []}
     assert missing_sizes(out, wanted) == ["results 100", "keyframe 10", "naive 1"]
     assert missing_sizes(out, {"results": [1, 10]}) == []
+
+
+def test_the_mesh_option_times_a_crowd_on_the_triangle_copy_beside_the_heightfield():
+    r = bench_mesh(1, ticks=2, warmup=1)
+    assert r["triangles"] > 100_000 and r["ratio"] > 0.0
+    assert {"tick_ms_median", "cpu_ms_median"} <= set(r["mesh"]) and {"tick_ms_median"} <= set(r["heightfield"])
+    casts = ground_casts(n=400, repeats=2)
+    assert casts["casts"] == 400 and casts["mesh_ms"] > 0.0 and casts["heightfield_ms"] > 0.0

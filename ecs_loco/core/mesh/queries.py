@@ -1,0 +1,195 @@
+"""Batched ray and sphere casts over a :class:`ecs_loco.core.mesh.scene.Packed` mesh set, in numpy shapes.
+
+Batch contract: origins and directions are ``(..., 3)`` arrays whose leading
+shapes broadcast (world frame, metres; directions need not be unit length,
+a zero direction never hits); reach and radius broadcast with the batch.
+Results have the broadcast batch shape (``(...)`` and ``(..., 3)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecs_loco.core.ground_args import as_float, as_points
+from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
+from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
+from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
+
+__all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
+
+#: The direction of the containment test's rays: skewed off every axis so that
+#: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
+PARITY_DIRECTION = np.array([0.3271, 0.8793, 0.3461]) / np.linalg.norm([0.3271, 0.8793, 0.3461])
+
+_DOWN = np.array([0.0, -1.0, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class RayHits:
+    """The answers of a batch of casts, each of the batch shape ``S``.
+
+    ``hit`` ``S`` bool; ``distance`` ``S`` metres travelled along the unit
+    direction (``inf`` on a miss; for a sphere, the distance its centre
+    travelled); ``point`` ``S + (3,)`` world contact point (the surface point
+    touched; the origin on a miss); ``normal`` ``S + (3,)`` unit world normal
+    of the surface there, turned to face the cast (``(0, 1, 0)`` on a miss);
+    ``mesh`` ``S`` int mesh id (-1 on a miss); ``face`` ``S`` int row of the
+    face in the faces the mesh was given (-1 on a miss); ``material`` ``S``
+    object array of the mesh's material name (None on a miss or for a mesh
+    without one).
+    """
+
+    hit: np.ndarray
+    distance: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    mesh: np.ndarray
+    face: np.ndarray
+    material: np.ndarray
+
+
+def _rays(origins: object, directions: object, reach: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+    o = as_points("origins", origins)
+    d = as_points("directions", directions)
+    r = as_float("max_distance", reach)
+    if np.isnan(r).any() or (r < 0.0).any():
+        raise ValueError(f"max_distance must be >= 0 (inf allowed), got {reach!r}")
+    try:
+        shape = np.broadcast_shapes(o.shape[:-1], d.shape[:-1], r.shape)
+    except ValueError:
+        raise ValueError(f"origins, directions and max_distance must broadcast together, got shapes "
+                         f"{o.shape}, {d.shape} and {r.shape}") from None
+    o = np.ascontiguousarray(np.broadcast_to(o, shape + (3,)).reshape(-1, 3))
+    d = np.broadcast_to(d, shape + (3,)).reshape(-1, 3)
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.ascontiguousarray(d / length[:, None])
+    r = np.array(np.broadcast_to(r, shape).reshape(-1), dtype=np.float64)
+    r[~(length > 0.0)] = -1.0  # a zero direction reaches nothing
+    return o, unit, r, shape
+
+
+def run(packed: Packed, o: np.ndarray, d: np.ndarray, reach: np.ndarray, radius: float, include: int,
+        cull: bool, any_hit: bool = False) -> tuple[np.ndarray, ...]:
+    """The raw kernel answers ``(t, instance, packed triangle, point, normal)`` of flat ``(n, 3)`` rays."""
+    n = o.shape[0]
+    t = np.empty(n)
+    inst = np.empty(n, np.int64)
+    tri = np.empty(n, np.int64)
+    point = np.array(o)
+    normal = np.zeros((n, 3))
+    normal[:, 1] = 1.0
+    if n and packed.any(include):
+        cast_batch(o, d, reach, float(radius), include, cull, any_hit, *packed.instances(), *packed.nodes(),
+                   packed.v0, packed.e1, packed.e2, packed.normal, t, inst, tri, point, normal)
+    else:
+        t[:] = np.inf
+        inst[:] = -1
+        tri[:] = -1
+    return t, inst, tri, point, normal
+
+
+def cast(packed: Packed, materials: dict[int, str | None], origins: object, directions: object,
+         max_distance: object, radius: float, include: int, both_sides: bool) -> RayHits:
+    """Nearest hit of each ray (``radius`` 0) or sphere (``radius`` > 0) within ``max_distance`` (see :class:`RayHits`)."""
+    o, d, reach, shape = _rays(origins, directions, max_distance)
+    t, inst, tri, point, normal = run(packed, o, d, reach, radius, include, not both_sides)
+    hit = inst >= 0
+    mesh = np.where(hit, packed.ids[np.maximum(inst, 0)] if packed.ids.size else -1, -1)
+    face = np.where(hit, packed.face[np.maximum(tri, 0)] if packed.face.size else -1, -1)
+    material = np.empty(mesh.shape, object)
+    for m in np.unique(mesh[hit]):
+        material[mesh == m] = materials.get(int(m))
+    return RayHits(hit.reshape(shape), t.reshape(shape), point.reshape(shape + (3,)), normal.reshape(shape + (3,)),
+                   mesh.reshape(shape), face.reshape(shape), material.reshape(shape))
+
+
+def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int,
+              normals: bool = True, instances: bool = False) -> tuple:
+    """Straight down from ``(x, start, z)`` (flat ``(n,)``) onto upward faces of ``include``:
+    ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss; None unless ``normals``),
+    and with ``instances`` the instance hit ``(n,)`` (-1 on a miss) as a fourth item.
+
+    Through the plan grids when every included mesh is turned about +Y only,
+    else through the trees."""
+    n = x.shape[0]
+    if n and packed.any(include) and packed.level_only(include):
+        y = np.empty(n)
+        inst = np.empty(n, np.int64)
+        tri = np.empty(n, np.int64)
+        xc, zc, sc = (np.ascontiguousarray(v, np.float64) for v in (x, z, start))
+        down_batch(xc, zc, sc, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
+                   packed.tri0, *packed.grids(), y, inst, tri)
+        hit = inst >= 0
+        normal = None
+        if normals:
+            normal = np.zeros((n, 3))
+            normal[:, 1] = 1.0
+            if hit.any():
+                k, j = inst[hit], tri[hit]
+                normal[hit] = np.einsum("nij,nj->ni", packed.rot[k], packed.normal[j])
+        out = (hit, np.where(hit, y, np.nan), normal)
+        return out + (inst,) if instances else out
+    o = np.empty((n, 3))
+    o[:, 0], o[:, 1], o[:, 2] = x, start, z
+    d = np.ascontiguousarray(np.broadcast_to(_DOWN, o.shape))
+    reach = np.full(n, np.inf)
+    t, inst, _, point, normal = run(packed, o, d, reach, 0.0, include, True)
+    hit = inst >= 0
+    y = np.where(hit, point[:, 1], np.nan)
+    return (hit, y, normal, inst) if instances else (hit, y, normal)
+
+
+def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
+    """Whether each point ``(n, 3)`` lies inside a closed mesh of ``include`` (odd face crossings)."""
+    out = np.zeros(points.shape[0], np.int64)
+    if points.shape[0] and packed.any(include):
+        crossings_batch(np.ascontiguousarray(points), PARITY_DIRECTION, include, *packed.instances(),
+                        *packed.nodes(), packed.v0, packed.e1, packed.e2, out)
+    return (out & 1) == 1
+
+
+def rect_tops(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray,
+              include: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(top, any)`` ``(n,)`` of flat plan-view rectangles over the meshes of ``include`` (see ``rect_batch``)."""
+    n = xa.shape[0]
+    top = np.full(n, -np.inf)
+    meets = np.zeros(n, bool)
+    if n and packed.any(include):
+        rect_batch(*(np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)), include, *packed.instances(),
+                   *packed.nodes(), packed.v0, packed.e1, packed.e2, top, meets)
+    return top, meets
+
+
+def range_bound(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray,
+                include: int) -> np.ndarray:
+    """Upper bound ``(n,)`` on highest minus lowest walkable face over flat plan-view rectangles, else inf.
+
+    Finite only for a rectangle inside the plan bounds of a base mesh that
+    covers them in one layer, unturned (``Packed.cover``): there every point
+    has ground at or above that mesh's lowest face in the grid cells the
+    rectangle meets, and no ground above the highest of those faces and of
+    the other walkable faces meeting it.
+    """
+    n = xa.shape[0]
+    out = np.full(n, np.inf)
+    cover = np.flatnonzero(packed.cover)
+    if not n or not cover.size:
+        return out
+    cols = [np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)]
+    bases = int(np.count_nonzero(packed.flags & WALK_BASE))
+    others = (include & WALK_RAISED) | (include & WALK_BASE if bases > 1 else 0)
+    top = rect_tops(packed, *cols, others)[0] if others and packed.any(others) else np.full(n, -np.inf)
+    low, high = np.empty(n), np.empty(n)
+    for k in cover:
+        inside = ((cols[0] >= packed.wlo[k, 0]) & (cols[1] <= packed.whi[k, 0])
+                  & (cols[2] >= packed.wlo[k, 2]) & (cols[3] <= packed.whi[k, 2]))
+        if not inside.any():
+            continue
+        g = packed.plan_grids[k]
+        tx, ty, tz = (float(v) for v in packed.trans[k])
+        grid_range(*cols, g.x0, g.z0, g.cell, g.nx, g.nz, tx, ty, tz, g.cell_low, g.cell_high, low, high)
+        np.minimum(out, np.where(inside, np.maximum(top, high) - low, np.inf), out=out)
+    return out
