@@ -21,6 +21,7 @@ from ecs_loco.components import KeyframeAnimation, TipConstraint, Transform
 from demo_game.meshes import visible_spheres
 from demo_game.transforms import orthonormal_frames
 from ecs_loco.core import blend
+from ecs_loco.core.rotations import slerp_rotations
 from ecs_loco.core.frames import wrap_angle, yaw_rotation
 
 ROW = 24
@@ -450,7 +451,7 @@ class Pose:
 
 def blend_poses(before: Pose, after: Pose, t: float) -> Pose:
     """The pose a fraction ``t`` in [0, 1] of a tick from ``before`` to ``after``, moving by rotations
-    (:mod:`ecs_loco.core.blend`): frames lerped, bodies slerped, keyframe sections turned about +Y the
+    (:mod:`ecs_loco.core.blend`, :mod:`ecs_loco.core.rotations`): frames lerped, bodies slerped, keyframe sections turned about +Y the
     short way, legs turned joint by joint so they keep their lengths. ``after`` itself when the two do
     not match (the world repacked between them) or ``t`` is 1; feet count as planted as ``after`` says.
     """
@@ -459,6 +460,6 @@ def blend_poses(before: Pose, after: Pose, t: float) -> Pose:
     if t == 1.0 or not before.matches(after):
         return after
     return Pose(after.generation, blend.lerp(before.frame_position, after.frame_position, t),
-                blend.slerp_rotations(before.body_rotation, after.body_rotation, t),
+                slerp_rotations(before.body_rotation, after.body_rotation, t),
                 before.section_yaw + t * wrap_angle(after.section_yaw - before.section_yaw),
                 blend.blend_chains(before.chains, after.chains, t), after.planted)

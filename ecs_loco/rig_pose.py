@@ -52,7 +52,8 @@ from ecs_loco.components import Body, KeyframeAnimation, TipConstraint, Transfor
 from ecs_loco.components.body import Motion
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.frames import body_rotation
-from ecs_loco.core.secondary import align_rotations, axis_rotations, blend_rotations, ease, lag_tip
+from ecs_loco.core.rotations import slerp_rotations
+from ecs_loco.core.secondary import align_rotations, axis_rotations, ease, lag_tip
 from ecs_loco.gltf.rig import Rig, RigAnimation, clip_joint_matrices, solved_joint_matrices
 from ecs_loco.systems.footsteps import Footsteps
 from ecs_loco.systems.ik import IK
@@ -309,7 +310,7 @@ def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: PoseInput
             w = layer_w[:, level]
             if np.any(w > 0):
                 local = np.swapaxes(parent[..., :3, :3], -1, -2) @ base[..., :3, :3]
-                base[..., :3, :3] = parent[..., :3, :3] @ blend_rotations(local, layer_local[:, level, :3, :3], w)
+                base[..., :3, :3] = parent[..., :3, :3] @ slerp_rotations(local, layer_local[:, level, :3, :3], w)
         fs = plan.follow_slot[level]
         lagging = fs >= 0
         if lagging.any():
@@ -327,7 +328,7 @@ def pose_group(rig: Rig, plan: BodyPlan, limb_names: Sequence[str], g: PoseInput
             lagged = align_rotations(rigid_dir, x - anchor) @ R_t
             if layer_local is not None:
                 # A clip at full weight poses its bones exactly; the springs only soften lighter layers.
-                lagged = blend_rotations(lagged, R_t, layer_w[:, level[lagging]])
+                lagged = slerp_rotations(lagged, R_t, layer_w[:, level[lagging]])
             base[:, lagging, :3, :3] = lagged
         out[:, level] = base
 
@@ -349,7 +350,7 @@ def _layered(rig: Rig, plan: BodyPlan, out: np.ndarray, layer_local: np.ndarray 
         parent = out[:, rig.parents[level]]
         base = parent @ rig.local_bind[level][None]
         local = np.swapaxes(parent[..., :3, :3], -1, -2) @ base[..., :3, :3]
-        base[..., :3, :3] = parent[..., :3, :3] @ blend_rotations(local, layer_local[:, level, :3, :3], layer_w[:, level])
+        base[..., :3, :3] = parent[..., :3, :3] @ slerp_rotations(local, layer_local[:, level, :3, :3], layer_w[:, level])
         out[:, level] = base
     return out
 
@@ -406,7 +407,7 @@ def _legs(rig: Rig, plan: BodyPlan, out: np.ndarray, procedural: np.ndarray, sta
                 proc_local = np.linalg.inv(proc_parent) @ procedural[:, k]
                 clip_local = layer_local[:, k]
                 mixed = np.zeros_like(proc_local)
-                mixed[..., :3, :3] = blend_rotations(clip_local[..., :3, :3], proc_local[..., :3, :3], w)
+                mixed[..., :3, :3] = slerp_rotations(clip_local[..., :3, :3], proc_local[..., :3, :3], w)
                 mixed[..., :3, 3] = clip_local[..., :3, 3] + (proc_local[..., :3, 3] - clip_local[..., :3, 3]) * w[..., None]
                 mixed[..., 3, 3] = 1.0
                 placed[:, is_leg] = np.where((w >= 1.0)[..., None, None], procedural[:, k], parent[:, is_leg] @ mixed)

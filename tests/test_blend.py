@@ -8,37 +8,13 @@ import numpy as np
 import pytest
 
 from ecs_loco.core import blend
-from ecs_loco.core.frames import body_rotation
+from tests.test_rotations import _rodrigues
 
 # ---------------------------------------------------------------------- scalar twins (one row at a time)
 
 
 def _mat_vec(R, v):
     return [sum(R[i][k] * v[k] for k in range(3)) for i in range(3)]
-
-
-def _mat_mul(A, B):
-    return [[sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-
-
-def _rodrigues(axis, angle):
-    x, y, z = axis
-    c, s, C = math.cos(angle), math.sin(angle), 1.0 - math.cos(angle)
-    return [[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-            [z * x * C - y * s, z * y * C + x * s, c + z * z * C]]
-
-
-def slerp_twin(R0, R1, t):
-    """R0 @ exp(t log(R0^T R1)) by axis and angle (angles well below a half turn)."""
-    R0T = [[R0[j][i] for j in range(3)] for i in range(3)]
-    rel = _mat_mul(R0T, R1)
-    angle = math.acos(max(-1.0, min(1.0, (rel[0][0] + rel[1][1] + rel[2][2] - 1.0) / 2.0)))
-    if angle < 1e-12:
-        return R0
-    axis = [rel[2][1] - rel[1][2], rel[0][2] - rel[2][0], rel[1][0] - rel[0][1]]
-    n = math.sqrt(sum(a * a for a in axis))
-    return _mat_mul(R0, _rodrigues([a / n for a in axis], t * angle))
 
 
 def chain_twin(j0, j1, t):
@@ -58,60 +34,10 @@ def chain_twin(j0, j1, t):
     return out
 
 
-def _random_rotations(rng, n):
-    return body_rotation(rng.uniform(-math.pi, math.pi, n), rng.uniform(-1.2, 1.2, n), rng.uniform(-1.2, 1.2, n))
-
-
 def _small_turns(rng, n, max_angle):
     axis = rng.normal(size=(n, 3))
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     return np.array([_rodrigues(a, th) for a, th in zip(axis, rng.uniform(0, max_angle, n))])
-
-
-# ---------------------------------------------------------------------- rotations
-
-
-def test_slerped_rotations_match_the_axis_angle_twin_on_seeded_poses():
-    rng = np.random.default_rng(19)
-    R0 = _random_rotations(rng, 64)
-    R1 = R0 @ _small_turns(rng, 64, 2.5)
-    t = rng.uniform(0, 1, 64)
-    got = blend.slerp_rotations(R0, R1, t)
-    want = np.array([slerp_twin(a.tolist(), b.tolist(), float(s)) for a, b, s in zip(R0, R1, t)])
-    assert np.abs(got - want).max() < 1e-12
-    assert np.abs(got @ np.swapaxes(got, -1, -2) - np.eye(3)).max() < 1e-13
-    assert np.all(np.abs(np.linalg.det(got) - 1.0) < 1e-13)
-
-
-def test_slerp_ends_at_the_two_ticks_and_turns_at_a_constant_rate():
-    rng = np.random.default_rng(3)
-    R0 = _random_rotations(rng, 16)
-    R1 = R0 @ _small_turns(rng, 16, 3.0)
-    assert np.abs(blend.slerp_rotations(R0, R1, 0.0) - R0).max() < 1e-13
-    assert np.abs(blend.slerp_rotations(R0, R1, 1.0) - R1).max() < 1e-13
-
-    def angle(A, B):
-        return np.arccos(np.clip((np.trace(np.swapaxes(A, -1, -2) @ B, axis1=-2, axis2=-1) - 1) / 2, -1, 1))
-
-    total = angle(R0, R1)
-    for t in (0.25, 0.5, 0.8):
-        Rt = blend.slerp_rotations(R0, R1, t)
-        assert np.allclose(angle(R0, Rt), t * total, atol=1e-9)
-        assert np.allclose(angle(Rt, R1), (1 - t) * total, atol=1e-9)
-
-
-def test_quaternions_round_trip_through_matrices_at_every_angle_up_to_a_half_turn():
-    rng = np.random.default_rng(5)
-    R = np.concatenate([_random_rotations(rng, 200), [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]),
-                                                      np.diag([-1.0, -1.0, 1.0]), np.eye(3)]])
-    q = blend.matrix_quaternion(R)
-    assert np.all(q[:, 0] >= 0) and np.allclose(np.linalg.norm(q, axis=1), 1.0)
-    assert np.abs(blend.quaternion_matrix(q) - R).max() < 1e-12
-
-
-def test_identical_rotations_blend_to_themselves():
-    R = _random_rotations(np.random.default_rng(1), 8)
-    assert np.abs(blend.slerp_rotations(R, R, 0.37) - R).max() < 1e-13
 
 
 # ---------------------------------------------------------------------- joint chains
@@ -191,7 +117,5 @@ def test_bad_fractions_and_mismatched_poses_are_refused_by_name():
         blend.blend_chains(j0, j1, 1.5)
     with pytest.raises(ValueError, match="blend_chains"):
         blend.blend_chains(j0, j1[:1], 0.5)
-    with pytest.raises(ValueError, match="slerp_rotations"):
-        blend.slerp_rotations(np.eye(3), np.eye(3)[None], 0.5)
     with pytest.raises(ValueError, match="lerp"):
         blend.lerp(np.zeros((2, 3)), np.zeros((3, 3)), 0.5)

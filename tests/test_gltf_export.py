@@ -126,36 +126,37 @@ def _half_turn_axes():
 
 def test_matrix_to_quat_is_exact_for_half_turns_about_every_axis():
     from ecs_loco.gltf.export import matrix_to_quat
-    from ecs_loco.gltf.reader import quat_matrix
+    from ecs_loco.core.rotations import quaternion_matrices
 
     axes = _half_turn_axes()
     q_true = np.concatenate([axes, np.zeros((len(axes), 1))], axis=1)  # 180 degrees: w = 0
-    R = quat_matrix(q_true)
+    R = quaternion_matrices(q_true)
     q = matrix_to_quat(R)
-    np.testing.assert_allclose(quat_matrix(q), R, atol=1e-12)
+    np.testing.assert_allclose(quaternion_matrices(q), R, atol=1e-12)
     # Same rotation, so the same quaternion up to sign.
     np.testing.assert_allclose(np.abs((q * q_true).sum(-1)), 1.0, atol=1e-12)
     # Just short of a half turn too, where the old sign rule had the least to go on.
     near = np.concatenate([axes * np.sin(0.5 * (np.pi - 1e-7)), np.full((len(axes), 1), np.cos(0.5 * (np.pi - 1e-7)))], 1)
-    np.testing.assert_allclose(quat_matrix(matrix_to_quat(quat_matrix(near))), quat_matrix(near), atol=1e-12)
+    R_near = quaternion_matrices(near)
+    np.testing.assert_allclose(quaternion_matrices(matrix_to_quat(R_near)), R_near, atol=1e-12)
 
 
 def test_matrix_to_quat_round_trips_random_rotations_in_any_batch_shape():
     from ecs_loco.gltf.export import matrix_to_quat
-    from ecs_loco.gltf.reader import quat_matrix
+    from ecs_loco.core.rotations import quaternion_matrices
 
     rng = np.random.default_rng(1234)
     q_true = rng.normal(size=(4, 250, 4))
     q_true /= np.linalg.norm(q_true, axis=-1, keepdims=True)
-    R = quat_matrix(q_true)
+    R = quaternion_matrices(q_true)
     q = matrix_to_quat(R)
     assert q.shape == (4, 250, 4)
     np.testing.assert_allclose(np.linalg.norm(q, axis=-1), 1.0, atol=1e-12)
     assert np.all(q[..., 3] >= 0)
-    np.testing.assert_allclose(quat_matrix(q), R, atol=1e-12)
+    np.testing.assert_allclose(quaternion_matrices(q), R, atol=1e-12)
     np.testing.assert_allclose(np.abs((q * q_true).sum(-1)), 1.0, atol=1e-12)
     np.testing.assert_allclose(matrix_to_quat(np.eye(3)), [0.0, 0.0, 0.0, 1.0])
-    with pytest.raises(ValueError, match=r"R must be rotation matrices of shape \(\.\.\., 3, 3\), got shape \(4, 4\)"):
+    with pytest.raises(ValueError, match=r"R must have shape \(\.\.\., 3, 3\), got shape \(4, 4\)"):
         matrix_to_quat(np.eye(4))
 
 

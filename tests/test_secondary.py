@@ -10,21 +10,13 @@ import pytest
 from ecs_loco.core.secondary import (
     align_rotations,
     axis_rotations,
-    blend_rotations,
     ease,
     lag_tip,
-    matrix_quaternions,
-    quaternion_matrices,
     spring_step,
 )
 
 ATOL_EXACT = 1e-12
 ATOL_ROUNDING = 1e-9
-
-
-def _rotations(rng, n):
-    q = rng.normal(size=(n, 4))
-    return quaternion_matrices(q)
 
 
 def _scalar_spring(x, v, t, f, z, dt, vt):
@@ -131,47 +123,6 @@ def test_lag_tip_snaps_a_broken_state_to_its_target():
     assert np.all(np.isfinite(x)) and np.all(np.isfinite(v))
     np.testing.assert_allclose(x[:2], target[:2], atol=ATOL_EXACT)
     np.testing.assert_allclose(np.linalg.norm(x, axis=1), 1.0, atol=ATOL_ROUNDING)
-
-
-def test_matrix_quaternions_round_trip_every_rotation_including_half_turns():
-    rng = np.random.default_rng(4)
-    R = _rotations(rng, 200)
-    axes = np.array([[-1.0, 2.0, 3.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0]])
-    half = axis_rotations(axes / np.linalg.norm(axes, axis=1, keepdims=True), np.pi)
-    for M in (R, half):
-        q = matrix_quaternions(M)
-        np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=ATOL_ROUNDING)
-        np.testing.assert_allclose(quaternion_matrices(q), M, atol=ATOL_ROUNDING)
-
-
-def _scalar_slerp(qa, qb, w):
-    d = sum(a * b for a, b in zip(qa, qb))
-    if d < 0:
-        qb, d = [-b for b in qb], -d
-    theta = math.acos(min(1.0, d))
-    if math.sin(theta) < 1e-6:
-        return [a * (1 - w) + b * w for a, b in zip(qa, qb)]
-    s = math.sin(theta)
-    return [a * math.sin((1 - w) * theta) / s + b * math.sin(w * theta) / s for a, b in zip(qa, qb)]
-
-
-def test_blend_rotations_is_slerp_exact_at_its_ends_and_halves_the_angle_midway():
-    rng = np.random.default_rng(5)
-    A, B = _rotations(rng, 30), _rotations(rng, 30)
-    w = rng.uniform(0.0, 1.0, size=30)
-    got = blend_rotations(A, B, w)
-    qa, qb = matrix_quaternions(A), matrix_quaternions(B)
-    for i in range(30):
-        want = quaternion_matrices(np.array(_scalar_slerp(list(qa[i]), list(qb[i]), w[i])))
-        np.testing.assert_allclose(got[i], want, atol=ATOL_ROUNDING)
-    assert np.array_equal(blend_rotations(A, B, 0.0), A) and np.array_equal(blend_rotations(A, B, 1.0), B)
-    mid = blend_rotations(A, B, 0.5)
-
-    def angle(P, Q):
-        return np.arccos(np.clip((np.trace(np.swapaxes(P, -1, -2) @ Q, axis1=-2, axis2=-1) - 1) / 2, -1, 1))
-
-    np.testing.assert_allclose(angle(A, mid), angle(A, B) / 2, atol=1e-7)
-    np.testing.assert_allclose(angle(mid, B), angle(A, B) / 2, atol=1e-7)
 
 
 def test_align_and_axis_rotations_are_proper_rotations_that_do_what_they_say():

@@ -3,15 +3,15 @@
 A renderer that draws more (or fewer) frames than the simulation ticks shows
 the state a fraction ``t`` of the way from the last tick but one (``t = 0``)
 to the last tick (``t = 1``). Blending positions linearly would shorten bones
-that turn; these kernels instead slerp orientations and turn each segment of
-a joint chain toward its new direction, so a bone's length at ``t`` is the
-blend of its lengths at the two ticks (exactly its length when it kept it).
+that turn; these kernels instead turn each segment of a joint chain toward
+its new direction (orientations are slerped by
+:func:`ecs_loco.core.rotations.slerp_rotations`), so a bone's length at
+``t`` is the blend of its lengths at the two ticks (exactly its length when
+it kept it).
 
 Batch contract: leading batch dimensions broadcast; points are ``(..., 3)``,
-rotations ``(..., 3, 3)`` (body to world, acting on column vectors),
-quaternions ``(..., 4)`` as ``(w, x, y, z)``, joint chains ``(..., J, 3)``
-(joint 0 the root). ``t`` is a float or an array broadcasting against the
-batch dimensions, within [0, 1]. World frame as in :mod:`ecs_loco.core.frames`.
+joint chains ``(..., J, 3)`` (joint 0 the root). ``t`` is a float or an array
+broadcasting against the batch dimensions, within [0, 1]. World frame as in :mod:`ecs_loco.core.frames`.
 """
 
 from __future__ import annotations
@@ -19,22 +19,15 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from ecs_loco.core.rotations import check_fraction
 from ecs_loco.core.vec import dot, norm
 
-__all__ = ["blend_chains", "lerp", "matrix_quaternion", "quaternion_matrix", "slerp_quaternions", "slerp_rotations",
-           "turn_toward"]
+__all__ = ["blend_chains", "lerp", "turn_toward"]
 
-#: Below this angle (rad) a slerp is done as a normalised lerp (the two agree to ~1e-13 there).
+#: Below this angle (rad) a segment turns by a normalised lerp (the two agree to ~1e-13 there).
 SMALL_ANGLE = 1e-6
 #: Segments shorter than this (m) have no direction of their own (padding joints repeat the tip).
 TINY_LENGTH = 1e-12
-
-
-def _fraction(t: npt.ArrayLike) -> np.ndarray:
-    t = np.asarray(t, np.float64)
-    if t.size and not (np.all(t >= 0.0) and np.all(t <= 1.0)):
-        raise ValueError(f"t must lie within [0, 1], got {t if t.ndim == 0 else (t.min(), t.max())}")
-    return t
 
 
 def _same_shape(name: str, a: np.ndarray, b: np.ndarray, tail: tuple[int, ...]) -> None:
@@ -46,84 +39,8 @@ def lerp(a: npt.ArrayLike, b: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
     """``a + t (b - a)`` for points ``(..., k)``; ``t`` broadcasts against the batch dimensions ``(...)``."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     _same_shape("lerp", a, b, a.shape[-1:])
-    t = _fraction(t)
+    t = check_fraction(t)
     return a + t[..., None] * (b - a)
-
-
-def matrix_quaternion(R: npt.ArrayLike) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (w, x, y, z, ``w >= 0``) of rotation matrices ``(..., 3, 3)``.
-
-    Each row takes whichever of the four standard extractions divides by the
-    largest component, so it is accurate for every angle up to a half turn.
-    """
-    R = np.asarray(R, np.float64)
-    if R.shape[-2:] != (3, 3):
-        raise ValueError(f"R must be (..., 3, 3), got {R.shape}")
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    trace = m00 + m11 + m22
-    # Four times the square of each component; the largest picks the extraction.
-    big = np.stack([1.0 + trace, 1.0 + m00 - m11 - m22, 1.0 - m00 + m11 - m22, 1.0 - m00 - m11 + m22], axis=-1)
-    k = np.argmax(big, axis=-1)
-    s = 2.0 * np.sqrt(np.maximum(np.take_along_axis(big, k[..., None], -1)[..., 0], 1e-300))
-    a = (R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1])
-    b = (R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1])
-    quarter = 0.25 * s
-    cands = np.stack([
-        np.stack([quarter, a[0] / s, a[1] / s, a[2] / s], axis=-1),
-        np.stack([a[0] / s, quarter, b[0] / s, b[1] / s], axis=-1),
-        np.stack([a[1] / s, b[0] / s, quarter, b[2] / s], axis=-1),
-        np.stack([a[2] / s, b[1] / s, b[2] / s, quarter], axis=-1),
-    ], axis=-2)  # (..., extraction, component)
-    q = np.take_along_axis(cands, k[..., None, None], -2)[..., 0, :]
-    q *= np.where(q[..., :1] < 0.0, -1.0, 1.0)
-    return q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
-
-
-def quaternion_matrix(q: npt.ArrayLike) -> np.ndarray:
-    """Rotation matrices ``(..., 3, 3)`` of quaternions ``(..., 4)`` (w, x, y, z; normalised first)."""
-    q = np.asarray(q, np.float64)
-    if q.shape[-1:] != (4,):
-        raise ValueError(f"q must be (..., 4), got {q.shape}")
-    q = q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[..., 0, 1] = 2.0 * (x * y - w * z)
-    out[..., 0, 2] = 2.0 * (x * z + w * y)
-    out[..., 1, 0] = 2.0 * (x * y + w * z)
-    out[..., 1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[..., 1, 2] = 2.0 * (y * z - w * x)
-    out[..., 2, 0] = 2.0 * (x * z - w * y)
-    out[..., 2, 1] = 2.0 * (y * z + w * x)
-    out[..., 2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return out
-
-
-def slerp_quaternions(q0: npt.ArrayLike, q1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` a fraction ``t`` along the shorter arc from ``q0`` to ``q1``."""
-    q0, q1 = np.asarray(q0, np.float64), np.asarray(q1, np.float64)
-    _same_shape("slerp_quaternions", q0, q1, (4,))
-    t = _fraction(t)[..., None]
-    d = np.sum(q0 * q1, axis=-1, keepdims=True)
-    q1 = np.where(d < 0.0, -q1, q1)  # q and -q are one rotation: take the short way round
-    d = np.abs(d)
-    theta = np.arccos(np.minimum(d, 1.0))
-    small = theta < SMALL_ANGLE
-    sin_theta = np.where(small, 1.0, np.sin(theta))
-    w0 = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / sin_theta)
-    w1 = np.where(small, t, np.sin(t * theta) / sin_theta)
-    q = w0 * q0 + w1 * q1
-    return q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
-
-
-def slerp_rotations(R0: npt.ArrayLike, R1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
-    """Rotations ``(..., 3, 3)`` a fraction ``t`` of the way from ``R0`` to ``R1`` at a constant angular rate.
-
-    The result is orthonormal whatever ``t``; the shorter way round is taken.
-    """
-    R0, R1 = np.asarray(R0, np.float64), np.asarray(R1, np.float64)
-    _same_shape("slerp_rotations", R0, R1, (3, 3))
-    return quaternion_matrix(slerp_quaternions(matrix_quaternion(R0), matrix_quaternion(R1), t))
 
 
 def _perpendicular(u: np.ndarray) -> np.ndarray:
@@ -139,7 +56,7 @@ def turn_toward(u0: npt.ArrayLike, u1: npt.ArrayLike, t: npt.ArrayLike) -> np.nd
     """
     u0, u1 = np.asarray(u0, np.float64), np.asarray(u1, np.float64)
     _same_shape("turn_toward", u0, u1, (3,))
-    t = _fraction(t)[..., None]
+    t = check_fraction(t)[..., None]
     c = dot(u0, u1)[..., None]
     side = u1 - c * u0  # u1's part perpendicular to u0
     s = norm(side)[..., None]
@@ -169,7 +86,7 @@ def blend_chains(j0: npt.ArrayLike, j1: npt.ArrayLike, t: npt.ArrayLike) -> np.n
     if j0.ndim < 2:
         raise ValueError(f"j0 must be (..., J, 3), got {j0.shape}")
     _same_shape("blend_chains", j0, j1, (j0.shape[-2], 3))
-    t = _fraction(t)
+    t = check_fraction(t)
     d0, d1 = np.diff(j0, axis=-2), np.diff(j1, axis=-2)
     l0, l1 = norm(d0)[..., None], norm(d1)[..., None]
     ok0, ok1 = l0 > TINY_LENGTH, l1 > TINY_LENGTH

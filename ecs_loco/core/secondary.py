@@ -1,11 +1,11 @@
-"""Secondary motion kernels: damped springs, easing, lagging bones and rotation blends.
+"""Secondary motion kernels: damped springs, easing, lagging bones and the rotations that turn them.
 
 What dresses an imported skeleton beyond its legs (tails and antennae that
 trail and settle, a head that eases toward where it looks, clips blended over
 the procedural pose) is built from these. Every function is batched: leading
 dimensions ``...`` broadcast, vectors are ``(..., 3)``, rotations
-``(..., 3, 3)`` acting on column vectors, quaternions ``(..., 4)`` stored
-(x, y, z, w) as in glTF. Frames are the caller's (world or body, the same for
+``(..., 3, 3)`` acting on column vectors (blends between rotations are
+:mod:`ecs_loco.core.rotations`'). Frames are the caller's (world or body, the same for
 every argument); lengths in metres, times in seconds, angles in radians.
 
 The integrators are implicit, so a step of any length ``dt >= 0`` stays
@@ -21,11 +21,8 @@ import numpy.typing as npt
 __all__ = [
     "align_rotations",
     "axis_rotations",
-    "blend_rotations",
     "ease",
     "lag_tip",
-    "matrix_quaternions",
-    "quaternion_matrices",
     "spring_step",
 ]
 
@@ -157,74 +154,3 @@ def axis_rotations(axis: npt.ArrayLike, angle: npt.ArrayLike) -> np.ndarray:
         ],
         -2,
     )
-
-
-def matrix_quaternions(R: npt.ArrayLike) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (x, y, z, w, ``w >= 0``) of rotation matrices ``(..., 3, 3)``.
-
-    Built from the largest of the four squared components, so half turns
-    (where the off-diagonal differences vanish) come out as exactly as any.
-    Raises ValueError for an array whose last two axes are not 3 x 3.
-    """
-    R = np.asarray(R, np.float64)
-    if R.ndim < 2 or R.shape[-2:] != (3, 3):
-        raise ValueError(f"R must be rotation matrices of shape (..., 3, 3), got shape {R.shape}")
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    four = np.stack([1.0 + m00 - m11 - m22, 1.0 - m00 + m11 - m22, 1.0 - m00 - m11 + m22, 1.0 + m00 + m11 + m22], -1)
-    big = np.argmax(four, axis=-1)
-    s = np.sqrt(np.maximum(np.take_along_axis(four, big[..., None], -1)[..., 0], _TINY))
-    zy, yz = R[..., 2, 1], R[..., 1, 2]
-    xz, zx = R[..., 0, 2], R[..., 2, 0]
-    yx, xy = R[..., 1, 0], R[..., 0, 1]
-    cand = np.stack(
-        [
-            np.stack([s * s, xy + yx, xz + zx, zy - yz], -1),
-            np.stack([xy + yx, s * s, yz + zy, xz - zx], -1),
-            np.stack([xz + zx, yz + zy, s * s, yx - xy], -1),
-            np.stack([zy - yz, xz - zx, yx - xy, s * s], -1),
-        ],
-        -2,
-    )
-    q = np.take_along_axis(cand, big[..., None, None], -2)[..., 0, :] / (2.0 * s[..., None])
-    q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), _TINY)
-    return np.where(q[..., 3:4] < 0.0, -q, q)
-
-
-def quaternion_matrices(q: npt.ArrayLike) -> np.ndarray:
-    """Rotation matrices ``(..., 3, 3)`` of quaternions ``(..., 4)`` (x, y, z, w; normalised here)."""
-    q = np.asarray(q, np.float64)
-    q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), _TINY)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
-
-
-def blend_rotations(a: npt.ArrayLike, b: npt.ArrayLike, weight: npt.ArrayLike) -> np.ndarray:
-    """Rotations ``(..., 3, 3)`` a fraction ``weight`` ``(...)`` of the shortest way from ``a`` to ``b``.
-
-    Spherical interpolation of the rotations ``(..., 3, 3)``: weight 0 gives
-    ``a`` and 1 gives ``b`` exactly (returned as given), constant angular speed
-    in between.
-    """
-    a = np.asarray(a, np.float64)
-    b = np.asarray(b, np.float64)
-    w = np.asarray(weight, np.float64)
-    qa, qb = matrix_quaternions(a), matrix_quaternions(b)
-    d = (qa * qb).sum(-1)
-    qb = np.where(d[..., None] < 0.0, -qb, qb)
-    d = np.abs(d)
-    theta = np.arccos(np.clip(d, -1.0, 1.0))
-    sin_t = np.sin(theta)
-    near = sin_t < 1e-6
-    safe = np.where(near, 1.0, sin_t)
-    wa = np.where(near, 1.0 - w, np.sin((1.0 - w) * theta) / safe)
-    wb = np.where(near, w, np.sin(w * theta) / safe)
-    out = quaternion_matrices(wa[..., None] * qa + wb[..., None] * qb)
-    w_full = np.broadcast_to(w, out.shape[:-2])[..., None, None]
-    return np.where(w_full <= 0.0, np.broadcast_to(a, out.shape), np.where(w_full >= 1.0, np.broadcast_to(b, out.shape), out))

@@ -20,7 +20,7 @@ import numpy as np
 from ecs_loco.bake import bake_clip
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.frames import to_body_yaw, yaw_rotation
-from ecs_loco.core.secondary import matrix_quaternions
+from ecs_loco.core.rotations import matrix_quaternions
 from ecs_loco.creatures import CreatureSpec, reference_creature
 from ecs_loco.extras import require
 from ecs_loco.gltf.mesh import generated_rig
@@ -34,17 +34,9 @@ if TYPE_CHECKING:  # annotations only: the facade's simulation imports this pack
 __all__ = ["export_gltf", "matrix_to_quat", "record_clip"]
 
 
-def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (x, y, z, w) of rotation matrices ``(..., 3, 3)``, w >= 0.
-
-    Batch contract: any leading shape, one quaternion per matrix. Each is
-    built from the largest of w, x, y, z (the largest diagonal term of the
-    quaternion's outer product, read off the trace and the diagonal), so the
-    division is by a number of at least 1/2 and rotations of 180 degrees about
-    any axis come out exact. Raises ValueError for an array whose last two
-    axes are not 3 x 3.
-    """
-    return matrix_quaternions(R)
+#: Alias of :func:`ecs_loco.core.rotations.matrix_quaternions` (x, y, z, w, ``w >= 0``), kept under the
+#: name the exporter's callers import.
+matrix_to_quat = matrix_quaternions
 
 
 def _decompose(M: np.ndarray):
@@ -52,7 +44,7 @@ def _decompose(M: np.ndarray):
     t = M[..., :3, 3]
     s = np.linalg.norm(M[..., :3, :3], axis=-2)
     R = M[..., :3, :3] / np.maximum(s[..., None, :], 1e-12)
-    return t, matrix_to_quat(R), s
+    return t, matrix_quaternions(R), s
 
 
 def _spec_of(creature) -> CreatureSpec:

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ecs_loco.core.rotations import quaternion_matrices
 from ecs_loco.extras import require
 from ecs_loco.gltf.validate import (
     COMPONENTS,
@@ -38,7 +39,7 @@ from ecs_loco.gltf.validate import (
 if TYPE_CHECKING:
     import os
 
-__all__ = ["Channel", "GltfModel", "MeshPart", "node_depths", "quat_matrix", "read_model", "trs_matrix"]
+__all__ = ["Channel", "GltfModel", "MeshPart", "node_depths", "read_model", "trs_matrix"]
 
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
 
@@ -114,25 +115,10 @@ class GltfModel:
         return above[self.joints]
 
 
-def quat_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices ``(..., 3, 3)`` of unit quaternions ``(..., 4)`` stored (x, y, z, w)."""
-    q = np.asarray(q, np.float64)
-    q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
-
-
 def trs_matrix(t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
     """``(..., 4, 4)`` matrices T·R·S from translations ``(..., 3)``, quaternions ``(..., 4)``, scales ``(..., 3)``."""
     t, s = np.asarray(t, np.float64), np.asarray(s, np.float64)
-    R = quat_matrix(r)
+    R = quaternion_matrices(r)
     M = np.zeros(R.shape[:-2] + (4, 4))
     M[..., :3, :3] = R * s[..., None, :]
     M[..., :3, 3] = t
