@@ -24,7 +24,6 @@ package's glTF decoder (:mod:`ecs_loco.gltf.reader`).
 from __future__ import annotations
 
 import os
-import pathlib
 import re
 from typing import Any
 
@@ -32,7 +31,8 @@ import numpy as np
 
 from ecs_loco.core.ground_args import positive
 from ecs_loco.core.mesh.ground import TriangleGround
-from ecs_loco.gltf.reader import _Decoder, _node_trs, trs_matrix, world_matrices_of
+from ecs_loco.gltf.reader import read_document, world_matrices_of
+from ecs_loco.gltf.validate import check_indices, value_or
 
 __all__ = ["MeshGround", "level_meshes"]
 
@@ -58,62 +58,48 @@ def level_meshes(path: str | os.PathLike[str], scale: float = 1.0) -> list[dict[
     docstring). ValueError naming the file for a missing or unreadable file,
     or one without a single triangle mesh.
     """
-    import pygltflib  # the glTF parser is an install dependency, needed only when a level is read
-
     s = positive("scale", scale)
-    p = pathlib.Path(path)
-    if not p.is_file():
-        raise ValueError(f"{p}: no such file")
-    head = p.read_bytes()[:64]
-    is_glb = head[:4] == b"glTF"
-    if not is_glb and head.lstrip()[:1] != b"{":
-        raise ValueError(f"{p}: not a glTF file (neither a .glb binary nor glTF JSON)")
-    try:
-        g = pygltflib.GLTF2().load_binary(str(p)) if is_glb else pygltflib.GLTF2().load_json(str(p))
-    except Exception as e:  # noqa: BLE001 - the parser's own errors are deep and unhelpful
-        raise ValueError(f"{p}: not a readable glTF file ({type(e).__name__}: {e})") from None
-    if g is None:
-        raise ValueError(f"{p}: not a readable glTF file")
-    dec = _Decoder(g, p)
-    n = len(g.nodes)
-    parent = np.full(n, -1, np.int64)
-    for i, nd in enumerate(g.nodes):
-        for c in nd.children or []:
-            parent[c] = i
-    local = np.empty((n, 4, 4))
-    for i, nd in enumerate(g.nodes):
-        trs = _node_trs(nd)
-        local[i] = np.array(nd.matrix, np.float64).reshape(4, 4).T if trs is None else trs_matrix(*trs)
-    world = world_matrices_of(parent, local) if n else local
+    d = read_document(path)
+    p, doc, dec = d.path, d.doc, d.decoder
+    nodes = value_or(doc, "nodes", [])
+    meshes = value_or(doc, "meshes", [])
+    materials = value_or(doc, "materials", [])
+    world = world_matrices_of(d.parent, d.local) if len(nodes) else d.local
     out: list[dict[str, Any]] = []
-    for i, nd in enumerate(g.nodes):
-        if nd.mesh is None:
+    for i, nd in enumerate(nodes):
+        if nd.get("mesh") is None:
             continue
-        name = nd.name or f"node{i}"
+        name = value_or(nd, "name", "") or f"node{i}"
         words = _words(name)
-        extras = nd.extras
+        extras = nd.get("extras")
         unt = _extra(extras, "untraversable", bool, name)
         climb = _extra(extras, "climbable", bool, name)
         raised = _extra(extras, "raised", bool, name)
         material = _extra(extras, "material", str, name)
         m = world[i]
         flip = np.linalg.det(m[:3, :3]) < 0.0  # a mirroring transform turns the winding over
-        for k, prim in enumerate(g.meshes[nd.mesh].primitives):
-            if prim.mode not in (None, 4) or prim.attributes.POSITION is None:
+        prims = meshes[nd["mesh"]]["primitives"]
+        for k, prim in enumerate(prims):
+            at = f"meshes[{nd['mesh']}].primitives[{k}]"
+            position = value_or(value_or(prim, "attributes", {}), "POSITION")
+            if value_or(prim, "mode", 4) != 4 or position is None:
                 continue
-            pos = dec.accessor(prim.attributes.POSITION).astype(np.float64)
-            idx = (dec.accessor(prim.indices).astype(np.int64).reshape(-1) if prim.indices is not None
-                   else np.arange(len(pos), dtype=np.int64))
+            pos = dec.floats(position, f"{at}.attributes.POSITION")
+            if prim.get("indices") is not None:
+                idx = check_indices(dec.accessor(prim["indices"]).astype(np.int64).reshape(-1), len(pos), str(p),
+                                    f"{at}.indices", "vertices")
+            else:
+                idx = np.arange(len(pos), dtype=np.int64)
             if idx.size % 3:
                 raise ValueError(f"{p}: node {name!r} primitive {k} has {idx.size} indices, not a multiple of 3")
             faces = idx.reshape(-1, 3)
             if flip:
                 faces = faces[:, ::-1]
             prim_material = None
-            if prim.material is not None and g.materials and 0 <= prim.material < len(g.materials):
-                prim_material = g.materials[prim.material].name
+            if prim.get("material") is not None and 0 <= prim["material"] < len(materials):
+                prim_material = value_or(materials[prim["material"]], "name")
             out.append({
-                "name": name if len(g.meshes[nd.mesh].primitives) == 1 else f"{name} primitive {k}",
+                "name": name if len(prims) == 1 else f"{name} primitive {k}",
                 "vertices": (pos @ m[:3, :3].T + m[:3, 3]) * s,
                 "faces": np.ascontiguousarray(faces),
                 "untraversable": bool(unt) if unt is not None else "wall" in words,

@@ -39,7 +39,7 @@ from ecs_loco.gltf.validate import (
 if TYPE_CHECKING:
     import os
 
-__all__ = ["Channel", "GltfModel", "MeshPart", "node_depths", "read_model", "trs_matrix"]
+__all__ = ["Channel", "GltfDocument", "GltfModel", "MeshPart", "node_depths", "read_document", "read_model", "trs_matrix"]
 
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
 
@@ -246,8 +246,26 @@ def _node_trs(node: dict):
     return t, r, s
 
 
-def read_model(path: str | os.PathLike[str]) -> GltfModel:
-    """Decode the glTF file at ``path``.
+@dataclass(slots=True, eq=False)
+class GltfDocument:
+    """A glTF file read and checked, not yet interpreted: what :func:`read_model` and level loaders start from.
+
+    ``doc`` the checked JSON document; ``decoder`` decodes its accessors
+    (``decoder.accessor(i)``, ``decoder.floats(i, path)``); ``parent`` ``(N,)``
+    each node's parent (-1 for roots); ``local`` ``(N, 4, 4)`` node rest
+    transforms (column vectors).
+    """
+
+    path: pathlib.Path
+    doc: dict
+    decoder: _Decoder
+    parent: np.ndarray
+    local: np.ndarray
+    trs: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None]
+
+
+def read_document(path: str | os.PathLike[str]) -> GltfDocument:
+    """Read and check the glTF file at ``path`` (``.glb`` or JSON ``.gltf``) without interpreting it.
 
     Raises ValueError naming the file for a missing or non-glTF file, and
     naming the file and the field path for anything malformed inside it
@@ -263,19 +281,29 @@ def read_model(path: str | os.PathLike[str]) -> GltfModel:
     where = str(p)
     doc, blob = read_container(data, where)
     check_document(doc, where, None if blob is None else len(blob))
-    dec = _Decoder(doc, blob, p)
-
     nodes = value_or(doc, "nodes", [])
-    n = len(nodes)
-    names = [value_or(nd, "name", "") or f"node{i}" for i, nd in enumerate(nodes)]
-    parent = node_parents(nodes, where)
     trs = [_node_trs(nd) for nd in nodes]
-    local = np.empty((n, 4, 4))
+    local = np.empty((len(nodes), 4, 4))
     for i, nd in enumerate(nodes):
         if trs[i] is None:
             local[i] = np.array(nd["matrix"], np.float64).reshape(4, 4).T  # glTF stores column-major
         else:
             local[i] = trs_matrix(*trs[i])
+    return GltfDocument(p, doc, _Decoder(doc, blob, p), node_parents(nodes, where), local, trs)
+
+
+def read_model(path: str | os.PathLike[str]) -> GltfModel:
+    """Decode the rigged creature in the glTF file at ``path``.
+
+    Raises ValueError as :func:`read_document` does, and naming the file for
+    a file without a skin.
+    """
+    d = read_document(path)
+    p, doc, dec, parent, local, trs = d.path, d.doc, d.decoder, d.parent, d.local, d.trs
+    where = str(p)
+    nodes = value_or(doc, "nodes", [])
+    n = len(nodes)
+    names = [value_or(nd, "name", "") or f"node{i}" for i, nd in enumerate(nodes)]
 
     skins = value_or(doc, "skins", [])
     if not skins:
