@@ -172,7 +172,8 @@ class Gait(LocomotionSystem):
         # Ride height above the plane under the centre of mass (or above the ground there); riding its feet,
         # the body and each of its hips stay min_clearance of the ride height above the ground under them
         # (a crest between the feet, a riser ahead of the feet).
-        ground, hit = w.terrain.ground_at(w.com[:, 0], w.com[:, 2])
+        # Cast from a ride height over the body, so a deck overhead is never taken for the ground under it.
+        ground, hit = w.terrain.ground_at(w.com[:, 0], w.com[:, 2], below=pos[:, 1] + P.ride_height)
         goal = ground + P.ride_height
         if on_plane.any():
             level = plane[:, 2] + plane[:, 0] * (w.com[:, 0] - pos[:, 0]) + plane[:, 1] * (w.com[:, 2] - pos[:, 2])
@@ -277,7 +278,7 @@ class Gait(LocomotionSystem):
         if w.L:
             lb = w.limb_body
             hips = w.hips()
-            g, on = w.terrain.ground_at(hips[:, 0], hips[:, 2])
+            g, on = w.terrain.ground_at(hips[:, 0], hips[:, 2], below=hips[:, 1] + w.reach)
             need = np.where(on, g + clear[lb] + (pos[lb, 1] - hips[:, 1]), -np.inf)
             np.maximum.at(floor, lb, need)
         return floor

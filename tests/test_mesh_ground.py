@@ -193,9 +193,13 @@ def test_every_reference_creature_walks_every_scenario_on_its_triangle_copy_as_o
            _walk_metrics(MeshGround.from_terrain(sc.terrain()), scenario, creature, sc.seconds))
 
 
-def _floor_and_bridge() -> MeshGround:
+def _floor() -> MeshGround:
     v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
-    ground = MeshGround(v, [[0, 2, 1], [0, 3, 2]], material="grass")
+    return MeshGround(v, [[0, 2, 1], [0, 3, 2]], material="grass")
+
+
+def _floor_and_bridge() -> MeshGround:
+    ground = _floor()
     bv, bf = box_mesh(np.array([0.0, 3.1, 0.0]), np.array([2.0, 0.2, 12.0]), 0.0)  # deck 3.0 to 3.2 m
     ground.add_mesh(bv, bf, material="wood", raised=True)
     return ground
@@ -233,18 +237,23 @@ def test_a_spider_spawned_under_a_bridge_stands_on_the_floor():
         sim.spawn("spider", x=0.0, z=0.0, y=-1.0)
 
 
-@pytest.mark.xfail(reason="Gait rides the body over the ground under its centre cast from the sky "
-                          "(systems/gait.py asks ground_at without below=), so the deck above pulls the body up")
-def test_a_spider_walks_under_a_bridge():
-    sim = Simulation(_floor_and_bridge(), seed=1)
+def _walk_east(ground, ticks: int = 300) -> tuple[float, float]:
+    sim = Simulation(ground, seed=1)
     s = sim.spawn("spider", x=-4.0, z=0.0, heading_deg=90.0, y=0.5)
     sim.drive(s, forward=1.0)
     top = 0.0
-    for _ in range(300):
+    for _ in range(ticks):
         sim.step()
         top = max(top, float(sim.pose(s).body_position[1]))
-    assert sim.pose(s).body_position[0] > 2.0
-    assert top < 1.5
+    return float(sim.pose(s).body_position[0]), top
+
+
+def test_a_spider_walks_under_a_bridge():
+    x, top = _walk_east(_floor_and_bridge())
+    x_open, top_open = _walk_east(_floor())
+    # Under the deck it walks as on the open floor: the deck above never pulls the body up to it.
+    assert x > 1.0 and x == pytest.approx(x_open, abs=0.05)
+    assert top == pytest.approx(top_open, abs=1e-9) and top < 1.0
 
 
 def test_bad_meshes_are_refused_with_the_mesh_and_the_face_named():
