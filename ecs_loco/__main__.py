@@ -23,6 +23,7 @@ from ecs_loco.bench import main as bench_main
 from ecs_loco.cli import output_file, plain
 from ecs_loco.course import SECTIONS, run_section
 from ecs_loco.creatures import REFERENCE_CREATURES, THESIS_RULES
+from ecs_loco.gait_report import main as gait_main
 from ecs_loco.scenarios import SCENARIOS, run_scenario
 
 #: The sub-commands, as ``--help`` lists them (``walk`` is also what runs with none given).
@@ -30,6 +31,7 @@ SUBCOMMANDS = {
     "walk": "(the default) every reference creature through the standard scenarios, a table of realism metrics",
     "course": "every reference creature autopiloted through the obstacle course, a table per section",
     "bench": "how long a tick takes for crowds of spiders on hills (python -m ecs_loco bench --help)",
+    "gait": "footfall diagrams and gait numbers (duty, phase, stride, Froude) measured from the poses",
 }
 
 #: Table columns of the realism metrics (key, title, format), shared by the walk and the course tables.
@@ -158,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
         return course(argv[1:])
     if argv and argv[0] == "bench":
         return bench_main(argv[1:])
+    if argv and argv[0] == "gait":
+        return gait_main(argv[1:])
     if argv and argv[0] == "walk":
         argv = argv[1:]
     return walk(argv)
