@@ -28,6 +28,7 @@ nav:
   - Beyond the thesis: behaviours.md
   - The demo game: demo.md
   - Realism, measured: realism.md
+  - Gaits, measured: gaits.md
   - Speed: speed.md
   - Tuning: tuning.md
   - API reference:

@@ -123,7 +123,9 @@ class Motion(Packed):
     leg is over-stretched (1 = unhindered); ``blocked`` is True when the last
     input pointed into a blocked arc; ``foothold_scale`` in [0, 1] is the
     slow-down for poor footholds ahead (adaptive steps; 1 = none), eased over
-    time so the body slows smoothly in front of an edge or a field of holes.
+    time so the body slows smoothly in front of an edge or a field of holes;
+    ``rhythm`` in [0, 1) is the stride phase of the walk's rhythm (the root of
+    a chain keeps its chain's; :mod:`ecs_loco.systems.stepping.rhythm`).
     """
 
     __slots__ = ()
@@ -132,6 +134,7 @@ class Motion(Packed):
     speed_scale = Field(default=1.0)
     blocked = Field(dtype=np.bool_, default=False)
     foothold_scale = Field(default=1.0)
+    rhythm = Field()
 
     def __init__(self) -> None:
         super().__init__()

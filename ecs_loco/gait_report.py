@@ -357,7 +357,10 @@ def main(argv: list[str] | None = None) -> int:
         if name in REFERENCE_CREATURES:
             creatures.append(name)
         elif name.lower().endswith((".gltf", ".glb")):
-            creatures.append(load_gltf(name, scale=args.scale))
+            try:
+                creatures.append(load_gltf(name, scale=args.scale))
+            except ValueError as e:
+                parser.error(str(e))
         else:
             parser.error(f"--creature must be a reference creature ({', '.join(REFERENCE_CREATURES)}) "
                          f"or a .gltf/.glb file, got {name!r}")

@@ -95,6 +95,7 @@ class Gait(LocomotionSystem):
         "LocomotionWorld.tuning.gait",
         "LocomotionWorld.tuning.gate",
         "LocomotionWorld.tuning.crawl",
+        "LocomotionWorld.tuning.rhythm",
         "LocomotionWorld.tuning.world",
         "LocomotionWorld.shift_goal",
         "LocomotionWorld.support_groups",

@@ -92,6 +92,7 @@ class Movement(LocomotionSystem):
         "LocomotionWorld.min_reach",
         "LocomotionWorld.tuning.movement",
         "LocomotionWorld.tuning.crawl",
+        "LocomotionWorld.tuning.rhythm",
         "LocomotionWorld.tuning.gate",
         "LocomotionWorld.tuning.strafing",
         "LocomotionWorld.tuning.turning",

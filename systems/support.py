@@ -100,8 +100,10 @@ def support_groups(w: LocomotionWorld) -> SupportGroups:
         # must not leave the next tick a stale answer when the intents change.
         I = w.body[MovementIntent]
         root = found.root
+        P = w.body[Body]
+        slow = w.tuning.rhythm.crawl_below * P.movement_speed[root] / w.body_weight()[root]
         admitted = crawl_admitted(I.turn[root], I.strafe[root], I.forward[root], asked_speed(w, root),
-                                  w.tuning.crawl.max_turn)
+                                  w.tuning.crawl.max_turn, np.where(P.speed_gait[root], slow, np.inf))
         found.static = found.many | (found.quad & w.body[Body].crawl[found.root] & admitted)
     return found
 

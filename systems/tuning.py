@@ -28,6 +28,7 @@ __all__ = [
     "GateTuning",
     "IKTuning",
     "MovementTuning",
+    "RhythmTuning",
     "StepTuning",
     "StrafingTuning",
     "TraversabilityTuning",
@@ -408,6 +409,78 @@ class CrawlTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class RhythmTuning(TuningRecord):
+    """The stride rhythm of walking bodies (:mod:`ecs_loco.systems.stepping.rhythm`) and when a quadruped crawls."""
+
+    section = "rhythm"
+    enabled: bool = knob(
+        True, doc="walking bodies step to the rhythm, and quadrupeds keep only the opposite link (off: the reactive "
+        "trigger alone)",
+    )
+    sweep: float = knob(
+        1.0, 0.0, None, lo_open=True,
+        doc="a stride lasts the time the body takes to carry a planted foot this fraction of step_size back, plus a "
+        "step's swing",
+    )
+    chain_sweep: float = knob(
+        1.2, 0.0, None, lo_open=True, doc="the same for a chain of sections (a centipede), whose swings follow speed"
+    )
+    window: float = knob(
+        0.25, 0.0, 1.0, lo_open=True, doc="a leg is due to step for this share of a stride after its lift-off phase"
+    )
+    early: float = knob(
+        0.05, 0.0, None, doc="a due leg steps once it is this fraction of step_size from its target"
+    )
+    late: float = knob(
+        1.25, 1.0, None,
+        doc="a leg that is not due steps anyway once this fraction of step_size behind its target",
+    )
+    max_turn: float = knob(
+        0.5, 0.0, 1.0, doc="a body asked to turn harder than this (|MovementIntent.turn|) steps without the rhythm"
+    )
+    mirror_tolerance: float = knob(
+        0.1, 0.0, None,
+        doc="a body steps to the rhythm only while each leg's hip is within this fraction of its footprint of its "
+        "opposite's along the body",
+    )
+    wave_fast_step: float = knob(
+        0.5, 0.0, 1.0,
+        doc="at walking speed the legs of a side of a six- or eight-legged body lift this share of a stride apart "
+        "(0.5: alternating tripods and tetrapods; slower, 1 / legs per side)",
+    )
+    retrograde_from: int = knob(
+        5, 2, None, doc="bodies with at least this many legs a side walk a wave from head to tail (a centipede)"
+    )
+    retrograde_fast_step: float = knob(
+        0.4, 0.0, 1.0, doc="and at walking speed their neighbouring legs lift this share of a stride apart"
+    )
+    walk_phase: float = knob(
+        0.25, 0.0, 1.0,
+        doc="a quadruped's fore foot lifts this share of a stride after the hind foot of its side at a walk "
+        "(a lateral-sequence walk)",
+    )
+    trot_phase: float = knob(0.5, 0.0, 1.0, doc="and this share at a trot (diagonal pairs together)")
+    walk_froude: float = knob(
+        0.25, 0.0, None, doc="a quadruped walks up to this Froude number (speed squared over g times hip height)"
+    )
+    trot_froude: float = knob(0.5, 0.0, None, lo_open=True, doc="and trots from this one, blending between")
+    min_duty: float = knob(
+        0.5, 0.0, 1.0, doc="a quadruped's stride is long enough for each foot to stand at least this share of it"
+    )
+    crawl_below: float = knob(
+        0.35, 0.0, 1.0,
+        doc="a quadruped with Body.crawl crawls only when asked for at most this share of its walking speed",
+    )
+
+    def __post_init__(self) -> None:
+        TuningRecord.__post_init__(self)
+        if not self.walk_froude < self.trot_froude:
+            raise ValueError(
+                f"RhythmTuning.walk_froude must be below trot_froude ({self.trot_froude!r}), got {self.walk_froude!r}"
+            )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class GaitTuning(TuningRecord):
     """How :class:`ecs_loco.systems.gait.Gait` tilts and sways the body."""
 
@@ -445,6 +518,7 @@ class Tuning:
     adaptive_steps: AdaptiveStepTuning = dataclasses.field(default_factory=AdaptiveStepTuning)
     gate: GateTuning = dataclasses.field(default_factory=GateTuning)
     crawl: CrawlTuning = dataclasses.field(default_factory=CrawlTuning)
+    rhythm: RhythmTuning = dataclasses.field(default_factory=RhythmTuning)
     gait: GaitTuning = dataclasses.field(default_factory=GaitTuning)
 
     def __post_init__(self) -> None:

@@ -16,9 +16,15 @@ from ecs_loco.systems.crawl import crawlers, crawling
 QUADRUPEDS = ["mech_spider", "alien_crab"]
 
 
+#: The crawl at walking speed: by default a quadruped crawls only when asked to walk slowly
+#: (``RhythmTuning.crawl_below``); these tests hold the crawl to the hill scenario's full pace.
+CRAWL_AT_WALKING_SPEED = {"crawl_below": 1.0}
+
+
 def _hills(creature: str, seconds: float | None = None, **params):
     sc = SCENARIOS["hills"]
     sim = Simulation(sc.terrain(), seed=0)
+    sim.set_tuning(rhythm=CRAWL_AT_WALKING_SPEED)
     body = sim.spawn(creature, x=sc.start[0], z=sc.start[1], heading_deg=sc.start[2])
     if params:
         sim.set_params(body, **params)
@@ -148,6 +154,7 @@ def test_only_four_legged_stable_lift_bodies_crawl_and_a_spider_world_has_no_cra
 
 def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl():
     sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    sim.set_tuning(rhythm=CRAWL_AT_WALKING_SPEED)
     body = sim.spawn("mech_spider")
     sim.drive(body, forward=1.0)
     sim.step(1)
@@ -161,6 +168,7 @@ def test_with_the_crawl_switch_off_a_quadruped_is_not_gated_and_does_not_crawl()
 
 def test_a_quadruped_strafing_or_turning_hard_does_not_crawl_and_one_walking_back_crawls_in_its_own_order():
     sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    sim.set_tuning(rhythm=CRAWL_AT_WALKING_SPEED)
     body = sim.spawn("alien_crab")
     names = [limb.name for limb in sim.limbs(body)]
     for drive in ({"strafe": 1.0}, {"forward": 0.5, "strafe": -0.8}, {"forward": 1.0, "turn": 0.8}):

@@ -42,6 +42,7 @@ PHASES = (
     {"forward": -0.7, "strafe": 0.7},
     {},
     {"turn": 1.0},
+    {"forward": 0.3},  # a slow walk: the quadrupeds crawl
 )
 TICKS_PER_PHASE = 30
 #: Every system a run touches: the tick's systems and the optional autopilot.

@@ -9,7 +9,7 @@ from ecs_loco.components import Body, TipConstraint, Transform
 from ecs_loco import Simulation, Terrain
 from ecs_loco.core.support import support_margin
 from ecs_loco.creatures import THESIS_RULES
-from ecs_loco.scenarios import run_scenario
+from ecs_loco.scenarios import SCENARIOS, run_scenario
 from ecs_loco.systems.support import group_com, support_groups
 
 
@@ -30,8 +30,15 @@ def test_the_stability_margin_stays_positive_on_at_least_99_percent_of_hill_tick
 @pytest.mark.slow
 @pytest.mark.parametrize("creature", ["mech_spider", "alien_crab"])
 def test_four_legged_creatures_keep_the_margin_positive_on_99_percent_of_hill_ticks(creature):
-    # With the crawl (Body.crawl, on by default): measured 1.0 and 1.0; 0.79 and 0.48 with crawl=False.
-    sim, body = _hills_run(creature)
+    # With the crawl (Body.crawl, on by default) held to walking speed: measured 1.0 and 1.0; 0.79 and 0.48 with
+    # crawl=False. By default a quadruped asked for its walking speed walks a lateral-sequence walk instead
+    # (duty below 0.75, statically unstable phases allowed) and crawls only when asked to walk slowly.
+    sc = SCENARIOS["hills"]
+    sim = Simulation(sc.terrain(), seed=0)
+    sim.set_tuning(rhythm={"crawl_below": 1.0})
+    body = sim.spawn(creature, x=sc.start[0], z=sc.start[1], heading_deg=sc.start[2])
+    sim.drive(body, **sc.drive)
+    sim.run(sc.seconds)
     m = sim.metrics(body)
     assert m["stable_fraction"] >= 0.99
     assert m["foot_skate_max_m"] == 0.0

@@ -44,7 +44,7 @@ def test_out_of_range_or_mistyped_step_tuning_is_refused_naming_the_field():
 def _crawl_durations(swing_share: float) -> np.ndarray:
     sim = Simulation(Terrain.flat(40.0), seed=0)
     body = sim.spawn("alien_crab")
-    sim.world.tuning = sim.world.tuning.replace(crawl={"swing_share": swing_share})
+    sim.world.tuning = sim.world.tuning.replace(crawl={"swing_share": swing_share}, rhythm={"crawl_below": 1.0})
     sim.drive(body, forward=1.0)
     w = sim.world
     out = []

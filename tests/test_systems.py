@@ -178,6 +178,9 @@ def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
 
     sim, body = walking("spider", terrain=Terrain.hills(80.0, amplitude=1.0, wavelength=10.0, seed=3), turn=0.3,
                         forward=1.0)
+    # The reactive trigger alone: the stride rhythm also lifts a leg whose turn in the stride has come
+    # (tests/test_gaits.py measures the gaits it makes).
+    sim.set_tuning(rhythm={"enabled": False})
     w = sim.world
     seen = {}
 

@@ -53,7 +53,7 @@ def crawl_sequence(rest_xz: np.ndarray) -> np.ndarray:
 
 
 def crawl_admitted(turn: np.ndarray, strafe: np.ndarray, forward: np.ndarray, asked_speed: np.ndarray,
-                   max_turn: float) -> np.ndarray:
+                   max_turn: float, max_speed: np.ndarray | None = None) -> np.ndarray:
     """``(n,)`` bool: quadrupeds whose intent admits the crawl.
 
     ``turn``, ``strafe``, ``forward`` ``(n,)``: the intent's axes; ``asked_speed``
@@ -62,10 +62,14 @@ def crawl_admitted(turn: np.ndarray, strafe: np.ndarray, forward: np.ndarray, as
     a steering correction is gentler), nor one asked to strafe as much as or
     more than to walk (sideways its sway would run along the body's short
     axis), nor one asked to stand (a crawl is a walk: standing, the feet settle
-    as without it).
+    as without it), nor one asked for more than ``max_speed`` ``(n,)`` m/s where
+    given (the crawl is the slowest, most careful walk; faster, a quadruped
+    walks a lateral-sequence walk or trots).
     """
     turning = np.abs(turn) > max_turn
     turning |= (np.abs(strafe) >= np.abs(forward)) | (asked_speed <= 0.0)
+    if max_speed is not None:
+        turning |= asked_speed > max_speed
     return ~turning
 
 

@@ -18,7 +18,8 @@ One processor, :class:`Stepping`, in four parts, each around one kernel:
 - :mod:`~ecs_loco.systems.stepping.swing`: how long the step lasts and the
   arc it travels, and the fall of a foot left in the air.
 
-The quadruped crawl (``Body.crawl``) adds its rules at each of these points:
+The stride rhythm (:mod:`~ecs_loco.systems.stepping.rhythm`) biases the
+trigger so the legs of a walking body lift in a gait's order. The quadruped crawl (``Body.crawl``) adds its rules at each of these points:
 :mod:`ecs_loco.systems.crawl`. The numbers are
 :class:`ecs_loco.systems.tuning.StepTuning`,
 :class:`~ecs_loco.systems.tuning.AdaptiveStepTuning`,
@@ -37,6 +38,7 @@ from ecs_loco.systems.crawl import count_standing, crawl_duration, crawl_sway, c
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.stepping.gate import lift_queue
 from ecs_loco.systems.stepping.landing import landings
+from ecs_loco.systems.stepping.rhythm import rhythm_trigger
 from ecs_loco.systems.stepping.swing import advance, drop_unsupported, lift, step_duration
 from ecs_loco.systems.stepping.trigger import free_of_links, turn_trigger
 
@@ -77,6 +79,7 @@ class Stepping(LocomotionSystem):
         "Motion.velocity",
         "Motion.speed_scale",
         "Motion.yaw_rate",
+        "Motion.rhythm",
         "Transform.position",
         "Transform.rotation",
         "Transform.yaw",
@@ -88,6 +91,7 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.tuning.adaptive_steps",
         "LocomotionWorld.tuning.gate",
         "LocomotionWorld.tuning.crawl",
+        "LocomotionWorld.tuning.rhythm",
         "LocomotionWorld.tuning.footing",
         "LocomotionWorld.tuning.foothold_score",
         "LocomotionWorld.tuning.strafing",
@@ -102,6 +106,7 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.crawlers",
     )
     writes = (
+        "Motion.rhythm",
         "TipConstraint.position",
         "TipConstraint.planted",
         "TipConstraint.progress",
@@ -144,7 +149,7 @@ class Stepping(LocomotionSystem):
         hips = w.hips()
         dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
                                               tuning.fold_trigger, tuning.reach_trigger)
-        trigger = turn_trigger(w, trigger)
+        trigger = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
         crawl = crawl_turns(w, dist, step_size, trigger)
         ready = planted & tg.grounded & tg.traversable
         want = crawl_want(crawl, ready & trigger, ready)

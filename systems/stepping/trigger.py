@@ -9,7 +9,9 @@ While the body turns, a foot also steps once it lags its target too far about
 the pivot (:func:`turn_trigger`). A limb whose opposite or same-side
 neighbour is in the air waits (:func:`free_of_links`), and of two linked
 limbs wanting to go the same tick the one with the better claim goes
-(:func:`claim`, :func:`outranked`).
+(:func:`claim`, :func:`outranked`). A quadruped with ``Body.speed_gait``
+(and ``RhythmTuning.enabled``) keeps only the opposite link (:func:`links`): a fore and hind leg of one side
+may swing together, as a walk and a trot have them.
 """
 
 from __future__ import annotations
@@ -18,13 +20,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Motion, Target, TipConstraint, Transform
+from ecs_loco.components import Body, Motion, Target, TipConstraint, Transform
+from ecs_loco.systems.support import support_groups
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["OVERSTRETCH_CLAIM", "claim", "free_of_links", "outranked", "turn_trigger"]
+__all__ = ["OVERSTRETCH_CLAIM", "claim", "free_of_links", "links", "outranked", "turn_trigger"]
 
 #: Added to the claim of an over-stretched leg: a rank offset above any claim a leg that only
 #: trails its target reaches (distance over step size plus waited steps), not a tuning number.
@@ -45,6 +48,22 @@ def claim(distance_ratio: np.ndarray, stretch: np.ndarray, reach_trigger: float)
     return np.where(urgent, OVERSTRETCH_CLAIM + stretch, np.maximum(distance_ratio, stretch / reach_trigger))
 
 
+def links(w: LocomotionWorld) -> np.ndarray:
+    """``(L, c)`` rows that may not be in the air with each limb: ``w.conflicts``, -1 padded, less the same-side
+    neighbours of quadrupeds (four-legged single bodies) with ``Body.speed_gait`` on (while
+    ``RhythmTuning.enabled``)."""
+    groups = support_groups(w)
+    if not groups.has_quad or not w.tuning.rhythm.enabled:
+        return w.conflicts
+    lb = w.limb_body
+    quad = groups.quad[groups.body_group[lb]] & w.body[Body].speed_gait[lb]
+    if not np.any(quad):
+        return w.conflicts
+    nb = w.conflicts
+    keep = ~quad[:, None] | (nb == w.opposite[:, None])
+    return np.where(keep, nb, -1)
+
+
 def free_of_links(w: LocomotionWorld, want: np.ndarray, planted: np.ndarray) -> np.ndarray:
     """Rows ``(k,)`` of the limbs in ``want`` ``(L,)`` none of whose linked limbs is in the air.
 
@@ -53,7 +72,7 @@ def free_of_links(w: LocomotionWorld, want: np.ndarray, planted: np.ndarray) -> 
     """
     air = ~planted
     idx = np.flatnonzero(want)
-    nb = w.conflicts[idx]
+    nb = links(w)[idx]
     busy = np.any((nb >= 0) & air[np.maximum(nb, 0)], axis=1)
     return idx[~busy]
 
@@ -65,7 +84,7 @@ def outranked(w: LocomotionWorld, cand: np.ndarray, claims: np.ndarray) -> np.nd
     Only candidate rows are examined (False elsewhere).
     """
     rows = np.flatnonzero(cand)
-    nb = w.conflicts[rows]
+    nb = links(w)[rows]
     valid = nb >= 0
     o = np.maximum(nb, 0)
     mine = claims[rows][:, None]
@@ -124,7 +143,7 @@ def turn_trigger(w: LocomotionWorld, trigger: np.ndarray) -> np.ndarray:
     due[rows] = lag[rows] > limit
     out = trigger | due
     late = np.flatnonzero(due)
-    nb = w.conflicts[late]
+    nb = links(w)[late]
     valid = nb >= 0
     o = np.maximum(nb, 0)
     waits = np.zeros(w.L, bool)
