@@ -5,12 +5,14 @@ from __future__ import annotations
 import functools
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from ecs_loco import Simulation
 from ecs_loco.core import rhythm
+from ecs_loco.creatures import reference_creature
 from ecs_loco.gait_report import (GaitRecord, Speed, footfalls, main, measure_gait, parse_speed, record_gait,
                                   reference_foot)
 from ecs_loco.scenarios import SCENARIOS
@@ -215,3 +217,13 @@ def _path_share(creature: str, scenario: str) -> float:
 def test_the_quadrupeds_cover_nine_tenths_of_the_distance_asked_along_their_path(creature, scenario):
     # Measured: mech_spider 0.91 flat, 0.93 hills; alien_crab 0.92 and 0.93 (the crawl: 0.81-0.82 and 0.68-0.69).
     assert _path_share(creature, scenario) >= 0.9
+
+
+@pytest.mark.slow
+def test_a_six_legged_spider_walks_alternating_tripods_at_walking_speed():
+    spec = reference_creature("spider")
+    hexapod = replace(spec, name="hexapod", limbs=tuple(l for l in spec.limbs if l.name not in ("L4", "R4")))
+    p = _phases(measure_gait(record_gait(hexapod, parse_speed("1"), seconds=5.0)))
+    for group in (("L1", "R2", "L3"), ("R1", "L2", "R3")):
+        assert all(_near(p[a], p[group[0]], 0.12) for a in group), (group, p)
+    assert _near(p["L1"], p["R1"] + 0.5, 0.12), p
