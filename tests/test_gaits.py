@@ -186,13 +186,17 @@ def test_a_slow_quadruped_crawls_statically_one_leg_at_a_time():
 
 @pytest.mark.slow
 def test_a_centipede_walks_a_metachronal_wave_from_head_to_tail():
-    m = _measured("centipede", "1")
-    p = _phases(m)
+    p = _phases(_measured("centipede", "0.5"))
     for side in "LR":
         for k in range(1, 7):
-            assert 0.1 <= _lag(p, f"{side}{k}", f"{side}{k + 1}") <= 0.6, (side, k, p)
+            assert 0.1 <= _lag(p, f"{side}{k}", f"{side}{k + 1}") <= 0.5, (side, k, p)
     for k in range(1, 8):
         assert _near(_lag(p, f"L{k}", f"R{k}"), 0.5, 0.12), (k, p)
+    # At walking speed the legs of a side lift nearly half a stride apart, still head first on average.
+    q = _phases(_measured("centipede", "1"))
+    for side in "LR":
+        lags = [_lag(q, f"{side}{k}", f"{side}{k + 1}") for k in range(1, 7)]
+        assert 0.3 <= float(np.mean(lags)) <= 0.55, (side, q)
 
 
 def _path_share(creature: str, scenario: str) -> float:
