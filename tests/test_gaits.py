@@ -219,7 +219,8 @@ def _path_share(creature: str, scenario: str) -> float:
 @pytest.mark.parametrize("creature", ["mech_spider", "alien_crab"])
 @pytest.mark.parametrize("scenario", ["flat", "hills"])
 def test_the_quadrupeds_cover_nine_tenths_of_the_distance_asked_along_their_path(creature, scenario):
-    # Measured: mech_spider 0.91 flat, 0.93 hills; alien_crab 0.92 and 0.93 (the crawl: 0.81-0.82 and 0.68-0.69).
+    # Measured: 0.92 on flat ground and 0.93 on the hills for both (the first second is spent getting up to speed);
+    # with the crawl at walking speed 0.81-0.82 and 0.68-0.69.
     assert _path_share(creature, scenario) >= 0.9
 
 
