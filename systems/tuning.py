@@ -452,7 +452,7 @@ class RhythmTuning(TuningRecord):
         5, 2, None, doc="bodies with at least this many legs a side walk a wave from head to tail (a centipede)"
     )
     retrograde_fast_step: float = knob(
-        0.45, 0.0, 1.0, doc="and at walking speed their neighbouring legs lift this share of a stride apart"
+        0.475, 0.0, 1.0, doc="and at walking speed their neighbouring legs lift this share of a stride apart"
     )
     walk_phase: float = knob(
         0.25, 0.0, 1.0,
@@ -461,9 +461,9 @@ class RhythmTuning(TuningRecord):
     )
     trot_phase: float = knob(0.5, 0.0, 1.0, doc="and this share at a trot (diagonal pairs together)")
     walk_froude: float = knob(
-        0.2, 0.0, None, doc="a quadruped walks up to this Froude number (speed squared over g times hip height)"
+        0.25, 0.0, None, doc="a quadruped walks up to this Froude number (speed squared over g times hip height)"
     )
-    trot_froude: float = knob(0.4, 0.0, None, lo_open=True, doc="and trots from this one, blending between")
+    trot_froude: float = knob(0.45, 0.0, None, lo_open=True, doc="and trots from this one, blending between")
     min_duty: float = knob(
         0.5, 0.0, 1.0, doc="a quadruped's stride is long enough for each foot to stand at least this share of it"
     )
