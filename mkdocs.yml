@@ -30,6 +30,7 @@ nav:
   - Beyond the thesis: behaviours.md
   - The demo game: demo.md
   - Realism, measured: realism.md
+  - Gaits, measured: gaits.md
   - Speed: speed.md
   - Meshes as ground: ground.md
   - Tuning: tuning.md
