@@ -23,8 +23,8 @@ from ecs_loco.bench import main as bench_main
 from ecs_loco.cli import output_file, plain
 from ecs_loco.course import SECTIONS, run_section
 from ecs_loco.creatures import REFERENCE_CREATURES, THESIS_RULES
-from ecs_loco.rig_inspect import main as inspect_main
 from ecs_loco.gait_report import main as gait_main
+from ecs_loco.rig_inspect import main as inspect_main
 from ecs_loco.scenarios import SCENARIOS, run_scenario
 
 #: The sub-commands, as ``--help`` lists them (``walk`` is also what runs with none given).
