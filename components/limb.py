@@ -15,6 +15,12 @@ SOLVERS = ("auto", "two_bone", "fabrik")
 #: chains (the reference spider) stay two-bone: exact, and cheaper than FABRIK for a crowd of
 #: them (see systems/ik.py).
 AUTO_FABRIK_JOINTS = 5
+#: Radius (m) of a leg at its hip when no ``bone_radii`` are given: how thick the demo draws the
+#: legs of a creature it has no style for (see :func:`tapered_radii`).
+DEFAULT_HIP_RADIUS = 0.05
+#: A leg drawn with :func:`tapered_radii` narrows linearly along the chain to this fraction of its
+#: hip radius at the foot.
+TIP_RADIUS_FRACTION = 0.4
 
 
 def _entity(label: str, value: Any) -> int:
@@ -56,6 +62,13 @@ class Limb(Packed):
         drives the chain while its body's ``multi_joint_ik`` is on (off: always
         two-bone). ``"auto"`` picks FABRIK for chains of
         :data:`AUTO_FABRIK_JOINTS` or more joints. Fixed at creation.
+    bone_radii:
+        ``(J-1,)`` m, the radius of each bone's capsule (bone ``k`` runs
+        from joint ``k`` to ``k+1``), each finite, positive and at most the
+        bone's length; what keeps two legs apart is the sum of two bones'
+        radii (:mod:`ecs_loco.core.clearance`). None (the default): the leg
+        as drawn, :func:`tapered_radii` of :data:`DEFAULT_HIP_RADIUS`. Fixed
+        at creation.
 
     Joint limits are a separate, optional limb-entity component,
     :class:`components.JointLimits`.
@@ -64,7 +77,7 @@ class Limb(Packed):
     the IK system every tick (world frame): ``root``, ``mid``, ``tip`` ``(3,)``.
     """
 
-    __slots__ = ("body", "mid_joint", "name", "neighbours", "opposite", "rest_joints", "side", "solver")
+    __slots__ = ("body", "bone_radii", "mid_joint", "name", "neighbours", "opposite", "rest_joints", "side", "solver")
 
     root = Field(shape=(3,))
     mid = Field(shape=(3,))
@@ -81,6 +94,7 @@ class Limb(Packed):
         hint: Any = None,
         name: str = "",
         solver: str = "auto",
+        bone_radii: Any = None,
     ) -> None:
         super().__init__()
         if solver not in SOLVERS:
@@ -100,6 +114,9 @@ class Limb(Packed):
             )
         joints.setflags(write=False)
         self.rest_joints = joints
+        self.bone_radii = check_bone_radii(
+            tapered_radii(joints, DEFAULT_HIP_RADIUS) if bone_radii is None else bone_radii, joints,
+            f"Limb.bone_radii of limb {name!r}")
         if side not in SIDES:
             raise ValueError(f"Limb.side must be 'left' or 'right', got {side!r}")
         self.side = side
@@ -138,6 +155,47 @@ def mid_index(rest_joints: np.ndarray) -> int:
     bones = np.linalg.norm(np.diff(rest_joints, axis=0), axis=1)
     along = np.cumsum(bones)[:-1]
     return int(np.argmin(np.abs(along - bones.sum() / 2.0))) + 1
+
+
+def tapered_radii(rest_joints: Any, hip_radius: float) -> np.ndarray:
+    """``(J-1,)`` m bone radii of a leg drawn ``hip_radius`` thick at the hip, narrowing along the chain.
+
+    ``rest_joints`` ``(J, 3)`` the chain; the drawn radius falls linearly with
+    the distance along the chain from ``hip_radius`` at the hip to
+    :data:`TIP_RADIUS_FRACTION` of it at the foot, and each bone's capsule has
+    the drawn radius at its middle. Raises ValueError for a ``hip_radius`` that
+    is not a positive finite number.
+    """
+    r = float(hip_radius)
+    if not np.isfinite(r) or r <= 0.0:
+        raise ValueError(f"hip_radius must be a positive finite number (m), got {hip_radius!r}")
+    joints = np.asarray(rest_joints, np.float64)
+    bones = np.linalg.norm(np.diff(joints, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(bones)])
+    middle = 0.5 * (along[:-1] + along[1:]) / max(along[-1], 1e-12)
+    return r * (1.0 - (1.0 - TIP_RADIUS_FRACTION) * middle)
+
+
+def check_bone_radii(value: Any, rest_joints: np.ndarray, label: str = "bone_radii") -> np.ndarray:
+    """``value`` as a read-only ``(J-1,)`` float array of bone radii for the chain ``rest_joints`` ``(J, 3)``.
+
+    Raises TypeError when ``value`` is not numeric, ValueError (naming
+    ``label`` and the value) for the wrong length, or a radius that is not
+    finite, not positive, or longer than its bone.
+    """
+    try:
+        radii = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{label} must be a sequence of numbers (m), got {value!r}") from None
+    n = len(rest_joints) - 1
+    if radii.shape != (n,):
+        raise ValueError(f"{label} must hold one radius per bone, shape ({n},), got shape {radii.shape}")
+    bones = np.linalg.norm(np.diff(np.asarray(rest_joints, np.float64), axis=0), axis=1)
+    if not np.all(np.isfinite(radii)) or np.any(radii <= 0.0) or np.any(radii > bones):
+        raise ValueError(f"{label} must be finite, positive and at most each bone's length "
+                         f"{np.round(bones, 4).tolist()}, got {radii.tolist()}")
+    radii.setflags(write=False)
+    return radii
 
 
 def _default_hint(joints: np.ndarray) -> np.ndarray:

@@ -44,6 +44,8 @@ METRIC_COLUMNS = {
     "neighbour_violations": ("nb viol", "{:>7d}"),
     "reach_error_max_m": ("reach err", "{:>9.4f}"),
     "tilt_error_median_deg": ("tilt° med", "{:>9.2f}"),
+    "limb_contact_ticks": ("contacts", "{:>8d}"),
+    "limb_contact_depth_max_m": ("contact m", "{:>9.3f}"),
 }
 
 
@@ -121,7 +123,8 @@ COURSE_COLUMNS = [
     ("seconds", "time s", "{:>7.1f}"),
     ("progress_m", "walked m", "{:>8.2f}"),
     *_metric_columns("foot_skate_max_m", "penetration_max_m", "float_max_m", "stability_margin_min_m", "stable_fraction",
-                     "neighbour_violations", "reach_error_max_m", "tilt_error_median_deg"),
+                     "neighbour_violations", "reach_error_max_m", "tilt_error_median_deg", "limb_contact_ticks",
+                     "limb_contact_depth_max_m"),
 ]
 
 

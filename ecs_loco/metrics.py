@@ -16,6 +16,10 @@ every limb and body, and accumulates per creature:
 - ``tilt_error_median_deg``: angle between the body's up axis and the normal
   of the ground plane under its feet (fitted to the ground below its tips),
   median over ticks;
+- ``limb_contact_ticks`` and ``limb_contact_depth_max_m``: ticks in which
+  two bones of different legs of the creature came closer than the sum of
+  their radii (``Limb.bone_radii``: the capsules drawn around them touched),
+  and the deepest such overlap (:mod:`ecs_loco.core.clearance`);
 - ``progress_m``: ground distance the head covered; ``commanded_m``: distance
   the intent asked for (speed after weight and sprint, times |intent|, times time).
 """
@@ -26,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ecs_loco.components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
+from ecs_loco.core.clearance import bone_pairs, capsule_depth
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.systems.resources import LocomotionWorld
@@ -39,6 +44,8 @@ METRIC_KEYS = (
     "neighbour_violations",
     "reach_error_max_m",
     "tilt_error_median_deg",
+    "limb_contact_ticks",
+    "limb_contact_depth_max_m",
     "progress_m",
     "commanded_m",
 )
@@ -49,7 +56,8 @@ TILT_MAX_DEG = 90.0
 
 
 #: The running sums and extremes each creature carries between ticks (what a snapshot saves).
-ACCUMULATORS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded")
+ACCUMULATORS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded",
+                "contact_ticks", "contact_depth")
 #: Bins of the tilt error histogram.
 TILT_BINS = int(TILT_MAX_DEG / TILT_BIN_DEG) + 1
 
@@ -155,6 +163,7 @@ class MetricsRecorder:
             for b in bodies:
                 self._body_creature[w.body_row[b]] = c
             self._head_rows[c] = w.body_row[bodies[0]]
+        self._pairs = bone_pairs(self._limb_creature, w.joint_count - 1)
         self._work = {f: np.array([getattr(self._acc[k], f) for k in keys], np.float64) for f in ACCUMULATORS}
         self._work_tilt = np.array([self._acc[k].tilt for k in keys], np.int64).reshape(C, TILT_BINS)
         self._generation = w.generation
@@ -246,8 +255,12 @@ class MetricsRecorder:
         speed = P.movement_speed[h] / np.maximum(wb[h], least) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
         commanded = speed * intent * w.dt
 
+        contact_c = self._contact_depth(w, C)
+
         acc = self._work
         acc["ticks"] += 1.0
+        acc["contact_ticks"] += contact_c > 0.0
+        np.maximum(acc["contact_depth"], contact_c, out=acc["contact_depth"])
         np.maximum(acc["skate"], skate_c, out=acc["skate"])
         np.maximum(acc["pen"], pen_c, out=acc["pen"])
         np.maximum(acc["float"], float_c, out=acc["float"])
@@ -262,6 +275,18 @@ class MetricsRecorder:
         self._prev_tip = tip.copy()
         self._prev_planted = planted.copy()
         self._prev_head_xz = head_xz
+
+    def _contact_depth(self, w: LocomotionWorld, C: int) -> np.ndarray:
+        """``(C,)`` m: each creature's deepest overlap this tick of two bones of different legs (0 for none)."""
+        la, ka, lb, kb = self._pairs
+        out = np.zeros(C)
+        if len(la) == 0:
+            return out
+        J = w.joints
+        r = w.bone_radii
+        depth = capsule_depth(J[la, ka], J[la, ka + 1], r[la, ka], J[lb, kb], J[lb, kb + 1], r[lb, kb])
+        np.maximum.at(out, self._limb_creature[la], np.maximum(depth, 0.0))
+        return out
 
     @staticmethod
     def _ground_normals(w, tip: np.ndarray) -> np.ndarray:
@@ -320,6 +345,8 @@ class MetricsRecorder:
             "neighbour_violations": int(a.violations),
             "reach_error_max_m": float(a.reach),
             "tilt_error_median_deg": float(tilt_med),
+            "limb_contact_ticks": int(a.contact_ticks),
+            "limb_contact_depth_max_m": float(a.contact_depth),
             "progress_m": float(a.progress),
             "commanded_m": float(a.commanded),
             "ticks": int(a.ticks),

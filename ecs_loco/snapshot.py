@@ -65,7 +65,7 @@ from ecs_loco.components import (
     Transform,
     Weight,
 )
-from ecs_loco.components.limb import SIDES, SOLVERS, mid_index
+from ecs_loco.components.limb import DEFAULT_HIP_RADIUS, SIDES, SOLVERS, check_bone_radii, mid_index, tapered_radii
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.columns import Packed, Table
 from ecs_loco.core.terrain import Terrain
@@ -99,6 +99,8 @@ EXTRAS = {
     Autopilot: ("waypoints",),
     KeyframeAnimation: ("clip", "pose"),
 }
+#: Extras a save may lack (written by newer versions of the package; an older save gets their defaults).
+OPTIONAL_EXTRAS = {Limb: ("bone_radii",)}
 #: Attributes of the unpacked components, saved as their table's columns.
 UNPACKED = {Follow: ("leader", "spacing"), JointLimits: ("hinge_min_deg", "hinge_max_deg", "cone_deg")}
 
@@ -154,6 +156,7 @@ def _table(cls: type, rows: list[tuple[int, Any]], clips: _Clips) -> dict[str, A
         out["side"] = [str(c.side) for c in comps]
         out["solver"] = [str(c.solver) for c in comps]
         out["rest_joints"] = _ragged([np.asarray(c.rest_joints, np.float64) for c in comps], (0, 3))
+        out["bone_radii"] = _ragged([np.asarray(c.bone_radii, np.float64) for c in comps], (0,))
     elif cls is Autopilot:
         out["waypoints"] = _ragged([np.asarray(c.waypoints, np.float64) for c in comps], (0, 2))
     elif cls is KeyframeAnimation:
@@ -381,6 +384,8 @@ def _read_tables(r: Reader, have: dict[int, set[str]], n_clips: int) -> dict[str
                 raise ValueError(f"snapshot.components lacks the {name} table entities {listed[:3]} list")
             continue
         extras = UNPACKED.get(cls) or ("columns",) + EXTRAS.get(cls, ())
+        raw = r.d[name]
+        extras += tuple(k for k in OPTIONAL_EXTRAS.get(cls, ()) if isinstance(raw, dict) and k in raw)
         t = r.sub(name, ("entities",) + extras)
         ents = t.array("entities", "iu", (None,))
         if sorted(ents.tolist()) != listed or len(set(ents.tolist())) != len(ents):
@@ -460,6 +465,9 @@ def _read_extras(cls: type, t: Reader, n: int, n_clips: int) -> dict[str, Any]:
             raise ValueError(f"{where} must be a chain of at least 3 joints with bones longer than 1 mm")
         j.setflags(write=False)
         out["rest_joints"].append(j)
+    radii = _unragged(t, "bone_radii", n, (None,)) if "bone_radii" in t.d else [None] * n
+    out["bone_radii"] = [None if r is None else check_bone_radii(r, j, f"{t.at('bone_radii')}[{i}]")
+                         for i, (r, j) in enumerate(zip(radii, out["rest_joints"]))]
     return out
 
 
@@ -541,10 +549,17 @@ def _read_metrics(m: Reader, creature_ids: list[int], limb_count: int) -> dict[s
     keys = [whole(k, m.at("creatures"), 1) for k in m.items("creatures")]
     if sorted(keys) != sorted(creature_ids) or len(set(keys)) != len(keys):
         raise ValueError(f"{m.at('creatures')} must list each creature once, got {keys[:5]}")
-    if m.get("fields") != list(ACCUMULATORS):
-        raise ValueError(f"{m.at('fields')} must be {list(ACCUMULATORS)}, got {m.get('fields')!r}")
+    fields = m.get("fields")
+    # A save from before a measure was added lacks its accumulator: it starts afresh (at 0).
+    if (not isinstance(fields, list) or not all(isinstance(f, str) for f in fields) or len(set(fields)) != len(fields)
+            or not set(fields) <= set(ACCUMULATORS)
+            or "ticks" not in fields):
+        raise ValueError(f"{m.at('fields')} must be {list(ACCUMULATORS)}, got {fields!r}")
     c = len(keys)
-    values = m.array("values", "f", (c, len(ACCUMULATORS)), finite=False)
+    saved = m.array("values", "f", (c, len(fields)), finite=False)
+    values = np.zeros((c, len(ACCUMULATORS)))
+    values[:, ACCUMULATORS.index("margin_min")] = np.inf
+    values[:, [ACCUMULATORS.index(f) for f in fields]] = saved
     # Only the running minimum starts at +inf (nothing measured yet).
     unbounded = np.array([f == "margin_min" for f in ACCUMULATORS])
     if np.any(np.isnan(values)) or np.any(~np.isfinite(values[:, ~unbounded])):
@@ -599,6 +614,8 @@ def _set_extras(obj: Packed, cls: type, t: dict[str, Any], i: int, saved: Saved,
         obj.neighbours = tuple(remap[n] for n in t["neighbours"][i])
         obj.name, obj.side, obj.solver = t["name"][i], t["side"][i], t["solver"][i]
         obj.rest_joints = t["rest_joints"][i]
+        radii = t["bone_radii"][i]
+        obj.bone_radii = tapered_radii(obj.rest_joints, DEFAULT_HIP_RADIUS) if radii is None else radii
         obj.mid_joint = mid_index(obj.rest_joints)
     elif cls is Autopilot:
         obj._waypoints = t["waypoints"][i]

@@ -191,6 +191,10 @@ def derive_limbs(w: LocomotionWorld, limbs: list) -> None:
     w.min_reach = np.abs(upper - lower)
     bones = np.linalg.norm(np.diff(rest, axis=1), axis=-1)
     w.chain_length = bones.sum(axis=1)
+    # Padded bones (a shorter chain's tip repeated) have no length and no radius.
+    w.bone_radii = np.array(
+        [np.concatenate([l.bone_radii, np.zeros(jmax - len(l.rest_joints))]) for l in limb_objs], np.float64
+    ).reshape(L, jmax - 1)
     derive_intermediates(w)
     derive_pairs(w, limb_objs)
     derive_ik(w, limbs)

@@ -131,6 +131,8 @@ class LocomotionWorld:
     min_reach: np.ndarray
     #: ``(L,)`` m: sum of the bone lengths.
     chain_length: np.ndarray
+    #: ``(L, Jmax-1)`` m: each bone's capsule radius (``Limb.bone_radii``), 0 for padded bones.
+    bone_radii: np.ndarray
     #: Inner joints other than mid, flat ``(Q,)``: limb row, joint index, segment (0 root-mid, 1 mid-tip),
     #: and ``(Q, 3)`` coordinates in their segment's frame.
     inner_limb: np.ndarray
@@ -238,7 +240,7 @@ class LocomotionWorld:
         "terrain", "dt", "seed", "rng", "generation", "B", "L", "body_entities", "limb_entities", "body_row",
         "limb_row", "body", "limb", "animated", "animated_entities", "clip_groups", "limb_body", "opposite",
         "neighbours", "conflicts", "is_left", "joint_count", "mid_row", "rest_joints", "rest_root", "rest_mid",
-        "rest_tip", "rest_normal", "chain_length", "inner_limb", "inner_joint", "inner_segment", "inner_local",
+        "rest_tip", "rest_normal", "chain_length", "bone_radii", "inner_limb", "inner_joint", "inner_segment", "inner_local",
         "uniform_layout", "roll_pairs", "pitch_pairs", "limb_count", "body_limb_start", "max_chain", "leader",
         "spacing", "chain_root", "follow_levels", "footprint", "reach_two_bone", "min_reach_two_bone",
         "fabrik_eligible", "has_limits", "hinge_min", "hinge_max", "cone", "two_bone_dmin", "two_bone_dmax",

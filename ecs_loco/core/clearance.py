@@ -1,0 +1,96 @@
+"""How far apart two legs' bones are: capsule-capsule distances (numpy only, batched).
+
+A bone is a capsule: the segment between two joints swollen by the bone's
+radius. Two capsules touch where the distance between their segments is
+less than the sum of their radii; by how much is the contact's depth.
+
+Batch contract: segment ends ``(..., 3)`` world points (broadcasting
+together), radii ``(...)`` metres; results ``(...)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ecs_loco.core.vec import clamp, dot
+
+__all__ = ["bone_pairs", "capsule_depth", "segment_distance"]
+
+#: Squared segment lengths (m²) below this are treated as points (no direction to project on).
+_DEGENERATE = 1e-18
+
+
+def segment_distance(p0: npt.ArrayLike, p1: npt.ArrayLike, q0: npt.ArrayLike,
+                     q1: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(d, s, t)``: the least distance between segments ``p0→p1`` and ``q0→q1`` and where it is.
+
+    ``p0``, ``p1``, ``q0``, ``q1`` ``(..., 3)``; ``d`` ``(...)`` m, ``s`` and
+    ``t`` ``(...)`` in [0, 1] the fractions along each segment of the
+    closest points (one pair of them where the segments are parallel).
+    Segments of zero length are points.
+    """
+    p0 = np.asarray(p0, np.float64)
+    q0 = np.asarray(q0, np.float64)
+    u = np.asarray(p1, np.float64) - p0
+    v = np.asarray(q1, np.float64) - q0
+    r = p0 - q0
+    a, e = dot(u, u), dot(v, v)
+    b, c, f = dot(u, v), dot(u, r), dot(v, r)
+    a_pt, e_pt = a <= _DEGENERATE, e <= _DEGENERATE
+    a_safe, e_safe = np.where(a_pt, 1.0, a), np.where(e_pt, 1.0, e)
+    denom = a * e - b * b
+    # Closest point on p's line to q's line, clamped to the segment (any s where they are parallel).
+    s = np.where(denom > _DEGENERATE * np.maximum(a * e, 1.0), (b * f - c * e) / np.where(denom > 0.0, denom, 1.0),
+                 0.0)
+    s = clamp(s, 0.0, 1.0)
+    # The point of q nearest p(s); where it falls off q's ends, clamp it and recompute s.
+    t = (b * s + f) / e_safe
+    t_lo, t_hi = t < 0.0, t > 1.0
+    t = clamp(t, 0.0, 1.0)
+    s = np.where(t_lo, clamp(-c / a_safe, 0.0, 1.0), np.where(t_hi, clamp((b - c) / a_safe, 0.0, 1.0), s))
+    # Degenerate segments: a point against a segment, or two points.
+    s = np.where(a_pt, 0.0, np.where(e_pt, clamp(-c / a_safe, 0.0, 1.0), s))
+    t = np.where(e_pt, 0.0, np.where(a_pt, clamp(f / e_safe, 0.0, 1.0), t))
+    gap = r + u * s[..., None] - v * t[..., None]
+    return np.sqrt(dot(gap, gap)), s, t
+
+
+def capsule_depth(p0: npt.ArrayLike, p1: npt.ArrayLike, rp: npt.ArrayLike, q0: npt.ArrayLike, q1: npt.ArrayLike,
+                  rq: npt.ArrayLike) -> np.ndarray:
+    """``(...)`` m by which capsules ``p0→p1`` of radius ``rp`` and ``q0→q1`` of radius ``rq`` overlap.
+
+    ``rp + rq`` less the distance between the segments
+    (:func:`segment_distance`): positive where the capsules touch, negative
+    (the gap between them) where they do not.
+    """
+    d, _, _ = segment_distance(p0, p1, q0, q1)
+    return np.asarray(rp, np.float64) + np.asarray(rq, np.float64) - d
+
+
+def bone_pairs(group: npt.ArrayLike, bone_count: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                         np.ndarray]:
+    """Every pair of bones of two different limbs in one group: ``(limb_a, bone_a, limb_b, bone_b)``, each ``(P,)``.
+
+    ``group`` ``(L,)`` int: the group (creature) of each limb, negative for
+    none (left out); ``bone_count`` ``(L,)`` int: bones per limb. Each pair
+    is listed once, ``limb_a < limb_b``.
+    """
+    group = np.asarray(group, np.int64).reshape(-1)
+    bone_count = np.asarray(bone_count, np.int64).reshape(-1)
+    if group.shape != bone_count.shape:
+        raise ValueError(f"group and bone_count must have the same length, got {group.shape} and {bone_count.shape}")
+    # Limbs sorted by group; each pairs with the limbs after it in its group (no L x L table).
+    order = np.argsort(group, kind="stable")
+    order = order[group[order] >= 0]
+    g = group[order]
+    end = np.searchsorted(g, g, side="right")
+    later = end - np.arange(len(g)) - 1
+    first = np.repeat(np.arange(len(g)), later)
+    second = np.arange(int(later.sum())) - np.repeat(np.cumsum(later) - later, later) + first + 1
+    a, b = np.minimum(order[first], order[second]), np.maximum(order[first], order[second])
+    na, nb = bone_count[a], bone_count[b]
+    per = na * nb
+    pair = np.repeat(np.arange(len(a)), per)
+    k = np.arange(int(per.sum())) - np.repeat(np.cumsum(per) - per, per)
+    return a[pair], k // nb[pair], b[pair], k % nb[pair]
