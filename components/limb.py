@@ -64,8 +64,7 @@ class Limb(Packed):
         :data:`AUTO_FABRIK_JOINTS` or more joints. Fixed at creation.
     bone_radii:
         ``(J-1,)`` m, the radius of each bone's capsule (bone ``k`` runs
-        from joint ``k`` to ``k+1``), each finite, positive and at most the
-        bone's length; what keeps two legs apart is the sum of two bones'
+        from joint ``k`` to ``k+1``), each finite and positive; what keeps two legs apart is the sum of two bones'
         radii (:mod:`ecs_loco.core.clearance`). None (the default): the leg
         as drawn, :func:`tapered_radii` of :data:`DEFAULT_HIP_RADIUS`. Fixed
         at creation.
@@ -180,8 +179,8 @@ def check_bone_radii(value: Any, rest_joints: np.ndarray, label: str = "bone_rad
     """``value`` as a read-only ``(J-1,)`` float array of bone radii for the chain ``rest_joints`` ``(J, 3)``.
 
     Raises TypeError when ``value`` is not numeric, ValueError (naming
-    ``label`` and the value) for the wrong length, or a radius that is not
-    finite, not positive, or longer than its bone.
+    ``label`` and the value) for the wrong length or a radius that is not
+    finite and positive.
     """
     try:
         radii = np.array(value, dtype=np.float64)
@@ -190,10 +189,8 @@ def check_bone_radii(value: Any, rest_joints: np.ndarray, label: str = "bone_rad
     n = len(rest_joints) - 1
     if radii.shape != (n,):
         raise ValueError(f"{label} must hold one radius per bone, shape ({n},), got shape {radii.shape}")
-    bones = np.linalg.norm(np.diff(np.asarray(rest_joints, np.float64), axis=0), axis=1)
-    if not np.all(np.isfinite(radii)) or np.any(radii <= 0.0) or np.any(radii > bones):
-        raise ValueError(f"{label} must be finite, positive and at most each bone's length "
-                         f"{np.round(bones, 4).tolist()}, got {radii.tolist()}")
+    if not np.all(np.isfinite(radii)) or np.any(radii <= 0.0):
+        raise ValueError(f"{label} must be finite and positive (m), got {radii.tolist()}")
     radii.setflags(write=False)
     return radii
 

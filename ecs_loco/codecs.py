@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ecs_loco.components import JointLimits
+from ecs_loco.components.limb import DEFAULT_HIP_RADIUS
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BodyPart, CreatureSpec, LimbSpec
@@ -282,6 +283,11 @@ _RIG = ("names", "parents", "bind", "inverse_bind", "local_bind", "body_joint", 
 _MESH = ("positions", "normals", "uvs", "joints", "weights", "indices", "image", "base_color")
 
 
+def _optional(d: Any, keys: tuple[str, ...], newer: tuple[str, ...]) -> tuple[str, ...]:
+    """``keys`` and those of ``newer`` that ``d`` holds: a save from before they were added lacks them."""
+    return keys + tuple(k for k in newer if isinstance(d, dict) and k in d)
+
+
 def spec_data(spec: CreatureSpec, clip_index: Callable[[Clip], int]) -> dict[str, Any]:
     """A :class:`CreatureSpec`; its clips become indices from ``clip_index`` (saved once, shared)."""
     limbs = []
@@ -296,6 +302,7 @@ def spec_data(spec: CreatureSpec, clip_index: Callable[[Clip], int]) -> dict[str
             "section": int(limb.section),
             "solver": str(limb.solver),
             "limits": lim if lim is None or isinstance(lim, str) else limits_data(lim),
+            "bone_radii": None if limb.bone_radii is None else np.array(limb.bone_radii, np.float64),
         })
     parts = [{"name": str(p.name), "center": [float(v) for v in p.center], "radii": [float(v) for v in p.radii],
               "section": int(p.section)} for p in spec.parts]
@@ -309,6 +316,7 @@ def spec_data(spec: CreatureSpec, clip_index: Callable[[Clip], int]) -> dict[str
         "section_spacing": float(spec.section_spacing),
         "awareness_radius": float(spec.awareness_radius),
         "starting_pattern": bool(spec.starting_pattern),
+        "leg_radius": float(spec.leg_radius),
         "clips": {str(k): clip_index(c) for k, c in spec.clips.items()},
         "rig": None if spec.rig is None else _rig_data(spec.rig),
     }
@@ -316,10 +324,10 @@ def spec_data(spec: CreatureSpec, clip_index: Callable[[Clip], int]) -> dict[str
 
 def spec_from_data(d: Any, where: str, clips: Sequence[Clip]) -> CreatureSpec:
     """The spec of :func:`spec_data`, checked and validated (``clips`` resolves its clip indices)."""
-    r = Reader(d, where, _SPEC)
+    r = Reader(d, where, _optional(d, _SPEC, ("leg_radius",)))
     limbs = []
     for i, ld in enumerate(r.items("limbs")):
-        lr = Reader(ld, f"{r.at('limbs')}[{i}]", _LIMB)
+        lr = Reader(ld, f"{r.at('limbs')}[{i}]", _optional(ld, _LIMB, ("bone_radii",)))
         lim = ld["limits"]
         if lim is not None and lim != "default":
             lim = limits_from_data(lim, lr.at("limits"))
@@ -332,6 +340,7 @@ def spec_from_data(d: Any, where: str, clips: Sequence[Clip]) -> CreatureSpec:
             section=lr.integer("section", 0),
             solver=lr.text("solver", ("auto", "two_bone", "fabrik")),
             limits=lim,
+            bone_radii=lr.array("bone_radii", "f", (None,)) if lr.optional("bone_radii") else None,
         ))
     parts = []
     for i, pd in enumerate(r.items("parts")):
@@ -358,6 +367,8 @@ def spec_from_data(d: Any, where: str, clips: Sequence[Clip]) -> CreatureSpec:
         section_spacing=r.number("section_spacing"),
         awareness_radius=r.number("awareness_radius", 0.0, None, lo_open=True),
         starting_pattern=r.flag("starting_pattern"),
+        leg_radius=(r.number("leg_radius", 0.0, None, lo_open=True) if r.optional("leg_radius")
+                    else DEFAULT_HIP_RADIUS),
         clips=spec_clips,
         rig=_rig_from_data(r.get("rig"), r.at("rig")) if r.optional("rig") else None,
     )

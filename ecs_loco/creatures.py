@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ecs_loco.components import JointLimits
+from ecs_loco.components.limb import DEFAULT_HIP_RADIUS, check_bone_radii, tapered_radii
 
 __all__ = ["BODY_PARAMS", "REFERENCE_CREATURES", "BodyPart", "CreatureSpec", "LimbSpec", "reference_creature"]
 
@@ -62,6 +63,9 @@ class LimbSpec:
     :meth:`components.JointLimits.defaults_for` its rest chain (every inner
     joint opens to straight and folds to 12°, the first bone within 150° of
     its rest direction; walking never comes near them).
+    ``bone_radii``: ``(J-1,)`` m each bone's capsule radius
+    (:class:`components.Limb`), or None for the creature's ``leg_radius``
+    tapered along the chain (:meth:`bone_radii_for`).
     """
 
     name: str
@@ -72,6 +76,14 @@ class LimbSpec:
     section: int = 0
     solver: str = "auto"
     limits: Any = "default"
+    bone_radii: Any = None
+
+    def bone_radii_for(self, leg_radius: float) -> np.ndarray:
+        """``(J-1,)`` m: this limb's ``bone_radii``, or the chain tapered from ``leg_radius`` at the hip."""
+        if self.bone_radii is not None:
+            return check_bone_radii(self.bone_radii, np.asarray(self.rest_joints, float),
+                                    f"limb {self.name!r} bone_radii")
+        return tapered_radii(self.rest_joints, leg_radius)
 
     def joint_limits(self) -> JointLimits | None:
         """The :class:`components.JointLimits` this limb gets when spawned, or None."""
@@ -102,7 +114,9 @@ class CreatureSpec:
     pair, so limbs ``2k`` and ``2k+1`` are opposite (this is checked, and
     :meth:`validated` reorders by mirror pairing when needed). ``sections``
     body sections trail one another ``section_spacing`` metres apart (a
-    centipede); each limb and part names its section.
+    centipede); each limb and part names its section. ``leg_radius`` (m):
+    how thick its legs are at the hip, as drawn; limbs without their own
+    ``bone_radii`` taper from it (:func:`components.limb.tapered_radii`).
     """
 
     name: str
@@ -114,6 +128,7 @@ class CreatureSpec:
     section_spacing: float = 0.0
     awareness_radius: float = 1.5
     starting_pattern: bool = True
+    leg_radius: float = DEFAULT_HIP_RADIUS
     clips: dict[str, Any] = field(default_factory=dict)
     #: Skeleton, skin and mesh for drawing (an :class:`ecs_loco.gltf.rig.Rig`), or None.
     rig: Any = None
@@ -141,6 +156,8 @@ class CreatureSpec:
                 raise ValueError(f"{where}: unknown parameter {p!r}; known: {', '.join(BODY_PARAMS)}")
         if not (0.0 <= self.body_weight <= 10.0):
             raise ValueError(f"{where}: body_weight must be in [0, 10], got {self.body_weight}")
+        if not (isinstance(self.leg_radius, (int, float)) and 0.0 < self.leg_radius < math.inf):
+            raise ValueError(f"{where}: leg_radius must be a positive finite number (m), got {self.leg_radius!r}")
         for limb in self.limbs:
             j = np.asarray(limb.rest_joints, float)
             if j.ndim != 2 or j.shape[1] != 3 or j.shape[0] < 3:
@@ -162,6 +179,8 @@ class CreatureSpec:
                     f"{where}: limb {limb.name!r} solver must be 'auto', 'two_bone' or 'fabrik', got {limb.solver!r}"
                 )
             _check_limits(where, limb, j.shape[0])
+            if limb.bone_radii is not None:
+                check_bone_radii(limb.bone_radii, j, f"{where}: limb {limb.name!r} bone_radii")
         return replace(self, limbs=tuple(_pair_limbs(self)))
 
     def opposite_index(self, i: int) -> int:
@@ -272,6 +291,7 @@ def _spider() -> CreatureSpec:
         params={"ride_height": ride, "step_size": 0.8, "step_height": 0.3, "movement_speed": 2.0,
                 "realignment_threshold": 0.03},
         awareness_radius=1.4,
+        leg_radius=0.05,
     )
 
 
@@ -292,6 +312,7 @@ def _mech_spider() -> CreatureSpec:
         body_weight=2.0,
         params={"ride_height": ride, "step_size": 2.0, "step_height": 0.5, "movement_speed": 3.0},
         awareness_radius=2.2,
+        leg_radius=0.085,
     )
 
 
@@ -312,6 +333,7 @@ def _alien_crab() -> CreatureSpec:
         body_weight=2.0,
         params={"ride_height": ride, "step_size": 0.9, "step_height": 0.35, "movement_speed": 3.0},
         awareness_radius=1.6,
+        leg_radius=0.07,
     )
 
 
@@ -337,6 +359,7 @@ def _centipede() -> CreatureSpec:
         sections=n,
         section_spacing=1.25,
         awareness_radius=1.1,
+        leg_radius=0.04,
     )
 
 

@@ -171,7 +171,8 @@ def spawn_creature(
     limb_objs: list[Limb] = []
     limb_ents: list[int] = []
     for i, l in enumerate(spec.limbs):
-        limb = Limb(bodies[l.section], rest[i], l.side, hint=prep.hint[i], name=l.name, solver=l.solver)
+        limb = Limb(bodies[l.section], rest[i], l.side, hint=prep.hint[i], name=l.name, solver=l.solver,
+                    bone_radii=l.bone_radii_for(spec.leg_radius))
         limb.root, limb.mid, limb.tip = root_w[i], mid_w[i], foot_w[i]
         target = Target(rest_offset=(feet[i][0], 0.0, feet[i][2]), displacement=disp[i])
         target.position = foot_w[i] + R_yaw @ disp[i]

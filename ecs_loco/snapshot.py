@@ -95,11 +95,11 @@ _BY_NAME = {c.__name__: c for c in KNOWN}
 #: Per-entity attributes of packed components that are not packed columns, saved beside the columns.
 EXTRAS = {
     Body: ("starting_pattern",),
-    Limb: ("body", "opposite", "neighbours", "name", "side", "solver", "rest_joints"),
+    Limb: ("body", "opposite", "neighbours", "name", "side", "solver", "rest_joints", "bone_radii"),
     Autopilot: ("waypoints",),
     KeyframeAnimation: ("clip", "pose"),
 }
-#: Extras a save may lack (written by newer versions of the package; an older save gets their defaults).
+#: Extras a save may lack (an older save, from before they were saved, gets their defaults).
 OPTIONAL_EXTRAS = {Limb: ("bone_radii",)}
 #: Attributes of the unpacked components, saved as their table's columns.
 UNPACKED = {Follow: ("leader", "spacing"), JointLimits: ("hinge_min_deg", "hinge_max_deg", "cone_deg")}
@@ -383,9 +383,9 @@ def _read_tables(r: Reader, have: dict[int, set[str]], n_clips: int) -> dict[str
             if listed:
                 raise ValueError(f"snapshot.components lacks the {name} table entities {listed[:3]} list")
             continue
-        extras = UNPACKED.get(cls) or ("columns",) + EXTRAS.get(cls, ())
-        raw = r.d[name]
-        extras += tuple(k for k in OPTIONAL_EXTRAS.get(cls, ()) if isinstance(raw, dict) and k in raw)
+        raw, optional = r.d[name], OPTIONAL_EXTRAS.get(cls, ())
+        extras = UNPACKED.get(cls) or ("columns",) + tuple(
+            k for k in EXTRAS.get(cls, ()) if k not in optional or (isinstance(raw, dict) and k in raw))
         t = r.sub(name, ("entities",) + extras)
         ents = t.array("entities", "iu", (None,))
         if sorted(ents.tolist()) != listed or len(set(ents.tolist())) != len(ents):
