@@ -21,6 +21,7 @@ __all__ = [
     "AnchoringTuning",
     "ArcLimitTuning",
     "AutopilotTuning",
+    "ClearanceTuning",
     "CrawlTuning",
     "FootholdScoreTuning",
     "FootingTuning",
@@ -408,6 +409,32 @@ class CrawlTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class ClearanceTuning(TuningRecord):
+    """How :mod:`ecs_loco.systems.stepping.clearance` keeps a creature's legs apart when one steps."""
+
+    section = "clearance"
+    enabled: bool = knob(True, doc="steps are foreseen against the creature's other legs (off: legs may cross)")
+    margin: float = knob(
+        0.01, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
+    )
+    swing_samples: int = knob(4, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
+    after_landing: float = knob(
+        0.5, 0.0, None, doc="the step is also foreseen this fraction of its duration after it landed"
+    )
+    lift_raise: float = knob(
+        1.6, 1.0, None, doc="a step that would meet another leg is tried swung this many times the step height"
+    )
+    shorten_steps: int = knob(4, 0, None, doc="stages in which a step that would meet another leg is shortened")
+    shortest: float = knob(
+        0.3, 0.0, 1.0, doc="the shortest a step is made (fraction of its length from lift-off) to keep clear"
+    )
+    max_wait: float = knob(
+        1.5, 0.0, None,
+        doc="a leg held this many nominal step durations with no clear step takes the step that overlaps least",
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class GaitTuning(TuningRecord):
     """How :class:`ecs_loco.systems.gait.Gait` tilts and sways the body."""
 
@@ -445,6 +472,7 @@ class Tuning:
     adaptive_steps: AdaptiveStepTuning = dataclasses.field(default_factory=AdaptiveStepTuning)
     gate: GateTuning = dataclasses.field(default_factory=GateTuning)
     crawl: CrawlTuning = dataclasses.field(default_factory=CrawlTuning)
+    clearance: ClearanceTuning = dataclasses.field(default_factory=ClearanceTuning)
     gait: GaitTuning = dataclasses.field(default_factory=GaitTuning)
 
     def __post_init__(self) -> None:

@@ -15,7 +15,7 @@ import numpy.typing as npt
 
 from ecs_loco.core.vec import clamp, dot
 
-__all__ = ["bone_pairs", "capsule_depth", "segment_distance"]
+__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "segment_distance"]
 
 #: Squared segment lengths (m²) below this are treated as points (no direction to project on).
 _DEGENERATE = 1e-18
@@ -66,6 +66,24 @@ def capsule_depth(p0: npt.ArrayLike, p1: npt.ArrayLike, rp: npt.ArrayLike, q0: n
     """
     d, _, _ = segment_distance(p0, p1, q0, q1)
     return np.asarray(rp, np.float64) + np.asarray(rq, np.float64) - d
+
+
+def chain_depth(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.ArrayLike) -> np.ndarray:
+    """``(...)`` m: the deepest overlap of any bone of chain ``a`` with any bone of chain ``b``.
+
+    ``a`` ``(..., Ja, 3)`` and ``b`` ``(..., Jb, 3)`` joints (bone ``k`` from
+    joint ``k`` to ``k+1``), ``ra`` ``(..., Ja-1)`` and ``rb`` ``(..., Jb-1)``
+    their bones' radii (:func:`capsule_depth`; negative: the least gap).
+    A padded bone (zero length and radius at a shorter chain's tip) never
+    overlaps more than the real bone that ends there.
+    """
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    ra = np.asarray(ra, np.float64)
+    rb = np.asarray(rb, np.float64)
+    depth = capsule_depth(a[..., :-1, None, :], a[..., 1:, None, :], ra[..., :, None],
+                          b[..., None, :-1, :], b[..., None, 1:, :], rb[..., None, :])
+    return depth.max(axis=(-2, -1))
 
 
 def bone_pairs(group: npt.ArrayLike, bone_count: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,

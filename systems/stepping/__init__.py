@@ -35,6 +35,7 @@ from ecs_loco.core.trigger import step_trigger
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import count_standing, crawl_duration, crawl_sway, crawl_turns, crawl_want
 from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.stepping.clearance import LegClearance
 from ecs_loco.systems.stepping.gate import lift_queue
 from ecs_loco.systems.stepping.landing import landings
 from ecs_loco.systems.stepping.swing import advance, drop_unsupported, lift, step_duration
@@ -88,6 +89,9 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.tuning.adaptive_steps",
         "LocomotionWorld.tuning.gate",
         "LocomotionWorld.tuning.crawl",
+        "LocomotionWorld.tuning.clearance",
+        "Limb.hint",
+        "LocomotionWorld.joints",
         "LocomotionWorld.tuning.footing",
         "LocomotionWorld.tuning.foothold_score",
         "LocomotionWorld.tuning.strafing",
@@ -124,6 +128,7 @@ class Stepping(LocomotionSystem):
         super().__init__(world)
         #: The world generation whose feet were last checked for standing in the air.
         self._support_checked: int | None = None
+        self._clearance = LegClearance()
 
     def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
@@ -152,19 +157,20 @@ class Stepping(LocomotionSystem):
         idx = free_of_links(w, want, planted)
         cand = np.zeros(w.L, bool)
         cand[idx] = True
-        duration, dest = np.zeros(0), np.zeros((0, 3))
+        duration, dest, raise_by = np.zeros(0), np.zeros((0, 3)), np.zeros(0)
         if len(idx):
             b = lb[idx]
             duration = crawl_duration(w, crawl, b, step_duration(w, idx, b))
             duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
+            dest, ok, raise_by = self._clearance.clear(w, idx, b, duration, dest, ok)
             cand[idx[~ok]] = False
-            idx, duration, dest = idx[ok], duration[ok], dest[ok]
+            idx, duration, dest, raise_by = idx[ok], duration[ok], dest[ok], raise_by[ok]
         nominal = w.limb_weight() / P.step_speed[lb]
         start = lift_queue(w, crawl, cand, want, planted, dist, stretch, step_size, nominal, idx, duration, dest,
                            hips)
         if np.any(start):
             chosen = start[idx]
-            lift(w, idx[chosen], duration[chosen], dest[chosen])
+            lift(w, idx[chosen], duration[chosen], dest[chosen], raise_by[chosen])
         landed = advance(w)
         count_standing(w, crawl, landed)
         w.lifted = start

@@ -102,15 +102,23 @@ def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, 
     return h
 
 
-def lift(w: LocomotionWorld, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray) -> None:
-    """Start the steps of limbs ``idx`` ``(n,)`` from where they stand: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``."""
+def lift(w: LocomotionWorld, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray,
+         raise_by: np.ndarray | None = None) -> None:
+    """Start the steps of limbs ``idx`` ``(n,)`` from where they stand: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``.
+
+    ``raise_by`` ``(n,)``: the factor on the body's step height each arc is
+    lifted by at least (a step routed over another leg), 1 when None.
+    """
     tc = w.limb[TipConstraint]
     tc.lift_off[idx] = tc.position[idx]
     tc.destination[idx] = dest
     tc.duration[idx] = duration
     tc.progress[idx] = 0.0
     tc.planted[idx] = False
-    tc.arc_height[idx] = clearing_height(w, tc.position[idx], dest, w.body[Body].step_height[w.limb_body[idx]], idx)
+    height = w.body[Body].step_height[w.limb_body[idx]]
+    if raise_by is not None:
+        height = height * raise_by
+    tc.arc_height[idx] = clearing_height(w, tc.position[idx], dest, height, idx)
 
 
 def advance(w: LocomotionWorld) -> np.ndarray:

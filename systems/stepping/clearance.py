@@ -1,0 +1,208 @@
+"""Legs kept apart: a step whose leg would meet another leg of its creature waits, lands short or swings higher.
+
+At lift-off the whole leg's swing is foreseen (:class:`LegClearance`): at
+``ClearanceTuning.swing_samples`` moments of the step, and once more
+``after_landing`` of its duration after it landed, the body is moved on by its
+velocity and turn, the stepping leg is posed with its tip on the arc and every
+other leg of its creature with its tip where it will be then (a planted foot
+where it stands, a foot in the air on its own arc), each by the two-bone
+solver toward its knee hint. The bones are capsules (``Limb.bone_radii``); a
+step is clear when no bone of the stepping leg comes within
+``ClearanceTuning.margin`` of a bone of another leg (or, for a pair already
+that close at lift-off, comes no closer). Candidates are tried in turn: the
+step as aimed, then swung ``lift_raise`` times higher, then shortened toward
+its lift-off in ``shorten_steps`` stages down to ``shortest`` of its length
+(each low, then high). The first clear candidate is taken; with none the leg
+waits for its neighbours to move on, unless it has waited ``max_wait``
+nominal step durations, when it takes the candidate that overlaps least.
+Workspaces may overlap: legs stay apart by this timing and routing.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform
+from ecs_loco.core.arc import arc_point
+from ecs_loco.core.chain import place_joints
+from ecs_loco.core.clearance import chain_depth
+from ecs_loco.core.footing import foothold, swept, turned
+from ecs_loco.core.ik import solve_two_bone
+from ecs_loco.systems.stepping.landing import can_land
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["LegClearance"]
+
+
+def _yaw(angle: np.ndarray) -> np.ndarray:
+    """``(..., 3, 3)`` turns about +Y by ``angle`` ``(...)`` rad, +Z toward +X (:func:`ecs_loco.core.footing.turned`)."""
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(np.shape(angle) + (3, 3))
+    out[..., 0, 0], out[..., 0, 2], out[..., 1, 1], out[..., 2, 0], out[..., 2, 2] = c, s, 1.0, -s, c
+    return out
+
+
+class LegClearance:
+    """Foresees steps against the other legs of their creature (one per :class:`Stepping`)."""
+
+    def __init__(self) -> None:
+        self._generation: int | None = None
+        #: ``(L, K)`` rows of the other limbs of each limb's creature, -1 padded.
+        self.partners = np.zeros((0, 0), np.int64)
+        self._inner: tuple[np.ndarray, np.ndarray] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+
+    def _refresh(self, w: LocomotionWorld) -> None:
+        if self._generation == w.generation:
+            return
+        self._generation = w.generation
+        creature = w.chain_root[w.limb_body] if w.L else np.zeros(0, np.int64)
+        groups = np.split(np.argsort(creature, kind="stable"), np.flatnonzero(np.diff(np.sort(creature))) + 1)
+        K = max((len(g) for g in groups), default=1) - 1
+        table = np.full((w.L, max(K, 0)), -1, np.int64)
+        for g in groups:
+            for r in g:
+                others = g[g != r]
+                table[r, : len(others)] = others
+        self.partners = table
+        # Inner joints (other than mid) grouped by limb, for posing any subset of limbs.
+        by = np.argsort(w.inner_limb, kind="stable")
+        counts = np.bincount(w.inner_limb, minlength=w.L) if w.L else np.zeros(0, np.int64)
+        self._inner = (by, counts)
+
+    # ------------------------------------------------------------------ posing
+
+    def pose(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
+             foot: np.ndarray) -> np.ndarray:
+        """``(m, Jmax, 3)`` world joints of limbs ``rows`` ``(m,)`` on a body at ``origin`` ``(m, 3)``, ``rotation``
+        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the two-bone solver toward the knee hint."""
+        def world(v: np.ndarray) -> np.ndarray:
+            return origin + np.einsum("mij,mj->mi", rotation, v)
+
+        root = world(w.rest_root[rows])
+        mid, tip = solve_two_bone(root, world(w.rest_mid[rows]), world(w.rest_tip[rows]), foot,
+                                  world(w.limb[Limb].hint[rows]), check=False)
+        by, counts = self._inner
+        n = counts[rows]
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]])[rows]
+        k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        entries = by[np.repeat(first, n) + k]
+        normal = np.einsum("mij,mj->mi", rotation, w.rest_normal[rows])
+        return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
+                            w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
+
+    def _bodies_at(self, w: LocomotionWorld, b: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Origins ``(..., 3)`` and rotations ``(..., 3, 3)`` of bodies ``b`` after ``t`` s (``(...)`` both)."""
+        M, T = w.body[Motion], w.body[Transform]
+        scale = M.speed_scale[b]
+        turn = M.yaw_rate[b] * scale * t
+        pivot = T.position[b]
+        origin = pivot + swept(M.velocity[b] * scale[..., None], turn, t)
+        return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
+
+    # ------------------------------------------------------------------ the check
+
+    def clear(self, w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, dest: np.ndarray,
+              ok: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(dest, ok, lift)`` of the steps limbs ``idx`` (bodies ``b``) may start now, kept clear of other legs.
+
+        ``duration`` ``(n,)`` s, ``dest`` ``(n, 3)`` and ``ok`` ``(n,)`` from
+        :func:`~ecs_loco.systems.stepping.landing.landings`. Returns the
+        destinations (some shortened), which steps may start (a step that
+        would meet another leg waits) and ``lift`` ``(n,)``: the factor on
+        the body's step height each step swings with.
+        """
+        tuning = w.tuning.clearance
+        lift = np.ones(len(idx))
+        if not tuning.enabled or len(idx) == 0:
+            return dest, ok, lift
+        self._refresh(w)
+        if self.partners.shape[1] == 0:
+            return dest, ok, lift
+        tc = w.limb[TipConstraint]
+        S = tuning.swing_samples
+        s = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
+        t = duration[:, None] * s[None, :]                                                   # (n, S')
+        n, K, Sp, J = len(idx), self.partners.shape[1], len(s), w.rest_joints.shape[1]
+
+        # The other legs of the creature at each moment: their bodies moved on, their tips where they will be.
+        part = self.partners[idx]                                                            # (n, K)
+        has = part >= 0
+        pr = np.where(has, part, idx[:, None])
+        pb = w.limb_body[pr]
+        origin, rot = self._bodies_at(w, np.repeat(pb[:, :, None], Sp, 2), np.repeat(t[:, None, :], K, 1))
+        air = ~tc.planted[pr]
+        prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
+                          1.0)
+        on_arc = arc_point(tc.lift_off[pr][:, :, None, :], tc.destination[pr][:, :, None, :], prog,
+                           tc.arc_height[pr][..., None])
+        foot = np.where(air[..., None, None], on_arc, tc.position[pr][:, :, None, :])
+        rows = np.repeat(pr[:, :, None], Sp, 2).reshape(-1)
+        others = self.pose(w, rows, origin.reshape(-1, 3), rot.reshape(-1, 3, 3), foot.reshape(-1, 3))
+        others = others.reshape(n, K, Sp, J, 3)
+        r_others = w.bone_radii[pr][:, :, None, :]
+        # Pairs already close at lift-off may stay as close, not come closer.
+        now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
+        allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)[..., None]           # (n, K, 1)
+
+        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), t)                        # (n, S', ...)
+        step_height = w.body[Body].step_height[b]
+        lift_off = tc.position[idx]
+        r_self = w.bone_radii[idx][:, None, None, :]
+
+        def worst(cand: np.ndarray, h: np.ndarray, sel: np.ndarray) -> np.ndarray:
+            """Overlap beyond what is allowed ``(m,)`` of rows ``sel`` stepping to ``cand`` ``(m, 3)`` with lift ``h``."""
+            tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None])
+            me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
+                           orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), 1, Sp, J, 3)
+            depth = chain_depth(np.broadcast_to(me, (len(sel), K, Sp, J, 3)), r_self[sel], others[sel], r_others[sel])
+            return (depth - allowed[sel]).max(axis=(1, 2))
+
+        fractions = np.linspace(1.0, tuning.shortest, tuning.shorten_steps + 1)
+        raises = (1.0, tuning.lift_raise)
+        dest, ok = dest.copy(), ok.copy()
+        open_rows = np.flatnonzero(ok)
+        best = np.full(n, np.inf)
+        best_dest, best_lift = dest.copy(), lift.copy()
+        for f in fractions:
+            if len(open_rows) == 0:
+                break
+            cand = lift_off[open_rows] + f * (dest[open_rows] - lift_off[open_rows])
+            if f < 1.0:
+                y, hit = foothold(w.terrain, cand[:, 0], cand[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg)
+                cand[:, 1] = y
+                hips = w.hips()[idx[open_rows]]
+                origin, rot = self._bodies_at(w, b[open_rows], duration[open_rows])
+                hip_then = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[open_rows]])
+                fine = can_land(w, idx[open_rows], b[open_rows], w.body[Body].adaptive_steps[b[open_rows]], cand,
+                                hit, hip_then, hips)
+            else:
+                fine = np.ones(len(open_rows), bool)
+            for m in raises:
+                if len(open_rows) == 0:
+                    break
+                sel = open_rows[fine]
+                if len(sel) == 0:
+                    break
+                over = worst(cand[fine], step_height[sel] * m, sel)
+                better = over < best[sel]
+                best[sel[better]] = over[better]
+                best_dest[sel[better]] = cand[fine][better]
+                best_lift[sel[better]] = m
+                done = over <= 0.0
+                dest[sel[done]] = cand[fine][done]
+                lift[sel[done]] = m
+                settled = np.zeros(len(open_rows), bool)
+                settled[np.flatnonzero(fine)[done]] = True
+                open_rows, cand, fine = open_rows[~settled], cand[~settled], fine[~settled]
+        if len(open_rows):
+            # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
+            nominal = w.limb_weight()[idx[open_rows]] / w.body[Body].step_speed[b[open_rows]]
+            starved = (tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal) & np.isfinite(best[open_rows])
+            go = open_rows[starved]
+            dest[go], lift[go] = best_dest[go], best_lift[go]
+            ok[open_rows[~starved]] = False
+        return dest, ok, lift
