@@ -415,18 +415,32 @@ class ClearanceTuning(TuningRecord):
     section = "clearance"
     enabled: bool = knob(True, doc="steps are foreseen against the creature's other legs (off: legs may cross)")
     margin: float = knob(
-        0.01, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
+        0.02, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
     )
-    swing_samples: int = knob(4, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
+    swing_samples: int = knob(8, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
     after_landing: float = knob(
         0.5, 0.0, None, doc="the step is also foreseen this fraction of its duration after it landed"
     )
     lift_raise: float = knob(
         1.6, 1.0, None, doc="a step that would meet another leg is tried swung this many times the step height"
     )
-    shorten_steps: int = knob(4, 0, None, doc="stages in which a step that would meet another leg is shortened")
+    shorten_steps: int = knob(8, 0, None, doc="stages in which a step that would meet another leg is shortened")
+    side_stages: int = knob(
+        2, 0, None, doc="at each length, stages to either side a step that would meet another leg is moved by"
+    )
+    side_shift: float = knob(0.06, 0.0, None, doc="the sideways move of one stage (fraction of the leg's reach)")
     shortest: float = knob(
         0.3, 0.0, 1.0, doc="the shortest a step is made (fraction of its length from lift-off) to keep clear"
+    )
+    score_share: float = knob(
+        0.5, 0.0, 1.0,
+        doc="with adaptive steps, a foot moved to keep clear lands where the foothold scores at least this share of "
+        "the aimed one's score",
+    )
+    obstacle_penalty: float = knob(
+        1.0, 0.0, None, lo_open=True,
+        doc="a step whose leg would pass through an untraversable obstacle counts as overlapping by this much (m) "
+        "more, so it is taken only when nothing better is left",
     )
     max_wait: float = knob(
         1.5, 0.0, None,

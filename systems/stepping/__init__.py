@@ -12,6 +12,9 @@ One processor, :class:`Stepping`, in four parts, each around one kernel:
 - :mod:`~ecs_loco.systems.stepping.landing`: where it lands, fixed at
   lift-off (the predicted target, pulled within reach, on a foothold; with
   adaptive steps the best foothold nearby).
+- :mod:`~ecs_loco.systems.stepping.clearance`: the step foreseen against the
+  creature's other legs (their bones as capsules); one that would meet them
+  is moved aside, swung higher, shortened, or waits.
 - :mod:`~ecs_loco.systems.stepping.gate`: the lift-off queue and the
   stability gate (``Body.stable_lift``), which hold a lift back until the feet
   left down carry the body.
@@ -22,7 +25,8 @@ The quadruped crawl (``Body.crawl``) adds its rules at each of these points:
 :mod:`ecs_loco.systems.crawl`. The numbers are
 :class:`ecs_loco.systems.tuning.StepTuning`,
 :class:`~ecs_loco.systems.tuning.AdaptiveStepTuning`,
-:class:`~ecs_loco.systems.tuning.GateTuning` and
+:class:`~ecs_loco.systems.tuning.GateTuning`,
+:class:`~ecs_loco.systems.tuning.ClearanceTuning` and
 :class:`~ecs_loco.systems.tuning.CrawlTuning`.
 """
 

@@ -6,14 +6,18 @@ At lift-off the whole leg's swing is foreseen (:class:`LegClearance`): at
 velocity and turn, the stepping leg is posed with its tip on the arc and every
 other leg of its creature with its tip where it will be then (a planted foot
 where it stands, a foot in the air on its own arc), each by the two-bone
-solver toward its knee hint. The bones are capsules (``Limb.bone_radii``); a
-step is clear when no bone of the stepping leg comes within
-``ClearanceTuning.margin`` of a bone of another leg (or, for a pair already
-that close at lift-off, comes no closer). Candidates are tried in turn: the
-step as aimed, then swung ``lift_raise`` times higher, then shortened toward
-its lift-off in ``shorten_steps`` stages down to ``shortest`` of its length
-(each low, then high). The first clear candidate is taken; with none the leg
-waits for its neighbours to move on, unless it has waited ``max_wait``
+solver toward its knee hint; each moment is foreseen twice, with the bodies
+moving on at the pace asked and held where they are. The bones are capsules
+(``Limb.bone_radii``); a step is clear when no bone of the stepping leg comes
+within ``ClearanceTuning.margin`` of a bone of another leg (or, for a pair
+already that close at lift-off, comes no closer). Candidates are tried in
+turn: the step as aimed, then moved across its direction by ``side_stages``
+stages of ``side_shift`` of the leg's reach to either side, then each of
+these shortened toward its lift-off in ``shorten_steps`` stages down to
+``shortest`` of its length; each is tried swung at the step height, then
+``lift_raise`` times higher. The first clear candidate that is a foothold
+(:func:`~ecs_loco.systems.stepping.landing.can_land`) is taken; with none the
+leg waits for the other legs to move on, unless it has waited ``max_wait``
 nominal step durations, when it takes the candidate that overlaps least.
 Workspaces may overlap: legs stay apart by this timing and routing.
 """
@@ -28,6 +32,7 @@ from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform
 from ecs_loco.core.arc import arc_point
 from ecs_loco.core.chain import place_joints
 from ecs_loco.core.clearance import chain_depth
+from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold, swept, turned
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.systems.stepping.landing import can_land
@@ -36,6 +41,16 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = ["LegClearance"]
+
+
+def _candidates(tuning) -> list[tuple[float, int]]:
+    """``(fraction of the step's length, sideways stage)`` in the order they are tried."""
+    out = []
+    for f in np.linspace(1.0, tuning.shortest, tuning.shorten_steps + 1):
+        out.append((float(f), 0))
+        for k in range(1, tuning.side_stages + 1):
+            out += [(float(f), k), (float(f), -k)]
+    return out
 
 
 def _yaw(angle: np.ndarray) -> np.ndarray:
@@ -96,11 +111,11 @@ class LegClearance:
 
     def _bodies_at(self, w: LocomotionWorld, b: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Origins ``(..., 3)`` and rotations ``(..., 3, 3)`` of bodies ``b`` after ``t`` s (``(...)`` both)."""
+        # At the pace asked (Motion.speed_scale is the last tick's hold-back, which a lift usually ends).
         M, T = w.body[Motion], w.body[Transform]
-        scale = M.speed_scale[b]
-        turn = M.yaw_rate[b] * scale * t
+        turn = M.yaw_rate[b] * t
         pivot = T.position[b]
-        origin = pivot + swept(M.velocity[b] * scale[..., None], turn, t)
+        origin = pivot + swept(M.velocity[b], turn, t)
         return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
 
     # ------------------------------------------------------------------ the check
@@ -124,8 +139,13 @@ class LegClearance:
             return dest, ok, lift
         tc = w.limb[TipConstraint]
         S = tuning.swing_samples
-        s = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
+        # Each moment twice: with the bodies moving on at the pace asked, and held where they are
+        # (a body may be held back by its other legs during the step).
+        once = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
+        s = np.concatenate([once, once])
+        moving = np.concatenate([np.ones(len(once)), np.zeros(len(once))])
         t = duration[:, None] * s[None, :]                                                   # (n, S')
+        tb = t * moving
         n, K, Sp, J = len(idx), self.partners.shape[1], len(s), w.rest_joints.shape[1]
 
         # The other legs of the creature at each moment: their bodies moved on, their tips where they will be.
@@ -133,7 +153,7 @@ class LegClearance:
         has = part >= 0
         pr = np.where(has, part, idx[:, None])
         pb = w.limb_body[pr]
-        origin, rot = self._bodies_at(w, np.repeat(pb[:, :, None], Sp, 2), np.repeat(t[:, None, :], K, 1))
+        origin, rot = self._bodies_at(w, np.repeat(pb[:, :, None], Sp, 2), np.repeat(tb[:, None, :], K, 1))
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
@@ -148,10 +168,15 @@ class LegClearance:
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
         allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)[..., None]           # (n, K, 1)
 
-        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), t)                        # (n, S', ...)
+        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
         step_height = w.body[Body].step_height[b]
         lift_off = tc.position[idx]
         r_self = w.bone_radii[idx][:, None, None, :]
+
+        walls = w.terrain.can_block()
+        if walls:
+            now_legs = w.joints[idx]
+            walled = w.terrain.segment_blocked(now_legs[:, :-1], now_legs[:, 1:]).any(axis=1)
 
         def worst(cand: np.ndarray, h: np.ndarray, sel: np.ndarray) -> np.ndarray:
             """Overlap beyond what is allowed ``(m,)`` of rows ``sel`` stepping to ``cand`` ``(m, 3)`` with lift ``h``."""
@@ -159,45 +184,69 @@ class LegClearance:
             me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
                            orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), 1, Sp, J, 3)
             depth = chain_depth(np.broadcast_to(me, (len(sel), K, Sp, J, 3)), r_self[sel], others[sel], r_others[sel])
-            return (depth - allowed[sel]).max(axis=(1, 2))
+            over = (depth - allowed[sel]).max(axis=(1, 2))
+            if walls:
+                # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
+                # it touches one already at lift-off).
+                check = np.flatnonzero(~walled[sel])
+                if len(check):
+                    legs = me[check, 0]
+                    hit = w.terrain.segment_blocked(legs[..., :-1, :], legs[..., 1:, :]).any(axis=(1, 2))
+                    over[check] = np.where(hit, np.maximum(over[check], 0.0) + tuning.obstacle_penalty,
+                                           over[check])
+            return over
 
-        fractions = np.linspace(1.0, tuning.shortest, tuning.shorten_steps + 1)
-        raises = (1.0, tuning.lift_raise)
         dest, ok = dest.copy(), ok.copy()
         open_rows = np.flatnonzero(ok)
         best = np.full(n, np.inf)
         best_dest, best_lift = dest.copy(), lift.copy()
-        for f in fractions:
+        # Sideways (ground plane, across the step) unit vectors and the shift of one stage.
+        along = dest - lift_off
+        side = np.stack([-along[:, 2], np.zeros(n), along[:, 0]], -1)
+        side /= np.maximum(np.hypot(side[:, 0], side[:, 2]), 1e-9)[:, None]
+        shift = tuning.side_shift * w.reach[idx]
+        terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
+        aimed = None
+        for f, k in _candidates(tuning):
             if len(open_rows) == 0:
                 break
-            cand = lift_off[open_rows] + f * (dest[open_rows] - lift_off[open_rows])
-            if f < 1.0:
+            r = open_rows
+            cand = lift_off[r] + f * along[r] + (k * shift[r])[:, None] * side[r]
+            if f < 1.0 or k != 0:
                 y, hit = foothold(w.terrain, cand[:, 0], cand[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg)
                 cand[:, 1] = y
-                hips = w.hips()[idx[open_rows]]
-                origin, rot = self._bodies_at(w, b[open_rows], duration[open_rows])
-                hip_then = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[open_rows]])
-                fine = can_land(w, idx[open_rows], b[open_rows], w.body[Body].adaptive_steps[b[open_rows]], cand,
-                                hit, hip_then, hips)
+                origin, rot = self._bodies_at(w, b[r], duration[r])
+                hip_then = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]])
+                adapt = w.body[Body].adaptive_steps[b[r]]
+                fine = can_land(w, idx[r], b[r], adapt, cand, hit, hip_then, w.hips()[idx[r]])
+                if np.any(adapt):
+                    # With adaptive steps a foot moved to keep clear still lands on a good foothold.
+                    if aimed is None:
+                        origin, rot = self._bodies_at(w, b, duration)
+                        aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
+                        aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
+                                                      terms=terms)
+                    score, _, _ = score_footholds(w.terrain, cand[:, 0], cand[:, 2], hip_then, w.reach[idx[r]],
+                                                  terms=terms)
+                    fine &= ~adapt | ((score > 0.0) & (score >= tuning.score_share * aimed[r]))
             else:
-                fine = np.ones(len(open_rows), bool)
-            for m in raises:
-                if len(open_rows) == 0:
+                fine = np.ones(len(r), bool)
+            settled = np.zeros(len(r), bool)
+            for m in (1.0, tuning.lift_raise):
+                pick = np.flatnonzero(fine & ~settled)
+                if len(pick) == 0:
                     break
-                sel = open_rows[fine]
-                if len(sel) == 0:
-                    break
-                over = worst(cand[fine], step_height[sel] * m, sel)
+                sel = r[pick]
+                over = worst(cand[pick], step_height[sel] * m, sel)
                 better = over < best[sel]
                 best[sel[better]] = over[better]
-                best_dest[sel[better]] = cand[fine][better]
+                best_dest[sel[better]] = cand[pick[better]]
                 best_lift[sel[better]] = m
                 done = over <= 0.0
-                dest[sel[done]] = cand[fine][done]
+                dest[sel[done]] = cand[pick[done]]
                 lift[sel[done]] = m
-                settled = np.zeros(len(open_rows), bool)
-                settled[np.flatnonzero(fine)[done]] = True
-                open_rows, cand, fine = open_rows[~settled], cand[~settled], fine[~settled]
+                settled[pick[done]] = True
+            open_rows = r[~settled]
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
             nominal = w.limb_weight()[idx[open_rows]] / w.body[Body].step_speed[b[open_rows]]

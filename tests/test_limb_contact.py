@@ -1,0 +1,159 @@
+"""Legs apart: the capsule distance kernel, the contact metrics, and the reference creatures' walks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ecs_loco.components import Limb
+from ecs_loco.components.limb import DEFAULT_HIP_RADIUS, tapered_radii
+from ecs_loco.core.clearance import bone_pairs, capsule_depth, chain_depth, segment_distance
+from ecs_loco.creatures import CreatureSpec, LimbSpec, reference_creature
+from ecs_loco.scenarios import run_scenario
+from ecs_loco.simulation import Simulation
+from ecs_loco.core.terrain import Terrain
+
+
+def _scalar_segment_distance(p0, p1, q0, q1) -> float:
+    """The least distance between two segments, one pair of plain-float segments at a time."""
+    def sub(a, b):
+        return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    def clamp01(x):
+        return min(max(x, 0.0), 1.0)
+
+    u, v, r = sub(p1, p0), sub(q1, q0), sub(p0, q0)
+    a, e, f = dot(u, u), dot(v, v), dot(v, r)
+    if a <= 1e-18 and e <= 1e-18:
+        s = t = 0.0
+    elif a <= 1e-18:
+        s, t = 0.0, clamp01(f / e)
+    else:
+        c = dot(u, r)
+        if e <= 1e-18:
+            s, t = clamp01(-c / a), 0.0
+        else:
+            b = dot(u, v)
+            denom = a * e - b * b
+            s = clamp01((b * f - c * e) / denom) if denom > 1e-18 * max(a * e, 1.0) else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                s, t = clamp01(-c / a), 0.0
+            elif t > 1.0:
+                s, t = clamp01((b - c) / a), 1.0
+    gap = [p0[k] + u[k] * s - q0[k] - v[k] * t for k in range(3)]
+    return math.sqrt(dot(gap, gap))
+
+
+def test_the_batched_segment_distance_matches_its_scalar_twin_on_seeded_segments():
+    rng = np.random.default_rng(18)
+    n = 400
+    p0, p1, q0, q1 = (rng.normal(size=(n, 3)) for _ in range(4))
+    # Some parallel pairs, some points, some touching ends.
+    p1[:40] = p0[:40] + (q1[:40] - q0[:40]) * rng.uniform(0.2, 2.0, (40, 1))
+    p1[40:60] = p0[40:60]
+    q1[60:80] = q0[60:80]
+    q0[80:100] = p1[80:100]
+    d, s, t = segment_distance(p0, p1, q0, q1)
+    want = np.array([_scalar_segment_distance(*(x[i].tolist() for x in (p0, p1, q0, q1))) for i in range(n)])
+    np.testing.assert_allclose(d, want, rtol=0, atol=1e-12)
+    # The fractions name the closest points: their distance is the one reported.
+    gap = p0 + (p1 - p0) * s[:, None] - q0 - (q1 - q0) * t[:, None]
+    np.testing.assert_allclose(np.linalg.norm(gap, axis=1), d, rtol=0, atol=1e-12)
+    assert np.all((s >= 0) & (s <= 1) & (t >= 0) & (t <= 1))
+
+
+def test_no_point_pair_on_two_segments_is_closer_than_the_reported_distance():
+    rng = np.random.default_rng(7)
+    p0, p1, q0, q1 = (rng.normal(size=(30, 3)) for _ in range(4))
+    d, _, _ = segment_distance(p0, p1, q0, q1)
+    u = np.linspace(0.0, 1.0, 201)
+    a = p0[:, None] + (p1 - p0)[:, None] * u[None, :, None]
+    b = q0[:, None] + (q1 - q0)[:, None] * u[None, :, None]
+    brute = np.linalg.norm(a[:, :, None] - b[:, None, :], axis=-1).min(axis=(1, 2))
+    assert np.all(d <= brute + 1e-12)
+    assert np.all(brute - d < 0.02)
+
+
+def test_two_crossing_bones_overlap_by_the_sum_of_their_radii_less_their_distance():
+    # Two bones crossing 3 cm apart, one 4 cm and one 2.5 cm thick: 3.5 cm deep.
+    depth = capsule_depth([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.04, [0.0, 0.03, -1.0], [0.0, 0.03, 1.0], 0.025)
+    assert depth == pytest.approx(0.035, abs=1e-12)
+    apart = capsule_depth([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.04, [0.0, 0.2, -1.0], [0.0, 0.2, 1.0], 0.025)
+    assert apart == pytest.approx(-0.135, abs=1e-12)
+    chains = chain_depth([[0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [0.05, 0.02],
+                         [[0.5, 0.01, -1.0], [0.5, 0.01, 1.0], [0.5, 0.01, 1.0]], [0.03, 0.0])
+    assert chains == pytest.approx(0.04, abs=1e-12)
+
+
+def test_bone_pairs_list_every_pair_of_bones_of_two_different_limbs_of_one_creature_once():
+    la, ka, lb, kb = bone_pairs([0, 0, 1, 1, 0, -1], [2, 3, 2, 2, 1, 2])
+    got = set(zip(la.tolist(), ka.tolist(), lb.tolist(), kb.tolist()))
+    want = {(a, i, b, j) for a, b in ((0, 1), (0, 4), (1, 4), (2, 3))
+            for i in range(2 if a == 0 else 3 if a == 1 else 2) for j in range((3, 3, 2, 2, 1)[b])}
+    assert got == want and len(la) == len(want)
+
+
+def test_bone_radii_default_to_the_drawn_taper_and_bad_radii_are_refused():
+    joints = [[0.0, 0, 0], [0.5, 0.3, 0], [1.0, -0.5, 0]]
+    limb = Limb(1, joints, "left")
+    np.testing.assert_allclose(limb.bone_radii, tapered_radii(np.array(joints), DEFAULT_HIP_RADIUS))
+    assert limb.bone_radii[0] > limb.bone_radii[1] > DEFAULT_HIP_RADIUS * 0.4
+    assert Limb(1, joints, "left", bone_radii=(0.03, 0.02)).bone_radii.tolist() == [0.03, 0.02]
+    with pytest.raises(ValueError, match="bone_radii"):
+        Limb(1, joints, "left", bone_radii=(0.03,))
+    with pytest.raises(ValueError, match="bone_radii"):
+        Limb(1, joints, "left", bone_radii=(0.03, -0.01))
+    with pytest.raises(TypeError, match="bone_radii"):
+        Limb(1, joints, "left", bone_radii=("a", object()))
+    spider = reference_creature("spider")
+    assert spider.leg_radius == 0.05 and reference_creature("mech_spider").leg_radius > spider.leg_radius
+
+
+def _crossed_creature() -> CreatureSpec:
+    """Two legs on each side whose knees meet in the body's middle plane (mirror images about z = 0)."""
+    r = (0.03, 0.02)
+    limbs = []
+    for side, sx in (("left", 1.0), ("right", -1.0)):
+        for name, sz in (("1", 1.0), ("2", -1.0)):
+            joints = np.array([[0.2 * sx, 0.0, 0.3 * sz], [0.6 * sx, 0.3, 0.0], [1.0 * sx, -0.5, -0.3 * sz]])
+            limbs.append(LimbSpec(f"{side[0].upper()}{name}", side, joints, weight=1.0, bone_radii=r))
+    return CreatureSpec("crossed", tuple(limbs), body_weight=1.0, params={"ride_height": 0.5})
+
+
+def test_a_creature_standing_with_crossed_legs_reports_a_contact_every_tick_as_deep_as_its_pose_says():
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    body = sim.spawn(_crossed_creature(), x=0.0, z=0.0)
+    sim.world.tuning = sim.world.tuning.replace(clearance={"enabled": False})
+    sim.run(0.25)
+    m = sim.metrics(body)
+    w = sim.world
+    deepest = 0.0
+    for a in range(w.L):
+        for b in range(a + 1, w.L):
+            for i in range(w.joint_count[a] - 1):
+                for j in range(w.joint_count[b] - 1):
+                    d = _scalar_segment_distance(*(x.tolist() for x in (w.joints[a, i], w.joints[a, i + 1],
+                                                                        w.joints[b, j], w.joints[b, j + 1])))
+                    deepest = max(deepest, w.bone_radii[a, i] + w.bone_radii[b, j] - d)
+    assert m["limb_contact_ticks"] == m["ticks"] == 15
+    assert deepest > 0.02
+    assert m["limb_contact_depth_max_m"] == pytest.approx(deepest, abs=1e-9)
+
+
+SCENARIOS_APART = ("flat", "hills", "turn", "sprint", "strafe")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", SCENARIOS_APART)
+@pytest.mark.parametrize("creature", ["spider", "mech_spider", "alien_crab", "centipede"])
+def test_the_reference_creatures_legs_never_touch_walking_turning_strafing_and_sprinting(creature, scenario):
+    sim, body = run_scenario(creature, scenario)
+    m = sim.metrics(body)
+    sim.close()
+    assert m["limb_contact_ticks"] == 0, m["limb_contact_depth_max_m"]
