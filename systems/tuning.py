@@ -410,10 +410,16 @@ class CrawlTuning(TuningRecord):
 
 @dataclasses.dataclass(frozen=True, slots=True)
 class ClearanceTuning(TuningRecord):
-    """How :mod:`ecs_loco.systems.stepping.clearance` keeps a creature's legs apart when one steps."""
+    """How :mod:`ecs_loco.systems.stepping.clearance` keeps a creature's legs apart when one steps.
+
+    It applies to bodies with ``Body.adaptive_steps`` on.
+    """
 
     section = "clearance"
-    enabled: bool = knob(True, doc="steps are foreseen against the creature's other legs (off: legs may cross)")
+    enabled: bool = knob(
+        True, doc="steps of bodies with adaptive steps are foreseen against the creature's other legs (off: legs may "
+        "cross)"
+    )
     margin: float = knob(
         0.02, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
     )

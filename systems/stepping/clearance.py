@@ -19,7 +19,10 @@ these shortened toward its lift-off in ``shorten_steps`` stages down to
 (:func:`~ecs_loco.systems.stepping.landing.can_land`) is taken; with none the
 leg waits for the other legs to move on, unless it has waited ``max_wait``
 nominal step durations, when it takes the candidate that overlaps least.
-Workspaces may overlap: legs stay apart by this timing and routing.
+Workspaces may overlap: legs stay apart by this timing and routing. It is a
+part of choosing footholds beyond the thesis: bodies with
+``Body.adaptive_steps`` keep their legs apart (all by default); with it off
+the thesis's steps are taken as aimed.
 """
 
 from __future__ import annotations
@@ -132,7 +135,7 @@ class LegClearance:
         """
         tuning = w.tuning.clearance
         lift = np.ones(len(idx))
-        if not tuning.enabled or len(idx) == 0:
+        if not tuning.enabled or len(idx) == 0 or not np.any(w.body[Body].adaptive_steps[b]):
             return dest, ok, lift
         self._refresh(w)
         if self.partners.shape[1] == 0:
@@ -197,7 +200,7 @@ class LegClearance:
             return over
 
         dest, ok = dest.copy(), ok.copy()
-        open_rows = np.flatnonzero(ok)
+        open_rows = np.flatnonzero(ok & w.body[Body].adaptive_steps[b])
         best = np.full(n, np.inf)
         best_dest, best_lift = dest.copy(), lift.copy()
         # Sideways (ground plane, across the step) unit vectors and the shift of one stage.
