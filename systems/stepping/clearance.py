@@ -119,6 +119,9 @@ class LegClearance:
         turn = M.yaw_rate[b] * t
         pivot = T.position[b]
         origin = pivot + swept(M.velocity[b], turn, t)
+        # It rides the ground: up or down as much as the ground under it rises or falls.
+        origin[..., 1] += w.terrain.height_at(origin[..., 0], origin[..., 2]) - w.terrain.height_at(pivot[..., 0],
+                                                                                                    pivot[..., 2])
         return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
 
     # ------------------------------------------------------------------ the check
