@@ -9,7 +9,7 @@ import pytest
 
 from ecs_loco.components import Limb
 from ecs_loco.components.limb import DEFAULT_HIP_RADIUS, tapered_radii
-from ecs_loco.core.clearance import bone_pairs, capsule_depth, chain_depth, segment_distance
+from ecs_loco.core.clearance import bone_pairs, capsule_depth, chain_depth, segment_distance, touching_bones
 from ecs_loco.creatures import CreatureSpec, LimbSpec, reference_creature
 from ecs_loco.scenarios import run_scenario
 from ecs_loco.simulation import Simulation
@@ -144,6 +144,11 @@ def test_a_creature_standing_with_crossed_legs_reports_a_contact_every_tick_as_d
     assert m["limb_contact_ticks"] == m["ticks"] == 15
     assert deepest > 0.02
     assert m["limb_contact_depth_max_m"] == pytest.approx(deepest, abs=1e-9)
+    # Every crossed leg is drawn as touching; legs of another creature are never paired with them.
+    touching = touching_bones(w.joints, w.bone_radii, bone_pairs(np.zeros(w.L, int), w.joint_count - 1))
+    assert touching.any(axis=1).all()
+    apart = touching_bones(w.joints, w.bone_radii, bone_pairs(np.arange(w.L), w.joint_count - 1))
+    assert not apart.any()
 
 
 SCENARIOS_APART = ("flat", "hills", "turn", "sprint", "strafe")

@@ -15,7 +15,7 @@ import numpy.typing as npt
 
 from ecs_loco.core.vec import clamp, dot
 
-__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "segment_distance"]
+__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "segment_distance", "touching_bones"]
 
 #: Squared segment lengths (m²) below this are treated as points (no direction to project on).
 _DEGENERATE = 1e-18
@@ -112,3 +112,24 @@ def bone_pairs(group: npt.ArrayLike, bone_count: npt.ArrayLike) -> tuple[np.ndar
     pair = np.repeat(np.arange(len(a)), per)
     k = np.arange(int(per.sum())) - np.repeat(np.cumsum(per) - per, per)
     return a[pair], k // nb[pair], b[pair], k % nb[pair]
+
+
+def touching_bones(joints: npt.ArrayLike, radii: npt.ArrayLike,
+                   pairs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """``(L, J-1)`` bool: the bones that overlap a bone of another limb of their group (to draw them as touching).
+
+    ``joints`` ``(L, J, 3)`` world joints, ``radii`` ``(L, J-1)`` bone radii,
+    ``pairs`` the bone pairs to test (:func:`bone_pairs`).
+    """
+    joints = np.asarray(joints, np.float64)
+    radii = np.asarray(radii, np.float64)
+    la, ka, lb, kb = pairs
+    out = np.zeros(radii.shape, bool)
+    if len(la) == 0:
+        return out
+    depth = capsule_depth(joints[la, ka], joints[la, ka + 1], radii[la, ka], joints[lb, kb], joints[lb, kb + 1],
+                          radii[lb, kb])
+    hit = depth > 0.0
+    out[la[hit], ka[hit]] = True
+    out[lb[hit], kb[hit]] = True
+    return out
