@@ -439,7 +439,7 @@ class ClearanceTuning(TuningRecord):
         0.3, 0.0, 1.0, doc="the shortest a step is made (fraction of its length from lift-off) to keep clear"
     )
     score_share: float = knob(
-        0.5, 0.0, 1.0,
+        0.9, 0.0, 1.0,
         doc="with adaptive steps, a foot moved to keep clear lands where the foothold scores at least this share of "
         "the aimed one's score",
     )
