@@ -440,8 +440,8 @@ class ClearanceTuning(TuningRecord):
     )
     score_share: float = knob(
         0.9, 0.0, 1.0,
-        doc="with adaptive steps, a foot moved to keep clear lands where the foothold scores at least this share of "
-        "the aimed one's score",
+        doc="with adaptive steps, a step shortened to keep clear lands where the foothold scores at least this share "
+        "of the aimed one's score",
     )
     obstacle_penalty: float = knob(
         1.0, 0.0, None, lo_open=True,

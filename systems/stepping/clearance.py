@@ -118,10 +118,13 @@ class LegClearance:
         M, T = w.body[Motion], w.body[Transform]
         turn = M.yaw_rate[b] * t
         pivot = T.position[b]
-        origin = pivot + swept(M.velocity[b], turn, t)
-        # It rides the ground: up or down as much as the ground under it rises or falls.
-        origin[..., 1] += w.terrain.height_at(origin[..., 0], origin[..., 2]) - w.terrain.height_at(pivot[..., 0],
-                                                                                                    pivot[..., 2])
+        travel = swept(M.velocity[b], turn, t)
+        origin = pivot + travel
+        # It rides the ground: up or down as much as the ground under it rises or falls, where that is
+        # no steeper than it travels (it does not climb a wall or drop off a cliff).
+        rise = w.terrain.height_at(origin[..., 0], origin[..., 2]) - w.terrain.height_at(pivot[..., 0], pivot[..., 2])
+        run = np.hypot(travel[..., 0], travel[..., 2])
+        origin[..., 1] += np.where(np.abs(rise) <= run, rise, 0.0)
         return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
 
     # ------------------------------------------------------------------ the check
@@ -226,7 +229,7 @@ class LegClearance:
                 adapt = w.body[Body].adaptive_steps[b[r]]
                 fine = can_land(w, idx[r], b[r], adapt, cand, hit, hip_then, w.hips()[idx[r]])
                 if np.any(adapt):
-                    # With adaptive steps a foot moved to keep clear still lands on a good foothold.
+                    # With adaptive steps a step shortened to keep clear still lands on a good foothold.
                     if aimed is None:
                         origin, rot = self._bodies_at(w, b, duration)
                         aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
@@ -234,7 +237,7 @@ class LegClearance:
                                                       terms=terms)
                     score, _, _ = score_footholds(w.terrain, cand[:, 0], cand[:, 2], hip_then, w.reach[idx[r]],
                                                   terms=terms)
-                    fine &= ~adapt | ((score > 0.0) & (score >= tuning.score_share * aimed[r]))
+                    fine &= ~adapt | (f >= 1.0) | (score >= tuning.score_share * aimed[r])
             else:
                 fine = np.ones(len(r), bool)
             settled = np.zeros(len(r), bool)
