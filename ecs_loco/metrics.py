@@ -16,6 +16,10 @@ every limb and body, and accumulates per creature:
 - ``tilt_error_median_deg``: angle between the body's up axis and the normal
   of the ground plane under its feet (fitted to the ground below its tips),
   median over ticks;
+- ``limb_contact_ticks`` and ``limb_contact_depth_max_m``: ticks in which
+  two bones of different legs of the creature came closer than the sum of
+  their radii (``Limb.bone_radii``: the capsules drawn around them touched),
+  and the deepest such overlap (:mod:`ecs_loco.core.clearance`);
 - ``progress_m``: ground distance the head covered along its path smoothed
   over about a stride, so the sway of a step is not progress (see
   :data:`PATH_STAGES`); ``commanded_m``: distance the intent asked for (speed
@@ -28,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ecs_loco.components import Body, Limb, MovementIntent, TipConstraint, Transform, Weight
+from ecs_loco.core.clearance import bone_pairs, capsule_depth
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.systems.resources import LocomotionWorld
@@ -41,6 +46,8 @@ METRIC_KEYS = (
     "neighbour_violations",
     "reach_error_max_m",
     "tilt_error_median_deg",
+    "limb_contact_ticks",
+    "limb_contact_depth_max_m",
     "progress_m",
     "commanded_m",
 )
@@ -64,7 +71,8 @@ PATH_STRIDE_MAX_S = 4.0
 #: ``lifts`` counts lift-offs; ``path_x<k>``, ``path_z<k>`` are the ground position after smoothing stage k;
 #: ``head_x``, ``head_z`` where the head stood after the last tick.
 ACCUMULATORS = ("ticks", "skate", "pen", "float", "margin_min", "stable", "violations", "reach", "progress", "commanded",
-                "lifts", *(f"path_{a}{k}" for k in range(1, PATH_STAGES + 1) for a in "xz"), "head_x", "head_z")
+                "lifts", *(f"path_{a}{k}" for k in range(1, PATH_STAGES + 1) for a in "xz"), "head_x", "head_z",
+                "contact_ticks", "contact_depth")
 #: The accumulators that are ground positions, and the axis (x 0, z 2) of each (a teleport carries them).
 _PATH_AXIS = {f: 0 if f.startswith(("path_x", "head_x")) else 2 for f in ACCUMULATORS if f.startswith(("path_", "head_"))}
 #: Bins of the tilt error histogram.
@@ -196,6 +204,7 @@ class MetricsRecorder:
             own = [r for r in rows if w.limb_body[r] == self._head_rows[c]] or rows
             self._stride_limb[own] = True
             self._stride_limbs[c] = max(len(own), 1)
+        self._pairs = bone_pairs(self._limb_creature, w.joint_count - 1)
         self._work = {f: np.array([getattr(self._acc[k], f) for k in keys], np.float64) for f in ACCUMULATORS}
         self._work_tilt = np.array([self._acc[k].tilt for k in keys], np.int64).reshape(C, TILT_BINS)
         self._generation = w.generation
@@ -293,8 +302,12 @@ class MetricsRecorder:
         speed = P.movement_speed[h] / np.maximum(wb[h], least) * np.where(I.sprint[h], P.sprint_multiplier[h], 1.0)
         commanded = speed * intent * w.dt
 
+        contact_c = self._contact_depth(w, C)
+
         acc = self._work
         acc["ticks"] += 1.0
+        acc["contact_ticks"] += contact_c > 0.0
+        np.maximum(acc["contact_depth"], contact_c, out=acc["contact_depth"])
         np.maximum(acc["skate"], skate_c, out=acc["skate"])
         np.maximum(acc["pen"], pen_c, out=acc["pen"])
         np.maximum(acc["float"], float_c, out=acc["float"])
@@ -332,6 +345,18 @@ class MetricsRecorder:
             fx[:], fz[:] = nx, nz
             src_x, src_z = nx, nz
         acc["head_x"][:], acc["head_z"][:] = head_xz[:, 0], head_xz[:, 1]
+
+    def _contact_depth(self, w: LocomotionWorld, C: int) -> np.ndarray:
+        """``(C,)`` m: each creature's deepest overlap this tick of two bones of different legs (0 for none)."""
+        la, ka, lb, kb = self._pairs
+        out = np.zeros(C)
+        if len(la) == 0:
+            return out
+        J = w.joints
+        r = w.bone_radii
+        depth = capsule_depth(J[la, ka], J[la, ka + 1], r[la, ka], J[lb, kb], J[lb, kb + 1], r[lb, kb])
+        np.maximum.at(out, self._limb_creature[la], np.maximum(depth, 0.0))
+        return out
 
     @staticmethod
     def _ground_normals(w, tip: np.ndarray) -> np.ndarray:
@@ -391,6 +416,8 @@ class MetricsRecorder:
             "neighbour_violations": int(a.violations),
             "reach_error_max_m": float(a.reach),
             "tilt_error_median_deg": float(tilt_med),
+            "limb_contact_ticks": int(a.contact_ticks),
+            "limb_contact_depth_max_m": float(a.contact_depth),
             # The smoothed path lags about a stride: the straight rest of the way to the head counts too.
             "progress_m": float(a.progress + np.hypot(a.head_x - getattr(a, f"path_x{PATH_STAGES}"),
                                                       a.head_z - getattr(a, f"path_z{PATH_STAGES}"))),

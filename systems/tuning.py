@@ -21,6 +21,7 @@ __all__ = [
     "AnchoringTuning",
     "ArcLimitTuning",
     "AutopilotTuning",
+    "ClearanceTuning",
     "CrawlTuning",
     "FootholdScoreTuning",
     "FootingTuning",
@@ -482,6 +483,52 @@ class RhythmTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class ClearanceTuning(TuningRecord):
+    """How :mod:`ecs_loco.systems.stepping.clearance` keeps a creature's legs apart when one steps.
+
+    It applies to bodies with ``Body.adaptive_steps`` on.
+    """
+
+    section = "clearance"
+    enabled: bool = knob(
+        True, doc="steps of bodies with adaptive steps are foreseen against the creature's other legs (off: legs may "
+        "cross)"
+    )
+    margin: float = knob(
+        0.02, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
+    )
+    swing_samples: int = knob(8, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
+    after_landing: float = knob(
+        0.5, 0.0, None, doc="the step is also foreseen this fraction of its duration after it landed"
+    )
+    lift_raise: float = knob(
+        1.6, 1.0, None, doc="a step that would meet another leg is tried swung this many times the step height"
+    )
+    shorten_steps: int = knob(8, 0, None, doc="stages in which a step that would meet another leg is shortened")
+    side_stages: int = knob(
+        2, 0, None, doc="at each length, stages to either side a step that would meet another leg is moved by"
+    )
+    side_shift: float = knob(0.06, 0.0, None, doc="the sideways move of one stage (fraction of the leg's reach)")
+    shortest: float = knob(
+        0.3, 0.0, 1.0, doc="the shortest a step is made (fraction of its length from lift-off) to keep clear"
+    )
+    score_share: float = knob(
+        0.9, 0.0, 1.0,
+        doc="with adaptive steps, a step shortened to keep clear lands where the foothold scores at least this share "
+        "of the aimed one's score",
+    )
+    obstacle_penalty: float = knob(
+        1.0, 0.0, None, lo_open=True,
+        doc="a step whose leg would pass through an untraversable obstacle counts as overlapping by this much (m) "
+        "more, so it is taken only when nothing better is left",
+    )
+    max_wait: float = knob(
+        1.5, 0.0, None,
+        doc="a leg held this many nominal step durations with no clear step takes the step that overlaps least",
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class GaitTuning(TuningRecord):
     """How :class:`ecs_loco.systems.gait.Gait` tilts and sways the body."""
 
@@ -563,6 +610,7 @@ class Tuning:
     gate: GateTuning = dataclasses.field(default_factory=GateTuning)
     crawl: CrawlTuning = dataclasses.field(default_factory=CrawlTuning)
     rhythm: RhythmTuning = dataclasses.field(default_factory=RhythmTuning)
+    clearance: ClearanceTuning = dataclasses.field(default_factory=ClearanceTuning)
     gait: GaitTuning = dataclasses.field(default_factory=GaitTuning)
     living: LivingTuning = dataclasses.field(default_factory=LivingTuning)
 

@@ -12,6 +12,9 @@ One processor, :class:`Stepping`, in four parts, each around one kernel:
 - :mod:`~ecs_loco.systems.stepping.landing`: where it lands, fixed at
   lift-off (the predicted target, pulled within reach, on a foothold; with
   adaptive steps the best foothold nearby).
+- :mod:`~ecs_loco.systems.stepping.clearance`: the step foreseen against the
+  creature's other legs (their bones as capsules); one that would meet them
+  is moved aside, swung higher, shortened, or waits.
 - :mod:`~ecs_loco.systems.stepping.gate`: the lift-off queue and the
   stability gate (``Body.stable_lift``), which hold a lift back until the feet
   left down carry the body.
@@ -23,7 +26,8 @@ trigger so the legs of a walking body lift in a gait's order. The quadruped craw
 :mod:`ecs_loco.systems.crawl`. The numbers are
 :class:`ecs_loco.systems.tuning.StepTuning`,
 :class:`~ecs_loco.systems.tuning.AdaptiveStepTuning`,
-:class:`~ecs_loco.systems.tuning.GateTuning` and
+:class:`~ecs_loco.systems.tuning.GateTuning`,
+:class:`~ecs_loco.systems.tuning.ClearanceTuning` and
 :class:`~ecs_loco.systems.tuning.CrawlTuning`.
 """
 
@@ -36,6 +40,7 @@ from ecs_loco.core.trigger import step_trigger
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import count_standing, crawl_duration, crawl_sway, crawl_turns, crawl_want
 from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.stepping.clearance import LegClearance
 from ecs_loco.systems.stepping.gate import lift_queue
 from ecs_loco.systems.stepping.landing import landings
 from ecs_loco.systems.stepping.rhythm import rhythm_trigger
@@ -92,6 +97,9 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.tuning.gate",
         "LocomotionWorld.tuning.crawl",
         "LocomotionWorld.tuning.rhythm",
+        "LocomotionWorld.tuning.clearance",
+        "Limb.hint",
+        "LocomotionWorld.joints",
         "LocomotionWorld.tuning.footing",
         "LocomotionWorld.tuning.foothold_score",
         "LocomotionWorld.tuning.strafing",
@@ -129,6 +137,7 @@ class Stepping(LocomotionSystem):
         super().__init__(world)
         #: The world generation whose feet were last checked for standing in the air.
         self._support_checked: int | None = None
+        self._clearance = LegClearance()
 
     def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
@@ -157,19 +166,20 @@ class Stepping(LocomotionSystem):
         idx = free_of_links(w, want, planted)
         cand = np.zeros(w.L, bool)
         cand[idx] = True
-        duration, dest = np.zeros(0), np.zeros((0, 3))
+        duration, dest, raise_by = np.zeros(0), np.zeros((0, 3)), np.zeros(0)
         if len(idx):
             b = lb[idx]
             duration = crawl_duration(w, crawl, b, step_duration(w, idx, b))
             duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
+            dest, ok, raise_by = self._clearance.clear(w, idx, b, duration, dest, ok)
             cand[idx[~ok]] = False
-            idx, duration, dest = idx[ok], duration[ok], dest[ok]
+            idx, duration, dest, raise_by = idx[ok], duration[ok], dest[ok], raise_by[ok]
         nominal = w.limb_weight() / P.step_speed[lb]
         start = lift_queue(w, crawl, cand, want, planted, dist, stretch, step_size, nominal, idx, duration, dest,
                            hips)
         if np.any(start):
             chosen = start[idx]
-            lift(w, idx[chosen], duration[chosen], dest[chosen])
+            lift(w, idx[chosen], duration[chosen], dest[chosen], raise_by[chosen])
         landed = advance(w)
         count_standing(w, crawl, landed)
         w.lifted = start
