@@ -48,6 +48,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--out", default="bench_out", metavar="DIR", type=output_dir, help="--bench output directory")
     p.add_argument("--model", metavar="PATH", help="a rigged glTF creature (.glb/.gltf) shown with M")
     p.add_argument("--scale", type=float, default=1.0, help="--model units to metres (0.01 for centimetres)")
+    p.add_argument("--level", metavar="PATH",
+                   help="a glTF level (.glb/.gltf, +Y up, metres) as the ground instead of the built-in one")
     a = p.parse_args(argv)
     if a.frames is not None and a.frames < 1:
         p.error(f"--frames must be >= 1, got {a.frames}")
@@ -106,6 +108,15 @@ def main(argv=None) -> int:
     from demo_game import features as ft
     from demo_game.app import App
 
+    level = None
+    if a.level:
+        from demo_game.level import gltf_level
+
+        try:
+            level = gltf_level(a.level)
+        except ValueError as e:
+            print(f"demo_game: --level: {e}", file=sys.stderr)
+            return 2
     model = None
     if a.model:
         from ecs_loco import load_gltf
@@ -116,7 +127,7 @@ def main(argv=None) -> int:
             print(f"demo_game: --model: {e}", file=sys.stderr)
             return 2
     app = App(a.width, a.height, creature=a.creature, crowd=a.crowd, twins=not a.no_twins and a.crowd == 0,
-              gallery=a.crowd == 0, visible=not headless, model=model,
+              gallery=a.crowd == 0 and level is None, visible=not headless, model=model, level=level,
               features=ft.thesis_state() if a.thesis else None)
     if a.no_dust:
         app.world.set_dust(False)

@@ -31,7 +31,7 @@ from demo_game import features as ft
 from demo_game.camera import OrbitCamera
 from demo_game.hud import Hud
 from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
-from demo_game.meshes import box, disc, sphere, tapered_cylinder, terrain_grid
+from demo_game.meshes import box, disc, level_mesh, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
 from ecs_loco.extras import require
 
@@ -60,11 +60,13 @@ ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), ke
 
 
 def static_rows(level: Level) -> instances.Batch:
-    """Instance rows of the level's obstacles and trees (built once)."""
+    """Instance rows of the level's obstacles and trees (built once; none for a mesh level)."""
+    out = instances.Batch.empty()
+    if level.meshes:
+        return out
     obs = level.terrain.obstacles
     ids = np.arange(len(obs))
     is_box = (obs["kind"] == "box") & ~np.isin(ids, list(level.trunk_obstacles))
-    out = instances.Batch.empty()
     b = obs[is_box]
     out.box.append(instances.box_rows(b["center"], b["size"], b["yaw_deg"], WALL, grid=0.6))
     s = obs[obs["kind"] == "sphere"]
@@ -166,9 +168,13 @@ class App:
         self.lines = render.LineBatch()
         self.dust = render.TranslucentMesh(kinds["joint"], lit)
         scene = render.Scene()
-        levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k) for k in (1, 2, 4)]
-        # (full detail up to 10 m, half to 24 m, a quarter beyond)
-        scene.add(render.TerrainDrawable(levels, near=(10.0, 24.0)), "terrain")
+        if self.level.meshes:  # a glTF level: its triangles as they are, one level of detail
+            scene.add(render.TerrainDrawable([level_mesh(self.level.meshes)], near=()), "terrain")
+        else:
+            levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k)
+                      for k in (1, 2, 4)]
+            # (full detail up to 10 m, half to 24 m, a quarter beyond)
+            scene.add(render.TerrainDrawable(levels, near=(10.0, 24.0)), "terrain")
         for name, m in self.static_meshes.items():
             scene.add(m, "level_" + name)
         for name, m in self.meshes.items():

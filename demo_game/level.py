@@ -10,6 +10,9 @@ is testable on its own. Layout (x east, z north, metres, a 100 m square):
 - east (x 26-38): three ramps of 8°, 14° and 20° ending in drops;
 - south-east (x 12-34, z -38 to -18): a bumpy field of walkable spheres;
 - rocks (untraversable boulders) scattered in between.
+
+:func:`gltf_level` makes a :class:`Level` of a glTF file instead: its meshes
+are the ground (:class:`ecs_loco.MeshGround`) and are drawn as they are.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ecs_loco.core.terrain import Terrain
+from ecs_loco.levels import MeshGround, level_meshes
 
 SIZE = 100.0
 CELL = 0.5
@@ -46,10 +50,13 @@ class Level:
     ``(C, 3)`` centres with ``canopy_radii`` ``(C, 3)``; ``trunk_obstacles``
     the obstacle ids drawn as trunks rather than boxes; ``spawn`` (x, z) and
     ``spawn_heading_deg`` for the player; ``lanes``: (x0, z, x1) keyframe
-    comparison lanes walked toward +x.
+    comparison lanes walked toward +x; ``meshes``: for a level loaded from a
+    file, the items of :func:`ecs_loco.levels.level_meshes` that
+    :attr:`terrain` (then a :class:`ecs_loco.MeshGround`) is made of, drawn as
+    they are (empty for the built-in heightfield level).
     """
 
-    terrain: Terrain
+    terrain: Terrain | MeshGround
     trunks: np.ndarray
     trunk_radius: np.ndarray
     canopies: np.ndarray
@@ -58,6 +65,7 @@ class Level:
     spawn: tuple[float, float] = (0.0, -2.0)
     spawn_heading_deg: float = 0.0
     lanes: list = field(default_factory=list)
+    meshes: list = field(default_factory=list)
 
 
 def _smoothstep(e0: float, e1: float, x: np.ndarray) -> np.ndarray:
@@ -159,6 +167,25 @@ def build_level(seed: int = 7, bump_count: int = 70) -> Level:
     )
 
 
+def gltf_level(path, scale: float = 1.0) -> Level:
+    """The glTF level at ``path`` (times ``scale``) as a :class:`Level`: its meshes are the ground and the picture.
+
+    The spawn point is the middle of the walkable meshes' plan-view bounds;
+    there are no trees and no gallery lanes. ValueError (from
+    :func:`ecs_loco.levels.level_meshes`) naming the file for a missing or
+    unreadable file, or one with no triangle mesh.
+    """
+    parts = level_meshes(path, scale)
+    ground = MeshGround.empty()
+    for m in parts:
+        ground.add_mesh(m["vertices"], m["faces"], climbable=m["climbable"], untraversable=m["untraversable"],
+                        material=m["material"], raised=m["raised"], name=m["name"])
+    xmin, xmax, zmin, zmax = ground.footprint()
+    return Level(terrain=ground, trunks=np.zeros((0, 2, 3)), trunk_radius=np.zeros(0),
+                 canopies=np.zeros((0, 3)), canopy_radii=np.zeros((0, 3)), trunk_obstacles=frozenset(),
+                 spawn=(0.5 * (xmin + xmax), 0.5 * (zmin + zmax)), meshes=parts)
+
+
 def crowd_spots(level: Level, n: int, seed: int = 0, clearance: float = 2.5) -> np.ndarray:
     """``(n, 2)`` (x, z) places for a crowd: on walkable, fairly level ground, clear of obstacles.
 
@@ -169,14 +196,22 @@ def crowd_spots(level: Level, n: int, seed: int = 0, clearance: float = 2.5) -> 
     if n < 0:
         raise ValueError(f"n must be >= 0, got {n!r}")
     t = level.terrain
-    obs = t.obstacles
-    walls = obs[obs["untraversable"]]
-    reach = 0.5 * np.linalg.norm(walls["size"][:, [0, 2]], axis=1)
+    if level.meshes:  # a mesh level: its walls are meshes, kept clear of by their plan-view bounds
+        walls = [m["vertices"] for m in level.meshes if m["untraversable"]]
+        centre = np.array([0.5 * (v.min(axis=0) + v.max(axis=0)) for v in walls]).reshape(-1, 3)
+        size = np.array([v.max(axis=0) - v.min(axis=0) for v in walls]).reshape(-1, 3)
+        xmin, xmax, zmin, zmax = t.footprint()
+    else:
+        obs = t.obstacles
+        wall = obs[obs["untraversable"]]
+        centre, size = wall["center"], wall["size"]
+        xmin, xmax, zmin, zmax = -45.0, 45.0, -45.0, 45.0
+    reach = 0.5 * np.linalg.norm(size[:, [0, 2]], axis=1)
     spacing = 5.0
     while True:
-        ax = np.arange(-45.0, 45.0 + 1e-9, spacing)
-        x, z = (a.ravel() for a in np.meshgrid(ax, ax))
-        d = np.hypot(x[:, None] - walls["center"][None, :, 0], z[:, None] - walls["center"][None, :, 2])
+        x, z = (a.ravel() for a in np.meshgrid(np.arange(xmin, xmax + 1e-9, spacing),
+                                               np.arange(zmin, zmax + 1e-9, spacing)))
+        d = np.hypot(x[:, None] - centre[None, :, 0], z[:, None] - centre[None, :, 2])
         ok = np.all(d - reach[None, :] > clearance, axis=1)
         g = t.height_at(x, z)
         for dx, dz in ((1.5, 0), (-1.5, 0), (0, 1.5), (0, -1.5)):

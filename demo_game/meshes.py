@@ -200,3 +200,29 @@ def level_of_detail(view_proj: np.ndarray, eye: np.ndarray, centres: np.ndarray,
     dist = np.linalg.norm(np.asarray(centres, float) - np.asarray(eye, float), axis=1)
     coarse = radii < coarse_below * dist
     return vis & ~coarse, vis & coarse
+
+
+def level_mesh(parts: list[dict]) -> tuple[Mesh, np.ndarray, np.ndarray]:
+    """Level meshes (items of :func:`ecs_loco.levels.level_meshes`) as one flat-shaded mesh, one range per part.
+
+    Returns ``(mesh, ranges, boxes)`` laid out like :func:`terrain_grid`'s
+    tiles (a part is a tile): each triangle gets its own three vertices and its
+    face normal, so hard edges (a crate, a cliff) stay hard. Degenerate faces
+    get +Y.
+    """
+    pos, nrm, ranges, boxes = [], [], [], []
+    start = 0
+    for m in parts:
+        tri = np.asarray(m["vertices"], float)[np.asarray(m["faces"], np.int64)]  # (F, 3, 3)
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.where(length > 1e-12, n / np.maximum(length, 1e-12), [0.0, 1.0, 0.0])
+        pos.append(tri.reshape(-1, 3))
+        nrm.append(np.repeat(n, 3, axis=0))
+        ranges.append((start, 3 * len(tri)))
+        flat = tri.reshape(-1, 3)
+        boxes.append((flat.min(axis=0), flat.max(axis=0)) if len(flat) else (np.zeros(3), np.zeros(3)))
+        start += 3 * len(tri)
+    p = np.concatenate(pos) if pos else np.zeros((0, 3))
+    return (_mesh("level", p, np.concatenate(nrm) if nrm else np.zeros((0, 3)), np.arange(len(p))),
+            np.array(ranges, np.int64).reshape(-1, 2), np.array(boxes, float).reshape(-1, 2, 3))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import base64
+import json
 import math
 import sys
 
@@ -11,7 +13,7 @@ import pytest
 from demo_game import __main__ as demo_main
 from demo_game import debug, instances, meshes
 from demo_game.camera import OrbitCamera
-from demo_game.level import build_level, crowd_spots
+from demo_game.level import build_level, crowd_spots, gltf_level
 from demo_game.transforms import gl_mat, look_at, perspective, project
 
 ATOL = 1e-9
@@ -546,3 +548,68 @@ def test_instance_bounds_hold_every_vertex_of_the_instanced_mesh():
     v = np.concatenate([mesh.vertices[:, :3], np.ones((len(mesh.vertices), 1))], axis=1)
     world = np.einsum("nci,vc->nvi", m, v)[..., :3]
     assert np.all(np.linalg.norm(world - centre[:, None], axis=-1) <= radius[:, None] + 1e-6)
+
+
+def box_triangles(centre, size):
+    """A closed box: 8 corners ``(8, 3)`` and 12 outward triangles ``(12, 3)``."""
+    v = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]) * size + centre
+    f = [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6], [0, 2, 6],
+         [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+    return v, np.array(f)
+
+
+def write_gltf_level(path):
+    """A 24 m square floor with a raised crate and a wall, as a .gltf with its buffer embedded."""
+    floor = (np.array([[-12, 0, -12], [12, 0, -12], [12, 0, 12], [-12, 0, 12]], float), np.array([[0, 2, 1], [0, 3, 2]]))
+    meshes_ = [floor, box_triangles(np.zeros(3), np.array([2.0, 0.6, 2.0])),
+               box_triangles(np.zeros(3), np.array([6.0, 1.5, 0.5]))]
+    nodes = [{"name": "Floor", "mesh": 0}, {"name": "crate_raised", "mesh": 1, "translation": [2.0, 0.3, 3.0]},
+             {"name": "Wall", "mesh": 2, "translation": [-3.0, 0.75, 4.0]}]
+    blob, views, accessors, gl_meshes = b"", [], [], []
+    for v, f in meshes_:
+        for data, kind, ctype in ((np.asarray(v, "<f4"), "VEC3", 5126), (np.asarray(f, "<u4").reshape(-1), "SCALAR", 5125)):
+            raw = data.tobytes()
+            views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(raw)})
+            acc = {"bufferView": len(views) - 1, "componentType": ctype, "count": len(data), "type": kind}
+            if kind == "VEC3":
+                acc["min"], acc["max"] = data.min(axis=0).tolist(), data.max(axis=0).tolist()
+            accessors.append(acc)
+            blob += raw + b"\0" * (-len(raw) % 4)
+        gl_meshes.append({"primitives": [{"attributes": {"POSITION": len(accessors) - 2}, "indices": len(accessors) - 1}]})
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2]}], "nodes": nodes,
+           "meshes": gl_meshes, "bufferViews": views, "accessors": accessors,
+           "buffers": [{"byteLength": len(blob),
+                        "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}]}
+    path.write_text(json.dumps(doc))
+    return path
+
+
+@pytest.mark.slow
+def test_a_gltf_level_is_the_ground_and_the_picture_and_a_spider_walks_on_it(tmp_path):
+    from demo_game.world import DemoWorld
+
+    lv = gltf_level(write_gltf_level(tmp_path / "level.gltf"))
+    assert [m["name"] for m in lv.meshes] == ["Floor", "crate_raised", "Wall"]
+    assert lv.spawn == pytest.approx((0.0, 0.0)) and not lv.lanes
+    assert lv.terrain.ground_at(2.0, 3.0)[0] == pytest.approx(0.6)  # the crate's top
+    mesh, ranges, boxes = meshes.level_mesh(lv.meshes)
+    assert mesh.triangles == 2 + 12 + 12 and ranges[:, 1].tolist() == [6, 36, 36]
+    assert np.allclose(mesh.vertices[:6, 3:], [0.0, 1.0, 0.0])  # the floor faces up
+    assert np.allclose(boxes[2], [[-6.0, 0.0, 3.75], [0.0, 1.5, 4.25]])
+    spots = crowd_spots(lv, 12, seed=0)
+    assert len(spots) == 12
+    assert np.all((np.abs(spots[:, 0] + 3.0) > 3.0 + 2.5) | (np.abs(spots[:, 1] - 4.0) > 0.25 + 2.5))
+    w = DemoWorld(lv, twins=False, gallery=True)
+    assert not w.gallery
+    w.drive(1.0, 0.0, 0.0, False)
+    for _ in range(60):
+        w.tick()
+    pos, _ = w.player_pose()
+    assert pos[2] > 0.3 and 0.1 < pos[1] < 1.5
+
+
+def test_a_level_that_cannot_be_read_exits_2_naming_the_flag(tmp_path, capsys):
+    pytest.importorskip("pyglet")
+    assert demo_main.parse_args(["--level", "x.glb"]).level == "x.glb"
+    assert demo_main.main(["--headless", "--level", str(tmp_path / "missing.gltf")]) == 2
+    assert "--level:" in capsys.readouterr().err
