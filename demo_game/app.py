@@ -28,7 +28,7 @@ from pyglet.window import key, mouse
 
 from demo_game import debug, instances, render
 from demo_game import features as ft
-from demo_game.camera import OrbitCamera
+from demo_game.camera import DIST_MAX, DIST_MIN, OrbitCamera
 from demo_game.hud import Hud
 from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
 from demo_game.meshes import box, disc, level_mesh, sphere, tapered_cylinder, terrain_grid
@@ -50,6 +50,11 @@ PACE_WINDOW = 1.0
 #: Frames ``--stats`` leaves out at the start (first tick, shader and kernel compiles, caches filling),
 #: at most a fifth of the frames run.
 WARMUP_FRAMES = 30
+#: The model view: camera distance per metre of the pair's extent, its pitch, and its compass offset (deg)
+#: from the pair's heading (0 would be behind them, 180 in front; 140 sees faces and gait at once).
+MODEL_FRAMING = 1.6
+MODEL_PITCH_DEG = 18.0
+MODEL_VIEW_DEG = 140.0
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
               key._0: "traversability"}
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
@@ -142,6 +147,8 @@ class App:
         #: A loaded glTF creature (``--model``): walking procedurally beside its own clip, M toggles.
         self.model_spec = model
         self.showcase = None
+        #: The camera's (distance, pitch) on the player, put back when the model is hidden.
+        self._player_view: tuple[float, float] | None = None
         if model is not None:
             self.toggle_model()
 
@@ -206,6 +213,9 @@ class App:
             self.world.set_twins(not self.world.twins_on)
         elif symbol == key.M:
             self.toggle_model()
+        elif symbol == key.L:
+            if self.showcase is not None:
+                self.showcase.toggle_layer()
         elif symbol in DEBUG_KEYS:
             self.debug_views ^= {DEBUG_KEYS[symbol]}
         elif symbol in CREATURE_KEYS:
@@ -239,7 +249,7 @@ class App:
         from demo_game.skinning import ModelShowcase
 
         if self.showcase is not None and "model" not in self.scene.hidden:
-            self.scene.hidden.add("model")
+            self.scene.hidden.add("model")  # the camera eases back to the player (see update)
             return
         f, yaw = self.camera.focus, self.camera.yaw
         # On the player's right (its twin walks on its left), a little ahead.
@@ -258,6 +268,17 @@ class App:
             self.showcase.restart()
         self.showcase.set_features(self.world.features)
         self.scene.hidden.discard("model")
+        self.frame_model()
+
+    def frame_model(self) -> None:
+        """Point the camera at the shown model pair, from their front quarter, near enough to fill the view."""
+        if self._player_view is None:
+            self._player_view = (self.camera.distance, self.camera.pitch)
+        s = self.showcase
+        self.camera.distance = min(DIST_MAX, max(DIST_MIN, MODEL_FRAMING * s.span()))
+        self.camera.pitch = math.radians(MODEL_PITCH_DEG)
+        self.camera.yaw = math.radians(s.start[2] + MODEL_VIEW_DEG)
+        self.camera.snap(s.centre())
 
     # ------------------------------------------------------------------ frame
 
@@ -292,9 +313,20 @@ class App:
                 self.showcase.tick(ticks)
             self.recent_pace.append((real, ticks * step))
         sim_ms = (time.perf_counter() - t0) * 1e3
-        pos = self.world.drawn_player_position(self.blend_fraction())
-        yaw = self.world.player_pose()[1]
-        self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
+        if self.showcase is not None and "model" not in self.scene.hidden:  # the model view follows the pair
+            self.camera.follow(self.showcase.centre(), dt)
+        else:
+            if self._player_view is not None:  # back from the model view: ease to the player's range and pitch
+                a = 1.0 - math.exp(-dt / self.camera.follow_time)
+                d, p = self._player_view
+                self.camera.distance += a * (d - self.camera.distance)
+                self.camera.pitch += a * (p - self.camera.pitch)
+                if abs(d - self.camera.distance) < 1e-3 and abs(p - self.camera.pitch) < 1e-4:
+                    self.camera.distance, self.camera.pitch = d, p
+                    self._player_view = None
+            pos = self.world.drawn_player_position(self.blend_fraction())
+            yaw = self.world.player_pose()[1]
+            self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
         return sim_ms, ticks
 
     def blend_fraction(self) -> float:

@@ -18,6 +18,7 @@ HELP = [
     ("1 2 3 4", "spider, mech spider, alien crab, centipede (at the camera focus)"),
     ("K", "keyframe twins on/off (bluish tint)"),
     ("M", "--model creature: procedural beside its own clip, on/off"),
+    ("L", "--model creature: its first clip layered on the procedural one's body, on/off"),
     ("Z / X", "step size - / +"),
     ("C / V", "step height - / +"),
     ("B / N", "body weight - / +"),

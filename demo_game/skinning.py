@@ -26,6 +26,7 @@ import numpy as np
 from pyglet import gl
 from pyglet.graphics.shader import Shader, ShaderProgram
 
+from ecs_loco.components import Transform
 from ecs_loco.gltf.rig import Rig, clip_joint_matrices, solved_joint_matrices
 
 __all__ = [
@@ -273,7 +274,11 @@ class ModelShowcase:
     follows the procedural copy's measured pace so they stay level), the
     keyframe one ``gap`` metres to the procedural one's left, and both start
     over after ``lap`` metres. :meth:`draw` draws both skinned
-    (a scene drawable).
+    (a scene drawable): the procedural copy with its living body
+    (:meth:`ecs_loco.Simulation.bone_matrices`: legs from IK, spine, head and
+    tail alive), optionally with the file's first clip layered on the bones
+    that are not legs (:meth:`toggle_layer`), the clip copy as the file
+    animates it.
     """
 
     def __init__(self, terrain, spec, x: float, z: float, heading_deg: float = 0.0, gap: float | None = None,
@@ -293,6 +298,10 @@ class ModelShowcase:
         self.proc = self.anim = None
         #: The beyond-the-thesis Body switches (``demo_game.features``) given to the procedural copy at every restart.
         self.features: dict[str, bool] = {}
+        #: The file's first clip, the one :meth:`toggle_layer` layers on the procedural copy (None: no clips).
+        self.layer_name: str | None = next(iter(spec.clips), None)
+        #: Whether that clip is layered now (kept over restarts).
+        self.layered = False
         self.restart()
 
     def restart(self) -> None:
@@ -315,6 +324,31 @@ class ModelShowcase:
             self.sim.set_params(self.proc, movement_speed=min(self._clip_speed * weight, 1e3))
         self._speed = 0.0
         self.sim.drive(self.proc, forward=1.0)
+        if self.layered:  # the respawned copy is a new creature: give it the layer again
+            self.sim.layer_clip(self.proc, self.layer_name)
+
+    def toggle_layer(self) -> bool:
+        """Layer the file's first clip on the procedural copy's non-leg bones, or take it off; returns whether on.
+
+        Does nothing (returns False) for a model without clips.
+        """
+        if self.layer_name is None:
+            return False
+        self.layered = not self.layered
+        self.sim.layer_clip(self.proc, self.layer_name if self.layered else None)
+        return self.layered
+
+    def centre(self) -> np.ndarray:
+        """``(3,)`` the point between the two copies' bodies (world, metres): what a camera frames."""
+        self.sim.sync()
+        row = int(self.sim.animated_rows([self.anim])[0])
+        anim = self.sim.world.animated[Transform].position[row]
+        return 0.5 * (self.sim.pose(self.proc).body_position + anim)
+
+    def span(self) -> float:
+        """The largest extent (m) of the box around both copies' joints: how far back a camera must stand."""
+        joints = self.poses()[:, :, :3, 3].reshape(-1, 3)
+        return float(np.ptp(joints, axis=0).max())
 
     def set_features(self, features: dict[str, bool]) -> None:
         """Set the feature switches (Body fields) of the procedural copy, now and after every restart."""
@@ -343,11 +377,13 @@ class ModelShowcase:
                 self.restart()
 
     def poses(self) -> np.ndarray:
-        """``(2, N, 4, 4)`` world joint matrices: the procedural copy, then the clip copy."""
+        """``(2, N, 4, 4)`` world joint matrices: the procedural copy (living body), then the clip copy."""
         self.sim.pose(self.proc)  # brings the packed columns up to date after a respawn
-        return np.concatenate(
-            [procedural_matrices(self.sim, self.spec, [self.proc]), clip_matrices(self.sim, self.spec, [self.anim], self.clip)]
-        )
+        if self.clip in self.spec.clips:
+            anim = self.sim.bone_matrices(self.anim)[None]
+        else:  # a model without clips plays the baked walk, which is not one of the rig's clips
+            anim = clip_matrices(self.sim, self.spec, [self.anim], self.clip)
+        return np.concatenate([self.sim.bone_matrices(self.proc)[None], anim])
 
     def draw(self, frame) -> None:
         self.model.draw(frame, self.poses())

@@ -464,3 +464,54 @@ def test_stats_leave_out_the_warm_up_and_give_game_and_real_seconds():
     assert s["sim_wall_ratio"] == pytest.approx(1000 / 60 / 20)
     assert s["tick_ms_mean"] == pytest.approx(8.0)
     assert summarise(timings[:4])["warmup_frames"] == 1
+
+
+#: The shared models sit beside the repository (a git worktree is one level deeper); never part of it.
+FOX = next((p / "shared" / "models" / "fox" / "Fox.glb" for p in ROOT.parents
+            if (p / "shared" / "models" / "fox" / "Fox.glb").is_file()), ROOT.parent / "shared" / "models" / "fox" / "Fox.glb")
+
+
+@pytest.mark.slow
+def test_the_model_view_frames_the_living_fox_pair_and_l_layers_its_first_clip():
+    if not FOX.exists():
+        pytest.skip(f"no Fox model at {FOX}")
+    from pyglet.window import key
+
+    import ecs_loco
+    from demo_game.app import App
+    from demo_game.skinning import procedural_matrices
+    from demo_game.transforms import project
+
+    spec = ecs_loco.load_gltf(FOX, scale=0.01)
+    app = App(480, 270, creature="spider", twins=False, gallery=False, visible=False, model=spec)
+    try:
+        show = app.showcase
+        player_distance = app._player_view[0]
+        app.run_frames(30)
+        # Framed: the camera looks at the pair from a few metres, and both bodies are inside the picture.
+        assert np.linalg.norm(app.camera.focus - show.centre()) < 0.5 and app.camera.distance < 5.0
+        poses = show.poses()
+        bodies = poses[:, spec.rig.body_joint, :3, 3]
+        px = project(app.camera.view_proj(480 / 270), bodies, 480, 270)
+        assert np.all((px > 0) & (px < [480, 270]))
+        # Drawn with the living body, not the legs-only solve riding on a rigid body.
+        assert np.array_equal(poses[0], show.sim.bone_matrices(show.proc))
+        assert np.abs(poses[0] - procedural_matrices(show.sim, spec, [show.proc])[0]).max() > 1e-3
+        calls = []
+        real = show.sim.layer_clip
+        show.sim.layer_clip = lambda c, clip, *a, **k: (calls.append((c, clip)), real(c, clip, *a, **k))
+        press(app, key.L)
+        assert show.layered and calls[-1] == (show.proc, "Survey")
+        app.run_frames(5)
+        layered = show.poses()
+        assert np.all(np.isfinite(layered))
+        show.restart()  # a respawned copy is a new creature: the layer follows it
+        assert calls[-1] == (show.proc, "Survey")
+        press(app, key.L)
+        assert not show.layered and calls[-1] == (show.proc, None)
+        press(app, key.M)  # hiding the model gives the camera back to the player, eased
+        app.run_frames(90)
+        assert app.camera.distance == pytest.approx(player_distance, rel=0.05)
+        assert np.linalg.norm(app.camera.focus - app.world.player_pose()[0]) < 0.5
+    finally:
+        app.close()
