@@ -18,6 +18,7 @@ are the ground (:class:`ecs_loco.MeshGround`) and are drawn as they are.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -167,7 +168,7 @@ def build_level(seed: int = 7, bump_count: int = 70) -> Level:
     )
 
 
-def gltf_level(path, scale: float = 1.0) -> Level:
+def gltf_level(path: str | os.PathLike[str], scale: float = 1.0) -> Level:
     """The glTF level at ``path`` (times ``scale``) as a :class:`Level`: its meshes are the ground and the picture.
 
     The spawn point is the middle of the walkable meshes' plan-view bounds;

@@ -9,7 +9,9 @@ steers it between ticks:
   player when it has drifted away;
 - the *gallery*: each reference creature walking a lane over the hills, with
   its keyframe twin in the next lane; both start over at the lane's end;
-- a *crowd* of procedural spiders wandering the level (``--crowd N``).
+- a *crowd* of procedural spiders wandering the level (``--crowd N``), kept
+  from walking through each other by the optional
+  :class:`ecs_loco.systems.separation.Separation` system.
 
 Twins (the player's and the gallery's) toggle together. The feature switches
 (:mod:`demo_game.features`) hold for every procedural creature: a creature
@@ -20,9 +22,12 @@ from __future__ import annotations
 
 import math
 
+import esper
 import numpy as np
 
 from ecs_loco.components import MovementIntent, Transform
+from ecs_loco.systems.order import SEPARATION_PRIORITY
+from ecs_loco.systems.separation import Separation
 from demo_game import features as ft
 from demo_game.dust import FootstepDust
 from demo_game.instances import CreaturePlan, Pose, blend_poses
@@ -89,6 +94,8 @@ class DemoWorld:
         if keyframe_clip is not None:
             self.player = self.sim.spawn_animated(creature, clip=keyframe_clip, x=x, z=z, heading_deg=heading)
         elif crowd:
+            with self.sim.esper_world():  # bodies of a crowd keep apart, bending the intent before Movement
+                esper.add_processor(Separation(self.sim.world), priority=SEPARATION_PRIORITY)
             spots = crowd_spots(level, crowd, seed=seed)
             rng = np.random.default_rng(seed)
             for (cx, cz), h in zip(spots, rng.uniform(0, 360, len(spots))):

@@ -613,3 +613,29 @@ def test_a_level_that_cannot_be_read_exits_2_naming_the_flag(tmp_path, capsys):
     assert demo_main.parse_args(["--level", "x.glb"]).level == "x.glb"
     assert demo_main.main(["--headless", "--level", str(tmp_path / "missing.gltf")]) == 2
     assert "--level:" in capsys.readouterr().err
+
+
+def test_a_crowd_keeps_apart_with_the_separation_system_and_a_lone_player_has_none(tmp_path):
+    import esper
+
+    from demo_game.world import DemoWorld
+    from ecs_loco.systems.separation import Separation
+
+    lv = gltf_level(write_gltf_level(tmp_path / "level.gltf"))
+    crowd = DemoWorld(lv, crowd=3, twins=False, gallery=False)
+    with crowd.sim.esper_world():
+        assert esper.get_processor(Separation) is not None
+    # Two of the crowd on top of each other: the separation pushes them apart within a second.
+    a, b = crowd.player, crowd.crowd[0]
+    crowd.sim.despawn(b)
+    pos, yaw = crowd.player_pose()
+    b = crowd.sim.spawn("spider", x=float(pos[0]) + 0.3, z=float(pos[2]), heading_deg=math.degrees(yaw))
+    crowd.crowd[0] = b
+    crowd.sim.drive(b, forward=1.0)
+    for _ in range(60):
+        crowd.tick()
+    pa, pb = crowd.sim.pose(a).body_position, crowd.sim.pose(b).body_position
+    assert np.hypot(*(pa - pb)[[0, 2]]) > 1.0
+    alone = DemoWorld(lv, twins=False, gallery=False)
+    with alone.sim.esper_world():
+        assert esper.get_processor(Separation) is None
