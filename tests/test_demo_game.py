@@ -487,7 +487,7 @@ def test_the_model_view_frames_the_living_fox_pair_and_l_layers_its_first_clip()
     try:
         show = app.showcase
         player_distance = app._player_view[0]
-        app.run_frames(30)
+        frames(app, 30)  # fixed 1/60 s frames: how far the camera eases does not hang on the machine's speed
         # Framed: the camera looks at the pair from a few metres, and both bodies are inside the picture.
         assert np.linalg.norm(app.camera.focus - show.centre()) < 0.5 and app.camera.distance < 5.0
         poses = show.poses()
@@ -502,7 +502,7 @@ def test_the_model_view_frames_the_living_fox_pair_and_l_layers_its_first_clip()
         show.sim.layer_clip = lambda c, clip, *a, **k: (calls.append((c, clip)), real(c, clip, *a, **k))
         press(app, key.L)
         assert show.layered and calls[-1] == (show.proc, "Survey")
-        app.run_frames(5)
+        frames(app, 5)
         layered = show.poses()
         assert np.all(np.isfinite(layered))
         show.restart()  # a respawned copy is a new creature: the layer follows it
@@ -510,8 +510,30 @@ def test_the_model_view_frames_the_living_fox_pair_and_l_layers_its_first_clip()
         press(app, key.L)
         assert not show.layered and calls[-1] == (show.proc, None)
         press(app, key.M)  # hiding the model gives the camera back to the player, eased
-        app.run_frames(90)
+        frames(app, 90)
         assert app.camera.distance == pytest.approx(player_distance, rel=0.05)
         assert np.linalg.norm(app.camera.focus - app.world.player_pose()[0]) < 0.5
+    finally:
+        app.close()
+
+
+def test_a_gltf_level_is_drawn_as_the_ground_under_the_creature(tmp_path):
+    from demo_game.app import App
+    from demo_game.level import gltf_level
+    from tests.test_demo_units import write_gltf_level
+
+    app = App(480, 270, creature="spider", twins=False, gallery=False, visible=False,
+              level=gltf_level(write_gltf_level(tmp_path / "level.gltf")))
+    try:
+        frames(app, 10)
+        assert app.scene["terrain"].levels[0][0].name == "level"
+        img = app.pixels().astype(int)
+        # Below the horizon the floor is drawn (green checker), not the sky's blue.
+        low = img[200:260, :, :]
+        assert (low[..., 1] > low[..., 2] + 20).mean() > 0.5
+        app.scene.hidden.add("terrain")
+        app.render()
+        bare = app.pixels().astype(int)[200:260]
+        assert (bare[..., 1] > bare[..., 2] + 20).mean() < 0.1
     finally:
         app.close()
