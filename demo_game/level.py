@@ -176,11 +176,8 @@ def gltf_level(path: str | os.PathLike[str], scale: float = 1.0) -> Level:
     :func:`ecs_loco.levels.level_meshes`) naming the file for a missing or
     unreadable file, or one with no triangle mesh.
     """
-    parts = level_meshes(path, scale)
-    ground = MeshGround.empty()
-    for m in parts:
-        ground.add_mesh(m["vertices"], m["faces"], climbable=m["climbable"], untraversable=m["untraversable"],
-                        material=m["material"], raised=m["raised"], name=m["name"])
+    ground = MeshGround.from_gltf(path, scale)
+    parts = level_meshes(path, scale)  # the same meshes with their flags, for drawing and crowd placement
     xmin, xmax, zmin, zmax = ground.footprint()
     return Level(terrain=ground, trunks=np.zeros((0, 2, 3)), trunk_radius=np.zeros(0),
                  canopies=np.zeros((0, 3)), canopy_radii=np.zeros((0, 3)), trunk_obstacles=frozenset(),
