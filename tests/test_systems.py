@@ -15,7 +15,7 @@ from ecs_loco.core.arc import arc_height
 from ecs_loco.core.frames import yaw_rotation
 from ecs_loco.core.gait import starting_displacement
 from ecs_loco.systems import SYSTEM_ORDER, Anchoring, LocomotionSystem, Movement, priority_between
-from ecs_loco.systems.tuning import StepTuning
+from ecs_loco.systems.tuning import ClearanceTuning, StepTuning
 
 
 def walking(creature="spider", terrain=None, seed=0, **drive):
@@ -234,7 +234,7 @@ def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
     sim, body = walking()
     w = sim.world
     h = sim.params(body)["step_height"]
-    checked = 0
+    checked = raised = 0
     lift = {}
     for _ in range(200):
         sim.step(1)
@@ -244,9 +244,15 @@ def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
         for i in np.flatnonzero(~tc.planted):
             s = tc.progress[i]
             straight = tc.lift_off[i] + (tc.destination[i] - tc.lift_off[i]) * s
-            assert tc.position[i] == pytest.approx(straight + [0, float(arc_height(s, h)), 0], abs=ATOL_EXACT)
+            # On flat ground a step swings at the step height, or higher by the leg clearance's raise
+            # where it is routed over another leg.
+            lifted_by = tc.arc_height[i]
+            assert lifted_by == pytest.approx(h) or lifted_by == pytest.approx(h * ClearanceTuning().lift_raise)
+            assert tc.position[i] == pytest.approx(straight + [0, float(arc_height(s, lifted_by)), 0], abs=ATOL_EXACT)
             checked += 1
+            raised += lifted_by > h * (1.0 + 1e-9)
     assert checked > 50
+    assert raised < checked / 2  # most steps swing at the step height itself
 
 
 @pytest.mark.slow

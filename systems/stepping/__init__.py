@@ -158,7 +158,7 @@ class Stepping(LocomotionSystem):
         hips = w.hips()
         dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
                                               tuning.fold_trigger, tuning.reach_trigger)
-        trigger = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
+        trigger, timed = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
         crawl = crawl_turns(w, dist, step_size, trigger)
         ready = planted & tg.grounded & tg.traversable
         want = crawl_want(crawl, ready & trigger, ready)
@@ -171,7 +171,10 @@ class Stepping(LocomotionSystem):
             b = lb[idx]
             duration = crawl_duration(w, crawl, b, step_duration(w, idx, b))
             duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
+            landable = ok
             dest, ok, raise_by = self._clearance.clear(w, idx, b, duration, dest, ok)
+            # A leg the rhythm has due goes in its window (rhythm_trigger): the clearance routes it, never holds it.
+            ok = ok | (landable & timed[idx])
             cand[idx[~ok]] = False
             idx, duration, dest, raise_by = idx[ok], duration[ok], dest[ok], raise_by[ok]
         nominal = w.limb_weight() / P.step_speed[lb]

@@ -130,17 +130,24 @@ def stride_steps(per_side: np.ndarray, quad: np.ndarray, speed_ratio: np.ndarray
 
 
 def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, stretch: np.ndarray,
-                   step_size: np.ndarray) -> np.ndarray:
-    """``trigger`` ``(L,)`` with the stride rhythm applied to the limbs of walking bodies; advances the clocks.
+                   step_size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(trigger, timed)``, each ``(L,)`` bool: ``trigger`` with the stride rhythm applied to the limbs of walking
+    bodies, and the limbs the rhythm has due now (in their lift-off window); advances the clocks.
 
     ``dist``, ``stretch``, ``step_size`` ``(L,)``: each tip's distance from
     its target (m), its hip distance over its reach, its body's step size
-    (m). Bodies outside the rhythm keep ``trigger`` as it is.
+    (m). Bodies outside the rhythm keep ``trigger`` as it is and have no
+    timed limbs. A timed leg does not wait for the leg clearance: its
+    neighbours are kept out of its way by the rhythm's phases (a segment's
+    legs half a stride apart, the wave along a side), and a wait would carry
+    it out of its window and break the tripods and tetrapods; it is still
+    shortened, moved aside or lifted higher where that keeps it clear.
     """
     P, M, I = w.body[Body], w.body[Motion], w.body[MovementIntent]
     tuning = w.tuning.rhythm
+    none = np.zeros(w.L, bool)
     if w.L == 0 or not tuning.enabled or not np.any(P.speed_gait):
-        return trigger
+        return trigger, none
     groups = support_groups(w)
     root = groups.root
     lay = leg_layout(w)
@@ -164,7 +171,7 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
         crawls[found[0]] = True
         active &= ~crawls
     if not np.any(active):
-        return trigger
+        return trigger, none
     ratio = np.where(walk > 0.0, v / np.where(walk > 0.0, walk, 1.0), 0.0)
     froude = v * v / (GRAVITY * lay.hip_height)
     step, from_front = stride_steps(lay.per_side.astype(np.float64), groups.quad, ratio, froude, tuning)
@@ -181,4 +188,4 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     urgent = trigger & ((dist > tuning.late * step_size) | (dist <= step_size)
                         | (stretch > w.tuning.stepping.reach_trigger))
     paced = urgent | (now & (dist > tuning.early * step_size))
-    return np.where(active[lg], paced, trigger)
+    return np.where(active[lg], paced, trigger), active[lg] & now
