@@ -10,7 +10,10 @@ frame; before the next tick, a planted foot whose surface has moved is put
 where its point on the surface is now (it stays still in the surface's frame:
 no skate there), and each body is carried by the mean carry of its planted
 feet (the share of them riding), so the legs keep their stance and the
-creature keeps walking where it is driven. A ground without the members is
+creature keeps walking where it is driven. A foot in the air aimed at a
+foothold on a moving surface has that foothold carried the same way, so it
+lands on the surface where the surface is now (not where it was at
+lift-off, which a rising platform has since covered). A ground without the members is
 never carried (a :class:`ecs_loco.Terrain` does not move).
 
 The body's heading is not turned with a turning surface; a creature on a
@@ -36,21 +39,23 @@ __all__ = ["Riding"]
 class Riding:
     """What each planted foot stood on after the last tick (see the module docstring)."""
 
-    __slots__ = ("_rows", "_mesh", "_local", "_tips")
+    __slots__ = ("_rows", "_mesh", "_local", "_tips", "_air")
 
     def __init__(self) -> None:
         self._rows: np.ndarray | None = None
         self._mesh = self._local = self._tips = np.zeros(0)
+        self._air: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def forget(self) -> None:
         """Drop what was remembered (the creatures or the ground changed wholesale)."""
         self._rows = None
+        self._air = None
 
     def remember(self, w: LocomotionWorld, ground: Any) -> None:
         """After a tick of world ``w`` on ``ground``: the surface under each planted foot and the foot in its frame."""
         under = getattr(ground, "surface_under", None)
         if under is None or not w.L:
-            self._rows = None
+            self._rows = self._air = None
             return
         tc = w.limb[TipConstraint]
         rows = np.flatnonzero(tc.planted)
@@ -58,6 +63,11 @@ class Riding:
         riding = mesh >= 0
         self._rows, self._mesh, self._local = rows[riding], mesh[riding], local[riding]
         self._tips = tc.position[self._rows].copy()
+        air = np.flatnonzero(~tc.planted)
+        mesh, local = under(tc.destination[air])
+        riding = mesh >= 0
+        air = air[riding]
+        self._air = (air, mesh[riding], local[riding], tc.destination[air].copy())
 
     def carry(self, w: LocomotionWorld, ground: Any, creatures: dict[int, SpawnedCreature],
               metrics: MetricsRecorder) -> None:
@@ -68,7 +78,10 @@ class Riding:
         nor progress.
         """
         points = getattr(ground, "surface_points", None)
-        if self._rows is None or points is None or not len(self._rows) or self._rows.max() >= w.L:
+        if self._rows is None or points is None:
+            return
+        self._carry_footholds(w, points)
+        if not len(self._rows) or self._rows.max() >= w.L:
             return
         tc = w.limb[TipConstraint]
         rows = self._rows
@@ -93,3 +106,13 @@ class Riding:
         for cid, made in creatures.items():
             lrows = np.array([w.limb_row[e] for e in made.limbs], np.int64)
             metrics.moved(cid, lrows, limb_d[lrows], carry[w.body_row[made.bodies[0]]])
+
+    def _carry_footholds(self, w: LocomotionWorld, points: Any) -> None:
+        """Feet still in the air toward the same foothold on a moving surface: the foothold moves with it."""
+        if self._air is None or not len(self._air[0]) or self._air[0].max() >= w.L:
+            return
+        rows, mesh, local, dest = self._air
+        tc = w.limb[TipConstraint]
+        d = points(mesh, local) - dest
+        keep = ~tc.planted[rows] & np.all(tc.destination[rows] == dest, axis=1) & np.isfinite(d).all(axis=1)
+        tc.destination[rows[keep]] += d[keep]
