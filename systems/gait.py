@@ -8,7 +8,8 @@
   tick its height and tilt ease toward the plane fitted through its feet
   (:func:`ecs_loco.core.gait.fit_plane`), each foot weighted by its limb's
   weight times how planted it is (:func:`ecs_loco.core.gait.contact_weight`:
-  1 planted, ``GaitTuning.air_share`` at mid-swing, with no jump at lift-off
+  1 planted, ``GaitTuning.air_share`` at mid-swing (``pair_air_share`` for a
+  walking or trotting quadruped), with no jump at lift-off
   or touch-down) at the point it bears on
   (:func:`ecs_loco.core.gait.contact_point`: a foot in the air counts on its
   way from lift-off to destination). A centipede section's plane takes in
@@ -293,9 +294,22 @@ class Gait(LocomotionSystem):
         tc = w.limb[TipConstraint]
         g = w.tuning.gait
         point = contact_point(tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress)
-        weight = w.limb_weight() * contact_weight(tc.planted, tc.progress, g.air_share)
+        weight = w.limb_weight() * contact_weight(tc.planted, tc.progress, self._air_share(w))
         return fit_plane(point[limb], weight[limb], body, w.body[Transform].position,
                          g.plane_min_spread * w.footprint)
+
+    @staticmethod
+    def _air_share(w) -> np.ndarray:
+        """``(L,)`` each foot's weight at mid-swing: ``GaitTuning.pair_air_share`` where a fore and hind foot of
+        one side may swing together (a walking or trotting quadruped), else ``air_share``."""
+        g = w.tuning.gait
+        share = np.full(w.L, g.air_share)
+        groups = support_groups(w)
+        if groups.has_quad and w.tuning.rhythm.enabled:
+            lb = w.limb_body
+            pair = groups.quad[groups.body_group[lb]] & w.body[Body].speed_gait[lb]
+            share[pair] = g.pair_air_share
+        return share
 
     def _plane_members(self, w) -> tuple[np.ndarray, np.ndarray]:
         """``(body, limb)`` rows ``(M,)``: every body's own limbs and those its limb pairs reach (once each)."""

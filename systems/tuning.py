@@ -540,10 +540,13 @@ class GaitTuning(TuningRecord):
         2.0, 0.0, None, doc="a sway over the coming support moves the body at most this many times its walking speed"
     )
     air_share: float = knob(
+        0.25, 0.0, 1.0,
+        doc="how much a foot at mid-swing counts in the plane through the feet the body rides (a planted foot: 1)",
+    )
+    pair_air_share: float = knob(
         0.5, 0.0, 1.0,
-        doc="how much a foot at mid-swing counts in the plane through the feet the body rides (a planted foot: 1); "
-            "half, so a fore and hind foot of one side lifting together in a walk or trot do not leave that side "
-            "nearly unweighted and swing the plane",
+        doc="air_share for a quadruped whose fore and hind foot of one side may swing together (Body.speed_gait, "
+            "RhythmTuning.enabled): that side is not left nearly unweighted, so the plane does not swing to it",
     )
     min_clearance: float = knob(
         0.8, 0.0, 1.0,

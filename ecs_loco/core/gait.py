@@ -99,11 +99,11 @@ def tilt_by_body(anchors: np.ndarray, pairs: np.ndarray, cos_yaw: np.ndarray, si
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
-def contact_weight(planted: npt.ArrayLike, progress: npt.ArrayLike, air_share: float) -> np.ndarray:
+def contact_weight(planted: npt.ArrayLike, progress: npt.ArrayLike, air_share: npt.ArrayLike) -> np.ndarray:
     """``(...)`` how planted each foot is: 1 planted; in the air ``1 - (1 - air_share)·sin(π·s)``.
 
     ``s`` is the swing's ``progress`` clipped to [0, 1], so the weight leaves 1 at lift-off and comes back to
-    it at touch-down without a jump, lowest (``air_share``, in [0, 1]) at mid-swing.
+    it at touch-down without a jump, lowest (``air_share``, in [0, 1], a float or one per foot) at mid-swing.
     """
     s = np.clip(np.asarray(progress, np.float64), 0.0, 1.0)
     return np.where(planted, 1.0, 1.0 - (1.0 - air_share) * np.sin(np.pi * s))
