@@ -543,6 +543,11 @@ class GaitTuning(TuningRecord):
         0.25, 0.0, 1.0,
         doc="how much a foot at mid-swing counts in the plane through the feet the body rides (a planted foot: 1)",
     )
+    pair_air_share: float = knob(
+        0.5, 0.0, 1.0,
+        doc="air_share for a quadruped whose fore and hind foot of one side may swing together (Body.speed_gait, "
+            "RhythmTuning.enabled): that side is not left nearly unweighted, so the plane does not swing to it",
+    )
     min_clearance: float = knob(
         0.8, 0.0, 1.0,
         doc="a body riding its feet keeps at least this fraction of its ride height above the ground under its "
