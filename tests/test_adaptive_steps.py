@@ -14,6 +14,7 @@ from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.course import build_section
 from ecs_loco.creatures import THESIS_RULES, reference_creature
 from ecs_loco.simulation import Simulation
+from ecs_loco.systems.crawl import crawling_rows
 from ecs_loco.systems.traversability import inside_obstacle
 from ecs_loco.systems.tuning import AdaptiveStepTuning, CrawlTuning, StepTuning, TraversabilityTuning
 
@@ -32,8 +33,11 @@ BEFORE_ISSUE_7 = {
 }
 
 
-def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0, params=None):
-    """Walk ``creature`` forward; returns (sim, id, steps) with every step's lift-off recorded."""
+def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0, params=None, crawled=None):
+    """Walk ``creature`` forward; returns (sim, id, steps) with every step's lift-off recorded.
+
+    ``crawled``: a list that gets, per recorded step, whether its body crawled in the tick it lifted.
+    """
     sim = Simulation(terrain)
     c = sim.spawn(creature, x=x, z=z)
     sim.set_params(c, **(params or {"adaptive_steps": adaptive}))
@@ -44,7 +48,10 @@ def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0, p
     for _ in range(round(seconds / sim.dt)):
         sim.step()
         tc = w.limb[TipConstraint]
-        for r in np.flatnonzero(w.lifted):
+        lifted = np.flatnonzero(w.lifted)
+        if crawled is not None:
+            crawled.extend(crawling_rows(w, w.limb_body[lifted]).tolist())
+        for r in lifted:
             steps.append((r, tc.lift_off[r].copy(), tc.destination[r].copy(), float(tc.duration[r]),
                           float(tc.arc_height[r])))
         tips.append((tc.position.copy(), tc.planted.copy()))
@@ -68,7 +75,8 @@ def test_with_every_issue_7_switch_off_a_walk_is_what_it_was_before_issue_7(crea
 def test_steps_up_and_down_take_longer_and_never_cut_into_the_ground(creature):
     spec = reference_creature(creature)
     sec = build_section("steps", spec)
-    sim, c, steps, tips = walk(sec.terrain, creature, 12.0, x=sec.start[0], z=sec.start[1])
+    crawled = []
+    sim, c, steps, tips = walk(sec.terrain, creature, 12.0, x=sec.start[0], z=sec.start[1], crawled=crawled)
     m = sim.metrics(c)
     assert m["foot_skate_max_m"] == 0.0, m
     # No swinging foot cuts into a riser or tread. (Knees: the spider's dip 29 mm below a riser's
@@ -81,8 +89,7 @@ def test_steps_up_and_down_take_longer_and_never_cut_into_the_ground(creature):
     dur = np.array([s[3] for s in steps])
     rows = np.array([s[0] for s in steps])
     base = w.limb_weight()[rows] / sim.params(c)["step_speed"]
-    if len(spec.limbs) == 4 and sim.params(c)["crawl"]:
-        base = base * CRAWL_SWING  # a crawl (walking straight on, it never stops crawling) swings faster
+    base = np.where(crawled, base * CRAWL_SWING, base)  # a crawl swings faster (a trot does not crawl)
     factor = dur / base
     # The factor comes from the predicted landing before the foothold search, which now and then
     # moves a landing up or down a riser after the duration was set (1 step in 16 for the spider).
