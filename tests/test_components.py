@@ -57,7 +57,7 @@ BODY_DEFAULTS = {
     "arc_half_width_deg": 30.0,
     "ride_height": 0.5,
     "stretch_limit": 0.98,
-    "realign_mid_step": False,
+    "realign_mid_step": True,
     # Beyond the thesis: on by default, each one switch away from the thesis's rule.
     "stable_lift": True,
     "stability_margin": 0.05,
