@@ -17,8 +17,9 @@ from ecs_loco.metrics import METRIC_KEYS
 #: creature's leg reach (3 % is 4-8 cm for the reference creatures).
 DEPTH_BOUND = 0.03
 #: Median tilt error (degrees) the body may keep against the ground under its feet, by section: it rides
-#: the plane of its feet.
-TILT_BOUND_DEG = {"hills": 3.0, "steps": 6.0, "slope30": 6.0}
+#: the plane of its feet. The course's uneven sections share one bound (the 3-degree target is the hills
+#: scenario's, in tests/test_scenarios.py).
+TILT_BOUND_DEG = {"hills": 6.0, "steps": 6.0, "slope30": 6.0}
 
 
 @pytest.mark.slow
