@@ -187,6 +187,18 @@ def test_a_centipede_section_that_loses_a_leg_pairs_the_other_with_a_leg_across_
     sim.drive(centipede, forward=1.0)
     sim.run(0.5)
     sim.remove_limb(centipede, "L3")
+    # Legs that were already in the air together when they became partners cannot be held apart: those
+    # steps finish (within one step's duration), and from then on the new pair never lifts together.
+    limbs = sim.limbs(centipede)
+    r3 = [l.name for l in limbs].index("R3")
+    step_ticks = int(np.ceil(1.0 / sim.world.dt))
+    for _ in range(step_ticks):
+        planted = sim.pose(centipede).planted
+        if planted[r3] or planted[limbs[r3].opposite]:
+            break
+        sim.step(1)
+    carried = sim.metrics(centipede)["neighbour_violations"]
+    assert carried < step_ticks
     sim.run(2.0)
     limbs = sim.limbs(centipede)
     info = {l.name: l for l in limbs}
@@ -194,7 +206,7 @@ def test_a_centipede_section_that_loses_a_leg_pairs_the_other_with_a_leg_across_
     # R3's section has no left leg now: its partner is the nearest left leg on a neighbouring section.
     assert limbs[info["R3"].opposite].name in ("L2", "L4")
     m = sim.metrics(centipede)
-    assert m["foot_skate_max_m"] == 0.0 and m["neighbour_violations"] == 0
+    assert m["foot_skate_max_m"] == 0.0 and m["neighbour_violations"] == carried
 
 
 def test_removing_the_last_leg_on_one_side_is_refused_and_changes_nothing():

@@ -32,7 +32,12 @@ __all__ = ["advance", "clearing_height", "drop_unsupported", "lift", "step_durat
 
 
 def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last, at least one tick.
+    """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last, at least two ticks.
+
+    Two ticks, not one: a step lifts and advances in the same tick, so a
+    one-tick step would land before any tick saw its foot in the air and its
+    foot would jump between two planted samples (a weightless limb, a steep
+    sprint multiplier).
 
     Without ``Body.speed_gait`` (the thesis's rule): ``limb weight /
     step_speed``, divided by ``sprint_multiplier`` while sprinting. With it,
@@ -57,7 +62,7 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> np.ndar
     today = base / np.where(sprint, P.sprint_multiplier[b], 1.0)
     follows = P.speed_gait[b]
     if not np.any(follows):
-        return np.maximum(today, w.dt)
+        return np.maximum(today, 2.0 * w.dt)
     M = w.body[Motion]
     speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
     walk = P.movement_speed[b] / w.body_weight()[b]
@@ -65,7 +70,7 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> np.ndar
     groups = support_groups(w)
     power = np.where(groups.single[groups.body_group[b]], w.tuning.stepping.rate_exponent, 1.0)
     rate = clamp(ratio**power, 1.0, P.sprint_multiplier[b])
-    return np.maximum(np.where(follows, base / rate, today), w.dt)
+    return np.maximum(np.where(follows, base / rate, today), 2.0 * w.dt)
 
 
 def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, step_height: np.ndarray,
