@@ -225,8 +225,10 @@ def test_a_turn_asked_faster_than_the_legs_can_step_is_capped_and_still_never_cr
     assert 80.0 < cap < 200.0, cap
     # Held at the cap (not at the 200 deg/s asked, nor stuttering below it).
     assert np.all(held <= cap + 1e-9) and held.min() >= 0.95 * cap, (held.min(), held.max(), cap)
-    assert r["crossings"] == 0 and r["order_flips"] == 0, r
+    # Legs apart is measured on the bones (limb_contact_ticks): neighbouring workspaces may overlap, so two
+    # tips may pass each other along the body (order_flips) while no hip-to-foot line crosses and no capsules touch.
     m = r["sim"].metrics(r["creature"])
+    assert r["crossings"] == 0 and m["limb_contact_ticks"] == 0, (r["crossings"], r["order_flips"], m)
     assert m["foot_skate_max_m"] == 0.0 and m["float_max_m"] == 0.0 and m["reach_error_max_m"] == 0.0, m
 
 
@@ -235,11 +237,25 @@ def test_the_spider_walking_while_turning_at_its_full_rate_crosses_legs_no_more_
     # walking straight ahead. Those of a straight walk are the gait's: the stride (0.8 m) is longer
     # than the spacing of neighbouring feet (0.65-0.74 m), and with the fore-aft stagger faded out
     # they fall to 58. Turning must not add to them.
+    # A swing whose capsules would meet a neighbour's waits for it (the leg clearance), and the capped turn
+    # follows the legs, so the walking turn is slower than the ~490 deg the legs made in 6 s without the
+    # clearance (measured 255 deg turning left, with 0 contact ticks against 44): it still turns over 200.
     straight = drive_and_watch("spider", 6.0, forward=1.0)["crossings"]
     for turn in (1.0, -1.0):
         r = drive_and_watch("spider", 6.0, forward=1.0, turn=turn)
-        assert abs(r["yaw_deg"]) > 400.0, r
+        assert abs(r["yaw_deg"]) > 200.0, r
         assert r["crossings"] <= straight, (r["crossings"], straight)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="walking while turning right the leg clearance still lets bones touch "
+                   "(105 contact ticks in 6 s, 25 walking straight)")
+def test_the_spider_walking_while_turning_touches_legs_no_more_often_than_walking_straight():
+    base = drive_and_watch("spider", 6.0, forward=1.0)
+    touching = base["sim"].metrics(base["creature"])["limb_contact_ticks"]
+    for turn in (1.0, -1.0):
+        r = drive_and_watch("spider", 6.0, forward=1.0, turn=turn)
+        assert r["sim"].metrics(r["creature"])["limb_contact_ticks"] <= touching
 
 
 @pytest.mark.parametrize("creature", REFERENCE_CREATURES)
