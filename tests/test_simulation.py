@@ -68,7 +68,9 @@ def test_metrics_have_every_documented_key_and_count_ticks():
 def test_progress_is_the_ground_the_body_covered_not_the_sway_of_its_steps():
     sim = Simulation(Terrain.flat(60.0))
     body = sim.spawn("alien_crab")
-    sim.drive(body, forward=1.0)
+    # Asked for walking speed a quadruped trots with its body on a straight line; only asked for a slow walk
+    # does it crawl, swaying over the three feet that stay down.
+    sim.drive(body, forward=sim.world.tuning.rhythm.crawl_below)
     start = sim.pose(body).body_position[[0, 2]].copy()
     swayed = 0.0
     last = start
