@@ -261,6 +261,8 @@ def walk_clip_name(spec) -> str:
 
 #: Time constant (s) of the procedural copy's measured ground speed in :class:`ModelShowcase`.
 SPEED_SMOOTHING_S = 0.5
+#: Time (s) in which :class:`ModelShowcase`'s clip copy makes up the distance it trails the procedural copy by.
+CATCH_UP_S = 0.5
 
 
 class ModelShowcase:
@@ -323,6 +325,7 @@ class ModelShowcase:
             weight = self.sim.params(self.proc)["body_weight"]
             self.sim.set_params(self.proc, movement_speed=min(self._clip_speed * weight, 1e3))
         self._speed = 0.0
+        self._walked = self._played = 0.0  # metres the procedural copy walked and the clip played since the start
         self.sim.drive(self.proc, forward=1.0)
         if self.layered:  # the respawned copy is a new creature: give it the layer again
             self.sim.layer_clip(self.proc, self.layer_name)
@@ -357,7 +360,7 @@ class ModelShowcase:
             self.sim.set_params(self.proc, **self.features)
 
     def tick(self, n: int = 1) -> None:
-        """Advance ``n`` ticks; the clip's playback rate follows the procedural copy's pace."""
+        """Advance ``n`` ticks; the clip's playback rate follows the procedural copy's pace and position."""
         from ecs_loco.components import KeyframeAnimation
 
         for _ in range(int(n)):
@@ -365,14 +368,19 @@ class ModelShowcase:
             self.sim.step(1)
             p = self.sim.pose(self.proc).body_position
             # The procedural walk only goes as fast as its feet allow (stability, reach): the clip
-            # is played at the same ground speed, so the two stay side by side.
+            # is played at the same ground speed, and the smoothed speed's lag behind a quick start
+            # is made up within CATCH_UP_S, so the two stay side by side.
             v = float(np.hypot(*(p - before)[[0, 2]])) / self.sim.dt
+            self._walked += v * self.sim.dt
             a = self.sim.dt / (self.sim.dt + SPEED_SMOOTHING_S)
             self._speed += a * (v - self._speed)
             if self._clip_speed > 0:
                 w = self.sim.world
                 row = int(self.sim.animated_rows([self.anim])[0])
-                w.animated[KeyframeAnimation].rate[row] = float(np.clip(self._speed / self._clip_speed, 0.0, 2.0))
+                rates = w.animated[KeyframeAnimation].rate
+                self._played += float(rates[row]) * self._clip_speed * self.sim.dt
+                wanted = self._speed + (self._walked - self._played) / CATCH_UP_S
+                rates[row] = float(np.clip(wanted / self._clip_speed, 0.0, 2.0))
             if np.hypot(p[0] - self.start[0], p[2] - self.start[1]) > self.lap:
                 self.restart()
 
