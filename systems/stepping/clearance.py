@@ -6,9 +6,8 @@ At lift-off the whole leg's swing is foreseen (:class:`LegClearance`): at
 velocity and turn, the stepping leg is posed with its tip on the arc and every
 other leg of its creature with its tip where it will be then (a planted foot
 where it stands, a foot in the air on its own arc), each by the two-bone
-solver toward its knee hint; each moment is foreseen three times, with the
-bodies moving on at the pace asked, held where they are, and carried on at
-``GaitTuning.sway_speed`` times the pace (a sway over the coming support). The bones are capsules
+solver toward its knee hint; each moment is foreseen twice, with the bodies
+moving on at the pace asked and held where they are. The bones are capsules
 (``Limb.bone_radii``); a step is clear when no bone of the stepping leg comes
 within ``ClearanceTuning.margin`` of a bone of another leg (or, for a pair
 already that close at lift-off, comes no closer). Candidates are tried in
@@ -113,17 +112,13 @@ class LegClearance:
         return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
                             w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
 
-    def _bodies_at(self, w: LocomotionWorld, b: np.ndarray, t: np.ndarray,
-                   pace: np.ndarray | float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """Origins ``(..., 3)`` and rotations ``(..., 3, 3)`` of bodies ``b`` after ``t`` s (``(...)`` both).
-
-        ``pace`` (scalar or ``(...)``): the factor on the velocity the body travels at (it turns as asked).
-        """
+    def _bodies_at(self, w: LocomotionWorld, b: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Origins ``(..., 3)`` and rotations ``(..., 3, 3)`` of bodies ``b`` after ``t`` s (``(...)`` both)."""
         # At the pace asked (Motion.speed_scale is the last tick's hold-back, which a lift usually ends).
         M, T = w.body[Motion], w.body[Transform]
         turn = M.yaw_rate[b] * t
         pivot = T.position[b]
-        travel = swept(M.velocity[b] * np.asarray(pace, float)[..., None], turn, t)
+        travel = swept(M.velocity[b], turn, t)
         origin = pivot + travel
         # It rides the ground: up or down as much as the ground under it rises or falls, where that is
         # no steeper than it travels (it does not climb a wall or drop off a cliff).
@@ -153,16 +148,13 @@ class LegClearance:
             return dest, ok, lift
         tc = w.limb[TipConstraint]
         S = tuning.swing_samples
-        # Each moment three times: with the bodies moving on at the pace asked, held where they are
-        # (a body may be held back by its other legs during the step), and carried on at
-        # GaitTuning.sway_speed times that pace (Gait's sway over the coming support moves a body
-        # that fast, on top of Movement's move).
+        # Each moment twice: with the bodies moving on at the pace asked, and held where they are
+        # (a body may be held back by its other legs during the step).
         once = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
-        s = np.concatenate([once, once, once])
-        paces = (1.0, 0.0, w.tuning.gait.sway_speed)
-        moving = np.concatenate([np.full(len(once), p) for p in paces])
+        s = np.concatenate([once, once])
+        moving = np.concatenate([np.ones(len(once)), np.zeros(len(once))])
         t = duration[:, None] * s[None, :]                                                   # (n, S')
-        tb = t * (moving > 0.0)
+        tb = t * moving
         n, K, Sp, J = len(idx), self.partners.shape[1], len(s), w.rest_joints.shape[1]
 
         # The other legs of the creature at each moment: their bodies moved on, their tips where they will be.
@@ -170,8 +162,7 @@ class LegClearance:
         has = part >= 0
         pr = np.where(has, part, idx[:, None])
         pb = w.limb_body[pr]
-        origin, rot = self._bodies_at(w, np.repeat(pb[:, :, None], Sp, 2), np.repeat(tb[:, None, :], K, 1),
-                                      np.broadcast_to(moving[None, None, :], (n, K, Sp)))
+        origin, rot = self._bodies_at(w, np.repeat(pb[:, :, None], Sp, 2), np.repeat(tb[:, None, :], K, 1))
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
@@ -186,7 +177,7 @@ class LegClearance:
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
         allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)[..., None]           # (n, K, 1)
 
-        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb, moving[None, :])                       # (n, S', ...)
+        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
         step_height = w.body[Body].step_height[b]
         lift_off = tc.position[idx]
         r_self = w.bone_radii[idx][:, None, None, :]
