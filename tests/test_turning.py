@@ -248,8 +248,6 @@ def test_the_spider_walking_while_turning_at_its_full_rate_crosses_legs_no_more_
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="walking while turning right the leg clearance still lets bones touch "
-                   "(105 contact ticks in 6 s, 25 walking straight)")
 def test_the_spider_walking_while_turning_touches_legs_no_more_often_than_walking_straight():
     base = drive_and_watch("spider", 6.0, forward=1.0)
     touching = base["sim"].metrics(base["creature"])["limb_contact_ticks"]
