@@ -98,6 +98,7 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.tuning.crawl",
         "LocomotionWorld.tuning.rhythm",
         "LocomotionWorld.tuning.clearance",
+        "Body.ride_height",
         "Limb.hint",
         "LocomotionWorld.joints",
         "LocomotionWorld.tuning.footing",

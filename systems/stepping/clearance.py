@@ -122,7 +122,10 @@ class LegClearance:
         origin = pivot + travel
         # It rides the ground: up or down as much as the ground under it rises or falls, where that is
         # no steeper than it travels (it does not climb a wall or drop off a cliff).
-        rise = w.terrain.height_at(origin[..., 0], origin[..., 2]) - w.terrain.height_at(pivot[..., 0], pivot[..., 2])
+        # Cast from a ride height over the body, so a deck overhead is never taken for the ground under it.
+        below = pivot[..., 1] + np.broadcast_to(w.body[Body].ride_height[b], pivot.shape[:-1])
+        rise = (w.terrain.height_at(origin[..., 0], origin[..., 2], below=below)
+                - w.terrain.height_at(pivot[..., 0], pivot[..., 2], below=below))
         run = np.hypot(travel[..., 0], travel[..., 2])
         origin[..., 1] += np.where(np.abs(rise) <= run, rise, 0.0)
         return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
