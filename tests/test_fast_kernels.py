@@ -530,3 +530,34 @@ def test_arc_limit_skips_only_bodies_that_nothing_could_block_among_rocks_and_wa
         except ValueError:
             pass
     _assert_arc_limit_is_the_reference_and_skips_some(sim)
+
+
+def test_the_pruned_worst_overlap_equals_measuring_every_pair_of_legs_bit_for_bit():
+    from ecs_loco.core import jit
+    from ecs_loco.core.clearance import chain_depth, excess_overlap
+
+    rng = np.random.default_rng(19)
+    n, m, S, K, J = 80, 240, 9, 7, 4
+    # Legs about a body: hips close together, feet spread, so some pairs touch, some nearly, most not.
+    hips = rng.normal(size=(n, K + 1, 1, 1, 3)) * 0.6
+    legs = hips + np.cumsum(rng.normal(size=(n, K + 1, S, J, 3)) * 0.25, axis=-2)
+    row = rng.integers(0, n, m)
+    a = legs[row, 0] + rng.normal(size=(m, S, J, 3)) * 0.05
+    b = legs[:, 1:]
+    ra, rb = rng.uniform(0.01, 0.05, (n, J - 1)), rng.uniform(0.01, 0.05, (n, K, J - 1))
+    allowed = rng.uniform(-0.03, 0.04, (n, K))
+    allowed[:, -1] = np.inf  # a creature with fewer legs: the padded partner
+    with jit.use(False):
+        every = (chain_depth(a[:, None], ra[row][:, None, None], b[row], rb[row][:, :, None])
+                 - allowed[row][..., None]).max(axis=(1, 2))
+        want = np.where(every > 0.0, every, 0.0)
+        got = excess_overlap(a, ra, b, rb, allowed, row)
+    assert 0.2 < np.mean(want > 0.0) < 0.8  # both clear and overlapping steps are measured
+    assert got.tobytes() == want.tobytes()
+    if jit.AVAILABLE:
+        with jit.use(True):
+            assert excess_overlap(a, ra, b, rb, allowed, row).tobytes() == want.tobytes()
+    with pytest.raises(ValueError, match=r"row must be integers in \[0, 80\)"):
+        excess_overlap(a, ra, b, rb, allowed, row + n)
+    with pytest.raises(ValueError, match="excess_overlap needs"):
+        excess_overlap(a, ra, b, rb, allowed[:, :-1], row)

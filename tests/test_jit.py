@@ -244,6 +244,41 @@ def _arc_point(rng):
             "one height": ((lift_off, dest, progress, 0.2), {})}
 
 
+def _legs(rng, n, lead, J, spread):
+    """``(n, *lead, J, 3)`` chains of joints about random places ``spread`` apart, bones about 0.3 m."""
+    start = rng.normal(size=(n,) + lead + (1, 3)) * spread
+    return start + np.cumsum(rng.normal(size=(n,) + lead + (J, 3)) * 0.3, axis=-2)
+
+
+@inputs("ecs_loco.core.clearance.chain_depth")
+def _chain_depth(rng):
+    a, b = _legs(rng, 400, (), 4, 0.5), _legs(rng, 400, (), 5, 0.5)
+    ra, rb = rng.uniform(0.0, 0.06, (400, 3)), rng.uniform(0.0, 0.06, (400, 4))
+    b[:20, 3:] = b[:20, 3:4]  # a padded tip bone: zero length
+    a[20:40] = a[20:40, :1]  # every bone a point
+    b[40:60, 1] = b[40:60, 0] + 2.0 * (a[40:60, 1] - a[40:60, 0])  # parallel bones
+    b[40:60, 0] = a[40:60, 0] + 0.05
+    several = _legs(rng, 30, (7,), 4, 0.5)
+    return {"rows": ((a, ra, b, rb), {}),
+            "one chain against several": ((a[:30, None], ra[:30, None], several, rng.uniform(0, 0.05, (30, 7, 3))), {}),
+            "lists": ((a[:2].tolist(), ra[:2], b[:2], rb[:2]), {})}
+
+
+@inputs("ecs_loco.core.clearance.excess_overlap")
+def _excess_overlap(rng):
+    n, m, S, K = 60, 180, 6, 5
+    a = _legs(rng, m, (S,), 4, 0.4)
+    b = _legs(rng, n, (K, S), 4, 0.4)
+    ra, rb = rng.uniform(0.0, 0.05, (n, 3)), rng.uniform(0.0, 0.05, (n, K, 3))
+    allowed = rng.uniform(-0.02, 0.05, (n, K))
+    allowed[rng.random((n, K)) < 0.2] = np.inf  # padded partners
+    row = rng.integers(0, n, m)
+    far = b + 50.0  # nothing comes close: every pair is pruned
+    return {"steps": ((a, ra, b, rb, allowed, row), {}), "apart": ((a, ra, far, rb, allowed, row), {}),
+            "no entries": ((a[:0], ra, b, rb, allowed, row[:0]), {}),
+            "int32 rows": ((a, ra, b, rb, allowed, row.astype(np.int32)), {})}
+
+
 @inputs("ecs_loco.core.arc.path_samples")
 def _path_samples(rng):
     lift_off, dest = rng.normal(size=(2, 700, 3))

@@ -13,12 +13,16 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
 
-__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "segment_distance", "touching_bones"]
+__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "excess_overlap", "segment_distance", "touching_bones"]
 
 #: Squared segment lengths (m²) below this are treated as points (no direction to project on).
 _DEGENERATE = 1e-18
+#: Slack (m) a pair of legs' bounding boxes must be apart by, beyond what could touch, to be
+#: skipped untested: far above the rounding of a distance in world coordinates, far below any gap that matters.
+BOUND_SLACK = 1e-6
 
 
 def segment_distance(p0: npt.ArrayLike, p1: npt.ArrayLike, q0: npt.ArrayLike,
@@ -68,6 +72,7 @@ def capsule_depth(p0: npt.ArrayLike, p1: npt.ArrayLike, rp: npt.ArrayLike, q0: n
     return np.asarray(rp, np.float64) + np.asarray(rq, np.float64) - d
 
 
+@jit.twinned
 def chain_depth(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.ArrayLike) -> np.ndarray:
     """``(...)`` m: the deepest overlap of any bone of chain ``a`` with any bone of chain ``b``.
 
@@ -84,6 +89,56 @@ def chain_depth(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.A
     depth = capsule_depth(a[..., :-1, None, :], a[..., 1:, None, :], ra[..., :, None],
                           b[..., None, :-1, :], b[..., None, 1:, :], rb[..., None, :])
     return depth.max(axis=(-2, -1))
+
+
+def _box_gap(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndarray) -> np.ndarray:
+    """``(...)`` m: the distance between boxes ``[lo_a, hi_a]`` and ``[lo_b, hi_b]`` (corners ``(..., 3)``)."""
+    gap = np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0)
+    return np.sqrt(dot(gap, gap))
+
+
+@jit.twinned
+def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.ArrayLike, allowed: npt.ArrayLike,
+                   row: npt.ArrayLike) -> np.ndarray:
+    """``(m,)`` m: how far each of ``m`` foreseen chains comes deeper into ``K`` others than allowed, at any moment.
+
+    Entry ``i`` is a stepping chain foreseen at ``S`` moments, ``a`` ``(m, S,
+    Ja, 3)`` world joints, tested against row ``row[i]`` ``(m,)`` int of the
+    per-row arrays: ``ra`` ``(n, Ja-1)`` its bones' radii, ``b`` ``(n, K, S, Jb,
+    3)`` the other chains at the same moments, ``rb`` ``(n, K, Jb-1)`` theirs and
+    ``allowed`` ``(n, K)`` m the overlap each pair may have (``inf``: never
+    tested). The result is the largest
+    ``chain_depth(a[i, s], ra[r], b[r, k, s], rb[r, k]) - allowed[r, k]`` (``r =
+    row[i]``) over ``k`` and ``s`` where that is positive, else 0.0 (finite joints).
+
+    Pairs whose joints' bounding boxes are further apart than their largest
+    radii, less the allowed overlap, plus :data:`BOUND_SLACK`, cannot come too
+    close and are not measured: the result is that of measuring every pair.
+
+    Raises:
+        ValueError: the shapes do not fit together, or ``row`` is not integers in ``[0, n)``.
+    """
+    a, ra, b, rb, allowed = (np.asarray(x, np.float64) for x in (a, ra, b, rb, allowed))
+    row = np.asarray(row)
+    if a.ndim != 4 or b.ndim != 5 or a.shape[-1] != 3 or b.shape[-1] != 3 or b.shape[2] != a.shape[1] \
+            or ra.shape != (b.shape[0], a.shape[2] - 1) or rb.shape != b.shape[:2] + (b.shape[3] - 1,) \
+            or allowed.shape != b.shape[:2] or row.shape != a.shape[:1]:
+        raise ValueError(f"excess_overlap needs a (m, S, Ja, 3), ra (n, Ja-1), b (n, K, S, Jb, 3), rb (n, K, Jb-1), "
+                         f"allowed (n, K), row (m,); got {a.shape}, {ra.shape}, {b.shape}, {rb.shape}, "
+                         f"{allowed.shape}, {row.shape}")
+    if row.size and (row.dtype.kind not in "iu" or row.min() < 0 or row.max() >= b.shape[0]):
+        raise ValueError(f"row must be integers in [0, {b.shape[0]}), got {row!r}")
+    m = a.shape[0]
+    worst = np.full(m, -np.inf)
+    if a.size and b.size and a.shape[2] > 1 and b.shape[3] > 1:
+        gap = _box_gap(a.min(axis=-2)[:, None], a.max(axis=-2)[:, None], b.min(axis=-2)[row], b.max(axis=-2)[row])
+        reach = (ra.max(axis=-1)[:, None] + rb.max(axis=-1)) - allowed                          # (n, K)
+        e, k, s = np.nonzero(gap <= reach[row][..., None] + BOUND_SLACK)
+        if len(e):
+            r = row[e]
+            over = chain_depth(a[e, s], ra[r], b[r, k, s], rb[r, k]) - allowed[r, k]
+            np.maximum.at(worst, e, over)
+    return np.where(worst > 0.0, worst, 0.0)
 
 
 def bone_pairs(group: npt.ArrayLike, bone_count: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,

@@ -34,7 +34,7 @@ import numpy as np
 from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform
 from ecs_loco.core.arc import arc_point
 from ecs_loco.core.chain import place_joints
-from ecs_loco.core.clearance import chain_depth
+from ecs_loco.core.clearance import chain_depth, excess_overlap
 from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold, swept, turned
 from ecs_loco.core.ik import solve_two_bone
@@ -175,15 +175,15 @@ class LegClearance:
         rows = np.repeat(pr[:, :, None], Sp, 2).reshape(-1)
         others = self.pose(w, rows, origin.reshape(-1, 3), rot.reshape(-1, 3, 3), foot.reshape(-1, 3))
         others = others.reshape(n, K, Sp, J, 3)
-        r_others = w.bone_radii[pr][:, :, None, :]
+        r_others = w.bone_radii[pr]                                                          # (n, K, J-1)
         # Pairs already close at lift-off may stay as close, not come closer.
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
-        allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)[..., None]           # (n, K, 1)
+        allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)                      # (n, K)
 
         ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
         step_height = w.body[Body].step_height[b]
         lift_off = tc.position[idx]
-        r_self = w.bone_radii[idx][:, None, None, :]
+        r_self = w.bone_radii[idx]                                                           # (n, J-1)
 
         walls = w.terrain.can_block()
         if walls:
@@ -191,18 +191,18 @@ class LegClearance:
             walled = w.terrain.segment_blocked(now_legs[:, :-1], now_legs[:, 1:]).any(axis=1)
 
         def worst(cand: np.ndarray, h: np.ndarray, sel: np.ndarray) -> np.ndarray:
-            """Overlap beyond what is allowed ``(m,)`` of rows ``sel`` stepping to ``cand`` ``(m, 3)`` with lift ``h``."""
+            """``(m,)`` overlap past what is allowed (0: none): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``."""
             tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None])
             me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
-                           orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), 1, Sp, J, 3)
-            depth = chain_depth(np.broadcast_to(me, (len(sel), K, Sp, J, 3)), r_self[sel], others[sel], r_others[sel])
-            over = (depth - allowed[sel]).max(axis=(1, 2))
+                           orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), Sp, J, 3)
+            # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
+            over = excess_overlap(me, r_self, others, r_others, allowed, sel)
             if walls:
                 # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
                 # it touches one already at lift-off).
                 check = np.flatnonzero(~walled[sel])
                 if len(check):
-                    legs = me[check, 0]
+                    legs = me[check]
                     hit = w.terrain.segment_blocked(legs[..., :-1, :], legs[..., 1:, :]).any(axis=(1, 2))
                     over[check] = np.where(hit, np.maximum(over[check], 0.0) + tuning.obstacle_penalty,
                                            over[check])
@@ -219,18 +219,39 @@ class LegClearance:
         shift = tuning.side_shift * w.reach[idx]
         terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
         aimed = None
-        for f, k in _candidates(tuning):
-            if len(open_rows) == 0:
-                break
+        cands = _candidates(tuning)
+        lifts = (1.0, tuning.lift_raise)
+        # Each row takes its first clear (candidate, lift) in the order listed. They are measured in batches
+        # for the rows still open: the step as aimed, then the rest of each length in turn.
+        entries = [(c, m) for c in range(len(cands)) for m in lifts]
+        stages = [entries[:1]]
+        for e in entries[1:]:
+            if len(stages) > 1 and cands[stages[-1][-1][0]][0] == cands[e[0]][0]:
+                stages[-1].append(e)
+            else:
+                stages.append([e])
+        for stage in stages:
+            if len(open_rows) == 0 or not stage:
+                continue
             r = open_rows
-            cand = lift_off[r] + f * along[r] + (k * shift[r])[:, None] * side[r]
-            if f < 1.0 or k != 0:
-                y, hit = foothold(w.terrain, cand[:, 0], cand[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg)
-                cand[:, 1] = y
+            used = sorted({c for c, _ in stage})
+            f_c = np.array([cands[c][0] for c in used])
+            k_c = np.array([cands[c][1] for c in used])
+            cand = lift_off[r][None] + f_c[:, None, None] * along[r][None] \
+                + (k_c[:, None] * shift[r][None])[..., None] * side[r][None]                # (C, m, 3)
+            fine = np.ones(cand.shape[:2], bool)
+            moved = np.flatnonzero((f_c < 1.0) | (k_c != 0))
+            if len(moved):
+                c_m = cand[moved].reshape(-1, 3)
+                reps = len(moved)
+                y, hit = foothold(w.terrain, c_m[:, 0], c_m[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg)
+                c_m[:, 1] = y
+                cand[moved] = c_m.reshape(reps, len(r), 3)
                 origin, rot = self._bodies_at(w, b[r], duration[r])
-                hip_then = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]])
-                adapt = w.body[Body].adaptive_steps[b[r]]
-                fine = can_land(w, idx[r], b[r], adapt, cand, hit, hip_then, w.hips()[idx[r]])
+                hip_then = np.tile(origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]]), (reps, 1))
+                ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
+                adapt = w.body[Body].adaptive_steps[br]
+                ok_m = can_land(w, ir, br, adapt, c_m, hit, hip_then, w.hips()[ir])
                 if np.any(adapt):
                     # With adaptive steps a step shortened to keep clear still lands on a good foothold.
                     if aimed is None:
@@ -238,26 +259,33 @@ class LegClearance:
                         aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
                         aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
                                                       terms=terms)
-                    score, _, _ = score_footholds(w.terrain, cand[:, 0], cand[:, 2], hip_then, w.reach[idx[r]],
+                    score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],
                                                   terms=terms)
-                    fine &= ~adapt | (f >= 1.0) | (score >= tuning.score_share * aimed[r])
-            else:
-                fine = np.ones(len(r), bool)
-            settled = np.zeros(len(r), bool)
-            for m in (1.0, tuning.lift_raise):
-                pick = np.flatnonzero(fine & ~settled)
-                if len(pick) == 0:
-                    break
-                sel = r[pick]
-                over = worst(cand[pick], step_height[sel] * m, sel)
-                better = over < best[sel]
-                best[sel[better]] = over[better]
-                best_dest[sel[better]] = cand[pick[better]]
-                best_lift[sel[better]] = m
-                done = over <= 0.0
-                dest[sel[done]] = cand[pick[done]]
-                lift[sel[done]] = m
-                settled[pick[done]] = True
+                    full_length = np.repeat(f_c[moved] >= 1.0, len(r))
+                    ok_m &= ~adapt | full_length | (score >= tuning.score_share * aimed[np.tile(r, reps)])
+                fine[moved] = ok_m.reshape(reps, len(r))
+            # Every fine (candidate, lift) of every row in one measurement.
+            slot = {c: u for u, c in enumerate(used)}
+            e_c = np.array([slot[c] for c, _ in stage])
+            e_m = np.array([m for _, m in stage])
+            on = fine[e_c]                                                                   # (E, m)
+            e, p = np.nonzero(on)
+            over = np.full(on.shape, np.inf)
+            if len(e):
+                over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * e_m[e], r[p])
+            clear_at = np.where(on & (over <= 0.0), np.arange(len(stage))[:, None], len(stage)).min(axis=0)
+            settled = clear_at < len(stage)
+            got = clear_at[settled]
+            dest[r[settled]] = cand[e_c[got], np.flatnonzero(settled)]
+            lift[r[settled]] = e_m[got]
+            # The rows left open remember their least overlap (the first of equals, in order).
+            least = np.argmin(over, axis=0)
+            value = over[least, np.arange(len(r))]
+            better = ~settled & (value < best[r])
+            q = np.flatnonzero(better)
+            best[r[q]] = value[q]
+            best_dest[r[q]] = cand[e_c[least[q]], q]
+            best_lift[r[q]] = e_m[least[q]]
             open_rows = r[~settled]
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.

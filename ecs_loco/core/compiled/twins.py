@@ -13,6 +13,7 @@ from __future__ import annotations
 from ecs_loco.core import (
     arc,
     chain,
+    clearance,
     foothold_score,
     footing,
     frames,
@@ -27,6 +28,7 @@ from ecs_loco.core import (
 )
 from ecs_loco.core.compiled import arc as arc_twins
 from ecs_loco.core.compiled import chain as chain_twins
+from ecs_loco.core.compiled import clearance as clearance_twins
 from ecs_loco.core.compiled import foothold as foothold_twins
 from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
@@ -59,6 +61,10 @@ wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_t
 wire(trigger.step_trigger, trigger_twins.step_trigger)
 wire(arc.arc_point, arc_twins.arc_point, arc_twins.arc_point_applies)
 wire(arc.path_samples, arc_twins.path_samples)
+
+# Legs kept apart: bone-to-bone depths, and the pruned worst overlap of a foreseen step.
+wire(clearance.chain_depth, clearance_twins.chain_depth, clearance_twins.chain_depth_applies)
+wire(clearance.excess_overlap, clearance_twins.excess_overlap, clearance_twins.excess_overlap_applies)
 
 # Balance: support margins, body tilt, centre of mass.
 wire(support._margin, support_twins.margin)
