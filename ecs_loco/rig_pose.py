@@ -33,8 +33,10 @@ same however often a game draws; it runs after IK so it dresses the tick's final
 pose; and it lives above the systems because it needs the rig, which only the
 glTF layer knows. It is installed the first time any of these calls is made
 and, from then on, poses every imported creature of the simulation each tick
-(the living body starts settled). Its state (springs, head, layers) is not part
-of snapshots: after a restore, bodies start settled again.
+(the living body starts settled). Its state (springs, head, look target,
+layered clip, IK weights and their ramps) is part of snapshots
+(:func:`ecs_loco.codecs.living_data`): a restored simulation poses its bodies
+on exactly as the uninterrupted one does.
 """
 
 from __future__ import annotations
@@ -208,6 +210,18 @@ class LivingState:
     ik_weight: np.ndarray | None = None
     ik_goal: np.ndarray | None = None
     ik_rate: np.ndarray | None = None
+
+    def copy(self, entity: int | None = None) -> LivingState:
+        """A copy sharing nothing that changes (a layer's animation is shared: it is never changed), for ``entity``."""
+        def opt(a: np.ndarray | None) -> np.ndarray | None:
+            return None if a is None else a.copy()
+
+        layer = self.layer
+        if layer is not None:
+            layer = Layer(layer.name, layer.animation, layer.bones.copy(), layer.weight, layer.start_tick)
+        return LivingState(self.entity if entity is None else int(entity), self.look.copy(), self.bob,
+                           self.tips.copy(), self.velocities.copy(), self.targets.copy(), self.fresh, opt(self.target),
+                           layer, opt(self.ik_weight), opt(self.ik_goal), opt(self.ik_rate))
 
 
 @dataclass(slots=True)
@@ -429,6 +443,13 @@ class LivingBodies(esper.Processor):
         self.poses: dict[int, tuple[int, np.ndarray]] = {}
         self._plans: dict[tuple[int, tuple[str, ...]], BodyPlan] = {}
         self._limb_names: dict[int, tuple[tuple[int, ...], tuple[str, ...]]] = {}
+
+    def reset(self, states: dict[int, LivingState]) -> None:
+        """Replace every creature's state with ``states`` (by creature id), as a restore does; cached poses go."""
+        self.states = dict(states)
+        self.poses.clear()
+        self._plans.clear()
+        self._limb_names.clear()
 
     # ------------------------------------------------------------------ the tick
 

@@ -7,7 +7,8 @@ component type: the entity ids, the packed columns, and the per-entity data
 that is not packed, such as a limb's rest chain and links), the world's tick,
 clock, seed, random generator state and :class:`~ecs_loco.Tuning`, the centre of
 mass Traversability reads before Gait refreshes it, the terrain, the metrics
-accumulators, and the facade's bookkeeping (creature ids, specs as data,
+accumulators, the living bodies of imported rigs (springs, head, look target,
+layered clip, IK weights: :mod:`ecs_loco.rig_pose`), and the facade's bookkeeping (creature ids, specs as data,
 despawned ids). :func:`restore` checks all of it, then rebuilds the world:
 entities are created again in their old order (so rows pack in the same order
 and every later tick computes exactly what the uninterrupted run computes),
@@ -43,6 +44,8 @@ from ecs_loco.codecs import (
     clip_from_data,
     ground_data,
     limits_from_data,
+    living_data,
+    living_from_data,
     plain,
     spec_data,
     spec_from_data,
@@ -250,7 +253,22 @@ def capture(sim: Any) -> dict[str, Any]:
         },
         "record_metrics": bool(sim.record_metrics),
         "autopilot": sim._autopilot is not None,
+        "living": _living(sim),
     }
+
+
+def _living(sim: Any) -> dict[str, Any] | None:
+    """The living bodies' states (None while nothing has posed a rig), by creature id."""
+    living = sim.__dict__.get("_living")
+    if living is None:
+        return None
+    out = []
+    for cid, state in sorted(living.states.items()):
+        made = sim._creatures.get(cid)
+        # A state left by a despawned creature, or by one whose id now names another body, is never used again.
+        if made is not None and made.spec.rig is not None and state.entity == made.bodies[0]:
+            out.append({"creature": int(cid), "state": living_data(state, made.spec.rig)})
+    return {"creatures": out}
 
 
 def dumps(snapshot: dict[str, Any]) -> bytes:
@@ -325,7 +343,9 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
         snapshot = _unpacked(snapshot)
     _check_label(snapshot)
     # A snapshot with its terrain left out (or None) keeps the ground of the simulation it is restored into.
-    r = Reader(snapshot, "snapshot", _TOP if "terrain" in snapshot else tuple(k for k in _TOP if k != "terrain"))
+    # A save from before the living body was saved lacks "living": its bodies start settled.
+    top = _TOP if "terrain" in snapshot else tuple(k for k in _TOP if k != "terrain")
+    r = Reader(snapshot, "snapshot", top + (("living",) if "living" in snapshot else ()))
     r.number("dt", 0.0, None, lo_open=True)
     r.integer("seed")
     r.integer("tick", 0)
@@ -354,6 +374,7 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     data["components"] = tables
     data.update(_read_world_rest(r, have))
     data.update(_read_facade(r, have, specs, clips, tables))
+    data["living"] = _read_living(r, data["creatures"], specs) if r.optional("living") else None
     return Saved(data, terrain, rng_state, tuning, clips, specs, order, tables)
 
 
@@ -544,6 +565,24 @@ def _read_facade(r: Reader, have: dict[int, set[str]], specs: list, clips: list,
             "record_metrics": r.flag("record_metrics"), "autopilot": r.flag("autopilot")}
 
 
+def _read_living(r: Reader, creatures: list[dict[str, Any]], specs: list[CreatureSpec]) -> dict[int, Any]:
+    """Each saved living state by creature id, checked against the creature's rig and limbs."""
+    lr = r.sub("living", ("creatures",))
+    by_id = {c["id"]: c for c in creatures}
+    out = {}
+    for i, ld in enumerate(lr.items("creatures")):
+        c = Reader(ld, f"{lr.at('creatures')}[{i}]", ("creature", "state"))
+        cid = c.integer("creature", 1)
+        made = by_id.get(cid)
+        if made is None or cid in out:
+            raise ValueError(f"{c.at('creature')}: {cid} is no saved creature, or is listed twice")
+        rig = specs[made["spec"]].rig
+        if rig is None:
+            raise ValueError(f"{c.at('creature')}: creature {cid} has no rig to pose")
+        out[cid] = living_from_data(c.get("state"), c.at("state"), rig, len(made["limbs"]))
+    return out
+
+
 def _read_metrics(m: Reader, creature_ids: list[int], limb_count: int) -> dict[str, Any]:
     keys = [whole(k, m.at("creatures"), 1) for k in m.items("creatures")]
     if sorted(keys) != sorted(creature_ids) or len(set(keys)) != len(keys):
@@ -714,3 +753,8 @@ def restore(sim: Any, snapshot: dict[str, Any] | bytes | Saved) -> None:
     })
     if d["autopilot"]:
         sim._ensure_autopilot()
+    living = d.get("living")
+    if living is not None or sim.__dict__.get("_living") is not None:
+        # Copies: the saved states stay as saved, however the restored run moves its own.
+        states = {cid: s.copy(entity=sim._creatures[cid].bodies[0]) for cid, s in (living or {}).items()}
+        sim._living_bodies().reset(states)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
+import math
 import pickle
 import zipfile
 
@@ -14,7 +16,9 @@ import ecs_loco
 from ecs_loco import Simulation, Terrain, Tuning, archive
 from ecs_loco import replay as replays
 from ecs_loco.core.columns import Packed
+from ecs_loco.gltf.rig import RigAnimation
 from ecs_loco.snapshot import EXTRAS, FORMAT, KNOWN, VERSION, dumps, loads
+from tests import rigs
 
 
 def same(a, b, where="snapshot") -> None:
@@ -134,6 +138,89 @@ def test_a_creature_loaded_from_gltf_keeps_its_rig_and_clips_through_a_save(tmp_
     np.testing.assert_array_equal(rig2.meshes[0].positions, rig.meshes[0].positions)
     assert rig2.meshes[0].positions.dtype == rig.meshes[0].positions.dtype
     assert set(back.spec(cid).clips) == set(sim.spec(cid).clips)
+
+
+
+def _wave(rig, joints, degrees):
+    """A RigAnimation turning ``joints`` about their own x axis, 0 -> ``degrees`` -> 0 over one second."""
+    local = np.tile(rig.local_bind, (3, 1, 1, 1))
+    for t, a in enumerate((0.0, math.radians(degrees), 0.0)):
+        c, s = math.cos(a), math.sin(a)
+        for j in joints:
+            local[t, j, :3, :3] = local[t, j, :3, :3] @ np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+    mats = np.empty_like(local)
+    for j in range(rig.joint_count):
+        p = rig.parents[j]
+        mats[:, j] = local[:, j] if p < 0 else mats[:, p] @ local[:, j]
+    return RigAnimation(np.array([0.0, 0.5, 1.0]), mats)
+
+
+def test_a_living_body_restored_mid_walk_poses_on_exactly_as_the_uninterrupted_one(tmp_path):
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=3)))
+    rig = spec.rig
+    tail = [rig.names.index(n) for n in ("Tail1", "Tail2", "Neck")]
+    rig.animations["Wave"] = _wave(rig, tail, 40.0)  # one of the rig's own clips: saved by name
+    sim = Simulation(Terrain.hills(20.0, amplitude=0.1, wavelength=4.0, seed=1), seed=3)
+    a, b = sim.spawn(spec, x=-1.5), sim.spawn(spec, x=1.5)
+    sim.drive(a, forward=0.8, turn=0.3)
+    sim.drive(b, forward=0.6)
+    sim.run(0.5)
+    sim.look_at(a, (3.0, 0.8, 4.0))
+    sim.layer_clip(a, "Wave", weight=0.7)
+    sim.set_ik_weight(a, 0, 0.5)
+    sim.layer_clip(b, _wave(rig, tail, -30.0), bones=["Tail1", "Tail2"])  # a game's own animation: saved by its keys
+    sim.set_ik_weight(b, 1, 0.0, seconds=0.5)  # handed over while the save is taken
+    sim.step(7)
+    saved = sim.snapshot()
+    back = Simulation.from_snapshot(dumps(saved))
+    settled = dict(saved, living=None)  # what a save without the living body would restore
+    forgetful = Simulation.from_snapshot(dumps(settled))
+    differs = False
+    for _ in range(20):
+        for s in (sim, back, forgetful):
+            s.step(1)
+        for c in (a, b):
+            want = sim.bone_matrices(c)
+            assert np.array_equal(back.bone_matrices(c), want)
+            assert np.array_equal(back.ik_weights(c), sim.ik_weights(c))
+            differs |= not np.allclose(forgetful.bone_matrices(c), want, atol=1e-6)
+    assert differs
+    held = {d["creature"]: d["state"] for d in saved["living"]["creatures"]}
+    assert 0.0 < held[b]["ik_weight"][1] < 1.0 and held[b]["layer"]["clip"] is None
+    assert held[a]["layer"]["clip"] == "Wave" and held[a]["ik_weight"][0] == 0.5 and held[a]["target"] is not None
+    # Restored into the simulation it was taken from, it runs the same ticks again.
+    sim.restore(saved)
+    sim.step(20)
+    for c in (a, b):
+        np.testing.assert_array_equal(sim.bone_matrices(c), back.bone_matrices(c))
+
+
+def test_a_clip_keeps_its_section_rotations_through_a_save():
+    spec = ecs_loco.reference_creature("centipede")
+    T, S = 5, spec.sections
+    times = np.linspace(0.0, 1.0, T)
+    joints = np.zeros((T, 1, 3, 3))
+    joints[..., 1] = joints[..., 2] = 0.5
+    section_pos = np.zeros((T, S, 3))
+    section_pos[..., 2] = -np.arange(S) * spec.section_spacing
+    level = ecs_loco.Clip("level", times, joints, np.zeros((T, 3)), section_pos, np.zeros((T, S)))
+    tilt = np.radians(np.linspace(0.0, 8.0, T))[:, None] * np.linspace(0.5, 1.0, S)[None, :]
+    c, s = np.cos(tilt), np.sin(tilt)
+    rot = np.zeros((T, S, 3, 3))
+    rot[..., 0, 0], rot[..., 1, 1], rot[..., 1, 2], rot[..., 2, 1], rot[..., 2, 2] = 1.0, c, -s, s, c
+    leaning = dataclasses.replace(level, name="leaning", section_rotation=rot)
+    sim = Simulation(Terrain.flat(20.0))
+    cid = sim.spawn(dataclasses.replace(spec, clips={"level": level, "leaning": leaning}))
+    sim.step(2)
+    back = Simulation.from_snapshot(dumps(sim.snapshot()))
+    got = back.spec(cid).clips
+    np.testing.assert_array_equal(got["leaning"].section_rotation, rot)
+    assert got["level"].section_rotation is None
+    # A save from before section rotations were saved still loads: its clips have none.
+    old = sim.snapshot()
+    for d in old["clips"]:
+        del d["section_rotation"]
+    assert Simulation.from_snapshot(dumps(old)).spec(cid).clips["leaning"].section_rotation is None
 
 
 # ---------------------------------------------------------------- refusals
