@@ -165,22 +165,36 @@ class LegClearance:
         has = part >= 0
         pr = np.where(has, part, idx[:, None])
         pb = w.limb_body[pr]
-        origin, rot = self._bodies_at(w, np.repeat(pb[:, :, None], Sp, 2), np.repeat(tb[:, None, :], K, 1))
+        # The bodies at each moment, measured once per body and moment (most partners ride the stepping body).
+        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
+        origin = np.repeat(ob[:, None], K, 1)
+        rot = np.repeat(orot[:, None], K, 1)
+        ride = np.nonzero(pb != b[:, None])
+        if len(ride[0]):
+            origin[ride], rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
         on_arc = arc_point(tc.lift_off[pr][:, :, None, :], tc.destination[pr][:, :, None, :], prog,
                            tc.arc_height[pr][..., None])
         foot = np.where(air[..., None, None], on_arc, tc.position[pr][:, :, None, :])
-        rows = np.repeat(pr[:, :, None], Sp, 2).reshape(-1)
-        others = self.pose(w, rows, origin.reshape(-1, 3), rot.reshape(-1, 3, 3), foot.reshape(-1, 3))
-        others = others.reshape(n, K, Sp, J, 3)
+        # A planted leg on a body held where it is has one pose at every held moment: posed once, then copied.
+        held = np.flatnonzero(moving == 0.0)
+        again = np.zeros((n, K, Sp), bool)
+        if len(held) > 1:
+            again[:, :, held[1:]] = ~air[..., None]
+        posed = ~again
+        rows = np.broadcast_to(pr[:, :, None], (n, K, Sp))[posed]
+        others = np.empty((n, K, Sp, J, 3))
+        others[posed] = self.pose(w, rows, origin[posed], rot[posed], foot[posed])
+        if len(held) > 1:
+            others[:, :, held[1:]] = np.where(again[:, :, held[1:], None, None], others[:, :, held[:1]],
+                                              others[:, :, held[1:]])
         r_others = w.bone_radii[pr]                                                          # (n, K, J-1)
         # Pairs already close at lift-off may stay as close, not come closer.
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
         allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)                      # (n, K)
 
-        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
         step_height = w.body[Body].step_height[b]
         lift_off = tc.position[idx]
         r_self = w.bone_radii[idx]                                                           # (n, J-1)
