@@ -1,6 +1,8 @@
 """KeyframePlayback: the baseline creatures, a clip played back per entity.
 
-For each clip, one batched sample for all entities playing it: advance
+For each clip, one batched sample for all entities playing it (two compiled
+passes with numba, :func:`ecs_loco.core.clip.play_root` and
+:func:`~ecs_loco.core.clip.play_joints`, the ground looked up between them): advance
 ``time`` by ``dt·rate``, move the root along the clip's root motion from
 ``origin`` in the entity's heading, put the root at the clip's height above
 the ground under it (a character controller keeps a keyframed creature on
@@ -15,7 +17,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import KeyframeAnimation, Transform
-from ecs_loco.core.frames import yaw_rotation
+from ecs_loco.core.clip import play_joints, play_root
+from ecs_loco.core.frames import rotation_from_trig
 from ecs_loco.systems.base import LocomotionSystem
 
 if TYPE_CHECKING:  # annotations only
@@ -48,9 +51,12 @@ def pose_at(
     ``time`` ``(n,)`` playback times, ``origin`` ``(n, 3)`` where each root path starts, ``yaw``
     ``(n,)`` each entity's heading; the root is kept at the clip's height above the ground.
     """
-    joints, root, _sp, _sy = clip.sample(time)
-    R = yaw_rotation(yaw)
-    pos = origin + np.einsum("nij,nj->ni", R, root * [1.0, 0.0, 1.0])
+    yaw = np.asarray(yaw, np.float64)
+    # yaw_rotation's matrices without its sines of zero pitch and roll (cos 0 = 1, -sin 0 = -0, sin 0 = 0).
+    one = np.ones_like(yaw)
+    R = rotation_from_trig(np.cos(yaw), np.sin(yaw), one, np.full_like(yaw, -0.0), one, np.zeros_like(yaw))
+    i, a, height, pos = play_root(clip.times, clip.root, clip.loop, np.asarray(time, np.float64),
+                                  np.asarray(origin, np.float64), R)
     ground, _hit = terrain.ground_at(pos[:, 0], pos[:, 2])
-    pos[:, 1] = ground + root[:, 1]
-    return pos, pos[:, None, None, :] + np.einsum("nij,nlkj->nlki", R, joints)
+    pos[:, 1] = ground + height
+    return pos, play_joints(clip.joints, i, a, pos, R)

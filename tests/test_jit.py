@@ -21,7 +21,7 @@ pytest.importorskip("numba")
 from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
-from ecs_loco.core import foothold_score, frames, ik, jit, support  # noqa: E402
+from ecs_loco.core import clip, foothold_score, frames, ik, jit, support  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
 
 Case = tuple[tuple, dict]
@@ -277,6 +277,39 @@ def _excess_overlap(rng):
     return {"steps": ((a, ra, b, rb, allowed, row), {}), "apart": ((a, ra, far, rb, allowed, row), {}),
             "no entries": ((a[:0], ra, b, rb, allowed, row[:0]), {}),
             "int32 rows": ((a, ra, b, rb, allowed, row.astype(np.int32)), {})}
+
+
+def _clip_arrays(rng, T=25, L=8, J=4):
+    times = np.cumsum(rng.uniform(0.01, 0.1, T))
+    times[0] = 0.0
+    joints = rng.normal(size=(T, L, J, 3))
+    joints[:, 0, 0] = 0.0
+    joints[:, 1, 0] = -0.0  # zeros keep numpy's signs
+    return times, rng.normal(size=(T, 3)), joints
+
+
+def _players(rng, times, n=500):
+    t = rng.uniform(-2.0, 10.0, n)
+    t[:7] = [0.0, times[-1], times[3], -0.0, 1e-300, -times[-1], 3.0 * times[-1]]  # keyframes, ends, cycles
+    yaw = rng.uniform(-7.0, 7.0, n)
+    yaw[:3] = [0.0, np.pi / 2, -0.0]
+    return t, rng.normal(size=(n, 3)), frames.yaw_rotation(yaw)
+
+
+@inputs("ecs_loco.core.clip.play_root")
+def _play_root(rng):
+    times, root, _ = _clip_arrays(rng)
+    t, origin, R = _players(rng, times)
+    return {"looping": ((times, root, True, t, origin, R), {}), "once": ((times, root, False, t, origin, R), {}),
+            "two keyframes": ((times[:2], root[:2], True, t, origin, R), {})}
+
+
+@inputs("ecs_loco.core.clip.play_joints")
+def _play_joints(rng):
+    times, root, joints = _clip_arrays(rng)
+    t, origin, R = _players(rng, times)
+    i, a, _, pos = clip.play_root(times, root, True, t, origin, R)
+    return {"players": ((joints, i, a, pos, R), {}), "nobody": ((joints, i[:0], a[:0], pos[:0], R[:0]), {})}
 
 
 @inputs("ecs_loco.core.arc.path_samples")

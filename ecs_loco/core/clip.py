@@ -20,6 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ecs_loco.core import jit
+
+__all__ = ["Clip", "locate", "play_joints", "play_root"]
+
 
 @dataclass(frozen=True, eq=False)
 class Clip:
@@ -86,16 +90,7 @@ class Clip:
         return d
 
     def _locate(self, t):
-        t = np.asarray(t, np.float64)
-        if self.loop:
-            cycles = np.floor(t / self.duration)
-            phase = t - cycles * self.duration
-        else:
-            cycles = np.zeros_like(t)
-            phase = np.clip(t, 0.0, self.duration)
-        i = np.clip(np.searchsorted(self.times, phase, side="right") - 1, 0, len(self.times) - 2)
-        a = (phase - self.times[i]) / (self.times[i + 1] - self.times[i])
-        return i, np.clip(a, 0.0, 1.0), cycles
+        return locate(self.times, self.loop, t)
 
     def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Pose at playback times ``t`` ``(n,)``.
@@ -112,3 +107,55 @@ class Clip:
         sp = self.section_pos[i] * (1.0 - a[:, None, None]) + self.section_pos[i + 1] * a[:, None, None]
         sy = self.section_yaw[i] * (1.0 - a1) + self.section_yaw[i + 1] * a1
         return joints, root, sp, sy
+
+
+def locate(times: np.ndarray, loop: bool, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(i, a, cycles)``, each ``(n,)``: playback times ``t`` ``(n,)`` s between keyframes ``i`` and ``i + 1``.
+
+    ``times`` ``(T,)`` the keyframe times (from 0, increasing); ``a`` the
+    fraction in [0, 1] of the way to keyframe ``i + 1``; ``cycles`` the whole
+    cycles played (looping clips; otherwise the time is held in the clip).
+    """
+    t = np.asarray(t, np.float64)
+    duration = float(times[-1])
+    if loop:
+        cycles = np.floor(t / duration)
+        phase = t - cycles * duration
+    else:
+        cycles = np.zeros_like(t)
+        phase = np.clip(t, 0.0, duration)
+    i = np.clip(np.searchsorted(times, phase, side="right") - 1, 0, len(times) - 2)
+    a = (phase - times[i]) / (times[i + 1] - times[i])
+    return i, np.clip(a, 0.0, 1.0), cycles
+
+
+@jit.twinned
+def play_root(times: np.ndarray, root: np.ndarray, loop: bool, t: np.ndarray, origin: np.ndarray,
+              R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where a clip's root is at playback times ``t`` ``(n,)`` s: ``(i, a, height, pos)``.
+
+    ``times`` ``(T,)`` and ``root`` ``(T, 3)`` the clip's keyframe times and
+    root path (:class:`Clip`), ``origin`` ``(n, 3)`` world points where each
+    path starts, ``R`` ``(n, 3, 3)`` each player's heading. ``i``, ``a``
+    ``(n,)`` as :func:`locate` gives them, ``height`` ``(n,)`` m the root over
+    the ground, ``pos`` ``(n, 3)`` world, its ``y`` that of the path start
+    only (the caller puts it on the ground).
+    """
+    i, a, cycles = locate(times, loop, t)
+    a1 = a[:, None]
+    motion = root[-1] - root[0]
+    motion[1] = 0.0
+    r = root[i] * (1.0 - a1) + root[i + 1] * a1 + cycles[:, None] * motion
+    return i, a, r[:, 1], origin + np.einsum("nij,nj->ni", R, r * [1.0, 0.0, 1.0])
+
+
+@jit.twinned
+def play_joints(joints: np.ndarray, i: np.ndarray, a: np.ndarray, pos: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``(n, L, J, 3)`` world joints of a clip's ``joints`` ``(T, L, J, 3)`` between keyframes ``i`` and ``i + 1``.
+
+    ``a`` ``(n,)`` the fraction of the way (:func:`play_root`), ``pos``
+    ``(n, 3)`` the world roots and ``R`` ``(n, 3, 3)`` the headings.
+    """
+    a4 = a[:, None, None, None]
+    local = joints[i] * (1.0 - a4) + joints[i + 1] * a4
+    return pos[:, None, None, :] + np.einsum("nij,nlkj->nlki", R, local)

@@ -14,6 +14,7 @@ from ecs_loco.core import (
     arc,
     chain,
     clearance,
+    clip,
     foothold_score,
     footing,
     frames,
@@ -29,6 +30,7 @@ from ecs_loco.core import (
 from ecs_loco.core.compiled import arc as arc_twins
 from ecs_loco.core.compiled import chain as chain_twins
 from ecs_loco.core.compiled import clearance as clearance_twins
+from ecs_loco.core.compiled import clip as clip_twins
 from ecs_loco.core.compiled import foothold as foothold_twins
 from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
@@ -79,6 +81,10 @@ wire(turning.stagger_fade, turning_twins.stagger_fade)
 wire(turning.turn_lead, turning_twins.turn_lead)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
 wire(foothold_score.foothold_product, foothold_twins.foothold_product)
+
+# The keyframe baseline: a clip's root and joints at each player's time.
+wire(clip.play_root, clip_twins.play_root, clip_twins.play_root_applies)
+wire(clip.play_joints, clip_twins.play_joints, clip_twins.play_joints_applies)
 
 # The ground: heightfield lookups.
 wire(heightfield._height, terrain_twins.height)
