@@ -238,6 +238,20 @@ def render_bench() -> str:
             "r" * (len(names) + 1))
     if data.get("ratios"):
         out += "\n" + _table(["ratio", "value"], [[k, f"{v:.2f}"] for k, v in data["ratios"].items()], "lr")
+    if data.get("targets"):
+        out += "\nThe targets (median wall time of a tick, systems only):\n\n" + _table(
+            ["target", "at most", "measured", "met"],
+            [[t["target"], f"{t['limit']:g} {t['unit']}", "–" if t["measured"] is None else f"{t['measured']:.3g}",
+              "–" if t["met"] is None else ("yes" if t["met"] else "no")] for t in data["targets"]], "lrrl")
+    if data.get("scene"):
+        sc = data["scene"]
+        out += (f"\nThe demo-like scene (five creatures, five keyframe twins): median {sc['tick_ms_median']:.2f} ms, "
+                f"best block {sc['tick_ms_best_block']:.2f} ms, CPU {sc['cpu_ms_median']:.2f} ms a tick; per system "
+                + ", ".join(f"{k} {v:.2f}" for k, v in sc["systems_ms_median"].items()) + ".\n")
+    if data.get("startup"):
+        out += ("\nFrom launch to the first tick of that scene (and to its 60th): "
+                + "; ".join(f"{k} {v['first_tick_s']:.1f} s ({v['first_second_s']:.1f} s)"
+                            for k, v in data["startup"].items()) + ".\n")
     mem = data.get("memory")
     if mem:
         out += "\n" + _table(["memory", "value"], [

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench.naive import NaiveCrowd
-from ecs_loco.bench import bench_memory, bench_mesh, ground_casts, missing_sizes, placements
+from ecs_loco.bench import bench_memory, bench_mesh, ground_casts, missing_sizes, placements, targets
 from ecs_loco.core import jit
 from ecs_loco.creatures import reference_creature
 
@@ -109,6 +109,21 @@ def test_the_smoke_run_times_every_stage_at_small_sizes_and_says_which_stage_it_
     assert data["memory"] is None and data["metrics"] is None
     assert "stage 1/" in r.stderr and "timing block" in r.stderr
     assert missing_sizes(data, {"results": [1, 10], "keyframe": [1, 10], "naive": [1]}) == []
+    assert data["scene"]["tick_ms_median"] > 0 and data["startup"] is None
+    assert [t["target"] for t in data["targets"]] == list(targets.TARGET_NAMES)
+    assert "target one spider: at most 0.2 ms a tick, " in r.stdout
+
+
+def test_every_target_is_judged_from_the_figures_it_needs_and_left_open_without_them():
+    out = {"results": [{"spiders": 1, "tick_ms_median": 0.15}, {"spiders": 1000, "tick_ms_median": 3.0}],
+           "keyframe": [{"spiders": 5, "tick_ms_median": 0.2}, {"spiders": 1000, "tick_ms_median": 1.0}],
+           "scene": {"tick_ms_median": 1.2},
+           "startup": {"numpy": {"first_tick_s": 2.0}, "cold": {"first_tick_s": 25.0}, "warm": {"first_tick_s": 2.5}}}
+    got = {t["target"]: (t["measured"], t["met"]) for t in targets.evaluate(out)}
+    assert got == {"one spider": (0.15, True), "demo-like scene": (1.2, True), "five keyframe creatures": (0.2, False),
+                   "1,000 spiders over keyframe": (3.0, False), "keyframe at 1,000": (1.0, True),
+                   "10,000 spiders": (None, None), "cold start": (25.0, False), "warm start over numpy": (0.5, True)}
+    assert all(t["met"] is None for t in targets.evaluate({}))
 
 
 def test_a_size_missing_from_the_output_is_named_by_its_section():

@@ -43,11 +43,12 @@ from typing import TYPE_CHECKING
 import esper
 import numpy as np
 
+from ecs_loco.bench import targets
 from ecs_loco.bench.naive import NaiveCrowd
+from ecs_loco.bench.placing import placements
 from ecs_loco.cli import plain
 from ecs_loco.core import jit
 from ecs_loco.core.mesh._compile import AVAILABLE as MESHES_AVAILABLE
-from ecs_loco.core.terrain import Terrain
 from ecs_loco.extras import install_hint, missing_message, require
 from ecs_loco.levels import MeshGround
 from ecs_loco.simulation import Simulation
@@ -60,11 +61,11 @@ SYSTEMS = ("ArcLimit", "Movement", "Anchoring", "Traversability", "Stepping", "G
 #: The thesis's one Unity spider: about 0.16 ms of frame time (3-5 % of FPS).
 THESIS_MS_PER_SPIDER = 0.16
 TARGET_MS_AT_1000 = 8.0
-SPACING = 4.0
 #: ``--smoke``: a short run for CI, every timed stage at small sizes and a few ticks; the memory run and the
 #: metrics pass (long by nature, and covered by the tests) are left out. Each option still overrides.
 SMOKE = {"sizes": [1, 10], "ticks": 6, "repeats": 2, "warmup": 2, "keyframe_sizes": [1, 10], "naive_sizes": [1],
-         "naive_ticks": 2, "memory_spiders": 0, "memory_ticks": 600, "metrics_spiders": 0, "numpy_sizes": [1]}
+         "naive_ticks": 2, "memory_spiders": 0, "memory_ticks": 600, "metrics_spiders": 0, "numpy_sizes": [1],
+         "startup": "off"}
 
 
 def missing_sizes(out: dict, sizes: dict[str, list[int]]) -> list[str]:
@@ -105,19 +106,6 @@ class Progress:
     def done(self) -> None:
         if self.enabled and self.tty:
             print("\r\033[K", end="", file=sys.stderr, flush=True)
-
-
-def placements(n: int, seed: int = 0) -> tuple[Terrain, list[tuple[float, float, float, float]]]:
-    """Hills big enough for ``n`` creatures on a grid, and ``(x, z, heading_deg, turn)`` for each."""
-    side = max(1, math.ceil(math.sqrt(n)))
-    terrain = Terrain.hills(side * SPACING + 40.0, amplitude=1.0, wavelength=14.0, seed=seed)
-    rng = np.random.default_rng(seed)
-    out = []
-    for k in range(n):
-        i, j = divmod(k, side)
-        out.append(((j - (side - 1) / 2) * SPACING, (i - (side - 1) / 2) * SPACING,
-                    float(rng.uniform(0, 360)), float(rng.uniform(-0.3, 0.3))))
-    return terrain, out
 
 
 def crowd(n: int, seed: int = 0, record_metrics: bool = False, creature: str = "spider",
@@ -302,6 +290,21 @@ def bench_keyframe(n: int, ticks: int, warmup: int, seed: int = 0, repeats: int 
     finally:
         sim.close()
     r.update({"spiders": n, "ticks": ticks, "us_per_spider": r["tick_ms_median"] * 1e3 / n})
+    del r["tick_ms"], r["cpu_ms"]
+    return r
+
+
+def bench_scene(ticks: int, warmup: int, seed: int = 0, repeats: int = 1,
+                progress: Callable[[str], None] | None = None) -> dict:
+    """The demo-like scene (:func:`ecs_loco.bench.targets.demo_like_scene`): five creatures and five keyframe twins."""
+    progress = progress or Progress(False)
+    progress("demo-like scene: spawning")
+    sim = targets.demo_like_scene(seed)
+    try:
+        r = _timed_blocks(sim, ticks, warmup, repeats, progress, "demo-like scene")
+    finally:
+        sim.close()
+    r.update({"ticks": ticks})
     del r["tick_ms"], r["cpu_ms"]
     return r
 
@@ -527,9 +530,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--numpy-sizes", type=int, nargs="*", default=None,
                         help="sizes also timed on the pure-numpy kernels, for comparison (default: 1000 if it is "
                              "in --sizes and the compiled kernels run; none to skip)")
+    parser.add_argument("--startup", choices=("on", "off"), default=None,
+                        help="time three fresh launches to the first tick of the demo-like scene: on the numpy "
+                             "kernels, with an empty numba cache (compiling) and with it filled (default on; "
+                             "about a minute)")
     args = parser.parse_args(argv)
+    # The full run also times five keyframe creatures (a target of its own).
+    five = [5] if args.sizes is None and not args.smoke else []
     full = {"sizes": list(DEFAULT_SIZES), "ticks": 300, "repeats": 5, "warmup": 30, "metrics_spiders": 20,
-            "naive_ticks": 20, "memory_ticks": 10000}
+            "naive_ticks": 20, "memory_ticks": 10000, "startup": "on"}
     for name, value in (SMOKE if args.smoke else full).items():
         if getattr(args, name) is None:
             setattr(args, name, value)
@@ -554,13 +563,14 @@ def main(argv: list[str] | None = None) -> int:
     for n in args.numpy_sizes:
         if n < 1:
             parser.error(f"--numpy-sizes must be >= 1, got {n}")
-    kf_sizes = [n for n in args.sizes if n <= 1000] if args.keyframe_sizes is None else args.keyframe_sizes
+    kf_sizes = (sorted({*five, *(n for n in args.sizes if n <= 1000)}) if args.keyframe_sizes is None
+                else args.keyframe_sizes)
     naive_sizes = [n for n in args.sizes if n <= 100] if args.naive_sizes is None else args.naive_sizes
     if args.memory_spiders is None:
         args.memory_spiders = min(100, max(args.sizes))
     numpy_sizes = list(args.numpy_sizes) if jit.ENABLED else []
     stages = (len(args.sizes) + len(numpy_sizes) + len(kf_sizes) + len(naive_sizes) + (args.memory_spiders > 0)
-              + (args.metrics_spiders > 0))
+              + (args.metrics_spiders > 0) + 1 + (args.startup == "on"))
     progress = Progress(not args.quiet, stages=stages)
 
     print(f"kernels: {jit.backend()}" + ("" if jit.AVAILABLE else " (numba not installed)"))
@@ -592,6 +602,19 @@ def main(argv: list[str] | None = None) -> int:
         progress.done()
         print(f"keyframe {n:>6} {keyframe[-1]['tick_ms_median']:>9.2f} ms  best block "
               f"{keyframe[-1]['tick_ms_best_block']:.2f} ms  cpu {keyframe[-1]['cpu_ms_median']:.2f} ms", flush=True)
+    progress.next_stage()
+    scene = bench_scene(args.ticks, args.warmup, repeats=args.repeats, progress=progress)
+    progress.done()
+    print(f"scene    {scene['tick_ms_median']:>9.2f} ms  best block {scene['tick_ms_best_block']:.2f} ms  "
+          f"cpu {scene['cpu_ms_median']:.2f} ms (the demo-like scene: five creatures, five keyframe twins)", flush=True)
+    boot = None
+    if args.startup == "on":
+        progress.next_stage()
+        progress("start-up: three fresh launches (numpy, empty numba cache, cache filled)")
+        boot = targets.startup()
+        progress.done()
+        print("start-up to the first tick: " + ", ".join(f"{k} {v['first_tick_s']:.1f} s" for k, v in boot.items()),
+              flush=True)
     naive = []
     for n in naive_sizes:
         progress.next_stage()
@@ -669,7 +692,13 @@ def main(argv: list[str] | None = None) -> int:
         "ratios": ratios,
         "memory": memory,
         "metrics": metrics,
+        "scene": scene,
+        "startup": boot,
     }
+    out["targets"] = targets.evaluate(out)
+    for t in out["targets"]:
+        got = "not measured" if t["measured"] is None else f"{t['measured']:.3g} ({'met' if t['met'] else 'missed'})"
+        print(f"target {t['target']}: at most {t['limit']:g} {t['unit']}, {got}")
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
