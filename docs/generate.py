@@ -12,7 +12,9 @@ Measuring runs, each as its own process, exactly the commands a reader can run:
 
 - ``python -m ecs_loco --json docs/data/walk.json`` (the realism table of the headless walk),
 - ``python -m ecs_loco --thesis --json docs/data/walk_thesis.json`` (the same walk under the thesis's rules),
-- ``python -m ecs_loco course --json docs/data/course.json`` (the obstacle course),
+- ``python -m ecs_loco course --json docs/data/course.json`` (the obstacle course, its mesh sections included),
+- ``python -m ecs_loco course --ground mesh --section ... --json docs/data/course_mesh.json`` (the heightfield
+  sections again on their triangle copies),
 - ``python -m ecs_loco.bench --sizes ... --out docs/data/bench.json --plot docs/bench.png`` (speed).
 
 Rendering writes markdown tables between marker comments in the pages::
@@ -76,11 +78,19 @@ def measure_walk(thesis: bool = False) -> None:
     _stamp(out, " ".join(["python -m ecs_loco", *args]))
 
 
+#: The heightfield sections of the course (run again on their triangle copies for course_mesh.json).
+COURSE_TERRAIN_SECTIONS = ("flat", "hills", "slope15", "slope30", "rocks", "steps", "corridor", "gap", "cliff")
+
+
 def measure_course() -> None:
     out = DATA / "course.json"
-    # The course exits 1 when a section is not finished; the table then shows which.
+    # The course exits 1 when a section did not end as expected; the table then shows which.
     _run([sys.executable, "-m", "ecs_loco", "course", "--json", _rel(out)], allowed=(0, 1))
     _stamp(out, "python -m ecs_loco course")
+    out = DATA / "course_mesh.json"
+    picks = [a for s in COURSE_TERRAIN_SECTIONS for a in ("--section", s)]
+    _run([sys.executable, "-m", "ecs_loco", "course", "--ground", "mesh", *picks, "--json", _rel(out)], allowed=(0, 1))
+    _stamp(out, "python -m ecs_loco course --ground mesh --section <each heightfield section>")
 
 
 def measure_bench(sizes: list[int], extra: list[str]) -> None:
@@ -184,6 +194,17 @@ def render_walk_summary() -> str:
     return _table(header, rows, "lrrrrlr") + _source(data, ", summarised")
 
 
+#: How the course table names the outcome at a climbing section (``ecs_loco.course.climb_outcome``).
+CLIMB_SHORT = {"over the wall": "over", "along the ceiling": "along", "on the wall": "on the wall",
+               "through the wall": "through", "stopped at the wall": "stopped"}
+
+
+def _course_cell(r: dict) -> str:
+    if "outcome" in r:
+        return CLIMB_SHORT.get(r["outcome"], r["outcome"]) + ("" if r.get("as_expected") else " ✗")
+    return f"{r['seconds']:.1f}" + ("" if r["finished"] else " ✗")
+
+
 def render_course() -> str:
     data = _load("course.json")
     sections: list[str] = []
@@ -194,8 +215,7 @@ def render_course() -> str:
         by.setdefault(r["creature"], {})[r["section"]] = r
     rows = []
     for name, secs in by.items():
-        cells = [f"{secs[s]['seconds']:.1f}" + ("" if secs[s]["finished"] else " ✗") if s in secs else "–"
-                 for s in sections]
+        cells = [_course_cell(secs[s]) if s in secs else "–" for s in sections]
         rs = list(secs.values())
         rows.append([name, *cells,
                      _range([r["stable_fraction"] for r in rs]),
@@ -204,10 +224,55 @@ def render_course() -> str:
                      str(sum(r["neighbour_violations"] for r in rs)),
                      f"{max(r['tilt_error_median_deg'] for r in rs):.1f}"])
     header = ["creature", *sections, "stable ticks", "pen max (m)", "skate max (m)", "nb viol", "tilt° med max"]
-    finished = sum(r["finished"] for r in data["results"])
-    note = f", {finished} of {len(data['results'])} sections finished"
-    return (_table(header, rows, "l" + "r" * len(sections) + "lrrrr")
-            + "\nSeconds to finish each section (✗: not finished).\n" + _source(data, note))
+    results = data["results"]
+    finished = sum(r["finished"] for r in results)
+    note = f", {finished} of {len(results)} sections finished"
+    if any("as_expected" in r for r in results):
+        note += f", {sum(r.get('as_expected', r['finished']) for r in results)} as expected"
+    legend = "\nSeconds to finish each section (✗: not finished"
+    if any("outcome" in r for r in results):
+        legend += ("; at the wall and the ceiling the outcome, ✗ where it is not the one expected of the creature: "
+                   "see below")
+    return (_table(header, rows, "l" + "r" * len(sections) + "lrrrr") + legend + ").\n" + _source(data, note))
+
+
+def _missing(what: str) -> str:
+    return f"*Not measured yet: `python docs/generate.py` writes {what}.*\n"
+
+
+def render_course_mesh() -> str:
+    """Each heightfield section on the heightfield and on its triangle copy, side by side."""
+    if not (DATA / "course_mesh.json").exists():
+        return _missing("`docs/data/course_mesh.json`")
+    mesh = _load("course_mesh.json")
+    terrain = {(r["creature"], r["section"]): r for r in _load("course.json")["results"]}
+    rows = []
+    same = 0
+    for r in mesh["results"]:
+        t = terrain.get((r["creature"], r["section"]))
+        agree = t is not None and t["finished"] == r["finished"]
+        same += agree
+        rows.append([r["creature"], r["section"],
+                     "–" if t is None else _course_cell(t), _course_cell(r),
+                     "–" if t is None else f"{t['penetration_max_m']:.3f}", f"{r['penetration_max_m']:.3f}",
+                     "–" if t is None else f"{t['tilt_error_median_deg']:.1f}", f"{r['tilt_error_median_deg']:.1f}",
+                     "yes" if agree else "**no**"])
+    header = ["creature", "section", "heightfield (s)", "triangle copy (s)", "pen (m) field", "pen (m) copy",
+              "tilt° field", "tilt° copy", "same finish"]
+    note = f", {same} of {len(rows)} with the same finish result as on the heightfield"
+    return _table(header, rows, "llrrrrrrl") + _source(mesh, note)
+
+
+def render_course_climb() -> str:
+    """The wall and the ceiling: what each creature did, what is expected of it, whether it climbs."""
+    data = _load("course.json")
+    rows = [[r["creature"], r["section"], {True: "yes", False: "no", None: "– (no such parameter)"}[r["climb"]],
+             r["outcome"], r["expected"], f"{r['top_m']:.2f}", "yes" if r["as_expected"] else "**no**"]
+            for r in data["results"] if "outcome" in r]
+    if not rows:
+        return _missing("the wall and the ceiling into `docs/data/course.json`")
+    header = ["creature", "section", "`climb`", "outcome", "expected", "highest (m)", "as expected"]
+    return _table(header, rows, "lllllrl") + _source(data)
 
 
 def _bench_by_n(rows: list[dict] | None) -> dict[int, dict]:
@@ -344,6 +409,8 @@ RENDERERS: dict[str, Callable[[], str]] = {
     "walk-thesis": render_walk_thesis,
     "walk-summary": render_walk_summary,
     "course": render_course,
+    "course-mesh": render_course_mesh,
+    "course-climb": render_course_climb,
     "bench": render_bench,
     "tuning": render_tuning,
     "tick-order": render_tick_order,

@@ -14,6 +14,7 @@ thesis (:data:`ecs_loco.creatures.FEATURE_SWITCHES`): the before-and-after compa
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import re
 import sys
@@ -21,7 +22,7 @@ import time
 
 from ecs_loco.bench import main as bench_main
 from ecs_loco.cli import output_file, plain
-from ecs_loco.course import SECTIONS, run_section
+from ecs_loco.course import ALL_SECTIONS, GROUNDS, run_section
 from ecs_loco.creatures import REFERENCE_CREATURES, THESIS_RULES
 from ecs_loco.gait_report import main as gait_main
 from ecs_loco.rig_inspect import main as inspect_main
@@ -70,8 +71,9 @@ def _subcommand_list() -> str:
 
 
 def _parse(prog: str, description: str, which: str, names, argv, usage: str | None = None,
-           epilog: str | None = None) -> argparse.Namespace:
-    """The options the walk and the course share, plus ``which`` (``--scenario`` / ``--section``) from ``names``."""
+           epilog: str | None = None, more=None) -> argparse.Namespace:
+    """The options the walk and the course share, plus ``which`` (``--scenario`` / ``--section``) from ``names``;
+    ``more(parser)`` adds a command's own."""
     parser = argparse.ArgumentParser(prog=prog, usage=usage, description=plain(description), epilog=epilog,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--creature", choices=list(REFERENCE_CREATURES), action="append", help="only these creatures")
@@ -83,6 +85,8 @@ def _parse(prog: str, description: str, which: str, names, argv, usage: str | No
     parser.add_argument("--thesis", action="store_true",
                         help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
                              "multi-joint IK, joint limits, crawl)")
+    if more is not None:
+        more(parser)
     return parser.parse_args(argv)
 
 
@@ -129,15 +133,35 @@ COURSE_COLUMNS = [
     *_metric_columns("foot_skate_max_m", "penetration_max_m", "float_max_m", "stability_margin_min_m", "stable_fraction",
                      "neighbour_violations", "reach_error_max_m", "tilt_error_median_deg", "limb_contact_ticks",
                      "limb_contact_depth_max_m"),
+    ("outcome", "outcome (expected)", "{:<18}"),
 ]
 
 
+def _course_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--ground", choices=list(GROUNDS), default="terrain",
+                        help="run the heightfield sections on the heightfield (terrain) or on its triangle copy "
+                             "(mesh); the mesh sections are on meshes either way")
+
+
+def _course_cell(row: dict, key: str, fmt: str) -> str:
+    if key == "outcome":
+        return f"{row['outcome']} ({row['expected']})" if "outcome" in row else ""
+    return fmt.format(row[key])
+
+
 def course(argv: list[str] | None = None) -> int:
-    """``python -m ecs_loco course``: every reference creature autopiloted through the obstacle course."""
-    args = _parse("python -m ecs_loco course", course.__doc__, "--section", SECTIONS, argv)
+    """``python -m ecs_loco course``: every reference creature autopiloted through the obstacle course.
+
+    Every section runs unless ``--section`` names some: the heightfield ones, then the ones on meshes (a
+    bridge, a moving platform, a tunnel, a wall, a ceiling). The exit status is 1 unless every section
+    ended as expected: finished, or at the wall and the ceiling the outcome expected of a creature that
+    does or does not climb.
+    """
+    args = _parse("python -m ecs_loco course", inspect.cleandoc(course.__doc__), "--section", ALL_SECTIONS, argv,
+                  more=_course_options)
     params = {**(THESIS_RULES if args.thesis else {}), **({"crawl": False} if args.no_crawl else {})} or None
     creatures = args.creature or list(REFERENCE_CREATURES)
-    sections = args.section or list(SECTIONS)
+    sections = args.section or list(ALL_SECTIONS)
     print(_header(COURSE_COLUMNS), flush=True)
     rows = []
     total = len(creatures) * len(sections)
@@ -146,17 +170,19 @@ def course(argv: list[str] | None = None) -> int:
         for sec in sections:
             print(f"\r[{len(rows) + 1:>3}/{total}] {name} {sec} ... {time.perf_counter() - t0:5.1f} s",
                   end="", file=sys.stderr, flush=True)
-            row = run_section(name, sec, seed=args.seed, params=params)
+            row = run_section(name, sec, seed=args.seed, params=params, ground=args.ground)
             rows.append(row)
             print("\r\033[K", end="", file=sys.stderr, flush=True)
-            print(" ".join(fmt.format(row[key]) for key, _, fmt in COURSE_COLUMNS), flush=True)
+            print(" ".join(_course_cell(row, key, fmt) for key, _, fmt in COURSE_COLUMNS).rstrip(), flush=True)
     finished = sum(r["finished"] for r in rows)
-    print(f"{finished}/{len(rows)} sections finished in {time.perf_counter() - t0:.1f} s wall time (fixed tick 1/60 s)")
+    expected = sum(r["as_expected"] for r in rows)
+    print(f"{finished}/{len(rows)} sections finished, {expected}/{len(rows)} as expected, in "
+          f"{time.perf_counter() - t0:.1f} s wall time (fixed tick 1/60 s)")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"results": rows}, f, indent=1)
+            json.dump({"ground": args.ground, "results": rows}, f, indent=1)
         print(f"wrote {args.json}")
-    return 0 if finished == len(rows) else 1
+    return 0 if expected == len(rows) else 1
 
 
 def main(argv: list[str] | None = None) -> int:

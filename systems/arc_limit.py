@@ -66,9 +66,11 @@ class ArcLimit(LocomotionSystem):
         rs, rc = r * np.sin(yaw), r * np.cos(yaw)
         sx = pos[:, 0:1] + (rs[:, None] * self._cos + rc[:, None] * self._sin)
         sz = pos[:, 2:3] + (rc[:, None] * self._cos - rs[:, None] * self._sin)
-        # Cast from the body down, not from the sky (a bridge overhead is neither ground nor a riser).
+        # Cast from a chain's length over the body, not from the sky (a bridge overhead is neither ground nor
+        # a riser) and not from the body itself (a ramp ahead may rise above it).
+        over = pos[:, 1] + w.max_chain[rows]
         g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2], below=pos[:, 1])
-        g, hit = w.terrain.ground_at(sx, sz, below=pos[:, 1:2])
+        g, hit = w.terrain.ground_at(sx, sz, below=over[:, None])
         blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[rows][:, None])
         if not w.terrain.can_block():
             return blocked

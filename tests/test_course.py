@@ -186,3 +186,112 @@ def test_an_over_stretched_leg_steps_before_one_that_only_trails_its_target():
     trigger = StepTuning().reach_trigger
     claim = step_claim(np.array([1.3, 0.2, 0.5]), np.array([0.5, trigger + 0.05, 0.6]), trigger)
     assert claim[1] > claim[0] > claim[2]
+
+
+# ----------------------------------------------------------------------------------- the course on meshes
+
+def _same_finish_on_the_triangle_copy(creature: str, section: str) -> None:
+    field = run_section(creature, section)
+    copy = run_section(creature, section, ground="mesh")
+    assert field["ground"] == "terrain" and copy["ground"] == "mesh"
+    where = f"{creature} in {section}: {field} / {copy}"
+    assert field["finished"] and copy["finished"] == field["finished"], where
+    assert copy["foot_skate_max_m"] == 0.0 and copy["neighbour_violations"] == 0, where
+
+
+@pytest.mark.parametrize("creature, section", [("centipede", "steps"), ("centipede", "slope30")])
+def test_a_heightfield_section_ends_on_its_triangle_copy_as_on_the_heightfield(creature, section):
+    _same_finish_on_the_triangle_copy(creature, section)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("section", SECTIONS)
+@pytest.mark.parametrize("creature", list(REFERENCE_CREATURES))
+def test_every_heightfield_section_ends_on_its_triangle_copy_as_on_the_heightfield(creature, section):
+    _same_finish_on_the_triangle_copy(creature, section)
+
+
+def test_the_triangle_copy_of_a_section_is_the_same_level_in_triangles():
+    spec = reference_creature("spider")
+    field, copy = build_section("steps", spec), build_section("steps", spec, ground="mesh")
+    assert copy.ground is not field.ground and field.ground is field.terrain
+    assert len(copy.ground.mesh_ids) == 1 + len(field.terrain.obstacles)
+    rng = np.random.default_rng(0)
+    x, z = rng.uniform(-3.0, 3.0, 200), rng.uniform(-8.0, 8.0, 200)
+    assert np.allclose(copy.ground.ground_at(x, z)[0], field.terrain.ground_at(x, z)[0], atol=1e-9)
+    with pytest.raises(ValueError, match="'lava'"):
+        build_section("flat", spec, ground="lava")
+
+
+def test_the_mesh_pieces_are_closed_and_face_outwards():
+    from ecs_loco.course_meshes import prism_mesh
+
+    top = np.array([[-3.0, 0.0], [-1.0, 1.0], [1.0, 1.0], [3.0, 0.0]])
+    v, f = prism_mesh(top, top - [0.0, 0.3], -1.0, 1.0)
+    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    assert np.all(counts == 2)  # every edge shared by two faces: closed
+    tri = v[f]
+    volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6.0
+    assert volume == pytest.approx(2.0 * 0.3 * 6.0)  # outward faces give the slab's volume, positive
+    with pytest.raises(ValueError, match="ascend"):
+        prism_mesh(top[::-1], top[::-1] - [0.0, 0.3], -1.0, 1.0)
+
+
+def test_the_mesh_sections_scale_with_the_creature_and_keep_roofs_above_a_legs_reach():
+    from ecs_loco.course_meshes import MESH_SECTIONS
+
+    for name in MESH_SECTIONS:
+        small, big = build_section(name, reference_creature("centipede")), build_section(name, reference_creature("mech_spider"))
+        assert small.terrain is None and small.plan is not None and big.path_m > small.path_m
+    for creature in ("spider", "mech_spider"):
+        spec = reference_creature(creature)
+        s = Size.of(spec)
+        for name in ("bridge", "tunnel"):
+            g = build_section(name, spec).ground
+            top = g.ground_at(0.0, 0.0)[0]
+            assert top > spec.ride_height + s.reach  # the feet, casting from a reach over the body, never take it
+            assert g.ground_at(0.0, 0.0, below=spec.ride_height)[0] == pytest.approx(0.0)  # the floor under it
+
+
+@pytest.mark.parametrize("section", ["tunnel", "platform"])
+def test_the_spider_walks_through_the_tunnel_and_across_the_moving_platform(section):
+    r = run_section("spider", section)
+    assert r["ground"] == "mesh" and r["finished"] and r["as_expected"], r
+    assert r["foot_skate_max_m"] == 0.0 and r["neighbour_violations"] == 0, r
+    assert r["penetration_max_m"] <= DEPTH_BOUND * r["reach_m"] and r["float_max_m"] <= DEPTH_BOUND * r["reach_m"], r
+
+
+def test_the_moving_platform_glides_while_the_creature_is_on_it():
+    sec = build_section("platform", reference_creature("spider"))
+    plan = sec.plan
+    xs = [plan.platform_matrix(t)[0, 3] for t in np.linspace(0.0, 6.0, 61)]
+    assert max(xs) == pytest.approx(plan.amplitude) and min(xs) == pytest.approx(-plan.amplitude)
+    assert plan.moving in sec.ground.mesh_ids
+
+
+@pytest.mark.slow
+def test_the_spider_walks_over_the_bridge_and_back_under_it():
+    r = run_section("spider", "bridge")
+    assert r["finished"] and r["foot_skate_max_m"] == 0.0 and r["neighbour_violations"] == 0, r
+
+
+def test_a_climbing_section_records_what_happened():
+    from ecs_loco.course import climb_outcome
+
+    step = 0.5
+    assert climb_outcome("wall", False, False, 0.1, step) == "stopped at the wall"
+    assert climb_outcome("wall", True, True, 0.1, step) == "through the wall"  # reached, but never rose: a fault
+    assert climb_outcome("wall", False, True, 1.4, step) == "on the wall"
+    assert climb_outcome("wall", True, True, 2.6, step) == "over the wall"
+    assert climb_outcome("ceiling", True, False, 3.0, step) == "along the ceiling"
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="a walkable block taller than a leg's reach over the body is not seen by the "
+                   "ground casts that start there: the mech spider walks through the wall (on the Terrain copy of "
+                   "the same box it stops)")
+def test_a_creature_that_does_not_climb_stops_at_the_wall():
+    r = run_section("mech_spider", "wall")
+    assert r["expected"] == "stopped at the wall"
+    assert r["outcome"] == "stopped at the wall", r
