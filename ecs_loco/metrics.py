@@ -20,6 +20,12 @@ every limb and body, and accumulates per creature:
   two bones of different legs of the creature came closer than the sum of
   their radii (``Limb.bone_radii``: the capsules drawn around them touched),
   and the deepest such overlap (:mod:`ecs_loco.core.clearance`);
+- on a ground of meshes (one that answers ``raycast``, :class:`ecs_loco.MeshGround`)
+  penetration and float are distances to the surface along its normal, cast
+  along the body's down from a leg's reach over the body, and the tilt error
+  is measured against the plane of the surface under the feet in the body's
+  frame (:meth:`MetricsRecorder._surface_depth`); on a heightfield they are
+  the vertical gaps and the fit of heights described above;
 - ``progress_m``: ground distance the head covered along its path smoothed
   over about a stride, so the sway of a step is not progress (see
   :data:`PATH_STAGES`); ``commanded_m``: distance the intent asked for (speed
@@ -36,6 +42,11 @@ from ecs_loco.core.clearance import bone_pairs, capsule_depth
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.systems.resources import LocomotionWorld
+
+
+def _casts_rays(ground: object) -> bool:
+    """Whether ``ground`` answers ray casts (a mesh ground): its metrics are then measured along surface normals."""
+    return callable(getattr(ground, "raycast", None))
 
 METRIC_KEYS = (
     "foot_skate_max_m",
@@ -243,14 +254,22 @@ class MetricsRecorder:
 
         joints = w.joints
         flat = joints.reshape(-1, 3)
-        # The surface under each leg, cast from a leg's reach over its body (as the feet find their ground):
-        # a bridge overhead is not ground it sinks into.
-        body_y = T.position[w.limb_body, 1] + w.reach
-        g, hit = terrain.ground_at(flat[:, 0], flat[:, 2], below=np.repeat(body_y, joints.shape[1]))
-        below = np.where(hit, g - flat[:, 1], 0.0).reshape(joints.shape[:2]).max(axis=1)
+        meshes = _casts_rays(terrain)
+        if meshes:
+            J = joints.shape[1]
+            depth = self._surface_depth(w, flat, np.repeat(np.arange(w.L), J))[0]
+            below = depth.reshape(joints.shape[:2]).max(axis=1)
+            tip_depth, tip_hit, tip_normal, tip_surface = self._surface_depth(w, tip, np.arange(w.L))
+            above = np.where(planted & tip_hit, -tip_depth, 0.0)
+        else:
+            # The surface under each leg, cast from a leg's reach over its body (as the feet find their
+            # ground): a bridge overhead is not ground it sinks into.
+            body_y = T.position[w.limb_body, 1] + w.reach
+            g, hit = terrain.ground_at(flat[:, 0], flat[:, 2], below=np.repeat(body_y, joints.shape[1]))
+            below = np.where(hit, g - flat[:, 1], 0.0).reshape(joints.shape[:2]).max(axis=1)
+            gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2], below=body_y)
+            above = np.where(planted & hit_t, tip[:, 1] - gt, 0.0)
         pen_c = cmax(np.maximum(below, 0.0), lc, has_limb)
-        gt, hit_t = terrain.ground_at(tip[:, 0], tip[:, 2], below=body_y)
-        above = np.where(planted & hit_t, tip[:, 1] - gt, 0.0)
         float_c = cmax(np.maximum(above, 0.0), lc, has_limb)
 
         goal = tc.position
@@ -280,7 +299,7 @@ class MetricsRecorder:
 
         # Tilt against the ground plane under the feet: a least-squares plane
         # through the walkable ground below every tip of each body section.
-        n = self._ground_normals(w, tip)
+        n = self._surface_normals(w, tip_surface, tip_normal, tip_hit) if meshes else self._ground_normals(w, tip)
         up = T.rotation[:, :, 1]
         tilt = np.degrees(np.arccos(np.clip(dot(n, up), -1.0, 1.0)))
         tilt_c = np.zeros(C)
@@ -357,6 +376,67 @@ class MetricsRecorder:
         depth = capsule_depth(J[la, ka], J[la, ka + 1], r[la, ka], J[lb, kb], J[lb, kb + 1], r[lb, kb])
         np.maximum.at(out, self._limb_creature[la], np.maximum(depth, 0.0))
         return out
+
+    @staticmethod
+    def _surface_depth(w: LocomotionWorld, points: np.ndarray, limb_rows: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(depth (n,), hit (n,), normal (n, 3), surface (n, 3))`` of world ``points`` ``(n, 3)`` of limbs
+        ``limb_rows`` ``(n,)``: how far (m) each lies under the walkable surface of a mesh ground along that
+        surface's normal, and the surface point found.
+
+        Each point is cast along its body's down from a leg's reach over the
+        body (measured along the body's up); ``depth`` is how far the point
+        lies under the surface hit (negative: above it), 0 where nothing is hit.
+        """
+        T = w.body[Transform]
+        b = w.limb_body[limb_rows]
+        up = T.rotation[b][:, :, 1]
+        over = dot(T.position[b] - points, up) + w.reach[limb_rows]
+        hits = w.terrain.raycast(points + up * over[:, None], -up, walls=False)
+        depth = np.where(hits.hit, dot(hits.point - points, hits.normal), 0.0)
+        return depth, hits.hit, hits.normal, hits.point
+
+    @staticmethod
+    def _surface_normals(w: LocomotionWorld, surface: np.ndarray, normal: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """``(B, 3)`` unit normal of the plane, in each body's frame, through the surface under its tips (a mesh
+        ground; ``surface`` ``(L, 3)``, ``normal`` ``(L, 3)``, ``hit`` ``(L,)`` from :meth:`_surface_depth` of
+        the tips).
+
+        The plane is fitted to the surface points as heights along the body's
+        up over its right and forward axes (on level ground exactly
+        :meth:`_ground_normals`' fit); bodies whose tips do not span a plane
+        use the mean normal of the surface under their tips, and the body's up
+        where none is under them.
+        """
+        T = w.body[Transform]
+        R = T.rotation
+        lb = w.limb_body
+        rel = surface - T.position[lb]
+        dx, g, dz = (dot(rel, R[lb][:, :, k]) for k in range(3))
+        wt = hit.astype(float)
+
+        def s(v):
+            return np.bincount(lb, weights=v * wt, minlength=w.B)
+
+        A = np.empty((w.B, 3, 3))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = s(dx * dx), s(dx * dz), s(dx)
+        A[:, 1, 1], A[:, 1, 2], A[:, 2, 2] = s(dz * dz), s(dz), s(np.ones_like(dx))
+        A[:, 1, 0], A[:, 2, 0], A[:, 2, 1] = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
+        rhs = np.stack([s(dx * g), s(dz * g), s(g)], axis=-1)
+        det = np.linalg.det(A)
+        scale = np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-12)
+        good = np.abs(det) > 1e-6 * scale * np.maximum(A[:, 2, 2], 1.0)
+        coef = np.zeros((w.B, 3))
+        if np.any(good):
+            coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
+        local = np.stack([-coef[:, 0], np.ones(w.B), -coef[:, 1]], axis=-1)
+        fitted = np.einsum("bij,bj->bi", R, local)
+        mean = np.zeros((w.B, 3))
+        np.add.at(mean, lb[hit], normal[hit])
+        none = np.linalg.norm(mean, axis=-1) == 0.0
+        mean[none] = R[none][:, :, 1]
+        n = np.where(good[:, None], fitted, mean)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
     @staticmethod
     def _ground_normals(w, tip: np.ndarray) -> np.ndarray:

@@ -122,3 +122,29 @@ def test_turn_right_turns_the_creature_to_its_right(creature):
     heading = np.degrees(np.arctan2(forward[0], forward[2]))
     # Turning right from +Z swings the nose toward -X: the heading decreases.
     assert -90.0 < heading < -5.0
+
+
+def test_on_a_mesh_ground_penetration_and_float_are_distances_along_the_surface_normal():
+    from ecs_loco import MeshGround, Simulation
+    from ecs_loco.metrics import MetricsRecorder
+
+    slope = np.radians(20.0)
+    k = np.tan(slope)
+    corners = np.array([[-10.0, 0.0, -10.0], [10.0, 0.0, -10.0], [10.0, 0.0, 10.0], [-10.0, 0.0, 10.0]])
+    corners[:, 1] = k * corners[:, 2]  # rising northwards at 20 degrees
+    sim = Simulation(MeshGround(corners, [[0, 2, 1], [0, 3, 2]]), seed=0)
+    body = sim.spawn("spider")
+    sim.step(1)
+    w = sim.world
+    rows = np.array([0, 1])
+    # One point 0.1 m straight under the surface, one 0.1 m straight over it.
+    points = np.array([[0.3, k * 0.5 - 0.1, 0.5], [-0.3, k * -0.4 + 0.1, -0.4]])
+    depth, hit, normal, _ = MetricsRecorder._surface_depth(w, points, rows)
+    assert hit.all()
+    assert depth == pytest.approx([0.1 * np.cos(slope), -0.1 * np.cos(slope)], abs=1e-9)
+    assert normal @ [0.0, 1.0, 0.0] == pytest.approx([np.cos(slope)] * 2)
+    sim.drive(body, forward=1.0)
+    sim.run(2.0)
+    m = sim.metrics(body)
+    assert m["penetration_max_m"] < 0.03 and m["float_max_m"] < 0.03
+    assert m["tilt_error_median_deg"] < 5.0  # the body rides the plane of the slope under its feet
