@@ -6,12 +6,13 @@ the object again from it, checking every field: a bad value raises
 ``ValueError`` naming where it is (``snapshot.specs[0].limbs[2].rest_joints``)
 and what was found. Objects: :class:`~ecs_loco.CreatureSpec` (with its limbs,
 body parts, clips by index, and glTF rig), :class:`~ecs_loco.Clip`,
-:class:`~ecs_loco.Terrain` and :class:`~ecs_loco.components.JointLimits`.
+:class:`~ecs_loco.Terrain`, :class:`~ecs_loco.MeshGround` and :class:`~ecs_loco.components.JointLimits`.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -20,15 +21,21 @@ import numpy as np
 from ecs_loco.components import JointLimits
 from ecs_loco.components.limb import DEFAULT_HIP_RADIUS
 from ecs_loco.core.clip import Clip
+from ecs_loco.core.mesh.ground import TriangleGround
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BodyPart, CreatureSpec, LimbSpec
 from ecs_loco.gltf.reader import MeshPart
 from ecs_loco.gltf.rig import Rig, RigAnimation
+from ecs_loco.levels import MeshGround
 
 __all__ = [
     "Reader",
     "clip_data",
     "clip_from_data",
+    "ground_data",
+    "ground_from_data",
+    "mesh_ground_data",
+    "mesh_ground_from_data",
     "limits_data",
     "limits_from_data",
     "spec_data",
@@ -211,15 +218,29 @@ _OBSTACLES = ("kind", "center", "size", "yaw_deg", "radius", "untraversable")
 
 
 def ground_data(ground: Any) -> dict[str, Any] | None:
-    """The saved form of a ground: :func:`terrain_data` for a :class:`Terrain`, None for any other
-    :class:`~ecs_loco.Ground` (a game's own ground is the game's to save; restoring needs it passed in)."""
-    return terrain_data(ground) if isinstance(ground, Terrain) else None
+    """The saved form of a ground: :func:`terrain_data` for a :class:`Terrain`, :func:`mesh_ground_data` for a
+    mesh ground (:class:`~ecs_loco.MeshGround`), None for any other :class:`~ecs_loco.Ground` (a game's own
+    ground is the game's to save; restoring needs it passed in)."""
+    if isinstance(ground, Terrain):
+        return terrain_data(ground)
+    if isinstance(ground, TriangleGround):
+        return mesh_ground_data(ground)
+    return None
+
+
+def ground_from_data(d: Any, where: str) -> Terrain | MeshGround:
+    """The ground :func:`ground_data` saved: a :class:`~ecs_loco.MeshGround` where ``d`` says ``"kind": "mesh"``,
+    else a :class:`Terrain`. ValueError naming where for anything wrong."""
+    if isinstance(d, dict) and "kind" in d:
+        return mesh_ground_from_data(d, where)
+    return terrain_from_data(d, where)
 
 
 def terrain_data(t: Terrain) -> dict[str, Any]:
-    """A :class:`Terrain`: its height samples, grid, reported bounds and obstacle records."""
+    """A :class:`Terrain`: its height samples, grid, reported bounds, obstacle records and material."""
     obs = t.obstacles
     return {
+        "material": t.material,
         "heights": np.array(t.heights, np.float64),
         "cell_size": float(t.cell_size),
         "origin": [float(v) for v in t.origin],
@@ -236,7 +257,9 @@ def terrain_data(t: Terrain) -> dict[str, Any]:
 
 
 def terrain_from_data(d: Any, where: str) -> Terrain:
-    r = Reader(d, where, ("heights", "cell_size", "origin", "bounds", "obstacles"))
+    # A save from before materials were saved has none.
+    r = Reader(d, where, _optional(d, ("heights", "cell_size", "origin", "bounds", "obstacles"), ("material",)))
+    material = None if not r.optional("material") else r.text("material")
     heights = r.array("heights", "f", (None, None))
     cell = r.number("cell_size", 0.0, None, lo_open=True)
     origin = [real(v, f"{r.at('origin')}[{i}]") for i, v in enumerate(r.items("origin", 2))]
@@ -269,7 +292,56 @@ def terrain_from_data(d: Any, where: str) -> Terrain:
                 t.add_sphere(center[i], float(radius[i]), untraversable=bool(unt[i]))
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{o.where}[{i}]: {exc}") from None
+    t.material = material
     return t
+
+
+# ---------------------------------------------------------------------------- mesh grounds
+
+_MESH_GROUND = ("kind", "next_id", "meshes")
+_GROUND_MESH = ("id", "name", "vertices", "faces", "rows", "climbable", "untraversable", "raised", "moving",
+                "material", "matrix")
+
+
+def mesh_ground_data(g: TriangleGround) -> dict[str, Any]:
+    """A mesh ground: every mesh's triangles (as given), face rows, flags, material and transform, and the next id."""
+    meshes, next_id = g.saved_meshes()
+    return {"kind": "mesh", "next_id": int(next_id), "meshes": [{
+        "id": int(m["id"]), "name": str(m["name"]),
+        "vertices": np.array(m["vertices"], np.float64), "faces": np.array(m["faces"], np.int64),
+        "rows": np.array(m["rows"], np.int64),
+        "climbable": bool(m["climbable"]), "untraversable": bool(m["untraversable"]), "raised": bool(m["raised"]),
+        "moving": bool(m["moving"]), "material": m["material"], "matrix": np.array(m["matrix"], np.float64),
+    } for m in meshes]}
+
+
+def mesh_ground_from_data(d: Any, where: str) -> MeshGround:
+    """The :class:`~ecs_loco.MeshGround` :func:`mesh_ground_data` saved (same ids, trees and transforms).
+
+    ValueError naming where for a wrong key, type, shape or value, a bad mesh
+    (NaN vertices, faces out of range, degenerate faces, a matrix that is not
+    rigid) or ids out of order.
+    """
+    r = Reader(d, where, _MESH_GROUND)
+    r.text("kind", ("mesh",))
+    next_id = r.integer("next_id", 0)
+    meshes = []
+    for i, m in enumerate(r.items("meshes")):
+        mr = Reader(m, f"{r.at('meshes')}[{i}]", _GROUND_MESH)
+        meshes.append({
+            "id": mr.integer("id", 0), "name": mr.text("name"),
+            "vertices": mr.array("vertices", "f", (None, 3)), "faces": mr.array("faces", "iu", (None, 3)),
+            "rows": mr.array("rows", "iu", (None,)),
+            "climbable": mr.flag("climbable"), "untraversable": mr.flag("untraversable"), "raised": mr.flag("raised"),
+            "moving": mr.flag("moving"), "material": mr.text("material") if mr.optional("material") else None,
+            "matrix": mr.array("matrix", "f", (4, 4)),
+        })
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a saved mesh holds no degenerate face: one is a bad save
+            return MeshGround.from_saved_meshes(meshes, next_id)
+    except (TypeError, ValueError, UserWarning) as exc:
+        raise ValueError(f"{where}: {exc}") from None
 
 
 # ---------------------------------------------------------------------------- creature specs

@@ -51,6 +51,36 @@ class Riding:
         self._rows = None
         self._air = None
 
+    def state(self) -> dict[str, Any] | None:
+        """What is remembered, as copies of plain arrays (for a save); None when nothing is.
+
+        ``rows``, ``mesh`` ``(n,)`` int, ``local``, ``tips`` ``(n, 3)``: the
+        planted feet and where each stood; ``air``: the same of feet in the air
+        (``rows``, ``mesh``, ``local``, ``destination``), or None.
+        """
+        if self._rows is None:
+            return None
+        air = None
+        if self._air is not None:
+            a_rows, a_mesh, a_local, a_dest = self._air
+            air = {"rows": a_rows.astype(np.int64), "mesh": a_mesh.astype(np.int64),
+                   "local": np.array(a_local, np.float64).reshape(-1, 3),
+                   "destination": np.array(a_dest, np.float64).reshape(-1, 3)}
+        return {"rows": self._rows.astype(np.int64), "mesh": self._mesh.astype(np.int64),
+                "local": np.array(self._local, np.float64).reshape(-1, 3),
+                "tips": np.array(self._tips, np.float64).reshape(-1, 3), "air": air}
+
+    def set_state(self, state: dict[str, Any] | None) -> None:
+        """Remember what :meth:`state` gave (already checked; None forgets)."""
+        if state is None:
+            self.forget()
+            return
+        self._rows, self._mesh = state["rows"].copy(), state["mesh"].copy()
+        self._local, self._tips = state["local"].copy(), state["tips"].copy()
+        a = state["air"]
+        self._air = None if a is None else (a["rows"].copy(), a["mesh"].copy(), a["local"].copy(),
+                                            a["destination"].copy())
+
     def remember(self, w: LocomotionWorld, ground: Any) -> None:
         """After a tick of world ``w`` on ``ground``: the surface under each planted foot and the foot in its frame."""
         under = getattr(ground, "surface_under", None)

@@ -940,8 +940,7 @@ class Simulation:
         Creature ids are those of the snapshot; the tuning is the snapshot's.
         ValueError for something that is not a valid snapshot; then nothing changes.
         """
-        saves.restore(self, snapshot)
-        self._riding.forget()
+        saves.restore(self, snapshot)  # what planted feet stood on (riding a moving mesh) comes with it
         self._log = None
         ids = list(self._creatures) + list(self._animated) + list(self._gone)
         _reserve_creature_ids(max(ids, default=0))
@@ -958,7 +957,7 @@ class Simulation:
         saved = saves.read(snapshot)
         ground = saved.terrain if saved.terrain is not None else terrain
         if ground is None:
-            raise ValueError("snapshot saved no terrain (its ground was not a Terrain): pass terrain=")
+            raise ValueError("snapshot saved no terrain (its ground was neither a Terrain nor a MeshGround): pass terrain=")
         d = saved.data
         sim = cls(ground, dt=d["dt"], seed=d["seed"], record_metrics=d["record_metrics"], tuning=saved.tuning)
         sim.restore(saved)

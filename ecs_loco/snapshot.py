@@ -24,8 +24,13 @@ simulation being restored into is left exactly as it was.
 Components of other types (a game's own) are not part of the snapshot, nor are
 processors added with ``Simulation.add_system``: the processors stay installed,
 the game's components are gone after a restore. A simulation whose ground is
-not a :class:`~ecs_loco.Terrain` saves no terrain (``"terrain": None``);
-restoring keeps the ground the simulation has, and ``from_snapshot`` needs one.
+neither a :class:`~ecs_loco.Terrain` nor a :class:`~ecs_loco.MeshGround` saves no
+terrain (``"terrain": None``); restoring keeps the ground the simulation has,
+and ``from_snapshot`` needs one. A mesh ground is saved whole (every mesh's
+triangles, face rows, flags, material and transform, and the next mesh id),
+and so is what each planted foot stood on (``"riding"``, for feet riding a
+moving mesh): a restored simulation has a new ground object, equal to the
+saved one; move its meshes through ``sim.terrain``.
 """
 
 from __future__ import annotations
@@ -42,11 +47,11 @@ from ecs_loco.codecs import (
     clip_data,
     clip_from_data,
     ground_data,
+    ground_from_data,
     limits_from_data,
     plain,
     spec_data,
     spec_from_data,
-    terrain_from_data,
     text,
     whole,
 )
@@ -70,6 +75,7 @@ from ecs_loco.core.clip import Clip
 from ecs_loco.core.columns import Packed, Table
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import CreatureSpec
+from ecs_loco.levels import MeshGround
 from ecs_loco.metrics import ACCUMULATORS, TILT_BINS, MetricsRecorder
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature
 from ecs_loco.systems.resources import (
@@ -107,6 +113,29 @@ UNPACKED = {Follow: ("leader", "spacing"), JointLimits: ("hinge_min_deg", "hinge
 _TOP = ("format", "version", "dt", "seed", "tick", "rng", "tuning", "terrain", "entities", "components", "com",
         "landed", "lifted", "specs", "clips", "creatures", "animated", "gone", "metrics", "record_metrics",
         "autopilot")
+#: Top-level keys a snapshot may lack (one from before they were saved).
+_OPTIONAL_TOP = ("riding",)
+_RIDING = ("rows", "mesh", "local", "tips", "air")
+_RIDING_AIR = ("rows", "mesh", "local", "destination")
+
+
+def _read_riding(d: Any, where: str) -> dict[str, Any]:
+    """The checked ``riding`` of a snapshot (see :meth:`ecs_loco.riding.Riding.state`)."""
+    r = Reader(d, where, _RIDING)
+    out = {"rows": r.array("rows", "iu", (None,)).astype(np.int64)}
+    n = len(out["rows"])
+    out["mesh"] = r.array("mesh", "iu", (n,)).astype(np.int64)
+    out["local"], out["tips"] = r.array("local", "f", (n, 3)), r.array("tips", "f", (n, 3))
+    out["air"] = None
+    if r.optional("air"):
+        a = r.sub("air", _RIDING_AIR)
+        rows = a.array("rows", "iu", (None,)).astype(np.int64)
+        m = len(rows)
+        out["air"] = {"rows": rows, "mesh": a.array("mesh", "iu", (m,)).astype(np.int64),
+                      "local": a.array("local", "f", (m, 3)), "destination": a.array("destination", "f", (m, 3))}
+    if np.any(out["rows"] < 0) or (out["air"] is not None and np.any(out["air"]["rows"] < 0)):
+        raise ValueError(f"{where}: limb rows must be >= 0")
+    return out
 
 
 # ---------------------------------------------------------------------------- capture
@@ -250,6 +279,7 @@ def capture(sim: Any) -> dict[str, Any]:
         },
         "record_metrics": bool(sim.record_metrics),
         "autopilot": sim._autopilot is not None,
+        "riding": sim._riding.state(),
     }
 
 
@@ -304,7 +334,7 @@ class Saved:
     """
 
     data: dict[str, Any]
-    terrain: Terrain | None
+    terrain: Terrain | MeshGround | None
     rng_state: dict[str, Any]
     tuning: Tuning
     clips: list[Clip]
@@ -324,8 +354,10 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     if isinstance(snapshot, (bytes, bytearray, memoryview)):
         snapshot = _unpacked(snapshot)
     _check_label(snapshot)
-    # A snapshot with its terrain left out (or None) keeps the ground of the simulation it is restored into.
-    r = Reader(snapshot, "snapshot", _TOP if "terrain" in snapshot else tuple(k for k in _TOP if k != "terrain"))
+    # A snapshot with its terrain left out (or None) keeps the ground of the simulation it is restored into;
+    # one from before riding was saved has nothing riding.
+    keys = _TOP if "terrain" in snapshot else tuple(k for k in _TOP if k != "terrain")
+    r = Reader(snapshot, "snapshot", keys + tuple(k for k in _OPTIONAL_TOP if k in snapshot))
     r.number("dt", 0.0, None, lo_open=True)
     r.integer("seed")
     r.integer("tick", 0)
@@ -334,7 +366,8 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
         tuning = Tuning.from_dict(r.get("tuning"))
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"snapshot.tuning: {exc}") from None
-    terrain = terrain_from_data(r.get("terrain"), "snapshot.terrain") if r.optional("terrain") else None
+    terrain = ground_from_data(r.get("terrain"), "snapshot.terrain") if r.optional("terrain") else None
+    riding = _read_riding(r.get("riding"), "snapshot.riding") if r.optional("riding") else None
     clips = [clip_from_data(c, f"snapshot.clips[{i}]") for i, c in enumerate(r.items("clips"))]
     specs = [spec_from_data(s, f"snapshot.specs[{i}]", clips) for i, s in enumerate(r.items("specs"))]
 
@@ -351,6 +384,7 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     tables = _read_tables(r.sub("components"), have, len(clips))
     _check_links(tables, have)
     data = dict(snapshot)
+    data["riding"] = riding
     data["components"] = tables
     data.update(_read_world_rest(r, have))
     data.update(_read_facade(r, have, specs, clips, tables))
@@ -714,3 +748,4 @@ def restore(sim: Any, snapshot: dict[str, Any] | bytes | Saved) -> None:
     })
     if d["autopilot"]:
         sim._ensure_autopilot()
+    sim._riding.set_state(d.get("riding"))

@@ -419,3 +419,94 @@ def test_any_value_of_a_snapshot_replaced_by_junk_is_refused_by_value_error_or_r
             continue
         other.step(1)
         assert np.all(np.isfinite(other.world.joints)), path
+
+
+# ---------------------------------------------------------------- mesh grounds
+
+def _platform(t: int) -> np.ndarray:
+    m = np.eye(4)
+    m[0, 3] = 0.4 * np.sin(t / 30.0)
+    m[1, 3] = 0.1 * (1.0 - np.cos(t / 40.0))
+    return m
+
+
+def mesh_sim() -> tuple[Simulation, int, int]:
+    """A spider riding a moving platform on a ground of several meshes: flags, materials, a turned mesh, an id gap."""
+    from ecs_loco import MeshGround
+    from ecs_loco.core.mesh.shapes import box_mesh
+
+    v = np.array([[-15, 0, -15], [15, 0, -15], [15, 0, 15], [-15, 0, 15]], float)
+    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]], material="grass", climbable=False)
+    gone = g.add_mesh(*box_mesh(np.array([5.0, 0.5, 5.0]), np.array([1.0, 1.0, 1.0]), 0.0))
+    rock = g.add_mesh(*box_mesh(np.array([-4.0, 0.3, 3.0]), np.array([1.5, 0.6, 1.5]), 0.0), raised=True,
+                      material="rock", name="rock")
+    turn = np.eye(4)
+    turn[:3, :3] = [[np.cos(0.4), 0.0, np.sin(0.4)], [0.0, 1.0, 0.0], [-np.sin(0.4), 0.0, np.cos(0.4)]]
+    g.set_transform(rock, turn)
+    g.add_mesh(*box_mesh(np.array([6.0, 1.0, 0.0]), np.array([0.4, 2.0, 6.0]), 0.0), untraversable=True)
+    pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([5.0, 0.2, 5.0]), 0.0), raised=True,
+                     moving=True, material="wood")
+    g.remove_mesh(gone)
+    sim = Simulation(g, seed=3)
+    s = sim.spawn("spider", x=0.0, z=-0.5)
+    sim.drive(s, forward=0.4, turn=0.1)
+    for t in range(40):
+        g.set_transform(pad, _platform(t))
+        sim.step()
+    return sim, s, pad
+
+
+def _ride(sim: Simulation, pad: int, start: int, ticks: int) -> None:
+    for t in range(start, start + ticks):
+        sim.terrain.set_transform(pad, _platform(t))
+        sim.step()
+
+
+def test_a_simulation_on_a_mesh_ground_saves_its_meshes_and_continues_bit_for_bit():
+    from ecs_loco import MeshGround
+
+    sim, spider, pad = mesh_sim()
+    snap = sim.snapshot()
+    assert snap["terrain"]["kind"] == "mesh" and snap["riding"] is not None
+    same(snap, loads(dumps(snap)))
+    again = Simulation.from_snapshot(dumps(snap))
+    g, h = sim.terrain, again.terrain
+    assert isinstance(h, MeshGround) and h is not g and h.mesh_ids == g.mesh_ids
+    for k in g.mesh_ids:
+        assert h.material_of(k) == g.material_of(k) and h.climbable(k) == g.climbable(k)
+        np.testing.assert_array_equal(h.transform(k), g.transform(k))
+    assert h.add_mesh(*g.mesh_faces(0)) == g.add_mesh(*g.mesh_faces(0))  # the next id carries on
+    _ride(sim, pad, 40, 60)
+    _ride(again, pad, 40, 60)
+    assert state(again) == state(sim)
+    assert sim.metrics(spider)["foot_skate_max_m"] == 0.0
+
+
+def test_a_terrains_material_is_saved():
+    t = Terrain.flat(12.0)
+    t.material = "snow"
+    sim = Simulation(t, seed=1)
+    sim.spawn("spider")
+    again = Simulation.from_snapshot(dumps(sim.snapshot()))
+    assert again.terrain.material == "snow"
+    old = sim.snapshot()
+    del old["terrain"]["material"]  # a save from before materials were saved
+    assert Simulation.from_snapshot(old).terrain.material is None
+
+
+@pytest.mark.parametrize("label, change", [
+    ("vertices", lambda m: m["vertices"].__setitem__((0, 0), np.nan)),
+    ("faces", lambda m: m["faces"].__setitem__((0, 0), 10**6)),
+    ("matrix", lambda m: m["matrix"].__setitem__((0, 0), 2.0)),
+    ("rows", lambda m: m.__setitem__("rows", m["rows"][:-1])),
+    ("degenerate", lambda m: m["faces"].__setitem__(0, [0, 0, 1])),
+    ("flag", lambda m: m.__setitem__("raised", 1)),
+])
+def test_a_saved_mesh_ground_with_a_bad_mesh_is_refused_by_name(label, change):
+    sim, _, _ = mesh_sim()
+    snap = loads(dumps(sim.snapshot()))
+    change(snap["terrain"]["meshes"][1])
+    before = state(sim)
+    with pytest.raises(ValueError, match=r"snapshot\.terrain"):
+        sim.restore(snap)
+    assert state(sim) == before

@@ -176,6 +176,53 @@ class TriangleGround:
         del self._meshes[int(mesh_id)]
         self._packed = None
 
+    def saved_meshes(self) -> tuple[list[dict[str, Any]], int]:
+        """``(meshes, next_id)``: every mesh as plain data (ascending id) and the id the next mesh gets.
+
+        Each mesh: ``id``, ``name`` (as error messages call it), ``vertices``
+        ``(N, 3)`` and ``faces`` ``(M, 3)`` as given (degenerate faces left
+        out), ``rows`` ``(M,)`` each kept face's row in the faces given,
+        ``climbable``, ``untraversable``, ``raised``, ``moving``, ``material``
+        and ``matrix`` (4x4). :meth:`from_saved_meshes` builds the ground again.
+        """
+        out = []
+        for k in self.mesh_ids:
+            r = self._meshes[k]
+            out.append({"id": k, "name": r.name, "vertices": r.vertices.copy(), "faces": r.faces.copy(),
+                        "rows": np.asarray(r.rows, np.int64).copy(), "climbable": r.climbable,
+                        "untraversable": r.untraversable, "raised": r.raised, "moving": r.moving,
+                        "material": r.material, "matrix": r.matrix.copy()})
+        return out, self._next
+
+    @classmethod
+    def from_saved_meshes(cls, meshes: list[dict[str, Any]], next_id: int) -> "TriangleGround":
+        """The ground :meth:`saved_meshes` described: the same ids, trees, flags, materials and transforms.
+
+        ValueError naming the mesh for a bad mesh, matrix or flag, ids not
+        ascending or not below ``next_id``, or ``rows`` that do not fit the faces.
+        """
+        ground = cls.empty()
+        last = -1
+        for m in meshes:
+            k = int(m["id"])
+            if k <= last or k >= next_id:
+                raise ValueError(f"mesh ids must ascend and stay below next_id {next_id}, got {k} after {last}")
+            last = k
+            rec = make_record(str(m["name"]), m["vertices"], m["faces"], climbable=_flag("climbable", m["climbable"]),
+                              untraversable=_flag("untraversable", m["untraversable"]),
+                              raised=_flag("raised", m["raised"]), material=_material(m["material"]),
+                              moving=_flag("moving", m["moving"]))
+            rows = np.asarray(m["rows"])
+            if (rows.shape != (len(rec.faces),) or len(rec.faces) != len(np.asarray(m["faces"]))
+                    or rows.dtype.kind not in "iu" or (rows.size and (rows[0] < 0 or np.any(np.diff(rows) <= 0)))):
+                raise ValueError(f"mesh {rec.name}: rows must be {len(rec.faces)} ascending face rows >= 0 (one per "
+                                 f"face, no degenerate face saved), got {m['rows']!r}")
+            rec.rows = rows.astype(np.int64)
+            rec.matrix = rigid_matrix(f"mesh {rec.name} matrix", m["matrix"])
+            ground._meshes[k] = rec
+        ground._next = int(next_id)
+        return ground
+
     # ------------------------------------------------------------ attributes
 
     @property
