@@ -373,7 +373,7 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
         snapshot = _unpacked(snapshot)
     _check_label(snapshot)
     # A snapshot with its terrain left out (or None) keeps the ground of the simulation it is restored into;
-    # one from before riding was saved has nothing riding.
+    # one from before riding or the living body was saved has nothing riding and its bodies start settled.
     keys = _TOP if "terrain" in snapshot else tuple(k for k in _TOP if k != "terrain")
     r = Reader(snapshot, "snapshot", keys + tuple(k for k in _OPTIONAL_TOP if k in snapshot))
     r.number("dt", 0.0, None, lo_open=True)
