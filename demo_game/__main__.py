@@ -109,7 +109,15 @@ def main(argv=None) -> int:
     from demo_game.app import App
 
     level = None
-    if a.level:
+    if not a.level:
+        from demo_game.level import build_level
+
+        try:
+            level = build_level()
+        except ImportError as e:  # the mesh features need numba (the fast extra)
+            print(f"demo_game: the level without its mesh features: {e}", file=sys.stderr)
+            level = build_level(features=None)
+    else:
         from demo_game.level import gltf_level
 
         try:
@@ -127,7 +135,7 @@ def main(argv=None) -> int:
             print(f"demo_game: --model: {e}", file=sys.stderr)
             return 2
     app = App(a.width, a.height, creature=a.creature, crowd=a.crowd, twins=not a.no_twins and a.crowd == 0,
-              gallery=a.crowd == 0 and level is None, visible=not headless, model=model, level=level,
+              gallery=a.crowd == 0 and not a.level, visible=not headless, model=model, level=level,
               features=ft.thesis_state() if a.thesis else None)
     if a.no_dust:
         app.world.set_dust(False)

@@ -67,9 +67,9 @@ ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), ke
 def static_rows(level: Level) -> instances.Batch:
     """Instance rows of the level's obstacles and trees (built once; none for a mesh level)."""
     out = instances.Batch.empty()
-    if level.meshes:
+    if level.meshes or level.heightfield is None:
         return out
-    obs = level.terrain.obstacles
+    obs = level.heightfield.obstacles
     ids = np.arange(len(obs))
     is_box = (obs["kind"] == "box") & ~np.isin(ids, list(level.trunk_obstacles))
     b = obs[is_box]
@@ -84,8 +84,41 @@ def static_rows(level: Level) -> instances.Batch:
         R = np.broadcast_to(np.eye(3), (len(level.canopies), 3, 3))
         out.sphere.append(instances.ellipsoid_rows(level.canopies, R, level.canopy_radii, LEAVES))
         out.shadow.append(instances.shadow_rows(level.canopies * [1, 0, 1] + level.trunks[:, 0] * [0, 1, 0],
-                                                level.canopy_radii[:, 0] * 1.1, 0.45, level.terrain))
+                                                level.canopy_radii[:, 0] * 1.1, 0.45, level.heightfield))
     return out
+
+
+#: How strongly the world grid shows on the level's mesh features (0: not at all, 1: fully).
+FEATURE_GRID = 0.6
+
+
+class FeatureMeshes:
+    """The built-in level's mesh features (:mod:`demo_game.mesh_features`), one instanced draw each.
+
+    Static features keep their one instance row; the moving platform's row is
+    set each frame from ``matrix`` (see :meth:`place`).
+    """
+
+    def __init__(self, level: Level, prog) -> None:
+        self.parts: dict[str, render.InstancedMesh] = {}
+        self.colours: dict[str, tuple] = {}
+        fs = level.features
+        for f in (fs.features if fs is not None else ()):
+            mesh, _ranges, _boxes = level_mesh([f.as_level_mesh()])
+            self.parts[f.name] = render.InstancedMesh(mesh, prog)
+            self.colours[f.name] = f.colour
+            self.place(f.name, np.eye(4))
+
+    def place(self, name: str, matrix: np.ndarray) -> None:
+        """Draw feature ``name`` moved by the rigid transform ``matrix`` ``(4, 4)`` from where it was built."""
+        m = np.asarray(matrix, float)
+        row = instances.rows(m[None, :3, 3], m[None, :3, :3], np.r_[self.colours[name], 1.0][None],
+                             np.array([[1.0, FEATURE_GRID, 0.0, 0.0]]))
+        self.parts[name].set_instances(row)
+
+    def draw(self, frame: render.FrameUniforms) -> None:
+        for part in self.parts.values():
+            part.draw(frame)
 
 
 def new_window(width: int, height: int, visible: bool = True, **kwargs) -> pyglet.window.Window:
@@ -157,7 +190,7 @@ class App:
     def _build_scene(self) -> None:
         lit = render.program(render.LIT_VS, render.LIT_FS)
         grid = render.program(render.GRID_VS, render.GRID_FS)
-        t = self.level.terrain
+        t = self.level.heightfield
         lit_lo = render.program(render.LIT_LO_VS, render.LIT_FS)
         kinds = {"sphere": sphere(12, 8), "sphere_lo": sphere(8, 5), "joint": sphere(6, 4),
                  "cylinder": tapered_cylinder(7), "cylinder_lo": tapered_cylinder(4), "box": box()}
@@ -175,7 +208,7 @@ class App:
         self.lines = render.LineBatch()
         self.dust = render.TranslucentMesh(kinds["joint"], lit)
         scene = render.Scene()
-        if self.level.meshes:  # a glTF level: its triangles as they are, one level of detail
+        if self.level.meshes or t is None:  # a glTF level: its triangles as they are, one level of detail
             scene.add(render.TerrainDrawable([level_mesh(self.level.meshes)], near=()), "terrain")
         else:
             levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k)
@@ -184,6 +217,8 @@ class App:
             scene.add(render.TerrainDrawable(levels, near=(10.0, 24.0)), "terrain")
         for name, m in self.static_meshes.items():
             scene.add(m, "level_" + name)
+        self.features = FeatureMeshes(self.level, grid)
+        scene.add(self.features, "features")
         for name, m in self.meshes.items():
             scene.add(m, name)
         scene.add(render.Sky(), "sky")
@@ -374,6 +409,9 @@ class App:
         self.shadows.set_instances(instances.Batch.stack(batch.shadow))
         self.lines.set_lines(pts, cols)
         self.dust.set_instances(self.world.dust.rows(eye) if self.world.dust_on else np.zeros((0, instances.ROW)))
+        platform = self.world.platform_matrix(self.blend_fraction())
+        if platform is not None:
+            self.features.place("platform", platform)
         self.window.switch_to()
         gl.glClearColor(*render.SKY_HORIZON, 1.0)
         self.window.clear()

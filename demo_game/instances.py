@@ -128,8 +128,9 @@ def shadow_rows(points: np.ndarray, radius: np.ndarray, strength: float, terrain
     if n == 0:
         return np.zeros((0, ROW), np.float32)
     x, z = points[:, 0], points[:, 2]
-    g = terrain.height_at(x, z) if ground is None else ground
-    normal = terrain.normal_at(x, z)
+    below = points[:, 1]  # the surface under the point, not a bridge or a shelf over it
+    g = terrain.height_at(x, z, below=below) if ground is None else ground
+    normal = terrain.normal_at(x, z, below=np.maximum(below, g + 0.01))
     height = np.maximum(points[:, 1] - g, 0.0)
     fade = np.clip(1.0 - height / 3.0, 0.0, 1.0)
     r = radius * (1.0 + 0.35 * np.minimum(height, 2.0))
@@ -409,7 +410,7 @@ class CreaturePlan:
             pts = np.concatenate([bodies, tips])
             rad = np.concatenate([self.part_shadow_radius[shadow_in], self.foot_radius[tn]])
             planted = pose.planted[self.tip_chain[tn]]
-            ground = w.terrain.height_at(pts[:, 0], pts[:, 2])
+            ground = w.terrain.height_at(pts[:, 0], pts[:, 2], below=pts[:, 1])
             ground[len(bodies):] = np.where(planted, tips[:, 1], ground[len(bodies):])
             out.shadow.append(shadow_rows(pts, rad, 0.5, w.terrain, ground))
         return out

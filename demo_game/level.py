@@ -9,7 +9,15 @@ is testable on its own. Layout (x east, z north, metres, a 100 m square):
 - north: a 25° slope (z 13-22) up onto a 4 m plateau (z 22-40) with cliff edges;
 - east (x 26-38): three ramps of 8°, 14° and 20° ending in drops;
 - south-east (x 12-34, z -38 to -18): a bumpy field of walkable spheres;
-- rocks (untraversable boulders) scattered in between.
+- rocks (untraversable boulders) scattered in between;
+- just ahead of the spawn, meshes (:mod:`demo_game.mesh_features`): an arch
+  bridge, a climbable rock tower, an overhang whose shelf is a ceiling, and a
+  platform sliding to and fro.
+
+With the mesh features (the default) the ground is a
+:class:`ecs_loco.MeshGround`: the heightfield and its obstacles as triangles
+(:meth:`ecs_loco.MeshGround.from_terrain`) plus one mesh per feature; the
+heightfield itself stays in :attr:`Level.heightfield` for drawing.
 
 :func:`gltf_level` makes a :class:`Level` of a glTF file instead: its meshes
 are the ground (:class:`ecs_loco.MeshGround`) and are drawn as they are.
@@ -23,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from demo_game.mesh_features import FeatureLayout, FeatureSet, build_features
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.levels import MeshGround, level_meshes
 
@@ -54,7 +63,12 @@ class Level:
     comparison lanes walked toward +x; ``meshes``: for a level loaded from a
     file, the items of :func:`ecs_loco.levels.level_meshes` that
     :attr:`terrain` (then a :class:`ecs_loco.MeshGround`) is made of, drawn as
-    they are (empty for the built-in heightfield level).
+    they are (empty for the built-in level); ``heightfield``: the built-in
+    level's :class:`ecs_loco.Terrain` (drawn as the grass and its obstacles;
+    the same object as :attr:`terrain` without the mesh features, None for a
+    file's level); ``features``: the built-in level's mesh features and
+    platform (:class:`demo_game.mesh_features.FeatureSet`), whose meshes are
+    in :attr:`terrain` (their ``mesh_id``), or None.
     """
 
     terrain: Terrain | MeshGround
@@ -67,6 +81,8 @@ class Level:
     spawn_heading_deg: float = 0.0
     lanes: list = field(default_factory=list)
     meshes: list = field(default_factory=list)
+    heightfield: Terrain | None = None
+    features: FeatureSet | None = None
 
 
 def _smoothstep(e0: float, e1: float, x: np.ndarray) -> np.ndarray:
@@ -112,8 +128,15 @@ def _ground(terrain: Terrain, x: float, z: float) -> float:
     return float(terrain.height_at(x, z))
 
 
-def build_level(seed: int = 7, bump_count: int = 70) -> Level:
-    """Build the demo level (deterministic for a seed)."""
+def build_level(seed: int = 7, bump_count: int = 70,
+                features: FeatureLayout | None = FeatureLayout()) -> Level:
+    """Build the demo level (deterministic for a seed).
+
+    ``features``: where the arch, tower, overhang and platform stand; they
+    make the ground a :class:`ecs_loco.MeshGround` (which needs numba, the
+    ``fast`` extra). None: no mesh features, the ground is the plain
+    heightfield.
+    """
     h, ax, _ = heights(seed=seed)
     terrain = Terrain.from_heights(h, CELL, (ax[0], ax[0]))
     rng = np.random.default_rng(seed + 1)
@@ -157,8 +180,19 @@ def build_level(seed: int = 7, bump_count: int = 70) -> Level:
         canopies.append((x, g + tall + 0.6 * cr, z))
         canopy_r.append((cr, 1.3 * cr, cr))
     lanes = [(-38.0, z, -12.0) for z in (-38.0, -30.0, -22.0, -14.0)]
+    ground: Terrain | MeshGround = terrain
+    feature_set = None
+    if features is not None:
+        feature_set = build_features(terrain, features)
+        ground = MeshGround.from_terrain(terrain)
+        for f in feature_set.features:
+            f.mesh_id = ground.add_mesh(f.vertices, f.faces, climbable=f.climbable, untraversable=f.untraversable,
+                                        material=f.material, raised=f.raised, moving=f.name == "platform",
+                                        name=f.name)
     return Level(
-        terrain=terrain,
+        terrain=ground,
+        heightfield=terrain,
+        features=feature_set,
         trunks=np.array(trunks, float),
         trunk_radius=np.array(radii, float),
         canopies=np.array(canopies, float),
@@ -200,9 +234,18 @@ def crowd_spots(level: Level, n: int, seed: int = 0, clearance: float = 2.5) -> 
         size = np.array([v.max(axis=0) - v.min(axis=0) for v in walls]).reshape(-1, 3)
         xmin, xmax, zmin, zmax = t.footprint()
     else:
-        obs = t.obstacles
+        obs = level.heightfield.obstacles
         wall = obs[obs["untraversable"]]
         centre, size = wall["center"], wall["size"]
+        if level.features is not None:  # the mesh features (and the platform's whole travel) by their bounds
+            boxes = []
+            for f in level.features.features:
+                v = f.vertices
+                if f.name == "platform" and level.features.platform is not None:
+                    v = np.concatenate([v, v + level.features.platform.travel])
+                boxes.append((0.5 * (v.min(axis=0) + v.max(axis=0)), v.max(axis=0) - v.min(axis=0)))
+            centre = np.concatenate([centre, [b[0] for b in boxes]])
+            size = np.concatenate([size, [b[1] for b in boxes]])
         xmin, xmax, zmin, zmax = -45.0, 45.0, -45.0, 45.0
     reach = 0.5 * np.linalg.norm(size[:, [0, 2]], axis=1)
     spacing = 5.0

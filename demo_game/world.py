@@ -9,6 +9,7 @@ steers it between ticks:
   player when it has drifted away;
 - the *gallery*: each reference creature walking a lane over the hills, with
   its keyframe twin in the next lane; both start over at the lane's end;
+- the level's moving *platform* (when it has one), moved between ticks;
 - a *crowd* of procedural spiders wandering the level (``--crowd N``), kept
   from walking through each other by the optional
   :class:`ecs_loco.systems.separation.Separation` system.
@@ -268,6 +269,7 @@ class DemoWorld:
                 self._crowd_gen = w.generation
             t = self.sim.time
             w.body[MovementIntent].turn[self._crowd_rows] = 0.45 * np.sin(0.3 * t + self._crowd_phase)
+        self._move_platform(self.sim.time + self.sim.dt)
         self.sim.step(1)
         if self.dust_on:
             self.dust.advance(self.sim.dt)
@@ -275,6 +277,19 @@ class DemoWorld:
         if self.sim.tick % 15 == 0:
             self._upkeep()
         self._poses = [*self._poses[-1:], self.plan().snapshot(w)]
+
+    def _move_platform(self, t: float) -> None:
+        fs = self.level.features
+        if fs is not None and fs.platform is not None:
+            self.sim.terrain.set_transform(fs.named("platform").mesh_id, fs.platform.matrix(t))
+
+    def platform_matrix(self, t: float) -> np.ndarray | None:
+        """The moving platform's transform ``(4, 4)`` a fraction ``t`` in [0, 1] of a tick after the last tick
+        but one, as :meth:`pose_at` blends the creatures (None for a level without one)."""
+        fs = self.level.features
+        if fs is None or fs.platform is None:
+            return None
+        return fs.platform.matrix(self.sim.time - (1.0 - float(t)) * self.sim.dt)
 
     def _upkeep(self) -> None:
         """A few times a second: restart gallery walkers at their lane's end, keep the twin beside the player."""

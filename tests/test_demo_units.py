@@ -79,7 +79,7 @@ def test_camera_zoom_in_brings_it_closer_within_limits():
 
 
 def test_level_has_walls_rocks_bumps_trees_and_a_steep_slope(level):
-    obs = level.terrain.obstacles
+    obs = level.heightfield.obstacles
     boxes = obs[obs["kind"] == "box"]
     spheres = obs[obs["kind"] == "sphere"]
     assert boxes["untraversable"].all()
@@ -97,7 +97,7 @@ def test_crowd_spots_are_clear_of_obstacles_and_distinct(level):
     spots = crowd_spots(level, 100)
     assert spots.shape == (100, 2)
     assert len(np.unique(spots, axis=0)) == 100
-    obs = level.terrain.obstacles
+    obs = level.heightfield.obstacles
     walls = obs[obs["untraversable"]]
     d = np.hypot(spots[:, None, 0] - walls["center"][None, :, 0], spots[:, None, 1] - walls["center"][None, :, 2])
     assert np.all(d - 0.5 * np.linalg.norm(walls["size"][:, [0, 2]], axis=1) > 2.0)
@@ -639,3 +639,102 @@ def test_a_crowd_keeps_apart_with_the_separation_system_and_a_lone_player_has_no
     alone = DemoWorld(lv, twins=False, gallery=False)
     with alone.sim.esper_world():
         assert esper.get_processor(Separation) is None
+
+
+# ---------------------------------------------------------------------------------------------- mesh features
+
+
+def _closed_and_outward(v, f):
+    """Every edge shared by two faces in opposite directions, and a positive enclosed volume."""
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    edges = set(map(tuple, e.tolist()))
+    t = np.asarray(v, float)[f]
+    volume = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0
+    return len(edges) == len(e) and all((b, a) in edges for a, b in edges), volume
+
+
+def test_each_mesh_feature_is_a_closed_solid_facing_outward(level):
+    from demo_game import mesh_features as mf
+
+    for v, f in (mf.tower_mesh(1.4, 4.5), mf.arch_mesh(16.0, 2.6, 0.3, 3.0), mf.overhang_mesh(3.0, 3.0, 6.0)):
+        closed, volume = _closed_and_outward(v, f)
+        assert closed and volume > 1.0
+    fs = level.features
+    for name in ("tower", "overhang"):  # top and sides together are the whole solid, as placed
+        top, sides = fs.named(name), fs.named(f"{name} sides")
+        closed, volume = _closed_and_outward(top.vertices, np.concatenate([top.faces, sides.faces]))
+        assert closed and volume > 1.0
+    for name in ("arch", "platform"):
+        closed, volume = _closed_and_outward(fs.named(name).vertices, fs.named(name).faces)
+        assert closed and volume > 0.5
+
+
+def test_the_levels_ground_holds_the_features_with_their_flags(level):
+    from ecs_loco import MeshGround
+
+    g, fs = level.terrain, level.features
+    assert isinstance(g, MeshGround)
+    for f in fs.features:
+        assert f.mesh_id in g.mesh_ids
+        assert g.climbable(f.mesh_id) == (f.name != "platform")
+    assert fs.named("tower sides").untraversable and fs.named("overhang sides").untraversable
+    assert not fs.named("tower").untraversable and not fs.named("arch").untraversable
+    # The heightfield is not climbable (as a Terrain never is): mesh 0 is its grid.
+    assert not g.climbable(0)
+
+
+def test_the_arch_is_ground_on_its_deck_and_over_open_ground_beneath(level):
+    x, z = level.features.named("arch").vertices.mean(axis=0)[[0, 2]]
+    ground_below = float(level.heightfield.height_at(x, z))
+    deck = float(level.terrain.height_at(x, z))
+    assert deck - ground_below > 2.4  # the deck, seen from the sky
+    under = float(level.terrain.height_at(x, z, below=ground_below + 1.0))
+    assert under == pytest.approx(ground_below, abs=0.05)  # from a body under it: the ground
+
+
+def test_the_tower_top_is_ground_and_the_shelf_has_a_ceiling_under_it(level):
+    fs = level.features
+    top = fs.named("tower").vertices[fs.named("tower").faces].reshape(-1, 3)
+    tx, tz = top.mean(axis=0)[[0, 2]]
+    assert float(level.terrain.height_at(tx, tz)) > float(level.heightfield.height_at(tx, tz)) + 4.0
+    # Straight up from under the shelf, a cast hits its underside (a face pointing down).
+    v = fs.named("overhang").vertices
+    x, z = v[:, 0].max() - 1.0, v[:, 2].mean()
+    g = float(level.heightfield.height_at(x, z))
+    hits = level.terrain.raycast(np.array([[x, g + 0.5, z]]), np.array([[0.0, 1.0, 0.0]]), 10.0)
+    assert hits.hit[0] and hits.normal[0, 1] < -0.99 and hits.mesh[0] == fs.named("overhang sides").mesh_id
+
+
+def test_the_platform_rests_eases_and_returns_within_its_period():
+    from demo_game.mesh_features import Platform
+
+    p = Platform(np.array([6.0, 0.0, 0.0]), period=24.0, dwell=4.0)
+    assert p.fraction(0.0) == 0.0 and p.fraction(3.9) == 0.0
+    assert p.fraction(12.0) == 1.0 and p.fraction(15.9) == 1.0
+    assert 0.0 < p.fraction(6.0) < p.fraction(8.0) < p.fraction(10.0) < 1.0
+    assert p.fraction(24.0) == 0.0
+    assert np.allclose(p.matrix(12.0)[:3, 3], [6.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="dwell"):
+        Platform(np.zeros(3), period=8.0, dwell=4.0)
+
+
+def test_a_spider_on_the_platform_rides_it_with_planted_feet_still_on_it():
+    from demo_game.mesh_features import FeatureLayout
+    from demo_game.world import DemoWorld
+    from ecs_loco.components import TipConstraint
+
+    lv = build_level(features=FeatureLayout(platform_dwell=0.0, platform_period=8.0))
+    fs = lv.features
+    x, _, z = fs.named("platform").vertices.mean(axis=0)
+    w = DemoWorld(lv, twins=False, gallery=False, spawn=(float(x), float(z), 90.0))
+    start, _ = w.player_pose()
+    for _ in range(90):
+        w.tick()
+    moved = fs.platform.matrix(w.sim.time)[:3, 3]
+    p, _ = w.player_pose()
+    assert moved[0] > 1.0
+    assert p[0] - start[0] == pytest.approx(moved[0], abs=0.05)  # carried, not left behind
+    planted = w.sim.world.limb[TipConstraint].planted
+    feet = w.sim.world.joints[np.arange(w.sim.world.L), w.sim.world.joint_count - 1]
+    top = fs.named("platform").vertices[:, 1].max()
+    assert planted.any() and np.allclose(feet[planted, 1], top, atol=0.02)
