@@ -359,9 +359,13 @@ class App:
                 if abs(d - self.camera.distance) < 1e-3 and abs(p - self.camera.pitch) < 1e-4:
                     self.camera.distance, self.camera.pitch = d, p
                     self._player_view = None
-            pos = self.world.drawn_player_position(self.blend_fraction())
+            blend = self.blend_fraction()
+            pos = self.world.drawn_player_position(blend)
             yaw = self.world.player_pose()[1]
-            self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
+            R = self.world.drawn_player_rotation(blend)
+            self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0,
+                               body_up=None if R is None else R[:, 1], body_forward=None if R is None else R[:, 2],
+                               ground=self.world.sim.terrain)
         return sim_ms, ticks
 
     def blend_fraction(self) -> float:

@@ -353,6 +353,14 @@ class DemoWorld:
         pose = self.pose_at(t)
         return pose.frame_position[int(self.sim.body_rows([self.player])[0])].copy()
 
+    def drawn_player_rotation(self, t: float) -> np.ndarray | None:
+        """The player's body-to-world rotation ``(3, 3)`` (columns left, up, forward) as :meth:`pose_at` draws
+        it; None for a keyframe player."""
+        if self.keyframe_clip is not None or self.player is None:
+            return None
+        pose = self.pose_at(t)
+        return pose.body_rotation[int(self.sim.body_rows([self.player])[0])].copy()
+
     def counts(self) -> tuple[int, int]:
         """(procedural creatures, keyframe creatures)."""
         self.sim.sync()

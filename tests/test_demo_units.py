@@ -70,6 +70,80 @@ def test_camera_follow_converges_the_same_at_any_frame_rate():
     assert np.linalg.norm(a.focus - target) < 0.1
 
 
+def _body_frame(up, forward):
+    """Body-to-world columns (left, up, forward) for a body with this ``up`` and ``forward``."""
+    up, forward = np.asarray(up, float), np.asarray(forward, float)
+    return np.column_stack([np.cross(up, forward), up, forward])
+
+
+def _follow_body(cam, R, focus, seconds=4.0, dt=1 / 60, ground=None):
+    """Follow a creature standing still with rotation ``R``; returns the largest turn of the picture's up
+    in one frame (deg)."""
+    worst = 0.0
+    for _ in range(int(seconds / dt)):
+        before = cam.up
+        cam.follow(focus, dt, moving=True, body_up=R[:, 1], body_forward=R[:, 2], ground=ground)
+        worst = max(worst, math.degrees(math.acos(min(1.0, float(np.dot(before, cam.up))))))
+    return worst
+
+
+def _screen_up(cam, focus, direction):
+    """Where ``direction`` from the focus points on screen: (right, up) in view space."""
+    v = cam.view()
+    a = v @ np.r_[focus, 1.0]
+    b = v @ np.r_[focus + direction, 1.0]
+    return (b - a)[:2]
+
+
+@pytest.mark.parametrize("surface, up, forward", [
+    ("wall", (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),  # on a wall facing -x, climbing straight up it
+    ("ceiling", (0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),  # upside down under a ceiling, walking +z
+])
+def test_the_camera_turns_smoothly_into_a_climbing_bodys_frame_and_stays_on_its_open_side(surface, up, forward):
+    focus = np.array([2.0, 3.0, 1.0])
+    cam = OrbitCamera(focus=focus.copy(), yaw=0.0, pitch=math.radians(24.0), distance=6.0, idle_orbit=10.0)
+    R = _body_frame(up, forward)
+    worst = _follow_body(cam, R, focus)
+    assert np.dot(cam.up, R[:, 1]) > math.cos(math.radians(1.0))  # the picture's up is the body's up
+    assert worst < 2.5  # no frame turns the picture by more than a couple of degrees (at 60 frames a second)
+    off = cam.eye - focus
+    assert np.dot(off, R[:, 1]) > 0.3 * cam.distance  # on the body's open side: off the wall, below the ceiling
+    assert np.dot(off, R[:, 2]) < 0.0  # and behind it, looking the way it goes
+    right, upward = _screen_up(cam, focus, R[:, 1])
+    assert upward > 0.0 and abs(right) < 1e-3 * upward  # its up is up on screen (within 0.06 deg)
+    if surface == "ceiling":
+        assert cam.eye[1] < focus[1]
+
+
+def test_on_gentle_slopes_the_camera_keeps_the_world_level():
+    cam = OrbitCamera(idle_orbit=10.0)
+    lean = math.radians(20.0)
+    R = _body_frame((0.0, math.cos(lean), math.sin(lean)), (0.0, -math.sin(lean), math.cos(lean)))
+    _follow_body(cam, R, np.zeros(3), seconds=2.0)
+    assert np.allclose(cam.up, [0.0, 1.0, 0.0], atol=1e-12)
+    assert np.allclose(cam.eye, OrbitCamera(yaw=cam.yaw).eye, atol=1e-9)  # as the world-level camera
+
+
+def test_a_surface_between_creature_and_camera_pulls_the_camera_in_front_of_it():
+    from ecs_loco import MeshGround
+
+    focus = np.array([0.0, 1.0, 0.0])
+    cam = OrbitCamera(focus=focus.copy(), yaw=0.0, pitch=math.radians(10.0), distance=8.0)
+    # A wall 3 m behind the creature (at z = -3), facing it.
+    wall = MeshGround(np.array([[-5.0, -2, -3], [5, -2, -3], [5, 6, -3], [-5, 6, -3]]), np.array([[0, 1, 2], [0, 2, 3]]))
+    assert cam.eye[2] < -3.0
+    cam.follow(focus, 1 / 60, ground=wall)
+    assert -3.0 < cam.eye[2] < focus[2]  # at once, in front of the wall
+    assert cam.shown_distance == pytest.approx(3.0 / math.cos(math.radians(10.0)) - 0.25, abs=0.02)
+    near = cam.shown_distance
+    for _ in range(3):
+        cam.follow(focus, 1 / 60)  # the way is clear: it eases back out, not at once
+    assert near < cam.shown_distance < 8.0
+    for _ in range(240):
+        cam.follow(focus, 1 / 60)
+    assert cam.shown_distance == 8.0 and cam.pulled_to is None
+
+
 def test_camera_zoom_in_brings_it_closer_within_limits():
     cam = OrbitCamera(distance=10.0)
     cam.zoom(1)
