@@ -56,7 +56,10 @@ MODEL_FRAMING = 1.6
 MODEL_PITCH_DEG = 18.0
 MODEL_VIEW_DEG = 140.0
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
-              key._0: "traversability"}
+              key._0: "traversability", key.O: "capsules", key.F: "footfall"}
+#: The footfall diagram's height (px) shared by the feet, and the most and fewest pixels one foot's band gets.
+FOOTFALL_HEIGHT = 150
+FOOTFALL_ROW_MAX, FOOTFALL_ROW_MIN = 12, 3
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
 #: F1..F6: the feature switches (Body fields, see demo_game.features), on every procedural creature.
 FEATURE_KEYS = {getattr(key, f.key): f.switch for f in ft.FEATURES}
@@ -167,6 +170,7 @@ class App:
             self.camera.distance, self.camera.pitch = 26.0, math.radians(35.0)
         self.paused = False
         self.debug_views: set[str] = set()
+        self._bone_pairs: tuple | None = None  # (world generation, pairs) for the capsules view
         self.accumulator = 0.0
         self.first_frame = True
         #: Headless frames overlap the drawing of one frame with the ticks of the next (see :meth:`render`).
@@ -408,6 +412,13 @@ class App:
         batch.shadow.append(self.static_shadows)
         pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
         batch.joint.append(dbg_spheres)
+        if "capsules" in self.debug_views and w.L:
+            if self._bone_pairs is None or self._bone_pairs[0] != w.generation:
+                self._bone_pairs = (w.generation, debug.bone_pairs(w.chain_root[w.limb_body], w.joint_count - 1))
+            cyl, caps = debug.capsule_rows(w, self._bone_pairs[1])
+            batch.cylinder.append(cyl)
+            batch.joint.append(caps)
+        self.show_footfall()
         for name, mesh in self.meshes.items():
             mesh.set_instances(instances.Batch.stack(getattr(batch, name)))
         self.shadows.set_instances(instances.Batch.stack(batch.shadow))
@@ -429,6 +440,15 @@ class App:
         else:
             gl.glFlush()
         return (time.perf_counter() - t0) * 1e3
+
+    def show_footfall(self) -> None:
+        """The footfall diagram of the player's feet on the HUD while its view is on (hidden otherwise)."""
+        history = self.world.footfall_history() if "footfall" in self.debug_views else None
+        if history is None or not history.shape[1]:
+            self.hud.set_footfall(None)
+            return
+        row = int(min(FOOTFALL_ROW_MAX, max(FOOTFALL_ROW_MIN, FOOTFALL_HEIGHT // history.shape[1] - 2)))
+        self.hud.set_footfall(debug.footfall_image(history, row_px=row, gap_px=2), self.world.foot_names())
 
     def hud_text(self) -> list[str]:
         recent = self.timings[-30:]

@@ -21,7 +21,8 @@ import numpy as np
 
 from ecs_loco.components import AwarenessCircle, Body, Target, TipConstraint, Transform, Weight
 from ecs_loco.components.weight import ARC_SAMPLES
-from demo_game.instances import sphere_rows
+from demo_game.instances import segment_rows, sphere_rows
+from ecs_loco.core.clearance import bone_pairs, touching_bones
 from ecs_loco.core.support import support_margin
 
 BLUE = (0.2, 0.45, 1.0, 1.0)
@@ -43,6 +44,20 @@ VIEWS = (
     ("support", "9", "support polygon of planted feet (green: COM inside, red: outside)"),
     ("traversability", "0", "traversability segments (red = blocked)"),
 )
+
+#: Views drawn by the app itself rather than :func:`build`: (name, key label, description).
+APP_VIEWS = (
+    ("capsules", "O", "bone capsules of every procedural leg (red where two legs' bones touch)"),
+    ("footfall", "F", "footfall diagram of the player's feet, last seconds (bars: planted)"),
+)
+
+#: Capsules apart and touching, and how much of their colour is unlit (emissive).
+CAPSULE = (0.62, 0.80, 0.95, 1.0)
+CAPSULE_EMISSIVE = 0.45
+CONTACT_EMISSIVE = 1.0
+#: The footfall diagram's planted bar, swing gap and the line at each step's start (RGBA 0-255).
+STANCE_RGBA = (240, 235, 220, 235)
+SWING_RGBA = (20, 24, 34, 150)
 
 #: Line segments per awareness circle.
 CIRCLE_SEGMENTS = 64
@@ -216,6 +231,55 @@ def traversability(w):
     tg = w.limb[Target]
     colour = np.where(tg.traversable[:, None], np.array(GREEN), np.array(RED))
     return _pairs(w.com[w.limb_body], tg.position, colour)
+
+
+def bone_contacts(w, pairs=None) -> np.ndarray:
+    """``(L, J-1)`` bool: procedural bones within the sum of their radii of a bone of another leg of the
+    same creature (:func:`ecs_loco.core.clearance.touching_bones`, on the world's joints and bone radii).
+
+    ``pairs``: the creature's bone pairs (:func:`bone_pairs`), computed when not given.
+    """
+    if pairs is None:
+        pairs = bone_pairs(w.chain_root[w.limb_body], w.joint_count - 1)
+    return touching_bones(w.joints, w.bone_radii, pairs)
+
+
+def capsule_rows(w, pairs=None) -> tuple[np.ndarray, np.ndarray]:
+    """``(cylinder rows, sphere rows)``: each procedural bone as a capsule of its radius (a cylinder and a
+    sphere at each end), pale blue, or red where it touches another leg's bone (:func:`bone_contacts`)."""
+    J = w.joints.shape[1]
+    bone = np.arange(J - 1)[None, :] < (w.joint_count[:, None] - 1)  # (L, J-1) real bones
+    touch = bone_contacts(w, pairs) & bone
+    limb, k = np.nonzero(bone)
+    a, b = w.joints[limb, k], w.joints[limb, k + 1]
+    r = w.bone_radii[limb, k]
+    red = touch[limb, k]
+    colour = np.where(red[:, None], np.array(RED), np.array(CAPSULE))
+    cyl = segment_rows(a, b, r, r, colour)
+    cyl[:, 22] = np.where(red, CONTACT_EMISSIVE, CAPSULE_EMISSIVE)
+    caps = sphere_rows(np.concatenate([a, b]), np.concatenate([r, r]), np.concatenate([colour, colour]))
+    caps[:, 22] = np.where(np.concatenate([red, red]), CONTACT_EMISSIVE, CAPSULE_EMISSIVE)
+    return cyl, caps
+
+
+def footfall_image(history: np.ndarray, row_px: int = 10, gap_px: int = 3) -> np.ndarray:
+    """The footfall (Hildebrand) diagram as an RGBA image ``(H, T, 4)`` uint8, top row first.
+
+    ``history`` ``(T, F)`` bool: whether each of ``F`` feet was planted at
+    each of ``T`` ticks, oldest first. Each foot is a band ``row_px`` high
+    (first foot on top, ``gap_px`` between bands), light where planted (a
+    stance bar) and dark where it swings; time runs left to right.
+    """
+    h = np.asarray(history, bool)
+    if h.ndim != 2:
+        raise ValueError(f"history must be (ticks, feet) bool, got shape {h.shape}")
+    T, F = h.shape
+    band = row_px + gap_px
+    img = np.zeros((max(F * band - gap_px, 0), T, 4), np.uint8)
+    for f in range(F):
+        img[f * band: f * band + row_px] = np.where(h[:, f, None], np.array(STANCE_RGBA, np.uint8),
+                                                    np.array(SWING_RGBA, np.uint8))[None]
+    return img
 
 
 def build(w, plan, enabled: set[str]):

@@ -6,7 +6,9 @@ from __future__ import annotations
 import pyglet
 
 from demo_game import features as ft
-from demo_game.debug import VIEWS
+import numpy as np
+
+from demo_game.debug import APP_VIEWS, VIEWS
 
 HELP = [
     ("W / S", "walk forward / back"),
@@ -27,7 +29,7 @@ HELP = [
     ("G", "footstep dust puffs on/off"),
     ("Space", "pause"),
     (".", "one tick while paused"),
-] + [(k, d) for _, k, d in VIEWS] + [
+] + [(k, d) for _, k, d in VIEWS + APP_VIEWS] + [
     ("H", "this help"),
     ("Esc", "quit"),
 ]
@@ -37,6 +39,10 @@ LINES = 5
 TOP = 22 + 20 * LINES - 12
 #: Width of the explanation panel (px).
 PANEL_WIDTH = 600
+#: The footfall diagram: screen pixels per tick, room for the foot names on its left, margin (px).
+FOOTFALL_PX_PER_TICK = 1.5
+FOOTFALL_LABEL_PX = 110
+FOOTFALL_MARGIN = 12
 
 
 class Hud:
@@ -80,9 +86,20 @@ class Hud:
                                                      color=(10, 14, 24, 185), batch=self.batch, group=back)
         self.show_features = False
         self._show_features(False)
+        # The footfall diagram (bottom right), built on first use.
+        self._groups = (back, front)
+        self.footfall_tex = None
+        self.footfall_sprite = None
+        self.footfall_back = None
+        self.footfall_title = None
+        self.footfall_labels: list = []
+        self._foot_names: list[str] = []
+        self.size = (width, height)
         self.resize(width, height)
 
     def resize(self, width: int, height: int) -> None:
+        self.size = (width, height)
+        self._place_footfall()
         if hasattr(self, "features"):
             x0 = max(width - PANEL_WIDTH - 8, 8)
             top = height - TOP - 8
@@ -116,6 +133,77 @@ class Hud:
     def toggle_help(self) -> None:
         self.show_help = not self.show_help
         self._show_help(self.show_help)
+
+    # ------------------------------------------------------------------ footfall diagram
+
+    def set_footfall(self, image: np.ndarray | None, names: list[str] | None = None) -> None:
+        """Show the footfall diagram ``image`` (``(H, T, 4)`` uint8 RGBA, top row first, as
+        :func:`demo_game.debug.footfall_image` makes it) with a name per foot band, or hide it (None)."""
+        on = image is not None
+        if on:
+            H, T = image.shape[:2]
+            if self.footfall_tex is None or (self.footfall_tex.width, self.footfall_tex.height) != (T, H):
+                self._make_footfall(T, H)
+            data = np.ascontiguousarray(image[::-1])  # GL rows run bottom first
+            self.footfall_tex.blit_into(pyglet.image.ImageData(T, H, "RGBA", data.tobytes()), 0, 0, 0)
+            if list(names or []) != self._foot_names:
+                self._name_feet(list(names or []), H)
+        for item in (self.footfall_sprite, self.footfall_back, self.footfall_title, *self.footfall_labels):
+            if item is not None:
+                item.visible = on
+
+    def _make_footfall(self, T: int, H: int) -> None:
+        back, front = self._groups
+        self.footfall_tex = pyglet.image.Texture.create(T, H)
+        if self.footfall_sprite is not None:
+            self.footfall_sprite.delete()
+        self.footfall_sprite = pyglet.sprite.Sprite(self.footfall_tex, batch=self.batch, group=front)
+        self.footfall_sprite.scale_x = FOOTFALL_PX_PER_TICK
+        if self.footfall_back is None:
+            self.footfall_back = pyglet.shapes.Rectangle(0, 0, 1, 1, color=(10, 14, 24, 170), batch=self.batch,
+                                                         group=back)
+            self.footfall_title = pyglet.text.Label("footfalls, last seconds (bars: planted; now at the right)",
+                                                    font_name=None, font_size=9, color=(255, 255, 255, 230),
+                                                    batch=self.batch, group=front)
+        self._foot_names = []
+        self._place_footfall()
+
+    def _name_feet(self, names: list[str], H: int) -> None:
+        for lab in self.footfall_labels:
+            lab.delete()
+        _back, front = self._groups
+        band = H / max(len(names), 1)
+        self.footfall_labels = [pyglet.text.Label(n, font_name=None, font_size=8, color=(255, 225, 140, 255),
+                                                  anchor_x="right", anchor_y="center", batch=self.batch,
+                                                  group=front) for n in names]
+        self._foot_names = names
+        self._band = band
+        self._place_footfall()
+
+    def _place_footfall(self) -> None:
+        if self.footfall_sprite is None:
+            return
+        width, _height = self.size
+        w = self.footfall_tex.width * FOOTFALL_PX_PER_TICK
+        h = self.footfall_tex.height
+        x = width - FOOTFALL_MARGIN - w
+        y = FOOTFALL_MARGIN + 8
+        self.footfall_sprite.position = (x, y, 0)
+        self.footfall_back.x, self.footfall_back.y = x - FOOTFALL_LABEL_PX, y - 8
+        self.footfall_back.width, self.footfall_back.height = w + FOOTFALL_LABEL_PX + 8, h + 30
+        self.footfall_title.x, self.footfall_title.y = x - FOOTFALL_LABEL_PX + 8, y + h + 6
+        band = getattr(self, "_band", 0.0)
+        for i, lab in enumerate(self.footfall_labels):
+            lab.x, lab.y = x - 6, y + h - (i + 0.5) * band
+
+    @property
+    def footfall_rect(self) -> tuple[int, int, int, int] | None:
+        """Where the diagram's bars are drawn: (x, y, width, height) in window pixels, origin bottom left
+        (None until it has been shown)."""
+        if self.footfall_sprite is None:
+            return None
+        x, y, _ = self.footfall_sprite.position
+        return (int(x), int(y), int(self.footfall_tex.width * FOOTFALL_PX_PER_TICK), int(self.footfall_tex.height))
 
     def draw(self) -> None:
         self.batch.draw()

@@ -21,12 +21,13 @@ spawned later (a new player, a gallery walker starting over) gets them too.
 
 from __future__ import annotations
 
+import collections
 import math
 
 import esper
 import numpy as np
 
-from ecs_loco.components import MovementIntent, Transform
+from ecs_loco.components import MovementIntent, TipConstraint, Transform
 from ecs_loco.systems.order import SEPARATION_PRIORITY
 from ecs_loco.systems.separation import Separation
 from demo_game import features as ft
@@ -46,6 +47,8 @@ ADJUST = {
 }
 TWIN_DRIFT = 6.0
 GALLERY_GAP = 4.0
+#: Seconds of the player's footfalls kept for the footfall diagram.
+FOOTFALL_SECONDS = 4.0
 
 
 class DemoWorld:
@@ -88,6 +91,9 @@ class DemoWorld:
         #: The drawn state after the last tick but one and after the last tick (see :meth:`pose_at`).
         self._poses: list[Pose] = []
         self._blended: tuple | None = None
+        #: The player's feet planted (``(F,)`` bool) after each of the last ticks, oldest first.
+        self.footfalls: collections.deque = collections.deque(maxlen=max(1, round(FOOTFALL_SECONDS / self.sim.dt)))
+        self._footfall_of: int | None = None
         x, z = level.spawn
         heading = level.spawn_heading_deg
         if spawn is not None:
@@ -277,6 +283,40 @@ class DemoWorld:
         if self.sim.tick % 15 == 0:
             self._upkeep()
         self._poses = [*self._poses[-1:], self.plan().snapshot(w)]
+        self._record_footfalls()
+
+    def player_limb_rows(self) -> np.ndarray:
+        """The limb rows of the player's creature (every section of it), ascending; empty for a keyframe player."""
+        if self.keyframe_clip is not None or self.player is None:
+            return np.zeros(0, np.int64)
+        w = self.sim.world
+        self.sim.sync()
+        root = w.chain_root[int(self.sim.body_rows([self.player])[0])]
+        return np.nonzero(w.chain_root[w.limb_body] == root)[0]
+
+    def foot_names(self) -> list[str]:
+        """The player's feet in :meth:`player_limb_rows` order, named by its spec's limbs where they match."""
+        rows = self.player_limb_rows()
+        names = [limb.name for limb in self.sim.spec(self.sim.creature_of(self.player)).limbs] if len(rows) else []
+        return names if len(names) == len(rows) else [f"leg {i}" for i in range(len(rows))]
+
+    def _record_footfalls(self) -> None:
+        rows = self.player_limb_rows()
+        if self._footfall_of != self.player or (self.footfalls and len(self.footfalls[-1]) != len(rows)):
+            self.footfalls.clear()
+            self._footfall_of = self.player
+        if len(rows):
+            self.footfalls.append(self.sim.world.limb[TipConstraint].planted[rows].copy())
+
+    def footfall_history(self) -> np.ndarray:
+        """``(T, F)`` bool: the player's feet planted over the last :data:`FOOTFALL_SECONDS`, oldest first,
+        padded at the start with swings (False) while fewer ticks have run."""
+        T = self.footfalls.maxlen
+        F = len(self.footfalls[-1]) if self.footfalls else len(self.player_limb_rows())
+        out = np.zeros((T, F), bool)
+        if self.footfalls:
+            out[T - len(self.footfalls):] = np.array(self.footfalls, bool)
+        return out
 
     def _move_platform(self, t: float) -> None:
         fs = self.level.features

@@ -366,6 +366,25 @@ def test_a_mesh_moved_between_ticks_moves_its_casts():
     assert np.array_equal(g.transform(pad), _turn(45.0, 0.0, (1.0, 0.3, 0.0)))
 
 
+def test_moving_a_packed_mesh_updates_its_placement_as_packing_afresh_would():
+    from dataclasses import fields
+
+    from ecs_loco.core.mesh.scene import pack
+
+    v = np.array([[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]], float)
+    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])
+    pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([1.0, 0.2, 1.0]), 0.0), raised=True)
+    g.add_mesh(*sphere_mesh(np.array([3.0, 0.0, 0.0]), 0.5))
+    g.ground_at(0.0, 0.0)  # packed
+    for m in (_turn(45.0, 0.0, (1.0, 0.3, 0.0)), _turn(0.0, 10.0, (0.0, 0.5, 0.2))):
+        g.set_transform(pad, m)
+        fresh = pack(g._meshes)
+        for f in fields(fresh):
+            a, b = getattr(g._pack(), f.name), getattr(fresh, f.name)
+            if isinstance(a, np.ndarray):
+                assert np.array_equal(a, b), f.name
+
+
 def test_a_spider_on_a_moving_platform_rides_it_and_keeps_walking():
     v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
     g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])

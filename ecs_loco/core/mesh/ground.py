@@ -42,6 +42,7 @@ from ecs_loco.core.mesh.scene import (
     Packed,
     make_record,
     pack,
+    placed,
     rigid_matrix,
 )
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh
@@ -164,7 +165,8 @@ class TriangleGround:
         rec = self._record(mesh_id)
         rec.matrix = rigid_matrix("matrix", matrix)
         rec.moving = True
-        self._packed = None
+        if self._packed is not None:  # only this mesh's placement changes: no need to join every mesh again
+            self._packed = placed(self._packed, int(mesh_id), rec)
 
     def transform(self, mesh_id: int) -> np.ndarray:
         """A copy of mesh ``mesh_id``'s world transform (4x4)."""

@@ -16,7 +16,7 @@ the faces; a mesh left with none is refused. Every refusal is a
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -35,6 +35,7 @@ __all__ = [
     "checked_mesh",
     "rigid_matrix",
     "pack",
+    "placed",
     "make_record",
 ]
 
@@ -255,6 +256,22 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
         **_grids([r.grid for r in recs]),
         plan_grids=tuple(r.grid for r in recs),
     )
+
+
+def placed(P: Packed, mesh_id: int, rec: MeshRecord) -> Packed:
+    """``P`` with mesh ``mesh_id``'s placement (flags, transform, world bounds) taken from ``rec``: what
+    :func:`pack` would give after moving that one mesh, without joining every mesh's arrays again."""
+    k = int(np.searchsorted(P.ids, mesh_id))
+    if k >= len(P.ids) or P.ids[k] != mesh_id:
+        raise ValueError(f"mesh_id {mesh_id!r} is not packed")
+    flags, rot, trans, wlo, whi = P.flags.copy(), P.rot.copy(), P.trans.copy(), P.wlo.copy(), P.whi.copy()
+    level, cover = P.level.copy(), P.cover.copy()
+    flags[k], rot[k], trans[k] = rec.flags, rec.matrix[:3, :3], rec.matrix[:3, 3]
+    wlo[k], whi[k] = rec.world_bounds()
+    level[k] = abs(rec.matrix[1, 1] - 1.0) <= 1e-12
+    cover[k] = bool(rec.grid.covering and rec.flags & ~MOVING == WALK_BASE
+                    and np.array_equal(rec.matrix[:3, :3], np.eye(3)))
+    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover)
 
 
 def _grids(grids: list[PlanGrid]) -> dict[str, np.ndarray]:
