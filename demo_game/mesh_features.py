@@ -37,9 +37,9 @@ __all__ = ["Feature", "FeatureLayout", "Platform", "build_features", "loft", "ri
            "arch_mesh", "overhang_mesh"]
 
 #: Colours (linear RGB) of the features.
-TOWER = (0.50, 0.46, 0.42)
+TOWER = (0.66, 0.60, 0.54)
 ARCH = (0.62, 0.55, 0.45)
-OVERHANG = (0.47, 0.42, 0.38)
+OVERHANG = (0.64, 0.57, 0.50)
 PLATFORM = (0.30, 0.45, 0.62)
 
 

@@ -297,7 +297,7 @@ class DemoWorld:
     def foot_names(self) -> list[str]:
         """The player's feet in :meth:`player_limb_rows` order, named by its spec's limbs where they match."""
         rows = self.player_limb_rows()
-        names = [limb.name for limb in self.sim.spec(self.sim.creature_of(self.player)).limbs] if len(rows) else []
+        names = [limb.name for limb in self.sim.spec(self.player).limbs] if len(rows) else []
         return names if len(names) == len(rows) else [f"leg {i}" for i in range(len(rows))]
 
     def _record_footfalls(self) -> None:

@@ -537,3 +537,90 @@ def test_a_gltf_level_is_drawn_as_the_ground_under_the_creature(tmp_path):
         assert (bare[..., 1] > bare[..., 2] + 20).mean() < 0.1
     finally:
         app.close()
+
+
+def test_o_draws_the_bone_capsules_red_where_two_legs_are_forced_into_contact(app):
+    from pyglet.window import key
+
+    w = app.world.sim.world
+    rows = app.world.player_limb_rows()
+    a, b = int(rows[0]), int(rows[2])  # two legs of the player on one side
+    saved = w.joints.copy()
+    app.paused = True
+    base = still_image(app)
+    press(app, key.O)
+    try:
+        assert "capsules" in app.debug_views
+        apart = still_image(app)
+        touching_before = debug_red(apart, base)
+        w.joints[b] = w.joints[a] + np.array([0.02, 0.0, 0.0])  # leg b laid 2 cm beside leg a: capsules overlap
+        forced = still_image(app)
+        touching = debug_red(forced, base)
+    finally:
+        w.joints[:] = saved
+        press(app, key.O)
+        app.paused = False
+    assert "capsules" not in app.debug_views
+    assert (np.abs(apart - base).sum(axis=2) > 30).sum() > 200  # the capsules are drawn
+    assert touching_before < 20 and touching > 150  # red only where legs touch
+
+
+def debug_red(img, base):
+    """Pixels changed from ``base`` to the contact red of the debug views."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return int(((np.abs(img - base).sum(axis=2) > 30) & (r > 150) & (r > 3 * g) & (r > 3 * b)).sum())
+
+
+def test_f_shows_the_players_footfall_diagram_with_stance_bars_and_swings(app):
+    from pyglet.window import key
+
+    from demo_game import debug
+
+    app.world.drive(1.0, 0.0, 0.0, False)
+    press(app, key.F)
+    try:
+        for _ in range(90):  # a second and a half of walking, ticked at the fixed rate
+            app.world.tick()
+        img = still_image(app)
+        x, y, wd, ht = app.hud.footfall_rect
+        H = img.shape[0]
+        panel = img[H - (y + ht): H - y, x: x + wd]  # the bars (pixel rows run top first)
+        stance = np.all(np.abs(panel - np.array(debug.STANCE_RGBA[:3])) < 40, axis=2)
+        history = app.world.footfall_history()
+        assert history.shape[1] == len(app.world.foot_names()) >= 4
+        assert history[-60:].any(axis=0).all() and (~history[-60:]).any(axis=0).all()  # every foot lands and lifts
+        assert stance.mean() > 0.2  # light bars where feet were planted
+        assert (~stance).mean() > 0.1  # and gaps where they swung (or before the record began)
+    finally:
+        app.world.drive(0.0, 0.0, 0.0, False)
+        press(app, key.F)
+    after = still_image(app)[H - (y + ht): H - y, x: x + wd]
+    assert np.all(np.abs(after - np.array(debug.STANCE_RGBA[:3])) < 40, axis=2).mean() < 0.05
+
+
+def test_the_levels_mesh_features_are_drawn_and_the_platform_where_it_has_moved(app):
+    from demo_game.transforms import project
+
+    app.paused = True
+    saved = (app.camera.focus.copy(), app.camera.yaw, app.camera.pitch, app.camera.distance)
+    try:
+        fs = app.level.features
+        app.camera.snap(fs.named("arch").vertices.mean(axis=0))
+        app.camera.yaw, app.camera.pitch, app.camera.distance = 0.0, math.radians(20.0), 16.0
+        shown = still_image(app)
+        app.scene.hidden.add("features")
+        bare = still_image(app)
+        app.scene.hidden.discard("features")
+        assert (np.abs(shown - bare).sum(axis=2) > 30).mean() > 0.05  # the arch and its neighbours fill the view
+        # The platform is drawn where the ground has it: its top centre projects onto platform-coloured pixels.
+        w, h = app.window.get_framebuffer_size()
+        m = app.world.platform_matrix(app.blend_fraction())
+        top = fs.named("platform").vertices
+        centre = np.r_[top[:, [0, 2]].mean(axis=0), top[:, 1].max()][[0, 2, 1]] + m[:3, 3]
+        px, py = project(app.frame_uniforms().view_proj, centre[None], w, h)[0]
+        if 0 <= px < w and 0 <= py < h:
+            r, g, b = shown[int(h - 1 - py), int(px)]
+            assert b > r and b > g  # blue-grey metal
+    finally:
+        app.camera.focus, app.camera.yaw, app.camera.pitch, app.camera.distance = saved
+        app.paused = False
