@@ -50,6 +50,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--scale", type=float, default=1.0, help="--model units to metres (0.01 for centimetres)")
     p.add_argument("--level", metavar="PATH",
                    help="a glTF level (.glb/.gltf, +Y up, metres) as the ground instead of the built-in one")
+    p.add_argument("--save-level", metavar="PATH", type=output_file,
+                   help="write the built-in level (heightfield, obstacles, mesh features) as a .glb for --level, "
+                        "then exit")
     a = p.parse_args(argv)
     if a.frames is not None and a.frames < 1:
         p.error(f"--frames must be >= 1, got {a.frames}")
@@ -76,6 +79,17 @@ def env_headless() -> bool:
 
 def main(argv=None) -> int:
     a = parse_args(argv)
+    if a.save_level:
+        from demo_game.level import build_level
+        from demo_game.level_file import save_level
+
+        try:
+            n = save_level(build_level(), a.save_level)
+        except ImportError as e:  # the mesh features need numba (the fast extra)
+            print(f"demo_game: --save-level: {e}", file=sys.stderr)
+            return 2
+        print(f"demo_game: wrote the built-in level ({n} meshes) to {a.save_level}")
+        return 0
     for extra, purpose in (("demo", "python -m demo_game"), *((("plot", "--bench"),) if a.bench else ())):
         message = missing_message(extra, purpose)
         if message is not None:

@@ -27,6 +27,7 @@ shader can transform normals without an inverse.
 from __future__ import annotations
 
 import ctypes
+import itertools
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -62,6 +63,9 @@ def stream_upload(buffer, data: np.ndarray, capacity: int) -> int:
     return capacity
 
 
+_FRAME_SERIALS = itertools.count()
+
+
 @dataclass
 class FrameUniforms:
     """The uniforms every drawable shares in one frame (set by :meth:`apply`).
@@ -70,7 +74,8 @@ class FrameUniforms:
     (3,) unit, pointing *toward* the sun; colours linear RGB; ``fog`` (start,
     end) metres from the camera. GLSL names: ``u_view_proj``, ``u_camera_pos``,
     ``u_light_dir``, ``u_sun``, ``u_sky``, ``u_bounce``, ``u_fog_colour``,
-    ``u_fog``.
+    ``u_fog``. Each instance sets them on a program once: drawables sharing a
+    program in one frame skip the repeat (``serial`` tells frames apart).
     """
 
     view_proj: np.ndarray
@@ -82,9 +87,12 @@ class FrameUniforms:
     fog_colour: tuple = SKY_HORIZON
     fog: tuple = (45.0, 140.0)
     viewport: tuple = (1280, 720)
+    serial: int = field(default_factory=lambda: next(_FRAME_SERIALS), compare=False, repr=False)
 
     def apply(self, program: ShaderProgram) -> None:
         """Set those shared uniforms that ``program`` declares (unused ones are optimised away)."""
+        if getattr(program, "_frame_serial", None) == self.serial:
+            return
         values = {
             "u_view_proj": gl_mat(self.view_proj),
             "u_camera_pos": tuple(float(v) for v in self.camera_pos),
@@ -99,6 +107,7 @@ class FrameUniforms:
         for k, v in values.items():
             if k in names:
                 program[k] = v
+        program._frame_serial = self.serial
 
 
 class Drawable(Protocol):

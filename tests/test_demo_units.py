@@ -812,3 +812,19 @@ def test_a_spider_on_the_platform_rides_it_with_planted_feet_still_on_it():
     feet = w.sim.world.joints[np.arange(w.sim.world.L), w.sim.world.joint_count - 1]
     top = fs.named("platform").vertices[:, 1].max()
     assert planted.any() and np.allclose(feet[planted, 1], top, atol=0.02)
+
+
+@pytest.mark.slow
+def test_save_level_writes_the_built_in_level_for_the_level_flag_with_its_flags(tmp_path, level):
+    from demo_game.level_file import level_parts
+
+    out = tmp_path / "demo_level.glb"
+    assert demo_main.main(["--save-level", str(out)]) == 0
+    back = gltf_level(out)
+    names = [m["name"] for m in back.meshes]
+    assert names == [p["name"] for p in level_parts(level)]
+    flags = {m["name"]: (m["untraversable"], m["climbable"], m["raised"]) for m in back.meshes}
+    assert flags["tower sides"] == (True, True, False) and flags["arch"] == (False, True, False)
+    assert flags["ground"] == (False, False, False) and flags["platform"] == (False, False, True)
+    for x, z in ((2.5, 6.0), (7.5, 14.0), (10.0, 30.0)):  # the arch's deck, the tower's top, the plateau
+        assert float(back.terrain.height_at(x, z)) == pytest.approx(float(level.terrain.height_at(x, z)), abs=1e-4)
