@@ -64,6 +64,8 @@ def stream_upload(buffer, data: np.ndarray, capacity: int) -> int:
 
 
 _FRAME_SERIALS = itertools.count()
+#: The serial of the frame whose uniforms each program (by id; programs live as long as the app) holds.
+_APPLIED: dict[int, int] = {}
 
 
 @dataclass
@@ -91,7 +93,7 @@ class FrameUniforms:
 
     def apply(self, program: ShaderProgram) -> None:
         """Set those shared uniforms that ``program`` declares (unused ones are optimised away)."""
-        if getattr(program, "_frame_serial", None) == self.serial:
+        if _APPLIED.get(id(program)) == self.serial:
             return
         values = {
             "u_view_proj": gl_mat(self.view_proj),
@@ -107,7 +109,7 @@ class FrameUniforms:
         for k, v in values.items():
             if k in names:
                 program[k] = v
-        program._frame_serial = self.serial
+        _APPLIED[id(program)] = self.serial
 
 
 class Drawable(Protocol):
