@@ -30,7 +30,7 @@ from demo_game import debug, instances, render
 from demo_game import features as ft
 from demo_game.camera import DIST_MAX, DIST_MIN, OrbitCamera
 from demo_game.hud import Hud
-from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
+from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, ShadowGround, build_level
 from demo_game.meshes import box, disc, level_mesh, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
 from ecs_loco.extras import require
@@ -171,6 +171,7 @@ class App:
         self.paused = False
         self.debug_views: set[str] = set()
         self._bone_pairs: tuple | None = None  # (world generation, pairs) for the capsules view
+        self.shadow_ground = ShadowGround(self.level) if self.level.features is not None else None
         self.accumulator = 0.0
         self.first_frame = True
         #: Headless frames overlap the drawing of one frame with the ticks of the next (see :meth:`render`).
@@ -408,7 +409,7 @@ class App:
         plan = self.world.plan()
         eye = self.camera.eye
         frame = self.frame_uniforms()
-        batch = plan.build(w, eye=eye, pose=pose, view_proj=frame.view_proj)
+        batch = plan.build(w, eye=eye, pose=pose, view_proj=frame.view_proj, ground=self.shadow_ground)
         batch.shadow.append(self.static_shadows)
         pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
         batch.joint.append(dbg_spheres)

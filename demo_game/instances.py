@@ -353,7 +353,7 @@ class CreaturePlan:
                     np.concatenate(chains) if chains else np.zeros((0, J, 3)), planted)
 
     def build(self, w, shadows: bool = True, eye: np.ndarray | None = None, lod_distance: float = 18.0,
-              pose: Pose | None = None, view_proj: np.ndarray | None = None) -> Batch:
+              pose: Pose | None = None, view_proj: np.ndarray | None = None, ground=None) -> Batch:
         """This frame's rows for every creature in ``w`` (procedural and keyframe), drawn at ``pose``
         (a :meth:`snapshot` of ``w``'s generation, or a blend of two; default: ``w`` as it is now).
 
@@ -361,7 +361,9 @@ class CreaturePlan:
         ``lod_distance`` metres go to the coarse kinds (``sphere_lo``,
         ``cylinder_lo``) without joint spheres or foot shadows (they would be a
         pixel or two wide). With ``view_proj`` (4, 4), parts and legs wholly
-        outside the view frustum are left out (so are their shadows).
+        outside the view frustum are left out (so are their shadows). Shadows
+        fall on ``ground`` (anything with ``height_at`` and ``normal_at``;
+        default: the world's ground).
         """
         pose = self.snapshot(w) if pose is None else pose
         out = Batch.empty()
@@ -410,9 +412,10 @@ class CreaturePlan:
             pts = np.concatenate([bodies, tips])
             rad = np.concatenate([self.part_shadow_radius[shadow_in], self.foot_radius[tn]])
             planted = pose.planted[self.tip_chain[tn]]
-            ground = w.terrain.height_at(pts[:, 0], pts[:, 2], below=pts[:, 1])
-            ground[len(bodies):] = np.where(planted, tips[:, 1], ground[len(bodies):])
-            out.shadow.append(shadow_rows(pts, rad, 0.5, w.terrain, ground))
+            surface = w.terrain if ground is None else ground
+            under = surface.height_at(pts[:, 0], pts[:, 2], below=pts[:, 1])
+            under[len(bodies):] = np.where(planted, tips[:, 1], under[len(bodies):])
+            out.shadow.append(shadow_rows(pts, rad, 0.5, surface, under))
         return out
 
 

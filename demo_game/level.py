@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -216,6 +217,48 @@ def gltf_level(path: str | os.PathLike[str], scale: float = 1.0) -> Level:
     return Level(terrain=ground, trunks=np.zeros((0, 2, 3)), trunk_radius=np.zeros(0),
                  canopies=np.zeros((0, 3)), canopy_radii=np.zeros((0, 3)), trunk_obstacles=frozenset(),
                  spawn=(0.5 * (xmin + xmax), 0.5 * (zmin + zmax)), meshes=parts)
+
+
+class ShadowGround:
+    """Where the built-in level's blob shadows fall: its heightfield, or its mesh ground over a mesh feature.
+
+    The heightfield answers most points far more cheaply than the meshes;
+    inside the plan-view bounds of a feature (the platform's whole travel
+    included) the mesh ground answers, so shadows lie on the arch's deck and
+    the platform. ``height_at`` and ``normal_at`` as :class:`ecs_loco.Ground`'s.
+    """
+
+    def __init__(self, level: Level) -> None:
+        self.level = level
+        boxes = []
+        fs = level.features
+        for f in (fs.features if fs is not None else ()):
+            v = f.vertices
+            if f.name == "platform" and fs.platform is not None:
+                v = np.concatenate([v, v + fs.platform.travel])
+            boxes.append((v[:, [0, 2]].min(axis=0), v[:, [0, 2]].max(axis=0)))
+        self._lo = np.array([b[0] for b in boxes]).reshape(-1, 2)
+        self._hi = np.array([b[1] for b in boxes]).reshape(-1, 2)
+
+    def _on_feature(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        p = np.stack([x, z], axis=-1)[..., None, :]
+        return np.any(np.all((p >= self._lo) & (p <= self._hi), axis=-1), axis=-1)
+
+    def _answer(self, name: str, x: Any, z: Any, below: Any) -> np.ndarray:
+        x, z = np.asarray(x, float), np.asarray(z, float)
+        b = None if below is None else np.broadcast_to(np.asarray(below, float), x.shape)
+        t = self.level.heightfield if self.level.heightfield is not None else self.level.terrain
+        out = np.asarray(getattr(t, name)(x, z, below=b), float).copy()
+        on = self._on_feature(x, z)
+        if on.any() and self.level.terrain is not t:
+            out[on] = getattr(self.level.terrain, name)(x[on], z[on], below=None if b is None else b[on])
+        return out
+
+    def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        return self._answer("height_at", x, z, below)
+
+    def normal_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        return self._answer("normal_at", x, z, below)
 
 
 def crowd_spots(level: Level, n: int, seed: int = 0, clearance: float = 2.5) -> np.ndarray:

@@ -828,3 +828,16 @@ def test_save_level_writes_the_built_in_level_for_the_level_flag_with_its_flags(
     assert flags["ground"] == (False, False, False) and flags["platform"] == (False, False, True)
     for x, z in ((2.5, 6.0), (7.5, 14.0), (10.0, 30.0)):  # the arch's deck, the tower's top, the plateau
         assert float(back.terrain.height_at(x, z)) == pytest.approx(float(level.terrain.height_at(x, z)), abs=1e-4)
+
+
+def test_shadows_fall_on_the_features_and_elsewhere_on_the_heightfield(level):
+    from demo_game.level import ShadowGround
+
+    sg = ShadowGround(level)
+    x = np.array([2.5, 0.0, -20.0, 30.0])
+    z = np.array([6.0, -2.0, 20.0, -30.0])  # the arch's deck, the spawn, the forest, the bumpy field
+    h = sg.height_at(x, z, below=np.full(4, 10.0))
+    assert h[0] == pytest.approx(float(level.terrain.height_at(2.5, 6.0)), abs=1e-9) and h[0] > 2.4
+    assert np.allclose(h[1:], level.heightfield.height_at(x[1:], z[1:], below=np.full(3, 10.0)))
+    n = sg.normal_at(x, z, below=np.full(4, 10.0))
+    assert n.shape == (4, 3) and np.allclose(np.linalg.norm(n, axis=1), 1.0)
