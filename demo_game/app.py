@@ -30,7 +30,7 @@ from demo_game import debug, instances, render
 from demo_game import features as ft
 from demo_game.camera import DIST_MAX, DIST_MIN, OrbitCamera
 from demo_game.hud import Hud
-from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, build_level
+from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, ShadowGround, build_level
 from demo_game.meshes import box, disc, level_mesh, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
 from ecs_loco.extras import require
@@ -56,7 +56,10 @@ MODEL_FRAMING = 1.6
 MODEL_PITCH_DEG = 18.0
 MODEL_VIEW_DEG = 140.0
 DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
-              key._0: "traversability"}
+              key._0: "traversability", key.O: "capsules", key.F: "footfall"}
+#: The footfall diagram's height (px) shared by the feet, and the most and fewest pixels one foot's band gets.
+FOOTFALL_HEIGHT = 150
+FOOTFALL_ROW_MAX, FOOTFALL_ROW_MIN = 12, 3
 CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
 #: F1..F6: the feature switches (Body fields, see demo_game.features), on every procedural creature.
 FEATURE_KEYS = {getattr(key, f.key): f.switch for f in ft.FEATURES}
@@ -67,9 +70,9 @@ ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), ke
 def static_rows(level: Level) -> instances.Batch:
     """Instance rows of the level's obstacles and trees (built once; none for a mesh level)."""
     out = instances.Batch.empty()
-    if level.meshes:
+    if level.meshes or level.heightfield is None:
         return out
-    obs = level.terrain.obstacles
+    obs = level.heightfield.obstacles
     ids = np.arange(len(obs))
     is_box = (obs["kind"] == "box") & ~np.isin(ids, list(level.trunk_obstacles))
     b = obs[is_box]
@@ -84,8 +87,41 @@ def static_rows(level: Level) -> instances.Batch:
         R = np.broadcast_to(np.eye(3), (len(level.canopies), 3, 3))
         out.sphere.append(instances.ellipsoid_rows(level.canopies, R, level.canopy_radii, LEAVES))
         out.shadow.append(instances.shadow_rows(level.canopies * [1, 0, 1] + level.trunks[:, 0] * [0, 1, 0],
-                                                level.canopy_radii[:, 0] * 1.1, 0.45, level.terrain))
+                                                level.canopy_radii[:, 0] * 1.1, 0.45, level.heightfield))
     return out
+
+
+#: How strongly the world grid shows on the level's mesh features (0: not at all, 1: fully).
+FEATURE_GRID = 0.6
+
+
+class FeatureMeshes:
+    """The built-in level's mesh features (:mod:`demo_game.mesh_features`), one instanced draw each.
+
+    Static features keep their one instance row; the moving platform's row is
+    set each frame from ``matrix`` (see :meth:`place`).
+    """
+
+    def __init__(self, level: Level, prog) -> None:
+        self.parts: dict[str, render.InstancedMesh] = {}
+        self.colours: dict[str, tuple] = {}
+        fs = level.features
+        for f in (fs.features if fs is not None else ()):
+            mesh, _ranges, _boxes = level_mesh([f.as_level_mesh()])
+            self.parts[f.name] = render.InstancedMesh(mesh, prog)
+            self.colours[f.name] = f.colour
+            self.place(f.name, np.eye(4))
+
+    def place(self, name: str, matrix: np.ndarray) -> None:
+        """Draw feature ``name`` moved by the rigid transform ``matrix`` ``(4, 4)`` from where it was built."""
+        m = np.asarray(matrix, float)
+        row = instances.rows(m[None, :3, 3], m[None, :3, :3], np.r_[self.colours[name], 1.0][None],
+                             np.array([[1.0, FEATURE_GRID, 0.0, 0.0]]))
+        self.parts[name].set_instances(row)
+
+    def draw(self, frame: render.FrameUniforms) -> None:
+        for part in self.parts.values():
+            part.draw(frame)
 
 
 def new_window(width: int, height: int, visible: bool = True, **kwargs) -> pyglet.window.Window:
@@ -134,6 +170,8 @@ class App:
             self.camera.distance, self.camera.pitch = 26.0, math.radians(35.0)
         self.paused = False
         self.debug_views: set[str] = set()
+        self._bone_pairs: tuple | None = None  # (world generation, pairs) for the capsules view
+        self.shadow_ground = ShadowGround(self.level) if self.level.features is not None else None
         self.accumulator = 0.0
         self.first_frame = True
         #: Headless frames overlap the drawing of one frame with the ticks of the next (see :meth:`render`).
@@ -157,7 +195,7 @@ class App:
     def _build_scene(self) -> None:
         lit = render.program(render.LIT_VS, render.LIT_FS)
         grid = render.program(render.GRID_VS, render.GRID_FS)
-        t = self.level.terrain
+        t = self.level.heightfield
         lit_lo = render.program(render.LIT_LO_VS, render.LIT_FS)
         kinds = {"sphere": sphere(12, 8), "sphere_lo": sphere(8, 5), "joint": sphere(6, 4),
                  "cylinder": tapered_cylinder(7), "cylinder_lo": tapered_cylinder(4), "box": box()}
@@ -175,7 +213,7 @@ class App:
         self.lines = render.LineBatch()
         self.dust = render.TranslucentMesh(kinds["joint"], lit)
         scene = render.Scene()
-        if self.level.meshes:  # a glTF level: its triangles as they are, one level of detail
+        if self.level.meshes or t is None:  # a glTF level: its triangles as they are, one level of detail
             scene.add(render.TerrainDrawable([level_mesh(self.level.meshes)], near=()), "terrain")
         else:
             levels = [terrain_grid(t.heights, t.cell_size, t.origin, step=k, tile=20 // k, skirt=0.3 * k)
@@ -184,6 +222,8 @@ class App:
             scene.add(render.TerrainDrawable(levels, near=(10.0, 24.0)), "terrain")
         for name, m in self.static_meshes.items():
             scene.add(m, "level_" + name)
+        self.features = FeatureMeshes(self.level, grid)
+        scene.add(self.features, "features")
         for name, m in self.meshes.items():
             scene.add(m, name)
         scene.add(render.Sky(), "sky")
@@ -324,9 +364,13 @@ class App:
                 if abs(d - self.camera.distance) < 1e-3 and abs(p - self.camera.pitch) < 1e-4:
                     self.camera.distance, self.camera.pitch = d, p
                     self._player_view = None
-            pos = self.world.drawn_player_position(self.blend_fraction())
+            blend = self.blend_fraction()
+            pos = self.world.drawn_player_position(blend)
             yaw = self.world.player_pose()[1]
-            self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0)
+            R = self.world.drawn_player_rotation(blend)
+            self.camera.follow(pos, dt, heading=yaw, moving=abs(forward) > 0 or abs(strafe) > 0,
+                               body_up=None if R is None else R[:, 1], body_forward=None if R is None else R[:, 2],
+                               ground=self.world.sim.terrain)
         return sim_ms, ticks
 
     def blend_fraction(self) -> float:
@@ -365,15 +409,25 @@ class App:
         plan = self.world.plan()
         eye = self.camera.eye
         frame = self.frame_uniforms()
-        batch = plan.build(w, eye=eye, pose=pose, view_proj=frame.view_proj)
+        batch = plan.build(w, eye=eye, pose=pose, view_proj=frame.view_proj, ground=self.shadow_ground)
         batch.shadow.append(self.static_shadows)
         pts, cols, dbg_spheres = debug.build(w, plan, self.debug_views)
         batch.joint.append(dbg_spheres)
+        if "capsules" in self.debug_views and w.L:
+            if self._bone_pairs is None or self._bone_pairs[0] != w.generation:
+                self._bone_pairs = (w.generation, debug.bone_pairs(w.chain_root[w.limb_body], w.joint_count - 1))
+            cyl, caps = debug.capsule_rows(w, self._bone_pairs[1])
+            batch.cylinder.append(cyl)
+            batch.joint.append(caps)
+        self.show_footfall()
         for name, mesh in self.meshes.items():
             mesh.set_instances(instances.Batch.stack(getattr(batch, name)))
         self.shadows.set_instances(instances.Batch.stack(batch.shadow))
         self.lines.set_lines(pts, cols)
         self.dust.set_instances(self.world.dust.rows(eye) if self.world.dust_on else np.zeros((0, instances.ROW)))
+        platform = self.world.platform_matrix(self.blend_fraction())
+        if platform is not None:
+            self.features.place("platform", platform)
         self.window.switch_to()
         gl.glClearColor(*render.SKY_HORIZON, 1.0)
         self.window.clear()
@@ -387,6 +441,15 @@ class App:
         else:
             gl.glFlush()
         return (time.perf_counter() - t0) * 1e3
+
+    def show_footfall(self) -> None:
+        """The footfall diagram of the player's feet on the HUD while its view is on (hidden otherwise)."""
+        history = self.world.footfall_history() if "footfall" in self.debug_views else None
+        if history is None or not history.shape[1]:
+            self.hud.set_footfall(None)
+            return
+        row = int(min(FOOTFALL_ROW_MAX, max(FOOTFALL_ROW_MIN, FOOTFALL_HEIGHT // history.shape[1] - 2)))
+        self.hud.set_footfall(debug.footfall_image(history, row_px=row, gap_px=2), self.world.foot_names())
 
     def hud_text(self) -> list[str]:
         recent = self.timings[-30:]

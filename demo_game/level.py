@@ -9,7 +9,15 @@ is testable on its own. Layout (x east, z north, metres, a 100 m square):
 - north: a 25° slope (z 13-22) up onto a 4 m plateau (z 22-40) with cliff edges;
 - east (x 26-38): three ramps of 8°, 14° and 20° ending in drops;
 - south-east (x 12-34, z -38 to -18): a bumpy field of walkable spheres;
-- rocks (untraversable boulders) scattered in between.
+- rocks (untraversable boulders) scattered in between;
+- just ahead of the spawn, meshes (:mod:`demo_game.mesh_features`): an arch
+  bridge, a climbable rock tower, an overhang whose shelf is a ceiling, and a
+  platform sliding to and fro.
+
+With the mesh features (the default) the ground is a
+:class:`ecs_loco.MeshGround`: the heightfield and its obstacles as triangles
+(:meth:`ecs_loco.MeshGround.from_terrain`) plus one mesh per feature; the
+heightfield itself stays in :attr:`Level.heightfield` for drawing.
 
 :func:`gltf_level` makes a :class:`Level` of a glTF file instead: its meshes
 are the ground (:class:`ecs_loco.MeshGround`) and are drawn as they are.
@@ -20,9 +28,11 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from demo_game.mesh_features import FeatureLayout, FeatureSet, build_features
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.levels import MeshGround, level_meshes
 
@@ -54,7 +64,12 @@ class Level:
     comparison lanes walked toward +x; ``meshes``: for a level loaded from a
     file, the items of :func:`ecs_loco.levels.level_meshes` that
     :attr:`terrain` (then a :class:`ecs_loco.MeshGround`) is made of, drawn as
-    they are (empty for the built-in heightfield level).
+    they are (empty for the built-in level); ``heightfield``: the built-in
+    level's :class:`ecs_loco.Terrain` (drawn as the grass and its obstacles;
+    the same object as :attr:`terrain` without the mesh features, None for a
+    file's level); ``features``: the built-in level's mesh features and
+    platform (:class:`demo_game.mesh_features.FeatureSet`), whose meshes are
+    in :attr:`terrain` (their ``mesh_id``), or None.
     """
 
     terrain: Terrain | MeshGround
@@ -67,6 +82,8 @@ class Level:
     spawn_heading_deg: float = 0.0
     lanes: list = field(default_factory=list)
     meshes: list = field(default_factory=list)
+    heightfield: Terrain | None = None
+    features: FeatureSet | None = None
 
 
 def _smoothstep(e0: float, e1: float, x: np.ndarray) -> np.ndarray:
@@ -112,8 +129,15 @@ def _ground(terrain: Terrain, x: float, z: float) -> float:
     return float(terrain.height_at(x, z))
 
 
-def build_level(seed: int = 7, bump_count: int = 70) -> Level:
-    """Build the demo level (deterministic for a seed)."""
+def build_level(seed: int = 7, bump_count: int = 70,
+                features: FeatureLayout | None = FeatureLayout()) -> Level:
+    """Build the demo level (deterministic for a seed).
+
+    ``features``: where the arch, tower, overhang and platform stand; they
+    make the ground a :class:`ecs_loco.MeshGround` (which needs numba, the
+    ``fast`` extra). None: no mesh features, the ground is the plain
+    heightfield.
+    """
     h, ax, _ = heights(seed=seed)
     terrain = Terrain.from_heights(h, CELL, (ax[0], ax[0]))
     rng = np.random.default_rng(seed + 1)
@@ -157,8 +181,19 @@ def build_level(seed: int = 7, bump_count: int = 70) -> Level:
         canopies.append((x, g + tall + 0.6 * cr, z))
         canopy_r.append((cr, 1.3 * cr, cr))
     lanes = [(-38.0, z, -12.0) for z in (-38.0, -30.0, -22.0, -14.0)]
+    ground: Terrain | MeshGround = terrain
+    feature_set = None
+    if features is not None:
+        feature_set = build_features(terrain, features)
+        ground = MeshGround.from_terrain(terrain)
+        for f in feature_set.features:
+            f.mesh_id = ground.add_mesh(f.vertices, f.faces, climbable=f.climbable, untraversable=f.untraversable,
+                                        material=f.material, raised=f.raised, moving=f.name == "platform",
+                                        name=f.name)
     return Level(
-        terrain=terrain,
+        terrain=ground,
+        heightfield=terrain,
+        features=feature_set,
         trunks=np.array(trunks, float),
         trunk_radius=np.array(radii, float),
         canopies=np.array(canopies, float),
@@ -184,6 +219,48 @@ def gltf_level(path: str | os.PathLike[str], scale: float = 1.0) -> Level:
                  spawn=(0.5 * (xmin + xmax), 0.5 * (zmin + zmax)), meshes=parts)
 
 
+class ShadowGround:
+    """Where the built-in level's blob shadows fall: its heightfield, or its mesh ground over a mesh feature.
+
+    The heightfield answers most points far more cheaply than the meshes;
+    inside the plan-view bounds of a feature (the platform's whole travel
+    included) the mesh ground answers, so shadows lie on the arch's deck and
+    the platform. ``height_at`` and ``normal_at`` as :class:`ecs_loco.Ground`'s.
+    """
+
+    def __init__(self, level: Level) -> None:
+        self.level = level
+        boxes = []
+        fs = level.features
+        for f in (fs.features if fs is not None else ()):
+            v = f.vertices
+            if f.name == "platform" and fs.platform is not None:
+                v = np.concatenate([v, v + fs.platform.travel])
+            boxes.append((v[:, [0, 2]].min(axis=0), v[:, [0, 2]].max(axis=0)))
+        self._lo = np.array([b[0] for b in boxes]).reshape(-1, 2)
+        self._hi = np.array([b[1] for b in boxes]).reshape(-1, 2)
+
+    def _on_feature(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        p = np.stack([x, z], axis=-1)[..., None, :]
+        return np.any(np.all((p >= self._lo) & (p <= self._hi), axis=-1), axis=-1)
+
+    def _answer(self, name: str, x: Any, z: Any, below: Any) -> np.ndarray:
+        x, z = np.asarray(x, float), np.asarray(z, float)
+        b = None if below is None else np.broadcast_to(np.asarray(below, float), x.shape)
+        t = self.level.heightfield if self.level.heightfield is not None else self.level.terrain
+        out = np.asarray(getattr(t, name)(x, z, below=b), float).copy()
+        on = self._on_feature(x, z)
+        if on.any() and self.level.terrain is not t:
+            out[on] = getattr(self.level.terrain, name)(x[on], z[on], below=None if b is None else b[on])
+        return out
+
+    def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        return self._answer("height_at", x, z, below)
+
+    def normal_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
+        return self._answer("normal_at", x, z, below)
+
+
 def crowd_spots(level: Level, n: int, seed: int = 0, clearance: float = 2.5) -> np.ndarray:
     """``(n, 2)`` (x, z) places for a crowd: on walkable, fairly level ground, clear of obstacles.
 
@@ -200,9 +277,18 @@ def crowd_spots(level: Level, n: int, seed: int = 0, clearance: float = 2.5) -> 
         size = np.array([v.max(axis=0) - v.min(axis=0) for v in walls]).reshape(-1, 3)
         xmin, xmax, zmin, zmax = t.footprint()
     else:
-        obs = t.obstacles
+        obs = level.heightfield.obstacles
         wall = obs[obs["untraversable"]]
         centre, size = wall["center"], wall["size"]
+        if level.features is not None:  # the mesh features (and the platform's whole travel) by their bounds
+            boxes = []
+            for f in level.features.features:
+                v = f.vertices
+                if f.name == "platform" and level.features.platform is not None:
+                    v = np.concatenate([v, v + level.features.platform.travel])
+                boxes.append((0.5 * (v.min(axis=0) + v.max(axis=0)), v.max(axis=0) - v.min(axis=0)))
+            centre = np.concatenate([centre, [b[0] for b in boxes]])
+            size = np.concatenate([size, [b[1] for b in boxes]])
         xmin, xmax, zmin, zmax = -45.0, 45.0, -45.0, 45.0
     reach = 0.5 * np.linalg.norm(size[:, [0, 2]], axis=1)
     spacing = 5.0

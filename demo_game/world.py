@@ -9,6 +9,7 @@ steers it between ticks:
   player when it has drifted away;
 - the *gallery*: each reference creature walking a lane over the hills, with
   its keyframe twin in the next lane; both start over at the lane's end;
+- the level's moving *platform* (when it has one), moved between ticks;
 - a *crowd* of procedural spiders wandering the level (``--crowd N``), kept
   from walking through each other by the optional
   :class:`ecs_loco.systems.separation.Separation` system.
@@ -20,12 +21,13 @@ spawned later (a new player, a gallery walker starting over) gets them too.
 
 from __future__ import annotations
 
+import collections
 import math
 
 import esper
 import numpy as np
 
-from ecs_loco.components import MovementIntent, Transform
+from ecs_loco.components import MovementIntent, TipConstraint, Transform
 from ecs_loco.systems.order import SEPARATION_PRIORITY
 from ecs_loco.systems.separation import Separation
 from demo_game import features as ft
@@ -45,6 +47,8 @@ ADJUST = {
 }
 TWIN_DRIFT = 6.0
 GALLERY_GAP = 4.0
+#: Seconds of the player's footfalls kept for the footfall diagram.
+FOOTFALL_SECONDS = 4.0
 
 
 class DemoWorld:
@@ -87,6 +91,9 @@ class DemoWorld:
         #: The drawn state after the last tick but one and after the last tick (see :meth:`pose_at`).
         self._poses: list[Pose] = []
         self._blended: tuple | None = None
+        #: The player's feet planted (``(F,)`` bool) after each of the last ticks, oldest first.
+        self.footfalls: collections.deque = collections.deque(maxlen=max(1, round(FOOTFALL_SECONDS / self.sim.dt)))
+        self._footfall_of: int | None = None
         x, z = level.spawn
         heading = level.spawn_heading_deg
         if spawn is not None:
@@ -268,6 +275,7 @@ class DemoWorld:
                 self._crowd_gen = w.generation
             t = self.sim.time
             w.body[MovementIntent].turn[self._crowd_rows] = 0.45 * np.sin(0.3 * t + self._crowd_phase)
+        self._move_platform(self.sim.time + self.sim.dt)
         self.sim.step(1)
         if self.dust_on:
             self.dust.advance(self.sim.dt)
@@ -275,6 +283,53 @@ class DemoWorld:
         if self.sim.tick % 15 == 0:
             self._upkeep()
         self._poses = [*self._poses[-1:], self.plan().snapshot(w)]
+        self._record_footfalls()
+
+    def player_limb_rows(self) -> np.ndarray:
+        """The limb rows of the player's creature (every section of it), ascending; empty for a keyframe player."""
+        if self.keyframe_clip is not None or self.player is None:
+            return np.zeros(0, np.int64)
+        w = self.sim.world
+        self.sim.sync()
+        root = w.chain_root[int(self.sim.body_rows([self.player])[0])]
+        return np.nonzero(w.chain_root[w.limb_body] == root)[0]
+
+    def foot_names(self) -> list[str]:
+        """The player's feet in :meth:`player_limb_rows` order, named by its spec's limbs where they match."""
+        rows = self.player_limb_rows()
+        names = [limb.name for limb in self.sim.spec(self.player).limbs] if len(rows) else []
+        return names if len(names) == len(rows) else [f"leg {i}" for i in range(len(rows))]
+
+    def _record_footfalls(self) -> None:
+        rows = self.player_limb_rows()
+        if self._footfall_of != self.player or (self.footfalls and len(self.footfalls[-1]) != len(rows)):
+            self.footfalls.clear()
+            self._footfall_of = self.player
+        if len(rows):
+            self.footfalls.append(self.sim.world.limb[TipConstraint].planted[rows].copy())
+
+    def footfall_history(self) -> np.ndarray:
+        """``(T, F)`` bool: the player's feet planted over the last :data:`FOOTFALL_SECONDS`, oldest first,
+        padded at the start with swings (False) while fewer ticks have run."""
+        T = self.footfalls.maxlen
+        F = len(self.footfalls[-1]) if self.footfalls else len(self.player_limb_rows())
+        out = np.zeros((T, F), bool)
+        if self.footfalls:
+            out[T - len(self.footfalls):] = np.array(self.footfalls, bool)
+        return out
+
+    def _move_platform(self, t: float) -> None:
+        fs = self.level.features
+        if fs is not None and fs.platform is not None:
+            self.sim.terrain.set_transform(fs.named("platform").mesh_id, fs.platform.matrix(t))
+
+    def platform_matrix(self, t: float) -> np.ndarray | None:
+        """The moving platform's transform ``(4, 4)`` a fraction ``t`` in [0, 1] of a tick after the last tick
+        but one, as :meth:`pose_at` blends the creatures (None for a level without one)."""
+        fs = self.level.features
+        if fs is None or fs.platform is None:
+            return None
+        return fs.platform.matrix(self.sim.time - (1.0 - float(t)) * self.sim.dt)
 
     def _upkeep(self) -> None:
         """A few times a second: restart gallery walkers at their lane's end, keep the twin beside the player."""
@@ -337,6 +392,14 @@ class DemoWorld:
             return self.player_pose()[0]
         pose = self.pose_at(t)
         return pose.frame_position[int(self.sim.body_rows([self.player])[0])].copy()
+
+    def drawn_player_rotation(self, t: float) -> np.ndarray | None:
+        """The player's body-to-world rotation ``(3, 3)`` (columns left, up, forward) as :meth:`pose_at` draws
+        it; None for a keyframe player."""
+        if self.keyframe_clip is not None or self.player is None:
+            return None
+        pose = self.pose_at(t)
+        return pose.body_rotation[int(self.sim.body_rows([self.player])[0])].copy()
 
     def counts(self) -> tuple[int, int]:
         """(procedural creatures, keyframe creatures)."""

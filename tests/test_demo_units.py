@@ -70,6 +70,80 @@ def test_camera_follow_converges_the_same_at_any_frame_rate():
     assert np.linalg.norm(a.focus - target) < 0.1
 
 
+def _body_frame(up, forward):
+    """Body-to-world columns (left, up, forward) for a body with this ``up`` and ``forward``."""
+    up, forward = np.asarray(up, float), np.asarray(forward, float)
+    return np.column_stack([np.cross(up, forward), up, forward])
+
+
+def _follow_body(cam, R, focus, seconds=4.0, dt=1 / 60, ground=None):
+    """Follow a creature standing still with rotation ``R``; returns the largest turn of the picture's up
+    in one frame (deg)."""
+    worst = 0.0
+    for _ in range(int(seconds / dt)):
+        before = cam.up
+        cam.follow(focus, dt, moving=True, body_up=R[:, 1], body_forward=R[:, 2], ground=ground)
+        worst = max(worst, math.degrees(math.acos(min(1.0, float(np.dot(before, cam.up))))))
+    return worst
+
+
+def _screen_up(cam, focus, direction):
+    """Where ``direction`` from the focus points on screen: (right, up) in view space."""
+    v = cam.view()
+    a = v @ np.r_[focus, 1.0]
+    b = v @ np.r_[focus + direction, 1.0]
+    return (b - a)[:2]
+
+
+@pytest.mark.parametrize("surface, up, forward", [
+    ("wall", (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),  # on a wall facing -x, climbing straight up it
+    ("ceiling", (0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),  # upside down under a ceiling, walking +z
+])
+def test_the_camera_turns_smoothly_into_a_climbing_bodys_frame_and_stays_on_its_open_side(surface, up, forward):
+    focus = np.array([2.0, 3.0, 1.0])
+    cam = OrbitCamera(focus=focus.copy(), yaw=0.0, pitch=math.radians(24.0), distance=6.0, idle_orbit=10.0)
+    R = _body_frame(up, forward)
+    worst = _follow_body(cam, R, focus)
+    assert np.dot(cam.up, R[:, 1]) > math.cos(math.radians(1.0))  # the picture's up is the body's up
+    assert worst < 2.5  # no frame turns the picture by more than a couple of degrees (at 60 frames a second)
+    off = cam.eye - focus
+    assert np.dot(off, R[:, 1]) > 0.3 * cam.distance  # on the body's open side: off the wall, below the ceiling
+    assert np.dot(off, R[:, 2]) < 0.0  # and behind it, looking the way it goes
+    right, upward = _screen_up(cam, focus, R[:, 1])
+    assert upward > 0.0 and abs(right) < 1e-3 * upward  # its up is up on screen (within 0.06 deg)
+    if surface == "ceiling":
+        assert cam.eye[1] < focus[1]
+
+
+def test_on_gentle_slopes_the_camera_keeps_the_world_level():
+    cam = OrbitCamera(idle_orbit=10.0)
+    lean = math.radians(20.0)
+    R = _body_frame((0.0, math.cos(lean), math.sin(lean)), (0.0, -math.sin(lean), math.cos(lean)))
+    _follow_body(cam, R, np.zeros(3), seconds=2.0)
+    assert np.allclose(cam.up, [0.0, 1.0, 0.0], atol=1e-12)
+    assert np.allclose(cam.eye, OrbitCamera(yaw=cam.yaw).eye, atol=1e-9)  # as the world-level camera
+
+
+def test_a_surface_between_creature_and_camera_pulls_the_camera_in_front_of_it():
+    from ecs_loco import MeshGround
+
+    focus = np.array([0.0, 1.0, 0.0])
+    cam = OrbitCamera(focus=focus.copy(), yaw=0.0, pitch=math.radians(10.0), distance=8.0)
+    # A wall 3 m behind the creature (at z = -3), facing it.
+    wall = MeshGround(np.array([[-5.0, -2, -3], [5, -2, -3], [5, 6, -3], [-5, 6, -3]]), np.array([[0, 1, 2], [0, 2, 3]]))
+    assert cam.eye[2] < -3.0
+    cam.follow(focus, 1 / 60, ground=wall)
+    assert -3.0 < cam.eye[2] < focus[2]  # at once, in front of the wall
+    assert cam.shown_distance == pytest.approx(3.0 / math.cos(math.radians(10.0)) - 0.25, abs=0.02)
+    near = cam.shown_distance
+    for _ in range(3):
+        cam.follow(focus, 1 / 60)  # the way is clear: it eases back out, not at once
+    assert near < cam.shown_distance < 8.0
+    for _ in range(240):
+        cam.follow(focus, 1 / 60)
+    assert cam.shown_distance == 8.0 and cam.pulled_to is None
+
+
 def test_camera_zoom_in_brings_it_closer_within_limits():
     cam = OrbitCamera(distance=10.0)
     cam.zoom(1)
@@ -79,7 +153,7 @@ def test_camera_zoom_in_brings_it_closer_within_limits():
 
 
 def test_level_has_walls_rocks_bumps_trees_and_a_steep_slope(level):
-    obs = level.terrain.obstacles
+    obs = level.heightfield.obstacles
     boxes = obs[obs["kind"] == "box"]
     spheres = obs[obs["kind"] == "sphere"]
     assert boxes["untraversable"].all()
@@ -97,7 +171,7 @@ def test_crowd_spots_are_clear_of_obstacles_and_distinct(level):
     spots = crowd_spots(level, 100)
     assert spots.shape == (100, 2)
     assert len(np.unique(spots, axis=0)) == 100
-    obs = level.terrain.obstacles
+    obs = level.heightfield.obstacles
     walls = obs[obs["untraversable"]]
     d = np.hypot(spots[:, None, 0] - walls["center"][None, :, 0], spots[:, None, 1] - walls["center"][None, :, 2])
     assert np.all(d - 0.5 * np.linalg.norm(walls["size"][:, [0, 2]], axis=1) > 2.0)
@@ -639,3 +713,131 @@ def test_a_crowd_keeps_apart_with_the_separation_system_and_a_lone_player_has_no
     alone = DemoWorld(lv, twins=False, gallery=False)
     with alone.sim.esper_world():
         assert esper.get_processor(Separation) is None
+
+
+# ---------------------------------------------------------------------------------------------- mesh features
+
+
+def _closed_and_outward(v, f):
+    """Every edge shared by two faces in opposite directions, and a positive enclosed volume."""
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    edges = set(map(tuple, e.tolist()))
+    t = np.asarray(v, float)[f]
+    volume = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0
+    return len(edges) == len(e) and all((b, a) in edges for a, b in edges), volume
+
+
+def test_each_mesh_feature_is_a_closed_solid_facing_outward(level):
+    from demo_game import mesh_features as mf
+
+    for v, f in (mf.tower_mesh(1.4, 4.5), mf.arch_mesh(16.0, 2.6, 0.3, 3.0), mf.overhang_mesh(3.0, 3.0, 6.0)):
+        closed, volume = _closed_and_outward(v, f)
+        assert closed and volume > 1.0
+    fs = level.features
+    for name in ("tower", "overhang"):  # top and sides together are the whole solid, as placed
+        top, sides = fs.named(name), fs.named(f"{name} sides")
+        closed, volume = _closed_and_outward(top.vertices, np.concatenate([top.faces, sides.faces]))
+        assert closed and volume > 1.0
+    for name in ("arch", "platform"):
+        closed, volume = _closed_and_outward(fs.named(name).vertices, fs.named(name).faces)
+        assert closed and volume > 0.5
+
+
+def test_the_levels_ground_holds_the_features_with_their_flags(level):
+    from ecs_loco import MeshGround
+
+    g, fs = level.terrain, level.features
+    assert isinstance(g, MeshGround)
+    for f in fs.features:
+        assert f.mesh_id in g.mesh_ids
+        assert g.climbable(f.mesh_id) == (f.name != "platform")
+    assert fs.named("tower sides").untraversable and fs.named("overhang sides").untraversable
+    assert not fs.named("tower").untraversable and not fs.named("arch").untraversable
+    # The heightfield is not climbable (as a Terrain never is): mesh 0 is its grid.
+    assert not g.climbable(0)
+
+
+def test_the_arch_is_ground_on_its_deck_and_over_open_ground_beneath(level):
+    x, z = level.features.named("arch").vertices.mean(axis=0)[[0, 2]]
+    ground_below = float(level.heightfield.height_at(x, z))
+    deck = float(level.terrain.height_at(x, z))
+    assert deck - ground_below > 2.4  # the deck, seen from the sky
+    under = float(level.terrain.height_at(x, z, below=ground_below + 1.0))
+    assert under == pytest.approx(ground_below, abs=0.05)  # from a body under it: the ground
+
+
+def test_the_tower_top_is_ground_and_the_shelf_has_a_ceiling_under_it(level):
+    fs = level.features
+    top = fs.named("tower").vertices[fs.named("tower").faces].reshape(-1, 3)
+    tx, tz = top.mean(axis=0)[[0, 2]]
+    assert float(level.terrain.height_at(tx, tz)) > float(level.heightfield.height_at(tx, tz)) + 4.0
+    # Straight up from under the shelf, a cast hits its underside (a face pointing down).
+    v = fs.named("overhang").vertices
+    x, z = v[:, 0].max() - 1.0, v[:, 2].mean()
+    g = float(level.heightfield.height_at(x, z))
+    hits = level.terrain.raycast(np.array([[x, g + 0.5, z]]), np.array([[0.0, 1.0, 0.0]]), 10.0)
+    assert hits.hit[0] and hits.normal[0, 1] < -0.99 and hits.mesh[0] == fs.named("overhang sides").mesh_id
+
+
+def test_the_platform_rests_eases_and_returns_within_its_period():
+    from demo_game.mesh_features import Platform
+
+    p = Platform(np.array([6.0, 0.0, 0.0]), period=24.0, dwell=4.0)
+    assert p.fraction(0.0) == 0.0 and p.fraction(3.9) == 0.0
+    assert p.fraction(12.0) == 1.0 and p.fraction(15.9) == 1.0
+    assert 0.0 < p.fraction(6.0) < p.fraction(8.0) < p.fraction(10.0) < 1.0
+    assert p.fraction(24.0) == 0.0
+    assert np.allclose(p.matrix(12.0)[:3, 3], [6.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="dwell"):
+        Platform(np.zeros(3), period=8.0, dwell=4.0)
+
+
+def test_a_spider_on_the_platform_rides_it_with_planted_feet_still_on_it():
+    from demo_game.mesh_features import FeatureLayout
+    from demo_game.world import DemoWorld
+    from ecs_loco.components import TipConstraint
+
+    lv = build_level(features=FeatureLayout(platform_dwell=0.0, platform_period=8.0))
+    fs = lv.features
+    x, _, z = fs.named("platform").vertices.mean(axis=0)
+    w = DemoWorld(lv, twins=False, gallery=False, spawn=(float(x), float(z), 90.0))
+    start, _ = w.player_pose()
+    for _ in range(90):
+        w.tick()
+    moved = fs.platform.matrix(w.sim.time)[:3, 3]
+    p, _ = w.player_pose()
+    assert moved[0] > 1.0
+    assert p[0] - start[0] == pytest.approx(moved[0], abs=0.05)  # carried, not left behind
+    planted = w.sim.world.limb[TipConstraint].planted
+    feet = w.sim.world.joints[np.arange(w.sim.world.L), w.sim.world.joint_count - 1]
+    top = fs.named("platform").vertices[:, 1].max()
+    assert planted.any() and np.allclose(feet[planted, 1], top, atol=0.02)
+
+
+@pytest.mark.slow
+def test_save_level_writes_the_built_in_level_for_the_level_flag_with_its_flags(tmp_path, level):
+    from demo_game.level_file import level_parts
+
+    out = tmp_path / "demo_level.glb"
+    assert demo_main.main(["--save-level", str(out)]) == 0
+    back = gltf_level(out)
+    names = [m["name"] for m in back.meshes]
+    assert names == [p["name"] for p in level_parts(level)]
+    flags = {m["name"]: (m["untraversable"], m["climbable"], m["raised"]) for m in back.meshes}
+    assert flags["tower sides"] == (True, True, False) and flags["arch"] == (False, True, False)
+    assert flags["ground"] == (False, False, False) and flags["platform"] == (False, False, True)
+    for x, z in ((2.5, 6.0), (7.5, 14.0), (10.0, 30.0)):  # the arch's deck, the tower's top, the plateau
+        assert float(back.terrain.height_at(x, z)) == pytest.approx(float(level.terrain.height_at(x, z)), abs=1e-4)
+
+
+def test_shadows_fall_on_the_features_and_elsewhere_on_the_heightfield(level):
+    from demo_game.level import ShadowGround
+
+    sg = ShadowGround(level)
+    x = np.array([2.5, 0.0, -20.0, 30.0])
+    z = np.array([6.0, -2.0, 20.0, -30.0])  # the arch's deck, the spawn, the forest, the bumpy field
+    h = sg.height_at(x, z, below=np.full(4, 10.0))
+    assert h[0] == pytest.approx(float(level.terrain.height_at(2.5, 6.0)), abs=1e-9) and h[0] > 2.4
+    assert np.allclose(h[1:], level.heightfield.height_at(x[1:], z[1:], below=np.full(3, 10.0)))
+    n = sg.normal_at(x, z, below=np.full(4, 10.0))
+    assert n.shape == (4, 3) and np.allclose(np.linalg.norm(n, axis=1), 1.0)
