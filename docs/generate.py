@@ -7,6 +7,7 @@ Usage (from the repository root, with the package installed editable)::
     python docs/generate.py --render-only         # rewrite the tables from docs/data/*.json
     python docs/generate.py --check               # fail if a page differs from what --render-only writes
     python docs/generate.py --bench-json PATH     # use a bench JSON you already have
+    python docs/generate.py --before-after OLD.json NEW.json CODE   # speed.md's before/after table
 
 Measuring runs, each as its own process, exactly the commands a reader can run:
 
@@ -272,6 +273,33 @@ def render_bench() -> str:
     return out + _source(data, note)
 
 
+def render_bench_before_after() -> str:
+    """Per system, the same bench command on the code before the compiled clearance and keyframe passes and now."""
+    before, after = _load("bench_before.json"), _load("bench_speed.json")
+    rows = []
+    for label, key in (("spiders", "results"), ("keyframe", "keyframe")):
+        b, a = _bench_by_n(before.get(key)), _bench_by_n(after.get(key))
+        for n in sorted(set(b) & set(a)):
+            names = [k for k in a[n]["systems_ms_median"] if k in b[n]["systems_ms_median"]]
+            if key == "keyframe":
+                names = ["KeyframePlayback"]
+            cells = [f"{b[n]['systems_ms_median'][k]:.2f} / {a[n]['systems_ms_median'][k]:.2f}" for k in names]
+            rows.append((f"{n:,} {label}", names,
+                         [f"{b[n]['tick_ms_median']:.2f} / {a[n]['tick_ms_median']:.2f}",
+                          f"{b[n]['cpu_ms_median']:.2f} / {a[n]['cpu_ms_median']:.2f}", *cells]))
+    out = ""
+    for label, key in (("spiders", "results"), ("keyframe", "keyframe")):
+        part = [r for r in rows if r[0].endswith(label)]
+        if part:
+            names = part[0][1]
+            out += "\n" + _table(["crowd", "tick (ms)", "CPU (ms)", *names], [[r[0], *r[2]] for r in part],
+                                  "r" * (len(names) + 3))
+    load = [f"{', '.join(f'{x:.1f}' for x in d.get('machine', {}).get('load_average') or [])}" for d in (before, after)]
+    return (out + f"\nBefore / after, median ms a tick (wall; CPU the process time). Before: `{before['command']}` "
+            f"on {before.get('code', 'the earlier code')} (load average {load[0]}); after: the same command on this "
+            f"code (load average {load[1]}), on {after.get('generated', 'an unrecorded date')}.\n")
+
+
 def render_tuning() -> str:
     """One table per record of ``ecs_loco.systems.tuning.Tuning``, from each record's ``describe()``."""
     from ecs_loco.systems.tuning import Tuning
@@ -359,6 +387,7 @@ RENDERERS: dict[str, Callable[[], str]] = {
     "walk-summary": render_walk_summary,
     "course": render_course,
     "bench": render_bench,
+    "bench-before-after": render_bench_before_after,
     "tuning": render_tuning,
     "tick-order": render_tick_order,
     "creatures": render_creatures,
@@ -408,6 +437,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip", nargs="*", default=[], choices=("walk", "walk-thesis", "course", "bench"),
                         help="measurements to leave as they are in docs/data")
     parser.add_argument("--bench-json", metavar="PATH", help="an existing `python -m ecs_loco.bench` JSON to use")
+    parser.add_argument("--before-after", nargs=3, metavar=("BEFORE", "AFTER", "CODE"),
+                        help="two `python -m ecs_loco.bench` JSONs of one command, on earlier code (CODE names it) "
+                             "and on this code, for the before/after table of docs/speed.md")
     parser.add_argument("--bench-sizes", type=int, nargs="+", default=[1, 10, 100],
                         help="crowd sizes for the bench (the full default of the bench is slow)")
     parser.add_argument("--bench-args", nargs=argparse.REMAINDER, default=[],
@@ -415,6 +447,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.bench_json and not pathlib.Path(args.bench_json).is_file():
         parser.error(f"--bench-json: no such file {args.bench_json!r}")
+    if args.before_after and not (args.render_only or args.check):
+        for src, name in zip(args.before_after[:2], ("bench_before.json", "bench_speed.json")):
+            shutil.copyfile(src, DATA / name)
+            _stamp(DATA / name, "")
+            _trim_bench(DATA / name)
+        data = json.loads((DATA / "bench_before.json").read_text())
+        data["code"] = args.before_after[2]
+        (DATA / "bench_before.json").write_text(json.dumps(data, indent=1) + "\n")
+        return render()
     if not (args.render_only or args.check):
         DATA.mkdir(exist_ok=True)
         if "walk" not in args.skip:
