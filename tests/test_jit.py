@@ -204,6 +204,26 @@ def _place_joints_uniform(rng):
     return cases
 
 
+@inputs("ecs_loco.core.chain.place_joints")
+def _place_joints(rng):
+    L = 300
+    root = rng.normal(size=(L, 3))
+    mid_p = root + rng.normal(size=(L, 3))
+    tip = mid_p + rng.normal(size=(L, 3))
+    mid_row = rng.integers(1, 3, L)  # legs of three and four joints, padded to five slots
+    limbs = np.repeat(np.arange(L), 2)
+    joint = np.where(np.arange(2 * L) % 2 == 0, mid_row[limbs] + 1, 4)
+    segment = (joint > mid_row[limbs]).astype(np.int64)
+    local = rng.normal(size=(2 * L, 3))
+    fallback = rng.normal(size=(L, 3))
+    straight = tip.copy()
+    straight[7] = root[7] + 2.0 * (mid_p[7] - root[7])  # one straight leg: the whole batch takes the reference
+    args = (mid_row, 5, limbs, joint, segment, local, fallback)
+    return {"bent legs": ((root, mid_p, tip, *args), {}), "a straight leg": ((root, mid_p, straight, *args), {}),
+            "no inner joints": ((root, mid_p, tip, mid_row, 5, limbs[:0], joint[:0], segment[:0], local[:0],
+                                 fallback), {})}
+
+
 def _moves(rng, n):
     """Hip moves from still (and almost still) to long, against anchors and reach bands of every kind."""
     p = rng.normal(size=(n, 3))

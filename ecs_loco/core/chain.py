@@ -34,6 +34,7 @@ def _cross(a, b):
     )
 
 
+@jit.twinned
 def place_joints(root: np.ndarray, mid: np.ndarray, tip: np.ndarray, mid_row: np.ndarray, joint_slots: int,
                  inner_limb: np.ndarray, inner_joint: np.ndarray, inner_segment: np.ndarray, inner_local: np.ndarray,
                  fallback_normal: np.ndarray | Callable[[np.ndarray], np.ndarray]) -> np.ndarray:

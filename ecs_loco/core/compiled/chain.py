@@ -1,4 +1,5 @@
-"""Compiled twin of :func:`ecs_loco.core.chain.place_joints_uniform` (same operations, same order, same bits)."""
+"""Compiled twins of :func:`ecs_loco.core.chain.place_joints` and ``place_joints_uniform`` (same operations, same order,
+same bits)."""
 
 from __future__ import annotations
 
@@ -83,3 +84,79 @@ def _place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segm
             out[i, slot, 0] = ((a * e0 + a0) + b * v0) + c * n0
             out[i, slot, 1] = ((a * e1 + a1) + b * v1) + c * n1
             out[i, slot, 2] = ((a * e2 + a2) + b * v2) + c * n2
+
+
+def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, inner_segment, inner_local,
+                 fallback_normal):
+    """``chain.place_joints`` of ``(L, 3)`` rows in one pass; a batch with a straight leg goes to the reference
+    (its normal is the fallback's)."""
+    out = np.empty((len(root), joint_slots, 3))
+    if _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), np.asarray(inner_limb, np.intp),
+                          np.asarray(inner_joint, np.intp), np.asarray(inner_segment, np.intp),
+                          np.asarray(inner_local, np.float64), out):
+        return jit.reference_of(chain.place_joints)(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint,
+                                                    inner_segment, inner_local, fallback_normal)
+    return out
+
+
+def place_joints_applies(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, inner_segment, inner_local,
+                         fallback_normal) -> bool:
+    if not rows3(root, mid, tip):
+        return False
+    L, K = len(root), len(inner_limb) if hasattr(inner_limb, "__len__") else -1
+    arrays = (mid_row, inner_limb, inner_joint, inner_segment)
+    if not all(type(x) is np.ndarray and x.dtype.kind in "iu" and x.ndim == 1 for x in arrays):
+        return False
+    if len(mid_row) != L or len(inner_joint) != K or len(inner_segment) != K:
+        return False
+    if type(inner_local) is not np.ndarray or inner_local.shape != (K, 3):
+        return False
+    J = int(joint_slots)
+    return (L == 0 or (mid_row.min() >= 0 and mid_row.max() < J)) and (
+        K == 0 or (inner_limb.min() >= 0 and inner_limb.max() < L and inner_joint.min() >= 0
+                   and inner_joint.max() < J))
+
+
+@kernel
+def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_segment, inner_local, out):
+    """Fill ``out`` as ``place_joints`` does; True (and ``out`` unfinished) where a leg is straight."""
+    L, J = out.shape[0], out.shape[1]
+    for i in range(L):
+        for j in range(J):
+            for c in range(3):
+                out[i, j, c] = tip[i, c]
+        for c in range(3):
+            out[i, 0, c] = root[i, c]
+        for c in range(3):
+            out[i, mid_row[i], c] = mid[i, c]
+    for k in range(inner_limb.shape[0]):
+        i = inner_limb[k]
+        a0, a1, a2 = mid[i, 0] - root[i, 0], mid[i, 1] - root[i, 1], mid[i, 2] - root[i, 2]
+        b0, b1, b2 = tip[i, 0] - mid[i, 0], tip[i, 1] - mid[i, 1], tip[i, 2] - mid[i, 2]
+        n0 = a1 * b2 - a2 * b1
+        n1 = a2 * b0 - a0 * b2
+        n2 = a0 * b1 - a1 * b0
+        n_len = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
+        if n_len <= STRAIGHT:
+            return True
+        d = n_len if n_len > LENGTH_FLOOR else LENGTH_FLOOR
+        n0, n1, n2 = n0 / d, n1 / d, n2 / d
+        if inner_segment[k] == 0:
+            s0, s1, s2 = root[i, 0], root[i, 1], root[i, 2]
+            e0, e1, e2 = mid[i, 0], mid[i, 1], mid[i, 2]
+        else:
+            s0, s1, s2 = mid[i, 0], mid[i, 1], mid[i, 2]
+            e0, e1, e2 = tip[i, 0], tip[i, 1], tip[i, 2]
+        u0, u1, u2 = e0 - s0, e1 - s1, e2 - s2
+        u_len = math.sqrt((u0 * u0 + u1 * u1) + u2 * u2)
+        d = u_len if u_len > LENGTH_FLOOR else LENGTH_FLOOR
+        u0, u1, u2 = u0 / d, u1 / d, u2 / d
+        v0 = n1 * u2 - n2 * u1
+        v1 = n2 * u0 - n0 * u2
+        v2 = n0 * u1 - n1 * u0
+        la, lb, lc = inner_local[k, 0], inner_local[k, 1], inner_local[k, 2]
+        q = inner_joint[k]
+        out[i, q, 0] = ((s0 + la * u0) + lb * v0) + lc * n0
+        out[i, q, 1] = ((s1 + la * u1) + lb * v1) + lc * n1
+        out[i, q, 2] = ((s2 + la * u2) + lb * v2) + lc * n2
+    return False

@@ -56,6 +56,7 @@ wire(frames.transform_rows_many, frames_twins.transform_rows_many, frames_twins.
 
 # Legs: the two-bone solve, joint placement, reach.
 wire(ik_solve.solve_rows, ik_twins.solve_rows, ik_twins.solve_rows_applies)
+wire(chain.place_joints, chain_twins.place_joints, chain_twins.place_joints_applies)
 wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.place_joints_uniform_applies)
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
 
