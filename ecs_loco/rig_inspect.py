@@ -7,6 +7,8 @@ the control bones it left out, the ride height and parameters, and the clips;
 side) with each leg in its own colour (needs the ``plot`` extra, matplotlib).
 A file set-up cannot decide on prints the refusal, which lists the chains it
 saw and the ``limbs=``/``body=`` override that would decide it, and exits 1.
+``--walk SECONDS`` also walks the creature straight ahead at full intent on
+flat ground and on hills and prints how it went (:func:`walk_figures`).
 """
 
 from __future__ import annotations
@@ -19,13 +21,22 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.cli import output_file, plain
+from ecs_loco.core.terrain import Terrain
 from ecs_loco.extras import require
 from ecs_loco.gltf import load_gltf
+from ecs_loco.simulation import Simulation
 
 if TYPE_CHECKING:
     from ecs_loco.creatures import CreatureSpec
 
-__all__ = ["main", "plot_rig"]
+__all__ = ["WALK_GROUNDS", "main", "plot_rig", "walk_figures", "walk_report"]
+
+#: The grounds :func:`walk_report` walks a creature on, by name: a 60 m square of flat ground, and of hills
+#: 0.2 m high with a 6 m wavelength (seed 3), the ones the tests and docs/rigs.md measure on.
+WALK_GROUNDS = {
+    "flat": lambda: Terrain.flat(60.0),
+    "hills": lambda: Terrain.hills(60.0, amplitude=0.2, wavelength=6.0, seed=3),
+}
 
 
 def _positive(text: str) -> float:
@@ -48,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--body", help="the body bone, overriding set-up's choice")
     parser.add_argument("--limbs", help="comma-separated first bones of the legs, overriding set-up's choice")
     parser.add_argument("--out", metavar="PNG", type=output_file, help="also draw the rig with its legs coloured")
+    parser.add_argument("--walk", metavar="SECONDS", type=_positive,
+                        help="also walk it straight ahead this long on flat ground and on hills, and say how it went")
     args = parser.parse_args(argv)
     limbs = [s.strip() for s in args.limbs.split(",") if s.strip()] if args.limbs else None
     try:
@@ -59,7 +72,53 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         plot_rig(spec, args.out)
         print(f"wrote {args.out}")
+    if args.walk:
+        print(walk_report(spec, args.walk))
     return 0
+
+
+def walk_figures(spec: CreatureSpec, ground: Terrain, seconds: float = 8.0) -> dict[str, float]:
+    """Walk ``spec`` straight ahead at full intent on ``ground`` from its centre for ``seconds``; how it went.
+
+    Returns :meth:`Simulation.metrics <ecs_loco.Simulation.metrics>` plus
+    ``distance_share``: the ground distance the body covered along its path,
+    sampled once a second (so a step's sway is not counted, a turn of the
+    path is), over the distance asked (``commanded_m``), and ``speed_m_s``,
+    that distance over the time. The start, easing up to speed, is counted.
+    Raises ValueError for ``seconds`` not a whole number >= 1 of seconds.
+    """
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or seconds < 1 or seconds != int(seconds):
+        raise ValueError(f"seconds must be a whole number >= 1, got {seconds!r}")
+    sim = Simulation(ground)
+    c = sim.spawn(spec)
+    sim.drive(c, forward=1.0)
+    prev, walked = sim.pose(c).body_position[[0, 2]].copy(), 0.0
+    for _ in range(int(seconds)):
+        sim.run(1.0)
+        now = sim.pose(c).body_position[[0, 2]].copy()
+        walked += float(np.linalg.norm(now - prev))
+        prev = now
+    m = dict(sim.metrics(c))
+    m["distance_share"] = walked / m["commanded_m"] if m["commanded_m"] > 0 else 0.0
+    m["speed_m_s"] = walked / float(seconds)
+    return m
+
+
+def walk_report(spec: CreatureSpec, seconds: float = 8.0, figures: dict[str, dict[str, float]] | None = None) -> str:
+    """Lines saying how ``spec`` walks on each of :data:`WALK_GROUNDS` (see :func:`walk_figures`).
+
+    ``figures``: what :func:`walk_figures` measured on each ground, by name, if already measured.
+    """
+    if figures is None:
+        figures = {name: walk_figures(spec, ground(), int(seconds)) for name, ground in WALK_GROUNDS.items()}
+    asked = next(iter(figures.values()))["commanded_m"] / int(seconds)
+    lines = [f"walk: {int(seconds)} s straight ahead at full intent ({asked:.3g} m/s asked)"]
+    for name, m in figures.items():
+        lines.append(
+            f"  {name}: {100 * m['distance_share']:.0f}% of the distance asked ({m['speed_m_s']:.2f} m/s), "
+            f"foot skate {1000 * m['foot_skate_max_m']:.1f} mm, statically stable {100 * m['stable_fraction']:.0f}% "
+            f"of ticks, legs touching {int(m['limb_contact_ticks'])} ticks")
+    return "\n".join(lines)
 
 
 def plot_rig(spec: CreatureSpec, path: str | pathlib.Path) -> pathlib.Path:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import dataclasses
 import re
 
 import numpy as np
@@ -12,6 +13,7 @@ import ecs_loco
 from ecs_loco import Simulation, Terrain
 from ecs_loco.__main__ import main as cli_main
 from ecs_loco.gltf.legs import side_from_name
+from ecs_loco.rig_inspect import WALK_GROUNDS, walk_figures
 from ecs_loco.rig_inspect import main as inspect_main
 from tests import artist_rigs as art
 from tests import rigs
@@ -202,6 +204,18 @@ def test_inspect_draws_the_rig_with_its_legs_coloured(tmp_path, capsys):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
+def test_inspect_walk_says_how_the_rig_walks_on_flat_ground_and_hills(tmp_path, capsys):
+    assert inspect_main([str(_spider(tmp_path)), "--walk", "1"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"walk: 1 s straight ahead at full intent \([\d.]+ m/s asked\)", out)
+    for ground in ("flat", "hills"):
+        assert re.search(rf"  {ground}: \d+% of the distance asked \([\d.]+ m/s\), foot skate 0\.0 mm, "
+                         r"statically stable \d+% of ticks, legs touching \d+ ticks", out)
+    with pytest.raises(ValueError, match="seconds must be a whole number"):
+        walk_figures(ecs_loco.reference_creature("spider"), WALK_GROUNDS["flat"](), 0.5)
+
+
 def test_inspect_of_a_rig_set_up_refuses_exits_1_with_the_reason(tmp_path, capsys):
     path = rigs.write_rig(tmp_path / "biped.glb", rigs.biped())
     assert inspect_main([str(path)]) == 1
@@ -212,22 +226,13 @@ def test_inspect_of_a_rig_set_up_refuses_exits_1_with_the_reason(tmp_path, capsy
 # ---------------------------------------------------------------- walking at the pace asked
 
 
-def _distance_share(spec, terrain, seconds: float = 8.0) -> tuple[float, dict]:
+def _distance_share(spec, terrain, seconds: int = 8) -> tuple[float, dict]:
     """Share of the asked distance covered along the path (sampled once a second), and the metrics."""
-    sim = Simulation(terrain)
-    c = sim.spawn(spec)
-    sim.drive(c, forward=1.0)
-    prev, walked = sim.pose(c).body_position[[0, 2]].copy(), 0.0
-    for _ in range(int(seconds)):
-        sim.run(1.0)
-        now = sim.pose(c).body_position[[0, 2]].copy()
-        walked += float(np.linalg.norm(now - prev))
-        prev = now
-    m = sim.metrics(c)
-    return walked / m["commanded_m"], m
+    m = walk_figures(spec, terrain, seconds)
+    return m["distance_share"], m
 
 
-_GROUNDS = {"flat": lambda: Terrain.flat(60.0), "hills": lambda: Terrain.hills(60.0, amplitude=0.2, wavelength=6.0, seed=3)}
+_GROUNDS = WALK_GROUNDS
 
 
 @pytest.mark.slow
@@ -245,8 +250,18 @@ def test_imported_spiders_cover_nine_tenths_of_the_distance_asked(tmp_path, rig,
 
 @pytest.mark.slow
 @pytest.mark.parametrize("ground", sorted(_GROUNDS))
-def test_the_fox_covers_three_quarters_of_the_distance_asked(ground):
+def test_the_fox_covers_nine_tenths_of_the_distance_asked(ground):
     spec = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
     share, m = _distance_share(spec, _GROUNDS[ground]())
-    assert share >= 0.75
+    assert share >= 0.9
+    assert m["foot_skate_max_m"] == 0.0
+
+
+@pytest.mark.slow
+def test_the_fox_with_movement_speed_4_keeps_walking_without_skating():
+    spec = ecs_loco.load_gltf(_model("fox/Fox.glb"), scale=0.01)
+    fast = dataclasses.replace(spec, params=dict(spec.params, movement_speed=4.0))
+    share, m = _distance_share(fast, _GROUNDS["flat"]())
+    # Its steps keep the rate set for its walk, so reach caps it below the pace asked, but it never stops.
+    assert share * m["commanded_m"] / 8.0 >= 1.2  # m/s, about its own walking speed and a half
     assert m["foot_skate_max_m"] == 0.0
