@@ -506,3 +506,42 @@ def test_any_value_of_a_snapshot_replaced_by_junk_is_refused_by_value_error_or_r
             continue
         other.step(1)
         assert np.all(np.isfinite(other.world.joints)), path
+
+
+@pytest.mark.slow
+def test_junk_in_a_saved_living_body_is_refused_by_value_error_or_poses_finite_bones(tmp_path):
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=3)))
+    rig = spec.rig
+    rig.animations["Wave"] = _wave(rig, [rig.names.index("Tail1")], 30.0)
+    sim = Simulation(Terrain.flat(12.0))
+    c = sim.spawn(spec)
+    sim.drive(c, forward=0.8)
+    sim.look_at(c, (1.0, 0.5, 3.0))
+    sim.layer_clip(c, "Wave", weight=0.5)
+    sim.set_ik_weight(c, 0, 0.0, seconds=0.5)
+    sim.step(5)
+    data = dumps(sim.snapshot())
+    by_key = _wave(rig, [rig.names.index("Tail2")], 20.0)
+    snap = loads(data)
+    snap["living"]["creatures"][0]["state"]["layer"].update(clip=None, times=by_key.times, mats=by_key.mats)
+    keyed = dumps(snap)  # a layer saved by its keys as well as one saved by name
+    junk = [None, "x", "Wave", -1, 10**40, 1.5, True, [], {}, np.zeros(0), np.zeros((2, 2)), np.full(3, np.nan),
+            np.ones(3, bool), [1, 2]]
+    other = Simulation(Terrain.flat(12.0))
+    rng = np.random.default_rng(5)
+    for saved in (data, keyed):
+        paths = [p for p in _leaves(loads(saved)) if p[0] == "living"]
+        assert len(paths) > 15
+        for _ in range(15):
+            path, j = paths[int(rng.integers(len(paths)))], junk[int(rng.integers(len(junk)))]
+            snap = loads(saved)
+            target = snap
+            for k in path[:-1]:
+                target = target[k]
+            target[path[-1]] = j
+            try:
+                other.restore(snap)
+            except ValueError:
+                continue
+            other.step(1)
+            assert np.all(np.isfinite(other.bone_matrices(c))), (path, j)
