@@ -55,7 +55,7 @@ Regenerate the page with `python docs/generate_rigs.py`.
 WALK_S = 8
 FOX = "fox/Fox.glb"
 FOX_TITLE = "The Fox (Khronos sample)"
-FOX_BEGIN = "<!-- the Fox: measured where ../shared/models/fox/Fox.glb is found, kept as it is where it is not -->"
+FOX_BEGIN = "<!-- the Fox: measured where its model is found beside the repository, kept as it is where it is not -->"
 FOX_END = "<!-- end of the Fox -->"
 FOX_ROW = f"| [{FOX_TITLE}]"
 

@@ -35,7 +35,7 @@ __all__ = ["FORMAT", "RECORDED", "VERSION", "Recording", "dumps", "loads"]
 
 #: The Simulation calls a recording logs (every one that changes the world).
 RECORDED = ("spawn", "despawn", "drive", "set_params", "set_tuning", "autopilot", "clear_autopilot", "remove_limb",
-            "teleport", "push", "spawn_animated", "step")
+            "teleport", "push", "spawn_animated", "step", "look_at", "layer_clip", "set_ik_weight")
 
 #: The ``format`` of a recording archive's manifest.
 FORMAT = "ecs-loco recording"
@@ -60,7 +60,12 @@ class Recording:
 
 
 def dumps(recording: Recording) -> bytes:
-    """A recording as archive bytes. TypeError for something that is not a :class:`Recording`."""
+    """A recording as archive bytes.
+
+    TypeError for something that is not a :class:`Recording`, or one holding
+    a value an archive cannot (a ``RigAnimation`` given to ``layer_clip``:
+    give the rig's own clips by name to record them).
+    """
     if not isinstance(recording, Recording):
         raise TypeError(f"recording must be a Recording from Simulation.record_inputs(), got {type(recording).__name__}")
     specs: list[dict] = []

@@ -640,6 +640,7 @@ class Simulation:
         non-finite point or a creature without a rig.
         """
         self._living_bodies().look_at(self, creature, point)
+        self._record("look_at", (int(creature), None if point is None else np.asarray(point, np.float64).copy()))
 
     def layer_clip(self, creature: int, clip: str | Clip | RigAnimation | None, bones: Iterable[str] | None = None,
                    weight: float = 1.0) -> None:
@@ -656,7 +657,12 @@ class Simulation:
         a new call replaces it. Drawing only. TypeError/ValueError naming a bad
         argument (an unknown clip or bone, a leg or body bone in ``bones``).
         """
-        self._living_bodies().layer_clip(self, creature, clip, None if bones is None else list(bones), weight)
+        bones = None if bones is None else list(bones)
+        self._living_bodies().layer_clip(self, creature, clip, bones, weight)
+        # A Clip is played by its name; a RigAnimation is logged as it is (a recording holding one replays in
+        # memory, and its archive refuses it with TypeError).
+        logged = clip.name if isinstance(clip, Clip) else clip
+        self._record("layer_clip", (int(creature), logged, None if bones is None else tuple(bones), float(weight)))
 
     def set_ik_weight(self, creature: int, limb: int | str, weight: float, seconds: float = 0.0) -> None:
         """Blend an imported creature's drawn leg between its layered clip (0) and its IK pose (1, the default).
@@ -669,6 +675,7 @@ class Simulation:
         ValueError/TypeError naming a bad argument.
         """
         self._living_bodies().set_ik_weight(self, creature, limb, weight, seconds)
+        self._record("set_ik_weight", (int(creature), limb, float(weight), float(seconds)))
 
     def ik_weights(self, creature: int) -> np.ndarray:
         """The imported creature's current per-limb IK weights ``(L,)`` in :meth:`limbs` order."""

@@ -195,6 +195,31 @@ def test_a_living_body_restored_mid_walk_poses_on_exactly_as_the_uninterrupted_o
         np.testing.assert_array_equal(sim.bone_matrices(c), back.bone_matrices(c))
 
 
+def test_a_recording_replays_the_living_body_calls_to_the_same_bones(tmp_path):
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=3)))
+    rig = spec.rig
+    rig.animations["Wave"] = _wave(rig, [rig.names.index(n) for n in ("Tail1", "Neck")], 40.0)
+    sim = Simulation(Terrain.flat(20.0), seed=2)
+    c = sim.spawn(spec)
+    sim.drive(c, forward=0.7, turn=0.2)
+    sim.step(10)
+    rec = sim.record_inputs()
+    sim.look_at(c, (2.0, 0.6, 3.0))
+    sim.step(5)
+    sim.layer_clip(c, "Wave", bones=("Tail1", "Neck"), weight=0.8)
+    sim.set_ik_weight(c, spec.limbs[1].name, 0.0, seconds=0.3)
+    sim.step(12)
+    sim.look_at(c, None)
+    sim.step(6)
+    assert [e[0] for e in rec.events if e[0] != "step"] == ["look_at", "layer_clip", "set_ik_weight", "look_at"]
+    again = replays.replay(replays.dumps(rec)).sim
+    np.testing.assert_array_equal(again.bone_matrices(c), sim.bone_matrices(c))
+    np.testing.assert_array_equal(again.ik_weights(c), sim.ik_weights(c))
+    sim.layer_clip(c, _wave(rig, [rig.names.index("Tail2")], 10.0))
+    with pytest.raises(TypeError):
+        replays.dumps(rec)
+
+
 def test_a_clip_keeps_its_section_rotations_through_a_save():
     spec = ecs_loco.reference_creature("centipede")
     T, S = 5, spec.sections
