@@ -195,6 +195,31 @@ def test_a_living_body_restored_mid_walk_poses_on_exactly_as_the_uninterrupted_o
         np.testing.assert_array_equal(sim.bone_matrices(c), back.bone_matrices(c))
 
 
+def test_a_recording_replays_the_living_body_calls_to_the_same_bones(tmp_path):
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=3)))
+    rig = spec.rig
+    rig.animations["Wave"] = _wave(rig, [rig.names.index(n) for n in ("Tail1", "Neck")], 40.0)
+    sim = Simulation(Terrain.flat(20.0), seed=2)
+    c = sim.spawn(spec)
+    sim.drive(c, forward=0.7, turn=0.2)
+    sim.step(10)
+    rec = sim.record_inputs()
+    sim.look_at(c, (2.0, 0.6, 3.0))
+    sim.step(5)
+    sim.layer_clip(c, "Wave", bones=("Tail1", "Neck"), weight=0.8)
+    sim.set_ik_weight(c, spec.limbs[1].name, 0.0, seconds=0.3)
+    sim.step(12)
+    sim.look_at(c, None)
+    sim.step(6)
+    assert [e[0] for e in rec.events if e[0] != "step"] == ["look_at", "layer_clip", "set_ik_weight", "look_at"]
+    again = replays.replay(replays.dumps(rec)).sim
+    np.testing.assert_array_equal(again.bone_matrices(c), sim.bone_matrices(c))
+    np.testing.assert_array_equal(again.ik_weights(c), sim.ik_weights(c))
+    sim.layer_clip(c, _wave(rig, [rig.names.index("Tail2")], 10.0))
+    with pytest.raises(TypeError):
+        replays.dumps(rec)
+
+
 def test_a_clip_keeps_its_section_rotations_through_a_save():
     spec = ecs_loco.reference_creature("centipede")
     T, S = 5, spec.sections
@@ -597,3 +622,40 @@ def test_a_saved_mesh_ground_with_a_bad_mesh_is_refused_by_name(label, change):
     with pytest.raises(ValueError, match=r"snapshot\.terrain"):
         sim.restore(snap)
     assert state(sim) == before
+@pytest.mark.slow
+def test_junk_in_a_saved_living_body_is_refused_by_value_error_or_poses_finite_bones(tmp_path):
+    spec = ecs_loco.load_gltf(rigs.write_rig(tmp_path / "quad.glb", rigs.quadruped(bones=3)))
+    rig = spec.rig
+    rig.animations["Wave"] = _wave(rig, [rig.names.index("Tail1")], 30.0)
+    sim = Simulation(Terrain.flat(12.0))
+    c = sim.spawn(spec)
+    sim.drive(c, forward=0.8)
+    sim.look_at(c, (1.0, 0.5, 3.0))
+    sim.layer_clip(c, "Wave", weight=0.5)
+    sim.set_ik_weight(c, 0, 0.0, seconds=0.5)
+    sim.step(5)
+    data = dumps(sim.snapshot())
+    by_key = _wave(rig, [rig.names.index("Tail2")], 20.0)
+    snap = loads(data)
+    snap["living"]["creatures"][0]["state"]["layer"].update(clip=None, times=by_key.times, mats=by_key.mats)
+    keyed = dumps(snap)  # a layer saved by its keys as well as one saved by name
+    junk = [None, "x", "Wave", -1, 10**40, 1.5, True, [], {}, np.zeros(0), np.zeros((2, 2)), np.full(3, np.nan),
+            np.ones(3, bool), [1, 2]]
+    other = Simulation(Terrain.flat(12.0))
+    rng = np.random.default_rng(5)
+    for saved in (data, keyed):
+        paths = [p for p in _leaves(loads(saved)) if p[0] == "living"]
+        assert len(paths) > 15
+        for _ in range(15):
+            path, j = paths[int(rng.integers(len(paths)))], junk[int(rng.integers(len(junk)))]
+            snap = loads(saved)
+            target = snap
+            for k in path[:-1]:
+                target = target[k]
+            target[path[-1]] = j
+            try:
+                other.restore(snap)
+            except ValueError:
+                continue
+            other.step(1)
+            assert np.all(np.isfinite(other.bone_matrices(c))), (path, j)
