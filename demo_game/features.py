@@ -62,8 +62,8 @@ BY_SWITCH: dict[str, Feature] = {f.switch: f for f in FEATURES}
 
 
 def thesis_state() -> dict[str, bool]:
-    """Every switch off: the thesis's behaviour, corrected (``ecs_loco.creatures.THESIS_RULES``)."""
-    return dict(THESIS_RULES)
+    """Every switch off: the thesis's behaviour, corrected (the switches of ``ecs_loco.creatures.THESIS_RULES``)."""
+    return {s: THESIS_RULES[s] for s in SWITCHES}
 
 
 def default_state() -> dict[str, bool]:

@@ -8,7 +8,8 @@ Runs every reference creature through the standard scenarios (flat, hills,
 slope, turn, sprint, strafe, wall, cliff) and prints a table of the realism
 metrics per creature and scenario. ``--json PATH`` also writes them.
 ``--thesis`` (both commands) switches off every behaviour that goes beyond the
-thesis (:data:`ecs_loco.creatures.FEATURE_SWITCHES`): the before-and-after comparison.
+thesis (:data:`ecs_loco.creatures.THESIS_RULES`: the feature switches, and the body
+tilting only while every foot is planted): the before-and-after comparison.
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def _parse(prog: str, description: str, which: str, names, argv, usage: str | No
                         help="switch the quadruped crawl off (Body.crawl): the four-legged gait from before it")
     parser.add_argument("--thesis", action="store_true",
                         help="switch off the behaviours beyond the thesis (stable lift-off, speed gait, adaptive steps, "
-                             "multi-joint IK, joint limits, crawl)")
+                             "multi-joint IK, joint limits, crawl, riding the feet mid-step)")
     return parser.parse_args(argv)
 
 

@@ -49,8 +49,9 @@ BODY_PARAMS = (
 #: Setting every one to False gives the thesis's rules (with its defects corrected).
 FEATURE_SWITCHES = ("stable_lift", "speed_gait", "adaptive_steps", "multi_joint_ik", "joint_limits", "crawl")
 
-#: ``Simulation.set_params`` keywords that switch a creature to the thesis's rules.
-THESIS_RULES = {name: False for name in FEATURE_SWITCHES}
+#: ``Simulation.set_params`` keywords that switch a creature to the thesis's rules: every feature switch off,
+#: and the body tilting only while all of its feet are planted (``realign_mid_step`` off).
+THESIS_RULES = {**{name: False for name in FEATURE_SWITCHES}, "realign_mid_step": False}
 
 
 @dataclass(frozen=True, eq=False)

@@ -62,8 +62,8 @@ def walk(terrain, creature, seconds, x=0.0, z=0.0, adaptive=True, forward=1.0, p
 @pytest.mark.parametrize("creature", ["spider", "centipede"])
 def test_with_every_issue_7_switch_off_a_walk_is_what_it_was_before_issue_7(creature):
     sec = build_section("steps", reference_creature(creature))
-    # The body rode its feet only while all were planted then (the thesis's tilt rule, now a switch of its own).
-    params = {**THESIS_RULES, "realign_mid_step": False}
+    # The body rode its feet only while all were planted then (the thesis's tilt rule, part of THESIS_RULES).
+    params = dict(THESIS_RULES)
     sim, _, _, _ = walk(sec.terrain, creature, 5.0, x=sec.start[0], z=sec.start[1], params=params)
     w = sim.world
     got = (float(w.limb[TipConstraint].position.sum()), float(w.body[Transform].position.sum()))

@@ -56,8 +56,8 @@ BEFORE = {
 def test_switching_the_issue_7_behaviours_off_gives_the_behaviour_from_before_bit_for_bit(creature):
     sim = Simulation(Terrain.hills(80.0, amplitude=1.5, wavelength=14.0, seed=3), seed=0)
     body = sim.spawn(creature, x=0.0, z=-8.0)
-    # Before, the body also tilted only while every foot was planted (the thesis's rule).
-    sim.set_params(body, **THESIS_RULES, realign_mid_step=False)
+    # Before, the body also tilted only while every foot was planted (the thesis's rule, in THESIS_RULES).
+    sim.set_params(body, **THESIS_RULES)
     sim.drive(body, forward=1.0, sprint=(creature == "spider"))
     sim.run(4.0)
     w = sim.world
