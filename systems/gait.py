@@ -49,6 +49,10 @@ Beyond the thesis (``Body.stable_lift``):
   :func:`ecs_loco.systems.crawl.sway_within_pace`), and shortened with the tilt and height
   change so no planted leg is over-stretched. Only bodies that are a support
   group by themselves are shifted (not the sections of a chain).
+- Body sway (:mod:`ecs_loco.systems.sway`): a walking or trotting quadruped
+  not shifted by the gate leans across its way toward the feet that carry
+  it, phase-locked to its stride, shortened with the tilt and height change
+  like the shift above.
 - ``LocomotionWorld.support_margin`` ``(B,)`` metres: the signed stability
   margin of each body's support group after this tick's steps (see
   :func:`ecs_loco.systems.support.support_groups`), measured by
@@ -70,6 +74,7 @@ from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawling_rows, sway_within_pace
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.support import body_gate_strength, group_com, move_fraction, support_groups
+from ecs_loco.systems.sway import support_sway
 
 __all__ = ["Gait"]
 
@@ -116,6 +121,11 @@ class Gait(LocomotionSystem):
         "LocomotionWorld.tuning.crawl",
         "LocomotionWorld.tuning.rhythm",
         "LocomotionWorld.tuning.world",
+        "LocomotionWorld.tuning.sway",
+        "Motion.rhythm",
+        "Body.step_size",
+        "Body.step_speed",
+        "LocomotionWorld.tuning.stepping",
         "LocomotionWorld.shift_goal",
         "LocomotionWorld.support_groups",
         "LocomotionWorld.crawlers",
@@ -186,7 +196,12 @@ class Gait(LocomotionSystem):
         scale = np.ones(w.B)
         p1 = pos.copy()
         p1[:, 1] = y1
+        goal = w.shift_goal
+        shifted = np.isfinite(goal[:, 0]) if goal is not None and goal.shape == (w.B, 2) else None
         shift = self._shift(w, alpha)
+        sway = support_sway(w, alpha, shifted)
+        if sway is not None:
+            shift = sway if shift is None else shift + sway
         if shift is not None:
             p1[:, 0] += shift[:, 0]
             p1[:, 2] += shift[:, 1]

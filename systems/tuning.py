@@ -33,6 +33,7 @@ __all__ = [
     "RhythmTuning",
     "StepTuning",
     "StrafingTuning",
+    "SwayTuning",
     "TraversabilityTuning",
     "Tuning",
     "TurningTuning",
@@ -562,6 +563,36 @@ class GaitTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class SwayTuning(TuningRecord):
+    """How a walking or trotting quadruped leans toward the feet that carry it (:mod:`ecs_loco.systems.sway`).
+
+    It applies to single four-legged bodies with ``Body.speed_gait`` that walk to the stride rhythm (not
+    crawling: the crawl sways on its own) and whose stability gate does not shift them this tick.
+    """
+
+    section = "sway"
+    enabled: bool = knob(True, doc="quadrupeds lean toward the feet that carry them (off: the body keeps its path)")
+    share: float = knob(
+        0.6, 0.0, 1.0,
+        doc="the centre of mass leans this share of the way across the body from the middle of the feet toward "
+            "the middle of the feet weighted by what each carries",
+    )
+    max_lean: float = knob(
+        0.17, 0.0, 1.0,
+        doc="but no farther from the middle of the feet than this share of their mean distance from it across the "
+            "body",
+    )
+    lead: float = knob(
+        0.25, 0.0, None, lo_open=True,
+        doc="a planted foot starts giving up its load this many strides before its lift-off phase (the rhythm's)",
+    )
+    air: float = knob(0.0, 0.0, 1.0, doc="what a foot carries at lift-off and through most of its swing")
+    land: float = knob(
+        0.3, 0.0, 1.0, lo_open=True, doc="a swinging foot takes its load back over this last share of its swing"
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class LivingTuning(TuningRecord):
     """How the bones of an imported rig that are not legs move (:mod:`ecs_loco.rig_pose`; drawn pose only)."""
 
@@ -617,6 +648,7 @@ class Tuning:
     rhythm: RhythmTuning = dataclasses.field(default_factory=RhythmTuning)
     clearance: ClearanceTuning = dataclasses.field(default_factory=ClearanceTuning)
     gait: GaitTuning = dataclasses.field(default_factory=GaitTuning)
+    sway: SwayTuning = dataclasses.field(default_factory=SwayTuning)
     living: LivingTuning = dataclasses.field(default_factory=LivingTuning)
 
     def __post_init__(self) -> None:

@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
     from ecs_loco.systems.tuning import RhythmTuning
 
-__all__ = ["GRAVITY", "LegLayout", "leg_layout", "rhythm_trigger", "stride_steps"]
+__all__ = ["GRAVITY", "LegLayout", "LiftSchedule", "leg_layout", "lift_schedule", "rhythm_trigger", "stride_steps"]
 
 #: Standard gravity (m/s²) of the Froude number that picks a quadruped's walk or trot.
 GRAVITY = 9.81
@@ -129,6 +129,76 @@ def stride_steps(per_side: np.ndarray, quad: np.ndarray, speed_ratio: np.ndarray
     return np.where(quad, walk, wave_step(speed_ratio, per_side, fast)), many & ~quad
 
 
+@dataclass(slots=True, eq=False)
+class LiftSchedule:
+    """When in its body's stride each limb lifts, this tick (from :func:`lift_schedule`).
+
+    ``active`` ``(L,)`` bool: the limb's support group walks to the rhythm
+    now; ``phase`` ``(L,)`` its group's stride phase (strides, 0..1);
+    ``offset`` ``(L,)`` its lift-off phase in the stride; ``window`` ``(L,)``
+    the share of a stride it is due for after it; ``period`` ``(L,)`` s its
+    group's stride period (inf standing).
+    """
+
+    active: np.ndarray
+    phase: np.ndarray
+    offset: np.ndarray
+    window: np.ndarray
+    period: np.ndarray
+
+
+def _periods(w: LocomotionWorld, groups, lay: LegLayout, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(period, swing)`` ``(G,)``: each group's stride period (s) at ground speed ``v`` ``(G,)`` and the mean
+    time (s) its steps are in the air."""
+    P = w.body[Body]
+    tuning = w.tuning.rhythm
+    root = groups.root
+    lg = groups.body_group[w.limb_body]
+    swing = np.bincount(lg, weights=step_duration(w, np.arange(w.L), w.limb_body), minlength=groups.G)
+    swing /= np.maximum(np.bincount(lg, minlength=groups.G), 1)
+    sweep = np.where(groups.single, tuning.sweep, tuning.chain_sweep) * P.step_size[root]
+    period = np.where(groups.quad, alexander_period(v, lay.hip_height, swing, GRAVITY, tuning.min_duty),
+                      stride_period(v, sweep, swing))
+    return period, swing
+
+
+def lift_schedule(w: LocomotionWorld) -> LiftSchedule | None:
+    """This tick's :class:`LiftSchedule` (the clocks as they stand; nothing advances), or None where no body
+    walks to the rhythm (``RhythmTuning.enabled`` off, no ``Body.speed_gait``, no limbs)."""
+    P, M, I = w.body[Body], w.body[Motion], w.body[MovementIntent]
+    tuning = w.tuning.rhythm
+    if w.L == 0 or not tuning.enabled or not np.any(P.speed_gait):
+        return None
+    groups = support_groups(w)
+    root = groups.root
+    lay = leg_layout(w)
+    v = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
+    walk = P.movement_speed[root] / w.body_weight()[root]
+    lg = groups.body_group[w.limb_body]
+    period, swing = _periods(w, groups, lay, v)
+    active = P.speed_gait[root] & (asked_speed(w, root) > 0.0) & (np.abs(I.turn[root]) <= tuning.max_turn)
+    active &= np.abs(I.strafe[root]) < np.abs(I.forward[root])
+    active &= (lay.per_side >= 2) & (lay.unpaired <= tuning.mirror_tolerance)
+    found = crawling(w)
+    if found is not None:
+        crawls = np.zeros(groups.G, bool)
+        crawls[found[0]] = True
+        active &= ~crawls
+    ratio = np.where(walk > 0.0, v / np.where(walk > 0.0, walk, 1.0), 0.0)
+    froude = v * v / (GRAVITY * lay.hip_height)
+    step, from_front = stride_steps(lay.per_side.astype(np.float64), groups.quad, ratio, froude, tuning)
+    place = np.where(from_front[lg], lay.front, lay.hind)
+    # Walking backward the hind legs lead: the wave runs the other way along the body.
+    back = (I.forward[root] < 0.0)[lg]
+    place = np.where(back, np.where(from_front[lg], lay.hind, lay.front), place)
+    offset = lift_offsets(place, ~w.is_left, step[lg])
+    # No longer than a swing: a leg that lifts in its window lands after the window has closed, so
+    # it steps once a stride.
+    finite = np.isfinite(period)
+    window = np.minimum(tuning.window, np.where(finite, swing / np.where(finite, period, 1.0), 0.0))
+    return LiftSchedule(active[lg], M.rhythm[root][lg], offset, window[lg], period[lg])
+
+
 def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, stretch: np.ndarray,
                    step_size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(trigger, timed)``, each ``(L,)`` bool: ``trigger`` with the stride rhythm applied to the limbs of walking
@@ -143,49 +213,21 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     it out of its window and break the tripods and tetrapods; it is still
     shortened, moved aside or lifted higher where that keeps it clear.
     """
-    P, M, I = w.body[Body], w.body[Motion], w.body[MovementIntent]
+    P, M = w.body[Body], w.body[Motion]
     tuning = w.tuning.rhythm
     none = np.zeros(w.L, bool)
     if w.L == 0 or not tuning.enabled or not np.any(P.speed_gait):
         return trigger, none
     groups = support_groups(w)
     root = groups.root
-    lay = leg_layout(w)
     v = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
-    walk = P.movement_speed[root] / w.body_weight()[root]
-    lg = groups.body_group[w.limb_body]
-    idx = np.arange(w.L)
-    swing = np.bincount(lg, weights=step_duration(w, idx, w.limb_body), minlength=groups.G)
-    swing /= np.maximum(np.bincount(lg, minlength=groups.G), 1)
-    sweep = np.where(groups.single, tuning.sweep, tuning.chain_sweep) * P.step_size[root]
-    period = np.where(groups.quad, alexander_period(v, lay.hip_height, swing, GRAVITY, tuning.min_duty),
-                      stride_period(v, sweep, swing))
+    period, _swing = _periods(w, groups, leg_layout(w), v)
     M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, period)
-
-    active = P.speed_gait[root] & (asked_speed(w, root) > 0.0) & (np.abs(I.turn[root]) <= tuning.max_turn)
-    active &= np.abs(I.strafe[root]) < np.abs(I.forward[root])
-    active &= (lay.per_side >= 2) & (lay.unpaired <= tuning.mirror_tolerance)
-    found = crawling(w)
-    if found is not None:
-        crawls = np.zeros(groups.G, bool)
-        crawls[found[0]] = True
-        active &= ~crawls
-    if not np.any(active):
+    sched = lift_schedule(w)
+    if not np.any(sched.active):
         return trigger, none
-    ratio = np.where(walk > 0.0, v / np.where(walk > 0.0, walk, 1.0), 0.0)
-    froude = v * v / (GRAVITY * lay.hip_height)
-    step, from_front = stride_steps(lay.per_side.astype(np.float64), groups.quad, ratio, froude, tuning)
-    place = np.where(from_front[lg], lay.front, lay.hind)
-    # Walking backward the hind legs lead: the wave runs the other way along the body.
-    back = (I.forward[root] < 0.0)[lg]
-    place = np.where(back, np.where(from_front[lg], lay.hind, lay.front), place)
-    offset = lift_offsets(place, ~w.is_left, step[lg])
-    # No longer than a swing: a leg that lifts in its window lands after the window has closed, so
-    # it steps once a stride.
-    window = np.minimum(tuning.window, np.where(np.isfinite(period), swing / np.where(np.isfinite(period), period,
-                                                                                      1.0), 0.0))
-    now = due(M.rhythm[root][lg], offset, window[lg])
+    now = due(sched.phase, sched.offset, sched.window)
     urgent = trigger & ((dist > tuning.late * step_size) | (dist <= step_size)
                         | (stretch > w.tuning.stepping.reach_trigger))
     paced = urgent | (now & (dist > tuning.early * step_size))
-    return np.where(active[lg], paced, trigger), active[lg] & now
+    return np.where(sched.active, paced, trigger), sched.active & now
