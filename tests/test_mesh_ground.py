@@ -248,8 +248,6 @@ def _walk_east(ground, ticks: int = 300) -> tuple[float, float]:
     return float(sim.pose(s).body_position[0]), top
 
 
-@pytest.mark.xfail(strict=True, reason="the leg clearance slows the spider under the deck: 1.16 m in 5 s against 1.78 m "
-                   "on the open floor (with ClearanceTuning.enabled off both reach 1.78 m)")
 def test_a_spider_walks_under_a_bridge():
     x, top = _walk_east(_floor_and_bridge())
     x_open, top_open = _walk_east(_floor())

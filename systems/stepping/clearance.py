@@ -225,12 +225,16 @@ class LegClearance:
             r = open_rows
             cand = lift_off[r] + f * along[r] + (k * shift[r])[:, None] * side[r]
             if f < 1.0 or k != 0:
-                y, hit = foothold(w.terrain, cand[:, 0], cand[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg)
-                cand[:, 1] = y
                 origin, rot = self._bodies_at(w, b[r], duration[r])
                 hip_then = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]])
+                hip_now = w.hips()[idx[r]]
+                # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
+                # never taken for it.
+                y, hit = foothold(w.terrain, cand[:, 0], cand[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
+                                  below=np.maximum(hip_then[:, 1], hip_now[:, 1]) + w.reach[idx[r]])
+                cand[:, 1] = y
                 adapt = w.body[Body].adaptive_steps[b[r]]
-                fine = can_land(w, idx[r], b[r], adapt, cand, hit, hip_then, w.hips()[idx[r]])
+                fine = can_land(w, idx[r], b[r], adapt, cand, hit, hip_then, hip_now)
                 if np.any(adapt):
                     # With adaptive steps a step shortened to keep clear still lands on a good foothold.
                     if aimed is None:
