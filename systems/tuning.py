@@ -499,6 +499,11 @@ class ClearanceTuning(TuningRecord):
         0.02, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
     )
     swing_samples: int = knob(8, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
+    tilt_span: float = knob(
+        0.5, 0.0, None,
+        doc="the foreseen body pitches and rolls with the ground's slope measured this fraction of its footprint "
+            "either side of it (0: it keeps its tilt)",
+    )
     after_landing: float = knob(
         0.5, 0.0, None, doc="the step is also foreseen this fraction of its duration after it landed"
     )

@@ -154,7 +154,9 @@ def test_a_creature_standing_with_crossed_legs_reports_a_contact_every_tick_as_d
 SCENARIOS_APART = ("flat", "hills", "turn", "sprint", "strafe")
 
 
-#: Where legs still touch: the foreseen body turns and rides the ground but does not pitch or roll with it.
+#: Where legs still touch: on the hills a leg the rhythm has due lifts in its window although the clearance
+#: foresees its shin meeting the planted shin of the neighbour behind it an eighth of the way into the swing
+#: (1.3-2.3 cm, three ticks); no moved, shortened or raised candidate clears that moment.
 STILL_TOUCHING = {("spider", "hills")}
 
 
@@ -163,8 +165,40 @@ STILL_TOUCHING = {("spider", "hills")}
 @pytest.mark.parametrize("creature", ["spider", "mech_spider", "alien_crab", "centipede"])
 def test_the_reference_creatures_legs_never_touch_walking_turning_strafing_and_sprinting(creature, scenario, request):
     if (creature, scenario) in STILL_TOUCHING:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="a step foreseen without the body's pitch"))
+        request.applymarker(pytest.mark.xfail(strict=True, reason="a due leg lifts although its swing is foreseen to touch"))
     sim, body = run_scenario(creature, scenario)
     m = sim.metrics(body)
     sim.close()
     assert m["limb_contact_ticks"] == 0, m["limb_contact_depth_max_m"]
+
+
+
+def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto():
+    from ecs_loco.components import Transform
+    from ecs_loco.systems.stepping.clearance import LegClearance
+
+    # A spider on rolling hills: the body it foresees half a second on has pitched by as much as the ground's
+    # slope along its way changes between under it now and under it then; with tilt_span 0 it keeps its tilt.
+    terrain = Terrain.hills(80.0, amplitude=1.5, wavelength=14.0, seed=3)
+    sim = Simulation(terrain, seed=0)
+    s = sim.spawn("spider", x=0.0, z=-8.0)
+    sim.drive(s, forward=1.0)
+    sim.run(2.0)
+    w = sim.world
+    T = w.body[Transform]
+    b, t = np.array([0]), np.array([0.5])
+    origin, rot = LegClearance()._bodies_at(w, b, t)
+    h = w.tuning.clearance.tilt_span * w.footprint[0]
+
+    def pitch_of_ground(p):
+        ahead = np.array([np.sin(T.yaw[0]), 0.0, np.cos(T.yaw[0])]) * h
+        y = [terrain.height_at(q[0], q[2]) for q in (p + ahead, p - ahead)]
+        return math.atan((float(y[0]) - float(y[1])) / (2.0 * h))
+
+    change = pitch_of_ground(origin[0]) - pitch_of_ground(T.position[0])
+    assert abs(change) > math.radians(0.5)  # the ground's slope does change here
+    forward = rot[0][:, 2]
+    assert math.asin(forward[1]) == pytest.approx(T.pitch[0] + change, abs=math.radians(0.2))
+    sim.set_tuning(clearance={"tilt_span": 0.0})
+    _origin, kept = LegClearance()._bodies_at(w, b, t)
+    assert math.asin(kept[0][1, 2]) == pytest.approx(math.asin(T.rotation[0][1, 2]), abs=1e-12)

@@ -37,6 +37,8 @@ from ecs_loco.core.chain import place_joints
 from ecs_loco.core.clearance import chain_depth
 from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold, swept, turned
+from ecs_loco.core.frames import body_rotation
+from ecs_loco.core.gait import plane_tilt
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.systems.stepping.landing import can_land
 
@@ -128,7 +130,32 @@ class LegClearance:
                 - w.terrain.height_at(pivot[..., 0], pivot[..., 2], below=below))
         run = np.hypot(travel[..., 0], travel[..., 2])
         origin[..., 1] += np.where(np.abs(rise) <= run, rise, 0.0)
-        return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
+        span = w.tuning.clearance.tilt_span * np.broadcast_to(w.footprint[b], pivot.shape[:-1])
+        if not np.any(span > 0.0):
+            return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
+        # And it pitches and rolls with the ground under its footprint (as it rides its feet): by as much as
+        # the ground's slope there differs from the slope under it now.
+        yaw = T.yaw[b] + turn
+        high = below + span
+        p1, r1 = self._ground_tilt(w, origin, span, high, yaw)
+        p0, r0 = self._ground_tilt(w, pivot, span, high, T.yaw[b])
+        moved = run > 0.0
+        pitch = T.pitch[b] + np.where(moved, p1 - p0, 0.0)
+        roll = T.roll[b] + np.where(moved, r1 - r0, 0.0)
+        return origin, body_rotation(yaw, pitch, roll)
+
+    @staticmethod
+    def _ground_tilt(w: LocomotionWorld, at: np.ndarray, span: np.ndarray, below: np.ndarray,
+                     yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(pitch, roll)`` ``(...)`` rad a body at ``at`` ``(..., 3)`` facing ``yaw`` ``(...)`` would take on the
+        ground there: its slopes across ``span`` ``(...)`` m either side (heights cast at or under ``below``)."""
+        x, z = at[..., 0], at[..., 2]
+        h = np.maximum(span, 1e-6)
+        xs = np.stack([x + h, x - h, x, x], -1)
+        zs = np.stack([z, z, z + h, z - h], -1)
+        y = w.terrain.height_at(xs, zs, below=below[..., None])
+        return plane_tilt((y[..., 0] - y[..., 1]) / (2.0 * h), (y[..., 2] - y[..., 3]) / (2.0 * h), np.cos(yaw),
+                          np.sin(yaw))
 
     # ------------------------------------------------------------------ the check
 
