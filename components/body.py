@@ -62,6 +62,11 @@ class Body(Packed):
       right fore relative to its direction of travel (:mod:`ecs_loco.systems.crawl`); no
       effect on other bodies.
 
+    - ``climb`` (bool, False; the reference spider and centipede set it): the creature may walk
+      on climbable mesh faces at any angle, walls and ceilings included
+      (:mod:`ecs_loco.systems.climbing`). On a ``Terrain``, on faces marked not climbable and
+      wherever no climbable face is ahead it walks exactly as a non-climber.
+
     ``starting_pattern`` (bool, default True) applies the thesis's initial target
     displacement (Appendix I/II) when the creature is set up.
     """
@@ -88,6 +93,7 @@ class Body(Packed):
     multi_joint_ik = Field(dtype=np.bool_, default=True)
     joint_limits = Field(dtype=np.bool_, default=True)
     crawl = Field(dtype=np.bool_, default=True)
+    climb = Field(dtype=np.bool_, default=False)
 
     def __init__(self, *, starting_pattern: bool = True, **params: Any) -> None:
         super().__init__(**params)

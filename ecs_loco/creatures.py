@@ -43,6 +43,7 @@ BODY_PARAMS = (
     "multi_joint_ik",
     "joint_limits",
     "crawl",
+    "climb",
 )
 
 #: The Body switches of the behaviours that go beyond the thesis, all on by default.
@@ -289,7 +290,7 @@ def _spider() -> CreatureSpec:
         # Its front-hind pairs are only 0.2-0.6 m apart: the thesis's 0.1 m dead band would read
         # slopes under ~10° as level, so the threshold scales down with the spacing.
         params={"ride_height": ride, "step_size": 0.8, "step_height": 0.3, "movement_speed": 2.0,
-                "realignment_threshold": 0.03},
+                "realignment_threshold": 0.03, "climb": True},
         awareness_radius=1.4,
         leg_radius=0.05,
     )
@@ -355,7 +356,7 @@ def _centipede() -> CreatureSpec:
         tuple(parts),
         body_weight=1.0,
         params={"ride_height": ride, "step_size": 0.6, "step_height": 0.25, "movement_speed": 1.5, "step_speed": 5.0,
-                "realignment_threshold": 0.03},
+                "realignment_threshold": 0.03, "climb": True},
         sections=n,
         section_spacing=1.25,
         awareness_radius=1.1,
