@@ -43,6 +43,7 @@ from ecs_loco.components import (
 )
 from ecs_loco.core.clip import Clip
 from ecs_loco.core.ground import Ground, require_ground
+from ecs_loco.core.mesh.ground import TriangleGround
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.creatures import BODY_PARAMS, CreatureSpec, limb_index, reference_creature
@@ -54,7 +55,7 @@ from ecs_loco.rig_pose import LIVING_PRIORITY, LivingBodies
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature, _finite, spawn_creature
 from ecs_loco.systems.autopilot import AutopilotSystem
 from ecs_loco.systems.keyframe_playback import pose_at
-from ecs_loco.systems.order import AUTOPILOT_PRIORITY, install
+from ecs_loco.systems.order import AUTOPILOT_PRIORITY, install, install_climbing
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.tuning import Tuning
 
@@ -185,6 +186,8 @@ class Simulation:
         self._footstep_handler = footstep_handler
         with self._active():
             self.systems = install(self.world)
+            # Climbers walk walls and ceilings only on meshes: on a heightfield the climb path is not there at all.
+            self._climb_path = install_climbing(self.world) if isinstance(terrain, TriangleGround) else []
 
     # ------------------------------------------------------------------ plumbing
 

@@ -40,6 +40,7 @@ import esper
 from ecs_loco.systems.anchoring import Anchoring
 from ecs_loco.systems.arc_limit import ArcLimit
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.climbing import ClimbHold, Climbing
 from ecs_loco.systems.footsteps import Footsteps
 from ecs_loco.systems.gait import Gait
 from ecs_loco.systems.ik import IK
@@ -89,6 +90,26 @@ def priority_between(before: type[LocomotionSystem], after: type[LocomotionSyste
 SEPARATION_PRIORITY = priority_between(ArcLimit, Movement)
 
 
+#: Priority of the climb path's ClimbHold: after the autopilot's intent, before ArcLimit (first of the tick).
+CLIMB_HOLD_PRIORITY = (AUTOPILOT_PRIORITY + PRIORITY[ArcLimit]) // 2
+#: Priority of the climb path's Climbing: after Gait, before IK solves the legs.
+CLIMBING_PRIORITY = priority_between(Gait, IK)
+
+
+def install_climbing(world: LocomotionWorld) -> list[LocomotionSystem]:
+    """Add the climb path (:mod:`ecs_loco.systems.climbing`) to the *current* esper world; returns its two systems.
+
+    ``Simulation`` does this on a mesh ground. Raises TypeError when ``world``
+    is not a LocomotionWorld, ValueError when they are already installed.
+    """
+    if esper.get_processor(ClimbHold) is not None or esper.get_processor(Climbing) is not None:
+        raise ValueError(f"the climb path is already installed in esper world {esper.current_world!r}")
+    hold, climbing = ClimbHold(world), Climbing(world)
+    esper.add_processor(hold, priority=CLIMB_HOLD_PRIORITY)
+    esper.add_processor(climbing, priority=CLIMBING_PRIORITY)
+    return [hold, climbing]
+
+
 def build_systems(world: LocomotionWorld) -> list[LocomotionSystem]:
     """One instance of every system, in tick order, bound to ``world``."""
     return [cls(world) for cls in SYSTEM_ORDER]
@@ -117,7 +138,8 @@ def install(world: LocomotionWorld) -> list[LocomotionSystem]:
 def uninstall() -> None:
     """Remove ecs-loco's systems from the current esper world, leaving any others.
 
-    Safe to call when they are not installed (it then does nothing).
+    Safe to call when they are not installed (it then does nothing). The climb
+    path (:func:`install_climbing`) goes too.
     """
-    for cls in SYSTEM_ORDER:
+    for cls in (*SYSTEM_ORDER, ClimbHold, Climbing):
         esper.remove_processor(cls)

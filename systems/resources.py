@@ -210,6 +210,9 @@ class LocomotionWorld:
     #: True when feet were moved outside the systems (Simulation.push): Stepping drops feet left in the air
     #: and clears it.
     support_dirty: bool
+    #: The climb path's state (:class:`ecs_loco.systems.climbing.ClimbState`: which bodies climb, their feet's
+    #: surface normals), or None before it first runs. ClimbHold and Climbing write and read it.
+    climb: Any
 
     # ------------------------------------------------------------ caches (rebuilt when stale)
     #: The :class:`~ecs_loco.systems.support.SupportGroups` (``support_groups(w)``), per generation.
@@ -285,6 +288,7 @@ class LocomotionWorld:
         self._support_margin_absent = False
         self.shift_goal = None
         self.support_dirty = False
+        self.climb = None
         self._forget_caches()
         self._empty()
 

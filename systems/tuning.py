@@ -22,6 +22,7 @@ __all__ = [
     "ArcLimitTuning",
     "AutopilotTuning",
     "ClearanceTuning",
+    "ClimbTuning",
     "CrawlTuning",
     "FootholdScoreTuning",
     "FootingTuning",
@@ -591,6 +592,58 @@ class LivingTuning(TuningRecord):
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
+class ClimbTuning(TuningRecord):
+    """How a climber (``Body.climb``) walks on climbable mesh faces (:mod:`ecs_loco.systems.climbing`).
+
+    Lengths are in the body's ride heights, so every size of creature climbs alike.
+    """
+
+    section = "climb"
+    probe_ahead: float = knob(
+        3.5, 0.0, 20.0, lo_open=True,
+        doc="how far (ride heights) ahead a climber looks for a climbable face to climb (beyond its awareness circle)",
+    )
+    steep_deg: float = knob(
+        50.0, 0.0, 180.0, doc="a climbable face at least this steep (degrees from level) ahead starts the climb path",
+    )
+    level_deg: float = knob(
+        40.0, 0.0, 90.0, doc="a face within this of level (degrees) is ground for a climber even if not climbable",
+    )
+    cast_depth: float = knob(
+        2.5, 0.0, 20.0, lo_open=True, doc="how far (ride heights) a target cast looks along the body's down",
+    )
+    wrap_reach: float = knob(
+        1.5, 0.0, 10.0, lo_open=True,
+        doc="the cast that wraps round a convex edge looks this many times the way back to the body's foot plane",
+    )
+    up_rate: float = knob(6.0, 0.0, 100.0, lo_open=True, doc="rate (1/s) the body's up eases toward the surface fit")
+    height_rate: float = knob(
+        8.0, 0.0, 100.0, lo_open=True, doc="rate (1/s) the body's ride height over its feet eases along its up",
+    )
+    probe_weight: float = knob(
+        1.0, 0.0, 10.0, doc="weight of each target cast's normal against a planted foot's (1) in the surface fit",
+    )
+    face_turn_deg: float = knob(
+        25.0, 0.0, 180.0,
+        doc="a foot whose target lies on a face turned more than this (degrees) from its own steps early",
+    )
+    early_step: float = knob(
+        0.25, 0.0, 1.0, doc="such a foot steps once its target is this share of a step size away",
+    )
+    air_fraction: float = knob(
+        0.5, 0.0, 1.0, lo_open=True, doc="share of a climber's legs that may be in the air at once on a floor or wall",
+    )
+    hanging_air_fraction: float = knob(
+        0.25, 0.0, 1.0, lo_open=True,
+        doc="share of its legs that may be in the air at once while its up points below level (a ceiling)",
+    )
+    leave_deg: float = knob(
+        8.0, 0.0, 45.0, doc="a climber upright within this (degrees) with every foot on level ground may leave the climb path",
+    )
+    leave_s: float = knob(0.5, 0.0, 60.0, doc="after this long (s) so, with no climbable face ahead, it walks as a non-climber")
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class Tuning:
     """One record per system; ``Tuning()`` is the defaults.
 
@@ -618,6 +671,7 @@ class Tuning:
     clearance: ClearanceTuning = dataclasses.field(default_factory=ClearanceTuning)
     gait: GaitTuning = dataclasses.field(default_factory=GaitTuning)
     living: LivingTuning = dataclasses.field(default_factory=LivingTuning)
+    climb: ClimbTuning = dataclasses.field(default_factory=ClimbTuning)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

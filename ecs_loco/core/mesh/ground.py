@@ -191,6 +191,10 @@ class TriangleGround:
         """Whether mesh ``mesh_id`` is climbable."""
         return self._record(mesh_id).climbable
 
+    def untraversable(self, mesh_id: int) -> bool:
+        """Whether mesh ``mesh_id`` is untraversable (a wall: never ground, never climbed)."""
+        return self._record(mesh_id).untraversable
+
     def mesh_faces(self, mesh_id: int) -> tuple[np.ndarray, np.ndarray]:
         """``(vertices (N, 3), faces (M, 3))`` of mesh ``mesh_id`` in world coordinates (degenerate faces left out)."""
         rec = self._record(mesh_id)

@@ -1,0 +1,469 @@
+"""Climbing: creatures with ``Body.climb`` walk on climbable mesh faces at any angle, walls and ceilings included.
+
+One mechanism, the *climb path*: a climbing body's orientation is a surface
+frame (``Transform.rotation``, columns left, up, forward; see
+:mod:`ecs_loco.core.surface`) whose up follows the surface under its feet,
+and for the bodies on it this module does, in that frame, what Movement,
+Anchoring, Stepping and Gait do on level ground with +Y up. The other systems
+are not changed: :class:`ClimbHold` (first in the tick) notes which bodies
+climb and keeps their state; the tick's systems run over every body as usual;
+:class:`Climbing` (between Gait and IK) puts the climbing bodies' state back
+and advances it by the climb path, and IK solves their legs in the surface
+frame. A climber takes the climb path only while a climbable face steeper
+than ``steep_deg`` lies ahead of it (``probe_ahead``) or it is not yet back
+upright on level ground; on a ``Terrain``, on meshes not climbable, and
+everywhere else it walks exactly as a non-climber.
+
+In the surface frame, each tick and climbing body:
+
+- **move**: the intent is turned into a velocity in the tangent plane (forward
+  is the frame's forward), eased as Movement eases it; the heading turns about
+  the frame's up; the move is shortened so no planted leg is stretched past
+  ``Body.stretch_limit`` of its reach, and refused toward a leg whose target
+  found no foothold;
+- **cast targets along the body's down**: each leg's rest point (its rest
+  offset plus gait displacement, led by up to half a step along the velocity)
+  is looked for by up to three ray casts: from the body toward the point (at a
+  concave corner this hits the wall ahead), then from the point along the
+  body's down (``cast_depth``), then, where that finds nothing (beyond a
+  convex edge), from the end of that cast back toward the body's foot plane
+  (``wrap_reach``), which finds the face round the edge. The first face hit is
+  the foothold if its mesh is climbable, or if it lies within ``level_deg`` of
+  level and its mesh is walkable; any other face (a wall not climbable, an
+  untraversable mesh) stops the leg's foothold and the body's move toward it;
+- **step**: a planted foot steps when its target is a step size away, or a
+  share ``early_step`` of one when the target's face is turned more than
+  ``face_turn_deg`` from the foot's; no leg lifts while a leg it conflicts with
+  (its opposite, its neighbours) is in the air, and at most ``air_fraction``
+  of the legs are in the air at once, ``hanging_air_fraction`` while the body's
+  up points below level (on a ceiling gravity pulls the feet off, so more of
+  them hold on). The swing is the thesis's parabola lifted along the surface
+  normal, blending from the lift-off face's normal to the destination face's,
+  and raised to clear a convex edge between its ends;
+- **fit the body to the surface**: the frame's up eases (``up_rate``) toward
+  the mean of the planted feet's face normals and the target casts' normals
+  (``probe_weight`` each); the body eases (``height_rate``) to its ride height
+  over its planted feet along its up.
+
+Bodies of a chain (a centipede's sections) and bodies on a ``Terrain`` never
+take the climb path. Numbers: ``w.tuning.climb``
+(:class:`ecs_loco.systems.tuning.ClimbTuning`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstraint, Transform
+from ecs_loco.core.frames import body_rotation
+from ecs_loco.core.mesh.ground import TriangleGround
+from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, unit, yaw_frame
+from ecs_loco.systems.base import LocomotionSystem
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["ClimbHold", "ClimbState", "Climbing", "climbable_table"]
+
+_UP = np.array([0.0, 1.0, 0.0])
+#: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
+_STRETCHED_STEP = 0.02
+#: The tables whose rows of climbing bodies/limbs ClimbHold keeps and Climbing puts back.
+_BODY_TABLES = (Transform, Motion)
+_LIMB_TABLES = (TipConstraint, Target)
+
+
+class ClimbState:
+    """The climb path's per-world state (``LocomotionWorld.climb``), kept across repacks by entity.
+
+    ``climbing`` ``(B,)`` bool: the body is on the climb path; ``upright_s``
+    ``(B,)`` s it has stood upright on level ground; per limb ``(L, 3)`` unit
+    world normals of the face its foot stands on (``foot_normal``), of its
+    step's lift-off and destination faces, and of its target's face
+    (``target_normal``); ``target_ok`` ``(L,)`` bool: its target found a foothold.
+    ``held``: the climbing rows and their state as the tick began (ClimbHold), or None.
+    """
+
+    def __init__(self) -> None:
+        self.generation = -1
+        self.bodies = np.zeros(0, np.int64)
+        self.limbs = np.zeros(0, np.int64)
+        self.climbing = np.zeros(0, bool)
+        self.upright_s = np.zeros(0)
+        self.foot_normal = np.zeros((0, 3))
+        self.lift_normal = np.zeros((0, 3))
+        self.dest_normal = np.zeros((0, 3))
+        self.target_normal = np.zeros((0, 3))
+        self.target_ok = np.zeros(0, bool)
+        self.held: tuple | None = None
+
+    def fit(self, w: LocomotionWorld) -> None:
+        """Re-key the arrays to the world's rows after a repack (new rows start off the climb path)."""
+        if self.generation == w.generation:
+            return
+        ob = {int(e): i for i, e in enumerate(self.bodies)}
+        ol = {int(e): i for i, e in enumerate(self.limbs)}
+        bsrc = np.array([ob.get(int(e), -1) for e in w.body_entities], np.int64)
+        lsrc = np.array([ol.get(int(e), -1) for e in w.limb_entities], np.int64)
+
+        def take(old: np.ndarray, src: np.ndarray, default: np.ndarray) -> np.ndarray:
+            out = np.array(default, copy=True)
+            keep = src >= 0
+            out[keep] = old[src[keep]]
+            return out
+
+        up = w.body[Transform].rotation[w.limb_body][:, :, 1] if w.L else np.zeros((0, 3))
+        self.climbing = take(self.climbing, bsrc, np.zeros(w.B, bool))
+        self.upright_s = take(self.upright_s, bsrc, np.zeros(w.B))
+        self.foot_normal = take(self.foot_normal, lsrc, up)
+        self.lift_normal = take(self.lift_normal, lsrc, up)
+        self.dest_normal = take(self.dest_normal, lsrc, up)
+        self.target_normal = take(self.target_normal, lsrc, up)
+        self.target_ok = take(self.target_ok, lsrc, np.ones(w.L, bool))
+        self.bodies, self.limbs = w.body_entities.copy(), w.limb_entities.copy()
+        self.generation = w.generation
+
+
+def climbable_table(ground: TriangleGround) -> tuple[np.ndarray, np.ndarray]:
+    """``(climbable, walkable)`` bool arrays indexed by mesh id (index -1, a miss, is False in both)."""
+    ids = ground.mesh_ids
+    n = (max(ids) + 2) if ids else 1
+    climb, walk = np.zeros(n, bool), np.zeros(n, bool)
+    for i in ids:
+        walk[i] = not ground.untraversable(i)
+        climb[i] = walk[i] and ground.climbable(i)
+    return climb, walk
+
+
+def _solo(w: LocomotionWorld) -> np.ndarray:
+    """``(B,)`` bool: bodies in no chain (neither following nor followed)."""
+    solo = w.leader < 0
+    solo[w.leader[w.leader >= 0]] = False
+    return solo
+
+
+def _cast(ground: TriangleGround, o: np.ndarray, d: np.ndarray, length: np.ndarray):
+    """Ray casts from ``o`` ``(n, 3)`` along ``d`` ``(n, 3)`` (any length) for ``length`` ``(n,)`` m."""
+    return ground.raycast(o, unit(d, _UP), np.maximum(length, 0.0))
+
+
+class ClimbHold(LocomotionSystem):
+    """First in the tick: which bodies take the climb path, and their state as the tick begins."""
+
+    reads = (
+        "Body.climb",
+        "Body.ride_height",
+        "Transform.position",
+        "Transform.rotation",
+        "Motion.velocity",
+        "Transform.*/Motion.* (kept for Climbing)",
+        "TipConstraint.*/Target.* (kept for Climbing)",
+        "LocomotionWorld.com",
+        "LocomotionWorld.climb",
+        "LocomotionWorld.tuning.climb",
+    )
+    writes = ("LocomotionWorld.climb",)
+
+    def run(self, w: LocomotionWorld) -> None:
+        if not isinstance(w.terrain, TriangleGround):
+            return
+        if w.climb is None:
+            w.climb = ClimbState()
+        st = w.climb
+        st.fit(w)
+        st.held = None
+        climber = w.body[Body].climb & _solo(w)
+        climb_ids, _ = climbable_table(w.terrain)
+        if not climber.any() or not climb_ids.any():
+            st.climbing[:] = False
+            return
+        start = climber & ~st.climbing
+        if start.any():
+            rows = np.flatnonzero(start)
+            st.climbing[rows] = wall_ahead(w, rows, climb_ids)
+            entered = rows[st.climbing[rows]]
+            if entered.size:
+                lrows = np.flatnonzero(np.isin(w.limb_body, entered))
+                up = w.body[Transform].rotation[w.limb_body[lrows]][:, :, 1]
+                for a in (st.foot_normal, st.lift_normal, st.dest_normal, st.target_normal):
+                    a[lrows] = up
+                st.target_ok[lrows] = True
+                st.upright_s[entered] = 0.0
+        st.climbing &= climber
+        rows = np.flatnonzero(st.climbing)
+        if rows.size == 0:
+            return
+        lrows = np.flatnonzero(st.climbing[w.limb_body])
+        kept = [{k: v[rows].copy() for k, v in w.body[c].columns.items()} for c in _BODY_TABLES]
+        kept += [{k: v[lrows].copy() for k, v in w.limb[c].columns.items()} for c in _LIMB_TABLES]
+        st.held = (rows, lrows, kept, w.com[rows].copy())
+
+
+def wall_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: a climbable face steeper than ``steep_deg`` lies ahead of bodies ``rows`` (``probe_ahead``).
+
+    Ahead is along the body's velocity, or its forward when it stands.
+    """
+    P = w.tuning.climb
+    T, M = w.body[Transform], w.body[Motion]
+    fwd = T.rotation[rows][:, :, 2]
+    v = M.velocity[rows]
+    d = np.where((np.linalg.norm(v, axis=1) > 1e-3)[:, None], v, fwd)
+    hits = _cast(w.terrain, T.position[rows], d, P.probe_ahead * w.body[Body].ride_height[rows])
+    steep = hits.normal[:, 1] < np.cos(np.radians(P.steep_deg))
+    return hits.hit & climb_ids[hits.mesh] & steep
+
+
+class Climbing(LocomotionSystem):
+    """Between Gait and IK: the climbing bodies' tick, in their surface frames (see the module docstring)."""
+
+    reads = (
+        "LocomotionWorld.climb",
+        "LocomotionWorld.tuning.climb",
+        "MovementIntent.forward/strafe/turn/sprint",
+        "Body.movement_speed/sprint_multiplier/turn_speed/turn_rate_deg/step_size/step_height/step_speed",
+        "Body.ride_height/stretch_limit",
+        "Weight.value (bodies and limbs)",
+        "Target.rest_offset/displacement",
+        "LocomotionWorld.reach",
+    )
+    writes = (
+        "Transform.* (climbing bodies)",
+        "Motion.* (climbing bodies)",
+        "TipConstraint.* (climbing limbs)",
+        "Target.* (climbing limbs)",
+        "LocomotionWorld.com",
+        "LocomotionWorld.lifted/landed",
+        "LocomotionWorld.climb",
+    )
+
+    def run(self, w: LocomotionWorld) -> None:
+        st = w.climb
+        if st is None or st.held is None:
+            return
+        rows, lrows, kept, com = st.held
+        st.held = None
+        for c, cols in zip(_BODY_TABLES, kept[:2]):
+            for k, v in cols.items():
+                w.body[c].columns[k][rows] = v
+        for c, cols in zip(_LIMB_TABLES, kept[2:]):
+            for k, v in cols.items():
+                w.limb[c].columns[k][lrows] = v
+        w.com[rows] = com
+        w.lifted[lrows] = False
+        w.landed[lrows] = False
+        climb_ids, walk_ids = climbable_table(w.terrain)
+        slot = np.full(w.B, -1, np.int64)
+        slot[rows] = np.arange(rows.size)
+        lb = slot[w.limb_body[lrows]]  # each climbing limb's index into rows
+        p, R, vel, holding = self._move(w, st, rows, lrows, lb)
+        self._anchor(w, st, rows, lrows, lb, p, R, vel, climb_ids, walk_ids)
+        self._step(w, st, rows, lrows, lb, R, holding)
+        self._fit(w, st, rows, lrows, lb, p, R)
+        self._leave(w, st, rows, lrows, lb, climb_ids)
+        w.support_margin_stale()
+
+    # ------------------------------------------------------------------ move
+
+    def _move(self, w, st, rows, lrows, lb):
+        T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
+        dt = w.dt
+        wb = w.body_weight()[rows]
+        R = T.rotation[rows].copy()
+        p = T.position[rows].copy()
+        up = R[:, :, 1]
+        speed = P.movement_speed[rows] / wb * np.where(I.sprint[rows], P.sprint_multiplier[rows], 1.0)
+        local = np.stack([-I.strafe[rows], np.zeros(rows.size), I.forward[rows]], -1)
+        local /= np.maximum(np.linalg.norm(local, axis=1), 1.0)[:, None]
+        desired = np.einsum("bij,bj->bi", R, local) * speed[:, None]
+        alpha = 1.0 - np.exp(-dt * P.turn_speed[rows] / wb)
+        vel = M.velocity[rows]
+        vel = vel - up * np.einsum("bi,bi->b", vel, up)[:, None]
+        vel = vel + (desired - vel) * alpha[:, None]
+        # Never into the direction of a leg that found no foothold.
+        tg = w.limb[Target]
+        bad = ~st.target_ok[lrows]
+        blocked = np.zeros(rows.size, bool)
+        if bad.any():
+            off = tg.rest_offset[lrows] + tg.displacement[lrows]
+            d = np.einsum("lij,lj->li", R[lb], off * np.array([1.0, 0.0, 1.0]))
+            d = unit(d, R[lb][:, :, 2])
+            for k in np.flatnonzero(bad):
+                b = lb[k]
+                into = float(vel[b] @ d[k])
+                if into > 0.0:
+                    vel[b] = vel[b] - into * d[k]
+                    blocked[b] = True
+        yaw_rate = M.yaw_rate[rows] + (-I.turn[rows] * np.radians(P.turn_rate_deg[rows]) - M.yaw_rate[rows]) * alpha
+        # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now.
+        tc = w.limb[TipConstraint]
+        planted = tc.planted[lrows]
+        anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
+        limit = np.minimum(P.stretch_limit[rows], 1.0)[lb] * w.reach[lrows]
+        now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows]) - anchors, axis=1)
+        scale = np.zeros(rows.size)
+        undecided = np.ones(rows.size, bool)
+        holding = None
+        for s in (1.0, 0.5, 0.25):
+            R1 = yaw_frame(R, yaw_rate * dt * s)
+            p1 = p + vel * (dt * s)
+            far = np.linalg.norm(p1[lb] + np.einsum("lij,lj->li", R1[lb], w.rest_root[lrows]) - anchors, axis=1)
+            bad_leg = planted & (far > np.maximum(limit, now))
+            holding = bad_leg if holding is None else holding
+            ok = np.ones(rows.size, bool)
+            np.logical_and.at(ok, lb[bad_leg], False)
+            scale = np.where(undecided & ok, s, scale)
+            undecided &= ~ok
+        R = yaw_frame(R, yaw_rate * dt * scale)
+        p = p + vel * (dt * scale)[:, None]
+        M.velocity[rows] = vel
+        M.yaw_rate[rows] = yaw_rate
+        M.speed_scale[rows] = scale
+        M.blocked[rows] = blocked
+        return p, R, vel, holding
+
+    # ------------------------------------------------------------------ targets
+
+    def _anchor(self, w, st, rows, lrows, lb, p, R, vel, climb_ids, walk_ids):
+        C, P, tg = w.tuning.climb, w.body[Body], w.limb[Target]
+        ground = w.terrain
+        ride = P.ride_height[rows][lb]
+        off = (tg.rest_offset[lrows] + tg.displacement[lrows]) * np.array([1.0, 0.0, 1.0])
+        pb, up = p[lb], R[lb][:, :, 1]
+        speed = np.linalg.norm(vel, axis=1)
+        top = (P.movement_speed[rows] / w.body_weight()[rows] * P.sprint_multiplier[rows])
+        lead = vel / np.maximum(speed, 1e-9)[:, None] * (0.5 * P.step_size[rows] * np.minimum(speed / np.maximum(top, 1e-9), 1.0))[:, None]
+        q = pb + np.einsum("lij,lj->li", R[lb], off) + lead[lb]
+        depth = C.cast_depth * ride
+        a = _cast(ground, pb, q - pb, np.linalg.norm(q - pb, axis=1))
+        b = _cast(ground, q, -up, depth)
+        end = q - up * depth[:, None]
+        foot_plane = pb - up * ride[:, None]
+        c = _cast(ground, end, foot_plane - end, C.wrap_reach * np.linalg.norm(foot_plane - end, axis=1))
+        first = np.where(a.hit, 0, np.where(b.hit, 1, 2))
+        pick = np.stack([first == 0, first == 1, first == 2], 0)
+        hit = np.where(first == 0, a.hit, np.where(first == 1, b.hit, c.hit))
+        mesh = np.choose(first, [a.mesh, b.mesh, c.mesh])
+        point = sum(np.where(pick[i][:, None], h.point, 0.0) for i, h in enumerate((a, b, c)))
+        normal = sum(np.where(pick[i][:, None], h.normal, 0.0) for i, h in enumerate((a, b, c)))
+        level = normal[:, 1] >= np.cos(np.radians(C.level_deg))
+        ok = hit & (climb_ids[mesh] | (level & walk_ids[mesh]))
+        # A foothold out of the leg's reach from its hip is not stepped to (but does not stop the body).
+        hip = pb + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows])
+        reach = ok & (np.linalg.norm(point - hip, axis=1) <= w.reach[lrows])
+        tg.position[lrows] = np.where(reach[:, None], point, tg.position[lrows])
+        tg.grounded[lrows] = reach
+        tg.traversable[lrows] = ok
+        tg.score[lrows] = reach.astype(np.float64)
+        st.target_normal[lrows] = np.where(reach[:, None], normal, st.target_normal[lrows])
+        st.target_ok[lrows] = ok
+
+    # ------------------------------------------------------------------ steps
+
+    def _step(self, w, st, rows, lrows, lb, R, holding):
+        C, P, tc, tg = w.tuning.climb, w.body[Body], w.limb[TipConstraint], w.limb[Target]
+        dt = w.dt
+        planted = tc.planted[lrows].copy()
+        dist = np.linalg.norm(tc.position[lrows] - tg.position[lrows], axis=1)
+        step = P.step_size[rows][lb]
+        turned = np.einsum("li,li->l", st.foot_normal[lrows], st.target_normal[lrows]) < np.cos(np.radians(C.face_turn_deg))
+        # A leg that holds the body back (the move would stretch it past its limit) steps as soon as it has
+        # somewhere to go.
+        soon = (turned & (dist > C.early_step * step)) | (holding & (dist > _STRETCHED_STEP * step))
+        want = planted & tg.grounded[lrows] & ((dist > step) | soon)
+        if want.any():
+            hanging = R[:, 1, 1] < 0.0
+            frac = np.where(hanging, C.hanging_air_fraction, C.air_fraction)
+            count = np.bincount(lb, minlength=rows.size)
+            cap = np.maximum(np.floor(count * frac), 1.0)
+            air = np.bincount(lb, weights=~planted, minlength=rows.size)
+            in_air = np.zeros(w.L, bool)
+            in_air[lrows] = ~planted
+            sprint = w.body[MovementIntent].sprint[rows]
+            lw = w.limb_weight()
+            for k in np.flatnonzero(want)[np.argsort(-dist[want], kind="stable")]:
+                b, limb = lb[k], lrows[k]
+                others = w.conflicts[limb]
+                if air[b] >= cap[b] or in_air[others[others >= 0]].any():
+                    continue
+                air[b] += 1
+                in_air[limb] = True
+                planted[k] = False
+                row = rows[b]
+                rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
+                tc.duration[limb] = max(lw[limb] / rate, dt)
+                tc.progress[limb] = 0.0
+                tc.lift_off[limb] = tc.position[limb]
+                tc.destination[limb] = tg.position[limb]
+                tc.planted[limb] = False
+                tc.waiting[limb] = 0.0
+                st.lift_normal[limb] = st.foot_normal[limb]
+                st.dest_normal[limb] = st.target_normal[limb]
+                tc.arc_height[limb] = P.step_height[row] + float(corner_lift(
+                    tc.lift_off[limb], tc.destination[limb], st.lift_normal[limb], st.dest_normal[limb]))
+                w.lifted[limb] = True
+        swinging = lrows[~tc.planted[lrows]]
+        if swinging.size == 0:
+            return
+        t = np.minimum(tc.progress[swinging] + dt / np.maximum(tc.duration[swinging], dt), 1.0)
+        tc.progress[swinging] = t
+        tc.position[swinging] = swing_point(tc.lift_off[swinging], tc.destination[swinging], st.lift_normal[swinging],
+                                            st.dest_normal[swinging], tc.arc_height[swinging], t)
+        down = swinging[t >= 1.0]
+        tc.position[down] = tc.destination[down]
+        tc.planted[down] = True
+        st.foot_normal[down] = st.dest_normal[down]
+        w.landed[down] = True
+
+    # ------------------------------------------------------------------ body
+
+    def _fit(self, w, st, rows, lrows, lb, p, R):
+        C, P, T, tc = w.tuning.climb, w.body[Body], w.body[Transform], w.limb[TipConstraint]
+        dt = w.dt
+        planted = tc.planted[lrows]
+        wsum = planted[:, None] * st.foot_normal[lrows] + (C.probe_weight * st.target_ok[lrows])[:, None] * st.target_normal[lrows]
+        n = np.zeros((rows.size, 3))
+        np.add.at(n, lb, wsum)
+        R = turn_frame(R, n, 1.0 - np.exp(-C.up_rate * dt))
+        up = R[:, :, 1]
+        anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
+        weight = np.where(planted, 1.0, 1e-6)
+        centre = np.zeros((rows.size, 3))
+        np.add.at(centre, lb, anchors * weight[:, None])
+        centre /= np.maximum(np.bincount(lb, weights=weight, minlength=rows.size), 1e-12)[:, None]
+        # The body's height over its surface: over its planted feet, or down to the face under it if that is
+        # nearer (over a convex edge the feet's mean lies inside the solid).
+        ride = P.ride_height[rows]
+        height = np.einsum("bi,bi->b", p - centre, up)
+        under = _cast(w.terrain, p, -up, C.cast_depth * ride)
+        height = np.where(under.hit, np.minimum(height, under.distance), height)
+        err = height - ride
+        p = p - up * (err * (1.0 - np.exp(-C.height_rate * dt)))[:, None]
+        T.position[rows] = p
+        T.rotation[rows] = R
+        yaw, pitch, roll = frame_angles(R)
+        T.yaw[rows], T.pitch[rows], T.roll[rows] = yaw, pitch, roll
+        mass_b = w.body_weight()[rows]
+        mass_l = w.limb_weight()[lrows]
+        com = p * mass_b[:, None]
+        np.add.at(com, lb, tc.position[lrows] * mass_l[:, None])
+        w.com[rows] = com / (mass_b + np.bincount(lb, weights=mass_l, minlength=rows.size))[:, None]
+
+    def _leave(self, w, st, rows, lrows, lb, climb_ids):
+        """Hand bodies upright on level ground, every foot down and no wall ahead, back to the tick's systems."""
+        C, T, tc = w.tuning.climb, w.body[Transform], w.limb[TipConstraint]
+        level = np.cos(np.radians(C.leave_deg))
+        ok = T.rotation[rows][:, 1, 1] >= level
+        flat = tc.planted[lrows] & (st.foot_normal[lrows][:, 1] >= level)
+        np.logical_and.at(ok, lb, flat)
+        if ok.any():
+            ok[ok] = ~wall_ahead(w, rows[ok], climb_ids)
+        st.upright_s[rows] = np.where(ok, st.upright_s[rows] + w.dt, 0.0)
+        gone = rows[ok & (st.upright_s[rows] >= C.leave_s)]
+        if gone.size:
+            st.climbing[gone] = False
+            T.roll[gone] = 0.0
+            T.pitch[gone] = 0.0
+            T.rotation[gone] = body_rotation(T.yaw[gone], T.pitch[gone], T.roll[gone])
