@@ -426,7 +426,8 @@ class Climbing(LocomotionSystem):
         wsum = planted[:, None] * st.foot_normal[lrows] + (C.probe_weight * st.target_ok[lrows])[:, None] * st.target_normal[lrows]
         n = np.zeros((rows.size, 3))
         np.add.at(n, lb, wsum)
-        R = turn_frame(R, n, 1.0 - np.exp(-C.up_rate * dt))
+        R0 = R
+        R = turn_frame(R0, n, 1.0 - np.exp(-C.up_rate * dt))
         up = R[:, :, 1]
         anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
         weight = np.where(planted, 1.0, 1e-6)
@@ -440,7 +441,8 @@ class Climbing(LocomotionSystem):
         under = _cast(w.terrain, p, -up, C.cast_depth * ride)
         height = np.where(under.hit, np.minimum(height, under.distance), height)
         err = height - ride
-        p = p - up * (err * (1.0 - np.exp(-C.height_rate * dt)))[:, None]
+        p, R = self._fit_within_reach(w, rows, lrows, lb, planted, anchors, p, R0, R,
+                                      up * (err * (1.0 - np.exp(-C.height_rate * dt)))[:, None])
         T.position[rows] = p
         T.rotation[rows] = R
         yaw, pitch, roll = frame_angles(R)
@@ -450,6 +452,25 @@ class Climbing(LocomotionSystem):
         com = p * mass_b[:, None]
         np.add.at(com, lb, tc.position[lrows] * mass_l[:, None])
         w.com[rows] = com / (mass_b + np.bincount(lb, weights=mass_l, minlength=rows.size))[:, None]
+
+    @staticmethod
+    def _fit_within_reach(w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
+        """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
+        no planted leg past its limit (or further than now)."""
+        limit = np.minimum(w.body[Body].stretch_limit[rows], 1.0)[lb] * w.reach[lrows]
+        now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R0[lb], w.rest_root[lrows]) - anchors, axis=1)
+        out_p, out_R = p.copy(), R0.copy()
+        undecided = np.ones(rows.size, bool)
+        for share in (1.0, 0.5, 0.25):
+            Rs = R1 if share == 1.0 else turn_frame(R0, R1[:, :, 1], share)
+            ps = p - lower * share
+            far = np.linalg.norm(ps[lb] + np.einsum("lij,lj->li", Rs[lb], w.rest_root[lrows]) - anchors, axis=1)
+            ok = np.ones(rows.size, bool)
+            np.logical_and.at(ok, lb[planted & (far > np.maximum(limit, now))], False)
+            take = undecided & ok
+            out_p[take], out_R[take] = ps[take], Rs[take]
+            undecided &= ~ok
+        return out_p, out_R
 
     def _leave(self, w, st, rows, lrows, lb, climb_ids):
         """Hand bodies upright on level ground, every foot down and no wall ahead, back to the tick's systems."""

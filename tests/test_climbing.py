@@ -1,0 +1,187 @@
+"""Climbing: climbers walk up walls, over their tops and along ceilings; non-climbers and walls not climbable stop them.
+
+Real meshes built in code (a floor and boxes), real esper worlds through the
+facade. The runs record every tick's body frame and feet; the checks read
+penetration and float of the planted feet along the face normal (the boxes
+are known exactly), skate of planted feet, and that nothing is NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
+from ecs_loco.components import TipConstraint
+from ecs_loco.core.mesh.shapes import box_mesh
+from ecs_loco.core.frames import body_rotation
+from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, yaw_frame
+
+pytest.importorskip("numba")
+
+#: The floor ends at the foot of the cliffs at z = 3 (nothing under them: a level's cliff face).
+FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 3], [-20, 0, 3]], float)
+#: A block 4 m tall whose climbable face stands at z = 3 (x from -3 to 3, z from 3 to 7).
+TOWER = ((0.0, 2.0, 5.0), (6.0, 4.0, 4.0))
+#: A wall block (z 3 to 5, 3 m tall) under an overhang slab reaching back over the floor to z = -3.
+WALL = ((0.0, 1.5, 4.0), (6.0, 3.0, 2.0))
+SLAB = ((0.0, 3.2, 1.0), (6.0, 0.4, 8.0))
+
+
+def _ground(*boxes, climbable=True):
+    g = MeshGround(FLOOR, [[0, 2, 1], [0, 3, 2]])
+    for centre, size in boxes:
+        g.add_mesh(*box_mesh(np.array(centre), np.array(size), 0.0), climbable=climbable)
+    return g
+
+
+def _depth_inside(points, boxes):
+    """``(n,)`` m how deep each point lies inside the floor or any box (0 outside all)."""
+    depth = np.maximum(-points[:, 1], 0.0)
+    for centre, size in boxes:
+        lo, hi = np.array(centre) - 0.5 * np.array(size), np.array(centre) + 0.5 * np.array(size)
+        inside = np.min(np.minimum(points - lo, hi - points), axis=1)
+        depth = np.maximum(depth, np.maximum(inside, 0.0))
+    return depth
+
+
+def _gap(points, boxes):
+    """``(n,)`` m distance from each point to the nearest surface (floor or box), outside the solids."""
+    gap = np.abs(points[:, 1])
+    for centre, size in boxes:
+        lo, hi = np.array(centre) - 0.5 * np.array(size), np.array(centre) + 0.5 * np.array(size)
+        out = np.maximum(np.maximum(lo - points, points - hi), 0.0)
+        gap = np.minimum(gap, np.linalg.norm(out, axis=1))
+    return gap
+
+
+def _walk(kind, boxes, ticks, *, z=0.0, climbable=True, **params):
+    sim = Simulation(_ground(*boxes, climbable=climbable), seed=0)
+    c = sim.spawn(kind, x=0.0, z=z, y=1.0)  # on the floor, under any overhang
+    if params:
+        sim.set_params(c, **params)
+    sim.drive(c, forward=1.0)
+    rec = {"pos": [], "R": [], "tips": [], "goals": [], "planted": [], "climbing": []}
+    for _ in range(ticks):
+        sim.step()
+        p = sim.pose(c)
+        rec["pos"].append(p.body_position.copy())
+        rec["R"].append(p.body_rotation.copy())
+        rec["tips"].append(p.tips.copy())
+        rec["planted"].append(p.planted.copy())
+        rec["goals"].append(sim.world.limb[TipConstraint].position.copy())
+        st = sim.world.climb
+        rec["climbing"].append(bool(st is not None and st.climbing.any()))
+    return {k: np.array(v) for k, v in rec.items()}
+
+
+def _skate(rec):
+    """Largest move (m) of a foot's hold (its IK goal) while planted on two ticks running."""
+    both = rec["planted"][1:] & rec["planted"][:-1]
+    moved = np.linalg.norm(np.diff(rec["goals"], axis=0), axis=2)
+    return float(moved[both].max(initial=0.0))
+
+
+def _check_clean(rec, boxes):
+    for k in ("pos", "R", "tips", "goals"):
+        assert np.all(np.isfinite(rec[k])), k
+    held = rec["goals"][rec["planted"]]
+    assert _depth_inside(held, boxes).max() < 1e-6  # planted feet on the surface, along its normal
+    assert _gap(held, boxes).max() < 1e-6
+    assert _depth_inside(rec["tips"].reshape(-1, 3), boxes).max() < 0.01  # no drawn foot through the mesh
+    assert _skate(rec) < 1e-9
+
+
+@pytest.mark.slow
+def test_a_spider_walks_up_a_wall_onto_its_top_and_keeps_walking():
+    rec = _walk("spider", (TOWER,), 720)
+    up = rec["R"][:, :, 1]
+    vertical = np.flatnonzero(np.abs(up[:, 1]) < 0.1)
+    assert vertical.size > 30  # it walked on the wall with its up level (its back to the room)
+    assert np.all(np.abs(up[vertical, 2] + 1.0) < 0.1)
+    on_top = np.flatnonzero((rec["pos"][:, 1] > 4.3) & (rec["pos"][:, 2] > 3.5) & (up[:, 1] > 0.95))
+    assert on_top.size > 0 and on_top[0] > vertical[0]
+    # Once on top it keeps walking forward over it.
+    assert rec["pos"][-1, 2] - rec["pos"][on_top[0], 2] > 0.8
+    _check_clean(rec, (TOWER,))
+
+
+@pytest.mark.slow
+def test_a_spider_walks_along_the_underside_of_an_overhang():
+    rec = _walk("spider", (WALL, SLAB), 1020, z=0.5)
+    up = rec["R"][:, :, 1]
+    under = np.flatnonzero((up[:, 1] < -0.97) & (rec["pos"][:, 1] > 2.2))
+    assert under.size > 120
+    assert rec["pos"][under[0], 2] - rec["pos"][-1, 2] > 1.0  # along the ceiling, away from the wall
+    assert np.all(up[under[0]:, 1] < -0.9)  # it never fell off
+    # Hanging, most feet hold on: at most a quarter of the legs in the air.
+    assert rec["planted"][under].sum(axis=1).min() >= 6
+    _check_clean(rec, (WALL, SLAB))
+
+
+def test_a_crab_stops_at_the_wall_as_it_does_today():
+    rec = _walk("alien_crab", (TOWER,), 180, z=0.5)
+    assert not rec["climbing"].any()
+    assert rec["pos"][:, 2].max() < 3.0 - 0.3
+    assert np.all(rec["R"][:, 1, 1] > 0.99)
+
+
+def test_a_climber_stops_at_a_wall_marked_not_climbable():
+    rec = _walk("spider", (TOWER,), 180, z=0.5, climbable=False)
+    assert not rec["climbing"].any()
+    assert rec["pos"][:, 2].max() < 3.0 - 0.3
+    assert np.all(rec["R"][:, 1, 1] > 0.99)
+
+
+def test_a_climber_walks_as_a_non_climber_on_a_heightfield_copy():
+    terrain = Terrain.flat(30.0)
+    terrain.add_box((0.0, 1.0, 3.0), (3.0, 2.0, 2.0), untraversable=False)
+    poses = []
+    for climb in (True, False):
+        sim = Simulation(MeshGround.from_terrain(terrain), seed=0)
+        c = sim.spawn("spider", x=0.0, z=0.0)
+        sim.set_params(c, climb=climb)
+        sim.drive(c, forward=1.0)
+        sim.step(90)
+        p = sim.pose(c)
+        poses.append(np.concatenate([p.body_position, p.body_rotation.ravel(), p.tips.ravel()]))
+    assert np.array_equal(poses[0], poses[1])
+
+
+def test_climb_is_a_parameter_the_spider_and_centipede_set():
+    assert reference_creature("spider").params["climb"] is True
+    assert reference_creature("centipede").params["climb"] is True
+    assert "climb" not in reference_creature("alien_crab").params
+    sim = Simulation(Terrain.flat(10.0), seed=0)
+    crab = sim.spawn("alien_crab", x=0.0, z=0.0)
+    assert not sim.params(crab)["climb"]
+    sim.set_params(crab, climb=True)
+    assert bool(sim.params(crab)["climb"])
+
+
+def test_a_surface_frame_turned_onto_a_wall_carries_forward_up_the_wall():
+    R = body_rotation(np.array([0.3]), np.array([0.0]), np.array([0.0]))
+    wall = np.array([[0.0, 0.0, -1.0]])
+    full = turn_frame(R, wall, np.array([1.0]))
+    assert np.allclose(full[0] @ full[0].T, np.eye(3), atol=1e-12)
+    assert np.allclose(full[0][:, 1], wall[0])
+    assert full[0][1, 2] > 0.9  # forward now points up the wall
+    half = turn_frame(R, wall, np.array([0.5]))
+    assert np.isclose(half[0][:, 1] @ np.array([0.0, 1.0, 0.0]), np.cos(np.pi / 4))
+    turned = yaw_frame(full, np.array([0.4]))
+    assert np.allclose(turned[0][:, 1], wall[0])
+    yaw, pitch, roll = frame_angles(R)
+    assert np.allclose(body_rotation(yaw, pitch, roll), R)
+
+
+def test_a_swing_across_an_edge_rises_along_the_blended_normal_and_clears_a_convex_edge():
+    lift, dest = np.array([0.0, 3.7, 3.0]), np.array([0.0, 4.0, 3.3])  # wall below a top edge at (y 4, z 3)
+    n0, n1 = np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0])
+    extra = corner_lift(lift, dest, n0, n1)
+    assert extra > 0.2
+    assert corner_lift(np.zeros(3), np.array([0.0, 0.0, 1.0]), n1, n1) == 0.0
+    t = np.linspace(0.0, 1.0, 41)
+    path = swing_point(lift, dest, n0, n1, np.full(t.shape, 0.1 + extra), t)
+    assert np.allclose(path[0], lift) and np.allclose(path[-1], dest)
+    inside = (path[1:-1, 1] < 4.0) & (path[1:-1, 2] > 3.0)
+    assert not inside.any()
