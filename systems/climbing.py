@@ -61,11 +61,12 @@ from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.mesh.ground import TriangleGround
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.climb_state import ClimbState
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ClimbHold", "ClimbState", "Climbing", "climbable_table"]
+__all__ = ["ClimbHold", "Climbing", "wall_ahead"]
 
 _UP = np.array([0.0, 1.0, 0.0])
 #: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
@@ -73,68 +74,6 @@ _STRETCHED_STEP = 0.02
 #: The tables whose rows of climbing bodies/limbs ClimbHold keeps and Climbing puts back.
 _BODY_TABLES = (Transform, Motion)
 _LIMB_TABLES = (TipConstraint, Target)
-
-
-class ClimbState:
-    """The climb path's per-world state (``LocomotionWorld.climb``), kept across repacks by entity.
-
-    ``climbing`` ``(B,)`` bool: the body is on the climb path; ``upright_s``
-    ``(B,)`` s it has stood upright on level ground; per limb ``(L, 3)`` unit
-    world normals of the face its foot stands on (``foot_normal``), of its
-    step's lift-off and destination faces, and of its target's face
-    (``target_normal``); ``target_ok`` ``(L,)`` bool: its target found a foothold.
-    ``held``: the climbing rows and their state as the tick began (ClimbHold), or None.
-    """
-
-    def __init__(self) -> None:
-        self.generation = -1
-        self.bodies = np.zeros(0, np.int64)
-        self.limbs = np.zeros(0, np.int64)
-        self.climbing = np.zeros(0, bool)
-        self.upright_s = np.zeros(0)
-        self.foot_normal = np.zeros((0, 3))
-        self.lift_normal = np.zeros((0, 3))
-        self.dest_normal = np.zeros((0, 3))
-        self.target_normal = np.zeros((0, 3))
-        self.target_ok = np.zeros(0, bool)
-        self.held: tuple | None = None
-
-    def fit(self, w: LocomotionWorld) -> None:
-        """Re-key the arrays to the world's rows after a repack (new rows start off the climb path)."""
-        if self.generation == w.generation:
-            return
-        ob = {int(e): i for i, e in enumerate(self.bodies)}
-        ol = {int(e): i for i, e in enumerate(self.limbs)}
-        bsrc = np.array([ob.get(int(e), -1) for e in w.body_entities], np.int64)
-        lsrc = np.array([ol.get(int(e), -1) for e in w.limb_entities], np.int64)
-
-        def take(old: np.ndarray, src: np.ndarray, default: np.ndarray) -> np.ndarray:
-            out = np.array(default, copy=True)
-            keep = src >= 0
-            out[keep] = old[src[keep]]
-            return out
-
-        up = w.body[Transform].rotation[w.limb_body][:, :, 1] if w.L else np.zeros((0, 3))
-        self.climbing = take(self.climbing, bsrc, np.zeros(w.B, bool))
-        self.upright_s = take(self.upright_s, bsrc, np.zeros(w.B))
-        self.foot_normal = take(self.foot_normal, lsrc, up)
-        self.lift_normal = take(self.lift_normal, lsrc, up)
-        self.dest_normal = take(self.dest_normal, lsrc, up)
-        self.target_normal = take(self.target_normal, lsrc, up)
-        self.target_ok = take(self.target_ok, lsrc, np.ones(w.L, bool))
-        self.bodies, self.limbs = w.body_entities.copy(), w.limb_entities.copy()
-        self.generation = w.generation
-
-
-def climbable_table(ground: TriangleGround) -> tuple[np.ndarray, np.ndarray]:
-    """``(climbable, walkable)`` bool arrays indexed by mesh id (index -1, a miss, is False in both)."""
-    ids = ground.mesh_ids
-    n = (max(ids) + 2) if ids else 1
-    climb, walk = np.zeros(n, bool), np.zeros(n, bool)
-    for i in ids:
-        walk[i] = not ground.untraversable(i)
-        climb[i] = walk[i] and ground.climbable(i)
-    return climb, walk
 
 
 def _solo(w: LocomotionWorld) -> np.ndarray:
@@ -158,8 +97,10 @@ class ClimbHold(LocomotionSystem):
         "Transform.position",
         "Transform.rotation",
         "Motion.velocity",
-        "Transform.*/Motion.* (kept for Climbing)",
-        "TipConstraint.*/Target.* (kept for Climbing)",
+        "Transform.* (kept for Climbing)",
+        "Motion.* (kept for Climbing)",
+        "TipConstraint.* (kept for Climbing)",
+        "Target.* (kept for Climbing)",
         "LocomotionWorld.com",
         "LocomotionWorld.climb",
         "LocomotionWorld.tuning.climb",
@@ -175,7 +116,7 @@ class ClimbHold(LocomotionSystem):
         st.fit(w)
         st.held = None
         climber = w.body[Body].climb & _solo(w)
-        climb_ids, _ = climbable_table(w.terrain)
+        climb_ids, _ = st.tables(w.terrain)
         if not climber.any() or not climb_ids.any():
             st.climbing[:] = False
             return
@@ -222,6 +163,9 @@ class Climbing(LocomotionSystem):
     reads = (
         "LocomotionWorld.climb",
         "LocomotionWorld.tuning.climb",
+        "Transform.* (climbing bodies)",
+        "Motion.* (climbing bodies)",
+        "TipConstraint.* (climbing limbs)",
         "MovementIntent.forward/strafe/turn/sprint",
         "Body.movement_speed/sprint_multiplier/turn_speed/turn_rate_deg/step_size/step_height/step_speed",
         "Body.ride_height/stretch_limit",
@@ -254,7 +198,7 @@ class Climbing(LocomotionSystem):
         w.com[rows] = com
         w.lifted[lrows] = False
         w.landed[lrows] = False
-        climb_ids, walk_ids = climbable_table(w.terrain)
+        climb_ids, walk_ids = st.tables(w.terrain)
         slot = np.full(w.B, -1, np.int64)
         slot[rows] = np.arange(rows.size)
         lb = slot[w.limb_body[lrows]]  # each climbing limb's index into rows

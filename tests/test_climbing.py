@@ -13,8 +13,8 @@ import pytest
 
 from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
 from ecs_loco.components import TipConstraint
-from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.core.frames import body_rotation
+from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, yaw_frame
 
 pytest.importorskip("numba")

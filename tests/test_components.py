@@ -66,6 +66,8 @@ BODY_DEFAULTS = {
     "multi_joint_ik": True,
     "joint_limits": True,
     "crawl": True,
+    # Walking walls and ceilings is for the creatures that set it.
+    "climb": False,
 }
 
 

@@ -1,0 +1,87 @@
+"""The climb path's state, kept per world across ticks and repacks (:mod:`ecs_loco.systems.climbing`)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ecs_loco.components import Transform
+from ecs_loco.core.mesh.ground import TriangleGround
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["ClimbState", "climbable_table"]
+
+
+class ClimbState:
+    """The climb path's per-world state (``LocomotionWorld.climb``), kept across repacks by entity.
+
+    ``climbing`` ``(B,)`` bool: the body is on the climb path; ``upright_s``
+    ``(B,)`` s it has stood upright on level ground; per limb ``(L, 3)`` unit
+    world normals of the face its foot stands on (``foot_normal``), of its
+    step's lift-off and destination faces, and of its target's face
+    (``target_normal``); ``target_ok`` ``(L,)`` bool: its target found a foothold.
+    ``held``: the climbing rows and their state as the tick began (ClimbHold), or None.
+    """
+
+    def __init__(self) -> None:
+        self.generation = -1
+        self.bodies = np.zeros(0, np.int64)
+        self.limbs = np.zeros(0, np.int64)
+        self.climbing = np.zeros(0, bool)
+        self.upright_s = np.zeros(0)
+        self.foot_normal = np.zeros((0, 3))
+        self.lift_normal = np.zeros((0, 3))
+        self.dest_normal = np.zeros((0, 3))
+        self.target_normal = np.zeros((0, 3))
+        self.target_ok = np.zeros(0, bool)
+        self.held: tuple | None = None
+        self._tables: tuple | None = None
+
+    def tables(self, ground: TriangleGround) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`climbable_table` of ``ground``, remembered while its set of meshes stays (flags are fixed per mesh)."""
+        ids = ground.mesh_ids
+        if self._tables is None or self._tables[0] != ids:
+            self._tables = (ids, climbable_table(ground))
+        return self._tables[1]
+
+    def fit(self, w: LocomotionWorld) -> None:
+        """Re-key the arrays to the world's rows after a repack (new rows start off the climb path)."""
+        if self.generation == w.generation:
+            return
+        ob = {int(e): i for i, e in enumerate(self.bodies)}
+        ol = {int(e): i for i, e in enumerate(self.limbs)}
+        bsrc = np.array([ob.get(int(e), -1) for e in w.body_entities], np.int64)
+        lsrc = np.array([ol.get(int(e), -1) for e in w.limb_entities], np.int64)
+
+        def take(old: np.ndarray, src: np.ndarray, default: np.ndarray) -> np.ndarray:
+            out = np.array(default, copy=True)
+            keep = src >= 0
+            out[keep] = old[src[keep]]
+            return out
+
+        up = w.body[Transform].rotation[w.limb_body][:, :, 1] if w.L else np.zeros((0, 3))
+        self.climbing = take(self.climbing, bsrc, np.zeros(w.B, bool))
+        self.upright_s = take(self.upright_s, bsrc, np.zeros(w.B))
+        self.foot_normal = take(self.foot_normal, lsrc, up)
+        self.lift_normal = take(self.lift_normal, lsrc, up)
+        self.dest_normal = take(self.dest_normal, lsrc, up)
+        self.target_normal = take(self.target_normal, lsrc, up)
+        self.target_ok = take(self.target_ok, lsrc, np.ones(w.L, bool))
+        self.bodies, self.limbs = w.body_entities.copy(), w.limb_entities.copy()
+        self.generation = w.generation
+
+
+def climbable_table(ground: TriangleGround) -> tuple[np.ndarray, np.ndarray]:
+    """``(climbable, walkable)`` read-only bool arrays indexed by mesh id (index -1, a miss, is False in both)."""
+    ids = ground.mesh_ids
+    n = (max(ids) + 2) if ids else 1
+    climb, walk = np.zeros(n, bool), np.zeros(n, bool)
+    for i in ids:
+        walk[i] = not ground.untraversable(i)
+        climb[i] = walk[i] and ground.climbable(i)
+    climb.setflags(write=False)
+    walk.setflags(write=False)
+    return climb, walk
