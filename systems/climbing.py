@@ -83,6 +83,11 @@ def _solo(w: LocomotionWorld) -> np.ndarray:
     return solo
 
 
+def _out_of_band(far: np.ndarray, now: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: a hip-to-anchor distance ``far`` leaves the band ``[low, high]`` further than ``now`` does."""
+    return (far > np.maximum(high, now)) | (far < np.minimum(low, now))
+
+
 def _cast(ground: TriangleGround, o: np.ndarray, d: np.ndarray, length: np.ndarray):
     """Ray casts from ``o`` ``(n, 3)`` along ``d`` ``(n, 3)`` (any length) for ``length`` ``(n,)`` m."""
     return ground.raycast(o, unit(d, _UP), np.maximum(length, 0.0))
@@ -245,7 +250,7 @@ class Climbing(LocomotionSystem):
         tc = w.limb[TipConstraint]
         planted = tc.planted[lrows]
         anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
-        limit = np.minimum(P.stretch_limit[rows], 1.0)[lb] * w.reach[lrows]
+        low, limit = (band[lrows] for band in w.reach_band(P.stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows]) - anchors, axis=1)
         scale = np.zeros(rows.size)
         undecided = np.ones(rows.size, bool)
@@ -254,12 +259,17 @@ class Climbing(LocomotionSystem):
             R1 = yaw_frame(R, yaw_rate * dt * s)
             p1 = p + vel * (dt * s)
             far = np.linalg.norm(p1[lb] + np.einsum("lij,lj->li", R1[lb], w.rest_root[lrows]) - anchors, axis=1)
-            bad_leg = planted & (far > np.maximum(limit, now))
-            holding = bad_leg if holding is None else holding
+            bad_leg = _out_of_band(far, now, low, limit)
+            holding = planted & bad_leg if holding is None else holding
             ok = np.ones(rows.size, bool)
             np.logical_and.at(ok, lb[bad_leg], False)
             scale = np.where(undecided & ok, s, scale)
             undecided &= ~ok
+        # Legs the body would stretch past their limit within a step's time step now, so it keeps moving.
+        rate = P.step_speed[rows] * np.where(I.sprint[rows], P.sprint_multiplier[rows], 1.0)
+        ahead = p[lb] + vel[lb] * (w.limb_weight()[lrows] / rate[lb])[:, None]
+        far = np.linalg.norm(ahead + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows]) - anchors, axis=1)
+        holding = holding | (planted & (far > limit))
         R = yaw_frame(R, yaw_rate * dt * scale)
         p = p + vel * (dt * scale)[:, None]
         M.velocity[rows] = vel
@@ -281,22 +291,44 @@ class Climbing(LocomotionSystem):
         lead = vel / np.maximum(speed, 1e-9)[:, None] * (0.5 * P.step_size[rows] * np.minimum(speed / np.maximum(top, 1e-9), 1.0))[:, None]
         q = pb + np.einsum("lij,lj->li", R[lb], off) + lead[lb]
         depth = C.cast_depth * ride
-        a = _cast(ground, pb, q - pb, np.linalg.norm(q - pb, axis=1))
-        b = _cast(ground, q, -up, depth)
+        # In order: toward the point from the body; from it along the body's down; from the end of that back
+        # toward the body's foot plane.
         end = q - up * depth[:, None]
         foot_plane = pb - up * ride[:, None]
-        c = _cast(ground, end, foot_plane - end, C.wrap_reach * np.linalg.norm(foot_plane - end, axis=1))
-        first = np.where(a.hit, 0, np.where(b.hit, 1, 2))
-        pick = np.stack([first == 0, first == 1, first == 2], 0)
-        hit = np.where(first == 0, a.hit, np.where(first == 1, b.hit, c.hit))
-        mesh = np.choose(first, [a.mesh, b.mesh, c.mesh])
-        point = sum(np.where(pick[i][:, None], h.point, 0.0) for i, h in enumerate((a, b, c)))
-        normal = sum(np.where(pick[i][:, None], h.normal, 0.0) for i, h in enumerate((a, b, c)))
+        casts = (
+            _cast(ground, pb, q - pb, np.linalg.norm(q - pb, axis=1)),
+            _cast(ground, q, -up, depth),
+            _cast(ground, end, foot_plane - end, C.wrap_reach * np.linalg.norm(foot_plane - end, axis=1)),
+        )
+        first = np.full(lrows.size, len(casts) - 1)
+        for i in range(len(casts) - 2, -1, -1):
+            first = np.where(casts[i].hit, i, first)
+        hit = np.choose(first, [h.hit for h in casts])
+        mesh = np.choose(first, [h.mesh for h in casts])
+        point = np.choose(first[:, None], [h.point for h in casts])
+        normal = np.choose(first[:, None], [h.normal for h in casts])
         level = normal[:, 1] >= np.cos(np.radians(C.level_deg))
         ok = hit & (climb_ids[mesh] | (level & walk_ids[mesh]))
-        # A foothold out of the leg's reach from its hip is not stepped to (but does not stop the body).
+        # A foothold beyond the leg's stretch limit from its hip (or folding it) is not stepped to (but does not stop the body):
+        # the leg looks instead from the point along the body's down bent toward the face its foot stands on
+        # (over a convex edge the body's down runs far down the face left), then from its hip onto that face.
         hip = pb + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows])
-        reach = ok & (np.linalg.norm(point - hip, axis=1) <= w.reach[lrows])
+        low, limit = (band[lrows] for band in w.reach_band(P.stretch_limit[w.limb_body]))
+
+        def within(pts: np.ndarray, k: np.ndarray) -> np.ndarray:
+            d = np.linalg.norm(pts - hip[k], axis=1)
+            return (d >= low[k]) & (d <= limit[k])
+
+        reach = ok & within(point, np.arange(lrows.size))
+        for origin, toward in ((q, -unit(up + st.foot_normal[lrows], up)), (hip, -st.foot_normal[lrows])):
+            k = np.flatnonzero(~reach)
+            if k.size == 0:
+                break
+            f = _cast(ground, origin[k], toward[k], np.maximum(depth[k], w.reach[lrows[k]]))
+            good = f.hit & (climb_ids[f.mesh] | ((f.normal[:, 1] >= np.cos(np.radians(C.level_deg))) & walk_ids[f.mesh]))
+            good &= within(f.point, k)
+            k = k[good]
+            point[k], normal[k], reach[k] = f.point[good], f.normal[good], True
         tg.position[lrows] = np.where(reach[:, None], point, tg.position[lrows])
         tg.grounded[lrows] = reach
         tg.traversable[lrows] = ok
@@ -401,7 +433,7 @@ class Climbing(LocomotionSystem):
     def _fit_within_reach(w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
         """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
         no planted leg past its limit (or further than now)."""
-        limit = np.minimum(w.body[Body].stretch_limit[rows], 1.0)[lb] * w.reach[lrows]
+        low, limit = (band[lrows] for band in w.reach_band(w.body[Body].stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R0[lb], w.rest_root[lrows]) - anchors, axis=1)
         out_p, out_R = p.copy(), R0.copy()
         undecided = np.ones(rows.size, bool)
@@ -410,7 +442,7 @@ class Climbing(LocomotionSystem):
             ps = p - lower * share
             far = np.linalg.norm(ps[lb] + np.einsum("lij,lj->li", Rs[lb], w.rest_root[lrows]) - anchors, axis=1)
             ok = np.ones(rows.size, bool)
-            np.logical_and.at(ok, lb[planted & (far > np.maximum(limit, now))], False)
+            np.logical_and.at(ok, lb[_out_of_band(far, now, low, limit)], False)
             take = undecided & ok
             out_p[take], out_R[take] = ps[take], Rs[take]
             undecided &= ~ok
