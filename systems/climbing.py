@@ -18,9 +18,10 @@ In the surface frame, each tick and climbing body:
 
 - **move**: the intent is turned into a velocity in the tangent plane (forward
   is the frame's forward), eased as Movement eases it; the heading turns about
-  the frame's up; the move is shortened so no planted leg is stretched past
-  ``Body.stretch_limit`` of its reach, and refused toward a leg whose target
-  found no foothold;
+  the frame's up; the move slides along any face a sphere of ``body_clearance``
+  about the body meets, is shortened so no leg's hold leaves its reach band
+  (``Body.stretch_limit``), and is refused toward a leg whose target found no
+  foothold;
 - **cast targets along the body's down**: each leg's rest point (its rest
   offset plus gait displacement, led by up to half a step along the velocity)
   is looked for by up to three ray casts: from the body toward the point (at a
@@ -69,6 +70,8 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["ClimbHold", "Climbing", "wall_ahead"]
 
 _UP = np.array([0.0, 1.0, 0.0])
+#: A foothold moved out of a fold goes this much past the fold bound (a round-off guard).
+_UNFOLD = 1.05
 #: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
 _STRETCHED_STEP = 0.02
 #: The tables whose rows of climbing bodies/limbs ClimbHold keeps and Climbing puts back.
@@ -245,6 +248,7 @@ class Climbing(LocomotionSystem):
                 if into > 0.0:
                     vel[b] = vel[b] - into * d[k]
                     blocked[b] = True
+        vel = self._clear(w, rows, p, vel)
         yaw_rate = M.yaw_rate[rows] + (-I.turn[rows] * np.radians(P.turn_rate_deg[rows]) - M.yaw_rate[rows]) * alpha
         # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now.
         tc = w.limb[TipConstraint]
@@ -277,6 +281,22 @@ class Climbing(LocomotionSystem):
         M.speed_scale[rows] = scale
         M.blocked[rows] = blocked
         return p, R, vel, holding
+
+    @staticmethod
+    def _clear(w, rows, p, vel):
+        """``vel`` ``(n, 3)`` without its part into any face a sphere of ``body_clearance`` about the body meets this tick."""
+        clear = w.tuning.climb.body_clearance * w.body[Body].ride_height[rows]
+        if not np.any(clear > 0.0):
+            return vel
+        out = vel.copy()
+        for r in np.unique(clear[clear > 0.0]):
+            k = np.flatnonzero(clear == r)
+            for _ in range(2):  # a corner: slide along the second face too
+                v = out[k]
+                hits = w.terrain.spherecast(p[k], unit(v, _UP), float(r), np.linalg.norm(v, axis=1) * w.dt)
+                into = np.minimum(np.einsum("ki,ki->k", v, hits.normal), 0.0)
+                out[k] = np.where(hits.hit[:, None], v - into[:, None] * hits.normal, v)
+        return out
 
     # ------------------------------------------------------------------ targets
 
@@ -320,6 +340,20 @@ class Climbing(LocomotionSystem):
             return (d >= low[k]) & (d <= limit[k])
 
         reach = ok & within(point, np.arange(lrows.size))
+        # A foothold that would fold the leg (a corner close over the hip) moves out along its face until it
+        # would not, if the face goes on there.
+        d = np.linalg.norm(point - hip, axis=1)
+        k = np.flatnonzero(ok & ~reach & (d < low))
+        if k.size:
+            n = normal[k]
+            e = np.einsum("ki,ki->k", hip[k] - point[k], n)
+            under = hip[k] - e[:, None] * n
+            out = unit(point[k] - under, np.einsum("kij,kj->ki", R[lb[k]], off[k]))
+            radial = np.sqrt(np.maximum(low[k] ** 2 - e**2, 0.0)) * _UNFOLD
+            f = _cast(ground, under + out * radial[:, None] + n * ride[k, None], -n, 2.0 * ride[k])
+            good = f.hit & (np.einsum("ki,ki->k", f.normal, n) > 0.99) & within(f.point, k)
+            k = k[good]
+            point[k], normal[k], reach[k] = f.point[good], f.normal[good], True
         for origin, toward in ((q, -unit(up + st.foot_normal[lrows], up)), (hip, -st.foot_normal[lrows])):
             k = np.flatnonzero(~reach)
             if k.size == 0:

@@ -616,6 +616,9 @@ class ClimbTuning(TuningRecord):
         1.5, 0.0, 10.0, lo_open=True,
         doc="the cast that wraps round a convex edge looks this many times the way back to the body's foot plane",
     )
+    body_clearance: float = knob(
+        0.6, 0.0, 5.0, doc="the body slides along a face rather than come nearer to it than this (ride heights)",
+    )
     up_rate: float = knob(6.0, 0.0, 100.0, lo_open=True, doc="rate (1/s) the body's up eases toward the surface fit")
     height_rate: float = knob(
         8.0, 0.0, 100.0, lo_open=True, doc="rate (1/s) the body's ride height over its feet eases along its up",

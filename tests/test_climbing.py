@@ -109,13 +109,20 @@ def test_a_spider_walks_up_a_wall_onto_its_top_and_keeps_walking():
 @pytest.mark.slow
 def test_a_spider_walks_along_the_underside_of_an_overhang():
     rec = _walk("spider", (WALL, SLAB), 1020, z=0.5)
-    up = rec["R"][:, :, 1]
-    under = np.flatnonzero((up[:, 1] < -0.97) & (rec["pos"][:, 1] > 2.2))
+    up, pos = rec["R"][:, :, 1], rec["pos"]
+    under = np.flatnonzero((up[:, 1] < -0.97) & (pos[:, 1] > 2.2))
     assert under.size > 120
-    assert rec["pos"][under[0], 2] - rec["pos"][-1, 2] > 1.0  # along the ceiling, away from the wall
-    assert np.all(up[under[0]:, 1] < -0.9)  # it never fell off
+    first = under[0]
+    # Under the slab (which ends at z = -3) it never falls off and walks on, away from the wall.
+    out = np.flatnonzero(pos[first:, 2] <= -2.5)
+    span = np.arange(first, first + out[0] if out.size else len(pos))
+    assert np.all(up[span, 1] < -0.9) and np.all(pos[span, 1] > 2.2)
+    assert pos[first, 2] - pos[span, 2].min() > 1.0
     # Hanging, most feet hold on: at most a quarter of the legs in the air.
     assert rec["planted"][under].sum(axis=1).min() >= 6
+    # At the slab's end it wraps round the edge onto the slab's top and walks on up there.
+    top = np.flatnonzero((up[:, 1] > 0.95) & (pos[:, 1] > 3.6))
+    assert top.size > 0 and top[0] > span[-1]
     _check_clean(rec, (WALL, SLAB))
 
 
