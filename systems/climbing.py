@@ -289,11 +289,12 @@ class Climbing(LocomotionSystem):
         if not np.any(clear > 0.0):
             return vel
         out = vel.copy()
+        ground = w.terrain  # a TriangleGround: ClimbHold puts no body on the climb path otherwise
         for r in np.unique(clear[clear > 0.0]):
             k = np.flatnonzero(clear == r)
             for _ in range(2):  # a corner: slide along the second face too
                 v = out[k]
-                hits = w.terrain.spherecast(p[k], unit(v, _UP), float(r), np.linalg.norm(v, axis=1) * w.dt)
+                hits = ground.spherecast(p[k], unit(v, _UP), float(r), np.linalg.norm(v, axis=1) * w.dt)
                 into = np.minimum(np.einsum("ki,ki->k", v, hits.normal), 0.0)
                 out[k] = np.where(hits.hit[:, None], v - into[:, None] * hits.normal, v)
         return out
