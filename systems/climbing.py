@@ -46,9 +46,8 @@ In the surface frame, each tick and climbing body:
   (``probe_weight`` each); the body eases (``height_rate``) to its ride height
   over its planted feet along its up.
 
-Bodies of a chain (a centipede's sections) and bodies on a ``Terrain`` never
-take the climb path. Numbers: ``w.tuning.climb``
-(:class:`ecs_loco.systems.tuning.ClimbTuning`).
+Bodies of a chain (a centipede's sections) and bodies on a ``Terrain`` never take the climb path.
+Numbers: ``w.tuning.climb`` (:class:`ecs_loco.systems.tuning.ClimbTuning`).
 """
 
 from __future__ import annotations
