@@ -4,8 +4,12 @@ Around each body, the awareness circle is probed at ``ARC_SAMPLES`` body-
 relative directions. A direction is blocked when the walkable ground there
 lies deeper below (or higher above) the ground under the body than the
 creature's longest leg chain, when there is no ground at all (off the
-terrain), or when the straight way there, ``ArcLimitTuning.probe_height`` of
-the ride height above the ground, crosses an untraversable obstacle.
+terrain), when the straight way there, ``ArcLimitTuning.probe_height`` of
+the ride height above the ground, crosses an untraversable obstacle, or, on
+a ground of meshes, when the level way there from the body's centre runs
+into a wall of a walkable mesh (:mod:`ecs_loco.systems.walls`: a block too
+tall for the ground casts, which start a chain's length over the body, to
+see; a climber is not stopped by a climbable one).
 The thesis only reacted to obstacles; drops are what the rule is for.
 """
 
@@ -19,6 +23,7 @@ from ecs_loco.components import AwarenessCircle, Body, Transform
 from ecs_loco.components.weight import ARC_SAMPLES
 from ecs_loco.core.arclimit import sample_angles
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.walls import casts_rays, climbers, wall_hits
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -72,6 +77,13 @@ class ArcLimit(LocomotionSystem):
         g0, _ = w.terrain.ground_at(pos[:, 0], pos[:, 2], below=pos[:, 1])
         g, hit = w.terrain.ground_at(sx, sz, below=over[:, None])
         blocked = ~hit | (np.abs(g - g0[:, None]) > w.max_chain[rows][:, None])
+        if casts_rays(w.terrain):
+            a = np.broadcast_to(pos[:, None, :], sx.shape + (3,))
+            b = np.stack(np.broadcast_arrays(sx, pos[:, 1:2], sz), axis=-1)
+            k = sx.shape[1]
+            walled = wall_hits(w.terrain, a.reshape(-1, 3), b.reshape(-1, 3), np.repeat(over, k),
+                               np.repeat(climbers(w.body[Body], rows), k), w.tuning.arc_limit.wall_slope_deg)
+            blocked |= walled.reshape(sx.shape)
         if not w.terrain.can_block():
             return blocked
         probe = w.tuning.arc_limit.probe_height * w.body[Body].ride_height[rows]

@@ -3,8 +3,9 @@
 The segment from the body's centre of mass toward the target, trimmed to 98 %
 of its length so an obstacle the target rests against does not count, must
 not cross an untraversable obstacle, and the target itself must not lie
-inside one. The centre of mass is the one Gait
-computed last tick.
+inside one. On a ground of meshes the segment must also not run into a wall
+of a walkable mesh (:mod:`ecs_loco.systems.walls`; a climber may run into a
+climbable one). The centre of mass is the one Gait computed last tick.
 """
 
 from __future__ import annotations
@@ -13,8 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Target
+from ecs_loco.components import Body, Target
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.walls import casts_rays, climbers, wall_hits
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.core.ground import Ground
@@ -29,13 +31,21 @@ class Traversability(LocomotionSystem):
         if w.L == 0:
             return
         tg = w.limb[Target]
-        if not w.terrain.can_block():
+        walls = casts_rays(w.terrain)
+        if not w.terrain.can_block() and not walls:
             tg.traversable[:] = True
             return
         a = w.com[w.limb_body]
         knobs = w.tuning.traversability
         b = a + knobs.trim * (tg.position - a)
-        tg.traversable[:] = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position, knobs.foot_clearance)
+        ok = np.ones(w.L, bool)
+        if w.terrain.can_block():
+            ok = ~w.terrain.segment_blocked(a, b) & ~inside_obstacle(w.terrain, tg.position, knobs.foot_clearance)
+        if walls:
+            # The body's ground casts start a chain's length over it; a solid rising higher is a wall.
+            over = a[:, 1] + w.max_chain[w.limb_body]
+            ok &= ~wall_hits(w.terrain, a, b, over, climbers(w.body[Body], w.limb_body), knobs.wall_slope_deg)
+        tg.traversable[:] = ok
 
 
 def inside_obstacle(terrain: Ground, points: np.ndarray, clearance: float) -> np.ndarray:

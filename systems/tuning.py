@@ -49,6 +49,10 @@ class TraversabilityTuning(TuningRecord):
     foot_clearance: float = knob(
         0.01, 0.0, 1.0, doc="height (m) above a foothold at which it is tested for lying inside an obstacle"
     )
+    wall_slope_deg: float = knob(
+        footing.MAX_FOOTHOLD_SLOPE_DEG, 0.0, 90.0, lo_open=True,
+        doc="on meshes, a walkable face steeper than this (degrees from level) on the way to a target is a wall's",
+    )
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -163,6 +167,11 @@ class ArcLimitTuning(TuningRecord):
     section = "arc_limit"
     probe_height: float = knob(
         0.25, 0.0, None, doc="obstacle probes run this fraction of the ride height above the ground"
+    )
+    wall_slope_deg: float = knob(
+        footing.MAX_FOOTHOLD_SLOPE_DEG, 0.0, 90.0, lo_open=True,
+        doc="on meshes, a walkable face steeper than this (degrees from level) met on the level way out from the "
+            "body is a wall's",
     )
 
 

@@ -288,9 +288,6 @@ def test_a_climbing_section_records_what_happened():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a walkable block taller than a leg's reach over the body is not seen by the "
-                   "ground casts that start there: the mech spider walks through the wall (on the Terrain copy of "
-                   "the same box it stops)")
 def test_a_creature_that_does_not_climb_stops_at_the_wall():
     r = run_section("mech_spider", "wall")
     assert r["expected"] == "stopped at the wall"
