@@ -15,7 +15,10 @@ its material.
 Ground queries cast straight down. With ``below`` given they start just
 above that height (:data:`BELOW_TOLERANCE`), so a surface over the caller (a
 bridge over a creature, a cave's ceiling) is never its ground; without it
-they start above everything and find the highest walkable face. Only faces
+they start above everything and find the highest walkable face. A cast that
+starts inside a walkable solid (the nearest face above the start shows its
+back: a wall whose top is over the start) finds no ground: the floor under
+a wall is no foothold. Only faces
 whose normal points up (counter-clockwise seen from above) are ground.
 Between ticks meshes may be added, moved (:meth:`TriangleGround.set_transform`,
 rigid) or removed; each mesh keeps its tree and casts carry their rays into
@@ -389,6 +392,13 @@ class TriangleGround:
             y = np.where(hit | np.isnan(xf) | np.isnan(zf), y, standin)
         return y, n
 
+    def _down(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray) -> tuple:
+        """The walkable ground cast down from ``(xf, start, zf)``; no ground where the start is inside a solid."""
+        hit, y, n = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
+        if hit.any():
+            hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), WALKABLE)
+        return hit, y, n
+
     def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
         """Height (m) of the base surface straight under ``(x, z)`` (under ``below`` when given).
 
@@ -411,7 +421,7 @@ class TriangleGround:
         ``height`` is :meth:`height_at`'s stand-in (finite, no ground).
         """
         P, xf, zf, start, shape = self._queries(x, z, below)
-        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
+        hit, y, _ = self._down(P, xf, zf, start)
         if not hit.all():
             miss = ~hit
             y[miss] = self._field(P, xf[miss], zf[miss], start[miss])[0]
@@ -421,7 +431,7 @@ class TriangleGround:
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`ground_at`, :meth:`height_at` and :meth:`normal_at` of the same points (and ``below``) in one call."""
         P, xf, zf, start, shape = self._queries(x, z, below)
-        hit, y, _ = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
+        hit, y, _ = self._down(P, xf, zf, start)
         field, normal = self._field(P, xf, zf, start)
         y = np.where(hit, y, field)
         return y.reshape(shape), hit.reshape(shape), field.reshape(shape), normal.reshape(shape + (3,))

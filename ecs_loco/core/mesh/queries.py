@@ -17,7 +17,7 @@ from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
-__all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
+__all__ = ["RayHits", "cast", "down_cast", "buried", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
 
 #: The direction of the containment test's rays: skewed off every axis so that
 #: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
@@ -140,6 +140,34 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, i
     hit = inst >= 0
     y = np.where(hit, point[:, 1], np.nan)
     return (hit, y, normal, inst) if instances else (hit, y, normal)
+
+
+def buried(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
+    """Whether each point ``(n, 3)`` lies under the top of a solid of ``include`` with no face between.
+
+    The nearest face straight above the point is looked at: when the point
+    sees its back (an upward face, the top of a solid the point is inside) it
+    is buried; when it sees its front (a downward face: a bridge's or a cave's
+    underside) or nothing, it is not. Only the plan-view bounds of the
+    meshes over the point are searched, so a point in the open costs one
+    bounds test.
+    """
+    n = points.shape[0]
+    out = np.zeros(n, bool)
+    if not n or not packed.any(include):
+        return out
+    p = np.ascontiguousarray(points, np.float64)
+    top, _ = rect_tops(packed, p[:, 0], p[:, 0], p[:, 2], p[:, 2], include)
+    rows = np.flatnonzero(top > p[:, 1])
+    if not rows.size:
+        return out
+    o = np.ascontiguousarray(p[rows])
+    d = np.ascontiguousarray(np.broadcast_to(-_DOWN, o.shape))
+    reach = np.full(len(rows), np.inf)
+    t_any, inst_any, *_ = run(packed, o, d, reach, 0.0, include, False)
+    t_front, inst_front, *_ = run(packed, o, d, reach.copy(), 0.0, include, True)
+    out[rows] = (inst_any >= 0) & ((inst_front < 0) | (t_any < t_front))
+    return out
 
 
 def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:

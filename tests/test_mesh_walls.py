@@ -1,0 +1,103 @@
+"""Walls of walkable meshes: a block taller than the ground casts' start stops every creature that may not climb it.
+
+Real meshes built in code, real simulations (esper worlds) driven at them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ecs_loco import MeshGround, Simulation, Terrain
+from ecs_loco.core.mesh.shapes import box_mesh
+from ecs_loco.course_meshes import prism_mesh
+from ecs_loco.systems.walls import casts_rays, climbers, wall_hits
+
+pytest.importorskip("numba")
+
+#: The wall's south face (m): the block spans z from here 2 m north, 5 m high, 8 m wide.
+WALL_Z = 2.0
+
+
+def _floor() -> MeshGround:
+    v = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
+    return MeshGround(v, [[0, 2, 1], [0, 3, 2]], climbable=False)
+
+
+def _walled(climbable: bool) -> MeshGround:
+    ground = _floor()
+    ground.add_mesh(*box_mesh(np.array([0.0, 2.5, WALL_Z + 1.0]), np.array([8.0, 5.0, 2.0]), 0.0), raised=True,
+                    climbable=climbable)
+    return ground
+
+
+def _drive_north(ground: MeshGround, creature: str, seconds: float = 4.0) -> dict:
+    sim = Simulation(ground, seed=0)
+    s = sim.spawn(creature, x=0.0, z=-1.0, heading_deg=0.0)
+    sim.drive(s, forward=1.0)
+    body_z, tip_z, finite = -np.inf, -np.inf, True
+    for _ in range(int(round(seconds * 60))):
+        sim.step()
+        p = sim.pose(s)
+        finite &= bool(np.isfinite(p.body_position).all() and np.isfinite(p.tips).all())
+        body_z = max(body_z, float(p.body_position[2]))
+        tip_z = max(tip_z, float(p.tips[:, 2].max()))
+    return {"body_z": body_z, "tip_z": tip_z, "finite": finite, "moved": body_z > -0.9}
+
+
+@pytest.mark.parametrize("creature", ["alien_crab", "mech_spider"])
+def test_a_creature_that_does_not_climb_stops_before_a_tall_mesh_wall(creature):
+    r = _drive_north(_walled(climbable=True), creature)
+    assert r["finite"] and r["moved"], r
+    assert r["body_z"] < WALL_Z and r["tip_z"] < WALL_Z, r  # no foot and no body inside the wall
+
+
+def test_a_spider_stops_before_a_wall_marked_not_climbable():
+    r = _drive_north(_walled(climbable=False), "spider", seconds=3.0)
+    assert r["finite"] and r["moved"], r
+    assert r["body_z"] < WALL_Z and r["tip_z"] < WALL_Z, r
+
+
+def _ways(height: float) -> tuple[np.ndarray, np.ndarray]:
+    a = np.array([[0.0, height, 0.5]])
+    b = np.array([[0.0, height, 2.5]])
+    return a, b
+
+
+def test_only_a_steep_face_whose_solid_rises_over_the_casts_start_is_a_wall():
+    ground = _walled(climbable=True)
+    a, b = _ways(0.5)
+    no = np.zeros(1, bool)
+    assert wall_hits(ground, a, b, np.array([1.5]), no, 60.0).tolist() == [True]
+    # The block's top under the casts' start: a step the ground casts see, not a wall.
+    assert wall_hits(ground, a, b, np.array([5.5]), no, 60.0).tolist() == [False]
+    # A climber passes a climbable face, not one marked otherwise.
+    assert wall_hits(ground, a, b, np.array([1.5]), ~no, 60.0).tolist() == [False]
+    assert wall_hits(_walled(climbable=False), a, b, np.array([1.5]), ~no, 60.0).tolist() == [True]
+    # Short of the face, level with nothing, or a zero-length way: never a wall.
+    assert wall_hits(ground, a, a + [0.0, 0.0, 1.0], np.array([1.5]), no, 60.0).tolist() == [False]
+    assert wall_hits(_floor(), a, b, np.array([1.5]), no, 60.0).tolist() == [False]
+    assert wall_hits(ground, a, a, np.array([1.5]), no, 60.0).tolist() == [False]
+    assert wall_hits(ground, a * np.nan, b, np.array([1.5]), no, 60.0).tolist() == [False]
+
+
+def test_a_ramp_met_on_the_way_is_no_wall_whatever_the_wall_slope():
+    ground = _floor()
+    # A 20-degree ramp rising north from z = 1 to z = 5.
+    rise = np.tan(np.radians(20.0)) * 4.0
+    ground.add_mesh(*prism_mesh(np.array([[1.0, 0.0], [5.0, rise]]), np.array([[1.0, -0.01], [5.0, -0.01]]), -2.0, 2.0))
+    a, b = np.array([[0.0, 0.3, 0.0]]), np.array([[0.0, 0.3, 4.0]])
+    assert ground.raycast(a, b - a, 4.0, walls=False).hit.tolist() == [True]
+    assert wall_hits(ground, a, b, np.array([0.3 + 0.01]), np.zeros(1, bool), 60.0).tolist() == [False]
+    # Even counted steep, its surface is the ground the casts find there: a slope to walk, not a wall.
+    assert wall_hits(ground, a, b, np.array([0.3 + 0.01]), np.zeros(1, bool), 10.0).tolist() == [False]
+
+
+def test_only_grounds_that_cast_rays_have_walls_and_the_climb_column_is_optional():
+    assert casts_rays(_floor()) and not casts_rays(Terrain.flat(4.0))
+
+    class Store:
+        climb = np.array([True, False, True])
+
+    assert climbers(Store(), np.array([2, 1])).tolist() == [True, False]
+    assert climbers(object(), np.array([0, 1])).tolist() == [False, False]
