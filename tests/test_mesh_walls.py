@@ -101,3 +101,13 @@ def test_only_grounds_that_cast_rays_have_walls_and_the_climb_column_is_optional
 
     assert climbers(Store(), np.array([2, 1])).tolist() == [True, False]
     assert climbers(object(), np.array([0, 1])).tolist() == [False, False]
+
+
+def test_the_floor_under_a_wall_is_no_ground_but_the_floor_under_a_roof_slab_is():
+    ground = _walled(climbable=True)
+    ground.add_mesh(*box_mesh(np.array([0.0, 2.5, -6.0]), np.array([4.0, 1.0, 2.0]), 0.0), raised=True)  # 2 to 3 m up
+    y, hit = ground.ground_at([0.0, 0.0, 0.0, 0.0], [3.0, 3.0, -6.0, -6.0], below=[1.5, 6.0, 2.5, 4.0])
+    assert hit.tolist() == [False, True, True, True]  # inside the wall; over it; inside the slab; over it
+    assert y[1:].tolist() == pytest.approx([5.0, 0.0, 3.0])
+    g, h, field, _ = ground.ground_and_field(0.0, 3.0, below=1.5)
+    assert not h and np.isfinite(g) and np.isfinite(field)

@@ -16,9 +16,11 @@ Ground queries cast straight down. With ``below`` given they start just
 above that height (:data:`BELOW_TOLERANCE`), so a surface over the caller (a
 bridge over a creature, a cave's ceiling) is never its ground; without it
 they start above everything and find the highest walkable face. A cast that
-starts inside a walkable solid (the nearest face above the start shows its
-back: a wall whose top is over the start) finds no ground: the floor under
-a wall is no foothold. Only faces
+starts inside a walkable solid that stands on the ground it would find (the
+nearest face above the start shows its back, and no air lies between the
+solid and that ground: a wall whose top is over the start) finds no ground,
+so the floor under a wall is no foothold; a roof slab over a tunnel is no
+such solid. Only faces
 whose normal points up (counter-clockwise seen from above) are ground.
 Between ticks meshes may be added, moved (:meth:`TriangleGround.set_transform`,
 rigid) or removed; each mesh keeps its tree and casts carry their rays into
@@ -393,10 +395,10 @@ class TriangleGround:
         return y, n
 
     def _down(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray) -> tuple:
-        """The walkable ground cast down from ``(xf, start, zf)``; no ground where the start is inside a solid."""
+        """The walkable ground cast down from ``(xf, start, zf)``; none where the start is inside a solid standing on it."""
         hit, y, n = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
         if hit.any():
-            hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), WALKABLE)
+            hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), y, WALKABLE, REST_DISTANCE)
         return hit, y, n
 
     def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:

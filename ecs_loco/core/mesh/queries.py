@@ -142,13 +142,14 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, i
     return (hit, y, normal, inst) if instances else (hit, y, normal)
 
 
-def buried(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
-    """Whether each point ``(n, 3)`` lies under the top of a solid of ``include`` with no face between.
+def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int, gap: float) -> np.ndarray:
+    """Whether each point ``(n, 3)`` lies inside a solid of ``include`` that stands on its ground ``(n,)`` (m).
 
-    The nearest face straight above the point is looked at: when the point
-    sees its back (an upward face, the top of a solid the point is inside) it
-    is buried; when it sees its front (a downward face: a bridge's or a cave's
-    underside) or nothing, it is not. Only the plan-view bounds of the
+    Inside: the nearest face straight above the point shows its back (an
+    upward face: the solid's top). Standing on the ground: the nearest face
+    straight below, either side, lies at most ``gap`` (m) over ``ground``,
+    so no air is between the solid and the ground (a wall on the floor,
+    not a tunnel's roof slab over it). Only the plan-view bounds of the
     meshes over the point are searched, so a point in the open costs one
     bounds test.
     """
@@ -162,11 +163,15 @@ def buried(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
     if not rows.size:
         return out
     o = np.ascontiguousarray(p[rows])
-    d = np.ascontiguousarray(np.broadcast_to(-_DOWN, o.shape))
-    reach = np.full(len(rows), np.inf)
-    t_any, inst_any, *_ = run(packed, o, d, reach, 0.0, include, False)
-    t_front, inst_front, *_ = run(packed, o, d, reach.copy(), 0.0, include, True)
-    out[rows] = (inst_any >= 0) & ((inst_front < 0) | (t_any < t_front))
+    up = np.ascontiguousarray(np.broadcast_to(-_DOWN, o.shape))
+    down = np.ascontiguousarray(np.broadcast_to(_DOWN, o.shape))
+    far = np.full(len(rows), np.inf)
+    t_any, inst_any, *_ = run(packed, o, up, far.copy(), 0.0, include, False)
+    t_front, inst_front, *_ = run(packed, o, up, far.copy(), 0.0, include, True)
+    inside = (inst_any >= 0) & ((inst_front < 0) | (t_any < t_front))
+    t_below, inst_below, *_ = run(packed, o, down, far.copy(), 0.0, include, False)
+    on_ground = (inst_below >= 0) & (o[:, 1] - t_below <= ground[rows] + gap)
+    out[rows] = inside & on_ground
     return out
 
 
