@@ -149,17 +149,22 @@ def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int,
     upward face: the solid's top). Standing on the ground: the nearest face
     straight below, either side, lies at most ``gap`` (m) over ``ground``,
     so no air is between the solid and the ground (a wall on the floor,
-    not a tunnel's roof slab over it). Only the plan-view bounds of the
-    meshes over the point are searched, so a point in the open costs one
-    bounds test.
+    not a tunnel's roof slab over it). Only points inside the world bounds
+    of a mesh that can enclose anything (not one covering its plan bounds in
+    one layer) are cast from, so a point in the open costs a bounds test.
     """
     n = points.shape[0]
     out = np.zeros(n, bool)
     if not n or not packed.any(include):
         return out
     p = np.ascontiguousarray(points, np.float64)
-    top, _ = rect_tops(packed, p[:, 0], p[:, 0], p[:, 2], p[:, 2], include)
-    rows = np.flatnonzero(top > p[:, 1])
+    # A mesh covering its plan bounds in one layer (a heightfield's triangles) encloses nothing.
+    solid = np.flatnonzero(((packed.flags & include) != 0) & ~packed.cover)
+    if not solid.size:
+        return out
+    lo, hi = packed.wlo[solid], packed.whi[solid]
+    within = ((p[:, None, :] >= lo[None]) & (p[:, None, :] < hi[None])).all(axis=2)
+    rows = np.flatnonzero(within.any(axis=1))
     if not rows.size:
         return out
     o = np.ascontiguousarray(p[rows])
