@@ -17,7 +17,7 @@ from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
-__all__ = ["RayHits", "cast", "down_cast", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
+__all__ = ["RayHits", "cast", "down_cast", "buried", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
 
 #: The direction of the containment test's rays: skewed off every axis so that
 #: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
@@ -140,6 +140,44 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, i
     hit = inst >= 0
     y = np.where(hit, point[:, 1], np.nan)
     return (hit, y, normal, inst) if instances else (hit, y, normal)
+
+
+def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int, gap: float) -> np.ndarray:
+    """Whether each point ``(n, 3)`` lies inside a solid of ``include`` that stands on its ground ``(n,)`` (m).
+
+    Inside: the nearest face straight above the point shows its back (an
+    upward face: the solid's top). Standing on the ground: the nearest face
+    straight below, either side, lies at most ``gap`` (m) over ``ground``,
+    so no air is between the solid and the ground (a wall on the floor,
+    not a tunnel's roof slab over it). Only points inside the world bounds
+    of a mesh that can enclose anything (not one covering its plan bounds in
+    one layer) are cast from, so a point in the open costs a bounds test.
+    """
+    n = points.shape[0]
+    out = np.zeros(n, bool)
+    if not n or not packed.any(include):
+        return out
+    p = np.ascontiguousarray(points, np.float64)
+    # A mesh covering its plan bounds in one layer (a heightfield's triangles) encloses nothing.
+    solid = np.flatnonzero(((packed.flags & include) != 0) & ~packed.cover)
+    if not solid.size:
+        return out
+    lo, hi = packed.wlo[solid], packed.whi[solid]
+    within = ((p[:, None, :] >= lo[None]) & (p[:, None, :] < hi[None])).all(axis=2)
+    rows = np.flatnonzero(within.any(axis=1))
+    if not rows.size:
+        return out
+    o = np.ascontiguousarray(p[rows])
+    up = np.ascontiguousarray(np.broadcast_to(-_DOWN, o.shape))
+    down = np.ascontiguousarray(np.broadcast_to(_DOWN, o.shape))
+    far = np.full(len(rows), np.inf)
+    t_any, inst_any, *_ = run(packed, o, up, far.copy(), 0.0, include, False)
+    t_front, inst_front, *_ = run(packed, o, up, far.copy(), 0.0, include, True)
+    inside = (inst_any >= 0) & ((inst_front < 0) | (t_any < t_front))
+    t_below, inst_below, *_ = run(packed, o, down, far.copy(), 0.0, include, False)
+    on_ground = (inst_below >= 0) & (o[:, 1] - t_below <= ground[rows] + gap)
+    out[rows] = inside & on_ground
+    return out
 
 
 def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
