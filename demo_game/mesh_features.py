@@ -17,9 +17,9 @@ translation. :func:`build_features` lays them out east of the spawn point:
 
 The tower and the overhang are two meshes each: their upward faces
 (walkable, climbable) and the rest, their sides and the shelf's underside
-(``... sides``: climbable, and untraversable while
-:attr:`FeatureLayout.sides_untraversable`, because the ground treats the walls
-of a walkable mesh as no obstacle at all). The numbers that shape the layout
+(``... sides``: climbable; a creature that does not climb stops at them as
+at any wall of a walkable mesh, and :attr:`FeatureLayout.sides_untraversable`
+makes them untraversable for every creature, climbers included). The numbers that shape the layout
 are :class:`FeatureLayout` fields.
 """
 
@@ -79,11 +79,11 @@ class FeatureLayout:
     end; its top stands ``platform_lift`` above the ground at its start.
     A face counts as the top of the tower or the overhang where its normal is
     within ``top_within_deg`` of straight up; ``sides_untraversable`` flags
-    their other faces as walls.
+    their other faces untraversable, so that climbers cannot climb them either.
     """
 
     top_within_deg: float = 45.0
-    sides_untraversable: bool = True
+    sides_untraversable: bool = False
     tower_at: tuple[float, float] = (7.5, 14.0)
     tower_radius: float = 1.4
     tower_height: float = 4.5

@@ -751,7 +751,9 @@ def test_the_levels_ground_holds_the_features_with_their_flags(level):
     for f in fs.features:
         assert f.mesh_id in g.mesh_ids
         assert g.climbable(f.mesh_id) == (f.name != "platform")
-    assert fs.named("tower sides").untraversable and fs.named("overhang sides").untraversable
+    # The sides are walls of a walkable mesh (a non-climber stops at them) that a climber may climb.
+    assert not fs.named("tower sides").untraversable and not fs.named("overhang sides").untraversable
+    assert fs.named("tower sides").climbable and fs.named("overhang sides").climbable
     assert not fs.named("tower").untraversable and not fs.named("arch").untraversable
     # The heightfield is not climbable (as a Terrain never is): mesh 0 is its grid.
     assert not g.climbable(0)
@@ -824,7 +826,7 @@ def test_save_level_writes_the_built_in_level_for_the_level_flag_with_its_flags(
     names = [m["name"] for m in back.meshes]
     assert names == [p["name"] for p in level_parts(level)]
     flags = {m["name"]: (m["untraversable"], m["climbable"], m["raised"]) for m in back.meshes}
-    assert flags["tower sides"] == (True, True, False) and flags["arch"] == (False, True, False)
+    assert flags["tower sides"] == (False, True, False) and flags["arch"] == (False, True, False)
     assert flags["ground"] == (False, False, False) and flags["platform"] == (False, False, True)
     for x, z in ((2.5, 6.0), (7.5, 14.0), (10.0, 30.0)):  # the arch's deck, the tower's top, the plateau
         assert float(back.terrain.height_at(x, z)) == pytest.approx(float(level.terrain.height_at(x, z)), abs=1e-4)

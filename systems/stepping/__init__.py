@@ -88,6 +88,8 @@ class Stepping(LocomotionSystem):
         "Transform.position",
         "Transform.rotation",
         "Transform.yaw",
+        "Transform.pitch",
+        "Transform.roll",
         "Weight.value",
         "LocomotionWorld.reach",
         "LocomotionWorld.min_reach",
