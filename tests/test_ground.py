@@ -135,6 +135,10 @@ def test_an_object_missing_a_member_is_refused_with_a_message_naming_the_member(
         make("flat")
 
 
+#: What a ground of meshes answers beyond the protocol (``ecs_loco.MeshGround``).
+CAST_CAPABILITIES = {"raycast", "spherecast"}
+
+
 def _scanned_sources() -> list[Path]:
     """The systems, the components and the facade: every module that uses a ground without owning one.
 
@@ -159,5 +163,12 @@ def test_the_systems_and_the_facade_ask_the_ground_only_the_protocol_s_questions
             asked.setdefault(name, set()).add(path.relative_to(ROOT).as_posix())
         assert not re.search(r"isinstance\([^)]*\bTerrain\b", text), f"{path} special-cases Terrain"
     assert {"ground_at", "segment_blocked", "can_block"} <= set(asked)  # the scan sees the systems' questions
-    beyond = {name: sorted(where) for name, where in asked.items() if name not in GROUND_MEMBERS}
+    # Ray and sphere casts are an optional capability of mesh grounds: a module may ask them only where it
+    # checks first that the ground answers them.
+    for name in CAST_CAPABILITIES & set(asked):
+        for where in asked[name]:
+            assert re.search(rf"getattr\(\w+, \"{name}\"", (ROOT / where).read_text()), \
+                f"{where} casts {name} without checking that the ground answers it"
+    beyond = {name: sorted(where) for name, where in asked.items()
+              if name not in GROUND_MEMBERS and name not in CAST_CAPABILITIES}
     assert beyond == {}

@@ -154,11 +154,12 @@ def time_ticks(sim: Simulation, ticks: int) -> tuple[list[float], dict[str, list
 
 
 def _time_ticks(sim: Simulation, ticks: int):
-    per_system: dict[str, list[float]] = {type(s).__name__: [] for s in sim.systems}
     totals, cpu = [], []
     clock, cpu_clock = time.perf_counter, time.process_time
     with sim._active():
         procs = list(esper._processors)
+        # Every processor the world runs, the climbing ones a mesh ground installs included.
+        per_system: dict[str, list[float]] = {type(p).__name__: [] for p in procs}
         for _ in range(ticks):
             c0 = cpu_clock()
             t0 = clock()
