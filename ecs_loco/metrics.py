@@ -413,22 +413,7 @@ class MetricsRecorder:
         lb = w.limb_body
         rel = surface - T.position[lb]
         dx, g, dz = (dot(rel, R[lb][:, :, k]) for k in range(3))
-        wt = hit.astype(float)
-
-        def s(v):
-            return np.bincount(lb, weights=v * wt, minlength=w.B)
-
-        A = np.empty((w.B, 3, 3))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = s(dx * dx), s(dx * dz), s(dx)
-        A[:, 1, 1], A[:, 1, 2], A[:, 2, 2] = s(dz * dz), s(dz), s(np.ones_like(dx))
-        A[:, 1, 0], A[:, 2, 0], A[:, 2, 1] = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
-        rhs = np.stack([s(dx * g), s(dz * g), s(g)], axis=-1)
-        det = np.linalg.det(A)
-        scale = np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-12)
-        good = np.abs(det) > 1e-6 * scale * np.maximum(A[:, 2, 2], 1.0)
-        coef = np.zeros((w.B, 3))
-        if np.any(good):
-            coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
+        coef, good = _height_fit(lb, w.B, dx, dz, g, hit)
         local = np.stack([-coef[:, 0], np.ones(w.B), -coef[:, 1]], axis=-1)
         fitted = np.einsum("bij,bj->bi", R, local)
         mean = np.zeros((w.B, 3))
@@ -452,21 +437,7 @@ class MetricsRecorder:
         cx = T.position[lb, 0]
         cz = T.position[lb, 2]
         dx, dz = x - cx, z - cz
-        wt = hit.astype(float)
-        def s(v):
-            return np.bincount(lb, weights=v * wt, minlength=w.B)
-        # Normal equations of y = a*dx + b*dz + c per body.
-        A = np.empty((w.B, 3, 3))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = s(dx * dx), s(dx * dz), s(dx)
-        A[:, 1, 1], A[:, 1, 2], A[:, 2, 2] = s(dz * dz), s(dz), s(np.ones_like(dx))
-        A[:, 1, 0], A[:, 2, 0], A[:, 2, 1] = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
-        rhs = np.stack([s(dx * g), s(dz * g), s(g)], axis=-1)
-        det = np.linalg.det(A)
-        scale = np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-12)
-        good = np.abs(det) > 1e-6 * scale * np.maximum(A[:, 2, 2], 1.0)
-        coef = np.zeros((w.B, 3))
-        if np.any(good):
-            coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
+        coef, good = _height_fit(lb, w.B, dx, dz, g, hit)
         rr = w.footprint
         px, pz = T.position[:, 0], T.position[:, 2]
         py = T.position[:, 1] + rr  # from over a slope of up to 45 degrees across the footprint
@@ -504,3 +475,30 @@ class MetricsRecorder:
             "commanded_m": float(a.commanded),
             "ticks": int(a.ticks),
         }
+
+
+def _height_fit(group: np.ndarray, n_groups: int, dx: np.ndarray, dz: np.ndarray, y: np.ndarray,
+                hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares ``y = a*dx + b*dz + c`` per group over the points with ``hit``.
+
+    ``group``, ``dx``, ``dz``, ``y``, ``hit``: ``(N,)`` (group index, offsets in metres along two axes, height in
+    metres, whether the point counts). Returns ``coef`` ``(n_groups, 3)`` ``(a, b, c)`` and ``good``
+    ``(n_groups,)``: the normal equations are well conditioned (``coef`` is 0 where not).
+    """
+    wt = hit.astype(float)
+
+    def s(v):
+        return np.bincount(group, weights=v * wt, minlength=n_groups)
+
+    A = np.empty((n_groups, 3, 3))
+    A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = s(dx * dx), s(dx * dz), s(dx)
+    A[:, 1, 1], A[:, 1, 2], A[:, 2, 2] = s(dz * dz), s(dz), s(np.ones_like(dx))
+    A[:, 1, 0], A[:, 2, 0], A[:, 2, 1] = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
+    rhs = np.stack([s(dx * y), s(dz * y), s(y)], axis=-1)
+    det = np.linalg.det(A)
+    scale = np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-12)
+    good = np.abs(det) > 1e-6 * scale * np.maximum(A[:, 2, 2], 1.0)
+    coef = np.zeros((n_groups, 3))
+    if np.any(good):
+        coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
+    return coef, good
