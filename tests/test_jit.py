@@ -185,6 +185,23 @@ def _solve_rows(rng):
     }
 
 
+@inputs("ecs_loco.core.ik_pass.two_bone_pass")
+def _two_bone_pass(rng):
+    n, B = 4000, 500
+    A, mid, tip, T, H = _chains(rng, n)
+    R = frames.body_rotation(*_angles(rng, B))
+    p = rng.normal(size=(B, 3))
+    body = rng.integers(0, B, n)
+    # Rest points in the body frame whose world images keep the chains' degenerate corners.
+    back = [np.einsum("lji,lj->li", R[body], x - p[body]) for x in (mid, tip, H)]
+    d = np.linalg.norm(T - A, axis=1)
+    reach = d * rng.uniform(0.5, 1.5, n)
+    reach[:50] = d[:50]  # exactly at full reach
+    min_reach = np.minimum(reach, d * rng.uniform(0.0, 1.2, n))
+    args = (R, p, body, back[0], back[1], back[2], A, T, reach, min_reach)
+    return {"limbs": (args, {}), "no limbs": ((R, p, body[:0], *(x[:0] for x in args[3:])), {})}
+
+
 @inputs("ecs_loco.core.chain.place_joints_uniform")
 def _place_joints_uniform(rng):
     cases = {}

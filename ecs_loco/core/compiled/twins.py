@@ -20,6 +20,7 @@ from ecs_loco.core import (
     frames,
     gait,
     heightfield,
+    ik_pass,
     ik_solve,
     reach,
     support,
@@ -36,6 +37,7 @@ from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
 from ecs_loco.core.compiled import gait as gait_twins
 from ecs_loco.core.compiled import ik as ik_twins
+from ecs_loco.core.compiled import ik_pass as ik_pass_twins
 from ecs_loco.core.compiled import reach as reach_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
@@ -58,6 +60,7 @@ wire(frames.transform_rows_many, frames_twins.transform_rows_many, frames_twins.
 wire(ik_solve.solve_rows, ik_twins.solve_rows, ik_twins.solve_rows_applies)
 wire(chain.place_joints, chain_twins.place_joints, chain_twins.place_joints_applies)
 wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.place_joints_uniform_applies)
+wire(ik_pass.two_bone_pass, ik_pass_twins.two_bone_pass, ik_pass_twins.two_bone_pass_applies)
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
 
 # Stepping: the trigger, the arc.

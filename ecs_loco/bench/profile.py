@@ -1,0 +1,112 @@
+"""``python -m ecs_loco.bench.profile``: where one system's tick goes, by function (cProfile).
+
+``--cpu-table 1 10 1000`` prints only each system's CPU time a tick (median) at
+those crowd sizes and in the demo-like scene, no profile.
+
+Builds the bench's crowd of spiders on hills (:func:`ecs_loco.bench.crowd`) or
+the demo-like scene (``--scene``), walks it ``--warmup`` ticks, then profiles
+``--ticks`` ticks of the systems named by ``--systems`` (all by default), the
+others running unprofiled between them so the world stays as a tick leaves
+it. Prints the functions by own time (``--sort tottime``) or cumulative
+time, with their call counts per tick, and each profiled system's CPU time a
+tick measured apart, without the profiler (median over the ticks).
+
+A tick of a few creatures is mostly Python calling numpy on small arrays: the
+call counts per tick say how many calls a system makes, which is what a
+compiled pass removes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import statistics
+import sys
+import time
+
+import esper
+
+from ecs_loco.bench import crowd
+from ecs_loco.bench.targets import demo_like_scene
+from ecs_loco.core import jit
+from ecs_loco.simulation import Simulation
+
+__all__ = ["main", "profile_systems", "system_cpu_ms"]
+
+
+def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
+    """Median CPU ms a tick of each system over ``ticks`` ticks of ``sim`` (process time, no profiler)."""
+    out: dict[str, list[float]] = {}
+    clock = time.process_time
+    with sim._active():
+        procs = list(esper._processors)
+        for _ in range(ticks):
+            esper.clear_dead_entities()
+            for p in procs:
+                a = clock()
+                p.process()
+                out.setdefault(type(p).__name__, []).append((clock() - a) * 1e3)
+    return {k: statistics.median(v) for k, v in out.items()}
+
+
+def profile_systems(sim: Simulation, ticks: int, systems: set[str] | None = None) -> cProfile.Profile:
+    """Profile ``ticks`` ticks of the systems named in ``systems`` (None: all), the others run unprofiled."""
+    prof = cProfile.Profile()
+    with sim._active():
+        procs = list(esper._processors)
+        for _ in range(ticks):
+            esper.clear_dead_entities()
+            for p in procs:
+                if systems is None or type(p).__name__ in systems:
+                    prof.enable()
+                    p.process()
+                    prof.disable()
+                else:
+                    p.process()
+    return prof
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the profile; returns the exit status."""
+    ap = argparse.ArgumentParser(prog="python -m ecs_loco.bench.profile", description=__doc__.splitlines()[0])
+    ap.add_argument("--spiders", type=int, default=1, help="crowd size (default 1)")
+    ap.add_argument("--scene", action="store_true", help="the demo-like scene instead of a crowd")
+    ap.add_argument("--systems", nargs="*", default=None, help="system class names to profile (default: all)")
+    ap.add_argument("--ticks", type=int, default=100, help="profiled ticks (default 100)")
+    ap.add_argument("--warmup", type=int, default=30, help="ticks before (default 30)")
+    ap.add_argument("--top", type=int, default=40, help="functions listed (default 40)")
+    ap.add_argument("--sort", choices=("tottime", "cumulative"), default="tottime")
+    ap.add_argument("--kernels", choices=("auto", "numpy", "numba"), default="auto")
+    ap.add_argument("--cpu-table", nargs="*", type=int, default=None, metavar="N",
+                    help="no profile: each system's median CPU ms a tick for these crowd sizes and the scene")
+    args = ap.parse_args(argv)
+    if args.kernels != "auto":
+        jit.set_enabled(args.kernels == "numba")
+    if args.cpu_table is not None:
+        for n in [*args.cpu_table, "scene"]:
+            sim = demo_like_scene(0) if n == "scene" else crowd(n, seed=0)[0]
+            sim.step(1 + args.warmup)
+            cpu = system_cpu_ms(sim, args.ticks)
+            label = "demo-like scene" if n == "scene" else f"{n} spiders"
+            print(f"{label:>16}: " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
+                  + f"  total {sum(cpu.values()):.3f}", flush=True)
+        return 0
+    sim = demo_like_scene(0) if args.scene else crowd(args.spiders, seed=0)[0]
+    sim.step(1 + args.warmup)
+    cpu = system_cpu_ms(sim, args.ticks)
+    prof = profile_systems(sim, args.ticks, set(args.systems) if args.systems else None)
+    label = "demo-like scene" if args.scene else f"{args.spiders} spiders"
+    print(f"{label}, kernels {jit.backend()}, CPU ms a tick (median of {args.ticks}, unprofiled):")
+    print("  " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items()) + f"  total {sum(cpu.values()):.3f}")
+    stream = io.StringIO()
+    stats = pstats.Stats(prof, stream=stream)
+    stats.sort_stats(args.sort).print_stats(args.top)
+    print(f"(call counts are over {args.ticks} ticks)")
+    print(stream.getvalue())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
