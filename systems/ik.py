@@ -38,16 +38,9 @@ import numpy as np
 
 from ecs_loco.components import Limb, TipConstraint, Transform
 from ecs_loco.core.fabrik import solve_fabrik
-from ecs_loco.core.frames import transform_rows_many
-from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.ik_pass import two_bone_pass
-from ecs_loco.core.limits import (
-    clamp_distance,
-    cone_two_bone,
-    outside_band,
-    outside_cone,
-)
-from ecs_loco.core.vec import distance, norm, where_rows
+from ecs_loco.core.limits import cone_two_bone
+from ecs_loco.core.vec import norm
 from ecs_loco.systems.base import LocomotionSystem
 
 if TYPE_CHECKING:  # annotations only
@@ -88,31 +81,17 @@ class IK(LocomotionSystem):
         # The hips Gait's final pose already placed (w.hips remembers them).
         root = w.hips()
         goal = w.limb[TipConstraint].position
-        if w.any_hinge_band:
-            mid0, tip0, hint = transform_rows_many(T.rotation, T.position, lb, (w.rest_mid, w.rest_tip, limb.hint))
-            d = distance(goal, root)
-            # The hinge range as a distance band: aim at the nearest point inside it.
-            lo, hi = w.hinge_band
-            aim = goal
-            out = outside_band(d, lo, hi)
-            if out.any():
-                r = np.flatnonzero(out)
-                aim = goal.copy()
-                aim[r] = clamp_distance(root[r], goal[r], lo[r], hi[r])
-            mid, tip = solve_two_bone(root, mid0, tip0, aim, hint, check=False)
-            reachable = (d <= w.reach) & (d >= w.min_reach)
-            tip = where_rows(reachable, goal, tip)
-        else:
-            # Carry, solve and pin in one pass (the common case: no hinge range to aim inside).
-            mid0, hint, mid, tip, reachable = two_bone_pass(T.rotation, T.position, lb, w.rest_mid, w.rest_tip,
-                                                            limb.hint, root, goal, w.reach, w.min_reach)
-        if w.any_cone:
-            out = outside_cone(root, mid, mid0, w.cone_dot_min)
-            if out.any():
-                r = np.flatnonzero(out)
-                up0 = mid0[r] - root[r]
-                axis = up0 / norm(up0)[:, None]
-                mid[r], tip[r] = cone_two_bone(root[r], mid[r], tip[r], axis, w.cone[r])
+        # Carry the rest pose, aim inside the hinge bands, solve, pin and test the cones in one pass.
+        lo, hi = w.hinge_band
+        mid0, hint, mid, tip, reachable, out = two_bone_pass(
+            T.rotation, T.position, lb, w.rest_mid, w.rest_tip, limb.hint, root, goal, w.reach, w.min_reach,
+            lo, hi, w.cone_dot_min,
+        )
+        if w.any_cone and out.any():
+            r = np.flatnonzero(out)
+            up0 = mid0[r] - root[r]
+            axis = up0 / norm(up0)[:, None]
+            mid[r], tip[r] = cone_two_bone(root[r], mid[r], tip[r], axis, w.cone[r])
         joints = w.place_joints(T.rotation, root, mid, tip)
         for J, rows in w.fabrik_groups:
             self._solve_fabrik(w, T, J, rows, root, goal, hint, reachable, joints, mid, tip)

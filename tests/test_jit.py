@@ -198,8 +198,17 @@ def _two_bone_pass(rng):
     reach = d * rng.uniform(0.5, 1.5, n)
     reach[:50] = d[:50]  # exactly at full reach
     min_reach = np.minimum(reach, d * rng.uniform(0.0, 1.2, n))
-    args = (R, p, body, back[0], back[1], back[2], A, T, reach, min_reach)
-    return {"limbs": (args, {}), "no limbs": ((R, p, body[:0], *(x[:0] for x in args[3:])), {})}
+    # Hinge bands about the goals' distances (free in a third of the limbs), root cones on the rest direction.
+    limited = rng.random(n) < 2 / 3
+    band_min = np.where(limited, d * rng.uniform(0.3, 1.1, n), -np.inf)
+    band_max = np.where(limited, band_min + d * rng.uniform(0.0, 0.6, n), np.inf)
+    band_max[:20] = band_min[:20]  # a band of one distance
+    upper2 = np.sum((mid - A) ** 2, axis=-1)
+    cone_dot_min = np.where(rng.random(n) < 0.5, np.cos(rng.uniform(0, np.pi, n)) * upper2, -np.inf)
+    args = (R, p, body, back[0], back[1], back[2], A, T, reach, min_reach, band_min, band_max, cone_dot_min)
+    free = (*args[:10], np.full(n, -np.inf), np.full(n, np.inf), np.full(n, -np.inf))
+    return {"limited limbs": (args, {}), "free limbs": (free, {}),
+            "no limbs": ((R, p, body[:0], *(x[:0] for x in args[3:])), {})}
 
 
 @inputs("ecs_loco.core.chain.place_joints_uniform")
@@ -527,6 +536,19 @@ def _height_normal(rng):
     for name, ((field, x, z), _) in _height(rng).items():
         cases[name] = ((field, x, z, False), {})
         cases[f"{name}, smooth"] = ((field, x, z, True), {})
+    return cases
+
+
+@inputs("ecs_loco.core.heightfield._tile_range")
+def _tile_range(rng):
+    cases = {}
+    for name, (T, x, z) in _heightfield_queries(rng).items():
+        half = rng.uniform(0.0, 8.0, x.shape)  # from a point to rectangles spanning several tiles
+        half[10:20] = 0.0
+        sides = (x - half, x + half, z - half, z + half)
+        cases[name] = ((T._field, *sides, T._bounds), {})
+        cases[f"{name}, a grid of rectangles"] = ((T._field, *(v.reshape(40, 100) for v in sides), T._bounds), {})
+        cases[f"{name}, tighter bounds"] = ((T._field, *sides, (-5.0, 7.5, -20.0, 3.0)), {})
     return cases
 
 

@@ -250,6 +250,12 @@ class Heightfield:
         the (up to) two-by-two tiles from the rectangle's low corner, which
         bound every bilinear height inside it where ``ok``.
         """
+        return _tile_range(self, xa, xb, za, zb, bounds)
+
+    def tile_range_reference(
+        self, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, bounds: tuple[float, float, float, float]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The numpy kernel of :meth:`tile_range` (its compiled twin takes the same arguments)."""
         lo, hi = self.tiles()
         T = self.tile_cells()
         bx0, bx1, bz0, bz1 = bounds
@@ -279,4 +285,13 @@ def _height(field: Heightfield, x: np.ndarray, z: np.ndarray) -> np.ndarray:
 def _height_normal(field: Heightfield, x: np.ndarray, z: np.ndarray, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`Heightfield.height_normal` (the registry's entry point for its twin)."""
     return field.height_normal_reference(x, z, smooth)
+
+
+@jit.twinned
+def _tile_range(
+    field: Heightfield, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray,
+    bounds: tuple[float, float, float, float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:meth:`Heightfield.tile_range` (the registry's entry point for its twin)."""
+    return field.tile_range_reference(xa, xb, za, zb, bounds)
 

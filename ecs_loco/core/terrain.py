@@ -342,7 +342,8 @@ class Terrain:
         xa, xb, za, zb = rectangles(xmin, xmax, zmin, zmax)
         ok, top, bottom = self._field.tile_range(xa, xb, za, zb, self._bounds)
         # A walkable obstacle only raises the ground, and never above its own top.
-        top = np.maximum(top, self.obstacles_meeting(xa, xb, za, zb)[0])
+        if self._obstacles.any_walkable():
+            top = np.maximum(top, self.obstacles_meeting(xa, xb, za, zb)[0])
         return np.where(ok, top - bottom, np.inf)
 
     def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:

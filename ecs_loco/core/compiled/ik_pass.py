@@ -6,13 +6,17 @@ import math
 
 import numpy as np
 
+from ecs_loco.core.compiled._numba import dot3 as _dot
 from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import maximum as _max
+from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.compiled.ik import solve_two_bone_into
 from ecs_loco.core.compiled.vec import rows3
+from ecs_loco.core.limits import _TINY
 
 
 def two_bone_pass_applies(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, reach,
-                          min_reach) -> bool:
+                          min_reach, band_min, band_max, cone_dot_min) -> bool:
     """float64 ``(L, 3)`` rows, ``(L,)`` bands, ``(B, 3, 3)``/``(B, 3)`` bodies and an int index."""
     L = len(limb_body)
     return (
@@ -22,19 +26,23 @@ def two_bone_pass_applies(rotation, position, limb_body, rest_mid, rest_tip, res
         and type(position) is np.ndarray and position.dtype == np.float64 and position.shape == (len(rotation), 3)
         and type(limb_body) is np.ndarray and limb_body.dtype.kind == "i" and limb_body.ndim == 1
         and type(reach) is np.ndarray and reach.dtype == np.float64 and reach.shape == (L,)
-        and type(min_reach) is np.ndarray and min_reach.dtype == np.float64 and min_reach.shape == (L,)
+        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L,)
+                for v in (min_reach, band_min, band_max, cone_dot_min))
     )
 
 
 @kernel
-def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, reach, min_reach):
-    """``ik_pass.two_bone_pass``: the rest pose carried row by row, one solve, the tips pinned."""
+def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, reach, min_reach,
+                  band_min, band_max, cone_dot_min):
+    """``ik_pass.two_bone_pass``: the rest pose carried row by row, the aims moved into the hinge bands, one
+    solve, the tips pinned, the cones tested."""
     L = limb_body.shape[0]
     nb = position.shape[0]
     mid0 = np.empty((L, 3))
     tip0 = np.empty((L, 3))
     hint = np.empty((L, 3))
     d = np.empty(L)
+    aim = np.empty((L, 3))
     for i in range(L):
         b = limb_body[i]
         if b < 0 or b >= nb:
@@ -51,13 +59,27 @@ def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
         d1 = goal[i, 1] - root[i, 1]
         d2 = goal[i, 2] - root[i, 2]
         d[i] = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+        aim[i, 0], aim[i, 1], aim[i, 2] = goal[i, 0], goal[i, 1], goal[i, 2]
+        if d[i] < band_min[i] or d[i] > band_max[i]:
+            # limits.clamp_distance: along the ray from the root into the band.
+            dc = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+            r = _min(_max(dc, band_min[i]), band_max[i])
+            scale = r / dc if dc > _TINY else 1.0
+            aim[i, 0] = root[i, 0] + d0 * scale
+            aim[i, 1] = root[i, 1] + d1 * scale
+            aim[i, 2] = root[i, 2] + d2 * scale
     ones = np.ones(L)
     mid = np.empty((L, 3))
     tip = np.empty((L, 3))
-    solve_two_bone_into(root, mid0, tip0, goal, hint, ones, ones, False, True, mid, tip)
+    solve_two_bone_into(root, mid0, tip0, aim, hint, ones, ones, False, True, mid, tip)
     reachable = np.empty(L, dtype=np.bool_)
+    out_of_cone = np.empty(L, dtype=np.bool_)
     for i in range(L):
         reachable[i] = (d[i] <= reach[i]) and (d[i] >= min_reach[i])
         if reachable[i]:
             tip[i, 0], tip[i, 1], tip[i, 2] = goal[i, 0], goal[i, 1], goal[i, 2]
-    return mid0, hint, mid, tip, reachable
+        # limits.outside_cone, summed as vec.dot sums.
+        c = _dot(mid[i, 0] - root[i, 0], mid[i, 1] - root[i, 1], mid[i, 2] - root[i, 2],
+                 mid0[i, 0] - root[i, 0], mid0[i, 1] - root[i, 1], mid0[i, 2] - root[i, 2])
+        out_of_cone[i] = c < cone_dot_min[i]
+    return mid0, hint, mid, tip, reachable, out_of_cone

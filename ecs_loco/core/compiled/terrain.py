@@ -16,6 +16,8 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import maximum as _max
+from ecs_loco.core.compiled._numba import minimum as _min
 
 
 def height(field, x, z):
@@ -31,6 +33,49 @@ def height_normal(field, x, z, smooth):
     n = np.empty(x.shape + (3,))
     height_normal_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, x, z, h, n)
     return h, n
+
+
+def tile_range(field, xa, xb, za, zb, bounds):
+    """``Heightfield.tile_range`` of rectangles given as float64 arrays of one shape."""
+    lo, hi = field.tiles()
+    shape = xa.shape
+    ok = np.empty(xa.size, dtype=np.bool_)
+    top = np.empty(xa.size)
+    bottom = np.empty(xa.size)
+    bx0, bx1, bz0, bz1 = bounds
+    tile_range_into(lo, hi, field.tile_cells(), field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell,
+                    max(bx0, field.x0), min(bx1, field.x1), max(bz0, field.z0), min(bz1, field.z1),
+                    xa.reshape(-1), xb.reshape(-1), za.reshape(-1), zb.reshape(-1), ok, top, bottom)
+    return ok.reshape(shape), top.reshape(shape), bottom.reshape(shape)
+
+
+def tile_range_applies(field, xa, xb, za, zb, bounds) -> bool:
+    """float64 arrays of one shape (the reference broadcasts others)."""
+    return all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == xa.shape for v in (xa, xb, za, zb))
+
+
+@kernel
+def _tile(v, x0, x1, cell, n, T):
+    """The range tile along one axis of the cell ``v`` lies in (``Heightfield.tile_range``'s clamped cells)."""
+    j, _ = _cell(v, x0, x1, cell, n)
+    return j // T
+
+
+@kernel
+def tile_range_into(lo, hi, T, nx, nz, x0, z0, x1, z1, cell, ax0, ax1, az0, az1, xa, xb, za, zb, ok, top, bottom):
+    """Per rectangle ``(n,)``: inside the grid and bounds within two tiles each way, and its tiles' extremes."""
+    nt_z, nt_x = hi.shape
+    for i in range(xa.shape[0]):
+        inside = (xa[i] >= ax0) and (xb[i] <= ax1) and (za[i] >= az0) and (zb[i] <= az1)
+        tj0 = _tile(xa[i], x0, x1, cell, nx, T)
+        tj1 = _tile(xb[i], x0, x1, cell, nx, T)
+        tk0 = _tile(za[i], z0, z1, cell, nz, T)
+        tk1 = _tile(zb[i], z0, z1, cell, nz, T)
+        ok[i] = inside and (tj1 - tj0 <= 1) and (tk1 - tk0 <= 1)
+        tj1 = tj0 + 1 if tj0 + 1 < nt_x - 1 else nt_x - 1
+        tk1 = tk0 + 1 if tk0 + 1 < nt_z - 1 else nt_z - 1
+        top[i] = _max(_max(hi[tk0, tj0], hi[tk0, tj1]), _max(hi[tk1, tj0], hi[tk1, tj1]))
+        bottom[i] = _min(_min(lo[tk0, tj0], lo[tk0, tj1]), _min(lo[tk1, tj0], lo[tk1, tj1]))
 
 
 def height_normal_applies(field, x, z, smooth) -> bool:

@@ -93,4 +93,5 @@ wire(clip.play_joints, clip_twins.play_joints, clip_twins.play_joints_applies)
 # The ground: heightfield lookups.
 wire(heightfield._height, terrain_twins.height)
 wire(heightfield._height_normal, terrain_twins.height_normal, terrain_twins.height_normal_applies)
+wire(heightfield._tile_range, terrain_twins.tile_range, terrain_twins.tile_range_applies)
 
