@@ -67,7 +67,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform, Weight
-from ecs_loco.core.gait import centre_of_mass, contact_point, contact_weight, fit_plane, plane_tilt, tilt_by_body
+from ecs_loco.core.gait import centre_of_mass, contact_weight, feet_plane, plane_tilt, tilt_by_body
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
@@ -308,10 +308,9 @@ class Gait(LocomotionSystem):
         body, limb = self._plane_members(w)
         tc = w.limb[TipConstraint]
         g = w.tuning.gait
-        point = contact_point(tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress)
         weight = w.limb_weight() * contact_weight(tc.planted, tc.progress, self._air_share(w))
-        return fit_plane(point[limb], weight[limb], body, w.body[Transform].position,
-                         g.plane_min_spread * w.footprint)
+        return feet_plane(tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress, weight, limb, body,
+                          w.body[Transform].position, g.plane_min_spread * w.footprint)
 
     @staticmethod
     def _air_share(w) -> np.ndarray:

@@ -68,6 +68,8 @@ def support_sway(w: LocomotionWorld, alpha: np.ndarray, skip: np.ndarray | None 
     ``alpha`` ``(B,)`` the share of the way to its goal each body eases this
     tick (Gait's realignment rate); ``skip`` as in :func:`swaying`.
     """
+    if not w.tuning.sway.enabled or w.L == 0 or not support_groups(w).has_quad:
+        return None  # nothing can sway: the stride's schedule is not needed
     sched = lift_schedule(w)
     g = swaying(w, sched, skip)
     if len(g) == 0:

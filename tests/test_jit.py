@@ -434,6 +434,44 @@ def _centre_of_mass(rng):
     return {"bodies": ((root, mid, tip, limb_weight, limb_body, body_weight, pos), {})}
 
 
+@inputs("ecs_loco.core.gait.fit_plane")
+def _fit_plane(rng):
+    n, G = 3000, 400
+    group = rng.integers(0, G, n)
+    centre = rng.normal(size=(G, 3)) * 5.0
+    points = centre[group] + rng.normal(size=(n, 3)) * rng.uniform(0.0, 1.0, (n, 1))
+    weight = rng.uniform(0.0, 2.0, n)
+    weight[::9] = 0.0
+    in_line = group % 7 == 0  # feet along one line: no plane
+    points[in_line, 2] = centre[group[in_line], 2] + 0.5 * (points[in_line, 0] - centre[group[in_line], 0])
+    weight[group % 11 == 0] = 0.0  # groups without weight
+    spread = rng.uniform(0.0, 0.5, G)
+    return {"groups": ((points, weight, group, centre, spread), {}),
+            "one spread for all": ((points, weight, group, centre, 0.2), {}),
+            "no points": ((points[:0], weight[:0], group[:0], centre, 0.2), {})}
+
+
+@inputs("ecs_loco.core.gait.feet_plane")
+def _feet_plane(rng):
+    L, G = 2400, 300
+    body = rng.integers(0, G, L)
+    centre = rng.normal(size=(G, 3)) * 5.0
+    position, lift_off, destination = (centre[body] + rng.normal(size=(L, 3)) for _ in range(3))
+    planted = rng.random(L) < 0.6
+    progress = rng.uniform(-0.3, 1.3, L)  # clipped to [0, 1]
+    progress[:4] = [-0.0, 0.0, 1.0, np.nan]
+    planted[:4] = False
+    weight = rng.uniform(0.0, 2.0, L)
+    # Each body's own feet and some of the next body's, as a centipede section's plane takes them.
+    extra = rng.integers(0, L, 500)
+    limb = np.concatenate([np.arange(L), extra])
+    group = np.concatenate([body, (body[extra] + 1) % G])
+    feet = (planted, position, lift_off, destination, progress, weight)
+    return {"bodies": ((*feet, limb, group, centre, rng.uniform(0.0, 0.5, G)), {}),
+            "one spread for all": ((*feet, limb, group, centre, 0.2), {}),
+            "no members": ((*feet, limb[:0], group[:0], centre, 0.2), {})}
+
+
 @inputs("ecs_loco.core.footing.rest_targets")
 def _rest_targets(rng):
     B, L = 150, 1200

@@ -121,6 +121,7 @@ def contact_point(planted: np.ndarray, position: np.ndarray, lift_off: np.ndarra
     return np.where(np.asarray(planted)[..., None], position, along)
 
 
+@jit.twinned
 def fit_plane(points: np.ndarray, weight: np.ndarray, group: np.ndarray, centre: np.ndarray,
               min_spread: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least-squares planes ``y = c + a·(x - cx) + b·(z - cz)``, one per group of points.
@@ -162,6 +163,22 @@ def fit_plane(points: np.ndarray, weight: np.ndarray, group: np.ndarray, centre:
     b = np.where(ok, (szy * sxx - sxy * sxz) / d, 0.0)
     c = np.where(ok, my - a * mx - b * mz, 0.0)
     return np.stack([a, b, c], axis=-1), ok
+
+
+@jit.twinned
+def feet_plane(planted: np.ndarray, position: np.ndarray, lift_off: np.ndarray, destination: np.ndarray,
+               progress: np.ndarray, weight: np.ndarray, member_limb: np.ndarray, member_group: np.ndarray,
+               centre: np.ndarray, min_spread: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fit_plane` through the feet's :func:`contact_point` s, each group taking the feet listed for it.
+
+    Feet ``(L,)``/``(L, 3)`` as :func:`contact_point` takes them, ``weight`` ``(L,)`` each foot's weight;
+    ``member_limb``, ``member_group`` ``(M,)`` int: the foot and the group of each of the ``M`` points
+    (a foot may count in several groups); ``centre`` ``(G, 3)`` and ``min_spread`` as :func:`fit_plane`
+    takes them. Returns :func:`fit_plane` 's ``(coef (G, 3), ok (G,))``.
+    """
+    point = contact_point(planted, position, lift_off, destination, progress)
+    return fit_plane(point[member_limb], np.asarray(weight, np.float64)[member_limb], member_group, centre,
+                     min_spread)
 
 
 def plane_tilt(slope_x: npt.ArrayLike, slope_z: npt.ArrayLike, cos_yaw: npt.ArrayLike,

@@ -1,4 +1,5 @@
-"""Compiled twin of :func:`ecs_loco.core.gait.tilt_by_body` (same operations and order, same bits).
+"""Compiled twins of :func:`ecs_loco.core.gait.tilt_by_body`, ``centre_of_mass`` and ``fit_plane`` (same operations
+and order, same bits).
 
 In two halves around numpy's ``arctan2``: numpy's vectorised arctan2 and
 libm's (which compiled code calls) differ in the last bit for some inputs,
@@ -6,6 +7,8 @@ so the angles themselves are left to numpy.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -94,3 +97,117 @@ def centre_of_mass(root, mid, tip, limb_weight, limb_body, body_weight, body_pos
             s = sums[g, k] + body_weight[g] * body_position[g, k]
             out[g, k] = s / t if t > 0 else body_position[g, k]
     return out
+
+
+def fit_plane(points, weight, group, centre, min_spread):
+    """``ecs_loco.core.gait.fit_plane``: the groups' moments summed in one loop over the points."""
+    spread = np.ascontiguousarray(np.broadcast_to(np.asarray(min_spread, np.float64), (len(centre),)))
+    return fit_plane_rows(points, weight, group, centre, spread)
+
+
+def fit_plane_applies(points, weight, group, centre, min_spread) -> bool:
+    """float64 points ``(N, 3)``, weights ``(N,)``, an int ``group`` ``(N,)``, centres ``(G, 3)``, a float or ``(G,)``."""
+    return (
+        type(points) is np.ndarray and points.dtype == np.float64 and points.ndim == 2 and points.shape[1] == 3
+        and type(weight) is np.ndarray and weight.dtype == np.float64 and weight.shape == (len(points),)
+        and type(group) is np.ndarray and group.dtype.kind == "i" and group.shape == (len(points),)
+        and type(centre) is np.ndarray and centre.dtype == np.float64 and centre.ndim == 2 and centre.shape[1] == 3
+        and np.ndim(min_spread) in (0, 1) and np.size(min_spread) in (1, len(centre))
+    )
+
+
+@kernel
+def fit_plane_rows(points, weight, group, centre, min_spread):
+    """Per group, as ``np.bincount`` sums (in point order from 0): the weight and its first and second moments."""
+    G = centre.shape[0]
+    acc = np.zeros((8, G))  # sw, dx, dz, y, dx dx, dz dz, dx dz, dx y; dz y below
+    szy_sum = np.zeros(G)
+    for i in range(points.shape[0]):
+        g = group[i]
+        if g < 0 or g >= G:
+            raise IndexError("group out of range")
+        w = weight[i]
+        dx = points[i, 0] - centre[g, 0]
+        dz = points[i, 2] - centre[g, 2]
+        y = points[i, 1]
+        acc[0, g] += w * 1.0
+        acc[1, g] += w * dx
+        acc[2, g] += w * dz
+        acc[3, g] += w * y
+        acc[4, g] += w * (dx * dx)
+        acc[5, g] += w * (dz * dz)
+        acc[6, g] += w * (dx * dz)
+        acc[7, g] += w * (dx * y)
+        szy_sum[g] += w * (dz * y)
+    coef = np.empty((G, 3))
+    ok = np.empty(G, dtype=np.bool_)
+    for g in range(G):
+        sw = acc[0, g]
+        safe = sw if sw > 0 else 1.0
+        mx, mz, my = acc[1, g] / safe, acc[2, g] / safe, acc[3, g] / safe
+        sxx = acc[4, g] / safe - mx * mx
+        szz = acc[5, g] / safe - mz * mz
+        sxz = acc[6, g] / safe - mx * mz
+        sxy = acc[7, g] / safe - mx * my
+        szy = szy_sum[g] / safe - mz * my
+        det = sxx * szz - sxz * sxz
+        half = 0.5 * (sxx + szz)
+        q = half * half - det
+        narrow = half - math.sqrt(q if (q > 0.0 or q != q) else 0.0)  # np.maximum keeps NaN
+        good = (sw > 0) and (narrow >= min_spread[g] * min_spread[g]) and (det > 0)
+        ok[g] = good
+        if good:
+            a = (sxy * szz - szy * sxz) / det
+            b = (szy * sxx - sxy * sxz) / det
+            coef[g, 0], coef[g, 1], coef[g, 2] = a, b, (my - a * mx) - b * mz
+        else:
+            coef[g, 0], coef[g, 1], coef[g, 2] = 0.0, 0.0, 0.0
+    return coef, ok
+
+
+def feet_plane(planted, position, lift_off, destination, progress, weight, member_limb, member_group, centre,
+               min_spread):
+    """``ecs_loco.core.gait.feet_plane``: the contact points of the listed feet and their plane in one call."""
+    spread = np.ascontiguousarray(np.broadcast_to(np.asarray(min_spread, np.float64), (len(centre),)))
+    return feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
+                           centre, spread)
+
+
+def feet_plane_applies(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
+                       centre, min_spread) -> bool:
+    """Feet as float64 ``(L, 3)`` rows and ``(L,)`` columns, int members, the rest as :func:`fit_plane_applies`."""
+    L = len(planted)
+    return (
+        type(planted) is np.ndarray and planted.dtype == np.bool_ and planted.shape == (L,)
+        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L, 3)
+                for v in (position, lift_off, destination))
+        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L,) for v in (progress, weight))
+        and type(member_limb) is np.ndarray and member_limb.dtype.kind == "i" and member_limb.ndim == 1
+        and fit_plane_applies(np.empty((len(member_limb), 3)), np.empty(len(member_limb)), member_group, centre,
+                              min_spread)
+    )
+
+
+@kernel
+def feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group, centre,
+                    min_spread):
+    """``gait.contact_point`` of each listed foot (progress clipped as ``np.clip`` clips), then the planes."""
+    M = member_limb.shape[0]
+    L = planted.shape[0]
+    points = np.empty((M, 3))
+    w = np.empty(M)
+    for m in range(M):
+        i = member_limb[m]
+        if i < 0 or i >= L:
+            raise IndexError("member out of range for the feet")
+        w[m] = weight[i]
+        if planted[i]:
+            points[m, 0], points[m, 1], points[m, 2] = position[i, 0], position[i, 1], position[i, 2]
+        else:
+            s = progress[i]
+            if s == s:  # np.clip keeps NaN
+                s = s if s > 0.0 else 0.0
+                s = s if s < 1.0 else 1.0
+            for k in range(3):
+                points[m, k] = lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * s
+    return fit_plane_rows(points, w, member_group, centre, min_spread)

@@ -77,6 +77,8 @@ wire(support._margin, support_twins.margin)
 wire(support._floor, support_twins.floor)
 wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies)
 wire(gait.centre_of_mass, gait_twins.centre_of_mass)
+wire(gait.fit_plane, gait_twins.fit_plane, gait_twins.fit_plane_applies)
+wire(gait.feet_plane, gait_twins.feet_plane, gait_twins.feet_plane_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
