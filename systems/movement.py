@@ -50,6 +50,7 @@ from ecs_loco.components import (
     Transform,
 )
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
+from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, distance, dot, norm
@@ -269,22 +270,7 @@ class Movement(LocomotionSystem):
             carry = Movement._sideways(w, yaw0, d)
         pos[:, 0] += d[:, 0]
         pos[:, 2] += d[:, 2]
-        for rows in w.follow_levels:
-            lead = pos[w.leader[rows]]
-            back = pos[rows] - lead
-            if carry is not None:
-                back[:, 0] += carry[rows, 0]
-                back[:, 2] += carry[rows, 2]
-            back[:, 1] = 0.0
-            n = norm(back)
-            lead_yaw = yaw[w.leader[rows]]
-            # A section exactly on its leader falls back along the leader's heading.
-            fallback = -np.stack([np.sin(lead_yaw), np.zeros(len(rows)), np.cos(lead_yaw)], -1)
-            u = np.where((n > 1e-9)[:, None], back / np.maximum(n, 1e-9)[:, None], fallback)
-            target = lead + u * w.spacing[rows][:, None]
-            pos[rows, 0] = target[:, 0]
-            pos[rows, 2] = target[:, 2]
-            yaw[rows] = np.arctan2(-u[:, 0], -u[:, 2])
+        follow_leaders(pos, yaw, w.leader, w.spacing, w.follow_levels, carry)
         return pos, yaw
 
     @staticmethod

@@ -5,8 +5,8 @@ Several systems need the hips and rotation of the same pose in one tick
 what IK and next tick's Movement start from), so
 :meth:`ecs_loco.systems.resources.LocomotionWorld.hips` and
 :meth:`~ecs_loco.systems.resources.LocomotionWorld.body_rotation` remember the
-last few, keyed by their exact values (comparing 12 numbers a body costs a
-tenth of the transform). Nothing here changes a result, only when it is computed.
+last few, keyed by the exact bits of their inputs (a key's arrays are compared as bytes,
+one ``memcmp`` each, far cheaper than the transform). Nothing here changes a result, only when it is computed.
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
-from ecs_loco.core.vec import equal
 
 __all__ = ["MEMO_POSES", "Memo", "PoseMemo"]
 
@@ -23,7 +22,7 @@ MEMO_POSES = 3
 
 
 class Memo:
-    """The last few results of a function of arrays, keyed by the arrays' exact values.
+    """The last few results of a function of arrays, keyed by the exact bits of the arrays.
 
     Keys and results are copied in, and results handed out read-only, so no
     caller can change what another one will be given.
@@ -35,8 +34,9 @@ class Memo:
 
     def get(self, generation: int, key: tuple) -> np.ndarray | None:
         """The value remembered for ``key`` (a tuple of arrays) in ``generation``, or None."""
-        for k, (gen, arrays, value) in enumerate(self.entries):
-            if gen == generation and all(a is b or equal(a, b) for a, b in zip(arrays, key)):
+        wanted = _bits(key)
+        for k, (gen, bits, value) in enumerate(self.entries):
+            if gen == generation and bits == wanted:
                 if k:
                     self.entries.insert(0, self.entries.pop(k))
                 return value
@@ -46,9 +46,22 @@ class Memo:
         """Remember ``value`` for ``key``; ``fresh``: the caller made it and keeps no reference (no copy)."""
         value = value if fresh and value.dtype == np.float64 else np.array(value, np.float64)
         value.setflags(write=False)  # (assigning flags.writeable leaks a little each time in numpy 2.4)
-        self.entries.insert(0, (generation, tuple(np.array(a, np.float64) for a in key), value))
+        self.entries.insert(0, (generation, _bits(key), value))
         del self.entries[self.size:]
         return value
+
+
+def _bits(key: tuple) -> tuple:
+    """A key's arrays as float64 shapes and bytes: equal exactly when every bit is (one ``memcmp`` each).
+
+    Exact bits, not ``==``: ``-0.0`` and ``0.0`` are different keys (their sines differ in sign).
+    """
+    out = []
+    for a in key:
+        a = np.asarray(a, np.float64)
+        out.append(a.shape)
+        out.append(a.tobytes())
+    return tuple(out)
 
 
 class PoseMemo:

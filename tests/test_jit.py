@@ -438,6 +438,33 @@ def _turning(rng):
     return B, L, lb, omega, speed, rng.uniform(0.0, 1.0, L)
 
 
+def _follow_chains(rng, B, depth):
+    """``B`` bodies in chains of ``depth + 1``: the leader of each, the levels of followers, spacings."""
+    leader = np.full(B, -1)
+    k = np.arange(B)
+    leader[k % (depth + 1) != 0] = k[k % (depth + 1) != 0] - 1
+    levels = [k[k % (depth + 1) == d] for d in range(1, depth + 1)]
+    return leader, levels, rng.uniform(0.2, 1.5, B)
+
+
+@inputs("ecs_loco.core.follow.follow_leaders")
+def _follow_leaders(rng):
+    B = 240
+    leader, levels, spacing = _follow_chains(rng, B, 5)
+    pos = rng.normal(size=(B, 3)) * 3.0
+    yaw = rng.uniform(-7, 7, B)
+    carry = 0.05 * rng.normal(size=(B, 3))
+    carry[::3] = 0.0
+    on_leader = pos.copy()
+    on_leader[13] = on_leader[12]  # a section on its leader: the heading fallback
+    pair_leader, pair_levels, _ = _follow_chains(rng, B, 1)
+    return {"chains": ((pos, yaw, leader, spacing, levels, None), {}),
+            "chains carried sideways": ((pos, yaw, leader, spacing, levels, carry), {}),
+            "a section on its leader": ((on_leader, yaw, leader, spacing, levels, None), {}),
+            "pairs": ((pos, yaw, pair_leader, spacing, pair_levels, None), {}),
+            "no followers": ((pos, yaw, np.full(B, -1), spacing, [], None), {})}
+
+
 @inputs("ecs_loco.core.turning.stagger_fade")
 def _stagger_fade(rng):
     B, _, lb, omega, speed, radius = _turning(rng)

@@ -16,6 +16,7 @@ from ecs_loco.core import (
     clearance,
     clip,
     foothold_score,
+    follow,
     footing,
     frames,
     gait,
@@ -31,6 +32,7 @@ from ecs_loco.core.compiled import arc as arc_twins
 from ecs_loco.core.compiled import chain as chain_twins
 from ecs_loco.core.compiled import clearance as clearance_twins
 from ecs_loco.core.compiled import clip as clip_twins
+from ecs_loco.core.compiled import follow as follow_twins
 from ecs_loco.core.compiled import foothold as foothold_twins
 from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
@@ -74,6 +76,9 @@ wire(support._margin, support_twins.margin)
 wire(support._floor, support_twins.floor)
 wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies)
 wire(gait.centre_of_mass, gait_twins.centre_of_mass)
+
+# Movement: following sections pulled after their leaders.
+wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
