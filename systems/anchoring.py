@@ -45,11 +45,14 @@ from ecs_loco.core.foothold_score import (
     score_footholds,
 )
 from ecs_loco.core.footing import (
+    fade_stagger,
     foothold,
     foothold_with_normal,
     led_targets,
     rest_targets,
+    walk_leads,
 )
+from ecs_loco.core.vec import where_rows
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
 
@@ -98,24 +101,19 @@ class Anchoring(LocomotionSystem):
         # Lead the targets by half a step in the direction of travel, in
         # proportion to speed, so a planted foot's range (from landing ahead
         # to a step size behind) is centred on its rest position.
-        full = P.movement_speed / w.body_weight() * np.where(w.body[MovementIntent].sprint, P.sprint_multiplier, 1.0)
         M = w.body[Motion]
-        velocity = M.velocity * M.speed_scale[:, None]
-        lead = velocity / np.maximum(full, 1e-9)[:, None] * (0.5 * P.step_size)[:, None]
-        lead = np.where((full > 1e-9)[:, None], lead, 0.0)[lb]
+        lead = walk_leads(M.velocity, M.speed_scale, P.movement_speed, w.body_weight(),
+                          w.body[MovementIntent].sprint, P.sprint_multiplier, P.step_size, lb)
         hips = w.hips()
         knobs = w.tuning.anchoring
         max_slope = w.tuning.footing.max_slope_deg
         base = rest_targets(T.position, cy, sy, lb, tg.rest_offset, tg.displacement, tg.position[:, 1])
         turns = np.any(M.yaw_rate != 0.0)
-        fade = stagger_fade(w)
+        fade = stagger_fade(w, cy, sy)
         if fade is not None:
             # The gait pattern's fore-aft stagger phases the steps of a walk ahead; turning or
             # strafing it only pushes neighbouring feet together on one side of the body.
-            d = tg.displacement
-            c, s = cy[lb], sy[lb]
-            base[:, 0] -= fade * (c * d[:, 0] + s * d[:, 2])
-            base[:, 2] -= fade * (-s * d[:, 0] + c * d[:, 2])
+            fade_stagger(base, fade, cy, sy, lb, tg.displacement)
         if turns:
             lead = self._turn_lead(w, base, lead, turn_share(w))
         # No further than keeps the target in easy reach of the hip (long steps on short legs).
@@ -130,8 +128,9 @@ class Anchoring(LocomotionSystem):
         if np.any(fallback):
             x, y, z, hit = self._nearer_foothold(w, hips, x, y, z, hit)
         tg.grounded[:] = hit
-        new = np.stack([x, y, z], axis=-1)
-        tg.position[:] = np.where(hit[:, None], new, tg.position)
+        new = np.empty((w.L, 3))
+        new[:, 0], new[:, 1], new[:, 2] = x, y, z
+        tg.position[:] = where_rows(hit, new, tg.position)
         self._score(w, tg, hips, normal_y, fallback)
 
     @staticmethod
@@ -187,7 +186,8 @@ class Anchoring(LocomotionSystem):
         return x, y, z, hit
 
 
-def stagger_fade(w: LocomotionWorld) -> np.ndarray | None:
+def stagger_fade(w: LocomotionWorld, cos_yaw: np.ndarray | None = None,
+                 sin_yaw: np.ndarray | None = None) -> np.ndarray | None:
     """``(L,)`` fraction of each limb's gait-pattern displacement to take away, or None where none is.
 
     From the share of the foot's motion that is straight ahead of its body
@@ -196,12 +196,15 @@ def stagger_fade(w: LocomotionWorld) -> np.ndarray | None:
     so a body held back for a tick keeps its stagger): 0 while that share is at
     least ``w.tuning.anchoring.stagger_ahead``, rising linearly to 1 where it is 0 (turning in place
     or strafing). Only bodies that turn or move sideways at all are touched
-    (0 elsewhere, so a walk straight ahead is unchanged to the bit).
+    (0 elsewhere, so a walk straight ahead is unchanged to the bit). ``cos_yaw``, ``sin_yaw``
+    ``(B,)``: the cosines and sines of the bodies' yaws where the caller has them (else computed).
     """
     M, T = w.body[Motion], w.body[Transform]
     v = M.velocity
-    ahead = np.sin(T.yaw) * v[:, 0] + np.cos(T.yaw) * v[:, 2]
-    side = np.cos(T.yaw) * v[:, 0] - np.sin(T.yaw) * v[:, 2]
+    cy = np.cos(T.yaw) if cos_yaw is None else cos_yaw
+    sy = np.sin(T.yaw) if sin_yaw is None else sin_yaw
+    ahead = sy * v[:, 0] + cy * v[:, 2]
+    side = cy * v[:, 0] - sy * v[:, 2]
     speed = np.hypot(v[:, 0], v[:, 2])
     touched = (M.yaw_rate != 0.0) | (np.abs(side) > SIDEWAYS_EPS * speed + 1e-12)
     if not np.any(touched):

@@ -52,6 +52,7 @@ from ecs_loco.components import (
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
+from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.vec import clamp, distance, dot, norm
 from ecs_loco.core.schedule import required_margin
@@ -120,18 +121,16 @@ class Movement(LocomotionSystem):
         leader = w.leader < 0
 
         # Desired velocity in the yaw-only body frame: +Z forward, -X right.
-        local = np.stack([-I.strafe, np.zeros(w.B), I.forward], axis=-1)
-        mag = norm(local)
-        local = local / np.maximum(mag, 1.0)[:, None]
-        speed = P.movement_speed / wb * np.where(I.sprint, P.sprint_multiplier, 1.0)
+        local, speed, moving = asked_motion(I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb)
 
         # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
-        half = np.radians(P.arc_half_width_deg)
-        blocked = w.body[AwarenessCircle].blocked
-        moving = norm(local) > 1e-9
-        angle = np.arctan2(local[:, 0], local[:, 2])
         # (Open ground, nothing blocked anywhere: the common case needs no angle tests.)
-        hit = moving & direction_blocked(blocked, angle, half) if blocked.any() else np.zeros(w.B, bool)
+        blocked = w.body[AwarenessCircle].blocked
+        hit = np.zeros(w.B, bool)
+        if blocked.any():
+            half = np.radians(P.arc_half_width_deg)
+            angle = np.arctan2(local[:, 0], local[:, 2])
+            hit = moving & direction_blocked(blocked, angle, half)
         if np.any(hit):
             wall = nearest_blocked_angle(blocked, angle)
             n = np.stack([np.sin(wall), np.zeros(w.B), np.cos(wall)], axis=-1)
@@ -143,19 +142,13 @@ class Movement(LocomotionSystem):
         M.blocked[:] = hit
 
         cy, sy = np.cos(T.yaw), np.sin(T.yaw)
-        desired = np.stack([cy * local[:, 0] + sy * local[:, 2], np.zeros(w.B), -sy * local[:, 0] + cy * local[:, 2]], -1)
-        desired *= speed[:, None]
-        desired *= self._foothold_scale(w)[:, None]
         alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
-        vel = M.velocity + (desired - M.velocity) * alpha[:, None]
-        # Never coast into a blocked arc.
-        vel = np.where(hit[:, None], desired, vel)
         full_rate = np.radians(P.turn_rate_deg)
         if np.any(I.turn != 0.0):
             full_rate = np.minimum(full_rate, turn_cap(w))
-        yaw_rate = M.yaw_rate + (-I.turn * full_rate - M.yaw_rate) * alpha
-        vel[~leader] = 0.0
-        yaw_rate[~leader] = 0.0
+        # Eased toward the intent; a body moving into a blocked arc never coasts into it.
+        vel, yaw_rate = eased_motion(local, speed, cy, sy, self._foothold_scale(w), alpha, M.velocity, M.yaw_rate,
+                                     hit, I.turn, full_rate, leader)
         if not np.all(leader):
             # A strafing chain's sections are carried sideways with its root (``_sideways``):
             # their feet lead and land as for that ground velocity.

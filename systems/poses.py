@@ -105,5 +105,9 @@ class PoseMemo:
         """``(2, n)`` cosines and sines of ``angle`` ``(n,)``."""
         found = self._trig.get(generation, (angle,))
         if found is None:
-            found = self._trig.put(generation, (angle,), np.stack([np.cos(angle), np.sin(angle)]), fresh=True)
+            # Into one array's rows (``np.stack``'s Python wrapper costs several times the two ufuncs here).
+            trig = np.empty((2, *angle.shape))
+            np.cos(angle, out=trig[0])
+            np.sin(angle, out=trig[1])
+            found = self._trig.put(generation, (angle,), trig, fresh=True)
         return found

@@ -427,6 +427,30 @@ def _led_targets(rng):
     return {"limbs": ((base, lead, hips, rng.uniform(0.4, 1.0, L)), {})}
 
 
+@inputs("ecs_loco.core.footing.walk_leads")
+def _walk_leads(rng):
+    B, L = 150, 1200
+    lb = np.sort(rng.integers(0, B, L))
+    speed = rng.uniform(0.0, 3.0, B)
+    speed[:10] = 0.0  # standing still: no lead
+    speed[10:12] = 1e-10
+    velocity = rng.normal(size=(B, 3))
+    velocity[12:15] = -0.0
+    return {"limbs": ((velocity, rng.uniform(0.0, 1.0, B), speed, rng.uniform(0.1, 3.0, B), rng.random(B) < 0.3,
+                       rng.uniform(1.0, 2.0, B), rng.uniform(0.2, 0.8, B), lb), {})}
+
+
+@inputs("ecs_loco.core.footing.fade_stagger")
+def _fade_stagger(rng):
+    B, L = 150, 1200
+    lb = np.sort(rng.integers(0, B, L))
+    yaw = rng.uniform(-7, 7, B)
+    fade = rng.uniform(0.0, 1.0, L)
+    fade[:100] = 0.0
+    return {"limbs": ((rng.normal(size=(L, 3)), fade, np.cos(yaw), np.sin(yaw), lb, 0.2 * rng.normal(size=(L, 3))),
+                      {})}
+
+
 def _turning(rng):
     B, L = 200, 1600
     lb = np.sort(rng.integers(0, B, L))
@@ -463,6 +487,31 @@ def _follow_leaders(rng):
             "a section on its leader": ((on_leader, yaw, leader, spacing, levels, None), {}),
             "pairs": ((pos, yaw, pair_leader, spacing, pair_levels, None), {}),
             "no followers": ((pos, yaw, np.full(B, -1), spacing, [], None), {})}
+
+
+@inputs("ecs_loco.core.motion.asked_motion")
+def _asked_motion(rng):
+    B = 400
+    strafe, forward = rng.uniform(-1.5, 1.5, (2, B))
+    strafe[:20], forward[10:30] = 0.0, -0.0  # standing, and signed zeros
+    strafe[30:35], forward[30:35] = 1e-12, 0.0  # (almost) still
+    speed = rng.uniform(-1.0, 4.0, B)  # negative: the signed zero of the ground-plane row
+    return {"bodies": ((strafe, forward, rng.random(B) < 0.4, speed, rng.uniform(1.0, 2.5, B),
+                        rng.uniform(0.05, 3.0, B)), {})}
+
+
+@inputs("ecs_loco.core.motion.eased_motion")
+def _eased_motion(rng):
+    B = 400
+    local = rng.normal(size=(B, 3))
+    local[:, 1] = 0.0
+    yaw = rng.uniform(-7, 7, B)
+    velocity = rng.normal(size=(B, 3))
+    velocity[:10] = -0.0
+    args = (local, rng.uniform(-1.0, 4.0, B), np.cos(yaw), np.sin(yaw), rng.uniform(0.2, 1.0, B),
+            rng.uniform(0.0, 1.0, B), velocity, rng.normal(size=B), rng.random(B) < 0.2, rng.uniform(-1, 1, B),
+            rng.uniform(0.5, 3.0, B), rng.random(B) < 0.8)
+    return {"bodies": (args, {})}
 
 
 @inputs("ecs_loco.core.turning.stagger_fade")

@@ -87,6 +87,37 @@ def rest_targets(position: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray,
     return np.stack([x0, height, z0], axis=-1)
 
 
+#: A body asked for less speed than this (m/s) leads its targets by nothing (a round-off guard).
+LEAD_SPEED_FLOOR = 1e-9
+
+
+@jit.twinned
+def walk_leads(velocity: np.ndarray, speed_scale: np.ndarray, movement_speed: np.ndarray, weight: np.ndarray,
+               sprint: np.ndarray, sprint_multiplier: np.ndarray, step_size: np.ndarray,
+               limb_body: np.ndarray) -> np.ndarray:
+    """``(L, 3)`` each limb's walk lead: half its body's ``step_size`` ``(B,)`` m in the direction of travel, in
+    proportion to the ground speed (``velocity`` ``(B, 3)`` m/s times this tick's ``speed_scale`` ``(B,)``) over
+    the full speed (``movement_speed / weight``, times ``sprint_multiplier`` where ``sprint``, ``(B,)``); none for
+    a body whose full speed is at most :data:`LEAD_SPEED_FLOOR`. ``weight`` must be positive."""
+    full = movement_speed / weight * np.where(sprint, sprint_multiplier, 1.0)
+    moved = velocity * speed_scale[:, None]
+    lead = moved / np.maximum(full, LEAD_SPEED_FLOOR)[:, None] * (0.5 * step_size)[:, None]
+    return np.where((full > LEAD_SPEED_FLOOR)[:, None], lead, 0.0)[limb_body]
+
+
+@jit.twinned
+def fade_stagger(base: np.ndarray, fade: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray,
+                 limb_body: np.ndarray, displacement: np.ndarray) -> np.ndarray:
+    """Targets ``base`` ``(L, 3)`` less ``fade`` ``(L,)`` of their gait ``displacement`` ``(L, 3)`` (body frame,
+    turned by the body's yaw, ``cos_yaw``, ``sin_yaw`` ``(B,)``) on the ground plane; ``base`` is changed in place
+    and returned."""
+    c, s = cos_yaw[limb_body], sin_yaw[limb_body]
+    d = displacement
+    base[:, 0] -= fade * (c * d[:, 0] + s * d[:, 2])
+    base[:, 2] -= fade * (-s * d[:, 0] + c * d[:, 2])
+    return base
+
+
 @jit.twinned
 def led_targets(base: np.ndarray, lead: np.ndarray, hips: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(x, z)`` ``(L,)``: targets ``base`` ``(L, 3)`` moved along ``lead`` ``(L, 3)`` as far as keeps them within

@@ -6,6 +6,7 @@ import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.compiled.reach import within_fraction
+from ecs_loco.core.footing import LEAD_SPEED_FLOOR
 
 
 @kernel
@@ -38,3 +39,32 @@ def led_targets(base, lead, hips, radius):
         x[i] = base[i, 0] + k * lead[i, 0]
         z[i] = base[i, 2] + k * lead[i, 2]
     return x, z
+
+
+@kernel
+def walk_leads(velocity, speed_scale, movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body):
+    n = limb_body.shape[0]
+    out = np.empty((n, 3))
+    for i in range(n):
+        b = limb_body[i]
+        full = movement_speed[b] / weight[b] * (sprint_multiplier[b] if sprint[b] else 1.0)
+        if not full > LEAD_SPEED_FLOOR:
+            out[i, 0] = 0.0
+            out[i, 1] = 0.0
+            out[i, 2] = 0.0
+            continue
+        half = 0.5 * step_size[b]
+        for c in range(3):
+            out[i, c] = (velocity[b, c] * speed_scale[b]) / full * half
+    return out
+
+
+@kernel
+def fade_stagger(base, fade, cos_yaw, sin_yaw, limb_body, displacement):
+    for i in range(limb_body.shape[0]):
+        b = limb_body[i]
+        c, s = cos_yaw[b], sin_yaw[b]
+        d0, d2 = displacement[i, 0], displacement[i, 2]
+        base[i, 0] -= fade[i] * (c * d0 + s * d2)
+        base[i, 2] -= fade[i] * (-s * d0 + c * d2)
+    return base

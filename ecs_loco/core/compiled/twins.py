@@ -21,6 +21,7 @@ from ecs_loco.core import (
     frames,
     gait,
     heightfield,
+    motion,
     ik_solve,
     reach,
     support,
@@ -38,6 +39,7 @@ from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
 from ecs_loco.core.compiled import gait as gait_twins
 from ecs_loco.core.compiled import ik as ik_twins
+from ecs_loco.core.compiled import motion as motion_twins
 from ecs_loco.core.compiled import reach as reach_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
@@ -77,12 +79,16 @@ wire(support._floor, support_twins.floor)
 wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies)
 wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 
-# Movement: following sections pulled after their leaders.
+# Movement: the asked motion, eased; following sections pulled after their leaders.
+wire(motion.asked_motion, motion_twins.asked_motion, motion_twins.asked_motion_applies)
+wire(motion.eased_motion, motion_twins.eased_motion, motion_twins.eased_motion_applies)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
 wire(footing.led_targets, footing_twins.led_targets)
+wire(footing.walk_leads, footing_twins.walk_leads)
+wire(footing.fade_stagger, footing_twins.fade_stagger)
 wire(turning.stagger_fade, turning_twins.stagger_fade)
 wire(turning.turn_lead, turning_twins.turn_lead)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)

@@ -1,0 +1,84 @@
+"""Compiled twins of :mod:`ecs_loco.core.motion` (same operations and order, same bits)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.motion import STILL
+
+
+@kernel
+def asked_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weight):
+    n = strafe.shape[0]
+    local = np.zeros((n, 3))
+    speed = np.empty(n)
+    moving = np.empty(n, np.bool_)
+    for i in range(n):
+        l0 = -strafe[i]
+        l1 = 0.0
+        l2 = forward[i]
+        m = math.sqrt((l0 * l0 + l1 * l1) + l2 * l2)
+        m = 1.0 if m < 1.0 else m  # np.maximum(m, 1.0), NaN kept
+        l0 /= m
+        l1 /= m
+        l2 /= m
+        local[i, 0] = l0
+        local[i, 1] = l1
+        local[i, 2] = l2
+        speed[i] = movement_speed[i] / weight[i] * (sprint_multiplier[i] if sprint[i] else 1.0)
+        moving[i] = math.sqrt((l0 * l0 + l1 * l1) + l2 * l2) > STILL
+    return local, speed, moving
+
+
+@kernel
+def eased_motion(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate, hit, turn, full_rate,
+                 leader):
+    n = speed.shape[0]
+    vel = np.empty((n, 3))
+    rate = np.empty(n)
+    for i in range(n):
+        if not leader[i]:
+            vel[i, 0] = 0.0
+            vel[i, 1] = 0.0
+            vel[i, 2] = 0.0
+            rate[i] = 0.0
+            continue
+        c, s, a = cos_yaw[i], sin_yaw[i], alpha[i]
+        d0 = ((c * local[i, 0] + s * local[i, 2]) * speed[i]) * foothold_scale[i]
+        d1 = (0.0 * speed[i]) * foothold_scale[i]
+        d2 = ((-s * local[i, 0] + c * local[i, 2]) * speed[i]) * foothold_scale[i]
+        if hit[i]:
+            vel[i, 0] = d0
+            vel[i, 1] = d1
+            vel[i, 2] = d2
+        else:
+            vel[i, 0] = velocity[i, 0] + (d0 - velocity[i, 0]) * a
+            vel[i, 1] = velocity[i, 1] + (d1 - velocity[i, 1]) * a
+            vel[i, 2] = velocity[i, 2] + (d2 - velocity[i, 2]) * a
+        rate[i] = yaw_rate[i] + (-turn[i] * full_rate[i] - yaw_rate[i]) * a
+    return vel, rate
+
+
+def _vectors(n, *arrays) -> bool:
+    """Each of ``arrays`` a float64 ``(n,)`` array."""
+    return all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,) for a in arrays)
+
+
+def _masks(n, *arrays) -> bool:
+    return all(type(a) is np.ndarray and a.dtype == np.bool_ and a.shape == (n,) for a in arrays)
+
+
+def asked_motion_applies(strafe, forward, sprint, movement_speed, sprint_multiplier, weight) -> bool:
+    n = strafe.shape[0] if type(strafe) is np.ndarray and strafe.ndim == 1 else -1
+    return n >= 0 and _vectors(n, strafe, forward, movement_speed, sprint_multiplier, weight) and _masks(n, sprint)
+
+
+def eased_motion_applies(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate, hit, turn,
+                         full_rate, leader) -> bool:
+    n = speed.shape[0] if type(speed) is np.ndarray and speed.ndim == 1 else -1
+    rows = all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n, 3) for a in (local, velocity))
+    return (n >= 0 and rows and _vectors(n, speed, cos_yaw, sin_yaw, foothold_scale, alpha, yaw_rate, turn, full_rate)
+            and _masks(n, hit, leader))
