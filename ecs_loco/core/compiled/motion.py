@@ -1,4 +1,7 @@
-"""Compiled twins of :mod:`ecs_loco.core.motion` (same operations and order, same bits)."""
+"""Compiled twins of :mod:`ecs_loco.core.motion` (same operations and order, same bits).
+
+They take every call (Movement passes the packed columns: float64 values, bool masks).
+"""
 
 from __future__ import annotations
 
@@ -61,24 +64,3 @@ def eased_motion(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity
         rate[i] = yaw_rate[i] + (-turn[i] * full_rate[i] - yaw_rate[i]) * a
     return vel, rate
 
-
-def _vectors(n, *arrays) -> bool:
-    """Each of ``arrays`` a float64 ``(n,)`` array."""
-    return all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,) for a in arrays)
-
-
-def _masks(n, *arrays) -> bool:
-    return all(type(a) is np.ndarray and a.dtype == np.bool_ and a.shape == (n,) for a in arrays)
-
-
-def asked_motion_applies(strafe, forward, sprint, movement_speed, sprint_multiplier, weight) -> bool:
-    n = strafe.shape[0] if type(strafe) is np.ndarray and strafe.ndim == 1 else -1
-    return n >= 0 and _vectors(n, strafe, forward, movement_speed, sprint_multiplier, weight) and _masks(n, sprint)
-
-
-def eased_motion_applies(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate, hit, turn,
-                         full_rate, leader) -> bool:
-    n = speed.shape[0] if type(speed) is np.ndarray and speed.ndim == 1 else -1
-    rows = all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n, 3) for a in (local, velocity))
-    return (n >= 0 and rows and _vectors(n, speed, cos_yaw, sin_yaw, foothold_scale, alpha, yaw_rate, turn, full_rate)
-            and _masks(n, hit, leader))

@@ -80,8 +80,8 @@ wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies
 wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 
 # Movement: the asked motion, eased; following sections pulled after their leaders.
-wire(motion.asked_motion, motion_twins.asked_motion, motion_twins.asked_motion_applies)
-wire(motion.eased_motion, motion_twins.eased_motion, motion_twins.eased_motion_applies)
+wire(motion.asked_motion, motion_twins.asked_motion)
+wire(motion.eased_motion, motion_twins.eased_motion)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
