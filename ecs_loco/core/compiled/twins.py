@@ -16,12 +16,14 @@ from ecs_loco.core import (
     clearance,
     clip,
     foothold_score,
+    follow,
     footing,
     frames,
     gait,
     heightfield,
     ik_pass,
     ik_solve,
+    motion,
     reach,
     support,
     trigger,
@@ -32,12 +34,14 @@ from ecs_loco.core.compiled import arc as arc_twins
 from ecs_loco.core.compiled import chain as chain_twins
 from ecs_loco.core.compiled import clearance as clearance_twins
 from ecs_loco.core.compiled import clip as clip_twins
+from ecs_loco.core.compiled import follow as follow_twins
 from ecs_loco.core.compiled import foothold as foothold_twins
 from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
 from ecs_loco.core.compiled import gait as gait_twins
 from ecs_loco.core.compiled import ik as ik_twins
 from ecs_loco.core.compiled import ik_pass as ik_pass_twins
+from ecs_loco.core.compiled import motion as motion_twins
 from ecs_loco.core.compiled import reach as reach_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
@@ -80,9 +84,16 @@ wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 wire(gait.fit_plane, gait_twins.fit_plane, gait_twins.fit_plane_applies)
 wire(gait.feet_plane, gait_twins.feet_plane, gait_twins.feet_plane_applies)
 
+# Movement: the asked motion, eased; following sections pulled after their leaders.
+wire(motion.asked_motion, motion_twins.asked_motion)
+wire(motion.eased_motion, motion_twins.eased_motion)
+wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
+
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
 wire(footing.led_targets, footing_twins.led_targets)
+wire(footing.walk_leads, footing_twins.walk_leads)
+wire(footing.fade_stagger, footing_twins.fade_stagger)
 wire(turning.stagger_fade, turning_twins.stagger_fade)
 wire(turning.turn_lead, turning_twins.turn_lead)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
