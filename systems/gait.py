@@ -67,7 +67,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform, Weight
-from ecs_loco.core.gait import centre_of_mass, contact_weight, feet_plane, plane_tilt, tilt_by_body
+from ecs_loco.core.gait import centre_of_mass, contact_weight, feet_plane, plane_tilt, shortened_change, tilt_by_body
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
@@ -193,7 +193,6 @@ class Gait(LocomotionSystem):
             hit = hit | on_plane
         y1 = np.where(hit, pos[:, 1] + (goal - pos[:, 1]) * alpha, pos[:, 1])
 
-        scale = np.ones(w.B)
         p1 = pos.copy()
         p1[:, 1] = y1
         goal = w.shift_goal
@@ -206,17 +205,15 @@ class Gait(LocomotionSystem):
             p1[:, 0] += shift[:, 0]
             p1[:, 2] += shift[:, 1]
         R1 = w.body_rotation(yaw, pitch1, roll1)
+        t = np.zeros(0)
         if w.L:
             R0 = w.body_rotation(yaw, T.pitch, T.roll)
             r_min, r_max = w.reach_band(P.stretch_limit[lb])
             t = max_fraction_in_annulus(w.hips(pos, R0), w.hips(p1, R1), anchors, r_min, r_max)
-            np.minimum.at(scale, lb, t)
         # A change not shortened lands exactly on its target values (and on the
         # rotation and hips already computed for them).
-        whole = scale >= 1.0
-        T.pitch[:] = np.where(whole, pitch1, T.pitch + (pitch1 - T.pitch) * scale)
-        T.roll[:] = np.where(whole, roll1, T.roll + (roll1 - T.roll) * scale)
-        pos[:, 1] = np.where(whole, y1, pos[:, 1] + (y1 - pos[:, 1]) * scale)
+        scale, whole, T.pitch[:], T.roll[:], pos[:, 1] = shortened_change(t, lb, T.pitch, pitch1, T.roll, roll1,
+                                                                          pos[:, 1], y1)
         T.rotation[:] = R1 if whole.all() else w.body_rotation(yaw, T.pitch, T.roll)
         if shift is not None:
             moved = np.where(whole[:, None], shift, shift * scale[:, None])

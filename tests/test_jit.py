@@ -472,6 +472,21 @@ def _feet_plane(rng):
             "no members": ((*feet, limb[:0], group[:0], centre, 0.2), {})}
 
 
+@inputs("ecs_loco.core.gait.shortened_change")
+def _shortened_change(rng):
+    B, L = 500, 4000
+    body = rng.integers(0, B, L)
+    fraction = np.where(rng.random(L) < 0.7, 1.0, rng.uniform(0.0, 1.0, L))
+    fraction[:3] = [0.0, -0.0, np.nan]
+    pitch0, pitch1, roll0, roll1 = rng.uniform(-1.0, 1.0, (4, B))
+    y0, y1 = rng.normal(size=(2, B))
+    pos = np.column_stack([y0, y1, y0])  # a column of rows, as Gait passes the heights
+    bodies = (pitch0, pitch1, roll0, roll1)
+    return {"bodies": ((fraction, body, *bodies, y0, y1), {}),
+            "heights from a column": ((fraction, body, *bodies, pos[:, 1], y1), {}),
+            "no limbs": ((fraction[:0], body[:0], *bodies, y0, y1), {})}
+
+
 @inputs("ecs_loco.core.footing.rest_targets")
 def _rest_targets(rng):
     B, L = 150, 1200

@@ -181,6 +181,27 @@ def feet_plane(planted: np.ndarray, position: np.ndarray, lift_off: np.ndarray, 
                      min_spread)
 
 
+@jit.twinned
+def shortened_change(fraction: np.ndarray, limb_body: np.ndarray, pitch0: np.ndarray, pitch1: np.ndarray,
+                     roll0: np.ndarray, roll1: np.ndarray, y0: np.ndarray,
+                     y1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each body's change of pitch, roll and height, shortened to the least share its limbs allow.
+
+    ``fraction`` ``(L,)`` the share of the change each limb allows (1: all of it), ``limb_body`` ``(L,)`` int;
+    ``pitch0``, ``roll0`` (radians) and ``y0`` (metres) ``(B,)`` where each body is, ``pitch1``, ``roll1``,
+    ``y1`` ``(B,)`` where the change would take it. Returns ``(scale, whole, pitch, roll, y)`` ``(B,)``: the
+    share each body takes (the least of its limbs', at most 1), whether that is all of it (the change then
+    lands exactly on its targets) and the angles and height reached.
+    """
+    scale = np.ones(len(pitch0))
+    np.minimum.at(scale, limb_body, fraction)
+    whole = scale >= 1.0
+    pitch = np.where(whole, pitch1, pitch0 + (pitch1 - pitch0) * scale)
+    roll = np.where(whole, roll1, roll0 + (roll1 - roll0) * scale)
+    y = np.where(whole, y1, y0 + (y1 - y0) * scale)
+    return scale, whole, pitch, roll, y
+
+
 def plane_tilt(slope_x: npt.ArrayLike, slope_z: npt.ArrayLike, cos_yaw: npt.ArrayLike,
                sin_yaw: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """``(pitch, roll)`` radians ``(...)`` that put a body's up axis on the normal of the plane ``y = a·x + b·z``.

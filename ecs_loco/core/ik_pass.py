@@ -2,7 +2,8 @@
 
 One call for the whole world, so a tick of a few creatures is not a handful
 of kernel calls each paying its fixed cost (its compiled twin,
-:mod:`ecs_loco.core.compiled.ik_pass`, is one loop). The pass composes the
+:mod:`ecs_loco.core.compiled.ik_pass`, is three compiled calls: the carry and
+aim, the two-bone solve, the pinning and cone test). The pass composes the
 kernels it names and is their single source of truth: the twin performs the
 same operations in the same order, so the results are equal bit for bit.
 """

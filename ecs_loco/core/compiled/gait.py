@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import minimum as _min
 
 
 def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis, threshold, limb_weight, min_spread, pitch_cs=None):
@@ -211,3 +212,48 @@ def feet_plane_rows(planted, position, lift_off, destination, progress, weight, 
             for k in range(3):
                 points[m, k] = lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * s
     return fit_plane_rows(points, w, member_group, centre, min_spread)
+
+
+def shortened_change(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
+    """``ecs_loco.core.gait.shortened_change`` in one loop over the limbs and one over the bodies."""
+    return shortened_change_rows(fraction, limb_body, *(np.ascontiguousarray(v) for v in (pitch0, pitch1, roll0,
+                                                                                           roll1, y0, y1)))
+
+
+def shortened_change_applies(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1) -> bool:
+    """float64 ``(L,)`` fractions and ``(B,)`` columns, an int ``limb_body`` ``(L,)``."""
+    B = len(pitch0)
+    return (
+        type(fraction) is np.ndarray and fraction.dtype == np.float64 and fraction.ndim == 1
+        and type(limb_body) is np.ndarray and limb_body.dtype.kind == "i" and limb_body.shape == fraction.shape
+        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (B,)
+                for v in (pitch0, pitch1, roll0, roll1, y0, y1))
+    )
+
+
+@kernel
+def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
+    """The least share per body, taken in limb order as ``np.minimum.at`` takes it (NaN kept), then the change."""
+    B = pitch0.shape[0]
+    scale = np.ones(B)
+    for i in range(fraction.shape[0]):
+        b = limb_body[i]
+        if b < 0 or b >= B:
+            raise IndexError("limb_body out of range for the bodies")
+        s, t = scale[b], fraction[i]
+        if s == s:
+            scale[b] = t if t != t else _min(s, t)
+    whole = np.empty(B, dtype=np.bool_)
+    pitch = np.empty(B)
+    roll = np.empty(B)
+    y = np.empty(B)
+    for b in range(B):
+        s = scale[b]
+        whole[b] = s >= 1.0
+        if whole[b]:
+            pitch[b], roll[b], y[b] = pitch1[b], roll1[b], y1[b]
+        else:
+            pitch[b] = pitch0[b] + (pitch1[b] - pitch0[b]) * s
+            roll[b] = roll0[b] + (roll1[b] - roll0[b]) * s
+            y[b] = y0[b] + (y1[b] - y0[b]) * s
+    return scale, whole, pitch, roll, y

@@ -1,4 +1,4 @@
-"""Compiled twin of :func:`ecs_loco.core.ik_pass.two_bone_pass`: the same kernels' loops in one call."""
+"""Compiled twin of :func:`ecs_loco.core.ik_pass.two_bone_pass`: the same kernels' loops in three calls."""
 
 from __future__ import annotations
 
@@ -31,11 +31,28 @@ def two_bone_pass_applies(rotation, position, limb_body, rest_mid, rest_tip, res
     )
 
 
-@kernel
 def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, reach, min_reach,
                   band_min, band_max, cone_dot_min):
-    """``ik_pass.two_bone_pass``: the rest pose carried row by row, the aims moved into the hinge bands, one
-    solve, the tips pinned, the cones tested."""
+    """``ik_pass.two_bone_pass``: three compiled calls, the solve between them.
+
+    The solve is the two-bone kernel's own compiled loop called as its twin calls it (the same
+    specialisation), so this pass compiles only its two small loops on a cold start.
+    """
+    mid0, tip0, hint, aim, d = carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal,
+                                             band_min, band_max)
+    L = len(limb_body)
+    ones = np.ones(L)
+    mid = np.empty((L, 3))
+    tip = np.empty((L, 3))
+    solve_two_bone_into(root, mid0, tip0, aim, hint, ones, ones, False, True, mid, tip)
+    reachable, out_of_cone = pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min)
+    return mid0, hint, mid, tip, reachable, out_of_cone
+
+
+@kernel
+def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, band_min, band_max):
+    """The rest mid joint, tip and hint carried into the world, each goal's distance from its root, and the aim
+    (the goal, moved into its hinge band along its ray from the root where it lies outside)."""
     L = limb_body.shape[0]
     nb = position.shape[0]
     mid0 = np.empty((L, 3))
@@ -68,10 +85,13 @@ def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
             aim[i, 0] = root[i, 0] + d0 * scale
             aim[i, 1] = root[i, 1] + d1 * scale
             aim[i, 2] = root[i, 2] + d2 * scale
-    ones = np.ones(L)
-    mid = np.empty((L, 3))
-    tip = np.empty((L, 3))
-    solve_two_bone_into(root, mid0, tip0, aim, hint, ones, ones, False, True, mid, tip)
+    return mid0, tip0, hint, aim, d
+
+
+@kernel
+def pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min):
+    """Pin the reachable tips on their goals (in place) and test the solved first segments against their cones."""
+    L = d.shape[0]
     reachable = np.empty(L, dtype=np.bool_)
     out_of_cone = np.empty(L, dtype=np.bool_)
     for i in range(L):
@@ -82,4 +102,4 @@ def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
         c = _dot(mid[i, 0] - root[i, 0], mid[i, 1] - root[i, 1], mid[i, 2] - root[i, 2],
                  mid0[i, 0] - root[i, 0], mid0[i, 1] - root[i, 1], mid0[i, 2] - root[i, 2])
         out_of_cone[i] = c < cone_dot_min[i]
-    return mid0, hint, mid, tip, reachable, out_of_cone
+    return reachable, out_of_cone

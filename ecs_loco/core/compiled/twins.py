@@ -79,6 +79,7 @@ wire(gait.tilt_by_body, gait_twins.tilt_by_body, gait_twins.tilt_by_body_applies
 wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 wire(gait.fit_plane, gait_twins.fit_plane, gait_twins.fit_plane_applies)
 wire(gait.feet_plane, gait_twins.feet_plane, gait_twins.feet_plane_applies)
+wire(gait.shortened_change, gait_twins.shortened_change, gait_twins.shortened_change_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)

@@ -1,0 +1,86 @@
+"""``python -m ecs_loco.bench.compile_cost``: what each compiled twin adds to a cold start (its first compile).
+
+Launches a fresh process with an empty numba cache (``NUMBA_CACHE_DIR`` a new
+temporary directory), wraps every twin of :data:`ecs_loco.core.jit.TWINS` so
+its first call is timed, and walks the demo-like scene
+(:func:`ecs_loco.bench.targets.demo_like_scene`) ``--ticks`` ticks. A twin's
+first call compiles it, and with it any inner kernel not compiled yet (a
+kernel shared by several twins counts for the first of them to run). Prints
+the CPU seconds of each twin's first call, slowest first, their sum, and
+the CPU seconds from importing the package to the end of the first tick. Needs numba.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+__all__ = ["first_calls", "main"]
+
+
+def first_calls(ticks: int) -> dict[str, object]:
+    """In this process: ``{"twins": {name: CPU seconds of its first call}, "first_tick_s": ...}`` over ``ticks`` ticks.
+
+    ``first_tick_s``: CPU seconds from the import of the package to the end of the first tick.
+
+    Raises:
+        RuntimeError: numba is not installed.
+    """
+    clock = time.process_time  # compiling is one thread's work: CPU time, which a busy machine perturbs least
+    t0 = clock()
+    from ecs_loco.bench.targets import demo_like_scene
+    from ecs_loco.core import jit
+
+    if not jit.AVAILABLE:
+        raise RuntimeError("the compile cost needs numba: pip install 'ecs-loco[fast]'")
+    seconds: dict[str, float] = {}
+
+    def timed(name, fn):
+        def first(*args, **kwargs):
+            a = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                if name not in seconds:
+                    seconds[name] = clock() - a
+        return first
+
+    for name, twin in jit.TWINS.items():
+        if twin.compiled is not None:
+            twin.compiled = timed(name, twin.compiled)
+    sim = demo_like_scene(0)
+    sim.step(1)
+    first_tick = clock() - t0
+    sim.step(max(0, ticks - 1))
+    return {"twins": seconds, "first_tick_s": first_tick}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the measurement in a fresh process with an empty cache; returns the exit status."""
+    ap = argparse.ArgumentParser(prog="python -m ecs_loco.bench.compile_cost", description=__doc__.splitlines()[0])
+    ap.add_argument("--ticks", type=int, default=60, help="ticks of the demo-like scene (default 60)")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        print(json.dumps(first_calls(args.ticks)))
+        return 0
+    with tempfile.TemporaryDirectory(prefix="ecs_loco_numba_") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        env.pop("ECS_LOCO_JIT", None)
+        done = subprocess.run([sys.executable, "-m", "ecs_loco.bench.compile_cost", "--child", "--ticks",
+                               str(args.ticks)], env=env, capture_output=True, text=True, check=True)
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    rows = sorted(out["twins"].items(), key=lambda kv: -kv[1])
+    for name, s in rows:
+        print(f"{s:8.2f} s  {name}")
+    print(f"{sum(out['twins'].values()):8.2f} s  all first calls; {out['first_tick_s']:.1f} s CPU from the import to the end of the first tick")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
