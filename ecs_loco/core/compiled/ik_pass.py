@@ -38,6 +38,8 @@ def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
     The solve is the two-bone kernel's own compiled loop called as its twin calls it (the same
     specialisation), so this pass compiles only its two small loops on a cold start.
     """
+    # A writable root, as the other callers pass theirs: one specialisation of the solve fewer to compile.
+    root = root if root.flags.writeable else root.copy()
     mid0, tip0, hint, aim, d = carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal,
                                              band_min, band_max)
     L = len(limb_body)
