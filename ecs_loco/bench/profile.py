@@ -1,7 +1,9 @@
 """``python -m ecs_loco.bench.profile``: where one system's tick goes, by function (cProfile).
 
 ``--cpu-table 1 10 1000`` prints only each system's CPU time a tick (median) at
-those crowd sizes and in the demo-like scene, no profile.
+those crowd sizes and in the demo-like scene, no profile; with ``--without
+TWIN ...`` it times the same worlds in alternating blocks of ticks with those
+twins off and on (a fair comparison on a busy machine).
 
 Builds the bench's crowd of spiders on hills (:func:`ecs_loco.bench.crowd`) or
 the demo-like scene (``--scene``), walks it ``--warmup`` ticks, then profiles
@@ -19,6 +21,7 @@ compiled pass removes.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import io
 import pstats
@@ -33,7 +36,7 @@ from ecs_loco.bench.targets import demo_like_scene
 from ecs_loco.core import jit
 from ecs_loco.simulation import Simulation
 
-__all__ = ["main", "profile_systems", "system_cpu_ms"]
+__all__ = ["alternating_cpu_ms", "main", "profile_systems", "system_cpu_ms"]
 
 
 def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
@@ -49,6 +52,33 @@ def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
                 p.process()
                 out.setdefault(type(p).__name__, []).append((clock() - a) * 1e3)
     return {k: statistics.median(v) for k, v in out.items()}
+
+
+def alternating_cpu_ms(sim: Simulation, ticks: int, names: list[str] | tuple[str, ...],
+                       blocks: int = 10) -> tuple[dict[str, float], dict[str, float]]:
+    """``(off, on)``: each system's median CPU ms a tick with the twins ``names`` off and on.
+
+    ``ticks`` ticks of each, in ``blocks`` alternating blocks of the same world (so both see the same load
+    and the same walk). Raises ``KeyError`` for a name that is not a registered twin.
+    """
+    per = max(1, ticks // blocks)
+    runs: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
+    clock = time.process_time
+    for b in range(2 * blocks):
+        on = b % 2 == 1
+        with contextlib.ExitStack() as stack:
+            if not on:
+                stack.enter_context(jit.without(*names))
+            with sim._active():
+                procs = list(esper._processors)
+                for _ in range(per):
+                    esper.clear_dead_entities()
+                    for p in procs:
+                        a = clock()
+                        p.process()
+                        runs[on].setdefault(type(p).__name__, []).append((clock() - a) * 1e3)
+    med = {flag: {k: statistics.median(v) for k, v in r.items()} for flag, r in runs.items()}
+    return med[False], med[True]
 
 
 def profile_systems(sim: Simulation, ticks: int, systems: set[str] | None = None) -> cProfile.Profile:
@@ -81,6 +111,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kernels", choices=("auto", "numpy", "numba"), default="auto")
     ap.add_argument("--cpu-table", nargs="*", type=int, default=None, metavar="N",
                     help="no profile: each system's median CPU ms a tick for these crowd sizes and the scene")
+    ap.add_argument("--without", nargs="*", default=(), metavar="TWIN",
+                    help="with --cpu-table: also time these twins switched off (their numpy references run), in "
+                         "alternating blocks of ticks of the same worlds, and print both")
     args = ap.parse_args(argv)
     if args.kernels != "auto":
         jit.set_enabled(args.kernels == "numba")
@@ -88,8 +121,14 @@ def main(argv: list[str] | None = None) -> int:
         for n in [*args.cpu_table, "scene"]:
             sim = demo_like_scene(0) if n == "scene" else crowd(n, seed=0)[0]
             sim.step(1 + args.warmup)
-            cpu = system_cpu_ms(sim, args.ticks)
             label = "demo-like scene" if n == "scene" else f"{n} spiders"
+            if args.without:
+                off, on = alternating_cpu_ms(sim, args.ticks, args.without)
+                for tag, cpu in (("twins off", off), ("twins on", on)):
+                    print(f"{label:>16} {tag}: " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
+                          + f"  total {sum(cpu.values()):.3f}", flush=True)
+                continue
+            cpu = system_cpu_ms(sim, args.ticks)
             print(f"{label:>16}: " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
                   + f"  total {sum(cpu.values()):.3f}", flush=True)
         return 0
