@@ -10,11 +10,18 @@ frame; before the next tick, a planted foot whose surface has moved is put
 where its point on the surface is now (it stays still in the surface's frame:
 no skate there), and each body is carried by the mean carry of its planted
 feet (the share of them riding), so the legs keep their stance and the
-creature keeps walking where it is driven. A foot in the air aimed at a
+creature keeps walking where it is driven. A body with feet on and off the
+moving surface is carried only as far (all, a half, a quarter or none of
+that mean) as takes none of its legs past its reach or into its fold: the
+foot left behind stays in its hold, drawn where it is planted. A foot in the air aimed at a
 foothold on a moving surface has that foothold carried the same way, so it
 lands on the surface where the surface is now (not where it was at
 lift-off, which a rising platform has since covered). A ground without the members is
 never carried (a :class:`ecs_loco.Terrain` does not move).
+
+A climber's foot (on the climb path, :mod:`ecs_loco.systems.climbing`) rests
+on the face its foot stands on at any angle: it is found against that face's
+normal, so feet planted on the wall of a moving mesh ride it too.
 
 The body's heading is not turned with a turning surface; a creature on a
 turntable walks on, its feet carried round, and re-aims its steps.
@@ -88,16 +95,31 @@ class Riding:
             self._rows = self._air = None
             return
         tc = w.limb[TipConstraint]
+        st = getattr(w, "climb", None)
+        climbing = st.climbing[w.limb_body] if st is not None and st.climbing.any() else None
         rows = np.flatnonzero(tc.planted)
-        mesh, local = under(tc.position[rows])
+        mesh, local = self._under(under, tc.position, rows, climbing, None if climbing is None else st.foot_normal)
         riding = mesh >= 0
         self._rows, self._mesh, self._local = rows[riding], mesh[riding], local[riding]
         self._tips = tc.position[self._rows].copy()
         air = np.flatnonzero(~tc.planted)
-        mesh, local = under(tc.destination[air])
+        mesh, local = self._under(under, tc.destination, air, climbing, None if climbing is None else st.dest_normal)
         riding = mesh >= 0
         air = air[riding]
         self._air = (air, mesh[riding], local[riding], tc.destination[air].copy())
+
+    @staticmethod
+    def _under(under: Any, points: np.ndarray, rows: np.ndarray, climbing: np.ndarray | None,
+               normals: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """``under(points[rows])``; a climbing limb's point (``climbing`` ``(L,)``) found against the normal of
+        the face it stands on (``normals`` ``(L, 3)``: on a wall or a ceiling, not straight down)."""
+        mesh, local = under(points[rows])
+        if climbing is None:
+            return mesh, local
+        k = np.flatnonzero(climbing[rows] & (mesh < 0))
+        if k.size:
+            mesh[k], local[k] = under(points[rows[k]], normals[rows[k]])
+        return mesh, local
 
     def carry(self, w: LocomotionWorld, ground: Any, creatures: dict[int, SpawnedCreature],
               metrics: MetricsRecorder) -> None:
@@ -128,14 +150,44 @@ class Riding:
         carry = np.zeros((w.B, 3))
         np.add.at(carry, b, d)
         carry /= np.maximum(planted, 1.0)[:, None]
+        limb_d = np.zeros((w.L, 3))
+        limb_d[rows] = d
+        carry *= self._carry_share(w, limb_d, carry)[:, None]
         w.body[Transform].position[:] += carry
         w.com += carry
         w.support_dirty = True
-        limb_d = np.zeros((w.L, 3))
-        limb_d[rows] = d
         for cid, made in creatures.items():
             lrows = np.array([w.limb_row[e] for e in made.limbs], np.int64)
             metrics.moved(cid, lrows, limb_d[lrows], carry[w.body_row[made.bodies[0]]])
+
+    @staticmethod
+    def _carry_share(w: LocomotionWorld, limb_d: np.ndarray, carry: np.ndarray) -> np.ndarray:
+        """``(B,)`` the share (1, 1/2, 1/4 or 0) of each body's carry ``carry`` ``(B, 3)`` m to apply.
+
+        ``limb_d`` ``(L, 3)`` m: how far each foot's anchor was carried (0
+        where its surface did not move). A body with feet on the moving
+        surface and feet off it is carried by their mean, which can pull a leg
+        whose foot stays put past its reach (or fold it): the drawn foot would
+        then leave its hold. The largest share that takes no leg past its
+        reach (nor within its fold) further than the carry of the feet left it
+        is applied; where none does, the share that overstretches least.
+        """
+        share = np.ones(w.B)
+        if not np.any(carry):
+            return share
+        hips = w.hips()
+        after = w.anchors()
+        before = np.linalg.norm(hips - (after - limb_d), axis=1)
+        best = np.full(w.B, np.inf)
+        for s in (1.0, 0.5, 0.25, 0.0):
+            d1 = np.linalg.norm(hips + s * carry[w.limb_body] - after, axis=1)
+            excess = (np.maximum(d1 - np.maximum(w.reach, before), 0.0)
+                      + np.maximum(np.minimum(w.min_reach, before) - d1, 0.0))
+            worst = np.zeros(w.B)
+            np.maximum.at(worst, w.limb_body, excess)
+            better = worst < best - 1e-12
+            share[better], best[better] = s, worst[better]
+        return share
 
     def _carry_footholds(self, w: LocomotionWorld, points: Any) -> None:
         """Feet still in the air toward the same foothold on a moving surface: the foothold moves with it."""

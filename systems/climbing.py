@@ -46,7 +46,9 @@ In the surface frame, each tick and climbing body:
   (``probe_weight`` each); the body eases (``height_rate``) to its ride height
   over its planted feet along its up.
 
-Bodies of a chain (a centipede's sections) and bodies on a ``Terrain`` never take the climb path.
+A chain of bodies (a centipede's sections) takes and leaves the path as one creature, its sections moving
+after their leaders along the surface (:mod:`ecs_loco.systems.climb_chain`). Bodies on a ``Terrain`` never take
+the climb path.
 Numbers: ``w.tuning.climb`` (:class:`ecs_loco.systems.tuning.ClimbTuning`).
 """
 
@@ -61,6 +63,7 @@ from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.mesh.ground import TriangleGround
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.climb_chain import air_limits, chain_all, chain_any, chain_scale, face_lead, follow_moves
 from ecs_loco.systems.climb_state import ClimbState
 
 if TYPE_CHECKING:  # annotations only
@@ -76,13 +79,6 @@ _STRETCHED_STEP = 0.02
 #: The tables whose rows of climbing bodies/limbs ClimbHold keeps and Climbing puts back.
 _BODY_TABLES = (Transform, Motion)
 _LIMB_TABLES = (TipConstraint, Target)
-
-
-def _solo(w: LocomotionWorld) -> np.ndarray:
-    """``(B,)`` bool: bodies in no chain (neither following nor followed)."""
-    solo = w.leader < 0
-    solo[w.leader[w.leader >= 0]] = False
-    return solo
 
 
 def _out_of_band(far: np.ndarray, now: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -122,7 +118,7 @@ class ClimbHold(LocomotionSystem):
         st = w.climb
         st.fit(w)
         st.held = None
-        climber = w.body[Body].climb & _solo(w)
+        climber = w.body[Body].climb
         climb_ids, _ = st.tables(w.terrain)
         if not climber.any() or not climb_ids.any():
             st.climbing[:] = False
@@ -131,6 +127,7 @@ class ClimbHold(LocomotionSystem):
         if start.any():
             rows = np.flatnonzero(start)
             st.climbing[rows] = wall_ahead(w, rows, climb_ids)
+            st.climbing = chain_any(w, st.climbing) & climber
             entered = rows[st.climbing[rows]]
             if entered.size:
                 lrows = np.flatnonzero(np.isin(w.limb_body, entered))
@@ -209,8 +206,8 @@ class Climbing(LocomotionSystem):
         slot = np.full(w.B, -1, np.int64)
         slot[rows] = np.arange(rows.size)
         lb = slot[w.limb_body[lrows]]  # each climbing limb's index into rows
-        p, R, vel, holding = self._move(w, st, rows, lrows, lb)
-        self._anchor(w, st, rows, lrows, lb, p, R, vel, climb_ids, walk_ids)
+        p, R, vel, holding, press = self._move(w, st, rows, lrows, lb)
+        self._anchor(w, st, rows, lrows, lb, p, R, vel, press, climb_ids, walk_ids)
         self._step(w, st, rows, lrows, lb, R, holding)
         self._fit(w, st, rows, lrows, lb, p, R)
         self._leave(w, st, rows, lrows, lb, climb_ids)
@@ -247,8 +244,9 @@ class Climbing(LocomotionSystem):
                 if into > 0.0:
                     vel[b] = vel[b] - into * d[k]
                     blocked[b] = True
-        vel = self._clear(w, rows, p, vel)
         yaw_rate = M.yaw_rate[rows] + (-I.turn[rows] * np.radians(P.turn_rate_deg[rows]) - M.yaw_rate[rows]) * alpha
+        vel, yaw_rate = follow_moves(w, rows, p, R, vel, yaw_rate)
+        vel, press = self._clear(w, rows, p, vel)
         # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now.
         tc = w.limb[TipConstraint]
         planted = tc.planted[lrows]
@@ -268,6 +266,7 @@ class Climbing(LocomotionSystem):
             np.logical_and.at(ok, lb[bad_leg], False)
             scale = np.where(undecided & ok, s, scale)
             undecided &= ~ok
+        scale = chain_scale(w, rows, scale, p, vel)
         # Legs the body would stretch past their limit within a step's time step now, so it keeps moving.
         rate = P.step_speed[rows] * np.where(I.sprint[rows], P.sprint_multiplier[rows], 1.0)
         ahead = p[lb] + vel[lb] * (w.limb_weight()[lrows] / rate[lb])[:, None]
@@ -279,15 +278,16 @@ class Climbing(LocomotionSystem):
         M.yaw_rate[rows] = yaw_rate
         M.speed_scale[rows] = scale
         M.blocked[rows] = blocked
-        return p, R, vel, holding
+        return p, R, vel, holding, press
 
     @staticmethod
     def _clear(w, rows, p, vel):
-        """``vel`` ``(n, 3)`` without its part into any face a sphere of ``body_clearance`` about the body meets this tick."""
+        """``(vel, press)``: ``vel`` ``(n, 3)`` without its part into any face a sphere of ``body_clearance`` about the
+        body meets this tick; ``press`` ``(n, 3)`` the normal of the face it pressed into (0: none)."""
         clear = w.tuning.climb.body_clearance * w.body[Body].ride_height[rows]
+        out, press = vel.copy(), np.zeros_like(vel)
         if not np.any(clear > 0.0):
-            return vel
-        out = vel.copy()
+            return out, press
         ground = w.terrain  # a TriangleGround: ClimbHold puts no body on the climb path otherwise
         for r in np.unique(clear[clear > 0.0]):
             k = np.flatnonzero(clear == r)
@@ -296,11 +296,12 @@ class Climbing(LocomotionSystem):
                 hits = ground.spherecast(p[k], unit(v, _UP), float(r), np.linalg.norm(v, axis=1) * w.dt)
                 into = np.minimum(np.einsum("ki,ki->k", v, hits.normal), 0.0)
                 out[k] = np.where(hits.hit[:, None], v - into[:, None] * hits.normal, v)
-        return out
+                press[k] = np.where((hits.hit & (into < 0.0))[:, None], hits.normal, press[k])
+        return out, press
 
     # ------------------------------------------------------------------ targets
 
-    def _anchor(self, w, st, rows, lrows, lb, p, R, vel, climb_ids, walk_ids):
+    def _anchor(self, w, st, rows, lrows, lb, p, R, vel, press, climb_ids, walk_ids):
         C, P, tg = w.tuning.climb, w.body[Body], w.limb[Target]
         ground = w.terrain
         ride = P.ride_height[rows][lb]
@@ -309,6 +310,7 @@ class Climbing(LocomotionSystem):
         speed = np.linalg.norm(vel, axis=1)
         top = (P.movement_speed[rows] / w.body_weight()[rows] * P.sprint_multiplier[rows])
         lead = vel / np.maximum(speed, 1e-9)[:, None] * (0.5 * P.step_size[rows] * np.minimum(speed / np.maximum(top, 1e-9), 1.0))[:, None]
+        lead = face_lead(w, st, rows, lrows, lb, R, press, lead)
         q = pb + np.einsum("lij,lj->li", R[lb], off) + lead[lb]
         depth = C.cast_depth * ride
         # In order: toward the point from the body; from it along the body's down; from the end of that back
@@ -386,9 +388,7 @@ class Climbing(LocomotionSystem):
         if want.any():
             hanging = R[:, 1, 1] < 0.0
             frac = np.where(hanging, C.hanging_air_fraction, C.air_fraction)
-            count = np.bincount(lb, minlength=rows.size)
-            cap = np.maximum(np.floor(count * frac), 1.0)
-            air = np.bincount(lb, weights=~planted, minlength=rows.size)
+            gl, cap, air = air_limits(w, rows, lb, frac, planted)
             in_air = np.zeros(w.L, bool)
             in_air[lrows] = ~planted
             sprint = w.body[MovementIntent].sprint[rows]
@@ -396,9 +396,9 @@ class Climbing(LocomotionSystem):
             for k in np.flatnonzero(want)[np.argsort(-dist[want], kind="stable")]:
                 b, limb = lb[k], lrows[k]
                 others = w.conflicts[limb]
-                if air[b] >= cap[b] or in_air[others[others >= 0]].any():
+                if air[gl[k]] >= cap[gl[k]] or in_air[others[others >= 0]].any():
                     continue
-                air[b] += 1
+                air[gl[k]] += 1
                 in_air[limb] = True
                 planted[k] = False
                 row = rows[b]
@@ -492,7 +492,7 @@ class Climbing(LocomotionSystem):
         if ok.any():
             ok[ok] = ~wall_ahead(w, rows[ok], climb_ids)
         st.upright_s[rows] = np.where(ok, st.upright_s[rows] + w.dt, 0.0)
-        gone = rows[ok & (st.upright_s[rows] >= C.leave_s)]
+        gone = rows[chain_all(w, rows, ok & (st.upright_s[rows] >= C.leave_s))]
         if gone.size:
             st.climbing[gone] = False
             T.roll[gone] = 0.0

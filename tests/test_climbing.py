@@ -126,6 +126,73 @@ def test_a_spider_walks_along_the_underside_of_an_overhang():
     _check_clean(rec, (WALL, SLAB))
 
 
+#: A block 1.6 m tall and 2.5 m deep across the centipede's path (z from 2 to 4.5), floor on both sides.
+BLOCK = ((0.0, 0.8, 3.25), (8.0, 1.6, 2.5))
+
+
+@pytest.mark.slow
+def test_a_centipede_climbs_over_a_wall_its_sections_following_along_the_surface():
+    floor = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
+    g = MeshGround(floor, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g.add_mesh(*box_mesh(np.array(BLOCK[0]), np.array(BLOCK[1]), 0.0), climbable=True)
+    sim = Simulation(g, seed=0)
+    c = sim.spawn("centipede", x=0.0, z=0.0)
+    sim.drive(c, forward=1.0)
+    spec = reference_creature("centipede")
+    rec = {"pos": [], "R": [], "tips": [], "goals": [], "planted": [], "sections": [], "ups": []}
+    for _ in range(900):
+        sim.step()
+        p = sim.pose(c)
+        for k, v in (("pos", p.body_position), ("R", p.body_rotation), ("tips", p.tips), ("planted", p.planted),
+                     ("goals", sim.world.limb[TipConstraint].position), ("sections", p.sections),
+                     ("ups", p.section_rotations[:, :, 1])):
+            rec[k].append(np.array(v, copy=True))
+    rec = {k: np.array(v) for k, v in rec.items()}
+    top = BLOCK[0][1] + 0.5 * BLOCK[1][1]
+    far = BLOCK[0][2] + 0.5 * BLOCK[1][2]
+    # Every section goes up the near face (its up level, its back to the room), over the top and down.
+    for s in range(spec.sections):
+        ys, up = rec["sections"][:, s, 1], rec["ups"][:, s]
+        assert ys.max() > top + 0.2, s
+        assert np.any(np.abs(up[:, 1]) < 0.2), s
+    # The head comes down beyond the far face and walks on upright.
+    beyond = np.flatnonzero((rec["pos"][:, 2] > far + 1.0) & (rec["R"][:, 1, 1] > 0.99))
+    assert beyond.size > 0 and rec["pos"][-1, 2] > far + 2.0
+    # The chain holds together: no section lags its leader by more than a step past its spacing.
+    gaps = np.linalg.norm(np.diff(rec["sections"], axis=1), axis=2)
+    assert gaps.max() < spec.section_spacing + spec.params["step_size"] + 0.05
+    _check_clean(rec, (BLOCK,))
+
+
+@pytest.mark.slow
+def test_feet_planted_on_the_wall_of_a_moving_mesh_move_with_it():
+    g = MeshGround(FLOOR, [[0, 2, 1], [0, 3, 2]])
+    tower = g.add_mesh(*box_mesh(np.array(TOWER[0]), np.array(TOWER[1]), 0.0), climbable=True, moving=True)
+    sim = Simulation(g, seed=0)
+    c = sim.spawn("spider", x=0.0, z=0.0)
+    sim.drive(c, forward=1.0)
+    for _ in range(300):  # up onto the face
+        sim.step()
+    assert abs(sim.pose(c).body_rotation[1, 1]) < 0.3
+    tc = sim.world.limb[TipConstraint]
+    M = np.eye(4)
+    checked = 0
+    for t in range(1, 61):  # the tower slides sideways and back toward the room, 0.3 m/s each way
+        before, planted = tc.position.copy(), tc.planted.copy()
+        local = before - M[:3, 3]
+        M = np.eye(4)
+        M[0, 3], M[2, 3] = 0.3 * t / 60.0, -0.3 * t / 60.0
+        g.set_transform(tower, M)
+        sim.step()
+        on_wall = planted & tc.planted & (np.abs(before[:, 2] - (3.0 - 0.3 * (t - 1) / 60.0)) < 1e-6)
+        on_wall &= before[:, 1] > 0.1
+        # A foot that held on the wall for the tick is where its point on the wall is now.
+        assert np.abs(tc.position[on_wall] - (local[on_wall] + M[:3, 3])).max(initial=0.0) < 1e-9
+        checked += int(on_wall.sum())
+    assert checked > 60
+    assert sim.metrics(c)["foot_skate_max_m"] < 1e-9
+
+
 def test_a_crab_stops_at_the_wall_as_it_does_today():
     rec = _walk("alien_crab", (TOWER,), 180, z=0.5)
     assert not rec["climbing"].any()

@@ -302,22 +302,24 @@ class TriangleGround:
 
     # ------------------------------------------------------- moving surfaces
 
-    def surface_under(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
+    def surface_under(self, points: Any, normals: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """``(mesh, local)``: the walkable mesh each point ``(n, 3)`` rests on, and the point in that mesh's frame.
 
-        Only moving meshes count (see :meth:`add_mesh`). A point rests on a
-        mesh when an upward face of it lies at most :data:`REST_DISTANCE`
-        under the point. ``mesh`` ``(n,)`` int is -1 where none does
-        (``local`` is then the point itself). With
-        :meth:`surface_points` this lets planted feet ride a mesh that moves.
+        Only moving meshes count (see :meth:`add_mesh`). A point rests on a mesh when an upward face of it
+        lies at most :data:`REST_DISTANCE` under the point (with unit ``normals`` ``(n, 3)``, a climber's foot
+        on a wall: that far against its normal). ``mesh`` ``(n,)`` int is -1 where none does (``local`` is
+        then the point itself). With :meth:`surface_points` this lets planted feet ride a mesh that moves.
         """
         p = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3))
         P = self._pack()
         if not P.any(MOVING):
             return np.full(len(p), -1, np.int64), p.copy()
-        start = p[:, 1] + BELOW_TOLERANCE
-        hit, y, _, inst = queries.down_cast(P, p[:, 0], p[:, 2], start, MOVING, normals=False, instances=True)
-        inst = np.where(hit & (start - y <= REST_DISTANCE + BELOW_TOLERANCE), inst, -1)
+        if normals is None:
+            start = p[:, 1] + BELOW_TOLERANCE
+            hit, y, _, inst = queries.down_cast(P, p[:, 0], p[:, 2], start, MOVING, normals=False, instances=True)
+            inst = np.where(hit & (start - y <= REST_DISTANCE + BELOW_TOLERANCE), inst, -1)
+        else:
+            inst = queries.rest_against(P, p, np.reshape(normals, p.shape), REST_DISTANCE, BELOW_TOLERANCE, MOVING)
         mesh = np.where(inst >= 0, P.ids[np.maximum(inst, 0)] if len(P.ids) else -1, -1)
         local = p.copy()
         for k in np.unique(inst[inst >= 0]):

@@ -17,7 +17,8 @@ from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
-__all__ = ["RayHits", "cast", "down_cast", "buried", "crossings", "rect_tops", "range_bound", "run", "PARITY_DIRECTION"]
+__all__ = ["RayHits", "cast", "down_cast", "buried", "crossings", "rect_tops", "range_bound", "rest_against", "run",
+           "PARITY_DIRECTION"]
 
 #: The direction of the containment test's rays: skewed off every axis so that
 #: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
@@ -89,6 +90,15 @@ def run(packed: Packed, o: np.ndarray, d: np.ndarray, reach: np.ndarray, radius:
         inst[:] = -1
         tri[:] = -1
     return t, inst, tri, point, normal
+
+
+def rest_against(packed: Packed, points: np.ndarray, normals: np.ndarray, gap: float, lift: float,
+                 include: int) -> np.ndarray:
+    """``(n,)`` the instance of ``include`` whose face, facing along unit ``normals`` ``(n, 3)``, lies at most
+    ``gap`` m from each point ``(n, 3)`` against its normal (cast from ``lift`` m over it); -1 where none does."""
+    _, inst, _, _, _ = run(packed, points + normals * lift, -normals, np.full(len(points), gap + lift), 0.0, include,
+                           True)
+    return inst
 
 
 def cast(packed: Packed, materials: dict[int, str | None], origins: object, directions: object,
