@@ -262,6 +262,15 @@ def test_the_spider_walks_through_the_tunnel_and_across_the_moving_platform(sect
     assert r["penetration_max_m"] <= DEPTH_BOUND * r["reach_m"] and r["float_max_m"] <= DEPTH_BOUND * r["reach_m"], r
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("section", ["ceiling", "platform"])
+def test_the_centipede_climbs_to_the_ceiling_and_rides_the_moving_platform(section):
+    r = run_section("centipede", section)
+    assert r["finished"] and r["as_expected"], r
+    assert r["foot_skate_max_m"] == 0.0 and r["neighbour_violations"] == 0 and r["reach_error_max_m"] == 0.0, r
+    assert r["penetration_max_m"] <= DEPTH_BOUND * r["reach_m"] and r["float_max_m"] <= DEPTH_BOUND * r["reach_m"], r
+
+
 def test_the_moving_platform_glides_while_the_creature_is_on_it():
     sec = build_section("platform", reference_creature("spider"))
     plan = sec.plan
