@@ -10,7 +10,7 @@ tangent plane, after its leader, level by level:
 - its move is along the tangent-plane part of the line to where its leader
   will be after this tick, as far as keeps it ``spacing`` behind (so on a wall
   it walks up the wall after its leader), or straight ahead where that line
-  is more than 60 degrees off its face (the leader has gone up a wall from
+  is more than ``ClimbTuning.follow_off_face_deg`` off its face (the leader has gone up a wall from
   the floor, or round an edge: it walks on to the wall, or on along the face
   it is on until its feet wrap round the edge and turn it, as the head did),
   at most its top speed (``movement_speed`` times
@@ -144,6 +144,7 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
     walk = P.movement_speed[rows] / w.body_weight()[rows]
     sprint = np.where(w.body[MovementIntent].sprint[rows], P.sprint_multiplier[rows], 1.0)
     same_face = np.cos(np.radians(w.tuning.climb.face_turn_deg))
+    off_cos = np.cos(np.radians(w.tuning.climb.follow_off_face_deg))
     after = p + vel * dt  # where each body will be after this tick's move
     for level in w.follow_levels:
         f = slot[level]
@@ -162,9 +163,9 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
         plane = np.einsum("ki,ki->k", up, R[lead][:, :, 1]) >= same_face
         top = walk[f] * np.where(plane, P.sprint_multiplier[rows[f]], sprint[f])
         step = np.clip(reach, 0.0, top * dt)
-        # A leader more than 60 degrees off the section's face (up a wall from the floor it stands on, over
-        # an edge) is followed straight ahead: on to the face the leader went up, or round the edge.
-        off_face = np.linalg.norm(along, axis=1) < 0.5 * np.linalg.norm(g, axis=1)
+        # A leader far off the section's face (up a wall from the floor it stands on, over an edge) is
+        # followed straight ahead: on to the face the leader went up, or round the edge.
+        off_face = np.linalg.norm(along, axis=1) < off_cos * np.linalg.norm(g, axis=1)
         d = np.where(off_face[:, None], fwd, unit(along, fwd))
         vel[f] = d * (step / dt)[:, None]
         after[f] = p[f] + d * step[:, None]
