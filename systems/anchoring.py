@@ -21,7 +21,10 @@ and turning at once, the two leads add up, capped at ``turn_lead`` of a step.
 The gait pattern's fore-aft stagger, which phases a walk's steps, fades out
 once less than ``stagger_ahead`` of a foot's motion is straight ahead
 (:func:`stagger_fade`): turning or strafing it would only push one side's
-neighbouring feet together.
+neighbouring feet together. A quadruped walking to the stride rhythm keeps
+only ``rhythm_stagger`` of it (:func:`rhythm_stagger_fade`): the rhythm
+phases its steps, and the stagger (up to most of a step between the two hind
+feet) would stretch one leg to its trigger before its turn came.
 
 Each target's foothold score (``Target.score``, ``core.foothold_score``) is
 written too: the slope and reach terms every tick from the query that
@@ -51,6 +54,8 @@ from ecs_loco.core.footing import (
     rest_targets,
 )
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.stepping.rhythm import lift_schedule
+from ecs_loco.systems.support import support_groups
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
 
 if TYPE_CHECKING:  # annotations only
@@ -84,6 +89,15 @@ class Anchoring(LocomotionSystem):
         "LocomotionWorld.tuning.foothold_score",
         "LocomotionWorld.tuning.turning",
         "LocomotionWorld.tuning.world",
+        "Body.speed_gait/stable_lift/crawl (who walks to the rhythm)",
+        "Motion.rhythm",
+        "MovementIntent.forward/strafe/turn",
+        "LocomotionWorld.support_groups",
+        "LocomotionWorld.crawlers",
+        "LocomotionWorld.tuning.rhythm",
+        "LocomotionWorld.tuning.crawl",
+        "LocomotionWorld.tuning.gate",
+        "LocomotionWorld.tuning.stepping",
     )
     writes = ("Target.position", "Target.grounded", "Target.score", "Target.edge",
               "LocomotionWorld.turn_geometry (cache)")
@@ -108,7 +122,7 @@ class Anchoring(LocomotionSystem):
         max_slope = w.tuning.footing.max_slope_deg
         base = rest_targets(T.position, cy, sy, lb, tg.rest_offset, tg.displacement, tg.position[:, 1])
         turns = np.any(M.yaw_rate != 0.0)
-        fade = stagger_fade(w)
+        fade = _rhythm_fade(w, stagger_fade(w))
         if fade is not None:
             # The gait pattern's fore-aft stagger phases the steps of a walk ahead; turning or
             # strafing it only pushes neighbouring feet together on one side of the body.
@@ -185,6 +199,42 @@ class Anchoring(LocomotionSystem):
         x[r], y[r], z[r] = cx[found, k], cy[found, k], cz[found, k]
         hit[r] = True
         return x, y, z, hit
+
+
+def rhythm_stagger_fade(w: LocomotionWorld) -> np.ndarray | None:
+    """``(L,)`` fraction of each limb's gait-pattern displacement to take away for the stride rhythm, or None.
+
+    ``1 - AnchoringTuning.rhythm_stagger`` for the limbs of four-legged single
+    bodies that walk to the stride rhythm now
+    (:func:`ecs_loco.systems.stepping.rhythm.lift_schedule`: ``Body.speed_gait``,
+    asked to move, not crawling, not turning hard, more forward than
+    sideways), 0 for every other limb; None where there are none. The rhythm
+    sets when each of their legs lifts; the thesis's stagger, which phases
+    a reactive gait, would put one hind foot's target most of a step behind
+    the other's, and that leg, stretched to its trigger half a stride early,
+    would step again in its own window.
+    """
+    if w.L == 0 or not support_groups(w).has_quad:
+        return None
+    keep = w.tuning.anchoring.rhythm_stagger
+    if keep >= 1.0:
+        return None
+    sched = lift_schedule(w)
+    if sched is None:
+        return None
+    groups = support_groups(w)
+    on = sched.active & groups.quad[groups.body_group[w.limb_body]]
+    if not np.any(on):
+        return None
+    return np.where(on, 1.0 - keep, 0.0)
+
+
+def _rhythm_fade(w: LocomotionWorld, fade: np.ndarray | None) -> np.ndarray | None:
+    """The larger of ``fade`` ``(L,)`` (or None) and :func:`rhythm_stagger_fade`, per limb; None if both are."""
+    rhythm = rhythm_stagger_fade(w)
+    if rhythm is None:
+        return fade
+    return rhythm if fade is None else np.maximum(fade, rhythm)
 
 
 def stagger_fade(w: LocomotionWorld) -> np.ndarray | None:

@@ -89,6 +89,11 @@ class AnchoringTuning(TuningRecord):
         0.5, 0.0, 1.0, lo_open=True,
         doc="the gait stagger is kept whole while at least this share of a foot's motion is straight ahead",
     )
+    rhythm_stagger: float = knob(
+        0.0, 0.0, 1.0,
+        doc="share of the gait stagger a four-legged body keeps while it walks to the stride rhythm (which phases "
+        "its steps itself)",
+    )
     edge_every: int = knob(
         12, 1, None, doc="the edge-and-hole term of one limb in this many is refreshed each tick"
     )
@@ -383,6 +388,20 @@ class GateTuning(TuningRecord):
     hold_scale: float = knob(
         0.0, 0.0, 1.0,
         doc="share of its speed a body keeps while the front of its queue waits for it to sway over its support",
+    )
+    static_duty: float = knob(
+        0.75, 0.0, None,
+        doc="a four-legged body walking to the stride rhythm at a duty factor of at least this (at the speed its "
+        "intent asks) is held statically stable by the gate (above 1: never)",
+    )
+    walk_margin: float = knob(
+        0.02, 0.0, 0.5,
+        doc="the margin, as a fraction of the footprint, the feet left down keep round the centre of mass in such a walk",
+    )
+    walk_starve_steps: float = knob(
+        0.5, 0.0, None, lo_open=True,
+        doc="a leg of such a walk the gate has held this many nominal step durations lifts anyway (a body that "
+        "cannot sway far enough must keep its pace)",
     )
 
 

@@ -11,8 +11,26 @@ of the step; a refused limb holds back the lower claims of its group, becomes
 the group's queue front (``TipConstraint.held``: Movement holds the body, Gait
 sways it over the coming support) and lifts regardless after
 ``GateTuning.starve_steps`` nominal steps. Gated are support groups of at least
-``GateTuning.static_min_limbs`` limbs, and the crawling quadrupeds
-(:mod:`ecs_loco.systems.crawl`).
+``GateTuning.static_min_limbs`` limbs, the crawling quadrupeds
+(:mod:`ecs_loco.systems.crawl`) and the quadrupeds whose walk is slow enough
+to be statically stable (:func:`static_walkers`).
+
+A quadruped's walk is statically stable only at its slowest: with a duty
+factor of 0.75 or more, three feet (or four) are always down, and the feet
+can be timed so the centre of mass never leaves their triangle. Faster, the
+walk has phases with two feet down, which an animal carries by its momentum
+and by swaying. So a four-legged body walking to the stride rhythm is held
+by the gate (with ``GateTuning.walk_margin``) while the duty factor its
+stride has at the speed its intent asks (:func:`planned_duty`) is at least
+``GateTuning.static_duty``, and left to its sway above that. The duty factor
+is read from the intent, not the ground speed: a body the gate holds back
+would otherwise see its own slowing as a slower walk and be held for good.
+Such a walk walks on while a leg waits (the body is not stopped: going on
+brings the centre of mass over a hind leg's support, and Gait sways it over a
+fore leg's), its stride clock waits with the leg (:func:`_hold_stride`), so
+the legs after it keep their places in the stride, and a leg held for
+``GateTuning.walk_starve_steps`` nominal steps lifts anyway: a body too
+narrow to sway over its support in time keeps its pace.
 """
 
 from __future__ import annotations
@@ -22,17 +40,85 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, TipConstraint, Weight
+from ecs_loco.core.rhythm import alexander_period
 from ecs_loco.core.schedule import queue_claim, queue_fronts, queue_held, required_margin, stays_after_claims
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import clamp
 from ecs_loco.systems.crawl import CrawlTurn, crawl_stuck, gated_share
+from ecs_loco.systems.intent import asked_speed
+from ecs_loco.systems.stepping.rhythm import GRAVITY, leg_layout, lift_schedule
+from ecs_loco.systems.stepping.swing import step_duration
 from ecs_loco.systems.stepping.trigger import claim, outranked
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, group_margin_floor, support_groups
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["lift_queue", "stability_gate", "sway_goal"]
+__all__ = ["lift_queue", "planned_duty", "stability_gate", "static_walkers", "sway_goal"]
+
+
+def planned_duty(w: LocomotionWorld, g: np.ndarray) -> np.ndarray:
+    """``(n,)`` the duty factor of the stride of four-legged groups ``g`` ``(n,)`` at the speed their intents ask.
+
+    As the stride rhythm times a quadruped's stride
+    (:mod:`ecs_loco.systems.stepping.rhythm`): Alexander's stride at that speed,
+    never so short that a foot stands less than ``RhythmTuning.min_duty`` of
+    it, less the mean time (s) a step of the group's legs is in the air at
+    that speed, over the stride's period. 1 for a body asked to stand.
+    """
+    groups = support_groups(w)
+    root = groups.root[g]
+    speed = asked_speed(w, root)
+    slots = groups.slots[g]
+    valid = slots >= 0
+    rows = slots[valid]
+    body = w.limb_body[rows]
+    swing = np.zeros(slots.shape)
+    swing[valid] = step_duration(w, rows, body, np.repeat(speed, valid.sum(axis=1)))
+    swing = swing.sum(axis=1) / np.maximum(valid.sum(axis=1), 1)
+    period = alexander_period(speed, leg_layout(w).hip_height[g], swing, GRAVITY, w.tuning.rhythm.min_duty)
+    return np.where(np.isfinite(period), 1.0 - swing / np.where(np.isfinite(period), period, 1.0), 1.0)
+
+
+def static_walkers(w: LocomotionWorld) -> np.ndarray:
+    """``(G,)`` bool: the four-legged groups whose walk the stability gate holds statically stable this tick.
+
+    Single bodies of four limbs with ``Body.stable_lift`` that walk to the
+    stride rhythm now (:func:`ecs_loco.systems.stepping.rhythm.lift_schedule`:
+    ``Body.speed_gait``, asked to move, not crawling, not turning hard, more
+    forward than sideways) at a :func:`planned_duty` of at least
+    ``GateTuning.static_duty``. Read from the state whenever asked.
+    """
+    groups = support_groups(w)
+    out = np.zeros(groups.G, bool)
+    if not groups.has_quad or w.tuning.gate.static_duty > 1.0:
+        return out
+    sched = lift_schedule(w)
+    if sched is None:
+        return out
+    lg = groups.body_group[w.limb_body]
+    walking = np.bincount(lg, weights=sched.active, minlength=groups.G) > 0
+    g = np.flatnonzero(walking & groups.quad & w.body[Body].stable_lift[groups.root])
+    if len(g):
+        out[g] = planned_duty(w, g) >= w.tuning.gate.static_duty
+    return out
+
+
+def _gated_groups(w: LocomotionWorld) -> tuple[np.ndarray, np.ndarray]:
+    """``(static, walkers)``, each ``(G,)`` bool: the groups the stability gate holds this tick, and of them the
+    statically stable walks (:func:`static_walkers`; the others are ``SupportGroups.static``)."""
+    groups = support_groups(w)
+    walkers = static_walkers(w)
+    return groups.static | walkers, walkers
+
+
+def _gate_margin(w: LocomotionWorld, root: np.ndarray, walkers: np.ndarray) -> np.ndarray:
+    """``(n,)`` the margin, as a fraction of the footprint, the gate keeps for bodies ``root`` ``(n,)``.
+
+    ``GateTuning.walk_margin`` where ``walkers`` ``(n,)`` (a statically stable
+    walk), else the body's own ``Body.stability_margin``.
+    """
+    return np.where(walkers, w.tuning.gate.walk_margin, w.body[Body].stability_margin[root])
 
 
 def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, want: np.ndarray, planted: np.ndarray,
@@ -61,9 +147,32 @@ def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, wa
     if np.any(start & queued):
         stuck = crawl_stuck(w, crawl, hips)
         start = stability_gate(w, start, planted, claims, idx, duration, dest, nominal, stuck)
+        _hold_stride(w)
     # Seconds each limb has wanted to step and been held (the queue's seniority).
     tc.waiting[:] = np.where(want & ~start, tc.waiting + w.dt, 0.0)
     return start
+
+
+def _hold_stride(w: LocomotionWorld) -> None:
+    """Take back this tick's advance of the stride clock (``Motion.rhythm``) of the statically stable walks whose
+    queue front the gate holds: the walk waits for the leg, and the legs after it keep their places in the
+    stride instead of coming due while it is still down."""
+    tc = w.limb[TipConstraint]
+    if not np.any(tc.held):
+        return
+    groups = support_groups(w)
+    _, walkers = _gated_groups(w)
+    lg = groups.body_group[w.limb_body]
+    rows = np.flatnonzero(tc.held & walkers[lg])
+    if len(rows) == 0:
+        return
+    # One limb of each held group: its period is the group's.
+    g, first = np.unique(lg[rows], return_index=True)
+    period = lift_schedule(w).period[rows[first]]
+    M = w.body[Motion]
+    root = groups.root[g]
+    back = np.where(np.isfinite(period) & (period > 0.0), w.dt / np.where(period > 0.0, period, 1.0), 0.0)
+    M.rhythm[root] = np.mod(M.rhythm[root] - back, 1.0)
 
 
 def stability_gate(w: LocomotionWorld, start: np.ndarray, planted: np.ndarray, claims: np.ndarray, idx: np.ndarray,
@@ -93,12 +202,14 @@ def stability_gate(w: LocomotionWorld, start: np.ndarray, planted: np.ndarray, c
     lb = w.limb_body
     tc = w.limb[TipConstraint]
     groups = support_groups(w)
-    rows = np.flatnonzero(start & P.stable_lift[lb] & groups.static[groups.body_group[lb]])
+    static, walkers = _gated_groups(w)
+    rows = np.flatnonzero(start & P.stable_lift[lb] & static[groups.body_group[lb]])
     b = lb[rows]
+    g = groups.body_group[b]
     vel = M.velocity[b][:, [0, 2]] * gated_share(w, b)[:, None]
     strength = body_gate_strength(w, b)
-    g = groups.body_group[b]
-    gated = (strength > 0.0) & (tc.waiting[rows] < w.tuning.gate.starve_steps * nominal[rows])
+    starve = np.where(walkers[g], w.tuning.gate.walk_starve_steps, w.tuning.gate.starve_steps)
+    gated = (strength > 0.0) & (tc.waiting[rows] < starve * nominal[rows])
     if stuck is not None:
         gated &= ~stuck[rows]
     if not np.any(gated):
@@ -118,7 +229,7 @@ def stability_gate(w: LocomotionWorld, start: np.ndarray, planted: np.ndarray, c
     total = np.bincount(groups.body_group, weights=wb, minlength=groups.G) + np.bincount(
         groups.body_group[lb], weights=wl, minlength=groups.G)
     swing = (dest[at] - tc.position[rows])[:, [0, 2]] * (0.5 * wl[rows] / np.maximum(total[g], 1e-12))[:, None]
-    need = required_margin(strength, P.stability_margin[b], groups.footprint[g])
+    need = required_margin(strength, _gate_margin(w, b, walkers[g]), groups.footprint[g])
     # One margin call for every rank at once. Each candidate is measured
     # with the gated candidates ranked above it in its group taken away as
     # if they all lift: that is exactly what it meets when it is reached,

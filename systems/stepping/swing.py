@@ -31,8 +31,12 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["advance", "clearing_height", "drop_unsupported", "lift", "step_duration"]
 
 
-def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.ndarray | None = None) -> np.ndarray:
     """Seconds ``(n,)`` the steps of limbs ``idx`` (bodies ``b``) starting now will last, at least two ticks.
+
+    ``speed`` ``(n,)`` m/s the ground speed to time them for (default: each
+    body's own, ``Motion.velocity``; the stability gate asks at the speed the
+    intent asks).
 
     Two ticks, not one: a step lifts and advances in the same tick, so a
     one-tick step would land before any tick saw its foot in the air and its
@@ -63,8 +67,9 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> np.ndar
     follows = P.speed_gait[b]
     if not np.any(follows):
         return np.maximum(today, 2.0 * w.dt)
-    M = w.body[Motion]
-    speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
+    if speed is None:
+        M = w.body[Motion]
+        speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
     walk = P.movement_speed[b] / w.body_weight()[b]
     ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
     groups = support_groups(w)
