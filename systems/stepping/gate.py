@@ -86,8 +86,9 @@ def static_walkers(w: LocomotionWorld) -> np.ndarray:
     Single bodies of four limbs with ``Body.stable_lift`` that walk to the
     stride rhythm now (:func:`ecs_loco.systems.stepping.rhythm.lift_schedule`:
     ``Body.speed_gait``, asked to move, not crawling, not turning hard, more
-    forward than sideways) at a :func:`planned_duty` of at least
-    ``GateTuning.static_duty``. Read from the state whenever asked.
+    forward than sideways), not so fast that the gate has given way (a sprint:
+    :func:`ecs_loco.core.schedule.gate_strength` 0), at a :func:`planned_duty`
+    of at least ``GateTuning.static_duty``. Read from the state whenever asked.
     """
     groups = support_groups(w)
     out = np.zeros(groups.G, bool)
@@ -98,7 +99,8 @@ def static_walkers(w: LocomotionWorld) -> np.ndarray:
         return out
     lg = groups.body_group[w.limb_body]
     walking = np.bincount(lg, weights=sched.active, minlength=groups.G) > 0
-    g = np.flatnonzero(walking & groups.quad & w.body[Body].stable_lift[groups.root])
+    root = groups.root
+    g = np.flatnonzero(walking & groups.quad & w.body[Body].stable_lift[root] & (body_gate_strength(w, root) > 0.0))
     if len(g):
         out[g] = planned_duty(w, g) >= w.tuning.gate.static_duty
     return out
