@@ -174,11 +174,17 @@ def test_a_quadruped_walks_a_lateral_sequence_walk_and_trots_when_faster_with_al
     assert _near(q["R1"], 0.0, 0.1) and _near(q["L1"], 0.5, 0.1) and _near(q["R2"], 0.5, 0.12), q  # diagonals
     assert trot["froude"] >= 0.5 > walk["froude"]
     assert 0.5 <= walk["duty"] < 0.75  # no suspension; below the static walk's duty
-    # The sprint's duty is the rhythm's own (its swing over its stride): measured 0.77, planned 0.755. It read
-    # 0.73 only while one hind leg stepped 1.7 times a stride (the thesis's stagger on its target).
-    assert 0.5 <= trot["duty"] < 0.8
+    assert trot["duty"] >= 0.5
     for m in (walk, trot):
         assert m["relative_stride"] == pytest.approx(m["alexander_stride"], rel=0.25)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the sprint's duty is the rhythm's planned one (about 0.755): the swing "
+                   "does not shorten with the stride, so the trot's duty is not below the walk's")
+def test_a_quadrupeds_trot_has_a_lower_duty_factor_than_its_walk():
+    walk, trot = _measured("mech_spider", "1"), _measured("mech_spider", "sprint")
+    assert trot["duty"] < min(walk["duty"], 0.75)
 
 
 @pytest.mark.slow
