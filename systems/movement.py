@@ -224,7 +224,7 @@ class Movement(LocomotionSystem):
         hips of the returned pose.
         """
         kept = np.zeros(w.B, bool)
-        if w.L == 0:
+        if w.L == 0 or not slowed.any():
             return yaw1, hips1, kept
         single = np.bincount(w.chain_root, minlength=w.B) == 1
         retry = slowed & (yaw_full != yaw1) & single & (w.leader < 0)
@@ -387,8 +387,11 @@ class Movement(LocomotionSystem):
         """
         if w.L == 0:
             return None
+        short = scale < 1.0
+        if not short.any():
+            return est_hips  # the pose is the estimate's, bit for bit, and its hips are remembered
         R1 = w.body_rotation(yaw1, w.body[Transform].pitch, w.body[Transform].roll)
-        rows = np.flatnonzero((scale < 1.0)[w.limb_body])
+        rows = np.flatnonzero(short[w.limb_body])
         hips = np.array(est_hips)
         if len(rows):
             hips[rows] = transform_rows(R1, pos1, w.limb_body[rows], w.rest_root[rows])
