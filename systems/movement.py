@@ -126,9 +126,9 @@ class Movement(LocomotionSystem):
         # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
         # (Open ground, nothing blocked anywhere: the common case needs no angle tests.)
         blocked = w.body[AwarenessCircle].blocked
+        half = np.radians(P.arc_half_width_deg)
         hit = np.zeros(w.B, bool)
         if blocked.any():
-            half = np.radians(P.arc_half_width_deg)
             angle = np.arctan2(local[:, 0], local[:, 2])
             hit = moving & direction_blocked(blocked, angle, half)
         if np.any(hit):

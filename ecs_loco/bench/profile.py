@@ -27,11 +27,12 @@ import esper
 from ecs_loco.bench import crowd
 from ecs_loco.bench.targets import demo_like_scene
 from ecs_loco.core import jit
+from ecs_loco.simulation import Simulation
 
 __all__ = ["main", "profile_systems", "system_cpu_ms"]
 
 
-def system_cpu_ms(sim, ticks: int) -> dict[str, float]:
+def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
     """Tick ``sim`` ``ticks`` times; each processor's median CPU ms a tick (process time), by class name."""
     per: dict[str, list[float]] = {}
     clock = time.process_time
@@ -46,7 +47,7 @@ def system_cpu_ms(sim, ticks: int) -> dict[str, float]:
     return {k: statistics.median(v) for k, v in per.items()}
 
 
-def profile_systems(sim, ticks: int, systems: list[str] | None = None) -> tuple[cProfile.Profile, dict[str, float]]:
+def profile_systems(sim: Simulation, ticks: int, systems: list[str] | None = None) -> tuple[cProfile.Profile, dict[str, float]]:
     """Tick ``sim`` ``ticks`` times, profiling only the processors whose class names are in ``systems``.
 
     Returns the profile and each profiled processor's CPU ms a tick (process time, profiler on).
