@@ -31,7 +31,10 @@ and ``from_snapshot`` needs one. A mesh ground is saved whole (every mesh's
 triangles, face rows, flags, material and transform, and the next mesh id),
 and so is what each planted foot stood on (``"riding"``, for feet riding a
 moving mesh): a restored simulation has a new ground object, equal to the
-saved one; move its meshes through ``sim.terrain``.
+saved one; move its meshes through ``sim.terrain``. The climb path's state
+(``"climb"``: which bodies climb, the faces under their feet and steps,
+:class:`~ecs_loco.systems.climb_state.ClimbState`) is saved by entity, so a
+simulation saved mid-climb continues the climb bit for bit.
 """
 
 from __future__ import annotations
@@ -81,6 +84,7 @@ from ecs_loco.creatures import CreatureSpec
 from ecs_loco.levels import MeshGround
 from ecs_loco.metrics import ACCUMULATORS, TILT_BINS, MetricsRecorder
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature
+from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.resources import (
     ANIMATED_COMPONENTS,
     BODY_COMPONENTS,
@@ -117,7 +121,8 @@ _TOP = ("format", "version", "dt", "seed", "tick", "rng", "tuning", "terrain", "
         "landed", "lifted", "specs", "clips", "creatures", "animated", "gone", "metrics", "record_metrics",
         "autopilot")
 #: Top-level keys a snapshot may lack (one from before they were saved).
-_OPTIONAL_TOP = ("living", "riding")
+_OPTIONAL_TOP = ("living", "riding", "climb")
+_CLIMB = ("bodies", "limbs", *ClimbState.BODY_FIELDS, *ClimbState.LIMB_FIELDS)
 _RIDING = ("rows", "mesh", "local", "tips", "air")
 _RIDING_AIR = ("rows", "mesh", "local", "destination")
 
@@ -138,6 +143,21 @@ def _read_riding(d: Any, where: str) -> dict[str, Any]:
                       "local": a.array("local", "f", (m, 3)), "destination": a.array("destination", "f", (m, 3))}
     if np.any(out["rows"] < 0) or (out["air"] is not None and np.any(out["air"]["rows"] < 0)):
         raise ValueError(f"{where}: limb rows must be >= 0")
+    return out
+
+
+def _read_climb(d: Any, where: str) -> dict[str, np.ndarray]:
+    """The checked ``climb`` of a snapshot (see :meth:`ecs_loco.systems.climb_state.ClimbState.state`)."""
+    r = Reader(d, where, _CLIMB)
+    out = {"bodies": r.array("bodies", "iu", (None,)).astype(np.int64),
+           "limbs": r.array("limbs", "iu", (None,)).astype(np.int64)}
+    n, m = len(out["bodies"]), len(out["limbs"])
+    out["climbing"], out["upright_s"] = r.array("climbing", "b", (n,)), r.array("upright_s", "f", (n,))
+    for name in ("foot_normal", "lift_normal", "dest_normal", "target_normal"):
+        out[name] = r.array(name, "f", (m, 3))
+    out["target_ok"] = r.array("target_ok", "b", (m,))
+    if np.any(out["upright_s"] < 0.0):
+        raise ValueError(f"{where}.upright_s: seconds must be >= 0")
     return out
 
 
@@ -284,6 +304,7 @@ def capture(sim: Any) -> dict[str, Any]:
         "autopilot": sim._autopilot is not None,
         "living": _living(sim),
         "riding": sim._riding.state(),
+        "climb": None if w.climb is None else w.climb.state(),
     }
 
 
@@ -386,6 +407,7 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
         raise ValueError(f"snapshot.tuning: {exc}") from None
     terrain = ground_from_data(r.get("terrain"), "snapshot.terrain") if r.optional("terrain") else None
     riding = _read_riding(r.get("riding"), "snapshot.riding") if r.optional("riding") else None
+    climb = _read_climb(r.get("climb"), "snapshot.climb") if r.optional("climb") else None
     clips = [clip_from_data(c, f"snapshot.clips[{i}]") for i, c in enumerate(r.items("clips"))]
     specs = [spec_from_data(s, f"snapshot.specs[{i}]", clips) for i, s in enumerate(r.items("specs"))]
 
@@ -403,6 +425,7 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     _check_links(tables, have)
     data = dict(snapshot)
     data["riding"] = riding
+    data["climb"] = climb
     data["components"] = tables
     data.update(_read_world_rest(r, have))
     data.update(_read_facade(r, have, specs, clips, tables))
@@ -760,6 +783,8 @@ def restore(sim: Any, snapshot: dict[str, Any] | bytes | Saved) -> None:
         w.com = np.array([com.get(e, np.zeros(3)) for e in old_bodies], np.float64).reshape(-1, 3)
         w.landed = np.array([landed.get(e, False) for e in old_limbs], bool)
         w.lifted = np.array([lifted.get(e, False) for e in old_limbs], bool)
+        # Which bodies climb and the faces under their feet: the climb path continues where it was.
+        w.climb = None if d.get("climb") is None else ClimbState.from_state(d["climb"], remap)
 
     sim._creatures = {
         c["id"]: SpawnedCreature(saved.specs[c["spec"]], tuple(remap[b] for b in c["bodies"]),

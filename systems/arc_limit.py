@@ -31,7 +31,7 @@ if TYPE_CHECKING:  # annotations only
 
 class ArcLimit(LocomotionSystem):
     reads = ("Transform.position", "Transform.yaw", "AwarenessCircle.radius", "Body.ride_height",
-             "LocomotionWorld.tuning.arc_limit")
+             "Body.climb (on a ground of meshes)", "LocomotionWorld.tuning.arc_limit")
     writes = ("AwarenessCircle.blocked",)
 
     def __init__(self, world) -> None:

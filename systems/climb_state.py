@@ -40,6 +40,32 @@ class ClimbState:
         self.held: tuple | None = None
         self._tables: tuple | None = None
 
+    #: The per-body and per-limb arrays a save keeps (see :meth:`state`).
+    BODY_FIELDS = ("climbing", "upright_s")
+    LIMB_FIELDS = ("foot_normal", "lift_normal", "dest_normal", "target_normal", "target_ok")
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Copies of the state a save keeps: ``bodies`` and ``limbs`` ``(B,)``/``(L,)`` int64 entity ids and the
+        arrays of :data:`BODY_FIELDS` and :data:`LIMB_FIELDS` in their order (``held`` is only ever set within
+        a tick)."""
+        out = {"bodies": self.bodies.astype(np.int64), "limbs": self.limbs.astype(np.int64)}
+        for name in (*self.BODY_FIELDS, *self.LIMB_FIELDS):
+            out[name] = getattr(self, name).copy()
+        return out
+
+    @classmethod
+    def from_state(cls, state: dict[str, np.ndarray], entity: dict[int, int]) -> ClimbState:
+        """The state :meth:`state` gave (already checked), its entity ids renamed by ``entity`` (old id -> new;
+        an id it lacks is dropped). The next :meth:`fit` re-keys it to the world's rows."""
+        out = cls()
+        for group, names in (("bodies", cls.BODY_FIELDS), ("limbs", cls.LIMB_FIELDS)):
+            ids = [int(e) for e in state[group]]
+            keep = np.array([e in entity for e in ids], bool)
+            setattr(out, group, np.array([entity[e] for e, k in zip(ids, keep) if k], np.int64))
+            for name in names:
+                setattr(out, name, np.array(state[name][keep], copy=True))
+        return out
+
     def tables(self, ground: TriangleGround) -> tuple[np.ndarray, np.ndarray]:
         """:func:`climbable_table` of ``ground``, remembered while its set of meshes stays (flags are fixed per mesh)."""
         ids = ground.mesh_ids

@@ -58,21 +58,19 @@ import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstraint, Transform
 from ecs_loco.core.frames import body_rotation
-from ecs_loco.core.mesh.ground import TriangleGround
-from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, unit, yaw_frame
+from ecs_loco.core.surface import frame_angles, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.climb_state import ClimbState
+from ecs_loco.systems.climb_steps import ClimbSteps
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ClimbHold", "Climbing", "wall_ahead"]
+__all__ = ["ClimbHold", "Climbing", "climbs_on", "wall_ahead"]
 
 _UP = np.array([0.0, 1.0, 0.0])
 #: A foothold moved out of a fold goes this much past the fold bound (a round-off guard).
 _UNFOLD = 1.05
-#: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
-_STRETCHED_STEP = 0.02
 #: The tables whose rows of climbing bodies/limbs ClimbHold keeps and Climbing puts back.
 _BODY_TABLES = (Transform, Motion)
 _LIMB_TABLES = (TipConstraint, Target)
@@ -90,9 +88,18 @@ def _out_of_band(far: np.ndarray, now: np.ndarray, low: np.ndarray, high: np.nda
     return (far > np.maximum(high, now)) | (far < np.minimum(low, now))
 
 
-def _cast(ground: TriangleGround, o: np.ndarray, d: np.ndarray, length: np.ndarray):
-    """Ray casts from ``o`` ``(n, 3)`` along ``d`` ``(n, 3)`` (any length) for ``length`` ``(n,)`` m."""
-    return ground.raycast(o, unit(d, _UP), np.maximum(length, 0.0))
+def climbs_on(ground: object) -> bool:
+    """Whether ``ground`` can carry the climb path: it answers ray and sphere casts and says which meshes are
+    climbable (a ground of meshes, :class:`ecs_loco.MeshGround`; never a heightfield)."""
+    return all(callable(getattr(ground, name, None)) for name in ("climbable", "untraversable")) \
+        and callable(getattr(ground, "raycast", None)) and callable(getattr(ground, "spherecast", None)) \
+        and getattr(ground, "mesh_ids", None) is not None
+
+
+def _cast(w: LocomotionWorld, o: np.ndarray, d: np.ndarray, length: np.ndarray):
+    """Ray casts on the world's ground (one :func:`climbs_on` accepts) from ``o`` ``(n, 3)`` along ``d``
+    ``(n, 3)`` (any length) for ``length`` ``(n,)`` m."""
+    return w.terrain.raycast(o, unit(d, _UP), np.maximum(length, 0.0))
 
 
 class ClimbHold(LocomotionSystem):
@@ -115,7 +122,7 @@ class ClimbHold(LocomotionSystem):
     writes = ("LocomotionWorld.climb",)
 
     def run(self, w: LocomotionWorld) -> None:
-        if not isinstance(w.terrain, TriangleGround):
+        if not climbs_on(w.terrain):
             return
         if w.climb is None:
             w.climb = ClimbState()
@@ -159,7 +166,7 @@ def wall_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> n
     fwd = T.rotation[rows][:, :, 2]
     v = M.velocity[rows]
     d = np.where((np.linalg.norm(v, axis=1) > 1e-3)[:, None], v, fwd)
-    hits = _cast(w.terrain, T.position[rows], d, P.probe_ahead * w.body[Body].ride_height[rows])
+    hits = _cast(w, T.position[rows], d, P.probe_ahead * w.body[Body].ride_height[rows])
     steep = hits.normal[:, 1] < np.cos(np.radians(P.steep_deg))
     return hits.hit & climb_ids[hits.mesh] & steep
 
@@ -175,10 +182,15 @@ class Climbing(LocomotionSystem):
         "TipConstraint.* (climbing limbs)",
         "MovementIntent.forward/strafe/turn/sprint",
         "Body.movement_speed/sprint_multiplier/turn_speed/turn_rate_deg/step_size/step_height/step_speed",
-        "Body.ride_height/stretch_limit",
+        "Body.ride_height/stretch_limit/adaptive_steps",
+        "Limb.hint (a step foreseen against the other legs)",
+        "LocomotionWorld.joints (last tick's, a step foreseen)",
+        "LocomotionWorld.tuning.clearance",
         "Weight.value (bodies and limbs)",
         "Target.rest_offset/displacement",
         "LocomotionWorld.reach",
+        "LocomotionWorld.min_reach (the legs' reach bands)",
+        "LocomotionWorld.tuning.world (the least weight)",
     )
     writes = (
         "Transform.* (climbing bodies)",
@@ -187,8 +199,13 @@ class Climbing(LocomotionSystem):
         "Target.* (climbing limbs)",
         "LocomotionWorld.com",
         "LocomotionWorld.lifted/landed",
+        "LocomotionWorld.support_margin (marked stale)",
         "LocomotionWorld.climb",
     )
+
+    def __init__(self, world: LocomotionWorld) -> None:
+        super().__init__(world)
+        self._steps = ClimbSteps()
 
     def run(self, w: LocomotionWorld) -> None:
         st = w.climb
@@ -211,7 +228,8 @@ class Climbing(LocomotionSystem):
         lb = slot[w.limb_body[lrows]]  # each climbing limb's index into rows
         p, R, vel, holding = self._move(w, st, rows, lrows, lb)
         self._anchor(w, st, rows, lrows, lb, p, R, vel, climb_ids, walk_ids)
-        self._step(w, st, rows, lrows, lb, R, holding)
+        self._steps.run(w, st, rows, lrows, lb, p, R, holding,
+                        lambda pts, normals, row: self._onto_surface(w, climb_ids, walk_ids, pts, normals, row))
         self._fit(w, st, rows, lrows, lb, p, R)
         self._leave(w, st, rows, lrows, lb, climb_ids)
         w.support_margin_stale()
@@ -249,12 +267,16 @@ class Climbing(LocomotionSystem):
                     blocked[b] = True
         vel = self._clear(w, rows, p, vel)
         yaw_rate = M.yaw_rate[rows] + (-I.turn[rows] * np.radians(P.turn_rate_deg[rows]) - M.yaw_rate[rows]) * alpha
-        # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now.
+        # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now,
+        # and puts no bone of a planted leg into the surface that is not in it now.
         tc = w.limb[TipConstraint]
         planted = tc.planted[lrows]
         anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
         low, limit = (band[lrows] for band in w.reach_band(P.stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows]) - anchors, axis=1)
+        held = np.flatnonzero(planted)
+        clean = np.zeros(lrows.size, bool)
+        clean[held] = ~self._steps.legs_in_surface(w, lrows[held], p[lb[held]], R[lb[held]], anchors[held])
         scale = np.zeros(rows.size)
         undecided = np.ones(rows.size, bool)
         holding = None
@@ -263,6 +285,8 @@ class Climbing(LocomotionSystem):
             p1 = p + vel * (dt * s)
             far = np.linalg.norm(p1[lb] + np.einsum("lij,lj->li", R1[lb], w.rest_root[lrows]) - anchors, axis=1)
             bad_leg = _out_of_band(far, now, low, limit)
+            k = np.flatnonzero(clean)
+            bad_leg[k] |= self._steps.legs_in_surface(w, lrows[k], p1[lb[k]], R1[lb[k]], anchors[k])
             holding = planted & bad_leg if holding is None else holding
             ok = np.ones(rows.size, bool)
             np.logical_and.at(ok, lb[bad_leg], False)
@@ -288,12 +312,11 @@ class Climbing(LocomotionSystem):
         if not np.any(clear > 0.0):
             return vel
         out = vel.copy()
-        ground = w.terrain  # a TriangleGround: ClimbHold puts no body on the climb path otherwise
         for r in np.unique(clear[clear > 0.0]):
             k = np.flatnonzero(clear == r)
             for _ in range(2):  # a corner: slide along the second face too
                 v = out[k]
-                hits = ground.spherecast(p[k], unit(v, _UP), float(r), np.linalg.norm(v, axis=1) * w.dt)
+                hits = w.terrain.spherecast(p[k], unit(v, _UP), float(r), np.linalg.norm(v, axis=1) * w.dt)
                 into = np.minimum(np.einsum("ki,ki->k", v, hits.normal), 0.0)
                 out[k] = np.where(hits.hit[:, None], v - into[:, None] * hits.normal, v)
         return out
@@ -302,7 +325,6 @@ class Climbing(LocomotionSystem):
 
     def _anchor(self, w, st, rows, lrows, lb, p, R, vel, climb_ids, walk_ids):
         C, P, tg = w.tuning.climb, w.body[Body], w.limb[Target]
-        ground = w.terrain
         ride = P.ride_height[rows][lb]
         off = (tg.rest_offset[lrows] + tg.displacement[lrows]) * np.array([1.0, 0.0, 1.0])
         pb, up = p[lb], R[lb][:, :, 1]
@@ -316,9 +338,9 @@ class Climbing(LocomotionSystem):
         end = q - up * depth[:, None]
         foot_plane = pb - up * ride[:, None]
         casts = (
-            _cast(ground, pb, q - pb, np.linalg.norm(q - pb, axis=1)),
-            _cast(ground, q, -up, depth),
-            _cast(ground, end, foot_plane - end, C.wrap_reach * np.linalg.norm(foot_plane - end, axis=1)),
+            _cast(w, pb, q - pb, np.linalg.norm(q - pb, axis=1)),
+            _cast(w, q, -up, depth),
+            _cast(w, end, foot_plane - end, C.wrap_reach * np.linalg.norm(foot_plane - end, axis=1)),
         )
         first = np.full(lrows.size, len(casts) - 1)
         for i in range(len(casts) - 2, -1, -1):
@@ -350,7 +372,7 @@ class Climbing(LocomotionSystem):
             under = hip[k] - e[:, None] * n
             out = unit(point[k] - under, np.einsum("kij,kj->ki", R[lb[k]], off[k]))
             radial = np.sqrt(np.maximum(low[k] ** 2 - e**2, 0.0)) * _UNFOLD
-            f = _cast(ground, under + out * radial[:, None] + n * ride[k, None], -n, 2.0 * ride[k])
+            f = _cast(w, under + out * radial[:, None] + n * ride[k, None], -n, 2.0 * ride[k])
             good = f.hit & (np.einsum("ki,ki->k", f.normal, n) > 0.99) & within(f.point, k)
             k = k[good]
             point[k], normal[k], reach[k] = f.point[good], f.normal[good], True
@@ -358,7 +380,7 @@ class Climbing(LocomotionSystem):
             k = np.flatnonzero(~reach)
             if k.size == 0:
                 break
-            f = _cast(ground, origin[k], toward[k], np.maximum(depth[k], w.reach[lrows[k]]))
+            f = _cast(w, origin[k], toward[k], np.maximum(depth[k], w.reach[lrows[k]]))
             good = f.hit & (climb_ids[f.mesh] | ((f.normal[:, 1] >= np.cos(np.radians(C.level_deg))) & walk_ids[f.mesh]))
             good &= within(f.point, k)
             k = k[good]
@@ -370,62 +392,15 @@ class Climbing(LocomotionSystem):
         st.target_normal[lrows] = np.where(reach[:, None], normal, st.target_normal[lrows])
         st.target_ok[lrows] = ok
 
-    # ------------------------------------------------------------------ steps
-
-    def _step(self, w, st, rows, lrows, lb, R, holding):
-        C, P, tc, tg = w.tuning.climb, w.body[Body], w.limb[TipConstraint], w.limb[Target]
-        dt = w.dt
-        planted = tc.planted[lrows].copy()
-        dist = np.linalg.norm(tc.position[lrows] - tg.position[lrows], axis=1)
-        step = P.step_size[rows][lb]
-        turned = np.einsum("li,li->l", st.foot_normal[lrows], st.target_normal[lrows]) < np.cos(np.radians(C.face_turn_deg))
-        # A leg that holds the body back (the move would stretch it past its limit) steps as soon as it has
-        # somewhere to go.
-        soon = (turned & (dist > C.early_step * step)) | (holding & (dist > _STRETCHED_STEP * step))
-        want = planted & tg.grounded[lrows] & ((dist > step) | soon)
-        if want.any():
-            hanging = R[:, 1, 1] < 0.0
-            frac = np.where(hanging, C.hanging_air_fraction, C.air_fraction)
-            count = np.bincount(lb, minlength=rows.size)
-            cap = np.maximum(np.floor(count * frac), 1.0)
-            air = np.bincount(lb, weights=~planted, minlength=rows.size)
-            in_air = np.zeros(w.L, bool)
-            in_air[lrows] = ~planted
-            sprint = w.body[MovementIntent].sprint[rows]
-            lw = w.limb_weight()
-            for k in np.flatnonzero(want)[np.argsort(-dist[want], kind="stable")]:
-                b, limb = lb[k], lrows[k]
-                others = w.conflicts[limb]
-                if air[b] >= cap[b] or in_air[others[others >= 0]].any():
-                    continue
-                air[b] += 1
-                in_air[limb] = True
-                planted[k] = False
-                row = rows[b]
-                rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
-                tc.duration[limb] = max(lw[limb] / rate, dt)
-                tc.progress[limb] = 0.0
-                tc.lift_off[limb] = tc.position[limb]
-                tc.destination[limb] = tg.position[limb]
-                tc.planted[limb] = False
-                tc.waiting[limb] = 0.0
-                st.lift_normal[limb] = st.foot_normal[limb]
-                st.dest_normal[limb] = st.target_normal[limb]
-                tc.arc_height[limb] = P.step_height[row] + float(corner_lift(
-                    tc.lift_off[limb], tc.destination[limb], st.lift_normal[limb], st.dest_normal[limb]))
-                w.lifted[limb] = True
-        swinging = lrows[~tc.planted[lrows]]
-        if swinging.size == 0:
-            return
-        t = np.minimum(tc.progress[swinging] + dt / np.maximum(tc.duration[swinging], dt), 1.0)
-        tc.progress[swinging] = t
-        tc.position[swinging] = swing_point(tc.lift_off[swinging], tc.destination[swinging], st.lift_normal[swinging],
-                                            st.dest_normal[swinging], tc.arc_height[swinging], t)
-        down = swinging[t >= 1.0]
-        tc.position[down] = tc.destination[down]
-        tc.planted[down] = True
-        st.foot_normal[down] = st.dest_normal[down]
-        w.landed[down] = True
+    @staticmethod
+    def _onto_surface(w, climb_ids, walk_ids, points, normals, row):
+        """``(ok (m,), point (m, 3), normal (m, 3))``: footholds found from ``points`` ``(m, 3)`` along
+        ``-normals`` ``(m, 3)`` within a ride height of body ``row`` either side (``ok`` False: none there)."""
+        ride = float(w.body[Body].ride_height[row])
+        f = _cast(w, points + normals * ride, -normals, np.full(len(points), 2.0 * ride))
+        level = f.normal[:, 1] >= np.cos(np.radians(w.tuning.climb.level_deg))
+        ok = f.hit & (climb_ids[f.mesh] | (level & walk_ids[f.mesh]))
+        return ok, np.where(ok[:, None], f.point, points), np.where(ok[:, None], f.normal, normals)
 
     # ------------------------------------------------------------------ body
 
@@ -448,7 +423,7 @@ class Climbing(LocomotionSystem):
         # nearer (over a convex edge the feet's mean lies inside the solid).
         ride = P.ride_height[rows]
         height = np.einsum("bi,bi->b", p - centre, up)
-        under = _cast(w.terrain, p, -up, C.cast_depth * ride)
+        under = _cast(w, p, -up, C.cast_depth * ride)
         height = np.where(under.hit, np.minimum(height, under.distance), height)
         err = height - ride
         p, R = self._fit_within_reach(w, rows, lrows, lb, planted, anchors, p, R0, R,
@@ -463,20 +438,23 @@ class Climbing(LocomotionSystem):
         np.add.at(com, lb, tc.position[lrows] * mass_l[:, None])
         w.com[rows] = com / (mass_b + np.bincount(lb, weights=mass_l, minlength=rows.size))[:, None]
 
-    @staticmethod
-    def _fit_within_reach(w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
+    def _fit_within_reach(self, w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
         """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
-        no planted leg past its limit (or further than now)."""
+        no planted leg past its limit (or further than now) and puts no bone of one into the surface."""
         low, limit = (band[lrows] for band in w.reach_band(w.body[Body].stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R0[lb], w.rest_root[lrows]) - anchors, axis=1)
+        k = np.flatnonzero(planted)
+        k = k[~self._steps.legs_in_surface(w, lrows[k], p[lb[k]], R0[lb[k]], anchors[k])]
         out_p, out_R = p.copy(), R0.copy()
         undecided = np.ones(rows.size, bool)
         for share in (1.0, 0.5, 0.25):
             Rs = R1 if share == 1.0 else turn_frame(R0, R1[:, :, 1], share)
             ps = p - lower * share
             far = np.linalg.norm(ps[lb] + np.einsum("lij,lj->li", Rs[lb], w.rest_root[lrows]) - anchors, axis=1)
+            bad_leg = _out_of_band(far, now, low, limit)
+            bad_leg[k] |= self._steps.legs_in_surface(w, lrows[k], ps[lb[k]], Rs[lb[k]], anchors[k])
             ok = np.ones(rows.size, bool)
-            np.logical_and.at(ok, lb[_out_of_band(far, now, low, limit)], False)
+            np.logical_and.at(ok, lb[bad_leg], False)
             take = undecided & ok
             out_p[take], out_R[take] = ps[take], Rs[take]
             undecided &= ~ok

@@ -24,7 +24,8 @@ if TYPE_CHECKING:  # annotations only
 
 
 class Traversability(LocomotionSystem):
-    reads = ("Target.position", "LocomotionWorld.com (last tick's)", "LocomotionWorld.tuning.traversability")
+    reads = ("Target.position", "LocomotionWorld.com (last tick's)", "Body.climb (on a ground of meshes)",
+             "LocomotionWorld.tuning.traversability")
     writes = ("Target.traversable",)
 
     def run(self, w: LocomotionWorld) -> None:

@@ -24,10 +24,12 @@ import numpy as np
 import pytest
 
 import ecs_loco.simulation
-from ecs_loco import Simulation, Terrain, reference_creature
+from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
 from ecs_loco.components import Body
+from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.systems import SYSTEM_ORDER, LocomotionWorld
 from ecs_loco.systems.autopilot import AutopilotSystem
+from ecs_loco.systems.climbing import ClimbHold, Climbing
 from ecs_loco.systems.packing import ANIMATED_COMPONENTS, BODY_COMPONENTS, LIMB_COMPONENTS
 from ecs_loco.systems.tuning import Tuning
 
@@ -45,8 +47,10 @@ PHASES = (
     {"forward": 0.3},  # a slow walk: the quadrupeds crawl
 )
 TICKS_PER_PHASE = 30
-#: Every system a run touches: the tick's systems and the optional autopilot.
-SYSTEMS = (*SYSTEM_ORDER, AutopilotSystem)
+#: Every system a run touches: the tick's systems, the optional autopilot and the climb path (on meshes).
+SYSTEMS = (*SYSTEM_ORDER, AutopilotSystem, ClimbHold, Climbing)
+#: Ticks of the run on meshes: the spider reaches the wall, climbs it and steps on it.
+MESH_TICKS = 150
 #: What a reads/writes entry looks like: ``Component.field`` (``a/b/c`` for several, ``*`` for all),
 #: ``LocomotionWorld.field`` or ``LocomotionWorld.tuning.section``, then optional words in parentheses.
 ENTRY = re.compile(r"^(?P<owner>[A-Z]\w*)\.(?P<fields>\*|\w+(/\w+)*|tuning\.\w+)(\s+\(.*\))?$")
@@ -76,7 +80,8 @@ LOG = _Log()
 
 
 class _Columns:
-    """A packed table that logs each column read as ``Component.field``."""
+    """A packed table that logs each column read as ``Component.field`` (all of them, ``Component.*``, for its
+    ``columns`` dict)."""
 
     __slots__ = ("_table", "_owner")
 
@@ -87,6 +92,8 @@ class _Columns:
         value = getattr(self._table, name)
         if name in self._table.columns:
             LOG.read(f"{self._owner}.{name}")
+        elif name == "columns":  # the whole table handed out (kept and put back): every column read
+            LOG.read(f"{self._owner}.*")
         return value
 
 
@@ -249,6 +256,29 @@ def _run_world(terrain: Terrain, seed: int) -> None:
     sim.close()
 
 
+def _run_mesh_world() -> None:
+    """A spider driven at a climbable wall and a crab beside it, on a floor of triangles: the climb path runs."""
+    floor = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
+    ground = MeshGround(floor, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    ground.add_mesh(*box_mesh(np.array([0.0, 1.5, 2.0]), np.array([8.0, 3.0, 2.0]), 0.0), climbable=True)
+    sim = Simulation(ground, dt=1.0 / 60.0, seed=3)
+    bodies = [sim.spawn("spider", x=0.0, z=-1.8), sim.spawn("alien_crab", x=-3.0, z=-1.0)]
+    sim.step()
+    with sim.esper_world():
+        systems = [esper.get_processor(cls) for cls in SYSTEMS]
+    for s in systems:
+        if s is not None:
+            _wrap(s)
+    for b in bodies:
+        sim.drive(b, forward=1.0)
+    for t in range(MESH_TICKS):
+        if t == MESH_TICKS // 2:
+            sim.drive(bodies[0], forward=1.0, turn=0.5)
+        sim.step()
+    assert sim.world.climb is not None and sim.world.climb.climbing.any()  # the run covers the climb path
+    sim.close()
+
+
 @pytest.fixture(scope="module")
 def touched():
     LOG.reads.clear()
@@ -263,6 +293,7 @@ def touched():
         flat.add_box((0.0, 0.3, -4.0), (24.0, 0.6, 0.8), untraversable=False)  # a ledge: poor footholds ahead
         _run_world(flat, seed=1)
         _run_world(Terrain.hills(40.0, amplitude=1.2, wavelength=9.0, seed=5), seed=2)
+        _run_mesh_world()
     finally:
         patch.undo()
     return LOG

@@ -163,6 +163,9 @@ def test_the_systems_and_the_facade_ask_the_ground_only_the_protocol_s_questions
             asked.setdefault(name, set()).add(path.relative_to(ROOT).as_posix())
         assert not re.search(r"isinstance\([^)]*\bTerrain\b", text), f"{path} special-cases Terrain"
     assert {"ground_at", "segment_blocked", "can_block"} <= set(asked)  # the scan sees the systems' questions
+    # ... and the climb path's casts, asked of the world's ground by name.
+    assert {"systems/climbing.py", "systems/climb_steps.py"} <= asked.get("raycast", set())
+    assert "systems/climbing.py" in asked.get("spherecast", set())
     # Ray and sphere casts are an optional capability of mesh grounds: a module may ask them only where it
     # checks first that the ground answers them.
     for name in CAST_CAPABILITIES & set(asked):

@@ -594,6 +594,39 @@ def test_a_simulation_on_a_mesh_ground_saves_its_meshes_and_continues_bit_for_bi
     assert sim.metrics(spider)["foot_skate_max_m"] == 0.0
 
 
+def _climbing_sim() -> tuple[Simulation, int]:
+    """A spider driven at a climbable wall from just before it, on a floor of triangles."""
+    from ecs_loco import MeshGround
+    from ecs_loco.core.mesh.shapes import box_mesh
+
+    v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
+    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g.add_mesh(*box_mesh(np.array([0.0, 1.5, 2.0]), np.array([8.0, 3.0, 2.0]), 0.0), climbable=True)
+    sim = Simulation(g, seed=4)
+    spider = sim.spawn("spider", x=0.0, z=-0.6)
+    sim.drive(spider, forward=1.0)
+    return sim, spider
+
+
+def test_a_simulation_saved_mid_climb_continues_the_climb_bit_for_bit():
+    sim, spider = _climbing_sim()
+    for _ in range(90):
+        sim.step()
+    assert sim.world.climb.climbing.any()  # on the climb path, part way up the wall
+    snap = sim.snapshot()
+    same(snap, loads(dumps(snap)))
+    again = Simulation.from_snapshot(dumps(snap))
+    for _ in range(40):
+        sim.step()
+        again.step()
+    assert state(again) == state(sim)
+    a, b = again.world.climb.state(), sim.world.climb.state()
+    for k in b:
+        if k not in ("bodies", "limbs"):  # entity ids are renumbered on a restore
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    assert sim.pose(spider).body_rotation[1, 1] < 0.9  # still on the wall: the climb itself was restored
+
+
 def test_a_terrains_material_is_saved():
     t = Terrain.flat(12.0)
     t.material = "snow"

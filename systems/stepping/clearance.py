@@ -44,12 +44,13 @@ from ecs_loco.systems.stepping.landing import can_land
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
+    from ecs_loco.systems.tuning import ClearanceTuning
 
-__all__ = ["LegClearance"]
+__all__ = ["LegClearance", "candidate_order"]
 
 
-def _candidates(tuning) -> list[tuple[float, int]]:
-    """``(fraction of the step's length, sideways stage)`` in the order they are tried."""
+def candidate_order(tuning: ClearanceTuning) -> list[tuple[float, int]]:
+    """``(fraction of the step's length, sideways stage)`` of a step's candidates, in the order they are tried."""
     out = []
     for f in np.linspace(1.0, tuning.shortest, tuning.shorten_steps + 1):
         out.append((float(f), 0))
@@ -75,7 +76,8 @@ class LegClearance:
         self.partners = np.zeros((0, 0), np.int64)
         self._inner: tuple[np.ndarray, np.ndarray] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
 
-    def _refresh(self, w: LocomotionWorld) -> None:
+    def refresh(self, w: LocomotionWorld) -> None:
+        """Re-derive :attr:`partners` and the inner-joint index after a repack (nothing to do otherwise)."""
         if self._generation == w.generation:
             return
         self._generation = w.generation
@@ -173,7 +175,7 @@ class LegClearance:
         lift = np.ones(len(idx))
         if not tuning.enabled or len(idx) == 0 or not np.any(w.body[Body].adaptive_steps[b]):
             return dest, ok, lift
-        self._refresh(w)
+        self.refresh(w)
         if self.partners.shape[1] == 0:
             return dest, ok, lift
         tc = w.limb[TipConstraint]
@@ -260,7 +262,7 @@ class LegClearance:
         shift = tuning.side_shift * w.reach[idx]
         terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
         aimed = None
-        cands = _candidates(tuning)
+        cands = candidate_order(tuning)
         lifts = (1.0, tuning.lift_raise)
         # Each row takes its first clear (candidate, lift) in the order listed. They are measured in batches
         # for the rows still open: the step as aimed, then the rest of each length in turn.

@@ -1,0 +1,255 @@
+"""The climb path's steps: when a climbing leg lifts, where it lands, and its swing (:mod:`ecs_loco.systems.climbing`).
+
+A planted foot steps when its target is a step size away, or a share
+``early_step`` of one when the target's face is turned more than
+``face_turn_deg`` from the foot's or the leg holds the body back. No leg lifts
+while a leg it conflicts with (its opposite, its neighbours) is in the air, and
+at most ``air_fraction`` of the legs are in the air at once,
+``hanging_air_fraction`` while the body's up points below level.
+
+A step that passes those rules is foreseen against the creature's other legs
+as on level ground (:mod:`ecs_loco.systems.stepping.clearance`, whose posing
+works in the body's frame whatever way it faces): at the same moments of the
+step, with the body moved on along its tangent-plane velocity and turned about
+its up (and held where it is), the stepping leg is posed with its tip on its
+swing and every other leg with its tip where it will be, and their bones
+(capsules) must keep ``ClearanceTuning.margin`` apart (or come no closer, for a
+pair already that close), and no bone of the stepping leg may pass into the
+surface (a ray cast along each bone stops short of it by the bone's radius;
+crossing costs ``obstacle_penalty``, as an untraversable obstacle does on level
+ground) unless one does at lift-off. Candidates are tried in the floor's order: the step
+as aimed, moved across its direction in the destination face's plane, each
+shortened toward its lift-off, each swung at its height and ``lift_raise``
+times higher; a moved candidate is cast back onto the surface along the
+destination face's normal and must be a foothold the leg reaches. With none
+clear the leg waits, unless it has waited ``max_wait`` nominal step durations,
+when it takes the candidate that overlaps least. A planted leg with a bone in the surface (the body has moved on over
+an edge) steps as soon as it has somewhere to go, as a leg holding the body
+back does.
+
+The swing is the thesis's parabola lifted along the surface normal, blending
+from the lift-off face's normal to the destination face's
+(:func:`ecs_loco.core.surface.swing_point`), raised to clear a convex edge
+between its ends (:func:`ecs_loco.core.surface.corner_lift`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ecs_loco.components import Body, MovementIntent, Motion, Target, TipConstraint
+from ecs_loco.core.clearance import chain_depth, excess_overlap
+from ecs_loco.core.surface import corner_lift, swing_point, unit, yaw_frame
+from ecs_loco.systems.stepping.clearance import LegClearance, candidate_order
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.climb_state import ClimbState
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["ClimbSteps"]
+
+#: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
+_STRETCHED_STEP = 0.02
+
+
+class ClimbSteps:
+    """Lifts, foresees and swings the climbing legs (one per :class:`~ecs_loco.systems.climbing.Climbing`)."""
+
+    def __init__(self) -> None:
+        self._legs = LegClearance()
+
+    def run(self, w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.ndarray, lb: np.ndarray,
+            p: np.ndarray, R: np.ndarray, holding: np.ndarray, surface) -> None:
+        """Start and advance the steps of climbing limbs ``lrows`` ``(l,)`` of bodies ``rows`` ``(n,)``.
+
+        ``lb`` ``(l,)``: each limb's index into ``rows``; ``p`` ``(n, 3)`` and
+        ``R`` ``(n, 3, 3)``: the bodies' moved positions and surface frames;
+        ``holding`` ``(l,)`` bool: the leg holds its body back. ``surface``:
+        ``(points (m, 3), normals (m, 3), body row) -> (ok (m,), point (m, 3), normal (m, 3))``, the
+        footholds found from the points along ``-normals`` (a moved candidate cast back onto the surface).
+        """
+        C, P, tc, tg = w.tuning.climb, w.body[Body], w.limb[TipConstraint], w.limb[Target]
+        dt = w.dt
+        planted = tc.planted[lrows].copy()
+        dist = np.linalg.norm(tc.position[lrows] - tg.position[lrows], axis=1)
+        step = P.step_size[rows][lb]
+        turned = np.einsum("li,li->l", st.foot_normal[lrows], st.target_normal[lrows]) < np.cos(np.radians(C.face_turn_deg))
+        # A leg that holds the body back (the move would stretch it past its limit) steps as soon as it has
+        # somewhere to go.
+        # So does a planted leg with a bone in the surface (the body moved on over an edge): it lands clear.
+        inside = planted & self._crossing(w, w.joints[lrows][:, None], w.bone_radii[lrows][:, None])
+        soon = (turned & (dist > C.early_step * step)) | ((holding | inside) & (dist > _STRETCHED_STEP * step))
+        want = planted & tg.grounded[lrows] & ((dist > step) | soon)
+        waited = np.zeros(w.L, bool)
+        if want.any():
+            hanging = R[:, 1, 1] < 0.0
+            frac = np.where(hanging, C.hanging_air_fraction, C.air_fraction)
+            count = np.bincount(lb, minlength=rows.size)
+            cap = np.maximum(np.floor(count * frac), 1.0)
+            air = np.bincount(lb, weights=~planted, minlength=rows.size)
+            in_air = np.zeros(w.L, bool)
+            in_air[lrows] = ~planted
+            sprint = w.body[MovementIntent].sprint[rows]
+            lw = w.limb_weight()
+            M = w.body[Motion]
+            vel, yaw_rate = M.velocity[rows], M.yaw_rate[rows]
+            for k in np.flatnonzero(want)[np.argsort(-dist[want], kind="stable")]:
+                b, limb = lb[k], lrows[k]
+                others = w.conflicts[limb]
+                if air[b] >= cap[b] or in_air[others[others >= 0]].any():
+                    continue
+                row = rows[b]
+                rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
+                duration = max(lw[limb] / rate, dt)
+                chosen = self._clear(w, st, limb, row, p[b], R[b], vel[b], yaw_rate[b], duration, surface)
+                if chosen is None:
+                    waited[limb] = True
+                    continue
+                dest, normal, raise_by = chosen
+                air[b] += 1
+                in_air[limb] = True
+                planted[k] = False
+                tc.duration[limb] = duration
+                tc.progress[limb] = 0.0
+                tc.lift_off[limb] = tc.position[limb]
+                tc.destination[limb] = dest
+                tc.planted[limb] = False
+                st.lift_normal[limb] = st.foot_normal[limb]
+                st.dest_normal[limb] = normal
+                tc.arc_height[limb] = P.step_height[row] * raise_by + float(corner_lift(
+                    tc.lift_off[limb], tc.destination[limb], st.lift_normal[limb], st.dest_normal[limb]))
+                w.lifted[limb] = True
+        # Seconds each leg has wanted to step and been kept back by the other legs' clearance.
+        tc.waiting[lrows] = np.where(waited[lrows], tc.waiting[lrows] + dt, 0.0)
+        swinging = lrows[~tc.planted[lrows]]
+        if swinging.size == 0:
+            return
+        t = np.minimum(tc.progress[swinging] + dt / np.maximum(tc.duration[swinging], dt), 1.0)
+        tc.progress[swinging] = t
+        tc.position[swinging] = swing_point(tc.lift_off[swinging], tc.destination[swinging], st.lift_normal[swinging],
+                                            st.dest_normal[swinging], tc.arc_height[swinging], t)
+        down = swinging[t >= 1.0]
+        tc.position[down] = tc.destination[down]
+        tc.planted[down] = True
+        st.foot_normal[down] = st.dest_normal[down]
+        w.landed[down] = True
+
+    # ------------------------------------------------------------------ foresight
+
+    def legs_in_surface(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
+                        feet: np.ndarray) -> np.ndarray:
+        """``(l,)`` bool: limbs ``limbs`` ``(l,)`` posed on bodies at ``origin`` ``(l, 3)`` with frames ``rotation``
+        ``(l, 3, 3)``, tips aimed at ``feet`` ``(l, 3)``, would have a bone in the surface (:meth:`_crossing`)."""
+        if limbs.size == 0:
+            return np.zeros(0, bool)
+        self._legs.refresh(w)
+        legs = self._legs.pose(w, limbs, origin, rotation, feet)
+        return self._crossing(w, legs[:, None], w.bone_radii[limbs][:, None])
+
+    @staticmethod
+    def _crossing(w: LocomotionWorld, legs: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """``(m,)`` bool: a bone of legs ``(m, s, J, 3)`` (world joints at ``s`` moments) passes into the surface
+        further than its radius ``radii`` (broadcast to ``(m, s, J-1)``; a ray cast along each bone meets a face before its end).
+
+        Always False on a ground that answers no ray casts (the climb path runs on none).
+        """
+        ground = w.terrain
+        if not callable(getattr(ground, "raycast", None)):
+            return np.zeros(len(legs), bool)
+        a, d = legs[..., :-1, :], legs[..., 1:, :] - legs[..., :-1, :]
+        length = np.linalg.norm(d, axis=-1)
+        hits = w.terrain.raycast(a, d / np.maximum(length, 1e-12)[..., None], np.maximum(length - radii, 0.0))
+        return hits.hit.reshape(len(legs), -1).any(axis=1)
+
+    def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, row: int, p: np.ndarray, R: np.ndarray,
+               vel: np.ndarray, yaw_rate: float, duration: float, surface):
+        """``(destination (3,), its face normal (3,), lift factor)`` of the step limb ``limb`` may start now, or None.
+
+        The body (row ``row``) is at ``p`` ``(3,)`` with frame ``R`` ``(3, 3)``,
+        moving at ``vel`` ``(3,)`` m/s and turning at ``yaw_rate`` rad/s; the
+        step lasts ``duration`` s. None: no candidate is clear yet and the leg
+        has not waited ``max_wait`` nominal step durations.
+        """
+        tuning = w.tuning.clearance
+        tc, tg = w.limb[TipConstraint], w.limb[Target]
+        aimed = (tg.position[limb].copy(), st.target_normal[limb].copy(), 1.0)
+        if not tuning.enabled or not w.body[Body].adaptive_steps[row]:
+            return aimed
+        legs = self._legs
+        legs.refresh(w)
+        part = legs.partners[limb]
+        part = part[part >= 0]
+        if part.size == 0:
+            return aimed
+        S = tuning.swing_samples
+        once = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
+        s = np.concatenate([once, once])
+        t = duration * s * np.concatenate([np.ones(once.size), np.zeros(once.size)])     # (S',) the body's time
+        origin = p + vel * t[:, None]                                                     # (S', 3)
+        rot = yaw_frame(np.broadcast_to(R, (s.size, 3, 3)), yaw_rate * t)                 # (S', 3, 3)
+        K, Sp = part.size, s.size
+        # The other legs at each moment: planted feet where they stand, feet in the air on their swings.
+        prog = np.minimum(tc.progress[part][:, None] + duration * s[None, :] / np.maximum(tc.duration[part], w.dt)[:, None],
+                          1.0)
+        on_arc = swing_point(tc.lift_off[part][:, None], tc.destination[part][:, None], st.lift_normal[part][:, None],
+                             st.dest_normal[part][:, None], tc.arc_height[part][:, None], prog)
+        foot = np.where(tc.planted[part][:, None, None], tc.position[part][:, None], on_arc)  # (K, S', 3)
+        J = w.rest_joints.shape[1]
+        others = legs.pose(w, np.repeat(part, Sp), np.tile(origin, (K, 1)), np.tile(rot, (K, 1, 1)),
+                           foot.reshape(-1, 3)).reshape(1, K, Sp, J, 3)
+        r_self, r_others = w.bone_radii[limb][None], w.bone_radii[part][None]
+        now = chain_depth(w.joints[limb][None], r_self, w.joints[part], r_others[0])
+        allowed = np.maximum(-tuning.margin, now)[None]                                   # (1, K)
+
+        crossing_now = bool(self._crossing(w, w.joints[limb][None, None], r_self[0])[0])
+        lift_off = tc.position[limb]
+        n0 = st.foot_normal[limb]
+        along = aimed[0] - lift_off
+        side = unit(np.cross(aimed[1], along), R[:, 0])
+        shift = tuning.side_shift * w.reach[limb]
+        hip_then = origin[once.size - 2] + rot[once.size - 2] @ w.rest_root[limb]
+        low, limit = (band[limb] for band in w.reach_band(w.body[Body].stretch_limit[w.limb_body]))
+        height = w.body[Body].step_height[row]
+        best, best_pick = np.inf, None
+        order = candidate_order(tuning)
+        lifts = (1.0, tuning.lift_raise)
+        for f in sorted({c[0] for c in order}, reverse=True):
+            stage = [c for c in order if c[0] == f]
+            cand = np.array([lift_off + f * along + k * shift * side for _, k in stage])   # (c, 3)
+            normal = np.broadcast_to(aimed[1], cand.shape).copy()
+            fine = np.ones(len(stage), bool)
+            moved = np.array([f < 1.0 or k != 0 for _, k in stage])
+            if moved.any():
+                ok, point, n = surface(cand[moved], normal[moved], row)
+                reach = np.linalg.norm(point - hip_then, axis=1)
+                ok &= (reach >= low) & (reach <= limit)
+                cand[moved], normal[moved], fine[moved] = point, n, ok
+            pick = [(c, m) for m in lifts for c in np.flatnonzero(fine)]
+            if not pick:
+                continue
+            ci = np.array([c for c, _ in pick])
+            hm = np.array([m for _, m in pick])
+            h = height * hm + corner_lift(lift_off, cand[ci], n0, normal[ci])
+            tip = swing_point(lift_off, cand[ci][:, None], n0, normal[ci][:, None], h[:, None], np.minimum(s, 1.0)[None])
+            me = legs.pose(w, np.full(ci.size * Sp, limb), np.tile(origin, (ci.size, 1)), np.tile(rot, (ci.size, 1, 1)),
+                           tip.reshape(-1, 3)).reshape(ci.size, Sp, J, 3)
+            over = excess_overlap(me, r_self, others, r_others, allowed, np.zeros(ci.size, np.int64))
+            # The whole leg stays out of the surface, not only its foot: landed, and on its way unless it is
+            # in already.
+            cross = self._crossing(w, me[:, once.size - 2 if crossing_now else 0: once.size], r_self[0])
+            over = np.where(cross, np.maximum(over, 0.0) + tuning.obstacle_penalty, over)
+            # In the floor's order: each candidate at its height, then raised.
+            rank = np.lexsort((hm, ci))
+            clear = rank[over[rank] <= 0.0]
+            if clear.size:
+                q = clear[0]
+                return cand[ci[q]], normal[ci[q]], float(hm[q])
+            q = int(np.argmin(over))
+            if over[q] < best:
+                best, best_pick = float(over[q]), (cand[ci[q]], normal[ci[q]], float(hm[q]))
+        nominal = w.limb_weight()[limb] / w.body[Body].step_speed[row]
+        if best_pick is not None and tc.waiting[limb] >= tuning.max_wait * nominal:
+            return best_pick
+        return None
