@@ -20,8 +20,8 @@ In the surface frame, each tick and climbing body:
   is the frame's forward), eased as Movement eases it; the heading turns about
   the frame's up; the move slides along any face a sphere of ``body_clearance``
   about the body meets, is shortened so no leg's hold leaves its reach band
-  (``Body.stretch_limit``), and is refused toward a leg whose target found no
-  foothold;
+  (``Body.stretch_limit``) and no planted leg's bone goes into the surface,
+  and is refused toward a leg whose target found no foothold;
 - **cast targets along the body's down**: each leg's rest point (its rest
   offset plus gait displacement, led by up to half a step along the velocity)
   is looked for by up to three ray casts: from the body toward the point (at a
@@ -38,9 +38,11 @@ In the surface frame, each tick and climbing body:
   (its opposite, its neighbours) is in the air, and at most ``air_fraction``
   of the legs are in the air at once, ``hanging_air_fraction`` while the body's
   up points below level (on a ceiling gravity pulls the feet off, so more of
-  them hold on). The swing is the thesis's parabola lifted along the surface
-  normal, blending from the lift-off face's normal to the destination face's,
-  and raised to clear a convex edge between its ends;
+  them hold on). Each step is foreseen against the creature's other legs and
+  keeps every bone out of the surface (:mod:`ecs_loco.systems.climb_steps`).
+  The swing is the thesis's parabola lifted along the surface normal, blending
+  from the lift-off face's normal to the destination face's, and raised to
+  clear a convex edge between its ends;
 - **fit the body to the surface**: the frame's up eases (``up_rate``) toward
   the mean of the planted feet's face normals and the target casts' normals
   (``probe_weight`` each); the body eases (``height_rate``) to its ride height
