@@ -35,11 +35,12 @@ between its ends (:func:`ecs_loco.core.surface.corner_lift`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Body, MovementIntent, Motion, Target, TipConstraint
+from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstraint
 from ecs_loco.core.clearance import chain_depth, excess_overlap
 from ecs_loco.core.surface import corner_lift, swing_point, unit, yaw_frame
 from ecs_loco.systems.stepping.clearance import LegClearance, candidate_order
@@ -48,7 +49,11 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.climb_state import ClimbState
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ClimbSteps"]
+__all__ = ["ClimbSteps", "SurfaceCast"]
+
+#: ``(points (m, 3), normals (m, 3), body row) -> (ok (m,), point (m, 3), normal (m, 3))``: footholds found from
+#: the points along ``-normals`` (a moved step candidate cast back onto the surface; ``ok`` False: none there).
+SurfaceCast = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 #: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
 _STRETCHED_STEP = 0.02
@@ -61,21 +66,21 @@ class ClimbSteps:
         self._legs = LegClearance()
 
     def run(self, w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.ndarray, lb: np.ndarray,
-            p: np.ndarray, R: np.ndarray, holding: np.ndarray, surface) -> None:
+            p: np.ndarray, R: np.ndarray, holding: np.ndarray, surface: SurfaceCast) -> None:
         """Start and advance the steps of climbing limbs ``lrows`` ``(l,)`` of bodies ``rows`` ``(n,)``.
 
         ``lb`` ``(l,)``: each limb's index into ``rows``; ``p`` ``(n, 3)`` and
         ``R`` ``(n, 3, 3)``: the bodies' moved positions and surface frames;
-        ``holding`` ``(l,)`` bool: the leg holds its body back. ``surface``:
-        ``(points (m, 3), normals (m, 3), body row) -> (ok (m,), point (m, 3), normal (m, 3))``, the
-        footholds found from the points along ``-normals`` (a moved candidate cast back onto the surface).
+        ``holding`` ``(l,)`` bool: the leg holds its body back. ``surface``: how a moved candidate is cast
+        back onto the surface (:data:`SurfaceCast`).
         """
         C, P, tc, tg = w.tuning.climb, w.body[Body], w.limb[TipConstraint], w.limb[Target]
         dt = w.dt
         planted = tc.planted[lrows].copy()
         dist = np.linalg.norm(tc.position[lrows] - tg.position[lrows], axis=1)
         step = P.step_size[rows][lb]
-        turned = np.einsum("li,li->l", st.foot_normal[lrows], st.target_normal[lrows]) < np.cos(np.radians(C.face_turn_deg))
+        turned = np.einsum("li,li->l", st.foot_normal[lrows], st.target_normal[lrows]) \
+            < np.cos(np.radians(C.face_turn_deg))
         # A leg that holds the body back (the move would stretch it past its limit) steps as soon as it has
         # somewhere to go.
         # So does a planted leg with a bone in the surface (the body moved on over an edge): it lands clear.
@@ -151,7 +156,8 @@ class ClimbSteps:
     @staticmethod
     def _crossing(w: LocomotionWorld, legs: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """``(m,)`` bool: a bone of legs ``(m, s, J, 3)`` (world joints at ``s`` moments) passes into the surface
-        further than its radius ``radii`` (broadcast to ``(m, s, J-1)``; a ray cast along each bone meets a face before its end).
+        further than its radius ``radii`` (broadcast to ``(m, s, J-1)``): a ray cast along the bone meets a face
+        before its end.
 
         Always False on a ground that answers no ray casts (the climb path runs on none).
         """
@@ -164,7 +170,8 @@ class ClimbSteps:
         return hits.hit.reshape(len(legs), -1).any(axis=1)
 
     def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, row: int, p: np.ndarray, R: np.ndarray,
-               vel: np.ndarray, yaw_rate: float, duration: float, surface):
+               vel: np.ndarray, yaw_rate: float, duration: float,
+               surface: SurfaceCast) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(destination (3,), its face normal (3,), lift factor)`` of the step limb ``limb`` may start now, or None.
 
         The body (row ``row``) is at ``p`` ``(3,)`` with frame ``R`` ``(3, 3)``,
@@ -191,8 +198,8 @@ class ClimbSteps:
         rot = yaw_frame(np.broadcast_to(R, (s.size, 3, 3)), yaw_rate * t)                 # (S', 3, 3)
         K, Sp = part.size, s.size
         # The other legs at each moment: planted feet where they stand, feet in the air on their swings.
-        prog = np.minimum(tc.progress[part][:, None] + duration * s[None, :] / np.maximum(tc.duration[part], w.dt)[:, None],
-                          1.0)
+        pace = duration / np.maximum(tc.duration[part], w.dt)
+        prog = np.minimum(tc.progress[part][:, None] + pace[:, None] * s[None, :], 1.0)
         on_arc = swing_point(tc.lift_off[part][:, None], tc.destination[part][:, None], st.lift_normal[part][:, None],
                              st.dest_normal[part][:, None], tc.arc_height[part][:, None], prog)
         foot = np.where(tc.planted[part][:, None, None], tc.position[part][:, None], on_arc)  # (K, S', 3)
@@ -232,7 +239,8 @@ class ClimbSteps:
             ci = np.array([c for c, _ in pick])
             hm = np.array([m for _, m in pick])
             h = height * hm + corner_lift(lift_off, cand[ci], n0, normal[ci])
-            tip = swing_point(lift_off, cand[ci][:, None], n0, normal[ci][:, None], h[:, None], np.minimum(s, 1.0)[None])
+            tip = swing_point(lift_off, cand[ci][:, None], n0, normal[ci][:, None], h[:, None],
+                              np.minimum(s, 1.0)[None])
             me = legs.pose(w, np.full(ci.size * Sp, limb), np.tile(origin, (ci.size, 1)), np.tile(rot, (ci.size, 1, 1)),
                            tip.reshape(-1, 3)).reshape(ci.size, Sp, J, 3)
             over = excess_overlap(me, r_self, others, r_others, allowed, np.zeros(ci.size, np.int64))

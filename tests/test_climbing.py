@@ -28,6 +28,10 @@ WALL = ((0.0, 1.5, 4.0), (6.0, 3.0, 2.0))
 SLAB = ((0.0, 3.2, 1.0), (6.0, 0.4, 8.0))
 
 
+#: Ticks the course's wall section is climbed in the check of legs kept apart (up the wall's face).
+CLIMB_CHECK_TICKS = 390
+
+
 def _ground(*boxes, climbable=True):
     g = MeshGround(FLOOR, [[0, 2, 1], [0, 3, 2]])
     for centre, size in boxes:
@@ -124,6 +128,25 @@ def test_a_spider_walks_along_the_underside_of_an_overhang():
     top = np.flatnonzero((up[:, 1] > 0.95) & (pos[:, 1] > 3.6))
     assert top.size > 0 and top[0] > span[-1]
     _check_clean(rec, (WALL, SLAB))
+
+
+@pytest.mark.slow
+def test_a_climbing_spiders_legs_keep_apart_and_out_of_the_wall_it_climbs():
+    from ecs_loco.course import build_section
+
+    spider = reference_creature("spider")
+    sec = build_section("wall", spider, 0)
+    sim = Simulation(sec.ground, dt=1.0 / 60.0, seed=0)
+    x, z, heading = sec.start
+    c = sim.spawn(spider, x=x, z=z, heading_deg=heading)
+    sim.drive(c, forward=1.0)
+    sim.step(CLIMB_CHECK_TICKS)  # from the floor onto the wall and up it, past the concave corner
+    assert sim.world.climb.climbing.any() and sim.pose(c).body_position[1] > 2.0
+    m = sim.metrics(c)
+    # Its steps are foreseen against its other legs: they touch in a few ticks at most (dozens unforeseen).
+    assert m["limb_contact_ticks"] <= 6, m
+    # No joint goes into the wall (a bone-long knee-to-ankle 8 cm deep, unchecked).
+    assert m["penetration_max_m"] < 1e-6, m
 
 
 def test_a_crab_stops_at_the_wall_as_it_does_today():
