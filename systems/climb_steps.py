@@ -23,7 +23,9 @@ shortened toward its lift-off, each swung at its height and ``lift_raise``
 times higher; a moved candidate is cast back onto the surface along the
 destination face's normal and must be a foothold the leg reaches. With none
 clear the leg waits, unless it has waited ``max_wait`` nominal step durations,
-when it takes the candidate that overlaps least. A planted leg with a bone in the surface (the body has moved on over
+when it takes the candidate that overlaps least; a leg that holds the body
+back is routed so but never waits (a body held by a waiting leg could stand
+for good). A planted leg with a bone in the surface (the body has moved on over
 an edge) steps as soon as it has somewhere to go, as a leg holding the body
 back does.
 
@@ -85,7 +87,8 @@ class ClimbSteps:
         # somewhere to go.
         # So does a planted leg with a bone in the surface (the body moved on over an edge): it lands clear.
         inside = planted & self._crossing(w, w.joints[lrows][:, None], w.bone_radii[lrows][:, None])
-        soon = (turned & (dist > C.early_step * step)) | ((holding | inside) & (dist > _STRETCHED_STEP * step))
+        urgent = (holding | inside) & (dist > _STRETCHED_STEP * step)
+        soon = (turned & (dist > C.early_step * step)) | urgent
         want = planted & tg.grounded[lrows] & ((dist > step) | soon)
         waited = np.zeros(w.L, bool)
         if want.any():
@@ -108,7 +111,8 @@ class ClimbSteps:
                 row = rows[b]
                 rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
                 duration = max(lw[limb] / rate, dt)
-                chosen = self._clear(w, st, limb, row, p[b], R[b], vel[b], yaw_rate[b], duration, surface)
+                chosen = self._clear(w, st, limb, row, p[b], R[b], vel[b], yaw_rate[b], duration, surface,
+                                     bool(urgent[k]))
                 if chosen is None:
                     waited[limb] = True
                     continue
@@ -170,14 +174,16 @@ class ClimbSteps:
         return hits.hit.reshape(len(legs), -1).any(axis=1)
 
     def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, row: int, p: np.ndarray, R: np.ndarray,
-               vel: np.ndarray, yaw_rate: float, duration: float,
-               surface: SurfaceCast) -> tuple[np.ndarray, np.ndarray, float] | None:
+               vel: np.ndarray, yaw_rate: float, duration: float, surface: SurfaceCast,
+               urgent: bool = False) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(destination (3,), its face normal (3,), lift factor)`` of the step limb ``limb`` may start now, or None.
 
         The body (row ``row``) is at ``p`` ``(3,)`` with frame ``R`` ``(3, 3)``,
         moving at ``vel`` ``(3,)`` m/s and turning at ``yaw_rate`` rad/s; the
         step lasts ``duration`` s. None: no candidate is clear yet and the leg
-        has not waited ``max_wait`` nominal step durations.
+        has not waited ``max_wait`` nominal step durations. An ``urgent`` step
+        (the leg holds the body back, or has a bone in the surface) is routed
+        but never held: with none clear it takes the one that overlaps least.
         """
         tuning = w.tuning.clearance
         tc, tg = w.limb[TipConstraint], w.limb[Target]
@@ -258,6 +264,8 @@ class ClimbSteps:
             if over[q] < best:
                 best, best_pick = float(over[q]), (cand[ci[q]], normal[ci[q]], float(hm[q]))
         nominal = w.limb_weight()[limb] / w.body[Body].step_speed[row]
-        if best_pick is not None and tc.waiting[limb] >= tuning.max_wait * nominal:
+        if best_pick is not None and (urgent or tc.waiting[limb] >= tuning.max_wait * nominal):
             return best_pick
+        if urgent:
+            return aimed
         return None

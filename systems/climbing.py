@@ -442,7 +442,10 @@ class Climbing(LocomotionSystem):
 
     def _fit_within_reach(self, w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
         """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
-        no planted leg past its limit (or further than now) and puts no bone of one into the surface."""
+        no planted leg past its limit (or further than now) and puts no bone of one into the surface.
+
+        A body every share of whose fit would put a bone into the surface still takes the least share that
+        keeps its legs' reach (the body is never held off its surface for good)."""
         low, limit = (band[lrows] for band in w.reach_band(w.body[Body].stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R0[lb], w.rest_root[lrows]) - anchors, axis=1)
         k = np.flatnonzero(planted)
@@ -453,13 +456,17 @@ class Climbing(LocomotionSystem):
             Rs = R1 if share == 1.0 else turn_frame(R0, R1[:, :, 1], share)
             ps = p - lower * share
             far = np.linalg.norm(ps[lb] + np.einsum("lij,lj->li", Rs[lb], w.rest_root[lrows]) - anchors, axis=1)
-            bad_leg = _out_of_band(far, now, low, limit)
+            stretched = _out_of_band(far, now, low, limit)
+            bad_leg = stretched.copy()
             bad_leg[k] |= self._steps.legs_in_surface(w, lrows[k], ps[lb[k]], Rs[lb[k]], anchors[k])
-            ok = np.ones(rows.size, bool)
+            ok, reach_ok = np.ones(rows.size, bool), np.ones(rows.size, bool)
             np.logical_and.at(ok, lb[bad_leg], False)
+            np.logical_and.at(reach_ok, lb[stretched], False)
             take = undecided & ok
             out_p[take], out_R[take] = ps[take], Rs[take]
             undecided &= ~ok
+        last = undecided & reach_ok
+        out_p[last], out_R[last] = ps[last], Rs[last]
         return out_p, out_R
 
     def _leave(self, w, st, rows, lrows, lb, climb_ids):
