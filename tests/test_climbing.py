@@ -13,6 +13,7 @@ import pytest
 
 from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
 from ecs_loco.components import TipConstraint
+from ecs_loco.course import build_section
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, yaw_frame
@@ -26,6 +27,10 @@ TOWER = ((0.0, 2.0, 5.0), (6.0, 4.0, 4.0))
 #: A wall block (z 3 to 5, 3 m tall) under an overhang slab reaching back over the floor to z = -3.
 WALL = ((0.0, 1.5, 4.0), (6.0, 3.0, 2.0))
 SLAB = ((0.0, 3.2, 1.0), (6.0, 0.4, 8.0))
+
+
+#: Ticks the course's wall section is climbed in the check of legs kept apart (up the wall's face).
+CLIMB_CHECK_TICKS = 390
 
 
 def _ground(*boxes, climbable=True):
@@ -191,6 +196,21 @@ def test_feet_planted_on_the_wall_of_a_moving_mesh_move_with_it():
         checked += int(on_wall.sum())
     assert checked > 60
     assert sim.metrics(c)["foot_skate_max_m"] < 1e-9
+@pytest.mark.slow
+def test_a_climbing_spiders_legs_keep_apart_and_out_of_the_wall_it_climbs():
+    spider = reference_creature("spider")
+    sec = build_section("wall", spider, 0)
+    sim = Simulation(sec.ground, dt=1.0 / 60.0, seed=0)
+    x, z, heading = sec.start
+    c = sim.spawn(spider, x=x, z=z, heading_deg=heading)
+    sim.drive(c, forward=1.0)
+    sim.step(CLIMB_CHECK_TICKS)  # from the floor onto the wall and up it, past the concave corner
+    assert sim.world.climb.climbing.any() and sim.pose(c).body_position[1] > 2.0
+    m = sim.metrics(c)
+    # Its steps are foreseen against its other legs: they touch in a few ticks at most (dozens unforeseen).
+    assert m["limb_contact_ticks"] <= 6, m
+    # No joint goes into the wall (a bone-long knee-to-ankle 8 cm deep, unchecked).
+    assert m["penetration_max_m"] < 1e-6, m
 
 
 def test_a_crab_stops_at_the_wall_as_it_does_today():
