@@ -215,6 +215,9 @@ class TipConstraint(Packed):
     snapshot restores the crawl's order. ``arc_height`` (m) is the step's lift at mid-step,
     fixed at lift-off: the body's ``step_height``, raised where the ground
     between the ends (a riser, a crest) would cut through the arc.
+    ``arc_lean`` (3,) world frame: how far the arc leans sideways per metre
+    of lift (zero: straight up; a step routed around another leg leans,
+    :mod:`ecs_loco.systems.stepping.clearance`), fixed at lift-off.
     ``waiting`` (s): how long the limb has wanted to step but was held (by a
     linked limb in the air, a better claim, or the stability gate); 0 when it
     is not waiting. It raises the limb's place in the lift-off queue.
@@ -230,6 +233,7 @@ class TipConstraint(Packed):
     progress = Field()
     duration = Field()
     arc_height = Field()
+    arc_lean = Field(shape=(3,))
     waiting = Field()
     held = Field(dtype=np.bool_, default=False)
 

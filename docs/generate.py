@@ -223,8 +223,11 @@ def render_course() -> str:
                      f"{max(r['penetration_max_m'] for r in rs):.3f}",
                      f"{max(r['foot_skate_max_m'] for r in rs):.3g}",
                      str(sum(r["neighbour_violations"] for r in rs)),
-                     f"{max(r['tilt_error_median_deg'] for r in rs):.1f}"])
-    header = ["creature", *sections, "stable ticks", "pen max (m)", "skate max (m)", "nb viol", "tilt° med max"]
+                     f"{max(r['tilt_error_median_deg'] for r in rs):.1f}",
+                     str(sum(int(r.get("limb_contact_ticks", 0)) for r in rs)),
+                     f"{max(r.get('limb_contact_depth_max_m', 0.0) for r in rs):.3f}"])
+    header = ["creature", *sections, "stable ticks", "pen max (m)", "skate max (m)", "nb viol", "tilt° med max",
+              "contact ticks", "contact max (m)"]
     results = data["results"]
     finished = sum(r["finished"] for r in results)
     note = f", {finished} of {len(results)} sections finished"
@@ -234,7 +237,9 @@ def render_course() -> str:
     if any("outcome" in r for r in results):
         legend += ("; at the wall and the ceiling the outcome, ✗ where it is not the one expected of the creature: "
                    "see below")
-    return (_table(header, rows, "l" + "r" * len(sections) + "lrrrr") + legend + ").\n" + _source(data, note))
+    legend += ("; contact ticks: the ticks on which two legs of the creature touched (`limb_contact_ticks`), summed "
+               "over every section of the row, and the deepest overlap")
+    return (_table(header, rows, "l" + "r" * len(sections) + "lrrrrrr") + legend + ").\n" + _source(data, note))
 
 
 def _missing(what: str) -> str:

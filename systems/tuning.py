@@ -508,7 +508,7 @@ class ClearanceTuning(TuningRecord):
     margin: float = knob(
         0.02, 0.0, None, doc="gap (m) a stepping leg's bones keep from other legs' bones beyond the sum of their radii"
     )
-    swing_samples: int = knob(8, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
+    swing_samples: int = knob(16, 1, None, doc="moments of a step (evenly over its duration) at which it is foreseen")
     tilt_span: float = knob(
         0.5, 0.0, None,
         doc="the foreseen body pitches and rolls with the ground's slope measured this fraction of its footprint "
@@ -519,6 +519,13 @@ class ClearanceTuning(TuningRecord):
     )
     lift_raise: float = knob(
         1.6, 1.0, None, doc="a step that would meet another leg is tried swung this many times the step height"
+    )
+    lean_stages: int = knob(
+        2, 0, None, doc="stages to either side a step that would meet another leg is tried with its arc leaning by"
+    )
+    lean: float = knob(
+        0.35, 0.0, None,
+        doc="the lean of one stage: the arc moves sideways (across its direction) by this much per metre it lifts",
     )
     shorten_steps: int = knob(8, 0, None, doc="stages in which a step that would meet another leg is shortened")
     side_stages: int = knob(

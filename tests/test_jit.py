@@ -260,7 +260,9 @@ def _arc_point(rng):
     progress[:3] = [0.0, 1.0, np.nan]
     h = rng.uniform(0.0, 0.3, n)
     tilted = np.array([0.1, 0.99, 0.0])
+    leaning = np.array([0.0, 1.0, 0.0]) + rng.normal(size=(n, 3)) * [0.4, 0.0, 0.4]  # a lean per step
     return {"steps": ((lift_off, dest, progress, h), {}), "tilted up": ((lift_off, dest, progress, h, tilted), {}),
+            "leaning per step": ((lift_off, dest, progress, h, leaning), {}),
             "one height": ((lift_off, dest, progress, 0.2), {})}
 
 

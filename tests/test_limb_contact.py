@@ -154,18 +154,10 @@ def test_a_creature_standing_with_crossed_legs_reports_a_contact_every_tick_as_d
 SCENARIOS_APART = ("flat", "hills", "turn", "sprint", "strafe")
 
 
-#: Where legs still touch: on the hills a leg the rhythm has due lifts in its window although the clearance
-#: foresees its shin meeting the planted shin of the neighbour behind it an eighth of the way into the swing
-#: (1.3-2.3 cm, three ticks); no moved, shortened or raised candidate clears that moment.
-STILL_TOUCHING = {("spider", "hills")}
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", SCENARIOS_APART)
 @pytest.mark.parametrize("creature", ["spider", "mech_spider", "alien_crab", "centipede"])
-def test_the_reference_creatures_legs_never_touch_walking_turning_strafing_and_sprinting(creature, scenario, request):
-    if (creature, scenario) in STILL_TOUCHING:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="a due leg lifts although its swing is foreseen to touch"))
+def test_the_reference_creatures_legs_never_touch_walking_turning_strafing_and_sprinting(creature, scenario):
     sim, body = run_scenario(creature, scenario)
     m = sim.metrics(body)
     sim.close()
@@ -202,3 +194,30 @@ def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto(
     sim.set_tuning(clearance={"tilt_span": 0.0})
     _origin, kept = LegClearance()._bodies_at(w, b, t)
     assert math.asin(kept[0][1, 2]) == pytest.approx(math.asin(T.rotation[0][1, 2]), abs=1e-12)
+
+
+def test_a_leaning_arc_moves_the_tip_sideways_by_its_lean_per_metre_of_lift_and_lands_on_its_destination():
+    from ecs_loco.components import TipConstraint
+    from ecs_loco.systems.stepping.swing import advance, lift
+
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    w = sim.world
+    tc = w.limb[TipConstraint]
+    idx = np.array([0])
+    start = tc.position[0].copy()
+    dest = (start + [0.0, 0.0, 0.4])[None]
+    lift(w, idx, np.array([0.5]), dest, None, np.array([[0.5, 0.0, 0.0]]))
+    h = float(tc.arc_height[0])
+    for _ in range(15):
+        advance(w)
+    s = float(tc.progress[0])
+    assert s == pytest.approx(0.5)
+    up = 4.0 * h * s * (1.0 - s)
+    want = start + (dest[0] - start) * s + np.array([0.5 * up, up, 0.0])
+    np.testing.assert_allclose(tc.position[0], want, atol=1e-12)
+    while not tc.planted[0]:
+        advance(w)
+    assert np.array_equal(tc.position[0], dest[0]) and not tc.arc_lean[0].any()
+    sim.close()

@@ -28,8 +28,10 @@ def arc_point(lift_off: npt.ArrayLike, destination: npt.ArrayLike, s: npt.ArrayL
               up: npt.ArrayLike = UP) -> np.ndarray:
     """Tip position at progress ``s`` of a step from ``lift_off`` to ``destination``.
 
-    Where ``s >= 1`` the result is ``destination`` bit for bit, so feet land
-    exactly where the step was aimed whatever the tick length.
+    ``up`` ``(3,)`` or per step ``(..., 3)``: the direction the arc lifts
+    along (its length is the lift per metre of ``h``; a leaning arc's up is
+    tilted sideways). Where ``s >= 1`` the result is ``destination`` bit for
+    bit, so feet land exactly where the step was aimed whatever the tick length.
     """
     lift_off = np.asarray(lift_off, np.float64)
     destination = np.asarray(destination, np.float64)

@@ -64,6 +64,7 @@ class Stepping(LocomotionSystem):
         "TipConstraint.lift_off",
         "TipConstraint.destination",
         "TipConstraint.arc_height",
+        "TipConstraint.arc_lean",
         "TipConstraint.waiting",
         "TipConstraint.held",
         "Body.step_size",
@@ -125,6 +126,7 @@ class Stepping(LocomotionSystem):
         "TipConstraint.lift_off",
         "TipConstraint.destination",
         "TipConstraint.arc_height",
+        "TipConstraint.arc_lean",
         "TipConstraint.waiting",
         "TipConstraint.held",
         "LocomotionWorld.lifted",
@@ -169,23 +171,23 @@ class Stepping(LocomotionSystem):
         idx = free_of_links(w, want, planted)
         cand = np.zeros(w.L, bool)
         cand[idx] = True
-        duration, dest, raise_by = np.zeros(0), np.zeros((0, 3)), np.zeros(0)
+        duration, dest, raise_by, lean = np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
         if len(idx):
             b = lb[idx]
             duration = crawl_duration(w, crawl, b, step_duration(w, idx, b))
             duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
             landable = ok
-            dest, ok, raise_by = self._clearance.clear(w, idx, b, duration, dest, ok)
+            dest, ok, raise_by, lean = self._clearance.clear(w, idx, b, duration, dest, ok)
             # A leg the rhythm has due goes in its window (rhythm_trigger): the clearance routes it, never holds it.
             ok = ok | (landable & timed[idx])
             cand[idx[~ok]] = False
-            idx, duration, dest, raise_by = idx[ok], duration[ok], dest[ok], raise_by[ok]
+            idx, duration, dest, raise_by, lean = idx[ok], duration[ok], dest[ok], raise_by[ok], lean[ok]
         nominal = w.limb_weight() / P.step_speed[lb]
         start = lift_queue(w, crawl, cand, want, planted, dist, stretch, step_size, nominal, idx, duration, dest,
                            hips)
         if np.any(start):
             chosen = start[idx]
-            lift(w, idx[chosen], duration[chosen], dest[chosen], raise_by[chosen])
+            lift(w, idx[chosen], duration[chosen], dest[chosen], raise_by[chosen], lean[chosen])
         landed = advance(w)
         count_standing(w, crawl, landed)
         w.lifted = start

@@ -3,7 +3,9 @@
 At lift-off the whole leg's swing is foreseen (:class:`LegClearance`): at
 ``ClearanceTuning.swing_samples`` moments of the step, and once more
 ``after_landing`` of its duration after it landed, the body is moved on by its
-velocity and turn, the stepping leg is posed with its tip on the arc and every
+velocity and turn, the stepping leg is posed with its tip on the arc (raised
+over the ground between its ends as the swing will be,
+:func:`~ecs_loco.systems.stepping.swing.clearing_height`) and every
 other leg of its creature with its tip where it will be then (a planted foot
 where it stands, a foot in the air on its own arc), each by the two-bone
 solver toward its knee hint; each moment is foreseen twice, with the bodies
@@ -15,7 +17,9 @@ turn: the step as aimed, then moved across its direction by ``side_stages``
 stages of ``side_shift`` of the leg's reach to either side, then each of
 these shortened toward its lift-off in ``shorten_steps`` stages down to
 ``shortest`` of its length; each is tried swung at the step height, then
-``lift_raise`` times higher. The first clear candidate that is a foothold
+``lift_raise`` times higher, then with its arc leaning to either side
+(routed around the other leg: ``lean_stages`` stages of ``lean``, the
+sideways move per metre of lift, ``TipConstraint.arc_lean``). The first clear candidate that is a foothold
 (:func:`~ecs_loco.systems.stepping.landing.can_land`) is taken; with none the
 leg waits for the other legs to move on, unless it has waited ``max_wait``
 nominal step durations, when it takes the candidate that overlaps least.
@@ -32,7 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform
-from ecs_loco.core.arc import arc_point
+from ecs_loco.core.arc import UP, arc_point
 from ecs_loco.core.chain import place_joints
 from ecs_loco.core.clearance import chain_depth, excess_overlap
 from ecs_loco.core.foothold_score import score_footholds
@@ -41,6 +45,7 @@ from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.gait import plane_tilt
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.systems.stepping.landing import can_land
+from ecs_loco.systems.stepping.swing import clearing_height
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -160,22 +165,25 @@ class LegClearance:
     # ------------------------------------------------------------------ the check
 
     def clear(self, w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, dest: np.ndarray,
-              ok: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(dest, ok, lift)`` of the steps limbs ``idx`` (bodies ``b``) may start now, kept clear of other legs.
+              ok: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(dest, ok, lift, lean)`` of the steps limbs ``idx`` (bodies ``b``) may start now, kept clear of other legs.
 
         ``duration`` ``(n,)`` s, ``dest`` ``(n, 3)`` and ``ok`` ``(n,)`` from
         :func:`~ecs_loco.systems.stepping.landing.landings`. Returns the
         destinations (some shortened), which steps may start (a step that
-        would meet another leg waits) and ``lift`` ``(n,)``: the factor on
-        the body's step height each step swings with.
+        would meet another leg waits), ``lift`` ``(n,)``: the factor on
+        the body's step height each step swings with, and ``lean`` ``(n, 3)``
+        world frame: each arc's sideways lean per metre of lift
+        (``TipConstraint.arc_lean``; zero for a step swung straight up).
         """
         tuning = w.tuning.clearance
         lift = np.ones(len(idx))
+        lean = np.zeros((len(idx), 3))
         if not tuning.enabled or len(idx) == 0 or not np.any(w.body[Body].adaptive_steps[b]):
-            return dest, ok, lift
+            return dest, ok, lift, lean
         self._refresh(w)
         if self.partners.shape[1] == 0:
-            return dest, ok, lift
+            return dest, ok, lift, lean
         tc = w.limb[TipConstraint]
         S = tuning.swing_samples
         # Each moment twice: with the bodies moving on at the pace asked, and held where they are
@@ -203,7 +211,7 @@ class LegClearance:
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
         on_arc = arc_point(tc.lift_off[pr][:, :, None, :], tc.destination[pr][:, :, None, :], prog,
-                           tc.arc_height[pr][..., None])
+                           tc.arc_height[pr][..., None], UP + tc.arc_lean[pr][:, :, None, :])
         foot = np.where(air[..., None, None], on_arc, tc.position[pr][:, :, None, :])
         # A planted leg on a body held where it is has one pose at every held moment: posed once, then copied.
         held = np.flatnonzero(moving == 0.0)
@@ -231,9 +239,13 @@ class LegClearance:
             now_legs = w.joints[idx]
             walled = w.terrain.segment_blocked(now_legs[:, :-1], now_legs[:, 1:]).any(axis=1)
 
-        def worst(cand: np.ndarray, h: np.ndarray, sel: np.ndarray) -> np.ndarray:
-            """``(m,)`` overlap past what is allowed (0: none): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``."""
-            tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None])
+        def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
+            """``(m,)`` overlap past what is allowed (0: none): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``,
+            arc lean ``tilt`` ``(m, 3)``."""
+            # Lifted as the swing will be: over the ground between its ends where that is higher.
+            h = clearing_height(w, lift_off[sel], cand, h, idx[sel])
+            tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None],
+                            (UP + tilt)[:, None, :])
             me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
                            orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), Sp, J, 3)
             # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
@@ -252,7 +264,7 @@ class LegClearance:
         dest, ok = dest.copy(), ok.copy()
         open_rows = np.flatnonzero(ok & w.body[Body].adaptive_steps[b])
         best = np.full(n, np.inf)
-        best_dest, best_lift = dest.copy(), lift.copy()
+        best_dest, best_lift, best_lean = dest.copy(), lift.copy(), lean.copy()
         # Sideways (ground plane, across the step) unit vectors and the shift of one stage.
         along = dest - lift_off
         side = np.stack([-along[:, 2], np.zeros(n), along[:, 0]], -1)
@@ -261,10 +273,15 @@ class LegClearance:
         terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
         aimed = None
         cands = _candidates(tuning)
-        lifts = (1.0, tuning.lift_raise)
-        # Each row takes its first clear (candidate, lift) in the order listed. They are measured in batches
+        # The ways a candidate is swung: (factor on the step height, lean stages across the step).
+        routes = [(1.0, 0), (tuning.lift_raise, 0)]
+        for k in range(1, tuning.lean_stages + 1):
+            routes += [(1.0, k), (1.0, -k)]
+        route_lift = np.array([r[0] for r in routes])
+        route_lean = np.array([r[1] for r in routes], np.float64) * tuning.lean
+        # Each row takes its first clear (candidate, route) in the order listed. They are measured in batches
         # for the rows still open: the step as aimed, then the rest of each length in turn.
-        entries = [(c, m) for c in range(len(cands)) for m in lifts]
+        entries = [(c, m) for c in range(len(cands)) for m in range(len(routes))]
         stages = [entries[:1]]
         for e in entries[1:]:
             if len(stages) > 1 and cands[stages[-1][-1][0]][0] == cands[e[0]][0]:
@@ -317,12 +334,14 @@ class LegClearance:
             e, p = np.nonzero(on)
             over = np.full(on.shape, np.inf)
             if len(e):
-                over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * e_m[e], r[p])
+                over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
+                                   route_lean[e_m[e]][:, None] * side[r[p]], r[p])
             clear_at = np.where(on & (over <= 0.0), np.arange(len(stage))[:, None], len(stage)).min(axis=0)
             settled = clear_at < len(stage)
             got = clear_at[settled]
             dest[r[settled]] = cand[e_c[got], np.flatnonzero(settled)]
-            lift[r[settled]] = e_m[got]
+            lift[r[settled]] = route_lift[e_m[got]]
+            lean[r[settled]] = route_lean[e_m[got]][:, None] * side[r[settled]]
             # The rows left open remember their least overlap (the first of equals, in order).
             least = np.argmin(over, axis=0)
             value = over[least, np.arange(len(r))]
@@ -330,13 +349,14 @@ class LegClearance:
             q = np.flatnonzero(better)
             best[r[q]] = value[q]
             best_dest[r[q]] = cand[e_c[least[q]], q]
-            best_lift[r[q]] = e_m[least[q]]
+            best_lift[r[q]] = route_lift[e_m[least[q]]]
+            best_lean[r[q]] = route_lean[e_m[least[q]]][:, None] * side[r[q]]
             open_rows = r[~settled]
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
             nominal = w.limb_weight()[idx[open_rows]] / w.body[Body].step_speed[b[open_rows]]
             starved = (tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal) & np.isfinite(best[open_rows])
             go = open_rows[starved]
-            dest[go], lift[go] = best_dest[go], best_lift[go]
+            dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
             ok[open_rows[~starved]] = False
-        return dest, ok, lift
+        return dest, ok, lift, lean

@@ -211,7 +211,7 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     neighbours are kept out of its way by the rhythm's phases (a segment's
     legs half a stride apart, the wave along a side), and a wait would carry
     it out of its window and break the tripods and tetrapods; it is still
-    shortened, moved aside or lifted higher where that keeps it clear.
+    shortened, moved aside, lifted higher or swung on a leaning arc where that keeps it clear.
     """
     P, M = w.body[Body], w.body[Motion]
     tuning = w.tuning.rhythm

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint, Transform
-from ecs_loco.core.arc import arc_point, clearing_lift, path_samples
+from ecs_loco.core.arc import UP, arc_point, clearing_lift, path_samples
 from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.core.vec import clamp
 from ecs_loco.systems.support import support_groups
@@ -110,13 +110,17 @@ def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, 
 
 
 def lift(w: LocomotionWorld, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray,
-         raise_by: np.ndarray | None = None) -> None:
+         raise_by: np.ndarray | None = None, lean: np.ndarray | None = None) -> None:
     """Start the steps of limbs ``idx`` ``(n,)`` from where they stand: ``duration`` ``(n,)`` s to ``dest`` ``(n, 3)``.
 
     ``raise_by`` ``(n,)``: the factor on the body's step height each arc is
     lifted by at least (a step routed over another leg), 1 when None.
+    ``lean`` ``(n, 3)`` world frame: each arc's sideways lean per metre of
+    lift (``TipConstraint.arc_lean``; a step routed around another leg),
+    none when None.
     """
     tc = w.limb[TipConstraint]
+    tc.arc_lean[idx] = 0.0 if lean is None else lean
     tc.lift_off[idx] = tc.position[idx]
     tc.destination[idx] = dest
     tc.duration[idx] = duration
@@ -137,8 +141,10 @@ def advance(w: LocomotionWorld) -> np.ndarray:
         idx = np.flatnonzero(moving)
         s = np.minimum(tc.progress[idx] + w.dt / tc.duration[idx], 1.0)
         tc.progress[idx] = s
-        tc.position[idx] = arc_point(tc.lift_off[idx], tc.destination[idx], s, tc.arc_height[idx])
+        tc.position[idx] = arc_point(tc.lift_off[idx], tc.destination[idx], s, tc.arc_height[idx],
+                                     UP + tc.arc_lean[idx])
         done = s >= 1.0
+        tc.arc_lean[idx[done]] = 0.0
         tc.planted[idx[done]] = True
         landed[idx[done]] = True
     return landed

@@ -10,19 +10,21 @@ from ecs_loco.core.compiled.vec import F64, rows3
 
 
 def arc_point(lift_off, destination, s, h, up=UP):
-    """``arc_point`` of ``(n, 3)`` ends, ``(n,)`` progress and heights, ``up`` ``(3,)``."""
+    """``arc_point`` of ``(n, 3)`` ends, ``(n,)`` progress and heights, ``up`` ``(3,)`` or one per row ``(n, 3)``."""
+    if up.ndim == 1:
+        up = np.ascontiguousarray(np.broadcast_to(up, lift_off.shape))
     return _arc_point(lift_off, destination, s, h, up)
 
 
 def arc_point_applies(lift_off, destination, s, h, up=UP) -> bool:
     return (rows3(lift_off, destination) and type(s) is np.ndarray and s.dtype == F64
             and s.shape == lift_off.shape[:1] and type(h) is np.ndarray and h.dtype == F64 and h.shape == s.shape
-            and type(up) is np.ndarray and up.dtype == F64 and up.shape == (3,))
+            and type(up) is np.ndarray and up.dtype == F64 and up.shape in ((3,), lift_off.shape))
 
 
 @kernel
 def _arc_point(lift_off, destination, s, h, up):
-    """``arc_point`` of ``(n, 3)`` ends, ``(n,)`` progress and heights, ``up`` ``(3,)``."""
+    """``arc_point`` of ``(n, 3)`` ends, ``(n,)`` progress and heights, ``up`` ``(n, 3)``."""
     n = s.shape[0]
     out = np.empty((n, 3))
     for i in range(n):
@@ -36,7 +38,7 @@ def _arc_point(lift_off, destination, s, h, up):
             sc = s[i]  # numpy's clamp keeps NaN
         lift = ((4.0 * h[i]) * sc) * (1.0 - sc)
         for k in range(3):
-            out[i, k] = (lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * sc) + up[k] * lift
+            out[i, k] = (lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * sc) + up[i, k] * lift
     return out
 
 
