@@ -234,7 +234,7 @@ def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
     sim, body = walking()
     w = sim.world
     h = sim.params(body)["step_height"]
-    checked = raised = 0
+    checked = raised = leaned = 0
     lift = {}
     for _ in range(200):
         sim.step(1)
@@ -245,14 +245,19 @@ def test_a_stepping_tip_follows_the_arc_above_the_straight_path():
             s = tc.progress[i]
             straight = tc.lift_off[i] + (tc.destination[i] - tc.lift_off[i]) * s
             # On flat ground a step swings at the step height, or higher by the leg clearance's raise
-            # where it is routed over another leg.
+            # where it is routed over another leg; one routed around another leg leans to one side.
             lifted_by = tc.arc_height[i]
             assert lifted_by == pytest.approx(h) or lifted_by == pytest.approx(h * ClearanceTuning().lift_raise)
-            assert tc.position[i] == pytest.approx(straight + [0, float(arc_height(s, lifted_by)), 0], abs=ATOL_EXACT)
+            lean = tc.arc_lean[i]
+            assert lean[1] == 0.0
+            up = float(arc_height(s, lifted_by))
+            assert tc.position[i] == pytest.approx(straight + np.array([lean[0], 1.0, lean[2]]) * up, abs=ATOL_EXACT)
             checked += 1
             raised += lifted_by > h * (1.0 + 1e-9)
+            leaned += bool(lean.any())
     assert checked > 50
     assert raised < checked / 2  # most steps swing at the step height itself
+    assert leaned < checked / 2  # and straight up
 
 
 @pytest.mark.slow

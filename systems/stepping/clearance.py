@@ -17,9 +17,10 @@ turn: the step as aimed, then moved across its direction by ``side_stages``
 stages of ``side_shift`` of the leg's reach to either side, then each of
 these shortened toward its lift-off in ``shorten_steps`` stages down to
 ``shortest`` of its length; each is tried swung at the step height, then
-``lift_raise`` times higher, then with its arc leaning to either side
-(routed around the other leg: ``lean_stages`` stages of ``lean``, the
-sideways move per metre of lift, ``TipConstraint.arc_lean``). The first clear candidate that is a foothold
+``lift_raise`` times higher, and, once none of one length clears so, with
+its arc leaning to either side (routed around the other leg:
+``lean_stages`` stages of ``lean``, the sideways move per metre of lift,
+``TipConstraint.arc_lean``). The first clear candidate that is a foothold
 (:func:`~ecs_loco.systems.stepping.landing.can_land`) is taken; with none the
 leg waits for the other legs to move on, unless it has waited ``max_wait``
 nominal step durations, when it takes the candidate that overlaps least.
@@ -281,7 +282,13 @@ class LegClearance:
         route_lean = np.array([r[1] for r in routes], np.float64) * tuning.lean
         # Each row takes its first clear (candidate, route) in the order listed. They are measured in batches
         # for the rows still open: the step as aimed, then the rest of each length in turn.
-        entries = [(c, m) for c in range(len(cands)) for m in range(len(routes))]
+        # At each length the candidates swung straight up come first, then the leaning ones.
+        upright = [m for m, r in enumerate(routes) if r[1] == 0]
+        leaning = [m for m, r in enumerate(routes) if r[1] != 0]
+        entries = []
+        for f in dict.fromkeys(length for length, _ in cands):
+            same = [c for c in range(len(cands)) if cands[c][0] == f]
+            entries += [(c, m) for c in same for m in upright] + [(c, m) for c in same for m in leaning]
         stages = [entries[:1]]
         for e in entries[1:]:
             if len(stages) > 1 and cands[stages[-1][-1][0]][0] == cands[e[0]][0]:
