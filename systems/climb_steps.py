@@ -9,8 +9,9 @@ at most ``air_fraction`` of the legs are in the air at once,
 
 A step that passes those rules is foreseen against the creature's other legs
 as on level ground (:mod:`ecs_loco.systems.stepping.clearance`, whose posing
-works in the body's frame whatever way it faces): at the same moments of the
-step, with the body moved on along its tangent-plane velocity and turned about
+works in the body's frame whatever way it faces): at ``ClimbTuning.swing_samples``
+moments of the step (its own count: the floor's finer sampling makes a climber
+refuse more steps and press its planted legs into the face), with the body moved on along its tangent-plane velocity and turned about
 its up (and held where it is), the stepping leg is posed with its tip on its
 swing and every other leg with its tip where it will be, and their bones
 (capsules) must keep ``ClearanceTuning.margin`` apart (or come no closer, for a
@@ -195,7 +196,7 @@ class ClimbSteps:
         part = part[part >= 0]
         if part.size == 0:
             return aimed
-        S = tuning.swing_samples
+        S = w.tuning.climb.swing_samples
         once = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
         s = np.concatenate([once, once])
         t = duration * s * np.concatenate([np.ones(once.size), np.zeros(once.size)])     # (S',) the body's time

@@ -715,6 +715,10 @@ class ClimbTuning(TuningRecord):
         8.0, 0.0, 45.0, doc="a climber upright within this (degrees) with every foot on level ground may leave the climb path",
     )
     leave_s: float = knob(0.5, 0.0, 60.0, doc="after this long (s) so, with no climbable face ahead, it walks as a non-climber")
+    swing_samples: int = knob(
+        8, 1, None,
+        doc="moments of a climbing step (evenly over its duration) at which it is foreseen against the other legs",
+    )
     follow_off_face_deg: float = knob(
         60.0, 0.0, 90.0,
         doc="a chain section whose leader is more than this (degrees) out of its own face's plane walks straight ahead",
