@@ -39,9 +39,8 @@ from ecs_loco.simulation import Simulation
 __all__ = ["alternating_cpu_ms", "main", "profile_systems", "system_cpu_ms"]
 
 
-def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
-    """Median CPU ms a tick of each system over ``ticks`` ticks of ``sim`` (process time, no profiler)."""
-    out: dict[str, list[float]] = {}
+def _timed_ticks(sim: Simulation, ticks: int, out: dict[str, list[float]]) -> None:
+    """Tick ``sim`` ``ticks`` times, appending each system's CPU ms of each tick to ``out`` by class name."""
     clock = time.process_time
     with sim._active():
         procs = list(esper._processors)
@@ -51,6 +50,12 @@ def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
                 a = clock()
                 p.process()
                 out.setdefault(type(p).__name__, []).append((clock() - a) * 1e3)
+
+
+def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
+    """Median CPU ms a tick of each system over ``ticks`` ticks of ``sim`` (process time, no profiler)."""
+    out: dict[str, list[float]] = {}
+    _timed_ticks(sim, ticks, out)
     return {k: statistics.median(v) for k, v in out.items()}
 
 
@@ -63,20 +68,12 @@ def alternating_cpu_ms(sim: Simulation, ticks: int, names: list[str] | tuple[str
     """
     per = max(1, ticks // blocks)
     runs: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
-    clock = time.process_time
     for b in range(2 * blocks):
         on = b % 2 == 1
         with contextlib.ExitStack() as stack:
             if not on:
                 stack.enter_context(jit.without(*names))
-            with sim._active():
-                procs = list(esper._processors)
-                for _ in range(per):
-                    esper.clear_dead_entities()
-                    for p in procs:
-                        a = clock()
-                        p.process()
-                        runs[on].setdefault(type(p).__name__, []).append((clock() - a) * 1e3)
+            _timed_ticks(sim, per, runs[on])
     med = {flag: {k: statistics.median(v) for k, v in r.items()} for flag, r in runs.items()}
     return med[False], med[True]
 
