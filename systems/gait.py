@@ -140,6 +140,7 @@ class Gait(LocomotionSystem):
         "LocomotionWorld.support_margin",
         "LocomotionWorld.support_groups",
         "LocomotionWorld.crawlers",
+        "LocomotionWorld.lift_schedule (cache)",
     )
 
     def __init__(self, world: LocomotionWorld) -> None:

@@ -225,6 +225,8 @@ class LocomotionWorld:
     turn_geometry: tuple | None
     #: ``(geometry, cap_spacing, (B,) rad/s)``: :func:`ecs_loco.systems.turning.turn_cap`.
     turn_cap: tuple | None
+    #: The stride plan behind :func:`ecs_loco.systems.stepping.rhythm.lift_schedule`, keyed by its inputs' bits.
+    lift_schedule: Any
 
     # ------------------------------------------------------------ private
     _seen: tuple | None  # the esper queries seen by the last sync, and their identities
@@ -293,11 +295,8 @@ class LocomotionWorld:
         self._empty()
 
     def _forget_caches(self) -> None:
-        self.support_groups = None
-        self.margin_bound = None
-        self.crawlers = None
-        self.turn_geometry = None
-        self.turn_cap = None
+        self.support_groups = self.margin_bound = self.crawlers = None
+        self.turn_geometry = self.turn_cap = self.lift_schedule = None
 
     # ------------------------------------------------------------- stability
 

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Body, Motion, MovementIntent
+from ecs_loco.components import Body, Motion, MovementIntent, Weight
 from ecs_loco.core.rhythm import advance_phase, alexander_period, due, lift_offsets, quadruped_step, stride_period, wave_step
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.intent import asked_speed
@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
     from ecs_loco.systems.tuning import RhythmTuning
 
-__all__ = ["GRAVITY", "LegLayout", "LiftSchedule", "leg_layout", "lift_schedule", "rhythm_trigger", "stride_steps"]
+__all__ = ["GRAVITY", "LegLayout", "LiftSchedule", "StridePlan", "leg_layout", "lift_schedule", "rhythm_trigger", "stride_steps"]
 
 #: Standard gravity (m/s²) of the Froude number that picks a quadruped's walk or trot.
 GRAVITY = 9.81
@@ -162,13 +162,58 @@ def _periods(w: LocomotionWorld, groups, lay: LegLayout, v: np.ndarray) -> tuple
     return period, swing
 
 
-def lift_schedule(w: LocomotionWorld) -> LiftSchedule | None:
-    """This tick's :class:`LiftSchedule` (the clocks as they stand; nothing advances), or None where no body
-    walks to the rhythm (``RhythmTuning.enabled`` off, no ``Body.speed_gait``, no limbs)."""
+@dataclass(slots=True, eq=False)
+class StridePlan:
+    """What :func:`lift_schedule` works out from the state other than the clocks (read-only arrays).
+
+    Made from ``generation``, ``tuning`` and the columns whose bits are
+    ``inputs`` (:func:`_plan_inputs`); ``limb_root`` ``(L,)`` the root body row
+    of each limb's group; ``group_period`` ``(G,)`` s each group's stride
+    period; ``active``, ``offset``, ``window``, ``period`` ``(L,)`` as in
+    :class:`LiftSchedule`.
+    """
+
+    generation: int
+    tuning: object
+    inputs: bytes
+    limb_root: np.ndarray
+    group_period: np.ndarray
+    active: np.ndarray
+    offset: np.ndarray
+    window: np.ndarray
+    period: np.ndarray
+
+
+def _plan_inputs(w: LocomotionWorld) -> bytes:
+    """The bits of every column a :class:`StridePlan` is made from: equal exactly when each input is.
+
+    The plan reads the bodies' switches and speeds, the weights, the ground
+    velocities and the intents (directly, through the step durations and
+    through who crawls). A game's system between ours may change any of them
+    (the generation and the tuning, whose records are frozen, are compared
+    apart).
+    """
+    P, I = w.body[Body], w.body[MovementIntent]
+    columns = (P.speed_gait, P.movement_speed, P.step_size, P.step_speed, P.sprint_multiplier, P.stable_lift,
+               P.crawl, w.body[Weight].value, w.limb[Weight].value, w.body[Motion].velocity, I.forward, I.strafe,
+               I.turn, I.sprint)
+    return b"".join([c.tobytes() for c in columns])
+
+
+def _stride_plan(w: LocomotionWorld) -> StridePlan:
+    """The world's :class:`StridePlan` (``w.lift_schedule``), made again only when an input changed."""
+    inputs = _plan_inputs(w)
+    found = w.lift_schedule
+    if found is None or found.generation != w.generation or found.tuning is not w.tuning or found.inputs != inputs:
+        found = _make_plan(w, inputs)
+        w.lift_schedule = found
+    return found
+
+
+def _make_plan(w: LocomotionWorld, inputs: bytes) -> StridePlan:
+    """A :class:`StridePlan` made from the state now (``inputs``: its :func:`_plan_inputs`)."""
     P, M, I = w.body[Body], w.body[Motion], w.body[MovementIntent]
     tuning = w.tuning.rhythm
-    if w.L == 0 or not tuning.enabled or not np.any(P.speed_gait):
-        return None
     groups = support_groups(w)
     root = groups.root
     lay = leg_layout(w)
@@ -196,7 +241,25 @@ def lift_schedule(w: LocomotionWorld) -> LiftSchedule | None:
     # it steps once a stride.
     finite = np.isfinite(period)
     window = np.minimum(tuning.window, np.where(finite, swing / np.where(finite, period, 1.0), 0.0))
-    return LiftSchedule(active[lg], M.rhythm[root][lg], offset, window[lg], period[lg])
+    plan = StridePlan(w.generation, w.tuning, inputs, root[lg], period, active[lg], offset, window[lg], period[lg])
+    for a in (plan.limb_root, plan.group_period, plan.active, plan.offset, plan.window, plan.period):
+        a.setflags(write=False)  # shared by every caller until an input changes
+    return plan
+
+
+def lift_schedule(w: LocomotionWorld) -> LiftSchedule | None:
+    """This tick's :class:`LiftSchedule` (the clocks as they stand; nothing advances), or None where no body
+    walks to the rhythm (``RhythmTuning.enabled`` off, no ``Body.speed_gait``, no limbs).
+
+    All but the phase come from the world's :class:`StridePlan`, made once
+    for as long as its inputs stay the same; the phase is read from the
+    clocks at every call. The arrays are read-only.
+    """
+    P = w.body[Body]
+    if w.L == 0 or not w.tuning.rhythm.enabled or not np.any(P.speed_gait):
+        return None
+    plan = _stride_plan(w)
+    return LiftSchedule(plan.active, w.body[Motion].rhythm[plan.limb_root], plan.offset, plan.window, plan.period)
 
 
 def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, stretch: np.ndarray,
@@ -218,11 +281,8 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     none = np.zeros(w.L, bool)
     if w.L == 0 or not tuning.enabled or not np.any(P.speed_gait):
         return trigger, none
-    groups = support_groups(w)
-    root = groups.root
-    v = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
-    period, _swing = _periods(w, groups, leg_layout(w), v)
-    M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, period)
+    root = support_groups(w).root
+    M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, _stride_plan(w).group_period)
     sched = lift_schedule(w)
     if not np.any(sched.active):
         return trigger, none

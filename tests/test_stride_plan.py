@@ -1,0 +1,106 @@
+"""The stride plan behind ``lift_schedule`` is made once for as long as its inputs hold, and never stale."""
+
+from __future__ import annotations
+
+import esper
+import numpy as np
+
+from ecs_loco import Simulation, Terrain
+from ecs_loco.components import Body, Motion, MovementIntent, Weight
+from ecs_loco.systems.anchoring import Anchoring
+from ecs_loco.systems.gait import Gait
+from ecs_loco.systems.order import priority_between
+from ecs_loco.systems.stepping import Stepping
+from ecs_loco.systems.stepping.rhythm import LiftSchedule, lift_schedule
+from ecs_loco.systems.traversability import Traversability
+
+FIELDS = ("active", "phase", "offset", "window", "period")
+
+
+def _walking_world(ticks: int = 40) -> Simulation:
+    """A four-legged mech spider and a spider walking ahead on flat ground, ``ticks`` ticks in."""
+    sim = Simulation(Terrain.flat(40.0), seed=0)
+    quad = sim.spawn("mech_spider", x=0.0, z=0.0)
+    spider = sim.spawn("spider", x=4.0, z=0.0)
+    sim.drive(quad, forward=1.0)
+    sim.drive(spider, forward=1.0)
+    sim.step(ticks)
+    return sim
+
+
+def _fresh(w) -> LiftSchedule:
+    """The schedule worked out from scratch (the held plan forgotten), then the held plan put back."""
+    held = w.lift_schedule
+    w.lift_schedule = None
+    try:
+        return lift_schedule(w)
+    finally:
+        w.lift_schedule = held
+
+
+def _assert_same(a: LiftSchedule, b: LiftSchedule) -> None:
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_the_stride_plan_is_made_once_while_its_inputs_hold_and_the_phase_is_read_at_every_call():
+    sim = _walking_world()
+    w = sim.world
+    first = lift_schedule(w)
+    plan = w.lift_schedule
+    assert np.any(first.active)
+    M = w.body[Motion]
+    M.rhythm[:] = np.mod(M.rhythm + 0.25, 1.0)
+    again = lift_schedule(w)
+    assert w.lift_schedule is plan
+    assert not np.array_equal(again.phase, first.phase)
+    _assert_same(again, _fresh(w))
+    assert not again.offset.flags.writeable
+
+
+def test_a_changed_intent_speed_weight_velocity_or_tuning_makes_the_plan_again():
+    sim = _walking_world()
+    w = sim.world
+    lift_schedule(w)
+    I, P, M = w.body[MovementIntent], w.body[Body], w.body[Motion]
+    changes = (
+        lambda: I.forward.__imul__(0.3),
+        lambda: I.turn.fill(0.9),
+        lambda: P.movement_speed.__imul__(0.5),
+        lambda: w.limb[Weight].value.__setitem__(0, 3.0),
+        lambda: M.velocity.__imul__(2.0),
+        lambda: np.logical_not(P.crawl, out=P.crawl),
+        lambda: sim.set_tuning(rhythm={"window": 0.2}),
+    )
+    for k, change in enumerate(changes):
+        before = w.lift_schedule
+        change()
+        got = lift_schedule(w)
+        assert w.lift_schedule is not before, k
+        _assert_same(got, _fresh(w))
+
+
+def test_an_intent_changed_by_a_game_system_inside_the_tick_reaches_the_stepping_schedule():
+    sim = _walking_world(20)
+    w = sim.world
+    seen: list[tuple[LiftSchedule, LiftSchedule]] = []
+
+    class TurnHard(esper.Processor):
+        """A game's system after Anchoring: turns every body hard, so none walks to the rhythm."""
+
+        def process(self, *args, **kwargs) -> None:
+            w.body[MovementIntent].turn[:] = 1.0
+
+    class Look(esper.Processor):
+        """A game's system after Stepping: the schedule it sees must be the one the state gives."""
+
+        def process(self, *args, **kwargs) -> None:
+            seen.append((lift_schedule(w), _fresh(w)))
+
+    sim.add_system(TurnHard(), priority_between(Anchoring, Traversability))
+    sim.add_system(Look(), priority_between(Stepping, Gait))
+    sim.step(3)
+    assert len(seen) == 3
+    for got, fresh in seen:
+        _assert_same(got, fresh)
+        assert not np.any(got.active)
