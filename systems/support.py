@@ -65,9 +65,11 @@ class SupportGroups:
     tick: at least ``GateTuning.static_min_limbs`` limbs (``many``; the value
     built with is ``min_limbs``), or a quadruped (``quad``: a single body of
     four limbs) whose ``Body.crawl`` is on and whose intent admits the crawl
-    (:func:`ecs_loco.core.crawl.crawl_admitted`). ``static`` is read from the
+    (:func:`ecs_loco.core.crawl.crawl_admitted`). ``static`` is checked against the
     intents whenever asked, so it follows from the state alone, like everything
-    a snapshot restores.
+    a snapshot restores; ``static_from`` is the tuning and the bits of the
+    columns it was last worked out from (:func:`_static_inputs`): it is worked
+    out again only when one of them changed.
     """
 
     generation: int
@@ -81,6 +83,7 @@ class SupportGroups:
     many: np.ndarray
     quad: np.ndarray
     has_quad: bool
+    static_from: tuple | None = None
 
     @property
     def G(self) -> int:
@@ -96,16 +99,28 @@ def support_groups(w: LocomotionWorld) -> SupportGroups:
         found = _build_support_groups(w, min_limbs)
         w.support_groups = found
     if found.has_quad:
-        # Read from the intents at every call, not once a tick: a caller between ticks
-        # must not leave the next tick a stale answer when the intents change.
-        I = w.body[MovementIntent]
-        root = found.root
-        P = w.body[Body]
-        slow = w.tuning.rhythm.crawl_below * P.movement_speed[root] / w.body_weight()[root]
-        admitted = crawl_admitted(I.turn[root], I.strafe[root], I.forward[root], asked_speed(w, root),
-                                  w.tuning.crawl.max_turn, np.where(P.speed_gait[root], slow, np.inf))
-        found.static = found.many | (found.quad & w.body[Body].crawl[found.root] & admitted)
+        # Checked against the intents at every call, not once a tick: a caller between ticks (or a
+        # game's system between ours) must not leave a stale answer when the intents change.
+        inputs = _static_inputs(w)
+        if found.static_from is None or found.static_from[0] is not w.tuning or found.static_from[1] != inputs:
+            I = w.body[MovementIntent]
+            root = found.root
+            P = w.body[Body]
+            slow = w.tuning.rhythm.crawl_below * P.movement_speed[root] / w.body_weight()[root]
+            admitted = crawl_admitted(I.turn[root], I.strafe[root], I.forward[root], asked_speed(w, root),
+                                      w.tuning.crawl.max_turn, np.where(P.speed_gait[root], slow, np.inf))
+            found.static = found.many | (found.quad & w.body[Body].crawl[found.root] & admitted)
+            found.static.setflags(write=False)  # handed to every caller until an input changes
+            found.static_from = (w.tuning, inputs)
     return found
+
+
+def _static_inputs(w: LocomotionWorld) -> bytes:
+    """The bits of every column :attr:`SupportGroups.static` is worked out from (intents, speeds, switches, weights)."""
+    P, I = w.body[Body], w.body[MovementIntent]
+    columns = (I.turn, I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, P.speed_gait, P.crawl,
+               w.body[Weight].value)
+    return b"".join([c.tobytes() for c in columns])
 
 
 def _build_support_groups(w, min_limbs: int) -> SupportGroups:

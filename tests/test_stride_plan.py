@@ -12,6 +12,7 @@ from ecs_loco.systems.gait import Gait
 from ecs_loco.systems.order import priority_between
 from ecs_loco.systems.stepping import Stepping
 from ecs_loco.systems.stepping.rhythm import LiftSchedule, lift_schedule
+from ecs_loco.systems.support import support_groups
 from ecs_loco.systems.traversability import Traversability
 
 FIELDS = ("active", "phase", "offset", "window", "period")
@@ -104,3 +105,21 @@ def test_an_intent_changed_by_a_game_system_inside_the_tick_reaches_the_stepping
     for got, fresh in seen:
         _assert_same(got, fresh)
         assert not np.any(got.active)
+
+
+def test_a_quadrupeds_static_balance_follows_an_intent_changed_in_place():
+    sim = Simulation(Terrain.flat(40.0), seed=0)
+    quad = sim.spawn("mech_spider")
+    sim.drive(quad, forward=0.3)  # slow enough to crawl
+    sim.step(10)
+    w = sim.world
+    groups = support_groups(w)
+    assert groups.static.all() and not groups.static.flags.writeable
+    w.body[MovementIntent].forward[:] = 1.0
+    assert not support_groups(w).static.any()
+    w.body[MovementIntent].forward[:] = 0.3
+    assert support_groups(w).static.all()
+    w.body[MovementIntent].turn[:] = 0.1
+    assert support_groups(w).static.all()
+    sim.set_tuning(crawl={"max_turn": 0.05})  # a new tuning, the intents as they were
+    assert not support_groups(w).static.any()
