@@ -125,8 +125,20 @@ def stride_steps(per_side: np.ndarray, quad: np.ndarray, speed_ratio: np.ndarray
     """
     many = per_side >= tuning.retrograde_from
     fast = np.where(many, tuning.retrograde_fast_step, tuning.wave_fast_step)
-    walk = quadruped_step(froude, tuning.walk_froude, tuning.trot_froude, tuning.walk_phase, tuning.trot_phase)
-    return np.where(quad, walk, wave_step(speed_ratio, per_side, fast)), many & ~quad
+    step = _either(quad, lambda: quadruped_step(froude, tuning.walk_froude, tuning.trot_froude, tuning.walk_phase,
+                                                tuning.trot_phase),
+                   lambda: wave_step(speed_ratio, per_side, fast))
+    return step, many & ~quad
+
+
+def _either(pick: np.ndarray, first, second) -> np.ndarray:
+    """``np.where(pick, first(), second())`` for ``pick`` ``(n,)`` bool, working out only a side some row takes
+    (a world of spiders has no quadruped, and each side is several numpy calls)."""
+    if not pick.any():
+        return np.asarray(second(), np.float64)
+    if pick.all():
+        return np.asarray(first(), np.float64)
+    return np.where(pick, first(), second())
 
 
 @dataclass(slots=True, eq=False)
@@ -157,8 +169,8 @@ def _periods(w: LocomotionWorld, groups, lay: LegLayout, v: np.ndarray) -> tuple
     swing = np.bincount(lg, weights=step_duration(w, np.arange(w.L), w.limb_body), minlength=groups.G)
     swing /= np.maximum(np.bincount(lg, minlength=groups.G), 1)
     sweep = np.where(groups.single, tuning.sweep, tuning.chain_sweep) * P.step_size[root]
-    period = np.where(groups.quad, alexander_period(v, lay.hip_height, swing, GRAVITY, tuning.min_duty),
-                      stride_period(v, sweep, swing))
+    period = _either(groups.quad, lambda: alexander_period(v, lay.hip_height, swing, GRAVITY, tuning.min_duty),
+                     lambda: stride_period(v, sweep, swing))
     return period, swing
 
 
