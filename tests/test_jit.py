@@ -22,6 +22,7 @@ from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.core import clip, foothold_score, frames, ik, jit, support  # noqa: E402
+from ecs_loco.core.rhythm import WaveKnobs  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
 
 Case = tuple[tuple, dict]
@@ -276,6 +277,31 @@ def _step_trigger(rng):
     reach = rng.uniform(0.5, 1.0, L)
     min_reach = reach * rng.uniform(0.0, 0.4, L)
     return {"legs": ((tip, target, hips, reach, min_reach, rng.uniform(0.1, 0.4, L), 0.15, 0.9), {})}
+
+
+@inputs("ecs_loco.core.rhythm.lift_plan")
+def _lift_plan(rng):
+    G, L = 300, 2400
+    speed = rng.uniform(0.0, 3.0, G)
+    speed[:4] = [0.0, -0.0, np.nan, np.inf]
+    walk = rng.uniform(0.0, 2.0, G)
+    walk[4:6] = [0.0, -1.0]
+    hip = rng.uniform(0.05, 1.0, G)
+    per_side = rng.integers(0, 9, G).astype(np.float64)
+    per_side[6] = np.nan
+    period = rng.uniform(0.0, 2.0, G)
+    period[7:11] = [np.inf, 0.0, np.nan, -np.inf]
+    swing = rng.uniform(0.05, 0.6, G)
+    group = rng.integers(0, G, L)
+    front, hind = rng.integers(0, 5, (2, L))
+    right, backward = rng.random(L) < 0.5, rng.random(G) < 0.3
+    mixed, knobs = rng.random(G) < 0.4, WaveKnobs(5.0, 0.25, 0.5, 0.3, 1.0, 0.25, 0.5, 0.35, 9.81)
+
+    def case(quad):
+        return ((speed, walk, hip, per_side, quad, backward, period, swing, group, front, hind, right, knobs), {})
+
+    return {"mixed groups": case(mixed), "no quadruped": case(np.zeros(G, bool)),
+            "only quadrupeds": case(np.ones(G, bool))}
 
 
 @inputs("ecs_loco.core.arc.arc_point")

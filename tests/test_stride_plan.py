@@ -7,6 +7,7 @@ import numpy as np
 
 from ecs_loco import Simulation, Terrain
 from ecs_loco.components import Body, Motion, MovementIntent, Weight
+from ecs_loco.core.rhythm import WaveKnobs, lift_plan
 from ecs_loco.systems.anchoring import Anchoring
 from ecs_loco.systems.gait import Gait
 from ecs_loco.systems.order import priority_between
@@ -123,3 +124,22 @@ def test_a_quadrupeds_static_balance_follows_an_intent_changed_in_place():
     assert support_groups(w).static.all()
     sim.set_tuning(crawl={"max_turn": 0.05})  # a new tuning, the intents as they were
     assert not support_groups(w).static.any()
+
+
+def test_the_lift_plan_phases_a_quadrupeds_hind_and_fore_feet_and_runs_a_centipedes_wave_head_to_tail():
+    knobs = WaveKnobs(5.0, 0.2, 0.5, 0.3, 1.0, 0.25, 0.5, 0.35, 9.81)
+    # Group 0 a quadruped walking slowly (Froude 0.01), group 1 a centipede at walking speed; two legs
+    # on the left of each (places 0 and 1 from the front, 1 and 0 from the hind end) and one on the right.
+    group = np.array([0, 0, 0, 1, 1, 1])
+    front, hind = np.array([0, 1, 0, 0, 1, 0]), np.array([1, 0, 1, 5, 4, 5])
+    right = np.array([False, False, True, False, False, True])
+    args = (np.array([0.3, 1.0]), np.array([1.0, 1.0]), np.array([0.9, 0.5]), np.array([2.0, 6.0]),
+            np.array([True, False]), np.array([False, False]), np.array([1.0, 2.0]), np.array([0.3, 1.0]),
+            group, front, hind, right, knobs)
+    offset, window = lift_plan(*args)
+    # The quadruped's hind foot first, the fore foot a quarter stride after it; the centipede's legs a
+    # fifth of a stride apart from the head back; right legs half a stride after the left.
+    np.testing.assert_allclose(offset, [0.25, 0.0, 0.75, 0.0, 0.2, 0.5])
+    np.testing.assert_allclose(window, [0.3, 0.3, 0.3, 0.35, 0.35, 0.35])
+    back, _ = lift_plan(*args[:5], np.array([True, True]), *args[6:])
+    np.testing.assert_allclose(back, [0.0, 0.25, 0.5, 0.0, 0.8, 0.5])  # walking backward the wave turns round

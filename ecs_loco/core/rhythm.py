@@ -22,9 +22,41 @@ number and trots (half a stride: diagonal pairs together) from a higher one.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-__all__ = ["advance_phase", "alexander_period", "due", "lift_offsets", "quadruped_step", "stride_period", "wave_step"]
+from ecs_loco.core import jit
+
+__all__ = [
+    "WaveKnobs",
+    "advance_phase",
+    "alexander_period",
+    "due",
+    "lift_offsets",
+    "lift_plan",
+    "quadruped_step",
+    "stride_period",
+    "wave_step",
+]
+
+
+class WaveKnobs(NamedTuple):
+    """The numbers :func:`lift_plan` spaces the legs by (from ``RhythmTuning``; see :func:`wave_step`,
+    :func:`quadruped_step`): ``retrograde_from`` legs a side from which the wave runs head to tail, the
+    ``fast_step`` of such a wave (``retrograde_fast_step``) and of a back-to-front one (``wave_fast_step``),
+    the quadruped's Froude band and phases, the longest ``window`` a leg is due for (strides), and
+    ``gravity`` (m/s²) of the Froude number."""
+
+    retrograde_from: float
+    retrograde_fast_step: float
+    wave_fast_step: float
+    walk_froude: float
+    trot_froude: float
+    walk_phase: float
+    trot_phase: float
+    window: float
+    gravity: float
 
 
 def lift_offsets(place: np.ndarray, right: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -106,3 +138,42 @@ def advance_phase(phase: np.ndarray, dt: float, period: np.ndarray) -> np.ndarra
 def due(phase: np.ndarray, offset: np.ndarray, window: np.ndarray) -> np.ndarray:
     """``(L,)`` bool: legs whose lift-off ``offset`` the clock ``phase`` ``(L,)`` passed less than ``window`` ago."""
     return np.mod(np.asarray(phase, dtype=np.float64) - offset, 1.0) < window
+
+
+@jit.twinned
+def lift_plan(speed: np.ndarray, walk_speed: np.ndarray, hip_height: np.ndarray, per_side: np.ndarray,
+              quad: np.ndarray, backward: np.ndarray, period: np.ndarray, swing: np.ndarray, group: np.ndarray,
+              front: np.ndarray, hind: np.ndarray, right: np.ndarray,
+              knobs: WaveKnobs) -> tuple[np.ndarray, np.ndarray]:
+    """``(offset, window)``, each ``(L,)``: every leg's lift-off phase in its group's stride and the share of a
+    stride it is due for after it.
+
+    Per group ``(G,)``: ground ``speed`` and ``walk_speed`` (m/s), ``hip_height``
+    (m), ``per_side`` (float, the most legs on a side), ``quad`` (a four-legged
+    single body: Hildebrand's phase by Froude number, else :func:`wave_step` by
+    speed over walking speed), ``backward`` (asked to walk backward: the wave
+    runs the other way along the body), ``period`` and ``swing`` (s). Per
+    leg ``(L,)``: its ``group`` (int), its place counted from the foremost
+    (``front``) and the hindmost (``hind``) leg of its side, and ``right``
+    (bool). A wave of ``knobs.retrograde_from`` or more legs a side runs head
+    to tail. The window is the swing's share of the period (0 for an infinite
+    one), at most ``knobs.window``, so a leg that lifts in it steps once a
+    stride. Raises ``ValueError`` unless ``knobs.walk_froude < knobs.trot_froude``
+    where some group is a quadruped.
+    """
+    ratio = np.where(walk_speed > 0.0, speed / np.where(walk_speed > 0.0, walk_speed, 1.0), 0.0)
+    froude = speed * speed / (knobs.gravity * hip_height)
+    many = per_side >= knobs.retrograde_from
+    fast = np.where(many, knobs.retrograde_fast_step, knobs.wave_fast_step)
+    if not quad.any():
+        step = wave_step(ratio, per_side, fast)
+    else:
+        walk = quadruped_step(froude, knobs.walk_froude, knobs.trot_froude, knobs.walk_phase, knobs.trot_phase)
+        step = walk if quad.all() else np.where(quad, walk, wave_step(ratio, per_side, fast))
+    from_front = (many & ~quad)[group]
+    place = np.where(from_front, front, hind)
+    place = np.where(backward[group], np.where(from_front, hind, front), place)
+    offset = lift_offsets(place, right, step[group])
+    finite = np.isfinite(period)
+    window = np.minimum(knobs.window, np.where(finite, swing / np.where(finite, period, 1.0), 0.0))
+    return offset, window[group]

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Weight
-from ecs_loco.core.rhythm import advance_phase, alexander_period, due, lift_offsets, quadruped_step, stride_period, wave_step
+from ecs_loco.core.rhythm import WaveKnobs, advance_phase, alexander_period, due, lift_plan, stride_period
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.stepping.swing import step_duration
@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
     from ecs_loco.systems.tuning import RhythmTuning
 
-__all__ = ["GRAVITY", "LegLayout", "LiftSchedule", "StridePlan", "leg_layout", "lift_schedule", "rhythm_trigger", "stride_steps"]
+__all__ = ["GRAVITY", "LegLayout", "LiftSchedule", "StridePlan", "leg_layout", "lift_schedule", "rhythm_trigger"]
 
 #: Standard gravity (m/s²) of the Froude number that picks a quadruped's walk or trot.
 GRAVITY = 9.81
@@ -111,24 +111,6 @@ def leg_layout(w: LocomotionWorld) -> LegLayout:
     found = LegLayout(w.generation, front, hind, per_side, np.maximum(height, 1e-3), unpaired)
     _LAYOUTS[w] = found
     return found
-
-
-def stride_steps(per_side: np.ndarray, quad: np.ndarray, speed_ratio: np.ndarray, froude: np.ndarray,
-                 tuning: RhythmTuning) -> tuple[np.ndarray, np.ndarray]:
-    """``(step, from_front)``, each ``(n,)``: strides between neighbouring legs of a side, and whether the wave
-    runs head to tail (counted from the foremost leg) rather than back to front.
-
-    ``per_side`` ``(n,)`` legs a side, ``quad`` ``(n,)`` four-legged single
-    bodies, ``speed_ratio`` ``(n,)`` ground speed over walking speed,
-    ``froude`` ``(n,)`` Froude number, ``tuning`` a
-    :class:`ecs_loco.systems.tuning.RhythmTuning`.
-    """
-    many = per_side >= tuning.retrograde_from
-    fast = np.where(many, tuning.retrograde_fast_step, tuning.wave_fast_step)
-    step = _either(quad, lambda: quadruped_step(froude, tuning.walk_froude, tuning.trot_froude, tuning.walk_phase,
-                                                tuning.trot_phase),
-                   lambda: wave_step(speed_ratio, per_side, fast))
-    return step, many & ~quad
 
 
 def _either(pick: np.ndarray, first, second) -> np.ndarray:
@@ -241,19 +223,11 @@ def _make_plan(w: LocomotionWorld, inputs: bytes) -> StridePlan:
         crawls = np.zeros(groups.G, bool)
         crawls[found[0]] = True
         active &= ~crawls
-    ratio = np.where(walk > 0.0, v / np.where(walk > 0.0, walk, 1.0), 0.0)
-    froude = v * v / (GRAVITY * lay.hip_height)
-    step, from_front = stride_steps(lay.per_side.astype(np.float64), groups.quad, ratio, froude, tuning)
-    place = np.where(from_front[lg], lay.front, lay.hind)
-    # Walking backward the hind legs lead: the wave runs the other way along the body.
-    back = (I.forward[root] < 0.0)[lg]
-    place = np.where(back, np.where(from_front[lg], lay.hind, lay.front), place)
-    offset = lift_offsets(place, ~w.is_left, step[lg])
-    # No longer than a swing: a leg that lifts in its window lands after the window has closed, so
-    # it steps once a stride.
-    finite = np.isfinite(period)
-    window = np.minimum(tuning.window, np.where(finite, swing / np.where(finite, period, 1.0), 0.0))
-    plan = StridePlan(w.generation, w.tuning, inputs, root[lg], period, active[lg], offset, window[lg], period[lg])
+    knobs = WaveKnobs(tuning.retrograde_from, tuning.retrograde_fast_step, tuning.wave_fast_step, tuning.walk_froude,
+                      tuning.trot_froude, tuning.walk_phase, tuning.trot_phase, tuning.window, GRAVITY)
+    offset, window = lift_plan(v, walk, lay.hip_height, lay.per_side.astype(np.float64), groups.quad,
+                               I.forward[root] < 0.0, period, swing, lg, lay.front, lay.hind, ~w.is_left, knobs)
+    plan = StridePlan(w.generation, w.tuning, inputs, root[lg], period, active[lg], offset, window, period[lg])
     for a in (plan.limb_root, plan.group_period, plan.active, plan.offset, plan.window, plan.period):
         a.setflags(write=False)  # shared by every caller until an input changes
     return plan

@@ -25,6 +25,7 @@ from ecs_loco.core import (
     ik_solve,
     motion,
     reach,
+    rhythm,
     support,
     trigger,
     turning,
@@ -43,6 +44,7 @@ from ecs_loco.core.compiled import ik as ik_twins
 from ecs_loco.core.compiled import ik_pass as ik_pass_twins
 from ecs_loco.core.compiled import motion as motion_twins
 from ecs_loco.core.compiled import reach as reach_twins
+from ecs_loco.core.compiled import rhythm as rhythm_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
 from ecs_loco.core.compiled import trigger as trigger_twins
@@ -69,6 +71,7 @@ wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_t
 
 # Stepping: the trigger, the arc.
 wire(trigger.step_trigger, trigger_twins.step_trigger)
+wire(rhythm.lift_plan, rhythm_twins.lift_plan, rhythm_twins.lift_plan_applies)
 wire(arc.arc_point, arc_twins.arc_point, arc_twins.arc_point_applies)
 wire(arc.path_samples, arc_twins.path_samples)
 
