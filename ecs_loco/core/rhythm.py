@@ -148,7 +148,7 @@ def lift_plan(speed: np.ndarray, walk_speed: np.ndarray, hip_height: np.ndarray,
     """``(offset, window)``, each ``(L,)``: every leg's lift-off phase in its group's stride and the share of a
     stride it is due for after it.
 
-    Per group ``(G,)``: ground ``speed`` and ``walk_speed`` (m/s), ``hip_height``
+    Per group ``(G,)`` float64 (bool where a switch): ground ``speed`` and ``walk_speed`` (m/s), ``hip_height``
     (m), ``per_side`` (float, the most legs on a side), ``quad`` (a four-legged
     single body: Hildebrand's phase by Froude number, else :func:`wave_step` by
     speed over walking speed), ``backward`` (asked to walk backward: the wave

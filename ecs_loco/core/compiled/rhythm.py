@@ -66,7 +66,5 @@ def lift_plan(speed, walk_speed, hip_height, per_side, quad, backward, period, s
 
 def lift_plan_applies(speed, walk_speed, hip_height, per_side, quad, backward, period, swing, group, front, hind,
                       right, knobs) -> bool:
-    """One-dimensional float64 per-group columns, int64 places and a quadruped Froude band that is one."""
-    return (knobs.walk_froude < knobs.trot_froude and speed.dtype == walk_speed.dtype == hip_height.dtype
-            == per_side.dtype == period.dtype == swing.dtype == np.float64 and group.dtype == front.dtype
-            == hind.dtype == np.int64 and quad.dtype == backward.dtype == right.dtype == np.bool_)
+    """A quadruped Froude band that is one (else the reference raises where it is used)."""
+    return knobs.walk_froude < knobs.trot_froude
