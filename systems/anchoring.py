@@ -103,7 +103,7 @@ class Anchoring(LocomotionSystem):
         "LocomotionWorld.tuning.stepping",
     )
     writes = ("Target.position", "Target.grounded", "Target.score", "Target.edge",
-              "LocomotionWorld.turn_geometry (cache)", "LocomotionWorld.lift_schedule (cache)")
+              "LocomotionWorld.turn_geometry (cache)", "LocomotionWorld.stride_plan (cache)")
 
     def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:

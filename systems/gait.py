@@ -140,7 +140,7 @@ class Gait(LocomotionSystem):
         "LocomotionWorld.support_margin",
         "LocomotionWorld.support_groups",
         "LocomotionWorld.crawlers",
-        "LocomotionWorld.lift_schedule (cache)",
+        "LocomotionWorld.stride_plan (cache)",
     )
 
     def __init__(self, world: LocomotionWorld) -> None:

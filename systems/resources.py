@@ -225,8 +225,8 @@ class LocomotionWorld:
     turn_geometry: tuple | None
     #: ``(geometry, cap_spacing, (B,) rad/s)``: :func:`ecs_loco.systems.turning.turn_cap`.
     turn_cap: tuple | None
-    #: The stride plan behind :func:`ecs_loco.systems.stepping.rhythm.lift_schedule`, keyed by its inputs' bits.
-    lift_schedule: Any
+    #: The :class:`~ecs_loco.systems.stepping.rhythm.StridePlan` behind ``lift_schedule``, kept while its inputs hold.
+    stride_plan: Any
 
     # ------------------------------------------------------------ private
     _seen: tuple | None  # the esper queries seen by the last sync, and their identities
@@ -296,7 +296,7 @@ class LocomotionWorld:
 
     def _forget_caches(self) -> None:
         self.support_groups = self.margin_bound = self.crawlers = None
-        self.turn_geometry = self.turn_cap = self.lift_schedule = None
+        self.turn_geometry = self.turn_cap = self.stride_plan = None
 
     # ------------------------------------------------------------- stability
 

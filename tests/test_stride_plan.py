@@ -32,12 +32,12 @@ def _walking_world(ticks: int = 40) -> Simulation:
 
 def _fresh(w) -> LiftSchedule:
     """The schedule worked out from scratch (the held plan forgotten), then the held plan put back."""
-    held = w.lift_schedule
-    w.lift_schedule = None
+    held = w.stride_plan
+    w.stride_plan = None
     try:
         return lift_schedule(w)
     finally:
-        w.lift_schedule = held
+        w.stride_plan = held
 
 
 def _assert_same(a: LiftSchedule, b: LiftSchedule) -> None:
@@ -49,12 +49,12 @@ def test_the_stride_plan_is_made_once_while_its_inputs_hold_and_the_phase_is_rea
     sim = _walking_world()
     w = sim.world
     first = lift_schedule(w)
-    plan = w.lift_schedule
+    plan = w.stride_plan
     assert np.any(first.active)
     M = w.body[Motion]
     M.rhythm[:] = np.mod(M.rhythm + 0.25, 1.0)
     again = lift_schedule(w)
-    assert w.lift_schedule is plan
+    assert w.stride_plan is plan
     assert not np.array_equal(again.phase, first.phase)
     _assert_same(again, _fresh(w))
     assert not again.offset.flags.writeable
@@ -75,10 +75,10 @@ def test_a_changed_intent_speed_weight_velocity_or_tuning_makes_the_plan_again()
         lambda: sim.set_tuning(rhythm={"window": 0.2}),
     )
     for k, change in enumerate(changes):
-        before = w.lift_schedule
+        before = w.stride_plan
         change()
         got = lift_schedule(w)
-        assert w.lift_schedule is not before, k
+        assert w.stride_plan is not before, k
         _assert_same(got, _fresh(w))
 
 

@@ -136,7 +136,7 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.support_groups",
         "LocomotionWorld.margin_bound",
         "LocomotionWorld.crawlers",
-        "LocomotionWorld.lift_schedule (cache)",
+        "LocomotionWorld.stride_plan (cache)",
     )
 
     def __init__(self, world: LocomotionWorld) -> None:

@@ -195,12 +195,12 @@ def _plan_inputs(w: LocomotionWorld) -> bytes:
 
 
 def _stride_plan(w: LocomotionWorld) -> StridePlan:
-    """The world's :class:`StridePlan` (``w.lift_schedule``), made again only when an input changed."""
+    """The world's :class:`StridePlan` (``w.stride_plan``), made again only when an input changed."""
     inputs = _plan_inputs(w)
-    found = w.lift_schedule
+    found = w.stride_plan
     if found is None or found.generation != w.generation or found.tuning is not w.tuning or found.inputs != inputs:
         found = _make_plan(w, inputs)
-        w.lift_schedule = found
+        w.stride_plan = found
     return found
 
 
