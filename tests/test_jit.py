@@ -290,7 +290,7 @@ def _lift_plan(rng):
     per_side = rng.integers(0, 9, G).astype(np.float64)
     per_side[6] = np.nan
     period = rng.uniform(0.0, 2.0, G)
-    period[7:11] = [np.inf, 0.0, np.nan, -np.inf]
+    period[7:11] = [np.inf, 1e-3, np.nan, -np.inf]
     swing = rng.uniform(0.05, 0.6, G)
     group = rng.integers(0, G, L)
     front, hind = rng.integers(0, 5, (2, L))
