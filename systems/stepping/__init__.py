@@ -186,7 +186,7 @@ class Stepping(LocomotionSystem):
         nominal = w.limb_weight() / P.step_speed[lb]
         start = lift_queue(w, crawl, cand, want, planted, dist, stretch, step_size, nominal, idx, duration, dest,
                            hips)
-        if np.any(start):
+        if start.any():
             chosen = start[idx]
             lift(w, idx[chosen], duration[chosen], dest[chosen], raise_by[chosen], lean[chosen])
         landed = advance(w)

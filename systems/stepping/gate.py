@@ -146,7 +146,7 @@ def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, wa
     start = cand & ~outranked(w, cand, claims)
     w.shift_goal = None
     tc.held[:] = False
-    if np.any(start & queued):
+    if (start & queued).any():
         stuck = crawl_stuck(w, crawl, hips)
         start = stability_gate(w, start, planted, claims, idx, duration, dest, nominal, stuck)
         _hold_stride(w)
@@ -160,7 +160,7 @@ def _hold_stride(w: LocomotionWorld) -> None:
     queue front the gate holds: the walk waits for the leg, and the legs after it keep their places in the
     stride instead of coming due while it is still down."""
     tc = w.limb[TipConstraint]
-    if not np.any(tc.held):
+    if not tc.held.any():
         return
     groups = support_groups(w)
     _, walkers = _gated_groups(w)
@@ -214,7 +214,7 @@ def stability_gate(w: LocomotionWorld, start: np.ndarray, planted: np.ndarray, c
     gated = (strength > 0.0) & (tc.waiting[rows] < starve * nominal[rows])
     if stuck is not None:
         gated &= ~stuck[rows]
-    if not np.any(gated):
+    if not gated.any():
         return start
     # In claim order within each group: each lift is measured with the lifts
     # already let through this tick (and every foot in the air) taken away.
@@ -256,13 +256,13 @@ def stability_gate(w: LocomotionWorld, start: np.ndarray, planted: np.ndarray, c
     # over: Movement may move the body on that bound instead of measuring it again.
     last = through & np.concatenate([gg[1:] != gg[:-1], [True]])
     last &= ~np.isin(gg, gg[refused])  # a refused group waits: Movement measures it
-    if np.any(last):
+    if last.any():
         k = np.flatnonzero(last)
         MarginBound.of(w, groups).remember(
             w, groups, gg[k], com[k], both[k], com[k] + travel[sel[k]] + swing[sel[k]],
             both[len(r) + k], stays[k])
     front = front_only & groups.single[gg]
-    if np.any(front):
+    if front.any():
         f = np.flatnonzero(front)
         pts = tc.position[s[f]][..., [0, 2]]
         if w.shift_goal is None:

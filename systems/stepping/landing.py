@@ -58,13 +58,13 @@ def landings(w: LocomotionWorld, crawl: CrawlTurn | None, idx: np.ndarray, b: np
     adapt = w.body[Body].adaptive_steps[b]
     hip, hip_now, predicted, dest, hit = landing(w, idx, b, duration, hips)
     predicted, dest, hit = crawl_landing(w, crawl, idx, b, duration, hip_now, predicted, dest, hit)
-    if np.any(adapt):
+    if adapt.any():
         tuning = w.tuning.adaptive_steps
         # A step up or down takes longer in proportion to the height it travels past
         # rise_free (an even slope's steps keep their pace).
         rise = np.abs(dest[:, 1] - tc.position[idx, 1]) / w.reach[idx]
         longer = adapt & (rise > tuning.rise_free)
-        if np.any(longer):
+        if longer.any():
             duration = np.where(longer, duration * (1.0 + tuning.rise_duration * (rise - tuning.rise_free)), duration)
             hip, hip_now, predicted, dest, hit = landing(w, idx, b, duration, hips)
             predicted, dest, hit = crawl_landing(w, crawl, idx, b, duration, hip_now, predicted, dest, hit)
@@ -97,7 +97,7 @@ def can_land(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, adapt: np.ndarr
         ok &= ~w.terrain.segment_blocked(com, com + trav.trim * (dest - com)) & ~inside_obstacle(
             w.terrain, dest, trav.foot_clearance
         )
-        if np.any(adapt):
+        if adapt.any():
             footing = w.tuning.footing
             _, clear = swing_over_walls(w.terrain, w.limb[TipConstraint].position[idx], dest, P.step_height[b],
                                         2.0 * w.chain_length[idx], pieces=footing.swing_pieces,
@@ -132,7 +132,7 @@ def landing(
     dest = within_reach(predicted, hip, tuning.landing_stretch * w.reach[idx])
     dest = within_reach(dest, hip_now, P.stretch_limit[b] * w.reach[idx])
     chains = strafing_chains(w)
-    if chains is not None and np.any(chains[b]):
+    if chains is not None and chains[b].any():
         # A strafing chain's trailing foot is aimed for the pace asked and lands near
         # under the hip it has now: kept clear of folding there (else the step is refused).
         r = np.flatnonzero(chains[b])
@@ -172,7 +172,7 @@ def best_foothold(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, adapt: np.
     terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
     score, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], hip, reach, terms=terms)
     look = adapt & (score < tuning.good_foothold)
-    if not np.any(look):
+    if not look.any():
         return dest, hit
     r = np.flatnonzero(look)
     per_ring = tuning.candidates_per_ring

@@ -242,7 +242,7 @@ def lift_schedule(w: LocomotionWorld) -> LiftSchedule | None:
     clocks at every call. The arrays are read-only.
     """
     P = w.body[Body]
-    if w.L == 0 or not w.tuning.rhythm.enabled or not np.any(P.speed_gait):
+    if w.L == 0 or not w.tuning.rhythm.enabled or not P.speed_gait.any():
         return None
     plan = _stride_plan(w)
     return LiftSchedule(plan.active, w.body[Motion].rhythm[plan.limb_root], plan.offset, plan.window, plan.period)
@@ -265,12 +265,12 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     P, M = w.body[Body], w.body[Motion]
     tuning = w.tuning.rhythm
     none = np.zeros(w.L, bool)
-    if w.L == 0 or not tuning.enabled or not np.any(P.speed_gait):
+    if w.L == 0 or not tuning.enabled or not P.speed_gait.any():
         return trigger, none
     root = support_groups(w).root
     M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, _stride_plan(w).group_period)
     sched = lift_schedule(w)
-    if not np.any(sched.active):
+    if not sched.active.any():
         return trigger, none
     now = due(sched.phase, sched.offset, sched.window)
     urgent = trigger & ((dist > tuning.late * step_size) | (dist <= step_size)

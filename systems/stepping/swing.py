@@ -65,7 +65,7 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.
     base = w.limb_weight()[idx] / P.step_speed[b]
     today = base / np.where(sprint, P.sprint_multiplier[b], 1.0)
     follows = P.speed_gait[b]
-    if not np.any(follows):
+    if not follows.any():
         return np.maximum(today, 2.0 * w.dt)
     if speed is None:
         M = w.body[Motion]
@@ -105,7 +105,7 @@ def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, 
     adapt = w.body[Body].adaptive_steps[w.limb_body[idx]]
     h = clearing_lift(g, hit, y, s, w.reach[idx], adapt, step_height, top, tuning.arc_clearance,
                       adaptive.swing_clearance, adaptive.swing_floor, adaptive.swing_taper)
-    if w.terrain.can_block() and np.any(adapt):
+    if w.terrain.can_block() and adapt.any():
         rows = np.flatnonzero(adapt)
         footing = w.tuning.footing
         raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows],
@@ -142,7 +142,7 @@ def advance(w: LocomotionWorld) -> np.ndarray:
     tc = w.limb[TipConstraint]
     moving = ~tc.planted
     landed = np.zeros(w.L, bool)
-    if np.any(moving):
+    if moving.any():
         idx = np.flatnonzero(moving)
         s = np.minimum(tc.progress[idx] + w.dt / tc.duration[idx], 1.0)
         tc.progress[idx] = s
@@ -167,12 +167,12 @@ def drop_unsupported(w: LocomotionWorld) -> None:
     """
     tc = w.limb[TipConstraint]
     planted = tc.planted
-    if not np.any(planted):
+    if not planted.any():
         return
     from_y = np.maximum(tc.position[:, 1], w.body[Transform].position[w.limb_body, 1])
     g, hit = w.terrain.ground_at(tc.position[:, 0], tc.position[:, 2], below=from_y)
     drop = planted & hit & (tc.position[:, 1] - np.where(hit, g, 0.0) > w.tuning.stepping.drop_height * w.reach)
-    if not np.any(drop):
+    if not drop.any():
         return
     idx = np.flatnonzero(drop)
     P = w.body[Body]

@@ -57,7 +57,7 @@ def links(w: LocomotionWorld) -> np.ndarray:
         return w.conflicts
     lb = w.limb_body
     quad = groups.quad[groups.body_group[lb]] & w.body[Body].speed_gait[lb]
-    if not np.any(quad):
+    if not quad.any():
         return w.conflicts
     nb = w.conflicts
     keep = ~quad[:, None] | (nb == w.opposite[:, None])
@@ -116,13 +116,13 @@ def turn_trigger(w: LocomotionWorld, trigger: np.ndarray) -> np.ndarray:
     they were.
     """
     M, T = w.body[Motion], w.body[Transform]
-    if not np.any(M.yaw_rate != 0.0):
+    if not (M.yaw_rate != 0.0).any():
         return trigger
     # The outermost rest foot has the largest share: a body whose turn is not at least
     # half of it is not measured (a crowd walking and turning gently).
     geo = turn_geometry(w)
     tangential = np.abs(M.yaw_rate) * geo.body_radius
-    if not np.any(tangential >= np.hypot(M.velocity[:, 0], M.velocity[:, 2])):
+    if not (tangential >= np.hypot(M.velocity[:, 0], M.velocity[:, 2])).any():
         return trigger
     tuning = w.tuning.stepping
     tc, tg = w.limb[TipConstraint], w.limb[Target]
