@@ -125,7 +125,7 @@ def travel_sequence(w: LocomotionWorld, root: np.ndarray, seq: np.ndarray) -> np
     I = w.body[MovementIntent]
     fwd, side = I.forward[root], I.strafe[root]
     other = (side != 0.0) | (fwd < 0.0)
-    if not np.any(other):
+    if not other.any():
         return seq
     k = np.flatnonzero(other)
     # Body frame: +X left, +Z forward; strafe +1 is to the right (-X).
@@ -158,9 +158,9 @@ def crawling(w: LocomotionWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     P = w.body[Body]
     strength = body_gate_strength(w, root)
     on = P.stable_lift[root] & (strength > 0.0) & support_groups(w).static[g]
-    if np.all(on):
+    if on.all():
         return g, root, travel_sequence(w, root, seq), strength
-    if np.any(on):
+    if on.any():
         return g[on], root[on], travel_sequence(w, root[on], seq[on]), strength[on]
     return None
 
@@ -358,10 +358,10 @@ def crawl_sway(w: LocomotionWorld, crawl: CrawlTurn | None, nominal: np.ndarray)
     P, M = w.body[Body], w.body[Motion]
     tc = w.limb[TipConstraint]
     busy = (asked_speed(w, crawl.root) > 0.0) | crawl.early[crawl.next] | ~crawl.down
-    if not np.any(busy):
+    if not busy.any():
         return
     root, seq, nxt, g, strength = crawl.root, crawl.seq, crawl.next, crawl.group, crawl.strength
-    if not np.all(busy):
+    if not busy.all():
         root, seq, nxt, g, strength = root[busy], seq[busy], nxt[busy], g[busy], strength[busy]
     n = len(root)
     vel = M.velocity[root][:, [0, 2]] * M.speed_scale[root][:, None]
@@ -381,7 +381,7 @@ def crawl_sway(w: LocomotionWorld, crawl: CrawlTurn | None, nominal: np.ndarray)
     # Three feet down, one in the air: its support must hold to the end of the swing.
     keep = (planted.sum(axis=1) == 3) & (np.minimum(m[2 * n:3 * n], m[3 * n:]) < need)
     short = keep | (np.minimum(m[:n], m[n:2 * n]) < need)
-    if not np.any(short):
+    if not short.any():
         return
     k = np.flatnonzero(short)
     feet = np.where(keep[k, None], planted[k], stays[k])
@@ -427,7 +427,7 @@ def sway_within_pace(w: LocomotionWorld, rows: np.ndarray, crawls: np.ndarray, v
     the asked speed times ``dt``. A body asked to stand sways as fast as
     ``GaitTuning.sway_speed`` allows; other rows are returned as they are.
     """
-    if not np.any(crawls):
+    if not crawls.any():
         return step
     a = v * w.dt
     asked = asked_speed(w, rows) * w.dt

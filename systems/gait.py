@@ -245,7 +245,7 @@ class Gait(LocomotionSystem):
         if goal is None or goal.shape != (w.B, 2):
             return None
         active = np.isfinite(goal[:, 0])
-        if not np.any(active):
+        if not active.any():
             return None
         P, M = w.body[Body], w.body[Motion]
         rows = np.flatnonzero(active)

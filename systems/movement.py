@@ -131,7 +131,7 @@ class Movement(LocomotionSystem):
         if blocked.any():
             angle = np.arctan2(local[:, 0], local[:, 2])
             hit = moving & direction_blocked(blocked, angle, half)
-        if np.any(hit):
+        if hit.any():
             wall = nearest_blocked_angle(blocked, angle)
             n = np.stack([np.sin(wall), np.zeros(w.B), np.cos(wall)], axis=-1)
             into = np.maximum(dot(local, n), 0.0)
@@ -144,12 +144,12 @@ class Movement(LocomotionSystem):
         cy, sy = np.cos(T.yaw), np.sin(T.yaw)
         alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
         full_rate = np.radians(P.turn_rate_deg)
-        if np.any(I.turn != 0.0):
+        if (I.turn != 0.0).any():
             full_rate = np.minimum(full_rate, turn_cap(w))
         # Eased toward the intent; a body moving into a blocked arc never coasts into it.
         vel, yaw_rate = eased_motion(local, speed, cy, sy, self._foothold_scale(w), alpha, M.velocity, M.yaw_rate,
                                      hit, I.turn, full_rate, leader)
-        if not np.all(leader):
+        if not leader.all():
             # A strafing chain's sections are carried sideways with its root (``_sideways``):
             # their feet lead and land as for that ground velocity.
             carried = self._sideways(w, T.yaw, vel)
@@ -172,7 +172,7 @@ class Movement(LocomotionSystem):
         yaw1, hips1, _ = self._keep_turn(w, scale < 1.0, pos1, yaw0 + dyaw, yaw1, hips1, hips0, anchors)
         pos1, yaw1, held = self._guard(w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1)
         scale = np.where(held, 0.0, scale)
-        if w.L and np.any(held):
+        if w.L and held.any():
             # A held body still turns if its legs allow it.
             stay = np.where(held[w.limb_body][:, None], hips0, hips1)
             yaw1, hips1, turned = self._keep_turn(w, held, pos1, yaw0 + dyaw, yaw1, stay, hips0, anchors)
@@ -181,7 +181,7 @@ class Movement(LocomotionSystem):
         # (w.hips remembers the hips of the final pose).
         R1 = w.body_rotation(yaw1, T.pitch, T.roll)
         T.rotation[:] = R1
-        if w.L and np.any(held):
+        if w.L and held.any():
             w.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1), fresh=True)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
@@ -196,7 +196,7 @@ class Movement(LocomotionSystem):
         """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
         M, P = w.body[Motion], w.body[Body]
         adapt = P.adaptive_steps
-        if w.L == 0 or not np.any(adapt):
+        if w.L == 0 or not adapt.any():
             M.foothold_scale[:] = 1.0
             return M.foothold_scale
         knobs = w.tuning.movement
@@ -228,7 +228,7 @@ class Movement(LocomotionSystem):
             return yaw1, hips1, kept
         single = np.bincount(w.chain_root, minlength=w.B) == 1
         retry = slowed & (yaw_full != yaw1) & single & (w.leader < 0)
-        if not np.any(retry):
+        if not retry.any():
             return yaw1, hips1, kept
         yaw_try = np.where(retry, yaw_full, yaw1)
         T = w.body[Transform]
@@ -243,7 +243,7 @@ class Movement(LocomotionSystem):
         fail = np.zeros(w.B, bool)
         fail[w.limb_body[rows[bad]]] = True
         kept = retry & ~fail
-        if not np.any(kept):
+        if not kept.any():
             return yaw1, hips1, kept
         yaw1 = np.where(kept, yaw_try, yaw1)
         hips = np.array(hips1)
@@ -283,7 +283,7 @@ class Movement(LocomotionSystem):
         """
         root = w.chain_root
         strafing = w.body[MovementIntent].strafe[root] != 0.0
-        if not np.any(strafing):
+        if not strafing.any():
             return None
         y = yaw0[root]
         # The root's right-hand axis on the ground plane (heading yaw faces (sin, cos)).
@@ -359,7 +359,7 @@ class Movement(LocomotionSystem):
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
         step = np.hypot(d[root, 0], d[root, 2])
         check = P.stable_lift[root] & groups.static & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
-        if not np.any(check):
+        if not check.any():
             return out
         g = np.flatnonzero(check)
         com = com_all[g]
@@ -410,7 +410,7 @@ class Movement(LocomotionSystem):
         d0 = distance(hips0, anchors)
         d1 = distance(hips1, anchors)
         bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
-        if not np.any(bad):
+        if not bad.any():
             return pos1, yaw1, held
         chain_bad = np.zeros(w.B, bool)
         chain_bad[w.chain_root[w.limb_body[bad]]] = True

@@ -151,7 +151,7 @@ def _build_support_groups(w, min_limbs: int) -> SupportGroups:
         static=many.copy(),
         many=many,
         quad=quad,
-        has_quad=bool(np.any(quad)),
+        has_quad=bool(quad.any()),
     )
 
 
