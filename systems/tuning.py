@@ -323,7 +323,10 @@ class StepTuning(TuningRecord):
         "under the hip",
     )
     rate_exponent: float = knob(
-        0.5, 0.0, None, doc="with Body.speed_gait, above walking speed the step rate grows as speed to this power"
+        0.5, 0.0, None,
+        doc="with Body.speed_gait, above walking speed the step rate grows as the stance's rate (the speed for a "
+        "wave gait, speed^0.4 for a quadruped's Alexander stride) to this power: below 1 the swing shortens less "
+        "than the stance and the duty factor falls with speed",
     )
     arc_samples: int = knob(31, 1, None, doc="progress values at which a new step's arc is checked against the ground")
     arc_clearance: float = knob(

@@ -180,8 +180,6 @@ def test_a_quadruped_walks_a_lateral_sequence_walk_and_trots_when_faster_with_al
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the sprint's duty is the rhythm's planned one (about 0.755): the swing "
-                   "does not shorten with the stride, so the trot's duty is not below the walk's")
 def test_a_quadrupeds_trot_has_a_lower_duty_factor_than_its_walk():
     walk, trot = _measured("mech_spider", "1"), _measured("mech_spider", "sprint")
     assert trot["duty"] < min(walk["duty"], 0.75)

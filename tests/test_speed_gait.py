@@ -9,6 +9,8 @@ import pytest
 
 from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint
 from ecs_loco import Simulation, Terrain
+from ecs_loco.core.rhythm import alexander_period, stance_rate, stride_period
+from ecs_loco.systems.stepping.rhythm import GRAVITY, leg_layout
 from ecs_loco.systems.stepping.swing import step_duration
 
 #: (forward intent, sprint) from a slow walk to a sprint.
@@ -35,12 +37,7 @@ def _duty(creature: str, forward: float, sprint: bool, **params):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("creature", [
-    "spider",
-    pytest.param("mech_spider", marks=pytest.mark.xfail(
-        strict=True, reason="the sprint's duty (about 0.76) is above the walk's (0.74): the swing keeps its "
-        "duration while the stride grows, now that no hind leg double-steps")),
-])
+@pytest.mark.parametrize("creature", ["spider", "mech_spider"])
 def test_the_measured_duty_factor_falls_monotonically_from_a_slow_walk_to_a_sprint(creature):
     duties = []
     for forward, sprint in SPEEDS:
@@ -100,3 +97,37 @@ def test_step_duration_shortens_continuously_with_speed_above_walking_speed():
     assert durations.min() >= base[0] / sprint
     # No jumps: neighbouring speeds give neighbouring durations.
     assert np.max(np.abs(np.diff(durations))) < 0.05 * base[0]
+
+
+def test_a_stance_goes_by_as_the_speed_for_a_wave_gait_and_as_its_0_4th_power_for_alexanders_stride():
+    ratio = np.array([0.0, 0.5, 1.0, 2.0, 4.0])
+    np.testing.assert_allclose(stance_rate(ratio, np.zeros(5, bool)), ratio)
+    np.testing.assert_allclose(stance_rate(ratio, np.ones(5, bool)), ratio**0.4)
+    # Alexander's stride over its period at twice the speed, against the rate.
+    h, v = 0.6, 1.5
+    periods = alexander_period(np.array([v, 2.0 * v]), np.full(2, h), np.zeros(2), 9.81, 0.5)
+    assert periods[0] / periods[1] == pytest.approx(float(stance_rate(np.array([2.0]), np.array([True]))[0]))
+
+
+@pytest.mark.parametrize("creature", ["spider", "mech_spider"])
+def test_above_walking_speed_the_swing_shortens_less_than_the_stance_so_the_planned_duty_falls(creature):
+    sim = Simulation(Terrain.flat(40.0), record_metrics=False)
+    body = sim.spawn(creature)
+    sim.step(1)
+    w = sim.world
+    idx = np.arange(w.L)
+    b = w.limb_body[idx]
+    walk = float(w.body[Body].movement_speed[0] / w.body_weight()[0])
+    lay = leg_layout(w)
+    duties = []
+    for v in np.linspace(1.0, float(w.body[Body].sprint_multiplier[0]), 11) * walk:
+        w.body[Motion].velocity[:] = [0.0, 0.0, v]
+        swing = float(step_duration(w, idx, b).mean())
+        if creature == "mech_spider":
+            period = float(alexander_period(np.array([v]), lay.hip_height[:1], np.array([swing]), GRAVITY, 0.5)[0])
+        else:
+            period = float(stride_period(np.array([v]), np.array([float(w.body[Body].step_size[0])]),
+                                         np.array([swing]))[0])
+        duties.append(1.0 - swing / period)
+    sim.close()
+    assert all(a > b for a, b in itertools.pairwise(duties)), duties

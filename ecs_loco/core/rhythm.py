@@ -24,7 +24,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["advance_phase", "alexander_period", "due", "lift_offsets", "quadruped_step", "stride_period", "wave_step"]
+__all__ = ["ALEXANDER_EXPONENT", "ALEXANDER_STRIDE", "advance_phase", "alexander_period", "due", "lift_offsets",
+           "quadruped_step", "stance_rate", "stride_period", "wave_step"]
+
+#: Alexander's relative stride at Froude number 1: a stride is ``ALEXANDER_STRIDE·Fr^ALEXANDER_EXPONENT`` hip heights.
+ALEXANDER_STRIDE = 2.3
+#: The power of the Froude number in Alexander's relative stride.
+ALEXANDER_EXPONENT = 0.3
 
 
 def lift_offsets(place: np.ndarray, right: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -92,8 +98,22 @@ def alexander_period(speed: np.ndarray, hip_height: np.ndarray, swing: np.ndarra
     h = np.asarray(hip_height, dtype=np.float64)
     moving = speed > 1e-9
     v = np.where(moving, speed, 1.0)
-    stride = 2.3 * (v * v / (gravity * h)) ** 0.3 * h
+    stride = ALEXANDER_STRIDE * (v * v / (gravity * h)) ** ALEXANDER_EXPONENT * h
     return np.where(moving, np.maximum(stride / v, np.asarray(swing, dtype=np.float64) / (1.0 - min_duty)), np.inf)
+
+
+def stance_rate(speed_ratio: np.ndarray, alexander: np.ndarray) -> np.ndarray:
+    """``(n,)`` how many times faster a stride goes by at ``speed_ratio`` ``(n,)`` (ground speed over walking
+    speed) than at walking speed, its swing left out; 1 standing still.
+
+    A wave gait's foot stands while the body carries it a fixed sweep, so its
+    stance goes by as fast as the speed rises (``speed_ratio``). A stride of
+    Alexander's length (``alexander`` ``(n,)`` bool) grows as ``Fr^0.3``, as
+    the speed to the power 0.6, so it goes by only as the speed to the power
+    ``1 - 2·0.3`` (0.4).
+    """
+    r = np.maximum(np.asarray(speed_ratio, dtype=np.float64), 0.0)
+    return np.where(np.asarray(alexander, dtype=bool), r ** (1.0 - 2.0 * ALEXANDER_EXPONENT), r)
 
 
 def advance_phase(phase: np.ndarray, dt: float, period: np.ndarray) -> np.ndarray:

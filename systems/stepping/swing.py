@@ -22,6 +22,7 @@ import numpy as np
 from ecs_loco.components import Body, Motion, MovementIntent, TipConstraint, Transform
 from ecs_loco.core.arc import UP, arc_point, clearing_lift, path_samples
 from ecs_loco.core.footing import swing_over_walls
+from ecs_loco.core.rhythm import stance_rate
 from ecs_loco.core.vec import clamp
 from ecs_loco.systems.support import support_groups
 
@@ -46,17 +47,22 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.
     Without ``Body.speed_gait`` (the thesis's rule): ``limb weight /
     step_speed``, divided by ``sprint_multiplier`` while sprinting. With it,
     the step follows the body's ground speed ``v`` (``Motion.velocity``)
-    continuously instead of the sprint flag: divided by ``(v / v_walk) **
-    StepTuning.rate_exponent`` (1 for the sections of a chain, which are
+    continuously instead of the sprint flag: divided by the stance's rate
+    (:func:`ecs_loco.core.rhythm.stance_rate` of ``v / v_walk``: the speed
+    ratio itself for a wave gait's fixed sweep, its 0.4th power for a
+    quadruped's stride of Alexander's length) to the power
+    ``StepTuning.rate_exponent`` (1 for the sections of a chain, which are
     dragged after their leader and cannot take longer strides without falling
-    behind it) clipped to ``[1, sprint_multiplier]``, ``v_walk =
+    behind it), clipped to ``[1, sprint_multiplier]``, ``v_walk =
     movement_speed / body weight``. Up to walking speed steps keep their
     duration and the duty factor is high (a slow wave gait: the stance lasts
-    as long as the body takes to cover a step); above it the step rate grows
-    more slowly than the speed, so strides lengthen, the stance shortens
-    relative to the swing and the duty factor falls toward 0.5 at a sprint (a
-    trot for a quadruped, alternating tripods/tetrapods for six or eight
-    legs), while the stability gate gives way to dynamic support
+    as long as the body takes to cover a step); above it the swing shortens
+    more slowly than the stance (as biology measures it: the swing time stays
+    nearly constant while the stance shortens), so strides lengthen, the
+    swing takes a growing share of the stride and the duty factor falls
+    toward 0.5 at a sprint, for every kind of stride (a trot for a quadruped,
+    alternating tripods/tetrapods for six or eight legs), while the stability
+    gate gives way to dynamic support
     (:func:`ecs_loco.core.schedule.gate_strength`). Opposite and neighbour
     links still never let all of a body's legs be in the air at once.
     """
@@ -73,8 +79,9 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.
     walk = P.movement_speed[b] / w.body_weight()[b]
     ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
     groups = support_groups(w)
-    power = np.where(groups.single[groups.body_group[b]], w.tuning.stepping.rate_exponent, 1.0)
-    rate = clamp(ratio**power, 1.0, P.sprint_multiplier[b])
+    gb = groups.body_group[b]
+    power = np.where(groups.single[gb], w.tuning.stepping.rate_exponent, 1.0)
+    rate = clamp(stance_rate(ratio, groups.quad[gb]) ** power, 1.0, P.sprint_multiplier[b])
     return np.maximum(np.where(follows, base / rate, today), 2.0 * w.dt)
 
 
