@@ -104,7 +104,7 @@ def alexander_period(speed: np.ndarray, hip_height: np.ndarray, swing: np.ndarra
 
 def stance_rate(speed_ratio: np.ndarray, alexander: np.ndarray) -> np.ndarray:
     """``(n,)`` how many times faster a stride goes by at ``speed_ratio`` ``(n,)`` (ground speed over walking
-    speed) than at walking speed, its swing left out; 1 standing still.
+    speed) than at walking speed, its swing left out (1 at walking speed, 0 standing still).
 
     A wave gait's foot stands while the body carries it a fixed sweep, so its
     stance goes by as fast as the speed rises (``speed_ratio``). A stride of
