@@ -243,9 +243,11 @@ def _place_joints(rng):
     local = rng.normal(size=(2 * L, 3))
     fallback = rng.normal(size=(L, 3))
     straight = tip.copy()
-    straight[7] = root[7] + 2.0 * (mid_p[7] - root[7])  # one straight leg: the whole batch takes the reference
+    straight[[7, 40, 41]] = root[[7, 40, 41]] + 2.0 * (mid_p[[7, 40, 41]] - root[[7, 40, 41]])  # fallback normals
     args = (mid_row, 5, limbs, joint, segment, local, fallback)
+    on_demand = (mid_row, 5, limbs, joint, segment, local, lambda rows, f=fallback: f[rows])
     return {"bent legs": ((root, mid_p, tip, *args), {}), "a straight leg": ((root, mid_p, straight, *args), {}),
+            "straight legs, fallback on demand": ((root, mid_p, straight, *on_demand), {}),
             "no inner joints": ((root, mid_p, tip, mid_row, 5, limbs[:0], joint[:0], segment[:0], local[:0],
                                  fallback), {})}
 

@@ -88,14 +88,20 @@ def _place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segm
 
 def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, inner_segment, inner_local,
                  fallback_normal):
-    """``chain.place_joints`` of ``(L, 3)`` rows in one pass; a batch with a straight leg goes to the reference
-    (its normal is the fallback's)."""
+    """``chain.place_joints`` of ``(L, 3)`` rows in one pass; the inner joints of straight legs are placed in a
+    second pass on the fallback's normals (asked for those entries' limbs only, as the reference asks)."""
     out = np.empty((len(root), joint_slots, 3))
-    if _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), np.asarray(inner_limb, np.intp),
-                          np.asarray(inner_joint, np.intp), np.asarray(inner_segment, np.intp),
-                          np.asarray(inner_local, np.float64), out):
-        return jit.reference_of(chain.place_joints)(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint,
-                                                    inner_segment, inner_local, fallback_normal)
+    inner_limb, inner_joint, inner_segment = (np.asarray(x, np.intp) for x in (inner_limb, inner_joint, inner_segment))
+    inner_local = np.asarray(inner_local, np.float64)
+    straight = np.zeros(len(inner_limb), np.bool_)
+    if _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), inner_limb, inner_joint, inner_segment,
+                          inner_local, out, straight):
+        rows = np.flatnonzero(straight)
+        limbs = inner_limb[rows]
+        fb = fallback_normal(limbs) if callable(fallback_normal) else fallback_normal[limbs]
+        normal = np.ascontiguousarray(np.broadcast_to(np.asarray(fb, np.float64), (len(rows), 3)))
+        _place_inner_on(root, mid, tip, limbs, inner_joint[rows], inner_segment[rows], inner_local[rows], normal,
+                        out)
     return out
 
 
@@ -118,8 +124,30 @@ def place_joints_applies(root, mid, tip, mid_row, joint_slots, inner_limb, inner
 
 
 @kernel
-def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_segment, inner_local, out):
-    """Fill ``out`` as ``place_joints`` does; True (and ``out`` unfinished) where a leg is straight."""
+def _place_inner(out, i, q, segment, la, lb, lc, root, mid, tip, n0, n1, n2):
+    """Place inner joint ``q`` of limb ``i`` on its segment's frame about the unit bend normal ``n``."""
+    if segment == 0:
+        s0, s1, s2 = root[i, 0], root[i, 1], root[i, 2]
+        e0, e1, e2 = mid[i, 0], mid[i, 1], mid[i, 2]
+    else:
+        s0, s1, s2 = mid[i, 0], mid[i, 1], mid[i, 2]
+        e0, e1, e2 = tip[i, 0], tip[i, 1], tip[i, 2]
+    u0, u1, u2 = e0 - s0, e1 - s1, e2 - s2
+    u_len = math.sqrt((u0 * u0 + u1 * u1) + u2 * u2)
+    d = u_len if u_len > LENGTH_FLOOR else LENGTH_FLOOR
+    u0, u1, u2 = u0 / d, u1 / d, u2 / d
+    v0 = n1 * u2 - n2 * u1
+    v1 = n2 * u0 - n0 * u2
+    v2 = n0 * u1 - n1 * u0
+    out[i, q, 0] = ((s0 + la * u0) + lb * v0) + lc * n0
+    out[i, q, 1] = ((s1 + la * u1) + lb * v1) + lc * n1
+    out[i, q, 2] = ((s2 + la * u2) + lb * v2) + lc * n2
+
+
+@kernel
+def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_segment, inner_local, out, straight):
+    """Fill ``out`` as ``place_joints`` does; True where a leg is straight, its inner entries flagged in
+    ``straight`` ``(K,)`` and left unplaced (their normal is the fallback's)."""
     L, J = out.shape[0], out.shape[1]
     for i in range(L):
         for j in range(J):
@@ -129,6 +157,7 @@ def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_s
             out[i, 0, c] = root[i, c]
         for c in range(3):
             out[i, mid_row[i], c] = mid[i, c]
+    any_straight = False
     for k in range(inner_limb.shape[0]):
         i = inner_limb[k]
         a0, a1, a2 = mid[i, 0] - root[i, 0], mid[i, 1] - root[i, 1], mid[i, 2] - root[i, 2]
@@ -138,25 +167,18 @@ def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_s
         n2 = a0 * b1 - a1 * b0
         n_len = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
         if n_len <= STRAIGHT:
-            return True
+            straight[k] = True
+            any_straight = True
+            continue
         d = n_len if n_len > LENGTH_FLOOR else LENGTH_FLOOR
-        n0, n1, n2 = n0 / d, n1 / d, n2 / d
-        if inner_segment[k] == 0:
-            s0, s1, s2 = root[i, 0], root[i, 1], root[i, 2]
-            e0, e1, e2 = mid[i, 0], mid[i, 1], mid[i, 2]
-        else:
-            s0, s1, s2 = mid[i, 0], mid[i, 1], mid[i, 2]
-            e0, e1, e2 = tip[i, 0], tip[i, 1], tip[i, 2]
-        u0, u1, u2 = e0 - s0, e1 - s1, e2 - s2
-        u_len = math.sqrt((u0 * u0 + u1 * u1) + u2 * u2)
-        d = u_len if u_len > LENGTH_FLOOR else LENGTH_FLOOR
-        u0, u1, u2 = u0 / d, u1 / d, u2 / d
-        v0 = n1 * u2 - n2 * u1
-        v1 = n2 * u0 - n0 * u2
-        v2 = n0 * u1 - n1 * u0
-        la, lb, lc = inner_local[k, 0], inner_local[k, 1], inner_local[k, 2]
-        q = inner_joint[k]
-        out[i, q, 0] = ((s0 + la * u0) + lb * v0) + lc * n0
-        out[i, q, 1] = ((s1 + la * u1) + lb * v1) + lc * n1
-        out[i, q, 2] = ((s2 + la * u2) + lb * v2) + lc * n2
-    return False
+        _place_inner(out, i, inner_joint[k], inner_segment[k], inner_local[k, 0], inner_local[k, 1],
+                     inner_local[k, 2], root, mid, tip, n0 / d, n1 / d, n2 / d)
+    return any_straight
+
+
+@kernel
+def _place_inner_on(root, mid, tip, inner_limb, inner_joint, inner_segment, inner_local, normal, out):
+    """Place the inner entries ``(k,)`` of ``out`` about the given bend normals ``normal`` ``(k, 3)``."""
+    for k in range(inner_limb.shape[0]):
+        _place_inner(out, inner_limb[k], inner_joint[k], inner_segment[k], inner_local[k, 0], inner_local[k, 1],
+                     inner_local[k, 2], root, mid, tip, normal[k, 0], normal[k, 1], normal[k, 2])
