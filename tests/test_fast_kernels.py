@@ -561,3 +561,28 @@ def test_the_pruned_worst_overlap_equals_measuring_every_pair_of_legs_bit_for_bi
         excess_overlap(a, ra, b, rb, allowed, row + n)
     with pytest.raises(ValueError, match="excess_overlap needs"):
         excess_overlap(a, ra, b, rb, allowed[:, :-1], row)
+
+
+def test_a_worst_overlap_asked_only_whether_clear_gives_zero_or_inf_where_the_exact_one_gives_zero_or_more():
+    from ecs_loco.core import jit
+    from ecs_loco.core.clearance import excess_overlap
+
+    rng = np.random.default_rng(23)
+    n, m, S, K, J = 40, 200, 9, 7, 4
+    hips = rng.normal(size=(n, K + 1, 1, 1, 3)) * 0.6
+    legs = hips + np.cumsum(rng.normal(size=(n, K + 1, S, J, 3)) * 0.25, axis=-2)
+    row = rng.integers(0, n, m)
+    a = legs[row, 0] + rng.normal(size=(m, S, J, 3)) * 0.05
+    b = legs[:, 1:]
+    ra, rb = rng.uniform(0.01, 0.05, (n, J - 1)), rng.uniform(0.01, 0.05, (n, K, J - 1))
+    allowed = rng.uniform(-0.03, 0.04, (n, K))
+    exact = rng.random(m) < 0.5
+    for on in [False, True] if jit.AVAILABLE else [False]:
+        with jit.use(on):
+            want = excess_overlap(a, ra, b, rb, allowed, row)
+            got = excess_overlap(a, ra, b, rb, allowed, row, exact)
+        assert 0.2 < np.mean(want > 0.0) < 0.8
+        assert got[exact].tobytes() == want[exact].tobytes()
+        assert np.array_equal(got[~exact], np.where(want[~exact] > 0.0, np.inf, 0.0))
+    with pytest.raises(ValueError, match="exact must be None or bool"):
+        excess_overlap(a, ra, b, rb, allowed, row, exact.astype(int))

@@ -326,7 +326,8 @@ def _excess_overlap(rng):
     far = b + 50.0  # nothing comes close: every pair is pruned
     return {"steps": ((a, ra, b, rb, allowed, row), {}), "apart": ((a, ra, far, rb, allowed, row), {}),
             "no entries": ((a[:0], ra, b, rb, allowed, row[:0]), {}),
-            "int32 rows": ((a, ra, b, rb, allowed, row.astype(np.int32)), {})}
+            "int32 rows": ((a, ra, b, rb, allowed, row.astype(np.int32)), {}),
+            "some entries only clear or not": ((a, ra, b, rb, allowed, row), {"exact": rng.random(m) < 0.3})}
 
 
 def _clip_arrays(rng, T=25, L=8, J=4):

@@ -99,7 +99,7 @@ def _box_gap(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndar
 
 @jit.twinned
 def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.ArrayLike, allowed: npt.ArrayLike,
-                   row: npt.ArrayLike) -> np.ndarray:
+                   row: npt.ArrayLike, exact: npt.ArrayLike | None = None) -> np.ndarray:
     """``(m,)`` m: how far each of ``m`` foreseen chains comes deeper into ``K`` others than allowed, at any moment.
 
     Entry ``i`` is a stepping chain foreseen at ``S`` moments, ``a`` ``(m, S,
@@ -114,12 +114,18 @@ def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: np
     Pairs whose joints' bounding boxes are further apart than their largest
     radii, less the allowed overlap, plus :data:`BOUND_SLACK`, cannot come too
     close and are not measured: the result is that of measuring every pair.
+    ``exact`` ``(m,)`` bool (None: all True): where False, an entry that comes
+    too close gives ``inf`` instead of how far (its measure may stop at the
+    first pair found too close); a clear entry gives 0.0 either way.
 
     Raises:
         ValueError: the shapes do not fit together, or ``row`` is not integers in ``[0, n)``.
     """
     a, ra, b, rb, allowed = (np.asarray(x, np.float64) for x in (a, ra, b, rb, allowed))
     row = np.asarray(row)
+    exact = np.ones(row.shape, bool) if exact is None else np.asarray(exact)
+    if exact.shape != row.shape or exact.dtype != np.bool_:
+        raise ValueError(f"exact must be None or bool of the shape of row {row.shape}, got {exact.dtype} {exact.shape}")
     if a.ndim != 4 or b.ndim != 5 or a.shape[-1] != 3 or b.shape[-1] != 3 or b.shape[2] != a.shape[1] \
             or ra.shape != (b.shape[0], a.shape[2] - 1) or rb.shape != b.shape[:2] + (b.shape[3] - 1,) \
             or allowed.shape != b.shape[:2] or row.shape != a.shape[:1]:
@@ -138,7 +144,7 @@ def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: np
             r = row[e]
             over = chain_depth(a[e, s], ra[r], b[r, k, s], rb[r, k]) - allowed[r, k]
             np.maximum.at(worst, e, over)
-    return np.where(worst > 0.0, worst, 0.0)
+    return np.where(worst > 0.0, np.where(exact, worst, np.inf), 0.0)
 
 
 def bone_pairs(group: npt.ArrayLike, bone_count: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,

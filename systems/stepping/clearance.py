@@ -237,6 +237,11 @@ class LegClearance:
         lift_off = tc.position[idx]
         r_self = w.bone_radii[idx]                                                           # (n, J-1)
 
+        # How far a refused step overlaps matters only to a leg that has waited long enough to take the least
+        # overlap; for the others a measure may stop at the first pair of bones found too close.
+        nominal = w.limb_weight()[idx] / w.body[Body].step_speed[b]
+        exact = tc.waiting[idx] >= tuning.max_wait * nominal
+
         walls = w.terrain.can_block()
         if walls:
             now_legs = w.joints[idx]
@@ -252,7 +257,7 @@ class LegClearance:
             me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
                            orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), Sp, J, 3)
             # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
-            over = excess_overlap(me, r_self, others, r_others, allowed, sel)
+            over = excess_overlap(me, r_self, others, r_others, allowed, sel, exact[sel])
             if walls:
                 # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
                 # it touches one already at lift-off).
@@ -363,8 +368,7 @@ class LegClearance:
             open_rows = r[~settled]
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
-            nominal = w.limb_weight()[idx[open_rows]] / w.body[Body].step_speed[b[open_rows]]
-            starved = (tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal) & np.isfinite(best[open_rows])
+            starved = exact[open_rows] & np.isfinite(best[open_rows])
             go = open_rows[starved]
             dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
             ok[open_rows[~starved]] = False

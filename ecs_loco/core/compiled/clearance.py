@@ -109,12 +109,15 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
 
 
 @kernel
-def _excess_overlap(a, ra, b, rb, allowed, row, slack):
+def _excess_overlap(a, ra, b, rb, allowed, row, exact, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
     K, Jb = b.shape[1], b.shape[3]
     out = np.empty(m)
     for i in range(m):
         r = row[i]
+        # An entry not measured exactly stops at its first pair of bones found too close.
+        stop = not exact[i]
+        hit = False
         ra_max = -np.inf
         for x in range(Ja - 1):
             ra_max = maximum(ra_max, ra[r, x])
@@ -160,23 +163,40 @@ def _excess_overlap(a, ra, b, rb, allowed, row, slack):
                         d = (ra[r, x] + bk[y]) - _segment_distance(ai, x, bs, y)
                         if d > depth:
                             depth = d
+                        if stop and d - al > 0.0:
+                            hit = True
+                            break
+                    if hit:
+                        break
+                if hit:
+                    break
                 v = depth - al
                 if v > worst:
                     worst = v
-        out[i] = worst if worst > 0.0 else 0.0
+            if hit:
+                break
+        if hit:
+            out[i] = np.inf
+        else:
+            out[i] = worst if worst > 0.0 else 0.0
     return out
 
 
-def excess_overlap(a, ra, b, rb, allowed, row):
+def excess_overlap(a, ra, b, rb, allowed, row, exact=None):
     """``excess_overlap`` of float64 arrays of the documented shapes and in-range int64 rows."""
-    return _excess_overlap(a, ra, b, rb, allowed, row, BOUND_SLACK)
+    if exact is None:
+        exact = np.ones(len(row), np.bool_)
+    return _excess_overlap(a, ra, b, rb, allowed, row, exact, BOUND_SLACK)
 
 
-def excess_overlap_applies(a, ra, b, rb, allowed, row) -> bool:
-    """Float64 arrays of the documented shapes, int64 rows in range (anything else goes to the reference)."""
+def excess_overlap_applies(a, ra, b, rb, allowed, row, exact=None) -> bool:
+    """Float64 arrays of the documented shapes, int64 rows in range, ``exact`` None or ``(m,)`` bool (anything else
+    goes to the reference)."""
     if not all(type(x) is np.ndarray and x.dtype == F64 for x in (a, ra, b, rb, allowed)):
         return False
     if type(row) is not np.ndarray or row.dtype != np.int64 or row.shape != a.shape[:1]:
+        return False
+    if exact is not None and (type(exact) is not np.ndarray or exact.dtype != np.bool_ or exact.shape != row.shape):
         return False
     if not (a.ndim == 4 and b.ndim == 5 and a.shape[-1] == 3 and b.shape[-1] == 3 and b.shape[2] == a.shape[1]
             and ra.shape == (b.shape[0], a.shape[2] - 1) and rb.shape == b.shape[:2] + (b.shape[3] - 1,)
