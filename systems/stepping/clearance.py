@@ -103,22 +103,33 @@ class LegClearance:
 
     # ------------------------------------------------------------------ posing
 
-    def pose(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-             foot: np.ndarray) -> np.ndarray:
-        """``(m, Jmax, 3)`` world joints of limbs ``rows`` ``(m,)`` on a body at ``origin`` ``(m, 3)``, ``rotation``
-        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the two-bone solver toward the knee hint."""
+    def frame(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray,
+              rotation: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(root, mid, tip, hint, normal)``, each ``(m, 3)`` world frame: the rest pose of limbs ``rows`` ``(m,)``
+        carried by a body at ``origin`` ``(m, 3)``, ``rotation`` ``(m, 3, 3)``, their knee hints and bend normals.
+
+        Each row depends on its own inputs alone, so a frame computed once may be indexed for any subset.
+        """
         def world(v: np.ndarray) -> np.ndarray:
             return origin + np.einsum("mij,mj->mi", rotation, v)
 
-        root = world(w.rest_root[rows])
-        mid, tip = solve_two_bone(root, world(w.rest_mid[rows]), world(w.rest_tip[rows]), foot,
-                                  world(w.limb[Limb].hint[rows]), check=False)
+        return (world(w.rest_root[rows]), world(w.rest_mid[rows]), world(w.rest_tip[rows]),
+                world(w.limb[Limb].hint[rows]), np.einsum("mij,mj->mi", rotation, w.rest_normal[rows]))
+
+    def pose(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray | None, rotation: np.ndarray | None,
+             foot: np.ndarray, frame: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
+        """``(m, Jmax, 3)`` world joints of limbs ``rows`` ``(m,)`` on a body at ``origin`` ``(m, 3)``, ``rotation``
+        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the two-bone solver toward the knee hint.
+
+        ``frame``: the rows' :meth:`frame` when already known (``origin`` and ``rotation`` are then not read).
+        """
+        root, rest_mid, rest_tip, hint, normal = self.frame(w, rows, origin, rotation) if frame is None else frame
+        mid, tip = solve_two_bone(root, rest_mid, rest_tip, foot, hint, check=False)
         by, counts = self._inner
         n = counts[rows]
         first = np.concatenate([[0], np.cumsum(counts)[:-1]])[rows]
         k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
         entries = by[np.repeat(first, n) + k]
-        normal = np.einsum("mij,mj->mi", rotation, w.rest_normal[rows])
         return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
                             w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
 
@@ -233,6 +244,10 @@ class LegClearance:
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
         allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)                      # (n, K)
 
+        # The stepping legs' rest poses carried by their bodies at each moment, once for all their candidates.
+        me_frame = np.stack(self.frame(w, np.repeat(idx, Sp), np.ascontiguousarray(ob.reshape(-1, 3)),
+                                       np.ascontiguousarray(orot.reshape(-1, 3, 3)))).reshape(-1, n, Sp, 3)
+
         step_height = w.body[Body].step_height[b]
         lift_off = tc.position[idx]
         r_self = w.bone_radii[idx]                                                           # (n, J-1)
@@ -254,8 +269,9 @@ class LegClearance:
             h = clearing_height(w, lift_off[sel], cand, h, idx[sel])
             tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None],
                             (UP + tilt)[:, None, :])
-            me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
-                           orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), Sp, J, 3)
+            frame = tuple(np.take(me_frame, sel, axis=1).reshape(len(me_frame), -1, 3))
+            me = self.pose(w, np.repeat(idx[sel], Sp), None, None, tip.reshape(-1, 3), frame)
+            me = me.reshape(len(sel), Sp, J, 3)
             # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
             over = excess_overlap(me, r_self, others, r_others, allowed, sel, exact[sel])
             if walls:
