@@ -12,7 +12,9 @@ from ecs_loco.components.limb import DEFAULT_HIP_RADIUS, tapered_radii
 from ecs_loco.core.clearance import bone_pairs, capsule_depth, chain_depth, segment_distance, touching_bones
 from ecs_loco.creatures import CreatureSpec, LimbSpec, reference_creature
 from ecs_loco.scenarios import run_scenario
+from ecs_loco.bench import crowd
 from ecs_loco.simulation import Simulation
+from ecs_loco.systems.stepping.clearance import LegClearance
 from ecs_loco.core.terrain import Terrain
 
 
@@ -149,6 +151,42 @@ def test_a_creature_standing_with_crossed_legs_reports_a_contact_every_tick_as_d
     assert touching.any(axis=1).all()
     apart = touching_bones(w.joints, w.bone_radii, bone_pairs(np.arange(w.L), w.joint_count - 1))
     assert not apart.any()
+
+
+def _walls_and_four_creatures() -> Simulation:
+    terrain = Terrain.flat(40.0)
+    terrain.add_box((1.5, 0.2, 2.0), (1.0, 0.4, 1.0), untraversable=False)
+    terrain.add_box((-1.0, 1.0, 3.0), (2.0, 2.0, 0.4), untraversable=True)
+    sim = Simulation(terrain, dt=1.0 / 60.0, seed=3)
+    for i, creature in enumerate(["spider", "centipede", "mech_spider", "alien_crab"]):
+        body = sim.spawn(creature, x=-3.0 + 2.0 * i, z=-2.0, heading_deg=20.0 * i)
+        sim.drive(body, forward=1.0, turn=0.5 - 0.3 * i)
+    return sim
+
+
+@pytest.mark.parametrize("scene", ["walls", "spiders on hills"])
+def test_the_leg_clearance_answers_the_same_with_its_shortcuts_as_measuring_every_step_exactly(monkeypatch, scene):
+    sim = _walls_and_four_creatures() if scene == "walls" else crowd(8, seed=0)[0]
+    original = LegClearance.clear
+    answers = []
+
+    def both(self, w, idx, b, duration, dest, ok):
+        self.shortcuts = False
+        want = original(self, w, idx, b, duration, dest, ok)
+        self.shortcuts = True
+        got = original(self, w, idx, b, duration, dest, ok)
+        answers.append((want, got))
+        return got
+
+    monkeypatch.setattr(LegClearance, "clear", both)
+    sim.run(2.0)
+    assert len(answers) > 20
+    # Some steps were refused (where the shortcuts stop early) and some taken.
+    assert sum(int((~got[1]).sum()) for _, got in answers) > (1 if scene == "walls" else 10)
+    assert sum(int(got[1].sum()) for _, got in answers) > 10
+    for want, got in answers:
+        for a, b in zip(want, got):
+            assert a.tobytes() == b.tobytes()
 
 
 SCENARIOS_APART = ("flat", "hills", "turn", "sprint", "strafe")

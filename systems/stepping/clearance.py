@@ -77,6 +77,10 @@ class LegClearance:
     """Foresees steps against the other legs of their creature (one per :class:`Stepping`)."""
 
     def __init__(self) -> None:
+        #: Whether a leg that needs only whether a step is clear stops measuring it at the first overlap found
+        #: (the moments in two waves). False measures every step exactly at every moment in one pass; the
+        #: answers are the same either way, only the cost differs.
+        self.shortcuts = True
         self._generation: int | None = None
         #: ``(L, K)`` rows of the other limbs of each limb's creature, -1 padded.
         self.partners = np.zeros((0, 0), np.int64)
@@ -255,34 +259,56 @@ class LegClearance:
         # How far a refused step overlaps matters only to a leg that has waited long enough to take the least
         # overlap; for the others a measure may stop at the first pair of bones found too close.
         nominal = w.limb_weight()[idx] / w.body[Body].step_speed[b]
-        exact = tc.waiting[idx] >= tuning.max_wait * nominal
+        exact = (tc.waiting[idx] >= tuning.max_wait * nominal) | (not self.shortcuts)
 
         walls = w.terrain.can_block()
         if walls:
             now_legs = w.joints[idx]
             walled = w.terrain.segment_blocked(now_legs[:, :-1], now_legs[:, 1:]).any(axis=1)
 
+        # The moments in two waves: first the one after landing with the bodies moving on (where most refused
+        # steps meet the leg ahead), then the rest for the steps still clear. A leg that needs only whether a
+        # step is clear stops at the first wave it fails; the worst overlap of the rest is the larger of the
+        # two waves' (each pair measured exactly), so the answers are those of measuring every moment at once.
+        after = len(once) - 1
+        waves = [np.array([after]), np.array([j for j in range(Sp) if j != after])] if self.shortcuts \
+            else [np.arange(Sp)]
+        wave_s = [np.minimum(s, 1.0)[wv] for wv in waves]
+        wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
+        wave_others = [np.ascontiguousarray(others[:, :, wv]) for wv in waves]
+
         def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
-            """``(m,)`` overlap past what is allowed (0: none): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``,
-            arc lean ``tilt`` ``(m, 3)``."""
+            """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
+            only whether it is clear): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``, arc lean
+            ``tilt`` ``(m, 3)``."""
             # Lifted as the swing will be: over the ground between its ends where that is higher.
             h = clearing_height(w, lift_off[sel], cand, h, idx[sel])
-            tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None],
-                            (UP + tilt)[:, None, :])
-            frame = tuple(np.take(me_frame, sel, axis=1).reshape(len(me_frame), -1, 3))
-            me = self.pose(w, np.repeat(idx[sel], Sp), None, None, tip.reshape(-1, 3), frame)
-            me = me.reshape(len(sel), Sp, J, 3)
-            # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
-            over = excess_overlap(me, r_self, others, r_others, allowed, sel, exact[sel])
+            over = np.zeros(len(sel))
+            blocked = np.zeros(len(sel), bool)
+            todo = np.arange(len(sel))
+            for wv, ws, frame_w, others_w in zip(waves, wave_s, wave_frame, wave_others):
+                if len(todo) == 0:
+                    break
+                q = sel[todo]
+                tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
+                                (UP + tilt[todo])[:, None, :])
+                frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
+                me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
+                me = me.reshape(len(q), len(wv), J, 3)
+                # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
+                over[todo] = np.maximum(over[todo], excess_overlap(me, r_self, others_w, r_others, allowed, q,
+                                                                   exact[q]))
+                if walls:
+                    # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
+                    # it touches one already at lift-off).
+                    check = np.flatnonzero(~walled[q])
+                    if len(check):
+                        legs = me[check]
+                        blocked[todo[check]] |= w.terrain.segment_blocked(legs[..., :-1, :],
+                                                                          legs[..., 1:, :]).any(axis=(1, 2))
+                todo = todo[exact[q] | (over[todo] <= 0.0)]
             if walls:
-                # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
-                # it touches one already at lift-off).
-                check = np.flatnonzero(~walled[sel])
-                if len(check):
-                    legs = me[check]
-                    hit = w.terrain.segment_blocked(legs[..., :-1, :], legs[..., 1:, :]).any(axis=(1, 2))
-                    over[check] = np.where(hit, np.maximum(over[check], 0.0) + tuning.obstacle_penalty,
-                                           over[check])
+                over = np.where(blocked, np.maximum(over, 0.0) + tuning.obstacle_penalty, over)
             return over
 
         dest, ok = dest.copy(), ok.copy()
@@ -384,7 +410,8 @@ class LegClearance:
             open_rows = r[~settled]
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
-            starved = exact[open_rows] & np.isfinite(best[open_rows])
+            waited = tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal[open_rows]
+            starved = waited & np.isfinite(best[open_rows])
             go = open_rows[starved]
             dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
             ok[open_rows[~starved]] = False
