@@ -584,5 +584,11 @@ def test_a_worst_overlap_asked_only_whether_clear_gives_zero_or_inf_where_the_ex
         assert 0.2 < np.mean(want > 0.0) < 0.8
         assert got[exact].tobytes() == want[exact].tobytes()
         assert np.array_equal(got[~exact], np.where(want[~exact] > 0.0, np.inf, 0.0))
+        # The moments after landing and the rest, measured apart against the one array of the other legs.
+        first = excess_overlap(a[:, [8]], ra, b, rb, allowed, row, exact, np.array([8]))
+        rest = excess_overlap(a[:, :8], ra, b, rb, allowed, row, exact, np.arange(8))
+        assert np.maximum(first, rest)[exact].tobytes() == want[exact].tobytes()
     with pytest.raises(ValueError, match="exact must be None or bool"):
         excess_overlap(a, ra, b, rb, allowed, row, exact.astype(int))
+    with pytest.raises(ValueError, match=r"moments must be \(S,\) integers"):
+        excess_overlap(a[:, :2], ra, b, rb, allowed, row, exact, np.array([0, 9]))

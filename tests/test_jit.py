@@ -327,7 +327,9 @@ def _excess_overlap(rng):
     return {"steps": ((a, ra, b, rb, allowed, row), {}), "apart": ((a, ra, far, rb, allowed, row), {}),
             "no entries": ((a[:0], ra, b, rb, allowed, row[:0]), {}),
             "int32 rows": ((a, ra, b, rb, allowed, row.astype(np.int32)), {}),
-            "some entries only clear or not": ((a, ra, b, rb, allowed, row), {"exact": rng.random(m) < 0.3})}
+            "some entries only clear or not": ((a, ra, b, rb, allowed, row), {"exact": rng.random(m) < 0.3}),
+            "a subset of the moments": ((a[:, [4, 1]], ra, b, rb, allowed, row),
+                                        {"exact": rng.random(m) < 0.5, "moments": np.array([4, 1])})}
 
 
 def _clip_arrays(rng, T=25, L=8, J=4):

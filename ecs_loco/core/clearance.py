@@ -99,7 +99,8 @@ def _box_gap(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndar
 
 @jit.twinned
 def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.ArrayLike, allowed: npt.ArrayLike,
-                   row: npt.ArrayLike, exact: npt.ArrayLike | None = None) -> np.ndarray:
+                   row: npt.ArrayLike, exact: npt.ArrayLike | None = None,
+                   moments: npt.ArrayLike | None = None) -> np.ndarray:
     """``(m,)`` m: how far each of ``m`` foreseen chains comes deeper into ``K`` others than allowed, at any moment.
 
     Entry ``i`` is a stepping chain foreseen at ``S`` moments, ``a`` ``(m, S,
@@ -117,15 +118,26 @@ def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: np
     ``exact`` ``(m,)`` bool (None: all True): where False, an entry that comes
     too close gives ``inf`` instead of how far (its measure may stop at the
     first pair found too close); a clear entry gives 0.0 either way.
+    ``moments`` ``(S,)`` int (None: ``b`` has the same ``S`` moments as ``a``):
+    the moment of ``b``'s ``(n, K, S_b, Jb, 3)`` each moment of ``a`` is
+    tested against, so a subset of moments needs no copy of ``b``.
 
     Raises:
-        ValueError: the shapes do not fit together, or ``row`` is not integers in ``[0, n)``.
+        ValueError: the shapes do not fit together, ``row`` is not integers in ``[0, n)``, ``exact`` not bool
+            of ``row``'s shape or ``moments`` not integers in ``[0, S_b)``.
     """
     a, ra, b, rb, allowed = (np.asarray(x, np.float64) for x in (a, ra, b, rb, allowed))
     row = np.asarray(row)
     exact = np.ones(row.shape, bool) if exact is None else np.asarray(exact)
     if exact.shape != row.shape or exact.dtype != np.bool_:
         raise ValueError(f"exact must be None or bool of the shape of row {row.shape}, got {exact.dtype} {exact.shape}")
+    if moments is not None:
+        moments = np.asarray(moments)
+        if a.ndim != 4 or b.ndim != 5 or moments.shape != a.shape[1:2] or moments.dtype.kind not in "iu" \
+                or (moments.size and (moments.min() < 0 or moments.max() >= b.shape[2])):
+            raise ValueError(f"moments must be (S,) integers in [0, S_b) for a {a.shape} and b {b.shape}, "
+                             f"got {moments!r}")
+        b = b[:, :, moments]
     if a.ndim != 4 or b.ndim != 5 or a.shape[-1] != 3 or b.shape[-1] != 3 or b.shape[2] != a.shape[1] \
             or ra.shape != (b.shape[0], a.shape[2] - 1) or rb.shape != b.shape[:2] + (b.shape[3] - 1,) \
             or allowed.shape != b.shape[:2] or row.shape != a.shape[:1]:

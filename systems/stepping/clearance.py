@@ -275,7 +275,6 @@ class LegClearance:
             else [np.arange(Sp)]
         wave_s = [np.minimum(s, 1.0)[wv] for wv in waves]
         wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
-        wave_others = [np.ascontiguousarray(others[:, :, wv]) for wv in waves]
 
         def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
             """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
@@ -286,7 +285,7 @@ class LegClearance:
             over = np.zeros(len(sel))
             blocked = np.zeros(len(sel), bool)
             todo = np.arange(len(sel))
-            for wv, ws, frame_w, others_w in zip(waves, wave_s, wave_frame, wave_others):
+            for wv, ws, frame_w in zip(waves, wave_s, wave_frame):
                 if len(todo) == 0:
                     break
                 q = sel[todo]
@@ -296,8 +295,8 @@ class LegClearance:
                 me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
                 me = me.reshape(len(q), len(wv), J, 3)
                 # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
-                over[todo] = np.maximum(over[todo], excess_overlap(me, r_self, others_w, r_others, allowed, q,
-                                                                   exact[q]))
+                over[todo] = np.maximum(over[todo], excess_overlap(me, r_self, others, r_others, allowed, q,
+                                                                   exact[q], wv))
                 if walls:
                     # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
                     # it touches one already at lift-off).

@@ -109,7 +109,7 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
 
 
 @kernel
-def _excess_overlap(a, ra, b, rb, allowed, row, exact, slack):
+def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
     K, Jb = b.shape[1], b.shape[3]
     out = np.empty(m)
@@ -136,7 +136,7 @@ def _excess_overlap(a, ra, b, rb, allowed, row, exact, slack):
                 rb_max = -np.inf
                 for y in range(Jb - 1):
                     rb_max = maximum(rb_max, rb[r, k, y])
-                bs, bk = b[r, k, s], rb[r, k]
+                bs, bk = b[r, k, moments[s]], rb[r, k]
                 blo0 = blo1 = blo2 = np.inf
                 bhi0 = bhi1 = bhi2 = -np.inf
                 for y in range(Jb):
@@ -182,23 +182,35 @@ def _excess_overlap(a, ra, b, rb, allowed, row, exact, slack):
     return out
 
 
-def excess_overlap(a, ra, b, rb, allowed, row, exact=None):
+def excess_overlap(a, ra, b, rb, allowed, row, exact=None, moments=None):
     """``excess_overlap`` of float64 arrays of the documented shapes and in-range int64 rows."""
     if exact is None:
         exact = np.ones(len(row), np.bool_)
-    return _excess_overlap(a, ra, b, rb, allowed, row, exact, BOUND_SLACK)
+    if moments is None:
+        moments = np.arange(a.shape[1])
+    return _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, BOUND_SLACK)
 
 
-def excess_overlap_applies(a, ra, b, rb, allowed, row, exact=None) -> bool:
-    """Float64 arrays of the documented shapes, int64 rows in range, ``exact`` None or ``(m,)`` bool (anything else
-    goes to the reference)."""
+def excess_overlap_applies(a, ra, b, rb, allowed, row, exact=None, moments=None) -> bool:
+    """Float64 arrays of the documented shapes, int64 rows in range, ``exact`` None or ``(m,)`` bool, ``moments``
+    None or ``(S,)`` int64 in range (anything else goes to the reference)."""
     if not all(type(x) is np.ndarray and x.dtype == F64 for x in (a, ra, b, rb, allowed)):
         return False
     if type(row) is not np.ndarray or row.dtype != np.int64 or row.shape != a.shape[:1]:
         return False
     if exact is not None and (type(exact) is not np.ndarray or exact.dtype != np.bool_ or exact.shape != row.shape):
         return False
-    if not (a.ndim == 4 and b.ndim == 5 and a.shape[-1] == 3 and b.shape[-1] == 3 and b.shape[2] == a.shape[1]
+    if a.ndim != 4 or b.ndim != 5:
+        return False
+    if moments is not None:
+        if type(moments) is not np.ndarray or moments.dtype != np.int64 or moments.shape != a.shape[1:2]:
+            return False
+        if moments.size and (moments.min() < 0 or moments.max() >= b.shape[2]):
+            return False
+        b_moments = a.shape[1]
+    else:
+        b_moments = b.shape[2]
+    if not (a.ndim == 4 and b.ndim == 5 and a.shape[-1] == 3 and b.shape[-1] == 3 and b_moments == a.shape[1]
             and ra.shape == (b.shape[0], a.shape[2] - 1) and rb.shape == b.shape[:2] + (b.shape[3] - 1,)
             and allowed.shape == b.shape[:2] and a.shape[2] > 1 and b.shape[3] > 1):
         return False
