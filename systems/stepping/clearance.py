@@ -55,6 +55,11 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["LegClearance", "candidate_order"]
 
 
+#: Fewer candidates than this in a batch are measured at all their moments in one pass: a second pass's fixed
+#: cost would outweigh the moments it saves. Only the cost depends on it, never an answer.
+WAVE_MIN_ENTRIES = 8
+
+
 def candidate_order(tuning: ClearanceTuning) -> list[tuple[float, int]]:
     """``(fraction of the step's length, sideways stage)`` of a step's candidates, in the order they are tried."""
     out = []
@@ -275,6 +280,7 @@ class LegClearance:
             else [np.arange(Sp)]
         wave_s = [np.minimum(s, 1.0)[wv] for wv in waves]
         wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
+        whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
 
         def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
             """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
@@ -285,7 +291,8 @@ class LegClearance:
             over = np.zeros(len(sel))
             blocked = np.zeros(len(sel), bool)
             todo = np.arange(len(sel))
-            for wv, ws, frame_w in zip(waves, wave_s, wave_frame):
+            plan = zip(waves, wave_s, wave_frame) if len(sel) >= WAVE_MIN_ENTRIES else [whole]
+            for wv, ws, frame_w in plan:
                 if len(todo) == 0:
                     break
                 q = sel[todo]
