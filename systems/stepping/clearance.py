@@ -225,11 +225,11 @@ class LegClearance:
         pb = w.limb_body[pr]
         # The bodies at each moment, measured once per body and moment (most partners ride the stepping body).
         ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
-        origin = np.repeat(ob[:, None], K, 1)
-        rot = np.repeat(orot[:, None], K, 1)
+        part_origin = np.repeat(ob[:, None], K, 1)
+        part_rot = np.repeat(orot[:, None], K, 1)
         ride = np.nonzero(pb != b[:, None])
         if len(ride[0]):
-            origin[ride], rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
+            part_origin[ride], part_rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
@@ -241,13 +241,22 @@ class LegClearance:
         again = np.zeros((n, K, Sp), bool)
         if len(held) > 1:
             again[:, :, held[1:]] = ~air[..., None]
-        posed = ~again
-        rows = np.broadcast_to(pr[:, :, None], (n, K, Sp))[posed]
         others = np.empty((n, K, Sp, J, 3))
-        others[posed] = self.pose(w, rows, origin[posed], rot[posed], foot[posed])
-        if len(held) > 1:
-            others[:, :, held[1:]] = np.where(again[:, :, held[1:], None, None], others[:, :, held[:1]],
-                                              others[:, :, held[1:]])
+
+        def pose_others(at: np.ndarray, moments: np.ndarray) -> None:
+            """Fill ``others`` for rows ``at`` ``(q,)`` at ``moments`` ``(M,)`` (every held one, or none but the
+            first)."""
+            pick = np.ix_(at, np.arange(K), moments)
+            posed = ~again[pick]
+            rows = np.broadcast_to(pr[at][:, :, None], posed.shape)[posed]
+            block = np.empty(posed.shape + (J, 3))
+            block[posed] = self.pose(w, rows, part_origin[pick][posed], part_rot[pick][posed], foot[pick][posed])
+            copied = np.isin(moments, held[1:])
+            if np.any(copied):
+                first = np.flatnonzero(moments == held[0])[0]
+                block[:, :, copied] = np.where(again[pick][:, :, copied, None, None], block[:, :, first:first + 1],
+                                               block[:, :, copied])
+            others[pick] = block
         r_others = w.bone_radii[pr]                                                          # (n, K, J-1)
         # Pairs already close at lift-off may stay as close, not come closer.
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
@@ -281,6 +290,11 @@ class LegClearance:
         wave_s = [np.minimum(s, 1.0)[wv] for wv in waves]
         wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
         whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
+        # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
+        # that measure a candidate there.
+        everyone = np.arange(n)
+        pose_others(everyone, waves[0])
+        ready = np.full(n, len(waves) == 1)
 
         def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
             """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
@@ -296,6 +310,11 @@ class LegClearance:
                 if len(todo) == 0:
                     break
                 q = sel[todo]
+                if len(wv) == Sp or wv is not waves[0]:
+                    due = np.unique(q[~ready[q]])
+                    if len(due):
+                        pose_others(due, np.setdiff1d(np.arange(Sp), waves[0]))
+                        ready[due] = True
                 tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
                                 (UP + tilt[todo])[:, None, :])
                 frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
