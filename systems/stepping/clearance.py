@@ -243,20 +243,20 @@ class LegClearance:
             again[:, :, held[1:]] = ~air[..., None]
         others = np.empty((n, K, Sp, J, 3))
 
+        flat_others = others.reshape(-1, J, 3)
+
         def pose_others(at: np.ndarray, moments: np.ndarray) -> None:
             """Fill ``others`` for rows ``at`` ``(q,)`` at ``moments`` ``(M,)`` (every held one, or none but the
             first)."""
-            pick = np.ix_(at, np.arange(K), moments)
-            posed = ~again[pick]
-            rows = np.broadcast_to(pr[at][:, :, None], posed.shape)[posed]
-            block = np.empty(posed.shape + (J, 3))
-            block[posed] = self.pose(w, rows, part_origin[pick][posed], part_rot[pick][posed], foot[pick][posed])
-            copied = np.isin(moments, held[1:])
-            if np.any(copied):
-                first = np.flatnonzero(moments == held[0])[0]
-                block[:, :, copied] = np.where(again[pick][:, :, copied, None, None], block[:, :, first:first + 1],
-                                               block[:, :, copied])
-            others[pick] = block
+            cell = ((at[:, None, None] * K + np.arange(K)[None, :, None]) * Sp + moments[None, None, :]).reshape(-1)
+            copy = again.reshape(-1)[cell]
+            posed = cell[~copy]
+            flat_others[posed] = self.pose(w, pr.reshape(-1)[posed // Sp], part_origin.reshape(-1, 3)[posed],
+                                           part_rot.reshape(-1, 3, 3)[posed], foot.reshape(-1, 3)[posed])
+            copied = cell[copy]
+            if len(copied):
+                flat_others[copied] = flat_others[copied - copied % Sp + held[0]]
+
         r_others = w.bone_radii[pr]                                                          # (n, K, J-1)
         # Pairs already close at lift-off may stay as close, not come closer.
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
