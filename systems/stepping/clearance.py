@@ -55,8 +55,9 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["LegClearance", "candidate_order"]
 
 
-#: Fewer candidates than this in a batch are measured at all their moments in one pass: a second pass's fixed
-#: cost would outweigh the moments it saves. Only the cost depends on it, never an answer.
+#: Fewer candidates than this in a batch are measured at all their moments in one pass (and with fewer lifting
+#: legs than this the other legs are posed at every moment at once): a second pass's fixed cost would outweigh
+#: the moments it saves. Only the cost depends on it, never an answer.
 WAVE_MIN_ENTRIES = 8
 
 
@@ -292,9 +293,10 @@ class LegClearance:
         whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
         # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
         # that measure a candidate there.
-        everyone = np.arange(n)
-        pose_others(everyone, waves[0])
-        ready = np.full(n, len(waves) == 1)
+        # With a handful of lifting legs, one pass over every moment costs less than two.
+        upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
+        pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
+        ready = np.full(n, upfront)
 
         def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
             """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
