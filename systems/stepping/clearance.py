@@ -243,7 +243,6 @@ class LegClearance:
         if len(held) > 1:
             again[:, :, held[1:]] = ~air[..., None]
         others = np.empty((n, K, Sp, J, 3))
-
         flat_others = others.reshape(-1, J, 3)
 
         def pose_others(at: np.ndarray, moments: np.ndarray) -> None:
