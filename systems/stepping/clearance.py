@@ -55,6 +55,12 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["LegClearance", "candidate_order"]
 
 
+#: Fewer candidates than this in a batch are measured at all their moments in one pass (and with fewer lifting
+#: legs than this the other legs are posed at every moment at once): a second pass's fixed cost would outweigh
+#: the moments it saves. Only the cost depends on it, never an answer.
+WAVE_MIN_ENTRIES = 8
+
+
 def candidate_order(tuning: ClearanceTuning) -> list[tuple[float, int]]:
     """``(fraction of the step's length, sideways stage)`` of a step's candidates, in the order they are tried."""
     out = []
@@ -77,6 +83,10 @@ class LegClearance:
     """Foresees steps against the other legs of their creature (one per :class:`Stepping`)."""
 
     def __init__(self) -> None:
+        #: Whether a leg that needs only whether a step is clear stops measuring it at the first overlap found
+        #: (the moments in two waves). False measures every step exactly at every moment in one pass; the
+        #: answers are the same either way, only the cost differs.
+        self.shortcuts = True
         self._generation: int | None = None
         #: ``(L, K)`` rows of the other limbs of each limb's creature, -1 padded.
         self.partners = np.zeros((0, 0), np.int64)
@@ -103,22 +113,33 @@ class LegClearance:
 
     # ------------------------------------------------------------------ posing
 
-    def pose(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-             foot: np.ndarray) -> np.ndarray:
-        """``(m, Jmax, 3)`` world joints of limbs ``rows`` ``(m,)`` on a body at ``origin`` ``(m, 3)``, ``rotation``
-        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the two-bone solver toward the knee hint."""
+    def frame(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray,
+              rotation: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(root, mid, tip, hint, normal)``, each ``(m, 3)`` world frame: the rest pose of limbs ``rows`` ``(m,)``
+        carried by a body at ``origin`` ``(m, 3)``, ``rotation`` ``(m, 3, 3)``, their knee hints and bend normals.
+
+        Each row depends on its own inputs alone, so a frame computed once may be indexed for any subset.
+        """
         def world(v: np.ndarray) -> np.ndarray:
             return origin + np.einsum("mij,mj->mi", rotation, v)
 
-        root = world(w.rest_root[rows])
-        mid, tip = solve_two_bone(root, world(w.rest_mid[rows]), world(w.rest_tip[rows]), foot,
-                                  world(w.limb[Limb].hint[rows]), check=False)
+        return (world(w.rest_root[rows]), world(w.rest_mid[rows]), world(w.rest_tip[rows]),
+                world(w.limb[Limb].hint[rows]), np.einsum("mij,mj->mi", rotation, w.rest_normal[rows]))
+
+    def pose(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray | None, rotation: np.ndarray | None,
+             foot: np.ndarray, frame: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
+        """``(m, Jmax, 3)`` world joints of limbs ``rows`` ``(m,)`` on a body at ``origin`` ``(m, 3)``, ``rotation``
+        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the two-bone solver toward the knee hint.
+
+        ``frame``: the rows' :meth:`frame` when already known (``origin`` and ``rotation`` are then not read).
+        """
+        root, rest_mid, rest_tip, hint, normal = self.frame(w, rows, origin, rotation) if frame is None else frame
+        mid, tip = solve_two_bone(root, rest_mid, rest_tip, foot, hint, check=False)
         by, counts = self._inner
         n = counts[rows]
         first = np.concatenate([[0], np.cumsum(counts)[:-1]])[rows]
         k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
         entries = by[np.repeat(first, n) + k]
-        normal = np.einsum("mij,mj->mi", rotation, w.rest_normal[rows])
         return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
                             w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
 
@@ -205,11 +226,11 @@ class LegClearance:
         pb = w.limb_body[pr]
         # The bodies at each moment, measured once per body and moment (most partners ride the stepping body).
         ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
-        origin = np.repeat(ob[:, None], K, 1)
-        rot = np.repeat(orot[:, None], K, 1)
+        part_origin = np.repeat(ob[:, None], K, 1)
+        part_rot = np.repeat(orot[:, None], K, 1)
         ride = np.nonzero(pb != b[:, None])
         if len(ride[0]):
-            origin[ride], rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
+            part_origin[ride], part_rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
@@ -221,47 +242,99 @@ class LegClearance:
         again = np.zeros((n, K, Sp), bool)
         if len(held) > 1:
             again[:, :, held[1:]] = ~air[..., None]
-        posed = ~again
-        rows = np.broadcast_to(pr[:, :, None], (n, K, Sp))[posed]
         others = np.empty((n, K, Sp, J, 3))
-        others[posed] = self.pose(w, rows, origin[posed], rot[posed], foot[posed])
-        if len(held) > 1:
-            others[:, :, held[1:]] = np.where(again[:, :, held[1:], None, None], others[:, :, held[:1]],
-                                              others[:, :, held[1:]])
+        flat_others = others.reshape(-1, J, 3)
+
+        def pose_others(at: np.ndarray, moments: np.ndarray) -> None:
+            """Fill ``others`` for rows ``at`` ``(q,)`` at ``moments`` ``(M,)`` (every held one, or none but the
+            first)."""
+            cell = ((at[:, None, None] * K + np.arange(K)[None, :, None]) * Sp + moments[None, None, :]).reshape(-1)
+            copy = again.reshape(-1)[cell]
+            posed = cell[~copy]
+            flat_others[posed] = self.pose(w, pr.reshape(-1)[posed // Sp], part_origin.reshape(-1, 3)[posed],
+                                           part_rot.reshape(-1, 3, 3)[posed], foot.reshape(-1, 3)[posed])
+            copied = cell[copy]
+            if len(copied):
+                flat_others[copied] = flat_others[copied - copied % Sp + held[0]]
+
         r_others = w.bone_radii[pr]                                                          # (n, K, J-1)
         # Pairs already close at lift-off may stay as close, not come closer.
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
         allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)                      # (n, K)
 
+        # The stepping legs' rest poses carried by their bodies at each moment, once for all their candidates.
+        me_frame = np.stack(self.frame(w, np.repeat(idx, Sp), np.ascontiguousarray(ob.reshape(-1, 3)),
+                                       np.ascontiguousarray(orot.reshape(-1, 3, 3)))).reshape(-1, n, Sp, 3)
+
         step_height = w.body[Body].step_height[b]
         lift_off = tc.position[idx]
         r_self = w.bone_radii[idx]                                                           # (n, J-1)
+
+        # How far a refused step overlaps matters only to a leg that has waited long enough to take the least
+        # overlap; for the others a measure may stop at the first pair of bones found too close.
+        nominal = w.limb_weight()[idx] / w.body[Body].step_speed[b]
+        exact = (tc.waiting[idx] >= tuning.max_wait * nominal) | (not self.shortcuts)
 
         walls = w.terrain.can_block()
         if walls:
             now_legs = w.joints[idx]
             walled = w.terrain.segment_blocked(now_legs[:, :-1], now_legs[:, 1:]).any(axis=1)
 
+        # The moments in two waves: first the one after landing with the bodies moving on (where most refused
+        # steps meet the leg ahead), then the rest for the steps still clear. A leg that needs only whether a
+        # step is clear stops at the first wave it fails; the worst overlap of the rest is the larger of the
+        # two waves' (each pair measured exactly), so the answers are those of measuring every moment at once.
+        after = len(once) - 1
+        waves = [np.array([after]), np.array([j for j in range(Sp) if j != after])] if self.shortcuts \
+            else [np.arange(Sp)]
+        wave_s = [np.minimum(s, 1.0)[wv] for wv in waves]
+        wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
+        whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
+        # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
+        # that measure a candidate there.
+        # With a handful of lifting legs, one pass over every moment costs less than two.
+        upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
+        pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
+        ready = np.full(n, upfront)
+
         def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
-            """``(m,)`` overlap past what is allowed (0: none): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``,
-            arc lean ``tilt`` ``(m, 3)``."""
+            """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
+            only whether it is clear): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``, arc lean
+            ``tilt`` ``(m, 3)``."""
             # Lifted as the swing will be: over the ground between its ends where that is higher.
             h = clearing_height(w, lift_off[sel], cand, h, idx[sel])
-            tip = arc_point(lift_off[sel][:, None, :], cand[:, None, :], np.minimum(s, 1.0)[None, :], h[:, None],
-                            (UP + tilt)[:, None, :])
-            me = self.pose(w, np.repeat(idx[sel][:, None], Sp, 1).reshape(-1), ob[sel].reshape(-1, 3),
-                           orot[sel].reshape(-1, 3, 3), tip.reshape(-1, 3)).reshape(len(sel), Sp, J, 3)
-            # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
-            over = excess_overlap(me, r_self, others, r_others, allowed, sel)
+            over = np.zeros(len(sel))
+            blocked = np.zeros(len(sel), bool)
+            todo = np.arange(len(sel))
+            plan = zip(waves, wave_s, wave_frame) if len(sel) >= WAVE_MIN_ENTRIES else [whole]
+            for wv, ws, frame_w in plan:
+                if len(todo) == 0:
+                    break
+                q = sel[todo]
+                if len(wv) == Sp or wv is not waves[0]:
+                    due = np.unique(q[~ready[q]])
+                    if len(due):
+                        pose_others(due, np.setdiff1d(np.arange(Sp), waves[0]))
+                        ready[due] = True
+                tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
+                                (UP + tilt[todo])[:, None, :])
+                frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
+                me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
+                me = me.reshape(len(q), len(wv), J, 3)
+                # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
+                over[todo] = np.maximum(over[todo], excess_overlap(me, r_self, others, r_others, allowed, q,
+                                                                   exact[q], wv))
+                if walls:
+                    # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
+                    # it touches one already at lift-off).
+                    check = np.flatnonzero(~walled[q])
+                    if len(check):
+                        legs = me[check]
+                        blocked[todo[check]] |= w.terrain.segment_blocked(legs[..., :-1, :],
+                                                                          legs[..., 1:, :]).any(axis=(1, 2))
+                todo = todo[exact[q] | (over[todo] <= 0.0)]
             if walls:
-                # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
-                # it touches one already at lift-off).
-                check = np.flatnonzero(~walled[sel])
-                if len(check):
-                    legs = me[check]
-                    hit = w.terrain.segment_blocked(legs[..., :-1, :], legs[..., 1:, :]).any(axis=(1, 2))
-                    over[check] = np.where(hit, np.maximum(over[check], 0.0) + tuning.obstacle_penalty,
-                                           over[check])
+                over = np.where(blocked, np.maximum(over, 0.0) + tuning.obstacle_penalty, over)
             return over
 
         dest, ok = dest.copy(), ok.copy()
@@ -363,8 +436,8 @@ class LegClearance:
             open_rows = r[~settled]
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
-            nominal = w.limb_weight()[idx[open_rows]] / w.body[Body].step_speed[b[open_rows]]
-            starved = (tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal) & np.isfinite(best[open_rows])
+            waited = tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal[open_rows]
+            starved = waited & np.isfinite(best[open_rows])
             go = open_rows[starved]
             dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
             ok[open_rows[~starved]] = False
