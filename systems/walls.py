@@ -9,7 +9,9 @@ on a walkable face steeper than the caller's ``wall_slope_deg`` knob (by
 default as steep as a foothold may be, ``FootingTuning.max_slope_deg``) is a
 wall when the solid behind it rises above the ground casts' start height
 there. A lower block is a step: the ground casts see its top and the usual
-rules judge it.
+rules judge it. Where the ground can tell which ways pass near no steep face
+at all (``near_steep``, :meth:`ecs_loco.MeshGround.near_steep`), those are not
+cast: they could only hit faces that are no wall.
 
 Only grounds that answer ``raycast`` (:class:`ecs_loco.MeshGround`) have
 such walls; on any other ground (:class:`ecs_loco.Terrain`, whose ground is
@@ -82,6 +84,10 @@ def wall_hits(ground: Any, a: np.ndarray, b: np.ndarray, over: np.ndarray, climb
     d = b - a
     length = np.sqrt(np.einsum("ij,ij->i", d, d))
     ok = np.isfinite(length) & (length > 0.0) & np.isfinite(a).all(axis=1) & np.isfinite(over)
+    near = getattr(ground, "near_steep", None)
+    if callable(near) and ok.any():
+        # A way that passes no steep face can only hit faces that are no wall: it is not cast.
+        ok &= near(a, b, max_slope_deg)
     rows = np.flatnonzero(ok)
     if not rows.size:
         return out

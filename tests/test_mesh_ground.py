@@ -21,6 +21,7 @@ from ecs_loco import MeshGround, Simulation, Terrain
 from ecs_loco.core.ground import missing_members
 from ecs_loco.core.mesh import _compile
 from ecs_loco.core.mesh.ground import TriangleGround
+from ecs_loco.core.mesh.plan_grid import _cell
 from ecs_loco.core.mesh.shapes import box_mesh, sphere_mesh
 from ecs_loco.creatures import REFERENCE_CREATURES
 from ecs_loco.scenarios import SCENARIOS
@@ -453,3 +454,16 @@ def test_footsteps_carry_the_material_of_the_surface_landed_on():
     sim.run(1.0)
     assert heard and {s.material for s in heard} == {"sand"}
     sim.close()
+
+
+def test_the_plan_grids_cell_index_is_pythons_floor_division_even_next_to_a_cell_side():
+    rng = np.random.default_rng(9)
+    cell = rng.uniform(0.05, 2.0, 4000)
+    whole = rng.integers(-3000, 3000, 4000).astype(float)
+    # On, just under and just over a cell side (a few units in the last place), and anywhere.
+    near = whole * cell
+    a = np.concatenate([near, np.nextafter(near, -np.inf), np.nextafter(near, np.inf),
+                        near * (1 + 1e-15), rng.uniform(-500.0, 500.0, 4000), [1e12, -1e12, 0.0, -0.0]])
+    b = np.concatenate([cell, cell, cell, cell, cell, [0.3, 0.3, 0.3, 0.3]])
+    got = np.array([_cell(float(x), float(y)) for x, y in zip(a, b)])
+    assert np.array_equal(got, a // b)

@@ -111,3 +111,63 @@ def test_the_floor_under_a_wall_is_no_ground_but_the_floor_under_a_roof_slab_is(
     assert y[1:].tolist() == pytest.approx([5.0, 0.0, 3.0])
     g, h, field, _ = ground.ground_and_field(0.0, 3.0, below=1.5)
     assert not h and np.isfinite(g) and np.isfinite(field)
+
+
+class _RaysOnly:
+    """A ground that answers the casts but not ``near_steep``: every way is cast."""
+
+    def __init__(self, ground: MeshGround) -> None:
+        self._g = ground
+
+    def raycast(self, *a, **k):
+        return self._g.raycast(*a, **k)
+
+    def ground_at(self, *a, **k):
+        return self._g.ground_at(*a, **k)
+
+    def climbable(self, mesh_id: int) -> bool:
+        return self._g.climbable(mesh_id)
+
+
+def _random_ways(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    a = rng.uniform((-6.0, 0.2, -2.0), (6.0, 6.0, 6.0), (n, 3))
+    return a, a + rng.normal(0.0, 1.5, (n, 3))
+
+
+def test_near_steep_is_true_wherever_a_cast_along_the_way_hits_a_steep_face():
+    ground = _walled(climbable=True)
+    ground.add_mesh(*box_mesh(np.array([-4.0, 0.5, 0.0]), np.array([1.0, 1.0, 1.0]), 30.0), raised=True)
+    ground.set_transform(2, np.array([[1, 0, 0, 0], [0, np.cos(0.3), -np.sin(0.3), 0.2],
+                                      [0, np.sin(0.3), np.cos(0.3), 0], [0, 0, 0, 1]], float))
+    a, b = _random_ways(3, 3000)
+    for slope in (20.0, 45.0, 80.0):
+        near = ground.near_steep(a, b, slope)
+        d = b - a
+        length = np.linalg.norm(d, axis=1)
+        hits = ground.raycast(a, d, length, walls=False, both_sides=True)
+        steep = hits.hit & (np.abs(hits.normal[:, 1]) < np.cos(np.radians(slope)))
+        assert steep.sum() > 50  # the test reaches the walls
+        assert not np.any(steep & ~near)
+        assert (~near).sum() > 100  # and the pre-test spares casts
+
+
+def test_a_heightfields_triangles_have_no_steep_face_near_any_way():
+    ground = MeshGround.from_terrain(Terrain.hills(30.0, amplitude=0.6, wavelength=12.0, seed=2))
+    a, b = _random_ways(4, 500)
+    assert not ground.near_steep(a, b, 30.0).any()
+    assert ground.near_steep(np.full((1, 3), np.nan), np.zeros((1, 3)), 30.0).all()
+    with pytest.raises(ValueError, match="max_slope_deg"):
+        ground.near_steep(a, b, float("nan"))
+
+
+@pytest.mark.parametrize("climb", [False, True])
+def test_walls_found_with_the_steep_pre_test_are_those_found_by_casting_every_way(climb):
+    ground = _walled(climbable=True)
+    a, b = _random_ways(5, 2000)
+    over = a[:, 1] + 1.0
+    who = np.full(len(a), climb)
+    fast = wall_hits(ground, a, b, over, who, 40.0)
+    slow = wall_hits(_RaysOnly(ground), a, b, over, who, 40.0)
+    assert np.array_equal(fast, slow)
+    assert fast.any() != climb

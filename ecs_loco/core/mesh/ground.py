@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ecs_loco.core.ground_args import as_float, plan_view, rectangles, segment_ends
-from ecs_loco.core.mesh import queries
+from ecs_loco.core.mesh import queries, steep
 from ecs_loco.core.mesh._compile import require
 from ecs_loco.core.mesh.queries import RayHits
 from ecs_loco.core.mesh.scene import (
@@ -45,6 +45,8 @@ from ecs_loco.core.mesh.scene import (
     WALL,
     MeshRecord,
     Packed,
+    checked_flag,
+    checked_material,
     make_record,
     pack,
     placed,
@@ -63,18 +65,6 @@ REST_DISTANCE = 1e-3
 
 #: Sky casts start this far (m) above the highest mesh.
 _SKY_MARGIN = 1.0
-
-
-def _flag(name: str, value: Any) -> bool:
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    raise ValueError(f"{name} must be a bool, got {value!r}")
-
-
-def _material(value: Any) -> str | None:
-    if value is None or isinstance(value, str):
-        return value
-    raise ValueError(f"material must be a str or None, got {value!r}")
 
 
 class TriangleGround:
@@ -147,9 +137,10 @@ class TriangleGround:
         """
         mesh_id = self._next
         label = f"mesh {mesh_id}" if name is None else f"mesh {mesh_id} ({name})"
-        rec = make_record(label, vertices, faces, climbable=_flag("climbable", climbable),
-                          untraversable=_flag("untraversable", untraversable), raised=_flag("raised", raised),
-                          material=_material(material), moving=_flag("moving", moving))
+        rec = make_record(label, vertices, faces, climbable=checked_flag("climbable", climbable),
+                          untraversable=checked_flag("untraversable", untraversable),
+                          raised=checked_flag("raised", raised), material=checked_material(material),
+                          moving=checked_flag("moving", moving))
         self._meshes[mesh_id] = rec
         self._next += 1
         self._packed = None
@@ -215,10 +206,11 @@ class TriangleGround:
             if k <= last or k >= next_id:
                 raise ValueError(f"mesh ids must ascend and stay below next_id {next_id}, got {k} after {last}")
             last = k
-            rec = make_record(str(m["name"]), m["vertices"], m["faces"], climbable=_flag("climbable", m["climbable"]),
-                              untraversable=_flag("untraversable", m["untraversable"]),
-                              raised=_flag("raised", m["raised"]), material=_material(m["material"]),
-                              moving=_flag("moving", m["moving"]))
+            rec = make_record(str(m["name"]), m["vertices"], m["faces"],
+                              climbable=checked_flag("climbable", m["climbable"]),
+                              untraversable=checked_flag("untraversable", m["untraversable"]),
+                              raised=checked_flag("raised", m["raised"]), material=checked_material(m["material"]),
+                              moving=checked_flag("moving", m["moving"]))
             rows = np.asarray(m["rows"])
             if (rows.shape != (len(rec.faces),) or len(rec.faces) != len(np.asarray(m["faces"]))
                     or rows.dtype.kind not in "iu" or (rows.size and (rows[0] < 0 or np.any(np.diff(rows) <= 0)))):
@@ -391,12 +383,14 @@ class TriangleGround:
     def _base_include(self, P: Packed) -> int:
         return WALK_BASE if P.any(WALK_BASE) else WALKABLE
 
-    def _field(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Base surface height and normal at flat points, clamped into the footprint, with the stand-in on a miss."""
+    def _field(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray,
+               normals: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """Base surface height and normal (None unless ``normals``) at flat points, clamped into the footprint,
+        with the stand-in on a miss."""
         xmin, xmax, zmin, zmax = self.footprint()
         cx = np.clip(xf, xmin, xmax)
         cz = np.clip(zf, zmin, zmax)
-        hit, y, n = queries.down_cast(P, cx, cz, start, self._base_include(P))
+        hit, y, n = queries.down_cast(P, cx, cz, start, self._base_include(P), normals=normals)
         if not hit.all():
             standin = float(P.wlo[:, 1].min()) if len(P.ids) else 0.0
             y = np.where(hit | np.isnan(xf) | np.isnan(zf), y, standin)
@@ -417,7 +411,7 @@ class TriangleGround:
         meshes, so it is finite for every finite input.
         """
         P, xf, zf, start, shape = self._queries(x, z, below)
-        return self._field(P, xf, zf, start)[0].reshape(shape)
+        return self._field(P, xf, zf, start, normals=False)[0].reshape(shape)
 
     def normal_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
         """Unit upward normal ``shape + (3,)`` of the base surface face :meth:`height_at` finds (+Y where none)."""
@@ -434,7 +428,7 @@ class TriangleGround:
         hit, y, _ = self._down(P, xf, zf, start)
         if not hit.all():
             miss = ~hit
-            y[miss] = self._field(P, xf[miss], zf[miss], start[miss])[0]
+            y[miss] = self._field(P, xf[miss], zf[miss], start[miss], normals=False)[0]
         return y.reshape(shape), hit.reshape(shape)
 
     def ground_and_field(self, x: Any, z: Any, *, below: Any = None
@@ -474,6 +468,11 @@ class TriangleGround:
     def can_block(self) -> bool:
         """Whether any mesh is untraversable."""
         return self._pack().any(WALL)
+
+    def near_steep(self, a: Any, b: Any, max_slope_deg: float) -> np.ndarray:
+        """Whether a walkable face steeper than ``max_slope_deg`` (degrees) lies near each segment ``a -> b``
+        (``(n, 3)`` world, m): ``(n,)`` bool, False certain, True conservative (:mod:`ecs_loco.core.mesh.steep`)."""
+        return steep.near_steep(self._pack(), a, b, max_slope_deg, WALKABLE)
 
     def segment_blocked(self, a: Any, b: Any) -> np.ndarray:
         """Whether each segment ``a -> b`` (``(..., 3)``) touches a face of an untraversable mesh or lies inside one.

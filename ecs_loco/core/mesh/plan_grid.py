@@ -24,6 +24,7 @@ order so a lookup reads one short run of memory.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -108,6 +109,30 @@ def build_plan_grid(v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.n
                     cell_low, cell_high)
 
 
+#: Within this far (relative) of a whole number, a cell index is taken by exact floor division (see :func:`_cell`).
+_FLOOR_MARGIN = 1e-7
+
+#: Quotients at least this large are always taken by exact floor division (their rounding exceeds the margin).
+_FLOOR_LIMIT = 1e8
+
+
+@_kernel
+def _cell(a: float, b: float) -> float:
+    """``a // b`` (floor division, as Python defines it), through one division where that gives the same number.
+
+    ``a / b`` rounds by at most half a unit in its last place; where its
+    fractional part lies farther than :data:`_FLOOR_MARGIN` from a whole
+    number (and the quotient is below :data:`_FLOOR_LIMIT`), the exact
+    quotient has the same floor. Elsewhere the exact, slower ``a // b``.
+    """
+    q = a / b
+    f = math.floor(q)
+    r = q - f
+    if _FLOOR_MARGIN < r < 1.0 - _FLOOR_MARGIN and abs(q) < _FLOOR_LIMIT:
+        return f
+    return a // b
+
+
 @_kernel
 def down_batch(x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int, flags: np.ndarray, rot: np.ndarray,
                trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray, tri0: np.ndarray, gx0: np.ndarray,
@@ -120,37 +145,38 @@ def down_batch(x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int, fl
     instance and the packed triangle, -1 on a miss).
     """
     for i in range(x.shape[0]):
-        out_y[i] = -np.inf
-        out_inst[i] = -1
-        out_tri[i] = -1
+        # The best face so far is kept in locals and written once: the outputs are never re-read.
+        best, best_inst, best_tri = -np.inf, -1, -1
+        xi, zi, si = x[i], z[i], start[i]
         for k in range(flags.shape[0]):
             if (flags[k] & include) == 0:
                 continue
-            if not (wlo[k, 0] <= x[i] <= whi[k, 0] and wlo[k, 2] <= z[i] <= whi[k, 2]) or wlo[k, 1] > start[i]:
+            if not (wlo[k, 0] <= xi <= whi[k, 0] and wlo[k, 2] <= zi <= whi[k, 2]) or wlo[k, 1] > si:
                 continue
-            dx, dz = x[i] - trans[k, 0], z[i] - trans[k, 2]
+            dx, dz = xi - trans[k, 0], zi - trans[k, 2]
             px = dx * rot[k, 0, 0] + dz * rot[k, 2, 0]
             pz = dx * rot[k, 0, 2] + dz * rot[k, 2, 2]
-            py = start[i] - trans[k, 1]
-            cj = (px - gx0[k]) // gcell[k]
-            ci = (pz - gz0[k]) // gcell[k]
+            ty = trans[k, 1]
+            py = si - ty
+            cj = _cell(px - gx0[k], gcell[k])
+            ci = _cell(pz - gz0[k], gcell[k])
             if not (0.0 <= cj <= gnx[k] and 0.0 <= ci <= gnz[k]):
                 continue
             jj = min(int(cj), gnx[k] - 1)  # the far sides belong to the last column and row
             ii = min(int(ci), gnz[k] - 1)
             c = gstart0[k] + ii * gnx[k] + jj
             for q in range(gstarts[c], gstarts[c + 1]):
-                f = gdata[q]
-                wx, wz = px - f[0], pz - f[1]
-                u = (wx * f[5] - wz * f[4]) * f[9]
-                v = (f[2] * wz - f[3] * wx) * f[9]
+                wx, wz = px - gdata[q, 0], pz - gdata[q, 1]
+                u = (wx * gdata[q, 5] - wz * gdata[q, 4]) * gdata[q, 9]
+                v = (gdata[q, 2] * wz - gdata[q, 3] * wx) * gdata[q, 9]
                 if u < 0.0 or v < 0.0 or u + v > 1.0:
                     continue
-                y = f[6] + u * f[7] + v * f[8]
-                if y <= py and y + trans[k, 1] > out_y[i]:
-                    out_y[i] = y + trans[k, 1]
-                    out_inst[i] = k
-                    out_tri[i] = tri0[k] + gitems[q]
+                y = gdata[q, 6] + u * gdata[q, 7] + v * gdata[q, 8]
+                if y <= py and y + ty > best:
+                    best, best_inst, best_tri = y + ty, k, tri0[k] + gitems[q]
+        out_y[i] = best
+        out_inst[i] = best_inst
+        out_tri[i] = best_tri
 
 
 @_kernel

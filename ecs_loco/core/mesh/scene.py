@@ -32,6 +32,8 @@ __all__ = [
     "DEGENERATE_RATIO",
     "MeshRecord",
     "Packed",
+    "checked_flag",
+    "checked_material",
     "checked_mesh",
     "rigid_matrix",
     "pack",
@@ -83,6 +85,20 @@ class MeshRecord:
         centre = rot @ (0.5 * (lo + hi)) + t
         half = np.abs(rot) @ (0.5 * (hi - lo))
         return centre - half, centre + half
+
+
+def checked_flag(name: str, value: object) -> bool:
+    """``value`` as a bool; ValueError naming ``name`` and the value for anything but a bool."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} must be a bool, got {value!r}")
+
+
+def checked_material(value: object) -> str | None:
+    """``value`` as a material name (a str or None); ValueError naming the value for anything else."""
+    if value is None or isinstance(value, str):
+        return value
+    raise ValueError(f"material must be a str or None, got {value!r}")
 
 
 def checked_mesh(name: str, vertices: object, faces: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -201,6 +217,9 @@ class Packed:
     gitems: np.ndarray
     gdata: np.ndarray
     plan_grids: tuple[PlanGrid, ...]
+    #: Facts derived from the trees (e.g. :func:`ecs_loco.core.mesh.steep.steep_nodes`), shared by the
+    #: placements :func:`placed` makes of this set (moving a mesh changes no tree).
+    cache: dict = field(default_factory=dict)
 
     def grids(self) -> tuple[np.ndarray, ...]:
         """The plan grids' arrays as :func:`ecs_loco.core.mesh.plan_grid.down_batch` reads them."""
