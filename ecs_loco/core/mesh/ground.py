@@ -399,7 +399,7 @@ class TriangleGround:
     def _down(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray) -> tuple:
         """The walkable ground cast down from ``(xf, start, zf)``; none where the start is inside a solid standing on it."""
         hit, y, n = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
-        if hit.any():
+        if hit.any() and queries.may_bury(P, WALKABLE):
             hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), y, WALKABLE, REST_DISTANCE)
         return hit, y, n
 

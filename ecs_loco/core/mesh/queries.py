@@ -17,8 +17,8 @@ from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
-__all__ = ["RayHits", "cast", "down_cast", "buried", "crossings", "rect_tops", "range_bound", "rest_against", "run",
-           "PARITY_DIRECTION"]
+__all__ = ["RayHits", "cast", "down_cast", "buried", "may_bury", "crossings", "rect_tops", "range_bound",
+           "rest_against", "run", "PARITY_DIRECTION"]
 
 #: The direction of the containment test's rays: skewed off every axis so that
 #: it rarely grazes an edge of an axis-aligned mesh (which could miscount).
@@ -152,6 +152,17 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, i
     return (hit, y, normal, inst) if instances else (hit, y, normal)
 
 
+def _solids(packed: Packed, include: int) -> np.ndarray:
+    """The instances of ``include`` that can enclose anything: not a mesh covering its plan bounds in one
+    layer (a heightfield's triangles)."""
+    return np.flatnonzero(((packed.flags & include) != 0) & ~packed.cover)
+
+
+def may_bury(packed: Packed, include: int) -> bool:
+    """Whether any mesh of ``include`` can enclose a point (else :func:`buried` is False everywhere)."""
+    return bool(_solids(packed, include).size)
+
+
 def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int, gap: float) -> np.ndarray:
     """Whether each point ``(n, 3)`` lies inside a solid of ``include`` that stands on its ground ``(n,)`` (m).
 
@@ -165,13 +176,10 @@ def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int,
     """
     n = points.shape[0]
     out = np.zeros(n, bool)
-    if not n or not packed.any(include):
+    solid = _solids(packed, include)
+    if not n or not solid.size:
         return out
     p = np.ascontiguousarray(points, np.float64)
-    # A mesh covering its plan bounds in one layer (a heightfield's triangles) encloses nothing.
-    solid = np.flatnonzero(((packed.flags & include) != 0) & ~packed.cover)
-    if not solid.size:
-        return out
     lo, hi = packed.wlo[solid], packed.whi[solid]
     within = ((p[:, None, :] >= lo[None]) & (p[:, None, :] < hi[None])).all(axis=2)
     rows = np.flatnonzero(within.any(axis=1))

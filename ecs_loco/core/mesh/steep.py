@@ -60,9 +60,10 @@ def _flag_nodes(node0, tri0, left, start, count, normal, limit, out):
                 out[nd] = out[node0[k] + left[nd]] or out[node0[k] + left[nd] + 1]
 
 
-def steep_nodes(packed: Packed, max_slope_deg: float) -> tuple[np.ndarray, float]:
-    """``(flags (K,) bool, limit)``: per packed tree node whether it holds a face steeper than
-    ``max_slope_deg`` (degrees from level; see the module docstring), and the ``|normal_y|`` limit used.
+def steep_nodes(packed: Packed, max_slope_deg: float) -> tuple[np.ndarray, float, bool]:
+    """``(flags (K,) bool, limit, some)``: per packed tree node whether it holds a face steeper than
+    ``max_slope_deg`` (degrees from level; see the module docstring), the ``|normal_y|`` limit used, and
+    whether any node does.
 
     Computed once per packed mesh set and slope; ValueError for a slope that is not a finite number.
     """
@@ -78,7 +79,7 @@ def steep_nodes(packed: Packed, max_slope_deg: float) -> tuple[np.ndarray, float
         out = np.zeros(packed.left.shape[0], bool)
         if out.size:
             _flag_nodes(packed.node0, packed.tri0, packed.left, packed.start, packed.count, packed.normal, limit, out)
-        packed.cache[key] = (out, limit)
+        packed.cache[key] = (out, limit, bool(out.any()))
     return packed.cache[key]
 
 
@@ -154,9 +155,9 @@ def near_steep(packed: Packed, a: np.ndarray, b: np.ndarray, max_slope_deg: floa
     out = np.zeros(n, bool)
     if not n or not packed.any(include):
         return out
-    steep, limit = steep_nodes(packed, max_slope_deg)
+    steep, limit, some = steep_nodes(packed, max_slope_deg)
     sel = (packed.flags & include) != 0
-    if steep.any() or np.any(np.abs(packed.rot[sel, 1, 1] - 1.0) > 1e-12):
+    if some or np.any(np.abs(packed.rot[sel, 1, 1] - 1.0) > 1e-12):
         _near(a, b, include, *packed.instances(), *packed.nodes(), packed.v0, packed.e1, packed.e2, packed.normal,
               steep, limit, PAD, out)
     out |= ~(np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1))
