@@ -221,3 +221,62 @@ def test_a_leaning_arc_moves_the_tip_sideways_by_its_lean_per_metre_of_lift_and_
         advance(w)
     assert np.array_equal(tc.position[0], dest[0]) and not tc.arc_lean[0].any()
     sim.close()
+
+
+def _step_onto_neighbour(sim: Simulation) -> tuple[np.ndarray, ...]:
+    """A standing spider's first leg asked to step onto its nearest neighbour's planted foot, with only that
+    candidate (swung as aimed or raised) to try: ``(idx, body, duration, dest, ok)`` for ``LegClearance.clear``."""
+    from ecs_loco.components import TipConstraint
+    from ecs_loco.systems.stepping.clearance import LegClearance
+
+    sim.set_tuning(clearance={"side_stages": 0, "shorten_steps": 0, "lean_stages": 0})
+    w = sim.world
+    tc = w.limb[TipConstraint]
+    legs = LegClearance()
+    legs.refresh(w)
+    others = legs.partners[0][legs.partners[0] >= 0]
+    nearest = others[np.argmin(np.linalg.norm(tc.position[others] - tc.position[0], axis=1))]
+    return (np.array([0]), w.limb_body[[0]], np.array([0.3]), tc.position[[nearest]].copy(), np.array([True]))
+
+
+def test_a_due_step_into_a_planted_neighbour_waits_until_its_leg_is_strained_then_takes_the_least_overlap():
+    from ecs_loco.systems.stepping.clearance import LegClearance
+
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    idx, b, duration, dest, ok = _step_onto_neighbour(sim)
+    legs = LegClearance()
+    # Not due and not kept waiting: it waits, as always.
+    _d, go, _lift, _lean = legs.clear(sim.world, idx, b, duration, dest, ok)
+    assert not go[0]
+    # Due, its leg standing easy: landing on the other foot would put their bones together, so it still waits.
+    _d, go, _lift, _lean = legs.clear(sim.world, idx, b, duration, dest, ok, due=np.array([True]))
+    assert not go[0]
+    # Due, its leg stretched past the step trigger: waiting would cost it, so it goes with the least overlap.
+    sim.set_tuning(stepping={"reach_trigger": 0.05})
+    new_dest, go, lift, _lean = legs.clear(sim.world, idx, b, duration, dest, ok, due=np.array([True]))
+    assert go[0]
+    np.testing.assert_allclose(new_dest, dest)
+    assert lift[0] in (1.0, sim.world.tuning.clearance.lift_raise)
+    sim.close()
+
+
+def test_a_due_step_with_a_clear_route_goes_as_before():
+    from ecs_loco.components import TipConstraint
+    from ecs_loco.systems.stepping.clearance import LegClearance
+
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    w = sim.world
+    tc = w.limb[TipConstraint]
+    idx, b, duration = np.array([0]), w.limb_body[[0]], np.array([0.3])
+    # A short step straight ahead of the body, away from every other leg.
+    dest = tc.position[[0]] + np.array([[0.0, 0.0, 0.1]])
+    for due in (None, np.array([True])):
+        new_dest, go, lift, lean = LegClearance().clear(w, idx, b, duration, dest, np.array([True]), due=due)
+        assert go[0] and lift[0] == 1.0 and not lean.any()
+        np.testing.assert_allclose(new_dest, dest)
+    sim.close()
+

@@ -176,10 +176,9 @@ class Stepping(LocomotionSystem):
             b = lb[idx]
             duration = crawl_duration(w, crawl, b, step_duration(w, idx, b))
             duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
-            landable = ok
-            dest, ok, raise_by, lean = self._clearance.clear(w, idx, b, duration, dest, ok)
-            # A leg the rhythm has due goes in its window (rhythm_trigger): the clearance routes it, never holds it.
-            ok = ok | (landable & timed[idx])
+            # A leg the rhythm has due goes in its window (rhythm_trigger): the clearance routes it, and holds
+            # it only from a step into another leg while waiting costs its leg nothing.
+            dest, ok, raise_by, lean = self._clearance.clear(w, idx, b, duration, dest, ok, due=timed[idx])
             cand[idx[~ok]] = False
             idx, duration, dest, raise_by, lean = idx[ok], duration[ok], dest[ok], raise_by[ok], lean[ok]
         nominal = w.limb_weight() / P.step_speed[lb]

@@ -22,8 +22,13 @@ its arc leaning to either side (routed around the other leg:
 ``lean_stages`` stages of ``lean``, the sideways move per metre of lift,
 ``TipConstraint.arc_lean``). The first clear candidate that is a foothold
 (:func:`~ecs_loco.systems.stepping.landing.can_land`) is taken; with none the
-leg waits for the other legs to move on, unless it has waited ``max_wait``
-nominal step durations, when it takes the candidate that overlaps least.
+leg waits for the other legs to move on. A leg kept waiting ``max_wait``
+nominal step durations, or one the stride rhythm has due, is then also tried
+swung ``lift_raise`` higher and leaning at once, and with none of those clear
+takes the candidate that overlaps least, unless even that would bring its
+bones into another leg's (an overlap past ``margin``): then it waits on while
+waiting costs its leg nothing, stretched and folded no further than makes a
+planted leg step (``StepTuning.reach_trigger``, ``fold_trigger``).
 Workspaces may overlap: legs stay apart by this timing and routing. It is a
 part of choosing footholds beyond the thesis: bodies with
 ``Body.adaptive_steps`` keep their legs apart (all by default); with it off
@@ -168,16 +173,21 @@ class LegClearance:
     # ------------------------------------------------------------------ the check
 
     def clear(self, w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, dest: np.ndarray,
-              ok: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+              ok: np.ndarray, due: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(dest, ok, lift, lean)`` of the steps limbs ``idx`` (bodies ``b``) may start now, kept clear of other legs.
 
         ``duration`` ``(n,)`` s, ``dest`` ``(n, 3)`` and ``ok`` ``(n,)`` from
-        :func:`~ecs_loco.systems.stepping.landing.landings`. Returns the
-        destinations (some shortened), which steps may start (a step that
-        would meet another leg waits), ``lift`` ``(n,)``: the factor on
-        the body's step height each step swings with, and ``lean`` ``(n, 3)``
-        world frame: each arc's sideways lean per metre of lift
-        (``TipConstraint.arc_lean``; zero for a step swung straight up).
+        :func:`~ecs_loco.systems.stepping.landing.landings`; ``due`` ``(n,)``
+        bool (none when None): steps the caller starts whatever this answers
+        (a leg the rhythm has due). Returns the destinations (some shortened),
+        which steps may start (a step that would meet another leg waits),
+        ``lift`` ``(n,)``: the factor on the body's step height each step
+        swings with, and ``lean`` ``(n, 3)`` world frame: each arc's sideways
+        lean per metre of lift (``TipConstraint.arc_lean``; zero for a step
+        swung straight up). A step that goes with no clear candidate (kept
+        waiting too long, or due) is first tried with its arc both raised and
+        leaning, and otherwise gets the candidate that overlaps least, whether
+        or not ``ok`` lets it start.
         """
         tuning = w.tuning.clearance
         lift = np.ones(len(idx))
@@ -297,75 +307,107 @@ class LegClearance:
                 stages[-1].append(e)
             else:
                 stages.append([e])
-        for stage in stages:
-            if len(open_rows) == 0 or not stage:
-                continue
-            r = open_rows
-            used = sorted({c for c, _ in stage})
-            f_c = np.array([cands[c][0] for c in used])
-            k_c = np.array([cands[c][1] for c in used])
-            cand = lift_off[r][None] + f_c[:, None, None] * along[r][None] \
-                + (k_c[:, None] * shift[r][None])[..., None] * side[r][None]                # (C, m, 3)
-            fine = np.ones(cand.shape[:2], bool)
-            moved = np.flatnonzero((f_c < 1.0) | (k_c != 0))
-            if len(moved):
-                c_m = cand[moved].reshape(-1, 3)
-                reps = len(moved)
-                origin, rot = self._bodies_at(w, b[r], duration[r])
-                hip_then = np.tile(origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]]), (reps, 1))
-                ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
-                hip_now = w.hips()[ir]
-                # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
-                # never taken for it.
-                y, hit = foothold(w.terrain, c_m[:, 0], c_m[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
-                                  below=np.maximum(hip_then[:, 1], hip_now[:, 1]) + w.reach[ir])
-                c_m[:, 1] = y
-                cand[moved] = c_m.reshape(reps, len(r), 3)
-                adapt = w.body[Body].adaptive_steps[br]
-                ok_m = can_land(w, ir, br, adapt, c_m, hit, hip_then, hip_now)
-                if np.any(adapt):
-                    # With adaptive steps a step shortened to keep clear still lands on a good foothold.
-                    if aimed is None:
-                        origin, rot = self._bodies_at(w, b, duration)
-                        aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
-                        aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
+        def search(open_rows: np.ndarray, stages: list, route_lift: np.ndarray, route_lean: np.ndarray) -> np.ndarray:
+            """Settle the rows ``open_rows`` whose first clear (candidate, route) is among ``stages``; the rows left open."""
+            nonlocal aimed
+            for stage in stages:
+                if len(open_rows) == 0 or not stage:
+                    continue
+                r = open_rows
+                used = sorted({c for c, _ in stage})
+                f_c = np.array([cands[c][0] for c in used])
+                k_c = np.array([cands[c][1] for c in used])
+                cand = lift_off[r][None] + f_c[:, None, None] * along[r][None] \
+                    + (k_c[:, None] * shift[r][None])[..., None] * side[r][None]                # (C, m, 3)
+                fine = np.ones(cand.shape[:2], bool)
+                moved = np.flatnonzero((f_c < 1.0) | (k_c != 0))
+                if len(moved):
+                    c_m = cand[moved].reshape(-1, 3)
+                    reps = len(moved)
+                    origin, rot = self._bodies_at(w, b[r], duration[r])
+                    hip_then = np.tile(origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]]), (reps, 1))
+                    ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
+                    hip_now = w.hips()[ir]
+                    # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
+                    # never taken for it.
+                    y, hit = foothold(w.terrain, c_m[:, 0], c_m[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
+                                      below=np.maximum(hip_then[:, 1], hip_now[:, 1]) + w.reach[ir])
+                    c_m[:, 1] = y
+                    cand[moved] = c_m.reshape(reps, len(r), 3)
+                    adapt = w.body[Body].adaptive_steps[br]
+                    ok_m = can_land(w, ir, br, adapt, c_m, hit, hip_then, hip_now)
+                    if np.any(adapt):
+                        # With adaptive steps a step shortened to keep clear still lands on a good foothold.
+                        if aimed is None:
+                            origin, rot = self._bodies_at(w, b, duration)
+                            aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
+                            aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
+                                                          terms=terms)
+                        score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],
                                                       terms=terms)
-                    score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],
-                                                  terms=terms)
-                    full_length = np.repeat(f_c[moved] >= 1.0, len(r))
-                    ok_m &= ~adapt | full_length | (score >= tuning.score_share * aimed[np.tile(r, reps)])
-                fine[moved] = ok_m.reshape(reps, len(r))
-            # Every fine (candidate, lift) of every row in one measurement.
-            slot = {c: u for u, c in enumerate(used)}
-            e_c = np.array([slot[c] for c, _ in stage])
-            e_m = np.array([m for _, m in stage])
-            on = fine[e_c]                                                                   # (E, m)
-            e, p = np.nonzero(on)
-            over = np.full(on.shape, np.inf)
-            if len(e):
-                over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
-                                   route_lean[e_m[e]][:, None] * side[r[p]], r[p])
-            clear_at = np.where(on & (over <= 0.0), np.arange(len(stage))[:, None], len(stage)).min(axis=0)
-            settled = clear_at < len(stage)
-            got = clear_at[settled]
-            dest[r[settled]] = cand[e_c[got], np.flatnonzero(settled)]
-            lift[r[settled]] = route_lift[e_m[got]]
-            lean[r[settled]] = route_lean[e_m[got]][:, None] * side[r[settled]]
-            # The rows left open remember their least overlap (the first of equals, in order).
-            least = np.argmin(over, axis=0)
-            value = over[least, np.arange(len(r))]
-            better = ~settled & (value < best[r])
-            q = np.flatnonzero(better)
-            best[r[q]] = value[q]
-            best_dest[r[q]] = cand[e_c[least[q]], q]
-            best_lift[r[q]] = route_lift[e_m[least[q]]]
-            best_lean[r[q]] = route_lean[e_m[least[q]]][:, None] * side[r[q]]
-            open_rows = r[~settled]
+                        full_length = np.repeat(f_c[moved] >= 1.0, len(r))
+                        ok_m &= ~adapt | full_length | (score >= tuning.score_share * aimed[np.tile(r, reps)])
+                    fine[moved] = ok_m.reshape(reps, len(r))
+                # Every fine (candidate, lift) of every row in one measurement.
+                slot = {c: u for u, c in enumerate(used)}
+                e_c = np.array([slot[c] for c, _ in stage])
+                e_m = np.array([m for _, m in stage])
+                on = fine[e_c]                                                                   # (E, m)
+                e, p = np.nonzero(on)
+                over = np.full(on.shape, np.inf)
+                if len(e):
+                    over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
+                                       route_lean[e_m[e]][:, None] * side[r[p]], r[p])
+                clear_at = np.where(on & (over <= 0.0), np.arange(len(stage))[:, None], len(stage)).min(axis=0)
+                settled = clear_at < len(stage)
+                got = clear_at[settled]
+                dest[r[settled]] = cand[e_c[got], np.flatnonzero(settled)]
+                lift[r[settled]] = route_lift[e_m[got]]
+                lean[r[settled]] = route_lean[e_m[got]][:, None] * side[r[settled]]
+                # The rows left open remember their least overlap (the first of equals, in order).
+                least = np.argmin(over, axis=0)
+                value = over[least, np.arange(len(r))]
+                better = ~settled & (value < best[r])
+                q = np.flatnonzero(better)
+                best[r[q]] = value[q]
+                best_dest[r[q]] = cand[e_c[least[q]], q]
+                best_lift[r[q]] = route_lift[e_m[least[q]]]
+                best_lean[r[q]] = route_lean[e_m[least[q]]][:, None] * side[r[q]]
+                open_rows = r[~settled]
+            return open_rows
+
+        open_rows = search(open_rows, stages, route_lift, route_lean)
         if len(open_rows):
-            # No clear step: wait for the other legs to move on, or, kept waiting too long, take the least overlap.
+            # No clear step: wait for the other legs to move on, or, kept waiting too long or due, take the least
+            # overlap.
             nominal = w.limb_weight()[idx[open_rows]] / w.body[Body].step_speed[b[open_rows]]
             starved = (tc.waiting[idx[open_rows]] >= tuning.max_wait * nominal) & np.isfinite(best[open_rows])
-            go = open_rows[starved]
+            going = starved | (np.zeros(len(open_rows), bool) if due is None else due[open_rows])
+            forced = open_rows[going]
+            if len(forced) and tuning.lean_stages > 0 and tuning.lift_raise > 1.0:
+                # A step that goes anyway is also tried swung higher and leaning at once (over and around).
+                both = [(tuning.lift_raise, k) for k in range(1, tuning.lean_stages + 1)]
+                both = [r for k in both for r in (k, (k[0], -k[1]))]
+                extra_lift = np.array([r[0] for r in both])
+                extra_lean = np.array([r[1] for r in both], np.float64) * tuning.lean
+                extra = [[(c, m) for c in range(len(cands)) if cands[c][0] == f for m in range(len(both))]
+                         for f in dict.fromkeys(length for length, _ in cands)]
+                left = search(forced, extra, extra_lift, extra_lean)
+                settled = np.isin(open_rows, forced) & ~np.isin(open_rows, left)
+                open_rows, going = open_rows[~settled], going[~settled]
+            # One that would still bring its bones into another leg waits while waiting costs its leg nothing
+            # (stretched no further, folded no tighter than makes a planted leg step).
+            going &= (best[open_rows] <= tuning.margin) | self._strained(w, idx[open_rows])
+            go = open_rows[going]
             dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
-            ok[open_rows[~starved]] = False
+            ok[open_rows[~going]] = False
         return dest, ok, lift, lean
+
+    @staticmethod
+    def _strained(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
+        """``(m,)`` bool: the planted legs ``rows`` ``(m,)`` stretched or folded so far they step whatever their
+        target (``StepTuning.reach_trigger``, ``fold_trigger``, as :func:`~ecs_loco.core.trigger.step_trigger`)."""
+        tuning = w.tuning.stepping
+        hip_dist = np.linalg.norm(w.hips()[rows] - w.limb[TipConstraint].position[rows], axis=1)
+        reach, low = w.reach[rows], w.min_reach[rows]
+        return (hip_dist > tuning.reach_trigger * reach) | (hip_dist < low + tuning.fold_trigger * (reach - low))

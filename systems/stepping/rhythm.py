@@ -207,11 +207,14 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     ``dist``, ``stretch``, ``step_size`` ``(L,)``: each tip's distance from
     its target (m), its hip distance over its reach, its body's step size
     (m). Bodies outside the rhythm keep ``trigger`` as it is and have no
-    timed limbs. A timed leg does not wait for the leg clearance: its
-    neighbours are kept out of its way by the rhythm's phases (a segment's
-    legs half a stride apart, the wave along a side), and a wait would carry
-    it out of its window and break the tripods and tetrapods; it is still
-    shortened, moved aside, lifted higher or swung on a leaning arc where that keeps it clear.
+    timed limbs. A timed leg does not wait for the leg clearance where its
+    step can keep out of contact: its neighbours are kept out of its way by
+    the rhythm's phases (a segment's legs half a stride apart, the wave along
+    a side), and a wait would carry it out of its window and break the tripods
+    and tetrapods; it is still shortened, moved aside, lifted higher or swung
+    on a leaning arc where that keeps it clear. Only a step that would put its
+    bones into another leg's waits, while its leg is not strained
+    (:meth:`~ecs_loco.systems.stepping.clearance.LegClearance.clear`).
     """
     P, M = w.body[Body], w.body[Motion]
     tuning = w.tuning.rhythm
