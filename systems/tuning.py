@@ -566,7 +566,8 @@ class ClearanceTuning(TuningRecord):
     )
     max_wait: float = knob(
         1.5, 0.0, None,
-        doc="a leg held this many nominal step durations with no clear step takes the step that overlaps least",
+        doc="a leg held this many nominal step durations with no clear step takes the step that overlaps least, "
+            "unless that would put its bones into another leg while its leg is not strained",
     )
 
 

@@ -184,10 +184,11 @@ class LegClearance:
         ``lift`` ``(n,)``: the factor on the body's step height each step
         swings with, and ``lean`` ``(n, 3)`` world frame: each arc's sideways
         lean per metre of lift (``TipConstraint.arc_lean``; zero for a step
-        swung straight up). A step that goes with no clear candidate (kept
-        waiting too long, or due) is first tried with its arc both raised and
-        leaning, and otherwise gets the candidate that overlaps least, whether
-        or not ``ok`` lets it start.
+        swung straight up). A step with no clear candidate that has been kept
+        waiting too long, or is due, is also tried with its arc both raised and
+        leaning, and otherwise starts with the candidate that overlaps least,
+        unless that would put its bones into another leg's while its leg is not
+        strained (:meth:`_strained`): then it waits.
         """
         tuning = w.tuning.clearance
         lift = np.ones(len(idx))
@@ -308,7 +309,9 @@ class LegClearance:
             else:
                 stages.append([e])
         def search(open_rows: np.ndarray, stages: list, route_lift: np.ndarray, route_lean: np.ndarray) -> np.ndarray:
-            """Settle the rows ``open_rows`` whose first clear (candidate, route) is among ``stages``; the rows left open."""
+            """Settle the rows ``open_rows`` (m,) whose first clear (candidate, route) is among ``stages``: the
+            ``(candidate, route)`` lists measured together, routes indexing ``route_lift`` and ``route_lean``; the
+            rows left open."""
             nonlocal aimed
             for stage in stages:
                 if len(open_rows) == 0 or not stage:
