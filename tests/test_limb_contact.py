@@ -170,11 +170,11 @@ def test_the_leg_clearance_answers_the_same_with_its_shortcuts_as_measuring_ever
     original = LegClearance.clear
     answers = []
 
-    def both(self, w, idx, b, duration, dest, ok):
+    def both(self, w, idx, b, duration, dest, ok, due=None):
         self.shortcuts = False
-        want = original(self, w, idx, b, duration, dest, ok)
+        want = original(self, w, idx, b, duration, dest, ok, due)
         self.shortcuts = True
-        got = original(self, w, idx, b, duration, dest, ok)
+        got = original(self, w, idx, b, duration, dest, ok, due)
         answers.append((want, got))
         return got
 
