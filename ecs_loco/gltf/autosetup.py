@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components.limb import mid_index
+from ecs_loco.components.limb import DEFAULT_HIP_RADIUS, mid_index
 from ecs_loco.creatures import BodyPart, CreatureSpec, LimbSpec
 from ecs_loco.gltf.facing import decide_facing
 from ecs_loco.gltf.file_clips import file_clips, to_body_frame
@@ -148,6 +148,7 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
         body_weight=tuning.body_weight,
         params=params,
         awareness_radius=round(1.2 * float(np.hypot(feet[:, 0], feet[:, 2]).max()), 6),
+        leg_radius=_leg_radius(limb_specs, tuning.hip_gap_share),
         rig=rig,
     )
     try:
@@ -168,6 +169,17 @@ def build_spec(model: GltfModel, scale: float = 1.0, body: str | None = None, li
         clips=sorted(clips), notes=notes, helper_bones=[sk.names[j] for j in sorted(sk.helper_reason)],
     )
     return replace(spec, clips=clips)
+
+
+def _leg_radius(limbs: list[LimbSpec], share: float) -> float:
+    """The legs' thickness at the hip (m): the default, or ``share`` of half the gap between the two nearest
+    hips of different legs where that is thinner (hips that coincide are left out: such legs touch there at rest
+    whatever their thickness)."""
+    hips = np.array([l.rest_joints[0] for l in limbs])
+    gap = np.linalg.norm(hips[:, None] - hips[None], axis=2)[np.triu_indices(len(hips), 1)]
+    gap = gap[gap > 1e-6]
+    thinner = 0.5 * share * float(gap.min()) if gap.size else DEFAULT_HIP_RADIUS
+    return DEFAULT_HIP_RADIUS if not 0.0 < thinner < DEFAULT_HIP_RADIUS else round(thinner, 6)
 
 
 def _undecided(sk: Skeleton, chains: list[Candidate], legs: list[Candidate], where: str) -> str:

@@ -54,6 +54,10 @@ class SetupTuning(TuningRecord):
     fabrik_bone_ratio: float = knob(
         0.5, 0.0, 1.0, doc="a leg of 3+ bones all at least this share of its longest is solved by FABRIK, else two-bone"
     )
+    hip_gap_share: float = knob(
+        0.8, 0.0, 1.0, doc="legs are drawn at most this share of half the gap to the nearest other hip thick at the "
+        "hip (else the default thickness), so legs standing at rest keep apart"
+    )
     # -- the front
     vote_clip: float = knob(3.0, 0.0, 100.0, doc="weight of a clip's vote for the front (root motion or sliding feet)")
     vote_head: float = knob(2.0, 0.0, 100.0, doc="weight of the vote of bones named as a head")
