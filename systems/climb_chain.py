@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Body, MovementIntent
+from ecs_loco.components import Body, MovementIntent, TipConstraint
 from ecs_loco.core.surface import unit
 
 if TYPE_CHECKING:  # annotations only
@@ -184,20 +184,21 @@ def face_lead(w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.nd
     A body whose legs stand beside it rather than ahead (a centipede's
     section) is stopped by the clearance about it before any of its targets
     reaches the face in front of it, and it would stand there. Where a body
-    pressed into a face this tick (``press`` ``(n, 3)``, the face's normal;
-    0: none) and none of its targets (``lrows``, of body ``lb``, last tick) lay
-    on a face turned more than ``face_turn_deg`` from its up (``R``
-    ``(n, 3, 3)``), its targets lead a step size past its clearance toward the
-    face: the cast toward them hits the face and the legs step onto it, as a
-    climber's front legs do at the foot of a wall.
+    presses into a face this tick (``press`` ``(n, 3)``, the face's normal;
+    0: none) and none of its feet (``lrows``, of body ``lb``) stands planted
+    on that face (its normal within ``face_turn_deg`` of the face's), its
+    targets lead a step size past its clearance toward the face: the cast
+    toward them hits the face and the legs step onto it, as a climber's front
+    legs do at the foot of a wall. Feet, not targets, end the lead: a target
+    led onto the face would fall back off it the next tick, before its leg
+    had stepped there. ``R`` ``(n, 3, 3)``: the bodies' surface frames.
     """
     pressed = np.linalg.norm(press, axis=1) > 0.5
     if not pressed.any():
         return lead
     C, P = w.tuning.climb, w.body[Body]
-    up = R[lb][:, :, 1]
-    turned = np.einsum("li,li->l", st.target_normal[lrows], up) < np.cos(np.radians(C.face_turn_deg))
+    on = np.einsum("li,li->l", st.foot_normal[lrows], press[lb]) > np.cos(np.radians(C.face_turn_deg))
     on_face = np.zeros(rows.size, bool)
-    on_face[lb[turned & st.target_ok[lrows]]] = True
+    on_face[lb[on & w.limb[TipConstraint].planted[lrows]]] = True
     reach = (C.body_clearance * P.ride_height[rows] + P.step_size[rows])[:, None]
     return np.where((pressed & ~on_face)[:, None], -press * reach, lead)

@@ -136,8 +136,6 @@ BLOCK = ((0.0, 0.8, 3.25), (8.0, 1.6, 2.5))
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="with the climbing steps' bone checks, the tail section stalls at the foot "
-                   "of the 1.6 m block (0.68 m up, for good); the course's 2.1 m wall it still climbs")
 def test_a_centipede_climbs_over_a_wall_its_sections_following_along_the_surface():
     floor = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
     g = MeshGround(floor, [[0, 2, 1], [0, 3, 2]], climbable=False)
