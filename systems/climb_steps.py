@@ -13,7 +13,8 @@ works in the body's frame whatever way it faces): at ``ClimbTuning.swing_samples
 moments of the step (its own count: the floor's finer sampling makes a climber
 refuse more steps and press its planted legs into the face), with the body moved on along its tangent-plane velocity and turned about
 its up (and held where it is), the stepping leg is posed with its tip on its
-swing and every other leg with its tip where it will be, and their bones
+swing and every other leg with its tip where it will be, on its own body (a
+chain's other sections move on by their own velocities), and their bones
 (capsules) must keep ``ClearanceTuning.margin`` apart (or come no closer, for a
 pair already that close), and no bone of the stepping leg may pass into the
 surface (a ray cast along each bone stops short of it by the bone's radius;
@@ -111,8 +112,7 @@ class ClimbSteps:
                 row = rows[b]
                 rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
                 duration = max(lw[limb] / rate, dt)
-                chosen = self._clear(w, st, limb, row, p[b], R[b], vel[b], yaw_rate[b], duration, surface,
-                                     bool(urgent[k]))
+                chosen = self._clear(w, st, limb, b, rows, p, R, vel, yaw_rate, duration, surface, bool(urgent[k]))
                 if chosen is None:
                     waited[limb] = True
                     continue
@@ -173,18 +173,23 @@ class ClimbSteps:
         hits = w.terrain.raycast(a, d / np.maximum(length, 1e-12)[..., None], np.maximum(length - radii, 0.0))
         return hits.hit.reshape(len(legs), -1).any(axis=1)
 
-    def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, row: int, p: np.ndarray, R: np.ndarray,
-               vel: np.ndarray, yaw_rate: float, duration: float, surface: SurfaceCast,
+    def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, b: int, rows: np.ndarray, p_all: np.ndarray,
+               R_all: np.ndarray, vel_all: np.ndarray, yaw_all: np.ndarray, duration: float, surface: SurfaceCast,
                urgent: bool = False) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(destination (3,), its face normal (3,), lift factor)`` of the step limb ``limb`` may start now, or None.
 
-        The body (row ``row``) is at ``p`` ``(3,)`` with frame ``R`` ``(3, 3)``,
-        moving at ``vel`` ``(3,)`` m/s and turning at ``yaw_rate`` rad/s; the
-        step lasts ``duration`` s. None: no candidate is clear yet and the leg
-        has not waited ``max_wait`` nominal step durations. An ``urgent`` step
-        (the leg holds the body back, or has a bone in the surface) is routed
-        but never held: with none clear it takes the one that overlaps least.
+        The climbing bodies ``rows`` ``(n,)`` are at ``p_all`` ``(n, 3)`` with
+        frames ``R_all`` ``(n, 3, 3)``, moving at ``vel_all`` ``(n, 3)`` m/s
+        and turning at ``yaw_all`` ``(n,)`` rad/s; the leg's body is ``rows[b]``
+        and each other leg of its creature is posed on its own body (a chain's
+        sections move apart). The step lasts ``duration`` s. None: no candidate
+        is clear yet and the leg has not waited ``max_wait`` nominal step
+        durations. An ``urgent`` step (the leg holds the body back, or has a
+        bone in the surface) is routed but never held: with none clear it takes
+        the one that overlaps least.
         """
+        row = int(rows[b])
+        p, R, vel, yaw_rate = p_all[b], R_all[b], vel_all[b], yaw_all[b]
         tuning = w.tuning.clearance
         tc, tg = w.limb[TipConstraint], w.limb[Target]
         aimed = (tg.position[limb].copy(), st.target_normal[limb].copy(), 1.0)
@@ -210,7 +215,16 @@ class ClimbSteps:
                              st.dest_normal[part][:, None], tc.arc_height[part][:, None], prog)
         foot = np.where(tc.planted[part][:, None, None], tc.position[part][:, None], on_arc)  # (K, S', 3)
         J = w.rest_joints.shape[1]
-        others = legs.pose(w, np.repeat(part, Sp), np.tile(origin, (K, 1)), np.tile(rot, (K, 1, 1)),
+        # Each other leg on its own body at each moment (another section of a chain moves on by itself).
+        p_origin, p_rot = np.tile(origin, (K, 1, 1)), np.tile(rot, (K, 1, 1, 1))        # (K, S', 3), (K, S', 3, 3)
+        slot = np.searchsorted(rows, w.limb_body[part])
+        slot = np.minimum(slot, rows.size - 1)
+        away = np.flatnonzero((rows[slot] == w.limb_body[part]) & (slot != b))
+        if away.size:
+            o = slot[away]
+            p_origin[away] = p_all[o][:, None] + vel_all[o][:, None] * t[None, :, None]
+            p_rot[away] = yaw_frame(np.broadcast_to(R_all[o][:, None], (o.size, Sp, 3, 3)), yaw_all[o][:, None] * t[None])
+        others = legs.pose(w, np.repeat(part, Sp), p_origin.reshape(-1, 3), p_rot.reshape(-1, 3, 3),
                            foot.reshape(-1, 3)).reshape(1, K, Sp, J, 3)
         r_self, r_others = w.bone_radii[limb][None], w.bone_radii[part][None]
         now = chain_depth(w.joints[limb][None], r_self, w.joints[part], r_others[0])

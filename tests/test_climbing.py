@@ -166,6 +166,8 @@ def test_a_centipede_climbs_over_a_wall_its_sections_following_along_the_surface
     # The chain holds together: no section lags its leader by more than a step past its spacing.
     gaps = np.linalg.norm(np.diff(rec["sections"], axis=1), axis=2)
     assert gaps.max() < spec.section_spacing + spec.params["step_size"] + 0.05
+    # Its steps are foreseen against the legs of the sections beside it, each on its own section: no two legs touch.
+    assert sim.metrics(c)["limb_contact_ticks"] == 0
     _check_clean(rec, (BLOCK,))
 
 
