@@ -28,9 +28,10 @@ In the surface frame, each tick and climbing body:
   concave corner this hits the wall ahead), then from the point along the
   body's down (``cast_depth``), then, where that finds nothing (beyond a
   convex edge), from the end of that cast back toward the body's foot plane
-  (``wrap_reach``), which finds the face round the edge, and last from there
-  toward the leg's foot (a body gone on past an edge with its feet behind
-  it, its targets beside it rather than ahead). The first face hit is
+  (``wrap_reach``), which finds the face round the edge, and last, for a
+  body none of whose legs found anything so (gone on past an edge with its
+  feet behind it, its targets beside it rather than ahead), from there toward
+  the leg's foot. The first face hit is
   the foothold if its mesh is climbable, or if it lies within ``level_deg`` of
   level and its mesh is walkable; any other face (a wall not climbable, an
   untraversable mesh) stops the leg's foothold and the body's move toward it;
@@ -340,19 +341,22 @@ class Climbing(LocomotionSystem):
         q = pb + np.einsum("lij,lj->li", R[lb], off) + lead[lb]
         depth = C.cast_depth * ride
         # In order: toward the point from the body; from it along the body's down; from the end of that back
-        # toward the body's foot plane; from there toward the leg's own foot. The last finds the face round an
-        # edge the body has moved on past with its feet behind: legs that stand beside the body rather than
-        # lead it (a centipede's section) look back toward the foot plane parallel to that face.
+        # toward the body's foot plane.
         end = q - up * depth[:, None]
         foot_plane = pb - up * ride[:, None]
-        tc = w.limb[TipConstraint]
-        foot = np.where(tc.planted[lrows][:, None], tc.position[lrows], tc.destination[lrows])
         casts = (
             _cast(w, pb, q - pb, np.linalg.norm(q - pb, axis=1)),
             _cast(w, q, -up, depth),
             _cast(w, end, foot_plane - end, C.wrap_reach * np.linalg.norm(foot_plane - end, axis=1)),
-            _cast(w, end, foot - end, np.linalg.norm(foot - end, axis=1)),
         )
+        # A body none of whose casts hit has gone on past an edge with its feet behind it, its legs beside it (a
+        # centipede's section: the way back to its foot plane runs parallel to the face round the edge). Its legs
+        # look from the end of the down cast toward their own feet, across that face (a zero direction: no cast).
+        lost = np.ones(rows.size, bool)
+        np.logical_and.at(lost, lb, ~(casts[0].hit | casts[1].hit | casts[2].hit))
+        tc = w.limb[TipConstraint]
+        back = np.where(tc.planted[lrows][:, None], tc.position[lrows], tc.destination[lrows]) - end
+        casts += (w.terrain.raycast(end, unit(back, _UP) * lost[lb][:, None], np.linalg.norm(back, axis=1)),)
         first = np.full(lrows.size, len(casts) - 1)
         for i in range(len(casts) - 2, -1, -1):
             first = np.where(casts[i].hit, i, first)
