@@ -366,7 +366,8 @@ def render_bench_before_after() -> str:
                                   "r" * (len(names) + 3))
     load = [f"{', '.join(f'{x:.1f}' for x in d.get('machine', {}).get('load_average') or [])}" for d in (before, after)]
     return (out + f"\nBefore / after, median ms a tick (wall; CPU the process time). Before: `{before['command']}` "
-            f"on {before.get('code', 'the earlier code')} (load average {load[0]}); after: the same command on this "
+            f"on {before.get('code', 'the earlier code')} (load average {load[0]}); after: "
+            f"{'the same command' if after['command'] == before['command'] else '`' + after['command'] + '`'} on this "
             f"code (load average {load[1]}), on {after.get('generated', 'an unrecorded date')}.\n")
 
 
