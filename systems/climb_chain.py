@@ -178,7 +178,7 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
 
 
 def face_lead(w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.ndarray, lb: np.ndarray,
-              R: np.ndarray, press: np.ndarray, lead: np.ndarray) -> np.ndarray:
+              press: np.ndarray, lead: np.ndarray) -> np.ndarray:
     """``(n, 3)`` m the targets' lead ``lead`` ``(n, 3)`` of bodies ``rows``, reaching onto a face they press into.
 
     A body whose legs stand beside it rather than ahead (a centipede's
@@ -191,7 +191,7 @@ def face_lead(w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.nd
     toward them hits the face and the legs step onto it, as a climber's front
     legs do at the foot of a wall. Feet, not targets, end the lead: a target
     led onto the face would fall back off it the next tick, before its leg
-    had stepped there. ``R`` ``(n, 3, 3)``: the bodies' surface frames.
+    had stepped there.
     """
     pressed = np.linalg.norm(press, axis=1) > 0.5
     if not pressed.any():

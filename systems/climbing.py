@@ -337,7 +337,7 @@ class Climbing(LocomotionSystem):
         speed = np.linalg.norm(vel, axis=1)
         top = (P.movement_speed[rows] / w.body_weight()[rows] * P.sprint_multiplier[rows])
         lead = vel / np.maximum(speed, 1e-9)[:, None] * (0.5 * P.step_size[rows] * np.minimum(speed / np.maximum(top, 1e-9), 1.0))[:, None]
-        lead = face_lead(w, st, rows, lrows, lb, R, press, lead)
+        lead = face_lead(w, st, rows, lrows, lb, press, lead)
         q = pb + np.einsum("lij,lj->li", R[lb], off) + lead[lb]
         depth = C.cast_depth * ride
         # In order: toward the point from the body; from it along the body's down; from the end of that back
