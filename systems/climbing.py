@@ -10,9 +10,9 @@ climb and keeps their state; the tick's systems run over every body as usual;
 :class:`Climbing` (between Gait and IK) puts the climbing bodies' state back
 and advances it by the climb path, and IK solves their legs in the surface
 frame. A climber takes the climb path only while a climbable face steeper
-than ``steep_deg`` lies ahead of it (``probe_ahead``) or it is not yet back
-upright on level ground; on a ``Terrain``, on meshes not climbable, and
-everywhere else it walks exactly as a non-climber.
+than ``steep_deg`` lies ahead of it (``probe_ahead``), or a climbable edge
+ahead drops away (:mod:`ecs_loco.systems.climb_ahead`), or it is not yet back
+upright on level ground; elsewhere it walks exactly as a non-climber.
 
 In the surface frame, each tick and climbing body:
 
@@ -68,6 +68,7 @@ from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.surface import frame_angles, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves
+from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
 from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.climb_steps import ClimbSteps
 
@@ -138,7 +139,7 @@ class ClimbHold(LocomotionSystem):
         start = climber & ~st.climbing
         if start.any():
             rows = np.flatnonzero(start)
-            st.climbing[rows] = wall_ahead(w, rows, climb_ids)
+            st.climbing[rows] = way_ahead(w, rows, climb_ids)
             st.climbing = chain_any(w, st.climbing) & climber
             entered = rows[st.climbing[rows]]
             if entered.size:
@@ -156,21 +157,6 @@ class ClimbHold(LocomotionSystem):
         kept = [{k: v[rows].copy() for k, v in w.body[c].columns.items()} for c in _BODY_TABLES]
         kept += [{k: v[lrows].copy() for k, v in w.limb[c].columns.items()} for c in _LIMB_TABLES]
         st.held = (rows, lrows, kept, w.com[rows].copy())
-
-
-def wall_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> np.ndarray:
-    """``(n,)`` bool: a climbable face steeper than ``steep_deg`` lies ahead of bodies ``rows`` (``probe_ahead``).
-
-    Ahead is along the body's velocity, or its forward when it stands.
-    """
-    P = w.tuning.climb
-    T, M = w.body[Transform], w.body[Motion]
-    fwd = T.rotation[rows][:, :, 2]
-    v = M.velocity[rows]
-    d = np.where((np.linalg.norm(v, axis=1) > 1e-3)[:, None], v, fwd)
-    hits = _cast(w, T.position[rows], d, P.probe_ahead * w.body[Body].ride_height[rows])
-    steep = hits.normal[:, 1] < np.cos(np.radians(P.steep_deg))
-    return hits.hit & climb_ids[hits.mesh] & steep
 
 
 class Climbing(LocomotionSystem):
@@ -372,9 +358,13 @@ class Climbing(LocomotionSystem):
         hip = pb + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows])
         low, limit = (band[lrows] for band in w.reach_band(P.stretch_limit[w.limb_body]))
 
+        # ... nor one the body's move would take past that limit within a step's time (a foot left behind it).
+        rate = P.step_speed[rows] * np.where(w.body[MovementIntent].sprint[rows], P.sprint_multiplier[rows], 1.0)
+        hip_on = hip + vel[lb] * (w.limb_weight()[lrows] / rate[lb])[:, None]
+
         def within(pts: np.ndarray, k: np.ndarray) -> np.ndarray:
             d = np.linalg.norm(pts - hip[k], axis=1)
-            return (d >= low[k]) & (d <= limit[k])
+            return (d >= low[k]) & (d <= limit[k]) & (np.linalg.norm(pts - hip_on[k], axis=1) <= limit[k])
 
         reach = ok & within(point, np.arange(lrows.size))
         # A foothold that would fold the leg (a corner close over the hip) moves out along its face until it
@@ -490,7 +480,7 @@ class Climbing(LocomotionSystem):
         flat = tc.planted[lrows] & (st.foot_normal[lrows][:, 1] >= level)
         np.logical_and.at(ok, lb, flat)
         if ok.any():
-            ok[ok] = ~wall_ahead(w, rows[ok], climb_ids)
+            ok[ok] = ~way_ahead(w, rows[ok], climb_ids)
         st.upright_s[rows] = np.where(ok, st.upright_s[rows] + w.dt, 0.0)
         gone = rows[chain_all(w, rows, ok & (st.upright_s[rows] >= C.leave_s))]
         if gone.size:

@@ -691,6 +691,14 @@ class ClimbTuning(TuningRecord):
         1.5, 0.0, 10.0, lo_open=True,
         doc="the cast that wraps round a convex edge looks this many times the way back to the body's foot plane",
     )
+    edge_ahead: float = knob(
+        3.5, 0.0, 20.0, lo_open=True,
+        doc="how far (ride heights) ahead of a climber on a climbable floor a drop past a climbable edge is looked for",
+    )
+    edge_drop: float = knob(
+        1.0, 0.0, 20.0, lo_open=True,
+        doc="a drop at least this deep (ride heights) past a climbable edge ahead starts the climb path down its face",
+    )
     body_clearance: float = knob(
         0.6, 0.0, 5.0, doc="the body slides along a face rather than come nearer to it than this (ride heights)",
     )

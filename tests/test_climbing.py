@@ -215,6 +215,52 @@ def test_a_climbing_spiders_legs_keep_apart_and_out_of_the_wall_it_climbs():
     assert m["penetration_max_m"] < 1e-6, m
 
 
+#: A climbable block 2.5 m tall (z from -2 to 2) standing on an open floor that is not climbable.
+LEDGE = ((0.0, 1.25, 0.0), (6.0, 2.5, 4.0))
+OPEN_FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
+
+
+def _walk_off_ledge(kind, ticks, *, climbable=True):
+    g = MeshGround(OPEN_FLOOR, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g.add_mesh(*box_mesh(np.array(LEDGE[0]), np.array(LEDGE[1]), 0.0), climbable=climbable)
+    sim = Simulation(g, seed=0)
+    c = sim.spawn(kind, x=0.0, z=0.0, y=LEDGE[1][1] + 1.0)  # on the block's top
+    sim.drive(c, forward=1.0)
+    rec = {"pos": [], "R": [], "tips": [], "goals": [], "planted": [], "climbing": []}
+    for _ in range(ticks):
+        sim.step()
+        p = sim.pose(c)
+        rec["pos"].append(p.body_position.copy())
+        rec["R"].append(p.body_rotation.copy())
+        rec["tips"].append(p.tips.copy())
+        rec["planted"].append(p.planted.copy())
+        rec["goals"].append(sim.world.limb[TipConstraint].position.copy())
+        st = sim.world.climb
+        rec["climbing"].append(bool(st is not None and st.climbing.any()))
+    return {k: np.array(v) for k, v in rec.items()}
+
+
+@pytest.mark.slow
+def test_a_spider_walks_off_a_ledge_down_its_face_and_on_over_the_floor():
+    rec = _walk_off_ledge("spider", 450)
+    up, pos = rec["R"][:, :, 1], rec["pos"]
+    assert rec["climbing"].any()
+    # Down the face (at z = 2) with its back to the room, then upright on the floor beyond it.
+    on_face = np.flatnonzero((np.abs(up[:, 1]) < 0.2) & (pos[:, 1] < 2.0))
+    assert on_face.size > 10 and np.all(up[on_face, 2] > 0.95)
+    on_floor = np.flatnonzero((pos[:, 1] < 0.8) & (pos[:, 2] > 2.5) & (up[:, 1] > 0.99))
+    assert on_floor.size > 0 and on_floor[0] > on_face[-1]
+    assert pos[-1, 2] - pos[on_floor[0], 2] > 0.5  # and walks on over it
+    _check_clean(rec, (LEDGE,))
+
+
+def test_a_spider_stops_at_the_edge_of_a_block_not_climbable():
+    rec = _walk_off_ledge("spider", 180, climbable=False)
+    assert not rec["climbing"].any()
+    assert rec["pos"][:, 2].max() < 2.0 and rec["pos"][:, 1].min() > LEDGE[1][1]
+    assert np.all(rec["R"][:, 1, 1] > 0.99)
+
+
 def test_a_crab_stops_at_the_wall_as_it_does_today():
     rec = _walk("alien_crab", (TOWER,), 180, z=0.5)
     assert not rec["climbing"].any()
