@@ -15,8 +15,8 @@ when :func:`way_ahead` says so, and leaves it only once it no longer does:
   face steeper than ``steep_deg`` (the face it goes down). On the climb path
   its target casts then wrap round the edge as they do over the top of a wall.
 
-Ahead is along the body's velocity, or its forward when it stands. The ground
-must answer ray casts (:func:`ecs_loco.systems.climbing.climbs_on`).
+Ahead is along the body's velocity, or its forward when it stands. On a ground
+that answers no ray casts (a heightfield) nothing lies ahead.
 Numbers: ``w.tuning.climb`` (:class:`ecs_loco.systems.tuning.ClimbTuning`).
 """
 
@@ -36,6 +36,11 @@ __all__ = ["edge_ahead", "wall_ahead", "way_ahead"]
 _DOWN = np.array([0.0, -1.0, 0.0])
 
 
+def _casts(ground: object) -> bool:
+    """Whether ``ground`` answers batched ray casts (only then is anything ahead)."""
+    return callable(getattr(ground, "raycast", None))
+
+
 def _way(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
     """``(n, 3)`` the way ahead of bodies ``rows`` (any length): their velocity, or their forward when they stand."""
     T, M = w.body[Transform], w.body[Motion]
@@ -49,6 +54,8 @@ def wall_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> n
     ``climb_ids`` ``(meshes,)`` bool says which mesh ids are climbable.
     """
     P = w.tuning.climb
+    if not _casts(w.terrain):
+        return np.zeros(len(rows), bool)
     d = _way(w, rows)
     d = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
     hits = w.terrain.raycast(w.body[Transform].position[rows], d, P.probe_ahead * w.body[Body].ride_height[rows])
@@ -65,7 +72,7 @@ def edge_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> n
     P = w.tuning.climb
     rows = np.asarray(rows, np.int64)
     out = np.zeros(rows.size, bool)
-    if rows.size == 0:
+    if rows.size == 0 or not _casts(w.terrain):
         return out
     rh = w.body[Body].ride_height[rows]
     pos = w.body[Transform].position[rows]

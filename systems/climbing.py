@@ -358,13 +358,15 @@ class Climbing(LocomotionSystem):
         hip = pb + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows])
         low, limit = (band[lrows] for band in w.reach_band(P.stretch_limit[w.limb_body]))
 
-        # ... nor one the body's move would take past that limit within a step's time (a foot left behind it).
+        # ... nor, for a leg whose foot stands on a face turned more than ``face_turn_deg`` from the body's up (the
+        # face being left), one the body's move would take past that limit within a step's time.
         rate = P.step_speed[rows] * np.where(w.body[MovementIntent].sprint[rows], P.sprint_multiplier[rows], 1.0)
         hip_on = hip + vel[lb] * (w.limb_weight()[lrows] / rate[lb])[:, None]
+        left = np.einsum("li,li->l", st.foot_normal[lrows], up) < np.cos(np.radians(C.face_turn_deg))
 
         def within(pts: np.ndarray, k: np.ndarray) -> np.ndarray:
-            d = np.linalg.norm(pts - hip[k], axis=1)
-            return (d >= low[k]) & (d <= limit[k]) & (np.linalg.norm(pts - hip_on[k], axis=1) <= limit[k])
+            d, on = np.linalg.norm(pts - hip[k], axis=1), np.linalg.norm(pts - hip_on[k], axis=1)
+            return (d >= low[k]) & (d <= limit[k]) & ((on <= limit[k]) | ~left[k])
 
         reach = ok & within(point, np.arange(lrows.size))
         # A foothold that would fold the leg (a corner close over the hip) moves out along its face until it
