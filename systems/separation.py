@@ -84,7 +84,7 @@ def neighbour_pairs(xz: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.
                 continue
             i = np.repeat(np.arange(n), count)
             # Position of each candidate within its cell's run of the sorted order.
-            within = np.arange(len(i)) - np.repeat(np.cumsum(count) - count, count)
+            within = np.arange(len(i)) - np.repeat(np.add.accumulate(count) - count, count)
             j = order[np.repeat(lo, count) + within]
             keep = i < j
             firsts.append(i[keep])

@@ -95,7 +95,7 @@ class LegClearance:
         self._generation: int | None = None
         #: ``(L, K)`` rows of the other limbs of each limb's creature, -1 padded.
         self.partners = np.zeros((0, 0), np.int64)
-        self._inner: tuple[np.ndarray, np.ndarray] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        self._inner: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0, np.int64),) * 3
 
     def refresh(self, w: LocomotionWorld) -> None:
         """Re-derive :attr:`partners` and the inner-joint index after a repack (nothing to do otherwise)."""
@@ -114,7 +114,8 @@ class LegClearance:
         # Inner joints (other than mid) grouped by limb, for posing any subset of limbs.
         by = np.argsort(w.inner_limb, kind="stable")
         counts = np.bincount(w.inner_limb, minlength=w.L) if w.L else np.zeros(0, np.int64)
-        self._inner = (by, counts)
+        # np.add.accumulate, not np.cumsum: numpy 2.4's cumsum keeps a small Python object for good on some calls.
+        self._inner = (by, counts, np.concatenate([[0], np.add.accumulate(counts)[:-1]]).astype(np.int64))
 
     # ------------------------------------------------------------------ posing
 
@@ -140,10 +141,10 @@ class LegClearance:
         """
         root, rest_mid, rest_tip, hint, normal = self.frame(w, rows, origin, rotation) if frame is None else frame
         mid, tip = solve_two_bone(root, rest_mid, rest_tip, foot, hint, check=False)
-        by, counts = self._inner
+        by, counts, start = self._inner
         n = counts[rows]
-        first = np.concatenate([[0], np.cumsum(counts)[:-1]])[rows]
-        k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        first = start[rows]
+        k = np.arange(int(n.sum())) - np.repeat(np.add.accumulate(n) - n, n)
         entries = by[np.repeat(first, n) + k]
         return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
                             w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
