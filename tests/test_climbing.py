@@ -60,12 +60,8 @@ def _gap(points, boxes):
     return gap
 
 
-def _walk(kind, boxes, ticks, *, z=0.0, climbable=True, **params):
-    sim = Simulation(_ground(*boxes, climbable=climbable), seed=0)
-    c = sim.spawn(kind, x=0.0, z=z, y=1.0)  # on the floor, under any overhang
-    if params:
-        sim.set_params(c, **params)
-    sim.drive(c, forward=1.0)
+def _record(sim, c, ticks):
+    """Step ``sim`` ``ticks`` times, recording creature ``c``'s body, feet, targets and whether it climbs."""
     rec = {"pos": [], "R": [], "tips": [], "goals": [], "planted": [], "climbing": []}
     for _ in range(ticks):
         sim.step()
@@ -78,6 +74,15 @@ def _walk(kind, boxes, ticks, *, z=0.0, climbable=True, **params):
         st = sim.world.climb
         rec["climbing"].append(bool(st is not None and st.climbing.any()))
     return {k: np.array(v) for k, v in rec.items()}
+
+
+def _walk(kind, boxes, ticks, *, z=0.0, climbable=True, **params):
+    sim = Simulation(_ground(*boxes, climbable=climbable), seed=0)
+    c = sim.spawn(kind, x=0.0, z=z, y=1.0)  # on the floor, under any overhang
+    if params:
+        sim.set_params(c, **params)
+    sim.drive(c, forward=1.0)
+    return _record(sim, c, ticks)
 
 
 def _skate(rec):
@@ -226,18 +231,7 @@ def _walk_off_ledge(kind, ticks, *, climbable=True):
     sim = Simulation(g, seed=0)
     c = sim.spawn(kind, x=0.0, z=0.0, y=LEDGE[1][1] + 1.0)  # on the block's top
     sim.drive(c, forward=1.0)
-    rec = {"pos": [], "R": [], "tips": [], "goals": [], "planted": [], "climbing": []}
-    for _ in range(ticks):
-        sim.step()
-        p = sim.pose(c)
-        rec["pos"].append(p.body_position.copy())
-        rec["R"].append(p.body_rotation.copy())
-        rec["tips"].append(p.tips.copy())
-        rec["planted"].append(p.planted.copy())
-        rec["goals"].append(sim.world.limb[TipConstraint].position.copy())
-        st = sim.world.climb
-        rec["climbing"].append(bool(st is not None and st.climbing.any()))
-    return {k: np.array(v) for k, v in rec.items()}
+    return _record(sim, c, ticks)
 
 
 @pytest.mark.slow

@@ -532,13 +532,10 @@ def test_arc_limit_skips_only_bodies_that_nothing_could_block_among_rocks_and_wa
     _assert_arc_limit_is_the_reference_and_skips_some(sim)
 
 
-def test_the_pruned_worst_overlap_equals_measuring_every_pair_of_legs_bit_for_bit():
-    from ecs_loco.core import jit
-    from ecs_loco.core.clearance import chain_depth, excess_overlap
-
-    rng = np.random.default_rng(19)
-    n, m, S, K, J = 80, 240, 9, 7, 4
-    # Legs about a body: hips close together, feet spread, so some pairs touch, some nearly, most not.
+def _random_legs(rng, n, m, S, K, J):
+    """``(a, ra, b, rb, allowed, row)`` for ``excess_overlap``: ``m`` stepping legs of ``n`` bodies of ``K + 1``
+    legs, ``S`` moments, ``J`` joints. Hips close together, feet spread, so some pairs touch, some nearly, most
+    not."""
     hips = rng.normal(size=(n, K + 1, 1, 1, 3)) * 0.6
     legs = hips + np.cumsum(rng.normal(size=(n, K + 1, S, J, 3)) * 0.25, axis=-2)
     row = rng.integers(0, n, m)
@@ -546,6 +543,16 @@ def test_the_pruned_worst_overlap_equals_measuring_every_pair_of_legs_bit_for_bi
     b = legs[:, 1:]
     ra, rb = rng.uniform(0.01, 0.05, (n, J - 1)), rng.uniform(0.01, 0.05, (n, K, J - 1))
     allowed = rng.uniform(-0.03, 0.04, (n, K))
+    return a, ra, b, rb, allowed, row
+
+
+def test_the_pruned_worst_overlap_equals_measuring_every_pair_of_legs_bit_for_bit():
+    from ecs_loco.core import jit
+    from ecs_loco.core.clearance import chain_depth, excess_overlap
+
+    rng = np.random.default_rng(19)
+    n, m, S, K, J = 80, 240, 9, 7, 4
+    a, ra, b, rb, allowed, row = _random_legs(rng, n, m, S, K, J)
     allowed[:, -1] = np.inf  # a creature with fewer legs: the padded partner
     with jit.use(False):
         every = (chain_depth(a[:, None], ra[row][:, None, None], b[row], rb[row][:, :, None])
@@ -569,13 +576,7 @@ def test_a_worst_overlap_asked_only_whether_clear_gives_zero_or_inf_where_the_ex
 
     rng = np.random.default_rng(23)
     n, m, S, K, J = 40, 200, 9, 7, 4
-    hips = rng.normal(size=(n, K + 1, 1, 1, 3)) * 0.6
-    legs = hips + np.cumsum(rng.normal(size=(n, K + 1, S, J, 3)) * 0.25, axis=-2)
-    row = rng.integers(0, n, m)
-    a = legs[row, 0] + rng.normal(size=(m, S, J, 3)) * 0.05
-    b = legs[:, 1:]
-    ra, rb = rng.uniform(0.01, 0.05, (n, J - 1)), rng.uniform(0.01, 0.05, (n, K, J - 1))
-    allowed = rng.uniform(-0.03, 0.04, (n, K))
+    a, ra, b, rb, allowed, row = _random_legs(rng, n, m, S, K, J)
     exact = rng.random(m) < 0.5
     for on in [False, True] if jit.AVAILABLE else [False]:
         with jit.use(on):
