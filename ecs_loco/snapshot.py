@@ -32,9 +32,11 @@ triangles, face rows, flags, material and transform, and the next mesh id),
 and so is what each planted foot stood on (``"riding"``, for feet riding a
 moving mesh): a restored simulation has a new ground object, equal to the
 saved one; move its meshes through ``sim.terrain``. The climb path's state
-(``"climb"``: which bodies climb, the faces under their feet and steps,
+(``"climb"``: which bodies climb, the faces under their feet and steps, and
+the way each climbing chain's head went, its ``path_`` arrays;
 :class:`~ecs_loco.systems.climb_state.ClimbState`) is saved by entity, so a
-simulation saved mid-climb continues the climb bit for bit.
+simulation saved mid-climb continues the climb bit for bit. A save without
+the ``path_`` arrays loads; its chains start their paths again.
 """
 
 from __future__ import annotations
@@ -84,6 +86,7 @@ from ecs_loco.creatures import CreatureSpec
 from ecs_loco.levels import MeshGround
 from ecs_loco.metrics import ACCUMULATORS, TILT_BINS, MetricsRecorder
 from ecs_loco.setup import AnimatedCreature, SpawnedCreature
+from ecs_loco.systems.chain_path import ChainPaths
 from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.resources import (
     ANIMATED_COMPONENTS,
@@ -123,6 +126,7 @@ _TOP = ("format", "version", "dt", "seed", "tick", "rng", "tuning", "terrain", "
 #: Top-level keys a snapshot may lack (one from before they were saved).
 _OPTIONAL_TOP = ("living", "riding", "climb")
 _CLIMB = ("bodies", "limbs", *ClimbState.BODY_FIELDS, *ClimbState.LIMB_FIELDS)
+_PATHS = tuple(f"path_{k}" for k in ChainPaths.FIELDS)
 _RIDING = ("rows", "mesh", "local", "tips", "air")
 _RIDING_AIR = ("rows", "mesh", "local", "destination")
 
@@ -148,7 +152,9 @@ def _read_riding(d: Any, where: str) -> dict[str, Any]:
 
 def _read_climb(d: Any, where: str) -> dict[str, np.ndarray]:
     """The checked ``climb`` of a snapshot (see :meth:`ecs_loco.systems.climb_state.ClimbState.state`)."""
-    r = Reader(d, where, _CLIMB)
+    # A save from before chains kept their head's path has none of the "path_" arrays.
+    paths = {k: v for k, v in d.items() if k.startswith("path_")} if isinstance(d, dict) else {}
+    r = Reader({k: v for k, v in d.items() if not k.startswith("path_")} if isinstance(d, dict) else d, where, _CLIMB)
     out = {"bodies": r.array("bodies", "iu", (None,)).astype(np.int64),
            "limbs": r.array("limbs", "iu", (None,)).astype(np.int64)}
     n, m = len(out["bodies"]), len(out["limbs"])
@@ -158,6 +164,34 @@ def _read_climb(d: Any, where: str) -> dict[str, np.ndarray]:
     out["target_ok"] = r.array("target_ok", "b", (m,))
     if np.any(out["upright_s"] < 0.0):
         raise ValueError(f"{where}.upright_s: seconds must be >= 0")
+    if paths:
+        out.update(_read_paths(paths, where))
+    return out
+
+
+def _read_paths(d: dict, where: str) -> dict[str, np.ndarray]:
+    """The checked ``path_`` arrays of a snapshot's ``climb`` ``where`` (see
+    :meth:`ecs_loco.systems.chain_path.ChainPaths.state`; each name there prefixed ``path_``)."""
+    r = Reader(d, where, _PATHS)
+    out = {k: r.array(k, "iu", (None,)).astype(np.int64) for k in ("path_heads", "path_ticks", "path_counts")}
+    n = len(out["path_heads"])
+    if len(out["path_ticks"]) != n or len(out["path_counts"]) != n:
+        raise ValueError(f"{where}: path_heads, path_ticks and path_counts must be as long, got {n}, "
+                         f"{len(out['path_ticks'])}, {len(out['path_counts'])}")
+    if len(set(out["path_heads"].tolist())) != n:
+        raise ValueError(f"{where}.path_heads: a head is listed twice")
+    if np.any(out["path_counts"] < 1):
+        raise ValueError(f"{where}.path_counts: every path has at least one point, got {out['path_counts'].min()}")
+    k = int(out["path_counts"].sum())
+    out["path_points"], out["path_ups"] = r.array("path_points", "f", (k, 3)), r.array("path_ups", "f", (k, 3))
+    out["path_arc"] = r.array("path_arc", "f", (k,))
+    starts = np.cumsum(out["path_counts"])[:-1]
+    inside = np.ones(max(k - 1, 0), bool)
+    inside[starts - 1] = False  # from one path's last point to the next path's first
+    if np.any(np.diff(out["path_arc"])[inside] < 0.0):
+        raise ValueError(f"{where}.path_arc: arc lengths must not decrease along a path")
+    if np.any(np.linalg.norm(out["path_ups"], axis=1) < 0.5):
+        raise ValueError(f"{where}.path_ups: ups must be unit vectors")
     return out
 
 

@@ -7,14 +7,24 @@ body may leave. On the path the head (the chain's root) is driven by the
 intent like a single climber, and each following section moves in its own
 tangent plane, after its leader, level by level:
 
-- its move is along the tangent-plane part of the line to where its leader
-  will be after this tick, as far as keeps it ``spacing`` behind (so on a wall
-  it walks up the wall after its leader), or straight ahead where that line
-  is more than ``ClimbTuning.follow_off_face_deg`` off its face (the leader has gone up a wall from
-  the floor, or round an edge: it walks on to the wall, or on along the face
-  it is on until its feet wrap round the edge and turn it, as the head did),
-  at most its top speed (``movement_speed`` times
-  ``sprint_multiplier``, over its weight), and it turns to face that line;
+- its move is along the tangent-plane part of the line to its *aim*, at
+  most its top speed (``movement_speed`` times ``sprint_multiplier``, over
+  its weight), and it turns to face that line. On the path its chain's head
+  has taken (:mod:`ecs_loco.systems.chain_path`) the aim is the point of the
+  path a step size on from where the section is on it, and it moves no
+  further than keeps it its ``spacing`` behind where its leader is on the
+  path, nor (where the straight line between them crosses no face) nearer
+  its leader than the spacing in a straight line: round a convex edge that
+  line is the shorter, and their legs would meet over the edge; round a thin
+  edge (a slab's end, one section under it, one on top) the slab is between
+  them. So it goes the way the head went, round the end of a slab, not across
+  to its leader through it. A section without a place on the path (none yet,
+  or it lags further than the path reaches back) aims at where its leader
+  will be after this tick, as far as keeps it the spacing behind. Where the
+  aim is more than ``ClimbTuning.follow_off_face_deg`` off its face (up a
+  wall from the floor, round an edge) it walks straight ahead instead, on to
+  the wall, or on along the face it is on until its feet wrap round the edge
+  and turn it, as the head did;
 - the chain's move is shortened uniformly (the shortest share of any of its
   bodies), as Movement shortens a chain on level ground, so no section
   outruns its legs, and the sections ahead of one that lags its leader by
@@ -38,6 +48,7 @@ from ecs_loco.components import Body, MovementIntent, TipConstraint
 from ecs_loco.core.surface import unit
 
 if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.chain_path import ChainPaths  # noqa: F401  (named in docstrings)
     from ecs_loco.systems.climb_state import ClimbState
     from ecs_loco.systems.resources import LocomotionWorld
 
@@ -132,7 +143,9 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
     bodies ``rows`` as the tick begins; ``vel`` ``(n, 3)`` m/s and
     ``yaw_rate`` ``(n,)`` rad/s their moves so far (kept for the chains'
     heads and lone bodies). A follower whose leader is not among ``rows`` is
-    left as it is. See the module docstring.
+    left as it is. Extends the chains' paths (``w.climb.paths``,
+    :meth:`ChainPaths.record`) by their heads as the tick begins. See the
+    module docstring.
     """
     vel, yaw_rate = vel.copy(), yaw_rate.copy()
     if not w.follow_levels or rows.size == 0:
@@ -145,7 +158,16 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
     sprint = np.where(w.body[MovementIntent].sprint[rows], P.sprint_multiplier[rows], 1.0)
     same_face = np.cos(np.radians(w.tuning.climb.face_turn_deg))
     off_cos = np.cos(np.radians(w.tuning.climb.follow_off_face_deg))
+    far_cos = np.cos(np.radians(w.tuning.climb.follow_far_side_deg))
     after = p + vel * dt  # where each body will be after this tick's move
+    paths = w.climb.paths if w.climb is not None else None
+    ways = {}
+    arc_after = np.zeros(rows.size)  # each body's arc length along its chain's path after its move
+    if paths is not None:
+        paths.record(w, rows, p, R)
+        ways = paths.extended(w, rows, after)
+        for h, way in ways.items():
+            arc_after[slot[h]] = way[2][-1]
     for level in w.follow_levels:
         f = slot[level]
         f = f[f >= 0]
@@ -155,14 +177,39 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
         f, lead = f[lead >= 0], lead[lead >= 0]
         up, left, fwd = R[f][:, :, 1], R[f][:, :, 0], R[f][:, :, 2]
         g = after[lead] - p[f]
-        along = g - up * np.einsum("ki,ki->k", g, up)[:, None]
-        # In the tangent plane toward the leader, as far as its leader is beyond the spacing.
+        # Toward the leader, as far as it is beyond the spacing; on its chain's path (below), toward the point of
+        # the path its spacing behind where its leader is on it, as far along the path as that is ahead.
         reach = np.linalg.norm(g, axis=1) - w.spacing[rows[f]]
-        # It catches up at a sprint where it stands on the face its leader stands on; across an edge, at a
-        # walk, so it does not run on past the edge before its feet have wrapped round it.
-        plane = np.einsum("ki,ki->k", up, R[lead][:, :, 1]) >= same_face
+        leader_up = R[lead][:, :, 1]
+        on_path = np.zeros(f.size, bool)
+        for h, way in ways.items():
+            k = np.flatnonzero(w.chain_root[rows[f]] == h)
+            if k.size == 0:
+                continue
+            s_now = paths.project(way, p[f[k]])
+            s_goal = arc_after[lead[k]] - w.spacing[rows[f[k]]]
+            # A section whose place lies before the path's start (it lags far behind) follows its leader.
+            k, s_now, s_goal = k[s_goal > way[2][0]], s_now[s_goal > way[2][0]], s_goal[s_goal > way[2][0]]
+            # Its aim is a step size on along the path from where it is (further on, the path may already run
+            # back over the far side of a thin slab).
+            aim, aim_up, _ = paths.sample(way, s_now + P.step_size[rows[f[k]]])
+            # Never nearer its leader than the spacing along the path, nor in a straight line (round a convex
+            # edge that is the shorter, and the two's legs would meet over the edge) unless the leader stands
+            # on the far side of a face the line crosses (a thin slab, one under it, one on top): then the
+            # path alone spaces them.
+            hits = w.terrain.raycast(p[f[k]], unit(after[lead[k]] - p[f[k]], up[k]),
+                                     np.linalg.norm(after[lead[k]] - p[f[k]], axis=1))
+            across = hits.hit & (np.einsum("ki,ki->k", hits.normal, R[lead[k]][:, :, 1]) < -far_cos)
+            g[k], leader_up[k], on_path[k] = aim - p[f[k]], aim_up, True
+            reach[k] = np.where(across, s_goal - s_now, np.minimum(reach[k], s_goal - s_now))
+            arc_after[f[k]] = s_now
+        along = g - up * np.einsum("ki,ki->k", g, up)[:, None]
+        # It catches up at a sprint where it stands on the face its leader (its aim on the path) stands on;
+        # across an edge, at a walk, so it does not run on past the edge before its feet have wrapped round it.
+        plane = np.einsum("ki,ki->k", up, leader_up) >= same_face
         top = walk[f] * np.where(plane, P.sprint_multiplier[rows[f]], sprint[f])
         step = np.clip(reach, 0.0, top * dt)
+        arc_after[f] = np.where(on_path, arc_after[f] + step, arc_after[f])
         # A leader far off the section's face (up a wall from the floor it stands on, over an edge) is
         # followed straight ahead: on to the face the leader went up, or round the edge.
         off_face = np.linalg.norm(along, axis=1) < off_cos * np.linalg.norm(g, axis=1)

@@ -8,6 +8,7 @@ import numpy as np
 
 from ecs_loco.components import Transform
 from ecs_loco.core.mesh.ground import TriangleGround
+from ecs_loco.systems.chain_path import ChainPaths
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -23,6 +24,8 @@ class ClimbState:
     world normals of the face its foot stands on (``foot_normal``), of its
     step's lift-off and destination faces, and of its target's face
     (``target_normal``); ``target_ok`` ``(L,)`` bool: its target found a foothold.
+    ``paths``: the way each climbing chain's head has gone, which its sections
+    follow (:class:`ecs_loco.systems.chain_path.ChainPaths`).
     ``held``: the climbing rows and their state as the tick began (ClimbHold), or None.
     """
 
@@ -37,6 +40,7 @@ class ClimbState:
         self.dest_normal = np.zeros((0, 3))
         self.target_normal = np.zeros((0, 3))
         self.target_ok = np.zeros(0, bool)
+        self.paths = ChainPaths()
         self.held: tuple | None = None
         self._tables: tuple | None = None
 
@@ -45,12 +49,14 @@ class ClimbState:
     LIMB_FIELDS = ("foot_normal", "lift_normal", "dest_normal", "target_normal", "target_ok")
 
     def state(self) -> dict[str, np.ndarray]:
-        """Copies of the state a save keeps: ``bodies`` and ``limbs`` ``(B,)``/``(L,)`` int64 entity ids and the
-        arrays of :data:`BODY_FIELDS` and :data:`LIMB_FIELDS` in their order (``held`` is only ever set within
-        a tick)."""
+        """Copies of the state a save keeps: ``bodies`` and ``limbs`` ``(B,)``/``(L,)`` int64 entity ids, the
+        arrays of :data:`BODY_FIELDS` and :data:`LIMB_FIELDS` in their order, and the chains' paths
+        (:meth:`ChainPaths.state`, each array's name prefixed ``path_``; ``held`` is only ever set within a
+        tick)."""
         out = {"bodies": self.bodies.astype(np.int64), "limbs": self.limbs.astype(np.int64)}
         for name in (*self.BODY_FIELDS, *self.LIMB_FIELDS):
             out[name] = getattr(self, name).copy()
+        out.update({f"path_{k}": v for k, v in self.paths.state().items()})
         return out
 
     @classmethod
@@ -64,6 +70,8 @@ class ClimbState:
             setattr(out, group, np.array([entity[e] for e, k in zip(ids, keep) if k], np.int64))
             for name in names:
                 setattr(out, name, np.array(state[name][keep], copy=True))
+        if "path_heads" in state:  # a save from before chains kept their head's path has none
+            out.paths = ChainPaths.from_state({k: state[f"path_{k}"] for k in ChainPaths.FIELDS}, entity)
         return out
 
     def tables(self, ground: TriangleGround) -> tuple[np.ndarray, np.ndarray]:

@@ -735,6 +735,15 @@ class ClimbTuning(TuningRecord):
         60.0, 0.0, 90.0,
         doc="a chain section whose leader is more than this (degrees) out of its own face's plane walks straight ahead",
     )
+    path_step: float = knob(
+        0.1, 0.0, 10.0, lo_open=True,
+        doc="a climbing chain's head leaves a point of the path its sections follow every this many ride heights",
+    )
+    follow_far_side_deg: float = knob(
+        60.0, 0.0, 90.0,
+        doc="a section's leader whose up is within this (degrees) of facing away from a face between them stands on "
+            "its far side (a thin slab): only the path keeps them apart",
+    )
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
