@@ -177,31 +177,31 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
         f, lead = f[lead >= 0], lead[lead >= 0]
         up, left, fwd = R[f][:, :, 1], R[f][:, :, 0], R[f][:, :, 2]
         g = after[lead] - p[f]
-        # Toward the leader, as far as it is beyond the spacing; on its chain's path (below), toward the point of
-        # the path its spacing behind where its leader is on it, as far along the path as that is ahead.
+        # Toward where its leader will be, as far as that is beyond the spacing; on its chain's path, below.
         reach = np.linalg.norm(g, axis=1) - w.spacing[rows[f]]
         leader_up = R[lead][:, :, 1]
         on_path = np.zeros(f.size, bool)
-        for h, way in ways.items():
-            k = np.flatnonzero(w.chain_root[rows[f]] == h)
-            if k.size == 0:
-                continue
-            s_now = paths.project(way, p[f[k]])
-            s_goal = arc_after[lead[k]] - w.spacing[rows[f[k]]]
-            # A section whose place lies before the path's start (it lags far behind) follows its leader.
-            k, s_now, s_goal = k[s_goal > way[2][0]], s_now[s_goal > way[2][0]], s_goal[s_goal > way[2][0]]
-            # Its aim is a step size on along the path from where it is (further on, the path may already run
-            # back over the far side of a thin slab).
-            aim, aim_up, _ = paths.sample(way, s_now + P.step_size[rows[f[k]]])
+        if ways:
             # Never nearer its leader than the spacing along the path, nor in a straight line (round a convex
             # edge that is the shorter, and the two's legs would meet over the edge) unless the leader stands
             # on the far side of a face the line crosses (a thin slab, one under it, one on top): then the
             # path alone spaces them.
-            hits = w.terrain.raycast(p[f[k]], unit(after[lead[k]] - p[f[k]], up[k]),
-                                     np.linalg.norm(after[lead[k]] - p[f[k]], axis=1))
-            across = hits.hit & (np.einsum("ki,ki->k", hits.normal, R[lead[k]][:, :, 1]) < -far_cos)
+            hits = w.terrain.raycast(p[f], unit(g, up), np.linalg.norm(g, axis=1))
+            across = hits.hit & (np.einsum("ki,ki->k", hits.normal, leader_up) < -far_cos)
+        for h, way in ways.items():
+            k = np.flatnonzero(w.chain_root[rows[f]] == h)
+            s_now = paths.project(way, p[f[k]])
+            s_goal = arc_after[lead[k]] - w.spacing[rows[f[k]]]
+            # A section whose place lies before the path's start (it lags far behind) follows its leader.
+            placed = s_goal > way[2][0]
+            k, s_now, s_goal = k[placed], s_now[placed], s_goal[placed]
+            if k.size == 0:
+                continue
+            # Its aim is a step size on along the path from where it is (further on, the path may already run
+            # back over the far side of a thin slab).
+            aim, aim_up, _ = paths.sample(way, s_now + P.step_size[rows[f[k]]])
             g[k], leader_up[k], on_path[k] = aim - p[f[k]], aim_up, True
-            reach[k] = np.where(across, s_goal - s_now, np.minimum(reach[k], s_goal - s_now))
+            reach[k] = np.where(across[k], s_goal - s_now, np.minimum(reach[k], s_goal - s_now))
             arc_after[f[k]] = s_now
         along = g - up * np.einsum("ki,ki->k", g, up)[:, None]
         # It catches up at a sprint where it stands on the face its leader (its aim on the path) stands on;
