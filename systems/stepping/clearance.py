@@ -50,6 +50,7 @@ from ecs_loco.core.footing import foothold, swept, turned
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.gait import plane_tilt
 from ecs_loco.core.ik import solve_two_bone
+from ecs_loco.systems.stepping.clearance_plan import SearchPlan, candidate_order, search_plan
 from ecs_loco.systems.stepping.landing import can_land
 from ecs_loco.systems.stepping.swing import clearing_height
 
@@ -64,16 +65,6 @@ __all__ = ["LegClearance", "candidate_order"]
 #: legs than this the other legs are posed at every moment at once): a second pass's fixed cost would outweigh
 #: the moments it saves. Only the cost depends on it, never an answer.
 WAVE_MIN_ENTRIES = 8
-
-
-def candidate_order(tuning: ClearanceTuning) -> list[tuple[float, int]]:
-    """``(fraction of the step's length, sideways stage)`` of a step's candidates, in the order they are tried."""
-    out = []
-    for f in np.linspace(1.0, tuning.shortest, tuning.shorten_steps + 1):
-        out.append((float(f), 0))
-        for k in range(1, tuning.side_stages + 1):
-            out += [(float(f), k), (float(f), -k)]
-    return out
 
 
 def _yaw(angle: np.ndarray) -> np.ndarray:
@@ -96,6 +87,15 @@ class LegClearance:
         #: ``(L, K)`` rows of the other limbs of each limb's creature, -1 padded.
         self.partners = np.zeros((0, 0), np.int64)
         self._inner: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0, np.int64),) * 3
+        #: ``(tuning, shortcuts, plan)``: the search plan of the last tuning record and shortcut setting.
+        self._plan: tuple[object, bool, SearchPlan] | None = None
+
+    def plan(self, tuning: ClearanceTuning) -> SearchPlan:
+        """The :func:`~ecs_loco.systems.stepping.clearance_plan.search_plan` of ``tuning`` and :attr:`shortcuts`,
+        made again only for another tuning record or setting."""
+        if self._plan is None or self._plan[0] is not tuning or self._plan[1] != self.shortcuts:
+            self._plan = (tuning, self.shortcuts, search_plan(tuning, self.shortcuts))
+        return self._plan[2]
 
     def refresh(self, w: LocomotionWorld) -> None:
         """Re-derive :attr:`partners` and the inner-joint index after a repack (nothing to do otherwise)."""
@@ -221,12 +221,10 @@ class LegClearance:
         if self.partners.shape[1] == 0:
             return dest, ok, lift, lean
         tc = w.limb[TipConstraint]
-        S = tuning.swing_samples
         # Each moment twice: with the bodies moving on at the pace asked, and held where they are
         # (a body may be held back by its other legs during the step).
-        once = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
-        s = np.concatenate([once, once])
-        moving = np.concatenate([np.ones(len(once)), np.zeros(len(once))])
+        plan = self.plan(tuning)
+        s, moving, held = plan.moments, plan.moving, plan.held
         t = duration[:, None] * s[None, :]                                                   # (n, S')
         tb = t * moving
         n, K, Sp, J = len(idx), self.partners.shape[1], len(s), w.rest_joints.shape[1]
@@ -250,7 +248,6 @@ class LegClearance:
                            tc.arc_height[pr][..., None], UP + tc.arc_lean[pr][:, :, None, :])
         foot = np.where(air[..., None, None], on_arc, tc.position[pr][:, :, None, :])
         # A planted leg on a body held where it is has one pose at every held moment: posed once, then copied.
-        held = np.flatnonzero(moving == 0.0)
         again = np.zeros((n, K, Sp), bool)
         if len(held) > 1:
             again[:, :, held[1:]] = ~air[..., None]
@@ -299,10 +296,7 @@ class LegClearance:
         # steps meet the leg ahead), then the rest for the steps still clear. A leg that needs only whether a
         # step is clear stops at the first wave it fails; the worst overlap of the rest is the larger of the
         # two waves' (each pair measured exactly), so the answers are those of measuring every moment at once.
-        after = len(once) - 1
-        waves = [np.array([after]), np.array([j for j in range(Sp) if j != after])] if self.shortcuts \
-            else [np.arange(Sp)]
-        wave_s = [np.minimum(s, 1.0)[wv] for wv in waves]
+        waves, wave_s, rest = plan.waves, plan.wave_progress, plan.rest
         wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
         whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
         # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
@@ -321,15 +315,15 @@ class LegClearance:
             over = np.zeros(len(sel))
             blocked = np.zeros(len(sel), bool)
             todo = np.arange(len(sel))
-            plan = zip(waves, wave_s, wave_frame) if len(sel) >= WAVE_MIN_ENTRIES else [whole]
-            for wv, ws, frame_w in plan:
+            passes = zip(waves, wave_s, wave_frame) if len(sel) >= WAVE_MIN_ENTRIES else [whole]
+            for wv, ws, frame_w in passes:
                 if len(todo) == 0:
                     break
                 q = sel[todo]
                 if len(wv) == Sp or wv is not waves[0]:
                     unposed = np.unique(q[~ready[q]])
                     if len(unposed):
-                        pose_others(unposed, np.setdiff1d(np.arange(Sp), waves[0]))
+                        pose_others(unposed, rest)
                         ready[unposed] = True
                 tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
                                 (UP + tilt[todo])[:, None, :])
@@ -363,44 +357,22 @@ class LegClearance:
         shift = tuning.side_shift * w.reach[idx]
         terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
         aimed = None
-        cands = candidate_order(tuning)
-        # The ways a candidate is swung: (factor on the step height, lean stages across the step).
-        routes = [(1.0, 0), (tuning.lift_raise, 0)]
-        for k in range(1, tuning.lean_stages + 1):
-            routes += [(1.0, k), (1.0, -k)]
-        route_lift = np.array([r[0] for r in routes])
-        route_lean = np.array([r[1] for r in routes], np.float64) * tuning.lean
-        # Each row takes its first clear (candidate, route) in the order listed. They are measured in batches
-        # for the rows still open: the step as aimed, then the rest of each length in turn.
-        # At each length the candidates swung straight up come first, then the leaning ones.
-        upright = [m for m, r in enumerate(routes) if r[1] == 0]
-        leaning = [m for m, r in enumerate(routes) if r[1] != 0]
-        entries = []
-        for f in dict.fromkeys(length for length, _ in cands):
-            same = [c for c in range(len(cands)) if cands[c][0] == f]
-            entries += [(c, m) for c in same for m in upright] + [(c, m) for c in same for m in leaning]
-        stages = [entries[:1]]
-        for e in entries[1:]:
-            if len(stages) > 1 and cands[stages[-1][-1][0]][0] == cands[e[0]][0]:
-                stages[-1].append(e)
-            else:
-                stages.append([e])
-        def search(open_rows: np.ndarray, stages: list, route_lift: np.ndarray, route_lean: np.ndarray) -> np.ndarray:
+
+        # Each row takes its first clear (candidate, route) in the plan's order, measured in batches for the rows
+        # still open (:func:`~ecs_loco.systems.stepping.clearance_plan.search_plan`).
+        def search(open_rows: np.ndarray, stages: tuple, route_lift: np.ndarray, route_lean: np.ndarray) -> np.ndarray:
             """Settle the rows ``open_rows`` (m,) whose first clear (candidate, route) is among ``stages``: the
-            ``(candidate, route)`` lists measured together, routes indexing ``route_lift`` and ``route_lean``; the
-            rows left open."""
+            :class:`~ecs_loco.systems.stepping.clearance_plan.Stage` batches measured together, routes indexing
+            ``route_lift`` and ``route_lean``; the rows left open."""
             nonlocal aimed
             for stage in stages:
-                if len(open_rows) == 0 or not stage:
+                if len(open_rows) == 0:
                     continue
                 r = open_rows
-                used = sorted({c for c, _ in stage})
-                f_c = np.array([cands[c][0] for c in used])
-                k_c = np.array([cands[c][1] for c in used])
+                f_c, k_c, moved = stage.fraction, stage.sideways, stage.moved
                 cand = lift_off[r][None] + f_c[:, None, None] * along[r][None] \
                     + (k_c[:, None] * shift[r][None])[..., None] * side[r][None]                # (C, m, 3)
                 fine = np.ones(cand.shape[:2], bool)
-                moved = np.flatnonzero((f_c < 1.0) | (k_c != 0))
                 if len(moved):
                     c_m = cand[moved].reshape(-1, 3)
                     reps = len(moved)
@@ -425,21 +397,19 @@ class LegClearance:
                                                           terms=terms)
                         score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],
                                                       terms=terms)
-                        full_length = np.repeat(f_c[moved] >= 1.0, len(r))
+                        full_length = np.repeat(stage.full_length, len(r))
                         ok_m &= ~adapt | full_length | (score >= tuning.score_share * aimed[np.tile(r, reps)])
                     fine[moved] = ok_m.reshape(reps, len(r))
                 # Every fine (candidate, lift) of every row in one measurement.
-                slot = {c: u for u, c in enumerate(used)}
-                e_c = np.array([slot[c] for c, _ in stage])
-                e_m = np.array([m for _, m in stage])
+                e_c, e_m = stage.entry_candidate, stage.entry_route
                 on = fine[e_c]                                                                   # (E, m)
                 e, p = np.nonzero(on)
                 over = np.full(on.shape, np.inf)
                 if len(e):
                     over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
                                        route_lean[e_m[e]][:, None] * side[r[p]], r[p])
-                clear_at = np.where(on & (over <= 0.0), np.arange(len(stage))[:, None], len(stage)).min(axis=0)
-                settled = clear_at < len(stage)
+                clear_at = np.where(on & (over <= 0.0), np.arange(len(e_c))[:, None], len(e_c)).min(axis=0)
+                settled = clear_at < len(e_c)
                 got = clear_at[settled]
                 dest[r[settled]] = cand[e_c[got], np.flatnonzero(settled)]
                 lift[r[settled]] = route_lift[e_m[got]]
@@ -456,7 +426,7 @@ class LegClearance:
                 open_rows = r[~settled]
             return open_rows
 
-        open_rows = search(open_rows, stages, route_lift, route_lean)
+        open_rows = search(open_rows, plan.stages, plan.route_lift, plan.route_lean)
         if len(open_rows):
             # No clear step: wait for the other legs to move on, or, kept waiting too long or due, take the least
             # overlap.
@@ -464,15 +434,9 @@ class LegClearance:
             starved = waited & np.isfinite(best[open_rows])
             going = starved | (np.zeros(len(open_rows), bool) if due is None else due[open_rows])
             forced = open_rows[going]
-            if len(forced) and tuning.lean_stages > 0 and tuning.lift_raise > 1.0:
+            if len(forced) and plan.forced:
                 # A step that goes anyway is also tried swung higher and leaning at once (over and around).
-                both = [(tuning.lift_raise, k) for k in range(1, tuning.lean_stages + 1)]
-                both = [r for k in both for r in (k, (k[0], -k[1]))]
-                extra_lift = np.array([r[0] for r in both])
-                extra_lean = np.array([r[1] for r in both], np.float64) * tuning.lean
-                extra = [[(c, m) for c in range(len(cands)) if cands[c][0] == f for m in range(len(both))]
-                         for f in dict.fromkeys(length for length, _ in cands)]
-                left = search(forced, extra, extra_lift, extra_lean)
+                left = search(forced, plan.forced, plan.forced_lift, plan.forced_lean)
                 settled = np.isin(open_rows, forced) & ~np.isin(open_rows, left)
                 open_rows, going = open_rows[~settled], going[~settled]
             # One that would still bring its bones into another leg waits while waiting costs its leg nothing
