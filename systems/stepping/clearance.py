@@ -234,13 +234,16 @@ class LegClearance:
         has = part >= 0
         pr = np.where(has, part, idx[:, None])
         pb = w.limb_body[pr]
-        # The bodies at each moment, measured once per body and moment (most partners ride the stepping body).
-        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
-        part_origin = np.repeat(ob[:, None], K, 1)
-        part_rot = np.repeat(orot[:, None], K, 1)
-        ride = np.nonzero(pb != b[:, None])
-        if len(ride[0]):
-            part_origin[ride], part_rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
+        # The bodies at each moment, measured once per stepping leg, body and moment, in one pass (most partners
+        # ride the stepping body; a chain's ride its other sections).
+        key = np.arange(n)[:, None] * w.B + np.concatenate([b[:, None], pb], 1)
+        pair, pair_of = np.unique(key, return_inverse=True)
+        pair_origin, pair_rot = self._bodies_at(w, np.repeat((pair % w.B)[:, None], Sp, 1), tb[pair // w.B])
+        pair_of = pair_of.reshape(n, K + 1)
+        ob, orot = pair_origin[pair_of[:, 0]], pair_rot[pair_of[:, 0]]                       # (n, S', ...)
+        part_origin, part_rot = pair_origin[pair_of[:, 1:]], pair_rot[pair_of[:, 1:]]        # (n, K, S', ...)
+        # Each body where the step lands, moving on (the moment at the whole duration).
+        end_origin, end_rot = ob[:, plan.landing], orot[:, plan.landing]
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
@@ -376,8 +379,8 @@ class LegClearance:
                 if len(moved):
                     c_m = cand[moved].reshape(-1, 3)
                     reps = len(moved)
-                    origin, rot = self._bodies_at(w, b[r], duration[r])
-                    hip_then = np.tile(origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]]), (reps, 1))
+                    hip_then = np.tile(end_origin[r] + np.einsum("mij,mj->mi", end_rot[r], w.rest_root[idx[r]]),
+                                       (reps, 1))
                     ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
                     hip_now = w.hips()[ir]
                     # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
@@ -391,8 +394,7 @@ class LegClearance:
                     if np.any(adapt):
                         # With adaptive steps a step shortened to keep clear still lands on a good foothold.
                         if aimed is None:
-                            origin, rot = self._bodies_at(w, b, duration)
-                            aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
+                            aimed_hip = end_origin + np.einsum("mij,mj->mi", end_rot, w.rest_root[idx])
                             aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
                                                           terms=terms)
                         score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],

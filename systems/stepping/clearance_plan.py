@@ -58,7 +58,8 @@ class SearchPlan:
     ``moments`` ``(S',)`` each moment as a share of the step's duration (the
     swing's samples and the one after landing, twice); ``moving`` ``(S',)`` 1
     where the bodies move on at the pace asked, 0 where they are held;
-    ``held`` the held moments' indices; ``waves`` the moment indices measured
+    ``held`` the held moments' indices; ``landing`` the index of the moment
+    the step lands with the bodies moving on (at exactly its duration); ``waves`` the moment indices measured
     in turn (two waves with the shortcuts, else one of every moment) and
     ``wave_progress`` each wave's progress along the arc; ``rest`` the moments
     not in the first wave; ``stages`` and ``route_lift``, ``route_lean`` the
@@ -70,6 +71,7 @@ class SearchPlan:
     moments: np.ndarray
     moving: np.ndarray
     held: np.ndarray
+    landing: int
     waves: tuple[np.ndarray, ...]
     wave_progress: tuple[np.ndarray, ...]
     rest: np.ndarray
@@ -131,7 +133,7 @@ def search_plan(tuning: ClearanceTuning, shortcuts: bool) -> SearchPlan:
         both = [r for k in raised for r in (k, (k[0], -k[1]))]
     forced = [[(c, m) for c in range(len(cands)) if cands[c][0] == f for m in range(len(both))] for f in lengths]
     return SearchPlan(
-        moments, moving, np.flatnonzero(moving == 0.0), waves, tuple(progress[wv] for wv in waves),
+        moments, moving, np.flatnonzero(moving == 0.0), S - 1, waves, tuple(progress[wv] for wv in waves),
         np.setdiff1d(np.arange(Sp), waves[0]), tuple(_stage(cands, st) for st in stages if st),
         np.array([r[0] for r in routes]), np.array([r[1] for r in routes], np.float64) * tuning.lean,
         tuple(_stage(cands, st) for st in forced if st) if both else (),
