@@ -236,10 +236,14 @@ class LegClearance:
         pb = w.limb_body[pr]
         # The bodies at each moment, measured once per stepping leg, body and moment, in one pass (most partners
         # ride the stepping body; a chain's ride its other sections).
-        key = np.arange(n)[:, None] * w.B + np.concatenate([b[:, None], pb], 1)
-        pair, pair_of = np.unique(key, return_inverse=True)
-        pair_origin, pair_rot = self._bodies_at(w, np.repeat((pair % w.B)[:, None], Sp, 1), tb[pair // w.B])
-        pair_of = pair_of.reshape(n, K + 1)
+        if np.any(pb != b[:, None]):
+            key = np.arange(n)[:, None] * w.B + np.concatenate([b[:, None], pb], 1)
+            pair, pair_of = np.unique(key, return_inverse=True)
+            pair_row, pair_body, pair_of = pair // w.B, pair % w.B, pair_of.reshape(n, K + 1)
+        else:  # every partner on the stepping leg's own body (no np.unique: it costs more than the rest here)
+            pair_row, pair_body = np.arange(n), b
+            pair_of = np.repeat(pair_row[:, None], K + 1, 1)
+        pair_origin, pair_rot = self._bodies_at(w, np.repeat(pair_body[:, None], Sp, 1), tb[pair_row])
         ob, orot = pair_origin[pair_of[:, 0]], pair_rot[pair_of[:, 0]]                       # (n, S', ...)
         part_origin, part_rot = pair_origin[pair_of[:, 1:]], pair_rot[pair_of[:, 1:]]        # (n, K, S', ...)
         # Each body where the step lands, moving on (the moment at the whole duration).
