@@ -141,35 +141,59 @@ class LiftSchedule:
     period: np.ndarray
 
 
-def _periods(w: LocomotionWorld, groups, lay: LegLayout, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _periods(w: LocomotionWorld, base: PlanBase, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(period, swing)`` ``(G,)``: each group's stride period (s) at ground speed ``v`` ``(G,)`` and the mean
     time (s) its steps are in the air."""
-    P = w.body[Body]
     tuning = w.tuning.rhythm
-    root = groups.root
-    lg = groups.body_group[w.limb_body]
-    swing = np.bincount(lg, weights=step_duration(w, np.arange(w.L), w.limb_body), minlength=groups.G)
-    swing /= np.maximum(np.bincount(lg, minlength=groups.G), 1)
-    sweep = np.where(groups.single, tuning.sweep, tuning.chain_sweep) * P.step_size[root]
-    period = _either(groups.quad, lambda: alexander_period(v, lay.hip_height, swing, GRAVITY, tuning.min_duty),
-                     lambda: stride_period(v, sweep, swing))
+    swing = np.bincount(base.limb_group, weights=step_duration(w, np.arange(w.L), w.limb_body), minlength=len(v))
+    swing /= base.legs
+    period = _either(base.quad, lambda: alexander_period(v, base.hip_height, swing, GRAVITY, tuning.min_duty),
+                     lambda: stride_period(v, base.sweep, swing))
     return period, swing
+
+
+@dataclass(slots=True, eq=False)
+class PlanBase:
+    """What a :class:`StridePlan` takes from the state other than the ground velocities (read-only arrays).
+
+    Made from ``generation``, ``tuning`` and the columns whose bits are
+    ``inputs`` (:func:`_plan_inputs`); per support group ``(G,)``: ``root``
+    its root body row, ``quad`` four-legged, ``walk`` m/s its walking speed,
+    ``sweep`` m how far a planted foot is carried back in a stride,
+    ``legs`` its limb count (at least 1), ``hip_height``, ``per_side`` as in
+    :class:`LegLayout`, ``backward`` asked to walk backward, ``active`` it
+    walks to the rhythm; ``limb_group`` ``(L,)`` each limb's group.
+    """
+
+    generation: int
+    tuning: object
+    inputs: bytes
+    root: np.ndarray
+    quad: np.ndarray
+    walk: np.ndarray
+    sweep: np.ndarray
+    legs: np.ndarray
+    hip_height: np.ndarray
+    per_side: np.ndarray
+    backward: np.ndarray
+    active: np.ndarray
+    limb_group: np.ndarray
+    knobs: WaveKnobs
 
 
 @dataclass(slots=True, eq=False)
 class StridePlan:
     """What :func:`lift_schedule` works out from the state other than the clocks (read-only arrays).
 
-    Made from ``generation``, ``tuning`` and the columns whose bits are
-    ``inputs`` (:func:`_plan_inputs`); ``limb_root`` ``(L,)`` the root body row
-    of each limb's group; ``group_period`` ``(G,)`` s each group's stride
-    period; ``active``, ``offset``, ``window``, ``period`` ``(L,)`` as in
-    :class:`LiftSchedule`.
+    Made from ``base`` (its :class:`PlanBase`: every input but the ground
+    velocities) and the ground velocities whose bits are ``velocity``;
+    ``limb_root`` ``(L,)`` the root body row of each limb's group;
+    ``group_period`` ``(G,)`` s each group's stride period; ``active``,
+    ``offset``, ``window``, ``period`` ``(L,)`` as in :class:`LiftSchedule`.
     """
 
-    generation: int
-    tuning: object
-    inputs: bytes
+    base: PlanBase
+    velocity: bytes
     limb_root: np.ndarray
     group_period: np.ndarray
     active: np.ndarray
@@ -178,8 +202,9 @@ class StridePlan:
     period: np.ndarray
 
 
-def _plan_inputs(w: LocomotionWorld) -> bytes:
-    """The bits of every column a :class:`StridePlan` is made from: equal exactly when each input is.
+def _plan_inputs(w: LocomotionWorld) -> tuple[bytes, bytes]:
+    """``(inputs, velocity)``: the bits of every column a :class:`StridePlan` is made from, the ground velocities
+    apart (they change at almost every tick, the rest seldom); equal exactly when each input is.
 
     The plan reads the bodies' switches and speeds, the weights, the ground
     velocities and the intents (directly, through the step durations and
@@ -189,32 +214,36 @@ def _plan_inputs(w: LocomotionWorld) -> bytes:
     """
     P, I = w.body[Body], w.body[MovementIntent]
     columns = (P.speed_gait, P.movement_speed, P.step_size, P.step_speed, P.sprint_multiplier, P.stable_lift,
-               P.crawl, w.body[Weight].value, w.limb[Weight].value, w.body[Motion].velocity, I.forward, I.strafe,
-               I.turn, I.sprint)
-    return b"".join([c.tobytes() for c in columns])
+               P.crawl, w.body[Weight].value, w.limb[Weight].value, I.forward, I.strafe, I.turn, I.sprint)
+    return b"".join([c.tobytes() for c in columns]), w.body[Motion].velocity.tobytes()
 
 
 def _stride_plan(w: LocomotionWorld) -> StridePlan:
-    """The world's :class:`StridePlan` (``w.stride_plan``), made again only when an input changed."""
-    inputs = _plan_inputs(w)
+    """The world's :class:`StridePlan` (``w.stride_plan``), made again only when an input changed (its
+    :class:`PlanBase` only when an input other than the ground velocities did)."""
+    inputs, velocity = _plan_inputs(w)
     found = w.stride_plan
-    if found is None or found.generation != w.generation or found.tuning is not w.tuning or found.inputs != inputs:
-        found = _make_plan(w, inputs)
-        w.stride_plan = found
+    base = None if found is None else found.base
+    if base is None or base.generation != w.generation or base.tuning is not w.tuning or base.inputs != inputs:
+        base = _plan_base(w, inputs)
+    elif found.velocity == velocity:
+        return found
+    found = _make_plan(w, base, velocity)
+    w.stride_plan = found
     return found
 
 
-def _make_plan(w: LocomotionWorld, inputs: bytes) -> StridePlan:
-    """A :class:`StridePlan` made from the state now (``inputs``: its :func:`_plan_inputs`)."""
-    P, M, I = w.body[Body], w.body[Motion], w.body[MovementIntent]
+def _plan_base(w: LocomotionWorld, inputs: bytes) -> PlanBase:
+    """A :class:`PlanBase` made from the state now (``inputs``: its part of :func:`_plan_inputs`)."""
+    P, I = w.body[Body], w.body[MovementIntent]
     tuning = w.tuning.rhythm
     groups = support_groups(w)
     root = groups.root
     lay = leg_layout(w)
-    v = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
     walk = P.movement_speed[root] / w.body_weight()[root]
     lg = groups.body_group[w.limb_body]
-    period, swing = _periods(w, groups, lay, v)
+    legs = np.maximum(np.bincount(lg, minlength=groups.G), 1)
+    sweep = np.where(groups.single, tuning.sweep, tuning.chain_sweep) * P.step_size[root]
     active = P.speed_gait[root] & (asked_speed(w, root) > 0.0) & (np.abs(I.turn[root]) <= tuning.max_turn)
     active &= np.abs(I.strafe[root]) < np.abs(I.forward[root])
     active &= (lay.per_side >= 2) & (lay.unpaired <= tuning.mirror_tolerance)
@@ -225,9 +254,23 @@ def _make_plan(w: LocomotionWorld, inputs: bytes) -> StridePlan:
         active &= ~crawls
     knobs = WaveKnobs(tuning.retrograde_from, tuning.retrograde_fast_step, tuning.wave_fast_step, tuning.walk_froude,
                       tuning.trot_froude, tuning.walk_phase, tuning.trot_phase, tuning.window, GRAVITY)
-    offset, window = lift_plan(v, walk, lay.hip_height, lay.per_side.astype(np.float64), groups.quad,
-                               I.forward[root] < 0.0, period, swing, lg, lay.front, lay.hind, ~w.is_left, knobs)
-    plan = StridePlan(w.generation, w.tuning, inputs, root[lg], period, active[lg], offset, window, period[lg])
+    base = PlanBase(w.generation, w.tuning, inputs, root, groups.quad, walk, sweep, legs, lay.hip_height,
+                    lay.per_side.astype(np.float64), I.forward[root] < 0.0, active, lg, knobs)
+    for a in (base.walk, base.sweep, base.legs, base.per_side, base.backward, base.active):
+        a.setflags(write=False)  # shared by every plan made from it
+    return base
+
+
+def _make_plan(w: LocomotionWorld, base: PlanBase, velocity: bytes) -> StridePlan:
+    """A :class:`StridePlan` made from ``base`` and the ground velocities now (``velocity``: their bits)."""
+    M = w.body[Motion]
+    root, lg = base.root, base.limb_group
+    v = np.hypot(M.velocity[root, 0], M.velocity[root, 2])
+    period, swing = _periods(w, base, v)
+    lay = leg_layout(w)
+    offset, window = lift_plan(v, base.walk, base.hip_height, base.per_side, base.quad, base.backward, period,
+                               swing, lg, lay.front, lay.hind, ~w.is_left, base.knobs)
+    plan = StridePlan(base, velocity, root[lg], period, base.active[lg], offset, window, period[lg])
     for a in (plan.limb_root, plan.group_period, plan.active, plan.offset, plan.window, plan.period):
         a.setflags(write=False)  # shared by every caller until an input changes
     return plan
