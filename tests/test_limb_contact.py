@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +15,8 @@ from ecs_loco.creatures import CreatureSpec, LimbSpec, reference_creature
 from ecs_loco.scenarios import run_scenario
 from ecs_loco.bench import crowd
 from ecs_loco.simulation import Simulation
-from ecs_loco.systems.stepping.clearance import LegClearance
+from ecs_loco.systems.stepping.clearance import LegClearance, candidate_order
+from ecs_loco.systems.tuning import ClearanceTuning
 from ecs_loco.core.terrain import Terrain
 
 
@@ -318,3 +320,21 @@ def test_a_due_step_with_a_clear_route_goes_as_before():
         np.testing.assert_allclose(new_dest, dest)
     sim.close()
 
+
+
+def test_the_clearance_search_plan_tries_every_candidate_and_route_once_and_is_kept_per_tuning_record():
+    tuning = ClearanceTuning()
+    clearance = LegClearance()
+    plan = clearance.plan(tuning)
+    assert clearance.plan(tuning) is plan
+    cands = candidate_order(tuning)
+    tried = [(float(st.fraction[c]), int(st.sideways[c]), int(m))
+             for st in plan.stages for c, m in zip(st.entry_candidate, st.entry_route)]
+    routes = 2 + 2 * tuning.lean_stages
+    assert len(tried) == len(set(tried)) == len(cands) * routes
+    assert tried[0] == (1.0, 0, 0)  # the step as aimed, swung at the step height, first
+    assert plan.moments[plan.landing] == 1.0 and plan.moving[plan.landing] == 1.0
+    other = clearance.plan(replace(tuning, lean_stages=0))
+    assert other is not plan and not other.forced
+    clearance.shortcuts = False
+    assert len(clearance.plan(tuning).waves) == 1

@@ -143,3 +143,18 @@ def test_the_lift_plan_phases_a_quadrupeds_hind_and_fore_feet_and_runs_a_centipe
     np.testing.assert_allclose(window, [0.3, 0.3, 0.3, 0.35, 0.35, 0.35])
     back, _ = lift_plan(*args[:5], np.array([True, True]), *args[6:])
     np.testing.assert_allclose(back, [0.0, 0.25, 0.5, 0.0, 0.8, 0.5])  # walking backward the wave turns round
+
+
+def test_a_changed_velocity_keeps_the_plans_base_and_a_changed_intent_makes_it_again():
+    sim = _walking_world()
+    w = sim.world
+    lift_schedule(w)
+    plan = w.stride_plan
+    w.body[Motion].velocity[:] *= 1.5
+    got = lift_schedule(w)
+    assert w.stride_plan is not plan and w.stride_plan.base is plan.base
+    _assert_same(got, _fresh(w))
+    w.body[MovementIntent].strafe[:] = 0.2
+    got = lift_schedule(w)
+    assert w.stride_plan.base is not plan.base
+    _assert_same(got, _fresh(w))
