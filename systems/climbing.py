@@ -392,6 +392,9 @@ class Climbing(LocomotionSystem):
             good &= within(f.point, k)
             k = k[good]
             point[k], normal[k], reach[k] = f.point[good], f.normal[good], True
+        # A leg whose casts met nothing but whose second looks found a foothold has one (round a corner the
+        # body's down runs past the face its feet stand on): only a face that refuses feet stops the body.
+        ok |= reach & ~hit
         tg.position[lrows] = np.where(reach[:, None], point, tg.position[lrows])
         tg.grounded[lrows] = reach
         tg.traversable[lrows] = ok

@@ -106,13 +106,16 @@ def _check_clean(rec, boxes):
 def test_a_spider_walks_up_a_wall_onto_its_top_and_keeps_walking():
     rec = _walk("spider", (TOWER,), 720)
     up = rec["R"][:, :, 1]
-    vertical = np.flatnonzero(np.abs(up[:, 1]) < 0.1)
-    assert vertical.size > 30  # it walked on the wall with its up level (its back to the room)
+    # On the near face (the body in front of it, z < 3) it walked with its up level, its back to the room.
+    vertical = np.flatnonzero((np.abs(up[:, 1]) < 0.1) & (rec["pos"][:, 2] < 3.0))
+    assert vertical.size > 30
     assert np.all(np.abs(up[vertical, 2] + 1.0) < 0.1)
     on_top = np.flatnonzero((rec["pos"][:, 1] > 4.3) & (rec["pos"][:, 2] > 3.5) & (up[:, 1] > 0.95))
     assert on_top.size > 0 and on_top[0] > vertical[0]
-    # Once on top it keeps walking forward over it.
+    # Once on top it keeps walking forward over it, and over its far edge down the far face (z = 7).
     assert rec["pos"][-1, 2] - rec["pos"][on_top[0], 2] > 0.8
+    far = np.flatnonzero((np.abs(up[:, 1]) < 0.1) & (rec["pos"][:, 2] > 7.0))
+    assert far.size > 0 and np.all(up[far, 2] > 0.9)
     _check_clean(rec, (TOWER,))
 
 
