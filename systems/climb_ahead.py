@@ -6,14 +6,18 @@ when :func:`way_ahead` says so, and leaves it only once it no longer does:
 - :func:`wall_ahead`: a climbable face steeper than ``steep_deg`` lies within
   ``probe_ahead`` ride heights ahead (a ray along the way);
 - :func:`edge_ahead`: the body stands on a level climbable face that ends
-  ahead in a drop it cannot step down, over a climbable face. Three ray casts
-  a body: down from the body, which must find a climbable face within
+  ahead in a drop it cannot step down, over a climbable face. Ray casts a
+  body: down from the body, which must find a climbable face within
   ``level_deg`` of level (a climber on a surface not climbable, or on a slope,
-  is left alone); down from ``edge_ahead`` ride heights ahead, which must find
-  nothing within ``edge_drop`` ride heights below the face it stands on; and
-  from under the edge's lip back toward the body, which must find a climbable
-  face steeper than ``steep_deg`` (the face it goes down). On the climb path
-  its target casts then wrap round the edge as they do over the top of a wall.
+  is left alone); then, along the way ahead and along it turned
+  ``edge_turn_deg`` to either side (an edge met at a slant lies nearer across
+  it than along the way, and a climber that walks as a non-climber is held off
+  the edge before the way's own probe would pass it), down from
+  ``edge_ahead`` ride heights out, which must find nothing within
+  ``edge_drop`` ride heights below the face it stands on, and from under the
+  edge's lip back toward the body, which must find a climbable face steeper
+  than ``steep_deg`` (the face it goes down). On the climb path its target
+  casts then wrap round the edge as they do over the top of a wall.
 
 Ahead is along the body's velocity, or its forward when it stands. On a ground
 that answers no ray casts (a heightfield) nothing lies ahead.
@@ -86,16 +90,30 @@ def edge_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> n
     if not ok.any():
         return out
     reach = P.edge_ahead * rh
-    ahead = pos + d * reach[:, None]
-    drop = w.terrain.raycast(ahead, down, np.where(ok, pos[:, 1] - under.point[:, 1] + P.edge_drop * rh, 0.0))
-    ok &= ~drop.hit
-    if not ok.any():
-        return out
-    lip = ahead.copy()
-    lip[:, 1] = under.point[:, 1] - 0.5 * rh
-    face = w.terrain.raycast(lip, -np.where(ok[:, None], d, _DOWN), np.where(ok, reach, 0.0))
-    steep = face.normal[:, 1] < np.cos(np.radians(P.steep_deg))
-    return ok & face.hit & climb_ids[face.mesh] & steep
+    drop_depth = pos[:, 1] - under.point[:, 1] + P.edge_drop * rh
+    turn = np.radians(P.edge_turn_deg)
+    for angle in (0.0, turn, -turn):
+        look = ok & ~out
+        if not look.any():
+            break
+        way = _turn_level(d, angle)
+        ahead = pos + way * reach[:, None]
+        drop = w.terrain.raycast(ahead, down, np.where(look, drop_depth, 0.0))
+        look &= ~drop.hit
+        if not look.any():
+            continue
+        lip = ahead.copy()
+        lip[:, 1] = under.point[:, 1] - 0.5 * rh
+        face = w.terrain.raycast(lip, -np.where(look[:, None], way, _DOWN), np.where(look, reach, 0.0))
+        steep = face.normal[:, 1] < np.cos(np.radians(P.steep_deg))
+        out |= look & face.hit & climb_ids[face.mesh] & steep
+    return out
+
+
+def _turn_level(d: np.ndarray, angle: float) -> np.ndarray:
+    """``(n, 3)`` level directions ``d`` ``(n, 3)`` turned ``angle`` rad about +Y (positive from +Z toward +X)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * d[:, 0] + s * d[:, 2], np.zeros(len(d)), c * d[:, 2] - s * d[:, 0]], axis=1)
 
 
 def way_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> np.ndarray:

@@ -699,6 +699,10 @@ class ClimbTuning(TuningRecord):
         1.0, 0.0, 20.0, lo_open=True,
         doc="a drop at least this deep (ride heights) past a climbable edge ahead starts the climb path down its face",
     )
+    edge_turn_deg: float = knob(
+        45.0, 0.0, 90.0,
+        doc="the drop past a climbable edge is also looked for along the way turned this far (degrees) to either side",
+    )
     body_clearance: float = knob(
         0.6, 0.0, 5.0, doc="the body slides along a face rather than come nearer to it than this (ride heights)",
     )
