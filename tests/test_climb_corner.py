@@ -121,7 +121,7 @@ def _ledge_top(rec):
 
 @pytest.mark.slow
 def test_a_spider_walking_at_45_degrees_to_a_ledge_goes_down_its_face_and_on_over_the_floor():
-    rec, _ = _run(WIDE_LEDGE, 560, x=-0.5, z=0.5, heading=45.0, y=WIDE_LEDGE[1][1] + 1.0)
+    rec, _ = _run(WIDE_LEDGE, 500, x=-0.5, z=0.5, heading=45.0, y=WIDE_LEDGE[1][1] + 1.0)
     pos, up = rec["pos"], rec["R"][:, :, 1]
     # Down the face at z = 2, turned toward it (its up leans out over the floor), then upright on the floor.
     on_face = np.flatnonzero((up[:, 2] > 0.8) & (pos[:, 1] < 2.0))
