@@ -15,8 +15,9 @@ the metrics at the end:
 - a crowd of twelve creatures on autopilot through boxes and spheres;
 - a snapshot taken mid-walk and restored into a fresh simulation, walked on.
 
-``--quick`` runs the first intent only (a few seconds), ``--path numpy|numba``
-one path only.
+``--quick`` runs the first intent only (a few seconds); ``--sprint`` the first two
+(walk and sprint) and the crowd, which reach the quadrupeds' trot and the
+rhythm's due legs that ``--quick`` misses; ``--path numpy|numba`` one path only.
 """
 
 from __future__ import annotations
@@ -64,10 +65,10 @@ def _feed_metrics(h, sim, body) -> None:
     h.update(repr(sorted(sim.metrics(body).items())).encode())
 
 
-def _walks(h, quick: bool) -> None:
+def _walks(h, intents: int) -> None:
     for tname, terrain in _terrains().items():
         for creature in CREATURES:
-            for intent in INTENTS[:1] if quick else INTENTS:
+            for intent in INTENTS[:intents]:
                 sim = ecs_loco.Simulation(terrain, dt=1.0 / 60.0, seed=7)
                 body = sim.spawn(creature, x=0.0, z=-6.0, heading_deg=10.0)
                 for t in range(TICKS):
@@ -113,11 +114,12 @@ def _snapshot(h) -> None:
     again.close()
 
 
-def fingerprint(quick: bool = False) -> str:
+def fingerprint(quick: bool = False, sprint: bool = False) -> str:
     h = hashlib.sha256()
-    _walks(h, quick)
+    _walks(h, 1 if quick else 2 if sprint else len(INTENTS))
     if not quick:
         _crowd(h)
+    if not (quick or sprint):
         _snapshot(h)
     return h.hexdigest()
 
@@ -125,12 +127,13 @@ def fingerprint(quick: bool = False) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the first intent only")
+    parser.add_argument("--sprint", action="store_true", help="walk and sprint, and the crowd")
     parser.add_argument("--path", choices=("numpy", "numba"), action="append", help="only this kernel path")
     args = parser.parse_args(argv)
     paths = args.path or (["numpy", "numba"] if jit.AVAILABLE else ["numpy"])
     for path in paths:
         with jit.use(path == "numba"):
-            print(f"{path:6} {fingerprint(args.quick)}", flush=True)
+            print(f"{path:6} {fingerprint(args.quick, args.sprint)}", flush=True)
     return 0
 
 
