@@ -318,3 +318,28 @@ def test_a_due_step_with_a_clear_route_goes_as_before():
         np.testing.assert_allclose(new_dest, dest)
     sim.close()
 
+
+
+def test_a_planted_leg_counts_as_strained_exactly_where_the_step_trigger_lifts_it_whatever_its_target():
+    from ecs_loco.components import TipConstraint
+    from ecs_loco.core.trigger import step_trigger
+
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    w = sim.world
+    rows = np.arange(w.L)
+    foot = w.limb[TipConstraint].position
+    seen = []
+    for stepping in ({}, {"reach_trigger": 0.05}, {"fold_trigger": 1.0}):
+        sim.set_tuning(stepping=stepping)
+        t = w.tuning.stepping
+        strained = LegClearance._strained(w, rows)
+        # A target far off would trigger by distance: the strain is the trigger with the target underfoot.
+        _d, stretch, want = step_trigger(foot, foot, w.hips(), w.reach, w.min_reach, np.zeros(w.L), t.fold_trigger,
+                                         t.reach_trigger)
+        np.testing.assert_array_equal(strained, want)
+        seen.append(int(strained.sum()))
+    # Standing easy none is strained; stretched past a tiny trigger, or folded within the whole span, all are.
+    assert seen == [0, w.L, w.L]
+    sim.close()

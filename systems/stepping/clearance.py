@@ -50,6 +50,7 @@ from ecs_loco.core.footing import foothold, swept, turned
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.gait import plane_tilt
 from ecs_loco.core.ik import solve_two_bone
+from ecs_loco.core.trigger import step_trigger
 from ecs_loco.systems.stepping.landing import can_land
 from ecs_loco.systems.stepping.swing import clearing_height
 
@@ -486,8 +487,9 @@ class LegClearance:
     @staticmethod
     def _strained(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
         """``(m,)`` bool: the planted legs ``rows`` ``(m,)`` stretched or folded so far they step whatever their
-        target (``StepTuning.reach_trigger``, ``fold_trigger``, as :func:`~ecs_loco.core.trigger.step_trigger`)."""
+        target: :func:`~ecs_loco.core.trigger.step_trigger` with the target where the foot stands
+        (``StepTuning.reach_trigger``, ``fold_trigger``, the leg's reach)."""
         tuning = w.tuning.stepping
-        hip_dist = np.linalg.norm(w.hips()[rows] - w.limb[TipConstraint].position[rows], axis=1)
-        reach, low = w.reach[rows], w.min_reach[rows]
-        return (hip_dist > tuning.reach_trigger * reach) | (hip_dist < low + tuning.fold_trigger * (reach - low))
+        foot = w.limb[TipConstraint].position[rows]
+        return step_trigger(foot, foot, w.hips()[rows], w.reach[rows], w.min_reach[rows], np.zeros(len(rows)),
+                            tuning.fold_trigger, tuning.reach_trigger)[2]
