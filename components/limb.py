@@ -223,6 +223,10 @@ class TipConstraint(Packed):
     is not waiting. It raises the limb's place in the lift-off queue.
     ``held``: the limb is the front of its queue and the stability gate refused
     it last tick; it keeps its turn while the body is slowed and swayed for it.
+    ``blocking``: the limb stands planted in the way of a strained leg of its
+    creature that has no clear step (:mod:`ecs_loco.systems.stepping.clearance`):
+    it steps first, its claim above an over-stretched leg's, and the mark
+    clears once it lifts or no planted leg of its creature waits.
     """
 
     __slots__ = ()
@@ -236,6 +240,7 @@ class TipConstraint(Packed):
     arc_lean = Field(shape=(3,))
     waiting = Field()
     held = Field(dtype=np.bool_, default=False)
+    blocking = Field(dtype=np.bool_, default=False)
 
     def __init__(self, position=(0.0, 0.0, 0.0)) -> None:
         super().__init__(position=position)

@@ -593,3 +593,24 @@ def test_a_worst_overlap_asked_only_whether_clear_gives_zero_or_inf_where_the_ex
         excess_overlap(a, ra, b, rb, allowed, row, exact.astype(int))
     with pytest.raises(ValueError, match=r"moments must be \(S,\) integers"):
         excess_overlap(a[:, :2], ra, b, rb, allowed, row, exact, np.array([0, 9]))
+
+
+def test_each_partners_overlap_is_the_worst_overlap_measured_against_that_partner_alone():
+    from ecs_loco.core.clearance import excess_overlap, partner_overlap
+
+    rng = np.random.default_rng(23)
+    n, m, S, K, J = 12, 30, 5, 4, 4
+    a, ra, b, rb, allowed, row = _random_legs(rng, n, m, S, K, J)
+    allowed[0, 1] = np.inf
+    got = partner_overlap(a, ra[row], b[row], rb[row], allowed[row])
+    assert got.shape == (m, K)
+    for k in range(K):
+        alone = np.full_like(allowed, np.inf)
+        alone[:, k] = allowed[:, k]
+        want = excess_overlap(a, ra, b, rb, alone, row)
+        # excess_overlap keeps only the part past zero.
+        np.testing.assert_allclose(np.maximum(got[:, k], 0.0), want, rtol=0, atol=1e-12)
+    assert np.all(got[row == 0, 1] == -np.inf)
+    assert (got > 0.0).any() and (got < 0.0).any()
+    with pytest.raises(ValueError, match="partner_overlap"):
+        partner_overlap(a, ra[row], b[row][:, :, :-1], rb[row], allowed[row])

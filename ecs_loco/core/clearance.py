@@ -16,7 +16,8 @@ import numpy.typing as npt
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp, dot
 
-__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "excess_overlap", "segment_distance", "touching_bones"]
+__all__ = ["bone_pairs", "capsule_depth", "chain_depth", "excess_overlap", "partner_overlap", "segment_distance",
+           "touching_bones"]
 
 #: Squared segment lengths (m²) below this are treated as points (no direction to project on).
 _DEGENERATE = 1e-18
@@ -157,6 +158,38 @@ def excess_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: np
             over = chain_depth(a[e, s], ra[r], b[r, k, s], rb[r, k]) - allowed[r, k]
             np.maximum.at(worst, e, over)
     return np.where(worst > 0.0, np.where(exact, worst, np.inf), 0.0)
+
+
+def partner_overlap(a: npt.ArrayLike, ra: npt.ArrayLike, b: npt.ArrayLike, rb: npt.ArrayLike,
+                    allowed: npt.ArrayLike) -> np.ndarray:
+    """``(m, K)`` m: how far each of ``m`` foreseen chains comes deeper into each of its ``K`` others than allowed.
+
+    ``a`` ``(m, S, Ja, 3)`` world joints of a chain at ``S`` moments, ``ra``
+    ``(m, Ja-1)`` its bones' radii, ``b`` ``(m, K, S, Jb, 3)`` the other
+    chains at the same moments, ``rb`` ``(m, K, Jb-1)`` theirs, ``allowed``
+    ``(m, K)`` m the overlap each pair may have (``inf``: never counted).
+    Each entry is the largest ``chain_depth(a[i, s], ra[i], b[i, k, s],
+    rb[i, k]) - allowed[i, k]`` over the moments ``s`` (negative: the least
+    gap beyond what is allowed; ``-inf`` where not counted).
+
+    Raises:
+        ValueError: the shapes do not fit together.
+    """
+    a, ra, b, rb, allowed = (np.asarray(x, np.float64) for x in (a, ra, b, rb, allowed))
+    if a.ndim != 4 or b.ndim != 5 or b.shape[0] != a.shape[0] or b.shape[2] != a.shape[1] or a.shape[-1] != 3 \
+            or b.shape[-1] != 3 or ra.shape != (a.shape[0], a.shape[2] - 1) or rb.shape != b.shape[:2] + (b.shape[3] - 1,) \
+            or allowed.shape != b.shape[:2]:
+        raise ValueError(f"partner_overlap needs a (m, S, Ja, 3), ra (m, Ja-1), b (m, K, S, Jb, 3), rb (m, K, Jb-1), "
+                         f"allowed (m, K); got {a.shape}, {ra.shape}, {b.shape}, {rb.shape}, {allowed.shape}")
+    m, K, S = b.shape[:3]
+    if m * K * S == 0:
+        return np.full((m, K), -np.inf)
+    shape = (m, K, S)
+    depth = chain_depth(np.broadcast_to(a[:, None], shape + a.shape[2:]),
+                        np.broadcast_to(ra[:, None, None], shape + ra.shape[1:]), b,
+                        np.broadcast_to(rb[:, :, None], shape + rb.shape[2:]))
+    over = depth.max(axis=-1) - allowed
+    return np.where(np.isfinite(allowed), over, -np.inf)
 
 
 def bone_pairs(group: npt.ArrayLike, bone_count: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,

@@ -67,6 +67,7 @@ class Stepping(LocomotionSystem):
         "TipConstraint.arc_lean",
         "TipConstraint.waiting",
         "TipConstraint.held",
+        "TipConstraint.blocking",
         "Body.step_size",
         "Body.step_height",
         "Body.step_speed",
@@ -129,6 +130,7 @@ class Stepping(LocomotionSystem):
         "TipConstraint.arc_lean",
         "TipConstraint.waiting",
         "TipConstraint.held",
+        "TipConstraint.blocking",
         "LocomotionWorld.lifted",
         "LocomotionWorld.landed",
         "LocomotionWorld.shift_goal",
@@ -165,6 +167,13 @@ class Stepping(LocomotionSystem):
         dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
                                               tuning.fold_trigger, tuning.reach_trigger)
         trigger, timed = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
+        if tc.blocking.any():
+            # A planted leg in the way of a strained one steps first, while a planted leg of its creature waits.
+            self._clearance.refresh(w)
+            part = self._clearance.partners
+            waits = planted & (tc.waiting > 0.0)
+            tc.blocking &= planted & np.any((part >= 0) & waits[np.maximum(part, 0)], axis=1)
+            trigger = trigger | tc.blocking
         crawl = crawl_turns(w, dist, step_size, trigger)
         ready = planted & tg.grounded & tg.traversable
         want = crawl_want(crawl, ready & trigger, ready)
@@ -179,7 +188,8 @@ class Stepping(LocomotionSystem):
             duration, dest, ok = landings(w, crawl, idx, b, duration, hips)
             # A leg the rhythm has due goes in its window (rhythm_trigger): the clearance routes it, and holds
             # it only from a step into another leg while waiting costs its leg nothing.
-            dest, ok, raise_by, lean = self._clearance.clear(w, idx, b, duration, dest, ok, due=timed[idx])
+            dest, ok, raise_by, lean = self._clearance.clear(w, idx, b, duration, dest, ok,
+                                                             due=timed[idx] | tc.blocking[idx])
             cand[idx[~ok]] = False
             idx, duration, dest, raise_by, lean = idx[ok], duration[ok], dest[ok], raise_by[ok], lean[ok]
         nominal = w.limb_weight() / P.step_speed[lb]
@@ -188,6 +198,7 @@ class Stepping(LocomotionSystem):
         if start.any():
             chosen = start[idx]
             lift(w, idx[chosen], duration[chosen], dest[chosen], raise_by[chosen], lean[chosen])
+            tc.blocking[start] = False
         landed = advance(w)
         count_standing(w, crawl, landed)
         w.lifted = start

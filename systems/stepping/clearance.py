@@ -29,6 +29,12 @@ takes the candidate that overlaps least, unless even that would bring its
 bones into another leg's (an overlap past ``margin``): then it waits on while
 waiting costs its leg nothing, stretched and folded no further than makes a
 planted leg step (``StepTuning.reach_trigger``, ``fold_trigger``).
+A strained leg with no step clear of the others marks the planted leg its
+least-overlapping step meets deepest (``TipConstraint.blocking``): that leg
+wants to step and outranks every other claim (an over-stretched leg's too),
+and the strained leg waits for it up to ``yield_wait`` nominal steps more
+than ``max_wait`` before it takes its least overlap.
+Where the bodies will be is :func:`~ecs_loco.systems.stepping.foresight.bodies_at`.
 Workspaces may overlap: legs stay apart by this timing and routing. It is a
 part of choosing footholds beyond the thesis: bodies with
 ``Body.adaptive_steps`` keep their legs apart (all by default); with it off
@@ -41,16 +47,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform
+from ecs_loco.components import Body, Limb, TipConstraint
 from ecs_loco.core.arc import UP, arc_point
 from ecs_loco.core.chain import place_joints
-from ecs_loco.core.clearance import chain_depth, excess_overlap
+from ecs_loco.core.clearance import chain_depth, excess_overlap, partner_overlap
 from ecs_loco.core.foothold_score import score_footholds
-from ecs_loco.core.footing import foothold, swept, turned
-from ecs_loco.core.frames import body_rotation
-from ecs_loco.core.gait import plane_tilt
+from ecs_loco.core.footing import foothold
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.trigger import step_trigger
+from ecs_loco.systems.stepping.foresight import bodies_at
 from ecs_loco.systems.stepping.landing import can_land
 from ecs_loco.systems.stepping.swing import clearing_height
 
@@ -74,14 +79,6 @@ def candidate_order(tuning: ClearanceTuning) -> list[tuple[float, int]]:
         out.append((float(f), 0))
         for k in range(1, tuning.side_stages + 1):
             out += [(float(f), k), (float(f), -k)]
-    return out
-
-
-def _yaw(angle: np.ndarray) -> np.ndarray:
-    """``(..., 3, 3)`` turns about +Y by ``angle`` ``(...)`` rad, +Z toward +X (:func:`ecs_loco.core.footing.turned`)."""
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.zeros(np.shape(angle) + (3, 3))
-    out[..., 0, 0], out[..., 0, 2], out[..., 1, 1], out[..., 2, 0], out[..., 2, 2] = c, s, 1.0, -s, c
     return out
 
 
@@ -150,49 +147,6 @@ class LegClearance:
         return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
                             w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
 
-    def _bodies_at(self, w: LocomotionWorld, b: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Origins ``(..., 3)`` and rotations ``(..., 3, 3)`` of bodies ``b`` after ``t`` s (``(...)`` both)."""
-        # At the pace asked (Motion.speed_scale is the last tick's hold-back, which a lift usually ends).
-        M, T = w.body[Motion], w.body[Transform]
-        turn = M.yaw_rate[b] * t
-        pivot = T.position[b]
-        travel = swept(M.velocity[b], turn, t)
-        origin = pivot + travel
-        # It rides the ground: up or down as much as the ground under it rises or falls, where that is
-        # no steeper than it travels (it does not climb a wall or drop off a cliff).
-        # Cast from a ride height over the body, so a deck overhead is never taken for the ground under it.
-        below = pivot[..., 1] + np.broadcast_to(w.body[Body].ride_height[b], pivot.shape[:-1])
-        rise = (w.terrain.height_at(origin[..., 0], origin[..., 2], below=below)
-                - w.terrain.height_at(pivot[..., 0], pivot[..., 2], below=below))
-        run = np.hypot(travel[..., 0], travel[..., 2])
-        origin[..., 1] += np.where(np.abs(rise) <= run, rise, 0.0)
-        span = w.tuning.clearance.tilt_span * np.broadcast_to(w.footprint[b], pivot.shape[:-1])
-        if not np.any(span > 0.0):
-            return origin, np.einsum("...ij,...jk->...ik", _yaw(turn), T.rotation[b])
-        # And it pitches and rolls with the ground under its footprint (as it rides its feet): by as much as
-        # the ground's slope there differs from the slope under it now.
-        yaw = T.yaw[b] + turn
-        high = below + span
-        p1, r1 = self._ground_tilt(w, origin, span, high, yaw)
-        p0, r0 = self._ground_tilt(w, pivot, span, high, T.yaw[b])
-        moved = run > 0.0
-        pitch = T.pitch[b] + np.where(moved, p1 - p0, 0.0)
-        roll = T.roll[b] + np.where(moved, r1 - r0, 0.0)
-        return origin, body_rotation(yaw, pitch, roll)
-
-    @staticmethod
-    def _ground_tilt(w: LocomotionWorld, at: np.ndarray, span: np.ndarray, below: np.ndarray,
-                     yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(pitch, roll)`` ``(...)`` rad a body at ``at`` ``(..., 3)`` facing ``yaw`` ``(...)`` would take on the
-        ground there: its slopes across ``span`` ``(...)`` m either side (heights cast at or under ``below``)."""
-        x, z = at[..., 0], at[..., 2]
-        h = np.maximum(span, 1e-6)
-        xs = np.stack([x + h, x - h, x, x], -1)
-        zs = np.stack([z, z, z + h, z - h], -1)
-        y = w.terrain.height_at(xs, zs, below=below[..., None])
-        return plane_tilt((y[..., 0] - y[..., 1]) / (2.0 * h), (y[..., 2] - y[..., 3]) / (2.0 * h), np.cos(yaw),
-                          np.sin(yaw))
-
     # ------------------------------------------------------------------ the check
 
     def clear(self, w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, duration: np.ndarray, dest: np.ndarray,
@@ -238,12 +192,12 @@ class LegClearance:
         pr = np.where(has, part, idx[:, None])
         pb = w.limb_body[pr]
         # The bodies at each moment, measured once per body and moment (most partners ride the stepping body).
-        ob, orot = self._bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
+        ob, orot = bodies_at(w, np.repeat(b[:, None], Sp, 1), tb)                        # (n, S', ...)
         part_origin = np.repeat(ob[:, None], K, 1)
         part_rot = np.repeat(orot[:, None], K, 1)
         ride = np.nonzero(pb != b[:, None])
         if len(ride[0]):
-            part_origin[ride], part_rot[ride] = self._bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
+            part_origin[ride], part_rot[ride] = bodies_at(w, np.repeat(pb[ride][:, None], Sp, 1), tb[ride[0]])
         air = ~tc.planted[pr]
         prog = np.minimum(tc.progress[pr][..., None] + t[:, None, :] / np.maximum(tc.duration[pr], w.dt)[..., None],
                           1.0)
@@ -405,7 +359,7 @@ class LegClearance:
                 if len(moved):
                     c_m = cand[moved].reshape(-1, 3)
                     reps = len(moved)
-                    origin, rot = self._bodies_at(w, b[r], duration[r])
+                    origin, rot = bodies_at(w, b[r], duration[r])
                     hip_then = np.tile(origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx[r]]), (reps, 1))
                     ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
                     hip_now = w.hips()[ir]
@@ -420,7 +374,7 @@ class LegClearance:
                     if np.any(adapt):
                         # With adaptive steps a step shortened to keep clear still lands on a good foothold.
                         if aimed is None:
-                            origin, rot = self._bodies_at(w, b, duration)
+                            origin, rot = bodies_at(w, b, duration)
                             aimed_hip = origin + np.einsum("mij,mj->mi", rot, w.rest_root[idx])
                             aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
                                                           terms=terms)
@@ -478,7 +432,31 @@ class LegClearance:
                 open_rows, going = open_rows[~settled], going[~settled]
             # One that would still bring its bones into another leg waits while waiting costs its leg nothing
             # (stretched no further, folded no tighter than makes a planted leg step).
-            going &= (best[open_rows] <= tuning.margin) | self._strained(w, idx[open_rows])
+            strained = self._strained(w, idx[open_rows])
+            going &= (best[open_rows] <= tuning.margin) | strained
+            # A strained leg with no step clear of the other legs finds the planted leg most in its way and marks
+            # it to step first (TipConstraint.blocking); it waits for it up to yield_wait nominal steps more than
+            # max_wait.
+            into = np.flatnonzero(strained & (best[open_rows] > tuning.margin))
+            if len(into):
+                stuck = open_rows[into]
+                unposed = stuck[~ready[stuck]]
+                if len(unposed):
+                    pose_others(unposed, np.setdiff1d(np.arange(Sp), waves[0]))
+                h = clearing_height(w, lift_off[stuck], best_dest[stuck], step_height[stuck] * best_lift[stuck],
+                                    idx[stuck])
+                tip = arc_point(lift_off[stuck][:, None, :], best_dest[stuck][:, None, :], np.minimum(s, 1.0)[None, :],
+                                h[:, None], (UP + best_lean[stuck])[:, None, :])
+                frame = tuple(np.take(me_frame, stuck, axis=1).reshape(len(me_frame), -1, 3))
+                me = self.pose(w, np.repeat(idx[stuck], Sp), None, None, tip.reshape(-1, 3), frame)
+                depth = partner_overlap(me.reshape(len(stuck), Sp, J, 3), r_self[stuck], others[stuck],
+                                        r_others[stuck], np.where(air[stuck], np.inf, allowed[stuck]))
+                k = np.argmax(depth, axis=1)
+                hit = depth[np.arange(len(stuck)), k] > 0.0
+                blocker = np.where(hit, part[stuck, k], -1)
+                patient = tc.waiting[idx[stuck]] < (tuning.max_wait + tuning.yield_wait) * nominal[stuck]
+                going[into[hit & patient]] = False
+                tc.blocking[blocker[hit & ~going[into]]] = True
             go = open_rows[going]
             dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
             ok[open_rows[~going]] = False

@@ -48,7 +48,7 @@ from ecs_loco.systems.crawl import CrawlTurn, crawl_stuck, gated_share
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.stepping.rhythm import GRAVITY, leg_layout, lift_schedule
 from ecs_loco.systems.stepping.swing import step_duration
-from ecs_loco.systems.stepping.trigger import claim, outranked
+from ecs_loco.systems.stepping.trigger import OVERSTRETCH_CLAIM, claim, outranked
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, group_margin_floor, support_groups
 
 if TYPE_CHECKING:  # annotations only
@@ -143,6 +143,8 @@ def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, wa
     queued = P.stable_lift[w.limb_body]
     claims = queue_claim(claim(dist / step_size, stretch, w.tuning.stepping.reach_trigger), tc.waiting, nominal,
                          queued)
+    # A leg in the way of a strained one (TipConstraint.blocking) outranks even an over-stretched one.
+    claims = np.where(tc.blocking, claims + OVERSTRETCH_CLAIM, claims)
     start = cand & ~outranked(w, cand, claims)
     w.shift_goal = None
     tc.held[:] = False
