@@ -205,7 +205,7 @@ def test_the_reference_creatures_legs_never_touch_walking_turning_strafing_and_s
 
 def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto():
     from ecs_loco.components import Transform
-    from ecs_loco.systems.stepping.clearance import LegClearance
+    from ecs_loco.systems.stepping.foresight import bodies_at
 
     # A spider on rolling hills: the body it foresees half a second on has pitched by as much as the ground's
     # slope along its way changes between under it now and under it then; with tilt_span 0 it keeps its tilt.
@@ -217,7 +217,7 @@ def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto(
     w = sim.world
     T = w.body[Transform]
     b, t = np.array([0]), np.array([0.5])
-    origin, rot = LegClearance()._bodies_at(w, b, t)
+    origin, rot = bodies_at(w, b, t)
     h = w.tuning.clearance.tilt_span * w.footprint[0]
 
     def pitch_of_ground(p):
@@ -230,7 +230,7 @@ def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto(
     forward = rot[0][:, 2]
     assert math.asin(forward[1]) == pytest.approx(T.pitch[0] + change, abs=math.radians(0.2))
     sim.set_tuning(clearance={"tilt_span": 0.0})
-    _origin, kept = LegClearance()._bodies_at(w, b, t)
+    _origin, kept = bodies_at(w, b, t)
     assert math.asin(kept[0][1, 2]) == pytest.approx(math.asin(T.rotation[0][1, 2]), abs=1e-12)
 
 
