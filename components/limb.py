@@ -225,8 +225,8 @@ class TipConstraint(Packed):
     it last tick; it keeps its turn while the body is slowed and swayed for it.
     ``blocking``: the limb stands planted in the way of a strained leg of its
     creature that has no clear step (:mod:`ecs_loco.systems.stepping.clearance`):
-    it steps first, its claim above an over-stretched leg's, and the mark
-    clears once it lifts or no planted leg of its creature waits.
+    when it wants to step it goes first, its claim above an over-stretched
+    leg's; the mark clears once it lifts or no planted leg of its creature waits.
     """
 
     __slots__ = ()

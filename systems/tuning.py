@@ -572,11 +572,6 @@ class ClearanceTuning(TuningRecord):
         doc="a leg held this many nominal step durations with no clear step takes the step that overlaps least, "
             "unless that would put its bones into another leg while its leg is not strained",
     )
-    yield_wait: float = knob(
-        1.5, 0.0, None,
-        doc="a strained leg whose every step meets a planted leg waits for that leg to step first (while it is free "
-            "to lift) up to this many nominal step durations more than max_wait",
-    )
 
 
 @dataclasses.dataclass(frozen=True, slots=True)

@@ -278,7 +278,6 @@ def _step_onto_neighbour(sim: Simulation) -> tuple[np.ndarray, ...]:
 
 
 def test_a_due_step_into_a_planted_neighbour_waits_until_its_leg_is_strained_then_takes_the_least_overlap():
-    from ecs_loco.components import Body, TipConstraint
     from ecs_loco.systems.stepping.clearance import LegClearance
 
     sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
@@ -292,13 +291,8 @@ def test_a_due_step_into_a_planted_neighbour_waits_until_its_leg_is_strained_the
     # Due, its leg standing easy: landing on the other foot would put their bones together, so it still waits.
     _d, go, _lift, _lean = legs.clear(sim.world, idx, b, duration, dest, ok, due=np.array([True]))
     assert not go[0]
-    # Due, its leg stretched past the step trigger: waiting would cost it, so once it has waited for the leg in
-    # its way as long as it may, it goes with the least overlap.
+    # Due, its leg stretched past the step trigger: waiting would cost it, so it goes with the least overlap.
     sim.set_tuning(stepping={"reach_trigger": 0.05})
-    tc = sim.world.limb[TipConstraint]
-    nominal = sim.world.limb_weight()[0] / sim.world.body[Body].step_speed[b[0]]
-    clear_tuning = sim.world.tuning.clearance
-    tc.waiting[0] = (clear_tuning.max_wait + clear_tuning.yield_wait) * nominal
     new_dest, go, lift, _lean = legs.clear(sim.world, idx, b, duration, dest, ok, due=np.array([True]))
     assert go[0]
     np.testing.assert_allclose(new_dest, dest)
@@ -351,9 +345,9 @@ def test_a_planted_leg_counts_as_strained_exactly_where_the_step_trigger_lifts_i
     sim.close()
 
 
-def test_a_strained_leg_whose_step_meets_a_planted_neighbour_waits_for_it_and_marks_it_to_step_first(monkeypatch):
+def test_a_strained_leg_whose_step_meets_a_planted_neighbour_marks_it_to_go_first(monkeypatch):
     import ecs_loco.systems.stepping.gate as gate
-    from ecs_loco.components import Body, TipConstraint
+    from ecs_loco.components import TipConstraint
     from ecs_loco.systems.stepping.trigger import OVERSTRETCH_CLAIM
 
     sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
@@ -363,13 +357,13 @@ def test_a_strained_leg_whose_step_meets_a_planted_neighbour_waits_for_it_and_ma
     tc = w.limb[TipConstraint]
     idx, b, duration, dest, ok = _step_onto_neighbour(sim)
     nearest = int(np.argmin(np.linalg.norm(tc.position - dest[0], axis=1)))
-    sim.set_tuning(stepping={"reach_trigger": 0.05})
-    nominal = w.limb_weight()[0] / w.body[Body].step_speed[b[0]]
-    tuning = w.tuning.clearance
-    # Strained, due and kept waiting past max_wait but not yet past yield_wait more: it waits for the leg in its
-    # way, and that leg (the one whose foot it would land on) is marked to step first.
-    tc.waiting[0] = (tuning.max_wait + 0.5 * tuning.yield_wait) * nominal
+    # Not strained: it waits and marks nothing, even when due.
     _d, go, _lift, _lean = LegClearance().clear(w, idx, b, duration, dest, ok, due=np.array([True]))
+    assert not go[0] and not tc.blocking.any()
+    # Strained, neither due nor kept waiting long: it waits, and the leg in its way (the one whose foot it would
+    # land on) is marked to go first.
+    sim.set_tuning(stepping={"reach_trigger": 0.05})
+    _d, go, _lift, _lean = LegClearance().clear(w, idx, b, duration, dest, ok)
     assert not go[0]
     assert np.flatnonzero(tc.blocking).tolist() == [nearest]
     # In the lift-off queue the marked leg's claim is above any over-stretched leg's (OVERSTRETCH_CLAIM plus

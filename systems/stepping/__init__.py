@@ -168,12 +168,12 @@ class Stepping(LocomotionSystem):
                                               tuning.fold_trigger, tuning.reach_trigger)
         trigger, timed = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
         if tc.blocking.any():
-            # A planted leg in the way of a strained one steps first, while a planted leg of its creature waits.
+            # A planted leg in the way of a strained one goes first when it steps (gate.lift_queue), while a
+            # planted leg of its creature still waits.
             self._clearance.refresh(w)
             part = self._clearance.partners
             waits = planted & (tc.waiting > 0.0)
             tc.blocking &= planted & np.any((part >= 0) & waits[np.maximum(part, 0)], axis=1)
-            trigger = trigger | tc.blocking
         crawl = crawl_turns(w, dist, step_size, trigger)
         ready = planted & tg.grounded & tg.traversable
         want = crawl_want(crawl, ready & trigger, ready)

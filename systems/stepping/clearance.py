@@ -30,10 +30,9 @@ bones into another leg's (an overlap past ``margin``): then it waits on while
 waiting costs its leg nothing, stretched and folded no further than makes a
 planted leg step (``StepTuning.reach_trigger``, ``fold_trigger``).
 A strained leg with no step clear of the others marks the planted leg its
-least-overlapping step meets deepest (``TipConstraint.blocking``): that leg
-wants to step and outranks every other claim (an over-stretched leg's too),
-and the strained leg waits for it up to ``yield_wait`` nominal steps more
-than ``max_wait`` before it takes its least overlap.
+least-overlapping step meets deepest (``TipConstraint.blocking``): when that
+leg wants to step it outranks every other claim (an over-stretched leg's
+too) and is tried as a due step, so it moves out of the way first.
 Where the bodies will be is :func:`~ecs_loco.systems.stepping.foresight.bodies_at`.
 Workspaces may overlap: legs stay apart by this timing and routing. It is a
 part of choosing footholds beyond the thesis: bodies with
@@ -435,8 +434,7 @@ class LegClearance:
             strained = self._strained(w, idx[open_rows])
             going &= (best[open_rows] <= tuning.margin) | strained
             # A strained leg with no step clear of the other legs finds the planted leg most in its way and marks
-            # it to step first (TipConstraint.blocking); it waits for it up to yield_wait nominal steps more than
-            # max_wait.
+            # it to go first when it steps (TipConstraint.blocking).
             into = np.flatnonzero(strained & (best[open_rows] > tuning.margin))
             if len(into):
                 stuck = open_rows[into]
@@ -454,8 +452,6 @@ class LegClearance:
                 k = np.argmax(depth, axis=1)
                 hit = depth[np.arange(len(stuck)), k] > 0.0
                 blocker = np.where(hit, part[stuck, k], -1)
-                patient = tc.waiting[idx[stuck]] < (tuning.max_wait + tuning.yield_wait) * nominal[stuck]
-                going[into[hit & patient]] = False
                 tc.blocking[blocker[hit & ~going[into]]] = True
             go = open_rows[going]
             dest[go], lift[go], lean[go] = best_dest[go], best_lift[go], best_lean[go]
