@@ -207,7 +207,7 @@ def test_the_reference_creatures_legs_never_touch_walking_turning_strafing_and_s
 
 def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto():
     from ecs_loco.components import Transform
-    from ecs_loco.systems.stepping.clearance import LegClearance
+    from ecs_loco.systems.stepping.foresight import bodies_at
 
     # A spider on rolling hills: the body it foresees half a second on has pitched by as much as the ground's
     # slope along its way changes between under it now and under it then; with tilt_span 0 it keeps its tilt.
@@ -219,7 +219,7 @@ def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto(
     w = sim.world
     T = w.body[Transform]
     b, t = np.array([0]), np.array([0.5])
-    origin, rot = LegClearance()._bodies_at(w, b, t)
+    origin, rot = bodies_at(w, b, t)
     h = w.tuning.clearance.tilt_span * w.footprint[0]
 
     def pitch_of_ground(p):
@@ -232,7 +232,7 @@ def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto(
     forward = rot[0][:, 2]
     assert math.asin(forward[1]) == pytest.approx(T.pitch[0] + change, abs=math.radians(0.2))
     sim.set_tuning(clearance={"tilt_span": 0.0})
-    _origin, kept = LegClearance()._bodies_at(w, b, t)
+    _origin, kept = bodies_at(w, b, t)
     assert math.asin(kept[0][1, 2]) == pytest.approx(math.asin(T.rotation[0][1, 2]), abs=1e-12)
 
 
@@ -338,3 +338,66 @@ def test_the_clearance_search_plan_tries_every_candidate_and_route_once_and_is_k
     assert other is not plan and not other.forced
     clearance.shortcuts = False
     assert len(clearance.plan(tuning).waves) == 1
+
+
+def test_a_planted_leg_counts_as_strained_exactly_where_the_step_trigger_lifts_it_whatever_its_target():
+    from ecs_loco.components import TipConstraint
+    from ecs_loco.core.trigger import step_trigger
+
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    w = sim.world
+    rows = np.arange(w.L)
+    foot = w.limb[TipConstraint].position
+    seen = []
+    for stepping in ({}, {"reach_trigger": 0.05}, {"fold_trigger": 1.0}):
+        sim.set_tuning(stepping=stepping)
+        t = w.tuning.stepping
+        strained = LegClearance._strained(w, rows)
+        # A target far off would trigger by distance: the strain is the trigger with the target underfoot.
+        _d, stretch, want = step_trigger(foot, foot, w.hips(), w.reach, w.min_reach, np.zeros(w.L), t.fold_trigger,
+                                         t.reach_trigger)
+        np.testing.assert_array_equal(strained, want)
+        seen.append(int(strained.sum()))
+    # Standing easy none is strained; stretched past a tiny trigger, or folded within the whole span, all are.
+    assert seen == [0, w.L, w.L]
+    sim.close()
+
+
+def test_a_strained_leg_whose_step_meets_a_planted_neighbour_marks_it_to_go_first(monkeypatch):
+    import ecs_loco.systems.stepping.gate as gate
+    from ecs_loco.components import TipConstraint
+    from ecs_loco.systems.stepping.trigger import OVERSTRETCH_CLAIM
+
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    w = sim.world
+    tc = w.limb[TipConstraint]
+    idx, b, duration, dest, ok = _step_onto_neighbour(sim)
+    nearest = int(np.argmin(np.linalg.norm(tc.position - dest[0], axis=1)))
+    # Not strained: it waits and marks nothing, even when due.
+    _d, go, _lift, _lean = LegClearance().clear(w, idx, b, duration, dest, ok, due=np.array([True]))
+    assert not go[0] and not tc.blocking.any()
+    # Strained, neither due nor kept waiting long: it waits, and the leg in its way (the one whose foot it would
+    # land on) is marked to go first.
+    sim.set_tuning(stepping={"reach_trigger": 0.05})
+    _d, go, _lift, _lean = LegClearance().clear(w, idx, b, duration, dest, ok)
+    assert not go[0]
+    assert np.flatnonzero(tc.blocking).tolist() == [nearest]
+    # In the lift-off queue the marked leg's claim is above any over-stretched leg's (OVERSTRETCH_CLAIM plus
+    # its stretch, at most a little over 1).
+    cand = np.zeros(w.L, bool)
+    cand[[nearest]] = True
+    seen = {}
+
+    def spy(w_, cand_, claims):
+        seen["claims"] = claims.copy()
+        return np.zeros(w_.L, bool)
+
+    monkeypatch.setattr(gate, "outranked", spy)
+    gate.lift_queue(w, None, cand, cand, tc.planted.copy(), np.zeros(w.L), np.full(w.L, 0.5), np.ones(w.L),
+                    np.ones(w.L), np.array([nearest]), np.array([0.3]), dest, w.hips())
+    assert seen["claims"][nearest] > OVERSTRETCH_CLAIM + 1.5
+    sim.close()
