@@ -15,7 +15,7 @@ import numpy as np
 
 from ecs_loco.core.clearance import _DEGENERATE, BOUND_SLACK
 from ecs_loco.core.compiled._numba import kernel, maximum, minimum
-from ecs_loco.core.compiled.vec import F64
+from ecs_loco.core.compiled.vec import F64, frozen
 
 
 @kernel
@@ -88,7 +88,7 @@ def chain_depth(a, ra, b, rb):
     """``chain_depth`` of broadcast batches: the rows are laid out flat, then measured in one loop."""
     a, ra, b, rb = (np.asarray(x, np.float64) for x in (a, ra, b, rb))
     batch = np.broadcast_shapes(a.shape[:-2], ra.shape[:-1], b.shape[:-2], rb.shape[:-1])
-    flat = [np.ascontiguousarray(np.broadcast_to(x, batch + x.shape[tail:]).reshape((-1,) + x.shape[tail:]))
+    flat = [frozen(np.ascontiguousarray(np.broadcast_to(x, batch + x.shape[tail:]).reshape((-1,) + x.shape[tail:])))
             for x, tail in ((a, -2), (ra, -1), (b, -2), (rb, -1))]
     return _chain_depth_rows(*flat).reshape(batch)
 
@@ -188,7 +188,8 @@ def excess_overlap(a, ra, b, rb, allowed, row, exact=None, moments=None):
         exact = np.ones(len(row), np.bool_)
     if moments is None:
         moments = np.arange(a.shape[1])
-    return _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, BOUND_SLACK)
+    return _excess_overlap(frozen(a), frozen(ra), frozen(b), frozen(rb), frozen(allowed), frozen(row), frozen(exact),
+                           frozen(moments), BOUND_SLACK)
 
 
 def excess_overlap_applies(a, ra, b, rb, allowed, row, exact=None, moments=None) -> bool:

@@ -18,12 +18,14 @@ import numpy as np
 from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
+from ecs_loco.core.compiled.vec import frozen_c
 
 
 def height(field, x, z):
     """``Heightfield.height``: bilinear heights ``(n,)`` of the queries ``x, z`` ``(n,)``."""
     out = np.empty(x.shape)
-    height_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, x, z, out)
+    height_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, frozen_c(x),
+                frozen_c(z), out)
     return out
 
 
@@ -31,7 +33,8 @@ def height_normal(field, x, z, smooth):
     """``Heightfield.height_normal`` with the patch's own normals: heights ``(n,)`` and unit normals ``(n, 3)``."""
     h = np.empty(x.shape)
     n = np.empty(x.shape + (3,))
-    height_normal_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, x, z, h, n)
+    height_normal_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell,
+                       frozen_c(x), frozen_c(z), h, n)
     return h, n
 
 

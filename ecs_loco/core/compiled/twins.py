@@ -50,15 +50,16 @@ from ecs_loco.core.compiled import terrain as terrain_twins
 from ecs_loco.core.compiled import trigger as trigger_twins
 from ecs_loco.core.compiled import turning as turning_twins
 from ecs_loco.core.compiled import vec as vec_twins
+from ecs_loco.core.compiled.vec import frozen_inputs
 from ecs_loco.core.jit import wire
 
 __all__: list[str] = []
 
 # Rows and points.
-wire(vec.distance, vec_twins.distance, vec_twins.rows3)
+wire(vec.distance, frozen_inputs(vec_twins.distance), vec_twins.rows3)
 wire(vec.where_rows, vec_twins.where_rows, vec_twins.where_rows_applies)
 wire(vec.all_equal, vec_twins.all_equal, vec_twins.all_equal_applies)
-wire(frames.rotation_from_trig, frames_twins.rotation_from_trig, frames_twins.rotation_from_trig_applies)
+wire(frames.rotation_from_trig, frozen_inputs(frames_twins.rotation_from_trig), frames_twins.rotation_from_trig_applies)
 wire(frames.transform_rows, frames_twins.transform_rows, frames_twins.transform_rows_applies)
 wire(frames.transform_rows_many, frames_twins.transform_rows_many, frames_twins.transform_rows_many_applies)
 
@@ -70,7 +71,7 @@ wire(ik_pass.two_bone_pass, ik_pass_twins.two_bone_pass, ik_pass_twins.two_bone_
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
 
 # Stepping: the trigger, the arc.
-wire(trigger.step_trigger, trigger_twins.step_trigger)
+wire(trigger.step_trigger, frozen_inputs(trigger_twins.step_trigger))
 wire(rhythm.lift_plan, rhythm_twins.lift_plan, rhythm_twins.lift_plan_applies)
 wire(arc.arc_point, arc_twins.arc_point, arc_twins.arc_point_applies)
 wire(arc.path_samples, arc_twins.path_samples)

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -20,6 +23,36 @@ def rows3(a, b, c=None) -> bool:
     if len(shape) != 2 or shape[1] != 3 or b.shape != shape or a.dtype != F64 or b.dtype != F64:
         return False
     return c is None or (type(c) is np.ndarray and c.shape == shape and c.dtype == F64)
+
+
+def frozen(a: np.ndarray) -> np.ndarray:
+    """``a`` read-only: itself if it is already, else a read-only view of it (no copy).
+
+    numba compiles a kernel once for each new set of argument types, and a read-only array is a type of
+    its own, as is a strided one: a kernel that some callers hand frozen arrays and others writable ones
+    compiles twice, and the cold start pays for both. The twins pass their inputs frozen, so one compile
+    serves every caller; the values, and so the results, are the same.
+    """
+    if not a.flags.writeable:
+        return a
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+def frozen_c(a: np.ndarray) -> np.ndarray:
+    """``a`` C-contiguous (a copy only if it is strided) and read-only: one array type whatever the caller's."""
+    return frozen(np.ascontiguousarray(a))
+
+
+def frozen_inputs(twin: Callable[..., Any]) -> Callable[..., Any]:
+    """``twin`` called with every array argument :func:`frozen`; only for twins that write into none of them."""
+
+    @functools.wraps(twin)
+    def call(*args: Any) -> Any:
+        return twin(*(frozen(a) if type(a) is np.ndarray else a for a in args))
+
+    return call
 
 
 @kernel
