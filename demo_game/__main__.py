@@ -99,10 +99,12 @@ def main(argv=None) -> int:
     if not headless and not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2
+    from ecs_loco.bench.compile_cost import FILL_COMMAND
     from ecs_loco.core import jit
 
-    if jit.ENABLED and not jit.compiled_before():
-        print("demo_game: compiling the tick's kernels once (numba; about 20 s, then cached)", file=sys.stderr)
+    if jit.compile_in_background(FILL_COMMAND):
+        print("demo_game: compiling the tick's kernels in the background (numba, once, then cached); "
+              "the ticks run on numpy, slower, until it ends", file=sys.stderr)
     import pyglet
 
     pyglet.options["headless"] = headless

@@ -19,6 +19,7 @@ from __future__ import annotations
 import collections
 import math
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -33,6 +34,7 @@ from demo_game.hud import Hud
 from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, ShadowGround, build_level
 from demo_game.meshes import box, disc, level_mesh, sphere, tapered_cylinder, terrain_grid
 from demo_game.world import CREATURES, DemoWorld
+from ecs_loco.core import jit
 from ecs_loco.extras import require
 
 #: A frame longer than this (s) counts as this long: a stall (a window drag, a debugger) is not replayed.
@@ -174,6 +176,8 @@ class App:
         self.shadow_ground = ShadowGround(self.level) if self.level.features is not None else None
         self.accumulator = 0.0
         self.first_frame = True
+        #: The kernels are being compiled in the background (the ticks run on numpy until the compile ends).
+        self.compiling = jit.background_done() is False
         #: Headless frames overlap the drawing of one frame with the ticks of the next (see :meth:`render`).
         self.pipelined = True
         #: (real seconds, game seconds) of the recent frames, for the HUD's slow-motion line.
@@ -337,6 +341,9 @@ class App:
         if self.autodrive is not None:
             forward, strafe, turn, sprint = self.autodrive
         self.world.drive(forward, strafe, turn, sprint)
+        if self.compiling and jit.background_done() is not False:  # between ticks: each tick on one path
+            self.compiling = False
+            print("demo_game: the kernels are compiled; the ticks run on them from now", file=sys.stderr)
         ticks = 0
         t0 = time.perf_counter()
         step = self.world.sim.dt
@@ -468,6 +475,8 @@ class App:
         pace = self.pace()
         if not self.paused and pace < SLOW_MOTION_BELOW:
             status.append(f"SLOW MOTION \u00d7{pace:.2f}: the ticks do not fit in real time on this machine")
+        if self.compiling:
+            status.append("COMPILING the kernels in the background: the ticks run on numpy until then")
         if self.paused:
             status.append("PAUSED (Space resumes, . steps one tick)")
         if self.debug_views:

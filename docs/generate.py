@@ -322,7 +322,11 @@ def render_bench() -> str:
     if data.get("startup"):
         out += ("\nFrom launch to the first tick of that scene (and to its 60th): "
                 + "; ".join(f"{k} {v['first_tick_s']:.1f} s ({v['first_second_s']:.1f} s)"
-                            for k, v in data["startup"].items()) + ".\n")
+                            for k, v in data["startup"].items() if k != "background") + ".\n")
+        bg = data["startup"].get("background")
+        if bg and bg.get("compiled_s") is not None:
+            out += (f"Compiling in the background, as the demo starts: the first tick at {bg['first_tick_s']:.1f} s "
+                    f"on numpy, the compiled kernels from {bg['compiled_s']:.1f} s.\n")
     mem = data.get("memory")
     if mem:
         out += "\n" + _table(["memory", "value"], [

@@ -532,9 +532,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="sizes also timed on the pure-numpy kernels, for comparison (default: 1000 if it is "
                              "in --sizes and the compiled kernels run; none to skip)")
     parser.add_argument("--startup", choices=("on", "off"), default=None,
-                        help="time three fresh launches to the first tick of the demo-like scene: on the numpy "
-                             "kernels, with an empty numba cache (compiling) and with it filled (default on; "
-                             "about a minute)")
+                        help="time four fresh launches to the first tick of the demo-like scene: on the numpy "
+                             "kernels, with an empty numba cache (compiling first), with it filled, and with an "
+                             "empty one compiled in the background as the demo starts (default on; about two "
+                             "minutes)")
     args = parser.parse_args(argv)
     # The full run also times five keyframe creatures (a target of its own).
     five = [5] if args.sizes is None and not args.smoke else []
@@ -611,7 +612,7 @@ def main(argv: list[str] | None = None) -> int:
     boot = None
     if args.startup == "on":
         progress.next_stage()
-        progress("start-up: three fresh launches (numpy, empty numba cache, cache filled)")
+        progress("start-up: four fresh launches (numpy, empty numba cache, cache filled, compiled in the background)")
         boot = targets.startup()
         progress.done()
         print("start-up to the first tick: " + ", ".join(f"{k} {v['first_tick_s']:.1f} s" for k, v in boot.items()),

@@ -8,6 +8,11 @@ first call compiles it, and with it any inner kernel not compiled yet (a
 kernel shared by several twins counts for the first of them to run). Prints
 the CPU seconds of each twin's first call, slowest first, their sum, and
 the CPU seconds from importing the package to the end of the first tick. Needs numba.
+
+``--fill`` instead walks the scene in this process with the cache as it is
+(:func:`fill_cache`): the child a cold start launches with
+:func:`ecs_loco.core.jit.compile_in_background` to compile the kernels the
+demo's first ticks run while they run on numpy.
 """
 
 from __future__ import annotations
@@ -20,7 +25,10 @@ import sys
 import tempfile
 import time
 
-__all__ = ["first_calls", "main"]
+__all__ = ["FILL_COMMAND", "fill_cache", "first_calls", "main"]
+
+#: The command that fills the cache for the demo-like scene: the argument of ``jit.compile_in_background``.
+FILL_COMMAND = (sys.executable, "-m", "ecs_loco.bench.compile_cost", "--fill")
 
 
 def first_calls(ticks: int) -> dict[str, object]:
@@ -60,12 +68,38 @@ def first_calls(ticks: int) -> dict[str, object]:
     return {"twins": seconds, "first_tick_s": first_tick}
 
 
+def fill_cache(ticks: int = 2) -> None:
+    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, compiling (and caching) what they run.
+
+    Raises:
+        ValueError: ``ticks`` is below 1.
+        RuntimeError: numba is not installed or the compiled kernels are switched off.
+    """
+    if isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 1:
+        raise ValueError(f"ticks must be an int of at least 1, got {ticks!r}")
+    from ecs_loco.bench.targets import demo_like_scene
+    from ecs_loco.core import jit
+
+    if not jit.ENABLED:
+        raise RuntimeError("filling the cache needs the compiled kernels: numba installed and ECS_LOCO_JIT not 0")
+    demo_like_scene(0).step(ticks)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the measurement in a fresh process with an empty cache; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m ecs_loco.bench.compile_cost", description=__doc__.splitlines()[0])
-    ap.add_argument("--ticks", type=int, default=60, help="ticks of the demo-like scene (default 60)")
+    ap.add_argument("--ticks", type=int, default=None,
+                    help="ticks of the demo-like scene (default 60; with --fill 2)")
+    ap.add_argument("--fill", action="store_true",
+                    help="compile into the cache as it is (NUMBA_CACHE_DIR or beside the package) and print nothing: "
+                         "what a cold start runs in the background")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.fill:
+        fill_cache(2 if args.ticks is None else args.ticks)
+        return 0
+    if args.ticks is None:
+        args.ticks = 60
     if args.child:
         print(json.dumps(first_calls(args.ticks)))
         return 0

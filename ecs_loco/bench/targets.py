@@ -8,8 +8,9 @@ keyframe creatures at most :data:`FIVE_KEYFRAME_MS`; 1,000 spiders at most
 most :data:`KEYFRAME_1000_MS`; 10,000 spiders at most :data:`TEN_THOUSAND_MS`
 (60 Hz); the first start on a machine (an empty numba cache: every kernel the
 first second of the scene runs is compiled) at most :data:`COLD_START_S` from
-launch to the first tick, and a later start at most :data:`WARM_OVER_NUMPY_S`
-more than on the numpy kernels (:func:`startup`).
+launch to the first tick (as the demo starts: compiling in the background
+while the first ticks run on numpy), and a later start at most
+:data:`WARM_OVER_NUMPY_S` more than on the numpy kernels (:func:`startup`).
 
 :func:`evaluate` reads a bench JSON and gives one row per target: the limit,
 the figure measured (None where the run did not measure it) and whether it is met.
@@ -82,26 +83,55 @@ print(json.dumps({"second": time.time()}), flush=True)
 """
 
 
-def _launch(env: dict[str, str]) -> dict[str, float]:
+#: The same with the kernels compiled in the background (:func:`ecs_loco.core.jit.compile_in_background`), as the
+#: demo starts: the first ticks run on numpy, at 60 Hz, until the compiled kernels take over ("switched"); the
+#: 60 ticks after that are timed as "second".
+_CHILD_BACKGROUND = """
+import json, sys, time
+from ecs_loco.bench.compile_cost import FILL_COMMAND
+from ecs_loco.bench.targets import demo_like_scene
+from ecs_loco.core import jit
+started = jit.compile_in_background(FILL_COMMAND)
+sim = demo_like_scene()
+sim.step(1)
+print(json.dumps({"first": time.time(), "started": started}), flush=True)
+while jit.background_done() is False:
+    t = time.perf_counter()
+    sim.step(1)
+    time.sleep(max(0.0, sim.dt - (time.perf_counter() - t)))
+print(json.dumps({"switched": time.time()}), flush=True)
+sim.step(60)
+print(json.dumps({"second": time.time()}), flush=True)
+"""
+
+
+def _launch(env: dict[str, str], child: str = _CHILD) -> dict[str, float]:
     t0 = time.time()
-    done = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True, text=True, check=True)
+    done = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True, check=True)
     stamps = {}
     for line in done.stdout.splitlines():
         stamps.update(json.loads(line))
-    return {"first_tick_s": stamps["first"] - t0, "first_second_s": stamps["second"] - t0}
+    out = {"first_tick_s": stamps["first"] - t0, "first_second_s": stamps["second"] - t0}
+    if "switched" in stamps:
+        out["compiled_s"] = stamps["switched"] - t0 if stamps["started"] else None
+    return out
 
 
 def startup() -> dict[str, object]:
     """Seconds from launching a Python process to the first tick (and to 60 ticks) of :func:`demo_like_scene`.
 
-    Three launches: on the numpy kernels (``ECS_LOCO_JIT=0``), with numba and an empty cache (``NUMBA_CACHE_DIR``
-    a fresh directory: everything the scene runs is compiled), and again with that cache filled.
+    Four launches: on the numpy kernels (``ECS_LOCO_JIT=0``), with numba and an empty cache (``NUMBA_CACHE_DIR``
+    a fresh directory: everything the scene runs is compiled before its first tick), again with that cache
+    filled, and with another empty cache compiled in the background as the demo starts ("background": its
+    ``compiled_s`` is when the compiled kernels took over from numpy, ``first_second_s`` 60 ticks later).
     """
     base = {k: v for k, v in os.environ.items() if k not in ("ECS_LOCO_JIT", "NUMBA_CACHE_DIR")}
     out: dict[str, object] = {"numpy": _launch({**base, "ECS_LOCO_JIT": "0"})}
     with tempfile.TemporaryDirectory(prefix="ecs_loco_numba_") as cache:
         out["cold"] = _launch({**base, "NUMBA_CACHE_DIR": cache})
         out["warm"] = _launch({**base, "NUMBA_CACHE_DIR": cache})
+    with tempfile.TemporaryDirectory(prefix="ecs_loco_numba_") as cache:
+        out["background"] = _launch({**base, "NUMBA_CACHE_DIR": cache}, _CHILD_BACKGROUND)
     return out
 
 
@@ -129,7 +159,8 @@ def evaluate(out: dict) -> list[dict[str, object]]:
          "times"),
         ("keyframe at 1,000", KEYFRAME_1000_MS, kf, "ms a tick"),
         ("10,000 spiders", TEN_THOUSAND_MS, ms("results", 10000), "ms a tick"),
-        ("cold start", COLD_START_S, None if not boot else boot["cold"]["first_tick_s"], "s to the first tick"),
+        ("cold start", COLD_START_S, None if not boot else boot.get("background", boot["cold"])["first_tick_s"],
+         "s to the first tick"),
         ("warm start over numpy", WARM_OVER_NUMPY_S,
          None if not boot else boot["warm"]["first_tick_s"] - boot["numpy"]["first_tick_s"], "s"),
     ]

@@ -36,18 +36,29 @@ The switch, read at each call:
 - :func:`set_twin_enabled` and :func:`without` switch single twins off (the
   twin benchmark, ``python -m ecs_loco.bench.twins``, times each one's saving).
 
-Kernels are compiled on first use and cached on disk beside their source
-(numba's ``cache=True``), so only the first run on a machine pays the
-compilation (a few seconds).
+Kernels are compiled on first use, once per set of argument types (the
+twins hand their inputs over as read-only C arrays, so one compile serves
+every caller), and cached on disk beside their source (numba's
+``cache=True``), so only the first run on a machine pays the compilation.
+
+Compiling in the background, for a start on a machine with no cache:
+:func:`compile_in_background` starts a process that runs the compiled
+kernels (filling the cache) and holds this process on the numpy kernels
+meanwhile; :func:`background_done`, called between ticks, switches the twins
+on once that process has ended, so each tick runs wholly on one path. Both
+paths give the same bits, so when the switch comes changes no result, only
+the speed of the ticks before it.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import functools
 import importlib.util
 import os
-from collections.abc import Callable, Iterator
+import subprocess
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, ParamSpec, TypeVar
 
@@ -57,6 +68,8 @@ __all__ = [
     "TWINS",
     "Twin",
     "backend",
+    "background_done",
+    "compile_in_background",
     "compiled_before",
     "reference_of",
     "set_enabled",
@@ -243,3 +256,54 @@ def compiled_before() -> bool:
     root = os.environ.get("NUMBA_CACHE_DIR")
     where = Path(root) if root else Path(__file__).parent.parent / "compiled" / "__pycache__"
     return where.is_dir() and any(where.rglob("*.nbi"))
+
+
+#: The process filling the cache while this one is held on the numpy kernels (None when there is none).
+_background: subprocess.Popen | None = None
+
+
+def compile_in_background(command: Sequence[str], env: dict[str, str] | None = None) -> bool:
+    """Start ``command``, a process that runs the compiled kernels and so fills numba's cache, and run this
+    process on the numpy kernels until it ends (:func:`background_done` switches back).
+
+    Nothing starts, and False is returned, when the compiled kernels are off or the cache already holds
+    kernels of this package (:func:`compiled_before`). ``env``: the child's environment (default this
+    process's; ``NUMBA_CACHE_DIR`` must be the same for it to fill the cache this process reads). The child
+    is ended if this process exits first. Its output goes to this process's stderr.
+
+    Raises:
+        TypeError: ``command`` is not a non-empty sequence of strings.
+        RuntimeError: a background compile is already running.
+    """
+    global _background, ENABLED
+    if isinstance(command, str) or not command or not all(isinstance(a, str) for a in command):
+        raise TypeError(f"command must be a non-empty sequence of strings, got {command!r}")
+    if _background is not None:
+        raise RuntimeError("a background compile is already running")
+    if not ENABLED or compiled_before():
+        return False
+    _background = subprocess.Popen(list(command), env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+    ENABLED = False
+    return True
+
+
+def background_done() -> bool | None:
+    """Whether the background compile has ended: None if none was started, False while it runs.
+
+    The call that first sees it ended switches the compiled kernels back on (also when the child failed:
+    the kernels it did not cache are then compiled here, on first use). Call it between ticks.
+    """
+    global _background, ENABLED
+    if _background is None:
+        return None
+    if _background.poll() is None:
+        return False
+    _background = None
+    ENABLED = AVAILABLE
+    return True
+
+
+@atexit.register
+def _end_background() -> None:
+    if _background is not None and _background.poll() is None:
+        _background.terminate()
