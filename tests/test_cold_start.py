@@ -17,6 +17,7 @@ pytest.importorskip("numba")
 
 from ecs_loco.bench import crowd, targets  # noqa: E402
 from ecs_loco.bench.compile_cost import fill_cache  # noqa: E402
+from ecs_loco.bench.compile_cost import main as compile_cost_main  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.core import jit  # noqa: E402
 from ecs_loco.core.compiled.vec import frozen, frozen_c  # noqa: E402
@@ -117,3 +118,9 @@ def test_the_cold_start_target_reads_the_launch_that_compiles_in_the_background_
     assert got["cold start"] == (11.0, True) and got["warm start over numpy"] == (-0.5, True)
     del boot["background"]
     assert {t["target"]: t["measured"] for t in targets.evaluate({"startup": boot})}["cold start"] == 27.0
+
+
+def test_the_fill_process_may_only_lower_its_priority(capsys):
+    with pytest.raises(SystemExit):
+        compile_cost_main(["--fill", "--nice", "-1"])
+    assert "--nice must be at least 0, got -1" in capsys.readouterr().err

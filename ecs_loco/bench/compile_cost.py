@@ -93,9 +93,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fill", action="store_true",
                     help="compile into the cache as it is (NUMBA_CACHE_DIR or beside the package) and print nothing: "
                          "what a cold start runs in the background")
+    ap.add_argument("--nice", type=int, default=10,
+                    help="with --fill: how much lower this process's priority is made (default 10; 0 keeps it), so "
+                         "on a busy machine the ticks it compiles for come first")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.fill:
+        if args.nice < 0:
+            ap.error(f"--nice must be at least 0, got {args.nice}")
+        if args.nice and hasattr(os, "nice"):
+            os.nice(args.nice)
         fill_cache(2 if args.ticks is None else args.ticks)
         return 0
     if args.ticks is None:
