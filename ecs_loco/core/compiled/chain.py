@@ -20,8 +20,8 @@ def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inn
     out = np.empty((len(root), joint_slots, 3))
     straight = np.empty(len(root), dtype=bool)
     _place_joints_uniform_into(
-        frozen(root), frozen(mid), frozen(tip), mid_slot, frozen(np.asarray(inner_slots, np.intp)),
-        frozen(np.asarray(inner_segment, np.intp)), frozen(np.asarray(inner_local, np.float64)), out, straight,
+        frozen(root), mid, tip, mid_slot, np.asarray(inner_slots, np.intp), np.asarray(inner_segment, np.intp),
+        np.asarray(inner_local, np.float64), out, straight,
     )
     if straight.any():
         rows = np.flatnonzero(straight)
@@ -91,19 +91,18 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
     """``chain.place_joints`` of ``(L, 3)`` rows in one pass; the inner joints of straight legs are placed in a
     second pass on the fallback's normals (asked for those entries' limbs only, as the reference asks)."""
     out = np.empty((len(root), joint_slots, 3))
-    inner_limb, inner_joint, inner_segment = (frozen(np.asarray(x, np.intp))
-                                              for x in (inner_limb, inner_joint, inner_segment))
-    inner_local = frozen(np.asarray(inner_local, np.float64))
-    root, mid, tip = frozen(root), frozen(mid), frozen(tip)
+    inner_limb, inner_joint, inner_segment = (np.asarray(x, np.intp) for x in (inner_limb, inner_joint, inner_segment))
+    inner_local = np.asarray(inner_local, np.float64)
+    root = frozen(root)  # some callers pass their cached roots frozen, others fresh ones: one compile for both
     straight = np.zeros(len(inner_limb), np.bool_)
-    if _place_joints_into(root, mid, tip, frozen(np.asarray(mid_row, np.intp)), inner_limb, inner_joint,
-                          inner_segment, inner_local, out, straight):
+    if _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), inner_limb, inner_joint, inner_segment,
+                          inner_local, out, straight):
         rows = np.flatnonzero(straight)
         limbs = inner_limb[rows]
         fb = fallback_normal(limbs) if callable(fallback_normal) else fallback_normal[limbs]
-        normal = frozen(np.ascontiguousarray(np.broadcast_to(np.asarray(fb, np.float64), (len(rows), 3))))
-        _place_inner_on(root, mid, tip, frozen(limbs), frozen(inner_joint[rows]), frozen(inner_segment[rows]),
-                        frozen(inner_local[rows]), normal, out)
+        normal = np.ascontiguousarray(np.broadcast_to(np.asarray(fb, np.float64), (len(rows), 3)))
+        _place_inner_on(root, mid, tip, limbs, inner_joint[rows], inner_segment[rows], inner_local[rows], normal,
+                        out)
     return out
 
 

@@ -88,9 +88,10 @@ def chain_depth(a, ra, b, rb):
     """``chain_depth`` of broadcast batches: the rows are laid out flat, then measured in one loop."""
     a, ra, b, rb = (np.asarray(x, np.float64) for x in (a, ra, b, rb))
     batch = np.broadcast_shapes(a.shape[:-2], ra.shape[:-1], b.shape[:-2], rb.shape[:-1])
-    flat = [frozen(np.ascontiguousarray(np.broadcast_to(x, batch + x.shape[tail:]).reshape((-1,) + x.shape[tail:])))
-            for x, tail in ((a, -2), (ra, -1), (b, -2), (rb, -1))]
-    return _chain_depth_rows(*flat).reshape(batch)
+    fa, fra, fb, frb = (np.ascontiguousarray(np.broadcast_to(x, batch + x.shape[tail:]).reshape((-1,) + x.shape[tail:]))
+                        for x, tail in ((a, -2), (ra, -1), (b, -2), (rb, -1)))
+    # The joints frozen, as excess_overlap's are: the segment distance both measure compiles once.
+    return _chain_depth_rows(frozen(fa), fra, frozen(fb), frb).reshape(batch)
 
 
 def chain_depth_applies(a, ra, b, rb) -> bool:
@@ -188,8 +189,7 @@ def excess_overlap(a, ra, b, rb, allowed, row, exact=None, moments=None):
         exact = np.ones(len(row), np.bool_)
     if moments is None:
         moments = np.arange(a.shape[1])
-    return _excess_overlap(frozen(a), frozen(ra), frozen(b), frozen(rb), frozen(allowed), frozen(row), frozen(exact),
-                           frozen(moments), BOUND_SLACK)
+    return _excess_overlap(frozen(a), ra, frozen(b), rb, allowed, row, exact, moments, BOUND_SLACK)
 
 
 def excess_overlap_applies(a, ra, b, rb, allowed, row, exact=None, moments=None) -> bool:

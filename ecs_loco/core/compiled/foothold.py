@@ -8,13 +8,12 @@ import numpy as np
 
 from ecs_loco.core.foothold_score import DEFAULT_TERMS, ScoreTerms
 from ecs_loco.core.compiled._numba import kernel
-from ecs_loco.core.compiled.vec import frozen, frozen_c
 
 
 def edge_on_rings(terrain, x, z, y, reach, terms: ScoreTerms):
     """``foothold_score._edge_on_rings`` of ``(n,)`` points: the rings compiled, the ground from the terrain."""
-    rx, rz = rings(frozen_c(x), frozen_c(z), frozen_c(reach), frozen(terms.radii), frozen(terms.ring_x),
-                   frozen(terms.ring_z))
+    rx, rz = rings(np.ascontiguousarray(x), np.ascontiguousarray(z), reach, terms.radii, terms.ring_x,
+                   terms.ring_z)
     g, hit = terrain.ground_at(rx, rz, below=(y + reach)[:, None, None])
     return edge_from_rings(g, hit, y, reach, terms.jump_high, terms.jump_high - terms.jump_low)
 

@@ -15,7 +15,6 @@ from ecs_loco.core import jit, support
 from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
-from ecs_loco.core.compiled.vec import frozen_c
 from ecs_loco.core.support import _BIG, _FAR, _FLOOR, REL_EPS
 
 
@@ -26,8 +25,7 @@ def margin(x, z, cx, cz):
     array reduces as a contiguous run) but a crowd's row after row, and the margin depends on its last bit.
     """
     out = np.empty(x.shape[1])
-    if margin_into(frozen_c(x), frozen_c(z), frozen_c(cx), frozen_c(cz), frozen_c(x.mean(axis=0)),
-                   frozen_c(z.mean(axis=0)), out):
+    if margin_into(x, z, np.ascontiguousarray(cx), np.ascontiguousarray(cz), x.mean(axis=0), z.mean(axis=0), out):
         return out
     return jit.reference_of(support._margin)(x, z, cx, cz)
 

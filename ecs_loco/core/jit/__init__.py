@@ -37,8 +37,8 @@ The switch, read at each call:
   twin benchmark, ``python -m ecs_loco.bench.twins``, times each one's saving).
 
 Kernels are compiled on first use, once per set of argument types (the
-twins hand their inputs over as read-only C arrays, so one compile serves
-every caller), and cached on disk beside their source (numba's
+twins hand over the inputs whose types varied between callers in one form,
+read-only or C-ordered, so one compile serves every caller), and cached on disk beside their source (numba's
 ``cache=True``), so only the first run on a machine pays the compilation.
 
 Compiling in the background, for a start on a machine with no cache:
