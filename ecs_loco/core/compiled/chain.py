@@ -10,7 +10,7 @@ import numpy as np
 from ecs_loco.core import chain, jit
 from ecs_loco.core.chain import LENGTH_FLOOR, STRAIGHT
 from ecs_loco.core.compiled._numba import kernel
-from ecs_loco.core.compiled.vec import rows3
+from ecs_loco.core.compiled.vec import frozen, rows3
 
 
 def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inner_segment, inner_local,
@@ -20,7 +20,7 @@ def place_joints_uniform(root, mid, tip, mid_slot, joint_slots, inner_slots, inn
     out = np.empty((len(root), joint_slots, 3))
     straight = np.empty(len(root), dtype=bool)
     _place_joints_uniform_into(
-        root, mid, tip, mid_slot, np.asarray(inner_slots, np.intp), np.asarray(inner_segment, np.intp),
+        frozen(root), mid, tip, mid_slot, np.asarray(inner_slots, np.intp), np.asarray(inner_segment, np.intp),
         np.asarray(inner_local, np.float64), out, straight,
     )
     if straight.any():
@@ -93,6 +93,7 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
     out = np.empty((len(root), joint_slots, 3))
     inner_limb, inner_joint, inner_segment = (np.asarray(x, np.intp) for x in (inner_limb, inner_joint, inner_segment))
     inner_local = np.asarray(inner_local, np.float64)
+    root = frozen(root)  # some callers pass their cached roots frozen, others fresh ones: one compile for both
     straight = np.zeros(len(inner_limb), np.bool_)
     if _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), inner_limb, inner_joint, inner_segment,
                           inner_local, out, straight):

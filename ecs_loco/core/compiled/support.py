@@ -25,7 +25,7 @@ def margin(x, z, cx, cz):
     array reduces as a contiguous run) but a crowd's row after row, and the margin depends on its last bit.
     """
     out = np.empty(x.shape[1])
-    if margin_into(x, z, cx, cz, x.mean(axis=0), z.mean(axis=0), out):
+    if margin_into(x, z, np.ascontiguousarray(cx), np.ascontiguousarray(cz), x.mean(axis=0), z.mean(axis=0), out):
         return out
     return jit.reference_of(support._margin)(x, z, cx, cz)
 
