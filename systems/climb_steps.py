@@ -11,15 +11,17 @@ A step that passes those rules is foreseen against the creature's other legs
 as on level ground (:mod:`ecs_loco.systems.stepping.clearance`, whose posing
 works in the body's frame whatever way it faces): at ``ClimbTuning.swing_samples``
 moments of the step (its own count: the floor's finer sampling makes a climber
-refuse more steps and press its planted legs into the face), with the body moved on along its tangent-plane velocity and turned about
-its up (and held where it is), the stepping leg is posed with its tip on its
+refuse more steps and press its planted legs into the face), with the body moved on along its tangent-plane velocity
+and turned about its up (and held where it is), the stepping leg is posed with its tip on its
 swing and every other leg with its tip where it will be, on its own body (a
 chain's other sections move on by their own velocities), and their bones
 (capsules) must keep ``ClearanceTuning.margin`` apart (or come no closer, for a
 pair already that close), and no bone of the stepping leg may pass into the
 surface (a ray cast along each bone stops short of it by the bone's radius;
 crossing costs ``obstacle_penalty``, as an untraversable obstacle does on level
-ground) unless one does at lift-off. Candidates are tried in the floor's order: the step
+ground) unless one does at lift-off. With ``ClimbTuning.foresee_pitch`` the moving body is also pitched toward
+the surface under its feet as its fit will turn it (:func:`frames_ahead`; at an edge it turns through tens of
+degrees within one step), and the leg is kept out of the surface with the body held as well. Candidates are tried in the floor's order: the step
 as aimed, moved across its direction in the destination face's plane, each
 shortened toward its lift-off, each swung at its height and ``lift_raise``
 times higher; a moved candidate is cast back onto the surface along the
@@ -46,7 +48,7 @@ import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstraint
 from ecs_loco.core.clearance import chain_depth, excess_overlap
-from ecs_loco.core.surface import corner_lift, swing_point, unit, yaw_frame
+from ecs_loco.core.surface import corner_lift, swing_point, turn_frame, unit, yaw_frame
 from ecs_loco.systems.climb_chain import air_limits
 from ecs_loco.systems.stepping.clearance import LegClearance, candidate_order
 
@@ -54,7 +56,7 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.climb_state import ClimbState
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ClimbSteps", "SurfaceCast"]
+__all__ = ["ClimbSteps", "SurfaceCast", "fit_normal", "frames_ahead"]
 
 #: ``(points (m, 3), normals (m, 3), body row) -> (ok (m,), point (m, 3), normal (m, 3))``: footholds found from
 #: the points along ``-normals`` (a moved step candidate cast back onto the surface; ``ok`` False: none there).
@@ -62,6 +64,46 @@ SurfaceCast = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, np.ndarr
 
 #: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
 _STRETCHED_STEP = 0.02
+#: A leg in the surface goes no further in: further than this (m) past a face counts (a round-off guard).
+_DEEPER = 1e-9
+
+
+def fit_normal(w: LocomotionWorld, st: ClimbState, lrows: np.ndarray, lb: np.ndarray, n: int,
+               planted: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` the up (not unit) each of ``n`` climbing bodies eases toward: the sum of the face normals under
+    their planted feet (``planted`` ``(l,)`` bool, of limbs ``lrows`` ``(l,)`` of bodies ``lb`` ``(l,)``, indices
+    into the ``n``) and of their target casts' hits, ``ClimbTuning.probe_weight`` each."""
+    k = w.tuning.climb.probe_weight * st.target_ok[lrows]
+    out = np.zeros((n, 3))
+    np.add.at(out, lb, planted[:, None] * st.foot_normal[lrows] + k[:, None] * st.target_normal[lrows])
+    return out
+
+
+def frames_ahead(R: np.ndarray, p: np.ndarray, vel: np.ndarray, yaw_rate: np.ndarray, up: np.ndarray, rate: float,
+                 t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(origin (..., 3), frame (..., 3, 3))``: where climbing bodies will be ``t`` ``(...)`` s on, as the climb
+    path moves and fits them.
+
+    The bodies stand at ``p`` ``(..., 3)`` (world, m) with surface frames
+    ``R`` ``(..., 3, 3)`` (columns left, up, forward); each turns about its
+    up at ``yaw_rate`` ``(...)`` rad/s and its up eases toward ``up``
+    ``(..., 3)`` (any length, :func:`fit_normal`) at ``rate`` 1/s, as the
+    body's fit eases it (``ClimbTuning.up_rate``: over an edge the body
+    pitches; ``rate`` 0: it does not). It moves at ``vel`` ``(..., 3)`` m/s, its velocity pitched with
+    its up (kept in its tangent plane, as the move keeps it; the turn half
+    way is taken for the whole move) but not turned with its heading (the
+    move eases it toward that only over time). All inputs broadcast together.
+    """
+    if rate == 0.0:
+        return p + vel * t[..., None], yaw_frame(R, yaw_rate * t)
+    up = np.broadcast_to(up, R.shape[:-1])
+
+    def pitched(s: np.ndarray) -> np.ndarray:
+        return turn_frame(R, up, 1.0 - np.exp(-rate * s))
+
+    local = np.einsum("...ji,...j->...i", R, vel)
+    frame = turn_frame(yaw_frame(R, yaw_rate * t), up, 1.0 - np.exp(-rate * t))
+    return p + np.einsum("...ij,...j->...i", pitched(0.5 * t), local) * t[..., None], frame
 
 
 class ClimbSteps:
@@ -104,6 +146,7 @@ class ClimbSteps:
             lw = w.limb_weight()
             M = w.body[Motion]
             vel, yaw_rate = M.velocity[rows], M.yaw_rate[rows]
+            ups = fit_normal(w, st, lrows, lb, rows.size, planted)
             for k in np.flatnonzero(want)[np.argsort(-dist[want], kind="stable")]:
                 b, limb = lb[k], lrows[k]
                 others = w.conflicts[limb]
@@ -112,7 +155,7 @@ class ClimbSteps:
                 row = rows[b]
                 rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
                 duration = max(lw[limb] / rate, dt)
-                chosen = self._clear(w, st, limb, b, rows, p, R, vel, yaw_rate, duration, surface, bool(urgent[k]))
+                chosen = self._clear(w, st, limb, b, rows, p, R, vel, yaw_rate, ups, duration, surface, bool(urgent[k]))
                 if chosen is None:
                     waited[limb] = True
                     continue
@@ -148,14 +191,22 @@ class ClimbSteps:
     # ------------------------------------------------------------------ foresight
 
     def legs_in_surface(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-                        feet: np.ndarray) -> np.ndarray:
-        """``(l,)`` bool: limbs ``limbs`` ``(l,)`` posed on bodies at ``origin`` ``(l, 3)`` with frames ``rotation``
-        ``(l, 3, 3)``, tips aimed at ``feet`` ``(l, 3)``, would have a bone in the surface (:meth:`_crossing`)."""
+                        feet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(inside (l,) bool, past (l,) m)``: limbs ``limbs`` ``(l,)`` posed on bodies at ``origin`` ``(l, 3)``
+        with frames ``rotation`` ``(l, 3, 3)``, tips aimed at ``feet`` ``(l, 3)``, would have a bone in the surface
+        (:meth:`_crossing`), and how much of their bones would lie past the first face each meets."""
         if limbs.size == 0:
-            return np.zeros(0, bool)
+            return np.zeros(0, bool), np.zeros(0)
         self._legs.refresh(w)
         legs = self._legs.pose(w, limbs, origin, rotation, feet)
-        return self._crossing(w, legs[:, None], w.bone_radii[limbs][:, None])
+        return self._bones_in(w, legs[:, None], w.bone_radii[limbs][:, None])
+
+    def legs_deeper(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
+                    feet: np.ndarray, before: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """``(l,)`` bool: posed so (as for :meth:`legs_in_surface`), a limb would have a bone in the surface that
+        ``before`` (its :meth:`legs_in_surface` as it stands) it had not, or its bones further past a face."""
+        inside, past = self.legs_in_surface(w, limbs, origin, rotation, feet)
+        return inside & (~before[0] | (past > before[1] + _DEEPER))
 
     @staticmethod
     def _crossing(w: LocomotionWorld, legs: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -165,22 +216,31 @@ class ClimbSteps:
 
         Always False on a ground that answers no ray casts (the climb path runs on none).
         """
+        return ClimbSteps._bones_in(w, legs, radii)[0]
+
+    @staticmethod
+    def _bones_in(w: LocomotionWorld, legs: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(inside (m,) bool, past (m,) m)``: :meth:`_crossing` of legs ``(m, s, J, 3)``, and the most of one
+        of their bones' lengths (less its radius) that lies past the first face its cast meets."""
         ground = w.terrain
         if not callable(getattr(ground, "raycast", None)):
-            return np.zeros(len(legs), bool)
+            return np.zeros(len(legs), bool), np.zeros(len(legs))
         a, d = legs[..., :-1, :], legs[..., 1:, :] - legs[..., :-1, :]
         length = np.linalg.norm(d, axis=-1)
-        hits = w.terrain.raycast(a, d / np.maximum(length, 1e-12)[..., None], np.maximum(length - radii, 0.0))
-        return hits.hit.reshape(len(legs), -1).any(axis=1)
+        reach = np.maximum(length - radii, 0.0)
+        hits = w.terrain.raycast(a, d / np.maximum(length, 1e-12)[..., None], reach)
+        past = np.where(hits.hit, reach - hits.distance, 0.0)
+        return hits.hit.reshape(len(legs), -1).any(axis=1), past.reshape(len(legs), -1).max(axis=1)
 
     def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, b: int, rows: np.ndarray, p_all: np.ndarray,
-               R_all: np.ndarray, vel_all: np.ndarray, yaw_all: np.ndarray, duration: float, surface: SurfaceCast,
-               urgent: bool = False) -> tuple[np.ndarray, np.ndarray, float] | None:
+               R_all: np.ndarray, vel_all: np.ndarray, yaw_all: np.ndarray, up_all: np.ndarray, duration: float,
+               surface: SurfaceCast, urgent: bool = False) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(destination (3,), its face normal (3,), lift factor)`` of the step limb ``limb`` may start now, or None.
 
         The climbing bodies ``rows`` ``(n,)`` are at ``p_all`` ``(n, 3)`` with
-        frames ``R_all`` ``(n, 3, 3)``, moving at ``vel_all`` ``(n, 3)`` m/s
-        and turning at ``yaw_all`` ``(n,)`` rad/s; the leg's body is ``rows[b]``
+        frames ``R_all`` ``(n, 3, 3)``, moving at ``vel_all`` ``(n, 3)`` m/s,
+        turning at ``yaw_all`` ``(n,)`` rad/s and easing toward the ups ``up_all``
+        ``(n, 3)`` (:func:`fit_normal`, at ``up_rate``); the leg's body is ``rows[b]``
         and each other leg of its creature is posed on its own body (a chain's
         sections move apart). The step lasts ``duration`` s. None: no candidate
         is clear yet and the leg has not waited ``max_wait`` nominal step
@@ -205,8 +265,9 @@ class ClimbSteps:
         once = np.concatenate([np.arange(1, S + 1) / S, [1.0 + tuning.after_landing]])
         s = np.concatenate([once, once])
         t = duration * s * np.concatenate([np.ones(once.size), np.zeros(once.size)])     # (S',) the body's time
-        origin = p + vel * t[:, None]                                                     # (S', 3)
-        rot = yaw_frame(np.broadcast_to(R, (s.size, 3, 3)), yaw_rate * t)                 # (S', 3, 3)
+        pitch = w.tuning.climb.foresee_pitch
+        rate = w.tuning.climb.up_rate if pitch else 0.0
+        origin, rot = frames_ahead(np.broadcast_to(R, (s.size, 3, 3)), p, vel, yaw_rate, up_all[b], rate, t)
         K, Sp = part.size, s.size
         # The other legs at each moment: planted feet where they stand, feet in the air on their swings.
         pace = duration / np.maximum(tc.duration[part], w.dt)
@@ -222,8 +283,9 @@ class ClimbSteps:
         away = np.flatnonzero((rows[slot] == w.limb_body[part]) & (slot != b))
         if away.size:
             o = slot[away]
-            p_origin[away] = p_all[o][:, None] + vel_all[o][:, None] * t[None, :, None]
-            p_rot[away] = yaw_frame(np.broadcast_to(R_all[o][:, None], (o.size, Sp, 3, 3)), yaw_all[o][:, None] * t[None])
+            p_origin[away], p_rot[away] = frames_ahead(
+                np.broadcast_to(R_all[o][:, None], (o.size, Sp, 3, 3)), p_all[o][:, None], vel_all[o][:, None],
+                yaw_all[o][:, None], up_all[o][:, None], rate, np.broadcast_to(t, (o.size, Sp)))
         others = legs.pose(w, np.repeat(part, Sp), p_origin.reshape(-1, 3), p_rot.reshape(-1, 3, 3),
                            foot.reshape(-1, 3)).reshape(1, K, Sp, J, 3)
         r_self, r_others = w.bone_radii[limb][None], w.bone_radii[part][None]
@@ -265,8 +327,11 @@ class ClimbSteps:
                            tip.reshape(-1, 3)).reshape(ci.size, Sp, J, 3)
             over = excess_overlap(me, r_self, others, r_others, allowed, np.zeros(ci.size, np.int64))
             # The whole leg stays out of the surface, not only its foot: landed, and on its way unless it is
-            # in already.
-            cross = self._crossing(w, me[:, once.size - 2 if crossing_now else 0: once.size], r_self[0])
+            # in already; with a pitch foreseen, also with the body held (a fit held back by the other legs
+            # turns it over an edge less than foreseen, and a swing routed for that turn goes through the edge).
+            first = once.size - 2 if crossing_now else 0
+            moments = np.r_[first:once.size, once.size + first:2 * once.size] if pitch else np.r_[first:once.size]
+            cross = self._crossing(w, me[:, moments], r_self[0])
             over = np.where(cross, np.maximum(over, 0.0) + tuning.obstacle_penalty, over)
             # In the floor's order: each candidate at its height, then raised.
             rank = np.lexsort((hm, ci))

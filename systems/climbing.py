@@ -70,7 +70,7 @@ from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves
 from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
 from ecs_loco.systems.climb_state import ClimbState
-from ecs_loco.systems.climb_steps import ClimbSteps
+from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -257,15 +257,14 @@ class Climbing(LocomotionSystem):
         vel, yaw_rate = follow_moves(w, rows, p, R, vel, yaw_rate)
         vel, press = self._clear(w, rows, p, vel)
         # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now,
-        # and puts no bone of a planted leg into the surface that is not in it now.
+        # and puts no bone of a planted leg into the surface, or further into it than now.
         tc = w.limb[TipConstraint]
         planted = tc.planted[lrows]
         anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
         low, limit = (band[lrows] for band in w.reach_band(P.stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R[lb], w.rest_root[lrows]) - anchors, axis=1)
         held = np.flatnonzero(planted)
-        clean = np.zeros(lrows.size, bool)
-        clean[held] = ~self._steps.legs_in_surface(w, lrows[held], p[lb[held]], R[lb[held]], anchors[held])
+        before = self._steps.legs_in_surface(w, lrows[held], p[lb[held]], R[lb[held]], anchors[held])
         scale = np.zeros(rows.size)
         undecided = np.ones(rows.size, bool)
         holding = None
@@ -274,8 +273,7 @@ class Climbing(LocomotionSystem):
             p1 = p + vel * (dt * s)
             far = np.linalg.norm(p1[lb] + np.einsum("lij,lj->li", R1[lb], w.rest_root[lrows]) - anchors, axis=1)
             bad_leg = _out_of_band(far, now, low, limit)
-            k = np.flatnonzero(clean)
-            bad_leg[k] |= self._steps.legs_in_surface(w, lrows[k], p1[lb[k]], R1[lb[k]], anchors[k])
+            bad_leg[held] |= self._steps.legs_deeper(w, lrows[held], p1[lb[held]], R1[lb[held]], anchors[held], before)
             holding = planted & bad_leg if holding is None else holding
             ok = np.ones(rows.size, bool)
             np.logical_and.at(ok, lb[bad_leg], False)
@@ -415,9 +413,7 @@ class Climbing(LocomotionSystem):
         C, P, T, tc = w.tuning.climb, w.body[Body], w.body[Transform], w.limb[TipConstraint]
         dt = w.dt
         planted = tc.planted[lrows]
-        wsum = planted[:, None] * st.foot_normal[lrows] + (C.probe_weight * st.target_ok[lrows])[:, None] * st.target_normal[lrows]
-        n = np.zeros((rows.size, 3))
-        np.add.at(n, lb, wsum)
+        n = fit_normal(w, st, lrows, lb, rows.size, planted)
         R0 = R
         R = turn_frame(R0, n, 1.0 - np.exp(-C.up_rate * dt))
         up = R[:, :, 1]
@@ -447,14 +443,14 @@ class Climbing(LocomotionSystem):
 
     def _fit_within_reach(self, w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
         """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
-        no planted leg past its limit (or further than now) and puts no bone of one into the surface.
+        no planted leg past its limit (or further than now) and puts no bone of one into the surface (or further in).
 
         A body every share of whose fit would put a bone into the surface still takes the least share that
         keeps its legs' reach (the body is never held off its surface for good)."""
         low, limit = (band[lrows] for band in w.reach_band(w.body[Body].stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R0[lb], w.rest_root[lrows]) - anchors, axis=1)
         k = np.flatnonzero(planted)
-        k = k[~self._steps.legs_in_surface(w, lrows[k], p[lb[k]], R0[lb[k]], anchors[k])]
+        before = self._steps.legs_in_surface(w, lrows[k], p[lb[k]], R0[lb[k]], anchors[k])
         out_p, out_R = p.copy(), R0.copy()
         undecided = np.ones(rows.size, bool)
         for share in (1.0, 0.5, 0.25):
@@ -463,7 +459,7 @@ class Climbing(LocomotionSystem):
             far = np.linalg.norm(ps[lb] + np.einsum("lij,lj->li", Rs[lb], w.rest_root[lrows]) - anchors, axis=1)
             stretched = _out_of_band(far, now, low, limit)
             bad_leg = stretched.copy()
-            bad_leg[k] |= self._steps.legs_in_surface(w, lrows[k], ps[lb[k]], Rs[lb[k]], anchors[k])
+            bad_leg[k] |= self._steps.legs_deeper(w, lrows[k], ps[lb[k]], Rs[lb[k]], anchors[k], before)
             ok, reach_ok = np.ones(rows.size, bool), np.ones(rows.size, bool)
             np.logical_and.at(ok, lb[bad_leg], False)
             np.logical_and.at(reach_ok, lb[stretched], False)

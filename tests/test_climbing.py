@@ -17,6 +17,7 @@ from ecs_loco.course import build_section
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, yaw_frame
+from ecs_loco.systems.climb_steps import frames_ahead
 
 pytest.importorskip("numba")
 
@@ -321,3 +322,24 @@ def test_a_swing_across_an_edge_rises_along_the_blended_normal_and_clears_a_conv
     assert np.allclose(path[0], lift) and np.allclose(path[-1], dest)
     inside = (path[1:-1, 1] < 4.0) & (path[1:-1, 2] > 3.0)
     assert not inside.any()
+
+
+def test_a_step_is_foreseen_with_the_body_pitching_onto_the_wall_as_its_fit_turns_it():
+    # A body on the floor walking north toward a wall whose face looks south (-Z), its fit easing its up onto it.
+    R = np.broadcast_to(body_rotation(np.array([0.0]), np.array([0.0]), np.array([0.0]))[0], (3, 3, 3))
+    p, vel, wall = np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.0, 0.8]), np.array([0.0, 0.0, -2.0])
+    t = np.array([0.0, 0.125, 0.25])
+    origin, frame = frames_ahead(R, p, vel, np.zeros(3), wall, 6.0, t)
+    assert np.allclose(origin[0], p) and np.allclose(frame[0], R[0])
+    # Its up turns toward the wall by the fit's easing share, and its path bends up with it.
+    angle = np.degrees(np.arccos(np.clip(frame[:, 1, 1], -1.0, 1.0)))
+    assert np.allclose(angle, 90.0 * (1.0 - np.exp(-6.0 * t)), atol=1e-9)
+    assert np.allclose(np.einsum("sij,sik->sjk", frame, frame), np.eye(3), atol=1e-12)
+    assert origin[2, 1] > p[1] + 0.05 and origin[2, 2] < p[2] + 0.8 * 0.25
+    assert np.isclose(np.linalg.norm(origin[2] - p), 0.8 * 0.25)
+    # With no turn to make (its up already the surface's) it only moves on and yaws, as on the floor.
+    level, yawed = frames_ahead(R, p, vel, np.full(3, 0.4), np.array([0.0, 3.0, 0.0]), 6.0, t)
+    assert np.allclose(level, p + vel * t[:, None]) and np.allclose(yawed, yaw_frame(R, 0.4 * t), atol=1e-12)
+    # With no pitch foreseen (``ClimbTuning.foresee_pitch`` off) it moves on and yaws exactly as before.
+    straight, still = frames_ahead(R, p, vel, np.full(3, 0.4), wall, 0.0, t)
+    assert np.array_equal(straight, p + vel * t[:, None]) and np.array_equal(still, yaw_frame(R, 0.4 * t))
