@@ -42,11 +42,8 @@ from ecs_loco.core.clearance import bone_pairs, capsule_depth
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.walls import casts_rays
 
-
-def _casts_rays(ground: object) -> bool:
-    """Whether ``ground`` answers ray casts (a mesh ground): its metrics are then measured along surface normals."""
-    return callable(getattr(ground, "raycast", None))
 
 METRIC_KEYS = (
     "foot_skate_max_m",
@@ -254,7 +251,7 @@ class MetricsRecorder:
 
         joints = w.joints
         flat = joints.reshape(-1, 3)
-        meshes = _casts_rays(terrain)
+        meshes = casts_rays(terrain)  # a mesh ground: measured along surface normals
         if meshes:
             J = joints.shape[1]
             depth = self._surface_depth(w, flat, np.repeat(np.arange(w.L), J))[0]

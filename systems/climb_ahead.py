@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, Transform
+from ecs_loco.systems.walls import casts_rays
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -38,11 +39,6 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["edge_ahead", "wall_ahead", "way_ahead"]
 
 _DOWN = np.array([0.0, -1.0, 0.0])
-
-
-def _casts(ground: object) -> bool:
-    """Whether ``ground`` answers batched ray casts (only then is anything ahead)."""
-    return callable(getattr(ground, "raycast", None))
 
 
 def _way(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
@@ -58,7 +54,7 @@ def wall_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> n
     ``climb_ids`` ``(meshes,)`` bool says which mesh ids are climbable.
     """
     P = w.tuning.climb
-    if not _casts(w.terrain):
+    if not casts_rays(w.terrain):
         return np.zeros(len(rows), bool)
     d = _way(w, rows)
     d = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
@@ -76,7 +72,7 @@ def edge_ahead(w: LocomotionWorld, rows: np.ndarray, climb_ids: np.ndarray) -> n
     P = w.tuning.climb
     rows = np.asarray(rows, np.int64)
     out = np.zeros(rows.size, bool)
-    if rows.size == 0 or not _casts(w.terrain):
+    if rows.size == 0 or not casts_rays(w.terrain):
         return out
     rh = w.body[Body].ride_height[rows]
     pos = w.body[Transform].position[rows]

@@ -46,6 +46,7 @@ import numpy as np
 
 from ecs_loco.components import Body, MovementIntent, TipConstraint
 from ecs_loco.core.surface import unit
+from ecs_loco.systems.walls import casts_rays
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.chain_path import ChainPaths  # noqa: F401  (named in docstrings)
@@ -181,7 +182,7 @@ def follow_moves(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray, R: np.ndar
         reach = np.linalg.norm(g, axis=1) - w.spacing[rows[f]]
         leader_up = R[lead][:, :, 1]
         on_path = np.zeros(f.size, bool)
-        if ways:
+        if ways and casts_rays(w.terrain):
             # Never nearer its leader than the spacing along the path, nor in a straight line (round a convex
             # edge that is the shorter, and the two's legs would meet over the edge) unless the leader stands
             # on the far side of a face the line crosses (a thin slab, one under it, one on top): then the

@@ -51,6 +51,7 @@ from ecs_loco.core.clearance import chain_depth, excess_overlap
 from ecs_loco.core.surface import corner_lift, swing_point, turn_frame, unit, yaw_frame
 from ecs_loco.systems.climb_chain import air_limits
 from ecs_loco.systems.stepping.clearance import LegClearance, candidate_order
+from ecs_loco.systems.walls import casts_rays
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.climb_state import ClimbState
@@ -223,7 +224,7 @@ class ClimbSteps:
         """``(inside (m,) bool, past (m,) m)``: :meth:`_crossing` of legs ``(m, s, J, 3)``, and the most of one
         of their bones' lengths (less its radius) that lies past the first face its cast meets."""
         ground = w.terrain
-        if not callable(getattr(ground, "raycast", None)):
+        if not casts_rays(ground):
             return np.zeros(len(legs), bool), np.zeros(len(legs))
         a, d = legs[..., :-1, :], legs[..., 1:, :] - legs[..., :-1, :]
         length = np.linalg.norm(d, axis=-1)

@@ -71,6 +71,7 @@ from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face
 from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
 from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal
+from ecs_loco.systems.walls import casts_rays
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -94,7 +95,7 @@ def climbs_on(ground: object) -> bool:
     """Whether ``ground`` can carry the climb path: it answers ray and sphere casts and says which meshes are
     climbable (a ground of meshes, :class:`ecs_loco.MeshGround`; never a heightfield)."""
     return all(callable(getattr(ground, name, None)) for name in ("climbable", "untraversable")) \
-        and callable(getattr(ground, "raycast", None)) and callable(getattr(ground, "spherecast", None)) \
+        and casts_rays(ground) and callable(getattr(ground, "spherecast", None)) \
         and getattr(ground, "mesh_ids", None) is not None
 
 

@@ -170,7 +170,9 @@ def test_the_systems_and_the_facade_ask_the_ground_only_the_protocol_s_questions
     # checks first that the ground answers them.
     for name in CAST_CAPABILITIES & set(asked):
         for where in asked[name]:
-            assert re.search(rf"getattr\(\w+, \"{name}\"", (ROOT / where).read_text()), \
+            text = (ROOT / where).read_text()
+            # Either its own check, or the one rule for ray casts (``ecs_loco.systems.walls.casts_rays``).
+            assert re.search(rf"getattr\(\w+, \"{name}\"", text) or (name == "raycast" and "casts_rays(" in text), \
                 f"{where} casts {name} without checking that the ground answers it"
     beyond = {name: sorted(where) for name, where in asked.items()
               if name not in GROUND_MEMBERS and name not in CAST_CAPABILITIES}
