@@ -225,6 +225,50 @@ def test_hud_shows_timings_and_the_live_parameters(app):
     assert "spider" in text and "step size" in text and "body weight" in text
 
 
+def test_the_cached_hud_looks_like_the_hud_drawn_directly_and_redraws_only_when_its_text_changes(app):
+    hud = app.hud
+    hud.set_lines(["FPS  50.0    sim  1.00 ms", "spider (procedural)", "", "", ""])
+    cached = still_image(app)
+    refreshes = hud.refreshes
+    hud.set_lines(["FPS  50.0    sim  1.00 ms", "spider (procedural)", "", "", ""])
+    assert np.array_equal(still_image(app), cached) and hud.refreshes == refreshes  # same text: no redraw
+    draw = hud.draw
+    hud.draw = hud.batch.draw
+    try:
+        direct = still_image(app)
+    finally:
+        hud.draw = draw
+    diff = np.abs(cached - direct).max(axis=2)
+    top = np.abs(cached[:40] - still_image_without_hud(app)[:40]).max(axis=2)
+    assert top.max() > 100  # the text is there
+    assert np.mean(diff) < 0.5 and np.percentile(diff, 99.9) <= 12
+    hud.set_lines(["FPS  40.0    sim  1.00 ms", "spider (procedural)", "", "", ""])
+    assert not np.array_equal(still_image(app), cached) and hud.refreshes == refreshes + 1
+
+
+def still_image_without_hud(app):
+    draw = app.hud.draw
+    app.hud.draw = lambda: None
+    try:
+        return still_image(app)
+    finally:
+        app.hud.draw = draw
+
+
+def test_the_hud_cache_draws_only_the_tiles_something_covers():
+    from demo_game.hud_cache import covered_tiles
+
+    alpha = np.zeros((70, 100), np.uint8)
+    alpha[5, 3] = 1  # tile (0, 0)
+    alpha[40, 40:70] = 9  # tiles (1, 1) and (1, 2): one merged rectangle
+    alpha[69, 99] = 200  # the cut corner tile (2, 3)
+    tiles = covered_tiles(alpha, tile=32)
+    assert tiles.tolist() == [[0, 0, 32, 32], [32, 32, 96, 64], [96, 64, 100, 70]]
+    assert covered_tiles(np.zeros((10, 10))).shape == (0, 4)
+    with pytest.raises(ValueError, match="alpha"):
+        covered_tiles(np.zeros(5))
+
+
 def _env_without_display():
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop("DISPLAY", None)
