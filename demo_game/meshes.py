@@ -89,15 +89,19 @@ def disc(slices: int = 16) -> Mesh:
 
 
 def terrain_grid(heights: np.ndarray, cell: float, origin: tuple[float, float], step: int = 1,
-                 tile: int = 20, skirt: float = 0.0) -> tuple[Mesh, np.ndarray, np.ndarray]:
+                 tile: int = 20, skirt: float = 0.0) -> tuple[Mesh, np.ndarray, np.ndarray, np.ndarray]:
     """The heightfield as a triangle grid with smooth normals (every ``step``-th sample), in tiles.
 
-    Returns ``(mesh, ranges, boxes)``: the indices are grouped by square tiles of
-    ``tile`` cells, ``ranges`` ``(T, 2)`` holds each tile's first index and index
-    count, ``boxes`` ``(T, 2, 3)`` its world bounding box (min, max), so a
-    renderer can skip tiles outside the view. ``skirt`` > 0 hangs a vertical
-    strip that deep from every tile's border, hiding the cracks where tiles of
-    different resolution meet.
+    Returns ``(mesh, ranges, boxes, skirts)``: the indices are grouped by square
+    tiles of ``tile`` cells, ``ranges`` ``(T, 2)`` holds each tile's first index
+    and index count, ``boxes`` ``(T, 2, 3)`` its world bounding box (min, max),
+    so a renderer can skip tiles outside the view. ``skirt`` > 0 hangs a
+    vertical strip that deep from each of a tile's four sides (drawn from both
+    faces), to hide the cracks where tiles of different resolution meet:
+    ``skirts`` ``(T, 4, 3)`` holds, per side (-z, +x, +z, -x), the strip's first
+    index, its index count and the tile across that side (-1 at the grid's
+    edge), so a renderer draws only the strips it needs. Without a skirt the
+    counts are 0.
     """
     h = np.asarray(heights, float)[::step, ::step]
     c = cell * step
@@ -112,34 +116,48 @@ def terrain_grid(heights: np.ndarray, cell: float, origin: tuple[float, float], 
     nrm = n.reshape(-1, 3)
     cells = _grid_indices(nz - 1, nx - 1).reshape(nz - 1, nx - 1, 6)
     vid = np.arange(nz * nx).reshape(nz, nx)
+    starts_r, starts_c = range(0, nz - 1, tile), range(0, nx - 1, tile)
+    cols = len(starts_c)
+    parts, ranges, boxes, sides = [], [], [], []
+    for tr, r0 in enumerate(starts_r):
+        for tc, c0 in enumerate(starts_c):
+            idx = cells[r0:r0 + tile, c0:c0 + tile].reshape(-1)
+            parts.append(idx)
+            pts = p[np.unique(idx)]
+            boxes.append((pts.min(axis=0), pts.max(axis=0)))
+            r1, c1 = min(r0 + tile, nz - 1), min(c0 + tile, nx - 1)
+            cs, rs = np.arange(c0, c1 + 1), np.arange(r0, r1 + 1)
+            t = tr * cols + tc
+            sides.append([(vid[r0, cs], t - cols if tr > 0 else -1),
+                          (vid[rs, c1], t + 1 if c1 < nx - 1 else -1),
+                          (vid[r1, cs[::-1]], t + cols if r1 < nz - 1 else -1),
+                          (vid[rs[::-1], c0], t - 1 if tc > 0 else -1)])
+    start = 0
+    for idx in parts:
+        ranges.append((start, len(idx)))
+        start += len(idx)
+    skirts = np.zeros((len(parts), 4, 3), np.int64)
     extra_p, extra_n = [], []
     base = len(p)
-    parts, ranges, boxes = [], [], []
-    start = 0
-    for r0 in range(0, nz - 1, tile):
-        for c0 in range(0, nx - 1, tile):
-            idx = cells[r0:r0 + tile, c0:c0 + tile].reshape(-1)
-            if skirt > 0:
-                r1, c1 = min(r0 + tile, nz - 1), min(c0 + tile, nx - 1)
-                ring = np.concatenate([vid[r0, c0:c1], vid[r0:r1, c1], vid[r1, c1:c0:-1], vid[r1:r0:-1, c0],
-                                       vid[r0, c0:c0 + 1]])
-                low = base + np.arange(len(ring))
-                base += len(ring)
-                extra_p.append(p[ring] - [0.0, skirt, 0.0])
-                extra_n.append(nrm[ring])
-                a, b, al, bl = ring[:-1], ring[1:], low[:-1], low[1:]
-                quads = np.stack([a, al, b, b, al, bl, a, b, al, b, bl, al], axis=1)  # both windings
-                idx = np.concatenate([idx, quads.reshape(-1)])
-            parts.append(idx)
-            ranges.append((start, len(idx)))
-            start += len(idx)
-            pts = p[np.unique(idx[idx < nz * nx])]
-            boxes.append((pts.min(axis=0), pts.max(axis=0)))
+    for t, tile_sides in enumerate(sides):
+        for k, (edge, across) in enumerate(tile_sides):
+            skirts[t, k, 2] = across
+            if skirt <= 0:
+                continue
+            low = base + np.arange(len(edge))
+            base += len(edge)
+            extra_p.append(p[edge] - [0.0, skirt, 0.0])
+            extra_n.append(nrm[edge])
+            a, b, al, bl = edge[:-1], edge[1:], low[:-1], low[1:]
+            quads = np.stack([a, al, b, b, al, bl, a, b, al, b, bl, al], axis=1).reshape(-1)  # both windings
+            parts.append(quads)
+            skirts[t, k, :2] = (start, len(quads))
+            start += len(quads)
     if extra_p:
         p = np.concatenate([p] + extra_p)
         nrm = np.concatenate([nrm] + extra_n)
     mesh = _mesh("terrain", p, nrm, np.concatenate(parts))
-    return mesh, np.array(ranges, np.int64), np.array(boxes, float)
+    return mesh, np.array(ranges, np.int64), np.array(boxes, float), skirts
 
 
 def visible_boxes(view_proj: np.ndarray, boxes: np.ndarray) -> np.ndarray:

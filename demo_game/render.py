@@ -503,10 +503,14 @@ class TranslucentMesh(InstancedMesh):
 class TerrainDrawable:
     """The heightfield, shaded with slope colouring and the world grid.
 
-    ``levels`` are ``(mesh, ranges, boxes)`` from :func:`meshes.terrain_grid` for
-    the same tile layout at falling resolution, ``near`` the distances (m) up to
-    which each but the last is used. Each frame, tiles outside the view frustum
-    are skipped and each level's tiles go in one ``glMultiDrawElements``.
+    ``levels`` are ``(mesh, ranges, boxes, skirts)`` from :func:`meshes.terrain_grid`
+    for the same tile layout at falling resolution (or ``(mesh, ranges, boxes)``,
+    as :func:`meshes.level_mesh` gives, without skirts), ``near`` the distances
+    (m) up to which each but the last is used. Each frame, tiles outside the
+    view frustum are skipped, a tile's skirt is drawn only on the sides where
+    the tile across is drawn at another level of detail or where the grid ends
+    (elsewhere the two tiles share their edge and no crack can open), and each
+    level's tiles go in one ``glMultiDrawElements``.
     """
 
     def __init__(self, levels, near=(14.0, 36.0)) -> None:
@@ -515,27 +519,43 @@ class TerrainDrawable:
         self.program = program(TERRAIN_VS, TERRAIN_FS)
         self.near = tuple(near)
         self.levels = []
-        for mesh, ranges, boxes in levels:
+        for mesh, ranges, boxes, *rest in levels:
+            skirts = rest[0] if rest else np.zeros((len(ranges), 4, 3), np.int64)
             vao, vbo, ebo = _mesh_vao(mesh)
-            self.levels.append((mesh, ranges, boxes, vao, vbo, ebo))
+            self.levels.append((mesh, ranges, boxes, skirts, vao, vbo, ebo))
         gl.glBindVertexArray(0)
         self.tiles_drawn = (0, 0)
+        #: Skirt strips drawn in the last frame, per level.
+        self.skirts_drawn = (0, 0)
+
+    def selection(self, view_proj: np.ndarray, eye: np.ndarray) -> list[np.ndarray]:
+        """Per level, the ``(K, 2)`` index ranges (first, count) to draw from the camera ``view_proj``
+        (4, 4) at world ``eye`` (3,): the visible tiles of that level and the skirts they need."""
+        _m, _r, boxes, *_ = self.levels[0]
+        eye = np.asarray(eye, float)
+        vis = visible_boxes(view_proj, boxes)
+        nearest = np.clip(eye[None, :], boxes[:, 0], boxes[:, 1])
+        dist = np.linalg.norm(nearest - eye[None, :], axis=1)
+        level = np.searchsorted(np.array(self.near), dist)
+        out = []
+        for k, (_mesh, ranges, _b, skirts, *_gl) in enumerate(self.levels):
+            mine = vis & (level == k)
+            across = skirts[:, :, 2]
+            neighbour = np.where(across >= 0, across, 0)
+            differs = (across < 0) | (vis[neighbour] & (level[neighbour] != k))
+            need = mine[:, None] & differs & (skirts[:, :, 1] > 0)
+            out.append(np.concatenate([ranges[mine], skirts[need][:, :2]]))
+        self.tiles_drawn = tuple(int(np.sum(vis & (level == k))) for k in range(len(self.levels)))
+        self.skirts_drawn = tuple(len(sel) - n for sel, n in zip(out, self.tiles_drawn))
+        return out
 
     def draw(self, frame: FrameUniforms) -> None:
-        _m, _r, boxes, *_ = self.levels[0]
-        vis = visible_boxes(frame.view_proj, boxes)
-        nearest = np.clip(frame.camera_pos[None, :], boxes[:, 0], boxes[:, 1])
-        dist = np.linalg.norm(nearest - frame.camera_pos[None, :], axis=1)
-        level = np.searchsorted(np.array(self.near), dist)
-        pick = [vis & (level == k) for k in range(len(self.levels))]
+        picks = self.selection(frame.view_proj, frame.camera_pos)
         self.program.use()
         frame.apply(self.program)
         self.program["u_grass"] = lv.GRASS
         self.program["u_cliff"] = lv.CLIFF
-        drawn = []
-        for (mesh, ranges, _b, vao, _vbo, _ebo), mask in zip(self.levels, pick):
-            sel = ranges[mask]
-            drawn.append(len(sel))
+        for (_mesh, _ranges, _b, _s, vao, _vbo, _ebo), sel in zip(self.levels, picks):
             if not len(sel):
                 continue
             counts = (gl.GLsizei * len(sel))(*sel[:, 1].tolist())
@@ -543,7 +563,6 @@ class TerrainDrawable:
             gl.glBindVertexArray(vao)
             gl.glMultiDrawElements(gl.GL_TRIANGLES, counts, gl.GL_UNSIGNED_INT, offsets, len(sel))
         gl.glBindVertexArray(0)
-        self.tiles_drawn = tuple(drawn)
         self.program.stop()
 
 

@@ -246,6 +246,20 @@ def test_the_cached_hud_looks_like_the_hud_drawn_directly_and_redraws_only_when_
     assert not np.array_equal(still_image(app), cached) and hud.refreshes == refreshes + 1
 
 
+def test_the_terrain_draws_skirts_only_where_its_level_of_detail_changes_or_the_grid_ends(app):
+    t = app.scene["terrain"]
+    f = app.frame_uniforms()
+    picks = t.selection(f.view_proj, f.camera_pos)
+    tiles, skirts = sum(t.tiles_drawn), sum(t.skirts_drawn)
+    assert tiles > 0 and 0 < skirts < 4 * tiles
+    _m, ranges, _b, sides, *_ = t.levels[0]
+    drawn = {tuple(r) for r in picks[0][t.tiles_drawn[0]:].tolist()}
+    for tile in np.flatnonzero(np.isin(ranges[:, 0], picks[0][:t.tiles_drawn[0], 0])):
+        for first, count, across in sides[tile]:
+            if across >= 0 and across in set(np.flatnonzero(np.isin(ranges[:, 0], picks[0][:, 0]))):
+                assert (first, count) not in drawn  # the same level across: a shared edge, no skirt
+
+
 def still_image_without_hud(app):
     draw = app.hud.draw
     app.hud.draw = lambda: None

@@ -189,9 +189,24 @@ def test_unit_meshes_face_outward():
 
 def test_terrain_tiles_cover_every_cell_once():
     h = np.random.default_rng(0).normal(size=(41, 41))
-    mesh, ranges, boxes = meshes.terrain_grid(h, 0.5, (0.0, 0.0), tile=8)
+    mesh, ranges, boxes, skirts = meshes.terrain_grid(h, 0.5, (0.0, 0.0), tile=8)
     assert ranges[:, 1].sum() == len(mesh.indices) == 40 * 40 * 6
     assert boxes.shape == (len(ranges), 2, 3)
+    assert skirts.shape == (len(ranges), 4, 3) and not skirts[:, :, 1].any()
+
+
+def test_terrain_skirts_hang_from_each_tile_side_and_name_the_tile_across():
+    h = np.random.default_rng(0).normal(size=(17, 25))  # 2 x 3 tiles of 8 cells
+    mesh, ranges, _boxes, skirts = meshes.terrain_grid(h, 0.5, (0.0, 0.0), tile=8, skirt=0.3)
+    assert len(ranges) == 6
+    # across -z, +x, +z, -x of the middle tile of the first row; the grid's edges have none (-1)
+    assert skirts[1, :, 2].tolist() == [-1, 2, 4, 0]
+    assert skirts[3, :, 2].tolist() == [0, 4, -1, -1]
+    first, count, _ = skirts[1, 1]  # the +x side: 8 quads, both faces
+    assert count == 8 * 12
+    tri = mesh.vertices[mesh.indices[first:first + count], :3].reshape(-1, 3, 3)
+    assert np.allclose(tri[:, :, 0], 8 * 2 * 0.5)  # a vertical strip on the side x = 8 m
+    assert ranges[:, 1].sum() + skirts[:, :, 1].sum() == len(mesh.indices)
 
 
 def test_segment_rows_place_a_unit_cylinder_from_a_to_b():
