@@ -224,6 +224,18 @@ class Hud:
         x, y, _ = self.footfall_sprite.position
         return (int(x), int(y), int(self.footfall_tex.width * FOOTFALL_PX_PER_TICK), int(self.footfall_tex.height))
 
+    def drawn_rects(self) -> np.ndarray:
+        """``(N, 4)`` ``(x0, y0, x1, y1)`` window pixels bounding each visible text and backdrop (2 px margin for
+        the glyphs' edges; the footfall diagram, drawn directly, is not among them)."""
+        out = []
+        for lab in (*self.lines, *self.shadow_lines, self.help_keys, self.help, self.hint, self.features):
+            if lab.visible and lab.text:
+                out.append((lab.left, lab.bottom, lab.right, lab.top))
+        for back in (self.top_back, self.help_back, self.features_back):
+            if back.visible:
+                out.append((back.x, back.y, back.x + back.width, back.y + back.height))
+        return np.array(out, float).reshape(-1, 4) + [-2.0, -2.0, 2.0, 2.0]
+
     @property
     def footfall_shown(self) -> bool:
         return self.footfall_sprite is not None and self.footfall_sprite.visible
@@ -236,7 +248,7 @@ class Hud:
             self.dirty = True
             return
         if self.dirty:
-            self.cache.refresh(self.batch)
+            self.cache.refresh(self.batch, self.drawn_rects())
             self.refreshes += 1
             self.dirty = False
         self.cache.draw()

@@ -2,9 +2,10 @@
 
 On a software rasteriser every draw call and every glyph quad costs CPU time,
 and the HUD's text changes only a few times a second. :class:`HudCache`
-renders a pyglet batch into an offscreen RGBA texture when it is refreshed,
-finds the screen tiles (:data:`TILE` pixels square) it touched, and each frame
-draws just those tiles in one textured draw.
+renders a pyglet batch into an offscreen RGBA texture when it is refreshed
+(nothing is read back, so the rasteriser is never waited for), and each frame
+draws just the screen tiles (:data:`TILE` pixels square) that the refresh's
+rectangles overlap, in one textured draw.
 
 The texture holds premultiplied colour with the HUD's true coverage in alpha,
 so it composites exactly as drawing the batch over the frame would. pyglet's
@@ -77,25 +78,28 @@ void main() { frag = texture(u_hud, v_uv); }
 """
 
 
-def covered_tiles(alpha: np.ndarray, tile: int = TILE) -> np.ndarray:
-    """``(K, 4)`` float32 rectangles ``(x0, y0, x1, y1)`` in pixels of the ``tile``-square tiles where
-    ``alpha`` ``(H, W)`` (bottom row first) is non-zero; tiles at the right and top edges are cut to the image.
+def covered_tiles(rects: np.ndarray, size: tuple[int, int], tile: int = TILE) -> np.ndarray:
+    """``(K, 4)`` float32 rectangles ``(x0, y0, x1, y1)`` in pixels of the ``tile``-square tiles of a
+    ``size`` (width, height) image that any of ``rects`` ``(N, 4)`` (same form, origin bottom left) overlaps;
+    tiles at the right and top edges are cut to the image.
 
     Neighbouring covered tiles of one tile row are merged into one rectangle.
     """
-    a = np.asarray(alpha)
-    if a.ndim != 2:
-        raise ValueError(f"alpha must be (H, W), got shape {a.shape}")
-    h, w = a.shape
+    r = np.asarray(rects, float).reshape(-1, 4) if len(rects) else np.zeros((0, 4))
+    w, h = (int(v) for v in size)
+    if w < 1 or h < 1:
+        raise ValueError(f"size must be at least 1 x 1 pixels, got {size!r}")
     rows, cols = -(-h // tile), -(-w // tile)
-    padded = np.zeros((rows * tile, cols * tile), bool)
-    padded[:h, :w] = a > 0
-    hit = padded.reshape(rows, tile, cols, tile).any(axis=(1, 3))  # (rows, cols)
+    hit = np.zeros((rows, cols), bool)
+    for x0, y0, x1, y1 in r:
+        c0, c1 = max(int(x0 // tile), 0), min(int(np.ceil(x1 / tile)), cols)
+        r0, r1 = max(int(y0 // tile), 0), min(int(np.ceil(y1 / tile)), rows)
+        hit[r0:r1, c0:c1] = True
     out = []
-    for r in range(rows):
-        edges = np.flatnonzero(np.diff(np.r_[0, hit[r].astype(np.int8), 0]))
+    for row in range(rows):
+        edges = np.flatnonzero(np.diff(np.r_[0, hit[row].astype(np.int8), 0]))
         for c0, c1 in zip(edges[::2], edges[1::2]):
-            out.append((c0 * tile, r * tile, min(c1 * tile, w), min((r + 1) * tile, h)))
+            out.append((c0 * tile, row * tile, min(c1 * tile, w), min((row + 1) * tile, h)))
     return np.array(out, np.float32).reshape(-1, 4)
 
 
@@ -138,8 +142,9 @@ class HudCache:
         self.size = (width, height)
         self._set_tiles(np.zeros((0, 4), np.float32))
 
-    def refresh(self, batch: pyglet.graphics.Batch) -> None:
-        """Draw ``batch`` into the cleared texture and find the tiles it covers."""
+    def refresh(self, batch: pyglet.graphics.Batch, rects: np.ndarray) -> None:
+        """Draw ``batch`` into the cleared texture; ``rects`` ``(N, 4)`` ``(x0, y0, x1, y1)`` (window pixels,
+        origin bottom left) bound what it draws, and only the tiles they overlap are composited."""
         w, h = self.size
         viewport = (gl.GLint * 4)()
         gl.glGetIntegerv(gl.GL_VIEWPORT, viewport)
@@ -148,13 +153,10 @@ class HudCache:
         gl.glClearColor(0.0, 0.0, 0.0, 0.0)
         gl.glClear(gl.GL_COLOR_BUFFER_BIT)
         batch.draw()
-        pixels = np.empty((h, w, 4), np.uint8)
-        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
-        gl.glReadPixels(0, 0, w, h, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, pixels.ctypes.data)
         self.fbo.unbind()
         gl.glViewport(*viewport)
         gl.glDisable(gl.GL_BLEND)
-        self._set_tiles(covered_tiles(pixels[:, :, 3]))
+        self._set_tiles(covered_tiles(rects, self.size))
 
     def _set_tiles(self, tiles: np.ndarray) -> None:
         self.tiles = tiles

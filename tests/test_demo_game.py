@@ -272,15 +272,30 @@ def still_image_without_hud(app):
 def test_the_hud_cache_draws_only_the_tiles_something_covers():
     from demo_game.hud_cache import covered_tiles
 
-    alpha = np.zeros((70, 100), np.uint8)
-    alpha[5, 3] = 1  # tile (0, 0)
-    alpha[40, 40:70] = 9  # tiles (1, 1) and (1, 2): one merged rectangle
-    alpha[69, 99] = 200  # the cut corner tile (2, 3)
-    tiles = covered_tiles(alpha, tile=32)
+    rects = [(3, 5, 4, 6),  # tile (0, 0)
+             (40, 40, 70, 41),  # tiles (1, 1) and (1, 2): one merged rectangle
+             (99, 69, 100, 70)]  # the cut corner tile (2, 3)
+    tiles = covered_tiles(rects, (100, 70), tile=32)
     assert tiles.tolist() == [[0, 0, 32, 32], [32, 32, 96, 64], [96, 64, 100, 70]]
-    assert covered_tiles(np.zeros((10, 10))).shape == (0, 4)
-    with pytest.raises(ValueError, match="alpha"):
-        covered_tiles(np.zeros(5))
+    assert covered_tiles([], (10, 10)).shape == (0, 4)
+    with pytest.raises(ValueError, match="size"):
+        covered_tiles(rects, (0, 10))
+
+
+def test_every_visible_hud_text_lies_inside_the_tiles_the_cache_draws(app):
+    hud = app.hud
+    hud.toggle_help()
+    try:
+        still_image(app)
+        tiles = hud.cache.tiles
+        for lab in (*hud.lines, hud.help, hud.help_keys):
+            if lab.visible and lab.text:
+                inside = ((tiles[:, 0] <= lab.left) & (tiles[:, 2] >= lab.right - 1)
+                          & (tiles[:, 1] <= lab.bottom) & (tiles[:, 3] >= lab.top - 1))
+                rows = tiles[(tiles[:, 1] < lab.top) & (tiles[:, 3] > lab.bottom)]
+                assert inside.any() or (rows[:, 0].min() <= lab.left and rows[:, 2].max() >= lab.right - 1)
+    finally:
+        hud.toggle_help()
 
 
 def _env_without_display():
