@@ -130,24 +130,34 @@ class HudCache:
         self.resize(width, height)
 
     def resize(self, width: int, height: int) -> None:
-        """Make the texture ``width`` x ``height`` (window pixels); it is empty until the next :meth:`refresh`."""
+        """Make the textures ``width`` x ``height`` (window pixels); empty until the next :meth:`refresh`.
+
+        There are two, refreshed in turn: a refresh then never draws into the
+        texture the frame still being rasterised reads from, which would make it
+        wait for that frame.
+        """
         width, height = max(int(width), 1), max(int(height), 1)
         if self.texture is not None and (self.texture.width, self.texture.height) == (width, height):
             return
-        if self.fbo is not None:
-            self.fbo.delete()
-        self.texture = pyglet.image.Texture.create(width, height, min_filter=gl.GL_NEAREST, mag_filter=gl.GL_NEAREST)
-        self.fbo = Framebuffer()
-        self.fbo.attach_texture(self.texture)
+        for _tex, fbo in getattr(self, "_targets", ()):
+            fbo.delete()
+        self._targets = []
+        for _ in range(2):
+            tex = pyglet.image.Texture.create(width, height, min_filter=gl.GL_NEAREST, mag_filter=gl.GL_NEAREST)
+            fbo = Framebuffer()
+            fbo.attach_texture(tex)
+            self._targets.append((tex, fbo))
+        self.texture, self.fbo = self._targets[0]
         self.size = (width, height)
         self._set_tiles(np.zeros((0, 4), np.float32))
 
     def refresh(self, batch: pyglet.graphics.Batch, rects: np.ndarray) -> None:
-        """Draw ``batch`` into the cleared texture; ``rects`` ``(N, 4)`` ``(x0, y0, x1, y1)`` (window pixels,
-        origin bottom left) bound what it draws, and only the tiles they overlap are composited."""
+        """Draw ``batch`` into the other, cleared texture; ``rects`` ``(N, 4)`` ``(x0, y0, x1, y1)`` (window
+        pixels, origin bottom left) bound what it draws, and only the tiles they overlap are composited."""
         w, h = self.size
         viewport = (gl.GLint * 4)()
         gl.glGetIntegerv(gl.GL_VIEWPORT, viewport)
+        self.texture, self.fbo = self._targets[1] if self.texture is self._targets[0][0] else self._targets[0]
         self.fbo.bind()
         gl.glViewport(0, 0, w, h)
         gl.glClearColor(0.0, 0.0, 0.0, 0.0)
