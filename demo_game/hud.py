@@ -1,20 +1,14 @@
 """On-screen text: frame timings, the creature and its live parameters, the feature switches,
-the help panel (H) and the feature explanation panel (I; its text is :mod:`demo_game.features`).
-
-The text changes a few times a second, so the HUD is drawn into a
-:class:`demo_game.hud_cache.HudCache` when it changes and composited from it
-each frame; while the footfall diagram (which moves every frame) is shown, it
-is drawn directly.
-"""
+the help panel (H) and the feature explanation panel (I; its text is :mod:`demo_game.features`)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pyglet
 
 from demo_game import features as ft
+import numpy as np
+
 from demo_game.debug import APP_VIEWS, VIEWS
-from demo_game.hud_cache import CachedLabel, CachedRectangle, HudCache
 
 HELP = [
     ("W / S", "walk forward / back"),
@@ -56,14 +50,14 @@ class Hud:
         self.batch = pyglet.graphics.Batch()
         self.font = {"font_name": None, "font_size": 12, "batch": self.batch}
         self.lines = [
-            CachedLabel("", x=12, y=height - 22 - 20 * i, color=(255, 255, 255, 235), **self.font)
+            pyglet.text.Label("", x=12, y=height - 22 - 20 * i, color=(255, 255, 255, 235), **self.font)
             for i in range(LINES)
         ]
         self.shadow_lines = [
-            CachedLabel("", x=13, y=height - 23 - 20 * i, color=(0, 0, 0, 160), **self.font)
+            pyglet.text.Label("", x=13, y=height - 23 - 20 * i, color=(0, 0, 0, 160), **self.font)
             for i in range(LINES)
         ]
-        self.top_back = CachedRectangle(0, height - TOP, 860, TOP, color=(10, 14, 24, 90), batch=self.batch,
+        self.top_back = pyglet.shapes.Rectangle(0, height - TOP, 860, TOP, color=(10, 14, 24, 90), batch=self.batch,
                                                 group=pyglet.graphics.Group(order=0))
         for s in self.shadow_lines:  # drawn first: a drop shadow keeps the text readable on the sky
             s.group = pyglet.graphics.Group(order=0)
@@ -73,22 +67,22 @@ class Hud:
         common = {"y": 22, "anchor_y": "bottom", "multiline": True, "font_name": None, "font_size": 11,
                   "batch": self.batch, "group": front}
         # Keys right-aligned in one column, what they do in the next: readable in any font.
-        self.help_keys = CachedLabel("\n".join(k for k, _ in HELP), x=112, width=100, align="right",
+        self.help_keys = pyglet.text.Label("\n".join(k for k, _ in HELP), x=112, width=100, align="right",
                                            anchor_x="right", color=(255, 225, 140, 255), **common)
-        self.help = CachedLabel("\n".join(d for _, d in HELP), x=126, width=560,
+        self.help = pyglet.text.Label("\n".join(d for _, d in HELP), x=126, width=560,
                                       color=(255, 255, 255, 245), **common)
-        self.help_back = CachedRectangle(8, 12, 640, self.help.content_height + 20,
+        self.help_back = pyglet.shapes.Rectangle(8, 12, 640, self.help.content_height + 20,
                                                  color=(10, 14, 24, 170), batch=self.batch, group=back)
-        self.hint = CachedLabel("H: help    I: what the F1-F6 switches do", x=12, y=12, color=(255, 255, 255, 220), font_name=None,
+        self.hint = pyglet.text.Label("H: help    I: what the F1-F6 switches do", x=12, y=12, color=(255, 255, 255, 220), font_name=None,
                                       font_size=11, batch=self.batch, group=pyglet.graphics.Group(order=1))
         self.show_help = False
         self._show_help(False)
         # The explanation panel: top right, under the status lines' height.
         text = ft.panel_text()
-        self.features = CachedLabel("\n".join(text), x=0, y=0, anchor_y="top", multiline=True,
+        self.features = pyglet.text.Label("\n".join(text), x=0, y=0, anchor_y="top", multiline=True,
                                           width=PANEL_WIDTH - 24, font_name=None, font_size=10,
                                           color=(255, 255, 255, 245), batch=self.batch, group=front)
-        self.features_back = CachedRectangle(0, 0, PANEL_WIDTH, self.features.content_height + 20,
+        self.features_back = pyglet.shapes.Rectangle(0, 0, PANEL_WIDTH, self.features.content_height + 20,
                                                      color=(10, 14, 24, 185), batch=self.batch, group=back)
         self.show_features = False
         self._show_features(False)
@@ -101,18 +95,10 @@ class Hud:
         self.footfall_labels: list = []
         self._foot_names: list[str] = []
         self.size = (width, height)
-        self.cache = HudCache(width, height)
-        #: Whether the batch changed since the cache was last drawn.
-        self.dirty = True
-        #: Times the cache was redrawn (the HUD's text changes a few times a second, not every frame).
-        self.refreshes = 0
         self.resize(width, height)
 
     def resize(self, width: int, height: int) -> None:
         self.size = (width, height)
-        self.dirty = True
-        if hasattr(self, "cache"):
-            self.cache.resize(width, height)
         self._place_footfall()
         if hasattr(self, "features"):
             x0 = max(width - PANEL_WIDTH - 8, 8)
@@ -131,16 +117,13 @@ class Hud:
             if lab.text != t:
                 lab.text = t
                 self.shadow_lines[i].text = t
-                self.dirty = True
 
     def _show_help(self, on: bool) -> None:
         self.help.visible = self.help_keys.visible = self.help_back.visible = on
         self.hint.visible = not on
-        self.dirty = True
 
     def _show_features(self, on: bool) -> None:
         self.features.visible = self.features_back.visible = on
-        self.dirty = True
 
     def toggle_features(self) -> None:
         """The I panel: what each feature switch does and what to look at."""
@@ -157,8 +140,6 @@ class Hud:
         """Show the footfall diagram ``image`` (``(H, T, 4)`` uint8 RGBA, top row first, as
         :func:`demo_game.debug.footfall_image` makes it) with a name per foot band, or hide it (None)."""
         on = image is not None
-        if on or self.footfall_shown:
-            self.dirty = True
         if on:
             H, T = image.shape[:2]
             if self.footfall_tex is None or (self.footfall_tex.width, self.footfall_tex.height) != (T, H):
@@ -179,9 +160,9 @@ class Hud:
         self.footfall_sprite = pyglet.sprite.Sprite(self.footfall_tex, batch=self.batch, group=front)
         self.footfall_sprite.scale_x = FOOTFALL_PX_PER_TICK
         if self.footfall_back is None:
-            self.footfall_back = CachedRectangle(0, 0, 1, 1, color=(10, 14, 24, 170), batch=self.batch,
+            self.footfall_back = pyglet.shapes.Rectangle(0, 0, 1, 1, color=(10, 14, 24, 170), batch=self.batch,
                                                          group=back)
-            self.footfall_title = CachedLabel("footfalls, last seconds (bars: planted; now at the right)",
+            self.footfall_title = pyglet.text.Label("footfalls, last seconds (bars: planted; now at the right)",
                                                     font_name=None, font_size=9, color=(255, 255, 255, 230),
                                                     batch=self.batch, group=front)
         self._foot_names = []
@@ -192,7 +173,7 @@ class Hud:
             lab.delete()
         _back, front = self._groups
         band = H / max(len(names), 1)
-        self.footfall_labels = [CachedLabel(n, font_name=None, font_size=8, color=(255, 225, 140, 255),
+        self.footfall_labels = [pyglet.text.Label(n, font_name=None, font_size=8, color=(255, 225, 140, 255),
                                                   anchor_x="right", anchor_y="center", batch=self.batch,
                                                   group=front) for n in names]
         self._foot_names = names
@@ -224,31 +205,5 @@ class Hud:
         x, y, _ = self.footfall_sprite.position
         return (int(x), int(y), int(self.footfall_tex.width * FOOTFALL_PX_PER_TICK), int(self.footfall_tex.height))
 
-    def drawn_rects(self) -> np.ndarray:
-        """``(N, 4)`` ``(x0, y0, x1, y1)`` window pixels bounding each visible text and backdrop (2 px margin for
-        the glyphs' edges; the footfall diagram, drawn directly, is not among them)."""
-        out = []
-        for lab in (*self.lines, *self.shadow_lines, self.help_keys, self.help, self.hint, self.features):
-            if lab.visible and lab.text:
-                out.append((lab.left, lab.bottom, lab.right, lab.top))
-        for back in (self.top_back, self.help_back, self.features_back):
-            if back.visible:
-                out.append((back.x, back.y, back.x + back.width, back.y + back.height))
-        return np.array(out, float).reshape(-1, 4) + [-2.0, -2.0, 2.0, 2.0]
-
-    @property
-    def footfall_shown(self) -> bool:
-        return self.footfall_sprite is not None and self.footfall_sprite.visible
-
     def draw(self) -> None:
-        """Draw the HUD over the frame: from the cache, redrawn first if the HUD changed; directly while
-        the footfall diagram is shown."""
-        if self.footfall_shown:
-            self.batch.draw()
-            self.dirty = True
-            return
-        if self.dirty:
-            self.cache.refresh(self.batch, self.drawn_rects())
-            self.refreshes += 1
-            self.dirty = False
-        self.cache.draw()
+        self.batch.draw()

@@ -225,27 +225,6 @@ def test_hud_shows_timings_and_the_live_parameters(app):
     assert "spider" in text and "step size" in text and "body weight" in text
 
 
-def test_the_cached_hud_looks_like_the_hud_drawn_directly_and_redraws_only_when_its_text_changes(app):
-    hud = app.hud
-    hud.set_lines(["FPS  50.0    sim  1.00 ms", "spider (procedural)", "", "", ""])
-    cached = still_image(app)
-    refreshes = hud.refreshes
-    hud.set_lines(["FPS  50.0    sim  1.00 ms", "spider (procedural)", "", "", ""])
-    assert np.array_equal(still_image(app), cached) and hud.refreshes == refreshes  # same text: no redraw
-    draw = hud.draw
-    hud.draw = hud.batch.draw
-    try:
-        direct = still_image(app)
-    finally:
-        hud.draw = draw
-    diff = np.abs(cached - direct).max(axis=2)
-    top = np.abs(cached[:40] - still_image_without_hud(app)[:40]).max(axis=2)
-    assert top.max() > 100  # the text is there
-    assert np.mean(diff) < 0.5 and np.percentile(diff, 99.9) <= 12
-    hud.set_lines(["FPS  40.0    sim  1.00 ms", "spider (procedural)", "", "", ""])
-    assert not np.array_equal(still_image(app), cached) and hud.refreshes == refreshes + 1
-
-
 def test_the_terrain_draws_skirts_only_where_its_level_of_detail_changes_or_the_grid_ends(app):
     t = app.scene["terrain"]
     f = app.frame_uniforms()
@@ -258,44 +237,6 @@ def test_the_terrain_draws_skirts_only_where_its_level_of_detail_changes_or_the_
         for first, count, across in sides[tile]:
             if across >= 0 and across in set(np.flatnonzero(np.isin(ranges[:, 0], picks[0][:, 0]))):
                 assert (first, count) not in drawn  # the same level across: a shared edge, no skirt
-
-
-def still_image_without_hud(app):
-    draw = app.hud.draw
-    app.hud.draw = lambda: None
-    try:
-        return still_image(app)
-    finally:
-        app.hud.draw = draw
-
-
-def test_the_hud_cache_draws_only_the_tiles_something_covers():
-    from demo_game.hud_cache import covered_tiles
-
-    rects = [(3, 5, 4, 6),  # tile (0, 0)
-             (40, 40, 70, 41),  # tiles (1, 1) and (1, 2): one merged rectangle
-             (99, 69, 100, 70)]  # the cut corner tile (2, 3)
-    tiles = covered_tiles(rects, (100, 70), tile=32)
-    assert tiles.tolist() == [[0, 0, 32, 32], [32, 32, 96, 64], [96, 64, 100, 70]]
-    assert covered_tiles([], (10, 10)).shape == (0, 4)
-    with pytest.raises(ValueError, match="size"):
-        covered_tiles(rects, (0, 10))
-
-
-def test_every_visible_hud_text_lies_inside_the_tiles_the_cache_draws(app):
-    hud = app.hud
-    hud.toggle_help()
-    try:
-        still_image(app)
-        tiles = hud.cache.tiles
-        for lab in (*hud.lines, hud.help, hud.help_keys):
-            if lab.visible and lab.text:
-                inside = ((tiles[:, 0] <= lab.left) & (tiles[:, 2] >= lab.right - 1)
-                          & (tiles[:, 1] <= lab.bottom) & (tiles[:, 3] >= lab.top - 1))
-                rows = tiles[(tiles[:, 1] < lab.top) & (tiles[:, 3] > lab.bottom)]
-                assert inside.any() or (rows[:, 0].min() <= lab.left and rows[:, 2].max() >= lab.right - 1)
-    finally:
-        hud.toggle_help()
 
 
 def _env_without_display():
