@@ -225,6 +225,20 @@ def test_hud_shows_timings_and_the_live_parameters(app):
     assert "spider" in text and "step size" in text and "body weight" in text
 
 
+def test_the_terrain_draws_skirts_only_where_its_level_of_detail_changes_or_the_grid_ends(app):
+    t = app.scene["terrain"]
+    f = app.frame_uniforms()
+    picks = t.selection(f.view_proj, f.camera_pos)
+    tiles, skirts = sum(t.tiles_drawn), sum(t.skirts_drawn)
+    assert tiles > 0 and 0 < skirts < 4 * tiles
+    _m, ranges, _b, sides, *_ = t.levels[0]
+    drawn = {tuple(r) for r in picks[0][t.tiles_drawn[0]:].tolist()}
+    for tile in np.flatnonzero(np.isin(ranges[:, 0], picks[0][:t.tiles_drawn[0], 0])):
+        for first, count, across in sides[tile]:
+            if across >= 0 and across in set(np.flatnonzero(np.isin(ranges[:, 0], picks[0][:, 0]))):
+                assert (first, count) not in drawn  # the same level across: a shared edge, no skirt
+
+
 def _env_without_display():
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop("DISPLAY", None)
