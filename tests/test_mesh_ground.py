@@ -90,6 +90,23 @@ def test_sphere_casts_match_a_bisected_distance_search():
     assert np.allclose(point_triangle_distance(centre, v[f]).min(axis=1), 0.15, atol=1e-9)
 
 
+def test_the_compiled_box_test_finds_the_points_in_any_box_as_the_numpy_comparison_does():
+    from ecs_loco.core.mesh.cast import within_any_batch
+
+    rng = np.random.default_rng(4)
+    lo = rng.uniform(-5.0, 4.0, (40, 3))
+    hi = lo + rng.uniform(0.1, 2.0, (40, 3))
+    points = rng.uniform(-6.0, 6.0, (3000, 3))
+    points[:40] = lo  # on a box's low faces (inside) and its high faces (outside), as the comparison has it
+    points[40:80] = hi
+    points[80, 1] = np.nan
+    out = np.zeros(len(points), bool)
+    within_any_batch(points, lo, hi, out)
+    want = ((points[:, None, :] >= lo[None]) & (points[:, None, :] < hi[None])).all(axis=2).any(axis=1)
+    np.testing.assert_array_equal(out, want)
+    assert 0 < out.sum() < len(points) and out[:40].all() and not out[80]
+
+
 def test_casts_are_deterministic_and_broadcast():
     v, f = _soup(5)
     ground = MeshGround(v, f)

@@ -23,7 +23,7 @@ import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
 
-__all__ = ["cast_batch", "crossings_batch", "rect_batch"]
+__all__ = ["cast_batch", "crossings_batch", "rect_batch", "within_any_batch"]
 
 #: Depth of the traversal stack (a median-split tree of 2**40 triangles is shallower).
 _STACK = 64
@@ -423,3 +423,14 @@ def rect_batch(xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, i
                 stack[sp + 1] = node0[k] + left[nd] + 1
                 sp += 2
 
+
+@_kernel
+def within_any_batch(points: np.ndarray, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -> None:
+    """``out[i]``: whether point ``points[i]`` ``(n, 3)`` lies in any box ``lo[k] <= p < hi[k]`` (``(k, 3)`` each,
+    world frame); a point with a NaN coordinate is in none. ``out`` ``(n,)`` bool, written where True."""
+    for i in range(points.shape[0]):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        for k in range(lo.shape[0]):
+            if lo[k, 0] <= x < hi[k, 0] and lo[k, 1] <= y < hi[k, 1] and lo[k, 2] <= z < hi[k, 2]:
+                out[i] = True
+                break

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.ground_args import as_float, as_points
-from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch
+from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch, within_any_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
@@ -180,9 +180,9 @@ def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int,
     if not n or not solid.size:
         return out
     p = np.ascontiguousarray(points, np.float64)
-    lo, hi = packed.wlo[solid], packed.whi[solid]
-    within = ((p[:, None, :] >= lo[None]) & (p[:, None, :] < hi[None])).all(axis=2)
-    rows = np.flatnonzero(within.any(axis=1))
+    within = np.zeros(n, bool)
+    within_any_batch(p, np.ascontiguousarray(packed.wlo[solid]), np.ascontiguousarray(packed.whi[solid]), within)
+    rows = np.flatnonzero(within)
     if not rows.size:
         return out
     o = np.ascontiguousarray(p[rows])
