@@ -30,7 +30,7 @@ def test_the_suite_writes_procedural_keyframe_naive_and_memory_results_and_a_png
     out = tmp_path / "b.json"
     r = _bench("--sizes", "1", "2", "--ticks", "8", "--repeats", "2", "--warmup", "1", "--naive-sizes", "1",
                "--naive-ticks", "2", "--memory-spiders", "2", "--memory-ticks", "700", "--metrics-spiders", "0",
-               "--out", str(out), cwd=tmp_path)
+               "--startup", "off", "--out", str(out), cwd=tmp_path)  # four fresh launches take minutes
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     assert [row["spiders"] for row in data["results"]] == [1, 2]
