@@ -192,22 +192,42 @@ class ClimbSteps:
     # ------------------------------------------------------------------ foresight
 
     def legs_in_surface(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-                        feet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(inside (l,) bool, past (l,) m)``: limbs ``limbs`` ``(l,)`` posed on bodies at ``origin`` ``(l, 3)``
-        with frames ``rotation`` ``(l, 3, 3)``, tips aimed at ``feet`` ``(l, 3)``, would have a bone in the surface
-        (:meth:`_crossing`), and how much of their bones would lie past the first face each meets."""
-        if limbs.size == 0:
-            return np.zeros(0, bool), np.zeros(0)
+                        feet: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(inside (l,) bool, past (l,) m, overlap (l, K) m)``: limbs ``limbs`` ``(l,)`` posed on bodies at
+        ``origin`` ``(l, 3)`` with frames ``rotation`` ``(l, 3, 3)``, tips aimed at ``feet`` ``(l, 3)``, would have
+        a bone in the surface (:meth:`_crossing`), how much of their bones would lie past the first face each
+        meets, and how deep each would overlap each other leg of its creature among ``limbs`` posed so
+        (:func:`~ecs_loco.core.clearance.chain_depth`; ``-inf`` for a partner not among them)."""
         self._legs.refresh(w)
+        K = self._legs.partners.shape[1]
+        if limbs.size == 0:
+            return np.zeros(0, bool), np.zeros(0), np.zeros((0, K))
         legs = self._legs.pose(w, limbs, origin, rotation, feet)
-        return self._bones_in(w, legs[:, None], w.bone_radii[limbs][:, None])
+        inside, past = self._bones_in(w, legs[:, None], w.bone_radii[limbs][:, None])
+        return inside, past, self._overlaps(w, limbs, legs)
 
     def legs_deeper(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-                    feet: np.ndarray, before: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+                    feet: np.ndarray, before: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
         """``(l,)`` bool: posed so (as for :meth:`legs_in_surface`), a limb would have a bone in the surface that
-        ``before`` (its :meth:`legs_in_surface` as it stands) it had not, or its bones further past a face."""
-        inside, past = self.legs_in_surface(w, limbs, origin, rotation, feet)
-        return inside & (~before[0] | (past > before[1] + _DEEPER))
+        ``before`` (its :meth:`legs_in_surface` as it stands) it had not, or its bones further past a face, or
+        its bones would touch another of those legs' (their capsules overlap) deeper than they do now."""
+        inside, past, overlap = self.legs_in_surface(w, limbs, origin, rotation, feet)
+        touching = (overlap > 0.0) & (overlap > before[2] + _DEEPER)
+        return (inside & (~before[0] | (past > before[1] + _DEEPER))) | touching.any(axis=1)
+
+    def _overlaps(self, w: LocomotionWorld, limbs: np.ndarray, legs: np.ndarray) -> np.ndarray:
+        """``(l, K)`` m: how deep posed legs ``legs`` ``(l, J, 3)`` of limbs ``limbs`` ``(l,)`` overlap each of
+        their partners (:attr:`LegClearance.partners`) that is among them (``-inf`` for one that is not)."""
+        part = self._legs.partners[limbs]
+        at = np.full(w.L, -1, np.int64)
+        at[limbs] = np.arange(limbs.size)
+        other = np.where(part >= 0, at[np.maximum(part, 0)], -1)
+        out = np.full(part.shape, -np.inf)
+        i, k = np.nonzero(other >= 0)
+        if i.size:
+            j = other[i, k]
+            out[i, k] = chain_depth(legs[i], w.bone_radii[limbs[i]], legs[j], w.bone_radii[limbs[j]])
+        return out
 
     @staticmethod
     def _crossing(w: LocomotionWorld, legs: np.ndarray, radii: np.ndarray) -> np.ndarray:

@@ -20,7 +20,8 @@ In the surface frame, each tick and climbing body:
   is the frame's forward), eased as Movement eases it; the heading turns about
   the frame's up; the move slides along any face a sphere of ``body_clearance``
   about the body meets, is shortened so no leg's hold leaves its reach band
-  (``Body.stretch_limit``) and no planted leg's bone goes into the surface,
+  (``Body.stretch_limit``), no planted leg's bone goes into the surface and no
+  two planted legs' bones press deeper into each other,
   and is refused toward a leg whose target found no foothold;
 - **cast targets along the body's down**: each leg's rest point (its rest
   offset plus gait displacement, led by up to half a step along the velocity)
@@ -258,7 +259,10 @@ class Climbing(LocomotionSystem):
         vel, yaw_rate = follow_moves(w, rows, p, R, vel, yaw_rate)
         vel, press = self._clear(w, rows, p, vel)
         # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now,
-        # and puts no bone of a planted leg into the surface, or further into it than now.
+        # puts no bone of a planted leg into the surface, or further into it than now, and presses no two planted
+        # legs' bones into each other deeper than now (where the faces under the feet meet at a concave corner,
+        # the body's turn swings one leg's knee into its neighbour's foot). A leg so refused holds the body back,
+        # so it steps as soon as it may.
         tc = w.limb[TipConstraint]
         planted = tc.planted[lrows]
         anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
@@ -447,7 +451,8 @@ class Climbing(LocomotionSystem):
 
     def _fit_within_reach(self, w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
         """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
-        no planted leg past its limit (or further than now) and puts no bone of one into the surface (or further in).
+        no planted leg past its limit (or further than now), puts no bone of one into the surface (or further in) and
+        presses no two planted legs' bones into each other deeper than now.
 
         A body every share of whose fit would put a bone into the surface still takes the least share that
         keeps its legs' reach (the body is never held off its surface for good)."""
