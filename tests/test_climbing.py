@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
-from ecs_loco.components import TipConstraint
+from ecs_loco.components import TipConstraint, Transform
 from ecs_loco.course import build_section
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, yaw_frame
-from ecs_loco.systems.climb_steps import frames_ahead
+from ecs_loco.systems.climb_steps import ClimbSteps, frames_ahead
 
 pytest.importorskip("numba")
 
@@ -346,3 +346,27 @@ def test_a_step_is_foreseen_with_the_body_pitching_onto_the_wall_as_its_fit_turn
     # With no pitch foreseen (``ClimbTuning.foresee_pitch`` off) it moves on and yaws exactly as before.
     straight, still = frames_ahead(R, p, vel, np.full(3, 0.4), wall, 0.0, t)
     assert np.array_equal(straight, p + vel * t[:, None]) and np.array_equal(still, yaw_frame(R, 0.4 * t))
+
+
+def test_a_climbing_body_is_refused_a_pose_pressing_two_planted_legs_deeper_into_each_other():
+    sim = Simulation(_ground(TOWER), seed=0)
+    c = sim.spawn("spider", x=0.0, z=0.0)
+    sim.step()
+    w = sim.world
+    steps = ClimbSteps()
+    limbs = np.arange(w.L)
+    T = w.body[Transform]
+    origin, rotation = T.position[w.limb_body], T.rotation[w.limb_body]
+    feet = w.limb[TipConstraint].position.copy()
+    stands = steps.legs_in_surface(w, limbs, origin, rotation, feet)
+    assert np.all(stands[2] < 0.0)  # standing, no two legs touch
+    assert not steps.legs_deeper(w, limbs, origin, rotation, feet, stands).any()
+    # The front left foot (limbs in the spider's order: L1, R1, L2, R2, ...) put down where the second left one
+    # stands: those two legs press into each other.
+    crossed = feet.copy()
+    crossed[0] = feet[2]
+    deeper = steps.legs_deeper(w, limbs, origin, rotation, crossed, stands)
+    assert deeper[0] and deeper[2] and not deeper[[1, 3, 4, 5, 6, 7]].any()
+    # Already pressed so, the same pose goes no deeper and is not refused.
+    pressed = steps.legs_in_surface(w, limbs, origin, rotation, crossed)
+    assert not steps.legs_deeper(w, limbs, origin, rotation, crossed, pressed).any()
