@@ -65,7 +65,7 @@ SurfaceCast = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, np.ndarr
 
 #: A leg stretched to its limit steps to a target this share of a step away (any real move; a round-off guard).
 _STRETCHED_STEP = 0.02
-#: A leg in the surface goes no further in: further than this (m) past a face counts (a round-off guard).
+#: Two planted legs pressed together may stay so, not press deeper: deeper than this (m) counts (a round-off guard).
 _DEEPER = 1e-9
 
 
@@ -192,28 +192,27 @@ class ClimbSteps:
     # ------------------------------------------------------------------ foresight
 
     def legs_in_surface(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-                        feet: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(inside (l,) bool, past (l,) m, overlap (l, K) m)``: limbs ``limbs`` ``(l,)`` posed on bodies at
+                        feet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(inside (l,) bool, overlap (l, K) m)``: limbs ``limbs`` ``(l,)`` posed on bodies at
         ``origin`` ``(l, 3)`` with frames ``rotation`` ``(l, 3, 3)``, tips aimed at ``feet`` ``(l, 3)``, would have
-        a bone in the surface (:meth:`_crossing`), how much of their bones would lie past the first face each
-        meets, and how deep each would overlap each other leg of its creature among ``limbs`` posed so
+        a bone in the surface (:meth:`_crossing`), and how deep each would overlap each other leg of its creature among ``limbs`` posed so
         (:func:`~ecs_loco.core.clearance.chain_depth`; ``-inf`` for a partner not among them)."""
         self._legs.refresh(w)
         K = self._legs.partners.shape[1]
         if limbs.size == 0:
-            return np.zeros(0, bool), np.zeros(0), np.zeros((0, K))
+            return np.zeros(0, bool), np.zeros((0, K))
         legs = self._legs.pose(w, limbs, origin, rotation, feet)
-        inside, past = self._bones_in(w, legs[:, None], w.bone_radii[limbs][:, None])
-        return inside, past, self._overlaps(w, limbs, legs)
+        return self._crossing(w, legs[:, None], w.bone_radii[limbs][:, None]), self._overlaps(w, limbs, legs)
 
     def legs_deeper(self, w: LocomotionWorld, limbs: np.ndarray, origin: np.ndarray, rotation: np.ndarray,
-                    feet: np.ndarray, before: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+                    feet: np.ndarray, before: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         """``(l,)`` bool: posed so (as for :meth:`legs_in_surface`), a limb would have a bone in the surface that
-        ``before`` (its :meth:`legs_in_surface` as it stands) it had not, or its bones further past a face, or
-        its bones would touch another of those legs' (their capsules overlap) deeper than they do now."""
-        inside, past, overlap = self.legs_in_surface(w, limbs, origin, rotation, feet)
-        touching = (overlap > 0.0) & (overlap > before[2] + _DEEPER)
-        return (inside & (~before[0] | (past > before[1] + _DEEPER))) | touching.any(axis=1)
+        ``before`` (its :meth:`legs_in_surface` as it stands) it had not, or its bones would touch another of
+        those legs' (their capsules overlap) deeper than they do now. A leg already in the surface is not held
+        to how deep: holding it would stall a body turning round a corner."""
+        inside, overlap = self.legs_in_surface(w, limbs, origin, rotation, feet)
+        touching = (overlap > 0.0) & (overlap > before[1] + _DEEPER)
+        return (inside & ~before[0]) | touching.any(axis=1)
 
     def _overlaps(self, w: LocomotionWorld, limbs: np.ndarray, legs: np.ndarray) -> np.ndarray:
         """``(l, K)`` m: how deep posed legs ``legs`` ``(l, J, 3)`` of limbs ``limbs`` ``(l,)`` overlap each of
@@ -237,21 +236,13 @@ class ClimbSteps:
 
         Always False on a ground that answers no ray casts (the climb path runs on none).
         """
-        return ClimbSteps._bones_in(w, legs, radii)[0]
-
-    @staticmethod
-    def _bones_in(w: LocomotionWorld, legs: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(inside (m,) bool, past (m,) m)``: :meth:`_crossing` of legs ``(m, s, J, 3)``, and the most of one
-        of their bones' lengths (less its radius) that lies past the first face its cast meets."""
         ground = w.terrain
         if not casts_rays(ground):
-            return np.zeros(len(legs), bool), np.zeros(len(legs))
+            return np.zeros(len(legs), bool)
         a, d = legs[..., :-1, :], legs[..., 1:, :] - legs[..., :-1, :]
         length = np.linalg.norm(d, axis=-1)
-        reach = np.maximum(length - radii, 0.0)
-        hits = w.terrain.raycast(a, d / np.maximum(length, 1e-12)[..., None], reach)
-        past = np.where(hits.hit, reach - hits.distance, 0.0)
-        return hits.hit.reshape(len(legs), -1).any(axis=1), past.reshape(len(legs), -1).max(axis=1)
+        hits = w.terrain.raycast(a, d / np.maximum(length, 1e-12)[..., None], np.maximum(length - radii, 0.0))
+        return hits.hit.reshape(len(legs), -1).any(axis=1)
 
     def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, b: int, rows: np.ndarray, p_all: np.ndarray,
                R_all: np.ndarray, vel_all: np.ndarray, yaw_all: np.ndarray, up_all: np.ndarray, duration: float,

@@ -259,7 +259,7 @@ class Climbing(LocomotionSystem):
         vel, yaw_rate = follow_moves(w, rows, p, R, vel, yaw_rate)
         vel, press = self._clear(w, rows, p, vel)
         # The longest move (of 1, 1/2, 1/4, 0) that stretches no planted leg past its limit, or further than now,
-        # puts no bone of a planted leg into the surface, or further into it than now, and presses no two planted
+        # puts no bone of a planted leg into the surface that is not in it now, and presses no two planted
         # legs' bones into each other deeper than now (where the faces under the feet meet at a concave corner,
         # the body's turn swings one leg's knee into its neighbour's foot). A leg so refused holds the body back,
         # so it steps as soon as it may.
@@ -451,7 +451,7 @@ class Climbing(LocomotionSystem):
 
     def _fit_within_reach(self, w, rows, lrows, lb, planted, anchors, p, R0, R1, lower):
         """The largest share (1, 1/2, 1/4, 0) of the fit's turn ``R0 -> R1`` and shift ``-lower`` that stretches
-        no planted leg past its limit (or further than now), puts no bone of one into the surface (or further in) and
+        no planted leg past its limit (or further than now), puts no bone of one into the surface that is not in it and
         presses no two planted legs' bones into each other deeper than now.
 
         A body every share of whose fit would put a bone into the surface still takes the least share that

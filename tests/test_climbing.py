@@ -359,7 +359,7 @@ def test_a_climbing_body_is_refused_a_pose_pressing_two_planted_legs_deeper_into
     origin, rotation = T.position[w.limb_body], T.rotation[w.limb_body]
     feet = w.limb[TipConstraint].position.copy()
     stands = steps.legs_in_surface(w, limbs, origin, rotation, feet)
-    assert np.all(stands[2] < 0.0)  # standing, no two legs touch
+    assert np.all(stands[1] < 0.0)  # standing, no two legs touch
     assert not steps.legs_deeper(w, limbs, origin, rotation, feet, stands).any()
     # The front left foot (limbs in the spider's order: L1, R1, L2, R2, ...) put down where the second left one
     # stands: those two legs press into each other.
