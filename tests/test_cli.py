@@ -44,7 +44,7 @@ def test_the_headless_walk_prints_a_row_per_run_and_writes_json(tmp_path):
 def test_the_benchmark_writes_timings_per_size_and_system(tmp_path):
     out = tmp_path / "bench.json"
     r = run("-m", "ecs_loco.bench", "--sizes", "1", "3", "--ticks", "5", "--warmup", "1",
-            "--metrics-spiders", "2", "--out", str(out), cwd=tmp_path)
+            "--metrics-spiders", "2", "--startup", "off", "--out", str(out), cwd=tmp_path)  # launches take minutes
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     assert [row["spiders"] for row in data["results"]] == [1, 3]
