@@ -16,8 +16,8 @@ the metrics at the end:
 - a snapshot taken mid-walk and restored into a fresh simulation, walked on.
 
 ``--quick`` runs the first intent only (a few seconds); ``--sprint`` the first two
-(walk and sprint) and the crowd, which reach the quadrupeds' trot and the
-rhythm's due legs that ``--quick`` misses; ``--path numpy|numba`` one path only.
+(walk and sprint) and the crowd on flat ground and on the hills, which reach the
+quadrupeds' trot, strained legs and the rhythm's due legs that ``--quick`` misses; ``--path numpy|numba`` one path only.
 """
 
 from __future__ import annotations
@@ -80,8 +80,8 @@ def _walks(h, intents: int) -> None:
                 sim.close()
 
 
-def _crowd(h) -> None:
-    terrain = _terrains()["flat"]
+def _crowd(h, ground: str = "flat") -> None:
+    terrain = _terrains()[ground]
     sim = ecs_loco.Simulation(terrain, dt=1.0 / 60.0, seed=3)
     bodies = [
         sim.spawn(CREATURES[i % 4], x=-8.0 + 3.0 * (i % 6), z=-10.0 + 6.0 * (i // 6), heading_deg=30.0 * i)
@@ -119,6 +119,8 @@ def fingerprint(quick: bool = False, sprint: bool = False) -> str:
     _walks(h, 1 if quick else 2 if sprint else len(INTENTS))
     if not quick:
         _crowd(h)
+    if sprint:
+        _crowd(h, "hills")  # legs run out of reach most often in a crowd crossing hills
     if not (quick or sprint):
         _snapshot(h)
     return h.hexdigest()
@@ -127,7 +129,7 @@ def fingerprint(quick: bool = False, sprint: bool = False) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the first intent only")
-    parser.add_argument("--sprint", action="store_true", help="walk and sprint, and the crowd")
+    parser.add_argument("--sprint", action="store_true", help="walk and sprint, and the crowd on flat ground and hills")
     parser.add_argument("--path", choices=("numpy", "numba"), action="append", help="only this kernel path")
     args = parser.parse_args(argv)
     paths = args.path or (["numpy", "numba"] if jit.AVAILABLE else ["numpy"])
