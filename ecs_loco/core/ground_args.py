@@ -105,13 +105,23 @@ def as_points(name: str, value: Any) -> np.ndarray:
     return arr
 
 
+def _broadcast(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``arrays`` as read-only views of one broadcast shape (ValueError where they do not broadcast).
+
+    ``np.broadcast_to``, not ``np.broadcast_arrays``: the latter's views warn when code asks whether they are
+    writeable, as the compiled kernels' wrappers do.
+    """
+    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    return tuple(np.broadcast_to(a, shape) for a in arrays)
+
+
 def plan_view(x: Any, z: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     """Plan-view coordinates ``x``, ``z`` broadcast together and flattened: ``(x (n,), z (n,), shape)``."""
     xa = as_float("x", x)
     za = as_float("z", z)
     if xa.shape != za.shape:
         try:
-            xa, za = np.broadcast_arrays(xa, za)
+            xa, za = _broadcast(xa, za)
         except ValueError:
             raise ValueError(f"x and z must broadcast together, got shapes {xa.shape} and {za.shape}") from None
     return xa.reshape(-1), za.reshape(-1), xa.shape
@@ -123,7 +133,7 @@ def segment_ends(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray]:
     pb = as_points("b", b)
     if pa.shape != pb.shape:
         try:
-            pa, pb = np.broadcast_arrays(pa, pb)
+            pa, pb = _broadcast(pa, pb)
         except ValueError:
             raise ValueError(f"a and b must broadcast together, got shapes {pa.shape} and {pb.shape}") from None
     return pa, pb
@@ -132,4 +142,4 @@ def segment_ends(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray]:
 def rectangles(xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, ...]:
     """Plan-view rectangles' four sides as float64 arrays broadcast to one shape."""
     named = (("xmin", xmin), ("xmax", xmax), ("zmin", zmin), ("zmax", zmax))
-    return tuple(np.broadcast_arrays(*(as_float(n, v) for n, v in named)))
+    return _broadcast(*(as_float(n, v) for n, v in named))
