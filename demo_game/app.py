@@ -474,9 +474,9 @@ class App:
         status = []
         pace = self.pace()
         if not self.paused and pace < SLOW_MOTION_BELOW:
-            status.append(f"SLOW MOTION \u00d7{pace:.2f}: the ticks do not fit in real time on this machine")
+            status.append(f"SLOW MOTION \u00d7{pace:.2f}: ticks behind real time")
         if self.compiling:
-            status.append("COMPILING the kernels in the background: the ticks run on numpy until then")
+            status.append("COMPILING kernels (numpy until done)")
         if self.paused:
             status.append("PAUSED (Space resumes, . steps one tick)")
         if self.debug_views:
