@@ -37,6 +37,11 @@ HELP = [
 #: Status lines at the top, and the height of their backdrop (px).
 LINES = 5
 TOP = 22 + 20 * LINES - 12
+#: The help panel: bottom of its last row, right edge of the key column, gap to the descriptions, row pitch (px).
+HELP_BOTTOM = 22
+HELP_KEY_RIGHT = 112
+HELP_GAP_PX = 14
+HELP_ROW_PX = 18
 #: Width of the explanation panel (px).
 PANEL_WIDTH = 600
 #: The footfall diagram: screen pixels per tick, room for the foot names on its left, margin (px).
@@ -64,14 +69,19 @@ class Hud:
         for lab in self.lines:
             lab.group = pyglet.graphics.Group(order=1)
         back, front = pyglet.graphics.Group(order=0), pyglet.graphics.Group(order=1)
-        common = {"y": 22, "anchor_y": "bottom", "multiline": True, "font_name": None, "font_size": 11,
-                  "batch": self.batch, "group": front}
-        # Keys right-aligned in one column, what they do in the next: readable in any font.
-        self.help_keys = pyglet.text.Label("\n".join(k for k, _ in HELP), x=112, width=100, align="right",
-                                           anchor_x="right", color=(255, 225, 140, 255), **common)
-        self.help = pyglet.text.Label("\n".join(d for _, d in HELP), x=126, width=560,
-                                      color=(255, 255, 255, 245), **common)
-        self.help_back = pyglet.shapes.Rectangle(8, 12, 640, self.help.content_height + 20,
+        # One row per entry, key right-aligned beside what it does, each row its own pair of one-line labels: a
+        # long description never wraps, so a key can never slip off its row.
+        style = {"anchor_y": "bottom", "font_name": None, "font_size": 11, "batch": self.batch, "group": front}
+        rows = len(HELP)
+        self.help_rows = [
+            (pyglet.text.Label(k, x=HELP_KEY_RIGHT, y=HELP_BOTTOM + HELP_ROW_PX * (rows - 1 - i), anchor_x="right",
+                               color=(255, 225, 140, 255), **style),
+             pyglet.text.Label(d, x=HELP_KEY_RIGHT + HELP_GAP_PX, y=HELP_BOTTOM + HELP_ROW_PX * (rows - 1 - i),
+                               color=(255, 255, 255, 245), **style))
+            for i, (k, d) in enumerate(HELP)
+        ]
+        width = HELP_KEY_RIGHT + HELP_GAP_PX + max(d.content_width for _, d in self.help_rows) + 12
+        self.help_back = pyglet.shapes.Rectangle(8, HELP_BOTTOM - 10, width - 8, HELP_ROW_PX * rows + 16,
                                                  color=(10, 14, 24, 170), batch=self.batch, group=back)
         self.hint = pyglet.text.Label("H: help    I: what the F1-F6 switches do", x=12, y=12, color=(255, 255, 255, 220), font_name=None,
                                       font_size=11, batch=self.batch, group=pyglet.graphics.Group(order=1))
@@ -119,7 +129,9 @@ class Hud:
                 self.shadow_lines[i].text = t
 
     def _show_help(self, on: bool) -> None:
-        self.help.visible = self.help_keys.visible = self.help_back.visible = on
+        for key, what in self.help_rows:
+            key.visible = what.visible = on
+        self.help_back.visible = on
         self.hint.visible = not on
 
     def _show_features(self, on: bool) -> None:

@@ -433,7 +433,21 @@ def test_the_help_lists_the_switch_panel_and_dust_keys(app):
     keys = dict(HELP)
     assert "F1-F6" in keys and "I" in keys and "G" in keys
     assert all(f in keys["F1-F6"] for f in ("lift", "gait", "steps", "fabrik", "limits", "crawl"))
-    assert "F1-F6" in app.hud.help_keys.text and "dust" in app.hud.help.text
+    shown = {key.text: what.text for key, what in app.hud.help_rows}
+    assert "F1-F6" in shown and "dust" in shown["G"]
+
+
+def test_every_help_key_sits_on_the_row_of_what_it_does_inside_the_backdrop(app):
+    from demo_game.hud import HELP
+
+    rows = app.hud.help_rows
+    assert [(k.text, d.text) for k, d in rows] == HELP
+    back = app.hud.help_back
+    for key, what in rows:
+        assert key.y == what.y, (key.text, key.y, what.y)
+        assert what.x + what.content_width <= back.x + back.width, what.text
+        assert back.y <= key.y and key.y + key.content_height <= back.y + back.height, key.text
+    assert len({k.y for k, _ in rows}) == len(rows)
 
 
 # ---------------------------------------------------------------------- pacing: real time, or saying it is not
