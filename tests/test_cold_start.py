@@ -59,9 +59,24 @@ def test_a_failed_background_compile_still_switches_the_compiled_kernels_back_on
 
 
 def test_nothing_compiles_in_the_background_once_the_cache_holds_kernels(empty_cache):
-    (empty_cache / "kernel-1.py311.nbi").write_bytes(b"")
+    jit.mark_filled()
+    assert (empty_cache / jit.FILLED_MARKER).read_text() == jit.cache_stamp()
     assert jit.compile_in_background([sys.executable, "-c", "pass"]) is False
     assert jit.ENABLED is True and jit.background_done() is None
+
+
+def test_a_cache_left_half_filled_by_an_early_exit_still_compiles_in_the_background(empty_cache):
+    (empty_cache / "kernel-1.py311.nbi").write_bytes(b"")
+    assert jit.compiled_before() is False
+    assert jit.compile_in_background([sys.executable, "-c", "pass"]) is True
+    assert _wait() is True
+
+
+def test_a_fill_of_other_kernel_sources_does_not_count_as_compiled(empty_cache):
+    (empty_cache / jit.FILLED_MARKER).write_text("0" * 64)
+    assert jit.compiled_before() is False
+    jit.mark_filled()
+    assert jit.compiled_before() is True
 
 
 def test_nothing_compiles_in_the_background_on_the_numpy_kernels(empty_cache):

@@ -69,7 +69,8 @@ def first_calls(ticks: int) -> dict[str, object]:
 
 
 def fill_cache(ticks: int = 2) -> None:
-    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, compiling (and caching) what they run.
+    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, compiling (and caching) what they run,
+    then mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
 
     Raises:
         ValueError: ``ticks`` is below 1.
@@ -83,6 +84,7 @@ def fill_cache(ticks: int = 2) -> None:
     if not jit.ENABLED:
         raise RuntimeError("filling the cache needs the compiled kernels: numba installed and ECS_LOCO_JIT not 0")
     demo_like_scene(0).step(ticks)
+    jit.mark_filled()
 
 
 def main(argv: list[str] | None = None) -> int:

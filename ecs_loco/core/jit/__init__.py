@@ -55,6 +55,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import functools
+import hashlib
 import importlib.util
 import os
 import subprocess
@@ -70,7 +71,11 @@ __all__ = [
     "backend",
     "background_done",
     "compile_in_background",
+    "FILLED_MARKER",
+    "cache_dir",
+    "cache_stamp",
     "compiled_before",
+    "mark_filled",
     "reference_of",
     "set_enabled",
     "set_twin_enabled",
@@ -251,11 +256,43 @@ def backend() -> str:
     return "numba" if ENABLED else "numpy"
 
 
-def compiled_before() -> bool:
-    """Whether numba's on-disk cache holds kernels of this package (else the first ticks compile them)."""
+#: The file a completed fill leaves in the cache directory; it holds :func:`cache_stamp` of the kernels it filled.
+FILLED_MARKER = "ecs_loco-filled"
+
+
+def cache_dir() -> Path:
+    """Where numba caches this package's kernels: ``NUMBA_CACHE_DIR`` if set, else beside their source."""
     root = os.environ.get("NUMBA_CACHE_DIR")
-    where = Path(root) if root else Path(__file__).parent.parent / "compiled" / "__pycache__"
-    return where.is_dir() and any(where.rglob("*.nbi"))
+    return Path(root) if root else Path(__file__).parent.parent / "compiled" / "__pycache__"
+
+
+def cache_stamp() -> str:
+    """SHA-256 of the compiled kernels' sources: a fill of other sources (an older install) does not count."""
+    digest = hashlib.sha256()
+    for path in sorted((Path(__file__).parent.parent / "compiled").glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def mark_filled() -> None:
+    """Record in the cache directory that every kernel of the demo-like scene is compiled for these sources."""
+    where = cache_dir()
+    where.mkdir(parents=True, exist_ok=True)
+    (where / FILLED_MARKER).write_text(cache_stamp())
+
+
+def compiled_before() -> bool:
+    """Whether a fill (:func:`mark_filled`) of these kernel sources completed in numba's on-disk cache.
+
+    A cache holding only some kernels (a run that ended before its first ticks compiled everything) does not
+    count: the first ticks would still compile the rest.
+    """
+    marker = cache_dir() / FILLED_MARKER
+    try:
+        return marker.read_text() == cache_stamp()
+    except OSError:
+        return False
 
 
 #: The process filling the cache while this one is held on the numpy kernels (None when there is none).
