@@ -455,7 +455,9 @@ class Climbing(LocomotionSystem):
         presses no two planted legs' bones into each other deeper than now.
 
         A body every share of whose fit would put a bone into the surface still takes the least share that
-        keeps its legs' reach (the body is never held off its surface for good)."""
+        keeps its legs' reach (the body is never held off its surface for good), unless a leg that refuses it
+        may not lift yet (a leg it conflicts with is in the air): that leg steps once the other lands, and a
+        bone let in meanwhile would go on deeper with every move."""
         low, limit = (band[lrows] for band in w.reach_band(w.body[Body].stretch_limit[w.limb_body]))
         now = np.linalg.norm(p[lb] + np.einsum("lij,lj->li", R0[lb], w.rest_root[lrows]) - anchors, axis=1)
         k = np.flatnonzero(planted)
@@ -475,7 +477,11 @@ class Climbing(LocomotionSystem):
             take = undecided & ok
             out_p[take], out_R[take] = ps[take], Rs[take]
             undecided &= ~ok
-        last = undecided & reach_ok
+        conflict = w.conflicts[lrows]
+        held_down = np.where(conflict >= 0, ~w.limb[TipConstraint].planted[np.maximum(conflict, 0)], False).any(axis=1)
+        waiting = np.zeros(rows.size, bool)
+        np.logical_or.at(waiting, lb, bad_leg & held_down)
+        last = undecided & reach_ok & ~waiting
         out_p[last], out_R[last] = ps[last], Rs[last]
         return out_p, out_R
 

@@ -736,10 +736,10 @@ class ClimbTuning(TuningRecord):
         doc="moments of a climbing step (evenly over its duration) at which it is foreseen against the other legs",
     )
     foresee_pitch: bool = knob(
-        False,
+        True,
         doc="a climbing step is foreseen with the body pitching as its fit will turn it, and its leg kept out of "
-        "the surface with the body held as well (off: the body only moves on and yaws; on, the course's spider "
-        "touches its legs less but waits longer at a ledge it goes down)",
+        "the surface with the body held as well (off: the body only moves on and yaws, and over an edge a step "
+        "foreseen clear meets the leg beside it more often)",
     )
     follow_off_face_deg: float = knob(
         60.0, 0.0, 90.0,

@@ -224,6 +224,28 @@ def test_a_climbing_spiders_legs_keep_apart_and_out_of_the_wall_it_climbs():
     assert m["penetration_max_m"] < 1e-6, m
 
 
+#: Ticks the course's wall section is walked in the check over its top and down its far face.
+OVER_CHECK_TICKS = 700
+
+
+@pytest.mark.slow
+def test_a_spider_going_down_the_far_face_of_the_wall_keeps_the_legs_left_on_its_top_out_of_it():
+    spider = reference_creature("spider")
+    sec = build_section("wall", spider, 0)
+    sim = Simulation(sec.ground, dt=1.0 / 60.0, seed=0)
+    x, z, heading = sec.start
+    c = sim.spawn(spider, x=x, z=z, heading_deg=heading)
+    sim.drive(c, forward=1.0)
+    sim.step(OVER_CHECK_TICKS)
+    p = sim.pose(c)
+    assert p.body_position[1] < sec.plan.wall_top - 0.5 and p.body_rotation[1, 1] < 0.5  # down the far face
+    m = sim.metrics(c)
+    # Its back legs stay planted on the top while their neighbours swing; the body turning down the face
+    # does not press their ankles into the edge (3 cm deep when the fit let a bone in while they had to wait).
+    assert m["penetration_max_m"] < 1e-6, m
+    assert m["limb_contact_ticks"] <= 4, m
+
+
 #: A climbable block 2.5 m tall (z from -2 to 2) standing on an open floor that is not climbable.
 LEDGE = ((0.0, 1.25, 0.0), (6.0, 2.5, 4.0))
 OPEN_FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
