@@ -1,8 +1,15 @@
-"""The one place numba is imported: the decorator every compiled kernel uses."""
+"""The one place numba is imported: the decorators every compiled kernel uses, and ``prange``."""
 
 from __future__ import annotations
 
+import types
+from collections.abc import Callable
+from typing import Any
+
 import numba
+from numba import prange
+
+from ecs_loco.core import jit
 
 # error_model="numpy": a division by zero gives inf or NaN as numpy's does (the
 # kernels guard those rows exactly where their numpy twins do) instead of raising.
@@ -11,6 +18,56 @@ import numba
 # compile time, and the on-disk cache is keyed on the twin module's own source only:
 # after changing such a threshold, delete ecs_loco/core/compiled/__pycache__.
 kernel = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+#: ``kernel`` with its ``prange`` loops spread over numba's threads.
+parallel_kernel = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False, parallel=True)
+
+
+class Batched:
+    """One kernel body compiled twice, serial and parallel, called with the body's own arguments.
+
+    The body loops over its rows with ``numba.prange`` and each iteration writes only its own rows (no sum
+    or other reduction across them), so both builds give the same bits for any number of threads. A call
+    whose batch (the length of its positional argument number ``rows``) has at least
+    :data:`ecs_loco.core.jit.PARALLEL_ROWS` rows runs the parallel build, a smaller one the serial build
+    (where ``prange`` is ``range``): threads cost more to start than a small batch costs. Each build
+    compiles on its first call; the parallel one is cached in a file of its own (numba keys its cache on
+    the function's name, not its options), under the body's name with ``__parallel`` appended.
+
+    Attributes:
+        serial: the serial build (a numba dispatcher; other kernels may call it).
+        parallel: the parallel build.
+        rows: which positional argument's length is the batch size.
+    """
+
+    def __init__(self, body: Callable[..., Any], rows: int) -> None:
+        twin = types.FunctionType(body.__code__, body.__globals__, body.__name__ + "__parallel", body.__defaults__,
+                                  body.__closure__)
+        twin.__qualname__ = body.__qualname__ + "__parallel"
+        twin.__module__ = body.__module__
+        twin.__doc__ = body.__doc__
+        self.serial = kernel(body)
+        self.parallel = parallel_kernel(twin)
+        self.rows = rows
+        self.__name__, self.__qualname__, self.__doc__, self.__wrapped__ = (
+            body.__name__, body.__qualname__, body.__doc__, body)
+
+    def __call__(self, *args: Any) -> Any:
+        build = self.parallel if len(args[self.rows]) >= jit.PARALLEL_ROWS else self.serial
+        return build(*args)
+
+    def __repr__(self) -> str:
+        return f"Batched({self.__qualname__})"
+
+
+def batched(rows: int) -> Callable[[Callable[..., Any]], Batched]:
+    """Decorator: :class:`Batched` builds of a ``prange`` kernel body whose batch is positional argument ``rows``.
+
+    Raises:
+        ValueError: ``rows`` is not a non-negative int.
+    """
+    if isinstance(rows, bool) or not isinstance(rows, int) or rows < 0:
+        raise ValueError(f"rows must be a non-negative int (an argument's position), got {rows!r}")
+    return lambda body: Batched(body, rows)
 
 
 @kernel

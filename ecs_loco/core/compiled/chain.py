@@ -9,7 +9,7 @@ import numpy as np
 
 from ecs_loco.core import chain, jit
 from ecs_loco.core.chain import LENGTH_FLOOR, STRAIGHT
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled.vec import frozen, rows3
 
 
@@ -37,7 +37,7 @@ def place_joints_uniform_applies(root, mid, tip, *layout) -> bool:
     return rows3(root, mid, tip)
 
 
-@kernel
+@batched(rows=0)
 def _place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segment, inner_local, out, straight):
     """Fill ``out`` ``(L, J, 3)``; flag in ``straight`` ``(L,)`` the legs whose bend normal needs the fallback.
 
@@ -45,7 +45,7 @@ def _place_joints_uniform_into(root, mid, tip, mid_slot, inner_slots, inner_segm
     """
     L, J = out.shape[0], out.shape[1]
     Q = inner_slots.shape[0]
-    for i in range(L):
+    for i in prange(L):
         r0, r1, r2 = root[i, 0], root[i, 1], root[i, 2]
         m0, m1, m2 = mid[i, 0], mid[i, 1], mid[i, 2]
         t0, t1, t2 = tip[i, 0], tip[i, 1], tip[i, 2]
@@ -95,8 +95,9 @@ def place_joints(root, mid, tip, mid_row, joint_slots, inner_limb, inner_joint, 
     inner_local = np.asarray(inner_local, np.float64)
     root = frozen(root)  # some callers pass their cached roots frozen, others fresh ones: one compile for both
     straight = np.zeros(len(inner_limb), np.bool_)
-    if _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), inner_limb, inner_joint, inner_segment,
-                          inner_local, out, straight):
+    _place_joints_into(root, mid, tip, np.asarray(mid_row, np.intp), inner_limb, inner_joint, inner_segment,
+                       inner_local, out, straight)
+    if straight.any():
         rows = np.flatnonzero(straight)
         limbs = inner_limb[rows]
         fb = fallback_normal(limbs) if callable(fallback_normal) else fallback_normal[limbs]
@@ -145,12 +146,13 @@ def _place_inner(out, i, q, segment, la, lb, lc, root, mid, tip, n0, n1, n2):
     out[i, q, 2] = ((s2 + la * u2) + lb * v2) + lc * n2
 
 
-@kernel
+@batched(rows=0)
 def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_segment, inner_local, out, straight):
-    """Fill ``out`` as ``place_joints`` does; True where a leg is straight, its inner entries flagged in
-    ``straight`` ``(K,)`` and left unplaced (their normal is the fallback's)."""
+    """Fill ``out`` as ``place_joints`` does; the inner entries of straight legs are flagged in ``straight``
+    ``(K,)`` and left unplaced (their normal is the fallback's). Each inner entry names its own joint of its
+    limb, so the second loop's iterations write apart."""
     L, J = out.shape[0], out.shape[1]
-    for i in range(L):
+    for i in prange(L):
         for j in range(J):
             for c in range(3):
                 out[i, j, c] = tip[i, c]
@@ -158,8 +160,7 @@ def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_s
             out[i, 0, c] = root[i, c]
         for c in range(3):
             out[i, mid_row[i], c] = mid[i, c]
-    any_straight = False
-    for k in range(inner_limb.shape[0]):
+    for k in prange(inner_limb.shape[0]):
         i = inner_limb[k]
         a0, a1, a2 = mid[i, 0] - root[i, 0], mid[i, 1] - root[i, 1], mid[i, 2] - root[i, 2]
         b0, b1, b2 = tip[i, 0] - mid[i, 0], tip[i, 1] - mid[i, 1], tip[i, 2] - mid[i, 2]
@@ -169,12 +170,10 @@ def _place_joints_into(root, mid, tip, mid_row, inner_limb, inner_joint, inner_s
         n_len = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
         if n_len <= STRAIGHT:
             straight[k] = True
-            any_straight = True
             continue
         d = n_len if n_len > LENGTH_FLOOR else LENGTH_FLOOR
         _place_inner(out, i, inner_joint[k], inner_segment[k], inner_local[k, 0], inner_local[k, 1],
                      inner_local[k, 2], root, mid, tip, n0 / d, n1 / d, n2 / d)
-    return any_straight
 
 
 @kernel

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.clearance import _DEGENERATE, BOUND_SLACK
-from ecs_loco.core.compiled._numba import kernel, maximum, minimum
+from ecs_loco.core.compiled._numba import batched, kernel, maximum, minimum, prange
 from ecs_loco.core.compiled.vec import F64, frozen
 
 
@@ -68,12 +68,12 @@ def _segment_distance(p, i, q, j):
     return math.sqrt((g0 * g0 + g1 * g1) + g2 * g2)
 
 
-@kernel
+@batched(rows=0)
 def _chain_depth_rows(a, ra, b, rb):
     """``(N,)`` chain depths of ``(N, Ja, 3)`` and ``(N, Jb, 3)`` joint rows with ``(N, Ja-1)``, ``(N, Jb-1)`` radii."""
     n = a.shape[0]
     out = np.empty(n)
-    for r in range(n):
+    for r in prange(n):
         worst = -np.inf
         for i in range(a.shape[1] - 1):
             for j in range(b.shape[1] - 1):
@@ -109,12 +109,12 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
     return True
 
 
-@kernel
+@batched(rows=0)
 def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
     K, Jb = b.shape[1], b.shape[3]
     out = np.empty(m)
-    for i in range(m):
+    for i in prange(m):
         r = row[i]
         # An entry not measured exactly stops at its first pair of bones found too close.
         stop = not exact[i]

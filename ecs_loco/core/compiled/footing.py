@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, prange
 from ecs_loco.core.compiled.reach import within_fraction
 from ecs_loco.core.footing import LEAD_SPEED_FLOOR
 
 
-@kernel
+@batched(rows=3)
 def rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacement, height):
     n = limb_body.shape[0]
     out = np.empty((n, 3))
-    for i in range(n):
+    for i in prange(n):
         b = limb_body[i]
         c, s = cos_yaw[b], sin_yaw[b]
         o0 = rest_offset[i, 0] + displacement[i, 0]
@@ -24,12 +24,12 @@ def rest_targets(position, cos_yaw, sin_yaw, limb_body, rest_offset, displacemen
     return out
 
 
-@kernel
+@batched(rows=0)
 def led_targets(base, lead, hips, radius):
     n = base.shape[0]
     x = np.empty(n)
     z = np.empty(n)
-    for i in range(n):
+    for i in prange(n):
         # max_fraction_within(base, base + lead, hips, radius): the move is (base + lead) - base.
         k = within_fraction(
             base[i, 0] - hips[i, 0], base[i, 1] - hips[i, 1], base[i, 2] - hips[i, 2],
@@ -41,11 +41,11 @@ def led_targets(base, lead, hips, radius):
     return x, z
 
 
-@kernel
+@batched(rows=7)
 def walk_leads(velocity, speed_scale, movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body):
     n = limb_body.shape[0]
     out = np.empty((n, 3))
-    for i in range(n):
+    for i in prange(n):
         b = limb_body[i]
         full = movement_speed[b] / weight[b] * (sprint_multiplier[b] if sprint[b] else 1.0)
         if not full > LEAD_SPEED_FLOOR:
@@ -59,9 +59,9 @@ def walk_leads(velocity, speed_scale, movement_speed, weight, sprint, sprint_mul
     return out
 
 
-@kernel
+@batched(rows=4)
 def fade_stagger(base, fade, cos_yaw, sin_yaw, limb_body, displacement):
-    for i in range(limb_body.shape[0]):
+    for i in prange(limb_body.shape[0]):
         b = limb_body[i]
         c, s = cos_yaw[b], sin_yaw[b]
         d0, d2 = displacement[i, 0], displacement[i, 2]

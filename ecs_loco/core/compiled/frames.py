@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled.vec import F64
 
 
@@ -82,14 +82,15 @@ def transform_rows_many_applies(R, p, index, vs) -> bool:
     return True
 
 
-@kernel
+@batched(rows=2)
 def transform_rows_into(R, p, index, v, out):
     """``out[i] = p[index[i]] + R[index[i]] @ v[i]``, summed as ``((p + c0 v0) + c1 v1) + c2 v2``."""
     nb = p.shape[0]
     for i in range(index.shape[0]):
-        b = index[i]
-        if b < 0 or b >= nb:
+        if index[i] < 0 or index[i] >= nb:
             raise IndexError("index out of range for the bodies")
+    for i in prange(index.shape[0]):
+        b = index[i]
         v0, v1, v2 = v[i, 0], v[i, 1], v[i, 2]
         for k in range(3):
             out[i, k] = ((p[b, k] + R[b, k, 0] * v0) + R[b, k, 1] * v1) + R[b, k, 2] * v2

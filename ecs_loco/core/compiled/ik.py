@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import dot3 as _dot
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.ik_solve import _ANTIPARALLEL2, _FLOOR2, _FLOOR_L12, _HALF_TURN2, _HINT_MIN_ARM2, _SIN2_PARALLEL
@@ -196,7 +196,7 @@ def _solve_row(A, B, C, T, H, hint_weight, position_weight, apply_position_weigh
 _BLOCK = 256
 
 
-@kernel
+@batched(rows=0)
 def solve_two_bone_into(A, B, C, T, H, hint_weight, position_weight, apply_position_weight, use_hint, out_mid, out_tip):
     """Rows ``(n, 3)``; weights ``(n,)``; ``H`` is read only with ``use_hint``. Writes ``out_mid``, ``out_tip``.
 
@@ -204,11 +204,13 @@ def solve_two_bone_into(A, B, C, T, H, hint_weight, position_weight, apply_posit
     solved by a branch-free loop the compiler vectorises (the numpy kernel's
     guards as selects, the same operations and order); chains that are
     collinear, whose bend frame needs the numpy kernel's fallback search, are
-    then solved again one at a time by :func:`_solve_row`.
+    then solved again one at a time by :func:`_solve_row`. The blocks are solved apart, each in scratch
+    of its own.
     """
     n = A.shape[0]
-    S = np.empty((24, _BLOCK))
-    for start in range(0, n, _BLOCK):
+    for block in prange((n + _BLOCK - 1) // _BLOCK):
+        S = np.empty((24, _BLOCK))
+        start = block * _BLOCK
         m = min(_BLOCK, n - start)
         for j in range(m):
             i = start + j

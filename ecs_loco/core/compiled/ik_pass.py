@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import dot3 as _dot
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.compiled.ik import solve_two_bone_into
@@ -51,7 +51,7 @@ def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
     return mid0, hint, mid, tip, reachable, out_of_cone
 
 
-@kernel
+@batched(rows=2)
 def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, band_min, band_max):
     """The rest mid joint, tip and hint carried into the world, each goal's distance from its root, and the aim
     (the goal, moved into its hinge band along its ray from the root where it lies outside)."""
@@ -63,9 +63,10 @@ def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
     d = np.empty(L)
     aim = np.empty((L, 3))
     for i in range(L):
-        b = limb_body[i]
-        if b < 0 or b >= nb:
+        if limb_body[i] < 0 or limb_body[i] >= nb:
             raise IndexError("index out of range for the bodies")
+    for i in prange(L):
+        b = limb_body[i]
         for k in range(3):
             # Summed as transform_rows sums them: ((p + c0 v0) + c1 v1) + c2 v2.
             mid0[i, k] = ((position[b, k] + rotation[b, k, 0] * rest_mid[i, 0]) + rotation[b, k, 1] * rest_mid[i, 1]
@@ -90,13 +91,13 @@ def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
     return mid0, tip0, hint, aim, d
 
 
-@kernel
+@batched(rows=0)
 def pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min):
     """Pin the reachable tips on their goals (in place) and test the solved first segments against their cones."""
     L = d.shape[0]
     reachable = np.empty(L, dtype=np.bool_)
     out_of_cone = np.empty(L, dtype=np.bool_)
-    for i in range(L):
+    for i in prange(L):
         reachable[i] = (d[i] <= reach[i]) and (d[i] >= min_reach[i])
         if reachable[i]:
             tip[i, 0], tip[i, 1], tip[i, 2] = goal[i, 0], goal[i, 1], goal[i, 2]

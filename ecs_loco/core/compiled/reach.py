@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import dot3 as _dot
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.compiled.vec import F64, rows3
@@ -43,10 +43,10 @@ def max_fraction_in_annulus_applies(h0, h1, p, r_min, r_max) -> bool:
     return rows3(h0, h1, p) and _radius_fits(r_min, h0.shape[0]) and _radius_fits(r_max, h0.shape[0])
 
 
-@kernel
+@batched(rows=5)
 def annulus_into(h0, h1, p, r_min, r_max, out):
     """``max_fraction_in_annulus`` of ``(n, 3)`` rows and ``(n,)`` radii into ``out`` ``(n,)``."""
-    for i in range(out.shape[0]):
+    for i in prange(out.shape[0]):
         e0, e1, e2 = h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2]
         f0, f1, f2 = h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2]
         a = _dot(f0, f1, f2, f0, f1, f2)

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.compiled.vec import frozen_c
@@ -101,10 +101,10 @@ def _cell(x, x0, x1, cell, n):
     return j, u - j
 
 
-@kernel
+@batched(rows=8)
 def height_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out):
     """Bilinear heights of the queries ``x, z`` ``(n,)`` into ``out`` ``(n,)``."""
-    for i in range(x.shape[0]):
+    for i in prange(x.shape[0]):
         j, tx = _cell(x[i], x0, x1, cell, nx)
         k, tz = _cell(z[i], z0, z1, cell, nz)
         c = k * nx + j
@@ -114,10 +114,10 @@ def height_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out):
         out[i] = (hi - lo) * tz + lo
 
 
-@kernel
+@batched(rows=8)
 def height_normal_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out_h, out_n):
     """Bilinear heights ``(n,)`` and the patch's exact unit normals ``(n, 3)``."""
-    for i in range(x.shape[0]):
+    for i in prange(x.shape[0]):
         j, tx = _cell(x[i], x0, x1, cell, nx)
         k, tz = _cell(z[i], z0, z1, cell, nz)
         c = k * nx + j

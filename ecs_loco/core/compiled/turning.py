@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.turning import SPEED_FLOOR
 
 
@@ -18,13 +18,13 @@ def turn_lead(base, position, limb_body, lead, angle, step, cap):
     return capped_lead(tx, tz, np.hypot(tx, tz), step, limb_body, float(cap))
 
 
-@kernel
+@batched(rows=0)
 def turn_lead_parts(base, position, limb_body, lead, c, s):
     """The lead's ground-plane components ``tx, tz`` ``(n,)`` with the turn about each body's origin added."""
     n = base.shape[0]
     tx = np.empty(n)
     tz = np.empty(n)
-    for i in range(n):
+    for i in prange(n):
         b = limb_body[i]
         dx = base[i, 0] - position[b, 0]
         dz = base[i, 2] - position[b, 2]
@@ -33,12 +33,12 @@ def turn_lead_parts(base, position, limb_body, lead, c, s):
     return tx, tz
 
 
-@kernel
+@batched(rows=0)
 def capped_lead(tx, tz, length, step, limb_body, cap):
     """``(n, 3)`` leads ``(tx, 0, tz)`` shortened to at most ``cap`` times the body's step (``length = hypot(tx, tz)``)."""
     n = tx.shape[0]
     out = np.zeros((n, 3))
-    for i in range(n):
+    for i in prange(n):
         d = length[i] if length[i] > SPEED_FLOOR else SPEED_FLOOR
         k = (cap * step[limb_body[i]]) / d
         k = 1.0 if 1.0 < k else k

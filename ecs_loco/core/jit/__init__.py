@@ -36,6 +36,18 @@ The switch, read at each call:
 - :func:`set_twin_enabled` and :func:`without` switch single twins off (the
   twin benchmark, ``python -m ecs_loco.bench.twins``, times each one's saving).
 
+Parallel builds, for crowds: the kernels whose rows are independent (each
+row read and written by one iteration, no sum across rows) are compiled twice
+from one body, as a serial loop and as a ``prange`` loop numba spreads over
+the cores (``NUMBA_NUM_THREADS`` of them, default all). A call takes the
+parallel build when its batch has at least :data:`PARALLEL_ROWS` rows
+(:func:`set_parallel_rows`, or the environment variable
+``ECS_LOCO_PARALLEL_ROWS`` at import): starting the threads costs tens of
+microseconds, more than a few creatures' whole kernel. Each row does the same
+operations in either build, so the results are equal bit for bit whatever the
+number of threads. The parallel build compiles only when a batch first
+reaches the threshold, so a start with a few creatures never pays for it.
+
 Kernels are compiled on first use, once per set of argument types (the
 twins hand over the inputs whose types varied between callers in one form,
 read-only or C-ordered, so one compile serves every caller), and cached on disk beside their source (numba's
@@ -65,6 +77,7 @@ from typing import Any, ParamSpec, TypeVar
 __all__ = [
     "AVAILABLE",
     "ENABLED",
+    "PARALLEL_ROWS",
     "TWINS",
     "Twin",
     "backend",
@@ -73,6 +86,7 @@ __all__ = [
     "compiled_before",
     "reference_of",
     "set_enabled",
+    "set_parallel_rows",
     "set_twin_enabled",
     "twinned",
     "use",
@@ -87,6 +101,39 @@ R = TypeVar("R")
 AVAILABLE: bool = importlib.util.find_spec("numba") is not None
 #: The compiled kernels run (read at each call by the dispatching kernels).
 ENABLED: bool = AVAILABLE and os.environ.get("ECS_LOCO_JIT", "1") != "0"
+
+
+def _check_rows(rows: object, name: str) -> int:
+    if isinstance(rows, bool) or not isinstance(rows, int) or rows < 1:
+        raise ValueError(f"{name} must be a positive int, got {rows!r}")
+    return rows
+
+
+def _rows_from_env(default: int) -> int:
+    text = os.environ.get("ECS_LOCO_PARALLEL_ROWS")
+    if text is None:
+        return default
+    try:
+        return _check_rows(int(text), "ECS_LOCO_PARALLEL_ROWS")
+    except ValueError:
+        raise ValueError(f"ECS_LOCO_PARALLEL_ROWS must be a positive integer, got {text!r}") from None
+
+
+#: Rows (legs, or chains to solve) from which a batched kernel runs its parallel build; smaller batches run
+#: the serial one. At 2,048 rows the kernels that have a parallel build take from about 0.1 to a few ms, well
+#: above the threads' start (tens of µs); a tick of ten spiders (80 legs) never reaches it. Read at each call.
+PARALLEL_ROWS: int = _rows_from_env(2048)
+
+
+def set_parallel_rows(rows: int) -> int:
+    """Set :data:`PARALLEL_ROWS`, the batch size from which the parallel builds run; returns the previous value.
+
+    Raises:
+        ValueError: ``rows`` is not a positive int.
+    """
+    global PARALLEL_ROWS
+    previous, PARALLEL_ROWS = PARALLEL_ROWS, _check_rows(rows, "rows")
+    return previous
 
 
 class Twin:
