@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import types
 from collections.abc import Callable
 from typing import Any
 
-import numba
-from numba import prange
+# The parallel builds run on OpenMP where numba finds it. Its threads spin on a core after each parallel
+# loop by default, which on a machine shared with other work (or between a tick's many short loops) burns
+# the other core and delays the work that waits for it; passive threads sleep at once. A policy set by the
+# caller stands. Read when OpenMP loads, at the first parallel call.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from ecs_loco.core import jit
+import numba  # noqa: E402
+from numba import prange  # noqa: E402
+
+from ecs_loco.core import jit  # noqa: E402
 
 # error_model="numpy": a division by zero gives inf or NaN as numpy's does (the
 # kernels guard those rows exactly where their numpy twins do) instead of raising.
@@ -27,9 +34,11 @@ class Batched:
 
     The body loops over its rows with ``numba.prange`` and each iteration writes only its own rows (no sum
     or other reduction across them), so both builds give the same bits for any number of threads. A call
-    whose batch (the length of its positional argument number ``rows``) has at least
-    :data:`ecs_loco.core.jit.PARALLEL_ROWS` rows runs the parallel build, a smaller one the serial build
-    (where ``prange`` is ``range``): threads cost more to start than a small batch costs. Each build
+    whose batch (the length of its positional argument number ``rows``, times ``weight``) reaches
+    :data:`ecs_loco.core.jit.PARALLEL_ROWS` runs the parallel build, a smaller one the serial build
+    (where ``prange`` is ``range``): threads cost more to start than a small batch costs. ``weight`` is
+    how many rows of a one-leg kernel such as the two-bone solve one row of this kernel is worth (a row
+    of the overlap pass measures a leg against every other leg at many moments). Each build
     compiles on its first call; the parallel one is cached in a file of its own (numba keys its cache on
     the function's name, not its options), under the body's name with ``__parallel`` appended.
 
@@ -37,9 +46,10 @@ class Batched:
         serial: the serial build (a numba dispatcher; other kernels may call it).
         parallel: the parallel build.
         rows: which positional argument's length is the batch size.
+        weight: the rows one of its rows counts for against the threshold.
     """
 
-    def __init__(self, body: Callable[..., Any], rows: int) -> None:
+    def __init__(self, body: Callable[..., Any], rows: int, weight: int = 1) -> None:
         twin = types.FunctionType(body.__code__, body.__globals__, body.__name__ + "__parallel", body.__defaults__,
                                   body.__closure__)
         twin.__qualname__ = body.__qualname__ + "__parallel"
@@ -48,26 +58,30 @@ class Batched:
         self.serial = kernel(body)
         self.parallel = parallel_kernel(twin)
         self.rows = rows
-        self.__name__, self.__qualname__, self.__doc__, self.__wrapped__ = (
-            body.__name__, body.__qualname__, body.__doc__, body)
+        self.weight = weight
+        self.__name__, self.__qualname__, self.__module__, self.__doc__, self.__wrapped__ = (
+            body.__name__, body.__qualname__, body.__module__, body.__doc__, body)
 
     def __call__(self, *args: Any) -> Any:
-        build = self.parallel if len(args[self.rows]) >= jit.PARALLEL_ROWS else self.serial
+        build = self.parallel if len(args[self.rows]) * self.weight >= jit.PARALLEL_ROWS else self.serial
         return build(*args)
 
     def __repr__(self) -> str:
         return f"Batched({self.__qualname__})"
 
 
-def batched(rows: int) -> Callable[[Callable[..., Any]], Batched]:
-    """Decorator: :class:`Batched` builds of a ``prange`` kernel body whose batch is positional argument ``rows``.
+def batched(rows: int, weight: int = 1) -> Callable[[Callable[..., Any]], Batched]:
+    """Decorator: :class:`Batched` builds of a ``prange`` kernel body whose batch is positional argument ``rows``,
+    each of its rows counting ``weight`` rows against the threshold.
 
     Raises:
-        ValueError: ``rows`` is not a non-negative int.
+        ValueError: ``rows`` is not a non-negative int, or ``weight`` not a positive int.
     """
     if isinstance(rows, bool) or not isinstance(rows, int) or rows < 0:
         raise ValueError(f"rows must be a non-negative int (an argument's position), got {rows!r}")
-    return lambda body: Batched(body, rows)
+    if isinstance(weight, bool) or not isinstance(weight, int) or weight < 1:
+        raise ValueError(f"weight must be a positive int, got {weight!r}")
+    return lambda body: Batched(body, rows, weight)
 
 
 @kernel

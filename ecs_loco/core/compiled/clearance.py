@@ -68,7 +68,7 @@ def _segment_distance(p, i, q, j):
     return math.sqrt((g0 * g0 + g1 * g1) + g2 * g2)
 
 
-@batched(rows=0)
+@batched(rows=0, weight=16)  # 4 x 4 bone pairs a row
 def _chain_depth_rows(a, ra, b, rb):
     """``(N,)`` chain depths of ``(N, Ja, 3)`` and ``(N, Jb, 3)`` joint rows with ``(N, Ja-1)``, ``(N, Jb-1)`` radii."""
     n = a.shape[0]
@@ -109,7 +109,7 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
     return True
 
 
-@batched(rows=0)
+@batched(rows=0, weight=256)  # a leg against the other legs' bones at up to tens of moments
 def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
     K, Jb = b.shape[1], b.shape[3]

@@ -43,7 +43,8 @@ the cores (``NUMBA_NUM_THREADS`` of them, default all). A call takes the
 parallel build when its batch has at least :data:`PARALLEL_ROWS` rows
 (:func:`set_parallel_rows`, or the environment variable
 ``ECS_LOCO_PARALLEL_ROWS`` at import): starting the threads costs tens of
-microseconds, more than a few creatures' whole kernel. Each row does the same
+microseconds, more than a few creatures' whole kernel (a kernel whose rows are much costlier than a leg's,
+such as the overlap pass, counts each row for several). Each row does the same
 operations in either build, so the results are equal bit for bit whatever the
 number of threads. The parallel build compiles only when a batch first
 reaches the threshold, so a start with a few creatures never pays for it.
@@ -120,9 +121,11 @@ def _rows_from_env(default: int) -> int:
 
 
 #: Rows (legs, or chains to solve) from which a batched kernel runs its parallel build; smaller batches run
-#: the serial one. At 2,048 rows the kernels that have a parallel build take from about 0.1 to a few ms, well
-#: above the threads' start (tens of µs); a tick of ten spiders (80 legs) never reaches it. Read at each call.
-PARALLEL_ROWS: int = _rows_from_env(2048)
+#: the serial one. On two cores the two-bone solve, the costliest kernel a row, gains from about 2,000 rows
+#: (8,192 rows: 0.35 ms serial, 0.21 ms on two threads) and the lighter ones (heightfield lookups, targets)
+#: only from several times that, so the default keeps a crowd of 1,000 spiders (8,000 legs) serial and
+#: sends 10,000 spiders' legs to the threads. Read at each call.
+PARALLEL_ROWS: int = _rows_from_env(16384)
 
 
 def set_parallel_rows(rows: int) -> int:
