@@ -109,7 +109,7 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
     return True
 
 
-@batched(rows=0, weight=256)  # a leg against the other legs' bones at up to tens of moments
+@batched(rows=0, weight=64)  # a leg against the other legs' bones at up to tens of moments
 def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
     K, Jb = b.shape[1], b.shape[3]
