@@ -36,6 +36,19 @@ The switch, read at each call:
 - :func:`set_twin_enabled` and :func:`without` switch single twins off (the
   twin benchmark, ``python -m ecs_loco.bench.twins``, times each one's saving).
 
+Parallel builds, for crowds: the kernels whose rows are independent (each
+row read and written by one iteration, no sum across rows) are compiled twice
+from one body, as a serial loop and as a ``prange`` loop numba spreads over
+the cores (``NUMBA_NUM_THREADS`` of them, default all). A call takes the
+parallel build when its batch has at least :data:`PARALLEL_ROWS` rows
+(:func:`set_parallel_rows`, or the environment variable
+``ECS_LOCO_PARALLEL_ROWS`` at import): starting the threads costs tens of
+microseconds, more than a few creatures' whole kernel (a kernel whose rows are much costlier than a leg's,
+such as the overlap pass, counts each row for several). Each row does the same
+operations in either build, so the results are equal bit for bit whatever the
+number of threads. The parallel build compiles only when a batch first
+reaches the threshold, so a start with a few creatures never pays for it.
+
 Kernels are compiled on first use, once per set of argument types (the
 twins hand over the inputs whose types varied between callers in one form,
 read-only or C-ordered, so one compile serves every caller), and cached on disk beside their source (numba's
@@ -66,6 +79,7 @@ from typing import Any, ParamSpec, TypeVar
 __all__ = [
     "AVAILABLE",
     "ENABLED",
+    "PARALLEL_ROWS",
     "TWINS",
     "Twin",
     "backend",
@@ -78,6 +92,7 @@ __all__ = [
     "mark_filled",
     "reference_of",
     "set_enabled",
+    "set_parallel_rows",
     "set_twin_enabled",
     "twinned",
     "use",
@@ -92,6 +107,41 @@ R = TypeVar("R")
 AVAILABLE: bool = importlib.util.find_spec("numba") is not None
 #: The compiled kernels run (read at each call by the dispatching kernels).
 ENABLED: bool = AVAILABLE and os.environ.get("ECS_LOCO_JIT", "1") != "0"
+
+
+def _check_rows(rows: object, name: str) -> int:
+    if isinstance(rows, bool) or not isinstance(rows, int) or rows < 1:
+        raise ValueError(f"{name} must be a positive int, got {rows!r}")
+    return rows
+
+
+def _rows_from_env(default: int) -> int:
+    text = os.environ.get("ECS_LOCO_PARALLEL_ROWS")
+    if text is None:
+        return default
+    try:
+        return _check_rows(int(text), "ECS_LOCO_PARALLEL_ROWS")
+    except ValueError:
+        raise ValueError(f"ECS_LOCO_PARALLEL_ROWS must be a positive integer, got {text!r}") from None
+
+
+#: Rows (legs, or chains to solve) from which a batched kernel runs its parallel build; smaller batches run
+#: the serial one. On two cores the two-bone solve, the costliest kernel a row, gains from about 2,000 rows
+#: (8,192 rows: 0.35 ms serial, 0.21 ms on two threads) and the lighter ones (heightfield lookups, targets)
+#: only from several times that, so the default keeps a crowd of 1,000 spiders (8,000 legs) serial and
+#: sends 10,000 spiders' legs to the threads. Read at each call.
+PARALLEL_ROWS: int = _rows_from_env(16384)
+
+
+def set_parallel_rows(rows: int) -> int:
+    """Set :data:`PARALLEL_ROWS`, the batch size from which the parallel builds run; returns the previous value.
+
+    Raises:
+        ValueError: ``rows`` is not a positive int.
+    """
+    global PARALLEL_ROWS
+    previous, PARALLEL_ROWS = PARALLEL_ROWS, _check_rows(rows, "rows")
+    return previous
 
 
 class Twin:
