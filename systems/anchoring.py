@@ -55,7 +55,7 @@ from ecs_loco.core.footing import (
     rest_targets,
     walk_leads,
 )
-from ecs_loco.core.vec import where_rows
+from ecs_loco.core.vec import any_set, where_rows
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.stepping.rhythm import lift_schedule
 from ecs_loco.systems.support import support_groups
@@ -122,7 +122,7 @@ class Anchoring(LocomotionSystem):
         knobs = w.tuning.anchoring
         max_slope = w.tuning.footing.max_slope_deg
         base = rest_targets(T.position, cy, sy, lb, tg.rest_offset, tg.displacement, tg.position[:, 1])
-        turns = np.any(M.yaw_rate != 0.0)
+        turns = any_set(M.yaw_rate != 0.0)
         fade = _rhythm_fade(w, stagger_fade(w, cy, sy))
         if fade is not None:
             # The gait pattern's fore-aft stagger phases the steps of a walk ahead; turning or
@@ -139,7 +139,7 @@ class Anchoring(LocomotionSystem):
         hip_y = hips[:, 1]
         hit &= np.abs(hip_y - y) < w.reach
         fallback = ~hit
-        if np.any(fallback):
+        if any_set(fallback):
             x, y, z, hit = self._nearer_foothold(w, hips, x, y, z, hit)
         tg.grounded[:] = hit
         new = np.empty((w.L, 3))
@@ -167,7 +167,7 @@ class Anchoring(LocomotionSystem):
         p = tg.position
         tg.edge[rows] = edge_term(w.terrain, p[rows, 0], p[rows, 2], p[rows, 1], w.reach[rows], terms=terms)
         score = foothold_product(normal_y, p, hips, w.reach, tg.edge, terms=terms)
-        if np.any(fallback):
+        if any_set(fallback):
             # Targets moved in toward the hip (or kept) were not where the normal was read: score them afresh.
             r = np.flatnonzero(fallback)
             score[r], _, _ = score_footholds(w.terrain, p[r, 0], p[r, 2], hips[r], w.reach[r], terms=terms)
@@ -223,7 +223,7 @@ def rhythm_stagger_fade(w: LocomotionWorld) -> np.ndarray | None:
         return None
     groups = support_groups(w)
     on = sched.active & groups.quad[groups.body_group[w.limb_body]]
-    if not np.any(on):
+    if not any_set(on):
         return None
     return np.where(on, 1.0 - keep, 0.0)
 
@@ -257,7 +257,7 @@ def stagger_fade(w: LocomotionWorld, cos_yaw: np.ndarray | None = None,
     side = cy * v[:, 0] - sy * v[:, 2]
     speed = np.hypot(v[:, 0], v[:, 2])
     touched = (M.yaw_rate != 0.0) | (np.abs(side) > SIDEWAYS_EPS * speed + 1e-12)
-    if not np.any(touched):
+    if not any_set(touched):
         return None
     # Of the motion asked for (a body held back for a tick keeps its stagger). Whole while at least
     # stagger_ahead of the motion is ahead (a walk turning gently keeps its wave), fading to none

@@ -70,6 +70,7 @@ from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform, We
 from ecs_loco.core.gait import centre_of_mass, contact_weight, feet_plane, plane_tilt, shortened_change, tilt_by_body
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import required_margin
+from ecs_loco.core.vec import all_set, any_set, filled
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawling_rows, sway_within_pace
 from ecs_loco.systems.resources import LocomotionWorld
@@ -160,17 +161,17 @@ class Gait(LocomotionSystem):
         # Sines of each body's angles once, gathered per pair (a spider has ten pairs).
         yaw_cs = (np.cos(yaw), np.sin(yaw))
         rides = P.realign_mid_step.copy()
-        if rides.any() and w.L:
+        if any_set(rides) and w.L:
             plane, on_plane = self._feet_plane(w)
             on_plane &= rides
         else:
             plane, on_plane = np.zeros((w.B, 3)), np.zeros(w.B, bool)
-        if on_plane.all():
+        if all_set(on_plane):
             pitch_t, roll_t = plane_tilt(plane[:, 0], plane[:, 1], *yaw_cs)
         else:
             pitch_t = self._tilt(w, anchors, yaw_cs, w.pitch_pairs, "pitch")
             roll_t = self._tilt(w, anchors, yaw_cs, w.roll_pairs, "roll", (np.cos(pitch_t), np.sin(pitch_t)))
-            if on_plane.any():
+            if any_set(on_plane):
                 pitch_p, roll_p = plane_tilt(plane[:, 0], plane[:, 1], *yaw_cs)
                 pitch_t = np.where(on_plane, pitch_p, pitch_t)
                 roll_t = np.where(on_plane, roll_p, roll_t)
@@ -188,7 +189,7 @@ class Gait(LocomotionSystem):
         # Cast from a ride height over the body, so a deck overhead is never taken for the ground under it.
         ground, hit = w.terrain.ground_at(w.com[:, 0], w.com[:, 2], below=pos[:, 1] + P.ride_height)
         goal = ground + P.ride_height
-        if on_plane.any():
+        if any_set(on_plane):
             level = plane[:, 2] + plane[:, 0] * (w.com[:, 0] - pos[:, 0]) + plane[:, 1] * (w.com[:, 2] - pos[:, 2])
             goal = np.where(on_plane, np.maximum(level + P.ride_height, self._floor(w, ground, hit)), goal)
             hit = hit | on_plane
@@ -215,7 +216,7 @@ class Gait(LocomotionSystem):
         # rotation and hips already computed for them).
         scale, whole, T.pitch[:], T.roll[:], pos[:, 1] = shortened_change(t, lb, T.pitch, pitch1, T.roll, roll1,
                                                                           pos[:, 1], y1)
-        T.rotation[:] = R1 if whole.all() else w.body_rotation(yaw, T.pitch, T.roll)
+        T.rotation[:] = R1 if all_set(whole) else w.body_rotation(yaw, T.pitch, T.roll)
         if shift is not None:
             moved = np.where(whole[:, None], shift, shift * scale[:, None])
             pos[:, 0] = np.where(whole, p1[:, 0], pos[:, 0] + moved[:, 0])
@@ -245,7 +246,7 @@ class Gait(LocomotionSystem):
         if goal is None or goal.shape != (w.B, 2):
             return None
         active = np.isfinite(goal[:, 0])
-        if not active.any():
+        if not any_set(active):
             return None
         P, M = w.body[Body], w.body[Motion]
         rows = np.flatnonzero(active)
@@ -315,7 +316,7 @@ class Gait(LocomotionSystem):
         """``(L,)`` each foot's weight at mid-swing: ``GaitTuning.pair_air_share`` where a fore and hind foot of
         one side may swing together (a walking or trotting quadruped), else ``air_share``."""
         g = w.tuning.gait
-        share = np.full(w.L, g.air_share)
+        share = filled(w.L, g.air_share)
         groups = support_groups(w)
         if groups.has_quad and w.tuning.rhythm.enabled:
             lb = w.limb_body

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Transform
+from ecs_loco.core.vec import any_set
 
 if TYPE_CHECKING:  # annotations only: this module is imported below resources (by the support margin)
     from ecs_loco.systems.resources import LocomotionWorld
@@ -45,10 +46,10 @@ def strafing_chains(w: LocomotionWorld) -> np.ndarray | None:
         return None
     root = w.chain_root
     strafe = w.body[MovementIntent].strafe[root] != 0.0
-    if not np.any(strafe):
+    if not any_set(strafe):
         return None
     v, yaw = w.body[Motion].velocity[root], w.body[Transform].yaw[root]
     side = np.abs(np.cos(yaw) * v[:, 0] - np.sin(yaw) * v[:, 2])
     out = strafe & (side >= w.tuning.strafing.chain_share * np.hypot(v[:, 0], v[:, 2])) & (side > 0.0)
     out &= np.bincount(root, minlength=w.B)[root] > 1
-    return out if np.any(out) else None
+    return out if any_set(out) else None

@@ -54,7 +54,7 @@ from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import max_fraction_in_annulus
-from ecs_loco.core.vec import clamp, distance, dot, norm
+from ecs_loco.core.vec import any_set, all_set, clamp, distance, dot, filled, norm
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, hold_share
@@ -128,10 +128,10 @@ class Movement(LocomotionSystem):
         blocked = w.body[AwarenessCircle].blocked
         half = np.radians(P.arc_half_width_deg)
         hit = np.zeros(w.B, bool)
-        if blocked.any():
+        if any_set(blocked):
             angle = np.arctan2(local[:, 0], local[:, 2])
             hit = moving & direction_blocked(blocked, angle, half)
-        if hit.any():
+        if any_set(hit):
             wall = nearest_blocked_angle(blocked, angle)
             n = np.stack([np.sin(wall), np.zeros(w.B), np.cos(wall)], axis=-1)
             into = np.maximum(dot(local, n), 0.0)
@@ -144,12 +144,12 @@ class Movement(LocomotionSystem):
         cy, sy = np.cos(T.yaw), np.sin(T.yaw)
         alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
         full_rate = np.radians(P.turn_rate_deg)
-        if (I.turn != 0.0).any():
+        if any_set(I.turn != 0.0):
             full_rate = np.minimum(full_rate, turn_cap(w))
         # Eased toward the intent; a body moving into a blocked arc never coasts into it.
         vel, yaw_rate = eased_motion(local, speed, cy, sy, self._foothold_scale(w), alpha, M.velocity, M.yaw_rate,
                                      hit, I.turn, full_rate, leader)
-        if not leader.all():
+        if not all_set(leader):
             # A strafing chain's sections are carried sideways with its root (``_sideways``):
             # their feet lead and land as for that ground velocity.
             carried = self._sideways(w, T.yaw, vel)
@@ -172,7 +172,7 @@ class Movement(LocomotionSystem):
         yaw1, hips1, _ = self._keep_turn(w, scale < 1.0, pos1, yaw0 + dyaw, yaw1, hips1, hips0, anchors)
         pos1, yaw1, held = self._guard(w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1)
         scale = np.where(held, 0.0, scale)
-        if w.L and held.any():
+        if w.L and any_set(held):
             # A held body still turns if its legs allow it.
             stay = np.where(held[w.limb_body][:, None], hips0, hips1)
             yaw1, hips1, turned = self._keep_turn(w, held, pos1, yaw0 + dyaw, yaw1, stay, hips0, anchors)
@@ -181,7 +181,7 @@ class Movement(LocomotionSystem):
         # (w.hips remembers the hips of the final pose).
         R1 = w.body_rotation(yaw1, T.pitch, T.roll)
         T.rotation[:] = R1
-        if w.L and held.any():
+        if w.L and any_set(held):
             w.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1), fresh=True)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
@@ -196,7 +196,7 @@ class Movement(LocomotionSystem):
         """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
         M, P = w.body[Motion], w.body[Body]
         adapt = P.adaptive_steps
-        if w.L == 0 or not adapt.any():
+        if w.L == 0 or not any_set(adapt):
             M.foothold_scale[:] = 1.0
             return M.foothold_scale
         knobs = w.tuning.movement
@@ -208,7 +208,7 @@ class Movement(LocomotionSystem):
         rel = w.limb[Target].position - w.body[Transform].position[lb]
         v = M.velocity[lb]
         ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
-        worst = np.ones(w.B)
+        worst = filled(w.B, 1.0)
         np.minimum.at(worst, lb[ahead], score[ahead])
         want = least + (1.0 - least) * clamp((worst - low) / (high - low), 0.0, 1.0)
         want = np.where(adapt, want, 1.0)
@@ -224,11 +224,11 @@ class Movement(LocomotionSystem):
         hips of the returned pose.
         """
         kept = np.zeros(w.B, bool)
-        if w.L == 0 or not slowed.any():
+        if w.L == 0 or not any_set(slowed):
             return yaw1, hips1, kept
         single = np.bincount(w.chain_root, minlength=w.B) == 1
         retry = slowed & (yaw_full != yaw1) & single & (w.leader < 0)
-        if not retry.any():
+        if not any_set(retry):
             return yaw1, hips1, kept
         yaw_try = np.where(retry, yaw_full, yaw1)
         T = w.body[Transform]
@@ -243,7 +243,7 @@ class Movement(LocomotionSystem):
         fail = np.zeros(w.B, bool)
         fail[w.limb_body[rows[bad]]] = True
         kept = retry & ~fail
-        if not kept.any():
+        if not any_set(kept):
             return yaw1, hips1, kept
         yaw1 = np.where(kept, yaw_try, yaw1)
         hips = np.array(hips1)
@@ -283,7 +283,7 @@ class Movement(LocomotionSystem):
         """
         root = w.chain_root
         strafing = w.body[MovementIntent].strafe[root] != 0.0
-        if not strafing.any():
+        if not any_set(strafing):
             return None
         y = yaw0[root]
         # The root's right-hand axis on the ground plane (heading yaw faces (sin, cos)).
@@ -307,13 +307,13 @@ class Movement(LocomotionSystem):
 
     def _reach_scale(self, w, hips0, hips1, anchors) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
-        scale = np.ones(w.B)
+        scale = filled(w.B, 1.0)
         if w.L == 0:
             return scale
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
         t = max_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max)
         np.minimum.at(scale, w.limb_body, t)
-        chain = np.ones(w.B)
+        chain = filled(w.B, 1.0)
         np.minimum.at(chain, w.chain_root, scale)
         return chain[w.chain_root]
 
@@ -339,7 +339,7 @@ class Movement(LocomotionSystem):
         after gives a safe fraction. A body already below the threshold may
         only move where the margin grows. Uniform over a chain (one group).
         """
-        out = np.ones(w.B)
+        out = filled(w.B, 1.0)
         if w.L == 0:
             return out
         P = w.body[Body]
@@ -359,7 +359,7 @@ class Movement(LocomotionSystem):
         need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
         step = np.hypot(d[root, 0], d[root, 2])
         check = P.stable_lift[root] & groups.static & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
-        if not check.any():
+        if not any_set(check):
             return out
         g = np.flatnonzero(check)
         com = com_all[g]
@@ -374,7 +374,7 @@ class Movement(LocomotionSystem):
         # a crawling one walks on where its move brings the centre of mass over that support
         # (``t`` above: the move only as far as the margin without the waiting leg grows or holds).
         t = np.where(waits[g], np.minimum(t, hold_share(w, groups)[g]), t)
-        scale = np.ones(groups.G)
+        scale = filled(groups.G, 1.0)
         scale[g] = t
         return scale[groups.body_group]
 
@@ -388,7 +388,7 @@ class Movement(LocomotionSystem):
         if w.L == 0:
             return None
         short = scale < 1.0
-        if not short.any():
+        if not any_set(short):
             return est_hips  # the pose is the estimate's, bit for bit, and its hips are remembered
         R1 = w.body_rotation(yaw1, w.body[Transform].pitch, w.body[Transform].roll)
         rows = np.flatnonzero(short[w.limb_body])
@@ -410,7 +410,7 @@ class Movement(LocomotionSystem):
         d0 = distance(hips0, anchors)
         d1 = distance(hips1, anchors)
         bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
-        if not bad.any():
+        if not any_set(bad):
             return pos1, yaw1, held
         chain_bad = np.zeros(w.B, bool)
         chain_bad[w.chain_root[w.limb_body[bad]]] = True

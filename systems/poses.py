@@ -15,7 +15,9 @@ import numpy as np
 
 from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
 
-__all__ = ["MEMO_POSES", "Memo", "PoseMemo"]
+__all__ = ["MEMO_POSES", "Memo", "PoseMemo", "key_bits"]
+
+F64 = np.dtype(np.float64)
 
 #: How many body poses are remembered (Movement's and Gait's of one tick and the last one).
 MEMO_POSES = 3
@@ -34,9 +36,12 @@ class Memo:
 
     def get(self, generation: int, key: tuple) -> np.ndarray | None:
         """The value remembered for ``key`` (a tuple of arrays) in ``generation``, or None."""
-        wanted = _bits(key)
-        for k, (gen, bits, value) in enumerate(self.entries):
-            if gen == generation and bits == wanted:
+        return self.find(generation, _bits(key))
+
+    def find(self, generation: int, bits: tuple) -> np.ndarray | None:
+        """The value remembered for a key whose :func:`key_bits` are ``bits``, in ``generation``, or None."""
+        for k, (gen, known, value) in enumerate(self.entries):
+            if gen == generation and known == bits:
                 if k:
                     self.entries.insert(0, self.entries.pop(k))
                 return value
@@ -44,9 +49,13 @@ class Memo:
 
     def put(self, generation: int, key: tuple, value: np.ndarray, fresh: bool = False) -> np.ndarray:
         """Remember ``value`` for ``key``; ``fresh``: the caller made it and keeps no reference (no copy)."""
+        return self.store(generation, _bits(key), value, fresh)
+
+    def store(self, generation: int, bits: tuple, value: np.ndarray, fresh: bool = False) -> np.ndarray:
+        """:meth:`put` for a key whose :func:`key_bits` are ``bits`` (a lookup that missed has them already)."""
         value = value if fresh and value.dtype == np.float64 else np.array(value, np.float64)
         value.setflags(write=False)  # (assigning flags.writeable leaks a little each time in numpy 2.4)
-        self.entries.insert(0, (generation, _bits(key), value))
+        self.entries.insert(0, (generation, bits, value))
         del self.entries[self.size:]
         return value
 
@@ -58,10 +67,14 @@ def _bits(key: tuple) -> tuple:
     """
     out = []
     for a in key:
-        a = np.asarray(a, np.float64)
+        if type(a) is not np.ndarray or a.dtype != F64:
+            a = np.asarray(a, np.float64)
         out.append(a.shape)
         out.append(a.tobytes())
     return tuple(out)
+
+
+key_bits = _bits
 
 
 class PoseMemo:
@@ -75,39 +88,47 @@ class PoseMemo:
     def hips(self, generation: int, position: np.ndarray, rotation: np.ndarray, limb_body: np.ndarray,
              rest_root: np.ndarray) -> np.ndarray:
         """``(L, 3)`` read-only hips of bodies at ``position`` ``(B, 3)``, ``rotation`` ``(B, 3, 3)``."""
-        key = (position, rotation)
-        found = self._hips.get(generation, key)
+        bits = _bits((position, rotation))
+        found = self._hips.find(generation, bits)
         if found is None:
             hips = transform_rows(rotation, position, limb_body, rest_root)
-            found = self._hips.put(generation, key, hips, fresh=True)
+            found = self._hips.store(generation, bits, hips, fresh=True)
         return found
 
     def remember_hips(self, generation: int, position: np.ndarray, rotation: np.ndarray, hips: np.ndarray,
                       fresh: bool = False) -> np.ndarray:
         """Remember ``hips`` as those of the pose; returns them read-only (``fresh``: kept without a copy)."""
-        return self._hips.put(generation, (np.asarray(position, np.float64), np.asarray(rotation, np.float64)), hips,
-                              fresh=fresh)
+        return self._hips.put(generation, (position, rotation), hips, fresh=fresh)
 
     def rotation(self, generation: int, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
         """Read-only :func:`ecs_loco.core.frames.body_rotation` of the angles."""
-        key = tuple(np.asarray(a, np.float64) for a in (yaw, pitch, roll))
-        found = self._rotation.get(generation, key)
+        key = (_f64(yaw), _f64(pitch), _f64(roll))
+        bits = _bits(key)
+        found = self._rotation.find(generation, bits)
         if found is None:
             if key[0].ndim == 1 and key[0].shape == key[1].shape == key[2].shape:
-                (cy, sy), (cp, sp), (cr, sr) = (self._cos_sin(generation, a) for a in key)
+                # Each angle's own key is its part of the rotation's (shape, bytes).
+                cy, sy = self._cos_sin(generation, key[0], bits[0:2])
+                cp, sp = self._cos_sin(generation, key[1], bits[2:4])
+                cr, sr = self._cos_sin(generation, key[2], bits[4:6])
                 R = rotation_from_trig(cy, sy, cp, -sp, cr, sr)
             else:
                 R = body_rotation(*key)
-            found = self._rotation.put(generation, key, R, fresh=True)
+            found = self._rotation.store(generation, bits, R, fresh=True)
         return found
 
-    def _cos_sin(self, generation: int, angle: np.ndarray) -> np.ndarray:
-        """``(2, n)`` cosines and sines of ``angle`` ``(n,)``."""
-        found = self._trig.get(generation, (angle,))
+    def _cos_sin(self, generation: int, angle: np.ndarray, bits: tuple) -> np.ndarray:
+        """``(2, n)`` cosines and sines of ``angle`` ``(n,)``, whose :func:`key_bits` are ``bits``."""
+        found = self._trig.find(generation, bits)
         if found is None:
             # Into one array's rows (``np.stack``'s Python wrapper costs several times the two ufuncs here).
             trig = np.empty((2, *angle.shape))
             np.cos(angle, out=trig[0])
             np.sin(angle, out=trig[1])
-            found = self._trig.put(generation, (angle,), trig, fresh=True)
+            found = self._trig.store(generation, bits, trig, fresh=True)
         return found
+
+
+def _f64(a) -> np.ndarray:
+    """``a`` as a float64 array (itself when it is one)."""
+    return a if type(a) is np.ndarray and a.dtype == F64 else np.asarray(a, np.float64)

@@ -22,7 +22,7 @@ import numpy as np
 
 from ecs_loco.components import Body, MovementIntent, TipConstraint, Weight
 from ecs_loco.core.crawl import crawl_admitted
-from ecs_loco.core.schedule import gate_strength
+from ecs_loco.core.schedule import asked_gate_strength
 from ecs_loco.core.support import groups_intact, margin_floor, support_margin
 from ecs_loco.core.vec import clamp
 from ecs_loco.systems.intent import asked_speed
@@ -159,11 +159,12 @@ def body_gate_strength(w: LocomotionWorld, rows: np.ndarray) -> np.ndarray:
     """``(n,)`` in [0, 1]: the stability gate's strength for bodies ``rows`` at the speed their intent asks.
 
     :func:`ecs_loco.core.schedule.gate_strength` of :func:`asked_speed`, with
-    walking speed ``movement_speed / body weight``.
+    walking speed ``movement_speed / body weight``, in one pass
+    (:func:`ecs_loco.core.schedule.asked_gate_strength`).
     """
-    P = w.body[Body]
-    return gate_strength(asked_speed(w, rows), P.movement_speed[rows] / w.body_weight()[rows],
-                         P.sprint_multiplier[rows], P.speed_gait[rows])
+    P, I = w.body[Body], w.body[MovementIntent]
+    return asked_gate_strength(np.asarray(rows), np.hypot(I.forward, I.strafe), I.sprint, P.movement_speed,
+                               P.sprint_multiplier, w.body_weight(), P.speed_gait)
 
 
 def group_com(w: LocomotionWorld, groups: SupportGroups) -> np.ndarray:

@@ -21,7 +21,7 @@ pytest.importorskip("numba")
 from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
-from ecs_loco.core import clip, foothold_score, frames, ik, jit, support  # noqa: E402
+from ecs_loco.core import clip, foothold_score, frames, ik, jit, schedule, support  # noqa: E402
 from ecs_loco.core.rhythm import WaveKnobs  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
 
@@ -612,6 +612,23 @@ def _asked_motion(rng):
                         rng.uniform(0.05, 3.0, B)), {})}
 
 
+@inputs("ecs_loco.core.schedule.asked_gate_strength")
+def _asked_gate_strength(rng):
+    B = 400
+    length = rng.uniform(0.0, 1.6, B)
+    length[:10] = 0.0  # standing
+    length[10:20] = 1.0
+    length[20:22] = np.nan
+    mult = rng.uniform(0.5, 2.5, B)  # at most 1: no sprint band, the gate stays full
+    mult[30:40] = 1.0
+    speed, weight = rng.uniform(0.0, 4.0, B), rng.uniform(0.05, 3.0, B)
+    sprint, gait = rng.random(B) < 0.5, rng.random(B) < 0.7
+    rows = rng.integers(-B, B, 300)
+    cols = (length, sprint, speed, mult, weight, gait)
+    return {"bodies": ((np.arange(B), *cols), {}), "picked rows": ((rows, *cols), {}),
+            "no rows": ((np.zeros(0, np.int64), *cols), {})}
+
+
 @inputs("ecs_loco.core.motion.eased_motion")
 def _eased_motion(rng):
     B = 400
@@ -883,3 +900,10 @@ def test_the_switch_takes_only_a_bool_and_restores_itself():
         assert jit.ENABLED is (not before)
         assert jit.backend() == ("numba" if not before else "numpy")
     assert jit.ENABLED is before
+
+
+def test_the_gate_strength_of_a_row_out_of_range_raises_index_error_on_either_kernels():
+    cols = (np.ones(3), np.zeros(3, bool), np.ones(3), np.full(3, 2.0), np.ones(3), np.ones(3, bool))
+    for flag in (False, True):
+        with jit.use(flag), pytest.raises(IndexError):
+            schedule.asked_gate_strength(np.array([0, 3]), *cols)

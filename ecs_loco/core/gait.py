@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ecs_loco.core import jit
+from ecs_loco.core.vec import clamp
 
 
 def starting_displacement(n: int, step_size: float) -> np.ndarray:
@@ -105,7 +106,8 @@ def contact_weight(planted: npt.ArrayLike, progress: npt.ArrayLike, air_share: n
     ``s`` is the swing's ``progress`` clipped to [0, 1], so the weight leaves 1 at lift-off and comes back to
     it at touch-down without a jump, lowest (``air_share``, in [0, 1], a float or one per foot) at mid-swing.
     """
-    s = np.clip(np.asarray(progress, np.float64), 0.0, 1.0)
+    # (``clamp``, not ``np.clip``: the two differ only in the sign of a zero, whose sine weighs the same.)
+    s = clamp(np.asarray(progress, np.float64), 0.0, 1.0)
     return np.where(planted, 1.0, 1.0 - (1.0 - air_share) * np.sin(np.pi * s))
 
 

@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
-__all__ = ["gate_strength", "queue_claim", "queue_held", "required_margin"]
+__all__ = ["asked_gate_strength", "gate_strength", "queue_claim", "queue_held", "required_margin"]
 
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
@@ -43,6 +44,20 @@ def gate_strength(speed: np.ndarray, walk_speed: np.ndarray, sprint_multiplier: 
     span = walk_speed * (sprint_multiplier - 1.0)
     over = np.where(span > 0.0, (speed - walk_speed) / np.where(span > 0.0, span, 1.0), 0.0)
     return np.where(follows_speed, 1.0 - clamp(over, 0.0, 1.0), 1.0)
+
+
+@jit.twinned
+def asked_gate_strength(rows: np.ndarray, intent_length: np.ndarray, sprint: np.ndarray, movement_speed: np.ndarray,
+                        sprint_multiplier: np.ndarray, weight: np.ndarray, follows_speed: np.ndarray) -> np.ndarray:
+    """``(n,)`` :func:`gate_strength` of bodies ``rows`` ``(n,)`` int at the ground speed their intent asks.
+
+    The asked speed is walking speed (``movement_speed / weight``) times ``sprint_multiplier`` where
+    ``sprint``, times ``intent_length`` (the intent's length) capped at 1. Every other argument is a
+    ``(B,)`` column of all the bodies (``weight`` already floored above 0); ``rows`` picks the bodies.
+    """
+    walk = movement_speed[rows] / weight[rows]
+    speed = walk * np.where(sprint[rows], sprint_multiplier[rows], 1.0) * np.minimum(intent_length[rows], 1.0)
+    return gate_strength(speed, walk, sprint_multiplier[rows], follows_speed[rows])
 
 
 def required_margin(strength: np.ndarray, margin_fraction: np.ndarray, footprint: np.ndarray) -> np.ndarray:

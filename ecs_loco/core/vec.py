@@ -1,4 +1,4 @@
-"""Row-wise dot products and lengths of ``(..., 3)`` arrays, and a cheap clamp.
+"""Row-wise dot products and lengths of ``(..., 3)`` arrays, a cheap clamp, and cheap tests and fills of small arrays.
 
 Written for speed: on this project's hot path (8,000 rows) numpy reduces a
 length-3 last axis slowly: ``(a * b).sum(-1)`` and ``np.linalg.norm(a, axis=-1)``
@@ -70,3 +70,24 @@ def clamp(x: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayLike, out: np.ndarra
         return np.minimum(np.maximum(x, lo), hi)
     np.maximum(x, lo, out=out)
     return np.minimum(out, hi, out=out)
+
+
+def any_set(a: np.ndarray) -> bool:
+    """``bool(a.any())``: some element of ``a`` (any shape) is nonzero (NaN counts, as in ``any``).
+
+    ``np.count_nonzero`` is one C call; ``ndarray.any`` goes through numpy's Python reduction wrapper,
+    several times the cost on the few rows of a tick of a handful of creatures, and a tick asks dozens of times.
+    """
+    return np.count_nonzero(a) > 0
+
+
+def all_set(a: np.ndarray) -> bool:
+    """``bool(a.all())``: every element of the array ``a`` (any shape; True when empty) is nonzero, as :func:`any_set`."""
+    return np.count_nonzero(a) == a.size
+
+
+def filled(n: int, value: float) -> np.ndarray:
+    """``np.full(n, value)`` as float64 ``(n,)``: ``np.full`` and ``np.ones`` are Python wrappers around the same fill."""
+    out = np.empty(n)
+    out.fill(value)
+    return out

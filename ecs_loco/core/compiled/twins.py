@@ -26,6 +26,7 @@ from ecs_loco.core import (
     motion,
     reach,
     rhythm,
+    schedule,
     support,
     trigger,
     turning,
@@ -45,6 +46,7 @@ from ecs_loco.core.compiled import ik_pass as ik_pass_twins
 from ecs_loco.core.compiled import motion as motion_twins
 from ecs_loco.core.compiled import reach as reach_twins
 from ecs_loco.core.compiled import rhythm as rhythm_twins
+from ecs_loco.core.compiled import schedule as schedule_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
 from ecs_loco.core.compiled import trigger as trigger_twins
@@ -92,6 +94,8 @@ wire(gait.shortened_change, gait_twins.shortened_change, gait_twins.shortened_ch
 # Movement: the asked motion, eased; following sections pulled after their leaders.
 wire(motion.asked_motion, motion_twins.asked_motion)
 wire(motion.eased_motion, motion_twins.eased_motion)
+# The stability gate's strength at the asked speed (Movement, Gait and the gate ask it).
+wire(schedule.asked_gate_strength, schedule_twins.asked_gate_strength, schedule_twins.asked_gate_strength_applies)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
