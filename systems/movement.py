@@ -53,8 +53,8 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
-from ecs_loco.core.reach import max_fraction_in_annulus
-from ecs_loco.core.vec import any_set, all_set, clamp, distance, dot, filled, norm
+from ecs_loco.core.reach import leaves_reach, max_fraction_in_annulus
+from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, hold_share
@@ -237,9 +237,7 @@ class Movement(LocomotionSystem):
         h = transform_rows(R, pos, w.limb_body[rows], w.rest_root[rows])
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
         r_min, r_max = r_min[rows], r_max[rows]
-        d0 = distance(hips0[rows], anchors[rows])
-        d1 = distance(h, anchors[rows])
-        bad = ((d1 > r_max) & (d1 > d0)) | ((d1 < r_min) & (d1 < d0))
+        bad = leaves_reach(hips0[rows], h, anchors[rows], r_max, r_min)
         fail = np.zeros(w.B, bool)
         fail[w.limb_body[rows[bad]]] = True
         kept = retry & ~fail
@@ -407,9 +405,7 @@ class Movement(LocomotionSystem):
         held = np.zeros(w.B, bool)
         if w.L == 0:
             return pos1, yaw1, held
-        d0 = distance(hips0, anchors)
-        d1 = distance(hips1, anchors)
-        bad = ((d1 > w.reach) & (d1 > d0)) | ((d1 < w.min_reach) & (d1 < d0))
+        bad = leaves_reach(hips0, hips1, anchors, w.reach, w.min_reach)
         if not any_set(bad):
             return pos1, yaw1, held
         chain_bad = np.zeros(w.B, bool)

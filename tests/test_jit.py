@@ -269,6 +269,13 @@ def _max_fraction_in_annulus(rng):
             "one anchor": ((h0, h1, p[0], 0.1, 0.7), {})}
 
 
+@inputs("ecs_loco.core.reach.leaves_reach")
+def _leaves_reach(rng):
+    h0, h1, p, r_min, r_max = _moves(rng, 8000)
+    h1[:50] = h0[:50]  # still: never out
+    return {"bands per row": ((h0, h1, p, r_max, r_min), {}), "one band": ((h0, h1, p, 0.7, 0.1), {})}
+
+
 @inputs("ecs_loco.core.trigger.step_trigger")
 def _step_trigger(rng):
     L = 4000

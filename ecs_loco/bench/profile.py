@@ -28,6 +28,7 @@ import pstats
 import statistics
 import sys
 import time
+from collections.abc import Callable
 
 import esper
 
@@ -36,7 +37,7 @@ from ecs_loco.bench.targets import demo_like_scene
 from ecs_loco.core import jit
 from ecs_loco.simulation import Simulation
 
-__all__ = ["alternating_cpu_ms", "main", "profile_systems", "system_cpu_ms"]
+__all__ = ["alternating_cpu_ms", "calls_per_tick", "main", "profile_systems", "system_cpu_ms"]
 
 
 def _timed_ticks(sim: Simulation, ticks: int, out: dict[str, list[float]]) -> None:
@@ -95,6 +96,23 @@ def profile_systems(sim: Simulation, ticks: int, systems: set[str] | None = None
     return prof
 
 
+def calls_per_tick(make: Callable[[], Simulation], warmup: int, ticks: int) -> dict[str, float]:
+    """Python-level function calls a tick (cProfile's count, the same on any machine) of each system, by class name.
+
+    Each system is counted on a world of its own made by ``make``, walked ``warmup`` ticks, then ``ticks``
+    ticks with only that system profiled (one profiler at a time: the counts never mix).
+    """
+    sim = make()
+    with sim._active():
+        names = [type(p).__name__ for p in esper._processors]
+    out: dict[str, float] = {}
+    for name in names:
+        sim = make()
+        sim.step(warmup)
+        out[name] = pstats.Stats(profile_systems(sim, ticks, {name})).total_calls / ticks
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the profile; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m ecs_loco.bench.profile", description=__doc__.splitlines()[0])
@@ -111,7 +129,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--without", nargs="*", default=(), metavar="TWIN",
                     help="with --cpu-table: also time these twins switched off (their numpy references run), in "
                          "alternating blocks of ticks of the same worlds, and print both")
+    ap.add_argument("--calls", action="store_true",
+                    help="no profile: each system's Python function calls a tick (deterministic, machine-independent)")
     args = ap.parse_args(argv)
+    if args.ticks < 1 or args.warmup < 0:
+        ap.error(f"--ticks must be at least 1 and --warmup at least 0, got {args.ticks} and {args.warmup}")
     if args.kernels != "auto":
         jit.set_enabled(args.kernels == "numba")
     if args.cpu_table is not None:
@@ -128,6 +150,15 @@ def main(argv: list[str] | None = None) -> int:
             cpu = system_cpu_ms(sim, args.ticks)
             print(f"{label:>16}: " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
                   + f"  total {sum(cpu.values()):.3f}", flush=True)
+        return 0
+    if args.calls:
+        def make() -> Simulation:
+            return demo_like_scene(0) if args.scene else crowd(args.spiders, seed=0)[0]
+
+        calls = calls_per_tick(make, 1 + args.warmup, args.ticks)
+        label = "demo-like scene" if args.scene else f"{args.spiders} spiders"
+        print(f"{label}, kernels {jit.backend()}, Python calls a tick (mean of {args.ticks}):")
+        print("  " + "  ".join(f"{k} {v:.1f}" for k, v in calls.items()) + f"  total {sum(calls.values()):.1f}")
         return 0
     sim = demo_like_scene(0) if args.scene else crowd(args.spiders, seed=0)[0]
     sim.step(1 + args.warmup)

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ecs_loco.core import jit
-from ecs_loco.core.vec import clamp, dot
+from ecs_loco.core.vec import clamp, distance, dot
 
 #: A move whose squared length is at most this is no move (the quadratics would divide by it).
 STILL2 = 1e-18
@@ -132,3 +132,17 @@ def _annulus_full(e, f, a, ee, g, r2, r_min) -> np.ndarray:
     enters = moves & (disc > 0.0) & (t_enter >= 0.0) & (t_enter <= 1.0)
     outside = np.where(c >= 0.0, np.where(enters, t_enter, 1.0), np.where(b > 0.0, 1.0, 0.0))
     return np.minimum(within, outside)
+
+
+@jit.twinned
+def leaves_reach(h0: np.ndarray, h1: np.ndarray, p: np.ndarray, r_max: npt.ArrayLike,
+                 r_min: npt.ArrayLike) -> np.ndarray:
+    """``(n,)`` bool: the hip's move from ``h0`` to ``h1`` ``(n, 3)`` takes it out of its band about ``p`` ``(n, 3)``.
+
+    Out: the hip ends farther from ``p`` than ``r_max`` and farther than it started, or nearer than ``r_min``
+    and nearer than it started (a hip already outside may move back toward the band). Radii ``(n,)`` or
+    one for every row, in metres.
+    """
+    d0 = distance(h0, p)
+    d1 = distance(h1, p)
+    return ((d1 > r_max) & (d1 > d0)) | ((d1 < r_min) & (d1 < d0))

@@ -100,3 +100,27 @@ def within_fraction(e0, e1, e2, f0, f1, f2, r2):
     if c <= 0.0:
         return t_inside
     return 1.0 if b < 0.0 else 0.0
+
+
+def leaves_reach(h0, h1, p, r_max, r_min):
+    """``reach.leaves_reach`` of ``(n, 3)`` rows: both distances and the test in one pass."""
+    n = h0.shape[0]
+    return leaves_reach_rows(h0, h1, p, _radii(r_max, n), _radii(r_min, n))
+
+
+def leaves_reach_applies(h0, h1, p, r_max, r_min) -> bool:
+    return rows3(h0, h1, p) and _radius_fits(r_max, h0.shape[0]) and _radius_fits(r_min, h0.shape[0])
+
+
+@kernel
+def leaves_reach_rows(h0, h1, p, r_max, r_min):
+    """Per row, the distances summed ``(x² + y²) + z²`` as ``vec.distance`` sums them, then the band test."""
+    n = h0.shape[0]
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        a0, a1, a2 = h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2]
+        b0, b1, b2 = h1[i, 0] - p[i, 0], h1[i, 1] - p[i, 1], h1[i, 2] - p[i, 2]
+        d0 = math.sqrt((a0 * a0 + a1 * a1) + a2 * a2)
+        d1 = math.sqrt((b0 * b0 + b1 * b1) + b2 * b2)
+        out[i] = (d1 > r_max[i] and d1 > d0) or (d1 < r_min[i] and d1 < d0)
+    return out

@@ -50,7 +50,8 @@ def frozen_inputs(twin: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(twin)
     def call(*args: Any) -> Any:
-        return twin(*(frozen(a) if type(a) is np.ndarray else a for a in args))
+        # (A list, not a generator: this runs at every call, and a generator resumes once per argument.)
+        return twin(*[frozen(a) if type(a) is np.ndarray and a.flags.writeable else a for a in args])
 
     return call
 

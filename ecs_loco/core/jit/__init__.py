@@ -144,8 +144,13 @@ def twinned(reference: Callable[P, R]) -> Callable[P, R]:
     def kernel(*args: P.args, **kwargs: P.kwargs) -> R:
         if ENABLED and entry.on:
             applies = entry.applies
-            if applies is None or applies(*args, **kwargs):
-                return entry.compiled(*args, **kwargs)
+            # Most calls pass no keywords; spreading an empty dict costs a little each call, and a tick of a few
+            # creatures is hundreds of these calls.
+            if kwargs:
+                if applies is None or applies(*args, **kwargs):
+                    return entry.compiled(*args, **kwargs)
+            elif applies is None or applies(*args):
+                return entry.compiled(*args)
         return reference(*args, **kwargs)
 
     functools.update_wrapper(kernel, reference)
