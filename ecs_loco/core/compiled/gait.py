@@ -14,6 +14,7 @@ import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.compiled._numba import minimum as _min
+from ecs_loco.core.compiled.vec import F64
 
 
 def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis, threshold, limb_weight, min_spread, pitch_cs=None):
@@ -176,16 +177,27 @@ def feet_plane(planted, position, lift_off, destination, progress, weight, membe
 
 def feet_plane_applies(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
                        centre, min_spread) -> bool:
-    """Feet as float64 ``(L, 3)`` rows and ``(L,)`` columns, int members, the rest as :func:`fit_plane_applies`."""
+    """Feet as float64 ``(L, 3)`` rows and ``(L,)`` columns, int members, the rest as :func:`fit_plane_applies`.
+
+    (Checked one argument at a time, without building the points :func:`fit_plane_applies` would check:
+    this runs at every call, a few times a tick.)
+    """
     L = len(planted)
+    if type(planted) is not np.ndarray or planted.dtype != np.bool_ or planted.shape != (L,):
+        return False
+    for v in (position, lift_off, destination):
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != (L, 3):
+            return False
+    for v in (progress, weight):
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != (L,):
+            return False
+    if type(member_limb) is not np.ndarray or member_limb.dtype.kind != "i" or member_limb.ndim != 1:
+        return False
+    M = len(member_limb)
     return (
-        type(planted) is np.ndarray and planted.dtype == np.bool_ and planted.shape == (L,)
-        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L, 3)
-                for v in (position, lift_off, destination))
-        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L,) for v in (progress, weight))
-        and type(member_limb) is np.ndarray and member_limb.dtype.kind == "i" and member_limb.ndim == 1
-        and fit_plane_applies(np.empty((len(member_limb), 3)), np.empty(len(member_limb)), member_group, centre,
-                              min_spread)
+        type(member_group) is np.ndarray and member_group.dtype.kind == "i" and member_group.shape == (M,)
+        and type(centre) is np.ndarray and centre.dtype == F64 and centre.ndim == 2 and centre.shape[1] == 3
+        and np.ndim(min_spread) in (0, 1) and np.size(min_spread) in (1, len(centre))
     )
 
 
