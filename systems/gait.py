@@ -67,7 +67,15 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.components import Body, Limb, Motion, TipConstraint, Transform, Weight
-from ecs_loco.core.gait import centre_of_mass, contact_weight, feet_plane, plane_tilt, shortened_change, tilt_by_body
+from ecs_loco.core.gait import (
+    centre_of_mass,
+    contact_weight,
+    feet_plane,
+    plane_tilt,
+    settled_tilt,
+    shortened_change,
+    tilt_by_body,
+)
 from ecs_loco.core.reach import max_fraction_in_annulus
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.core.vec import all_set, any_set, filled
@@ -177,11 +185,8 @@ class Gait(LocomotionSystem):
                 roll_t = np.where(on_plane, roll_p, roll_t)
         tc = w.limb[TipConstraint]
         lb = w.limb_body
-        in_air = np.bincount(lb, weights=(~tc.planted).astype(float), minlength=w.B)
         alpha = 1.0 - np.exp(-w.dt * P.realignment_speed / w.body_weight())
-        settle = np.where((in_air == 0) | rides, alpha, 0.0)
-        pitch1 = T.pitch + (pitch_t - T.pitch) * settle
-        roll1 = T.roll + (roll_t - T.roll) * settle
+        pitch1, roll1 = settled_tilt(tc.planted, lb, rides, alpha, T.pitch, pitch_t, T.roll, roll_t)
 
         # Ride height above the plane under the centre of mass (or above the ground there); riding its feet,
         # the body and each of its hips stay min_clearance of the ride height above the ground under them

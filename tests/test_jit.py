@@ -276,6 +276,17 @@ def _leaves_reach(rng):
     return {"bands per row": ((h0, h1, p, r_max, r_min), {}), "one band": ((h0, h1, p, 0.7, 0.1), {})}
 
 
+@inputs("ecs_loco.core.gait.settled_tilt")
+def _settled_tilt(rng):
+    B, L = 300, 2400
+    lb = np.sort(rng.integers(0, B, L))
+    planted = rng.random(L) < 0.97  # some bodies with every foot down
+    cols = rng.uniform(-0.6, 0.6, (4, B))
+    cols[:, :5] = -0.0
+    args = (planted, lb, rng.random(B) < 0.3, rng.uniform(0.0, 1.0, B), *cols)
+    return {"bodies": (args, {}), "no limbs": ((np.zeros(0, bool), np.zeros(0, np.int64), *args[2:]), {})}
+
+
 @inputs("ecs_loco.core.trigger.step_trigger")
 def _step_trigger(rng):
     L = 4000
@@ -829,11 +840,11 @@ def test_the_dispatching_kernel_keeps_the_reference_s_name_and_docstring():
 
 def test_the_twin_benchmark_prints_each_twin_s_saving_and_a_verdict(capsys):
     assert bench_twins.main(["--sizes", "1", "--record", "3", "--repeats", "1", "--warmup", "1", "--ab", "1",
-                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.vec.distance"]) == 0
+                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.reach.leaves_reach"]) == 0
     out = capsys.readouterr().out
     assert "| 1: calls | 1: saving | 1: ticks | verdict |" in out
-    row = next(line for line in out.splitlines() if line.startswith("| vec.distance | "))
-    assert float(row.split(" | ")[1]) > 0  # distances measured in every tick
+    row = next(line for line in out.splitlines() if line.startswith("| reach.leaves_reach | "))
+    assert float(row.split(" | ")[1]) > 0  # Movement's reach guard runs in every tick
     assert "| all twins | " in out
     with pytest.raises(SystemExit):
         bench_twins.main(["--twins", "nothing"])

@@ -204,6 +204,21 @@ def shortened_change(fraction: np.ndarray, limb_body: np.ndarray, pitch0: np.nda
     return scale, whole, pitch, roll, y
 
 
+@jit.twinned
+def settled_tilt(planted: np.ndarray, limb_body: np.ndarray, rides: np.ndarray, alpha: np.ndarray,
+                 pitch: np.ndarray, pitch_target: np.ndarray, roll: np.ndarray,
+                 roll_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(pitch, roll)`` ``(B,)`` radians eased by ``alpha`` toward their targets where a body may settle.
+
+    A body settles its tilt while all its feet are down (``planted`` ``(L,)`` bool of limbs on bodies
+    ``limb_body`` ``(L,)`` int) or where it ``rides`` ``(B,)`` bool its feet mid-step; elsewhere it keeps
+    its angles exactly. ``alpha``, ``pitch``, ``pitch_target``, ``roll``, ``roll_target``: ``(B,)``.
+    """
+    in_air = np.bincount(limb_body, weights=(~planted).astype(float), minlength=len(pitch))
+    settle = np.where((in_air == 0) | rides, alpha, 0.0)
+    return pitch + (pitch_target - pitch) * settle, roll + (roll_target - roll) * settle
+
+
 def plane_tilt(slope_x: npt.ArrayLike, slope_z: npt.ArrayLike, cos_yaw: npt.ArrayLike,
                sin_yaw: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """``(pitch, roll)`` radians ``(...)`` that put a body's up axis on the normal of the plane ``y = a·x + b·z``.

@@ -269,3 +269,38 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
             roll[b] = roll0[b] + (roll1[b] - roll0[b]) * s
             y[b] = y0[b] + (y1[b] - y0[b]) * s
     return scale, whole, pitch, roll, y
+
+
+def settled_tilt_applies(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target) -> bool:
+    """Bool ``(L,)`` feet on int ``(L,)`` bodies, a bool ``(B,)`` and float64 ``(B,)`` columns."""
+    if type(planted) is not np.ndarray or planted.dtype != np.bool_ or planted.ndim != 1:
+        return False
+    if type(limb_body) is not np.ndarray or limb_body.dtype.kind != "i" or limb_body.shape != planted.shape:
+        return False
+    B = len(pitch)
+    if type(rides) is not np.ndarray or rides.dtype != np.bool_ or rides.shape != (B,):
+        return False
+    for v in (alpha, pitch, pitch_target, roll, roll_target):
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != (B,):
+            return False
+    return True
+
+
+@kernel
+def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target):
+    """``gait.settled_tilt``: which bodies have a foot in the air, then the eased angles, in two loops."""
+    B = pitch.shape[0]
+    down = np.ones(B, np.bool_)
+    for i in range(planted.shape[0]):
+        b = limb_body[i]
+        if b < 0 or b >= B:
+            raise ValueError("settled_tilt: a limb's body is out of range")
+        if not planted[i]:
+            down[b] = False
+    out_pitch = np.empty(B)
+    out_roll = np.empty(B)
+    for b in range(B):
+        s = alpha[b] if down[b] or rides[b] else 0.0
+        out_pitch[b] = pitch[b] + (pitch_target[b] - pitch[b]) * s
+        out_roll[b] = roll[b] + (roll_target[b] - roll[b]) * s
+    return out_pitch, out_roll

@@ -91,6 +91,7 @@ wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 wire(gait.fit_plane, gait_twins.fit_plane, gait_twins.fit_plane_applies)
 wire(gait.feet_plane, gait_twins.feet_plane, gait_twins.feet_plane_applies)
 wire(gait.shortened_change, gait_twins.shortened_change, gait_twins.shortened_change_applies)
+wire(gait.settled_tilt, gait_twins.settled_tilt, gait_twins.settled_tilt_applies)
 
 # Movement: the asked motion, eased; following sections pulled after their leaders.
 wire(motion.asked_motion, motion_twins.asked_motion)
