@@ -59,7 +59,7 @@ from ecs_loco.core.vec import any_set, where_rows
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.stepping.rhythm import lift_schedule
 from ecs_loco.systems.support import support_groups
-from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
+from ecs_loco.systems.turning import turn_geometry, turn_lead_angle
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -129,7 +129,7 @@ class Anchoring(LocomotionSystem):
             # strafing it only pushes neighbouring feet together on one side of the body.
             fade_stagger(base, fade, cy, sy, lb, tg.displacement)
         if turns:
-            lead = self._turn_lead(w, base, lead, turn_share(w))
+            lead = self._turn_lead(w, base, lead)
         # No further than keeps the target in easy reach of the hip (long steps on short legs).
         x, z = led_targets(base, lead, hips, knobs.lead_stretch * w.reach)
         # Cast from a leg's reach over the hip (no foot stands higher), not from the sky: a bridge or a
@@ -148,14 +148,14 @@ class Anchoring(LocomotionSystem):
         self._score(w, tg, hips, normal_y, fallback)
 
     @staticmethod
-    def _turn_lead(w, base, lead, share):
+    def _turn_lead(w, base, lead):
         """Leads ``(L, 3)`` with the turn added: targets turned ahead about the body origin (see the module doc).
 
-        ``share`` ``(L,)`` is :func:`turn_share`; the turn's part of the lead is
-        ``share`` times :func:`landing_lead` of angle about the pivot.
+        The turn's part of the lead is :func:`ecs_loco.systems.turning.turn_share` times
+        :func:`ecs_loco.systems.turning.landing_lead` of angle about the pivot (:func:`turn_lead_angle`).
         """
         T, P = w.body[Transform], w.body[Body]
-        return turning.turn_lead(base, T.position, w.limb_body, lead, share * landing_lead(w), P.step_size,
+        return turning.turn_lead(base, T.position, w.limb_body, lead, turn_lead_angle(w), P.step_size,
                                    w.tuning.anchoring.turn_lead)
 
     @staticmethod

@@ -24,7 +24,7 @@ from ecs_loco.core import turning
 if TYPE_CHECKING:  # annotations only: this module is imported below resources (by the support margin)
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["TurnGeometry", "landing_lead", "turn_cap", "turn_geometry", "turn_share"]
+__all__ = ["TurnGeometry", "landing_lead", "turn_cap", "turn_geometry", "turn_lead_angle", "turn_share"]
 
 
 class TurnGeometry(NamedTuple):
@@ -107,6 +107,17 @@ def turn_share(w: LocomotionWorld, radius: np.ndarray | None = None) -> np.ndarr
     v = np.hypot(M.velocity[:, 0], M.velocity[:, 2]) * M.speed_scale
     r = turn_geometry(w).radius if radius is None else radius
     return turning.turn_share(omega, v, lb, np.asarray(r, np.float64))
+
+
+def turn_lead_angle(w: LocomotionWorld) -> np.ndarray:
+    """``(L,)`` signed angle (rad) about the pivot each limb's target is turned ahead: :func:`turn_share` times
+    :func:`landing_lead`, in one pass (:func:`ecs_loco.core.turning.turn_lead_angle`)."""
+    M = w.body[Motion]
+    geo = turn_geometry(w)
+    omega = M.yaw_rate * M.speed_scale
+    v = np.hypot(M.velocity[:, 0], M.velocity[:, 2]) * M.speed_scale
+    return turning.turn_lead_angle(omega, v, w.limb_body, np.asarray(geo.radius, np.float64), geo.duration,
+                                   geo.max_lead)
 
 
 def turn_cap(w: LocomotionWorld) -> np.ndarray:

@@ -661,6 +661,17 @@ def _eased_motion(rng):
     return {"bodies": (args, {})}
 
 
+@inputs("ecs_loco.core.turning.turn_lead_angle")
+def _turn_lead_angle(rng):
+    B, L, lb, omega, speed, radius = _turning(rng)
+    omega[25:27] = np.nan
+    duration = rng.uniform(0.1, 0.6, L)
+    max_lead = rng.uniform(0.0, 0.4, L)
+    max_lead[:30] = np.nan
+    return {"limbs": ((omega, speed, lb, radius, duration, max_lead), {}),
+            "no limbs": ((omega, speed, np.zeros(0, np.int64), radius[:0], duration[:0], max_lead[:0]), {})}
+
+
 @inputs("ecs_loco.core.turning.stagger_fade")
 def _stagger_fade(rng):
     B, _, lb, omega, speed, radius = _turning(rng)

@@ -23,6 +23,19 @@ def turn_share(omega: np.ndarray, ground_speed: np.ndarray, limb_body: np.ndarra
 
 
 @jit.twinned
+def turn_lead_angle(omega: np.ndarray, ground_speed: np.ndarray, limb_body: np.ndarray, radius: np.ndarray,
+                    duration: np.ndarray, max_lead: np.ndarray) -> np.ndarray:
+    """``(L,)`` signed angle (rad) each foot's target is turned ahead about its body's pivot.
+
+    :func:`turn_share` of the yaw rate ``omega`` ``(B,)`` rad/s and ``ground_speed`` ``(B,)`` m/s at the
+    feet's ``radius`` ``(L,)`` m, times the landing lead: half the turn over a step of ``duration``
+    ``(L,)`` s, at most ``max_lead`` ``(L,)`` rad.
+    """
+    lead = np.minimum(0.5 * np.abs(omega)[limb_body] * duration, max_lead)
+    return turn_share(omega, ground_speed, limb_body, radius) * lead
+
+
+@jit.twinned
 def stagger_fade(yaw_rate: np.ndarray, ahead: np.ndarray, speed: np.ndarray, touched: np.ndarray, limb_body: np.ndarray,
                  radius: np.ndarray, full_ahead: float) -> tuple[np.ndarray, bool]:
     """``(L,)`` share of the gait pattern's stagger to take away, and whether any is.

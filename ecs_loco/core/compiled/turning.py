@@ -67,3 +67,30 @@ def stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, full_ahead)
         out[i] = f
         any_fade = any_fade or f > 0.0
     return out, any_fade
+
+
+@kernel
+def turn_lead_angle(omega, ground_speed, limb_body, radius, duration, max_lead):
+    """``turning.turn_lead_angle`` limb by limb (a body row out of range raises ``IndexError``)."""
+    L = limb_body.shape[0]
+    B = omega.shape[0]
+    out = np.empty(L)
+    for i in range(L):
+        b = limb_body[i]
+        if b < -B or b >= B:
+            raise IndexError("turn_lead_angle: a limb's body is out of range")
+        if b < 0:  # numpy's negative index
+            b += B
+        om = omega[b]
+        a = abs(om)
+        tangential = a * radius[i]
+        den = tangential + ground_speed[b]
+        den = SPEED_FLOOR if den < SPEED_FLOOR else den  # np.maximum(den, SPEED_FLOOR), NaN kept
+        share = tangential / den
+        # np.sign: +0.0 for either zero, NaN kept.
+        sign = 1.0 if om > 0.0 else (-1.0 if om < 0.0 else (0.0 if om == 0.0 else om))
+        lead = 0.5 * a * duration[i]
+        cap = max_lead[i]
+        lead = cap if cap < lead or cap != cap else lead  # np.minimum(lead, cap), NaN kept from either
+        out[i] = (sign * share) * lead
+    return out

@@ -107,6 +107,7 @@ wire(footing.walk_leads, footing_twins.walk_leads)
 wire(footing.fade_stagger, footing_twins.fade_stagger)
 wire(turning.stagger_fade, turning_twins.stagger_fade)
 wire(turning.turn_lead, turning_twins.turn_lead)
+wire(turning.turn_lead_angle, turning_twins.turn_lead_angle)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
 wire(foothold_score.foothold_product, foothold_twins.foothold_product)
 
