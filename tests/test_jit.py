@@ -21,7 +21,7 @@ pytest.importorskip("numba")
 from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
-from ecs_loco.core import clip, foothold_score, frames, ik, jit, support  # noqa: E402
+from ecs_loco.core import clip, foothold_score, frames, ik, jit, schedule, support  # noqa: E402
 from ecs_loco.core.rhythm import WaveKnobs  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
 
@@ -267,6 +267,24 @@ def _max_fraction_in_annulus(rng):
     h0, h1, p, r_min, r_max = _moves(rng, 8000)
     return {"bands per row": ((h0, h1, p, r_min, r_max), {}), "one band": ((h0, h1, p, 0.1, 0.7), {}),
             "one anchor": ((h0, h1, p[0], 0.1, 0.7), {})}
+
+
+@inputs("ecs_loco.core.reach.leaves_reach")
+def _leaves_reach(rng):
+    h0, h1, p, r_min, r_max = _moves(rng, 8000)
+    h1[:50] = h0[:50]  # still: never out
+    return {"bands per row": ((h0, h1, p, r_max, r_min), {}), "one band": ((h0, h1, p, 0.7, 0.1), {})}
+
+
+@inputs("ecs_loco.core.gait.settled_tilt")
+def _settled_tilt(rng):
+    B, L = 300, 2400
+    lb = np.sort(rng.integers(0, B, L))
+    planted = rng.random(L) < 0.97  # some bodies with every foot down
+    cols = rng.uniform(-0.6, 0.6, (4, B))
+    cols[:, :5] = -0.0
+    args = (planted, lb, rng.random(B) < 0.3, rng.uniform(0.0, 1.0, B), *cols)
+    return {"bodies": (args, {}), "no limbs": ((np.zeros(0, bool), np.zeros(0, np.int64), *args[2:]), {})}
 
 
 @inputs("ecs_loco.core.trigger.step_trigger")
@@ -612,6 +630,23 @@ def _asked_motion(rng):
                         rng.uniform(0.05, 3.0, B)), {})}
 
 
+@inputs("ecs_loco.core.schedule.asked_gate_strength")
+def _asked_gate_strength(rng):
+    B = 400
+    length = rng.uniform(0.0, 1.6, B)
+    length[:10] = 0.0  # standing
+    length[10:20] = 1.0
+    length[20:22] = np.nan
+    mult = rng.uniform(0.5, 2.5, B)  # at most 1: no sprint band, the gate stays full
+    mult[30:40] = 1.0
+    speed, weight = rng.uniform(0.0, 4.0, B), rng.uniform(0.05, 3.0, B)
+    sprint, gait = rng.random(B) < 0.5, rng.random(B) < 0.7
+    rows = rng.integers(-B, B, 300)
+    cols = (length, sprint, speed, mult, weight, gait)
+    return {"bodies": ((np.arange(B), *cols), {}), "picked rows": ((rows, *cols), {}),
+            "no rows": ((np.zeros(0, np.int64), *cols), {})}
+
+
 @inputs("ecs_loco.core.motion.eased_motion")
 def _eased_motion(rng):
     B = 400
@@ -624,6 +659,17 @@ def _eased_motion(rng):
             rng.uniform(0.0, 1.0, B), velocity, rng.normal(size=B), rng.random(B) < 0.2, rng.uniform(-1, 1, B),
             rng.uniform(0.5, 3.0, B), rng.random(B) < 0.8)
     return {"bodies": (args, {})}
+
+
+@inputs("ecs_loco.core.turning.turn_lead_angle")
+def _turn_lead_angle(rng):
+    B, L, lb, omega, speed, radius = _turning(rng)
+    omega[25:27] = np.nan
+    duration = rng.uniform(0.1, 0.6, L)
+    max_lead = rng.uniform(0.0, 0.4, L)
+    max_lead[:30] = np.nan
+    return {"limbs": ((omega, speed, lb, radius, duration, max_lead), {}),
+            "no limbs": ((omega, speed, np.zeros(0, np.int64), radius[:0], duration[:0], max_lead[:0]), {})}
 
 
 @inputs("ecs_loco.core.turning.stagger_fade")
@@ -805,11 +851,11 @@ def test_the_dispatching_kernel_keeps_the_reference_s_name_and_docstring():
 
 def test_the_twin_benchmark_prints_each_twin_s_saving_and_a_verdict(capsys):
     assert bench_twins.main(["--sizes", "1", "--record", "3", "--repeats", "1", "--warmup", "1", "--ab", "1",
-                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.vec.distance"]) == 0
+                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.reach.leaves_reach"]) == 0
     out = capsys.readouterr().out
     assert "| 1: calls | 1: saving | 1: ticks | verdict |" in out
-    row = next(line for line in out.splitlines() if line.startswith("| vec.distance | "))
-    assert float(row.split(" | ")[1]) > 0  # distances measured in every tick
+    row = next(line for line in out.splitlines() if line.startswith("| reach.leaves_reach | "))
+    assert float(row.split(" | ")[1]) > 0  # Movement's reach guard runs in every tick
     assert "| all twins | " in out
     with pytest.raises(SystemExit):
         bench_twins.main(["--twins", "nothing"])
@@ -883,3 +929,10 @@ def test_the_switch_takes_only_a_bool_and_restores_itself():
         assert jit.ENABLED is (not before)
         assert jit.backend() == ("numba" if not before else "numpy")
     assert jit.ENABLED is before
+
+
+def test_the_gate_strength_of_a_row_out_of_range_raises_index_error_on_either_kernels():
+    cols = (np.ones(3), np.zeros(3, bool), np.ones(3), np.full(3, 2.0), np.ones(3), np.ones(3, bool))
+    for flag in (False, True):
+        with jit.use(flag), pytest.raises(IndexError):
+            schedule.asked_gate_strength(np.array([0, 3]), *cols)

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ecs_loco.core import jit
+from ecs_loco.core.vec import clamp
 
 
 def starting_displacement(n: int, step_size: float) -> np.ndarray:
@@ -105,7 +106,8 @@ def contact_weight(planted: npt.ArrayLike, progress: npt.ArrayLike, air_share: n
     ``s`` is the swing's ``progress`` clipped to [0, 1], so the weight leaves 1 at lift-off and comes back to
     it at touch-down without a jump, lowest (``air_share``, in [0, 1], a float or one per foot) at mid-swing.
     """
-    s = np.clip(np.asarray(progress, np.float64), 0.0, 1.0)
+    # (``clamp``, not ``np.clip``: the two differ only in the sign of a zero, whose sine weighs the same.)
+    s = clamp(np.asarray(progress, np.float64), 0.0, 1.0)
     return np.where(planted, 1.0, 1.0 - (1.0 - air_share) * np.sin(np.pi * s))
 
 
@@ -200,6 +202,21 @@ def shortened_change(fraction: np.ndarray, limb_body: np.ndarray, pitch0: np.nda
     roll = np.where(whole, roll1, roll0 + (roll1 - roll0) * scale)
     y = np.where(whole, y1, y0 + (y1 - y0) * scale)
     return scale, whole, pitch, roll, y
+
+
+@jit.twinned
+def settled_tilt(planted: np.ndarray, limb_body: np.ndarray, rides: np.ndarray, alpha: np.ndarray,
+                 pitch: np.ndarray, pitch_target: np.ndarray, roll: np.ndarray,
+                 roll_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(pitch, roll)`` ``(B,)`` radians eased by ``alpha`` toward their targets where a body may settle.
+
+    A body settles its tilt while all its feet are down (``planted`` ``(L,)`` bool of limbs on bodies
+    ``limb_body`` ``(L,)`` int) or where it ``rides`` ``(B,)`` bool its feet mid-step; elsewhere it keeps
+    its angles exactly. ``alpha``, ``pitch``, ``pitch_target``, ``roll``, ``roll_target``: ``(B,)``.
+    """
+    in_air = np.bincount(limb_body, weights=(~planted).astype(float), minlength=len(pitch))
+    settle = np.where((in_air == 0) | rides, alpha, 0.0)
+    return pitch + (pitch_target - pitch) * settle, roll + (roll_target - roll) * settle
 
 
 def plane_tilt(slope_x: npt.ArrayLike, slope_z: npt.ArrayLike, cos_yaw: npt.ArrayLike,

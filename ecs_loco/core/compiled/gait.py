@@ -14,6 +14,7 @@ import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.compiled._numba import minimum as _min
+from ecs_loco.core.compiled.vec import F64
 
 
 def tilt_by_body(anchors, pairs, cos_yaw, sin_yaw, axis, threshold, limb_weight, min_spread, pitch_cs=None):
@@ -176,16 +177,27 @@ def feet_plane(planted, position, lift_off, destination, progress, weight, membe
 
 def feet_plane_applies(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
                        centre, min_spread) -> bool:
-    """Feet as float64 ``(L, 3)`` rows and ``(L,)`` columns, int members, the rest as :func:`fit_plane_applies`."""
+    """Feet as float64 ``(L, 3)`` rows and ``(L,)`` columns, int members, the rest as :func:`fit_plane_applies`.
+
+    (Checked one argument at a time, without building the points :func:`fit_plane_applies` would check:
+    this runs at every call, a few times a tick.)
+    """
     L = len(planted)
+    if type(planted) is not np.ndarray or planted.dtype != np.bool_ or planted.shape != (L,):
+        return False
+    for v in (position, lift_off, destination):
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != (L, 3):
+            return False
+    for v in (progress, weight):
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != (L,):
+            return False
+    if type(member_limb) is not np.ndarray or member_limb.dtype.kind != "i" or member_limb.ndim != 1:
+        return False
+    M = len(member_limb)
     return (
-        type(planted) is np.ndarray and planted.dtype == np.bool_ and planted.shape == (L,)
-        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L, 3)
-                for v in (position, lift_off, destination))
-        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (L,) for v in (progress, weight))
-        and type(member_limb) is np.ndarray and member_limb.dtype.kind == "i" and member_limb.ndim == 1
-        and fit_plane_applies(np.empty((len(member_limb), 3)), np.empty(len(member_limb)), member_group, centre,
-                              min_spread)
+        type(member_group) is np.ndarray and member_group.dtype.kind == "i" and member_group.shape == (M,)
+        and type(centre) is np.ndarray and centre.dtype == F64 and centre.ndim == 2 and centre.shape[1] == 3
+        and np.ndim(min_spread) in (0, 1) and np.size(min_spread) in (1, len(centre))
     )
 
 
@@ -257,3 +269,38 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
             roll[b] = roll0[b] + (roll1[b] - roll0[b]) * s
             y[b] = y0[b] + (y1[b] - y0[b]) * s
     return scale, whole, pitch, roll, y
+
+
+def settled_tilt_applies(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target) -> bool:
+    """Bool ``(L,)`` feet on int ``(L,)`` bodies, a bool ``(B,)`` and float64 ``(B,)`` columns."""
+    if type(planted) is not np.ndarray or planted.dtype != np.bool_ or planted.ndim != 1:
+        return False
+    if type(limb_body) is not np.ndarray or limb_body.dtype.kind != "i" or limb_body.shape != planted.shape:
+        return False
+    B = len(pitch)
+    if type(rides) is not np.ndarray or rides.dtype != np.bool_ or rides.shape != (B,):
+        return False
+    for v in (alpha, pitch, pitch_target, roll, roll_target):
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != (B,):
+            return False
+    return True
+
+
+@kernel
+def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target):
+    """``gait.settled_tilt``: which bodies have a foot in the air, then the eased angles, in two loops."""
+    B = pitch.shape[0]
+    down = np.ones(B, np.bool_)
+    for i in range(planted.shape[0]):
+        b = limb_body[i]
+        if b < 0 or b >= B:
+            raise ValueError("settled_tilt: a limb's body is out of range")
+        if not planted[i]:
+            down[b] = False
+    out_pitch = np.empty(B)
+    out_roll = np.empty(B)
+    for b in range(B):
+        s = alpha[b] if down[b] or rides[b] else 0.0
+        out_pitch[b] = pitch[b] + (pitch_target[b] - pitch[b]) * s
+        out_roll[b] = roll[b] + (roll_target[b] - roll[b]) * s
+    return out_pitch, out_roll

@@ -26,6 +26,7 @@ from ecs_loco.core import (
     motion,
     reach,
     rhythm,
+    schedule,
     support,
     trigger,
     turning,
@@ -45,6 +46,7 @@ from ecs_loco.core.compiled import ik_pass as ik_pass_twins
 from ecs_loco.core.compiled import motion as motion_twins
 from ecs_loco.core.compiled import reach as reach_twins
 from ecs_loco.core.compiled import rhythm as rhythm_twins
+from ecs_loco.core.compiled import schedule as schedule_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
 from ecs_loco.core.compiled import trigger as trigger_twins
@@ -69,6 +71,7 @@ wire(chain.place_joints, chain_twins.place_joints, chain_twins.place_joints_appl
 wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.place_joints_uniform_applies)
 wire(ik_pass.two_bone_pass, ik_pass_twins.two_bone_pass, ik_pass_twins.two_bone_pass_applies)
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
+wire(reach.leaves_reach, frozen_inputs(reach_twins.leaves_reach), reach_twins.leaves_reach_applies)
 
 # Stepping: the trigger, the arc.
 wire(trigger.step_trigger, frozen_inputs(trigger_twins.step_trigger))
@@ -88,10 +91,13 @@ wire(gait.centre_of_mass, gait_twins.centre_of_mass)
 wire(gait.fit_plane, gait_twins.fit_plane, gait_twins.fit_plane_applies)
 wire(gait.feet_plane, gait_twins.feet_plane, gait_twins.feet_plane_applies)
 wire(gait.shortened_change, gait_twins.shortened_change, gait_twins.shortened_change_applies)
+wire(gait.settled_tilt, gait_twins.settled_tilt, gait_twins.settled_tilt_applies)
 
 # Movement: the asked motion, eased; following sections pulled after their leaders.
 wire(motion.asked_motion, motion_twins.asked_motion)
 wire(motion.eased_motion, motion_twins.eased_motion)
+# The stability gate's strength at the asked speed (Movement, Gait and the gate ask it).
+wire(schedule.asked_gate_strength, schedule_twins.asked_gate_strength, schedule_twins.asked_gate_strength_applies)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
@@ -101,6 +107,7 @@ wire(footing.walk_leads, footing_twins.walk_leads)
 wire(footing.fade_stagger, footing_twins.fade_stagger)
 wire(turning.stagger_fade, turning_twins.stagger_fade)
 wire(turning.turn_lead, turning_twins.turn_lead)
+wire(turning.turn_lead_angle, turning_twins.turn_lead_angle)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
 wire(foothold_score.foothold_product, foothold_twins.foothold_product)
 
