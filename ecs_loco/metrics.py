@@ -21,8 +21,10 @@ every limb and body, and accumulates per creature:
   their radii (``Limb.bone_radii``: the capsules drawn around them touched),
   and the deepest such overlap (:mod:`ecs_loco.core.clearance`);
 - on a ground of meshes (one that answers ``raycast``, :class:`ecs_loco.MeshGround`)
-  penetration and float are distances to the surface along its normal, cast
-  along the body's down from a leg's reach over the body, and the tilt error
+  penetration and float are distances to the surface along its normal:
+  penetration a joint's distance to the nearest face it lies behind, float a
+  planted tip's height over the surface cast along the body's down from a
+  leg's reach over the body, and the tilt error
   is measured against the plane of the surface under the feet in the body's
   frame (:meth:`MetricsRecorder._surface_depth`); on a heightfield they are
   the vertical gaps and the fit of heights described above;
@@ -253,9 +255,7 @@ class MetricsRecorder:
         flat = joints.reshape(-1, 3)
         meshes = casts_rays(terrain)  # a mesh ground: measured along surface normals
         if meshes:
-            J = joints.shape[1]
-            depth = self._surface_depth(w, flat, np.repeat(np.arange(w.L), J))[0]
-            below = depth.reshape(joints.shape[:2]).max(axis=1)
+            below = self._joint_depth(w, joints)
             tip_depth, tip_hit, tip_normal, tip_surface = self._surface_depth(w, tip, np.arange(w.L))
             above = np.where(planted & tip_hit, -tip_depth, 0.0)
         else:
@@ -392,6 +392,29 @@ class MetricsRecorder:
         hits = w.terrain.raycast(points + up * over[:, None], -up, walls=False)
         depth = np.where(hits.hit, dot(hits.point - points, hits.normal), 0.0)
         return depth, hits.hit, hits.normal, hits.point
+
+    @staticmethod
+    def _joint_depth(w: LocomotionWorld, joints: np.ndarray) -> np.ndarray:
+        """``(L,)`` m: how deep each limb's deepest joint of ``joints`` ``(L, J, 3)`` lies inside a mesh ground.
+
+        A joint's depth is its distance to the nearest walkable face when it
+        lies behind that face (``MeshGround.nearest_surface``), along that
+        face's normal, so a joint by a thin slab's far face reads its depth
+        under that face, not the slab's thickness. The search reaches as far
+        as the joint's own body: a body outside the surface has the surface
+        between it and any joint inside, nearer than that. A ground without
+        ``nearest_surface`` is measured along the body's down
+        (:meth:`_surface_depth`).
+        """
+        L, J = joints.shape[:2]
+        flat = joints.reshape(-1, 3)
+        limb_rows = np.repeat(np.arange(L), J)
+        if not callable(getattr(w.terrain, "nearest_surface", None)):
+            return MetricsRecorder._surface_depth(w, flat, limb_rows)[0].reshape(L, J).max(axis=1)
+        body = w.body[Transform].position[w.limb_body[limb_rows]]
+        near = w.terrain.nearest_surface(flat, norm(flat - body), walls=False)
+        depth = np.where(near.behind, near.distance, 0.0)
+        return depth.reshape(L, J).max(axis=1)
 
     @staticmethod
     def _surface_normals(w: LocomotionWorld, surface: np.ndarray, normal: np.ndarray, hit: np.ndarray) -> np.ndarray:

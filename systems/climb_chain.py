@@ -53,7 +53,8 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.climb_state import ClimbState
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["air_limits", "chain_all", "chain_any", "chain_groups", "chain_scale", "face_lead", "follow_moves"]
+__all__ = ["air_limits", "chain_all", "chain_any", "chain_groups", "chain_scale", "face_lead", "follow_moves",
+           "path_ups"]
 
 
 def chain_any(w: LocomotionWorld, flags: np.ndarray) -> np.ndarray:
@@ -250,3 +251,36 @@ def face_lead(w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.nd
     on_face[lb[on & w.limb[TipConstraint].planted[lrows]]] = True
     reach = (C.body_clearance * P.ride_height[rows] + P.step_size[rows])[:, None]
     return np.where((pressed & ~on_face)[:, None], -press * reach, lead)
+
+
+def path_ups(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` the up (not unit) the following sections among bodies ``rows`` at ``p`` ``(n, 3)`` also fit to.
+
+    A section within ``ClimbTuning.path_up_reach`` ride heights of its
+    chain's path (:class:`ChainPaths`) has the up its chain's head had at the
+    point of the path nearest it, ``path_up_weight`` times, added to its
+    surface fit (:func:`ecs_loco.systems.climb_steps.fit_normal`): it turns
+    where the head turned. Round a thin edge its targets wrap onto the far
+    face while its feet still stand on the near one, and the two faces'
+    normals cancel; fitted to them alone it stays half turned and walks on
+    past the edge. 0 for the chains' heads, lone bodies and sections off
+    the path.
+    """
+    out = np.zeros((rows.size, 3))
+    paths = w.climb.paths if w.climb is not None else None
+    C = w.tuning.climb
+    if paths is None or not w.follow_levels or C.path_up_weight == 0.0:
+        return out
+    follower = w.leader[rows] >= 0
+    ride = w.body[Body].ride_height[rows]
+    for k in np.flatnonzero((w.leader[rows] < 0) & np.isin(rows, w.chain_root[w.leader >= 0])):
+        path = paths.paths.get(int(w.body_entities[rows[k]]))
+        if path is None:
+            continue
+        f = np.flatnonzero(follower & (w.chain_root[rows] == rows[k]))
+        if f.size == 0:
+            continue
+        point, up, _ = paths.sample(path, paths.project(path, p[f]))
+        near = np.linalg.norm(point - p[f], axis=1) <= C.path_up_reach * ride[f]
+        out[f] = np.where(near[:, None], C.path_up_weight * up, 0.0)
+    return out

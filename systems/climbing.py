@@ -68,7 +68,7 @@ from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstra
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.surface import frame_angles, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves
+from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves, path_ups
 from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
 from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal
@@ -421,7 +421,7 @@ class Climbing(LocomotionSystem):
         C, P, T, tc = w.tuning.climb, w.body[Body], w.body[Transform], w.limb[TipConstraint]
         dt = w.dt
         planted = tc.planted[lrows]
-        n = fit_normal(w, st, lrows, lb, rows.size, planted)
+        n = fit_normal(w, st, lrows, lb, rows.size, planted) + path_ups(w, rows, p)
         R0 = R
         R = turn_frame(R0, n, 1.0 - np.exp(-C.up_rate * dt))
         up = R[:, :, 1]

@@ -754,6 +754,15 @@ class ClimbTuning(TuningRecord):
         doc="a section's leader whose up is within this (degrees) of facing away from a face between them stands on "
             "its far side (a thin slab): only the path keeps them apart",
     )
+    path_up_weight: float = knob(
+        1.0, 0.0, 10.0,
+        doc="weight, against a planted foot's (1), of the up its chain's head had where a following section is on "
+            "its path, in that section's surface fit (it turns round an edge where the head turned)",
+    )
+    path_up_reach: float = knob(
+        1.0, 0.0, 10.0,
+        doc="a following section further than this many ride heights from its chain's path fits to its feet alone",
+    )
 
 
 @dataclasses.dataclass(frozen=True, slots=True)

@@ -18,13 +18,23 @@ from ecs_loco.systems.chain_path import ChainPaths
 pytest.importorskip("numba")
 
 FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
-#: A wall block 2.8 m tall (z from 0 to 2) under a climbable slab 0.15 m thick jutting back to z = -3.
-WALL = ((0.0, 1.4, 1.0), (8.0, 2.8, 2.0))
-SLAB = ((0.0, 2.875, -0.5), (8.0, 0.15, 5.0))
+#: A wall block 2.8 m tall (z from 0 to 10) under a climbable slab 0.15 m thick jutting back to z = -3: its top
+#: holds the whole chain (7.5 m long) once round the slab's end.
+WALL = ((0.0, 1.4, 5.0), (8.0, 2.8, 10.0))
+SLAB = ((0.0, 2.875, 3.5), (8.0, 0.15, 13.0))
 SLAB_END_Z = -3.0
 SLAB_TOP = 2.95
-#: Ticks of the thin-edge walk (60 Hz): up the wall, along the underside, round the end and on over the top.
-EDGE_TICKS = 720
+#: Ticks of the thin-edge walk (60 Hz): up the wall, along the underside, round the end, and on over the top
+#: until the whole chain has been on the top for about 2 s.
+EDGE_TICKS = 1200
+#: Every section turns round the slab's end within this (m) of where the head turned (its furthest past the end).
+TURN_TOLERANCE = 0.15
+#: On the top, walking on: every section's up within this (degrees) of the top's normal, every gap within this
+#: (m) of the rest spacing.
+TOP_TILT_DEG = 10.0
+TOP_GAP_BAND = 0.1
+#: Ticks at the end of the walk in which the whole chain walks on over the top.
+TOP_TICKS = 60
 
 
 def _ground() -> MeshGround:
@@ -66,26 +76,39 @@ def test_a_centipede_walks_round_a_thin_slabs_end_from_its_underside_onto_its_to
         joints.append(np.concatenate(p.joints))
     sections, ups, tips, goals, planted, joints = map(np.array, (sections, ups, tips, goals, planted, joints))
     on_top = (sections[:, :, 1] > SLAB_TOP) & (ups[:, :, 1] > 0.9)
-    # The head and the sections after it hang under the slab, then go round its end onto its top.
-    for s in range(3):
+    # Every section hangs under the slab, then goes round its end onto its top.
+    n = sections.shape[1]
+    for s in range(n):
         under = np.flatnonzero((ups[:, s, 1] < -0.9) & (sections[:, s, 1] < SLAB_TOP - 0.3))
         assert under.size > 30, s
         top = np.flatnonzero(on_top[:, s])
         assert top.size > 0 and top[0] > under[0], s
-    # The head keeps going over the top, away from the end.
-    assert sections[-1, 0, 2] > SLAB_END_Z + 2.0
+    # Each turns round the end where the head did: it walks no further past the end than the head, give or take
+    # the tolerance (walking on hanging until its feet wrapped round, a section went up to 0.9 m past it).
+    past = np.where(sections[:, :, 1] > SLAB_TOP - 1.0, SLAB_END_Z - sections[:, :, 2], -np.inf).max(axis=0)
+    assert np.all(past <= past[0] + TURN_TOLERANCE), past
+    # The whole chain walks on over the top: upright on it, spaced as at rest, the head going on away from the end.
+    end = slice(-TOP_TICKS, None)
+    assert on_top[end].all()
+    assert np.degrees(np.arccos(np.clip(ups[end][:, :, 1], -1.0, 1.0))).max() < TOP_TILT_DEG
+    top_gaps = np.linalg.norm(np.diff(sections[end], axis=1), axis=2)
+    assert np.abs(top_gaps - spec.section_spacing).max() < TOP_GAP_BAND
+    assert sections[-1, 0, 2] - sections[-TOP_TICKS, 0, 2] > 0.5 and sections[-1, -1, 2] > SLAB_END_Z + 1.0
     # The chain holds together along its way: no section within half its spacing of its leader (bunched up
     # under the edge) nor further than a step past it.
     gaps = np.linalg.norm(np.diff(sections, axis=1), axis=2)
     assert gaps.min() > 0.5 * spec.section_spacing
     assert gaps.max() < spec.section_spacing + spec.params["step_size"] + 0.05
-    # No leg goes into the slab: planted feet on the surface, drawn feet out of it, no joint deep in it (0.45 m
-    # when the sections followed their leaders straight across), no legs touching.
+    # No leg goes into the slab: planted feet on the surface, drawn feet out of it, no joint more than 3 cm in it
+    # (0.45 m when the sections followed their leaders straight across), no legs touching.
     assert _depth_inside(goals[planted]).max() < 1e-6
     assert _depth_inside(tips.reshape(-1, 3)).max() < 0.01
-    assert _depth_inside(joints.reshape(-1, 3)).max() < 0.1
+    deepest = _depth_inside(joints.reshape(-1, 3)).max()
+    assert deepest < 0.03
     m = sim.metrics(c)
     assert m["limb_contact_ticks"] == 0, m
+    # The penetration metric reads the joints' real depth (measured through the slab, it read 0.43 m).
+    assert m["penetration_max_m"] == pytest.approx(deepest, abs=1e-6)
     assert np.all(np.isfinite(sections)) and np.all(np.isfinite(tips))
 
 

@@ -37,21 +37,9 @@ from ecs_loco.core.ground_args import as_float, plan_view, rectangles, segment_e
 from ecs_loco.core.mesh import queries, steep
 from ecs_loco.core.mesh._compile import require
 from ecs_loco.core.mesh.queries import RayHits
-from ecs_loco.core.mesh.scene import (
-    MOVING,
-    WALK_BASE,
-    WALK_RAISED,
-    WALKABLE,
-    WALL,
-    MeshRecord,
-    Packed,
-    checked_flag,
-    checked_material,
-    make_record,
-    pack,
-    placed,
-    rigid_matrix,
-)
+from ecs_loco.core.mesh.nearest import NearestFaces, nearest
+from ecs_loco.core.mesh.scene import (MOVING, WALK_BASE, WALK_RAISED, WALKABLE, WALL, MeshRecord, Packed, checked_flag,
+                                      checked_material, make_record, pack, placed, rigid_matrix)
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh
 
 __all__ = ["TriangleGround", "RayHits", "BELOW_TOLERANCE", "REST_DISTANCE"]
@@ -291,6 +279,19 @@ class TriangleGround:
         include = WALKABLE | (WALL if walls else 0)
         return queries.cast(self._pack(), self._materials(), origins, directions, max_distance, r, include,
                             bool(both_sides))
+
+    def nearest_surface(self, points: Any, max_distance: Any = np.inf, *, walls: bool = True) -> NearestFaces:
+        """The face nearest each point ``(n, 3)`` (m, world) within ``max_distance`` (m, ``(n,)`` or one), either
+        side counting, and whether the point lies behind it (inside a closed mesh): see
+        :class:`ecs_loco.core.mesh.nearest.NearestFaces`. Untraversable meshes count unless ``walls`` is False.
+        ValueError for points not of shape ``(n, 3)`` or finite, or a negative or NaN distance."""
+        p = as_float("points", points)
+        if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
+            raise ValueError(f"points must be finite with shape (n, 3), got shape {p.shape}")
+        reach = np.broadcast_to(as_float("max_distance", max_distance), p.shape[:1])
+        if np.isnan(reach).any() or (reach < 0.0).any():
+            raise ValueError(f"max_distance must be >= 0 (inf allowed), got {max_distance!r}")
+        return nearest(self._pack(), p, reach, WALKABLE | (WALL if walls else 0))
 
     # ------------------------------------------------------- moving surfaces
 
