@@ -25,6 +25,9 @@ tangent plane, after its leader, level by level:
   wall from the floor, round an edge) it walks straight ahead instead, on to
   the wall, or on along the face it is on until its feet wrap round the edge
   and turn it, as the head did;
+- where the faces under its feet and its targets disagree (round a thin
+  edge they face apart), it also fits its up to the up its chain's head had
+  there on the path (:func:`path_ups`), so it turns where the head turned;
 - the chain's move is shortened uniformly (the shortest share of any of its
   bodies), as Movement shortens a chain on level ground, so no section
   outruns its legs, and the sections ahead of one that lags its leader by
@@ -253,34 +256,46 @@ def face_lead(w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.nd
     return np.where((pressed & ~on_face)[:, None], -press * reach, lead)
 
 
-def path_ups(w: LocomotionWorld, rows: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``(n, 3)`` the up (not unit) the following sections among bodies ``rows`` at ``p`` ``(n, 3)`` also fit to.
+def path_ups(w: LocomotionWorld, st: ClimbState, rows: np.ndarray, lrows: np.ndarray, lb: np.ndarray,
+             planted: np.ndarray, p: np.ndarray, fit: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` the up (not unit) the following sections among bodies ``rows`` at ``p`` ``(n, 3)`` add to their
+    surface fit ``fit`` ``(n, 3)`` (:func:`ecs_loco.systems.climb_steps.fit_normal` of the limbs ``lrows`` of
+    bodies ``lb``, ``planted`` ``(l,)`` bool).
 
-    A section within ``ClimbTuning.path_up_reach`` ride heights of its
-    chain's path (:class:`ChainPaths`) has the up its chain's head had at the
-    point of the path nearest it, ``path_up_weight`` times, added to its
-    surface fit (:func:`ecs_loco.systems.climb_steps.fit_normal`): it turns
-    where the head turned. Round a thin edge its targets wrap onto the far
-    face while its feet still stand on the near one, and the two faces'
-    normals cancel; fitted to them alone it stays half turned and walks on
-    past the edge. 0 for the chains' heads, lone bodies and sections off
-    the path.
+    Round a thin edge (a slab's end, walked from its underside onto its
+    top) a section's targets wrap onto the top while its feet still stand on
+    the underside: the faces' normals cancel in its fit, and it stays half
+    turned and walks on, hanging, past the end. Where they disagree so (the
+    fit's length is less than ``ClimbTuning.path_up_agree`` of the weight
+    of the normals in it), a section within ``path_up_reach`` ride heights
+    of its chain's path (:class:`ChainPaths`) adds the up its chain's head
+    had at the point of the path nearest it, weighted ``path_up_weight``
+    times as much as those normals, in full where they cancel and less the
+    more they agree: it turns where the head turned. Its feet alone decide
+    wherever they and its targets agree to ``path_up_agree`` or better (on
+    a face, round a right-angled edge). 0 for the chains' heads, lone bodies
+    and sections off the path.
     """
     out = np.zeros((rows.size, 3))
     paths = w.climb.paths if w.climb is not None else None
     C = w.tuning.climb
     if paths is None or not w.follow_levels or C.path_up_weight == 0.0:
         return out
-    follower = w.leader[rows] >= 0
+    weight = np.bincount(lb, weights=planted + C.probe_weight * st.target_ok[lrows], minlength=rows.size)
+    agree = np.linalg.norm(fit, axis=1) / np.maximum(weight, 1e-12)
+    share = np.clip(1.0 - agree / C.path_up_agree, 0.0, 1.0) * weight * C.path_up_weight
+    pull = (w.leader[rows] >= 0) & (share > 0.0)
+    if not pull.any():
+        return out
     ride = w.body[Body].ride_height[rows]
     for k in np.flatnonzero((w.leader[rows] < 0) & np.isin(rows, w.chain_root[w.leader >= 0])):
         path = paths.paths.get(int(w.body_entities[rows[k]]))
         if path is None:
             continue
-        f = np.flatnonzero(follower & (w.chain_root[rows] == rows[k]))
+        f = np.flatnonzero(pull & (w.chain_root[rows] == rows[k]))
         if f.size == 0:
             continue
         point, up, _ = paths.sample(path, paths.project(path, p[f]))
         near = np.linalg.norm(point - p[f], axis=1) <= C.path_up_reach * ride[f]
-        out[f] = np.where(near[:, None], C.path_up_weight * up, 0.0)
+        out[f] = np.where(near[:, None], share[f, None] * up, 0.0)
     return out

@@ -421,7 +421,8 @@ class Climbing(LocomotionSystem):
         C, P, T, tc = w.tuning.climb, w.body[Body], w.body[Transform], w.limb[TipConstraint]
         dt = w.dt
         planted = tc.planted[lrows]
-        n = fit_normal(w, st, lrows, lb, rows.size, planted) + path_ups(w, rows, p)
+        n = fit_normal(w, st, lrows, lb, rows.size, planted)
+        n = n + path_ups(w, st, rows, lrows, lb, planted, p, n)
         R0 = R
         R = turn_frame(R0, n, 1.0 - np.exp(-C.up_rate * dt))
         up = R[:, :, 1]

@@ -756,8 +756,13 @@ class ClimbTuning(TuningRecord):
     )
     path_up_weight: float = knob(
         1.0, 0.0, 10.0,
-        doc="weight, against a planted foot's (1), of the up its chain's head had where a following section is on "
-            "its path, in that section's surface fit (it turns round an edge where the head turned)",
+        doc="a following section whose feet and targets' normals cancel in its surface fit adds its chain's head's up "
+            "where it is on the path, this many times their weight (it turns round a thin edge where the head turned)",
+    )
+    path_up_agree: float = knob(
+        0.95, 0.0, 1.0, lo_open=True,
+        doc="a section's feet and targets agree when their normals' mean is at least this long (0.71 half on each "
+            "face of a right-angled edge); less, its chain's head's up counts in its fit, in full where they cancel",
     )
     path_up_reach: float = knob(
         1.0, 0.0, 10.0,

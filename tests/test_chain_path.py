@@ -26,7 +26,7 @@ SLAB_END_Z = -3.0
 SLAB_TOP = 2.95
 #: Ticks of the thin-edge walk (60 Hz): up the wall, along the underside, round the end, and on over the top
 #: until the whole chain has been on the top for about 2 s.
-EDGE_TICKS = 1200
+EDGE_TICKS = 1250
 #: Every section turns round the slab's end within this (m) of where the head turned (its furthest past the end).
 TURN_TOLERANCE = 0.15
 #: On the top, walking on: every section's up within this (degrees) of the top's normal, every gap within this
