@@ -68,7 +68,7 @@ from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstra
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.surface import frame_angles, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves
+from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves, path_ups
 from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
 from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal
@@ -422,6 +422,7 @@ class Climbing(LocomotionSystem):
         dt = w.dt
         planted = tc.planted[lrows]
         n = fit_normal(w, st, lrows, lb, rows.size, planted)
+        n = n + path_ups(w, st, rows, lrows, lb, planted, p, n)
         R0 = R
         R = turn_frame(R0, n, 1.0 - np.exp(-C.up_rate * dt))
         up = R[:, :, 1]
