@@ -67,9 +67,19 @@ __all__ = ["LegClearance", "candidate_order"]
 
 
 #: Fewer candidates than this in a batch are measured at all their moments in one pass (and with fewer lifting
-#: legs than this the other legs are posed at every moment at once): a second pass's fixed cost would outweigh
-#: the moments it saves. Only the cost depends on it, never an answer.
+#: legs than this the other legs are posed at every moment at once, and with fewer rows open than this a stage's
+#: entries are measured in one batch, not in turn): a second pass's fixed cost would outweigh the work it saves.
+#: Only the cost depends on it, never an answer.
 WAVE_MIN_ENTRIES = 8
+
+
+def _doubling(count: int) -> list[int]:
+    """Batch bounds ``[0, 1, 3, 7, ..., count]``: batches of 1, 2, 4, ... of ``count`` entries in order."""
+    bounds, size = [0], 1
+    while bounds[-1] < count:
+        bounds.append(min(bounds[-1] + size, count))
+        size *= 2
+    return bounds
 
 
 class LegClearance:
@@ -363,11 +373,23 @@ class LegClearance:
                 # Every fine (candidate, lift) of every row in one measurement.
                 e_c, e_m = stage.entry_candidate, stage.entry_route
                 on = fine[e_c]                                                                   # (E, m)
-                e, p = np.nonzero(on)
                 over = np.full(on.shape, np.inf)
-                if len(e):
+                # The entries in turn, in batches of doubling size: a row clear at an entry takes it whatever the
+                # later ones measure, so those are measured only for the rows still open. Each entry's measure
+                # is its own, so the answers are those of measuring every entry at once (the open rows'
+                # least overlap too: they are measured at every entry).
+                batched = self.shortcuts and len(r) >= WAVE_MIN_ENTRIES
+                bounds = _doubling(len(e_c)) if batched else [0, len(e_c)]
+                want = on.copy()
+                for lo, hi in zip(bounds[:-1], bounds[1:]):
+                    e, p = np.nonzero(want[lo:hi])
+                    if len(e) == 0:
+                        continue
+                    e += lo
                     over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
                                        route_lean[e_m[e]][:, None] * side[r[p]], r[p])
+                    if hi < len(e_c):
+                        want[hi:, np.any(want[lo:hi] & (over[lo:hi] <= 0.0), axis=0)] = False
                 clear_at = np.where(on & (over <= 0.0), np.arange(len(e_c))[:, None], len(e_c)).min(axis=0)
                 settled = clear_at < len(e_c)
                 got = clear_at[settled]
