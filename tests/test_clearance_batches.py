@@ -6,7 +6,8 @@ import pytest
 
 import ecs_loco.systems.stepping.clearance as clearance_module
 from ecs_loco.bench import crowd
-from ecs_loco.systems.stepping.clearance import LegClearance, _doubling
+from ecs_loco.systems.stepping.clearance import _doubling
+from tests.test_limb_contact import answers_without_and_with_shortcuts
 
 
 @pytest.mark.parametrize("count", [0, 1, 2, 3, 7, 8, 29, 30])
@@ -21,7 +22,6 @@ def test_entry_batches_cover_every_entry_once_in_order_doubling_in_size(count):
 
 def test_measuring_entries_in_turn_for_open_rows_gives_the_answers_of_measuring_every_entry(monkeypatch):
     sim = crowd(16, seed=4)[0]
-    original = LegClearance.clear
     batched = []
     real_doubling = clearance_module._doubling
 
@@ -30,17 +30,7 @@ def test_measuring_entries_in_turn_for_open_rows_gives_the_answers_of_measuring_
         return real_doubling(count)
 
     monkeypatch.setattr(clearance_module, "_doubling", counted)
-    answers = []
-
-    def both(self, w, idx, b, duration, dest, ok, due=None):
-        self.shortcuts = False
-        want = original(self, w, idx, b, duration, dest, ok, due)
-        self.shortcuts = True
-        got = original(self, w, idx, b, duration, dest, ok, due)
-        answers.append((want, got))
-        return got
-
-    monkeypatch.setattr(LegClearance, "clear", both)
+    answers = answers_without_and_with_shortcuts(monkeypatch)
     sim.run(2.0)
     # Stages with several entries and enough open rows were measured in turn.
     assert sum(1 for c in batched if c > 1) >= 3

@@ -207,14 +207,23 @@ def test_feet_planted_on_the_wall_of_a_moving_mesh_move_with_it():
         checked += int(on_wall.sum())
     assert checked > 60
     assert sim.metrics(c)["foot_skate_max_m"] < 1e-9
-@pytest.mark.slow
-def test_a_climbing_spiders_legs_keep_apart_and_out_of_the_wall_it_climbs():
+
+
+def _spider_driven_at_the_course_wall():
+    """``(sim, spider, section)``: the reference spider at the start of the course's wall section, driven
+    forward at 60 Hz."""
     spider = reference_creature("spider")
     sec = build_section("wall", spider, 0)
     sim = Simulation(sec.ground, dt=1.0 / 60.0, seed=0)
     x, z, heading = sec.start
     c = sim.spawn(spider, x=x, z=z, heading_deg=heading)
     sim.drive(c, forward=1.0)
+    return sim, c, sec
+
+
+@pytest.mark.slow
+def test_a_climbing_spiders_legs_keep_apart_and_out_of_the_wall_it_climbs():
+    sim, c, sec = _spider_driven_at_the_course_wall()
     sim.step(CLIMB_CHECK_TICKS)  # from the floor onto the wall and up it, past the concave corner
     assert sim.world.climb.climbing.any() and sim.pose(c).body_position[1] > 2.0
     m = sim.metrics(c)
@@ -230,12 +239,7 @@ OVER_CHECK_TICKS = 700
 
 @pytest.mark.slow
 def test_a_spider_going_down_the_far_face_of_the_wall_keeps_the_legs_left_on_its_top_out_of_it():
-    spider = reference_creature("spider")
-    sec = build_section("wall", spider, 0)
-    sim = Simulation(sec.ground, dt=1.0 / 60.0, seed=0)
-    x, z, heading = sec.start
-    c = sim.spawn(spider, x=x, z=z, heading_deg=heading)
-    sim.drive(c, forward=1.0)
+    sim, c, sec = _spider_driven_at_the_course_wall()
     sim.step(OVER_CHECK_TICKS)
     p = sim.pose(c)
     assert p.body_position[1] < sec.plan.wall_top - 0.5 and p.body_rotation[1, 1] < 0.5  # down the far face

@@ -166,11 +166,11 @@ def _walls_and_four_creatures() -> Simulation:
     return sim
 
 
-@pytest.mark.parametrize("scene", ["walls", "spiders on hills"])
-def test_the_leg_clearance_answers_the_same_with_its_shortcuts_as_measuring_every_step_exactly(monkeypatch, scene):
-    sim = _walls_and_four_creatures() if scene == "walls" else crowd(8, seed=0)[0]
+def answers_without_and_with_shortcuts(monkeypatch) -> list[tuple[tuple, tuple]]:
+    """Make every ``LegClearance.clear`` call answer twice, measuring every step exactly and then with the
+    shortcuts (whose answer the tick keeps); the list that fills with both answers of each call."""
     original = LegClearance.clear
-    answers = []
+    answers: list[tuple[tuple, tuple]] = []
 
     def both(self, w, idx, b, duration, dest, ok, due=None):
         self.shortcuts = False
@@ -181,6 +181,13 @@ def test_the_leg_clearance_answers_the_same_with_its_shortcuts_as_measuring_ever
         return got
 
     monkeypatch.setattr(LegClearance, "clear", both)
+    return answers
+
+
+@pytest.mark.parametrize("scene", ["walls", "spiders on hills"])
+def test_the_leg_clearance_answers_the_same_with_its_shortcuts_as_measuring_every_step_exactly(monkeypatch, scene):
+    sim = _walls_and_four_creatures() if scene == "walls" else crowd(8, seed=0)[0]
+    answers = answers_without_and_with_shortcuts(monkeypatch)
     sim.run(2.0)
     assert len(answers) > 20
     # Some steps were refused (where the shortcuts stop early) and some taken.
