@@ -392,7 +392,8 @@ def render_tuning() -> str:
             rows.append([f"`{name}`", f"`{default!r}`", rng, doc])
         summary = (record.__doc__ or "").strip().splitlines()[0]
         summary = re.sub(r":(?:class|mod|func|meth|data|attr):`~?([^`]+)`", r"`\1`", summary).replace("``", "`")
-        out.append(f"### `{f.name}`: `{record.__module__}.{record.__name__}`\n\n{summary}\n\n"
+        # The records live in family modules; the heading names where a game imports them from.
+        out.append(f"### `{f.name}`: `{Tuning.__module__}.{record.__name__}`\n\n{summary}\n\n"
                    + _table(["field", "default", "range", "what it does"], rows, "lrll"))
     return "\n".join(out) + "\n*Written by `python docs/generate.py` from `ecs_loco.systems.tuning.Tuning`.*\n"
 
