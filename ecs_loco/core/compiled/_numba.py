@@ -100,3 +100,17 @@ def minimum(x, y):
 def dot3(a0, a1, a2, b0, b1, b2):
     """A dot product summed as ``vec.dot`` sums it: ``(a0 b0 + a1 b1) + a2 b2``."""
     return (a0 * b0 + a1 * b1) + a2 * b2
+
+
+@kernel
+def checked_row(i, n, from_end):
+    """Index ``i`` into an axis of ``n`` rows as the numpy twin reads it, or -1 where numpy would refuse it.
+
+    With ``from_end`` (numpy's integer indexing and ``ufunc.at``) ``-n <= i < 0``
+    counts from the end and gives ``i + n``; without (``np.bincount``'s bins, and
+    the twins that refuse a negative row outright) a negative ``i`` is out of range.
+    ``i >= n`` is out of range either way. The caller raises its own error on -1.
+    """
+    if i >= n or i < (-n if from_end else 0):
+        return -1
+    return i + n if i < 0 else i

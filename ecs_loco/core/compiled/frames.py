@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import batched, kernel, prange
+from ecs_loco.core.compiled._numba import batched, checked_row, kernel, prange
 from ecs_loco.core.compiled.vec import F64
 
 
@@ -87,7 +87,7 @@ def transform_rows_into(R, p, index, v, out):
     """``out[i] = p[index[i]] + R[index[i]] @ v[i]``, summed as ``((p + c0 v0) + c1 v1) + c2 v2``."""
     nb = p.shape[0]
     for i in range(index.shape[0]):
-        if index[i] < 0 or index[i] >= nb:
+        if checked_row(index[i], nb, False) < 0:
             raise IndexError("index out of range for the bodies")
     for i in prange(index.shape[0]):
         b = index[i]

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import checked_row, kernel
 from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.compiled.vec import F64
 
@@ -125,8 +125,8 @@ def fit_plane_rows(points, weight, group, centre, min_spread):
     acc = np.zeros((8, G))  # sw, dx, dz, y, dx dx, dz dz, dx dz, dx y; dz y below
     szy_sum = np.zeros(G)
     for i in range(points.shape[0]):
-        g = group[i]
-        if g < 0 or g >= G:
+        g = checked_row(group[i], G, False)
+        if g < 0:
             raise IndexError("group out of range")
         w = weight[i]
         dx = points[i, 0] - centre[g, 0]
@@ -210,8 +210,8 @@ def feet_plane_rows(planted, position, lift_off, destination, progress, weight, 
     points = np.empty((M, 3))
     w = np.empty(M)
     for m in range(M):
-        i = member_limb[m]
-        if i < 0 or i >= L:
+        i = checked_row(member_limb[m], L, False)
+        if i < 0:
             raise IndexError("member out of range for the feet")
         w[m] = weight[i]
         if planted[i]:
@@ -249,8 +249,8 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
     B = pitch0.shape[0]
     scale = np.ones(B)
     for i in range(fraction.shape[0]):
-        b = limb_body[i]
-        if b < 0 or b >= B:
+        b = checked_row(limb_body[i], B, False)
+        if b < 0:
             raise IndexError("limb_body out of range for the bodies")
         s, t = scale[b], fraction[i]
         if s == s:
@@ -292,8 +292,8 @@ def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, ro
     B = pitch.shape[0]
     down = np.ones(B, np.bool_)
     for i in range(planted.shape[0]):
-        b = limb_body[i]
-        if b < 0 or b >= B:
+        b = checked_row(limb_body[i], B, False)
+        if b < 0:
             raise ValueError("settled_tilt: a limb's body is out of range")
         if not planted[i]:
             down[b] = False

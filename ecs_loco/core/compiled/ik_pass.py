@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import dot3 as _dot
-from ecs_loco.core.compiled._numba import batched, kernel, prange
+from ecs_loco.core.compiled._numba import batched, checked_row, kernel, prange
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
 from ecs_loco.core.compiled.ik import solve_two_bone_into
@@ -63,7 +63,7 @@ def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
     d = np.empty(L)
     aim = np.empty((L, 3))
     for i in range(L):
-        if limb_body[i] < 0 or limb_body[i] >= nb:
+        if checked_row(limb_body[i], nb, False) < 0:
             raise IndexError("index out of range for the bodies")
     for i in prange(L):
         b = limb_body[i]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled._numba import checked_row, kernel
 from ecs_loco.core.compiled.vec import F64
 
 
@@ -30,11 +30,9 @@ def asked_gate_strength(rows, intent_length, sprint, movement_speed, sprint_mult
     B = intent_length.shape[0]
     out = np.empty(n)
     for k in range(n):
-        i = rows[k]
-        if i < -B or i >= B:
+        i = checked_row(rows[k], B, True)
+        if i < 0:
             raise IndexError("asked_gate_strength: a row is out of range of the columns")
-        if i < 0:  # numpy's negative index
-            i += B
         walk = movement_speed[i] / weight[i]
         length = intent_length[i]
         length = 1.0 if length > 1.0 else length  # np.minimum(length, 1.0), NaN kept

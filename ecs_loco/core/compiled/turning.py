@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecs_loco.core.compiled._numba import batched, kernel, prange
+from ecs_loco.core.compiled._numba import batched, checked_row, kernel, prange
 from ecs_loco.core.turning import SPEED_FLOOR
 
 
@@ -76,11 +76,9 @@ def turn_lead_angle(omega, ground_speed, limb_body, radius, duration, max_lead):
     B = omega.shape[0]
     out = np.empty(L)
     for i in range(L):
-        b = limb_body[i]
-        if b < -B or b >= B:
+        b = checked_row(limb_body[i], B, True)
+        if b < 0:
             raise IndexError("turn_lead_angle: a limb's body is out of range")
-        if b < 0:  # numpy's negative index
-            b += B
         om = omega[b]
         a = abs(om)
         tangential = a * radius[i]
