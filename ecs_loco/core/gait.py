@@ -196,7 +196,10 @@ def shortened_change(fraction: np.ndarray, limb_body: np.ndarray, pitch0: np.nda
     lands exactly on its targets) and the angles and height reached.
     """
     scale = np.ones(len(pitch0))
-    np.minimum.at(scale, limb_body, fraction)
+    # A NaN share is kept as its body's share, as np.minimum keeps it (the compiled twin keeps it too); that is
+    # the result, not a fault to warn about.
+    with np.errstate(invalid="ignore"):
+        np.minimum.at(scale, limb_body, fraction)
     whole = scale >= 1.0
     pitch = np.where(whole, pitch1, pitch0 + (pitch1 - pitch0) * scale)
     roll = np.where(whole, roll1, roll0 + (roll1 - roll0) * scale)
