@@ -53,7 +53,7 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
-from ecs_loco.core.reach import leaves_reach, max_fraction_in_annulus
+from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
 from ecs_loco.core.schedule import required_margin
 from ecs_loco.systems.base import LocomotionSystem
@@ -126,9 +126,9 @@ class Movement(LocomotionSystem):
         # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
         # (Open ground, nothing blocked anywhere: the common case needs no angle tests.)
         blocked = w.body[AwarenessCircle].blocked
-        half = np.radians(P.arc_half_width_deg)
         hit = np.zeros(w.B, bool)
         if any_set(blocked):
+            half = np.radians(P.arc_half_width_deg)
             angle = np.arctan2(local[:, 0], local[:, 2])
             hit = moving & direction_blocked(blocked, angle, half)
         if any_set(hit):
@@ -261,7 +261,8 @@ class Movement(LocomotionSystem):
             carry = Movement._sideways(w, yaw0, d)
         pos[:, 0] += d[:, 0]
         pos[:, 2] += d[:, 2]
-        follow_leaders(pos, yaw, w.leader, w.spacing, w.follow_levels, carry)
+        if w.follow_levels:  # (no followers: nothing to place)
+            follow_leaders(pos, yaw, w.leader, w.spacing, w.follow_levels, carry)
         return pos, yaw
 
     @staticmethod
@@ -305,15 +306,10 @@ class Movement(LocomotionSystem):
 
     def _reach_scale(self, w, hips0, hips1, anchors) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
-        scale = filled(w.B, 1.0)
         if w.L == 0:
-            return scale
+            return filled(w.B, 1.0)
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
-        t = max_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max)
-        np.minimum.at(scale, w.limb_body, t)
-        chain = filled(w.B, 1.0)
-        np.minimum.at(chain, w.chain_root, scale)
-        return chain[w.chain_root]
+        return chain_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max, w.limb_body, w.chain_root)
 
     def _stability_scale(self, w, d) -> np.ndarray:
         """Per-body fraction ``(B,)`` of this tick's move ``d`` ``(B, 3)`` that keeps the COM over the planted feet.

@@ -269,6 +269,22 @@ def _max_fraction_in_annulus(rng):
             "one anchor": ((h0, h1, p[0], 0.1, 0.7), {})}
 
 
+@inputs("ecs_loco.core.reach.chain_fraction_in_annulus")
+def _chain_fraction_in_annulus(rng):
+    h0, h1, p, r_min, r_max = _moves(rng, 8000)
+    B = 1000
+    limb_body = np.sort(rng.integers(0, B - 10, 8000))  # the last bodies have no legs
+    chain_root = np.arange(B)
+    chain_root[1::3] = chain_root[0::3][: len(chain_root[1::3])]  # chains of two and three bodies
+    chain_root[2::3] = chain_root[0::3][: len(chain_root[2::3])]
+    nan = h1.copy()
+    nan[5] = np.nan
+    return {"chains": ((h0, h1, p, r_min, r_max, limb_body, chain_root), {}),
+            "single bodies, one band": ((h0, h1, p, 0.1, 0.7, limb_body, np.arange(B)), {}),
+            "a NaN move": ((h0, nan, p, r_min, r_max, limb_body, chain_root), {}),
+            "no legs": ((h0[:0], h1[:0], p[:0], r_min[:0], r_max[:0], limb_body[:0], chain_root), {})}
+
+
 @inputs("ecs_loco.core.reach.leaves_reach")
 def _leaves_reach(rng):
     h0, h1, p, r_min, r_max = _moves(rng, 8000)

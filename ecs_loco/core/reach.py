@@ -146,3 +146,22 @@ def leaves_reach(h0: np.ndarray, h1: np.ndarray, p: np.ndarray, r_max: npt.Array
     d0 = distance(h0, p)
     d1 = distance(h1, p)
     return ((d1 > r_max) & (d1 > d0)) | ((d1 < r_min) & (d1 < d0))
+
+
+@jit.twinned
+def chain_fraction_in_annulus(h0: np.ndarray, h1: np.ndarray, p: np.ndarray, r_min: npt.ArrayLike,
+                              r_max: npt.ArrayLike, limb_body: np.ndarray, chain_root: np.ndarray) -> np.ndarray:
+    """``(B,)`` for each body the least :func:`max_fraction_in_annulus` over every leg of its chain.
+
+    ``h0``, ``h1``, ``p`` ``(L, 3)`` world hips before and after and anchors, radii ``(L,)`` or one for
+    every leg (metres); ``limb_body`` ``(L,)`` each leg's body, ``chain_root`` ``(B,)`` each body's chain
+    root (itself for a single body). A body with no legs takes 1, and every body of a chain takes its
+    chain's least, so a chain moves as one. NaN fractions win, as ``np.minimum`` lets them.
+    Raises ``IndexError`` for a body or root index out of range.
+    """
+    t = max_fraction_in_annulus(h0, h1, p, r_min, r_max)
+    scale = np.ones(len(chain_root))
+    np.minimum.at(scale, limb_body, t)
+    chain = np.ones(len(chain_root))
+    np.minimum.at(chain, chain_root, scale)
+    return chain[chain_root]

@@ -1,4 +1,4 @@
-"""Compiled twin of :func:`ecs_loco.core.reach.max_fraction_in_annulus`, one leg at a time (same bits).
+"""Compiled twins of :mod:`ecs_loco.core.reach`'s move fractions, one leg at a time (same bits).
 
 Each row runs the shortcut test, then if needed the two quadratics, with the
 operations of ``max_fraction_in_annulus``/``_annulus_full`` in their order;
@@ -123,4 +123,53 @@ def leaves_reach_rows(h0, h1, p, r_max, r_min):
         d0 = math.sqrt((a0 * a0 + a1 * a1) + a2 * a2)
         d1 = math.sqrt((b0 * b0 + b1 * b1) + b2 * b2)
         out[i] = (d1 > r_max[i] and d1 > d0) or (d1 < r_min[i] and d1 < d0)
+    return out
+
+
+def chain_fraction_in_annulus(h0, h1, p, r_min, r_max, limb_body, chain_root):
+    """``reach.chain_fraction_in_annulus``: the legs' fractions, then the least per body and per chain, one call."""
+    n = h0.shape[0]
+    return chain_fraction_rows(h0, h1, p, _radii(r_min, n), _radii(r_max, n), limb_body, chain_root)
+
+
+def chain_fraction_in_annulus_applies(h0, h1, p, r_min, r_max, limb_body, chain_root) -> bool:
+    """``(L, 3)`` float64 rows and radii as :func:`max_fraction_in_annulus_applies`, int ``(L,)`` and ``(B,)`` indices."""
+    n = h0.shape[0] if type(h0) is np.ndarray else -1
+    return (
+        max_fraction_in_annulus_applies(h0, h1, p, r_min, r_max)
+        and type(limb_body) is np.ndarray and limb_body.dtype.kind == "i" and limb_body.shape == (n,)
+        and type(chain_root) is np.ndarray and chain_root.dtype.kind == "i" and chain_root.ndim == 1
+    )
+
+
+#: The serial build, for kernels that call it (numba resolves a global dispatcher, not an attribute).
+_annulus_serial = annulus_into.serial
+
+
+@kernel
+def _least_into(out, index, value):
+    """``np.minimum.at(out, index, value)`` in index order (a NaN, once met, stays)."""
+    B = out.shape[0]
+    for i in range(value.shape[0]):
+        b = index[i]
+        if b < 0 or b >= B:
+            raise IndexError("chain_fraction_in_annulus: a body index is out of range")
+        s, t = out[b], value[i]
+        if s == s:
+            out[b] = t if t != t else _min(s, t)
+
+
+@kernel
+def chain_fraction_rows(h0, h1, p, r_min, r_max, limb_body, chain_root):
+    """Each leg's fraction (``annulus_into``'s serial loop), its body's least, its chain's least, per body."""
+    t = np.empty(h0.shape[0])
+    _annulus_serial(h0, h1, p, r_min, r_max, t)
+    B = chain_root.shape[0]
+    scale = np.ones(B)
+    _least_into(scale, limb_body, t)
+    chain = np.ones(B)
+    _least_into(chain, chain_root, scale)
+    out = np.empty(B)
+    for b in range(B):
+        out[b] = chain[chain_root[b]]
     return out

@@ -72,6 +72,8 @@ wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.p
 wire(ik_pass.two_bone_pass, ik_pass_twins.two_bone_pass, ik_pass_twins.two_bone_pass_applies)
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
 wire(reach.leaves_reach, frozen_inputs(reach_twins.leaves_reach), reach_twins.leaves_reach_applies)
+wire(reach.chain_fraction_in_annulus, reach_twins.chain_fraction_in_annulus,
+     reach_twins.chain_fraction_in_annulus_applies)
 
 # Stepping: the trigger, the arc.
 wire(trigger.step_trigger, frozen_inputs(trigger_twins.step_trigger))
