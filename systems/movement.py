@@ -55,7 +55,7 @@ from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
-from ecs_loco.core.schedule import required_margin
+from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
@@ -345,14 +345,11 @@ class Movement(LocomotionSystem):
         bound = MarginBound.of(w, groups)
         com_all = group_com(w, groups)[:, [0, 2]]
         m0 = bound.lower(w, groups, com_all)
-        lg = groups.body_group[w.limb_body]
-        in_air = np.bincount(lg, weights=~planted, minlength=groups.G) > 0
-        waits = np.bincount(lg, weights=tc.held, minlength=groups.G) > 0
-        m0 = np.where(waits, -np.inf, m0)
         strength = body_gate_strength(w, root)
-        need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
         step = np.hypot(d[root, 0], d[root, 2])
-        check = P.stable_lift[root] & groups.static & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
+        check, waits, m0, need = move_screen(groups.body_group[w.limb_body], planted, tc.held, m0, strength,
+                                             P.stability_margin[root], groups.footprint, step, P.stable_lift[root],
+                                             groups.static)
         if not any_set(check):
             return out
         g = np.flatnonzero(check)

@@ -21,7 +21,7 @@ pytest.importorskip("numba")
 from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import TipConstraint, Transform  # noqa: E402
-from ecs_loco.core import clip, foothold_score, frames, ik, jit, schedule, support  # noqa: E402
+from ecs_loco.core import clip, foothold_score, frames, ik, jit, reach, schedule, support  # noqa: E402
 from ecs_loco.core.rhythm import WaveKnobs  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
 
@@ -283,6 +283,22 @@ def _chain_fraction_in_annulus(rng):
             "single bodies, one band": ((h0, h1, p, 0.1, 0.7, limb_body, np.arange(B)), {}),
             "a NaN move": ((h0, nan, p, r_min, r_max, limb_body, chain_root), {}),
             "no legs": ((h0[:0], h1[:0], p[:0], r_min[:0], r_max[:0], limb_body[:0], chain_root), {})}
+
+
+@inputs("ecs_loco.core.schedule.move_screen")
+def _move_screen(rng):
+    G, L = 400, 3200
+    group = np.sort(rng.integers(0, G - 5, L))  # the last groups have no limbs
+    planted, held = rng.random(L) < 0.9, rng.random(L) < 0.05
+    margin = rng.normal(0.05, 0.1, G)
+    margin[:4] = [np.inf, -np.inf, np.nan, -0.0]
+    strength = np.where(rng.random(G) < 0.2, 0.0, rng.uniform(0.0, 1.0, G))
+    fraction, footprint = rng.uniform(0.0, 0.3, G), rng.uniform(0.2, 2.0, G)
+    step = np.where(rng.random(G) < 0.1, 0.0, rng.uniform(0.0, 0.05, G))
+    flags = rng.random((2, G)) < 0.8
+    args = (group, planted, held, margin, strength, fraction, footprint, step, *flags)
+    return {"groups": (args, {}),
+            "no limbs": ((group[:0], planted[:0], held[:0], *args[3:]), {})}
 
 
 @inputs("ecs_loco.core.reach.leaves_reach")
@@ -952,3 +968,15 @@ def test_the_gate_strength_of_a_row_out_of_range_raises_index_error_on_either_ke
     for flag in (False, True):
         with jit.use(flag), pytest.raises(IndexError):
             schedule.asked_gate_strength(np.array([0, 3]), *cols)
+
+
+def test_a_limb_of_no_group_or_a_body_of_no_chain_raises_index_error_on_either_kernels():
+    feet = (np.ones(2, bool), np.zeros(2, bool))
+    groups = (np.zeros(2), np.ones(2), np.ones(2), np.ones(2), np.ones(2), np.ones(2, bool), np.ones(2, bool))
+    h = np.zeros((2, 3))
+    for flag in (False, True):
+        with jit.use(flag):
+            with pytest.raises(IndexError):
+                schedule.move_screen(np.array([0, 2]), *feet, *groups)
+            with pytest.raises(IndexError):
+                reach.chain_fraction_in_annulus(h, h + 0.1, h, 0.1, 0.7, np.array([0, 1]), np.array([0, 5]))

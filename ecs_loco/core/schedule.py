@@ -21,7 +21,7 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.vec import clamp
 
-__all__ = ["asked_gate_strength", "gate_strength", "queue_claim", "queue_held", "required_margin"]
+__all__ = ["asked_gate_strength", "gate_strength", "move_screen", "queue_claim", "queue_held", "required_margin"]
 
 
 def queue_claim(claim: np.ndarray, waiting: np.ndarray, nominal_duration: np.ndarray, queued: np.ndarray) -> np.ndarray:
@@ -68,6 +68,31 @@ def required_margin(strength: np.ndarray, margin_fraction: np.ndarray, footprint
     lift with its centre of mass a little outside the polygon).
     """
     return margin_fraction * footprint * (2.0 * strength - 1.0)
+
+
+@jit.twinned
+def move_screen(limb_group: np.ndarray, planted: np.ndarray, held: np.ndarray, margin: np.ndarray,
+                strength: np.ndarray, margin_fraction: np.ndarray, footprint: np.ndarray, step: np.ndarray,
+                stable_lift: np.ndarray, static: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Which support groups' moves must be measured against their margin: ``(check, waits, margin, need)`` ``(G,)``.
+
+    Per limb ``(L,)``: its group ``limb_group``, whether it stands ``planted`` and whether the gate ``held``
+    it; per group ``(G,)``: a lower bound on its margin now (``margin``, m), the gate's ``strength``,
+    its ``margin_fraction`` and ``footprint`` (m), the length of its move ``step`` (m), and whether it
+    lifts only when stable and holds to static balance. ``waits``: a limb of the group is held (its
+    bound is then -inf, returned as ``margin``); ``need``: half :func:`required_margin`; ``check``: a
+    stable-lift, static group with the gate on, a foot in the air and a move whose bound, less the move,
+    is not known to keep ``need``. A group index out of range raises ``IndexError``.
+    """
+    G = len(margin)
+    if len(limb_group) and (limb_group.min() < 0 or limb_group.max() >= G):
+        raise IndexError(f"move_screen: limb_group must index the {G} groups")
+    in_air = np.bincount(limb_group, weights=~planted, minlength=G) > 0
+    waits = np.bincount(limb_group, weights=held, minlength=G) > 0
+    margin = np.where(waits, -np.inf, margin)
+    need = 0.5 * required_margin(strength, margin_fraction, footprint)
+    check = stable_lift & static & (strength > 0.0) & in_air & (step > 0.0) & ~(margin - step >= need)
+    return check, waits, margin, need
 
 
 def queue_held(group: np.ndarray, claim: np.ndarray, blocked: np.ndarray, groups: int) -> np.ndarray:

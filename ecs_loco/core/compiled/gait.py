@@ -228,26 +228,36 @@ def feet_plane_rows(planted, position, lift_off, destination, progress, weight, 
 
 def shortened_change(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
     """``ecs_loco.core.gait.shortened_change`` in one loop over the limbs and one over the bodies."""
-    return shortened_change_rows(fraction, limb_body, *(np.ascontiguousarray(v) for v in (pitch0, pitch1, roll0,
-                                                                                           roll1, y0, y1)))
+    B = len(pitch0)
+    # Outputs made here, not returned by the loop: a compiled call hands back a given array more cheaply.
+    cols = np.empty((4, B))
+    scale, pitch, roll, y = cols
+    whole = np.empty(B, dtype=np.bool_)
+    c = np.ascontiguousarray
+    shortened_change_rows(fraction, limb_body, c(pitch0), c(pitch1), c(roll0), c(roll1), c(y0), c(y1), scale, whole,
+                          pitch, roll, y)
+    return scale, whole, pitch, roll, y
 
 
 def shortened_change_applies(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1) -> bool:
     """float64 ``(L,)`` fractions and ``(B,)`` columns, an int ``limb_body`` ``(L,)``."""
-    B = len(pitch0)
-    return (
-        type(fraction) is np.ndarray and fraction.dtype == np.float64 and fraction.ndim == 1
-        and type(limb_body) is np.ndarray and limb_body.dtype.kind == "i" and limb_body.shape == fraction.shape
-        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (B,)
-                for v in (pitch0, pitch1, roll0, roll1, y0, y1))
-    )
+    if type(fraction) is not np.ndarray or fraction.dtype != F64 or fraction.ndim != 1:
+        return False
+    if type(limb_body) is not np.ndarray or limb_body.dtype.kind != "i" or limb_body.shape != fraction.shape:
+        return False
+    shape = (len(pitch0),)
+    for v in (pitch0, pitch1, roll0, roll1, y0, y1):  # (a loop, not a generator: this runs every tick)
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != shape:
+            return False
+    return True
 
 
 @kernel
-def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
-    """The least share per body, taken in limb order as ``np.minimum.at`` takes it (NaN kept), then the change."""
+def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1, scale, whole, pitch, roll, y):
+    """The least share per body, taken in limb order as ``np.minimum.at`` takes it (NaN kept), then the change,
+    into ``scale``, ``whole``, ``pitch``, ``roll`` and ``y`` ``(B,)``."""
     B = pitch0.shape[0]
-    scale = np.ones(B)
+    scale[:] = 1.0
     for i in range(fraction.shape[0]):
         b = limb_body[i]
         if b < 0 or b >= B:
@@ -255,10 +265,6 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
         s, t = scale[b], fraction[i]
         if s == s:
             scale[b] = t if t != t else _min(s, t)
-    whole = np.empty(B, dtype=np.bool_)
-    pitch = np.empty(B)
-    roll = np.empty(B)
-    y = np.empty(B)
     for b in range(B):
         s = scale[b]
         whole[b] = s >= 1.0
@@ -268,7 +274,6 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
             pitch[b] = pitch0[b] + (pitch1[b] - pitch0[b]) * s
             roll[b] = roll0[b] + (roll1[b] - roll0[b]) * s
             y[b] = y0[b] + (y1[b] - y0[b]) * s
-    return scale, whole, pitch, roll, y
 
 
 def settled_tilt_applies(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target) -> bool:

@@ -40,28 +40,30 @@ def two_bone_pass(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
     """
     # A writable root, as the other callers pass theirs: one specialisation of the solve fewer to compile.
     root = root if root.flags.writeable else root.copy()
-    mid0, tip0, hint, aim, d = carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal,
-                                             band_min, band_max)
+    # The outputs are made here and filled by the loops: an array a compiled call returns costs more to hand
+    # back than one it is given, and a tick of a few creatures pays that per array.
     L = len(limb_body)
+    rows = np.empty((6, L, 3))
+    mid0, tip0, hint, aim, mid, tip = rows
+    d = np.empty(L)
+    carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, band_min, band_max,
+                  mid0, tip0, hint, aim, d)
     ones = np.ones(L)
-    mid = np.empty((L, 3))
-    tip = np.empty((L, 3))
     solve_two_bone_into(root, mid0, tip0, aim, hint, ones, ones, False, True, mid, tip)
-    reachable, out_of_cone = pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min)
+    flags = np.empty((2, L), dtype=np.bool_)
+    reachable, out_of_cone = flags
+    pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min, reachable, out_of_cone)
     return mid0, hint, mid, tip, reachable, out_of_cone
 
 
 @batched(rows=2)
-def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, band_min, band_max):
-    """The rest mid joint, tip and hint carried into the world, each goal's distance from its root, and the aim
-    (the goal, moved into its hinge band along its ray from the root where it lies outside)."""
+def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, root, goal, band_min, band_max,
+                  mid0, tip0, hint, aim, d):
+    """Into ``mid0``, ``tip0``, ``hint``, ``aim`` ``(L, 3)`` and ``d`` ``(L,)``: the rest mid joint, tip and hint
+    carried into the world, the aim (the goal, moved into its hinge band along its ray from the root where it
+    lies outside) and each goal's distance from its root."""
     L = limb_body.shape[0]
     nb = position.shape[0]
-    mid0 = np.empty((L, 3))
-    tip0 = np.empty((L, 3))
-    hint = np.empty((L, 3))
-    d = np.empty(L)
-    aim = np.empty((L, 3))
     for i in range(L):
         if limb_body[i] < 0 or limb_body[i] >= nb:
             raise IndexError("index out of range for the bodies")
@@ -88,15 +90,13 @@ def carry_and_aim(rotation, position, limb_body, rest_mid, rest_tip, rest_hint, 
             aim[i, 0] = root[i, 0] + d0 * scale
             aim[i, 1] = root[i, 1] + d1 * scale
             aim[i, 2] = root[i, 2] + d2 * scale
-    return mid0, tip0, hint, aim, d
 
 
 @batched(rows=0)
-def pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min):
-    """Pin the reachable tips on their goals (in place) and test the solved first segments against their cones."""
+def pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min, reachable, out_of_cone):
+    """Pin the reachable tips on their goals (in place) and test the solved first segments against their cones,
+    into ``reachable`` and ``out_of_cone`` ``(L,)``."""
     L = d.shape[0]
-    reachable = np.empty(L, dtype=np.bool_)
-    out_of_cone = np.empty(L, dtype=np.bool_)
     for i in prange(L):
         reachable[i] = (d[i] <= reach[i]) and (d[i] >= min_reach[i])
         if reachable[i]:
@@ -105,4 +105,3 @@ def pin_and_test(root, goal, mid0, mid, tip, d, reach, min_reach, cone_dot_min):
         c = _dot(mid[i, 0] - root[i, 0], mid[i, 1] - root[i, 1], mid[i, 2] - root[i, 2],
                  mid0[i, 0] - root[i, 0], mid0[i, 1] - root[i, 1], mid0[i, 2] - root[i, 2])
         out_of_cone[i] = c < cone_dot_min[i]
-    return reachable, out_of_cone

@@ -100,6 +100,7 @@ wire(motion.asked_motion, motion_twins.asked_motion)
 wire(motion.eased_motion, motion_twins.eased_motion)
 # The stability gate's strength at the asked speed (Movement, Gait and the gate ask it).
 wire(schedule.asked_gate_strength, schedule_twins.asked_gate_strength, schedule_twins.asked_gate_strength_applies)
+wire(schedule.move_screen, schedule_twins.move_screen, schedule_twins.move_screen_applies)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
