@@ -171,8 +171,11 @@ def feet_plane(planted, position, lift_off, destination, progress, weight, membe
                min_spread):
     """``ecs_loco.core.gait.feet_plane``: the contact points of the listed feet and their plane in one call."""
     spread = np.ascontiguousarray(np.broadcast_to(np.asarray(min_spread, np.float64), (len(centre),)))
-    return feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
-                           centre, spread)
+    coef = np.empty((len(centre), 3))
+    ok = np.empty(len(centre), dtype=np.bool_)
+    feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group, centre,
+                    spread, coef, ok)
+    return coef, ok
 
 
 def feet_plane_applies(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
@@ -203,8 +206,9 @@ def feet_plane_applies(planted, position, lift_off, destination, progress, weigh
 
 @kernel
 def feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group, centre,
-                    min_spread):
-    """``gait.contact_point`` of each listed foot (progress clipped as ``np.clip`` clips), then the planes."""
+                    min_spread, coef, ok):
+    """``gait.contact_point`` of each listed foot (progress clipped as ``np.clip`` clips), then the planes, into
+    ``coef`` ``(G, 3)`` and ``ok`` ``(G,)`` (handed in: an array the loop returns costs more to hand back)."""
     M = member_limb.shape[0]
     L = planted.shape[0]
     points = np.empty((M, 3))
@@ -223,7 +227,9 @@ def feet_plane_rows(planted, position, lift_off, destination, progress, weight, 
                 s = s if s < 1.0 else 1.0
             for k in range(3):
                 points[m, k] = lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * s
-    return fit_plane_rows(points, w, member_group, centre, min_spread)
+    c, o = fit_plane_rows(points, w, member_group, centre, min_spread)
+    coef[:] = c
+    ok[:] = o
 
 
 def shortened_change(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
@@ -291,9 +297,16 @@ def settled_tilt_applies(planted, limb_body, rides, alpha, pitch, pitch_target, 
     return True
 
 
-@kernel
 def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target):
-    """``gait.settled_tilt``: which bodies have a foot in the air, then the eased angles, in two loops."""
+    """``gait.settled_tilt``: which bodies have a foot in the air, then the eased angles (outputs made here)."""
+    out = np.empty((2, len(pitch)))
+    settled_tilt_into(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target, out[0], out[1])
+    return out[0], out[1]
+
+
+@kernel
+def settled_tilt_into(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target, out_pitch, out_roll):
+    """Which bodies have a foot in the air, then the eased angles, in two loops, into ``out_pitch``, ``out_roll``."""
     B = pitch.shape[0]
     down = np.ones(B, np.bool_)
     for i in range(planted.shape[0]):
@@ -302,10 +315,7 @@ def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, ro
             raise ValueError("settled_tilt: a limb's body is out of range")
         if not planted[i]:
             down[b] = False
-    out_pitch = np.empty(B)
-    out_roll = np.empty(B)
     for b in range(B):
         s = alpha[b] if down[b] or rides[b] else 0.0
         out_pitch[b] = pitch[b] + (pitch_target[b] - pitch[b]) * s
         out_roll[b] = roll[b] + (roll_target[b] - roll[b]) * s
-    return out_pitch, out_roll

@@ -13,12 +13,20 @@ from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.motion import STILL
 
 
-@kernel
 def asked_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weight):
+    """``motion.asked_motion``; its outputs made here and filled by the loop (cheaper than the loop's own)."""
     n = strafe.shape[0]
-    local = np.zeros((n, 3))
+    local = np.empty((n, 3))
     speed = np.empty(n)
     moving = np.empty(n, np.bool_)
+    asked_motion_into(strafe, forward, sprint, movement_speed, sprint_multiplier, weight, local, speed, moving)
+    return local, speed, moving
+
+
+@kernel
+def asked_motion_into(strafe, forward, sprint, movement_speed, sprint_multiplier, weight, local, speed, moving):
+    """Into ``local`` ``(n, 3)``, ``speed`` and ``moving`` ``(n,)``."""
+    n = strafe.shape[0]
     for i in range(n):
         l0 = -strafe[i]
         l1 = 0.0
@@ -33,15 +41,24 @@ def asked_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, wei
         local[i, 2] = l2
         speed[i] = movement_speed[i] / weight[i] * (sprint_multiplier[i] if sprint[i] else 1.0)
         moving[i] = math.sqrt((l0 * l0 + l1 * l1) + l2 * l2) > STILL
-    return local, speed, moving
 
 
-@kernel
 def eased_motion(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate, hit, turn, full_rate,
                  leader):
+    """``motion.eased_motion``; its outputs made here and filled by the loop."""
     n = speed.shape[0]
     vel = np.empty((n, 3))
     rate = np.empty(n)
+    eased_motion_into(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate, hit, turn, full_rate,
+                      leader, vel, rate)
+    return vel, rate
+
+
+@kernel
+def eased_motion_into(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate, hit, turn,
+                      full_rate, leader, vel, rate):
+    """Into ``vel`` ``(n, 3)`` and ``rate`` ``(n,)``."""
+    n = speed.shape[0]
     for i in range(n):
         if not leader[i]:
             vel[i, 0] = 0.0
@@ -62,5 +79,4 @@ def eased_motion(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity
             vel[i, 1] = velocity[i, 1] + (d1 - velocity[i, 1]) * a
             vel[i, 2] = velocity[i, 2] + (d2 - velocity[i, 2]) * a
         rate[i] = yaw_rate[i] + (-turn[i] * full_rate[i] - yaw_rate[i]) * a
-    return vel, rate
 
