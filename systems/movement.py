@@ -53,9 +53,9 @@ from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
-from ecs_loco.core.reach import leaves_reach, max_fraction_in_annulus
+from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
-from ecs_loco.core.schedule import required_margin
+from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
@@ -126,9 +126,9 @@ class Movement(LocomotionSystem):
         # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
         # (Open ground, nothing blocked anywhere: the common case needs no angle tests.)
         blocked = w.body[AwarenessCircle].blocked
-        half = np.radians(P.arc_half_width_deg)
         hit = np.zeros(w.B, bool)
         if any_set(blocked):
+            half = np.radians(P.arc_half_width_deg)
             angle = np.arctan2(local[:, 0], local[:, 2])
             hit = moving & direction_blocked(blocked, angle, half)
         if any_set(hit):
@@ -261,7 +261,8 @@ class Movement(LocomotionSystem):
             carry = Movement._sideways(w, yaw0, d)
         pos[:, 0] += d[:, 0]
         pos[:, 2] += d[:, 2]
-        follow_leaders(pos, yaw, w.leader, w.spacing, w.follow_levels, carry)
+        if w.follow_levels:  # (no followers: nothing to place)
+            follow_leaders(pos, yaw, w.leader, w.spacing, w.follow_levels, carry)
         return pos, yaw
 
     @staticmethod
@@ -305,15 +306,10 @@ class Movement(LocomotionSystem):
 
     def _reach_scale(self, w, hips0, hips1, anchors) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
-        scale = filled(w.B, 1.0)
         if w.L == 0:
-            return scale
+            return filled(w.B, 1.0)
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
-        t = max_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max)
-        np.minimum.at(scale, w.limb_body, t)
-        chain = filled(w.B, 1.0)
-        np.minimum.at(chain, w.chain_root, scale)
-        return chain[w.chain_root]
+        return chain_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max, w.limb_body, w.chain_root)
 
     def _stability_scale(self, w, d) -> np.ndarray:
         """Per-body fraction ``(B,)`` of this tick's move ``d`` ``(B, 3)`` that keeps the COM over the planted feet.
@@ -349,14 +345,11 @@ class Movement(LocomotionSystem):
         bound = MarginBound.of(w, groups)
         com_all = group_com(w, groups)[:, [0, 2]]
         m0 = bound.lower(w, groups, com_all)
-        lg = groups.body_group[w.limb_body]
-        in_air = np.bincount(lg, weights=~planted, minlength=groups.G) > 0
-        waits = np.bincount(lg, weights=tc.held, minlength=groups.G) > 0
-        m0 = np.where(waits, -np.inf, m0)
         strength = body_gate_strength(w, root)
-        need = 0.5 * required_margin(strength, P.stability_margin[root], groups.footprint)
         step = np.hypot(d[root, 0], d[root, 2])
-        check = P.stable_lift[root] & groups.static & (strength > 0.0) & in_air & (step > 0.0) & ~(m0 - step >= need)
+        check, waits, m0, need = move_screen(groups.body_group[w.limb_body], planted, tc.held, m0, strength,
+                                             P.stability_margin[root], groups.footprint, step, P.stable_lift[root],
+                                             groups.static)
         if not any_set(check):
             return out
         g = np.flatnonzero(check)

@@ -171,8 +171,11 @@ def feet_plane(planted, position, lift_off, destination, progress, weight, membe
                min_spread):
     """``ecs_loco.core.gait.feet_plane``: the contact points of the listed feet and their plane in one call."""
     spread = np.ascontiguousarray(np.broadcast_to(np.asarray(min_spread, np.float64), (len(centre),)))
-    return feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
-                           centre, spread)
+    coef = np.empty((len(centre), 3))
+    ok = np.empty(len(centre), dtype=np.bool_)
+    feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group, centre,
+                    spread, coef, ok)
+    return coef, ok
 
 
 def feet_plane_applies(planted, position, lift_off, destination, progress, weight, member_limb, member_group,
@@ -203,8 +206,9 @@ def feet_plane_applies(planted, position, lift_off, destination, progress, weigh
 
 @kernel
 def feet_plane_rows(planted, position, lift_off, destination, progress, weight, member_limb, member_group, centre,
-                    min_spread):
-    """``gait.contact_point`` of each listed foot (progress clipped as ``np.clip`` clips), then the planes."""
+                    min_spread, coef, ok):
+    """``gait.contact_point`` of each listed foot (progress clipped as ``np.clip`` clips), then the planes, into
+    ``coef`` ``(G, 3)`` and ``ok`` ``(G,)`` (handed in: an array the loop returns costs more to hand back)."""
     M = member_limb.shape[0]
     L = planted.shape[0]
     points = np.empty((M, 3))
@@ -223,31 +227,43 @@ def feet_plane_rows(planted, position, lift_off, destination, progress, weight, 
                 s = s if s < 1.0 else 1.0
             for k in range(3):
                 points[m, k] = lift_off[i, k] + (destination[i, k] - lift_off[i, k]) * s
-    return fit_plane_rows(points, w, member_group, centre, min_spread)
+    c, o = fit_plane_rows(points, w, member_group, centre, min_spread)
+    coef[:] = c
+    ok[:] = o
 
 
 def shortened_change(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
     """``ecs_loco.core.gait.shortened_change`` in one loop over the limbs and one over the bodies."""
-    return shortened_change_rows(fraction, limb_body, *(np.ascontiguousarray(v) for v in (pitch0, pitch1, roll0,
-                                                                                           roll1, y0, y1)))
+    B = len(pitch0)
+    # Outputs made here, not returned by the loop: a compiled call hands back a given array more cheaply.
+    cols = np.empty((4, B))
+    scale, pitch, roll, y = cols
+    whole = np.empty(B, dtype=np.bool_)
+    c = np.ascontiguousarray
+    shortened_change_rows(fraction, limb_body, c(pitch0), c(pitch1), c(roll0), c(roll1), c(y0), c(y1), scale, whole,
+                          pitch, roll, y)
+    return scale, whole, pitch, roll, y
 
 
 def shortened_change_applies(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1) -> bool:
     """float64 ``(L,)`` fractions and ``(B,)`` columns, an int ``limb_body`` ``(L,)``."""
-    B = len(pitch0)
-    return (
-        type(fraction) is np.ndarray and fraction.dtype == np.float64 and fraction.ndim == 1
-        and type(limb_body) is np.ndarray and limb_body.dtype.kind == "i" and limb_body.shape == fraction.shape
-        and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (B,)
-                for v in (pitch0, pitch1, roll0, roll1, y0, y1))
-    )
+    if type(fraction) is not np.ndarray or fraction.dtype != F64 or fraction.ndim != 1:
+        return False
+    if type(limb_body) is not np.ndarray or limb_body.dtype.kind != "i" or limb_body.shape != fraction.shape:
+        return False
+    shape = (len(pitch0),)
+    for v in (pitch0, pitch1, roll0, roll1, y0, y1):  # (a loop, not a generator: this runs every tick)
+        if type(v) is not np.ndarray or v.dtype != F64 or v.shape != shape:
+            return False
+    return True
 
 
 @kernel
-def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1):
-    """The least share per body, taken in limb order as ``np.minimum.at`` takes it (NaN kept), then the change."""
+def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0, y1, scale, whole, pitch, roll, y):
+    """The least share per body, taken in limb order as ``np.minimum.at`` takes it (NaN kept), then the change,
+    into ``scale``, ``whole``, ``pitch``, ``roll`` and ``y`` ``(B,)``."""
     B = pitch0.shape[0]
-    scale = np.ones(B)
+    scale[:] = 1.0
     for i in range(fraction.shape[0]):
         b = checked_row(limb_body[i], B, False)
         if b < 0:
@@ -255,10 +271,6 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
         s, t = scale[b], fraction[i]
         if s == s:
             scale[b] = t if t != t else _min(s, t)
-    whole = np.empty(B, dtype=np.bool_)
-    pitch = np.empty(B)
-    roll = np.empty(B)
-    y = np.empty(B)
     for b in range(B):
         s = scale[b]
         whole[b] = s >= 1.0
@@ -268,7 +280,6 @@ def shortened_change_rows(fraction, limb_body, pitch0, pitch1, roll0, roll1, y0,
             pitch[b] = pitch0[b] + (pitch1[b] - pitch0[b]) * s
             roll[b] = roll0[b] + (roll1[b] - roll0[b]) * s
             y[b] = y0[b] + (y1[b] - y0[b]) * s
-    return scale, whole, pitch, roll, y
 
 
 def settled_tilt_applies(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target) -> bool:
@@ -286,9 +297,16 @@ def settled_tilt_applies(planted, limb_body, rides, alpha, pitch, pitch_target, 
     return True
 
 
-@kernel
 def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target):
-    """``gait.settled_tilt``: which bodies have a foot in the air, then the eased angles, in two loops."""
+    """``gait.settled_tilt``: which bodies have a foot in the air, then the eased angles (outputs made here)."""
+    out = np.empty((2, len(pitch)))
+    settled_tilt_into(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target, out[0], out[1])
+    return out[0], out[1]
+
+
+@kernel
+def settled_tilt_into(planted, limb_body, rides, alpha, pitch, pitch_target, roll, roll_target, out_pitch, out_roll):
+    """Which bodies have a foot in the air, then the eased angles, in two loops, into ``out_pitch``, ``out_roll``."""
     B = pitch.shape[0]
     down = np.ones(B, np.bool_)
     for i in range(planted.shape[0]):
@@ -297,10 +315,7 @@ def settled_tilt(planted, limb_body, rides, alpha, pitch, pitch_target, roll, ro
             raise ValueError("settled_tilt: a limb's body is out of range")
         if not planted[i]:
             down[b] = False
-    out_pitch = np.empty(B)
-    out_roll = np.empty(B)
     for b in range(B):
         s = alpha[b] if down[b] or rides[b] else 0.0
         out_pitch[b] = pitch[b] + (pitch_target[b] - pitch[b]) * s
         out_roll[b] = roll[b] + (roll_target[b] - roll[b]) * s
-    return out_pitch, out_roll

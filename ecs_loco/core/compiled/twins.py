@@ -72,6 +72,8 @@ wire(chain.place_joints_uniform, chain_twins.place_joints_uniform, chain_twins.p
 wire(ik_pass.two_bone_pass, ik_pass_twins.two_bone_pass, ik_pass_twins.two_bone_pass_applies)
 wire(reach.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus, reach_twins.max_fraction_in_annulus_applies)
 wire(reach.leaves_reach, frozen_inputs(reach_twins.leaves_reach), reach_twins.leaves_reach_applies)
+wire(reach.chain_fraction_in_annulus, reach_twins.chain_fraction_in_annulus,
+     reach_twins.chain_fraction_in_annulus_applies)
 
 # Stepping: the trigger, the arc.
 wire(trigger.step_trigger, frozen_inputs(trigger_twins.step_trigger))
@@ -98,6 +100,7 @@ wire(motion.asked_motion, motion_twins.asked_motion)
 wire(motion.eased_motion, motion_twins.eased_motion)
 # The stability gate's strength at the asked speed (Movement, Gait and the gate ask it).
 wire(schedule.asked_gate_strength, schedule_twins.asked_gate_strength, schedule_twins.asked_gate_strength_applies)
+wire(schedule.move_screen, schedule_twins.move_screen, schedule_twins.move_screen_applies)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
