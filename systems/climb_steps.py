@@ -21,7 +21,9 @@ surface (a ray cast along each bone stops short of it by the bone's radius;
 crossing costs ``obstacle_penalty``, as an untraversable obstacle does on level
 ground) unless one does at lift-off. With ``ClimbTuning.foresee_pitch`` the moving body is also pitched toward
 the surface under its feet as its fit will turn it (:func:`frames_ahead`; at an edge it turns through tens of
-degrees within one step), and the leg is kept out of the surface with the body held as well. Candidates are tried in the floor's order: the step
+degrees within one step), and the leg is kept out of the surface with the body held as well. With
+``ClimbTuning.foresee_height`` (off by default) the moving body also eases to its ride height over its planted
+feet as its fit eases it (:func:`height_error`). Candidates are tried in the floor's order: the step
 as aimed, moved across its direction in the destination face's plane, each
 shortened toward its lift-off, each swung at its height and ``lift_raise``
 times higher; a moved candidate is cast back onto the surface along the
@@ -57,7 +59,7 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.climb_state import ClimbState
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ClimbSteps", "SurfaceCast", "fit_normal", "frames_ahead"]
+__all__ = ["ClimbSteps", "SurfaceCast", "fit_normal", "frames_ahead", "height_error"]
 
 #: ``(points (m, 3), normals (m, 3), body row) -> (ok (m,), point (m, 3), normal (m, 3))``: footholds found from
 #: the points along ``-normals`` (a moved step candidate cast back onto the surface; ``ok`` False: none there).
@@ -67,6 +69,7 @@ SurfaceCast = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, np.ndarr
 _STRETCHED_STEP = 0.02
 #: Two planted legs pressed together may stay so, not press deeper: deeper than this (m) counts (a round-off guard).
 _DEEPER = 1e-9
+_UP = np.array([0.0, 1.0, 0.0])
 
 
 def fit_normal(w: LocomotionWorld, st: ClimbState, lrows: np.ndarray, lb: np.ndarray, n: int,
@@ -80,8 +83,33 @@ def fit_normal(w: LocomotionWorld, st: ClimbState, lrows: np.ndarray, lb: np.nda
     return out
 
 
+def height_error(w: LocomotionWorld, rows: np.ndarray, lrows: np.ndarray, lb: np.ndarray, p: np.ndarray,
+                 R: np.ndarray, planted: np.ndarray) -> np.ndarray:
+    """``(n,)`` m: how far climbing bodies ``rows`` ``(n,)`` at ``p`` ``(n, 3)`` with frames ``R`` ``(n, 3, 3)``
+    stand above their ride height along their up (negative: below it), as their fit measures it.
+
+    The height is over the mean of their planted feet (``planted`` ``(l,)`` bool, of limbs ``lrows`` ``(l,)``
+    of bodies ``lb`` ``(l,)``, indices into the ``n``; a body with none: over its swinging feet's
+    destinations), or down to the face under the body along its down (``ClimbTuning.cast_depth`` ride
+    heights) where that is nearer: over a convex edge the feet's mean lies inside the solid.
+    """
+    C, P, tc = w.tuning.climb, w.body[Body], w.limb[TipConstraint]
+    anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
+    weight = np.where(planted, 1.0, 1e-6)
+    centre = np.zeros((rows.size, 3))
+    np.add.at(centre, lb, anchors * weight[:, None])
+    centre /= np.maximum(np.bincount(lb, weights=weight, minlength=rows.size), 1e-12)[:, None]
+    ride = P.ride_height[rows]
+    up = R[:, :, 1]
+    height = np.einsum("bi,bi->b", p - centre, up)
+    under = w.terrain.raycast(p, unit(-up, _UP), np.maximum(C.cast_depth * ride, 0.0))
+    height = np.where(under.hit, np.minimum(height, under.distance), height)
+    return height - ride
+
+
 def frames_ahead(R: np.ndarray, p: np.ndarray, vel: np.ndarray, yaw_rate: np.ndarray, up: np.ndarray, rate: float,
-                 t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                 t: np.ndarray, sink: np.ndarray | float = 0.0, sink_rate: float = 0.0
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """``(origin (..., 3), frame (..., 3, 3))``: where climbing bodies will be ``t`` ``(...)`` s on, as the climb
     path moves and fits them.
 
@@ -93,18 +121,27 @@ def frames_ahead(R: np.ndarray, p: np.ndarray, vel: np.ndarray, yaw_rate: np.nda
     pitches; ``rate`` 0: it does not). It moves at ``vel`` ``(..., 3)`` m/s, its velocity pitched with
     its up (kept in its tangent plane, as the move keeps it; the turn half
     way is taken for the whole move) but not turned with its heading (the
-    move eases it toward that only over time). All inputs broadcast together.
+    move eases it toward that only over time). A body ``sink`` ``(...)`` m
+    above its ride height (:func:`height_error`) eases down along its up by
+    that at ``sink_rate`` 1/s (``ClimbTuning.height_rate``; where the body
+    turns from a floor onto a wall its height over the feet changes fast,
+    along the new up). All inputs broadcast together.
     """
     if rate == 0.0:
-        return p + vel * t[..., None], yaw_frame(R, yaw_rate * t)
-    up = np.broadcast_to(up, R.shape[:-1])
+        origin, frame = p + vel * t[..., None], yaw_frame(R, yaw_rate * t)
+    else:
+        up = np.broadcast_to(up, R.shape[:-1])
 
-    def pitched(s: np.ndarray) -> np.ndarray:
-        return turn_frame(R, up, 1.0 - np.exp(-rate * s))
+        def pitched(s: np.ndarray) -> np.ndarray:
+            return turn_frame(R, up, 1.0 - np.exp(-rate * s))
 
-    local = np.einsum("...ji,...j->...i", R, vel)
-    frame = turn_frame(yaw_frame(R, yaw_rate * t), up, 1.0 - np.exp(-rate * t))
-    return p + np.einsum("...ij,...j->...i", pitched(0.5 * t), local) * t[..., None], frame
+        local = np.einsum("...ji,...j->...i", R, vel)
+        frame = turn_frame(yaw_frame(R, yaw_rate * t), up, 1.0 - np.exp(-rate * t))
+        origin = p + np.einsum("...ij,...j->...i", pitched(0.5 * t), local) * t[..., None]
+    if sink_rate == 0.0:
+        return origin, frame
+    eased = np.asarray(sink, np.float64) * (1.0 - np.exp(-sink_rate * np.asarray(t, np.float64)))
+    return origin - frame[..., :, 1] * eased[..., None], frame
 
 
 class ClimbSteps:
@@ -148,6 +185,7 @@ class ClimbSteps:
             M = w.body[Motion]
             vel, yaw_rate = M.velocity[rows], M.yaw_rate[rows]
             ups = fit_normal(w, st, lrows, lb, rows.size, planted)
+            sink = height_error(w, rows, lrows, lb, p, R, planted) if C.foresee_height else np.zeros(rows.size)
             for k in np.flatnonzero(want)[np.argsort(-dist[want], kind="stable")]:
                 b, limb = lb[k], lrows[k]
                 others = w.conflicts[limb]
@@ -156,7 +194,8 @@ class ClimbSteps:
                 row = rows[b]
                 rate = P.step_speed[row] * (P.sprint_multiplier[row] if sprint[b] else 1.0)
                 duration = max(lw[limb] / rate, dt)
-                chosen = self._clear(w, st, limb, b, rows, p, R, vel, yaw_rate, ups, duration, surface, bool(urgent[k]))
+                chosen = self._clear(w, st, limb, b, rows, p, R, vel, yaw_rate, ups, sink, duration, surface,
+                                     bool(urgent[k]))
                 if chosen is None:
                     waited[limb] = True
                     continue
@@ -245,14 +284,17 @@ class ClimbSteps:
         return hits.hit.reshape(len(legs), -1).any(axis=1)
 
     def _clear(self, w: LocomotionWorld, st: ClimbState, limb: int, b: int, rows: np.ndarray, p_all: np.ndarray,
-               R_all: np.ndarray, vel_all: np.ndarray, yaw_all: np.ndarray, up_all: np.ndarray, duration: float,
+               R_all: np.ndarray, vel_all: np.ndarray, yaw_all: np.ndarray, up_all: np.ndarray,
+               sink_all: np.ndarray, duration: float,
                surface: SurfaceCast, urgent: bool = False) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(destination (3,), its face normal (3,), lift factor)`` of the step limb ``limb`` may start now, or None.
 
         The climbing bodies ``rows`` ``(n,)`` are at ``p_all`` ``(n, 3)`` with
         frames ``R_all`` ``(n, 3, 3)``, moving at ``vel_all`` ``(n, 3)`` m/s,
-        turning at ``yaw_all`` ``(n,)`` rad/s and easing toward the ups ``up_all``
-        ``(n, 3)`` (:func:`fit_normal`, at ``up_rate``); the leg's body is ``rows[b]``
+        turning at ``yaw_all`` ``(n,)`` rad/s, easing toward the ups ``up_all``
+        ``(n, 3)`` (:func:`fit_normal`, at ``up_rate``) and standing ``sink_all``
+        ``(n,)`` m above their ride heights (:func:`height_error`, eased away at
+        ``height_rate`` with ``foresee_height``); the leg's body is ``rows[b]``
         and each other leg of its creature is posed on its own body (a chain's
         sections move apart). The step lasts ``duration`` s. None: no candidate
         is clear yet and the leg has not waited ``max_wait`` nominal step
@@ -279,7 +321,9 @@ class ClimbSteps:
         t = duration * s * np.concatenate([np.ones(once.size), np.zeros(once.size)])     # (S',) the body's time
         pitch = w.tuning.climb.foresee_pitch
         rate = w.tuning.climb.up_rate if pitch else 0.0
-        origin, rot = frames_ahead(np.broadcast_to(R, (s.size, 3, 3)), p, vel, yaw_rate, up_all[b], rate, t)
+        sink_rate = w.tuning.climb.height_rate if w.tuning.climb.foresee_height else 0.0
+        origin, rot = frames_ahead(np.broadcast_to(R, (s.size, 3, 3)), p, vel, yaw_rate, up_all[b], rate, t,
+                                   sink_all[b], sink_rate)
         K, Sp = part.size, s.size
         # The other legs at each moment: planted feet where they stand, feet in the air on their swings.
         pace = duration / np.maximum(tc.duration[part], w.dt)
@@ -297,7 +341,8 @@ class ClimbSteps:
             o = slot[away]
             p_origin[away], p_rot[away] = frames_ahead(
                 np.broadcast_to(R_all[o][:, None], (o.size, Sp, 3, 3)), p_all[o][:, None], vel_all[o][:, None],
-                yaw_all[o][:, None], up_all[o][:, None], rate, np.broadcast_to(t, (o.size, Sp)))
+                yaw_all[o][:, None], up_all[o][:, None], rate, np.broadcast_to(t, (o.size, Sp)),
+                sink_all[o][:, None], sink_rate)
         others = legs.pose(w, np.repeat(part, Sp), p_origin.reshape(-1, 3), p_rot.reshape(-1, 3, 3),
                            foot.reshape(-1, 3)).reshape(1, K, Sp, J, 3)
         r_self, r_others = w.bone_radii[limb][None], w.bone_radii[part][None]

@@ -71,7 +71,7 @@ from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves, path_ups
 from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
 from ecs_loco.systems.climb_state import ClimbState
-from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal
+from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal, height_error
 from ecs_loco.systems.walls import casts_rays
 
 if TYPE_CHECKING:  # annotations only
@@ -418,7 +418,7 @@ class Climbing(LocomotionSystem):
     # ------------------------------------------------------------------ body
 
     def _fit(self, w, st, rows, lrows, lb, p, R):
-        C, P, T, tc = w.tuning.climb, w.body[Body], w.body[Transform], w.limb[TipConstraint]
+        C, T, tc = w.tuning.climb, w.body[Transform], w.limb[TipConstraint]
         dt = w.dt
         planted = tc.planted[lrows]
         n = fit_normal(w, st, lrows, lb, rows.size, planted)
@@ -427,17 +427,7 @@ class Climbing(LocomotionSystem):
         R = turn_frame(R0, n, 1.0 - np.exp(-C.up_rate * dt))
         up = R[:, :, 1]
         anchors = np.where(planted[:, None], tc.position[lrows], tc.destination[lrows])
-        weight = np.where(planted, 1.0, 1e-6)
-        centre = np.zeros((rows.size, 3))
-        np.add.at(centre, lb, anchors * weight[:, None])
-        centre /= np.maximum(np.bincount(lb, weights=weight, minlength=rows.size), 1e-12)[:, None]
-        # The body's height over its surface: over its planted feet, or down to the face under it if that is
-        # nearer (over a convex edge the feet's mean lies inside the solid).
-        ride = P.ride_height[rows]
-        height = np.einsum("bi,bi->b", p - centre, up)
-        under = _cast(w, p, -up, C.cast_depth * ride)
-        height = np.where(under.hit, np.minimum(height, under.distance), height)
-        err = height - ride
+        err = height_error(w, rows, lrows, lb, p, R, planted)
         p, R = self._fit_within_reach(w, rows, lrows, lb, planted, anchors, p, R0, R,
                                       up * (err * (1.0 - np.exp(-C.height_rate * dt)))[:, None])
         T.position[rows] = p

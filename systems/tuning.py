@@ -741,6 +741,12 @@ class ClimbTuning(TuningRecord):
         "the surface with the body held as well (off: the body only moves on and yaws, and over an edge a step "
         "foreseen clear meets the leg beside it more often)",
     )
+    foresee_height: bool = knob(
+        False,
+        doc="a climbing step is foreseen with the body easing to its ride height over its planted feet as its fit "
+        "eases it (off: the body keeps its height over the step; on, the spider's legs touch more often on the "
+        "course's ceiling and wall: urgent steps the forecast finds no clear candidate for go anyway)",
+    )
     follow_off_face_deg: float = knob(
         60.0, 0.0, 90.0,
         doc="a chain section whose leader is more than this (degrees) out of its own face's plane walks straight ahead",

@@ -396,3 +396,22 @@ def test_a_climbing_body_is_refused_a_pose_pressing_two_planted_legs_deeper_into
     # Already pressed so, the same pose goes no deeper and is not refused.
     pressed = steps.legs_in_surface(w, limbs, origin, rotation, crossed)
     assert not steps.legs_deeper(w, limbs, origin, rotation, crossed, pressed).any()
+
+
+def test_a_step_is_foreseen_with_the_body_easing_to_its_ride_height_along_its_foreseen_up():
+    # A body on the floor turning onto a wall whose face looks south (-Z), 0.2 m above its ride height.
+    R = np.broadcast_to(body_rotation(np.array([0.0]), np.array([0.0]), np.array([0.0]))[0], (3, 3, 3))
+    p, vel, wall = np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.0, 0.8]), np.array([0.0, 0.0, -2.0])
+    t = np.array([0.0, 0.125, 0.25])
+    held, frame = frames_ahead(R, p, vel, np.zeros(3), wall, 6.0, t)
+    sunk, sunk_frame = frames_ahead(R, p, vel, np.zeros(3), wall, 6.0, t, 0.2, 8.0)
+    # The frames are the same; the origin comes down along each moment's up by the fit's easing share.
+    assert np.array_equal(sunk_frame, frame)
+    eased = 0.2 * (1.0 - np.exp(-8.0 * t))
+    assert np.allclose(sunk, held - frame[:, :, 1] * eased[:, None], atol=1e-12)
+    assert np.allclose(np.linalg.norm(sunk - held, axis=1), eased, atol=1e-12) and eased[-1] > 0.1
+    # Along the turned up, not the world's: at the last moment the body comes toward the wall as well as down.
+    assert sunk[2, 2] > held[2, 2] + 0.05
+    # No easing foreseen (``ClimbTuning.foresee_height`` off, or a fit the legs hold back): as before.
+    same, _ = frames_ahead(R, p, vel, np.zeros(3), wall, 6.0, t, 0.2, 0.0)
+    assert np.array_equal(same, held)
