@@ -142,16 +142,16 @@ CAST_CAPABILITIES = {"raycast", "spherecast", "nearest_surface"}
 def _scanned_sources() -> list[Path]:
     """The systems, the components and the facade: every module that uses a ground without owning one.
 
-    The save codec (``codecs.py``) owns Terrain's saved form, so it reads a Terrain's data; so does the mesh
-    ground's conversion of a Terrain into triangles (``core/mesh/ground.py``).
+    The save codec of grounds (``codecs_ground.py``) owns Terrain's saved form, so it reads a Terrain's data;
+    so does the mesh ground's conversion of a Terrain into triangles (``core/mesh/ground.py``).
     """
     own = {"terrain.py", "heightfield.py", "heightfield_shapes.py", "obstacles.py", "obstacle_grid.py",
            "ground.py", "ground_args.py"}
     files = [*(ROOT / "systems").rglob("*.py"), *(ROOT / "components").rglob("*.py")]
     files += [p for p in (ROOT / "ecs_loco").rglob("*.py")
               if not (p.parent.name == "core" and p.name in own)
-              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/compiled/terrain.py", "ecs_loco/codecs.py",
-                                                       "ecs_loco/core/mesh/ground.py")]
+              and p.relative_to(ROOT).as_posix() not in ("ecs_loco/core/compiled/terrain.py",
+                                                       "ecs_loco/codecs_ground.py", "ecs_loco/core/mesh/ground.py")]
     return sorted(files)
 
 
