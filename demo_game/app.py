@@ -18,24 +18,38 @@ from __future__ import annotations
 
 import collections
 import math
-import statistics
 import sys
 import time
 
 import numpy as np
 import pyglet
 from pyglet import gl
-from pyglet.window import key, mouse
+from pyglet.window import key
 
 from demo_game import debug, instances, render
-from demo_game import features as ft
-from demo_game.camera import DIST_MAX, DIST_MIN, OrbitCamera
+from demo_game.camera import OrbitCamera
+from demo_game.controls import (
+    ADJUST_KEYS,
+    CREATURE_KEYS,
+    DEBUG_KEYS,
+    FEATURE_KEYS,
+    MODEL_FRAMING,
+    MODEL_PITCH_DEG,
+    MODEL_VIEW_DEG,
+    Controls,
+)
+from demo_game.frame_stats import WARMUP_FRAMES, summarise
 from demo_game.hud import Hud
-from demo_game.level import BUMP, LEAVES, ROCK, TRUNK, WALL, Level, ShadowGround, build_level
+from demo_game.level import Level, ShadowGround, build_level
+from demo_game.level_draw import FEATURE_GRID, FeatureMeshes, static_rows
 from demo_game.meshes import box, disc, level_mesh, sphere, tapered_cylinder, terrain_grid
-from demo_game.world import CREATURES, DemoWorld
+from demo_game.readout import FOOTFALL_HEIGHT, FOOTFALL_ROW_MAX, FOOTFALL_ROW_MIN, SLOW_MOTION_BELOW, Readout
+from demo_game.world import DemoWorld
 from ecs_loco.core import jit
 from ecs_loco.extras import require
+
+# The key bindings, the HUD's figures, the level's drawables, WARMUP_FRAMES and summarise are importable
+# from here too.
 
 #: A frame longer than this (s) counts as this long: a stall (a window drag, a debugger) is not replayed.
 MAX_FRAME = 0.1
@@ -45,85 +59,8 @@ MAX_TICKS_PER_FRAME = 6
 #: cost more than they simulate, catching up would only slow the frames further, so the game goes into
 #: (reported) slow motion instead.
 TICK_BUDGET = MAX_FRAME
-#: The HUD reports slow motion when the game advanced less than this fraction of real time over the
-#: last :data:`PACE_WINDOW` seconds.
-SLOW_MOTION_BELOW = 0.97
+#: Real seconds over which :meth:`App.pace` measures how fast the game runs (for the HUD's slow-motion line).
 PACE_WINDOW = 1.0
-#: Frames ``--stats`` leaves out at the start (first tick, shader and kernel compiles, caches filling),
-#: at most a fifth of the frames run.
-WARMUP_FRAMES = 30
-#: The model view: camera distance per metre of the pair's extent, its pitch, and its compass offset (deg)
-#: from the pair's heading (0 would be behind them, 180 in front; 140 sees faces and gait at once).
-MODEL_FRAMING = 1.6
-MODEL_PITCH_DEG = 18.0
-MODEL_VIEW_DEG = 140.0
-DEBUG_KEYS = {key._5: "targets", key._6: "rays", key._7: "awareness", key._8: "com", key._9: "support",
-              key._0: "traversability", key.O: "capsules", key.F: "footfall"}
-#: The footfall diagram's height (px) shared by the feet, and the most and fewest pixels one foot's band gets.
-FOOTFALL_HEIGHT = 150
-FOOTFALL_ROW_MAX, FOOTFALL_ROW_MIN = 12, 3
-CREATURE_KEYS = {key._1: 0, key._2: 1, key._3: 2, key._4: 3}
-#: F1..F6: the feature switches (Body fields, see demo_game.features), on every procedural creature.
-FEATURE_KEYS = {getattr(key, f.key): f.switch for f in ft.FEATURES}
-ADJUST_KEYS = {key.Z: ("step_size_scale", -1), key.X: ("step_size_scale", 1), key.C: ("step_height", -1),
-               key.V: ("step_height", 1), key.B: ("body_weight", -1), key.N: ("body_weight", 1)}
-
-
-def static_rows(level: Level) -> instances.Batch:
-    """Instance rows of the level's obstacles and trees (built once; none for a mesh level)."""
-    out = instances.Batch.empty()
-    if level.meshes or level.heightfield is None:
-        return out
-    obs = level.heightfield.obstacles
-    ids = np.arange(len(obs))
-    is_box = (obs["kind"] == "box") & ~np.isin(ids, list(level.trunk_obstacles))
-    b = obs[is_box]
-    out.box.append(instances.box_rows(b["center"], b["size"], b["yaw_deg"], WALL, grid=0.6))
-    s = obs[obs["kind"] == "sphere"]
-    rock = s["untraversable"]
-    out.sphere.append(instances.sphere_rows(s["center"][rock], s["radius"][rock], ROCK, grid=0.25))
-    out.sphere.append(instances.sphere_rows(s["center"][~rock], s["radius"][~rock], BUMP, grid=0.5))
-    if len(level.trunks):
-        a, t = level.trunks[:, 0], level.trunks[:, 1]
-        out.cylinder.append(instances.segment_rows(a, t, level.trunk_radius, 0.7 * level.trunk_radius, TRUNK))
-        R = np.broadcast_to(np.eye(3), (len(level.canopies), 3, 3))
-        out.sphere.append(instances.ellipsoid_rows(level.canopies, R, level.canopy_radii, LEAVES))
-        out.shadow.append(instances.shadow_rows(level.canopies * [1, 0, 1] + level.trunks[:, 0] * [0, 1, 0],
-                                                level.canopy_radii[:, 0] * 1.1, 0.45, level.heightfield))
-    return out
-
-
-#: How strongly the world grid shows on the level's mesh features (0: not at all, 1: fully).
-FEATURE_GRID = 0.6
-
-
-class FeatureMeshes:
-    """The built-in level's mesh features (:mod:`demo_game.mesh_features`), one instanced draw each.
-
-    Static features keep their one instance row; the moving platform's row is
-    set each frame from ``matrix`` (see :meth:`place`).
-    """
-
-    def __init__(self, level: Level, prog) -> None:
-        self.parts: dict[str, render.InstancedMesh] = {}
-        self.colours: dict[str, tuple] = {}
-        fs = level.features
-        for f in (fs.features if fs is not None else ()):
-            mesh, _ranges, _boxes = level_mesh([f.as_level_mesh()])
-            self.parts[f.name] = render.InstancedMesh(mesh, prog)
-            self.colours[f.name] = f.colour
-            self.place(f.name, np.eye(4))
-
-    def place(self, name: str, matrix: np.ndarray) -> None:
-        """Draw feature ``name`` moved by the rigid transform ``matrix`` ``(4, 4)`` from where it was built."""
-        m = np.asarray(matrix, float)
-        row = instances.rows(m[None, :3, 3], m[None, :3, :3], np.r_[self.colours[name], 1.0][None],
-                             np.array([[1.0, FEATURE_GRID, 0.0, 0.0]]))
-        self.parts[name].set_instances(row)
-
-    def draw(self, frame: render.FrameUniforms) -> None:
-        for part in self.parts.values():
-            part.draw(frame)
 
 
 def new_window(width: int, height: int, visible: bool = True, **kwargs) -> pyglet.window.Window:
@@ -141,8 +78,11 @@ def new_window(width: int, height: int, visible: bool = True, **kwargs) -> pygle
         return pyglet.window.Window(width, height, visible=visible, **kwargs)
 
 
-class App:
+class App(Controls, Readout):
     """The demo: a window (or headless pbuffer), a :class:`DemoWorld`, a camera and a :class:`render.Scene`.
+
+    Its input handlers come from :class:`~demo_game.controls.Controls`, its
+    HUD lines from :class:`~demo_game.readout.Readout`.
 
     :meth:`frame` runs one frame (update + draw) and is what both the
     interactive loop and the headless modes call.
@@ -235,94 +175,6 @@ class App:
         scene.add(self.dust, "dust")
         scene.add(self.lines, "debug_lines")
         self.scene = scene
-
-    # ------------------------------------------------------------------ events
-
-    def on_key_press(self, symbol, modifiers):
-        if symbol == key.SPACE:
-            self.paused = not self.paused
-        elif symbol == key.PERIOD and self.paused:
-            self.world.tick()
-        elif symbol == key.H:
-            self.hud.toggle_help()
-        elif symbol == key.I:
-            self.hud.toggle_features()
-        elif symbol == key.G:
-            self.world.set_dust(not self.world.dust_on)
-        elif symbol in FEATURE_KEYS:
-            self.world.toggle_feature(FEATURE_KEYS[symbol])
-            if self.showcase is not None:
-                self.showcase.set_features(self.world.features)
-        elif symbol == key.K:
-            self.world.set_twins(not self.world.twins_on)
-        elif symbol == key.M:
-            self.toggle_model()
-        elif symbol == key.L:
-            if self.showcase is not None:
-                self.showcase.toggle_layer()
-        elif symbol in DEBUG_KEYS:
-            self.debug_views ^= {DEBUG_KEYS[symbol]}
-        elif symbol in CREATURE_KEYS:
-            self.spawn_at_focus(CREATURES[CREATURE_KEYS[symbol]])
-        elif symbol in ADJUST_KEYS:
-            name, steps = ADJUST_KEYS[symbol]
-            self.world.adjust(name, steps)
-
-    def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
-        if buttons & (mouse.LEFT | mouse.RIGHT):
-            self.camera.orbit(dx, dy)
-
-    def on_mouse_scroll(self, x, y, scroll_x, scroll_y):
-        self.camera.zoom(scroll_y)
-
-    def on_resize(self, width, height):
-        self.hud.resize(width, height)
-
-    def on_draw(self):
-        self.render()
-
-    def spawn_at_focus(self, name: str) -> None:
-        """Replace the player's creature with ``name`` at the ground point the camera looks at."""
-        f = self.camera.focus
-        self.world.spawn_player(name, float(f[0]), float(f[2]), math.degrees(self.camera.yaw))
-
-    def toggle_model(self) -> None:
-        """Show the ``--model`` creature pair beside the camera's focus, or hide it."""
-        if self.model_spec is None:
-            return
-        from demo_game.skinning import ModelShowcase
-
-        if self.showcase is not None and "model" not in self.scene.hidden:
-            self.scene.hidden.add("model")  # the camera eases back to the player (see update)
-            return
-        f, yaw = self.camera.focus, self.camera.yaw
-        # On the player's right (its twin walks on its left), a little ahead.
-        right, ahead = (-math.cos(yaw), math.sin(yaw)), (math.sin(yaw), math.cos(yaw))
-        x, z = f[0] + 2.2 * right[0] + 1.0 * ahead[0], f[2] + 2.2 * right[1] + 1.0 * ahead[1]
-        start = (float(x), float(z), math.degrees(yaw))
-        if self.showcase is None:
-            try:
-                self.showcase = ModelShowcase(self.level.terrain, self.model_spec, *start)
-            except ValueError:  # beside the focus is off the level
-                sx, sz = self.level.spawn
-                self.showcase = ModelShowcase(self.level.terrain, self.model_spec, sx, sz, start[2])
-            self.scene.add(self.showcase, "model", before="sky")
-        else:
-            self.showcase.start = start
-            self.showcase.restart()
-        self.showcase.set_features(self.world.features)
-        self.scene.hidden.discard("model")
-        self.frame_model()
-
-    def frame_model(self) -> None:
-        """Point the camera at the shown model pair, from their front quarter, near enough to fill the view."""
-        if self._player_view is None:
-            self._player_view = (self.camera.distance, self.camera.pitch)
-        s = self.showcase
-        self.camera.distance = min(DIST_MAX, max(DIST_MIN, MODEL_FRAMING * s.span()))
-        self.camera.pitch = math.radians(MODEL_PITCH_DEG)
-        self.camera.yaw = math.radians(s.start[2] + MODEL_VIEW_DEG)
-        self.camera.snap(s.centre())
 
     # ------------------------------------------------------------------ frame
 
@@ -449,56 +301,6 @@ class App:
             gl.glFlush()
         return (time.perf_counter() - t0) * 1e3
 
-    def show_footfall(self) -> None:
-        """The footfall diagram of the player's feet on the HUD while its view is on (hidden otherwise)."""
-        history = self.world.footfall_history() if "footfall" in self.debug_views else None
-        if history is None or not history.shape[1]:
-            self.hud.set_footfall(None)
-            return
-        row = int(min(FOOTFALL_ROW_MAX, max(FOOTFALL_ROW_MIN, FOOTFALL_HEIGHT // history.shape[1] - 2)))
-        self.hud.set_footfall(debug.footfall_image(history, row_px=row, gap_px=2), self.world.foot_names())
-
-    def hud_text(self) -> list[str]:
-        recent = self.timings[-30:]
-        if recent:
-            fps = 1000.0 / max(statistics.fmean(r[0] for r in recent), 1e-6)
-            sim = statistics.fmean(r[1] for r in recent)
-            ren = statistics.fmean(r[2] for r in recent)
-        else:
-            fps = sim = ren = 0.0
-        p = self.world.player_params()
-        n_proc, n_anim = self.world.counts()
-        twins = "on" if self.world.twins_on else "off"
-        head = (f"FPS {fps:5.1f}    sim {sim:5.2f} ms    render {ren:5.2f} ms    "
-                f"{n_proc} procedural + {n_anim} keyframe creatures")
-        status = []
-        pace = self.pace()
-        if not self.paused and pace < SLOW_MOTION_BELOW:
-            status.append(f"SLOW MOTION \u00d7{pace:.2f}: ticks behind real time")
-        if self.compiling:
-            status.append("COMPILING kernels (numpy until done)")
-        if self.paused:
-            status.append("PAUSED (Space resumes, . steps one tick)")
-        if self.debug_views:
-            status.append("debug: " + ", ".join(sorted(self.debug_views)))
-        if p is None:
-            return [head, f"{self.world.player_name} (keyframe clip: {self.world.keyframe_clip})", "", "",
-                    "    ".join(status)]
-        speed = p["movement_speed"] / max(p["body_weight"], 0.1)
-        return [
-            head,
-            f"{self.world.player_name} (procedural)    keyframe twins [K]: {twins}",
-            (f"step size {p['step_size']:.2f} m [Z/X]    step height {p['step_height']:.2f} m [C/V]    "
-             f"body weight {p['body_weight']:.2f} [B/N]    speed {speed:.2f} m/s"),
-            self.feature_line(),
-            "    ".join(status),
-        ]
-
-    def feature_line(self) -> str:
-        """The feature switches and the demo's dust, compactly (the HUD's fourth line)."""
-        dust = "on" if self.world.dust_on else "off"
-        return f"{ft.status_line(self.world.features)}    G dust {dust}    I explains"
-
     def frame(self, dt: float, finish: bool = True) -> tuple[float, float, int]:
         """One frame: pump window events, update by ``dt`` seconds, refresh the HUD, draw.
 
@@ -582,45 +384,3 @@ class App:
         self.world.sim.close()
         self.window.close()
 
-
-def summarise(timings, creatures=(0, 0), tick_s: float = 1 / 60, warmup: int | None = None) -> dict:
-    """Statistics of recorded frames ``(frame ms, sim ms, render ms, ticks)``, over the measured ones.
-
-    The first ``warmup`` frames are left out (default: :data:`WARMUP_FRAMES`,
-    at most a fifth of them and at least the first, which holds the first
-    tick and the compiles). ``frames`` counts every frame recorded;
-    ``sim_seconds`` is the game time the measured frames advanced (ticks of
-    ``tick_s``), ``wall_seconds`` the real time they took, and
-    ``sim_wall_ratio`` their quotient (1: real time kept). ``sim_ms_*`` is
-    the ticks' cost per frame, ``tick_ms_mean`` per tick, ``render_ms_*`` the
-    drawing's per frame.
-    """
-    n = len(timings)
-    if warmup is None:
-        warmup = min(WARMUP_FRAMES, max(1, n // 5)) if n > 1 else 0
-    measured = timings[warmup:]
-    frame = np.array([t[0] for t in measured]) if measured else np.zeros(1)
-    sim = np.array([t[1] for t in measured]) if measured else np.zeros(1)
-    ren = np.array([t[2] for t in measured]) if measured else np.zeros(1)
-    ticks = np.array([t[3] for t in measured]) if measured else np.zeros(1)
-    sim_seconds = float(ticks.sum() * tick_s)
-    wall_seconds = float(frame.sum() / 1000.0)
-    return {
-        "frames": n,
-        "warmup_frames": warmup,
-        "fps_mean": float(1000.0 / frame.mean()),
-        "fps_median": float(1000.0 / np.median(frame)),
-        "frame_ms_mean": float(frame.mean()),
-        "frame_ms_p90": float(np.percentile(frame, 90)),
-        "sim_ms_mean": float(sim.mean()),
-        "sim_ms_p90": float(np.percentile(sim, 90)),
-        "tick_ms_mean": float(sim.sum() / max(ticks.sum(), 1)),
-        "render_ms_mean": float(ren.mean()),
-        "render_ms_p90": float(np.percentile(ren, 90)),
-        "ticks_per_frame_mean": float(ticks.mean()),
-        "sim_seconds": sim_seconds,
-        "wall_seconds": wall_seconds,
-        "sim_wall_ratio": sim_seconds / wall_seconds if wall_seconds > 0 else 0.0,
-        "procedural_creatures": int(creatures[0]),
-        "keyframe_creatures": int(creatures[1]),
-    }
