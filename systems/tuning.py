@@ -575,7 +575,8 @@ class ClearanceTuning(TuningRecord):
     touch_lead: float = knob(
         1.0, 0.0, None,
         doc="two planted legs whose bones, moving on as over the last tick, would overlap more than now within this "
-            "many nominal step durations are closing: the one further behind its target steps (0: off)",
+            "many times the duration of a step of the first are closing: the one further behind its target steps "
+            "(0: off)",
     )
 
 

@@ -52,6 +52,14 @@ def _planted_spider() -> tuple[Simulation, TouchTrigger, LegClearance]:
     return sim, TouchTrigger(), check
 
 
+def _primed(touch: TouchTrigger, w, partners: np.ndarray, planted: np.ndarray, ratio: np.ndarray) -> None:
+    """Show ``touch`` two ticks of standing still (it carries the legs on only from the second tick after a repack)."""
+    none = np.zeros(w.L, bool)
+    for _ in range(2):
+        w.tick += 1
+        assert not touch(w, partners, planted, none, ratio).any()
+
+
 def _close_in(w, legs: tuple[int, int], by: float) -> None:
     """Move the joints of ``legs`` (all but their hips) ``by`` of the way toward each other's."""
     a, b = legs
@@ -81,7 +89,7 @@ def test_of_two_planted_legs_closing_on_each_other_the_one_further_behind_its_ta
     none = np.zeros(w.L, bool)
     ratio = np.zeros(w.L)
     ratio[legs[behind]] = 0.5
-    assert not touch(w, check.partners, planted, none, ratio).any()
+    _primed(touch, w, check.partners, planted, ratio)
     # A tick later both legs' knees and feet have moved a twentieth of the way toward each other's: within a step's
     # time at that rate they meet.
     w.tick += 1
@@ -97,7 +105,7 @@ def test_planted_legs_moving_apart_a_leg_in_the_air_or_the_check_off_add_no_step
     planted = np.ones(w.L, bool)
     none = np.zeros(w.L, bool)
     ratio = np.zeros(w.L)
-    touch(w, check.partners, planted, none, ratio)
+    _primed(touch, w, check.partners, planted, ratio)
     start = w.joints.copy()
     w.tick += 1
     _close_in(w, legs, -1.0 / 20.0)
@@ -124,3 +132,15 @@ def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_o
     # 179 of 480 ticks while its legs were foreseen posed by the two-bone solver; 8 now.
     assert m["limb_contact_ticks"] <= 12
     assert m["limb_contact_depth_max_m"] < 0.03
+
+
+def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step():
+    sim, touch, check = _planted_spider()
+    w = sim.world
+    legs = _neighbours(w)
+    planted = np.ones(w.L, bool)
+    none = np.zeros(w.L, bool)
+    touch(w, check.partners, planted, none, np.zeros(w.L))
+    w.tick += 1
+    _close_in(w, legs, 1.0 / 20.0)
+    assert not touch(w, check.partners, planted, none, np.zeros(w.L)).any()

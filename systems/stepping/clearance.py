@@ -7,8 +7,10 @@ velocity and turn, the stepping leg is posed with its tip on the arc (raised
 over the ground between its ends as the swing will be,
 :func:`~ecs_loco.systems.stepping.swing.clearing_height`) and every
 other leg of its creature with its tip where it will be then (a planted foot
-where it stands, a foot in the air on its own arc), each by the two-bone
-solver toward its knee hint; each moment is foreseen twice, with the bodies
+where it stands, a foot in the air on its own arc), each by the solver the
+IK gives it (the two-bone solver toward its knee hint, or FABRIK from the
+rest pose, as :func:`~ecs_loco.systems.limb_solvers.solve_chains` solves
+it); each moment is foreseen twice, with the bodies
 moving on at the pace asked and held where they are. The bones are capsules
 (``Limb.bone_radii``); a step is clear when no bone of the stepping leg comes
 within ``ClearanceTuning.margin`` of a bone of another leg (or, for a pair
@@ -34,6 +36,8 @@ least-overlapping step meets deepest (``TipConstraint.blocking``): when that
 leg wants to step it outranks every other claim (an over-stretched leg's
 too) and is tried as a due step, so it moves out of the way first.
 Where the bodies will be is :func:`~ecs_loco.systems.stepping.foresight.bodies_at`.
+Two planted legs closing on each other later in their stances are parted by
+:mod:`~ecs_loco.systems.stepping.touch`.
 Workspaces may overlap: legs stay apart by this timing and routing. It is a
 part of choosing footholds beyond the thesis: bodies with
 ``Body.adaptive_steps`` keep their legs apart (all by default); with it off
