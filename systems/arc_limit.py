@@ -28,6 +28,10 @@ from ecs_loco.systems.walls import casts_rays, climbers, wall_hits
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
+#: Metres added to the awareness radius for the square screened around a body, so the samples' own
+#: round-off stays inside it (a round-off guard, not a behaviour knob).
+SQUARE_MARGIN = 1e-6
+
 
 class ArcLimit(LocomotionSystem):
     reads = ("Transform.position", "Transform.yaw", "AwarenessCircle.radius", "Body.ride_height",
@@ -44,22 +48,37 @@ class ArcLimit(LocomotionSystem):
             return
         T = w.body[Transform]
         circle = w.body[AwarenessCircle]
-        pos = T.position
         # A direction is blocked by a drop deeper than the legs (or the terrain's edge), or by
         # an untraversable obstacle on the way. Where the ground cannot vary that much around
         # a body (a coarse min/max grid and the walkable obstacles' tops say so) and no wall's
         # box meets its circle, nothing is blocked, and no direction is sampled.
-        pad = circle.radius + 1e-6  # the samples' own round-off stays inside
-        rect = (pos[:, 0] - pad, pos[:, 0] + pad, pos[:, 2] - pad, pos[:, 2] + pad)
-        bound = w.terrain.ground_range_bound(*rect)
-        needs = ~(bound <= w.max_chain)
-        if w.terrain.can_block():
-            needs |= w.terrain.obstacles_meeting(*rect)[1]
+        # A ground that can screen the circles itself in one pass says so (an optional member, see
+        # ecs_loco.core.ground); None from it, or no such member, leaves the questions to this system.
+        fast = getattr(w.terrain, "circles_to_probe", None)
+        screen = None if fast is None else fast(T.position, circle.radius, SQUARE_MARGIN, w.max_chain)
+        if screen is None:
+            needs = self._needs(w)
+        else:
+            needs, count = screen  # bare ground: the screen in one pass over the bodies
+            if count == 0:
+                circle.blocked[:] = False
+                return
         rows = np.flatnonzero(needs)
         blocked = np.zeros(circle.blocked.shape, bool)
         if len(rows):
             blocked[rows] = self._probe(w, rows)
         circle.blocked[:] = blocked
+
+    @staticmethod
+    def _needs(w) -> np.ndarray:
+        """``(B,)`` bodies whose circle may see the ground vary by more than a chain, or meet a wall's box."""
+        pos = w.body[Transform].position
+        pad = w.body[AwarenessCircle].radius + SQUARE_MARGIN
+        rect = (pos[:, 0] - pad, pos[:, 0] + pad, pos[:, 2] - pad, pos[:, 2] + pad)
+        needs = ~(w.terrain.ground_range_bound(*rect) <= w.max_chain)
+        if w.terrain.can_block():
+            needs |= w.terrain.obstacles_meeting(*rect)[1]
+        return needs
 
     def _probe(self, w, rows: np.ndarray) -> np.ndarray:
         """``(len(rows), ARC_SAMPLES)`` blocked samples of the bodies ``rows``."""

@@ -137,6 +137,8 @@ def test_an_object_missing_a_member_is_refused_with_a_message_naming_the_member(
 
 #: What a ground of meshes answers beyond the protocol (``ecs_loco.MeshGround``).
 CAST_CAPABILITIES = {"raycast", "spherecast", "nearest_surface"}
+#: Optional members a ground may answer faster than the protocol's questions (asked only after a check).
+SCREEN_CAPABILITIES = {"circles_to_probe"}
 
 
 def _scanned_sources() -> list[Path]:
@@ -168,12 +170,12 @@ def test_the_systems_and_the_facade_ask_the_ground_only_the_protocol_s_questions
     assert "systems/climbing.py" in asked.get("spherecast", set())
     # Ray and sphere casts and the nearest-face query are optional capabilities of mesh grounds: a module may
     # ask them only where it checks first that the ground answers them.
-    for name in CAST_CAPABILITIES & set(asked):
+    for name in (CAST_CAPABILITIES | SCREEN_CAPABILITIES) & set(asked):
         for where in asked[name]:
             text = (ROOT / where).read_text()
             # Either its own check, or the one rule for ray casts (``ecs_loco.systems.walls.casts_rays``).
             assert re.search(rf"getattr\([\w.]+, \"{name}\"", text) or (name == "raycast" and "casts_rays(" in text), \
                 f"{where} casts {name} without checking that the ground answers it"
     beyond = {name: sorted(where) for name, where in asked.items()
-              if name not in GROUND_MEMBERS and name not in CAST_CAPABILITIES}
+              if name not in GROUND_MEMBERS and name not in CAST_CAPABILITIES | SCREEN_CAPABILITIES}
     assert beyond == {}

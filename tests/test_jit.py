@@ -20,10 +20,11 @@ pytest.importorskip("numba")
 
 from ecs_loco.bench import crowd  # noqa: E402
 from ecs_loco.bench import twins as bench_twins  # noqa: E402
-from ecs_loco.components import TipConstraint, Transform  # noqa: E402
+from ecs_loco.components import AwarenessCircle, TipConstraint, Transform  # noqa: E402
 from ecs_loco.core import clip, foothold_score, frames, ik, jit, reach, schedule, support  # noqa: E402
 from ecs_loco.core.rhythm import WaveKnobs  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
+from ecs_loco.systems.arc_limit import SQUARE_MARGIN, ArcLimit  # noqa: E402
 
 Case = tuple[tuple, dict]
 #: Registry name -> a function of a seeded generator giving ``{case name: (args, kwargs)}``.
@@ -792,6 +793,24 @@ def _tile_range(rng):
     return cases
 
 
+@inputs("ecs_loco.core.heightfield._circles_to_probe")
+def _circles_to_probe(rng):
+    cases = {}
+    for name, (T, x, z) in _heightfield_queries(rng).items():
+        n = len(x)
+        position = np.stack([x, rng.normal(size=n), z], axis=1)
+        radius = rng.uniform(0.0, 8.0, n)  # from a point to squares spanning several tiles
+        radius[10:20] = 0.0
+        limit = rng.uniform(0.0, 4.0, n)
+        limit[20:25] = [np.nan, np.inf, -np.inf, 0.0, -0.0]
+        cases[name] = ((T._field, position, radius, 1e-6, limit, T._bounds), {})
+        cases[f"{name}, tighter bounds"] = ((T._field, position, radius, 0.0, limit, (-5.0, 7.5, -20.0, 3.0)), {})
+        inner = position * [0.3, 1.0, 0.3]  # inside the grid, most of them settled
+        cases[f"{name}, inside"] = ((T._field, inner, radius * 0.25, 1e-6, limit * 3.0, T._bounds), {})
+        cases[f"{name}, no bodies"] = ((T._field, position[:0], radius[:0], 1e-6, limit[:0], T._bounds), {})
+    return cases
+
+
 # ---------------------------------------------------------------------------
 # The registry's twins against their references
 # ---------------------------------------------------------------------------
@@ -951,6 +970,26 @@ def _walk(creature, n, ticks):
 def test_a_crowd_walks_the_same_bits_on_either_kernels(creature, n):
     want, got = _both(_walk, creature, n, 180)
     assert _same(want, got)
+
+
+@pytest.mark.parametrize(("creature", "n"), [("spider", 1), ("spider", 10), ("alien_crab", 1), ("centipede", 1)])
+def test_the_arc_screen_of_real_walks_is_the_numpy_one_and_the_ground_bound_s(creature, n):
+    sim, _ = crowd(n, 0, creature=creature)
+    for _ in range(6):
+        sim.step(10)
+        w = sim.world
+        args = (w.body[Transform].position, w.body[AwarenessCircle].radius, SQUARE_MARGIN, w.max_chain)
+        with jit.use(True):
+            assert jit.TWINS["ecs_loco.core.heightfield._circles_to_probe"].applies(w.terrain._field, *args,
+                                                                                    w.terrain._bounds)
+        want, got = _both(w.terrain.circles_to_probe, *args)
+        assert _same(want, got)
+        for share in (0.5, 0.2, 0.0):  # limits the hills exceed in some or all of these squares
+            tight = _both(w.terrain.circles_to_probe, *args[:3], w.max_chain * share)
+            assert _same(*tight)
+        # The same bodies the composition over any ground (the ground's range bound) picks.
+        assert np.array_equal(got[0], ArcLimit._needs(w)) and got[1] == np.count_nonzero(got[0])
+    sim.close()
 
 
 def test_the_switch_takes_only_a_bool_and_restores_itself():

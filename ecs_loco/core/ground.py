@@ -56,6 +56,14 @@ are now (NaN for a surface gone). The simulation then carries planted feet
 with their surface (:mod:`ecs_loco.riding`); a ground without them never
 moves.
 
+Screening circles (optional member): ``circles_to_probe(position (B, 3),
+radius (B,), margin, limit (B,)) -> (needs (B,) bool, count) | None``, where
+``needs`` is True exactly where :meth:`Ground.ground_range_bound` of the
+square of half side ``radius + margin`` about ``position`` is not at most
+``limit``, or where :meth:`Ground.obstacles_meeting` finds a wall's box
+meeting that square, asked in one pass; None where the ground leaves those
+questions to the caller (:class:`Terrain` answers on bare ground only).
+
 Materials (optional member): ``material_at(points (..., 3)) -> (...)``
 object array of the material name of the surface under each point (None
 for none); footstep events carry it. A ground without it names no materials.

@@ -252,6 +252,21 @@ class Heightfield:
         """
         return _tile_range(self, xa, xb, za, zb, bounds)
 
+    def circles_to_probe(
+        self, position: np.ndarray, radius: np.ndarray, margin: float, limit: np.ndarray,
+        bounds: tuple[float, float, float, float],
+    ) -> tuple[np.ndarray, int]:
+        """Which circles may see the ground vary by more than their ``limit``: ``(needs (B,) bool, count)``.
+
+        Per body, the plan-view square of half side ``radius + margin`` (m)
+        about ``position`` ``(B, 3)`` (world frame, only x and z read) is
+        screened by :meth:`tile_range`: where it is ``ok``, ``top - bottom``
+        bounds the variation of every height inside it; elsewhere the bound is
+        ``inf``. ``needs`` is where that bound is not at most ``limit`` ``(B,)``
+        (m; NaN needs), ``count`` how many do. ``bounds`` as in :meth:`tile_range`.
+        """
+        return _circles_to_probe(self, position, radius, margin, limit, bounds)
+
     def tile_range_reference(
         self, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, bounds: tuple[float, float, float, float]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -295,3 +310,15 @@ def _tile_range(
     """:meth:`Heightfield.tile_range` (the registry's entry point for its twin)."""
     return field.tile_range_reference(xa, xb, za, zb, bounds)
 
+
+@jit.twinned
+def _circles_to_probe(
+    field: Heightfield, position: np.ndarray, radius: np.ndarray, margin: float, limit: np.ndarray,
+    bounds: tuple[float, float, float, float],
+) -> tuple[np.ndarray, int]:
+    """:meth:`Heightfield.circles_to_probe`: its squares' sides, :meth:`Heightfield.tile_range` and the test."""
+    pad = radius + margin
+    x, z = position[:, 0], position[:, 2]
+    ok, top, bottom = field.tile_range(x - pad, x + pad, z - pad, z + pad, bounds)
+    needs = ~(np.where(ok, top - bottom, np.inf) <= limit)
+    return needs, int(np.count_nonzero(needs))

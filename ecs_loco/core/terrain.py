@@ -346,6 +346,23 @@ class Terrain:
             top = np.maximum(top, self.obstacles_meeting(xa, xb, za, zb)[0])
         return np.where(ok, top - bottom, np.inf)
 
+    def circles_to_probe(
+        self, position: np.ndarray, radius: np.ndarray, margin: float, limit: np.ndarray
+    ) -> tuple[np.ndarray, int] | None:
+        """Where the ground may vary by more than ``limit`` about each body, on bare ground only; else None.
+
+        ``(needs (B,) bool, count)``: ``needs`` is where :meth:`ground_range_bound`
+        of the square of half side ``radius + margin`` (m) about ``position``
+        ``(B, 3)`` is not at most ``limit`` ``(B,)`` (m); one pass over the
+        bodies (:meth:`Heightfield.circles_to_probe`). None where the terrain
+        has any obstacle (a walkable top raises the bound, a wall's box must be
+        met): the caller then asks :meth:`ground_range_bound` and
+        :meth:`obstacles_meeting` itself.
+        """
+        if self._obstacles.any_walkable() or self.can_block():
+            return None
+        return self._field.circles_to_probe(position, radius, margin, limit, self._bounds)
+
     def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:
         """For plan-view rectangles: ``(walkable_top, wall)``.
 

@@ -18,7 +18,7 @@ import numpy as np
 from ecs_loco.core.compiled._numba import batched, kernel, prange
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled._numba import minimum as _min
-from ecs_loco.core.compiled.vec import frozen_c
+from ecs_loco.core.compiled.vec import F64, frozen_c
 
 
 def height(field, x, z):
@@ -79,6 +79,54 @@ def tile_range_into(lo, hi, T, nx, nz, x0, z0, x1, z1, cell, ax0, ax1, az0, az1,
         tk1 = tk0 + 1 if tk0 + 1 < nt_z - 1 else nt_z - 1
         top[i] = _max(_max(hi[tk0, tj0], hi[tk0, tj1]), _max(hi[tk1, tj0], hi[tk1, tj1]))
         bottom[i] = _min(_min(lo[tk0, tj0], lo[tk0, tj1]), _min(lo[tk1, tj0], lo[tk1, tj1]))
+
+
+def circles_to_probe_applies(field, position, radius, margin, limit, bounds) -> bool:
+    """float64 ``(B, 3)`` positions with float64 ``(B,)`` radii and limits and a float margin."""
+    if type(position) is not np.ndarray or position.ndim != 2 or position.shape[1] != 3 or position.dtype != F64:
+        return False
+    shape = position.shape[:1]
+    return (type(margin) is float and all(type(a) is np.ndarray and a.dtype == F64 and a.shape == shape
+                                          for a in (radius, limit)))
+
+
+def circles_to_probe(field, position, radius, margin, limit, bounds):
+    """``Heightfield.circles_to_probe`` in one loop over the bodies (each square's tiles as :func:`tile_range`)."""
+    lo, hi = field.tiles()
+    needs = np.empty(position.shape[0], dtype=np.bool_)
+    bx0, bx1, bz0, bz1 = bounds
+    count = circles_to_probe_into(lo, hi, field.tile_cells(), field.nx, field.nz, field.x0, field.z0, field.x1,
+                                  field.z1, field.cell, max(bx0, field.x0), min(bx1, field.x1), max(bz0, field.z0),
+                                  min(bz1, field.z1), position, radius, margin, limit, needs)
+    return needs, count
+
+
+@kernel
+def circles_to_probe_into(lo, hi, T, nx, nz, x0, z0, x1, z1, cell, ax0, ax1, az0, az1, position, radius, margin,
+                          limit, needs):
+    """Into ``needs`` ``(B,)``: a square's tiles do not bound its variation within ``limit``; returns how many."""
+    nt_z, nt_x = hi.shape
+    count = 0
+    for b in range(position.shape[0]):
+        pad = radius[b] + margin
+        xa, xb = position[b, 0] - pad, position[b, 0] + pad
+        za, zb = position[b, 2] - pad, position[b, 2] + pad
+        inside = (xa >= ax0) and (xb <= ax1) and (za >= az0) and (zb <= az1)
+        tj0 = _tile(xa, x0, x1, cell, nx, T)
+        tj1 = _tile(xb, x0, x1, cell, nx, T)
+        tk0 = _tile(za, z0, z1, cell, nz, T)
+        tk1 = _tile(zb, z0, z1, cell, nz, T)
+        bound = np.inf
+        if inside and (tj1 - tj0 <= 1) and (tk1 - tk0 <= 1):
+            tj1 = tj0 + 1 if tj0 + 1 < nt_x - 1 else nt_x - 1
+            tk1 = tk0 + 1 if tk0 + 1 < nt_z - 1 else nt_z - 1
+            top = _max(_max(hi[tk0, tj0], hi[tk0, tj1]), _max(hi[tk1, tj0], hi[tk1, tj1]))
+            bottom = _min(_min(lo[tk0, tj0], lo[tk0, tj1]), _min(lo[tk1, tj0], lo[tk1, tj1]))
+            bound = top - bottom
+        needs[b] = not (bound <= limit[b])
+        if needs[b]:
+            count += 1
+    return count
 
 
 def height_normal_applies(field, x, z, smooth) -> bool:

@@ -122,4 +122,6 @@ wire(clip.play_joints, clip_twins.play_joints, clip_twins.play_joints_applies)
 wire(heightfield._height, terrain_twins.height)
 wire(heightfield._height_normal, terrain_twins.height_normal, terrain_twins.height_normal_applies)
 wire(heightfield._tile_range, terrain_twins.tile_range, terrain_twins.tile_range_applies)
+wire(heightfield._circles_to_probe, frozen_inputs(terrain_twins.circles_to_probe),
+     terrain_twins.circles_to_probe_applies)
 
