@@ -6,34 +6,32 @@ is allocated); everything after that (buffers, accessors, the node
 hierarchy, skins, animations, images) is decoded here into plain arrays in
 the file's own units and axes (glTF: +Y up, +Z the model's front,
 right-handed). Nothing here knows about legs.
+
+The work is done by topic: what a decoded file holds (:mod:`ecs_loco.gltf.model`),
+the decoding of buffers, accessors and images (:mod:`ecs_loco.gltf.decoder`) and
+the node hierarchy's matrices (:mod:`ecs_loco.gltf.nodes`); this module reads a
+file through them and gathers their public names.
 """
 
 from __future__ import annotations
 
-import base64
-import io
 import pathlib
-import re
-import urllib.parse
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecs_loco.core.rotations import quaternion_matrices
-from ecs_loco.extras import require
+from ecs_loco.gltf.decoder import _Decoder
+from ecs_loco.gltf.model import Channel, GltfModel, MeshPart
+from ecs_loco.gltf.nodes import node_depths, sample_locals, trs_matrix, world_matrices, world_matrices_of
 from ecs_loco.gltf.validate import (
-    COMPONENTS,
-    MAX_TEXTURE_PIXELS,
-    WIDTHS,
     check_document,
-    check_finite,
     check_indices,
     check_resampling,
     check_times,
-    value_or,
     node_parents,
     read_container,
+    value_or,
 )
 
 if TYPE_CHECKING:
@@ -41,200 +39,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Channel", "GltfDocument", "GltfModel", "MeshPart", "node_depths", "read_document", "read_model", "trs_matrix"]
 
-_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
-
-
-@dataclass(slots=True, eq=False)
-class MeshPart:
-    """One skinned primitive, its joints renumbered into :attr:`GltfModel.joints` order.
-
-    ``positions``, ``normals`` ``(V, 3)`` mesh space; ``uvs`` ``(V, 2)``
-    (glTF convention: origin at the image's top-left); ``joints`` ``(V, 4)``
-    indices into the model's joint list; ``weights`` ``(V, 4)`` summing to 1;
-    ``indices`` ``(I,)`` triangle list; ``image`` ``(H, W, 4)`` uint8 RGBA base
-    colour texture (first row = top) or None; ``base_color`` ``(4,)`` factor.
-    """
-
-    positions: np.ndarray
-    normals: np.ndarray
-    uvs: np.ndarray
-    joints: np.ndarray
-    weights: np.ndarray
-    indices: np.ndarray
-    image: np.ndarray | None
-    base_color: np.ndarray
-
-
-@dataclass(slots=True, eq=False)
-class Channel:
-    """One animation channel: ``times`` ``(K,)`` and ``values`` ``(K, 3|4)`` for a node's ``path``."""
-
-    node: int
-    path: str
-    times: np.ndarray
-    values: np.ndarray
-    interpolation: str
-
-
-@dataclass(slots=True, eq=False)
-class GltfModel:
-    """A glTF file decoded: node hierarchy, skins merged into one joint list, meshes, animations.
-
-    ``parent`` ``(N,)`` node parent (-1 for scene roots); ``local`` ``(N, 4, 4)``
-    node rest transforms; ``joints`` ``(J,)`` node index of each joint (the union
-    of all skins, first appearance first); ``bind`` ``(J, 4, 4)`` each joint's
-    bind-pose matrix (the inverse of its inverse bind matrix, model units);
-    ``influence`` ``(J,)`` total skin weight each joint carries, plus one for
-    every mesh node attached rigidly under it.
-    """
-
-    path: str
-    names: list[str]
-    parent: np.ndarray
-    local: np.ndarray
-    trs: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None]
-    joints: np.ndarray
-    bind: np.ndarray
-    influence: np.ndarray
-    meshes: list[MeshPart]
-    animations: dict[str, list[Channel]] = field(default_factory=dict)
-
-    def joint_names(self) -> list[str]:
-        return [self.names[n] for n in self.joints]
-
-    def joint_parents(self) -> np.ndarray:
-        """``(J,)`` index of each joint's nearest ancestor that is also a joint, or -1."""
-        joint_of = np.full(len(self.parent), -1, np.int64)
-        joint_of[self.joints] = np.arange(len(self.joints))
-        # Nearest joint at or above each node, filled roots first so each node looks one step up.
-        above = np.full(len(self.parent), -1, np.int64)
-        for i in np.argsort(node_depths(self.parent), kind="stable"):
-            p = self.parent[i]
-            if p >= 0:
-                above[i] = joint_of[p] if joint_of[p] >= 0 else above[p]
-        return above[self.joints]
-
-
-def trs_matrix(t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """``(..., 4, 4)`` matrices T·R·S from translations ``(..., 3)``, quaternions ``(..., 4)``, scales ``(..., 3)``."""
-    t, s = np.asarray(t, np.float64), np.asarray(s, np.float64)
-    R = quaternion_matrices(r)
-    M = np.zeros(R.shape[:-2] + (4, 4))
-    M[..., :3, :3] = R * s[..., None, :]
-    M[..., :3, 3] = t
-    M[..., 3, 3] = 1.0
-    return M
-
-
-class _Decoder:
-    """Buffers, accessors and images of one checked document, decoded on demand."""
-
-    def __init__(self, doc: dict, blob: bytes | None, path: pathlib.Path) -> None:
-        self.doc = doc
-        self.blob = blob
-        self.path = path
-        self.where = str(path)
-        self._buffers: dict[int, bytes] = {}
-
-    def _uri_bytes(self, uri: str, what: str) -> bytes:
-        if uri.startswith("data:"):
-            head, sep, payload = uri.partition(",")
-            if not sep or not head.endswith(";base64"):
-                raise ValueError(f"{self.path}: {what}.uri is a data URI that is not base64")
-            try:
-                return base64.b64decode(payload, validate=True)
-            except ValueError as e:
-                raise ValueError(f"{self.path}: {what}.uri has a data URI that is not base64 ({e})") from None
-        name = urllib.parse.unquote(uri)
-        if _SCHEME.match(name) or pathlib.PurePath(name).is_absolute():
-            raise ValueError(f"{self.path}: {what}.uri {uri!r} is not a relative file name: only files in the "
-                             "model's folder and data: URIs are read")
-        folder = self.path.parent.resolve()
-        target = (folder / name).resolve()
-        if folder not in target.parents:
-            raise ValueError(f"{self.path}: {what}.uri {uri!r} points outside the model's folder")
-        if not target.is_file():
-            raise ValueError(f"{self.path}: {what}.uri refers to {uri!r}, which is not a file next to it")
-        return target.read_bytes()
-
-    def buffer(self, i: int) -> bytes:
-        if i not in self._buffers:
-            b = self.doc["buffers"][i]
-            # The document check made sure a buffer without a uri is the .glb's binary chunk.
-            data = self.blob if b.get("uri") is None else self._uri_bytes(b["uri"], f"buffers[{i}]")
-            if len(data) < b["byteLength"]:
-                raise ValueError(f"{self.path}: buffers[{i}].byteLength: {b['byteLength']} bytes, "
-                                 f"but its data holds {len(data)}")
-            self._buffers[i] = bytes(data)
-        return self._buffers[i]
-
-    def view(self, i: int) -> tuple[bytes, int, int, int | None]:
-        v = self.doc["bufferViews"][i]
-        return self.buffer(v["buffer"]), value_or(v, "byteOffset", 0), v["byteLength"], v.get("byteStride")
-
-    def accessor(self, i: int) -> np.ndarray:
-        """``(count, width)`` (or ``(count,)`` for scalars) as float64 or the integer type.
-
-        The document check has put every element inside its view; sparse
-        indices outside the accessor raise ValueError.
-        """
-        a = self.doc["accessors"][i]
-        dtype = np.dtype(COMPONENTS[a["componentType"]]).newbyteorder("<")
-        width = WIDTHS[a["type"]]
-        count = a["count"]
-        if a.get("bufferView") is None:
-            out = np.zeros((count, width), dtype)
-        else:
-            data, offset, _length, stride = self.view(a["bufferView"])
-            offset += value_or(a, "byteOffset", 0)
-            item = dtype.itemsize * width
-            stride = stride or item
-            need = offset + stride * (count - 1) + item
-            raw = np.frombuffer(data, np.uint8, count=need - offset, offset=offset)
-            rows = np.lib.stride_tricks.as_strided(raw, (count, item), (stride, 1))
-            out = np.ascontiguousarray(rows).view(dtype).reshape(count, width)
-        sparse = a.get("sparse")
-        if sparse is not None:
-            k = sparse["count"]
-            ind, val = sparse["indices"], sparse["values"]
-            idx_dtype = np.dtype(COMPONENTS[ind["componentType"]]).newbyteorder("<")
-            d, o, _l, _s = self.view(ind["bufferView"])
-            idx = np.frombuffer(d, idx_dtype, count=k, offset=o + value_or(ind, "byteOffset", 0)).astype(np.int64)
-            check_indices(idx, count, self.where, f"accessors[{i}].sparse.indices", "elements")
-            d, o, _l, _s = self.view(val["bufferView"])
-            vals = np.frombuffer(d, dtype, count=k * width, offset=o + value_or(val, "byteOffset", 0))
-            out = out.copy()
-            out[idx] = vals.reshape(k, width)
-        if a.get("normalized") and dtype.kind in "iu":
-            out = np.maximum(out.astype(np.float64) / np.iinfo(dtype).max, -1.0)
-        return out[:, 0] if width == 1 else out
-
-    def floats(self, i: int, path: str) -> np.ndarray:
-        """Accessor ``i`` as float64, refused at ``path`` unless every value is finite and of sane magnitude."""
-        with np.errstate(invalid="ignore"):  # a signalling NaN in the file is refused just below, not warned about
-            values = self.accessor(i).astype(np.float64)
-        return check_finite(values, self.where, path)
-
-    def image(self, i: int) -> np.ndarray | None:
-        require("demo", "decoding a glTF texture")
-        from PIL import Image
-
-        im = self.doc["images"][i]
-        if im.get("bufferView") is not None:
-            data, offset, length, _ = self.view(im["bufferView"])
-            raw = data[offset : offset + length]
-        elif im.get("uri"):
-            raw = self._uri_bytes(im["uri"], f"images[{i}]")
-        else:
-            return None
-        try:
-            with Image.open(io.BytesIO(raw)) as picture:
-                w, h = picture.size
-                if w * h > MAX_TEXTURE_PIXELS:
-                    raise ValueError(f"{w} x {h} pixels, more than {MAX_TEXTURE_PIXELS}")
-                return np.asarray(picture.convert("RGBA"))
-        except Exception as e:  # noqa: BLE001 - whatever the image library objects to is the file's fault
-            raise ValueError(f"{self.path}: images[{i}] cannot be decoded ({e})") from None
+# sample_locals, world_matrices, world_matrices_of and vertex_normals are importable from here too.
 
 
 def _node_trs(node: dict):
@@ -436,26 +241,6 @@ def _unit_rows(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
 
 
-def node_depths(parent: np.ndarray) -> np.ndarray:
-    """``(N,)`` depth of each node of a forest given by ``parent`` ``(N,)`` (-1 for roots, which are at 0).
-
-    Linear in N: each node's depth is its parent's plus one, visited roots first.
-    """
-    n = len(parent)
-    children: list[list[int]] = [[] for _ in range(n)]
-    for i, p in enumerate(parent):
-        if p >= 0:
-            children[p].append(i)
-    depth = np.zeros(n, np.int64)
-    frontier = [i for i in range(n) if parent[i] < 0]
-    d = 0
-    while frontier:
-        depth[frontier] = d
-        frontier = [c for q in frontier for c in children[q]]
-        d += 1
-    return depth
-
-
 def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Smooth normals ``(V, 3)``: area-weighted face normals summed at shared positions."""
     a, b, c = (positions[triangles[:, k]] for k in range(3))
@@ -469,62 +254,3 @@ def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     nrm = acc[weld]
     length = np.linalg.norm(nrm, axis=1, keepdims=True)
     return np.where(length > 1e-12, nrm / np.maximum(length, 1e-12), [[0.0, 1.0, 0.0]])
-
-
-def sample_locals(model: GltfModel, channels: list[Channel], times: np.ndarray) -> np.ndarray:
-    """Node local matrices ``(T, N, 4, 4)`` at ``times`` ``(T,)``, channels over the rest transforms."""
-    T = len(times)
-    n = len(model.names)
-    t = np.zeros((T, n, 3))
-    r = np.zeros((T, n, 4))
-    s = np.ones((T, n, 3))
-    r[..., 3] = 1.0
-    fixed = np.zeros(n, bool)
-    for i, trs in enumerate(model.trs):
-        if trs is None:
-            fixed[i] = True
-        else:
-            t[:, i], r[:, i], s[:, i] = trs
-    for ch in channels:
-        v = _sample_channel(ch, times)
-        target = {"translation": t, "rotation": r, "scale": s}[ch.path]
-        target[:, ch.node] = v
-        fixed[ch.node] = False
-    out = trs_matrix(t, r, s)
-    out[:, fixed] = model.local[fixed]
-    return out
-
-
-def _sample_channel(ch: Channel, times: np.ndarray) -> np.ndarray:
-    kt, kv = ch.times, ch.values
-    if len(kt) == 1:
-        return np.repeat(kv[:1], len(times), 0)
-    i = np.clip(np.searchsorted(kt, times, side="right") - 1, 0, len(kt) - 2)
-    a = np.clip((times - kt[i]) / np.maximum(kt[i + 1] - kt[i], 1e-12), 0.0, 1.0)[:, None]
-    if ch.interpolation == "STEP":
-        a = (a >= 1.0).astype(float)
-    v0, v1 = kv[i], kv[i + 1]
-    if ch.path == "rotation":
-        # Normalised lerp on the short arc: indistinguishable from slerp at keyframe spacing.
-        v1 = np.where((v0 * v1).sum(1, keepdims=True) < 0, -v1, v1)
-        q = v0 * (1 - a) + v1 * a
-        return q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-12)
-    return v0 * (1 - a) + v1 * a
-
-
-def world_matrices(model: GltfModel, locals_: np.ndarray) -> np.ndarray:
-    """World matrices ``(..., N, 4, 4)`` from node local matrices ``(..., N, 4, 4)``."""
-    return world_matrices_of(model.parent, locals_)
-
-
-def world_matrices_of(parent: np.ndarray, locals_: np.ndarray) -> np.ndarray:
-    """World matrices ``(..., N, 4, 4)`` of a node hierarchy: one batched product per depth."""
-    depth = node_depths(parent)
-    out = np.empty_like(locals_)
-    for d in range(int(depth.max(initial=-1)) + 1):
-        level = np.flatnonzero(depth == d)
-        if d == 0:
-            out[..., level, :, :] = locals_[..., level, :, :]
-        else:
-            out[..., level, :, :] = out[..., parent[level], :, :] @ locals_[..., level, :, :]
-    return out

@@ -10,16 +10,32 @@ go forward) are the ``check_*`` functions the reader calls on each array.
 
 Only what ecs-loco reads is checked strictly; fields it ignores are left
 alone, so files with extensions and extras still load.
+
+The work is done by topic: the container and JSON (:mod:`ecs_loco.gltf.container`),
+typed field access (:mod:`ecs_loco.gltf.fields`), the limits and tables
+(:mod:`ecs_loco.gltf.limits`) and the decoded values (:mod:`ecs_loco.gltf.values`);
+this module checks the document and gathers their public names.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import struct
-from typing import Any
 
 import numpy as np
+
+from ecs_loco.gltf.container import read_container
+from ecs_loco.gltf.fields import _dict, _fail, _index, _int, _is_int, _list, _numbers, _ref, _short
+from ecs_loco.gltf.limits import (
+    COMPONENTS,
+    MAX_ANIMATION_SECONDS,
+    MAX_MAGNITUDE,
+    MAX_SAMPLED_MATRICES,
+    MAX_TEXTURE_PIXELS,
+    MAX_ZERO_FILLED_BYTES,
+    RESAMPLE_RATE,
+    WIDTHS,
+)
+from ecs_loco.gltf.values import check_finite, check_indices, check_resampling, check_times, value_or
 
 __all__ = [
     "COMPONENTS",
@@ -40,169 +56,10 @@ __all__ = [
     "read_container",
 ]
 
-#: glTF component types: numpy dtype of each code (little-endian in the file).
-COMPONENTS: dict[int, type] = {
-    5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32,
-}
-#: Components per element of each accessor type.
-WIDTHS: dict[str, int] = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
-
-#: An accessor without a buffer view is all zeros; its decoded size may not exceed this many bytes
-#: (so a few bytes of JSON cannot ask for gigabytes).
-MAX_ZERO_FILLED_BYTES = 64 << 20
-#: Coordinates, matrix entries and key values larger than this (in the file's units) are refused:
-#: no creature is that big in any unit, and products of such numbers overflow to inf.
-MAX_MAGNITUDE = 1e7
-#: Animations are resampled into clips at a fixed rate, so their length sets the memory a clip takes;
-#: longer ones are refused rather than allocated.
-MAX_ANIMATION_SECONDS = 600.0
-#: The rate (keys per second) set-up resamples sparse animations at by default
-#: (:class:`ecs_loco.gltf.tuning.SetupTuning` ``clip_rate``); the reader's guard assumes it, set-up checks its own.
-RESAMPLE_RATE = 60.0
-#: Resampling an animation makes one matrix per node per sample; a file whose animation would make more
-#: than this many (256 MB of them) is refused, since a few keys far apart over many nodes cost that much.
-MAX_SAMPLED_MATRICES = 2_000_000
-#: Textures with more pixels than this (a 4096 x 4096 image) are refused before decoding.
-MAX_TEXTURE_PIXELS = 4096 * 4096
-
 _FLOAT = 5126
 _UINTS = (5121, 5123, 5125)
-_JSON_CHUNK = 0x4E4F534A
-_BIN_CHUNK = 0x004E4942
 _PATHS = ("translation", "rotation", "scale", "weights", "pointer")
 _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
-
-
-def _fail(where: str, path: str, problem: str) -> ValueError:
-    return ValueError(f"{where}: {path}: {problem}" if path else f"{where}: {problem}")
-
-
-def _no_constants(name: str):
-    raise ValueError(f"{name} is not a JSON number")
-
-
-def read_container(data: bytes, where: str) -> tuple[dict, bytes | None]:
-    """The JSON document and the binary chunk (None for a .gltf or a .glb without one) of a file's bytes.
-
-    ``where`` names the file in messages. Raises ValueError for a .glb whose
-    header or chunks do not add up, for JSON that does not parse (with the
-    line and column), and for a document that is not a JSON object.
-    """
-    blob = None
-    if data[:4] == b"glTF":
-        if len(data) < 20:
-            raise _fail(where, "", f"not a readable glTF file: the .glb header needs 20 bytes, the file has "
-                                   f"{len(data)}")
-        _, version, length = struct.unpack_from("<III", data, 0)
-        if version != 2:
-            raise _fail(where, "", f"not a readable glTF file: .glb container version {version} (need 2)")
-        if length != len(data):
-            raise _fail(where, "", f"not a readable glTF file: the .glb header says {length} bytes, the file has "
-                                   f"{len(data)}")
-        chunks = []
-        at = 12
-        while at < len(data):
-            if at + 8 > len(data):
-                raise _fail(where, "", f"not a readable glTF file: chunk header at byte {at} is cut short")
-            size, kind = struct.unpack_from("<II", data, at)
-            if at + 8 + size > len(data):
-                raise _fail(where, "", f"not a readable glTF file: chunk at byte {at} says {size} bytes, "
-                                       f"only {len(data) - at - 8} follow")
-            chunks.append((kind, data[at + 8 : at + 8 + size]))
-            at += 8 + size
-        if not chunks or chunks[0][0] != _JSON_CHUNK:
-            raise _fail(where, "", "not a readable glTF file: the first .glb chunk is not JSON")
-        text = chunks[0][1]
-        if len(chunks) > 1 and chunks[1][0] == _BIN_CHUNK:
-            blob = chunks[1][1]
-    else:
-        text = data
-    try:
-        doc = json.loads(text.decode("utf-8"), parse_constant=_no_constants)
-    except UnicodeDecodeError as e:
-        raise _fail(where, "", f"not a readable glTF file: the JSON is not UTF-8 (byte {e.start})") from None
-    except json.JSONDecodeError as e:
-        raise _fail(where, "", f"not a readable glTF file: broken JSON at line {e.lineno} column {e.colno} "
-                               f"({e.msg})") from None
-    except ValueError as e:  # a NaN or Infinity literal, or an integer of thousands of digits
-        raise _fail(where, "", f"not a readable glTF file: {e}") from None
-    except RecursionError:
-        raise _fail(where, "", "not a readable glTF file: JSON nested too deep") from None
-    if not isinstance(doc, dict):
-        raise _fail(where, "", f"not a readable glTF file: the JSON is a {type(doc).__name__}, not an object")
-    return doc, blob
-
-
-# ---------------------------------------------------------------- typed field access
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _int(where: str, obj: dict, key: str, path: str, lo: int = 0, hi: int | None = None, default=None,
-         required: bool = False):
-    v = obj.get(key)
-    if v is None:
-        if required:
-            raise _fail(where, f"{path}.{key}", "is missing")
-        return default
-    if not _is_int(v) or v < lo or (hi is not None and v > hi):
-        want = f"an integer >= {lo}" if hi is None else f"an integer in {lo}..{hi}"
-        raise _fail(where, f"{path}.{key}", f"{v!r} is not {want}")
-    return v
-
-
-def _index(where: str, v, path: str, table: str, n: int) -> int:
-    if not _is_int(v) or not 0 <= v < n:
-        raise _fail(where, path, f"{v!r} is not an index into {table} ({n} of them)")
-    return v
-
-
-def _ref(where: str, obj: dict, key: str, path: str, table: str, n: int, required: bool = False):
-    v = obj.get(key)
-    if v is None:
-        if required:
-            raise _fail(where, f"{path}.{key}", "is missing")
-        return None
-    return _index(where, v, f"{path}.{key}", table, n)
-
-
-def _list(where: str, v, path: str, of_dicts: bool = False) -> list:
-    if v is None:
-        raise _fail(where, path, "is missing")
-    if not isinstance(v, list):
-        raise _fail(where, path, f"{_short(v)} is not a list")
-    if of_dicts:
-        for i, item in enumerate(v):
-            if not isinstance(item, dict):
-                raise _fail(where, f"{path}[{i}]", f"{_short(item)} is not an object")
-    return v
-
-
-def _dict(where: str, v, path: str) -> dict:
-    if v is None:
-        raise _fail(where, path, "is missing")
-    if not isinstance(v, dict):
-        raise _fail(where, path, f"{_short(v)} is not an object")
-    return v
-
-
-def _numbers(where: str, obj: dict, key: str, path: str, n: int, limit: float = MAX_MAGNITUDE):
-    v = obj.get(key)
-    if v is None:
-        return None
-    ok = isinstance(v, list) and len(v) == n and all(
-        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and abs(x) <= limit for x in v
-    )
-    if not ok:
-        raise _fail(where, f"{path}.{key}", f"{_short(v)} is not {n} finite numbers of magnitude <= {limit:g}")
-    return v
-
-
-def _short(v) -> str:
-    s = repr(v)
-    return s if len(s) <= 60 else s[:57] + "..."
 
 
 # ---------------------------------------------------------------- the document
@@ -483,55 +340,3 @@ def _check_animation(where: str, doc: dict, anim: dict, path: str, n: dict) -> N
             _check_use(where, doc, smp["output"], f"{path}.samplers[{s}].output", ("VEC3",), (_FLOAT,),
                        count=per * keys)
 
-
-# ---------------------------------------------------------------- decoded values
-
-
-def check_finite(values: np.ndarray, where: str, path: str, limit: float = MAX_MAGNITUDE) -> np.ndarray:
-    """``values`` unchanged if every entry is finite and at most ``limit`` in magnitude; else ValueError at ``path``."""
-    bad = ~np.isfinite(values) | (np.abs(values) > limit)
-    if bad.any():
-        k = int(np.flatnonzero(bad.reshape(-1))[0])
-        row = k // max(values.size // max(len(values), 1), 1)
-        raise _fail(where, path, f"element {row} holds {float(values.reshape(-1)[k])!r}, not a finite number of "
-                                 f"magnitude <= {limit:g}")
-    return values
-
-
-def check_indices(values: np.ndarray, size: int, where: str, path: str, what: str) -> np.ndarray:
-    """``values`` unchanged if every entry indexes ``size`` ``what`` (say, "vertices"); else ValueError at ``path``."""
-    if values.size and (values.min() < 0 or values.max() >= size):
-        bad = int(values.max()) if values.max() >= size else int(values.min())
-        raise _fail(where, path, f"holds index {bad}, but there are {size} {what}")
-    return values
-
-
-def check_times(times: np.ndarray, where: str, path: str) -> np.ndarray:
-    """Key times ``(K,)`` unchanged if finite, in 0..:data:`MAX_ANIMATION_SECONDS` and never going back."""
-    check_finite(times, where, path, MAX_ANIMATION_SECONDS)
-    if times.min(initial=0.0) < 0:
-        raise _fail(where, path, f"key time {times.min():g} s is before 0")
-    back = np.flatnonzero(np.diff(times) < 0)
-    if len(back):
-        k = int(back[0])
-        raise _fail(where, path, f"key times go backwards at key {k + 1} ({times[k]:g} s, then {times[k + 1]:g} s)")
-    return times
-
-
-def check_resampling(times: list[np.ndarray], nodes: int, where: str, path: str, rate: float = RESAMPLE_RATE) -> None:
-    """ValueError at ``path`` when resampling an animation keyed at ``times`` (one ``(K,)`` array per channel)
-    over ``nodes`` nodes at ``rate`` keys per second would make more than :data:`MAX_SAMPLED_MATRICES` matrices."""
-    if not times:
-        return
-    end = max(float(t.max(initial=0.0)) for t in times)
-    keys = len(np.unique(np.concatenate(times)))
-    samples = max(keys, math.ceil(end * rate) + 1)
-    if samples * nodes > MAX_SAMPLED_MATRICES:
-        raise _fail(where, path, f"{end:g} s with {keys} distinct key times over {nodes} nodes would resample into "
-                                 f"{samples * nodes} matrices (at most {MAX_SAMPLED_MATRICES})")
-
-
-def value_or(obj: dict, key: str, default: Any = None) -> Any:
-    """``obj[key]`` or ``default`` when absent or null (glTF leaves optional fields out)."""
-    v = obj.get(key)
-    return default if v is None else v
