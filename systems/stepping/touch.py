@@ -7,8 +7,7 @@ of neighbouring legs swing toward each other as one foot falls behind its hip
 and the next is placed ahead of its own). :class:`TouchTrigger` carries every
 planted leg's joints on at the rate they moved over the last tick, for
 ``ClearanceTuning.touch_lead`` of the time a step of the leg would take now
-(:func:`~ecs_loco.systems.stepping.swing.step_duration`; 0, the default,
-turns the trigger off: docs/tuning.md gives what it changes); a pair of
+(:func:`~ecs_loco.systems.stepping.swing.step_duration`); a pair of
 planted legs of one creature whose bones would then overlap more than they do
 now (:func:`~ecs_loco.core.clearance.excess_overlap`) is closing, and of the
 two the leg whose foot trails its target further (its distance over its step
