@@ -23,7 +23,7 @@ import esper
 import numpy as np
 import pytest
 
-import ecs_loco.simulation
+import ecs_loco.sim_base
 from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
 from ecs_loco.components import Body
 from ecs_loco.core.mesh.shapes import box_mesh
@@ -284,7 +284,7 @@ def touched():
     LOG.reads.clear()
     LOG.writes.clear()
     patch = pytest.MonkeyPatch()
-    patch.setattr(ecs_loco.simulation, "LocomotionWorld", RecordingWorld)
+    patch.setattr(ecs_loco.sim_base, "LocomotionWorld", RecordingWorld)  # where Simulation builds its world
     try:
         flat = Terrain.flat(40.0)
         flat.add_box((1.5, 0.2, 4.0), (1.0, 0.4, 1.0), untraversable=False)
