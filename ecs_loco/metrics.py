@@ -26,7 +26,7 @@ every limb and body, and accumulates per creature:
   planted tip's height over the surface cast along the body's down from a
   leg's reach over the body, and the tilt error
   is measured against the plane of the surface under the feet in the body's
-  frame (:meth:`MetricsRecorder._surface_depth`); on a heightfield they are
+  frame (:func:`ecs_loco.metrics_ground.surface_depth`); on a heightfield they are
   the vertical gaps and the fit of heights described above;
 - ``progress_m``: ground distance the head covered along its path smoothed
   over about a stride, so the sway of a step is not progress (see
@@ -43,6 +43,7 @@ from ecs_loco.components import Body, Limb, MovementIntent, TipConstraint, Trans
 from ecs_loco.core.clearance import bone_pairs, capsule_depth
 from ecs_loco.core.support import support_margin
 from ecs_loco.core.vec import dot, norm
+from ecs_loco.metrics_ground import ground_normals, joint_depth, surface_depth, surface_normals
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.walls import casts_rays
 
@@ -255,8 +256,8 @@ class MetricsRecorder:
         flat = joints.reshape(-1, 3)
         meshes = casts_rays(terrain)  # a mesh ground: measured along surface normals
         if meshes:
-            below = self._joint_depth(w, joints)
-            tip_depth, tip_hit, tip_normal, tip_surface = self._surface_depth(w, tip, np.arange(w.L))
+            below = joint_depth(w, joints)
+            tip_depth, tip_hit, tip_normal, tip_surface = surface_depth(w, tip, np.arange(w.L))
             above = np.where(planted & tip_hit, -tip_depth, 0.0)
         else:
             # The surface under each leg, cast from a leg's reach over its body (as the feet find their
@@ -296,7 +297,7 @@ class MetricsRecorder:
 
         # Tilt against the ground plane under the feet: a least-squares plane
         # through the walkable ground below every tip of each body section.
-        n = self._surface_normals(w, tip_surface, tip_normal, tip_hit) if meshes else self._ground_normals(w, tip)
+        n = surface_normals(w, tip_surface, tip_normal, tip_hit) if meshes else ground_normals(w, tip)
         up = T.rotation[:, :, 1]
         tilt = np.degrees(np.arccos(np.clip(dot(n, up), -1.0, 1.0)))
         tilt_c = np.zeros(C)
@@ -374,100 +375,6 @@ class MetricsRecorder:
         np.maximum.at(out, self._limb_creature[la], np.maximum(depth, 0.0))
         return out
 
-    @staticmethod
-    def _surface_depth(w: LocomotionWorld, points: np.ndarray, limb_rows: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(depth (n,), hit (n,), normal (n, 3), surface (n, 3))`` of world ``points`` ``(n, 3)`` of limbs
-        ``limb_rows`` ``(n,)``: how far (m) each lies under the walkable surface of a mesh ground along that
-        surface's normal, and the surface point found.
-
-        Each point is cast along its body's down from a leg's reach over the
-        body (measured along the body's up); ``depth`` is how far the point
-        lies under the surface hit (negative: above it), 0 where nothing is hit.
-        """
-        T = w.body[Transform]
-        b = w.limb_body[limb_rows]
-        up = T.rotation[b][:, :, 1]
-        over = dot(T.position[b] - points, up) + w.reach[limb_rows]
-        hits = w.terrain.raycast(points + up * over[:, None], -up, walls=False)
-        depth = np.where(hits.hit, dot(hits.point - points, hits.normal), 0.0)
-        return depth, hits.hit, hits.normal, hits.point
-
-    @staticmethod
-    def _joint_depth(w: LocomotionWorld, joints: np.ndarray) -> np.ndarray:
-        """``(L,)`` m: how deep each limb's deepest joint of ``joints`` ``(L, J, 3)`` lies inside a mesh ground.
-
-        A joint's depth is its distance to the nearest walkable face when it
-        lies behind that face (``MeshGround.nearest_surface``), along that
-        face's normal, so a joint by a thin slab's far face reads its depth
-        under that face, not the slab's thickness. The search reaches as far
-        as the joint's own body: a body outside the surface has the surface
-        between it and any joint inside, nearer than that. A ground without
-        ``nearest_surface`` is measured along the body's down
-        (:meth:`_surface_depth`).
-        """
-        L, J = joints.shape[:2]
-        flat = joints.reshape(-1, 3)
-        limb_rows = np.repeat(np.arange(L), J)
-        if not callable(getattr(w.terrain, "nearest_surface", None)):
-            return MetricsRecorder._surface_depth(w, flat, limb_rows)[0].reshape(L, J).max(axis=1)
-        body = w.body[Transform].position[w.limb_body[limb_rows]]
-        near = w.terrain.nearest_surface(flat, norm(flat - body), walls=False)
-        depth = np.where(near.behind, near.distance, 0.0)
-        return depth.reshape(L, J).max(axis=1)
-
-    @staticmethod
-    def _surface_normals(w: LocomotionWorld, surface: np.ndarray, normal: np.ndarray, hit: np.ndarray) -> np.ndarray:
-        """``(B, 3)`` unit normal of the plane, in each body's frame, through the surface under its tips (a mesh
-        ground; ``surface`` ``(L, 3)``, ``normal`` ``(L, 3)``, ``hit`` ``(L,)`` from :meth:`_surface_depth` of
-        the tips).
-
-        The plane is fitted to the surface points as heights along the body's
-        up over its right and forward axes (on level ground exactly
-        :meth:`_ground_normals`' fit); bodies whose tips do not span a plane
-        use the mean normal of the surface under their tips, and the body's up
-        where none is under them.
-        """
-        T = w.body[Transform]
-        R = T.rotation
-        lb = w.limb_body
-        rel = surface - T.position[lb]
-        dx, g, dz = (dot(rel, R[lb][:, :, k]) for k in range(3))
-        coef, good = _height_fit(lb, w.B, dx, dz, g, hit)
-        local = np.stack([-coef[:, 0], np.ones(w.B), -coef[:, 1]], axis=-1)
-        fitted = np.einsum("bij,bj->bi", R, local)
-        mean = np.zeros((w.B, 3))
-        np.add.at(mean, lb[hit], normal[hit])
-        none = np.linalg.norm(mean, axis=-1) == 0.0
-        mean[none] = R[none][:, :, 1]
-        n = np.where(good[:, None], fitted, mean)
-        return n / np.linalg.norm(n, axis=-1, keepdims=True)
-
-    @staticmethod
-    def _ground_normals(w, tip: np.ndarray) -> np.ndarray:
-        """``(B, 3)`` unit normal of the plane fitted to the ground under each body's tips.
-
-        Bodies whose tips do not span a plane (a centipede section's two feet)
-        use the heightfield's slope across their footprint instead.
-        """
-        T = w.body[Transform]
-        x, z = tip[:, 0], tip[:, 2]
-        lb = w.limb_body
-        g, hit = w.terrain.ground_at(x, z, below=T.position[lb, 1] + w.reach)
-        cx = T.position[lb, 0]
-        cz = T.position[lb, 2]
-        dx, dz = x - cx, z - cz
-        coef, good = _height_fit(lb, w.B, dx, dz, g, hit)
-        rr = w.footprint
-        px, pz = T.position[:, 0], T.position[:, 2]
-        py = T.position[:, 1] + rr  # from over a slope of up to 45 degrees across the footprint
-        hx = (w.terrain.height_at(px + rr, pz, below=py) - w.terrain.height_at(px - rr, pz, below=py)) / (2 * rr)
-        hz = (w.terrain.height_at(px, pz + rr, below=py) - w.terrain.height_at(px, pz - rr, below=py)) / (2 * rr)
-        a = np.where(good, coef[:, 0], hx)
-        b = np.where(good, coef[:, 1], hz)
-        n = np.stack([-a, np.ones_like(a), -b], axis=-1)
-        return n / np.linalg.norm(n, axis=-1, keepdims=True)
-
     def result(self, key: int) -> dict[str, float]:
         """The metrics of one creature as a dict keyed by :data:`METRIC_KEYS`."""
         self._flush()
@@ -495,30 +402,3 @@ class MetricsRecorder:
             "commanded_m": float(a.commanded),
             "ticks": int(a.ticks),
         }
-
-
-def _height_fit(group: np.ndarray, n_groups: int, dx: np.ndarray, dz: np.ndarray, y: np.ndarray,
-                hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares ``y = a*dx + b*dz + c`` per group over the points with ``hit``.
-
-    ``group``, ``dx``, ``dz``, ``y``, ``hit``: ``(N,)`` (group index, offsets in metres along two axes, height in
-    metres, whether the point counts). Returns ``coef`` ``(n_groups, 3)`` ``(a, b, c)`` and ``good``
-    ``(n_groups,)``: the normal equations are well conditioned (``coef`` is 0 where not).
-    """
-    wt = hit.astype(float)
-
-    def s(v):
-        return np.bincount(group, weights=v * wt, minlength=n_groups)
-
-    A = np.empty((n_groups, 3, 3))
-    A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = s(dx * dx), s(dx * dz), s(dx)
-    A[:, 1, 1], A[:, 1, 2], A[:, 2, 2] = s(dz * dz), s(dz), s(np.ones_like(dx))
-    A[:, 1, 0], A[:, 2, 0], A[:, 2, 1] = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
-    rhs = np.stack([s(dx * y), s(dz * y), s(y)], axis=-1)
-    det = np.linalg.det(A)
-    scale = np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-12)
-    good = np.abs(det) > 1e-6 * scale * np.maximum(A[:, 2, 2], 1.0)
-    coef = np.zeros((n_groups, 3))
-    if np.any(good):
-        coef[good] = np.linalg.solve(A[good], rhs[good][..., None])[..., 0]
-    return coef, good

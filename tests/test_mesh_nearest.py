@@ -12,7 +12,7 @@ import pytest
 from ecs_loco import MeshGround, Simulation
 from ecs_loco.components import Transform
 from ecs_loco.core.mesh.shapes import box_mesh
-from ecs_loco.metrics import MetricsRecorder
+from ecs_loco.metrics_ground import joint_depth, surface_depth
 
 pytest.importorskip("numba")
 
@@ -103,9 +103,9 @@ def test_the_penetration_metric_reads_a_joint_by_a_thin_slabs_far_face_at_its_re
     # round the slab's end), or 1 cm over the top (outside), or 3 cm under the floor.
     joints[:, 2, 0] = np.linspace(-1.0, 1.0, L)
     joints[:, 2, 1] = np.array([top - 0.02, top + 0.01, -0.03])[np.arange(L) % 3]
-    got = MetricsRecorder._joint_depth(w, joints)
+    got = joint_depth(w, joints)
     np.testing.assert_allclose(got, np.array([0.02, 0.0, 0.03])[np.arange(L) % 3], atol=1e-9)
     # Cast along the body's down from a leg's reach over it, the first joint reads as deep as it is over the
     # underside: the misreading the nearest face replaces.
-    cast = MetricsRecorder._surface_depth(w, joints[:, 2], np.arange(L))[0]
+    cast = surface_depth(w, joints[:, 2], np.arange(L))[0]
     assert cast[0] == pytest.approx(SLAB_SIZE[1] - 0.02, abs=1e-6)

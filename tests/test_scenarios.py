@@ -126,7 +126,7 @@ def test_turn_right_turns_the_creature_to_its_right(creature):
 
 def test_on_a_mesh_ground_penetration_and_float_are_distances_along_the_surface_normal():
     from ecs_loco import MeshGround, Simulation
-    from ecs_loco.metrics import MetricsRecorder
+    from ecs_loco.metrics_ground import surface_depth
 
     slope = np.radians(20.0)
     k = np.tan(slope)
@@ -139,7 +139,7 @@ def test_on_a_mesh_ground_penetration_and_float_are_distances_along_the_surface_
     rows = np.array([0, 1])
     # One point 0.1 m straight under the surface, one 0.1 m straight over it.
     points = np.array([[0.3, k * 0.5 - 0.1, 0.5], [-0.3, k * -0.4 + 0.1, -0.4]])
-    depth, hit, normal, _ = MetricsRecorder._surface_depth(w, points, rows)
+    depth, hit, normal, _ = surface_depth(w, points, rows)
     assert hit.all()
     assert depth == pytest.approx([0.1 * np.cos(slope), -0.1 * np.cos(slope)], abs=1e-9)
     assert normal @ [0.0, 1.0, 0.0] == pytest.approx([np.cos(slope)] * 2)
