@@ -49,21 +49,26 @@ from ecs_loco.components import (
     TipConstraint,
     Transform,
 )
+from ecs_loco.core import jit
 from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
+from ecs_loco.core.full_move import full_motion, full_reach, margin_screen_clear
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
 from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.crawl import crawl_scale, hold_share
+from ecs_loco.systems.crawl import crawl_scale, crawlers, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.turning import turn_cap
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
+
+#: The common case's compiled pass runs while this twin is on (``jit.without`` its name runs the numpy path).
+_FULL = jit.TWINS["ecs_loco.core.full_move.full_motion"]
 
 
 class Movement(LocomotionSystem):
@@ -114,6 +119,8 @@ class Movement(LocomotionSystem):
 
     def run(self, w: LocomotionWorld) -> None:
         if w.B == 0:
+            return
+        if jit.ENABLED and _FULL.on and self._move_in_full(w):
             return
         dt = w.dt
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
@@ -191,19 +198,82 @@ class Movement(LocomotionSystem):
         T.position[:] = pos1
         T.yaw[:] = yaw1
 
+    def _move_in_full(self, w) -> bool:
+        """The tick of single leaders with nothing blocked that move in full, in three compiled calls.
+
+        :mod:`ecs_loco.core.full_move` does the motion, the reach and the margin screen of :meth:`run`
+        for that case (sines, exponentials and rotations from numpy here). False, having changed no
+        state (only the pose caches), wherever a rule it leaves out may apply: followers, a blocked
+        arc, a crawl, a foothold slow-down, a move shortened or held, a margin to measure. The numpy
+        path then runs the whole tick.
+        """
+        if w.L == 0 or w.follow_levels or any_set(w.body[AwarenessCircle].blocked) or crawlers(w) is not None:
+            return False
+        if not self._foothold_steady(w):
+            return False
+        dt = float(w.dt)
+        T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
+        wb = w.body_weight()
+        alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
+        full_rate = np.radians(P.turn_rate_deg)
+        if any_set(I.turn != 0.0):
+            full_rate = np.minimum(full_rate, turn_cap(w))
+        B = w.B
+        vel, yaw_rate, pos1, yaw1 = full_motion(
+            I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
+            M.foothold_scale, alpha, M.velocity, M.yaw_rate, I.turn, full_rate, dt, T.position, T.yaw,
+            np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
+        R0, R1 = w.body_rotation(T.yaw, T.pitch, T.roll), w.body_rotation(yaw1, T.pitch, T.roll)
+        tc = w.limb[TipConstraint]
+        hips1, full = full_reach(R0, T.position, R1, pos1, w.limb_body, w.rest_root, tc.planted, tc.position,
+                                 tc.destination, P.stretch_limit, w.reach, w.min_reach,
+                                 float(w.tuning.world.fold_margin), w.chain_root, np.empty((w.L, 3)))
+        w.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
+        if not full or not self._margin_clear(w, vel, dt):
+            return False
+        M.blocked[:] = False
+        T.rotation[:] = R1
+        M.velocity[:] = vel
+        M.yaw_rate[:] = yaw_rate
+        M.speed_scale[:] = 1.0
+        T.position[:] = pos1
+        T.yaw[:] = yaw1
+        return True
+
+    @staticmethod
+    def _margin_clear(w, vel, dt) -> bool:
+        """No support group's move ``vel * dt`` needs its margin measured (:meth:`_stability_scale` moves all in full)."""
+        groups = support_groups(w)
+        if groups.G != w.B:
+            return False  # (chains, which the common case leaves to the numpy path)
+        # Every body its own group: groups.root is every body in order, group_com is w.com.
+        P, tc = w.body[Body], w.limb[TipConstraint]
+        bound = MarginBound.of(w, groups)
+        return margin_screen_clear(bound.limb_group, tc.planted, tc.held, bound.planted, bound.points, tc.position,
+                                   bound.margin, bound.com, w.com, vel, dt, body_gate_strength(w, groups.root),
+                                   P.stability_margin, groups.footprint, P.stable_lift, groups.static)
+
+    @staticmethod
+    def _foothold_steady(w) -> bool:
+        """Motion.foothold_scale stays 1 this tick: every foothold ahead fine and nobody slowed (or no adaptive steps)."""
+        M, P = w.body[Motion], w.body[Body]
+        if w.L == 0 or not any_set(P.adaptive_steps):
+            M.foothold_scale[:] = 1.0
+            return True
+        # (np.minimum.reduce: ndarray.min's Python wrapper costs more than the reduction on a few rows)
+        return (np.minimum.reduce(w.limb[Target].score) >= w.tuning.movement.slow_score_high
+                and np.minimum.reduce(M.foothold_scale) == 1.0)
+
     @staticmethod
     def _foothold_scale(w) -> np.ndarray:
         """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
         M, P = w.body[Motion], w.body[Body]
+        if Movement._foothold_steady(w):
+            return M.foothold_scale  # the common case
         adapt = P.adaptive_steps
-        if w.L == 0 or not any_set(adapt):
-            M.foothold_scale[:] = 1.0
-            return M.foothold_scale
         knobs = w.tuning.movement
         high, low, least = knobs.slow_score_high, knobs.slow_score_low, knobs.min_foothold_scale
         score = w.limb[Target].score
-        if score.min() >= high and M.foothold_scale.min() == 1.0:
-            return M.foothold_scale  # every foothold fine and nobody slowed: the common case
         lb = w.limb_body
         rel = w.limb[Target].position - w.body[Transform].position[lb]
         v = M.velocity[lb]

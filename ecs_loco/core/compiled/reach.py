@@ -47,38 +47,41 @@ def max_fraction_in_annulus_applies(h0, h1, p, r_min, r_max) -> bool:
 def annulus_into(h0, h1, p, r_min, r_max, out):
     """``max_fraction_in_annulus`` of ``(n, 3)`` rows and ``(n,)`` radii into ``out`` ``(n,)``."""
     for i in prange(out.shape[0]):
-        e0, e1, e2 = h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2]
-        f0, f1, f2 = h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2]
-        a = _dot(f0, f1, f2, f0, f1, f2)
-        ee = _dot(e0, e1, e2, e0, e1, e2)
-        g0, g1, g2 = e0 + f0, e1 + f1, e2 + f2
-        gg = _dot(g0, g1, g2, g0, g1, g2)
-        r2 = r_max[i] * r_max[i]
-        rmin = r_min[i]
-        if ee <= r2 and gg <= r2 and math.sqrt(ee) - math.sqrt(a) > rmin * (1.0 + SHORTCUT_SLACK) + SHORTCUT_MARGIN:
-            out[i] = 1.0
-            continue
-        b = 2.0 * _dot(e0, e1, e2, f0, f1, f2)
-        moves = a > STILL2
-        c = ee - r2
-        disc = _max(b * b - (4.0 * a) * c, 0.0)
-        t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
-        t_in = _min(_max(t_exit, 0.0), 1.0) if moves else 1.0
-        if gg - r2 <= 0.0:
-            t_in = 1.0
-        if c <= 0.0:
-            within = t_in
-        else:
-            within = 1.0 if b < 0.0 else 0.0
-        c = ee - rmin * rmin
-        disc = b * b - (4.0 * a) * c
-        t_enter = (-b - math.sqrt(_max(disc, 0.0))) / (2.0 * a)
-        if c >= 0.0:
-            enters = moves and disc > 0.0 and t_enter >= 0.0 and t_enter <= 1.0
-            outside = t_enter if enters else 1.0
-        else:
-            outside = 1.0 if b > 0.0 else 0.0
-        out[i] = _min(within, outside)
+        out[i] = annulus_row(h0[i, 0] - p[i, 0], h0[i, 1] - p[i, 1], h0[i, 2] - p[i, 2],
+                             h1[i, 0] - h0[i, 0], h1[i, 1] - h0[i, 1], h1[i, 2] - h0[i, 2], r_min[i], r_max[i])
+
+
+@kernel
+def annulus_row(e0, e1, e2, f0, f1, f2, rmin, rmax):
+    """``max_fraction_in_annulus`` of one hip ``e`` from its anchor moving by ``f`` (the shortcut, then the quadratics)."""
+    a = _dot(f0, f1, f2, f0, f1, f2)
+    ee = _dot(e0, e1, e2, e0, e1, e2)
+    g0, g1, g2 = e0 + f0, e1 + f1, e2 + f2
+    gg = _dot(g0, g1, g2, g0, g1, g2)
+    r2 = rmax * rmax
+    if ee <= r2 and gg <= r2 and math.sqrt(ee) - math.sqrt(a) > rmin * (1.0 + SHORTCUT_SLACK) + SHORTCUT_MARGIN:
+        return 1.0
+    b = 2.0 * _dot(e0, e1, e2, f0, f1, f2)
+    moves = a > STILL2
+    c = ee - r2
+    disc = _max(b * b - (4.0 * a) * c, 0.0)
+    t_exit = (-b + math.sqrt(disc)) / (2.0 * a)
+    t_in = _min(_max(t_exit, 0.0), 1.0) if moves else 1.0
+    if gg - r2 <= 0.0:
+        t_in = 1.0
+    if c <= 0.0:
+        within = t_in
+    else:
+        within = 1.0 if b < 0.0 else 0.0
+    c = ee - rmin * rmin
+    disc = b * b - (4.0 * a) * c
+    t_enter = (-b - math.sqrt(_max(disc, 0.0))) / (2.0 * a)
+    if c >= 0.0:
+        enters = moves and disc > 0.0 and t_enter >= 0.0 and t_enter <= 1.0
+        outside = t_enter if enters else 1.0
+    else:
+        outside = 1.0 if b > 0.0 else 0.0
+    return _min(within, outside)
 
 
 @kernel

@@ -19,6 +19,7 @@ from ecs_loco.core import (
     follow,
     footing,
     frames,
+    full_move,
     gait,
     heightfield,
     ik_pass,
@@ -40,6 +41,7 @@ from ecs_loco.core.compiled import follow as follow_twins
 from ecs_loco.core.compiled import foothold as foothold_twins
 from ecs_loco.core.compiled import footing as footing_twins
 from ecs_loco.core.compiled import frames as frames_twins
+from ecs_loco.core.compiled import full_move as full_move_twins
 from ecs_loco.core.compiled import gait as gait_twins
 from ecs_loco.core.compiled import ik as ik_twins
 from ecs_loco.core.compiled import ik_pass as ik_pass_twins
@@ -102,6 +104,11 @@ wire(motion.eased_motion, motion_twins.eased_motion)
 wire(schedule.asked_gate_strength, schedule_twins.asked_gate_strength, schedule_twins.asked_gate_strength_applies)
 wire(schedule.move_screen, schedule_twins.move_screen, schedule_twins.move_screen_applies)
 wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_leaders_applies)
+
+# Movement's common case: single leaders moved in full, one loop each for the motion, the reach, the screen.
+wire(full_move.full_motion, full_move_twins.full_motion, full_move_twins.full_motion_applies)
+wire(full_move.full_reach, full_move_twins.full_reach, full_move_twins.full_reach_applies)
+wire(full_move.margin_screen_clear, full_move_twins.margin_screen_clear, full_move_twins.margin_screen_clear_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
