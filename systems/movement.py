@@ -214,22 +214,18 @@ class Movement(LocomotionSystem):
         dt = float(w.dt)
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
         wb = w.body_weight()
-        alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
-        full_rate = np.radians(P.turn_rate_deg)
-        if any_set(I.turn != 0.0):
-            full_rate = np.minimum(full_rate, turn_cap(w))
         B = w.B
         vel, yaw_rate, pos1, yaw1 = full_motion(
             I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
-            M.foothold_scale, alpha, M.velocity, M.yaw_rate, I.turn, full_rate, dt, T.position, T.yaw,
-            np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
+            M.foothold_scale, 1.0 - np.exp(-dt * P.turn_speed / wb), M.velocity, M.yaw_rate, I.turn, P.turn_rate_deg,
+            turn_cap(w), dt, T.position, T.yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
         R0, R1 = w.body_rotation(T.yaw, T.pitch, T.roll), w.body_rotation(yaw1, T.pitch, T.roll)
         tc = w.limb[TipConstraint]
         hips1, full = full_reach(R0, T.position, R1, pos1, w.limb_body, w.rest_root, tc.planted, tc.position,
                                  tc.destination, P.stretch_limit, w.reach, w.min_reach,
                                  float(w.tuning.world.fold_margin), w.chain_root, np.empty((w.L, 3)))
         w.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
-        if not full or not self._margin_clear(w, vel, dt):
+        if not full or not self._margin_clear(w, vel, dt, wb):
             return False
         M.blocked[:] = False
         T.rotation[:] = R1
@@ -241,17 +237,21 @@ class Movement(LocomotionSystem):
         return True
 
     @staticmethod
-    def _margin_clear(w, vel, dt) -> bool:
-        """No support group's move ``vel * dt`` needs its margin measured (:meth:`_stability_scale` moves all in full)."""
+    def _margin_clear(w, vel, dt, wb) -> bool:
+        """No support group's move ``vel * dt`` needs its margin measured (:meth:`_stability_scale` moves all in full).
+
+        ``wb`` ``(B,)``: the body weights (``w.body_weight()``).
+        """
         groups = support_groups(w)
         if groups.G != w.B:
             return False  # (chains, which the common case leaves to the numpy path)
         # Every body its own group: groups.root is every body in order, group_com is w.com.
-        P, tc = w.body[Body], w.limb[TipConstraint]
+        P, I, tc = w.body[Body], w.body[MovementIntent], w.limb[TipConstraint]
         bound = MarginBound.of(w, groups)
         return margin_screen_clear(bound.limb_group, tc.planted, tc.held, bound.planted, bound.points, tc.position,
-                                   bound.margin, bound.com, w.com, vel, dt, body_gate_strength(w, groups.root),
-                                   P.stability_margin, groups.footprint, P.stable_lift, groups.static)
+                                   bound.margin, bound.com, w.com, vel, dt, np.hypot(I.forward, I.strafe), I.sprint,
+                                   P.movement_speed, P.sprint_multiplier, wb, P.speed_gait, P.stability_margin,
+                                   groups.footprint, P.stable_lift, groups.static)
 
     @staticmethod
     def _foothold_steady(w) -> bool:

@@ -694,6 +694,115 @@ def _eased_motion(rng):
     return {"bodies": (args, {})}
 
 
+# Movement's common case (ecs_loco.core.full_move).
+
+@inputs("ecs_loco.core.full_move.full_motion")
+def _full_motion(rng):
+    B = 300
+    strafe, forward = rng.uniform(-1.5, 1.5, (2, B))
+    strafe[:20], forward[10:30] = 0.0, -0.0  # standing, and signed zeros
+    yaw = rng.uniform(-7, 7, B)
+    velocity = rng.normal(size=(B, 3))
+    velocity[:10] = -0.0
+    turn = rng.uniform(-1, 1, B)
+    turn[::4] = 0.0
+    rate_deg = rng.uniform(30.0, 200.0, B)
+    cap = rng.uniform(0.5, 3.0, B)
+    cap[40:45] = np.inf
+    cap[45:47] = np.nan
+    rate_deg[47:49] = np.nan
+    position = rng.normal(size=(B, 3)) * 10.0
+
+    def case(turn):
+        return ((strafe, forward, rng.random(B) < 0.4, rng.uniform(-1.0, 4.0, B), rng.uniform(1.0, 2.5, B),
+                 rng.uniform(0.05, 3.0, B), np.cos(yaw), np.sin(yaw), rng.uniform(0.2, 1.0, B),
+                 rng.uniform(0.0, 1.0, B), velocity, rng.normal(size=B), turn, rate_deg, cap, 1.0 / 60.0, position,
+                 yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B)), {})
+    return {"bodies": case(turn), "nobody turns": case(np.zeros(B))}
+
+
+@inputs("ecs_loco.core.full_move.full_reach")
+def _full_reach(rng):
+    B, L = 60, 480
+    lb = np.sort(rng.integers(0, B, L))
+    yaw, pitch, roll = rng.uniform(-3, 3, B), rng.uniform(-0.3, 0.3, B), rng.uniform(-0.3, 0.3, B)
+    R0 = frames.body_rotation(yaw, pitch, roll)
+    pos0 = rng.normal(size=(B, 3)) * 5.0
+    rest = rng.normal(size=(L, 3)) * 0.3
+    reach = rng.uniform(0.6, 1.2, L)
+    min_reach = reach * rng.uniform(0.05, 0.3, L)
+    hips0 = frames.transform_rows(R0, pos0, lb, rest)
+    # Anchors in the middle of each leg's band: small moves keep them in reach.
+    way = rng.normal(size=(L, 3))
+    way /= np.linalg.norm(way, axis=1, keepdims=True)
+    tip = hips0 + way * (0.5 * (reach + min_reach))[:, None]
+    destination = tip + 0.01 * rng.normal(size=(L, 3))
+    planted = rng.random(L) < 0.7
+    stretch = rng.uniform(0.8, 1.3, B)
+    chain_root = np.arange(B)
+
+    def case(step, turn, stretch=stretch, chain_root=chain_root):
+        R1 = frames.body_rotation(yaw + turn, pitch, roll)
+        pos1 = pos0 + step
+        return ((R0, pos0, R1, pos1, lb, rest, planted, tip, destination, stretch, reach, min_reach, 0.05,
+                 chain_root, np.empty((L, 3))), {})
+    tiny = 1e-4 * rng.normal(size=(B, 3))
+    far = rng.normal(size=(B, 3))
+    stretch_nan = stretch.copy()
+    stretch_nan[3] = np.nan
+    nan_case = case(tiny, 1e-4, stretch=stretch_nan)
+    chains = case(tiny, 1e-4, chain_root=np.repeat(np.arange(0, B, 3), 3)[:B])
+    return {"within reach": case(tiny, 1e-4), "still": case(np.zeros((B, 3)), 0.0),
+            "far moves": case(far, 0.3), "a stretch limit not a number": nan_case, "chains": chains,
+            "no limbs": ((R0, pos0, R0, pos0, lb[:0], rest[:0], planted[:0], tip[:0], destination[:0], stretch,
+                          reach[:0], min_reach[:0], 0.05, chain_root, np.empty((0, 3))), {})}
+
+
+@inputs("ecs_loco.core.full_move.margin_screen_clear")
+def _margin_screen_clear(rng):
+    B, L = 40, 320
+    lg = np.repeat(np.arange(B), L // B)
+    tip = rng.normal(size=(L, 3))
+    planted = rng.random(L) < 0.8
+    planted[163] = False  # body 20, changed below, has a foot in the air
+    held = np.zeros(L, bool)
+    was_planted = planted.copy()
+    was_at = tip[:, [0, 2]].copy()
+    margin = np.stack([rng.uniform(0.2, 0.6, B), rng.uniform(-0.1, 0.5, B)], axis=1)
+    margin[::5, 1] = -np.inf
+    com = rng.normal(size=(B, 3)) * 0.1
+    margin_at = com[:, None, [0, 2]] + 0.01 * rng.normal(size=(B, 2, 2))
+    velocity = 0.5 * rng.normal(size=(B, 3))
+    velocity[:3] = 0.0
+    cols = (rng.uniform(0.0, 1.5, B), rng.random(B) < 0.3, rng.uniform(0.5, 2.0, B), rng.uniform(1.0, 2.5, B),
+            rng.uniform(0.5, 2.0, B), rng.random(B) < 0.7, rng.uniform(0.05, 0.3, B), rng.uniform(0.3, 1.0, B),
+            np.ones(B, bool), np.ones(B, bool))
+    cols[5][20] = False  # body 20's gate is full whatever its speed
+
+    def case(**change):
+        args = dict(planted=planted, held=held, was_planted=was_planted, was_at=was_at, margin=margin, com=com,
+                    velocity=velocity)
+        args.update(change)
+        return ((lg, args["planted"], args["held"], args["was_planted"], args["was_at"], tip, args["margin"],
+                 margin_at, args["com"], args["velocity"], 1.0 / 60.0, *cols), {})
+    held1 = held.copy()
+    held1[161] = True
+    moved = was_at.copy()
+    moved[162, 0] += 1e-3
+    tight = margin.copy()
+    tight[20] = [0.0005, -np.inf]
+    unknown = margin.copy()
+    unknown[20, 0] = -np.inf
+    odd = margin.copy()
+    odd[20, 1] = np.nan
+    return {"clear": case(), "a foot held": case(held=held1), "a planted foot moved": case(was_at=moved),
+            "a tight margin": case(margin=tight), "a group never measured": case(margin=unknown),
+            "a margin not a number": case(margin=odd), "every foot down": case(planted=np.ones(L, bool)),
+            "nobody moves": case(velocity=np.zeros((B, 3))),
+            "no limbs": ((lg[:0], planted[:0], held[:0], was_planted[:0], was_at[:0], tip[:0], margin, margin_at,
+                          com, velocity, 1.0 / 60.0, *cols), {})}
+
+
 @inputs("ecs_loco.core.turning.turn_lead_angle")
 def _turn_lead_angle(rng):
     B, L, lb, omega, speed, radius = _turning(rng)

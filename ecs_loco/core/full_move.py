@@ -30,6 +30,7 @@ from ecs_loco.core import jit
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
+from ecs_loco.core.schedule import asked_gate_strength
 from ecs_loco.core.vec import all_set, any_set, where_rows
 
 __all__ = ["SCREEN_MARGIN", "SCREEN_SLACK", "full_motion", "full_reach", "margin_screen_clear"]
@@ -42,15 +43,23 @@ SCREEN_MARGIN = 1e-12
 
 
 def _rows(name: str, a: np.ndarray, n: int) -> None:
-    if a.shape[0] != n:
-        raise ValueError(f"{name} must have {n} rows, got shape {a.shape}")
+    """``a`` has ``n`` rows of the width its name's column has (``(n,)``, ``(n, 2)``, ``(n, 3)``, ``(n, 3, 3)``)."""
+    if a.shape[:1] != (n,) or a.shape[1:] != _TAIL.get(name, ()):
+        raise ValueError(f"{name} must have shape {(n, *_TAIL.get(name, ()))}, got {a.shape}")
+
+
+#: The trailing shape of each argument that is not one value a row.
+_TAIL = {"velocity": (3,), "position": (3,), "vel_out": (3,), "pos_out": (3,), "R0": (3, 3), "R1": (3, 3),
+         "pos1": (3,), "rest_root": (3,), "tip": (3,), "destination": (3,), "hips_out": (3,), "was_at": (2,),
+         "margin_at": (2, 2), "com": (3,)}
 
 
 @jit.twinned
 def full_motion(strafe: np.ndarray, forward: np.ndarray, sprint: np.ndarray, movement_speed: np.ndarray,
                 sprint_multiplier: np.ndarray, weight: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray,
                 foothold_scale: np.ndarray, alpha: np.ndarray, velocity: np.ndarray, yaw_rate: np.ndarray,
-                turn: np.ndarray, full_rate: np.ndarray, dt: float, position: np.ndarray, yaw: np.ndarray,
+                turn: np.ndarray, turn_rate_deg: np.ndarray, turn_cap: np.ndarray, dt: float, position: np.ndarray,
+                yaw: np.ndarray,
                 vel_out: np.ndarray, rate_out: np.ndarray, pos_out: np.ndarray,
                 yaw_out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Velocity, yaw rate, position and yaw after a full move of single leaders with nothing blocked.
@@ -58,7 +67,8 @@ def full_motion(strafe: np.ndarray, forward: np.ndarray, sprint: np.ndarray, mov
     The intent (``strafe``, ``forward``, ``sprint``, ``turn`` ``(B,)``) asks a motion
     (:func:`~ecs_loco.core.motion.asked_motion` of the speeds and ``weight``), eased by ``alpha``
     from last tick's ``velocity`` ``(B, 3)`` and ``yaw_rate`` (:func:`~ecs_loco.core.motion.eased_motion`,
-    heading ``cos_yaw``, ``sin_yaw``, no body hit, every body a leader); the body then moves by
+    heading ``cos_yaw``, ``sin_yaw``, no body hit, every body a leader; the full yaw rate ``turn_rate_deg``
+    in radians, capped at ``turn_cap`` rad/s once any body turns); the body then moves by
     ``velocity * dt`` on the ground plane (x, z of ``position`` ``(B, 3)``) and turns by ``rate * dt``.
     Fills and returns ``(vel_out (B, 3), rate_out (B,), pos_out (B, 3), yaw_out (B,))``.
 
@@ -66,10 +76,17 @@ def full_motion(strafe: np.ndarray, forward: np.ndarray, sprint: np.ndarray, mov
         ValueError: a column or an output does not have ``B = len(strafe)`` rows.
     """
     B = len(strafe)
-    for name, a in (("forward", forward), ("velocity", velocity), ("position", position), ("yaw", yaw),
+    for name, a in (("forward", forward), ("sprint", sprint), ("movement_speed", movement_speed),
+                    ("sprint_multiplier", sprint_multiplier), ("weight", weight), ("cos_yaw", cos_yaw),
+                    ("sin_yaw", sin_yaw), ("foothold_scale", foothold_scale), ("alpha", alpha),
+                    ("yaw_rate", yaw_rate), ("turn", turn), ("turn_rate_deg", turn_rate_deg), ("turn_cap", turn_cap),
+                    ("velocity", velocity), ("position", position), ("yaw", yaw),
                     ("vel_out", vel_out), ("rate_out", rate_out), ("pos_out", pos_out), ("yaw_out", yaw_out)):
         _rows(name, a, B)
     local, speed, _ = asked_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weight)
+    full_rate = np.radians(turn_rate_deg)
+    if any_set(turn != 0.0):
+        full_rate = np.minimum(full_rate, turn_cap)
     vel, rate = eased_motion(local, speed, cos_yaw, sin_yaw, foothold_scale, alpha, velocity, yaw_rate,
                              np.zeros(B, bool), turn, full_rate, np.ones(B, bool))
     d = vel * dt
@@ -104,6 +121,9 @@ def full_reach(R0: np.ndarray, pos0: np.ndarray, R1: np.ndarray, pos1: np.ndarra
         ValueError: the limb columns or ``hips_out`` do not have ``L = len(limb_body)`` rows.
     """
     B, L = len(pos0), len(limb_body)
+    _rows("position", pos0, B)
+    for name, a in (("R0", R0), ("R1", R1), ("pos1", pos1), ("stretch_limit", stretch_limit), ("chain_root", chain_root)):
+        _rows(name, a, B)
     for name, a in (("rest_root", rest_root), ("planted", planted), ("tip", tip), ("destination", destination),
                     ("reach", reach), ("min_reach", min_reach), ("hips_out", hips_out)):
         _rows(name, a, L)
@@ -116,15 +136,16 @@ def full_reach(R0: np.ndarray, pos0: np.ndarray, R1: np.ndarray, pos1: np.ndarra
     r_max = np.minimum(stretch_limit[limb_body], 1.0) * reach
     scale = chain_fraction_in_annulus(hips0, hips_out, anchors, r_min, r_max, limb_body, chain_root)
     bad = leaves_reach(hips0, hips_out, anchors, reach, min_reach)
-    return hips_out, all_set(scale == 1.0) and not any_set(bad)
+    return hips_out, bool(all_set(scale == 1.0) and not any_set(bad))
 
 
 @jit.twinned
 def margin_screen_clear(limb_group: np.ndarray, planted: np.ndarray, held: np.ndarray, was_planted: np.ndarray,
                         was_at: np.ndarray, tip: np.ndarray, margin: np.ndarray, margin_at: np.ndarray,
-                        com: np.ndarray, velocity: np.ndarray, dt: float, strength: np.ndarray,
-                        margin_fraction: np.ndarray, footprint: np.ndarray, stable_lift: np.ndarray,
-                        static: np.ndarray) -> bool:
+                        com: np.ndarray, velocity: np.ndarray, dt: float, intent_length: np.ndarray,
+                        sprint: np.ndarray, movement_speed: np.ndarray, sprint_multiplier: np.ndarray,
+                        weight: np.ndarray, speed_gait: np.ndarray, margin_fraction: np.ndarray,
+                        footprint: np.ndarray, stable_lift: np.ndarray, static: np.ndarray) -> bool:
     """True where :func:`ecs_loco.core.schedule.move_screen` is sure to check no group: no margin to measure.
 
     For worlds of single bodies, each its own support group (``G = B``, as ``SupportGroups`` then
@@ -133,8 +154,10 @@ def margin_screen_clear(limb_group: np.ndarray, planted: np.ndarray, held: np.nd
     at the bound's measurement and where (``was_at`` ``(L, 2)`` x, z), the ``tip`` ``(L, 3)`` now;
     per body ``(B,)``: the two remembered margins ``margin`` ``(B, 2)`` measured with the centre of
     mass at ``margin_at`` ``(B, 2, 2)`` (x, z), the centre of mass now ``com`` ``(B, 3)``, the move
-    ``velocity * dt`` ``(B, 3)``, the gate's ``strength``, ``margin_fraction``, ``footprint``,
-    ``stable_lift`` and ``static``.
+    ``velocity * dt`` ``(B, 3)``, the gate's strength at the speed the intent asks
+    (:func:`ecs_loco.core.schedule.asked_gate_strength` of ``intent_length``, ``sprint``,
+    ``movement_speed``, ``sprint_multiplier``, ``weight``, ``speed_gait``), ``margin_fraction``,
+    ``footprint``, ``stable_lift`` and ``static``.
 
     A body is clear where the exact screen cannot check it: no stable lift, not static, the gate
     off, every foot down (planted and not held), or no move on the ground plane; or its margin
@@ -144,8 +167,21 @@ def margin_screen_clear(limb_group: np.ndarray, planted: np.ndarray, held: np.nd
 
     Raises:
         IndexError: a limb's group is out of range.
+        ValueError: a limb or body column does not have ``L = len(limb_group)`` or ``B = len(margin)`` rows.
     """
-    G = len(margin)
+    G, L = len(margin), len(limb_group)
+    if margin.shape != (G, 2):
+        raise ValueError(f"margin must have shape {(G, 2)}, got {margin.shape}")
+    for name, a in (("planted", planted), ("held", held), ("was_planted", was_planted), ("was_at", was_at),
+                    ("tip", tip)):
+        _rows(name, a, L)
+    for name, a in (("margin_at", margin_at), ("com", com), ("velocity", velocity), ("intent_length", intent_length),
+                    ("sprint", sprint), ("movement_speed", movement_speed), ("sprint_multiplier", sprint_multiplier),
+                    ("weight", weight), ("speed_gait", speed_gait), ("margin_fraction", margin_fraction),
+                    ("footprint", footprint), ("stable_lift", stable_lift), ("static", static)):
+        _rows(name, a, G)
+    strength = asked_gate_strength(np.arange(G), intent_length, sprint, movement_speed, sprint_multiplier, weight,
+                                   speed_gait)
     if len(limb_group) and (limb_group.min() < 0 or limb_group.max() >= G):
         raise IndexError(f"margin_screen_clear: limb_group must index the {G} bodies")
     down = planted & ~held

@@ -5,6 +5,10 @@ for one body at a time, then moves it; :func:`full_reach` places both hips of a 
 ``transform_rows_into`` does, takes its fraction with :func:`ecs_loco.core.compiled.reach.annulus_row`
 and its guard test as ``leaves_reach_rows``; :func:`margin_screen_clear` walks the limbs once for the
 groups' feet and the groups once for their bounds. Each fills the outputs its caller made.
+
+Each ``applies`` checks only the types (float64, bool or int arrays of the right number of
+dimensions, a float ``dt``): it runs at every call, so it is kept to one cheap test an argument.
+The kernels check the shapes themselves and raise ``ValueError`` as their references do.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
 from ecs_loco.core.compiled.reach import annulus_row
+from ecs_loco.core.compiled.schedule import asked_gate_strength
 from ecs_loco.core.compiled.vec import F64
 from ecs_loco.core.full_move import SCREEN_MARGIN, SCREEN_SLACK
 
@@ -22,53 +27,63 @@ from ecs_loco.core.full_move import SCREEN_MARGIN, SCREEN_SLACK
 _BOOL = np.dtype(np.bool_)
 
 
-def _f64(*arrays) -> bool:
+def _typed(kind, ndim, *arrays) -> bool:
+    """Every one of ``arrays`` is a numpy array of ``ndim`` dimensions and dtype kind ``kind``, float64 for ``"f"``."""
     for a in arrays:  # (a loop: a generator would cost more than the checks, at every call)
-        if type(a) is not np.ndarray or a.dtype != F64:
-            return False
-    return True
-
-
-def _flags(*arrays) -> bool:
-    for a in arrays:
-        if type(a) is not np.ndarray or a.dtype != _BOOL:
-            return False
-    return True
-
-
-def _ints(*arrays) -> bool:
-    for a in arrays:
-        if type(a) is not np.ndarray or a.dtype.kind != "i" or a.ndim != 1:
-            return False
-    return True
-
-
-def _shaped(shape, *arrays) -> bool:
-    for a in arrays:
-        if a.shape != shape:
+        if type(a) is not np.ndarray or a.ndim != ndim or a.dtype.kind != kind or (kind == "f" and a.dtype != F64):
             return False
     return True
 
 
 def full_motion_applies(strafe, forward, sprint, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw,
-                        foothold_scale, alpha, velocity, yaw_rate, turn, full_rate, dt, position, yaw, vel_out,
-                        rate_out, pos_out, yaw_out) -> bool:
-    """float64 ``(B,)`` columns and ``(B, 3)`` rows, a bool ``sprint`` (else numpy's path runs, and checks)."""
-    if not (_f64(strafe, forward, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw, foothold_scale, alpha,
-                 yaw_rate, turn, full_rate, yaw, rate_out, yaw_out, velocity, position, vel_out, pos_out)
-            and _flags(sprint) and isinstance(dt, float) and strafe.ndim == 1):
-        return False
-    B = strafe.shape
-    return (_shaped(B, forward, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw, foothold_scale, alpha,
-                    yaw_rate, turn, full_rate, yaw, rate_out, yaw_out, sprint)
-            and _shaped((B[0], 3), velocity, position, vel_out, pos_out))
+                        foothold_scale, alpha, velocity, yaw_rate, turn, turn_rate_deg, turn_cap, dt, position, yaw,
+                        vel_out, rate_out, pos_out, yaw_out) -> bool:
+    """float64 ``(B,)`` columns and ``(B, 3)`` rows, a bool ``sprint``, a float ``dt``."""
+    return (isinstance(dt, float) and _typed("b", 1, sprint)
+            and _typed("f", 1, strafe, forward, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw,
+                       foothold_scale, alpha, yaw_rate, turn, turn_rate_deg, turn_cap, yaw, rate_out, yaw_out)
+            and _typed("f", 2, velocity, position, vel_out, pos_out))
+
+
+@kernel
+def _wide(a, n, k):
+    """``a`` (2 or 3 dimensions) has ``n`` rows of ``k`` values."""
+    return a.shape[0] == n and a.shape[1] == k
+
+
+@kernel
+def _motion_shapes(strafe, forward, sprint, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw,
+                   foothold_scale, alpha, velocity, yaw_rate, turn, turn_rate_deg, turn_cap, position, yaw, vel_out,
+                   rate_out, pos_out, yaw_out):
+    B = strafe.shape[0]
+    for n in (forward.shape[0], sprint.shape[0], movement_speed.shape[0], sprint_multiplier.shape[0], weight.shape[0],
+              cos_yaw.shape[0], sin_yaw.shape[0], foothold_scale.shape[0], alpha.shape[0], yaw_rate.shape[0],
+              turn.shape[0], turn_rate_deg.shape[0], turn_cap.shape[0], yaw.shape[0], rate_out.shape[0],
+              yaw_out.shape[0]):
+        if n != B:
+            raise ValueError("full_motion: every body column must have the rows of strafe")
+    if not _wide(velocity, B, 3):
+        raise ValueError("full_motion: velocity must have shape (B, 3)")
+    if not _wide(position, B, 3):
+        raise ValueError("full_motion: position must have shape (B, 3)")
+    if not _wide(vel_out, B, 3):
+        raise ValueError("full_motion: vel_out must have shape (B, 3)")
+    if not _wide(pos_out, B, 3):
+        raise ValueError("full_motion: pos_out must have shape (B, 3)")
 
 
 @kernel
 def full_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw,
-                foothold_scale, alpha, velocity, yaw_rate, turn, full_rate, dt, position, yaw, vel_out, rate_out,
-                pos_out, yaw_out):
+                foothold_scale, alpha, velocity, yaw_rate, turn, turn_rate_deg, turn_cap, dt, position, yaw, vel_out,
+                rate_out, pos_out, yaw_out):
     """``full_move.full_motion``: per body the asked motion, eased, and the move, into the outputs."""
+    _motion_shapes(strafe, forward, sprint, movement_speed, sprint_multiplier, weight, cos_yaw, sin_yaw,
+                   foothold_scale, alpha, velocity, yaw_rate, turn, turn_rate_deg, turn_cap, position, yaw, vel_out,
+                   rate_out, pos_out, yaw_out)
+    turning = False
+    for i in range(turn.shape[0]):
+        if turn[i] != 0.0:
+            turning = True
     for i in range(strafe.shape[0]):
         # asked_motion
         l0, l1, l2 = -strafe[i], 0.0, forward[i]
@@ -77,6 +92,11 @@ def full_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weig
         l0 /= m
         l2 /= m
         speed = movement_speed[i] / weight[i] * (sprint_multiplier[i] if sprint[i] else 1.0)
+        # the full rate: np.radians, then np.minimum with the cap (NaN kept) once any body turns
+        full_rate = turn_rate_deg[i] * (math.pi / 180.0)
+        if turning:
+            cap = turn_cap[i]
+            full_rate = full_rate if (full_rate < cap or full_rate != full_rate) else cap
         # eased_motion, nothing hit, a leader
         c, s, a = cos_yaw[i], sin_yaw[i], alpha[i]
         fs = foothold_scale[i]
@@ -86,7 +106,7 @@ def full_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weig
         v0 = velocity[i, 0] + (d0 - velocity[i, 0]) * a
         v1 = velocity[i, 1] + (d1 - velocity[i, 1]) * a
         v2 = velocity[i, 2] + (d2 - velocity[i, 2]) * a
-        rate = yaw_rate[i] + (-turn[i] * full_rate[i] - yaw_rate[i]) * a
+        rate = yaw_rate[i] + (-turn[i] * full_rate - yaw_rate[i]) * a
         vel_out[i, 0] = v0
         vel_out[i, 1] = v1
         vel_out[i, 2] = v2
@@ -102,20 +122,35 @@ def full_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weig
 def full_reach_applies(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach,
                        min_reach, fold_margin, chain_root, hips_out) -> bool:
     """float64 poses ``(B, 3, 3)``, ``(B, 3)`` and limb rows ``(L, 3)``, ``(L,)``; int indices, bool ``planted``."""
-    if not (_f64(R0, pos0, R1, pos1, rest_root, tip, destination, stretch_limit, reach, min_reach, hips_out)
-            and _ints(limb_body, chain_root) and _flags(planted) and isinstance(fold_margin, float)):
-        return False
+    return (isinstance(fold_margin, float) and _typed("i", 1, limb_body, chain_root) and _typed("b", 1, planted)
+            and _typed("f", 3, R0, R1) and _typed("f", 2, pos0, pos1, rest_root, tip, destination, hips_out)
+            and _typed("f", 1, stretch_limit, reach, min_reach))
+
+
+@kernel
+def _reach_shapes(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach,
+                  min_reach, chain_root, hips_out):
     B, L = pos0.shape[0], limb_body.shape[0]
-    return (R0.shape == R1.shape == (B, 3, 3) and pos0.shape == pos1.shape == (B, 3)
-            and stretch_limit.shape == chain_root.shape == (B,)
-            and rest_root.shape == tip.shape == destination.shape == hips_out.shape == (L, 3)
-            and planted.shape == reach.shape == min_reach.shape == (L,))
+    if pos0.shape[1] != 3 or pos1.shape[0] != B or pos1.shape[1] != 3:
+        raise ValueError("full_reach: pos0 and pos1 must have shape (B, 3)")
+    if not (_wide(R0, B, 3) and R0.shape[2] == 3 and _wide(R1, B, 3) and R1.shape[2] == 3):
+        raise ValueError("full_reach: R0 and R1 must have shape (B, 3, 3)")
+    if stretch_limit.shape[0] != B or chain_root.shape[0] != B:
+        raise ValueError("full_reach: stretch_limit and chain_root must have shape (B,)")
+    if not (_wide(rest_root, L, 3) and _wide(tip, L, 3) and _wide(destination, L, 3)):
+        raise ValueError("full_reach: rest_root, tip and destination must have shape (L, 3)")
+    if not _wide(hips_out, L, 3):
+        raise ValueError("full_reach: hips_out must have shape (L, 3)")
+    if planted.shape[0] != L or reach.shape[0] != L or min_reach.shape[0] != L:
+        raise ValueError("full_reach: planted, reach and min_reach must have shape (L,)")
 
 
 @kernel
 def full_reach(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach, min_reach,
                fold_margin, chain_root, hips_out):
     """``full_move.full_reach``: per leg both hips, its fraction and its guard test; a bad index raises."""
+    _reach_shapes(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach,
+                  min_reach, chain_root, hips_out)
     B = pos0.shape[0]
     for b in range(B):
         if chain_root[b] < -B or chain_root[b] >= B:
@@ -159,24 +194,46 @@ def full_reach(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destinati
 
 
 def margin_screen_clear_applies(limb_group, planted, held, was_planted, was_at, tip, margin, margin_at, com, velocity,
-                                dt, strength, margin_fraction, footprint, stable_lift, static) -> bool:
-    """Int ``(L,)`` groups with bool and float64 limb columns, float64 and bool ``(B,)`` body columns."""
-    if not (_ints(limb_group) and _flags(planted, held, was_planted, stable_lift, static)
-            and _f64(was_at, tip, margin, margin_at, com, velocity, strength, margin_fraction, footprint)
-            and isinstance(dt, float)):
-        return False
-    L, G = limb_group.shape, strength.shape
-    return (planted.shape == held.shape == was_planted.shape == L and was_at.shape == (L[0], 2)
-            and tip.shape == (L[0], 3) and margin.shape == (G[0], 2) and com.shape == velocity.shape == (G[0], 3)
-            and margin_at.shape == (G[0], 2, 2)
-            and margin_fraction.shape == footprint.shape == stable_lift.shape == static.shape == G)
+                                dt, intent_length, sprint, movement_speed, sprint_multiplier, weight, speed_gait,
+                                margin_fraction, footprint, stable_lift, static) -> bool:
+    """Int ``(L,)`` groups with bool and float64 limb columns, float64 and bool ``(B,)`` body columns, a float ``dt``."""
+    return (isinstance(dt, float) and _typed("i", 1, limb_group)
+            and _typed("b", 1, planted, held, was_planted, sprint, speed_gait, stable_lift, static)
+            and _typed("f", 1, intent_length, movement_speed, sprint_multiplier, weight, margin_fraction, footprint)
+            and _typed("f", 2, was_at, tip, margin, com, velocity) and _typed("f", 3, margin_at))
+
+
+@kernel
+def _screen_shapes(limb_group, planted, held, was_planted, was_at, tip, margin, margin_at, com, velocity,
+                   intent_length, sprint, movement_speed, sprint_multiplier, weight, speed_gait, margin_fraction,
+                   footprint, stable_lift, static):
+    G, L = margin.shape[0], limb_group.shape[0]
+    if planted.shape[0] != L or held.shape[0] != L or was_planted.shape[0] != L:
+        raise ValueError("margin_screen_clear: planted, held and was_planted must have shape (L,)")
+    if was_at.shape[0] != L or was_at.shape[1] != 2 or tip.shape[0] != L or tip.shape[1] != 3:
+        raise ValueError("margin_screen_clear: was_at must have shape (L, 2) and tip (L, 3)")
+    if margin.shape[1] != 2 or margin_at.shape[0] != G or margin_at.shape[1] != 2 or margin_at.shape[2] != 2:
+        raise ValueError("margin_screen_clear: margin must have shape (B, 2) and margin_at (B, 2, 2)")
+    if not (_wide(com, G, 3) and _wide(velocity, G, 3)):
+        raise ValueError("margin_screen_clear: com and velocity must have shape (B, 3)")
+    for n in (intent_length.shape[0], sprint.shape[0], movement_speed.shape[0], sprint_multiplier.shape[0],
+              weight.shape[0], speed_gait.shape[0], margin_fraction.shape[0], footprint.shape[0],
+              stable_lift.shape[0], static.shape[0]):
+        if n != G:
+            raise ValueError("margin_screen_clear: every body column must have the rows of margin")
 
 
 @kernel
 def margin_screen_clear(limb_group, planted, held, was_planted, was_at, tip, margin, margin_at, com, velocity, dt,
-                        strength, margin_fraction, footprint, stable_lift, static):
+                        intent_length, sprint, movement_speed, sprint_multiplier, weight, speed_gait, margin_fraction,
+                        footprint, stable_lift, static):
     """``full_move.margin_screen_clear``: the bodies' feet in one pass over the limbs, then each body's bound."""
+    _screen_shapes(limb_group, planted, held, was_planted, was_at, tip, margin, margin_at, com, velocity,
+                   intent_length, sprint, movement_speed, sprint_multiplier, weight, speed_gait, margin_fraction,
+                   footprint, stable_lift, static)
     G = margin.shape[0]
+    strength = asked_gate_strength(np.arange(G), intent_length, sprint, movement_speed, sprint_multiplier, weight,
+                                   speed_gait)
     in_air = np.zeros(G, np.bool_)
     waits = np.zeros(G, np.bool_)
     broken = np.zeros(G, np.bool_)

@@ -1,0 +1,152 @@
+"""Movement's common case (:mod:`ecs_loco.core.full_move`): the same bits as the numpy path, and a screen that is sure.
+
+The compiled pass runs the ticks where single leaders move in full with nothing blocked and no
+margin to measure; every other tick falls back to the numpy path. Walks with the pass on and off
+must give the same bits over ticks of both kinds, and the margin screen may call a move clear only
+where the exact rule (``MarginBound.lower`` and ``schedule.move_screen``) checks nothing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+import pytest
+
+from ecs_loco.bench import crowd
+from ecs_loco.components import MovementIntent, TipConstraint, Transform
+from ecs_loco.core import full_move, jit, schedule
+from ecs_loco.systems import movement
+
+pytest.importorskip("numba")
+
+PASS = "ecs_loco.core.full_move.full_motion"
+_RUN = movement.Movement._move_in_full
+
+
+def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tuple[list, list[bool]]:
+    """Per tick the poses and feet of a crowd of ``n`` spiders, and whether the compiled pass took the tick."""
+    took: list[bool] = []
+
+    def counted(self, w):
+        done = _RUN(self, w)
+        took.append(done)
+        return done
+
+    monkeypatch.setattr(movement.Movement, "_move_in_full", counted)
+    sim, _ = crowd(n, seed=0)
+    states = []
+    with jit.use(True), (contextlib.nullcontext() if on else jit.without(PASS)):
+        for t in range(ticks):
+            w = sim.world
+            if intent is not None and t >= 20:  # the autopilot's walk first, then the intent held
+                I = w.body[MovementIntent]
+                for k, v in intent.items():
+                    getattr(I, k)[:] = v
+            sim.step(1)
+            states.append([np.array(a) for a in (w.body[Transform].position, w.body[Transform].rotation,
+                                                 w.body[Transform].yaw, w.limb[TipConstraint].position, w.joints)])
+    sim.close()
+    return states, took
+
+
+@pytest.mark.parametrize(("n", "intent"), [(1, None), (4, None), (1, {"turn": 1.0, "forward": 0.6}),
+                                           (1, {"strafe": 1.0, "forward": 0.0})])
+def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n, intent, monkeypatch):
+    want, off = _walk(n, 150, False, intent, monkeypatch)
+    got, on = _walk(n, 150, True, intent, monkeypatch)
+    assert not off  # switched off, the pass is never asked
+    assert any(on), "the walk should take the compiled pass on some ticks"
+    if intent is None:  # the autopilot's walk over the hills shortens some moves: those ticks fall back
+        assert not all(on)
+    for t, (a, b) in enumerate(zip(want, got)):
+        for x, y in zip(a, b):
+            assert x.tobytes() == y.tobytes(), f"tick {t} differs"
+
+
+def _exact_check(args) -> np.ndarray:
+    """``move_screen``'s ``check`` ``(G,)`` from :func:`full_move.margin_screen_clear`'s arguments, as Movement asks it."""
+    (lg, planted, held, was_planted, was_at, tip, margin, margin_at, com, velocity, dt, length, sprint, speed,
+     mult, weight, gait, fraction, footprint, stable, static) = args
+    G = len(margin)
+    gone = was_planted & ~(planted & (tip[:, 0] == was_at[:, 0]) & (tip[:, 2] == was_at[:, 1]))
+    intact = np.bincount(lg, weights=gone, minlength=G) == 0
+    bound = np.maximum(margin[:, 0] - np.hypot(com[:, 0] - margin_at[:, 0, 0], com[:, 2] - margin_at[:, 0, 1]),
+                       margin[:, 1] - np.hypot(com[:, 0] - margin_at[:, 1, 0], com[:, 2] - margin_at[:, 1, 1]))
+    m0 = np.where(np.isfinite(margin[:, 0]) & intact, bound, -np.inf)
+    strength = schedule.asked_gate_strength(np.arange(G), length, sprint, speed, mult, weight, gait)
+    d = velocity * dt
+    step = np.hypot(d[:, 0], d[:, 2])
+    check, *_ = schedule.move_screen(lg, planted & ~held, held, m0, strength, fraction, footprint, step, stable,
+                                     static)
+    return check
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_margin_screen_is_clear_only_where_the_exact_screen_checks_nothing(seed):
+    rng = np.random.default_rng(seed)
+    G, per = 200, 6
+    lg = np.repeat(np.arange(G), per)
+    L = len(lg)
+    tip = rng.normal(size=(L, 3))
+    planted = rng.random(L) < 0.85
+    held = rng.random(L) < 0.01
+    com = rng.normal(size=(G, 3)) * 0.1
+    margin_at = com[:, None, [0, 2]] + 0.02 * rng.normal(size=(G, 2, 2))
+    velocity = rng.normal(size=(G, 3))
+    dt = 1.0 / 60.0
+    length, speed, mult, weight = rng.uniform(0, 1.5, G), rng.uniform(0.5, 2, G), rng.uniform(1, 2.5, G), np.ones(G)
+    fraction, footprint = rng.uniform(0.05, 0.3, G), rng.uniform(0.3, 1.0, G)
+    cols = (length, rng.random(G) < 0.3, speed, mult, weight, rng.random(G) < 0.5, fraction, footprint,
+            np.ones(G, bool), np.ones(G, bool))
+    # Margins round the threshold: the need less what the bound loses to the distance and the move.
+    strength = schedule.asked_gate_strength(np.arange(G), *cols[:6])
+    need = 0.5 * schedule.required_margin(strength, fraction, footprint)
+    far = np.hypot(com[:, 0] - margin_at[:, 0, 0], com[:, 2] - margin_at[:, 0, 1])
+    edge = need + far + np.hypot(velocity[:, 0] * dt, velocity[:, 2] * dt)
+    margin = np.stack([edge + rng.choice([-1e-3, -1e-12, 0.0, 1e-15, 1e-9, 1e-3], G), np.full(G, -np.inf)], axis=1)
+    args = (lg, planted, held, planted.copy(), tip[:, [0, 2]].copy(), tip, margin, margin_at, com, velocity, dt,
+            *cols)
+    exact = _exact_check(args)
+    for flag in (False, True):
+        with jit.use(flag):
+            clear = full_move.margin_screen_clear(*args)
+        assert not (clear and exact.any())
+    # Each group alone: clear wherever its margin is well above the edge and it is not waiting.
+    sure = (margin[:, 0] - edge > 1e-6) & (np.bincount(lg, weights=held, minlength=G) == 0)
+    for g in np.flatnonzero(exact | sure)[:40]:
+        rows = lg == g
+        one = (np.zeros(rows.sum(), np.int64), *(a[rows] for a in args[1:6]),
+               *(a[g:g + 1] for a in args[6:10]), dt, *(a[g:g + 1] for a in args[11:]))
+        for flag in (False, True):
+            with jit.use(flag):
+                clear = full_move.margin_screen_clear(*one)
+            assert clear != bool(_exact_check(one)[0]) or not clear
+            if sure[g]:
+                assert clear
+
+
+def test_bad_shapes_and_indices_raise_on_either_kernels():
+    B, L = 2, 4
+    R = np.broadcast_to(np.eye(3), (B, 3, 3)).copy()
+    pos = np.zeros((B, 3))
+    rows = np.zeros((L, 3))
+    lb = np.array([0, 0, 1, 1])
+    reach_args = [R, pos, R, pos, lb, rows, np.ones(L, bool), rows, rows, np.ones(B), np.ones(L), np.zeros(L), 0.05,
+                  np.arange(B), np.empty((L, 3))]
+    for flag in (False, True):
+        with jit.use(flag):
+            bad = list(reach_args)
+            bad[4] = np.array([0, 0, 1, 2])
+            with pytest.raises(IndexError):
+                full_move.full_reach(*bad)
+            bad = list(reach_args)
+            bad[14] = np.empty((L, 2))
+            with pytest.raises(ValueError, match="hips_out"):
+                full_move.full_reach(*bad)
+            col = np.ones(B)
+            motion = [col, col, np.zeros(B, bool), col, col, col, col, col, col, col, np.zeros((B, 3)), col, col,
+                      col, col, 1.0 / 60.0, np.zeros((B, 3)), col, np.empty((B, 3)), np.empty(B), np.empty((3, 3)),
+                      np.empty(B)]
+            with pytest.raises(ValueError, match="pos_out"):
+                full_move.full_motion(*motion)
