@@ -215,10 +215,11 @@ class Movement(LocomotionSystem):
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
         wb = w.body_weight()
         B = w.B
+        cap = turn_cap(w) if any_set(I.turn) else wb  # (the kernel reads a cap only once a body turns)
         vel, yaw_rate, pos1, yaw1 = full_motion(
             I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
             M.foothold_scale, 1.0 - np.exp(-dt * P.turn_speed / wb), M.velocity, M.yaw_rate, I.turn, P.turn_rate_deg,
-            turn_cap(w), dt, T.position, T.yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
+            cap, dt, T.position, T.yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
         R0, R1 = w.body_rotation(T.yaw, T.pitch, T.roll), w.body_rotation(yaw1, T.pitch, T.roll)
         tc = w.limb[TipConstraint]
         hips1, full = full_reach(R0, T.position, R1, pos1, w.limb_body, w.rest_root, tc.planted, tc.position,

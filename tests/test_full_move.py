@@ -24,9 +24,19 @@ PASS = "ecs_loco.core.full_move.full_motion"
 _RUN = movement.Movement._move_in_full
 
 
-def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tuple[list, list[bool]]:
-    """Per tick the poses and feet of a crowd of ``n`` spiders, and whether the compiled pass took the tick."""
+TWINS = ("ecs_loco.core.full_move.full_motion", "ecs_loco.core.full_move.full_reach",
+         "ecs_loco.core.full_move.margin_screen_clear")
+
+
+def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tuple[list, list[bool], dict]:
+    """Per tick the poses and feet of a crowd of ``n`` spiders, whether the pass took the tick, and its twins' calls."""
     took: list[bool] = []
+    calls = dict.fromkeys(TWINS, 0)
+    for name in TWINS:
+        def twin(*args, _name=name, _compiled=jit.TWINS[name].compiled):
+            calls[_name] += 1
+            return _compiled(*args)
+        monkeypatch.setattr(jit.TWINS[name], "compiled", twin)
 
     def counted(self, w):
         done = _RUN(self, w)
@@ -47,16 +57,19 @@ def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tup
             states.append([np.array(a) for a in (w.body[Transform].position, w.body[Transform].rotation,
                                                  w.body[Transform].yaw, w.limb[TipConstraint].position, w.joints)])
     sim.close()
-    return states, took
+    return states, took, calls
 
 
 @pytest.mark.parametrize(("n", "intent"), [(1, None), (4, None), (1, {"turn": 1.0, "forward": 0.6}),
                                            (1, {"strafe": 1.0, "forward": 0.0})])
 def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n, intent, monkeypatch):
-    want, off = _walk(n, 150, False, intent, monkeypatch)
-    got, on = _walk(n, 150, True, intent, monkeypatch)
+    want, off, _ = _walk(n, 150, False, intent, monkeypatch)
+    got, on, calls = _walk(n, 150, True, intent, monkeypatch)
     assert not off  # switched off, the pass is never asked
     assert any(on), "the walk should take the compiled pass on some ticks"
+    # Movement's columns are what the twins take (their ``applies``): the pass runs compiled, not on references.
+    # Every tick the pass took ran all three compiled; a tick it dropped ran at most the first two.
+    assert calls[TWINS[0]] == calls[TWINS[1]] and sum(on) <= calls[TWINS[2]] <= calls[TWINS[1]], calls
     if intent is None:  # the autopilot's walk over the hills shortens some moves: those ticks fall back
         assert not all(on)
     for t, (a, b) in enumerate(zip(want, got)):

@@ -28,10 +28,27 @@ _BOOL = np.dtype(np.bool_)
 
 
 def _typed(kind, ndim, *arrays) -> bool:
-    """Every one of ``arrays`` is a numpy array of ``ndim`` dimensions and dtype kind ``kind``, float64 for ``"f"``."""
-    for a in arrays:  # (a loop: a generator would cost more than the checks, at every call)
-        if type(a) is not np.ndarray or a.ndim != ndim or a.dtype.kind != kind or (kind == "f" and a.dtype != F64):
-            return False
+    """Every one of ``arrays`` is a numpy array of dtype float64 (``kind`` ``"f"``), bool (``"b"``) or int (``"i"``).
+
+    (``ndim`` documents the shape the kernel reads; a wrong number of dimensions fails numba's typing
+    rather than reading wrong memory, so it is not checked at every call. A loop, not a generator:
+    this runs at every call.)
+    """
+    try:
+        if kind == "f":
+            for a in arrays:
+                if a.dtype != F64 or type(a) is not np.ndarray:
+                    return False
+        elif kind == "b":
+            for a in arrays:
+                if a.dtype != _BOOL or type(a) is not np.ndarray:
+                    return False
+        else:
+            for a in arrays:
+                if a.dtype.kind != "i" or type(a) is not np.ndarray:
+                    return False
+    except AttributeError:  # not an array
+        return False
     return True
 
 
