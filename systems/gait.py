@@ -81,6 +81,7 @@ from ecs_loco.core.schedule import required_margin
 from ecs_loco.core.vec import all_set, any_set, filled
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawling_rows, sway_within_pace
+from ecs_loco.systems.gait_ride import ride_feet
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.support import body_gate_strength, group_com, move_fraction, support_groups
 from ecs_loco.systems.sway import support_sway
@@ -159,6 +160,11 @@ class Gait(LocomotionSystem):
     def run(self, w: LocomotionWorld) -> None:
         w.support_margin_stale()
         if w.B == 0:
+            return
+        # The common tick (every body riding its feet, none shifted or swayed) in compiled passes, the same
+        # bits; this numpy path is the rule set and runs every other tick.
+        if ride_feet(self, w):
+            w.support_margin_stale()
             return
         T, P = w.body[Transform], w.body[Body]
         pos, yaw = T.position, T.yaw

@@ -1,0 +1,163 @@
+"""Compiled passes of Gait's common tick (:mod:`ecs_loco.systems.gait_ride`): a body riding its feet.
+
+Three loops, split around the transcendental values numpy computes between
+them (its vectorised ``sin``, ``arctan``, ``arctan2``, ``exp``, ``cos`` and
+libm's, which compiled code would call, differ in the last bit for some inputs):
+
+1. :func:`plane_pass`: the centres of mass, each foot's weight, the plane through
+   the feet, the plane's slopes in each body's yaw frame and the ease's exponent;
+2. :func:`height_pass`: the eased tilt, the ride height over the plane and the
+   floor under the body and its hips;
+3. :func:`change_pass`: the new hips, each planted leg's allowed share of the
+   change and the shortened change, written into the bodies' columns.
+
+Each performs the operations of the numpy path of :class:`ecs_loco.systems.gait.Gait`
+in the same order (the compiled twins it reuses are tested against their references
+in ``tests/test_jit.py``), so the results are equal bit for bit; the numpy path is
+the reference (``tests/test_gait_ride.py`` walks both). Outputs are arrays the
+caller made: a compiled call hands back given arrays more cheaply than new ones.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ecs_loco.core.compiled._numba import checked_row, kernel
+from ecs_loco.core.compiled.frames import transform_rows_into
+from ecs_loco.core.compiled.gait import centre_of_mass, feet_plane_rows, shortened_change_rows
+from ecs_loco.core.compiled.reach import annulus_into
+
+# The serial builds, as globals (compiled code calls a dispatcher it finds at module level).
+_transform_rows = transform_rows_into.serial
+_annulus = annulus_into.serial
+
+
+@kernel
+def _np_max(x, y):
+    """``np.maximum`` of two floats, NaN kept (``y`` on a tie, as numpy returns for signed zeros)."""
+    if x != x:
+        return x
+    if y != y:
+        return y
+    return x if x > y else y
+
+
+@kernel
+def _np_min(x, y):
+    """``np.minimum`` of two floats, NaN kept (``y`` on a tie)."""
+    if x != x:
+        return x
+    if y != y:
+        return y
+    return x if x < y else y
+
+
+@kernel
+def plane_pass(root, mid, tip, limb_mass, limb_body, body_mass, position, planted, foot, lift_off, destination,
+               progress, sine, air_share, min_weight, member_limb, member_group, plane_min_spread, footprint,
+               cos_yaw, sin_yaw, neg_dt, speed, com, coef, ok, tilt, rate):
+    """Centres of mass into ``com`` ``(B, 3)``; each body's plane through its feet into ``coef`` ``(B, 3)``,
+    ``ok`` ``(B,)``; the plane's slope ahead, its slope to the left and ``sqrt(1 + ahead²)`` into ``tilt``
+    ``(3, B)`` (``gait.plane_tilt`` before its arctangents); the ease's exponent into ``rate`` ``(B,)``.
+
+    ``sine`` ``(L,)``: ``sin(π·s)`` of each foot's clipped swing progress (``gait.contact_weight``'s);
+    ``limb_mass``, ``body_mass`` the raw weights (the centre of mass takes them as they are, the feet and
+    the ease floored at ``min_weight``). Returns how many bodies' feet span a plane.
+    """
+    B = position.shape[0]
+    L = planted.shape[0]
+    com[:] = centre_of_mass(root, mid, tip, limb_mass, limb_body, body_mass, position)
+    weight = np.empty(L)
+    for i in range(L):
+        contact = 1.0 if planted[i] else 1.0 - (1.0 - air_share[i]) * sine[i]
+        weight[i] = _np_max(limb_mass[i], min_weight) * contact
+    spread = np.empty(B)
+    for b in range(B):
+        spread[b] = plane_min_spread * footprint[b]
+    feet_plane_rows(planted, foot, lift_off, destination, progress, weight, member_limb, member_group, position,
+                    spread, coef, ok)
+    count = 0
+    for b in range(B):
+        a, c = coef[b, 0], coef[b, 1]
+        ahead = a * sin_yaw[b] + c * cos_yaw[b]
+        tilt[0, b] = ahead
+        tilt[1, b] = a * cos_yaw[b] - c * sin_yaw[b]
+        tilt[2, b] = math.sqrt(1.0 + ahead * ahead)
+        rate[b] = neg_dt * speed[b] / _np_max(body_mass[b], min_weight)
+        if ok[b]:
+            count += 1
+    return count
+
+
+@kernel
+def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, position, ride_height, ground, hit,
+                min_clearance, limb_body, hips, hip_ground, hip_hit, out):
+    """Into ``out`` ``(3, B)``: the eased pitch and roll and the eased height of bodies riding their feet.
+
+    ``decay`` ``(B,)`` ``exp`` of the ease's exponent; ``ground``, ``hit`` ``(B,)`` the walkable ground
+    under the centres of mass, ``hip_ground``, ``hip_hit`` ``(L,)`` under the current ``hips`` ``(L, 3)``.
+    The height eases toward the plane's height under the centre of mass plus the ride height, but no lower
+    than the floor of ``Gait._floor``.
+    """
+    B = position.shape[0]
+    floor = np.empty(B)
+    for b in range(B):
+        clear = min_clearance * ride_height[b]
+        floor[b] = ground[b] + clear if hit[b] else -np.inf
+    for i in range(limb_body.shape[0]):
+        b = checked_row(limb_body[i], B, False)
+        if b < 0:
+            raise IndexError("limb_body out of range for the bodies")
+        if hip_hit[i]:
+            need = (hip_ground[i] + min_clearance * ride_height[b]) + (position[b, 1] - hips[i, 1])
+        else:
+            need = -np.inf
+        floor[b] = _np_max(floor[b], need)
+    for b in range(B):
+        alpha = 1.0 - decay[b]
+        out[0, b] = pitch[b] + (pitch_target[b] - pitch[b]) * alpha
+        out[1, b] = roll[b] + (roll_target[b] - roll[b]) * alpha
+        level = (coef[b, 2] + coef[b, 0] * (com[b, 0] - position[b, 0])) + coef[b, 1] * (com[b, 2] - position[b, 2])
+        goal = _np_max(level + ride_height[b], floor[b])
+        y = position[b, 1]
+        out[2, b] = y + (goal - y) * alpha
+
+
+@kernel
+def change_pass(rotation, position, eased, pitch, roll, limb_body, rest_root, hips0, planted, foot, destination,
+                reach, min_reach, fold_margin, stretch_limit, moved, hips, cols, whole):
+    """The change of pitch, roll and height, shortened so no leg leaves its band, written into ``pitch``,
+    ``roll`` and ``position[:, 1]`` ``(B,)``; returns whether every body took all of it.
+
+    ``rotation`` ``(B, 3, 3)`` the rotation of the eased angles ``eased[:2]`` ``(2, B)`` (``eased[2]`` the
+    eased heights); ``hips0`` ``(L, 3)`` the hips now. Fills ``moved`` ``(B, 3)`` (the positions at the eased
+    heights), ``hips`` ``(L, 3)`` (their hips), ``cols`` ``(4, B)`` scratch and ``whole`` ``(B,)``.
+    """
+    B = position.shape[0]
+    L = limb_body.shape[0]
+    for b in range(B):
+        moved[b, 0], moved[b, 1], moved[b, 2] = position[b, 0], eased[2, b], position[b, 2]
+    _transform_rows(rotation, moved, limb_body, rest_root, hips)
+    anchors = np.empty((L, 3))
+    r_min = np.empty(L)
+    r_max = np.empty(L)
+    for i in range(L):
+        for k in range(3):
+            anchors[i, k] = foot[i, k] if planted[i] else destination[i, k]
+        r_min[i] = min_reach[i] + fold_margin * (reach[i] - min_reach[i])
+        r_max[i] = _np_min(stretch_limit[limb_body[i]], 1.0) * reach[i]
+    share = np.empty(L)
+    _annulus(hips0, hips, anchors, r_min, r_max, share)
+    y0 = np.empty(B)
+    for b in range(B):
+        y0[b] = position[b, 1]
+    scale, p, r, y = cols[0], cols[1], cols[2], cols[3]
+    shortened_change_rows(share, limb_body, pitch, eased[0], roll, eased[1], y0, eased[2], scale, whole, p, r, y)
+    every = True
+    for b in range(B):
+        pitch[b], roll[b], position[b, 1] = p[b], r[b], y[b]
+        if not whole[b]:
+            every = False
+    return every

@@ -1,0 +1,96 @@
+"""Gait's common tick in three compiled passes: bodies riding their feet, nothing shifting or swaying them.
+
+Not a processor: :class:`ecs_loco.systems.gait.Gait` calls :func:`ride_feet`
+first each tick while the compiled kernels run (:data:`ecs_loco.core.jit.ENABLED`).
+It takes the tick when every body rides its feet (``Body.realign_mid_step``),
+spans a plane with them, and is neither shifted by the stability gate nor
+swayed (no goal from Stepping, no quadruped that may sway); then it computes
+what Gait's numpy path computes for that case, in the same operations and
+order (:mod:`ecs_loco.core.compiled.gait_ride`), so the bits are the same. Any
+other tick it leaves untouched and returns False, and Gait's numpy path runs
+the whole rule set: that path is the one source of the rules and the
+reference the passes are tested against (``tests/test_gait_ride.py``).
+
+Why: a spider's Gait tick on the numpy path is some three hundred Python
+calls on arrays of a few rows; here it is three compiled calls and about
+a dozen numpy ones (the transcendental values, which compiled code must not
+compute, and the ground under the body and its hips).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecs_loco.components import Body, Limb, TipConstraint, Transform, Weight
+from ecs_loco.core import jit
+from ecs_loco.core.vec import all_set, any_set, clamp
+from ecs_loco.systems.support import support_groups
+
+__all__ = ["ENABLED", "ride_feet"]
+
+#: The fused passes run (with the compiled kernels); False keeps Gait on its numpy path (the benchmark and
+#: the tests compare both in one process).
+ENABLED: bool = True
+
+
+def _passes():
+    from ecs_loco.core.compiled import gait_ride  # imports numba: only once the compiled kernels run
+
+    return gait_ride
+
+
+def takes(w) -> bool:
+    """Whether this tick is the common case :func:`ride_feet` computes (before its plane is known)."""
+    if w.L == 0 or not all_set(w.body[Body].realign_mid_step):
+        return False
+    goal = w.shift_goal
+    if goal is not None and goal.shape == (w.B, 2) and any_set(np.isfinite(goal[:, 0])):
+        return False  # the gate shifts a body (Gait._shift)
+    # A quadruped may sway (systems.sway.support_sway); nothing else can.
+    return not (w.tuning.sway.enabled and support_groups(w).has_quad)
+
+
+def ride_feet(gait, w) -> bool:
+    """Run Gait's tick for the common case and return True, or return False leaving the world untouched.
+
+    ``gait`` the :class:`ecs_loco.systems.gait.Gait` (its plane members and air shares).
+    """
+    if not (ENABLED and jit.ENABLED) or not takes(w):
+        return False
+    passes = _passes()
+    T, P, tc, limb = w.body[Transform], w.body[Body], w.limb[TipConstraint], w.limb[Limb]
+    pos, yaw = T.position, T.yaw
+    g = w.tuning.gait
+    B, L = w.B, w.L
+    body_of, member = gait._plane_members(w)
+    cos_yaw, sin_yaw = np.cos(yaw), np.sin(yaw)
+    sine = np.sin(np.pi * clamp(tc.progress, 0.0, 1.0))
+    com, coef, tilt = np.empty((B, 3)), np.empty((B, 3)), np.empty((3, B))
+    ok, rate = np.empty(B, bool), np.empty(B)
+    spans = passes.plane_pass(limb.root, limb.mid, limb.tip, w.limb[Weight].value, w.limb_body, w.body[Weight].value,
+                              pos, tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress, sine,
+                              gait._air_share(w), float(w.tuning.world.min_weight), member, body_of,
+                              float(g.plane_min_spread), w.footprint, cos_yaw, sin_yaw, -w.dt,
+                              P.realignment_speed, com, coef, ok, tilt, rate)
+    if spans != B:
+        return False  # a body's feet span no plane: the pairs' rule (numpy path)
+    w.shift_goal = None  # this tick's request only (none was made)
+    w.com = com
+    target = np.arctan(tilt[0]), np.arctan2(tilt[1], tilt[2])
+    decay = np.exp(rate)
+    ground, hit = w.terrain.ground_at(com[:, 0], com[:, 2], below=pos[:, 1] + P.ride_height)
+    hips0 = w.hips()
+    hip_ground, hip_hit = w.terrain.ground_at(hips0[:, 0], hips0[:, 2], below=hips0[:, 1] + w.reach)
+    eased = np.empty((3, B))
+    passes.height_pass(decay, T.pitch, target[0], T.roll, target[1], coef, com, pos, P.ride_height,
+                       np.asarray(ground, np.float64), np.asarray(hit, bool), float(g.min_clearance), w.limb_body,
+                       hips0, np.asarray(hip_ground, np.float64), np.asarray(hip_hit, bool), eased)
+    R1 = w.body_rotation(yaw, eased[0], eased[1])
+    hips0 = w.hips(pos, w.body_rotation(yaw, T.pitch, T.roll))
+    moved, hips1, cols, whole = np.empty((B, 3)), np.empty((L, 3)), np.empty((4, B)), np.empty(B, bool)
+    every = passes.change_pass(R1, pos, eased, T.pitch, T.roll, w.limb_body, w.rest_root, hips0, tc.planted,
+                               tc.position, tc.destination, w.reach, w.min_reach, float(w.tuning.world.fold_margin),
+                               P.stretch_limit, moved, hips1, cols, whole)
+    w.remember_hips(moved, R1, hips1, fresh=True)
+    T.rotation[:] = R1 if every else w.body_rotation(yaw, T.pitch, T.roll)
+    return True
