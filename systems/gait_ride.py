@@ -66,31 +66,39 @@ def ride_feet(gait, w) -> bool:
     cos_yaw, sin_yaw = np.cos(yaw), np.sin(yaw)
     sine = np.sin(np.pi * clamp(tc.progress, 0.0, 1.0))
     com, coef, tilt = np.empty((B, 3)), np.empty((B, 3)), np.empty((3, B))
-    ok, rate = np.empty(B, bool), np.empty(B)
+    ok, rate, hips, query = np.empty(B, bool), np.empty(B), np.empty((L, 3)), np.empty((3, B + L))
     spans = passes.plane_pass(limb.root, limb.mid, limb.tip, w.limb[Weight].value, w.limb_body, w.body[Weight].value,
                               pos, tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress, sine,
                               gait._air_share(w), float(w.tuning.world.min_weight), member, body_of,
-                              float(g.plane_min_spread), w.footprint, cos_yaw, sin_yaw, -w.dt,
-                              P.realignment_speed, com, coef, ok, tilt, rate)
+                              float(g.plane_min_spread), w.footprint, cos_yaw, sin_yaw, -w.dt, P.realignment_speed,
+                              P.ride_height, T.rotation, w.rest_root, w.reach, com, coef, ok, tilt, rate, hips, query)
     if spans != B:
         return False  # a body's feet span no plane: the pairs' rule (numpy path)
     w.shift_goal = None  # this tick's request only (none was made)
     w.com = com
     target = np.arctan(tilt[0]), np.arctan2(tilt[1], tilt[2])
     decay = np.exp(rate)
-    ground, hit = w.terrain.ground_at(com[:, 0], com[:, 2], below=pos[:, 1] + P.ride_height)
-    hips0 = w.hips()
-    hip_ground, hip_hit = w.terrain.ground_at(hips0[:, 0], hips0[:, 2], below=hips0[:, 1] + w.reach)
+    # The ground under the centres of mass and under the hips in one query (each point's answer is its own).
+    ground, hit = w.terrain.ground_at(query[0], query[1], below=query[2])
     eased = np.empty((3, B))
     passes.height_pass(decay, T.pitch, target[0], T.roll, target[1], coef, com, pos, P.ride_height,
                        np.asarray(ground, np.float64), np.asarray(hit, bool), float(g.min_clearance), w.limb_body,
-                       hips0, np.asarray(hip_ground, np.float64), np.asarray(hip_hit, bool), eased)
-    R1 = w.body_rotation(yaw, eased[0], eased[1])
-    hips0 = w.hips(pos, w.body_rotation(yaw, T.pitch, T.roll))
-    moved, hips1, cols, whole = np.empty((B, 3)), np.empty((L, 3)), np.empty((4, B)), np.empty(B, bool)
-    every = passes.change_pass(R1, pos, eased, T.pitch, T.roll, w.limb_body, w.rest_root, hips0, tc.planted,
-                               tc.position, tc.destination, w.reach, w.min_reach, float(w.tuning.world.fold_margin),
-                               P.stretch_limit, moved, hips1, cols, whole)
+                       hips, eased)
+    # The rotations' sines as the pose memo takes them (cos then sin, into one array's rows).
+    trig0, trig1 = np.empty((4, B)), np.empty((4, B))
+    for trig, angles in ((trig0, (T.pitch, T.roll)), (trig1, (eased[0], eased[1]))):
+        for k, a in enumerate(angles):
+            np.cos(a, out=trig[2 * k])
+            np.sin(a, out=trig[2 * k + 1])
+    R1, moved, hips1 = np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((L, 3))
+    cols, whole = np.empty((4, B)), np.empty(B, bool)
+    every = passes.change_pass(cos_yaw, sin_yaw, trig0, trig1, pos, eased, T.pitch, T.roll, w.limb_body, w.rest_root,
+                               tc.planted, tc.position, tc.destination, w.reach, w.min_reach,
+                               float(w.tuning.world.fold_margin), P.stretch_limit, R1, moved, hips1, cols, whole)
+    # What the numpy path leaves in the pose memo for IK and the next tick's Movement (LocomotionWorld.hips,
+    # body_rotation: the rotation and hips of the eased pose).
+    # (LocomotionWorld, at its 500 lines, has no room for a pass-through of this one call.)
+    R1 = w._poses.remember_rotation(w.generation, yaw, eased[0], eased[1], R1, trig1[0:2], trig1[2:4])
     w.remember_hips(moved, R1, hips1, fresh=True)
     T.rotation[:] = R1 if every else w.body_rotation(yaw, T.pitch, T.roll)
     return True

@@ -100,6 +100,17 @@ class PoseMemo:
         """Remember ``hips`` as those of the pose; returns them read-only (``fresh``: kept without a copy)."""
         return self._hips.put(generation, (position, rotation), hips, fresh=fresh)
 
+    def remember_rotation(self, generation: int, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray,
+                          rotation: np.ndarray, pitch_trig: np.ndarray, roll_trig: np.ndarray) -> np.ndarray:
+        """Remember ``rotation`` ``(B, 3, 3)`` as :meth:`rotation` of the ``(B,)`` angles, and ``pitch_trig``,
+        ``roll_trig`` ``(2, B)`` as the cosines and sines of ``pitch`` and ``roll``; returns the rotation
+        read-only. Each is kept without a copy: the caller made them for this, computed bit for bit as
+        :meth:`rotation` computes them, and keeps no writable reference."""
+        bits = _bits((_f64(yaw), _f64(pitch), _f64(roll)))
+        self._trig.store(generation, bits[2:4], pitch_trig, fresh=True)
+        self._trig.store(generation, bits[4:6], roll_trig, fresh=True)
+        return self._rotation.store(generation, bits, rotation, fresh=True)
+
     def rotation(self, generation: int, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
         """Read-only :func:`ecs_loco.core.frames.body_rotation` of the angles."""
         key = (_f64(yaw), _f64(pitch), _f64(roll))

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import checked_row, kernel
-from ecs_loco.core.compiled.frames import transform_rows_into
+from ecs_loco.core.compiled.frames import rotation_from_trig, transform_rows_into
 from ecs_loco.core.compiled.gait import centre_of_mass, feet_plane_rows, shortened_change_rows
 from ecs_loco.core.compiled.reach import annulus_into
 
@@ -57,18 +57,23 @@ def _np_min(x, y):
 @kernel
 def plane_pass(root, mid, tip, limb_mass, limb_body, body_mass, position, planted, foot, lift_off, destination,
                progress, sine, air_share, min_weight, member_limb, member_group, plane_min_spread, footprint,
-               cos_yaw, sin_yaw, neg_dt, speed, com, coef, ok, tilt, rate):
+               cos_yaw, sin_yaw, neg_dt, speed, ride_height, rotation, rest_root, reach, com, coef, ok, tilt, rate,
+               hips, query):
     """Centres of mass into ``com`` ``(B, 3)``; each body's plane through its feet into ``coef`` ``(B, 3)``,
     ``ok`` ``(B,)``; the plane's slope ahead, its slope to the left and ``sqrt(1 + ahead²)`` into ``tilt``
     ``(3, B)`` (``gait.plane_tilt`` before its arctangents); the ease's exponent into ``rate`` ``(B,)``.
 
     ``sine`` ``(L,)``: ``sin(π·s)`` of each foot's clipped swing progress (``gait.contact_weight``'s);
     ``limb_mass``, ``body_mass`` the raw weights (the centre of mass takes them as they are, the feet and
-    the ease floored at ``min_weight``). Returns how many bodies' feet span a plane.
+    the ease floored at ``min_weight``). The hips of the pose now (``rotation`` ``(B, 3, 3)``, the bodies'
+    positions and the limbs' ``rest_root`` ``(L, 3)``) go into ``hips`` ``(L, 3)``, and the ground queries
+    Gait makes under the centres of mass and under those hips into ``query`` ``(3, B + L)`` (x, z and the
+    height cast from), bodies first. Returns how many bodies' feet span a plane.
     """
     B = position.shape[0]
     L = planted.shape[0]
     com[:] = centre_of_mass(root, mid, tip, limb_mass, limb_body, body_mass, position)
+    _transform_rows(rotation, position, limb_body, rest_root, hips)
     weight = np.empty(L)
     for i in range(L):
         contact = 1.0 if planted[i] else 1.0 - (1.0 - air_share[i]) * sine[i]
@@ -88,16 +93,19 @@ def plane_pass(root, mid, tip, limb_mass, limb_body, body_mass, position, plante
         rate[b] = neg_dt * speed[b] / _np_max(body_mass[b], min_weight)
         if ok[b]:
             count += 1
+        query[0, b], query[1, b], query[2, b] = com[b, 0], com[b, 2], position[b, 1] + ride_height[b]
+    for i in range(L):
+        query[0, B + i], query[1, B + i], query[2, B + i] = hips[i, 0], hips[i, 2], hips[i, 1] + reach[i]
     return count
 
 
 @kernel
 def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, position, ride_height, ground, hit,
-                min_clearance, limb_body, hips, hip_ground, hip_hit, out):
+                min_clearance, limb_body, hips, out):
     """Into ``out`` ``(3, B)``: the eased pitch and roll and the eased height of bodies riding their feet.
 
-    ``decay`` ``(B,)`` ``exp`` of the ease's exponent; ``ground``, ``hit`` ``(B,)`` the walkable ground
-    under the centres of mass, ``hip_ground``, ``hip_hit`` ``(L,)`` under the current ``hips`` ``(L, 3)``.
+    ``decay`` ``(B,)`` ``exp`` of the ease's exponent; ``ground``, ``hit`` ``(B + L,)`` the walkable ground
+    of :func:`plane_pass` 's queries: under the centres of mass, then under the current ``hips`` ``(L, 3)``.
     The height eases toward the plane's height under the centre of mass plus the ride height, but no lower
     than the floor of ``Gait._floor``.
     """
@@ -110,8 +118,8 @@ def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, positi
         b = checked_row(limb_body[i], B, False)
         if b < 0:
             raise IndexError("limb_body out of range for the bodies")
-        if hip_hit[i]:
-            need = (hip_ground[i] + min_clearance * ride_height[b]) + (position[b, 1] - hips[i, 1])
+        if hit[B + i]:
+            need = (ground[B + i] + min_clearance * ride_height[b]) + (position[b, 1] - hips[i, 1])
         else:
             need = -np.inf
         floor[b] = _np_max(floor[b], need)
@@ -126,17 +134,22 @@ def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, positi
 
 
 @kernel
-def change_pass(rotation, position, eased, pitch, roll, limb_body, rest_root, hips0, planted, foot, destination,
-                reach, min_reach, fold_margin, stretch_limit, moved, hips, cols, whole):
+def change_pass(cos_yaw, sin_yaw, trig0, trig1, position, eased, pitch, roll, limb_body, rest_root, planted, foot,
+                destination, reach, min_reach, fold_margin, stretch_limit, rotation, moved, hips, cols, whole):
     """The change of pitch, roll and height, shortened so no leg leaves its band, written into ``pitch``,
     ``roll`` and ``position[:, 1]`` ``(B,)``; returns whether every body took all of it.
 
-    ``rotation`` ``(B, 3, 3)`` the rotation of the eased angles ``eased[:2]`` ``(2, B)`` (``eased[2]`` the
-    eased heights); ``hips0`` ``(L, 3)`` the hips now. Fills ``moved`` ``(B, 3)`` (the positions at the eased
-    heights), ``hips`` ``(L, 3)`` (their hips), ``cols`` ``(4, B)`` scratch and ``whole`` ``(B,)``.
+    ``trig0``, ``trig1`` ``(4, B)``: the cosines and sines of the pitch and the roll now and of the eased
+    ones ``eased[:2]`` ``(2, B)`` (``eased[2]`` the eased heights). Fills ``rotation`` ``(B, 3, 3)`` with the
+    eased angles' rotation, ``moved`` ``(B, 3)`` (the positions at the eased heights), ``hips`` ``(L, 3)``
+    (their hips), ``cols`` ``(4, B)`` scratch and ``whole`` ``(B,)``.
     """
     B = position.shape[0]
     L = limb_body.shape[0]
+    R0 = rotation_from_trig(cos_yaw, sin_yaw, trig0[0], -trig0[1], trig0[2], trig0[3])
+    hips0 = np.empty((L, 3))
+    _transform_rows(R0, position, limb_body, rest_root, hips0)
+    rotation[:] = rotation_from_trig(cos_yaw, sin_yaw, trig1[0], -trig1[1], trig1[2], trig1[3])
     for b in range(B):
         moved[b, 0], moved[b, 1], moved[b, 2] = position[b, 0], eased[2, b], position[b, 2]
     _transform_rows(rotation, moved, limb_body, rest_root, hips)
