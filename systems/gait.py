@@ -156,6 +156,7 @@ class Gait(LocomotionSystem):
     def __init__(self, world: LocomotionWorld) -> None:
         super().__init__(world)
         self._members: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._ride_scratch = None  # the fused tick's working arrays (systems.gait_ride)
 
     def run(self, w: LocomotionWorld) -> None:
         w.support_margin_stale()

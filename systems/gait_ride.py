@@ -33,10 +33,44 @@ __all__ = ["ENABLED", "ride_feet"]
 ENABLED: bool = True
 
 
-def _passes():
-    from ecs_loco.core.compiled import gait_ride  # imports numba: only once the compiled kernels run
+class _NoField:
+    """The grid arguments of the height pass when it does not look the ground up (their types only count)."""
 
-    return gait_ride
+    table = np.zeros(4)
+    nx = nz = 2
+    x0 = z0 = 0.0
+    x1 = z1 = cell = 1.0
+
+
+_NO_FIELD = (_NoField, (0.0, 0.0, 0.0, 0.0))
+
+
+class _Scratch:
+    """The passes' working arrays for one world's ``B`` bodies and ``L`` limbs, made once per generation (none
+    of them leaves a tick: what the world or the pose memo keeps is made fresh each tick)."""
+
+    def __init__(self, generation: int, B: int, L: int) -> None:
+        self.shape = (generation, B, L)
+        self.trig_yaw, self.target, self.tilt = np.empty((2, B)), np.empty((2, B)), np.empty((3, B))
+        self.coef = np.empty((B, 3))
+        self.ok, self.rate, self.decay = np.empty(B, bool), np.empty(B), np.empty(B)
+        self.hips, self.query = np.empty((L, 3)), np.empty((3, B + L))
+        self.ground, self.hit = np.empty(B + L), np.empty(B + L, bool)
+        self.eased, self.trig0, self.moved = np.empty((3, B)), np.empty((4, B)), np.empty((B, 3))
+        self.cols, self.whole = np.empty((4, B)), np.empty(B, bool)
+
+
+_PASSES = None
+
+
+def _passes():
+    """:mod:`ecs_loco.core.compiled.gait_ride`, imported at first use (it imports numba)."""
+    global _PASSES
+    if _PASSES is None:
+        from ecs_loco.core.compiled import gait_ride
+
+        _PASSES = gait_ride
+    return _PASSES
 
 
 def takes(w) -> bool:
@@ -62,43 +96,61 @@ def ride_feet(gait, w) -> bool:
     pos, yaw = T.position, T.yaw
     g = w.tuning.gait
     B, L = w.B, w.L
+    s = gait._ride_scratch
+    if s is None or s.shape != (w.generation, B, L):
+        s = gait._ride_scratch = _Scratch(w.generation, B, L)
     body_of, member = gait._plane_members(w)
-    cos_yaw, sin_yaw = np.cos(yaw), np.sin(yaw)
+    np.cos(yaw, out=s.trig_yaw[0])
+    np.sin(yaw, out=s.trig_yaw[1])
     sine = np.sin(np.pi * clamp(tc.progress, 0.0, 1.0))
-    com, coef, tilt = np.empty((B, 3)), np.empty((B, 3)), np.empty((3, B))
-    ok, rate, hips, query = np.empty(B, bool), np.empty(B), np.empty((L, 3)), np.empty((3, B + L))
+    com = np.empty((B, 3))
     spans = passes.plane_pass(limb.root, limb.mid, limb.tip, w.limb[Weight].value, w.limb_body, w.body[Weight].value,
                               pos, tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress, sine,
                               gait._air_share(w), float(w.tuning.world.min_weight), member, body_of,
-                              float(g.plane_min_spread), w.footprint, cos_yaw, sin_yaw, -w.dt, P.realignment_speed,
-                              P.ride_height, T.rotation, w.rest_root, w.reach, com, coef, ok, tilt, rate, hips, query)
+                              float(g.plane_min_spread), w.footprint, s.trig_yaw[0], s.trig_yaw[1], -w.dt,
+                              P.realignment_speed, P.ride_height, T.rotation, w.rest_root, w.reach, com, s.coef, s.ok,
+                              s.tilt, s.rate, s.hips, s.query)
     if spans != B:
         return False  # a body's feet span no plane: the pairs' rule (numpy path)
     w.shift_goal = None  # this tick's request only (none was made)
     w.com = com
-    target = np.arctan(tilt[0]), np.arctan2(tilt[1], tilt[2])
-    decay = np.exp(rate)
-    # The ground under the centres of mass and under the hips in one query (each point's answer is its own).
-    ground, hit = w.terrain.ground_at(query[0], query[1], below=query[2])
-    eased = np.empty((3, B))
-    passes.height_pass(decay, T.pitch, target[0], T.roll, target[1], coef, com, pos, P.ride_height,
-                       np.asarray(ground, np.float64), np.asarray(hit, bool), float(g.min_clearance), w.limb_body,
-                       hips, eased)
-    # The rotations' sines as the pose memo takes them (cos then sin, into one array's rows).
-    trig0, trig1 = np.empty((4, B)), np.empty((4, B))
-    for trig, angles in ((trig0, (T.pitch, T.roll)), (trig1, (eased[0], eased[1]))):
-        for k, a in enumerate(angles):
-            np.cos(a, out=trig[2 * k])
-            np.sin(a, out=trig[2 * k + 1])
-    R1, moved, hips1 = np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((L, 3))
-    cols, whole = np.empty((4, B)), np.empty(B, bool)
-    every = passes.change_pass(cos_yaw, sin_yaw, trig0, trig1, pos, eased, T.pitch, T.roll, w.limb_body, w.rest_root,
-                               tc.planted, tc.position, tc.destination, w.reach, w.min_reach,
-                               float(w.tuning.world.fold_margin), P.stretch_limit, R1, moved, hips1, cols, whole)
+    tilt, query = s.tilt, s.query
+    np.arctan(tilt[0], out=s.target[0])
+    np.arctan2(tilt[1], tilt[2], out=s.target[1])
+    np.exp(s.rate, out=s.decay)
+    # The ground under the centres of mass and under the hips in one query (each point's answer is its own),
+    # looked up in the pass on a bare heightfield.
+    bare = getattr(w.terrain, "bare_field", None)
+    bare = None if bare is None else bare()
+    if bare is None:
+        ground, hit = w.terrain.ground_at(query[0], query[1], below=query[2])
+        ground, hit = np.asarray(ground, np.float64), np.asarray(hit, bool)
+        field, bounds = _NO_FIELD
+    else:
+        ground, hit = s.ground, s.hit
+        field, bounds = bare
+    passes.height_pass(s.decay, T.pitch, s.target[0], T.roll, s.target[1], s.coef, com, pos, P.ride_height, ground,
+                       hit, float(g.min_clearance), w.limb_body, s.hips, s.eased, bare is not None, query, field.table,
+                       field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, *bounds)
+    # The rotations' sines as the pose memo takes them (cos then sin, into one array's rows); the eased ones
+    # are kept in the memo, so they go into an array of their own.
+    eased, trig0, trig1 = s.eased, s.trig0, np.empty((4, B))
+    np.cos(T.pitch, out=trig0[0])
+    np.sin(T.pitch, out=trig0[1])
+    np.cos(T.roll, out=trig0[2])
+    np.sin(T.roll, out=trig0[3])
+    np.cos(eased[0], out=trig1[0])
+    np.sin(eased[0], out=trig1[1])
+    np.cos(eased[1], out=trig1[2])
+    np.sin(eased[1], out=trig1[3])
+    R1, hips1 = np.empty((B, 3, 3)), np.empty((L, 3))
+    every = passes.change_pass(s.trig_yaw[0], s.trig_yaw[1], trig0, trig1, pos, eased, T.pitch, T.roll, w.limb_body,
+                               w.rest_root, tc.planted, tc.position, tc.destination, w.reach, w.min_reach,
+                               float(w.tuning.world.fold_margin), P.stretch_limit, R1, s.moved, hips1, s.cols, s.whole)
     # What the numpy path leaves in the pose memo for IK and the next tick's Movement (LocomotionWorld.hips,
     # body_rotation: the rotation and hips of the eased pose).
     # (LocomotionWorld, at its 500 lines, has no room for a pass-through of this one call.)
     R1 = w._poses.remember_rotation(w.generation, yaw, eased[0], eased[1], R1, trig1[0:2], trig1[2:4])
-    w.remember_hips(moved, R1, hips1, fresh=True)
+    w.remember_hips(s.moved, R1, hips1, fresh=True)
     T.rotation[:] = R1 if every else w.body_rotation(yaw, T.pitch, T.roll)
     return True

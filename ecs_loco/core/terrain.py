@@ -346,6 +346,17 @@ class Terrain:
             top = np.maximum(top, self.obstacles_meeting(xa, xb, za, zb)[0])
         return np.where(ok, top - bottom, np.inf)
 
+    def bare_field(self) -> tuple[Heightfield, tuple[float, float, float, float]] | None:
+        """The heightfield and its footprint ``(xmin, xmax, zmin, zmax)`` when they are the whole walkable
+        ground (no walkable obstacle), else None.
+
+        :meth:`ground_at` is then the field's bilinear height, hit inside the closed footprint: for a
+        caller that looks the ground up in a compiled pass of its own (:mod:`ecs_loco.systems.gait_ride`).
+        """
+        if self._obstacles.any_walkable():
+            return None
+        return self._field, self._bounds
+
     def circles_to_probe(
         self, position: np.ndarray, radius: np.ndarray, margin: float, limit: np.ndarray
     ) -> tuple[np.ndarray, int] | None:

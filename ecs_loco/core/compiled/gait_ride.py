@@ -28,10 +28,12 @@ from ecs_loco.core.compiled._numba import checked_row, kernel
 from ecs_loco.core.compiled.frames import rotation_from_trig, transform_rows_into
 from ecs_loco.core.compiled.gait import centre_of_mass, feet_plane_rows, shortened_change_rows
 from ecs_loco.core.compiled.reach import annulus_into
+from ecs_loco.core.compiled.terrain import height_into
 
 # The serial builds, as globals (compiled code calls a dispatcher it finds at module level).
 _transform_rows = transform_rows_into.serial
 _annulus = annulus_into.serial
+_height_rows = height_into.serial
 
 
 @kernel
@@ -101,14 +103,22 @@ def plane_pass(root, mid, tip, limb_mass, limb_body, body_mass, position, plante
 
 @kernel
 def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, position, ride_height, ground, hit,
-                min_clearance, limb_body, hips, out):
+                min_clearance, limb_body, hips, out, lookup, query, table, nx, nz, x0, z0, x1, z1, cell, xmin, xmax,
+                zmin, zmax):
     """Into ``out`` ``(3, B)``: the eased pitch and roll and the eased height of bodies riding their feet.
 
     ``decay`` ``(B,)`` ``exp`` of the ease's exponent; ``ground``, ``hit`` ``(B + L,)`` the walkable ground
-    of :func:`plane_pass` 's queries: under the centres of mass, then under the current ``hips`` ``(L, 3)``.
-    The height eases toward the plane's height under the centre of mass plus the ride height, but no lower
-    than the floor of ``Gait._floor``.
+    of :func:`plane_pass` 's ``query``: under the centres of mass, then under the current ``hips`` ``(L, 3)``.
+    With ``lookup`` the ground is the bare heightfield (``Terrain.bare_field``: its ``table``, grid and
+    footprint ``xmin .. zmax``), looked up here into ``ground`` and ``hit`` as ``Terrain.ground_at`` does; else
+    the caller filled them. The height eases toward the plane's height under the centre of mass plus the
+    ride height, but no lower than the floor of ``Gait._floor``.
     """
+    if lookup:
+        _height_rows(table, nx, nz, x0, z0, x1, z1, cell, query[0], query[1], ground)
+        for i in range(ground.shape[0]):
+            x, z = query[0, i], query[1, i]
+            hit[i] = x >= xmin and x <= xmax and z >= zmin and z <= zmax
     B = position.shape[0]
     floor = np.empty(B)
     for b in range(B):
