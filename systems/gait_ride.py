@@ -1,20 +1,24 @@
-"""Gait's common tick in three compiled passes: bodies riding their feet, nothing shifting or swaying them.
+"""Gait's common tick in three compiled passes: every body riding its feet over a plane through them.
 
 Not a processor: :class:`ecs_loco.systems.gait.Gait` calls :func:`ride_feet`
 first each tick while the compiled kernels run (:data:`ecs_loco.core.jit.ENABLED`).
-It takes the tick when every body rides its feet (``Body.realign_mid_step``),
-spans a plane with them, and is neither shifted by the stability gate nor
-swayed (no goal from Stepping, no quadruped that may sway); then it computes
-what Gait's numpy path computes for that case, in the same operations and
-order (:mod:`ecs_loco.core.compiled.gait_ride`), so the bits are the same. Any
-other tick it leaves untouched and returns False, and Gait's numpy path runs
-the whole rule set: that path is the one source of the rules and the
-reference the passes are tested against (``tests/test_gait_ride.py``).
+It takes the tick when every body rides its feet (``Body.realign_mid_step``)
+and spans a plane with them; then it computes what Gait's numpy path computes
+for that case, in the same operations and order
+(:mod:`ecs_loco.core.compiled.gait_ride`), so the bits are the same: the centre
+of mass, the plane through the feet, the eased tilt and height, the shortening
+that keeps every planted leg in its band. The gate's shift over the coming
+support (``Gait._shift``) and the sway (:func:`ecs_loco.systems.sway.support_sway`),
+rarer and longer rules, are the numpy path's own functions called here; their
+shift is shortened in the last pass with the rest. Any other tick (a body on
+the pairs' rule, feet that span no plane) it leaves untouched and returns
+False, and Gait's numpy path runs it: that path is the one source of the rules
+and the reference the passes are tested against (``tests/test_gait_ride.py``).
 
 Why: a spider's Gait tick on the numpy path is some three hundred Python
 calls on arrays of a few rows; here it is three compiled calls and about
-a dozen numpy ones (the transcendental values, which compiled code must not
-compute, and the ground under the body and its hips).
+twenty numpy ones (the transcendental values, which compiled code must not
+compute: numpy's and libm's differ in the last bit).
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ import numpy as np
 
 from ecs_loco.components import Body, Limb, TipConstraint, Transform, Weight
 from ecs_loco.core import jit
-from ecs_loco.core.vec import all_set, any_set, clamp
-from ecs_loco.systems.support import support_groups
+from ecs_loco.core.vec import all_set, clamp
+from ecs_loco.systems.sway import support_sway
 
 __all__ = ["ENABLED", "ride_feet"]
 
@@ -43,6 +47,7 @@ class _NoField:
 
 
 _NO_FIELD = (_NoField, (0.0, 0.0, 0.0, 0.0))
+_NO_SHIFT = np.zeros((0, 2))
 
 
 class _Scratch:
@@ -53,7 +58,7 @@ class _Scratch:
         self.shape = (generation, B, L)
         self.trig_yaw, self.target, self.tilt = np.empty((2, B)), np.empty((2, B)), np.empty((3, B))
         self.coef = np.empty((B, 3))
-        self.ok, self.rate, self.decay = np.empty(B, bool), np.empty(B), np.empty(B)
+        self.ok, self.rate, self.decay, self.alpha = np.empty(B, bool), np.empty(B), np.empty(B), np.empty(B)
         self.hips, self.query = np.empty((L, 3)), np.empty((3, B + L))
         self.ground, self.hit = np.empty(B + L), np.empty(B + L, bool)
         self.eased, self.trig0, self.moved = np.empty((3, B)), np.empty((4, B)), np.empty((B, 3))
@@ -75,13 +80,7 @@ def _passes():
 
 def takes(w) -> bool:
     """Whether this tick is the common case :func:`ride_feet` computes (before its plane is known)."""
-    if w.L == 0 or not all_set(w.body[Body].realign_mid_step):
-        return False
-    goal = w.shift_goal
-    if goal is not None and goal.shape == (w.B, 2) and any_set(np.isfinite(goal[:, 0])):
-        return False  # the gate shifts a body (Gait._shift)
-    # A quadruped may sway (systems.sway.support_sway); nothing else can.
-    return not (w.tuning.sway.enabled and support_groups(w).has_quad)
+    return w.L > 0 and all_set(w.body[Body].realign_mid_step)
 
 
 def ride_feet(gait, w) -> bool:
@@ -112,7 +111,6 @@ def ride_feet(gait, w) -> bool:
                               s.tilt, s.rate, s.hips, s.query)
     if spans != B:
         return False  # a body's feet span no plane: the pairs' rule (numpy path)
-    w.shift_goal = None  # this tick's request only (none was made)
     w.com = com
     tilt, query = s.tilt, s.query
     np.arctan(tilt[0], out=s.target[0])
@@ -130,8 +128,15 @@ def ride_feet(gait, w) -> bool:
         ground, hit = s.ground, s.hit
         field, bounds = bare
     passes.height_pass(s.decay, T.pitch, s.target[0], T.roll, s.target[1], s.coef, com, pos, P.ride_height, ground,
-                       hit, float(g.min_clearance), w.limb_body, s.hips, s.eased, bare is not None, query, field.table,
+                       hit, float(g.min_clearance), w.limb_body, s.hips, s.eased, s.alpha, bare is not None, query, field.table,
                        field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, *bounds)
+    # The gate's shift over the coming support and the sway (numpy: systems.gait.Gait._shift, systems.sway).
+    goal = w.shift_goal
+    shifted = np.isfinite(goal[:, 0]) if goal is not None and goal.shape == (B, 2) else None
+    shift = gait._shift(w, s.alpha)
+    sway = support_sway(w, s.alpha, shifted)
+    if sway is not None:
+        shift = sway if shift is None else shift + sway
     # The rotations' sines as the pose memo takes them (cos then sin, into one array's rows); the eased ones
     # are kept in the memo, so they go into an array of their own.
     eased, trig0, trig1 = s.eased, s.trig0, np.empty((4, B))
@@ -146,7 +151,9 @@ def ride_feet(gait, w) -> bool:
     R1, hips1 = np.empty((B, 3, 3)), np.empty((L, 3))
     every = passes.change_pass(s.trig_yaw[0], s.trig_yaw[1], trig0, trig1, pos, eased, T.pitch, T.roll, w.limb_body,
                                w.rest_root, tc.planted, tc.position, tc.destination, w.reach, w.min_reach,
-                               float(w.tuning.world.fold_margin), P.stretch_limit, R1, s.moved, hips1, s.cols, s.whole)
+                               float(w.tuning.world.fold_margin), P.stretch_limit, shift is not None,
+                               _NO_SHIFT if shift is None else np.ascontiguousarray(shift, np.float64),
+                               w.limb[Weight].value, w.body[Weight].value, com, R1, s.moved, hips1, s.cols, s.whole)
     # What the numpy path leaves in the pose memo for IK and the next tick's Movement (LocomotionWorld.hips,
     # body_rotation: the rotation and hips of the eased pose).
     # (LocomotionWorld, at its 500 lines, has no room for a pass-through of this one call.)

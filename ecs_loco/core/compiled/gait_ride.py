@@ -103,9 +103,10 @@ def plane_pass(root, mid, tip, limb_mass, limb_body, body_mass, position, plante
 
 @kernel
 def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, position, ride_height, ground, hit,
-                min_clearance, limb_body, hips, out, lookup, query, table, nx, nz, x0, z0, x1, z1, cell, xmin, xmax,
+                min_clearance, limb_body, hips, out, alpha, lookup, query, table, nx, nz, x0, z0, x1, z1, cell, xmin, xmax,
                 zmin, zmax):
-    """Into ``out`` ``(3, B)``: the eased pitch and roll and the eased height of bodies riding their feet.
+    """Into ``out`` ``(3, B)``: the eased pitch and roll and the eased height of bodies riding their feet, and
+    into ``alpha`` ``(B,)`` the share of the way each eases this tick.
 
     ``decay`` ``(B,)`` ``exp`` of the ease's exponent; ``ground``, ``hit`` ``(B + L,)`` the walkable ground
     of :func:`plane_pass` 's ``query``: under the centres of mass, then under the current ``hips`` ``(L, 3)``.
@@ -134,25 +135,30 @@ def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, positi
             need = -np.inf
         floor[b] = _np_max(floor[b], need)
     for b in range(B):
-        alpha = 1.0 - decay[b]
-        out[0, b] = pitch[b] + (pitch_target[b] - pitch[b]) * alpha
-        out[1, b] = roll[b] + (roll_target[b] - roll[b]) * alpha
+        a = 1.0 - decay[b]
+        alpha[b] = a
+        out[0, b] = pitch[b] + (pitch_target[b] - pitch[b]) * a
+        out[1, b] = roll[b] + (roll_target[b] - roll[b]) * a
         level = (coef[b, 2] + coef[b, 0] * (com[b, 0] - position[b, 0])) + coef[b, 1] * (com[b, 2] - position[b, 2])
         goal = _np_max(level + ride_height[b], floor[b])
         y = position[b, 1]
-        out[2, b] = y + (goal - y) * alpha
+        out[2, b] = y + (goal - y) * a
 
 
 @kernel
 def change_pass(cos_yaw, sin_yaw, trig0, trig1, position, eased, pitch, roll, limb_body, rest_root, planted, foot,
-                destination, reach, min_reach, fold_margin, stretch_limit, rotation, moved, hips, cols, whole):
+                destination, reach, min_reach, fold_margin, stretch_limit, shifting, shift, limb_mass, body_mass, com,
+                rotation, moved, hips, cols, whole):
     """The change of pitch, roll and height, shortened so no leg leaves its band, written into ``pitch``,
     ``roll`` and ``position[:, 1]`` ``(B,)``; returns whether every body took all of it.
 
     ``trig0``, ``trig1`` ``(4, B)``: the cosines and sines of the pitch and the roll now and of the eased
-    ones ``eased[:2]`` ``(2, B)`` (``eased[2]`` the eased heights). Fills ``rotation`` ``(B, 3, 3)`` with the
-    eased angles' rotation, ``moved`` ``(B, 3)`` (the positions at the eased heights), ``hips`` ``(L, 3)``
-    (their hips), ``cols`` ``(4, B)`` scratch and ``whole`` ``(B,)``.
+    ones ``eased[:2]`` ``(2, B)`` (``eased[2]`` the eased heights). With ``shifting``, the bodies also move
+    by ``shift`` ``(B, 2)`` on the ground plane (the gate's shift and the sway), shortened with the rest, and
+    the body's share of each centre of mass ``com`` ``(B, 3)`` moves with it (``limb_mass``, ``body_mass``
+    the raw weights). Fills ``rotation`` ``(B, 3, 3)`` with the eased angles' rotation, ``moved`` ``(B, 3)``
+    (the positions the change would reach), ``hips`` ``(L, 3)`` (their hips), ``cols`` ``(4, B)`` scratch
+    and ``whole`` ``(B,)``.
     """
     B = position.shape[0]
     L = limb_body.shape[0]
@@ -162,6 +168,9 @@ def change_pass(cos_yaw, sin_yaw, trig0, trig1, position, eased, pitch, roll, li
     rotation[:] = rotation_from_trig(cos_yaw, sin_yaw, trig1[0], -trig1[1], trig1[2], trig1[3])
     for b in range(B):
         moved[b, 0], moved[b, 1], moved[b, 2] = position[b, 0], eased[2, b], position[b, 2]
+        if shifting:
+            moved[b, 0] += shift[b, 0]
+            moved[b, 2] += shift[b, 1]
     _transform_rows(rotation, moved, limb_body, rest_root, hips)
     anchors = np.empty((L, 3))
     r_min = np.empty(L)
@@ -183,4 +192,18 @@ def change_pass(cos_yaw, sin_yaw, trig0, trig1, position, eased, pitch, roll, li
         pitch[b], roll[b], position[b, 1] = p[b], r[b], y[b]
         if not whole[b]:
             every = False
+    if shifting:
+        limbs = np.zeros(B)
+        for i in range(L):
+            limbs[limb_body[i]] += limb_mass[i]
+        for b in range(B):
+            if whole[b]:
+                mx, mz = shift[b, 0], shift[b, 1]
+                position[b, 0], position[b, 2] = moved[b, 0], moved[b, 2]
+            else:
+                mx, mz = shift[b, 0] * scale[b], shift[b, 1] * scale[b]
+                position[b, 0], position[b, 2] = position[b, 0] + mx, position[b, 2] + mz
+            share = body_mass[b] / _np_max(body_mass[b] + limbs[b], 1e-12)
+            com[b, 0] += mx * share
+            com[b, 2] += mz * share
     return every
