@@ -64,6 +64,13 @@ square of half side ``radius + margin`` about ``position`` is not at most
 meeting that square, asked in one pass; None where the ground leaves those
 questions to the caller (:class:`Terrain` answers on bare ground only).
 
+Bare heightfield (optional member): ``bare_field() -> (field, (xmin, xmax,
+zmin, zmax)) | None``, the :class:`~ecs_loco.core.heightfield.Heightfield`
+and footprint that are the whole walkable ground (:meth:`Ground.ground_at`
+is then the field's height, hit inside the footprint), for a system that
+looks the ground up inside a compiled pass of its own; None where anything
+else is ground (:class:`Terrain` answers without walkable obstacles only).
+
 Materials (optional member): ``material_at(points (..., 3)) -> (...)``
 object array of the material name of the surface under each point (None
 for none); footstep events carry it. A ground without it names no materials.
