@@ -59,6 +59,11 @@ Beyond the thesis (``Body.stable_lift``):
   :func:`ecs_loco.systems.support.measure_support_margin` when first read
   after this tick (Gait marks it stale every tick).
 
+While the compiled kernels run, a tick whose bodies all ride their feet over a
+plane through them is computed in three compiled passes
+(:mod:`ecs_loco.systems.gait_ride`), with the same bits; the code here is the
+rule set, and runs every other tick.
+
 The numbers are :class:`ecs_loco.systems.tuning.GaitTuning`.
 """
 

@@ -128,8 +128,8 @@ def ride_feet(gait, w) -> bool:
         ground, hit = s.ground, s.hit
         field, bounds = bare
     passes.height_pass(s.decay, T.pitch, s.target[0], T.roll, s.target[1], s.coef, com, pos, P.ride_height, ground,
-                       hit, float(g.min_clearance), w.limb_body, s.hips, s.eased, s.alpha, bare is not None, query, field.table,
-                       field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, *bounds)
+                       hit, float(g.min_clearance), w.limb_body, s.hips, s.eased, s.alpha, bare is not None, query,
+                       field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, *bounds)
     # The gate's shift over the coming support and the sway (numpy: systems.gait.Gait._shift, systems.sway).
     goal = w.shift_goal
     shifted = np.isfinite(goal[:, 0]) if goal is not None and goal.shape == (B, 2) else None

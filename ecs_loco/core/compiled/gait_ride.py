@@ -103,8 +103,8 @@ def plane_pass(root, mid, tip, limb_mass, limb_body, body_mass, position, plante
 
 @kernel
 def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, position, ride_height, ground, hit,
-                min_clearance, limb_body, hips, out, alpha, lookup, query, table, nx, nz, x0, z0, x1, z1, cell, xmin, xmax,
-                zmin, zmax):
+                min_clearance, limb_body, hips, out, alpha, lookup, query, table, nx, nz, x0, z0, x1, z1, cell,
+                xmin, xmax, zmin, zmax):
     """Into ``out`` ``(3, B)``: the eased pitch and roll and the eased height of bodies riding their feet, and
     into ``alpha`` ``(B,)`` the share of the way each eases this tick.
 
