@@ -59,6 +59,11 @@ Beyond the thesis (``Body.stable_lift``):
   :func:`ecs_loco.systems.support.measure_support_margin` when first read
   after this tick (Gait marks it stale every tick).
 
+While the compiled kernels run, a tick whose bodies all ride their feet over a
+plane through them is computed in three compiled passes
+(:mod:`ecs_loco.systems.gait_ride`), with the same bits; the code here is the
+rule set, and runs every other tick.
+
 The numbers are :class:`ecs_loco.systems.tuning.GaitTuning`.
 """
 
@@ -81,6 +86,7 @@ from ecs_loco.core.schedule import required_margin
 from ecs_loco.core.vec import all_set, any_set, filled
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawling_rows, sway_within_pace
+from ecs_loco.systems.gait_ride import ride_feet
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.support import body_gate_strength, group_com, move_fraction, support_groups
 from ecs_loco.systems.sway import support_sway
@@ -155,10 +161,16 @@ class Gait(LocomotionSystem):
     def __init__(self, world: LocomotionWorld) -> None:
         super().__init__(world)
         self._members: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._ride_scratch = None  # the fused tick's working arrays (systems.gait_ride)
 
     def run(self, w: LocomotionWorld) -> None:
         w.support_margin_stale()
         if w.B == 0:
+            return
+        # The common tick (every body riding its feet, none shifted or swayed) in compiled passes, the same
+        # bits; this numpy path is the rule set and runs every other tick.
+        if ride_feet(self, w):
+            w.support_margin_stale()
             return
         T, P = w.body[Transform], w.body[Body]
         pos, yaw = T.position, T.yaw
