@@ -64,6 +64,15 @@ square of half side ``radius + margin`` about ``position`` is not at most
 meeting that square, asked in one pass; None where the ground leaves those
 questions to the caller (:class:`Terrain` answers on bare ground only).
 
+A bare heightfield (optional member): ``bare_heightfield() -> (field, footprint) | None``,
+where the walkable ground is a :class:`ecs_loco.core.heightfield.Heightfield` alone: every
+:meth:`Ground.ground_at` and :meth:`Ground.ground_and_field` is the field's bilinear height
+(and its exact patch normal), with ``hit`` True exactly inside the closed ``footprint``
+``(xmin, xmax, zmin, zmax)``. Anchoring's compiled pass then reads the grid itself in one
+loop over the limbs (:mod:`ecs_loco.core.compiled.anchor`); None, or no such member, keeps
+every ground query on the ground's own methods (:class:`Terrain` answers None while it has
+a walkable obstacle).
+
 Materials (optional member): ``material_at(points (..., 3)) -> (...)``
 object array of the material name of the surface under each point (None
 for none); footstep events carry it. A ground without it names no materials.

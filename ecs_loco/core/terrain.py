@@ -363,6 +363,19 @@ class Terrain:
             return None
         return self._field.circles_to_probe(position, radius, margin, limit, self._bounds)
 
+    def bare_heightfield(self) -> tuple[Heightfield, tuple[float, float, float, float]] | None:
+        """``(field, footprint)`` where the heightfield alone is the walkable ground, else None.
+
+        With no walkable obstacle, :meth:`ground_at` and :meth:`ground_and_field` answer from ``field``
+        (:class:`ecs_loco.core.heightfield.Heightfield`) alone, and ``hit`` is whether the point lies in
+        ``footprint`` ``(xmin, xmax, zmin, zmax)`` (closed): a compiled pass may then ask the grid itself
+        (untraversable obstacles are no ground, so they change none of these answers). None where a
+        walkable top may raise the ground.
+        """
+        if self._obstacles.any_walkable():
+            return None
+        return self._field, self._bounds
+
     def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:
         """For plan-view rectangles: ``(walkable_top, wall)``.
 

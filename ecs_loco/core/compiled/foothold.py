@@ -66,10 +66,17 @@ def edge_from_rings(g, hit, y, reach, high, span):
             rim = v if v > rim else rim
             h = g[i, 1, k] if hit[i, 1, k] else np.inf
             total = total + h if k else h
-        rim = rim / reach[i]
-        pit = (total / S - y[i]) / reach[i]
-        out[i] = _clamp01((high - rim) / span) * _clamp01((high - pit) / span)
+        out[i] = edge_of(rim, total, S, y[i], reach[i], high, span)
     return out
+
+
+@kernel
+def edge_of(rim, total, S, y, reach, high, span):
+    """The edge term of one point at ground height ``y`` from its edge ring's largest height difference ``rim``
+    (inf for a point off the terrain) and the sum ``total`` of its hole ring's ``S`` heights (m)."""
+    rim = rim / reach
+    pit = (total / S - y) / reach
+    return _clamp01((high - rim) / span) * _clamp01((high - pit) / span)
 
 
 @kernel
@@ -78,11 +85,16 @@ def score(normal_y, points, hips, reach, edge, min_normal_y, normal_span, reach_
     n = normal_y.shape[0]
     out = np.empty(n)
     for i in range(n):
-        slope = _clamp01((normal_y[i] - min_normal_y) / normal_span)
-        d0 = points[i, 0] - hips[i, 0]
-        d1 = points[i, 1] - hips[i, 1]
-        d2 = points[i, 2] - hips[i, 2]
-        r = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2) / reach[i]
-        far = _clamp01((1.0 - r) / reach_good_span)
-        out[i] = (slope * (far * _clamp01((r - close) / close_span))) * edge[i]
+        out[i] = score_of(normal_y[i], points[i, 0] - hips[i, 0], points[i, 1] - hips[i, 1],
+                          points[i, 2] - hips[i, 2], reach[i], edge[i], min_normal_y, normal_span, reach_good_span,
+                          close, close_span)
     return out
+
+
+@kernel
+def score_of(normal_y, d0, d1, d2, reach, edge, min_normal_y, normal_span, reach_good_span, close, close_span):
+    """``slope_term * reach_term * edge`` of one foothold ``d`` from its hip (m) for a leg of ``reach``."""
+    slope = _clamp01((normal_y - min_normal_y) / normal_span)
+    r = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2) / reach
+    far = _clamp01((1.0 - r) / reach_good_span)
+    return (slope * (far * _clamp01((r - close) / close_span))) * edge

@@ -149,40 +149,51 @@ def _cell(x, x0, x1, cell, n):
     return j, u - j
 
 
+@kernel
+def height_at(table, nx, nz, x0, z0, x1, z1, cell, x, z):
+    """The bilinear height of one query ``(x, z)`` (the grid as :func:`height_into` takes it)."""
+    j, tx = _cell(x, x0, x1, cell, nx)
+    k, tz = _cell(z, z0, z1, cell, nz)
+    c = k * nx + j
+    h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+    lo = (h01 - h00) * tx + h00
+    hi = (h11 - h10) * tx + h10
+    return (hi - lo) * tz + lo
+
+
+@kernel
+def height_normal_at(table, nx, nz, x0, z0, x1, z1, cell, x, z):
+    """``(h, n0, n1, n2)``: the bilinear height of one query and the patch's exact unit normal there."""
+    j, tx = _cell(x, x0, x1, cell, nx)
+    k, tz = _cell(z, z0, z1, cell, nz)
+    c = k * nx + j
+    h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+    d0 = h01 - h00
+    d1 = h11 - h10
+    lo = d0 * tx + h00
+    hi = d1 * tx + h10
+    hi = hi - lo
+    h = hi * tz + lo
+    gx = ((d1 - d0) * tz + d0) / cell
+    gz = hi / cell
+    if x < x0 or x > x1:
+        gx = 0.0
+    if z < z0 or z > z1:
+        gz = 0.0
+    inv = 1.0 / math.sqrt((gx * gx + gz * gz) + 1.0)
+    return h, -gx * inv, inv, -gz * inv
+
+
 @batched(rows=8)
 def height_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out):
     """Bilinear heights of the queries ``x, z`` ``(n,)`` into ``out`` ``(n,)``."""
     for i in prange(x.shape[0]):
-        j, tx = _cell(x[i], x0, x1, cell, nx)
-        k, tz = _cell(z[i], z0, z1, cell, nz)
-        c = k * nx + j
-        h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
-        lo = (h01 - h00) * tx + h00
-        hi = (h11 - h10) * tx + h10
-        out[i] = (hi - lo) * tz + lo
+        out[i] = height_at(table, nx, nz, x0, z0, x1, z1, cell, x[i], z[i])
 
 
 @batched(rows=8)
 def height_normal_into(table, nx, nz, x0, z0, x1, z1, cell, x, z, out_h, out_n):
     """Bilinear heights ``(n,)`` and the patch's exact unit normals ``(n, 3)``."""
     for i in prange(x.shape[0]):
-        j, tx = _cell(x[i], x0, x1, cell, nx)
-        k, tz = _cell(z[i], z0, z1, cell, nz)
-        c = k * nx + j
-        h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
-        d0 = h01 - h00
-        d1 = h11 - h10
-        lo = d0 * tx + h00
-        hi = d1 * tx + h10
-        hi = hi - lo
-        out_h[i] = hi * tz + lo
-        gx = ((d1 - d0) * tz + d0) / cell
-        gz = hi / cell
-        if x[i] < x0 or x[i] > x1:
-            gx = 0.0
-        if z[i] < z0 or z[i] > z1:
-            gz = 0.0
-        inv = 1.0 / math.sqrt((gx * gx + gz * gz) + 1.0)
-        out_n[i, 0] = -gx * inv
-        out_n[i, 1] = inv
-        out_n[i, 2] = -gz * inv
+        out_h[i], out_n[i, 0], out_n[i, 1], out_n[i, 2] = height_normal_at(table, nx, nz, x0, z0, x1, z1, cell,
+                                                                           x[i], z[i])

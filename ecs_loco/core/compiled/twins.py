@@ -11,6 +11,7 @@ reference bit for bit; ``python -m ecs_loco.bench.twins`` times each row's savin
 from __future__ import annotations
 
 from ecs_loco.core import (
+    anchor,
     arc,
     chain,
     clearance,
@@ -32,6 +33,7 @@ from ecs_loco.core import (
     turning,
     vec,
 )
+from ecs_loco.core.compiled import anchor as anchor_twins
 from ecs_loco.core.compiled import arc as arc_twins
 from ecs_loco.core.compiled import chain as chain_twins
 from ecs_loco.core.compiled import clearance as clearance_twins
@@ -113,6 +115,10 @@ wire(turning.turn_lead, turning_twins.turn_lead)
 wire(turning.turn_lead_angle, turning_twins.turn_lead_angle)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
 wire(foothold_score.foothold_product, foothold_twins.foothold_product)
+
+# Anchoring's common case, each pass one compiled loop on a bare heightfield (ANCHOR, issue 19).
+wire(anchor.place_targets, anchor_twins.place_targets, anchor_twins.place_targets_applies)
+wire(anchor.score_targets, anchor_twins.score_targets, anchor_twins.score_targets_applies)
 
 # The keyframe baseline: a clip's root and joints at each player's time.
 wire(clip.play_root, clip_twins.play_root, clip_twins.play_root_applies)

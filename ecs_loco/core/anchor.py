@@ -1,0 +1,188 @@
+"""Anchoring's two batched passes: where each limb's target goes, and how good a foothold it is.
+
+:func:`place_targets` is the placement and the ground cast (rest offset, gait
+displacement, heading, walk and turn leads, stagger fades, the cast under the
+led target, the reach check); :func:`score_targets` the foothold score of the
+placed targets (the edge-and-hole term of one limb in ``every``, the slope and
+reach terms of all). Both fill arrays the caller made. Their numpy references
+are the compositions of the kernels that hold each rule (:mod:`ecs_loco.core.footing`,
+:mod:`ecs_loco.core.turning`, :mod:`ecs_loco.core.foothold_score`), so each rule
+keeps one numpy source; the compiled twins
+(:mod:`ecs_loco.core.compiled.anchor`) run each pass as one loop over the limbs
+on a ground that is a bare heightfield (the ground's optional member
+``bare_heightfield``, :mod:`ecs_loco.core.ground`), and any other ground takes
+the references.
+
+Batch contract: per-body arrays ``(B,)`` (points ``(B, 3)``), per-limb arrays
+``(L,)`` (points ``(L, 3)``), world frame; ``limb_body`` ``(L,)`` int maps limbs
+to bodies.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from ecs_loco.core import jit, turning
+from ecs_loco.core.foothold_score import DEFAULT_TERMS, ScoreTerms, edge_term, foothold_product
+from ecs_loco.core.footing import fade_stagger, foothold_with_normal, led_targets, rest_targets, walk_leads
+from ecs_loco.core.vec import any_set
+
+if TYPE_CHECKING:
+    from ecs_loco.core.ground import Ground
+
+__all__ = ["PlaceKnobs", "SIDEWAYS_EPS", "place_targets", "score_targets", "check_place_args"]
+
+#: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead
+#: (a round-off guard, not a behaviour knob).
+SIDEWAYS_EPS = 1e-6
+#: Metres/second of sideways speed that count as none whatever the speed (the same guard's floor).
+SIDEWAYS_FLOOR = 1e-12
+
+
+class PlaceKnobs(NamedTuple):
+    """The numbers :func:`place_targets` reads (``AnchoringTuning`` and ``FootingTuning`` fields).
+
+    ``lead_stretch``: the lead stops where a target would be farther than this fraction of the reach from
+    the hip; ``turn_lead``: walking and turning, the lead is at most this fraction of a step;
+    ``stagger_ahead``: the share of a foot's motion straight ahead from which the stagger is kept whole;
+    ``max_slope_deg``: the steepest foothold (degrees from level).
+    """
+
+    lead_stretch: float
+    turn_lead: float
+    stagger_ahead: float
+    max_slope_deg: float
+
+
+_BODY = ("position", "cos_yaw", "sin_yaw", "ground_speed", "velocity", "speed_scale", "yaw_rate", "movement_speed",
+         "weight", "sprint", "sprint_multiplier", "step_size")
+_LIMB = ("rest_offset", "displacement", "height", "hips", "reach", "radius", "duration", "max_lead", "new", "hit",
+         "normal_y")
+
+
+def check_place_args(args: tuple) -> None:
+    """Raise ValueError naming the first argument of :func:`place_targets` (positional ``args``, terrain
+    first) whose leading length is not its bodies' or limbs' count, and IndexError for a limb of no body."""
+    B, L = len(args[1]), len(args[13])
+    for name, a in zip(_BODY, args[1:13]):
+        if len(a) != B:
+            raise ValueError(f"{name} must have one row per body ({B}), got shape {np.shape(a)}")
+    per_limb = dict(zip(_LIMB, args[14:22] + args[24:27]))
+    fade = args[22]
+    if fade is not None:
+        per_limb["rhythm_fade"] = fade
+    for name, a in per_limb.items():
+        if len(a) != L:
+            raise ValueError(f"{name} must have one row per limb ({L}), got shape {np.shape(a)}")
+    lb = args[13]
+    if L and (lb.min() < 0 or lb.max() >= B):
+        raise IndexError(f"limb_body must index the {B} bodies, got values from {lb.min()} to {lb.max()}")
+
+
+@jit.twinned
+def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray,
+                  ground_speed: np.ndarray, velocity: np.ndarray, speed_scale: np.ndarray, yaw_rate: np.ndarray,
+                  movement_speed: np.ndarray, weight: np.ndarray, sprint: np.ndarray, sprint_multiplier: np.ndarray,
+                  step_size: np.ndarray, limb_body: np.ndarray, rest_offset: np.ndarray, displacement: np.ndarray,
+                  height: np.ndarray, hips: np.ndarray, reach: np.ndarray, radius: np.ndarray, duration: np.ndarray,
+                  max_lead: np.ndarray, rhythm_fade: np.ndarray | None, knobs: PlaceKnobs, new: np.ndarray,
+                  hit: np.ndarray, normal_y: np.ndarray) -> bool:
+    """Place every limb's target and cast it onto the ground; returns whether any found no foothold.
+
+    Bodies ``(B,)``: ``position`` ``(B, 3)``, the yaw's ``cos_yaw``/``sin_yaw``, ``ground_speed`` (m/s, the
+    plan-view length of ``velocity`` ``(B, 3)``, before ``speed_scale``), ``yaw_rate`` (rad/s), and
+    :func:`ecs_loco.core.footing.walk_leads`'s ``movement_speed``, ``weight``, ``sprint``,
+    ``sprint_multiplier``, ``step_size``. Limbs ``(L,)``: ``rest_offset``, ``displacement`` ``(L, 3)`` body
+    frame, the target's last ``height``, ``hips`` ``(L, 3)``, ``reach`` (m), the turn geometry's ``radius``,
+    ``duration`` and ``max_lead`` (:func:`ecs_loco.core.turning.turn_lead_angle`), and ``rhythm_fade``, the
+    share of the stagger the stride rhythm takes away (None: none).
+
+    The target: rest plus displacement turned by the yaw (:func:`rest_targets`), less the share of the
+    displacement the stagger fade takes away (the larger of :func:`ecs_loco.core.turning.stagger_fade`'s, for
+    bodies that turn or move sideways, and ``rhythm_fade``), led by the walk lead (:func:`walk_leads`) and,
+    while a body turns, the turn (:func:`ecs_loco.core.turning.turn_lead`, at most ``knobs.turn_lead`` of a
+    step), no farther than ``knobs.lead_stretch`` of the reach from the hip (:func:`led_targets`), then cast
+    from a reach over the hip (:func:`foothold_with_normal`); ground as far from the hip as the reach is no
+    foothold. Into ``new`` ``(L, 3)`` the led target at the ground's height, ``hit`` ``(L,)`` bool whether it
+    is a foothold, ``normal_y`` ``(L,)`` the up component of the ground's normal there (1 on a raised top).
+
+    Raises:
+        ValueError: an array whose length is not its bodies' or limbs' count.
+        IndexError: a ``limb_body`` entry that is no body's.
+    """
+    check_place_args((terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate,
+                      movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset,
+                      displacement, height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new, hit,
+                      normal_y))
+    lb = limb_body
+    lead = walk_leads(velocity, speed_scale, movement_speed, weight, sprint, sprint_multiplier, step_size, lb)
+    base = rest_targets(position, cos_yaw, sin_yaw, lb, rest_offset, displacement, height)
+    fade = _stagger_fade(cos_yaw, sin_yaw, ground_speed, velocity, yaw_rate, lb, radius, knobs.stagger_ahead)
+    if rhythm_fade is not None:
+        fade = rhythm_fade if fade is None else np.maximum(fade, rhythm_fade)
+    if fade is not None:
+        # The gait pattern's fore-aft stagger phases the steps of a walk ahead; turning or
+        # strafing it only pushes neighbouring feet together on one side of the body.
+        fade_stagger(base, fade, cos_yaw, sin_yaw, lb, displacement)
+    if any_set(yaw_rate != 0.0):
+        angle = turning.turn_lead_angle(yaw_rate * speed_scale, ground_speed * speed_scale, lb, radius, duration,
+                                        max_lead)
+        lead = turning.turn_lead(base, position, lb, lead, angle, step_size, knobs.turn_lead)
+    # No further than keeps the target in easy reach of the hip (long steps on short legs).
+    x, z = led_targets(base, lead, hips, knobs.lead_stretch * reach)
+    # Cast from a leg's reach over the hip (no foot stands higher), not from the sky: a bridge or a
+    # ceiling overhead is no foothold.
+    hip_y = hips[:, 1]
+    y, ok, ny = foothold_with_normal(terrain, x, z, max_slope_deg=knobs.max_slope_deg, below=hip_y + reach)
+    # Ground farther below (or above) the hip than the leg reaches is no foothold.
+    ok &= np.abs(hip_y - y) < reach
+    new[:, 0], new[:, 1], new[:, 2] = x, y, z
+    hit[:] = ok
+    normal_y[:] = ny
+    return not bool(ok.all())
+
+
+def _stagger_fade(cos_yaw, sin_yaw, speed, velocity, yaw_rate, limb_body, radius, stagger_ahead):
+    """``(L,)`` share of the stagger to take away for turning or moving sideways, or None where there is none.
+
+    Only bodies that turn or move sideways at all fade (so a walk straight ahead is unchanged to the bit); of
+    the motion asked for (before Movement's slow-down, so a body held back for a tick keeps its stagger).
+    """
+    v = velocity
+    ahead = sin_yaw * v[:, 0] + cos_yaw * v[:, 2]
+    side = cos_yaw * v[:, 0] - sin_yaw * v[:, 2]
+    touched = (yaw_rate != 0.0) | (np.abs(side) > SIDEWAYS_EPS * speed + SIDEWAYS_FLOOR)
+    if not any_set(touched):
+        return None
+    fade, some = turning.stagger_fade(yaw_rate, ahead, speed, touched, limb_body, radius, stagger_ahead)
+    return fade if some else None
+
+
+@jit.twinned
+def score_targets(terrain: Ground, position: np.ndarray, hips: np.ndarray, reach: np.ndarray, normal_y: np.ndarray,
+                  grounded: np.ndarray, start: int, every: int, edge: np.ndarray, score: np.ndarray, *,
+                  terms: ScoreTerms = DEFAULT_TERMS) -> None:
+    """The foothold scores ``score`` ``(L,)`` of targets at ``position`` ``(L, 3)``, refreshing ``edge``.
+
+    ``edge`` ``(L,)`` is each target's edge-and-hole term (:func:`edge_term`); the rows ``start``,
+    ``start + every``, ... are refreshed from the ground here, the others kept. ``score`` is the slope
+    term of ``normal_y`` times the reach term of the target for ``hips`` ``(L, 3)`` and ``reach`` times
+    ``edge`` (:func:`foothold_product`), 0 where not ``grounded``.
+
+    Raises:
+        ValueError: an array whose length is not the targets' count, ``every`` < 1 or ``start`` < 0.
+    """
+    L = len(position)
+    for name, a in (("hips", hips), ("reach", reach), ("normal_y", normal_y), ("grounded", grounded),
+                    ("edge", edge), ("score", score)):
+        if len(a) != L:
+            raise ValueError(f"{name} must have one row per target ({L}), got shape {np.shape(a)}")
+    if every < 1 or start < 0:
+        raise ValueError(f"start must be at least 0 and every at least 1, got start={start!r}, every={every!r}")
+    rows = np.arange(start, L, every)
+    p = position
+    edge[rows] = edge_term(terrain, p[rows, 0], p[rows, 2], p[rows, 1], reach[rows], terms=terms)
+    s = foothold_product(normal_y, p, hips, reach, edge, terms=terms)
+    score[:] = np.where(grounded, s, 0.0)
