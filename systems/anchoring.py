@@ -112,11 +112,11 @@ class Anchoring(LocomotionSystem):
         L = w.L
         new, hit, normal_y = np.empty((L, 3)), np.empty(L, bool), np.empty(L)
         # Placed, led and cast in one pass (core.anchor.place_targets: compiled on a bare heightfield).
-        missed = place_targets(w.terrain, T.position, cy, sy, speed, v, M.speed_scale, M.yaw_rate,
-                               P.movement_speed, w.body_weight(), w.body[MovementIntent].sprint, P.sprint_multiplier,
-                               P.step_size, w.limb_body, tg.rest_offset, tg.displacement, tg.position[:, 1], hips,
-                               w.reach, geo.radius, geo.duration, geo.max_lead, rhythm_stagger_fade(w),
-                               self._knobs(w), new, hit, normal_y)
+        *_, missed = place_targets(
+            w.terrain, T.position, cy, sy, speed, v, M.speed_scale, M.yaw_rate, P.movement_speed, w.body_weight(),
+            w.body[MovementIntent].sprint, P.sprint_multiplier, P.step_size, w.limb_body, tg.rest_offset,
+            tg.displacement, tg.position[:, 1], hips, w.reach, geo.radius, geo.duration, geo.max_lead,
+            rhythm_stagger_fade(w), self._knobs(w), new, hit, normal_y)
         fallback = None
         if missed:
             fallback = ~hit

@@ -23,6 +23,7 @@ from ecs_loco.bench import twins as bench_twins  # noqa: E402
 from ecs_loco.components import AwarenessCircle, TipConstraint, Transform  # noqa: E402
 from ecs_loco.core import clip, foothold_score, frames, ik, jit, reach, schedule, support  # noqa: E402
 from ecs_loco.core.rhythm import WaveKnobs  # noqa: E402
+from ecs_loco.core import anchor  # noqa: E402
 from ecs_loco.core.terrain import Terrain  # noqa: E402
 from ecs_loco.systems.arc_limit import SQUARE_MARGIN, ArcLimit  # noqa: E402
 
@@ -808,6 +809,74 @@ def _circles_to_probe(rng):
         inner = position * [0.3, 1.0, 0.3]  # inside the grid, most of them settled
         cases[f"{name}, inside"] = ((T._field, inner, radius * 0.25, 1e-6, limit * 3.0, T._bounds), {})
         cases[f"{name}, no bodies"] = ((T._field, position[:0], radius[:0], 1e-6, limit[:0], T._bounds), {})
+    return cases
+
+
+# Anchoring's two passes (ANCHOR, issue 19): placement and cast, and the score, on bare and rocky ground.
+
+def _anchor_limbs(rng, B=40, per=8, turning=True, sideways=True):
+    """Bodies and limbs for ``anchor.place_targets`` (terrain, knobs and outputs left to the caller)."""
+    L = B * per
+    lb = np.repeat(np.arange(B), per)
+    yaw = rng.uniform(-np.pi, np.pi, B)
+    position = np.stack([rng.uniform(-8.5, 8.5, B), rng.uniform(0.0, 1.0, B), rng.uniform(-8.5, 8.5, B)], axis=1)
+    ahead = np.stack([np.sin(yaw), np.zeros(B), np.cos(yaw)], axis=1)
+    velocity = ahead * rng.uniform(0.0, 2.0, B)[:, None]
+    if sideways:
+        velocity += rng.normal(size=(B, 3)) * [0.8, 0.1, 0.8]
+    velocity[:4] = 0.0
+    yaw_rate = rng.normal(size=B) if turning else np.zeros(B)
+    yaw_rate[::3] = 0.0
+    rest_offset = rng.normal(size=(L, 3)) * [0.5, 0.1, 0.5]
+    hips = position[lb] + rest_offset * 0.4 + [0.0, 0.45, 0.0]
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return (position, cy, sy, np.hypot(velocity[:, 0], velocity[:, 2]), velocity, rng.uniform(0.5, 1.0, B),
+            yaw_rate, rng.uniform(0.5, 2.0, B), rng.uniform(0.5, 2.0, B), rng.random(B) < 0.3,
+            rng.uniform(1.0, 2.0, B), rng.uniform(0.2, 0.6, B), lb, rest_offset, rng.normal(size=(L, 3)) * 0.1,
+            rng.normal(size=L) * 0.3, hips, rng.uniform(0.3, 1.2, L), np.hypot(rest_offset[:, 0], rest_offset[:, 2]),
+            rng.uniform(0.1, 0.6, L), rng.uniform(0.0, 0.4, L))
+
+
+def _anchor_outputs(L):
+    return np.zeros((L, 3)), np.zeros(L, bool), np.zeros(L)
+
+
+@inputs("ecs_loco.core.anchor.place_targets")
+def _place_targets(rng):
+    cases = {}
+    knobs = anchor.PlaceKnobs(0.85, 0.75, 0.5, 55.0)
+    for name, T in _grounds().items():
+        limbs = _anchor_limbs(rng)
+        L = len(limbs[12])
+        rhythm = np.where(rng.random(L) < 0.3, 1.0, 0.0)
+        cases[f"{name}, walking and turning"] = ((T, *limbs, None, knobs, *_anchor_outputs(L)), {})
+        cases[f"{name}, the rhythm's fade"] = ((T, *limbs, rhythm, knobs, *_anchor_outputs(L)), {})
+        # Leads mostly over their cap, and faces too steep to stand on.
+        tight = anchor.PlaceKnobs(0.85, 0.15, 0.5, 12.0)
+        cases[f"{name}, capped leads and steep faces"] = ((T, *limbs, None, tight, *_anchor_outputs(L)), {})
+        ahead = _anchor_limbs(rng, turning=False, sideways=False)
+        cases[f"{name}, straight ahead"] = ((T, *ahead, None, knobs, *_anchor_outputs(L)), {})
+        strafe = _anchor_limbs(rng, turning=False, sideways=True)
+        cases[f"{name}, sideways, no turn"] = ((T, *strafe, rhythm, knobs, *_anchor_outputs(L)), {})
+        none = _anchor_limbs(rng, B=3, per=0)
+        cases[f"{name}, no limbs"] = ((T, *none, None, knobs, *_anchor_outputs(0)), {})
+    return cases
+
+
+@inputs("ecs_loco.core.anchor.score_targets")
+def _score_targets(rng):
+    cases = {}
+    L = 300
+    for name, T in _grounds().items():
+        x, z = rng.uniform(-11, 11, (2, L))  # some rings run off the terrain
+        position = np.stack([x, T.ground_at(x, z)[0], z], axis=1)
+        hips = position + rng.normal(size=(L, 3)) * 0.4
+        args = (T, position, hips, rng.uniform(0.3, 1.2, L), rng.uniform(0.3, 1.0, L), rng.random(L) < 0.8)
+        edge, score = rng.uniform(0.0, 1.0, L), np.zeros(L)
+        other = foothold_score.score_terms(slope_good_deg=10.0, reach_good=0.6, reach_close=0.2, reach_close_good=0.5)
+        cases[f"{name}, one in twelve"] = ((*args, 5, 12, edge, score), {"terms": foothold_score.DEFAULT_TERMS})
+        cases[f"{name}, every one, other terms"] = ((*args, 0, 1, edge, score), {"terms": other})
+        cases[f"{name}, none refreshed"] = ((*args, L + 3, 4, edge, score), {})
     return cases
 
 

@@ -32,7 +32,8 @@ from ecs_loco.core.vec import any_set
 if TYPE_CHECKING:
     from ecs_loco.core.ground import Ground
 
-__all__ = ["PlaceKnobs", "SIDEWAYS_EPS", "place_targets", "score_targets", "check_place_args"]
+__all__ = ["PlaceKnobs", "SIDEWAYS_EPS", "SIDEWAYS_FLOOR", "check_place_args", "check_score_args", "place_targets",
+           "score_targets"]
 
 #: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead
 #: (a round-off guard, not a behaviour knob).
@@ -76,6 +77,10 @@ def check_place_args(args: tuple) -> None:
     for name, a in per_limb.items():
         if len(a) != L:
             raise ValueError(f"{name} must have one row per limb ({L}), got shape {np.shape(a)}")
+    for name, a in (("position", args[1]), ("velocity", args[5]), ("rest_offset", args[14]),
+                    ("displacement", args[15]), ("hips", args[17]), ("new", args[24])):
+        if np.ndim(a) != 2 or np.shape(a)[1] != 3:
+            raise ValueError(f"{name} must be points (n, 3), got shape {np.shape(a)}")
     lb = args[13]
     if L and (lb.min() < 0 or lb.max() >= B):
         raise IndexError(f"limb_body must index the {B} bodies, got values from {lb.min()} to {lb.max()}")
@@ -88,8 +93,8 @@ def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, si
                   step_size: np.ndarray, limb_body: np.ndarray, rest_offset: np.ndarray, displacement: np.ndarray,
                   height: np.ndarray, hips: np.ndarray, reach: np.ndarray, radius: np.ndarray, duration: np.ndarray,
                   max_lead: np.ndarray, rhythm_fade: np.ndarray | None, knobs: PlaceKnobs, new: np.ndarray,
-                  hit: np.ndarray, normal_y: np.ndarray) -> bool:
-    """Place every limb's target and cast it onto the ground; returns whether any found no foothold.
+                  hit: np.ndarray, normal_y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Place every limb's target and cast it onto the ground: ``(new, hit, normal_y, missed)``.
 
     Bodies ``(B,)``: ``position`` ``(B, 3)``, the yaw's ``cos_yaw``/``sin_yaw``, ``ground_speed`` (m/s, the
     plan-view length of ``velocity`` ``(B, 3)``, before ``speed_scale``), ``yaw_rate`` (rad/s), and
@@ -106,7 +111,8 @@ def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, si
     step), no farther than ``knobs.lead_stretch`` of the reach from the hip (:func:`led_targets`), then cast
     from a reach over the hip (:func:`foothold_with_normal`); ground as far from the hip as the reach is no
     foothold. Into ``new`` ``(L, 3)`` the led target at the ground's height, ``hit`` ``(L,)`` bool whether it
-    is a foothold, ``normal_y`` ``(L,)`` the up component of the ground's normal there (1 on a raised top).
+    is a foothold, ``normal_y`` ``(L,)`` the up component of the ground's normal there (1 on a raised top);
+    returned with ``missed``, whether any target found no foothold.
 
     Raises:
         ValueError: an array whose length is not its bodies' or limbs' count.
@@ -141,7 +147,7 @@ def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, si
     new[:, 0], new[:, 1], new[:, 2] = x, y, z
     hit[:] = ok
     normal_y[:] = ny
-    return not bool(ok.all())
+    return new, hit, normal_y, not bool(ok.all())
 
 
 def _stagger_fade(cos_yaw, sin_yaw, speed, velocity, yaw_rate, limb_body, radius, stagger_ahead):
@@ -160,11 +166,26 @@ def _stagger_fade(cos_yaw, sin_yaw, speed, velocity, yaw_rate, limb_body, radius
     return fade if some else None
 
 
+def check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score) -> None:
+    """Raise ValueError naming the first argument of :func:`score_targets` that does not fit (see there)."""
+    L = len(position)
+    for name, a in (("hips", hips), ("reach", reach), ("normal_y", normal_y), ("grounded", grounded),
+                    ("edge", edge), ("score", score)):
+        if len(a) != L:
+            raise ValueError(f"{name} must have one row per target ({L}), got shape {np.shape(a)}")
+    for name, a in (("position", position), ("hips", hips)):
+        if np.ndim(a) != 2 or np.shape(a)[1] != 3:
+            raise ValueError(f"{name} must be points (n, 3), got shape {np.shape(a)}")
+    if every < 1 or start < 0:
+        raise ValueError(f"start must be at least 0 and every at least 1, got start={start!r}, every={every!r}")
+
+
 @jit.twinned
 def score_targets(terrain: Ground, position: np.ndarray, hips: np.ndarray, reach: np.ndarray, normal_y: np.ndarray,
                   grounded: np.ndarray, start: int, every: int, edge: np.ndarray, score: np.ndarray, *,
-                  terms: ScoreTerms = DEFAULT_TERMS) -> None:
-    """The foothold scores ``score`` ``(L,)`` of targets at ``position`` ``(L, 3)``, refreshing ``edge``.
+                  terms: ScoreTerms = DEFAULT_TERMS) -> tuple[np.ndarray, np.ndarray]:
+    """The foothold scores ``score`` ``(L,)`` of targets at ``position`` ``(L, 3)``, refreshing ``edge``; returns
+    ``(edge, score)``.
 
     ``edge`` ``(L,)`` is each target's edge-and-hole term (:func:`edge_term`); the rows ``start``,
     ``start + every``, ... are refreshed from the ground here, the others kept. ``score`` is the slope
@@ -174,15 +195,11 @@ def score_targets(terrain: Ground, position: np.ndarray, hips: np.ndarray, reach
     Raises:
         ValueError: an array whose length is not the targets' count, ``every`` < 1 or ``start`` < 0.
     """
+    check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score)
     L = len(position)
-    for name, a in (("hips", hips), ("reach", reach), ("normal_y", normal_y), ("grounded", grounded),
-                    ("edge", edge), ("score", score)):
-        if len(a) != L:
-            raise ValueError(f"{name} must have one row per target ({L}), got shape {np.shape(a)}")
-    if every < 1 or start < 0:
-        raise ValueError(f"start must be at least 0 and every at least 1, got start={start!r}, every={every!r}")
     rows = np.arange(start, L, every)
     p = position
     edge[rows] = edge_term(terrain, p[rows, 0], p[rows, 2], p[rows, 1], reach[rows], terms=terms)
     s = foothold_product(normal_y, p, hips, reach, edge, terms=terms)
     score[:] = np.where(grounded, s, 0.0)
+    return edge, score

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ecs_loco.core.anchor import SIDEWAYS_EPS, SIDEWAYS_FLOOR
+from ecs_loco.core.anchor import SIDEWAYS_EPS, SIDEWAYS_FLOOR, check_place_args, check_score_args
 from ecs_loco.core.compiled._numba import checked_row, kernel
 from ecs_loco.core.compiled._numba import maximum as _max
 from ecs_loco.core.compiled.foothold import edge_of, score_of
@@ -57,9 +57,14 @@ def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, s
     L = len(limb_body)
     angle, fade = np.empty(L), np.empty(L)
     rhythm = _EMPTY if rhythm_fade is None else rhythm_fade
+    every = (terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, movement_speed,
+             weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset, displacement, height, hips, reach,
+             radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y)
     flags = place_prepass(cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, limb_body, radius,
                           duration, max_lead, rhythm, rhythm_fade is not None, float(knobs.stagger_ahead),
                           angle, fade)
+    if flags < 0:
+        check_place_args(every)  # raises the reference's error, naming the argument
     turns, faded = bool(flags & 1), bool(flags & 2)
     if turns:
         ca, sa = np.cos(angle), np.sin(angle)
@@ -70,19 +75,13 @@ def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, s
             step_size, limb_body, rest_offset, displacement, height, hips, reach, fade, faded, turns, ca, sa)
     knob = (float(knobs.turn_lead), float(knobs.lead_stretch), min_normal_y(knobs.max_slope_deg))
     status = place_into(*args, _EMPTY, False, *knob, new, hit, normal_y)
+    if status < 0:
+        check_place_args(every)
     if status == 2:
         # Some lead near its cap: its length from numpy (the loop left the leads' x, z in new's columns).
         length = np.hypot(new[:, 0], new[:, 2])
         status = place_into(*args, length, True, *knob, new, hit, normal_y)
-    return status == 1
-
-
-@kernel
-def _check(B, L, n_rows, what):
-    if n_rows != B and what == 0:
-        raise ValueError("place_targets: a per-body array's length is not the bodies' count")
-    if n_rows != L and what == 1:
-        raise ValueError("place_targets: a per-limb array's length is not the limbs' count")
+    return new, hit, normal_y, status == 1
 
 
 @kernel
@@ -91,15 +90,23 @@ def place_prepass(cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rat
     """The turn angles (where any body turns) and the stagger fades into ``angle``, ``fade`` ``(L,)``.
 
     Returns bit 0: some body turns (``angle`` holds ``turning.turn_lead_angle``); bit 1: a fade is to be
-    applied (``fade`` holds the larger of the turn-and-sideways fade and the rhythm's).
+    applied (``fade`` holds the larger of the turn-and-sideways fade and the rhythm's); -1 (nothing written):
+    an array of the wrong length or a limb of no body (the wrapper raises the reference's error).
     """
     B, L = cos_yaw.shape[0], limb_body.shape[0]
     for n in (sin_yaw.shape[0], ground_speed.shape[0], velocity.shape[0], speed_scale.shape[0], yaw_rate.shape[0]):
-        _check(B, L, n, 0)
+        if n != B:
+            return -1
     for n in (radius.shape[0], duration.shape[0], max_lead.shape[0], angle.shape[0], fade.shape[0]):
-        _check(B, L, n, 1)
-    if has_rhythm:
-        _check(B, L, rhythm.shape[0], 1)
+        if n != L:
+            return -1
+    if has_rhythm and rhythm.shape[0] != L:
+        return -1
+    if velocity.shape[1] != 3:
+        return -1
+    for i in range(L):
+        if checked_row(limb_body[i], B, False) < 0:
+            return -1
     turns = False
     touched_any = False
     for b in range(B):
@@ -108,9 +115,7 @@ def place_prepass(cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rat
         touched_any = touched_any or _touched(yaw_rate[b], side, ground_speed[b])
     some = False
     for i in range(L):
-        b = checked_row(limb_body[i], B, True)
-        if b < 0:
-            raise IndexError("place_targets: a limb's body is out of range")
+        b = limb_body[i]
         f = 0.0
         if touched_any:
             side = cos_yaw[b] * velocity[b, 0] - sin_yaw[b] * velocity[b, 2]
@@ -159,23 +164,27 @@ def place_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
                displacement, height, hips, reach, fade, faded, turns, ca, sa, length, have_length, cap,
                lead_stretch, min_ny, new, hit, normal_y):
     """Every target led, cast and checked into ``new``, ``hit``, ``normal_y``; returns 0 (all found a foothold),
-    1 (some did not) or 2 (a lead near its cap and no ``length``: ``new[:, 0]``, ``new[:, 2]`` hold the leads'
-    x, z for numpy's ``hypot``; the outputs are otherwise unfilled)."""
+    1 (some did not), 2 (a lead near its cap and no ``length``: ``new[:, 0]``, ``new[:, 2]`` hold the leads'
+    x, z for numpy's ``hypot``; the outputs are otherwise unfilled) or -1 (an array of the wrong length,
+    nothing written). ``limb_body`` must be in range (:func:`place_prepass` checks it)."""
     B, L = position.shape[0], limb_body.shape[0]
-    for n in (movement_speed.shape[0], weight.shape[0], sprint.shape[0], sprint_multiplier.shape[0],
-              step_size.shape[0]):
-        _check(B, L, n, 0)
+    for n in (cos_yaw.shape[0], movement_speed.shape[0], weight.shape[0], sprint.shape[0],
+              sprint_multiplier.shape[0], step_size.shape[0]):
+        if n != B:
+            return -1
     for n in (rest_offset.shape[0], displacement.shape[0], height.shape[0], hips.shape[0], reach.shape[0],
               new.shape[0], hit.shape[0], normal_y.shape[0]):
-        _check(B, L, n, 1)
+        if n != L:
+            return -1
+    for n in (position.shape[1], rest_offset.shape[1], displacement.shape[1], hips.shape[1], new.shape[1]):
+        if n != 3:
+            return -1
     lx = np.empty(L)
     ly = np.empty(L)
     lz = np.empty(L)
     unsure = False
     for i in range(L):
-        b = checked_row(limb_body[i], B, True)
-        if b < 0:
-            raise IndexError("place_targets: a limb's body is out of range")
+        b = limb_body[i]  # in range: the prepass checked
         # footing.walk_leads
         full = movement_speed[b] / weight[b] * (sprint_multiplier[b] if sprint[b] else 1.0)
         if full > LEAD_SPEED_FLOOR:
@@ -264,23 +273,27 @@ def score_targets(terrain, position, hips, reach, normal_y, grounded, start, eve
     t = DEFAULT_TERMS if terms is None else terms
     field, (bx0, bx1, bz0, bz1) = _bare(terrain)
     lo = t.min_normal_y
-    score_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1, bz0,
+    ok = score_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1, bz0,
                bz1, position, hips, reach, normal_y, grounded, start, every, t.radii, t.ring_x, t.ring_z,
                t.jump_high, t.jump_high - t.jump_low, lo, t.good_normal_y - lo, 1.0 - t.reach_good, t.reach_close,
                t.reach_close_good - t.reach_close, edge, score)
+    if not ok:
+        check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score)  # the named error
+    return edge, score
 
 
 @kernel
 def score_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position, hips, reach, normal_y, grounded,
                start, every, radii, ring_x, ring_z, high, span, min_ny, normal_span, reach_good_span, close,
                close_span, edge, score):
-    """The edge terms of rows ``start::every`` into ``edge``, then every row's score into ``score``."""
+    """The edge terms of rows ``start::every`` into ``edge``, then every row's score into ``score``; False (nothing
+    written) for an array of the wrong length, ``every`` < 1 or ``start`` < 0."""
     L = position.shape[0]
     for n in (hips.shape[0], reach.shape[0], normal_y.shape[0], grounded.shape[0], edge.shape[0], score.shape[0]):
         if n != L:
-            raise ValueError("score_targets: an array's length is not the targets' count")
-    if every < 1 or start < 0:
-        raise ValueError("score_targets: start must be at least 0 and every at least 1")
+            return False
+    if every < 1 or start < 0 or position.shape[1] != 3 or hips.shape[1] != 3:
+        return False
     S = ring_x.shape[0]
     for i in range(start, L, every):
         x, y, z = position[i, 0], position[i, 1], position[i, 2]
@@ -306,3 +319,4 @@ def score_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
                      position[i, 2] - hips[i, 2], reach[i], edge[i], min_ny, normal_span, reach_good_span, close,
                      close_span)
         score[i] = s if grounded[i] else 0.0
+    return True

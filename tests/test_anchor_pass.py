@@ -1,0 +1,116 @@
+"""Anchoring's compiled passes (core.anchor's twins) leave every tick's targets and scores as the numpy path's.
+
+Walks on ground whose pits' walls and whose edge leave some targets with no
+foothold (the nearer-foothold fallback runs), turning while walking fast (the
+turn lead near its cap asks numpy for its length) and strafing (the stagger
+fades), with the two twins on and off; every tick's ``Target`` columns must
+be the same bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from ecs_loco import Terrain  # noqa: E402
+from ecs_loco.components import Target  # noqa: E402
+from ecs_loco.core import jit  # noqa: E402
+from ecs_loco.core.compiled import anchor as anchor_twins  # noqa: E402
+from ecs_loco.simulation import Simulation  # noqa: E402
+
+PASSES = ("ecs_loco.core.anchor.place_targets", "ecs_loco.core.anchor.score_targets")
+
+
+def _pits(extent=6.0, cell=0.125):
+    """Flat ground ``2 * extent`` wide with square pits 0.5 m wide and 0.8 m deep every 1.25 m (steep walls)."""
+    n = round(2 * extent / cell) + 1
+    axis = np.linspace(-extent, extent, n)
+    X, Z = np.meshgrid(axis, axis)
+    inside = (Z >= 1.0) & (np.mod(X + 100.0, 1.25) < 0.5) & (np.mod(Z, 1.25) < 0.5)
+    return Terrain.from_heights(np.where(inside, -0.8, 0.0), cell, origin=(-extent, -extent))
+
+
+def _walk(terrain, creature, intents, ticks, statuses):
+    """Hash of every tick's Target columns; ``statuses`` gathers the compiled pass's exits where it ran."""
+    sim = Simulation(terrain, seed=3)
+    ids = [sim.spawn(creature, x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
+    h = hashlib.sha256()
+    for t in range(ticks):
+        if t % 60 == 0:
+            for i, c in enumerate(ids):
+                sim.drive(c, **intents[(t // 60 + i) % len(intents)])
+        sim.step()
+        tg = sim.world.limb[Target]
+        for a in (tg.position, tg.grounded, tg.score, tg.edge):
+            h.update(np.ascontiguousarray(a).tobytes())
+    sim.close()
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("creature", ["spider", "alien_crab"])
+def test_the_compiled_anchoring_passes_give_the_numpy_bits_tick_by_tick(creature, monkeypatch):
+    statuses: list[int] = []
+    place_into = anchor_twins.place_into
+
+    def counted(*args):
+        status = place_into(*args)
+        statuses.append(status)
+        return status
+
+    monkeypatch.setattr(anchor_twins, "place_into", counted)
+    intents = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
+               {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
+    terrain = _pits()
+    with jit.use(True):
+        on = _walk(terrain, creature, intents, 360, statuses)
+        ran = list(statuses)
+        with jit.without(*PASSES):
+            off = _walk(terrain, creature, intents, 360, statuses)
+    assert len(ran) >= 360  # the compiled pass took every tick (a bare heightfield)
+    assert len(statuses) == len(ran)  # and none with the twins off
+    assert ran.count(1) > 0, "no tick left a target without a foothold (the fallback untested)"
+    assert ran.count(2) > 0, "no lead came near its cap (numpy's length untested)"
+    assert on == off
+
+
+def test_a_ground_with_a_walkable_top_keeps_the_numpy_passes():
+    rocky = _pits()
+    rocky.add_box((0.0, 0.2, 0.0), (1.0, 0.4, 1.0), untraversable=False)
+    assert rocky.bare_heightfield() is None
+    field, footprint = _pits().bare_heightfield()
+    assert footprint == (-6.0, 6.0, -6.0, 6.0) and field.nx == 97
+    twin = jit.TWINS[PASSES[0]]
+    assert not twin.applies(rocky, *([None] * 26))
+
+
+def test_the_passes_name_the_argument_of_a_wrong_length_on_either_kernels():
+    from ecs_loco.core import anchor
+
+    rng = np.random.default_rng(0)
+    B, L = 2, 6
+    lb = np.repeat(np.arange(B), 3)
+    body = [np.zeros((B, 3)), np.ones(B), np.zeros(B), np.zeros(B), np.zeros((B, 3)), np.ones(B), np.zeros(B),
+            np.ones(B), np.ones(B), np.zeros(B, bool), np.ones(B), np.full(B, 0.3)]
+    limb = [rng.normal(size=(L, 3)), np.zeros((L, 3)), np.zeros(L), np.zeros((L, 3)) + [0, 0.4, 0], np.ones(L),
+            np.ones(L), np.full(L, 0.3), np.full(L, 0.2)]
+    knobs = anchor.PlaceKnobs(0.85, 0.75, 0.5, 55.0)
+    terrain = Terrain.flat(10.0)
+    for flag in (False, True):
+        with jit.use(flag):
+            short = list(limb)
+            short[4] = np.ones(L - 1)
+            with pytest.raises(ValueError, match="reach must have one row per limb"):
+                anchor.place_targets(terrain, *body, lb, *short, None, knobs, np.zeros((L, 3)), np.zeros(L, bool),
+                                     np.zeros(L))
+            bad = lb.copy()
+            bad[2] = 5
+            with pytest.raises(IndexError, match="limb_body must index the 2 bodies"):
+                anchor.place_targets(terrain, *body, bad, *limb, None, knobs, np.zeros((L, 3)), np.zeros(L, bool),
+                                     np.zeros(L))
+            with pytest.raises(ValueError, match="every"):
+                anchor.score_targets(terrain, np.zeros((L, 3)), np.zeros((L, 3)), np.ones(L), np.ones(L),
+                                     np.ones(L, bool), 0, 0, np.ones(L), np.zeros(L))
