@@ -123,7 +123,10 @@ class Anchoring(LocomotionSystem):
             x, y, z, hit = self._nearer_foothold(w, hips, new[:, 0], new[:, 1], new[:, 2], hit)
             new[:, 0], new[:, 1], new[:, 2] = x, y, z
         tg.grounded[:] = hit
-        tg.position[:] = where_rows(hit, new, tg.position)
+        if fallback is None:
+            tg.position[:] = new  # every target found its foothold
+        else:
+            tg.position[:] = where_rows(hit, new, tg.position)
         self._score(w, tg, hips, normal_y, fallback)
 
     def _knobs(self, w) -> PlaceKnobs:
