@@ -111,23 +111,31 @@ class Anchoring(LocomotionSystem):
         hips = w.hips()
         L = w.L
         new, hit, normal_y = np.empty((L, 3)), np.empty(L, bool), np.empty(L)
-        # Placed, led and cast in one pass (core.anchor.place_targets: compiled on a bare heightfield).
+        every = w.tuning.anchoring.edge_every
+        terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
+        start = int(w.tick % every)
+        # Placed, led, cast and, where every target found its foothold, written and scored in one pass
+        # (core.anchor.place_targets: compiled on a bare heightfield).
         *_, missed = place_targets(
             w.terrain, T.position, cy, sy, speed, v, M.speed_scale, M.yaw_rate, P.movement_speed, w.body_weight(),
             w.body[MovementIntent].sprint, P.sprint_multiplier, P.step_size, w.limb_body, tg.rest_offset,
             tg.displacement, tg.position[:, 1], hips, w.reach, geo.radius, geo.duration, geo.max_lead,
-            rhythm_stagger_fade(w), self._knobs(w), new, hit, normal_y)
-        fallback = None
-        if missed:
-            fallback = ~hit
-            x, y, z, hit = self._nearer_foothold(w, hips, new[:, 0], new[:, 1], new[:, 2], hit)
-            new[:, 0], new[:, 1], new[:, 2] = x, y, z
+            rhythm_stagger_fade(w), self._knobs(w), new, hit, normal_y, tg.position, tg.grounded, tg.edge, tg.score,
+            start, every, terms)
+        if not missed:
+            return
+        fallback = ~hit
+        x, y, z, hit = self._nearer_foothold(w, hips, new[:, 0], new[:, 1], new[:, 2], hit)
+        new[:, 0], new[:, 1], new[:, 2] = x, y, z
         tg.grounded[:] = hit
-        if fallback is None:
-            tg.position[:] = new  # every target found its foothold
-        else:
-            tg.position[:] = where_rows(hit, new, tg.position)
-        self._score(w, tg, hips, normal_y, fallback)
+        tg.position[:] = where_rows(hit, new, tg.position)
+        score_targets(w.terrain, tg.position, hips, w.reach, normal_y, tg.grounded, start, every, tg.edge, tg.score,
+                      terms=terms)
+        # Targets moved in toward the hip (or kept) were not where the normal was read: score them afresh.
+        r = np.flatnonzero(fallback)
+        p = tg.position
+        score, _, _ = score_footholds(w.terrain, p[r, 0], p[r, 2], hips[r], w.reach[r], terms=terms)
+        tg.score[r] = np.where(tg.grounded[r], score, 0.0)
 
     def _knobs(self, w) -> PlaceKnobs:
         """The pass's :class:`PlaceKnobs`, made again only when the tuning records change."""
@@ -137,20 +145,6 @@ class Anchoring(LocomotionSystem):
             self._knob_key, self._knob_value = key, PlaceKnobs(a.lead_stretch, a.turn_lead, a.stagger_ahead,
                                                                key[1].max_slope_deg)
         return self._knob_value
-
-    @staticmethod
-    def _score(w, tg, hips, normal_y, fallback) -> None:
-        """Write ``Target.score`` (and refresh ``Target.edge`` for this tick's share of limbs)."""
-        every = w.tuning.anchoring.edge_every
-        terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
-        score_targets(w.terrain, tg.position, hips, w.reach, normal_y, tg.grounded, int(w.tick % every), every,
-                      tg.edge, tg.score, terms=terms)
-        if fallback is not None:
-            # Targets moved in toward the hip (or kept) were not where the normal was read: score them afresh.
-            r = np.flatnonzero(fallback)
-            p = tg.position
-            score, _, _ = score_footholds(w.terrain, p[r, 0], p[r, 2], hips[r], w.reach[r], terms=terms)
-            tg.score[r] = np.where(tg.grounded[r], score, 0.0)
 
     @staticmethod
     def _nearer_foothold(w, hips, x, y, z, hit):

@@ -84,7 +84,7 @@ def test_a_ground_with_a_walkable_top_keeps_the_numpy_passes():
     field, footprint = _pits().bare_heightfield()
     assert footprint == (-6.0, 6.0, -6.0, 6.0) and field.nx == 97
     twin = jit.TWINS[PASSES[0]]
-    assert not twin.applies(rocky, *([None] * 26))
+    assert not twin.applies(rocky, *([None] * 30), 0, 12, None)
 
 
 def test_the_passes_name_the_argument_of_a_wrong_length_on_either_kernels():
@@ -99,18 +99,24 @@ def test_the_passes_name_the_argument_of_a_wrong_length_on_either_kernels():
             np.ones(L), np.full(L, 0.3), np.full(L, 0.2)]
     knobs = anchor.PlaceKnobs(0.85, 0.75, 0.5, 55.0)
     terrain = Terrain.flat(10.0)
+    from ecs_loco.core.foothold_score import DEFAULT_TERMS
+
+    def outputs(every=12):
+        return (np.zeros((L, 3)), np.zeros(L, bool), np.zeros(L), np.zeros((L, 3)), np.zeros(L, bool), np.ones(L),
+                np.zeros(L), 0, every, DEFAULT_TERMS)
+
     for flag in (False, True):
         with jit.use(flag):
             short = list(limb)
             short[4] = np.ones(L - 1)
             with pytest.raises(ValueError, match="reach must have one row per limb"):
-                anchor.place_targets(terrain, *body, lb, *short, None, knobs, np.zeros((L, 3)), np.zeros(L, bool),
-                                     np.zeros(L))
+                anchor.place_targets(terrain, *body, lb, *short, None, knobs, *outputs())
             bad = lb.copy()
             bad[2] = 5
             with pytest.raises(IndexError, match="limb_body must index the 2 bodies"):
-                anchor.place_targets(terrain, *body, bad, *limb, None, knobs, np.zeros((L, 3)), np.zeros(L, bool),
-                                     np.zeros(L))
+                anchor.place_targets(terrain, *body, bad, *limb, None, knobs, *outputs())
+            with pytest.raises(ValueError, match="every at least 1"):
+                anchor.place_targets(terrain, *body, lb, *limb, None, knobs, *outputs(every=0))
             with pytest.raises(ValueError, match="every"):
                 anchor.score_targets(terrain, np.zeros((L, 3)), np.zeros((L, 3)), np.ones(L), np.ones(L),
                                      np.ones(L, bool), 0, 0, np.ones(L), np.zeros(L))

@@ -814,12 +814,13 @@ def _circles_to_probe(rng):
 
 # Anchoring's two passes (ANCHOR, issue 19): placement and cast, and the score, on bare and rocky ground.
 
-def _anchor_limbs(rng, B=40, per=8, turning=True, sideways=True):
+def _anchor_limbs(rng, B=40, per=8, turning=True, sideways=True, spread=8.5):
     """Bodies and limbs for ``anchor.place_targets`` (terrain, knobs and outputs left to the caller)."""
     L = B * per
     lb = np.repeat(np.arange(B), per)
     yaw = rng.uniform(-np.pi, np.pi, B)
-    position = np.stack([rng.uniform(-8.5, 8.5, B), rng.uniform(0.0, 1.0, B), rng.uniform(-8.5, 8.5, B)], axis=1)
+    position = np.stack([rng.uniform(-spread, spread, B), rng.uniform(0.0, 1.0, B), rng.uniform(-spread, spread, B)],
+                        axis=1)
     ahead = np.stack([np.sin(yaw), np.zeros(B), np.cos(yaw)], axis=1)
     velocity = ahead * rng.uniform(0.0, 2.0, B)[:, None]
     if sideways:
@@ -837,8 +838,11 @@ def _anchor_limbs(rng, B=40, per=8, turning=True, sideways=True):
             rng.uniform(0.1, 0.6, L), rng.uniform(0.0, 0.4, L))
 
 
-def _anchor_outputs(L):
-    return np.zeros((L, 3)), np.zeros(L, bool), np.zeros(L)
+def _anchor_outputs(L, rng=None, start=5, every=12, terms=None):
+    """The outputs of ``anchor.place_targets``: the cast, then the targets, their scores and the score's rows."""
+    rng = np.random.default_rng(4) if rng is None else rng
+    return (np.zeros((L, 3)), np.zeros(L, bool), np.zeros(L), rng.normal(size=(L, 3)), rng.random(L) < 0.5,
+            rng.uniform(0.0, 1.0, L), np.zeros(L), start, every, foothold_score.DEFAULT_TERMS if terms is None else terms)
 
 
 @inputs("ecs_loco.core.anchor.place_targets")
@@ -860,6 +864,15 @@ def _place_targets(rng):
         cases[f"{name}, sideways, no turn"] = ((T, *strafe, rhythm, knobs, *_anchor_outputs(L)), {})
         none = _anchor_limbs(rng, B=3, per=0)
         cases[f"{name}, no limbs"] = ((T, *none, None, knobs, *_anchor_outputs(0)), {})
+        # Every target on ground it may stand on (the pass writes and scores them).
+        settled = list(_anchor_limbs(rng, spread=4.0))
+        settled[17] = np.full(L, 3.0)  # reach
+        easy = anchor.PlaceKnobs(0.85, 0.75, 0.5, 89.0)
+        other = foothold_score.score_terms(slope_good_deg=10.0, reach_good=0.6, reach_close=0.2, reach_close_good=0.5,
+                                           max_slope_deg=89.0)
+        cases[f"{name}, every target grounded"] = ((T, *settled, None, easy, *_anchor_outputs(L)), {})
+        cases[f"{name}, every target grounded, each edge refreshed"] = (
+            (T, *settled, rhythm, easy, *_anchor_outputs(L, start=0, every=1, terms=other)), {})
     return cases
 
 

@@ -81,6 +81,10 @@ def check_place_args(args: tuple) -> None:
                     ("displacement", args[15]), ("hips", args[17]), ("new", args[24])):
         if np.ndim(a) != 2 or np.shape(a)[1] != 3:
             raise ValueError(f"{name} must be points (n, 3), got shape {np.shape(a)}")
+    for name, a in (("targets", args[27]), ("grounded", args[28]), ("edge", args[29]), ("score", args[30])):
+        if len(a) != L:
+            raise ValueError(f"{name} must have one row per limb ({L}), got shape {np.shape(a)}")
+    check_score_args(args[27], args[17], args[18], args[26], args[28], args[31], args[32], args[29], args[30])
     lb = args[13]
     if L and (lb.min() < 0 or lb.max() >= B):
         raise IndexError(f"limb_body must index the {B} bodies, got values from {lb.min()} to {lb.max()}")
@@ -93,8 +97,11 @@ def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, si
                   step_size: np.ndarray, limb_body: np.ndarray, rest_offset: np.ndarray, displacement: np.ndarray,
                   height: np.ndarray, hips: np.ndarray, reach: np.ndarray, radius: np.ndarray, duration: np.ndarray,
                   max_lead: np.ndarray, rhythm_fade: np.ndarray | None, knobs: PlaceKnobs, new: np.ndarray,
-                  hit: np.ndarray, normal_y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """Place every limb's target and cast it onto the ground: ``(new, hit, normal_y, missed)``.
+                  hit: np.ndarray, normal_y: np.ndarray, targets: np.ndarray, grounded: np.ndarray, edge: np.ndarray,
+                  score: np.ndarray, start: int, every: int, terms: ScoreTerms) -> tuple:
+    """Place every limb's target, cast it onto the ground and, where all found a foothold, write and score them.
+
+    Returns ``(new, hit, normal_y, targets, grounded, edge, score, missed)``, the arrays it filled.
 
     Bodies ``(B,)``: ``position`` ``(B, 3)``, the yaw's ``cos_yaw``/``sin_yaw``, ``ground_speed`` (m/s, the
     plan-view length of ``velocity`` ``(B, 3)``, before ``speed_scale``), ``yaw_rate`` (rad/s), and
@@ -112,16 +119,21 @@ def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, si
     from a reach over the hip (:func:`foothold_with_normal`); ground as far from the hip as the reach is no
     foothold. Into ``new`` ``(L, 3)`` the led target at the ground's height, ``hit`` ``(L,)`` bool whether it
     is a foothold, ``normal_y`` ``(L,)`` the up component of the ground's normal there (1 on a raised top);
-    returned with ``missed``, whether any target found no foothold.
+    ``missed``: whether any target found no foothold. Where none missed (the common case), the targets
+    are written too: ``targets`` ``(L, 3)`` (``Target.position``, whose y ``height`` may be a view of) the
+    new targets, ``grounded`` ``(L,)`` all True, and ``edge``, ``score`` ``(L,)`` by :func:`score_targets`
+    (rows ``start::every`` of the edge term refreshed, ``terms`` the score's). Where some missed, those four
+    are left as they were, for the caller's fallback.
 
     Raises:
-        ValueError: an array whose length is not its bodies' or limbs' count.
+        ValueError: an array whose length is not its bodies' or limbs' count, points not ``(n, 3)``,
+            ``every`` < 1 or ``start`` < 0.
         IndexError: a ``limb_body`` entry that is no body's.
     """
     check_place_args((terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate,
                       movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset,
                       displacement, height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new, hit,
-                      normal_y))
+                      normal_y, targets, grounded, edge, score, start, every, terms))
     lb = limb_body
     lead = walk_leads(velocity, speed_scale, movement_speed, weight, sprint, sprint_multiplier, step_size, lb)
     base = rest_targets(position, cos_yaw, sin_yaw, lb, rest_offset, displacement, height)
@@ -147,7 +159,12 @@ def place_targets(terrain: Ground, position: np.ndarray, cos_yaw: np.ndarray, si
     new[:, 0], new[:, 1], new[:, 2] = x, y, z
     hit[:] = ok
     normal_y[:] = ny
-    return new, hit, normal_y, not bool(ok.all())
+    missed = not bool(ok.all())
+    if not missed:
+        targets[:] = new
+        grounded[:] = True
+        score_targets(terrain, targets, hips, reach, normal_y, grounded, start, every, edge, score, terms=terms)
+    return new, hit, normal_y, targets, grounded, edge, score, missed
 
 
 def _stagger_fade(cos_yaw, sin_yaw, speed, velocity, yaw_rate, limb_body, radius, stagger_ahead):

@@ -44,27 +44,30 @@ def _bare(terrain):
 def place_targets_applies(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate,
                           movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset,
                           displacement, height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new,
-                          hit, normal_y) -> bool:
-    """A ground that is a bare heightfield (its optional member ``bare_heightfield``)."""
-    return _bare(terrain) is not None
+                          hit, normal_y, targets, grounded, edge, score, start, every, terms) -> bool:
+    """A ground that is a bare heightfield (its optional member ``bare_heightfield``), whole-number
+    ``start`` and ``every``."""
+    return type(start) is int and type(every) is int and _bare(terrain) is not None
 
 
 def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate,
                   movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset, displacement,
-                  height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y):
+                  height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y, targets,
+                  grounded, edge, score, start, every, terms):
     """``anchor.place_targets`` on a bare heightfield: two compiled loops around numpy's trigonometry."""
     field, (bx0, bx1, bz0, bz1) = _bare(terrain)
     L = len(limb_body)
     angle, fade = np.empty(L), np.empty(L)
     rhythm = _EMPTY if rhythm_fade is None else rhythm_fade
-    every = (terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, movement_speed,
+    given = (terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, movement_speed,
              weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset, displacement, height, hips, reach,
-             radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y)
+             radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y, targets, grounded, edge, score, start,
+             every, terms)
     flags = place_prepass(cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, limb_body, radius,
                           duration, max_lead, rhythm, rhythm_fade is not None, float(knobs.stagger_ahead),
                           angle, fade)
     if flags < 0:
-        check_place_args(every)  # raises the reference's error, naming the argument
+        check_place_args(given)  # raises the reference's error, naming the argument
     turns, faded = bool(flags & 1), bool(flags & 2)
     if turns:
         ca, sa = np.cos(angle), np.sin(angle)
@@ -73,15 +76,20 @@ def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, s
     args = (field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1, bz0, bz1,
             position, cos_yaw, sin_yaw, velocity, speed_scale, movement_speed, weight, sprint, sprint_multiplier,
             step_size, limb_body, rest_offset, displacement, height, hips, reach, fade, faded, turns, ca, sa)
-    knob = (float(knobs.turn_lead), float(knobs.lead_stretch), min_normal_y(knobs.max_slope_deg))
-    status = place_into(*args, _EMPTY, False, *knob, new, hit, normal_y)
-    if status < 0:
-        check_place_args(every)
+    t = terms
+    lo = t.min_normal_y
+    knob = (float(knobs.turn_lead), float(knobs.lead_stretch), min_normal_y(knobs.max_slope_deg), new, hit,
+            normal_y, targets, grounded, edge, score, start, every, t.radii, t.ring_x, t.ring_z, t.jump_high,
+            t.jump_high - t.jump_low, lo, t.good_normal_y - lo, 1.0 - t.reach_good, t.reach_close,
+            t.reach_close_good - t.reach_close)
+    status = place_into(*args, _EMPTY, False, *knob)
     if status == 2:
         # Some lead near its cap: its length from numpy (the loop left the leads' x, z in new's columns).
         length = np.hypot(new[:, 0], new[:, 2])
-        status = place_into(*args, length, True, *knob, new, hit, normal_y)
-    return new, hit, normal_y, status == 1
+        status = place_into(*args, length, True, *knob)
+    if status < 0:
+        check_place_args(given)
+    return new, hit, normal_y, targets, grounded, edge, score, status == 1
 
 
 @kernel
@@ -162,11 +170,13 @@ def _turn_angle(om, ground_speed, radius, duration, cap):
 def place_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position, cos_yaw, sin_yaw, velocity,
                speed_scale, movement_speed, weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset,
                displacement, height, hips, reach, fade, faded, turns, ca, sa, length, have_length, cap,
-               lead_stretch, min_ny, new, hit, normal_y):
+               lead_stretch, min_ny, new, hit, normal_y, targets, grounded, edge, score, start, every, radii, ring_x,
+               ring_z, high, span, score_min_ny, normal_span, reach_good_span, close, close_span):
     """Every target led, cast and checked into ``new``, ``hit``, ``normal_y``; returns 0 (all found a foothold),
     1 (some did not), 2 (a lead near its cap and no ``length``: ``new[:, 0]``, ``new[:, 2]`` hold the leads'
     x, z for numpy's ``hypot``; the outputs are otherwise unfilled) or -1 (an array of the wrong length,
-    nothing written). ``limb_body`` must be in range (:func:`place_prepass` checks it)."""
+    nothing written). ``limb_body`` must be in range (:func:`place_prepass` checks it). Where it returns 0
+    it has also written ``targets``, ``grounded`` and, by :func:`score_rows`, ``edge`` and ``score``."""
     B, L = position.shape[0], limb_body.shape[0]
     for n in (cos_yaw.shape[0], movement_speed.shape[0], weight.shape[0], sprint.shape[0],
               sprint_multiplier.shape[0], step_size.shape[0]):
@@ -176,9 +186,15 @@ def place_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
               new.shape[0], hit.shape[0], normal_y.shape[0]):
         if n != L:
             return -1
-    for n in (position.shape[1], rest_offset.shape[1], displacement.shape[1], hips.shape[1], new.shape[1]):
+    for n in (targets.shape[0], grounded.shape[0], edge.shape[0], score.shape[0]):
+        if n != L:
+            return -1
+    for n in (position.shape[1], rest_offset.shape[1], displacement.shape[1], hips.shape[1], new.shape[1],
+              targets.shape[1]):
         if n != 3:
             return -1
+    if every < 1 or start < 0:
+        return -1
     lx = np.empty(L)
     ly = np.empty(L)
     lz = np.empty(L)
@@ -245,7 +261,15 @@ def place_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
         hit[i] = ok
         normal_y[i] = ny if on_field else 1.0
         missed = missed or not ok
-    return 1 if missed else 0
+    if missed:
+        return 1
+    for i in range(L):
+        targets[i, 0], targets[i, 1], targets[i, 2] = new[i, 0], new[i, 1], new[i, 2]
+        grounded[i] = True
+    score_rows(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, targets, hips, reach, normal_y, grounded,
+               start, every, radii, ring_x, ring_z, high, span, score_min_ny, normal_span, reach_good_span, close,
+               close_span, edge, score)
+    return 0
 
 
 @kernel
@@ -273,10 +297,10 @@ def score_targets(terrain, position, hips, reach, normal_y, grounded, start, eve
     t = DEFAULT_TERMS if terms is None else terms
     field, (bx0, bx1, bz0, bz1) = _bare(terrain)
     lo = t.min_normal_y
-    ok = score_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1, bz0,
-               bz1, position, hips, reach, normal_y, grounded, start, every, t.radii, t.ring_x, t.ring_z,
-               t.jump_high, t.jump_high - t.jump_low, lo, t.good_normal_y - lo, 1.0 - t.reach_good, t.reach_close,
-               t.reach_close_good - t.reach_close, edge, score)
+    ok = score_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1,
+                    bz0, bz1, position, hips, reach, normal_y, grounded, start, every, t.radii, t.ring_x, t.ring_z,
+                    t.jump_high, t.jump_high - t.jump_low, lo, t.good_normal_y - lo, 1.0 - t.reach_good,
+                    t.reach_close, t.reach_close_good - t.reach_close, edge, score)
     if not ok:
         check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score)  # the named error
     return edge, score
@@ -294,6 +318,19 @@ def score_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
             return False
     if every < 1 or start < 0 or position.shape[1] != 3 or hips.shape[1] != 3:
         return False
+    score_rows(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position, hips, reach, normal_y, grounded,
+               start, every, radii, ring_x, ring_z, high, span, min_ny, normal_span, reach_good_span, close,
+               close_span, edge, score)
+    return True
+
+
+@kernel
+def score_rows(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position, hips, reach, normal_y, grounded,
+               start, every, radii, ring_x, ring_z, high, span, min_ny, normal_span, reach_good_span, close,
+               close_span, edge, score):
+    """The edge terms of rows ``start::every`` into ``edge``, then every row's score into ``score`` (lengths
+    checked by the caller)."""
+    L = position.shape[0]
     S = ring_x.shape[0]
     for i in range(start, L, every):
         x, y, z = position[i, 0], position[i, 1], position[i, 2]
@@ -319,4 +356,3 @@ def score_into(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
                      position[i, 2] - hips[i, 2], reach[i], edge[i], min_ny, normal_span, reach_good_span, close,
                      close_span)
         score[i] = s if grounded[i] else 0.0
-    return True
