@@ -55,41 +55,75 @@ def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, s
                   height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y, targets,
                   grounded, edge, score, start, every, terms):
     """``anchor.place_targets`` on a bare heightfield: two compiled loops around numpy's trigonometry."""
-    field, (bx0, bx1, bz0, bz1) = _bare(terrain)
     L = len(limb_body)
     angle, fade = np.empty(L), np.empty(L)
-    rhythm = _EMPTY if rhythm_fade is None else rhythm_fade
-    given = (terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, movement_speed,
-             weight, sprint, sprint_multiplier, step_size, limb_body, rest_offset, displacement, height, hips, reach,
-             radius, duration, max_lead, rhythm_fade, knobs, new, hit, normal_y, targets, grounded, edge, score, start,
-             every, terms)
     flags = place_prepass(cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate, limb_body, radius,
-                          duration, max_lead, rhythm, rhythm_fade is not None, float(knobs.stagger_ahead),
-                          angle, fade)
+                          duration, max_lead, _EMPTY if rhythm_fade is None else rhythm_fade, rhythm_fade is not None,
+                          knobs.stagger_ahead, angle, fade)
     if flags < 0:
-        check_place_args(given)  # raises the reference's error, naming the argument
-    turns, faded = bool(flags & 1), bool(flags & 2)
+        _raise_place(locals())
+    turns = bool(flags & 1)
     if turns:
         ca, sa = np.cos(angle), np.sin(angle)
     else:
         ca = sa = angle
-    args = (field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1, bz0, bz1,
-            position, cos_yaw, sin_yaw, velocity, speed_scale, movement_speed, weight, sprint, sprint_multiplier,
-            step_size, limb_body, rest_offset, displacement, height, hips, reach, fade, faded, turns, ca, sa)
-    t = terms
-    lo = t.min_normal_y
-    knob = (float(knobs.turn_lead), float(knobs.lead_stretch), min_normal_y(knobs.max_slope_deg), new, hit,
-            normal_y, targets, grounded, edge, score, start, every, t.radii, t.ring_x, t.ring_z, t.jump_high,
-            t.jump_high - t.jump_low, lo, t.good_normal_y - lo, 1.0 - t.reach_good, t.reach_close,
-            t.reach_close_good - t.reach_close)
-    status = place_into(*args, _EMPTY, False, *knob)
+    args = (*_grid(terrain), position, cos_yaw, sin_yaw, velocity, speed_scale, movement_speed, weight, sprint,
+            sprint_multiplier, step_size, limb_body, rest_offset, displacement, height, hips, reach, fade,
+            bool(flags & 2), turns, ca, sa)
+    tail = (*_place_knobs(knobs), new, hit, normal_y, targets, grounded, edge, score, start, every, *_score_knobs(terms))
+    status = place_into(*args, _EMPTY, False, *tail)
     if status == 2:
         # Some lead near its cap: its length from numpy (the loop left the leads' x, z in new's columns).
         length = np.hypot(new[:, 0], new[:, 2])
-        status = place_into(*args, length, True, *knob)
+        status = place_into(*args, length, True, *tail)
     if status < 0:
-        check_place_args(given)
+        _raise_place(locals())
     return new, hit, normal_y, targets, grounded, edge, score, status == 1
+
+
+_PLACE_ARGS = ("terrain", "position", "cos_yaw", "sin_yaw", "ground_speed", "velocity", "speed_scale", "yaw_rate",
+               "movement_speed", "weight", "sprint", "sprint_multiplier", "step_size", "limb_body", "rest_offset",
+               "displacement", "height", "hips", "reach", "radius", "duration", "max_lead", "rhythm_fade", "knobs",
+               "new", "hit", "normal_y", "targets", "grounded", "edge", "score", "start", "every", "terms")
+
+
+def _raise_place(given: dict) -> None:
+    """Raise the reference's error (naming the argument) for the arguments a compiled loop refused."""
+    check_place_args(tuple(given[name] for name in _PLACE_ARGS))
+    raise AssertionError("place_targets: the compiled loop refused arguments the reference accepts")  # not reached
+
+
+# One entry each: the grid of the last ground, the numbers of the last knobs and score terms (the systems hand
+# the same objects tick after tick), so a call reads them without a dozen attribute lookups.
+_LAST: dict[str, tuple] = {}
+
+
+def _grid(terrain) -> tuple:
+    """The bare heightfield's grid and footprint as the loops take them."""
+    field, bounds = _bare(terrain)
+    last = _LAST.get("grid")
+    if last is None or last[0] is not field or last[1] is not bounds:
+        last = _LAST["grid"] = (field, bounds, (field.table, field.nx, field.nz, field.x0, field.z0, field.x1,
+                                                field.z1, field.cell, *bounds))
+    return last[2]
+
+
+def _place_knobs(knobs) -> tuple:
+    last = _LAST.get("knobs")
+    if last is None or last[0] is not knobs:
+        last = _LAST["knobs"] = (knobs, (float(knobs.turn_lead), float(knobs.lead_stretch),
+                                         min_normal_y(knobs.max_slope_deg)))
+    return last[1]
+
+
+def _score_knobs(terms) -> tuple:
+    last = _LAST.get("terms")
+    if last is None or last[0] is not terms:
+        t, lo = terms, terms.min_normal_y
+        last = _LAST["terms"] = (terms, (t.radii, t.ring_x, t.ring_z, t.jump_high, t.jump_high - t.jump_low, lo,
+                                         t.good_normal_y - lo, 1.0 - t.reach_good, t.reach_close,
+                                         t.reach_close_good - t.reach_close))
+    return last[1]
 
 
 @kernel
@@ -294,13 +328,8 @@ def score_targets_applies(terrain, position, hips, reach, normal_y, grounded, st
 
 def score_targets(terrain, position, hips, reach, normal_y, grounded, start, every, edge, score, *, terms=None):
     """``anchor.score_targets`` on a bare heightfield in one loop."""
-    t = DEFAULT_TERMS if terms is None else terms
-    field, (bx0, bx1, bz0, bz1) = _bare(terrain)
-    lo = t.min_normal_y
-    ok = score_into(field.table, field.nx, field.nz, field.x0, field.z0, field.x1, field.z1, field.cell, bx0, bx1,
-                    bz0, bz1, position, hips, reach, normal_y, grounded, start, every, t.radii, t.ring_x, t.ring_z,
-                    t.jump_high, t.jump_high - t.jump_low, lo, t.good_normal_y - lo, 1.0 - t.reach_good,
-                    t.reach_close, t.reach_close_good - t.reach_close, edge, score)
+    ok = score_into(*_grid(terrain), position, hips, reach, normal_y, grounded, start, every,
+                    *_score_knobs(DEFAULT_TERMS if terms is None else terms), edge, score)
     if not ok:
         check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score)  # the named error
     return edge, score
