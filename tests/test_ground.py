@@ -138,7 +138,7 @@ def test_an_object_missing_a_member_is_refused_with_a_message_naming_the_member(
 #: What a ground of meshes answers beyond the protocol (``ecs_loco.MeshGround``).
 CAST_CAPABILITIES = {"raycast", "spherecast", "nearest_surface"}
 #: Optional members a ground may answer faster than the protocol's questions (asked only after a check).
-SCREEN_CAPABILITIES = {"circles_to_probe"}
+SCREEN_CAPABILITIES = {"circles_to_probe", "bare_heightfield"}
 
 
 def _scanned_sources() -> list[Path]:
