@@ -3,7 +3,9 @@
 :func:`place_targets` runs in two loops around numpy's sines and cosines of
 the turn angles (compiled code must not compute them: the jit module's
 docstring): :func:`place_prepass` gives the angles and the stagger fades,
-:func:`place_into` everything else. The turn lead's cap divides by numpy's
+:func:`place_into` everything else (and, where every target found its
+foothold, writes the targets and scores them, :func:`score_rows`, the loop of
+:func:`score_targets` too). The turn lead's cap divides by numpy's
 ``hypot`` of the lead; a lead clearly shorter than its cap (``sqrt`` of the
 squares at most :data:`SURELY_SHORT` of it) is not capped whatever the last
 bit of that ``hypot``, so only a tick with a lead near or over its cap asks
