@@ -118,7 +118,7 @@ def ride_feet(gait, w) -> bool:
     np.exp(s.rate, out=s.decay)
     # The ground under the centres of mass and under the hips in one query (each point's answer is its own),
     # looked up in the pass on a bare heightfield.
-    bare = getattr(w.terrain, "bare_field", None)
+    bare = getattr(w.terrain, "bare_heightfield", None)
     bare = None if bare is None else bare()
     if bare is None:
         ground, hit = w.terrain.ground_at(query[0], query[1], below=query[2])

@@ -64,12 +64,14 @@ square of half side ``radius + margin`` about ``position`` is not at most
 meeting that square, asked in one pass; None where the ground leaves those
 questions to the caller (:class:`Terrain` answers on bare ground only).
 
-Bare heightfield (optional member): ``bare_field() -> (field, (xmin, xmax,
-zmin, zmax)) | None``, the :class:`~ecs_loco.core.heightfield.Heightfield`
-and footprint that are the whole walkable ground (:meth:`Ground.ground_at`
-is then the field's height, hit inside the footprint), for a system that
-looks the ground up inside a compiled pass of its own; None where anything
-else is ground (:class:`Terrain` answers without walkable obstacles only).
+A bare heightfield (optional member): ``bare_heightfield() -> (field, footprint) | None``,
+where the walkable ground is a :class:`ecs_loco.core.heightfield.Heightfield` alone: every
+:meth:`Ground.ground_at` and :meth:`Ground.ground_and_field` is the field's bilinear height
+(and its exact patch normal), with ``hit`` True exactly inside the closed ``footprint``
+``(xmin, xmax, zmin, zmax)``. Anchoring's and Gait's compiled passes then read the grid themselves
+(:mod:`ecs_loco.core.compiled.anchor`, :mod:`ecs_loco.core.compiled.gait_ride`); None, or no such member, keeps
+every ground query on the ground's own methods (:class:`Terrain` answers None while it has
+a walkable obstacle).
 
 Materials (optional member): ``material_at(points (..., 3)) -> (...)``
 object array of the material name of the surface under each point (None

@@ -346,17 +346,6 @@ class Terrain:
             top = np.maximum(top, self.obstacles_meeting(xa, xb, za, zb)[0])
         return np.where(ok, top - bottom, np.inf)
 
-    def bare_field(self) -> tuple[Heightfield, tuple[float, float, float, float]] | None:
-        """The heightfield and its footprint ``(xmin, xmax, zmin, zmax)`` when they are the whole walkable
-        ground (no walkable obstacle), else None.
-
-        :meth:`ground_at` is then the field's bilinear height, hit inside the closed footprint: for a
-        caller that looks the ground up in a compiled pass of its own (:mod:`ecs_loco.systems.gait_ride`).
-        """
-        if self._obstacles.any_walkable():
-            return None
-        return self._field, self._bounds
-
     def circles_to_probe(
         self, position: np.ndarray, radius: np.ndarray, margin: float, limit: np.ndarray
     ) -> tuple[np.ndarray, int] | None:
@@ -373,6 +362,19 @@ class Terrain:
         if self._obstacles.any_walkable() or self.can_block():
             return None
         return self._field.circles_to_probe(position, radius, margin, limit, self._bounds)
+
+    def bare_heightfield(self) -> tuple[Heightfield, tuple[float, float, float, float]] | None:
+        """``(field, footprint)`` where the heightfield alone is the walkable ground, else None.
+
+        With no walkable obstacle, :meth:`ground_at` and :meth:`ground_and_field` answer from ``field``
+        (:class:`ecs_loco.core.heightfield.Heightfield`) alone, and ``hit`` is whether the point lies in
+        ``footprint`` ``(xmin, xmax, zmin, zmax)`` (closed): a compiled pass may then ask the grid itself
+        (untraversable obstacles are no ground, so they change none of these answers). None where a
+        walkable top may raise the ground.
+        """
+        if self._obstacles.any_walkable():
+            return None
+        return self._field, self._bounds
 
     def obstacles_meeting(self, xmin: Any, xmax: Any, zmin: Any, zmax: Any) -> tuple[np.ndarray, np.ndarray]:
         """For plan-view rectangles: ``(walkable_top, wall)``.

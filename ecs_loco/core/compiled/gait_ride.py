@@ -110,7 +110,7 @@ def height_pass(decay, pitch, pitch_target, roll, roll_target, coef, com, positi
 
     ``decay`` ``(B,)`` ``exp`` of the ease's exponent; ``ground``, ``hit`` ``(B + L,)`` the walkable ground
     of :func:`plane_pass` 's ``query``: under the centres of mass, then under the current ``hips`` ``(L, 3)``.
-    With ``lookup`` the ground is the bare heightfield (``Terrain.bare_field``: its ``table``, grid and
+    With ``lookup`` the ground is the bare heightfield (``Terrain.bare_heightfield``: its ``table``, grid and
     footprint ``xmin .. zmax``), looked up here into ``ground`` and ``hit`` as ``Terrain.ground_at`` does; else
     the caller filled them. The height eases toward the plane's height under the centre of mass plus the
     ride height, but no lower than the floor of ``Gait._floor``.
