@@ -69,8 +69,8 @@ def first_calls(ticks: int) -> dict[str, object]:
 
 
 def fill_cache(ticks: int = 2) -> None:
-    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, compiling (and caching) what they run,
-    then mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
+    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, and a fresh one a tick with Gait's fused
+    passes off, compiling (and caching) what they run, then mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
 
     Raises:
         ValueError: ``ticks`` is below 1.
@@ -84,6 +84,15 @@ def fill_cache(ticks: int = 2) -> None:
     if not jit.ENABLED:
         raise RuntimeError("filling the cache needs the compiled kernels: numba installed and ECS_LOCO_JIT not 0")
     demo_like_scene(0).step(ticks)
+    # Gait's numpy path runs only the ticks its fused passes hand back (ecs_loco.systems.gait_ride): a tick of it
+    # here compiles its twins too, so such a tick later does not stall on them.
+    from ecs_loco.systems import gait_ride
+
+    fused, gait_ride.ENABLED = gait_ride.ENABLED, False
+    try:
+        demo_like_scene(0).step(1)
+    finally:
+        gait_ride.ENABLED = fused
     jit.mark_filled()
 
 
