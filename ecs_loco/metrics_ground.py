@@ -14,6 +14,7 @@ import numpy as np
 from ecs_loco.components import Transform
 from ecs_loco.core.vec import dot, norm
 from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.walls import casts_rays
 
 
 def surface_depth(w: LocomotionWorld, points: np.ndarray, limb_rows: np.ndarray
@@ -25,7 +26,12 @@ def surface_depth(w: LocomotionWorld, points: np.ndarray, limb_rows: np.ndarray
     Each point is cast along its body's down from a leg's reach over the
     body (measured along the body's up); ``depth`` is how far the point
     lies under the surface hit (negative: above it), 0 where nothing is hit.
+
+    Raises:
+        TypeError: the world's ground answers no ray casts (a heightfield's depths are vertical gaps).
     """
+    if not casts_rays(w.terrain):
+        raise TypeError(f"surface_depth needs a ground that answers raycast, got {type(w.terrain).__name__}")
     T = w.body[Transform]
     b = w.limb_body[limb_rows]
     up = T.rotation[b][:, :, 1]
