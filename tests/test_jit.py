@@ -1093,11 +1093,11 @@ def test_the_dispatching_kernel_keeps_the_reference_s_name_and_docstring():
 
 def test_the_twin_benchmark_prints_each_twin_s_saving_and_a_verdict(capsys):
     assert bench_twins.main(["--sizes", "1", "--record", "3", "--repeats", "1", "--warmup", "1", "--ab", "1",
-                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.reach.leaves_reach"]) == 0
+                             "--ab-ticks", "2", "--quiet", "--twins", "ecs_loco.core.full_move.full_motion"]) == 0
     out = capsys.readouterr().out
     assert "| 1: calls | 1: saving | 1: ticks | verdict |" in out
-    row = next(line for line in out.splitlines() if line.startswith("| reach.leaves_reach | "))
-    assert float(row.split(" | ")[1]) > 0  # Movement's reach guard runs in every tick
+    row = next(line for line in out.splitlines() if line.startswith("| full_move.full_motion | "))
+    assert float(row.split(" | ")[1]) > 0  # a lone spider's Movement tries its compiled pass every tick
     assert "| all twins | " in out
     with pytest.raises(SystemExit):
         bench_twins.main(["--twins", "nothing"])
