@@ -37,11 +37,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Limb, TipConstraint, Transform
-from ecs_loco.core.fabrik import solve_fabrik
 from ecs_loco.core.ik_pass import two_bone_pass
 from ecs_loco.core.limits import cone_two_bone
 from ecs_loco.core.vec import norm
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.limb_solvers import solve_chains
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -106,19 +106,7 @@ class IK(LocomotionSystem):
         R = T.rotation[b]
         start = np.einsum("lij,lkj->lki", R, w.rest_joints[rows, :J]) + T.position[b][:, None, :]
         start[:, 0] = root[rows]
-        kwargs = {}
-        on = w.limits_on[rows]
-        if on.any():
-            kwargs["hinge_min"] = np.where(on[:, None], w.hinge_min[rows, : J - 2], 0.0)
-            kwargs["hinge_max"] = np.where(on[:, None], w.hinge_max[rows, : J - 2], np.pi)
-            rest_dir = np.einsum("lij,lj->li", R, w.rest_joints[rows, 1] - w.rest_root[rows])
-            kwargs["cone_axis"] = rest_dir / norm(rest_dir)[:, None]
-            kwargs["cone"] = np.where(on, w.cone[rows], np.pi)
-        knobs = w.tuning.ik
-        res = solve_fabrik(
-            start, goal[rows], hint[rows], tolerance=knobs.fabrik_tolerance, max_iterations=knobs.fabrik_max_iterations,
-            **kwargs,
-        )
+        res = solve_chains(w, rows, R, start, goal[rows], hint[rows])
         self.last_fabrik_iterations[J] = res.iterations
         sol = res.joints
         # Hit to rounding: pin the tip on the goal so planted feet do not move by a bit.

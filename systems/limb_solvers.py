@@ -14,12 +14,14 @@ import esper
 import numpy as np
 
 from ecs_loco.components import Body, JointLimits
+from ecs_loco.core.fabrik import FabrikResult, solve_fabrik
 from ecs_loco.core.limits import hinge_reach
+from ecs_loco.core.vec import norm
 
 if TYPE_CHECKING:  # annotations only: resources imports this module
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["derive_ik", "planar_chain_reach", "refresh_ik"]
+__all__ = ["derive_ik", "planar_chain_reach", "refresh_ik", "solve_chains"]
 
 
 def derive_ik(w: LocomotionWorld, limbs: list) -> None:
@@ -146,3 +148,29 @@ def planar_chain_reach(rest: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tupl
         return float(np.hypot((lengths * np.cos(ang)).sum(), (lengths * np.sin(ang)).sum()))
 
     return reach(np.pi - hi), reach(np.pi - lo)
+
+
+def solve_chains(w: LocomotionWorld, rows: np.ndarray, rotation: np.ndarray, start: np.ndarray, goal: np.ndarray,
+                 hint: np.ndarray) -> FabrikResult:
+    """FABRIK as the IK system solves limbs ``rows`` ``(m,)`` of one joint count ``J``, under their joint limits.
+
+    ``rotation`` ``(m, 3, 3)``: each limb's body rotation (the first bone's
+    cone axis is its rest direction carried by it); ``start`` ``(m, J, 3)``
+    world: the start pose, root first (the rest pose carried by the body onto
+    the hip); ``goal`` and ``hint`` ``(m, 3)`` world: the tip's target and the
+    knee hint. Iterations and tolerance are ``IKTuning``'s. Every part of the
+    library that poses a FABRIK limb calls this, so a foreseen pose is the pose
+    the IK will give.
+    """
+    J = start.shape[1]
+    kwargs = {}
+    on = w.limits_on[rows]
+    if on.any():
+        kwargs["hinge_min"] = np.where(on[:, None], w.hinge_min[rows, : J - 2], 0.0)
+        kwargs["hinge_max"] = np.where(on[:, None], w.hinge_max[rows, : J - 2], np.pi)
+        rest_dir = np.einsum("lij,lj->li", rotation, w.rest_joints[rows, 1] - w.rest_root[rows])
+        kwargs["cone_axis"] = rest_dir / norm(rest_dir)[:, None]
+        kwargs["cone"] = np.where(on, w.cone[rows], np.pi)
+    knobs = w.tuning.ik
+    return solve_fabrik(start, goal, hint, tolerance=knobs.fabrik_tolerance, max_iterations=knobs.fabrik_max_iterations,
+                        **kwargs)

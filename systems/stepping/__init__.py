@@ -45,6 +45,7 @@ from ecs_loco.systems.stepping.gate import lift_queue
 from ecs_loco.systems.stepping.landing import landings
 from ecs_loco.systems.stepping.rhythm import rhythm_trigger
 from ecs_loco.systems.stepping.swing import advance, drop_unsupported, lift, step_duration
+from ecs_loco.systems.stepping.touch import TouchTrigger
 from ecs_loco.systems.stepping.trigger import free_of_links, turn_trigger
 
 __all__ = ["Stepping"]
@@ -105,6 +106,10 @@ class Stepping(LocomotionSystem):
         "Body.ride_height",
         "Limb.hint",
         "LocomotionWorld.joints",
+        "LocomotionWorld.use_fabrik",
+        "LocomotionWorld.limits_on",
+        "LocomotionWorld.tick",
+        "LocomotionWorld.tuning.ik",
         "LocomotionWorld.tuning.footing",
         "LocomotionWorld.tuning.foothold_score",
         "LocomotionWorld.tuning.strafing",
@@ -146,6 +151,7 @@ class Stepping(LocomotionSystem):
         #: The world generation whose feet were last checked for standing in the air.
         self._support_checked: int | None = None
         self._clearance = LegClearance()
+        self._touch = TouchTrigger()
 
     def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
@@ -167,6 +173,9 @@ class Stepping(LocomotionSystem):
         dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
                                               tuning.fold_trigger, tuning.reach_trigger)
         trigger, timed = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
+        # Planted legs closing on each other: the one further behind its target steps first.
+        self._clearance.refresh(w)
+        trigger = self._touch(w, self._clearance.partners, planted, trigger, dist / np.maximum(step_size, 1e-9))
         if tc.blocking.any():
             # A planted leg in the way of a strained one goes first when it steps (gate.lift_queue), while a
             # planted leg of its creature still waits.

@@ -7,8 +7,10 @@ velocity and turn, the stepping leg is posed with its tip on the arc (raised
 over the ground between its ends as the swing will be,
 :func:`~ecs_loco.systems.stepping.swing.clearing_height`) and every
 other leg of its creature with its tip where it will be then (a planted foot
-where it stands, a foot in the air on its own arc), each by the two-bone
-solver toward its knee hint; each moment is foreseen twice, with the bodies
+where it stands, a foot in the air on its own arc), each by the solver the
+IK gives it (the two-bone solver toward its knee hint, or FABRIK from the
+rest pose, as :func:`~ecs_loco.systems.limb_solvers.solve_chains` solves
+it); each moment is foreseen twice, with the bodies
 moving on at the pace asked and held where they are. The bones are capsules
 (``Limb.bone_radii``); a step is clear when no bone of the stepping leg comes
 within ``ClearanceTuning.margin`` of a bone of another leg (or, for a pair
@@ -34,6 +36,8 @@ least-overlapping step meets deepest (``TipConstraint.blocking``): when that
 leg wants to step it outranks every other claim (an over-stretched leg's
 too) and is tried as a due step, so it moves out of the way first.
 Where the bodies will be is :func:`~ecs_loco.systems.stepping.foresight.bodies_at`.
+Two planted legs closing on each other later in their stances are parted by
+:mod:`~ecs_loco.systems.stepping.touch`.
 Workspaces may overlap: legs stay apart by this timing and routing. It is a
 part of choosing footholds beyond the thesis: bodies with
 ``Body.adaptive_steps`` keep their legs apart (all by default); with it off
@@ -54,6 +58,7 @@ from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.trigger import step_trigger
+from ecs_loco.systems.limb_solvers import solve_chains
 from ecs_loco.systems.stepping.clearance_plan import SearchPlan, candidate_order, search_plan
 from ecs_loco.systems.stepping.foresight import bodies_at
 from ecs_loco.systems.stepping.landing import can_land
@@ -129,32 +134,54 @@ class LegClearance:
     def frame(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray,
               rotation: np.ndarray) -> tuple[np.ndarray, ...]:
         """``(root, mid, tip, hint, normal)``, each ``(m, 3)`` world frame: the rest pose of limbs ``rows`` ``(m,)``
-        carried by a body at ``origin`` ``(m, 3)``, ``rotation`` ``(m, 3, 3)``, their knee hints and bend normals.
+        carried by a body at ``origin`` ``(m, 3)``, ``rotation`` ``(m, 3, 3)``, their knee hints and bend normals;
+        where any of ``rows`` is solved by FABRIK, followed by the three columns of ``rotation`` (its start pose
+        is the rest pose carried by the body).
 
         Each row depends on its own inputs alone, so a frame computed once may be indexed for any subset.
         """
         def world(v: np.ndarray) -> np.ndarray:
             return origin + np.einsum("mij,mj->mi", rotation, v)
 
-        return (world(w.rest_root[rows]), world(w.rest_mid[rows]), world(w.rest_tip[rows]),
-                world(w.limb[Limb].hint[rows]), np.einsum("mij,mj->mi", rotation, w.rest_normal[rows]))
+        frame = (world(w.rest_root[rows]), world(w.rest_mid[rows]), world(w.rest_tip[rows]),
+                 world(w.limb[Limb].hint[rows]), np.einsum("mij,mj->mi", rotation, w.rest_normal[rows]))
+        if w.use_fabrik[rows].any():
+            frame += tuple(np.ascontiguousarray(rotation[:, :, k]) for k in range(3))
+        return frame
 
     def pose(self, w: LocomotionWorld, rows: np.ndarray, origin: np.ndarray | None, rotation: np.ndarray | None,
              foot: np.ndarray, frame: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
         """``(m, Jmax, 3)`` world joints of limbs ``rows`` ``(m,)`` on a body at ``origin`` ``(m, 3)``, ``rotation``
-        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the two-bone solver toward the knee hint.
+        ``(m, 3, 3)``, their tips aimed at ``foot`` ``(m, 3)`` by the solver the IK system gives each: the
+        two-bone solver toward the knee hint, FABRIK for a limb the IK solves so
+        (:func:`~ecs_loco.systems.limb_solvers.solve_chains`).
 
         ``frame``: the rows' :meth:`frame` when already known (``origin`` and ``rotation`` are then not read).
         """
-        root, rest_mid, rest_tip, hint, normal = self.frame(w, rows, origin, rotation) if frame is None else frame
+        if frame is None:
+            frame = self.frame(w, rows, origin, rotation)
+        root, rest_mid, rest_tip, hint, normal = frame[:5]
         mid, tip = solve_two_bone(root, rest_mid, rest_tip, foot, hint, check=False)
         by, counts, start = self._inner
         n = counts[rows]
         first = start[rows]
         k = np.arange(int(n.sum())) - np.repeat(np.add.accumulate(n) - n, n)
         entries = by[np.repeat(first, n) + k]
-        return place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1], np.repeat(np.arange(len(rows)), n),
-                            w.inner_joint[entries], w.inner_segment[entries], w.inner_local[entries], normal)
+        joints = place_joints(root, mid, tip, w.mid_row[rows], w.rest_joints.shape[1],
+                              np.repeat(np.arange(len(rows)), n), w.inner_joint[entries], w.inner_segment[entries],
+                              w.inner_local[entries], normal)
+        if len(frame) > 5:
+            fab = w.use_fabrik[rows]
+            rot = np.stack(frame[5:8], axis=-1)
+            for J in np.unique(w.joint_count[rows[fab]]):
+                sel = np.flatnonzero(fab & (w.joint_count[rows] == J))
+                lr = rows[sel]
+                rest = w.rest_joints[lr, :J] - w.rest_root[lr][:, None, :]
+                chain = root[sel][:, None, :] + np.einsum("mij,mkj->mki", rot[sel], rest)
+                sol = solve_chains(w, lr, rot[sel], chain, foot[sel], hint[sel]).joints
+                joints[sel, :J] = sol
+                joints[sel, J:] = sol[:, -1:, :]
+        return joints
 
     # ------------------------------------------------------------------ the check
 

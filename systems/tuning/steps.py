@@ -306,3 +306,9 @@ class ClearanceTuning(TuningRecord):
         doc="a leg held this many nominal step durations with no clear step takes the step that overlaps least, "
             "unless that would put its bones into another leg while its leg is not strained",
     )
+    touch_lead: float = knob(
+        1.0, 0.0, None,
+        doc="two planted legs whose bones, moving on as over the last tick, would overlap more than now within this "
+            "many times the duration of a step of the first are closing: the one further behind its target steps "
+            "(0: off)",
+    )

@@ -1,0 +1,145 @@
+"""The leg-clearance check on imported rigs: legs solved by FABRIK foreseen as the IK solves them, and planted legs
+closing on each other stepping apart."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import ecs_loco
+from ecs_loco.components import Limb, Transform
+from ecs_loco.creatures import reference_creature
+from ecs_loco.simulation import Simulation
+from ecs_loco.systems.stepping.clearance import LegClearance
+from ecs_loco.systems.stepping.touch import TouchTrigger
+from ecs_loco.core.terrain import Terrain
+from tests import artist_rigs as art
+
+
+def _blender_spider(tmp_path) -> ecs_loco.CreatureSpec:
+    bones, clip = art.blender_spider()
+    return ecs_loco.load_gltf(art.write_armature(tmp_path / "spider.glb", bones, walk=clip))
+
+
+def test_the_clearance_check_poses_a_fabrik_leg_as_the_ik_solves_it(tmp_path):
+    sim = Simulation(Terrain.flat(60.0))
+    c = sim.spawn(_blender_spider(tmp_path))
+    sim.drive(c, forward=1.0)
+    w = sim.world
+    check = LegClearance()
+    worst = 0.0
+    for _ in range(40):
+        sim.step()
+        assert w.use_fabrik.all()
+        check.refresh(w)
+        rows = np.arange(w.L)
+        T = w.body[Transform]
+        b = w.limb_body
+        posed = check.pose(w, rows, T.position[b], T.rotation[b], w.joints[rows, w.joint_count - 1])
+        worst = max(worst, float(np.abs(posed - w.joints).max()))
+    # Posed by the two-bone solver the knees of these five-bone legs were up to 0.4 m off.
+    assert worst < 1e-6
+
+
+def _planted_spider() -> tuple[Simulation, TouchTrigger, LegClearance]:
+    sim = Simulation(Terrain.flat(60.0))
+    sim.spawn(reference_creature("spider"))
+    sim.step()
+    check = LegClearance()
+    check.refresh(sim.world)
+    return sim, TouchTrigger(), check
+
+
+def _primed(touch: TouchTrigger, w, partners: np.ndarray, planted: np.ndarray, ratio: np.ndarray) -> None:
+    """Show ``touch`` two ticks of standing still (it carries the legs on only from the second tick after a repack)."""
+    none = np.zeros(w.L, bool)
+    for _ in range(2):
+        w.tick += 1
+        assert not touch(w, partners, planted, none, ratio).any()
+
+
+def _close_in(w, legs: tuple[int, int], by: float) -> None:
+    """Move the joints of ``legs`` (all but their hips) ``by`` of the way toward each other's."""
+    a, b = legs
+    J = w.joints
+    gap = J[b, 1:] - J[a, 1:]
+    J[a, 1:] += by * gap
+    J[b, 1:] -= by * gap
+
+
+def _neighbours(w) -> tuple[int, int]:
+    """Two legs of one side whose hips are nearest."""
+    hips = w.joints[:, 0]
+    d = np.linalg.norm(hips[:, None] - hips[None], axis=-1)
+    side = np.sign(hips[:, 0])
+    d[side[:, None] != side[None]] = np.inf
+    np.fill_diagonal(d, np.inf)
+    a, b = np.unravel_index(np.argmin(d), d.shape)
+    return int(a), int(b)
+
+
+@pytest.mark.parametrize("behind", [0, 1])
+def test_of_two_planted_legs_closing_on_each_other_the_one_further_behind_its_target_steps(behind):
+    sim, touch, check = _planted_spider()
+    w = sim.world
+    legs = _neighbours(w)
+    planted = np.ones(w.L, bool)
+    none = np.zeros(w.L, bool)
+    ratio = np.zeros(w.L)
+    ratio[legs[behind]] = 0.5
+    _primed(touch, w, check.partners, planted, ratio)
+    # A tick later both legs' knees and feet have moved a twentieth of the way toward each other's: within a step's
+    # time at that rate they meet.
+    w.tick += 1
+    _close_in(w, legs, 1.0 / 20.0)
+    out = touch(w, check.partners, planted, none, ratio)
+    assert np.flatnonzero(out).tolist() == [legs[behind]]
+
+
+def test_planted_legs_moving_apart_a_leg_in_the_air_or_the_check_off_add_no_step():
+    sim, touch, check = _planted_spider()
+    w = sim.world
+    legs = _neighbours(w)
+    planted = np.ones(w.L, bool)
+    none = np.zeros(w.L, bool)
+    ratio = np.zeros(w.L)
+    _primed(touch, w, check.partners, planted, ratio)
+    start = w.joints.copy()
+    w.tick += 1
+    _close_in(w, legs, -1.0 / 20.0)
+    assert not touch(w, check.partners, planted, none, ratio).any()
+    closing = [(planted & (np.arange(w.L) != legs[0]), w.tuning), (planted, w.tuning.replace(
+        clearance=replace(w.tuning.clearance, touch_lead=0.0)))]
+    for feet, tuning in closing:
+        w.joints = start.copy()
+        touch(w, check.partners, planted, none, ratio)
+        w.tick += 1
+        _close_in(w, legs, 1.0 / 20.0)
+        saved, w.tuning = w.tuning, tuning
+        assert not touch(w, check.partners, feet, none, ratio).any()
+        w.tuning = saved
+
+
+@pytest.mark.slow
+def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_on_flat_ground(tmp_path):
+    sim = Simulation(Terrain.flat(60.0))
+    c = sim.spawn(_blender_spider(tmp_path))
+    sim.drive(c, forward=1.0)
+    sim.run(8.0)
+    m = sim.metrics(c)
+    # 179 of 480 ticks while its legs were foreseen posed by the two-bone solver; 16 now.
+    assert m["limb_contact_ticks"] <= 20, m
+
+
+def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step():
+    sim, touch, check = _planted_spider()
+    w = sim.world
+    legs = _neighbours(w)
+    planted = np.ones(w.L, bool)
+    none = np.zeros(w.L, bool)
+    touch(w, check.partners, planted, none, np.zeros(w.L))
+    w.tick += 1
+    _close_in(w, legs, 1.0 / 20.0)
+    assert not touch(w, check.partners, planted, none, np.zeros(w.L)).any()
