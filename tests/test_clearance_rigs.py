@@ -43,9 +43,15 @@ def test_the_clearance_check_poses_a_fabrik_leg_as_the_ik_solves_it(tmp_path):
     assert worst < 1e-6
 
 
+def _with_touch_lead(w, lead: float = 1.0) -> None:
+    """Turn the closing-legs trigger on (it is off by default)."""
+    w.tuning = w.tuning.replace(clearance=replace(w.tuning.clearance, touch_lead=lead))
+
+
 def _planted_spider() -> tuple[Simulation, TouchTrigger, LegClearance]:
     sim = Simulation(Terrain.flat(60.0))
     sim.spawn(reference_creature("spider"))
+    _with_touch_lead(sim.world)
     sim.step()
     check = LegClearance()
     check.refresh(sim.world)
@@ -123,14 +129,17 @@ def test_planted_legs_moving_apart_a_leg_in_the_air_or_the_check_off_add_no_step
 
 
 @pytest.mark.slow
-def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_on_flat_ground(tmp_path):
+@pytest.mark.parametrize(("lead", "most"), [(0.0, 55), (1.0, 20)])
+def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_on_flat_ground(tmp_path, lead, most):
     sim = Simulation(Terrain.flat(60.0))
     c = sim.spawn(_blender_spider(tmp_path))
+    _with_touch_lead(sim.world, lead)
     sim.drive(c, forward=1.0)
     sim.run(8.0)
     m = sim.metrics(c)
-    # 179 of 480 ticks while its legs were foreseen posed by the two-bone solver; 16 now.
-    assert m["limb_contact_ticks"] <= 20, m
+    # 179 of 480 ticks while its legs were foreseen posed by the two-bone solver; 50 posed as the IK solves them
+    # (the default), 16 with the closing-legs trigger on as well.
+    assert m["limb_contact_ticks"] <= most, m
 
 
 def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step():
