@@ -44,15 +44,18 @@ def test_the_clearance_check_poses_a_fabrik_leg_as_the_ik_solves_it(tmp_path):
 
 
 def _with_touch_lead(w, lead: float = 1.0) -> None:
-    """Turn the closing-legs trigger on (it is off by default)."""
+    """Set the closing-legs trigger's lead (0 turns it off)."""
     w.tuning = w.tuning.replace(clearance=replace(w.tuning.clearance, touch_lead=lead))
 
 
 def _planted_spider() -> tuple[Simulation, TouchTrigger, LegClearance]:
+    """The reference spider standing, its legs marked as solved by FABRIK (the only legs the trigger watches; it is
+    called here on the joints alone, never solved again)."""
     sim = Simulation(Terrain.flat(60.0))
     sim.spawn(reference_creature("spider"))
     _with_touch_lead(sim.world)
     sim.step()
+    sim.world.use_fabrik = np.ones(sim.world.L, bool)
     check = LegClearance()
     check.refresh(sim.world)
     return sim, TouchTrigger(), check
@@ -129,7 +132,7 @@ def test_planted_legs_moving_apart_a_leg_in_the_air_or_the_check_off_add_no_step
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("lead", "most"), [(0.0, 55), (1.0, 20)])
+@pytest.mark.parametrize(("lead", "most"), [(0.0, 45), (1.0, 15)])
 def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_on_flat_ground(tmp_path, lead, most):
     sim = Simulation(Terrain.flat(60.0))
     c = sim.spawn(_blender_spider(tmp_path))
@@ -137,9 +140,23 @@ def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_o
     sim.drive(c, forward=1.0)
     sim.run(8.0)
     m = sim.metrics(c)
-    # 179 of 480 ticks while its legs were foreseen posed by the two-bone solver; 50 posed as the IK solves them
-    # (the default), 16 with the closing-legs trigger on as well.
+    # 179 of 480 ticks while its legs were foreseen posed by the two-bone solver; 43 posed as the IK solves them,
+    # 12 with the closing-legs trigger on as well (the default).
     assert m["limb_contact_ticks"] <= most, m
+
+
+def test_planted_legs_the_ik_solves_with_two_bones_are_not_watched():
+    sim, touch, check = _planted_spider()
+    w = sim.world
+    legs = _neighbours(w)
+    planted = np.ones(w.L, bool)
+    none = np.zeros(w.L, bool)
+    ratio = np.zeros(w.L)
+    _primed(touch, w, check.partners, planted, ratio)
+    w.use_fabrik = np.zeros(w.L, bool)
+    w.tick += 1
+    _close_in(w, legs, 1.0 / 20.0)
+    assert not touch(w, check.partners, planted, none, ratio).any()
 
 
 def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step():

@@ -14,7 +14,9 @@ it); each moment is foreseen twice, with the bodies
 moving on at the pace asked and held where they are. The bones are capsules
 (``Limb.bone_radii``); a step is clear when no bone of the stepping leg comes
 within ``ClearanceTuning.margin`` of a bone of another leg (or, for a pair
-already that close at lift-off, comes no closer). Candidates are tried in
+already that close at lift-off, comes no closer; where the stepping leg is
+solved by FABRIK, whose every bone moves with the pose, no closer than
+touching). Candidates are tried in
 turn: the step as aimed, then moved across its direction by ``side_stages``
 stages of ``side_shift`` of the leg's reach to either side, then each of
 these shortened toward its lift-off in ``shorten_steps`` stages down to
@@ -265,9 +267,13 @@ class LegClearance:
                 flat_others[copied] = flat_others[copied - copied % Sp + held[0]]
 
         r_others = w.bone_radii[pr]                                                          # (n, K, J-1)
-        # Pairs already close at lift-off may stay as close, not come closer.
         now = chain_depth(w.joints[idx][:, None], w.bone_radii[idx][:, None], w.joints[pr], w.bone_radii[pr])
-        allowed = np.where(has, np.maximum(-tuning.margin, now), np.inf)                      # (n, K)
+        # Pairs already close at lift-off may stay as close, not come closer; a leg the IK solves by FABRIK
+        # moves every bone with each pose, so its hip bones drift in and out of the margin of their neighbours'
+        # whatever its step (on imported spiders the hips stand about the margin apart): such a pair may come
+        # as close as touching, never into each other.
+        within = np.where(w.use_fabrik[idx][:, None], np.maximum(now, 0.0), now)
+        allowed = np.where(has, np.where(now > -tuning.margin, within, -tuning.margin), np.inf)          # (n, K)
 
         # The stepping legs' rest poses carried by their bodies at each moment, once for all their candidates.
         me_frame = np.stack(self.frame(w, np.repeat(idx, Sp), np.ascontiguousarray(ob.reshape(-1, 3)),

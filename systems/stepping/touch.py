@@ -11,8 +11,13 @@ planted leg's joints on at the rate they moved over the last tick, for
 planted legs of one creature whose bones would then overlap more than they do
 now (:func:`~ecs_loco.core.clearance.excess_overlap`) is closing, and of the
 two the leg whose foot trails its target further (its distance over its step
-size) wants to step. Its step is then foreseen like any other. Bodies without
-``Body.adaptive_steps``, or with the clearance check off, are left as they are.
+size) wants to step. Its step is then foreseen like any other. Only legs the
+IK solves by FABRIK are watched (every bone of theirs moves with the pose, so
+their hip bones close on each other in mid-stance; a two-bone leg's hip bones
+keep to the body, and the lift-off check alone keeps the reference creatures'
+legs apart, where this trigger on them made legs touch on the course's
+steps). Bodies without ``Body.adaptive_steps``, or with the clearance check
+off, are left as they are.
 """
 
 from __future__ import annotations
@@ -61,7 +66,9 @@ class TouchTrigger:
                 or not tuning.enabled or tuning.touch_lead <= 0.0 or partners.shape[1] == 0):
             return trigger
         adaptive = w.body[Body].adaptive_steps[w.limb_body]
-        rows = np.flatnonzero(planted & adaptive)
+        # Only legs the IK solves by FABRIK: their hip bones swing with the pose through the stance, where a
+        # two-bone leg's stay fixed to the body and the lift-off check keeps them apart.
+        rows = np.flatnonzero(planted & adaptive & w.use_fabrik)
         if len(rows) < 2:
             return trigger
         part = partners[rows]

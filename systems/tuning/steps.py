@@ -307,9 +307,8 @@ class ClearanceTuning(TuningRecord):
             "unless that would put its bones into another leg while its leg is not strained",
     )
     touch_lead: float = knob(
-        0.0, 0.0, None,
-        doc="two planted legs whose bones, moving on as over the last tick, would overlap more than now within this "
-            "many times the duration of a step of the first are closing: the one further behind its target steps "
-            "(0, the default: off; at 1 imported many-boned spiders' legs touch far less often, but they walk "
-            "slower and the reference spider's legs touch on the course's steps)",
+        1.0, 0.0, None,
+        doc="two planted legs solved by FABRIK whose bones, moving on as over the last tick, would overlap more than "
+            "now within this many times the duration of a step of the first are closing: the one further behind its "
+            "target steps (0: off; two-bone legs are never watched)",
     )
