@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import ecs_loco
-from ecs_loco.components import Limb, Transform
+from ecs_loco.components import Limb, TipConstraint, Transform
 from ecs_loco.creatures import reference_creature
 from ecs_loco.simulation import Simulation
 from ecs_loco.systems.stepping.clearance import LegClearance
@@ -41,6 +41,29 @@ def test_the_clearance_check_poses_a_fabrik_leg_as_the_ik_solves_it(tmp_path):
         worst = max(worst, float(np.abs(posed - w.joints).max()))
     # Posed by the two-bone solver the knees of these five-bone legs were up to 0.4 m off.
     assert worst < 1e-6
+
+
+def test_a_fabrik_legs_step_may_bring_bones_already_within_the_margin_as_close_as_touching(tmp_path):
+    """Every pair within a margin of 1 m at lift-off: a short step straight ahead of a middle or hind leg goes as
+    aimed where FABRIK solves the legs (their bones come closer, never into each other), and is moved, raised, leant
+    or held where the same rig's legs are solved with two bones (a pair that close may come no closer)."""
+    spec = _blender_spider(tmp_path)
+    for fabrik in (True, False):
+        sim = Simulation(Terrain.flat(20.0))
+        sim.spawn(spec if fabrik else replace(spec, params=dict(spec.params, multi_joint_ik=False)))
+        sim.step(2)
+        w = sim.world
+        assert w.use_fabrik.all() == fabrik and w.use_fabrik.any() == fabrik
+        sim.set_tuning(clearance={"margin": 1.0})
+        tc = w.limb[TipConstraint]
+        for leg in range(2, w.L):
+            idx = np.array([leg])
+            dest = tc.position[idx] + np.array([[0.0, 0.0, 0.1]])
+            new, go, lift, lean = LegClearance().clear(w, idx, w.limb_body[idx], np.array([0.3]), dest,
+                                                       np.array([True]))
+            as_aimed = bool(go[0] and lift[0] == 1.0 and not lean.any() and np.allclose(new, dest))
+            assert as_aimed == fabrik, (leg, fabrik, new - dest, go, lift, lean)
+        sim.close()
 
 
 def _with_touch_lead(w, lead: float = 1.0) -> None:
