@@ -72,7 +72,8 @@ def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, s
     args = (*_grid(terrain), position, cos_yaw, sin_yaw, velocity, speed_scale, movement_speed, weight, sprint,
             sprint_multiplier, step_size, limb_body, rest_offset, displacement, height, hips, reach, fade,
             bool(flags & 2), turns, ca, sa)
-    tail = (*_place_knobs(knobs), new, hit, normal_y, targets, grounded, edge, score, start, every, *_score_knobs(terms))
+    tail = (*_place_knobs(knobs), new, hit, normal_y, targets, grounded, edge, score, start, every,
+            *_score_knobs(terms))
     status = place_into(*args, _EMPTY, False, *tail)
     if status == 2:
         # Some lead near its cap: its length from numpy (the loop left the leads' x, z in new's columns).
