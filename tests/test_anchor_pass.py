@@ -84,7 +84,14 @@ def test_a_ground_with_a_walkable_top_keeps_the_numpy_passes():
     field, footprint = _pits().bare_heightfield()
     assert footprint == (-6.0, 6.0, -6.0, 6.0) and field.nx == 97
     twin = jit.TWINS[PASSES[0]]
-    assert not twin.applies(rocky, *([None] * 30), 0, 12, None)
+    args = [None] * 33
+    args[12] = np.zeros(3, np.int64)  # limb_body
+    args[30:32] = [0, 12]  # start, every
+    assert not twin.applies(rocky, *args)
+    assert twin.applies(_pits(), *args)
+    # A crowd past the parallel threshold keeps the reference (its kernels have parallel builds).
+    args[12] = np.zeros(jit.PARALLEL_ROWS, np.int64)
+    assert not twin.applies(_pits(), *args)
 
 
 def test_the_passes_name_the_argument_of_a_wrong_length_on_either_kernels():

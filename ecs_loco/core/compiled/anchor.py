@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ecs_loco.core import jit
 from ecs_loco.core.anchor import SIDEWAYS_EPS, SIDEWAYS_FLOOR, check_place_args, check_score_args
 from ecs_loco.core.compiled._numba import checked_row, kernel
 from ecs_loco.core.compiled._numba import maximum as _max
@@ -48,8 +49,10 @@ def place_targets_applies(terrain, position, cos_yaw, sin_yaw, ground_speed, vel
                           displacement, height, hips, reach, radius, duration, max_lead, rhythm_fade, knobs, new,
                           hit, normal_y, targets, grounded, edge, score, start, every, terms) -> bool:
     """A ground that is a bare heightfield (its optional member ``bare_heightfield``), whole-number
-    ``start`` and ``every``."""
-    return type(start) is int and type(every) is int and _bare(terrain) is not None
+    ``start`` and ``every``, and fewer limbs than :data:`ecs_loco.core.jit.PARALLEL_ROWS` (the loops are
+    serial: a crowd that large keeps the reference, whose kernels have parallel builds)."""
+    return (len(limb_body) < jit.PARALLEL_ROWS and type(start) is int and type(every) is int
+            and _bare(terrain) is not None)
 
 
 def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate,
@@ -325,8 +328,10 @@ def _base(position, c, s, rest_offset, displacement, fade, faded, b, i):
 
 def score_targets_applies(terrain, position, hips, reach, normal_y, grounded, start, every, edge, score, *,
                           terms=None) -> bool:
-    """A ground that is a bare heightfield, and whole-number ``start``, ``every``."""
-    return type(start) is int and type(every) is int and _bare(terrain) is not None
+    """A ground that is a bare heightfield, whole-number ``start``, ``every``, and fewer targets than
+    :data:`ecs_loco.core.jit.PARALLEL_ROWS` (as :func:`place_targets_applies`)."""
+    return (len(position) < jit.PARALLEL_ROWS and type(start) is int and type(every) is int
+            and _bare(terrain) is not None)
 
 
 def score_targets(terrain, position, hips, reach, normal_y, grounded, start, every, edge, score, *, terms=None):
