@@ -202,10 +202,10 @@ class Movement(LocomotionSystem):
         """The tick of single leaders with nothing blocked that move in full, in three compiled calls.
 
         :mod:`ecs_loco.core.full_move` does the motion, the reach and the margin screen of :meth:`run`
-        for that case (sines, exponentials and rotations from numpy here). False, having changed no
-        state (only the pose caches), wherever a rule it leaves out may apply: followers, a blocked
-        arc, a crawl, a foothold slow-down, a move shortened or held, a margin to measure. The numpy
-        path then runs the whole tick.
+        for that case (sines, exponentials and the rotation before the move from numpy here). False,
+        having changed no state (only the pose caches), wherever a rule it leaves out may apply:
+        followers, a blocked arc, a crawl, a foothold slow-down, a move shortened
+        or held, a margin to measure. The numpy path then runs the whole tick.
         """
         if w.L == 0 or w.follow_levels or any_set(w.body[AwarenessCircle].blocked) or crawlers(w) is not None:
             return False
@@ -220,11 +220,19 @@ class Movement(LocomotionSystem):
             I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
             M.foothold_scale, 1.0 - np.exp(-dt * P.turn_speed / wb), M.velocity, M.yaw_rate, I.turn, P.turn_rate_deg,
             cap, dt, T.position, T.yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
-        R0, R1 = w.body_rotation(T.yaw, T.pitch, T.roll), w.body_rotation(yaw1, T.pitch, T.roll)
+        # The rotation after the move is built in the pass from numpy's sines, and remembered as
+        # LocomotionWorld.body_rotation would have made it (pitch and roll's sines are the memo's own).
+        poses, gen = w._poses, w.generation  # (LocomotionWorld, at its 500 lines, has no room for a pass-through)
+        trig_yaw = np.empty((2, B))
+        np.cos(yaw1, out=trig_yaw[0])
+        np.sin(yaw1, out=trig_yaw[1])
         tc = w.limb[TipConstraint]
-        hips1, full = full_reach(R0, T.position, R1, pos1, w.limb_body, w.rest_root, tc.planted, tc.position,
-                                 tc.destination, P.stretch_limit, w.reach, w.min_reach,
-                                 float(w.tuning.world.fold_margin), w.chain_root, np.empty((w.L, 3)))
+        R1, hips1, full = full_reach(w.body_rotation(T.yaw, T.pitch, T.roll), T.position, trig_yaw,
+                                     poses.trig(gen, T.pitch), poses.trig(gen, T.roll), pos1, w.limb_body,
+                                     w.rest_root, tc.planted, tc.position, tc.destination, P.stretch_limit, w.reach,
+                                     w.min_reach, float(w.tuning.world.fold_margin), w.chain_root,
+                                     np.empty((B, 3, 3)), np.empty((w.L, 3)))
+        R1 = poses.remember_rotation(gen, yaw1, T.pitch, T.roll, R1, None, None, trig_yaw)
         w.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
         if not full or not self._margin_clear(w, vel, dt, wb):
             return False

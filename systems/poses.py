@@ -101,15 +101,23 @@ class PoseMemo:
         return self._hips.put(generation, (position, rotation), hips, fresh=fresh)
 
     def remember_rotation(self, generation: int, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray,
-                          rotation: np.ndarray, pitch_trig: np.ndarray, roll_trig: np.ndarray) -> np.ndarray:
+                          rotation: np.ndarray, pitch_trig: np.ndarray | None, roll_trig: np.ndarray | None,
+                          yaw_trig: np.ndarray | None = None) -> np.ndarray:
         """Remember ``rotation`` ``(B, 3, 3)`` as :meth:`rotation` of the ``(B,)`` angles, and ``pitch_trig``,
-        ``roll_trig`` ``(2, B)`` as the cosines and sines of ``pitch`` and ``roll``; returns the rotation
-        read-only. Each is kept without a copy: the caller made them for this, computed bit for bit as
-        :meth:`rotation` computes them, and keeps no writable reference."""
+        ``roll_trig`` (and ``yaw_trig``) ``(2, B)`` as the cosines and sines of ``pitch`` and ``roll`` (and
+        ``yaw``); returns the rotation read-only. Each is kept without a copy: the caller made them for this,
+        computed bit for bit as :meth:`rotation` computes them, and keeps no writable reference. A trig of
+        None is not stored (one :meth:`trig` handed out, already remembered)."""
         bits = _bits((_f64(yaw), _f64(pitch), _f64(roll)))
-        self._trig.store(generation, bits[2:4], pitch_trig, fresh=True)
-        self._trig.store(generation, bits[4:6], roll_trig, fresh=True)
+        for trig, part in ((yaw_trig, bits[0:2]), (pitch_trig, bits[2:4]), (roll_trig, bits[4:6])):
+            if trig is not None:
+                self._trig.store(generation, part, trig, fresh=True)
         return self._rotation.store(generation, bits, rotation, fresh=True)
+
+    def trig(self, generation: int, angle: np.ndarray) -> np.ndarray:
+        """``(2, n)`` read-only cosines (row 0) and sines (row 1) of ``angle`` ``(n,)`` (remembered)."""
+        angle = _f64(angle)
+        return self._cos_sin(generation, angle, _bits((angle,)))
 
     def rotation(self, generation: int, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
         """Read-only :func:`ecs_loco.core.frames.body_rotation` of the angles."""

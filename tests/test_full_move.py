@@ -145,17 +145,22 @@ def test_bad_shapes_and_indices_raise_on_either_kernels():
     pos = np.zeros((B, 3))
     rows = np.zeros((L, 3))
     lb = np.array([0, 0, 1, 1])
-    reach_args = [R, pos, R, pos, lb, rows, np.ones(L, bool), rows, rows, np.ones(B), np.ones(L), np.zeros(L), 0.05,
-                  np.arange(B), np.empty((L, 3))]
+    trig = np.array([np.ones(B), np.zeros(B)])
+    reach_args = [R, pos, trig, trig, trig, pos, lb, rows, np.ones(L, bool), rows, rows, np.ones(B), np.ones(L),
+                  np.zeros(L), 0.05, np.arange(B), np.empty((B, 3, 3)), np.empty((L, 3))]
     for flag in (False, True):
         with jit.use(flag):
             bad = list(reach_args)
-            bad[4] = np.array([0, 0, 1, 2])
+            bad[6] = np.array([0, 0, 1, 2])
             with pytest.raises(IndexError):
                 full_move.full_reach(*bad)
             bad = list(reach_args)
-            bad[14] = np.empty((L, 2))
+            bad[17] = np.empty((L, 2))
             with pytest.raises(ValueError, match="hips_out"):
+                full_move.full_reach(*bad)
+            bad = list(reach_args)
+            bad[3] = np.ones((2, B + 1))
+            with pytest.raises(ValueError, match="pitch_trig"):
                 full_move.full_reach(*bad)
             col = np.ones(B)
             motion = [col, col, np.zeros(B, bool), col, col, col, col, col, col, col, np.zeros((B, 3)), col, col,

@@ -742,11 +742,14 @@ def _full_reach(rng):
     stretch = rng.uniform(0.8, 1.3, B)
     chain_root = np.arange(B)
 
+    trig_p, trig_r = np.stack([np.cos(pitch), np.sin(pitch)]), np.stack([np.cos(roll), np.sin(roll)])
+
     def case(step, turn, stretch=stretch, chain_root=chain_root):
-        R1 = frames.body_rotation(yaw + turn, pitch, roll)
+        yaw1 = yaw + turn
+        trig_y = np.stack([np.cos(yaw1), np.sin(yaw1)])
         pos1 = pos0 + step
-        return ((R0, pos0, R1, pos1, lb, rest, planted, tip, destination, stretch, reach, min_reach, 0.05,
-                 chain_root, np.empty((L, 3))), {})
+        return ((R0, pos0, trig_y, trig_p, trig_r, pos1, lb, rest, planted, tip, destination, stretch, reach,
+                 min_reach, 0.05, chain_root, np.empty((B, 3, 3)), np.empty((L, 3))), {})
     tiny = 1e-4 * rng.normal(size=(B, 3))
     far = rng.normal(size=(B, 3))
     stretch_nan = stretch.copy()
@@ -755,8 +758,9 @@ def _full_reach(rng):
     chains = case(tiny, 1e-4, chain_root=np.repeat(np.arange(0, B, 3), 3)[:B])
     return {"within reach": case(tiny, 1e-4), "still": case(np.zeros((B, 3)), 0.0),
             "far moves": case(far, 0.3), "a stretch limit not a number": nan_case, "chains": chains,
-            "no limbs": ((R0, pos0, R0, pos0, lb[:0], rest[:0], planted[:0], tip[:0], destination[:0], stretch,
-                          reach[:0], min_reach[:0], 0.05, chain_root, np.empty((0, 3))), {})}
+            "no limbs": ((R0, pos0, np.stack([np.cos(yaw), np.sin(yaw)]), trig_p, trig_r, pos0, lb[:0], rest[:0],
+                          planted[:0], tip[:0], destination[:0], stretch, reach[:0], min_reach[:0], 0.05, chain_root,
+                          np.empty((B, 3, 3)), np.empty((0, 3))), {})}
 
 
 @inputs("ecs_loco.core.full_move.margin_screen_clear")

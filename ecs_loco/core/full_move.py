@@ -10,16 +10,17 @@ source (those kernels) and the compiled twins
 
 - :func:`full_motion`: the asked motion eased (:func:`ecs_loco.core.motion.asked_motion`,
   :func:`~ecs_loco.core.motion.eased_motion`) and the move it makes;
-- :func:`full_reach`: the hips before and after, and whether every leg stays within its band along
-  the whole move (:func:`ecs_loco.core.reach.chain_fraction_in_annulus` is 1) and none leaves reach
-  (:func:`ecs_loco.core.reach.leaves_reach`, Movement's guard);
+- :func:`full_reach`: the rotation after the move, the hips before and after, and whether every
+  leg stays within its band along the whole move (:func:`ecs_loco.core.reach.chain_fraction_in_annulus`
+  is 1) and none leaves reach (:func:`ecs_loco.core.reach.leaves_reach`, Movement's guard);
 - :func:`margin_screen_clear`: whether no support group's move needs its margin measured
   (:func:`ecs_loco.core.schedule.move_screen` says so of every group), decided only where it is certain.
 
 The trigonometry stays in the system (numpy's sines and exponentials, see
-:mod:`ecs_loco.core.jit`): the kernels take the heading's cosines and sines, the easing factor and
-the rotations. Batch contract: ``(B,)`` body values, ``(B, 3)`` world vectors, ``(L,)`` limb values,
-``(L, 3)`` world points, ``(G,)`` support groups; metres, seconds, radians.
+:mod:`ecs_loco.core.jit`): the kernels take the heading's cosines and sines, the easing factor, the
+rotation before the move and the cosines and sines the rotation after it is built from. Batch
+contract: ``(B,)`` body values, ``(B, 3)`` world vectors, ``(L,)`` limb values, ``(L, 3)`` world
+points, ``(G,)`` support groups; metres, seconds, radians.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core import jit
-from ecs_loco.core.frames import transform_rows
+from ecs_loco.core.frames import rotation_from_trig, transform_rows
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.schedule import asked_gate_strength
@@ -49,7 +50,7 @@ def _rows(name: str, a: np.ndarray, n: int) -> None:
 
 
 #: The trailing shape of each argument that is not one value a row.
-_TAIL = {"velocity": (3,), "position": (3,), "vel_out": (3,), "pos_out": (3,), "R0": (3, 3), "R1": (3, 3),
+_TAIL = {"velocity": (3,), "position": (3,), "vel_out": (3,), "pos_out": (3,), "R0": (3, 3), "R1_out": (3, 3),
          "pos1": (3,), "rest_root": (3,), "tip": (3,), "destination": (3,), "hips_out": (3,), "was_at": (2,),
          "margin_at": (2, 2), "com": (3,)}
 
@@ -101,15 +102,20 @@ def full_motion(strafe: np.ndarray, forward: np.ndarray, sprint: np.ndarray, mov
 
 
 @jit.twinned
-def full_reach(R0: np.ndarray, pos0: np.ndarray, R1: np.ndarray, pos1: np.ndarray, limb_body: np.ndarray,
-               rest_root: np.ndarray, planted: np.ndarray, tip: np.ndarray, destination: np.ndarray,
-               stretch_limit: np.ndarray, reach: np.ndarray, min_reach: np.ndarray, fold_margin: float,
-               chain_root: np.ndarray, hips_out: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The hips after the move ``(L, 3)`` (into ``hips_out``), and whether every leg keeps its anchor in reach.
+def full_reach(R0: np.ndarray, pos0: np.ndarray, yaw_trig: np.ndarray, pitch_trig: np.ndarray,
+               roll_trig: np.ndarray, pos1: np.ndarray, limb_body: np.ndarray, rest_root: np.ndarray,
+               planted: np.ndarray, tip: np.ndarray, destination: np.ndarray, stretch_limit: np.ndarray,
+               reach: np.ndarray, min_reach: np.ndarray, fold_margin: float, chain_root: np.ndarray,
+               R1_out: np.ndarray, hips_out: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The rotation and hips after the move (into ``R1_out`` ``(B, 3, 3)``, ``hips_out`` ``(L, 3)``), and
+    whether every leg keeps its anchor in reach.
 
-    Poses before and after: rotations ``R0``, ``R1`` ``(B, 3, 3)``, positions ``pos0``, ``pos1``
-    ``(B, 3)``; each leg's body ``limb_body`` and hip in its body's frame ``rest_root`` ``(L, 3)``.
-    A leg's anchor is its ``tip`` where ``planted``, else its step's ``destination``
+    Pose before: rotation ``R0`` ``(B, 3, 3)``, position ``pos0`` ``(B, 3)``; after: position ``pos1``
+    ``(B, 3)`` and the rotation of the new yaw and the pitch and roll, built as
+    :func:`ecs_loco.core.frames.rotation_from_trig` builds it from the cosines (row 0) and sines (row 1)
+    ``(2, B)`` of the yaw ``yaw_trig``, the pitch ``pitch_trig`` and the roll ``roll_trig`` (numpy's, as
+    the pose memo keeps them). Each leg's body ``limb_body`` and hip in its body's frame ``rest_root``
+    ``(L, 3)``. A leg's anchor is its ``tip`` where ``planted``, else its step's ``destination``
     (``LocomotionWorld.anchors``); its band (``LocomotionWorld.reach_band``) runs from ``min_reach``
     plus ``fold_margin`` of its span to ``stretch_limit`` ``(B,)`` (of its body, at most 1) of its
     ``reach``. True where the least fraction of the move over each chain (``chain_root`` ``(B,)``)
@@ -118,25 +124,32 @@ def full_reach(R0: np.ndarray, pos0: np.ndarray, R1: np.ndarray, pos1: np.ndarra
 
     Raises:
         IndexError: a limb's body, or a body's chain root, is out of range.
-        ValueError: the limb columns or ``hips_out`` do not have ``L = len(limb_body)`` rows.
+        ValueError: the body or limb columns, the sines or an output do not have ``B = len(pos0)`` or
+            ``L = len(limb_body)`` rows.
     """
     B, L = len(pos0), len(limb_body)
     _rows("position", pos0, B)
-    for name, a in (("R0", R0), ("R1", R1), ("pos1", pos1), ("stretch_limit", stretch_limit), ("chain_root", chain_root)):
+    for name, a in (("R0", R0), ("R1_out", R1_out), ("pos1", pos1), ("stretch_limit", stretch_limit),
+                    ("chain_root", chain_root)):
         _rows(name, a, B)
+    for name, a in (("yaw_trig", yaw_trig), ("pitch_trig", pitch_trig), ("roll_trig", roll_trig)):
+        if a.shape != (2, B):
+            raise ValueError(f"{name} must have shape {(2, B)}, got {a.shape}")
     for name, a in (("rest_root", rest_root), ("planted", planted), ("tip", tip), ("destination", destination),
                     ("reach", reach), ("min_reach", min_reach), ("hips_out", hips_out)):
         _rows(name, a, L)
     if L and (limb_body.min() < 0 or limb_body.max() >= B):
         raise IndexError(f"full_reach: limb_body must index the {B} bodies")
+    R1_out[:] = rotation_from_trig(yaw_trig[0], yaw_trig[1], pitch_trig[0], -pitch_trig[1], roll_trig[0],
+                                   roll_trig[1])
     anchors = where_rows(planted, tip, destination)
     hips0 = transform_rows(R0, pos0, limb_body, rest_root)
-    hips_out[:] = transform_rows(R1, pos1, limb_body, rest_root)
+    hips_out[:] = transform_rows(R1_out, pos1, limb_body, rest_root)
     r_min = min_reach + fold_margin * (reach - min_reach)
     r_max = np.minimum(stretch_limit[limb_body], 1.0) * reach
     scale = chain_fraction_in_annulus(hips0, hips_out, anchors, r_min, r_max, limb_body, chain_root)
     bad = leaves_reach(hips0, hips_out, anchors, reach, min_reach)
-    return hips_out, bool(all_set(scale == 1.0) and not any_set(bad))
+    return R1_out, hips_out, bool(all_set(scale == 1.0) and not any_set(bad))
 
 
 @jit.twinned

@@ -136,22 +136,26 @@ def full_motion(strafe, forward, sprint, movement_speed, sprint_multiplier, weig
     return vel_out, rate_out, pos_out, yaw_out
 
 
-def full_reach_applies(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach,
-                       min_reach, fold_margin, chain_root, hips_out) -> bool:
-    """float64 poses ``(B, 3, 3)``, ``(B, 3)`` and limb rows ``(L, 3)``, ``(L,)``; int indices, bool ``planted``."""
+def full_reach_applies(R0, pos0, yaw_trig, pitch_trig, roll_trig, pos1, limb_body, rest_root, planted, tip,
+                       destination, stretch_limit, reach, min_reach, fold_margin, chain_root, R1_out, hips_out) -> bool:
+    """float64 poses ``(B, 3, 3)``, ``(B, 3)``, sines ``(2, B)`` and limb rows ``(L, 3)``, ``(L,)``; int indices,
+    bool ``planted``."""
     return (isinstance(fold_margin, float) and _typed("i", 1, limb_body, chain_root) and _typed("b", 1, planted)
-            and _typed("f", 3, R0, R1) and _typed("f", 2, pos0, pos1, rest_root, tip, destination, hips_out)
+            and _typed("f", 3, R0, R1_out)
+            and _typed("f", 2, pos0, pos1, rest_root, tip, destination, hips_out, yaw_trig, pitch_trig, roll_trig)
             and _typed("f", 1, stretch_limit, reach, min_reach))
 
 
 @kernel
-def _reach_shapes(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach,
-                  min_reach, chain_root, hips_out):
+def _reach_shapes(R0, pos0, yaw_trig, pitch_trig, roll_trig, pos1, limb_body, rest_root, planted, tip, destination,
+                  stretch_limit, reach, min_reach, chain_root, R1_out, hips_out):
     B, L = pos0.shape[0], limb_body.shape[0]
     if pos0.shape[1] != 3 or pos1.shape[0] != B or pos1.shape[1] != 3:
         raise ValueError("full_reach: pos0 and pos1 must have shape (B, 3)")
-    if not (_wide(R0, B, 3) and R0.shape[2] == 3 and _wide(R1, B, 3) and R1.shape[2] == 3):
-        raise ValueError("full_reach: R0 and R1 must have shape (B, 3, 3)")
+    if not (_wide(R0, B, 3) and R0.shape[2] == 3 and _wide(R1_out, B, 3) and R1_out.shape[2] == 3):
+        raise ValueError("full_reach: R0 and R1_out must have shape (B, 3, 3)")
+    if not (_wide(yaw_trig, 2, B) and _wide(pitch_trig, 2, B) and _wide(roll_trig, 2, B)):
+        raise ValueError("full_reach: yaw_trig, pitch_trig and roll_trig must have shape (2, B)")
     if stretch_limit.shape[0] != B or chain_root.shape[0] != B:
         raise ValueError("full_reach: stretch_limit and chain_root must have shape (B,)")
     if not (_wide(rest_root, L, 3) and _wide(tip, L, 3) and _wide(destination, L, 3)):
@@ -163,11 +167,12 @@ def _reach_shapes(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destin
 
 
 @kernel
-def full_reach(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach, min_reach,
-               fold_margin, chain_root, hips_out):
-    """``full_move.full_reach``: per leg both hips, its fraction and its guard test; a bad index raises."""
-    _reach_shapes(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destination, stretch_limit, reach,
-                  min_reach, chain_root, hips_out)
+def full_reach(R0, pos0, yaw_trig, pitch_trig, roll_trig, pos1, limb_body, rest_root, planted, tip, destination,
+               stretch_limit, reach, min_reach, fold_margin, chain_root, R1_out, hips_out):
+    """``full_move.full_reach``: per body the rotation after the move (as ``rotation_from_trig``), then per leg
+    both hips, its fraction and its guard test; a bad index raises."""
+    _reach_shapes(R0, pos0, yaw_trig, pitch_trig, roll_trig, pos1, limb_body, rest_root, planted, tip, destination,
+                  stretch_limit, reach, min_reach, chain_root, R1_out, hips_out)
     B = pos0.shape[0]
     for b in range(B):
         if chain_root[b] < -B or chain_root[b] >= B:
@@ -175,6 +180,24 @@ def full_reach(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destinati
     for i in range(limb_body.shape[0]):
         if limb_body[i] < 0 or limb_body[i] >= B:
             raise IndexError("full_reach: limb_body must index the bodies")
+    R1 = R1_out
+    for b in range(B):
+        # rotation_from_trig of (cos yaw, sin yaw, cos pitch, -sin pitch, cos roll, sin roll)
+        cy, sy = yaw_trig[0, b], yaw_trig[1, b]
+        cp, sp = pitch_trig[0, b], -pitch_trig[1, b]
+        cr, sr = roll_trig[0, b], roll_trig[1, b]
+        m00, m01, m02 = cr, -sr, 0.0  # np.zeros_like: +0.0
+        m10, m11, m12 = cp * sr, cp * cr, -sp
+        m20, m21, m22 = sp * sr, sp * cr, cp
+        R1[b, 0, 0] = cy * m00 + sy * m20
+        R1[b, 0, 1] = cy * m01 + sy * m21
+        R1[b, 0, 2] = cy * m02 + sy * m22
+        R1[b, 1, 0] = m10
+        R1[b, 1, 1] = m11
+        R1[b, 1, 2] = m12
+        R1[b, 2, 0] = -sy * m00 + cy * m20
+        R1[b, 2, 1] = -sy * m01 + cy * m21
+        R1[b, 2, 2] = -sy * m02 + cy * m22
     full = True
     for i in range(limb_body.shape[0]):
         b = limb_body[i]
@@ -207,7 +230,7 @@ def full_reach(R0, pos0, R1, pos1, limb_body, rest_root, planted, tip, destinati
         d1 = math.sqrt((g0 * g0 + g1 * g1) + g2 * g2)
         if (d1 > hi and d1 > d0) or (d1 < lo and d1 < d0):
             full = False
-    return hips_out, full
+    return R1_out, hips_out, full
 
 
 def margin_screen_clear_applies(limb_group, planted, held, was_planted, was_at, tip, margin, margin_at, com, velocity,
