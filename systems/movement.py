@@ -12,17 +12,16 @@ planted leg (nor a stepping leg's destination) is stretched past
 ``stretch_limit`` of its reach or folded tighter than its solver allows: a
 creature never outruns its legs, and planted feet never slide.
 
-The yaw rate is capped where the legs stand too close together for the rate
-the legs can step at: a turn asks every leg to step, and past it neighbouring
-feet would reach past each other (:func:`ecs_loco.systems.turning.turn_cap`; a
-spider's eight legs, about 30° apart, allow about 90°/s, its full rate). Where
-a shortened move would also shorten the turn, the full turn is tried with the
-shortened travel first and kept if every leg stays in reach, so a
-held turn stays smooth while the legs catch up (the turn is what the player
-sees stutter). With adaptive steps, the speed is also scaled by
-``Motion.foothold_scale``: eased toward a value set by the worst foothold score
-(``Target.score``) of the targets ahead of the body, so the body slows smoothly
-in front of an edge or a field of holes instead of marching its legs into it.
+The yaw rate is capped where the legs stand too close together for the rate the
+legs can step at: a turn asks every leg to step, and past it neighbouring feet would
+reach past each other (:func:`ecs_loco.systems.turning.turn_cap`; a spider's eight
+legs, about 30° apart, allow about 90°/s, its full rate). Where a shortened move
+would also shorten the turn, the full turn is tried with the shortened travel first
+and kept if every leg stays in reach, so a held turn stays smooth while the legs
+catch up (the turn is what the player sees stutter). With adaptive steps, the speed
+is also scaled by ``Motion.foothold_scale``: eased toward a value set by the worst
+foothold score (``Target.score``) of the targets ahead of the body, so the body
+slows smoothly in front of an edge or a field of holes instead of marching its legs into it.
 
 Following sections (``Follow``) are then pulled after their leader, level by
 level, each kept ``spacing`` behind on the line toward its old position. A
@@ -59,7 +58,7 @@ from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
 from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.crawl import crawl_scale, crawlers, hold_share
+from ecs_loco.systems.crawl import crawl_scale, crawling, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.turning import turn_cap
@@ -131,7 +130,6 @@ class Movement(LocomotionSystem):
         local, speed, moving = asked_motion(I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb)
 
         # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
-        # (Open ground, nothing blocked anywhere: the common case needs no angle tests.)
         blocked = w.body[AwarenessCircle].blocked
         hit = np.zeros(w.B, bool)
         if any_set(blocked):
@@ -199,15 +197,17 @@ class Movement(LocomotionSystem):
         T.yaw[:] = yaw1
 
     def _move_in_full(self, w) -> bool:
-        """The tick of single leaders with nothing blocked that move in full, in three compiled calls.
+        """The tick of bodies that move in full with nothing blocked, in three compiled calls.
 
         :mod:`ecs_loco.core.full_move` does the motion, the reach and the margin screen of :meth:`run`
         for that case (sines, exponentials and the rotation before the move from numpy here). False,
         having changed no state (only the pose caches), wherever a rule it leaves out may apply:
-        followers, a blocked arc, a crawl, a foothold slow-down, a move shortened
-        or held, a margin to measure. The numpy path then runs the whole tick.
+        a blocked arc, a quadruped crawling this tick, a foothold slow-down, a move shortened or held,
+        a margin to measure. The numpy path then runs the whole tick. Followers move by run()'s numpy
+        functions (still, carried, pulled after their leaders) between the first two calls.
         """
-        if w.L == 0 or w.follow_levels or any_set(w.body[AwarenessCircle].blocked) or crawlers(w) is not None:
+        # A quadruped not crawling this tick walks by the common rules (crawl_scale leaves it alone).
+        if w.L == 0 or any_set(w.body[AwarenessCircle].blocked) or crawling(w) is not None:
             return False
         if not self._foothold_steady(w):
             return False
@@ -220,12 +220,20 @@ class Movement(LocomotionSystem):
             I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
             M.foothold_scale, 1.0 - np.exp(-dt * P.turn_speed / wb), M.velocity, M.yaw_rate, I.turn, P.turn_rate_deg,
             cap, dt, T.position, T.yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
-        # The rotation after the move is built in the pass from numpy's sines, and remembered as
-        # LocomotionWorld.body_rotation would have made it (pitch and roll's sines are the memo's own).
-        poses, gen = w._poses, w.generation  # (LocomotionWorld, at its 500 lines, has no room for a pass-through)
+        leader = w.leader < 0
+        if not all_set(leader):
+            # Followers as run() moves them (its estimate, which a move taken in full keeps to the bit).
+            vel[~leader] = 0.0
+            yaw_rate[~leader] = 0.0
+            carried = self._sideways(w, T.yaw, vel)
+            if carried is not None:
+                vel[~leader] = carried[~leader]
+            pos1, yaw1 = self._moved(w, T.position, T.yaw, vel * dt, yaw_rate * dt)
+        # The rotation after the move is built in the pass from numpy's sines and remembered as
+        # w.body_rotation would make it. (LocomotionWorld, at 500 lines, has no room for a pass-through.)
+        poses, gen = w._poses, w.generation
         trig_yaw = np.empty((2, B))
-        np.cos(yaw1, out=trig_yaw[0])
-        np.sin(yaw1, out=trig_yaw[1])
+        np.cos(yaw1, out=trig_yaw[0]), np.sin(yaw1, out=trig_yaw[1])
         tc = w.limb[TipConstraint]
         R1, hips1, full = full_reach(w.body_rotation(T.yaw, T.pitch, T.roll), T.position, trig_yaw,
                                      poses.trig(gen, T.pitch), poses.trig(gen, T.roll), pos1, w.limb_body,
@@ -249,18 +257,21 @@ class Movement(LocomotionSystem):
     def _margin_clear(w, vel, dt, wb) -> bool:
         """No support group's move ``vel * dt`` needs its margin measured (:meth:`_stability_scale` moves all in full).
 
-        ``wb`` ``(B,)``: the body weights (``w.body_weight()``).
+        ``vel`` ``(B, 3)``: the velocities (a chain's group moves as its root); ``wb`` ``(B,)``: the body
+        weights (``w.body_weight()``).
         """
         groups = support_groups(w)
-        if groups.G != w.B:
-            return False  # (chains, which the common case leaves to the numpy path)
-        # Every body its own group: groups.root is every body in order, group_com is w.com.
         P, I, tc = w.body[Body], w.body[MovementIntent], w.limb[TipConstraint]
         bound = MarginBound.of(w, groups)
+        cols = (vel, np.hypot(I.forward, I.strafe), I.sprint, P.movement_speed, P.sprint_multiplier, wb, P.speed_gait,
+                P.stability_margin)
+        com, lift = w.com, P.stable_lift
+        if groups.G != w.B:  # a chain is one group, moved as its root (_stability_scale)
+            root = groups.root
+            cols, com, lift = tuple(c[root] for c in cols), group_com(w, groups), lift[root]
         return margin_screen_clear(bound.limb_group, tc.planted, tc.held, bound.planted, bound.points, tc.position,
-                                   bound.margin, bound.com, w.com, vel, dt, np.hypot(I.forward, I.strafe), I.sprint,
-                                   P.movement_speed, P.sprint_multiplier, wb, P.speed_gait, P.stability_margin,
-                                   groups.footprint, P.stable_lift, groups.static)
+                                   bound.margin, bound.com, com, cols[0], dt, *cols[1:], groups.footprint, lift,
+                                   groups.static)
 
     @staticmethod
     def _foothold_steady(w) -> bool:

@@ -28,8 +28,10 @@ TWINS = ("ecs_loco.core.full_move.full_motion", "ecs_loco.core.full_move.full_re
          "ecs_loco.core.full_move.margin_screen_clear")
 
 
-def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tuple[list, list[bool], dict]:
-    """Per tick the poses and feet of a crowd of ``n`` spiders, whether the pass took the tick, and its twins' calls."""
+def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch,
+          creature: str = "spider") -> tuple[list, list[bool], dict]:
+    """Per tick the poses and feet of a crowd of ``n`` ``creature``, whether the pass took the tick, and its twins'
+    calls."""
     took: list[bool] = []
     calls = dict.fromkeys(TWINS, 0)
     for name in TWINS:
@@ -44,7 +46,7 @@ def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tup
         return done
 
     monkeypatch.setattr(movement.Movement, "_move_in_full", counted)
-    sim, _ = crowd(n, seed=0)
+    sim, _ = crowd(n, seed=0, creature=creature)
     states = []
     with jit.use(True), (contextlib.nullcontext() if on else jit.without(PASS)):
         for t in range(ticks):
@@ -60,18 +62,25 @@ def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch) -> tup
     return states, took, calls
 
 
-@pytest.mark.parametrize(("n", "intent"), [(1, None), (4, None), (1, {"turn": 1.0, "forward": 0.6}),
-                                           (1, {"strafe": 1.0, "forward": 0.0})])
-def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n, intent, monkeypatch):
-    want, off, _ = _walk(n, 150, False, intent, monkeypatch)
-    got, on, calls = _walk(n, 150, True, intent, monkeypatch)
+@pytest.mark.parametrize(("n", "intent", "creature"), [
+    (1, None, "spider"), (4, None, "spider"), (1, {"turn": 1.0, "forward": 0.6}, "spider"),
+    (1, {"strafe": 1.0, "forward": 0.0}, "spider"),
+    # Quadrupeds: the autopilot's walk does not crawl (the pass takes it); a slow walk crawls (it falls back).
+    (2, None, "mech_spider"), (1, {"forward": 0.3, "strafe": 0.0}, "mech_spider"),
+    # A chain: its sections follow the head, or are carried sideways beside it while it strafes.
+    (1, None, "centipede"), (1, {"strafe": 1.0, "forward": 0.0}, "centipede")])
+def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n, intent, creature, monkeypatch):
+    want, off, _ = _walk(n, 150, False, intent, monkeypatch, creature)
+    got, on, calls = _walk(n, 150, True, intent, monkeypatch, creature)
     assert not off  # switched off, the pass is never asked
     assert any(on), "the walk should take the compiled pass on some ticks"
     # Movement's columns are what the twins take (their ``applies``): the pass runs compiled, not on references.
     # Every tick the pass took ran all three compiled; a tick it dropped ran at most the first two.
     assert calls[TWINS[0]] == calls[TWINS[1]] and sum(on) <= calls[TWINS[2]] <= calls[TWINS[1]], calls
-    if intent is None:  # the autopilot's walk over the hills shortens some moves: those ticks fall back
+    if intent is None and creature == "spider":  # the autopilot's walk over the hills shortens some moves
         assert not all(on)
+    if creature == "mech_spider" and intent is not None:  # the crawl's ticks fall back
+        assert not all(on[20:])
     for t, (a, b) in enumerate(zip(want, got)):
         for x, y in zip(a, b):
             assert x.tobytes() == y.tobytes(), f"tick {t} differs"

@@ -70,7 +70,8 @@ def first_calls(ticks: int) -> dict[str, object]:
 
 def fill_cache(ticks: int = 2) -> None:
     """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, and a fresh one a tick with Gait's fused
-    passes off, compiling (and caching) what they run, then mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
+    passes and Movement's common case off, compiling (and caching) what they run, then mark the cache filled
+    (:func:`ecs_loco.core.jit.mark_filled`).
 
     Raises:
         ValueError: ``ticks`` is below 1.
@@ -90,7 +91,9 @@ def fill_cache(ticks: int = 2) -> None:
 
     fused, gait_ride.ENABLED = gait_ride.ENABLED, False
     try:
-        demo_like_scene(0).step(1)
+        # So does Movement's (ecs_loco.systems.movement, the ticks its compiled common case hands back).
+        with jit.without("ecs_loco.core.full_move.full_motion"):
+            demo_like_scene(0).step(1)
     finally:
         gait_ride.ENABLED = fused
     jit.mark_filled()

@@ -161,11 +161,11 @@ def margin_screen_clear(limb_group: np.ndarray, planted: np.ndarray, held: np.nd
                         footprint: np.ndarray, stable_lift: np.ndarray, static: np.ndarray) -> bool:
     """True where :func:`ecs_loco.core.schedule.move_screen` is sure to check no group: no margin to measure.
 
-    For worlds of single bodies, each its own support group (``G = B``, as ``SupportGroups`` then
-    has them). The screen's inputs as Movement gathers them (``MarginBound.lower``, ``move_screen``),
-    per limb ``(L,)``: its group ``limb_group``, ``planted`` and gate-``held`` now, ``was_planted``
-    at the bound's measurement and where (``was_at`` ``(L, 2)`` x, z), the ``tip`` ``(L, 3)`` now;
-    per body ``(B,)``: the two remembered margins ``margin`` ``(B, 2)`` measured with the centre of
+    Per support group ``G`` (a single body is its own; a chain's values are its root body's, its
+    centre of mass the group's). The screen's inputs as Movement gathers them (``MarginBound.lower``,
+    ``move_screen``), per limb ``(L,)``: its group ``limb_group``, ``planted`` and gate-``held`` now,
+    ``was_planted`` at the bound's measurement and where (``was_at`` ``(L, 2)`` x, z), the ``tip``
+    ``(L, 3)`` now; per group ``(G,)``: the two remembered margins ``margin`` ``(B, 2)`` measured with the centre of
     mass at ``margin_at`` ``(B, 2, 2)`` (x, z), the centre of mass now ``com`` ``(B, 3)``, the move
     ``velocity * dt`` ``(B, 3)``, the gate's strength at the speed the intent asks
     (:func:`ecs_loco.core.schedule.asked_gate_strength` of ``intent_length``, ``sprint``,
@@ -180,7 +180,7 @@ def margin_screen_clear(limb_group: np.ndarray, planted: np.ndarray, held: np.nd
 
     Raises:
         IndexError: a limb's group is out of range.
-        ValueError: a limb or body column does not have ``L = len(limb_group)`` or ``B = len(margin)`` rows.
+        ValueError: a limb or group column does not have ``L = len(limb_group)`` or ``G = len(margin)`` rows.
     """
     G, L = len(margin), len(limb_group)
     if margin.shape != (G, 2):
