@@ -43,9 +43,10 @@ from ecs_loco.components import Body, Motion, TipConstraint, Weight
 from ecs_loco.core.rhythm import alexander_period
 from ecs_loco.core.schedule import queue_claim, queue_fronts, queue_held, required_margin, stays_after_claims
 from ecs_loco.core.support import support_margin
-from ecs_loco.core.vec import clamp
+from ecs_loco.core.vec import any_set, clamp
 from ecs_loco.systems.crawl import CrawlTurn, crawl_stuck, gated_share
 from ecs_loco.systems.intent import asked_speed
+from ecs_loco.systems.stepping import quiet
 from ecs_loco.systems.stepping.rhythm import GRAVITY, leg_layout, lift_schedule
 from ecs_loco.systems.stepping.swing import step_duration
 from ecs_loco.systems.stepping.trigger import OVERSTRETCH_CLAIM, claim, outranked
@@ -138,6 +139,8 @@ def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, wa
     ``TipConstraint.held`` and sets them again for the queue fronts the gate
     refuses; counts on ``TipConstraint.waiting`` for every limb held back.
     """
+    if quiet.ENABLED and not any_set(cand):
+        return quiet.idle_queue(w, want)
     P = w.body[Body]
     tc = w.limb[TipConstraint]
     queued = P.stable_lift[w.limb_body]

@@ -39,6 +39,7 @@ import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Weight
 from ecs_loco.core.rhythm import WaveKnobs, advance_phase, alexander_period, due, lift_plan, stride_period
+from ecs_loco.core.vec import any_set
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.stepping.swing import step_duration
@@ -311,13 +312,15 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     P, M = w.body[Body], w.body[Motion]
     tuning = w.tuning.rhythm
     none = np.zeros(w.L, bool)
-    if w.L == 0 or not tuning.enabled or not P.speed_gait.any():
+    if w.L == 0 or not tuning.enabled or not any_set(P.speed_gait):
         return trigger, none
     root = support_groups(w).root
-    M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, _stride_plan(w).group_period)
-    sched = lift_schedule(w)
-    if not sched.active.any():
+    # The plan does not read the clocks: the one made here is the one lift_schedule would find after the advance.
+    plan = _stride_plan(w)
+    M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, plan.group_period)
+    if not any_set(plan.active):
         return trigger, none
+    sched = LiftSchedule(plan.active, M.rhythm[plan.limb_root], plan.offset, plan.window, plan.period)
     now = due(sched.phase, sched.offset, sched.window)
     urgent = trigger & ((dist > tuning.late * step_size) | (dist <= step_size)
                         | (stretch > w.tuning.stepping.reach_trigger))

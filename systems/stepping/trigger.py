@@ -21,6 +21,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, Target, TipConstraint, Transform
+from ecs_loco.core.vec import any_set
+from ecs_loco.systems.stepping import quiet
 from ecs_loco.systems.support import support_groups
 from ecs_loco.systems.turning import landing_lead, turn_geometry, turn_share
 
@@ -70,6 +72,8 @@ def free_of_links(w: LocomotionWorld, want: np.ndarray, planted: np.ndarray) -> 
     ``planted`` ``(L,)`` the feet down at the start of the tick. Only limbs that
     want to step are checked against their conflicts (a few a tick).
     """
+    if quiet.ENABLED and not any_set(want):
+        return quiet.no_rows()
     air = ~planted
     idx = np.flatnonzero(want)
     nb = links(w)[idx]

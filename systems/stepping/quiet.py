@@ -1,0 +1,52 @@
+"""Stepping's quiet tick: the shortcuts taken while no limb is a candidate to lift.
+
+Most ticks of a walk lift no leg: every planted foot is still near its
+target, or the legs that want to step wait for a linked one in the air. On
+such a tick the link check, the claims of the lift-off queue and the check
+of who outranks whom all work on empty rows and change nothing; only the
+queue's bookkeeping (``TipConstraint.waiting`` and ``held``,
+``w.shift_goal``) and the swing advance remain. The shortcuts here give that
+result without the empty work, in the same operations on the rows that
+remain, so the bits are those of the full path
+(:func:`ecs_loco.systems.stepping.gate.lift_queue`,
+:func:`ecs_loco.systems.stepping.trigger.free_of_links`), which stays the
+one source of the rules and the reference ``tests/test_stepping_quiet.py``
+compares them with, tick by tick.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ecs_loco.components import TipConstraint
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["ENABLED", "idle_queue", "no_rows"]
+
+#: The quiet tick's shortcuts are taken; False keeps every tick on the full path (the tests compare both in one
+#: process).
+ENABLED: bool = True
+
+
+def no_rows() -> np.ndarray:
+    """``(0,)`` intp: no limb rows (what ``np.flatnonzero`` gives for an all-False mask)."""
+    return np.zeros(0, np.intp)
+
+
+def idle_queue(w: LocomotionWorld, want: np.ndarray) -> np.ndarray:
+    """``(L,)`` bool, all False: the lift-off queue of a tick with no candidate (no limb lifts).
+
+    ``want`` ``(L,)`` the limbs that want to step: each of them is held back
+    another tick (its ``TipConstraint.waiting`` counts on), every other limb's
+    wait is reset; no queue front is held and no shift asked for, as the full
+    queue leaves them when nothing is about to lift.
+    """
+    tc = w.limb[TipConstraint]
+    w.shift_goal = None
+    tc.held[:] = False
+    tc.waiting[:] = np.where(want, tc.waiting + w.dt, 0.0)
+    return np.zeros(w.L, bool)
