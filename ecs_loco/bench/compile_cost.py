@@ -69,8 +69,9 @@ def first_calls(ticks: int) -> dict[str, object]:
 
 
 def fill_cache(ticks: int = 2) -> None:
-    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, and a fresh one a tick with Gait's fused
-    passes off, compiling (and caching) what they run, then mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
+    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, a fresh one a tick with Gait's fused
+    passes off and another with Stepping's quiet tick off, compiling (and caching) what they run, then mark the
+    cache filled (:func:`ecs_loco.core.jit.mark_filled`).
 
     Raises:
         ValueError: ``ticks`` is below 1.
@@ -93,6 +94,16 @@ def fill_cache(ticks: int = 2) -> None:
         demo_like_scene(0).step(1)
     finally:
         gait_ride.ENABLED = fused
+    # Stepping's link check and lift-off queue run only on ticks with a limb to lift
+    # (ecs_loco.systems.stepping.quiet), which the ticks above need not have: a tick with the shortcuts off runs
+    # their twins whatever lifts.
+    from ecs_loco.systems.stepping import quiet
+
+    shortcuts, quiet.ENABLED = quiet.ENABLED, False
+    try:
+        demo_like_scene(0).step(1)
+    finally:
+        quiet.ENABLED = shortcuts
     jit.mark_filled()
 
 
