@@ -42,7 +42,7 @@ from ecs_loco.core.rhythm import WaveKnobs, advance_phase, alexander_period, due
 from ecs_loco.core.vec import any_set
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.intent import asked_speed
-from ecs_loco.systems.stepping.swing import step_duration
+from ecs_loco.systems.stepping.swing import DurationParts, duration_parts, durations_at
 from ecs_loco.systems.support import support_groups
 
 if TYPE_CHECKING:  # annotations only
@@ -146,7 +146,10 @@ def _periods(w: LocomotionWorld, base: PlanBase, v: np.ndarray) -> tuple[np.ndar
     """``(period, swing)`` ``(G,)``: each group's stride period (s) at ground speed ``v`` ``(G,)`` and the mean
     time (s) its steps are in the air."""
     tuning = w.tuning.rhythm
-    swing = np.bincount(base.limb_group, weights=step_duration(w, np.arange(w.L), w.limb_body), minlength=len(v))
+    parts = base.durations
+    if parts.dt != w.dt:
+        parts = base.durations = duration_parts(w, np.arange(w.L), w.limb_body)
+    swing = np.bincount(base.limb_group, weights=durations_at(w, parts, w.limb_body), minlength=len(v))
     swing /= base.legs
     period = _either(base.quad, lambda: alexander_period(v, base.hip_height, swing, GRAVITY, tuning.min_duty),
                      lambda: stride_period(v, base.sweep, swing))
@@ -163,7 +166,10 @@ class PlanBase:
     ``sweep`` m how far a planted foot is carried back in a stride,
     ``legs`` its limb count (at least 1), ``hip_height``, ``per_side`` as in
     :class:`LegLayout`, ``backward`` asked to walk backward, ``active`` it
-    walks to the rhythm; ``limb_group`` ``(L,)`` each limb's group.
+    walks to the rhythm; ``limb_group`` ``(L,)`` each limb's group;
+    ``durations`` what every limb's step duration takes from these inputs
+    (:func:`~ecs_loco.systems.stepping.swing.duration_parts`), its ground
+    speed apart.
     """
 
     generation: int
@@ -180,6 +186,7 @@ class PlanBase:
     active: np.ndarray
     limb_group: np.ndarray
     knobs: WaveKnobs
+    durations: DurationParts
 
 
 @dataclass(slots=True, eq=False)
@@ -256,7 +263,8 @@ def _plan_base(w: LocomotionWorld, inputs: bytes) -> PlanBase:
     knobs = WaveKnobs(tuning.retrograde_from, tuning.retrograde_fast_step, tuning.wave_fast_step, tuning.walk_froude,
                       tuning.trot_froude, tuning.walk_phase, tuning.trot_phase, tuning.window, GRAVITY)
     base = PlanBase(w.generation, w.tuning, inputs, root, groups.quad, walk, sweep, legs, lay.hip_height,
-                    lay.per_side.astype(np.float64), I.forward[root] < 0.0, active, lg, knobs)
+                    lay.per_side.astype(np.float64), I.forward[root] < 0.0, active, lg, knobs,
+                    duration_parts(w, np.arange(w.L), w.limb_body))
     for a in (base.walk, base.sweep, base.legs, base.per_side, base.backward, base.active):
         a.setflags(write=False)  # shared by every plan made from it
     return base

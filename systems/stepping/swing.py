@@ -15,6 +15,7 @@ whatever its links (:func:`drop_unsupported`).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,7 +30,8 @@ from ecs_loco.systems.support import support_groups
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["advance", "clearing_height", "drop_unsupported", "lift", "step_duration"]
+__all__ = ["DurationParts", "advance", "clearing_height", "drop_unsupported", "duration_parts", "durations_at", "lift",
+           "step_duration"]
 
 
 def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.ndarray | None = None) -> np.ndarray:
@@ -66,23 +68,61 @@ def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.
     (:func:`ecs_loco.core.schedule.gate_strength`). Opposite and neighbour
     links still never let all of a body's legs be in the air at once.
     """
+    return durations_at(w, duration_parts(w, idx, b), b, speed)
+
+
+@dataclass(slots=True, eq=False)
+class DurationParts:
+    """What :func:`step_duration` takes from the state other than the ground speed, for limbs ``idx`` ``(n,)``.
+
+    ``dt`` s the tick it was made for; ``today`` ``(n,)`` s the thesis's
+    duration (sprint applied); ``follows`` ``(n,)`` bool the body has
+    ``Body.speed_gait``; when some row does, ``base`` ``(n,)`` s the
+    unsprinted duration, ``walk`` ``(n,)`` m/s the walking speed, ``quad``
+    ``(n,)`` bool a quadruped's stride, ``power`` ``(n,)`` the rate's
+    exponent and ``sprint`` ``(n,)`` the sprint multiplier (None otherwise).
+    Valid while the bodies' switches and speeds, the weights, the intents,
+    the support groups and the tuning stay as they were.
+    """
+
+    dt: float
+    today: np.ndarray
+    follows: np.ndarray
+    base: np.ndarray | None = None
+    walk: np.ndarray | None = None
+    quad: np.ndarray | None = None
+    power: np.ndarray | None = None
+    sprint: np.ndarray | None = None
+
+
+def duration_parts(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> DurationParts:
+    """The :class:`DurationParts` of the steps of limbs ``idx`` ``(n,)`` (bodies ``b``) starting now."""
     P = w.body[Body]
     sprint = w.body[MovementIntent].sprint[b]
     base = w.limb_weight()[idx] / P.step_speed[b]
     today = base / np.where(sprint, P.sprint_multiplier[b], 1.0)
     follows = P.speed_gait[b]
     if not follows.any():
-        return np.maximum(today, 2.0 * w.dt)
-    if speed is None:
-        M = w.body[Motion]
-        speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
+        return DurationParts(w.dt, today, follows)
     walk = P.movement_speed[b] / w.body_weight()[b]
-    ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
     groups = support_groups(w)
     gb = groups.body_group[b]
     power = np.where(groups.single[gb], w.tuning.stepping.rate_exponent, 1.0)
-    rate = clamp(stance_rate(ratio, groups.quad[gb]) ** power, 1.0, P.sprint_multiplier[b])
-    return np.maximum(np.where(follows, base / rate, today), 2.0 * w.dt)
+    return DurationParts(w.dt, today, follows, base, walk, groups.quad[gb], power, P.sprint_multiplier[b])
+
+
+def durations_at(w: LocomotionWorld, parts: DurationParts, b: np.ndarray, speed: np.ndarray | None = None) -> np.ndarray:
+    """Seconds ``(n,)`` of the steps ``parts`` describes (bodies ``b`` ``(n,)``), at the ground speeds ``speed``
+    ``(n,)`` m/s (default: each body's own): :func:`step_duration` in two halves, the first kept while it holds."""
+    if parts.base is None:
+        return np.maximum(parts.today, 2.0 * parts.dt)
+    if speed is None:
+        M = w.body[Motion]
+        speed = np.hypot(M.velocity[b, 0], M.velocity[b, 2])
+    walk = parts.walk
+    ratio = np.where(walk > 0.0, speed / np.where(walk > 0.0, walk, 1.0), 0.0)
+    rate = clamp(stance_rate(ratio, parts.quad) ** parts.power, 1.0, parts.sprint)
+    return np.maximum(np.where(parts.follows, parts.base / rate, parts.today), 2.0 * parts.dt)
 
 
 def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, step_height: np.ndarray,
