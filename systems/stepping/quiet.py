@@ -12,6 +12,13 @@ remain, so the bits are those of the full path
 :func:`ecs_loco.systems.stepping.trigger.free_of_links`), which stays the
 one source of the rules and the reference ``tests/test_stepping_quiet.py``
 compares them with, tick by tick.
+
+With the compiled kernels, two more parts of every tick run as one compiled
+loop each (:mod:`ecs_loco.core.compiled.stepping_tick`): the stride clocks
+and the rhythm's bias of the trigger, and the swing advance with the
+landings. They do the numpy path's operations in the same order; the numpy
+path (:func:`ecs_loco.systems.stepping.rhythm.rhythm_trigger`,
+:func:`ecs_loco.systems.stepping.swing.advance`) is their reference.
 """
 
 from __future__ import annotations
@@ -21,15 +28,33 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import TipConstraint
+from ecs_loco.core import jit
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ENABLED", "idle_queue", "no_rows"]
+__all__ = ["ENABLED", "fused", "idle_queue", "no_rows", "passes"]
 
-#: The quiet tick's shortcuts are taken; False keeps every tick on the full path (the tests compare both in one
-#: process).
+#: The quiet tick's shortcuts are taken, and with the compiled kernels its compiled passes run; False keeps every
+#: tick on the full numpy path (the tests and the benchmark compare both in one process).
 ENABLED: bool = True
+
+_PASSES = None
+
+
+def fused() -> bool:
+    """Whether the compiled passes (:mod:`ecs_loco.core.compiled.stepping_tick`) run this tick."""
+    return ENABLED and jit.ENABLED
+
+
+def passes():
+    """:mod:`ecs_loco.core.compiled.stepping_tick`, imported at first use (it imports numba)."""
+    global _PASSES
+    if _PASSES is None:
+        from ecs_loco.core.compiled import stepping_tick
+
+        _PASSES = stepping_tick
+    return _PASSES
 
 
 def no_rows() -> np.ndarray:

@@ -42,6 +42,7 @@ from ecs_loco.core.rhythm import WaveKnobs, advance_phase, alexander_period, due
 from ecs_loco.core.vec import any_set
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.intent import asked_speed
+from ecs_loco.systems.stepping import quiet
 from ecs_loco.systems.stepping.swing import DurationParts, duration_parts, durations_at
 from ecs_loco.systems.support import support_groups
 
@@ -325,6 +326,12 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     root = support_groups(w).root
     # The plan does not read the clocks: the one made here is the one lift_schedule would find after the advance.
     plan = _stride_plan(w)
+    if quiet.fused():
+        out, timed = np.empty(w.L, bool), np.empty(w.L, bool)
+        quiet.passes().rhythm_pass(M.rhythm, root, plan.group_period, float(w.dt), plan.limb_root, plan.offset,
+                                   plan.window, plan.active, trigger, dist, stretch, step_size, float(tuning.late),
+                                   float(tuning.early), float(w.tuning.stepping.reach_trigger), out, timed)
+        return out, timed
     M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, plan.group_period)
     if not any_set(plan.active):
         return trigger, none

@@ -25,6 +25,7 @@ from ecs_loco.core.arc import UP, arc_point, clearing_lift, path_samples
 from ecs_loco.core.footing import swing_over_walls
 from ecs_loco.core.rhythm import stance_rate
 from ecs_loco.core.vec import clamp
+from ecs_loco.systems.stepping import quiet
 from ecs_loco.systems.support import support_groups
 
 if TYPE_CHECKING:  # annotations only
@@ -187,6 +188,11 @@ def lift(w: LocomotionWorld, idx: np.ndarray, duration: np.ndarray, dest: np.nda
 def advance(w: LocomotionWorld) -> np.ndarray:
     """Move every tip in the air one tick along its arc; ``(L,)`` bool: the tips that landed this tick."""
     tc = w.limb[TipConstraint]
+    if quiet.fused():
+        landed = np.empty(w.L, bool)
+        quiet.passes().advance_pass(tc.planted, tc.progress, tc.duration, tc.lift_off, tc.destination, tc.arc_height,
+                                    tc.arc_lean, tc.position, float(w.dt), landed)
+        return landed
     moving = ~tc.planted
     landed = np.zeros(w.L, bool)
     if moving.any():
