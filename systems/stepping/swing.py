@@ -112,7 +112,8 @@ def duration_parts(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray) -> Durati
     return DurationParts(w.dt, today, follows, base, walk, groups.quad[gb], power, P.sprint_multiplier[b])
 
 
-def durations_at(w: LocomotionWorld, parts: DurationParts, b: np.ndarray, speed: np.ndarray | None = None) -> np.ndarray:
+def durations_at(w: LocomotionWorld, parts: DurationParts, b: np.ndarray,
+                 speed: np.ndarray | None = None) -> np.ndarray:
     """Seconds ``(n,)`` of the steps ``parts`` describes (bodies ``b`` ``(n,)``), at the ground speeds ``speed``
     ``(n,)`` m/s (default: each body's own): :func:`step_duration` in two halves, the first kept while it holds."""
     if parts.base is None:
