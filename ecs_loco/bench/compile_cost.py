@@ -18,12 +18,14 @@ demo's first ticks run while they run on numpy.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 
 __all__ = ["FILL_COMMAND", "fill_cache", "first_calls", "main"]
 
@@ -68,10 +70,34 @@ def first_calls(ticks: int) -> dict[str, object]:
     return {"twins": seconds, "first_tick_s": first_tick}
 
 
+@contextlib.contextmanager
+def _common_cases_off() -> Iterator[None]:
+    """Every system's compiled common case off (their numpy paths run every tick), for a ``with`` block.
+
+    Those paths run only on the ticks a common case hands back (Movement's ``ecs_loco.core.full_move``,
+    Gait's ``ecs_loco.systems.gait_ride``, Stepping's ``ecs_loco.systems.stepping.quiet``), which a short walk
+    need not have: a tick with them off compiles their twins too.
+    """
+    from ecs_loco.core import jit
+    from ecs_loco.systems import gait_ride
+    from ecs_loco.systems.stepping import quiet
+
+    switches = (gait_ride, quiet)
+    before = [m.ENABLED for m in switches]
+    try:
+        for m in switches:
+            m.ENABLED = False
+        with jit.without("ecs_loco.core.full_move.full_motion"):
+            yield
+    finally:
+        for m, flag in zip(switches, before):
+            m.ENABLED = flag
+
+
 def fill_cache(ticks: int = 2) -> None:
-    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, and a fresh one a tick with Gait's fused
-    passes and Movement's common case off, compiling (and caching) what they run, then mark the cache filled
-    (:func:`ecs_loco.core.jit.mark_filled`).
+    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, and a fresh one a tick with every
+    system's compiled common case off (:func:`_common_cases_off`), compiling (and caching) what they run, then
+    mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
 
     Raises:
         ValueError: ``ticks`` is below 1.
@@ -85,17 +111,8 @@ def fill_cache(ticks: int = 2) -> None:
     if not jit.ENABLED:
         raise RuntimeError("filling the cache needs the compiled kernels: numba installed and ECS_LOCO_JIT not 0")
     demo_like_scene(0).step(ticks)
-    # Gait's numpy path runs only the ticks its fused passes hand back (ecs_loco.systems.gait_ride): a tick of it
-    # here compiles its twins too, so such a tick later does not stall on them.
-    from ecs_loco.systems import gait_ride
-
-    fused, gait_ride.ENABLED = gait_ride.ENABLED, False
-    try:
-        # So does Movement's (ecs_loco.systems.movement, the ticks its compiled common case hands back).
-        with jit.without("ecs_loco.core.full_move.full_motion"):
-            demo_like_scene(0).step(1)
-    finally:
-        gait_ride.ENABLED = fused
+    with _common_cases_off():
+        demo_like_scene(0).step(1)
     jit.mark_filled()
 
 

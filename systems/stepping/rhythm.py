@@ -39,9 +39,11 @@ import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Weight
 from ecs_loco.core.rhythm import WaveKnobs, advance_phase, alexander_period, due, lift_plan, stride_period
+from ecs_loco.core.vec import any_set
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.intent import asked_speed
-from ecs_loco.systems.stepping.swing import step_duration
+from ecs_loco.systems.stepping import quiet
+from ecs_loco.systems.stepping.swing import DurationParts, duration_parts, durations_at
 from ecs_loco.systems.support import support_groups
 
 if TYPE_CHECKING:  # annotations only
@@ -145,7 +147,10 @@ def _periods(w: LocomotionWorld, base: PlanBase, v: np.ndarray) -> tuple[np.ndar
     """``(period, swing)`` ``(G,)``: each group's stride period (s) at ground speed ``v`` ``(G,)`` and the mean
     time (s) its steps are in the air."""
     tuning = w.tuning.rhythm
-    swing = np.bincount(base.limb_group, weights=step_duration(w, np.arange(w.L), w.limb_body), minlength=len(v))
+    parts = base.durations
+    if parts.dt != w.dt:
+        parts = base.durations = duration_parts(w, np.arange(w.L), w.limb_body)
+    swing = np.bincount(base.limb_group, weights=durations_at(w, parts, w.limb_body), minlength=len(v))
     swing /= base.legs
     period = _either(base.quad, lambda: alexander_period(v, base.hip_height, swing, GRAVITY, tuning.min_duty),
                      lambda: stride_period(v, base.sweep, swing))
@@ -162,7 +167,10 @@ class PlanBase:
     ``sweep`` m how far a planted foot is carried back in a stride,
     ``legs`` its limb count (at least 1), ``hip_height``, ``per_side`` as in
     :class:`LegLayout`, ``backward`` asked to walk backward, ``active`` it
-    walks to the rhythm; ``limb_group`` ``(L,)`` each limb's group.
+    walks to the rhythm; ``limb_group`` ``(L,)`` each limb's group;
+    ``durations`` what every limb's step duration takes from these inputs
+    (:func:`~ecs_loco.systems.stepping.swing.duration_parts`), its ground
+    speed apart.
     """
 
     generation: int
@@ -179,6 +187,7 @@ class PlanBase:
     active: np.ndarray
     limb_group: np.ndarray
     knobs: WaveKnobs
+    durations: DurationParts
 
 
 @dataclass(slots=True, eq=False)
@@ -255,7 +264,8 @@ def _plan_base(w: LocomotionWorld, inputs: bytes) -> PlanBase:
     knobs = WaveKnobs(tuning.retrograde_from, tuning.retrograde_fast_step, tuning.wave_fast_step, tuning.walk_froude,
                       tuning.trot_froude, tuning.walk_phase, tuning.trot_phase, tuning.window, GRAVITY)
     base = PlanBase(w.generation, w.tuning, inputs, root, groups.quad, walk, sweep, legs, lay.hip_height,
-                    lay.per_side.astype(np.float64), I.forward[root] < 0.0, active, lg, knobs)
+                    lay.per_side.astype(np.float64), I.forward[root] < 0.0, active, lg, knobs,
+                    duration_parts(w, np.arange(w.L), w.limb_body))
     for a in (base.walk, base.sweep, base.legs, base.per_side, base.backward, base.active):
         a.setflags(write=False)  # shared by every plan made from it
     return base
@@ -311,13 +321,21 @@ def rhythm_trigger(w: LocomotionWorld, trigger: np.ndarray, dist: np.ndarray, st
     P, M = w.body[Body], w.body[Motion]
     tuning = w.tuning.rhythm
     none = np.zeros(w.L, bool)
-    if w.L == 0 or not tuning.enabled or not P.speed_gait.any():
+    if w.L == 0 or not tuning.enabled or not any_set(P.speed_gait):
         return trigger, none
     root = support_groups(w).root
-    M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, _stride_plan(w).group_period)
-    sched = lift_schedule(w)
-    if not sched.active.any():
+    # The plan does not read the clocks: the one made here is the one lift_schedule would find after the advance.
+    plan = _stride_plan(w)
+    if quiet.fused():
+        out, timed = np.empty(w.L, bool), np.empty(w.L, bool)
+        quiet.passes().rhythm_pass(M.rhythm, root, plan.group_period, float(w.dt), plan.limb_root, plan.offset,
+                                   plan.window, plan.active, trigger, dist, stretch, step_size, float(tuning.late),
+                                   float(tuning.early), float(w.tuning.stepping.reach_trigger), out, timed)
+        return out, timed
+    M.rhythm[root] = advance_phase(M.rhythm[root], w.dt, plan.group_period)
+    if not any_set(plan.active):
         return trigger, none
+    sched = LiftSchedule(plan.active, M.rhythm[plan.limb_root], plan.offset, plan.window, plan.period)
     now = due(sched.phase, sched.offset, sched.window)
     urgent = trigger & ((dist > tuning.late * step_size) | (dist <= step_size)
                         | (stretch > w.tuning.stepping.reach_trigger))
