@@ -42,6 +42,7 @@ from ecs_loco.core.ik_pass import two_bone_pass
 from ecs_loco.core.limits import cone_two_bone
 from ecs_loco.core.vec import norm
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.ik_fused import pose_two_bone
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -67,6 +68,7 @@ class IK(LocomotionSystem):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.last_fabrik_iterations = {}
+        self._fused_scratch = None
 
     def run(self, w: LocomotionWorld) -> None:
         if w.L == 0:
@@ -74,6 +76,10 @@ class IK(LocomotionSystem):
             w.tick += 1
             return
         w.refresh_ik()
+        # The common tick (every limb two-bone, inside its cones) as one compiled call; else the numpy path.
+        if pose_two_bone(w, self):
+            w.tick += 1
+            return
         T = w.body[Transform]
         limb = w.limb[Limb]
         lb = w.limb_body
