@@ -69,8 +69,9 @@ def first_calls(ticks: int) -> dict[str, object]:
 
 
 def fill_cache(ticks: int = 2) -> None:
-    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, and a fresh one a tick with Gait's fused
-    passes off, compiling (and caching) what they run, then mark the cache filled (:func:`ecs_loco.core.jit.mark_filled`).
+    """Walk the demo-like scene ``ticks`` ticks on the compiled kernels, then a fresh one a tick with Gait's fused
+    passes off and another with IK's fused call off, compiling (and caching) what they run, then mark the cache
+    filled (:func:`ecs_loco.core.jit.mark_filled`).
 
     Raises:
         ValueError: ``ticks`` is below 1.
@@ -93,6 +94,14 @@ def fill_cache(ticks: int = 2) -> None:
         demo_like_scene(0).step(1)
     finally:
         gait_ride.ENABLED = fused
+    # Likewise IK's numpy path, run only on the ticks its fused call hands back (ecs_loco.systems.ik_fused).
+    from ecs_loco.systems import ik_fused
+
+    fused, ik_fused.ENABLED = ik_fused.ENABLED, False
+    try:
+        demo_like_scene(0).step(1)
+    finally:
+        ik_fused.ENABLED = fused
     jit.mark_filled()
 
 
