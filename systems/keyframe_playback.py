@@ -36,11 +36,24 @@ class KeyframePlayback(LocomotionSystem):
             return
         A, T = w.animated[KeyframeAnimation], w.animated[Transform]
         A.time[:] += w.dt * A.rate
+        # pose_at for every clip, its per-call steps batched over all players: the headings and the ground
+        # under the roots are one call each (each row's values are computed alone, so the bits are pose_at's).
+        R = _headings(T.yaw)
+        played = []
         for g in w.clip_groups:
             rows = g.rows
-            pos, joints = pose_at(g.clip, A.time[rows], A.origin[rows], T.yaw[rows], w.terrain)
+            Rg = R[rows]
+            i, a, height, pos = play_root(g.clip.times, g.clip.root, g.clip.loop, A.time[rows], A.origin[rows], Rg)
+            played.append((g, rows, Rg, i, a, height, pos))
+        xz = np.concatenate([p[-1] for p in played]) if len(played) > 1 else played[0][-1]
+        ground, _hit = w.terrain.ground_at(xz[:, 0], xz[:, 2])
+        start = 0
+        for g, rows, Rg, i, a, height, pos in played:
+            n = len(pos)
+            pos[:, 1] = ground[start:start + n] + height
+            start += n
             T.position[rows] = pos
-            g.pose[:] = joints
+            g.pose[:] = play_joints(g.clip.joints, i, a, pos, Rg)
 
 
 def pose_at(
@@ -51,12 +64,17 @@ def pose_at(
     ``time`` ``(n,)`` playback times, ``origin`` ``(n, 3)`` where each root path starts, ``yaw``
     ``(n,)`` each entity's heading; the root is kept at the clip's height above the ground.
     """
-    yaw = np.asarray(yaw, np.float64)
-    # yaw_rotation's matrices without its sines of zero pitch and roll (cos 0 = 1, -sin 0 = -0, sin 0 = 0).
-    one = np.ones_like(yaw)
-    R = rotation_from_trig(np.cos(yaw), np.sin(yaw), one, np.full_like(yaw, -0.0), one, np.zeros_like(yaw))
+    R = _headings(yaw)
     i, a, height, pos = play_root(clip.times, clip.root, clip.loop, np.asarray(time, np.float64),
                                   np.asarray(origin, np.float64), R)
     ground, _hit = terrain.ground_at(pos[:, 0], pos[:, 2])
     pos[:, 1] = ground + height
     return pos, play_joints(clip.joints, i, a, pos, R)
+
+
+def _headings(yaw: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` heading rotations of ``(n,)`` yaws (rad): ``yaw_rotation``'s matrices without its sines of
+    zero pitch and roll (cos 0 = 1, -sin 0 = -0, sin 0 = 0)."""
+    yaw = np.asarray(yaw, np.float64)
+    one = np.ones_like(yaw)
+    return rotation_from_trig(np.cos(yaw), np.sin(yaw), one, np.full_like(yaw, -0.0), one, np.zeros_like(yaw))
