@@ -88,7 +88,7 @@ def surface_normals(w: LocomotionWorld, surface: np.ndarray, normal: np.ndarray,
     n = np.where(good[:, None], fitted, mean)
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
-def ground_normals(w, tip: np.ndarray) -> np.ndarray:
+def ground_normals(w: LocomotionWorld, tip: np.ndarray) -> np.ndarray:
     """``(B, 3)`` unit normal of the plane fitted to the ground under each body's tips.
 
     Bodies whose tips do not span a plane (a centipede section's two feet)

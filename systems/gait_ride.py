@@ -23,12 +23,18 @@ compute: numpy's and libm's differ in the last bit).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ecs_loco.components import Body, Limb, TipConstraint, Transform, Weight
 from ecs_loco.core import jit
 from ecs_loco.core.vec import all_set, clamp
 from ecs_loco.systems.sway import support_sway
+
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.gait import Gait
+    from ecs_loco.systems.resources import LocomotionWorld
 
 __all__ = ["ENABLED", "ride_feet"]
 
@@ -78,12 +84,12 @@ def _passes():
     return _PASSES
 
 
-def takes(w) -> bool:
+def takes(w: LocomotionWorld) -> bool:
     """Whether this tick is the common case :func:`ride_feet` computes (before its plane is known)."""
     return w.L > 0 and all_set(w.body[Body].realign_mid_step)
 
 
-def ride_feet(gait, w) -> bool:
+def ride_feet(gait: Gait, w: LocomotionWorld) -> bool:
     """Run Gait's tick for the common case and return True, or return False leaving the world untouched.
 
     ``gait`` the :class:`ecs_loco.systems.gait.Gait` (its plane members and air shares).

@@ -183,7 +183,8 @@ def _stagger_fade(cos_yaw, sin_yaw, speed, velocity, yaw_rate, limb_body, radius
     return fade if some else None
 
 
-def check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score) -> None:
+def check_score_args(position: np.ndarray, hips: np.ndarray, reach: np.ndarray, normal_y: np.ndarray,
+                     grounded: np.ndarray, start: int, every: int, edge: np.ndarray, score: np.ndarray) -> None:
     """Raise ValueError naming the first argument of :func:`score_targets` that does not fit (see there)."""
     L = len(position)
     for name, a in (("hips", hips), ("reach", reach), ("normal_y", normal_y), ("grounded", grounded),

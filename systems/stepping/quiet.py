@@ -23,6 +23,7 @@ path (:func:`ecs_loco.systems.stepping.rhythm.rhythm_trigger`,
 
 from __future__ import annotations
 
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -47,7 +48,7 @@ def fused() -> bool:
     return ENABLED and jit.ENABLED
 
 
-def passes():
+def passes() -> ModuleType:
     """:mod:`ecs_loco.core.compiled.stepping_tick`, imported at first use (it imports numba)."""
     global _PASSES
     if _PASSES is None:
