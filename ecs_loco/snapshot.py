@@ -36,7 +36,12 @@ saved one; move its meshes through ``sim.terrain``. The climb path's state
 the way each climbing chain's head went, its ``path_`` arrays;
 :class:`~ecs_loco.systems.climb_state.ClimbState`) is saved by entity, so a
 simulation saved mid-climb continues the climb bit for bit. A save without
-the ``path_`` arrays loads; its chains start their paths again.
+the ``path_`` arrays loads; its chains start their paths again. The drawn
+joints and those the closing-legs trigger saw the tick before (``"touch"``,
+:class:`~ecs_loco.systems.stepping.touch.TouchMemory`) are saved by limb
+entity, so a creature whose legs FABRIK solves walks on bit for bit; a save
+without them restores joints placed from root, mid and tip, and the trigger
+waits two ticks.
 
 The work is done by part: the layout (:mod:`ecs_loco.snapshot_format`),
 capturing (:mod:`ecs_loco.snapshot_capture`), reading and checking

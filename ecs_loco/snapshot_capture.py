@@ -141,6 +141,7 @@ def capture(sim: Any) -> dict[str, Any]:
         "living": _living(sim),
         "riding": sim._riding.state(),
         "climb": None if w.climb is None else w.climb.state(),
+        "touch": None if w.touch is None else w.touch.state(w),
     }
 
 

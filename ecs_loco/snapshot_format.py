@@ -58,8 +58,9 @@ _TOP = ("format", "version", "dt", "seed", "tick", "rng", "tuning", "terrain", "
         "landed", "lifted", "specs", "clips", "creatures", "animated", "gone", "metrics", "record_metrics",
         "autopilot")
 #: Top-level keys a snapshot may lack (one from before they were saved).
-_OPTIONAL_TOP = ("living", "riding", "climb")
+_OPTIONAL_TOP = ("living", "riding", "climb", "touch")
 _CLIMB = ("bodies", "limbs", *ClimbState.BODY_FIELDS, *ClimbState.LIMB_FIELDS)
+_TOUCH = ("limbs", "tick", "since", "seen", "now")
 _PATHS = tuple(f"path_{k}" for k in ChainPaths.FIELDS)
 _RIDING = ("rows", "mesh", "local", "tips", "air")
 _RIDING_AIR = ("rows", "mesh", "local", "destination")

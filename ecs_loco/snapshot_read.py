@@ -41,6 +41,7 @@ from ecs_loco.snapshot_format import (
     _RIDING,
     _RIDING_AIR,
     _TOP,
+    _TOUCH,
     _check_label,
     _unpacked,
     _unragged,
@@ -84,6 +85,22 @@ def _read_climb(d: Any, where: str) -> dict[str, np.ndarray]:
         raise ValueError(f"{where}.upright_s: seconds must be >= 0")
     if paths:
         out.update(_read_paths(paths, where))
+    return out
+
+
+def _read_touch(d: Any, where: str, tick: int) -> dict[str, Any]:
+    """The checked ``touch`` of a snapshot taken at ``tick`` (see
+    :meth:`ecs_loco.systems.stepping.touch.TouchMemory.state`)."""
+    r = Reader(d, where, _TOUCH)
+    limbs = r.array("limbs", "iu", (None,)).astype(np.int64)
+    if len(set(limbs.tolist())) != len(limbs) or np.any(limbs < 1):
+        raise ValueError(f"{where}.limbs: entity ids must be >= 1 and listed once")
+    out = {"limbs": limbs, "tick": r.integer("tick", 0, tick - 1)}
+    out["since"] = r.integer("since", 0, out["tick"])
+    out["seen"] = r.array("seen", "f", (len(limbs), None, 3))
+    out["now"] = r.array("now", "f", out["seen"].shape)
+    if out["seen"].shape[1] < 2:
+        raise ValueError(f"{where}.seen: every chain has at least two joints, got shape {out['seen'].shape}")
     return out
 
 
@@ -157,6 +174,7 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     terrain = ground_from_data(r.get("terrain"), "snapshot.terrain") if r.optional("terrain") else None
     riding = _read_riding(r.get("riding"), "snapshot.riding") if r.optional("riding") else None
     climb = _read_climb(r.get("climb"), "snapshot.climb") if r.optional("climb") else None
+    touch = _read_touch(r.get("touch"), "snapshot.touch", r.d["tick"]) if r.optional("touch") else None
     clips = [clip_from_data(c, f"snapshot.clips[{i}]") for i, c in enumerate(r.items("clips"))]
     specs = [spec_from_data(s, f"snapshot.specs[{i}]", clips) for i, s in enumerate(r.items("specs"))]
 
@@ -175,8 +193,11 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     data = dict(snapshot)
     data["riding"] = riding
     data["climb"] = climb
+    data["touch"] = touch
     data["components"] = tables
     data.update(_read_world_rest(r, have))
+    if touch is not None and not set(touch["limbs"].tolist()) <= set(have):
+        raise ValueError("snapshot.touch.limbs names entities the snapshot does not hold")
     data.update(_read_facade(r, have, specs, clips, tables))
     data["living"] = _read_living(r, data["creatures"], specs) if r.optional("living") else None
     return Saved(data, terrain, rng_state, tuning, clips, specs, order, tables)

@@ -20,6 +20,7 @@ from ecs_loco.snapshot_format import _BY_NAME
 from ecs_loco.snapshot_read import Saved, read
 from ecs_loco.systems.climb_state import ClimbState
 from ecs_loco.systems.resources import LocomotionWorld
+from ecs_loco.systems.stepping.touch import TouchMemory
 
 
 def _build(saved: Saved, remap: dict[int, int]) -> dict[int, list[Any]]:
@@ -137,6 +138,8 @@ def restore(sim: Any, snapshot: dict[str, Any] | bytes | Saved) -> None:
         w.lifted = np.array([lifted.get(e, False) for e in old_limbs], bool)
         # Which bodies climb and the faces under their feet: the climb path continues where it was.
         w.climb = None if d.get("climb") is None else ClimbState.from_state(d["climb"], remap)
+        # The solved joints and those the touch trigger saw the tick before: the first ticks go as the saved world's.
+        TouchMemory.restore(d.get("touch"), remap, w)
 
     sim._creatures = {
         c["id"]: SpawnedCreature(saved.specs[c["spec"]], tuple(remap[b] for b in c["bodies"]),

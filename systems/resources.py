@@ -213,6 +213,8 @@ class LocomotionWorld:
     #: The climb path's state (:class:`ecs_loco.systems.climbing.ClimbState`: which bodies climb, their feet's
     #: surface normals), or None before it first runs. ClimbHold and Climbing write and read it.
     climb: Any
+    #: Last tick's joints as the touch trigger saw them (:class:`~ecs_loco.systems.stepping.touch.TouchMemory`).
+    touch: Any
 
     # ------------------------------------------------------------ caches (rebuilt when stale)
     #: The :class:`~ecs_loco.systems.support.SupportGroups` (``support_groups(w)``), per generation.
@@ -290,7 +292,7 @@ class LocomotionWorld:
         self._support_margin_absent = False
         self.shift_goal = None
         self.support_dirty = False
-        self.climb = None
+        self.climb = self.touch = None
         self._forget_caches()
         self._empty()
 
@@ -334,8 +336,7 @@ class LocomotionWorld:
     # ------------------------------------------------------------------ packing
 
     def _empty(self) -> None:
-        self.B = 0
-        self.L = 0
+        self.B = self.L = 0
         self.body_entities = np.zeros(0, np.int64)
         self.limb_entities = np.zeros(0, np.int64)
         self.body_row = {}
@@ -349,8 +350,7 @@ class LocomotionWorld:
         derive_bodies(self, [], {})
         self.com = np.zeros((0, 3))
         self.joints = np.zeros((0, 3, 3))
-        self.landed = np.zeros(0, bool)
-        self.lifted = np.zeros(0, bool)
+        self.landed, self.lifted = np.zeros(0, bool), np.zeros(0, bool)
 
     def sync(self) -> bool:
         """Repack if bodies, limbs or keyframe entities changed; True when it did.

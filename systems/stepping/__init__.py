@@ -122,6 +122,7 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.support_groups",
         "LocomotionWorld.margin_bound",
         "LocomotionWorld.crawlers",
+        "LocomotionWorld.touch",
     )
     writes = (
         "Motion.rhythm",
@@ -144,6 +145,7 @@ class Stepping(LocomotionSystem):
         "LocomotionWorld.margin_bound",
         "LocomotionWorld.crawlers",
         "LocomotionWorld.stride_plan (cache)",
+        "LocomotionWorld.touch",
     )
 
     def __init__(self, world: LocomotionWorld) -> None:

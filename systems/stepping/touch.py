@@ -33,17 +33,67 @@ from ecs_loco.systems.stepping.swing import step_duration
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["TouchTrigger"]
+__all__ = ["TouchMemory", "TouchTrigger"]
+
+
+class TouchMemory:
+    """The touch trigger's memory (``LocomotionWorld.touch``): the joints it saw at its last call, by limb entity.
+
+    ``generation`` and ``tick``: the world's repack count and tick at the last
+    call (-1: none); ``since``: the tick of the first call after the last
+    repack; ``limbs`` ``(L,)`` int64 entity ids of the rows; ``seen``
+    ``(L, Jmax, 3)`` m world joints at that call. A save keeps it by entity
+    with the joints the next call will see (:meth:`state`, :meth:`restore`).
+    """
+
+    def __init__(self) -> None:
+        self.generation = self.tick = self.since = -1
+        self.limbs = np.zeros(0, np.int64)
+        self.seen = np.zeros((0, 1, 3))
+
+    def state(self, w: LocomotionWorld) -> dict[str, np.ndarray | int] | None:
+        """What a save keeps, or None when there is nothing the next tick would use (no call yet, or a repack
+        since): ``limbs`` ``(L,)`` int64 entity ids, ``tick`` and ``since`` ints, ``seen`` ``(L, Jmax, 3)`` and
+        ``now`` ``(L, Jmax, 3)`` m, ``w.joints`` (the solved pose the next call sees: a restored world's
+        joints are otherwise placed from root, mid and tip, which FABRIK's inner joints are not)."""
+        if self.generation != w.generation or self.tick < 0:
+            return None
+        return {"limbs": self.limbs.astype(np.int64), "tick": int(self.tick), "since": int(self.since),
+                "seen": self.seen.copy(), "now": np.array(w.joints, np.float64)}
+
+    @classmethod
+    def restore(cls, state: dict | None, entity: dict[int, int], w: LocomotionWorld) -> None:
+        """Set ``w.touch`` and ``w.joints`` from what :meth:`state` gave (already checked) for ``w``'s rows as
+        they are packed now, its entity ids renamed by ``entity`` (old id -> new). Without ``state``, or when
+        it misses one of ``w``'s limbs or their joint count, ``w.touch`` is None (the trigger then waits two
+        ticks, as after a repack) and ``w.joints`` stay as placed."""
+        w.touch = None
+        if state is None:
+            return
+        row = {entity[int(e)]: i for i, e in enumerate(state["limbs"]) if int(e) in entity}
+        src = [row.get(int(e), -1) for e in w.limb_entities]
+        if -1 in src or state["seen"].shape[1:] != w.joints.shape[1:]:
+            return
+        out = cls()
+        out.generation, out.tick, out.since = w.generation, int(state["tick"]), int(state["since"])
+        out.limbs = w.limb_entities.copy()
+        out.seen = np.array(state["seen"][src], np.float64).reshape(w.joints.shape)
+        w.joints = np.array(state["now"][src], np.float64).reshape(w.joints.shape)
+        w.touch = out
+
+    def remember(self, w: LocomotionWorld, joints: np.ndarray) -> tuple[np.ndarray | None, int]:
+        """Keep ``joints`` as this tick's; returns the joints of the tick before (None: not seen, or before a
+        repack) and the tick of the first call since the last repack."""
+        last = self.seen if self.generation == w.generation and self.tick == w.tick - 1 else None
+        if self.generation != w.generation:
+            self.since = w.tick
+        self.generation, self.tick = w.generation, w.tick
+        self.limbs, self.seen = w.limb_entities.copy(), np.array(joints, copy=True)
+        return last, self.since
 
 
 class TouchTrigger:
-    """Remembers the joints of the last tick and adds closing planted legs to the step trigger (one per Stepping)."""
-
-    def __init__(self) -> None:
-        #: ``(generation, tick, joints (L, J, 3))`` seen at the last call, or None.
-        self._last: tuple[int, int, np.ndarray] | None = None
-        #: ``(generation, tick)`` of the first call after the last repack.
-        self._since: tuple[int, int] = (-1, 0)
+    """Adds closing planted legs to the step trigger (one per Stepping); its memory is world state (``w.touch``)."""
 
     def __call__(self, w: LocomotionWorld, partners: np.ndarray, planted: np.ndarray, trigger: np.ndarray,
                  ratio: np.ndarray) -> np.ndarray:
@@ -53,16 +103,17 @@ class TouchTrigger:
         creature (-1 padded), ``planted`` ``(L,)`` bool the feet down now,
         ``ratio`` ``(L,)`` each foot's distance from its target over its step
         size (which of a closing pair steps). The joints of the tick before
-        are those seen at the last call. Nothing is added before two ticks
-        have been solved since the last repack (the first moves the legs
-        from where they were placed onto the ground: no pace to carry on).
+        are those seen at the last call (:class:`TouchMemory`). Nothing is
+        added before two ticks have been solved since the last repack (the
+        first moves the legs from where they were placed onto the ground: no
+        pace to carry on).
         """
-        last, joints = self._last, w.joints
-        self._last = (w.generation, w.tick, joints.copy())
-        if self._since[0] != w.generation:
-            self._since = (w.generation, w.tick)
+        if w.touch is None:
+            w.touch = TouchMemory()
+        joints = w.joints
+        last, since = w.touch.remember(w, joints)
         tuning = w.tuning.clearance
-        if (last is None or last[0] != w.generation or last[1] != w.tick - 1 or w.tick - self._since[1] < 2
+        if (last is None or w.tick - since < 2
                 or not tuning.enabled or tuning.touch_lead <= 0.0 or partners.shape[1] == 0):
             return trigger
         adaptive = w.body[Body].adaptive_steps[w.limb_body]
@@ -79,7 +130,7 @@ class TouchTrigger:
             return trigger
         # Both legs of a pair carried on for the time the step of the first would take now.
         lead = tuning.touch_lead * step_duration(w, rows, w.limb_body[rows]) / w.dt              # (n,) ticks
-        rate = joints - last[2]
+        rate = joints - last
         pr = np.where(has, part, rows[:, None])
         r = w.bone_radii
         now = chain_depth(joints[rows][:, None], r[rows][:, None], joints[pr], r[pr])
