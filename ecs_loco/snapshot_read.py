@@ -104,6 +104,17 @@ def _read_touch(d: Any, where: str, tick: int) -> dict[str, Any]:
     return out
 
 
+def _check_touch_limbs(touch: dict[str, Any], limbs: dict[str, Any] | None) -> None:
+    """The saved touch memory names every saved limb once, with the joints of the longest chain."""
+    ents = [] if limbs is None else limbs["entities"].tolist()
+    if sorted(touch["limbs"].tolist()) != sorted(ents):
+        raise ValueError(f"snapshot.touch.limbs must list each limb entity once, got {touch['limbs'][:4]}")
+    jmax = max((len(j) for j in limbs["rest_joints"]), default=0) if limbs is not None else 0
+    if touch["seen"].shape[1] != jmax:
+        raise ValueError(f"snapshot.touch.seen must hold {jmax} joints per limb (the longest chain), got "
+                         f"shape {touch['seen'].shape}")
+
+
 def _read_paths(d: dict, where: str) -> dict[str, np.ndarray]:
     """The checked ``path_`` arrays of a snapshot's ``climb`` ``where`` (see
     :meth:`ecs_loco.systems.chain_path.ChainPaths.state`; each name there prefixed ``path_``)."""
@@ -196,8 +207,8 @@ def read(snapshot: dict[str, Any] | bytes | Saved) -> Saved:
     data["touch"] = touch
     data["components"] = tables
     data.update(_read_world_rest(r, have))
-    if touch is not None and not set(touch["limbs"].tolist()) <= set(have):
-        raise ValueError("snapshot.touch.limbs names entities the snapshot does not hold")
+    if touch is not None:
+        _check_touch_limbs(touch, tables.get("Limb"))
     data.update(_read_facade(r, have, specs, clips, tables))
     data["living"] = _read_living(r, data["creatures"], specs) if r.optional("living") else None
     return Saved(data, terrain, rng_state, tuning, clips, specs, order, tables)

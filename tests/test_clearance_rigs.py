@@ -12,6 +12,7 @@ import ecs_loco
 from ecs_loco.components import Limb, TipConstraint, Transform
 from ecs_loco.creatures import reference_creature
 from ecs_loco.simulation import Simulation
+from ecs_loco.snapshot import dumps, loads
 from ecs_loco.systems.stepping.clearance import LegClearance
 from ecs_loco.systems.stepping.touch import TouchTrigger
 from ecs_loco.core.terrain import Terrain
@@ -192,3 +193,77 @@ def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step():
     w.tick += 1
     _close_in(w, legs, 1.0 / 20.0)
     assert not touch(w, check.partners, planted, none, np.zeros(w.L)).any()
+
+
+# ---------------------------------------------------------------- saves
+
+def _walking_spider(tmp_path, ticks: int) -> tuple[Simulation, int]:
+    """The Blender spider as imported (FABRIK legs, the touch trigger on), walking straight ahead on flat ground."""
+    bones, clip = art.blender_spider("standing")
+    spec = ecs_loco.load_gltf(art.write_armature(tmp_path / "standing.glb", bones, walk=clip, facing="+z"))
+    sim = Simulation(Terrain.flat(60.0), seed=0)
+    c = sim.spawn(spec)
+    sim.drive(c, forward=1.0)
+    sim.step(ticks)
+    assert sim.world.use_fabrik.all() and sim.world.tuning.clearance.touch_lead > 0.0
+    return sim, c
+
+
+def _walk_state(sim: Simulation) -> bytes:
+    w = sim.world
+    tc = w.limb[TipConstraint]
+    return b"".join([w.joints.tobytes(), tc.position.tobytes(), tc.planted.tobytes(), str(w.tick).encode()])
+
+
+@pytest.mark.slow
+def test_a_spider_with_fabrik_legs_restored_at_many_points_mid_walk_walks_on_bit_for_bit(tmp_path):
+    """Restored from its save (through bytes) every third tick of a walk, it walks on as the uninterrupted one:
+    the closing-legs trigger's memory of last tick's joints and the solved joints are saved by limb entity (without
+    them 9 of these 60 restores went differently at their first tick)."""
+    sim, c = _walking_spider(tmp_path, 60)
+    for k in range(60):
+        snap = sim.snapshot()
+        assert snap["touch"] is not None
+        other = Simulation.from_snapshot(dumps(snap))
+        assert _walk_state(other) == _walk_state(sim), k
+        for t in range(4):
+            sim.step(1)
+            other.step(1)
+            assert _walk_state(other) == _walk_state(sim), (k, t)
+            np.testing.assert_array_equal(other.pose(c).tips, sim.pose(c).tips)
+        a, b = other.world.touch, sim.world.touch
+        assert (a.tick, a.since) == (b.tick, b.since) and a.seen.tobytes() == b.seen.tobytes(), k
+        sim.step(2)
+
+
+def test_a_save_without_the_touch_memory_restores_with_none_and_walks_on(tmp_path):
+    sim, c = _walking_spider(tmp_path, 20)
+    old = loads(dumps(sim.snapshot()))
+    del old["touch"]  # a save from before the memory was saved
+    again = Simulation.from_snapshot(old)
+    assert again.world.touch is None
+    again.step(10)
+    assert again.world.touch is not None and np.all(np.isfinite(again.pose(c).tips))
+
+
+@pytest.mark.parametrize("label, change, match", [
+    ("limbs", lambda t: t.update(limbs=t["limbs"][:-1], seen=t["seen"][:-1], now=t["now"][:-1]),
+     r"snapshot\.touch\.limbs must list each limb entity once"),
+    ("rows", lambda t: t.__setitem__("limbs", t["limbs"][:-1]), r"snapshot\.touch\.seen must have shape"),
+    ("twice", lambda t: t["limbs"].__setitem__(0, t["limbs"][1]), r"snapshot\.touch\.limbs"),
+    ("tick", lambda t: t.__setitem__("tick", t["tick"] + 1), r"snapshot\.touch\.tick"),
+    ("since", lambda t: t.__setitem__("since", t["tick"] + 1), r"snapshot\.touch\.since"),
+    ("seen", lambda t: t["seen"].__setitem__((0, 0, 0), np.nan), r"snapshot\.touch\.seen must be finite"),
+    ("now", lambda t: t.__setitem__("now", t["now"][:, :-1]), r"snapshot\.touch\.now must have shape"),
+    ("joints", lambda t: t.update(seen=t["seen"][:, :-1], now=t["now"][:, :-1]), r"snapshot\.touch\.seen must hold"),
+    ("missing", lambda t: t.pop("since"), r"lacks keys \['since'\]"),
+    ("junk", lambda t: t.__setitem__("tick", "x"), r"snapshot\.touch\.tick"),
+])
+def test_a_saved_touch_memory_that_is_wrong_is_refused_by_name_and_changes_nothing(tmp_path, label, change, match):
+    sim, _ = _walking_spider(tmp_path, 20)
+    snap = loads(dumps(sim.snapshot()))
+    change(snap["touch"])
+    before, memory = _walk_state(sim), sim.world.touch
+    with pytest.raises(ValueError, match=match):
+        sim.restore(snap)
+    assert _walk_state(sim) == before and sim.world.touch is memory
