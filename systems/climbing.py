@@ -175,6 +175,7 @@ class Climbing(LocomotionSystem):
         "Body.ride_height/stretch_limit/adaptive_steps",
         "Limb.hint (a step foreseen against the other legs)",
         "LocomotionWorld.joints (last tick's, a step foreseen)",
+        "LocomotionWorld.use_fabrik (which legs a step is foreseen for as FABRIK solves them)",
         "LocomotionWorld.tuning.clearance",
         "Weight.value (bodies and limbs)",
         "Target.rest_offset/displacement",
