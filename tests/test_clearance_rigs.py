@@ -74,11 +74,13 @@ def _with_touch_lead(w, lead: float = 1.0) -> None:
 
 def _planted_spider() -> tuple[Simulation, TouchTrigger, LegClearance]:
     """The reference spider standing, its legs marked as solved by FABRIK (the only legs the trigger watches; it is
-    called here on the joints alone, never solved again)."""
+    called here on the joints alone, never solved again), the trigger's memory forgotten (its next call is as the
+    first after a repack)."""
     sim = Simulation(Terrain.flat(60.0))
     sim.spawn(reference_creature("spider"))
     _with_touch_lead(sim.world)
     sim.step()
+    sim.world.touch = None
     sim.world.use_fabrik = np.ones(sim.world.L, bool)
     check = LegClearance()
     check.refresh(sim.world)
