@@ -925,7 +925,7 @@ def _circles_to_probe(rng):
     return cases
 
 
-# Anchoring's two passes (ANCHOR, issue 19): placement and cast, and the score, on bare and rocky ground.
+# Anchoring's two passes: placement and cast, and the score, on bare and rocky ground.
 
 def _anchor_limbs(rng, B=40, per=8, turning=True, sideways=True, spread=8.5):
     """Bodies and limbs for ``anchor.place_targets`` (terrain, knobs and outputs left to the caller)."""

@@ -123,7 +123,7 @@ wire(turning.turn_lead_angle, turning_twins.turn_lead_angle)
 wire(foothold_score._edge_on_rings, foothold_twins.edge_on_rings, foothold_twins.edge_on_rings_applies)
 wire(foothold_score.foothold_product, foothold_twins.foothold_product)
 
-# Anchoring's common case, each pass one compiled loop on a bare heightfield (ANCHOR, issue 19).
+# Anchoring's common case, each pass one compiled loop on a bare heightfield.
 wire(anchor.place_targets, anchor_twins.place_targets, anchor_twins.place_targets_applies)
 wire(anchor.score_targets, anchor_twins.score_targets, anchor_twins.score_targets_applies)
 
