@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Target, Transform
+from ecs_loco.core import jit
 from ecs_loco.core.anchor import PlaceKnobs, place_targets, score_targets
 from ecs_loco.core.foothold_score import score_footholds
 from ecs_loco.core.footing import foothold
@@ -57,6 +58,11 @@ from ecs_loco.systems.turning import turn_geometry
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
+
+#: Anchoring's compiled placement and score: the two kernels' twins, which take the ticks on a bare heightfield.
+PASS = jit.register_pass("anchor", "Anchoring: targets placed, cast and scored on a bare heightfield in one pass each",
+                         twins=(place_targets, score_targets))
+
 
 class Anchoring(LocomotionSystem):
     reads = (

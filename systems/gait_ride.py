@@ -1,7 +1,7 @@
 """Gait's common tick in three compiled passes: every body riding its feet over a plane through them.
 
 Not a processor: :class:`ecs_loco.systems.gait.Gait` calls :func:`ride_feet`
-first each tick while the compiled kernels run (:data:`ecs_loco.core.jit.ENABLED`).
+first each tick while its pass runs (:data:`PASS`, ``"gait_ride"`` in :func:`ecs_loco.core.jit.passes`).
 It takes the tick when every body rides its feet (``Body.realign_mid_step``)
 and spans a plane with them; then it computes what Gait's numpy path computes
 for that case, in the same operations and order
@@ -36,11 +36,10 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.gait import Gait
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ENABLED", "ride_feet"]
+__all__ = ["PASS", "ride_feet"]
 
-#: The fused passes run (with the compiled kernels); False keeps Gait on its numpy path (the benchmark and
-#: the tests compare both in one process).
-ENABLED: bool = True
+#: The switch of the fused passes (they run with the compiled kernels); off, Gait keeps its numpy path.
+PASS = jit.register_pass("gait_ride", "Gait: every body riding its feet over a plane through them, in three passes")
 
 
 class _NoField:
@@ -94,7 +93,7 @@ def ride_feet(gait: Gait, w: LocomotionWorld) -> bool:
 
     ``gait`` the :class:`ecs_loco.systems.gait.Gait` (its plane members and air shares).
     """
-    if not (ENABLED and jit.ENABLED) or not takes(w):
+    if not PASS.runs() or not takes(w):
         return False
     passes = _passes()
     T, P, tc, limb = w.body[Transform], w.body[Body], w.limb[TipConstraint], w.limb[Limb]

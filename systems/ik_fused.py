@@ -1,7 +1,7 @@
 """IK's common tick as one compiled call: every limb two-bone, every solved leg inside its cones and bent.
 
 Not a processor: :class:`ecs_loco.systems.ik.IK` calls :func:`pose_two_bone`
-first each tick while the compiled kernels run (:data:`ecs_loco.core.jit.ENABLED`).
+first each tick while its pass runs (:data:`PASS`, ``"ik_fused"`` in :func:`ecs_loco.core.jit.passes`).
 It takes the tick when no limb is solved by FABRIK and the world has fewer
 limbs than the parallel builds' threshold; then
 :func:`ecs_loco.core.compiled.ik_full.two_bone_tick` runs the loops of the
@@ -30,11 +30,10 @@ if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.ik import IK
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ENABLED", "pose_two_bone"]
+__all__ = ["PASS", "pose_two_bone"]
 
-#: The fused call runs (with the compiled kernels); False keeps IK on its numpy path (the benchmark and the
-#: tests compare both in one process).
-ENABLED: bool = True
+#: The switch of the fused call (it runs with the compiled kernels); off, IK keeps its numpy path.
+PASS = jit.register_pass("ik_fused", "IK: every limb two-bone, solved and placed in one compiled call")
 
 
 class _Scratch:
@@ -56,7 +55,7 @@ def pose_two_bone(w: LocomotionWorld, ik: IK) -> bool:
     Call after :meth:`LocomotionWorld.refresh_ik`; ``ik`` keeps the scratch (``_fused_scratch``). Writes ``Limb.root/mid/tip``
     and ``LocomotionWorld.joints`` as IK's numpy path does (it does not advance the tick).
     """
-    if not (ENABLED and jit.ENABLED) or w.fabrik_groups or w.L >= jit.PARALLEL_ROWS:
+    if not PASS.runs() or w.fabrik_groups or w.L >= jit.PARALLEL_ROWS:
         return False
     from ecs_loco.core.compiled.ik_full import two_bone_tick
 

@@ -66,8 +66,9 @@ from ecs_loco.systems.turning import turn_cap
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-#: The common case's compiled pass runs while this twin is on (``jit.without`` its name runs the numpy path).
-_FULL = jit.TWINS["ecs_loco.core.full_move.full_motion"]
+#: Movement's common case (single leaders moving in full, nothing blocked) in compiled calls of its own.
+PASS = jit.register_pass("full_move", "Movement: single leaders moving in full, in ecs_loco.core.full_move's passes")
+_FULL = jit.TWINS["ecs_loco.core.full_move.full_motion"]  # wired (and not switched off alone)
 
 
 class Movement(LocomotionSystem):
@@ -119,7 +120,7 @@ class Movement(LocomotionSystem):
     def run(self, w: LocomotionWorld) -> None:
         if w.B == 0:
             return
-        if jit.ENABLED and _FULL.on and self._move_in_full(w):
+        if PASS.runs() and _FULL.on and self._move_in_full(w):
             return
         dt = w.dt
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]

@@ -3,13 +3,11 @@
 Walks on ground whose pits' walls and whose edge leave some targets with no
 foothold (the nearer-foothold fallback runs), turning while walking fast (the
 turn lead near its cap asks numpy for its length) and strafing (the stagger
-fades), with the two twins on and off; every tick's ``Target`` columns must
-be the same bytes.
+fades), in lock step with the pass (the two twins) on and off: every tick's
+whole state must be the same bytes.
 """
 
 from __future__ import annotations
-
-import hashlib
 
 import numpy as np
 import pytest
@@ -17,12 +15,14 @@ import pytest
 pytest.importorskip("numba")
 
 from ecs_loco import Terrain  # noqa: E402
-from ecs_loco.components import Target  # noqa: E402
 from ecs_loco.core import jit  # noqa: E402
 from ecs_loco.core.compiled import anchor as anchor_twins  # noqa: E402
 from ecs_loco.simulation import Simulation  # noqa: E402
 
-PASSES = ("ecs_loco.core.anchor.place_targets", "ecs_loco.core.anchor.score_targets")
+from lockstep import Lockstep  # noqa: E402
+
+PASS = "anchor"
+TWINS = ("ecs_loco.core.anchor.place_targets", "ecs_loco.core.anchor.score_targets")
 
 
 def _pits(extent=6.0, cell=0.125):
@@ -34,47 +34,42 @@ def _pits(extent=6.0, cell=0.125):
     return Terrain.from_heights(np.where(inside, -0.8, 0.0), cell, origin=(-extent, -extent))
 
 
-def _walk(terrain, creature, intents, ticks, statuses):
-    """Hash of every tick's Target columns; ``statuses`` gathers the compiled pass's exits where it ran."""
-    sim = Simulation(terrain, seed=3)
-    ids = [sim.spawn(creature, x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
-    h = hashlib.sha256()
-    for t in range(ticks):
-        if t % 60 == 0:
-            for i, c in enumerate(ids):
-                sim.drive(c, **intents[(t // 60 + i) % len(intents)])
-        sim.step()
-        tg = sim.world.limb[Target]
-        for a in (tg.position, tg.grounded, tg.score, tg.edge):
-            h.update(np.ascontiguousarray(a).tobytes())
-    sim.close()
-    return h.hexdigest()
-
-
 @pytest.mark.parametrize("creature", ["spider", "alien_crab"])
 def test_the_compiled_anchoring_passes_give_the_numpy_bits_tick_by_tick(creature, monkeypatch):
-    statuses: list[int] = []
+    statuses: dict[bool, list[int]] = {True: [], False: []}
     place_into = anchor_twins.place_into
 
     def counted(*args):
         status = place_into(*args)
-        statuses.append(status)
+        statuses[jit.PASSES[PASS].enabled].append(status)
         return status
 
     monkeypatch.setattr(anchor_twins, "place_into", counted)
     intents = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
                {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
     terrain = _pits()
+
+    def make():
+        sim = Simulation(terrain, seed=3)
+        ids = [sim.spawn(creature, x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
+        return sim, ids
+
     with jit.use(True):
-        on = _walk(terrain, creature, intents, 360, statuses)
-        ran = list(statuses)
-        with jit.without(*PASSES):
-            off = _walk(terrain, creature, intents, 360, statuses)
+        pair = Lockstep(make, PASS)
+
+        def drive(sim):
+            t = pair.ticks
+            if t % 60 == 0:
+                for i, c in enumerate(pair.ids[pair.sims.index(sim)]):
+                    sim.drive(c, **intents[(t // 60 + i) % len(intents)])
+
+        pair.step(360, before=drive)
+        pair.close()
+    ran = statuses[True]
     assert len(ran) >= 360  # the compiled pass took every tick (a bare heightfield)
-    assert len(statuses) == len(ran)  # and none with the twins off
+    assert not statuses[False]  # and none with the pass off
     assert ran.count(1) > 0, "no tick left a target without a foothold (the fallback untested)"
     assert ran.count(2) > 0, "no lead came near its cap (numpy's length untested)"
-    assert on == off
 
 
 def test_a_ground_with_a_walkable_top_keeps_the_numpy_passes():
@@ -83,7 +78,7 @@ def test_a_ground_with_a_walkable_top_keeps_the_numpy_passes():
     assert rocky.bare_heightfield() is None
     field, footprint = _pits().bare_heightfield()
     assert footprint == (-6.0, 6.0, -6.0, 6.0) and field.nx == 97
-    twin = jit.TWINS[PASSES[0]]
+    twin = jit.TWINS[TWINS[0]]
     args = [None] * 33
     args[12] = np.zeros(3, np.int64)  # limb_body
     args[30:32] = [0, 12]  # start, every

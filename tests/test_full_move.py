@@ -8,58 +8,24 @@ where the exact rule (``MarginBound.lower`` and ``schedule.move_screen``) checks
 
 from __future__ import annotations
 
-import contextlib
-
 import numpy as np
 import pytest
 
 from ecs_loco.bench import crowd
-from ecs_loco.components import MovementIntent, TipConstraint, Transform
+from ecs_loco.components import MovementIntent
 from ecs_loco.core import full_move, jit, schedule
 from ecs_loco.systems import movement
 
 pytest.importorskip("numba")
 
-PASS = "ecs_loco.core.full_move.full_motion"
+from lockstep import Lockstep  # noqa: E402
+
+PASS = "full_move"
 _RUN = movement.Movement._move_in_full
 
 
 TWINS = ("ecs_loco.core.full_move.full_motion", "ecs_loco.core.full_move.full_reach",
          "ecs_loco.core.full_move.margin_screen_clear")
-
-
-def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch,
-          creature: str = "spider") -> tuple[list, list[bool], dict]:
-    """Per tick the poses and feet of a crowd of ``n`` ``creature``, whether the pass took the tick, and its twins'
-    calls."""
-    took: list[bool] = []
-    calls = dict.fromkeys(TWINS, 0)
-    for name in TWINS:
-        def twin(*args, _name=name, _compiled=jit.TWINS[name].compiled):
-            calls[_name] += 1
-            return _compiled(*args)
-        monkeypatch.setattr(jit.TWINS[name], "compiled", twin)
-
-    def counted(self, w):
-        done = _RUN(self, w)
-        took.append(done)
-        return done
-
-    monkeypatch.setattr(movement.Movement, "_move_in_full", counted)
-    sim, _ = crowd(n, seed=0, creature=creature)
-    states = []
-    with jit.use(True), (contextlib.nullcontext() if on else jit.without(PASS)):
-        for t in range(ticks):
-            w = sim.world
-            if intent is not None and t >= 20:  # the autopilot's walk first, then the intent held
-                I = w.body[MovementIntent]
-                for k, v in intent.items():
-                    getattr(I, k)[:] = v
-            sim.step(1)
-            states.append([np.array(a) for a in (w.body[Transform].position, w.body[Transform].rotation,
-                                                 w.body[Transform].yaw, w.limb[TipConstraint].position, w.joints)])
-    sim.close()
-    return states, took, calls
 
 
 @pytest.mark.parametrize(("n", "intent", "creature"), [
@@ -70,8 +36,33 @@ def _walk(n: int, ticks: int, on: bool, intent: dict | None, monkeypatch,
     # A chain: its sections follow the head, or are carried sideways beside it while it strafes.
     (1, None, "centipede"), (1, {"strafe": 1.0, "forward": 0.0}, "centipede")])
 def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n, intent, creature, monkeypatch):
-    want, off, _ = _walk(n, 150, False, intent, monkeypatch, creature)
-    got, on, calls = _walk(n, 150, True, intent, monkeypatch, creature)
+    """Two copies of a crowd of ``n`` ``creature`` in lock step, the pass off in the first, compared every tick;
+    counts the ticks the pass took (per copy) and its twins' calls."""
+    took: dict[bool, list[bool]] = {True: [], False: []}
+    calls = dict.fromkeys(TWINS, 0)
+    for name in TWINS:
+        def twin(*args, _name=name, _compiled=jit.TWINS[name].compiled):
+            calls[_name] += 1
+            return _compiled(*args)
+        monkeypatch.setattr(jit.TWINS[name], "compiled", twin)
+
+    def counted(self, w):
+        done = _RUN(self, w)
+        took[jit.PASSES[PASS].enabled].append(done)
+        return done
+
+    def hold(sim):
+        if intent is not None and pair.ticks >= 20:  # the autopilot's walk first, then the intent held
+            I = sim.world.body[MovementIntent]
+            for k, v in intent.items():
+                getattr(I, k)[:] = v
+
+    monkeypatch.setattr(movement.Movement, "_move_in_full", counted)
+    with jit.use(True):
+        pair = Lockstep(lambda: crowd(n, seed=0, creature=creature), PASS)
+        pair.step(150, before=hold)
+        pair.close()
+    off, on = took[False], took[True]
     assert not off  # switched off, the pass is never asked
     assert any(on), "the walk should take the compiled pass on some ticks"
     # Movement's columns are what the twins take (their ``applies``): the pass runs compiled, not on references.
@@ -81,9 +72,6 @@ def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n
         assert not all(on)
     if creature == "mech_spider" and intent is not None:  # the crawl's ticks fall back
         assert not all(on[20:])
-    for t, (a, b) in enumerate(zip(want, got)):
-        for x, y in zip(a, b):
-            assert x.tobytes() == y.tobytes(), f"tick {t} differs"
 
 
 def _exact_check(args) -> np.ndarray:

@@ -22,15 +22,13 @@ from ecs_loco.core import jit  # noqa: E402
 from ecs_loco.systems import gait as gait_system  # noqa: E402
 from ecs_loco.systems import gait_ride  # noqa: E402
 
+from lockstep import Lockstep  # noqa: E402
 
-def _state(w) -> list[bytes]:
-    T, tc = w.body[Transform], w.limb[TipConstraint]
-    return [np.array(a).tobytes() for a in (w.joints, T.position, T.rotation, T.pitch, T.roll, w.com, tc.position,
-                                             tc.planted)]
+PASS = "gait_ride"
 
 
-class _Pair:
-    """Two copies of one crowd, the second Gait fused; counts what the fused ticks did."""
+class _Pair(Lockstep):
+    """Two copies of one crowd in lock step, the second Gait fused; counts what the fused ticks did."""
 
     def __init__(self, monkeypatch, creature: str, n: int, mesh: bool = False) -> None:
         self.fused = self.shifted = 0
@@ -48,27 +46,7 @@ class _Pair:
 
         monkeypatch.setattr(gait_system, "ride_feet", counting_ride)
         monkeypatch.setattr(gait_system.Gait, "_shift", staticmethod(counting_shift))
-        self.sims = []
-        for on in (False, True):
-            monkeypatch.setattr(gait_ride, "ENABLED", on)
-            self.sims.append(crowd(n, 0, creature=creature, mesh=mesh))
-        self.monkeypatch = monkeypatch
-
-    def step(self, ticks: int = 1) -> None:
-        for _ in range(ticks):
-            for on, (sim, _) in zip((False, True), self.sims):
-                self.monkeypatch.setattr(gait_ride, "ENABLED", on)
-                sim.step(1)
-            assert _state(self.sims[0][0].world) == _state(self.sims[1][0].world)
-
-    def each(self, act) -> None:
-        """``act(sim, ids)`` on both copies."""
-        for sim, ids in self.sims:
-            act(sim, ids)
-
-    def close(self) -> None:
-        for sim, _ in self.sims:
-            sim.close()
+        super().__init__(lambda: crowd(n, 0, creature=creature, mesh=mesh), PASS)
 
 
 @pytest.fixture(autouse=True)
@@ -86,7 +64,7 @@ def test_a_walk_gives_the_same_bits_with_the_fused_tick_and_without(monkeypatch,
     monkeypatch.setattr(gait_ride, "support_sway", lambda *a: swayed.append(1) or real_sway(*a))
     ticks = 90
     pair.step(ticks)
-    # Half of the calls counted are the numpy copy's (which hands every tick back at once).
+    # Only the copy with the pass on takes ticks (switched off, ride_feet hands every tick back at once).
     assert pair.fused == ticks
     if creature == "mech_spider":
         assert swayed  # the quadruped's sway ran inside fused ticks
@@ -129,7 +107,7 @@ def test_seeded_disturbances_of_feet_and_body_give_the_same_bits(monkeypatch):
     pair = _Pair(monkeypatch, "spider", 3)
     pair.step(10)
     for _ in range(25):
-        w0 = pair.sims[0][0].world
+        w0 = pair.sims[0].world
         B, L = w0.B, w0.L
         foot = rng.normal(scale=0.05, size=(L, 3))
         dest = rng.normal(scale=0.05, size=(L, 3))

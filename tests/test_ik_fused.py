@@ -19,22 +19,21 @@ pytest.importorskip("numba")
 
 from ecs_loco import Simulation, Terrain  # noqa: E402
 from ecs_loco.bench import crowd  # noqa: E402
-from ecs_loco.components import Limb, TipConstraint, Transform  # noqa: E402
+from ecs_loco.components import TipConstraint  # noqa: E402
 from ecs_loco.core import jit  # noqa: E402
 from ecs_loco.creatures import reference_creature  # noqa: E402
 from ecs_loco.systems import ik as ik_system  # noqa: E402
 from ecs_loco.systems import ik_fused  # noqa: E402
 
-
-def _state(w) -> list[bytes]:
-    T, tc, limb = w.body[Transform], w.limb[TipConstraint], w.limb[Limb]
-    return [np.array(a).tobytes() for a in (w.joints, limb.root, limb.mid, limb.tip, T.position, T.rotation,
-                                             tc.position, tc.planted, w.reach, w.min_reach)]
+from lockstep import Lockstep  # noqa: E402
 
 
-class _Pair:
-    """Two copies of one world (``make()`` gives ``(sim, ids)``), the second with IK fused; counts the ticks
-    the fused call took."""
+PASS = "ik_fused"
+
+
+class _Pair(Lockstep):
+    """Two copies of one world (``make()`` gives ``(sim, ids)``) in lock step, the second with IK fused; counts
+    the ticks the fused call took."""
 
     def __init__(self, monkeypatch, make) -> None:
         self.fused = 0
@@ -54,26 +53,15 @@ class _Pair:
 
         monkeypatch.setattr(ik_system, "pose_two_bone", counting)
         monkeypatch.setattr(ik_system.IK, "run", disturbed_run)
-        self.monkeypatch = monkeypatch
-        self.sims = [make() for _ in range(2)]
+        super().__init__(make, PASS)
 
     def step(self, ticks: int = 1, before=None) -> None:
         """``ticks`` ticks of both copies, compared after each; ``before(world)`` changes both before IK runs."""
         self.before = before
-        for _ in range(ticks):
-            for on, (sim, _) in zip((False, True), self.sims):
-                self.monkeypatch.setattr(ik_fused, "ENABLED", on)
-                sim.step(1)
-            assert _state(self.sims[0][0].world) == _state(self.sims[1][0].world)
-        self.before = None
-
-    def each(self, act) -> None:
-        for sim, ids in self.sims:
-            act(sim, ids)
-
-    def close(self) -> None:
-        for sim, _ in self.sims:
-            sim.close()
+        try:
+            super().step(ticks)
+        finally:
+            self.before = None
 
 
 def _fabrik_crab():
@@ -103,7 +91,7 @@ def test_a_walk_gives_the_same_bits_with_the_fused_tick_and_without(monkeypatch,
 def test_fabrik_legs_hand_the_tick_back_until_switched_off(monkeypatch):
     pair = _Pair(monkeypatch, _fabrik_crab)
     pair.step(20)
-    assert pair.sims[1][0].world.fabrik_groups and pair.fused == 0
+    assert pair.on.world.fabrik_groups and pair.fused == 0
     pair.each(lambda sim, ids: sim.set_params(ids[0], multi_joint_ik=False))
     pair.step(20)
     assert pair.fused >= 19

@@ -15,26 +15,23 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench import crowd
-from ecs_loco.components import Motion, TipConstraint, Transform
+from ecs_loco.components import TipConstraint
 from ecs_loco.core import jit
 from ecs_loco.systems.crawl import crawling
 from ecs_loco.systems.stepping import quiet
+
+from lockstep import Lockstep
 
 #: A quadruped crawls only when asked to walk slowly unless told otherwise (as tests/test_crawl.py holds it).
 CRAWL_AT_WALKING_SPEED = {"crawl_below": 1.0}
 
 
-def _state(w) -> list[bytes]:
-    tc, T = w.limb[TipConstraint], w.body[Transform]
-    columns = [tc.position, tc.planted, tc.progress, tc.duration, tc.lift_off, tc.destination, tc.arc_height,
-               tc.arc_lean, tc.waiting, tc.held, tc.blocking, w.body[Motion].rhythm, T.position, T.rotation,
-               w.lifted, w.landed]
-    goal = b"none" if w.shift_goal is None else np.asarray(w.shift_goal).tobytes()
-    return [np.asarray(a).tobytes() for a in columns] + [goal]
+PASS = "stepping_quiet"
 
 
-class _Pair:
-    """Two copies of one crowd, the second taking the quiet tick's shortcuts; counts the quiet ticks taken."""
+class _Pair(Lockstep):
+    """Two copies of one crowd in lock step, the second taking the quiet tick's shortcuts; counts the quiet
+    ticks taken, the lifts and the crawling ticks."""
 
     def __init__(self, monkeypatch, creature: str, n: int, tuning: dict | None = None, **params) -> None:
         self.quiet = 0
@@ -45,31 +42,25 @@ class _Pair:
             return idle(w, want)
 
         monkeypatch.setattr(quiet, "idle_queue", counting)
-        self.monkeypatch = monkeypatch
-        self.sims = []
-        for _ in range(2):
+
+        def make():
             sim, ids = crowd(n, 0, creature=creature)
             if tuning:
                 sim.set_tuning(**tuning)
             for b in ids:
                 if params:
                     sim.set_params(b, **params)
-            self.sims.append(sim)
+            return sim, ids
+
+        super().__init__(make, PASS)
         self.lifts = self.crawled = 0
 
     def step(self, ticks: int) -> None:
         for _ in range(ticks):
-            for on, sim in zip((False, True), self.sims):
-                self.monkeypatch.setattr(quiet, "ENABLED", on)
-                sim.step(1)
-            w0, w1 = self.sims[0].world, self.sims[1].world
-            assert _state(w0) == _state(w1)
+            super().step(1)
+            w1 = self.on.world
             self.lifts += int(np.count_nonzero(w1.lifted))
             self.crawled += crawling(w1) is not None
-
-    def close(self) -> None:
-        for sim in self.sims:
-            sim.close()
 
 
 @pytest.mark.parametrize(("creature", "n", "compiled"), [("spider", 2, True), ("spider", 1, False),
@@ -102,7 +93,7 @@ def test_a_gate_that_holds_lifts_gives_the_same_bits_with_the_quiet_tick_and_wit
         held = 0
         for _ in range(75):
             pair.step(1)
-            held += int(np.count_nonzero(pair.sims[1].world.limb[TipConstraint].held))
+            held += int(np.count_nonzero(pair.on.world.limb[TipConstraint].held))
         assert held > 0
         assert 0 < pair.quiet < 75
         pair.close()

@@ -74,25 +74,15 @@ def first_calls(ticks: int) -> dict[str, object]:
 def _common_cases_off() -> Iterator[None]:
     """Every system's compiled common case off (their numpy paths run every tick), for a ``with`` block.
 
-    Those paths run only on the ticks a common case hands back (Movement's ``ecs_loco.core.full_move``,
-    Gait's ``ecs_loco.systems.gait_ride``, Stepping's ``ecs_loco.systems.stepping.quiet``, IK's
-    ``ecs_loco.systems.ik_fused``), which a short walk
-    need not have: a tick with them off compiles their twins too.
+    Those paths run only on the ticks a common case hands back, which a short walk need not have: a tick with
+    every registered pass off (:func:`ecs_loco.core.jit.passes`, which the systems fill as they are imported)
+    compiles their twins too.
     """
+    import ecs_loco.simulation  # noqa: F401  (imports every system, and so registers every pass)
     from ecs_loco.core import jit
-    from ecs_loco.systems import gait_ride, ik_fused
-    from ecs_loco.systems.stepping import quiet
 
-    switches = (gait_ride, quiet, ik_fused)
-    before = [m.ENABLED for m in switches]
-    try:
-        for m in switches:
-            m.ENABLED = False
-        with jit.without("ecs_loco.core.full_move.full_motion"):
-            yield
-    finally:
-        for m, flag in zip(switches, before):
-            m.ENABLED = flag
+    with jit.without(*jit.passes()):
+        yield
 
 
 def fill_cache(ticks: int = 2) -> None:

@@ -2,8 +2,9 @@
 
 ``--cpu-table 1 10 1000`` prints only each system's CPU time a tick (median) at
 those crowd sizes and in the demo-like scene, no profile; with ``--without
-TWIN ...`` it times the same worlds in alternating blocks of ticks with those
-twins off and on (a fair comparison on a busy machine).
+NAME ...`` it times the same worlds in alternating blocks of ticks with those
+passes or twins off and on (a fair comparison on a busy machine; ``--without`` alone:
+every registered pass, :func:`ecs_loco.core.jit.passes`).
 
 Builds the bench's crowd of spiders on hills (:func:`ecs_loco.bench.crowd`) or
 the demo-like scene (``--scene``), walks it ``--warmup`` ticks, then profiles
@@ -62,10 +63,10 @@ def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
 
 def alternating_cpu_ms(sim: Simulation, ticks: int, names: list[str] | tuple[str, ...],
                        blocks: int = 10) -> tuple[dict[str, float], dict[str, float]]:
-    """``(off, on)``: each system's median CPU ms a tick with the twins ``names`` off and on.
+    """``(off, on)``: each system's median CPU ms a tick with the passes or twins ``names`` off and on.
 
     ``ticks`` ticks of each, in ``blocks`` alternating blocks of the same world (so both see the same load
-    and the same walk). Raises ``KeyError`` for a name that is not a registered twin.
+    and the same walk). Raises ``KeyError`` for a name that is neither a registered pass nor a twin.
     """
     per = max(1, ticks // blocks)
     runs: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
@@ -126,9 +127,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kernels", choices=("auto", "numpy", "numba"), default="auto")
     ap.add_argument("--cpu-table", nargs="*", type=int, default=None, metavar="N",
                     help="no profile: each system's median CPU ms a tick for these crowd sizes and the scene")
-    ap.add_argument("--without", nargs="*", default=(), metavar="TWIN",
-                    help="with --cpu-table: also time these twins switched off (their numpy references run), in "
-                         "alternating blocks of ticks of the same worlds, and print both")
+    ap.add_argument("--without", nargs="*", default=None, metavar="NAME",
+                    help="with --cpu-table: also time these passes or twins switched off (the numpy paths run), in "
+                         "alternating blocks of ticks of the same worlds, and print both; no name: every pass ("
+                         + ", ".join(jit.passes()) + ")")
     ap.add_argument("--calls", action="store_true",
                     help="no profile: each system's Python function calls a tick (deterministic, machine-independent)")
     args = ap.parse_args(argv)
@@ -136,6 +138,11 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--ticks must be at least 1 and --warmup at least 0, got {args.ticks} and {args.warmup}")
     if args.kernels != "auto":
         jit.set_enabled(args.kernels == "numba")
+    if args.without is not None:
+        args.without = args.without or list(jit.passes())
+        unknown = [name for name in args.without if name not in jit.passes() and name not in jit.TWINS]
+        if unknown:
+            ap.error(f"--without: no pass or twin named {', '.join(unknown)}; passes: {', '.join(jit.passes())}")
     if args.cpu_table is not None:
         for n in [*args.cpu_table, "scene"]:
             sim = demo_like_scene(0) if n == "scene" else crowd(n, seed=0)[0]
@@ -143,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
             label = "demo-like scene" if n == "scene" else f"{n} spiders"
             if args.without:
                 off, on = alternating_cpu_ms(sim, args.ticks, args.without)
-                for tag, cpu in (("twins off", off), ("twins on", on)):
+                for tag, cpu in (("off", off), ("on", on)):
                     print(f"{label:>16} {tag}: " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
                           + f"  total {sum(cpu.values()):.3f}", flush=True)
                 continue

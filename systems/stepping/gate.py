@@ -139,7 +139,7 @@ def lift_queue(w: LocomotionWorld, crawl: CrawlTurn | None, cand: np.ndarray, wa
     ``TipConstraint.held`` and sets them again for the queue fronts the gate
     refuses; counts on ``TipConstraint.waiting`` for every limb held back.
     """
-    if quiet.ENABLED and not any_set(cand):
+    if quiet.PASS.enabled and not any_set(cand):
         return quiet.idle_queue(w, want)
     P = w.body[Body]
     tc = w.limb[TipConstraint]

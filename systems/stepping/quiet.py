@@ -34,18 +34,18 @@ from ecs_loco.core import jit
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ENABLED", "fused", "idle_queue", "no_rows", "passes"]
+__all__ = ["PASS", "fused", "idle_queue", "no_rows", "passes"]
 
-#: The quiet tick's shortcuts are taken, and with the compiled kernels its compiled passes run; False keeps every
-#: tick on the full numpy path (the tests and the benchmark compare both in one process).
-ENABLED: bool = True
+#: The switch of the quiet tick: on, its shortcuts are taken (``PASS.enabled``, on either kernel path) and, with
+#: the compiled kernels, its compiled passes run (``PASS.runs()``); off, every tick keeps the full numpy path.
+PASS = jit.register_pass("stepping_quiet", "Stepping: the quiet tick's shortcuts, stride clocks and swing advance")
 
 _PASSES = None
 
 
 def fused() -> bool:
     """Whether the compiled passes (:mod:`ecs_loco.core.compiled.stepping_tick`) run this tick."""
-    return ENABLED and jit.ENABLED
+    return PASS.runs()
 
 
 def passes() -> ModuleType:

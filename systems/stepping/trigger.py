@@ -72,7 +72,7 @@ def free_of_links(w: LocomotionWorld, want: np.ndarray, planted: np.ndarray) -> 
     ``planted`` ``(L,)`` the feet down at the start of the tick. Only limbs that
     want to step are checked against their conflicts (a few a tick).
     """
-    if quiet.ENABLED and not any_set(want):
+    if quiet.PASS.enabled and not any_set(want):
         return quiet.no_rows()
     air = ~planted
     idx = np.flatnonzero(want)

@@ -36,6 +36,16 @@ The switch, read at each call:
 - :func:`set_twin_enabled` and :func:`without` switch single twins off (the
   twin benchmark, ``python -m ecs_loco.bench.twins``, times each one's saving).
 
+Passes, the other switch: a system whose common case runs as compiled calls of
+its own (Gait riding its feet, Stepping's quiet tick, IK's fused solve,
+Movement's full move, Anchoring's placement) registers it with
+:func:`register_pass` and takes it only while :meth:`Pass.runs`; a pass made of
+twins (``twins=``) switches them with it. :func:`set_pass_enabled` and
+:func:`without` (pass and twin names alike) switch passes off: their systems
+then run their numpy paths, the references the passes match bit for bit.
+Whatever needs every fallback run (the lock-step tests, the cache fill, the
+profiler's ``--without``) iterates :func:`passes`, so no pass can be left out.
+
 Parallel builds, for crowds: the kernels whose rows are independent (each
 row read and written by one iteration, no sum across rows) are compiled twice
 from one body, as a serial loop and as a ``prange`` loop numba spreads over
@@ -80,6 +90,8 @@ __all__ = [
     "AVAILABLE",
     "ENABLED",
     "PARALLEL_ROWS",
+    "PASSES",
+    "Pass",
     "TWINS",
     "Twin",
     "backend",
@@ -90,9 +102,12 @@ __all__ = [
     "cache_stamp",
     "compiled_before",
     "mark_filled",
+    "passes",
     "reference_of",
+    "register_pass",
     "set_enabled",
     "set_parallel_rows",
+    "set_pass_enabled",
     "set_twin_enabled",
     "twinned",
     "use",
@@ -155,10 +170,12 @@ class Twin:
         applies: None (the twin takes every call) or a predicate with the reference's signature that
             is True for the arguments the twin takes.
         enabled: False while the twin is switched off alone (:func:`set_twin_enabled`).
-        on: wired and enabled: the twin runs whenever :data:`ENABLED` is True and ``applies`` holds.
+        owners: the :class:`Pass` es the twin belongs to (it is off while any of them is).
+        on: wired, enabled and every owner enabled: the twin runs whenever :data:`ENABLED` is True and
+            ``applies`` holds.
     """
 
-    __slots__ = ("name", "kernel", "reference", "compiled", "applies", "enabled", "on")
+    __slots__ = ("name", "kernel", "reference", "compiled", "applies", "enabled", "owners", "on")
 
     def __init__(self, name: str, reference: Callable[..., Any]) -> None:
         self.name = name
@@ -167,10 +184,11 @@ class Twin:
         self.compiled: Callable[..., Any] | None = None
         self.applies: Callable[..., bool] | None = None
         self.enabled = True
+        self.owners: tuple[Pass, ...] = ()
         self.on = False
 
     def _refresh(self) -> None:
-        self.on = self.compiled is not None and self.enabled
+        self.on = self.compiled is not None and self.enabled and all(p.enabled for p in self.owners)
 
     def __repr__(self) -> str:
         state = "unwired" if self.compiled is None else ("on" if self.enabled else "off")
@@ -293,17 +311,96 @@ def set_twin_enabled(name: str, flag: bool) -> bool:
     return previous
 
 
+class Pass:
+    """A system's compiled common case, switchable by name (:func:`register_pass`).
+
+    Attributes:
+        name: the registry key, a short name (``"gait_ride"``).
+        doc: one line: which system runs it and what it computes.
+        twins: qualified names of the twinned kernels that make the pass (switched off with it), often none.
+        enabled: False while switched off (:func:`set_pass_enabled`, :func:`without`): its system then runs
+            its numpy path.
+    """
+
+    __slots__ = ("name", "doc", "twins", "enabled")
+
+    def __init__(self, name: str, doc: str, twins: tuple[str, ...]) -> None:
+        self.name, self.doc, self.twins, self.enabled = name, doc, twins, True
+
+    def runs(self) -> bool:
+        """Whether the pass's compiled calls run now: switched on, and the compiled kernels too (:data:`ENABLED`)."""
+        return ENABLED and self.enabled
+
+
+#: Every registered pass by name, in registration order.
+PASSES: dict[str, Pass] = {}
+
+
+def register_pass(name: str, doc: str, twins: Sequence[Callable[..., Any]] = ()) -> Pass:
+    """Register a system's compiled common case as the switchable pass ``name``; returns it (the system reads it).
+
+    ``twins``: :func:`twinned` kernels that are the pass itself (their dispatch decides which calls it takes):
+    while the pass is off they are off too.
+
+    Raises:
+        TypeError: ``name`` or ``doc`` is not a non-empty string, or a twin is not a :func:`twinned` kernel.
+        ValueError: a pass of that name is already registered.
+    """
+    if not (isinstance(name, str) and name and isinstance(doc, str) and doc):
+        raise TypeError(f"a pass's name and doc must be non-empty strings, got {name!r} and {doc!r}")
+    if name in PASSES:
+        raise ValueError(f"a pass named {name!r} is already registered")
+    entries = [_entry(kernel) for kernel in twins]
+    entry = PASSES[name] = Pass(name, doc, tuple(t.name for t in entries))
+    for twin in entries:
+        twin.owners = (*twin.owners, entry)
+        twin._refresh()
+    return entry
+
+
+def passes() -> dict[str, Pass]:
+    """Every registered pass by name, in registration order (a copy: switch them with :func:`set_pass_enabled`)."""
+    return dict(PASSES)
+
+
+def set_pass_enabled(name: str, flag: bool) -> bool:
+    """Switch the pass registered as ``name`` (and its twins) on or off; returns the previous setting.
+
+    Raises:
+        TypeError: ``flag`` is not a bool.
+        KeyError: no pass is registered under ``name``.
+    """
+    if not isinstance(flag, bool):
+        raise TypeError(f"flag must be a bool, got {flag!r}")
+    if name not in PASSES:
+        raise KeyError(f"no pass named {name!r}; registered: {', '.join(PASSES)}")
+    entry = PASSES[name]
+    previous, entry.enabled = entry.enabled, flag
+    for twin in entry.twins:
+        TWINS[twin]._refresh()
+    return previous
+
+
 @contextlib.contextmanager
 def without(*names: str) -> Iterator[None]:
-    """``with without(name, ...):`` runs the block with those twins off (their references run), then restores."""
-    previous = {}
+    """``with without(name, ...):`` runs the block with those passes or twins off, then restores.
+
+    Raises:
+        KeyError: a name is neither a registered pass nor a twinned kernel.
+    """
+    unknown = [name for name in names if name not in PASSES and name not in TWINS]
+    if unknown:
+        raise KeyError(f"no pass or twinned kernel named {', '.join(map(repr, unknown))}; passes: "
+                       f"{', '.join(PASSES)}")
+    previous = []
     try:
         for name in names:
-            previous[name] = set_twin_enabled(name, False)
+            switch = set_pass_enabled if name in PASSES else set_twin_enabled
+            previous.append((switch, name, switch(name, False)))
         yield
     finally:
-        for name, flag in previous.items():
-            set_twin_enabled(name, flag)
+        for switch, name, flag in reversed(previous):
+            switch(name, flag)
 
 
 def backend() -> str:
