@@ -175,7 +175,7 @@ class Riding:
         share = np.ones(w.B)
         if not np.any(carry):
             return share
-        hips = w.hips()
+        hips = w.poses.hips()
         after = w.anchors()
         before = np.linalg.norm(hips - (after - limb_d), axis=1)
         best = np.full(w.B, np.inf)

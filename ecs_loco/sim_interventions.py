@@ -179,7 +179,7 @@ class SimulationInterventions(SimulationBase):
         d = np.array([dx, 0.0, dz])
         moved = T.position.copy()
         moved[brows] += d
-        hips0, hips1 = w.hips()[lrows], w.hips(moved, T.rotation)[lrows]
+        hips0, hips1 = w.poses.hips()[lrows], w.poses.hips(moved, T.rotation)[lrows]
         r_min, r_max = w.reach_band(P.stretch_limit[w.limb_body])
         t = float(np.min(max_fraction_in_annulus(hips0, hips1, w.anchors()[lrows], r_min[lrows], r_max[lrows])))
         self._shift(brows, np.zeros(0, np.int64), d * t, feet=False)

@@ -114,7 +114,7 @@ class Anchoring(LocomotionSystem):
         # The few sines, cosines and lengths of the pass, from numpy (compiled code leaves them alone).
         cy, sy, speed = np.cos(T.yaw), np.sin(T.yaw), np.hypot(v[:, 0], v[:, 2])
         geo = turn_geometry(w)
-        hips = w.hips()
+        hips = w.poses.hips()
         L = w.L
         new, hit, normal_y = np.empty((L, 3)), np.empty(L, bool), np.empty(L)
         every = w.tuning.anchoring.edge_every

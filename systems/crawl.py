@@ -484,7 +484,7 @@ def crawl_walk_on(w: LocomotionWorld, groups: SupportGroups) -> np.ndarray:
     if len(rows) == 0:
         return out
     P = w.body[Body]
-    hips = w.hips()[rows]
+    hips = w.poses.hips()[rows]
     limit = P.stretch_limit[w.limb_body[rows]] * w.reach[rows]
     room = np.hypot(*(hips - tc.position[rows])[:, [0, 2]].T) < w.tuning.crawl.walk_on_stretch * limit
     out[groups.body_group[w.limb_body[rows[room]]]] = True

@@ -223,17 +223,17 @@ class Gait(LocomotionSystem):
         if shift is not None:
             p1[:, 0] += shift[:, 0]
             p1[:, 2] += shift[:, 1]
-        R1 = w.body_rotation(yaw, pitch1, roll1)
+        R1 = w.poses.rotation(yaw, pitch1, roll1)
         t = np.zeros(0)
         if w.L:
-            R0 = w.body_rotation(yaw, T.pitch, T.roll)
+            R0 = w.poses.rotation(yaw, T.pitch, T.roll)
             r_min, r_max = w.reach_band(P.stretch_limit[lb])
-            t = max_fraction_in_annulus(w.hips(pos, R0), w.hips(p1, R1), anchors, r_min, r_max)
+            t = max_fraction_in_annulus(w.poses.hips(pos, R0), w.poses.hips(p1, R1), anchors, r_min, r_max)
         # A change not shortened lands exactly on its target values (and on the
         # rotation and hips already computed for them).
         scale, whole, T.pitch[:], T.roll[:], pos[:, 1] = shortened_change(t, lb, T.pitch, pitch1, T.roll, roll1,
                                                                           pos[:, 1], y1)
-        T.rotation[:] = R1 if all_set(whole) else w.body_rotation(yaw, T.pitch, T.roll)
+        T.rotation[:] = R1 if all_set(whole) else w.poses.rotation(yaw, T.pitch, T.roll)
         if shift is not None:
             moved = np.where(whole[:, None], shift, shift * scale[:, None])
             pos[:, 0] = np.where(whole, p1[:, 0], pos[:, 0] + moved[:, 0])
@@ -310,7 +310,7 @@ class Gait(LocomotionSystem):
         floor = np.where(hit, ground + clear, -np.inf)
         if w.L:
             lb = w.limb_body
-            hips = w.hips()
+            hips = w.poses.hips()
             g, on = w.terrain.ground_at(hips[:, 0], hips[:, 2], below=hips[:, 1] + w.reach)
             need = np.where(on, g + clear[lb] + (pos[lb, 1] - hips[:, 1]), -np.inf)
             np.maximum.at(floor, lb, need)

@@ -159,10 +159,9 @@ def ride_feet(gait: Gait, w: LocomotionWorld) -> bool:
                                float(w.tuning.world.fold_margin), P.stretch_limit, shift is not None,
                                _NO_SHIFT if shift is None else np.ascontiguousarray(shift, np.float64),
                                w.limb[Weight].value, w.body[Weight].value, com, R1, s.moved, hips1, s.cols, s.whole)
-    # What the numpy path leaves in the pose memo for IK and the next tick's Movement (LocomotionWorld.hips,
-    # body_rotation: the rotation and hips of the eased pose).
-    # (LocomotionWorld, at its 500 lines, has no room for a pass-through of this one call.)
-    R1 = w._poses.remember_rotation(w.generation, yaw, eased[0], eased[1], R1, trig1[0:2], trig1[2:4])
-    w.remember_hips(s.moved, R1, hips1, fresh=True)
-    T.rotation[:] = R1 if every else w.body_rotation(yaw, T.pitch, T.roll)
+    # What the numpy path leaves in the pose memo for IK and the next tick's Movement (the rotation and hips of
+    # the eased pose).
+    R1 = w.poses.remember_rotation(yaw, eased[0], eased[1], R1, trig1[0:2], trig1[2:4])
+    w.poses.remember_hips(s.moved, R1, hips1, fresh=True)
+    T.rotation[:] = R1 if every else w.poses.rotation(yaw, T.pitch, T.roll)
     return True

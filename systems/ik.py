@@ -85,7 +85,7 @@ class IK(LocomotionSystem):
         lb = w.limb_body
 
         # The hips Gait's final pose already placed (w.hips remembers them).
-        root = w.hips()
+        root = w.poses.hips()
         goal = w.limb[TipConstraint].position
         # Carry the rest pose, aim inside the hinge bands, solve, pin and test the cones in one pass.
         lo, hi = w.hinge_band

@@ -65,7 +65,7 @@ def pose_two_bone(w: LocomotionWorld, ik: IK) -> bool:
         s = ik._fused_scratch = _Scratch(w.generation, w.L, K)
     T = w.body[Transform]
     limb = w.limb[Limb]
-    root = w.hips()
+    root = w.poses.hips()
     # A writable root, as the numpy path's twin hands it to the solve: one specialisation to compile.
     root = root if root.flags.writeable else root.copy()
     lo, hi = w.hinge_band

@@ -66,7 +66,6 @@ from ecs_loco.systems.turning import turn_cap
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-#: Movement's common case (single leaders moving in full, nothing blocked) in compiled calls of its own.
 PASS = jit.register_pass("full_move", "Movement: single leaders moving in full, in ecs_loco.core.full_move's passes")
 _FULL = jit.TWINS["ecs_loco.core.full_move.full_motion"]  # wired (and not switched off alone)
 
@@ -185,10 +184,10 @@ class Movement(LocomotionSystem):
             held &= ~turned
         # The rotation that matches the new heading: Anchoring and Stepping place hips with it
         # (w.hips remembers the hips of the final pose).
-        R1 = w.body_rotation(yaw1, T.pitch, T.roll)
+        R1 = w.poses.rotation(yaw1, T.pitch, T.roll)
         T.rotation[:] = R1
         if w.L and any_set(held):
-            w.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1), fresh=True)
+            w.poses.remember_hips(pos1, R1, np.where(held[w.limb_body][:, None], hips0, hips1), fresh=True)
         # The velocity state keeps the intent: a body held back for a tick by an
         # over-stretched leg resumes at speed once the leg has stepped.
         M.velocity[:] = vel
@@ -231,18 +230,18 @@ class Movement(LocomotionSystem):
                 vel[~leader] = carried[~leader]
             pos1, yaw1 = self._moved(w, T.position, T.yaw, vel * dt, yaw_rate * dt)
         # The rotation after the move is built in the pass from numpy's sines and remembered as
-        # w.body_rotation would make it. (LocomotionWorld, at 500 lines, has no room for a pass-through.)
-        poses, gen = w._poses, w.generation
+        # w.poses.rotation would make it.
+        poses = w.poses
         trig_yaw = np.empty((2, B))
         np.cos(yaw1, out=trig_yaw[0]), np.sin(yaw1, out=trig_yaw[1])
         tc = w.limb[TipConstraint]
-        R1, hips1, full = full_reach(w.body_rotation(T.yaw, T.pitch, T.roll), T.position, trig_yaw,
-                                     poses.trig(gen, T.pitch), poses.trig(gen, T.roll), pos1, w.limb_body,
+        R1, hips1, full = full_reach(w.poses.rotation(T.yaw, T.pitch, T.roll), T.position, trig_yaw,
+                                     poses.trig(T.pitch), poses.trig(T.roll), pos1, w.limb_body,
                                      w.rest_root, tc.planted, tc.position, tc.destination, P.stretch_limit, w.reach,
                                      w.min_reach, float(w.tuning.world.fold_margin), w.chain_root,
                                      np.empty((B, 3, 3)), np.empty((w.L, 3)))
-        R1 = poses.remember_rotation(gen, yaw1, T.pitch, T.roll, R1, None, None, trig_yaw)
-        w.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
+        R1 = poses.remember_rotation(yaw1, T.pitch, T.roll, R1, None, None, trig_yaw)
+        w.poses.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
         if not full or not self._margin_clear(w, vel, dt, wb):
             return False
         M.blocked[:] = False
@@ -323,7 +322,7 @@ class Movement(LocomotionSystem):
             return yaw1, hips1, kept
         yaw_try = np.where(retry, yaw_full, yaw1)
         T = w.body[Transform]
-        R = w.body_rotation(yaw_try, T.pitch, T.roll)
+        R = w.poses.rotation(yaw_try, T.pitch, T.roll)
         rows = np.flatnonzero(retry[w.limb_body])
         h = transform_rows(R, pos, w.limb_body[rows], w.rest_root[rows])
         r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
@@ -338,7 +337,7 @@ class Movement(LocomotionSystem):
         hips = np.array(hips1)
         sel = kept[w.limb_body[rows]]
         hips[rows[sel]] = h[sel]
-        return yaw1, w.remember_hips(pos, w.body_rotation(yaw1, T.pitch, T.roll), hips, fresh=True), kept
+        return yaw1, w.poses.remember_hips(pos, w.poses.rotation(yaw1, T.pitch, T.roll), hips, fresh=True), kept
 
     @staticmethod
     def _moved(w, pos0, yaw0, d, dyaw):
@@ -393,7 +392,7 @@ class Movement(LocomotionSystem):
     @staticmethod
     def _hips(w, pos, yaw):
         T = w.body[Transform]
-        return w.hips(pos, w.body_rotation(yaw, T.pitch, T.roll))
+        return w.poses.hips(pos, w.poses.rotation(yaw, T.pitch, T.roll))
 
     def _reach_scale(self, w, hips0, hips1, anchors) -> np.ndarray:
         """Per-body fraction of this tick's move that keeps every planted leg of its chain in reach."""
@@ -472,12 +471,12 @@ class Movement(LocomotionSystem):
         short = scale < 1.0
         if not any_set(short):
             return est_hips  # the pose is the estimate's, bit for bit, and its hips are remembered
-        R1 = w.body_rotation(yaw1, w.body[Transform].pitch, w.body[Transform].roll)
+        R1 = w.poses.rotation(yaw1, w.body[Transform].pitch, w.body[Transform].roll)
         rows = np.flatnonzero(short[w.limb_body])
         hips = np.array(est_hips)
         if len(rows):
             hips[rows] = transform_rows(R1, pos1, w.limb_body[rows], w.rest_root[rows])
-        return w.remember_hips(pos1, R1, hips, fresh=True)
+        return w.poses.remember_hips(pos1, R1, hips, fresh=True)
 
     def _guard(self, w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1):
         """Undo the move of any chain that would leave a planted foot out of the leg's reach.

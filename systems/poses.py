@@ -2,20 +2,26 @@
 
 Several systems need the hips and rotation of the same pose in one tick
 (Movement's result is what Anchoring, Stepping and Gait start from, and Gait's
-what IK and next tick's Movement start from), so
-:meth:`ecs_loco.systems.resources.LocomotionWorld.hips` and
-:meth:`~ecs_loco.systems.resources.LocomotionWorld.body_rotation` remember the
-last few, keyed by the exact bits of their inputs (a key's arrays are compared as bytes,
-one ``memcmp`` each, far cheaper than the transform). Nothing here changes a result, only when it is computed.
+what IK and next tick's Movement start from), so the world's
+:class:`Poses` (``LocomotionWorld.poses``: :meth:`Poses.hips`,
+:meth:`Poses.rotation`) remember the last few, keyed by the exact bits of
+their inputs (a key's arrays are compared as bytes, one ``memcmp`` each, far
+cheaper than the transform). Nothing here changes a result, only when it is computed.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
+from ecs_loco.components import Transform
 from ecs_loco.core.frames import body_rotation, rotation_from_trig, transform_rows
 
-__all__ = ["MEMO_POSES", "Memo", "PoseMemo", "key_bits"]
+if TYPE_CHECKING:  # annotations only
+    from ecs_loco.systems.resources import LocomotionWorld
+
+__all__ = ["MEMO_POSES", "Memo", "PoseMemo", "Poses", "key_bits"]
 
 F64 = np.dtype(np.float64)
 
@@ -151,3 +157,48 @@ class PoseMemo:
 def _f64(a) -> np.ndarray:
     """``a`` as a float64 array (itself when it is one)."""
     return a if type(a) is np.ndarray and a.dtype == F64 else np.asarray(a, np.float64)
+
+
+class Poses:
+    """One world's pose memo, the way systems reach it (``LocomotionWorld.poses``): each call is the
+    :class:`PoseMemo` call of the world's current generation and layout. Every result is read-only (it may be
+    shared)."""
+
+    def __init__(self, world: LocomotionWorld) -> None:
+        self._world = world
+        self._memo = PoseMemo()
+
+    def hips(self, position: np.ndarray | None = None, rotation: np.ndarray | None = None) -> np.ndarray:
+        """``(L, 3)`` world hip positions for body poses ``(B, 3)``, ``(B, 3, 3)`` (default: the current ones)."""
+        w = self._world
+        T = w.body[Transform]
+        position = T.position if position is None else np.asarray(position, np.float64)
+        rotation = T.rotation if rotation is None else np.asarray(rotation, np.float64)
+        return self._memo.hips(w.generation, position, rotation, w.limb_body, w.rest_root)
+
+    def remember_hips(self, position: np.ndarray, rotation: np.ndarray, hips: np.ndarray,
+                      fresh: bool = False) -> np.ndarray:
+        """Remember ``hips`` ``(L, 3)`` as :meth:`hips` of the poses ``position``, ``rotation``; returns them.
+
+        For a system that assembled them from hips it already had (Movement transforms only the bodies whose
+        move it shortened). They must be what :meth:`hips` would compute, bit for bit. ``fresh``: the caller
+        made ``hips`` for this and keeps no writable reference (it is then remembered without a copy).
+        """
+        return self._memo.remember_hips(self._world.generation, position, rotation, hips, fresh)
+
+    def rotation(self, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
+        """``(B, 3, 3)`` :func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like
+        :meth:`hips` (Movement needs the rotation Gait made last tick, and Gait the one Movement made this tick)."""
+        return self._memo.rotation(self._world.generation, yaw, pitch, roll)
+
+    def trig(self, angle: np.ndarray) -> np.ndarray:
+        """``(2, n)`` cosines (row 0) and sines (row 1) of ``angle`` ``(n,)``, remembered."""
+        return self._memo.trig(self._world.generation, angle)
+
+    def remember_rotation(self, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray, rotation: np.ndarray,
+                          pitch_trig: np.ndarray | None, roll_trig: np.ndarray | None,
+                          yaw_trig: np.ndarray | None = None) -> np.ndarray:
+        """Remember ``rotation`` ``(B, 3, 3)`` as :meth:`rotation` of the angles, with their ``(2, B)`` trigs
+        (:meth:`PoseMemo.remember_rotation`, whose conditions hold); returns it."""
+        return self._memo.remember_rotation(self._world.generation, yaw, pitch, roll, rotation, pitch_trig,
+                                            roll_trig, yaw_trig)

@@ -27,7 +27,7 @@ from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.ground import Ground, require_ground
 from ecs_loco.core.vec import where_rows
 from ecs_loco.systems.limb_solvers import refresh_ik
-from ecs_loco.systems.poses import PoseMemo
+from ecs_loco.systems.poses import Poses
 from ecs_loco.systems.packing import (
     ANIMATED_COMPONENTS,
     BODY_COMPONENTS,
@@ -229,11 +229,13 @@ class LocomotionWorld:
     turn_cap: tuple | None
     #: The :class:`~ecs_loco.systems.stepping.rhythm.StridePlan` behind ``lift_schedule``, kept while its inputs hold.
     stride_plan: Any
+    #: The :class:`~ecs_loco.systems.poses.Poses`: hips and rotations of the last few body poses, remembered
+    #: (``poses.hips()``, ``poses.rotation(yaw, pitch, roll)``; results read-only).
+    poses: Poses
 
     # ------------------------------------------------------------ private
     _seen: tuple | None  # the esper queries seen by the last sync, and their identities
     _seen_ids: tuple | None
-    _poses: PoseMemo  # hips and rotations of the last few poses
     _support_margin: np.ndarray | None  # see support_margin
     _support_margin_absent: bool
 
@@ -244,7 +246,7 @@ class LocomotionWorld:
     #: constructor, :meth:`sync` (and a snapshot's restore) only, so a system reads them without
     #: naming them in its ``reads``. Every other field a system touches is in its ``reads``/``writes``.
     STRUCTURAL: ClassVar[frozenset[str]] = frozenset({
-        "terrain", "dt", "seed", "rng", "generation", "B", "L", "body_entities", "limb_entities", "body_row",
+        "terrain", "dt", "seed", "rng", "generation", "poses", "B", "L", "body_entities", "limb_entities", "body_row",
         "limb_row", "body", "limb", "animated", "animated_entities", "clip_groups", "limb_body", "opposite",
         "neighbours", "conflicts", "is_left", "joint_count", "mid_row", "rest_joints", "rest_root", "rest_mid",
         "rest_tip", "rest_normal", "chain_length", "bone_radii", "inner_limb", "inner_joint", "inner_segment", "inner_local",
@@ -287,7 +289,7 @@ class LocomotionWorld:
         self.generation = 0
         self._seen = None
         self._seen_ids = None
-        self._poses = PoseMemo()
+        self.poses = Poses(self)
         self._support_margin = None
         self._support_margin_absent = False
         self.shift_goal = None
@@ -455,37 +457,6 @@ class LocomotionWorld:
         """
         span = self.reach - self.min_reach
         return self.min_reach + self.tuning.world.fold_margin * span, np.minimum(stretch_limit, 1.0) * self.reach
-
-    def hips(self, position: np.ndarray | None = None, rotation: np.ndarray | None = None) -> np.ndarray:
-        """``(L, 3)`` world hip positions for body poses ``(B, 3)``, ``(B, 3, 3)`` (default: the current ones).
-
-        Read-only: the result may be shared (the last few poses are
-        remembered, :mod:`ecs_loco.systems.poses`).
-        """
-        T = self.body[Transform]
-        position = T.position if position is None else np.asarray(position, np.float64)
-        rotation = T.rotation if rotation is None else np.asarray(rotation, np.float64)
-        return self._poses.hips(self.generation, position, rotation, self.limb_body, self.rest_root)
-
-    def remember_hips(
-        self, position: np.ndarray, rotation: np.ndarray, hips: np.ndarray, fresh: bool = False
-    ) -> np.ndarray:
-        """Remember ``hips`` ``(L, 3)`` as :meth:`hips` of the poses ``position``, ``rotation``; returns them read-only.
-
-        For a system that assembled them from hips it already had (Movement
-        transforms only the bodies whose move it shortened). They must be what
-        :meth:`hips` would compute, bit for bit. ``fresh``: the caller made ``hips`` for this and keeps no
-        writable reference (it is then remembered, read-only, without a copy).
-        """
-        return self._poses.remember_hips(self.generation, position, rotation, hips, fresh)
-
-    def body_rotation(self, yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
-        """:func:`ecs_loco.core.frames.body_rotation` of ``(B,)`` angles, remembered like :meth:`hips`.
-
-        Read-only. Movement needs the rotation Gait made last tick, and Gait
-        the one Movement made this tick.
-        """
-        return self._poses.rotation(self.generation, yaw, pitch, roll)
 
 
 def _declared(cls: type) -> frozenset[str]:

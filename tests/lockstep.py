@@ -27,9 +27,10 @@ import numpy as np
 from ecs_loco.core import jit
 
 #: World fields left out of the comparison: the ground and the tuning are inputs both copies share by
-#: construction (a test that changes them does so on both), and the rest are what ``sim.world`` holds only
-#: by identity (entity dictionaries: the same ids in both).
-SKIPPED = frozenset({"terrain", "tuning", "body_row", "limb_row"})
+#: construction (a test that changes them does so on both), the entity dictionaries hold the same ids in
+#: both, and the pose memo only remembers results (what it holds changes when they are computed, never
+#: what they are).
+SKIPPED = frozenset({"terrain", "tuning", "body_row", "limb_row", "poses"})
 
 #: How deep :func:`state` looks into the objects a field holds (a cache's members' members).
 DEPTH = 3

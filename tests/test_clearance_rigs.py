@@ -3,6 +3,7 @@ closing on each other stepping apart."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import replace
 
 import numpy as np
@@ -72,19 +73,43 @@ def _with_touch_lead(w, lead: float = 1.0) -> None:
     w.tuning = w.tuning.replace(clearance=replace(w.tuning.clearance, touch_lead=lead))
 
 
-def _planted_spider() -> tuple[Simulation, TouchTrigger, LegClearance]:
+class _Stand:
     """The reference spider standing, its legs marked as solved by FABRIK (the only legs the trigger watches; it is
     called here on the joints alone, never solved again), the trigger's memory forgotten (its next call is as the
-    first after a repack)."""
-    sim = Simulation(Terrain.flat(60.0))
-    sim.spawn(reference_creature("spider"))
-    _with_touch_lead(sim.world)
-    sim.step()
-    sim.world.touch = None
-    sim.world.use_fabrik = np.ones(sim.world.L, bool)
-    check = LegClearance()
-    check.refresh(sim.world)
-    return sim, TouchTrigger(), check
+    first after a repack); with a fresh trigger, the clearance check's partners, two neighbouring legs and the
+    trigger's inputs of a tick with every foot planted and none lifting (``ratio`` zero: on their targets)."""
+
+    def __init__(self) -> None:
+        self.sim = Simulation(Terrain.flat(60.0))
+        self.sim.spawn(reference_creature("spider"))
+        w = self.w = self.sim.world
+        _with_touch_lead(w)
+        self.sim.step()
+        w.touch = None
+        w.use_fabrik = np.ones(w.L, bool)
+        self.check = LegClearance()
+        self.check.refresh(w)
+        self.touch = TouchTrigger()
+        self.legs = _neighbours(w)
+        self.planted = np.ones(w.L, bool)
+        self.none = np.zeros(w.L, bool)
+        self.ratio = np.zeros(w.L)
+
+    def trigger(self, planted: np.ndarray | None = None) -> np.ndarray:
+        """The trigger's ``(L,)`` steps this tick (``planted`` default every foot)."""
+        feet = self.planted if planted is None else planted
+        return self.touch(self.w, self.check.partners, feet, self.none, self.ratio)
+
+    def primed(self) -> None:
+        """Two ticks of standing still (the trigger carries the legs on only from the second tick after a repack)."""
+        _primed(self.touch, self.w, self.check.partners, self.planted, self.ratio)
+
+
+@pytest.fixture
+def stand() -> Iterator[_Stand]:
+    s = _Stand()
+    yield s
+    s.sim.close()
 
 
 def _primed(touch: TouchTrigger, w, partners: np.ndarray, planted: np.ndarray, ratio: np.ndarray) -> None:
@@ -116,44 +141,33 @@ def _neighbours(w) -> tuple[int, int]:
 
 
 @pytest.mark.parametrize("behind", [0, 1])
-def test_of_two_planted_legs_closing_on_each_other_the_one_further_behind_its_target_steps(behind):
-    sim, touch, check = _planted_spider()
-    w = sim.world
-    legs = _neighbours(w)
-    planted = np.ones(w.L, bool)
-    none = np.zeros(w.L, bool)
-    ratio = np.zeros(w.L)
-    ratio[legs[behind]] = 0.5
-    _primed(touch, w, check.partners, planted, ratio)
+def test_of_two_planted_legs_closing_on_each_other_the_one_further_behind_its_target_steps(stand, behind):
+    w, legs = stand.w, stand.legs
+    stand.ratio[legs[behind]] = 0.5
+    stand.primed()
     # A tick later both legs' knees and feet have moved a twentieth of the way toward each other's: within a step's
     # time at that rate they meet.
     w.tick += 1
     _close_in(w, legs, 1.0 / 20.0)
-    out = touch(w, check.partners, planted, none, ratio)
-    assert np.flatnonzero(out).tolist() == [legs[behind]]
+    assert np.flatnonzero(stand.trigger()).tolist() == [legs[behind]]
 
 
-def test_planted_legs_moving_apart_a_leg_in_the_air_or_the_check_off_add_no_step():
-    sim, touch, check = _planted_spider()
-    w = sim.world
-    legs = _neighbours(w)
-    planted = np.ones(w.L, bool)
-    none = np.zeros(w.L, bool)
-    ratio = np.zeros(w.L)
-    _primed(touch, w, check.partners, planted, ratio)
+def test_planted_legs_moving_apart_a_leg_in_the_air_or_the_check_off_add_no_step(stand):
+    w, legs, planted = stand.w, stand.legs, stand.planted
+    stand.primed()
     start = w.joints.copy()
     w.tick += 1
     _close_in(w, legs, -1.0 / 20.0)
-    assert not touch(w, check.partners, planted, none, ratio).any()
+    assert not stand.trigger().any()
     closing = [(planted & (np.arange(w.L) != legs[0]), w.tuning), (planted, w.tuning.replace(
         clearance=replace(w.tuning.clearance, touch_lead=0.0)))]
     for feet, tuning in closing:
         w.joints = start.copy()
-        touch(w, check.partners, planted, none, ratio)
+        stand.trigger()
         w.tick += 1
         _close_in(w, legs, 1.0 / 20.0)
         saved, w.tuning = w.tuning, tuning
-        assert not touch(w, check.partners, feet, none, ratio).any()
+        assert not stand.trigger(feet).any()
         w.tuning = saved
 
 
@@ -171,30 +185,21 @@ def test_the_imported_blender_spiders_legs_touch_in_few_ticks_walking_straight_o
     assert m["limb_contact_ticks"] <= most, m
 
 
-def test_planted_legs_the_ik_solves_with_two_bones_are_not_watched():
-    sim, touch, check = _planted_spider()
-    w = sim.world
-    legs = _neighbours(w)
-    planted = np.ones(w.L, bool)
-    none = np.zeros(w.L, bool)
-    ratio = np.zeros(w.L)
-    _primed(touch, w, check.partners, planted, ratio)
+def test_planted_legs_the_ik_solves_with_two_bones_are_not_watched(stand):
+    w = stand.w
+    stand.primed()
     w.use_fabrik = np.zeros(w.L, bool)
     w.tick += 1
-    _close_in(w, legs, 1.0 / 20.0)
-    assert not touch(w, check.partners, planted, none, ratio).any()
+    _close_in(w, stand.legs, 1.0 / 20.0)
+    assert not stand.trigger().any()
 
 
-def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step():
-    sim, touch, check = _planted_spider()
-    w = sim.world
-    legs = _neighbours(w)
-    planted = np.ones(w.L, bool)
-    none = np.zeros(w.L, bool)
-    touch(w, check.partners, planted, none, np.zeros(w.L))
+def test_legs_moved_in_the_first_tick_after_a_repack_add_no_step(stand):
+    w = stand.w
+    stand.trigger()
     w.tick += 1
-    _close_in(w, legs, 1.0 / 20.0)
-    assert not touch(w, check.partners, planted, none, np.zeros(w.L)).any()
+    _close_in(w, stand.legs, 1.0 / 20.0)
+    assert not stand.trigger().any()
 
 
 # ---------------------------------------------------------------- saves

@@ -253,26 +253,26 @@ def test_remembered_hips_and_rotations_follow_every_change_of_the_pose():
     w = sim.world
     T = w.body[Transform]
     with sim._active():
-        first = w.hips()
+        first = w.poses.hips()
         assert np.array_equal(first, transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
-        assert w.hips() is first  # the same pose: remembered
+        assert w.poses.hips() is first  # the same pose: remembered
         with pytest.raises(ValueError):
             first[0, 0] = 1.0  # shared results are read-only
         T.position[1, 0] += 0.25  # a change in place is seen
-        moved = w.hips()
+        moved = w.poses.hips()
         assert np.array_equal(moved, transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
         assert not np.array_equal(moved, first)
-        R = w.body_rotation(T.yaw, T.pitch + 0.1, T.roll)
+        R = w.poses.rotation(T.yaw, T.pitch + 0.1, T.roll)
         assert np.array_equal(R, body_rotation(T.yaw, T.pitch + 0.1, T.roll))
         T.yaw[0] += 0.5
-        assert np.array_equal(w.body_rotation(T.yaw, T.pitch + 0.1, T.roll), body_rotation(T.yaw, T.pitch + 0.1, T.roll))
+        assert np.array_equal(w.poses.rotation(T.yaw, T.pitch + 0.1, T.roll), body_rotation(T.yaw, T.pitch + 0.1, T.roll))
     # A repack (a fourth spider) forgets everything: the rows mean other limbs now.
     sim.spawn("spider", x=8.0)
     with sim._active():
         assert w.sync()
         T = w.body[Transform]
-        assert np.array_equal(w.hips(), transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
-        assert w.hips().shape == (32, 3)
+        assert np.array_equal(w.poses.hips(), transform_rows(T.rotation, T.position, w.limb_body, w.rest_root))
+        assert w.poses.hips().shape == (32, 3)
     sim.close()
 
 

@@ -169,7 +169,7 @@ def test_target_scores_are_in_range_and_match_the_kernel_for_refreshed_rows():
     rows = np.arange((w.tick - 1) % every, w.L, every)
     p = tg.position[rows]
     np.testing.assert_array_equal(tg.edge[rows], fs.edge_term(t, p[:, 0], p[:, 2], p[:, 1], w.reach[rows]))
-    want, _, _ = fs.score_footholds(t, p[:, 0], p[:, 2], w.hips()[rows], w.reach[rows])
+    want, _, _ = fs.score_footholds(t, p[:, 0], p[:, 2], w.poses.hips()[rows], w.reach[rows])
     np.testing.assert_allclose(tg.score[rows], np.where(tg.grounded[rows], want, 0.0), atol=1e-6)
 
 

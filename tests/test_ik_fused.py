@@ -112,7 +112,7 @@ def test_disturbed_goals_give_the_numpy_path_s_bits_taken_or_handed_back(monkeyp
     def disturb(offsets):
         def before(w):
             tc = w.limb[TipConstraint]
-            root = w.hips()
+            root = w.poses.hips()
             tc.position[:] = root + offsets[: w.L]
         return before
 

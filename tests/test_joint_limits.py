@@ -259,7 +259,7 @@ def _pull_feet(sim, toward_hip):
     """Move every planted goal toward (fraction < 1) or away from its hip, then run IK alone."""
     w = sim.world
     tc = w.limb[TipConstraint]
-    hips = w.hips()
+    hips = w.poses.hips()
     tc.position[:] = hips + (tc.position - hips) * toward_hip
     with sim._active():
         next(s for s in sim.systems if isinstance(s, IK)).process()

@@ -363,7 +363,7 @@ def test_a_planted_leg_counts_as_strained_exactly_where_the_step_trigger_lifts_i
         t = w.tuning.stepping
         strained = LegClearance._strained(w, rows)
         # A target far off would trigger by distance: the strain is the trigger with the target underfoot.
-        _d, stretch, want = step_trigger(foot, foot, w.hips(), w.reach, w.min_reach, np.zeros(w.L), t.fold_trigger,
+        _d, stretch, want = step_trigger(foot, foot, w.poses.hips(), w.reach, w.min_reach, np.zeros(w.L), t.fold_trigger,
                                          t.reach_trigger)
         np.testing.assert_array_equal(strained, want)
         seen.append(int(strained.sum()))
@@ -405,6 +405,6 @@ def test_a_strained_leg_whose_step_meets_a_planted_neighbour_marks_it_to_go_firs
 
     monkeypatch.setattr(gate, "outranked", spy)
     gate.lift_queue(w, None, cand, cand, tc.planted.copy(), np.zeros(w.L), np.full(w.L, 0.5), np.ones(w.L),
-                    np.ones(w.L), np.array([nearest]), np.array([0.3]), dest, w.hips())
+                    np.ones(w.L), np.array([nearest]), np.array([0.3]), dest, w.poses.hips())
     assert seen["claims"][nearest] > OVERSTRETCH_CLAIM + 1.5
     sim.close()

@@ -293,7 +293,7 @@ def test_on_ground_too_steep_for_a_rest_foot_the_spawn_plants_it_where_the_leg_r
     body = sim.spawn("spider", x=-8.0, z=-12.0)
     sim.step(1)
     w = sim.world
-    d = np.linalg.norm(w.hips() - w.anchors(), axis=-1)
+    d = np.linalg.norm(w.poses.hips() - w.anchors(), axis=-1)
     assert np.all(d <= w.reach)
     sim.run(1.5)
     assert sim.metrics(body)["foot_skate_max_m"] == 0.0
@@ -305,7 +305,7 @@ def test_a_hip_on_a_ridge_over_a_deep_valley_brings_the_body_down_until_its_feet
     body = sim.spawn("spider", x=-8.0, z=-12.0)
     sim.step(1)
     w = sim.world
-    assert np.all(np.linalg.norm(w.hips() - w.anchors(), axis=-1) <= w.reach)
+    assert np.all(np.linalg.norm(w.poses.hips() - w.anchors(), axis=-1) <= w.reach)
     sim.run(1.0)
     sim.drive(body, turn=1.0)
     sim.run(0.5)

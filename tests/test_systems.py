@@ -143,7 +143,7 @@ def test_the_starting_pattern_backs_off_until_every_target_is_within_reach():
     assert np.all(np.sign(disp) == np.sign(pattern))
     feet = w.limb[TipConstraint].position
     moved = feet + np.stack([np.zeros(4), np.zeros(4), disp], axis=-1)  # heading 0: body z is world z
-    reach = np.linalg.norm(moved - w.hips(), axis=-1) / (START_STRETCH * w.reach)
+    reach = np.linalg.norm(moved - w.poses.hips(), axis=-1) / (START_STRETCH * w.reach)
     assert np.all(reach <= 1.0 + 1e-9)
     # Each limb either kept the (jittered) pattern or was backed off exactly to the limit.
     ratio = disp / pattern
@@ -189,7 +189,7 @@ def test_every_lift_off_is_triggered_by_its_step_size_its_reach_or_a_fold():
 
         def run(self, w):
             tc, tg = w.limb[TipConstraint], w.limb[Target]
-            hips = w.hips()
+            hips = w.poses.hips()
             seen["dist"] = np.linalg.norm(tc.position - tg.position, axis=-1)
             seen["hip_tip"] = np.linalg.norm(hips - tc.position, axis=-1)
             seen["hip_target"] = np.linalg.norm(hips - tg.position, axis=-1)

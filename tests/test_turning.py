@@ -151,7 +151,7 @@ def rest_error_after_half_turn(creature: str, turn: float = 1.0) -> float:
     rows = np.flatnonzero(w.limb_body == b) if creature != "centipede" else np.arange(w.L)
     feet = _body_frame(w, rows, w.limb[TipConstraint].position[rows])
     T = w.body[Transform]
-    R = w.body_rotation(T.yaw, np.zeros_like(T.yaw), np.zeros_like(T.yaw))
+    R = w.poses.rotation(T.yaw, np.zeros_like(T.yaw), np.zeros_like(T.yaw))
     rest_world = np.einsum("nij,nj->ni", R[w.limb_body[rows]], w.rest_tip[rows]) + T.position[w.limb_body[rows]]
     rest = _body_frame(w, rows, rest_world)
     return float(np.max(np.linalg.norm(feet - rest, axis=1)))

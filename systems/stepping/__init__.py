@@ -171,7 +171,7 @@ class Stepping(LocomotionSystem):
         planted = tc.planted.copy()
 
         step_size = P.step_size[lb]
-        hips = w.hips()
+        hips = w.poses.hips()
         dist, stretch, trigger = step_trigger(tc.position, tg.position, hips, w.reach, w.min_reach, step_size,
                                               tuning.fold_trigger, tuning.reach_trigger)
         trigger, timed = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)

@@ -383,7 +383,7 @@ class LegClearance:
                     hip_then = np.tile(end_origin[r] + np.einsum("mij,mj->mi", end_rot[r], w.rest_root[idx[r]]),
                                        (reps, 1))
                     ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
-                    hip_now = w.hips()[ir]
+                    hip_now = w.poses.hips()[ir]
                     # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
                     # never taken for it.
                     y, hit = foothold(w.terrain, c_m[:, 0], c_m[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
@@ -490,5 +490,5 @@ class LegClearance:
         (``StepTuning.reach_trigger``, ``fold_trigger``, the leg's reach)."""
         tuning = w.tuning.stepping
         foot = w.limb[TipConstraint].position[rows]
-        return step_trigger(foot, foot, w.hips()[rows], w.reach[rows], w.min_reach[rows], np.zeros(len(rows)),
+        return step_trigger(foot, foot, w.poses.hips()[rows], w.reach[rows], w.min_reach[rows], np.zeros(len(rows)),
                             tuning.fold_trigger, tuning.reach_trigger)[2]

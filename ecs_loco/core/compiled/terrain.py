@@ -150,12 +150,19 @@ def _cell(x, x0, x1, cell, n):
 
 
 @kernel
-def height_at(table, nx, nz, x0, z0, x1, z1, cell, x, z):
-    """The bilinear height of one query ``(x, z)`` (the grid as :func:`height_into` takes it)."""
+def _corners(table, nx, nz, x0, z0, x1, z1, cell, x, z):
+    """``(tx, tz, h00, h01, h10, h11)``: the fractions of one query ``(x, z)`` in its cell and the cell's
+    corner heights (``h01`` one step along x from ``h00``, ``h10`` one along z)."""
     j, tx = _cell(x, x0, x1, cell, nx)
     k, tz = _cell(z, z0, z1, cell, nz)
     c = k * nx + j
-    h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+    return tx, tz, table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+
+
+@kernel
+def height_at(table, nx, nz, x0, z0, x1, z1, cell, x, z):
+    """The bilinear height of one query ``(x, z)`` (the grid as :func:`height_into` takes it)."""
+    tx, tz, h00, h01, h10, h11 = _corners(table, nx, nz, x0, z0, x1, z1, cell, x, z)
     lo = (h01 - h00) * tx + h00
     hi = (h11 - h10) * tx + h10
     return (hi - lo) * tz + lo
@@ -164,10 +171,7 @@ def height_at(table, nx, nz, x0, z0, x1, z1, cell, x, z):
 @kernel
 def height_normal_at(table, nx, nz, x0, z0, x1, z1, cell, x, z):
     """``(h, n0, n1, n2)``: the bilinear height of one query and the patch's exact unit normal there."""
-    j, tx = _cell(x, x0, x1, cell, nx)
-    k, tz = _cell(z, z0, z1, cell, nz)
-    c = k * nx + j
-    h00, h01, h10, h11 = table[c], table[c + 1], table[c + nx], table[c + nx + 1]
+    tx, tz, h00, h01, h10, h11 = _corners(table, nx, nz, x0, z0, x1, z1, cell, x, z)
     d0 = h01 - h00
     d1 = h11 - h10
     lo = d0 * tx + h00
