@@ -1089,6 +1089,61 @@ def test_a_kernel_is_twinned_once_and_wired_once():
         jit.wire(math.sqrt, math.sqrt)
 
 
+def test_every_system_s_compiled_common_case_is_a_registered_pass():
+    import ecs_loco.simulation  # noqa: F401  (imports every system)
+
+    assert set(jit.passes()) >= {"full_move", "anchor", "gait_ride", "stepping_quiet", "ik_fused"}
+    assert all(p.enabled and p.doc for p in jit.passes().values())
+
+
+def test_a_pass_switched_off_takes_its_twins_with_it_and_is_restored():
+    import ecs_loco.simulation  # noqa: F401
+
+    anchor_pass = jit.PASSES["anchor"]
+    twins = [jit.TWINS[name] for name in anchor_pass.twins]
+    assert twins and all(t.on for t in twins)
+    with jit.use(True):
+        with jit.without("anchor", "gait_ride"):
+            assert not anchor_pass.enabled and not jit.PASSES["gait_ride"].runs()
+            assert not any(t.on for t in twins) and all(t.enabled for t in twins)
+        with jit.without(anchor_pass.twins[0]):  # a twin off alone stays off when its pass comes back on
+            with jit.without("anchor"):
+                pass
+            assert anchor_pass.enabled and not twins[0].on and twins[1].on
+        assert anchor_pass.enabled and jit.PASSES["gait_ride"].runs() and all(t.on for t in twins)
+    with jit.use(False):
+        assert jit.PASSES["gait_ride"].enabled and not jit.PASSES["gait_ride"].runs()
+
+
+def test_a_pass_switch_takes_a_registered_name_and_a_bool_and_a_pass_is_registered_once():
+    import ecs_loco.simulation  # noqa: F401
+
+    with pytest.raises(KeyError, match="no pass named 'nothing'"):
+        jit.set_pass_enabled("nothing", False)
+    with pytest.raises(TypeError, match="flag must be a bool, got 0"):
+        jit.set_pass_enabled("anchor", 0)
+    with pytest.raises(KeyError, match="no pass or twinned kernel named 'nothing'"):
+        with jit.without("anchor", "nothing"):
+            pass
+    assert jit.PASSES["anchor"].enabled  # nothing was switched by the refused call
+    with pytest.raises(ValueError, match="already registered"):
+        jit.register_pass("anchor", "again")
+    with pytest.raises(TypeError, match="non-empty strings"):
+        jit.register_pass("", "a pass with no name")
+    with pytest.raises(TypeError, match="decorated with jit.twinned"):
+        jit.register_pass("sqrt", "not a twin", twins=(math.sqrt,))
+    assert "sqrt" not in jit.PASSES
+
+
+def test_the_cache_fill_runs_with_every_registered_pass_off(monkeypatch):
+    from ecs_loco.bench import compile_cost
+
+    monkeypatch.setitem(jit.PASSES, "late", jit.Pass("late", "a pass registered after the others", ()))
+    with compile_cost._common_cases_off():
+        assert not any(p.enabled for p in jit.PASSES.values())
+    assert all(p.enabled for p in jit.PASSES.values())
+
+
 def test_the_dispatching_kernel_keeps_the_reference_s_name_and_docstring():
     twin = jit.TWINS["ecs_loco.core.trigger.step_trigger"]
     assert twin.kernel.__name__ == "step_trigger" and twin.kernel.__doc__ == twin.reference.__doc__
