@@ -8,8 +8,8 @@ after each tick compares the whole state both worlds hold (:func:`state`):
 every packed column of every component table and every public field of the
 :class:`~ecs_loco.systems.resources.LocomotionWorld` that is an array, a
 number, or a tuple or small object made of them (the caches included, the
-random generator's state too). The assertion names the first field that
-differs and the tick.
+random generator's state too). The assertion names the tick and the fields
+that differ, the first (in sorted order) first.
 
 Not a test file: the lock-step tests (``test_full_move.py``,
 ``test_gait_ride.py``, ``test_anchor_pass.py``, ``test_stepping_quiet.py``,
@@ -87,12 +87,9 @@ def state(w: Any) -> dict[str, Any]:
     return out
 
 
-def first_difference(a: dict[str, Any], b: dict[str, Any]) -> str | None:
-    """The first field path (in sorted order) whose leaves differ between states ``a`` and ``b``, or None."""
-    for key in sorted(a.keys() | b.keys()):
-        if a.get(key, "<absent>") != b.get(key, "<absent>"):
-            return key
-    return None
+def differences(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
+    """The field paths (in sorted order) whose leaves differ between states ``a`` and ``b``."""
+    return [key for key in sorted(a.keys() | b.keys()) if a.get(key, "<absent>") != b.get(key, "<absent>")]
 
 
 class Lockstep:
@@ -139,9 +136,9 @@ class Lockstep:
     def check(self) -> None:
         """Assert the two copies hold the same bits now, naming the first field that differs."""
         a, b = (state(sim.world) for sim in self.sims)
-        key = first_difference(a, b)
-        assert key is None, (f"with {', '.join(self.names)} off and on the worlds differ after tick {self.ticks}: "
-                             f"first in {key}")
+        keys = differences(a, b)
+        assert not keys, (f"with {', '.join(self.names)} off and on the worlds differ after tick {self.ticks}, "
+                          f"first in {keys[0]} (of {len(keys)}: {', '.join(keys[:6])})")
 
     def each(self, act: Callable[[Any, Any], None]) -> None:
         """``act(sim, ids)`` on both copies (the same change to both)."""

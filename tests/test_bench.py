@@ -139,3 +139,18 @@ def test_the_mesh_option_times_a_crowd_on_the_triangle_copy_beside_the_heightfie
     assert {"tick_ms_median", "cpu_ms_median"} <= set(r["mesh"]) and {"tick_ms_median"} <= set(r["heightfield"])
     casts = ground_casts(n=400, repeats=2)
     assert casts["casts"] == 400 and casts["mesh_ms"] > 0.0 and casts["heightfield_ms"] > 0.0
+
+
+def test_the_profiler_s_without_takes_pass_and_twin_names_every_pass_by_default_and_refuses_others(capsys):
+    from ecs_loco.bench import crowd, profile
+
+    with pytest.raises(SystemExit):
+        profile.main(["--cpu-table", "--without", "nothing"])
+    assert "no pass or twin named nothing" in capsys.readouterr().err
+    sim = crowd(1, seed=0)[0]
+    sim.step(2)
+    # The default of a bare --without: every registered pass, switched off in alternate blocks.
+    off, on = profile.alternating_cpu_ms(sim, 2, [*jit.passes(), "ecs_loco.core.vec.distance"], blocks=1)
+    assert set(off) == set(on) and {"Movement", "Gait", "IK"} <= set(on)
+    assert all(p.enabled for p in jit.passes().values())
+    sim.close()
