@@ -84,7 +84,7 @@ class IK(LocomotionSystem):
         limb = w.limb[Limb]
         lb = w.limb_body
 
-        # The hips Gait's final pose already placed (w.hips remembers them).
+        # The hips Gait's final pose already placed (w.poses remembers them).
         root = w.poses.hips()
         goal = w.limb[TipConstraint].position
         # Carry the rest pose, aim inside the hinge bands, solve, pin and test the cones in one pass.

@@ -183,7 +183,7 @@ class Movement(LocomotionSystem):
             yaw1, hips1, turned = self._keep_turn(w, held, pos1, yaw0 + dyaw, yaw1, stay, hips0, anchors)
             held &= ~turned
         # The rotation that matches the new heading: Anchoring and Stepping place hips with it
-        # (w.hips remembers the hips of the final pose).
+        # (w.poses remembers the hips of the final pose).
         R1 = w.poses.rotation(yaw1, T.pitch, T.roll)
         T.rotation[:] = R1
         if w.L and any_set(held):
