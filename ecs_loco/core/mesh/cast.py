@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
+from ecs_loco.core.mesh.broad import candidates
 
 __all__ = ["cast_batch", "crossings_batch", "rect_batch", "within_any_batch"]
 
@@ -57,6 +58,19 @@ def _enter(o0, o1, o2, d0, d1, d2, lo, hi, j, r, t1):
     if t0 > t1:
         return np.inf
     return t0
+
+
+@_kernel
+def _reach_span(o, d, reach, r):
+    """``(a, b)``: the span along one axis of a ray from ``o`` along ``d`` out to ``reach`` (inf allowed), grown by
+    ``r``; NaN (every instance a candidate) where ``d`` is NaN."""
+    if d == 0.0:
+        return o - r, o + r
+    if d > 0.0:
+        return o - r, o + reach * d + r
+    if d < 0.0:
+        return o + reach * d - r, o + r
+    return np.nan, np.nan
 
 
 @_kernel
@@ -218,6 +232,7 @@ def _closest_on_tri(c, v0, e1, e2, out):
 @_kernel
 def cast_batch(origin: np.ndarray, direction: np.ndarray, reach: np.ndarray, radius: float, include: int, cull: bool, any_hit: bool,
                flags: np.ndarray, rot: np.ndarray, trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray, node0: np.ndarray, tri0: np.ndarray,
+               bx0: float, bz0: float, bcell: float, bnx: int, bnz: int, bstarts: np.ndarray, bitems: np.ndarray, bloose: np.ndarray,
                lo: np.ndarray, hi: np.ndarray, left: np.ndarray, start: np.ndarray, count: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.ndarray,
                out_t: np.ndarray, out_inst: np.ndarray, out_tri: np.ndarray, out_point: np.ndarray, out_normal: np.ndarray) -> None:
     """Nearest hit of every ray (``radius`` 0) or moving sphere (``radius`` > 0) within its reach.
@@ -227,7 +242,9 @@ def cast_batch(origin: np.ndarray, direction: np.ndarray, reach: np.ndarray, rad
     at the first hit found (then ``out_t`` is a hit distance, not the
     nearest). Writes ``out_t`` (inf on a miss), ``out_inst`` and ``out_tri``
     (the instance and the packed triangle, -1 on a miss), and on a hit the
-    world contact point and the unit normal there, facing the ray.
+    world contact point and the unit normal there, facing the ray. ``b*``: the
+    instances' plan-view grid (:class:`ecs_loco.core.mesh.broad.Broad`), which
+    picks the instances each ray's reach may meet.
     """
     n = origin.shape[0]
     stack = np.empty(_STACK, np.int64)
@@ -235,12 +252,19 @@ def cast_batch(origin: np.ndarray, direction: np.ndarray, reach: np.ndarray, rad
     d = np.empty(3)
     c = np.empty(3)
     q = np.empty(3)
+    total = flags.shape[0]
+    mark = np.zeros(total, np.int64)
+    near = np.empty(total, np.int64)
     for i in range(n):
         best = reach[i]
         out_t[i] = np.inf
         out_inst[i] = -1
         out_tri[i] = -1
-        for k in range(flags.shape[0]):
+        xa, xb = _reach_span(origin[i, 0], direction[i, 0], best, radius)
+        za, zb = _reach_span(origin[i, 2], direction[i, 2], best, radius)
+        m = candidates(xa, xb, za, zb, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark, i + 1, near)
+        for ck in range(m):
+            k = near[ck]
             if (flags[k] & include) == 0:
                 continue
             if _enter(origin[i, 0], origin[i, 1], origin[i, 2], direction[i, 0], direction[i, 1], direction[i, 2],
@@ -325,16 +349,25 @@ def cast_batch(origin: np.ndarray, direction: np.ndarray, reach: np.ndarray, rad
 
 @_kernel
 def crossings_batch(points: np.ndarray, direction: np.ndarray, include: int, flags: np.ndarray, rot: np.ndarray, trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray,
-                    node0: np.ndarray, tri0: np.ndarray, lo: np.ndarray, hi: np.ndarray, left: np.ndarray, start: np.ndarray, count: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray,
+                    node0: np.ndarray, tri0: np.ndarray,
+                    bx0: float, bz0: float, bcell: float, bnx: int, bnz: int, bstarts: np.ndarray, bitems: np.ndarray, bloose: np.ndarray,
+                    lo: np.ndarray, hi: np.ndarray, left: np.ndarray, start: np.ndarray, count: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray,
                     out: np.ndarray) -> None:
     """Per point ``(n, 3)``: the number of faces of the included meshes crossed by the ray
-    from it along ``direction`` ``(3,)`` (unit), summed over meshes, into ``out`` ``(n,)`` int."""
+    from it along ``direction`` ``(3,)`` (unit), summed over meshes, into ``out`` ``(n,)`` int. ``b*``: the
+    instances' plan-view grid (only the meshes whose bounds hold the point count)."""
     stack = np.empty(_STACK, np.int64)
     o = np.empty(3)
     d = np.empty(3)
+    total = flags.shape[0]
+    mark = np.zeros(total, np.int64)
+    near = np.empty(total, np.int64)
     for i in range(points.shape[0]):
         out[i] = 0
-        for k in range(flags.shape[0]):
+        px, pz = points[i, 0], points[i, 2]
+        m = candidates(px, px, pz, pz, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark, i + 1, near)
+        for ck in range(m):
+            k = near[ck]
             if (flags[k] & include) == 0:
                 continue
             outside = False
@@ -367,19 +400,27 @@ def crossings_batch(points: np.ndarray, direction: np.ndarray, include: int, fla
 
 @_kernel
 def rect_batch(xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray, include: int, flags: np.ndarray, rot: np.ndarray, trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray,
-               node0: np.ndarray, tri0: np.ndarray, lo: np.ndarray, hi: np.ndarray, left: np.ndarray, start: np.ndarray, count: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray,
+               node0: np.ndarray, tri0: np.ndarray,
+               bx0: float, bz0: float, bcell: float, bnx: int, bnz: int, bstarts: np.ndarray, bitems: np.ndarray, bloose: np.ndarray,
+               lo: np.ndarray, hi: np.ndarray, left: np.ndarray, start: np.ndarray, count: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray,
                out_top: np.ndarray, out_any: np.ndarray) -> None:
     """Per plan-view rectangle ``(n,)``: the highest world y of the included meshes' triangles whose
     plan-view bounds meet it (``out_top``, -inf for none) and whether any does (``out_any``).
 
     Exact per triangle bounds for meshes turned only about +Y; a mesh tilted
-    any other way counts with its whole world bounds (conservative).
+    any other way counts with its whole world bounds (conservative). ``b*``: the instances' plan-view grid.
     """
     stack = np.empty(_STACK, np.int64)
+    total = flags.shape[0]
+    mark = np.zeros(total, np.int64)
+    near = np.empty(total, np.int64)
     for i in range(xa.shape[0]):
         out_top[i] = -np.inf
         out_any[i] = False
-        for k in range(flags.shape[0]):
+        m = candidates(xa[i], xb[i], za[i], zb[i], total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark,
+                       i + 1, near)
+        for ck in range(m):
+            k = near[ck]
             if (flags[k] & include) == 0:
                 continue
             if xa[i] > whi[k, 0] or xb[i] < wlo[k, 0] or za[i] > whi[k, 2] or zb[i] < wlo[k, 2]:

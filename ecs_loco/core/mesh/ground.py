@@ -20,8 +20,7 @@ starts inside a walkable solid that stands on the ground it would find (the
 nearest face above the start shows its back, and no air lies between the
 solid and that ground: a wall whose top is over the start) finds no ground,
 so the floor under a wall is no foothold; a roof slab over a tunnel is no
-such solid. Only faces
-whose normal points up (counter-clockwise seen from above) are ground.
+such solid. Only faces whose normal points up (counter-clockwise seen from above) are ground.
 Between ticks meshes may be added, moved (:meth:`TriangleGround.set_transform`,
 rigid) or removed; each mesh keeps its tree and casts carry their rays into
 its frame.
@@ -39,7 +38,7 @@ from ecs_loco.core.mesh._compile import require
 from ecs_loco.core.mesh.queries import RayHits
 from ecs_loco.core.mesh.nearest import NearestFaces, nearest
 from ecs_loco.core.mesh.scene import (MOVING, WALK_BASE, WALK_RAISED, WALKABLE, WALL, MeshRecord, Packed, checked_flag,
-                                      checked_material, make_record, pack, placed, rigid_matrix)
+                                      checked_material, make_record, pack, placed, rigid_matrix, saved_record)
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh
 
 __all__ = ["TriangleGround", "RayHits", "BELOW_TOLERANCE", "REST_DISTANCE"]
@@ -194,19 +193,7 @@ class TriangleGround:
             if k <= last or k >= next_id:
                 raise ValueError(f"mesh ids must ascend and stay below next_id {next_id}, got {k} after {last}")
             last = k
-            rec = make_record(str(m["name"]), m["vertices"], m["faces"],
-                              climbable=checked_flag("climbable", m["climbable"]),
-                              untraversable=checked_flag("untraversable", m["untraversable"]),
-                              raised=checked_flag("raised", m["raised"]), material=checked_material(m["material"]),
-                              moving=checked_flag("moving", m["moving"]))
-            rows = np.asarray(m["rows"])
-            if (rows.shape != (len(rec.faces),) or len(rec.faces) != len(np.asarray(m["faces"]))
-                    or rows.dtype.kind not in "iu" or (rows.size and (rows[0] < 0 or np.any(np.diff(rows) <= 0)))):
-                raise ValueError(f"mesh {rec.name}: rows must be {len(rec.faces)} ascending face rows >= 0 (one per "
-                                 f"face, no degenerate face saved), got {m['rows']!r}")
-            rec.rows = rows.astype(np.int64)
-            rec.matrix = rigid_matrix(f"mesh {rec.name} matrix", m["matrix"])
-            ground._meshes[k] = rec
+            ground._meshes[k] = saved_record(m)
         ground._next = int(next_id)
         return ground
 
@@ -242,9 +229,18 @@ class TriangleGround:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({len(self._meshes)} meshes, {self.triangle_count} triangles)"
 
+    #: Whether queries pick the meshes they test by a plan-view grid over their bounds (:mod:`ecs_loco.core.mesh.broad`);
+    #: False tests every mesh: the reference, with the same answers bit for bit. Set by :meth:`set_broad_phase`.
+    broad_phase: bool = True
+
+    def set_broad_phase(self, flag: bool) -> None:
+        """Pick the meshes each query tests by the plan-view grid (True, the default) or test every one."""
+        self.broad_phase = checked_flag("broad_phase", flag)
+        self._packed = None
+
     def _pack(self) -> Packed:
         if self._packed is None:
-            self._packed = pack(self._meshes)
+            self._packed = pack(self._meshes, self.broad_phase)
         return self._packed
 
     def _materials(self) -> dict[int, str | None]:

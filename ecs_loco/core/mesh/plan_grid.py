@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
+from ecs_loco.core.mesh.broad import candidates
 
 __all__ = ["CELL_FACES", "COVER_TOLERANCE", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch", "grid_range"]
 
@@ -135,20 +136,28 @@ def _cell(a: float, b: float) -> float:
 
 @_kernel
 def down_batch(x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int, flags: np.ndarray, rot: np.ndarray,
-               trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray, tri0: np.ndarray, gx0: np.ndarray,
+               trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray, tri0: np.ndarray,
+               bx0: float, bz0: float, bcell: float, bnx: int, bnz: int, bstarts: np.ndarray, bitems: np.ndarray,
+               bloose: np.ndarray, gx0: np.ndarray,
                gz0: np.ndarray, gcell: np.ndarray, gnx: np.ndarray, gnz: np.ndarray, gstart0: np.ndarray,
                gstarts: np.ndarray, gitems: np.ndarray, gdata: np.ndarray,
                out_y: np.ndarray, out_inst: np.ndarray, out_tri: np.ndarray) -> None:
     """Highest upward face at or under ``(x, start, z)`` ``(n,)`` over the included meshes, all turned about +Y only.
 
     Writes ``out_y`` (-inf on a miss), ``out_inst`` and ``out_tri`` (the
-    instance and the packed triangle, -1 on a miss).
+    instance and the packed triangle, -1 on a miss). ``b*``: the instances' plan-view grid
+    (:class:`ecs_loco.core.mesh.broad.Broad`): only the meshes whose bounds hold ``(x, z)`` are looked up.
     """
+    total = flags.shape[0]
+    mark = np.zeros(total, np.int64)
+    near = np.empty(total, np.int64)
     for i in range(x.shape[0]):
         # The best face so far is kept in locals and written once: the outputs are never re-read.
         best, best_inst, best_tri = -np.inf, -1, -1
         xi, zi, si = x[i], z[i], start[i]
-        for k in range(flags.shape[0]):
+        m = candidates(xi, xi, zi, zi, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark, i + 1, near)
+        for ck in range(m):
+            k = near[ck]
             if (flags[k] & include) == 0:
                 continue
             if not (wlo[k, 0] <= xi <= whi[k, 0] and wlo[k, 2] <= zi <= whi[k, 2]) or wlo[k, 1] > si:

@@ -83,7 +83,8 @@ def run(packed: Packed, o: np.ndarray, d: np.ndarray, reach: np.ndarray, radius:
     normal = np.zeros((n, 3))
     normal[:, 1] = 1.0
     if n and packed.any(include):
-        cast_batch(o, d, reach, float(radius), include, cull, any_hit, *packed.instances(), *packed.nodes(),
+        cast_batch(o, d, reach, float(radius), include, cull, any_hit, *packed.instances(), *packed.broad.arrays(),
+                   *packed.nodes(),
                    packed.v0, packed.e1, packed.e2, packed.normal, t, inst, tri, point, normal)
     else:
         t[:] = np.inf
@@ -131,7 +132,7 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, i
         tri = np.empty(n, np.int64)
         xc, zc, sc = (np.ascontiguousarray(v, np.float64) for v in (x, z, start))
         down_batch(xc, zc, sc, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
-                   packed.tri0, *packed.grids(), y, inst, tri)
+                   packed.tri0, *packed.broad.arrays(), *packed.grids(), y, inst, tri)
         hit = inst >= 0
         normal = None
         if normals:
@@ -203,6 +204,7 @@ def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
     out = np.zeros(points.shape[0], np.int64)
     if points.shape[0] and packed.any(include):
         crossings_batch(np.ascontiguousarray(points), PARITY_DIRECTION, include, *packed.instances(),
+                        *packed.broad.arrays(),
                         *packed.nodes(), packed.v0, packed.e1, packed.e2, out)
     return (out & 1) == 1
 
@@ -215,7 +217,7 @@ def rect_tops(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb
     meets = np.zeros(n, bool)
     if n and packed.any(include):
         rect_batch(*(np.ascontiguousarray(v, np.float64) for v in (xa, xb, za, zb)), include, *packed.instances(),
-                   *packed.nodes(), packed.v0, packed.e1, packed.e2, top, meets)
+                   *packed.broad.arrays(), *packed.nodes(), packed.v0, packed.e1, packed.e2, top, meets)
     return top, meets
 
 

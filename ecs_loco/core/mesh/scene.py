@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ecs_loco.core.mesh.broad import Broad, build_broad, loosened, unbinned
 from ecs_loco.core.mesh.bvh import Tree, build_tree
 from ecs_loco.core.mesh.plan_grid import PlanGrid, build_plan_grid
 
@@ -39,6 +40,7 @@ __all__ = [
     "pack",
     "placed",
     "make_record",
+    "saved_record",
 ]
 
 #: Flag bits of a placed mesh: walkable base surface, walkable raised part, untraversable; and moving.
@@ -184,7 +186,8 @@ class Packed:
     Instance ``k`` is mesh ``ids[k]``; ``flags`` ``(I,)``; ``rot`` ``(I, 3, 3)``
     and ``trans`` ``(I, 3)`` its world transform; ``wlo``/``whi`` ``(I, 3)`` its
     world bounds; ``node0``/``tri0`` ``(I,)`` where its nodes and triangles
-    start in the concatenated tree arrays.
+    start in the concatenated tree arrays; ``broad`` the plan-view grid over the
+    instances' world bounds the queries pick instances by (:mod:`ecs_loco.core.mesh.broad`).
     """
 
     ids: np.ndarray
@@ -217,6 +220,7 @@ class Packed:
     gitems: np.ndarray
     gdata: np.ndarray
     plan_grids: tuple[PlanGrid, ...]
+    broad: Broad
     #: Facts derived from the trees (e.g. :func:`ecs_loco.core.mesh.steep.steep_nodes`), shared by the
     #: placements :func:`placed` makes of this set (moving a mesh changes no tree).
     cache: dict = field(default_factory=dict)
@@ -240,14 +244,18 @@ class Packed:
         return bool(np.any(self.flags & include))
 
 
-def pack(meshes: dict[int, MeshRecord]) -> Packed:
-    """The :class:`Packed` arrays of ``meshes`` (by ascending id)."""
+def pack(meshes: dict[int, MeshRecord], broad_phase: bool = True) -> Packed:
+    """The :class:`Packed` arrays of ``meshes`` (by ascending id). ``broad_phase`` False: the queries test every
+    instance (:func:`ecs_loco.core.mesh.broad.unbinned`), the reference the grid's answers equal bit for bit."""
     ids = np.array(sorted(meshes), np.int64)
     recs = [meshes[int(i)] for i in ids]
     trees = [r.tree for r in recs]
     sizes = np.array([len(t.left) for t in trees], np.int64)
     tris = np.array([len(t.face) for t in trees], np.int64)
     bounds = [r.world_bounds() for r in recs]
+    wlo = np.ascontiguousarray(np.array([b[0] for b in bounds]).reshape(-1, 3))
+    whi = np.ascontiguousarray(np.array([b[1] for b in bounds]).reshape(-1, 3))
+    moving = np.array([r.moving for r in recs], bool)
 
     def cat(attr: str, width: int | None) -> np.ndarray:
         parts = [getattr(t, attr) for t in trees]
@@ -260,8 +268,8 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
         flags=np.array([r.flags for r in recs], np.int64),
         rot=np.ascontiguousarray(np.array([r.matrix[:3, :3] for r in recs]).reshape(-1, 3, 3)),
         trans=np.ascontiguousarray(np.array([r.matrix[:3, 3] for r in recs]).reshape(-1, 3)),
-        wlo=np.ascontiguousarray(np.array([b[0] for b in bounds]).reshape(-1, 3)),
-        whi=np.ascontiguousarray(np.array([b[1] for b in bounds]).reshape(-1, 3)),
+        wlo=wlo,
+        whi=whi,
         node0=np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if len(recs) else np.zeros(0, np.int64),
         tri0=np.concatenate([[0], np.cumsum(tris)[:-1]]).astype(np.int64) if len(recs) else np.zeros(0, np.int64),
         lo=cat("lo", 3), hi=cat("hi", 3), left=cat("left", None), start=cat("start", None),
@@ -274,6 +282,7 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
                         for r in recs], bool),
         **_grids([r.grid for r in recs]),
         plan_grids=tuple(r.grid for r in recs),
+        broad=build_broad(wlo, whi, moving) if broad_phase else unbinned(len(recs)),
     )
 
 
@@ -290,7 +299,8 @@ def placed(P: Packed, mesh_id: int, rec: MeshRecord) -> Packed:
     level[k] = abs(rec.matrix[1, 1] - 1.0) <= 1e-12
     cover[k] = bool(rec.grid.covering and rec.flags & ~MOVING == WALK_BASE
                     and np.array_equal(rec.matrix[:3, :3], np.eye(3)))
-    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover)
+    broad = loosened(P.broad, k, wlo, whi)  # a moved mesh is tested by every query: the grid never follows it
+    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover, broad=broad)
 
 
 def _grids(grids: list[PlanGrid]) -> dict[str, np.ndarray]:
@@ -319,3 +329,20 @@ def make_record(name: str, vertices: object, faces: object, *, climbable: bool, 
     tree = build_tree(v, f)
     grid = build_plan_grid(tree.v0, tree.e1, tree.e2, tree.normal)
     return MeshRecord(name, v, f, tree, rows, grid, climbable, untraversable, raised, material, moving=moving)
+
+
+def saved_record(m: dict) -> MeshRecord:
+    """The record of one mesh as :meth:`ecs_loco.core.mesh.ground.TriangleGround.saved_meshes` describes it
+    (its tree built again); ValueError naming the mesh for a bad mesh, matrix, flag or ``rows``."""
+    rec = make_record(str(m["name"]), m["vertices"], m["faces"], climbable=checked_flag("climbable", m["climbable"]),
+                      untraversable=checked_flag("untraversable", m["untraversable"]),
+                      raised=checked_flag("raised", m["raised"]), material=checked_material(m["material"]),
+                      moving=checked_flag("moving", m["moving"]))
+    rows = np.asarray(m["rows"])
+    if (rows.shape != (len(rec.faces),) or len(rec.faces) != len(np.asarray(m["faces"]))
+            or rows.dtype.kind not in "iu" or (rows.size and (rows[0] < 0 or np.any(np.diff(rows) <= 0)))):
+        raise ValueError(f"mesh {rec.name}: rows must be {len(rec.faces)} ascending face rows >= 0 (one per "
+                         f"face, no degenerate face saved), got {m['rows']!r}")
+    rec.rows = rows.astype(np.int64)
+    rec.matrix = rigid_matrix(f"mesh {rec.name} matrix", m["matrix"])
+    return rec
