@@ -352,6 +352,9 @@ class TriangleGround:
 
     def footprint(self) -> tuple[float, float, float, float]:
         """``(xmin, xmax, zmin, zmax)``: the plan-view bounds of the walkable meshes (zeros if none)."""
+        return self._pack().fact(("footprint",), self._footprint)
+
+    def _footprint(self) -> tuple[float, float, float, float]:
         P = self._pack()
         walk = (P.flags & WALKABLE) != 0
         if not walk.any():
@@ -360,7 +363,7 @@ class TriangleGround:
         return (float(lo[0]), float(hi[0]), float(lo[2]), float(hi[2]))
 
     def _top(self, P: Packed) -> float:
-        return float(P.whi[:, 1].max()) + _SKY_MARGIN if len(P.ids) else _SKY_MARGIN
+        return P.fact(("top",), lambda: float(P.whi[:, 1].max()) + _SKY_MARGIN if len(P.ids) else _SKY_MARGIN)
 
     def _queries(self, x: Any, z: Any, below: Any) -> tuple[Packed, np.ndarray, np.ndarray, np.ndarray, tuple]:
         """The packed meshes, flat ``x``, ``z``, cast start heights, and the broadcast shape of ``x``, ``z``, ``below``."""
@@ -389,7 +392,7 @@ class TriangleGround:
         cz = np.clip(zf, zmin, zmax)
         hit, y, n = queries.down_cast(P, cx, cz, start, self._base_include(P), normals=normals)
         if not hit.all():
-            standin = float(P.wlo[:, 1].min()) if len(P.ids) else 0.0
+            standin = P.fact(("standin",), lambda: float(P.wlo[:, 1].min()) if len(P.ids) else 0.0)
             y = np.where(hit | np.isnan(xf) | np.isnan(zf), y, standin)
         return y, n
 

@@ -156,7 +156,7 @@ def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, i
 def _solids(packed: Packed, include: int) -> np.ndarray:
     """The instances of ``include`` that can enclose anything: not a mesh covering its plan bounds in one
     layer (a heightfield's triangles)."""
-    return np.flatnonzero(((packed.flags & include) != 0) & ~packed.cover)
+    return packed.fact(("solids", include), lambda: np.flatnonzero(((packed.flags & include) != 0) & ~packed.cover))
 
 
 def may_bury(packed: Packed, include: int) -> bool:
@@ -182,7 +182,9 @@ def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int,
         return out
     p = np.ascontiguousarray(points, np.float64)
     within = np.zeros(n, bool)
-    within_any_batch(p, np.ascontiguousarray(packed.wlo[solid]), np.ascontiguousarray(packed.whi[solid]), within)
+    lo, hi = packed.fact(("solid bounds", include), lambda: (np.ascontiguousarray(packed.wlo[solid]),
+                                                             np.ascontiguousarray(packed.whi[solid])))
+    within_any_batch(p, lo, hi, within)
     rows = np.flatnonzero(within)
     if not rows.size:
         return out

@@ -16,7 +16,9 @@ the faces; a mesh left with none is refused. Every refusal is a
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -224,6 +226,17 @@ class Packed:
     #: Facts derived from the trees (e.g. :func:`ecs_loco.core.mesh.steep.steep_nodes`), shared by the
     #: placements :func:`placed` makes of this set (moving a mesh changes no tree).
     cache: dict = field(default_factory=dict)
+    #: Facts of this placement (what a flag mask includes, which meshes can enclose a point, the footprint),
+    #: derived once per placement: every query asks them again. :func:`placed` starts a fresh one.
+    facts: dict = field(default_factory=dict)
+
+    def fact(self, key: tuple, derive: Callable[[], Any]) -> Any:
+        """The fact ``key`` of this placement, ``derive()`` the first time it is asked (then kept)."""
+        try:
+            return self.facts[key]
+        except KeyError:
+            value = self.facts[key] = derive()
+            return value
 
     def grids(self) -> tuple[np.ndarray, ...]:
         """The plan grids' arrays as :func:`ecs_loco.core.mesh.plan_grid.down_batch` reads them."""
@@ -231,8 +244,7 @@ class Packed:
 
     def level_only(self, include: int) -> bool:
         """Whether every included mesh is turned about +Y only (its plan grid then answers down casts)."""
-        sel = (self.flags & include) != 0
-        return bool(np.all(self.level[sel]))
+        return self.fact(("level", include), lambda: bool(np.all(self.level[(self.flags & include) != 0])))
 
     def instances(self) -> tuple[np.ndarray, ...]:
         return self.flags, self.rot, self.trans, self.wlo, self.whi, self.node0, self.tri0
@@ -241,7 +253,7 @@ class Packed:
         return self.lo, self.hi, self.left, self.start, self.count
 
     def any(self, include: int) -> bool:
-        return bool(np.any(self.flags & include))
+        return self.fact(("any", include), lambda: bool(np.any(self.flags & include)))
 
 
 def pack(meshes: dict[int, MeshRecord], broad_phase: bool = True) -> Packed:
@@ -300,7 +312,8 @@ def placed(P: Packed, mesh_id: int, rec: MeshRecord) -> Packed:
     cover[k] = bool(rec.grid.covering and rec.flags & ~MOVING == WALK_BASE
                     and np.array_equal(rec.matrix[:3, :3], np.eye(3)))
     broad = loosened(P.broad, k, wlo, whi)  # a moved mesh is tested by every query: the grid never follows it
-    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover, broad=broad)
+    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover, broad=broad,
+                   facts={})
 
 
 def _grids(grids: list[PlanGrid]) -> dict[str, np.ndarray]:
