@@ -16,10 +16,13 @@ the faces; a mesh left with none is refused. Every refusal is a
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
+from ecs_loco.core.mesh.broad import Broad, build_broad, loosened, unbinned
 from ecs_loco.core.mesh.bvh import Tree, build_tree
 from ecs_loco.core.mesh.plan_grid import PlanGrid, build_plan_grid
 
@@ -39,6 +42,7 @@ __all__ = [
     "pack",
     "placed",
     "make_record",
+    "saved_record",
 ]
 
 #: Flag bits of a placed mesh: walkable base surface, walkable raised part, untraversable; and moving.
@@ -184,7 +188,8 @@ class Packed:
     Instance ``k`` is mesh ``ids[k]``; ``flags`` ``(I,)``; ``rot`` ``(I, 3, 3)``
     and ``trans`` ``(I, 3)`` its world transform; ``wlo``/``whi`` ``(I, 3)`` its
     world bounds; ``node0``/``tri0`` ``(I,)`` where its nodes and triangles
-    start in the concatenated tree arrays.
+    start in the concatenated tree arrays; ``broad`` the plan-view grid over the
+    instances' world bounds the queries pick instances by (:mod:`ecs_loco.core.mesh.broad`).
     """
 
     ids: np.ndarray
@@ -217,9 +222,21 @@ class Packed:
     gitems: np.ndarray
     gdata: np.ndarray
     plan_grids: tuple[PlanGrid, ...]
+    broad: Broad
     #: Facts derived from the trees (e.g. :func:`ecs_loco.core.mesh.steep.steep_nodes`), shared by the
     #: placements :func:`placed` makes of this set (moving a mesh changes no tree).
     cache: dict = field(default_factory=dict)
+    #: Facts of this placement (what a flag mask includes, which meshes can enclose a point, the footprint),
+    #: derived once per placement: every query asks them again. :func:`placed` starts a fresh one.
+    facts: dict = field(default_factory=dict)
+
+    def fact(self, key: tuple, derive: Callable[[], Any]) -> Any:
+        """The fact ``key`` of this placement, ``derive()`` the first time it is asked (then kept)."""
+        try:
+            return self.facts[key]
+        except KeyError:
+            value = self.facts[key] = derive()
+            return value
 
     def grids(self) -> tuple[np.ndarray, ...]:
         """The plan grids' arrays as :func:`ecs_loco.core.mesh.plan_grid.down_batch` reads them."""
@@ -227,8 +244,7 @@ class Packed:
 
     def level_only(self, include: int) -> bool:
         """Whether every included mesh is turned about +Y only (its plan grid then answers down casts)."""
-        sel = (self.flags & include) != 0
-        return bool(np.all(self.level[sel]))
+        return self.fact(("level", include), lambda: bool(np.all(self.level[(self.flags & include) != 0])))
 
     def instances(self) -> tuple[np.ndarray, ...]:
         return self.flags, self.rot, self.trans, self.wlo, self.whi, self.node0, self.tri0
@@ -237,17 +253,21 @@ class Packed:
         return self.lo, self.hi, self.left, self.start, self.count
 
     def any(self, include: int) -> bool:
-        return bool(np.any(self.flags & include))
+        return self.fact(("any", include), lambda: bool(np.any(self.flags & include)))
 
 
-def pack(meshes: dict[int, MeshRecord]) -> Packed:
-    """The :class:`Packed` arrays of ``meshes`` (by ascending id)."""
+def pack(meshes: dict[int, MeshRecord], broad_phase: bool = True) -> Packed:
+    """The :class:`Packed` arrays of ``meshes`` (by ascending id). ``broad_phase`` False: the queries test every
+    instance (:func:`ecs_loco.core.mesh.broad.unbinned`), the reference the grid's answers equal bit for bit."""
     ids = np.array(sorted(meshes), np.int64)
     recs = [meshes[int(i)] for i in ids]
     trees = [r.tree for r in recs]
     sizes = np.array([len(t.left) for t in trees], np.int64)
     tris = np.array([len(t.face) for t in trees], np.int64)
     bounds = [r.world_bounds() for r in recs]
+    wlo = np.ascontiguousarray(np.array([b[0] for b in bounds]).reshape(-1, 3))
+    whi = np.ascontiguousarray(np.array([b[1] for b in bounds]).reshape(-1, 3))
+    moving = np.array([r.moving for r in recs], bool)
 
     def cat(attr: str, width: int | None) -> np.ndarray:
         parts = [getattr(t, attr) for t in trees]
@@ -260,8 +280,8 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
         flags=np.array([r.flags for r in recs], np.int64),
         rot=np.ascontiguousarray(np.array([r.matrix[:3, :3] for r in recs]).reshape(-1, 3, 3)),
         trans=np.ascontiguousarray(np.array([r.matrix[:3, 3] for r in recs]).reshape(-1, 3)),
-        wlo=np.ascontiguousarray(np.array([b[0] for b in bounds]).reshape(-1, 3)),
-        whi=np.ascontiguousarray(np.array([b[1] for b in bounds]).reshape(-1, 3)),
+        wlo=wlo,
+        whi=whi,
         node0=np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if len(recs) else np.zeros(0, np.int64),
         tri0=np.concatenate([[0], np.cumsum(tris)[:-1]]).astype(np.int64) if len(recs) else np.zeros(0, np.int64),
         lo=cat("lo", 3), hi=cat("hi", 3), left=cat("left", None), start=cat("start", None),
@@ -274,6 +294,7 @@ def pack(meshes: dict[int, MeshRecord]) -> Packed:
                         for r in recs], bool),
         **_grids([r.grid for r in recs]),
         plan_grids=tuple(r.grid for r in recs),
+        broad=build_broad(wlo, whi, moving) if broad_phase else unbinned(len(recs)),
     )
 
 
@@ -290,7 +311,9 @@ def placed(P: Packed, mesh_id: int, rec: MeshRecord) -> Packed:
     level[k] = abs(rec.matrix[1, 1] - 1.0) <= 1e-12
     cover[k] = bool(rec.grid.covering and rec.flags & ~MOVING == WALK_BASE
                     and np.array_equal(rec.matrix[:3, :3], np.eye(3)))
-    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover)
+    broad = loosened(P.broad, k, wlo, whi)  # a moved mesh is tested by every query: the grid never follows it
+    return replace(P, flags=flags, rot=rot, trans=trans, wlo=wlo, whi=whi, level=level, cover=cover, broad=broad,
+                   facts={})
 
 
 def _grids(grids: list[PlanGrid]) -> dict[str, np.ndarray]:
@@ -319,3 +342,20 @@ def make_record(name: str, vertices: object, faces: object, *, climbable: bool, 
     tree = build_tree(v, f)
     grid = build_plan_grid(tree.v0, tree.e1, tree.e2, tree.normal)
     return MeshRecord(name, v, f, tree, rows, grid, climbable, untraversable, raised, material, moving=moving)
+
+
+def saved_record(m: dict) -> MeshRecord:
+    """The record of one mesh as :meth:`ecs_loco.core.mesh.ground.TriangleGround.saved_meshes` describes it
+    (its tree built again); ValueError naming the mesh for a bad mesh, matrix, flag or ``rows``."""
+    rec = make_record(str(m["name"]), m["vertices"], m["faces"], climbable=checked_flag("climbable", m["climbable"]),
+                      untraversable=checked_flag("untraversable", m["untraversable"]),
+                      raised=checked_flag("raised", m["raised"]), material=checked_material(m["material"]),
+                      moving=checked_flag("moving", m["moving"]))
+    rows = np.asarray(m["rows"])
+    if (rows.shape != (len(rec.faces),) or len(rec.faces) != len(np.asarray(m["faces"]))
+            or rows.dtype.kind not in "iu" or (rows.size and (rows[0] < 0 or np.any(np.diff(rows) <= 0)))):
+        raise ValueError(f"mesh {rec.name}: rows must be {len(rec.faces)} ascending face rows >= 0 (one per "
+                         f"face, no degenerate face saved), got {m['rows']!r}")
+    rec.rows = rows.astype(np.int64)
+    rec.matrix = rigid_matrix(f"mesh {rec.name} matrix", m["matrix"])
+    return rec
