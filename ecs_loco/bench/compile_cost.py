@@ -75,15 +75,15 @@ def _common_cases_off() -> Iterator[None]:
     """Every system's compiled common case off (their numpy paths run every tick), for a ``with`` block.
 
     Those paths run only on the ticks a common case hands back (Movement's ``ecs_loco.core.full_move``,
-    Gait's ``ecs_loco.systems.gait_ride``, Stepping's ``ecs_loco.systems.stepping.quiet``, IK's
-    ``ecs_loco.systems.ik_fused``), which a short walk
+    Gait's ``ecs_loco.systems.gait_ride``, Stepping's ``ecs_loco.systems.stepping.quiet`` and
+    ``ecs_loco.systems.stepping.lift_pass``, IK's ``ecs_loco.systems.ik_fused``), which a short walk
     need not have: a tick with them off compiles their twins too.
     """
     from ecs_loco.core import jit
     from ecs_loco.systems import gait_ride, ik_fused
-    from ecs_loco.systems.stepping import quiet
+    from ecs_loco.systems.stepping import lift_pass, quiet
 
-    switches = (gait_ride, quiet, ik_fused)
+    switches = (gait_ride, quiet, lift_pass, ik_fused)
     before = [m.ENABLED for m in switches]
     try:
         for m in switches:

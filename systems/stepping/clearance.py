@@ -61,6 +61,7 @@ from ecs_loco.core.footing import foothold
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.trigger import step_trigger
 from ecs_loco.systems.limb_solvers import solve_chains
+from ecs_loco.systems.stepping import lift_pass
 from ecs_loco.systems.stepping.clearance_plan import SearchPlan, candidate_order, search_plan
 from ecs_loco.systems.stepping.foresight import bodies_at
 from ecs_loco.systems.stepping.landing import can_land
@@ -307,6 +308,7 @@ class LegClearance:
         # that measure a candidate there.
         # With a handful of lifting legs, one pass over every moment costs less than two.
         upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
+        compiled = lift_pass.fused() and not walls and len(me_frame) == 5
         pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
         ready = np.full(n, upfront)
 
@@ -329,14 +331,18 @@ class LegClearance:
                     if len(unposed):
                         pose_others(unposed, rest)
                         ready[unposed] = True
-                tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
-                                (UP + tilt[todo])[:, None, :])
-                frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
-                me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
-                me = me.reshape(len(q), len(wv), J, 3)
+                if compiled:  # the arc, pose and overlap below in one compiled pass (with no walls to check)
+                    got = lift_pass.measure(w, self._inner, idx, q, cand[todo], h[todo], UP + tilt[todo], lift_off,
+                                            ws, frame_w, r_self, others, r_others, allowed, exact[q], wv)
+                else:
+                    tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
+                                    (UP + tilt[todo])[:, None, :])
+                    frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
+                    me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
+                    me = me.reshape(len(q), len(wv), J, 3)
+                    got = excess_overlap(me, r_self, others, r_others, allowed, q, exact[q], wv)
                 # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
-                over[todo] = np.maximum(over[todo], excess_overlap(me, r_self, others, r_others, allowed, q,
-                                                                   exact[q], wv))
+                over[todo] = np.maximum(over[todo], got)
                 if walls:
                     # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
                     # it touches one already at lift-off).
