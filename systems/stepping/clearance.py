@@ -305,8 +305,7 @@ class LegClearance:
         wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
         whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
         # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
-        # that measure a candidate there.
-        # With a handful of lifting legs, one pass over every moment costs less than two.
+        # that measure a candidate there. With a handful of lifting legs one pass over all moments costs less than two.
         upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
         compiled = lift_pass.fused() and not walls and len(me_frame) == 5
         pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
@@ -338,8 +337,8 @@ class LegClearance:
                     tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
                                     (UP + tilt[todo])[:, None, :])
                     frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
-                    me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
-                    me = me.reshape(len(q), len(wv), J, 3)
+                    me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3),
+                                   frame).reshape(len(q), len(wv), J, 3)
                     got = excess_overlap(me, r_self, others, r_others, allowed, q, exact[q], wv)
                 # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
                 over[todo] = np.maximum(over[todo], got)
