@@ -308,15 +308,16 @@ class LegClearance:
         # that measure a candidate there. With a handful of lifting legs one pass over all moments costs less than two.
         upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
         compiled = lift_pass.fused() and not walls and len(me_frame) == 5
+        shared = lift_pass.ENABLED and not walls  # each candidate's ground asked once for all its routes
         pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
         ready = np.full(n, upfront)
 
-        def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray, cleared: bool) -> np.ndarray:
             """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
-            only whether it is clear): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``, arc lean
-            ``tilt`` ``(m, 3)``."""
+            only whether it is clear): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h`` (``cleared``:
+            already its ``clearing_height``), arc lean ``tilt`` ``(m, 3)``."""
             # Lifted as the swing will be: over the ground between its ends where that is higher.
-            h = clearing_height(w, lift_off[sel], cand, h, idx[sel])
+            h = h if cleared else clearing_height(w, lift_off[sel], cand, h, idx[sel])
             over = np.zeros(len(sel))
             blocked = np.zeros(len(sel), bool)
             todo = np.arange(len(sel))
@@ -357,15 +358,13 @@ class LegClearance:
 
         dest, ok = dest.copy(), ok.copy()
         open_rows = np.flatnonzero(ok & w.body[Body].adaptive_steps[b])
-        best = np.full(n, np.inf)
-        best_dest, best_lift, best_lean = dest.copy(), lift.copy(), lean.copy()
+        best, best_dest, best_lift, best_lean = np.full(n, np.inf), dest.copy(), lift.copy(), lean.copy()
         # Sideways (ground plane, across the step) unit vectors and the shift of one stage.
         along = dest - lift_off
         side = np.stack([-along[:, 2], np.zeros(n), along[:, 0]], -1)
         side /= np.maximum(np.hypot(side[:, 0], side[:, 2]), 1e-9)[:, None]
         shift = tuning.side_shift * w.reach[idx]
-        terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
-        aimed = None
+        terms, aimed = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg), None
 
         # Each row takes its first clear (candidate, route) in the plan's order, measured in batches for the rows
         # still open (:func:`~ecs_loco.systems.stepping.clearance_plan.search_plan`).
@@ -418,14 +417,15 @@ class LegClearance:
                 # least overlap too: they are measured at every entry).
                 batched = self.shortcuts and len(r) >= WAVE_MIN_ENTRIES
                 bounds = _doubling(len(e_c)) if batched else [0, len(e_c)]
-                want = on.copy()
+                want, floors = on.copy(), np.full(cand.shape[:2], np.nan)
                 for lo, hi in zip(bounds[:-1], bounds[1:]):
                     e, p = np.nonzero(want[lo:hi])
                     if len(e) == 0:
                         continue
                     e += lo
-                    over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
-                                       route_lean[e_m[e]][:, None] * side[r[p]], r[p])
+                    h = step_height[r[p]] * route_lift[e_m[e]]
+                    h = lift_pass.shared_heights(w, floors, cand, e_c[e], p, h, lift_off[r], idx[r]) if shared else h
+                    over[e, p] = worst(cand[e_c[e], p], h, route_lean[e_m[e]][:, None] * side[r[p]], r[p], shared)
                     if hi < len(e_c):
                         want[hi:, np.any(want[lo:hi] & (over[lo:hi] <= 0.0), axis=0)] = False
                 clear_at = np.where(on & (over <= 0.0), np.arange(len(e_c))[:, None], len(e_c)).min(axis=0)

@@ -10,6 +10,11 @@ bits. The numpy path stays the one source of the rules and the reference
 ``tests/test_stepping_lift.py`` compares this with, tick by tick. A batch
 whose legs the IK solves by FABRIK, or measured on ground with walls (whose
 check needs every posed leg), keeps the numpy path.
+
+With this switch on (on either kernel path), a candidate step tried on
+several routes also asks the ground under its path once
+(:func:`shared_heights`) where the numpy path asks it again for each route
+(``clearing_height``); without walls the heights are the same bits.
 """
 
 from __future__ import annotations
@@ -20,11 +25,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.core import jit
+from ecs_loco.systems.stepping.swing import clearing_floor
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["ENABLED", "fused", "measure"]
+__all__ = ["ENABLED", "fused", "measure", "shared_heights"]
 
 #: With the compiled kernels, the leg clearance measures its candidate steps in one compiled pass; False keeps
 #: the numpy path (the tests and the benchmark compare both in one process).
@@ -36,6 +42,27 @@ _PASS: ModuleType | None = None
 def fused() -> bool:
     """Whether :func:`measure` may run this tick (this switch and the compiled kernels on)."""
     return ENABLED and jit.ENABLED
+
+
+def shared_heights(w: LocomotionWorld, floors: np.ndarray, cand: np.ndarray, c: np.ndarray, p: np.ndarray,
+                   lifted: np.ndarray, lift_off: np.ndarray, limbs: np.ndarray) -> np.ndarray:
+    """``(k,)`` m: ``clearing_height`` of ``k`` entries, candidate ``c`` ``(k,)`` of row ``p`` ``(k,)`` swung at
+    least ``lifted`` ``(k,)`` m, on ground without walls.
+
+    ``cand`` ``(C, m, 3)`` world frame the candidates of ``m`` rows lifting off at ``lift_off`` ``(m, 3)``,
+    limbs ``limbs`` ``(m,)``; ``floors`` ``(C, m)`` each candidate's
+    :func:`~ecs_loco.systems.stepping.swing.clearing_floor`, NaN where not yet asked: filled here for the
+    candidates asked first, so each is measured once whatever its routes.
+    """
+    known = floors[c, p]
+    ask = np.isnan(known)
+    if ask.any():
+        todo = np.zeros(floors.shape, bool)
+        todo[c[ask], p[ask]] = True
+        cs, ps = np.nonzero(todo)
+        floors[cs, ps] = clearing_floor(w, lift_off[ps], cand[cs, ps], limbs[ps])
+        known = floors[c, p]
+    return np.maximum(lifted, known)
 
 
 def _kernels() -> ModuleType:

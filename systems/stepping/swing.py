@@ -31,8 +31,8 @@ from ecs_loco.systems.support import support_groups
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
 
-__all__ = ["DurationParts", "advance", "clearing_height", "drop_unsupported", "duration_parts", "durations_at", "lift",
-           "step_duration"]
+__all__ = ["DurationParts", "advance", "clearing_floor", "clearing_height", "drop_unsupported", "duration_parts",
+           "durations_at", "lift", "step_duration"]
 
 
 def step_duration(w: LocomotionWorld, idx: np.ndarray, b: np.ndarray, speed: np.ndarray | None = None) -> np.ndarray:
@@ -128,7 +128,7 @@ def durations_at(w: LocomotionWorld, parts: DurationParts, b: np.ndarray,
 
 
 def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, step_height: np.ndarray,
-                    idx: np.ndarray) -> np.ndarray:
+                    idx: np.ndarray, walls: bool = True) -> np.ndarray:
     """Arc heights ``(n,)`` at least ``step_height`` that keep the arc above the ground between its ends.
 
     ``lift_off``, ``dest`` ``(n, 3)`` the ends of the steps of limbs ``idx``
@@ -141,7 +141,7 @@ def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, 
     the leg's chain length. With adaptive steps the swing is also lifted over
     untraversable obstacles in its way where it can be
     (:func:`ecs_loco.core.footing.swing_over_walls`). One batched ground query
-    over every lifting limb.
+    over every lifting limb. ``walls`` False: not lifted over walls (:func:`clearing_floor`).
     """
     tuning, adaptive = w.tuning.stepping, w.tuning.adaptive_steps
     samples = tuning.arc_samples
@@ -154,13 +154,21 @@ def clearing_height(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, 
     adapt = w.body[Body].adaptive_steps[w.limb_body[idx]]
     h = clearing_lift(g, hit, y, s, w.reach[idx], adapt, step_height, top, tuning.arc_clearance,
                       adaptive.swing_clearance, adaptive.swing_floor, adaptive.swing_taper)
-    if w.terrain.can_block() and adapt.any():
+    if walls and w.terrain.can_block() and adapt.any():
         rows = np.flatnonzero(adapt)
         footing = w.tuning.footing
         raised, _ = swing_over_walls(w.terrain, lift_off[rows], dest[rows], h[rows], top[rows],
                                      pieces=footing.swing_pieces, raises=footing.swing_raises)
         h[rows] = raised
     return h
+
+
+def clearing_floor(w: LocomotionWorld, lift_off: np.ndarray, dest: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``(n,)`` m: the lift the ground between the ends of each step asks for, at most ``top``: without walls,
+    :func:`clearing_height` of any step height ``h`` ``(n,)`` is ``np.maximum(h, clearing_floor(...))``, the same
+    bits, so one ground query serves a step swung at several heights. ``lift_off``, ``dest`` ``(n, 3)`` world
+    frame, limbs ``idx`` ``(n,)``."""
+    return clearing_height(w, lift_off, dest, np.full(len(idx), -np.inf), idx, walls=False)
 
 
 def lift(w: LocomotionWorld, idx: np.ndarray, duration: np.ndarray, dest: np.ndarray,
