@@ -56,15 +56,13 @@ from ecs_loco.components import Body, Limb, TipConstraint
 from ecs_loco.core.arc import UP, arc_point
 from ecs_loco.core.chain import place_joints
 from ecs_loco.core.clearance import chain_depth, excess_overlap, partner_overlap
-from ecs_loco.core.foothold_score import score_footholds
-from ecs_loco.core.footing import foothold
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.trigger import step_trigger
 from ecs_loco.systems.limb_solvers import solve_chains
 from ecs_loco.systems.stepping import lift_pass
+from ecs_loco.systems.stepping.clearance_moves import Moves
 from ecs_loco.systems.stepping.clearance_plan import SearchPlan, candidate_order, search_plan
 from ecs_loco.systems.stepping.foresight import bodies_at
-from ecs_loco.systems.stepping.landing import can_land
 from ecs_loco.systems.stepping.swing import clearing_height
 
 if TYPE_CHECKING:  # annotations only
@@ -364,7 +362,10 @@ class LegClearance:
         side = np.stack([-along[:, 2], np.zeros(n), along[:, 0]], -1)
         side /= np.maximum(np.hypot(side[:, 0], side[:, 2]), 1e-9)[:, None]
         shift = tuning.side_shift * w.reach[idx]
-        terms, aimed = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg), None
+        terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
+        order = np.array(candidate_order(tuning)).reshape(-1, 2)
+        moves = Moves(w, idx, b, lift_off, dest, along, side, shift, end_origin, end_rot, terms, order[:, 0],
+                      order[:, 1], lift_pass.ENABLED)
 
         # Each row takes its first clear (candidate, route) in the plan's order, measured in batches for the rows
         # still open (:func:`~ecs_loco.systems.stepping.clearance_plan.search_plan`).
@@ -372,41 +373,11 @@ class LegClearance:
             """Settle the rows ``open_rows`` (m,) whose first clear (candidate, route) is among ``stages``: the
             :class:`~ecs_loco.systems.stepping.clearance_plan.Stage` batches measured together, routes indexing
             ``route_lift`` and ``route_lean``; the rows left open."""
-            nonlocal aimed
-            for stage in stages:
+            for at, stage in enumerate(stages):
                 if len(open_rows) == 0:
                     continue
                 r = open_rows
-                f_c, k_c, moved = stage.fraction, stage.sideways, stage.moved
-                cand = lift_off[r][None] + f_c[:, None, None] * along[r][None] \
-                    + (k_c[:, None] * shift[r][None])[..., None] * side[r][None]                # (C, m, 3)
-                fine = np.ones(cand.shape[:2], bool)
-                if len(moved):
-                    c_m = cand[moved].reshape(-1, 3)
-                    reps = len(moved)
-                    hip_then = np.tile(end_origin[r] + np.einsum("mij,mj->mi", end_rot[r], w.rest_root[idx[r]]),
-                                       (reps, 1))
-                    ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
-                    hip_now = w.hips()[ir]
-                    # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
-                    # never taken for it.
-                    y, hit = foothold(w.terrain, c_m[:, 0], c_m[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
-                                      below=np.maximum(hip_then[:, 1], hip_now[:, 1]) + w.reach[ir])
-                    c_m[:, 1] = y
-                    cand[moved] = c_m.reshape(reps, len(r), 3)
-                    adapt = w.body[Body].adaptive_steps[br]
-                    ok_m = can_land(w, ir, br, adapt, c_m, hit, hip_then, hip_now)
-                    if np.any(adapt):
-                        # With adaptive steps a step shortened to keep clear still lands on a good foothold.
-                        if aimed is None:
-                            aimed_hip = end_origin + np.einsum("mij,mj->mi", end_rot, w.rest_root[idx])
-                            aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
-                                                          terms=terms)
-                        score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],
-                                                      terms=terms)
-                        full_length = np.repeat(stage.full_length, len(r))
-                        ok_m &= ~adapt | full_length | (score >= tuning.score_share * aimed[np.tile(r, reps)])
-                    fine[moved] = ok_m.reshape(reps, len(r))
+                cand, fine = moves.stage(r, stage, stages[at + 1:])                              # (C, m, 3), (C, m)
                 # Every fine (candidate, lift) of every row in one measurement.
                 e_c, e_m = stage.entry_candidate, stage.entry_route
                 on = fine[e_c]                                                                   # (E, m)

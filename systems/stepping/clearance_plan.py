@@ -40,7 +40,8 @@ class Stage:
     those of them not the step as aimed (shortened or moved aside) and
     ``full_length`` ``(c,)`` which of those keep the full length;
     ``entry_candidate`` ``(E,)`` (into the ``C``) and ``entry_route`` ``(E,)``
-    each entry's candidate and route, in the order tried.
+    each entry's candidate and route, in the order tried; ``candidate`` ``(C,)`` the ``C`` candidates' places
+    in :func:`candidate_order`.
     """
 
     fraction: np.ndarray
@@ -49,6 +50,7 @@ class Stage:
     full_length: np.ndarray
     entry_candidate: np.ndarray
     entry_route: np.ndarray
+    candidate: np.ndarray
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -90,7 +92,7 @@ def _stage(cands: list[tuple[float, int]], entries: list[tuple[int, int]]) -> St
     moved = np.flatnonzero((fraction < 1.0) | (sideways != 0))
     slot = {c: u for u, c in enumerate(used)}
     return Stage(fraction, sideways, moved, fraction[moved] >= 1.0, np.array([slot[c] for c, _ in entries]),
-                 np.array([m for _, m in entries]))
+                 np.array([m for _, m in entries]), np.array(used, np.int64))
 
 
 def search_plan(tuning: ClearanceTuning, shortcuts: bool) -> SearchPlan:
