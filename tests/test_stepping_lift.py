@@ -6,8 +6,12 @@ and are compared after every tick (the feet and their steps, the queue's
 waits, held fronts and blocking marks, the stride clocks, the bodies, the
 lifts and landings): spiders on the hills and on their mesh copy, a
 quadruped, a centipede, an imported rig whose legs have inner joints (two-bone
-solved) and the same rig solved by FABRIK (which keeps the numpy path). Each
-walk counts the entries the pass measured, so the new code is reached.
+solved) and the same rig solved by FABRIK (which keeps the numpy path), and
+spiders among walls. Each walk counts the entries the pass measured, the
+candidates whose ground was asked once for all their routes and the moved
+candidates landed in one query for several batches, so the new code is
+reached; the shared ground query is also compared with ``clearing_height``
+entry by entry.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from ecs_loco.core import jit
 from ecs_loco.core.terrain import Terrain
 from ecs_loco.simulation import Simulation
 from ecs_loco.systems.stepping import lift_pass
+from ecs_loco.systems.stepping.clearance_moves import Moves
+from ecs_loco.systems.stepping.swing import clearing_height
 from tests import artist_rigs as art
 
 
@@ -40,15 +46,26 @@ class _Pair:
     """Two copies of one world, the second measuring candidate steps in the compiled pass; counts its entries."""
 
     def __init__(self, monkeypatch, make) -> None:
-        self.entries = 0
-        measure = lift_pass.measure
+        self.entries = self.shared = self.landed = 0
+        measure, shared, land = lift_pass.measure, lift_pass.shared_heights, Moves._land
 
         def counting(*args):
             got = measure(*args)
             self.entries += len(got)
             return got
 
+        def counting_shared(*args):
+            got = shared(*args)
+            self.shared += len(got)
+            return got
+
+        def counting_land(moves, rows, *args):
+            self.landed += len(rows) if moves.shared else 0
+            return land(moves, rows, *args)
+
         monkeypatch.setattr(lift_pass, "measure", counting)
+        monkeypatch.setattr(lift_pass, "shared_heights", counting_shared)
+        monkeypatch.setattr(Moves, "_land", counting_land)
         self.monkeypatch = monkeypatch
         self.sims = [make() for _ in range(2)]
         self.lifts = 0
@@ -71,14 +88,17 @@ def _crowd(creature: str, n: int, mesh: bool = False):
     return lambda: crowd(n, 0, creature=creature, mesh=mesh)[0]
 
 
-@pytest.mark.parametrize(("creature", "n", "mesh", "ticks"), [
-    ("spider", 3, False, 90), ("spider", 2, True, 70), ("mech_spider", 1, False, 90), ("centipede", 1, False, 70)])
+# ``moved``: the walk tries candidates moved aside or shortened (the crowds of spiders do).
+@pytest.mark.parametrize(("creature", "n", "mesh", "ticks", "moved"), [
+    ("spider", 3, False, 90, True), ("spider", 2, True, 70, True), ("mech_spider", 1, False, 90, False),
+    ("centipede", 1, False, 70, False)])
 def test_a_walk_gives_the_same_bits_with_the_compiled_clearance_pass_and_without(monkeypatch, creature, n, mesh,
-                                                                                 ticks):
+                                                                                 ticks, moved):
     with jit.use(True):
         pair = _Pair(monkeypatch, _crowd(creature, n, mesh))
         pair.step(ticks)
-        assert pair.lifts > 0 and pair.entries > 0
+        assert pair.lifts > 0 and pair.entries > 0 and pair.shared > 0
+        assert pair.landed > 0 or not moved
         pair.close()
 
 
@@ -118,3 +138,51 @@ def test_an_imported_rig_gives_the_same_bits_with_the_compiled_clearance_pass_an
         if not fabrik:
             assert len(w.inner_limb) > 0
         pair.close()
+
+
+def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_without(monkeypatch):
+    # With walls the pass and the shared ground query under the arc keep the numpy path; the moved candidates
+    # are still landed in one query (their walls checked per row).
+    def make() -> Simulation:
+        t = Terrain.flat(40.0)
+        for x in (-1.0, 0.0, 1.0):
+            t.add_box((x, 0.1, 1.2), (0.3, 0.2, 0.3), untraversable=True)
+        sim = Simulation(t)
+        for x in (-1.0, 1.0):
+            sim.drive(sim.spawn("spider", x=x, z=-1.0), forward=1.0, turn=0.1)
+        return sim
+
+    with jit.use(True):
+        pair = _Pair(monkeypatch, make)
+        pair.step(80)
+        assert pair.sims[1].world.terrain.can_block()
+        assert pair.lifts > 0 and pair.landed > 0
+        assert pair.entries == 0 and pair.shared == 0
+        pair.close()
+
+
+def test_the_shared_ground_query_gives_the_bits_of_clearing_height_per_route():
+    # Ridges a few decimetres apart and high: many a step's path is raised over one.
+    x = np.arange(241) * 0.25
+    sim = Simulation(Terrain.from_heights(np.tile(0.3 * np.sin(3.0 * x), (241, 1)), 0.25, origin=(-30.0, -30.0)))
+    sim.drive(sim.spawn("spider"), forward=1.0)
+    sim.step(5)
+    w = sim.world
+    rng = np.random.default_rng(3)
+    C, m = 4, 6
+    limbs = rng.choice(w.L, m, replace=False)
+    lift_off = w.limb[TipConstraint].position[limbs]
+    cand = lift_off[None] + rng.uniform(-0.8, 0.8, (C, m, 3)) * np.array([1.0, 0.0, 1.0])
+    cand[..., 1] = w.terrain.ground_at(cand[..., 0].ravel(), cand[..., 2].ravel())[0].reshape(C, m)
+    floors = np.full((C, m), np.nan)
+    raised = 0
+    # Two calls: the second finds some candidates already asked and asks the others.
+    for k in (7, 30):
+        c, p = rng.integers(0, C, k), rng.integers(0, m, k)
+        lifted = rng.uniform(0.0, 0.1, k) * rng.choice([1.0, 1.6], k)
+        got = lift_pass.shared_heights(w, floors, cand, c, p, lifted, lift_off, limbs)
+        want = clearing_height(w, lift_off[p], cand[c, p], lifted, limbs[p])
+        assert got.tobytes() == want.tobytes()
+        raised += int(np.count_nonzero(got > lifted))
+    assert not np.isnan(floors).all() and raised > 0
+    sim.close()
