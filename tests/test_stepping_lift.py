@@ -180,7 +180,7 @@ def test_the_shared_ground_query_gives_the_bits_of_clearing_height_per_route():
     for k in (7, 30):
         c, p = rng.integers(0, C, k), rng.integers(0, m, k)
         lifted = rng.uniform(0.0, 0.1, k) * rng.choice([1.0, 1.6], k)
-        got = lift_pass.shared_heights(w, floors, cand, c, p, lifted, lift_off, limbs)
+        got = lift_pass.shared_heights(w, floors, c, p, cand[c, p], lifted, lift_off, limbs)
         want = clearing_height(w, lift_off[p], cand[c, p], lifted, limbs[p])
         assert got.tobytes() == want.tobytes()
         raised += int(np.count_nonzero(got > lifted))

@@ -388,15 +388,16 @@ class LegClearance:
                 # least overlap too: they are measured at every entry).
                 batched = self.shortcuts and len(r) >= WAVE_MIN_ENTRIES
                 bounds = _doubling(len(e_c)) if batched else [0, len(e_c)]
-                want, floors = on.copy(), np.full(cand.shape[:2], np.nan)
+                want = on.copy()
                 for lo, hi in zip(bounds[:-1], bounds[1:]):
                     e, p = np.nonzero(want[lo:hi])
                     if len(e) == 0:
                         continue
                     e += lo
-                    h = step_height[r[p]] * route_lift[e_m[e]]
-                    h = lift_pass.shared_heights(w, floors, cand, e_c[e], p, h, lift_off[r], idx[r]) if shared else h
-                    over[e, p] = worst(cand[e_c[e], p], h, route_lean[e_m[e]][:, None] * side[r[p]], r[p], shared)
+                    h, c_e, u_e = step_height[r[p]] * route_lift[e_m[e]], cand[e_c[e], p], stage.candidate[e_c[e]]
+                    if shared:
+                        h = lift_pass.shared_heights(w, moves.floors, u_e, r[p], c_e, h, lift_off, idx)
+                    over[e, p] = worst(c_e, h, route_lean[e_m[e]][:, None] * side[r[p]], r[p], shared)
                     if hi < len(e_c):
                         want[hi:, np.any(want[lo:hi] & (over[lo:hi] <= 0.0), axis=0)] = False
                 clear_at = np.where(on & (over <= 0.0), np.arange(len(e_c))[:, None], len(e_c)).min(axis=0)

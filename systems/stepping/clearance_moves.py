@@ -57,6 +57,10 @@ class Moves:
         U, n = len(fraction), len(idx)
         #: ``(U, n)``: whether each candidate of each row is known, its ground height and whether it is a foothold.
         self.known, self.height, self.fine = np.zeros((U, n), bool), np.zeros((U, n)), np.zeros((U, n), bool)
+        #: ``(U, n)`` m: each candidate's :func:`~ecs_loco.systems.stepping.swing.clearing_floor`, NaN until asked
+        #: (:func:`~ecs_loco.systems.stepping.lift_pass.shared_heights`; its routes, and the steps that go anyway,
+        #: ask it once).
+        self.floors = np.full((U, n), np.nan)
 
     def stage(self, r: np.ndarray, stage: Stage, later: tuple[Stage, ...]) -> tuple[np.ndarray, np.ndarray]:
         """``(cand, fine)``: the ``C`` candidates of ``stage`` for rows ``r`` ``(m,)``, ``(C, m, 3)`` world frame

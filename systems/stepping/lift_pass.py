@@ -44,24 +44,23 @@ def fused() -> bool:
     return ENABLED and jit.ENABLED
 
 
-def shared_heights(w: LocomotionWorld, floors: np.ndarray, cand: np.ndarray, c: np.ndarray, p: np.ndarray,
+def shared_heights(w: LocomotionWorld, floors: np.ndarray, u: np.ndarray, rows: np.ndarray, points: np.ndarray,
                    lifted: np.ndarray, lift_off: np.ndarray, limbs: np.ndarray) -> np.ndarray:
-    """``(k,)`` m: ``clearing_height`` of ``k`` entries, candidate ``c`` ``(k,)`` of row ``p`` ``(k,)`` swung at
-    least ``lifted`` ``(k,)`` m, on ground without walls.
+    """``(k,)`` m: ``clearing_height`` of ``k`` entries, candidate ``u`` ``(k,)`` of row ``rows`` ``(k,)`` at
+    ``points`` ``(k, 3)`` world frame swung at least ``lifted`` ``(k,)`` m, on ground without walls.
 
-    ``cand`` ``(C, m, 3)`` world frame the candidates of ``m`` rows lifting off at ``lift_off`` ``(m, 3)``,
-    limbs ``limbs`` ``(m,)``; ``floors`` ``(C, m)`` each candidate's
-    :func:`~ecs_loco.systems.stepping.swing.clearing_floor`, NaN where not yet asked: filled here for the
-    candidates asked first, so each is measured once whatever its routes.
+    The ``n`` rows lift off at ``lift_off`` ``(n, 3)``, limbs ``limbs`` ``(n,)``; ``floors`` ``(U, n)`` each
+    candidate's :func:`~ecs_loco.systems.stepping.swing.clearing_floor`, NaN where not yet asked: filled here
+    for the candidates asked first, so each is measured once whatever its routes.
     """
-    known = floors[c, p]
-    ask = np.isnan(known)
-    if ask.any():
-        todo = np.zeros(floors.shape, bool)
-        todo[c[ask], p[ask]] = True
-        cs, ps = np.nonzero(todo)
-        floors[cs, ps] = clearing_floor(w, lift_off[ps], cand[cs, ps], limbs[ps])
-        known = floors[c, p]
+    known = floors[u, rows]
+    ask = np.flatnonzero(np.isnan(known))
+    if len(ask):
+        first = np.full(floors.shape, -1)
+        first[u[ask], rows[ask]] = ask  # one entry of each candidate asked (all of its entries stand at one place)
+        cs, ps = np.nonzero(first >= 0)
+        floors[cs, ps] = clearing_floor(w, lift_off[ps], points[first[cs, ps]], limbs[ps])
+        known = floors[u, rows]
     return np.maximum(lifted, known)
 
 
