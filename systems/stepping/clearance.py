@@ -56,14 +56,13 @@ from ecs_loco.components import Body, Limb, TipConstraint
 from ecs_loco.core.arc import UP, arc_point
 from ecs_loco.core.chain import place_joints
 from ecs_loco.core.clearance import chain_depth, excess_overlap, partner_overlap
-from ecs_loco.core.foothold_score import score_footholds
-from ecs_loco.core.footing import foothold
 from ecs_loco.core.ik import solve_two_bone
 from ecs_loco.core.trigger import step_trigger
 from ecs_loco.systems.limb_solvers import solve_chains
+from ecs_loco.systems.stepping import lift_pass
+from ecs_loco.systems.stepping.clearance_moves import Moves
 from ecs_loco.systems.stepping.clearance_plan import SearchPlan, candidate_order, search_plan
 from ecs_loco.systems.stepping.foresight import bodies_at
-from ecs_loco.systems.stepping.landing import can_land
 from ecs_loco.systems.stepping.swing import clearing_height
 
 if TYPE_CHECKING:  # annotations only
@@ -304,18 +303,19 @@ class LegClearance:
         wave_frame = [np.ascontiguousarray(me_frame[:, :, wv]) for wv in waves]
         whole = (np.arange(Sp), np.minimum(s, 1.0), me_frame)
         # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
-        # that measure a candidate there.
-        # With a handful of lifting legs, one pass over every moment costs less than two.
+        # that measure a candidate there. With a handful of lifting legs one pass over all moments costs less than two.
         upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
+        compiled = lift_pass.fused() and not walls and len(me_frame) == 5
+        shared = lift_pass.PASS.enabled and not walls  # each candidate's ground asked once for all its routes
         pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
         ready = np.full(n, upfront)
 
-        def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        def worst(cand: np.ndarray, h: np.ndarray, tilt: np.ndarray, sel: np.ndarray, cleared: bool) -> np.ndarray:
             """``(m,)`` overlap past what is allowed (0: none; ``inf`` for a refused step of a leg that needs
-            only whether it is clear): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h``, arc lean
-            ``tilt`` ``(m, 3)``."""
+            only whether it is clear): rows ``sel`` stepping to ``cand`` ``(m, 3)``, lift ``h`` (``cleared``:
+            already its ``clearing_height``), arc lean ``tilt`` ``(m, 3)``."""
             # Lifted as the swing will be: over the ground between its ends where that is higher.
-            h = clearing_height(w, lift_off[sel], cand, h, idx[sel])
+            h = h if cleared else clearing_height(w, lift_off[sel], cand, h, idx[sel])
             over = np.zeros(len(sel))
             blocked = np.zeros(len(sel), bool)
             todo = np.arange(len(sel))
@@ -329,14 +329,18 @@ class LegClearance:
                     if len(unposed):
                         pose_others(unposed, rest)
                         ready[unposed] = True
-                tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
-                                (UP + tilt[todo])[:, None, :])
-                frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
-                me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3), frame)
-                me = me.reshape(len(q), len(wv), J, 3)
+                if compiled:  # the arc, pose and overlap below in one compiled pass (with no walls to check)
+                    got = lift_pass.measure(w, self._inner, idx, q, cand[todo], h[todo], UP + tilt[todo], lift_off,
+                                            ws, frame_w, r_self, others, r_others, allowed, exact[q], wv)
+                else:
+                    tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
+                                    (UP + tilt[todo])[:, None, :])
+                    frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
+                    me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3),
+                                   frame).reshape(len(q), len(wv), J, 3)
+                    got = excess_overlap(me, r_self, others, r_others, allowed, q, exact[q], wv)
                 # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
-                over[todo] = np.maximum(over[todo], excess_overlap(me, r_self, others, r_others, allowed, q,
-                                                                   exact[q], wv))
+                over[todo] = np.maximum(over[todo], got)
                 if walls:
                     # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
                     # it touches one already at lift-off).
@@ -352,15 +356,16 @@ class LegClearance:
 
         dest, ok = dest.copy(), ok.copy()
         open_rows = np.flatnonzero(ok & w.body[Body].adaptive_steps[b])
-        best = np.full(n, np.inf)
-        best_dest, best_lift, best_lean = dest.copy(), lift.copy(), lean.copy()
+        best, best_dest, best_lift, best_lean = np.full(n, np.inf), dest.copy(), lift.copy(), lean.copy()
         # Sideways (ground plane, across the step) unit vectors and the shift of one stage.
         along = dest - lift_off
         side = np.stack([-along[:, 2], np.zeros(n), along[:, 0]], -1)
         side /= np.maximum(np.hypot(side[:, 0], side[:, 2]), 1e-9)[:, None]
         shift = tuning.side_shift * w.reach[idx]
         terms = w.tuning.foothold_score.terms(w.tuning.footing.max_slope_deg)
-        aimed = None
+        order = np.array(candidate_order(tuning)).reshape(-1, 2)
+        moves = Moves(w, idx, b, lift_off, dest, along, side, shift, end_origin, end_rot, terms, order[:, 0],
+                      order[:, 1], lift_pass.PASS.enabled)
 
         # Each row takes its first clear (candidate, route) in the plan's order, measured in batches for the rows
         # still open (:func:`~ecs_loco.systems.stepping.clearance_plan.search_plan`).
@@ -368,41 +373,11 @@ class LegClearance:
             """Settle the rows ``open_rows`` (m,) whose first clear (candidate, route) is among ``stages``: the
             :class:`~ecs_loco.systems.stepping.clearance_plan.Stage` batches measured together, routes indexing
             ``route_lift`` and ``route_lean``; the rows left open."""
-            nonlocal aimed
-            for stage in stages:
+            for at, stage in enumerate(stages):
                 if len(open_rows) == 0:
                     continue
                 r = open_rows
-                f_c, k_c, moved = stage.fraction, stage.sideways, stage.moved
-                cand = lift_off[r][None] + f_c[:, None, None] * along[r][None] \
-                    + (k_c[:, None] * shift[r][None])[..., None] * side[r][None]                # (C, m, 3)
-                fine = np.ones(cand.shape[:2], bool)
-                if len(moved):
-                    c_m = cand[moved].reshape(-1, 3)
-                    reps = len(moved)
-                    hip_then = np.tile(end_origin[r] + np.einsum("mij,mj->mi", end_rot[r], w.rest_root[idx[r]]),
-                                       (reps, 1))
-                    ir, br = np.tile(idx[r], reps), np.tile(b[r], reps)
-                    hip_now = w.poses.hips()[ir]
-                    # The ground within the leg's reach under its hip (as the landing casts), so a deck overhead is
-                    # never taken for it.
-                    y, hit = foothold(w.terrain, c_m[:, 0], c_m[:, 2], max_slope_deg=w.tuning.footing.max_slope_deg,
-                                      below=np.maximum(hip_then[:, 1], hip_now[:, 1]) + w.reach[ir])
-                    c_m[:, 1] = y
-                    cand[moved] = c_m.reshape(reps, len(r), 3)
-                    adapt = w.body[Body].adaptive_steps[br]
-                    ok_m = can_land(w, ir, br, adapt, c_m, hit, hip_then, hip_now)
-                    if np.any(adapt):
-                        # With adaptive steps a step shortened to keep clear still lands on a good foothold.
-                        if aimed is None:
-                            aimed_hip = end_origin + np.einsum("mij,mj->mi", end_rot, w.rest_root[idx])
-                            aimed, _, _ = score_footholds(w.terrain, dest[:, 0], dest[:, 2], aimed_hip, w.reach[idx],
-                                                          terms=terms)
-                        score, _, _ = score_footholds(w.terrain, c_m[:, 0], c_m[:, 2], hip_then, w.reach[ir],
-                                                      terms=terms)
-                        full_length = np.repeat(stage.full_length, len(r))
-                        ok_m &= ~adapt | full_length | (score >= tuning.score_share * aimed[np.tile(r, reps)])
-                    fine[moved] = ok_m.reshape(reps, len(r))
+                cand, fine = moves.stage(r, stage, stages[at + 1:])                              # (C, m, 3), (C, m)
                 # Every fine (candidate, lift) of every row in one measurement.
                 e_c, e_m = stage.entry_candidate, stage.entry_route
                 on = fine[e_c]                                                                   # (E, m)
@@ -419,8 +394,10 @@ class LegClearance:
                     if len(e) == 0:
                         continue
                     e += lo
-                    over[e, p] = worst(cand[e_c[e], p], step_height[r[p]] * route_lift[e_m[e]],
-                                       route_lean[e_m[e]][:, None] * side[r[p]], r[p])
+                    h, c_e, u_e = step_height[r[p]] * route_lift[e_m[e]], cand[e_c[e], p], stage.candidate[e_c[e]]
+                    if shared:
+                        h = lift_pass.shared_heights(w, moves.floors, u_e, r[p], c_e, h, lift_off, idx)
+                    over[e, p] = worst(c_e, h, route_lean[e_m[e]][:, None] * side[r[p]], r[p], shared)
                     if hi < len(e_c):
                         want[hi:, np.any(want[lo:hi] & (over[lo:hi] <= 0.0), axis=0)] = False
                 clear_at = np.where(on & (over <= 0.0), np.arange(len(e_c))[:, None], len(e_c)).min(axis=0)
