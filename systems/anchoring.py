@@ -36,7 +36,9 @@ one limb in ``edge_every`` each tick, in turn. Numbers: ``w.tuning.anchoring``
 The placement and cast (:func:`ecs_loco.core.anchor.place_targets`) and the
 score (:func:`ecs_loco.core.anchor.score_targets`) are one batched kernel each;
 on a bare heightfield each runs as one compiled pass. Targets with no foothold
-move in toward the hip here (:meth:`Anchoring._nearer_foothold`), in numpy.
+move in toward the hip (:func:`ecs_loco.core.anchor.nearer_footholds`) and are
+scored where they end up, in one more kernel (:func:`ecs_loco.core.anchor.settle_missed`,
+also one compiled pass on a bare heightfield).
 """
 
 from __future__ import annotations
@@ -46,10 +48,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ecs_loco.components import Body, Motion, MovementIntent, Target, Transform
-from ecs_loco.core.anchor import PlaceKnobs, place_targets, score_targets
-from ecs_loco.core.foothold_score import score_footholds
-from ecs_loco.core.footing import foothold
-from ecs_loco.core.vec import any_set, where_rows
+from ecs_loco.core.anchor import PlaceKnobs, place_targets, settle_missed
+from ecs_loco.core.vec import any_set
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.stepping.rhythm import lift_schedule
 from ecs_loco.systems.support import support_groups
@@ -122,20 +122,10 @@ class Anchoring(LocomotionSystem):
             tg.displacement, tg.position[:, 1], hips, w.reach, geo.radius, geo.duration, geo.max_lead,
             rhythm_stagger_fade(w), self._knobs(w), new, hit, normal_y, tg.position, tg.grounded, tg.edge, tg.score,
             start, every, terms)
-        if not missed:
-            return
-        fallback = ~hit
-        x, y, z, hit = self._nearer_foothold(w, hips, new[:, 0], new[:, 1], new[:, 2], hit)
-        new[:, 0], new[:, 1], new[:, 2] = x, y, z
-        tg.grounded[:] = hit
-        tg.position[:] = where_rows(hit, new, tg.position)
-        score_targets(w.terrain, tg.position, hips, w.reach, normal_y, tg.grounded, start, every, tg.edge, tg.score,
-                      terms=terms)
-        # Targets moved in toward the hip (or kept) were not where the normal was read: score them afresh.
-        r = np.flatnonzero(fallback)
-        p = tg.position
-        score, _, _ = score_footholds(w.terrain, p[r, 0], p[r, 2], hips[r], w.reach[r], terms=terms)
-        tg.score[r] = np.where(tg.grounded[r], score, 0.0)
+        if missed:
+            # Targets with no foothold move in toward the hip and are scored where they end up (compiled too).
+            settle_missed(w.terrain, hips, w.reach, new, hit, normal_y, tg.position, tg.grounded, tg.edge, tg.score,
+                          start, every, w.tuning.anchoring.fallback_samples, w.tuning.footing.max_slope_deg, terms)
 
     def _knobs(self, w) -> PlaceKnobs:
         """The pass's :class:`PlaceKnobs`, made again only when the tuning records change."""
@@ -145,33 +135,6 @@ class Anchoring(LocomotionSystem):
             self._knob_key, self._knob_value = key, PlaceKnobs(a.lead_stretch, a.turn_lead, a.stagger_ahead,
                                                                key[1].max_slope_deg)
         return self._knob_value
-
-    @staticmethod
-    def _nearer_foothold(w, hips, x, y, z, hit):
-        """Targets with no foothold move to the farthest foothold on the way in toward their hip.
-
-        A leg at a cliff edge or a hole then still has somewhere to step on the
-        near side (so a creature can walk along an edge instead of standing on
-        a leg it may not lift); where even that fails, the target stays put.
-        One batched query over the missing rows times ``fallback_samples`` points.
-        """
-        rows = np.flatnonzero(~hit)
-        samples = w.tuning.anchoring.fallback_samples
-        t = np.linspace(1.0, 0.0, samples + 1)[1:][None, :]
-        hx, hz = hips[rows, 0:1], hips[rows, 2:3]
-        cx = hx + (x[rows, None] - hx) * t
-        cz = hz + (z[rows, None] - hz) * t
-        cy, ok = foothold(w.terrain, cx, cz, max_slope_deg=w.tuning.footing.max_slope_deg,
-                          below=(hips[rows, 1] + w.reach[rows])[:, None])
-        ok &= np.abs(hips[rows, 1:2] - cy) < w.reach[rows, None]
-        first = np.argmax(ok, axis=1)
-        found = ok[np.arange(len(rows)), first]
-        r, k = rows[found], first[found]
-        x, y, z, hit = x.copy(), y.copy(), z.copy(), hit.copy()
-        x[r], y[r], z[r] = cx[found, k], cy[found, k], cz[found, k]
-        hit[r] = True
-        return x, y, z, hit
-
 
 def rhythm_stagger_fade(w: LocomotionWorld) -> np.ndarray | None:
     """``(L,)`` fraction of each limb's gait-pattern displacement to take away for the stride rhythm, or None.

@@ -127,3 +127,40 @@ def test_the_passes_name_the_argument_of_a_wrong_length_on_either_kernels():
             with pytest.raises(ValueError, match="every"):
                 anchor.score_targets(terrain, np.zeros((L, 3)), np.zeros((L, 3)), np.ones(L), np.ones(L),
                                      np.ones(L, bool), 0, 0, np.ones(L), np.zeros(L))
+
+
+def test_the_compiled_missed_foothold_pass_gives_the_numpy_bits_tick_by_tick(monkeypatch):
+    """Ticks where some target found no foothold stay in the compiled passes (``settle_missed``), bit for bit."""
+    from ecs_loco.core.compiled import anchor_miss
+
+    settled: list[bool] = []
+    settle_into = anchor_miss.settle_into
+
+    def counted(*args):
+        ok = settle_into(*args)
+        settled.append(ok)
+        return ok
+
+    monkeypatch.setattr(anchor_miss, "settle_into", counted)
+    statuses: list[int] = []
+    place_into = anchor_twins.place_into
+
+    def placed(*args):
+        status = place_into(*args)
+        statuses.append(status)
+        return status
+
+    monkeypatch.setattr(anchor_twins, "place_into", placed)
+    intents = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
+               {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
+    terrain = _pits()
+    passes = (*PASSES, "ecs_loco.core.anchor.settle_missed")
+    with jit.use(True):
+        on = _walk(terrain, "spider", intents, 360, [])
+        taken, missed = len(settled), sum(1 for s in statuses if s == 1)
+        with jit.without(*passes):
+            off = _walk(terrain, "spider", intents, 360, [])
+    assert missed > 0, "no tick left a target without a foothold (the missed-foothold pass untested)"
+    assert taken == missed and all(settled)  # every such tick took the compiled pass, and only with it on
+    assert len(settled) == taken
+    assert on == off

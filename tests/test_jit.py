@@ -1006,6 +1006,30 @@ def _score_targets(rng):
     return cases
 
 
+@inputs("ecs_loco.core.anchor.settle_missed")
+def _settle_missed(rng):
+    cases = {}
+    L = 300
+    for name, T in _grounds().items():
+        x, z = rng.uniform(-11, 11, (2, L))  # some targets and rings off the terrain
+        new = np.stack([x, T.ground_at(x, z)[0], z], axis=1)
+        hips = new + rng.normal(size=(L, 3)) * [0.4, 0.1, 0.4] + [0.0, 0.45, 0.0]
+        reach = rng.uniform(0.3, 1.2, L)
+        hit = rng.random(L) < 0.5
+
+        def args(samples=8, slope=55.0, start=5, every=12, terms=foothold_score.DEFAULT_TERMS):
+            return ((T, hips, reach, new, hit, rng.uniform(0.3, 1.0, L), rng.normal(size=(L, 3)), rng.random(L) < 0.5,
+                     rng.uniform(0.0, 1.0, L), np.zeros(L), start, every, samples, slope, terms), {})
+
+        other = foothold_score.score_terms(slope_good_deg=10.0, reach_good=0.6, reach_close=0.2, reach_close_good=0.5,
+                                           max_slope_deg=30.0)
+        cases[f"{name}, one in twelve"] = args()
+        cases[f"{name}, steep faces refused, one sample, every edge"] = args(samples=1, slope=12.0, start=0, every=1)
+        cases[f"{name}, other terms, many samples"] = args(samples=20, terms=other)
+        cases[f"{name}, none refreshed"] = args(start=L + 3, every=4)
+    return cases
+
+
 # ---------------------------------------------------------------------------
 # The registry's twins against their references
 # ---------------------------------------------------------------------------

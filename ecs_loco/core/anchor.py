@@ -4,7 +4,9 @@
 displacement, heading, walk and turn leads, stagger fades, the cast under the
 led target, the reach check); :func:`score_targets` the foothold score of the
 placed targets (the edge-and-hole term of one limb in ``every``, the slope and
-reach terms of all). Both fill arrays the caller made. Their numpy references
+reach terms of all); :func:`settle_missed` the ticks where some target found no
+foothold (those move in toward the hip, :func:`nearer_footholds`, and are scored
+where they end up). Both fill arrays the caller made. Their numpy references
 are the compositions of the kernels that hold each rule (:mod:`ecs_loco.core.footing`,
 :mod:`ecs_loco.core.turning`, :mod:`ecs_loco.core.foothold_score`), so each rule
 keeps one numpy source; the compiled twins
@@ -25,15 +27,15 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ecs_loco.core import jit, turning
-from ecs_loco.core.foothold_score import DEFAULT_TERMS, ScoreTerms, edge_term, foothold_product
-from ecs_loco.core.footing import fade_stagger, foothold_with_normal, led_targets, rest_targets, walk_leads
-from ecs_loco.core.vec import any_set
+from ecs_loco.core.foothold_score import DEFAULT_TERMS, ScoreTerms, edge_term, foothold_product, score_footholds
+from ecs_loco.core.footing import fade_stagger, foothold, foothold_with_normal, led_targets, rest_targets, walk_leads
+from ecs_loco.core.vec import any_set, where_rows
 
 if TYPE_CHECKING:
     from ecs_loco.core.ground import Ground
 
-__all__ = ["PlaceKnobs", "SIDEWAYS_EPS", "SIDEWAYS_FLOOR", "check_place_args", "check_score_args", "place_targets",
-           "score_targets"]
+__all__ = ["PlaceKnobs", "SIDEWAYS_EPS", "SIDEWAYS_FLOOR", "check_place_args", "check_score_args",
+           "check_settle_args", "nearer_footholds", "place_targets", "score_targets", "settle_missed"]
 
 #: A body whose sideways ground speed is at most this fraction of its speed moves straight ahead
 #: (a round-off guard, not a behaviour knob).
@@ -221,3 +223,85 @@ def score_targets(terrain: Ground, position: np.ndarray, hips: np.ndarray, reach
     s = foothold_product(normal_y, p, hips, reach, edge, terms=terms)
     score[:] = np.where(grounded, s, 0.0)
     return edge, score
+
+
+def nearer_footholds(terrain: Ground, hips: np.ndarray, reach: np.ndarray, x: np.ndarray, y: np.ndarray,
+                     z: np.ndarray, hit: np.ndarray, samples: int,
+                     max_slope_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Targets with no foothold moved to the farthest foothold on the way in toward their hip.
+
+    Targets ``(x, y, z)`` ``(L,)`` (world frame), ``hit`` ``(L,)`` whether each is a foothold; ``hips``
+    ``(L, 3)``, ``reach`` ``(L,)`` m. Each target not ``hit`` tries ``samples`` points from the target in
+    toward the point under its hip (the first ``(samples - 1) / samples`` of the way out, the last under the
+    hip), and takes the first that is a foothold (:func:`ecs_loco.core.footing.foothold`, no steeper than
+    ``max_slope_deg``) within ``reach`` of the hip's height. A leg at a cliff edge or a hole then still has
+    somewhere to step on the near side (a creature walks along an edge instead of standing on a leg it may
+    not lift); where even that fails, the target stays put. Returns new ``(x, y, z, hit)``, the inputs
+    untouched. One batched query over the missing rows times ``samples`` points.
+    """
+    rows = np.flatnonzero(~hit)
+    t = np.linspace(1.0, 0.0, samples + 1)[1:][None, :]
+    hx, hz = hips[rows, 0:1], hips[rows, 2:3]
+    cx = hx + (x[rows, None] - hx) * t
+    cz = hz + (z[rows, None] - hz) * t
+    cy, ok = foothold(terrain, cx, cz, max_slope_deg=max_slope_deg, below=(hips[rows, 1] + reach[rows])[:, None])
+    ok &= np.abs(hips[rows, 1:2] - cy) < reach[rows, None]
+    first = np.argmax(ok, axis=1)
+    found = ok[np.arange(len(rows)), first]
+    r, k = rows[found], first[found]
+    x, y, z, hit = x.copy(), y.copy(), z.copy(), hit.copy()
+    x[r], y[r], z[r] = cx[found, k], cy[found, k], cz[found, k]
+    hit[r] = True
+    return x, y, z, hit
+
+
+def check_settle_args(hips: np.ndarray, reach: np.ndarray, new: np.ndarray, hit: np.ndarray, normal_y: np.ndarray,
+                      targets: np.ndarray, grounded: np.ndarray, edge: np.ndarray, score: np.ndarray, start: int,
+                      every: int, samples: int) -> None:
+    """Raise ValueError naming the first argument of :func:`settle_missed` that does not fit (see there)."""
+    L = len(targets)
+    for name, a in (("new", new), ("hit", hit)):
+        if len(a) != L:
+            raise ValueError(f"{name} must have one row per target ({L}), got shape {np.shape(a)}")
+    if np.ndim(new) != 2 or np.shape(new)[1] != 3:
+        raise ValueError(f"new must be points (n, 3), got shape {np.shape(new)}")
+    if samples < 1:
+        raise ValueError(f"samples must be at least 1, got {samples!r}")
+    check_score_args(targets, hips, reach, normal_y, grounded, start, every, edge, score)
+
+
+@jit.twinned
+def settle_missed(terrain: Ground, hips: np.ndarray, reach: np.ndarray, new: np.ndarray, hit: np.ndarray,
+                  normal_y: np.ndarray, targets: np.ndarray, grounded: np.ndarray, edge: np.ndarray,
+                  score: np.ndarray, start: int, every: int, samples: int, max_slope_deg: float,
+                  terms: ScoreTerms) -> tuple:
+    """The rest of a tick where :func:`place_targets` left some target without a foothold.
+
+    ``new``, ``hit``, ``normal_y`` ``(L,)`` (``new`` ``(L, 3)``, world frame) are :func:`place_targets`'s
+    cast; ``hips`` ``(L, 3)``, ``reach`` ``(L,)`` m as there. The targets not ``hit`` move in toward their
+    hip (:func:`nearer_footholds`, ``samples`` points, footholds no steeper than ``max_slope_deg``): ``new``
+    and ``hit`` are updated in place to where they end up. Then ``targets`` ``(L, 3)`` become ``new`` where
+    ``hit`` (the rest keep their place), ``grounded`` ``(L,)`` is ``hit``, and ``edge``, ``score`` ``(L,)``
+    are :func:`score_targets`'s (rows ``start::every`` of the edge term refreshed, ``terms`` the score's);
+    the score of each target that missed its cast is then taken afresh where it stands
+    (:func:`ecs_loco.core.foothold_score.score_footholds`: the normal it was scored with was read where
+    the cast missed), 0 where it found no foothold. Returns ``(new, hit, targets, grounded, edge, score)``.
+
+    Raises:
+        ValueError: an array whose length is not the targets' count, ``new`` not ``(L, 3)``, ``samples`` < 1,
+            ``every`` < 1 or ``start`` < 0.
+    """
+    check_settle_args(hips, reach, new, hit, normal_y, targets, grounded, edge, score, start, every, samples)
+    fallback = ~hit
+    x, y, z, found = nearer_footholds(terrain, hips, reach, new[:, 0], new[:, 1], new[:, 2], hit, samples,
+                                      max_slope_deg)
+    new[:, 0], new[:, 1], new[:, 2] = x, y, z
+    hit[:] = found
+    grounded[:] = found
+    targets[:] = where_rows(found, new, targets)
+    score_targets(terrain, targets, hips, reach, normal_y, grounded, start, every, edge, score, terms=terms)
+    r = np.flatnonzero(fallback)
+    p = targets
+    s, _, _ = score_footholds(terrain, p[r, 0], p[r, 2], hips[r], reach[r], terms=terms)
+    score[r] = np.where(grounded[r], s, 0.0)
+    return new, hit, targets, grounded, edge, score

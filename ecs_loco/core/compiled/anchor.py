@@ -368,28 +368,35 @@ def score_rows(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position
     """The edge terms of rows ``start::every`` into ``edge``, then every row's score into ``score`` (lengths
     checked by the caller)."""
     L = position.shape[0]
-    S = ring_x.shape[0]
     for i in range(start, L, every):
-        x, y, z = position[i, 0], position[i, 1], position[i, 2]
-        # foothold_score's edge_on_rings twin, the ground from the field (hit: inside the footprint)
-        r0 = radii[0] * reach[i]
-        r1 = radii[1] * reach[i]
-        rim = -np.inf
-        total = 0.0
-        for k in range(S):
-            px = x + r0 * ring_x[k]
-            pz = z + r0 * ring_z[k]
-            inside = px >= bx0 and px <= bx1 and pz >= bz0 and pz <= bz1
-            v = abs(height_at(table, nx, nz, x0, z0, x1, z1, cell, px, pz) - y) if inside else np.inf
-            rim = v if v > rim else rim
-            px = x + r1 * ring_x[k]
-            pz = z + r1 * ring_z[k]
-            inside = px >= bx0 and px <= bx1 and pz >= bz0 and pz <= bz1
-            h = height_at(table, nx, nz, x0, z0, x1, z1, cell, px, pz) if inside else np.inf
-            total = total + h if k else h
-        edge[i] = edge_of(rim, total, S, y, reach[i], high, span)
+        edge[i] = ring_edge(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, position[i, 0], position[i, 1],
+                            position[i, 2], reach[i], radii, ring_x, ring_z, high, span)
     for i in range(L):
         s = score_of(normal_y[i], position[i, 0] - hips[i, 0], position[i, 1] - hips[i, 1],
                      position[i, 2] - hips[i, 2], reach[i], edge[i], min_ny, normal_span, reach_good_span, close,
                      close_span)
         score[i] = s if grounded[i] else 0.0
+
+
+@kernel
+def ring_edge(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1, x, y, z, reach, radii, ring_x, ring_z, high,
+              span):
+    """The edge-and-hole term of the point ``(x, y, z)`` (``y`` its ground height) for a leg of ``reach``:
+    foothold_score's edge_on_rings twin, the ground from the field (a ring point counts only inside the footprint)."""
+    S = ring_x.shape[0]
+    r0 = radii[0] * reach
+    r1 = radii[1] * reach
+    rim = -np.inf
+    total = 0.0
+    for k in range(S):
+        px = x + r0 * ring_x[k]
+        pz = z + r0 * ring_z[k]
+        inside = px >= bx0 and px <= bx1 and pz >= bz0 and pz <= bz1
+        v = abs(height_at(table, nx, nz, x0, z0, x1, z1, cell, px, pz) - y) if inside else np.inf
+        rim = v if v > rim else rim
+        px = x + r1 * ring_x[k]
+        pz = z + r1 * ring_z[k]
+        inside = px >= bx0 and px <= bx1 and pz >= bz0 and pz <= bz1
+        h = height_at(table, nx, nz, x0, z0, x1, z1, cell, px, pz) if inside else np.inf
+        total = total + h if k else h
+    return edge_of(rim, total, S, y, reach, high, span)

@@ -35,6 +35,7 @@ from ecs_loco.core import (
     vec,
 )
 from ecs_loco.core.compiled import anchor as anchor_twins
+from ecs_loco.core.compiled import anchor_miss as anchor_miss_twins
 from ecs_loco.core.compiled import arc as arc_twins
 from ecs_loco.core.compiled import chain as chain_twins
 from ecs_loco.core.compiled import clearance as clearance_twins
@@ -126,6 +127,8 @@ wire(foothold_score.foothold_product, foothold_twins.foothold_product)
 # Anchoring's common case, each pass one compiled loop on a bare heightfield.
 wire(anchor.place_targets, anchor_twins.place_targets, anchor_twins.place_targets_applies)
 wire(anchor.score_targets, anchor_twins.score_targets, anchor_twins.score_targets_applies)
+# ...and its ticks where some target found no foothold (moved in toward the hip, scored where it ends up).
+wire(anchor.settle_missed, anchor_miss_twins.settle_missed, anchor_miss_twins.settle_missed_applies)
 
 # The keyframe baseline: a clip's root and joints at each player's time.
 wire(clip.play_root, clip_twins.play_root, clip_twins.play_root_applies)
