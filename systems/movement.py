@@ -44,22 +44,22 @@ from ecs_loco.components import (
     Body,
     Motion,
     MovementIntent,
-    Target,
     TipConstraint,
     Transform,
 )
 from ecs_loco.core import jit
-from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle
+from ecs_loco.core.arclimit import slide_off_blocked
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.full_move import full_motion, full_reach, margin_screen_clear
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
-from ecs_loco.core.vec import all_set, any_set, clamp, dot, filled, norm
+from ecs_loco.core.vec import all_set, any_set, filled
 from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, crawling, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
+from ecs_loco.systems.footholds_ahead import foothold_scale, foothold_steady
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.turning import turn_cap
 
@@ -122,45 +122,9 @@ class Movement(LocomotionSystem):
         if jit.ENABLED and _FULL.on and self._move_in_full(w):
             return
         dt = w.dt
-        T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
-        wb = w.body_weight()
-        leader = w.leader < 0
-
-        # Desired velocity in the yaw-only body frame: +Z forward, -X right.
-        local, speed, moving = asked_motion(I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb)
-
-        # Refuse motion into blocked arcs: drop the component toward the nearest blocked direction.
-        blocked = w.body[AwarenessCircle].blocked
-        hit = np.zeros(w.B, bool)
-        if any_set(blocked):
-            half = np.radians(P.arc_half_width_deg)
-            angle = np.arctan2(local[:, 0], local[:, 2])
-            hit = moving & direction_blocked(blocked, angle, half)
-        if any_set(hit):
-            wall = nearest_blocked_angle(blocked, angle)
-            n = np.stack([np.sin(wall), np.zeros(w.B), np.cos(wall)], axis=-1)
-            into = np.maximum(dot(local, n), 0.0)
-            slid = local - into[:, None] * n
-            slid_angle = np.arctan2(slid[:, 0], slid[:, 2])
-            slid_ok = (norm(slid) > 1e-6) & ~direction_blocked(blocked, slid_angle, half)
-            local = np.where(hit[:, None], np.where(slid_ok[:, None], slid, 0.0), local)
+        T, M, P = w.body[Transform], w.body[Motion], w.body[Body]
+        vel, yaw_rate, hit = self._asked(w)
         M.blocked[:] = hit
-
-        cy, sy = np.cos(T.yaw), np.sin(T.yaw)
-        alpha = 1.0 - np.exp(-dt * P.turn_speed / wb)
-        full_rate = np.radians(P.turn_rate_deg)
-        if any_set(I.turn != 0.0):
-            full_rate = np.minimum(full_rate, turn_cap(w))
-        # Eased toward the intent; a body moving into a blocked arc never coasts into it.
-        vel, yaw_rate = eased_motion(local, speed, cy, sy, self._foothold_scale(w), alpha, M.velocity, M.yaw_rate,
-                                     hit, I.turn, full_rate, leader)
-        if not all_set(leader):
-            # A strafing chain's sections are carried sideways with its root (``_sideways``):
-            # their feet lead and land as for that ground velocity.
-            carried = self._sideways(w, T.yaw, vel)
-            if carried is not None:
-                vel[~leader] = carried[~leader]
-
         d = vel * dt
         dyaw = yaw_rate * dt
         pos0, yaw0 = T.position.copy(), T.yaw.copy()
@@ -196,25 +160,59 @@ class Movement(LocomotionSystem):
         T.position[:] = pos1
         T.yaw[:] = yaw1
 
+    def _asked(self, w) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """This tick's eased velocity ``(B, 3)`` and yaw rate ``(B,)`` of every body, and which hit a blocked arc ``(B,)``.
+
+        The intent's motion in the yaw-only body frame (+Z forward, -X right), less its part into a
+        blocked arc (:func:`ecs_loco.core.arclimit.slide_off_blocked`), eased toward; followers are
+        still, or carried sideways with a strafing chain's root. Eases ``Motion.foothold_scale``
+        (:func:`ecs_loco.systems.footholds_ahead.foothold_scale`); changes no other state.
+        """
+        T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
+        wb = w.body_weight()
+        leader = w.leader < 0
+        local, speed, moving = asked_motion(I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb)
+        local, hit = slide_off_blocked(w.body[AwarenessCircle].blocked, local, moving, P.arc_half_width_deg)
+        cy, sy = np.cos(T.yaw), np.sin(T.yaw)
+        alpha = 1.0 - np.exp(-w.dt * P.turn_speed / wb)
+        full_rate = np.radians(P.turn_rate_deg)
+        if any_set(I.turn != 0.0):
+            full_rate = np.minimum(full_rate, turn_cap(w))
+        # Eased toward the intent; a body moving into a blocked arc never coasts into it.
+        vel, yaw_rate = eased_motion(local, speed, cy, sy, foothold_scale(w), alpha, M.velocity, M.yaw_rate,
+                                     hit, I.turn, full_rate, leader)
+        if not all_set(leader):
+            # A strafing chain's sections are carried sideways with its root (``_sideways``):
+            # their feet lead and land as for that ground velocity.
+            carried = self._sideways(w, T.yaw, vel)
+            if carried is not None:
+                vel[~leader] = carried[~leader]
+        return vel, yaw_rate, hit
+
     def _move_in_full(self, w) -> bool:
-        """The tick of bodies that move in full with nothing blocked, in three compiled calls.
+        """The tick of bodies that move in full, in three compiled calls.
 
         :mod:`ecs_loco.core.full_move` does the motion, the reach and the margin screen of :meth:`run`
         for that case (sines, exponentials and the rotation before the move from numpy here). False,
         having changed no state (only the pose caches), wherever a rule it leaves out may apply:
-        a blocked arc, a quadruped crawling this tick, a foothold slow-down, a move shortened or held,
-        a margin to measure. The numpy path then runs the whole tick. Followers move by run()'s numpy
-        functions (still, carried, pulled after their leaders) between the first two calls.
+        a quadruped crawling this tick, a foothold slow-down, a move shortened or held, a margin to
+        measure. The numpy path then runs the whole tick. Followers move by run()'s numpy functions
+        (still, carried, pulled after their leaders) between the first two calls; where some arc is
+        blocked, every body's motion and move are run()'s numpy ones (:meth:`_asked`, :meth:`_moved`)
+        and only the reach and the margin screen are compiled.
         """
         # A quadruped not crawling this tick walks by the common rules (crawl_scale leaves it alone).
-        if w.L == 0 or any_set(w.body[AwarenessCircle].blocked) or crawling(w) is not None:
-            return False
-        if not self._foothold_steady(w):
+        if w.L == 0 or crawling(w) is not None or not foothold_steady(w):
             return False
         dt = float(w.dt)
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
         wb = w.body_weight()
         B = w.B
+        if any_set(w.body[AwarenessCircle].blocked):
+            # A blocked arc's slide is run()'s numpy motion and move (the estimate, kept to the bit in full).
+            vel, yaw_rate, hit = self._asked(w)
+            pos1, yaw1 = self._moved(w, T.position, T.yaw, vel * dt, yaw_rate * dt)
+            return self._reach_in_full(w, vel, yaw_rate, pos1, yaw1, hit, dt, wb)
         cap = turn_cap(w) if any_set(I.turn) else wb  # (the kernel reads a cap only once a body turns)
         vel, yaw_rate, pos1, yaw1 = full_motion(
             I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
@@ -229,6 +227,16 @@ class Movement(LocomotionSystem):
             if carried is not None:
                 vel[~leader] = carried[~leader]
             pos1, yaw1 = self._moved(w, T.position, T.yaw, vel * dt, yaw_rate * dt)
+        return self._reach_in_full(w, vel, yaw_rate, pos1, yaw1, None, dt, wb)
+
+    def _reach_in_full(self, w, vel, yaw_rate, pos1, yaw1, hit, dt, wb) -> bool:
+        """The move to ``pos1`` ``(B, 3)``, ``yaw1`` ``(B,)`` written, with ``vel``, ``yaw_rate`` and the
+        blocked ``hit`` ``(B,)`` (None: nothing blocked), where it is taken in full with no margin to measure.
+
+        False, having changed no state but the pose caches, otherwise.
+        """
+        B = w.B
+        T, M, P = w.body[Transform], w.body[Motion], w.body[Body]
         # The rotation after the move is built in the pass from numpy's sines and remembered as
         # w.body_rotation would make it. (LocomotionWorld, at 500 lines, has no room for a pass-through.)
         poses, gen = w._poses, w.generation
@@ -244,7 +252,7 @@ class Movement(LocomotionSystem):
         w.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
         if not full or not self._margin_clear(w, vel, dt, wb):
             return False
-        M.blocked[:] = False
+        M.blocked[:] = False if hit is None else hit
         T.rotation[:] = R1
         M.velocity[:] = vel
         M.yaw_rate[:] = yaw_rate
@@ -272,38 +280,6 @@ class Movement(LocomotionSystem):
         return margin_screen_clear(bound.limb_group, tc.planted, tc.held, bound.planted, bound.points, tc.position,
                                    bound.margin, bound.com, com, cols[0], dt, *cols[1:], groups.footprint, lift,
                                    groups.static)
-
-    @staticmethod
-    def _foothold_steady(w) -> bool:
-        """Motion.foothold_scale stays 1 this tick: every foothold ahead fine and nobody slowed (or no adaptive steps)."""
-        M, P = w.body[Motion], w.body[Body]
-        if w.L == 0 or not any_set(P.adaptive_steps):
-            M.foothold_scale[:] = 1.0
-            return True
-        # (np.minimum.reduce: ndarray.min's Python wrapper costs more than the reduction on a few rows)
-        return (np.minimum.reduce(w.limb[Target].score) >= w.tuning.movement.slow_score_high
-                and np.minimum.reduce(M.foothold_scale) == 1.0)
-
-    @staticmethod
-    def _foothold_scale(w) -> np.ndarray:
-        """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
-        M, P = w.body[Motion], w.body[Body]
-        if Movement._foothold_steady(w):
-            return M.foothold_scale  # the common case
-        adapt = P.adaptive_steps
-        knobs = w.tuning.movement
-        high, low, least = knobs.slow_score_high, knobs.slow_score_low, knobs.min_foothold_scale
-        score = w.limb[Target].score
-        lb = w.limb_body
-        rel = w.limb[Target].position - w.body[Transform].position[lb]
-        v = M.velocity[lb]
-        ahead = rel[:, 0] * v[:, 0] + rel[:, 2] * v[:, 2] > 0.0
-        worst = filled(w.B, 1.0)
-        np.minimum.at(worst, lb[ahead], score[ahead])
-        want = least + (1.0 - least) * clamp((worst - low) / (high - low), 0.0, 1.0)
-        want = np.where(adapt, want, 1.0)
-        M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / knobs.foothold_ease_s))
-        return M.foothold_scale
 
     def _keep_turn(self, w, slowed, pos, yaw_full, yaw1, hips1, hips0, anchors):
         """Slowed or held leaders keep their full turn where every leg still reaches: a held turn stays smooth.

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench import crowd
-from ecs_loco.components import MovementIntent, TipConstraint, Transform
+from ecs_loco.components import AwarenessCircle, Motion, MovementIntent, TipConstraint, Transform
 from ecs_loco.core import full_move, jit, schedule
 from ecs_loco.systems import movement
 
@@ -177,3 +177,40 @@ def test_bad_shapes_and_indices_raise_on_either_kernels():
                       np.empty(B)]
             with pytest.raises(ValueError, match="pos_out"):
                 full_move.full_motion(*motion)
+
+
+@pytest.mark.parametrize(("n", "intent", "creature"), [
+    (3, None, "spider"), (1, {"turn": 1.0, "forward": 0.6}, "spider"),
+    (1, {"strafe": 1.0, "forward": 0.0}, "centipede")])
+def test_blocked_arcs_take_the_compiled_pass_with_the_same_bits(n, intent, creature, monkeypatch):
+    """Ticks with blocked arcs (a sweep of blocked samples set before Movement reads them) move by the
+    numpy path's slide and move, then the compiled reach and screen: bit for bit the numpy path's."""
+    run = movement.Movement.run
+    motion: list[tuple] = []
+
+    def blocking(self, w):
+        t = len(motion)
+        blocked = w.body[AwarenessCircle].blocked
+        K = blocked.shape[1]
+        if t % 5:  # every fifth tick as the ground leaves it
+            k = (t // 7 + np.arange(w.B) * 3) % K
+            blocked[:] = False
+            blocked[np.arange(w.B), k] = True
+            blocked[np.arange(w.B), (k + 1) % K] = True
+        run(self, w)
+        M = w.body[Motion]
+        motion.append((np.array(blocked), np.array(M.blocked), np.array(M.velocity), np.array(M.speed_scale)))
+
+    monkeypatch.setattr(movement.Movement, "run", blocking)
+    want, off, _ = _walk(n, 120, False, intent, monkeypatch, creature)
+    want_motion, motion[:] = list(motion), []
+    got, on, _ = _walk(n, 120, True, intent, monkeypatch, creature)
+    assert not off
+    # Some tick the pass took had a body hit a blocked arc (its motion slid or stopped).
+    assert any(took and m[1].any() for took, m in zip(on, motion)), "the pass should take a blocked tick"
+    for t, (a, b) in enumerate(zip(want, got)):
+        for x, y in zip(a, b):
+            assert x.tobytes() == y.tobytes(), f"tick {t} differs"
+    for t, (a, b) in enumerate(zip(want_motion, motion)):
+        for x, y in zip(a, b):
+            assert x.tobytes() == y.tobytes(), f"tick {t}'s blocked samples or Motion differ"

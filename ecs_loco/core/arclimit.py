@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ecs_loco.core.frames import wrap_angle
+from ecs_loco.core.vec import any_set, dot, norm
 
 #: Arcs closer than this (radians) count as touching, so round-off does not split them.
 MERGE_EPS = 1e-9
@@ -73,3 +74,33 @@ def blocked_arcs(blocked: npt.ArrayLike, half_width: float) -> list[tuple[float,
     if merged[-1][1] - merged[-1][0] >= 2 * np.pi - MERGE_EPS:
         return [(-np.pi, np.pi)]
     return [(a, b) for a, b in merged]
+
+
+def slide_off_blocked(blocked: np.ndarray, local: np.ndarray, moving: np.ndarray,
+                      half_width_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The asked motion with the part pointing into a blocked arc removed, and which bodies were hit.
+
+    ``blocked`` ``(B, K)`` the awareness circles' blocked samples, ``local`` ``(B, 3)`` the asked
+    velocities in the yaw-only body frame (+Z forward, +X left), ``moving`` ``(B,)`` the bodies asked to
+    move, ``half_width_deg`` ``(B,)`` each sample's half-width in degrees. A moving body whose direction
+    falls in a blocked arc (``hit`` ``(B,)``) keeps the part of its motion along the nearest blocked
+    sample's wall, so it slides along a wall or a cliff edge instead of stopping dead; where that slide
+    is also blocked, or next to nothing, it stops. Returns ``(local (B, 3), hit (B,))``; ``local`` is
+    the given array where nothing is blocked.
+    """
+    B = len(local)
+    hit = np.zeros(B, bool)
+    if not any_set(blocked):
+        return local, hit
+    half = np.radians(half_width_deg)
+    angle = np.arctan2(local[:, 0], local[:, 2])
+    hit = moving & direction_blocked(blocked, angle, half)
+    if any_set(hit):
+        wall = nearest_blocked_angle(blocked, angle)
+        n = np.stack([np.sin(wall), np.zeros(B), np.cos(wall)], axis=-1)
+        into = np.maximum(dot(local, n), 0.0)
+        slid = local - into[:, None] * n
+        slid_angle = np.arctan2(slid[:, 0], slid[:, 2])
+        slid_ok = (norm(slid) > 1e-6) & ~direction_blocked(blocked, slid_angle, half)
+        local = np.where(hit[:, None], np.where(slid_ok[:, None], slid, 0.0), local)
+    return local, hit
