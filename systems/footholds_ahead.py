@@ -32,6 +32,18 @@ def foothold_steady(w: LocomotionWorld) -> bool:
 
 def foothold_scale(w: LocomotionWorld) -> np.ndarray:
     """``(B,)`` Motion.foothold_scale eased toward what the worst target ahead of each body allows."""
+    M = w.body[Motion]
+    eased = foothold_eased(w)
+    if eased is not M.foothold_scale:
+        M.foothold_scale[:] = eased
+    return M.foothold_scale
+
+
+def foothold_eased(w: LocomotionWorld) -> np.ndarray:
+    """``(B,)`` what :func:`foothold_scale` makes Motion.foothold_scale this tick, without writing it.
+
+    Motion.foothold_scale itself where it stays (:func:`foothold_steady`), else a new array.
+    """
     M, P = w.body[Motion], w.body[Body]
     if foothold_steady(w):
         return M.foothold_scale  # the common case
@@ -47,5 +59,4 @@ def foothold_scale(w: LocomotionWorld) -> np.ndarray:
     np.minimum.at(worst, lb[ahead], score[ahead])
     want = least + (1.0 - least) * clamp((worst - low) / (high - low), 0.0, 1.0)
     want = np.where(adapt, want, 1.0)
-    M.foothold_scale[:] += (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / knobs.foothold_ease_s))
-    return M.foothold_scale
+    return M.foothold_scale + (want - M.foothold_scale) * (1.0 - np.exp(-w.dt / knobs.foothold_ease_s))

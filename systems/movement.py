@@ -59,7 +59,7 @@ from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, crawling, hold_share
 from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
-from ecs_loco.systems.footholds_ahead import foothold_scale, foothold_steady
+from ecs_loco.systems.footholds_ahead import foothold_eased, foothold_scale
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.turning import turn_cap
 
@@ -123,7 +123,7 @@ class Movement(LocomotionSystem):
             return
         dt = w.dt
         T, M, P = w.body[Transform], w.body[Motion], w.body[Body]
-        vel, yaw_rate, hit = self._asked(w)
+        vel, yaw_rate, hit = self._asked(w, foothold_scale(w))
         M.blocked[:] = hit
         d = vel * dt
         dyaw = yaw_rate * dt
@@ -160,13 +160,13 @@ class Movement(LocomotionSystem):
         T.position[:] = pos1
         T.yaw[:] = yaw1
 
-    def _asked(self, w) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _asked(self, w, foothold: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """This tick's eased velocity ``(B, 3)`` and yaw rate ``(B,)`` of every body, and which hit a blocked arc ``(B,)``.
 
         The intent's motion in the yaw-only body frame (+Z forward, -X right), less its part into a
         blocked arc (:func:`ecs_loco.core.arclimit.slide_off_blocked`), eased toward; followers are
-        still, or carried sideways with a strafing chain's root. Eases ``Motion.foothold_scale``
-        (:func:`ecs_loco.systems.footholds_ahead.foothold_scale`); changes no other state.
+        still, or carried sideways with a strafing chain's root. ``foothold`` ``(B,)``: this tick's
+        foothold slow-down (:func:`ecs_loco.systems.footholds_ahead.foothold_scale`). Changes no state.
         """
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
         wb = w.body_weight()
@@ -179,7 +179,7 @@ class Movement(LocomotionSystem):
         if any_set(I.turn != 0.0):
             full_rate = np.minimum(full_rate, turn_cap(w))
         # Eased toward the intent; a body moving into a blocked arc never coasts into it.
-        vel, yaw_rate = eased_motion(local, speed, cy, sy, foothold_scale(w), alpha, M.velocity, M.yaw_rate,
+        vel, yaw_rate = eased_motion(local, speed, cy, sy, foothold, alpha, M.velocity, M.yaw_rate,
                                      hit, I.turn, full_rate, leader)
         if not all_set(leader):
             # A strafing chain's sections are carried sideways with its root (``_sideways``):
@@ -195,28 +195,29 @@ class Movement(LocomotionSystem):
         :mod:`ecs_loco.core.full_move` does the motion, the reach and the margin screen of :meth:`run`
         for that case (sines, exponentials and the rotation before the move from numpy here). False,
         having changed no state (only the pose caches), wherever a rule it leaves out may apply:
-        a quadruped crawling this tick, a foothold slow-down, a move shortened or held, a margin to
-        measure. The numpy path then runs the whole tick. Followers move by run()'s numpy functions
+        a quadruped crawling this tick, a move shortened or held, a margin to measure. The numpy path then runs the whole tick. Followers move by run()'s numpy functions
         (still, carried, pulled after their leaders) between the first two calls; where some arc is
         blocked, every body's motion and move are run()'s numpy ones (:meth:`_asked`, :meth:`_moved`)
         and only the reach and the margin screen are compiled.
         """
         # A quadruped not crawling this tick walks by the common rules (crawl_scale leaves it alone).
-        if w.L == 0 or crawling(w) is not None or not foothold_steady(w):
+        if w.L == 0 or crawling(w) is not None:
             return False
+        # A foothold slow-down's scale, written only where the pass takes the tick.
+        foothold = foothold_eased(w)
         dt = float(w.dt)
         T, M, I, P = w.body[Transform], w.body[Motion], w.body[MovementIntent], w.body[Body]
         wb = w.body_weight()
         B = w.B
         if any_set(w.body[AwarenessCircle].blocked):
             # A blocked arc's slide is run()'s numpy motion and move (the estimate, kept to the bit in full).
-            vel, yaw_rate, hit = self._asked(w)
+            vel, yaw_rate, hit = self._asked(w, foothold)
             pos1, yaw1 = self._moved(w, T.position, T.yaw, vel * dt, yaw_rate * dt)
-            return self._reach_in_full(w, vel, yaw_rate, pos1, yaw1, hit, dt, wb)
+            return self._reach_in_full(w, vel, yaw_rate, pos1, yaw1, hit, foothold, dt, wb)
         cap = turn_cap(w) if any_set(I.turn) else wb  # (the kernel reads a cap only once a body turns)
         vel, yaw_rate, pos1, yaw1 = full_motion(
             I.strafe, I.forward, I.sprint, P.movement_speed, P.sprint_multiplier, wb, np.cos(T.yaw), np.sin(T.yaw),
-            M.foothold_scale, 1.0 - np.exp(-dt * P.turn_speed / wb), M.velocity, M.yaw_rate, I.turn, P.turn_rate_deg,
+            foothold, 1.0 - np.exp(-dt * P.turn_speed / wb), M.velocity, M.yaw_rate, I.turn, P.turn_rate_deg,
             cap, dt, T.position, T.yaw, np.empty((B, 3)), np.empty(B), np.empty((B, 3)), np.empty(B))
         leader = w.leader < 0
         if not all_set(leader):
@@ -227,11 +228,12 @@ class Movement(LocomotionSystem):
             if carried is not None:
                 vel[~leader] = carried[~leader]
             pos1, yaw1 = self._moved(w, T.position, T.yaw, vel * dt, yaw_rate * dt)
-        return self._reach_in_full(w, vel, yaw_rate, pos1, yaw1, None, dt, wb)
+        return self._reach_in_full(w, vel, yaw_rate, pos1, yaw1, None, foothold, dt, wb)
 
-    def _reach_in_full(self, w, vel, yaw_rate, pos1, yaw1, hit, dt, wb) -> bool:
+    def _reach_in_full(self, w, vel, yaw_rate, pos1, yaw1, hit, foothold, dt, wb) -> bool:
         """The move to ``pos1`` ``(B, 3)``, ``yaw1`` ``(B,)`` written, with ``vel``, ``yaw_rate`` and the
-        blocked ``hit`` ``(B,)`` (None: nothing blocked), where it is taken in full with no margin to measure.
+        blocked ``hit`` ``(B,)`` (None: nothing blocked) and the foothold slow-down ``foothold`` ``(B,)``,
+        where it is taken in full with no margin to measure.
 
         False, having changed no state but the pose caches, otherwise.
         """
@@ -253,6 +255,8 @@ class Movement(LocomotionSystem):
         if not full or not self._margin_clear(w, vel, dt, wb):
             return False
         M.blocked[:] = False if hit is None else hit
+        if foothold is not M.foothold_scale:
+            M.foothold_scale[:] = foothold
         T.rotation[:] = R1
         M.velocity[:] = vel
         M.yaw_rate[:] = yaw_rate

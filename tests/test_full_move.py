@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench import crowd
-from ecs_loco.components import AwarenessCircle, Motion, MovementIntent, TipConstraint, Transform
+from ecs_loco.components import AwarenessCircle, Body, Motion, MovementIntent, Target, TipConstraint, Transform
 from ecs_loco.core import full_move, jit, schedule
 from ecs_loco.systems import movement
 
@@ -182,9 +182,11 @@ def test_bad_shapes_and_indices_raise_on_either_kernels():
 @pytest.mark.parametrize(("n", "intent", "creature"), [
     (3, None, "spider"), (1, {"turn": 1.0, "forward": 0.6}, "spider"),
     (1, {"strafe": 1.0, "forward": 0.0}, "centipede")])
-def test_blocked_arcs_take_the_compiled_pass_with_the_same_bits(n, intent, creature, monkeypatch):
+def test_blocked_arcs_and_foothold_slow_downs_take_the_compiled_pass_with_the_same_bits(n, intent, creature,
+                                                                                       monkeypatch):
     """Ticks with blocked arcs (a sweep of blocked samples set before Movement reads them) move by the
-    numpy path's slide and move, then the compiled reach and screen: bit for bit the numpy path's."""
+    numpy path's slide and move, then the compiled reach and screen; ticks with a foothold slow-down
+    (poor scores set on some targets) pass the eased scale to the compiled motion: bit for bit the numpy path's."""
     run = movement.Movement.run
     motion: list[tuple] = []
 
@@ -197,9 +199,13 @@ def test_blocked_arcs_take_the_compiled_pass_with_the_same_bits(n, intent, creat
             blocked[:] = False
             blocked[np.arange(w.B), k] = True
             blocked[np.arange(w.B), (k + 1) % K] = True
+        if t % 11 in (3, 4, 5):  # a poor foothold for a few ticks: the bodies slow, then ease back
+            w.body[Body].adaptive_steps[:] = True
+            w.limb[Target].score[::3] = 0.0
         run(self, w)
         M = w.body[Motion]
-        motion.append((np.array(blocked), np.array(M.blocked), np.array(M.velocity), np.array(M.speed_scale)))
+        motion.append((np.array(blocked), np.array(M.blocked), np.array(M.velocity), np.array(M.speed_scale),
+                       np.array(M.foothold_scale)))
 
     monkeypatch.setattr(movement.Movement, "run", blocking)
     want, off, _ = _walk(n, 120, False, intent, monkeypatch, creature)
@@ -208,6 +214,7 @@ def test_blocked_arcs_take_the_compiled_pass_with_the_same_bits(n, intent, creat
     assert not off
     # Some tick the pass took had a body hit a blocked arc (its motion slid or stopped).
     assert any(took and m[1].any() for took, m in zip(on, motion)), "the pass should take a blocked tick"
+    assert any(took and (m[4] < 1.0).any() for took, m in zip(on, motion)), "and a foothold slow-down's"
     for t, (a, b) in enumerate(zip(want, got)):
         for x, y in zip(a, b):
             assert x.tobytes() == y.tobytes(), f"tick {t} differs"
