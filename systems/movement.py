@@ -119,11 +119,18 @@ class Movement(LocomotionSystem):
     def run(self, w: LocomotionWorld) -> None:
         if w.B == 0:
             return
+        self._motion = None
         if jit.ENABLED and _FULL.on and self._move_in_full(w):
             return
         dt = w.dt
         T, M, P = w.body[Transform], w.body[Motion], w.body[Body]
-        vel, yaw_rate, hit = self._asked(w, foothold_scale(w))
+        if self._motion is None:
+            vel, yaw_rate, hit = self._asked(w, foothold_scale(w))
+        else:  # the pass's motion, the same bits as _asked's (only the move's length was left to decide)
+            vel, yaw_rate, hit, foothold = self._motion
+            self._motion = None
+            if foothold is not M.foothold_scale:
+                M.foothold_scale[:] = foothold
         M.blocked[:] = hit
         d = vel * dt
         dyaw = yaw_rate * dt
@@ -253,6 +260,8 @@ class Movement(LocomotionSystem):
         R1 = poses.remember_rotation(gen, yaw1, T.pitch, T.roll, R1, None, None, trig_yaw)
         w.remember_hips(pos1, R1, hips1, fresh=True)  # the numpy path's estimate, if it runs
         if not full or not self._margin_clear(w, vel, dt, wb):
+            # run()'s numpy path takes this tick's motion as it is (not the move).
+            self._motion = (vel, yaw_rate, np.zeros(B, bool) if hit is None else hit, foothold)
             return False
         M.blocked[:] = False if hit is None else hit
         if foothold is not M.foothold_scale:
