@@ -221,3 +221,30 @@ def test_blocked_arcs_and_foothold_slow_downs_take_the_compiled_pass_with_the_sa
     for t, (a, b) in enumerate(zip(want_motion, motion)):
         for x, y in zip(a, b):
             assert x.tobytes() == y.tobytes(), f"tick {t}'s blocked samples or Motion differ"
+
+
+def test_the_slide_off_blocked_arcs_is_the_composition_of_the_arc_tests_bit_for_bit():
+    """``arclimit.slide_off_blocked`` takes the samples' offsets once; the same bits as its two arc tests."""
+    from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle, slide_off_blocked
+    from ecs_loco.core.vec import dot, norm
+    rng = np.random.default_rng(0)
+    for t in range(400):
+        B, K = int(rng.integers(1, 12)), int(rng.choice([8, 16, 32]))
+        blocked = rng.random((B, K)) < rng.choice([0.0, 0.05, 0.3, 1.0])
+        local = rng.normal(size=(B, 3)) * rng.choice([1e-9, 1.0, 3.0])
+        local[:, 1] = 0.0
+        if t % 7 == 0:
+            local[0] = 0.0
+        moving, hw = rng.random(B) < 0.9, rng.uniform(0.0, 40.0, B)
+        want, hit = local, np.zeros(B, bool)
+        if blocked.any():
+            half, angle = np.radians(hw), np.arctan2(local[:, 0], local[:, 2])
+            hit = moving & direction_blocked(blocked, angle, half)
+            if hit.any():
+                wall = nearest_blocked_angle(blocked, angle)
+                n = np.stack([np.sin(wall), np.zeros(B), np.cos(wall)], axis=-1)
+                slid = local - np.maximum(dot(local, n), 0.0)[:, None] * n
+                ok = (norm(slid) > 1e-6) & ~direction_blocked(blocked, np.arctan2(slid[:, 0], slid[:, 2]), half)
+                want = np.where(hit[:, None], np.where(ok[:, None], slid, 0.0), local)
+        got, got_hit = slide_off_blocked(blocked, local, moving, hw)
+        assert got.tobytes() == want.tobytes() and got_hit.tobytes() == hit.tobytes(), t

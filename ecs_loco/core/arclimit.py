@@ -92,11 +92,17 @@ def slide_off_blocked(blocked: np.ndarray, local: np.ndarray, moving: np.ndarray
     hit = np.zeros(B, bool)
     if not any_set(blocked):
         return local, hit
+    blocked = np.asarray(blocked, bool)
+    samples = sample_angles(blocked.shape[-1])
     half = np.radians(half_width_deg)
     angle = np.arctan2(local[:, 0], local[:, 2])
-    hit = moving & direction_blocked(blocked, angle, half)
+    # direction_blocked's and nearest_blocked_angle's offsets from every sample, taken once for both
+    diff = np.abs(wrap_angle(angle[:, None] - samples))
+    hit = moving & np.any(blocked & (diff <= np.asarray(half, np.float64)[:, None]), axis=-1)
     if any_set(hit):
-        wall = nearest_blocked_angle(blocked, angle)
+        diff = np.where(blocked, diff, np.inf)
+        idx = np.argmin(diff, axis=-1)
+        wall = np.where(np.isfinite(diff[np.arange(B), idx]), samples[idx], angle)
         n = np.stack([np.sin(wall), np.zeros(B), np.cos(wall)], axis=-1)
         into = np.maximum(dot(local, n), 0.0)
         slid = local - into[:, None] * n
