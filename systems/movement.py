@@ -168,7 +168,7 @@ class Movement(LocomotionSystem):
         T.yaw[:] = yaw1
 
     def _asked(self, w, foothold: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """This tick's eased velocity ``(B, 3)`` and yaw rate ``(B,)`` of every body, and which hit a blocked arc ``(B,)``.
+        """This tick's eased velocity ``(B, 3)`` and yaw rate ``(B,)``, and the bodies that hit a blocked arc ``(B,)``.
 
         The intent's motion in the yaw-only body frame (+Z forward, -X right), less its part into a
         blocked arc (:func:`ecs_loco.core.arclimit.slide_off_blocked`), eased toward; followers are
@@ -202,10 +202,12 @@ class Movement(LocomotionSystem):
         :mod:`ecs_loco.core.full_move` does the motion, the reach and the margin screen of :meth:`run`
         for that case (sines, exponentials and the rotation before the move from numpy here). False,
         having changed no state (only the pose caches), wherever a rule it leaves out may apply:
-        a quadruped crawling this tick, a move shortened or held, a margin to measure. The numpy path then runs the whole tick. Followers move by run()'s numpy functions
-        (still, carried, pulled after their leaders) between the first two calls; where some arc is
-        blocked, every body's motion and move are run()'s numpy ones (:meth:`_asked`, :meth:`_moved`)
-        and only the reach and the margin screen are compiled.
+        a quadruped crawling this tick, a move shortened or held, a margin to measure. The numpy path
+        then runs the whole tick, with this tick's motion handed over (``self._motion``). Followers
+        move by run()'s numpy functions (still, carried, pulled after their leaders) between the first
+        two calls; where some arc is blocked, every body's motion and move are run()'s numpy ones
+        (:meth:`_asked`, :meth:`_moved`) and only the reach and the margin screen are compiled. A
+        foothold slow-down's eased scale goes into the motion and is written only with the move.
         """
         # A quadruped not crawling this tick walks by the common rules (crawl_scale leaves it alone).
         if w.L == 0 or crawling(w) is not None:
