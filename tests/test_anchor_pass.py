@@ -122,3 +122,48 @@ def test_the_passes_name_the_argument_of_a_wrong_length_on_either_kernels():
             with pytest.raises(ValueError, match="every"):
                 anchor.score_targets(terrain, np.zeros((L, 3)), np.zeros((L, 3)), np.ones(L), np.ones(L),
                                      np.ones(L, bool), 0, 0, np.ones(L), np.zeros(L))
+
+
+def test_the_compiled_missed_foothold_pass_gives_the_numpy_bits_tick_by_tick(monkeypatch):
+    """Ticks where some target found no foothold stay in the compiled passes (``settle_missed``), bit for bit."""
+    from ecs_loco.core.compiled import anchor_miss
+
+    settled: dict[bool, list[bool]] = {True: [], False: []}
+    statuses: dict[bool, list[int]] = {True: [], False: []}
+    settle_into, place_into = anchor_miss.settle_into, anchor_twins.place_into
+
+    def counted(*args):
+        ok = settle_into(*args)
+        settled[jit.PASSES[PASS].enabled].append(bool(ok))
+        return ok
+
+    def placed(*args):
+        status = place_into(*args)
+        statuses[jit.PASSES[PASS].enabled].append(status)
+        return status
+
+    monkeypatch.setattr(anchor_miss, "settle_into", counted)
+    monkeypatch.setattr(anchor_twins, "place_into", placed)
+    intents = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
+               {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
+    terrain = _pits()
+
+    def make():
+        sim = Simulation(terrain, seed=3)
+        return sim, [sim.spawn("spider", x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
+
+    with jit.use(True):
+        pair = Lockstep(make, PASS)
+
+        def drive(sim):
+            t = pair.ticks
+            if t % 60 == 0:
+                for i, c in enumerate(pair.ids[pair.sims.index(sim)]):
+                    sim.drive(c, **intents[(t // 60 + i) % len(intents)])
+
+        pair.step(360, before=drive)
+        pair.close()
+    missed = statuses[True].count(1)
+    assert missed > 0, "no tick left a target without a foothold (the missed-foothold pass untested)"
+    # Every such tick took the compiled pass, and only with the pass on.
+    assert len(settled[True]) == missed and all(settled[True]) and not settled[False]

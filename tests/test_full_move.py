@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ecs_loco.bench import crowd
-from ecs_loco.components import MovementIntent
+from ecs_loco.components import AwarenessCircle, Body, Motion, MovementIntent, Target
 from ecs_loco.core import full_move, jit, schedule
 from ecs_loco.systems import movement
 
@@ -165,3 +165,80 @@ def test_bad_shapes_and_indices_raise_on_either_kernels():
                       np.empty(B)]
             with pytest.raises(ValueError, match="pos_out"):
                 full_move.full_motion(*motion)
+
+
+@pytest.mark.parametrize(("n", "intent", "creature"), [
+    (3, None, "spider"), (1, {"turn": 1.0, "forward": 0.6}, "spider"),
+    (1, {"strafe": 1.0, "forward": 0.0}, "centipede")])
+def test_blocked_arcs_and_foothold_slow_downs_take_the_compiled_pass_with_the_same_bits(n, intent, creature,
+                                                                                       monkeypatch):
+    """Ticks with blocked arcs (a sweep of blocked samples set before Movement reads them) move by the
+    numpy path's slide and move, then the compiled reach and screen; ticks with a foothold slow-down
+    (poor scores set on some targets) pass the eased scale to the compiled motion: bit for bit the numpy path's."""
+    run, move_in_full = movement.Movement.run, movement.Movement._move_in_full
+    ticks: dict[int, int] = {}
+    taken: list[tuple[bool, bool]] = []  # (a body hit a blocked arc, a body slowed) on ticks the pass took
+
+    def blocking(self, w):
+        t = ticks[id(w)] = ticks.get(id(w), -1) + 1
+        blocked = w.body[AwarenessCircle].blocked
+        K = blocked.shape[1]
+        if t % 5:  # every fifth tick as the ground leaves it
+            k = (t // 7 + np.arange(w.B) * 3) % K
+            blocked[:] = False
+            blocked[np.arange(w.B), k] = True
+            blocked[np.arange(w.B), (k + 1) % K] = True
+        if t % 11 in (3, 4, 5):  # a poor foothold for a few ticks: the bodies slow, then ease back
+            w.body[Body].adaptive_steps[:] = True
+            w.limb[Target].score[::3] = 0.0
+        run(self, w)
+
+    def counted(self, w):
+        done = move_in_full(self, w)
+        if done:
+            M = w.body[Motion]
+            taken.append((bool(M.blocked.any()), bool((M.foothold_scale < 1.0).any())))
+        return done
+
+    def hold(sim):
+        if intent is not None and pair.ticks >= 20:
+            I = sim.world.body[MovementIntent]
+            for k, v in intent.items():
+                getattr(I, k)[:] = v
+
+    monkeypatch.setattr(movement.Movement, "run", blocking)
+    monkeypatch.setattr(movement.Movement, "_move_in_full", counted)
+    with jit.use(True):
+        pair = Lockstep(lambda: crowd(n, seed=0, creature=creature), PASS)
+        pair.step(120, before=hold)
+        pair.close()
+    # Some tick the pass took had a body hit a blocked arc (its motion slid or stopped), and one a slow-down.
+    assert any(hit for hit, _ in taken), "the pass should take a blocked tick"
+    assert any(slow for _, slow in taken), "and a foothold slow-down's"
+
+
+def test_the_slide_off_blocked_arcs_is_the_composition_of_the_arc_tests_bit_for_bit():
+    """``arclimit.slide_off_blocked`` takes the samples' offsets once; the same bits as its two arc tests."""
+    from ecs_loco.core.arclimit import direction_blocked, nearest_blocked_angle, slide_off_blocked
+    from ecs_loco.core.vec import dot, norm
+    rng = np.random.default_rng(0)
+    for t in range(400):
+        B, K = int(rng.integers(1, 12)), int(rng.choice([8, 16, 32]))
+        blocked = rng.random((B, K)) < rng.choice([0.0, 0.05, 0.3, 1.0])
+        local = rng.normal(size=(B, 3)) * rng.choice([1e-9, 1.0, 3.0])
+        local[:, 1] = 0.0
+        if t % 7 == 0:
+            local[0] = 0.0
+        moving, hw = rng.random(B) < 0.9, rng.uniform(0.0, 40.0, B)
+        want, hit = local, np.zeros(B, bool)
+        if blocked.any():
+            half, angle = np.radians(hw), np.arctan2(local[:, 0], local[:, 2])
+            hit = moving & direction_blocked(blocked, angle, half)
+            if hit.any():
+                wall = nearest_blocked_angle(blocked, angle)
+                n = np.stack([np.sin(wall), np.zeros(B), np.cos(wall)], axis=-1)
+                slid = local - np.maximum(dot(local, n), 0.0)[:, None] * n
+                ok = (norm(slid) > 1e-6) & ~direction_blocked(blocked, np.arctan2(slid[:, 0], slid[:, 2]), half)
+                want = np.where(hit[:, None], np.where(ok[:, None], slid, 0.0), local)
+        got, got_hit = slide_off_blocked(blocked, local, moving, hw)
+        assert got.tobytes() == want.tobytes() and got_hit.tobytes() == hit.tobytes(), t
