@@ -51,16 +51,15 @@ from ecs_loco.core import jit
 from ecs_loco.core.arclimit import slide_off_blocked
 from ecs_loco.core.follow import follow_leaders
 from ecs_loco.core.frames import transform_rows
-from ecs_loco.core.full_move import full_motion, full_reach, margin_screen_clear
+from ecs_loco.core.full_move import full_motion, full_reach
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
 from ecs_loco.core.vec import all_set, any_set, filled
-from ecs_loco.core.schedule import move_screen
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.crawl import crawl_scale, crawling, hold_share
-from ecs_loco.systems.support import MarginBound, body_gate_strength, group_com, move_fraction, support_groups
+from ecs_loco.systems.crawl import crawl_scale, crawling
 from ecs_loco.systems.footholds_ahead import foothold_eased, foothold_scale
 from ecs_loco.systems.intent import asked_speed
+from ecs_loco.systems.short_move import margin_clear, stability_scale
 from ecs_loco.systems.turning import turn_cap
 
 if TYPE_CHECKING:  # annotations only
@@ -278,23 +277,8 @@ class Movement(LocomotionSystem):
 
     @staticmethod
     def _margin_clear(w, vel, dt, wb) -> bool:
-        """No support group's move ``vel * dt`` needs its margin measured (:meth:`_stability_scale` moves all in full).
-
-        ``vel`` ``(B, 3)``: the velocities (a chain's group moves as its root); ``wb`` ``(B,)``: the body
-        weights (``w.body_weight()``).
-        """
-        groups = support_groups(w)
-        P, I, tc = w.body[Body], w.body[MovementIntent], w.limb[TipConstraint]
-        bound = MarginBound.of(w, groups)
-        cols = (vel, np.hypot(I.forward, I.strafe), I.sprint, P.movement_speed, P.sprint_multiplier, wb, P.speed_gait,
-                P.stability_margin)
-        com, lift = w.com, P.stable_lift
-        if groups.G != w.B:  # a chain is one group, moved as its root (_stability_scale)
-            root = groups.root
-            cols, com, lift = tuple(c[root] for c in cols), group_com(w, groups), lift[root]
-        return margin_screen_clear(bound.limb_group, tc.planted, tc.held, bound.planted, bound.points, tc.position,
-                                   bound.margin, bound.com, com, cols[0], dt, *cols[1:], groups.footprint, lift,
-                                   groups.static)
+        """No support group's move ``vel * dt`` needs its margin measured (:func:`ecs_loco.systems.short_move.margin_clear`)."""
+        return margin_clear(w, vel, dt, wb)
 
     def _keep_turn(self, w, slowed, pos, yaw_full, yaw1, hips1, hips0, anchors):
         """Slowed or held leaders keep their full turn where every leg still reaches: a held turn stays smooth.
@@ -393,62 +377,9 @@ class Movement(LocomotionSystem):
         return chain_fraction_in_annulus(hips0, hips1, anchors, r_min, r_max, w.limb_body, w.chain_root)
 
     def _stability_scale(self, w, d) -> np.ndarray:
-        """Per-body fraction ``(B,)`` of this tick's move ``d`` ``(B, 3)`` that keeps the COM over the planted feet.
-
-        Only for ``stable_lift`` bodies with a foot of their support group in
-        the air (the polygon grows again when it lands; a body on all its feet
-        is the stability gate's business), and only as strictly as the gate
-        is at this speed. The margin after the move must stay at least half the
-        gate's required margin; a body whose queue front the gate refused last
-        tick (``TipConstraint.held``) stands still while Gait sways it over the
-        feet that will carry that step (a crawling one whose waiting leg has
-        room walks on at ``CRAWL_HOLD_SCALE`` where the move brings it over,
-        :func:`ecs_loco.systems.crawl.crawl_walk_on`). The margin is 1-Lipschitz in the centre of mass,
-        and planting a foot never lowers it, so a group whose last measured
-        margin, less how far its centre of mass has moved since, exceeds the
-        threshold by the length of the move is not measured, as long as none
-        of the feet planted then has lifted or moved (:class:`MarginBound`);
-        for the rest, the
-        margin of the moved COM is measured, and being concave along the move
-        (the polygon is convex), the linear interpolation between before and
-        after gives a safe fraction. A body already below the threshold may
-        only move where the margin grows. Uniform over a chain (one group).
-        """
-        out = filled(w.B, 1.0)
-        if w.L == 0:
-            return out
-        P = w.body[Body]
-        tc = w.limb[TipConstraint]
-        groups = support_groups(w)
-        root = groups.root
-        # A limb at the front of its queue that the gate refused last tick counts as lifted.
-        planted = tc.planted & ~tc.held
-        bound = MarginBound.of(w, groups)
-        com_all = group_com(w, groups)[:, [0, 2]]
-        m0 = bound.lower(w, groups, com_all)
-        strength = body_gate_strength(w, root)
-        step = np.hypot(d[root, 0], d[root, 2])
-        check, waits, m0, need = move_screen(groups.body_group[w.limb_body], planted, tc.held, m0, strength,
-                                             P.stability_margin[root], groups.footprint, step, P.stable_lift[root],
-                                             groups.static)
-        if not any_set(check):
-            return out
-        g = np.flatnonzero(check)
-        com = com_all[g]
-        moved = com + d[root[g]][:, [0, 2]]
-        t, m0, m1, measured = move_fraction(w, groups, g, planted, com, moved, need[g])
-        # Each bound is a margin (or a floor of it) where it was measured: the COM now
-        # where it was measured, else the moved one twice.
-        plain = ~waits[g]
-        a = np.where(measured[:, None], com, moved)
-        bound.remember(w, groups, g[plain], a[plain], m0[plain], moved[plain], m1[plain])
-        # A body whose queue front waits for support stands still while Gait sways it over;
-        # a crawling one walks on where its move brings the centre of mass over that support
-        # (``t`` above: the move only as far as the margin without the waiting leg grows or holds).
-        t = np.where(waits[g], np.minimum(t, hold_share(w, groups)[g]), t)
-        scale = filled(groups.G, 1.0)
-        scale[g] = t
-        return scale[groups.body_group]
+        """Per-body fraction ``(B,)`` of this tick's move ``d`` ``(B, 3)`` that keeps the COM over the planted feet
+        (:func:`ecs_loco.systems.short_move.stability_scale`: a compiled screen, then the exact rule)."""
+        return stability_scale(w, d)
 
     def _hips_after(self, w, est_hips, scale, pos1, yaw1):
         """Hips of the shortened move: the estimate's wherever a chain moves in full.
