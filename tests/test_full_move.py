@@ -242,3 +242,40 @@ def test_the_slide_off_blocked_arcs_is_the_composition_of_the_arc_tests_bit_for_
                 want = np.where(hit[:, None], np.where(ok[:, None], slid, 0.0), local)
         got, got_hit = slide_off_blocked(blocked, local, moving, hw)
         assert got.tobytes() == want.tobytes() and got_hit.tobytes() == hit.tobytes(), t
+
+
+
+@pytest.mark.parametrize(("n", "intent", "creature"), [
+    (3, None, "spider"), (3, {"turn": 1.0, "forward": 1.0}, "spider"),
+    (1, {"forward": 0.3, "strafe": 0.0}, "mech_spider"), (1, {"strafe": 1.0, "forward": 0.0}, "centipede")])
+def test_a_shortened_moves_margin_screen_gives_the_same_bits_on_and_off(n, intent, creature, monkeypatch):
+    """Two copies in lock step, the shortened move's compiled screen (``short_move``) off in the first: the
+    moves it calls clear, and those it leaves to the exact rule, give the numpy path's bits."""
+    from ecs_loco.systems import short_move
+    clear, exact = short_move.margin_clear, short_move.exact_stability_scale
+    seen = {"cleared": 0, "unsure": 0, "exact with the screen off": 0}
+
+    def screened(*args):
+        done = clear(*args)
+        seen["cleared" if done else "unsure"] += 1
+        return done
+
+    def counted(w, d):
+        if not jit.PASSES["short_move"].enabled:
+            seen["exact with the screen off"] += 1
+        return exact(w, d)
+
+    def hold(sim):
+        if intent is not None and pair.ticks >= 20:  # the autopilot's walk first, then the intent held
+            I = sim.world.body[MovementIntent]
+            for k, v in intent.items():
+                getattr(I, k)[:] = v
+
+    monkeypatch.setattr(short_move, "margin_clear", screened)
+    monkeypatch.setattr(short_move, "exact_stability_scale", counted)
+    with jit.use(True):
+        pair = Lockstep(lambda: crowd(n, seed=0, creature=creature), "short_move")
+        pair.step(150, before=hold)
+        pair.close()
+    assert seen["cleared"] > 0, seen  # some shortened move's screen was clear (the exact rule skipped)
+    assert seen["exact with the screen off"] >= seen["cleared"] + seen["unsure"], seen
