@@ -277,7 +277,11 @@ class Movement(LocomotionSystem):
 
     @staticmethod
     def _margin_clear(w, vel, dt, wb) -> bool:
-        """No support group's move ``vel * dt`` needs its margin measured (:func:`ecs_loco.systems.short_move.margin_clear`)."""
+        """No support group's move ``vel * dt`` needs its margin measured.
+
+        ``vel`` ``(B, 3)`` world frame, ``wb`` ``(B,)`` body weights
+        (:func:`ecs_loco.systems.short_move.margin_clear`).
+        """
         return margin_clear(w, vel, dt, wb)
 
     def _keep_turn(self, w, slowed, pos, yaw_full, yaw1, hips1, hips0, anchors):

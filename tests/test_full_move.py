@@ -58,7 +58,9 @@ def test_movement_gives_the_same_bits_with_its_compiled_common_case_on_and_off(n
                 getattr(I, k)[:] = v
 
     monkeypatch.setattr(movement.Movement, "_move_in_full", counted)
-    with jit.use(True):
+    # A shortened move's screen (``short_move``) asks the margin screen too: off here, so the calls counted
+    # are the pass's.
+    with jit.use(True), jit.without("short_move"):
         pair = Lockstep(lambda: crowd(n, seed=0, creature=creature), PASS)
         pair.step(150, before=hold)
         pair.close()
