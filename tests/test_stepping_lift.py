@@ -141,8 +141,9 @@ def test_an_imported_rig_gives_the_same_bits_with_the_compiled_clearance_pass_an
 
 
 def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_without(monkeypatch):
-    # With walls the pass and the shared ground query under the arc keep the numpy path; the moved candidates
-    # are still landed in one query (their walls checked per row).
+    # With walls the compiled pass measures the overlap and the legs of the steps it does not refuse are posed
+    # for the wall check; the shared ground query under the arc keeps the numpy path; the moved candidates are
+    # still landed in one query (their walls checked per row).
     def make() -> Simulation:
         t = Terrain.flat(40.0)
         for x in (-1.0, 0.0, 1.0):
@@ -154,10 +155,24 @@ def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_with
 
     with jit.use(True):
         pair = _Pair(monkeypatch, make)
+        terrain = pair.sims[1].world.terrain
+        checks = {"legs": 0, "blocked": 0}
+        blocked = terrain.segment_blocked
+
+        def counting_blocked(a, b):
+            got = blocked(a, b)
+            if np.ndim(a) == 4:  # the wall check of the posed stepping legs (entries, moments, bones, 3)
+                checks["legs"] += len(a)
+                checks["blocked"] += int(np.count_nonzero(got.any(axis=(1, 2))))
+            return got
+
+        monkeypatch.setattr(terrain, "segment_blocked", counting_blocked)
         pair.step(80)
-        assert pair.sims[1].world.terrain.can_block()
+        assert terrain.can_block()
         assert pair.lifts > 0 and pair.landed > 0
-        assert pair.entries == 0 and pair.shared == 0
+        assert pair.entries > 0 and pair.shared == 0
+        # The pass's entries reach the wall check, and some of their legs are blocked by a wall.
+        assert checks["legs"] > 0 and checks["blocked"] > 0
         pair.close()
 
 

@@ -305,7 +305,7 @@ class LegClearance:
         # The other legs are posed at the first wave's moments for every row, at the rest only for the rows
         # that measure a candidate there. With a handful of lifting legs one pass over all moments costs less than two.
         upfront = len(waves) == 1 or n < WAVE_MIN_ENTRIES
-        compiled = lift_pass.fused() and not walls and len(me_frame) == 5
+        compiled = lift_pass.fused() and len(me_frame) == 5  # no FABRIK rows (their frames have 8 parts)
         shared = lift_pass.PASS.enabled and not walls  # each candidate's ground asked once for all its routes
         pose_others(np.arange(n), np.arange(Sp) if upfront else waves[0])
         ready = np.full(n, upfront)
@@ -329,26 +329,32 @@ class LegClearance:
                     if len(unposed):
                         pose_others(unposed, rest)
                         ready[unposed] = True
-                if compiled:  # the arc, pose and overlap below in one compiled pass (with no walls to check)
+                def posed(k: np.ndarray) -> np.ndarray:
+                    """``(len(k), len(wv), J, 3)`` world joints of the entries ``todo[k]`` at this wave's moments."""
+                    tip = arc_point(lift_off[q[k]][:, None, :], cand[todo[k]][:, None, :], ws[None, :],
+                                    h[todo[k]][:, None], (UP + tilt[todo[k]])[:, None, :])
+                    frame = tuple(np.take(frame_w, q[k], axis=1).reshape(len(frame_w), -1, 3))
+                    return self.pose(w, np.repeat(idx[q[k]], len(wv)), None, None, tip.reshape(-1, 3),
+                                     frame).reshape(len(k), len(wv), J, 3)
+
+                if compiled:  # the arc, pose and overlap below in one compiled pass
                     got = lift_pass.measure(w, self._inner, idx, q, cand[todo], h[todo], UP + tilt[todo], lift_off,
                                             ws, frame_w, r_self, others, r_others, allowed, exact[q], wv)
+                    # A refused step (inf) stays refused whatever the walls: only the others are posed for them.
+                    check = np.flatnonzero(~walled[q] & np.isfinite(got)) if walls else None
+                    legs = posed(check) if walls else None
                 else:
-                    tip = arc_point(lift_off[q][:, None, :], cand[todo][:, None, :], ws[None, :], h[todo][:, None],
-                                    (UP + tilt[todo])[:, None, :])
-                    frame = tuple(np.take(frame_w, q, axis=1).reshape(len(frame_w), -1, 3))
-                    me = self.pose(w, np.repeat(idx[q], len(wv)), None, None, tip.reshape(-1, 3),
-                                   frame).reshape(len(q), len(wv), J, 3)
+                    me = posed(np.arange(len(q)))
                     got = excess_overlap(me, r_self, others, r_others, allowed, q, exact[q], wv)
+                    check = np.flatnonzero(~walled[q]) if walls else None
+                    legs = me[check] if walls else None
                 # Only how far beyond zero matters: a step within what is allowed is clear however wide its gap.
                 over[todo] = np.maximum(over[todo], got)
-                if walls:
+                if walls and len(check):
                     # The whole leg, not only its foot, passes clear of untraversable obstacles (unless
                     # it touches one already at lift-off).
-                    check = np.flatnonzero(~walled[q])
-                    if len(check):
-                        legs = me[check]
-                        blocked[todo[check]] |= w.terrain.segment_blocked(legs[..., :-1, :],
-                                                                          legs[..., 1:, :]).any(axis=(1, 2))
+                    blocked[todo[check]] |= w.terrain.segment_blocked(legs[..., :-1, :],
+                                                                      legs[..., 1:, :]).any(axis=(1, 2))
                 todo = todo[exact[q] | (over[todo] <= 0.0)]
             if walls:
                 over = np.where(blocked, np.maximum(over, 0.0) + tuning.obstacle_penalty, over)
