@@ -16,6 +16,7 @@ entry by entry.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -146,8 +147,8 @@ def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_with
     # still landed in one query (their walls checked per row).
     def make() -> Simulation:
         t = Terrain.flat(40.0)
-        for x in (-1.0, 0.0, 1.0):
-            t.add_box((x, 0.1, 1.2), (0.3, 0.2, 0.3), untraversable=True)
+        for x in (-1.0, 0.0, 1.0):  # beams at the knees' height: many a foreseen leg passes through one
+            t.add_box((x, 0.6, 0.6), (0.3, 0.6, 0.3), untraversable=True)
         sim = Simulation(t)
         for x in (-1.0, 1.0):
             sim.drive(sim.spawn("spider", x=x, z=-1.0), forward=1.0, turn=0.1)
@@ -161,7 +162,7 @@ def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_with
 
         def counting_blocked(a, b):
             got = blocked(a, b)
-            if np.ndim(a) == 4:  # the wall check of the posed stepping legs (entries, moments, bones, 3)
+            if sys._getframe(1).f_code.co_name == "worst":  # the clearance's wall check of the foreseen legs
                 checks["legs"] += len(a)
                 checks["blocked"] += int(np.count_nonzero(got.any(axis=(1, 2))))
             return got
