@@ -337,12 +337,13 @@ class LegClearance:
                     return self.pose(w, np.repeat(idx[q[k]], len(wv)), None, None, tip.reshape(-1, 3),
                                      frame).reshape(len(k), len(wv), J, 3)
 
-                if compiled:  # the arc, pose and overlap below in one compiled pass
+                if compiled:  # the arc, pose and overlap below in one compiled pass (the legs kept for walls)
+                    kept = np.empty((len(q), len(wv), J, 3)) if walls else None
                     got = lift_pass.measure(w, self._inner, idx, q, cand[todo], h[todo], UP + tilt[todo], lift_off,
-                                            ws, frame_w, r_self, others, r_others, allowed, exact[q], wv)
-                    # A refused step (inf) stays refused whatever the walls: only the others are posed for them.
+                                            ws, frame_w, r_self, others, r_others, allowed, exact[q], wv, kept)
+                    # A refused step (inf) stays refused whatever the walls: only the others' legs are checked.
                     check = np.flatnonzero(~walled[q] & np.isfinite(got)) if walls else None
-                    legs = posed(check) if walls else None
+                    legs = kept[check] if walls else None
                 else:
                     me = posed(np.arange(len(q)))
                     got = excess_overlap(me, r_self, others, r_others, allowed, q, exact[q], wv)

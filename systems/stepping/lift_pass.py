@@ -8,8 +8,10 @@ with the compiled kernels :func:`measure` does all three for the whole batch
 in one call (:mod:`ecs_loco.core.compiled.clearance_pass`), with the same
 bits. The numpy path stays the one source of the rules and the reference
 ``tests/test_stepping_lift.py`` compares this with, tick by tick. A batch
-whose legs the IK solves by FABRIK, or measured on ground with walls (whose
-check needs every posed leg), keeps the numpy path.
+whose legs the IK solves by FABRIK keeps the numpy path. On ground with walls
+the pass also hands back the posed legs of the steps it did not refuse for
+the wall check, which stays numpy (a refused step stays refused whatever
+the walls).
 
 With this switch on (on either kernel path), a candidate step tried on
 several routes also asks the ground under its path once
@@ -78,7 +80,8 @@ def _kernels() -> ModuleType:
 def measure(w: LocomotionWorld, inner: tuple[np.ndarray, np.ndarray, np.ndarray], idx: np.ndarray,
             row: np.ndarray, cand: np.ndarray, h: np.ndarray, up: np.ndarray, lift_off: np.ndarray,
             progress: np.ndarray, frame: np.ndarray, ra: np.ndarray, others: np.ndarray, r_others: np.ndarray,
-            allowed: np.ndarray, exact: np.ndarray, moments: np.ndarray) -> np.ndarray:
+            allowed: np.ndarray, exact: np.ndarray, moments: np.ndarray,
+            kept: np.ndarray | None = None) -> np.ndarray:
     """``(m,)`` m: the worst overlap past what is allowed of ``m`` candidate steps, as the numpy path measures it
     (``arc_point``, ``LegClearance.pose``, ``excess_overlap``).
 
@@ -88,7 +91,8 @@ def measure(w: LocomotionWorld, inner: tuple[np.ndarray, np.ndarray, np.ndarray]
     ``(S,)``; ``frame`` ``(5, n, S, 3)`` the rows' ``LegClearance.frame`` at those moments (no FABRIK rows);
     ``ra`` ``(n, J-1)``, ``others`` ``(n, K, S_b, J, 3)``, ``r_others`` ``(n, K, J-1)``, ``allowed``
     ``(n, K)``, ``exact`` ``(m,)`` bool and ``moments`` ``(S,)`` int64 as in
-    :func:`ecs_loco.core.clearance.excess_overlap`.
+    :func:`ecs_loco.core.clearance.excess_overlap`; ``kept`` ``(m, S, J, 3)`` C-contiguous float64, when
+    given: filled with the posed legs of the entries not refused (``LegClearance.pose``'s bits).
     """
     by, counts, start = inner
     as_int = np.intp
@@ -102,4 +106,4 @@ def measure(w: LocomotionWorld, inner: tuple[np.ndarray, np.ndarray, np.ndarray]
         np.ascontiguousarray(w.inner_local, np.float64), np.ascontiguousarray(ra, np.float64),
         np.ascontiguousarray(others, np.float64), np.ascontiguousarray(r_others, np.float64),
         np.ascontiguousarray(allowed, np.float64), np.ascontiguousarray(exact, np.bool_),
-        np.ascontiguousarray(moments, as_int))
+        np.ascontiguousarray(moments, as_int), kept)

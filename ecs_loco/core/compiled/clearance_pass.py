@@ -81,11 +81,12 @@ def _pose_at(frame, r, s, lift_off, cand, h, up, progress, mid_row, inner_at, in
 
 @batched(rows=0, weight=64)  # an entry posed and measured against the other legs at up to tens of moments
 def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner_at, inner_count, by, inner_joint,
-                     inner_segment, inner_local, ra, b, rb, allowed, exact, moments, slack):
+                     inner_segment, inner_local, ra, b, rb, allowed, exact, moments, slack, kept):
     m, S = row.shape[0], progress.shape[0]
     K, Jb = b.shape[1], b.shape[3]
     Ja = b.shape[3]
     out = np.empty(m)
+    keep = kept.shape[0] > 0
     for i in prange(m):
         A, B, C, T, H = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
         mid, tip = np.empty((1, 3)), np.empty((1, 3))
@@ -103,6 +104,10 @@ def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner
             _pose_at(frame, r, s, lift_off, cand[i], h[i], up[i], progress[s], mid_row, inner_at, inner_count, by,
                      inner_joint, inner_segment, inner_local, A, B, C, T, H, hw, pw, mid, tip, pose)
             ai = pose[0]
+            if keep:
+                for x in range(Ja):
+                    for c in range(3):
+                        kept[i, s, x, c] = ai[x, c]
             alo0 = alo1 = alo2 = np.inf
             ahi0 = ahi1 = ahi2 = -np.inf
             for x in range(Ja):
@@ -165,7 +170,7 @@ def foreseen_excess(row: np.ndarray, cand: np.ndarray, h: np.ndarray, up: np.nda
                     progress: np.ndarray, frame: np.ndarray, mid_row: np.ndarray, inner_at: np.ndarray,
                     inner_count: np.ndarray, by: np.ndarray, inner_joint: np.ndarray, inner_segment: np.ndarray,
                     inner_local: np.ndarray, ra: np.ndarray, b: np.ndarray, rb: np.ndarray, allowed: np.ndarray,
-                    exact: np.ndarray, moments: np.ndarray) -> np.ndarray:
+                    exact: np.ndarray, moments: np.ndarray, kept: np.ndarray | None = None) -> np.ndarray:
     """``(m,)`` m: ``excess_overlap`` of ``m`` entries' stepping legs posed on their arcs at ``S`` moments.
 
     Entry ``i`` is row ``row[i]`` ``(m,)`` int (of ``n`` stepping legs) stepping to ``cand[i]`` ``(m, 3)``
@@ -176,7 +181,12 @@ def foreseen_excess(row: np.ndarray, cand: np.ndarray, h: np.ndarray, up: np.nda
     ``by[inner_at[r]:inner_at[r] + inner_count[r]]`` into ``inner_joint``, ``inner_segment`` ``(E,)`` and
     ``inner_local`` ``(E, 3)``. ``ra``, ``b``, ``rb``, ``allowed``, ``exact`` and ``moments`` as in
     :func:`ecs_loco.core.clearance.excess_overlap` (``b`` ``(n, K, S_b, J, 3)``, the stepping legs' ``J``
-    joint slots).
+    joint slots). ``kept`` ``(m, S, J, 3)`` world frame, when given: filled with each entry's posed leg at
+    each moment it was measured at (an entry refused at its first moment too close, ``inf``, leaves the later
+    ones unwritten), the bits of ``LegClearance.pose``.
     """
+    if kept is None:
+        kept = np.empty((0, progress.shape[0], b.shape[3], 3))
     return _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner_at, inner_count, by,
-                            inner_joint, inner_segment, inner_local, ra, b, rb, allowed, exact, moments, BOUND_SLACK)
+                            inner_joint, inner_segment, inner_local, ra, b, rb, allowed, exact, moments, BOUND_SLACK,
+                            kept)
