@@ -16,6 +16,7 @@ entry by entry.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -141,12 +142,13 @@ def test_an_imported_rig_gives_the_same_bits_with_the_compiled_clearance_pass_an
 
 
 def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_without(monkeypatch):
-    # With walls the pass and the shared ground query under the arc keep the numpy path; the moved candidates
-    # are still landed in one query (their walls checked per row).
+    # With walls the compiled pass measures the overlap and the legs of the steps it does not refuse are posed
+    # for the wall check; the shared ground query under the arc keeps the numpy path; the moved candidates are
+    # still landed in one query (their walls checked per row).
     def make() -> Simulation:
         t = Terrain.flat(40.0)
-        for x in (-1.0, 0.0, 1.0):
-            t.add_box((x, 0.1, 1.2), (0.3, 0.2, 0.3), untraversable=True)
+        for x in (-1.0, 0.0, 1.0):  # beams at the knees' height: many a foreseen leg passes through one
+            t.add_box((x, 0.6, 0.6), (0.3, 0.6, 0.3), untraversable=True)
         sim = Simulation(t)
         for x in (-1.0, 1.0):
             sim.drive(sim.spawn("spider", x=x, z=-1.0), forward=1.0, turn=0.1)
@@ -154,10 +156,24 @@ def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_with
 
     with jit.use(True):
         pair = _Pair(monkeypatch, make)
+        terrain = pair.sims[1].world.terrain
+        checks = {"legs": 0, "blocked": 0}
+        blocked = terrain.segment_blocked
+
+        def counting_blocked(a, b):
+            got = blocked(a, b)
+            if sys._getframe(1).f_code.co_name == "worst":  # the clearance's wall check of the foreseen legs
+                checks["legs"] += len(a)
+                checks["blocked"] += int(np.count_nonzero(got.any(axis=(1, 2))))
+            return got
+
+        monkeypatch.setattr(terrain, "segment_blocked", counting_blocked)
         pair.step(80)
-        assert pair.sims[1].world.terrain.can_block()
+        assert terrain.can_block()
         assert pair.lifts > 0 and pair.landed > 0
-        assert pair.entries == 0 and pair.shared == 0
+        assert pair.entries > 0 and pair.shared == 0
+        # The pass's entries reach the wall check, and some of their legs are blocked by a wall.
+        assert checks["legs"] > 0 and checks["blocked"] > 0
         pair.close()
 
 
