@@ -177,7 +177,11 @@ class Stepping(LocomotionSystem):
         trigger, timed = rhythm_trigger(w, turn_trigger(w, trigger), dist, stretch, step_size)
         # Planted legs closing on each other: the one further behind its target steps first.
         self._clearance.refresh(w)
+        asked = trigger
         trigger = self._touch(w, self._clearance.partners, planted, trigger, dist / np.maximum(step_size, 1e-9))
+        # A leg stepping out of a closing pair (FABRIK legs only) goes as a due step: staying planted brings the
+        # pair into each other, so the clearance holds it only from a step into another leg, as it holds a due one.
+        closing = trigger & ~asked
         if tc.blocking.any():
             # A planted leg in the way of a strained one goes first when it steps (gate.lift_queue), while a
             # planted leg of its creature still waits.
@@ -200,7 +204,7 @@ class Stepping(LocomotionSystem):
             # A leg the rhythm has due goes in its window (rhythm_trigger): the clearance routes it, and holds
             # it only from a step into another leg while waiting costs its leg nothing.
             dest, ok, raise_by, lean = self._clearance.clear(w, idx, b, duration, dest, ok,
-                                                             due=timed[idx] | tc.blocking[idx])
+                                                             due=timed[idx] | tc.blocking[idx] | closing[idx])
             cand[idx[~ok]] = False
             idx, duration, dest, raise_by, lean = idx[ok], duration[ok], dest[ok], raise_by[ok], lean[ok]
         nominal = w.limb_weight() / P.step_speed[lb]
