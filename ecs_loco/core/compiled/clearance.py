@@ -109,10 +109,68 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
     return True
 
 
+@kernel
+def _moment_excess(ai, ra, ra_max, r, bs_all, rb, allowed, moment, worst, slack, stop):
+    """One moment of a leg ``ai`` ``(Ja, 3)`` (radii ``ra[r]``, the largest ``ra_max``) against the ``K`` other
+    legs ``bs_all[r, k, moment]`` ``(Jb, 3)`` (radii ``rb[r, k]``): ``(worst, hit)``, the worst excess over
+    ``allowed[r, k]`` found so far (``worst`` coming in) and whether a pair came too close where ``stop``."""
+    Ja, K, Jb = ai.shape[0], bs_all.shape[1], bs_all.shape[3]
+    hit = False
+    alo0 = alo1 = alo2 = np.inf
+    ahi0 = ahi1 = ahi2 = -np.inf
+    for x in range(Ja):
+        alo0, ahi0 = min(alo0, ai[x, 0]), max(ahi0, ai[x, 0])
+        alo1, ahi1 = min(alo1, ai[x, 1]), max(ahi1, ai[x, 1])
+        alo2, ahi2 = min(alo2, ai[x, 2]), max(ahi2, ai[x, 2])
+    for k in range(K):
+        al = allowed[r, k]
+        floor = worst if worst > 0.0 else 0.0
+        rb_max = -np.inf
+        for y in range(Jb - 1):
+            rb_max = maximum(rb_max, rb[r, k, y])
+        bs, bk = bs_all[r, k, moment], rb[r, k]
+        blo0 = blo1 = blo2 = np.inf
+        bhi0 = bhi1 = bhi2 = -np.inf
+        for y in range(Jb):
+            blo0, bhi0 = min(blo0, bs[y, 0]), max(bhi0, bs[y, 0])
+            blo1, bhi1 = min(blo1, bs[y, 1]), max(bhi1, bs[y, 1])
+            blo2, bhi2 = min(blo2, bs[y, 2]), max(bhi2, bs[y, 2])
+        g0 = max(max(blo0 - ahi0, alo0 - bhi0), 0.0)
+        g1 = max(max(blo1 - ahi1, alo1 - bhi1), 0.0)
+        g2 = max(max(blo2 - ahi2, alo2 - bhi2), 0.0)
+        if ((ra_max + rb_max) - al) - math.sqrt((g0 * g0 + g1 * g1) + g2 * g2) + slack < floor:
+            continue  # nothing of this pair could come deeper than what is already found
+        depth = -np.inf
+        for x in range(Ja - 1):
+            for y in range(Jb - 1):
+                # The bones' own boxes first: most pairs of two legs' bones are far apart.
+                h0 = max(max(min(bs[y, 0], bs[y + 1, 0]) - max(ai[x, 0], ai[x + 1, 0]),
+                             min(ai[x, 0], ai[x + 1, 0]) - max(bs[y, 0], bs[y + 1, 0])), 0.0)
+                h1 = max(max(min(bs[y, 1], bs[y + 1, 1]) - max(ai[x, 1], ai[x + 1, 1]),
+                             min(ai[x, 1], ai[x + 1, 1]) - max(bs[y, 1], bs[y + 1, 1])), 0.0)
+                h2 = max(max(min(bs[y, 2], bs[y + 1, 2]) - max(ai[x, 2], ai[x + 1, 2]),
+                             min(ai[x, 2], ai[x + 1, 2]) - max(bs[y, 2], bs[y + 1, 2])), 0.0)
+                if ((ra[r, x] + bk[y]) - al) - math.sqrt((h0 * h0 + h1 * h1) + h2 * h2) + slack < floor:
+                    continue
+                d = (ra[r, x] + bk[y]) - _segment_distance(ai, x, bs, y)
+                if d > depth:
+                    depth = d
+                if stop and d - al > 0.0:
+                    hit = True
+                    break
+            if hit:
+                break
+        if hit:
+            return worst, True
+        v = depth - al
+        if v > worst:
+            worst = v
+    return worst, False
+
+
 @batched(rows=0, weight=64)  # a leg against the other legs' bones at up to tens of moments
 def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
-    K, Jb = b.shape[1], b.shape[3]
     out = np.empty(m)
     for i in prange(m):
         r = row[i]
@@ -125,55 +183,7 @@ def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
         worst = -np.inf
         for s in range(S):
             ai = a[i, s]
-            alo0 = alo1 = alo2 = np.inf
-            ahi0 = ahi1 = ahi2 = -np.inf
-            for x in range(Ja):
-                alo0, ahi0 = min(alo0, ai[x, 0]), max(ahi0, ai[x, 0])
-                alo1, ahi1 = min(alo1, ai[x, 1]), max(ahi1, ai[x, 1])
-                alo2, ahi2 = min(alo2, ai[x, 2]), max(ahi2, ai[x, 2])
-            for k in range(K):
-                al = allowed[r, k]
-                floor = worst if worst > 0.0 else 0.0
-                rb_max = -np.inf
-                for y in range(Jb - 1):
-                    rb_max = maximum(rb_max, rb[r, k, y])
-                bs, bk = b[r, k, moments[s]], rb[r, k]
-                blo0 = blo1 = blo2 = np.inf
-                bhi0 = bhi1 = bhi2 = -np.inf
-                for y in range(Jb):
-                    blo0, bhi0 = min(blo0, bs[y, 0]), max(bhi0, bs[y, 0])
-                    blo1, bhi1 = min(blo1, bs[y, 1]), max(bhi1, bs[y, 1])
-                    blo2, bhi2 = min(blo2, bs[y, 2]), max(bhi2, bs[y, 2])
-                g0 = max(max(blo0 - ahi0, alo0 - bhi0), 0.0)
-                g1 = max(max(blo1 - ahi1, alo1 - bhi1), 0.0)
-                g2 = max(max(blo2 - ahi2, alo2 - bhi2), 0.0)
-                if ((ra_max + rb_max) - al) - math.sqrt((g0 * g0 + g1 * g1) + g2 * g2) + slack < floor:
-                    continue  # nothing of this pair could come deeper than what is already found
-                depth = -np.inf
-                for x in range(Ja - 1):
-                    for y in range(Jb - 1):
-                        # The bones' own boxes first: most pairs of two legs' bones are far apart.
-                        h0 = max(max(min(bs[y, 0], bs[y + 1, 0]) - max(ai[x, 0], ai[x + 1, 0]),
-                                     min(ai[x, 0], ai[x + 1, 0]) - max(bs[y, 0], bs[y + 1, 0])), 0.0)
-                        h1 = max(max(min(bs[y, 1], bs[y + 1, 1]) - max(ai[x, 1], ai[x + 1, 1]),
-                                     min(ai[x, 1], ai[x + 1, 1]) - max(bs[y, 1], bs[y + 1, 1])), 0.0)
-                        h2 = max(max(min(bs[y, 2], bs[y + 1, 2]) - max(ai[x, 2], ai[x + 1, 2]),
-                                     min(ai[x, 2], ai[x + 1, 2]) - max(bs[y, 2], bs[y + 1, 2])), 0.0)
-                        if ((ra[r, x] + bk[y]) - al) - math.sqrt((h0 * h0 + h1 * h1) + h2 * h2) + slack < floor:
-                            continue
-                        d = (ra[r, x] + bk[y]) - _segment_distance(ai, x, bs, y)
-                        if d > depth:
-                            depth = d
-                        if stop and d - al > 0.0:
-                            hit = True
-                            break
-                    if hit:
-                        break
-                if hit:
-                    break
-                v = depth - al
-                if v > worst:
-                    worst = v
+            worst, hit = _moment_excess(ai, ra, ra_max, r, b, rb, allowed, moments[s], worst, slack, stop)
             if hit:
                 break
         if hit:

@@ -27,7 +27,7 @@ from ecs_loco.core.chain import LENGTH_FLOOR, STRAIGHT
 from ecs_loco.core.clearance import BOUND_SLACK
 from ecs_loco.core.compiled._numba import batched, kernel, maximum, prange
 from ecs_loco.core.compiled.chain import _place_inner
-from ecs_loco.core.compiled.clearance import _segment_distance
+from ecs_loco.core.compiled.clearance import _moment_excess
 from ecs_loco.core.compiled.ik import _solve_row
 
 __all__ = ["foreseen_excess"]
@@ -83,7 +83,6 @@ def _pose_at(frame, r, s, lift_off, cand, h, up, progress, mid_row, inner_at, in
 def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner_at, inner_count, by, inner_joint,
                      inner_segment, inner_local, ra, b, rb, allowed, exact, moments, slack, kept):
     m, S = row.shape[0], progress.shape[0]
-    K, Jb = b.shape[1], b.shape[3]
     Ja = b.shape[3]
     out = np.empty(m)
     keep = kept.shape[0] > 0
@@ -108,55 +107,7 @@ def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner
                 for x in range(Ja):
                     for c in range(3):
                         kept[i, s, x, c] = ai[x, c]
-            alo0 = alo1 = alo2 = np.inf
-            ahi0 = ahi1 = ahi2 = -np.inf
-            for x in range(Ja):
-                alo0, ahi0 = min(alo0, ai[x, 0]), max(ahi0, ai[x, 0])
-                alo1, ahi1 = min(alo1, ai[x, 1]), max(ahi1, ai[x, 1])
-                alo2, ahi2 = min(alo2, ai[x, 2]), max(ahi2, ai[x, 2])
-            for k in range(K):
-                al = allowed[r, k]
-                floor = worst if worst > 0.0 else 0.0
-                rb_max = -np.inf
-                for y in range(Jb - 1):
-                    rb_max = maximum(rb_max, rb[r, k, y])
-                bs, bk = b[r, k, moments[s]], rb[r, k]
-                blo0 = blo1 = blo2 = np.inf
-                bhi0 = bhi1 = bhi2 = -np.inf
-                for y in range(Jb):
-                    blo0, bhi0 = min(blo0, bs[y, 0]), max(bhi0, bs[y, 0])
-                    blo1, bhi1 = min(blo1, bs[y, 1]), max(bhi1, bs[y, 1])
-                    blo2, bhi2 = min(blo2, bs[y, 2]), max(bhi2, bs[y, 2])
-                g0 = max(max(blo0 - ahi0, alo0 - bhi0), 0.0)
-                g1 = max(max(blo1 - ahi1, alo1 - bhi1), 0.0)
-                g2 = max(max(blo2 - ahi2, alo2 - bhi2), 0.0)
-                if ((ra_max + rb_max) - al) - math.sqrt((g0 * g0 + g1 * g1) + g2 * g2) + slack < floor:
-                    continue  # nothing of this pair could come deeper than what is already found
-                depth = -np.inf
-                for x in range(Ja - 1):
-                    for y in range(Jb - 1):
-                        # The bones' own boxes first: most pairs of two legs' bones are far apart.
-                        h0 = max(max(min(bs[y, 0], bs[y + 1, 0]) - max(ai[x, 0], ai[x + 1, 0]),
-                                     min(ai[x, 0], ai[x + 1, 0]) - max(bs[y, 0], bs[y + 1, 0])), 0.0)
-                        h1 = max(max(min(bs[y, 1], bs[y + 1, 1]) - max(ai[x, 1], ai[x + 1, 1]),
-                                     min(ai[x, 1], ai[x + 1, 1]) - max(bs[y, 1], bs[y + 1, 1])), 0.0)
-                        h2 = max(max(min(bs[y, 2], bs[y + 1, 2]) - max(ai[x, 2], ai[x + 1, 2]),
-                                     min(ai[x, 2], ai[x + 1, 2]) - max(bs[y, 2], bs[y + 1, 2])), 0.0)
-                        if ((ra[r, x] + bk[y]) - al) - math.sqrt((h0 * h0 + h1 * h1) + h2 * h2) + slack < floor:
-                            continue
-                        d = (ra[r, x] + bk[y]) - _segment_distance(ai, x, bs, y)
-                        if d > depth:
-                            depth = d
-                        if stop and d - al > 0.0:
-                            hit = True
-                            break
-                    if hit:
-                        break
-                if hit:
-                    break
-                v = depth - al
-                if v > worst:
-                    worst = v
+            worst, hit = _moment_excess(ai, ra, ra_max, r, b, rb, allowed, moments[s], worst, slack, stop)
             if hit:
                 break
         if hit:
