@@ -48,12 +48,12 @@ from ecs_loco.components import (
     Transform,
 )
 from ecs_loco.core import jit
-from ecs_loco.core.arclimit import slide_off_blocked
+from ecs_loco.core.arclimit import slide_kept, slide_off_blocked, slide_walls
 from ecs_loco.core.follow import follow_leaders
-from ecs_loco.core.frames import transform_rows
 from ecs_loco.core.full_move import full_motion, full_reach
 from ecs_loco.core.motion import asked_motion, eased_motion
 from ecs_loco.core.reach import chain_fraction_in_annulus, leaves_reach
+from ecs_loco.core.short_move import hips_moved, turn_kept
 from ecs_loco.core.vec import all_set, any_set, filled
 from ecs_loco.systems.base import LocomotionSystem
 from ecs_loco.systems.crawl import crawl_scale, crawling
@@ -67,6 +67,10 @@ if TYPE_CHECKING:  # annotations only
 
 PASS = jit.register_pass("full_move", "Movement: single leaders moving in full, in ecs_loco.core.full_move's passes")
 _FULL = jit.TWINS["ecs_loco.core.full_move.full_motion"]  # wired (and not switched off alone)
+jit.register_pass("slide_off", "Movement: the slide off a blocked arc, two compiled calls around numpy's arctangents",
+                  twins=(slide_walls, slide_kept))
+jit.register_pass("short_hips", "Movement: a shortened move's hips and its turn retry's reach test, one call each",
+                  twins=(hips_moved, turn_kept))
 
 
 class Movement(LocomotionSystem):
@@ -302,20 +306,11 @@ class Movement(LocomotionSystem):
         yaw_try = np.where(retry, yaw_full, yaw1)
         T = w.body[Transform]
         R = w.poses.rotation(yaw_try, T.pitch, T.roll)
-        rows = np.flatnonzero(retry[w.limb_body])
-        h = transform_rows(R, pos, w.limb_body[rows], w.rest_root[rows])
-        r_min, r_max = w.reach_band(w.body[Body].stretch_limit[w.limb_body])
-        r_min, r_max = r_min[rows], r_max[rows]
-        bad = leaves_reach(hips0[rows], h, anchors[rows], r_max, r_min)
-        fail = np.zeros(w.B, bool)
-        fail[w.limb_body[rows[bad]]] = True
-        kept = retry & ~fail
-        if not any_set(kept):
+        hips = np.empty_like(hips1)
+        if not turn_kept(R, pos, w.limb_body, w.rest_root, retry, hips0, anchors, w.reach, w.min_reach,
+                         float(w.tuning.world.fold_margin), w.body[Body].stretch_limit, hips1, hips, kept):
             return yaw1, hips1, kept
         yaw1 = np.where(kept, yaw_try, yaw1)
-        hips = np.array(hips1)
-        sel = kept[w.limb_body[rows]]
-        hips[rows[sel]] = h[sel]
         return yaw1, w.poses.remember_hips(pos, w.poses.rotation(yaw1, T.pitch, T.roll), hips, fresh=True), kept
 
     @staticmethod
@@ -398,10 +393,7 @@ class Movement(LocomotionSystem):
         if not any_set(short):
             return est_hips  # the pose is the estimate's, bit for bit, and its hips are remembered
         R1 = w.poses.rotation(yaw1, w.body[Transform].pitch, w.body[Transform].roll)
-        rows = np.flatnonzero(short[w.limb_body])
-        hips = np.array(est_hips)
-        if len(rows):
-            hips[rows] = transform_rows(R1, pos1, w.limb_body[rows], w.rest_root[rows])
+        hips = hips_moved(R1, pos1, w.limb_body, w.rest_root, short, est_hips, np.empty_like(est_hips))
         return w.poses.remember_hips(pos1, R1, hips, fresh=True)
 
     def _guard(self, w, hips0, hips1, anchors, pos0, yaw0, pos1, yaw1):

@@ -808,6 +808,85 @@ def _margin_screen_clear(rng):
                           com, velocity, 1.0 / 60.0, *cols), {})}
 
 
+def _slide_case(rng, B, K, share, scale):
+    from ecs_loco.core.arclimit import _sample_trig
+    blocked = rng.random((B, K)) < share
+    local = rng.normal(size=(B, 3)) * scale
+    local[:, 1] = 0.0
+    local[:3] = 0.0
+    local[3] = -0.0
+    samples, sin_s, cos_s = _sample_trig(K)
+    half = np.radians(rng.uniform(0.0, 40.0, B))
+    half[5] = np.nan
+    return blocked, local, rng.random(B) < 0.9, samples, sin_s, cos_s, half
+
+
+@inputs("ecs_loco.core.arclimit.slide_walls")
+def _slide_walls(rng):
+    def case(B, K, share, scale):
+        blocked, local, moving, samples, sin_s, cos_s, half = _slide_case(rng, B, K, share, scale)
+        angle = np.arctan2(local[:, 0], local[:, 2])
+        return ((blocked, samples, sin_s, cos_s, angle, half, moving, local, np.empty(B, bool), np.empty((B, 3))),
+                {})
+    return {"few blocked": case(200, 16, 0.05, 1.0), "many blocked": case(200, 32, 0.4, 3.0),
+            "all blocked, slow": case(50, 8, 1.0, 1e-9), "none blocked": case(20, 16, 0.0, 1.0)}
+
+
+@inputs("ecs_loco.core.arclimit.slide_kept")
+def _slide_kept(rng):
+    from ecs_loco.core.arclimit import slide_walls
+
+    def case(B, K, share, scale):
+        blocked, local, moving, samples, sin_s, cos_s, half = _slide_case(rng, B, K, share, scale)
+        hit, slid = np.empty(B, bool), np.empty((B, 3))
+        with jit.use(False):
+            slide_walls(blocked, samples, sin_s, cos_s, np.arctan2(local[:, 0], local[:, 2]), half, moving, local,
+                        hit, slid)
+        return ((blocked, samples, np.arctan2(slid[:, 0], slid[:, 2]), half, hit, slid, local, np.empty((B, 3))), {})
+    return {"few blocked": case(200, 16, 0.05, 1.0), "many blocked": case(200, 32, 0.4, 3.0),
+            "all blocked, slow": case(50, 8, 1.0, 1e-6)}
+
+
+def _short_move_legs(rng, B=40, L=320):
+    lb = np.sort(rng.integers(0, B, L))
+    yaw, pitch, roll = rng.uniform(-3, 3, B), rng.uniform(-0.3, 0.3, B), rng.uniform(-0.3, 0.3, B)
+    R = frames.body_rotation(yaw, pitch, roll)
+    pos = rng.normal(size=(B, 3)) * 5.0
+    rest = rng.normal(size=(L, 3)) * 0.3
+    return B, L, lb, R, pos, rest
+
+
+@inputs("ecs_loco.core.short_move.hips_moved")
+def _hips_moved(rng):
+    B, L, lb, R, pos, rest = _short_move_legs(rng)
+    hips = rng.normal(size=(L, 3))
+    return {"some moved": ((R, pos, lb, rest, rng.random(B) < 0.4, hips, np.empty((L, 3))), {}),
+            "none moved": ((R, pos, lb, rest, np.zeros(B, bool), hips, np.empty((L, 3))), {}),
+            "no limbs": ((R, pos, lb[:0], rest[:0], np.ones(B, bool), hips[:0], np.empty((0, 3))), {})}
+
+
+@inputs("ecs_loco.core.short_move.turn_kept")
+def _turn_kept(rng):
+    B, L, lb, R, pos, rest = _short_move_legs(rng)
+    reach = rng.uniform(0.6, 1.2, L)
+    min_reach = reach * rng.uniform(0.05, 0.3, L)
+    hips0 = frames.transform_rows(R, pos + 0.01 * rng.normal(size=(B, 3)), lb, rest)
+    way = rng.normal(size=(L, 3))
+    way /= np.linalg.norm(way, axis=1, keepdims=True)
+    # Anchors about the middle of each band, a few near its ends: some bodies keep the pose, some fail.
+    anchors = hips0 + way * (rng.uniform(0.2, 1.05, L) * reach)[:, None]
+    stretch = rng.uniform(0.8, 1.3, B)
+    stretch[7] = np.nan
+    hips1 = rng.normal(size=(L, 3))
+
+    def case(retry, anchors=anchors):
+        return ((R, pos, lb, rest, retry, hips0, anchors, reach, min_reach, 0.05, stretch, hips1, np.empty((L, 3)),
+                 np.empty(B, bool)), {})
+    return {"some retried": case(rng.random(B) < 0.6), "all retried": case(np.ones(B, bool)),
+            "all kept": case(np.ones(B, bool), anchors=hips0 + way * (0.6 * reach)[:, None]),
+            "none retried": case(np.zeros(B, bool))}
+
+
 @inputs("ecs_loco.core.turning.turn_lead_angle")
 def _turn_lead_angle(rng):
     B, L, lb, omega, speed, radius = _turning(rng)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from ecs_loco.core import (
     anchor,
     arc,
+    arclimit,
     chain,
     clearance,
     clip,
@@ -29,6 +30,7 @@ from ecs_loco.core import (
     reach,
     rhythm,
     schedule,
+    short_move,
     support,
     trigger,
     turning,
@@ -37,6 +39,7 @@ from ecs_loco.core import (
 from ecs_loco.core.compiled import anchor as anchor_twins
 from ecs_loco.core.compiled import anchor_miss as anchor_miss_twins
 from ecs_loco.core.compiled import arc as arc_twins
+from ecs_loco.core.compiled import arclimit as arclimit_twins
 from ecs_loco.core.compiled import chain as chain_twins
 from ecs_loco.core.compiled import clearance as clearance_twins
 from ecs_loco.core.compiled import clip as clip_twins
@@ -52,6 +55,7 @@ from ecs_loco.core.compiled import motion as motion_twins
 from ecs_loco.core.compiled import reach as reach_twins
 from ecs_loco.core.compiled import rhythm as rhythm_twins
 from ecs_loco.core.compiled import schedule as schedule_twins
+from ecs_loco.core.compiled import short_move as short_move_twins
 from ecs_loco.core.compiled import support as support_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
 from ecs_loco.core.compiled import trigger as trigger_twins
@@ -112,6 +116,11 @@ wire(follow.follow_leaders, follow_twins.follow_leaders, follow_twins.follow_lea
 wire(full_move.full_motion, full_move_twins.full_motion, full_move_twins.full_motion_applies)
 wire(full_move.full_reach, full_move_twins.full_reach, full_move_twins.full_reach_applies)
 wire(full_move.margin_screen_clear, full_move_twins.margin_screen_clear, full_move_twins.margin_screen_clear_applies)
+# ...the slide off a blocked arc (around numpy's arctangents), and a shortened move's hips and turn retry.
+wire(arclimit.slide_walls, arclimit_twins.slide_walls, arclimit_twins.slide_walls_applies)
+wire(arclimit.slide_kept, arclimit_twins.slide_kept, arclimit_twins.slide_kept_applies)
+wire(short_move.hips_moved, short_move_twins.hips_moved, short_move_twins.hips_moved_applies)
+wire(short_move.turn_kept, short_move_twins.turn_kept, short_move_twins.turn_kept_applies)
 
 # Anchoring: targets, turning terms, foothold scores.
 wire(footing.rest_targets, footing_twins.rest_targets)
