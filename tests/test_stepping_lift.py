@@ -16,7 +16,6 @@ entry by entry.
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -44,15 +43,23 @@ def _state(w) -> list[bytes]:
 
 
 class _Pair:
-    """Two copies of one world, the second measuring candidate steps in the compiled pass; counts its entries."""
+    """Two copies of one world, the second measuring candidate steps in the compiled pass; counts its entries.
+
+    ``kept``: the posed legs ``(k, S, J, 3)`` the pass's last call handed back for the steps it did not refuse
+    (its ``kept`` output, for the wall check), or None.
+    """
 
     def __init__(self, monkeypatch, make) -> None:
         self.entries = self.shared = self.landed = 0
+        self.kept = None
         measure, shared, land = lift_pass.measure, lift_pass.shared_heights, Moves._land
 
         def counting(*args):
             got = measure(*args)
             self.entries += len(got)
+            kept = args[16] if len(args) > 16 else None
+            if kept is not None:
+                self.kept = kept[np.isfinite(got)].copy()
             return got
 
         def counting_shared(*args):
@@ -161,10 +168,16 @@ def test_a_walk_among_walls_gives_the_same_bits_with_the_shared_queries_and_with
         blocked = terrain.segment_blocked
 
         def counting_blocked(a, b):
+            # The clearance's wall check of the foreseen legs is the call given the legs the pass handed back
+            # (``measure``'s ``kept``): its segments' starts are those legs' joints but the tips, row by row.
             got = blocked(a, b)
-            if sys._getframe(1).f_code.co_name == "worst":  # the clearance's wall check of the foreseen legs
-                checks["legs"] += len(a)
-                checks["blocked"] += int(np.count_nonzero(got.any(axis=(1, 2))))
+            kept = pair.kept
+            if kept is not None and np.ndim(a) == 4 and np.shape(a)[1:] == kept[:, :, :-1].shape[1:]:
+                rows = {leg.tobytes() for leg in kept[:, :, :-1]}
+                if len(a) and all(np.ascontiguousarray(leg).tobytes() in rows for leg in a):
+                    checks["legs"] += len(a)
+                    checks["blocked"] += int(np.count_nonzero(got.any(axis=(1, 2))))
+                    pair.kept = None
             return got
 
         monkeypatch.setattr(terrain, "segment_blocked", counting_blocked)
