@@ -39,7 +39,9 @@ _EMPTY = np.zeros(0)
 _EMPTY.setflags(write=False)
 
 
-def _bare(terrain):
+def bare_field(terrain: object) -> tuple | None:
+    """The ground's bare heightfield as ``(field, bounds)`` (its optional member ``bare_heightfield``), or None
+    where it has none (a mesh, obstacles): only a bare heightfield is read by the compiled loops."""
     member = getattr(terrain, "bare_heightfield", None)
     return None if member is None else member()
 
@@ -52,7 +54,7 @@ def place_targets_applies(terrain, position, cos_yaw, sin_yaw, ground_speed, vel
     ``start`` and ``every``, and fewer limbs than :data:`ecs_loco.core.jit.PARALLEL_ROWS` (the loops are
     serial: a crowd that large keeps the reference, whose kernels have parallel builds)."""
     return (len(limb_body) < jit.PARALLEL_ROWS and type(start) is int and type(every) is int
-            and _bare(terrain) is not None)
+            and bare_field(terrain) is not None)
 
 
 def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, speed_scale, yaw_rate,
@@ -72,11 +74,11 @@ def place_targets(terrain, position, cos_yaw, sin_yaw, ground_speed, velocity, s
         ca, sa = np.cos(angle), np.sin(angle)
     else:
         ca = sa = angle
-    args = (*_grid(terrain), position, cos_yaw, sin_yaw, velocity, speed_scale, movement_speed, weight, sprint,
+    args = (*field_args(terrain), position, cos_yaw, sin_yaw, velocity, speed_scale, movement_speed, weight, sprint,
             sprint_multiplier, step_size, limb_body, rest_offset, displacement, height, hips, reach, fade,
             bool(flags & 2), turns, ca, sa)
     tail = (*_place_knobs(knobs), new, hit, normal_y, targets, grounded, edge, score, start, every,
-            *_score_knobs(terms))
+            *score_knobs(terms))
     status = place_into(*args, _EMPTY, False, *tail)
     if status == 2:
         # Some lead near its cap: its length from numpy (the loop left the leads' x, z in new's columns).
@@ -104,9 +106,11 @@ def _raise_place(given: dict) -> None:
 _LAST: dict[str, tuple] = {}
 
 
-def _grid(terrain) -> tuple:
-    """The bare heightfield's grid and footprint as the loops take them."""
-    field, bounds = _bare(terrain)
+def field_args(terrain: object) -> tuple:
+    """The bare heightfield's grid and footprint as the loops take them, their first twelve arguments:
+    ``(table, nx, nz, x0, z0, x1, z1, cell, bx0, bx1, bz0, bz1)`` (world frame, m; remembered for the last
+    ground). ``terrain`` must have a bare heightfield (:func:`bare_field` not None)."""
+    field, bounds = bare_field(terrain)
     last = _LAST.get("grid")
     if last is None or last[0] is not field or last[1] is not bounds:
         last = _LAST["grid"] = (field, bounds, (field.table, field.nx, field.nz, field.x0, field.z0, field.x1,
@@ -122,7 +126,10 @@ def _place_knobs(knobs) -> tuple:
     return last[1]
 
 
-def _score_knobs(terms) -> tuple:
+def score_knobs(terms: object) -> tuple:
+    """The numbers of the foothold score's terms (``foothold_score.ScoreTerms``) as the scoring loops take them:
+    ``(radii, ring_x, ring_z, jump_high, jump span, min_normal_y, normal span, 1 - reach_good, reach_close,
+    reach_close span)`` (remembered for the last terms)."""
     last = _LAST.get("terms")
     if last is None or last[0] is not terms:
         t, lo = terms, terms.min_normal_y
@@ -331,13 +338,13 @@ def score_targets_applies(terrain, position, hips, reach, normal_y, grounded, st
     """A ground that is a bare heightfield, whole-number ``start``, ``every``, and fewer targets than
     :data:`ecs_loco.core.jit.PARALLEL_ROWS` (as :func:`place_targets_applies`)."""
     return (len(position) < jit.PARALLEL_ROWS and type(start) is int and type(every) is int
-            and _bare(terrain) is not None)
+            and bare_field(terrain) is not None)
 
 
 def score_targets(terrain, position, hips, reach, normal_y, grounded, start, every, edge, score, *, terms=None):
     """``anchor.score_targets`` on a bare heightfield in one loop."""
-    ok = score_into(*_grid(terrain), position, hips, reach, normal_y, grounded, start, every,
-                    *_score_knobs(DEFAULT_TERMS if terms is None else terms), edge, score)
+    ok = score_into(*field_args(terrain), position, hips, reach, normal_y, grounded, start, every,
+                    *score_knobs(DEFAULT_TERMS if terms is None else terms), edge, score)
     if not ok:
         check_score_args(position, hips, reach, normal_y, grounded, start, every, edge, score)  # the named error
     return edge, score

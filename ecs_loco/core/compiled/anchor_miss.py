@@ -17,7 +17,7 @@ import numpy as np
 from ecs_loco.core import jit
 from ecs_loco.core.anchor import check_settle_args
 from ecs_loco.core.compiled._numba import kernel
-from ecs_loco.core.compiled.anchor import _bare, _grid, _score_knobs, ring_edge, score_rows
+from ecs_loco.core.compiled.anchor import bare_field, field_args, ring_edge, score_knobs, score_rows
 from ecs_loco.core.compiled.foothold import score_of
 from ecs_loco.core.compiled.terrain import height_normal_at
 from ecs_loco.core.footing import min_normal_y
@@ -40,15 +40,15 @@ def settle_missed_applies(terrain, hips, reach, new, hit, normal_y, targets, gro
     """A ground that is a bare heightfield, whole-number ``start``, ``every`` and ``samples``, and fewer targets
     than :data:`ecs_loco.core.jit.PARALLEL_ROWS` (as ``place_targets_applies``)."""
     return (len(targets) < jit.PARALLEL_ROWS and type(start) is int and type(every) is int and type(samples) is int
-            and samples >= 1 and _bare(terrain) is not None)
+            and samples >= 1 and bare_field(terrain) is not None)
 
 
 def settle_missed(terrain, hips, reach, new, hit, normal_y, targets, grounded, edge, score, start, every, samples,
                   max_slope_deg, terms):
     """``anchor.settle_missed`` on a bare heightfield in one compiled loop."""
-    ok = settle_into(*_grid(terrain), hips, reach, new, hit, normal_y, _steps(samples),
+    ok = settle_into(*field_args(terrain), hips, reach, new, hit, normal_y, _steps(samples),
                      min_normal_y(max_slope_deg), min_normal_y(terms.max_slope_deg), targets, grounded, start, every,
-                     *_score_knobs(terms), edge, score)
+                     *score_knobs(terms), edge, score)
     if not ok:
         check_settle_args(hips, reach, new, hit, normal_y, targets, grounded, edge, score, start, every, samples)
         raise AssertionError("settle_missed: the compiled loop refused arguments the reference accepts")
