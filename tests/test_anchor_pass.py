@@ -34,25 +34,33 @@ def _pits(extent=6.0, cell=0.125):
     return Terrain.from_heights(np.where(inside, -0.8, 0.0), cell, origin=(-extent, -extent))
 
 
-@pytest.mark.parametrize("creature", ["spider", "alien_crab"])
-def test_the_compiled_anchoring_passes_give_the_numpy_bits_tick_by_tick(creature, monkeypatch):
-    statuses: dict[bool, list[int]] = {True: [], False: []}
-    place_into = anchor_twins.place_into
+#: The walkers' intents in turn, each held 60 ticks: turning while sprinting (the turn lead near its cap),
+#: strafing (the stagger fades), straight on, and backing off sideways while turning.
+INTENTS = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
+           {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
 
-    def counted(*args):
-        status = place_into(*args)
-        statuses[jit.PASSES[PASS].enabled].append(status)
-        return status
 
-    monkeypatch.setattr(anchor_twins, "place_into", counted)
-    intents = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
-               {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
+def _logging(monkeypatch, module, name: str) -> dict[bool, list]:
+    """Patch ``module.name`` to log what each call returns under whether the pass was on; the log."""
+    log: dict[bool, list] = {True: [], False: []}
+    original = getattr(module, name)
+
+    def logged(*args):
+        got = original(*args)
+        log[jit.PASSES[PASS].enabled].append(got)
+        return got
+
+    monkeypatch.setattr(module, name, logged)
+    return log
+
+
+def _walk_among_pits(creature: str, ticks: int = 360) -> None:
+    """Two ``creature`` walk the pits taking :data:`INTENTS` in turn, in lock step with the pass on and off."""
     terrain = _pits()
 
     def make():
         sim = Simulation(terrain, seed=3)
-        ids = [sim.spawn(creature, x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
-        return sim, ids
+        return sim, [sim.spawn(creature, x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
 
     with jit.use(True):
         pair = Lockstep(make, PASS)
@@ -61,10 +69,16 @@ def test_the_compiled_anchoring_passes_give_the_numpy_bits_tick_by_tick(creature
             t = pair.ticks
             if t % 60 == 0:
                 for i, c in enumerate(pair.ids[pair.sims.index(sim)]):
-                    sim.drive(c, **intents[(t // 60 + i) % len(intents)])
+                    sim.drive(c, **INTENTS[(t // 60 + i) % len(INTENTS)])
 
-        pair.step(360, before=drive)
+        pair.step(ticks, before=drive)
         pair.close()
+
+
+@pytest.mark.parametrize("creature", ["spider", "alien_crab"])
+def test_the_compiled_anchoring_passes_give_the_numpy_bits_tick_by_tick(creature, monkeypatch):
+    statuses = _logging(monkeypatch, anchor_twins, "place_into")
+    _walk_among_pits(creature)
     ran = statuses[True]
     assert len(ran) >= 360  # the compiled pass took every tick (a bare heightfield)
     assert not statuses[False]  # and none with the pass off
@@ -128,41 +142,9 @@ def test_the_compiled_missed_foothold_pass_gives_the_numpy_bits_tick_by_tick(mon
     """Ticks where some target found no foothold stay in the compiled passes (``settle_missed``), bit for bit."""
     from ecs_loco.core.compiled import anchor_miss
 
-    settled: dict[bool, list[bool]] = {True: [], False: []}
-    statuses: dict[bool, list[int]] = {True: [], False: []}
-    settle_into, place_into = anchor_miss.settle_into, anchor_twins.place_into
-
-    def counted(*args):
-        ok = settle_into(*args)
-        settled[jit.PASSES[PASS].enabled].append(bool(ok))
-        return ok
-
-    def placed(*args):
-        status = place_into(*args)
-        statuses[jit.PASSES[PASS].enabled].append(status)
-        return status
-
-    monkeypatch.setattr(anchor_miss, "settle_into", counted)
-    monkeypatch.setattr(anchor_twins, "place_into", placed)
-    intents = [{"forward": 1.0, "turn": 1.0, "sprint": True}, {"strafe": 1.0}, {"forward": 1.0},
-               {"forward": -0.7, "strafe": 0.7, "turn": -1.0}]
-    terrain = _pits()
-
-    def make():
-        sim = Simulation(terrain, seed=3)
-        return sim, [sim.spawn("spider", x=x, z=z, heading_deg=h) for x, z, h in ((0.3, -2.0, 0.0), (-2.0, 0.0, 70.0))]
-
-    with jit.use(True):
-        pair = Lockstep(make, PASS)
-
-        def drive(sim):
-            t = pair.ticks
-            if t % 60 == 0:
-                for i, c in enumerate(pair.ids[pair.sims.index(sim)]):
-                    sim.drive(c, **intents[(t // 60 + i) % len(intents)])
-
-        pair.step(360, before=drive)
-        pair.close()
+    settled = _logging(monkeypatch, anchor_miss, "settle_into")
+    statuses = _logging(monkeypatch, anchor_twins, "place_into")
+    _walk_among_pits("spider")
     missed = statuses[True].count(1)
     assert missed > 0, "no tick left a target without a foothold (the missed-foothold pass untested)"
     # Every such tick took the compiled pass, and only with the pass on.
