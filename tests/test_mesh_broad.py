@@ -19,15 +19,7 @@ from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.core.mesh.broad import SCAN_CELLS, build_broad, candidates, unbinned  # noqa: E402
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh  # noqa: E402
 
-
-def _turn(yaw_deg: float, pitch_deg: float, t) -> np.ndarray:
-    a, b = np.radians(yaw_deg), np.radians(pitch_deg)
-    ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
-    rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
-    m = np.eye(4)
-    m[:3, :3] = ry @ rx
-    m[:3, 3] = t
-    return m
+from mesh_scenes import turn  # noqa: E402
 
 
 def _grounds(seed: int) -> tuple[MeshGround, MeshGround]:
@@ -50,9 +42,9 @@ def _grounds(seed: int) -> tuple[MeshGround, MeshGround]:
             c = np.array([r.uniform(-9, 9), r.uniform(-0.6, 0.2), r.uniform(-9, 9)])
             g.add_mesh(*sphere_mesh(c, float(r.uniform(0.3, 2.5))), raised=True, material="rock")
         slab = g.add_mesh(*box_mesh(np.zeros(3), np.array([3.0, 0.3, 2.0]), 0.0), raised=True)
-        g.set_transform(slab, _turn(20.0, 25.0, (2.0, 0.8, -3.0)))
+        g.set_transform(slab, turn(20.0, 25.0, (2.0, 0.8, -3.0)))
         pad = g.add_mesh(*box_mesh(np.zeros(3), np.array([2.0, 0.2, 2.0]), 0.0), raised=True, moving=True)
-        g.set_transform(pad, _turn(10.0, 0.0, (-4.0, 0.5, 4.0)))
+        g.set_transform(pad, turn(10.0, 0.0, (-4.0, 0.5, 4.0)))
         out.append(g)
     return out[0], out[1]
 
@@ -110,7 +102,7 @@ def test_a_mesh_moved_after_packing_is_tested_by_every_query_and_answers_stay_th
     rng = np.random.default_rng(3)
     p = rng.uniform((-11, -1.0, -11), (11, 2.0, 11), (2000, 3))
     for step in range(3):
-        m = _turn(30.0 * step, 0.0, (1.5 * step - 2.0, 0.3, 2.0 - step))
+        m = turn(30.0 * step, 0.0, (1.5 * step - 2.0, 0.3, 2.0 - step))
         grid.set_transform(rock, m)
         full.set_transform(rock, m)
         _same(grid.ground_at(p[:, 0], p[:, 2], below=p[:, 1]), full.ground_at(p[:, 0], p[:, 2], below=p[:, 1]))

@@ -27,6 +27,7 @@ from ecs_loco.creatures import REFERENCE_CREATURES
 from ecs_loco.scenarios import SCENARIOS
 
 from mesh_reference import point_triangle_distance, ray_hits, sphere_hits
+from mesh_scenes import square_floor, turn
 
 
 def _soup(seed: int, m: int = 200) -> tuple[np.ndarray, np.ndarray]:
@@ -41,21 +42,11 @@ def _rays(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
     return rng.uniform(-3.0, 3.0, (n, 3)), d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-def _turn(yaw_deg: float, pitch_deg: float, t) -> np.ndarray:
-    a, b = np.radians(yaw_deg), np.radians(pitch_deg)
-    ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
-    rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
-    m = np.eye(4)
-    m[:3, :3] = ry @ rx
-    m[:3, 3] = t
-    return m
-
-
 @pytest.mark.parametrize("both_sides", [False, True])
 def test_ray_casts_match_brute_force_on_a_moved_triangle_soup(both_sides):
     v, f = _soup(1)
     ground = MeshGround(v, f, material="rock")
-    m = _turn(30.0, 20.0, (0.3, -0.2, 0.5))
+    m = turn(30.0, 20.0, (0.3, -0.2, 0.5))
     ground.set_transform(0, m)
     world = (v @ m[:3, :3].T + m[:3, 3])[f]
     o, d = _rays(2, 600)
@@ -212,8 +203,7 @@ def test_every_reference_creature_walks_every_scenario_on_its_triangle_copy_as_o
 
 
 def _floor() -> MeshGround:
-    v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
-    return MeshGround(v, [[0, 2, 1], [0, 3, 2]], material="grass")
+    return square_floor(10.0, material="grass")
 
 
 def _floor_and_bridge() -> MeshGround:
@@ -372,14 +362,13 @@ def test_a_gltf_level_loads_every_mesh_node_with_its_world_transform_and_flags(t
 
 
 def test_a_mesh_moved_between_ticks_moves_its_casts():
-    v = np.array([[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]], float)
-    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])
+    g = square_floor(2.0)
     pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([1.0, 0.2, 1.0]), 0.0), raised=True)
     assert g.ground_at(0.0, 0.0)[0] == pytest.approx(0.2)
-    g.set_transform(pad, _turn(45.0, 0.0, (1.0, 0.3, 0.0)))
+    g.set_transform(pad, turn(45.0, 0.0, (1.0, 0.3, 0.0)))
     assert g.ground_at(1.0, 0.0)[0] == pytest.approx(0.5)
     assert g.ground_at(0.0, 0.0)[0] == pytest.approx(0.0)
-    assert np.array_equal(g.transform(pad), _turn(45.0, 0.0, (1.0, 0.3, 0.0)))
+    assert np.array_equal(g.transform(pad), turn(45.0, 0.0, (1.0, 0.3, 0.0)))
 
 
 def test_moving_a_packed_mesh_updates_its_placement_as_packing_afresh_would():
@@ -387,12 +376,11 @@ def test_moving_a_packed_mesh_updates_its_placement_as_packing_afresh_would():
 
     from ecs_loco.core.mesh.scene import pack
 
-    v = np.array([[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]], float)
-    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])
+    g = square_floor(2.0)
     pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([1.0, 0.2, 1.0]), 0.0), raised=True)
     g.add_mesh(*sphere_mesh(np.array([3.0, 0.0, 0.0]), 0.5))
     g.ground_at(0.0, 0.0)  # packed
-    for m in (_turn(45.0, 0.0, (1.0, 0.3, 0.0)), _turn(0.0, 10.0, (0.0, 0.5, 0.2))):
+    for m in (turn(45.0, 0.0, (1.0, 0.3, 0.0)), turn(0.0, 10.0, (0.0, 0.5, 0.2))):
         g.set_transform(pad, m)
         fresh = pack(g._meshes)
         for f in fields(fresh):
@@ -402,8 +390,7 @@ def test_moving_a_packed_mesh_updates_its_placement_as_packing_afresh_would():
 
 
 def test_a_spider_on_a_moving_platform_rides_it_and_keeps_walking():
-    v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
-    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]])
+    g = square_floor(10.0)
     pad = g.add_mesh(*box_mesh(np.array([0.0, 0.1, 0.0]), np.array([4.0, 0.2, 4.0]), 0.0), raised=True, moving=True)
     sim = Simulation(g, seed=0)
     s = sim.spawn("spider", x=0.0, z=0.0)
@@ -442,7 +429,7 @@ def test_the_range_bound_of_a_heightfield_copy_is_finite_and_holds():
         y, hit = g.ground_at(sx, sz)
         assert hit.all() and y.max() - y.min() <= bound[i] + 1e-12
     assert np.isinf(g.ground_range_bound(15.0, 25.0, 0.0, 1.0))  # beyond the footprint
-    g.set_transform(0, _turn(10.0, 0.0, (0.0, 0.0, 0.0)))
+    g.set_transform(0, turn(10.0, 0.0, (0.0, 0.0, 0.0)))
     assert np.isinf(g.ground_range_bound(0.0, 1.0, 0.0, 1.0))  # a turned mesh gives no bound
 
 
