@@ -33,8 +33,8 @@ import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
 
-__all__ = ["Broad", "CELL_EXTENT", "MARGIN", "MAX_CELLS", "SCAN_CELLS", "build_broad", "candidates", "loosened",
-           "unbinned"]
+__all__ = ["Broad", "CELL_EXTENT", "MARGIN", "MAX_CELLS", "SCAN_CELLS", "build_broad", "candidates", "cell_lists",
+           "loosened", "unbinned"]
 
 #: The cell side is this many times the median plan-view extent (the larger of width and depth) of the binned
 #: instances: most small meshes then meet one to four cells, and a query box of a bone's size about as many.
@@ -96,15 +96,24 @@ def build_broad(wlo: np.ndarray, whi: np.ndarray, loose: np.ndarray) -> Broad:
     cx1 = np.clip(np.floor((hx - x0) / cell), 0, nx - 1).astype(np.int64)
     cz0 = np.clip(np.floor((lz - z0) / cell), 0, nz - 1).astype(np.int64)
     cz1 = np.clip(np.floor((hz - z0) / cell), 0, nz - 1).astype(np.int64)
+    starts, items = cell_lists(binned, cx0, cx1, cz0, cz1, nx, nz)
+    return Broad(x0, z0, float(cell), nx, nz, starts, items, np.ascontiguousarray(rest, np.int64))
+
+
+def cell_lists(ids: np.ndarray, cx0: np.ndarray, cx1: np.ndarray, cz0: np.ndarray, cz1: np.ndarray, nx: int,
+               nz: int) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR lists of a plan-view grid of ``nx`` by ``nz`` cells (row ``i`` along z, cell ``i·nx + j``): each
+    of ``ids`` ``(k,)`` int64 listed in every cell of its columns ``cx0 .. cx1`` and rows ``cz0 .. cz1`` ``(k,)``
+    int64 (inclusive, within the grid). Returns ``(starts (nz·nx + 1,), items)`` int64, each cell's ids
+    ascending; this grid's and :func:`ecs_loco.core.mesh.plan_grid.build_plan_grid`'s lists alike."""
     w, d = cx1 - cx0 + 1, cz1 - cz0 + 1
     per = w * d
     local = np.arange(per.sum()) - np.repeat(np.cumsum(per) - per, per)
     cells = (np.repeat(cz0, per) + local // np.repeat(w, per)) * nx + np.repeat(cx0, per) + local % np.repeat(w, per)
-    inst = np.repeat(binned, per)
-    order = np.lexsort((inst, cells))
+    listed = np.repeat(ids, per)
+    order = np.lexsort((listed, cells))
     starts = np.concatenate([[0], np.cumsum(np.bincount(cells, minlength=nx * nz))]).astype(np.int64)
-    return Broad(x0, z0, float(cell), nx, nz, starts, np.ascontiguousarray(inst[order], np.int64),
-                 np.ascontiguousarray(rest, np.int64))
+    return starts, np.ascontiguousarray(listed[order], np.int64)
 
 
 def loosened(broad: Broad, k: int, wlo: np.ndarray, whi: np.ndarray) -> Broad:

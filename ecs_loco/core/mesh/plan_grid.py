@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
-from ecs_loco.core.mesh.broad import candidates
+from ecs_loco.core.mesh.broad import candidates, cell_lists
 
 __all__ = ["CELL_FACES", "COVER_TOLERANCE", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch", "grid_range"]
 
@@ -80,15 +80,8 @@ def build_plan_grid(v0: np.ndarray, e1: np.ndarray, e2: np.ndarray, normal: np.n
     cx1 = np.clip(np.ceil((hx - x0) / cell - 1e-9).astype(np.int64) - 1, cx0, nx - 1)
     cz0 = np.clip(((lz - z0) // cell).astype(np.int64), 0, nz - 1)
     cz1 = np.clip(np.ceil((hz - z0) / cell - 1e-9).astype(np.int64) - 1, cz0, nz - 1)
-    w, d = cx1 - cx0 + 1, cz1 - cz0 + 1
-    per = w * d
-    local = np.arange(per.sum()) - np.repeat(np.cumsum(per) - per, per)
-    cells = (np.repeat(cz0, per) + local // np.repeat(w, per)) * nx + np.repeat(cx0, per) + local % np.repeat(w, per)
-    faces = np.repeat(up, per)
-    order = np.lexsort((faces, cells))
-    counts = np.bincount(cells, minlength=nx * nz)
-    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    items = np.ascontiguousarray(faces[order]).astype(np.int64)
+    starts, items = cell_lists(up, cx0, cx1, cz0, cz1, nx, nz)
+    counts = np.diff(starts)
     a, b = e1[items], e2[items]
     det = a[:, 0] * b[:, 2] - a[:, 2] * b[:, 0]
     data = np.stack([v0[items, 0], v0[items, 2], a[:, 0], a[:, 2], b[:, 0], b[:, 2], v0[items, 1], a[:, 1], b[:, 1],
