@@ -64,7 +64,8 @@ twins hand over the inputs whose types varied between callers in one form,
 read-only or C-ordered, so one compile serves every caller), and cached on disk beside their source (numba's
 ``cache=True``), so only the first run on a machine pays the compilation.
 
-Compiling in the background, for a start on a machine with no cache:
+Compiling in the background, for a start on a machine with no cache
+(:mod:`ecs_loco.core.jit.cache`, its names importable from here):
 :func:`compile_in_background` starts a process that runs the compiled
 kernels (filling the cache) and holds this process on the numpy kernels
 meanwhile; :func:`background_done`, called between ticks, switches the twins
@@ -75,16 +76,22 @@ the speed of the ticks before it.
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import functools
-import hashlib
 import importlib.util
 import os
-import subprocess
 from collections.abc import Callable, Iterator, Sequence
-from pathlib import Path
 from typing import Any, ParamSpec, TypeVar
+
+from ecs_loco.core.jit.cache import (
+    FILLED_MARKER,
+    background_done,
+    cache_dir,
+    cache_stamp,
+    compile_in_background,
+    compiled_before,
+    mark_filled,
+)
 
 __all__ = [
     "AVAILABLE",
@@ -406,93 +413,3 @@ def without(*names: str) -> Iterator[None]:
 def backend() -> str:
     """``"numba"`` or ``"numpy"``: which kernels run now (for benchmark reports)."""
     return "numba" if ENABLED else "numpy"
-
-
-#: The file a completed fill leaves in the cache directory; it holds :func:`cache_stamp` of the kernels it filled.
-FILLED_MARKER = "ecs_loco-filled"
-
-
-def cache_dir() -> Path:
-    """Where numba caches this package's kernels: ``NUMBA_CACHE_DIR`` if set, else beside their source."""
-    root = os.environ.get("NUMBA_CACHE_DIR")
-    return Path(root) if root else Path(__file__).parent.parent / "compiled" / "__pycache__"
-
-
-def cache_stamp() -> str:
-    """SHA-256 of the compiled kernels' sources: a fill of other sources (an older install) does not count."""
-    digest = hashlib.sha256()
-    for path in sorted((Path(__file__).parent.parent / "compiled").glob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
-
-
-def mark_filled() -> None:
-    """Record in the cache directory that every kernel of the demo-like scene is compiled for these sources."""
-    where = cache_dir()
-    where.mkdir(parents=True, exist_ok=True)
-    (where / FILLED_MARKER).write_text(cache_stamp())
-
-
-def compiled_before() -> bool:
-    """Whether a fill (:func:`mark_filled`) of these kernel sources completed in numba's on-disk cache.
-
-    A cache holding only some kernels (a run that ended before its first ticks compiled everything) does not
-    count: the first ticks would still compile the rest.
-    """
-    marker = cache_dir() / FILLED_MARKER
-    try:
-        return marker.read_text() == cache_stamp()
-    except OSError:
-        return False
-
-
-#: The process filling the cache while this one is held on the numpy kernels (None when there is none).
-_background: subprocess.Popen | None = None
-
-
-def compile_in_background(command: Sequence[str], env: dict[str, str] | None = None) -> bool:
-    """Start ``command``, a process that runs the compiled kernels and so fills numba's cache, and run this
-    process on the numpy kernels until it ends (:func:`background_done` switches back).
-
-    Nothing starts, and False is returned, when the compiled kernels are off or the cache already holds
-    kernels of this package (:func:`compiled_before`). ``env``: the child's environment (default this
-    process's; ``NUMBA_CACHE_DIR`` must be the same for it to fill the cache this process reads). The child
-    is ended if this process exits first. Its output goes to this process's stderr.
-
-    Raises:
-        TypeError: ``command`` is not a non-empty sequence of strings.
-        RuntimeError: a background compile is already running.
-    """
-    global _background, ENABLED
-    if isinstance(command, str) or not command or not all(isinstance(a, str) for a in command):
-        raise TypeError(f"command must be a non-empty sequence of strings, got {command!r}")
-    if _background is not None:
-        raise RuntimeError("a background compile is already running")
-    if not ENABLED or compiled_before():
-        return False
-    _background = subprocess.Popen(list(command), env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
-    ENABLED = False
-    return True
-
-
-def background_done() -> bool | None:
-    """Whether the background compile has ended: None if none was started, False while it runs.
-
-    The call that first sees it ended switches the compiled kernels back on (also when the child failed:
-    the kernels it did not cache are then compiled here, on first use). Call it between ticks.
-    """
-    global _background, ENABLED
-    if _background is None:
-        return None
-    if _background.poll() is None:
-        return False
-    _background = None
-    ENABLED = AVAILABLE
-    return True
-
-
-@atexit.register
-def _end_background() -> None:
-    if _background is not None and _background.poll() is None:
-        _background.terminate()
