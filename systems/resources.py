@@ -221,7 +221,7 @@ class LocomotionWorld:
     support_groups: Any
     #: The support groups' :class:`~ecs_loco.systems.support.MarginBound` (Movement and Stepping), per generation.
     margin_bound: Any
-    #: ``(generation, (g, root, seq) or None)``: the four-legged groups (``ecs_loco.systems.crawl.crawlers``).
+    #: ``(generation, (g, root, seq) or None)``: the four-legged groups (``ecs_loco.systems.crawlers.crawlers``).
     crawlers: tuple | None
     #: ``(key, TurnGeometry)``: :func:`ecs_loco.systems.turning.turn_geometry`.
     turn_geometry: tuple | None
