@@ -5,9 +5,10 @@ frame (``Transform.rotation``, columns left, up, forward; see
 :mod:`ecs_loco.core.surface`) whose up follows the surface under its feet,
 and for the bodies on it this module does, in that frame, what Movement,
 Anchoring, Stepping and Gait do on level ground with +Y up. The other systems
-are not changed: :class:`ClimbHold` (first in the tick) notes which bodies
-climb and keeps their state; the tick's systems run over every body as usual;
-:class:`Climbing` (between Gait and IK) puts the climbing bodies' state back
+are not changed: :class:`ClimbHold` (first in the tick,
+:mod:`ecs_loco.systems.climb_hold`) notes which bodies climb and keeps their
+state; the tick's systems run over every body as usual; :class:`Climbing`
+(between Gait and IK) puts the climbing bodies' state back
 and advances it by the climb path, and IK solves their legs in the surface
 frame. A climber takes the climb path only while a climbable face steeper
 than ``steep_deg`` lies ahead of it (``probe_ahead``), or a climbable edge
@@ -68,11 +69,10 @@ from ecs_loco.components import Body, Motion, MovementIntent, Target, TipConstra
 from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.surface import frame_angles, turn_frame, unit, yaw_frame
 from ecs_loco.systems.base import LocomotionSystem
-from ecs_loco.systems.climb_chain import chain_all, chain_any, chain_scale, face_lead, follow_moves, path_ups
+from ecs_loco.systems.climb_chain import chain_all, chain_scale, face_lead, follow_moves, path_ups
 from ecs_loco.systems.climb_ahead import way_ahead, wall_ahead
-from ecs_loco.systems.climb_state import ClimbState
+from ecs_loco.systems.climb_hold import HELD_BODY_TABLES, HELD_LIMB_TABLES, ClimbHold, climbs_on
 from ecs_loco.systems.climb_steps import ClimbSteps, fit_normal, height_error
-from ecs_loco.systems.walls import casts_rays
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.systems.resources import LocomotionWorld
@@ -82,9 +82,6 @@ __all__ = ["ClimbHold", "Climbing", "climbs_on", "wall_ahead"]
 _UP = np.array([0.0, 1.0, 0.0])
 #: A foothold moved out of a fold goes this much past the fold bound (a round-off guard).
 _UNFOLD = 1.05
-#: The tables whose rows of climbing bodies/limbs ClimbHold keeps and Climbing puts back.
-_BODY_TABLES = (Transform, Motion)
-_LIMB_TABLES = (TipConstraint, Target)
 
 
 def _out_of_band(far: np.ndarray, now: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -92,73 +89,10 @@ def _out_of_band(far: np.ndarray, now: np.ndarray, low: np.ndarray, high: np.nda
     return (far > np.maximum(high, now)) | (far < np.minimum(low, now))
 
 
-def climbs_on(ground: object) -> bool:
-    """Whether ``ground`` can carry the climb path: it answers ray and sphere casts and says which meshes are
-    climbable (a ground of meshes, :class:`ecs_loco.MeshGround`; never a heightfield)."""
-    return all(callable(getattr(ground, name, None)) for name in ("climbable", "untraversable")) \
-        and casts_rays(ground) and callable(getattr(ground, "spherecast", None)) \
-        and getattr(ground, "mesh_ids", None) is not None
-
-
 def _cast(w: LocomotionWorld, o: np.ndarray, d: np.ndarray, length: np.ndarray):
     """Ray casts on the world's ground (one :func:`climbs_on` accepts) from ``o`` ``(n, 3)`` along ``d``
     ``(n, 3)`` (any length) for ``length`` ``(n,)`` m."""
     return w.terrain.raycast(o, unit(d, _UP), np.maximum(length, 0.0))
-
-
-class ClimbHold(LocomotionSystem):
-    """First in the tick: which bodies take the climb path, and their state as the tick begins."""
-
-    reads = (
-        "Body.climb",
-        "Body.ride_height",
-        "Transform.position",
-        "Transform.rotation",
-        "Motion.velocity",
-        "Transform.* (kept for Climbing)",
-        "Motion.* (kept for Climbing)",
-        "TipConstraint.* (kept for Climbing)",
-        "Target.* (kept for Climbing)",
-        "LocomotionWorld.com",
-        "LocomotionWorld.climb",
-        "LocomotionWorld.tuning.climb",
-    )
-    writes = ("LocomotionWorld.climb",)
-
-    def run(self, w: LocomotionWorld) -> None:
-        if not climbs_on(w.terrain):
-            return
-        if w.climb is None:
-            w.climb = ClimbState()
-        st = w.climb
-        st.fit(w)
-        st.held = None
-        climber = w.body[Body].climb
-        climb_ids, _ = st.tables(w.terrain)
-        if not climber.any() or not climb_ids.any():
-            st.climbing[:] = False
-            return
-        start = climber & ~st.climbing
-        if start.any():
-            rows = np.flatnonzero(start)
-            st.climbing[rows] = way_ahead(w, rows, climb_ids)
-            st.climbing = chain_any(w, st.climbing) & climber
-            entered = rows[st.climbing[rows]]
-            if entered.size:
-                lrows = np.flatnonzero(np.isin(w.limb_body, entered))
-                up = w.body[Transform].rotation[w.limb_body[lrows]][:, :, 1]
-                for a in (st.foot_normal, st.lift_normal, st.dest_normal, st.target_normal):
-                    a[lrows] = up
-                st.target_ok[lrows] = True
-                st.upright_s[entered] = 0.0
-        st.climbing &= climber
-        rows = np.flatnonzero(st.climbing)
-        if rows.size == 0:
-            return
-        lrows = np.flatnonzero(st.climbing[w.limb_body])
-        kept = [{k: v[rows].copy() for k, v in w.body[c].columns.items()} for c in _BODY_TABLES]
-        kept += [{k: v[lrows].copy() for k, v in w.limb[c].columns.items()} for c in _LIMB_TABLES]
-        st.held = (rows, lrows, kept, w.com[rows].copy())
 
 
 class Climbing(LocomotionSystem):
@@ -204,10 +138,10 @@ class Climbing(LocomotionSystem):
             return
         rows, lrows, kept, com = st.held
         st.held = None
-        for c, cols in zip(_BODY_TABLES, kept[:2]):
+        for c, cols in zip(HELD_BODY_TABLES, kept[:2]):
             for k, v in cols.items():
                 w.body[c].columns[k][rows] = v
-        for c, cols in zip(_LIMB_TABLES, kept[2:]):
+        for c, cols in zip(HELD_LIMB_TABLES, kept[2:]):
             for k, v in cols.items():
                 w.limb[c].columns[k][lrows] = v
         w.com[rows] = com
