@@ -108,6 +108,10 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
         return False
     return True
 
+#: Entries one thread measures in turn with one set of scratch arrays (fewer allocations); the entries are
+#: independent, so any grouping gives the same results.
+CHUNK = 16
+
 
 @kernel
 def _box(p, start, stop):
@@ -205,9 +209,10 @@ def _moment_excess(ai, abox, ra, ra_max, r, b, moment, boxes, s, rb, rb_max, all
 
 
 @kernel
-def _all_moments_excess(poses, aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack):
+def _all_moments_excess(poses, aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack, bound):
     """The worst excess (``-inf``: no pair measured) of a leg posed at every moment, ``poses`` ``(S, Ja, 3)``
-    with boxes ``aboxes`` ``(S, Ja, 6)``, against the other legs as :func:`_moment_excess` measures it.
+    with boxes ``aboxes`` ``(S, Ja, 6)``, against the other legs as :func:`_moment_excess` measures it
+    (``bound`` ``(S, K)`` scratch).
 
     Each (moment, other leg) pair's bound (the largest radii less the allowed overlap less its boxes'
     gap, plus the slack) is at least any excess it can measure. The pair of the largest bound is measured
@@ -218,7 +223,6 @@ def _all_moments_excess(poses, aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_
     worst pair found first raises the floor the others must pass.
     """
     S, K = poses.shape[0], b.shape[1]
-    bound = np.empty((S, K))
     top, s0, k0 = -np.inf, -1, -1
     for s in range(S):
         for k in range(K):
@@ -253,30 +257,32 @@ def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
     boxes, rb_max = _other_boxes(b, rb, row, moments)
     out = np.empty(m)
-    for i in prange(m):
-        r = row[i]
-        ra_max = -np.inf
-        for x in range(Ja - 1):
-            ra_max = maximum(ra_max, ra[r, x])
-        aboxes = np.empty((S, Ja, 6))
-        hit = False
-        if exact[i]:
-            for s in range(S):
-                _boxes_into(a[i, s], aboxes[s])
-            worst = _all_moments_excess(a[i], aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack)
-        else:
-            # An entry not measured exactly stops at its first pair of bones found too close.
-            worst = -np.inf
-            for s in range(S):
-                _boxes_into(a[i, s], aboxes[s])
-                worst, hit = _moment_excess(a[i, s], aboxes[s], ra, ra_max, r, b, moments[s], boxes, s, rb, rb_max,
-                                            allowed, worst, slack, True)
-                if hit:
-                    break
-        if hit:
-            out[i] = np.inf
-        else:
-            out[i] = worst if worst > 0.0 else 0.0
+    for chunk in prange((m + CHUNK - 1) // CHUNK):
+        aboxes, bound = np.empty((S, Ja, 6)), np.empty((S, b.shape[1]))
+        for i in range(chunk * CHUNK, min(m, (chunk + 1) * CHUNK)):
+            r = row[i]
+            ra_max = -np.inf
+            for x in range(Ja - 1):
+                ra_max = maximum(ra_max, ra[r, x])
+            hit = False
+            if exact[i]:
+                for s in range(S):
+                    _boxes_into(a[i, s], aboxes[s])
+                worst = _all_moments_excess(a[i], aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack,
+                                            bound)
+            else:
+                # An entry not measured exactly stops at its first pair of bones found too close.
+                worst = -np.inf
+                for s in range(S):
+                    _boxes_into(a[i, s], aboxes[s])
+                    worst, hit = _moment_excess(a[i, s], aboxes[s], ra, ra_max, r, b, moments[s], boxes, s, rb,
+                                                rb_max, allowed, worst, slack, True)
+                    if hit:
+                        break
+            if hit:
+                out[i] = np.inf
+            else:
+                out[i] = worst if worst > 0.0 else 0.0
     return out
 
 
