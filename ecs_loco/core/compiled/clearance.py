@@ -108,17 +108,13 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
         return False
     return True
 
-#: Entries one thread measures in turn with one set of scratch arrays (fewer allocations); the entries are
-#: independent, so any grouping gives the same results.
-CHUNK = 16
-
 
 @kernel
-def _box(p, start, stop):
-    """``(lo0, lo1, lo2, hi0, hi1, hi2)``: the bounding box of joints ``p[start:stop]`` of ``p`` ``(J, 3)``."""
+def _box(p):
+    """``(lo0, lo1, lo2, hi0, hi1, hi2)``: the bounding box of a leg's joints ``p`` ``(J, 3)`` (their frame)."""
     lo0 = lo1 = lo2 = np.inf
     hi0 = hi1 = hi2 = -np.inf
-    for x in range(start, stop):
+    for x in range(p.shape[0]):
         lo0, hi0 = min(lo0, p[x, 0]), max(hi0, p[x, 0])
         lo1, hi1 = min(lo1, p[x, 1]), max(hi1, p[x, 1])
         lo2, hi2 = min(lo2, p[x, 2]), max(hi2, p[x, 2])
@@ -126,80 +122,46 @@ def _box(p, start, stop):
 
 
 @kernel
-def _boxes_into(p, out):
-    """The boxes of a leg's joints ``p`` ``(J, 3)`` into ``out`` ``(J, 6)`` (``lo`` then ``hi``, same frame):
-    row 0 the whole leg's, row ``1 + x`` bone ``x``'s (joints ``x`` and ``x + 1``)."""
-    J = p.shape[0]
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3], out[0, 4], out[0, 5] = _box(p, 0, J)
-    for x in range(J - 1):
-        out[1 + x, 0], out[1 + x, 1], out[1 + x, 2], out[1 + x, 3], out[1 + x, 4], out[1 + x, 5] = _box(p, x, x + 2)
-
-
-@kernel
-def _gap(a, i, b, j):
-    """The distance between boxes ``a[i]`` and ``b[j]`` (rows of 6 as :func:`_boxes_into` writes)."""
-    g0 = max(max(b[j, 0] - a[i, 3], a[i, 0] - b[j, 3]), 0.0)
-    g1 = max(max(b[j, 1] - a[i, 4], a[i, 1] - b[j, 4]), 0.0)
-    g2 = max(max(b[j, 2] - a[i, 5], a[i, 2] - b[j, 5]), 0.0)
-    return math.sqrt((g0 * g0 + g1 * g1) + g2 * g2)
-
-
-@kernel
-def _other_boxes(b, rb, row, moments):
-    """``(boxes, rb_max)`` of the other legs ``b`` ``(n, K, S_b, Jb, 3)`` at moments ``moments`` ``(S,)``, for
-    the rows named in ``row`` ``(m,)`` (the rest left unwritten): ``boxes`` ``(n, K, S, Jb, 6)`` as
-    :func:`_boxes_into` writes them, ``rb_max`` ``(n, K)`` each other leg's largest radius of ``rb``
-    ``(n, K, Jb-1)``. Computed once for a whole batch: every entry of a row meets the same other legs."""
-    n, K, Jb, S = b.shape[0], b.shape[1], b.shape[3], moments.shape[0]
-    boxes = np.empty((n, K, S, Jb, 6))
-    rb_max = np.empty((n, K))
-    used = np.zeros(n, np.bool_)
-    for i in range(row.shape[0]):
-        used[row[i]] = True
-    for r in range(n):
-        if not used[r]:
-            continue
-        for k in range(K):
-            top = -np.inf
-            for y in range(Jb - 1):
-                top = maximum(top, rb[r, k, y])
-            rb_max[r, k] = top
-            for s in range(S):
-                _boxes_into(b[r, k, moments[s]], boxes[r, k, s])
-    return boxes, rb_max
-
-
-@kernel
-def _pair_depth(ai, abox, ra, r, bs, bbox, bk, al, floor, slack, stop):
-    """``(depth, hit)``: the deepest overlap of leg ``ai`` ``(Ja, 3)`` (boxes ``abox`` ``(Ja, 6)``, radii
-    ``ra[r]``) with leg ``bs`` ``(Jb, 3)`` (boxes ``bbox``, radii ``bk``) over the bone pairs that could come
-    deeper than ``floor`` past ``al``, and whether one came past ``al`` where ``stop`` (the measure then stops)."""
-    depth = -np.inf
-    for x in range(ai.shape[0] - 1):
-        for y in range(bs.shape[0] - 1):
-            # The bones' own boxes first: most pairs of two legs' bones are far apart.
-            if ((ra[r, x] + bk[y]) - al) - _gap(abox, 1 + x, bbox, 1 + y) + slack < floor:
-                continue
-            d = (ra[r, x] + bk[y]) - _segment_distance(ai, x, bs, y)
-            if d > depth:
-                depth = d
-            if stop and d - al > 0.0:
-                return depth, True
-    return depth, False
-
-
-@kernel
-def _moment_excess(ai, abox, ra, ra_max, r, b, moment, boxes, s, rb, rb_max, allowed, worst, slack, stop):
-    """One moment of a leg ``ai`` ``(Ja, 3)`` (boxes ``abox`` ``(Ja, 6)``, radii ``ra[r]``, the largest
-    ``ra_max``) against the ``K`` other legs ``b[r, k, moment]`` ``(Jb, 3)`` (boxes ``boxes[r, k, s]``, radii
-    ``rb[r, k]``, the largest ``rb_max[r, k]``, :func:`_other_boxes`): ``(worst, hit)``, the worst excess
-    over ``allowed[r, k]`` found so far (``worst`` coming in) and whether a pair came too close where ``stop``."""
-    for k in range(b.shape[1]):
+def _moment_excess(ai, ra, ra_max, r, bs_all, rb, allowed, moment, worst, slack, stop):
+    """One moment of a leg ``ai`` ``(Ja, 3)`` (radii ``ra[r]``, the largest ``ra_max``) against the ``K`` other
+    legs ``bs_all[r, k, moment]`` ``(Jb, 3)`` (radii ``rb[r, k]``): ``(worst, hit)``, the worst excess over
+    ``allowed[r, k]`` found so far (``worst`` coming in) and whether a pair came too close where ``stop``."""
+    Ja, K, Jb = ai.shape[0], bs_all.shape[1], bs_all.shape[3]
+    hit = False
+    alo0, alo1, alo2, ahi0, ahi1, ahi2 = _box(ai)
+    for k in range(K):
         al = allowed[r, k]
         floor = worst if worst > 0.0 else 0.0
-        if ((ra_max + rb_max[r, k]) - al) - _gap(abox, 0, boxes[r, k, s], 0) + slack < floor:
+        rb_max = -np.inf
+        for y in range(Jb - 1):
+            rb_max = maximum(rb_max, rb[r, k, y])
+        bs, bk = bs_all[r, k, moment], rb[r, k]
+        blo0, blo1, blo2, bhi0, bhi1, bhi2 = _box(bs)
+        g0 = max(max(blo0 - ahi0, alo0 - bhi0), 0.0)
+        g1 = max(max(blo1 - ahi1, alo1 - bhi1), 0.0)
+        g2 = max(max(blo2 - ahi2, alo2 - bhi2), 0.0)
+        if ((ra_max + rb_max) - al) - math.sqrt((g0 * g0 + g1 * g1) + g2 * g2) + slack < floor:
             continue  # nothing of this pair could come deeper than what is already found
-        depth, hit = _pair_depth(ai, abox, ra, r, b[r, k, moment], boxes[r, k, s], rb[r, k], al, floor, slack, stop)
+        depth = -np.inf
+        for x in range(Ja - 1):
+            for y in range(Jb - 1):
+                # The bones' own boxes first: most pairs of two legs' bones are far apart.
+                h0 = max(max(min(bs[y, 0], bs[y + 1, 0]) - max(ai[x, 0], ai[x + 1, 0]),
+                             min(ai[x, 0], ai[x + 1, 0]) - max(bs[y, 0], bs[y + 1, 0])), 0.0)
+                h1 = max(max(min(bs[y, 1], bs[y + 1, 1]) - max(ai[x, 1], ai[x + 1, 1]),
+                             min(ai[x, 1], ai[x + 1, 1]) - max(bs[y, 1], bs[y + 1, 1])), 0.0)
+                h2 = max(max(min(bs[y, 2], bs[y + 1, 2]) - max(ai[x, 2], ai[x + 1, 2]),
+                             min(ai[x, 2], ai[x + 1, 2]) - max(bs[y, 2], bs[y + 1, 2])), 0.0)
+                if ((ra[r, x] + bk[y]) - al) - math.sqrt((h0 * h0 + h1 * h1) + h2 * h2) + slack < floor:
+                    continue
+                d = (ra[r, x] + bk[y]) - _segment_distance(ai, x, bs, y)
+                if d > depth:
+                    depth = d
+                if stop and d - al > 0.0:
+                    hit = True
+                    break
+            if hit:
+                break
         if hit:
             return worst, True
         v = depth - al
@@ -208,81 +170,28 @@ def _moment_excess(ai, abox, ra, ra_max, r, b, moment, boxes, s, rb, rb_max, all
     return worst, False
 
 
-@kernel
-def _all_moments_excess(poses, aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack, bound):
-    """The worst excess (``-inf``: no pair measured) of a leg posed at every moment, ``poses`` ``(S, Ja, 3)``
-    with boxes ``aboxes`` ``(S, Ja, 6)``, against the other legs as :func:`_moment_excess` measures it
-    (``bound`` ``(S, K)`` scratch).
-
-    Each (moment, other leg) pair's bound (the largest radii less the allowed overlap less its boxes'
-    gap, plus the slack) is at least any excess it can measure. The pair of the largest bound is measured
-    first, then the others in order against the worst found so far: a pair skipped has a bound below a
-    measured excess, so it cannot hold the maximum, and the maximum of the measured excesses does not
-    depend on the order they are measured in (``max`` rounds nothing, and ``depth - al`` rounds the same
-    whichever pair's depth is largest). The result is that of measuring every pair, in fewer pairs: the
-    worst pair found first raises the floor the others must pass.
-    """
-    S, K = poses.shape[0], b.shape[1]
-    top, s0, k0 = -np.inf, -1, -1
-    for s in range(S):
-        for k in range(K):
-            v = ((ra_max + rb_max[r, k]) - allowed[r, k]) - _gap(aboxes[s], 0, boxes[r, k, s], 0) + slack
-            bound[s, k] = v
-            if v > top:
-                top, s0, k0 = v, s, k
-    worst = -np.inf
-    if top < 0.0:
-        return worst  # no pair could come past what is allowed
-    for t in range(-1, S * K):
-        if t < 0:
-            s, k = s0, k0
-        else:
-            s, k = t // K, t % K
-            if s == s0 and k == k0:
-                continue
-        floor = worst if worst > 0.0 else 0.0
-        if bound[s, k] < floor:
-            continue
-        al = allowed[r, k]
-        depth, _ = _pair_depth(poses[s], aboxes[s], ra, r, b[r, k, moments[s]], boxes[r, k, s], rb[r, k], al, floor,
-                               slack, False)
-        v = depth - al
-        if v > worst:
-            worst = v
-    return worst
-
-
 @batched(rows=0, weight=64)  # a leg against the other legs' bones at up to tens of moments
 def _excess_overlap(a, ra, b, rb, allowed, row, exact, moments, slack):
     m, S, Ja = a.shape[0], a.shape[1], a.shape[2]
-    boxes, rb_max = _other_boxes(b, rb, row, moments)
     out = np.empty(m)
-    for chunk in prange((m + CHUNK - 1) // CHUNK):
-        aboxes, bound = np.empty((S, Ja, 6)), np.empty((S, b.shape[1]))
-        for i in range(chunk * CHUNK, min(m, (chunk + 1) * CHUNK)):
-            r = row[i]
-            ra_max = -np.inf
-            for x in range(Ja - 1):
-                ra_max = maximum(ra_max, ra[r, x])
-            hit = False
-            if exact[i]:
-                for s in range(S):
-                    _boxes_into(a[i, s], aboxes[s])
-                worst = _all_moments_excess(a[i], aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack,
-                                            bound)
-            else:
-                # An entry not measured exactly stops at its first pair of bones found too close.
-                worst = -np.inf
-                for s in range(S):
-                    _boxes_into(a[i, s], aboxes[s])
-                    worst, hit = _moment_excess(a[i, s], aboxes[s], ra, ra_max, r, b, moments[s], boxes, s, rb,
-                                                rb_max, allowed, worst, slack, True)
-                    if hit:
-                        break
+    for i in prange(m):
+        r = row[i]
+        # An entry not measured exactly stops at its first pair of bones found too close.
+        stop = not exact[i]
+        hit = False
+        ra_max = -np.inf
+        for x in range(Ja - 1):
+            ra_max = maximum(ra_max, ra[r, x])
+        worst = -np.inf
+        for s in range(S):
+            ai = a[i, s]
+            worst, hit = _moment_excess(ai, ra, ra_max, r, b, rb, allowed, moments[s], worst, slack, stop)
             if hit:
-                out[i] = np.inf
-            else:
-                out[i] = worst if worst > 0.0 else 0.0
+                break
+        if hit:
+            out[i] = np.inf
+        else:
+            out[i] = worst if worst > 0.0 else 0.0
     return out
 
 

@@ -27,7 +27,7 @@ from ecs_loco.core.chain import LENGTH_FLOOR, STRAIGHT
 from ecs_loco.core.clearance import BOUND_SLACK
 from ecs_loco.core.compiled._numba import batched, kernel, maximum, prange
 from ecs_loco.core.compiled.chain import _place_inner
-from ecs_loco.core.compiled.clearance import CHUNK, _all_moments_excess, _boxes_into, _moment_excess, _other_boxes
+from ecs_loco.core.compiled.clearance import _moment_excess
 from ecs_loco.core.compiled.ik import _solve_row
 
 __all__ = ["foreseen_excess"]
@@ -84,45 +84,36 @@ def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner
                      inner_segment, inner_local, ra, b, rb, allowed, exact, moments, slack, kept):
     m, S = row.shape[0], progress.shape[0]
     Ja = b.shape[3]
-    boxes, rb_max = _other_boxes(b, rb, row, moments)
     out = np.empty(m)
     keep = kept.shape[0] > 0
-    for chunk in prange((m + CHUNK - 1) // CHUNK):
+    for i in prange(m):
         A, B, C, T, H = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
         mid, tip = np.empty((1, 3)), np.empty((1, 3))
         hw, pw = np.ones(1), np.ones(1)
-        poses, aboxes, bound = np.empty((S, Ja, 3)), np.empty((S, Ja, 6)), np.empty((S, b.shape[1]))
-        for i in range(chunk * CHUNK, min(m, (chunk + 1) * CHUNK)):
-            r = row[i]
-            ra_max = -np.inf
-            for x in range(Ja - 1):
-                ra_max = maximum(ra_max, ra[r, x])
-            # An entry measured exactly is posed at every moment first, then measured pair by pair from the
-            # pair that could come deepest (_all_moments_excess); one that needs only whether it is clear is
-            # posed and measured moment by moment and stops at its first pair of bones found too close.
-            stop = not exact[i]
-            hit = False
-            worst = -np.inf
-            for s in range(S):
-                _pose_at(frame, r, s, lift_off, cand[i], h[i], up[i], progress[s], mid_row, inner_at, inner_count, by,
-                         inner_joint, inner_segment, inner_local, A, B, C, T, H, hw, pw, mid, tip, poses[s:s + 1])
-                if keep:
-                    for x in range(Ja):
-                        for c in range(3):
-                            kept[i, s, x, c] = poses[s, x, c]
-                _boxes_into(poses[s], aboxes[s])
-                if stop:
-                    worst, hit = _moment_excess(poses[s], aboxes[s], ra, ra_max, r, b, moments[s], boxes, s, rb, rb_max,
-                                                allowed, worst, slack, True)
-                    if hit:
-                        break
-            if not stop:
-                worst = _all_moments_excess(poses, aboxes, ra, ra_max, r, b, moments, boxes, rb, rb_max, allowed, slack,
-                                             bound)
+        pose = np.empty((1, Ja, 3))
+        r = row[i]
+        # An entry not measured exactly stops at its first pair of bones found too close.
+        stop = not exact[i]
+        hit = False
+        ra_max = -np.inf
+        for x in range(Ja - 1):
+            ra_max = maximum(ra_max, ra[r, x])
+        worst = -np.inf
+        for s in range(S):
+            _pose_at(frame, r, s, lift_off, cand[i], h[i], up[i], progress[s], mid_row, inner_at, inner_count, by,
+                     inner_joint, inner_segment, inner_local, A, B, C, T, H, hw, pw, mid, tip, pose)
+            ai = pose[0]
+            if keep:
+                for x in range(Ja):
+                    for c in range(3):
+                        kept[i, s, x, c] = ai[x, c]
+            worst, hit = _moment_excess(ai, ra, ra_max, r, b, rb, allowed, moments[s], worst, slack, stop)
             if hit:
-                out[i] = np.inf
-            else:
-                out[i] = worst if worst > 0.0 else 0.0
+                break
+        if hit:
+            out[i] = np.inf
+        else:
+            out[i] = worst if worst > 0.0 else 0.0
     return out
 
 
