@@ -8,7 +8,8 @@ then its worst overlap with the other legs
 (:func:`ecs_loco.core.clearance.excess_overlap`). :func:`foreseen_excess`
 does the three for one entry after another, moment by moment, with the same
 operations in the same order as those twins (:func:`ecs_loco.core.compiled.arc._arc_point`,
-:func:`ecs_loco.core.compiled.ik._solve_row`,
+:func:`ecs_loco.core.compiled.ik._solve_row`, whose target-free part,
+:func:`~ecs_loco.core.compiled.ik._bend_frame`, is worked out once per row and moment for all its entries,
 :func:`ecs_loco.core.compiled.chain._place_joints_into`,
 :func:`ecs_loco.core.compiled.clearance._excess_overlap`), so its bits are
 theirs; an entry that needs only whether it is clear stops at its first
@@ -28,16 +29,16 @@ from ecs_loco.core.clearance import BOUND_SLACK
 from ecs_loco.core.compiled._numba import batched, kernel, maximum, prange
 from ecs_loco.core.compiled.chain import _place_inner
 from ecs_loco.core.compiled.clearance import _moment_excess
-from ecs_loco.core.compiled.ik import _solve_row
+from ecs_loco.core.compiled.ik import _bend_frame, _solve_in_frame
 
 __all__ = ["foreseen_excess"]
 
 
 @kernel
-def _pose_at(frame, r, s, lift_off, cand, h, up, progress, mid_row, inner_at, inner_count, by, inner_joint,
+def _pose_at(frame, bend, r, s, lift_off, cand, h, up, progress, mid_row, inner_at, inner_count, by, inner_joint,
              inner_segment, inner_local, A, B, C, T, H, hw, pw, mid, tip, out):
     """Pose row ``r``'s stepping leg at moment ``s`` (progress ``progress`` along its arc) into ``out[0]``
-    ``(J, 3)``, as ``arc_point``, the two-bone solve and ``place_joints`` do."""
+    ``(J, 3)``, as ``arc_point``, the two-bone solve and ``place_joints`` do (``bend`` :func:`_bend_frames`)."""
     for k in range(3):
         A[0, k] = frame[0, r, s, k]
         B[0, k] = frame[1, r, s, k]
@@ -52,7 +53,9 @@ def _pose_at(frame, r, s, lift_off, cand, h, up, progress, mid_row, inner_at, in
         lift = ((4.0 * h) * sc) * (1.0 - sc)
         for k in range(3):
             T[0, k] = (lift_off[r, k] + (cand[k] - lift_off[r, k]) * sc) + up[k] * lift
-    _solve_row(A, B, C, T, H, hw, pw, False, True, mid, tip, 0)
+    fr = bend[r, s]
+    _solve_in_frame(A, B, C, T, H, hw, pw, False, True, (fr[0] != 0.0, fr[1], fr[2], fr[3], fr[4], fr[5], fr[6],
+                                                         fr[7], fr[8], fr[9], fr[10]), mid, tip, 0)
     J = out.shape[1]
     for j in range(J):
         for c in range(3):
@@ -79,6 +82,28 @@ def _pose_at(frame, r, s, lift_off, cand, h, up, progress, mid_row, inner_at, in
                      inner_local[q, 2], A, mid, tip, n0, n1, n2)
 
 
+@kernel
+def _bend_frames(frame, row):
+    """``(n, S, 11)``: :func:`~ecs_loco.core.compiled.ik._bend_frame` of each row named in ``row`` ``(m,)`` at
+    each moment of ``frame`` ``(5, n, S, 3)`` (``collinear`` as 1.0 or 0.0; the rows not named unwritten).
+    Every entry of a row is posed from the same rest pose at each moment, so its bend frame is the same."""
+    n, S = frame.shape[1], frame.shape[2]
+    out = np.empty((n, S, 11))
+    used = np.zeros(n, np.bool_)
+    for i in range(row.shape[0]):
+        used[row[i]] = True
+    for r in range(n):
+        if not used[r]:
+            continue
+        for s in range(S):
+            collinear, l1s, l1, reach, diff, e0, e1, e2, k0, k1, k2 = _bend_frame(frame[0, r], frame[1, r],
+                                                                                  frame[2, r], s)
+            f = out[r, s]
+            f[0] = 1.0 if collinear else 0.0
+            f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10] = l1s, l1, reach, diff, e0, e1, e2, k0, k1, k2
+    return out
+
+
 @batched(rows=0, weight=64)  # an entry posed and measured against the other legs at up to tens of moments
 def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner_at, inner_count, by, inner_joint,
                      inner_segment, inner_local, ra, b, rb, allowed, exact, moments, slack, kept):
@@ -86,6 +111,7 @@ def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner
     Ja = b.shape[3]
     out = np.empty(m)
     keep = kept.shape[0] > 0
+    bend = _bend_frames(frame, row)
     for i in prange(m):
         A, B, C, T, H = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
         mid, tip = np.empty((1, 3)), np.empty((1, 3))
@@ -100,7 +126,7 @@ def _foreseen_excess(row, cand, h, up, lift_off, progress, frame, mid_row, inner
             ra_max = maximum(ra_max, ra[r, x])
         worst = -np.inf
         for s in range(S):
-            _pose_at(frame, r, s, lift_off, cand[i], h[i], up[i], progress[s], mid_row, inner_at, inner_count, by,
+            _pose_at(frame, bend, r, s, lift_off, cand[i], h[i], up[i], progress[s], mid_row, inner_at, inner_count, by,
                      inner_joint, inner_segment, inner_local, A, B, C, T, H, hw, pw, mid, tip, pose)
             ai = pose[0]
             if keep:

@@ -90,32 +90,21 @@ def _collinear_frame(ab0, ab1, ab2, bc0, bc1, bc2, at0, at1, at2, ah0, ah1, ah2,
 
 
 @kernel
-def _solve_row(A, B, C, T, H, hint_weight, position_weight, apply_position_weight, use_hint, out_mid, out_tip, i):
-    """Row ``i`` with every branch of the numpy kernel (the block pass leaves collinear chains to it)."""
+def _bend_frame(A, B, C, i):
+    """The part of row ``i``'s two-bone solve that needs no target: ``(collinear, l1s, l1, reach, diff, e0, e1,
+    e2, k0, k1, k2)`` from the rest root, mid and tip ``A``, ``B``, ``C`` ``(n, 3)`` (``e``, ``k`` the bend
+    frame's unit vectors, replaced by :func:`_solve_in_frame` where ``collinear``). Legs posed at many targets
+    from one rest pose work it out once."""
     a0, a1, a2 = A[i, 0], A[i, 1], A[i, 2]
     c0, c1, c2 = C[i, 0], C[i, 1], C[i, 2]
-    t0, t1, t2 = T[i, 0], T[i, 1], T[i, 2]
-    if apply_position_weight:
-        pw = position_weight[i]
-        t0, t1, t2 = (t0 - c0) * pw + c0, (t1 - c1) * pw + c1, (t2 - c2) * pw + c2
     bc0, bc1, bc2 = c0 - B[i, 0], c1 - B[i, 1], c2 - B[i, 2]
     ab0, ab1, ab2 = B[i, 0] - a0, B[i, 1] - a1, B[i, 2] - a2
-    at0, at1, at2 = t0 - a0, t1 - a1, t2 - a2
-    hw = hint_weight[i]
-    ah0 = ah1 = ah2 = 0.0
-    if use_hint:
-        ah0, ah1, ah2 = H[i, 0] - a0, H[i, 1] - a1, H[i, 2] - a2
-
     l1s = _dot(ab0, ab1, ab2, ab0, ab1, ab2)
     l2s = _dot(bc0, bc1, bc2, bc0, bc1, bc2)
-    d2 = _dot(at0, at1, at2, at0, at1, at2)
     l1 = math.sqrt(l1s)
     l2 = math.sqrt(l2s)
-    d = math.sqrt(d2)
     reach = l1 + l2
     diff = l1 - l2
-    r = _min(_max(d, abs(diff)), reach)
-
     k0 = ab1 * bc2 - ab2 * bc1
     k1 = ab2 * bc0 - ab0 * bc2
     k2 = ab0 * bc1 - ab1 * bc0
@@ -123,8 +112,39 @@ def _solve_row(A, B, C, T, H, hint_weight, position_weight, apply_position_weigh
     collinear = n2 <= (l1s * l2s) * _SIN2_PARALLEL + _FLOOR2
     e0, e1, e2 = ab0 / l1, ab1 / l1, ab2 / l1
     n = math.sqrt(n2)
-    k0, k1, k2 = k0 / n, k1 / n, k2 / n
+    return collinear, l1s, l1, reach, diff, e0, e1, e2, k0 / n, k1 / n, k2 / n
+
+
+@kernel
+def _solve_row(A, B, C, T, H, hint_weight, position_weight, apply_position_weight, use_hint, out_mid, out_tip, i):
+    """Row ``i`` with every branch of the numpy kernel (the block pass leaves collinear chains to it)."""
+    _solve_in_frame(A, B, C, T, H, hint_weight, position_weight, apply_position_weight, use_hint,
+                    _bend_frame(A, B, C, i), out_mid, out_tip, i)
+
+
+@kernel
+def _solve_in_frame(A, B, C, T, H, hint_weight, position_weight, apply_position_weight, use_hint, frame, out_mid,
+                    out_tip, i):
+    """:func:`_solve_row` given row ``i``'s :func:`_bend_frame` ``frame`` (the same operations, the same bits)."""
+    collinear, l1s, l1, reach, diff, e0, e1, e2, k0, k1, k2 = frame
+    a0, a1, a2 = A[i, 0], A[i, 1], A[i, 2]
+    c0, c1, c2 = C[i, 0], C[i, 1], C[i, 2]
+    t0, t1, t2 = T[i, 0], T[i, 1], T[i, 2]
+    if apply_position_weight:
+        pw = position_weight[i]
+        t0, t1, t2 = (t0 - c0) * pw + c0, (t1 - c1) * pw + c1, (t2 - c2) * pw + c2
+    at0, at1, at2 = t0 - a0, t1 - a1, t2 - a2
+    hw = hint_weight[i]
+    ah0 = ah1 = ah2 = 0.0
+    if use_hint:
+        ah0, ah1, ah2 = H[i, 0] - a0, H[i, 1] - a1, H[i, 2] - a2
+
+    d2 = _dot(at0, at1, at2, at0, at1, at2)
+    d = math.sqrt(d2)
+    r = _min(_max(d, abs(diff)), reach)
     if collinear:
+        bc0, bc1, bc2 = c0 - B[i, 0], c1 - B[i, 1], c2 - B[i, 2]
+        ab0, ab1, ab2 = B[i, 0] - a0, B[i, 1] - a1, B[i, 2] - a2
         e0, e1, e2, k0, k1, k2 = _collinear_frame(
             ab0, ab1, ab2, bc0, bc1, bc2, at0, at1, at2, ah0, ah1, ah2, use_hint and hw > 0.0
         )
