@@ -110,18 +110,25 @@ def chain_depth_applies(a, ra, b, rb) -> bool:
 
 
 @kernel
+def _box(p):
+    """``(lo0, lo1, lo2, hi0, hi1, hi2)``: the bounding box of a leg's joints ``p`` ``(J, 3)`` (their frame)."""
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
+    for x in range(p.shape[0]):
+        lo0, hi0 = min(lo0, p[x, 0]), max(hi0, p[x, 0])
+        lo1, hi1 = min(lo1, p[x, 1]), max(hi1, p[x, 1])
+        lo2, hi2 = min(lo2, p[x, 2]), max(hi2, p[x, 2])
+    return lo0, lo1, lo2, hi0, hi1, hi2
+
+
+@kernel
 def _moment_excess(ai, ra, ra_max, r, bs_all, rb, allowed, moment, worst, slack, stop):
     """One moment of a leg ``ai`` ``(Ja, 3)`` (radii ``ra[r]``, the largest ``ra_max``) against the ``K`` other
     legs ``bs_all[r, k, moment]`` ``(Jb, 3)`` (radii ``rb[r, k]``): ``(worst, hit)``, the worst excess over
     ``allowed[r, k]`` found so far (``worst`` coming in) and whether a pair came too close where ``stop``."""
     Ja, K, Jb = ai.shape[0], bs_all.shape[1], bs_all.shape[3]
     hit = False
-    alo0 = alo1 = alo2 = np.inf
-    ahi0 = ahi1 = ahi2 = -np.inf
-    for x in range(Ja):
-        alo0, ahi0 = min(alo0, ai[x, 0]), max(ahi0, ai[x, 0])
-        alo1, ahi1 = min(alo1, ai[x, 1]), max(ahi1, ai[x, 1])
-        alo2, ahi2 = min(alo2, ai[x, 2]), max(ahi2, ai[x, 2])
+    alo0, alo1, alo2, ahi0, ahi1, ahi2 = _box(ai)
     for k in range(K):
         al = allowed[r, k]
         floor = worst if worst > 0.0 else 0.0
@@ -129,12 +136,7 @@ def _moment_excess(ai, ra, ra_max, r, bs_all, rb, allowed, moment, worst, slack,
         for y in range(Jb - 1):
             rb_max = maximum(rb_max, rb[r, k, y])
         bs, bk = bs_all[r, k, moment], rb[r, k]
-        blo0 = blo1 = blo2 = np.inf
-        bhi0 = bhi1 = bhi2 = -np.inf
-        for y in range(Jb):
-            blo0, bhi0 = min(blo0, bs[y, 0]), max(bhi0, bs[y, 0])
-            blo1, bhi1 = min(blo1, bs[y, 1]), max(bhi1, bs[y, 1])
-            blo2, bhi2 = min(blo2, bs[y, 2]), max(bhi2, bs[y, 2])
+        blo0, blo1, blo2, bhi0, bhi1, bhi2 = _box(bs)
         g0 = max(max(blo0 - ahi0, alo0 - bhi0), 0.0)
         g1 = max(max(blo1 - ahi1, alo1 - bhi1), 0.0)
         g2 = max(max(blo2 - ahi2, alo2 - bhi2), 0.0)
