@@ -20,6 +20,7 @@ from ecs_loco.components import KeyframeAnimation, Transform
 from ecs_loco.core.clip import play_joints, play_root
 from ecs_loco.core.frames import rotation_from_trig
 from ecs_loco.systems.base import LocomotionSystem
+from ecs_loco.systems.keyframe_play import play_groups
 
 if TYPE_CHECKING:  # annotations only
     from ecs_loco.core.clip import Clip
@@ -31,11 +32,20 @@ class KeyframePlayback(LocomotionSystem):
     reads = ("KeyframeAnimation.time", "KeyframeAnimation.rate", "KeyframeAnimation.origin", "Transform.yaw")
     writes = ("KeyframeAnimation.time", "KeyframeAnimation.pose", "Transform.position")
 
+    def __init__(self, world: LocomotionWorld) -> None:
+        super().__init__(world)
+        self._packed = None  # the clip groups laid out for the fused passes (systems.keyframe_play)
+
     def run(self, w: LocomotionWorld) -> None:
         if not w.clip_groups:
             return
         A, T = w.animated[KeyframeAnimation], w.animated[Transform]
         A.time[:] += w.dt * A.rate
+        # Every group in two compiled passes, the same bits; this per-group path is the reference and runs
+        # whenever the passes do not.
+        played, self._packed = play_groups(self._packed, w)
+        if played:
+            return
         # pose_at for every clip, its per-call steps batched over all players: the headings and the ground
         # under the roots are one call each (each row's values are computed alone, so the bits are pose_at's).
         R = _headings(T.yaw)
