@@ -13,7 +13,7 @@ that differ, the first (in sorted order) first.
 
 Not a test file: the lock-step tests (``test_full_move.py``,
 ``test_movement_slide_turn.py``, ``test_gait_ride.py``, ``test_anchor_pass.py``,
-``test_stepping_quiet.py``, ``test_ik_fused.py``) import it.
+``test_stepping_quiet.py``, ``test_ik_fused.py``, ``test_keyframe_play.py``) import it.
 """
 
 from __future__ import annotations
