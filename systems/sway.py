@@ -29,9 +29,8 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.components import Body, TipConstraint, Transform
-from ecs_loco.core.gait import contact_point
 from ecs_loco.core.rhythm import due
-from ecs_loco.core.sway import lean_goal, support_weight
+from ecs_loco.core.sway import support_goal
 from ecs_loco.systems.intent import asked_speed
 from ecs_loco.systems.resources import LocomotionWorld
 from ecs_loco.systems.stepping.rhythm import LiftSchedule, lift_schedule
@@ -79,18 +78,14 @@ def support_sway(w: LocomotionWorld, alpha: np.ndarray, skip: np.ndarray | None 
     P = w.body[Body]
     tc = w.limb[TipConstraint]
     root = groups.root[g]
-    slots = groups.slots[g]
-    mask = slots >= 0
-    s = np.maximum(slots, 0)
     until = np.where(sched.active, np.mod(sched.offset - sched.phase, 1.0), np.inf)
     now = sched.active & due(sched.phase, sched.offset, sched.window)
-    weight = support_weight(tc.planted, tc.progress, until, now, tuning.lead, tuning.air, tuning.land)
-    point = contact_point(tc.planted, tc.position, tc.lift_off, tc.destination, tc.progress)[:, [0, 2]]
     yaw = w.body[Transform].yaw[root]
     across = np.column_stack([-np.cos(yaw), np.sin(yaw)])
     com = group_com(w, groups)[g][:, [0, 2]]
-    goal = lean_goal(point[s], mask, weight[s] * w.limb_weight()[s], com, across, tuning.share,
-                     np.full(len(g), tuning.max_lean))
+    goal = support_goal(groups.slots[g], tc.planted, tc.progress, tc.position, tc.lift_off, tc.destination, until,
+                        now, w.limb_weight(), com, across, float(tuning.lead), float(tuning.air), float(tuning.land),
+                        float(tuning.share), float(tuning.max_lean))
     step = (goal - com) * alpha[root, None]
     n = np.hypot(step[:, 0], step[:, 1])
     cap = w.tuning.gait.sway_speed * P.movement_speed[root] / w.body_weight()[root] * w.dt

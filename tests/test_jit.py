@@ -443,6 +443,34 @@ def _play_joints(rng):
     return {"players": ((joints, i, a, pos, R), {}), "nobody": ((joints, i[:0], a[:0], pos[:0], R[:0]), {})}
 
 
+@inputs("ecs_loco.core.sway.support_goal")
+def _support_goal(rng):
+    L = 40
+
+    def case(n, N, feet, lean=0.6):
+        slots = np.full((n, N), -1, np.int64)
+        for r in range(n):
+            k = min(feet, N)
+            slots[r, rng.permutation(N)[:k]] = rng.choice(L, k, replace=False)
+        planted = rng.random(L) < 0.6
+        progress = rng.uniform(-0.2, 1.2, L)
+        progress[:3] = [-0.0, 0.0, 1.0]
+        until = np.where(rng.random(L) < 0.2, np.inf, rng.uniform(0.0, 1.0, L))
+        due = rng.random(L) < 0.2
+        pos, lift, dest = rng.normal(size=(3, L, 3)) * 10.0 ** rng.integers(-3, 2, (3, L, 1))
+        pos[:2] = -0.0
+        weight = rng.uniform(0.0, 0.3, L)
+        weight[:4] = 0.0
+        com = rng.normal(size=(n, 2))
+        yaw = rng.uniform(-np.pi, np.pi, n)
+        across = np.column_stack([-np.cos(yaw), np.sin(yaw)])
+        return ((slots, planted, progress, pos, lift, dest, until, due, weight, com, across, 0.3, 0.1, 0.4, 0.7,
+                 lean), {})
+
+    return {"quadrupeds": case(20, 4, 4), "wide slots": case(12, 14, 4), "two blocks": case(9, 20, 18),
+            "no feet": case(5, 6, 0), "no lean": case(8, 8, 4, lean=0.0)}
+
+
 @inputs("ecs_loco.core.arc.path_samples")
 def _path_samples(rng):
     lift_off, dest = rng.normal(size=(2, 700, 3))

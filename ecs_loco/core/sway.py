@@ -18,7 +18,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["lean_goal", "smoothstep", "support_weight"]
+from ecs_loco.core import jit
+from ecs_loco.core.gait import contact_point
+
+__all__ = ["lean_goal", "smoothstep", "support_goal", "support_weight"]
 
 
 def smoothstep(x: npt.ArrayLike) -> np.ndarray:
@@ -84,3 +87,24 @@ def lean_goal(points: np.ndarray, mask: np.ndarray, weight: np.ndarray, com: np.
     off = ((middle - com) * across).sum(1) + lean
     goal = com + off[:, None] * across
     return np.where((count > 0)[:, None] & (wm.sum(1) > 0)[:, None], goal, com)
+
+
+@jit.twinned
+def support_goal(slots: np.ndarray, planted: np.ndarray, progress: np.ndarray, position: np.ndarray,
+                 lift_off: np.ndarray, destination: np.ndarray, until_lift: np.ndarray, due: np.ndarray,
+                 limb_weight: np.ndarray, com: np.ndarray, across: np.ndarray, lead: float, air: float, land: float,
+                 share: float, max_lean: float) -> np.ndarray:
+    """``(n, 2)`` :func:`lean_goal` of ``n`` bodies over their feet, each foot carrying :func:`support_weight`.
+
+    ``slots`` ``(n, N)`` int64 each body's limb rows, -1 padded; per limb ``(L,)``: ``planted``, ``progress``,
+    ``until_lift``, ``due`` as :func:`support_weight` takes them, ``position``, ``lift_off``, ``destination``
+    ``(L, 3)`` world (where each foot bears on the ground: :func:`ecs_loco.core.gait.contact_point`),
+    ``limb_weight`` ``(L,)`` each limb's share of its body; ``com`` ``(n, 2)`` and ``across`` ``(n, 2)`` ground
+    ``(x, z)``; ``lead``, ``air``, ``land`` as :func:`support_weight`, ``share`` and ``max_lean`` (every body's
+    ``cap``) as :func:`lean_goal`.
+    """
+    mask = slots >= 0
+    s = np.maximum(slots, 0)
+    weight = support_weight(planted, progress, until_lift, due, lead, air, land)
+    point = contact_point(planted, position, lift_off, destination, progress)[:, [0, 2]]
+    return lean_goal(point[s], mask, weight[s] * limb_weight[s], com, across, share, np.full(len(slots), max_lean))

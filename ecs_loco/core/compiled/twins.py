@@ -32,6 +32,7 @@ from ecs_loco.core import (
     schedule,
     short_move,
     support,
+    sway,
     trigger,
     turning,
     vec,
@@ -57,6 +58,7 @@ from ecs_loco.core.compiled import rhythm as rhythm_twins
 from ecs_loco.core.compiled import schedule as schedule_twins
 from ecs_loco.core.compiled import short_move as short_move_twins
 from ecs_loco.core.compiled import support as support_twins
+from ecs_loco.core.compiled import sway as sway_twins
 from ecs_loco.core.compiled import terrain as terrain_twins
 from ecs_loco.core.compiled import trigger as trigger_twins
 from ecs_loco.core.compiled import turning as turning_twins
@@ -103,6 +105,8 @@ wire(gait.fit_plane, gait_twins.fit_plane, gait_twins.fit_plane_applies)
 wire(gait.feet_plane, gait_twins.feet_plane, gait_twins.feet_plane_applies)
 wire(gait.shortened_change, gait_twins.shortened_change, gait_twins.shortened_change_applies)
 wire(gait.settled_tilt, gait_twins.settled_tilt, gait_twins.settled_tilt_applies)
+# A quadruped's lean over the feet that carry it (Gait's sway).
+wire(sway.support_goal, sway_twins.support_goal, sway_twins.support_goal_applies)
 
 # Movement: the asked motion, eased; following sections pulled after their leaders.
 wire(motion.asked_motion, motion_twins.asked_motion)
