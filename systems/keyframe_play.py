@@ -69,6 +69,7 @@ class Packed:
         self.order = np.concatenate([np.asarray(g.rows, np.int64) for g in groups])
         self.starts = np.cumsum([0] + [len(g.rows) for g in groups]).astype(np.int64)
         self.clips = tuple(g.clip for g in groups)
+        self.rows = tuple(g.rows for g in groups)
         self.loops = np.array([bool(g.clip.loop) for g in groups], bool)
         self.times = tuple(g.clip.times for g in groups)
         self.roots = tuple(g.clip.root for g in groups)
@@ -83,10 +84,11 @@ class Packed:
         self.index, self.frac, self.height = np.empty(n, np.int64), np.empty(n), np.empty(n)
 
     def current(self, groups: list[ClipGroup]) -> bool:
-        """Whether this layout is of ``groups`` as they are now (the same list, and in it the same clips and poses;
-        a clip is frozen, so the same clip holds the same arrays)."""
+        """Whether this layout is of ``groups`` as they are now (the same list, and in it the same clips, rows
+        and poses; a clip is frozen, so the same clip holds the same arrays)."""
         return (groups is self.groups and len(groups) == self.count
-                and all(g.clip is c and g.pose is p for g, c, p in zip(groups, self.clips, self.poses)))
+                and all(g.clip is c and g.rows is r and g.pose is p
+                        for g, c, r, p in zip(groups, self.clips, self.rows, self.poses)))
 
 
 def play_groups(packed: Packed | None, w: LocomotionWorld) -> tuple[bool, Packed | None]:
