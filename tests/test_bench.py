@@ -153,4 +153,10 @@ def test_the_profiler_s_without_takes_pass_and_twin_names_every_pass_by_default_
     off, on = profile.alternating_cpu_ms(sim, 2, [*jit.passes(), "ecs_loco.core.vec.distance"], blocks=1)
     assert set(off) == set(on) and {"Movement", "Gait", "IK"} <= set(on)
     assert all(p.enabled for p in jit.passes().values())
+    twin = crowd(1, seed=0)[0]
+    twin.step(2)
+    off, on = profile.paired_cpu_ms(sim, twin, 2, list(jit.passes()))
+    assert set(off) == set(on) and {"Movement", "Gait", "IK"} <= set(on)
+    assert all(p.enabled for p in jit.passes().values())
+    twin.close()
     sim.close()

@@ -2,9 +2,10 @@
 
 ``--cpu-table 1 10 1000`` prints only each system's CPU time a tick (median) at
 those crowd sizes and in the demo-like scene, no profile; with ``--without
-NAME ...`` it times the same worlds in alternating blocks of ticks with those
-passes or twins off and on (a fair comparison on a busy machine; ``--without`` alone:
-every registered pass, :func:`ecs_loco.core.jit.passes`).
+NAME ...`` it times two worlds made alike in lock-step, one with those passes
+or twins off and one with them on, each system's mean CPU ms a tick (a fair
+comparison on a busy machine: :func:`paired_cpu_ms`; ``--without`` alone: every
+registered pass, :func:`ecs_loco.core.jit.passes`).
 
 Builds the bench's crowd of spiders on hills (:func:`ecs_loco.bench.crowd`) or
 the demo-like scene (``--scene``), walks it ``--warmup`` ticks, then profiles
@@ -38,7 +39,7 @@ from ecs_loco.bench.targets import demo_like_scene
 from ecs_loco.core import jit
 from ecs_loco.simulation import Simulation
 
-__all__ = ["alternating_cpu_ms", "calls_per_tick", "main", "profile_systems", "system_cpu_ms"]
+__all__ = ["alternating_cpu_ms", "calls_per_tick", "main", "paired_cpu_ms", "profile_systems", "system_cpu_ms"]
 
 
 def _timed_ticks(sim: Simulation, ticks: int, out: dict[str, list[float]]) -> None:
@@ -62,12 +63,18 @@ def system_cpu_ms(sim: Simulation, ticks: int) -> dict[str, float]:
 
 
 def alternating_cpu_ms(sim: Simulation, ticks: int, names: list[str] | tuple[str, ...],
-                       blocks: int = 10) -> tuple[dict[str, float], dict[str, float]]:
-    """``(off, on)``: each system's median CPU ms a tick with the passes or twins ``names`` off and on.
+                       blocks: int | None = None) -> tuple[dict[str, float], dict[str, float]]:
+    """``(off, on)``: each system's mean CPU ms a tick with the passes or twins ``names`` off and on.
 
-    ``ticks`` ticks of each, in ``blocks`` alternating blocks of the same world (so both see the same load
-    and the same walk). Raises ``KeyError`` for a name that is neither a registered pass nor a twin.
+    ``ticks`` ticks of each, in ``blocks`` alternating blocks of the same world (None: the switch flips at
+    every tick), so both see the same load and the same walk. The mean, not the median: a system's tick
+    cost is often two-valued (Stepping's is ~0.2 ms on a tick no foot lands or lifts and ~2-4 ms on one
+    that does, about half the ticks each in the demo-like scene), and a median of such ticks lands on
+    either value by which ticks a block happened to hold, so it showed a system ten times slower with a
+    pass off that it does not even call. Raises ``KeyError`` for a name that is neither a registered pass
+    nor a twin.
     """
+    blocks = ticks if blocks is None else blocks
     per = max(1, ticks // blocks)
     runs: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
     for b in range(2 * blocks):
@@ -76,8 +83,29 @@ def alternating_cpu_ms(sim: Simulation, ticks: int, names: list[str] | tuple[str
             if not on:
                 stack.enter_context(jit.without(*names))
             _timed_ticks(sim, per, runs[on])
-    med = {flag: {k: statistics.median(v) for k, v in r.items()} for flag, r in runs.items()}
-    return med[False], med[True]
+    mean = {flag: {k: statistics.fmean(v) for k, v in r.items()} for flag, r in runs.items()}
+    return mean[False], mean[True]
+
+
+def paired_cpu_ms(off: Simulation, on: Simulation, ticks: int,
+                  names: list[str] | tuple[str, ...]) -> tuple[dict[str, float], dict[str, float]]:
+    """``(off, on)``: each system's mean CPU ms a tick of two worlds made alike, ticked in lock-step ``ticks``
+    ticks, ``off`` with the passes or twins ``names`` off and ``on`` with them on.
+
+    The passes are bit-identical, so the two worlds walk the same walk: each tick of one costs its
+    systems what the same tick of the other does but for the passes, however much the cost changes from
+    tick to tick (a tick where feet land costs Stepping ten times one where none do). Which world goes
+    first flips every tick, so both see the same load. Raises ``KeyError`` as :func:`jit.without`.
+    """
+    runs: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
+    for t in range(ticks):
+        for flag in ((False, True) if t % 2 == 0 else (True, False)):
+            with contextlib.ExitStack() as stack:
+                if not flag:
+                    stack.enter_context(jit.without(*names))
+                _timed_ticks(on if flag else off, 1, runs[flag])
+    mean = {flag: {k: statistics.fmean(v) for k, v in r.items()} for flag, r in runs.items()}
+    return mean[False], mean[True]
 
 
 def profile_systems(sim: Simulation, ticks: int, systems: set[str] | None = None) -> cProfile.Profile:
@@ -129,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="no profile: each system's median CPU ms a tick for these crowd sizes and the scene")
     ap.add_argument("--without", nargs="*", default=None, metavar="NAME",
                     help="with --cpu-table: also time these passes or twins switched off (the numpy paths run), in "
-                         "alternating blocks of ticks of the same worlds, and print both; no name: every pass ("
+                         "two worlds made alike ticked in lock-step, and print each system's mean CPU ms a tick of both; "
+                         "no name: every pass ("
                          + ", ".join(jit.passes()) + ")")
     ap.add_argument("--calls", action="store_true",
                     help="no profile: each system's Python function calls a tick (deterministic, machine-independent)")
@@ -145,13 +174,19 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"--without: no pass or twin named {', '.join(unknown)}; passes: {', '.join(jit.passes())}")
     if args.cpu_table is not None:
         for n in [*args.cpu_table, "scene"]:
-            sim = demo_like_scene(0) if n == "scene" else crowd(n, seed=0)[0]
-            sim.step(1 + args.warmup)
+            def build(n: int | str = n) -> Simulation:
+                made = demo_like_scene(0) if n == "scene" else crowd(n, seed=0)[0]
+                made.step(1 + args.warmup)
+                return made
+
+            sim = build()
             label = "demo-like scene" if n == "scene" else f"{n} spiders"
             if args.without:
-                off, on = alternating_cpu_ms(sim, args.ticks, args.without)
+                twin = build()
+                off, on = paired_cpu_ms(sim, twin, args.ticks, args.without)
+                twin.close()
                 for tag, cpu in (("off", off), ("on", on)):
-                    print(f"{label:>16} {tag}: " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
+                    print(f"{label:>16} {tag} (mean): " + "  ".join(f"{k} {v:.3f}" for k, v in cpu.items())
                           + f"  total {sum(cpu.values()):.3f}", flush=True)
                 continue
             cpu = system_cpu_ms(sim, args.ticks)
