@@ -158,3 +158,14 @@ def test_a_changed_velocity_keeps_the_plans_base_and_a_changed_intent_makes_it_a
     got = lift_schedule(w)
     assert w.stride_plan.base is not plan.base
     _assert_same(got, _fresh(w))
+
+
+def test_a_changed_tick_length_makes_the_plan_again_with_the_velocities_unchanged():
+    sim = _walking_world()
+    w = sim.world
+    lift_schedule(w)
+    plan = w.stride_plan
+    w.dt = w.dt * 4.0
+    again = lift_schedule(w)
+    assert w.stride_plan is not plan
+    _assert_same(again, _fresh(w))

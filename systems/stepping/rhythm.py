@@ -218,8 +218,8 @@ def _plan_inputs(w: LocomotionWorld) -> tuple[bytes, bytes]:
     The plan reads the bodies' switches and speeds, the weights, the ground
     velocities and the intents (directly, through the step durations and
     through who crawls). A game's system between ours may change any of them
-    (the generation and the tuning, whose records are frozen, are compared
-    apart).
+    (the generation and the tuning, whose records are frozen, and the tick
+    length, which the step durations' floor reads, are compared apart).
     """
     P, I = w.body[Body], w.body[MovementIntent]
     columns = (P.speed_gait, P.movement_speed, P.step_size, P.step_speed, P.sprint_multiplier, P.stable_lift,
@@ -235,7 +235,7 @@ def _stride_plan(w: LocomotionWorld) -> StridePlan:
     base = None if found is None else found.base
     if base is None or base.generation != w.generation or base.tuning is not w.tuning or base.inputs != inputs:
         base = _plan_base(w, inputs)
-    elif found.velocity == velocity:
+    elif found.velocity == velocity and base.durations.dt == w.dt:
         return found
     found = _make_plan(w, base, velocity)
     w.stride_plan = found
