@@ -12,6 +12,7 @@ from ecs_loco import MeshGround, Simulation, Terrain
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.course_meshes import prism_mesh
 from ecs_loco.systems.walls import casts_rays, climbers, wall_hits
+from tests.mesh_scenes import square_floor
 
 pytest.importorskip("numba")
 
@@ -20,8 +21,7 @@ WALL_Z = 2.0
 
 
 def _floor() -> MeshGround:
-    v = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
-    return MeshGround(v, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    return square_floor(20.0, climbable=False)
 
 
 def _walled(climbable: bool) -> MeshGround:

@@ -19,6 +19,7 @@ from ecs_loco.core.columns import Packed
 from ecs_loco.gltf.rig import RigAnimation
 from ecs_loco.snapshot import EXTRAS, FORMAT, KNOWN, VERSION, dumps, loads
 from tests import rigs
+from tests.mesh_scenes import square_floor
 
 
 def same(a, b, where="snapshot") -> None:
@@ -544,11 +545,9 @@ def _platform(t: int) -> np.ndarray:
 
 def mesh_sim() -> tuple[Simulation, int, int]:
     """A spider riding a moving platform on a ground of several meshes: flags, materials, a turned mesh, an id gap."""
-    from ecs_loco import MeshGround
     from ecs_loco.core.mesh.shapes import box_mesh
 
-    v = np.array([[-15, 0, -15], [15, 0, -15], [15, 0, 15], [-15, 0, 15]], float)
-    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]], material="grass", climbable=False)
+    g = square_floor(15.0, material="grass", climbable=False)
     gone = g.add_mesh(*box_mesh(np.array([5.0, 0.5, 5.0]), np.array([1.0, 1.0, 1.0]), 0.0))
     rock = g.add_mesh(*box_mesh(np.array([-4.0, 0.3, 3.0]), np.array([1.5, 0.6, 1.5]), 0.0), raised=True,
                       material="rock", name="rock")
@@ -596,11 +595,9 @@ def test_a_simulation_on_a_mesh_ground_saves_its_meshes_and_continues_bit_for_bi
 
 def _climbing_sim() -> tuple[Simulation, int]:
     """A spider driven at a climbable wall from just before it, on a floor of triangles."""
-    from ecs_loco import MeshGround
     from ecs_loco.core.mesh.shapes import box_mesh
 
-    v = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
-    g = MeshGround(v, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g = square_floor(10.0, climbable=False)
     g.add_mesh(*box_mesh(np.array([0.0, 1.5, 2.0]), np.array([8.0, 3.0, 2.0]), 0.0), climbable=True)
     sim = Simulation(g, seed=4)
     spider = sim.spawn("spider", x=0.0, z=-0.6)
