@@ -13,13 +13,14 @@ vertices along every deforming bone.
 
 from __future__ import annotations
 
-import base64
 import math
 import pathlib
 from typing import NamedTuple
 
 import numpy as np
 import pygltflib
+
+from tests.gltf_writing import Buffer, add_box, save
 
 
 class Bone(NamedTuple):
@@ -85,7 +86,7 @@ def write_armature(path, bones, *, skins=None, scale=1.0, facing="+z", walk=None
     centimetres); ``facing`` turns the whole rig to face ``"+z"``, ``"-x"``,
     ``"+x"`` or ``"-z"``; ``walk`` maps a bone name to ``(phase, side)`` of a
     leg's first bone in a looping, walk-in-place clip "Walk" (side +1 for a
-    leg on the rig's left, -1 on its right).
+    leg on the rig's left, -1 on its right); ``fmt`` as :func:`tests.gltf_writing.save` takes it.
     """
     path = pathlib.Path(path)
     turn = _yaw(FACING[facing])
@@ -95,21 +96,8 @@ def write_armature(path, bones, *, skins=None, scale=1.0, facing="+z", walk=None
     head = {b.name: turn @ np.asarray(b.head, float) * scale for b in bones}
     tail = {b.name: turn @ np.asarray(b.tail, float) * scale for b in bones}
     rot = {b.name: turn @ _frame(b.head, b.tail) for b in bones}
-    blob = bytearray()
-    views, accessors = [], []
-
-    def add(array, component, kind, target=None, minmax=False):
-        data = np.ascontiguousarray(array).tobytes()
-        while len(blob) % 4:
-            blob.append(0)
-        views.append(pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=len(data), target=target))
-        blob.extend(data)
-        acc = pygltflib.Accessor(bufferView=len(views) - 1, componentType=component, count=len(array), type=kind)
-        if minmax:
-            acc.min = np.asarray(array).reshape(len(array), -1).min(axis=0).tolist()
-            acc.max = np.asarray(array).reshape(len(array), -1).max(axis=0).tolist()
-        accessors.append(acc)
-        return len(accessors) - 1
+    buf = Buffer()
+    add, accessors = buf.add, buf.accessors
 
     def local(n, R=None):
         """Translation and rotation of bone ``n`` relative to its parent (world rotation ``R``)."""
@@ -134,24 +122,12 @@ def write_armature(path, bones, *, skins=None, scale=1.0, facing="+z", walk=None
             a, c, R = head[n], tail[n], rot[n]
             length = np.linalg.norm(c - a)
             r = (b.radius * scale) if b.radius else 0.12 * length + 0.01 * scale
-            base = len(pos)
-            for t in (0.0, 1.0):
-                centre = a + (c - a) * t
-                for dx, dz in ((-r, -r), (r, -r), (r, r), (-r, r)):
-                    pos.append(centre + R[:, 0] * dx + R[:, 2] * dz)
-                    jts.append([local_j, 0, 0, 0])
-                    wts.append([1.0, 0.0, 0.0, 0.0])
-            for q in ((0, 1, 5), (0, 5, 4), (1, 2, 6), (1, 6, 5), (2, 3, 7), (2, 7, 6), (3, 0, 4), (3, 4, 7)):
-                idx.extend(base + k for k in q)
+            rings = [a + (c - a) * t + R[:, 0] * dx + R[:, 2] * dz
+                     for t in (0.0, 1.0) for dx, dz in ((-r, -r), (r, -r), (r, r), (-r, r))]
+            add_box(pos, jts, wts, idx, rings, local_j)
         if not pos:
             continue
-        attrs = pygltflib.Attributes(
-            POSITION=add(np.array(pos, np.float32), pygltflib.FLOAT, "VEC3", pygltflib.ARRAY_BUFFER, minmax=True),
-            JOINTS_0=add(np.array(jts, np.uint16), pygltflib.UNSIGNED_SHORT, "VEC4", pygltflib.ARRAY_BUFFER),
-            WEIGHTS_0=add(np.array(wts, np.float32), pygltflib.FLOAT, "VEC4", pygltflib.ARRAY_BUFFER),
-        )
-        ind = add(np.array(idx, np.uint32), pygltflib.UNSIGNED_INT, "SCALAR", pygltflib.ELEMENT_ARRAY_BUFFER)
-        meshes.append(pygltflib.Mesh(name=f"mesh{s}", primitives=[pygltflib.Primitive(attributes=attrs, indices=ind)]))
+        meshes.append(buf.skinned_mesh(f"mesh{s}", pos, jts, wts, idx))
         ibm = []
         for n in group:
             m = np.eye(4)
@@ -173,17 +149,11 @@ def write_armature(path, bones, *, skins=None, scale=1.0, facing="+z", walk=None
         meshes=meshes,
         skins=skin_objs,
         accessors=accessors,
-        bufferViews=views,
-        buffers=[pygltflib.Buffer(byteLength=len(blob))],
+        bufferViews=buf.views,
+        buffers=[pygltflib.Buffer(byteLength=len(buf.blob))],
         animations=animations,
     )
-    if fmt == "glb":
-        g.set_binary_blob(bytes(blob))
-        g.save_binary(str(path))
-    else:
-        g.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()
-        g.save_json(str(path))
-    return path
+    return save(g, buf.blob, path, fmt)
 
 
 #: Walk clip: its period (s), the swing of a leg's first bone about the vertical and its lift (radians).

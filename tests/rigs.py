@@ -9,12 +9,13 @@ animation. Builders below make the varied creatures the set-up is tested on.
 
 from __future__ import annotations
 
-import base64
 import math
 import pathlib
 
 import numpy as np
 import pygltflib
+
+from tests.gltf_writing import Buffer, add_box, save
 
 Joint = tuple  # (name, parent or None, (x, y, z))
 
@@ -35,21 +36,8 @@ def write_rig(path, joints, *, unweighted=(), skins=None, fmt="glb", scale=1.0, 
     children = {n: [c for c in names if parent[c] == n] for n in names}
     index = {n: i for i, n in enumerate(names)}
     skins = skins or [names]
-    blob = bytearray()
-    views, accessors = [], []
-
-    def add(array, component, kind, target=None, minmax=False):
-        data = np.ascontiguousarray(array).tobytes()
-        while len(blob) % 4:
-            blob.append(0)
-        views.append(pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=len(data), target=target))
-        blob.extend(data)
-        acc = pygltflib.Accessor(bufferView=len(views) - 1, componentType=component, count=len(array), type=kind)
-        if minmax:
-            acc.min = np.asarray(array).min(axis=0).tolist()
-            acc.max = np.asarray(array).max(axis=0).tolist()
-        accessors.append(acc)
-        return len(accessors) - 1
+    buf = Buffer()
+    add, accessors = buf.add, buf.accessors
 
     nodes = []
     for n in names:
@@ -65,26 +53,12 @@ def write_rig(path, joints, *, unweighted=(), skins=None, fmt="glb", scale=1.0, 
             a = world[n]
             kids = [c for c in children[n] if c in group]
             b = world[kids[0]] if kids else a + np.array([0.0, -0.05, 0.0]) * scale
-            base = len(pos)
             r = 0.02 * scale + 0.1 * np.linalg.norm(b - a)
-            for t in (0.2, 0.8):
-                c = a + (b - a) * t
-                for dx, dz in ((-r, -r), (r, -r), (r, r), (-r, r)):
-                    pos.append(c + [dx, 0.0, dz])
-                    jts.append([local_j, 0, 0, 0])
-                    wts.append([1.0, 0.0, 0.0, 0.0])
-            for q in ((0, 1, 5), (0, 5, 4), (1, 2, 6), (1, 6, 5), (2, 3, 7), (2, 7, 6), (3, 0, 4), (3, 4, 7)):
-                idx.extend(base + k for k in q)
+            rings = [a + (b - a) * t + [dx, 0.0, dz] for t in (0.2, 0.8) for dx, dz in ((-r, -r), (r, -r), (r, r), (-r, r))]
+            add_box(pos, jts, wts, idx, rings, local_j)
         if not pos:
             continue
-        pos = np.array(pos, np.float32)
-        attrs = pygltflib.Attributes(
-            POSITION=add(pos, pygltflib.FLOAT, "VEC3", pygltflib.ARRAY_BUFFER, minmax=True),
-            JOINTS_0=add(np.array(jts, np.uint16), pygltflib.UNSIGNED_SHORT, "VEC4", pygltflib.ARRAY_BUFFER),
-            WEIGHTS_0=add(np.array(wts, np.float32), pygltflib.FLOAT, "VEC4", pygltflib.ARRAY_BUFFER),
-        )
-        ind = add(np.array(idx, np.uint32), pygltflib.UNSIGNED_INT, "SCALAR", pygltflib.ELEMENT_ARRAY_BUFFER)
-        meshes.append(pygltflib.Mesh(name=f"mesh{s}", primitives=[pygltflib.Primitive(attributes=attrs, indices=ind)]))
+        meshes.append(buf.skinned_mesh(f"mesh{s}", pos, jts, wts, idx))
         ibm = np.array([np.linalg.inv(_translation(world[n])).T for n in group], np.float32)
         skin_objs.append(pygltflib.Skin(joints=[index[n] for n in group], inverseBindMatrices=add(ibm, pygltflib.FLOAT, "MAT4")))
         mesh_nodes.append(pygltflib.Node(name=f"skinned{s}", mesh=len(meshes) - 1, skin=len(skin_objs) - 1))
@@ -116,24 +90,11 @@ def write_rig(path, joints, *, unweighted=(), skins=None, fmt="glb", scale=1.0, 
         meshes=meshes,
         skins=skin_objs,
         accessors=accessors,
-        bufferViews=views,
-        buffers=[pygltflib.Buffer(byteLength=len(blob))],
+        bufferViews=buf.views,
+        buffers=[pygltflib.Buffer(byteLength=len(buf.blob))],
         animations=animations,
     )
-    if fmt == "glb":
-        g.set_binary_blob(bytes(blob))
-        g.save_binary(str(path))
-    elif fmt == "gltf":
-        g.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()
-        g.save_json(str(path))
-    elif fmt == "gltf+bin":
-        bin_path = path.with_suffix(".bin")
-        bin_path.write_bytes(bytes(blob))
-        g.buffers[0].uri = bin_path.name
-        g.save_json(str(path))
-    else:
-        raise ValueError(f"fmt must be glb, gltf or gltf+bin, got {fmt!r}")
-    return path
+    return save(g, buf.blob, path, fmt)
 
 
 def _translation(p):
