@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import pygltflib
 
-from tests.gltf_writing import Buffer, add_box, save
+from tests.gltf_writing import Buffer, add_box, write
 
 
 class Bone(NamedTuple):
@@ -141,19 +141,8 @@ def write_armature(path, bones, *, skins=None, scale=1.0, facing="+z", walk=None
     animations = []
     if walk:
         animations.append(_walk_clip(walk, rot, local, index, add, accessors, turn))
-    g = pygltflib.GLTF2(
-        asset=pygltflib.Asset(version="2.0", generator="tests.artist_rigs"),
-        scene=0,
-        scenes=[pygltflib.Scene(nodes=roots + list(range(len(names), len(nodes))))],
-        nodes=nodes,
-        meshes=meshes,
-        skins=skin_objs,
-        accessors=accessors,
-        bufferViews=buf.views,
-        buffers=[pygltflib.Buffer(byteLength=len(buf.blob))],
-        animations=animations,
-    )
-    return save(g, buf.blob, path, fmt)
+    asset = pygltflib.Asset(version="2.0", generator="tests.artist_rigs")
+    return write(path, fmt, buf, asset, roots + list(range(len(names), len(nodes))), nodes, meshes, skin_objs, animations)
 
 
 #: Walk clip: its period (s), the swing of a leg's first bone about the vertical and its lift (radians).

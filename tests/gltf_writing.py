@@ -35,7 +35,8 @@ class Buffer:
         data = np.ascontiguousarray(array).tobytes()
         while len(self.blob) % 4:
             self.blob.append(0)
-        self.views.append(pygltflib.BufferView(buffer=0, byteOffset=len(self.blob), byteLength=len(data), target=target))
+        view = pygltflib.BufferView(buffer=0, byteOffset=len(self.blob), byteLength=len(data), target=target)
+        self.views.append(view)
         self.blob.extend(data)
         acc = pygltflib.Accessor(bufferView=len(self.views) - 1, componentType=component, count=len(array), type=kind)
         if minmax:
@@ -66,6 +67,25 @@ def add_box(pos: list, joints: list, weights: list, indices: list, rings, slot: 
         weights.append([1.0, 0.0, 0.0, 0.0])
     for q in BOX_SIDES:
         indices.extend(base + k for k in q)
+
+
+def write(path: pathlib.Path, fmt: str, buf: Buffer, asset: pygltflib.Asset, scene_nodes: list[int], nodes: list,
+          meshes: list, skins: list, animations: list) -> pathlib.Path:
+    """Write one scene of root indices ``scene_nodes`` over ``nodes``, with the meshes, skins and animations whose
+    arrays are in ``buf``, at ``path`` as ``fmt`` (as :func:`save` takes it); returns ``path``."""
+    g = pygltflib.GLTF2(
+        asset=asset,
+        scene=0,
+        scenes=[pygltflib.Scene(nodes=scene_nodes)],
+        nodes=nodes,
+        meshes=meshes,
+        skins=skins,
+        accessors=buf.accessors,
+        bufferViews=buf.views,
+        buffers=[pygltflib.Buffer(byteLength=len(buf.blob))],
+        animations=animations,
+    )
+    return save(g, buf.blob, path, fmt)
 
 
 def save(g: pygltflib.GLTF2, blob: bytes, path: pathlib.Path, fmt: str) -> pathlib.Path:

@@ -15,7 +15,7 @@ import pathlib
 import numpy as np
 import pygltflib
 
-from tests.gltf_writing import Buffer, add_box, save
+from tests.gltf_writing import Buffer, add_box, write
 
 Joint = tuple  # (name, parent or None, (x, y, z))
 
@@ -82,19 +82,7 @@ def write_rig(path, joints, *, unweighted=(), skins=None, fmt="glb", scale=1.0, 
             channels.append(pygltflib.AnimationChannel(
                 sampler=len(samplers) - 1, target=pygltflib.AnimationChannelTarget(node=index[n], path="translation")))
         animations.append(pygltflib.Animation(name="Wiggle", samplers=samplers, channels=channels))
-    g = pygltflib.GLTF2(
-        asset=pygltflib.Asset(version="2.0"),
-        scene=0,
-        scenes=[pygltflib.Scene(nodes=scene_nodes)],
-        nodes=nodes,
-        meshes=meshes,
-        skins=skin_objs,
-        accessors=accessors,
-        bufferViews=buf.views,
-        buffers=[pygltflib.Buffer(byteLength=len(buf.blob))],
-        animations=animations,
-    )
-    return save(g, buf.blob, path, fmt)
+    return write(path, fmt, buf, pygltflib.Asset(version="2.0"), scene_nodes, nodes, meshes, skin_objs, animations)
 
 
 def _translation(p):
