@@ -14,10 +14,10 @@ from ecs_loco.components import TipConstraint
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.snapshot import dumps, loads
 from ecs_loco.systems.chain_path import ChainPaths
+from tests.mesh_scenes import square_floor
 
 pytest.importorskip("numba")
 
-FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
 #: A wall block 2.8 m tall (z from 0 to 10) under a climbable slab 0.15 m thick jutting back to z = -3: its top
 #: holds the whole chain (7.5 m long) once round the slab's end.
 WALL = ((0.0, 1.4, 5.0), (8.0, 2.8, 10.0))
@@ -38,7 +38,7 @@ TOP_TICKS = 60
 
 
 def _ground() -> MeshGround:
-    g = MeshGround(FLOOR, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g = square_floor(20.0, climbable=False)
     for centre, size in (WALL, SLAB):
         g.add_mesh(*box_mesh(np.array(centre), np.array(size), 0.0), climbable=True)
     return g

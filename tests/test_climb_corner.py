@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecs_loco import MeshGround, Simulation
+from ecs_loco import Simulation
 from ecs_loco.components import TipConstraint
 from ecs_loco.core.mesh.shapes import box_mesh
+from tests.mesh_scenes import square_floor
 
 pytest.importorskip("numba")
 
-OPEN_FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
 #: A climbable tower 3 m square and 4 m tall: its near face at z = 3 (x from -1.5 to 1.5), its side faces at
 #: x = -1.5 and x = 1.5, its back face at z = 6.
 TOWER = ((0.0, 2.0, 4.5), (3.0, 4.0, 3.0))
@@ -28,7 +28,7 @@ WIDE_LEDGE = ((0.0, 1.25, 0.0), (12.0, 2.5, 4.0))
 
 
 def _ground(box):
-    g = MeshGround(OPEN_FLOOR, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g = square_floor(20.0, climbable=False)
     g.add_mesh(*box_mesh(np.array(box[0]), np.array(box[1]), 0.0), climbable=True)
     return g
 

@@ -18,6 +18,7 @@ from ecs_loco.core.frames import body_rotation
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.core.surface import corner_lift, frame_angles, swing_point, turn_frame, yaw_frame
 from ecs_loco.systems.climb_steps import ClimbSteps, frames_ahead
+from tests.mesh_scenes import square_floor
 
 pytest.importorskip("numba")
 
@@ -146,8 +147,7 @@ BLOCK = ((0.0, 0.8, 3.25), (8.0, 1.6, 2.5))
 
 @pytest.mark.slow
 def test_a_centipede_climbs_over_a_wall_its_sections_following_along_the_surface():
-    floor = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
-    g = MeshGround(floor, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g = square_floor(20.0, climbable=False)
     g.add_mesh(*box_mesh(np.array(BLOCK[0]), np.array(BLOCK[1]), 0.0), climbable=True)
     sim = Simulation(g, seed=0)
     c = sim.spawn("centipede", x=0.0, z=0.0)
@@ -252,11 +252,10 @@ def test_a_spider_going_down_the_far_face_of_the_wall_keeps_the_legs_left_on_its
 
 #: A climbable block 2.5 m tall (z from -2 to 2) standing on an open floor that is not climbable.
 LEDGE = ((0.0, 1.25, 0.0), (6.0, 2.5, 4.0))
-OPEN_FLOOR = np.array([[-20, 0, -20], [20, 0, -20], [20, 0, 20], [-20, 0, 20]], float)
 
 
 def _walk_off_ledge(kind, ticks, *, climbable=True):
-    g = MeshGround(OPEN_FLOOR, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    g = square_floor(20.0, climbable=False)
     g.add_mesh(*box_mesh(np.array(LEDGE[0]), np.array(LEDGE[1]), 0.0), climbable=climbable)
     sim = Simulation(g, seed=0)
     c = sim.spawn(kind, x=0.0, z=0.0, y=LEDGE[1][1] + 1.0)  # on the block's top

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import ecs_loco.sim_base
-from ecs_loco import MeshGround, Simulation, Terrain, reference_creature
+from ecs_loco import Simulation, Terrain, reference_creature
 from ecs_loco.components import Body
 from ecs_loco.core.mesh.shapes import box_mesh
 from ecs_loco.systems import SYSTEM_ORDER, LocomotionWorld
@@ -32,6 +32,7 @@ from ecs_loco.systems.autopilot import AutopilotSystem
 from ecs_loco.systems.climbing import ClimbHold, Climbing
 from ecs_loco.systems.packing import ANIMATED_COMPONENTS, BODY_COMPONENTS, LIMB_COMPONENTS
 from ecs_loco.systems.tuning import Tuning
+from tests.mesh_scenes import square_floor
 
 CREATURES = ("spider", "mech_spider", "alien_crab", "centipede")
 #: Intents walked in turn, a few dozen ticks each.
@@ -258,8 +259,7 @@ def _run_world(terrain: Terrain, seed: int) -> None:
 
 def _run_mesh_world() -> None:
     """A spider driven at a climbable wall and a crab beside it, on a floor of triangles: the climb path runs."""
-    floor = np.array([[-10, 0, -10], [10, 0, -10], [10, 0, 10], [-10, 0, 10]], float)
-    ground = MeshGround(floor, [[0, 2, 1], [0, 3, 2]], climbable=False)
+    ground = square_floor(10.0, climbable=False)
     ground.add_mesh(*box_mesh(np.array([0.0, 1.5, 2.0]), np.array([8.0, 3.0, 2.0]), 0.0), climbable=True)
     sim = Simulation(ground, dt=1.0 / 60.0, seed=3)
     bodies = [sim.spawn("spider", x=0.0, z=-1.8), sim.spawn("alien_crab", x=-3.0, z=-1.0)]
