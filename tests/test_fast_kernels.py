@@ -314,11 +314,25 @@ def _arc_blocked_reference(w, angles):
     return blocked | w.terrain.segment_blocked(a, b)
 
 
-@pytest.mark.parametrize("walls", [False, True])
-def test_arc_limit_probes_by_angle_sums_block_what_a_sine_per_sample_blocks(walls):
+def _arc_limit_and_reference(sim) -> tuple[np.ndarray, np.ndarray]:
+    """After two ticks, ArcLimit run once more: its blocked arcs and per-sample probing's, each ``(bodies, samples)``
+    bool; the simulation is closed."""
     from ecs_loco.components import AwarenessCircle
     from ecs_loco.systems.arc_limit import ArcLimit
 
+    sim.step(2)
+    w = sim.world
+    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
+    with sim.esper_world():
+        system.run(w)
+    got = w.body[AwarenessCircle].blocked.copy()
+    want = _arc_blocked_reference(w, system._angles)
+    sim.close()
+    return got, want
+
+
+@pytest.mark.parametrize("walls", [False, True])
+def test_arc_limit_probes_by_angle_sums_block_what_a_sine_per_sample_blocks(walls):
     heights = np.zeros((41, 41))
     heights[:, 25:] = -3.0  # a cliff deeper than a spider's legs
     t = Terrain.from_heights(heights, cell_size=0.5)
@@ -329,15 +343,9 @@ def test_arc_limit_probes_by_angle_sums_block_what_a_sine_per_sample_blocks(wall
     for _ in range(12):
         sim.spawn("spider", x=float(rng.uniform(7, 11.5)), z=float(rng.uniform(4, 16)),
                   heading_deg=float(rng.uniform(0, 360)))
-    sim.step(2)
-    w = sim.world
-    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
-    with sim._active():
-        system.run(w)
-    got = w.body[AwarenessCircle].blocked.copy()
-    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
+    got, want = _arc_limit_and_reference(sim)
+    assert np.array_equal(got, want)
     assert got.any() and not got.all()
-    sim.close()
 
 
 def test_transforming_several_point_sets_at_once_is_bit_for_bit_one_at_a_time():
@@ -406,18 +414,9 @@ def test_the_ground_range_bound_is_tight_on_flat_ground_and_matches_a_plain_tile
 
 def _assert_arc_limit_is_the_reference_and_skips_some(sim) -> None:
     """ArcLimit's blocked arcs equal per-sample probing, and some bodies have none while others do."""
-    from ecs_loco.components import AwarenessCircle
-    from ecs_loco.systems.arc_limit import ArcLimit
-
-    sim.step(2)
-    w = sim.world
-    system = next(s for s in sim.systems if isinstance(s, ArcLimit))
-    with sim.esper_world():
-        system.run(w)
-    got = w.body[AwarenessCircle].blocked.copy()
-    assert np.array_equal(got, _arc_blocked_reference(w, system._angles))
+    got, want = _arc_limit_and_reference(sim)
+    assert np.array_equal(got, want)
     assert got.any(axis=1).sum() > 0 and (~got.any(axis=1)).sum() > 0
-    sim.close()
 
 
 def test_arc_limit_skips_only_bodies_that_nothing_could_block_in_a_crowd_around_a_pit():
