@@ -243,13 +243,19 @@ def test_the_clearance_foresees_the_body_pitching_with_the_ground_it_walks_onto(
     assert math.asin(kept[0][1, 2]) == pytest.approx(math.asin(T.rotation[0][1, 2]), abs=1e-12)
 
 
+def _standing_spider() -> Simulation:
+    """A spider one tick after it was spawned at the origin of flat ground 20 m across, stepped at 60 Hz."""
+    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
+    sim.spawn("spider", x=0.0, z=0.0)
+    sim.step(1)
+    return sim
+
+
 def test_a_leaning_arc_moves_the_tip_sideways_by_its_lean_per_metre_of_lift_and_lands_on_its_destination():
     from ecs_loco.components import TipConstraint
     from ecs_loco.systems.stepping.swing import advance, lift
 
-    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
-    sim.spawn("spider", x=0.0, z=0.0)
-    sim.step(1)
+    sim = _standing_spider()
     w = sim.world
     tc = w.limb[TipConstraint]
     idx = np.array([0])
@@ -289,9 +295,7 @@ def _step_onto_neighbour(sim: Simulation) -> tuple[np.ndarray, ...]:
 def test_a_due_step_into_a_planted_neighbour_waits_until_its_leg_is_strained_then_takes_the_least_overlap():
     from ecs_loco.systems.stepping.clearance import LegClearance
 
-    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
-    sim.spawn("spider", x=0.0, z=0.0)
-    sim.step(1)
+    sim = _standing_spider()
     idx, b, duration, dest, ok = _step_onto_neighbour(sim)
     legs = LegClearance()
     # Not due and not kept waiting: it waits, as always.
@@ -313,9 +317,7 @@ def test_a_due_step_with_a_clear_route_goes_as_before():
     from ecs_loco.components import TipConstraint
     from ecs_loco.systems.stepping.clearance import LegClearance
 
-    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
-    sim.spawn("spider", x=0.0, z=0.0)
-    sim.step(1)
+    sim = _standing_spider()
     w = sim.world
     tc = w.limb[TipConstraint]
     idx, b, duration = np.array([0]), w.limb_body[[0]], np.array([0.3])
@@ -351,9 +353,7 @@ def test_a_planted_leg_counts_as_strained_exactly_where_the_step_trigger_lifts_i
     from ecs_loco.components import TipConstraint
     from ecs_loco.core.trigger import step_trigger
 
-    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
-    sim.spawn("spider", x=0.0, z=0.0)
-    sim.step(1)
+    sim = _standing_spider()
     w = sim.world
     rows = np.arange(w.L)
     foot = w.limb[TipConstraint].position
@@ -377,9 +377,7 @@ def test_a_strained_leg_whose_step_meets_a_planted_neighbour_marks_it_to_go_firs
     from ecs_loco.components import TipConstraint
     from ecs_loco.systems.stepping.trigger import OVERSTRETCH_CLAIM
 
-    sim = Simulation(Terrain.flat(20.0), dt=1.0 / 60.0)
-    sim.spawn("spider", x=0.0, z=0.0)
-    sim.step(1)
+    sim = _standing_spider()
     w = sim.world
     tc = w.limb[TipConstraint]
     idx, b, duration, dest, ok = _step_onto_neighbour(sim)
