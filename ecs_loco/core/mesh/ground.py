@@ -238,6 +238,14 @@ class TriangleGround:
         self.broad_phase = checked_flag("broad_phase", flag)
         self._packed = None
 
+    #: Whether queries that take several kernel calls and numpy glue make them in one compiled call
+    #: (:mod:`ecs_loco.core.mesh.fused`); False: the unfused route, the reference with the same bits.
+    fused: bool = True
+
+    def set_fused(self, flag: bool) -> None:
+        """Answer the queries :mod:`ecs_loco.core.mesh.fused` covers in one compiled call (True, the default) or not."""
+        self.fused = checked_flag("fused", flag)
+
     def _pack(self) -> Packed:
         if self._packed is None:
             self._packed = pack(self._meshes, self.broad_phase)
@@ -400,7 +408,7 @@ class TriangleGround:
         """The walkable ground cast down from ``(xf, start, zf)``; none where the start is inside a solid standing on it."""
         hit, y, n = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
         if hit.any() and queries.may_bury(P, WALKABLE):
-            hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), y, WALKABLE, REST_DISTANCE)
+            hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), y, WALKABLE, REST_DISTANCE, self.fused)
         return hit, y, n
 
     def height_at(self, x: Any, z: Any, *, below: Any = None) -> np.ndarray:
@@ -483,17 +491,6 @@ class TriangleGround:
         pa, pb = segment_ends(a, b)
         shape = pa.shape[:-1]
         P = self._pack()
-        n = int(np.prod(shape))
-        if n == 0 or not P.any(WALL):
+        if pa.size == 0 or not P.any(WALL):
             return np.zeros(shape, bool)
-        o = np.ascontiguousarray(pa.reshape(-1, 3))
-        d = pb.reshape(-1, 3) - o
-        length = np.sqrt(np.einsum("ij,ij->i", d, d))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            unit = np.where(length[:, None] > 0.0, d / length[:, None], (0.0, 1.0, 0.0))
-        t, inst, _, _, _ = queries.run(P, o, np.ascontiguousarray(unit), length, 0.0, WALL, False, any_hit=True)
-        blocked = inst >= 0
-        rest = np.flatnonzero(~blocked)
-        if rest.size:
-            blocked[rest] = queries.crossings(P, o[rest], WALL)
-        return blocked.reshape(shape)
+        return queries.blocked(P, pa.reshape(-1, 3), pb.reshape(-1, 3), WALL, self.fused).reshape(shape)

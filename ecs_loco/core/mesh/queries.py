@@ -14,10 +14,11 @@ import numpy as np
 
 from ecs_loco.core.ground_args import as_float, as_points
 from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch, within_any_batch
+from ecs_loco.core.mesh.fused import blocked_batch, within_solid_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
-__all__ = ["RayHits", "cast", "down_cast", "buried", "may_bury", "crossings", "rect_tops", "range_bound",
+__all__ = ["RayHits", "blocked", "cast", "down_cast", "buried", "may_bury", "crossings", "rect_tops", "range_bound",
            "rest_against", "run", "PARITY_DIRECTION"]
 
 #: The direction of the containment test's rays: skewed off every axis so that
@@ -164,7 +165,8 @@ def may_bury(packed: Packed, include: int) -> bool:
     return bool(_solids(packed, include).size)
 
 
-def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int, gap: float) -> np.ndarray:
+def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int, gap: float,
+           fused: bool = True) -> np.ndarray:
     """Whether each point ``(n, 3)`` lies inside a solid of ``include`` that stands on its ground ``(n,)`` (m).
 
     Inside: the nearest face straight above the point shows its back (an
@@ -173,7 +175,8 @@ def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int,
     so no air is between the solid and the ground (a wall on the floor,
     not a tunnel's roof slab over it). Only points inside the world bounds
     of a mesh that can enclose anything (not one covering its plan bounds in
-    one layer) are cast from, so a point in the open costs a bounds test.
+    one layer) are cast from, so a point in the open costs a bounds test
+    (``fused``: only of the solids the plan-view grid lists for it, the same answers).
     """
     n = points.shape[0]
     out = np.zeros(n, bool)
@@ -182,9 +185,13 @@ def buried(packed: Packed, points: np.ndarray, ground: np.ndarray, include: int,
         return out
     p = np.ascontiguousarray(points, np.float64)
     within = np.zeros(n, bool)
-    lo, hi = packed.fact(("solid bounds", include), lambda: (np.ascontiguousarray(packed.wlo[solid]),
-                                                             np.ascontiguousarray(packed.whi[solid])))
-    within_any_batch(p, lo, hi, within)
+    if fused:
+        mask = packed.fact(("solid mask", include), lambda: np.isin(np.arange(len(packed.flags)), solid))
+        within_solid_batch(p, mask, packed.wlo, packed.whi, *packed.broad.arrays(), within)
+    else:
+        lo, hi = packed.fact(("solid bounds", include), lambda: (np.ascontiguousarray(packed.wlo[solid]),
+                                                                 np.ascontiguousarray(packed.whi[solid])))
+        within_any_batch(p, lo, hi, within)
     rows = np.flatnonzero(within)
     if not rows.size:
         return out
@@ -209,6 +216,29 @@ def crossings(packed: Packed, points: np.ndarray, include: int) -> np.ndarray:
                         *packed.broad.arrays(),
                         *packed.nodes(), packed.v0, packed.e1, packed.e2, out)
     return (out & 1) == 1
+
+
+def blocked(packed: Packed, pa: np.ndarray, pb: np.ndarray, include: int, fused: bool = True) -> np.ndarray:
+    """``(n,)`` whether each segment ``pa -> pb`` (flat ``(n, 3)``) touches a face of a mesh of ``include`` (either
+    side, grazing counts) or starts inside a closed one: an any-hit cast along it, then the parity count
+    (:func:`crossings`) of the rest. ``fused``: both in one compiled call (:func:`blocked_batch`), the same bits."""
+    o = np.ascontiguousarray(pa, np.float64)
+    d = pb - o
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    if fused:
+        out = np.zeros(o.shape[0], bool)
+        blocked_batch(o, np.ascontiguousarray(pb, np.float64), length, PARITY_DIRECTION, include,
+                      *packed.instances(), *packed.broad.arrays(), *packed.nodes(), packed.v0, packed.e1, packed.e2,
+                      packed.normal, out)
+        return out
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(length[:, None] > 0.0, d / length[:, None], (0.0, 1.0, 0.0))
+    t, inst, _, _, _ = run(packed, o, np.ascontiguousarray(unit), length, 0.0, include, False, any_hit=True)
+    out = inst >= 0
+    rest = np.flatnonzero(~out)
+    if rest.size:
+        out[rest] = crossings(packed, o[rest], include)
+    return out
 
 
 def rect_tops(packed: Packed, xa: np.ndarray, xb: np.ndarray, za: np.ndarray, zb: np.ndarray,
