@@ -34,7 +34,7 @@ import numpy as np
 from ecs_loco.core.mesh._compile import kernel as _kernel
 
 __all__ = ["Broad", "CELL_EXTENT", "MARGIN", "MAX_CELLS", "SCAN_CELLS", "build_broad", "candidates", "cell_lists",
-           "loosened", "unbinned"]
+           "loosened", "point_candidates", "unbinned"]
 
 #: The cell side is this many times the median plan-view extent (the larger of width and depth) of the binned
 #: instances: most small meshes then meet one to four cells, and a query box of a bone's size about as many.
@@ -186,4 +186,38 @@ def candidates(xa: float, xb: float, za: float, zb: float, total: int, x0: float
             out[b + 1] = out[b]
             b -= 1
         out[b + 1] = v
+    return m
+
+
+@_kernel
+def point_candidates(x: float, z: float, total: int, x0: float, z0: float, cell: float, nx: int, nz: int,
+                     starts: np.ndarray, items: np.ndarray, loose: np.ndarray, out: np.ndarray) -> int:
+    """The instances whose bounds may hold the plan-view point ``(x, z)``, written ascending into ``out``
+    ``(total,)``; returns how many (every one of ``total`` where ``x`` or ``z`` is NaN).
+
+    The point's own cell's list merged with the loose instances: the cell
+    index is monotone in the coordinate (the same formula as the bounds'),
+    so the cell of a point inside an instance's bounds lies within the cells
+    the instance is listed in. A subset of :func:`candidates`' answer for the
+    point's box, holding every instance that box's exact bounds tests pass.
+    """
+    if not (x == x and z == z):
+        for k in range(total):
+            out[k] = k
+        return total
+    a, b, m = 0, 0, 0
+    if nx > 0:
+        c = _index(z, z0, cell, nz) * nx + _index(x, x0, cell, nx)
+        a, a1 = starts[c], starts[c + 1]
+    else:
+        a1 = 0
+    b1 = loose.shape[0]
+    while a < a1 or b < b1:
+        if b >= b1 or (a < a1 and items[a] < loose[b]):
+            out[m] = items[a]
+            a += 1
+        else:
+            out[m] = loose[b]
+            b += 1
+        m += 1
     return m

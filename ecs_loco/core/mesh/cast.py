@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
-from ecs_loco.core.mesh.broad import candidates
+from ecs_loco.core.mesh.broad import candidates, point_candidates
 
 __all__ = ["cast_batch", "crossings_batch", "rect_batch", "within_any_batch"]
 
@@ -360,12 +360,11 @@ def crossings_batch(points: np.ndarray, direction: np.ndarray, include: int, fla
     o = np.empty(3)
     d = np.empty(3)
     total = flags.shape[0]
-    mark = np.zeros(total, np.int64)
     near = np.empty(total, np.int64)
     for i in range(points.shape[0]):
         out[i] = 0
         px, pz = points[i, 0], points[i, 2]
-        m = candidates(px, px, pz, pz, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark, i + 1, near)
+        m = point_candidates(px, pz, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, near)
         for ck in range(m):
             k = near[ck]
             if (flags[k] & include) == 0:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
-from ecs_loco.core.mesh.broad import candidates
+from ecs_loco.core.mesh.broad import point_candidates
 from ecs_loco.core.mesh.cast import cast_batch, crossings_batch
 
 __all__ = ["blocked_batch", "within_solid_batch"]
@@ -89,11 +89,10 @@ def within_solid_batch(points: np.ndarray, solid: np.ndarray, wlo: np.ndarray, w
     bool, written where True. The instances are those the plan-view grid ``b*`` lists for the point: every
     instance whose bounds hold it is among them, so the answers are those of testing every solid."""
     total = solid.shape[0]
-    mark = np.zeros(total, np.int64)
     near = np.empty(total, np.int64)
     for i in range(points.shape[0]):
         x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        m = candidates(x, x, z, z, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark, i + 1, near)
+        m = point_candidates(x, z, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, near)
         for ck in range(m):
             k = near[ck]
             if solid[k] and wlo[k, 0] <= x < whi[k, 0] and wlo[k, 1] <= y < whi[k, 1] and wlo[k, 2] <= z < whi[k, 2]:

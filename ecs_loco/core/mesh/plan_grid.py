@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecs_loco.core.mesh._compile import kernel as _kernel
-from ecs_loco.core.mesh.broad import candidates, cell_lists
+from ecs_loco.core.mesh.broad import cell_lists, point_candidates
 
 __all__ = ["CELL_FACES", "COVER_TOLERANCE", "MAX_CELLS", "PlanGrid", "build_plan_grid", "down_batch", "grid_range"]
 
@@ -142,13 +142,12 @@ def down_batch(x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int, fl
     (:class:`ecs_loco.core.mesh.broad.Broad`): only the meshes whose bounds hold ``(x, z)`` are looked up.
     """
     total = flags.shape[0]
-    mark = np.zeros(total, np.int64)
     near = np.empty(total, np.int64)
     for i in range(x.shape[0]):
         # The best face so far is kept in locals and written once: the outputs are never re-read.
         best, best_inst, best_tri = -np.inf, -1, -1
         xi, zi, si = x[i], z[i], start[i]
-        m = candidates(xi, xi, zi, zi, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, mark, i + 1, near)
+        m = point_candidates(xi, zi, total, bx0, bz0, bcell, bnx, bnz, bstarts, bitems, bloose, near)
         for ck in range(m):
             k = near[ck]
             if (flags[k] & include) == 0:
