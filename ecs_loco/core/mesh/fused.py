@@ -8,6 +8,12 @@ temporaries and the Python between the calls, which on a level of many small
 meshes cost more than the casts. ``TriangleGround.set_fused(False)`` takes the
 unfused route again: the reference the tests compare with.
 
+:func:`down_memo` is the plan-grid down cast answering a query it has
+answered before for the same placement (the same bits of ``x``, ``z`` and
+start) from a memo kept with the placement
+(:meth:`ecs_loco.core.mesh.scene.Packed.fact`): a step's candidate routes,
+lifts and leans ask the ground under the same path samples many times in a tick.
+
 Shapes: points and segment ends ``(n, 3)`` world frame (m); the mesh set's
 arrays as :class:`ecs_loco.core.mesh.scene.Packed` gives them.
 """
@@ -19,8 +25,9 @@ import numpy as np
 from ecs_loco.core.mesh._compile import kernel as _kernel
 from ecs_loco.core.mesh.broad import point_candidates
 from ecs_loco.core.mesh.cast import cast_batch, crossings_batch
+from ecs_loco.core.mesh.plan_grid import down_batch
 
-__all__ = ["blocked_batch", "within_solid_batch"]
+__all__ = ["MEMO_SLOTS", "blocked_batch", "down_memo", "memo_table", "within_solid_batch"]
 
 
 @_kernel
@@ -98,3 +105,89 @@ def within_solid_batch(points: np.ndarray, solid: np.ndarray, wlo: np.ndarray, w
             if solid[k] and wlo[k, 0] <= x < whi[k, 0] and wlo[k, 1] <= y < whi[k, 1] and wlo[k, 2] <= z < whi[k, 2]:
                 out[i] = True
                 break
+
+
+#: Slots of a down-cast memo (a power of two): small enough to stay in a core's cache, which outweighs the misses
+#: of a hundred creatures' queries taking each other's slots.
+MEMO_SLOTS = 1 << 13
+
+
+@_kernel
+def _slot(a: int, b: int, c: int, mask: int) -> int:
+    """The memo slot of the key ``(a, b, c)`` (the bit patterns of a query's floats)."""
+    h = a * -7046029254386353131 ^ b * -4417276706812531889 ^ c * 1609587929392839161
+    h ^= (h >> 31) & 0x1FFFFFFFF
+    return h & mask
+
+
+@_kernel
+def down_memo(x: np.ndarray, z: np.ndarray, start: np.ndarray, bits: np.ndarray, include: int,
+              flags: np.ndarray, rot: np.ndarray, trans: np.ndarray, wlo: np.ndarray, whi: np.ndarray,
+              tri0: np.ndarray, bx0: float, bz0: float, bcell: float, bnx: int, bnz: int, bstarts: np.ndarray,
+              bitems: np.ndarray, bloose: np.ndarray, gx0: np.ndarray, gz0: np.ndarray, gcell: np.ndarray,
+              gnx: np.ndarray, gnz: np.ndarray, gstart0: np.ndarray, gstarts: np.ndarray, gitems: np.ndarray,
+              gdata: np.ndarray, keys: np.ndarray, state: np.ndarray, vy: np.ndarray, vinst: np.ndarray,
+              out_y: np.ndarray, out_inst: np.ndarray, out_tri: np.ndarray) -> None:
+    """:func:`ecs_loco.core.mesh.plan_grid.down_batch` of ``(x, start, z)`` ``(n,)`` through a memo of answers.
+
+    ``bits`` ``(n, 3)`` int64: the bit patterns of each query's ``x``, ``z``,
+    ``start``; a query whose bits equal a remembered one's takes its answer
+    (the same bits: the cast is a function of them and of the placement the
+    memo belongs to), the rest are cast once each and remembered. The memo:
+    ``keys`` ``(T, 3)`` int64, ``vy`` ``(T,)`` and ``vinst`` ``(T, 2)`` int64
+    (instance, packed triangle) per slot, ``state`` ``(T + 1,)`` int64 (per
+    slot 0 empty, -1 answered, else the call that claimed it; the last entry
+    counts calls). A slot holds one key: a newer key takes it over.
+    """
+    n = x.shape[0]
+    mask = keys.shape[0] - 1
+    state[-1] += 1
+    call = state[-1]
+    miss = np.empty(n, np.int64)  # per query: the miss it waits for, or -1
+    rows = np.empty(n, np.int64)
+    slots = np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
+        a, b, c = bits[i, 0], bits[i, 1], bits[i, 2]
+        h = _slot(a, b, c, mask)
+        same = state[h] != 0 and keys[h, 0] == a and keys[h, 1] == b and keys[h, 2] == c
+        if same and state[h] == -1:
+            out_y[i], out_inst[i], out_tri[i] = vy[h], vinst[h, 0], vinst[h, 1]
+            miss[i] = -1
+        elif same and state[h] == call:
+            miss[i] = vinst[h, 0]  # a query of this call already casting it
+        else:
+            keys[h, 0], keys[h, 1], keys[h, 2] = a, b, c
+            state[h] = call
+            vinst[h, 0] = m
+            miss[i] = m
+            rows[m] = i
+            slots[m] = h
+            m += 1
+    if m == 0:
+        return
+    mx, mz, ms = np.empty(m), np.empty(m), np.empty(m)
+    for q in range(m):
+        mx[q], mz[q], ms[q] = x[rows[q]], z[rows[q]], start[rows[q]]
+    y = np.empty(m)
+    inst = np.empty(m, np.int64)
+    tri = np.empty(m, np.int64)
+    down_batch(mx, mz, ms, include, flags, rot, trans, wlo, whi, tri0, bx0, bz0, bcell, bnx, bnz, bstarts, bitems,
+               bloose, gx0, gz0, gcell, gnx, gnz, gstart0, gstarts, gitems, gdata, y, inst, tri)
+    for i in range(n):
+        q = miss[i]
+        if q >= 0:
+            out_y[i], out_inst[i], out_tri[i] = y[q], inst[q], tri[q]
+    for q in range(m):
+        h = slots[q]
+        if state[h] == call and vinst[h, 0] == q:  # still this miss's claim: remember the answer
+            state[h] = -1
+            vy[h], vinst[h, 0], vinst[h, 1] = y[q], inst[q], tri[q]
+
+
+def memo_table(slots: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """An empty memo of ``slots`` (a power of two) for :func:`down_memo`: ``(keys, state, vy, vinst)``."""
+    if slots < 1 or slots & (slots - 1):
+        raise ValueError(f"memo slots must be a power of two, got {slots!r}")
+    return (np.zeros((slots, 3), np.int64), np.zeros(slots + 1, np.int64), np.zeros(slots),
+            np.zeros((slots, 2), np.int64))

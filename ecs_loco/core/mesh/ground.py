@@ -238,8 +238,8 @@ class TriangleGround:
         self.broad_phase = checked_flag("broad_phase", flag)
         self._packed = None
 
-    #: Whether queries that take several kernel calls and numpy glue make them in one compiled call
-    #: (:mod:`ecs_loco.core.mesh.fused`); False: the unfused route, the reference with the same bits.
+    #: Whether queries that take several kernel calls and numpy glue make them in one compiled call, and down
+    #: casts repeat no query of a placement (:mod:`ecs_loco.core.mesh.fused`); False: the reference, same bits.
     fused: bool = True
 
     def set_fused(self, flag: bool) -> None:
@@ -398,7 +398,7 @@ class TriangleGround:
         xmin, xmax, zmin, zmax = self.footprint()
         cx = np.clip(xf, xmin, xmax)
         cz = np.clip(zf, zmin, zmax)
-        hit, y, n = queries.down_cast(P, cx, cz, start, self._base_include(P), normals=normals)
+        hit, y, n = queries.down_cast(P, cx, cz, start, self._base_include(P), normals=normals, memo=self.fused)
         if not hit.all():
             standin = P.fact(("standin",), lambda: float(P.wlo[:, 1].min()) if len(P.ids) else 0.0)
             y = np.where(hit | np.isnan(xf) | np.isnan(zf), y, standin)
@@ -406,7 +406,7 @@ class TriangleGround:
 
     def _down(self, P: Packed, xf: np.ndarray, zf: np.ndarray, start: np.ndarray) -> tuple:
         """The walkable ground cast down from ``(xf, start, zf)``; none where the start is inside a solid standing on it."""
-        hit, y, n = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False)
+        hit, y, n = queries.down_cast(P, xf, zf, start, WALKABLE, normals=False, memo=self.fused)
         if hit.any() and queries.may_bury(P, WALKABLE):
             hit &= ~queries.buried(P, np.column_stack([xf, start, zf]), y, WALKABLE, REST_DISTANCE, self.fused)
         return hit, y, n

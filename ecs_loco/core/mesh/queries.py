@@ -14,7 +14,8 @@ import numpy as np
 
 from ecs_loco.core.ground_args import as_float, as_points
 from ecs_loco.core.mesh.cast import cast_batch, crossings_batch, rect_batch, within_any_batch
-from ecs_loco.core.mesh.fused import blocked_batch, within_solid_batch
+from ecs_loco.core.mesh import fused as _fused
+from ecs_loco.core.mesh.fused import blocked_batch, down_memo, within_solid_batch
 from ecs_loco.core.mesh.plan_grid import down_batch, grid_range
 from ecs_loco.core.mesh.scene import WALK_BASE, WALK_RAISED, Packed
 
@@ -119,21 +120,30 @@ def cast(packed: Packed, materials: dict[int, str | None], origins: object, dire
 
 
 def down_cast(packed: Packed, x: np.ndarray, z: np.ndarray, start: np.ndarray, include: int,
-              normals: bool = True, instances: bool = False) -> tuple:
+              normals: bool = True, instances: bool = False, memo: bool = False) -> tuple:
     """Straight down from ``(x, start, z)`` (flat ``(n,)``) onto upward faces of ``include``:
     ``(hit (n,), height (n,), normal (n, 3))`` (height NaN, normal +Y on a miss; None unless ``normals``),
     and with ``instances`` the instance hit ``(n,)`` (-1 on a miss) as a fourth item.
 
     Through the plan grids when every included mesh is turned about +Y only,
-    else through the trees."""
+    else through the trees. ``memo``: plan-grid casts go through this
+    placement's memo of answers (:func:`ecs_loco.core.mesh.fused.down_memo`,
+    :data:`~ecs_loco.core.mesh.fused.MEMO_SLOTS` slots), the same bits."""
     n = x.shape[0]
     if n and packed.any(include) and packed.level_only(include):
         y = np.empty(n)
         inst = np.empty(n, np.int64)
         tri = np.empty(n, np.int64)
         xc, zc, sc = (np.ascontiguousarray(v, np.float64) for v in (x, z, start))
-        down_batch(xc, zc, sc, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
-                   packed.tri0, *packed.broad.arrays(), *packed.grids(), y, inst, tri)
+        if memo:
+            bits = np.empty((n, 3), np.int64)
+            bits[:, 0], bits[:, 1], bits[:, 2] = xc.view(np.int64), zc.view(np.int64), sc.view(np.int64)
+            table = packed.fact(("down memo", include), lambda: _fused.memo_table(_fused.MEMO_SLOTS))
+            down_memo(xc, zc, sc, bits, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
+                      packed.tri0, *packed.broad.arrays(), *packed.grids(), *table, y, inst, tri)
+        else:
+            down_batch(xc, zc, sc, include, packed.flags, packed.rot, packed.trans, packed.wlo, packed.whi,
+                       packed.tri0, *packed.broad.arrays(), *packed.grids(), y, inst, tri)
         hit = inst >= 0
         normal = None
         if normals:
