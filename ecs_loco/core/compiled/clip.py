@@ -23,6 +23,55 @@ def _clip(x, lo, hi):
 
 
 @kernel
+def _root_into(times, root, loop, duration, m0, m2, tk, origin, oi, R, k, pos):
+    """One player at playback time ``tk``: its root ``origin[oi] + R[k] @ (root along the path)`` into
+    ``pos[k]``; returns ``(keyframe, fraction, root height)``. ``duration``, ``m0``, ``m2``: the clip's length
+    and its root's travel along x and z over one loop."""
+    T = times.shape[0]
+    if loop:
+        cycles = np.floor(tk / duration)
+        phase = tk - cycles * duration
+    else:
+        cycles = 0.0
+        phase = _clip(tk, 0.0, duration)
+    # searchsorted(side="right") - 1: the last keyframe at or before the phase.
+    lo, hi = 0, T
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if times[mid] <= phase:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = min(max(lo - 1, 0), T - 2)
+    a = (phase - times[i]) / (times[i + 1] - times[i])
+    a = _clip(a, 0.0, 1.0)
+    b = 1.0 - a
+    r0 = (root[i, 0] * b + root[i + 1, 0] * a) + cycles * m0
+    r1 = (root[i, 1] * b + root[i + 1, 1] * a) + cycles * 0.0
+    r2 = (root[i, 2] * b + root[i + 1, 2] * a) + cycles * m2
+    v0, v1, v2 = r0 * 1.0, r1 * 0.0, r2 * 1.0
+    for c in range(3):
+        pos[k, c] = origin[oi, c] + (((0.0 + R[k, c, 0] * v0) + R[k, c, 1] * v1) + R[k, c, 2] * v2)
+    return i, a, r1
+
+
+@kernel
+def _joints_into(joints, g, f, pos, R, k, out, n):
+    """One player's clip joints blended ``f`` of the way from keyframe ``g`` to the next and carried by
+    ``pos[k]``, ``R[k]`` into the world: ``out[n]`` ``(L, J, 3)``."""
+    L, J = joints.shape[1], joints.shape[2]
+    b = 1.0 - f
+    h = g + 1
+    for limb in range(L):
+        for j in range(J):
+            v0 = joints[g, limb, j, 0] * b + joints[h, limb, j, 0] * f
+            v1 = joints[g, limb, j, 1] * b + joints[h, limb, j, 1] * f
+            v2 = joints[g, limb, j, 2] * b + joints[h, limb, j, 2] * f
+            for c in range(3):
+                out[n, limb, j, c] = pos[k, c] + (((0.0 + R[k, c, 0] * v0) + R[k, c, 1] * v1) + R[k, c, 2] * v2)
+
+
+@kernel
 def _play_root(times, root, loop, t, origin, R):
     n, T = t.shape[0], times.shape[0]
     duration = times[T - 1]
@@ -33,33 +82,7 @@ def _play_root(times, root, loop, t, origin, R):
     height = np.empty(n)
     pos = np.empty((n, 3))
     for k in range(n):
-        if loop:
-            cycles = np.floor(t[k] / duration)
-            phase = t[k] - cycles * duration
-        else:
-            cycles = 0.0
-            phase = _clip(t[k], 0.0, duration)
-        # searchsorted(side="right") - 1: the last keyframe at or before the phase.
-        lo, hi = 0, T
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if times[mid] <= phase:
-                lo = mid + 1
-            else:
-                hi = mid
-        i = min(max(lo - 1, 0), T - 2)
-        a = (phase - times[i]) / (times[i + 1] - times[i])
-        a = _clip(a, 0.0, 1.0)
-        index[k] = i
-        frac[k] = a
-        b = 1.0 - a
-        r0 = (root[i, 0] * b + root[i + 1, 0] * a) + cycles * m0
-        r1 = (root[i, 1] * b + root[i + 1, 1] * a) + cycles * 0.0
-        r2 = (root[i, 2] * b + root[i + 1, 2] * a) + cycles * m2
-        height[k] = r1
-        v0, v1, v2 = r0 * 1.0, r1 * 0.0, r2 * 1.0
-        for c in range(3):
-            pos[k, c] = origin[k, c] + (((0.0 + R[k, c, 0] * v0) + R[k, c, 1] * v1) + R[k, c, 2] * v2)
+        index[k], frac[k], height[k] = _root_into(times, root, loop, duration, m0, m2, t[k], origin, k, R, k, pos)
     return index, frac, height, pos
 
 
@@ -82,16 +105,7 @@ def play_joints(joints, i, a, pos, R):
     n, L, J = i.shape[0], joints.shape[1], joints.shape[2]
     out = np.empty((n, L, J, 3))
     for k in range(n):
-        f = a[k]
-        b = 1.0 - f
-        g, h = i[k], i[k] + 1
-        for limb in range(L):
-            for j in range(J):
-                v0 = joints[g, limb, j, 0] * b + joints[h, limb, j, 0] * f
-                v1 = joints[g, limb, j, 1] * b + joints[h, limb, j, 1] * f
-                v2 = joints[g, limb, j, 2] * b + joints[h, limb, j, 2] * f
-                for c in range(3):
-                    out[k, limb, j, c] = pos[k, c] + (((0.0 + R[k, c, 0] * v0) + R[k, c, 1] * v1) + R[k, c, 2] * v2)
+        _joints_into(joints, i[k], a[k], pos, R, k, out, k)
     return out
 
 

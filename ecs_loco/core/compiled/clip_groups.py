@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
-from ecs_loco.core.compiled.clip import _clip
+from ecs_loco.core.compiled.clip import _joints_into, _root_into
+from ecs_loco.core.compiled.frames import _rotation_into
 
 
 @kernel
@@ -41,45 +42,9 @@ def roots_pass(times, roots, loops, starts, order, t, origin, cy, sy, R, index, 
         m2 = root[T - 1, 2] - root[0, 2]
         for k in range(starts[g], starts[g + 1]):
             row = order[k]
-            zero = 0.0
-            m00, m01, m02 = cr, -sr, zero
-            m10, m11, m12 = cp * sr, cp * cr, -sp
-            m20, m21, m22 = sp * sr, sp * cr, cp
-            R[k, 0, 0] = cy[k] * m00 + sy[k] * m20
-            R[k, 0, 1] = cy[k] * m01 + sy[k] * m21
-            R[k, 0, 2] = cy[k] * m02 + sy[k] * m22
-            R[k, 1, 0] = m10
-            R[k, 1, 1] = m11
-            R[k, 1, 2] = m12
-            R[k, 2, 0] = -sy[k] * m00 + cy[k] * m20
-            R[k, 2, 1] = -sy[k] * m01 + cy[k] * m21
-            R[k, 2, 2] = -sy[k] * m02 + cy[k] * m22
-            if loop:
-                cycles = np.floor(t[row] / duration)
-                phase = t[row] - cycles * duration
-            else:
-                cycles = 0.0
-                phase = _clip(t[row], 0.0, duration)
-            # searchsorted(side="right") - 1: the last keyframe at or before the phase.
-            lo, hi = 0, T
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if ts[mid] <= phase:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            i = min(max(lo - 1, 0), T - 2)
-            a = _clip((phase - ts[i]) / (ts[i + 1] - ts[i]), 0.0, 1.0)
-            index[k] = i
-            frac[k] = a
-            b = 1.0 - a
-            r0 = (root[i, 0] * b + root[i + 1, 0] * a) + cycles * m0
-            r1 = (root[i, 1] * b + root[i + 1, 1] * a) + cycles * 0.0
-            r2 = (root[i, 2] * b + root[i + 1, 2] * a) + cycles * m2
-            height[k] = r1
-            v0, v1, v2 = r0 * 1.0, r1 * 0.0, r2 * 1.0
-            for c in range(3):
-                pos[k, c] = origin[row, c] + (((0.0 + R[k, c, 0] * v0) + R[k, c, 1] * v1) + R[k, c, 2] * v2)
+            _rotation_into(cy[k], sy[k], cp, sp, cr, sr, R, k)
+            index[k], frac[k], height[k] = _root_into(ts, root, loop, duration, m0, m2, t[row], origin, row, R, k,
+                                                      pos)
 
 
 @kernel
@@ -92,22 +57,10 @@ def joints_pass(joints, poses, starts, order, ground, height, pos, R, index, fra
     """
     for g in range(starts.shape[0] - 1):
         clip, out = joints[g], poses[g]
-        L, J = clip.shape[1], clip.shape[2]
         first = starts[g]
         for k in range(first, starts[g + 1]):
             pos[k, 1] = ground[k] + height[k]
             row = order[k]
             for c in range(3):
                 position[row, c] = pos[k, c]
-            f = frac[k]
-            b = 1.0 - f
-            h0, h1 = index[k], index[k] + 1
-            n = k - first
-            for limb in range(L):
-                for j in range(J):
-                    v0 = clip[h0, limb, j, 0] * b + clip[h1, limb, j, 0] * f
-                    v1 = clip[h0, limb, j, 1] * b + clip[h1, limb, j, 1] * f
-                    v2 = clip[h0, limb, j, 2] * b + clip[h1, limb, j, 2] * f
-                    for c in range(3):
-                        out[n, limb, j, c] = pos[k, c] + (((0.0 + R[k, c, 0] * v0) + R[k, c, 1] * v1)
-                                                          + R[k, c, 2] * v2)
+            _joints_into(clip, index[k], frac[k], pos, R, k, out, k - first)

@@ -20,6 +20,24 @@ def rotation_from_trig_applies(cy, sy, cp, sp, cr, sr) -> bool:
 
 
 @kernel
+def _rotation_into(cy, sy, cp, sp, cr, sr, out, i):
+    """``out[i]`` ``(3, 3)``: the rotation of one body from the cosines and sines of its yaw, -pitch and roll."""
+    zero = 0.0  # np.zeros_like: +0.0
+    m00, m01, m02 = cr, -sr, zero
+    m10, m11, m12 = cp * sr, cp * cr, -sp
+    m20, m21, m22 = sp * sr, sp * cr, cp
+    out[i, 0, 0] = cy * m00 + sy * m20
+    out[i, 0, 1] = cy * m01 + sy * m21
+    out[i, 0, 2] = cy * m02 + sy * m22
+    out[i, 1, 0] = m10
+    out[i, 1, 1] = m11
+    out[i, 1, 2] = m12
+    out[i, 2, 0] = -sy * m00 + cy * m20
+    out[i, 2, 1] = -sy * m01 + cy * m21
+    out[i, 2, 2] = -sy * m02 + cy * m22
+
+
+@kernel
 def rotation_from_trig(cy, sy, cp, sp, cr, sr):
     """``(B, 3, 3)`` from the cosines and sines of ``(B,)`` yaw, -pitch and roll.
 
@@ -29,19 +47,7 @@ def rotation_from_trig(cy, sy, cp, sp, cr, sr):
     n = cy.shape[0]
     out = np.empty((n, 3, 3))
     for i in range(n):
-        zero = 0.0  # np.zeros_like: +0.0
-        m00, m01, m02 = cr[i], -sr[i], zero
-        m10, m11, m12 = cp[i] * sr[i], cp[i] * cr[i], -sp[i]
-        m20, m21, m22 = sp[i] * sr[i], sp[i] * cr[i], cp[i]
-        out[i, 0, 0] = cy[i] * m00 + sy[i] * m20
-        out[i, 0, 1] = cy[i] * m01 + sy[i] * m21
-        out[i, 0, 2] = cy[i] * m02 + sy[i] * m22
-        out[i, 1, 0] = m10
-        out[i, 1, 1] = m11
-        out[i, 1, 2] = m12
-        out[i, 2, 0] = -sy[i] * m00 + cy[i] * m20
-        out[i, 2, 1] = -sy[i] * m01 + cy[i] * m21
-        out[i, 2, 2] = -sy[i] * m02 + cy[i] * m22
+        _rotation_into(cy[i], sy[i], cp[i], sp[i], cr[i], sr[i], out, i)
     return out
 
 

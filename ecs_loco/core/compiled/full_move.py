@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from ecs_loco.core.compiled._numba import kernel
+from ecs_loco.core.compiled.frames import _rotation_into
 from ecs_loco.core.compiled.reach import annulus_row
 from ecs_loco.core.compiled.schedule import asked_gate_strength
 from ecs_loco.core.compiled.vec import F64
@@ -186,18 +187,7 @@ def full_reach(R0, pos0, yaw_trig, pitch_trig, roll_trig, pos1, limb_body, rest_
         cy, sy = yaw_trig[0, b], yaw_trig[1, b]
         cp, sp = pitch_trig[0, b], -pitch_trig[1, b]
         cr, sr = roll_trig[0, b], roll_trig[1, b]
-        m00, m01, m02 = cr, -sr, 0.0  # np.zeros_like: +0.0
-        m10, m11, m12 = cp * sr, cp * cr, -sp
-        m20, m21, m22 = sp * sr, sp * cr, cp
-        R1[b, 0, 0] = cy * m00 + sy * m20
-        R1[b, 0, 1] = cy * m01 + sy * m21
-        R1[b, 0, 2] = cy * m02 + sy * m22
-        R1[b, 1, 0] = m10
-        R1[b, 1, 1] = m11
-        R1[b, 1, 2] = m12
-        R1[b, 2, 0] = -sy * m00 + cy * m20
-        R1[b, 2, 1] = -sy * m01 + cy * m21
-        R1[b, 2, 2] = -sy * m02 + cy * m22
+        _rotation_into(cy, sy, cp, sp, cr, sr, R1, b)
     full = True
     for i in range(limb_body.shape[0]):
         b = limb_body[i]
