@@ -170,11 +170,18 @@ def test_the_systems_and_the_facade_ask_the_ground_only_the_protocol_s_questions
     assert "systems/climbing.py" in asked.get("spherecast", set())
     # Ray and sphere casts and the nearest-face query are optional capabilities of mesh grounds: a module may
     # ask them only where it checks first that the ground answers them.
+    # Besides its own check, a module may rely on one of the rules that check for a whole path: ray casts'
+    # (``ecs_loco.systems.walls.casts_rays``) and the climb path's (``systems.climb_hold.climbs_on``, which every
+    # body ``Climbing`` moves has passed), provided the rule really checks the capability.
+    hold = (ROOT / "systems" / "climb_hold.py").read_text()
+    assert 'callable(getattr(ground, "spherecast", None))' in hold and "casts_rays(ground)" in hold
+    climb_rule = r"from ecs_loco\.systems\.climb_hold import [^\n]*\bclimbs_on\b"
+    rules = {"raycast": (r"\bcasts_rays\(", climb_rule), "spherecast": (climb_rule,)}
     for name in (CAST_CAPABILITIES | SCREEN_CAPABILITIES) & set(asked):
         for where in asked[name]:
             text = (ROOT / where).read_text()
-            # Either its own check, or the one rule for ray casts (``ecs_loco.systems.walls.casts_rays``).
-            assert re.search(rf"getattr\([\w.]+, \"{name}\"", text) or (name == "raycast" and "casts_rays(" in text), \
+            assert re.search(rf"getattr\([\w.]+, \"{name}\"", text) \
+                or any(re.search(rule, text) for rule in rules.get(name, ())), \
                 f"{where} casts {name} without checking that the ground answers it"
     beyond = {name: sorted(where) for name, where in asked.items()
               if name not in GROUND_MEMBERS and name not in CAST_CAPABILITIES | SCREEN_CAPABILITIES}
