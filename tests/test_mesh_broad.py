@@ -15,11 +15,10 @@ import pytest
 pytest.importorskip("numba")
 
 from ecs_loco import MeshGround  # noqa: E402
-from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.core.mesh.broad import SCAN_CELLS, build_broad, candidates, unbinned  # noqa: E402
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh  # noqa: E402
 
-from mesh_scenes import turn  # noqa: E402
+from mesh_scenes import assert_walk_alike, demo_crowds, turn  # noqa: E402
 
 
 def _grounds(seed: int) -> tuple[MeshGround, MeshGround]:
@@ -150,21 +149,6 @@ def test_the_candidates_hold_every_instance_whose_bounds_meet_the_box_once_and_a
 
 
 def test_the_demo_crowd_walks_the_mesh_level_tick_for_tick_the_same_with_the_grid_and_without():
-    from demo_game.level import build_level
-    from demo_game.world import DemoWorld
-
-    worlds = []
-    for broad in (True, False):
-        level = build_level()
-        level.terrain.set_broad_phase(broad)
-        worlds.append(DemoWorld(level, crowd=12, twins=False, gallery=False, seed=4))
+    worlds = demo_crowds("set_broad_phase")
     assert worlds[0].sim.terrain._pack().broad.nx > 0 and worlds[1].sim.terrain._pack().broad.nx == 0
-    for _ in range(90):
-        states = []
-        for dw in worlds:
-            dw.tick()
-            W = dw.sim.world
-            tc = W.limb[TipConstraint]
-            states.append([a.tobytes() for a in (W.joints, W.body[Transform].position, W.body[Transform].rotation,
-                                                 tc.position, tc.planted, tc.destination)])
-        assert states[0] == states[1]
+    assert_walk_alike(worlds, 90)

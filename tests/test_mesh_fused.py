@@ -16,13 +16,12 @@ import pytest
 pytest.importorskip("numba")
 
 from ecs_loco import MeshGround  # noqa: E402
-from ecs_loco.components import TipConstraint, Transform  # noqa: E402
 from ecs_loco.core.mesh import fused  # noqa: E402
 from ecs_loco.core.mesh.broad import build_broad, candidates, point_candidates  # noqa: E402
 from ecs_loco.core.mesh.scene import WALKABLE  # noqa: E402
 from ecs_loco.core.mesh.shapes import box_mesh, grid_mesh, sphere_mesh  # noqa: E402
 
-from mesh_scenes import turn  # noqa: E402
+from mesh_scenes import assert_walk_alike, demo_crowds, turn  # noqa: E402
 
 
 def _ground(seed: int) -> MeshGround:
@@ -129,21 +128,6 @@ def test_a_points_candidates_hold_every_instance_whose_bounds_hold_it_ascending(
 
 
 def test_the_demo_crowd_walks_the_mesh_level_tick_for_tick_the_same_fused_and_unfused():
-    from demo_game.level import build_level
-    from demo_game.world import DemoWorld
-
-    worlds = []
-    for on in (True, False):
-        level = build_level()
-        level.terrain.set_fused(on)
-        worlds.append(DemoWorld(level, crowd=12, twins=False, gallery=False, seed=4))
-    for _ in range(60):
-        states = []
-        for dw in worlds:
-            dw.tick()
-            W = dw.sim.world
-            tc = W.limb[TipConstraint]
-            states.append([a.tobytes() for a in (W.joints, W.body[Transform].position, W.body[Transform].rotation,
-                                                 tc.position, tc.planted, tc.destination)])
-        assert states[0] == states[1]
+    worlds = demo_crowds("set_fused")
+    assert_walk_alike(worlds, 60)
     assert worlds[0].sim.terrain.fused and not worlds[1].sim.terrain.fused
